@@ -1,0 +1,74 @@
+"""Kalman filtering, prediction and the report's covariance analyses (chapters 4–5).
+
+Everything works on a :class:`shipcast.statespace.StateSpace`; all quantities SI.
+
+Design (``kalman``)
+    ``design_continuous(model, *, measured, V, calibration=None) -> ContinuousFilter``
+        steady-state continuous filter (CARE); ``.poles()`` (Table 4.5), ``.P``, ``.K``, ``.error_rms()``.
+    ``design_discrete(model, *, measured, V, dt, calibration=None) -> DiscreteFilter``
+        exact discretisation Φ = e^{AΔt}, Qd (Van Loan), Rd = V/dt; DARE ``.P_prior``, ``.K``, ``.P_post``.
+    ``design_filter(...)``: either of the above (``dt=None`` → continuous).
+    ``V`` is the continuous measurement-noise intensity, (p, p) or (p,) or {channel: value}, m²·s / rad²·s.
+    ``report_noise(group)``: the report's V for "heave-pitch" / "sway-roll-yaw", SI.
+
+Running (``kalman``, ``filter``)
+    ``run_filter(design, z, *, mode="time-varying"|"steady", x0=None, P0=None, store_P=False) -> FilterRun``
+        z (N, p) with NaN = missing channel; result ``.x`` (N, n), ``.P_diag`` (N, n), ``.P`` (N, n, n) if stored,
+        ``.output_sigma(names)`` (N, k), ``.innovations`` (N, p), ``.S`` (N, p, p), ``.nis`` (N,),
+        ``.n_used`` (N,), ``.loglik`` (N,), ``.outputs(names)`` (N, k).
+    ``kf_predict(x, P, Phi, Qd)``, ``kf_update(x, P, z, H, R) -> UpdateResult``: the pure core.
+    ``OnlineKalmanFilter(design, mode=...)``: stateful ``.step(z)`` (filterpy ``KalmanFilter`` inside).
+    ``nees(x_true, x_hat, P)``, ``chi2_mean_band(dof=, n_samples=)``: consistency scores.
+
+Prediction (``predictor``)
+    ``Predictor(model, *, tau, outputs=None, C_extra=None, extra_names=())``: Φ(τ) precomputed;
+        ``.predict(x_hat)`` → (N, n_h, k); ``.covariance(P0)`` → (n_h, k, k);
+        ``.sigma(P0=None)`` → (n_h, k) with P(τ) = X − e^{Aτ}(X − P0)e^{Aᵀτ} (eq 80a: P0 = 0; eq 80b: filter P).
+
+Analyses (``analyses``)
+    ``prediction_error_curve(model, *, tau, outputs, P0=None) -> PredictionCurve`` (Figs 5.6, 5.7) and
+        ``horizon_at(tau, ratio, threshold=0.25)``.
+    ``mismatch_prediction_curve(*, truth, predictor, tau, outputs, ...)``: predictor model ≠ truth
+        (eqs 81–86, Figs 5.12–5.14; omitted zeros, Fig 5.15).
+    ``reduced_state_model(model, *, keep)``, ``reduced_prediction_curve(...)``: eqs 90–100.
+    ``filter_sensitivity(filt, *, truth, outputs, calibration=None)``: Table 4.3, augmented Lyapunov.
+    ``discrete_filter_sensitivity(...)``: the same for a DiscreteFilter.
+"""
+
+from .kalman import (
+    ContinuousFilter,
+    DiscreteFilter,
+    EstimationError,
+    FilterMode,
+    FilterRun,
+    UpdateResult,
+    care_residual,
+    chi2_mean_band,
+    dare_residual,
+    design_continuous,
+    design_discrete,
+    design_filter,
+    kf_predict,
+    kf_update,
+    nees,
+    run_filter,
+)
+from .filter import OnlineKalmanFilter
+from .noise import report_noise
+
+__all__ = [
+    "ContinuousFilter", "DiscreteFilter", "EstimationError", "FilterMode", "FilterRun", "UpdateResult",
+    "care_residual", "chi2_mean_band", "dare_residual", "design_continuous", "design_discrete",
+    "design_filter", "kf_predict", "kf_update", "nees", "run_filter", "OnlineKalmanFilter", "report_noise",
+]
+
+from .predictor import Predictor
+from .analyses import (
+    PredictionCurve, ReducedModel, SensitivityResult, discrete_filter_sensitivity, filter_sensitivity, horizon_at,
+    mismatch_prediction_curve, prediction_error_curve, reduced_prediction_curve, reduced_state_model,
+    state_map_by_name,
+)
+
+__all__ += ["Predictor", "PredictionCurve", "ReducedModel", "SensitivityResult", "discrete_filter_sensitivity",
+            "filter_sensitivity", "horizon_at", "mismatch_prediction_curve", "prediction_error_curve",
+            "reduced_prediction_curve", "reduced_state_model", "state_map_by_name"]

@@ -1,0 +1,89 @@
+"""The Result of a run: named arrays, scores and provenance, handed to io/ and viz/.
+
+Array names (``timeseries.npz``; all SI, one sample per filter step at ``t``):
+
+========================  =====================================================================
+``t``                     sample times, s (the filter's clock, every ``sensors.period``)
+``truth.<dof>``           true motion (m or rad): heave, pitch, sway, roll, yaw
+``truth.eta``             wave elevation at the ship's origin, m (when the truth provides it)
+``meas.<channel>``        measurement as fed to the filter (calibration applied; NaN = dropout)
+``est.<dof>``             filter estimate
+``sigma.<dof>``           filter σ of that estimate
+``pred.<dof>.<τ>s``       prediction of the motion at t, issued at t − τ (NaN for t < τ)
+``pred_sigma.<dof>.<τ>s`` its σ from P(τ) (eq 80b)
+``nis``                   normalised innovation squared per step (NaN where nothing was measured)
+``nis_dof``               channels used in that step
+``nees``                  normalised estimation error squared of the motions (see ``docs/scenarios.md``)
+``truth.deck.z`` …        deck-point vertical displacement (true, ``est.``, ``pred.``) when a deck point is set
+========================  =====================================================================
+
+Arrays on other axes (``extra``): ``curve.tau`` (T,) s and ``curve.empirical.<dof>``,
+``curve.theory.<dof>`` (T,) — prediction error / truth RMS; ``fan.t`` (F,) s,
+``fan.<dof>.mean``/``.sigma``/``.truth`` — the prediction issued at ``fan.t0``; ``pose.t`` (P,) s,
+``pose.pos`` (P, 3) m and ``pose.quat`` (P, 4) w-x-y-z of the hull for recordings and video.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .scenario import Scenario
+
+__all__ = ["Result", "horizon_label"]
+
+
+def horizon_label(tau_s: float) -> str:
+    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the horizon suffix of prediction array names."""
+    return f"{tau_s:g}s"
+
+
+@dataclass
+class Result:
+    """What a run produced.  ``arrays``: time series on ``t``; ``extra``: curves, fan and poses;
+    ``scores``: nested dict of floats; ``meta``: seeds, versions, config hash, timings."""
+
+    scenario: Scenario
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    scores: dict[str, Any] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    partial: bool = False
+    partial_reason: str = ""
+    #: a zero-argument callable returning the truth's ``mujoco.MjModel`` (for the video), or None
+    model_factory: Any = None
+
+    @property
+    def dofs(self) -> tuple[str, ...]:
+        return self.scenario.vessel.dofs
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.arrays["t"]
+
+    @property
+    def horizons(self) -> tuple[float, ...]:
+        return self.scenario.predictor.horizons_s
+
+    def series(self, kind: str, dof: str, tau: float | None = None) -> np.ndarray | None:
+        """``series("truth", "roll")``, ``series("pred", "roll", 5.0)``; None if absent."""
+        name = f"{kind}.{dof}" if tau is None else f"{kind}.{dof}.{horizon_label(tau)}"
+        return self.arrays.get(name)
+
+    def summary(self) -> dict[str, Any]:
+        """The content of summary.json: scenario as run, scores, provenance."""
+        return {"scenario": self.scenario.name, "description": self.scenario.description,
+                "source": self.scenario.source, "config_hash": self.scenario.config_hash(),
+                "scores": self.scores, "meta": self.meta, "scenario_as_run": self.scenario.to_dict(),
+                "n_samples": int(len(self.arrays.get("t", ()))),
+                "arrays": sorted(self.arrays) + sorted(self.extra)}
+
+    def truncated(self, n: int) -> "Result":
+        """A copy keeping the first ``n`` samples of every time series (for partial results)."""
+        arrays = {k: v[:n] for k, v in self.arrays.items()}
+        return Result(scenario=self.scenario, arrays=arrays, extra=dict(self.extra), scores=dict(self.scores),
+                      meta=dict(self.meta), partial=self.partial, partial_reason=self.partial_reason,
+                      model_factory=self.model_factory)
+

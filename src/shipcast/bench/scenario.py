@@ -1,0 +1,666 @@
+"""Scenario files: a TOML description of one validation run, parsed into frozen, validated dataclasses.
+
+A scenario says which vessel and motion group, how the truth is simulated (fidelity, sea,
+speed, duration, physics step, seed), what the sensors measure, how the filter is designed
+(its design point may differ from the truth), what the predictor forecasts and which part of
+the record is scored.  The format is documented in ``docs/scenarios.md``; every quantity is a
+unit string parsed by :mod:`shipcast.units` (``"15.5ft/s"``, ``"45deg"``, ``"0.1s"``), stored SI.
+
+Every problem in a file is a :class:`ScenarioError` (a ``ValueError``) whose message names the
+file, the key (``[truth.sea] hs``) and the problem: unknown key, missing field, wrong unit or a
+value out of range.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import tomllib
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal, Mapping
+
+from shipcast import units
+
+__all__ = [
+    "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
+    "SensorSpec", "FilterSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
+    "load_scenario", "scenario_from_dict", "scenarios_dir", "default_scenario_path",
+    "GROUP_DOFS", "FIDELITIES", "SPECTRA",
+]
+
+Group = Literal["heave-pitch", "sway-roll-yaw", "five-dof"]
+Fidelity = Literal["model-consistent", "report-physics", "realistic-sea"]
+FilterMode = Literal["steady", "time-varying"]
+
+GROUP_DOFS: dict[str, tuple[str, ...]] = {
+    "heave-pitch": ("heave", "pitch"),
+    "sway-roll-yaw": ("sway", "roll", "yaw"),
+    "five-dof": ("heave", "pitch", "sway", "roll", "yaw"),
+}
+FIDELITIES = ("model-consistent", "report-physics", "realistic-sea")
+SPECTRA = ("bretschneider", "jonswap", "two-peak")
+VESSELS = ("dd963", "s175")
+_LINEAR_DOFS = ("heave", "sway", "surge")
+#: kinds of figure a scenario can tag with the report's figure numbers ([report_figures.estimate] roll = "4.4")
+FIGURE_KINDS = ("estimate", "prediction", "perfect_prediction")
+
+#: The report's measurement-noise intensities (chapter 4), SI: heave-pitch V = diag(0.75 ft², 3e-4 rad²),
+#: sway-roll-yaw V = diag(0.1 ft², 2e-4 rad², 2e-4 rad²).
+REPORT_NOISE: dict[str, dict[str, float]] = {
+    "heave-pitch": {"heave": 0.75 * units.FT**2, "pitch": 3e-4},
+    "sway-roll-yaw": {"sway": 0.1 * units.FT**2, "roll": 2e-4, "yaw": 2e-4},
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file (or dict) that is malformed: the message names the file, the key and the problem."""
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+class _Ctx:
+    """Where we are in the file, for error messages: ``bench/x.toml: [truth.sea] hs: ...``."""
+
+    def __init__(self, source: str, section: str = ""):
+        self.source = source
+        self.section = section
+
+    def sub(self, name: str) -> "_Ctx":
+        return _Ctx(self.source, f"{self.section}.{name}" if self.section else name)
+
+    def error(self, key: str | None, problem: str) -> ScenarioError:
+        where = f"[{self.section}] " if self.section else ""
+        what = f"{key}: " if key else ""
+        return ScenarioError(f"{self.source}: {where}{what}{problem}")
+
+
+def _check_keys(ctx: _Ctx, table: Mapping[str, Any], required: tuple[str, ...], optional: tuple[str, ...]):
+    if not isinstance(table, Mapping):
+        raise ctx.error(None, f"expected a table, got {type(table).__name__} {table!r}")
+    allowed = set(required) | set(optional)
+    for key in table:
+        if key not in allowed:
+            raise ctx.error(key, f"unknown key; allowed keys here: {', '.join(sorted(allowed))}")
+    for key in required:
+        if key not in table:
+            raise ctx.error(key, "missing required field")
+
+
+def _qty(ctx: _Ctx, table, key, kind, default=None, *, lo=None, hi=None, lo_open=False, required=False):
+    if key not in table:
+        if required:
+            raise ctx.error(key, "missing required field")
+        return default
+    try:
+        value = units.parse_quantity(table[key], kind, name=key)
+    except units.UnitError as exc:
+        raise ctx.error(key, f"wrong unit or value: {exc}") from None
+    _range(ctx, key, value, lo, hi, lo_open, table[key])
+    return value
+
+
+def _range(ctx, key, value, lo, hi, lo_open, raw):
+    if lo is not None and (value < lo or (lo_open and value <= lo)):
+        rel = ">" if lo_open else "≥"
+        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be {rel} {lo:g}")
+    if hi is not None and value > hi:
+        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be ≤ {hi:g}")
+
+
+def _choice(ctx, table, key, choices, default=None, *, required=False):
+    if key not in table:
+        if required:
+            raise ctx.error(key, "missing required field")
+        return default
+    value = table[key]
+    if value not in choices:
+        raise ctx.error(key, f"unknown value {value!r}; choose one of: {', '.join(choices)}")
+    return value
+
+
+def _number(ctx, table, key, default=None, *, lo=None, hi=None, lo_open=False, integer=False):
+    if key not in table:
+        return default
+    raw = table[key]
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or (integer and not isinstance(raw, int)):
+        raise ctx.error(key, f"expected {'an integer' if integer else 'a number'}, got {raw!r}")
+    if not math.isfinite(raw):
+        raise ctx.error(key, f"not finite: {raw!r}")
+    _range(ctx, key, float(raw), lo, hi, lo_open, raw)
+    return int(raw) if integer else float(raw)
+
+
+_INTENSITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+def _channel_unit(channel: str) -> str:
+    """The SI dimension (as :func:`units.si_unit_of` spells it) of a channel's noise intensity V."""
+    dof = channel.split(".")[0] if not channel.startswith("deck") else "heave"
+    base = "m^2" if dof in _LINEAR_DOFS else "1"
+    if channel.endswith(".vel"):
+        return {"m^2": "m^2 s^-2", "1": "s^-2"}[base]
+    if channel.endswith(".acc"):
+        return {"m^2": "m^2 s^-4", "1": "s^-4"}[base]
+    return base
+
+
+def _intensity(ctx: _Ctx, key: str, raw, channel: str) -> float:
+    """Parse a measurement-noise intensity such as ``"0.75ft^2"`` or ``"2e-4rad^2"`` to SI.
+
+    The report writes V in ft² and rad² (strictly ft²·s, a white-noise intensity); we keep its
+    spelling.  A bare number is SI.
+    """
+    if isinstance(raw, bool):
+        raise ctx.error(key, f"expected a noise intensity such as '0.1ft^2', got {raw!r}")
+    if isinstance(raw, (int, float)):
+        value, unit = float(raw), ""
+    else:
+        m = _INTENSITY.match(str(raw))
+        if m is None:
+            raise ctx.error(key, f"cannot parse {raw!r} as a noise intensity (examples: 0.75ft^2, 2e-4rad^2)")
+        value, unit = float(m.group(1)), m.group(2)
+    want = _channel_unit(channel)
+    if unit:
+        try:
+            si = units.to_si(value, unit)
+            got = units.si_unit_of(unit)
+        except units.UnitError as exc:
+            raise ctx.error(key, f"wrong unit: {exc}") from None
+        if got != want:
+            raise ctx.error(key, f"wrong unit: {raw!r} has dimension {got}, the {channel!r} channel needs {want}")
+    else:
+        si = value
+    if not (math.isfinite(si) and si > 0):
+        raise ctx.error(key, f"out of range: {raw!r} must be a positive finite intensity")
+    return si
+
+
+def _str_list(ctx, table, key, default=(), *, choices=None):
+    if key not in table:
+        return tuple(default)
+    raw = table[key]
+    if isinstance(raw, str) or not isinstance(raw, list) or not all(isinstance(x, str) for x in raw):
+        raise ctx.error(key, f"expected a list of names, got {raw!r}")
+    if choices is not None:
+        for x in raw:
+            if x not in choices:
+                raise ctx.error(key, f"unknown name {x!r}; choose from: {', '.join(choices)}")
+    if len(set(raw)) != len(raw):
+        raise ctx.error(key, f"duplicate names in {raw!r}")
+    return tuple(raw)
+
+
+# ---------------------------------------------------------------------------------------------- the schema
+@dataclass(frozen=True)
+class VesselSpec:
+    """Which vessel and which motion group.  ``name``: ``"dd963"`` or ``"s175"``."""
+
+    name: str = "dd963"
+    group: Group = "sway-roll-yaw"
+
+    def __post_init__(self):
+        if self.name not in VESSELS:
+            raise ScenarioError(f"vessel.name: unknown vessel {self.name!r}; known: {', '.join(VESSELS)}")
+        if self.group not in GROUP_DOFS:
+            raise ScenarioError(f"vessel.group: unknown group {self.group!r}; known: {', '.join(GROUP_DOFS)}")
+
+    @property
+    def dofs(self) -> tuple[str, ...]:
+        return GROUP_DOFS[self.group]
+
+
+@dataclass(frozen=True)
+class SeaChange:
+    """A change of sea state during the run: from ``at_s`` the sea moves to ``hs_m``/``wm_rad_s``
+    over ``ramp_s`` seconds (0 = a step).  ``None`` keeps the previous value."""
+
+    at_s: float
+    ramp_s: float = 0.0
+    hs_m: float | None = None
+    wm_rad_s: float | None = None
+
+    def __post_init__(self):
+        if not (self.at_s >= 0 and self.ramp_s >= 0):
+            raise ScenarioError(f"sea change: at_s={self.at_s!r} and ramp_s={self.ramp_s!r} must be ≥ 0")
+        if self.hs_m is None and self.wm_rad_s is None:
+            raise ScenarioError("sea change: give hs and/or wm")
+
+
+@dataclass(frozen=True)
+class SwellSpec:
+    """A second (swell) peak for the two-peak spectrum: significant height m, modal frequency rad/s,
+    heading rad (0 = head seas)."""
+
+    hs_m: float
+    wm_rad_s: float
+    heading_rad: float
+
+
+@dataclass(frozen=True)
+class SeaSpec:
+    """The sea: spectrum, significant height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s),
+    mean heading ``heading_rad`` (rad, 0 = head seas, the report's φ), cos-2s spreading exponent
+    ``spreading_s`` (0 = long-crested), JONSWAP ``gamma``, number of components, optional swell and
+    changes over time."""
+
+    hs_m: float
+    wm_rad_s: float
+    heading_rad: float
+    spectrum: str = "bretschneider"
+    spreading_s: float = 0.0
+    gamma: float = 3.3
+    components: int = 200
+    swell: SwellSpec | None = None
+    changes: tuple[SeaChange, ...] = ()
+
+    def __post_init__(self):
+        if self.spectrum not in SPECTRA:
+            raise ScenarioError(f"sea.spectrum: unknown spectrum {self.spectrum!r}; known: {', '.join(SPECTRA)}")
+        for name in ("hs_m", "wm_rad_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ScenarioError(f"sea.{name}: must be positive and finite, got {v!r}")
+        if (self.spectrum == "two-peak") != (self.swell is not None):
+            raise ScenarioError("sea: a 'two-peak' spectrum needs a [truth.sea.swell] table, and only it takes one")
+
+
+@dataclass(frozen=True)
+class TruthSpec:
+    """How the truth is simulated: fidelity level, sea, ship speed ``speed_m_s`` (m/s), record
+    ``duration_s`` (s), physics step ``dt_s`` (s), seed, and for report physics the names of the
+    report approximations to keep (see the truth package)."""
+
+    fidelity: Fidelity
+    sea: SeaSpec
+    speed_m_s: float
+    duration_s: float
+    dt_s: float = 0.01
+    seed: int = 0
+    keep_approximations: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        if self.fidelity not in FIDELITIES:
+            raise ScenarioError(f"truth.fidelity: unknown {self.fidelity!r}; known: {', '.join(FIDELITIES)}")
+        if not (self.dt_s > 0 and self.duration_s > self.dt_s and self.speed_m_s >= 0):
+            raise ScenarioError(f"truth: need dt > 0, duration > dt and speed ≥ 0; got dt={self.dt_s!r} s, "
+                                f"duration={self.duration_s!r} s, speed={self.speed_m_s!r} m/s")
+        if self.fidelity == "model-consistent":
+            s = self.sea
+            if s.spectrum != "bretschneider" or s.spreading_s or s.changes or s.swell:
+                raise ScenarioError("truth: fidelity 'model-consistent' drives the report's shaping filter, so the sea "
+                                    "must be a steady long-crested Bretschneider (no spreading, swell or changes)")
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration_s / self.dt_s))
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The measured channels, their sample period ``period_s`` (s, a whole multiple of the physics
+    step), noise intensities V (SI: m² s for lengths, rad² s for angles; Rd = V/dt), calibration
+    factors (measurement fed to the filter / actual), dropout probability per sample and the
+    channels that are disconnected (calibration 0: the filter gets no data from them)."""
+
+    channels: tuple[str, ...]
+    period_s: float
+    noise: Mapping[str, float]
+    calibration: Mapping[str, float] = field(default_factory=dict)
+    dropout: float = 0.0
+    disconnected: tuple[str, ...] = ()
+    seed: int | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "noise", dict(self.noise))
+        object.__setattr__(self, "calibration", dict(self.calibration))
+        for ch in self.channels:
+            if ch not in self.noise:
+                raise ScenarioError(f"sensors.noise: missing intensity for channel {ch!r}")
+        for table in ("noise", "calibration"):
+            for ch in getattr(self, table):
+                if ch not in self.channels:
+                    raise ScenarioError(f"sensors.{table}: {ch!r} is not a measured channel {self.channels}")
+        for ch in self.disconnected:
+            if ch not in self.channels:
+                raise ScenarioError(f"sensors.disconnected: {ch!r} is not a measured channel {self.channels}")
+        if not (0 <= self.dropout < 1):
+            raise ScenarioError(f"sensors.dropout: probability must be in [0, 1), got {self.dropout!r}")
+
+    def calibration_of(self, channel: str) -> float:
+        return 0.0 if channel in self.disconnected else float(self.calibration.get(channel, 1.0))
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    """The sea and ship condition the filter is designed for (SI); may differ from the truth's."""
+
+    speed_m_s: float
+    heading_rad: float
+    hs_m: float
+    wm_rad_s: float
+
+
+@dataclass(frozen=True)
+class FilterSpec:
+    """The Kalman filter: design point, ``mode`` (steady-state gain or time-varying covariance),
+    shaping-filter variant, the states the predictor keeps (``()`` = all) and the noise intensities
+    the filter assumes (default: the sensors')."""
+
+    design: DesignPoint
+    mode: FilterMode = "steady"
+    sea_variant: str | None = None
+    states: tuple[str, ...] = ()
+    noise: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "noise", dict(self.noise))
+        if self.mode not in ("steady", "time-varying"):
+            raise ScenarioError(f"filter.mode: unknown {self.mode!r}; choose steady or time-varying")
+
+
+@dataclass(frozen=True)
+class DeckPointSpec:
+    """A landing spot at body coordinates ``x_m, y_m, z_m`` (m), with the landing-window rule: the
+    deck's vertical displacement stays within ±``threshold_m`` (m) for ``window_s`` (s)."""
+
+    x_m: float
+    y_m: float
+    z_m: float
+    threshold_m: float
+    window_s: float
+
+
+@dataclass(frozen=True)
+class PredictorSpec:
+    """Horizons τ (s) to score and record, the error threshold for the horizon (fraction of the RMS
+    motion, default 0.25), the longest horizon ``tmax_s`` of the curve, the issue time ``fan_t0_s``
+    of the prediction figures (s after the scoring start) and an optional deck point."""
+
+    horizons_s: tuple[float, ...] = (2.0, 5.0, 10.0)
+    threshold: float = 0.25
+    tmax_s: float = 30.0
+    fan_t0_s: float = 40.0
+    deck_point: DeckPointSpec | None = None
+
+    def __post_init__(self):
+        if not self.horizons_s or any(h <= 0 for h in self.horizons_s):
+            raise ScenarioError(f"predictor.horizons: need positive horizons, got {self.horizons_s!r}")
+        if max(self.horizons_s) > self.tmax_s:
+            raise ScenarioError(f"predictor.tmax: {self.tmax_s} s is shorter than the longest horizon {max(self.horizons_s)} s")
+
+
+@dataclass(frozen=True)
+class ScoringSpec:
+    """Which part of the record is scored: skip the first ``skip_s`` seconds (filter transient)."""
+
+    skip_s: float = 100.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validation run.  ``source`` is the file it came from (for messages)."""
+
+    name: str
+    vessel: VesselSpec
+    truth: TruthSpec
+    sensors: SensorSpec
+    filter: FilterSpec
+    predictor: PredictorSpec = field(default_factory=PredictorSpec)
+    scoring: ScoringSpec = field(default_factory=ScoringSpec)
+    description: str = ""
+    report_figures: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    source: str = "<dict>"
+
+    def __post_init__(self):
+        object.__setattr__(self, "report_figures", {k: dict(v) for k, v in self.report_figures.items()})
+        dofs = self.vessel.dofs
+        allowed = set(dofs) | {f"{d}.vel" for d in dofs} | {f"{d}.acc" for d in dofs}
+        for ch in self.sensors.channels:
+            if ch not in allowed:
+                raise ScenarioError(f"{self.source}: [sensors] channels: {ch!r} is not a channel of group "
+                                    f"{self.vessel.group!r} ({', '.join(sorted(allowed))})")
+        ratio = self.sensors.period_s / self.truth.dt_s
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ScenarioError(f"{self.source}: [sensors] period: {self.sensors.period_s} s is not a whole multiple "
+                                f"of the physics step {self.truth.dt_s} s")
+        if self.scoring.skip_s >= self.truth.duration_s - self.predictor.tmax_s:
+            raise ScenarioError(f"{self.source}: [scoring] skip: {self.scoring.skip_s} s leaves nothing to score in a "
+                                f"{self.truth.duration_s} s record with predictions up to {self.predictor.tmax_s} s")
+
+    @property
+    def decimation(self) -> int:
+        """Physics steps per sensor sample."""
+        return int(round(self.sensors.period_s / self.truth.dt_s))
+
+    def filter_noise(self) -> dict[str, float]:
+        """The noise intensity the filter is designed with, per channel (SI)."""
+        return {ch: float(self.filter.noise.get(ch, self.sensors.noise[ch])) for ch in self.sensors.channels}
+
+    def to_dict(self) -> dict:
+        """A JSON-able dict of the scenario as run, SI units (used in summary.json and the config hash)."""
+        d = asdict(self)
+        d.pop("source")
+        return d
+
+    def config_hash(self) -> str:
+        """SHA-256 of the canonical JSON of :meth:`to_dict` (the first 16 hex digits)."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+    def with_(self, **changes) -> "Scenario":
+        """A copy with top-level fields replaced (``truth=replace(s.truth, duration_s=...)``)."""
+        return replace(self, **changes)
+
+
+# ---------------------------------------------------------------------------------------------- parsing
+def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
+    _check_keys(ctx, t, ("hs", "wm", "heading"),
+                ("spectrum", "spreading", "gamma", "components", "swell", "changes"))
+    spectrum = _choice(ctx, t, "spectrum", SPECTRA, "bretschneider")
+    hs = _qty(ctx, t, "hs", "length", lo=0, lo_open=True, hi=30.0)
+    wm = _qty(ctx, t, "wm", "frequency", lo=0.05, hi=5.0)
+    heading = _qty(ctx, t, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)
+    swell = None
+    if "swell" in t:
+        sc = ctx.sub("swell")
+        st = t["swell"]
+        _check_keys(sc, st, ("hs", "wm"), ("heading",))
+        swell = SwellSpec(hs_m=_qty(sc, st, "hs", "length", lo=0, lo_open=True, hi=30.0),
+                          wm_rad_s=_qty(sc, st, "wm", "frequency", lo=0.05, hi=5.0),
+                          heading_rad=_qty(sc, st, "heading", "angle", heading, lo=-2 * math.pi, hi=2 * math.pi))
+    changes = []
+    raw_changes = t.get("changes", [])
+    if not isinstance(raw_changes, list):
+        raise ctx.error("changes", "expected an array of tables [[truth.sea.changes]]")
+    for i, ct in enumerate(raw_changes):
+        cc = ctx.sub(f"changes[{i}]")
+        _check_keys(cc, ct, ("at",), ("ramp", "hs", "wm"))
+        if "hs" not in ct and "wm" not in ct:
+            raise cc.error(None, "missing field: give hs and/or wm")
+        changes.append(SeaChange(at_s=_qty(cc, ct, "at", "time", lo=0), ramp_s=_qty(cc, ct, "ramp", "time", 0.0, lo=0),
+                                 hs_m=_qty(cc, ct, "hs", "length", lo=0, lo_open=True, hi=30.0),
+                                 wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0)))
+    try:
+        return SeaSpec(hs_m=hs, wm_rad_s=wm, heading_rad=heading, spectrum=spectrum,
+                       spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),
+                       gamma=_number(ctx, t, "gamma", 3.3, lo=1.0, hi=10.0),
+                       components=_number(ctx, t, "components", 200, lo=1, hi=100000, integer=True),
+                       swell=swell, changes=tuple(changes))
+    except ScenarioError as exc:
+        raise ctx.error(None, str(exc)) from None
+
+
+def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
+    _check_keys(ctx, t, ("fidelity", "speed", "duration", "sea"), ("dt", "seed", "keep_approximations"))
+    fidelity = _choice(ctx, t, "fidelity", FIDELITIES, required=True)
+    sea = _parse_sea(ctx.sub("sea"), t["sea"])
+    seed = _number(ctx, t, "seed", 0, lo=0, integer=True)
+    try:
+        return TruthSpec(fidelity=fidelity, sea=sea,
+                         speed_m_s=_qty(ctx, t, "speed", "speed", lo=0, hi=30.0),
+                         duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=86400.0),
+                         dt_s=_qty(ctx, t, "dt", "time", 0.01, lo=1e-4, hi=0.1),
+                         seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"))
+    except ScenarioError as exc:
+        raise ctx.error(None, str(exc)) from None
+
+
+def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
+    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed"))
+    channels = _str_list(ctx, t, "channels")
+    if not channels:
+        raise ctx.error("channels", "need at least one channel")
+    noise_t = t.get("noise", {})
+    nctx = ctx.sub("noise")
+    if not isinstance(noise_t, Mapping):
+        raise ctx.error("noise", f"expected a table channel = intensity, got {noise_t!r}")
+    noise = {}
+    for ch in channels:
+        if ch in noise_t:
+            noise[ch] = _intensity(nctx, ch, noise_t[ch], ch)
+        elif ch in REPORT_NOISE.get(group, {}) or any(ch in v for v in REPORT_NOISE.values()):
+            noise[ch] = next(v[ch] for v in REPORT_NOISE.values() if ch in v)  # the report's V for that channel
+        else:
+            raise nctx.error(ch, "missing field: no noise intensity given and the report has no default for it")
+    for ch in noise_t:
+        if ch not in channels:
+            raise nctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
+    cal_t = t.get("calibration", {})
+    cctx = ctx.sub("calibration")
+    if not isinstance(cal_t, Mapping):
+        raise ctx.error("calibration", f"expected a table channel = factor, got {cal_t!r}")
+    calibration = {}
+    for ch in cal_t:
+        if ch not in channels:
+            raise cctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
+        calibration[ch] = _number(cctx, cal_t, ch, lo=0.0, hi=10.0)
+    period = _qty(ctx, t, "period", "time", lo=1e-4, hi=10.0)
+    return SensorSpec(channels=channels, period_s=period, noise=noise, calibration=calibration,
+                      dropout=_number(ctx, t, "dropout", 0.0, lo=0.0, hi=0.99),
+                      disconnected=_str_list(ctx, t, "disconnected", choices=channels),
+                      seed=_number(ctx, t, "seed", None, lo=0, integer=True))
+
+
+def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSpec:
+    _check_keys(ctx, t, (), ("mode", "sea_variant", "states", "noise", "design"))
+    d = t.get("design", {})
+    dctx = ctx.sub("design")
+    _check_keys(dctx, d, (), ("speed", "heading", "hs", "wm"))
+    design = DesignPoint(speed_m_s=_qty(dctx, d, "speed", "speed", truth.speed_m_s, lo=0, hi=30.0),
+                         heading_rad=_qty(dctx, d, "heading", "angle", truth.sea.heading_rad,
+                                          lo=-2 * math.pi, hi=2 * math.pi),
+                         hs_m=_qty(dctx, d, "hs", "length", truth.sea.hs_m, lo=0, lo_open=True, hi=30.0),
+                         wm_rad_s=_qty(dctx, d, "wm", "frequency", truth.sea.wm_rad_s, lo=0.05, hi=5.0))
+    noise_t = t.get("noise", {})
+    nctx = ctx.sub("noise")
+    if not isinstance(noise_t, Mapping):
+        raise ctx.error("noise", f"expected a table channel = intensity, got {noise_t!r}")
+    noise = {}
+    for ch, raw in noise_t.items():
+        if ch not in channels:
+            raise nctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
+        noise[ch] = _intensity(nctx, ch, raw, ch)
+    sv = t.get("sea_variant")
+    if sv is not None and not isinstance(sv, str):
+        raise ctx.error("sea_variant", f"expected a name, got {sv!r}")
+    return FilterSpec(design=design, mode=_choice(ctx, t, "mode", ("steady", "time-varying"), "steady"),
+                      sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise)
+
+
+def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
+    _check_keys(ctx, t, (), ("horizons", "threshold", "tmax", "fan_t0", "deck_point"))
+    horizons = (2.0, 5.0, 10.0)
+    if "horizons" in t:
+        raw = t["horizons"]
+        if not isinstance(raw, list) or not raw:
+            raise ctx.error("horizons", f"expected a list of times such as ['2s', '5s'], got {raw!r}")
+        horizons = tuple(_qty(ctx, {"horizons": h}, "horizons", "time", lo=0, lo_open=True, hi=600.0) for h in raw)
+    deck = None
+    if "deck_point" in t:
+        dc = ctx.sub("deck_point")
+        dt_ = t["deck_point"]
+        _check_keys(dc, dt_, ("x", "y", "z", "threshold", "window"), ())
+        deck = DeckPointSpec(x_m=_qty(dc, dt_, "x", "length", lo=-500, hi=500),
+                             y_m=_qty(dc, dt_, "y", "length", lo=-100, hi=100),
+                             z_m=_qty(dc, dt_, "z", "length", lo=-100, hi=100),
+                             threshold_m=_qty(dc, dt_, "threshold", "length", lo=0, lo_open=True, hi=50),
+                             window_s=_qty(dc, dt_, "window", "time", lo=0, lo_open=True, hi=120))
+    try:
+        return PredictorSpec(horizons_s=horizons, threshold=_number(ctx, t, "threshold", 0.25, lo=0, lo_open=True, hi=1),
+                             tmax_s=_qty(ctx, t, "tmax", "time", 30.0, lo=0, lo_open=True, hi=600),
+                             fan_t0_s=_qty(ctx, t, "fan_t0", "time", 40.0, lo=0), deck_point=deck)
+    except ScenarioError as exc:
+        raise ctx.error(None, str(exc)) from None
+
+
+def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
+    """Build a :class:`Scenario` from the parsed TOML ``data``; ``source`` names it in messages."""
+    top = _Ctx(source)
+    _check_keys(top, data, ("name", "vessel", "truth", "sensors"),
+                ("description", "filter", "predictor", "scoring", "report_figures"))
+    name = data["name"]
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
+        raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ .), got {name!r}")
+    vctx = top.sub("vessel")
+    _check_keys(vctx, data["vessel"], ("group",), ("name",))
+    vessel = VesselSpec(name=_choice(vctx, data["vessel"], "name", VESSELS, "dd963"),
+                        group=_choice(vctx, data["vessel"], "group", tuple(GROUP_DOFS), required=True))
+    truth = _parse_truth(top.sub("truth"), data["truth"])
+    sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
+    filt = _parse_filter(top.sub("filter"), data.get("filter", {}), truth, sensors.channels)
+    predictor = _parse_predictor(top.sub("predictor"), data.get("predictor", {}))
+    sctx = top.sub("scoring")
+    st = data.get("scoring", {})
+    _check_keys(sctx, st, (), ("skip",))
+    scoring = ScoringSpec(skip_s=_qty(sctx, st, "skip", "time", 100.0, lo=0))
+    figs_t = data.get("report_figures", {})
+    fctx = top.sub("report_figures")
+    _check_keys(fctx, figs_t, (), FIGURE_KINDS)
+    figs = {}
+    for kind, table in figs_t.items():
+        kctx = fctx.sub(kind)
+        if not isinstance(table, Mapping) or not all(isinstance(v, str) for v in table.values()):
+            raise fctx.error(kind, f"expected a table dof = 'figure number', got {table!r}")
+        _check_keys(kctx, table, (), vessel.dofs)
+        figs[kind] = dict(table)
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise top.error("description", f"expected a string, got {desc!r}")
+    try:
+        return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
+                        scoring=scoring, description=desc, report_figures=figs, source=source)
+    except ScenarioError as exc:
+        msg = str(exc)
+        raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate the scenario TOML file at ``path`` (a path, or a shipped scenario's name)."""
+    p = Path(path)
+    if not p.exists() and not p.suffix:
+        cand = scenarios_dir() / f"{p.name}.toml"
+        if cand.exists():
+            p = cand
+    if not p.exists():
+        raise FileNotFoundError(f"scenario file not found: {path} (shipped scenarios: "
+                                f"{', '.join(sorted(q.stem for q in scenarios_dir().glob('*.toml')))})")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
+    return scenario_from_dict(data, source=str(p))
+
+
+def scenarios_dir() -> Path:
+    """The repository's ``bench/scenarios`` folder (next to ``models/``)."""
+    from shipcast.paths import models_dir
+
+    return models_dir().parent / "bench" / "scenarios"
+
+
+def default_scenario_path() -> Path:
+    """The default case of ``shipcast run``: DD-963, sway-roll-yaw, sea state 5, model-consistent."""
+    return scenarios_dir() / "dd963_sry_ss5_model.toml"
+

@@ -1,0 +1,282 @@
+"""Scores of a run: how good is the estimate, is the filter honest about it, how far ahead can we see.
+
+All functions are pure numpy on arrays already restricted to the scoring window.
+
+* :func:`estimation_scores` — RMS estimation error per output against the filter's σ (ratio 1 = honest).
+* :func:`nees_score`, :func:`nis_score` — normalised errors with their 95 % χ² bands.  A record's
+  samples are correlated, so the band of the *time average* uses the effective number of independent
+  samples N_eff = N / τ_int, with τ_int the integrated autocorrelation time of the χ² series
+  (:func:`integrated_autocorr_time`, Sokal's adaptive window).
+* :func:`prediction_curves` — the empirical prediction error against horizon, normalised by the truth
+  RMS, beside the theoretical curve √(c P(τ) cᵀ / c X cᵀ), P(τ) = X − Φ(τ)(X − P₀)Φ(τ)ᵀ (eq 80b).
+* :func:`horizon_at` — the first horizon where a curve reaches the threshold (25 %).
+* :func:`landing_window_scores` — how often the predicted landing-window flag was right.
+* Sampling theory for the CI gates: :func:`estimation_error_acov` and :func:`prediction_error_acov` give
+  the exact autocovariance of the steady filter's output error (model-consistent truth), from which
+  :func:`rms_relative_standard_error` is the standard error of a measured RMS over N samples.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Sequence
+
+import numpy as np
+from scipy.stats import chi2
+
+LOG = logging.getLogger(__name__)
+
+__all__ = [
+    "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time", "chi2_band_of_mean",
+    "prediction_curves", "horizon_at", "landing_window_flags", "landing_window_scores",
+    "estimation_error_acov", "prediction_error_acov", "rms_relative_standard_error",
+]
+
+
+def estimation_scores(*, truth: np.ndarray, estimate: np.ndarray, sigma: np.ndarray,
+                      names: Sequence[str]) -> dict[str, dict[str, float]]:
+    """RMS estimation error against the filter's σ, per output.
+
+    Parameters
+    ----------
+    truth, estimate : (N, k) true and estimated outputs, SI.
+    sigma : (N, k) or (k,) filter standard deviation of each output, SI.
+    names : k output names.
+
+    Returns ``{name: {"rms_error", "sigma", "ratio", "truth_rms"}}``; ``sigma`` is √(mean σ²), the
+    RMS the filter claims, and ``ratio`` = rms_error / sigma (1 for an honest filter).
+    """
+    truth = np.asarray(truth, float)
+    estimate = np.asarray(estimate, float)
+    if truth.shape != estimate.shape or truth.ndim != 2 or truth.shape[1] != len(names):
+        raise ValueError(f"truth {truth.shape} and estimate {estimate.shape} must both be (N, {len(names)})")
+    sig = np.broadcast_to(np.asarray(sigma, float), truth.shape)
+    err = estimate - truth
+    out = {}
+    for j, nm in enumerate(names):
+        ok = np.isfinite(err[:, j])
+        rms = float(np.sqrt(np.mean(err[ok, j] ** 2))) if ok.any() else math.nan
+        s = float(np.sqrt(np.mean(sig[ok, j] ** 2))) if ok.any() else math.nan
+        out[nm] = {"rms_error": rms, "sigma": s, "ratio": rms / s if s > 0 else math.nan,
+                   "truth_rms": float(np.std(truth[ok, j])) if ok.any() else math.nan}
+    return out
+
+
+def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0) -> float:
+    """Integrated autocorrelation time τ_int = 1 + 2 Σ ρ(L) of a series, in samples.
+
+    FFT autocorrelation, summed up to Sokal's adaptive window (the smallest M with M ≥ c·τ_int(M)).
+    N / τ_int is the number of effectively independent samples for the variance of the mean.
+    """
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    n = x.size
+    if n < 8:
+        return 1.0
+    x = x - x.mean()
+    f = np.fft.rfft(x, n=2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    if acf[0] <= 0:
+        return 1.0
+    rho = acf / acf[0]
+    taus = 2.0 * np.cumsum(rho) - 1.0
+    window = np.arange(n) >= c * taus
+    m = int(np.argmax(window)) if window.any() else n - 1
+    return float(max(taus[m], 1.0))
+
+
+def chi2_band_of_mean(*, dof: float, n_eff: float, confidence: float = 0.95) -> tuple[float, float]:
+    """Band for the mean of χ²(dof) samples: χ²⁻¹((1∓c)/2; N_eff·dof)/N_eff (N_eff may be fractional)."""
+    a = (1.0 - confidence) / 2.0
+    k = dof * n_eff
+    return float(chi2.ppf(a, k) / n_eff), float(chi2.ppf(1.0 - a, k) / n_eff)
+
+
+def _chi2_summary(values: np.ndarray, dof: np.ndarray | int, confidence: float = 0.95) -> dict:
+    v = np.asarray(values, float)
+    dof_arr = np.broadcast_to(np.asarray(dof, float), v.shape)
+    ok = np.isfinite(v) & (dof_arr > 0)
+    if not ok.any():
+        return {"mean": math.nan, "dof": 0, "band": [math.nan, math.nan], "in_band": False}
+    v, d = v[ok], dof_arr[ok]
+    mean_dof = float(d.mean())
+    tau = integrated_autocorr_time(v)
+    n_eff = v.size / tau
+    lo, hi = chi2_band_of_mean(dof=mean_dof, n_eff=n_eff, confidence=confidence)
+    a = (1.0 - confidence) / 2.0
+    inside = (v >= chi2.ppf(a, d)) & (v <= chi2.ppf(1 - a, d))
+    mean = float(v.mean())
+    return {"mean": mean, "dof": mean_dof, "band": [lo, hi], "in_band": bool(lo <= mean <= hi),
+            "n_samples": int(v.size), "autocorr_time_samples": tau, "n_eff": n_eff,
+            "fraction_in_sample_band": float(inside.mean())}
+
+
+def nees_score(*, error: np.ndarray, P: np.ndarray, confidence: float = 0.95) -> dict:
+    """NEES eᵀP⁻¹e of estimation errors ``error`` (N, d) with covariance ``P`` ((d, d) or (N, d, d)).
+
+    Returns ``{"mean", "dof", "band", "in_band", "n_eff", "fraction_in_sample_band", ...}``: the
+    time-averaged NEES and its two-sided band (N_eff from the series' autocorrelation), and the
+    fraction of samples inside the single-sample χ²(d) band (≈ ``confidence`` when consistent).
+    """
+    e = np.asarray(error, float)
+    P = np.asarray(P, float)
+    if P.ndim == 2:
+        L = np.linalg.cholesky(P)
+        y = np.linalg.solve(L, e.T).T
+    else:
+        y = np.linalg.solve(np.linalg.cholesky(P), e[:, :, None])[:, :, 0]
+    values = np.sum(y * y, axis=1)
+    return _chi2_summary(values, e.shape[1], confidence)
+
+
+def nis_score(*, nis: np.ndarray, dof: np.ndarray | int, confidence: float = 0.95) -> dict:
+    """NIS per sample (N,) with its degrees of freedom (N,) or scalar; same keys as :func:`nees_score`."""
+    return _chi2_summary(nis, dof, confidence)
+
+
+def prediction_curves(*, x_hat: np.ndarray, C: np.ndarray, truth: np.ndarray, phis: np.ndarray,
+                      lags: np.ndarray, valid: np.ndarray, truth_rms: np.ndarray | None = None) -> np.ndarray:
+    """Empirical RMS prediction error at each horizon, normalised by the truth RMS.
+
+    Parameters
+    ----------
+    x_hat : (N, n) filter estimates at the sample times t_k.
+    C : (k, n) output rows.
+    truth : (N, k) true outputs at the same times.
+    phis : (T, n, n) Φ(τ_j) = e^{Aτ_j}.
+    lags : (T,) int, τ_j in samples (τ_j = lags[j]·dt).
+    valid : (N,) bool, issue times t_k that are scored (inside the scoring window).
+    truth_rms : (k,) normaliser (default: the truth's standard deviation over ``valid``).
+
+    Returns (T, k): RMS over valid k with k + lag < N of (C Φ(τ) x̂_k − y_{k+lag}), / truth_rms.
+    """
+    N = x_hat.shape[0]
+    if truth_rms is None:
+        truth_rms = np.std(truth[valid], axis=0)
+    out = np.empty((len(lags), C.shape[0]))
+    idx_all = np.flatnonzero(valid)
+    for j, lag in enumerate(lags):
+        idx = idx_all[idx_all + lag < N]
+        pred = x_hat[idx] @ (C @ phis[j]).T
+        err = pred - truth[idx + lag]
+        out[j] = np.sqrt(np.nanmean(err**2, axis=0)) / truth_rms
+    return out
+
+
+def horizon_at(tau: np.ndarray, curve: np.ndarray, threshold: float = 0.25) -> float:
+    """First τ (s) where ``curve`` (T,) reaches ``threshold``, linearly interpolated; inf if never.
+
+    ``curve`` is an error ratio that starts below the threshold and grows; if it starts at or above
+    the threshold the horizon is 0.
+    """
+    tau = np.asarray(tau, float)
+    curve = np.asarray(curve, float)
+    above = np.flatnonzero(curve >= threshold)
+    if above.size == 0:
+        return math.inf
+    j = int(above[0])
+    if j == 0:
+        return 0.0
+    c0, c1 = curve[j - 1], curve[j]
+    return float(tau[j - 1] + (threshold - c0) / (c1 - c0) * (tau[j] - tau[j - 1]))
+
+
+def landing_window_flags(z: np.ndarray, *, threshold: float, window: int) -> np.ndarray:
+    """True flag per issue time k: |z| < threshold for all samples k … k+window−1 (N−window+1,)."""
+    ok = (np.abs(z) < threshold).astype(np.int64)
+    cs = np.concatenate([[0], np.cumsum(ok)])
+    return (cs[window:] - cs[:-window]) == window
+
+
+def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold: float, valid: np.ndarray) -> dict:
+    """How often the predicted landing-window flag was right.
+
+    Parameters
+    ----------
+    truth : (N,) true deck vertical displacement, m.
+    predicted : (N, W) the deck displacement predicted at issue time k for t_k + j·dt, j = 0 … W−1, m.
+    threshold : the landing limit |z| < threshold, m.
+    valid : (N,) issue times that are scored.
+
+    Returns accuracy (fraction of issue times where the flags agree), the rate of "predicted safe but
+    not safe" (the dangerous error) and of "predicted unsafe but safe", and the base rate.
+    """
+    N, W = predicted.shape
+    true_flag = landing_window_flags(truth, threshold=threshold, window=W)  # (N-W+1,)
+    pred_flag = np.all(np.abs(predicted) < threshold, axis=1)[: N - W + 1]
+    v = valid[: N - W + 1]
+    t, p = true_flag[v], pred_flag[v]
+    if t.size == 0:
+        return {"accuracy": math.nan, "n_issue_times": 0}
+    return {"accuracy": float(np.mean(t == p)), "false_safe": float(np.mean(p & ~t)),
+            "false_unsafe": float(np.mean(~p & t)), "true_safe_rate": float(np.mean(t)),
+            "predicted_safe_rate": float(np.mean(p)), "n_issue_times": int(t.size)}
+
+
+# ---------------------------------------------------------------------------------------------- sampling theory
+def estimation_error_acov(*, F: np.ndarray, P: np.ndarray, c: np.ndarray, n_lags: int) -> np.ndarray:
+    """Autocovariance R(L) = c Fᴸ P cᵀ, L = 0 … n_lags−1, of the steady filter's output error c e_k.
+
+    With e_k = x_k − x̂_k the posterior error of the steady filter on data from its own model,
+    e_{k+1} = F e_k + (terms independent of e_k), F = (I − KH)Φ, so Cov(e_{k+L}, e_k) = Fᴸ P.
+    """
+    out = np.empty(n_lags)
+    v = P @ c
+    row = np.asarray(c, float).copy()
+    for L in range(n_lags):
+        out[L] = row @ v
+        row = row @ F
+    return out
+
+
+def prediction_error_acov(*, Phi: np.ndarray, Qd: np.ndarray, K: np.ndarray, H: np.ndarray, P: np.ndarray,
+                          c: np.ndarray, m: int, n_lags: int) -> np.ndarray:
+    """Autocovariance over issue times of the m-step prediction error y_k = c (x_{k+m} − Φᵐ x̂_k).
+
+    Discrete model x_{k+1} = Φ x_k + w_k (Cov Qd), steady filter with gain K, posterior covariance P,
+    J = I − KH, F = JΦ.  With e_k the filter error and W_k = Σ_{j<m} Φ^{m−1−j} w_{k+j},
+    y_k = c(Φᵐ e_k + W_k) and, for L ≥ 0,
+
+        R(L) = aₘ Fᴸ P aₘᵀ + Σ_{j=0}^{min(L,m)−1} aₘ F^{L−1−j} J Qd a_{m−1−j}ᵀ + Σ_{i=L}^{m−1} a_i Qd a_{i−L}ᵀ,
+
+    with a_i = c Φⁱ.  R(0) is c P(τ) cᵀ with P(τ) = X − Φᵐ(X − P)Φᵐᵀ (eq 80b).  Returns (n_lags,).
+    """
+    n = Phi.shape[0]
+    c = np.asarray(c, float)
+    a = np.empty((m + 1, n))
+    a[0] = c
+    for i in range(1, m + 1):
+        a[i] = a[i - 1] @ Phi
+    J = np.eye(n) - K @ H
+    F = J @ Phi
+    b = np.empty((n_lags, n))  # b_l = a_m F^l
+    b[0] = a[m]
+    for l in range(1, n_lags):
+        b[l] = b[l - 1] @ F
+    term1 = b @ (P @ a[m])
+    U = (J @ Qd) @ a[m - 1::-1].T if m > 0 else np.zeros((n, 0))  # column j: J Qd a_{m-1-j}ᵀ
+    M = b @ U  # M[l, j] = b_l · u_j
+    term2 = np.zeros(n_lags)
+    for L in range(1, n_lags):
+        jmax = min(L, m)
+        j = np.arange(jmax)
+        term2[L] = M[L - 1 - j, j].sum()
+    G = a[:m] @ Qd @ a[:m].T  # G[i, i'] = a_i Qd a_i'ᵀ
+    term3 = np.array([np.trace(G, offset=-L) if L < m else 0.0 for L in range(n_lags)])
+    return term1 + term2 + term3
+
+
+def rms_relative_standard_error(acov: np.ndarray, n_samples: int) -> float:
+    """Relative standard error of the RMS of N samples of a zero-mean Gaussian series.
+
+    Var(mean y²) = (2/N) Σ_{|L|<N} (1 − |L|/N) R(L)² (Isserlis), and RMS = √(mean y²), so
+    SE(RMS)/RMS = ½ √Var(mean y²) / R(0).  ``acov``: R(0), R(1), … (long enough to have decayed).
+    """
+    R = np.asarray(acov, float)[: n_samples]
+    L = np.arange(R.size)
+    w = 1.0 - L / n_samples
+    s = R[0] ** 2 + 2.0 * np.sum(w[1:] * R[1:] ** 2)
+    var_mean_sq = 2.0 * s / n_samples
+    return float(0.5 * math.sqrt(var_mean_sq) / R[0])
+

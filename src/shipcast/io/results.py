@@ -1,0 +1,141 @@
+"""Results on disk: ``summary.json`` and ``timeseries.npz``, written atomically.
+
+Every file is written to a temporary file in the destination folder and then moved over the
+final name with :func:`os.replace`, which is atomic on POSIX and Windows: a reader (or a
+Ctrl-C) sees either the previous complete file or the new complete one, never half a file.
+
+A run that was interrupted is still written, with ``"partial": true`` and the reason in the
+summary and a ``partial`` flag inside the ``.npz``; :func:`read_summary` and
+:func:`read_timeseries` give it back as it was written.
+"""
+
+from __future__ import annotations
+
+import io as _io
+import json
+import logging
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["atomic_write_bytes", "write_summary", "write_timeseries", "read_summary", "read_timeseries",
+           "SUMMARY_NAME", "TIMESERIES_NAME", "to_jsonable"]
+
+SUMMARY_NAME = "summary.json"
+TIMESERIES_NAME = "timeseries.npz"
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, fsync, os.replace)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        # also on KeyboardInterrupt: never leave the temporary file behind
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays, tuples, paths and non-finite floats to plain JSON values.
+
+    NaN and ±inf become ``null`` (JSON has no NaN), so the file is strict JSON.
+    """
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    if obj is None or isinstance(obj, (str, int)):
+        return obj
+    return str(obj)
+
+
+def write_summary(out_dir: str | Path, summary: Mapping[str, Any], *, partial: bool = False,
+                  reason: str = "") -> Path:
+    """Write ``out_dir/summary.json`` atomically.
+
+    ``partial`` and ``reason`` are recorded as ``"partial"`` and ``"partial_reason"`` keys (they
+    override keys of the same name in ``summary``).
+    """
+    doc = dict(summary)
+    doc["partial"] = bool(partial)
+    doc["partial_reason"] = reason if partial else ""
+    text = json.dumps(to_jsonable(doc), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    path = atomic_write_bytes(Path(out_dir) / SUMMARY_NAME, text.encode("utf-8"))
+    LOG.info("wrote %s%s", path, " (partial)" if partial else "")
+    return path
+
+
+def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, partial: bool = False,
+                     extra: Mapping[str, np.ndarray] | None = None) -> Path:
+    """Write ``out_dir/timeseries.npz`` atomically: one named array per signal, plus ``partial``.
+
+    ``arrays`` must hold ``"t"``; every other array's first axis has the length of ``t``.
+    ``extra`` holds arrays on other axes (the horizon grid ``curve.tau``, the prediction fan
+    ``fan.*``), written as they are.  Names may contain dots (``"truth.roll"``).
+    """
+    if "t" not in arrays:
+        raise ValueError("write_timeseries: arrays must include the time vector 't'")
+    n = len(arrays["t"])
+    payload: dict[str, np.ndarray] = {}
+    for name, arr in arrays.items():
+        a = np.asarray(arr)
+        if a.ndim < 1 or a.shape[0] != n:
+            raise ValueError(f"write_timeseries: array {name!r} has {a.shape[0]} rows, 't' has {n}")
+        if name == "partial":
+            raise ValueError("write_timeseries: 'partial' is a reserved name")
+        payload[name] = a
+    for name, arr in (extra or {}).items():
+        if name in payload or name == "partial":
+            raise ValueError(f"write_timeseries: extra array {name!r} collides with a time series name")
+        payload[name] = np.asarray(arr)
+    payload["partial"] = np.array(bool(partial))
+    buf = _io.BytesIO()
+    np.savez_compressed(buf, **payload)
+    path = atomic_write_bytes(Path(out_dir) / TIMESERIES_NAME, buf.getvalue())
+    LOG.info("wrote %s (%d arrays, %d samples)%s", path, len(payload), n, " (partial)" if partial else "")
+    return path
+
+
+def read_summary(path: str | Path) -> dict:
+    """Read a ``summary.json`` (a folder or the file itself)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / SUMMARY_NAME
+    return json.loads(p.read_text(encoding="utf-8"))
+
+
+def read_timeseries(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a ``timeseries.npz`` (a folder or the file itself) into a dict of arrays."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / TIMESERIES_NAME
+    with np.load(p, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}

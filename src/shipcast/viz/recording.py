@@ -1,0 +1,172 @@
+"""rerun-sdk recordings (``.rrd``) of a run, to scrub through in the rerun viewer.
+
+Entities (timeline ``time``, seconds):
+
+* ``truth/<dof>``, ``meas/<channel>``, ``est/<dof>`` — scalars; ``est_sigma/<dof>/{upper,lower}`` the
+  estimate ± σ;
+* ``pred/<dof>/<τ>s`` — the prediction for t issued at t − τ, with ``pred/<dof>/<τ>s_{upper,lower}`` ± σ;
+* ``fan/<dof>/{mean,upper,lower,truth}`` — the prediction fan issued at ``fan.t0`` with ±σ;
+* ``world/hull`` — the hull as a 3-D mesh (static geometry, posed by a ``Transform3D`` per frame);
+* ``world/sea`` — the sea surface: a grid mesh per frame, its elevation from ``sea.eta`` when the run
+  has a wave field, otherwise a flat patch at the wave elevation at the ship (``truth.eta``).
+
+The file is written to a temporary name and moved into place, so a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["write_recording", "box_hull_mesh", "sea_grid_mesh"]
+
+
+def box_hull_mesh(*, length: float, beam: float, draft: float, freeboard: float | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """A simple closed hull shape (m): wedge bow, flat stern; (V, 3) vertices, (F, 3) triangles.
+
+    Used only when the truth supplies no hull mesh. x forward, y to port, z up, origin at the waterline.
+    """
+    fb = draft if freeboard is None else freeboard
+    L2, B2 = length / 2, beam / 2
+    xs = np.array([-L2, 0.3 * L2, L2])
+    half = np.array([B2, B2, 0.0])
+    verts = []
+    for z in (-draft, fb):
+        for x, h in zip(xs, half):
+            verts += [[x, h, z], [x, -h, z]]
+    V = np.array(verts, float)  # 12 vertices: bottom 0..5, top 6..11, pairs (port, starboard)
+    F = []
+
+    def quad(a, b, c, d):
+        F.extend([[a, b, c], [a, c, d]])
+
+    for i in range(2):  # sides
+        p0, s0, p1, s1 = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
+        quad(p0, p1, p1 + 6, p0 + 6)
+        quad(s0, s0 + 6, s1 + 6, s1)
+        quad(p0, s0, s1, p1)  # bottom
+        quad(p0 + 6, p1 + 6, s1 + 6, s0 + 6)  # deck
+    quad(0, 6, 7, 1)  # transom
+    return V, np.array(F, dtype=np.uint32)
+
+
+def sea_grid_mesh(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Triangles (F, 3) of a regular grid with len(y) rows and len(x) columns (row-major vertices)."""
+    nx, ny = len(x), len(y)
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.uint32)
+
+
+def _scalar(rec, rr, path: str, t: np.ndarray, v: np.ndarray):
+    ok = np.isfinite(v)
+    if ok.any():
+        rec.send_columns(path, indexes=[rr.TimeColumn("time", duration=t[ok])],
+                         columns=rr.Scalars.columns(scalars=v[ok]))
+
+
+def write_recording(result: Any, path: str | Path, *, max_frames: int = 600, sea_half_size: float = 150.0,
+                    sea_cells: int = 24) -> Path:
+    """Write ``result`` (anything with ``arrays``, ``extra``, ``dofs``, ``horizons``, ``scenario.name``)
+    to the rerun file ``path``; returns the path.
+
+    ``max_frames`` caps the number of 3-D frames (hull pose and sea surface); the scalars are complete.
+    ``sea_half_size`` (m) and ``sea_cells`` set the flat-patch sea surface used without a wave field.
+    """
+    import rerun as rr  # lazy: only recordings need rerun
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays: Mapping[str, np.ndarray] = result.arrays
+    extra: Mapping[str, np.ndarray] = getattr(result, "extra", {}) or {}
+    name = getattr(getattr(result, "scenario", None), "name", "shipcast")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    rec = rr.RecordingStream("shipcast", recording_id=f"{name}")
+    try:
+        rec.save(tmp)
+        t = np.asarray(arrays["t"], float)
+        for key, v in arrays.items():
+            if key == "t" or np.ndim(v) != 1:
+                continue
+            kind, _, rest = key.partition(".")
+            if kind in ("truth", "meas", "est"):
+                _scalar(rec, rr, f"{kind}/{rest}", t, np.asarray(v, float))
+            elif kind in ("nis", "nees"):
+                _scalar(rec, rr, f"consistency/{kind}", t, np.asarray(v, float))
+        for dof in result.dofs:
+            est, sig = arrays.get(f"est.{dof}"), arrays.get(f"sigma.{dof}")
+            if est is not None and sig is not None:
+                _scalar(rec, rr, f"est_sigma/{dof}/upper", t, est + sig)
+                _scalar(rec, rr, f"est_sigma/{dof}/lower", t, est - sig)
+            for tau in result.horizons:
+                lab = f"{tau:g}s"
+                p, ps = arrays.get(f"pred.{dof}.{lab}"), arrays.get(f"pred_sigma.{dof}.{lab}")
+                if p is None:
+                    continue
+                _scalar(rec, rr, f"pred/{dof}/{lab}", t, p)
+                if ps is not None:
+                    _scalar(rec, rr, f"pred/{dof}/{lab}_upper", t, p + ps)
+                    _scalar(rec, rr, f"pred/{dof}/{lab}_lower", t, p - ps)
+            if "fan.t" in extra and f"fan.{dof}.mean" in extra:
+                ft = np.asarray(extra["fan.t"], float)
+                m, s = extra[f"fan.{dof}.mean"], extra[f"fan.{dof}.sigma"]
+                _scalar(rec, rr, f"fan/{dof}/mean", ft, m)
+                _scalar(rec, rr, f"fan/{dof}/upper", ft, m + s)
+                _scalar(rec, rr, f"fan/{dof}/lower", ft, m - s)
+                if f"fan.{dof}.truth" in extra:
+                    _scalar(rec, rr, f"fan/{dof}/truth", ft, extra[f"fan.{dof}.truth"])
+        _write_world(rec, rr, result, arrays, extra, max_frames, sea_half_size, sea_cells)
+        rec.flush()
+        rr.disconnect(recording=rec)
+        del rec
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    LOG.info("wrote recording %s", path)
+    return path
+
+
+def _write_world(rec, rr, result, arrays, extra, max_frames, half, cells):
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    if "hull.vertices" in extra:
+        V, F = np.asarray(extra["hull.vertices"], float), np.asarray(extra["hull.faces"], np.uint32)
+    else:
+        V, F = box_hull_mesh(length=161.2, beam=16.8, draft=5.5)  # DD-963 main particulars, m
+    rec.log("world/hull", rr.Mesh3D(vertex_positions=V, triangle_indices=F, albedo_factor=[170, 170, 180, 255]),
+            static=True)
+    if "pose.t" not in extra:
+        return
+    pt = np.asarray(extra["pose.t"], float)
+    step = max(1, int(np.ceil(len(pt) / max_frames)))
+    sel = np.arange(0, len(pt), step)
+    pos = np.asarray(extra["pose.pos"], float)[sel]
+    quat_wxyz = np.asarray(extra["pose.quat"], float)[sel]
+    rec.send_columns("world/hull", indexes=[rr.TimeColumn("time", duration=pt[sel])],
+                     columns=rr.Transform3D.columns(translation=pos, quaternion=quat_wxyz[:, [1, 2, 3, 0]]))
+    if "sea.eta" in extra:  # a wave field on a grid: (P, ny, nx)
+        gx, gy = np.asarray(extra["sea.x"], float), np.asarray(extra["sea.y"], float)
+        field = np.asarray(extra["sea.eta"], float)[sel]
+    else:  # flat patch at the wave elevation at the ship
+        gx = gy = np.linspace(-half, half, cells + 1)
+        eta = np.interp(pt[sel], arrays["t"], arrays["truth.eta"]) if "truth.eta" in arrays else np.zeros(len(sel))
+        field = np.broadcast_to(eta[:, None, None], (len(sel), len(gy), len(gx)))
+    F = sea_grid_mesh(gx, gy)
+    X, Y = np.meshgrid(gx, gy)
+    for k, tk in enumerate(pt[sel]):
+        rec.set_time("time", duration=float(tk))
+        verts = np.stack([X.ravel(), Y.ravel(), np.asarray(field[k]).ravel()], axis=1)
+        rec.log("world/sea", rr.Mesh3D(vertex_positions=verts, triangle_indices=F,
+                                        albedo_factor=[40, 90, 160, 160]))

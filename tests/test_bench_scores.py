@@ -1,0 +1,148 @@
+"""Scores and the sampling theory behind the CI gates' tolerances.
+
+* The autocovariance of the steady filter's prediction error (scores.prediction_error_acov, a closed
+  form) is checked against a naive reference: the literal filter equations run as linear maps of the
+  independent random inputs, whose covariances are then exact (no Monte Carlo).
+* The relative standard error of an RMS (Isserlis) is checked on white noise, where it is 1/√(2N).
+* The χ² band, horizon and landing-window helpers on cases with known answers.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from shipcast.bench import scores
+
+
+def _system():
+    """A lightly damped oscillator driven by noise, position measured: n = 2, p = 1, dt = 0.1 s."""
+    dt = 0.1
+    A = np.array([[0.0, 1.0], [-1.0, -0.2]])
+    Qc = np.diag([0.0, 0.5])
+    n = 2
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n], M[:n, n:], M[n:, n:] = -A, Qc, A.T
+    E = sla.expm(M * dt)
+    Phi = E[n:, n:].T
+    Qd = Phi @ E[:n, n:]
+    Qd = 0.5 * (Qd + Qd.T)
+    H = np.array([[1.0, 0.0]])
+    Rd = np.array([[0.05]])
+    Pp = sla.solve_discrete_are(Phi.T, H.T, Qd, Rd)
+    K = Pp @ H.T @ np.linalg.inv(H @ Pp @ H.T + Rd)
+    J = np.eye(n) - K @ H
+    P = J @ Pp @ J.T + K @ Rd @ K.T
+    X = sla.solve_discrete_lyapunov(Phi, Qd)
+    return Phi, Qd, H, Rd, K, P, X
+
+
+def _naive_prediction_acov(Phi, Qd, H, Rd, K, P, X, c, m, lags):
+    """Cov(y_k, y_{k+L}) from the filter equations as linear maps of independent inputs.
+
+    Inputs: x̂_0 ~ N(0, X − P) and e_0 ~ N(0, P) (independent for the stationary filter), w_j ~ N(0, Qd),
+    v_j ~ N(0, Rd).  x_{j+1} = Φ x_j + w_j; x̂_{j+1} = Φ x̂_j + K (H x_{j+1} + v_{j+1} − H Φ x̂_j).
+    """
+    n = Phi.shape[0]
+    steps = max(lags) + m + 2
+    # coefficient blocks over the input vector [x̂_0, e_0, w_0..w_{steps-1}, v_1..v_steps]
+    dim = 2 * n + steps * n + steps
+    cov = np.zeros((dim, dim))
+    cov[:n, :n] = X - P
+    cov[n:2 * n, n:2 * n] = P
+    for j in range(steps):
+        o = 2 * n + j * n
+        cov[o:o + n, o:o + n] = Qd
+        cov[2 * n + steps * n + j, 2 * n + steps * n + j] = Rd[0, 0]
+    xh = [np.hstack([np.eye(n), np.zeros((n, dim - n))])]
+    x = [np.hstack([np.eye(n), np.eye(n), np.zeros((n, dim - 2 * n))])]
+    for j in range(steps):
+        w = np.zeros((n, dim)); w[:, 2 * n + j * n: 2 * n + (j + 1) * n] = np.eye(n)
+        v = np.zeros((1, dim)); v[0, 2 * n + steps * n + j] = 1.0
+        x.append(Phi @ x[-1] + w)
+        z = H @ x[-1] + v
+        xh.append(Phi @ xh[-1] + K @ (z - H @ Phi @ xh[-1]))
+    Pm = np.linalg.matrix_power(Phi, m)
+    y = lambda k: c @ (x[k + m] - Pm @ xh[k])  # noqa: E731
+    return np.array([y(0) @ cov @ y(L) for L in lags])
+
+
+@pytest.mark.parametrize("m", [1, 4, 10])
+def test_prediction_error_acov_matches_naive_reference(m):
+    Phi, Qd, H, Rd, K, P, X = _system()
+    c = np.array([1.0, 0.0])
+    lags = [0, 1, 2, 3, 5, 9, 12, 15]
+    closed = scores.prediction_error_acov(Phi=Phi, Qd=Qd, K=K, H=H, P=P, c=c, m=m, n_lags=max(lags) + 1)
+    ref = _naive_prediction_acov(Phi, Qd, H, Rd, K, P, X, c, m, lags)
+    np.testing.assert_allclose(closed[lags], ref, rtol=1e-9, atol=1e-12 * abs(ref[0]))
+    # R(0) is eq 80b's c P(τ) cᵀ, P(τ) = X − Φᵐ(X − P)Φᵐᵀ
+    Pm = np.linalg.matrix_power(Phi, m)
+    assert closed[0] == pytest.approx(c @ (X - Pm @ (X - P) @ Pm.T) @ c, rel=1e-10)
+
+
+def test_estimation_error_acov_is_the_m0_case():
+    Phi, Qd, H, Rd, K, P, X = _system()
+    c = np.array([0.3, 1.0])
+    F = (np.eye(2) - K @ H) @ Phi
+    est = scores.estimation_error_acov(F=F, P=P, c=c, n_lags=20)
+    ref = _naive_prediction_acov(Phi, Qd, H, Rd, K, P, X, c, 0, list(range(20)))
+    np.testing.assert_allclose(est, ref, rtol=1e-9, atol=1e-14)
+
+
+def test_rms_standard_error_of_white_noise():
+    # white noise: Var(mean y²) = 2σ⁴/N, so SE(RMS)/RMS = ½·√(2/N) = 1/√(2N)
+    N = 5000
+    assert scores.rms_relative_standard_error(np.array([2.0, 0.0, 0.0]), N) == pytest.approx(1 / math.sqrt(2 * N))
+
+
+def test_integrated_autocorr_time_of_ar1():
+    # AR(1) with coefficient φ: τ_int = (1 + φ) / (1 − φ) = 9 for φ = 0.8; N = 200 000 gives ~3 % scatter
+    rng = np.random.default_rng(5)
+    phi, N = 0.8, 200_000
+    from scipy.signal import lfilter
+    x = lfilter([1.0], [1.0, -phi], rng.standard_normal(N))
+    assert scores.integrated_autocorr_time(x) == pytest.approx(9.0, rel=0.1)
+
+
+def test_nees_of_consistent_white_errors_is_in_band():
+    rng = np.random.default_rng(11)
+    P = np.array([[2.0, 0.3], [0.3, 0.5]])
+    e = rng.multivariate_normal([0, 0], P, size=4000)
+    s = scores.nees_score(error=e, P=P)
+    assert s["dof"] == 2 and s["in_band"]
+    assert s["fraction_in_sample_band"] == pytest.approx(0.95, abs=0.02)  # binomial SE 0.0034 at N = 4000
+    s2 = scores.nees_score(error=2.0 * e, P=P)  # errors twice the claimed σ: NEES ≈ 8
+    assert not s2["in_band"] and s2["mean"] == pytest.approx(8.0, rel=0.1)
+
+
+def test_horizon_interpolates_and_handles_edges():
+    tau = np.array([0.0, 1.0, 2.0, 3.0])
+    assert scores.horizon_at(tau, np.array([0.0, 0.1, 0.3, 0.5]), 0.25) == pytest.approx(1.75)
+    assert scores.horizon_at(tau, np.array([0.0, 0.1, 0.2, 0.2]), 0.25) == math.inf
+    assert scores.horizon_at(tau, np.array([0.3, 0.4, 0.5, 0.6]), 0.25) == 0.0
+
+
+def test_landing_window_flags_and_scores():
+    z = np.array([0.1, 0.1, 2.0, 0.1, 0.1, 0.1, 0.1])
+    np.testing.assert_array_equal(scores.landing_window_flags(z, threshold=1.0, window=2),
+                                  [True, False, False, True, True, True])
+    # a perfect predictor (the truth itself) is always right
+    W = 2
+    pred = np.stack([np.r_[z[j:], np.full(j, 0.0)] for j in range(W)], axis=1)
+    s = scores.landing_window_scores(truth=z, predicted=pred, threshold=1.0, valid=np.ones(len(z), bool))
+    assert s["accuracy"] == 1.0 and s["false_safe"] == 0.0
+    # a predictor that always says "calm" is wrong exactly where the truth is not safe
+    s = scores.landing_window_scores(truth=z, predicted=np.zeros((len(z), W)), threshold=1.0,
+                                     valid=np.ones(len(z), bool))
+    assert s["false_safe"] == pytest.approx(2 / 6) and s["accuracy"] == pytest.approx(4 / 6)
+
+
+def test_estimation_scores_ratio():
+    rng = np.random.default_rng(2)
+    truth = rng.standard_normal((20000, 1))
+    est = truth + 0.5 * rng.standard_normal((20000, 1))
+    s = scores.estimation_scores(truth=truth, estimate=est, sigma=np.array([0.5]), names=["heave"])
+    assert s["heave"]["ratio"] == pytest.approx(1.0, abs=0.02)  # SE 1/√(2N) = 0.005
+    with pytest.raises(ValueError, match=r"must both be \(N, 1\)"):
+        scores.estimation_scores(truth=truth, estimate=est[:10], sigma=np.array([0.5]), names=["heave"])

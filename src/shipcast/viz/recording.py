@@ -30,31 +30,24 @@ __all__ = ["write_recording", "box_hull_mesh", "sea_grid_mesh"]
 
 def box_hull_mesh(*, length: float, beam: float, draft: float, freeboard: float | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """A simple closed hull shape (m): wedge bow, flat stern; (V, 3) vertices, (F, 3) triangles.
+    """A simple closed hull shape (m): parallel body aft, a wedge bow; (10, 3) vertices, (16, 3) triangles.
 
     Used only when the truth supplies no hull mesh. x forward, y to port, z up, origin at the waterline.
     """
     fb = draft if freeboard is None else freeboard
     L2, B2 = length / 2, beam / 2
-    xs = np.array([-L2, 0.3 * L2, L2])
-    half = np.array([B2, B2, 0.0])
     verts = []
-    for z in (-draft, fb):
-        for x, h in zip(xs, half):
-            verts += [[x, h, z], [x, -h, z]]
-    V = np.array(verts, float)  # 12 vertices: bottom 0..5, top 6..11, pairs (port, starboard)
-    F = []
-
-    def quad(a, b, c, d):
-        F.extend([[a, b, c], [a, c, d]])
-
-    for i in range(2):  # sides
-        p0, s0, p1, s1 = 2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3
-        quad(p0, p1, p1 + 6, p0 + 6)
-        quad(s0, s0 + 6, s1 + 6, s1)
-        quad(p0, s0, s1, p1)  # bottom
-        quad(p0 + 6, p1 + 6, s1 + 6, s0 + 6)  # deck
-    quad(0, 6, 7, 1)  # transom
+    for z in (-draft, fb):  # per level: stern port, stern starboard, mid port, mid starboard, bow
+        verts += [[-L2, B2, z], [-L2, -B2, z], [0.3 * L2, B2, z], [0.3 * L2, -B2, z], [L2, 0.0, z]]
+    V = np.array(verts, float)
+    T = 5  # offset of the deck level
+    F = [[0, 2, 2 + T], [0, 2 + T, T],            # port side, aft
+         [2, 4, 4 + T], [2, 4 + T, 2 + T],        # port side, bow
+         [1, 1 + T, 3 + T], [1, 3 + T, 3],        # starboard side, aft
+         [3, 3 + T, 4 + T], [3, 4 + T, 4],        # starboard side, bow
+         [0, 1, 3], [0, 3, 2], [2, 3, 4],         # bottom
+         [T, 2 + T, 3 + T], [T, 3 + T, 1 + T], [2 + T, 4 + T, 3 + T],  # deck
+         [0, T, 1 + T], [0, 1 + T, 1]]            # transom
     return V, np.array(F, dtype=np.uint32)
 
 

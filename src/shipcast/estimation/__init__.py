@@ -20,6 +20,10 @@ Running (``kalman``, ``filter``)
     ``OnlineKalmanFilter(design, mode=...)``: stateful ``.step(z)`` (filterpy ``KalmanFilter`` inside).
     ``nees(x_true, x_hat, P)``, ``chi2_mean_band(dof=, n_samples=)``: consistency scores.
 
+Simulation (``simulate``)
+    ``simulate_sampled(model, *, dt, n_steps, rng, measured, V, calibration=None) -> SampledRecord``
+        exact-discretisation data from the model itself: ``.t``, ``.x`` (N, n), ``.y`` (N, k), ``.z`` (N, p).
+
 Prediction (``predictor``)
     ``Predictor(model, *, tau, outputs=None, C_extra=None, extra_names=())``: Φ(τ) precomputed;
         ``.predict(x_hat)`` → (N, n_h, k); ``.covariance(P0)`` → (n_h, k, k);
@@ -63,6 +67,7 @@ __all__ = [
 ]
 
 from .predictor import Predictor
+from .simulate import SampledRecord, simulate_sampled
 from .analyses import (
     PredictionCurve, ReducedModel, SensitivityResult, discrete_filter_sensitivity, filter_sensitivity, horizon_at,
     mismatch_prediction_curve, prediction_error_curve, reduced_prediction_curve, reduced_state_model,
@@ -71,4 +76,5 @@ from .analyses import (
 
 __all__ += ["Predictor", "PredictionCurve", "ReducedModel", "SensitivityResult", "discrete_filter_sensitivity",
             "filter_sensitivity", "horizon_at", "mismatch_prediction_curve", "prediction_error_curve",
-            "reduced_prediction_curve", "reduced_state_model", "state_map_by_name"]
+            "reduced_prediction_curve", "reduced_state_model", "state_map_by_name", "SampledRecord",
+            "simulate_sampled"]

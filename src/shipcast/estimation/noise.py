@@ -1,28 +1,32 @@
-"""The report's measurement-noise intensities, converted to SI once, here.
+"""The report's measurement-noise intensities for each motion group.
 
 Chapter 4: heave-pitch V = diag(0.75 ft², 0.0003 rad²); sway-roll-yaw
-V = diag(0.1 ft², 2e−4 rad², 2e−4 rad²) (also Table 4.3's last row: (0.316 ft)², (0.81°)²).
-They are continuous intensities (ft²·s, rad²·s); the report writes them without the ·s.
+V = diag(0.1 ft², 2e−4 rad², 2e−4 rad²) (Table 4.3's last row: (0.316 ft)², (0.81°)²).
+They are continuous intensities. The values live in the DD-963 data file
+(``models/dd963/dd963.toml``, ``[measurement_noise]``) and are converted to SI at load.
 """
 
 from __future__ import annotations
 
-from ..units import to_si
 from .kalman import EstimationError
 
-__all__ = ["report_noise", "REPORT_NOISE"]
+__all__ = ["report_noise", "CHANNELS"]
 
-#: group -> {channel: (value, unit as printed)}
-REPORT_NOISE = {
-    "heave-pitch": {"heave": (0.75, "ft^2"), "pitch": (3e-4, "rad^2")},
-    "sway-roll-yaw": {"sway": (0.1, "ft^2"), "roll": (2e-4, "rad^2"), "yaw": (2e-4, "rad^2")},
-}
+#: group -> measured channels, in the order of the data file's entries
+CHANNELS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw")}
 
 
-def report_noise(group: str) -> dict[str, float]:
-    """{channel: V (SI: m²·s or rad²·s)} of the report's filter for ``group``."""
-    try:
-        entry = REPORT_NOISE[group]
-    except KeyError:
-        raise EstimationError(f"group must be one of {sorted(REPORT_NOISE)}, got {group!r}") from None
-    return {ch: to_si(v, unit) for ch, (v, unit) in entry.items()}
+def report_noise(group: str, *, data=None) -> dict[str, float]:
+    """{channel: V} of the report's filter for ``group``, SI (m²·s, rad²·s).
+
+    ``data``: a loaded :class:`shipcast.vessel.dd963.DD963` (default: the shipped file).
+    """
+    if group == "five-dof":  # both groups' sensors on one ship
+        return {**report_noise("heave-pitch", data=data), **report_noise("sway-roll-yaw", data=data)}
+    if group not in CHANNELS:
+        raise EstimationError(f"group must be one of {sorted(CHANNELS) + ['five-dof']}, got {group!r}")
+    if data is None:
+        from ..vessel.dd963 import load_dd963
+        data = load_dd963()
+    values = data.measurement_noise[group.replace("-", "_")]
+    return dict(zip(CHANNELS[group], (float(v) for v in values)))

@@ -1,0 +1,81 @@
+"""Model-consistent sampled data: x_k = Φ x_{k−1} + w_k, z_k = D H x_k + v_k (exact discretisation).
+
+This is the linear model simulated from itself (what the Monte Carlo tests of the filter
+and the bench's "model-consistent" scenarios need); the physics truth lives in ``shipcast.truth``.
+Randomness only from the passed-in generator; the recursion is vectorised
+(:func:`~shipcast.estimation.recurrence.linear_recurrence`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..statespace import StateSpace
+from .kalman import EstimationError, _check_dt, _measured_names, _noise_intensity, _per_channel
+from .recurrence import linear_recurrence
+
+__all__ = ["SampledRecord", "simulate_sampled"]
+
+
+@dataclass(frozen=True, eq=False)
+class SampledRecord:
+    """``t`` (N,) s; ``x`` (N, n) true states; ``y`` (N, k) noise-free outputs of the model (all of them);
+    ``z`` (N, p) measurements of ``measured`` (with calibration and noise)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    measured: tuple[str, ...]
+
+
+def _psd_sqrt(Q: np.ndarray) -> np.ndarray:
+    """L with L Lᵀ = Q for a positive semi-definite Q (Qd is singular when few states are driven)."""
+    w, U = np.linalg.eigh(0.5 * (Q + Q.T))
+    return U * np.sqrt(np.clip(w, 0.0, None))[None, :]
+
+
+def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.random.Generator,
+                     measured: Sequence[str], V, calibration=None, x0=None) -> SampledRecord:
+    """Simulate the model exactly at sample period ``dt`` (s).
+
+    Parameters
+    ----------
+    model : StateSpace
+    dt : float, s, > 0
+    n_steps : int, number of samples N
+    rng : numpy Generator (the only source of randomness)
+    measured : output names measured
+    V : continuous measurement-noise intensity (p, p) / (p,) / {channel: value}, SI; Rd = V/dt
+    calibration : sensor gains c (z = c·y + v), default 1
+    x0 : (n,) initial state; default a draw from the stationary distribution N(0, X)
+    """
+    dt = _check_dt(dt)
+    if not isinstance(rng, np.random.Generator):
+        raise EstimationError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    n_steps = int(n_steps)
+    if n_steps < 1:
+        raise EstimationError(f"n_steps must be >= 1, got {n_steps}")
+    names = _measured_names(model, measured)
+    Vm = _noise_intensity(V, names)
+    cal = _per_channel("calibration", calibration, names, 1.0)
+    n = model.n_states
+    Phi, Qd = model.discretize(dt)
+    if x0 is None:
+        x0 = _psd_sqrt(model.stationary_covariance()) @ rng.standard_normal(n)
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (n,):
+        raise EstimationError(f"x0 must have shape ({n},), got {x0.shape}")
+    w = rng.standard_normal((n_steps - 1, n))
+    v = rng.standard_normal((n_steps, len(names)))
+    x = np.empty((n_steps, n))
+    x[0] = x0
+    if n_steps > 1:
+        x[1:] = linear_recurrence(F=Phi, B=_psd_sqrt(Qd), u=w, x_init=x0)
+    y = x @ model.C.T
+    H = model.output_rows(names)
+    z = (x @ H.T) * cal[None, :] + v @ np.linalg.cholesky(Vm / dt).T
+    return SampledRecord(t=np.arange(n_steps) * dt, x=x, y=y, z=z, measured=names)

@@ -1,0 +1,198 @@
+"""Tables 4.2, 4.3 and 4.5 of the report, recomputed by the filter (registered for ``shipcast tables``).
+
+Printed values are from the report's chapter 4 (seed ``000_2a9634f77c4ae099.txt``, Tables 4.2, 4.3, 4.5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..models import heave_pitch, sway_roll_yaw
+from ..models.tables import match_poles
+from ..report_tables import Row, Table, register_table
+from ..units import DEG, FT
+from .analyses import filter_sensitivity
+from .kalman import design_continuous
+from .noise import report_noise
+
+__all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
+           "table_4_3_values", "table_4_2_investigation", "pole_match_error"]
+
+#: the report's design points (chapter 4), SI
+SRY_NOMINAL = dict(speed=15.5 * FT, heading=45 * DEG, hs=10 * FT, wm=0.72)
+HP_NOMINAL = dict(speed=21 * FT, heading=0.0, hs=10 * FT, wm=0.72)
+SRY_MEASURED = ("sway", "roll", "yaw")
+HP_MEASURED = ("heave", "pitch")
+
+
+def _pairs(*vals):
+    out = []
+    for v in vals:
+        out += [v, v.conjugate()] if v.imag else [v]
+    return out
+
+
+#: Table 4.5: poles of the sway-roll-yaw Kalman filter (H = 10 ft, ωm = 0.72 rad/s)
+PRINTED_4_5 = _pairs(-1.067 + 1.086j, -0.457 + 1.312j, -1.279 + 0.477j, -0.210 + 0.934j, -0.365 + 0.523j,
+                     -0.087 + 0.446j, -0.159 + 0.165j, -0.0203 + 0.0595j)
+#: Table 4.2: poles of the heave-pitch Kalman filter (U = 21 ft/s, 0°, H = 10 ft, ωm = 0.72 rad/s)
+PRINTED_4_2 = _pairs(-1.289 + 0.540j, -1.134 + 1.033j, -1.340 + 0j, -0.903 + 0.728j, -0.777 + 1.376j,
+                     -0.273 + 1.572j, -0.248 + 0.918j, -0.0936 + 0.0940j)
+
+#: Table 4.3: (label, truth changes (SI), actual calibration, printed (sway ft, roll deg, yaw deg))
+TABLE_4_3_CASES = (
+    ("Basic case", {}, None, (0.241, 0.56, 0.0776)),
+    ("U=20 ft/sec", {"speed": 20 * FT}, None, (0.245, 0.568, 0.0963)),
+    ("wm=0.52 rad/sec", {"wm": 0.52}, None, (0.314, 0.91, 0.0858)),
+    ("phi=60 deg", {"heading": 60 * DEG}, None, (0.296, 0.624, 0.112)),
+    ("C(sway)=0.9", {}, {"sway": 0.9}, (0.255, 0.586, 0.081)),
+    ("C(roll)=0.9", {}, {"roll": 0.9}, (0.247, 0.708, 0.0808)),
+    ("C(yaw)=0.9", {}, {"yaw": 0.9}, (0.242, 0.56, 0.0777)),
+    ("C(sway)=0.0", {}, {"sway": 0.0}, (0.518, 1.21, 0.1408)),
+    ("C(roll)=0.0", {}, {"roll": 0.0}, (0.376, 4.08, 0.158)),
+    ("C(yaw)=0.0", {}, {"yaw": 0.0}, (0.242, 0.563, 0.0785)),
+)
+PRINTED_4_3_RMS = (0.60, 4.56, 0.227)
+
+#: why a row misses (established by the investigation in docs/validation_estimation.md)
+_MISS_REASON = {
+    ("wm=0.52 rad/sec", "roll"): (
+        "not reproduced: our 0.60 deg vs printed 0.91 deg while sway and yaw match within ~1 %; no sea variant, "
+        "noise scaling or H reproduces all three together; a truth roll-damping factor FBV ~ 1.5 instead of 3 "
+        "would give ~0.9 deg but moves sway to ~0.34 ft. Probably a different truth roll damping or a misprint."),
+}
+
+
+def sry_filter(**changes):
+    """The report's sway-roll-yaw continuous filter (V of chapter 4) at the nominal point (+ changes)."""
+    m = sway_roll_yaw(**{**SRY_NOMINAL, **changes})
+    return design_continuous(m, measured=SRY_MEASURED, V=report_noise("sway-roll-yaw"))
+
+
+def hp_filter(*, model=None, V=None, **changes):
+    """The report's heave-pitch continuous filter (V of chapter 4)."""
+    m = heave_pitch(**{**HP_NOMINAL, **changes}) if model is None else model
+    return design_continuous(m, measured=HP_MEASURED, V=report_noise("heave-pitch") if V is None else V)
+
+
+def _display(err: dict) -> tuple[float, float, float]:
+    return err["sway"] / FT, err["roll"] / DEG, err["yaw"] / DEG
+
+
+def table_4_3_values() -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
+    """[(label, ours (ft, deg, deg), printed)] for the ten rows, plus the RMS row."""
+    filt = sry_filter()
+    out = []
+    for label, changes, cal, printed in TABLE_4_3_CASES:
+        truth = sway_roll_yaw(**{**SRY_NOMINAL, **changes}) if changes else filt.model
+        # calibration scales the signal only: the report's c multiplies the motion, not the vibration noise
+        s = filter_sensitivity(filt, truth=truth, outputs=SRY_MEASURED, calibration=cal,
+                               calibration_scales_noise=False)
+        out.append((label, _display(s.error_rms), printed))
+    out.append(("RMS values of the motions (nominal case)", _display(filt.model.rms()), PRINTED_4_3_RMS))
+    return out
+
+
+def pole_match_error(ours, printed) -> np.ndarray:
+    """|p_ours − p_printed| / |p_printed| for each printed pole, optimally paired (upper half plane)."""
+    pairs = [(o, p) for o, p in match_poles(ours, printed) if p.imag >= 0]
+    return np.array([abs(o - p) / abs(p) for o, p in pairs])
+
+
+@register_table("Table 4.5")
+def table_4_5() -> Table:
+    filt = sry_filter()
+    rows = tuple(Row(label=f"p{i + 1}", ours=(o,), printed=(p,))
+                 for i, (o, p) in enumerate([(o, p) for o, p in match_poles(filt.poles(), PRINTED_4_5) if p.imag >= 0]))
+    worst = float(pole_match_error(filt.poles(), PRINTED_4_5).max())
+    return Table(name="Table 4.5", title="Poles of the sway, roll, yaw Kalman filter", columns=("pole (1/s)",),
+                 rows=rows, conditions="U = 15.5 ft/s, heading 45 deg, H = 10 ft, wm = 0.72 rad/s; "
+                                       "V = diag(0.1 ft^2, 2e-4 rad^2, 2e-4 rad^2); continuous CARE filter",
+                 notes=(f"largest |ours - printed| / |printed| = {100 * worst:.2f} %",
+                        "shipcast filter --group sway-roll-yaw --speed 15.5ft/s --heading 45 --hs 10ft --wm 0.72"))
+
+
+@register_table("Table 4.3")
+def table_4_3() -> Table:
+    rows = []
+    for label, ours, printed in table_4_3_values():
+        notes = [f"{dof}: {_MISS_REASON[(label, dof)]}" for dof in SRY_MEASURED if (label, dof) in _MISS_REASON]
+        worst = max(abs(o / p - 1) for o, p in zip(ours, printed))
+        note = "; ".join(notes) if notes else f"max deviation {100 * worst:.1f} %"
+        rows.append(Row(label=label, ours=ours, printed=printed, note=note))
+    rows.append(Row(label="Measurement noise intensity", ours=tuple(
+        math.sqrt(v) / f for v, f in zip(report_noise("sway-roll-yaw").values(), (FT, DEG, DEG))),
+        printed=(0.316, 0.81, 0.81), note="as RMS per unit bandwidth: (ft, deg, deg)"))
+    return Table(name="Table 4.3", title="Sensitivity of the RMS error of sway, roll, yaw",
+                 columns=("error sway (ft)", "error roll (deg)", "error yaw (deg)"), rows=tuple(rows),
+                 conditions="filter designed at U = 15.5 ft/s, heading 45 deg, H = 10 ft, wm = 0.72 rad/s; "
+                            "each row changes the truth model or the sensor calibration",
+                 notes=("stationary covariance of the augmented (truth, filter) system: one Lyapunov equation "
+                        "(shipcast.estimation.filter_sensitivity)",
+                        "calibration c multiplies the measured motion, not the noise (z = c y + v): with the "
+                        "noise scaled too, the C=0.9 / C=0 rows are 3-6 % low; as printed, they match to 0.3 %",
+                        "shipcast filter --group sway-roll-yaw --calibration roll=0.9; "
+                        "shipcast filter --group sway-roll-yaw --truth-wm 0.52"))
+
+
+def table_4_2_investigation() -> list[tuple[str, float, float, complex, float, float]]:
+    """What was tried for Table 4.2: [(variant, worst and median relative pole distance,
+    our slowest pole, heave error ft, pitch error deg)]. No variant is adopted."""
+    base = heave_pitch(**HP_NOMINAL)
+    Vr = report_noise("heave-pitch")
+    variants = [
+        ("nominal (V of ch. 4, sea Var = H^2/16)", dict(model=base)),
+        ("wm = 0.73 (the text's value)", dict(wm=0.73)),
+        ("sea filter 'listing' variant", dict(sea_variant="listing")),
+        ("sea intensity from eq 46 peak S0", dict(noise_scaling="peak-S0")),
+        ("non-minimum-phase zero omitted", dict(nmp_zeros=False)),
+        ("V read as m^2 (0.75 m^2)", dict(model=base, V={"heave": 0.75, "pitch": Vr["pitch"]})),
+        ("V heave x 0.1", dict(model=base, V={"heave": 0.1 * Vr["heave"], "pitch": Vr["pitch"]})),
+        ("sea intensity W x 10", dict(model=dataclasses.replace(base, W=10 * base.W))),
+        ("sea intensity W x 100", dict(model=dataclasses.replace(base, W=100 * base.W))),
+    ]
+    out = []
+    for label, kw in variants:
+        f = hp_filter(**kw)
+        err = pole_match_error(f.poles(), PRINTED_4_2)
+        p = f.poles()
+        slow = complex(p[np.argmin(np.abs(p))])
+        e = f.error_rms(HP_MEASURED)
+        out.append((label, float(err.max()), float(np.median(err)), slow, e["heave"] / FT, e["pitch"] / DEG))
+    return out
+
+
+def slow_pair_intensity_factor() -> float:
+    """Factor k on the sea-noise intensity W at which our slowest filter pole reaches |−0.0936+0.094i|."""
+    from scipy.optimize import brentq
+    base = heave_pitch(**HP_NOMINAL)
+    target = abs(-0.0936 + 0.0940j)
+
+    def gap(logk):
+        f = hp_filter(model=dataclasses.replace(base, W=math.exp(logk) * base.W))
+        return float(np.abs(f.poles()).min()) - target
+
+    return math.exp(brentq(gap, 0.0, math.log(1000.0), xtol=1e-3))
+
+
+@register_table("Table 4.2")
+def table_4_2() -> Table:
+    filt = hp_filter()
+    rows = tuple(Row(label=f"p{i + 1}", ours=(o,), printed=(p,), note="not reproduced")
+                 for i, (o, p) in enumerate([(o, p) for o, p in match_poles(filt.poles(), PRINTED_4_2) if p.imag >= 0]))
+    inv = table_4_2_investigation()
+    notes = ["NOT REPRODUCED. Continuous CARE filter with V = diag(0.75 ft^2, 3e-4 rad^2) on the 15-state model "
+             "whose poles match Table 4.1. Variants tried (worst / median relative pole distance, slowest pole):"]
+    for label, worst, med, slow, eh, ep in inv:
+        notes.append(f"  {label}: {100 * worst:.0f} % / {100 * med:.0f} %, slowest {slow.real:.3f}{slow.imag:+.3f}i, "
+                     f"errors {eh:.3f} ft {ep:.3f} deg")
+    k = slow_pair_intensity_factor()
+    notes.append("The printed -0.0936+-0.094i pair sits where the filter mirrors the sea filter's double zero at s = 0; "
+                 f"it moves towards 0 as the signal-to-noise ratio rises: {k:.0f}x our sea intensity puts it at that "
+                 "radius (rows W x 10 and W x 100 show the other poles then). No variant matches all poles; nothing is tuned.")
+    return Table(name="Table 4.2", title="Poles of the heave, pitch Kalman filter", columns=("pole (1/s)",),
+                 rows=rows, conditions="U = 21 ft/s, heading 0 deg, H = 10 ft, wm = 0.72 rad/s",
+                 notes=tuple(notes))

@@ -1,0 +1,34 @@
+"""Random stable models for the estimation tests (no tests here)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shipcast.statespace import StateSpace
+
+
+def random_model(rng: np.random.Generator, *, n: int = 8, q: int = 2, k: int = 4, margin: float = 0.3,
+                 oscillatory: bool = True) -> StateSpace:
+    """A random stable StateSpace with n states, q noise inputs, k outputs named o0..o{k-1}.
+
+    With ``oscillatory`` the poles are lightly damped complex pairs (like the ship's), built as a
+    block-diagonal of 2x2 rotations-with-decay in a random basis.
+    """
+    if oscillatory and n % 2 == 0:
+        blocks = []
+        for _ in range(n // 2):
+            wn = rng.uniform(0.3, 1.5)
+            zeta = rng.uniform(0.05, 0.7)
+            blocks.append(np.array([[0.0, 1.0], [-wn * wn, -2 * zeta * wn]]))
+        A0 = np.zeros((n, n))
+        for i, b in enumerate(blocks):
+            A0[2 * i:2 * i + 2, 2 * i:2 * i + 2] = b
+        T = rng.normal(size=(n, n)) + 3 * np.eye(n)
+        A = T @ A0 @ np.linalg.inv(T)
+    else:
+        M = rng.normal(size=(n, n))
+        A = M - (np.linalg.eigvals(M).real.max() + margin) * np.eye(n)
+    G = rng.normal(size=(n, q))
+    C = rng.normal(size=(k, n))
+    return StateSpace(A=A, G=G, W=np.eye(q), C=C, state_names=[f"s{i}" for i in range(n)],
+                      output_names=[f"o{i}" for i in range(k)], group="random")

@@ -1,0 +1,107 @@
+"""The report's chapter-4/5 numbers, recomputed by the filter, predictor and sensitivity analysis.
+
+Printed values: Triantafyllou, Bodson & Athans (1982), Tables 4.2, 4.3, 4.5 and chapter 5's text
+("roll ... predictable up to ten seconds ahead. The remaining four motions are predictable up to
+five seconds ahead"); Figs 5.6/5.7 themselves are not in the OCR text.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipcast.estimation import Predictor, prediction_error_curve
+from shipcast.estimation.tables import (
+    PRINTED_4_2, PRINTED_4_5, TABLE_4_3_CASES, hp_filter, pole_match_error, sry_filter, table_4_2, table_4_3,
+    table_4_3_values, table_4_5,
+)
+from shipcast.report_tables import all_tables
+
+TAU = np.linspace(0.0, 30.0, 3001)  # 0.01 s grid: interpolation error of the horizon << 1 ms
+
+
+@pytest.fixture(scope="module")
+def sry():
+    return sry_filter()
+
+
+@pytest.fixture(scope="module")
+def hp():
+    return hp_filter()
+
+
+def test_care_residual_on_ship_models(sry, hp):
+    for f in (sry, hp):
+        assert f.care_residual() < 1e-9 * np.linalg.norm(f.P)
+
+
+def test_table_4_5_filter_poles_within_1_percent(sry):
+    """Printed to 3 digits; 1 % of |p| (issue 3). Measured worst: 0.48 % (the -0.0203 real part)."""
+    err = pole_match_error(sry.poles(), PRINTED_4_5)
+    assert err.size == 8
+    assert err.max() < 0.01, err
+
+
+def test_table_4_3_basic_row_within_2_percent():
+    values = {label: (ours, printed) for label, ours, printed in table_4_3_values()}
+    ours, printed = values["Basic case"]
+    assert ours == pytest.approx(printed, rel=0.02)  # measured 0.2 %, 0.0 %, 0.1 %
+
+
+def test_table_4_3_sensitivity_rows_within_10_percent():
+    """Nine rows × three columns within 10 %; the one entry that misses is asserted as a known miss.
+
+    Measured: every other entry within 1.3 %; the ωm = 0.52 roll error is 0.599° against the printed
+    0.91° (see docs/validation_estimation.md: no sea variant, scaling or H gives all three columns).
+    """
+    known_miss = {("wm=0.52 rad/sec", 1)}
+    for label, ours, printed in table_4_3_values()[1:len(TABLE_4_3_CASES)]:
+        for j, (o, p) in enumerate(zip(ours, printed)):
+            if (label, j) in known_miss:
+                assert o == pytest.approx(0.599, rel=0.01)  # pins our value; printed 0.91 not reproduced
+                continue
+            assert o == pytest.approx(p, rel=0.10), f"{label} column {j}: {o:.4g} vs {p}"
+
+
+def test_table_4_3_rms_row(sry):
+    rms = table_4_3_values()[-1]
+    assert rms[1] == pytest.approx(rms[2], rel=0.03)  # 0.611 ft / 4.56° / 0.227° vs 0.60 / 4.56 / 0.227
+
+
+def test_table_4_2_is_reported_as_not_reproduced(hp):
+    t = table_4_2()
+    assert len(t.rows) == 8 and all(r.note == "not reproduced" for r in t.rows)
+    err = pole_match_error(hp.poles(), PRINTED_4_2)
+    # our nominal heave-pitch filter: median pole 9 % off, worst (the slow pair) 142 %: documented, not tuned
+    assert err.max() > 0.5
+    assert "NOT REPRODUCED" in t.notes[0]
+
+
+def test_tables_are_registered():
+    names = [t.name for t in all_tables()]
+    for nm in ("Table 4.2", "Table 4.3", "Table 4.5"):
+        assert nm in names
+    assert table_4_5().rows[0].printed and table_4_3().rows[-1].label == "Measurement noise intensity"
+
+
+def test_perfect_state_horizons_at_25_percent(sry, hp):
+    """Perfect state knowledge (eq 80a), horizon where RMS error reaches 25 % of the RMS motion.
+
+    Obtained (this code): sway 3.12 s, roll 9.38 s, yaw 5.07 s (U = 15.5 ft/s, 45°);
+    heave 5.04 s, pitch 6.63 s (U = 21 ft/s, 0°); H = 10 ft, ωm = 0.72 rad/s.
+    The reconstruction notes quote 3.3 / 9.5 / 5.3 / 5.3 / 6.8 s (our values are 1–6 % shorter).
+    Chapter 5: roll is the most predictable, "up to ten seconds"; the other four "up to five seconds".
+    """
+    h = prediction_error_curve(sry.model, tau=TAU, outputs=("sway", "roll", "yaw")).horizon(0.25)
+    h.update(prediction_error_curve(hp.model, tau=TAU, outputs=("heave", "pitch")).horizon(0.25))
+    got = {k: round(v, 2) for k, v in h.items()}
+    assert got == {"sway": 3.12, "roll": 9.38, "yaw": 5.07, "heave": 5.04, "pitch": 6.63}
+    assert 8.0 <= h["roll"] <= 10.5 and h["roll"] == max(h.values())  # "up to ten seconds"
+    assert all(2.5 <= h[k] <= 7.0 for k in ("sway", "yaw", "heave", "pitch"))  # "about five seconds"
+
+
+def test_prediction_covariance_tends_to_X_on_ship_model(sry):
+    # slowest ship pole (sway-yaw) decays at 0.0204/s: e^{-0.0204·2000} ≈ 2e-18
+    pr = Predictor(sry.model, tau=[2000.0], outputs=("sway", "roll", "yaw"))
+    assert np.allclose(pr.sigma()[0], pr.rms(), rtol=1e-9)
+    assert np.allclose(pr.sigma(sry.P)[0], pr.rms(), rtol=1e-9)

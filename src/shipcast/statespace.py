@@ -185,7 +185,14 @@ class StateSpace:
         """X solving A X + X Aᵀ + G W Gᵀ = 0 (n, n): the stationary state covariance."""
         if not self.is_stable():
             raise ModelError(f"{self.group or 'model'} is not stable; max Re(pole) = {self.poles().real.max():.3g}")
-        X = sla.solve_continuous_lyapunov(self.A, -self.Qc)
+        # Balance first (diagonal similarity, exact in floating point: powers of 2): the ship
+        # models mix states of very different scales, and Bartels-Stewart on the raw A can lose
+        # several digits (seen on the five-DOF model before its force states were normalised).
+        _, (sc, _) = sla.matrix_balance(self.A, permute=False, separate=True)
+        Ab = self.A / sc[:, None] * sc[None, :]
+        Qb = self.Qc / sc[:, None] / sc[None, :]
+        Xb = sla.solve_continuous_lyapunov(Ab, -Qb)
+        X = sc[:, None] * Xb * sc[None, :]
         return 0.5 * (X + X.T)
 
     def output_covariance(self, X: np.ndarray | None = None) -> np.ndarray:

@@ -6,14 +6,17 @@ the significant wave height H (m) and the modal frequency ωm (rad/s), and retur
 
 * :func:`heave_pitch` — 15 states: sea 6, ship 4, force 5 (eqs 51–60, listing A01EL).
 * :func:`sway_roll_yaw` — 16 states: sea 6, force 6, ship 4 (eqs 61–72, listing SRY).
-* :func:`five_dof` — both groups on one sea (26 states, see below).
+* :func:`five_dof` — both groups on one sea (25 states, see below).
 * :func:`two_peak` — a second sea filter for swell (the report's chapter-4 case).
 
 Five-DOF: the remark after eq (31) says the lateral forces take the same non-minimum-phase
-all-pass (s − ωo)/(s + ωo) as pitch when all five motions are modelled together.  It is
-realised by one extra state q (q̇ = −ωo q + η̇; the lateral filters are driven by
-η̇ − 2ωo q), so the five-DOF model has 6 + 9 + 10 + 1 = 26 states; the report's count of 25
-omits that state.  The two-peak five-DOF model has 32 (the report's "31").
+all-pass (s − ωo)/(s + ωo) as pitch when all five motions are modelled together.  The lateral
+filters are driven by (s − ωo)/(s + ωo) η̇ = η̇ − 2ωo η + 2ωo² η/(s + ωo), and η/(s + ωo) is
+already in the state: it is the pitch all-pass state's mode, recovered exactly as
+(f5 − combination of the heave-force states)/r by partial fractions
+(:func:`_allpass_mode_row`).  A separate all-pass state would duplicate the −ωo mode and make
+the model non-minimal (singular covariance).  So the five-DOF model has 6 + 9 + 10 = 25
+states as in the report, and the two-peak five-DOF model 31.
 
 Outputs: "eta" (m), the motions "heave", "pitch", "sway", "roll", "yaw" (m or rad), and
 their rates "<dof>.vel" = C A x and accelerations "<dof>.acc" = C A² x.  Those are exact,
@@ -117,8 +120,6 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
     if lateral:
         lat_force = lay.add("force.lateral", ["force.int_sway", "force.sway", "force.int_roll", "force.roll",
                                               "force.int_yaw", "force.yaw"])
-        if five:
-            ap = lay.add("force.lateral_ap", ["force.lateral_ap"])
         if with_ship:
             lat_ship = lay.add("ship.sway-roll-yaw", ["sway", "roll.vel", "roll", "yaw"])
     n = len(lay.names)
@@ -158,26 +159,22 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
     if lateral:
         lf = lateral_force(data, speed=speed, heading=heading)
         A[lat_force, lat_force] = lf.A
-        if five:
-            wo = info.get("omega_o")
-            a = ap.start
-            A[a, a] = -wo
-            A[a, :] += eta_dot
-            drive = eta_dot.copy()
-            if nmp_zeros:
-                drive[a] -= 2.0 * wo  # (s − ωo)/(s + ωo) η̇ = η̇ − 2ωo q
-        else:
-            drive = eta_dot
+        drive = eta_dot
+        if five and nmp_zeros:
+            wo = hf.omega_o
+            mode = np.zeros(n)
+            mode[hp_force] = _allpass_mode_row(hf)  # η/(s + ωo) as a row over the force states
+            drive = eta_dot - 2.0 * wo * eta + 2.0 * wo**2 * mode
         A[lat_force, :] += np.outer(lf.b, drive)  # eq (70): B_F, driven by η̇
         F_lat = np.zeros((3, n))
         F_lat[:, lat_force] = lf.C
         force_rows += [("F.sway", F_lat[0], "N"), ("F.roll", F_lat[1], "N*m"), ("F.yaw", F_lat[2], "N*m")]
-        info.update(force_omegas=lf.omegas, force_zetas=lf.zetas)
+        info.update(force_omegas=lf.omegas, force_zetas=lf.zetas, force_gains=lf.gains)
         if with_ship:
             mats = ship_matrices("sway-roll-yaw", speed=speed, heading=heading, data=data)
             T, U = _tu_matrices(mats.total_inertia, mats.B, mats.C[1, 1])
             A[lat_ship, lat_ship] = T  # eq (66), eq (72a)
-            A[lat_ship, lat_force] = U
+            A[lat_ship, lat_force] = U * lf.scale[None, :]  # U acts on forces; the states are force/scale
             outputs += [("sway", _unit(n, lat_ship.start), "m"), ("roll", _unit(n, lat_ship.start + 2), "rad"),
                         ("yaw", _unit(n, lat_ship.start + 3), "rad")]
     if not with_ship:
@@ -196,6 +193,29 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
         C_rows.append(pos_rows[nm] @ A @ A); names.append(f"{nm}.acc"); units.append(DOF_UNITS[nm] + "/s^2")
     return StateSpace(A=A, G=G, W=W, C=np.array(C_rows), state_names=lay.names, output_names=names,
                       output_units=units, group=group_name, blocks=_merge_blocks(lay.blocks), meta=info)
+
+
+def _allpass_mode_row(hf) -> np.ndarray:
+    """Row r over the 5 heave-pitch force states with r·x_f = η/(s + ωo) exactly.
+
+    f5 = N(s) η / ((s + ωo) D(s)²) with N = ωa⁴ s² (s − ωo), D = s² + 2ζωa s + ωa².  Write
+    N/((s+ωo)D²) = ρ/(s + ωo) + R(s)/D², ρ = N(−ωo)/D(−ωo)², and R = (a + b s) + (c + d s) D;
+    with f1 = ωa² η/D², f2 = s f1, f3 = η/D, f4 = s f3 this gives
+    η/(s + ωo) = (f5 − (a f1 + b f2)/ωa² − c f3 − d f4)/ρ.
+    """
+    P = np.polynomial.polynomial
+    wa, wo, z = hf.omega_a, hf.omega_o, 0.707
+    D = np.array([wa**2, 2 * z * wa, 1.0])  # ascending powers
+    N = wa**4 * P.polymul([0.0, 0.0, 1.0], [-wo, 1.0])
+    D2 = P.polymul(D, D)
+    rho = P.polyval(-wo, N) / P.polyval(-wo, D2)
+    R, rem = P.polydiv(P.polysub(N, rho * D2), [wo, 1.0])
+    assert np.allclose(rem, 0.0, atol=1e-9 * np.abs(N).max())  # exact division by construction
+    cd, ab = P.polydiv(R, D)
+    ab = np.pad(ab, (0, 2 - len(ab)))
+    cd = np.pad(cd, (0, 2 - len(cd)))
+    row = np.array([-ab[0] / wa**2, -ab[1] / wa**2, -cd[0], -cd[1], 1.0]) / rho
+    return row
 
 
 def _merge_blocks(blocks: dict[str, slice]) -> dict[str, slice]:

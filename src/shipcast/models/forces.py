@@ -105,7 +105,13 @@ def heave_pitch_force(d: DD963, *, speed: float, heading: float, wm: float, nmp_
 
 @dataclass(frozen=True)
 class LateralForce:
-    """6-state sway/roll/yaw force filters, eqs (67)–(68): states [∫F2, F2, ∫F4, F4, ∫F6, F6], input η̇."""
+    """6-state sway/roll/yaw force filters, eqs (67)–(68), input η̇.
+
+    The states are [∫F2, F2, ∫F4, F4, ∫F6, F6] divided by their gains A_j (``scale``), i.e. in
+    metres of equivalent wave slope rather than newtons: a diagonal similarity that leaves
+    every transfer function unchanged but keeps the models well conditioned for Lyapunov,
+    Riccati and expm (the gains are ~1e7 in SI).  ``C`` restores the forces.
+    """
 
     A: np.ndarray  # (6, 6)
     b: np.ndarray  # (6,) input vector of η̇
@@ -113,6 +119,7 @@ class LateralForce:
     omegas: tuple[float, float, float]
     zetas: tuple[float, float, float]
     gains: tuple[float, float, float]
+    scale: np.ndarray  # (6,) state i holds (force quantity)/scale[i]
 
     def transfer(self, s) -> np.ndarray:
         """Direct evaluation of eqs (27)–(29) with (31) at complex ``s``: (len(s), 3), per unit η."""
@@ -139,6 +146,7 @@ def lateral_force(d: DD963, *, speed: float, heading: float) -> LateralForce:
         A[i, i + 1] = 1.0
         A[i + 1, i] = -wj**2
         A[i + 1, i + 1] = -2 * zj * wj
-        b[i + 1] = Aj * wj**2  # SRY: A(8,2) = A2*OM2**2, driven by η̇
-        C[k, i + 1] = 1.0
-    return LateralForce(A=A, b=b, C=C, omegas=tuple(omegas), zetas=tuple(zetas), gains=gains)
+        b[i + 1] = wj**2  # SRY: A(8,2) = A2*OM2**2, driven by η̇ (A2 moved into the state scale)
+        C[k, i + 1] = Aj
+    scale = np.repeat(np.asarray(gains, dtype=float), 2)
+    return LateralForce(A=A, b=b, C=C, omegas=tuple(omegas), zetas=tuple(zetas), gains=gains, scale=scale)

@@ -23,8 +23,8 @@ the encounter spectrum folds (see :mod:`shipcast.sea.encounter`) and has an inte
 singularity, so neither peak recipe is meaningful.  shipcast then places ω0 by the
 *effective encounter modal frequency* ω_em = ωm · (m1/m0 of the exact folded encounter
 spectrum) / (m1/m0 of the Bretschneider spectrum in ω): both variants use
-ω0 = ω_em/δ.  ω_em equals ωm(1 + α) to first order in α and equals ωm at α = 0, so the
-recipe is continuous with both report recipes at beam seas.
+ω0 = ω_em/δ.  ω_em equals ωm at α = 0, so the recipe is continuous (though not smooth)
+with both report recipes at beam seas, and it falls as the ship outruns more of the waves.
 
 Noise intensity (:class:`NoiseScaling`): ``"variance"`` (default) scales the white noise so
 that Var(η) = H²/16 (eq 39), which reproduces Tables 4.3 and 4.5; ``"peak-S0"`` uses
@@ -119,11 +119,10 @@ def effective_encounter_modal_frequency(*, speed: float, heading: float, wm: flo
     S = lambda w: bretschneider(w, hs=4.0, wm=wm)  # noqa: E731
     Se = lambda we: float(encounter_spectrum(np.array([we]), S, speed=speed, heading=heading, g=g)[0])  # noqa: E731
     fold = fold_frequency(speed=speed, heading=heading, g=g)
-    pts = [fold[1]] if fold else []
-    edges = [0.0, *pts, 40.0 * wm, np.inf]
+    edges = sorted({0.0, 40.0 * wm, *([fold[1]] if fold else [])}) + [np.inf]
     m0 = sum(integrate.quad(Se, a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
     m1 = sum(integrate.quad(lambda x: x * Se(x), a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
-    return wm * (m1 / m0) / _bretschneider_mean_ratio()
+    return (m1 / m0) / _bretschneider_mean_ratio()
 
 
 def _sea_A(omega0: float, zeta: float = ZETA) -> np.ndarray:
@@ -171,7 +170,7 @@ class ShapingFilter:
         One-sided density S⁺(ω) = intensity · |H(iω)|² / π, so that ∫₀^∞ S⁺ dω = Var(η).
         """
         y = np.asarray(omega_e, dtype=float) / self.omega0
-        H2 = y**4 / ((1 - y**2) ** 2 + 4 * ZETA**2 * y**2) ** 3 / self.omega0**4
+        H2 = y**4 / ((1 - y**2) ** 2 + 4 * ZETA**2 * y**2) ** 3
         return self.intensity * H2 / math.pi
 
 

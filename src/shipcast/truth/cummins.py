@@ -1,0 +1,251 @@
+"""Cummins-equation truth in MuJoCo for a vessel database (Fossen & Smogeli 2004, eqs 72–76).
+
+    (MRB + A∞) ν̇ + C_RB(ν) ν + μ + G η + Bv ν = τ_exc(t)          (eq 74, nonlinear kinematics by MuJoCo)
+    χ̇ = A_r χ + B_r ν,   μ = C_r χ + D_r ν                          (eqs 75–76)
+
+* The hull is the truth engineer's MuJoCo body (``truth.hull.build_hull_spec``), mass and
+  inertia from the database's MRB about the CG; A∞ enters through their exact added-mass
+  coupling (``truth.coupling.AddedMassCoupling``, frame "body") so MuJoCo integrates
+  (MRB + A∞) ν̇ = τ − b without lag.
+* Axes: the database is in Fossen's b axes (x fwd, y stbd, z down); the MuJoCo hull is
+  x fwd, y port, z up.  Both are related by R_x(π): P = diag(1, −1, −1) on translations
+  and rotations alike.
+* The radiation states χ are advanced exactly (ZOH, matrix exponential) with the velocity
+  MuJoCo uses over the step (semi-implicit Euler: q_{k+1} = q_k + Δt v_{k+1}), so the
+  memory force μ is that of the piecewise-constant velocity the positions integrate.
+* Restoring −G η with η = (n, e, d, φ, θ, ψ) of the CG relative to its rest pose (zyx
+  Euler angles from MuJoCo's attitude), viscous −Bv ν with Bv taken at ``viscous_omega``.
+* Excitation: τ_exc(t) = Σ_k Re{F(ω_k, β_k) a_k e^{i(ω_k t + ε_k)}} from the force RAOs.
+
+Only this file of ``truth/`` is the vessel-database engineer's; it reuses hull.py and
+coupling.py unchanged.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..vessel.database import VesselDatabase
+from ..vessel.radiation import RadiationModel, build_radiation_model
+from .coupling import AddedMassCoupling
+from .hull import HULL_BODY, build_hull_spec
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["CumminsModel", "CumminsTruth", "regular_wave_forces", "irregular_wave_forces", "steady_state_phasor",
+           "spreading_weights"]
+
+_P6 = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])  # b axes <-> MuJoCo hull axes (R_x(π))
+_P3 = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class CumminsModel:
+    """The linear data of eq (74) for one vessel at one speed (b axes, about the database point).
+
+    ``M`` MRB (6, 6); ``A_inf`` (6, 6); ``C`` (6, 6); ``Bv`` (6, 6); ``radiation`` the fitted
+    memory; ``particulars`` Lpp, B, T, Cb (m, -) for the MuJoCo hull's visual form.
+    """
+
+    M: np.ndarray
+    A_inf: np.ndarray
+    C: np.ndarray
+    Bv: np.ndarray
+    radiation: RadiationModel
+    particulars: dict
+
+    @classmethod
+    def from_database(cls, db: VesselDatabase, *, speed: float = 0.0, viscous_omega: float | None = None,
+                      radiation: RadiationModel | None = None, a_inf_band: tuple[float, float] = (0.3, 1.5),
+                      **fit_kw) -> "CumminsModel":
+        """Build from ``db`` at ``speed`` (m/s; 0 only: eq 79 assumes zero speed).
+
+        ``viscous_omega`` (rad/s): frequency at which the database's Bv(ω) is taken (default
+        the lowest data frequency).  ``radiation``: a ready model, else ``build_radiation_model``.
+        """
+        if speed != 0.0:
+            raise ValueError(f"speed must be 0 m/s for the zero-speed Cummins model (eq 79), got {speed!r}")
+        db.require("added_mass", "damping", "restoring")
+        iu = db.speed_index(speed)
+        if radiation is None:
+            radiation = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **fit_kw)
+        w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
+        Bv = db.matrices(omega=[w_v], speed=speed)["Bv"][0]
+        main = db.main
+        part = {"length": float(main.get("Lpp", 100.0)), "beam": float(main.get("B", 15.0)),
+                "draft": float(main.get("T", 5.0)), "block_coefficient": float(main.get("C_B", 0.6))}
+        return cls(M=np.array(db.mrb), A_inf=np.array(radiation.A_inf), C=np.array(db.restoring[iu]), Bv=np.array(Bv),
+                   radiation=radiation, particulars=part)
+
+    def with_viscous(self, Bv: np.ndarray) -> "CumminsModel":
+        """The same model with another Bv (6, 6)."""
+        return CumminsModel(M=self.M, A_inf=self.A_inf, C=self.C, Bv=np.array(Bv), radiation=self.radiation,
+                            particulars=self.particulars)
+
+    def steady_state(self, omega: float, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear steady state of eqs (74)–(76) under F e^{iωt}: (η̂ (6,), χ̂ (n,)) complex.
+
+        [−ω²(M + A∞) + iω(D_p(iω) + Bv) + C] η̂ = F and χ̂ = (iωI − A_r)⁻¹ B_r iω η̂.
+        """
+        Dp = self.radiation.freq_response(np.array([omega]))[0]
+        H = -omega ** 2 * (self.M + self.A_inf) + 1j * omega * (Dp + self.Bv) + self.C
+        eta = np.linalg.solve(H, np.asarray(F, dtype=complex))
+        n = self.radiation.n_states
+        chi = np.linalg.solve(1j * omega * np.eye(n) - self.radiation.A_r, self.radiation.B_r @ (1j * omega * eta))
+        return eta, chi
+
+
+def regular_wave_forces(F: np.ndarray, *, omega: float, t: np.ndarray, amplitude: float = 1.0) -> np.ndarray:
+    """τ_exc(t) = Re{F a e^{iωt}} (n_t, 6) for a force RAO ``F`` (6,) N/m, ``omega`` rad/s, ``t`` (n_t,) s."""
+    return np.real(np.outer(np.exp(1j * omega * np.asarray(t)), np.asarray(F) * amplitude))
+
+
+def spreading_weights(headings: np.ndarray, *, mean: float, exponent: float) -> np.ndarray:
+    """Directional weights ∝ cos^exponent(β − mean) for |β − mean| < π/2, normalised to sum 1."""
+    d = np.angle(np.exp(1j * (np.asarray(headings) - mean)))
+    w = np.where(np.abs(d) < np.pi / 2, np.cos(d) ** exponent, 0.0)
+    if not w.sum() > 0:
+        raise ValueError("no heading within ±90° of the mean direction")
+    return w / w.sum()
+
+
+def irregular_wave_forces(db: VesselDatabase, *, spectrum, omega: np.ndarray, mean_heading: float,
+                          spreading_exponent: float | None, n_headings: int, t: np.ndarray,
+                          rng: np.random.Generator, speed: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Excitation (n_t, 6) and wave elevation at the CG (n_t,) of a directional sea, component by component.
+
+    ``spectrum(omega) -> S(ω)`` one-sided m² s/rad (e.g. ``partial(jonswap, hs=5, wp=0.56)``);
+    ``omega`` (nω,) equally spaced component frequencies, rad/s; headings spread
+    cos^s around ``mean_heading`` (rad) on ``n_headings`` directions (``spreading_exponent``
+    None = long-crested); phases uniform from ``rng``.  Amplitude a = √(2 S Δω D).
+    """
+    omega = np.asarray(omega, dtype=float)
+    dw = float(np.mean(np.diff(omega))) if omega.size > 1 else 1.0
+    if spreading_exponent is None or n_headings == 1:
+        heads, wts = np.array([mean_heading]), np.array([1.0])
+    else:
+        heads = mean_heading + np.linspace(-np.pi / 2, np.pi / 2, n_headings + 2)[1:-1]
+        wts = spreading_weights(heads, mean=mean_heading, exponent=spreading_exponent)
+    S = np.asarray(spectrum(omega), dtype=float)
+    t = np.asarray(t, dtype=float)
+    tau = np.zeros((t.size, 6))
+    eta = np.zeros(t.size)
+    for h, wh in zip(heads, wts):
+        a = np.sqrt(2.0 * S * dw * wh)
+        eps = rng.uniform(0.0, 2 * np.pi, omega.size)
+        F = db.rao("force", omega=omega, heading=float(np.mod(h, 2 * np.pi)), speed=speed)  # (nω, 6)
+        E = np.exp(1j * (np.outer(t, omega) + eps))  # (n_t, nω)
+        tau += np.real(E @ (F * a[:, None]))
+        eta += np.real(E @ a)
+    return tau, eta
+
+
+def steady_state_phasor(t: np.ndarray, x: np.ndarray, *, omega: float) -> np.ndarray:
+    """Least-squares X with x(t) ≈ Re{X e^{iωt}} + c over the samples given; x (n_t, k) -> (k,) complex."""
+    t = np.asarray(t)
+    G = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(G, np.asarray(x), rcond=None)
+    return coef[0] - 1j * coef[1]
+
+
+class CumminsTruth:
+    """MuJoCo stepping of eq (74) for a ``CumminsModel`` (see the module docstring).
+
+    ``dt`` physics step, s.  ``run`` returns time (n,), η (n, 6) and ν (n, 6) in b axes.
+    """
+
+    def __init__(self, model: CumminsModel, *, dt: float = 0.01):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive time step in s, got {dt!r}")
+        self.model = model
+        self.dt = float(dt)
+        M6_mj = _P6[:, None] * model.M * _P6[None, :]
+        p = model.particulars
+        spec = build_hull_spec(M6=M6_mj, length=p["length"], beam=p["beam"], draft=p["draft"],
+                               block_coefficient=min(max(p["block_coefficient"], 0.35), 0.95), dt=dt)
+        self.mj_model = spec.compile()
+        self.mj_data = mujoco.MjData(self.mj_model)
+        A_mj = _P6[:, None] * model.A_inf * _P6[None, :]
+        self.coupling = AddedMassCoupling(self.mj_model, self.mj_data, body=HULL_BODY, added_mass=A_mj, frame="body")
+        self.body = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_BODY, HULL_BODY)
+        self.Phi, self.Gam = model.radiation.discretize(dt)
+        self.chi = np.zeros(model.radiation.n_states)
+
+    def reset(self, *, eta0=None, nu0=None, chi0=None) -> None:
+        """Rest pose plus small initial η0 (6,) (m, rad; b axes), ν0 (6,), radiation states χ0."""
+        d = self.mj_data
+        mujoco.mj_resetData(self.mj_model, d)
+        eta0 = np.zeros(6) if eta0 is None else np.asarray(eta0, dtype=float)
+        nu0 = np.zeros(6) if nu0 is None else np.asarray(nu0, dtype=float)
+        d.qpos[:3] = _P3 @ eta0[:3]
+        phi, th, psi = eta0[3:]
+        R_nb = _rot_zyx(phi, th, psi)
+        R_mj = _P3 @ R_nb @ _P3
+        mujoco.mju_mat2Quat(d.qpos[3:7], R_mj.ravel())
+        mujoco.mj_forward(self.mj_model, d)
+        nu_mj = _P6 * nu0
+        d.qvel[:3] = R_mj @ nu_mj[:3]
+        d.qvel[3:] = nu_mj[3:]
+        self.chi = np.zeros(self.model.radiation.n_states) if chi0 is None else np.array(chi0, dtype=float)
+
+    def _state(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.mj_data
+        R = d.xmat[self.body].reshape(3, 3)
+        nu = np.empty(6)
+        nu[:3] = R.T @ d.qvel[:3]
+        nu[3:] = d.qvel[3:]
+        nu *= _P6
+        R_nb = _P3 @ R @ _P3
+        eta = np.empty(6)
+        eta[:3] = _P3 @ d.xipos[self.body]
+        eta[3] = np.arctan2(R_nb[2, 1], R_nb[2, 2])
+        eta[4] = -np.arcsin(np.clip(R_nb[2, 0], -1.0, 1.0))
+        eta[5] = np.arctan2(R_nb[1, 0], R_nb[0, 0])
+        return eta, nu
+
+    def run(self, tau_exc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Step once per row of ``tau_exc`` (n, 6) (N, N·m in b axes at each step's start time).
+
+        Returns (t (n+1,), η (n+1, 6), ν (n+1, 6)) including the initial state.
+        """
+        tau_exc = np.asarray(tau_exc, dtype=float)
+        if tau_exc.ndim != 2 or tau_exc.shape[1] != 6 or not np.all(np.isfinite(tau_exc)):
+            raise ValueError(f"tau_exc must be a finite (n_steps, 6) array, got shape {tau_exc.shape}")
+        m, d = self.mj_model, self.mj_data
+        mod = self.model
+        Cr, Dr, Phi, Gam = mod.radiation.C_r, mod.radiation.D_r, self.Phi, self.Gam
+        n = tau_exc.shape[0]
+        eta_h = np.empty((n + 1, 6))
+        nu_h = np.empty((n + 1, 6))
+        mujoco.mj_forward(m, d)
+        eta_h[0], nu_h[0] = self._state()
+        Q = np.empty(6)
+        chi = self.chi
+        R = d.xmat[self.body].reshape(3, 3)
+        for k in range(n):
+            mujoco.mj_step1(m, d)
+            eta, nu = self._state()
+            tau = tau_exc[k] - mod.C @ eta - (mod.Bv + Dr) @ nu - Cr @ chi  # eq (74), b axes
+            tau *= _P6  # -> MuJoCo hull axes
+            Q[:3] = R @ tau[:3]  # free joint: force in world, torque in body
+            Q[3:] = tau[3:]
+            self.coupling.apply(Q)
+            mujoco.mj_step2(m, d)
+            mujoco.mj_kinematics(m, d)
+            eta_h[k + 1], nu_h[k + 1] = self._state()
+            chi = Phi @ chi + Gam @ nu_h[k + 1]  # exact ZOH over the step just integrated
+        self.chi = chi
+        return np.arange(n + 1) * self.dt, eta_h, nu_h
+
+
+def _rot_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_b^n(Θ) of eq (22) (zyx convention)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    Rz = np.array([[cp, -sp, 0], [sp, cp, 0], [0, 0, 1.0]])
+    Ry = np.array([[ct, 0, st], [0, 1.0, 0], [-st, 0, ct]])
+    Rx = np.array([[1.0, 0, 0], [0, cf, -sf], [0, sf, cf]])
+    return Rz @ Ry @ Rx

@@ -1,0 +1,325 @@
+"""Radiation memory of Cummins's equation (Fossen & Smogeli 2004, sections 3.1 and 5).
+
+* ``retardation``: K(t) = (2/π) ∫₀^∞ B(ω) cos ωt dω, eqs (64)/(79), B(0) = 0 (eq 78) and the
+  high-frequency tail B_ij(ω) = β_ij/ω³ beyond the last data frequency Ω_h (eq 80).
+* ``added_mass_infinity``: A∞ by Ogilvie's relation A(ω) = A∞ − (1/ω) ∫₀^∞ K(t) sin ωt dt
+  (the frequency-domain form of eqs 63/65), from K of eq (79), per data frequency.
+* ``fit_retardation``: a stable, passive state-space model ẋ = A_r x + B_r v, μ = C_r x
+  (eqs 68–71) of one K_ij(t), identified by Hankel-SVD realisation (Kung/ERA) of the
+  sampled impulse response, order chosen as the smallest that meets the fit tolerance.
+* ``RadiationModel``: every significant K_ij assembled into one MIMO (A_r, B_r, C_r);
+  ``added_mass_infinity_ss`` is the second A∞ route, A∞ = A(ω) − Im{D_p(iω)}/ω (eq 71).
+* ``viscous_ramp`` / ``viscous_exponential``: eqs (81)–(84).
+
+Pure math: numpy/scipy only.  All SI: ω rad/s, t s, K in N/(m/s)/s (or N·m/(rad/s)/s …).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+LOG = logging.getLogger(__name__)
+
+__all__ = [
+    "tail_coefficients", "damping_on_grid", "retardation", "added_mass_infinity",
+    "SisoFit", "fit_retardation", "RadiationModel", "build_radiation_model",
+    "viscous_ramp", "viscous_exponential",
+]
+
+
+def tail_coefficients(freqs: np.ndarray, B: np.ndarray, *, n_points: int = 3) -> np.ndarray:
+    """β_ij of eq (80) by least squares of B_ij(ω) ≈ β_ij/ω³ over the last ``n_points`` data.
+
+    ``freqs`` (nw,) rad/s, ``B`` (nw, 6, 6) → β (6, 6) in (N s/m)·(rad/s)³ etc.
+    """
+    w = np.asarray(freqs, dtype=float)[-n_points:]
+    x = w ** -3.0
+    return np.einsum("f,fij->ij", x, np.asarray(B)[-n_points:]) / np.dot(x, x)
+
+
+def damping_on_grid(freqs: np.ndarray, B: np.ndarray, omega: np.ndarray, *, beta: np.ndarray) -> np.ndarray:
+    """B(ω) on ``omega`` (n,): B(0) = 0 (eq 78), linear between data, β/ω³ above Ω_h (eq 80)."""
+    freqs = np.asarray(freqs, dtype=float)
+    B = np.asarray(B, dtype=float)
+    w_all = np.concatenate([[0.0], freqs])
+    B_all = np.concatenate([np.zeros((1, 6, 6)), B])
+    out = np.empty((omega.size, 6, 6))
+    lo = omega <= freqs[-1]
+    for i in range(6):
+        for j in range(6):
+            out[lo, i, j] = np.interp(omega[lo], w_all, B_all[:, i, j])
+    out[~lo] = beta[None] / omega[~lo, None, None] ** 3
+    return out
+
+
+def retardation(freqs: np.ndarray, B: np.ndarray, *, t: np.ndarray, omega_max: float = 40.0,
+                d_omega: float = 2e-3, tail_points: int = 3) -> np.ndarray:
+    """K(t) of eq (79) with the tail of eq (80): (nt, 6, 6) for ``t`` (nt,) s.
+
+    ``freqs`` (nw,) rad/s, ``B`` (nw, 6, 6) potential damping at zero speed.  The integral is
+    a trapezoid rule on a uniform grid of ``d_omega`` rad/s up to ``omega_max``; beyond it the
+    tail ∫ β/ω³ cos ωt dω ≤ β/(2 ω_max²) is below 1e-3 of K(0) for ship-like data (logged).
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    B = np.asarray(B, dtype=float)
+    if B.shape != (freqs.size, 6, 6):
+        raise ValueError(f"B must have shape ({freqs.size}, 6, 6), got {B.shape}")
+    if omega_max <= freqs[-1]:
+        raise ValueError(f"omega_max must exceed the last data frequency {freqs[-1]:g} rad/s, got {omega_max!r}")
+    t = np.asarray(t, dtype=float)
+    beta = tail_coefficients(freqs, B, n_points=tail_points)
+    omega = np.arange(0.0, omega_max + 0.5 * d_omega, d_omega)
+    Bg = damping_on_grid(freqs, B, omega, beta=beta)
+    wts = np.full(omega.size, d_omega)
+    wts[[0, -1]] *= 0.5
+    # (nt, nω) @ (nω, 36): one matrix product, no Python loop over t
+    Kt = (2.0 / np.pi) * (np.cos(np.outer(t, omega)) * wts) @ Bg.reshape(omega.size, 36)
+    rest = np.abs(beta) / (2 * omega_max ** 2)
+    K0 = np.abs(Kt[0]).reshape(6, 6) if t.size else np.ones((6, 6))
+    if np.any(rest > 1e-3 * np.maximum(np.diag(K0).max(), 1e-300)):
+        LOG.info("retardation: tail beyond %.1f rad/s up to %.2e of K(0)", omega_max, float((rest / np.diag(K0).max()).max()))
+    return Kt.reshape(t.size, 6, 6)
+
+
+def added_mass_infinity(freqs: np.ndarray, A: np.ndarray, K: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """A∞ per data frequency by Ogilvie: A∞(ω) = A(ω) + (1/ω) ∫₀^T K(t) sin ωt dt (eq 63).
+
+    ``K`` (nt, 6, 6) on uniform ``t`` (nt,) s from ``retardation``.  Returns (nw, 6, 6): a
+    consistent database gives the same matrix at every ω (the spread is the inconsistency).
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    dt = t[1] - t[0]
+    wts = np.full(t.size, dt)
+    wts[[0, -1]] *= 0.5
+    S = (np.sin(np.outer(freqs, t)) * wts) @ K.reshape(t.size, 36)
+    return np.asarray(A) + (S / freqs[:, None]).reshape(freqs.size, 6, 6)
+
+
+@dataclass(frozen=True)
+class SisoFit:
+    """State-space model of one K_ij(t): K̂(t) = C e^{A t} B + D δ(t) (eqs 68–69).
+
+    ``A`` (n, n), ``B`` (n, 1), ``C`` (1, n); ``fit_error`` = ‖K̂ − K‖₂/‖K‖₂ on the fit grid;
+    ``stable``: all Re λ(A) < 0; ``passive``: Re K̂(iω) + D ≥ 0 on the check grid (diagonal
+    terms).  ``D`` ≥ 0 (N s/m or N m s/rad) is the smallest feed-through that removes a
+    realisation's slight negative Re K̂(iω) near ω = 0 (where B(0) = 0, eq 78); it is kept
+    below 1 % of max B, otherwise the order is rejected.
+    """
+
+    i: int
+    j: int
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    order: int
+    fit_error: float
+    stable: bool
+    passive: bool
+    errors_by_order: dict = field(default_factory=dict)
+    D: float = 0.0
+
+    def impulse(self, t: np.ndarray) -> np.ndarray:
+        """K̂(t) for ``t`` (nt,) s, via the eigen-decomposition of A."""
+        lam, V = np.linalg.eig(self.A)
+        cv = (self.C @ V).ravel()
+        vb = np.linalg.solve(V, self.B).ravel()
+        return np.real(np.exp(np.outer(t, lam)) @ (cv * vb))
+
+    def freq_response(self, omega: np.ndarray) -> np.ndarray:
+        """K̂(iω) = C (iωI − A)⁻¹ B for ``omega`` (n,) rad/s; complex (n,)."""
+        lam, V = np.linalg.eig(self.A)
+        cv = (self.C @ V).ravel()
+        vb = np.linalg.solve(V, self.B).ravel()
+        return (cv * vb) @ (1.0 / (1j * np.asarray(omega)[None, :] - lam[:, None])) + self.D
+
+
+def _era(h: np.ndarray, n: int, U, s, Vt, H1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    sq = np.sqrt(s[:n])
+    Un, Vn = U[:, :n], Vt[:n].T
+    Ad = (Un / sq).T @ H1 @ (Vn / sq)
+    Bd = (sq[:, None] * Vt[:n])[:, :1]
+    Cd = (Un * sq)[:1, :]
+    return Ad, Bd, Cd
+
+
+def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol: float = 0.02,
+                    max_order: int = 20, dt_fit: float = 0.25, check_passive: bool = True) -> SisoFit:
+    """Hankel-SVD realisation of one retardation function ``k`` (nt,) sampled on ``t`` (nt,) s.
+
+    The samples are resampled every ``dt_fit`` s; the discrete Markov parameters
+    h_m = K(m·dt_fit) = C A_dᵐ B give A = log(A_d)/dt_fit exactly (no ZOH), B, C unchanged.
+    The order is the smallest ≤ ``max_order`` whose model is stable, passive (Re K̂(iω) ≥ 0,
+    checked when ``check_passive``) and has normalised error ≤ ``tol``; if none meets ``tol``
+    the best stable (and passive) one is returned and a warning logged.
+    """
+    t = np.asarray(t, dtype=float)
+    k = np.asarray(k, dtype=float)
+    if t.shape != k.shape or t.ndim != 1:
+        raise ValueError(f"t and k must be 1-D of equal length, got {t.shape} and {k.shape}")
+    scale = np.abs(k).max()
+    if not scale > 0:
+        raise ValueError(f"K_{i + 1}{j + 1}(t) is identically zero: nothing to fit")
+    ts = np.arange(0.0, t[-1] + 1e-9, dt_fit)
+    h = np.interp(ts, t, k) / scale
+    r = (h.size - 1) // 2
+    H0 = sla.hankel(h[:r], h[r - 1:2 * r - 1])
+    H1 = sla.hankel(h[1:r + 1], h[r:2 * r])
+    U, s, Vt = np.linalg.svd(H0)
+    norm = np.linalg.norm(k)
+    w_chk = np.linspace(0.01, 4 * np.pi / dt_fit, 4000)
+    best, errors = None, {}
+    for n in range(1, min(max_order, r) + 1):
+        Ad, Bd, Cd = _era(h, n, U, s, Vt, H1)
+        lam_d = np.linalg.eigvals(Ad)
+        if np.any(np.abs(lam_d) >= 1.0) or np.any((np.abs(lam_d.imag) < 1e-12) & (lam_d.real <= 0)):
+            continue
+        Ac = sla.logm(Ad) / dt_fit
+        if np.abs(np.imag(Ac)).max() > 1e-8 * max(np.abs(Ac).max(), 1.0):
+            continue
+        Ac = np.real(Ac)
+        fit = SisoFit(i=i, j=j, A=Ac, B=Bd * scale, C=Cd, order=n, fit_error=np.nan, stable=True, passive=True)
+        err = float(np.linalg.norm(fit.impulse(t) - k) / norm)
+        errors[n] = err
+        D, passive = 0.0, True
+        if check_passive:
+            re = fit.freq_response(w_chk).real
+            D = max(0.0, -float(re.min()))
+            passive = D <= 0.01 * float(np.abs(re).max())
+        fit = SisoFit(i=i, j=j, A=Ac, B=Bd * scale, C=Cd, order=n, fit_error=err, D=D,
+                      stable=bool(np.all(np.linalg.eigvals(Ac).real < 0)), passive=passive, errors_by_order=errors)
+        if not (fit.stable and fit.passive):
+            continue
+        if best is None or err < best.fit_error:
+            best = fit
+        if err <= tol:
+            return fit
+    if best is None:
+        raise ValueError(f"no stable{' passive' if check_passive else ''} realisation of K_{i + 1}{j + 1} up to order {max_order}")
+    LOG.warning("K_%d%d: best stable model (order %d) has fit error %.3g > tol %.3g", i + 1, j + 1, best.order, best.fit_error, tol)
+    return best
+
+
+@dataclass(frozen=True)
+class RadiationModel:
+    """μ = C_r χ + D_r ν, χ̇ = A_r χ + B_r ν (eqs 68–69) for all significant K_ij.
+
+    ``fits`` the SISO models; ``A_r`` (n, n), ``B_r`` (n, 6), ``C_r`` (6, n), ``D_r`` (6, 6)
+    diagonal passivity feed-through (see ``SisoFit``); ``A_inf`` (6, 6)
+    the infinite-frequency added mass used with it; ``t``/``K`` the retardation functions fitted.
+    """
+
+    fits: tuple[SisoFit, ...]
+    A_r: np.ndarray
+    B_r: np.ndarray
+    C_r: np.ndarray
+    D_r: np.ndarray
+    A_inf: np.ndarray
+    t: np.ndarray
+    K: np.ndarray
+
+    @property
+    def n_states(self) -> int:
+        return self.A_r.shape[0]
+
+    def freq_response(self, omega: np.ndarray) -> np.ndarray:
+        """D_p(iω) = C_r (iωI − A_r)⁻¹ B_r (eq 71), complex (n, 6, 6) for ``omega`` (n,) rad/s."""
+        out = np.zeros((np.size(omega), 6, 6), dtype=complex)
+        for f in self.fits:
+            out[:, f.i, f.j] += f.freq_response(omega)
+        return out
+
+    def impulse(self, t: np.ndarray) -> np.ndarray:
+        """K̂(t) (nt, 6, 6) of the fitted models (without the D_r δ(t) part)."""
+        out = np.zeros((np.size(t), 6, 6))
+        for f in self.fits:
+            out[:, f.i, f.j] += f.impulse(t)
+        return out
+
+    def discretize(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ZOH discretisation: χ_{k+1} = Φ χ_k + Γ ν_k for ν constant over ``dt`` s."""
+        n = self.n_states
+        Mx = np.zeros((n + 6, n + 6))
+        Mx[:n, :n] = self.A_r * dt
+        Mx[:n, n:] = self.B_r * dt
+        E = sla.expm(Mx)
+        return E[:n, :n], E[:n, n:]
+
+    def passivity_margin(self, omega: np.ndarray) -> float:
+        """min over ω of the smallest eigenvalue of the Hermitian part of D_p(iω), relative to max B."""
+        D = self.freq_response(omega)
+        herm = 0.5 * (D + np.conj(np.transpose(D, (0, 2, 1))))
+        ev = np.linalg.eigvalsh(herm)
+        return float(ev.min() / np.abs(ev).max())
+
+
+def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
+                          dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
+                          max_order: int = 20, a_inf_band: tuple[float, float] | None = None) -> RadiationModel:
+    """K(t) (eq 79/80), A∞ (Ogilvie, eq 63) and SISO fits of every significant K_ij.
+
+    ``freqs`` (nw,) rad/s, ``A``/``B`` (nw, 6, 6) at zero speed.  K_ij is *significant* when
+    max|K_ij| > ``significance``·√(max|K_ii|·max|K_jj|); K is symmetric at zero speed, so
+    K_ij and K_ji share one fit.  A∞ is the mean of Ogilvie's A∞(ω) over ``a_inf_band``
+    (rad/s; default the data frequencies above the median), symmetrised.
+    """
+    t = np.arange(0.0, t_max + 0.5 * dt, dt)
+    K = retardation(freqs, B, t=t)
+    a_w = added_mass_infinity(freqs, A, K, t)
+    lo, hi = a_inf_band if a_inf_band is not None else (float(np.median(freqs)), float(freqs[-1]))
+    sel = (freqs >= lo) & (freqs <= hi)
+    if not np.any(sel):
+        raise ValueError(f"a_inf_band {a_inf_band!r} rad/s selects no data frequency")
+    A_inf = a_w[sel].mean(axis=0)
+    A_inf = 0.5 * (A_inf + A_inf.T)
+    kmax = np.abs(K).max(axis=0)
+    fits = []
+    for i in range(6):
+        for j in range(i, 6):
+            if kmax[i, j] == 0 or kmax[i, j] <= significance * np.sqrt(kmax[i, i] * kmax[j, j]):
+                continue
+            f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j))
+            fits.append(f)
+            if i != j:
+                fits.append(SisoFit(i=j, j=i, A=f.A, B=f.B, C=f.C, order=f.order, fit_error=f.fit_error,
+                                    stable=f.stable, passive=f.passive, errors_by_order=f.errors_by_order, D=f.D))
+    n = sum(f.order for f in fits)
+    A_r, B_r, C_r, D_r = np.zeros((n, n)), np.zeros((n, 6)), np.zeros((6, n)), np.zeros((6, 6))
+    o = 0
+    for f in fits:
+        D_r[f.i, f.j] += f.D
+        A_r[o:o + f.order, o:o + f.order] = f.A
+        B_r[o:o + f.order, f.j] = f.B.ravel()
+        C_r[f.i, o:o + f.order] = f.C.ravel()
+        o += f.order
+    return RadiationModel(fits=tuple(fits), A_r=A_r, B_r=B_r, C_r=C_r, D_r=D_r, A_inf=A_inf, t=t, K=K)
+
+
+def added_mass_infinity_ss(model: RadiationModel, freqs: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Second A∞ route: A∞(ω) = A(ω) − Im{D_p(iω)}/ω from the fitted state space (eq 71); (nw, 6, 6)."""
+    D = model.freq_response(freqs)
+    return np.asarray(A) - D.imag / np.asarray(freqs)[:, None, None]
+
+
+__all__.append("added_mass_infinity_ss")
+
+
+def viscous_ramp(omega: np.ndarray, *, b: np.ndarray, omega_v: float) -> np.ndarray:
+    """B_ii^visc(ω) = b_i (1 − ω/Ω_v) for ω ≤ Ω_v, else 0 (eqs 81–83); (n, 6) for b (6,)."""
+    if not omega_v > 0:
+        raise ValueError(f"omega_v must be a positive frequency in rad/s, got {omega_v!r}")
+    b = np.asarray(b, dtype=float)
+    if np.any(b < 0):
+        raise ValueError(f"b must be >= 0 (a damping), got {b.tolist()}")
+    w = np.asarray(omega, dtype=float)[:, None]
+    return np.where(w <= omega_v, b[None] * (1 - w / omega_v), 0.0)
+
+
+def viscous_exponential(omega: np.ndarray, *, b: np.ndarray, lam: float) -> np.ndarray:
+    """B_ii^visc(ω) = b_i exp(−λω) (eq 84), λ > 0 in s; (n, 6) for b (6,)."""
+    if not lam > 0:
+        raise ValueError(f"lam must be > 0 s, got {lam!r}")
+    return np.asarray(b, dtype=float)[None] * np.exp(-lam * np.asarray(omega, dtype=float)[:, None])

@@ -69,7 +69,7 @@ def _camera(mujoco, *, distance: float, azimuth: float, elevation: float, lookat
 
 def render_frames(model, qpos: np.ndarray, *, width: int = 640, height: int = 360, distance: float | None = None,
                   azimuth: float = 135.0, elevation: float = -18.0, lookat: Sequence[float] = (0.0, 0.0, 0.0),
-                  scene_hook: Callable[[object, int], None] | None = None) -> np.ndarray:
+                  camera: str | None = None, scene_hook: Callable[[object, int], None] | None = None) -> np.ndarray:
     """Render one RGB frame per row of ``qpos``.
 
     Parameters
@@ -84,6 +84,8 @@ def render_frames(model, qpos: np.ndarray, *, width: int = 640, height: int = 36
         Camera distance, m (default 1.5 × the model's extent).
     azimuth, elevation : float
         Camera angles, degrees (MuJoCo's convention).
+    camera : str, optional
+        Name of a camera in the model (e.g. the truth hull's ``"quarter"``); default a free camera.
     scene_hook : callable(scene, frame_index), optional
         Called after ``update_scene`` to edit the scene (e.g. lift the sea geom to the wave elevation).
 
@@ -103,13 +105,20 @@ def render_frames(model, qpos: np.ndarray, *, width: int = 640, height: int = 36
         raise VideoError(f"cannot create an offscreen OpenGL context ({exc}); on Debian install "
                          "libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri and set MUJOCO_GL=egl") from exc
     data = mujoco.MjData(model)
-    cam = _camera(mujoco, distance=distance or 1.5 * float(model.stat.extent), azimuth=azimuth,
-                  elevation=elevation, lookat=lookat)
+    if camera is not None:
+        cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if cam < 0:
+            raise VideoError(f"camera {camera!r} is not in the model")
+    else:
+        cam = _camera(mujoco, distance=distance or 1.5 * float(model.stat.extent), azimuth=azimuth,
+                      elevation=elevation, lookat=lookat)
     frames = np.empty((len(qpos), height, width, 3), dtype=np.uint8)
     try:
         for i, q in enumerate(qpos):
             data.qpos[:] = q
             mujoco.mj_kinematics(model, data)  # place bodies; no dynamics
+            if camera is not None:
+                mujoco.mj_camlight(model, data)  # cameras that track the hull
             renderer.update_scene(data, camera=cam)
             if scene_hook is not None:
                 scene_hook(renderer.scene, i)

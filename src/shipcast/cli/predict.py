@@ -1,0 +1,83 @@
+"""``shipcast predict``: RMS prediction error against horizon and the horizon at a threshold (chapter 5).
+
+Curves are normalised by the RMS motion. "perfect": known state, P(0) = 0 (eq 80a);
+"kalman": the filter's estimate, P(0) = P (eq 80b). With ``--truth-*`` parameters two more
+curves use the design model to predict a different truth (eqs 81–86): "model_error" with
+perfect knowledge (Figs 5.12–5.14) and "kalman_model_error" starting from the mismatched
+filter's estimate.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from ..estimation import ContinuousFilter, mismatch_prediction_curve, prediction_error_curve
+from ..units import parse_duration, parse_quantity
+from .filter import _MOTIONS, add_filter_args, filter_setup_from_args, sensitivity
+
+
+def _nan_to_none(d: dict) -> dict:
+    return {k: (None if (isinstance(v, float) and not math.isfinite(v)) else v) for k, v in d.items()}
+
+
+def _run(args) -> int:
+    setup = filter_setup_from_args(args)
+    threshold = parse_quantity(args.threshold, "dimensionless", name="--threshold")
+    if not 0 < threshold:
+        raise ValueError(f"--threshold must be > 0 (fraction of the RMS motion), got {args.threshold!r}")
+    tmax = parse_duration(args.tmax, name="--tmax")
+    dtau = parse_duration(args.dtau, name="--dtau")
+    if not (tmax > 0 and 0 < dtau <= tmax):
+        raise ValueError(f"--tmax and --dtau must satisfy 0 < dtau <= tmax, got {args.tmax!r}, {args.dtau!r}")
+    tau = np.linspace(0.0, tmax, int(round(tmax / dtau)) + 1)
+    outputs = tuple(nm for nm in _MOTIONS if nm in setup.model.output_names)
+    P0 = setup.filt.P if isinstance(setup.filt, ContinuousFilter) else setup.filt.P_post
+    curves = {
+        "perfect": prediction_error_curve(setup.model, tau=tau, outputs=outputs),
+        "kalman": prediction_error_curve(setup.model, tau=tau, outputs=outputs, P0=P0),
+    }
+    if setup.mismatched and setup.truth is not setup.model:
+        curves["model_error"] = mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau,
+                                                          outputs=outputs)
+        sens = sensitivity(setup)
+        n_t = setup.truth.n_states
+        J = sens.joint  # order [x_truth; x_hat]; the predictor starts from x_hat
+        joint0 = np.block([[J[n_t:, n_t:], J[n_t:, :n_t]], [J[:n_t, n_t:], J[:n_t, :n_t]]])
+        curves["kalman_model_error"] = mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau,
+                                                                 outputs=outputs, joint0=joint0)
+    horizons = {k: _nan_to_none(c.horizon(threshold)) for k, c in curves.items()}
+    if args.json:
+        print(json.dumps({
+            "group": args.group, "parameters": setup.params, "truth_parameters": setup.truth_params,
+            "threshold": threshold, "horizon_s": horizons, "tau_s": tau.tolist(),
+            "curve": {k: {nm: c.ratio[:, j].tolist() for j, nm in enumerate(c.outputs)} for k, c in curves.items()},
+            "rms": {nm: float(v) for nm, v in zip(outputs, curves["perfect"].rms)},
+        }))
+        return 0
+    print(f"shipcast predict: {args.group}, horizon where RMS error reaches {100 * threshold:g} % of RMS motion "
+          f"(grid 0..{tmax:g} s, step {dtau:g} s; '-' = beyond the grid)")
+    print(f"  {'':<20s}" + "".join(f"{nm:>9s}" for nm in outputs))
+    for k, h in horizons.items():
+        print(f"  {k:<20s}" + "".join(f"{'-' if h[nm] is None else f'{h[nm]:.2f} s':>9s}" for nm in outputs))
+    print("  ratio at 2, 5, 10 s (perfect / kalman):")
+    for t in (2.0, 5.0, 10.0):
+        if t <= tmax:
+            i = int(np.argmin(np.abs(tau - t)))
+            cells = "".join(f"{curves['perfect'].ratio[i, j]:5.2f}/{curves['kalman'].ratio[i, j]:4.2f}"
+                            for j in range(len(outputs)))
+            print(f"  {t:>5.1f} s            {cells}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("predict", help="prediction error against horizon; horizon at a threshold",
+                       description=__doc__.splitlines()[0])
+    add_filter_args(p)
+    p.add_argument("--threshold", default="0.25", help="RMS error / RMS motion defining the horizon (default 0.25)")
+    p.add_argument("--tmax", default="30s", help="longest horizon, e.g. 30s (default)")
+    p.add_argument("--dtau", default="0.05s", help="horizon grid step (default 0.05s)")
+    p.add_argument("--json", action="store_true", help="one JSON object, SI units")
+    p.set_defaults(func=_run)

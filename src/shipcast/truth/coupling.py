@@ -1,0 +1,219 @@
+"""Exact added-mass coupling for a free-floating MuJoCo body, through ``data.xfrc_applied``.
+
+Why
+---
+A hull's added mass A is of the order of its rigid mass (DD-963 heave: A33 = 281 against
+M = 214 ton·s²/ft).  Applying −A·v̇ with the previous step's acceleration is an explicit
+feedback of gain A/M on the acceleration: it diverges as soon as A ≳ M.  MuJoCo has no
+general (coupled, 6×6) added mass, so we make MuJoCo integrate the *desired* acceleration
+exactly instead.
+
+How (one physics step)
+----------------------
+1. ``mujoco.mj_step1(m, d)``: positions, velocities, the rigid-body mass matrix M_RB(q)
+   (``mj_fullM``) and the bias forces b(q, v) (``qfrc_bias``: Coriolis, centrifugal,
+   gyroscopic, gravity if enabled) are now those of this step.
+2. Solve (M_RB + A) a = τ − b for the desired generalised acceleration a, where τ is the
+   hydrodynamic generalised force (restoring, damping, excitation, …) of this step.
+3. The generalised force that makes MuJoCo's own dynamics M_RB a + b = Q produce exactly
+   that a is Q = M_RB a + b.  Convert Q to the Cartesian wrench at the body's centre of
+   mass that ``xfrc_applied`` expects (below) and write it.
+4. ``mujoco.mj_step2(m, d)``: MuJoCo computes qacc = M_RB⁻¹(Q − b) = a and integrates.
+   Nothing is lagged: the acceleration is implicit in this step, as in the continuous
+   equation (M_RB + A) v̇ = τ − b.
+
+Free-joint coordinates → ``xfrc_applied``
+-----------------------------------------
+MuJoCo's free joint has qvel = [v_o (world frame, velocity of the body origin),
+ω (body frame)].  ``xfrc_applied[body] = [f, t]`` is a force f and torque t, both in the
+world frame, applied at the body's centre of mass ``xipos``.  Equating the power
+f·v_com + t·ω_world with Qᵀ qvel, with v_com = v_o + ω_world × r, r = xipos − xpos and
+ω_world = R ω, gives Q_lin = f, Q_rot = Rᵀ(t + r × f); the inverse used here is
+
+    f = Q_lin,        t = R Q_rot − r × Q_lin.
+
+``tests/test_truth_coupling.py`` checks it against ``mj_jacBodyCom`` and checks that the
+resulting ``qacc`` equals ``a``.
+
+Held DOFs
+---------
+``held`` lists free-joint DOFs (0..5 = x, y, z, rx, ry, rz) whose acceleration is prescribed
+rather than solved for (the truth holds surge, and the DOFs of the other motion group).
+Their rows of the system are replaced by a_h = ``held_acc``; the wrench still includes the
+force that holds them, so MuJoCo's qacc equals the prescribed value there too.
+
+Added-mass frame
+----------------
+``frame="generalized"``: A is constant in MuJoCo's free-joint coordinates.
+``frame="body"``: A is given in the body frame (translations along hull axes) and rotated
+with the hull, A_q = P A Pᵀ with P = diag(R, I₃); this is the physical choice for a hull.
+The two agree at zero attitude.  Added-mass Coriolis (Munk) terms are not modelled: the
+report's linear theory has none, and the speed terms are already in the coefficients.
+
+API (stable; the S-175 Cummins truth reuses it with A = A∞)
+-----------------------------------------------------------
+``AddedMassCoupling(model, data, *, body, added_mass, frame="body", held=())``
+    ``.acceleration(tau, *, held_acc=None) -> (6,)``   solve only
+    ``.apply(tau, *, held_acc=None) -> (6,)``           solve and write ``xfrc_applied``
+    ``.apply_acceleration(a) -> None``                  write the wrench for a prescribed a
+``generalized_to_xfrc(model, data, body, Q, out=None) -> (6,)``  the conversion above
+``xfrc_to_generalized(model, data, body, wrench) -> (6,)``        its inverse (``mj_applyFT``)
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Literal, Sequence
+
+import mujoco
+import numpy as np
+
+__all__ = ["CouplingError", "AddedMassCoupling", "generalized_to_xfrc", "xfrc_to_generalized", "free_body_dofs"]
+
+LOG = logging.getLogger(__name__)
+
+
+class CouplingError(ValueError):
+    """A body or matrix that the coupling cannot work with."""
+
+
+def _body_id(model: mujoco.MjModel, body: str | int) -> int:
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) if isinstance(body, str) else int(body)
+    if bid < 1 or bid >= model.nbody:
+        raise CouplingError(f"body {body!r} not found in the model (bodies: {model.nbody - 1} besides world)")
+    return bid
+
+
+def free_body_dofs(model: mujoco.MjModel, body: str | int) -> slice:
+    """The qvel slice (length 6) of ``body``'s free joint; CouplingError if it has none."""
+    bid = _body_id(model, body)
+    if model.body_jntnum[bid] != 1 or model.jnt_type[model.body_jntadr[bid]] != mujoco.mjtJoint.mjJNT_FREE:
+        raise CouplingError(f"body {body!r} must have exactly one free joint")
+    adr = int(model.body_dofadr[bid])
+    return slice(adr, adr + 6)
+
+
+def generalized_to_xfrc(model: mujoco.MjModel, data: mujoco.MjData, body: str | int, Q: np.ndarray,
+                        out: np.ndarray | None = None) -> np.ndarray:
+    """Cartesian wrench [f, t] (world frame, at the COM) equivalent to the free-joint generalised force ``Q`` (6,).
+
+    Needs ``data.xpos``, ``xipos``, ``xmat`` of the current state (after ``mj_kinematics`` /
+    ``mj_step1``).  Returns ``out`` (6,).
+    """
+    bid = _body_id(model, body)
+    Q = np.asarray(Q, dtype=float)
+    out = np.empty(6) if out is None else out
+    R = data.xmat[bid].reshape(3, 3)
+    r = data.xipos[bid] - data.xpos[bid]
+    out[:3] = Q[:3]
+    out[3:] = R @ Q[3:] - np.cross(r, Q[:3])
+    return out
+
+
+def xfrc_to_generalized(model: mujoco.MjModel, data: mujoco.MjData, body: str | int, wrench: np.ndarray) -> np.ndarray:
+    """Generalised force (nv,) of a Cartesian wrench [f, t] at the COM, by MuJoCo's own ``mj_applyFT``."""
+    bid = _body_id(model, body)
+    wrench = np.asarray(wrench, dtype=float)
+    qfrc = np.zeros(model.nv)
+    mujoco.mj_applyFT(model, data, wrench[:3].copy(), wrench[3:].copy(), data.xipos[bid].copy(), bid, qfrc)
+    return qfrc
+
+
+class AddedMassCoupling:
+    """Make MuJoCo integrate (M_RB(q) + A) v̇ = τ − b(q, v) exactly for one free body (see module doc).
+
+    Parameters
+    ----------
+    model, data
+        The MuJoCo model and the data it steps.  The body must be the model's only DOFs
+        (nv == 6), have a free joint, and be free of contacts and other constraints.
+    body
+        Body name or id.
+    added_mass : (6, 6) array
+        A in free-joint DOF order (x, y, z, rx, ry, rz), SI (kg, kg·m, kg·m²).
+    frame
+        "body" (A rotates with the hull) or "generalized" (A fixed in free-joint coordinates).
+    held
+        DOF indices (0..5) whose acceleration is prescribed by ``held_acc`` (default 0).
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, *, body: str | int, added_mass,
+                 frame: Literal["body", "generalized"] = "body", held: Sequence[int] = ()):
+        if model.nv != 6:
+            raise CouplingError(f"the coupling handles one free body (nv = 6); this model has nv = {model.nv}")
+        self.model, self.data = model, data
+        self.body = _body_id(model, body)
+        self.dofs = free_body_dofs(model, body)
+        A = np.array(added_mass, dtype=float)
+        if A.shape != (6, 6) or not np.all(np.isfinite(A)):
+            raise CouplingError(f"added_mass must be a finite (6, 6) matrix, got shape {A.shape}")
+        if frame not in ("body", "generalized"):
+            raise CouplingError(f"frame must be 'body' or 'generalized', got {frame!r}")
+        held = tuple(sorted(set(int(i) for i in held)))
+        if any(i < 0 or i > 5 for i in held):
+            raise CouplingError(f"held DOF indices must be in 0..5, got {held}")
+        self.A = A
+        self.frame = frame
+        self.held = np.array(held, dtype=int)
+        self.free = np.array([i for i in range(6) if i not in held], dtype=int)
+        # preallocated work buffers; views into MjData stay valid for the data's lifetime
+        self._M = np.zeros((6, 6))
+        self._S = np.zeros((6, 6))
+        self._rhs = np.zeros(6)
+        self._a = np.zeros(6)
+        self._Q = np.zeros(6)
+        self._P = np.eye(6)
+        self._bias = data.qfrc_bias[self.dofs]
+        self._R = data.xmat[self.body].reshape(3, 3)
+        self._xfrc = data.xfrc_applied[self.body]
+        self._c = model.body_ipos[self.body].copy()  # COM in the body frame (r = R c)
+
+    # ------------------------------------------------------------------ pieces
+    def mass_matrix(self) -> np.ndarray:
+        """M_RB(q) (6, 6) of the current state, from ``mj_fullM`` (valid after ``mj_step1``)."""
+        mujoco.mj_fullM(self.model, self.data, self._M)
+        return self._M
+
+    def added_mass_now(self) -> np.ndarray:
+        """A in free-joint coordinates at the current attitude (6, 6)."""
+        if self.frame == "generalized":
+            return self.A
+        R = self._R
+        P = self._P
+        P[:3, :3] = R
+        return P @ self.A @ P.T
+
+    def acceleration(self, tau, *, held_acc=None) -> np.ndarray:
+        """Solve (M_RB + A) a = τ − b (held rows: a_h = held_acc); returns a (6,) (a work buffer)."""
+        M = self.mass_matrix()
+        S = self._S
+        np.add(M, self.added_mass_now(), out=S)
+        rhs = self._rhs
+        np.subtract(tau, self._bias, out=rhs)
+        if self.held.size:
+            S[self.held, :] = 0.0
+            S[self.held, self.held] = 1.0
+            rhs[self.held] = 0.0 if held_acc is None else held_acc
+        self._a[:] = np.linalg.solve(S, rhs)
+        return self._a
+
+    def apply_acceleration(self, a) -> None:
+        """Write ``xfrc_applied`` so that MuJoCo's qacc of this step equals ``a`` (6,).
+
+        Q = M_RB a + b, converted to a COM wrench (module doc).  Uses the mass matrix of the
+        current state, so call :meth:`mass_matrix` (or :meth:`acceleration`) first in this step.
+        """
+        Q = self._Q
+        np.dot(self._M, a, out=Q)
+        Q += self._bias
+        R = self._R
+        f = Q[:3]
+        Rc = R @ self._c  # r = xipos − xpos in world
+        self._xfrc[:3] = f
+        self._xfrc[3:] = R @ Q[3:] - np.cross(Rc, f)
+
+    def apply(self, tau, *, held_acc=None) -> np.ndarray:
+        """:meth:`acceleration` then :meth:`apply_acceleration`; returns a (6,)."""
+        a = self.acceleration(tau, held_acc=held_acc)
+        self.apply_acceleration(a)
+        return a

@@ -1,0 +1,258 @@
+"""Exciting forces and wave elevation of a truth run, precomputed before stepping.
+
+Every fidelity level produces an :class:`Excitation`: the generalised exciting force on the
+six free-joint DOFs (surge, sway, heave, roll, pitch, yaw; surge is always 0) at every
+physics step, and the wave elevation η at the origin.  The stepping loop only indexes
+these arrays, so its cost does not depend on the number of wave components.
+
+* :func:`model_consistent_excitation` — ``shipcast.models.excitation_model`` (the report's
+  shaping filter and force filters) driven by seeded white noise, discretised exactly
+  (Van Loan, ``StateSpace.discretize``), started in its stationary distribution.
+* :func:`regular_excitation` — one regular wave: for model-consistent runs the steady-state
+  response of the same filters, H_F/η(iωe) = H_F/w / H_η/w; for report physics the force
+  transfer function at the wave (or encounter) frequency.
+* :func:`component_excitation` — the report-physics and realistic-sea seas: ≥ 200
+  random-phase components (:mod:`shipcast.sea.realisation`), forces from
+  ``shipcast.models.force_rao`` per component (eqs 13, 18, 19).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from ..models import SIX_DOF
+from ..sea.realisation import ComponentSea, component_series, random_phase_components
+from .config import Fidelity, TruthConfig, TruthConfigError
+
+__all__ = ["Excitation", "build_excitation", "model_consistent_excitation", "regular_excitation",
+           "component_excitation", "group_force_rao"]
+
+LOG = logging.getLogger(__name__)
+G = 9.80665
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Precomputed excitation: ``forces`` (n, 6) N / N·m in free-joint DOF order, ``eta`` (n,) m."""
+
+    forces: np.ndarray
+    eta: np.ndarray
+    meta: Mapping[str, object] = field(default_factory=dict)
+
+
+def _dd963_g() -> float:
+    from ..vessel.dd963 import load_dd963
+    return load_dd963().g
+
+
+def _force_dofs(group: str) -> tuple[str, ...]:
+    return {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw"),
+            "five-dof": ("sway", "heave", "roll", "pitch", "yaw")}[group]
+
+
+def _embed(group: str, F: np.ndarray) -> np.ndarray:
+    out = np.zeros((F.shape[0], 6))
+    for j, dof in enumerate(_force_dofs(group)):
+        out[:, SIX_DOF.index(dof)] = F[:, j]
+    return out
+
+
+def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
+    """The report's sea and force filters driven by white noise, exact discretisation at ``config.dt``."""
+    from ..models import excitation_model
+
+    sea = config.sea
+    kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
+    exc = excitation_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
+    Phi, Qd = exc.discretize(config.dt)
+    X = exc.stationary_covariance()
+    n, nx = config.n_steps, exc.n_states
+    L = _psd_factor(Qd)
+    x = _psd_factor(X) @ rng.standard_normal(nx)
+    W = rng.standard_normal((n, nx)) @ L.T
+    xs = np.empty((n, nx))
+    # x_{k+1} = Φ x_k + w_k: a sequential recursion (no numpy primitive runs an MIMO IIR with a
+    # defective Φ — the cascaded sea sections share one pole); ~1 µs per step.
+    for k in range(n):
+        xs[k] = x
+        x = Phi @ x + W[k]
+    F = xs @ exc.output_rows([f"F.{d}" for d in _force_dofs(config.group)]).T
+    eta = xs @ exc.output_rows(["eta"])[0]
+    return Excitation(forces=_embed(config.group, F), eta=eta,
+                      meta={"source": "excitation_model", "model_meta": dict(exc.meta), "n_filter_states": nx})
+
+
+def _psd_factor(S: np.ndarray) -> np.ndarray:
+    """L with L Lᵀ = S for a symmetric PSD S (eigen-factor; Cholesky fails on the singular Qd of a chain)."""
+    w, V = np.linalg.eigh(0.5 * (S + S.T))
+    return V * np.sqrt(np.clip(w, 0.0, None))
+
+
+def group_force_rao(config: TruthConfig, omega, heading) -> np.ndarray:
+    """Force transfer functions (K, ndof) per unit amplitude at ``omega`` (rad/s), one heading (rad) per entry.
+
+    Lateral forces of components within 1° of head/following seas are 0 (they scale with
+    sin φ and the report's filters degenerate there).
+    """
+    from ..models import force_rao
+
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    heading = np.broadcast_to(np.asarray(heading, dtype=float), omega.shape)
+    dofs = _force_dofs(config.group)
+    out = np.zeros((omega.size, len(dofs)), dtype=complex)
+    lateral = [j for j, d in enumerate(dofs) if d in ("sway", "roll", "yaw")]
+    vertical = [j for j, d in enumerate(dofs) if d in ("heave", "pitch")]
+    for h in np.unique(heading):
+        sel = heading == h
+        small_sin = abs(math.sin(h)) < math.sin(math.radians(1.0))
+        if lateral and small_sin:
+            if vertical:
+                out[np.ix_(sel, vertical)] = force_rao("heave-pitch", omega[sel], speed=config.speed, heading=float(h),
+                                                       wm=config.sea.wm)
+            continue
+        out[sel] = force_rao(config.group, omega[sel], speed=config.speed, heading=float(h), wm=config.sea.wm)
+    return out
+
+
+def regular_excitation(config: TruthConfig) -> Excitation:
+    """One regular wave of amplitude ``sea.amplitude`` and wave frequency ``sea.omega``, phase 0 at t = 0."""
+    sea = config.sea
+    t = config.dt * np.arange(config.n_steps)
+    g = _dd963_g()
+    we = sea.omega + sea.omega**2 * config.speed * math.cos(config.heading) / g  # eq (12)
+    if config.fidelity is Fidelity.MODEL_CONSISTENT:
+        from ..models import excitation_model
+
+        kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
+        exc = excitation_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
+        Hw = exc.freq_response([abs(we)])[0, :, 0]
+        H = Hw / Hw[exc.output_index("eta")]
+        H = np.array([H[exc.output_index(f"F.{d}")] for d in _force_dofs(config.group)])
+        if we < 0:
+            H = H.conj()
+    else:
+        w_eval = sea.omega if config.physics.force_at_wave_frequency else we
+        H = group_force_rao(config, [w_eval], config.heading)[0]
+    ph = np.exp(1j * we * t)
+    F = (sea.amplitude * ph[:, None] * H[None, :]).real
+    return Excitation(forces=_embed(config.group, F), eta=sea.amplitude * ph.real,
+                      meta={"source": "regular", "omega": sea.omega, "omega_e": we, "force_transfer": H})
+
+
+def _wind_spectrum(config: TruthConfig, hs: float, wm: float):
+    from ..sea import spectra
+
+    sea = config.sea
+    if sea.spectrum == "jonswap":
+        return lambda w: spectra.jonswap(w, hs=hs, wp=wm, gamma=sea.gamma)
+    return lambda w: spectra.bretschneider(w, hs=hs, wm=wm)
+
+
+def _model_sea_components(config: TruthConfig, rng: np.random.Generator) -> ComponentSea:
+    """Components of the model's rational encounter spectrum (eq 43), drawn in encounter frequency."""
+    from ..models import excitation_model
+    from ..sea.encounter import wave_frequencies
+
+    sea = config.sea
+    kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
+    exc = excitation_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
+    ie = exc.output_index("eta")
+
+    def S_e(we):  # one-sided spectrum of the model's η: |H(iω)|² W / π
+        H = exc.freq_response(we)[:, ie, :]
+        return np.real(np.einsum("wq,qr,wr->w", H, exc.W, H.conj())) / math.pi
+
+    grid = np.linspace(0.02, 6.0, 3000)
+    wp = float(grid[np.argmax(S_e(grid))])
+    n = sea.n_components
+    comp = random_phase_components(spectrum=S_e, omega_min=0.15 * wp, omega_max=5.0 * wp, n_components=n,
+                                   speed=0.0, heading=config.heading, rng=rng)
+    we = comp.omega  # drawn directly in encounter frequency (speed 0 above keeps ωe = ω)
+    branches = wave_frequencies(we, speed=config.speed, heading=config.heading, g=_dd963_g())
+    w = branches[0][0]
+    if len(branches) > 1:  # following seas: the rising branch where it exists, else the overtaken one
+        w = np.where(np.isfinite(w), w, branches[-1][0])
+    return ComponentSea(omega=w, d_omega=comp.d_omega, amplitude=comp.amplitude, phase=comp.phase,
+                        heading=comp.heading, omega_e=we)
+
+
+def _band(config: TruthConfig) -> tuple[float, float]:
+    sea = config.sea
+    wms = [sea.wm] + [c.wm for c in sea.changes] + ([sea.swell_wm] if sea.swell_wm else [])
+    lo = sea.omega_min if sea.omega_min is not None else 0.4 * min(wms)
+    hi = sea.omega_max if sea.omega_max is not None else 6.0 * max(wms)
+    return lo, hi
+
+
+def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
+    """Random-phase component sea and forces for report-physics and realistic-sea runs."""
+    sea, ph = config.sea, config.physics
+    g = _dd963_g()
+    t = config.dt * np.arange(config.n_steps)
+    spreading = sea.spreading_s if config.fidelity is Fidelity.REALISTIC_SEA else None
+    parts: list[tuple[ComponentSea, object]] = []  # (components, amplitude_scale or None)
+    if not ph.exact_spectrum:
+        if sea.spectrum != "bretschneider" or spreading is not None:
+            raise TruthConfigError("physics.exact_spectrum = false draws from the model's rational Bretschneider fit; "
+                                   "it needs sea.spectrum 'bretschneider' and a long-crested sea")
+        parts.append((_model_sea_components(config, rng), None))
+    else:
+        lo, hi = _band(config)
+        wind = random_phase_components(spectrum=_wind_spectrum(config, sea.hs, sea.wm), omega_min=lo, omega_max=hi,
+                                       n_components=sea.n_components, speed=config.speed, heading=config.heading,
+                                       rng=rng, spreading_s=spreading, g=g)
+        scale = None
+        if sea.changes:
+            w_k, dw_k = wind.omega, wind.d_omega
+            base = np.where(wind.amplitude > 0, wind.amplitude, 1.0)
+
+            def scale(tb, w_k=w_k, dw_k=dw_k, base=base, knot=1.0):
+                # amplitudes a_k(t) = sqrt(2 S(ω_k; Hs(t), ωm(t)) Δω) at 1-s knots, linear in between:
+                # a few spectrum evaluations per block instead of one per time step
+                k0 = math.floor(tb[0] / knot)
+                tk = knot * np.arange(k0, math.floor(tb[-1] / knot) + 2)
+                hs_k, wm_k = sea.state_at(tk)
+                Ak = np.stack([np.sqrt(2.0 * _wind_spectrum(config, h, w)(w_k) * dw_k) / base
+                               for h, w in zip(hs_k, wm_k)])
+                pos = tb / knot - k0
+                i = np.minimum(pos.astype(int), len(tk) - 2)
+                f = (pos - i)[:, None]
+                return Ak[i] * (1.0 - f) + Ak[i + 1] * f
+        parts.append((wind, scale))
+        if sea.spectrum == "two-peak":
+            from ..sea import spectra
+            sh = config.heading if sea.swell_heading is None else sea.swell_heading
+            swell = random_phase_components(
+                spectrum=lambda w: spectra.jonswap(w, hs=sea.swell_hs, wp=sea.swell_wm, gamma=sea.swell_gamma),
+                omega_min=lo, omega_max=hi, n_components=sea.n_components, speed=config.speed, heading=sh, rng=rng,
+                g=g)
+            parts.append((swell, None))
+    F = np.zeros((t.size, len(_force_dofs(config.group))))
+    eta = np.zeros(t.size)
+    for comp, scale in parts:
+        w_eval = comp.omega if ph.force_at_wave_frequency else comp.omega_e
+        H = group_force_rao(config, w_eval, comp.heading)
+        c = comp.amplitude * np.exp(1j * comp.phase)
+        out = component_series(t, omega_e=comp.omega_e, coefficients=np.column_stack([c, c[:, None] * H]),
+                               amplitude_scale=scale)
+        eta += out[:, 0]
+        F += out[:, 1:]
+    meta = {"source": "components", "n_components": int(sum(p[0].n for p in parts)),
+            "variance_eta": float(sum(p[0].variance() for p in parts)), "band": _band(config),
+            "exact_spectrum": ph.exact_spectrum, "force_at_wave_frequency": ph.force_at_wave_frequency,
+            "short_crested": spreading is not None}
+    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta)
+
+
+def build_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
+    """Dispatch on the sea and fidelity of ``config``."""
+    if config.sea.spectrum == "regular":
+        return regular_excitation(config)
+    if config.fidelity is Fidelity.MODEL_CONSISTENT:
+        return model_consistent_excitation(config, rng)
+    return component_excitation(config, rng)

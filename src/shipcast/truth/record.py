@@ -1,0 +1,89 @@
+"""The result of a truth run: named arrays of truth, measurements and hull poses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+__all__ = ["TruthRecord"]
+
+
+def _frozen(a) -> np.ndarray:
+    arr = np.array(a, dtype=float, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class TruthRecord:
+    """Truth and measurements of one run (SI: m, rad, s).
+
+    t : (n,)
+        Physics-step times, s (t[k] = k·dt).
+    truth : mapping name -> (n,)
+        "heave", "pitch", "sway", "roll", "yaw" (m, rad) of the moving group's DOFs,
+        "<dof>.vel" (m/s, rad/s), "<dof>.acc" (m/s², rad/s²), "eta" (wave elevation at the
+        origin, m), "F.<dof>" (exciting force, N or N·m), and deck-point signals if configured.
+    t_meas : (m,)
+        Sensor sample times, s.
+    measured : mapping channel -> (m,)
+        Measurements (calibration × truth + noise); NaN for dropouts and disconnected channels.
+    qpos : (n, 7)
+        Hull pose per step, MuJoCo free-joint layout [x, y, z, qw, qx, qy, qz] (m, unit quaternion),
+        for replay with :func:`shipcast.truth.build_hull_model` (``MjData.qpos = qpos[k]``).
+    meta : mapping
+        The configuration as run, seeds, derived constants (quadratic roll damping, held DOFs …).
+    """
+
+    t: np.ndarray
+    truth: Mapping[str, np.ndarray]
+    t_meas: np.ndarray
+    measured: Mapping[str, np.ndarray]
+    qpos: np.ndarray
+    meta: Mapping[str, object] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "t", _frozen(self.t))
+        object.__setattr__(self, "t_meas", _frozen(self.t_meas))
+        object.__setattr__(self, "qpos", _frozen(self.qpos))
+        n, m = self.t.size, self.t_meas.size
+        tr = {}
+        for k, v in self.truth.items():
+            a = _frozen(v)
+            if a.shape != (n,):
+                raise ValueError(f"truth signal {k!r} has shape {a.shape}, expected ({n},)")
+            tr[k] = a
+        me = {}
+        for k, v in self.measured.items():
+            a = _frozen(v)
+            if a.shape != (m,):
+                raise ValueError(f"measured channel {k!r} has shape {a.shape}, expected ({m},)")
+            me[k] = a
+        if self.qpos.shape != (n, 7):
+            raise ValueError(f"qpos has shape {self.qpos.shape}, expected ({n}, 7)")
+        object.__setattr__(self, "truth", MappingProxyType(tr))
+        object.__setattr__(self, "measured", MappingProxyType(me))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A truth signal by name (``rec["roll"]``), or a measurement as ``rec["meas.roll"]``."""
+        if name.startswith("meas."):
+            return self.measured[name[5:]]
+        try:
+            return self.truth[name]
+        except KeyError:
+            raise KeyError(f"no truth signal {name!r}; have {', '.join(self.truth)}") from None
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0]) if self.t.size > 1 else float("nan")
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Flat dict for ``np.savez``: "t", "truth.<name>", "t_meas", "meas.<channel>", "qpos"."""
+        out = {"t": self.t, "t_meas": self.t_meas, "qpos": self.qpos}
+        out.update({f"truth.{k}": v for k, v in self.truth.items()})
+        out.update({f"meas.{k}": v for k, v in self.measured.items()})
+        return out

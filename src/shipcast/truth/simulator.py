@@ -1,0 +1,298 @@
+"""The truth simulator: the DD-963 hull in MuJoCo, forced through ``xfrc_applied`` every step.
+
+Equations integrated (free-joint coordinates: q = [v_o world, ω body], ξ = positions)
+
+    (M_RB + A) v̇ = F(t) − B q − C ξ  [− B_q |p| p]                       (report eqs 14, 15)
+
+with M_RB, A, B (speed terms included), C from ``shipcast.models.hydro.ship_matrices`` (SI)
+and F(t) precomputed by :mod:`shipcast.truth.excitation`.  Added mass is coupled exactly
+(:mod:`shipcast.truth.coupling`): MuJoCo's own qacc equals the solution of this equation in
+the same step.
+
+Two rigid-body treatments (``Physics.nonlinear_rigid_body``):
+
+linear (model-consistent, or the switch off)
+    a = (M_RB + A)⁻¹(F − Bq − Cξ) with the constant zero-attitude matrices and ξ_rot = ∫ω dt,
+    so the truth is exactly the linear ship block, integrated by MuJoCo's semi-implicit
+    Euler.  MuJoCo's orientation-dependent M_RB(q) and its bias forces are cancelled exactly
+    by the wrench Q = M_RB(q) a + b.
+nonlinear
+    (M_RB(q) + A) a = F − Bq − Cξ − b(q, q̇) with MuJoCo's M_RB(q) (``mj_fullM``) and bias b
+    (``qfrc_bias``: gyroscopic and Coriolis terms), A rotating with the hull, and the
+    restoring acting on the ZYX Euler angles (roll, pitch, yaw) of MuJoCo's attitude.
+
+Surge and the DOFs of the other motion group
+--------------------------------------------
+The report omits surge (second order for a slender ship).  It is *held*: its acceleration
+is prescribed, a = −ω_h² ξ − 2ω_h q (ω_h = 2 rad/s, which is exactly 0 from rest in the
+linear case and only corrects second-order drift in the nonlinear one), and the wrench
+contains the force that holds it — the propulsion/resistance balance of the steady
+translating frame.  A run of one group holds the other group's DOFs the same way.
+
+Performance: everything that does not depend on the state is precomputed; the loop only
+does a few fixed-size (6 or 12) products per step, independent of the number of wave
+components (``bench/bench_truth.py``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+
+from ..models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
+from .config import GROUP_DOFS, Fidelity, Physics, TruthConfig
+from .coupling import AddedMassCoupling
+from .excitation import build_excitation
+from .hull import HULL_BODY, build_hull_model
+from .record import TruthRecord
+from .sensors import deck_point_signals, measure
+
+__all__ = ["HullSimulator", "RawRun", "simulate", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA"]
+
+LOG = logging.getLogger(__name__)
+
+HOLD_OMEGA = 2.0  #: rad/s, bandwidth of the hold on surge and the other group's DOFs
+ROLL = SIX_DOF.index("roll")
+#: the report's nominal sway-roll-yaw condition (U = 15.5 ft/s, φ = 45°, H = 10 ft, ωm = 0.72 rad/s), SI
+NOMINAL_ROLL_SEA = {"speed": 15.5 * 0.3048, "heading": math.pi / 4, "hs": 10.0 * 0.3048, "wm": 0.72}
+
+
+def quadratic_roll_damping() -> tuple[float, float, float]:
+    """(B44 linear part N·m·s, B_q N·m·s², σ_p rad/s) of the quadratic roll damping.
+
+    B_q |p| p is equivalent, by stochastic linearisation of a Gaussian roll rate of RMS σ_p,
+    to a linear damping √(8/π) σ_p B_q.  B_q is set so that this equals the report's extra
+    (FBV − 1)·B44⁰ at the report's nominal condition (:data:`NOMINAL_ROLL_SEA`), with σ_p
+    the model's roll-rate RMS there; B_q is then a hull constant, used in every sea.
+    """
+    from ..models import sway_roll_yaw
+
+    mats = ship_matrices("sway-roll-yaw", speed=NOMINAL_ROLL_SEA["speed"], heading=NOMINAL_ROLL_SEA["heading"])
+    b44, fbv = mats.extras["b44_potential"], mats.extras["roll_damping_factor"]
+    sigma_p = sway_roll_yaw(**NOMINAL_ROLL_SEA).rms()["roll.vel"]
+    bq = (fbv - 1.0) * b44 / (math.sqrt(8.0 / math.pi) * sigma_p)
+    return float(b44), float(bq), float(sigma_p)
+
+
+@dataclass(frozen=True)
+class RawRun:
+    """Per-step arrays of a hull run: ``xi`` (n, 6) positions (m, rad), ``vel``/``acc`` (n, 6), ``qpos`` (n, 7)."""
+
+    xi: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    qpos: np.ndarray
+
+
+class HullSimulator:
+    """The hull body and its hydrodynamic forcing for one group, speed and heading.
+
+    Parameters
+    ----------
+    group : str
+        "heave-pitch", "sway-roll-yaw" or "five-dof".
+    speed, heading : float
+        m/s and rad; select the speed-dependent coefficients.
+    dt : float
+        Physics step, s.
+    physics : Physics
+        Only ``nonlinear_rigid_body`` and ``quadratic_roll_damping`` matter here.
+    added_mass : (6, 6) array, optional
+        Override of A (free-joint DOF order) — for the stress test.
+    """
+
+    def __init__(self, *, group: str, speed: float, heading: float, dt: float, physics: Physics,
+                 added_mass: np.ndarray | None = None):
+        self.group, self.dt, self.physics = group, float(dt), physics
+        mats = ship_matrices(group, speed=speed, heading=heading)
+        six = to_six_dof(mats)
+        self.M6 = rigid_body_mass_matrix()
+        self.A6 = six["A"] if added_mass is None else np.array(added_mass, dtype=float)
+        self.B6 = six["B"].copy()
+        self.C6 = six["C"].copy()
+        self.free = np.array([SIX_DOF.index(d) for d in GROUP_DOFS[group]])
+        self.held = np.array([i for i in range(6) if i not in self.free])
+        self.bq = 0.0
+        if physics.quadratic_roll_damping and ROLL in self.free:
+            b44, self.bq, _ = quadratic_roll_damping()
+            self.B6[ROLL, ROLL] = b44  # the linear (potential) part; the FBV excess becomes B_q |p| p
+        self.model = build_hull_model(dt=self.dt)
+        self.data = mujoco.MjData(self.model)
+        self.coupling = AddedMassCoupling(self.model, self.data, body=HULL_BODY, added_mass=self.A6, frame="body",
+                                          held=self.held)
+        # hold law on the held DOFs, as rows acting on z = [ξ (6), q (6)]
+        self.K_hold = np.zeros((6, 12))
+        for i in self.held:
+            self.K_hold[i, i] = -HOLD_OMEGA**2
+            self.K_hold[i, 6 + i] = -2.0 * HOLD_OMEGA
+
+    # ------------------------------------------------------------------ linear matrices
+    def linear_gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K (6, 12), Minv (6, 6), kq (6,)) of the linear path: a = K z + Minv F + kq p|p|.
+
+        z = [ξ (6), q (6)]; Minv has the inverse of (M_RB + A) on the free DOFs and zeros elsewhere.
+        """
+        f = self.free
+        T = self.M6 + self.A6
+        Minv = np.zeros((6, 6))
+        Minv[np.ix_(f, f)] = np.linalg.inv(T[np.ix_(f, f)])
+        K = -Minv @ np.hstack([self.C6, self.B6]) + self.K_hold
+        kq = -self.bq * Minv[:, ROLL]
+        return K, Minv, kq
+
+    # ------------------------------------------------------------------ stepping
+    def reset(self, xi0=None, v0=None) -> None:
+        """Zero state, or ξ0 (6: m, rad — rotation vector if linear, ZYX Euler angles if not) and q0 (6)."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        xi0 = np.zeros(6) if xi0 is None else np.asarray(xi0, dtype=float)
+        v0 = np.zeros(6) if v0 is None else np.asarray(v0, dtype=float)
+        d.qpos[:3] = xi0[:3]
+        quat = np.zeros(4)
+        if self.physics.nonlinear_rigid_body:
+            r, p, y = xi0[3:]
+            qr = np.array([math.cos(r / 2), math.sin(r / 2), 0, 0])
+            qp = np.array([math.cos(p / 2), 0, math.sin(p / 2), 0])
+            qy = np.array([math.cos(y / 2), 0, 0, math.sin(y / 2)])
+            tmp = np.zeros(4)
+            mujoco.mju_mulQuat(tmp, qy, qp)
+            mujoco.mju_mulQuat(quat, tmp, qr)
+        else:
+            mujoco.mju_axisAngle2Quat(quat, xi0[3:] / max(np.linalg.norm(xi0[3:]), 1e-300), np.linalg.norm(xi0[3:]))
+        d.qpos[3:7] = quat
+        d.qvel[:] = v0
+        self._xi0 = xi0.copy()
+
+    def run(self, forces: np.ndarray, *, xi0=None, v0=None) -> RawRun:
+        """Step through ``forces`` (n, 6) N / N·m (one row per physics step); returns a :class:`RawRun`."""
+        forces = np.ascontiguousarray(forces, dtype=float)
+        if forces.ndim != 2 or forces.shape[1] != 6 or not np.all(np.isfinite(forces)):
+            raise ValueError(f"forces must be a finite (n, 6) array, got shape {forces.shape}")
+        self.reset(xi0, v0)
+        n = forces.shape[0]
+        Z = np.empty((n, 12))
+        ACC = np.empty((n, 6))
+        QP = np.empty((n, 7))
+        if self.physics.nonlinear_rigid_body:
+            self._loop_nonlinear(forces, Z, ACC, QP)
+        else:
+            self._loop_linear(forces, Z, ACC, QP)
+        return RawRun(xi=Z[:, :6], vel=Z[:, 6:], acc=ACC, qpos=QP)
+
+    def _loop_linear(self, forces, Z, ACC, QP) -> None:
+        m, d, dt = self.model, self.data, self.dt
+        K, Minv, kq = self.linear_gains()
+        K = K.copy()
+        K[:, 3:6] *= dt  # z[3:6] holds Σω; ξ_rot = dt·Σω (+ its initial value, folded into aF)
+        aF = forces @ Minv.T + (K[:, 3:6] @ (self._xi0[3:] / dt))[None, :]
+        z = np.zeros(12)
+        z[6:] = d.qvel
+        a = np.zeros(6)
+        qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
+        quad = self.bq != 0.0
+        step1, step2, apply_acc = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply_acceleration
+        fullM, Mbuf = mujoco.mj_fullM, self.coupling._M
+        for k in range(n := forces.shape[0]):
+            z[0:3] = qpos[0:3]
+            z[6:12] = qvel
+            Z[k] = z
+            QP[k] = qpos
+            step1(m, d)
+            np.dot(K, z, out=a)
+            a += aF[k]
+            if quad:
+                p = qvel[3]
+                a += kq * (p * abs(p))
+            fullM(m, d, Mbuf)
+            apply_acc(a)
+            step2(m, d)
+            ACC[k] = qacc
+            z[3:6] += qvel[3:6]
+        Z[:, 3:6] = Z[:, 3:6] * dt + self._xi0[3:]
+        LOG.debug("linear hull run: %d steps", n)
+
+    def _loop_nonlinear(self, forces, Z, ACC, QP) -> None:
+        m, d = self.model, self.data
+        BC = np.hstack([self.C6, self.B6])
+        Kh = self.K_hold[self.held]
+        z = np.zeros(12)
+        tau = np.zeros(6)
+        qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
+        R = d.xmat[self.coupling.body]
+        quad, bq = self.bq != 0.0, self.bq
+        atan2, asin = math.atan2, math.asin
+        step1, step2, apply = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply
+        for k in range(forces.shape[0]):
+            step1(m, d)
+            r20, r21, r22, r10, r00 = R[6], R[7], R[8], R[3], R[0]
+            z[0:3] = qpos[0:3]
+            z[3] = atan2(r21, r22)
+            z[4] = -asin(max(-1.0, min(1.0, r20)))
+            z[5] = atan2(r10, r00)
+            z[6:12] = qvel
+            Z[k] = z
+            QP[k] = qpos
+            np.dot(BC, z, out=tau)
+            np.subtract(forces[k], tau, out=tau)
+            if quad:
+                p = qvel[3]
+                tau[ROLL] -= bq * p * abs(p)
+            apply(tau, held_acc=Kh @ z)
+            step2(m, d)
+            ACC[k] = qacc
+
+
+def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
+    """Run ``config`` and return its :class:`TruthRecord`.
+
+    ``rng`` is split (``rng.spawn``) into independent streams for the sea and the sensors, so
+    changing the sensors does not change the sea.  Same seed, same bits.
+    """
+    if not isinstance(config, TruthConfig):
+        raise TypeError(f"config must be a TruthConfig, got {type(config).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    sea_rng, sensor_rng = rng.spawn(2)
+    exc = build_excitation(config, sea_rng)
+    sim = HullSimulator(group=config.group, speed=config.speed, heading=config.heading, dt=config.dt,
+                        physics=config.physics)
+    raw = sim.run(exc.forces)
+    n = config.n_steps
+    t = config.dt * np.arange(n)
+    truth: dict[str, np.ndarray] = {"eta": exc.eta}
+    for dof in config.dofs:
+        i = SIX_DOF.index(dof)
+        truth[dof] = raw.xi[:, i]
+        truth[f"{dof}.vel"] = raw.vel[:, i]
+        truth[f"{dof}.acc"] = raw.acc[:, i]
+        truth[f"F.{dof}"] = exc.forces[:, i]
+    sens = config.sensors
+    if sens is not None and sens.deck_point is not None:
+        deck = deck_point_signals(point=sens.deck_point, xi=raw.xi, vel=raw.vel, acc=raw.acc, qpos=raw.qpos,
+                                  linear=not config.physics.nonlinear_rigid_body)
+        have = set(config.dofs)
+        for k, v in deck.items():
+            need = {"heave", "pitch"} if "vertical" in k else {"sway", "roll", "yaw"}
+            if need <= have:
+                truth[k] = v
+    if sens is not None:
+        t_meas, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
+                                   stride=config.sensor_stride(), dt=config.dt, rng=sensor_rng)
+    else:
+        t_meas, measured = np.zeros(0), {}
+    meta = {
+        "config": asdict(config),
+        "fidelity": config.fidelity.value,
+        "physics_removed": config.physics.names_removed(),
+        "held_dofs": tuple(SIX_DOF[i] for i in sim.held),
+        "quadratic_roll_damping_Nms2": sim.bq,
+        "excitation": dict(exc.meta),
+        "mujoco_version": mujoco.__version__,
+        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
+    }
+    LOG.info("truth run: %s %s, %d steps", config.group, config.fidelity.value, n)
+    return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)

@@ -26,11 +26,8 @@ __all__ = ["Predictor", "transition_matrices"]
 
 def transition_matrices(A: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """e^{Aτ} for every τ of the grid, shape (n_h, n, n)."""
-    tau = np.asarray(tau, dtype=float)
-    out = np.empty((tau.size, A.shape[0], A.shape[0]))
-    for i, t in enumerate(tau):  # one expm per horizon, done once at construction
-        out[i] = sla.expm(A * t)
-    return out
+    tau = np.asarray(tau, dtype=float).reshape(-1)
+    return sla.expm(tau[:, None, None] * A[None, :, :])  # scipy's expm is batched over leading axes
 
 
 def _check_tau(tau) -> np.ndarray:

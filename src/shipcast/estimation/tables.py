@@ -19,7 +19,7 @@ from .kalman import design_continuous
 from .noise import report_noise
 
 __all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
-           "table_4_3_values", "table_4_2_investigation", "pole_match_error"]
+           "table_4_3_values", "table_4_2_investigation", "pole_match_error", "chapter5_curves", "pole_map_data"]
 
 #: the report's design points (chapter 4), SI
 SRY_NOMINAL = dict(speed=15.5 * FT, heading=45 * DEG, hs=10 * FT, wm=0.72)
@@ -196,3 +196,55 @@ def table_4_2() -> Table:
     return Table(name="Table 4.2", title="Poles of the heave, pitch Kalman filter", columns=("pole (1/s)",),
                  rows=rows, conditions="U = 21 ft/s, heading 0 deg, H = 10 ft, wm = 0.72 rad/s",
                  notes=tuple(notes))
+
+
+def chapter5_curves(*, tmax: float = 30.0, dtau: float = 0.05) -> dict[str, list]:
+    """The prediction-error curves of chapter 5, as {figure: [PredictionCurve, ...]}.
+
+    * "5.6": heave, pitch (U = 21 ft/s, 0°), perfect state (eq 80a) and Kalman estimate (eq 80b);
+    * "5.7": sway, roll, yaw (U = 15.5 ft/s, 45°), the same two;
+    * "5.12"–"5.14": sway / roll / yaw, predictor at ωm = 0.72 in a 0.52 sea (perfect state), beside exact;
+    * "5.15": heave, pitch, predictor without the non-minimum-phase zero, beside exact.
+    """
+    from .analyses import mismatch_prediction_curve, prediction_error_curve
+    tau = np.linspace(0.0, tmax, int(round(tmax / dtau)) + 1)
+    hp, sry = hp_filter(), sry_filter()
+    out = {
+        "5.6": [prediction_error_curve(hp.model, tau=tau, outputs=HP_MEASURED, label="perfect state (eq 80a)"),
+                prediction_error_curve(hp.model, tau=tau, outputs=HP_MEASURED, P0=hp.P, label="Kalman estimate (eq 80b)")],
+        "5.7": [prediction_error_curve(sry.model, tau=tau, outputs=SRY_MEASURED, label="perfect state (eq 80a)"),
+                prediction_error_curve(sry.model, tau=tau, outputs=SRY_MEASURED, P0=sry.P,
+                                       label="Kalman estimate (eq 80b)")],
+    }
+    truth = sway_roll_yaw(**{**SRY_NOMINAL, "wm": 0.52})
+    exact = prediction_error_curve(truth, tau=tau, outputs=SRY_MEASURED, label="exact model (wm = 0.52)")
+    mism = mismatch_prediction_curve(truth=truth, predictor=sry.model, tau=tau, outputs=SRY_MEASURED,
+                                     label="predictor wm = 0.72 in a 0.52 sea")
+    for fig, j in (("5.12", 0), ("5.13", 1), ("5.14", 2)):
+        out[fig] = [_pick(exact, j), _pick(mism, j)]
+    no_zero = heave_pitch(**HP_NOMINAL, nmp_zeros=False)
+    out["5.15"] = [prediction_error_curve(hp.model, tau=tau, outputs=HP_MEASURED, label="exact model"),
+                   mismatch_prediction_curve(truth=hp.model, predictor=no_zero, tau=tau, outputs=HP_MEASURED,
+                                             label="non-minimum-phase zero omitted")]
+    return out
+
+
+def _pick(curve, j):
+    from .analyses import PredictionCurve
+    return PredictionCurve(tau=curve.tau, outputs=(curve.outputs[j],), sigma=curve.sigma[:, [j]],
+                           rms=curve.rms[[j]], label=curve.label)
+
+
+def pole_map_data() -> dict[str, dict[str, np.ndarray]]:
+    """{table: {"ours": poles, "printed": poles}} for the pole maps of Tables 4.1, 4.2, 4.4, 4.5."""
+    from ..models.tables import PRINTED_4_1, PRINTED_4_4
+    out = {}
+    for wm, printed in PRINTED_4_1.items():
+        out[f"Table 4.1 (wm = {wm})"] = {"ours": heave_pitch(**{**HP_NOMINAL, "wm": wm}).poles(),
+                                        "printed": np.array(printed)}
+    for (H, wm), printed in PRINTED_4_4.items():
+        out[f"Table 4.4 (H = {H:g} ft, wm = {wm})"] = {
+            "ours": sway_roll_yaw(**{**SRY_NOMINAL, "hs": H * FT, "wm": wm}).poles(), "printed": np.array(printed)}
+    out["Table 4.2 (heave-pitch filter)"] = {"ours": hp_filter().poles(), "printed": np.array(PRINTED_4_2)}
+    out["Table 4.5 (sway-roll-yaw filter)"] = {"ours": sry_filter().poles(), "printed": np.array(PRINTED_4_5)}
+    return out

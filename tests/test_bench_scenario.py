@@ -96,7 +96,7 @@ def test_config_hash_is_stable_and_sensitive(tmp_path):
     (lambda d: d["sensors"].update(channels=["sway", "roll", "yaw", "heave"]), r"\[sensors\] channels: 'heave' is not a channel"),
     (lambda d: d["sensors"]["calibration"].update(pitch=0.9) if "calibration" in d["sensors"]
      else d["sensors"].update(calibration={"pitch": 0.9}), r"\[sensors\.calibration\] pitch: unknown key"),
-    (lambda d: d["scoring"].update(skip="3000s"), r"\[scoring\] skip: .* leaves nothing to score"),
+    (lambda d: d["scoring"].update(skip="3590s"), r"\[scoring\] skip: .* leaves nothing to score"),
     (lambda d: d["truth"]["sea"].update(spreading=4), r"\[truth\] .*model-consistent.*spreading"),
     (lambda d: d["predictor"].update(horizons=["2s", "-1s"]), r"\[predictor\] horizons: out of range"),
 ])

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
@@ -12,13 +10,8 @@ from shipcast.cli import main
 from shipcast.units import FT
 
 
-def _json(capsys, argv):
-    assert main(argv) == 0
-    return json.loads(capsys.readouterr().out)
-
-
-def test_model_json_schema_and_si_values(capsys):
-    out = _json(capsys, ["model", "--group", "heave-pitch", "--speed", "21ft/s", "--heading", "0",
+def test_model_json_schema_and_si_values(cli_json):
+    out = cli_json(["model", "--group", "heave-pitch", "--speed", "21ft/s", "--heading", "0",
                          "--hs", "10ft", "--wm", "0.72rad/s", "--json"])
     assert {"group", "states", "outputs", "poles", "rms"} <= set(out)
     assert out["group"] == "heave-pitch" and len(out["states"]) == 15
@@ -32,16 +25,16 @@ def test_model_json_schema_and_si_values(capsys):
     assert out["rms"]["heave"] < 1.0  # metres, not feet: 0.529 m = 1.74 ft
 
 
-def test_model_units_are_parsed(capsys):
-    a = _json(capsys, ["model", "--group", "sway-roll-yaw", "--speed", "9.1833kn", "--heading", "45deg",
+def test_model_units_are_parsed(cli_json):
+    a = cli_json(["model", "--group", "sway-roll-yaw", "--speed", "9.1833kn", "--heading", "45deg",
                        "--hs", "3.048m", "--wm", "0.72", "--json"])
-    b = _json(capsys, ["model", "--group", "sway-roll-yaw", "--speed", "15.5ft/s", "--heading", "0.7853981634rad",
+    b = cli_json(["model", "--group", "sway-roll-yaw", "--speed", "15.5ft/s", "--heading", "0.7853981634rad",
                        "--hs", "10ft", "--wm", "0.72rad/s", "--json"])
     assert a["rms"]["roll"] == pytest.approx(b["rms"]["roll"], rel=1e-4)  # 9.1833 kn = 15.5 ft/s to 5 digits
 
 
-def test_tables_json_lists_the_reproduced_tables(capsys):
-    out = _json(capsys, ["tables", "--json"])
+def test_tables_json_lists_the_reproduced_tables(cli_json):
+    out = cli_json(["tables", "--json"])
     names = {t["name"] for t in out["tables"]}
     assert {"Table 2.1", "Table 4.1", "Table 4.3", "Table 4.4", "Table 4.5"} <= names
     for t in out["tables"]:

@@ -15,6 +15,7 @@ from shipcast.estimation.tables import (
     PRINTED_4_2, PRINTED_4_5, TABLE_4_3_CASES, hp_filter, pole_match_error, sry_filter, table_4_2, table_4_3,
     table_4_3_values, table_4_5,
 )
+from shipcast.models.tables import match_poles
 from shipcast.report_tables import all_tables
 
 TAU = np.linspace(0.0, 30.0, 3001)  # 0.01 s grid: interpolation error of the horizon << 1 ms
@@ -70,11 +71,45 @@ def test_table_4_3_rms_row(sry):
 
 def test_table_4_2_is_reported_as_not_reproduced(hp):
     t = table_4_2()
-    assert len(t.rows) == 8 and all(r.note == "not reproduced" for r in t.rows)
+    assert len(t.rows) == 8 and all(r.note.startswith("not reproduced") for r in t.rows)
+    assert t.columns == ("pole nominal (1/s)", "pole A01EL VP3 (1/s)")
     err = pole_match_error(hp.poles(), PRINTED_4_2)
     # our nominal heave-pitch filter: median pole 9 % off, worst (the slow pair) 142 %: documented, not tuned
     assert err.max() > 0.5
     assert "NOT REPRODUCED" in t.notes[0]
+
+
+def test_table_4_2_a01el_vp3_hypothesis():
+    """Listing A01EL: A(14,1) = VP3 = ω0²√S0 with S0 = 1.25/4 H² β/ωm⁵ and noise intensity π (eq 50).
+
+    The equivalent sea intensity is π S0_eq46 · (ω0/ωm)⁴ = π S0_eq46 · 2γ(α)⁴, computed from Table 2.1's
+    construction (γ, β at α = 0.4696), not fitted. Measured: 7.32x our H²/16 intensity; poles
+    p1..p8 off by 5.8, 8.7, 0.2, 20.3, 7.1, 3.2, 4.7, 48.5 % (nominal: 7.5, 3.4, 10.1, 20.3, 8.5, 9.0, 4.5, 142 %).
+    So: higher SNR moves most poles towards the print, the slow pair still misses by ~half, and the
+    p4 pair does not move with the sea intensity at all. The hypothesis is documented, not adopted.
+    """
+    from shipcast.models import heave_pitch
+    from shipcast.sea.shaping import peak_match_coefficients
+    from shipcast.estimation.tables import HP_NOMINAL, a01el_vp3_intensity_ratio, a01el_vp3_model, \
+        slow_pair_intensity_factor
+    base = heave_pitch(**HP_NOMINAL)
+    _, gamma, _ = peak_match_coefficients(base.meta["alpha"])
+    pk = heave_pitch(**HP_NOMINAL, noise_scaling="peak-S0")
+    # (ω0/ωm)⁴ = (2^¼ γ)⁴ = 2γ⁴ exactly: the model's W is the peak-S0 W times that, to rounding
+    assert a01el_vp3_model().W[0, 0] == pytest.approx(pk.W[0, 0] * 2 * gamma ** 4, rel=1e-12)
+    ratio = a01el_vp3_intensity_ratio()
+    assert ratio == pytest.approx(7.32, abs=0.01)
+    f = hp_filter(model=a01el_vp3_model())
+    assert f.care_residual() < 1e-9 * np.linalg.norm(f.P)
+    dev = {p: abs(o - p) / abs(p) for o, p in match_poles(f.poles(), PRINTED_4_2) if p.imag >= 0}
+    nom = {p: abs(o - p) / abs(p) for o, p in match_poles(hp_filter().poles(), PRINTED_4_2) if p.imag >= 0}
+    assert dev[-1.340 + 0j] < 0.005  # the real pole: 0.24 % (printed to 4 digits)
+    assert np.median(list(dev.values())) < np.median(list(nom.values()))  # 6.5 % < 8.8 %
+    assert 0.4 < dev[-0.0936 + 0.094j] < 0.6  # slow pair: 48.5 %, still not reproduced
+    assert abs(dev[-0.903 + 0.728j] - nom[-0.903 + 0.728j]) < 0.005  # p4: 20.3 % either way
+    # the slow pair needs ~36x our intensity, ~5x more than the listing's scaling gives
+    assert slow_pair_intensity_factor() / ratio > 4.0
+    assert any("A01EL hypothesis, per printed pole" in n for n in table_4_2().notes)
 
 
 def test_tables_are_registered():

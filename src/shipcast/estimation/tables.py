@@ -19,7 +19,8 @@ from .kalman import design_continuous
 from .noise import report_noise
 
 __all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
-           "table_4_3_values", "table_4_2_investigation", "pole_match_error", "chapter5_curves", "pole_map_data"]
+           "table_4_3_values", "table_4_2_investigation", "a01el_vp3_model",
+           "a01el_vp3_intensity_ratio", "pole_match_error", "chapter5_curves", "pole_map_data"]
 
 #: the report's design points (chapter 4), SI
 SRY_NOMINAL = dict(speed=15.5 * FT, heading=45 * DEG, hs=10 * FT, wm=0.72)
@@ -138,16 +139,49 @@ def table_4_3() -> Table:
                         "shipcast filter --group sway-roll-yaw --truth-wm 0.52"))
 
 
+def a01el_vp3_model(**changes):
+    """The heave-pitch model driven as listing A01EL drives it (the Table 4.2 hypothesis).
+
+    A01EL normalises the sea (eq 52: η = √S0·x1, x1 driven by white noise of intensity π, eq 50)
+    and feeds the force filter with A(14,1) = VP3 = VP1·√S0, VP1 = OMN² = ω0² (the sea filter's
+    frequency squared, the same VP1 that builds the sea block), where the listing computes
+    ``SO = 1.25/4.*ZZ**2/OMM**5*BET``: eq 43's 1/ωm⁵, not eq 46's 1/ωm.  Our force filter takes
+    x1 with unit gain (A(14,1) = 1), so the listing is our model with the sea-noise intensity
+
+        W = π · ω0⁴ · S0_listing = (π S0_eq46) · (ω0/ωm)⁴,
+
+    i.e. the ``peak-S0`` scaling of :mod:`shipcast.sea.shaping` times (ω0/ωm)⁴ = 2γ(α)⁴.
+    The unmeasured output "eta" of the returned model is VP3·x1, not the wave height;
+    heave and pitch (and so the filter) are those of the listing.  Nothing here is fitted.
+    """
+    pk = heave_pitch(**{**HP_NOMINAL, **changes, "noise_scaling": "peak-S0"})
+    w0, wm = float(pk.meta["omega0"]), float(pk.meta["wm"])
+    return dataclasses.replace(pk, W=pk.W * (w0 / wm) ** 4)
+
+
+def a01el_vp3_intensity_ratio() -> float:
+    """W of :func:`a01el_vp3_model` over our nominal (Var η = H²/16) W at the Table 4.2 point."""
+    return float(a01el_vp3_model().W[0, 0] / heave_pitch(**HP_NOMINAL).W[0, 0])
+
+
 def table_4_2_investigation() -> list[tuple[str, float, float, complex, float, float]]:
     """What was tried for Table 4.2: [(variant, worst and median relative pole distance,
     our slowest pole, heave error ft, pitch error deg)]. No variant is adopted."""
     base = heave_pitch(**HP_NOMINAL)
     Vr = report_noise("heave-pitch")
+    pk = heave_pitch(**HP_NOMINAL, noise_scaling="peak-S0")
+    w0, wm = float(pk.meta["omega0"]), float(pk.meta["wm"])
     variants = [
         ("nominal (V of ch. 4, sea Var = H^2/16)", dict(model=base)),
         ("wm = 0.73 (the text's value)", dict(wm=0.73)),
         ("sea filter 'listing' variant", dict(sea_variant="listing")),
         ("sea intensity from eq 46 peak S0", dict(noise_scaling="peak-S0")),
+        ("A01EL: VP3 = w0^2 sqrt(S0), S0 with OMM**5, noise intensity pi (hypothesis)",
+         dict(model=a01el_vp3_model())),
+        ("A01EL: VP3 with S0 with OMM**5, unit noise intensity", dict(model=dataclasses.replace(
+            pk, W=pk.W * (w0 / wm) ** 4 / math.pi))),
+        ("A01EL: VP3 with eq 46's S0 (1/wm), intensity pi", dict(model=dataclasses.replace(pk, W=pk.W * w0 ** 4))),
+        ("listing S0 (OMM**5) alone, no VP1 factor", dict(model=dataclasses.replace(pk, W=pk.W / wm ** 4))),
         ("non-minimum-phase zero omitted", dict(nmp_zeros=False)),
         ("V read as m^2 (0.75 m^2)", dict(model=base, V={"heave": 0.75, "pitch": Vr["pitch"]})),
         ("V heave x 0.1", dict(model=base, V={"heave": 0.1 * Vr["heave"], "pitch": Vr["pitch"]})),
@@ -178,23 +212,59 @@ def slow_pair_intensity_factor() -> float:
     return math.exp(brentq(gap, 0.0, math.log(1000.0), xtol=1e-3))
 
 
+def _upper_pairs(poles, printed=PRINTED_4_2):
+    return {p: o for o, p in match_poles(poles, printed) if p.imag >= 0}
+
+
 @register_table("Table 4.2")
 def table_4_2() -> Table:
-    filt = hp_filter()
-    rows = tuple(Row(label=f"p{i + 1}", ours=(o,), printed=(p,), note="not reproduced")
-                 for i, (o, p) in enumerate([(o, p) for o, p in match_poles(filt.poles(), PRINTED_4_2) if p.imag >= 0]))
+    nominal = _upper_pairs(hp_filter().poles())
+    a01el = _upper_pairs(hp_filter(model=a01el_vp3_model()).poles())
+    printed = [p for p in PRINTED_4_2 if p.imag >= 0]
+    rows = []
+    for i, p in enumerate(printed):
+        d_nom, d_a = abs(nominal[p] - p) / abs(p), abs(a01el[p] - p) / abs(p)
+        rows.append(Row(label=f"p{i + 1}", ours=(nominal[p], a01el[p]), printed=(p, p),
+                        note="not reproduced" + (f" (A01EL variant within {100 * d_a:.1f} %)" if d_a < 0.01 else "")))
     inv = table_4_2_investigation()
-    notes = ["NOT REPRODUCED. Continuous CARE filter with V = diag(0.75 ft^2, 3e-4 rad^2) on the 15-state model "
-             "whose poles match Table 4.1. Variants tried (worst / median relative pole distance, slowest pole):"]
-    for label, worst, med, slow, eh, ep in inv:
-        notes.append(f"  {label}: {100 * worst:.0f} % / {100 * med:.0f} %, slowest {slow.real:.3f}{slow.imag:+.3f}i, "
-                     f"errors {eh:.3f} ft {ep:.3f} deg")
+    ratio = a01el_vp3_intensity_ratio()
     k = slow_pair_intensity_factor()
+    notes = ["NOT REPRODUCED. Continuous CARE filter with V = diag(0.75 ft^2, 3e-4 rad^2) on the 15-state model "
+             "whose poles match Table 4.1. Column 1: our nominal sea intensity (Var eta = H^2/16). Column 2: the "
+             "listing A01EL hypothesis: force filter fed by A(14,1) = VP3 = w0^2 sqrt(S0) with S0 = "
+             f"1.25/4 H^2 beta / wm^5 (OMM**5) and the eq-50 noise intensity pi: {ratio:.2f}x our sea intensity.",
+             "Variants tried (worst / median relative pole distance, slowest pole, RMS errors):"]
+    for label, worst, med, slow, eh, ep in inv:
+        notes.append(f"  {label}: {100 * worst:.0f} % / {100 * med:.1f} %, slowest {slow.real:.3f}{slow.imag:+.3f}i, "
+                     f"errors {eh:.3f} ft {ep:.3f} deg")
     notes.append("The printed -0.0936+-0.094i pair sits where the filter mirrors the sea filter's double zero at s = 0; "
-                 f"it moves towards 0 as the signal-to-noise ratio rises: {k:.0f}x our sea intensity puts it at that "
-                 "radius (rows W x 10 and W x 100 show the other poles then). No variant matches all poles; nothing is tuned.")
-    return Table(name="Table 4.2", title="Poles of the heave, pitch Kalman filter", columns=("pole (1/s)",),
-                 rows=rows, conditions="U = 21 ft/s, heading 0 deg, H = 10 ft, wm = 0.72 rad/s",
+                 f"it moves towards 0 as the signal-to-noise ratio rises: {k:.1f}x our sea intensity puts it at that "
+                 f"radius, {k / ratio:.1f}x more than the A01EL hypothesis gives.")
+    dev = {p: abs(a01el[p] - p) / abs(p) for p in printed}
+    notes.append("A01EL hypothesis, per printed pole: " + ", ".join(
+        f"p{i + 1} {100 * dev[p]:.1f} %" for i, p in enumerate(printed)))
+    fixed = printed[3]  # -0.903+0.728i: our pair near it does not move with the sea intensity
+    base = heave_pitch(**HP_NOMINAL)
+    track = {f: _upper_pairs(hp_filter(model=dataclasses.replace(base, W=f * base.W)).poles())[fixed]
+             for f in (0.1, 1000.0)}
+    dev_nom = {p: abs(nominal[p] - p) / abs(p) for p in printed}
+    better = [f"p{i + 1}" for i, p in enumerate(printed) if dev[p] < dev_nom[p] - 0.005]
+    worse = [f"p{i + 1}" for i, p in enumerate(printed) if dev[p] > dev_nom[p] + 0.005]
+    Vr = report_noise("heave-pitch")
+    vh = _upper_pairs(hp_filter(V={"heave": 0.1 * Vr["heave"], "pitch": Vr["pitch"]}).poles())[fixed]
+    notes.append("Finding: the A01EL hypothesis (higher signal-to-noise than our variance scaling) brings "
+                 f"{', '.join(better)} closer to the print and moves {', '.join(worse) or 'none'} away "
+                 f"(median {100 * np.median(list(dev_nom.values())):.1f} % -> {100 * np.median(list(dev.values())):.1f} %), "
+                 "but does not reproduce the table. "
+                 f"The printed {fixed.real:.3f}+-{fixed.imag:.3f}i pair is out of reach of any sea intensity: ours "
+                 f"is {track[0.1].real:.3f}+-{track[0.1].imag:.3f}i at 0.1x and {track[1000.0].real:.3f}"
+                 f"+-{track[1000.0].imag:.3f}i at 1000x (set by the zeros of the heave/pitch channels and V's "
+                 f"ratio, not by the sea's level: the 'V heave x 0.1' row moves it to {vh.real:.3f}+-{vh.imag:.3f}i). "
+                 "No single sea intensity matches all poles; nothing is tuned or adopted.")
+    notes.append("shipcast filter --group heave-pitch --speed 21ft/s --heading 0 --hs 10ft --wm 0.72")
+    return Table(name="Table 4.2", title="Poles of the heave, pitch Kalman filter",
+                 columns=("pole nominal (1/s)", "pole A01EL VP3 (1/s)"),
+                 rows=tuple(rows), conditions="U = 21 ft/s, heading 0 deg, H = 10 ft, wm = 0.72 rad/s",
                  notes=tuple(notes))
 
 

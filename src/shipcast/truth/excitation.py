@@ -38,11 +38,18 @@ G = 9.80665
 
 @dataclass(frozen=True)
 class Excitation:
-    """Precomputed excitation: ``forces`` (n, 6) N / N·m in free-joint DOF order, ``eta`` (n,) m."""
+    """Precomputed excitation: ``forces`` (n, 6) N / N·m in free-joint DOF order, ``eta`` (n,) m.
+
+    ``xi0``, ``v0`` (6,): the hull's initial positions and velocities that belong with this
+    excitation (model-consistent runs start the ship in the joint stationary distribution of
+    the model; None = start from rest).
+    """
 
     forces: np.ndarray
     eta: np.ndarray
     meta: Mapping[str, object] = field(default_factory=dict)
+    xi0: np.ndarray | None = None
+    v0: np.ndarray | None = None
 
 
 def _dd963_g() -> float:
@@ -63,17 +70,39 @@ def _embed(group: str, F: np.ndarray) -> np.ndarray:
 
 
 def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
-    """The report's sea and force filters driven by white noise, exact discretisation at ``config.dt``."""
-    from ..models import excitation_model
+    """The report's sea and force filters driven by white noise, exact discretisation at ``config.dt``.
+
+    The initial state is drawn from the stationary distribution of the *full* model (sea,
+    force filters and ship): the filter states start where the excitation model's do, and
+    the hull starts at the positions and velocities that belong with them.  Why: the sway
+    and yaw equations have no restoring, so the truth (the second-order 6-DOF form) keeps
+    the invariant (M+A)ẋ + Bx − ∫F of its initial condition for ever, and the report's
+    4-state form fixes it to 0 through its ∫F force states.  A hull started at rest
+    against a stationary ∫F(0) carries a step of −∫F(0) in the integrated lateral forces,
+    which rings out through the slow sway–yaw pole pair (−0.020 ± 0.060j rad/s at the nominal
+    condition, time constant 50 s) with an amplitude of many sway RMS, and roll
+    (ζ ≈ 0.02) needs ~100 s as well.  Starting stationary removes that transient exactly
+    (docs/validation_truth.md, "sway and yaw RMS").
+    """
+    from ..models import build_model, excitation_model
 
     sea = config.sea
     kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
+    if config.group == "sway-roll-yaw" and "sea_variant" not in kw:
+        kw["sea_variant"] = "listing"  # excitation_model's default for this group; keep the two identical
     exc = excitation_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
+    full = build_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
     Phi, Qd = exc.discretize(config.dt)
-    X = exc.stationary_covariance()
     n, nx = config.n_steps, exc.n_states
     L = _psd_factor(Qd)
-    x = _psd_factor(X) @ rng.standard_normal(nx)
+    x_full = _psd_factor(full.stationary_covariance()) @ rng.standard_normal(full.n_states)
+    idx = [full.state_index(name) for name in exc.state_names]
+    x = x_full[idx]
+    xi0, v0 = np.zeros(6), np.zeros(6)
+    for dof in config.dofs:
+        i = SIX_DOF.index(dof)
+        xi0[i] = full.output_rows([dof])[0] @ x_full
+        v0[i] = full.output_rows([f"{dof}.vel"])[0] @ x_full
     W = rng.standard_normal((n, nx)) @ L.T
     xs = np.empty((n, nx))
     # x_{k+1} = Φ x_k + w_k: a sequential recursion (no numpy primitive runs an MIMO IIR with a
@@ -84,7 +113,8 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -
     F = xs @ exc.output_rows([f"F.{d}" for d in _force_dofs(config.group)]).T
     eta = xs @ exc.output_rows(["eta"])[0]
     return Excitation(forces=_embed(config.group, F), eta=eta,
-                      meta={"source": "excitation_model", "model_meta": dict(exc.meta), "n_filter_states": nx})
+                      meta={"source": "excitation_model", "model_meta": dict(exc.meta), "n_filter_states": nx,
+                            "start": "stationary (full model)"}, xi0=xi0, v0=v0)
 
 
 def _psd_factor(S: np.ndarray) -> np.ndarray:

@@ -260,7 +260,7 @@ def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
     exc = build_excitation(config, sea_rng)
     sim = HullSimulator(group=config.group, speed=config.speed, heading=config.heading, dt=config.dt,
                         physics=config.physics)
-    raw = sim.run(exc.forces)
+    raw = sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0)
     n = config.n_steps
     t = config.dt * np.arange(n)
     truth: dict[str, np.ndarray] = {"eta": exc.eta}

@@ -53,7 +53,7 @@ def test_table_4_3_sensitivity_rows_within_10_percent():
     """Nine rows × three columns within 10 %; the one entry that misses is asserted as a known miss.
 
     Measured: every other entry within 1.3 %; the ωm = 0.52 roll error is 0.599° against the printed
-    0.91° (see docs/validation_estimation.md: no sea variant, scaling or H gives all three columns).
+    0.91° (see test_table_4_3_wm052_roll_alternatives: we believe 0.91 is a misprint of 0.61).
     """
     known_miss = {("wm=0.52 rad/sec", 1)}
     for label, ours, printed in table_4_3_values()[1:len(TABLE_4_3_CASES)]:
@@ -62,6 +62,29 @@ def test_table_4_3_sensitivity_rows_within_10_percent():
                 assert o == pytest.approx(0.599, rel=0.01)  # pins our value; printed 0.91 not reproduced
                 continue
             assert o == pytest.approx(p, rel=0.10), f"{label} column {j}: {o:.4g} vs {p}"
+
+
+def test_table_4_3_wm052_roll_alternatives():
+    """Why ωm = 0.52 roll misses: each candidate truth change is computed, none gives the printed row.
+
+    Printed (0.314 ft, 0.91°, 0.0858°). Measured: ours (0.311, 0.599, 0.0851); the roll damping
+    that gives 0.91° (FBV 1.34 instead of 3) moves sway +9 % and yaw +7 %, while every other entry of
+    Table 4.3 agrees to ≤ 1.3 %; the listing's π·S0 sea intensity gives roll 0.926° but sway +83 %.
+    5 % is ~4x the worst deviation of the reproduced entries, so "moves sway or yaw by > 5 %" is a
+    real disagreement, not rounding. Our 0.599° is 1.8 % from 0.61, the misprint we believe.
+    """
+    from shipcast.estimation.tables import PRINTED_WM052, wm052_roll_alternatives
+    alts = wm052_roll_alternatives()
+    assert len(alts) == 9
+    for label, v in alts:
+        rel = [abs(o / p - 1) for o, p in zip(v, PRINTED_WM052)]
+        assert max(rel) > 0.05, f"{label} reproduces the row: {v}"
+        if rel[1] < 0.05:  # reaches the printed roll ...
+            assert max(rel[0], rel[2]) > 0.05, label  # ... only by breaking sway or yaw
+    ours = dict(alts)["ours (truth wm = 0.52, all else nominal)"]
+    fbv = next(v for label, v in alts if label.startswith("truth roll damping FBV = 1."))
+    assert fbv[1] == pytest.approx(0.91, abs=1e-3) and fbv[0] / PRINTED_WM052[0] - 1 > 0.05
+    assert ours[1] == pytest.approx(0.61, rel=0.02)  # the misprint hypothesis: 0.599 vs 0.61
 
 
 def test_table_4_3_rms_row(sry):

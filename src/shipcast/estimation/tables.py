@@ -20,7 +20,7 @@ from .noise import report_noise
 
 __all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
            "table_4_3_values", "table_4_2_investigation", "a01el_vp3_model",
-           "a01el_vp3_intensity_ratio", "pole_match_error", "chapter5_curves", "pole_map_data"]
+           "a01el_vp3_intensity_ratio", "wm052_roll_alternatives", "pole_match_error", "chapter5_curves", "pole_map_data"]
 
 #: the report's design points (chapter 4), SI
 SRY_NOMINAL = dict(speed=15.5 * FT, heading=45 * DEG, hs=10 * FT, wm=0.72)
@@ -58,13 +58,55 @@ TABLE_4_3_CASES = (
 )
 PRINTED_4_3_RMS = (0.60, 4.56, 0.227)
 
-#: why a row misses (established by the investigation in docs/validation_estimation.md)
+#: why a row misses (established by :func:`wm052_roll_alternatives`; see docs/validation_estimation.md)
 _MISS_REASON = {
     ("wm=0.52 rad/sec", "roll"): (
-        "not reproduced: our 0.60 deg vs printed 0.91 deg while sway and yaw match within ~1 %; no sea variant, "
-        "noise scaling or H reproduces all three together; a truth roll-damping factor FBV ~ 1.5 instead of 3 "
-        "would give ~0.9 deg but moves sway to ~0.34 ft. Probably a different truth roll damping or a misprint."),
+        "not reproduced: we believe the printed 0.91 is a misprint (or OCR misread) of 0.61: the same row's "
+        "sway and yaw match to ~1 %, and no single change of the truth model (roll damping FBV, H, sea variant, "
+        "noise scaling, speed-term frequency) reaches 0.91 deg without moving sway or yaw by > 5 % "
+        "(see the alternatives in the notes)"),
 }
+PRINTED_WM052 = (0.314, 0.91, 0.0858)
+
+
+def wm052_roll_alternatives() -> list[tuple[str, tuple[float, float, float]]]:
+    """Candidate explanations of Table 4.3's ωm = 0.52 roll entry: [(label, (sway ft, roll deg, yaw deg))].
+
+    Each changes one thing in the truth model (or the filter) and keeps the rest as in our row.
+    The FBV entry solves for the truth roll-damping factor that gives the printed 0.91 deg.
+    """
+    from scipy.optimize import brentq
+
+    from ..vessel.dd963 import load_dd963
+    filt = sry_filter()
+    d0 = load_dd963()
+    truth_pt = {**SRY_NOMINAL, "wm": 0.52}
+
+    def row(truth, f=filt):
+        s = filter_sensitivity(f, truth=truth, outputs=SRY_MEASURED, calibration_scales_noise=False)
+        return _display(s.error_rms)
+
+    def data(**kw):
+        return dataclasses.replace(d0, sway_roll_yaw={**d0.sway_roll_yaw, **kw})
+
+    fbv0 = float(d0.sway_roll_yaw["roll_damping_factor"])
+    fbv = brentq(lambda x: row(sway_roll_yaw(**truth_pt, data=data(roll_damping_factor=x)))[1] - PRINTED_WM052[1],
+                 0.5, fbv0, xtol=1e-4)
+    w_st = float(d0.sway_roll_yaw["speed_term_wave_frequency"])
+    f52 = sry_filter(wm=0.52)
+    return [
+        ("ours (truth wm = 0.52, all else nominal)", row(sway_roll_yaw(**truth_pt))),
+        (f"truth roll damping FBV = {fbv:.2f} (solved for roll 0.91; nominal {fbv0:g})",
+         row(sway_roll_yaw(**truth_pt, data=data(roll_damping_factor=fbv)))),
+        ("truth roll damping FBV = 2", row(sway_roll_yaw(**truth_pt, data=data(roll_damping_factor=2.0)))),
+        ("truth H = 12 ft", row(sway_roll_yaw(**{**truth_pt, "hs": 12 * FT}))),
+        ("truth sea 'peak-match' variant", row(sway_roll_yaw(**truth_pt, sea_variant="peak-match"))),
+        ("truth sea intensity pi*S0 (listing SRY, S0 ~ H^2/wm)", row(sway_roll_yaw(**truth_pt, noise_scaling="peak-S0"))),
+        (f"truth speed terms at {w_st * 0.52 / 0.72:.3f} rad/s (0.425 x 0.52/0.72)",
+         row(sway_roll_yaw(**truth_pt, data=data(speed_term_wave_frequency=w_st * 0.52 / 0.72)))),
+        ("filter designed at 0.52 (no mismatch)", _display(f52.error_rms(SRY_MEASURED))),
+        ("filter at 0.52 in the 0.72 sea (roles swapped)", row(filt.model, f52)),
+    ]
 
 
 def sry_filter(**changes):
@@ -116,6 +158,14 @@ def table_4_5() -> Table:
                         "shipcast filter --group sway-roll-yaw --speed 15.5ft/s --heading 45 --hs 10ft --wm 0.72"))
 
 
+def _wm052_notes() -> list[str]:
+    out = [f"wm = 0.52 row, alternatives tried (sway ft, roll deg, yaw deg; printed {PRINTED_WM052}):"]
+    for label, v in wm052_roll_alternatives():
+        dev = ", ".join(f"{100 * (o / p - 1):+.0f} %" for o, p in zip(v, PRINTED_WM052))
+        out.append(f"  {label}: {v[0]:.3f}, {v[1]:.3f}, {v[2]:.4f} ({dev})")
+    return out
+
+
 @register_table("Table 4.3")
 def table_4_3() -> Table:
     rows = []
@@ -131,7 +181,7 @@ def table_4_3() -> Table:
                  columns=("error sway (ft)", "error roll (deg)", "error yaw (deg)"), rows=tuple(rows),
                  conditions="filter designed at U = 15.5 ft/s, heading 45 deg, H = 10 ft, wm = 0.72 rad/s; "
                             "each row changes the truth model or the sensor calibration",
-                 notes=("stationary covariance of the augmented (truth, filter) system: one Lyapunov equation "
+                 notes=(*_wm052_notes(), "stationary covariance of the augmented (truth, filter) system: one Lyapunov equation "
                         "(shipcast.estimation.filter_sensitivity)",
                         "calibration c multiplies the measured motion, not the noise (z = c y + v): with the "
                         "noise scaled too, the C=0.9 / C=0 rows are 3-6 % low; as printed, they match to 0.3 %",

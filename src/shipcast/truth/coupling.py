@@ -167,6 +167,11 @@ class AddedMassCoupling:
         self._R = data.xmat[self.body].reshape(3, 3)
         self._xfrc = data.xfrc_applied[self.body]
         self._c = model.body_ipos[self.body].copy()  # COM in the body frame (r = R c)
+        self._cl = tuple(float(v) for v in self._c)
+        self._Rflat = data.xmat[self.body]
+        # flat indices of the held rows of the 6x6 system and the identity values they get
+        self._held_flat = np.array([6 * i + j for i in held for j in range(6)], dtype=int)
+        self._held_vals = np.array([1.0 if i == j else 0.0 for i in held for j in range(6)])
 
     # ------------------------------------------------------------------ pieces
     def mass_matrix(self) -> np.ndarray:
@@ -190,10 +195,11 @@ class AddedMassCoupling:
         np.add(M, self.added_mass_now(), out=S)
         rhs = self._rhs
         np.subtract(tau, self._bias, out=rhs)
-        if self.held.size:
-            S[self.held, :] = 0.0
-            S[self.held, self.held] = 1.0
-            rhs[self.held] = 0.0 if held_acc is None else held_acc
+        if self._held_flat.size:
+            # held rows -> identity rows; np.put with precomputed flat indices is one call instead of
+            # two fancy-index assignments (speed; bench/bench_truth.py)
+            np.put(S, self._held_flat, self._held_vals)
+            np.put(rhs, self.held, 0.0 if held_acc is None else held_acc)
         self._a[:] = np.linalg.solve(S, rhs)
         return self._a
 
@@ -202,15 +208,24 @@ class AddedMassCoupling:
 
         Q = M_RB a + b, converted to a COM wrench (module doc).  Uses the mass matrix of the
         current state, so call :meth:`mass_matrix` (or :meth:`acceleration`) first in this step.
+
+        The conversion f = Q_lin, t = R Q_rot − (R c) × Q_lin is written out in plain float
+        arithmetic: for 3-vectors numpy's per-call overhead (np.cross alone is ~17 µs) is far
+        above the ~40 flops; this is the largest per-step cost saved (bench/bench_truth.py).
         """
         Q = self._Q
         np.dot(self._M, a, out=Q)
         Q += self._bias
-        R = self._R
-        f = Q[:3]
-        Rc = R @ self._c  # r = xipos − xpos in world
-        self._xfrc[:3] = f
-        self._xfrc[3:] = R @ Q[3:] - np.cross(Rc, f)
+        q0, q1, q2, q3, q4, q5 = Q.tolist()
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._Rflat.tolist()
+        c0, c1, c2 = self._cl
+        rx = r00 * c0 + r01 * c1 + r02 * c2  # r = xipos − xpos = R c, world frame
+        ry = r10 * c0 + r11 * c1 + r12 * c2
+        rz = r20 * c0 + r21 * c1 + r22 * c2
+        self._xfrc[:] = (q0, q1, q2,
+                         r00 * q3 + r01 * q4 + r02 * q5 - (ry * q2 - rz * q1),
+                         r10 * q3 + r11 * q4 + r12 * q5 - (rz * q0 - rx * q2),
+                         r20 * q3 + r21 * q4 + r22 * q5 - (rx * q1 - ry * q0))
 
     def apply(self, tau, *, held_acc=None) -> np.ndarray:
         """:meth:`acceleration` then :meth:`apply_acceleration`; returns a (6,)."""

@@ -184,35 +184,47 @@ class HullSimulator:
         return RawRun(xi=Z[:, :6], vel=Z[:, 6:], acc=ACC, qpos=QP)
 
     def _loop_linear(self, forces, Z, ACC, QP) -> None:
+        """The linear path: a = K z + (M+A)⁻¹F (+ k_q p|p|), written so that each step costs a few
+        numpy calls on fixed-size buffers (bench/bench_truth.py has the per-call profile).
+
+        z = [Σ_j q_j (6), q (6)]: MuJoCo's Euler integrator advances the free joint's translation
+        as ξ_{k+1} = ξ_k + dt q_{k+1}, so ξ = ξ0 + dt Σq for the translations; the rotations use
+        the same sum (ξ_rot = rotation-vector integral of ω, the linear kinematics).  One in-place
+        add then updates every position; the translations recorded are MuJoCo's own qpos.
+        """
         m, d, dt = self.model, self.data, self.dt
         K, Minv, kq = self.linear_gains()
         K = K.copy()
-        K[:, 3:6] *= dt  # z[3:6] holds Σω; ξ_rot = dt·Σω (+ its initial value, folded into aF)
-        aF = forces @ Minv.T + (K[:, 3:6] @ (self._xi0[3:] / dt))[None, :]
+        K[:, 0:6] *= dt  # positions = ξ0 + dt·Σq; the ξ0 part is folded into aF
+        aF = forces @ Minv.T + (K[:, 0:6] @ (self._xi0 / dt))[None, :]
         z = np.zeros(12)
-        z[6:] = d.qvel
+        zs, zv = z[0:6], z[6:12]
+        zv[:] = d.qvel
         a = np.zeros(6)
         qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
         quad = self.bq != 0.0
         step1, step2, apply_acc = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply_acceleration
-        fullM, Mbuf = mujoco.mj_fullM, self.coupling._M
-        for k in range(n := forces.shape[0]):
-            z[0:3] = qpos[0:3]
-            z[6:12] = qvel
-            Z[k] = z
+        fullM, Mbuf, dot = mujoco.mj_fullM, self.coupling._M, np.dot
+        n = forces.shape[0]
+        V = np.empty((n, 12))
+        for k in range(n):
+            V[k] = z
             QP[k] = qpos
             step1(m, d)
-            np.dot(K, z, out=a)
+            dot(K, z, out=a)
             a += aF[k]
             if quad:
-                p = qvel[3]
+                p = zv[3]
                 a += kq * (p * abs(p))
             fullM(m, d, Mbuf)
             apply_acc(a)
             step2(m, d)
             ACC[k] = qacc
-            z[3:6] += qvel[3:6]
-        Z[:, 3:6] = Z[:, 3:6] * dt + self._xi0[3:]
+            zv[:] = qvel
+            zs += zv
+        Z[:, 0:3] = QP[:, 0:3]
+        Z[:, 3:6] = V[:, 3:6] * dt + self._xi0[3:]
+        Z[:, 6:12] = V[:, 6:12]
         LOG.debug("linear hull run: %d steps", n)
 
     def _loop_nonlinear(self, forces, Z, ACC, QP) -> None:

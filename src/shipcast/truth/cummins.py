@@ -37,7 +37,8 @@ from .hull import HULL_BODY, build_hull_spec
 LOG = logging.getLogger(__name__)
 
 __all__ = ["CumminsModel", "CumminsTruth", "regular_wave_forces", "irregular_wave_forces", "steady_state_phasor",
-           "spreading_weights"]
+           "spreading_weights", "SweepResult", "regular_wave_sweep", "multisine_phasors", "FreeDecay", "free_decay",
+           "decay_metrics"]
 
 _P6 = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])  # b axes <-> MuJoCo hull axes (R_x(π))
 _P3 = np.diag([1.0, -1.0, -1.0])
@@ -72,6 +73,7 @@ class CumminsModel:
         db.require("added_mass", "damping", "restoring")
         iu = db.speed_index(speed)
         if radiation is None:
+            fit_kw = {"tol": 0.005, "max_order": 24, **fit_kw}
             radiation = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **fit_kw)
         w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
         Bv = db.matrices(omega=[w_v], speed=speed)["Bv"][0]
@@ -240,6 +242,125 @@ class CumminsTruth:
             chi = Phi @ chi + Gam @ nu_h[k + 1]  # exact ZOH over the step just integrated
         self.chi = chi
         return np.arange(n + 1) * self.dt, eta_h, nu_h
+
+
+def multisine_phasors(t: np.ndarray, x: np.ndarray, *, omega: np.ndarray) -> np.ndarray:
+    """Least-squares X_k with x(t) ≈ Σ_k Re{X_k e^{iω_k t}} + c + d·t; x (n_t, m) -> (n_ω, m) complex.
+
+    The linear trend absorbs the slow drift of DOFs without restoring (surge, sway, yaw).
+    """
+    t = np.asarray(t, dtype=float)
+    omega = np.asarray(omega, dtype=float)
+    wt = np.outer(t, omega)
+    G = np.column_stack([np.cos(wt), np.sin(wt), np.ones_like(t), t - t.mean()])
+    coef, *_ = np.linalg.lstsq(G, np.asarray(x, dtype=float), rcond=None)
+    n = omega.size
+    return coef[:n] - 1j * coef[n:2 * n]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Steady-state phasors of a regular-wave sweep at one heading, per unit wave amplitude.
+
+    ``omega`` (n,) rad/s; ``heading`` rad; ``td`` complex (n, 6): MuJoCo Cummins truth
+    (m/m, rad/m, b axes about the database point); ``linear`` complex (n, 6): the exact
+    steady state of the same linear Cummins model (``CumminsModel.steady_state``).
+    """
+
+    omega: np.ndarray
+    heading: float
+    td: np.ndarray
+    linear: np.ndarray
+    dt: float
+    settle_s: float
+    window_s: float
+    amplitude: float
+
+
+def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, heading: float, speed: float = 0.0,
+                       amplitude: float = 0.05, settle_s: float = 60.0, window_s: float | None = None) -> SweepResult:
+    """Regular waves at all ``omega`` (n,) rad/s at once (a multi-sine of ``amplitude`` m each) in ``truth``.
+
+    Why one run: the responses are small (linear superposition holds to O(amplitude²) in
+    MuJoCo's nonlinear kinematics) and one run of ``settle_s + window_s`` s replaces n runs.
+    The run starts from the linear steady state (so the transient is only the TD-vs-linear
+    mismatch), waits ``settle_s`` s, and fits all phasors over ``window_s`` s (default the
+    larger of 200 s and 6π/min Δω, so neighbouring frequencies are resolved).
+    """
+    omega = np.sort(np.asarray(omega, dtype=float).reshape(-1))
+    if omega.size == 0 or np.any(omega <= 0):
+        raise ValueError(f"omega must be positive frequencies in rad/s, got {omega.tolist()}")
+    if not (np.isfinite(amplitude) and amplitude > 0):
+        raise ValueError(f"amplitude must be a positive wave amplitude in m, got {amplitude!r}")
+    if omega.size > 1 and np.min(np.diff(omega)) <= 0:
+        raise ValueError(f"omega values must be distinct, got {omega.tolist()}")
+    if window_s is None:
+        window_s = 200.0 if omega.size == 1 else max(200.0, 6 * np.pi / float(np.min(np.diff(omega))))
+    F = db.rao("force", omega=omega, heading=heading, speed=speed)  # (n, 6) N/m
+    mod = truth.model
+    lin = np.empty((omega.size, 6), dtype=complex)
+    chis = np.empty((omega.size, mod.radiation.n_states), dtype=complex)
+    for k, (w, Fk) in enumerate(zip(omega, F)):
+        lin[k], chis[k] = mod.steady_state(float(w), Fk)
+    a = float(amplitude)
+    truth.reset(eta0=np.real(lin.sum(axis=0)) * a, nu0=np.real((1j * omega[:, None] * lin).sum(axis=0)) * a,
+                chi0=np.real(chis.sum(axis=0)) * a)
+    n = int(round((settle_s + window_s) / truth.dt))
+    t = np.arange(n) * truth.dt
+    tau = np.real(np.exp(1j * np.outer(t, omega)) @ (F * a))
+    tt, eta, _ = truth.run(tau)
+    sel = tt >= settle_s
+    td = multisine_phasors(tt[sel], eta[sel], omega=omega) / a
+    return SweepResult(omega=omega, heading=float(heading), td=td, linear=lin, dt=truth.dt, settle_s=float(settle_s),
+                       window_s=float(window_s), amplitude=a)
+
+
+@dataclass(frozen=True)
+class FreeDecay:
+    """Free decay of one DOF: ``t`` (n,) s and ``x`` (n,) m or rad, with its period and log-decrement."""
+
+    t: np.ndarray
+    x: np.ndarray
+    period_s: float
+    log_decrement: float
+    n_peaks: int
+
+
+def decay_metrics(t: np.ndarray, x: np.ndarray, *, min_rel: float = 0.02) -> tuple[float, float, int]:
+    """(mean period s, mean log-decrement, number of extrema used) of a decaying oscillation.
+
+    Extrema (both signs) above ``min_rel``·max|x| are located with parabolic refinement;
+    the period is twice the mean spacing of successive extrema, the log-decrement the mean
+    of ln|x_k / x_{k+2}| over extrema one period apart.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    ax = np.abs(x)
+    k = np.flatnonzero((ax[1:-1] >= ax[:-2]) & (ax[1:-1] > ax[2:]) & (ax[1:-1] > min_rel * ax.max())) + 1
+    if k.size < 3:
+        raise ValueError(f"free decay has only {k.size} extrema above {min_rel:g} of the maximum: cannot measure")
+    y0, y1, y2 = x[k - 1], x[k], x[k + 1]
+    den = y0 - 2 * y1 + y2
+    off = np.where(den != 0, 0.5 * (y0 - y2) / np.where(den != 0, den, 1.0), 0.0)
+    tk = t[k] + off * (t[1] - t[0])
+    xk = y1 - 0.25 * (y0 - y2) * off
+    period = 2.0 * float(np.mean(np.diff(tk)))
+    logdec = float(np.mean(np.log(np.abs(xk[:-2] / xk[2:]))))
+    return period, logdec, int(k.size)
+
+
+def free_decay(truth: "CumminsTruth", *, dof: int, x0: float, duration_s: float = 120.0) -> FreeDecay:
+    """Release the hull from rest with DOF ``dof`` (0..5) displaced by ``x0`` (m or rad); no waves."""
+    if not 0 <= dof <= 5:
+        raise ValueError(f"dof must be 0..5, got {dof!r}")
+    eta0 = np.zeros(6)
+    eta0[dof] = x0
+    truth.reset(eta0=eta0)
+    n = int(round(duration_s / truth.dt))
+    tt, eta, _ = truth.run(np.zeros((n, 6)))
+    x = eta[:, dof]
+    period, logdec, npk = decay_metrics(tt, x)
+    return FreeDecay(t=tt, x=x, period_s=period, log_decrement=logdec, n_peaks=npk)
 
 
 def _rot_zyx(phi: float, theta: float, psi: float) -> np.ndarray:

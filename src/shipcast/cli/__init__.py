@@ -20,6 +20,8 @@ _COMMANDS = ("model", "tables", "filter", "predict", "run", "vessel")
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="shipcast", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    # bad arguments are one line and exit status 2, like the commands' ValueErrors (no usage dump)
+    parser.error = lambda message: parser.exit(2, f"{parser.prog}: error: {message}\n")  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _COMMANDS:
         try:

@@ -87,6 +87,16 @@ def parse_calibration(text: str | None, *, measured: tuple[str, ...]) -> dict[st
     return out
 
 
+def one_line_errors(p: argparse.ArgumentParser) -> None:
+    """Make ``p`` report bad arguments as one line (exit status 2), like the commands' ValueErrors."""
+    def error(message: str):
+        hint = ""
+        if "expected one argument" in message:
+            hint = " (a value starting with '-' needs '=', e.g. --hs=-1ft)"
+        p.exit(2, f"{p.prog}: error: {message}{hint}\n")
+    p.error = error
+
+
 def add_filter_args(p: argparse.ArgumentParser) -> None:
     add_model_args(p)
     p.add_argument("--measure", default=None,
@@ -149,16 +159,15 @@ def sensitivity(setup: FilterSetup) -> SensitivityResult:
 def _run(args) -> int:
     setup = filter_setup_from_args(args)
     sens = sensitivity(setup)
-    out = {"group": args.group, "parameters": setup.params, "truth_parameters": setup.truth_params,
-           "measured": list(setup.measured), "noise": setup.noise, "calibration": setup.calibration,
-           "dt": getattr(setup.filt, "dt", None),
-           "poles": poles_list(setup.filt), "error_rms": sens.error_rms, "rms": sens.truth_rms,
-           "error_rms_design": setup.filt.error_rms(sens.outputs)}
+    # --json: exactly the schema of issue 3; the design details are in the text output
+    out = {"poles": poles_list(setup.filt), "error_rms": sens.error_rms, "rms": sens.truth_rms}
     if args.json:
         print(json.dumps(out))
         return 0
-    kind = "continuous" if out["dt"] is None else f"discrete, dt = {out['dt']:g} s"
+    dt = getattr(setup.filt, "dt", None)
+    kind = "continuous" if dt is None else f"discrete, dt = {dt:g} s"
     print(f"shipcast filter: {args.group} Kalman filter ({kind}), measured {', '.join(setup.measured)}")
+    print(f"  parameters {setup.params}")
     print("  noise intensity: " + ", ".join(f"{k} {v:.4g}" for k, v in setup.noise.items()) + " (SI)")
     if setup.mismatched:
         print(f"  evaluated against truth {setup.truth_params}" +
@@ -181,5 +190,8 @@ def register(sub) -> None:
     p = sub.add_parser("filter", help="design the Kalman filter; print poles and RMS estimation errors",
                        description=__doc__.splitlines()[0])
     add_filter_args(p)
-    p.add_argument("--json", action="store_true", help="one JSON object, SI units")
+    p.add_argument("--json", action="store_true",
+                   help='one JSON object, SI: {"poles": [[re, im], ...], "error_rms": {output: value}, '
+                        '"rms": {output: value}}')
+    one_line_errors(p)
     p.set_defaults(func=_run)

@@ -1,10 +1,13 @@
 """``shipcast predict``: RMS prediction error against horizon and the horizon at a threshold (chapter 5).
 
 Curves are normalised by the RMS motion. "perfect": known state, P(0) = 0 (eq 80a);
-"kalman": the filter's estimate, P(0) = P (eq 80b). With ``--truth-*`` parameters two more
-curves use the design model to predict a different truth (eqs 81–86): "model_error" with
-perfect knowledge (Figs 5.12–5.14) and "kalman_model_error" starting from the mismatched
-filter's estimate.
+"kalman": the filter's estimate, P(0) = P (eq 80b). With ``--truth-*`` parameters the design
+model predicts a different truth (eqs 81–86): "perfect" then knows the truth's state
+(Figs 5.12–5.14) and "kalman" starts from the mismatched filter's estimate.
+
+``--json`` prints exactly ``{"horizon_s": {"perfect": {output: s}, "kalman": {output: s}},
+"tau_s": [...], "curve": {"perfect": {output: [...]}, "kalman": {output: [...]}}}`` (SI; a
+horizon beyond the grid is null).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 
 from ..estimation import ContinuousFilter, mismatch_prediction_curve, prediction_error_curve
 from ..units import parse_duration, parse_quantity
-from .filter import _MOTIONS, add_filter_args, filter_setup_from_args, sensitivity
+from .filter import _MOTIONS, add_filter_args, filter_setup_from_args, one_line_errors, sensitivity
 
 
 def _nan_to_none(d: dict) -> dict:
@@ -35,40 +38,47 @@ def _run(args) -> int:
     tau = np.linspace(0.0, tmax, int(round(tmax / dtau)) + 1)
     outputs = tuple(nm for nm in _MOTIONS if nm in setup.model.output_names)
     P0 = setup.filt.P if isinstance(setup.filt, ContinuousFilter) else setup.filt.P_post
-    curves = {
+    exact = {
         "perfect": prediction_error_curve(setup.model, tau=tau, outputs=outputs),
         "kalman": prediction_error_curve(setup.model, tau=tau, outputs=outputs, P0=P0),
     }
     if setup.mismatched and setup.truth is not setup.model:
-        curves["model_error"] = mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau,
-                                                          outputs=outputs)
+        # the design model predicts a different truth (eqs 81-86): "perfect" knows the truth's state,
+        # "kalman" starts from the mismatched filter's estimate (joint stationary covariance)
         sens = sensitivity(setup)
         n_t = setup.truth.n_states
         J = sens.joint  # order [x_truth; x_hat]; the predictor starts from x_hat
         joint0 = np.block([[J[n_t:, n_t:], J[n_t:, :n_t]], [J[:n_t, n_t:], J[:n_t, :n_t]]])
-        curves["kalman_model_error"] = mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau,
-                                                                 outputs=outputs, joint0=joint0)
+        curves = {
+            "perfect": mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau, outputs=outputs),
+            "kalman": mismatch_prediction_curve(truth=setup.truth, predictor=setup.model, tau=tau, outputs=outputs,
+                                                joint0=joint0),
+        }
+    else:
+        curves = exact
     horizons = {k: _nan_to_none(c.horizon(threshold)) for k, c in curves.items()}
-    if args.json:
+    if args.json:  # exactly the schema of issue 3 (a horizon beyond the grid is null)
         print(json.dumps({
-            "group": args.group, "parameters": setup.params, "truth_parameters": setup.truth_params,
-            "threshold": threshold, "horizon_s": horizons, "tau_s": tau.tolist(),
+            "horizon_s": horizons, "tau_s": tau.tolist(),
             "curve": {k: {nm: c.ratio[:, j].tolist() for j, nm in enumerate(c.outputs)} for k, c in curves.items()},
-            "rms": {nm: float(v) for nm, v in zip(outputs, curves["perfect"].rms)},
         }))
         return 0
+    if curves is not exact:
+        print(f"shipcast predict: predictor designed at {setup.params} evaluated against truth {setup.truth_params}")
+        own = prediction_error_curve(setup.truth, tau=tau, outputs=outputs)  # the truth's own predictor, for reference
+        horizons["perfect, truth's own model"] = _nan_to_none(own.horizon(threshold))
     print(f"shipcast predict: {args.group}, horizon where RMS error reaches {100 * threshold:g} % of RMS motion "
           f"(grid 0..{tmax:g} s, step {dtau:g} s; '-' = beyond the grid)")
-    print(f"  {'':<20s}" + "".join(f"{nm:>9s}" for nm in outputs))
+    print(f"  {'':<28s}" + "".join(f"{nm:>9s}" for nm in outputs))
     for k, h in horizons.items():
-        print(f"  {k:<20s}" + "".join(f"{'-' if h[nm] is None else f'{h[nm]:.2f} s':>9s}" for nm in outputs))
+        print(f"  {k:<28s}" + "".join(f"{'-' if h[nm] is None else f'{h[nm]:.2f} s':>9s}" for nm in outputs))
     print("  ratio at 2, 5, 10 s (perfect / kalman):")
     for t in (2.0, 5.0, 10.0):
         if t <= tmax:
             i = int(np.argmin(np.abs(tau - t)))
             cells = "".join(f"{curves['perfect'].ratio[i, j]:5.2f}/{curves['kalman'].ratio[i, j]:4.2f}"
                             for j in range(len(outputs)))
-            print(f"  {t:>5.1f} s            {cells}")
+            print(f"  {t:>5.1f} s{'':<22s}{cells}")
     return 0
 
 
@@ -79,5 +89,6 @@ def register(sub) -> None:
     p.add_argument("--threshold", default="0.25", help="RMS error / RMS motion defining the horizon (default 0.25)")
     p.add_argument("--tmax", default="30s", help="longest horizon, e.g. 30s (default)")
     p.add_argument("--dtau", default="0.05s", help="horizon grid step (default 0.05s)")
-    p.add_argument("--json", action="store_true", help="one JSON object, SI units")
+    p.add_argument("--json", action="store_true", help="one JSON object, SI units (schema in the description)")
+    one_line_errors(p)
     p.set_defaults(func=_run)

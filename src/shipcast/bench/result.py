@@ -14,13 +14,15 @@ Array names (``timeseries.npz``; all SI, one sample per filter step at ``t``):
 ``nis``                   normalised innovation squared per step (NaN where nothing was measured)
 ``nis_dof``               channels used in that step
 ``nees``                  normalised estimation error squared of the motions (see ``docs/scenarios.md``)
-``truth.deck.z`` …        deck-point vertical displacement (true, ``est.``, ``pred.``) when a deck point is set
+``truth.deck.vertical``    deck-point vertical (and ``.lateral``) displacement, m, with ``est.``, ``sigma.``,
+                          ``pred.`` … when the scenario sets a deck point
 ========================  =====================================================================
 
 Arrays on other axes (``extra``): ``curve.tau`` (T,) s and ``curve.empirical.<dof>``,
 ``curve.theory.<dof>`` (T,) — prediction error / truth RMS; ``fan.t`` (F,) s,
 ``fan.<dof>.mean``/``.sigma``/``.truth`` — the prediction issued at ``fan.t0``; ``pose.t`` (P,) s,
-``pose.pos`` (P, 3) m and ``pose.quat`` (P, 4) w-x-y-z of the hull for recordings and video.
+``pose.pos`` (P, 3) m, ``pose.quat`` (P, 4) w-x-y-z and ``pose.qpos`` (P, 7) of the hull for recordings
+and video; ``hull.vertices`` (V, 3) m / ``hull.faces`` (F, 3) its visual mesh.
 """
 
 from __future__ import annotations
@@ -32,7 +34,30 @@ import numpy as np
 
 from .scenario import Scenario
 
-__all__ = ["Result", "horizon_label"]
+__all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names"]
+
+#: every array name ``timeseries.npz`` may hold, as regular expressions (the table above, the extra arrays
+#: and the ``partial`` flag); docs/validation_bench.md lists the same names, and a test checks a real run's file
+TIMESERIES_PATTERNS: tuple[str, ...] = (
+    r"t", r"partial",
+    r"truth\.(heave|pitch|sway|roll|yaw|eta)", r"truth\.deck\.(vertical|lateral)",
+    r"meas\.(heave|pitch|sway|roll|yaw)(\.vel|\.acc)?",
+    r"(est|sigma)\.(heave|pitch|sway|roll|yaw)", r"(est|sigma)\.deck\.(vertical|lateral)(\.vel|\.acc)?",
+    r"(pred|pred_sigma)\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)\.[0-9.]+s",
+    r"nis", r"nis_dof", r"nees",
+    r"curve\.tau", r"curve\.(empirical|theory)\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)",
+    r"fan\.t", r"fan\.t0",
+    r"fan\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)\.(mean|sigma|truth|perfect_mean|perfect_sigma)",
+    r"pose\.(t|pos|quat|qpos)", r"hull\.(vertices|faces)",
+)
+
+
+def undocumented_names(names) -> list[str]:
+    """The names in ``names`` that match none of :data:`TIMESERIES_PATTERNS`."""
+    import re
+
+    pats = [re.compile(p) for p in TIMESERIES_PATTERNS]
+    return [n for n in names if not any(p.fullmatch(n) for p in pats)]
 
 
 def horizon_label(tau_s: float) -> str:
@@ -54,6 +79,8 @@ class Result:
     partial_reason: str = ""
     #: a zero-argument callable returning the truth's ``mujoco.MjModel`` (for the video), or None
     model_factory: Any = None
+    #: the runner's TruthData (kept so another filter design can be scored on the same truth), or None
+    truth_data: Any = None
 
     @property
     def dofs(self) -> tuple[str, ...]:

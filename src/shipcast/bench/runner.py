@@ -161,7 +161,7 @@ def _tau_grid(scn: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | None = None,
-                 chunk: int = 4096) -> Result:
+                 chunk: int = 4096, truth: TruthData | None = None) -> Result:
     """Run ``scn`` and return its Result.
 
     Parameters
@@ -169,6 +169,9 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     engine : "mujoco" (the truth simulator) or "linear" (exact samples of the linear model; see module doc).
     progress : callable(stage, done, total), optional, for progress bars.
     chunk : filter chunk length in samples (Ctrl-C granularity).
+    truth : a :class:`TruthData` already simulated for this scenario's truth (e.g. ``result.meta`` of an
+        earlier run is not enough: pass the TruthData itself); the truth stage is then skipped.  Used to
+        score two filter designs on the same truth record (paired comparisons, the ωm-mismatch gate).
 
     Raises :class:`Interrupted` (carrying the partial Result) on Ctrl-C.
     """
@@ -182,8 +185,12 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     try:
         rng = np.random.default_rng(scn.truth.seed)
         t0 = time.perf_counter()
-        td = _truth_linear(scn, rng) if engine == "linear" else _truth_mujoco(scn, rng, progress)
+        if truth is not None:
+            td = truth
+        else:
+            td = _truth_linear(scn, rng) if engine == "linear" else _truth_mujoco(scn, rng, progress)
         timings["truth_s"] = time.perf_counter() - t0
+        result.truth_data = td
         result.model_factory = td.model_factory
         result.meta["truth_info"] = td.info
         _fill_truth(result, td)

@@ -83,6 +83,9 @@ def write_recording(result: Any, path: str | Path, *, max_frames: int = 600, sea
     name = getattr(getattr(result, "scenario", None), "name", "shipcast")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the recording the usual permissions
     rec = rr.RecordingStream("shipcast", recording_id=f"{name}")
     try:
         rec.save(tmp)

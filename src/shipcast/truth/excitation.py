@@ -264,19 +264,85 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excit
             parts.append((swell, None))
     F = np.zeros((t.size, len(_force_dofs(config.group))))
     eta = np.zeros(t.size)
+    xi0, v0 = np.zeros(6), np.zeros(6)
     for comp, scale in parts:
         w_eval = comp.omega if ph.force_at_wave_frequency else comp.omega_e
         H = group_force_rao(config, w_eval, comp.heading)
         c = comp.amplitude * np.exp(1j * comp.phase)
-        out = component_series(t, omega_e=comp.omega_e, coefficients=np.column_stack([c, c[:, None] * H]),
-                               amplitude_scale=scale)
+        coef = np.column_stack([c, c[:, None] * H])
+        out = component_series(t, omega_e=comp.omega_e, coefficients=coef, amplitude_scale=scale)
         eta += out[:, 0]
         F += out[:, 1:]
+        s0 = np.ones(comp.n) if scale is None else np.asarray(scale(t[:1]))[0]
+        x, v = linear_steady_state(config, comp.omega_e, coef[:, 1:] * s0[:, None])
+        xi0 += x
+        v0 += v
     meta = {"source": "components", "n_components": int(sum(p[0].n for p in parts)),
             "variance_eta": float(sum(p[0].variance() for p in parts)), "band": _band(config),
             "exact_spectrum": ph.exact_spectrum, "force_at_wave_frequency": ph.force_at_wave_frequency,
             "short_crested": spreading is not None}
-    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta)
+    meta["start"] = "linear steady state of the components"
+    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0)
+
+
+def linear_steady_state(config: TruthConfig, omega_e: np.ndarray, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and velocities at t = 0 (6,) of the linear ship's steady response to the components.
+
+    ``omega_e`` (K,) signed encounter frequencies, ``forces`` (K, ndof) complex force amplitudes
+    at t = 0 in the group's force order; the response of component k is
+    X_k = (C + iωe B − ωe² (M + A))⁻¹ F_k with the model's coefficients (linear roll damping
+    B44·FBV).  Why: a hull started at rest carries, for ever, the invariant (M+A)ẋ + Bx − ∫F of
+    the start in sway and yaw (no restoring), i.e. a constant offset of many RMS (13 σ in sway
+    at the nominal condition), plus a slowly ringing transient.  Starting on the linear steady
+    state makes the linear truth stationary from t = 0; the nonlinear truth starts within
+    its (small) nonlinear correction.  Components with |ωe| < 1e-3 rad/s (a following-sea
+    component the ship rides with; its response has no steady state without restoring) are
+    left out of the start.
+    """
+    from ..models import ship_matrices
+
+    mats = ship_matrices(config.group, speed=config.speed, heading=config.heading)
+    Mt, B, C = mats.total_inertia, mats.B, mats.C
+    we = np.asarray(omega_e, dtype=float)
+    Fk = np.asarray(forces, dtype=complex)
+    keep = np.abs(we) >= 1e-3
+    we, Fk = we[keep], Fk[keep]
+    Z = C[None] + 1j * we[:, None, None] * B[None] - (we**2)[:, None, None] * Mt[None]
+    X = np.linalg.solve(Z, Fk[:, :, None])[:, :, 0]
+    x = X.sum(axis=0).real
+    v = (1j * we[:, None] * X).sum(axis=0).real
+    xi0, v0 = np.zeros(6), np.zeros(6)
+    for j, dof in enumerate(mats.dofs):
+        xi0[SIX_DOF.index(dof)] = x[j]
+        v0[SIX_DOF.index(dof)] = v[j]
+    return xi0, v0
+
+
+def linear_motion_rao(config: TruthConfig, omega: np.ndarray, *, force_at_wave_frequency: bool = True,
+                      roll_damping_factor: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(ωe (K,), X (K, ndof) complex): the linear ship's motion per unit wave amplitude at wave frequencies ``omega``.
+
+    Long-crested sea at ``config.heading``; forces from the report's transfer functions at the
+    wave frequency (eq 13) or at the encounter frequency (the model's filters); the ship block
+    with the model's coefficients, roll damping B44⁰·``roll_damping_factor`` (None = the model's
+    FBV).  Used for the spectral (sampling-free) predictions of the attribution and for the
+    calibration of the quadratic roll damping.
+    """
+    from ..models import ship_matrices
+
+    omega = np.asarray(omega, dtype=float)
+    g = _dd963_g()
+    we = omega + omega**2 * config.speed * math.cos(config.heading) / g
+    H = group_force_rao(config, omega if force_at_wave_frequency else np.abs(we), config.heading)
+    if not force_at_wave_frequency:
+        H = np.where((we < 0)[:, None], H.conj(), H)
+    mats = ship_matrices(config.group, speed=config.speed, heading=config.heading)
+    B = np.array(mats.B)
+    if roll_damping_factor is not None and "roll" in mats.dofs:
+        r = mats.dofs.index("roll")
+        B[r, r] = mats.extras["b44_potential"] * roll_damping_factor
+    Z = mats.C[None] + 1j * we[:, None, None] * B[None] - (we**2)[:, None, None] * mats.total_inertia[None]
+    return we, np.linalg.solve(Z, H[:, :, None])[:, :, 0]
 
 
 def build_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:

@@ -36,6 +36,7 @@ components (``bench/bench_truth.py``).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import asdict, dataclass
@@ -61,19 +62,35 @@ ROLL = SIX_DOF.index("roll")
 NOMINAL_ROLL_SEA = {"speed": 15.5 * 0.3048, "heading": math.pi / 4, "hs": 10.0 * 0.3048, "wm": 0.72}
 
 
+@functools.lru_cache(maxsize=1)
 def quadratic_roll_damping() -> tuple[float, float, float]:
     """(B44 linear part N·m·s, B_q N·m·s², σ_p rad/s) of the quadratic roll damping.
 
     B_q |p| p is equivalent, by stochastic linearisation of a Gaussian roll rate of RMS σ_p,
     to a linear damping √(8/π) σ_p B_q.  B_q is set so that this equals the report's extra
-    (FBV − 1)·B44⁰ at the report's nominal condition (:data:`NOMINAL_ROLL_SEA`), with σ_p
-    the model's roll-rate RMS there; B_q is then a hull constant, used in every sea.
-    """
-    from ..models import sway_roll_yaw
+    (FBV − 1)·B44⁰ in the report's nominal sea (:data:`NOMINAL_ROLL_SEA`) *as report physics
+    sees it*: the exact Bretschneider spectrum over the component band [0.4 ωm, 6 ωm], forces
+    at the wave frequency (eq 13), with σ_p the roll-rate RMS of the linear ship whose roll
+    damping is B44⁰·FBV (the fixed point of the equivalent linearisation).  B_q is then a hull
+    constant, used in every sea.
 
-    mats = ship_matrices("sway-roll-yaw", speed=NOMINAL_ROLL_SEA["speed"], heading=NOMINAL_ROLL_SEA["heading"])
+    The model's rational sea spectrum is *not* the reference: it carries ~10× the exact
+    spectral density at the roll resonance (docs/validation_truth.md), so a B_q calibrated on
+    it gives an equivalent FBV of only ~1.6 in the real nominal sea.
+    """
+    from ..sea import spectra
+    from .config import SeaConfig
+    from .excitation import linear_motion_rao
+
+    nom = NOMINAL_ROLL_SEA
+    mats = ship_matrices("sway-roll-yaw", speed=nom["speed"], heading=nom["heading"])
     b44, fbv = mats.extras["b44_potential"], mats.extras["roll_damping_factor"]
-    sigma_p = sway_roll_yaw(**NOMINAL_ROLL_SEA).rms()["roll.vel"]
+    cfg = TruthConfig(group="sway-roll-yaw", fidelity="report-physics", speed=nom["speed"], heading=nom["heading"],
+                      sea=SeaConfig(hs=nom["hs"], wm=nom["wm"]), sensors=None)
+    w = np.linspace(0.4 * nom["wm"], 6.0 * nom["wm"], 20001)
+    we, X = linear_motion_rao(cfg, w, force_at_wave_frequency=True)
+    S = spectra.bretschneider(w, hs=nom["hs"], wm=nom["wm"])
+    sigma_p = math.sqrt(float(np.trapezoid(S * np.abs(1j * we * X[:, mats.dofs.index("roll")]) ** 2, w)))
     bq = (fbv - 1.0) * b44 / (math.sqrt(8.0 / math.pi) * sigma_p)
     return float(b44), float(bq), float(sigma_p)
 

@@ -110,3 +110,72 @@ def fd_vs_db(db: VesselDatabase, *, omega, headings, speed: float = 0.0, dofs=("
             k = dof_index(d)
             out[d][float(h)] = compare(X[:, k], R[:, k])
     return out
+
+
+def coupled_dofs(db: VesselDatabase, dof: int, *, rel: float = 1e-6) -> np.ndarray:
+    """Indices of the DOFs coupled to ``dof`` through MRB, A(ω), B(ω) or C (connected component).
+
+    Two DOFs couple when |X_ij| > ``rel``·√(|X_ii X_jj|) at any frequency for some matrix X.
+    """
+    mats = [db.mrb[None], db.added_mass[0], db.damping[0], db.restoring[0][None]]
+    adj = np.eye(6, dtype=bool)
+    for X in mats:
+        d = np.sqrt(np.abs(np.einsum("wii->wi", X)))
+        ref = np.einsum("wi,wj->wij", d, d).max(axis=0)
+        adj |= (np.abs(X).max(axis=0) > rel * np.maximum(ref, 1e-300))
+    comp = {dof}
+    while True:
+        new = comp | {j for i in comp for j in np.flatnonzero(adj[i] | adj[:, i])}
+        if new == comp:
+            return np.array(sorted(comp))
+        comp = new
+
+
+def free_decay_fd(db: VesselDatabase, *, dof: str, x0: float, t: np.ndarray, Bv: np.ndarray | None = None,
+                  omega_max: float = 20.0, d_omega: float = 4e-3) -> np.ndarray:
+    """Free decay of the *frequency-domain* model: η_dof(t) (n,) after release from η_dof(0) = ``x0``.
+
+    From the Laplace transform of eq (61) with η(0) = η0, ν(0) = 0 and no memory before t = 0,
+    η(iω) = [−ω²(M + A(ω)) + iω(B(ω) + Bv) + C]⁻¹ [iω(M + A(ω)) + B(ω) + Bv] η0, which uses only
+    the database's A(ω), B(ω) (A∞ drops out).  η(t) = (2/π) ∫₀^∞ Re η(iω) cos ωt dω for t > 0
+    (a causal signal), trapezoid on ``d_omega`` up to ``omega_max`` rad/s, over the DOFs coupled
+    to ``dof`` (``coupled_dofs``; heave–pitch for a ship at zero speed).  Outside the data, A
+    is held at its end values, B(0) = 0 (eq 78) and B = β/ω³ above the last frequency (eq 80).
+    ``t`` (n,) s > 0.
+    """
+    from .radiation import damping_on_grid, tail_coefficients
+
+    k = dof_index(dof)
+    db.require("added_mass", "damping", "restoring")
+    C = db.restoring[0]
+    if not C[k, k] > 0:
+        raise ValueError(f"dof {dof!r} has no hydrostatic stiffness (C_ii <= 0): no free decay to compute")
+    idx = coupled_dofs(db, k)
+    kk = int(np.flatnonzero(idx == k)[0])
+    A0, B0 = db.added_mass[0], db.damping[0]
+    w = np.arange(d_omega, omega_max + 0.5 * d_omega, d_omega)
+    beta = tail_coefficients(db.freqs, B0)
+    Bw = damping_on_grid(db.freqs, B0, w, beta=beta)
+    Aw = np.empty((w.size, 6, 6))
+    for i in range(6):
+        for j in range(6):
+            Aw[:, i, j] = np.interp(w, db.freqs, A0[:, i, j])
+    Bvm = np.zeros((6, 6)) if Bv is None else np.asarray(Bv, dtype=float)
+    sub = np.ix_(idx, idx)
+    M = (db.mrb[None] + Aw)[:, idx][:, :, idx]
+    Bt = (Bw + Bvm[None])[:, idx][:, :, idx]
+    H = -w[:, None, None] ** 2 * M + 1j * w[:, None, None] * Bt + C[sub][None]
+    eta0 = np.zeros(idx.size)
+    eta0[kk] = x0
+    rhs = (1j * w[:, None, None] * M + Bt) @ eta0
+    Y = np.linalg.solve(H, rhs[..., None])[..., 0][:, kk]
+    wts = np.full(w.size, d_omega)
+    wts[-1] *= 0.5
+    t = np.asarray(t, dtype=float)
+    out = (2.0 / np.pi) * (np.cos(np.outer(t, w)) @ (Y.real * wts))
+    if abs(np.linalg.det(C[sub])) > 0:  # the ω = 0 end of the trapezoid (finite when C is regular)
+        out += (2.0 / np.pi) * 0.5 * d_omega * np.linalg.solve(C[sub], Bvm[sub] @ eta0)[kk]
+    return out
+
+
+__all__ += ["free_decay_fd", "coupled_dofs"]

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .database import VesselDatabase, VesselDataError
+from .database import VesselDatabase, VesselDataError, _axis
 from . import frames
 
 LOG = logging.getLogger(__name__)
@@ -107,6 +107,11 @@ def load_mss_mat(path: str | Path, *, name: str | None = None) -> VesselDatabase
     headings = np.atleast_1d(np.asarray(v.headings, dtype=float))
     velocities = np.atleast_1d(np.asarray(getattr(v, "velocities", 0.0), dtype=float))
     nw, nh, nu = freqs.size, headings.size, velocities.size
+    for nm, arr, unit in (("freqs", freqs, "rad/s"), ("headings", headings, "rad"), ("velocities", velocities, "m/s")):
+        try:
+            _axis(nm, arr, unit=unit)  # the axes first: every later shape check relies on them
+        except VesselDataError as exc:
+            raise VesselDataError(f"{path.name}: {exc}") from None
     if np.any(np.abs(headings) > 2 * np.pi + 1e-9):
         raise VesselDataError(f"{path.name}: headings must be in rad; max {np.abs(headings).max():g} looks like degrees")
     mrb = np.asarray(v.MRB, dtype=float)

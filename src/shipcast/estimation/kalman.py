@@ -28,6 +28,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg.lapack import dpotrf as _dpotrf, dpotrs as _dpotrs
 
 from ..statespace import StateSpace
 from .recurrence import linear_recurrence
@@ -486,16 +487,49 @@ def run_filter(design: DiscreteFilter, z, *, mode: FilterMode | str = FilterMode
     nused = np.empty(N, dtype=int)
     ll = np.empty(N)
     x, P = x0.copy(), P0.copy()
-    Phi, Qd, H, Rd = design.Phi, design.Qd, design.H, design.Rd
+    # C-contiguous copies: a small mat-vec with a transposed-layout operand costs twice as much
+    Phi, Qd, H, Rd = (np.ascontiguousarray(a) for a in (design.Phi, design.Qd, design.H, design.Rd))
+    PhiT, HT, eye = Phi.T.copy(), H.T.copy(), np.eye(n)
+    complete = ~missing.any(axis=1)
+    # P_k goes to a chunk buffer; its diagonal and diag(C P Cᵀ) are taken per chunk, not per step
+    chunk = 256
+    Pbuf = None if store_P else np.empty((min(chunk, max(N, 1)), n, n))
+    if mode is FilterMode.STEADY:
+        K_ss, P_ss, S_ss = design.steady_gain(np.ones(p, dtype=bool))
+        K_ss = np.ascontiguousarray(K_ss)
     for k in range(N):
         if mode is FilterMode.TIME_VARYING:
             if k > 0:
-                x, P = kf_predict(x, P, Phi, Qd)
-            r = kf_update(x, P, z[k], H, Rd)
-            x, P = r.x, r.P
-            innov[k], S_all[k], nis[k], ll[k] = r.innovation, r.S, r.nis, r.loglik
-            nused[k] = np.count_nonzero(r.used)
-        else:  # steady gain, per missing pattern
+                x, P = Phi @ x, Phi @ P @ PhiT + Qd  # kf_predict, inlined
+            if complete[k]:
+                # kf_update for a complete sample, inlined (speed, see bench/bench_filter.py): the same
+                # Joseph-form arithmetic, with LAPACK's Cholesky called directly instead of cholesky + inv
+                # (numpy's wrappers cost ~5 µs each at p <= 3, more than the arithmetic)
+                PHt = P @ HT
+                S = H @ PHt + Rd
+                L, info = _dpotrf(S, lower=1, clean=0)
+                if info != 0:
+                    raise EstimationError(f"innovation covariance is not positive definite at sample {k}")
+                Kt, _ = _dpotrs(L, PHt.T, lower=1)
+                K = Kt.T
+                nu = z[k] - H @ x
+                x = x + K @ nu
+                IKH = eye - K @ H
+                P = IKH @ P @ IKH.T + K @ Rd @ K.T
+                innov[k], S_all[k], nused[k] = nu, S, p  # NIS and log-likelihood: batched after the loop
+            else:
+                r = kf_update(x, P, z[k], H, Rd)
+                x, P = r.x, r.P
+                innov[k], S_all[k], nis[k], ll[k] = r.innovation, r.S, r.nis, r.loglik
+                nused[k] = np.count_nonzero(r.used)
+        elif complete[k]:  # steady gain, complete sample: the DARE gain; NIS batched after the loop
+            if k > 0:
+                x = Phi @ x
+            nu = z[k] - H @ x
+            x = x + K_ss @ nu
+            innov[k], S_all[k], nused[k] = nu, S_ss, p
+            P = P_ss
+        else:  # steady gain for the observed subset
             if k > 0:
                 x = Phi @ x
             used = ~missing[k]
@@ -515,12 +549,30 @@ def run_filter(design: DiscreteFilter, z, *, mode: FilterMode | str = FilterMode
                 P = design.P_prior
                 nis[k], ll[k] = np.nan, 0.0
         xs[k] = x
-        Pd[k] = np.diag(P)
         if store_P:
             Pfull[k] = P
-        ovar[k] = ((C @ P) * C).sum(axis=1)
+        else:
+            Pbuf[k % chunk] = P
+            if k % chunk == chunk - 1 or k == N - 1:
+                lo = k - k % chunk
+                _covariance_summaries(Pbuf[:k - lo + 1], C, Pd[lo:k + 1], ovar[lo:k + 1])
+    if store_P:
+        for lo in range(0, N, chunk):
+            _covariance_summaries(Pfull[lo:lo + chunk], C, Pd[lo:lo + chunk], ovar[lo:lo + chunk])
+    if complete.any():
+        nu, S = innov[complete], S_all[complete]
+        Lc = np.linalg.cholesky(S)  # batched; each S was factorised in the loop already
+        q = np.einsum("ij,ij->i", nu, np.linalg.solve(S, nu[:, :, None])[:, :, 0])
+        nis[complete] = q
+        ll[complete] = -0.5 * (q + 2.0 * np.log(np.diagonal(Lc, axis1=1, axis2=2)).sum(axis=1) + p * _LOG2PI)
     return FilterRun(design=design, mode=mode, x=xs, P_diag=Pd, P=Pfull, output_var=ovar, innovations=innov,
                      S=S_all, nis=nis, n_used=nused, loglik=ll)
+
+
+def _covariance_summaries(Ps: np.ndarray, C: np.ndarray, diag_out: np.ndarray, ovar_out: np.ndarray) -> None:
+    """diag(P_k) and diag(C P_k Cᵀ) for a block of covariances Ps (b, n, n), written into the outputs."""
+    diag_out[:] = np.diagonal(Ps, axis1=1, axis2=2)
+    ovar_out[:] = np.einsum("bkn,kn->bk", C @ Ps, C)  # (a 3-operand einsum is ~50x slower here)
 
 
 def _run_steady_fast(design: DiscreteFilter, z: np.ndarray, x0: np.ndarray, store_P: bool, block: int) -> FilterRun:
@@ -541,7 +593,8 @@ def _run_steady_fast(design: DiscreteFilter, z: np.ndarray, x0: np.ndarray, stor
     innov = z - prior @ H.T
     S = H @ design.P_prior @ H.T + design.Rd
     cf = sla.cho_factor(S)
-    nis = np.einsum("ij,ij->i", innov, sla.cho_solve(cf, innov.T).T)
+    Sinv = sla.cho_solve(cf, np.eye(p))  # one constant S: invert once, then a (N, p) product
+    nis = np.einsum("ij,ij->i", innov @ Sinv, innov)
     logdet = 2.0 * float(np.sum(np.log(np.diag(cf[0]))))
     ll = -0.5 * (nis + logdet + p * _LOG2PI)
     P = design.P_post

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -278,15 +279,19 @@ class SweepResult:
 
 
 def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, heading: float, speed: float = 0.0,
-                       amplitude: float = 0.05, settle_s: float = 60.0, window_s: float | None = None) -> SweepResult:
+                       amplitude: float = 0.05, settle_s: float = 60.0, window_s: float | None = None,
+                       start: Literal["steady", "rest"] = "steady") -> SweepResult:
     """Regular waves at all ``omega`` (n,) rad/s at once (a multi-sine of ``amplitude`` m each) in ``truth``.
 
     Why one run: the responses are small (linear superposition holds to O(amplitude²) in
     MuJoCo's nonlinear kinematics) and one run of ``settle_s + window_s`` s replaces n runs.
-    The run starts from the linear steady state (so the transient is only the TD-vs-linear
-    mismatch), waits ``settle_s`` s, and fits all phasors over ``window_s`` s (default the
-    larger of 200 s and 6π/min Δω, so neighbouring frequencies are resolved).
+    With ``start="steady"`` the run starts from the linear steady state (so the transient is
+    only the TD-vs-linear mismatch); ``"rest"`` starts from rest (then ``settle_s`` must cover
+    the slowest decay).  It waits ``settle_s`` s and fits all phasors over ``window_s`` s
+    (default the larger of 200 s and 6π/min Δω, so neighbouring frequencies are resolved).
     """
+    if start not in ("steady", "rest"):
+        raise ValueError(f"start must be 'steady' or 'rest', got {start!r}")
     omega = np.sort(np.asarray(omega, dtype=float).reshape(-1))
     if omega.size == 0 or np.any(omega <= 0):
         raise ValueError(f"omega must be positive frequencies in rad/s, got {omega.tolist()}")
@@ -303,8 +308,11 @@ def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, head
     for k, (w, Fk) in enumerate(zip(omega, F)):
         lin[k], chis[k] = mod.steady_state(float(w), Fk)
     a = float(amplitude)
-    truth.reset(eta0=np.real(lin.sum(axis=0)) * a, nu0=np.real((1j * omega[:, None] * lin).sum(axis=0)) * a,
-                chi0=np.real(chis.sum(axis=0)) * a)
+    if start == "steady":
+        truth.reset(eta0=np.real(lin.sum(axis=0)) * a, nu0=np.real((1j * omega[:, None] * lin).sum(axis=0)) * a,
+                    chi0=np.real(chis.sum(axis=0)) * a)
+    else:
+        truth.reset()
     n = int(round((settle_s + window_s) / truth.dt))
     t = np.arange(n) * truth.dt
     tau = np.real(np.exp(1j * np.outer(t, omega)) @ (F * a))

@@ -1,0 +1,82 @@
+"""Radiation memory building blocks against analytic results (eqs 64, 79-84)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipcast.vessel.radiation import (added_mass_infinity, fit_retardation, retardation, tail_coefficients,
+                                       viscous_exponential, viscous_ramp)
+
+
+def _analytic_B(w):
+    """B(ω) = b ω² e^{−ω²}: B(0) = 0 (eq 78) and K(t) = (2/π)·b (√π/8)(2 − t²) e^{−t²/4} (eq 79)."""
+    return w ** 2 * np.exp(-w ** 2)
+
+
+def _data(nw=300, w_hi=6.0, b=1.0e6):
+    w = np.linspace(0.02, w_hi, nw)
+    B = np.zeros((nw, 6, 6))
+    for i in range(6):
+        B[:, i, i] = b * (i + 1) * _analytic_B(w)
+    return w, B
+
+
+def test_retardation_matches_analytic_transform():
+    w, B = _data()
+    t = np.linspace(0.0, 10.0, 201)
+    K = retardation(w, B, t=t, omega_max=12.0, d_omega=1e-3)
+    K_ref = (2 / np.pi) * 1.0e6 * (np.sqrt(np.pi) / 8) * (2 - t ** 2) * np.exp(-t ** 2 / 4)
+    # trapezoid with linear interpolation of B on Δω = 0.02: error O(Δω²) ~ 1e-4 of K(0)
+    for i in range(6):
+        np.testing.assert_allclose(K[:, i, i], (i + 1) * K_ref, atol=2e-4 * (i + 1) * K_ref[0])
+
+
+def test_tail_and_ogilvie_constant_added_mass():
+    w = np.linspace(0.5, 3.0, 40)
+    B = np.zeros((40, 6, 6))
+    B[:, 2, 2] = 7.0 / w ** 3
+    np.testing.assert_allclose(tail_coefficients(w, B)[2, 2], 7.0, rtol=1e-12)  # eq (80) exact for β/ω³ data
+    # A(ω) consistent with B(ω) = ω²e^{−ω²}: A∞ from Ogilvie must be the same at every ω
+    wd, Bd = _data(nw=600, w_hi=6.0)
+    t = np.arange(0.0, 40.0, 0.02)
+    K = retardation(wd, Bd, t=t, omega_max=12.0, d_omega=1e-3)
+    # A(ω) − A∞ = −(1/ω)∫K sin ωt dt; with A∞ = 0 build A from K itself, then recover A∞ = 0
+    dt = t[1] - t[0]
+    S = (np.sin(np.outer(wd, t)) * dt) @ K[:, 2, 2]
+    A = np.zeros_like(Bd)
+    A[:, 2, 2] = 5.0e6 - S / wd
+    a_inf = added_mass_infinity(wd, A, K, t)[:, 2, 2]
+    np.testing.assert_allclose(a_inf, 5.0e6, rtol=1e-3)
+
+
+def test_fit_retardation_stable_passive_and_order_selected():
+    w, B = _data()
+    t = np.arange(0.0, 30.0, 0.05)
+    K = retardation(w, B, t=t, omega_max=12.0, d_omega=1e-3)[:, 3, 3]
+    f1 = fit_retardation(t, K, tol=0.05, max_order=20)
+    f2 = fit_retardation(t, K, tol=0.005, max_order=20)
+    for f in (f1, f2):
+        assert f.stable and f.passive
+        assert np.all(np.linalg.eigvals(f.A).real < 0)
+        assert f.fit_error <= 0.05
+    assert f2.order >= f1.order and f2.fit_error <= 0.005  # a tighter tolerance needs at least the same order
+    # Re K̂(iω) ≈ B(ω) (eq 64 inverted): the fit reproduces the damping it came from
+    wc = np.linspace(0.2, 3.0, 50)
+    np.testing.assert_allclose(f2.freq_response(wc).real, 4.0e6 * _analytic_B(wc), atol=0.01 * 4.0e6 * 0.37)
+    with pytest.raises(ValueError, match="identically zero"):
+        fit_retardation(t, np.zeros_like(t))
+
+
+def test_viscous_ramp_and_exponential():
+    b = np.array([1.0, 2.0, 0.0, 4.0, 0.0, 6.0])
+    v = viscous_ramp(np.array([0.0, 0.5, 1.0, 2.0]), b=b, omega_v=1.0)
+    np.testing.assert_allclose(v[0], b)  # eq (82)
+    np.testing.assert_allclose(v[2], 0.0)  # eq (83)
+    np.testing.assert_allclose(v[1], 0.5 * b)  # eq (81)
+    np.testing.assert_allclose(v[3], 0.0)
+    np.testing.assert_allclose(viscous_exponential(np.array([0.0, 2.0]), b=b, lam=0.5), np.outer([1, np.exp(-1)], b))
+    with pytest.raises(ValueError, match="omega_v must be a positive"):
+        viscous_ramp([0.1], b=b, omega_v=0.0)
+    with pytest.raises(ValueError, match="b must be >= 0"):
+        viscous_ramp([0.1], b=-b, omega_v=1.0)

@@ -101,6 +101,37 @@ def test_pure_path_matches_filterpy_over_10000_steps(model):
     assert np.all(ours.n_used == (~np.isnan(z)).sum(axis=1))
 
 
+def test_run_filter_equals_the_pure_functions_step_by_step(model):
+    """run_filter's time-varying loop (inlined update, batched NIS / log-likelihood) is the composition of
+    kf_predict and kf_update: same x, P, innovations, S, NIS and log-likelihood to rounding (1e-12)."""
+    rng = np.random.default_rng(8)
+    f = design_discrete(model, measured=MEAS, V=V, dt=0.1)
+    z = simulate_sampled(model, dt=0.1, n_steps=300, rng=rng, measured=MEAS, V=V).z
+    z[rng.random(z.shape) < 0.1] = np.nan
+    r = run_filter(f, z, store_P=True)
+    x, P = np.zeros(8), f.X
+    zs = np.nanmax(np.abs(z))
+    for k in range(len(z)):
+        if k:
+            x, P = kf_predict(x, P, f.Phi, f.Qd)
+        u = kf_update(x, P, z[k], f.H, f.Rd)
+        x, P = u.x, u.P
+        sx, sP = np.abs(x).max() + 1e-300, np.abs(P).max()
+        assert np.allclose(r.x[k], x, rtol=0, atol=1e-12 * sx) and np.allclose(r.P[k], P, rtol=0, atol=1e-12 * sP)
+        # ν = z − H x̂⁻ cancels O(|z|) numbers: compare against the scale of the data
+        assert np.allclose(r.innovations[k], u.innovation, rtol=0, atol=1e-12 * zs, equal_nan=True)
+        assert np.allclose(r.S[k], u.S, rtol=1e-12, atol=0, equal_nan=True)
+        if u.used.any():
+            assert r.nis[k] == pytest.approx(u.nis, rel=1e-10) and r.loglik[k] == pytest.approx(u.loglik, rel=1e-10)
+        else:
+            assert np.isnan(r.nis[k]) and r.loglik[k] == 0.0
+        assert np.allclose(r.P_diag[k], np.diag(P), rtol=1e-12, atol=0)
+        assert np.allclose(r.output_var[k], np.diag(model.C @ P @ model.C.T), rtol=1e-10, atol=0)
+    # without store_P the chunked covariance summaries are the same
+    r2 = run_filter(f, z)
+    assert np.allclose(r2.P_diag, r.P_diag, rtol=1e-13, atol=0) and np.allclose(r2.output_var, r.output_var, rtol=1e-13)
+
+
 def test_nan_channel_skips_only_that_channel(model):
     f = design_discrete(model, measured=MEAS, V=V, dt=0.1)
     rng = np.random.default_rng(2)
@@ -207,3 +238,15 @@ def test_non_finite_measurement_block(model):
         run_filter(f, z, mode="steady")
     with pytest.raises(EstimationError, match=r"infinite entry"):
         OnlineKalmanFilter(f).run(z)
+    z[7, 2] = 0.0
+    z[12:15, 0] = -np.inf  # a block of bad samples in the default (time-varying) path
+    with pytest.raises(EstimationError, match=r"infinite value at sample 12, channel 0: -inf"):
+        run_filter(f, z)
+    with pytest.raises(EstimationError, match=r"z has an infinite entry"):
+        kf_update(np.zeros(8), f.X, np.array([0.0, np.inf, 0.0]), f.H, f.Rd)
+    # NaN is a missing sample, not an error: a whole NaN block is skipped and leaves the state predicted
+    z[12:15, 0] = np.nan
+    z[12:15, 1:] = np.nan
+    r = run_filter(f, z)
+    assert np.all(r.n_used[12:15] == 0) and np.all(np.isfinite(r.x))
+    assert np.allclose(r.x[13], f.Phi @ r.x[12], rtol=0, atol=1e-15)

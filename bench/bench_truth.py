@@ -1,0 +1,99 @@
+"""Real-time factor of the MuJoCo truth at dt = 0.01 s, per fidelity level, against bare mj_step.
+
+    .venv/bin/python bench/bench_truth.py [--duration 600] [--group sway-roll-yaw]
+
+Measured in the same process on the same model: bare ``mj_step`` (no forcing), the stepping loop
+alone (``HullSimulator.run`` on precomputed forces) and end to end (``simulate``: excitation,
+stepping, record).  Also a per-call profile of the pieces one step of the loop is made of.
+RTF = sea time / wall time, one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import timeit
+
+import mujoco
+import numpy as np
+
+from shipcast.truth import HullSimulator, Physics, SeaConfig, TruthConfig, simulate
+from shipcast.truth.excitation import build_excitation
+
+FT = 0.3048
+
+
+def bare_mj_step_rtf(model, seconds: float) -> float:
+    d = mujoco.MjData(model)
+    n = int(round(seconds / model.opt.timestep))
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(model, d)
+    return seconds / (time.perf_counter() - t0)
+
+
+def profile(sim: HullSimulator) -> list[tuple[str, float]]:
+    m, d, c = sim.model, sim.data, sim.coupling
+    mujoco.mj_forward(m, d)
+    a = np.zeros(6)
+    K, _, _ = sim.linear_gains()
+    z = np.zeros(12)
+    items = {
+        "mj_step (bare)": lambda: mujoco.mj_step(m, d),
+        "mj_step1": lambda: mujoco.mj_step1(m, d),
+        "mj_step2": lambda: mujoco.mj_step2(m, d),
+        "mj_fullM": lambda: mujoco.mj_fullM(m, d, c._M),
+        "np.dot(K 6x12, z, out=)": lambda: np.dot(K, z, out=a),
+        "coupling.apply_acceleration": lambda: c.apply_acceleration(a),
+        "coupling.apply (solve, nonlinear)": lambda: c.apply(a, held_acc=np.zeros(len(c.held))),
+        "np.cross (3-vectors; replaced)": lambda: np.cross(a[:3], a[3:]),
+    }
+    n = 20000
+    return [(k, timeit.timeit(f, number=n) / n * 1e6) for k, f in items.items()]
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=600.0, help="sea time per case, s")
+    ap.add_argument("--group", default="sway-roll-yaw")
+    args = ap.parse_args(argv)
+    g = args.group
+    speed, heading = (21 * FT, 0.0) if g == "heave-pitch" else (15.5 * FT, math.pi / 4)
+    cases = [
+        ("model-consistent", TruthConfig(group=g, speed=speed, heading=heading, duration=args.duration, sensors=None)),
+        ("report-physics (all switches on)", TruthConfig(group=g, fidelity="report-physics", speed=speed,
+                                                         heading=heading, duration=args.duration, sensors=None)),
+        ("report-physics, linear rigid body", TruthConfig(
+            group=g, fidelity="report-physics", speed=speed, heading=heading, duration=args.duration, sensors=None,
+            physics=Physics(nonlinear_rigid_body=False))),
+        ("realistic-sea (cos-2s, s=4)", TruthConfig(group=g, fidelity="realistic-sea", speed=speed, heading=heading,
+                                                    duration=args.duration, sensors=None,
+                                                    sea=SeaConfig(spreading_s=4.0))),
+    ]
+    print(f"group {g}, dt = 0.01 s, {args.duration:.0f} s sea time per case, mujoco {mujoco.__version__}")
+    rows = []
+    for label, cfg in cases:
+        sim = HullSimulator(group=cfg.group, speed=cfg.speed, heading=cfg.heading, dt=cfg.dt, physics=cfg.physics)
+        bare = bare_mj_step_rtf(sim.model, args.duration)
+        exc = build_excitation(cfg, np.random.default_rng(1))
+        t0 = time.perf_counter()
+        sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0)
+        loop = args.duration / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        simulate(cfg, np.random.default_rng(1))
+        e2e = args.duration / (time.perf_counter() - t0)
+        rows.append((label, bare, loop, e2e))
+    print(f"\n| fidelity | bare mj_step RTF | stepping loop RTF | simulate() RTF | loop / bare |")
+    print("|---|---:|---:|---:|---:|")
+    for label, bare, loop, e2e in rows:
+        print(f"| {label} | {bare:.0f} | {loop:.0f} | {e2e:.0f} | {loop / bare:.2f} |")
+    sim = HullSimulator(group=g, speed=speed, heading=heading, dt=0.01, physics=Physics())
+    print("\n| per call | µs |\n|---|---:|")
+    for k, us in profile(sim):
+        print(f"| {k} | {us:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

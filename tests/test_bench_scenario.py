@@ -104,8 +104,25 @@ def test_bad_scenario_message_names_file_key_and_problem(tmp_path, edit, match):
     d = _base()
     edit(d)
     path = _write(tmp_path, d)
-    with pytest.raises(ScenarioError, match=match):
+    with pytest.raises(ScenarioError, match=match) as info:
         load_scenario(path)
+    assert str(info.value).startswith(f"{path}: ")  # every message begins with the file it is about
+
+
+@pytest.mark.parametrize("edit, key, problem", [
+    (lambda d: d["truth"]["sea"].update(colour="red"), "[truth.sea] colour", "unknown key"),
+    (lambda d: d["truth"].pop("duration"), "[truth] duration", "missing required field"),
+    (lambda d: d["truth"].update(duration="3600m"), "[truth] duration", "wrong unit or value"),
+    (lambda d: d["truth"]["sea"].update(wm="50rad/s"), "[truth.sea] wm", "out of range"),
+])
+def test_the_four_kinds_of_mistake_read_file_key_problem(tmp_path, edit, key, problem):
+    """The issue's four examples (unknown key, missing field, wrong unit, out-of-range): 'FILE: [table] key: problem'."""
+    d = _base()
+    edit(d)
+    path = _write(tmp_path, d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(info.value).startswith(f"{path}: {key}: {problem}"), str(info.value)
 
 
 def test_invalid_toml_names_the_file(tmp_path):

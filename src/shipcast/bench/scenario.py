@@ -70,6 +70,11 @@ class _Ctx:
     def sub(self, name: str) -> "_Ctx":
         return _Ctx(self.source, f"{self.section}.{name}" if self.section else name)
 
+    def wrap(self, exc: ScenarioError) -> ScenarioError:
+        """A dataclass check's error, placed in this table (unchanged if it already names the file)."""
+        msg = str(exc)
+        return exc if msg.startswith(f"{self.source}: ") else self.error(None, msg)
+
     def error(self, key: str | None, problem: str) -> ScenarioError:
         where = f"[{self.section}] " if self.section else ""
         what = f"{key}: " if key else ""
@@ -489,7 +494,7 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
                        components=_number(ctx, t, "components", 200, lo=1, hi=100000, integer=True),
                        swell=swell, changes=tuple(changes))
     except ScenarioError as exc:
-        raise ctx.error(None, str(exc)) from None
+        raise ctx.wrap(exc) from None
 
 
 def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
@@ -504,7 +509,7 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
                          dt_s=_qty(ctx, t, "dt", "time", 0.01, lo=1e-4, hi=0.1),
                          seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"))
     except ScenarioError as exc:
-        raise ctx.error(None, str(exc)) from None
+        raise ctx.wrap(exc) from None
 
 
 def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
@@ -592,7 +597,7 @@ def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
                              tmax_s=_qty(ctx, t, "tmax", "time", 30.0, lo=0, lo_open=True, hi=600),
                              fan_t0_s=_qty(ctx, t, "fan_t0", "time", 40.0, lo=0), deck_point=deck)
     except ScenarioError as exc:
-        raise ctx.error(None, str(exc)) from None
+        raise ctx.wrap(exc) from None
 
 
 def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:

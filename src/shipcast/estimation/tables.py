@@ -311,6 +311,19 @@ def table_4_2() -> Table:
                  f"+-{track[1000.0].imag:.3f}i at 1000x (set by the zeros of the heave/pitch channels and V's "
                  f"ratio, not by the sea's level: the 'V heave x 0.1' row moves it to {vh.real:.3f}+-{vh.imag:.3f}i). "
                  "No single sea intensity matches all poles; nothing is tuned or adopted.")
+    rel = {}
+    for lab, m in (("ours", heave_pitch(**HP_NOMINAL)), ("A01EL", a01el_vp3_model())):
+        r, e = m.rms(), hp_filter(model=m).error_rms(HP_MEASURED)
+        rel[lab] = (r["eta"], r["heave"], r["pitch"], e["heave"] / r["heave"], e["pitch"] / r["pitch"])
+    a, o = rel["A01EL"], rel["ours"]
+    notes.append(f"Physical reading: the A01EL scaling is our model driven by a sea of RMS elevation {a[0] / FT:.2f} ft "
+                 f"(H = 4 rms = {4 * a[0] / FT:.1f} ft) instead of {o[0] / FT:.2f} ft for H = 10 ft: heave RMS "
+                 f"{a[1] / FT:.2f} ft (ours {o[1] / FT:.2f} ft), pitch {a[2] / DEG:.2f} deg (ours {o[2] / DEG:.2f} deg). "
+                 f"Its filter errors are {100 * a[3]:.0f} % / {100 * a[4]:.0f} % of the heave / pitch motion "
+                 f"(ours {100 * o[3]:.0f} % / {100 * o[4]:.0f} %); the text calls the accuracy 'very good', which "
+                 f"fits the higher signal-to-noise ratio better, but a heave RMS of {a[1] / FT:.2f} ft in a sea "
+                 f"whose elevation RMS is {o[0] / FT:.2f} ft is not physical (heave follows long waves at most), "
+                 "so the variance scaling stays the default.")
     notes.append("shipcast filter --group heave-pitch --speed 21ft/s --heading 0 --hs 10ft --wm 0.72")
     return Table(name="Table 4.2", title="Poles of the heave, pitch Kalman filter",
                  columns=("pole nominal (1/s)", "pole A01EL VP3 (1/s)"),

@@ -27,6 +27,7 @@ def model():
 def test_care_residual_and_stable_filter(model):
     f = design_continuous(model, measured=MEAS, V=V)
     # analytic: P solves A P + P Aᵀ − P Hᵀ V⁻¹ H P + Qc = 0 to rounding (issue 3: < 1e-9‖P‖)
+    print(f"analytic: CARE residual / |P| = {f.care_residual() / np.linalg.norm(f.P):.2e} (random 8-state model)")
     assert f.care_residual() < 1e-9 * np.linalg.norm(f.P)
     assert np.all(f.poles().real < 0)
     assert np.allclose(f.P, f.P.T, rtol=0, atol=1e-14 * np.linalg.norm(f.P))
@@ -42,6 +43,9 @@ def test_time_varying_covariance_converges_to_dare(model):
     z = np.zeros((n_steps, 3))  # the covariance recursion does not depend on the data
     r = run_filter(f, z, store_P=True)
     # from P0 = X the posterior converges to the DARE's steady posterior
+    print(f"analytic: DARE residual / |P| = {f.dare_residual() / np.linalg.norm(f.P_prior):.2e}; Riccati recursion "
+          f"after {n_steps} steps: max |P_k - P_DARE| / |P| = "
+          f"{np.abs(r.P[-1] - f.P_post).max() / np.linalg.norm(f.P_post):.2e}")
     assert np.allclose(r.P[-1], f.P_post, rtol=0, atol=1e-10 * np.linalg.norm(f.P_post))
 
 

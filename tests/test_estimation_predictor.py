@@ -49,6 +49,8 @@ def test_closed_form_covariance_matches_integration_of_eq79(model):
                         (0.0, tau[-1]), start.ravel(), t_eval=tau, rtol=1e-11, atol=1e-13, method="DOP853")
         num = sol.y.T.reshape(-1, n, n)
         closed = pr.state_covariance(start)
+        print(f"analytic: closed-form P(tau) vs DOP853 integration of eq 79, P0 = {'0' if not start.any() else 'P'}: "
+              f"max diff / max|X| = {np.max(np.abs(closed - num)) / np.abs(pr.X).max():.2e}")
         assert np.max(np.abs(closed - num)) < 1e-6 * np.abs(pr.X).max()
         assert np.allclose(closed[0], start, atol=1e-14 * np.abs(pr.X).max())
 
@@ -57,6 +59,8 @@ def test_prediction_covariance_tends_to_X(model):
     slow = -np.linalg.eigvals(model.A).real.max()  # slowest decay rate, 1/s
     t_long = 40.0 / slow  # e^{-40}: far below rounding relative to X
     pr = Predictor(model, tau=[t_long], outputs=model.output_names)
+    print(f"analytic: P(tau = {t_long:.0f} s) vs X: max diff / max|X| = "
+          f"{np.abs(pr.state_covariance()[0] - pr.X).max() / np.abs(pr.X).max():.2e}")
     assert np.allclose(pr.state_covariance()[0], pr.X, rtol=0, atol=1e-12 * np.abs(pr.X).max())
     assert np.allclose(pr.sigma()[0], pr.rms(), rtol=1e-10)
 

@@ -32,7 +32,8 @@ def hp():
 
 
 def test_care_residual_on_ship_models(sry, hp):
-    for f in (sry, hp):
+    for name, f in (("sway-roll-yaw", sry), ("heave-pitch", hp)):
+        print(f"analytic: CARE residual / |P| = {f.care_residual() / np.linalg.norm(f.P):.2e} ({name} filter)")
         assert f.care_residual() < 1e-9 * np.linalg.norm(f.P)
 
 
@@ -153,6 +154,7 @@ def test_perfect_state_horizons_at_25_percent(sry, hp):
     h = prediction_error_curve(sry.model, tau=TAU, outputs=("sway", "roll", "yaw")).horizon(0.25)
     h.update(prediction_error_curve(hp.model, tau=TAU, outputs=("heave", "pitch")).horizon(0.25))
     got = {k: round(v, 2) for k, v in h.items()}
+    print("horizons: perfect state, 25 %: " + ", ".join(f"{k} {v:.2f} s" for k, v in got.items()))
     assert got == {"sway": 3.12, "roll": 9.38, "yaw": 5.07, "heave": 5.04, "pitch": 6.63}
     assert 8.0 <= h["roll"] <= 10.5 and h["roll"] == max(h.values())  # "up to ten seconds"
     assert all(2.5 <= h[k] <= 7.0 for k in ("sway", "yaw", "heave", "pitch"))  # "about five seconds"

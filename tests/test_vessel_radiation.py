@@ -80,3 +80,16 @@ def test_viscous_ramp_and_exponential():
         viscous_ramp([0.1], b=b, omega_v=0.0)
     with pytest.raises(ValueError, match="b must be >= 0"):
         viscous_ramp([0.1], b=-b, omega_v=1.0)
+
+
+def test_eigen_logarithm_equals_scipy_logm():
+    import scipy.linalg as sla
+
+    from shipcast.vessel.radiation import _logm_diag
+
+    rng = np.random.default_rng(11)
+    Q = rng.normal(size=(8, 8))
+    Ac = Q @ np.diag(-rng.uniform(0.1, 2.0, 8)) @ np.linalg.inv(Q)  # stable, real, diagonalisable
+    Ad = sla.expm(0.25 * Ac)
+    np.testing.assert_allclose(_logm_diag(Ad), np.real(sla.logm(Ad)), atol=1e-9 * np.abs(Ac).max())
+    np.testing.assert_allclose(_logm_diag(Ad) / 0.25, Ac, atol=1e-8 * np.abs(Ac).max())

@@ -94,7 +94,7 @@ def cmd_info(args) -> int:
     return 0
 
 
-def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spacing: float = 0.045) -> np.ndarray:
+def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spacing: float = 0.06) -> np.ndarray:
     """Sweep frequencies (rad/s) in [lo, hi]: the database's own frequencies, thinned to
     ``min_spacing`` rad/s (so a multi-sine of a few hundred s resolves them), when at least
     ``min_count`` remain; else ``max(min_count, 13)`` equally spaced ones (interpolated)."""
@@ -180,6 +180,11 @@ def cmd_validate(args) -> int:
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt must be a positive step in s, got {args.dt!r}")
     db = load_database(args.file)
+    db.speed_index(speed)  # a speed not in the database fails here, before any work
+    from ..vessel.database import dof_index
+
+    for d in dofs:
+        dof_index(d)
     model = None
     if args.plots and speed == 0.0:
         from ..truth.cummins import CumminsModel

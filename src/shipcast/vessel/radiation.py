@@ -146,6 +146,23 @@ def _era(h: np.ndarray, n: int, U, s, Vt, H1) -> tuple[np.ndarray, np.ndarray, n
     return Ad, Bd, Cd
 
 
+def _logm_diag(Ad: np.ndarray) -> np.ndarray | None:
+    """Real matrix logarithm of a diagonalisable Ad (eigenvalues off the negative real axis,
+    checked by the caller) as V log(Λ) V⁻¹; None if that is not real or V is ill-conditioned.
+
+    Why not scipy.linalg.logm: it is the same matrix here (ERA realisations are diagonalisable)
+    and ~50x slower on these ≤ 24-state matrices (its Schur–Padé iterations dominated
+    build_radiation_model); tests/test_vessel_radiation.py checks the two agree.
+    """
+    lam, V = np.linalg.eig(Ad)
+    if np.linalg.cond(V) > 1e10:
+        return None
+    L = (V * np.log(lam)) @ np.linalg.inv(V)
+    if np.abs(L.imag).max() > 1e-8 * max(np.abs(L).max(), 1.0):
+        return None
+    return np.real(L)
+
+
 def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol: float = 0.02,
                     max_order: int = 20, dt_fit: float = 0.25, check_passive: bool = True) -> SisoFit:
     """Hankel-SVD realisation of one retardation function ``k`` (nt,) sampled on ``t`` (nt,) s.
@@ -177,10 +194,9 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
         lam_d = np.linalg.eigvals(Ad)
         if np.any(np.abs(lam_d) >= 1.0) or np.any((np.abs(lam_d.imag) < 1e-12) & (lam_d.real <= 0)):
             continue
-        Ac = sla.logm(Ad) / dt_fit
-        if np.abs(np.imag(Ac)).max() > 1e-8 * max(np.abs(Ac).max(), 1.0):
+        Ac = _logm_diag(Ad) / dt_fit
+        if Ac is None:
             continue
-        Ac = np.real(Ac)
         fit = SisoFit(i=i, j=j, A=Ac, B=Bd * scale, C=Cd, order=n, fit_error=np.nan, stable=True, passive=True)
         err = float(np.linalg.norm(fit.impulse(t) - k) / norm)
         errors[n] = err

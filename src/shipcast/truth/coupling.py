@@ -67,6 +67,7 @@ from typing import Literal, Sequence
 
 import mujoco
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 __all__ = ["CouplingError", "AddedMassCoupling", "generalized_to_xfrc", "xfrc_to_generalized", "free_body_dofs"]
 
@@ -200,7 +201,12 @@ class AddedMassCoupling:
             # two fancy-index assignments (speed; bench/bench_truth.py)
             np.put(S, self._held_flat, self._held_vals)
             np.put(rhs, self.held, 0.0 if held_acc is None else held_acc)
-        self._a[:] = np.linalg.solve(S, rhs)
+        # LAPACK dgesv directly: the same LU solve as np.linalg.solve without its gufunc overhead
+        # (~4 µs instead of ~6-17 µs for a 6x6; bench/bench_truth.py)
+        lu, piv, x, info = _dgesv(S, rhs)
+        if info != 0:
+            raise CouplingError(f"(M_RB + A) is singular at this state (LAPACK dgesv info={info})")
+        self._a[:] = x
         return self._a
 
     def apply_acceleration(self, a) -> None:

@@ -18,8 +18,13 @@ linear (model-consistent, or the switch off)
     by the wrench Q = M_RB(q) a + b.
 nonlinear
     (M_RB(q) + A) a = F − Bq − Cξ − b(q, q̇) with MuJoCo's M_RB(q) (``mj_fullM``) and bias b
-    (``qfrc_bias``: gyroscopic and Coriolis terms), A rotating with the hull, and the
-    restoring acting on the ZYX Euler angles (roll, pitch, yaw) of MuJoCo's attitude.
+    (``qfrc_bias``: gyroscopic and Coriolis terms) and the restoring acting on the ZYX Euler
+    angles (roll, pitch, yaw) of MuJoCo's attitude.  A stays in the free-joint (equilibrium-
+    frame) coordinates, like B and C: the switch removes the *rigid-body* linearisation only.
+    Rotating A alone with the hull while B keeps its speed terms (−U·a22 … are the linearised
+    Munk terms of the same A) is inconsistent, and it measurably drives sway and yaw, which
+    have no restoring, into a second-order drift (yaw std +74 % instead of +4 % in 1500 s,
+    docs/validation_truth.md); ``AddedMassCoupling(frame="body")`` remains available.
 
 Surge and the DOFs of the other motion group
 --------------------------------------------
@@ -139,7 +144,7 @@ class HullSimulator:
             self.B6[ROLL, ROLL] = b44  # the linear (potential) part; the FBV excess becomes B_q |p| p
         self.model = build_hull_model(dt=self.dt)
         self.data = mujoco.MjData(self.model)
-        self.coupling = AddedMassCoupling(self.model, self.data, body=HULL_BODY, added_mass=self.A6, frame="body",
+        self.coupling = AddedMassCoupling(self.model, self.data, body=HULL_BODY, added_mass=self.A6, frame="generalized",
                                           held=self.held)
         # hold law on the held DOFs, as rows acting on z = [ξ (6), q (6)]
         self.K_hold = np.zeros((6, 12))

@@ -231,7 +231,7 @@ class CumminsTruth:
         R = d.xmat[self.body].reshape(3, 3)
         for k in range(n):
             mujoco.mj_step1(m, d)
-            eta, nu = self._state()
+            eta, nu = eta_h[k], nu_h[k]  # the state mj_step1 sees is the one recorded at the end of the last step
             tau = tau_exc[k] - mod.C @ eta - (mod.Bv + Dr) @ nu - Cr @ chi  # eq (74), b axes
             tau *= _P6  # -> MuJoCo hull axes
             Q[:3] = R @ tau[:3]  # free joint: force in world, torque in body

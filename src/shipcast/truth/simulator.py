@@ -251,31 +251,31 @@ class HullSimulator:
 
     def _loop_nonlinear(self, forces, Z, ACC, QP) -> None:
         m, d = self.model, self.data
-        BC = np.hstack([self.C6, self.B6])
-        Kh = self.K_hold[self.held]
+        negBC = -np.hstack([self.C6, self.B6])
+        Kh = np.ascontiguousarray(self.K_hold[self.held])
         z = np.zeros(12)
         tau = np.zeros(6)
+        hacc = np.zeros(len(self.held))
         qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
         R = d.xmat[self.coupling.body]
         quad, bq = self.bq != 0.0, self.bq
-        atan2, asin = math.atan2, math.asin
+        atan2, asin, dot = math.atan2, math.asin, np.dot
         step1, step2, apply = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply
         for k in range(forces.shape[0]):
             step1(m, d)
-            r20, r21, r22, r10, r00 = R[6], R[7], R[8], R[3], R[0]
+            r00, _, _, r10, _, _, r20, r21, r22 = R.tolist()
             z[0:3] = qpos[0:3]
-            z[3] = atan2(r21, r22)
-            z[4] = -asin(max(-1.0, min(1.0, r20)))
-            z[5] = atan2(r10, r00)
+            z[3:6] = (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))  # ZYX Euler angles
             z[6:12] = qvel
             Z[k] = z
             QP[k] = qpos
-            np.dot(BC, z, out=tau)
-            np.subtract(forces[k], tau, out=tau)
+            dot(negBC, z, out=tau)
+            tau += forces[k]
             if quad:
                 p = qvel[3]
                 tau[ROLL] -= bq * p * abs(p)
-            apply(tau, held_acc=Kh @ z)
+            dot(Kh, z, out=hacc)
+            apply(tau, held_acc=hacc)
             step2(m, d)
             ACC[k] = qacc
 

@@ -87,6 +87,11 @@ def test_added_mass_three_times_rigid_mass_is_bounded_for_an_hour():
         assert b < 3 * a + 1e-12, (d, a, b)
     assert np.max(np.abs(raw.xi[:, 3:5])) < 0.5  # roll, pitch in rad
     assert np.max(np.abs(raw.xi[:, 2])) < 10.0  # heave in m
+    print("\nA = 3 M_RB, report physics, 1 h: std second half / first half "
+          + ", ".join(f"{d} {np.std(raw.xi[half:, j]) / np.std(raw.xi[:half, j]):.3f}"
+                      for j, d in enumerate(SIX_DOF) if j > 0)
+          + f"; max |heave| {np.max(np.abs(raw.xi[:, 2])):.3f} m, max |roll| "
+          f"{math.degrees(np.max(np.abs(raw.xi[:, 3]))):.2f} deg, max |pitch| {math.degrees(np.max(np.abs(raw.xi[:, 4]))):.2f} deg")
     # exactness at the end state: (M_RB(q) + A_q) qacc = tau - b on the free rows
     m, d, c = sim.model, sim.data, sim.coupling
     mujoco.mj_step1(m, d)
@@ -94,7 +99,33 @@ def test_added_mass_three_times_rigid_mass_is_bounded_for_an_hour():
     tau[1:] = 1e6 * np.array([1.0, -2.0, 3.0, 0.5, -1.0])
     a = c.apply(tau, held_acc=np.zeros(len(c.held)))
     mujoco.mj_step2(m, d)
+    print(f"end state: max |qacc - a| / max |a| = {np.max(np.abs(d.qacc - a)) / np.max(np.abs(a)):.2e}")
     assert np.allclose(d.qacc, a, rtol=1e-9, atol=1e-12)
+
+
+def test_hull_body_has_the_rigid_body_mass_matrix():
+    """At zero attitude MuJoCo's mass matrix of the hull body is the model's M_RB (hull.py), and the
+    visual mesh displaces L·B·T·Cb (its documented form)."""
+    from shipcast.truth.hull import build_hull_model, hull_mesh, _signed_volume
+    from shipcast.vessel.dd963 import load_dd963
+
+    m = build_hull_model(dt=0.01)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    M = np.zeros((6, 6))
+    mujoco.mj_fullM(m, d, M)
+    M6 = rigid_body_mass_matrix()
+    err = np.max(np.abs(M - M6)) / np.max(np.abs(M6))
+    p = load_dd963().particulars
+    v, f = hull_mesh(length=p["length"], beam=p["beam"], draft=p["draft"], block_coefficient=p["block_coefficient"])
+    below = v.copy()
+    below[:, 2] = np.minimum(below[:, 2], 0.0)  # clip the topsides to the waterplane (vertical sides: exact)
+    vol = _signed_volume(below, f)
+    nominal = p["length"] * p["beam"] * p["draft"] * p["block_coefficient"]
+    print(f"\nmj_fullM vs M_RB: max rel. difference {err:.1e}; hull mesh: {v.shape[0]} vertices, {f.shape[0]} faces, "
+          f"underwater volume {vol:.0f} m^3 vs L B T Cb = {nominal:.0f} m^3 ({vol / nominal - 1:+.1%})")
+    assert err < 1e-12
+    assert _signed_volume(v, f) > 0
 
 
 def test_wrench_conversion_matches_mujoco():

@@ -75,29 +75,43 @@ def run_regular(group, speed, heading, omega, model):
 def test_regular_wave_response_matches_model(group):
     speed, heading = CASES[group]
     model = models.build_model(group, speed=speed, heading=heading, hs=10 * FT, wm=0.72)
-    worst = (0.0, 0.0)
+    worst = worst_disc = (0.0, 0.0)
+    rows = []
     for w in OMEGAS:
         cfg, we, sim_amp, H, disc = run_regular(group, speed, heading, w, model)
+        cells = []
         for d in cfg.dofs:
             i = SIX_DOF.index(d)
             h = H[model.output_index(d)]
             ratio = sim_amp[i] / h
             amp_err, ph_err = abs(abs(ratio) - 1.0), abs(math.degrees(np.angle(ratio)))
             worst = (max(worst[0], amp_err), max(worst[1], ph_err))
+            cells.append(f"{abs(ratio) - 1.0:+.3%} / {math.degrees(np.angle(ratio)):+.3f}")
             assert amp_err < 0.02, f"{group} {d} ω={w:.2f} ωe={we:.3f}: amplitude off by {amp_err:.2%}"
             assert ph_err < 2.0, f"{group} {d} ω={w:.2f} ωe={we:.3f}: phase off by {ph_err:.2f}°"
             # the simulation is the semi-implicit Euler scheme, exactly
             rd = sim_amp[i] / disc[i]
+            worst_disc = (max(worst_disc[0], abs(abs(rd) - 1)), max(worst_disc[1], abs(math.degrees(np.angle(rd)))))
             assert abs(abs(rd) - 1) < 5e-4 and abs(math.degrees(np.angle(rd))) < 0.05, (group, d, w, rd)
-    print(f"{group}: worst amplitude error {worst[0]:.3%}, worst phase error {worst[1]:.3f} deg")
+        rows.append(f"| {w:.2f} | {we:.3f} | " + " | ".join(cells) + " |")
+    print(f"\n{group} (U = {speed:.3f} m/s, heading {math.degrees(heading):.0f} deg, amplitude {AMP} m): "
+          "simulated / model amplitude - 1, phase difference deg")
+    print("| w rad/s | we rad/s | " + " | ".join(cfg.dofs) + " |\n|---:|---:|" + "---:|" * len(cfg.dofs))
+    print("\n".join(rows))
+    print(f"{group}: worst amplitude error {worst[0]:.3%}, worst phase error {worst[1]:.3f} deg; against the exact "
+          f"discrete (semi-implicit Euler) steady state {worst_disc[0]:.2e}, {worst_disc[1]:.2e} deg")
 
 
 def test_five_dof_regular_wave_both_groups_one_body():
     """Both groups in one body driven by the same wave: every DOF follows the five-DOF model."""
     speed, heading = 15.5 * FT, math.pi / 4
     model = models.build_model("five-dof", speed=speed, heading=heading, hs=10 * FT, wm=0.72)
+    worst = (0.0, 0.0)
     for w in (0.4, 0.8, 1.2):
         cfg, we, sim_amp, H, disc = run_regular("five-dof", speed, heading, w, model)
         for d in cfg.dofs:
             ratio = sim_amp[SIX_DOF.index(d)] / H[model.output_index(d)]
+            worst = (max(worst[0], abs(abs(ratio) - 1)), max(worst[1], abs(math.degrees(np.angle(ratio)))))
             assert abs(abs(ratio) - 1) < 0.02 and abs(math.degrees(np.angle(ratio))) < 2.0, (d, w, ratio)
+    print(f"\nfive-dof (w = 0.4, 0.8, 1.2 rad/s, five DOFs): worst amplitude error {worst[0]:.3%}, "
+          f"worst phase error {worst[1]:.3f} deg")

@@ -32,8 +32,9 @@ f·v_com + t·ω_world with Qᵀ qvel, with v_com = v_o + ω_world × r, r = xip
 
     f = Q_lin,        t = R Q_rot − r × Q_lin.
 
-``tests/test_truth_coupling.py`` checks it against ``mj_jacBodyCom`` and checks that the
-resulting ``qacc`` equals ``a``.
+``tests/test_truth_dynamics.py::test_wrench_conversion_matches_mujoco`` checks it against
+MuJoCo's own ``mj_applyFT`` (``xfrc_to_generalized``) and checks that the resulting ``qacc``
+equals ``a``.
 
 Held DOFs
 ---------

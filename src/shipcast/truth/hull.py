@@ -15,7 +15,7 @@ Taken from a 6×6 rigid-body mass matrix about the origin (``shipcast.models.hyd
 rigid_body_mass_matrix``, order surge, sway, heave, roll, pitch, yaw = MuJoCo's free-joint
 DOF order): mass m, COM c from the coupling block −m S(c), inertia about the COM by the
 parallel-axis theorem.  At zero attitude ``mj_fullM`` then returns exactly that matrix
-(``tests/test_truth_hull.py``).
+(``tests/test_truth_dynamics.py::test_hull_body_has_the_rigid_body_mass_matrix``).
 
 Gravity and contacts
 --------------------

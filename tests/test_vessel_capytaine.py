@@ -1,6 +1,6 @@
 """Capytaine NetCDF loader (optional ``bem`` extra): a small box solved inside the test.
 
-Skips when capytaine is not installed (CI installs only ``.[test]``).  Expected values are
+Skips when capytaine is not installed (the ``test`` extra pulls in ``bem``, so CI runs it).  Expected values are
 long-wave limits of linear potential theory in shipcast's conventions (b axes x fwd, y stbd,
 z down; e^{+iωt}; β the direction the waves travel, from x toward starboard).
 """

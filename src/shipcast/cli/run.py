@@ -1,6 +1,6 @@
-"""``shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--json]``.
+"""Run a validation scenario: MuJoCo truth, sensors, Kalman filter, predictor and scores.
 
-Runs one scenario (a TOML file, or the name of a shipped one in ``bench/scenarios``; default: the
+``shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--json]`` runs one scenario (a TOML file, or the name of a shipped one in ``bench/scenarios``; default: the
 DD-963 sway-roll-yaw sea-state-5 case, model-consistent) through truth → filter → predictor → scores,
 and writes ``DIR/summary.json``, ``DIR/timeseries.npz`` and the PNG figures in ``DIR`` (default
 ``out/<scenario name>``); optionally a rerun recording and an MP4 video.  A progress bar is shown

@@ -139,3 +139,26 @@ def test_input_errors(db, model):
         regular_wave_sweep(tr, db, omega=[0.5], heading=0.0, amplitude=-1.0)
     with pytest.raises(ValueError, match="start must be"):
         regular_wave_sweep(tr, db, omega=[0.5], heading=0.0, start="cold")
+
+
+def test_state_is_the_database_point_when_the_cg_is_offset(model):
+    """η is the motion of the database point (the body origin), as M, A, B, C and F are: with
+    the CG 2 m below it (r_cg = (0, 0, 2) in b axes) the rest pose reads η = 0 and stays there
+    (reading the CG instead gave η3 = 2 m at rest, a 2 m x C33 heave force and a transient that
+    still biased a Capytaine box's head-sea heave by 3.9 % after 60 s)."""
+    m_ = model.M[0, 0]
+    r = np.array([0.0, 0.0, 2.0])
+    S = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    M = model.M.copy()
+    M[:3, 3:], M[3:, :3] = -m_ * S, m_ * S
+    M[3:, 3:] = M[3:, 3:] - m_ * S @ S  # parallel axis: I_o = I_g − m S(r)²
+    off = CumminsModel(M=M, A_inf=model.A_inf, C=model.C, Bv=model.Bv, radiation=model.radiation,
+                       particulars=model.particulars)
+    tr = CumminsTruth(off, dt=0.01)
+    tr.reset()
+    _, eta, _ = tr.run(np.zeros((500, 6)))
+    assert np.abs(eta).max() < 1e-12
+    eta0 = np.array([0.0, 0.0, 0.3, 0.02, -0.01, 0.0])
+    tr.reset(eta0=eta0)
+    _, eta, _ = tr.run(np.zeros((1, 6)))
+    np.testing.assert_allclose(eta[0], eta0, atol=1e-12)

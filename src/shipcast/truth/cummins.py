@@ -13,8 +13,9 @@
 * The radiation states χ are advanced exactly (ZOH, matrix exponential) with the velocity
   MuJoCo uses over the step (semi-implicit Euler: q_{k+1} = q_k + Δt v_{k+1}), so the
   memory force μ is that of the piecewise-constant velocity the positions integrate.
-* Restoring −G η with η = (n, e, d, φ, θ, ψ) of the CG relative to its rest pose (zyx
-  Euler angles from MuJoCo's attitude), viscous −Bv ν with Bv taken at ``viscous_omega``.
+* Restoring −G η with η = (n, e, d, φ, θ, ψ) of the database point (the hull body's
+  origin, MuJoCo ``xpos``; *not* the CG ``xipos``, which differs when r_cg ≠ 0) relative to
+  its rest pose (zyx Euler angles from MuJoCo's attitude), viscous −Bv ν with Bv taken at ``viscous_omega``.
 * Excitation: τ_exc(t) = Σ_k Re{F(ω_k, β_k) a_k e^{i(ω_k t + ε_k)}} from the force RAOs.
 
 Only this file of ``truth/`` is the vessel-database engineer's; it reuses hull.py and
@@ -204,7 +205,7 @@ class CumminsTruth:
         nu *= _P6
         R_nb = _P3 @ R @ _P3
         eta = np.empty(6)
-        eta[:3] = _P3 @ d.xipos[self.body]
+        eta[:3] = _P3 @ d.xpos[self.body]  # the body origin = the database point (not the CG, xipos)
         eta[3] = np.arctan2(R_nb[2, 1], R_nb[2, 2])
         eta[4] = -np.arcsin(np.clip(R_nb[2, 0], -1.0, 1.0))
         eta[5] = np.arctan2(R_nb[1, 0], R_nb[0, 0])

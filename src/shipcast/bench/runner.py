@@ -80,11 +80,38 @@ def _model_kwargs(scn: Scenario, *, speed, heading, hs, wm) -> dict:
     return kw
 
 
+def _s175_model(scn: Scenario, *, heading, hs, wm, truth: bool):
+    """The S-175 heave-pitch filter model (``shipcast.models.s175``) at one sea; the fit band is the
+    scenario sea's spectrum (JONSWAP γ or Bretschneider) at that point."""
+    from shipcast.models.s175 import S175ModelError, s175_heave_pitch
+
+    from .truth_adapter import check_s175
+
+    check_s175(scn, truth=False)
+    kw = {}
+    if scn.filter.sea_variant:
+        kw["sea_variant"] = scn.filter.sea_variant
+    try:
+        return s175_heave_pitch(speed=0.0, heading=heading, hs=hs, wm=wm, spectrum=scn.truth.sea.spectrum,
+                                gamma=scn.truth.sea.gamma, **kw)
+    except S175ModelError as exc:
+        where = "[truth.sea]" if truth else "[filter.design]"
+        raise ScenarioError(f"{scn.source}: {where} the S-175 filter model cannot be built: {exc}") from None
+
+
 def build_filter_model(scn: Scenario):
-    """The filter's StateSpace at the scenario's design point (with deck-point outputs if set)."""
+    """The filter's StateSpace at the scenario's design point (with deck-point outputs if set).
+
+    Dispatches on ``vessel.name``: "dd963" → ``shipcast.models.build_model`` (the report's models),
+    "s175" → ``shipcast.models.s175`` (heave-pitch, zero speed; other groups are a ScenarioError).
+    """
     from shipcast import models
 
     d = scn.filter.design
+    if scn.vessel.name == "s175":
+        return _s175_model(scn, heading=d.heading_rad, hs=d.hs_m, wm=d.wm_rad_s, truth=False)
+    if scn.vessel.name != "dd963":
+        raise ScenarioError(f"{scn.source}: [vessel] name: no filter model for {scn.vessel.name!r}")
     model = models.build_model(scn.vessel.group, **_model_kwargs(scn, speed=d.speed_m_s, heading=d.heading_rad,
                                                                   hs=d.hs_m, wm=d.wm_rad_s))
     dp = scn.predictor.deck_point
@@ -97,6 +124,15 @@ def _truth_model(scn: Scenario):
     from shipcast import models
 
     s = scn.truth.sea
+    if scn.vessel.name == "s175":
+        from .truth_adapter import check_s175
+
+        check_s175(scn, truth=False)
+        if scn.truth.speed_m_s != 0.0:  # checked above; kept explicit for the truth's own speed
+            raise ScenarioError(f"{scn.source}: [truth] speed: the S-175 is zero-speed only")
+        return _s175_model(scn, heading=s.heading_rad, hs=s.hs_m, wm=s.wm_rad_s, truth=True)
+    if scn.vessel.name != "dd963":
+        raise ScenarioError(f"{scn.source}: [vessel] name: no truth model for {scn.vessel.name!r}")
     model = models.build_model(scn.vessel.group, **_model_kwargs(scn, speed=scn.truth.speed_m_s,
                                                                   heading=s.heading_rad, hs=s.hs_m, wm=s.wm_rad_s))
     dp = scn.predictor.deck_point

@@ -190,12 +190,12 @@ def check_s175(scn: Scenario, *, truth: bool = True) -> None:
     if scn.vessel.group not in S175_GROUPS:
         raise ScenarioError(f"{src}: [vessel] group: {scn.vessel.group!r} is not modelled for the S-175; "
                             f"supported: {', '.join(S175_GROUPS)}")
-    if scn.filter.design.speed_m_s != 0.0:
-        raise ScenarioError(f"{src}: [filter.design] speed: {scn.filter.design.speed_m_s:g} m/s; the S-175 filter "
-                            "model is zero-speed only (0 m/s)")
     if scn.truth.speed_m_s != 0.0:
         raise ScenarioError(f"{src}: [truth] speed: {scn.truth.speed_m_s:g} m/s; the S-175 Cummins truth and filter "
                             "model are zero-speed only (eq 79): use speed = \"0m/s\"")
+    if scn.filter.design.speed_m_s != 0.0:
+        raise ScenarioError(f"{src}: [filter.design] speed: {scn.filter.design.speed_m_s:g} m/s; the S-175 filter "
+                            "model is zero-speed only (0 m/s)")
     s = scn.truth.sea
     if s.spectrum not in S175_SPECTRA:
         raise ScenarioError(f"{src}: [truth.sea] spectrum: {s.spectrum!r} is not supported for the S-175; "

@@ -53,3 +53,17 @@ def test_model_errors_are_one_line_with_status_2(capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err and "Traceback" not in err
+
+
+
+def test_closed_pipe_is_not_a_traceback():
+    """``shipcast predict --json | head -c 10``: the reader leaves after 10 bytes of an 80 kB
+    answer (far more than a pipe buffer), so the write fails; no traceback, status 141."""
+    import subprocess
+    import sys
+
+    cmd = (f"{sys.executable} -m shipcast predict --group sway-roll-yaw --speed 15.5ft/s --heading 45deg --hs 10ft "
+           "--wm 0.72 --json | head -c 10 >/dev/null; exit ${PIPESTATUS[0]}")
+    p = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True)
+    assert "Traceback" not in p.stderr, p.stderr
+    assert p.returncode == 141, (p.returncode, p.stderr)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 #: sub-command modules, in the order ``--help`` lists them
@@ -24,13 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.error = lambda message: parser.exit(2, f"{parser.prog}: error: {message}\n")  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _COMMANDS:
-        try:
-            mod = importlib.import_module(f"shipcast.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"shipcast.cli.{name}":
-                continue  # sub-command not built yet
-            raise
-        mod.register(sub)
+        importlib.import_module(f"shipcast.cli.{name}").register(sub)
     return parser
 
 
@@ -49,6 +44,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"shipcast {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (``shipcast model --json | head``): not an error of ours, no traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

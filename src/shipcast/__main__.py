@@ -1,0 +1,3 @@
+from shipcast.cli import main
+import sys
+sys.exit(main())

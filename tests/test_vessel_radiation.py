@@ -93,3 +93,51 @@ def test_eigen_logarithm_equals_scipy_logm():
     Ad = sla.expm(0.25 * Ac)
     np.testing.assert_allclose(_logm_diag(Ad), np.real(sla.logm(Ad)), atol=1e-9 * np.abs(Ac).max())
     np.testing.assert_allclose(_logm_diag(Ad) / 0.25, Ac, atol=1e-8 * np.abs(Ac).max())
+
+
+def test_damping_check_names_dof_and_frequencies():
+    """Negative B_ii (what an unlidded or too-coarse BEM solve gives near irregular frequencies)
+    is an error naming the DOF and the frequencies; a non-PSD sym(B) with B_ii ≥ 0 a warning."""
+    from shipcast.vessel.radiation import DampingDataError, DampingDataWarning, build_radiation_model, check_damping
+
+    w, B = _data(nw=60, w_hi=4.0)
+    A = np.zeros_like(B) + np.eye(6)[None] * 1e6
+    assert check_damping(w, B) == ([], [])
+    bad = B.copy()
+    k = np.flatnonzero((w > 2.5) & (w < 2.7))
+    bad[k, 3, 3] = -0.2 * B[:, 3, 3].max()
+    errs, _ = check_damping(w, bad)
+    assert len(errs) == 1 and "B_44 (roll) < 0" in errs[0] and f"{w[k[0]]:.3g}" in errs[0]
+    with pytest.raises(DampingDataError, match=r"B_44 \(roll\) < 0 at ω = "):
+        build_radiation_model(w, A, bad)
+    coupled = B.copy()
+    coupled[:, 1, 3] = coupled[:, 3, 1] = 2.0 * np.sqrt(B[:, 1, 1] * B[:, 3, 3])  # |B24| > √(B22 B44)
+    errs, warns = check_damping(w, coupled)
+    assert errs == [] and len(warns) == 1 and "not positive semi-definite" in warns[0]
+    with pytest.warns(DampingDataWarning, match="not positive semi-definite"):
+        build_radiation_model(w, A, coupled, damping_check="warn")
+
+
+def test_non_reciprocal_data_fitted_as_given():
+    """A coarse BEM mesh breaks B_ij = B_ji by a few %; the model then fits K_ij and K_ji apart
+    (and keeps A∞ as computed), so it reproduces the database the FD solve uses; symmetric data
+    keep one shared fit."""
+    from shipcast.vessel.radiation import build_radiation_model
+
+    w, B = _data(nw=200, w_hi=6.0)
+    B[:, 1, 3] = B[:, 3, 1] = 0.5 * np.sqrt(B[:, 1, 1] * B[:, 3, 3])
+    A = np.zeros_like(B) + np.eye(6)[None] * 1e6
+    sym = build_radiation_model(w, A, B, damping_check="off")
+    assert {(f.i, f.j) for f in sym.fits if f.i != f.j} == {(1, 3), (3, 1)}
+    f13 = [f for f in sym.fits if (f.i, f.j) == (1, 3)][0]
+    f31 = [f for f in sym.fits if (f.i, f.j) == (3, 1)][0]
+    assert f13.A is f31.A
+    B2 = B.copy()
+    B2[:, 3, 1] *= 1.05
+    asym = build_radiation_model(w, A, B2, damping_check="off")
+    D = asym.freq_response(w)
+    band = (w > 0.5) & (w < 2.0)
+    np.testing.assert_allclose(D.real[band, 1, 3], B2[band, 1, 3], rtol=0.02)
+    np.testing.assert_allclose(D.real[band, 3, 1], B2[band, 3, 1], rtol=0.02)
+    r = D.real[band, 3, 1] / D.real[band, 1, 3]
+    assert np.all(np.abs(r - 1.05) < 0.01)

@@ -27,7 +27,7 @@ LOG = logging.getLogger(__name__)
 __all__ = [
     "tail_coefficients", "damping_on_grid", "retardation", "added_mass_infinity",
     "SisoFit", "fit_retardation", "RadiationModel", "build_radiation_model",
-    "viscous_ramp", "viscous_exponential",
+    "viscous_ramp", "viscous_exponential", "check_damping", "DampingDataError", "DampingDataWarning",
 ]
 
 
@@ -272,16 +272,75 @@ class RadiationModel:
         return float(ev.min() / np.abs(ev).max())
 
 
+DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+class DampingDataError(ValueError):
+    """Potential damping that no passive radiation model can represent (negative B_ii(ω))."""
+
+
+class DampingDataWarning(UserWarning):
+    """Potential damping whose symmetric part is not positive semi-definite at some ω."""
+
+
+def check_damping(freqs: np.ndarray, B: np.ndarray, *, tol: float = 0.01) -> tuple[list[str], list[str]]:
+    """Physical checks of zero-speed potential damping B(ω) (nw, 6, 6): (errors, warnings) as text.
+
+    Energy radiated by an oscillating hull is ≥ 0, so B_ii(ω) ≥ 0 and the symmetric part of
+    B(ω) is positive semi-definite.  Errors: B_ii(ω) < −``tol``·max_ω|B_ii| (one line per DOF
+    with the frequencies); warnings: the smallest eigenvalue of sym(B) scaled by
+    √(max|B_ii| max|B_jj|) below −``tol`` (the frequencies).  Typical causes: irregular
+    frequencies of a BEM solve without a lid, or panels too coarse for the shortest waves.
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    B = np.asarray(B, dtype=float)
+    d = np.einsum("wii->wi", B)
+    scale = np.abs(d).max(axis=0)
+    errors, warns = [], []
+    fmt = lambda w: ", ".join(f"{x:.3g}" for x in w)  # noqa: E731
+    for i in range(6):
+        if scale[i] > 0:
+            bad = d[:, i] < -tol * scale[i]
+            if np.any(bad):
+                errors.append(f"B_{i + 1}{i + 1} ({DOF_NAMES[i]}) < 0 at ω = {fmt(freqs[bad])} rad/s "
+                              f"(min {d[bad, i].min() / scale[i]:.3g} of max|B_{i + 1}{i + 1}|)")
+    s = np.sqrt(np.where(scale > 0, scale, 1.0))
+    Bs = 0.5 * (B + np.transpose(B, (0, 2, 1))) / s[None, :, None] / s[None, None, :]
+    ev = np.linalg.eigvalsh(Bs)[:, 0]
+    bad = ev < -tol
+    if np.any(bad):
+        warns.append(f"sym(B(ω)) is not positive semi-definite at ω = {fmt(freqs[bad])} rad/s "
+                     f"(smallest scaled eigenvalue {ev[bad].min():.3g})")
+    return errors, warns
+
+
 def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
                           dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
-                          max_order: int = 20, a_inf_band: tuple[float, float] | None = None) -> RadiationModel:
+                          max_order: int = 20, a_inf_band: tuple[float, float] | None = None,
+                          symmetry_tol: float = 1e-3, damping_check: str = "raise") -> RadiationModel:
     """K(t) (eq 79/80), A∞ (Ogilvie, eq 63) and SISO fits of every significant K_ij.
 
     ``freqs`` (nw,) rad/s, ``A``/``B`` (nw, 6, 6) at zero speed.  K_ij is *significant* when
-    max|K_ij| > ``significance``·√(max|K_ii|·max|K_jj|); K is symmetric at zero speed, so
-    K_ij and K_ji share one fit.  A∞ is the mean of Ogilvie's A∞(ω) over ``a_inf_band``
-    (rad/s; default the data frequencies above the median), symmetrised.
+    max|K_ij| > ``significance``·√(max|K_ii|·max|K_jj|).  K is symmetric at zero speed, so
+    K_ij and K_ji share one fit (and A∞_ij = A∞_ji) when the data are symmetric to
+    ``symmetry_tol`` (max|K_ij − K_ji| relative to max|K_ij|); otherwise (a coarse BEM mesh
+    breaks reciprocity by ~1–10 %) each is fitted on its own, so the model reproduces the
+    database as given, which is what the frequency-domain solve uses.  A∞ is the mean of
+    Ogilvie's A∞(ω) over ``a_inf_band`` (rad/s; default the data frequencies above the median).
+    ``damping_check``: "raise" (``DampingDataError`` for negative B_ii, ``DampingDataWarning``
+    for a non-PSD sym(B); ``check_damping``), "warn" (both as warnings) or "off".
     """
+    if damping_check not in ("raise", "warn", "off"):
+        raise ValueError(f"damping_check must be 'raise', 'warn' or 'off', got {damping_check!r}")
+    if damping_check != "off":
+        import warnings
+
+        errs, warns = check_damping(freqs, B)
+        if errs and damping_check == "raise":
+            raise DampingDataError("unphysical potential damping: " + "; ".join(errs)
+                                   + " (irregular frequencies or an under-resolved BEM mesh?)")
+        for msg in errs + warns:
+            warnings.warn(msg, DampingDataWarning, stacklevel=2)
     t = np.arange(0.0, t_max + 0.5 * dt, dt)
     K = retardation(freqs, B, t=t)
     a_w = added_mass_infinity(freqs, A, K, t)
@@ -290,18 +349,34 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     if not np.any(sel):
         raise ValueError(f"a_inf_band {a_inf_band!r} rad/s selects no data frequency")
     A_inf = a_w[sel].mean(axis=0)
-    A_inf = 0.5 * (A_inf + A_inf.T)
     kmax = np.abs(K).max(axis=0)
     fits = []
     for i in range(6):
         for j in range(i, 6):
-            if kmax[i, j] == 0 or kmax[i, j] <= significance * np.sqrt(kmax[i, i] * kmax[j, j]):
+            sig = [kmax[a, b] > 0 and kmax[a, b] > significance * np.sqrt(kmax[i, i] * kmax[j, j])
+                   for a, b in ((i, j), (j, i))]
+            if not any(sig):
                 continue
-            f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j))
-            fits.append(f)
-            if i != j:
-                fits.append(SisoFit(i=j, j=i, A=f.A, B=f.B, C=f.C, order=f.order, fit_error=f.fit_error,
-                                    stable=f.stable, passive=f.passive, errors_by_order=f.errors_by_order, D=f.D))
+            ref = max(kmax[i, j], kmax[j, i])
+            shared = i == j or np.abs(K[:, i, j] - K[:, j, i]).max() <= symmetry_tol * ref
+            if shared:
+                f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j))
+                fits.append(f)
+                if i != j:
+                    A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
+                    fits.append(SisoFit(i=j, j=i, A=f.A, B=f.B, C=f.C, order=f.order, fit_error=f.fit_error,
+                                        stable=f.stable, passive=f.passive, errors_by_order=f.errors_by_order, D=f.D))
+                continue
+            LOG.info("K_%d%d and K_%d%d differ by %.2g of max (non-reciprocal data): fitted separately",
+                     i + 1, j + 1, j + 1, i + 1, np.abs(K[:, i, j] - K[:, j, i]).max() / ref)
+            for a, b in ((i, j), (j, i)):
+                if kmax[a, b] > 0:
+                    fits.append(fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order,
+                                                check_passive=False))
+    for i in range(6):  # pairs with no significant memory: symmetric A∞ where the data are
+        for j in range(i + 1, 6):
+            if abs(A_inf[i, j] - A_inf[j, i]) <= symmetry_tol * max(abs(A_inf[i, j]), abs(A_inf[j, i]), 1e-300):
+                A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
     n = sum(f.order for f in fits)
     A_r, B_r, C_r, D_r = np.zeros((n, n)), np.zeros((n, 6)), np.zeros((6, n)), np.zeros((6, 6))
     o = 0

@@ -157,6 +157,8 @@ def test_same_seed_same_bits(fidelity):
         assert r1.measured[k].tobytes() == r2.measured[k].tobytes(), k
     assert r1.qpos.tobytes() == r2.qpos.tobytes()
     assert not np.array_equal(r1["roll"], r3["roll"])
+    print(f"\n{fidelity}: seed 7 twice: {len(r1.truth)} truth channels, {len(r1.measured)} measured channels and qpos "
+          f"bit-identical; seed 8: max |roll difference| {np.max(np.abs(r1['roll'] - r3['roll'])):.3g} rad")
 
 
 @pytest.mark.parametrize("kwargs,words", [
@@ -170,6 +172,7 @@ def test_same_seed_same_bits(fidelity):
 def test_bad_config_errors_name_parameter_and_value(kwargs, words):
     with pytest.raises(TruthConfigError) as e:
         TruthConfig(**kwargs)
+    print(f"\nTruthConfig({kwargs}) -> {type(e.value).__name__}: {e.value}")
     for w in words:
         assert w in str(e.value), (str(e.value), w)
 
@@ -183,6 +186,7 @@ def test_bad_config_errors_name_parameter_and_value(kwargs, words):
 def test_bad_sea_errors_name_parameter_and_value(kwargs, words):
     with pytest.raises(ValueError) as e:
         SeaConfig(**kwargs)
+    print(f"\nSeaConfig({kwargs}) -> {type(e.value).__name__}: {e.value}")
     for w in words:
         assert w in str(e.value), (str(e.value), w)
 

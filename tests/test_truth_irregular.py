@@ -17,7 +17,7 @@ import pytest
 
 from shipcast import models
 from shipcast.truth import TruthConfig, simulate
-from shipcast.truth.stats import rms_sampling_sigma
+from shipcast.truth.stats import correlation_time, rms_sampling_sigma
 
 FT = 0.3048
 T_RUN = 7200.0
@@ -42,7 +42,8 @@ def test_irregular_rms_matches_lyapunov(group):
         per_run = np.sqrt(ms[d]) / rms[d] - 1.0
         pooled = math.sqrt(np.mean(ms[d])) / rms[d] - 1.0
         s_pool = sig[d] / math.sqrt(n_runs)
-        lines.append(f"{d}: pooled {pooled:+.2%} (sigma {s_pool:.2%}, {n_runs} x 2 h), "
+        lines.append(f"{d}: Lyapunov RMS {rms[d]:.4g}, T_int {correlation_time(model, d):.2f} s; "
+                     f"pooled {pooled:+.2%} (sigma {s_pool:.2%}, {n_runs} x 2 h), "
                      f"first 2 h {per_run[0]:+.2%} (sigma {sig[d]:.2%})")
         assert 0.05 >= 2.0 * s_pool
         assert abs(pooled) < 0.05, lines[-1]

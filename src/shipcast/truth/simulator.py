@@ -79,9 +79,11 @@ def quadratic_roll_damping() -> tuple[float, float, float]:
     damping is B44⁰·FBV (the fixed point of the equivalent linearisation).  B_q is then a hull
     constant, used in every sea.
 
-    The model's rational sea spectrum is *not* the reference: it carries ~10× the exact
-    spectral density at the roll resonance (docs/validation_truth.md), so a B_q calibrated on
-    it gives an equivalent FBV of only ~1.6 in the real nominal sea.
+    The model's rational sea spectrum is *not* the reference: at the roll resonance
+    (ωe = 0.484 rad/s, wave frequency 0.42 rad/s) it carries ~160× the exact encounter
+    spectral density and it gives ~10× the exact spectrum's roll variance
+    (docs/validation_truth.md), so a B_q calibrated on it gives an equivalent FBV of only
+    ~1.6 in the real nominal sea.
     """
     from ..sea import spectra
     from .config import SeaConfig

@@ -280,8 +280,8 @@ class SweepResult:
 
 
 def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, heading: float, speed: float = 0.0,
-                       amplitude: float = 0.05, settle_s: float = 60.0, window_s: float | None = None,
-                       start: Literal["steady", "rest"] = "steady") -> SweepResult:
+                       amplitude: float | None = None, settle_s: float = 60.0, window_s: float | None = None,
+                       start: Literal["steady", "rest"] = "steady", max_angle_deg: float = 0.25) -> SweepResult:
     """Regular waves at all ``omega`` (n,) rad/s at once (a multi-sine of ``amplitude`` m each) in ``truth``.
 
     Why one run: the responses are small (linear superposition holds to O(amplitude²) in
@@ -290,14 +290,26 @@ def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, head
     only the TD-vs-linear mismatch); ``"rest"`` starts from rest (then ``settle_s`` must cover
     the slowest decay).  It waits ``settle_s`` s and fits all phasors over ``window_s`` s
     (default the larger of 200 s and 6π/min Δω, so neighbouring frequencies are resolved).
+
+    ``amplitude`` None (default): the largest wave amplitude ≤ 0.05 m for which the linear
+    roll and pitch, summed over all components (a bound on the multi-sine's peak), stay within
+    ``max_angle_deg``.  Why: a hull without viscous roll damping (a Capytaine box: roll RAO
+    3.7 rad/m at its resonance) rolls ~9° in 0.05 m waves; the O(angle²) kinematics then couple
+    roll into heave/pitch and sway/yaw drift (beam-sea heave 24 % off).  Even at 1° the
+    second-order products of the components (surge velocity × pitch in the body-axis heave
+    velocity, …) fall at ω_i ± ω_j, which on an equally spaced grid are sweep frequencies
+    again: box head-sea heave 1.3 % off the linear model at 1°, 0.09 % at 0.02°; the error is
+    O(amplitude), so 0.25° keeps it a few 0.1 %.  Results are per metre of wave amplitude.
     """
     if start not in ("steady", "rest"):
         raise ValueError(f"start must be 'steady' or 'rest', got {start!r}")
     omega = np.sort(np.asarray(omega, dtype=float).reshape(-1))
     if omega.size == 0 or np.any(omega <= 0):
         raise ValueError(f"omega must be positive frequencies in rad/s, got {omega.tolist()}")
-    if not (np.isfinite(amplitude) and amplitude > 0):
+    if amplitude is not None and not (np.isfinite(amplitude) and amplitude > 0):
         raise ValueError(f"amplitude must be a positive wave amplitude in m, got {amplitude!r}")
+    if not (np.isfinite(max_angle_deg) and max_angle_deg > 0):
+        raise ValueError(f"max_angle_deg must be a positive angle in degrees, got {max_angle_deg!r}")
     if omega.size > 1 and np.min(np.diff(omega)) <= 0:
         raise ValueError(f"omega values must be distinct, got {omega.tolist()}")
     if window_s is None:
@@ -308,6 +320,9 @@ def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, head
     chis = np.empty((omega.size, mod.radiation.n_states), dtype=complex)
     for k, (w, Fk) in enumerate(zip(omega, F)):
         lin[k], chis[k] = mod.steady_state(float(w), Fk)
+    if amplitude is None:
+        peak = float(np.abs(lin[:, 3:5]).sum(axis=0).max())  # rad per m of wave amplitude
+        amplitude = min(0.05, np.radians(max_angle_deg) / peak) if peak > 0 else 0.05
     a = float(amplitude)
     if start == "steady":
         truth.reset(eta0=np.real(lin.sum(axis=0)) * a, nu0=np.real((1j * omega[:, None] * lin).sum(axis=0)) * a,

@@ -8,6 +8,7 @@
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -146,3 +147,40 @@ def test_estimation_scores_ratio():
     assert s["heave"]["ratio"] == pytest.approx(1.0, abs=0.02)  # SE 1/√(2N) = 0.005
     with pytest.raises(ValueError, match=r"must both be \(N, 1\)"):
         scores.estimation_scores(truth=truth, estimate=est[:10], sigma=np.array([0.5]), names=["heave"])
+
+
+def _prediction_curves_reference(*, x_hat, C, truth, phis, lags, valid, truth_rms):
+    """The definition, literally: for each horizon, every valid issue time k with k + lag < N."""
+    N = len(x_hat)
+    out = np.empty((len(lags), C.shape[0]))
+    for j, lag in enumerate(lags):
+        ks = [i for i in np.flatnonzero(valid) if i + lag < N]
+        err = np.array([C @ phis[j] @ x_hat[i] - truth[i + lag] for i in ks]).reshape(len(ks), C.shape[0])
+        out[j] = np.sqrt(np.nanmean(err**2, axis=0)) / truth_rms
+    return out
+
+
+@pytest.mark.parametrize("window", ["contiguous", "scattered"])
+def test_prediction_curves_match_the_definition(window, monkeypatch):
+    """Blocked prediction curves == the per-sample definition: unsorted lags, lags longer than the record,
+    a gappy scoring window, NaN truth samples, and blocks of one horizon as well as one block for all."""
+    rng = np.random.default_rng(7)
+    N, n, k = 400, 4, 2
+    x_hat = rng.standard_normal((N, n))
+    C = rng.standard_normal((k, n))
+    truth = rng.standard_normal((N, k))
+    truth[[50, 51, 300], 1] = np.nan
+    lags = np.array([0, 7, 3, 120, 25, 399, 500])
+    phis = rng.standard_normal((len(lags), n, n)) * 0.5
+    valid = np.arange(N) >= 40 if window == "contiguous" else rng.random(N) > 0.4
+    rms = np.array([0.9, 1.3])
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the reference's empty mean for the last lag
+        ref = _prediction_curves_reference(x_hat=x_hat, C=C, truth=truth, phis=phis, lags=lags, valid=valid,
+                                           truth_rms=rms)
+    for block_bytes in (1.0, 1e9):
+        monkeypatch.setattr(scores, "_PRED_BLOCK_BYTES", block_bytes)
+        got = scores.prediction_curves(x_hat=x_hat, C=C, truth=truth, phis=phis, lags=lags, valid=valid,
+                                       truth_rms=rms)
+        np.testing.assert_allclose(got[:-1], ref[:-1], rtol=1e-12)
+        assert np.all(np.isnan(got[-1]))  # lag beyond the record: nothing to score

@@ -27,6 +27,9 @@ from scipy.stats import chi2
 
 LOG = logging.getLogger(__name__)
 
+#: largest block of predictions :func:`prediction_curves` forms in one matrix product, bytes
+_PRED_BLOCK_BYTES = 16e6
+
 __all__ = [
     "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time", "chi2_band_of_mean",
     "prediction_curves", "horizon_at", "landing_window_flags", "landing_window_scores",
@@ -149,18 +152,47 @@ def prediction_curves(*, x_hat: np.ndarray, C: np.ndarray, truth: np.ndarray, ph
     valid : (N,) bool, issue times t_k that are scored (inside the scoring window).
     truth_rms : (k,) normaliser (default: the truth's standard deviation over ``valid``).
 
-    Returns (T, k): RMS over valid k with k + lag < N of (C Φ(τ) x̂_k − y_{k+lag}), / truth_rms.
+    Returns (T, k): RMS over valid k with k + lag < N of (C Φ(τ) x̂_k − y_{k+lag}), / truth_rms
+    (NaN errors are left out of the mean, as ``np.nanmean``).
+
+    The valid estimates are gathered once; the predictions of a block of horizons come from one matrix
+    product (``_PRED_BLOCK_BYTES`` at most), and each horizon's scored issue times are a prefix of them.
     """
-    N = x_hat.shape[0]
+    x_hat = np.asarray(x_hat, float)
+    truth = np.asarray(truth, float)
+    C = np.asarray(C, float)
+    lags = np.asarray(lags).astype(int).reshape(-1)
+    N, n = x_hat.shape
+    k = C.shape[0]
     if truth_rms is None:
         truth_rms = np.std(truth[valid], axis=0)
-    out = np.empty((len(lags), C.shape[0]))
+    out = np.full((len(lags), k), np.nan)
     idx_all = np.flatnonzero(valid)
-    for j, lag in enumerate(lags):
-        idx = idx_all[idx_all + lag < N]
-        pred = x_hat[idx] @ (C @ phis[j]).T
-        err = pred - truth[idx + lag]
-        out[j] = np.sqrt(np.nanmean(err**2, axis=0)) / truth_rms
+    if idx_all.size == 0 or len(lags) == 0:
+        return out
+    contiguous = idx_all[-1] - idx_all[0] + 1 == idx_all.size
+    s0 = int(idx_all[0])
+    X = x_hat[s0: s0 + idx_all.size] if contiguous else x_hat[idx_all]
+    CPhi = np.einsum("kn,tnm->tkm", C, phis)  # (T, k, n)
+    rows = np.searchsorted(idx_all, N - lags)  # issue times with t_k + lag < N are a prefix of idx_all
+    block = max(1, int(_PRED_BLOCK_BYTES // (8 * k * idx_all.size)))
+    for j0 in range(0, len(lags), block):
+        js = range(j0, min(j0 + block, len(lags)))
+        mb = int(rows[j0: js.stop].max())
+        if mb == 0:
+            continue
+        Y = X[:mb] @ CPhi[j0: js.stop].reshape(-1, n).T  # (mb, len(js)·k)
+        for jj, j in enumerate(js):
+            m, lag = int(rows[j]), int(lags[j])
+            if m == 0:
+                continue
+            tr = truth[s0 + lag: s0 + lag + m] if contiguous else truth[idx_all[:m] + lag]
+            err = Y[:m, jj * k: (jj + 1) * k] - tr
+            ms = np.einsum("ik,ik->k", err, err) / m
+            bad = ~np.isfinite(ms)
+            if bad.any():  # NaN (or inf) somewhere in those columns: the nanmean of the reference
+                ms[bad] = np.nanmean(err[:, bad] ** 2, axis=0)
+            out[j] = np.sqrt(ms) / truth_rms
     return out
 
 

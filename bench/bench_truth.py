@@ -5,7 +5,10 @@
 Measured in the same process on the same model: bare ``mj_step`` (no forcing), the stepping loop
 alone (``HullSimulator.run`` on precomputed forces) and end to end (``simulate``: excitation,
 stepping, record).  Also a per-call profile of the pieces one step of the loop is made of.
-RTF = sea time / wall time, one core.
+RTF = sea time / time, one core (the process is single-threaded).  Each figure is the best of
+``--repeat`` runs, and is given twice: against wall time and against the process's CPU time
+(``time.process_time``), which on a shared, loaded machine excludes the time the process
+waited for a core; the two agree on an idle machine.
 """
 
 from __future__ import annotations
@@ -24,14 +27,22 @@ from shipcast.truth.excitation import build_excitation
 FT = 0.3048
 
 
-def bare_mj_step_rtf(model, seconds: float) -> float:
+def timed(f, repeat: int) -> tuple[float, float]:
+    """(best wall s, best CPU s) of ``repeat`` calls of ``f()``."""
+    wall, cpu = math.inf, math.inf
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        f()
+        wall, cpu = min(wall, time.perf_counter() - w0), min(cpu, time.process_time() - c0)
+    return wall, cpu
+
+
+def bare_mj_step(model, seconds: float) -> None:
     d = mujoco.MjData(model)
     n = int(round(seconds / model.opt.timestep))
     step = mujoco.mj_step
-    t0 = time.perf_counter()
     for _ in range(n):
         step(model, d)
-    return seconds / (time.perf_counter() - t0)
 
 
 def profile(sim: HullSimulator) -> list[tuple[str, float]]:
@@ -58,6 +69,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=600.0, help="sea time per case, s")
     ap.add_argument("--group", default="sway-roll-yaw")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per figure; the best is reported")
     args = ap.parse_args(argv)
     g = args.group
     speed, heading = (21 * FT, 0.0) if g == "heave-pitch" else (15.5 * FT, math.pi / 4)
@@ -72,23 +84,21 @@ def main(argv=None) -> None:
                                                     duration=args.duration, sensors=None,
                                                     sea=SeaConfig(spreading_s=4.0))),
     ]
-    print(f"group {g}, dt = 0.01 s, {args.duration:.0f} s sea time per case, mujoco {mujoco.__version__}")
+    print(f"group {g}, dt = 0.01 s, {args.duration:.0f} s sea time per case, best of {args.repeat}, "
+          f"mujoco {mujoco.__version__}")
     rows = []
     for label, cfg in cases:
         sim = HullSimulator(group=cfg.group, speed=cfg.speed, heading=cfg.heading, dt=cfg.dt, physics=cfg.physics)
-        bare = bare_mj_step_rtf(sim.model, args.duration)
+        bare = timed(lambda: bare_mj_step(sim.model, args.duration), args.repeat)
         exc = build_excitation(cfg, np.random.default_rng(1))
-        t0 = time.perf_counter()
-        sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0)
-        loop = args.duration / (time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        simulate(cfg, np.random.default_rng(1))
-        e2e = args.duration / (time.perf_counter() - t0)
-        rows.append((label, bare, loop, e2e))
-    print(f"\n| fidelity | bare mj_step RTF | stepping loop RTF | simulate() RTF | loop / bare |")
+        loop = timed(lambda: sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0), args.repeat)
+        e2e = timed(lambda: simulate(cfg, np.random.default_rng(1)), args.repeat)
+        rows.append((label, *(args.duration / np.array([*bare, *loop, *e2e]))))
+    print("\nRTF = sea time / wall time (CPU time in brackets)\n")
+    print("| fidelity | bare mj_step RTF | stepping loop RTF | simulate() RTF | loop / bare (CPU) |")
     print("|---|---:|---:|---:|---:|")
-    for label, bare, loop, e2e in rows:
-        print(f"| {label} | {bare:.0f} | {loop:.0f} | {e2e:.0f} | {loop / bare:.2f} |")
+    for label, bw, bc, lw, lc, ew, ec in rows:
+        print(f"| {label} | {bw:.0f} ({bc:.0f}) | {lw:.0f} ({lc:.0f}) | {ew:.0f} ({ec:.0f}) | {lc / bc:.2f} |")
     sim = HullSimulator(group=g, speed=speed, heading=heading, dt=0.01, physics=Physics())
     print("\n| per call | µs |\n|---|---:|")
     for k, us in profile(sim):

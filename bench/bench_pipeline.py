@@ -18,6 +18,11 @@ twin) at its physics step (dt = 0.01 s) it measures, in the same process and run
 Real-time factor = simulated sea time / wall time.  Each timing is the best of ``--repeat`` runs
 (the machine is shared; the minimum is the least disturbed).  Writing files, figures, recordings and
 video are not part of the pipeline figure (they are output, and optional).
+
+``--blas-threads N`` sets ``OPENBLAS_NUM_THREADS`` / ``OMP_NUM_THREADS`` / ``MKL_NUM_THREADS`` before numpy is
+imported (default: left as the environment has them).  Every matrix in the pipeline is at most 16 × 16 or
+N × 16, so BLAS threads buy nothing; on a shared 2-core machine they cost a great deal (spinning threads
+compete with the other processes): run both to see it.
 """
 
 from __future__ import annotations
@@ -29,7 +34,23 @@ import sys
 import time
 from dataclasses import replace
 
-import numpy as np
+
+def _blas_threads_from_argv(argv) -> str | None:
+    """The value of ``--blas-threads`` (it must act before numpy is imported, so before argparse runs)."""
+    for i, a in enumerate(argv):
+        if a == "--blas-threads" and i + 1 < len(argv):
+            return argv[i + 1]
+        if a.startswith("--blas-threads="):
+            return a.split("=", 1)[1]
+    return None
+
+
+_BLAS = _blas_threads_from_argv(sys.argv[1:])
+if _BLAS is not None:
+    for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[_v] = _BLAS
+
+import numpy as np  # noqa: E402
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -122,13 +143,19 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=600.0, help="sea time per run, s (default %(default)s)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per timing, best taken (default %(default)s)")
     ap.add_argument("--json", action="store_true", help="print the measurements as JSON")
+    ap.add_argument("--blas-threads", default=None,
+                    help="BLAS/OpenMP threads, set before numpy is imported (default: the environment's)")
     a = ap.parse_args(argv)
     names = a.scenario or ["dd963_sry_ss5_model", "dd963_sry_ss5_physics"]
     out = [measure(nm, a.duration, a.repeat) for nm in names]
+    blas = {v: os.environ.get(v, "unset") for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    for r in out:
+        r["blas_threads"] = blas
     if a.json:
         print(json.dumps(out, indent=2))
     else:
-        print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}")
+        print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}, "
+              + ", ".join(f"{k}={v}" for k, v in out[0]["blas_threads"].items()))
         for r in out:
             _print(r)
     return 0

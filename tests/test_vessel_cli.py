@@ -10,7 +10,8 @@ from shipcast.cli import main
 from shipcast.paths import model_file
 
 MAT = str(model_file("s175", "s175.mat"))
-KEYS = {"td_vs_fd_amp_rel_err", "td_vs_fd_phase_err_deg", "fd_vs_db_amp_rel_err", "fd_vs_db_phase_err_deg", "n_freqs"}
+KEYS = {"td_vs_fd_amp_rel_err", "td_vs_fd_phase_err_deg", "fd_vs_db_amp_rel_err", "fd_vs_db_phase_err_deg", "n_freqs",
+        "n_compared", "excited"}
 
 
 def test_info_text_and_json(capsys):
@@ -41,7 +42,7 @@ def test_validate_json_schema_and_bounds(capsys):
     for dof, v in res["dof"].items():
         assert set(v) == {"heading_deg"} and set(v["heading_deg"]) == {"90"}
         e = v["heading_deg"]["90"]
-        assert set(e) == KEYS and e["n_freqs"] >= 12
+        assert set(e) == KEYS and e["n_freqs"] >= 12 and e["excited"] and 3 <= e["n_compared"] <= e["n_freqs"]
         # the issue's bound for the Cummins truth (justified in tests/test_cummins_truth.py)
         assert e["td_vs_fd_amp_rel_err"] < 0.03 and e["td_vs_fd_phase_err_deg"] < 3.0
     # heave/pitch reproduce the database; roll does not (VERES's own linearised roll damping)
@@ -55,3 +56,13 @@ def test_validate_forward_speed_reports_fd_only(capsys):
     e = json.loads(cap.out)["dof"]["heave"]["heading_deg"]["180"]
     assert e["td_vs_fd_amp_rel_err"] is None and "zero-speed" in cap.err
     assert e["fd_vs_db_amp_rel_err"] < 0.01  # encounter frequency (tests/test_vessel_fd.py)
+
+
+def test_validate_marks_roll_in_head_seas_not_excited(capsys):
+    """Symmetric head seas put no wave force on roll (the S-175's is < 1e-3 of its beam-sea
+    maximum): its RAO is round-off, so the entry says so and carries no error ratios."""
+    assert main(["vessel", "validate", MAT, "--headings", "180", "--dofs", "roll,pitch", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)["dof"]
+    roll, pitch = res["roll"]["heading_deg"]["180"], res["pitch"]["heading_deg"]["180"]
+    assert roll["excited"] is False and roll["td_vs_fd_amp_rel_err"] is None and roll["n_compared"] == 0
+    assert pitch["excited"] is True and pitch["td_vs_fd_amp_rel_err"] < 0.03

@@ -12,6 +12,12 @@ Bv in both solves is the one constant matrix the time-domain truth uses (the dat
 Bv(ω) at ``--viscous-omega``, default its lowest frequency).  The Cummins truth is a
 zero-speed model (eq 79): at ``--speed`` > 0 the ``td_vs_fd`` fields are null and only
 ``fd_vs_db`` is computed (at the encounter frequency).
+
+Besides the issue's fields each entry has ``n_compared`` (frequencies above the 10 % rule in
+the TD-vs-FD comparison, else FD-vs-DB) and ``excited``: false where the wave force on that DOF
+at that heading is below 1e-3 of its maximum over all the database's headings — roll in head
+seas, pitch of a fore-aft symmetric hull in beam seas — whose RAO is the solver's round-off.
+The errors of an unexcited entry are null: a ratio of round-off means nothing.
 """
 
 from __future__ import annotations
@@ -143,21 +149,27 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
         w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
         Bv = db.matrices(omega=[w_v], speed=db.velocities[iu])["Bv"][0]
     out: dict = {"dof": {d: {"heading_deg": {}} for d in dofs}}
+    Fmax = np.abs(db.force_rao[iu]).max(axis=(0, 1))  # (6,) over all headings and frequencies
     for h_deg in headings_deg:
         h = math.radians(h_deg)
         X = solve_rao(db, omega=omega, heading=h, speed=speed, Bv=Bv)
+        F = db.rao("force", omega=omega, heading=h, speed=speed)
         R = db.rao("motion", omega=omega, heading=h, speed=speed) if db.motion_rao is not None else None
         sw = regular_wave_sweep(truth, db, omega=omega, heading=h) if td_ok else None
         for d in dofs:
             k = dof_index(d)
+            excited = bool(np.abs(F[:, k]).max() >= 1e-3 * Fmax[k]) if Fmax[k] > 0 else False
             entry = {"td_vs_fd_amp_rel_err": None, "td_vs_fd_phase_err_deg": None,
-                     "fd_vs_db_amp_rel_err": None, "fd_vs_db_phase_err_deg": None, "n_freqs": int(omega.size)}
-            if sw is not None:
-                a = compare(sw.td[:, k], X[:, k])
-                entry["td_vs_fd_amp_rel_err"], entry["td_vs_fd_phase_err_deg"] = _num(a.amp_rel_err), _num(a.phase_err_deg)
-            if R is not None:
+                     "fd_vs_db_amp_rel_err": None, "fd_vs_db_phase_err_deg": None, "n_freqs": int(omega.size),
+                     "n_compared": 0, "excited": excited}
+            if excited and R is not None:
                 b = compare(X[:, k], R[:, k])
                 entry["fd_vs_db_amp_rel_err"], entry["fd_vs_db_phase_err_deg"] = _num(b.amp_rel_err), _num(b.phase_err_deg)
+                entry["n_compared"] = int(b.n_freqs)
+            if excited and sw is not None:
+                a = compare(sw.td[:, k], X[:, k])
+                entry["td_vs_fd_amp_rel_err"], entry["td_vs_fd_phase_err_deg"] = _num(a.amp_rel_err), _num(a.phase_err_deg)
+                entry["n_compared"] = int(a.n_freqs)
             out["dof"][d]["heading_deg"][f"{h_deg:g}"] = entry
     return out
 
@@ -205,10 +217,15 @@ def cmd_validate(args) -> int:
         return 0
     print(f"{db.name}: speed {speed:g} m/s; errors where |RAO| > 10 % of max "
           f"(amplitude relative, phase deg)")
-    print(f"  {'dof':<7s}{'heading':>8s}  {'TD vs FD amp':>12s} {'phase':>7s}  {'FD vs DB amp':>12s} {'phase':>7s}  n")
+    print(f"  {'dof':<7s}{'heading':>8s}  {'TD vs FD amp':>12s} {'phase':>7s}  {'FD vs DB amp':>12s} {'phase':>7s}  "
+          f"n compared / swept")
     f = lambda v, fmt: "-" if v is None else format(v, fmt)  # noqa: E731
     for d, v in res["dof"].items():
         for h, e in v["heading_deg"].items():
+            if not e["excited"]:
+                print(f"  {d:<7s}{h:>8s}  not excited at this heading (wave force < 1e-3 of its max)")
+                continue
             print(f"  {d:<7s}{h:>8s}  {f(e['td_vs_fd_amp_rel_err'], '12.4f')} {f(e['td_vs_fd_phase_err_deg'], '7.2f')}  "
-                  f"{f(e['fd_vs_db_amp_rel_err'], '12.4f')} {f(e['fd_vs_db_phase_err_deg'], '7.2f')}  {e['n_freqs']}")
+                  f"{f(e['fd_vs_db_amp_rel_err'], '12.4f')} {f(e['fd_vs_db_phase_err_deg'], '7.2f')}  "
+                  f"{e['n_compared']} / {e['n_freqs']}")
     return 0

@@ -27,8 +27,10 @@ def deck_point_signals(*, point, xi: np.ndarray, vel: np.ndarray, acc: np.ndarra
     free-joint velocities / accelerations (world-frame translation, body-frame rotation),
     ``qpos`` (n, 7).  ``linear``: small-angle kinematics δ = ξ + θ × r (the model's
     ``deck_point_outputs``: vertical = heave + y·roll − x·pitch, lateral = sway − z·roll + x·yaw);
-    otherwise exact rigid-body kinematics p = p_o + R r, v = v_o + R(ω × r),
-    a = a_o + R(α × r + ω × (ω × r)).
+    otherwise exact rigid-body kinematics: the displacement of the point from its rest position
+    δ = ξ_o + (R − I) r (ξ_o = ``xi[:, :3]``, the body origin's displacement), v = v_o + R(ω × r),
+    a = a_o + R(α × r + ω × (ω × r)).  Both branches are displacements from rest, so they agree
+    to first order in the angles (tested).
     """
     r = np.asarray(point, dtype=float)
     x, y, z = r
@@ -42,7 +44,7 @@ def deck_point_signals(*, point, xi: np.ndarray, vel: np.ndarray, acc: np.ndarra
     R = _quat_to_mat(q)  # (n, 3, 3)
     w, al = vel[:, 3:], acc[:, 3:]
     wr = np.cross(w, r)
-    pos = qpos[:, :3] + R @ r
+    pos = xi[:, :3] + R @ r - r  # displacement from rest, not the point's position
     v = vel[:, :3] + np.einsum("nij,nj->ni", R, wr)
     a = acc[:, :3] + np.einsum("nij,nj->ni", R, np.cross(al, r) + np.cross(w, wr))
     for suffix, arr in (("", pos), (".vel", v), (".acc", a)):

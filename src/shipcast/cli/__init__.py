@@ -8,11 +8,20 @@ printed as one line and exit with status 2, without a traceback.
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
 import os
-import sys
+
+# One BLAS/OpenMP thread unless the user sets otherwise, before anything imports numpy: every
+# matrix shipcast multiplies is at most 16x16 or N x 16, so BLAS threads buy nothing, and on a
+# busy machine their spinning made a run several times slower (bench/bench_pipeline.py
+# --blas-threads: predict + score of a 600 s run 3.04 s with the default threads under load,
+# 0.052 s with one; docs/validation_bench.md).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import logging  # noqa: E402
+import sys  # noqa: E402
 
 #: sub-command modules, in the order ``--help`` lists them
 _COMMANDS = ("model", "tables", "filter", "predict", "run", "vessel")

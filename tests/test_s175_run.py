@@ -14,11 +14,14 @@ report heading 45° = database β 135°):
   spectrum: by Minkowski's inequality |RMS_m − RMS_fd| ≤ ‖X_m − X_fd‖_S for that spectrum, so the
   test asserts exactly that bound (plus 1 % for the quadrature) and prints both RMS values.
 
-End to end: a 400 s copy of the shipped scenario through ``shipcast run``; the estimation RMS
-errors are printed per DOF.  The filter is a reduced-order, single-noise-input model against a
-six-DOF Cummins truth in a short-crested sea, so its σ is not a gate (it is over-confident: heave
-and pitch are fully coherent in the model, not in the truth); the gate is only what theory allows
-any sensible filter: the estimation error is finite and below the open-loop RMS motion.
+End to end: a 400 s copy of the shipped scenario through ``shipcast run`` with the directional
+(short-crested) filter model, N_d = DEFAULT_DIRECTIONS.  The one-direction model was over-confident in
+this sea (est err/σ 17.6 heave, 13.0 pitch, NEES 830 over 1800 s: it makes heave and pitch fully
+coherent); the directional one measures 1.06 / 1.10 (NEES 2.35) over 1800 s, like the long-crested
+filter in a long-crested sea (1.14 / 1.15).  Gate: 0.7 ≤ err/σ ≤ 1.5 — the model's own error (constant
+A, B: 6–8 % in the RAO, a rational sea instead of JONSWAP) makes ~1.1, and over the 200 s scored here
+(error correlation time ~2.4 s, n_eff ~ 80) the RMS ratio's sampling error is ~1/√(2·80) ≈ 8 %, so
+1.5 is ~4 SE above the measured 1.1; a one-direction model fails it by a factor 10.
 """
 
 from __future__ import annotations
@@ -181,5 +184,128 @@ def test_shipcast_run_end_to_end(tmp_path):
         noise = float(np.sqrt(np.nanmean((me - tr) ** 2)))
         print(f"  {d}: est RMS error {err:.4g}, filter sigma ratio (err/sigma) {est['ratio']:.3f}, "
               f"raw measurement error {noise:.4g}, open-loop RMS motion {tr.std():.4g}")
-        assert np.isfinite(est["ratio"]) and est["ratio"] > 0
-        assert err < tr.std()
+        assert err < tr.std() and err < noise
+        assert 0.7 <= est["ratio"] <= 1.5, (d, est["ratio"])
+
+
+# ---------------------------------------------------------------------------------------------- short-crested model
+SPREAD = 4.0  #: the shipped scenario's cos-2s exponent
+
+
+@pytest.fixture(scope="module")
+def model3(db):
+    from shipcast.models.s175 import DEFAULT_DIRECTIONS
+
+    return heave_pitch_model(db, heading=HEADING, hs=HS, wm=WP, directions=DEFAULT_DIRECTIONS, spreading_s=SPREAD)
+
+
+def test_one_direction_is_the_long_crested_model_of_cbf5406(model, db):
+    """N_d = 1 (with or without a spreading) is the model as committed in cbf5406: its matrices were saved
+    from that commit (``tests/data/s175_hp_longcrested_cbf5406.npz``); bit-identical on the machine that
+    made them, compared here to 1e-9 relative so that another BLAS's last bits do not fail it."""
+    from pathlib import Path
+
+    ref = np.load(Path(__file__).parent / "data" / "s175_hp_longcrested_cbf5406.npz")
+    m1 = heave_pitch_model(db, heading=HEADING, hs=HS, wm=WP, directions=1, spreading_s=SPREAD)
+    for m in (model, m1):
+        assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
+        for k in "AGWC":
+            X = getattr(m, k)
+            assert X.shape == ref[k].shape
+            np.testing.assert_allclose(X, ref[k], rtol=1e-9, atol=1e-9 * np.abs(ref[k]).max())
+        assert m.meta["directions"] == 1 and m.meta["force_refits"] == ()
+
+
+def test_spreading_quadrature_is_the_truths_cos2s():
+    from shipcast.models.s175 import spreading_density, spreading_quadrature
+
+    th = np.linspace(-math.pi, math.pi, 20001)
+    D = spreading_density(th, SPREAD)
+    assert np.trapezoid(D, th) == pytest.approx(1.0, rel=1e-6)
+    for n in (2, 3, 5):
+        x, w = spreading_quadrature(n, SPREAD)
+        assert w.sum() == pytest.approx(1.0) and np.allclose(x, -x[::-1])
+        for p in range(0, 2 * n, 2):  # Gauss: exact moments up to degree 2n - 1 (odd ones vanish)
+            assert np.sum(w * x**p) == pytest.approx(np.trapezoid(D * th**p, th), rel=1e-5)
+
+
+def test_directional_model_covariance_vs_directional_fd_integral(db, model3):
+    """The directional model's stationary heave/pitch covariance against the FD solution integrated over
+    the same directions with the model's own (rational) sea, and against the fine (721-direction) integral.
+
+    Gate, exact (no tolerance chosen): Minkowski's inequality in L²(ω, θ) with weight Sr(ω) D(θ):
+    |σ_m − σ_fd| ≤ √(Σ_i w_i ‖X_m,i − X_fd,i‖²_Sr), per DOF (+1 % for the frequency quadrature); the
+    bound is the constant-coefficient + fit error of each direction's model (6–8 % for N_d = 1).  The
+    quadrature error of the N_d-direction rule itself (FD on the rule vs the fine integral) is printed.
+    And the point of the model: heave is no longer coherent with pitch — the coherent fraction κ of heave
+    (share of heave variance a linear filter of the whole pitch record explains) is 1 for one direction and
+    0.42 for the fine FD sea; the directional model's must be within 0.1 of the FD on its own rule
+    (a measured 0.03; an N_d = 1 model is 0.5 away)."""
+    from shipcast.models.s175 import fd_directional_spectra, model_spectra, spectral_summary, spreading_quadrature
+
+    filt = shaping_filter(hs=HS, wm=WP, speed=0.0, heading=HEADING, g=db.g)
+    w = np.linspace(db.freqs[0], db.freqs[-1], 1200)
+    Sr = filt.spectrum(w)
+    nd = model3.meta["directions"]
+    th, wt = spreading_quadrature(nd, SPREAD)
+    S_m = model_spectra(model3, w)
+    S_fd = fd_directional_spectra(db, w, heading=HEADING, spectrum=filt.spectrum, spreading_s=SPREAD, thetas=th, weights=wt)
+    S_fine = fd_directional_spectra(db, w, heading=HEADING, spectrum=filt.spectrum, spreading_s=SPREAD)
+    X = sla.solve_continuous_lyapunov(model3.A, -model3.G @ model3.W @ model3.G.T)
+    sm, sf, sfine = spectral_summary(S_m, w), spectral_summary(S_fd, w), spectral_summary(S_fine, w)
+    print(f"\n  N_d = {nd}: directions {np.round(np.degrees(th), 1).tolist()} deg, weights {np.round(wt, 4).tolist()}, "
+          f"refits {model3.meta['force_refits']}")
+    for key in ("sigma_heave", "sigma_pitch", "rho", "coherent_fraction_heave"):
+        print(f"  {key}: model {sm[key]:.4g}, FD on the rule {sf[key]:.4g}, FD fine {sfine[key]:.4g}")
+    for j, d in enumerate(HP_DOFS):
+        c = model3.C[model3.output_index(d)]
+        sig_lyap = math.sqrt(c @ X @ c)
+        sig_m = math.sqrt(np.trapezoid(S_m[:, j, j].real, w))
+        sig_fd = math.sqrt(np.trapezoid(S_fd[:, j, j].real, w))
+        err2 = 0.0
+        for i in range(nd):
+            Xm = model_response(model3, w, direction=i)[:, j]
+            Xf = fd_response(db, w, heading=HEADING + th[i])[:, j]
+            err2 += wt[i] * _wnorm(Xm - Xf, Sr, w) ** 2
+        bound = math.sqrt(err2)
+        print(f"  {d}: sigma Lyapunov {sig_lyap:.5g}, spectral {sig_m:.5g}, FD on the rule {sig_fd:.5g}, "
+              f"Minkowski bound {bound:.4g} ({100 * bound / sig_fd:.1f} %)")
+        assert sig_m == pytest.approx(sig_lyap, rel=0.01)  # nothing outside the database band
+        assert abs(sig_lyap - sig_fd) <= bound + 0.01 * sig_fd
+    assert abs(sm["coherent_fraction_heave"] - sf["coherent_fraction_heave"]) < 0.1
+
+
+@pytest.mark.parametrize("vessel, directions, spreading, key_text", [
+    ("dd963", 3, 4, "S-175 only"),
+    ("s175", 3, 0, "short-crested"),
+    ("s175", 0, 4, "directions"),
+    ("s175", 16, 4, "directions"),
+])
+def test_filter_directions_key_is_validated(tmp_path, vessel, directions, spreading, key_text):
+    data = _data()
+    data["filter"]["directions"] = directions
+    data["truth"]["sea"]["spreading"] = spreading
+    if vessel == "dd963":
+        data["vessel"]["name"] = "dd963"
+    src = str(tmp_path / "bad.toml")
+    with pytest.raises(ScenarioError) as exc:
+        scenario_from_dict(data, source=src)
+    msg = str(exc.value)
+    assert msg.startswith(src) and "[filter] directions" in msg and key_text in msg, msg
+
+
+def test_directions_default_and_hash():
+    """Unset, the key is derived (1 long-crested, DEFAULT_DIRECTIONS short-crested) and leaves the scenario's
+    dict — so every DD-963 scenario and hash is as before the key existed."""
+    from shipcast.bench.runner import s175_directions
+    from shipcast.models.s175 import DEFAULT_DIRECTIONS
+
+    scn = load_scenario("s175_hp_jonswap")
+    assert scn.filter.directions is None and s175_directions(scn) == DEFAULT_DIRECTIONS
+    assert "directions" not in scn.to_dict()["filter"]
+    lc = replace(scn, truth=replace(scn.truth, sea=replace(scn.truth.sea, spreading_s=0.0)))
+    assert s175_directions(lc) == 1
+    d = _data()
+    d["filter"]["directions"] = 1
+    one = scenario_from_dict(d)
+    assert s175_directions(one) == 1 and one.to_dict()["filter"]["directions"] == 1

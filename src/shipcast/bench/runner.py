@@ -80,6 +80,16 @@ def _model_kwargs(scn: Scenario, *, speed, heading, hs, wm) -> dict:
     return kw
 
 
+def s175_directions(scn: Scenario) -> int:
+    """N_d of the S-175 filter model: ``[filter] directions`` if given, else 1 for a long-crested truth sea
+    and ``shipcast.models.s175.DEFAULT_DIRECTIONS`` for a short-crested one (its spreading s is the model's)."""
+    from shipcast.models.s175 import DEFAULT_DIRECTIONS
+
+    if scn.filter.directions is not None:
+        return int(scn.filter.directions)
+    return DEFAULT_DIRECTIONS if scn.truth.sea.spreading_s > 0 else 1
+
+
 def _s175_model(scn: Scenario, *, heading, hs, wm, truth: bool):
     """The S-175 heave-pitch filter model (``shipcast.models.s175``) at one sea; the fit band is the
     scenario sea's spectrum (JONSWAP γ or Bretschneider) at that point."""
@@ -93,7 +103,8 @@ def _s175_model(scn: Scenario, *, heading, hs, wm, truth: bool):
         kw["sea_variant"] = scn.filter.sea_variant
     try:
         return s175_heave_pitch(speed=0.0, heading=heading, hs=hs, wm=wm, spectrum=scn.truth.sea.spectrum,
-                                gamma=scn.truth.sea.gamma, **kw)
+                                gamma=scn.truth.sea.gamma, directions=s175_directions(scn),
+                                spreading_s=scn.truth.sea.spreading_s or None, **kw)
     except S175ModelError as exc:
         where = "[truth.sea]" if truth else "[filter.design]"
         raise ScenarioError(f"{scn.source}: {where} the S-175 filter model cannot be built: {exc}") from None

@@ -358,6 +358,9 @@ class FilterSpec:
     sea_variant: str | None = None
     states: tuple[str, ...] = ()
     noise: Mapping[str, float] = field(default_factory=dict)
+    #: S-175 only: number of sea directions of the short-crested filter model (None = derived: 1 for a
+    #: long-crested truth sea, ``shipcast.models.s175.DEFAULT_DIRECTIONS`` when its spreading > 0)
+    directions: int | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "noise", dict(self.noise))
@@ -447,6 +450,8 @@ class Scenario:
         """A JSON-able dict of the scenario as run, SI units (used in summary.json and the config hash)."""
         d = asdict(self)
         d.pop("source")
+        if d["filter"].get("directions") is None:  # an unset key leaves the dict (and hash) as before it existed
+            d["filter"].pop("directions", None)
         return d
 
     def config_hash(self) -> str:
@@ -549,7 +554,7 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
 
 
 def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSpec:
-    _check_keys(ctx, t, (), ("mode", "sea_variant", "states", "noise", "design"))
+    _check_keys(ctx, t, (), ("mode", "sea_variant", "states", "noise", "design", "directions"))
     d = t.get("design", {})
     dctx = ctx.sub("design")
     _check_keys(dctx, d, (), ("speed", "heading", "hs", "wm"))
@@ -571,7 +576,8 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
     if sv is not None and not isinstance(sv, str):
         raise ctx.error("sea_variant", f"expected a name, got {sv!r}")
     return FilterSpec(design=design, mode=_choice(ctx, t, "mode", ("steady", "time-varying"), "steady"),
-                      sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise)
+                      sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise,
+                      directions=_number(ctx, t, "directions", None, lo=1, hi=15, integer=True))
 
 
 def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
@@ -615,6 +621,13 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
     filt = _parse_filter(top.sub("filter"), data.get("filter", {}), truth, sensors.channels)
+    if filt.directions is not None:
+        if vessel.name != "s175":
+            raise top.sub("filter").error("directions", f"the directional (short-crested) filter model exists for "
+                                          f"the S-175 only, not for vessel {vessel.name!r}; remove the key")
+        if filt.directions > 1 and not truth.sea.spreading_s > 0:
+            raise top.sub("filter").error("directions", f"{filt.directions} directions need a short-crested sea "
+                                          "([truth.sea] spreading > 0); a long-crested sea is directions = 1")
     predictor = _parse_predictor(top.sub("predictor"), data.get("predictor", {}))
     sctx = top.sub("scoring")
     st = data.get("scoring", {})

@@ -136,3 +136,33 @@ def test_scenario_is_frozen():
     s = load_scenario(default_scenario_path())
     with pytest.raises(AttributeError):
         s.truth.seed = 3  # type: ignore[misc]
+
+
+def test_omega_max_band_limit_and_following_sea_warning(caplog):
+    """``[truth.sea] omega_max`` reaches the truth's SeaConfig; a following-sea report-physics truth whose
+    band reaches g/(U|cos φ|) (ωe = 0) is warned about; an unset key leaves the config hash unchanged."""
+    import logging
+
+    from shipcast.bench.truth_adapter import riding_frequency, truth_config
+
+    d = _base()
+    h0 = scenario_from_dict(d).config_hash()
+    d["truth"]["fidelity"] = "report-physics"
+    d["truth"]["sea"]["heading"] = "135deg"
+    s = scenario_from_dict(d)
+    w_ride = riding_frequency(s)
+    assert w_ride == pytest.approx(9.80665 / (15.5 * FT * math.cos(math.radians(45))), rel=1e-12)  # 2.94 rad/s
+    with caplog.at_level(logging.WARNING, logger="shipcast.bench.truth_adapter"):
+        assert truth_config(s).sea.omega_max is None
+    assert "omega_max below 2.94 rad/s" in caplog.text
+    caplog.clear()
+    d["truth"]["sea"]["omega_max"] = "2.5rad/s"
+    s = scenario_from_dict(d)
+    with caplog.at_level(logging.WARNING, logger="shipcast.bench.truth_adapter"):
+        assert truth_config(s).sea.omega_max == 2.5
+    assert caplog.text == ""
+    d = _base()
+    d["truth"]["sea"]["omega_max"] = "0.5rad/s"
+    with pytest.raises(ScenarioError, match=r"\[truth.sea\] omega_max: out of range: '0.5rad/s'"):
+        scenario_from_dict(d, source="x.toml")
+    assert scenario_from_dict(_base()).config_hash() == h0

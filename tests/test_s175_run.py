@@ -143,6 +143,7 @@ def test_shipped_scenario_loads_and_builds_its_own_filter_model():
     (("vessel", "group"), "sway-roll-yaw", "[vessel] group"),
     (("truth", "sea", "spectrum"), "two-peak", "[truth.sea] spectrum"),
     (("truth", "fidelity"), "report-physics", "[truth] fidelity"),
+    (("truth", "sea", "omega_max"), "2.5rad/s", "[truth.sea] omega_max"),
 ])
 def test_unsupported_s175_cases_are_rejected_naming_file_and_key(tmp_path, path, value, key):
     from shipcast.bench.runner import run_scenario
@@ -162,7 +163,9 @@ def test_unsupported_s175_cases_are_rejected_naming_file_and_key(tmp_path, path,
     with pytest.raises(ScenarioError) as exc:
         run_scenario(replace(scn, truth=replace(scn.truth, duration_s=300.0)))
     msg = str(exc.value)
-    assert msg.startswith(src) and key in msg and str(value).split("m/s")[0] in msg, msg
+    assert msg.startswith(src) and key in msg, msg
+    if path[-1] != "omega_max":  # the message names the value (omega_max: says the key is DD-963 only)
+        assert str(value).split("m/s")[0] in msg, msg
 
 
 def test_shipcast_run_end_to_end(tmp_path):

@@ -248,7 +248,8 @@ class SeaSpec:
     """The sea: spectrum, significant height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s),
     mean heading ``heading_rad`` (rad, 0 = head seas, the report's φ), cos-2s spreading exponent
     ``spreading_s`` (0 = long-crested), JONSWAP ``gamma``, number of components, optional swell and
-    changes over time."""
+    changes over time.  ``omega_max_rad_s``: upper wave frequency of the truth's components (None =
+    the truth's default, 6 ωm); see docs/scenarios.md for when to lower it."""
 
     hs_m: float
     wm_rad_s: float
@@ -259,6 +260,7 @@ class SeaSpec:
     components: int = 200
     swell: SwellSpec | None = None
     changes: tuple[SeaChange, ...] = ()
+    omega_max_rad_s: float | None = None
 
     def __post_init__(self):
         if self.spectrum not in SPECTRA:
@@ -452,6 +454,8 @@ class Scenario:
         d.pop("source")
         if d["filter"].get("directions") is None:  # an unset key leaves the dict (and hash) as before it existed
             d["filter"].pop("directions", None)
+        if d["truth"]["sea"].get("omega_max_rad_s") is None:  # likewise
+            d["truth"]["sea"].pop("omega_max_rad_s", None)
         return d
 
     def config_hash(self) -> str:
@@ -467,7 +471,7 @@ class Scenario:
 # ---------------------------------------------------------------------------------------------- parsing
 def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
     _check_keys(ctx, t, ("hs", "wm", "heading"),
-                ("spectrum", "spreading", "gamma", "components", "swell", "changes"))
+                ("spectrum", "spreading", "gamma", "components", "swell", "changes", "omega_max"))
     spectrum = _choice(ctx, t, "spectrum", SPECTRA, "bretschneider")
     hs = _qty(ctx, t, "hs", "length", lo=0, lo_open=True, hi=30.0)
     wm = _qty(ctx, t, "wm", "frequency", lo=0.05, hi=5.0)
@@ -497,7 +501,8 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
                        spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),
                        gamma=_number(ctx, t, "gamma", 3.3, lo=1.0, hi=10.0),
                        components=_number(ctx, t, "components", 200, lo=1, hi=100000, integer=True),
-                       swell=swell, changes=tuple(changes))
+                       swell=swell, changes=tuple(changes),
+                       omega_max_rad_s=_qty(ctx, t, "omega_max", "frequency", None, lo=1.5 * wm, hi=50.0))
     except ScenarioError as exc:
         raise ctx.wrap(exc) from None
 

@@ -17,6 +17,7 @@ scenario                           truth
 ``truth.sea.{spectrum,hs,wm}``     ``SeaConfig.{spectrum,hs,wm}``; ``gamma``; ``components`` →
                                    ``n_components`` (the truth needs ≥ 200)
 ``truth.sea.spreading``            ``SeaConfig.spreading_s`` (0 = long-crested = None)
+``truth.sea.omega_max``            ``SeaConfig.omega_max`` (None = the truth's default band)
 ``truth.sea.swell``                ``SeaConfig.swell_{hs,wm,heading}``
 ``truth.sea.changes[i]``           ``SeaChange(t_start=at, t_end=at+ramp, hs, wm)`` (an omitted
                                    value keeps the previous one)
@@ -42,6 +43,7 @@ with nothing kept (the runner writes a partial result saying so).
 from __future__ import annotations
 
 import logging
+import math
 from typing import Callable
 
 import numpy as np
@@ -71,6 +73,21 @@ def _sea_changes(scn: Scenario):
     return tuple(out)
 
 
+def riding_frequency(scn: Scenario) -> float | None:
+    """g/(U|cos φ|) rad/s: the wave frequency that meets the ship at ωe = 0 in following seas (None otherwise).
+
+    A component there pushes sway and yaw (which have no restoring) quasi-statically, and the
+    report's lateral force functions, evaluated at the wave frequency, do not attenuate such short
+    waves (|F(2.94)|/|F(0.72)| = 0.92 / 0.89 / 0.69 in sway / roll / yaw at U = 15.5 ft/s, 135°),
+    so a truth whose band reaches it drifts by metres in sway (docs/validation_bench.md).
+    """
+    c = math.cos(scn.truth.sea.heading_rad)
+    U = scn.truth.speed_m_s
+    if c >= 0 or U <= 0:
+        return None
+    return 9.80665 / (U * abs(c))
+
+
 def truth_config(scn: Scenario):
     """The :class:`shipcast.truth.TruthConfig` of scenario ``scn`` (see the module table).
 
@@ -80,6 +97,14 @@ def truth_config(scn: Scenario):
     from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
 
     tr, s, sens = scn.truth, scn.truth.sea, scn.sensors
+    w_ride = riding_frequency(scn)
+    wms = [s.wm_rad_s] + ([s.swell.wm_rad_s] if s.swell else []) + [c.wm_rad_s for c in s.changes if c.wm_rad_s]
+    band_top = s.omega_max_rad_s if s.omega_max_rad_s is not None else 6.0 * max(wms)  # the truth's default band
+    if tr.fidelity != "model-consistent" and w_ride is not None and band_top >= w_ride:
+        LOG.warning("%s: following seas: wave components near %.3g rad/s meet the ship at encounter frequency ~0 and "
+                    "drive sway and yaw (no restoring) quasi-statically; the truth's band reaches %.3g rad/s. Set "
+                    "[truth.sea] omega_max below %.3g rad/s unless that drift is what you want to study",
+                    scn.source, w_ride, band_top, w_ride)
     try:
         sea = SeaConfig(
             spectrum=s.spectrum, hs=s.hs_m, wm=s.wm_rad_s, gamma=s.gamma,
@@ -87,7 +112,7 @@ def truth_config(scn: Scenario):
             swell_heading=s.swell.heading_rad if s.swell else None,
             spreading_s=s.spreading_s if s.spreading_s > 0 else None,
             n_components=max(int(s.components), 200), sea_variant=scn.filter.sea_variant,
-            changes=_sea_changes(scn))
+            changes=_sea_changes(scn), omega_max=s.omega_max_rad_s)
     except TruthConfigError as exc:
         raise ScenarioError(f"{scn.source}: [truth.sea] the truth cannot run this sea: {exc}") from None
     if tr.fidelity == "model-consistent":
@@ -215,6 +240,9 @@ def check_s175(scn: Scenario, *, truth: bool = True) -> None:
         raise ScenarioError(f"{src}: [truth.sea.swell]: no swell for the S-175 truth (one sea only)")
     if s.changes:
         raise ScenarioError(f"{src}: [truth.sea] changes: no sea-state changes for the S-175 truth")
+    if s.omega_max_rad_s is not None:
+        raise ScenarioError(f"{src}: [truth.sea] omega_max: the S-175 truth's band is the database's frequency "
+                            "range; the key applies to the DD-963 truth only")
     if scn.truth.keep_approximations:
         raise ScenarioError(f"{src}: [truth] keep_approximations: the DD-963 report-physics switches do not apply "
                             f"to the S-175 Cummins truth, got {list(scn.truth.keep_approximations)!r}")

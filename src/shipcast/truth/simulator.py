@@ -48,10 +48,11 @@ from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
 from .config import GROUP_DOFS, Fidelity, Physics, TruthConfig
-from .coupling import AddedMassCoupling
+from .coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
 from .hull import HULL_BODY, build_hull_model
 from .record import TruthRecord
@@ -215,6 +216,12 @@ class HullSimulator:
         as ξ_{k+1} = ξ_k + dt q_{k+1}, so ξ = ξ0 + dt Σq for the translations; the rotations use
         the same sum (ξ_rot = rotation-vector integral of ω, the linear kinematics).  One in-place
         add then updates every position; the translations recorded are MuJoCo's own qpos.
+
+        The force that makes MuJoCo's qacc equal a is written as the generalised force
+        Q = M_RB(q) a + b into ``qfrc_applied`` (the same Q that ``AddedMassCoupling.
+        apply_acceleration`` converts to an ``xfrc_applied`` wrench; MuJoCo maps that wrench back
+        to exactly this Q).  Writing Q directly skips the conversion: −1.4 µs of ~7.8 µs per step
+        (``coupling.apply_acceleration`` 1.75 µs vs np.dot + add 0.75 µs, bench/bench_truth.py).
         """
         m, d, dt = self.model, self.data, self.dt
         K, Minv, kq = self.linear_gains()
@@ -225,61 +232,105 @@ class HullSimulator:
         zs, zv = z[0:6], z[6:12]
         zv[:] = d.qvel
         a = np.zeros(6)
-        qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
+        qpos, qvel, qacc, bias, qfa = d.qpos, d.qvel, d.qacc, d.qfrc_bias, d.qfrc_applied
         quad = self.bq != 0.0
-        step1, step2, apply_acc = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply_acceleration
+        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         fullM, Mbuf, dot = mujoco.mj_fullM, self.coupling._M, np.dot
         n = forces.shape[0]
         V = np.empty((n, 12))
-        for k in range(n):
-            V[k] = z
-            QP[k] = qpos
-            step1(m, d)
-            dot(K, z, out=a)
-            a += aF[k]
-            if quad:
-                p = zv[3]
-                a += kq * (p * abs(p))
-            fullM(m, d, Mbuf)
-            apply_acc(a)
-            step2(m, d)
-            ACC[k] = qacc
-            zv[:] = qvel
-            zs += zv
+        try:
+            for k in range(n):
+                V[k] = z
+                QP[k] = qpos
+                step1(m, d)
+                dot(K, z, out=a)
+                a += aF[k]
+                if quad:
+                    p = zv[3]
+                    a += kq * (p * abs(p))
+                fullM(m, d, Mbuf)
+                dot(Mbuf, a, out=qfa)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                qfa += bias
+                step2(m, d)
+                ACC[k] = qacc
+                zv[:] = qvel
+                zs += zv
+        finally:
+            qfa[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
         Z[:, 0:3] = QP[:, 0:3]
         Z[:, 3:6] = V[:, 3:6] * dt + self._xi0[3:]
         Z[:, 6:12] = V[:, 6:12]
         LOG.debug("linear hull run: %d steps", n)
 
     def _loop_nonlinear(self, forces, Z, ACC, QP) -> None:
-        m, d = self.model, self.data
-        negBC = -np.hstack([self.C6, self.B6])
-        Kh = np.ascontiguousarray(self.K_hold[self.held])
-        z = np.zeros(12)
-        tau = np.zeros(6)
-        hacc = np.zeros(len(self.held))
-        qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
-        R = d.xmat[self.coupling.body]
+        """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
+
+        The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame
+        "generalized"), assembled with fewer numpy calls per step (bench/bench_truth.py):
+
+        * w = [ξ (6), q (6), b (6)] and one product L w gives the whole right-hand side but F:
+          free rows −[C B] z − b, held rows the hold law K_hold z (held rows of S are identity);
+        * F with its held columns zeroed (they are overwritten by the hold law in the coupling);
+        * Q = M_RB(q) a + b is written into ``qfrc_applied`` directly instead of being converted
+          to an ``xfrc_applied`` wrench that MuJoCo maps back to the same Q (see _loop_linear).
+
+        12.4 → ~8 µs per step at 600 s (bench/bench_truth.py); equal to the coupling's solve to
+        round-off (tests/test_truth_dynamics.py::test_fast_loops_match_the_coupling).
+        """
+        m, d, c = self.model, self.data, self.coupling
+        f, h = self.free, self.held
+        L = np.zeros((6, 18))
+        L[:, :12] = -np.hstack([self.C6, self.B6])
+        L[f, 12 + f] = -1.0
+        L[h, :] = 0.0
+        L[h, :12] = self.K_hold[h]
+        Fr = np.array(forces, dtype=float)
+        Fr[:, h] = 0.0
+        if c.frame != "generalized":  # HullSimulator builds it so; A is then constant
+            raise RuntimeError("the nonlinear loop assumes the coupling's frame 'generalized' (A constant)")
+        A = c.A
+        held_flat, held_vals = c._held_flat, c._held_vals
+        w = np.zeros(18)
+        wp, we, wv, wb, z = w[0:3], w[3:6], w[6:12], w[12:18], w[0:12]
+        rhs = np.zeros(6)
+        S = np.zeros((6, 6))
+        Mb = c._M
+        qpos, qvel, qacc, bias, qfa = d.qpos, d.qvel, d.qacc, d.qfrc_bias, d.qfrc_applied
+        qpos3 = qpos[0:3]
+        R = d.xmat[c.body]
         quad, bq = self.bq != 0.0, self.bq
-        atan2, asin, dot = math.atan2, math.asin, np.dot
-        step1, step2, apply = mujoco.mj_step1, mujoco.mj_step2, self.coupling.apply
-        for k in range(forces.shape[0]):
-            step1(m, d)
-            r00, _, _, r10, _, _, r20, r21, r22 = R.tolist()
-            z[0:3] = qpos[0:3]
-            z[3:6] = (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))  # ZYX Euler angles
-            z[6:12] = qvel
-            Z[k] = z
-            QP[k] = qpos
-            dot(negBC, z, out=tau)
-            tau += forces[k]
-            if quad:
-                p = qvel[3]
-                tau[ROLL] -= bq * p * abs(p)
-            dot(Kh, z, out=hacc)
-            apply(tau, held_acc=hacc)
-            step2(m, d)
-            ACC[k] = qacc
+        atan2, asin, dot, add = math.atan2, math.asin, np.dot, np.add
+        step1, step2, fullM = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_fullM
+        put = S.put
+        nheld = held_flat.size
+        try:
+            for k in range(Fr.shape[0]):
+                step1(m, d)
+                r00, _, _, r10, _, _, r20, r21, r22 = R.tolist()
+                wp[:] = qpos3
+                we[:] = (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))  # ZYX Euler angles
+                wv[:] = qvel
+                wb[:] = bias
+                Z[k] = z
+                QP[k] = qpos
+                dot(L, w, out=rhs)
+                rhs += Fr[k]
+                if quad:
+                    p = qvel[3]
+                    rhs[ROLL] -= bq * p * abs(p)
+                fullM(m, d, Mb)
+                add(Mb, A, out=S)
+                if nheld:
+                    put(held_flat, held_vals)
+                x, info = _dgesv(S, rhs)[2:]
+                if info != 0:
+                    raise CouplingError(f"(M_RB + A) is singular at this state (LAPACK dgesv info={info})")
+                dot(Mb, x, out=qfa)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                qfa += bias
+                step2(m, d)
+                ACC[k] = qacc
+        finally:
+            qfa[:] = 0.0
 
 
 def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:

@@ -139,6 +139,29 @@ def test_landing_window_flags_and_scores():
     assert s["false_safe"] == pytest.approx(2 / 6) and s["accuracy"] == pytest.approx(4 / 6)
 
 
+def test_landing_margin_trades_false_safe_for_calls():
+    """Gaussian deck motion, a predictor that knows the truth up to N(0, σ²) errors: a flag on the
+    mean alone is wrong "safe" often; a k-σ margin makes a false "safe" at an instant rarer than
+    Φ(−k) of the calls it makes, and calls fewer windows safe."""
+    from scipy.stats import norm
+
+    rng = np.random.default_rng(11)
+    N, sig = 200_000, 0.4
+    z = rng.standard_normal(N) * 0.8
+    pred = (z + sig * rng.standard_normal(N))[:, None]  # W = 1: one instant
+    kw = dict(truth=z, predicted=pred, threshold=1.0, valid=np.ones(N, bool), sigma=np.array([sig]))
+    s0, s1, s2 = (scores.landing_window_scores(margin=k, **kw) for k in (0.0, 1.0, 2.0))
+    assert s0["false_safe"] > s1["false_safe"] > s2["false_safe"]
+    assert s0["predicted_safe_rate"] > s1["predicted_safe_rate"] > s2["predicted_safe_rate"] > 0
+    for k, s_ in ((1.0, s1), (2.0, s2)):
+        # P(unsafe | called safe) <= Φ(−k) (the truth lies beyond |ẑ| + kσ with probability <= Φ(−k)); 5 SE slack
+        p = s_["false_safe"] / s_["predicted_safe_rate"]
+        n_called = s_["predicted_safe_rate"] * N
+        assert p <= norm.cdf(-k) + 5 * math.sqrt(norm.cdf(-k) / n_called), (k, p)
+    with pytest.raises(ValueError, match="margin > 0 needs sigma"):
+        scores.landing_window_scores(truth=z, predicted=pred, threshold=1.0, valid=np.ones(N, bool), margin=1.0)
+
+
 def test_estimation_scores_ratio():
     rng = np.random.default_rng(2)
     truth = rng.standard_normal((20000, 1))

@@ -448,9 +448,14 @@ def _predict_and_score(scn: Scenario, model, frun: _FilterOut, td: TruthData, re
         for w in range(1, W):
             rows[w] = rows[w - 1] @ design.Phi
         fan_deck = frun.x @ rows.T  # (N, W): predicted deck z at t_k + w dt
-        scores["deck"] = sc.landing_window_scores(truth=truth_y[:, j], predicted=fan_deck,
-                                                  threshold=dp.threshold_m, valid=valid)
+        sig_w = Predictor(model, tau=np.arange(W) * dt, outputs=("deck.vertical",)).sigma(P0=P_post)[:, 0]
+        kw = dict(truth=truth_y[:, j], predicted=fan_deck, threshold=dp.threshold_m, valid=valid, sigma=sig_w)
+        scores["deck"] = sc.landing_window_scores(margin=dp.margin_sigma, **kw)
         scores["deck"].update(threshold_m=dp.threshold_m, window_s=dp.window_s)
+        # the same flags at other margins, to choose one: false "safe" against calls made
+        scores["deck"]["by_margin"] = {f"{k:g}": {key: v for key, v in sc.landing_window_scores(margin=k, **kw).items()
+                                                  if key in ("accuracy", "false_safe", "predicted_safe_rate")}
+                                       for k in (0.0, 1.0, 2.0, 3.0)}
     scores["scoring_window"] = {"skip_s": scn.scoring.skip_s, "n_samples": int(valid.sum()),
                                 "duration_s": float(valid.sum() * dt)}
     result.scores = scores

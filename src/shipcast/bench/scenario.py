@@ -373,13 +373,15 @@ class FilterSpec:
 @dataclass(frozen=True)
 class DeckPointSpec:
     """A landing spot at body coordinates ``x_m, y_m, z_m`` (m), with the landing-window rule: the
-    deck's vertical displacement stays within ±``threshold_m`` (m) for ``window_s`` (s)."""
+    deck's vertical displacement stays within ±``threshold_m`` (m) for ``window_s`` (s).  The
+    predicted flag says "safe" where |ẑ| + ``margin_sigma``·σ(τ) < threshold over the window."""
 
     x_m: float
     y_m: float
     z_m: float
     threshold_m: float
     window_s: float
+    margin_sigma: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -597,12 +599,13 @@ def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
     if "deck_point" in t:
         dc = ctx.sub("deck_point")
         dt_ = t["deck_point"]
-        _check_keys(dc, dt_, ("x", "y", "z", "threshold", "window"), ())
+        _check_keys(dc, dt_, ("x", "y", "z", "threshold", "window"), ("margin",))
         deck = DeckPointSpec(x_m=_qty(dc, dt_, "x", "length", lo=-500, hi=500),
                              y_m=_qty(dc, dt_, "y", "length", lo=-100, hi=100),
                              z_m=_qty(dc, dt_, "z", "length", lo=-100, hi=100),
                              threshold_m=_qty(dc, dt_, "threshold", "length", lo=0, lo_open=True, hi=50),
-                             window_s=_qty(dc, dt_, "window", "time", lo=0, lo_open=True, hi=120))
+                             window_s=_qty(dc, dt_, "window", "time", lo=0, lo_open=True, hi=120),
+                             margin_sigma=_number(dc, dt_, "margin", 1.0, lo=0.0, hi=10.0))
     try:
         return PredictorSpec(horizons_s=horizons, threshold=_number(ctx, t, "threshold", 0.25, lo=0, lo_open=True, hi=1),
                              tmax_s=_qty(ctx, t, "tmax", "time", 30.0, lo=0, lo_open=True, hi=600),

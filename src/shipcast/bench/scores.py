@@ -221,7 +221,8 @@ def landing_window_flags(z: np.ndarray, *, threshold: float, window: int) -> np.
     return (cs[window:] - cs[:-window]) == window
 
 
-def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold: float, valid: np.ndarray) -> dict:
+def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold: float, valid: np.ndarray,
+                          sigma: np.ndarray | None = None, margin: float = 0.0) -> dict:
     """How often the predicted landing-window flag was right.
 
     Parameters
@@ -230,20 +231,31 @@ def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold
     predicted : (N, W) the deck displacement predicted at issue time k for t_k + j·dt, j = 0 … W−1, m.
     threshold : the landing limit |z| < threshold, m.
     valid : (N,) issue times that are scored.
+    sigma : (W,) the prediction's σ at each offset j (eq 80b), m; needed when ``margin`` > 0.
+    margin : the flag says "safe" only where |ẑ| + margin·σ < threshold over the whole window.
+        0 thresholds the conditional mean alone, which is biased toward "safe": the mean of a
+        prediction shrinks toward 0 as the horizon grows, so a mean-only flag calls calm what it
+        merely cannot foresee.  With Gaussian errors, margin k bounds the chance that the deck
+        exceeds the limit at one predicted instant, given a "safe" flag, by Φ(−k).
 
     Returns accuracy (fraction of issue times where the flags agree), the rate of "predicted safe but
     not safe" (the dangerous error) and of "predicted unsafe but safe", and the base rate.
     """
     N, W = predicted.shape
+    if margin < 0 or not np.isfinite(margin):
+        raise ValueError(f"margin must be a finite number of sigmas >= 0, got {margin!r}")
+    if margin > 0 and (sigma is None or np.shape(sigma) != (W,)):
+        raise ValueError(f"margin > 0 needs sigma of shape ({W},), got {None if sigma is None else np.shape(sigma)}")
     true_flag = landing_window_flags(truth, threshold=threshold, window=W)  # (N-W+1,)
-    pred_flag = np.all(np.abs(predicted) < threshold, axis=1)[: N - W + 1]
+    bound = np.abs(predicted) if margin == 0 else np.abs(predicted) + margin * np.asarray(sigma)[None, :]
+    pred_flag = np.all(bound < threshold, axis=1)[: N - W + 1]
     v = valid[: N - W + 1]
     t, p = true_flag[v], pred_flag[v]
     if t.size == 0:
         return {"accuracy": math.nan, "n_issue_times": 0}
     return {"accuracy": float(np.mean(t == p)), "false_safe": float(np.mean(p & ~t)),
             "false_unsafe": float(np.mean(~p & t)), "true_safe_rate": float(np.mean(t)),
-            "predicted_safe_rate": float(np.mean(p)), "n_issue_times": int(t.size)}
+            "predicted_safe_rate": float(np.mean(p)), "n_issue_times": int(t.size), "margin_sigma": float(margin)}
 
 
 # ---------------------------------------------------------------------------------------------- sampling theory

@@ -84,8 +84,15 @@ def _table(result) -> str:
             lines.append(f"{k.upper()} mean {v['mean']:.3f} (dof {v['dof']:.0f}), 95 % band of the mean "
                          f"[{v['band'][0]:.3f}, {v['band'][1]:.3f}] -> {'in band' if v['in_band'] else 'OUT OF BAND'}")
     if "deck" in s:
-        lines.append(f"landing-window flag right {100 * s['deck']['accuracy']:.1f} % of the time "
-                     f"(false 'safe' {100 * s['deck']['false_safe']:.1f} %)")
+        d = s["deck"]
+        lines.append(f"landing window (|deck| < {d['threshold_m']:g} m for {d['window_s']:g} s, flag safe where "
+                     f"|prediction| + {d['margin_sigma']:g} sigma is under it): right {100 * d['accuracy']:.1f} % "
+                     f"of the time, false 'safe' {100 * d['false_safe']:.1f} %, called safe "
+                     f"{100 * d['predicted_safe_rate']:.1f} % (truly safe {100 * d['true_safe_rate']:.1f} %)")
+        if "by_margin" in d:
+            lines.append("  by margin: " + "; ".join(f"{k} sigma: false 'safe' {100 * v['false_safe']:.1f} %, "
+                                                     f"called safe {100 * v['predicted_safe_rate']:.1f} %"
+                                                     for k, v in d["by_margin"].items()))
     rtf = result.meta.get("real_time_factor")
     if rtf:
         lines.append(f"real-time factor {rtf:.0f}x")

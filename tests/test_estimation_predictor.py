@@ -160,3 +160,19 @@ def test_predictor_bad_input(model):
         pr.sigma(np.eye(2))
     with pytest.raises(KeyError, match="no output named 'x'"):
         Predictor(model, tau=[1.0], outputs=["x"])
+
+
+def test_uniform_fan_grid_equals_expm_per_horizon():
+    """The blocked-power path of transition_matrices (uniform grids of > 32 horizons) equals expm per τ."""
+    import scipy.linalg as sla
+
+    from shipcast.estimation.predictor import transition_matrices
+    from shipcast.models import build_model
+    from shipcast.units import FT
+
+    A = build_model("sway-roll-yaw", speed=15.5 * FT, heading=np.radians(45), hs=10 * FT, wm=0.72).A
+    tau = np.arange(601) * 0.1
+    fast = transition_matrices(A, tau)
+    ref = np.stack([sla.expm(A * t) for t in tau])
+    scale = np.abs(ref).max(axis=(1, 2))
+    assert np.max(np.abs(fast - ref).max(axis=(1, 2)) / scale) < 1e-12

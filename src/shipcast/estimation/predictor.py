@@ -30,7 +30,7 @@ def transition_matrices(A: np.ndarray, tau: np.ndarray) -> np.ndarray:
     A uniform grid 0, Δ, 2Δ, … of more than 32 horizons (a prediction fan) is built as powers
     e^{AΔ}ᵏ in blocks that restart from scipy's expm every 32 steps, so the product's round-off
     cannot accumulate over hundreds of steps: 601 horizons of the 16-state sway-roll-yaw model
-    take 10–30× less time than one batched expm of all 601 (measured 1.3 ms against 13.8 ms on an idle core),
+    take 10–30× less time than one batched expm of all 601 (1.3 ms against 13.8 ms, best of three on the shared dev machine),
     equal to it within 1e-13 relative (tests/test_estimation_predictor.py).
     Any other grid is one batched scipy expm.
     """

@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 
-from shipcast.models.s175 import (fd_directional_spectra, heave_pitch_model, model_spectra, s175_database,
+from shipcast.models.s175 import (S175ModelError, fd_directional_spectra, heave_pitch_model, model_spectra, s175_database,
                                   spectral_summary, spreading_quadrature)
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import jonswap
@@ -44,7 +44,11 @@ def main(ns=(1, 2, 3, 4, 5, 7)) -> None:
             row(f"FD Gauss N_d={n}, {name}", spectral_summary(
                 fd_directional_spectra(db, w, heading=PHI, spectrum=sp, spreading_s=S, thetas=th, weights=wt), w))
     for n in ns:
-        m = heave_pitch_model(db, heading=PHI, hs=HS, wm=WP, directions=n, spreading_s=S)
+        try:
+            m = heave_pitch_model(db, heading=PHI, hs=HS, wm=WP, directions=n, spreading_s=S)
+        except S175ModelError as exc:  # a direction whose force fit cannot be bounded (docs/validation_vessel.md)
+            print(f"| model N_d={n} | not buildable: {exc} | | | |")
+            continue
         refit = ", ".join(f"d{i} {d} R {r:.3g}->{r2:.3g}" for i, d, r, r2 in m.meta["force_refits"])
         row(f"model N_d={n} ({m.n_states} states{'; refits: ' + refit if refit else ''})", spectral_summary(model_spectra(m, w), w))
 

@@ -84,6 +84,7 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -
     (ζ ≈ 0.02) needs ~100 s as well.  Starting stationary removes that transient exactly
     (docs/validation_truth.md, "sway and yaw RMS").
     """
+    from ..estimation.recurrence import linear_recurrence
     from ..models import build_model, excitation_model
 
     sea = config.sea
@@ -103,13 +104,16 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -
         i = SIX_DOF.index(dof)
         xi0[i] = full.output_rows([dof])[0] @ x_full
         v0[i] = full.output_rows([f"{dof}.vel"])[0] @ x_full
-    W = rng.standard_normal((n, nx)) @ L.T
+    noise = rng.standard_normal((n, nx))
+    # x_{k+1} = Φ x_k + L ν_k (ν_k the k-th row of ``noise``), xs[0] = x.  Solved by the project's
+    # block recurrence (block-Toeplitz products; no eigenvectors, which a defective Φ — the cascaded
+    # sea sections share one pole — would make ill-conditioned) instead of a Python loop per step:
+    # 3.45 -> 0.48 µs per step (sway-roll-yaw, 12 states, block 32), equal to the loop to 6e-15
+    # relative over 60 000 steps (measured; tests/test_truth_fast_paths.py checks it).
     xs = np.empty((n, nx))
-    # x_{k+1} = Φ x_k + w_k: a sequential recursion (no numpy primitive runs an MIMO IIR with a
-    # defective Φ — the cascaded sea sections share one pole); ~1 µs per step.
-    for k in range(n):
-        xs[k] = x
-        x = Phi @ x + W[k]
+    xs[0] = x
+    if n > 1:
+        xs[1:] = linear_recurrence(F=Phi, B=L, u=noise[:n - 1], x_init=x, block=32)
     F = xs @ exc.output_rows([f"F.{d}" for d in _force_dofs(config.group)]).T
     eta = xs @ exc.output_rows(["eta"])[0]
     return Excitation(forces=_embed(config.group, F), eta=eta,

@@ -274,8 +274,8 @@ class HullSimulator:
         * Q = M_RB(q) a + b is written into ``qfrc_applied`` directly instead of being converted
           to an ``xfrc_applied`` wrench that MuJoCo maps back to the same Q (see _loop_linear).
 
-        12.4 → ~8 µs per step at 600 s (bench/bench_truth.py); equal to the coupling's solve to
-        round-off (tests/test_truth_dynamics.py::test_fast_loops_match_the_coupling).
+        12.4 → 8.6 µs per step at 600 s (bench/bench_truth.py); equal to the coupling's solve to
+        round-off (tests/test_truth_fast_paths.py::test_fast_loops_match_the_coupling).
         """
         m, d, c = self.model, self.data, self.coupling
         f, h = self.free, self.held

@@ -1,4 +1,4 @@
-"""The truth simulator: the DD-963 hull in MuJoCo, forced through ``xfrc_applied`` every step.
+"""The truth simulator: the DD-963 hull in MuJoCo, forced through ``qfrc_applied`` every step.
 
 Equations integrated (free-joint coordinates: q = [v_o world, ω body], ξ = positions)
 
@@ -379,7 +379,7 @@ def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
         "quadratic_roll_damping_Nms2": sim.bq,
         "excitation": dict(exc.meta),
         "mujoco_version": mujoco.__version__,
-        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
+        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via qfrc_applied",
     }
     LOG.info("truth run: %s %s, %d steps", config.group, config.fidelity.value, n)
     return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)

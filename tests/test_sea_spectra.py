@@ -121,3 +121,20 @@ def test_following_seas_use_folded_mean_frequency_and_are_continuous_at_beam():
 def test_bad_sea_parameters(kw, msg):
     with pytest.raises(SpectrumError, match=msg):
         bretschneider([0.5], **kw)
+
+
+@pytest.mark.parametrize("speed, heading_deg", [(4.72, 135.0), (6.4, 180.0), (2.0, 100.0), (10.0, 170.0)])
+def test_folded_mean_frequency_equals_encounter_domain_integral(speed, heading_deg):
+    """The wave-domain moments of effective_encounter_modal_frequency equal ∫ωe^k S_e(ωe) dωe over the
+    folded encounter spectrum (eq 41, every branch), integrated in the encounter domain."""
+    wm, h = 0.72, math.radians(heading_deg)
+    S = lambda w: bretschneider(w, hs=4.0, wm=wm)  # noqa: E731
+    Se = lambda we: float(encounter_spectrum(np.array([we]), S, speed=speed, heading=h, g=G)[0])  # noqa: E731
+    fold = fold_frequency(speed=speed, heading=h, g=G)
+    edges = sorted({0.0, 40.0 * wm, *([fold[1]] if fold else [])}) + [np.inf]
+    m0 = sum(integrate.quad(Se, a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
+    m1 = sum(integrate.quad(lambda x: x * Se(x), a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
+    m0w = integrate.quad(lambda w: float(S(np.array([w]))[0]), 0, np.inf, limit=200)[0]
+    m1w = integrate.quad(lambda w: w * float(S(np.array([w]))[0]), 0, np.inf, limit=200)[0]
+    ref = wm * (m1 / m0) / (m1w / m0w)
+    assert effective_encounter_modal_frequency(speed=speed, heading=h, wm=wm, g=G) == pytest.approx(ref, rel=2e-6)

@@ -42,7 +42,6 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import integrate, optimize
 
-from .encounter import encounter_spectrum, fold_frequency
 from .spectra import bretschneider, check_sea_parameters
 
 __all__ = [
@@ -112,16 +111,26 @@ def effective_encounter_modal_frequency(*, speed: float, heading: float, wm: flo
     """ω_em for following seas: ωm × (m1/m0 of the folded encounter spectrum)/(m1/m0 in ω).
 
     For cos φ ≥ 0 this returns the report's ωm(1 + α).
+
+    The moments of the folded encounter spectrum are taken in the wave-frequency domain, where
+    the change of variables summed over every branch (eq 41) is exact and has no Jacobian
+    singularity at the fold: m0_e = ∫S(ω)dω and m1_e = ∫|ω + ω²U cos φ/g| S(ω)dω, split at
+    ω = g/(U|cos φ|) where ωe changes sign.  (Integrating S_e(ωe) itself with adaptive quadrature
+    gave the same value, 0.33 s per call for a spread sea's 18 following-sea component headings;
+    this is ~1 ms per heading; tests/test_sea_spectra.py checks both routes agree.)
     """
     alpha = alpha_parameter(speed=speed, heading=heading, wm=wm, g=g)
     if alpha >= 0:
         return wm * (1.0 + alpha)
-    S = lambda w: bretschneider(w, hs=4.0, wm=wm)  # noqa: E731
-    Se = lambda we: float(encounter_spectrum(np.array([we]), S, speed=speed, heading=heading, g=g)[0])  # noqa: E731
-    fold = fold_frequency(speed=speed, heading=heading, g=g)
-    edges = sorted({0.0, 40.0 * wm, *([fold[1]] if fold else [])}) + [np.inf]
-    m0 = sum(integrate.quad(Se, a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
-    m1 = sum(integrate.quad(lambda x: x * Se(x), a, b, limit=400)[0] for a, b in zip(edges[:-1], edges[1:]))
+    a = speed * math.cos(heading) / g  # < 0: ωe = ω + a ω²
+    S = lambda w: float(bretschneider(np.array([w]), hs=4.0, wm=wm)[0])  # m0 = 1  # noqa: E731
+    w_ride = -1.0 / a  # ωe = 0
+    body = lambda w: abs(w + a * w * w) * S(w)  # noqa: E731
+    # the spectrum's mass lies below ~40 ωm: split there too, or quad on [0, ω_ride] misses it when
+    # ω_ride is huge (near beam seas)
+    edges = sorted({0.0, 40.0 * wm, w_ride}) + [np.inf]
+    m1 = sum(integrate.quad(body, lo, hi, limit=400)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+    m0 = sum(integrate.quad(S, lo, hi, limit=400)[0] for lo, hi in zip(edges[:-1], edges[1:]))
     return (m1 / m0) / _bretschneider_mean_ratio()
 
 

@@ -8,6 +8,7 @@ printed values are OCR misreads and why the listing or Appendix 2 was preferred.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
@@ -90,8 +91,15 @@ def _convert(path: Path, section: str, key: str, entry) -> tuple[object, str]:
 
 def load_dd963(path: str | Path | None = None) -> DD963:
     """Load and convert the DD-963 data file (default: the shipped ``models/dd963/dd963.toml``)."""
-    path = Path(path) if path is not None else model_file(*DD963_FILE)
+    if path is None:  # the hot path (the truth's force model asks once per wave component)
+        return _load_cached(_default_path(os.environ.get("SHIPCAST_MODELS")))
     return _load_cached(str(Path(path).resolve()))
+
+
+@lru_cache(maxsize=4)
+def _default_path(models_env: str | None) -> str:
+    """The resolved shipped data file; cached per $SHIPCAST_MODELS (path resolution was 0.24 ms a call)."""
+    return str(model_file(*DD963_FILE).resolve())
 
 
 @lru_cache(maxsize=8)

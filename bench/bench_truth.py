@@ -51,15 +51,21 @@ def profile(sim: HullSimulator) -> list[tuple[str, float]]:
     a = np.zeros(6)
     K, _, _ = sim.linear_gains()
     z = np.zeros(12)
-    items = {
+    from scipy.linalg.lapack import dgesv
+
+    L, w, rhs = np.zeros((6, 18)), np.zeros(18), np.zeros(6)
+    S = np.eye(6) * 2.0
+    items = {  # the pieces of one nonlinear step (simulator._loop_nonlinear), then what it replaced
         "mj_step (bare)": lambda: mujoco.mj_step(m, d),
         "mj_step1": lambda: mujoco.mj_step1(m, d),
         "mj_step2": lambda: mujoco.mj_step2(m, d),
         "mj_fullM": lambda: mujoco.mj_fullM(m, d, c._M),
-        "np.dot(K 6x12, z, out=)": lambda: np.dot(K, z, out=a),
-        "coupling.apply_acceleration": lambda: c.apply_acceleration(a),
-        "coupling.apply (solve, nonlinear)": lambda: c.apply(a, held_acc=np.zeros(len(c.held))),
-        "np.cross (3-vectors; replaced)": lambda: np.cross(a[:3], a[3:]),
+        "np.dot(L 6x18, w, out=) (right-hand side)": lambda: np.dot(L, w, out=rhs),
+        "LAPACK dgesv 6x6": lambda: dgesv(S, rhs),
+        "np.dot(K 6x12, z, out=) (linear loop)": lambda: np.dot(K, z, out=a),
+        "replaced: coupling.apply (solve + xfrc wrench)": lambda: c.apply(a, held_acc=np.zeros(len(c.held))),
+        "replaced: coupling.apply_acceleration (wrench)": lambda: c.apply_acceleration(a),
+        "replaced: np.cross (3-vectors)": lambda: np.cross(a[:3], a[3:]),
     }
     n = 20000
     return [(k, timeit.timeit(f, number=n) / n * 1e6) for k, f in items.items()]

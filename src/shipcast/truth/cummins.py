@@ -25,6 +25,7 @@ coupling.py unchanged.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -211,20 +212,147 @@ class CumminsTruth:
         eta[5] = np.arctan2(R_nb[1, 0], R_nb[0, 0])
         return eta, nu
 
+    def _check_tau(self, tau_exc) -> np.ndarray:
+        tau_exc = np.asarray(tau_exc, dtype=float)
+        if tau_exc.ndim != 2 or tau_exc.shape[1] != 6 or not np.all(np.isfinite(tau_exc)):
+            raise ValueError(f"tau_exc must be a finite (n_steps, 6) array, got shape {tau_exc.shape}")
+        return tau_exc
+
+    def _fast_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(W0, W1) of the fast loop (``run``'s docstring), built once per truth and dt.
+
+        M_b = M_RB(q = rest) from MuJoCo's own ``mj_fullM`` (a free body's M_RB(q) = P M_b Pᵀ,
+        P = diag(R, I₃), checked to 4e-16 relative on the S-175); K = M_b + A∞ (MuJoCo hull axes).
+        """
+        cached = getattr(self, "_fast", None)
+        if cached is not None:
+            return cached
+        m = self.mj_model
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        Mb = np.zeros((6, 6))
+        mujoco.mj_fullM(m, d, Mb)
+        K = Mb + self.coupling.A
+        if not np.isfinite(np.linalg.cond(K)) or np.linalg.cond(K) > 1e12:
+            raise ValueError("M_RB + A_inf is singular")
+        H = Mb @ np.linalg.solve(K, np.eye(6))  # f_b = M_b a_b = H (P τ_b − b_b)
+        rad = self.model.radiation
+        n = rad.n_states
+        HP = H * _P6[None, :]
+        Lchi = -HP @ rad.C_r
+        Leta = -HP @ self.model.C
+        Lnu = -HP @ (self.model.Bv + rad.D_r)
+        # columns [χ (n), η (6), ν (6), b_b (6), τ_exc (6)]; rows [χ' (n), f_b (6)]
+        W1 = np.zeros((n + 6, n + 24))
+        W1[:n, :n] = self.Phi
+        W1[:n, n + 6:n + 12] = self.Gam
+        W1[n:, :n] = Lchi @ self.Phi  # C_r χ_k = C_r (Φ χ_{k−1} + Γ ν_k)
+        W1[n:, n:n + 6] = Leta
+        W1[n:, n + 6:n + 12] = Lnu + Lchi @ self.Gam
+        W1[n:, n + 12:n + 18] = -H
+        W1[n:, n + 18:] = HP
+        W0 = np.zeros((n + 6, n + 24))  # first step: χ_0 given, passed through
+        W0[:n, :n] = np.eye(n)
+        W0[n:, :n] = Lchi
+        W0[n:, n:n + 6] = Leta
+        W0[n:, n + 6:n + 12] = Lnu
+        W0[n:, n + 12:n + 18] = -H
+        W0[n:, n + 18:] = HP
+        self._fast = (W0, W1)
+        return self._fast
+
     def run(self, tau_exc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step once per row of ``tau_exc`` (n, 6) (N, N·m in b axes at each step's start time).
 
         Returns (t (n+1,), η (n+1, 6), ν (n+1, 6)) including the initial state.
+
+        The same equations as :meth:`_run_reference` (the plain loop on
+        ``AddedMassCoupling.apply``), rearranged so that a step is mj_step1, one float-math
+        state read, one matrix-vector product, a 6-float write and mj_step2
+        (36 → ~10 µs/step, bench/bench_cummins.py; equal to the reference to round-off,
+        tests/test_cummins_fast_path.py):
+
+        * A free body's M_RB(q) = P M_b Pᵀ (P = diag(R, I₃), qvel = [v_world, ω_body]) with M_b
+          constant, and the coupling's A_q = P A Pᵀ, so (M_RB + A_q) a = P τ − b is
+          (M_b + A) a_b = τ − Pᵀ b with a = P a_b: a *constant* 6×6 system, inverted once
+          (no mj_fullM, no 6×6 triple product, no dgesv per step).
+        * Q = M_RB a + b = P M_b a_b + b is written into ``qfrc_applied`` directly (as the
+          DD-963 loops in simulator.py do) instead of an ``xfrc_applied`` wrench that MuJoCo maps
+          back to the same Q.
+        * f_b = M_b a_b and the radiation update are one product of W (n+6, n+18) with
+          w = [χ_{k−1}, η_k, ν_k, Pᵀb_k, τ_exc_k]: rows χ_k = Φ χ_{k−1} + Γ ν_k and
+          f_b = H P6 (τ_exc − C η − (Bv + D_r) ν − C_r χ_k) − H Pᵀb with H = M_b (M_b + A)⁻¹,
+          where C_r χ_k = C_r Φ χ_{k−1} + C_r Γ ν_k; τ_exc_k rides in w (columns H P6).
+          One 150×168 product (~3 µs) against the 144×144 update alone (~4 µs with its
+          temporaries); the block-diagonal Φ (14 SISO fits, 3618 of 20736 entries non-zero) as
+          scipy CSR is no faster here (2.4 vs 2.5 µs for Φχ + Γν; its call overhead dominates).
+        * η, ν and Pᵀb from ``xmat.tolist()`` etc. in plain float math: for 3-vectors numpy's
+          per-call overhead is far above the flops (``_state`` was 15.9 µs).
+        * The state is read after mj_step1 of the next step (the same kinematics the reference's
+          extra mj_kinematics computed), so there is one mj_kinematics after the loop only.
         """
-        tau_exc = np.asarray(tau_exc, dtype=float)
-        if tau_exc.ndim != 2 or tau_exc.shape[1] != 6 or not np.all(np.isfinite(tau_exc)):
-            raise ValueError(f"tau_exc must be a finite (n_steps, 6) array, got shape {tau_exc.shape}")
+        tau_exc = self._check_tau(tau_exc)
+        m, d = self.mj_model, self.mj_data
+        W0, W1 = self._fast_matrices()
+        nx = self.chi.size
+        n = tau_exc.shape[0]
+        taus = tau_exc.tolist()
+        hist = np.empty((n + 1, 12))
+        wa = np.zeros(nx + 24)
+        wb = np.zeros(nx + 24)
+        wa[:nx] = self.chi
+        R = d.xmat[self.body]
+        xpos = d.xpos[self.body]
+        qvel, bias, qfa = d.qvel, d.qfrc_bias, d.qfrc_applied
+        d.xfrc_applied[:] = 0.0  # a reference run leaves its last wrench there
+        atan2, asin, dot = math.atan2, math.asin, np.dot
+        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+        W = W0
+        wc, wn = wa, wb
+        try:
+            for k in range(n):
+                step1(m, d)
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
+                x0, x1, x2 = xpos.tolist()
+                v0, v1, v2, w0, w1, w2 = qvel.tolist()
+                b0, b1, b2, b3, b4, b5 = bias.tolist()
+                # state in b axes: η = (P3 xpos, ZYX angles of P3 R P3), ν = P6 [Rᵀ v, ω]; Pᵀb (MuJoCo axes)
+                st = (x0, -x1, -x2,
+                      atan2(r21, r22), -asin(max(-1.0, min(1.0, -r20))), atan2(-r10, r00),
+                      r00 * v0 + r10 * v1 + r20 * v2, -(r01 * v0 + r11 * v1 + r21 * v2),
+                      -(r02 * v0 + r12 * v1 + r22 * v2), w0, -w1, -w2,
+                      r00 * b0 + r10 * b1 + r20 * b2, r01 * b0 + r11 * b1 + r21 * b2,
+                      r02 * b0 + r12 * b1 + r22 * b2, b3, b4, b5, *taus[k])
+                wc[nx:] = st
+                hist[k] = st[:12]
+                out = wn[:nx + 6]
+                dot(W, wc, out=out)  # [χ_k, f_b]
+                f0, f1, f2, f3, f4, f5 = out[nx:].tolist()
+                qfa[:] = (r00 * f0 + r01 * f1 + r02 * f2 + b0, r10 * f0 + r11 * f1 + r12 * f2 + b1,
+                          r20 * f0 + r21 * f1 + r22 * f2 + b2, f3 + b3, f4 + b4, f5 + b5)
+                step2(m, d)
+                W = W1
+                wc, wn = wn, wc
+            mujoco.mj_kinematics(m, d)
+        finally:
+            qfa[:] = 0.0
+        eta, nu = self._state()
+        hist[n, :6], hist[n, 6:] = eta, nu
+        if n:
+            self.chi = self.Phi @ wc[:nx] + self.Gam @ nu  # exact ZOH over the last step
+        return np.arange(n + 1) * self.dt, hist[:, :6].copy(), hist[:, 6:].copy()
+
+    def _run_reference(self, tau_exc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The plain loop ``run`` replaced (kept as its test reference): ``AddedMassCoupling.apply``
+        (mj_fullM, dgesv, ``xfrc_applied`` wrench), ``_state`` and the 144×144 ZOH update per step."""
+        tau_exc = self._check_tau(tau_exc)
         m, d = self.mj_model, self.mj_data
         mod = self.model
         Cr, Dr, Phi, Gam = mod.radiation.C_r, mod.radiation.D_r, self.Phi, self.Gam
         n = tau_exc.shape[0]
         eta_h = np.empty((n + 1, 6))
         nu_h = np.empty((n + 1, 6))
+        d.qfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
         eta_h[0], nu_h[0] = self._state()
         Q = np.empty(6)

@@ -109,7 +109,7 @@ def main(argv=None) -> None:
         "mj_step2": lambda: mujoco.mj_step2(m, d),
         "state read (float math into w)": state_read,
         f"fused product W ({W1.shape[0]}x{W1.shape[1]}) @ w": lambda: np.dot(W1, w, out=out),
-        "qfrc_applied write (P f_b + b)": qfrc_write,
+        "qfrc_applied write (P f_b + b; re-reads R, b)": qfrc_write,
     }
     replaced = {
         "coupling.apply (6x6 solve + wrench)": lambda: c.apply(v),
@@ -119,10 +119,10 @@ def main(argv=None) -> None:
     k = 20000
     print("  per call, pieces of run's step:")
     for name, f in items.items():
-        print(f"    {name:<40s} {timeit.timeit(f, number=k) / k * 1e6:7.2f} us")
+        print(f"    {name:<46s} {timeit.timeit(f, number=k) / k * 1e6:7.2f} us")
     print("  per call, pieces of the reference step that run no longer calls:")
     for name, f in replaced.items():
-        print(f"    {name:<40s} {timeit.timeit(f, number=k) / k * 1e6:7.2f} us")
+        print(f"    {name:<46s} {timeit.timeit(f, number=k) / k * 1e6:7.2f} us")
     qfa[:] = 0.0
 
 

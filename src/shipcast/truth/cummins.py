@@ -269,8 +269,8 @@ class CumminsTruth:
         The same equations as :meth:`_run_reference` (the plain loop on
         ``AddedMassCoupling.apply``), rearranged so that a step is mj_step1, one float-math
         state read, one matrix-vector product, a 6-float write and mj_step2
-        (36 → ~10 µs/step, bench/bench_cummins.py; equal to the reference to round-off,
-        tests/test_cummins_fast_path.py):
+        (33.0 → 9.1 µs/step at dt = 0.01 s, RTF 303 → 1093, bench/bench_cummins.py; equal to the
+        reference to round-off, tests/test_cummins_fast_path.py):
 
         * A free body's M_RB(q) = P M_b Pᵀ (P = diag(R, I₃), qvel = [v_world, ω_body]) with M_b
           constant, and the coupling's A_q = P A Pᵀ, so (M_RB + A_q) a = P τ − b is
@@ -279,15 +279,17 @@ class CumminsTruth:
         * Q = M_RB a + b = P M_b a_b + b is written into ``qfrc_applied`` directly (as the
           DD-963 loops in simulator.py do) instead of an ``xfrc_applied`` wrench that MuJoCo maps
           back to the same Q.
-        * f_b = M_b a_b and the radiation update are one product of W (n+6, n+18) with
+        * f_b = M_b a_b and the radiation update are one product of W (n+6, n+24) with
           w = [χ_{k−1}, η_k, ν_k, Pᵀb_k, τ_exc_k]: rows χ_k = Φ χ_{k−1} + Γ ν_k and
           f_b = H P6 (τ_exc − C η − (Bv + D_r) ν − C_r χ_k) − H Pᵀb with H = M_b (M_b + A)⁻¹,
           where C_r χ_k = C_r Φ χ_{k−1} + C_r Γ ν_k; τ_exc_k rides in w (columns H P6).
-          One 150×168 product (~3 µs) against the 144×144 update alone (~4 µs with its
-          temporaries); the block-diagonal Φ (14 SISO fits, 3618 of 20736 entries non-zero) as
-          scipy CSR is no faster here (2.4 vs 2.5 µs for Φχ + Γν; its call overhead dominates).
+          One 150×168 product (2.3–3.2 µs) against the 144×144 update alone (3.9 µs with its
+          temporaries) plus the force's products.  The block structure (Φ block-diagonal over the
+          14 SISO fits: W has 4183 of 25200 entries non-zero) does not pay here: W as scipy CSR
+          (``csr_matvec`` called directly) takes 2.5 µs against 2.3 µs dense, its call and
+          zero-fill overhead outweighing the 6× fewer flops; a Python loop over 14 blocks is worse.
         * η, ν and Pᵀb from ``xmat.tolist()`` etc. in plain float math: for 3-vectors numpy's
-          per-call overhead is far above the flops (``_state`` was 15.9 µs).
+          per-call overhead is far above the flops (``_state`` 10.6 µs, this read 2.0 µs).
         * The state is read after mj_step1 of the next step (the same kinematics the reference's
           extra mj_kinematics computed), so there is one mj_kinematics after the loop only.
         """

@@ -29,9 +29,9 @@ import numpy as np
 
 from shipcast.bench import scores as sc
 from shipcast.bench.result import horizon_label
-from shipcast.bench.runner import build_filter_model, run_scenario
+from shipcast.bench.runner import run_scenario
+from shipcast.bench.runner import sampling_errors as runner_sampling_errors
 from shipcast.bench.scenario import load_scenario
-from shipcast.estimation import design_discrete
 
 ACOV_LAGS = 6000  # as tests/test_gates_model_consistent.py
 EST_TOL, PRED_TOL = 0.08, 0.10
@@ -42,23 +42,8 @@ def _with(scn, **truth):
 
 
 def sampling_errors(scn, result) -> dict[str, dict[str, float]]:
-    """Relative SEs of the measured RMS values (the computation of tests/test_gates_model_consistent.py)."""
-    model = build_filter_model(scn)
-    dt = scn.sensors.period_s
-    des = design_discrete(model, measured=scn.sensors.channels, V=scn.filter_noise(), dt=dt)
-    n = result.scores["scoring_window"]["n_samples"]
-    out = {}
-    for name in result.scores["estimation"]:
-        c = model.output_rows([name])[0]
-        se = {"est": sc.rms_relative_standard_error(
-            sc.estimation_error_acov(F=des.F, P=des.P_post, c=c, n_lags=ACOV_LAGS), n)}
-        for h in scn.predictor.horizons_s:
-            m = int(round(h / dt))
-            R = sc.prediction_error_acov(Phi=des.Phi, Qd=des.Qd, K=des.K, H=des.H, P=des.P_post, c=c, m=m,
-                                         n_lags=ACOV_LAGS)
-            se[horizon_label(h)] = sc.rms_relative_standard_error(R, n - m)
-        out[name] = se
-    return out
+    """Relative SEs of the measured RMS values (the gates' own computation, ``runner.sampling_errors``)."""
+    return runner_sampling_errors(scn, result, n_lags=ACOV_LAGS)
 
 
 def part_model() -> dict:

@@ -34,11 +34,9 @@ Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo 
 
 import pytest
 
-from shipcast.bench import scores as sc
 from shipcast.bench.result import horizon_label
-from shipcast.bench.runner import build_filter_model, run_scenario
+from shipcast.bench.runner import run_scenario, sampling_errors
 from shipcast.bench.scenario import load_scenario
-from shipcast.estimation import design_discrete
 
 pytestmark = pytest.mark.slow
 
@@ -60,22 +58,7 @@ def case(request):
 
 def _sampling_errors(scn, result) -> dict[str, dict[str, float]]:
     """{output: {"est": SE, "2s": SE, ...}} relative standard errors of the measured RMS values."""
-    model = build_filter_model(scn)
-    dt = scn.sensors.period_s
-    des = design_discrete(model, measured=scn.sensors.channels, V=scn.filter_noise(), dt=dt)
-    n = result.scores["scoring_window"]["n_samples"]
-    out = {}
-    for name in result.scores["estimation"]:
-        c = model.output_rows([name])[0]
-        se = {"est": sc.rms_relative_standard_error(
-            sc.estimation_error_acov(F=des.F, P=des.P_post, c=c, n_lags=ACOV_LAGS), n)}
-        for h in scn.predictor.horizons_s:
-            m = int(round(h / dt))
-            R = sc.prediction_error_acov(Phi=des.Phi, Qd=des.Qd, K=des.K, H=des.H, P=des.P_post, c=c, m=m,
-                                         n_lags=ACOV_LAGS)
-            se[horizon_label(h)] = sc.rms_relative_standard_error(R, n - m)
-        out[name] = se
-    return out
+    return sampling_errors(scn, result, n_lags=ACOV_LAGS)
 
 
 def test_tolerances_are_at_least_four_sampling_sigmas(case):

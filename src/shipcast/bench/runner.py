@@ -460,3 +460,34 @@ def _predict_and_score(scn: Scenario, model, frun: _FilterOut, td: TruthData, re
                                 "duration_s": float(valid.sum() * dt)}
     result.scores = scores
 
+
+
+# ---------------------------------------------------------------------------------------------- sampling theory
+def sampling_errors(scn: Scenario, result: Result, *, n_lags: int = 6000) -> dict[str, dict[str, float]]:
+    """{output: {"est": SE, "2s": SE, …}}: relative standard errors of a run's measured RMS errors.
+
+    For a model-consistent run the estimation and m-step prediction errors are stationary Gaussian
+    processes whose autocovariances follow exactly from the steady discrete filter
+    (``scores.estimation_error_acov``, ``scores.prediction_error_acov``); the SE of an RMS over n
+    correlated samples is ``scores.rms_relative_standard_error``.  ``n_lags`` = 6000 samples (600 s at
+    0.1 s) covers the slowest error mode (sway–yaw, ~50 s) to < 1e-5.  Used by the CI gates
+    (tests/test_gates_model_consistent.py) and bench/bench_gates.py.
+    """
+    from shipcast.estimation import design_discrete
+
+    model = build_filter_model(scn)
+    dt = scn.sensors.period_s
+    des = design_discrete(model, measured=scn.sensors.channels, V=scn.filter_noise(), dt=dt)
+    n = result.scores["scoring_window"]["n_samples"]
+    out = {}
+    for name in result.scores["estimation"]:
+        c = model.output_rows([name])[0]
+        se = {"est": sc.rms_relative_standard_error(sc.estimation_error_acov(F=des.F, P=des.P_post, c=c,
+                                                                                n_lags=n_lags), n)}
+        for h in scn.predictor.horizons_s:
+            m = int(round(h / dt))
+            R = sc.prediction_error_acov(Phi=des.Phi, Qd=des.Qd, K=des.K, H=des.H, P=des.P_post, c=c, m=m,
+                                         n_lags=n_lags)
+            se[horizon_label(h)] = sc.rms_relative_standard_error(R, n - m)
+        out[name] = se
+    return out

@@ -5,9 +5,8 @@
 
 Best of 3 alternating runs each; also checks that the curves and the scores are the same.
 """
-import time, sys
+import sys
 import numpy as np
-from dataclasses import replace
 from shipcast.bench import scores as sc
 from shipcast.bench.runner import run_scenario
 from shipcast.bench.scenario import load_scenario

@@ -8,7 +8,6 @@ import pytest
 from shipcast.models import (deck_point_outputs, excitation_model, five_dof, force_rao, heave_pitch, ship_matrices,
                              sway_roll_yaw, two_peak)
 from shipcast.models.tables import PRINTED_4_1, PRINTED_4_4, match_poles
-from shipcast.sea.shaping import ZETA
 from shipcast.units import DEG, FT
 
 HP = dict(speed=21 * FT, heading=0.0, hs=10 * FT)
@@ -55,7 +54,6 @@ def test_frequency_response_equals_report_transfer_functions(group, kw, outs):
     model = build(**kw)
     w = np.linspace(0.2, 2.0, 37)
     # input: the sea state 1 (η) driven directly, i.e. the response to η of everything downstream
-    e_eta = np.zeros((model.n_states, 1))
     sea = model.blocks["sea"]
     A_cut = model.A.copy()
     A_cut[sea, :] = 0.0  # freeze the sea dynamics: η becomes an exogenous input through the coupling columns

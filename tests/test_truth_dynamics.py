@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from shipcast.models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
+from shipcast.models import SIX_DOF, rigid_body_mass_matrix
 from shipcast.truth import (HullSimulator, Physics, SeaConfig, SensorConfig, TruthConfig, TruthConfigError,
                             simulate)
 from shipcast.truth.coupling import xfrc_to_generalized

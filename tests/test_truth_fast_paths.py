@@ -19,7 +19,7 @@ import pytest
 from shipcast.estimation.recurrence import linear_recurrence
 from shipcast.models import SIX_DOF, excitation_model
 from shipcast.sea.realisation import component_series
-from shipcast.truth import HullSimulator, Physics, SeaConfig, TruthConfig
+from shipcast.truth import HullSimulator, Physics, TruthConfig
 from shipcast.truth.excitation import _psd_factor, build_excitation
 
 FT = 0.3048

@@ -10,7 +10,6 @@ import argparse
 import json
 import math
 
-import numpy as np
 
 from ..models import GROUPS, build_model
 from ..units import DEG, FT, parse_frequency, parse_heading, parse_length, parse_speed

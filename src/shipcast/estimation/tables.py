@@ -273,7 +273,7 @@ def table_4_2() -> Table:
     printed = [p for p in PRINTED_4_2 if p.imag >= 0]
     rows = []
     for i, p in enumerate(printed):
-        d_nom, d_a = abs(nominal[p] - p) / abs(p), abs(a01el[p] - p) / abs(p)
+        d_a = abs(a01el[p] - p) / abs(p)
         rows.append(Row(label=f"p{i + 1}", ours=(nominal[p], a01el[p]), printed=(p, p),
                         note="not reproduced" + (f" (A01EL variant within {100 * d_a:.1f} %)" if d_a < 0.01 else "")))
     inv = table_4_2_investigation()

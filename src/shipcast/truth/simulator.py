@@ -51,7 +51,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
-from .config import GROUP_DOFS, Fidelity, Physics, TruthConfig
+from .config import GROUP_DOFS, Physics, TruthConfig
 from .coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
 from .hull import HULL_BODY, build_hull_model

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .database import DOFS, VesselDatabase, VesselDataError
+from .database import VesselDatabase, VesselDataError
 from . import frames
 
 LOG = logging.getLogger(__name__)

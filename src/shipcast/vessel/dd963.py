@@ -19,7 +19,7 @@ from typing import Mapping
 import numpy as np
 
 from ..paths import model_file
-from ..units import UnitError, to_si
+from ..units import to_si
 
 __all__ = ["VesselDataError", "DD963", "load_dd963", "DD963_FILE"]
 

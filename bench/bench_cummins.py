@@ -82,7 +82,8 @@ def main(argv=None) -> None:
     nx = model.radiation.n_states
     w = np.zeros(W1.shape[1])
     out = np.zeros(W1.shape[0])
-    R, xpos, qvel, bias, qfa = d.xmat[truth.body], d.xpos[truth.body], d.qvel, d.qfrc_bias, d.qfrc_applied
+    R, xpos, qvel, bias = d.xmat[truth.body], d.xpos[truth.body], d.qvel, d.qfrc_bias
+    xfrc = d.xfrc_applied[truth.body]
     tk = [0.0] * 6
 
     def state_read():  # the loop's float-math read of eta, nu, P^T b into w
@@ -95,12 +96,14 @@ def main(argv=None) -> None:
                   w0, -w1, -w2, r00 * b0 + r10 * b1 + r20 * b2, r01 * b0 + r11 * b1 + r21 * b2,
                   r02 * b0 + r12 * b1 + r22 * b2, b3, b4, b5, *tk)
 
-    def qfrc_write():  # Q = P f_b + b into qfrc_applied
+    def xfrc_write():  # Q = P f_b + b as the COM wrench in xfrc_applied (the S-175's COM is its origin)
         f0, f1, f2, f3, f4, f5 = out[nx:].tolist()
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
         b0, b1, b2, b3, b4, b5 = bias.tolist()
-        qfa[:] = (r00 * f0 + r01 * f1 + r02 * f2 + b0, r10 * f0 + r11 * f1 + r12 * f2 + b1,
-                  r20 * f0 + r21 * f1 + r22 * f2 + b2, f3 + b3, f4 + b4, f5 + b5)
+        q3, q4, q5 = f3 + b3, f4 + b4, f5 + b5
+        xfrc[:] = (r00 * f0 + r01 * f1 + r02 * f2 + b0, r10 * f0 + r11 * f1 + r12 * f2 + b1,
+                   r20 * f0 + r21 * f1 + r22 * f2 + b2, r00 * q3 + r01 * q4 + r02 * q5,
+                   r10 * q3 + r11 * q4 + r12 * q5, r20 * q3 + r21 * q4 + r22 * q5)
 
     x = np.zeros(nx)
     v = np.zeros(6)
@@ -109,7 +112,7 @@ def main(argv=None) -> None:
         "mj_step2": lambda: mujoco.mj_step2(m, d),
         "state read (float math into w)": state_read,
         f"fused product W ({W1.shape[0]}x{W1.shape[1]}) @ w": lambda: np.dot(W1, w, out=out),
-        "qfrc_applied write (P f_b + b; re-reads R, b)": qfrc_write,
+        "xfrc_applied wrench write (re-reads R, b)": xfrc_write,
     }
     replaced = {
         "coupling.apply (6x6 solve + wrench)": lambda: c.apply(v),
@@ -123,7 +126,7 @@ def main(argv=None) -> None:
     print("  per call, pieces of the reference step that run no longer calls:")
     for name, f in replaced.items():
         print(f"    {name:<46s} {timeit.timeit(f, number=k) / k * 1e6:7.2f} us")
-    qfa[:] = 0.0
+    xfrc[:] = 0.0
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """CumminsTruth.run (the rearranged fast loop) against the plain loop it replaced (_run_reference).
 
-The fast loop solves the constant body-axis system (M_b + A∞) a_b = τ − Pᵀb, writes
-qfrc_applied, and fuses the force and the ZOH radiation update into one product; the
+The fast loop solves the constant body-axis system (M_b + A∞) a_b = τ − Pᵀb, writes the
+COM wrench into xfrc_applied in float arithmetic, and fuses the force and the ZOH radiation update into one product; the
 reference is the step-by-step loop on AddedMassCoupling.apply (mj_fullM, dgesv, xfrc_applied
 wrench) and the 144x144 update.  Both must give the same trajectory to round-off.
 """
@@ -48,6 +48,8 @@ def test_fast_loop_equals_reference_irregular_sea(setup):
         t2, e2, v2 = getattr(truth, name)(tau[1200:])  # continues: χ and the MuJoCo state carry over
         out[name] = (np.concatenate([e1, e2[1:]]), np.concatenate([v1, v2[1:]]), c1, truth.chi.copy(), t1, t2)
         assert not np.any(truth.mj_data.qfrc_applied)
+        if name == "run":  # the fast loop leaves no wrench behind (the reference keeps its last one)
+            assert not np.any(truth.mj_data.xfrc_applied)
     ref, fast = out["_run_reference"], out["run"]
     np.testing.assert_array_equal(fast[4], ref[4])
     np.testing.assert_array_equal(fast[5], ref[5])

@@ -1,7 +1,7 @@
 """The fast paths of the truth against their plain definitions (issue 4, real-time factor).
 
 * the stepping loops (HullSimulator._loop_nonlinear / _loop_linear: one product for the right-hand
-  side, Q written to ``qfrc_applied``) against a per-step reference built from
+  side, the COM wrench of Q in float arithmetic) against a per-step reference built from
   ``AddedMassCoupling.apply`` (dgesv solve + ``xfrc_applied`` wrench);
 * the model-consistent excitation recursion (block recurrence) against the per-step loop;
 * ``component_series`` (real stacked product, 256-row blocks) against the direct sum of cosines,
@@ -58,7 +58,7 @@ def test_fast_loops_match_the_coupling(group, nonlinear):
     exc = build_excitation(cfg, np.random.default_rng(11))
     sim = HullSimulator(group=group, speed=speed, heading=heading, dt=cfg.dt, physics=cfg.physics)
     raw = sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0)
-    assert not np.any(sim.data.qfrc_applied), "the loop must not leave a force in qfrc_applied"
+    assert not np.any(sim.data.xfrc_applied) and not np.any(sim.data.qfrc_applied), "the loop must leave no force behind"
     if nonlinear:
         Z, ACC = _reference_nonlinear(sim, exc.forces, exc.xi0, exc.v0)
         ref = {"xi": Z[:, :6], "vel": Z[:, 6:], "acc": ACC}

@@ -276,9 +276,10 @@ class CumminsTruth:
           constant, and the coupling's A_q = P A Pᵀ, so (M_RB + A_q) a = P τ − b is
           (M_b + A) a_b = τ − Pᵀ b with a = P a_b: a *constant* 6×6 system, inverted once
           (no mj_fullM, no 6×6 triple product, no dgesv per step).
-        * Q = M_RB a + b = P M_b a_b + b is written into ``qfrc_applied`` directly (as the
-          DD-963 loops in simulator.py do) instead of an ``xfrc_applied`` wrench that MuJoCo maps
-          back to the same Q.
+        * Q = M_RB a + b = P M_b a_b + b is applied as its centre-of-mass wrench in
+          ``xfrc_applied`` (f = Q_lin, t = R Q_rot − (R c) × Q_lin, c the COM in the body frame; the
+          cross term vanishes when the database point is the CG, as for the S-175), in float
+          arithmetic, like the DD-963 loops in simulator.py.
         * f_b = M_b a_b and the radiation update are one product of W (n+6, n+24) with
           w = [χ_{k−1}, η_k, ν_k, Pᵀb_k, τ_exc_k]: rows χ_k = Φ χ_{k−1} + Γ ν_k and
           f_b = H P6 (τ_exc − C η − (Bv + D_r) ν − C_r χ_k) − H Pᵀb with H = M_b (M_b + A)⁻¹,
@@ -305,8 +306,12 @@ class CumminsTruth:
         wa[:nx] = self.chi
         R = d.xmat[self.body]
         xpos = d.xpos[self.body]
-        qvel, bias, qfa = d.qvel, d.qfrc_bias, d.qfrc_applied
+        qvel, bias = d.qvel, d.qfrc_bias
+        xfrc = d.xfrc_applied[self.body]
         d.xfrc_applied[:] = 0.0  # a reference run leaves its last wrench there
+        d.qfrc_applied[:] = 0.0
+        c0, c1, c2 = (float(v) for v in m.body_ipos[self.body])  # COM in the body frame
+        offset = (c0, c1, c2) != (0.0, 0.0, 0.0)
         atan2, asin, dot = math.atan2, math.asin, np.dot
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         W = W0
@@ -330,14 +335,27 @@ class CumminsTruth:
                 out = wn[:nx + 6]
                 dot(W, wc, out=out)  # [χ_k, f_b]
                 f0, f1, f2, f3, f4, f5 = out[nx:].tolist()
-                qfa[:] = (r00 * f0 + r01 * f1 + r02 * f2 + b0, r10 * f0 + r11 * f1 + r12 * f2 + b1,
-                          r20 * f0 + r21 * f1 + r22 * f2 + b2, f3 + b3, f4 + b4, f5 + b5)
+                q0 = r00 * f0 + r01 * f1 + r02 * f2 + b0  # Q_lin (world)
+                q1 = r10 * f0 + r11 * f1 + r12 * f2 + b1
+                q2 = r20 * f0 + r21 * f1 + r22 * f2 + b2
+                q3, q4, q5 = f3 + b3, f4 + b4, f5 + b5  # Q_rot (body)
+                t0 = r00 * q3 + r01 * q4 + r02 * q5
+                t1 = r10 * q3 + r11 * q4 + r12 * q5
+                t2 = r20 * q3 + r21 * q4 + r22 * q5
+                if offset:  # t −= r × Q_lin, r = R c
+                    rx = r00 * c0 + r01 * c1 + r02 * c2
+                    ry = r10 * c0 + r11 * c1 + r12 * c2
+                    rz = r20 * c0 + r21 * c1 + r22 * c2
+                    t0 -= ry * q2 - rz * q1
+                    t1 -= rz * q0 - rx * q2
+                    t2 -= rx * q1 - ry * q0
+                xfrc[:] = (q0, q1, q2, t0, t1, t2)
                 step2(m, d)
                 W = W1
                 wc, wn = wn, wc
             mujoco.mj_kinematics(m, d)
         finally:
-            qfa[:] = 0.0
+            xfrc[:] = 0.0
         eta, nu = self._state()
         hist[n, :6], hist[n, 6:] = eta, nu
         if n:

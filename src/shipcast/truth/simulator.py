@@ -1,4 +1,4 @@
-"""The truth simulator: the DD-963 hull in MuJoCo, forced through ``qfrc_applied`` every step.
+"""The truth simulator: the DD-963 hull in MuJoCo, forced through ``xfrc_applied`` every step.
 
 Equations integrated (free-joint coordinates: q = [v_o world, ω body], ξ = positions)
 
@@ -15,7 +15,7 @@ linear (model-consistent, or the switch off)
     a = (M_RB + A)⁻¹(F − Bq − Cξ) with the constant zero-attitude matrices and ξ_rot = ∫ω dt,
     so the truth is exactly the linear ship block, integrated by MuJoCo's semi-implicit
     Euler.  MuJoCo's orientation-dependent M_RB(q) and its bias forces are cancelled exactly
-    by the wrench Q = M_RB(q) a + b.
+    by the wrench of Q = M_RB(q) a + b (``xfrc_applied``).
 nonlinear
     (M_RB(q) + A) a = F − Bq − Cξ − b(q, q̇) with MuJoCo's M_RB(q) (``mj_fullM``) and bias b
     (``qfrc_bias``: gyroscopic and Coriolis terms) and the restoring acting on the ZYX Euler
@@ -217,11 +217,11 @@ class HullSimulator:
         the same sum (ξ_rot = rotation-vector integral of ω, the linear kinematics).  One in-place
         add then updates every position; the translations recorded are MuJoCo's own qpos.
 
-        The force that makes MuJoCo's qacc equal a is written as the generalised force
-        Q = M_RB(q) a + b into ``qfrc_applied`` (the same Q that ``AddedMassCoupling.
-        apply_acceleration`` converts to an ``xfrc_applied`` wrench; MuJoCo maps that wrench back
-        to exactly this Q).  Writing Q directly skips the conversion: −1.4 µs of ~7.8 µs per step
-        (``coupling.apply_acceleration`` 1.75 µs vs np.dot + add 0.75 µs, bench/bench_truth.py).
+        The force that makes MuJoCo's qacc equal a is the generalised force Q = M_RB(q) a + b,
+        applied as the equivalent centre-of-mass wrench in ``xfrc_applied`` (f = Q_lin,
+        t = R Q_rot − (R c) × Q_lin; ``AddedMassCoupling.apply_acceleration``), written out in float
+        arithmetic on the 6 + 9 numbers of Q and R (numpy's per-call cost on 3-vectors is far above the
+        ~40 flops; bench/bench_truth.py).
         """
         m, d, dt = self.model, self.data, self.dt
         K, Minv, kq = self.linear_gains()
@@ -232,7 +232,10 @@ class HullSimulator:
         zs, zv = z[0:6], z[6:12]
         zv[:] = d.qvel
         a = np.zeros(6)
-        qpos, qvel, qacc, bias, qfa = d.qpos, d.qvel, d.qacc, d.qfrc_bias, d.qfrc_applied
+        Q = np.zeros(6)
+        qpos, qvel, qacc, bias = d.qpos, d.qvel, d.qacc, d.qfrc_bias
+        xfrc, R = d.xfrc_applied[self.coupling.body], d.xmat[self.coupling.body]
+        c0, c1, c2 = self.coupling._cl  # COM in the body frame
         quad = self.bq != 0.0
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         fullM, Mbuf, dot = mujoco.mj_fullM, self.coupling._M, np.dot
@@ -249,14 +252,22 @@ class HullSimulator:
                     p = zv[3]
                     a += kq * (p * abs(p))
                 fullM(m, d, Mbuf)
-                dot(Mbuf, a, out=qfa)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                qfa += bias
+                dot(Mbuf, a, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                Q += bias
+                q0, q1, q2, q3, q4, q5 = Q.tolist()
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
+                rx = r00 * c0 + r01 * c1 + r02 * c2  # r = xipos − xpos = R c (world)
+                ry = r10 * c0 + r11 * c1 + r12 * c2
+                rz = r20 * c0 + r21 * c1 + r22 * c2
+                xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - (ry * q2 - rz * q1),
+                           r10 * q3 + r11 * q4 + r12 * q5 - (rz * q0 - rx * q2),
+                           r20 * q3 + r21 * q4 + r22 * q5 - (rx * q1 - ry * q0))
                 step2(m, d)
                 ACC[k] = qacc
                 zv[:] = qvel
                 zs += zv
         finally:
-            qfa[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
+            xfrc[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
         Z[:, 0:3] = QP[:, 0:3]
         Z[:, 3:6] = V[:, 3:6] * dt + self._xi0[3:]
         Z[:, 6:12] = V[:, 6:12]
@@ -271,8 +282,8 @@ class HullSimulator:
         * w = [ξ (6), q (6), b (6)] and one product L w gives the whole right-hand side but F:
           free rows −[C B] z − b, held rows the hold law K_hold z (held rows of S are identity);
         * F with its held columns zeroed (they are overwritten by the hold law in the coupling);
-        * Q = M_RB(q) a + b is written into ``qfrc_applied`` directly instead of being converted
-          to an ``xfrc_applied`` wrench that MuJoCo maps back to the same Q (see _loop_linear).
+        * Q = M_RB(q) a + b is applied as its centre-of-mass wrench in ``xfrc_applied``, in float
+          arithmetic on the R already read for the Euler angles (see _loop_linear).
 
         12.4 → 8.6 µs per step at 600 s (bench/bench_truth.py); equal to the coupling's solve to
         round-off (tests/test_truth_fast_paths.py::test_fast_loops_match_the_coupling).
@@ -295,7 +306,12 @@ class HullSimulator:
         rhs = np.zeros(6)
         S = np.zeros((6, 6))
         Mb = c._M
-        qpos, qvel, qacc, bias, qfa = d.qpos, d.qvel, d.qacc, d.qfrc_bias, d.qfrc_applied
+        qpos, qvel, qacc, bias = d.qpos, d.qvel, d.qacc, d.qfrc_bias
+        xfrc = d.xfrc_applied[c.body]
+        c0, c1, c2 = c._cl  # COM in the body frame
+        if c1 != 0.0:
+            raise RuntimeError("the nonlinear loop assumes the COM on the hull's centreline (y = 0)")
+        Q = np.zeros(6)
         qpos3 = qpos[0:3]
         R = d.xmat[c.body]
         quad, bq = self.bq != 0.0, self.bq
@@ -304,9 +320,9 @@ class HullSimulator:
         put = S.put
         nheld = held_flat.size
         try:
-            for k in range(Fr.shape[0]):
+            for k, Fk in enumerate(Fr):
                 step1(m, d)
-                r00, _, _, r10, _, _, r20, r21, r22 = R.tolist()
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
                 wp[:] = qpos3
                 we[:] = (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))  # ZYX Euler angles
                 wv[:] = qvel
@@ -314,7 +330,7 @@ class HullSimulator:
                 Z[k] = z
                 QP[k] = qpos
                 dot(L, w, out=rhs)
-                rhs += Fr[k]
+                rhs += Fk
                 if quad:
                     p = qvel[3]
                     rhs[ROLL] -= bq * p * abs(p)
@@ -322,15 +338,23 @@ class HullSimulator:
                 add(Mb, A, out=S)
                 if nheld:
                     put(held_flat, held_vals)
-                x, info = _dgesv(S, rhs)[2:]
+                _, _, x, info = _dgesv(S, rhs)
                 if info != 0:
                     raise CouplingError(f"(M_RB + A) is singular at this state (LAPACK dgesv info={info})")
-                dot(Mb, x, out=qfa)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                qfa += bias
+                dot(Mb, x, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                Q += bias
+                q0, q1, q2, q3, q4, q5 = Q.tolist()
+                # t = R Q_rot − r × Q_lin with r = R c, c = (c0, 0, c2) for the hull (COM on the centreline)
+                rx = r00 * c0 + r02 * c2
+                ry = r10 * c0 + r12 * c2
+                rz = r20 * c0 + r22 * c2
+                xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - ry * q2 + rz * q1,
+                           r10 * q3 + r11 * q4 + r12 * q5 - rz * q0 + rx * q2,
+                           r20 * q3 + r21 * q4 + r22 * q5 - rx * q1 + ry * q0)
                 step2(m, d)
                 ACC[k] = qacc
         finally:
-            qfa[:] = 0.0
+            xfrc[:] = 0.0
 
 
 def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
@@ -379,7 +403,7 @@ def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
         "quadratic_roll_damping_Nms2": sim.bq,
         "excitation": dict(exc.meta),
         "mujoco_version": mujoco.__version__,
-        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via qfrc_applied",
+        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
     }
     LOG.info("truth run: %s %s, %d steps", config.group, config.fidelity.value, n)
     return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)

@@ -324,8 +324,9 @@ class CumminsTruth:
                 v0, v1, v2, w0, w1, w2 = qvel.tolist()
                 b0, b1, b2, b3, b4, b5 = bias.tolist()
                 # state in b axes: η = (P3 xpos, ZYX angles of P3 R P3), ν = P6 [Rᵀ v, ω]; Pᵀb (MuJoCo axes)
+                s20 = -r20 if -1.0 <= r20 <= 1.0 else (-1.0 if r20 > 1.0 else 1.0)  # clamp without min/max calls
                 st = (x0, -x1, -x2,
-                      atan2(r21, r22), -asin(max(-1.0, min(1.0, -r20))), atan2(-r10, r00),
+                      atan2(r21, r22), -asin(s20), atan2(-r10, r00),
                       r00 * v0 + r10 * v1 + r20 * v2, -(r01 * v0 + r11 * v1 + r21 * v2),
                       -(r02 * v0 + r12 * v1 + r22 * v2), w0, -w1, -w2,
                       r00 * b0 + r10 * b1 + r20 * b2, r01 * b0 + r11 * b1 + r21 * b2,

@@ -324,7 +324,10 @@ class HullSimulator:
                 step1(m, d)
                 r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
                 wp[:] = qpos3
-                we[:] = (atan2(r21, r22), -asin(max(-1.0, min(1.0, r20))), atan2(r10, r00))  # ZYX Euler angles
+                # ZYX Euler angles; the clamp of asin's argument as a chained comparison (two builtin
+                # min/max calls cost ~0.12 µs a step, bench/bench_truth.py)
+                s20 = r20 if -1.0 <= r20 <= 1.0 else (1.0 if r20 > 1.0 else -1.0)
+                we[:] = (atan2(r21, r22), -asin(s20), atan2(r10, r00))
                 wv[:] = qvel
                 wb[:] = bias
                 Z[k] = z

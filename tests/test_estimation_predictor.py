@@ -14,7 +14,7 @@ from shipcast.estimation import (
 )
 from shipcast.statespace import StateSpace
 
-from test_estimation_helpers import random_model
+from estimation_helpers import random_model
 
 MEAS = ("o0", "o1", "o2")
 V = np.array([0.05, 0.1, 0.2])

@@ -1,4 +1,4 @@
-"""Random stable models for the estimation tests (no tests here)."""
+"""Random stable models shared by the estimation tests (a helper module, not collected by pytest)."""
 
 from __future__ import annotations
 

@@ -151,7 +151,7 @@ def test_omega_max_band_limit_and_following_sea_warning(caplog):
     d["truth"]["sea"]["heading"] = "135deg"
     s = scenario_from_dict(d)
     w_ride = riding_frequency(s)
-    assert w_ride == pytest.approx(9.80665 / (15.5 * FT * math.cos(math.radians(45))), rel=1e-12)  # 2.94 rad/s
+    assert w_ride == pytest.approx(32.2 * FT / (15.5 * FT * math.cos(math.radians(45))), rel=1e-12)  # g of the DD-963 data: 2.94 rad/s
     with caplog.at_level(logging.WARNING, logger="shipcast.bench.truth_adapter"):
         assert truth_config(s).sea.omega_max is None
     assert "omega_max below 2.94 rad/s" in caplog.text

@@ -450,11 +450,11 @@ def _predict_and_score(scn: Scenario, model, frun: _FilterOut, td: TruthData, re
         fan_deck = frun.x @ rows.T  # (N, W): predicted deck z at t_k + w dt
         sig_w = Predictor(model, tau=np.arange(W) * dt, outputs=("deck.vertical",)).sigma(P0=P_post)[:, 0]
         kw = dict(truth=truth_y[:, j], predicted=fan_deck, threshold=dp.threshold_m, valid=valid, sigma=sig_w)
-        scores["deck"] = sc.landing_window_scores(margin=dp.margin_sigma, **kw)
-        scores["deck"].update(threshold_m=dp.threshold_m, window_s=dp.window_s)
-        # the same flags at other margins, to choose one: false "safe" against calls made
-        scores["deck"]["by_margin"] = {f"{k:g}": {key: v for key, v in sc.landing_window_scores(margin=k, **kw).items()
-                                                  if key in ("accuracy", "false_safe", "predicted_safe_rate")}
+        # the flag at the scenario's margin, and at 0-3 sigma to choose one (false "safe" against calls made)
+        by_k = {k: sc.landing_window_scores(margin=k, **kw) for k in sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma})}
+        scores["deck"] = dict(by_k[dp.margin_sigma], threshold_m=dp.threshold_m, window_s=dp.window_s)
+        scores["deck"]["by_margin"] = {f"{k:g}": {key: by_k[k][key] for key in ("accuracy", "false_safe",
+                                                                               "predicted_safe_rate")}
                                        for k in (0.0, 1.0, 2.0, 3.0)}
     scores["scoring_window"] = {"skip_s": scn.scoring.skip_s, "n_samples": int(valid.sum()),
                                 "duration_s": float(valid.sum() * dt)}

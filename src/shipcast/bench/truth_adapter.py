@@ -85,7 +85,9 @@ def riding_frequency(scn: Scenario) -> float | None:
     U = scn.truth.speed_m_s
     if c >= 0 or U <= 0:
         return None
-    return 9.80665 / (U * abs(c))
+    from shipcast.vessel.dd963 import load_dd963
+
+    return load_dd963().g / (U * abs(c))  # the g the truth's encounter frequencies use
 
 
 def truth_config(scn: Scenario):

@@ -55,6 +55,10 @@ REPORT_NOISE: dict[str, dict[str, float]] = {
 }
 
 
+#: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
+_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"))
+
+
 class ScenarioError(ValueError):
     """A scenario file (or dict) that is malformed: the message names the file, the key and the problem."""
 
@@ -454,10 +458,12 @@ class Scenario:
         """A JSON-able dict of the scenario as run, SI units (used in summary.json and the config hash)."""
         d = asdict(self)
         d.pop("source")
-        if d["filter"].get("directions") is None:  # an unset key leaves the dict (and hash) as before it existed
-            d["filter"].pop("directions", None)
-        if d["truth"]["sea"].get("omega_max_rad_s") is None:  # likewise
-            d["truth"]["sea"].pop("omega_max_rad_s", None)
+        for *path, key in _UNSET_WHEN_NONE:  # an unset key leaves the dict (and hash) as before it existed
+            t = d
+            for p in path:
+                t = t[p]
+            if t.get(key) is None:
+                t.pop(key, None)
         return d
 
     def config_hash(self) -> str:

@@ -17,8 +17,8 @@ import pstats  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from shipcast.bench.runner import run_scenario  # noqa: E402
-from shipcast.bench.scenario import load_scenario  # noqa: E402
+from shipcast.testbench.runner import run_scenario  # noqa: E402
+from shipcast.testbench.scenario import load_scenario  # noqa: E402
 
 
 def main(argv) -> int:

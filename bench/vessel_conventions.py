@@ -18,8 +18,8 @@ import numpy as np
 import scipy.io as sio
 
 from shipcast.paths import model_file
-from shipcast.vessel import load_mss_mat
-from shipcast.vessel.frequency_domain import band_frequencies, compare, solve_rao, solve_with
+from shipcast.hydro import load_mss_mat
+from shipcast.hydro.frequency_domain import band_frequencies, compare, solve_rao, solve_with
 
 HEADS = (90, 135, 180)
 DOFS = {"heave": 2, "roll": 3, "pitch": 4}

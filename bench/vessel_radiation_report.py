@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 from shipcast.paths import model_file
-from shipcast.vessel import load_mss_mat
-from shipcast.vessel.radiation import added_mass_infinity_ss
-from shipcast.vessel.frequency_domain import free_decay_fd
+from shipcast.hydro import load_mss_mat
+from shipcast.hydro.radiation import added_mass_infinity_ss
+from shipcast.hydro.frequency_domain import free_decay_fd
 from shipcast.truth.cummins import CumminsModel, CumminsTruth, free_decay, decay_metrics
 db = load_mss_mat(model_file("s175", "s175.mat"))
 model = CumminsModel.from_database(db); rad = model.radiation
@@ -38,7 +38,7 @@ for dof, k, x0, dur in (("heave", 2, 0.5, 60.0), ("roll", 3, 0.1, 200.0), ("pitc
     print(f"| {dof} | {x0} | {td.period_s:.4f} | {T_fd:.4f} | {100*(td.period_s/T_fd-1):+.2f} % | {td.log_decrement:.4f} | {d_fd:.4f} | {100*(td.log_decrement/d_fd-1):+.2f} % | {td.n_peaks} |")
 
 # Kramers-Kronig consistency of the data: Ogilvie's A-inf(w) per data frequency should be one matrix
-from shipcast.vessel.radiation import added_mass_infinity, retardation  # noqa: E402
+from shipcast.hydro.radiation import added_mass_infinity, retardation  # noqa: E402
 
 tk = np.arange(0.0, 60.0 + 0.025, 0.05)
 a_w = added_mass_infinity(w, db.added_mass[0], retardation(w, db.damping[0], t=tk), tk)[band]

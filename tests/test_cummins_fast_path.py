@@ -17,7 +17,7 @@ import pytest
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
 from shipcast.truth.cummins import CumminsModel, CumminsTruth, irregular_wave_forces
-from shipcast.vessel import load_mss_mat
+from shipcast.hydro import load_mss_mat
 
 
 @pytest.fixture(scope="module")

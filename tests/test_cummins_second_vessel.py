@@ -27,9 +27,9 @@ xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' 
 
 from shipcast.cli.vessel import sweep_frequencies  # noqa: E402
 from shipcast.truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep  # noqa: E402
-from shipcast.vessel import load_database  # noqa: E402
-from shipcast.vessel.frequency_domain import compare, solve_rao  # noqa: E402
-from shipcast.vessel.radiation import DampingDataWarning  # noqa: E402
+from shipcast.hydro import load_database  # noqa: E402
+from shipcast.hydro.frequency_domain import compare, solve_rao  # noqa: E402
+from shipcast.hydro.radiation import DampingDataWarning  # noqa: E402
 
 RHO, G = 1025.0, 9.81
 L, B_, T = 40.0, 8.0, 3.0

@@ -22,9 +22,9 @@ from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
 from shipcast.truth.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay, irregular_wave_forces,
                                     regular_wave_sweep)
-from shipcast.vessel import load_mss_mat
-from shipcast.vessel.frequency_domain import compare, free_decay_fd, solve_rao
-from shipcast.vessel.radiation import added_mass_infinity_ss
+from shipcast.hydro import load_mss_mat
+from shipcast.hydro.frequency_domain import compare, free_decay_fd, solve_rao
+from shipcast.hydro.radiation import added_mass_infinity_ss
 
 HEADINGS_DEG = (90.0, 135.0, 180.0)
 DOFS = {"heave": 2, "roll": 3, "pitch": 4}

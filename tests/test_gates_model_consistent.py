@@ -34,9 +34,9 @@ Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo 
 
 import pytest
 
-from shipcast.bench.result import horizon_label
-from shipcast.bench.runner import run_scenario, sampling_errors
-from shipcast.bench.scenario import load_scenario
+from shipcast.testbench.result import horizon_label
+from shipcast.testbench.runner import run_scenario, sampling_errors
+from shipcast.testbench.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 

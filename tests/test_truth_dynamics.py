@@ -107,7 +107,7 @@ def test_hull_body_has_the_rigid_body_mass_matrix():
     """At zero attitude MuJoCo's mass matrix of the hull body is the model's M_RB (hull.py), and the
     visual mesh displaces L·B·T·Cb (its documented form)."""
     from shipcast.truth.hull import build_hull_model, hull_mesh, _signed_volume
-    from shipcast.vessel.dd963 import load_dd963
+    from shipcast.hydro.dd963 import load_dd963
 
     m = build_hull_model(dt=0.01)
     d = mujoco.MjData(m)

@@ -102,8 +102,8 @@ def _table(result) -> str:
 def main(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from ..bench.runner import Interrupted, run_scenario
-    from ..bench.scenario import default_scenario_path, load_scenario
+    from ..testbench.runner import Interrupted, run_scenario
+    from ..testbench.scenario import default_scenario_path, load_scenario
     from ..io.results import write_summary, write_timeseries
     from ..units import parse_duration
 

@@ -77,7 +77,7 @@ def _parse_speed(text: str) -> float:
 
 
 def cmd_info(args) -> int:
-    from ..vessel import load_database
+    from ..hydro import load_database
 
     db = load_database(args.file)
     s = db.summary()
@@ -104,7 +104,7 @@ def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spac
     """Sweep frequencies (rad/s) in [lo, hi]: the database's own frequencies, thinned to
     ``min_spacing`` rad/s (so a multi-sine of a few hundred s resolves them), when at least
     ``min_count`` remain; else ``max(min_count, 13)`` equally spaced ones (interpolated)."""
-    from ..vessel.frequency_domain import band_frequencies
+    from ..hydro.frequency_domain import band_frequencies
 
     try:
         w = band_frequencies(db, lo=lo, hi=hi)
@@ -124,8 +124,8 @@ def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spac
 def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=DEFAULT_DOFS,
              band=(0.3, 1.5), dt: float = 0.01, viscous_omega: float | None = None, model=None) -> dict:
     """The ``validate`` result (module doc) as a dict; ``model`` a ready ``CumminsModel`` (optional)."""
-    from ..vessel.database import dof_index
-    from ..vessel.frequency_domain import compare, solve_rao
+    from ..hydro.database import dof_index
+    from ..hydro.frequency_domain import compare, solve_rao
 
     dofs = tuple(dofs)
     for d in dofs:
@@ -179,7 +179,7 @@ def _num(x: float):
 
 
 def cmd_validate(args) -> int:
-    from ..vessel import load_database
+    from ..hydro import load_database
 
     headings = _parse_list(args.headings, "headings")
     if any(abs(h) > 360 for h in headings):
@@ -193,7 +193,7 @@ def cmd_validate(args) -> int:
         raise ValueError(f"--dt must be a positive step in s, got {args.dt!r}")
     db = load_database(args.file)
     db.speed_index(speed)  # a speed not in the database fails here, before any work
-    from ..vessel.database import dof_index
+    from ..hydro.database import dof_index
 
     for d in dofs:
         dof_index(d)

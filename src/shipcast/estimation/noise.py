@@ -19,14 +19,14 @@ CHANNELS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll",
 def report_noise(group: str, *, data=None) -> dict[str, float]:
     """{channel: V} of the report's filter for ``group``, SI (m²·s, rad²·s).
 
-    ``data``: a loaded :class:`shipcast.vessel.dd963.DD963` (default: the shipped file).
+    ``data``: a loaded :class:`shipcast.hydro.dd963.DD963` (default: the shipped file).
     """
     if group == "five-dof":  # both groups' sensors on one ship
         return {**report_noise("heave-pitch", data=data), **report_noise("sway-roll-yaw", data=data)}
     if group not in CHANNELS:
         raise EstimationError(f"group must be one of {sorted(CHANNELS) + ['five-dof']}, got {group!r}")
     if data is None:
-        from ..vessel.dd963 import load_dd963
+        from ..hydro.dd963 import load_dd963
         data = load_dd963()
     values = data.measurement_noise[group.replace("-", "_")]
     return dict(zip(CHANNELS[group], (float(v) for v in values)))

@@ -77,7 +77,7 @@ def wm052_roll_alternatives() -> list[tuple[str, tuple[float, float, float]]]:
     """
     from scipy.optimize import brentq
 
-    from ..vessel.dd963 import load_dd963
+    from ..hydro.dd963 import load_dd963
     filt = sry_filter()
     d0 = load_dd963()
     truth_pt = {**SRY_NOMINAL, "wm": 0.52}

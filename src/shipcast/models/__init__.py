@@ -20,7 +20,7 @@ def force_rao(group: str, omega, *, speed: float, heading: float, wm: float, nmp
     """
     import numpy as np
 
-    from ..vessel.dd963 import load_dd963
+    from ..hydro.dd963 import load_dd963
     from .forces import encounter_modal_frequency
     from .params import check_group, check_lateral_heading, check_speed_heading
     group = check_group(group)

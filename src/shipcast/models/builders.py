@@ -40,7 +40,7 @@ import numpy as np
 
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..statespace import StateSpace
-from ..vessel.dd963 import DD963, load_dd963
+from ..hydro.dd963 import DD963, load_dd963
 from .forces import heave_pitch_force, lateral_force
 from .hydro import ship_matrices
 from .params import check_group, check_lateral_heading, check_sea, check_speed_heading

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..vessel.dd963 import DD963
+from ..hydro.dd963 import DD963
 
 __all__ = ["HeavePitchForce", "LateralForce", "heave_pitch_force", "lateral_force", "MIN_CORNER_FRACTION",
            "encounter_modal_frequency"]

@@ -3,7 +3,7 @@
 The report (chapter 3) builds its filter model of the DD-963 from constant hydrodynamic
 coefficients, force transfer functions that are low-order rational functions of s driven by
 the wave elevation, and a rational shaping filter for the sea.  This module applies the same
-method to a frequency-domain database (:class:`~shipcast.vessel.database.VesselDatabase`,
+method to a frequency-domain database (:class:`~shipcast.hydro.database.VesselDatabase`,
 here the S-175 of MSS), at zero speed:
 
 * **sea**: the report's 6-state shaping filter (eq 51, :func:`shipcast.sea.shaping.shaping_filter`)
@@ -57,7 +57,7 @@ import scipy.linalg as sla
 
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..statespace import StateSpace
-from ..vessel.database import VesselDatabase
+from ..hydro.database import VesselDatabase
 
 __all__ = ["ForceFit", "fit_force_rao", "heave_pitch_model", "s175_database", "s175_heave_pitch", "model_response",
            "fd_response", "database_heading", "S175ModelError", "HP_DOFS"]
@@ -261,7 +261,7 @@ def upwave_offset(db: VesselDatabase, beta: float) -> float:
 def s175_database() -> VesselDatabase:
     """The S-175 database of MSS (``models/s175/s175.mat``), about its CG."""
     from ..paths import model_file
-    from ..vessel import load_mss_mat
+    from ..hydro import load_mss_mat
 
     return load_mss_mat(model_file("s175", "s175.mat"))
 
@@ -592,7 +592,7 @@ def model_response(model: StateSpace, omega, outputs=("heave", "pitch"), *, dire
 def fd_response(db: VesselDatabase, omega, *, heading: float) -> np.ndarray:
     """The database's frequency-domain heave and pitch (n, 2), hull-frame signs, per unit wave amplitude:
     ``frequency_domain.solve_rao`` with the Bv the Cummins truth uses (the database's at its lowest frequency)."""
-    from ..vessel.frequency_domain import solve_rao
+    from ..hydro.frequency_domain import solve_rao
 
     Bv = db.matrices(omega=[db.freqs[0]], speed=0.0)["Bv"][0]
     X = solve_rao(db, omega=omega, heading=database_heading(heading), speed=0.0, Bv=Bv)

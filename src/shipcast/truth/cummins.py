@@ -32,8 +32,8 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from ..vessel.database import VesselDatabase
-from ..vessel.radiation import RadiationModel, build_radiation_model
+from ..hydro.database import VesselDatabase
+from ..hydro.radiation import RadiationModel, build_radiation_model
 from .coupling import AddedMassCoupling
 from .hull import HULL_BODY, build_hull_spec
 

@@ -53,7 +53,7 @@ class Excitation:
 
 
 def _dd963_g() -> float:
-    from ..vessel.dd963 import load_dd963
+    from ..hydro.dd963 import load_dd963
     return load_dd963().g
 
 

@@ -201,7 +201,7 @@ def build_hull_model(*, dt: float = 0.01, data=None) -> mujoco.MjModel:
     ``TruthRecord.qpos[k]`` into ``MjData.qpos`` and calling ``mujoco.mj_forward``.
     """
     from ..models.hydro import rigid_body_mass_matrix
-    from ..vessel.dd963 import load_dd963
+    from ..hydro.dd963 import load_dd963
 
     d = load_dd963() if data is None else data
     p = d.particulars

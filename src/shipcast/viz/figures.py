@@ -9,7 +9,7 @@
   the theoretical curve (Figs 5.6, 5.7 for the run's data).
 
 Input is a Result-like object (``arrays``, ``extra``, ``dofs``, ``scenario``); see
-:mod:`shipcast.bench.result` for the array names.  Angles are plotted in degrees, lengths in metres.
+:mod:`shipcast.testbench.result` for the array names.  Angles are plotted in degrees, lengths in metres.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@
   A∞ − Im D_p(iω)/ω and Re D_p(iω) (eq 71) on top (Figs 8 and 9).
 * ``fig_retardation``: K_ii(t) from eq (79) and the state-space impulse responses (Fig 6).
 
-The numbers come from ``shipcast.vessel.radiation``; this module only draws them.
+The numbers come from ``shipcast.hydro.radiation``; this module only draws them.
 ``write_radiation_figures`` is what ``shipcast vessel validate --plots DIR`` calls.
 """
 
@@ -51,7 +51,7 @@ def _save(fig, path: Path) -> Path:
 
 def fig_added_mass_damping(db, radiation, *, dofs=(0, 1, 2), Bv=None, speed_index: int = 0, title: str = ""):
     """Figure with two rows (A_ii, B_ii) and one column per DOF index in ``dofs``."""
-    from ..vessel.radiation import tail_coefficients
+    from ..hydro.radiation import tail_coefficients
 
     plt = _plt()
     w = db.freqs

@@ -13,8 +13,8 @@ import pytest
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
-from shipcast.vessel import VesselDataError, load_capytaine, load_database  # noqa: E402
-from shipcast.vessel.frequency_domain import solve_rao  # noqa: E402
+from shipcast.hydro import VesselDataError, load_capytaine, load_database  # noqa: E402
+from shipcast.hydro.frequency_domain import solve_rao  # noqa: E402
 
 RHO, G = 1025.0, 9.81
 L, B_, T = 4.0, 2.0, 1.5

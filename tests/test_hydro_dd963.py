@@ -6,7 +6,7 @@ import pytest
 
 from shipcast.paths import model_file
 from shipcast.units import FT, LONG_TON_FORCE
-from shipcast.vessel.dd963 import VesselDataError, load_dd963
+from shipcast.hydro.dd963 import VesselDataError, load_dd963
 
 TEXT = model_file("dd963", "dd963.toml").read_text()
 

@@ -1,4 +1,4 @@
-"""Scenario → truth → filter → predictor → scores → :class:`~shipcast.bench.result.Result`.
+"""Scenario → truth → filter → predictor → scores → :class:`~shipcast.testbench.result.Result`.
 
 Stages (each reports progress through an optional callback ``progress(stage, done, total)``):
 
@@ -11,7 +11,7 @@ Stages (each reports progress through an optional callback ``progress(stage, don
    chunks so that a Ctrl-C keeps what was filtered.
 3. **predict** — Φ(τ) on a horizon grid; predictions at the scored horizons, the error curve against
    horizon, the prediction fan issued at ``fan_t0`` and, for a deck point, the landing-window flags.
-4. **score** — :mod:`shipcast.bench.scores` over the scoring window (t ≥ ``scoring.skip``).
+4. **score** — :mod:`shipcast.testbench.scores` over the scoring window (t ≥ ``scoring.skip``).
 
 A ``KeyboardInterrupt`` inside a stage ends the run early: the Result holds what exists, with
 ``partial=True`` and the reason; :func:`run_scenario` re-raises only after returning it through

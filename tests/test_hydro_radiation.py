@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shipcast.vessel.radiation import (added_mass_infinity, fit_retardation, retardation, tail_coefficients,
+from shipcast.hydro.radiation import (added_mass_infinity, fit_retardation, retardation, tail_coefficients,
                                        viscous_exponential, viscous_ramp)
 
 
@@ -85,7 +85,7 @@ def test_viscous_ramp_and_exponential():
 def test_eigen_logarithm_equals_scipy_logm():
     import scipy.linalg as sla
 
-    from shipcast.vessel.radiation import _logm_diag
+    from shipcast.hydro.radiation import _logm_diag
 
     rng = np.random.default_rng(11)
     Q = rng.normal(size=(8, 8))
@@ -98,7 +98,7 @@ def test_eigen_logarithm_equals_scipy_logm():
 def test_damping_check_names_dof_and_frequencies():
     """Negative B_ii (what an unlidded or too-coarse BEM solve gives near irregular frequencies)
     is an error naming the DOF and the frequencies; a non-PSD sym(B) with B_ii ≥ 0 a warning."""
-    from shipcast.vessel.radiation import DampingDataError, DampingDataWarning, build_radiation_model, check_damping
+    from shipcast.hydro.radiation import DampingDataError, DampingDataWarning, build_radiation_model, check_damping
 
     w, B = _data(nw=60, w_hi=4.0)
     A = np.zeros_like(B) + np.eye(6)[None] * 1e6
@@ -122,7 +122,7 @@ def test_non_reciprocal_data_fitted_as_given():
     """A coarse BEM mesh breaks B_ij = B_ji by a few %; the model then fits K_ij and K_ji apart
     (and keeps A∞ as computed), so it reproduces the database the FD solve uses; symmetric data
     keep one shared fit."""
-    from shipcast.vessel.radiation import build_radiation_model
+    from shipcast.hydro.radiation import build_radiation_model
 
     w, B = _data(nw=200, w_hi=6.0)
     B[:, 1, 3] = B[:, 3, 1] = 0.5 * np.sqrt(B[:, 1, 1] * B[:, 3, 3])

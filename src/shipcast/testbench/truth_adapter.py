@@ -1,6 +1,6 @@
-"""Scenario → :mod:`shipcast.truth` configuration → MuJoCo truth run → :class:`~shipcast.bench.runner.TruthData`.
+"""Scenario → :mod:`shipcast.truth` configuration → MuJoCo truth run → :class:`~shipcast.testbench.runner.TruthData`.
 
-The bench speaks scenarios (:mod:`shipcast.bench.scenario`), the truth package speaks
+The bench speaks scenarios (:mod:`shipcast.testbench.scenario`), the truth package speaks
 :class:`shipcast.truth.TruthConfig`.  This module is the one translation between them and uses
 only the truth package's public API (``TruthConfig``, ``SeaConfig``, ``SeaChange``,
 ``SensorConfig``, ``Physics``, ``simulate`` and the ``TruthRecord`` it returns).
@@ -85,7 +85,7 @@ def riding_frequency(scn: Scenario) -> float | None:
     U = scn.truth.speed_m_s
     if c >= 0 or U <= 0:
         return None
-    from shipcast.vessel.dd963 import load_dd963
+    from shipcast.hydro.dd963 import load_dd963
 
     return load_dd963().g / (U * abs(c))  # the g the truth's encounter frequencies use
 
@@ -143,7 +143,7 @@ def truth_config(scn: Scenario):
 def _hull_mesh() -> tuple[np.ndarray, np.ndarray]:
     """The truth hull's visual form (the mesh its MuJoCo body carries), m, for recordings."""
     from shipcast.truth.hull import hull_mesh
-    from shipcast.vessel.dd963 import load_dd963
+    from shipcast.hydro.dd963 import load_dd963
 
     p = load_dd963().particulars
     v, f = hull_mesh(length=p["length"], beam=p["beam"], draft=p["draft"], block_coefficient=p["block_coefficient"])
@@ -151,7 +151,7 @@ def _hull_mesh() -> tuple[np.ndarray, np.ndarray]:
 
 
 def simulate_truth(scn: Scenario, rng: np.random.Generator, *, progress: Progress | None = None):
-    """Run the MuJoCo truth of ``scn`` and return the runner's :class:`~shipcast.bench.runner.TruthData`.
+    """Run the MuJoCo truth of ``scn`` and return the runner's :class:`~shipcast.testbench.runner.TruthData`.
 
     Everything is returned at the sensor clock (``t = rec.t_meas``): truth signals are the physics-step
     values at the sample instants, the hull poses too (``pose_*``, ``qpos`` (N, 7)).  ``states`` is None:
@@ -266,7 +266,7 @@ def _euler_rates(eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def simulate_s175(scn: Scenario, rng: np.random.Generator, *, progress: Progress | None = None):
-    """The S-175 MuJoCo Cummins truth of ``scn`` → :class:`~shipcast.bench.runner.TruthData`.
+    """The S-175 MuJoCo Cummins truth of ``scn`` → :class:`~shipcast.testbench.runner.TruthData`.
 
     * Sea: ``shipcast.sea.realisation.random_phase_components`` of the scenario's spectrum
       (JONSWAP ``gamma`` or Bretschneider; ``hs``, ``wm`` = peak frequency), ``components``

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from shipcast.bench.scenario import (Scenario, ScenarioError, default_scenario_path, load_scenario,
+from shipcast.testbench.scenario import (Scenario, ScenarioError, default_scenario_path, load_scenario,
                                      scenario_from_dict, scenarios_dir)
 from shipcast.units import FT
 
@@ -143,7 +143,7 @@ def test_omega_max_band_limit_and_following_sea_warning(caplog):
     band reaches g/(U|cos φ|) (ωe = 0) is warned about; an unset key leaves the config hash unchanged."""
     import logging
 
-    from shipcast.bench.truth_adapter import riding_frequency, truth_config
+    from shipcast.testbench.truth_adapter import riding_frequency, truth_config
 
     d = _base()
     h0 = scenario_from_dict(d).config_hash()
@@ -152,13 +152,13 @@ def test_omega_max_band_limit_and_following_sea_warning(caplog):
     s = scenario_from_dict(d)
     w_ride = riding_frequency(s)
     assert w_ride == pytest.approx(32.2 * FT / (15.5 * FT * math.cos(math.radians(45))), rel=1e-12)  # g of the DD-963 data: 2.94 rad/s
-    with caplog.at_level(logging.WARNING, logger="shipcast.bench.truth_adapter"):
+    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.truth_adapter"):
         assert truth_config(s).sea.omega_max is None
     assert "omega_max below 2.94 rad/s" in caplog.text
     caplog.clear()
     d["truth"]["sea"]["omega_max"] = "2.5rad/s"
     s = scenario_from_dict(d)
-    with caplog.at_level(logging.WARNING, logger="shipcast.bench.truth_adapter"):
+    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.truth_adapter"):
         assert truth_config(s).sea.omega_max == 2.5
     assert caplog.text == ""
     d = _base()

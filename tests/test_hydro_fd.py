@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from shipcast.paths import model_file
-from shipcast.vessel import load_mss_mat
-from shipcast.vessel.frequency_domain import band_frequencies, compare, encounter_frequency, fd_vs_db, solve_rao
+from shipcast.hydro import load_mss_mat
+from shipcast.hydro.frequency_domain import band_frequencies, compare, encounter_frequency, fd_vs_db, solve_rao
 
 HEADINGS = np.radians([90.0, 135.0, 180.0])
 

@@ -12,9 +12,9 @@ import pytest
 import scipy.io as sio
 
 from shipcast.paths import model_file
-from shipcast.vessel import (ExtrapolationError, VesselDatabase, VesselDataError, load_database, load_mss_mat,
+from shipcast.hydro import (ExtrapolationError, VesselDatabase, VesselDataError, load_database, load_mss_mat,
                              load_veres, read_veres_tf)
-from shipcast.vessel import frames
+from shipcast.hydro import frames
 
 MAT = model_file("s175", "s175.mat")
 RE1 = model_file("s175", "s175.re1")

@@ -3,7 +3,7 @@
 Databases (``VesselDatabase``) come from MSS ``vessel`` .mat files (``load_mss_mat``), raw
 ShipX/VERES ``.re1``/``.re8`` files (``load_veres``) and Capytaine NetCDF datasets
 (``load_capytaine``, optional ``bem`` extra).  ``load_database(path)`` picks the loader
-from the file suffix.  Conventions: ``shipcast.vessel.database``.
+from the file suffix.  Conventions: ``shipcast.hydro.database``.
 """
 
 from __future__ import annotations

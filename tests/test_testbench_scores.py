@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from shipcast.bench import scores
+from shipcast.testbench import scores
 
 
 def _system():

@@ -1,8 +1,9 @@
 """Results on disk: ``summary.json`` and ``timeseries.npz``, written atomically.
 
-Every file is written to a temporary file in the destination folder and then moved over the
-final name with :func:`os.replace`, which is atomic on POSIX and Windows: a reader (or a
-Ctrl-C) sees either the previous complete file or the new complete one, never half a file.
+Every file is written with :func:`shipcast.io.atomic.atomic_write_bytes` (a unique temporary file in
+the destination folder, then :func:`os.replace`): a reader (or a Ctrl-C) sees either the previous
+complete file or the new complete one, never half a file.  :mod:`shipcast.io.resultset` makes the
+pair (and the figures) one result set.
 
 A run that was interrupted is still written, with ``"partial": true`` and the reason in the
 summary and a ``partial`` flag inside the ``.npz``; :func:`read_summary` and
@@ -15,48 +16,21 @@ import io as _io
 import json
 import logging
 import math
-import os
-import tempfile
+import os  # noqa: F401  (tests patch os.replace through this module)
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from .atomic import atomic_write_bytes
+
 LOG = logging.getLogger(__name__)
 
 __all__ = ["atomic_write_bytes", "write_summary", "write_timeseries", "read_summary", "read_timeseries",
-           "SUMMARY_NAME", "TIMESERIES_NAME", "to_jsonable"]
+           "SUMMARY_NAME", "TIMESERIES_NAME", "PROVENANCE_NAMES", "to_jsonable"]
 
 SUMMARY_NAME = "summary.json"
 TIMESERIES_NAME = "timeseries.npz"
-
-
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, fsync, os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        # also on KeyboardInterrupt: never leave the temporary file behind
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -100,13 +74,20 @@ def write_summary(out_dir: str | Path, summary: Mapping[str, Any], *, partial: b
     return path
 
 
+#: scalar provenance arrays of ``timeseries.npz`` (equal to summary.json's ``config_hash`` and ``meta.seed``)
+PROVENANCE_NAMES = ("config_hash", "seed")
+
+
 def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, partial: bool = False,
-                     extra: Mapping[str, np.ndarray] | None = None) -> Path:
+                     extra: Mapping[str, np.ndarray] | None = None,
+                     provenance: Mapping[str, str | int] | None = None) -> Path:
     """Write ``out_dir/timeseries.npz`` atomically: one named array per signal, plus ``partial``.
 
     ``arrays`` must hold ``"t"``; every other array's first axis has the length of ``t``.
     ``extra`` holds arrays on other axes (the horizon grid ``curve.tau``, the prediction fan
-    ``fan.*``), written as they are.  Names may contain dots (``"truth.roll"``).
+    ``fan.*``), written as they are.  Names may contain dots (``"truth.roll"``).  ``provenance``
+    (``{"config_hash": str, "seed": int}``) is stored as 0-d arrays of those names, so the file says
+    which run it belongs to.
     """
     if "t" not in arrays:
         raise ValueError("write_timeseries: arrays must include the time vector 't'")
@@ -116,14 +97,18 @@ def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, p
         a = np.asarray(arr)
         if a.ndim < 1 or a.shape[0] != n:
             raise ValueError(f"write_timeseries: array {name!r} has {a.shape[0]} rows, 't' has {n}")
-        if name == "partial":
-            raise ValueError("write_timeseries: 'partial' is a reserved name")
+        if name == "partial" or name in PROVENANCE_NAMES:
+            raise ValueError(f"write_timeseries: {name!r} is a reserved name")
         payload[name] = a
     for name, arr in (extra or {}).items():
-        if name in payload or name == "partial":
+        if name in payload or name == "partial" or name in PROVENANCE_NAMES:
             raise ValueError(f"write_timeseries: extra array {name!r} collides with a time series name")
         payload[name] = np.asarray(arr)
     payload["partial"] = np.array(bool(partial))
+    for name, value in (provenance or {}).items():
+        if name not in PROVENANCE_NAMES:
+            raise ValueError(f"write_timeseries: unknown provenance {name!r}; known: {', '.join(PROVENANCE_NAMES)}")
+        payload[name] = np.array(value)
     buf = _io.BytesIO()
     np.savez_compressed(buf, **payload)
     path = atomic_write_bytes(Path(out_dir) / TIMESERIES_NAME, buf.getvalue())

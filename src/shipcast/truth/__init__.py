@@ -15,9 +15,9 @@
 from .config import (Fidelity, Physics, SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError)
 from .coupling import AddedMassCoupling, generalized_to_xfrc
 from .hull import HULL_BODY, build_hull_model
-from .record import TruthRecord
+from .record import TruthInterrupted, TruthRecord
 from .simulator import HullSimulator, simulate
 
 __all__ = ["TruthConfig", "SeaConfig", "SeaChange", "SensorConfig", "Physics", "Fidelity", "TruthConfigError",
-           "TruthRecord", "simulate", "HullSimulator", "build_hull_model", "HULL_BODY", "AddedMassCoupling",
+           "TruthRecord", "TruthInterrupted", "simulate", "HullSimulator", "build_hull_model", "HULL_BODY", "AddedMassCoupling",
            "generalized_to_xfrc"]

@@ -8,7 +8,7 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ["TruthRecord"]
+__all__ = ["TruthRecord", "TruthInterrupted"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -22,7 +22,8 @@ class TruthRecord:
     """Truth and measurements of one run (SI: m, rad, s).
 
     t : (n,)
-        Physics-step times, s (t[k] = k·dt).
+        Sample times, s: every physics step (t[k] = k·dt), or with ``meta["record_stride"]`` = s > 1 every
+        s-th step (the sensor instants of ``simulate(..., keep="sensor")``).
     truth : mapping name -> (n,)
         "heave", "pitch", "sway", "roll", "yaw" (m, rad) of the moving group's DOFs,
         "<dof>.vel" (m/s, rad/s), "<dof>.acc" (m/s², rad/s²), "eta" (wave elevation at the
@@ -87,3 +88,27 @@ class TruthRecord:
         out.update({f"truth.{k}": v for k, v in self.truth.items()})
         out.update({f"meas.{k}": v for k, v in self.measured.items()})
         return out
+
+
+class TruthInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a truth run, carrying what was simulated.
+
+    A ``KeyboardInterrupt`` subclass, so code that treats Ctrl-C as such keeps working; code that knows
+    it builds a partial result from ``record`` (``shipcast.testbench.partial.partial_result``).
+
+    record : TruthRecord or None
+        The samples simulated so far (consistent lengths; None only inside ``HullSimulator.run``).
+    steps_done, steps_total : int
+        Physics steps completed and planned.
+    raw : the simulator's RawRun of the completed steps (``HullSimulator.run`` only).
+    """
+
+    def __init__(self, *, steps_done: int, steps_total: int, record: "TruthRecord | None" = None, raw=None):
+        super().__init__(f"truth interrupted after {steps_done} of {steps_total} physics steps")
+        self.steps_done, self.steps_total = int(steps_done), int(steps_total)
+        self.record, self.raw = record, raw
+
+    @property
+    def fraction(self) -> float:
+        """Share of the planned steps that were simulated (0..1)."""
+        return self.steps_done / self.steps_total if self.steps_total else 0.0

@@ -45,6 +45,7 @@ import functools
 import logging
 import math
 from dataclasses import asdict, dataclass
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -55,12 +56,27 @@ from .config import GROUP_DOFS, Physics, TruthConfig
 from .coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
 from .hull import HULL_BODY, build_hull_model
-from .record import TruthRecord
+from .record import TruthInterrupted, TruthRecord
 from .sensors import deck_point_signals, measure
 
-__all__ = ["HullSimulator", "RawRun", "simulate", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA"]
+__all__ = ["HullSimulator", "RawRun", "simulate", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA",
+           "DEFAULT_CHUNK", "TruthInterrupted"]
 
 LOG = logging.getLogger(__name__)
+
+#: progress callback of the stepping loop: (physics steps done, steps in all)
+Progress = Callable[[int, int], None]
+#: physics steps per chunk of the loop: ~70 ms at ~8 µs a step, so progress and Ctrl-C are prompt and the
+#: callback's cost (one call per chunk) is far below the loop's
+DEFAULT_CHUNK = 8192
+
+
+class _Stopped(Exception):
+    """Internal: the loop was interrupted after ``done`` complete physics steps."""
+
+    def __init__(self, done: int):
+        super().__init__(done)
+        self.done = int(done)
 
 HOLD_OMEGA = 2.0  #: rad/s, bandwidth of the hold on surge and the other group's DOFs
 ROLL = SIX_DOF.index("roll")
@@ -192,23 +208,43 @@ class HullSimulator:
         d.qvel[:] = v0
         self._xi0 = xi0.copy()
 
-    def run(self, forces: np.ndarray, *, xi0=None, v0=None) -> RawRun:
-        """Step through ``forces`` (n, 6) N / N·m (one row per physics step); returns a :class:`RawRun`."""
+    def run(self, forces: np.ndarray, *, xi0=None, v0=None, progress: Progress | None = None,
+            keep_stride: int = 1, chunk: int = DEFAULT_CHUNK) -> RawRun:
+        """Step through ``forces`` (n, 6) N / N·m (one row per physics step); returns a :class:`RawRun`.
+
+        The loop runs in chunks of about ``chunk`` physics steps; after each, ``progress(done, n)`` is
+        called (steps done, steps in all).  ``keep_stride``: keep every ``keep_stride``-th step (0, s,
+        2s, …) in the RawRun, so the memory kept grows at that rate and not at the physics rate (the
+        per-step values of a chunk live in fixed chunk buffers).
+
+        A KeyboardInterrupt during the loop raises :class:`TruthInterrupted` with ``raw`` the RawRun of
+        the steps completed so far (``steps_done`` of ``steps_total``).
+        """
         forces = np.ascontiguousarray(forces, dtype=float)
         if forces.ndim != 2 or forces.shape[1] != 6 or not np.all(np.isfinite(forces)):
             raise ValueError(f"forces must be a finite (n, 6) array, got shape {forces.shape}")
+        if int(keep_stride) != keep_stride or keep_stride < 1:
+            raise ValueError(f"keep_stride must be a positive integer, got {keep_stride!r}")
+        if int(chunk) != chunk or chunk < 1:
+            raise ValueError(f"chunk must be a positive integer, got {chunk!r}")
+        s = int(keep_stride)
+        c = s * -(-int(chunk) // s)  # a whole number of kept rows per chunk
         self.reset(xi0, v0)
         n = forces.shape[0]
-        Z = np.empty((n, 12))
-        ACC = np.empty((n, 6))
-        QP = np.empty((n, 7))
-        if self.physics.nonlinear_rigid_body:
-            self._loop_nonlinear(forces, Z, ACC, QP)
-        else:
-            self._loop_linear(forces, Z, ACC, QP)
+        m = -(-n // s)
+        Z = np.empty((m, 12))
+        ACC = np.empty((m, 6))
+        QP = np.empty((m, 7))
+        loop = self._loop_nonlinear if self.physics.nonlinear_rigid_body else self._loop_linear
+        try:
+            loop(forces, Z, ACC, QP, stride=s, chunk=c, progress=progress)
+        except _Stopped as stop:
+            k = -(-stop.done // s)
+            raw = RawRun(xi=Z[:k, :6], vel=Z[:k, 6:], acc=ACC[:k], qpos=QP[:k])
+            raise TruthInterrupted(steps_done=stop.done, steps_total=n, raw=raw) from None
         return RawRun(xi=Z[:, :6], vel=Z[:, 6:], acc=ACC, qpos=QP)
 
-    def _loop_linear(self, forces, Z, ACC, QP) -> None:
+    def _loop_linear(self, forces, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
         """The linear path: a = K z + (M+A)⁻¹F (+ k_q p|p|), written so that each step costs a few
         numpy calls on fixed-size buffers (bench/bench_truth.py has the per-call profile).
 
@@ -227,7 +263,7 @@ class HullSimulator:
         K, Minv, kq = self.linear_gains()
         K = K.copy()
         K[:, 0:6] *= dt  # positions = ξ0 + dt·Σq; the ξ0 part is folded into aF
-        aF = forces @ Minv.T + (K[:, 0:6] @ (self._xi0 / dt))[None, :]
+        aF_offset = (K[:, 0:6] @ (self._xi0 / dt))[None, :]
         z = np.zeros(12)
         zs, zv = z[0:6], z[6:12]
         zv[:] = d.qvel
@@ -240,40 +276,62 @@ class HullSimulator:
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         fullM, Mbuf, dot = mujoco.mj_fullM, self.coupling._M, np.dot
         n = forces.shape[0]
-        V = np.empty((n, 12))
+        V = np.empty((chunk, 12))  # per-step buffers of one chunk
+        QPb = np.empty((chunk, 7))
+        ACCb = np.empty((chunk, 6))
+        xi0_rot = self._xi0[3:]
+
+        def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
+            li = slice(0, rows, stride)
+            o = slice(base // stride, base // stride + len(range(0, rows, stride)))
+            QP[o] = QPb[li]
+            ACC[o] = ACCb[li]
+            Z[o, 0:3] = QPb[li, 0:3]
+            Z[o, 3:6] = V[li, 3:6] * dt + xi0_rot
+            Z[o, 6:12] = V[li, 6:12]
+
+        done = j = 0
         try:
-            for k in range(n):
-                V[k] = z
-                QP[k] = qpos
-                step1(m, d)
-                dot(K, z, out=a)
-                a += aF[k]
-                if quad:
-                    p = zv[3]
-                    a += kq * (p * abs(p))
-                fullM(m, d, Mbuf)
-                dot(Mbuf, a, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                Q += bias
-                q0, q1, q2, q3, q4, q5 = Q.tolist()
-                r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
-                rx = r00 * c0 + r01 * c1 + r02 * c2  # r = xipos − xpos = R c (world)
-                ry = r10 * c0 + r11 * c1 + r12 * c2
-                rz = r20 * c0 + r21 * c1 + r22 * c2
-                xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - (ry * q2 - rz * q1),
-                           r10 * q3 + r11 * q4 + r12 * q5 - (rz * q0 - rx * q2),
-                           r20 * q3 + r21 * q4 + r22 * q5 - (rx * q1 - ry * q0))
-                step2(m, d)
-                ACC[k] = qacc
-                zv[:] = qvel
-                zs += zv
+            while done < n:
+                cn = min(chunk, n - done)
+                aF = forces[done:done + cn] @ Minv.T + aF_offset
+                for j in range(cn):
+                    V[j] = z
+                    QPb[j] = qpos
+                    step1(m, d)
+                    dot(K, z, out=a)
+                    a += aF[j]
+                    if quad:
+                        p = zv[3]
+                        a += kq * (p * abs(p))
+                    fullM(m, d, Mbuf)
+                    dot(Mbuf, a, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                    Q += bias
+                    q0, q1, q2, q3, q4, q5 = Q.tolist()
+                    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
+                    rx = r00 * c0 + r01 * c1 + r02 * c2  # r = xipos − xpos = R c (world)
+                    ry = r10 * c0 + r11 * c1 + r12 * c2
+                    rz = r20 * c0 + r21 * c1 + r22 * c2
+                    xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - (ry * q2 - rz * q1),
+                               r10 * q3 + r11 * q4 + r12 * q5 - (rz * q0 - rx * q2),
+                               r20 * q3 + r21 * q4 + r22 * q5 - (rx * q1 - ry * q0))
+                    step2(m, d)
+                    ACCb[j] = qacc
+                    zv[:] = qvel
+                    zs += zv
+                keep(done, cn)
+                j = 0
+                done += cn
+                if progress is not None:
+                    progress(done, n)
+        except KeyboardInterrupt:
+            keep(done, j)  # rows < j of this chunk are complete
+            raise _Stopped(done + j) from None
         finally:
             xfrc[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
-        Z[:, 0:3] = QP[:, 0:3]
-        Z[:, 3:6] = V[:, 3:6] * dt + self._xi0[3:]
-        Z[:, 6:12] = V[:, 6:12]
         LOG.debug("linear hull run: %d steps", n)
 
-    def _loop_nonlinear(self, forces, Z, ACC, QP) -> None:
+    def _loop_nonlinear(self, forces, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
         """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
 
         The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame
@@ -319,71 +377,124 @@ class HullSimulator:
         step1, step2, fullM = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_fullM
         put = S.put
         nheld = held_flat.size
+        n = Fr.shape[0]
+        Zb = np.empty((chunk, 12))  # per-step buffers of one chunk
+        QPb = np.empty((chunk, 7))
+        ACCb = np.empty((chunk, 6))
+
+        def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
+            li = slice(0, rows, stride)
+            o = slice(base // stride, base // stride + len(range(0, rows, stride)))
+            Z[o], QP[o], ACC[o] = Zb[li], QPb[li], ACCb[li]
+
+        done = j = 0
         try:
-            for k, Fk in enumerate(Fr):
-                step1(m, d)
-                r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
-                wp[:] = qpos3
-                # ZYX Euler angles; the clamp of asin's argument as a chained comparison (two builtin
-                # min/max calls cost ~0.12 µs a step, bench/bench_truth.py)
-                s20 = r20 if -1.0 <= r20 <= 1.0 else (1.0 if r20 > 1.0 else -1.0)
-                we[:] = (atan2(r21, r22), -asin(s20), atan2(r10, r00))
-                wv[:] = qvel
-                wb[:] = bias
-                Z[k] = z
-                QP[k] = qpos
-                dot(L, w, out=rhs)
-                rhs += Fk
-                if quad:
-                    p = qvel[3]
-                    rhs[ROLL] -= bq * p * abs(p)
-                fullM(m, d, Mb)
-                add(Mb, A, out=S)
-                if nheld:
-                    put(held_flat, held_vals)
-                _, _, x, info = _dgesv(S, rhs)
-                if info != 0:
-                    raise CouplingError(f"(M_RB + A) is singular at this state (LAPACK dgesv info={info})")
-                dot(Mb, x, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                Q += bias
-                q0, q1, q2, q3, q4, q5 = Q.tolist()
-                # t = R Q_rot − r × Q_lin with r = R c, c = (c0, 0, c2) for the hull (COM on the centreline)
-                rx = r00 * c0 + r02 * c2
-                ry = r10 * c0 + r12 * c2
-                rz = r20 * c0 + r22 * c2
-                xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - ry * q2 + rz * q1,
-                           r10 * q3 + r11 * q4 + r12 * q5 - rz * q0 + rx * q2,
-                           r20 * q3 + r21 * q4 + r22 * q5 - rx * q1 + ry * q0)
-                step2(m, d)
-                ACC[k] = qacc
+            while done < n:
+                cn = min(chunk, n - done)
+                for j, Fk in enumerate(Fr[done:done + cn]):
+                    step1(m, d)
+                    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
+                    wp[:] = qpos3
+                    # ZYX Euler angles; the clamp of asin's argument as a chained comparison (two builtin
+                    # min/max calls cost ~0.12 µs a step, bench/bench_truth.py)
+                    s20 = r20 if -1.0 <= r20 <= 1.0 else (1.0 if r20 > 1.0 else -1.0)
+                    we[:] = (atan2(r21, r22), -asin(s20), atan2(r10, r00))
+                    wv[:] = qvel
+                    wb[:] = bias
+                    Zb[j] = z
+                    QPb[j] = qpos
+                    dot(L, w, out=rhs)
+                    rhs += Fk
+                    if quad:
+                        p = qvel[3]
+                        rhs[ROLL] -= bq * p * abs(p)
+                    fullM(m, d, Mb)
+                    add(Mb, A, out=S)
+                    if nheld:
+                        put(held_flat, held_vals)
+                    _, _, x, info = _dgesv(S, rhs)
+                    if info != 0:
+                        raise CouplingError(f"(M_RB + A) is singular at this state (LAPACK dgesv info={info})")
+                    dot(Mb, x, out=Q)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                    Q += bias
+                    q0, q1, q2, q3, q4, q5 = Q.tolist()
+                    # t = R Q_rot − r × Q_lin with r = R c, c = (c0, 0, c2) for the hull (COM on the centreline)
+                    rx = r00 * c0 + r02 * c2
+                    ry = r10 * c0 + r12 * c2
+                    rz = r20 * c0 + r22 * c2
+                    xfrc[:] = (q0, q1, q2, r00 * q3 + r01 * q4 + r02 * q5 - ry * q2 + rz * q1,
+                               r10 * q3 + r11 * q4 + r12 * q5 - rz * q0 + rx * q2,
+                               r20 * q3 + r21 * q4 + r22 * q5 - rx * q1 + ry * q0)
+                    step2(m, d)
+                    ACCb[j] = qacc
+                keep(done, cn)
+                j = 0
+                done += cn
+                if progress is not None:
+                    progress(done, n)
+        except KeyboardInterrupt:
+            keep(done, j)  # rows < j of this chunk are complete
+            raise _Stopped(done + j) from None
         finally:
             xfrc[:] = 0.0
 
 
-def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
+def simulate(config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None,
+             keep: str = "physics", chunk: int = DEFAULT_CHUNK) -> TruthRecord:
     """Run ``config`` and return its :class:`TruthRecord`.
 
     ``rng`` is split (``rng.spawn``) into independent streams for the sea and the sensors, so
     changing the sensors does not change the sea.  Same seed, same bits.
+
+    Parameters
+    ----------
+    progress : callable(done, total), optional
+        Called from inside the stepping loop every ``chunk`` physics steps (steps done, steps in all).
+    keep : "physics" or "sensor"
+        "physics" (default): the record holds every physics step.  "sensor": only the sensor instants
+        (every ``config.sensor_stride()`` steps, t = the sensor times), so the memory kept grows at the
+        sensor rate; the values at those instants, and the measurements, are the same bits.
+    chunk : int
+        Physics steps per chunk of the loop (progress and Ctrl-C granularity; ~8 µs a step).
+
+    Raises :class:`TruthInterrupted` on Ctrl-C (KeyboardInterrupt) during the stepping loop; its
+    ``record`` holds the samples simulated so far (consistent lengths, measurements included).
     """
     if not isinstance(config, TruthConfig):
         raise TypeError(f"config must be a TruthConfig, got {type(config).__name__}")
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if keep not in ("physics", "sensor"):
+        raise ValueError(f"keep must be 'physics' or 'sensor', got {keep!r}")
+    if keep == "sensor" and config.sensors is None:
+        raise ValueError("keep='sensor' needs a configuration with sensors")
+    stride = config.sensor_stride() if keep == "sensor" else 1
     sea_rng, sensor_rng = rng.spawn(2)
     exc = build_excitation(config, sea_rng)
     sim = HullSimulator(group=config.group, speed=config.speed, heading=config.heading, dt=config.dt,
                         physics=config.physics)
-    raw = sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0)
+    try:
+        raw = sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0, progress=progress, keep_stride=stride, chunk=chunk)
+    except TruthInterrupted as stop:
+        rec = _record(config, exc, sim, stop.raw, steps=stop.steps_done, stride=stride, sensor_rng=sensor_rng)
+        LOG.info("truth run interrupted after %d of %d steps", stop.steps_done, stop.steps_total)
+        raise TruthInterrupted(steps_done=stop.steps_done, steps_total=stop.steps_total, record=rec) from None
+    return _record(config, exc, sim, raw, steps=config.n_steps, stride=stride, sensor_rng=sensor_rng)
+
+
+def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, *, steps: int, stride: int,
+            sensor_rng: np.random.Generator) -> TruthRecord:
+    """The TruthRecord of the first ``steps`` physics steps, kept every ``stride`` steps."""
     n = config.n_steps
-    t = config.dt * np.arange(n)
-    truth: dict[str, np.ndarray] = {"eta": exc.eta}
+    idx = np.arange(0, steps, stride)
+    t = config.dt * idx
+    truth: dict[str, np.ndarray] = {"eta": exc.eta[idx]}
     for dof in config.dofs:
         i = SIX_DOF.index(dof)
         truth[dof] = raw.xi[:, i]
         truth[f"{dof}.vel"] = raw.vel[:, i]
         truth[f"{dof}.acc"] = raw.acc[:, i]
-        truth[f"F.{dof}"] = exc.forces[:, i]
+        truth[f"F.{dof}"] = exc.forces[idx, i]
     sens = config.sensors
     if sens is not None and sens.deck_point is not None:
         deck = deck_point_signals(point=sens.deck_point, xi=raw.xi, vel=raw.vel, acc=raw.acc, qpos=raw.qpos,
@@ -394,8 +505,10 @@ def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
             if need <= have:
                 truth[k] = v
     if sens is not None:
+        sstride = config.sensor_stride()
         t_meas, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
-                                   stride=config.sensor_stride(), dt=config.dt, rng=sensor_rng)
+                                   stride=sstride // stride, dt=config.dt * stride, rng=sensor_rng)
+        t_meas = config.dt * np.arange(0, steps, sstride)  # the same bits as measure's own dt·idx at stride 1
     else:
         t_meas, measured = np.zeros(0), {}
     meta = {
@@ -407,6 +520,9 @@ def simulate(config: TruthConfig, rng: np.random.Generator) -> TruthRecord:
         "excitation": dict(exc.meta),
         "mujoco_version": mujoco.__version__,
         "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
+        "record_stride": stride,
+        "steps_done": int(steps),
+        "steps_total": int(n),
     }
-    LOG.info("truth run: %s %s, %d steps", config.group, config.fidelity.value, n)
+    LOG.info("truth run: %s %s, %d of %d steps, kept every %d", config.group, config.fidelity.value, steps, n, stride)
     return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)

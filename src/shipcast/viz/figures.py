@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from ..io.atomic import atomic_path
+
 LOG = logging.getLogger(__name__)
 
 __all__ = ["estimate_figures", "prediction_figures", "prediction_error_figure", "write_figures"]
@@ -47,10 +49,9 @@ def _fig_name(result, kind: str, dof: str, default: str) -> tuple[str, str]:
 
 
 def _save(fig, path: Path) -> Path:
-    """Save atomically: write to a temporary name in the same folder, then rename."""
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
+    """Save atomically (:func:`shipcast.io.atomic.atomic_path`: unique temporary name, mode 0644)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     return path
 
 

@@ -7,11 +7,11 @@ this module only draws them. :func:`write_table_plots` is what ``shipcast tables
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io.atomic import atomic_path
 
 LOG = logging.getLogger(__name__)
 
@@ -39,15 +39,8 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     """Write the figure atomically (temporary file in the same folder, then os.replace)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent, prefix=f".{path.stem}.")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 

@@ -16,12 +16,12 @@ The file is written to a temporary name and moved into place, so a reader never 
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+from ..io.atomic import atomic_path
 
 LOG = logging.getLogger(__name__)
 
@@ -81,14 +81,9 @@ def write_recording(result: Any, path: str | Path, *, max_frames: int = 600, sea
     arrays: Mapping[str, np.ndarray] = result.arrays
     extra: Mapping[str, np.ndarray] = getattr(result, "extra", {}) or {}
     name = getattr(getattr(result, "scenario", None), "name", "shipcast")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the recording the usual permissions
     rec = rr.RecordingStream("shipcast", recording_id=f"{name}")
-    try:
-        rec.save(tmp)
+    with atomic_path(path) as tmp:  # unique temporary name, mode 0644, removed on failure
+        rec.save(str(tmp))
         t = np.asarray(arrays["t"], float)
         for key, v in arrays.items():
             if key == "t" or np.ndim(v) != 1:
@@ -124,13 +119,6 @@ def write_recording(result: Any, path: str | Path, *, max_frames: int = 600, sea
         rec.flush()
         rr.disconnect(recording=rec)
         del rec
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
     LOG.info("wrote recording %s", path)
     return path
 

@@ -13,11 +13,11 @@ The numbers come from ``shipcast.hydro.radiation``; this module only draws them.
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io.atomic import atomic_path
 
 LOG = logging.getLogger(__name__)
 
@@ -37,15 +37,8 @@ def _plt():
 
 def _save(fig, path: Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:  # unique temporary name, mode 0644 like every other PNG
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 

@@ -22,6 +22,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..io.atomic import atomic_path
+
 LOG = logging.getLogger(__name__)
 
 __all__ = ["ensure_egl", "render_frames", "sea_level_hook", "write_video", "VideoError"]
@@ -150,19 +152,12 @@ def write_video(path: str | Path, frames: np.ndarray, *, fps: float = 25.0) -> P
     import imageio.v2 as imageio
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix or '.mp4'}")
     # H.264 with yuv420p needs even sizes
     h, w = frames.shape[1] - frames.shape[1] % 2, frames.shape[2] - frames.shape[2] % 2
-    try:
+    with atomic_path(path, suffix=path.suffix or ".mp4") as tmp:
         with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
                                 pixelformat="yuv420p", macro_block_size=1, ffmpeg_log_level="error") as wr:
             for f in frames:
                 wr.append_data(np.ascontiguousarray(f[:h, :w]))
-        os.replace(tmp, path)
-    except BaseException:
-        if tmp.exists():
-            tmp.unlink()
-        raise
     LOG.info("wrote video %s (%d frames, %dx%d)", path, len(frames), w, h)
     return path

@@ -22,10 +22,13 @@ import math
 import re
 from dataclasses import dataclass
 
+from .conventions import ShipcastError
+
 __all__ = [
     "FT", "LONG_TON_FORCE", "KNOT", "DEG", "G_STANDARD",
     "UnitError", "to_si", "from_si", "parse_quantity", "parse_heading",
-    "parse_speed", "parse_length", "parse_frequency", "parse_duration", "si_unit_of",
+    "parse_speed", "parse_length", "parse_frequency", "parse_duration", "si_unit_of", "parse_bytes",
+    "format_bytes",
 ]
 
 FT = 0.3048  #: metre per international foot
@@ -56,7 +59,7 @@ _DIM: dict[str, str] = {
 }
 
 
-class UnitError(ValueError):
+class UnitError(ShipcastError):
     """A quantity string or unit expression that cannot be understood."""
 
 
@@ -139,6 +142,11 @@ _KINDS = {
 }
 
 
+#: how a message names each kind, with its article ("an angle", not "a angle")
+_KIND_WORDS = {"length": "a length", "speed": "a speed", "angle": "an angle", "frequency": "a frequency",
+               "time": "a time", "area": "an area", "dimensionless": "a plain number"}
+
+
 def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -> float:
     """Parse ``text`` as a quantity of ``kind`` and return it in SI.
 
@@ -156,13 +164,13 @@ def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -
         raise ValueError(f"unknown quantity kind {kind!r}")
     k = _KINDS[kind]
     if isinstance(text, bool):
-        raise UnitError(f"{name}: expected a {kind}, got {text!r}")
+        raise UnitError(f"{name}: expected {_KIND_WORDS[kind]}, got {text!r}")
     if isinstance(text, (int, float)):
         value, unit = float(text), k.default_unit
     else:
         m = _QTY.match(str(text))
         if m is None:
-            raise UnitError(f"{name}: cannot parse {text!r} as a {kind} (examples: {_example(kind)})")
+            raise UnitError(f"{name}: cannot parse {text!r} as {_KIND_WORDS[kind]} (examples: {_example(kind)})")
         value = float(m.group(1))
         unit = (m.group(2) or k.default_unit).strip()
     try:
@@ -170,7 +178,7 @@ def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -
     except UnitError as exc:
         raise UnitError(f"{name}: {exc}") from None
     if dims != k.dims:
-        raise UnitError(f"{name}: {text!r} is not a {kind} (its unit {unit!r} has dimension "
+        raise UnitError(f"{name}: {text!r} is not {_KIND_WORDS[kind]} (its unit {unit!r} has dimension "
                         f"{si_unit_of(unit)}); examples: {_example(kind)}")
     out = value * factor
     if not math.isfinite(out):
@@ -209,3 +217,32 @@ def parse_frequency(text: str | float, *, name: str = "frequency") -> float:
 def parse_duration(text: str | float, *, name: str = "duration") -> float:
     """Time in s; a bare number means s."""
     return parse_quantity(text, "time", name=name)
+
+
+_BYTES = {"": 1, "b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9, "tb": 10**12,
+          "kib": 2**10, "mib": 2**20, "gib": 2**30, "tib": 2**40}
+
+
+def parse_bytes(text: str | int | float, *, name: str = "memory") -> int:
+    """A memory size in bytes: ``"2GB"`` (10⁹), ``"1.5GiB"`` (2³⁰), ``"512MB"``, or a bare number of bytes."""
+    if isinstance(text, bool):
+        raise UnitError(f"{name}: expected a memory size such as 2GB, got {text!r}")
+    if isinstance(text, (int, float)):
+        value, unit = float(text), ""
+    else:
+        m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z]*)\s*", str(text))
+        if m is None or m.group(2).lower() not in _BYTES:
+            raise UnitError(f"{name}: cannot parse {text!r} as a memory size (examples: 2GB, 1.5GiB, 512MB)")
+        value, unit = float(m.group(1)), m.group(2).lower()
+    out = value * _BYTES[unit]
+    if not (math.isfinite(out) and out > 0):
+        raise UnitError(f"{name}: {text!r} must be a positive memory size")
+    return int(out)
+
+
+def format_bytes(n: float) -> str:
+    """``1.23 GB``, ``456 MB``: a byte count for messages (powers of 10)."""
+    for unit, f in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if abs(n) >= f:
+            return f"{n / f:.3g} {unit}"
+    return f"{n:.0f} B"

@@ -1,9 +1,10 @@
-"""The ``shipcast`` command line.
+"""The shipcast command line: the report's ship-motion models, filters and predictors, and the MuJoCo testbench.
 
 Each sub-command lives in its own module of this package and exposes
-``register(subparsers)``; the function it sets as ``func`` returns an exit status.
-Errors the user can fix (bad parameters, bad files) are ``ValueError``s: they are
-printed as one line and exit with status 2, without a traceback.
+register(subparsers); the function it sets as func returns an exit status.
+Errors the user can fix (bad parameters, bad files: ShipcastError and the other ValueErrors, and
+the operating system's errors on the files named) are printed as one line and exit with status 2,
+without a traceback.
 """
 
 from __future__ import annotations
@@ -27,9 +28,22 @@ import sys  # noqa: E402
 _COMMANDS = ("model", "tables", "filter", "predict", "run", "vessel")
 
 
+def _version() -> str:
+    import importlib.metadata as md
+
+    try:
+        return md.version("shipcast")
+    except md.PackageNotFoundError:  # pragma: no cover - running from a source tree without metadata
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="shipcast", description=__doc__.splitlines()[0])
+    from .help import HelpFormatter
+
+    parser = argparse.ArgumentParser(prog="shipcast", description=__doc__.splitlines()[0],
+                                     formatter_class=HelpFormatter)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    parser.add_argument("--version", action="version", version=f"shipcast {_version()}")
     # bad arguments are one line and exit status 2, like the commands' ValueErrors (no usage dump)
     parser.error = lambda message: parser.exit(2, f"{parser.prog}: error: {message}\n")  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -47,17 +61,30 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"shipcast {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"shipcast {args.command}: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         # the reader went away (``shipcast model --json | head``): not an error of ours, no traceback
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except (ValueError, OSError) as exc:  # ShipcastError is a ValueError; OSError: a file named on the line
+        print(f"shipcast {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except MemoryError as exc:
+        print(f"shipcast {args.command}: error: out of memory ({_one_line(exc)}); lower the duration or sizes",
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"shipcast {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line; an OSError as 'PATH: problem'."""
+    if isinstance(exc, OSError) and not isinstance(exc, ValueError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        text = f"{where}{exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,10 +1,18 @@
 """Run a validation scenario: MuJoCo truth, sensors, Kalman filter, predictor and scores.
 
-``shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--json]`` runs one scenario (a TOML file, or the name of a shipped one in ``bench/scenarios``; default: the
-DD-963 sway-roll-yaw sea-state-5 case, model-consistent) through truth → filter → predictor → scores,
-and writes ``DIR/summary.json``, ``DIR/timeseries.npz`` and the PNG figures in ``DIR`` (default
-``out/<scenario name>``); optionally a rerun recording and an MP4 video.  A progress bar is shown
-on a terminal.  Ctrl-C writes a partial result that says it is partial, and exits with status 130.
+shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--json] runs one scenario (a
+TOML file, or the name of a shipped one in bench/scenarios; default: the DD-963 sway-roll-yaw sea-state-5
+case, model-consistent) through truth, filter, predictor and scores.
+
+Output: DIR (default out/<scenario name>) is a link to the run's own folder DIR.runs/<run id>/, which
+holds summary.json, timeseries.npz (with the arrays config_hash and seed, equal to the summary's) and the
+PNG figures.  The link is swapped in one atomic step when the run is complete, so DIR always shows one
+complete result set; a second run to the same DIR is refused while one is writing.  Before simulating, the
+run checks the output paths can be written and the memory it needs fits --memory-budget.
+
+Progress: a bar on a terminal, a line every 10 % otherwise.  Ctrl-C writes what was done as a result
+marked partial ("partial": true and the reason in summary.json) and exits with status 130; it becomes
+DIR when there is no complete result yet, and DIR.partial otherwise (the last complete result stays).
 """
 
 from __future__ import annotations
@@ -16,59 +24,53 @@ import os
 import sys
 from pathlib import Path
 
+from ..conventions import ShipcastError
+from .help import HelpFormatter, description_of
+
 # Headless rendering: mujoco reads MUJOCO_GL when it is first imported, so choose EGL before
 # anything imports it (a user's own MUJOCO_GL wins).
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+#: the longest video, s of sea time (about 6.8 MB of memory per second of video was kept in memory before
+#: frames were streamed; 600 s at the pose rate is 6000 frames, minutes of rendering)
+MAX_VIDEO_SECONDS = 600.0
+#: environment variable with the default of --memory-budget
+MEMORY_BUDGET_ENV = "SHIPCAST_MEMORY_BUDGET"
+DEFAULT_MEMORY_BUDGET = "4GB"
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("run", help="run a validation scenario: truth, filter, predictor, scores",
-                              description=__doc__.splitlines()[0])
+                              description=description_of(__doc__), formatter_class=HelpFormatter)
     p.add_argument("scenario", nargs="?", default=None,
                    help="scenario TOML file or shipped name (default: dd963_sry_ss5_model)")
-    p.add_argument("--out", default=None, help="output folder (default out/<scenario name>)")
+    p.add_argument("--out", default=None, help="result set: a link to this run's folder (default: out/<scenario name>)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun recording")
-    p.add_argument("--video", default=None, metavar="FILE.mp4", help="also render an MP4 video (EGL)")
-    p.add_argument("--video-seconds", type=float, default=60.0,
-                   help="length of sea time in the video, from the scoring start (default %(default)s s)")
+    p.add_argument("--video", default=None, metavar="FILE.mp4", help="also render an MP4 video (headless, EGL)")
+    p.add_argument("--video-seconds", default="60s",
+                   help=f"sea time in the video from the scoring start (0 < T ≤ {MAX_VIDEO_SECONDS:g} s)")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout instead of the table")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--engine", choices=("mujoco", "linear"), default="mujoco",
-                   help="truth engine: the MuJoCo simulator (default) or exact samples of the linear model "
+                   help="truth engine: the MuJoCo simulator, or exact samples of the linear model "
                         "(a pipeline self-check, model-consistent scenarios only)")
-    p.add_argument("--duration", default=None, help="override the truth duration, e.g. 600s")
-    p.add_argument("--seed", type=int, default=None, help="override the truth seed")
+    p.add_argument("--duration", default=None, help="override the truth duration, e.g. 600s (at most 24 h)")
+    p.add_argument("--seed", default=None, help="override the truth seed (an integer ≥ 0)")
+    p.add_argument("--memory-budget", default=os.environ.get(MEMORY_BUDGET_ENV, DEFAULT_MEMORY_BUDGET),
+                   help=f"refuse a run estimated to need more memory, e.g. 2GB (env {MEMORY_BUDGET_ENV})")
+    p.add_argument("--keep", type=int, default=3, help="run folders kept in DIR.runs (older ones are deleted)")
     p.set_defaults(func=main)
-
-
-def _progress_bar():
-    """A progress callback drawing tqdm bars on a terminal, or None."""
-    if not sys.stderr.isatty():
-        return None, lambda: None
-    from tqdm import tqdm
-
-    bars: dict[str, tqdm] = {}
-
-    def cb(stage: str, done: int, total: int) -> None:
-        bar = bars.get(stage)
-        if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=f"{stage:>7}", unit="step", leave=False, file=sys.stderr)
-        bar.n = done
-        bar.refresh()
-
-    def close():
-        for b in bars.values():
-            b.close()
-
-    return cb, close
 
 
 def _table(result) -> str:
     s = result.scores
     dofs = [d for d in result.dofs if d in s.get("estimation", {})]
-    lines = [f"scenario {result.scenario.name}: {result.scenario.description}"]
+    desc = result.scenario.description.strip()
+    lines = [f"scenario {result.scenario.name}" + (f": {desc}" if desc else "")]
     if result.partial:
         lines.append(f"PARTIAL RESULT: {result.partial_reason}")
+    if not dofs:
+        return "\n".join(lines)
     hdr = ["", "est err/σ"] + [f"pred {h} err/bound" for h in s.get("prediction", {})] + ["horizon 25 % (s)"]
     lines.append("  ".join(f"{h:>18}" for h in hdr))
     for d in dofs:
@@ -99,77 +101,120 @@ def _table(result) -> str:
     return "\n".join(lines)
 
 
-def main(args: argparse.Namespace) -> int:
-    from dataclasses import replace
+def _simulate(scn, engine: str, progress):
+    """(Result, interrupted): the run, with the DD-963 truth stage run here so that it reports progress
+    from inside the stepping loop and keeps what was simulated on Ctrl-C."""
+    import time
 
+    import numpy as np
+
+    from ..testbench.partial import partial_result, simulate_truth_stage
     from ..testbench.runner import Interrupted, run_scenario
-    from ..testbench.scenario import default_scenario_path, load_scenario
-    from ..io.results import write_summary, write_timeseries
-    from ..units import parse_duration
+    from ..truth import TruthInterrupted
 
-    scn = load_scenario(args.scenario or default_scenario_path())
-    if args.duration is not None or args.seed is not None:
-        truth = scn.truth
-        if args.duration is not None:
-            truth = replace(truth, duration_s=parse_duration(args.duration, name="--duration"))
-        if args.seed is not None:
-            truth = replace(truth, seed=int(args.seed))
-        scn = replace(scn, truth=truth)
-    out = Path(args.out) if args.out else Path("out") / scn.name
-    cb, close = _progress_bar()
-    interrupted = False
+    meta = {"seed": scn.truth.seed, "engine": engine, "config_hash": scn.config_hash()}
     try:
-        result = run_scenario(scn, engine=args.engine, progress=cb)
+        td, truth_s = None, None
+        if engine == "mujoco" and scn.vessel.name == "dd963":
+            t0 = time.perf_counter()
+            td = simulate_truth_stage(scn, progress=progress)
+            truth_s = time.perf_counter() - t0
+        result = run_scenario(scn, engine=engine, progress=progress, truth=td)
+    except TruthInterrupted as exc:
+        return partial_result(scn, exc, meta=meta), True
     except Interrupted as exc:
         result = exc.result
-        interrupted = True
-    finally:
-        close()
-    write_timeseries(out, result.arrays, extra=result.extra, partial=result.partial)
-    write_summary(out, result.summary(), partial=result.partial, reason=result.partial_reason)
+        if isinstance(exc.__context__, TruthInterrupted) and not len(result.arrays.get("t", ())):
+            return partial_result(scn, exc.__context__, meta=result.meta), True
+        result.arrays.setdefault("t", np.zeros(0))
+        return result, True
+    if truth_s is not None:  # the truth ran before run_scenario: put its time back into the timings
+        tm = result.meta.setdefault("timings", {})
+        tm["truth_s"] = truth_s
+        tm["total_s"] = tm.get("total_s", 0.0) + truth_s
+        result.meta["real_time_factor"] = scn.truth.duration_s / tm["total_s"]
+    return result, False
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..io.resultset import ResultSet, check_writable_file
+    from ..io.results import to_jsonable, write_summary, write_timeseries
+    from ..testbench.scenario import (default_scenario_path, disk_estimate_bytes, load_scenario,
+                                      memory_estimate_bytes, with_overrides)
+    from ..units import format_bytes, parse_bytes, parse_duration
+    from .progress import ProgressReporter
+
+    scn = load_scenario(args.scenario or default_scenario_path())
+    scn = with_overrides(scn, duration=args.duration, seed=args.seed)
+    video_s = parse_duration(args.video_seconds, name="--video-seconds")
+    if not 0 < video_s <= MAX_VIDEO_SECONDS:
+        raise ShipcastError(f"--video-seconds: {args.video_seconds!r} must be > 0 s and ≤ {MAX_VIDEO_SECONDS:g} s")
+    budget = parse_bytes(args.memory_budget, name="--memory-budget")
+    need = memory_estimate_bytes(scn, engine=args.engine)
+    if need > budget:
+        raise ShipcastError(f"{scn.source}: this run would need about {format_bytes(need)} of memory, over the budget "
+                            f"of {format_bytes(budget)} (--memory-budget or {MEMORY_BUDGET_ENV}); shorten "
+                            "[truth] duration or raise the budget")
+    if args.out is not None and not args.out.strip():
+        raise ShipcastError("--out: empty path; give a folder name")
+    out = Path(args.out) if args.out is not None else Path("out") / scn.name
+    if args.keep < 1:
+        raise ShipcastError(f"--keep: {args.keep} must be ≥ 1")
+    rs = ResultSet(out, config_hash=scn.config_hash(), seed=scn.truth.seed,
+                   need_bytes=disk_estimate_bytes(scn), keep=args.keep)
+    with rs:  # writability probe and lock, before anything is simulated
+        if args.rerun:
+            check_writable_file(args.rerun, name="--rerun")
+        if args.video:
+            check_writable_file(args.video, name="--video")
+        reporter = ProgressReporter()
+        try:
+            result, interrupted = _simulate(scn, args.engine, reporter)
+        finally:
+            reporter.close()
+        prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
+        try:
+            write_timeseries(rs.path, result.arrays, extra=result.extra, partial=result.partial, provenance=prov)
+            if not args.no_figures and not result.partial:
+                from ..viz.figures import write_figures
+
+                try:
+                    write_figures(result, rs.path)
+                except KeyboardInterrupt:
+                    result.partial, interrupted = True, True
+                    result.partial_reason = ("interrupted (Ctrl-C) while writing the figures: scores and time series "
+                                             "are complete, some figures are missing")
+            write_summary(rs.path, result.summary(), partial=result.partial, reason=result.partial_reason)
+        except KeyboardInterrupt:
+            print(f"shipcast run: interrupted while writing the result set; nothing published, {out} unchanged",
+                  file=sys.stderr)
+            return 130
+        shown = rs.publish(partial=result.partial)
     if interrupted:
-        print(f"shipcast run: interrupted; partial result written to {out} ({result.partial_reason})",
+        if args.json:
+            print(json.dumps(to_jsonable(result.summary()), indent=2))
+        print(f"shipcast run: interrupted; partial result written to {shown} ({result.partial_reason})",
               file=sys.stderr)
         return 130
-    if not args.no_figures:
-        from ..viz.figures import write_figures
-
-        write_figures(result, out)
     if args.rerun:
         from ..viz.recording import write_recording
 
         write_recording(result, args.rerun)
     if args.video:
-        _video(result, args.video, args.video_seconds)
+        _video(result, args.video, video_s)
     if args.json:
-        from ..io.results import to_jsonable
-
         print(json.dumps(to_jsonable(result.summary()), indent=2))
     else:
         print(_table(result))
-        print(f"results in {out}/")
+        print(f"results in {shown}/")
     return 0
 
 
 def _video(result, path: str, seconds: float) -> None:
-    """Render the hull over ``seconds`` of sea time from the scoring start, at the pose rate."""
-    import numpy as np
-
+    """Render ``seconds`` of sea time from the scoring start (see :mod:`shipcast.viz.video`)."""
     from ..viz import video
 
     if result.model_factory is None or "pose.qpos" not in result.extra:
-        raise ValueError("--video needs the MuJoCo truth (engine 'mujoco'): this run has no hull poses")
-    pt = result.extra["pose.t"]
-    t0 = result.scenario.scoring.skip_s
-    sel = (pt >= t0) & (pt <= t0 + seconds)
-    model = result.model_factory()
-    qpos = result.extra["pose.qpos"][sel]
-    hook = None
-    if "truth.eta" in result.arrays:
-        eta = np.interp(pt[sel], result.arrays["t"], result.arrays["truth.eta"])
-        hook = video.sea_level_hook(model, eta, geom_name="sea_surface")
-    cams = [model.camera(i).name for i in range(model.ncam)]
-    frames = video.render_frames(model, qpos, width=640, height=360, camera="quarter" if "quarter" in cams else None,
-                                 scene_hook=hook)
-    fps = 1.0 / float(np.median(np.diff(pt))) if len(pt) > 1 else 10.0
-    video.write_video(path, frames, fps=fps)
+        raise ShipcastError("--video needs the MuJoCo truth (engine 'mujoco'): this run has no hull poses")
+    video.write_result_video(result, path, seconds=seconds)
+

@@ -12,7 +12,6 @@ summary and a ``partial`` flag inside the ``.npz``; :func:`read_summary` and
 
 from __future__ import annotations
 
-import io as _io
 import json
 import logging
 import math
@@ -22,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .atomic import atomic_write_bytes
+from .atomic import atomic_path, atomic_write_bytes
 
 LOG = logging.getLogger(__name__)
 
@@ -109,9 +108,9 @@ def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, p
         if name not in PROVENANCE_NAMES:
             raise ValueError(f"write_timeseries: unknown provenance {name!r}; known: {', '.join(PROVENANCE_NAMES)}")
         payload[name] = np.array(value)
-    buf = _io.BytesIO()
-    np.savez_compressed(buf, **payload)
-    path = atomic_write_bytes(Path(out_dir) / TIMESERIES_NAME, buf.getvalue())
+    path = Path(out_dir) / TIMESERIES_NAME
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # streamed to the file: no copy of it in memory
+        np.savez_compressed(fh, **payload)
     LOG.info("wrote %s (%d arrays, %d samples)%s", path, len(payload), n, " (partial)" if partial else "")
     return path
 

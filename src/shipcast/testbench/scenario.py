@@ -28,7 +28,8 @@ __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
     "SensorSpec", "FilterSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
     "load_scenario", "scenario_from_dict", "scenarios_dir", "default_scenario_path",
-    "GROUP_DOFS", "FIDELITIES", "SPECTRA",
+    "GROUP_DOFS", "FIDELITIES", "SPECTRA", "with_overrides", "memory_estimate_bytes", "disk_estimate_bytes",
+    "MAX_DURATION_S", "MAX_COMPONENTS",
 ]
 
 Group = Literal["heave-pitch", "sway-roll-yaw", "five-dof"]
@@ -696,3 +697,66 @@ def default_scenario_path() -> Path:
     """The default case of ``shipcast run``: DD-963, sway-roll-yaw, sea state 5, model-consistent."""
     return scenarios_dir() / "dd963_sry_ss5_model.toml"
 
+
+# ---------------------------------------------------------------------------------------------- limits
+#: the longest truth record, s (24 h), for scenario files and ``--duration`` alike
+MAX_DURATION_S = 86400.0
+#: the most wave components of a truth sea: the truth's cost per step does not depend on it, but its
+#: precomputation holds component × chunk arrays (100000 components reached 13.6 GB); 4000 resolves any
+#: spectrum the truth uses to far below its sampling error
+MAX_COMPONENTS = 4000
+
+
+def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: str | int | None = None) -> Scenario:
+    """``scn`` with the command line's ``--duration`` and ``--seed`` applied, checked like the file's keys
+    (the duration obeys the same 24 h cap, the seed is an integer ≥ 0)."""
+    truth = scn.truth
+    if duration is not None:
+        try:
+            d = units.parse_quantity(duration, "time", name="--duration")
+        except units.UnitError as exc:
+            raise ScenarioError(str(exc)) from None
+        if not (truth.dt_s < d <= MAX_DURATION_S):
+            raise ScenarioError(f"--duration: {duration!r} must be longer than the physics step ({truth.dt_s:g} s) "
+                                f"and at most {MAX_DURATION_S:g} s (24 h)")
+        truth = replace(truth, duration_s=d)
+    if seed is not None:
+        text = str(seed).strip()
+        if not re.fullmatch(r"\+?\d+", text):
+            raise ScenarioError(f"--seed: {seed!r} must be an integer ≥ 0")
+        truth = replace(truth, seed=int(text))
+    if truth is scn.truth:
+        return scn
+    try:
+        return replace(scn, truth=truth)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{scn.source}: with --duration/--seed: {exc}") from None
+
+
+def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
+    """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base plus per physics step,
+    per sensor sample and per wave component × chunk.
+
+    The coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py`` (docs/results.md):
+    the physics-rate part is the truth's precomputed excitation (forces, wave elevation, the shaping filter's
+    states), the sensor-rate part every time series of the Result, the filter's states and their npz copy.
+    """
+    n_steps = scn.truth.duration_s / scn.truth.dt_s
+    n_samples = scn.truth.duration_s / scn.sensors.period_s
+    base = 400e6
+    per_step = _BYTES_PER_STEP.get((scn.truth.fidelity, engine), _BYTES_PER_STEP_DEFAULT)
+    return int(base + per_step * n_steps + _BYTES_PER_SAMPLE * n_samples
+               + _BYTES_PER_COMPONENT * scn.truth.sea.components)
+
+
+def disk_estimate_bytes(scn: Scenario) -> int:
+    """An upper bound (bytes) of the result set's size on disk: every time series uncompressed, plus figures."""
+    n_samples = scn.truth.duration_s / scn.sensors.period_s
+    return int(20e6 + 8 * 80 * n_samples)
+
+
+#: peak-memory coefficients, bytes (bench/bench_memory.py; see memory_estimate_bytes)
+_BYTES_PER_STEP: dict[tuple[str, str], float] = {}
+_BYTES_PER_STEP_DEFAULT = 200.0
+_BYTES_PER_SAMPLE = 2000.0
+_BYTES_PER_COMPONENT = 1e5

@@ -161,3 +161,21 @@ def write_video(path: str | Path, frames: np.ndarray, *, fps: float = 25.0) -> P
                 wr.append_data(np.ascontiguousarray(f[:h, :w]))
     LOG.info("wrote video %s (%d frames, %dx%d)", path, len(frames), w, h)
     return path
+
+
+def write_result_video(result, path: str | Path, *, seconds: float, width: int = 640, height: int = 360) -> Path:
+    """Render ``seconds`` of sea time of ``result`` from the scoring start at the pose rate and write ``path``."""
+    pt = result.extra["pose.t"]
+    t0 = result.scenario.scoring.skip_s
+    sel = (pt >= t0) & (pt <= t0 + seconds)
+    model = result.model_factory()
+    qpos = result.extra["pose.qpos"][sel]
+    hook = None
+    if "truth.eta" in result.arrays:
+        eta = np.interp(pt[sel], result.arrays["t"], result.arrays["truth.eta"])
+        hook = sea_level_hook(model, eta, geom_name="sea_surface")
+    cams = [model.camera(i).name for i in range(model.ncam)]
+    frames = render_frames(model, qpos, width=width, height=height,
+                           camera="quarter" if "quarter" in cams else None, scene_hook=hook)
+    fps = 1.0 / float(np.median(np.diff(pt))) if len(pt) > 1 else 10.0
+    return write_video(path, frames, fps=fps)

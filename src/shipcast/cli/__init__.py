@@ -49,7 +49,31 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _COMMANDS:
         importlib.import_module(f"shipcast.cli.{name}").register(sub)
+    _uniform_help(parser)
     return parser
+
+
+def _uniform_help(parser: argparse.ArgumentParser) -> None:
+    """Every sub-command (nested ones too): a description (its one-line help when it has none), no RST
+    markup, and its defaults shown (:class:`shipcast.cli.help.HelpFormatter`)."""
+    from .help import HelpFormatter, plain
+
+    for action in parser._actions:
+        if not isinstance(action, argparse._SubParsersAction):
+            continue
+        helps = {a.dest: a.help for a in action._choices_actions}
+        for name, p in action.choices.items():
+            p.description = plain(p.description or helps.get(name) or name)
+            p.formatter_class = HelpFormatter
+            p.error = _one_line_error(p)  # type: ignore[method-assign]
+            _uniform_help(p)
+
+
+def _one_line_error(p: argparse.ArgumentParser):
+    def error(message: str):
+        hint = " (a value starting with '-' needs '=', e.g. --hs=-1ft)" if "expected one argument" in message else ""
+        p.exit(2, f"{p.prog}: error: {message}{hint}\n")
+    return error
 
 
 def main(argv: list[str] | None = None) -> int:

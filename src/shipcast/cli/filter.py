@@ -11,13 +11,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import dataclass
 
 from ..estimation import (ContinuousFilter, SensitivityResult, design_continuous, design_discrete,
                           discrete_filter_sensitivity, filter_sensitivity, report_noise)
 from ..estimation.noise import CHANNELS
-from ..units import parse_duration, parse_quantity
+from ..conventions import ShipcastError
+from ..units import UnitError, parse_duration, parse_quantity
+from .checks import check_range
+from .help import HelpFormatter, description_of
 from .model import add_model_args, display, model_from_args, poles_list
+
+#: the smallest noise intensity (SI) a channel may have (the Riccati equation needs R > 0, well conditioned)
+MIN_NOISE_INTENSITY = 1e-12
+#: the longest sample period of a discrete filter, s (the ship's fastest modes are ~1 s)
+MAX_DT_S = 10.0
 
 _MOTIONS = ("heave", "pitch", "sway", "roll", "yaw")
 
@@ -64,9 +73,16 @@ def parse_noise(text: str | None, *, group: str, measured: tuple[str, ...]) -> d
                 if raw.endswith(suffix):
                     raw = raw[: -len(suffix)]
             kind = "area" if ch in ("heave", "sway") else "dimensionless"
-            v = parse_quantity(raw, kind, name=f"--noise {ch}")
-            if not v > 0:
-                raise ValueError(f"--noise {ch}: the intensity must be > 0, got {given[ch]!r}")
+            example = "0.75ft2, 0.07m^2" if kind == "area" else "3e-4rad2, 1deg2"
+            try:
+                v = parse_quantity(raw, kind, name=f"--noise {ch}")
+            except UnitError:
+                raise ShipcastError(f"--noise {ch}: cannot parse {given[ch]!r} as a noise intensity "
+                                    f"(examples: {example})") from None
+            if not v >= MIN_NOISE_INTENSITY:
+                raise ShipcastError(f"--noise {ch}: the intensity must be ≥ {MIN_NOISE_INTENSITY:g} (SI), got "
+                                    f"{given[ch]!r}; a smaller one is a perfect sensor and makes the Riccati "
+                                    "equation singular")
             out[ch] = v
         elif ch in defaults:
             out[ch] = defaults[ch]
@@ -83,7 +99,12 @@ def parse_calibration(text: str | None, *, measured: tuple[str, ...]) -> dict[st
     for ch, raw in given.items():
         if ch not in measured:
             raise ValueError(f"--calibration: {ch!r} is not measured; measured channels: {', '.join(measured)}")
-        out[ch] = parse_quantity(raw, "dimensionless", name=f"--calibration {ch}")
+        try:
+            v = parse_quantity(raw, "dimensionless", name=f"--calibration {ch}")
+        except UnitError:
+            raise ShipcastError(f"--calibration {ch}: cannot parse {raw!r} as a calibration factor "
+                                "(measurement / actual motion, e.g. 0.9)") from None
+        out[ch] = check_range(v, name=f"--calibration {ch}", raw=raw, lo=0.0, hi=10.0)
     return out
 
 
@@ -143,9 +164,32 @@ def filter_setup_from_args(args) -> FilterSetup:
     if args.dt is None:
         filt = design_continuous(model, measured=measured, V=noise)
     else:
-        filt = design_discrete(model, measured=measured, V=noise, dt=parse_duration(args.dt, name="--dt"))
+        dt = check_range(parse_duration(args.dt, name="--dt"), name="--dt", raw=args.dt, lo=0.0, hi=MAX_DT_S,
+                         unit="s", lo_open=True)
+        filt = design_discrete(model, measured=measured, V=noise, dt=dt)
     return FilterSetup(model=model, params=params, truth=truth, truth_params=truth_params, measured=measured,
                        noise=noise, calibration=cal, filt=filt, mismatched=truth_given or cal is not None)
+
+
+def _intensity_text(channel: str, v: float) -> str:
+    from ..units import FT
+
+    if channel.split(".")[0] in ("heave", "sway", "surge"):
+        return f"{channel} {v / FT**2:.4g} ft² ({v:.4g} m²)"
+    return f"{channel} {v:.4g} rad² ({v / math.radians(1) ** 2:.4g} deg²)"
+
+
+def format_params(params: dict) -> str:
+    """``speed 15.5 ft/s (4.724 m/s), heading 45 deg, Hs 10 ft (3.048 m), wm 0.72 rad/s``: the design point
+    in the report's units (the ones the DD-963 options are usually given in) with SI beside."""
+    from ..units import FT
+
+    parts = [f"speed {params['speed'] / FT:.4g} ft/s ({params['speed']:.4g} m/s)",
+             f"heading {math.degrees(params['heading']):.4g} deg",
+             f"Hs {params['hs'] / FT:.4g} ft ({params['hs']:.4g} m)", f"wm {params['wm']:.4g} rad/s"]
+    if "sea_variant" in params:
+        parts.append(f"sea filter {params['sea_variant']}")
+    return ", ".join(parts)
 
 
 def sensitivity(setup: FilterSetup) -> SensitivityResult:
@@ -167,10 +211,10 @@ def _run(args) -> int:
     dt = getattr(setup.filt, "dt", None)
     kind = "continuous" if dt is None else f"discrete, dt = {dt:g} s"
     print(f"shipcast filter: {args.group} Kalman filter ({kind}), measured {', '.join(setup.measured)}")
-    print(f"  parameters {setup.params}")
-    print("  noise intensity: " + ", ".join(f"{k} {v:.4g}" for k, v in setup.noise.items()) + " (SI)")
+    print(f"  parameters {format_params(setup.params)}")
+    print("  noise intensity: " + ", ".join(_intensity_text(k, v) for k, v in setup.noise.items()))
     if setup.mismatched:
-        print(f"  evaluated against truth {setup.truth_params}" +
+        print(f"  evaluated against truth {format_params(setup.truth_params)}" +
               (f", calibration {setup.calibration}" if setup.calibration else ""))
     print("filter poles (1/s):")
     for pz in setup.filt.poles():
@@ -188,7 +232,7 @@ def _run(args) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("filter", help="design the Kalman filter; print poles and RMS estimation errors",
-                       description=__doc__.splitlines()[0])
+                       description=description_of(__doc__), formatter_class=HelpFormatter)
     add_filter_args(p)
     p.add_argument("--json", action="store_true",
                    help='one JSON object, SI: {"poles": [[re, im], ...], "error_rms": {output: value}, '

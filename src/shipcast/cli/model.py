@@ -13,6 +13,8 @@ import math
 
 from ..models import GROUPS, build_model
 from ..units import DEG, FT, parse_frequency, parse_heading, parse_length, parse_speed
+from .checks import check_range
+from .help import HelpFormatter
 
 #: the report's default scenario: sway-roll-yaw case of chapter 4 (sea state 5)
 DEFAULTS = {
@@ -23,12 +25,22 @@ DEFAULTS = {
 
 _DISPLAY = {"m": ("ft", 1 / FT), "rad": ("deg", 1 / DEG)}
 
+#: allowed ranges (SI) of the model parameters, the same as a scenario file's
+RANGES = {"speed": (0.0, 30.0, "m/s"), "heading": (-2 * math.pi, 2 * math.pi, "rad"),
+          "hs": (0.01, 30.0, "m"), "wm": (0.05, 5.0, "rad/s")}
+
+
+def _also(key: str, value: float) -> str:
+    if key in ("hs", "speed"):
+        return f" ({value / FT:.4g} {'ft' if key == 'hs' else 'ft/s'})"
+    return ""
+
 
 def add_model_args(p: argparse.ArgumentParser, *, prefix: str = "", default_group: str = "sway-roll-yaw") -> None:
     """Add --group --speed --heading --hs --wm --variant (with an optional ``prefix`` like "truth-")."""
     dest = prefix.replace("-", "_")
     if not prefix:
-        p.add_argument("--group", choices=GROUPS, default=default_group, help="motion group (default %(default)s)")
+        p.add_argument("--group", choices=GROUPS, default=default_group, help="motion group")
     p.add_argument(f"--{prefix}speed", dest=f"{dest}speed", default=None,
                    help="ship speed, e.g. 15.5ft/s, 9.2kn (bare number: m/s)")
     p.add_argument(f"--{prefix}heading", dest=f"{dest}heading", default=None,
@@ -56,7 +68,13 @@ def model_params_from_args(args: argparse.Namespace, *, prefix: str = "", base: 
             out[key] = base[key]
             continue
         raw = defaults[key] if raw is None else raw
-        out[key] = parse(raw, name=f"--{prefix}{key}")
+        v = parse(raw, name=f"--{prefix}{key}")
+        lo, hi, unit = RANGES[key]
+        if key == "heading":  # checked and shown in degrees, the unit headings are given in
+            check_range(math.degrees(v), name=f"--{prefix}{key}", raw=raw, lo=-360.0, hi=360.0, unit="deg")
+            out[key] = v
+        else:
+            out[key] = check_range(v, name=f"--{prefix}{key}", raw=raw, lo=lo, hi=hi, unit=unit, also=_also(key, v))
     return out
 
 
@@ -112,6 +130,7 @@ def _run(args) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("model", help="build a DD-963 model; print its poles and RMS motions",
+                       formatter_class=HelpFormatter,
                        description="Build the report's parametric model for a sea state and print its poles and "
                                    "stationary RMS outputs.  Units are accepted on every quantity; SI otherwise "
                                    "(heading: degrees).")

@@ -19,7 +19,16 @@ import numpy as np
 
 from ..estimation import ContinuousFilter, mismatch_prediction_curve, prediction_error_curve
 from ..units import parse_duration, parse_quantity
+from ..conventions import ShipcastError
+from .checks import check_range
 from .filter import _MOTIONS, add_filter_args, filter_setup_from_args, one_line_errors, sensitivity
+from .help import HelpFormatter, description_of
+
+#: bounds of the horizon grid: the longest horizon (the scenarios' tmax cap), the finest step and the most
+#: points (each point is an n×n matrix exponential and covariance)
+MAX_TMAX_S = 600.0
+MIN_DTAU_S = 1e-3
+MAX_HORIZON_POINTS = 100_000
 
 
 def _nan_to_none(d: dict) -> dict:
@@ -31,10 +40,13 @@ def _run(args) -> int:
     threshold = parse_quantity(args.threshold, "dimensionless", name="--threshold")
     if not 0 < threshold:
         raise ValueError(f"--threshold must be > 0 (fraction of the RMS motion), got {args.threshold!r}")
-    tmax = parse_duration(args.tmax, name="--tmax")
-    dtau = parse_duration(args.dtau, name="--dtau")
-    if not (tmax > 0 and 0 < dtau <= tmax):
-        raise ValueError(f"--tmax and --dtau must satisfy 0 < dtau <= tmax, got {args.tmax!r}, {args.dtau!r}")
+    tmax = check_range(parse_duration(args.tmax, name="--tmax"), name="--tmax", raw=args.tmax, lo=0.0,
+                       hi=MAX_TMAX_S, unit="s", lo_open=True)
+    dtau = check_range(parse_duration(args.dtau, name="--dtau"), name="--dtau", raw=args.dtau, lo=MIN_DTAU_S,
+                       hi=tmax, unit="s")
+    if tmax / dtau > MAX_HORIZON_POINTS:
+        raise ShipcastError(f"--tmax/--dtau: {args.tmax!r}/{args.dtau!r} is a grid of {tmax / dtau:.0f} horizons; "
+                            f"at most {MAX_HORIZON_POINTS} (raise --dtau)")
     tau = np.linspace(0.0, tmax, int(round(tmax / dtau)) + 1)
     outputs = tuple(nm for nm in _MOTIONS if nm in setup.model.output_names)
     P0 = setup.filt.P if isinstance(setup.filt, ContinuousFilter) else setup.filt.P_post
@@ -84,11 +96,11 @@ def _run(args) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("predict", help="prediction error against horizon; horizon at a threshold",
-                       description=__doc__.splitlines()[0])
+                       description=description_of(__doc__), formatter_class=HelpFormatter)
     add_filter_args(p)
-    p.add_argument("--threshold", default="0.25", help="RMS error / RMS motion defining the horizon (default 0.25)")
-    p.add_argument("--tmax", default="30s", help="longest horizon, e.g. 30s (default)")
-    p.add_argument("--dtau", default="0.05s", help="horizon grid step (default 0.05s)")
+    p.add_argument("--threshold", default="0.25", help="RMS error / RMS motion defining the horizon")
+    p.add_argument("--tmax", default="30s", help=f"longest horizon, e.g. 30s (at most {MAX_TMAX_S:g} s)")
+    p.add_argument("--dtau", default="0.05s", help=f"horizon grid step (at least {MIN_DTAU_S:g} s)")
     p.add_argument("--json", action="store_true", help="one JSON object, SI units (schema in the description)")
     one_line_errors(p)
     p.set_defaults(func=_run)

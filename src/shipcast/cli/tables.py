@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..io.atomic import ensure_folder
 from ..report_tables import all_tables
 
 
@@ -45,10 +46,11 @@ def render_text(table) -> str:
 
 
 def _run(args) -> int:
+    if args.plots:
+        ensure_folder(args.plots, name="--plots")  # before the tables are computed
     tables = all_tables()
     if args.plots:
         out = Path(args.plots)
-        out.mkdir(parents=True, exist_ok=True)
         from ..viz.prediction_figs import write_table_plots  # matplotlib lives in viz only
         for path in write_table_plots(out):
             print(f"wrote {path}")
@@ -60,7 +62,8 @@ def _run(args) -> int:
 
 
 def register(sub) -> None:
-    p = sub.add_parser("tables", help="print the report's tables beside shipcast's recomputation")
+    p = sub.add_parser("tables", help="print the report's tables beside shipcast's recomputation",
+                       description=__doc__.strip().replace("``", ""))
     p.add_argument("--json", action="store_true", help="one JSON object; complex numbers as [re, im]")
     p.add_argument("--plots", metavar="DIR", help="also write the figures (Figs 5.6, 5.7, 5.12-5.15, pole maps) to DIR")
     p.set_defaults(func=_run)

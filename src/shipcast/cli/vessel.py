@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import finite_float
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 LOG = logging.getLogger(__name__)
@@ -53,7 +55,7 @@ def register(subparsers) -> None:
     pv.add_argument("--dofs", default=",".join(DEFAULT_DOFS), help="DOFs to report (default %(default)s)")
     pv.add_argument("--band", default="0.3,1.5", help="frequency band lo,hi in rad/s (default %(default)s)")
     pv.add_argument("--dt", type=float, default=0.01, help="MuJoCo physics step, s (default %(default)s)")
-    pv.add_argument("--viscous-omega", type=float, default=None, help="frequency (rad/s) at which Bv(ω) is taken")
+    pv.add_argument("--viscous-omega", type=finite_float("--viscous-omega", positive=True), default=None, help="frequency (rad/s) at which Bv(ω) is taken")
     pv.add_argument("--json", action="store_true", help="print the JSON result only")
     pv.add_argument("--plots", default=None, metavar="DIR", help="also write the radiation figures (PNG) to DIR")
     pv.set_defaults(func=cmd_validate)

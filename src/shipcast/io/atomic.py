@@ -18,9 +18,11 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
+from ..conventions import ShipcastError
+
 LOG = logging.getLogger(__name__)
 
-__all__ = ["atomic_path", "atomic_write_bytes", "default_file_mode"]
+__all__ = ["atomic_path", "atomic_write_bytes", "default_file_mode", "ensure_folder"]
 
 
 def default_file_mode() -> int:
@@ -66,3 +68,21 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
             fh.write(data)
             fh.flush()
     return path
+
+
+def ensure_folder(path: str | Path, *, name: str = "--plots") -> Path:
+    """``path`` as an existing, writable folder (created if missing), or a one-line :class:`ShipcastError`
+    naming the option ``name``: empty, a file, or a folder that cannot be created or written."""
+    if not str(path).strip():
+        raise ShipcastError(f"{name}: empty path; give a folder")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ShipcastError(f"{name} {p}: is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe.", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ShipcastError(f"{name} {p}: cannot write there ({exc.strerror or exc})") from None
+    return p

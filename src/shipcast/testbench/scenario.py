@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import re
 import tomllib
@@ -23,6 +24,8 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from shipcast import units
+
+LOG = logging.getLogger(__name__)
 
 __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
@@ -108,6 +111,7 @@ def _qty(ctx: _Ctx, table, key, kind, default=None, *, lo=None, hi=None, lo_open
     except units.UnitError as exc:
         raise ctx.error(key, f"wrong unit or value: {exc}") from None
     _range(ctx, key, value, lo, hi, lo_open, table[key])
+    _warn_implausible(ctx, key, table[key], value)
     return value
 
 
@@ -140,6 +144,44 @@ def _number(ctx, table, key, default=None, *, lo=None, hi=None, lo_open=False, i
         raise ctx.error(key, f"not finite: {raw!r}")
     _range(ctx, key, float(raw), lo, hi, lo_open, raw)
     return int(raw) if integer else float(raw)
+
+
+#: the smallest significant wave height, m (below it the sea filter's gain underflows the filter design)
+MIN_HS_M = 0.01
+#: the smallest noise intensity, SI (a smaller one is a perfect sensor: the Riccati equation becomes singular)
+MIN_NOISE_INTENSITY = 1e-12
+#: the shaping-filter recipes a filter may name ([filter] sea_variant)
+SEA_VARIANTS = ("peak-match", "listing")
+#: a report figure number: "4.4", "5.10", "4.12a"
+_FIGURE_NUMBER = re.compile(r"\d{1,2}(\.\d{1,2}){0,2}[a-z]?")
+#: a name that becomes a file or folder name: starts with a letter, digit or underscore
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,99}")
+
+#: bare numbers (SI) that are implausible for their key, with the unit the user probably meant
+_PLAUSIBLE_SI = {
+    "speed": (0.0, 16.0, "m/s (a bare speed is m/s: 25 is 48.6 kn; write '25kn' or '25ft/s')"),
+    "hs": (0.0, 16.0, "m (a bare height is metres; write '10ft')"),
+    "wm": (0.1, 3.0, "rad/s (a bare frequency is rad/s; write '0.1Hz' for hertz)"),
+    "duration": (60.0, 86400.0, "s (a bare duration is seconds; write '10min')"),
+    "dt": (1e-3, 0.05, "s (a bare step is seconds; write '10ms')"),
+    "period": (0.01, 2.0, "s (a bare period is seconds; write '100ms')"),
+}
+
+
+def _is_bare_number(raw) -> bool:
+    if isinstance(raw, bool):
+        return False
+    if isinstance(raw, (int, float)):
+        return True
+    return isinstance(raw, str) and re.fullmatch(r"\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*", raw) is not None
+
+
+def _warn_implausible(ctx: "_Ctx", key: str, raw, value: float) -> None:
+    if key in _PLAUSIBLE_SI and _is_bare_number(raw):
+        lo, hi, unit = _PLAUSIBLE_SI[key]
+        if not lo <= value <= hi:
+            where = f"[{ctx.section}] " if ctx.section else ""
+            LOG.warning("%s: %s%s = %r is taken as %g %s", ctx.source, where, key, raw, value, unit)
 
 
 _INTENSITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -182,8 +224,9 @@ def _intensity(ctx: _Ctx, key: str, raw, channel: str) -> float:
             raise ctx.error(key, f"wrong unit: {raw!r} has dimension {got}, the {channel!r} channel needs {want}")
     else:
         si = value
-    if not (math.isfinite(si) and si > 0):
-        raise ctx.error(key, f"out of range: {raw!r} must be a positive finite intensity")
+    if not (math.isfinite(si) and si >= MIN_NOISE_INTENSITY):
+        raise ctx.error(key, f"out of range: {raw!r} must be a finite intensity ≥ {MIN_NOISE_INTENSITY:g} (SI); a "
+                        "smaller one is a perfect sensor and makes the filter's Riccati equation singular")
     return si
 
 
@@ -442,9 +485,24 @@ class Scenario:
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             raise ScenarioError(f"{self.source}: [sensors] period: {self.sensors.period_s} s is not a whole multiple "
                                 f"of the physics step {self.truth.dt_s} s")
+        dt = self.sensors.period_s
+        seen: dict[int, float] = {}
+        for h in self.predictor.horizons_s:
+            lag = round(h / dt)
+            if lag < 1 or abs(h / dt - lag) > 1e-6 * max(1.0, h / dt):
+                raise ScenarioError(f"{self.source}: [predictor] horizons: {h:g} s is not a whole multiple of the "
+                                    f"sensor period {dt:g} s (predictions are issued at the samples)")
+            if lag in seen:
+                raise ScenarioError(f"{self.source}: [predictor] horizons: {seen[lag]:g} s and {h:g} s are the same "
+                                    "horizon")
+            seen[lag] = h
         if self.scoring.skip_s >= self.truth.duration_s - self.predictor.tmax_s:
             raise ScenarioError(f"{self.source}: [scoring] skip: {self.scoring.skip_s} s leaves nothing to score in a "
                                 f"{self.truth.duration_s} s record with predictions up to {self.predictor.tmax_s} s")
+        if self.scoring.skip_s + self.predictor.fan_t0_s >= self.truth.duration_s - dt:
+            raise ScenarioError(f"{self.source}: [predictor] fan_t0: {self.predictor.fan_t0_s:g} s after the scoring "
+                                f"start ({self.scoring.skip_s:g} s) is past the end of the {self.truth.duration_s:g} s "
+                                "record; the prediction figures would be empty")
 
     @property
     def decimation(self) -> int:
@@ -482,7 +540,7 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
     _check_keys(ctx, t, ("hs", "wm", "heading"),
                 ("spectrum", "spreading", "gamma", "components", "swell", "changes", "omega_max"))
     spectrum = _choice(ctx, t, "spectrum", SPECTRA, "bretschneider")
-    hs = _qty(ctx, t, "hs", "length", lo=0, lo_open=True, hi=30.0)
+    hs = _qty(ctx, t, "hs", "length", lo=MIN_HS_M, hi=30.0)
     wm = _qty(ctx, t, "wm", "frequency", lo=0.05, hi=5.0)
     heading = _qty(ctx, t, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)
     swell = None
@@ -490,7 +548,7 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         sc = ctx.sub("swell")
         st = t["swell"]
         _check_keys(sc, st, ("hs", "wm"), ("heading",))
-        swell = SwellSpec(hs_m=_qty(sc, st, "hs", "length", lo=0, lo_open=True, hi=30.0),
+        swell = SwellSpec(hs_m=_qty(sc, st, "hs", "length", lo=MIN_HS_M, hi=30.0),
                           wm_rad_s=_qty(sc, st, "wm", "frequency", lo=0.05, hi=5.0),
                           heading_rad=_qty(sc, st, "heading", "angle", heading, lo=-2 * math.pi, hi=2 * math.pi))
     changes = []
@@ -503,13 +561,13 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         if "hs" not in ct and "wm" not in ct:
             raise cc.error(None, "missing field: give hs and/or wm")
         changes.append(SeaChange(at_s=_qty(cc, ct, "at", "time", lo=0), ramp_s=_qty(cc, ct, "ramp", "time", 0.0, lo=0),
-                                 hs_m=_qty(cc, ct, "hs", "length", lo=0, lo_open=True, hi=30.0),
+                                 hs_m=_qty(cc, ct, "hs", "length", lo=MIN_HS_M, hi=30.0),
                                  wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0)))
     try:
         return SeaSpec(hs_m=hs, wm_rad_s=wm, heading_rad=heading, spectrum=spectrum,
                        spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),
                        gamma=_number(ctx, t, "gamma", 3.3, lo=1.0, hi=10.0),
-                       components=_number(ctx, t, "components", 200, lo=1, hi=100000, integer=True),
+                       components=_number(ctx, t, "components", 200, lo=1, hi=MAX_COMPONENTS, integer=True),
                        swell=swell, changes=tuple(changes),
                        omega_max_rad_s=_qty(ctx, t, "omega_max", "frequency", None, lo=1.5 * wm, hi=50.0))
     except ScenarioError as exc:
@@ -524,7 +582,7 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
     try:
         return TruthSpec(fidelity=fidelity, sea=sea,
                          speed_m_s=_qty(ctx, t, "speed", "speed", lo=0, hi=30.0),
-                         duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=86400.0),
+                         duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=MAX_DURATION_S),
                          dt_s=_qty(ctx, t, "dt", "time", 0.01, lo=1e-4, hi=0.1),
                          seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"))
     except ScenarioError as exc:
@@ -575,7 +633,7 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
     design = DesignPoint(speed_m_s=_qty(dctx, d, "speed", "speed", truth.speed_m_s, lo=0, hi=30.0),
                          heading_rad=_qty(dctx, d, "heading", "angle", truth.sea.heading_rad,
                                           lo=-2 * math.pi, hi=2 * math.pi),
-                         hs_m=_qty(dctx, d, "hs", "length", truth.sea.hs_m, lo=0, lo_open=True, hi=30.0),
+                         hs_m=_qty(dctx, d, "hs", "length", truth.sea.hs_m, lo=MIN_HS_M, hi=30.0),
                          wm_rad_s=_qty(dctx, d, "wm", "frequency", truth.sea.wm_rad_s, lo=0.05, hi=5.0))
     noise_t = t.get("noise", {})
     nctx = ctx.sub("noise")
@@ -587,8 +645,11 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
             raise nctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
         noise[ch] = _intensity(nctx, ch, raw, ch)
     sv = t.get("sea_variant")
-    if sv is not None and not isinstance(sv, str):
-        raise ctx.error("sea_variant", f"expected a name, got {sv!r}")
+    if sv is not None and sv not in SEA_VARIANTS:
+        raise ctx.error("sea_variant", f"unknown value {sv!r}; choose one of: {', '.join(SEA_VARIANTS)}")
+    if t.get("states"):
+        raise ctx.error("states", "reduced-state prediction is not implemented: the predictor keeps every state of "
+                        "the filter model; remove the key")
     return FilterSpec(design=design, mode=_choice(ctx, t, "mode", ("steady", "time-varying"), "steady"),
                       sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise,
                       directions=_number(ctx, t, "directions", None, lo=1, hi=15, integer=True))
@@ -627,8 +688,9 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     _check_keys(top, data, ("name", "vessel", "truth", "sensors"),
                 ("description", "filter", "predictor", "scoring", "report_figures"))
     name = data["name"]
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
-        raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ .), got {name!r}")
+    if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name):
+        raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ ., starting with a letter, "
+                        f"digit or _; it names the output folder), got {name!r}")
     vctx = top.sub("vessel")
     _check_keys(vctx, data["vessel"], ("group",), ("name",))
     vessel = VesselSpec(name=_choice(vctx, data["vessel"], "name", VESSELS, "dd963"),
@@ -657,6 +719,10 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         if not isinstance(table, Mapping) or not all(isinstance(v, str) for v in table.values()):
             raise fctx.error(kind, f"expected a table dof = 'figure number', got {table!r}")
         _check_keys(kctx, table, (), vessel.dofs)
+        for dof, num in table.items():
+            if not _FIGURE_NUMBER.fullmatch(num):
+                raise kctx.error(dof, f"expected a figure number such as '4.4' (it becomes part of a file name), "
+                                 f"got {num!r}")
         figs[kind] = dict(table)
     desc = data.get("description", "")
     if not isinstance(desc, str):
@@ -679,8 +745,23 @@ def load_scenario(path: str | Path) -> Scenario:
     if not p.exists():
         raise FileNotFoundError(f"scenario file not found: {path} (shipped scenarios: "
                                 f"{', '.join(sorted(q.stem for q in scenarios_dir().glob('*.toml')))})")
+    if p.is_dir():
+        raise ScenarioError(f"{p}: is a folder, not a scenario file")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{p}: cannot read the scenario file ({exc.strerror or exc})") from None
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ScenarioError(f"{p}: the file is UTF-16 text; TOML must be UTF-8 (save it as UTF-8)")
+    if b"\x00" in raw:
+        raise ScenarioError(f"{p}: not a text file (it holds NUL bytes); a scenario is a UTF-8 TOML file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{p}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); TOML must "
+                            "be UTF-8") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
     return scenario_from_dict(data, source=str(p))

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_path
+from ..io.atomic import atomic_path, ensure_folder
 
 LOG = logging.getLogger(__name__)
 
@@ -96,7 +96,7 @@ def _slug(text: str) -> str:
 def write_table_plots(directory) -> list[Path]:
     """Write Figs 5.6, 5.7, 5.12–5.15 and the pole maps into ``directory``; returns the paths."""
     from ..estimation.tables import chapter5_curves, pole_map_data
-    directory = Path(directory)
+    directory = ensure_folder(directory, name="--plots")
     paths = []
     for fig, curves in chapter5_curves().items():
         paths.append(plot_prediction_curves(curves, title=_TITLES[fig],

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_path
+from ..io.atomic import atomic_path, ensure_folder
 
 LOG = logging.getLogger(__name__)
 
@@ -106,8 +106,8 @@ def fig_retardation(radiation, *, title: str = "", t_max: float | None = None):
 def write_radiation_figures(db, radiation, out_dir: Path, *, Bv=None) -> list[Path]:
     """Write ``added_mass_damping_123.png`` (Fig 8), ``added_mass_damping_456.png`` (Fig 9) and
     ``retardation.png`` (Fig 6) into ``out_dir``; returns the paths."""
+    out = ensure_folder(out_dir, name="--plots")
     plt = _plt()
-    out = Path(out_dir)
     paths = []
     for dofs, name in (((0, 1, 2), "added_mass_damping_123.png"), ((3, 4, 5), "added_mass_damping_456.png")):
         fig = fig_added_mass_damping(db, radiation, dofs=dofs, Bv=Bv)

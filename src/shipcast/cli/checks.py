@@ -1,0 +1,41 @@
+"""Range checks of command-line values: one-line errors naming the option, the value and the allowed range."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..conventions import ShipcastError
+
+__all__ = ["check_range", "finite_float", "fmt"]
+
+
+def fmt(value: float) -> str:
+    """A number for messages: 4 significant digits (``-0.9144``, not ``-0.9144000000000001``)."""
+    return f"{value:.4g}"
+
+
+def check_range(value: float, *, name: str, raw, lo: float, hi: float, unit: str = "",
+                lo_open: bool = False, also: str = "") -> float:
+    """``value`` (SI) if ``lo ≤ value ≤ hi`` (``lo < value`` with ``lo_open``), else a one-line ShipcastError:
+    ``--hs: '1e300m' is 1e+300 m; it must be between 0.01 m and 30 m``; ``also`` adds the value in other units."""
+    ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
+    if not ok:
+        u = f" {unit}" if unit else ""
+        low = f"above {fmt(lo)}{u}" if lo_open else f"at least {fmt(lo)}{u}"
+        shown = f"{raw!r} is {fmt(value)}{u}{also}" if not isinstance(raw, (int, float)) else f"{fmt(value)}{u}"
+        raise ShipcastError(f"{name}: {shown}; it must be {low} and at most {fmt(hi)}{u}")
+    return value
+
+
+def finite_float(name: str, *, positive: bool = False):
+    """An argparse ``type`` accepting a finite float (and > 0 with ``positive``), with a one-line error."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(v) or (positive and v <= 0):
+            raise argparse.ArgumentTypeError(f"{text!r} must be a finite number{' > 0' if positive else ''}")
+        return v
+    return parse

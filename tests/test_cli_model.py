@@ -42,7 +42,7 @@ def test_tables_json_lists_the_reproduced_tables(cli_json):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["model", "--group", "heave-pitch", "--hs=-1ft"], "hs (significant wave height) must be > 0 m, got -0.3048"),
+    (["model", "--group", "heave-pitch", "--hs=-1ft"], "--hs: '-1ft' is -0.3048 m (-1 ft); it must be at least 0.01 m"),
     (["model", "--wm", "0"], "wm"),
     (["model", "--speed=-1kn"], "speed"),
     (["model", "--speed", "10ft"], "speed: '10ft' is not a speed"),

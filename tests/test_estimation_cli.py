@@ -87,17 +87,17 @@ def test_predict_json_shape(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["filter", "--noise", "heave=1ft2"], "--noise: ['heave'] not measured"),
-    (["filter", "--noise", "sway=-0.1ft2"], "--noise sway: the intensity must be > 0"),
+    (["filter", "--noise", "sway=-0.1ft2"], "--noise sway: the intensity must be ≥ 1e-12 (SI)"),
     (["filter", "--noise", "sway=0.1ft"], "--noise sway"),
-    (["filter", "--dt", "0s"], "dt must be a positive finite time step"),
+    (["filter", "--dt", "0s"], "--dt: '0s' is 0 s; it must be above 0 s"),
     (["filter", "--calibration", "heave=0.9"], "--calibration: 'heave' is not measured"),
     (["predict", "--threshold", "0"], "--threshold must be > 0"),
-    (["predict", "--tmax", "0s"], "--tmax and --dtau must satisfy 0 < dtau <= tmax"),
-    (["filter", "--hs=-1ft"], "hs (significant wave height) must be > 0 m, got -0.3048"),
+    (["predict", "--tmax", "0s"], "--tmax: '0s' is 0 s; it must be above 0 s"),
+    (["filter", "--hs=-1ft"], "--hs: '-1ft' is -0.3048 m (-1 ft); it must be at least 0.01 m"),
     (["filter", "--wm", "nan"], "--wm: cannot parse 'nan'"),
     (["filter", "--measure", "bogus"], "--measure: 'bogus' is not an output"),
     (["filter", "--noise", "sway"], "--noise: expected CHANNEL=VALUE"),
-    (["predict", "--truth-wm", "0"], "wm (modal frequency) must be > 0 rad/s, got 0.0"),
+    (["predict", "--truth-wm", "0"], "--truth-wm: '0' is 0 rad/s; it must be at least 0.05 rad/s"),
 ])
 def test_cli_errors_are_one_line(capsys, argv, message):
     assert main(argv) == 2

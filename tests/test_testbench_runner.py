@@ -149,18 +149,21 @@ def test_cli_ctrl_c_writes_partial_files(tmp_path, monkeypatch):
     from shipcast.cli import main
     from shipcast.cli import run as cli_run_mod
 
-    def bar():
-        def cb(stage, done, total):
+    class Bar:
+        def __call__(self, stage, done, total):
             if stage == "filter" and done >= 4096:
                 raise KeyboardInterrupt
-        return cb, lambda: None
 
-    monkeypatch.setattr(cli_run_mod, "_progress_bar", bar)
-    status = main(["run", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "1000s", "--out", str(tmp_path)])
+        def close(self):
+            pass
+
+    monkeypatch.setattr(cli_run_mod, "ProgressReporter", Bar)
+    out = tmp_path / "res"
+    status = main(["run", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "1000s", "--out", str(out)])
     assert status == 130
-    s = json.loads((tmp_path / "summary.json").read_text())
+    s = json.loads((out / "summary.json").read_text())
     assert s["partial"] is True and "Ctrl-C" in s["partial_reason"]
-    ts = read_timeseries(tmp_path)
+    ts = read_timeseries(out)
     assert bool(ts["partial"]) and ts["t"].shape == (4096,)
 
 

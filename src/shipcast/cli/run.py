@@ -26,6 +26,7 @@ from pathlib import Path
 
 from ..conventions import ShipcastError
 from .help import HelpFormatter, description_of
+from .progress import ProgressReporter
 
 # Headless rendering: mujoco reads MUJOCO_GL when it is first imported, so choose EGL before
 # anything imports it (a user's own MUJOCO_GL wins).
@@ -142,7 +143,6 @@ def main(args: argparse.Namespace) -> int:
     from ..testbench.scenario import (default_scenario_path, disk_estimate_bytes, load_scenario,
                                       memory_estimate_bytes, with_overrides)
     from ..units import format_bytes, parse_bytes, parse_duration
-    from .progress import ProgressReporter
 
     scn = load_scenario(args.scenario or default_scenario_path())
     scn = with_overrides(scn, duration=args.duration, seed=args.seed)

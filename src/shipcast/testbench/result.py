@@ -39,7 +39,7 @@ __all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names
 #: every array name ``timeseries.npz`` may hold, as regular expressions (the table above, the extra arrays
 #: and the ``partial`` flag); docs/validation_bench.md lists the same names, and a test checks a real run's file
 TIMESERIES_PATTERNS: tuple[str, ...] = (
-    r"t", r"partial",
+    r"t", r"partial", r"config_hash", r"seed",
     r"truth\.(heave|pitch|sway|roll|yaw|eta)", r"truth\.deck\.(vertical|lateral)",
     r"meas\.(heave|pitch|sway|roll|yaw)(\.vel|\.acc)?",
     r"(est|sigma)\.(heave|pitch|sway|roll|yaw)", r"(est|sigma)\.deck\.(vertical|lateral)(\.vel|\.acc)?",

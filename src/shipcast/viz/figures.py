@@ -9,7 +9,11 @@
   the theoretical curve (Figs 5.6, 5.7 for the run's data).
 
 Input is a Result-like object (``arrays``, ``extra``, ``dofs``, ``scenario``); see
-:mod:`shipcast.testbench.result` for the array names.  Angles are plotted in degrees, lengths in metres.
+:mod:`shipcast.testbench.result` for the array names.  Angles are plotted in degrees; lengths in the
+vessel's display unit, the one ``shipcast`` prints for it: **feet for the DD-963** (the report's unit),
+metres for any other vessel (:data:`LENGTH_UNITS`).  Titles carry the truth's conditions (speed, heading φ
+with 0 = head seas, Hs, ωm, fidelity) in the same units; legends sit outside the axes; ±σ bands are drawn
+at alpha 0.3 with their edges.
 """
 
 from __future__ import annotations
@@ -22,12 +26,18 @@ from typing import Any
 import numpy as np
 
 from ..io.atomic import atomic_path
+from ..units import FT
 
 LOG = logging.getLogger(__name__)
 
 __all__ = ["estimate_figures", "prediction_figures", "prediction_error_figure", "write_figures"]
 
 _ANGLES = ("pitch", "roll", "yaw")
+#: per vessel: (length unit shown in figures, metres per unit, speed unit, m/s per unit)
+LENGTH_UNITS = {"dd963": ("ft", FT, "ft/s", FT)}
+_SI_UNITS = ("m", 1.0, "m/s", 1.0)
+#: the ±σ band: visible over the lines, edges drawn
+BAND_ALPHA = 0.3
 
 
 def _plt():
@@ -39,8 +49,35 @@ def _plt():
     return plt
 
 
-def _scale(dof: str) -> tuple[float, str]:
-    return (180.0 / math.pi, "deg") if dof.split(".")[0] in _ANGLES else (1.0, "m")
+def _units(result) -> tuple[str, float, str, float]:
+    return LENGTH_UNITS.get(result.scenario.vessel.name, _SI_UNITS)
+
+
+def _scale(dof: str, result=None) -> tuple[float, str]:
+    """(factor from SI, unit) of a DOF's plot: degrees for angles, the vessel's length unit otherwise."""
+    if dof.split(".")[0] in _ANGLES:
+        return 180.0 / math.pi, "deg"
+    unit, per, _, _ = _units(result) if result is not None else _SI_UNITS
+    return 1.0 / per, unit
+
+
+def conditions(result) -> str:
+    """The truth's conditions for a title, in the vessel's display units:
+    ``U = 15.5 ft/s, φ = 45° (0 = head seas), Hs = 10 ft, ωm = 0.72 rad/s, model-consistent``."""
+    scn = result.scenario
+    lu, lf, su, sf = _units(result)
+    s = scn.truth.sea
+    return (f"U = {scn.truth.speed_m_s / sf:.3g} {su}, φ = {math.degrees(s.heading_rad):.3g}° (0 = head seas), "
+            f"Hs = {s.hs_m / lf:.3g} {lu}, ωm = {s.wm_rad_s:.3g} rad/s, {scn.truth.fidelity}")
+
+
+def _title(ax, result, text: str) -> None:
+    ax.set_title(f"{text} — {result.scenario.name}\n{conditions(result)}", fontsize=8.5)
+
+
+def _legend(ax, **kw) -> None:
+    """The legend outside the axes, to the right: it never covers data."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False, **kw)
 
 
 def _fig_name(result, kind: str, dof: str, default: str) -> tuple[str, str]:
@@ -68,20 +105,21 @@ def estimate_figures(result: Any, out_dir: str | Path, *, window_s: float = 100.
     for dof in result.dofs:
         if f"truth.{dof}" not in a or f"est.{dof}" not in a:
             continue
-        k, unit = _scale(dof)
+        k, unit = _scale(dof, result)
         fname, tag = _fig_name(result, "estimate", dof, "estimate")
-        fig, ax = plt.subplots(figsize=(8, 3.2))
+        fig, ax = plt.subplots(figsize=(9.5, 3.4))
         if f"meas.{dof}" in a and np.isfinite(a[f"meas.{dof}"][sel]).any():
             ax.plot(t[sel], k * a[f"meas.{dof}"][sel], color="0.75", lw=0.7, label="measurement")
         ax.plot(t[sel], k * a[f"truth.{dof}"][sel], color="k", lw=1.2, label="truth")
         ax.plot(t[sel], k * a[f"est.{dof}"][sel], "r:", lw=1.4, label="Kalman estimate")
         if f"sigma.{dof}" in a:
             e, s = a[f"est.{dof}"][sel], a[f"sigma.{dof}"][sel]
-            ax.fill_between(t[sel], k * (e - s), k * (e + s), color="r", alpha=0.12, lw=0, label="estimate ± σ")
+            ax.fill_between(t[sel], k * (e - s), k * (e + s), color="r", alpha=BAND_ALPHA, lw=0.4,
+                            edgecolor="r", label="estimate ± σ")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{dof} ({unit})")
-        ax.set_title(f"{tag}{dof}: truth, estimate and measurement — {result.scenario.name}", fontsize=9)
-        ax.legend(fontsize=7, loc="upper right", ncol=4)
+        _title(ax, result, f"{tag}{dof}: truth, estimate and measurement")
+        _legend(ax)
         ax.grid(alpha=0.3)
         fig.tight_layout()
         paths.append(_save(fig, out / fname))
@@ -103,7 +141,7 @@ def prediction_figures(result: Any, out_dir: str | Path, *, before_s: float = 40
     sel = (t >= t0 - before_s) & (t <= ft[-1])
     paths = []
     for dof in result.dofs:
-        k, unit = _scale(dof)
+        k, unit = _scale(dof, result)
         for kind, key, label in (("prediction", "mean", "prediction from the Kalman estimate"),
                                  ("perfect_prediction", "perfect_mean", "prediction from the true state")):
             if f"fan.{dof}.{key}" not in x:
@@ -111,18 +149,19 @@ def prediction_figures(result: Any, out_dir: str | Path, *, before_s: float = 40
             fname, tag = _fig_name(result, kind, dof, kind)
             sig = x[f"fan.{dof}.{'sigma' if key == 'mean' else 'perfect_sigma'}"]
             m = x[f"fan.{dof}.{key}"]
-            fig, ax = plt.subplots(figsize=(8, 3.2))
+            fig, ax = plt.subplots(figsize=(9.5, 3.4))
             ax.plot(t[sel], k * a[f"truth.{dof}"][sel], "k", lw=1.2, label="truth")
             if key == "mean" and f"est.{dof}" in a:
                 before = sel & (t <= t0)
                 ax.plot(t[before], k * a[f"est.{dof}"][before], "b:", lw=1.3, label="Kalman estimate")
             ax.plot(ft, k * m, "r--", lw=1.4, label=label)
-            ax.fill_between(ft, k * (m - sig), k * (m + sig), color="r", alpha=0.15, lw=0, label="± σ (eq 80)")
+            ax.fill_between(ft, k * (m - sig), k * (m + sig), color="r", alpha=BAND_ALPHA, lw=0.4, edgecolor="r",
+                            label="± σ (eq 80)")
             ax.axvline(t0, color="0.5", lw=0.8)
             ax.set_xlabel("time (s)")
             ax.set_ylabel(f"{dof} ({unit})")
-            ax.set_title(f"{tag}{dof}: prediction issued at t = {t0:g} s — {result.scenario.name}", fontsize=9)
-            ax.legend(fontsize=7, loc="upper right", ncol=2)
+            _title(ax, result, f"{tag}{dof}: prediction issued at t = {t0:g} s")
+            _legend(ax)
             ax.grid(alpha=0.3)
             fig.tight_layout()
             paths.append(_save(fig, out / fname))
@@ -139,7 +178,7 @@ def prediction_error_figure(result: Any, out_dir: str | Path) -> Path | None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tau = x["curve.tau"]
-    fig, ax = plt.subplots(figsize=(6.5, 4))
+    fig, ax = plt.subplots(figsize=(8.5, 4.2))
     for i, dof in enumerate(result.dofs):
         col = f"C{i}"
         if f"curve.empirical.{dof}" in x:
@@ -151,8 +190,8 @@ def prediction_error_figure(result: Any, out_dir: str | Path) -> Path | None:
     ax.set_xlabel("prediction time τ (s)")
     ax.set_ylabel("RMS prediction error / RMS motion")
     ax.set_ylim(0, 1.2)
-    ax.set_title(f"prediction error vs horizon — {result.scenario.name}", fontsize=9)
-    ax.legend(fontsize=7, ncol=2)
+    _title(ax, result, "prediction error vs horizon")
+    _legend(ax)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     p = _save(fig, out / "prediction_error_vs_horizon.png")

@@ -21,7 +21,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Iterator, Mapping
 
 import numpy as np
 
@@ -45,11 +45,27 @@ class Excitation:
     the model; None = start from rest).
     """
 
-    forces: np.ndarray
-    eta: np.ndarray
+    forces: np.ndarray | None
+    eta: np.ndarray | None
     meta: Mapping[str, object] = field(default_factory=dict)
     xi0: np.ndarray | None = None
     v0: np.ndarray | None = None
+    #: lazy excitations (``build_excitation(..., lazy=True)``): ``blocks(chunk)`` yields (forces (c, 6),
+    #: eta (c,)) for consecutive blocks of ``chunk`` steps, once; ``forces``/``eta`` are then None
+    blocks: Callable[[int], Iterator[tuple[np.ndarray, np.ndarray]]] | None = None
+    n_steps: int = 0
+
+    def iter_blocks(self, chunk: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """(forces (c, 6), eta (c,)) for consecutive blocks of ``chunk`` physics steps (the last may be shorter).
+
+        A lazy excitation computes each block when it is asked for (memory of one block, not of the run)
+        and can be iterated once; an eager one slices its arrays."""
+        if self.blocks is not None:
+            yield from self.blocks(chunk)
+            return
+        n = self.forces.shape[0]
+        for k0 in range(0, n, chunk):
+            yield self.forces[k0:k0 + chunk], self.eta[k0:k0 + chunk]
 
 
 def _dd963_g() -> float:
@@ -69,7 +85,7 @@ def _embed(group: str, F: np.ndarray) -> np.ndarray:
     return out
 
 
-def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
+def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator, *, lazy: bool = False) -> Excitation:
     """The report's sea and force filters driven by white noise, exact discretisation at ``config.dt``.
 
     The initial state is drawn from the stationary distribution of the *full* model (sea,
@@ -104,6 +120,26 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -
         i = SIX_DOF.index(dof)
         xi0[i] = full.output_rows([dof])[0] @ x_full
         v0[i] = full.output_rows([f"{dof}.vel"])[0] @ x_full
+    meta = {"source": "excitation_model", "model_meta": dict(exc.meta), "n_filter_states": nx,
+            "start": "stationary (full model)"}
+    Cf = exc.output_rows([f"F.{d}" for d in _force_dofs(config.group)])
+    ce = exc.output_rows(["eta"])[0]
+    if lazy:
+        def blocks(chunk: int):
+            # the same white-noise stream drawn block by block (numpy fills rows in order, so the draws are
+            # those of one (n, nx) draw) and the same recurrence restarted at each block's first state
+            x_cur = x
+            for k0 in range(0, n, chunk):
+                c = min(chunk, n - k0)
+                nz = rng.standard_normal((c, nx))
+                xs = np.empty((c, nx))
+                xs[0] = x_cur
+                if c > 1:
+                    xs[1:] = linear_recurrence(F=Phi, B=L, u=nz[:c - 1], x_init=x_cur, block=32)
+                x_cur = Phi @ xs[-1] + L @ nz[c - 1]
+                yield _embed(config.group, xs @ Cf.T), xs @ ce
+
+        return Excitation(forces=None, eta=None, meta=meta, xi0=xi0, v0=v0, blocks=blocks, n_steps=n)
     noise = rng.standard_normal((n, nx))
     # x_{k+1} = Φ x_k + L ν_k (ν_k the k-th row of ``noise``), xs[0] = x.  Solved by the project's
     # block recurrence (block-Toeplitz products; no eigenvectors, which a defective Φ — the cascaded
@@ -114,11 +150,9 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator) -
     xs[0] = x
     if n > 1:
         xs[1:] = linear_recurrence(F=Phi, B=L, u=noise[:n - 1], x_init=x, block=32)
-    F = xs @ exc.output_rows([f"F.{d}" for d in _force_dofs(config.group)]).T
-    eta = xs @ exc.output_rows(["eta"])[0]
-    return Excitation(forces=_embed(config.group, F), eta=eta,
-                      meta={"source": "excitation_model", "model_meta": dict(exc.meta), "n_filter_states": nx,
-                            "start": "stationary (full model)"}, xi0=xi0, v0=v0)
+    F = xs @ Cf.T
+    eta = xs @ ce
+    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0, n_steps=n)
 
 
 def _psd_factor(S: np.ndarray) -> np.ndarray:
@@ -223,11 +257,14 @@ def _band(config: TruthConfig) -> tuple[float, float]:
     return lo, hi
 
 
-def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
-    """Random-phase component sea and forces for report-physics and realistic-sea runs."""
+def component_excitation(config: TruthConfig, rng: np.random.Generator, *, lazy: bool = False) -> Excitation:
+    """Random-phase component sea and forces for report-physics and realistic-sea runs.
+
+    ``lazy``: the series are summed block by block when the stepping loop asks for them (see
+    :meth:`Excitation.iter_blocks`), so the memory is that of one block, not of the whole record."""
     sea, ph = config.sea, config.physics
     g = _dd963_g()
-    t = config.dt * np.arange(config.n_steps)
+    t = None if lazy else config.dt * np.arange(config.n_steps)
     spreading = sea.spreading_s if config.fidelity is Fidelity.REALISTIC_SEA else None
     parts: list[tuple[ComponentSea, object]] = []  # (components, amplitude_scale or None)
     if not ph.exact_spectrum:
@@ -266,27 +303,43 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excit
                 omega_min=lo, omega_max=hi, n_components=sea.n_components, speed=config.speed, heading=sh, rng=rng,
                 g=g)
             parts.append((swell, None))
-    F = np.zeros((t.size, len(_force_dofs(config.group))))
-    eta = np.zeros(t.size)
+    nf = len(_force_dofs(config.group))
     xi0, v0 = np.zeros(6), np.zeros(6)
+    series = []  # (omega_e, coefficients, scale) per part
     for comp, scale in parts:
         w_eval = comp.omega if ph.force_at_wave_frequency else comp.omega_e
         H = group_force_rao(config, w_eval, comp.heading)
         c = comp.amplitude * np.exp(1j * comp.phase)
         coef = np.column_stack([c, c[:, None] * H])
-        out = component_series(t, omega_e=comp.omega_e, coefficients=coef, amplitude_scale=scale)
-        eta += out[:, 0]
-        F += out[:, 1:]
-        s0 = np.ones(comp.n) if scale is None else np.asarray(scale(t[:1]))[0]
+        series.append((comp.omega_e, coef, scale))
+        s0 = np.ones(comp.n) if scale is None else np.asarray(scale(np.zeros(1)))[0]
         x, v = linear_steady_state(config, comp.omega_e, coef[:, 1:] * s0[:, None])
         xi0 += x
         v0 += v
+
+    def evaluate(tb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        F = np.zeros((tb.size, nf))
+        eta = np.zeros(tb.size)
+        for w_e, coef, scale in series:
+            out = component_series(tb, omega_e=w_e, coefficients=coef, amplitude_scale=scale)
+            eta += out[:, 0]
+            F += out[:, 1:]
+        return F, eta
     meta = {"source": "components", "n_components": int(sum(p[0].n for p in parts)),
             "variance_eta": float(sum(p[0].variance() for p in parts)), "band": _band(config),
             "exact_spectrum": ph.exact_spectrum, "force_at_wave_frequency": ph.force_at_wave_frequency,
             "short_crested": spreading is not None}
     meta["start"] = "linear steady state of the components"
-    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0)
+    n = config.n_steps
+    if lazy:
+        def blocks(chunk: int):
+            for k0 in range(0, n, chunk):
+                F, eta = evaluate(config.dt * np.arange(k0, min(n, k0 + chunk)))
+                yield _embed(config.group, F), eta
+
+        return Excitation(forces=None, eta=None, meta=meta, xi0=xi0, v0=v0, blocks=blocks, n_steps=n)
+    F, eta = evaluate(t)
+    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0, n_steps=n)
 
 
 def linear_steady_state(config: TruthConfig, omega_e: np.ndarray, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -349,10 +402,11 @@ def linear_motion_rao(config: TruthConfig, omega: np.ndarray, *, force_at_wave_f
     return we, np.linalg.solve(Z, H[:, :, None])[:, :, 0]
 
 
-def build_excitation(config: TruthConfig, rng: np.random.Generator) -> Excitation:
-    """Dispatch on the sea and fidelity of ``config``."""
+def build_excitation(config: TruthConfig, rng: np.random.Generator, *, lazy: bool = False) -> Excitation:
+    """Dispatch on the sea and fidelity of ``config``.  ``lazy``: computed block by block as the stepping
+    loop consumes it (:meth:`Excitation.iter_blocks`; the regular wave stays precomputed)."""
     if config.sea.spectrum == "regular":
         return regular_excitation(config)
     if config.fidelity is Fidelity.MODEL_CONSISTENT:
-        return model_consistent_excitation(config, rng)
-    return component_excitation(config, rng)
+        return model_consistent_excitation(config, rng, lazy=lazy)
+    return component_excitation(config, rng, lazy=lazy)

@@ -45,7 +45,7 @@ import functools
 import logging
 import math
 from dataclasses import asdict, dataclass
-from typing import Callable
+from typing import Callable, Iterable
 
 import mujoco
 import numpy as np
@@ -69,6 +69,17 @@ Progress = Callable[[int, int], None]
 #: physics steps per chunk of the loop: ~70 ms at ~8 µs a step, so progress and Ctrl-C are prompt and the
 #: callback's cost (one call per chunk) is far below the loop's
 DEFAULT_CHUNK = 8192
+
+
+def _checked_blocks(blocks: Iterable[np.ndarray], chunk: int):
+    """The force blocks of a lazy excitation, checked like an array (finite, (c, 6), c = chunk but the last)."""
+    short = False
+    for b in blocks:
+        b = np.ascontiguousarray(b, dtype=float)
+        if b.ndim != 2 or b.shape[1] != 6 or b.shape[0] > chunk or short or not np.all(np.isfinite(b)):
+            raise ValueError(f"force blocks must be finite (≤ {chunk}, 6) arrays, full but the last; got {b.shape}")
+        short = b.shape[0] < chunk
+        yield b
 
 
 class _Stopped(Exception):
@@ -208,9 +219,13 @@ class HullSimulator:
         d.qvel[:] = v0
         self._xi0 = xi0.copy()
 
-    def run(self, forces: np.ndarray, *, xi0=None, v0=None, progress: Progress | None = None,
-            keep_stride: int = 1, chunk: int = DEFAULT_CHUNK) -> RawRun:
+    def run(self, forces: np.ndarray | Iterable[np.ndarray], *, xi0=None, v0=None, progress: Progress | None = None,
+            keep_stride: int = 1, chunk: int = DEFAULT_CHUNK, n_steps: int | None = None) -> RawRun:
         """Step through ``forces`` (n, 6) N / N·m (one row per physics step); returns a :class:`RawRun`.
+
+        ``forces`` may instead be an iterable of consecutive (c, 6) blocks of ``chunk`` rows each (the last
+        may be shorter; ``chunk`` a multiple of ``keep_stride``) with ``n_steps`` their total: the forces of a
+        lazy excitation, computed as the loop consumes them.
 
         The loop runs in chunks of about ``chunk`` physics steps; after each, ``progress(done, n)`` is
         called (steps done, steps in all).  ``keep_stride``: keep every ``keep_stride``-th step (0, s,
@@ -220,31 +235,38 @@ class HullSimulator:
         A KeyboardInterrupt during the loop raises :class:`TruthInterrupted` with ``raw`` the RawRun of
         the steps completed so far (``steps_done`` of ``steps_total``).
         """
-        forces = np.ascontiguousarray(forces, dtype=float)
-        if forces.ndim != 2 or forces.shape[1] != 6 or not np.all(np.isfinite(forces)):
-            raise ValueError(f"forces must be a finite (n, 6) array, got shape {forces.shape}")
         if int(keep_stride) != keep_stride or keep_stride < 1:
             raise ValueError(f"keep_stride must be a positive integer, got {keep_stride!r}")
         if int(chunk) != chunk or chunk < 1:
             raise ValueError(f"chunk must be a positive integer, got {chunk!r}")
         s = int(keep_stride)
         c = s * -(-int(chunk) // s)  # a whole number of kept rows per chunk
+        if isinstance(forces, np.ndarray) or n_steps is None:
+            forces = np.ascontiguousarray(forces, dtype=float)
+            if forces.ndim != 2 or forces.shape[1] != 6 or not np.all(np.isfinite(forces)):
+                raise ValueError(f"forces must be a finite (n, 6) array, got shape {forces.shape}")
+            n = forces.shape[0]
+            blocks = (forces[k:k + c] for k in range(0, n, c))
+        else:
+            if c != chunk:
+                raise ValueError(f"force blocks of {chunk} rows: chunk must be a multiple of keep_stride {s}")
+            n = int(n_steps)
+            blocks = _checked_blocks(forces, c)
         self.reset(xi0, v0)
-        n = forces.shape[0]
         m = -(-n // s)
         Z = np.empty((m, 12))
         ACC = np.empty((m, 6))
         QP = np.empty((m, 7))
         loop = self._loop_nonlinear if self.physics.nonlinear_rigid_body else self._loop_linear
         try:
-            loop(forces, Z, ACC, QP, stride=s, chunk=c, progress=progress)
+            loop(blocks, n, Z, ACC, QP, stride=s, chunk=c, progress=progress)
         except _Stopped as stop:
             k = -(-stop.done // s)
             raw = RawRun(xi=Z[:k, :6], vel=Z[:k, 6:], acc=ACC[:k], qpos=QP[:k])
             raise TruthInterrupted(steps_done=stop.done, steps_total=n, raw=raw) from None
         return RawRun(xi=Z[:, :6], vel=Z[:, 6:], acc=ACC, qpos=QP)
 
-    def _loop_linear(self, forces, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
+    def _loop_linear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
         """The linear path: a = K z + (M+A)⁻¹F (+ k_q p|p|), written so that each step costs a few
         numpy calls on fixed-size buffers (bench/bench_truth.py has the per-call profile).
 
@@ -275,7 +297,6 @@ class HullSimulator:
         quad = self.bq != 0.0
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         fullM, Mbuf, dot = mujoco.mj_fullM, self.coupling._M, np.dot
-        n = forces.shape[0]
         V = np.empty((chunk, 12))  # per-step buffers of one chunk
         QPb = np.empty((chunk, 7))
         ACCb = np.empty((chunk, 6))
@@ -292,9 +313,9 @@ class HullSimulator:
 
         done = j = 0
         try:
-            while done < n:
-                cn = min(chunk, n - done)
-                aF = forces[done:done + cn] @ Minv.T + aF_offset
+            for Fblk in blocks:
+                cn = Fblk.shape[0]
+                aF = Fblk @ Minv.T + aF_offset
                 for j in range(cn):
                     V[j] = z
                     QPb[j] = qpos
@@ -331,7 +352,7 @@ class HullSimulator:
             xfrc[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
         LOG.debug("linear hull run: %d steps", n)
 
-    def _loop_nonlinear(self, forces, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
+    def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
         """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
 
         The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame
@@ -353,8 +374,6 @@ class HullSimulator:
         L[f, 12 + f] = -1.0
         L[h, :] = 0.0
         L[h, :12] = self.K_hold[h]
-        Fr = np.array(forces, dtype=float)
-        Fr[:, h] = 0.0
         if c.frame != "generalized":  # HullSimulator builds it so; A is then constant
             raise RuntimeError("the nonlinear loop assumes the coupling's frame 'generalized' (A constant)")
         A = c.A
@@ -377,7 +396,6 @@ class HullSimulator:
         step1, step2, fullM = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_fullM
         put = S.put
         nheld = held_flat.size
-        n = Fr.shape[0]
         Zb = np.empty((chunk, 12))  # per-step buffers of one chunk
         QPb = np.empty((chunk, 7))
         ACCb = np.empty((chunk, 6))
@@ -389,9 +407,11 @@ class HullSimulator:
 
         done = j = 0
         try:
-            while done < n:
-                cn = min(chunk, n - done)
-                for j, Fk in enumerate(Fr[done:done + cn]):
+            for Fblk in blocks:
+                Fr = np.array(Fblk, dtype=float)  # a copy: the held columns are zeroed
+                Fr[:, h] = 0.0
+                cn = Fr.shape[0]
+                for j, Fk in enumerate(Fr):
                     step1(m, d)
                     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
                     wp[:] = qpos3
@@ -469,32 +489,53 @@ def simulate(config: TruthConfig, rng: np.random.Generator, *, progress: Progres
     if keep == "sensor" and config.sensors is None:
         raise ValueError("keep='sensor' needs a configuration with sensors")
     stride = config.sensor_stride() if keep == "sensor" else 1
+    chunk = stride * -(-int(chunk) // stride)
+    n = config.n_steps
     sea_rng, sensor_rng = rng.spawn(2)
-    exc = build_excitation(config, sea_rng)
+    # keep="sensor": the excitation too is computed block by block as the loop consumes it, and only its
+    # values at the kept steps are stored, so nothing is held at the physics rate
+    exc = build_excitation(config, sea_rng, lazy=keep == "sensor")
     sim = HullSimulator(group=config.group, speed=config.speed, heading=config.heading, dt=config.dt,
                         physics=config.physics)
+    if exc.forces is not None:
+        source, kept_eta, kept_F = exc.forces, exc.eta[::stride], exc.forces[::stride]
+    else:
+        m = -(-n // stride)
+        kept_eta, kept_F = np.empty(m), np.empty((m, 6))
+
+        def source_blocks():
+            for k, (F6, eta) in enumerate(exc.iter_blocks(chunk)):
+                o = k * (chunk // stride)
+                kept_eta[o:o + len(range(0, len(eta), stride))] = eta[::stride]
+                kept_F[o:o + len(range(0, len(eta), stride))] = F6[::stride]
+                yield F6
+
+        source = source_blocks()
     try:
-        raw = sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0, progress=progress, keep_stride=stride, chunk=chunk)
+        raw = sim.run(source, xi0=exc.xi0, v0=exc.v0, progress=progress, keep_stride=stride, chunk=chunk, n_steps=n)
     except TruthInterrupted as stop:
-        rec = _record(config, exc, sim, stop.raw, steps=stop.steps_done, stride=stride, sensor_rng=sensor_rng)
+        rec = _record(config, exc.meta, sim, stop.raw, kept_eta, kept_F, steps=stop.steps_done, stride=stride,
+                      sensor_rng=sensor_rng)
         LOG.info("truth run interrupted after %d of %d steps", stop.steps_done, stop.steps_total)
         raise TruthInterrupted(steps_done=stop.steps_done, steps_total=stop.steps_total, record=rec) from None
-    return _record(config, exc, sim, raw, steps=config.n_steps, stride=stride, sensor_rng=sensor_rng)
+    return _record(config, exc.meta, sim, raw, kept_eta, kept_F, steps=n, stride=stride, sensor_rng=sensor_rng)
 
 
-def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, *, steps: int, stride: int,
-            sensor_rng: np.random.Generator) -> TruthRecord:
-    """The TruthRecord of the first ``steps`` physics steps, kept every ``stride`` steps."""
+def _record(config: TruthConfig, exc_meta, sim: HullSimulator, raw: RawRun, kept_eta: np.ndarray,
+            kept_F: np.ndarray, *, steps: int, stride: int, sensor_rng: np.random.Generator) -> TruthRecord:
+    """The TruthRecord of the first ``steps`` physics steps, kept every ``stride`` steps (``kept_eta``,
+    ``kept_F``: the excitation at the kept steps)."""
     n = config.n_steps
     idx = np.arange(0, steps, stride)
+    m = idx.size
     t = config.dt * idx
-    truth: dict[str, np.ndarray] = {"eta": exc.eta[idx]}
+    truth: dict[str, np.ndarray] = {"eta": kept_eta[:m]}
     for dof in config.dofs:
         i = SIX_DOF.index(dof)
         truth[dof] = raw.xi[:, i]
         truth[f"{dof}.vel"] = raw.vel[:, i]
         truth[f"{dof}.acc"] = raw.acc[:, i]
-        truth[f"F.{dof}"] = exc.forces[idx, i]
+        truth[f"F.{dof}"] = kept_F[:m, i]
     sens = config.sensors
     if sens is not None and sens.deck_point is not None:
         deck = deck_point_signals(point=sens.deck_point, xi=raw.xi, vel=raw.vel, acc=raw.acc, qpos=raw.qpos,
@@ -517,7 +558,7 @@ def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, *, steps:
         "physics_removed": config.physics.names_removed(),
         "held_dofs": tuple(SIX_DOF[i] for i in sim.held),
         "quadratic_roll_damping_Nms2": sim.bq,
-        "excitation": dict(exc.meta),
+        "excitation": dict(exc_meta),
         "mujoco_version": mujoco.__version__,
         "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
         "record_stride": stride,

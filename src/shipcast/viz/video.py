@@ -15,6 +15,7 @@ Frames are written with imageio-ffmpeg (H.264, yuv420p) to a temporary file that
 from __future__ import annotations
 
 import logging
+import math
 import os
 import sys
 from pathlib import Path
@@ -163,19 +164,229 @@ def write_video(path: str | Path, frames: np.ndarray, *, fps: float = 25.0) -> P
     return path
 
 
-def write_result_video(result, path: str | Path, *, seconds: float, width: int = 640, height: int = 360) -> Path:
-    """Render ``seconds`` of sea time of ``result`` from the scoring start at the pose rate and write ``path``."""
-    pt = result.extra["pose.t"]
-    t0 = result.scenario.scoring.skip_s
-    sel = (pt >= t0) & (pt <= t0 + seconds)
+def _sea_tiles(field, t: float, *, half_x: float, half_y: float, nx: int, ny: int):
+    """Centres (T, 3), rotations (T, 9) and half-sizes (T, 3) of tilted tiles approximating the surface
+    η(x, y, t) on an nx × ny grid over [−half_x, half_x] × [−half_y, half_y] (m), and their elevations (T,)."""
+    xs = np.linspace(-half_x, half_x, nx + 1)
+    ys = np.linspace(-half_y, half_y, ny + 1)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    Z = field.elevation(t, X, Y)  # nodes (nx+1, ny+1)
+    zc = 0.25 * (Z[:-1, :-1] + Z[1:, :-1] + Z[:-1, 1:] + Z[1:, 1:])
+    dzx = 0.5 * ((Z[1:, :-1] - Z[:-1, :-1]) + (Z[1:, 1:] - Z[:-1, 1:]))
+    dzy = 0.5 * ((Z[:-1, 1:] - Z[:-1, :-1]) + (Z[1:, 1:] - Z[1:, :-1]))
+    dx, dy = xs[1] - xs[0], ys[1] - ys[0]
+    ex = np.stack([np.full_like(dzx, dx), np.zeros_like(dzx), dzx], -1)
+    ey = np.stack([np.zeros_like(dzy), np.full_like(dzy, dy), dzy], -1)
+    ez = np.cross(ex, ey)
+    ez /= np.linalg.norm(ez, axis=-1, keepdims=True)
+    lx = np.linalg.norm(ex, axis=-1)
+    ex /= lx[..., None]
+    ey2 = np.cross(ez, ex)
+    mat = np.stack([ex, ey2, ez], axis=-1).reshape(-1, 9)  # columns: the tile's axes in the world
+    cx = 0.5 * (X[:-1, :-1] + X[1:, 1:])
+    cy = 0.5 * (Y[:-1, :-1] + Y[1:, 1:])
+    centres = np.stack([cx, cy, zc], -1).reshape(-1, 3)
+    half = np.stack([0.5 * lx, 0.5 * np.hypot(dy, dzy), np.full_like(lx, 0.02)], -1).reshape(-1, 3)
+    return centres, mat, half, zc.ravel()
+
+
+def _sea_colours(z: np.ndarray, scale: float) -> np.ndarray:
+    """RGBA (T, 4): deep blue in the troughs to pale blue-white at the crests."""
+    s = np.clip(0.5 + 0.5 * z / max(scale, 1e-9), 0.0, 1.0)[:, None]
+    lo, hi = np.array([0.02, 0.12, 0.32]), np.array([0.70, 0.82, 0.92])
+    rgb = lo + s * (hi - lo)
+    return np.concatenate([rgb, np.ones((len(z), 1))], axis=1).astype(np.float32)
+
+
+def _overlay(img: np.ndarray, lines: list[str], traces: list[dict], flag: tuple[str, tuple] | None,
+             label: str) -> np.ndarray:
+    """Text and strip charts drawn on the frame (PIL, which matplotlib already installs)."""
+    from PIL import Image, ImageDraw
+
+    im = Image.fromarray(img)
+    dr = ImageDraw.Draw(im, "RGBA")
+    W, H = im.size
+    dr.rectangle([0, 0, W, 14 * len(lines) + 6], fill=(0, 0, 0, 150))
+    for i, ln in enumerate(lines):
+        dr.text((6, 3 + 14 * i), ln, fill=(255, 255, 255, 255))
+    ch_h = max(24, H // 7)
+    for j, tr in enumerate(traces):  # one strip per angle: truth, estimate, prediction over a trailing window
+        top = H - (len(traces) - j) * (ch_h + 4) - 16
+        dr.rectangle([4, top, W - 4, top + ch_h], fill=(0, 0, 0, 140))
+        span = tr["span"]
+        for name, col in (("truth", (255, 255, 255, 255)), ("est", (255, 210, 0, 255)), ("pred", (255, 70, 70, 255))):
+            y = tr.get(name)
+            if y is None or len(y) < 2:
+                continue
+            xs = np.linspace(6, W - 6, len(y))
+            ys = top + ch_h / 2 - (ch_h / 2 - 2) * np.clip(y / span, -1, 1)
+            pts = [(float(a), float(b)) for a, b in zip(xs, ys) if np.isfinite(b)]
+            if len(pts) > 1:
+                dr.line(pts, fill=col, width=1)
+        dr.text((8, top + 1), tr["title"], fill=(230, 230, 230, 255))
+    if flag is not None:
+        text, col = flag
+        dr.rectangle([W - 8 - 7 * len(text), 4, W - 4, 20], fill=col)
+        dr.text((W - 5 - 7 * len(text), 6), text, fill=(0, 0, 0, 255))
+    dr.rectangle([0, H - 14, W, H], fill=(0, 0, 0, 150))
+    dr.text((4, H - 13), label, fill=(200, 220, 255, 255))
+    return np.asarray(im)
+
+
+def write_result_video(result, path: str | Path, *, seconds: float, t_start: float | None = None, width: int = 640,
+                       height: int = 360, grid: tuple[int, int] = (40, 20), chunk: int = 32,
+                       horizon_s: float | None = None) -> Path:
+    """The run's video: the hull at its true pose in a moving sea, with an overlay.
+
+    * sea: tilted tiles of the long-crested field reconstructed from the truth's η at the ship
+      (:mod:`shipcast.viz.seafield`), moving with the encounter frequencies, coloured by elevation;
+    * hull at the recorded pose; its deck drawn as a light plate and the deck point (if set) as a marker;
+    * overlay: time, the angles (roll/pitch, or the group's) truth / estimate / prediction at ``horizon_s``
+      (default: the scenario's shortest horizon) now and as strips over the last 30 s, and the landing-window
+      flag (predicted safe where |prediction| + margin·σ < threshold at every scored horizon ≤ the window).
+
+    ``seconds`` of sea time from ``t_start`` (default: the scoring start) at the pose rate.  Frames are rendered and encoded
+    ``chunk`` at a time (one Renderer for the video), so memory does not grow with its length.
+    """
+    import imageio.v2 as imageio
+
+    ensure_egl()
+    import mujoco
+
+    from .seafield import field_from_elevation
+
+    scn = result.scenario
+    a, x = result.arrays, result.extra
+    pt = np.asarray(x["pose.t"], float)
+    t0 = scn.scoring.skip_s if t_start is None else float(t_start)
+    sel = np.flatnonzero((pt >= t0 - 1e-9) & (pt <= t0 + seconds + 1e-9))
+    if sel.size < 2:
+        raise VideoError(f"--video: the run has {sel.size} poses in [{t0:g}, {t0 + seconds:g}] s; nothing to render")
     model = result.model_factory()
-    qpos = result.extra["pose.qpos"][sel]
-    hook = None
-    if "truth.eta" in result.arrays:
-        eta = np.interp(pt[sel], result.arrays["t"], result.arrays["truth.eta"])
-        hook = sea_level_hook(model, eta, geom_name="sea_surface")
-    cams = [model.camera(i).name for i in range(model.ncam)]
-    frames = render_frames(model, qpos, width=width, height=height,
-                           camera="quarter" if "quarter" in cams else None, scene_hook=hook)
-    fps = 1.0 / float(np.median(np.diff(pt))) if len(pt) > 1 else 10.0
-    return write_video(path, frames, fps=fps)
+    qpos_all = x["pose.qpos"]
+    t = np.asarray(a["t"], float)
+    if "truth.eta" in a:  # the field from η over the window and 60 s before (so the strips have a sea too)
+        w = (t >= pt[sel[0]] - 60.0) & (t <= pt[sel[-1]] + 1.0)
+        field = field_from_elevation(t[w], a["truth.eta"][w], speed_m_s=scn.truth.speed_m_s,
+                                     heading_rad=scn.truth.sea.heading_rad)
+        eta_scale = 2.0 * float(np.std(a["truth.eta"][w])) or 1.0
+    else:
+        field, eta_scale = None, 1.0
+    L = float(model.stat.extent)
+    width = min(int(width), int(model.vis.global_.offwidth))
+    height = min(int(height), int(model.vis.global_.offheight))
+    width, height = width - width % 2, height - height % 2
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width, max_geom=10000)
+    except Exception as exc:  # no EGL device, missing libEGL/libOpenGL, ...
+        raise VideoError(f"cannot create an offscreen OpenGL context ({exc}); on Debian install "
+                         "libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri and set MUJOCO_GL=egl") from exc
+    data = mujoco.MjData(model)
+    cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "quarter")
+    if cam < 0:
+        cam = _camera(mujoco, distance=1.5 * L, azimuth=135.0, elevation=-18.0, lookat=(0.0, 0.0, 0.0))
+    hull = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hull")
+    sea_gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "sea_surface")
+    nx, ny = grid
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    angles = [d for d in ("roll", "pitch") if f"truth.{d}" in a] or [d for d in ("yaw",) if f"truth.{d}" in a]
+    h = horizon_s if horizon_s is not None else min(scn.predictor.horizons_s)
+    lab = f"{h:g}s"
+    dp = scn.predictor.deck_point
+    label = ("sea: long-crested field rebuilt from the truth's wave elevation at the ship"
+             + (" (shaping-filter eta)" if scn.truth.fidelity == "model-consistent" else ""))
+    fps = 1.0 / float(np.median(np.diff(pt))) if pt.size > 1 else 10.0
+    deg = 180.0 / math.pi
+
+    def at(name, tq):
+        v = a.get(name)
+        return None if v is None else np.interp(tq, t, v, left=np.nan, right=np.nan)
+
+    def frame(i: int) -> np.ndarray:
+        tq = float(pt[i])
+        data.qpos[:] = qpos_all[i]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_camlight(model, data)
+        renderer.update_scene(data, camera=cam)
+        sc = renderer.scene
+        for fl in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
+            sc.flags[fl] = 0  # a shadow pass over ~1000 tiles costs more than the frame itself on a CPU renderer
+        if sea_gid >= 0:  # the flat plane sinks out of view under the tiles
+            for g in sc.geoms[: sc.ngeom]:
+                if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid == sea_gid:
+                    g.rgba[:] = (0.01, 0.06, 0.18, 1.0)
+                    g.pos[2] = -3.0 * eta_scale - 1.0
+        if field is not None:
+            c, m, hs_, z = _sea_tiles(field, tq, half_x=1.6 * L, half_y=0.9 * L, nx=nx, ny=ny)
+            col = _sea_colours(z, eta_scale)
+            for j in range(len(c)):
+                if sc.ngeom >= sc.maxgeom - 4:
+                    break
+                mujoco.mjv_initGeom(sc.geoms[sc.ngeom], box, hs_[j], c[j], m[j], col[j])
+                sc.ngeom += 1
+        if hull >= 0 and sc.ngeom < sc.maxgeom - 2:  # the deck: a light plate on the hull, and the deck point
+            R = data.xmat[hull].reshape(3, 3)
+            p0 = data.xpos[hull]
+            fb = 1.3 * 0.04 * L  # freeboard of the visual hull ≈ 1.3 × draft; draft ≈ L/25 for a destroyer
+            deck = p0 + R @ np.array([-0.05 * L, 0.0, fb + 0.05])
+            mujoco.mjv_initGeom(sc.geoms[sc.ngeom], box, np.array([0.36 * L, 0.035 * L, 0.08]), deck,
+                                R.ravel(), np.array([0.85, 0.78, 0.62, 1.0], np.float32))
+            sc.ngeom += 1
+            if dp is not None:
+                ppt = p0 + R @ np.array([dp.x_m, dp.y_m, max(dp.z_m, fb) + 0.3])
+                mujoco.mjv_initGeom(sc.geoms[sc.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.02 * L, 0, 0]),
+                                    ppt, np.eye(3).ravel(), np.array([1.0, 0.45, 0.0, 1.0], np.float32))
+                sc.ngeom += 1
+        img = renderer.render()
+        lines = [f"t = {tq:7.1f} s   {scn.name}"]
+        traces = []
+        back = (t >= tq - 30.0) & (t <= tq)
+        for d in angles:
+            tr_, es_, pr_ = at(f"truth.{d}", tq), at(f"est.{d}", tq), at(f"pred.{d}.{lab}", tq)
+            lines.append(f"{d:>5}: truth {deg * tr_:+6.2f} deg   estimate {deg * es_:+6.2f}   "
+                         f"predicted {h:g} s ago {deg * pr_:+6.2f}" if pr_ is not None else
+                         f"{d:>5}: truth {deg * tr_:+6.2f} deg   estimate {deg * (es_ if es_ is not None else np.nan):+6.2f}")
+            span = max(3.0 * float(np.nanstd(a[f"truth.{d}"])), 1e-6)
+            traces.append({"title": f"{d} (last 30 s): truth white, estimate yellow, {h:g}-s prediction red",
+                           "span": span, "truth": a[f"truth.{d}"][back],
+                           "est": a[f"est.{d}"][back] if f"est.{d}" in a else None,
+                           "pred": a[f"pred.{d}.{lab}"][back] if f"pred.{d}.{lab}" in a else None})
+        flag = None
+        if dp is not None and "pred.deck.vertical." + lab in a:
+            hz = [hh for hh in scn.predictor.horizons_s if hh <= dp.window_s] or [h]
+            safe = True
+            for hh in hz:
+                pz = at(f"pred.deck.vertical.{hh:g}s", tq + hh)
+                sz = at(f"pred_sigma.deck.vertical.{hh:g}s", tq + hh)
+                if pz is None or not np.isfinite(pz) or abs(pz) + dp.margin_sigma * (sz or 0.0) >= dp.threshold_m:
+                    safe = False
+            flag = ("LANDING WINDOW: SAFE", (60, 200, 60, 230)) if safe else ("LANDING WINDOW: WAIT", (230, 60, 40, 230))
+        return _overlay(img, lines, traces, flag, label)
+
+    path = Path(path)
+    try:
+        with atomic_path(path, suffix=path.suffix or ".mp4") as tmp:
+            with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                    macro_block_size=1, ffmpeg_log_level="error") as wr:
+                for c0 in range(0, sel.size, chunk):  # frames rendered and encoded a chunk at a time
+                    for i in sel[c0:c0 + chunk]:
+                        wr.append_data(frame(int(i)))
+    finally:
+        renderer.close()
+    LOG.info("wrote video %s (%d frames, %dx%d)", path, sel.size, width, height)
+    return path
+
+
+def render_result_frame(result, t_s: float, **kw) -> np.ndarray:
+    """One frame of :func:`write_result_video` at sea time ``t_s`` (for docs and tests), (H, W, 3) uint8."""
+    import tempfile
+
+    import imageio.v2 as imageio
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "one.mp4"
+        pt = np.asarray(result.extra["pose.t"], float)
+        i = int(np.argmin(np.abs(pt - t_s)))
+        write_result_video(result, p, t_start=float(pt[i]), seconds=float(pt[min(i + 1, pt.size - 1)] - pt[i]), **kw)
+        with imageio.get_reader(p, format="FFMPEG") as rd:
+            return np.asarray(rd.get_data(0))

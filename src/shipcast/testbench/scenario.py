@@ -815,29 +815,37 @@ def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: 
 
 
 def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
-    """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base plus per physics step,
-    per sensor sample and per wave component × chunk.
+    """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base (imports, models), plus per
+    sensor sample (every time series of the Result, the filter's states, the npz), plus per deck-point
+    window sample (the landing-window fan, (N, window/period) floats), plus per wave component, plus per
+    physics step where the truth still holds physics-rate arrays (the S-175 Cummins truth; the DD-963 truth
+    of ``shipcast run`` holds none).
 
-    The coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py`` (docs/results.md):
-    the physics-rate part is the truth's precomputed excitation (forces, wave elevation, the shaping filter's
-    states), the sensor-rate part every time series of the Result, the filter's states and their npz copy.
+    The DD-963 coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py``
+    (docs/results.md: 22 MB per simulated hour for dd963_sry_ss5_model, 610 B a sample; the deck point of
+    dd963_hp_ss5_physics adds its window); the S-175 per-step figure is a conservative assumption (its
+    Cummins truth keeps ~25 doubles a physics step), not a measurement.
     """
     n_steps = scn.truth.duration_s / scn.truth.dt_s
     n_samples = scn.truth.duration_s / scn.sensors.period_s
-    base = 400e6
-    per_step = _BYTES_PER_STEP.get((scn.truth.fidelity, engine), _BYTES_PER_STEP_DEFAULT)
-    return int(base + per_step * n_steps + _BYTES_PER_SAMPLE * n_samples
+    per_sample = _BYTES_PER_SAMPLE
+    dp = scn.predictor.deck_point
+    if dp is not None:
+        per_sample += _BYTES_PER_WINDOW_SAMPLE * max(1.0, dp.window_s / scn.sensors.period_s)
+    per_step = _BYTES_PER_STEP_S175 if (scn.vessel.name == "s175" and engine == "mujoco") else 0.0
+    return int(_BYTES_BASE + per_sample * n_samples + per_step * n_steps
                + _BYTES_PER_COMPONENT * scn.truth.sea.components)
+
+
+#: peak-memory coefficients, bytes (see memory_estimate_bytes)
+_BYTES_BASE = 250e6
+_BYTES_PER_SAMPLE = 800.0
+_BYTES_PER_WINDOW_SAMPLE = 24.0
+_BYTES_PER_STEP_S175 = 400.0
+_BYTES_PER_COMPONENT = 40e3
 
 
 def disk_estimate_bytes(scn: Scenario) -> int:
     """An upper bound (bytes) of the result set's size on disk: every time series uncompressed, plus figures."""
     n_samples = scn.truth.duration_s / scn.sensors.period_s
     return int(20e6 + 8 * 80 * n_samples)
-
-
-#: peak-memory coefficients, bytes (bench/bench_memory.py; see memory_estimate_bytes)
-_BYTES_PER_STEP: dict[tuple[str, str], float] = {}
-_BYTES_PER_STEP_DEFAULT = 200.0
-_BYTES_PER_SAMPLE = 2000.0
-_BYTES_PER_COMPONENT = 1e5

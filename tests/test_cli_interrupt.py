@@ -109,3 +109,67 @@ def test_sigkill_never_leaves_a_mixed_result_set(tmp_path):
     assert summary["meta"]["seed"] == 2 and arrays["seed"].item() == 2
     assert not list(store.glob(".incoming-*"))  # what the killed runs left was cleaned up
     assert not [p for p in Path(os.path.realpath(out)).iterdir() if ".tmp" in p.name]
+
+
+# ------------------------------------------------------------------ in-process, cheap (engine "linear")
+def _linear(out, *extra):
+    from shipcast.cli import main
+
+    return main(["run", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "1000s", "--out", str(out), *extra])
+
+
+def test_ctrl_c_after_a_good_result_keeps_it_and_writes_the_partial_beside(tmp_path, monkeypatch):
+    from shipcast.cli import run as cli_run
+
+    out = tmp_path / "res"
+    assert _linear(out, "--no-figures", "--seed", "1") == 0
+
+    class Bar:  # Ctrl-C once the filter has done its first chunk of 4096 samples
+        def __call__(self, stage, done, total):
+            if stage == "filter" and done >= 4096:
+                raise KeyboardInterrupt
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(cli_run, "ProgressReporter", Bar)
+    assert _linear(out, "--no-figures", "--seed", "2") == 130
+    s, a = read_result_set(out)
+    assert s["partial"] is False and s["meta"]["seed"] == 1  # the good result is still DIR
+    s2, a2 = read_result_set(out.with_name("res.partial"))
+    assert s2["partial"] is True and s2["meta"]["seed"] == 2 and "filter stage" in s2["partial_reason"]
+    assert a2["seed"].item() == 2 and len(a2["t"]) == 4096
+
+
+def test_ctrl_c_while_figures_are_written_is_marked_partial(tmp_path, monkeypatch):
+    from shipcast.viz import figures
+
+    def interrupted(result, out_dir):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(figures, "write_figures", interrupted)
+    out = tmp_path / "res"
+    assert _linear(out) == 130
+    s, _ = read_result_set(out)
+    assert s["partial"] is True and "while writing the figures" in s["partial_reason"]
+
+
+def test_full_disk_while_writing_leaves_the_previous_result_and_no_orphan(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from shipcast.io import results
+
+    out = tmp_path / "res"
+    assert _linear(out, "--no-figures", "--seed", "1") == 0
+    capsys.readouterr()
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", "summary.json")
+
+    monkeypatch.setattr(results, "atomic_write_bytes", full)
+    assert _linear(out, "--no-figures", "--seed", "2") == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "error" in ln or "Traceback" in ln]
+    assert err == ["shipcast run: error: summary.json: No space left on device"]
+    s, a = read_result_set(out)
+    assert s["meta"]["seed"] == 1 and a["seed"].item() == 1
+    assert not list(runs_dir(out).glob(".incoming-*"))  # the half-written run was removed

@@ -75,3 +75,19 @@ def test_video_frame_for_the_docs_shows_the_landing_flag(short_run):
     corner = f[4:20, -150:-6].astype(float)  # the flag box, green (safe) or red (wait)
     r, g = corner[..., 0].mean(), corner[..., 1].mean()
     assert abs(r - g) > 40, (r, g)
+
+
+def test_a_component_truth_gives_its_own_components_to_the_video():
+    from shipcast.testbench.partial import simulate_truth_stage
+    from shipcast.testbench.scenario import load_scenario, with_overrides
+    from shipcast.viz.seafield import field_from_components
+
+    scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="200s")
+    sea = {}
+    td = simulate_truth_stage(scn, extra=sea)
+    assert set(sea) == {"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}
+    assert sea["sea.omega"].size == 200  # the scenario's components
+    f = field_from_components(**{k[4:]: v for k, v in sea.items()}, max_terms=10**6)
+    # at the ship the field is the truth's own η (sampled at the physics steps the record keeps)
+    at_ship = np.array([f.elevation(float(tk), np.zeros(1), np.zeros(1))[0] for tk in td.t[:200]])
+    np.testing.assert_allclose(at_ship, td.truth["eta"][:200], atol=1e-9 * np.abs(td.truth["eta"]).max() + 1e-12)

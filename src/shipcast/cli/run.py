@@ -115,12 +115,13 @@ def _simulate(scn, engine: str, progress):
 
     meta = {"seed": scn.truth.seed, "engine": engine, "config_hash": scn.config_hash()}
     try:
-        td, truth_s = None, None
+        td, truth_s, sea = None, None, {}
         if engine == "mujoco" and scn.vessel.name == "dd963":
             t0 = time.perf_counter()
-            td = simulate_truth_stage(scn, progress=progress)
+            td = simulate_truth_stage(scn, progress=progress, extra=sea)
             truth_s = time.perf_counter() - t0
         result = run_scenario(scn, engine=engine, progress=progress, truth=td)
+        result.extra.update(sea)  # the truth's wave components, for the video
     except TruthInterrupted as exc:
         return partial_result(scn, exc, meta=meta), True
     except Interrupted as exc:

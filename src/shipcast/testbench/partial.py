@@ -34,7 +34,7 @@ from .truth_adapter import truth_config
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["simulate_truth_stage", "truth_data_from_record", "partial_result"]
+__all__ = ["simulate_truth_stage", "truth_data_from_record", "partial_result", "sea_component_arrays"]
 
 Progress = Callable[[str, int, int], None]
 
@@ -70,13 +70,25 @@ def truth_data_from_record(scn: Scenario, rec: TruthRecord) -> TruthData:
                      model_factory=model_factory, hull=(np.asarray(v, float), np.asarray(f, np.uint32)), info=info)
 
 
+def sea_component_arrays(rec: TruthRecord) -> dict[str, np.ndarray]:
+    """``{"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}`` (K,) of the record's
+    component sea (all its parts concatenated; rad/s, m, rad, report heading φ), or {} without one: the
+    Result's ``extra`` arrays the video draws the truth's own sea from."""
+    parts = rec.sea_components
+    if not parts:
+        return {}
+    return {f"sea.{k}": np.concatenate([np.asarray(getattr(p, k), float) for p in parts])
+            for k in ("omega", "omega_e", "amplitude", "phase", "heading")}
+
+
 def simulate_truth_stage(scn: Scenario, *, progress: Progress | None = None,
-                         rng: np.random.Generator | None = None) -> TruthData:
+                         rng: np.random.Generator | None = None, extra: dict | None = None) -> TruthData:
     """The DD-963 MuJoCo truth of ``scn`` (see the module doc) → TruthData at the sensor clock.
 
     ``rng`` defaults to ``np.random.default_rng(scn.truth.seed)``, the runner's own, so the result equals
     ``run_scenario(scn)``'s truth bit for bit.  Raises :class:`TruthInterrupted` (``.record`` = the partial
-    TruthRecord) on Ctrl-C; :class:`ScenarioError` for a vessel other than the DD-963.
+    TruthRecord) on Ctrl-C; :class:`ScenarioError` for a vessel other than the DD-963.  ``extra``, if given,
+    receives :func:`sea_component_arrays` of the record (for ``Result.extra``).
     """
     if scn.vessel.name != "dd963":
         raise ScenarioError(f"{scn.source}: [vessel] name: simulate_truth_stage runs the DD-963 truth, "
@@ -88,6 +100,8 @@ def simulate_truth_stage(scn: Scenario, *, progress: Progress | None = None,
     if progress is not None:
         progress("truth", 0, n)
     rec = simulate(cfg, rng, progress=cb, keep="sensor")
+    if extra is not None:
+        extra.update(sea_component_arrays(rec))
     return truth_data_from_record(scn, rec)
 
 
@@ -124,6 +138,7 @@ def partial_result(scn: Scenario, exc: TruthInterrupted, *, meta: Mapping[str, A
         result.model_factory = td.model_factory
         result.meta["truth_info"] = td.info
         _fill(result, td)
+        result.extra.update(sea_component_arrays(rec))
         t_end = float(td.t[-1])
         result.partial_reason = (f"interrupted (Ctrl-C) during the truth stage at {100 * exc.fraction:.0f} % "
                                  f"(t ≤ {t_end:.1f} s of {scn.truth.duration_s:g} s); truth and measurements "

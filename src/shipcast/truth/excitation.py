@@ -54,6 +54,8 @@ class Excitation:
     #: eta (c,)) for consecutive blocks of ``chunk`` steps, once; ``forces``/``eta`` are then None
     blocks: Callable[[int], Iterator[tuple[np.ndarray, np.ndarray]]] | None = None
     n_steps: int = 0
+    #: the wave components of a component sea (wind sea, swell), for pictures of the sea; () otherwise
+    components: tuple[ComponentSea, ...] = ()
 
     def iter_blocks(self, chunk: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         """(forces (c, 6), eta (c,)) for consecutive blocks of ``chunk`` physics steps (the last may be shorter).
@@ -337,9 +339,11 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator, *, lazy:
                 F, eta = evaluate(config.dt * np.arange(k0, min(n, k0 + chunk)))
                 yield _embed(config.group, F), eta
 
-        return Excitation(forces=None, eta=None, meta=meta, xi0=xi0, v0=v0, blocks=blocks, n_steps=n)
+        return Excitation(forces=None, eta=None, meta=meta, xi0=xi0, v0=v0, blocks=blocks, n_steps=n,
+                          components=tuple(p[0] for p in parts))
     F, eta = evaluate(t)
-    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0, n_steps=n)
+    return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0, n_steps=n,
+                      components=tuple(p[0] for p in parts))
 
 
 def linear_steady_state(config: TruthConfig, omega_e: np.ndarray, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -37,6 +37,9 @@ class TruthRecord:
         for replay with :func:`shipcast.truth.build_hull_model` (``MjData.qpos = qpos[k]``).
     meta : mapping
         The configuration as run, seeds, derived constants (quadratic roll damping, held DOFs …).
+    sea_components : tuple of ``shipcast.sea.realisation.ComponentSea``
+        The wave components of a component sea (report physics, realistic sea; wind sea then swell), for
+        pictures of the sea; () for a model-consistent truth (its sea is the shaping filter's η).
     """
 
     t: np.ndarray
@@ -45,6 +48,7 @@ class TruthRecord:
     measured: Mapping[str, np.ndarray]
     qpos: np.ndarray
     meta: Mapping[str, object] = field(default_factory=dict)
+    sea_components: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "t", _frozen(self.t))
@@ -68,6 +72,7 @@ class TruthRecord:
         object.__setattr__(self, "truth", MappingProxyType(tr))
         object.__setattr__(self, "measured", MappingProxyType(me))
         object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+        object.__setattr__(self, "sea_components", tuple(self.sea_components))
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A truth signal by name (``rec["roll"]``), or a measurement as ``rec["meas.roll"]``."""

@@ -514,14 +514,14 @@ def simulate(config: TruthConfig, rng: np.random.Generator, *, progress: Progres
     try:
         raw = sim.run(source, xi0=exc.xi0, v0=exc.v0, progress=progress, keep_stride=stride, chunk=chunk, n_steps=n)
     except TruthInterrupted as stop:
-        rec = _record(config, exc.meta, sim, stop.raw, kept_eta, kept_F, steps=stop.steps_done, stride=stride,
+        rec = _record(config, exc, sim, stop.raw, kept_eta, kept_F, steps=stop.steps_done, stride=stride,
                       sensor_rng=sensor_rng)
         LOG.info("truth run interrupted after %d of %d steps", stop.steps_done, stop.steps_total)
         raise TruthInterrupted(steps_done=stop.steps_done, steps_total=stop.steps_total, record=rec) from None
-    return _record(config, exc.meta, sim, raw, kept_eta, kept_F, steps=n, stride=stride, sensor_rng=sensor_rng)
+    return _record(config, exc, sim, raw, kept_eta, kept_F, steps=n, stride=stride, sensor_rng=sensor_rng)
 
 
-def _record(config: TruthConfig, exc_meta, sim: HullSimulator, raw: RawRun, kept_eta: np.ndarray,
+def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, kept_eta: np.ndarray,
             kept_F: np.ndarray, *, steps: int, stride: int, sensor_rng: np.random.Generator) -> TruthRecord:
     """The TruthRecord of the first ``steps`` physics steps, kept every ``stride`` steps (``kept_eta``,
     ``kept_F``: the excitation at the kept steps)."""
@@ -558,7 +558,7 @@ def _record(config: TruthConfig, exc_meta, sim: HullSimulator, raw: RawRun, kept
         "physics_removed": config.physics.names_removed(),
         "held_dofs": tuple(SIX_DOF[i] for i in sim.held),
         "quadratic_roll_damping_Nms2": sim.bq,
-        "excitation": dict(exc_meta),
+        "excitation": dict(exc.meta),
         "mujoco_version": mujoco.__version__,
         "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied",
         "record_stride": stride,
@@ -566,4 +566,5 @@ def _record(config: TruthConfig, exc_meta, sim: HullSimulator, raw: RawRun, kept
         "steps_total": int(n),
     }
     LOG.info("truth run: %s %s, %d of %d steps, kept every %d", config.group, config.fidelity.value, steps, n, stride)
-    return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)
+    return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta,
+                       sea_components=exc.components)

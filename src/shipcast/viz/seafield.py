@@ -23,14 +23,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LongCrestedField", "field_from_elevation"]
+__all__ = ["LongCrestedField", "field_from_elevation", "field_from_components"]
 
 
 @dataclass(frozen=True)
 class LongCrestedField:
-    """Σ A_j cos(ωe_j t − k_j (d·r) + θ_j): amplitudes ``amp`` m, encounter frequencies ``omega_e`` rad/s,
-    wavenumbers ``k`` rad/m, phases ``phase`` rad, direction ``d`` (2,), mean level ``mean`` m, origin time
-    ``t0`` s."""
+    """Σ A_j cos(ωe_j t − k_j (d_j·r) + θ_j): amplitudes ``amp`` m, encounter frequencies ``omega_e`` rad/s,
+    wavenumbers ``k`` rad/m, phases ``phase`` rad, travel directions ``d`` (2,) for every term or (J, 2) one
+    per term (a short-crested sea of components), mean level ``mean`` m, origin time ``t0`` s."""
 
     amp: np.ndarray
     omega_e: np.ndarray
@@ -44,7 +44,11 @@ class LongCrestedField:
         """η (m) at one time ``t`` (s, a scalar) and points ``x``, ``y`` (m, any equal shapes)."""
         if np.ndim(t) != 0:
             raise ValueError(f"elevation: t must be one time (a scalar), got shape {np.shape(t)}")
-        s = np.multiply.outer(x * self.d[0] + y * self.d[1], self.k)  # (..., J)
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        if self.d.ndim == 1:
+            s = np.multiply.outer(x * self.d[0] + y * self.d[1], self.k)  # (..., J)
+        else:
+            s = (np.multiply.outer(x, self.d[:, 0]) + np.multiply.outer(y, self.d[:, 1])) * self.k
         return self.mean + np.cos(self.omega_e * (t - self.t0) - s + self.phase) @ self.amp
 
 
@@ -81,3 +85,17 @@ def field_from_elevation(t: np.ndarray, eta: np.ndarray, *, speed_m_s: float, he
     d = np.array([-math.cos(heading_rad), math.sin(heading_rad)])
     return LongCrestedField(amp=amp[idx], omega_e=we[idx], k=w[idx] ** 2 / g, phase=phase[idx], d=d,
                             mean=float(eta.mean()), t0=float(t[0]))
+
+
+def field_from_components(*, omega: np.ndarray, omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
+                          heading: np.ndarray, g: float = 9.80665, max_terms: int = 600) -> LongCrestedField:
+    """The truth's own component sea η = Σ a_k cos(ωe_k t − k_k (d_k·r) + ε_k), k = ω²/g, d_k = (−cos φ_k,
+    sin φ_k) (``shipcast.sea.realisation.ComponentSea``'s arrays, K each; φ the report heading of each
+    component).  At r = 0 it is the truth's η (before any sea-state ramp); ``max_terms`` keeps the largest."""
+    a = np.asarray(amplitude, float)
+    idx = np.argsort(a)[::-1][:max_terms]
+    hd = np.asarray(heading, float)[idx]
+    w = np.asarray(omega, float)[idx]
+    return LongCrestedField(amp=a[idx], omega_e=np.asarray(omega_e, float)[idx], k=w**2 / g,
+                            phase=np.asarray(phase, float)[idx], d=np.stack([-np.cos(hd), np.sin(hd)], axis=1),
+                            mean=0.0, t0=0.0)

@@ -238,8 +238,10 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
                        horizon_s: float | None = None) -> Path:
     """The run's video: the hull at its true pose in a moving sea, with an overlay.
 
-    * sea: tilted tiles of the long-crested field reconstructed from the truth's η at the ship
-      (:mod:`shipcast.viz.seafield`), moving with the encounter frequencies, coloured by elevation;
+    * sea: tilted tiles coloured by elevation, moving at the encounter frequencies: the truth's own wave
+      components when the Result has them (``extra["sea.*"]``: report physics, realistic sea), else the
+      long-crested field rebuilt from the truth's η at the ship (:mod:`shipcast.viz.seafield`; a
+      model-consistent truth has only η, from the shaping filter), labelled as such;
     * hull at the recorded pose; its deck drawn as a light plate and the deck point (if set) as a marker;
     * overlay: time, the angles (roll/pitch, or the group's) truth / estimate / prediction at ``horizon_s``
       (default: the scenario's shortest horizon) now and as strips over the last 30 s, and the landing-window
@@ -253,7 +255,7 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
     ensure_egl()
     import mujoco
 
-    from .seafield import field_from_elevation
+    from .seafield import field_from_components, field_from_elevation
 
     scn = result.scenario
     a, x = result.arrays, result.extra
@@ -265,13 +267,22 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
     model = result.model_factory()
     qpos_all = x["pose.qpos"]
     t = np.asarray(a["t"], float)
-    if "truth.eta" in a:  # the field from η over the window and 60 s before (so the strips have a sea too)
+    if "sea.omega" in x:  # the truth's own wave components
+        field = field_from_components(**{k: x[f"sea.{k}"] for k in ("omega", "omega_e", "amplitude", "phase",
+                                                                      "heading")})
+        eta_scale = 2.0 * math.sqrt(0.5 * float(np.sum(np.square(x["sea.amplitude"])))) or 1.0
+        label = f"sea: the truth's own {x['sea.omega'].size} wave components"
+        if scn.truth.sea.changes:
+            label += " (at the initial sea state)"
+    elif "truth.eta" in a:  # the field from η over the window and 60 s before (so the strips have a sea too)
         w = (t >= pt[sel[0]] - 60.0) & (t <= pt[sel[-1]] + 1.0)
         field = field_from_elevation(t[w], a["truth.eta"][w], speed_m_s=scn.truth.speed_m_s,
                                      heading_rad=scn.truth.sea.heading_rad)
         eta_scale = 2.0 * float(np.std(a["truth.eta"][w])) or 1.0
+        label = ("sea: long-crested field rebuilt from the truth's wave elevation at the ship"
+                 + (" (shaping-filter eta)" if scn.truth.fidelity == "model-consistent" else ""))
     else:
-        field, eta_scale = None, 1.0
+        field, eta_scale, label = None, 1.0, "sea: no wave data in this run"
     L = float(model.stat.extent)
     width = min(int(width), int(model.vis.global_.offwidth))
     height = min(int(height), int(model.vis.global_.offheight))
@@ -293,8 +304,6 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
     h = horizon_s if horizon_s is not None else min(scn.predictor.horizons_s)
     lab = f"{h:g}s"
     dp = scn.predictor.deck_point
-    label = ("sea: long-crested field rebuilt from the truth's wave elevation at the ship"
-             + (" (shaping-filter eta)" if scn.truth.fidelity == "model-consistent" else ""))
     fps = 1.0 / float(np.median(np.diff(pt))) if pt.size > 1 else 10.0
     deg = 180.0 / math.pi
 

@@ -1,15 +1,13 @@
 """Every case of issue 11 items 4-8 and 12: one line naming the file or option and the problem, exit status 2,
 nothing written, and no earlier good result destroyed.  All in-process and cheap (nothing is simulated)."""
 
-import json
 import logging
 import re
-import tomllib
 
 import pytest
 
 from shipcast.cli import main
-from shipcast.testbench.scenario import ScenarioError, default_scenario_path, load_scenario, scenario_from_dict
+from shipcast.testbench.scenario import default_scenario_path, load_scenario
 
 
 def _err(capsys, argv, pattern):

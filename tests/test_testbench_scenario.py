@@ -143,23 +143,30 @@ def test_omega_max_band_limit_and_following_sea_warning(caplog):
     band reaches g/(U|cos φ|) (ωe = 0) is warned about; an unset key leaves the config hash unchanged."""
     import logging
 
-    from shipcast.testbench.truth_adapter import riding_frequency, truth_config
+    from shipcast.testbench.truth_adapter import truth_config
+    from shipcast.vessel import get_vessel
+    from shipcast.vessel.dd963 import riding_frequency
+
+    def checked(scn):  # the vessel checks the truth config it is given (and warns)
+        cfg = truth_config(scn)
+        get_vessel("dd963").check(cfg, None)
+        return cfg
 
     d = _base()
     h0 = scenario_from_dict(d).config_hash()
     d["truth"]["fidelity"] = "report-physics"
     d["truth"]["sea"]["heading"] = "135deg"
     s = scenario_from_dict(d)
-    w_ride = riding_frequency(s)
+    w_ride = riding_frequency(s.truth.speed_m_s, s.truth.sea.heading_rad)
     assert w_ride == pytest.approx(32.2 * FT / (15.5 * FT * math.cos(math.radians(45))), rel=1e-12)  # g of the DD-963 data: 2.94 rad/s
-    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.truth_adapter"):
-        assert truth_config(s).sea.omega_max is None
+    with caplog.at_level(logging.WARNING, logger="shipcast.vessel.dd963"):
+        assert checked(s).sea.omega_max is None
     assert "omega_max below 2.94 rad/s" in caplog.text
     caplog.clear()
     d["truth"]["sea"]["omega_max"] = "2.5rad/s"
     s = scenario_from_dict(d)
-    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.truth_adapter"):
-        assert truth_config(s).sea.omega_max == 2.5
+    with caplog.at_level(logging.WARNING, logger="shipcast.vessel.dd963"):
+        assert checked(s).sea.omega_max == 2.5
     assert caplog.text == ""
     d = _base()
     d["truth"]["sea"]["omega_max"] = "0.5rad/s"

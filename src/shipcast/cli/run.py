@@ -38,6 +38,10 @@ def register(subparsers) -> None:
                         "(a pipeline self-check, model-consistent scenarios only)")
     p.add_argument("--duration", default=None, help="override the truth duration, e.g. 600s")
     p.add_argument("--seed", type=int, default=None, help="override the truth seed")
+    p.add_argument("--estimator", default=None, metavar="KIND",
+                   help="the estimator to score instead of the scenario's [estimator] kind: a built-in name "
+                        "(report-kf, oracle, ...) or a plugin 'module:Class' (its params: the scenario's "
+                        "[estimator] params)")
     p.set_defaults(func=main)
 
 
@@ -73,7 +77,8 @@ def _table(result) -> str:
     lines.append("  ".join(f"{h:>18}" for h in hdr))
     for d in dofs:
         row = [d, f"{s['estimation'][d]['ratio']:.3f}"]
-        row += [f"{s['prediction'][h][d]['ratio']:.3f}" for h in s.get("prediction", {})]
+        row += [f"{s['prediction'][h][d]['ratio']:.3f}" if d in s["prediction"][h] else "-"
+                for h in s.get("prediction", {})]
         hz = s["horizon_s"][d]["empirical"]
         row.append("∞" if math.isinf(hz) else f"{hz:.2f}")
         lines.append("  ".join(f"{c:>18}" for c in row))
@@ -119,7 +124,8 @@ def main(args: argparse.Namespace) -> int:
     cb, close = _progress_bar()
     interrupted = False
     try:
-        result = run_scenario(scn, engine=args.engine, progress=cb)
+        result = run_scenario(scn, engine=args.engine, progress=cb, estimator=args.estimator,
+                              estimator_params=dict(scn.estimator.params) if args.estimator else None)
     except Interrupted as exc:
         result = exc.result
         interrupted = True

@@ -22,14 +22,37 @@ __all__ = ["SampledRecord", "simulate_sampled"]
 
 @dataclass(frozen=True, eq=False)
 class SampledRecord:
-    """``t`` (N,) s; ``x`` (N, n) true states; ``y`` (N, k) noise-free outputs of the model (all of them);
-    ``z`` (N, p) measurements of ``measured`` (with calibration and noise)."""
+    """``t`` (N,) s; ``x`` (N, n) true states; ``y`` (N, k) noise-free outputs of the model (all of them, in
+    ``output_names`` order — "eta" and the forces first for the report's models); ``z`` (N, p) measurements
+    of ``measured`` (with calibration and noise).
+
+    Index by name rather than by column: ``rec["roll"]`` is the true roll (N,), ``rec.truth(["sway", "roll"])``
+    (N, 2) several outputs, ``rec.measurement("roll")`` the measured roll."""
 
     t: np.ndarray
     x: np.ndarray
     y: np.ndarray
     z: np.ndarray
     measured: tuple[str, ...]
+    output_names: tuple[str, ...] = ()
+
+    def truth(self, names: Sequence[str]) -> np.ndarray:
+        """(N, len(names)) noise-free outputs by name."""
+        idx = []
+        for nm in names:
+            if nm not in self.output_names:
+                raise EstimationError(f"no output {nm!r} in this record; outputs: {', '.join(self.output_names)}")
+            idx.append(self.output_names.index(nm))
+        return self.y[:, idx]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.truth([name])[:, 0]
+
+    def measurement(self, name: str) -> np.ndarray:
+        """(N,) the measurement of channel ``name``."""
+        if name not in self.measured:
+            raise EstimationError(f"channel {name!r} was not measured; measured: {', '.join(self.measured)}")
+        return self.z[:, self.measured.index(name)]
 
 
 def _psd_sqrt(Q: np.ndarray) -> np.ndarray:
@@ -78,4 +101,4 @@ def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.rand
     y = x @ model.C.T
     H = model.output_rows(names)
     z = (x @ H.T) * cal[None, :] + v @ np.linalg.cholesky(Vm / dt).T
-    return SampledRecord(t=np.arange(n_steps) * dt, x=x, y=y, z=z, measured=names)
+    return SampledRecord(t=np.arange(n_steps) * dt, x=x, y=y, z=z, measured=names, output_names=model.output_names)

@@ -81,6 +81,8 @@ class Result:
     model_factory: Any = None
     #: the runner's TruthData (kept so another filter design can be scored on the same truth), or None
     truth_data: Any = None
+    #: the typed :class:`~shipcast.testbench.score_types.Scores` (``scores`` is its summary.json form)
+    typed_scores: Any = None
 
     @property
     def dofs(self) -> tuple[str, ...]:

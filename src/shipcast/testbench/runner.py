@@ -1,42 +1,60 @@
-"""Scenario → truth → filter → predictor → scores → :class:`~shipcast.testbench.result.Result`.
+"""Scenario → truth → estimator → scores → :class:`~shipcast.testbench.result.Result`.
 
 Stages (each reports progress through an optional callback ``progress(stage, done, total)``):
 
-1. **truth** — the MuJoCo truth simulator (:mod:`shipcast.truth`) at the scenario's fidelity; it returns the
-   true motions and the sensors' measurements at the sensor clock.  ``engine="linear"`` instead samples the
-   filter's own linear model exactly (``shipcast.estimation.simulate_sampled``): a check of this pipeline
-   that bypasses MuJoCo, used by the fast runner tests; it is only valid for model-consistent scenarios.
-2. **filter** — the discrete Kalman filter (exact discretisation at the sensor period) designed at the
-   scenario's design point (which may differ from the truth), steady-state gain or time-varying, run in
-   chunks so that a Ctrl-C keeps what was filtered.
-3. **predict** — Φ(τ) on a horizon grid; predictions at the scored horizons, the error curve against
-   horizon, the prediction fan issued at ``fan_t0`` and, for a deck point, the landing-window flags.
-4. **score** — :mod:`shipcast.testbench.scores` over the scoring window (t ≥ ``scoring.skip``).
+1. **truth** — the scenario's vessel (:mod:`shipcast.vessel`, from ``[vessel] name`` or ``file``) simulates
+   its MuJoCo truth from the scenario's truth config (:mod:`shipcast.testbench.truth_adapter`), at the
+   sensor clock.  ``engine="linear"`` instead samples the truth's own linear model exactly
+   (``shipcast.estimation.simulate_sampled``): a check of this pipeline that bypasses MuJoCo, used by the
+   fast runner tests; only for model-consistent scenarios.
+2. **filter** — any estimator (:mod:`shipcast.estimation.protocol`; ``[estimator] kind``, default the
+   report's filter ``report-kf`` designed at ``[filter]``'s design point) is driven over the
+   measurements in blocks (:mod:`shipcast.testbench.drive`), so a Ctrl-C keeps what was estimated.
+3. **predict / score** — predictions at the scored horizons, the error curve against horizon, the
+   prediction fan issued at ``fan_t0``, the landing-window flags for a deck point, and the typed scores
+   (:mod:`shipcast.testbench.score_types`) over the scoring window (t ≥ the later of ``scoring.skip`` and
+   the estimator's ``ready_after_s``).  For an estimator with a linear model (``report-kf``, ``oracle``)
+   the theory beside the measurement (the bound √(cP(τ)cᵀ), the theoretical horizons, full-state NEES).
+
+No vessel name is compared here: the runner asks the vessel object.
 
 A ``KeyboardInterrupt`` inside a stage ends the run early: the Result holds what exists, with
-``partial=True`` and the reason; :func:`run_scenario` re-raises only after returning it through
-``on_interrupt``.
+``partial=True`` and the reason; :func:`run_scenario` raises :class:`Interrupted` carrying it.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import platform
 import time
-from dataclasses import dataclass, field
+import importlib.metadata as md
 from typing import Any, Callable
 
 import numpy as np
 
+from ..estimation import design_discrete, simulate_sampled
+from ..estimation.predictor import Predictor
+from ..estimation.protocol import derive_deck
+from ..truth.record import TruthData
+from ..vessel import VesselError
+from . import scores as sc
+from .drive import drive_estimator
+from .estimators import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
 from .result import Result, horizon_label
 from .scenario import Scenario, ScenarioError
-from . import scores as sc
+from .score_types import (ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores)
+from .truth_adapter import truth_config
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["run_scenario", "TruthData", "build_filter_model", "Interrupted"]
+__all__ = ["run_scenario", "TruthData", "build_filter_model", "Interrupted", "sampling_errors", "s175_directions",
+           "simulate_truth"]
 
 Progress = Callable[[str, int, int], None]
+
+#: kept for older callers: the S-175's number of filter directions is now any database vessel's
+s175_directions = filter_directions
 
 
 class Interrupted(Exception):
@@ -47,120 +65,41 @@ class Interrupted(Exception):
         self.result = result
 
 
-@dataclass
-class TruthData:
-    """What the runner needs from a truth simulation, at the sensor clock (N samples).
-
-    ``truth``: {name: (N,)} true motions ("heave" …, optional "<dof>.vel", "eta"); ``meas``:
-    {channel: (N,)} measurements as the filter receives them (NaN = missing); ``states``: (N, n) true
-    states in the filter model's coordinates (model-consistent truths only) with ``state_names``;
-    ``pose_t`` (P,), ``pose_pos`` (P, 3) m, ``pose_quat`` (P, 4) w-x-y-z for recordings and video;
-    ``model_factory`` () → MjModel for the video; ``hull`` = (vertices, faces) m.
-    """
-
-    t: np.ndarray
-    truth: dict[str, np.ndarray]
-    meas: dict[str, np.ndarray]
-    states: np.ndarray | None = None
-    state_names: tuple[str, ...] = ()
-    pose_t: np.ndarray | None = None
-    pose_pos: np.ndarray | None = None
-    pose_quat: np.ndarray | None = None
-    qpos: np.ndarray | None = None
-    model_factory: Any = None
-    hull: tuple[np.ndarray, np.ndarray] | None = None
-    info: dict = field(default_factory=dict)
-
-
 # ---------------------------------------------------------------------------------------------- models
-def _model_kwargs(scn: Scenario, *, speed, heading, hs, wm) -> dict:
-    kw = dict(speed=speed, heading=heading, hs=hs, wm=wm)
-    if scn.filter.sea_variant:
-        kw["sea_variant"] = scn.filter.sea_variant
-    return kw
-
-
-def s175_directions(scn: Scenario) -> int:
-    """N_d of the S-175 filter model: ``[filter] directions`` if given, else 1 for a long-crested truth sea
-    and ``shipcast.models.s175.DEFAULT_DIRECTIONS`` for a short-crested one (its spreading s is the model's)."""
-    from shipcast.models.s175 import DEFAULT_DIRECTIONS
-
-    if scn.filter.directions is not None:
-        return int(scn.filter.directions)
-    return DEFAULT_DIRECTIONS if scn.truth.sea.spreading_s > 0 else 1
-
-
-def _s175_model(scn: Scenario, *, heading, hs, wm, truth: bool):
-    """The S-175 heave-pitch filter model (``shipcast.models.s175``) at one sea; the fit band is the
-    scenario sea's spectrum (JONSWAP γ or Bretschneider) at that point."""
-    from shipcast.models.s175 import S175ModelError, s175_heave_pitch
-
-    from .truth_adapter import check_s175
-
-    check_s175(scn, truth=False)
-    kw = {}
-    if scn.filter.sea_variant:
-        kw["sea_variant"] = scn.filter.sea_variant
-    try:
-        return s175_heave_pitch(speed=0.0, heading=heading, hs=hs, wm=wm, spectrum=scn.truth.sea.spectrum,
-                                gamma=scn.truth.sea.gamma, directions=s175_directions(scn),
-                                spreading_s=scn.truth.sea.spreading_s or None, **kw)
-    except S175ModelError as exc:
-        where = "[truth.sea]" if truth else "[filter.design]"
-        raise ScenarioError(f"{scn.source}: {where} the S-175 filter model cannot be built: {exc}") from None
-
-
 def build_filter_model(scn: Scenario):
-    """The filter's StateSpace at the scenario's design point (with deck-point outputs if set).
-
-    Dispatches on ``vessel.name``: "dd963" → ``shipcast.models.build_model`` (the report's models),
-    "s175" → ``shipcast.models.s175`` (heave-pitch, zero speed; other groups are a ScenarioError).
-    """
-    from shipcast import models
-
-    d = scn.filter.design
-    if scn.vessel.name == "s175":
-        return _s175_model(scn, heading=d.heading_rad, hs=d.hs_m, wm=d.wm_rad_s, truth=False)
-    if scn.vessel.name != "dd963":
-        raise ScenarioError(f"{scn.source}: [vessel] name: no filter model for {scn.vessel.name!r}")
-    model = models.build_model(scn.vessel.group, **_model_kwargs(scn, speed=d.speed_m_s, heading=d.heading_rad,
-                                                                  hs=d.hs_m, wm=d.wm_rad_s))
+    """The report filter's StateSpace at the scenario's design point (with deck-point outputs if set)."""
+    vessel = resolve_vessel(scn)
+    d = design_point(scn)
     dp = scn.predictor.deck_point
-    if dp is not None:
-        model = models.deck_point_outputs(model, x=dp.x_m, y=dp.y_m, z=dp.z_m)
-    return model
+    try:
+        return vessel.filter_model(scn.vessel.group, speed_m_s=d.speed_m_s, heading_rad=d.heading_rad, hs_m=d.hs_m,
+                                   wm_rad_s=d.wm_rad_s, sea_variant=scn.filter.sea_variant,
+                                   deck_point=None if dp is None else (dp.x_m, dp.y_m, dp.z_m), design=d)
+    except VesselError as exc:
+        raise vessel_error(scn, exc) from None
 
 
-def _truth_model(scn: Scenario):
-    from shipcast import models
-
-    s = scn.truth.sea
-    if scn.vessel.name == "s175":
-        from .truth_adapter import check_s175
-
-        check_s175(scn, truth=False)
-        if scn.truth.speed_m_s != 0.0:  # checked above; kept explicit for the truth's own speed
-            raise ScenarioError(f"{scn.source}: [truth] speed: the S-175 is zero-speed only")
-        return _s175_model(scn, heading=s.heading_rad, hs=s.hs_m, wm=s.wm_rad_s, truth=True)
-    if scn.vessel.name != "dd963":
-        raise ScenarioError(f"{scn.source}: [vessel] name: no truth model for {scn.vessel.name!r}")
-    model = models.build_model(scn.vessel.group, **_model_kwargs(scn, speed=scn.truth.speed_m_s,
-                                                                  heading=s.heading_rad, hs=s.hs_m, wm=s.wm_rad_s))
-    dp = scn.predictor.deck_point
-    if dp is not None:
-        model = models.deck_point_outputs(model, x=dp.x_m, y=dp.y_m, z=dp.z_m)
-    return model
+def _checked(scn: Scenario, engine: str):
+    """(vessel, truth config) after the vessel's checks, each failure a ScenarioError naming file and key."""
+    vessel = resolve_vessel(scn)
+    cfg = truth_config(scn)
+    try:
+        vessel.check(cfg, design_point(scn), engine=engine)
+    except VesselError as exc:
+        raise vessel_error(scn, exc) from None
+    return vessel, cfg
 
 
 # ---------------------------------------------------------------------------------------------- truth engines
-def _truth_linear(scn: Scenario, rng: np.random.Generator) -> TruthData:
+def _truth_linear(scn: Scenario, vessel, cfg, rng: np.random.Generator) -> TruthData:
     """Exact-discretisation samples of the truth's linear model (no MuJoCo): a pipeline self-check."""
-    from shipcast.estimation import simulate_sampled
-
     if scn.truth.fidelity != "model-consistent":
         raise ScenarioError(f"{scn.source}: engine 'linear' only simulates model-consistent truths, "
                             f"not {scn.truth.fidelity!r}")
-    model = _truth_model(scn)
+    try:
+        model = vessel.truth_model(cfg)
+    except VesselError as exc:
+        raise vessel_error(scn, exc) from None
     ch = scn.sensors.channels
     N = int(round(scn.truth.duration_s / scn.sensors.period_s))
     rec = simulate_sampled(model, dt=scn.sensors.period_s, n_steps=N, rng=rng, measured=ch,
@@ -177,16 +116,21 @@ def _truth_linear(scn: Scenario, rng: np.random.Generator) -> TruthData:
                      info={"engine": "linear", "model_meta": dict(model.meta)})
 
 
-def _truth_mujoco(scn: Scenario, rng: np.random.Generator, progress: Progress | None) -> TruthData:
-    from . import truth_adapter
-
-    return truth_adapter.simulate_truth(scn, rng, progress=progress)
+def simulate_truth(scn: Scenario, *, engine: str = "mujoco", rng: np.random.Generator | None = None,
+                   progress: Progress | None = None) -> TruthData:
+    """The truth record of ``scn`` alone (``compare`` scores several estimators on one)."""
+    vessel, cfg = _checked(scn, engine)
+    rng = np.random.default_rng(scn.truth.seed) if rng is None else rng
+    if engine == "linear":
+        return _truth_linear(scn, vessel, cfg, rng)
+    try:
+        return vessel.simulate(cfg, rng, progress=progress)
+    except VesselError as exc:
+        raise vessel_error(scn, exc) from None
 
 
 # ---------------------------------------------------------------------------------------------- the pipeline
 def _versions() -> dict[str, str]:
-    import importlib.metadata as md
-
     out = {"python": platform.python_version()}
     for pkg in ("shipcast", "numpy", "scipy", "mujoco", "filterpy", "rerun-sdk", "matplotlib"):
         try:
@@ -208,17 +152,20 @@ def _tau_grid(scn: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | None = None,
-                 chunk: int = 4096, truth: TruthData | None = None) -> Result:
+                 chunk: int = 4096, truth: TruthData | None = None, estimator: Any = None,
+                 estimator_params: dict | None = None, per_sample: bool = False) -> Result:
     """Run ``scn`` and return its Result.
 
     Parameters
     ----------
-    engine : "mujoco" (the truth simulator) or "linear" (exact samples of the linear model; see module doc).
+    engine : "mujoco" (the vessel's truth simulator) or "linear" (exact samples of the truth's linear model).
     progress : callable(stage, done, total), optional, for progress bars.
-    chunk : filter chunk length in samples (Ctrl-C granularity).
-    truth : a :class:`TruthData` already simulated for this scenario's truth (e.g. ``result.meta`` of an
-        earlier run is not enough: pass the TruthData itself); the truth stage is then skipped.  Used to
-        score two filter designs on the same truth record (paired comparisons, the ωm-mismatch gate).
+    chunk : estimator block length in samples (Ctrl-C granularity).
+    truth : a :class:`TruthData` already simulated for this scenario's truth; the truth stage is then
+        skipped.  Used to score several estimators on the same record (paired comparisons).
+    estimator : None (the scenario's ``[estimator]``, default ``report-kf``), a built-in name or
+        ``"module:Class"``, or an estimator object; ``estimator_params`` its ``params``.
+    per_sample : drive the estimator per sample even where it has a batch path (the equality tests).
 
     Raises :class:`Interrupted` (carrying the partial Result) on Ctrl-C.
     """
@@ -229,13 +176,21 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     result = Result(scenario=scn, meta={"seed": scn.truth.seed, "engine": engine, "versions": _versions(),
                                         "config_hash": scn.config_hash()})
     stage = "truth"
+    vessel, cfg = _checked(scn, engine)
+    result.meta["vessel"] = vessel.describe()
+    est, ctx, est_record = make_estimator(scn, vessel, cfg, spec=estimator, params=estimator_params, engine=engine)
     try:
         rng = np.random.default_rng(scn.truth.seed)
         t0 = time.perf_counter()
         if truth is not None:
             td = truth
+        elif engine == "linear":
+            td = _truth_linear(scn, vessel, cfg, rng)
         else:
-            td = _truth_linear(scn, rng) if engine == "linear" else _truth_mujoco(scn, rng, progress)
+            try:
+                td = vessel.simulate(cfg, rng, progress=progress)
+            except VesselError as exc:
+                raise vessel_error(scn, exc) from None
         timings["truth_s"] = time.perf_counter() - t0
         result.truth_data = td
         result.model_factory = td.model_factory
@@ -243,13 +198,11 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
         _fill_truth(result, td)
         stage = "filter"
         t0 = time.perf_counter()
-        model = build_filter_model(scn)
-        frun = _filter(scn, model, td, result, progress, chunk)
-        timings["filter_s"] = time.perf_counter() - t0
-        stage = "predict"
-        t0 = time.perf_counter()
-        _predict_and_score(scn, model, frun, td, result)
-        timings["predict_score_s"] = time.perf_counter() - t0
+        info = est.start(ctx, rng=np.random.default_rng(np.random.SeedSequence(scn.truth.seed).spawn(1)[0]))
+        est_record.update(name=info.name, version=info.version, estimates=list(info.estimates),
+                          has_sigma=info.has_sigma, ready_after_s=info.ready_after_s)
+        timings["estimator_start_s"] = time.perf_counter() - t0
+        _estimate_and_score(scn, est, info, ctx, td, result, progress, chunk, est_record, per_sample, timings)
     except KeyboardInterrupt:
         result.partial = True
         n = len(result.arrays.get("t", ()))
@@ -288,178 +241,186 @@ def _fill_truth(result: Result, td: TruthData) -> None:
         x["hull.vertices"], x["hull.faces"] = td.hull
 
 
-def _filter(scn: Scenario, model, td: TruthData, result: Result, progress: Progress | None, chunk: int):
-    """Run the filter in chunks; fills est./sigma./nis arrays as it goes.  Returns a namespace of arrays."""
-    from shipcast.estimation import FilterMode, design_discrete, run_filter
-
-    ch = scn.sensors.channels
-    design = design_discrete(model, measured=ch, V=scn.filter_noise(), dt=scn.sensors.period_s)
-    z = np.stack([td.meas[c] for c in ch], axis=1)
-    N, n = z.shape[0], model.n_states
-    mode = FilterMode(scn.filter.mode)
-    xs = np.full((N, n), np.nan)
-    ovar = np.full((N, model.n_outputs), np.nan)
-    nis = np.full(N, np.nan)
-    nused = np.zeros(N, dtype=int)
-    x_prior = np.zeros(n)
-    P_prior = design.X
-    done = 0
-    a = result.arrays
-    try:
-        while done < N:
-            k1 = min(N, done + chunk)
-            r = run_filter(design, z[done:k1], mode=mode, x0=x_prior, P0=P_prior,
-                           store_P=mode is FilterMode.TIME_VARYING)
-            xs[done:k1], ovar[done:k1] = r.x, r.output_var
-            nis[done:k1], nused[done:k1] = r.nis, r.n_used
-            x_prior = design.Phi @ r.x[-1]
-            if mode is FilterMode.TIME_VARYING:
-                P_prior = design.Phi @ r.P[-1] @ design.Phi.T + design.Qd
-            done = k1
-            if progress is not None:
-                progress("filter", done, N)
-    finally:
-        # on Ctrl-C keep the filtered part: truncate every time series to what was filtered
-        if done < N:
-            for k in list(a):
-                a[k] = a[k][:done]
-        m = done
-        for j, nm in enumerate(model.output_names):
-            if nm in result.dofs or nm.startswith("deck."):
-                a[f"est.{nm}"] = xs[:m] @ model.C[j]
-                a[f"sigma.{nm}"] = np.sqrt(np.maximum(ovar[:m, j], 0.0))
-        a["nis"], a["nis_dof"] = nis[:m], nused[:m]
-    return _FilterOut(design=design, x=xs, nis=nis, n_used=nused)
+def _model_based(est) -> bool:
+    """An estimator with a linear model and a discrete filter design (report-kf, oracle): the theory applies."""
+    return getattr(est, "model", None) is not None and getattr(est, "design", None) is not None
 
 
-@dataclass
-class _FilterOut:
-    design: Any
-    x: np.ndarray
-    nis: np.ndarray
-    n_used: np.ndarray
-
-
-def _predict_and_score(scn: Scenario, model, frun: _FilterOut, td: TruthData, result: Result) -> None:
-    from shipcast.estimation import Predictor
-
+def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, progress, chunk, est_record,
+                        per_sample, timings) -> None:
     a, x = result.arrays, result.extra
     dt = scn.sensors.period_s
-    N = len(a["t"])
     t = a["t"]
-    valid = t >= scn.scoring.skip_s
-    design = frun.design
-    P_post = design.P_post
-    dofs = tuple(d for d in result.dofs if f"truth.{d}" in a)
-    deck_names = tuple(nm for nm in model.output_names if nm in ("deck.vertical", "deck.lateral")
-                       and f"truth.{nm}" in a)
-    outs = dofs + deck_names
-    tau, lags = _tau_grid(scn)
-    pred = Predictor(model, tau=tau, outputs=outs)
-    C = pred.C
+    N = len(t)
+    skip = max(scn.scoring.skip_s, float(info.ready_after_s))
+    valid = t >= skip
+    outs = tuple(ctx.outputs)
+    dofs = ctx.dofs
     truth_y = np.stack([a[f"truth.{o}"] for o in outs], axis=1)
     truth_rms = np.std(truth_y[valid], axis=0)
-    sig_tau = pred.sigma(P0=P_post)  # (T, k) eq 80b
-    sig_perfect = pred.sigma(P0=None)  # (T, k) eq 80a
-    model_rms = pred.rms()
-    x["curve.tau"] = tau
-    emp = sc.prediction_curves(x_hat=frun.x, C=C, truth=truth_y, phis=pred.Phi, lags=lags, valid=valid,
-                               truth_rms=truth_rms)
-    scores: dict[str, Any] = {"estimation": {}, "prediction": {}, "horizon_s": {}, "consistency": {}}
-    thr = scn.predictor.threshold
+    Z = np.stack([td.meas[c] for c in scn.sensors.channels], axis=1)
+    tau, lags = _tau_grid(scn)
+    scored_lags = np.array([int(round(h / dt)) for h in scn.predictor.horizons_s])
+    dp = scn.predictor.deck_point
+    W = max(1, int(round(dp.window_s / dt))) if dp is not None and "deck.vertical" in outs else 0
+    deck_rows = derive_deck(outs, ctx.deck_points[0]) if ctx.deck_points else {}
+    k0 = int(round((scn.scoring.skip_s + scn.predictor.fan_t0_s) / dt))
+    fan_len = min(int(round(60.0 / dt)), N - 1 - k0) if k0 < N else 0
+    fan_tau = np.arange(fan_len + 1) * dt
+    t0 = time.perf_counter()
+    d = drive_estimator(est, info, t=t, Z=Z, truth=truth_y, valid=valid, outputs=outs, scored_lags=scored_lags,
+                        curve_lags=lags, dt=dt, deck_lags=W, deck_output="deck.vertical" if W else None,
+                        deck_rows=deck_rows, fan_index=k0 if k0 < N else None, fan_tau=fan_tau, chunk=chunk,
+                        progress=progress, per_sample=per_sample)
+    timings["filter_s"] = time.perf_counter() - t0
+    est_record["cost_us_per_sample"] = 1e6 * d.cost_s / max(d.done, 1)
+    m = d.done
+    if d.interrupted:
+        for key in list(a):
+            a[key] = a[key][:m]
     for j, o in enumerate(outs):
-        x[f"curve.empirical.{o}"] = emp[:, j]
-        x[f"curve.theory.{o}"] = sig_tau[:, j] / model_rms[j]
-        scores["horizon_s"][o] = {"empirical": sc.horizon_at(tau, emp[:, j], thr),
-                                  "theory": sc.horizon_at(tau, sig_tau[:, j] / model_rms[j], thr),
-                                  "perfect_state_theory": sc.horizon_at(tau, sig_perfect[:, j] / model_rms[j], thr),
-                                  "threshold": thr}
-    # predictions at the scored horizons, aligned to the time they predict
-    for h in scn.predictor.horizons_s:
-        lag = int(round(h / dt))
-        i = int(np.flatnonzero(lags == lag)[0])
-        CPhi = C @ pred.Phi[i]
-        yp = frun.x @ CPhi.T  # (N, k): prediction for t_k + h
+        a[f"est.{o}"] = d.est[:m, j]
+        a[f"sigma.{o}"] = d.sig[:m, j]
+    for key, v in d.extras.items():
+        if key == "nis_dof":
+            a[key] = v[:m].astype(int)
+        else:
+            a[key] = v[:m]
+    if d.interrupted:
+        raise KeyboardInterrupt
+    t0 = time.perf_counter()
+    model_based = _model_based(est)
+    est_mask = np.array([o in info.estimates or o in deck_rows for o in outs])
+    # ---- prediction at the scored horizons, aligned to the time they predict
+    pred_scores: dict[float, dict[str, PredictionScore]] = {}
+    if model_based:
+        pred_th = Predictor(est.model, tau=tau, outputs=[o for o in outs])
+        sig_tau = pred_th.sigma(P0=est.design.P_post)  # (T, k) eq 80b
+        sig_perfect = pred_th.sigma(P0=None)            # (T, k) eq 80a
+        model_rms = pred_th.rms()
+    for s, h in enumerate(scn.predictor.horizons_s):
+        lag = int(scored_lags[s])
         lab = horizon_label(h)
         entry = {}
+        yp, ys = d.pred[s], d.pred_sig[s]
+        ok = valid[: N - lag]
         for j, o in enumerate(outs):
             arr = np.full(N, np.nan)
             arr[lag:] = yp[: N - lag, j]
             a[f"pred.{o}.{lab}"] = arr
-            a[f"pred_sigma.{o}.{lab}"] = np.where(np.isnan(arr), np.nan, sig_tau[i, j])
-            ok = valid[: N - lag]
+            sarr = np.full(N, np.nan)
+            sarr[lag:] = ys[: N - lag, j]
+            a[f"pred_sigma.{o}.{lab}"] = np.where(np.isnan(arr), np.nan, sarr)
+            if not est_mask[j]:
+                continue
             err = yp[: N - lag, j][ok] - truth_y[lag:, j][ok]
-            rms = float(np.sqrt(np.mean(err**2)))
-            entry[o] = {"rms_error": rms, "bound": float(sig_tau[i, j]), "ratio": rms / float(sig_tau[i, j]),
-                        "normalised_error": rms / float(truth_rms[j]),
-                        "normalised_bound": float(sig_tau[i, j] / model_rms[j])}
-        scores["prediction"][lab] = entry
-    # estimation error vs filter sigma
-    est = np.stack([a[f"est.{o}"] for o in outs], axis=1)
-    sig = np.stack([a[f"sigma.{o}"] for o in outs], axis=1)
-    scores["estimation"] = sc.estimation_scores(truth=truth_y[valid], estimate=est[valid], sigma=sig[valid],
-                                                names=outs)
-    # NEES: full state when the truth is the filter's own model, else on the motions
-    full_state = (td.states is not None and tuple(td.state_names) == model.state_names
-                  and td.info.get("model_meta") == dict(model.meta))
-    if full_state:
-        nees_err = td.states - frun.x
-        nees_P = P_post
-        nees_kind = "full state"
-    else:
-        Cd = model.output_rows(dofs)
-        nees_err = truth_y[:, : len(dofs)] - frun.x @ Cd.T
-        nees_P = Cd @ P_post @ Cd.T
-        nees_kind = "motions (" + ", ".join(dofs) + ")"
-    L = np.linalg.cholesky(nees_P)
-    yv = np.linalg.solve(L, nees_err.T).T
-    a["nees"] = np.sum(yv * yv, axis=1)
-    nees = sc.nees_score(error=nees_err[valid], P=nees_P)
-    nees["over"] = nees_kind
-    if scn.filter.mode == "time-varying":
-        nees["note"] = "P is the steady posterior covariance (the time-varying P has converged after the skip)"
-    scores["consistency"]["nees"] = nees
-    scores["consistency"]["nis"] = sc.nis_score(nis=frun.nis[valid], dof=frun.n_used[valid])
-    # prediction fan from fan_t0 after the scoring start
-    k0 = int(round((scn.scoring.skip_s + scn.predictor.fan_t0_s) / dt))
-    if k0 < N:
-        fan_len = min(int(round(60.0 / dt)), N - 1 - k0)
-        fan_tau = np.arange(fan_len + 1) * dt
-        fp = Predictor(model, tau=fan_tau, outputs=outs)
+            rms = float(np.sqrt(np.nanmean(err ** 2))) if err.size else math.nan
+            sv = ys[: N - lag, j][ok]
+            bound = float(np.sqrt(np.mean(sv ** 2))) if np.isfinite(sv).all() and sv.size else math.nan
+            if model_based:
+                i = int(np.flatnonzero(lags == lag)[0])
+                nb = float(sig_tau[i, j] / model_rms[j])
+            else:
+                nb = bound / float(truth_rms[j])
+            entry[o] = PredictionScore(rms_error=rms, bound=bound, ratio=rms / bound if bound > 0 else math.nan,
+                                       normalised_error=rms / float(truth_rms[j]), normalised_bound=nb)
+        pred_scores[float(h)] = entry
+    # ---- error curve and horizons
+    x["curve.tau"] = tau
+    emp = np.sqrt(d.curve_sse / np.maximum(d.curve_n, 1)) / truth_rms
+    emp[d.curve_n == 0] = np.nan
+    thr = scn.predictor.threshold
+    horizons = {}
+    for j, o in enumerate(outs):
+        if not est_mask[j]:
+            continue
+        x[f"curve.empirical.{o}"] = emp[:, j]
+        th = pf = math.nan
+        if model_based:
+            x[f"curve.theory.{o}"] = sig_tau[:, j] / model_rms[j]
+            th = sc.horizon_at(tau, sig_tau[:, j] / model_rms[j], thr)
+            pf = sc.horizon_at(tau, sig_perfect[:, j] / model_rms[j], thr)
+        horizons[o] = HorizonScore(empirical=sc.horizon_at(tau, emp[:, j], thr), theory=th, perfect_state_theory=pf,
+                                   threshold=thr)
+    # ---- estimation error against the claimed σ
+    est_arr, sig_arr = d.est, d.sig
+    keep = [j for j in range(len(outs)) if est_mask[j]]
+    est_sc = sc.estimation_scores(truth=truth_y[valid][:, keep], estimate=est_arr[valid][:, keep],
+                                  sigma=sig_arr[valid][:, keep], names=[outs[j] for j in keep])
+    estimation = {k: EstimationScore(**v) for k, v in est_sc.items()}
+    # ---- NEES: full state when the truth is the filter's own model, else on the motions
+    nees = None
+    jd = [outs.index(o) for o in dofs if est_mask[outs.index(o)]]
+    if model_based:
+        model = est.model
+        P_post = est.design.P_post
+        states = getattr(est, "states", None)
+        full_state = (td.states is not None and states is not None and tuple(td.state_names) == model.state_names
+                      and td.info.get("model_meta") == dict(model.meta))
+        if full_state:
+            nees_err, nees_P, kind = td.states - states, P_post, "full state"
+        else:
+            Cd = model.output_rows([outs[j] for j in jd])
+            nees_err = truth_y[:, jd] - est_arr[:, jd]
+            nees_P = Cd @ P_post @ Cd.T
+            kind = "motions (" + ", ".join(outs[j] for j in jd) + ")"
+        L = np.linalg.cholesky(nees_P)
+        yv = np.linalg.solve(L, nees_err.T).T
+        a["nees"] = np.sum(yv * yv, axis=1)
+        nd = sc.nees_score(error=nees_err[valid], P=nees_P)
+        nd["over"] = kind
+        if scn.filter.mode == "time-varying" and est_record.get("kind") in ("report-kf", "oracle"):
+            nd["note"] = "P is the steady posterior covariance (the time-varying P has converged after the skip)"
+        nees = ConsistencyScore.from_dict(nd)
+    elif jd and np.isfinite(sig_arr[valid][:, jd]).all():
+        e = (truth_y[:, jd] - est_arr[:, jd]) / sig_arr[:, jd]
+        a["nees"] = np.sum(e * e, axis=1)
+        nd = sc.nis_score(nis=a["nees"][valid], dof=len(jd))
+        nd["over"] = "motions (" + ", ".join(outs[j] for j in jd) + "), diagonal: the estimator gives σ, not a covariance"
+        nees = ConsistencyScore.from_dict(nd)
+    nis = None
+    if "nis" in a and "nis_dof" in a:
+        nis = ConsistencyScore.from_dict(sc.nis_score(nis=a["nis"][valid], dof=a["nis_dof"][valid]))
+    # ---- prediction fan from fan_t0 after the scoring start
+    if d.fan is not None:
         x["fan.t"] = t[k0] + fan_tau
         x["fan.t0"] = np.array(t[k0])
-        m_ = fp.predict(frun.x[k0])
-        s_ = fp.sigma(P0=P_post)
+        fm = np.asarray(d.fan.mean, float)
+        fs = None if d.fan.sigma is None else np.asarray(d.fan.sigma, float)
         for j, o in enumerate(outs):
-            x[f"fan.{o}.mean"], x[f"fan.{o}.sigma"] = m_[:, j], s_[:, j]
+            if not est_mask[j]:
+                continue
+            mj = fm[:, j] if (o in info.estimates or o not in deck_rows) else fm @ deck_rows[o]
+            x[f"fan.{o}.mean"] = mj
+            x[f"fan.{o}.sigma"] = fs[:, j] if fs is not None else np.full(fan_tau.size, np.nan)
             x[f"fan.{o}.truth"] = truth_y[k0: k0 + fan_len + 1, j]
-        if full_state:
+        if model_based and td.states is not None and getattr(est, "states", None) is not None \
+                and tuple(td.state_names) == est.model.state_names:
+            fp = Predictor(est.model, tau=fan_tau, outputs=list(outs))
             mp, sp = fp.predict(td.states[k0]), fp.sigma(P0=None)
             for j, o in enumerate(outs):
                 x[f"fan.{o}.perfect_mean"], x[f"fan.{o}.perfect_sigma"] = mp[:, j], sp[:, j]
-    # deck point: landing-window flag
-    dp = scn.predictor.deck_point
-    if dp is not None and "deck.vertical" in outs:
+    # ---- deck point: landing-window flag
+    deck = None
+    if W:
         j = outs.index("deck.vertical")
-        W = max(1, int(round(dp.window_s / dt)))
-        c = C[j]
-        rows = np.empty((W, model.n_states))
-        rows[0] = c
-        for w in range(1, W):
-            rows[w] = rows[w - 1] @ design.Phi
-        fan_deck = frun.x @ rows.T  # (N, W): predicted deck z at t_k + w dt
-        sig_w = Predictor(model, tau=np.arange(W) * dt, outputs=("deck.vertical",)).sigma(P0=P_post)[:, 0]
-        kw = dict(truth=truth_y[:, j], predicted=fan_deck, threshold=dp.threshold_m, valid=valid, sigma=sig_w)
-        # the flag at the scenario's margin, and at 0-3 sigma to choose one (false "safe" against calls made)
-        by_k = {k: sc.landing_window_scores(margin=k, **kw) for k in sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma})}
-        scores["deck"] = dict(by_k[dp.margin_sigma], threshold_m=dp.threshold_m, window_s=dp.window_s)
-        scores["deck"]["by_margin"] = {f"{k:g}": {key: by_k[k][key] for key in ("accuracy", "false_safe",
-                                                                               "predicted_safe_rate")}
-                                       for k in (0.0, 1.0, 2.0, 3.0)}
-    scores["scoring_window"] = {"skip_s": scn.scoring.skip_s, "n_samples": int(valid.sum()),
-                                "duration_s": float(valid.sum() * dt)}
-    result.scores = scores
-
+        sig_w = d.deck_sig if np.isfinite(d.deck_sig).all() else None
+        kw = dict(truth=truth_y[:, j], predicted=d.deck_pred, threshold=dp.threshold_m, valid=valid, sigma=sig_w)
+        margins = sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma}) if sig_w is not None else [0.0]
+        by_k = {k: sc.landing_window_scores(margin=k, **kw) for k in margins}
+        main = by_k.get(dp.margin_sigma, by_k[0.0])
+        values = dict(main, threshold_m=dp.threshold_m, window_s=dp.window_s)
+        if sig_w is None:
+            values["note"] = "the estimator gives no σ for the deck: the flag thresholds the mean alone (margin 0)"
+        deck = LandingScore(values=values, by_margin={f"{k:g}": {key: by_k[k][key] for key in
+                                                                  ("accuracy", "false_safe", "predicted_safe_rate")}
+                                                      for k in margins if k in (0.0, 1.0, 2.0, 3.0)})
+    typed = Scores(estimation=estimation, prediction=pred_scores, horizon=horizons, nees=nees, nis=nis, deck=deck,
+                   scoring_window={"skip_s": skip, "n_samples": int(valid.sum()), "duration_s": float(valid.sum() * dt)},
+                   estimator=est_record)
+    result.typed_scores = typed
+    result.scores = typed.to_dict()
+    timings["predict_score_s"] = time.perf_counter() - t0
 
 
 # ---------------------------------------------------------------------------------------------- sampling theory
@@ -473,8 +434,6 @@ def sampling_errors(scn: Scenario, result: Result, *, n_lags: int = 6000) -> dic
     0.1 s) covers the slowest error mode (sway–yaw, ~50 s) to < 1e-5.  Used by the CI gates
     (tests/test_gates_model_consistent.py) and bench/bench_gates.py.
     """
-    from shipcast.estimation import design_discrete
-
     model = build_filter_model(scn)
     dt = scn.sensors.period_s
     des = design_discrete(model, measured=scn.sensors.channels, V=scn.filter_noise(), dt=dt)

@@ -23,10 +23,12 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from shipcast import units
+from shipcast.estimation.protocol import KNOWABLE
+from shipcast.vessel import registered
 
 __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
-    "SensorSpec", "FilterSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
+    "SensorSpec", "FilterSpec", "EstimatorSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
     "load_scenario", "scenario_from_dict", "scenarios_dir", "default_scenario_path",
     "GROUP_DOFS", "FIDELITIES", "SPECTRA",
 ]
@@ -42,6 +44,7 @@ GROUP_DOFS: dict[str, tuple[str, ...]] = {
 }
 FIDELITIES = ("model-consistent", "report-physics", "realistic-sea")
 SPECTRA = ("bretschneider", "jonswap", "two-peak")
+#: the built-in vessel names (others come from ``shipcast.vessel.register`` or ``[vessel] file``)
 VESSELS = ("dd963", "s175")
 _LINEAR_DOFS = ("heave", "sway", "surge")
 #: kinds of figure a scenario can tag with the report's figure numbers ([report_figures.estimate] roll = "4.4")
@@ -55,8 +58,16 @@ REPORT_NOISE: dict[str, dict[str, float]] = {
 }
 
 
+#: ``[sensors] preset = "mru"``: a modern motion reference unit's per-sample noise σ (SI), typical datasheet
+#: figures: roll and pitch 0.02° RMS, heave 5 cm (the larger of 5 cm and 5 % in a moderate sea), a
+#: gyrocompass's yaw 0.05° RMS and an RTK-GNSS/MRU lateral displacement 5 cm.  The noise intensity of a
+#: channel is V = σ² Δt at the scenario's sample period Δt (Rd = V/Δt = σ²).
+MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians(0.02), "heave": 0.05,
+                               "yaw": math.radians(0.05), "sway": 0.05}
+SENSOR_PRESETS = ("report", "mru")
+
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
-_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"))
+_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"))
 
 
 class ScenarioError(ValueError):
@@ -204,20 +215,33 @@ def _str_list(ctx, table, key, default=(), *, choices=None):
 # ---------------------------------------------------------------------------------------------- the schema
 @dataclass(frozen=True)
 class VesselSpec:
-    """Which vessel and which motion group.  ``name``: ``"dd963"`` or ``"s175"``."""
+    """Which vessel and which motion group.  ``name``: a registered vessel (``shipcast.vessel.registered()``:
+    ``"dd963"``, ``"s175"`` …); ``file``: a database file to load instead (relative to the scenario file)."""
 
     name: str = "dd963"
     group: Group = "sway-roll-yaw"
+    file: str | None = None
 
     def __post_init__(self):
-        if self.name not in VESSELS:
-            raise ScenarioError(f"vessel.name: unknown vessel {self.name!r}; known: {', '.join(VESSELS)}")
         if self.group not in GROUP_DOFS:
             raise ScenarioError(f"vessel.group: unknown group {self.group!r}; known: {', '.join(GROUP_DOFS)}")
 
     @property
     def dofs(self) -> tuple[str, ...]:
         return GROUP_DOFS[self.group]
+
+
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """The estimator the run scores: ``kind`` (a built-in name or ``"module:Class"``), its ``params`` table,
+    and what it is granted to know beyond speed, course, channels and vessel (``knows``: ``"sea"``)."""
+
+    kind: str = "report-kf"
+    params: Mapping[str, Any] = field(default_factory=dict)
+    knows: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "params", dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -427,6 +451,7 @@ class Scenario:
     scoring: ScoringSpec = field(default_factory=ScoringSpec)
     description: str = ""
     report_figures: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
     source: str = "<dict>"
 
     def __post_init__(self):
@@ -464,6 +489,10 @@ class Scenario:
                 t = t[p]
             if t.get(key) is None:
                 t.pop(key, None)
+        if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
+            d.pop("estimator")
+        else:
+            d["estimator"]["knows"] = list(self.estimator.knows)
         return d
 
     def config_hash(self) -> str:
@@ -531,7 +560,8 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
 
 
 def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
-    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed"))
+    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed", "preset"))
+    preset = _choice(ctx, t, "preset", SENSOR_PRESETS, "report")
     channels = _str_list(ctx, t, "channels")
     if not channels:
         raise ctx.error("channels", "need at least one channel")
@@ -540,9 +570,15 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
     if not isinstance(noise_t, Mapping):
         raise ctx.error("noise", f"expected a table channel = intensity, got {noise_t!r}")
     noise = {}
+    period = _qty(ctx, t, "period", "time", lo=1e-4, hi=10.0)
     for ch in channels:
         if ch in noise_t:
             noise[ch] = _intensity(nctx, ch, noise_t[ch], ch)
+        elif preset == "mru":
+            if ch not in MRU_SIGMA:
+                raise nctx.error(ch, f"missing field: the 'mru' preset has no figure for channel {ch!r} "
+                                     f"(it has {', '.join(MRU_SIGMA)}); give its intensity")
+            noise[ch] = MRU_SIGMA[ch] ** 2 * period
         elif ch in REPORT_NOISE.get(group, {}) or any(ch in v for v in REPORT_NOISE.values()):
             noise[ch] = next(v[ch] for v in REPORT_NOISE.values() if ch in v)  # the report's V for that channel
         else:
@@ -559,7 +595,6 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
         if ch not in channels:
             raise cctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
         calibration[ch] = _number(cctx, cal_t, ch, lo=0.0, hi=10.0)
-    period = _qty(ctx, t, "period", "time", lo=1e-4, hi=10.0)
     return SensorSpec(channels=channels, period_s=period, noise=noise, calibration=calibration,
                       dropout=_number(ctx, t, "dropout", 0.0, lo=0.0, hi=0.99),
                       disconnected=_str_list(ctx, t, "disconnected", choices=channels),
@@ -620,25 +655,51 @@ def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
         raise ctx.wrap(exc) from None
 
 
+def _parse_estimator(ctx: _Ctx, t: Mapping) -> EstimatorSpec:
+    _check_keys(ctx, t, (), ("kind", "params", "knows"))
+    kind = t.get("kind", "report-kf")
+    if not isinstance(kind, str) or not kind.strip():
+        raise ctx.error("kind", f"expected an estimator name or 'module:Class', got {kind!r}")
+    params = t.get("params", {})
+    if not isinstance(params, Mapping):
+        raise ctx.error("params", f"expected a table of the estimator's parameters, got {params!r}")
+    return EstimatorSpec(kind=kind, params=dict(params), knows=_str_list(ctx, t, "knows", choices=KNOWABLE))
+
+
 def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
     """Build a :class:`Scenario` from the parsed TOML ``data``; ``source`` names it in messages."""
     top = _Ctx(source)
     _check_keys(top, data, ("name", "vessel", "truth", "sensors"),
-                ("description", "filter", "predictor", "scoring", "report_figures"))
+                ("description", "filter", "predictor", "scoring", "report_figures", "estimator"))
     name = data["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
         raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ .), got {name!r}")
     vctx = top.sub("vessel")
-    _check_keys(vctx, data["vessel"], ("group",), ("name",))
-    vessel = VesselSpec(name=_choice(vctx, data["vessel"], "name", VESSELS, "dd963"),
-                        group=_choice(vctx, data["vessel"], "group", tuple(GROUP_DOFS), required=True))
+    vt = data["vessel"]
+    _check_keys(vctx, vt, ("group",), ("name", "file"))
+    if "name" in vt and "file" in vt:
+        raise vctx.error("file", "give a vessel name or a database file, not both")
+    vfile = vt.get("file")
+    if vfile is not None and (not isinstance(vfile, str) or not vfile.strip()):
+        raise vctx.error("file", f"expected a path to a vessel database file, got {vfile!r}")
+    if vfile is None:
+        vname = vt.get("name", "dd963")
+        known = registered()
+        if vname not in known:
+            raise vctx.error("name", f"unknown value {vname!r}; choose one of: {', '.join(known)} "
+                                     "(or give file = \"PATH\" for a database file)")
+    else:
+        vname = Path(vfile).stem
+    vessel = VesselSpec(name=vname, file=vfile,
+                        group=_choice(vctx, vt, "group", tuple(GROUP_DOFS), required=True))
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
     filt = _parse_filter(top.sub("filter"), data.get("filter", {}), truth, sensors.channels)
     if filt.directions is not None:
-        if vessel.name != "s175":
-            raise top.sub("filter").error("directions", f"the directional (short-crested) filter model exists for "
-                                          f"the S-175 only, not for vessel {vessel.name!r}; remove the key")
+        if vessel.file is None and vessel.name == "dd963":
+            raise top.sub("filter").error("directions", "the directional (short-crested) filter model exists for "
+                                          "database vessels (of the shipped ones, the S-175 only), not for the "
+                                          "DD-963's parametric model; remove the key")
         if filt.directions > 1 and not truth.sea.spreading_s > 0:
             raise top.sub("filter").error("directions", f"{filt.directions} directions need a short-crested sea "
                                           "([truth.sea] spreading > 0); a long-crested sea is directions = 1")
@@ -657,12 +718,14 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
             raise fctx.error(kind, f"expected a table dof = 'figure number', got {table!r}")
         _check_keys(kctx, table, (), vessel.dofs)
         figs[kind] = dict(table)
+    estimator = _parse_estimator(top.sub("estimator"), data.get("estimator", {}))
     desc = data.get("description", "")
     if not isinstance(desc, str):
         raise top.error("description", f"expected a string, got {desc!r}")
     try:
         return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
-                        scoring=scoring, description=desc, report_figures=figs, source=source)
+                        scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
+                        source=source)
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None

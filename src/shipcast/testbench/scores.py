@@ -231,7 +231,8 @@ def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold
     predicted : (N, W) the deck displacement predicted at issue time k for t_k + j·dt, j = 0 … W−1, m.
     threshold : the landing limit |z| < threshold, m.
     valid : (N,) issue times that are scored.
-    sigma : (W,) the prediction's σ at each offset j (eq 80b), m; needed when ``margin`` > 0.
+    sigma : (W,) the prediction's σ at each offset j (eq 80b), or (N, W) per issue time, m; needed when
+        ``margin`` > 0.
     margin : the flag says "safe" only where |ẑ| + margin·σ < threshold over the whole window.
         0 thresholds the conditional mean alone, which is biased toward "safe": the mean of a
         prediction shrinks toward 0 as the horizon grows, so a mean-only flag calls calm what it
@@ -244,10 +245,11 @@ def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold
     N, W = predicted.shape
     if margin < 0 or not np.isfinite(margin):
         raise ValueError(f"margin must be a finite number of sigmas >= 0, got {margin!r}")
-    if margin > 0 and (sigma is None or np.shape(sigma) != (W,)):
-        raise ValueError(f"margin > 0 needs sigma of shape ({W},), got {None if sigma is None else np.shape(sigma)}")
+    if margin > 0 and (sigma is None or np.shape(sigma) not in ((W,), (N, W))):
+        raise ValueError(f"margin > 0 needs sigma of shape ({W},) or ({N}, {W}), "
+                         f"got {None if sigma is None else np.shape(sigma)}")
     true_flag = landing_window_flags(truth, threshold=threshold, window=W)  # (N-W+1,)
-    bound = np.abs(predicted) if margin == 0 else np.abs(predicted) + margin * np.asarray(sigma)[None, :]
+    bound = np.abs(predicted) if margin == 0 else np.abs(predicted) + margin * np.asarray(sigma)
     pred_flag = np.all(bound < threshold, axis=1)[: N - W + 1]
     v = valid[: N - W + 1]
     t, p = true_flag[v], pred_flag[v]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["TruthRecord"]
+__all__ = ["TruthRecord", "TruthData"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -87,3 +87,29 @@ class TruthRecord:
         out.update({f"truth.{k}": v for k, v in self.truth.items()})
         out.update({f"meas.{k}": v for k, v in self.measured.items()})
         return out
+
+
+@dataclass
+class TruthData:
+    """A truth run at the sensor clock (N samples): what the testbench scores against.
+
+    ``t`` (N,) s; ``truth``: {name: (N,)} true motions ("heave" …, optional "<dof>.vel"/".acc", "eta",
+    "deck.vertical"/"deck.lateral"), m or rad; ``meas``: {channel: (N,)} measurements as an estimator
+    receives them (NaN = missing); ``states``: (N, n) true states in the filter model's coordinates
+    (model-consistent linear truths only) with ``state_names``; ``pose_t`` (P,), ``pose_pos`` (P, 3) m,
+    ``pose_quat`` (P, 4) w-x-y-z and ``qpos`` (P, 7) for recordings and video; ``model_factory`` () →
+    MjModel for the video; ``hull`` = (vertices (V, 3) m, faces (F, 3)); ``info``: provenance.
+    """
+
+    t: np.ndarray
+    truth: dict[str, np.ndarray]
+    meas: dict[str, np.ndarray]
+    states: np.ndarray | None = None
+    state_names: tuple[str, ...] = ()
+    pose_t: np.ndarray | None = None
+    pose_pos: np.ndarray | None = None
+    pose_quat: np.ndarray | None = None
+    qpos: np.ndarray | None = None
+    model_factory: Any = None
+    hull: tuple[np.ndarray, np.ndarray] | None = None
+    info: dict = field(default_factory=dict)

@@ -1,0 +1,159 @@
+"""``report-kf``: the report's Kalman filter and predictor e^{Aτ}x̂ (eqs 80a-b) as an estimator of the
+protocol (:mod:`shipcast.estimation.protocol`); ``oracle`` is the same filter on the truth's own model.
+
+The filter is the exact discretisation at the sample period (``design_discrete``), steady-state gain or
+time-varying covariance, designed at the run's design point (``ctx.design``, by default the truth's sea:
+the report assumes the sea known) with the noise intensities V the run gives it (Rd = V/Δt).
+
+``update_many`` filters a block of samples with :func:`shipcast.estimation.run_filter` (the vectorised
+steady path where no sample is missing) and forecasts all horizons with one product per block; it equals
+``update`` + ``predict`` per sample to round-off (tests/test_estimation_report_kf.py).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Mapping
+
+import numpy as np
+
+from ..statespace import StateSpace
+from .kalman import DiscreteFilter, FilterMode, design_discrete, run_filter
+from .predictor import Predictor
+from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+
+__all__ = ["ReportKF"]
+
+
+class ReportKF:
+    """The report's filter.  ``mode``: "steady" | "time-varying"; ``model``: a StateSpace to filter with
+    (default: ``ctx.vessel_object.filter_model`` at ``ctx.design``); ``noise_intensity``: {channel: V} SI
+    (default: V = Rd·Δt from ``ctx.noise_variance``); ``sea_variant``: the shaping-filter recipe;
+    ``keep_states``: record x̂ (N, n) in ``self.states`` (the testbench's full-state NEES)."""
+
+    VERSION = "1"
+
+    def __init__(self, *, mode: str = "steady", model: StateSpace | None = None,
+                 noise_intensity: Mapping[str, float] | None = None, sea_variant: str | None = None,
+                 keep_states: bool = False, name: str = "report-kf"):
+        try:
+            self.mode = FilterMode(mode)
+        except ValueError:
+            raise EstimatorError(f"estimator {name!r}: mode must be 'steady' or 'time-varying', got {mode!r}") from None
+        self._model_given = model
+        self._noise = None if noise_intensity is None else dict(noise_intensity)
+        self.sea_variant = sea_variant
+        self.keep_states = keep_states
+        self.name = name
+        self.model: StateSpace | None = None
+        self.design: DiscreteFilter | None = None
+
+    # ------------------------------------------------------------------------------------------ start
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        model = self._model_given
+        if model is None:
+            d = ctx.design
+            if d is None or ctx.vessel_object is None:
+                raise EstimatorError(f"estimator {self.name!r}: needs a design point and a vessel to build its model")
+            dp = ctx.deck_points[0] if ctx.deck_points else None
+            model = ctx.vessel_object.filter_model(
+                ctx.group, speed_m_s=d.speed_m_s, heading_rad=d.heading_rad, hs_m=d.hs_m, wm_rad_s=d.wm_rad_s,
+                sea_variant=self.sea_variant, deck_point=None if dp is None else (dp.x_m, dp.y_m, dp.z_m), design=d)
+        self.model = model
+        V = self._noise if self._noise is not None else {c: ctx.noise_variance[c] * ctx.dt_s for c in ctx.channels}
+        self.design = design_discrete(model, measured=list(ctx.channels), V=V, dt=ctx.dt_s)
+        have = set(model.output_names)
+        self.outputs = tuple(ctx.outputs)
+        self.estimates = tuple(o for o in self.outputs if o in have)
+        self._C = np.zeros((len(self.outputs), model.n_states))
+        for j, o in enumerate(self.outputs):
+            if o in have:
+                self._C[j] = model.C[model.output_index(o)]
+        self._est_mask = np.array([o in have for o in self.outputs])
+        self._out_idx = [model.output_index(o) if o in have else None for o in self.outputs]
+        self._x_prior = np.zeros(model.n_states)
+        self._P_prior = self.design.X
+        self._x_post = None
+        self._P_post = None
+        self._pred_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._states: list[np.ndarray] = []
+        return EstimatorInfo(name=self.name, version=self.VERSION, estimates=self.estimates, has_sigma=True,
+                             ready_after_s=0.0,
+                             notes={"mode": self.mode.value, "n_states": model.n_states,
+                                    "model": dict(model.meta) if _jsonable(model.meta) else str(model.meta)})
+
+    # ------------------------------------------------------------------------------------------ helpers
+    def _forecast_rows(self, horizons_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(CΦ(τ) (H, k, n), σ(τ) (H, k)) for the horizons, cached; σ from the steady posterior P (eq 80b)."""
+        key = tuple(np.round(np.asarray(horizons_s, float), 12))
+        hit = self._pred_cache.get(key)
+        if hit is None:
+            names = self.estimates
+            pred = Predictor(self.model, tau=np.asarray(horizons_s, float), outputs=names)
+            sig = pred.sigma(P0=self.design.P_post)  # (H, k_est)
+            H = len(key)
+            CPhi = np.zeros((H, len(self.outputs), self.model.n_states))
+            S = np.full((H, len(self.outputs)), np.nan)
+            CPhi[:, self._est_mask] = pred.CPhi
+            S[:, self._est_mask] = sig
+            hit = (CPhi, S)
+            if len(self._pred_cache) > 16:
+                self._pred_cache.clear()
+            self._pred_cache[key] = hit
+        return hit
+
+    def _outputs_of(self, x: np.ndarray, ovar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        mean = x @ self._C.T
+        sig = np.full(mean.shape, np.nan)
+        for j, i in enumerate(self._out_idx):
+            if i is not None:
+                sig[..., j] = np.sqrt(np.maximum(ovar[..., i], 0.0))
+        mean[..., ~self._est_mask] = np.nan
+        return mean, sig
+
+    def _filter(self, Z: np.ndarray):
+        r = run_filter(self.design, Z, mode=self.mode, x0=self._x_prior, P0=self._P_prior,
+                       store_P=self.mode is FilterMode.TIME_VARYING)
+        d = self.design
+        self._x_post = r.x[-1]
+        self._x_prior = d.Phi @ r.x[-1]
+        if self.mode is FilterMode.TIME_VARYING:
+            self._P_post = r.P[-1]
+            self._P_prior = d.Phi @ r.P[-1] @ d.Phi.T + d.Qd
+        if self.keep_states:
+            self._states.append(r.x)
+        return r
+
+    @property
+    def states(self) -> np.ndarray | None:
+        """x̂ (N, n) of every sample so far (``keep_states=True``)."""
+        return np.concatenate(self._states) if self._states else None
+
+    # ------------------------------------------------------------------------------------------ protocol
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        r = self._filter(np.asarray(z, float).reshape(1, -1))
+        mean, sig = self._outputs_of(r.x[0], r.output_var[0])
+        return Estimate(mean=mean, sigma=sig, extras={"nis": float(r.nis[0]), "nis_dof": float(r.n_used[0])})
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        CPhi, S = self._forecast_rows(horizons_s)
+        return Forecast(mean=np.where(self._est_mask, CPhi @ self._x_post, np.nan), sigma=S)
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        r = self._filter(np.asarray(Z, float))
+        mean, sig = self._outputs_of(r.x, r.output_var)
+        CPhi, S = self._forecast_rows(horizons_s)
+        Hn, k, n = CPhi.shape
+        pm = (r.x @ CPhi.reshape(Hn * k, n).T).reshape(len(r.x), Hn, k)
+        pm[:, :, ~self._est_mask] = np.nan
+        ps = np.broadcast_to(S, pm.shape)
+        return BatchOutput(mean=mean, sigma=sig, pred_mean=pm, pred_sigma=ps,
+                           extras={"nis": r.nis, "nis_dof": r.n_used.astype(float)})
+
+
+def _jsonable(meta) -> bool:
+    try:
+        json.dumps(dict(meta))
+        return True
+    except (TypeError, ValueError):
+        return False

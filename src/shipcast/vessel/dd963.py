@@ -1,0 +1,139 @@
+"""The DD-963 of the 1982 report: the parametric heave-pitch / sway-roll-yaw / five-dof models and the
+MuJoCo truth of :mod:`shipcast.truth` (all three fidelity levels)."""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import math
+
+import numpy as np
+
+from .. import models
+from .. import truth as T
+from ..hydro.dd963 import load_dd963
+from ..paths import model_file
+from ..truth.config import TruthConfig
+from ..truth.record import TruthData
+from .base import DesignPoint, Progress, VesselError, check_group, json_particulars
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["DD963Vessel", "riding_frequency"]
+
+
+def riding_frequency(speed_m_s: float, heading_rad: float) -> float | None:
+    """g/(U|cos φ|) rad/s: the wave frequency that meets the ship at ωe = 0 in following seas (None otherwise).
+
+    A component there pushes sway and yaw (which have no restoring) quasi-statically, and the report's
+    lateral force functions, evaluated at the wave frequency, do not attenuate such short waves
+    (|F(2.94)|/|F(0.72)| = 0.92 / 0.89 / 0.69 in sway / roll / yaw at U = 15.5 ft/s, 135°), so a truth
+    whose band reaches it drifts by metres in sway (docs/validation_bench.md).
+    """
+    c = math.cos(heading_rad)
+    if c >= 0 or speed_m_s <= 0:
+        return None
+    return load_dd963().g / (speed_m_s * abs(c))  # the g the truth's encounter frequencies use
+
+
+class DD963Vessel:
+    """The report's DD-963 (``models/dd963/dd963.toml``)."""
+
+    name = "dd963"
+    groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
+
+    def describe(self) -> dict:
+        path = model_file("dd963", "dd963.toml")
+        p = load_dd963().particulars
+        return {"name": self.name, "kind": "parametric (Triantafyllou, Bodson & Athans 1982)",
+                "groups": list(self.groups), "particulars": json_particulars(p), "source": str(path.name),
+                "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "display_length_unit": "ft"}
+
+    # ------------------------------------------------------------------------------------------ checks
+    def check(self, config: TruthConfig, design: DesignPoint | None, *, engine: str = "mujoco") -> None:
+        check_group(self, config.group)
+        w_ride = riding_frequency(config.speed, config.heading)
+        if engine == "mujoco" and config.fidelity.value != "model-consistent" and w_ride is not None:
+            s = config.sea
+            wms = [s.wm] + ([s.swell_wm] if s.swell_wm else []) + [c.wm for c in s.changes]
+            band_top = s.omega_max if s.omega_max is not None else 6.0 * max(wms)  # the truth's default band
+            if band_top >= w_ride:
+                LOG.warning("following seas: wave components near %.3g rad/s meet the ship at encounter frequency "
+                            "~0 and drive sway and yaw (no restoring) quasi-statically; the truth's band reaches "
+                            "%.3g rad/s. Set [truth.sea] omega_max below %.3g rad/s unless that drift is what you "
+                            "want to study", w_ride, band_top, w_ride)
+
+    # ------------------------------------------------------------------------------------------ models
+    def filter_model(self, group: str, *, speed_m_s: float, heading_rad: float, hs_m: float, wm_rad_s: float,
+                     sea_variant: str | None = None, deck_point=None, design: DesignPoint | None = None):
+        """The report's parametric model (:func:`shipcast.models.build_model`) with deck outputs if asked."""
+        kw = dict(speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
+        if sea_variant:
+            kw["sea_variant"] = sea_variant
+        model = models.build_model(group, **kw)
+        if deck_point is not None:
+            model = models.deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
+        return model
+
+    def truth_model(self, config: TruthConfig):
+        """The model-consistent truth's linearisation: the report's model at the truth's own sea."""
+        if config.fidelity.value != "model-consistent":
+            return None
+        dp = config.sensors.deck_point if config.sensors is not None else None
+        return self.filter_model(config.group, speed_m_s=config.speed, heading_rad=config.heading,
+                                 hs_m=config.sea.hs, wm_rad_s=config.sea.wm, sea_variant=config.sea.sea_variant,
+                                 deck_point=dp)
+
+    # ------------------------------------------------------------------------------------------ truth
+    @staticmethod
+    def hull_mesh() -> tuple[np.ndarray, np.ndarray]:
+        """The truth hull's visual form (the mesh its MuJoCo body carries), m, for recordings."""
+        from ..truth.hull import hull_mesh
+
+        p = load_dd963().particulars
+        v, f = hull_mesh(length=p["length"], beam=p["beam"], draft=p["draft"],
+                         block_coefficient=p["block_coefficient"])
+        return np.asarray(v, float), np.asarray(f, np.uint32)
+
+    def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:
+        """The MuJoCo truth of ``config`` at the sensor clock (``t = rec.t_meas``): truth signals are the
+        physics-step values at the sample instants, the hull poses too (``pose_*``, ``qpos`` (N, 7)).
+        ``states`` is None: the MuJoCo state is not the filter model's state vector, so NEES is scored on
+        the motions."""
+        n = config.n_steps
+        if progress is not None:
+            progress("truth", 0, n)
+        rec = T.simulate(config, rng)
+        if progress is not None:
+            progress("truth", n, n)
+        return truth_data_of_record(config, rec, hull=self.hull_mesh())
+
+
+def truth_data_of_record(cfg: TruthConfig, rec, *, hull) -> TruthData:
+    """The :class:`TruthData` (sensor clock) of a DD-963 :class:`~shipcast.truth.TruthRecord`."""
+    stride = cfg.sensor_stride()
+    t_meas = np.asarray(rec.t_meas, float)
+    idx = np.rint(t_meas / cfg.dt).astype(int)
+    if idx.size and (idx[-1] >= rec.t.size or not np.allclose(rec.t[idx], t_meas, rtol=0,
+                                                               atol=1e-9 * max(1.0, t_meas[-1]))):
+        raise RuntimeError("truth record: sensor times are not physics-step times")  # pragma: no cover
+    truth = {}
+    for name in (*cfg.dofs, "eta", "deck.vertical", "deck.lateral"):
+        if name in rec.truth:
+            truth[name] = np.asarray(rec[name], float)[idx]
+    for dof in cfg.dofs:
+        for suffix in (".vel", ".acc"):
+            if f"{dof}{suffix}" in rec.truth:
+                truth[f"{dof}{suffix}"] = np.asarray(rec[f"{dof}{suffix}"], float)[idx]
+    meas = {ch: np.array(rec.measured[ch], float) for ch in cfg.sensors.channels}
+    qpos = np.asarray(rec.qpos, float)[idx]
+    dt = cfg.dt
+    info = {"engine": "mujoco", "physics_steps": cfg.n_steps, "physics_dt_s": dt, "sensor_stride": stride,
+            "truth_meta": {k: v for k, v in rec.meta.items() if k != "config"}}
+
+    def model_factory(dt=dt):
+        return T.build_hull_model(dt=dt)
+
+    return TruthData(t=t_meas, truth=truth, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
+                     pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:7].copy(), qpos=qpos,
+                     model_factory=model_factory, hull=hull, info=info)

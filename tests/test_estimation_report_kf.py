@@ -1,0 +1,127 @@
+"""The report's filter as an estimator of the protocol (shipcast.estimation.report_kf).
+
+* its batch path (``update_many``) equals ``update`` + ``predict`` per sample (the protocol's rule for a
+  batch optimisation), steady and time-varying, with dropouts;
+* a run through the estimator seam equals the theory where the theory is exact: on a model-consistent
+  record its σ is the filter's steady posterior σ and the forecast σ is √(cP(τ)cᵀ) (eq 80b);
+* the runner drives it per sample or in blocks with the same scores.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from shipcast import units
+from shipcast.estimation import Predictor, design_discrete, simulate_sampled
+from shipcast.estimation.protocol import Estimator, EstimatorContext
+from shipcast.estimation.report_kf import ReportKF
+from shipcast.testbench import runner
+from shipcast.testbench.scenario import load_scenario
+from shipcast.vessel import get_vessel
+
+OUTS = ("sway", "roll", "yaw")
+CH = ("sway", "roll", "yaw")
+V = {"sway": 0.1 * units.FT ** 2, "roll": 2e-4, "yaw": 2e-4}  # the report's sway-roll-yaw intensities
+DT = 0.1
+
+
+def _ctx():
+    from shipcast.vessel import DesignPoint
+
+    d = DesignPoint(15.5 * units.FT, math.radians(45), 10 * units.FT, 0.72)
+    return EstimatorContext(channels=CH, channel_units={"sway": "m", "roll": "rad", "yaw": "rad"},
+                            noise_variance={c: V[c] / DT for c in CH}, dt_s=DT, outputs=OUTS, group="sway-roll-yaw",
+                            speed_m_s=d.speed_m_s, vessel_object=get_vessel("dd963"), design=d)
+
+
+@pytest.fixture(scope="module")
+def record():
+    ctx = _ctx()
+    d = ctx.design
+    model = get_vessel("dd963").filter_model("sway-roll-yaw", speed_m_s=d.speed_m_s, heading_rad=d.heading_rad,
+                                             hs_m=d.hs_m, wm_rad_s=d.wm_rad_s)
+    rec = simulate_sampled(model, dt=DT, n_steps=600, rng=np.random.default_rng(7), measured=list(CH), V=V)
+    z = rec.z.copy()
+    z[np.random.default_rng(8).random(z.shape) < 0.05] = np.nan  # dropouts: the partial-update path too
+    return model, rec, z
+
+
+@pytest.mark.parametrize("mode", ["steady", "time-varying"])
+def test_batch_path_equals_per_sample_path(record, mode):
+    model, rec, z = record
+    hz = np.array([0.0, 0.5, 2.0, 5.0])
+    a, b = ReportKF(mode=mode), ReportKF(mode=mode)
+    assert isinstance(a, Estimator)
+    ia = a.start(_ctx(), rng=np.random.default_rng(0))
+    b.start(_ctx(), rng=np.random.default_rng(0))
+    assert ia.estimates == OUTS and ia.has_sigma
+    t = rec.t
+    outs = [b.update_many(t[i:i + 97], z[i:i + 97], hz) for i in range(0, len(t), 97)]  # odd blocks on purpose
+    bm = np.concatenate([o.mean for o in outs])
+    bs = np.concatenate([o.sigma for o in outs])
+    bp = np.concatenate([o.pred_mean for o in outs])
+    bps = np.concatenate([o.pred_sigma for o in outs])
+    bn = np.concatenate([o.extras["nis"] for o in outs])
+    for i in range(len(t)):
+        e = a.update(float(t[i]), z[i])
+        f = a.predict(hz)
+        # same arithmetic in a different order (blocked products): round-off only
+        np.testing.assert_allclose(e.mean, bm[i], rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(e.sigma, bs[i], rtol=1e-12)
+        np.testing.assert_allclose(f.mean, bp[i], rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(f.sigma, bps[i], rtol=1e-12)
+        if np.isfinite(bn[i]):
+            assert e.extras["nis"] == pytest.approx(bn[i], rel=1e-9)
+
+
+def test_sigma_is_the_filters_posterior_and_eq_80b(record):
+    model, rec, z = record
+    est = ReportKF()
+    est.start(_ctx(), rng=np.random.default_rng(0))
+    des = design_discrete(model, measured=list(CH), V=V, dt=DT)
+    e = est.update(0.0, rec.z[0])
+    Cd = model.output_rows(OUTS)
+    np.testing.assert_allclose(e.sigma, np.sqrt(np.diag(Cd @ des.P_post @ Cd.T)), rtol=1e-9)
+    tau = np.array([2.0, 5.0, 10.0])
+    f = est.predict(tau)
+    ref = Predictor(model, tau=tau, outputs=OUTS).sigma(P0=des.P_post)  # eq 80b
+    np.testing.assert_allclose(f.sigma, ref, rtol=1e-12)
+
+
+def test_runner_per_sample_and_block_paths_give_the_same_scores():
+    scn = load_scenario("dd963_sry_ss5_model")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=400.0))
+    a = runner.run_scenario(scn, engine="linear")
+    b = runner.run_scenario(scn, engine="linear", truth=a.truth_data, per_sample=True)
+    for d in OUTS:
+        assert b.scores["estimation"][d]["rms_error"] == pytest.approx(a.scores["estimation"][d]["rms_error"], rel=1e-9)
+        for h in ("2s", "5s", "10s"):
+            assert b.scores["prediction"][h][d]["rms_error"] == pytest.approx(
+                a.scores["prediction"][h][d]["rms_error"], rel=1e-9)
+    assert b.scores["estimator"]["kind"] == "report-kf" and "sea" in b.scores["estimator"]["knows"]
+
+
+def test_oracle_is_the_filter_of_the_truths_own_model():
+    """``oracle`` = the Kalman filter of the truth's linearisation: on a model-consistent truth it equals
+    ``report-kf`` designed at the truth's sea (the same filter, to round-off), and with report-kf designed
+    at the wrong ωm (0.72 against the sea's 0.52 rad/s) the oracle's error is smaller in every DOF, by more
+    than the paired difference's noise: both are scored on one truth record, and the matched filter's error
+    is the minimum-variance one (the report's Figs 4.8-4.10 show the mismatch costs 10-60 %)."""
+    scn = load_scenario("dd963_sry_wm_mismatch")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=900.0))
+    mis = runner.run_scenario(scn, engine="linear")
+    ora = runner.run_scenario(scn, engine="linear", truth=mis.truth_data, estimator="oracle")
+    matched = replace(scn, filter=replace(scn.filter, design=replace(scn.filter.design, wm_rad_s=0.52)))
+    kf = runner.run_scenario(matched, engine="linear", truth=mis.truth_data)
+    assert ora.scores["estimator"]["kind"] == "oracle" and "truth model" in ora.scores["estimator"]["knows"]
+    for d in OUTS:
+        o, k, m = (r.scores["estimation"][d]["rms_error"] for r in (ora, kf, mis))
+        assert o == pytest.approx(k, rel=1e-9)
+        assert o < 0.97 * m, (d, o, m)
+    with pytest.raises(Exception, match="oracle.*model-consistent"):
+        phys = load_scenario("dd963_sry_ss5_physics")
+        runner.run_scenario(replace(phys, truth=replace(phys.truth, duration_s=300.0)), estimator="oracle")

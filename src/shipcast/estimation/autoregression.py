@@ -1,0 +1,156 @@
+"""Autoregressive models of one sampled series: order selection, fit, forecast rows and ψ-weights.
+
+A univariate AR(p) with a constant, z_t = c + Σ_{i=1..p} φ_i z_{t−i} + e_t, e_t white with variance σ²,
+mean μ = c / (1 − Σφ).  In companion form s_t = [z_t, z_{t−1}, …, z_{t−p+1}]ᵀ (newest first),
+s_{t+1} − μ = T (s_t − μ) + e_{t+1} e₁ with T's first row φ and the identity below it, so the m-step
+forecast is
+
+    ẑ_{t+m|t} = μ + r_m · (s_t − μ),   r_m = e₁ᵀ Tᵐ,                       (1)
+
+and its error Σ_{j<m} ψ_j e_{t+m−j} has variance σ² Σ_{j<m} ψ_j², with ψ_j = (Tʲ)₁₁ = r_j[0] (the ψ-weights
+of the MA(∞) form, ψ_0 = 1).  :func:`forecast_rows` returns the rows r_m for the asked steps once per
+fit, so a forecast at every horizon is one small (H, p) · (p,) product.
+
+Fitting is statsmodels' ``AutoReg`` (conditional least squares, ``trend="c"``).  The order is chosen as
+``statsmodels.tsa.ar_model.ar_select_order`` chooses it (same common sample, hold-back = max_order,
+same AIC/BIC definitions, ties to the lower order), but from one QR factorisation of the largest lag
+matrix instead of max_order + 1 separate OLS fits: the residual sum of squares of the nested fit with
+the first j columns is Σ_{i≥j} (Qᵀy)_i², read off the R factor of [X y].  On a 6000-sample window with
+max_order 40 that is ~2 ms against ~170 ms for ``ar_select_order`` (one BLAS thread), and the refits of a 1-hour record at
+60 s intervals become negligible; tests/test_estimation_baselines.py checks the two choose the same order.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from statsmodels.tsa.ar_model import AutoReg
+
+from ..conventions import ShipcastError
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "forecast_rows", "CRITERIA"]
+
+CRITERIA = ("aic", "bic")
+
+
+@dataclass(frozen=True, eq=False)
+class ARFit:
+    """A fitted AR(p): ``order`` p, ``const`` c, ``phi`` (p,) φ_1 … φ_p, ``mean`` μ = c/(1 − Σφ) (the
+    series' units), ``sigma2`` the innovation variance σ² (units²; statsmodels' ``sigma2``, SSR/nobs),
+    ``nobs`` the samples of the fit, ``stationary`` whether every root of the companion matrix lies
+    inside the unit circle."""
+
+    order: int
+    const: float
+    phi: np.ndarray
+    mean: float
+    sigma2: float
+    nobs: int
+    stationary: bool
+
+
+def _lag_matrix(x: np.ndarray, max_order: int) -> tuple[np.ndarray, np.ndarray]:
+    """y = x[P:] and X = [1, x_{t−1}, …, x_{t−P}] for t = P … n−1 (statsmodels' column order)."""
+    n = x.size
+    lags = sliding_window_view(x, max_order)[:n - max_order, ::-1]  # row t−P: x_{t−1} … x_{t−P}
+    X = np.empty((n - max_order, max_order + 1))
+    X[:, 0] = 1.0
+    X[:, 1:] = lags
+    return x[max_order:], X
+
+
+def select_order(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> int:
+    """The AR order 0 … ``max_order`` minimising AIC or BIC on the common sample t ≥ max_order (the first
+    minimum: ties go to the lower order, as statsmodels' stable sort)."""
+    return int(np.argmin(information_criteria(x, max_order=max_order, criterion=criterion)))
+
+
+def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> np.ndarray:
+    """AIC or BIC (max_order + 1,) of the AR(p) fits p = 0 … max_order on the common sample t ≥ max_order.
+
+    The criteria are statsmodels': −2 llf + 2 (k + 1) (AIC) or + ln(nobs)(k + 1) (BIC), llf =
+    −nobs/2 (ln 2πσ̂² + 1), σ̂² = SSR/nobs, k = p + 1 (the constant and p lags); see the module docstring.
+    """
+    x = np.asarray(x, float)
+    if criterion not in CRITERIA:
+        raise ShipcastError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    if x.size < max_order + 3:
+        raise ShipcastError(f"an AR order search up to {max_order} needs more than {max_order + 2} samples, "
+                            f"got {x.size}")
+    y, X = _lag_matrix(x, max_order)
+    nobs = y.size
+    # R of the QR of [X y]: its last column holds Qᵀy, so the SSR of the fit on the first j + 1 columns is
+    # the sum of that column's squares below row j (no cancellation, and Q is never formed)
+    r = np.linalg.qr(np.column_stack([X, y]), mode="r")
+    tail = r[:, -1] ** 2
+    ssr = np.cumsum(tail[::-1])[::-1][1:]  # ssr[j] = Σ_{i>j} R[i, −1]²: the constant and j lags
+    floor = 1e-300
+    if np.any(np.abs(np.diag(r)[:-1]) < 1e-12 * max(1.0, float(np.abs(r[0, 0])))):
+        # a (numerically) rank-deficient lag matrix: a constant or exactly periodic window
+        LOG.warning("AR order search: the lag matrix is rank deficient (a constant or exactly periodic window)")
+    sigma2 = np.maximum(ssr, floor) / nobs
+    llf = -0.5 * nobs * (np.log(2.0 * math.pi * sigma2) + 1.0)
+    df = np.arange(1, max_order + 2) + 1.0  # (k + 1): constant + p lags, plus σ²
+    pen = 2.0 * df if criterion == "aic" else math.log(nobs) * df
+    return -2.0 * llf + pen
+
+
+def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> ARFit:
+    """Select the order (:func:`select_order`) and fit AR(p) with a constant by statsmodels ``AutoReg``.
+
+    ``x`` (n,) must be finite (the caller fills dropouts).  Raises :class:`ShipcastError` for a
+    series that is too short or not finite.
+    """
+    x = np.asarray(x, float)
+    if not np.all(np.isfinite(x)):
+        raise ShipcastError(f"fit_ar: the series holds {int((~np.isfinite(x)).sum())} non-finite samples")
+    p = select_order(x, max_order=max_order, criterion=criterion)
+    res = AutoReg(x, lags=p, trend="c").fit()
+    params = np.asarray(res.params, float)
+    const, phi = float(params[0]), params[1:].copy()
+    s = 1.0 - float(phi.sum())
+    mean = const / s if abs(s) > 1e-12 else float(np.mean(x))
+    stationary = True
+    if p > 0:
+        T = np.zeros((p, p))
+        T[0] = phi
+        T[1:, :-1] = np.eye(p - 1)
+        stationary = bool(np.max(np.abs(np.linalg.eigvals(T))) < 1.0)
+        if not stationary:
+            LOG.warning("AR(%d) fit is not stationary (a companion root on or outside the unit circle): "
+                        "its long-horizon forecasts grow", p)
+    phi.setflags(write=False)
+    return ARFit(order=p, const=const, phi=phi, mean=mean, sigma2=float(res.sigma2), nobs=int(res.nobs),
+                 stationary=stationary)
+
+
+def forecast_rows(fit: ARFit, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows r_m = e₁ᵀ Tᵐ (len(steps), p) of eq (1) and the forecast error variances σ² Σ_{j<m} ψ_j²
+    (len(steps),) for the steps m ≥ 0 (samples).  r_0 = e₁ (the forecast at step 0 is z_t itself,
+    variance 0).  One pass m = 0 … max(steps) of r_{m+1} = r_m[0] φ + (r_m shifted one to the left).
+    For p = 0 the rows are (len(steps), 0) and the variance is σ² for every m ≥ 1."""
+    steps = np.asarray(steps, dtype=np.int64).reshape(-1)
+    p = fit.order
+    m_max = int(steps.max()) if steps.size else 0
+    rows_all = np.zeros((m_max + 1, p))
+    psi = np.zeros(m_max + 1)
+    psi[0] = 1.0
+    if p > 0:
+        r = np.zeros(p)
+        r[0] = 1.0
+        rows_all[0] = r
+        for m in range(1, m_max + 1):
+            nxt = r[0] * fit.phi
+            nxt[:-1] += r[1:]
+            r = nxt
+            rows_all[m] = r
+        psi = rows_all[:, 0].copy()
+    cum = np.concatenate([[0.0], np.cumsum(psi[:-1] ** 2)])  # cum[m] = Σ_{j<m} ψ_j²
+    return rows_all[steps], fit.sigma2 * cum[steps]

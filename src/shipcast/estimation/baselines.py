@@ -1,0 +1,453 @@
+"""Baseline estimators beside the report's Kalman filter: an autoregressive predictor and two zero-skill
+references.  Each satisfies the estimator protocol (:mod:`.protocol`) and has a batch ``update_many``
+equal to its per-sample path (tests/test_estimation_baselines.py).
+
+``ar`` — :class:`ARPredictor`
+    The standard data-driven baseline of the ship-motion-prediction literature: one AR(p) per measured
+    channel (univariate; no cross-channel terms), order by AIC or BIC, fitted causally on the last
+    ``window_s`` of samples and refitted every ``refit_every_s`` (:mod:`.autoregression`).  It models
+    the *measurement* z = y + v.  With v white and of known variance R (``ctx.noise_variance``, the
+    sensors' datasheet figure), and e_t = z_t − ẑ_{t|t−1} the AR's innovation of variance σ²:
+
+    * estimate ŷ_t = ẑ_{t|t−1} + g e_t, g = max(0, 1 − R/σ²) (E[v_t | e_t] = (R/σ²) e_t), with
+      Var(y_t − ŷ_t) = (1 − g)² σ² − 2(1 − g) R + R (= R − R²/σ² when g > 0);
+    * forecast ŷ_{t+m} = ẑ_{t+m|t} (v_{t+m} is independent of the past), variance σ² Σ_{j<m} ψ_j² − R.
+
+    These σ are the AR's **model-based** σ (its own innovation variance and ψ-weights), not calibrated
+    to the truth.  Horizons are rounded to whole samples of ``ctx.dt_s``; horizon 0 is the estimate.
+    Outputs that are not measured channels (sway when only roll is measured, deck points) are NaN and
+    not in ``EstimatorInfo.estimates`` (the testbench derives deck motion from the rigid-body ones).
+    Dropouts (NaN in z): the estimate is the one-step forecast ẑ_{t|t−1}; the regressors and the fit
+    window **hold the last value** (0 before the first one).  Samples must come every ``dt_s`` (a gap
+    of more than half a period either way is an error): the AR is a model in samples.
+
+``persistence`` — :class:`PersistenceEstimator`
+    Last measurement held: the estimate of a measured output is its latest finite measurement (0, the
+    mean motion, before the first), and the forecast at every horizon is that value.
+
+``zero`` — :class:`ZeroEstimator`
+    The mean motion: estimate and forecast 0 for every output.  Its normalised error is 1 by
+    construction (the truth RMS): the skill-less reference.
+
+Neither reference gives a σ.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from .autoregression import CRITERIA, ARFit, fit_ar, forecast_rows
+from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator"]
+
+VERSION = "1"
+
+
+def _positive(name: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise EstimatorError(f"estimator {name!r}: params.{key} must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _horizon_steps(name: str, horizons_s, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(horizons (H,) s, steps (H,) whole samples) with a named error for a bad horizon."""
+    h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
+    if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
+        raise EstimatorError(f"estimator {name!r}: horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
+    return h, np.rint(h / dt_s).astype(np.int64)
+
+
+def _check_z(name: str, z, p: int, t_s: float) -> np.ndarray:
+    z = np.asarray(z, dtype=float)
+    if z.shape != (p,):
+        raise EstimatorError(f"estimator {name!r}: measurement at t = {t_s:.6g} s has shape {z.shape}, "
+                             f"expected ({p},) (one value per channel)")
+    return z
+
+
+@dataclass(frozen=True, eq=False)
+class _Rows:
+    """Forecast rows of one fit for one set of horizons: per modelled channel (H, p_c) rows and (H,)
+    σ of the forecast of y, and the mask of step-0 horizons (those return the estimate)."""
+
+    rows: tuple[np.ndarray, ...]
+    sigma: np.ndarray  # (H, m)
+    zero: np.ndarray  # (H,) bool
+
+
+class ARPredictor:
+    """An AR(p) predictor per measured channel (see the module docstring).
+
+    Parameters
+    ----------
+    window_s : float, s (default 600)
+        Length of the sliding fit window and of the wait before the first fit (``ready_after_s``).
+        600 s is about 70 encounter periods of the report's sea state 5: the AR's parameter error adds
+        about p/N ≈ 40/6000 < 1 % to the innovation variance at 0.1 s sampling.
+    refit_every_s : float, s (default 60)
+        The model is refitted on the latest window this often (a sea that changes within minutes).
+    max_order : int, samples (default 40)
+        The largest AR order searched (4 s of lags at 0.1 s: enough for AIC on the DD-963's noisy
+        heave and pitch at sea state 5, which choose orders near 30).
+    criterion : "aic" | "bic" (default "aic")
+    """
+
+    name = "ar"
+
+    def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 60.0, max_order: int = 40,
+                 criterion: Literal["aic", "bic"] = "aic"):
+        self.window_s = _positive(self.name, "window_s", window_s)
+        self.refit_every_s = _positive(self.name, "refit_every_s", refit_every_s)
+        if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
+            raise EstimatorError(f"estimator 'ar': params.max_order must be an integer >= 1, got {max_order!r}")
+        self.max_order = max_order
+        if criterion not in CRITERIA:
+            raise EstimatorError(f"estimator 'ar': params.criterion must be one of {CRITERIA}, got {criterion!r}")
+        self.criterion = criterion
+        self._ctx: EstimatorContext | None = None
+
+    # ------------------------------------------------------------------------------------------ protocol
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        """Set up the channel models; ``rng`` is unused (the AR is deterministic)."""
+        dt = float(ctx.dt_s)
+        L = int(round(self.window_s / dt))
+        if L < 4 * (self.max_order + 2):
+            raise EstimatorError(f"estimator 'ar': params.window_s = {self.window_s:g} s is {L} samples at dt = "
+                                 f"{dt:g} s; an AR search up to max_order = {self.max_order} needs at least "
+                                 f"{4 * (self.max_order + 2)} samples")
+        self._ctx = ctx
+        self._dt = dt
+        self._L = L
+        self._n_refit = max(1, int(round(self.refit_every_s / dt)))
+        self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
+        modelled = tuple(ctx.outputs[j] for j in self._out_idx)
+        self._ch_idx = np.array([ctx.channels.index(o) for o in modelled], dtype=np.int64)
+        self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
+        m = len(modelled)
+        self._k = len(ctx.outputs)
+        self._p = len(ctx.channels)
+        self._hist = np.zeros((m, 2 * L))  # double-written ring: the last L held values are always contiguous
+        self._last = np.zeros(m)
+        self._n = 0  # samples seen
+        self._t_last: float | None = None
+        self._fits: tuple[ARFit, ...] | None = None
+        self._gain = np.zeros(m)
+        self._est_sigma = np.full(m, np.nan)
+        self._onestep_sigma = np.full(m, np.nan)
+        self._warned_low = False
+        self._rows_cache: dict[bytes, _Rows] = {}
+        self._mean = np.full(self._k, np.nan)
+        self._sigma = np.full(self._k, np.nan)
+        if m == 0:
+            LOG.warning("estimator 'ar': none of the outputs %s is a measured channel %s: every output is NaN",
+                        ctx.outputs, ctx.channels)
+        return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True,
+                             ready_after_s=self.window_s,
+                             notes={"window_s": self.window_s, "refit_every_s": self.refit_every_s,
+                                    "max_order": self.max_order, "criterion": self.criterion,
+                                    "sigma": "the AR's model-based σ (innovation variance and ψ-weights)"})
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        """Take one measurement vector (p,), NaN for a dropout; return the estimate (k,) and its σ."""
+        self._require_started()
+        z = _check_z(self.name, z, self._p, t_s)
+        self._check_time(float(t_s))
+        zc = z[self._ch_idx]
+        fin = np.isfinite(zc)
+        val = np.where(fin, zc, self._last)
+        self._last = val
+        L = self._L
+        i = self._n % L
+        self._hist[:, i] = val
+        self._hist[:, i + L] = val
+        self._n += 1
+        if self._refit_due(self._n):
+            self._refit(self._hist[:, i + 1: i + 1 + L])
+        mean = np.full(self._k, np.nan)
+        sigma = np.full(self._k, np.nan)
+        if self._fits is not None:
+            est = np.empty(len(self._fits))
+            for c, f in enumerate(self._fits):
+                p = f.order
+                prev = self._hist[c, i + L - p: i + L][::-1]  # s_{t−1}: z_{t−1} … z_{t−p}
+                zhat = f.mean + f.phi @ (prev - f.mean)
+                est[c] = zhat + self._gain[c] * (zc[c] - zhat) if fin[c] else zhat
+            mean[self._out_idx] = est
+            sigma[self._out_idx] = np.where(fin, self._est_sigma, self._onestep_sigma)
+        self._mean, self._sigma = mean, sigma
+        return Estimate(mean=mean.copy(), sigma=sigma.copy())
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from now (rounded to whole samples)."""
+        self._require_started()
+        h, steps = _horizon_steps(self.name, horizons_s, self._dt)
+        mean = np.full((h.size, self._k), np.nan)
+        sigma = np.full((h.size, self._k), np.nan)
+        if self._fits is None:
+            return Forecast(mean=mean, sigma=sigma)
+        rw = self._rows_for(steps)
+        i = (self._n - 1) % self._L
+        for c, f in enumerate(self._fits):
+            j = self._out_idx[c]
+            s = self._hist[c, i + self._L + 1 - f.order: i + self._L + 1][::-1]  # s_t, newest first
+            mean[:, j] = f.mean + rw.rows[c] @ (s - f.mean)
+        mean[np.ix_(rw.zero, self._out_idx)] = self._mean[self._out_idx]
+        sigma[:, self._out_idx] = rw.sigma
+        sigma[np.ix_(rw.zero, self._out_idx)] = self._sigma[self._out_idx]
+        return Forecast(mean=mean, sigma=sigma)
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` updates each followed by ``predict(horizons_s)``, vectorised between refits."""
+        self._require_started()
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        N = t.size
+        if Z.shape != (N, self._p):
+            raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
+                                 f"got {Z.shape}")
+        h, steps = _horizon_steps(self.name, horizons_s, self._dt)
+        H, k, m, L = h.size, self._k, len(self._out_idx), self._L
+        out_mean = np.full((N, k), np.nan)
+        out_sigma = np.full((N, k), np.nan)
+        pred_mean = np.full((N, H, k), np.nan)
+        pred_sigma = np.full((N, H, k), np.nan)
+        if N == 0:
+            return BatchOutput(mean=out_mean, sigma=out_sigma, pred_mean=pred_mean, pred_sigma=pred_sigma)
+        self._check_times(t)
+        zc = Z[:, self._ch_idx].T  # (m, N)
+        fin = np.isfinite(zc)
+        # hold the last value through dropouts: forward fill from the carried value
+        idx = np.where(fin, np.arange(N)[None, :], -1)
+        np.maximum.accumulate(idx, axis=1, out=idx)
+        held = np.where(idx >= 0, np.take_along_axis(np.where(fin, zc, 0.0), np.maximum(idx, 0), axis=1),
+                        self._last[:, None])
+        n0 = self._n
+        prior = self._window_values()  # (m, min(n0, L)) chronological
+        ext = np.concatenate([prior, held], axis=1)
+        off = prior.shape[1]
+        counts = n0 + 1 + np.arange(N)  # samples seen after each update
+        refits = [int(b) for b in np.flatnonzero(self._refit_due_array(counts))]
+        bounds = refits + [N]
+        seg_starts = [0] + refits
+        for a, b in zip(seg_starts, bounds):
+            if a == b:
+                continue
+            if a in refits:
+                self._refit(ext[:, off + a + 1 - L: off + a + 1])
+            if self._fits is None:
+                continue
+            rw = self._rows_for(steps)
+            cols = self._out_idx
+            for c, f in enumerate(self._fits):
+                p, j = f.order, cols[c]
+                # s_i for i in [a−1, b): rows of the p newest held values, newest first
+                if p:
+                    win = sliding_window_view(ext[c, off + a - p: off + b], p)[:, ::-1] - f.mean  # (b − a + 1, p)
+                else:
+                    win = np.zeros((b - a + 1, 0))
+                zhat = f.mean + win[:-1] @ f.phi  # ẑ_{i|i−1} for i in [a, b)
+                zi, fi = zc[c, a:b], fin[c, a:b]
+                est = np.where(fi, zhat + self._gain[c] * (np.where(fi, zi, 0.0) - zhat), zhat)
+                out_mean[a:b, j] = est
+                out_sigma[a:b, j] = np.where(fi, self._est_sigma[c], self._onestep_sigma[c])
+                pm = f.mean + win[1:] @ rw.rows[c].T  # (b − a, H)
+                pm[:, rw.zero] = est[:, None]
+                pred_mean[a:b, :, j] = pm
+                ps = np.broadcast_to(rw.sigma[:, c], (b - a, H)).copy()
+                ps[:, rw.zero] = out_sigma[a:b, j][:, None]
+                pred_sigma[a:b, :, j] = ps
+        # carry the state as the per-sample path leaves it
+        self._load_window(ext[:, max(0, ext.shape[1] - L):], n0 + N)
+        self._last = held[:, -1].copy()
+        self._t_last = float(t[-1])
+        self._mean, self._sigma = out_mean[-1].copy(), out_sigma[-1].copy()
+        return BatchOutput(mean=out_mean, sigma=out_sigma, pred_mean=pred_mean, pred_sigma=pred_sigma)
+
+    # ------------------------------------------------------------------------------------------ internals
+    @property
+    def fits(self) -> tuple[ARFit, ...] | None:
+        """The AR fits in force, one per modelled channel (None before the first fit)."""
+        return self._fits
+
+    def _require_started(self) -> None:
+        if self._ctx is None:
+            raise EstimatorError(f"estimator {self.name!r}: start(ctx, rng=...) must be called before update/predict")
+
+    def _check_time(self, t_s: float) -> None:
+        if self._t_last is not None:
+            d = t_s - self._t_last
+            if not abs(d - self._dt) <= 0.5 * self._dt:
+                raise EstimatorError(f"estimator {self.name!r}: sample at t = {t_s:.6g} s comes {d:.6g} s after the "
+                                     f"previous one; the AR needs samples every dt_s = {self._dt:g} s")
+        self._t_last = t_s
+
+    def _check_times(self, t: np.ndarray) -> None:
+        full = t if self._t_last is None else np.concatenate([[self._t_last], t])
+        d = np.diff(full)
+        bad = np.flatnonzero(~(np.abs(d - self._dt) <= 0.5 * self._dt))
+        if bad.size:
+            j = int(bad[0])
+            raise EstimatorError(f"estimator {self.name!r}: sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s "
+                                 f"after the previous one; the AR needs samples every dt_s = {self._dt:g} s")
+
+    def _refit_due(self, n: int) -> bool:
+        return n >= self._L and (n - self._L) % self._n_refit == 0
+
+    def _refit_due_array(self, n: np.ndarray) -> np.ndarray:
+        return (n >= self._L) & ((n - self._L) % self._n_refit == 0)
+
+    def _refit(self, window: np.ndarray) -> None:
+        """Fit every channel on ``window`` (m, L) and precompute the estimate's gain and σ."""
+        fits = tuple(fit_ar(window[c], max_order=self.max_order, criterion=self.criterion)
+                     for c in range(window.shape[0]))
+        s2 = np.array([f.sigma2 for f in fits])
+        R = self._R
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.clip(np.where(s2 > 0, 1.0 - R / s2, 0.0), 0.0, 1.0)
+        low = s2 < R
+        if np.any(low) and not self._warned_low:
+            self._warned_low = True
+            LOG.warning("estimator 'ar': innovation variance below the sensors' noise variance for %s "
+                        "(the datasheet noise looks overstated): the estimate is the one-step forecast "
+                        "(logged once per run)",
+                        [self._ctx.outputs[j] for j in self._out_idx[low]])
+        self._gain = g
+        self._est_sigma = np.sqrt(np.maximum((1.0 - g) ** 2 * s2 - 2.0 * (1.0 - g) * R + R, 0.0))
+        self._onestep_sigma = np.sqrt(np.maximum(s2 - R, 0.0))
+        self._fits = fits
+        self._rows_cache = {}
+        LOG.debug("estimator 'ar': refit at sample %d: orders %s", self._n, [f.order for f in fits])
+
+    def _rows_for(self, steps: np.ndarray) -> _Rows:
+        key = steps.tobytes()
+        rw = self._rows_cache.get(key)
+        if rw is None:
+            rows, sig = [], np.empty((steps.size, len(self._fits)))
+            for c, f in enumerate(self._fits):
+                r, var = forecast_rows(f, steps)
+                rows.append(r)
+                sig[:, c] = np.sqrt(np.maximum(var - self._R[c], 0.0))
+            rw = _Rows(rows=tuple(rows), sigma=sig, zero=steps == 0)
+            self._rows_cache[key] = rw
+        return rw
+
+    def _window_values(self) -> np.ndarray:
+        """The last min(n, L) held values (m, ·), oldest first."""
+        n, L = self._n, self._L
+        if n < L:
+            return self._hist[:, :n].copy()
+        i = (n - 1) % L
+        return self._hist[:, i + 1: i + 1 + L].copy()
+
+    def _load_window(self, values: np.ndarray, n: int) -> None:
+        """Write ``values`` (m, w ≤ L; oldest first, the last at sample n − 1) into the ring."""
+        L = self._L
+        w = values.shape[1]
+        pos = (np.arange(n - w, n)) % L
+        self._hist[:, pos] = values
+        self._hist[:, pos + L] = values
+        self._n = n
+
+
+class _HeldReference:
+    """Shared plumbing of the two zero-skill references (no σ, no fit, ready at once)."""
+
+    name = "reference"
+
+    def __init__(self) -> None:
+        self._ctx: EstimatorContext | None = None
+
+    def _setup(self, ctx: EstimatorContext, estimates: tuple[str, ...]) -> EstimatorInfo:
+        self._ctx = ctx
+        self._k = len(ctx.outputs)
+        self._p = len(ctx.channels)
+        self._mean = np.full(self._k, np.nan)
+        return EstimatorInfo(name=self.name, version=VERSION, estimates=estimates, has_sigma=False, ready_after_s=0.0)
+
+    def _require_started(self) -> None:
+        if self._ctx is None:
+            raise EstimatorError(f"estimator {self.name!r}: start(ctx, rng=...) must be called before update/predict")
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """The held estimate at every horizon: (H, k)."""
+        self._require_started()
+        h, _ = _horizon_steps(self.name, horizons_s, self._ctx.dt_s)
+        return Forecast(mean=np.broadcast_to(self._mean, (h.size, self._k)).copy())
+
+
+class PersistenceEstimator(_HeldReference):
+    """Last measurement held (see the module docstring); takes no parameters."""
+
+    name = "persistence"
+
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
+        self._ch_idx = np.array([ctx.channels.index(ctx.outputs[j]) for j in self._out_idx], dtype=np.int64)
+        info = self._setup(ctx, tuple(ctx.outputs[j] for j in self._out_idx))
+        self._mean[self._out_idx] = 0.0
+        return info
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        self._require_started()
+        z = _check_z(self.name, z, self._p, t_s)
+        zc = z[self._ch_idx]
+        fin = np.isfinite(zc)
+        self._mean[self._out_idx[fin]] = zc[fin]
+        return Estimate(mean=self._mean.copy())
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """The per-sample path over ``len(t_s)`` samples: a forward fill of each measured channel."""
+        self._require_started()
+        Z = np.asarray(Z, dtype=float)
+        N = np.asarray(t_s).reshape(-1).size
+        if Z.shape != (N, self._p):
+            raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
+                                 f"got {Z.shape}")
+        h, _ = _horizon_steps(self.name, horizons_s, self._ctx.dt_s)
+        mean = np.broadcast_to(self._mean, (N, self._k)).copy()
+        if N:
+            zc = Z[:, self._ch_idx]
+            fin = np.isfinite(zc)
+            idx = np.where(fin, np.arange(N)[:, None], -1)
+            np.maximum.accumulate(idx, axis=0, out=idx)
+            filled = np.take_along_axis(np.where(fin, zc, 0.0), np.maximum(idx, 0), axis=0)
+            mean[:, self._out_idx] = np.where(idx >= 0, filled, self._mean[self._out_idx][None, :])
+            self._mean = mean[-1].copy()
+        return BatchOutput(mean=mean, sigma=None, pred_mean=np.repeat(mean[:, None, :], h.size, axis=1),
+                           pred_sigma=None)
+
+
+class ZeroEstimator(_HeldReference):
+    """The mean motion, 0, for every output at every horizon; takes no parameters."""
+
+    name = "zero"
+
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        info = self._setup(ctx, tuple(ctx.outputs))
+        self._mean[:] = 0.0
+        return info
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        self._require_started()
+        _check_z(self.name, z, self._p, t_s)
+        return Estimate(mean=self._mean.copy())
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """Zeros of the batch's shapes (the per-sample path's output)."""
+        self._require_started()
+        N = np.asarray(t_s).reshape(-1).size
+        if np.shape(Z) != (N, self._p):
+            raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
+                                 f"got {np.shape(Z)}")
+        h, _ = _horizon_steps(self.name, horizons_s, self._ctx.dt_s)
+        return BatchOutput(mean=np.zeros((N, self._k)), sigma=None, pred_mean=np.zeros((N, h.size, self._k)),
+                           pred_sigma=None)

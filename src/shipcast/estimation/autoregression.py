@@ -75,8 +75,8 @@ def select_order(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bi
 def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> np.ndarray:
     """AIC or BIC (max_order + 1,) of the AR(p) fits p = 0 … max_order on the common sample t ≥ max_order.
 
-    The criteria are statsmodels': −2 llf + 2 (k + 1) (AIC) or + ln(nobs)(k + 1) (BIC), llf =
-    −nobs/2 (ln 2πσ̂² + 1), σ̂² = SSR/nobs, k = p + 1 (the constant and p lags); see the module docstring.
+    The criteria are statsmodels': −2 llf + 2 (p + 1) (AIC) or + ln(nobs)(p + 1) (BIC), llf =
+    −nobs/2 (ln 2πσ̂² + 1), σ̂² = SSR/nobs (OLS's df_model = p, the constant not counted, plus 1).
     """
     x = np.asarray(x, float)
     if criterion not in CRITERIA:
@@ -97,7 +97,7 @@ def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["a
         LOG.warning("AR order search: the lag matrix is rank deficient (a constant or exactly periodic window)")
     sigma2 = np.maximum(ssr, floor) / nobs
     llf = -0.5 * nobs * (np.log(2.0 * math.pi * sigma2) + 1.0)
-    df = np.arange(1, max_order + 2) + 1.0  # (k + 1): constant + p lags, plus σ²
+    df = np.arange(max_order + 1) + 1.0  # statsmodels' df_model + 1 = p + 1 (OLS's df_model leaves out the constant)
     pen = 2.0 * df if criterion == "aic" else math.log(nobs) * df
     return -2.0 * llf + pen
 

@@ -317,7 +317,8 @@ class ARPredictor:
         if np.any(low) and not self._warned_low:
             self._warned_low = True
             LOG.warning("estimator 'ar': innovation variance below the sensors' noise variance for %s "
-                        "(the datasheet noise looks overstated): the estimate is the one-step forecast "
+                        "(the AR cannot tell the motion from the noise, or the datasheet noise is overstated): the estimate "
+                        "is the one-step forecast "
                         "(logged once per run)",
                         [self._ctx.outputs[j] for j in self._out_idx[low]])
         self._gain = g

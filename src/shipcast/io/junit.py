@@ -1,0 +1,62 @@
+"""JUnit XML of accuracy gates, so a CI system (GitLab, Jenkins, GitHub test reporters) shows each gate
+as a test: one ``<testsuite>`` per run (scenario / estimator), one ``<testcase>`` per gate, a
+``<failure>`` element when the gate failed, and the gate's line (measured value, bound, rule) as its
+``<system-out>``.  A run that could not be gated at all (bad input) may be recorded as one testcase
+with an ``<error>``."""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from ..testbench.gates import GateReport
+from .results import atomic_write_bytes
+
+__all__ = ["junit_xml", "write_junit"]
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.\-]+")
+
+
+def _classname(suite: str) -> str:
+    return "shipcast.gates." + (_UNSAFE.sub("_", suite).strip("_") or "run")
+
+
+def junit_xml(reports: Sequence[GateReport], *, errors: Mapping[str, str] | None = None,
+              name: str = "shipcast gates") -> bytes:
+    """The JUnit XML document (UTF-8 bytes) of ``reports``; ``errors`` {suite: one-line message} adds
+    a suite with one errored testcase for each run that could not be gated."""
+    errors = dict(errors or {})
+    root = ET.Element("testsuites", name=name)
+    n_tests = n_fail = n_err = 0
+    for rep in reports:
+        fails = len(rep.failed)
+        suite = ET.SubElement(root, "testsuite", name=rep.suite, tests=str(len(rep.results)),
+                              failures=str(fails), errors="0", skipped="0")
+        for r in rep.results:
+            case = ET.SubElement(suite, "testcase", classname=_classname(rep.suite), name=r.name, time="0")
+            if not r.passed:
+                f = ET.SubElement(case, "failure", message=r.line(), type="GateFailure")
+                f.text = r.line()
+            ET.SubElement(case, "system-out").text = r.line()
+        n_tests += len(rep.results)
+        n_fail += fails
+    for suite_name, msg in errors.items():
+        suite = ET.SubElement(root, "testsuite", name=suite_name, tests="1", failures="0", errors="1", skipped="0")
+        case = ET.SubElement(suite, "testcase", classname=_classname(suite_name), name="gates", time="0")
+        e = ET.SubElement(case, "error", message=msg, type="GateError")
+        e.text = msg
+        n_tests += 1
+        n_err += 1
+    root.set("tests", str(n_tests))
+    root.set("failures", str(n_fail))
+    root.set("errors", str(n_err))
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+
+
+def write_junit(path: str | Path, reports: Sequence[GateReport], *, errors: Mapping[str, str] | None = None,
+                name: str = "shipcast gates") -> Path:
+    """Write :func:`junit_xml` to ``path`` atomically; returns the path."""
+    return atomic_write_bytes(path, junit_xml(reports, errors=errors, name=name))

@@ -19,8 +19,8 @@ from typing import Any
 
 
 from ..conventions import LINEAR_DOFS
-from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, SeaState, load_estimator
-from ..estimation.registry import BUILTINS
+from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, SeaState
+from ..estimation.registry import load as load_estimator_spec
 from ..estimation.report_kf import ReportKF
 from ..models.s175 import DEFAULT_DIRECTIONS
 from ..vessel import DesignPoint, VesselError, get_vessel, vessel_from_file
@@ -120,7 +120,7 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
             knows = tuple(sorted(set(knows) | {"sea", "truth model"}))
         else:
             try:
-                est = load_estimator(kind, params, builtins=BUILTINS)
+                est = load_estimator_spec(kind, params)
             except EstimatorError as exc:
                 raise ScenarioError(f"{scn.source}: [estimator] kind: {exc}") from None
     else:

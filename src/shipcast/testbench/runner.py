@@ -372,8 +372,9 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         if scn.filter.mode == "time-varying" and est_record.get("kind") in ("report-kf", "oracle"):
             nd["note"] = "P is the steady posterior covariance (the time-varying P has converged after the skip)"
         nees = ConsistencyScore.from_dict(nd)
-    elif jd and np.isfinite(sig_arr[valid][:, jd]).all():
-        e = (truth_y[:, jd] - est_arr[:, jd]) / sig_arr[:, jd]
+    elif jd and np.isfinite(sig_arr[valid][:, jd]).all() and (sig_arr[valid][:, jd] > 0).all():
+        with np.errstate(divide="ignore", invalid="ignore"):  # σ may be 0 or NaN outside the scored window
+            e = (truth_y[:, jd] - est_arr[:, jd]) / sig_arr[:, jd]
         a["nees"] = np.sum(e * e, axis=1)
         nd = sc.nis_score(nis=a["nees"][valid], dof=len(jd))
         nd["over"] = "motions (" + ", ".join(outs[j] for j in jd) + "), diagonal: the estimator gives σ, not a covariance"

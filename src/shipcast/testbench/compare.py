@@ -1,0 +1,156 @@
+"""``shipcast compare``: several estimators on the same truth, with paired sampling errors.
+
+Each scenario's truth is simulated once (:func:`shipcast.testbench.runner.simulate_truth`) and every
+estimator sees the same measurements (``run_scenario(..., truth=...)``), so the differences are paired:
+their common noise — the same sea, the same sensor noise — cancels, and what is left is measured by
+the autocovariance of the paired error series (:func:`shipcast.testbench.statistics.paired_difference`),
+which holds for any estimator.  ``diff`` is A's normalised error minus B's; "A beats B" is diff < −2 se.
+
+The comparison is scored over the samples every estimator scores (t ≥ the latest of the scenario's skip
+and every estimator's ``ready_after_s``), so all rows of a table rest on the same data.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import scores as sc
+from .result import Result, horizon_label
+from .runner import run_scenario, simulate_truth
+from .scenario import Scenario
+from .statistics import paired_difference
+
+__all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict"]
+
+
+@dataclass(frozen=True)
+class EstimatorRow:
+    """One estimator's scores on the common window: estimation RMS error (SI) per DOF, normalised
+    prediction error per horizon (s) and DOF, empirical 25 % horizon (s) per DOF, NEES (mean, band) where a
+    σ is given, and the per-sample cost (µs)."""
+
+    name: str
+    estimation: dict[str, float]
+    prediction: dict[float, dict[str, float]]
+    horizon_s: dict[str, float]
+    nees: dict[str, Any] | None
+    cost_us_per_sample: float
+    knows: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ScenarioComparison:
+    """The estimators of one scenario and their paired differences
+    (``paired[A][B]["prediction"][h][dof]`` = PairedDifference)."""
+
+    scenario: Scenario
+    rows: dict[str, EstimatorRow]
+    paired: dict[str, dict[str, dict]]
+    results: dict[str, Result] = field(repr=False)
+    window: dict[str, float]
+    truth_s: float
+
+
+def _target_errors(r: Result, dof: str, h: float, start_s: float) -> np.ndarray:
+    """(N,) prediction error at the target time, NaN unless the issue time t − h ≥ ``start_s``."""
+    a = r.arrays
+    t = a["t"]
+    e = a[f"pred.{dof}.{horizon_label(h)}"] - a[f"truth.{dof}"]
+    return np.where(t - h >= start_s - 1e-9, e, np.nan)
+
+
+def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = "mujoco",
+                     progress: Callable[[str, int, int], None] | None = None,
+                     params: dict[str, dict] | None = None) -> ScenarioComparison:
+    """Run every estimator of ``estimators`` on one truth of ``scn`` and compare them (module doc)."""
+    params = params or {}
+    t0 = time.perf_counter()
+    td = simulate_truth(scn, engine=engine, progress=progress)
+    truth_s = time.perf_counter() - t0
+    results: dict[str, Result] = {}
+    for name in estimators:
+        p = params.get(name, dict(scn.estimator.params) if name == scn.estimator.kind else {})
+        results[name] = run_scenario(scn, engine=engine, truth=td, estimator=name, estimator_params=p)
+    start = max(r.scores["scoring_window"]["skip_s"] for r in results.values())
+    any_r = next(iter(results.values()))
+    t = any_r.arrays["t"]
+    valid = t >= start - 1e-9
+    dofs = [d for d in scn.vessel.dofs if f"truth.{d}" in any_r.arrays]
+    truth_rms = {d: float(np.std(any_r.arrays[f"truth.{d}"][valid])) for d in dofs}
+    tau = any_r.extra["curve.tau"]
+    rows = {}
+    for name, r in results.items():
+        a = r.arrays
+        est = {}
+        for d in dofs:
+            e = (a[f"est.{d}"] - a[f"truth.{d}"])[valid]
+            est[d] = float(np.sqrt(np.nanmean(e ** 2))) if np.isfinite(e).any() else math.nan
+        pred = {}
+        for h in scn.predictor.horizons_s:
+            pred[float(h)] = {}
+            for d in dofs:
+                e = _target_errors(r, d, h, start)
+                pred[float(h)][d] = (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d]
+                                     if np.isfinite(e).any() else math.nan)
+        hz = {d: (sc.horizon_at(tau, r.extra[f"curve.empirical.{d}"], scn.predictor.threshold)
+                  if f"curve.empirical.{d}" in r.extra else math.nan) for d in dofs}
+        nees = r.scores.get("consistency", {}).get("nees")
+        rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
+                                  nees=None if nees is None else {"mean": nees["mean"], "dof": nees["dof"],
+                                                                  "band": list(nees["band"]),
+                                                                  "in_band": nees["in_band"]},
+                                  cost_us_per_sample=float(r.scores["estimator"]["cost_us_per_sample"]),
+                                  knows=tuple(r.scores["estimator"]["knows"]))
+    paired: dict[str, dict[str, dict]] = {}
+    names = list(results)
+    for A in names:
+        paired[A] = {}
+        for B in names:
+            if A == B:
+                continue
+            pe = {}
+            for h in scn.predictor.horizons_s:
+                pe[float(h)] = {}
+                for d in dofs:
+                    ea, eb = _target_errors(results[A], d, h, start), _target_errors(results[B], d, h, start)
+                    both = np.isfinite(ea) & np.isfinite(eb)
+                    if both.sum() < 16:
+                        continue
+                    pe[float(h)][d] = paired_difference(ea[both], eb[both], normaliser=truth_rms[d])
+            ee = {}
+            for d in dofs:
+                ea = (results[A].arrays[f"est.{d}"] - results[A].arrays[f"truth.{d}"])[valid]
+                eb = (results[B].arrays[f"est.{d}"] - results[B].arrays[f"truth.{d}"])[valid]
+                both = np.isfinite(ea) & np.isfinite(eb)
+                if both.sum() >= 16:
+                    ee[d] = paired_difference(ea[both], eb[both])
+            paired[A][B] = {"prediction": pe, "estimation": ee}
+    return ScenarioComparison(scenario=scn, rows=rows, paired=paired, results=results,
+                              window={"start_s": float(start), "n_samples": int(valid.sum())}, truth_s=truth_s)
+
+
+def comparison_to_dict(comps: Sequence[ScenarioComparison]) -> dict:
+    """The ``--json`` object: ``{"scenarios": {NAME: {"estimators": …, "paired": …}}}`` (README)."""
+    out: dict[str, Any] = {"scenarios": {}}
+    for c in comps:
+        ests = {}
+        for name, row in c.rows.items():
+            ests[name] = {"estimation": {d: {"rms_error": v} for d, v in row.estimation.items()},
+                          "prediction": {horizon_label(h): {d: {"normalised_error": v} for d, v in e.items()}
+                                         for h, e in row.prediction.items()},
+                          "horizon_s": dict(row.horizon_s), "cost_us_per_sample": row.cost_us_per_sample,
+                          "knows": list(row.knows)}
+            if row.nees is not None:
+                ests[name]["nees"] = row.nees
+        paired = {A: {B: {"prediction": {horizon_label(h): {d: {"diff": p.diff, "se": p.se} for d, p in e.items()}
+                                         for h, e in v["prediction"].items()},
+                          "estimation": {d: {"diff": p.diff, "se": p.se} for d, p in v["estimation"].items()}}
+                      for B, v in bs.items()} for A, bs in c.paired.items()}
+        out["scenarios"][c.scenario.name] = {"estimators": ests, "paired": paired, "window": dict(c.window),
+                                             "truth_simulations": 1, "truth_s": c.truth_s}
+    return out

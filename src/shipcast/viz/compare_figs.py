@@ -1,0 +1,47 @@
+"""The figure of ``shipcast compare``: normalised prediction error against horizon, every estimator."""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+
+from ..io.results import atomic_write_bytes
+
+__all__ = ["prediction_error_comparison"]
+
+
+def prediction_error_comparison(comp, path: str | Path, *, threshold: float | None = None) -> Path:
+    """One panel per DOF: RMS prediction error / RMS motion against horizon for each estimator of ``comp``
+    (a :class:`shipcast.testbench.compare.ScenarioComparison`), with the threshold line."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    scn = comp.scenario
+    dofs = [d for d in scn.vessel.dofs if any(f"curve.empirical.{d}" in r.extra for r in comp.results.values())]
+    fig, axes = plt.subplots(1, len(dofs), figsize=(4.2 * len(dofs), 3.6), squeeze=False, sharey=True)
+    thr = scn.predictor.threshold if threshold is None else threshold
+    for ax, d in zip(axes[0], dofs):
+        for name, r in comp.results.items():
+            key = f"curve.empirical.{d}"
+            if key in r.extra:
+                ax.plot(r.extra["curve.tau"], r.extra[key], lw=1.6, label=name)
+        ax.axhline(thr, color="0.4", lw=0.8, ls="--")
+        ax.set_title(d)
+        ax.set_xlabel("horizon τ (s)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("RMS prediction error / RMS motion")
+    axes[0][-1].legend(loc="lower right", fontsize=8, framealpha=0.9)
+    s = scn.truth
+    fig.suptitle(f"{scn.name}: U = {s.speed_m_s:.3g} m/s, heading {math.degrees(s.sea.heading_rad):.0f}° "
+                 f"(0 = head seas), Hs {s.sea.hs_m:.3g} m, ωm {s.sea.wm_rad_s:.3g} rad/s, {s.fidelity}", fontsize=9)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return atomic_write_bytes(Path(path), buf.getvalue())
+
+

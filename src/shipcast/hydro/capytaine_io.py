@@ -11,6 +11,11 @@ written with ``capytaine.io.xarray.separate_complex_values(ds).to_netcdf(path)``
   (omega, wave_direction, influenced_dof), complex — split over a ``complex`` = re/im
   dimension in the NetCDF file;
 * optionally ``inertia_matrix`` and ``hydrostatic_stiffness`` (influenced_dof, radiating_dof).
+* ``omega`` may include 0 and ``inf`` (Capytaine solves radiation there, not diffraction):
+  those added masses become ``added_mass_zero``/``added_mass_inf``, and the grid is the finite,
+  positive frequencies.
+* particulars: dataset attributes ``Lpp``, ``B``, ``T`` (m), when present, go to ``main``
+  (Capytaine itself stores no ship dimensions).
 
 Conversions to shipcast's conventions (``database.py``):
 
@@ -80,9 +85,18 @@ def from_capytaine_dataset(ds, *, name: str = "capytaine", source: str = "xarray
             raise VesselDataError(f"{source}: {coord} lacks rigid-body DOFs {missing} (has {names})")
     sel = {"radiating_dof": list(_CAPY_DOFS), "influenced_dof": list(_CAPY_DOFS)}
     ds = ds.sortby("omega")
-    omega = np.asarray(ds["omega"].values, dtype=float)
-    if omega.size > 1 and np.any(np.diff(omega) <= 0):
-        raise VesselDataError(f"{source}: duplicate omega values {omega.tolist()}")
+    omega_all = np.asarray(ds["omega"].values, dtype=float)
+    if np.any(np.isnan(omega_all)) or np.any(omega_all < 0):
+        raise VesselDataError(f"{source}: omega must be >= 0 rad/s (0 and inf allowed), got {omega_all.tolist()}")
+    if omega_all.size > 1 and np.any(np.diff(omega_all) <= 0):
+        raise VesselDataError(f"{source}: duplicate omega values {omega_all.tolist()}")
+    finite = np.isfinite(omega_all) & (omega_all > 0)
+    if finite.sum() < 1:
+        raise VesselDataError(f"{source}: no finite, positive omega (rad/s) in {omega_all.tolist()}")
+    limits = {k: ds.isel(omega=int(np.flatnonzero(m)[0])) for k, m in
+              (("zero", omega_all == 0), ("inf", np.isinf(omega_all))) if m.any()}
+    ds = ds.isel(omega=np.flatnonzero(finite))
+    omega = omega_all[finite]
     T = frames.T_SEAWAY  # R_x(π): x fwd, y port, z up  ->  x fwd, y stbd, z down
     A = ds["added_mass"].sel(**sel).transpose("omega", "influenced_dof", "radiating_dof").values
     B = ds["radiation_damping"].sel(**sel).transpose("omega", "influenced_dof", "radiating_dof").values
@@ -111,19 +125,37 @@ def from_capytaine_dataset(ds, *, name: str = "capytaine", source: str = "xarray
     speed = float(ds["forward_speed"].values) if "forward_speed" in ds.variables else 0.0
     rho = float(ds["rho"].values) if "rho" in ds.variables else 1025.0
     g = float(ds["g"].values) if "g" in ds.variables else 9.81
-    for nm, arr in (("added_mass", A), ("radiation_damping", B), ("inertia_matrix", M)):
-        if not np.all(np.isfinite(arr)):
-            raise VesselDataError(f"{source}: {nm} contains NaN/inf")
+    for nm, arr in (("added_mass", A), ("radiation_damping", B), ("inertia_matrix", M), ("hydrostatic_stiffness", C),
+                    ("excitation_force", F)):
+        if arr is not None and not np.all(np.isfinite(arr)):
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+            raise VesselDataError(f"{source}: {nm} contains NaN/inf at index {bad}")
+    A_lim = {}
+    for k, dsk in limits.items():
+        Ak = dsk["added_mass"].sel(**sel).transpose("influenced_dof", "radiating_dof").values
+        if not np.all(np.isfinite(Ak)):
+            raise VesselDataError(f"{source}: added_mass at omega = {'0' if k == 'zero' else 'inf'} contains NaN/inf")
+        A_lim[f"added_mass_{k}"] = frames.rotate_matrix(T, Ak)[None]
+    main = {}
+    for k in ("Lpp", "B", "T"):
+        if k in ds.attrs:
+            val = float(ds.attrs[k])
+            if not (np.isfinite(val) and val > 0):
+                raise VesselDataError(f"{source}: attribute {k} must be a length > 0 m, got {ds.attrs[k]!r}")
+            main[k] = val
     force = None
     if F is not None:
         force = np.conj(frames.rotate_vector(T, F))[:, order].transpose(1, 0, 2)[None]  # (1, nh, nw, 6)
-    return VesselDatabase(
-        name=name, freqs=omega, headings=beta[order], velocities=[speed],
-        mrb=frames.rotate_matrix(T, M), r_cg=r_cg, rho=rho, g=g,
-        reference=f"Capytaine rotation_center {rc.tolist()} m (x fwd, y port, z up); b axes x fwd, y stbd, z down",
-        added_mass=frames.rotate_matrix(T, A)[None], damping=frames.rotate_matrix(T, B)[None],
-        restoring=None if C is None else frames.rotate_matrix(T, C)[None],
-        force_rao=force, source=source,
-        notes=("Capytaine e^{-iωt} -> e^{+iωt}: complex conjugate",
-               "Capytaine axes (x fwd, y port, z up) -> b axes with T = diag(1,-1,-1,1,-1,-1) (R_x(π))",
-               "wave_direction β_c -> β = -β_c (mod 2π)"))
+    try:
+        return VesselDatabase(
+            name=name, freqs=omega, headings=beta[order], velocities=[speed],
+            mrb=frames.rotate_matrix(T, M), r_cg=r_cg, rho=rho, g=g,
+            reference=f"Capytaine rotation_center {rc.tolist()} m (x fwd, y port, z up); b axes x fwd, y stbd, z down",
+            added_mass=frames.rotate_matrix(T, A)[None], damping=frames.rotate_matrix(T, B)[None],
+            restoring=None if C is None else frames.rotate_matrix(T, C)[None],
+            force_rao=force, source=source, main=main, **A_lim,
+            notes=("Capytaine e^{-iωt} -> e^{+iωt}: complex conjugate",
+                   "Capytaine axes (x fwd, y port, z up) -> b axes with T = diag(1,-1,-1,1,-1,-1) (R_x(π))",
+                   "wave_direction β_c -> β = -β_c (mod 2π)"))
+    except VesselDataError as exc:
+        raise VesselDataError(f"{source}: {exc}") from None

@@ -17,6 +17,10 @@ Conventions (every loader converts to these, and says what it converted):
   strictly increasing, ``velocities`` (nu,) m/s strictly increasing.  Matrices
   ``added_mass``, ``damping``, ``viscous_damping``: (nu, nw, 6, 6); ``restoring``: (nu, 6, 6);
   RAOs ``force_rao`` (N/m, N·m/m) and ``motion_rao`` (m/m, rad/m): complex (nu, nh, nw, 6).
+  The limits ``added_mass_zero`` A(0) and ``added_mass_inf`` A(∞) (nu, 6, 6), when the file gives
+  them (WAMIT periods 0 and −1), are kept apart from the finite-frequency grid ``freqs``.
+* **Particulars** ``main``: SI values; every loader that can supplies ``Lpp``, ``B``, ``T`` (m),
+  and ``require_main`` names what a consumer needs and the file lacks.
 
 Pure data and math: loaders live in ``mss.py``, ``veres.py`` and ``capytaine_io.py``.
 """
@@ -30,6 +34,7 @@ from typing import Literal, Mapping
 
 import numpy as np
 
+from ..conventions import ShipcastError
 from . import frames
 
 LOG = logging.getLogger(__name__)
@@ -39,8 +44,9 @@ __all__ = ["DOFS", "VesselDatabase", "VesselDataError", "ExtrapolationError", "d
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
-class VesselDataError(ValueError):
-    """A vessel data file or array that is missing a field, mis-shaped, or not physical."""
+class VesselDataError(ShipcastError):
+    """A vessel data file or array that is missing a field, mis-shaped, or not physical; the message
+    names the file and the field.  The one such error of ``shipcast.hydro`` (the DD-963 loader's too)."""
 
 
 class ExtrapolationError(ValueError):
@@ -91,6 +97,7 @@ class VesselDatabase:
     name: vessel name.  freqs: (nw,) wave frequencies, rad/s.  headings: (nh,) rad.
     velocities: (nu,) forward speeds, m/s.  mrb: (6, 6) rigid-body inertia, kg / kg·m / kg·m².
     added_mass, damping, viscous_damping: (nu, nw, 6, 6) or None.  restoring: (nu, 6, 6) or None.
+    added_mass_zero, added_mass_inf: A(ω = 0) and A(ω → ∞), (nu, 6, 6) or None (kg, kg·m, kg·m²).
     force_rao, motion_rao: complex (nu, nh, nw, 6) or None.  r_cg: (3,) CG relative to the
     reference point, m.  rho: water density kg/m³.  g: gravity m/s².  reference: where the
     reference point is, in words.  main: other particulars (SI).  extras: other arrays the
@@ -113,6 +120,8 @@ class VesselDatabase:
     viscous_damping: np.ndarray | None = None
     force_rao: np.ndarray | None = None
     motion_rao: np.ndarray | None = None
+    added_mass_zero: np.ndarray | None = None
+    added_mass_inf: np.ndarray | None = None
     main: Mapping[str, float] = field(default_factory=dict)
     extras: Mapping[str, np.ndarray] = field(default_factory=dict)
     source: str = ""
@@ -136,7 +145,8 @@ class VesselDatabase:
         set_("r_cg", _array("r_cg", self.r_cg, (3,)))
         for k in ("added_mass", "damping", "viscous_damping"):
             set_(k, _array(k, getattr(self, k), (nu, nw, 6, 6)))
-        set_("restoring", _array("restoring", self.restoring, (nu, 6, 6)))
+        for k in ("restoring", "added_mass_zero", "added_mass_inf"):
+            set_(k, _array(k, getattr(self, k), (nu, 6, 6)))
         for k in ("force_rao", "motion_rao"):
             set_(k, _array(k, getattr(self, k), (nu, nh, nw, 6), complex_=True))
         if not (np.isfinite(self.rho) and 500 < self.rho < 2000):
@@ -173,6 +183,14 @@ class VesselDatabase:
         if missing:
             raise VesselDataError(f"vessel database {self.name!r} ({self.source}) has no {', '.join(missing)}")
 
+    def require_main(self, *keys: str) -> None:
+        """Raise VesselDataError naming the file and each particular (``main`` key, SI) it lacks."""
+        missing = [k for k in keys if k not in self.main]
+        if missing:
+            raise VesselDataError(
+                f"{self.source or self.name}: the particulars (main) lack {', '.join(missing)}; "
+                f"the file gives {sorted(self.main) or 'none'}")
+
     def at_point(self, r, *, reference: str) -> "VesselDatabase":
         """The same database about the point P = O + ``r`` (m, b axes) via H(r) (eqs 13–14)."""
         r = np.asarray(r, dtype=float).reshape(3)
@@ -182,7 +200,8 @@ class VesselDatabase:
         return replace(
             self, mrb=frames.matrix_to_point(self.mrb, r), r_cg=self.r_cg - r, reference=reference,
             added_mass=mv(self.added_mass), damping=mv(self.damping), restoring=mv(self.restoring),
-            viscous_damping=mv(self.viscous_damping), force_rao=fv(self.force_rao), motion_rao=xv(self.motion_rao),
+            viscous_damping=mv(self.viscous_damping), added_mass_zero=mv(self.added_mass_zero),
+            added_mass_inf=mv(self.added_mass_inf), force_rao=fv(self.force_rao), motion_rao=xv(self.motion_rao),
             notes=self.notes + (f"moved to reference point {reference} (r = {r.round(4).tolist()} m)",))
 
     # ----------------------------------------------------------------- interpolation
@@ -281,8 +300,8 @@ class VesselDatabase:
             "freqs_rad_s": {"n": int(self.freqs.size), "min": float(self.freqs[0]), "max": float(self.freqs[-1])},
             "headings_deg": np.degrees(self.headings).round(6).tolist(),
             "velocities_m_s": self.velocities.tolist(),
-            "fields": [k for k in ("added_mass", "damping", "restoring", "viscous_damping", "force_rao", "motion_rao")
-                       if getattr(self, k) is not None],
+            "fields": [k for k in ("added_mass", "damping", "restoring", "viscous_damping", "force_rao", "motion_rao",
+                                   "added_mass_zero", "added_mass_inf") if getattr(self, k) is not None],
             "extras": sorted(self.extras),
             "notes": list(self.notes),
         }

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..paths import model_file
 from ..units import to_si
+from .database import VesselDataError
 
 __all__ = ["VesselDataError", "DD963", "load_dd963", "DD963_FILE"]
 
@@ -37,10 +38,6 @@ _REQUIRED = {
                       "force_zeta", "sway_force_gain", "roll_moment_gain", "yaw_moment_gain"],
     "measurement_noise": ["heave_pitch", "sway_roll_yaw"],
 }
-
-
-class VesselDataError(ValueError):
-    """A vessel data file that is missing, malformed or inconsistent."""
 
 
 @dataclass(frozen=True)

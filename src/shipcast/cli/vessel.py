@@ -42,8 +42,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("vessel", help="vessel databases: particulars, Cummins-truth validation",
                               description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="vessel_command", metavar="ACTION")
-    pi = sub.add_parser("info", help="print the particulars and axes of a vessel database")
-    pi.add_argument("file", help="vessel database (.mat MSS, .re1/.re8 VERES, .nc Capytaine)")
+    pi = sub.add_parser("info", help="print the particulars and axes of a vessel database",
+                        description="Print a database's particulars and axes.  A file shipcast cannot use (e.g. "
+                                    "VERES's .hyd) is named for what it is, with the file to pass instead.")
+    pi.add_argument("file", help="vessel database: .mat MSS (ShipX- or WAMIT-derived), .nc Capytaine, .re1/.re8 "
+                                 "VERES, or any file of a WAMIT set (.1, .3, .hst with .gdf, .frc)")
     pi.add_argument("--json", action="store_true", help="print JSON")
     pi.set_defaults(func=cmd_info)
     pv = sub.add_parser("validate", help="regular-wave sweeps in the MuJoCo Cummins truth vs FD and the database RAOs")
@@ -95,6 +98,10 @@ def cmd_info(args) -> int:
     print(f"  headings: {len(h)} from {h[0]:g} to {h[-1]:g} deg (0 following, 180 head seas)")
     print(f"  velocities: {s['velocities_m_s']} m/s")
     print(f"  fields: {', '.join(s['fields'])}; extras: {', '.join(s['extras']) or '-'}")
+    missing = [k for k in ("Lpp", "B", "T") if k not in s["main"]]
+    if missing:
+        print(f"  warning: no {', '.join(missing)} (m) in the particulars; a scenario that needs them will refuse "
+              "this file")
     for n in s["notes"]:
         print(f"  note: {n}")
     return 0

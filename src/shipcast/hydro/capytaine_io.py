@@ -69,7 +69,8 @@ def load_capytaine(path: str | Path, *, name: str | None = None) -> VesselDataba
     try:
         ds = xr.open_dataset(path).load()
     except (OSError, ValueError) as exc:
-        raise VesselDataError(f"{path.name}: not a readable NetCDF dataset ({exc}); {BEM_EXTRA_HINT}") from exc
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise VesselDataError(f"{path.name}: not a readable NetCDF dataset ({first}); {BEM_EXTRA_HINT}") from exc
     return from_capytaine_dataset(ds, name=name or path.stem, source=str(path))
 
 

@@ -88,6 +88,20 @@ def _array(name: str, value, shape: tuple[int, ...], *, complex_: bool = False) 
     return arr
 
 
+def _grid_index(w: np.ndarray, grid: np.ndarray, *, name: str, where: str, grid_name: str) -> np.ndarray:
+    """Indices into ``grid`` (rad/s, increasing) of each frequency of ``w`` matched to rtol 1e-6; a
+    VesselDataError naming ``where``, ``name`` and the first stray value otherwise (inconsistent grids)."""
+    idx = np.clip(np.searchsorted(grid, w), 0, grid.size - 1)
+    lo = np.clip(idx - 1, 0, grid.size - 1)
+    near = np.where(np.abs(grid[lo] - w) < np.abs(grid[idx] - w), lo, idx)
+    bad = np.abs(grid[near] - w) > 1e-6 * np.maximum(np.abs(w), 1e-12)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise VesselDataError(f"{where}: {name}[{k}] = {w[k]:g} rad/s is not one of {grid_name} "
+                              f"[{grid[0]:g} .. {grid[-1]:g}] rad/s (inconsistent grids)")
+    return near
+
+
 @dataclass(frozen=True, eq=False)
 class VesselDatabase:
     """Frequency-domain hydrodynamics of one vessel (see the module docstring for conventions).

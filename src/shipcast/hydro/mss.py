@@ -49,11 +49,11 @@ import numpy as np
 import scipy.io as sio
 
 from . import frames
-from .database import VesselDatabase, VesselDataError, _axis
+from .database import VesselDatabase, VesselDataError, _axis, _grid_index
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["load_mss_mat", "write_mss_mat", "MSS_INF_LABEL_RAD_S"]
+__all__ = ["load_mss_mat", "write_mss_mat", "mss_struct", "MSS_INF_LABEL_RAD_S"]
 
 #: the frequency (rad/s) that MSS's ``wamit2vessel`` writes for ω = ∞ (WAMIT period 0)
 MSS_INF_LABEL_RAD_S = 10.0
@@ -159,20 +159,6 @@ def _restoring(X, *, nu: int, path: Path) -> np.ndarray:
     return Cw[:, 0]
 
 
-def _subset_index(w: np.ndarray, grid: np.ndarray, *, name: str, path: Path) -> np.ndarray:
-    """Indices into ``grid`` of each frequency of ``w`` (rtol 1e-6), else an inconsistent-grid error."""
-    idx = np.clip(np.searchsorted(grid, w), 0, grid.size - 1)
-    lo = np.clip(idx - 1, 0, grid.size - 1)
-    near = np.where(np.abs(grid[lo] - w) < np.abs(grid[idx] - w), lo, idx)
-    bad = np.abs(grid[near] - w) > 1e-6 * np.maximum(np.abs(w), 1e-12)
-    if np.any(bad):
-        k = int(np.flatnonzero(bad)[0])
-        raise VesselDataError(
-            f"{path.name}: {name}[{k}] = {w[k]:g} rad/s is not one of the finite vessel.freqs "
-            f"[{grid[0]:g} .. {grid[-1]:g}] rad/s (inconsistent grids)")
-    return near
-
-
 def _main(v, path: Path) -> dict:
     if not hasattr(v, "main"):
         raise VesselDataError(f"{path.name}: the vessel struct has no field 'main' (the particulars: needs "
@@ -233,7 +219,8 @@ def load_mss_mat(path: str | Path, *, name: str | None = None,
     try:
         mat = sio.loadmat(str(path), squeeze_me=True, struct_as_record=False)
     except Exception as exc:  # scipy raises several types for a non-.mat file
-        raise VesselDataError(f"{path.name}: not a readable MATLAB .mat file ({exc})") from exc
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise VesselDataError(f"{path.name}: not a readable MATLAB .mat file ({first})") from exc
     if "vessel" not in mat:
         raise VesselDataError(f"{path.name}: no variable 'vessel' (found {sorted(k for k in mat if not k.startswith('__'))})")
     v = mat["vessel"]
@@ -265,7 +252,7 @@ def load_mss_mat(path: str | Path, *, name: str | None = None,
         raise VesselDataError(f"{path.name}: MRB[0,0] (mass) must be > 0 kg, got {m!r}")
     r_g = np.array([mrb[1, 5] / m, -mrb[0, 5] / m, mrb[0, 4] / m])  # eq (42)
     notes = [f"MSS .mat ({layout.upper() if layout == 'wamit' else 'ShipX'}-derived layout): CG read from MRB "
-             f"(eq 42) as r_g = {r_g.round(4).tolist()} m from CO"]
+             f"(eq 42) as r_g = {(r_g.round(4) + 0.0).tolist()} m from CO"]
 
     # the grid of A and B, and which of its entries are the ω = 0 and ω = ∞ limits
     nw_all = freqs_all.size
@@ -301,7 +288,7 @@ def load_mss_mat(path: str | Path, *, name: str | None = None,
     keep = np.ones(grid.size, dtype=bool)
     for key, (w, _) in raos_own.items():
         name_w = dict(rao_fields)[key] + (".w" if hasattr(getattr(v, dict(rao_fields)[key]), "w") else " grid")
-        idx = _subset_index(w, grid, name=name_w, path=path)
+        idx = _grid_index(w, grid, name=name_w, where=path.name, grid_name="the finite vessel.freqs")
         has = np.zeros(grid.size, dtype=bool)
         has[idx] = True
         keep &= has
@@ -394,15 +381,25 @@ def _cell(X: np.ndarray) -> dict:
 
 def write_mss_mat(db: VesselDatabase, path: str | Path, *, layout: Literal["wamit", "shipx"] = "wamit",
                   inf_label_rad_s: float = MSS_INF_LABEL_RAD_S) -> Path:
-    """Write ``db`` as an MSS ``vessel`` struct in the WAMIT- or ShipX-derived layout (module doc).
+    """Write ``db`` as an MSS ``vessel`` struct (``mss_struct``) to the .mat file ``path``; returns it."""
+    path = Path(path)
+    v = mss_struct(db, layout=layout, inf_label_rad_s=inf_label_rad_s)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sio.savemat(str(path), {"vessel": v})
+    LOG.info("wrote %s (%s layout)", path, layout)
+    return path
+
+
+def mss_struct(db: VesselDatabase, *, layout: Literal["wamit", "shipx"] = "wamit",
+               inf_label_rad_s: float = MSS_INF_LABEL_RAD_S) -> dict:
+    """``db`` as the fields of an MSS ``vessel`` struct (a dict for ``scipy.io.savemat``), in the WAMIT-
+    or ShipX-derived layout (module doc).
 
     ``"wamit"``: everything about ``db``'s own reference point (it becomes CO), freqs =
     [0, db.freqs, ``inf_label_rad_s``] with A(0), A(∞) there and B = 0 at both, RAOs with
     their ``.w``; needs ``added_mass_zero`` and ``added_mass_inf``.  ``"shipx"``: everything
     about the CG, on the one grid ``db.freqs``.  ``db.main`` must hold Lpp, B, T (m).
-    Returns the path written.
     """
-    path = Path(path)
     if layout not in ("wamit", "shipx"):
         raise ValueError(f"layout must be 'wamit' or 'shipx', got {layout!r}")
     db.require("added_mass", "damping", "restoring")
@@ -445,7 +442,4 @@ def write_mss_mat(db: VesselDatabase, path: str | Path, *, layout: Literal["wami
     main = {k: (np.asarray(val) if isinstance(val, np.ndarray) else float(val)) for k, val in db.main.items()}
     main.update(rho=float(db.rho), g=float(db.g), m=float(db.mass))
     v["main"] = main
-    path.parent.mkdir(parents=True, exist_ok=True)
-    sio.savemat(str(path), {"vessel": v})
-    LOG.info("wrote %s (%s layout)", path, layout)
-    return path
+    return v

@@ -1,0 +1,387 @@
+"""Read WAMIT's own output files into a ``VesselDatabase``; write the ``.frc``/``.gdf`` inputs a set needs.
+
+A WAMIT set shares one stem (``ship.1``, ``ship.3``, ``ship.hst``); the geometry ``.gdf`` and the
+force-control ``.frc`` are named in WAMIT's ``.pot``/``.cfg`` and may have other stems: the
+loader takes them as arguments, else the file of the same stem, else the only one in the folder.
+
+Files (WAMIT User Manual, ch. 4; the default output with periods in the first column):
+
+* ``.1``  ``PER I J Ā_ij B̄_ij``: added mass and damping, I the force mode and J the motion mode
+  (A_ij − iB_ij/ω = ρ∬ n_i φ_j dS).  PER = −1 is ω = 0 and PER = 0 is ω = ∞ (Ā only);
+  A_ij = Ā ρ L^k and B_ij = B̄ ρ ω L^k, k = 3 + (number of rotational indices among i, j).
+* ``.3`` (or ``.2``, Haskind) ``PER β I |X̄| arg X̄ Re X̄ Im X̄``: exciting force per unit wave
+  amplitude; X_i = X̄ ρ g L^m, m = 2 for forces and 3 for moments.  Re/Im are read (the phase
+  column has 3 decimals of a degree only).
+* ``.hst``  ``I J C̄_ij``: hydrostatic restoring, C_ij = C̄ ρ g L^k, k = 2 + (rotational indices).
+* ``.gdf``: line 2 ``ULEN GRAV`` (the length scale L, m, and g, m/s²), line 3 ``ISX ISY``
+  (planes of symmetry), line 4 ``NPAN``, then 4 vertices (m) per panel.  The panels give
+  ``main``'s Lpp (x extent), B (y extent) and T (depth below z = 0) unless passed.
+* ``.frc``, alternative 1 (``VCG``; radii of gyration ``XPRDCT`` (m) about the body axes; mass
+  ρ∇, ∇ from ``mass_kg=`` or the ``.out`` file's volumes) or alternative 2 (``RHO``;
+  ``XCG YCG ZCG``; ``IMASS`` and the 6×6 mass matrix about the origin; ``IDAMP`` and external
+  damping, kept as ``viscous_damping``; ``ISTIF`` and external stiffness, kept in ``extras``).
+  Off-diagonal radii give I_ij = m r_ij |r_ij|.
+
+Conversions to shipcast (``database.py``): WAMIT's body axes (x forward, y port, z up) → b axes
+with T = diag(1, −1, −1, 1, −1, −1) (R_x(π)); WAMIT's wave heading β_W (propagation angle from
+x toward +y, port) → β = −β_W (mod 2π); time e^{+iωt} as shipcast (no conjugate).  The
+reference point stays the WAMIT origin; ``r_cg`` is the CG from the ``.frc``.
+
+Frequencies of the ``.1`` file that the ``.3`` file lacks are dropped, with a note; a ``.3``
+frequency that the ``.1`` file lacks is an inconsistent-grid error.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from pathlib import Path
+
+import numpy as np
+
+from . import frames
+from .database import VesselDatabase, VesselDataError, _axis, _grid_index
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["load_wamit", "read_wamit_gdf_header", "write_wamit_frc", "write_wamit_gdf", "WAMIT_SUFFIXES"]
+
+#: suffixes of a WAMIT set that ``load_database`` routes here
+WAMIT_SUFFIXES = (".1", ".2", ".3", ".hst", ".frc", ".gdf")
+_ROT = np.array([0, 0, 0, 1, 1, 1])
+
+
+def _rows(path: Path, *, ncols: tuple[int, ...], what: str) -> list[list[float]]:
+    """Numeric rows of a WAMIT numeric output file; each must have one of ``ncols`` columns."""
+    if not path.is_file():
+        raise FileNotFoundError(f"WAMIT {what} file not found: {path}")
+    rows = []
+    for n, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+        tok = line.split()
+        if not tok:
+            continue
+        if len(tok) not in ncols:
+            raise VesselDataError(f"{path.name}: line {n} has {len(tok)} columns, expected {' or '.join(map(str, ncols))} "
+                                  f"({what})")
+        try:
+            vals = [float(t) for t in tok]
+        except ValueError:
+            raise VesselDataError(f"{path.name}: line {n} is not numeric ({what}): {line.strip()[:60]!r}") from None
+        if not all(np.isfinite(vals)):
+            raise VesselDataError(f"{path.name}: line {n} has NaN/inf ({what})")
+        rows.append(vals)
+    if not rows:
+        raise VesselDataError(f"{path.name}: no data ({what})")
+    return rows
+
+
+def _mode(x: float, path: Path, line_what: str) -> int:
+    i = int(x)
+    if i != x or not 1 <= i <= 6:
+        raise VesselDataError(f"{path.name}: mode index {x:g} in {line_what}; shipcast reads rigid-body modes 1..6")
+    return i - 1
+
+
+def _read_1(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarray]]:
+    """{PER: Ā (6, 6)} and {PER: B̄ (6, 6)} (nondimensional, I row = force mode) of a ``.1`` file."""
+    A: dict[float, np.ndarray] = {}
+    B: dict[float, np.ndarray] = {}
+    seen: set = set()
+    for row in _rows(path, ncols=(4, 5), what="added mass and damping PER I J A [B]"):
+        per = row[0]
+        i, j = _mode(row[1], path, f"PER {per:g}"), _mode(row[2], path, f"PER {per:g}")
+        if (per, i, j) in seen:
+            raise VesselDataError(f"{path.name}: PER {per:g} I {i + 1} J {j + 1} appears twice")
+        seen.add((per, i, j))
+        if per < 0 and per != -1.0:
+            raise VesselDataError(f"{path.name}: period {per:g} s: only -1 (ω = 0) may be negative")
+        A.setdefault(per, np.zeros((6, 6)))[i, j] = row[3]
+        if per > 0:
+            if len(row) != 5:
+                raise VesselDataError(f"{path.name}: PER {per:g} I {i + 1} J {j + 1} has no damping column")
+            B.setdefault(per, np.zeros((6, 6)))[i, j] = row[4]
+    return A, B
+
+
+def _read_3(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Periods (s, increasing), β_W (deg, as in the file order) and X̄ complex (nper, nbeta, 6)."""
+    rows = np.array(_rows(path, ncols=(7,), what="exciting force PER BETA I MOD PHA RE IM"))
+    pers, betas = np.unique(rows[:, 0]), np.unique(rows[:, 1])
+    if np.any(pers <= 0):
+        raise VesselDataError(f"{path.name}: exciting-force periods must be > 0 s, got {pers[pers <= 0][0]:g}")
+    X = np.zeros((pers.size, betas.size, 6), dtype=complex)
+    filled = np.zeros(X.shape, dtype=bool)
+    ip, ib = np.searchsorted(pers, rows[:, 0]), np.searchsorted(betas, rows[:, 1])
+    for r, p_, b_ in zip(rows, ip, ib):
+        k = _mode(r[2], path, f"PER {r[0]:g} BETA {r[1]:g}")
+        if filled[p_, b_, k]:
+            raise VesselDataError(f"{path.name}: PER {r[0]:g} BETA {r[1]:g} I {k + 1} appears twice")
+        X[p_, b_, k] = r[5] + 1j * r[6]
+        filled[p_, b_, k] = True
+    modes = filled.any(axis=(0, 1))
+    holes = modes[None, None, :] & ~filled
+    if holes.any():
+        p_, b_, k = (int(x) for x in np.argwhere(holes)[0])
+        raise VesselDataError(f"{path.name}: no line for PER {pers[p_]:g} BETA {betas[b_]:g} I {k + 1} "
+                              "(every period needs every heading and mode)")
+    return pers, betas, X
+
+
+def _read_hst(path: Path) -> np.ndarray:
+    C = np.zeros((6, 6))
+    for row in _rows(path, ncols=(3,), what="hydrostatics I J C"):
+        C[_mode(row[0], path, "I"), _mode(row[1], path, "J")] = row[2]
+    return C
+
+
+def read_wamit_gdf_header(path: str | Path) -> dict:
+    """ULEN (m), GRAV (m/s²), ISX, ISY and the panel vertices (npan, 4, 3) m of a low-order ``.gdf``."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"WAMIT geometry file not found: {path}")
+    lines = path.read_text(errors="replace").splitlines()
+    try:
+        ulen, grav = (float(t) for t in lines[1].split()[:2])
+        isx, isy = (int(float(t)) for t in lines[2].split()[:2])
+        npan = int(float(lines[3].split()[0]))
+    except (IndexError, ValueError):
+        raise VesselDataError(f"{path.name}: not a low-order WAMIT .gdf (lines 2-4 must be 'ULEN GRAV', 'ISX ISY', "
+                              "'NPAN')") from None
+    if not (np.isfinite(ulen) and ulen > 0):
+        raise VesselDataError(f"{path.name}: ULEN must be a length > 0 m, got {ulen!r}")
+    if not (np.isfinite(grav) and 9.0 < grav < 10.5):
+        raise VesselDataError(f"{path.name}: GRAV must be gravity in m/s^2, got {grav!r}")
+    try:
+        v = np.array(" ".join(lines[4:]).split(), dtype=float)
+    except ValueError:
+        raise VesselDataError(f"{path.name}: non-numeric panel vertices") from None
+    if v.size != npan * 12 or not np.all(np.isfinite(v)):
+        raise VesselDataError(f"{path.name}: NPAN = {npan} needs {npan * 12} finite vertex coordinates, got {v.size}")
+    return {"ulen": ulen, "g": grav, "isx": isx, "isy": isy, "panels": v.reshape(npan, 4, 3)}
+
+
+def _read_frc(path: Path) -> dict:
+    """The mass properties of a ``.frc`` file (either alternative), dimensional, WAMIT axes."""
+    if not path.is_file():
+        raise FileNotFoundError(f"WAMIT force-control file not found: {path}")
+    lines = [ln.split() for ln in path.read_text(errors="replace").splitlines()[1:] if ln.strip()]
+
+    def nums(k: int, n: int, what: str) -> list[float]:
+        if k >= len(lines) or len(lines[k]) < n:
+            raise VesselDataError(f"{path.name}: line {k + 2} should hold {what} ({n} numbers)")
+        try:
+            vals = [float(t) for t in lines[k][:n]]
+        except ValueError:
+            raise VesselDataError(f"{path.name}: line {k + 2} ({what}) is not numeric") from None
+        if not all(np.isfinite(vals)):
+            raise VesselDataError(f"{path.name}: line {k + 2} ({what}) has NaN/inf")
+        return vals
+
+    nums(0, 1, "IOPTN")
+    if len(lines) > 3 and len(lines[3]) >= 3:  # alternative 1: VCG, then XPRDCT's three rows
+        vcg = nums(1, 1, "VCG")[0]
+        xprdct = np.array([nums(2 + r, 3, f"XPRDCT row {r + 1}") for r in range(3)])
+        return {"alt": 1, "r_cg": np.array([0.0, 0.0, vcg]), "radii": xprdct}
+    rho = nums(1, 1, "RHO")[0]
+    r_cg = np.array(nums(2, 3, "XCG YCG ZCG"))
+    out = {"alt": 2, "rho": rho, "r_cg": r_cg}
+    k = 3
+    for flag, key in (("IMASS", "mass"), ("IDAMP", "damping"), ("ISTIF", "stiffness")):
+        f = int(nums(k, 1, flag)[0])
+        k += 1
+        if f == 1:
+            out[key] = np.array([nums(k + r, 6, f"{key} matrix row {r + 1}") for r in range(6)])
+            k += 6
+    if "mass" not in out:
+        raise VesselDataError(f"{path.name}: IMASS = 0: no mass matrix (shipcast needs the body's 6x6 mass matrix)")
+    return out
+
+
+def _find(stem: Path, suffix: str, given: str | Path | None, *, required: bool, what: str) -> Path | None:
+    if given is not None:
+        return Path(given)
+    p = stem.with_name(stem.name + suffix)
+    if p.is_file():
+        return p
+    others = sorted(stem.parent.glob(f"*{suffix}"))
+    if len(others) == 1:
+        return others[0]
+    if required:
+        raise VesselDataError(f"{stem.name}: WAMIT set needs the {what} file {stem.name}{suffix} (or pass it)"
+                              + (f"; found {len(others)} {suffix} files in the folder" if others else ""))
+    return None
+
+
+def _volume_from_out(stem: Path) -> float | None:
+    out = stem.with_name(stem.name + ".out")
+    if not out.is_file():
+        return None
+    m = re.search(r"Volumes \(VOLX,VOLY,VOLZ\):\s*([-+0-9.eE]+)\s+([-+0-9.eE]+)\s+([-+0-9.eE]+)", out.read_text(errors="replace"))
+    return None if m is None else float(np.mean([float(x) for x in m.groups()]))
+
+
+def _stem(path: Path) -> Path:
+    return path.with_suffix("") if path.suffix.lower() in WAMIT_SUFFIXES + (".out", ".4") else path
+
+
+def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Path | None = None,
+               rho: float | None = None, mass_kg: float | None = None, lpp: float | None = None,
+               beam: float | None = None, draught: float | None = None, name: str | None = None) -> VesselDatabase:
+    """A ``VesselDatabase`` from a WAMIT output set (module doc): ``path`` is the stem or any file of it.
+
+    ``gdf``/``frc``: the geometry and force-control files when their stems differ.  ``rho``
+    (kg/m³): for an alternative-1 ``.frc`` (default 1025, noted).  ``mass_kg``: ρ∇ for an
+    alternative-1 ``.frc`` without ``.out``.  ``lpp``/``beam``/``draught`` (m): the particulars,
+    else the ``.gdf`` panels' extents.  Units: SI; the reference point is the WAMIT origin.
+    """
+    stem = _stem(Path(path))
+    p1 = stem.with_name(stem.name + ".1")
+    if not p1.is_file():
+        raise FileNotFoundError(f"WAMIT added-mass file not found: {p1} (a WAMIT set needs its .1 file)")
+    p3 = next((q for q in (stem.with_name(stem.name + s) for s in (".3", ".2")) if q.is_file()), None)
+    phst = stem.with_name(stem.name + ".hst")
+    pgdf = _find(stem, ".gdf", gdf, required=True, what="geometry (ULEN, GRAV)")
+    pfrc = _find(stem, ".frc", frc, required=True, what="force-control (mass properties)")
+    geo = read_wamit_gdf_header(pgdf)
+    L, g = geo["ulen"], geo["g"]
+    fr = _read_frc(pfrc)
+    notes = [f"WAMIT set {stem.name}: nondimensional values scaled with rho, g = {g:g} m/s^2 and ULEN = {L:g} m "
+             f"(from {pgdf.name})", f"mass properties from {pfrc.name} (alternative {fr['alt']})"]
+    if fr["alt"] == 2:
+        rho_ = fr["rho"]
+        if rho is not None and not np.isclose(rho, rho_):
+            raise ValueError(f"rho = {rho!r} kg/m^3 disagrees with {pfrc.name}'s RHO = {rho_:g}")
+        M = fr["mass"]
+    else:
+        rho_ = 1025.0 if rho is None else float(rho)
+        if rho is None:
+            notes.append("alternative-1 .frc carries no RHO: 1025 kg/m^3 assumed")
+        vol = _volume_from_out(stem)
+        m = mass_kg if mass_kg is not None else (None if vol is None else rho_ * vol)
+        if m is None:
+            raise VesselDataError(f"{pfrc.name}: an alternative-1 .frc gives no mass; pass mass_kg= (kg) or keep the "
+                                  f"WAMIT .out file beside {p1.name}")
+        R = fr["radii"]
+        S = frames.skew(fr["r_cg"])
+        M = np.zeros((6, 6))
+        M[:3, :3] = m * np.eye(3)
+        M[:3, 3:], M[3:, :3] = -m * S, m * S
+        M[3:, 3:] = m * R * np.abs(R)
+        notes.append("alternative-1 .frc: XCG = YCG = 0, inertia m r_ij |r_ij| about the body axes")
+    if not (np.isfinite(rho_) and 500 < rho_ < 2000):
+        raise VesselDataError(f"{pfrc.name}: RHO must be a water density in kg/m^3, got {rho_!r}")
+    r_cg_w = fr["r_cg"]
+
+    # .1: limits and the finite periods
+    A1, B1 = _read_1(p1)
+    k_ab = 3 + _ROT[:, None] + _ROT[None, :]
+    per1 = np.array(sorted(p for p in A1 if p > 0))
+    if per1.size < 2:
+        raise VesselDataError(f"{p1.name}: {per1.size} positive periods; need >= 2")
+    missing_b = [p for p in per1 if p not in B1]
+    if missing_b:
+        raise VesselDataError(f"{p1.name}: period {missing_b[0]:g} s has no damping")
+    w1 = 2 * np.pi / per1[::-1]  # increasing ω
+    try:
+        _axis("frequencies", w1, unit="rad/s")
+    except VesselDataError as exc:
+        raise VesselDataError(f"{p1.name}: {exc}") from None
+    A = np.array([A1[p] for p in per1[::-1]]) * rho_ * L ** k_ab
+    B = np.array([B1[p] for p in per1[::-1]]) * rho_ * w1[:, None, None] * L ** k_ab
+    lim = {}
+    if -1.0 in A1:
+        lim["added_mass_zero"] = A1[-1.0] * rho_ * L ** k_ab
+    if 0.0 in A1:
+        lim["added_mass_inf"] = A1[0.0] * rho_ * L ** k_ab
+    if len(lim) < 2:
+        notes.append(f"{p1.name} lacks PER {' and '.join(s for s, k in (('-1 (ω = 0)', 'added_mass_zero'), ('0 (ω = ∞)', 'added_mass_inf')) if k not in lim)}")
+    T = frames.T_SEAWAY  # WAMIT x fwd, y port, z up -> b axes
+    keep = np.ones(w1.size, dtype=bool)
+    force = headings = None
+    if p3 is not None:
+        per3, beta_w, X = _read_3(p3)
+        w3 = 2 * np.pi / per3[::-1]
+        idx = _grid_index(w3, w1, name="frequencies", where=p3.name, grid_name=f"the {p1.name} frequencies")
+        keep[:] = False
+        keep[idx] = True
+        if not keep.all():
+            notes.append(f"{p3.name} lacks {np.round(w1[~keep], 4).tolist()} rad/s of {p1.name}: dropped")
+        beta = np.mod(-np.radians(beta_w), 2 * np.pi)
+        order = np.argsort(beta)
+        if np.any(np.diff(beta[order]) <= 0):
+            raise VesselDataError(f"{p3.name}: headings coincide modulo 360 deg: {beta_w.tolist()}")
+        m_f = 2 + _ROT
+        Xd = X[::-1][:, order] * rho_ * g * L ** m_f  # (nw, nh, 6), increasing ω
+        force = frames.rotate_vector(T, Xd).transpose(1, 0, 2)[None]
+        headings = beta[order]
+        notes.append(f"exciting forces from {p3.name}; WAMIT heading β_W -> β = -β_W (mod 360°)")
+    else:
+        headings = np.array([0.0])
+        notes.append("no .3/.2 file: no force RAOs")
+    C = None
+    if phst.is_file():
+        C = _read_hst(phst) * rho_ * g * L ** (2 + _ROT[:, None] + _ROT[None, :])
+    extras = {}
+    Bv = None
+    if "damping" in fr:
+        Bv = np.broadcast_to(frames.rotate_matrix(T, fr["damping"]), (1, int(keep.sum()), 6, 6))
+        notes.append(f"{pfrc.name} external damping kept as viscous_damping (constant)")
+    if "stiffness" in fr:
+        extras["frc.external_stiffness"] = frames.rotate_matrix(T, fr["stiffness"])
+        notes.append(f"{pfrc.name} external stiffness kept in extras, not added to C")
+    # particulars from the panels (symmetry planes double the half given)
+    P = geo["panels"].reshape(-1, 3)
+    ext = {"Lpp": (2 * np.abs(P[:, 0]).max() if geo["isx"] == 1 else np.ptp(P[:, 0])),
+           "B": (2 * np.abs(P[:, 1]).max() if geo["isy"] == 1 else np.ptp(P[:, 1])),
+           "T": float(-P[:, 2].min())}
+    main = {}
+    for key, given in (("Lpp", lpp), ("B", beam), ("T", draught)):
+        val = float(given) if given is not None else float(ext[key])
+        if not (np.isfinite(val) and val > 0):
+            raise VesselDataError(f"{pgdf.name}: particular {key} = {val!r} m from the panels is not > 0; pass it")
+        main[key] = val
+    if lpp is None or beam is None or draught is None:
+        notes.append(f"particulars from the {pgdf.name} panels (x, y extents; depth below z = 0): "
+                     f"Lpp {main['Lpp']:g} m, B {main['B']:g} m, T {main['T']:g} m")
+    mv = lambda X: frames.rotate_matrix(T, X)[None]  # noqa: E731
+    try:
+        db = VesselDatabase(
+            name=name or stem.name, freqs=w1[keep], headings=headings, velocities=[0.0],
+            mrb=frames.rotate_matrix(T, M), r_cg=frames.R_SEAWAY @ r_cg_w, rho=rho_, g=g,
+            reference="WAMIT origin (x fwd, y port, z up); b axes x fwd, y stbd, z down",
+            added_mass=mv(A[keep]), damping=mv(B[keep]), restoring=None if C is None else mv(C),
+            viscous_damping=Bv, force_rao=force, main=main, extras=extras,
+            source=", ".join(str(q) for q in (p1, p3, phst if C is not None else None, pgdf, pfrc) if q is not None),
+            notes=tuple(notes + ["WAMIT axes (x fwd, y port, z up) -> b axes with T = diag(1,-1,-1,1,-1,-1)"]),
+            **{k: mv(X) for k, X in lim.items()})
+    except VesselDataError as exc:
+        raise VesselDataError(f"{stem.name} (WAMIT): {exc}") from None
+    LOG.info("loaded WAMIT set %s: %d freqs, %d headings", stem.name, db.freqs.size, db.headings.size)
+    return db
+
+
+# ----------------------------------------------------------------------------- writers (inputs of a set)
+def write_wamit_frc(path: str | Path, *, rho: float, r_cg, mass_matrix, title: str = "shipcast") -> Path:
+    """A ``.frc`` in alternative 2: ``rho`` kg/m³, ``r_cg`` (3,) m and ``mass_matrix`` (6, 6) about the
+    WAMIT origin, WAMIT axes (x fwd, y port, z up); no external damping or stiffness."""
+    M = np.asarray(mass_matrix, dtype=float).reshape(6, 6)
+    r = np.asarray(r_cg, dtype=float).reshape(3)
+    lines = [title, "1 0 1 0 0 0 0 0 0", f"{rho:.10e}", " ".join(f"{x:.10e}" for x in r), "1"]
+    lines += [" ".join(f"{x:.10e}" for x in row) for row in M]
+    lines += ["0", "0", "0", "0"]  # IDAMP, ISTIF, NBETAH, NFIELD
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_wamit_gdf(path: str | Path, panels, *, ulen: float = 1.0, g: float = 9.81, isx: int = 0, isy: int = 0,
+                    title: str = "shipcast") -> Path:
+    """A low-order ``.gdf``: ``panels`` (npan, 4, 3) vertices in m, WAMIT axes; ``ulen`` m, ``g`` m/s²."""
+    V = np.asarray(panels, dtype=float)
+    if V.ndim != 3 or V.shape[1:] != (4, 3):
+        raise ValueError(f"panels must have shape (npan, 4, 3), got {V.shape}")
+    lines = [title, f"{ulen:.10g} {g:.10g}", f"{int(isx)} {int(isy)}", f"{V.shape[0]}"]
+    lines += [" ".join(f"{x:.10e}" for x in vtx) for vtx in V.reshape(-1, 3)]
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path

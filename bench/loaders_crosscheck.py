@@ -6,7 +6,7 @@ Solves a box (4 × 2 m, draught 1.5 m, CG (0.2, 0, −0.9) m off the WAMIT origi
 given number of finite frequencies in 0.5–1.7 rad/s, and ω = ∞, five headings 0–180°, then:
 
 * NetCDF (``cpt.export_dataset``) -> ``load_capytaine`` -> ``write_mss_mat(layout="wamit")`` -> ``load_mss_mat``;
-* ``capytaine.io.wamit.export_to_wamit`` (.1, .3, .hst) + ``write_wamit_gdf``/``write_wamit_frc`` -> ``load_wamit``.
+* ``export_wamit_set``: Capytaine's ``export_to_wamit`` (.1, .3, .hst) + a .gdf and .frc -> ``load_wamit``.
 
 Prints the worst elementwise relative difference of each quantity at the WAMIT origin (entries below
 1e-6 of the largest compared absolutely), the A/B ones against the transpose (Capytaine 3.0 writes
@@ -23,12 +23,9 @@ import numpy as np
 
 import capytaine as cpt
 import xarray as xr
-from capytaine.io.wamit import export_to_wamit
 
 from shipcast.hydro import load_capytaine, load_mss_mat, load_wamit, write_mss_mat
-from shipcast.hydro.wamit import write_wamit_frc, write_wamit_gdf
-
-DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
+from shipcast.hydro.capytaine_io import export_wamit_set
 
 
 def rel(a, b) -> float:
@@ -57,11 +54,7 @@ def main() -> None:
         d = Path(tmp)
         cpt.export_dataset(d / "box.nc", ds, format="netcdf")
         dm = load_mss_mat(write_mss_mat(load_capytaine(d / "box.nc"), d / "box.mat", layout="wamit"))
-        export_to_wamit(ds, str(d / "box"), exports=("1", "3", "hst"))
-        write_wamit_gdf(d / "box.gdf", body.mesh.vertices[body.mesh.faces], ulen=1.0, g=g)
-        M = body.inertia_matrix.sel(influenced_dof=DOFS, radiating_dof=DOFS).values
-        write_wamit_frc(d / "box.frc", rho=rho, r_cg=body.center_of_mass, mass_matrix=M)
-        dw = load_wamit(d / "box")
+        dw = load_wamit(export_wamit_set(ds, body, d / "box"))
     dm0 = dm.at_point(-dw.r_cg, reference="WAMIT origin")
     tr = lambda X: np.swapaxes(X, -1, -2)  # noqa: E731
     print(f"box {res} panels {body.mesh.nb_faces}, {dw.freqs.size} finite frequencies, {dw.headings.size} headings")

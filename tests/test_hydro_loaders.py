@@ -7,7 +7,7 @@ solved once per module and written three ways:
 * that database -> ``write_mss_mat(layout="wamit")`` (an MSS file in the WAMIT-derived layout)
   -> ``load_mss_mat``;
 * Capytaine's own WAMIT writer (``capytaine.io.wamit.export_to_wamit``: .1, .3, .hst) plus a
-  .gdf and .frc -> ``load_wamit``.
+  .gdf and .frc (``export_wamit_set``) -> ``load_wamit``.
 
 The .mat and the WAMIT set travel through independent code (Capytaine's nondimensionalising
 writer and shipcast's dimensionalising reader against shipcast's NetCDF reader and .mat writer), so
@@ -23,12 +23,13 @@ import scipy.io as sio
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
-from capytaine.io.wamit import _export_wamit_excitation_force, export_to_wamit, export_wamit_1  # noqa: E402
+from capytaine.io.wamit import _export_wamit_excitation_force, export_wamit_1  # noqa: E402
 
 from shipcast.cli import main  # noqa: E402
 from shipcast.conventions import ShipcastError  # noqa: E402
 from shipcast.hydro import (UnusableVesselFile, VesselDataError, load_capytaine, load_database,  # noqa: E402
                             load_mss_mat, load_veres, load_wamit, write_mss_mat)
+from shipcast.hydro.capytaine_io import export_wamit_set  # noqa: E402
 from shipcast.hydro.dd963 import VesselDataError as DD963Error  # noqa: E402
 from shipcast.hydro.mss import mss_struct  # noqa: E402
 from shipcast.hydro.wamit import write_wamit_frc, write_wamit_gdf  # noqa: E402
@@ -69,13 +70,9 @@ def box(tmp_path_factory):
     nc = d / "box.nc"
     cpt.export_dataset(nc, ds, format="netcdf")
     mat = write_mss_mat(load_capytaine(nc), d / "box_wamit.mat", layout="wamit")
-    stem = d / "wamit" / "box"
-    stem.parent.mkdir()
-    export_to_wamit(ds, str(stem), exports=("1", "3", "hst"))
+    stem = export_wamit_set(ds, body, d / "wamit" / "box")  # Capytaine's export_to_wamit + .gdf + .frc
     panels = body.mesh.vertices[body.mesh.faces]  # (npan, 4, 3), WAMIT axes = Capytaine's (x fwd, y port, z up)
-    write_wamit_gdf(stem.with_suffix(".gdf"), panels, ulen=1.0, g=G)
     M = body.inertia_matrix.sel(influenced_dof=CAPY_DOFS, radiating_dof=CAPY_DOFS).values
-    write_wamit_frc(stem.with_suffix(".frc"), rho=RHO, r_cg=body.center_of_mass, mass_matrix=M)
     return {"ds": ds, "body": body, "nc": nc, "mat": mat, "stem": stem, "panels": panels, "M": M, "dir": d}
 
 

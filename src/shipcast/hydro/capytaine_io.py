@@ -34,12 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .database import VesselDatabase, VesselDataError
 from . import frames
+from .database import VesselDatabase, VesselDataError
+from .wamit import write_wamit_frc, write_wamit_gdf
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["load_capytaine", "from_capytaine_dataset", "BEM_EXTRA_HINT"]
+__all__ = ["load_capytaine", "from_capytaine_dataset", "export_wamit_set", "BEM_EXTRA_HINT"]
 
 BEM_EXTRA_HINT = "install the optional 'bem' extra: pip install 'shipcast[bem]' (capytaine, xarray, netCDF4)"
 _CAPY_DOFS = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
@@ -160,3 +161,31 @@ def from_capytaine_dataset(ds, *, name: str = "capytaine", source: str = "xarray
                    "wave_direction β_c -> β = -β_c (mod 2π)"))
     except VesselDataError as exc:
         raise VesselDataError(f"{source}: {exc}") from None
+
+
+def export_wamit_set(ds, body, stem: str | Path) -> Path:
+    """Write a solved Capytaine dataset as a WAMIT output set ``stem.{1,3,hst,gdf,frc}`` (ULEN = 1 m).
+
+    The ``.1``, ``.3`` and ``.hst`` come from Capytaine's own writer
+    (``capytaine.io.wamit.export_to_wamit``), the ``.gdf`` (``body.mesh``'s panels) and the
+    alternative-2 ``.frc`` (``body.inertia_matrix`` about the rotation centre, ``ds.rho``) from
+    ``shipcast.hydro.wamit``.  ``ds`` must be at zero speed with one rho and g.  Note: Capytaine 3.0
+    writes the ``.1`` with I = radiating DOF, so ``load_wamit`` reads Aᵀ, Bᵀ of the dataset
+    (docs/validation_vessel.md, Database layouts).  Returns the stem.
+    """
+    try:
+        from capytaine.io.wamit import export_to_wamit
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(f"writing WAMIT files from Capytaine needs capytaine; {BEM_EXTRA_HINT}") from exc
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    export_to_wamit(ds, str(stem), exports=("1", "3", "hst"))
+    for suf in (".1", ".3", ".hst"):
+        if not stem.with_name(stem.name + suf).is_file():  # Capytaine logs a warning and goes on
+            raise VesselDataError(f"{stem.name}{suf}: Capytaine's WAMIT export did not write it (see its log)")
+    mesh = body.mesh
+    write_wamit_gdf(stem.with_name(stem.name + ".gdf"), mesh.vertices[mesh.faces], ulen=1.0, g=float(ds["g"].values))
+    M = body.inertia_matrix.sel(influenced_dof=list(_CAPY_DOFS), radiating_dof=list(_CAPY_DOFS)).values
+    write_wamit_frc(stem.with_name(stem.name + ".frc"), rho=float(ds["rho"].values), r_cg=body.center_of_mass,
+                    mass_matrix=M)
+    return stem

@@ -316,7 +316,22 @@ def test_bad_capytaine_files(box, tmp_path):
         load_capytaine(p)
 
 
+def _veres(freqs, heads=(0.0, 90.0)):
+    """A one-speed VERES transfer-function file (layout: shipcast/hydro/veres.py)."""
+    lines = ["TITLE"] + [""] * 5 + ["1025.0 9.81", "50.0 10.0 3.0", "1.0 4.0", f"1 {len(heads)} {len(freqs)} 6",
+                                    "0.0 0.0 0.0 1.0 4.0"]
+    for h in heads:
+        lines.append(f"{h}")
+        for w in freqs:
+            lines += [f"{w}"] + [f"{d} {0.1 * d} {-0.05 * d}" for d in range(1, 7)]
+    return "\n".join(lines) + "\n"
+
+
 def test_bad_veres_sets(tmp_path):
+    (tmp_path / "a.re1").write_text(_veres((0.3, 0.5, 0.7)))
+    (tmp_path / "a.re8").write_text(_veres((0.3, 0.5, 0.8)))
+    with pytest.raises(VesselDataError, match=r"a.re8: freqs differ from those of a.re1 \(inconsistent grids\)"):
+        load_veres(re1=tmp_path / "a.re1", re8=tmp_path / "a.re8", mass_kg=1e6, radii_m=(4.0, 12.0, 12.0))
     re1 = model_file("s175", "s175.re1")
     p = tmp_path / "s175.re1"
     p.write_text(re1.read_text())

@@ -158,12 +158,15 @@ def load_veres(*, re1: str | Path | None = None, re8: str | Path | None = None, 
     """
     if re1 is None and re8 is None:
         raise ValueError("load_veres needs re1= (motions) and/or re8= (forces)")
-    tfs = {k: read_veres_tf(p) for k, p in (("motion_rao", re1), ("force_rao", re8)) if p is not None}
+    paths = {k: Path(p) for k, p in (("motion_rao", re1), ("force_rao", re8)) if p is not None}
+    tfs = {k: read_veres_tf(p) for k, p in paths.items()}
     ref = next(iter(tfs.values()))
     for k, tf in tfs.items():
         for attr in ("velocities", "headings_deg", "freqs", "motion_point"):
-            if not np.allclose(getattr(tf, attr), getattr(ref, attr)):
-                raise VesselDataError(f"{k} file disagrees with the other on {attr}")
+            a, b = np.asarray(getattr(tf, attr)), np.asarray(getattr(ref, attr))
+            if a.shape != b.shape or not np.allclose(a, b):
+                raise VesselDataError(f"{paths[k].name}: {attr} differ from those of {next(iter(paths.values())).name} "
+                                      "(inconsistent grids)")
     if hyd is not None:
         h = read_veres_hyd(hyd)
         mass_kg, radii_m = h["displacement_kg"], (h["r44"], h["r55"], h["r66"])

@@ -125,7 +125,7 @@ def test_wamit_set_particulars_and_limits(box):
     db = load_wamit(box["stem"].with_suffix(".hst"))  # any file of the set names it
     assert db.main == {"Lpp": pytest.approx(L), "B": pytest.approx(B_), "T": pytest.approx(T)}
     assert db.freqs.size == 4 and db.headings.size == 5 and db.added_mass_inf is not None
-    # C33 = ρ g A_wp and C44 = ρ g (I_wp,x + ∇ z_B) − m g z_G (z up), from the .hst (7 digits)
+    # C33 = ρ g A_wp (waterplane 4 × 2 m), from the .hst (7 digits)
     np.testing.assert_allclose(db.restoring[0, 2, 2], RHO * G * L * B_, rtol=1e-6)
     # heading: WAMIT β_W = 90° (toward port) -> β = 270° (toward −y in b axes)
     np.testing.assert_allclose(np.degrees(db.headings), [0.0, 180.0, 225.0, 270.0, 315.0], atol=1e-6)
@@ -163,7 +163,8 @@ def test_wamit_layout_mat_reads_limits_own_grids_and_optional_fields(box, tmp_pa
 
 
 def test_shipx_layout_round_trip(box, tmp_path):
-    """Snapshot-free round trip: write_mss_mat(layout='shipx') then load_mss_mat gives the database back."""
+    """Self-consistency (writer and reader are both shipcast's): write_mss_mat(layout='shipx') then
+    load_mss_mat gives the database back, about the CG."""
     ref = load_capytaine(box["nc"])
     ref_cg = ref.at_point(ref.r_cg, reference="CG")
     db = load_mss_mat(write_mss_mat(ref, tmp_path / "s.mat", layout="shipx"))

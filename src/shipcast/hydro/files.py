@@ -2,16 +2,10 @@
 
 ``load_database(path)`` dispatches by suffix:
 
-=================  ==============================================  ======================
-suffix             layout                                          loader
-=================  ==============================================  ======================
-``.mat``           MSS ``vessel`` struct, ShipX- or WAMIT-derived  ``mss.load_mss_mat``
-``.nc``            Capytaine NetCDF dataset (``bem`` extra)        ``capytaine_io``
-``.re1``/``.re8``  raw ShipX/VERES transfer functions (+ ``.hyd``)  ``veres.load_veres``
-``.1`` ``.2``      WAMIT output set (``.1``, ``.3``, ``.hst``,      ``wamit.load_wamit``
-``.3`` ``.hst``    ``.gdf``, ``.frc``), by its stem
-``.frc`` ``.gdf``
-=================  ==============================================  ======================
+* ``.mat``: an MSS ``vessel`` struct, ShipX- or WAMIT-derived (``mss.load_mss_mat``);
+* ``.nc``: a Capytaine NetCDF dataset (``capytaine_io.load_capytaine``; xarray from the ``bem`` extra);
+* ``.re1``/``.re8``: raw ShipX/VERES transfer functions, with the ``.hyd`` beside them (``veres.load_veres``);
+* ``.1``, ``.2``, ``.3``, ``.hst``, ``.frc``, ``.gdf``: a WAMIT output set, by its stem (``wamit.load_wamit``).
 
 Any other file raises ``UnusableVesselFile``: one line saying what the file is (when the
 suffix is a known one, e.g. VERES's ``.hyd``) and which file of the same set to pass instead.
@@ -21,6 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .capytaine_io import load_capytaine
 from .database import VesselDatabase, VesselDataError
 from .mss import load_mss_mat
 from .veres import load_veres
@@ -48,13 +43,6 @@ _KNOWN = {
 
 class UnusableVesselFile(VesselDataError):
     """A file that is not a vessel database shipcast reads; the message says what to pass instead."""
-
-
-def load_capytaine(path, *, name=None) -> VesselDatabase:
-    """Capytaine NetCDF loader (imported lazily: it needs the optional ``bem`` extra)."""
-    from .capytaine_io import load_capytaine as _load
-
-    return _load(path, name=name)
 
 
 def _instead(p: Path, suffixes: tuple[str, ...]) -> str:

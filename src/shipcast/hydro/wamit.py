@@ -293,8 +293,9 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         lim["added_mass_zero"] = A1[-1.0] * rho_ * L ** k_ab
     if 0.0 in A1:
         lim["added_mass_inf"] = A1[0.0] * rho_ * L ** k_ab
-    if len(lim) < 2:
-        notes.append(f"{p1.name} lacks PER {' and '.join(s for s, k in (('-1 (ω = 0)', 'added_mass_zero'), ('0 (ω = ∞)', 'added_mass_inf')) if k not in lim)}")
+    for key, what in (("added_mass_zero", "PER -1 (ω = 0)"), ("added_mass_inf", "PER 0 (ω = ∞)")):
+        if key not in lim:
+            notes.append(f"{p1.name} has no {what}")
     T = frames.T_SEAWAY  # WAMIT x fwd, y port, z up -> b axes
     keep = np.ones(w1.size, dtype=bool)
     force = headings = None

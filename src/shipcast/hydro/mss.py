@@ -274,21 +274,22 @@ def load_mss_mat(path: str | Path, *, name: str | None = None,
     grid = freqs_all[finite]
 
     # each RAO on its own grid (its .w, else freqs or the finite freqs), then the common grid
-    raos_own: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    raos_own: dict[str, tuple[np.ndarray, np.ndarray, str]] = {}
     for key, fld in rao_fields:
         cell = getattr(v, fld)
         if hasattr(cell, "w"):
-            w = _checked_axis(cell.w, name=f"{fld}.w", unit="rad/s", path=path)
+            w_name = f"{fld}.w"
+            w = _checked_axis(cell.w, name=w_name, unit="rad/s", path=path)
         else:
+            w_name = f"the {fld} grid (vessel.freqs)"
             n0 = np.asarray(np.atleast_1d(_field(cell, "amp", path, fld))[0]).shape[0]
             w = freqs_all if n0 == nw_all else grid
         if w[0] <= 0:
-            raise VesselDataError(f"{path.name}: {fld}.w must be > 0 rad/s, got {fld}.w[0] = {w[0]:g}")
-        raos_own[key] = (w, _rao(cell, name=fld, nw=w.size, nh=nh, nu=nu, path=path))
+            raise VesselDataError(f"{path.name}: {w_name} must be > 0 rad/s, got {w[0]:g} first")
+        raos_own[key] = (w, _rao(cell, name=fld, nw=w.size, nh=nh, nu=nu, path=path), w_name)
     keep = np.ones(grid.size, dtype=bool)
-    for key, (w, _) in raos_own.items():
-        name_w = dict(rao_fields)[key] + (".w" if hasattr(getattr(v, dict(rao_fields)[key]), "w") else " grid")
-        idx = _grid_index(w, grid, name=name_w, where=path.name, grid_name="the finite vessel.freqs")
+    for w, _, w_name in raos_own.values():
+        idx = _grid_index(w, grid, name=w_name, where=path.name, grid_name="the finite vessel.freqs")
         has = np.zeros(grid.size, dtype=bool)
         has[idx] = True
         keep &= has
@@ -299,7 +300,7 @@ def load_mss_mat(path: str | Path, *, name: str | None = None,
                      f"{np.round(grid[~keep], 4).tolist()} rad/s (A, B only)")
     freqs = grid[keep]
     raos = {}
-    for key, (w, X) in raos_own.items():
+    for key, (w, X, _) in raos_own.items():
         sel = np.searchsorted(w, freqs * (1 - 1e-6))  # freqs ⊂ w to rtol 1e-6 by construction
         raos[key] = X[:, :, sel]
 

@@ -63,7 +63,9 @@ class DatabaseVessel:
     @property
     def database(self) -> VesselDatabase:
         if self._db is None:
-            self._db = load_database(self.path)
+            db = load_database(self.path)
+            db.require_main("Lpp", "B", "T")  # the truth's hull and the filter's up-wave point need them
+            self._db = db
         return self._db
 
     def describe(self) -> dict:

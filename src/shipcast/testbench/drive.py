@@ -157,6 +157,7 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
     try:
         for i0, i1 in zip(bounds[:-1], bounds[1:]):
             t0 = time.perf_counter()
+            cur = i0  # the sample being processed, for messages
             try:
                 if batch is not None:
                     out: BatchOutput = batch(t[i0:i1], Z[i0:i1], horizons)
@@ -172,7 +173,7 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
                     ps = None
                     extras = {}
                     for j in range(n):
-                        i = i0 + j
+                        i = cur = i0 + j
                         e: Estimate = est.update(float(t[i]), Z[i])
                         f: Forecast = est.predict(horizons)
                         em = np.asarray(e.mean, float)
@@ -198,7 +199,7 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
             except (EstimatorError, KeyboardInterrupt):
                 raise
             except Exception as exc:  # noqa: BLE001 - an estimator's failure is reported as the estimator's
-                raise _err(name, t[i0], f"raised {type(exc).__name__}: {exc}") from exc
+                raise _err(name, t[cur], f"raised {type(exc).__name__}: {exc}") from exc
             d.cost_s += time.perf_counter() - t0
             check_block(i0, mean, sig, pm, ps)
             store(i0, mean, sig, pm, ps, extras)

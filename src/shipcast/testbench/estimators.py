@@ -119,6 +119,11 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
                            keep_states=engine == "linear", name="oracle", **params)
             knows = tuple(sorted(set(knows) | {"sea", "truth model"}))
         else:
+            path, sep, attr = kind.rpartition(":")
+            if sep and path.endswith(".py") and not Path(path).is_absolute() and scn.source not in ("<dict>", ""):
+                cand = Path(scn.source).parent / path  # a plugin file named in a scenario: beside the scenario
+                if cand.is_file():
+                    kind = f"{cand}:{attr}"
             try:
                 est = load_estimator_spec(kind, params)
             except EstimatorError as exc:

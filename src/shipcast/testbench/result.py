@@ -83,6 +83,8 @@ class Result:
     truth_data: Any = None
     #: the typed :class:`~shipcast.testbench.score_types.Scores` (``scores`` is its summary.json form)
     typed_scores: Any = None
+    #: per-sample score series that are not written (e.g. ``deck.false_safe`` for the gates' auto tolerance)
+    score_series: dict = field(default_factory=dict)
 
     @property
     def dofs(self) -> tuple[str, ...]:

@@ -410,6 +410,12 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         margins = sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma}) if sig_w is not None else [0.0]
         by_k = {k: sc.landing_window_scores(margin=k, **kw) for k in margins}
         main = by_k.get(dp.margin_sigma, by_k[0.0])
+        m_used = dp.margin_sigma if dp.margin_sigma in by_k else 0.0
+        true_flag = sc.landing_window_flags(truth_y[:, j], threshold=dp.threshold_m, window=W)
+        bound = np.abs(d.deck_pred) + (m_used * sig_w if m_used else 0.0)
+        pred_flag = np.all(bound < dp.threshold_m, axis=1)[: N - W + 1]
+        v = valid[: N - W + 1]
+        result.score_series["deck.false_safe"] = (pred_flag & ~true_flag)[v].astype(float)
         values = dict(main, threshold_m=dp.threshold_m, window_s=dp.window_s)
         if sig_w is None:
             values["note"] = "the estimator gives no σ for the deck: the flag thresholds the mean alone (margin 0)"

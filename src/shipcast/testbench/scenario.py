@@ -26,6 +26,8 @@ from shipcast import units
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.vessel import registered
 
+from .gates import parse_gates
+
 __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
     "SensorSpec", "FilterSpec", "EstimatorSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
@@ -452,6 +454,8 @@ class Scenario:
     description: str = ""
     report_figures: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
+    #: the ``[gates]`` table as written (parsed by :func:`shipcast.testbench.gates.parse_gates` at load)
+    gates: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<dict>"
 
     def __post_init__(self):
@@ -489,6 +493,8 @@ class Scenario:
                 t = t[p]
             if t.get(key) is None:
                 t.pop(key, None)
+        if not self.gates:
+            d.pop("gates")
         if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
             d.pop("estimator")
         else:
@@ -496,8 +502,11 @@ class Scenario:
         return d
 
     def config_hash(self) -> str:
-        """SHA-256 of the canonical JSON of :meth:`to_dict` (the first 16 hex digits)."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        """SHA-256 of the canonical JSON of :meth:`to_dict` (the first 16 hex digits); the ``[gates]``
+        table is left out (it judges a run, it does not change it)."""
+        d = self.to_dict()
+        d.pop("gates", None)
+        blob = json.dumps(d, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def with_(self, **changes) -> "Scenario":
@@ -670,7 +679,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     """Build a :class:`Scenario` from the parsed TOML ``data``; ``source`` names it in messages."""
     top = _Ctx(source)
     _check_keys(top, data, ("name", "vessel", "truth", "sensors"),
-                ("description", "filter", "predictor", "scoring", "report_figures", "estimator"))
+                ("description", "filter", "predictor", "scoring", "report_figures", "estimator", "gates"))
     name = data["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
         raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ .), got {name!r}")
@@ -719,13 +728,16 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         _check_keys(kctx, table, (), vessel.dofs)
         figs[kind] = dict(table)
     estimator = _parse_estimator(top.sub("estimator"), data.get("estimator", {}))
+    gates = data.get("gates", {})
+    if gates:
+        parse_gates(gates, source=source)  # every problem in the table is found at load, naming the key
     desc = data.get("description", "")
     if not isinstance(desc, str):
         raise top.error("description", f"expected a string, got {desc!r}")
     try:
         return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
                         scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
-                        source=source)
+                        gates=dict(gates), source=source)
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None

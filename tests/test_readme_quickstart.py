@@ -25,9 +25,21 @@ def test_quick_start_runs_and_filters_better_than_the_raw_measurement():
 
 
 def test_readme_estimator_is_the_example_plugin():
+    """The class printed in the README behaves exactly as examples/my_estimator.py (same estimates and forecasts)."""
+    from shipcast.estimation.registry import import_file_module
+    from shipcast.estimation.protocol import EstimatorContext
+
     ns: dict = {}
     exec(compile(_blocks()[1], "README estimator", "exec"), ns)
-    example = (README.parent / "examples" / "my_estimator.py").read_text()
-    for method in ("def start", "def update", "def predict"):
-        assert method in example
-    assert hasattr(ns["Smoother"], "predict")
+    example = import_file_module(README.parent / "examples" / "my_estimator.py")
+    ctx = EstimatorContext(channels=("roll", "pitch"), channel_units={"roll": "rad", "pitch": "rad"},
+                           noise_variance={"roll": 1e-6, "pitch": 1e-6}, dt_s=0.1, outputs=("heave", "pitch", "roll"),
+                           group="five-dof", speed_m_s=5.0)
+    a, b = ns["Smoother"](), example.Smoother()
+    ia, ib = a.start(ctx, rng=np.random.default_rng(0)), b.start(ctx, rng=np.random.default_rng(0))
+    assert ia == ib and ia.estimates == ("pitch", "roll")
+    z = np.random.default_rng(1).normal(size=(50, 2))
+    z[7, 0] = np.nan
+    for k in range(50):
+        np.testing.assert_array_equal(a.update(0.1 * k, z[k]).mean, b.update(0.1 * k, z[k]).mean)
+        np.testing.assert_array_equal(a.predict([0.0, 2.0]).mean, b.predict([0.0, 2.0]).mean)

@@ -48,16 +48,19 @@ def _ar2(rng, n, phi=(1.6, -0.8), burn=500):
 
 
 # ---------------------------------------------------------------------------------------- AR fitting
-@pytest.mark.parametrize("criterion", ["aic", "bic"])
-def test_order_search_equals_statsmodels(criterion):
+@pytest.mark.parametrize("criterion, trend", [("aic", "c"), ("bic", "c"), ("aic", "n")])
+def test_order_search_equals_statsmodels(criterion, trend):
     rng = np.random.default_rng(11)
     for noise in (0.0, 1.0, 2.0):
-        x = _ar2(rng, 1500) + noise * rng.standard_normal(1500)
-        ref = ar_select_order(x, maxlag=15, ic=criterion, trend="c")
+        x = _ar2(rng, 1500) + noise * rng.standard_normal(1500) + 0.3
+        ref = ar_select_order(x, maxlag=15, ic=criterion, trend=trend)
         ics = getattr(ref, criterion)  # {lags tuple or 0: value}
-        ref_ic = np.array([ics[0]] + [ics[tuple(range(1, p + 1))] for p in range(1, 16)])
-        np.testing.assert_allclose(information_criteria(x, max_order=15, criterion=criterion), ref_ic, rtol=1e-9)
-        assert select_order(x, max_order=15, criterion=criterion) == (ref.ar_lags[-1] if ref.ar_lags else 0)
+        ref_ic = np.array([float(np.squeeze(ics[0]))] + [ics[tuple(range(1, p + 1))] for p in range(1, 16)])
+        got = information_criteria(x, max_order=15, criterion=criterion, trend=trend)
+        np.testing.assert_allclose(got, ref_ic, rtol=1e-9)
+        assert select_order(x, max_order=15, criterion=criterion, trend=trend) == (ref.ar_lags[-1] if ref.ar_lags else 0)
+    fit = fit_ar(x, max_order=15, criterion=criterion, trend=trend)
+    assert (fit.mean == 0.0) == (trend == "n")
 
 
 def test_forecast_rows_are_companion_powers_and_psi_weights():
@@ -119,7 +122,7 @@ def test_ar_is_not_better_than_the_kalman_predictor_on_model_consistent_data(gro
     horizons = np.array([2.0, 5.0, 10.0])
     des = design_discrete(model, measured=ch, V=V, dt=dt)
     kf = Predictor(model, tau=horizons, outputs=ch).predict(run_filter(des, rec.z, mode="steady").x)  # (N, H, k)
-    ar = ARPredictor(window_s=skip * dt, refit_every_s=skip * dt)
+    ar = ARPredictor(window_s=skip * dt, refit_every_s=skip * dt, max_order=40)
     ar.start(_ctx(ch, dt=dt, noise={c: V[c] / dt for c in ch}), rng=np.random.default_rng(0))
     arp = ar.update_many(rec.t, rec.z, horizons).pred_mean
     y = rec.y[:, [model.output_names.index(c) for c in ch]]
@@ -216,8 +219,10 @@ def test_ar_errors_are_named():
         ARPredictor(max_order=2.5)
     with pytest.raises(EstimatorError, match="params.criterion must be one of"):
         ARPredictor(criterion="hqic")
+    with pytest.raises(EstimatorError, match=r"params.trend must be one of \('c', 'n'\), got 't'"):
+        ARPredictor(trend="t")
     with pytest.raises(EstimatorError, match="window_s = 10 s is 100 samples"):
-        ARPredictor(window_s=10.0).start(_ctx(), rng=np.random.default_rng(0))
+        ARPredictor(window_s=10.0, max_order=40).start(_ctx(), rng=np.random.default_rng(0))
     ar = ARPredictor(window_s=100.0, max_order=5)
     with pytest.raises(EstimatorError, match="start.* must be called"):
         ar.update(0.0, np.zeros(2))

@@ -1,6 +1,6 @@
 """Autoregressive models of one sampled series: order selection, fit, forecast rows and ψ-weights.
 
-A univariate AR(p) with a constant, z_t = c + Σ_{i=1..p} φ_i z_{t−i} + e_t, e_t white with variance σ²,
+A univariate AR(p) with a constant, z_t = c + Σ_{i=1..p} φ_i z_{t−i} + e_t (or c = 0), e_t white with variance σ²,
 mean μ = c / (1 − Σφ).  In companion form s_t = [z_t, z_{t−1}, …, z_{t−p+1}]ᵀ (newest first),
 s_{t+1} − μ = T (s_t − μ) + e_{t+1} e₁ with T's first row φ and the identity below it, so the m-step
 forecast is
@@ -11,7 +11,7 @@ and its error Σ_{j<m} ψ_j e_{t+m−j} has variance σ² Σ_{j<m} ψ_j², with 
 of the MA(∞) form, ψ_0 = 1).  :func:`forecast_rows` returns the rows r_m for the asked steps once per
 fit, so a forecast at every horizon is one small (H, p) · (p,) product.
 
-Fitting is statsmodels' ``AutoReg`` (conditional least squares, ``trend="c"``).  The order is chosen as
+Fitting is statsmodels' ``AutoReg`` (conditional least squares, ``trend="c"`` or ``"n"``).  The order is chosen as
 ``statsmodels.tsa.ar_model.ar_select_order`` chooses it (same common sample, hold-back = max_order,
 same AIC/BIC definitions, ties to the lower order), but from one QR factorisation of the largest lag
 matrix instead of max_order + 1 separate OLS fits: the residual sum of squares of the nested fit with
@@ -35,9 +35,10 @@ from ..conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "forecast_rows", "CRITERIA"]
+__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "forecast_rows", "CRITERIA", "TRENDS"]
 
 CRITERIA = ("aic", "bic")
+TRENDS = ("c", "n")
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,24 +57,30 @@ class ARFit:
     stationary: bool
 
 
-def _lag_matrix(x: np.ndarray, max_order: int) -> tuple[np.ndarray, np.ndarray]:
-    """y = x[P:] and X = [1, x_{t−1}, …, x_{t−P}] for t = P … n−1 (statsmodels' column order)."""
+def _lag_matrix(x: np.ndarray, max_order: int, const: bool) -> tuple[np.ndarray, np.ndarray]:
+    """y = x[P:] and X = [1, x_{t−1}, …, x_{t−P}] (the 1 only with ``const``) for t = P … n−1
+    (statsmodels' column order)."""
     n = x.size
-    lags = sliding_window_view(x, max_order)[:n - max_order, ::-1]  # row t−P: x_{t−1} … x_{t−P}
-    X = np.empty((n - max_order, max_order + 1))
-    X[:, 0] = 1.0
-    X[:, 1:] = lags
+    c = int(const)
+    X = np.empty((n - max_order, max_order + c))
+    if c:
+        X[:, 0] = 1.0
+    if max_order:
+        X[:, c:] = sliding_window_view(x, max_order)[:n - max_order, ::-1]  # row t−P: x_{t−1} … x_{t−P}
     return x[max_order:], X
 
 
-def select_order(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> int:
+def select_order(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic",
+                 trend: Literal["c", "n"] = "c") -> int:
     """The AR order 0 … ``max_order`` minimising AIC or BIC on the common sample t ≥ max_order (the first
     minimum: ties go to the lower order, as statsmodels' stable sort)."""
-    return int(np.argmin(information_criteria(x, max_order=max_order, criterion=criterion)))
+    return int(np.argmin(information_criteria(x, max_order=max_order, criterion=criterion, trend=trend)))
 
 
-def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> np.ndarray:
-    """AIC or BIC (max_order + 1,) of the AR(p) fits p = 0 … max_order on the common sample t ≥ max_order.
+def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic",
+                         trend: Literal["c", "n"] = "c") -> np.ndarray:
+    """AIC or BIC (max_order + 1,) of the AR(p) fits p = 0 … max_order on the common sample t ≥ max_order,
+    with a constant (``trend="c"``) or about zero (``"n"``).
 
     The criteria are statsmodels': −2 llf + 2 (p + 1) (AIC) or + ln(nobs)(p + 1) (BIC), llf =
     −nobs/2 (ln 2πσ̂² + 1), σ̂² = SSR/nobs (OLS's df_model = p, the constant not counted, plus 1).
@@ -81,29 +88,34 @@ def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["a
     x = np.asarray(x, float)
     if criterion not in CRITERIA:
         raise ShipcastError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    if trend not in TRENDS:
+        raise ShipcastError(f"trend must be one of {TRENDS}, got {trend!r}")
     if x.size < max_order + 3:
         raise ShipcastError(f"an AR order search up to {max_order} needs more than {max_order + 2} samples, "
                             f"got {x.size}")
-    y, X = _lag_matrix(x, max_order)
+    c = int(trend == "c")
+    y, X = _lag_matrix(x, max_order, bool(c))
     nobs = y.size
-    # R of the QR of [X y]: its last column holds Qᵀy, so the SSR of the fit on the first j + 1 columns is
-    # the sum of that column's squares below row j (no cancellation, and Q is never formed)
+    # R of the QR of [X y]: its last column holds Qᵀy, so the SSR of the fit on the first c + j columns is
+    # the sum of that column's squares from row c + j on (no cancellation, and Q is never formed)
     r = np.linalg.qr(np.column_stack([X, y]), mode="r")
     tail = r[:, -1] ** 2
-    ssr = np.cumsum(tail[::-1])[::-1][1:]  # ssr[j] = Σ_{i>j} R[i, −1]²: the constant and j lags
+    ssr = np.cumsum(tail[::-1])[::-1][c:]  # ssr[j] = Σ_{i≥c+j} R[i, −1]²: (the constant and) j lags
     floor = 1e-300
-    if np.any(np.abs(np.diag(r)[:-1]) < 1e-12 * max(1.0, float(np.abs(r[0, 0])))):
+    if r.shape[0] > 1 and np.any(np.abs(np.diag(r)[:-1]) < 1e-12 * max(1.0, float(np.abs(r[0, 0])))):
         # a (numerically) rank-deficient lag matrix: a constant or exactly periodic window
         LOG.warning("AR order search: the lag matrix is rank deficient (a constant or exactly periodic window)")
     sigma2 = np.maximum(ssr, floor) / nobs
     llf = -0.5 * nobs * (np.log(2.0 * math.pi * sigma2) + 1.0)
-    df = np.arange(max_order + 1) + 1.0  # statsmodels' df_model + 1 = p + 1 (OLS's df_model leaves out the constant)
+    df = np.arange(max_order + 1) + 1.0  # statsmodels' df_model + 1 = p + 1 (OLS's df_model leaves out a constant)
     pen = 2.0 * df if criterion == "aic" else math.log(nobs) * df
     return -2.0 * llf + pen
 
 
-def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic") -> ARFit:
-    """Select the order (:func:`select_order`) and fit AR(p) with a constant by statsmodels ``AutoReg``.
+def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic",
+           trend: Literal["c", "n"] = "c") -> ARFit:
+    """Select the order (:func:`select_order`) and fit AR(p) by statsmodels ``AutoReg``, with a constant
+    (``trend="c"``: the mean is fitted, e.g. a static heel or a sensor offset) or about zero (``"n"``).
 
     ``x`` (n,) must be finite (the caller fills dropouts).  Raises :class:`ShipcastError` for a
     series that is too short or not finite.
@@ -111,12 +123,15 @@ def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = 
     x = np.asarray(x, float)
     if not np.all(np.isfinite(x)):
         raise ShipcastError(f"fit_ar: the series holds {int((~np.isfinite(x)).sum())} non-finite samples")
-    p = select_order(x, max_order=max_order, criterion=criterion)
-    res = AutoReg(x, lags=p, trend="c").fit()
+    p = select_order(x, max_order=max_order, criterion=criterion, trend=trend)
+    res = AutoReg(x, lags=p, trend=trend).fit()
     params = np.asarray(res.params, float)
-    const, phi = float(params[0]), params[1:].copy()
-    s = 1.0 - float(phi.sum())
-    mean = const / s if abs(s) > 1e-12 else float(np.mean(x))
+    if trend == "c":
+        const, phi = float(params[0]), params[1:].copy()
+        s = 1.0 - float(phi.sum())
+        mean = const / s if abs(s) > 1e-12 else float(np.mean(x))
+    else:
+        const, phi, mean = 0.0, params.copy(), 0.0
     stationary = True
     if p > 0:
         T = np.zeros((p, p))

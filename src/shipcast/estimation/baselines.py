@@ -42,7 +42,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from .autoregression import CRITERIA, ARFit, fit_ar, forecast_rows
+from .autoregression import CRITERIA, TRENDS, ARFit, fit_ar, forecast_rows
 from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
 LOG = logging.getLogger(__name__)
@@ -92,19 +92,25 @@ class ARPredictor:
     window_s : float, s (default 600)
         Length of the sliding fit window and of the wait before the first fit (``ready_after_s``).
         600 s is about 70 encounter periods of the report's sea state 5: the AR's parameter error adds
-        about p/N ≈ 40/6000 < 1 % to the innovation variance at 0.1 s sampling.
-    refit_every_s : float, s (default 60)
+        about p/N ≈ 80/6000 ≈ 1.3 % to the innovation variance at 0.1 s sampling.
+    refit_every_s : float, s (default 120)
         The model is refitted on the latest window this often (a sea that changes within minutes).
-    max_order : int, samples (default 40)
-        The largest AR order searched (4 s of lags at 0.1 s: enough for AIC on the DD-963's noisy
-        heave and pitch at sea state 5, which choose orders near 30).
+        Each refit of an order-80 search on 6000 samples costs ~0.05-0.1 s per channel (one BLAS thread).
+    max_order : int, samples (default 80)
+        The largest AR order searched: 8 s of lags at 0.1 s, about one wave period of sea state 5.
+        At 0.1 s sampling AIC wants long lags: on the DD-963's model-consistent records it chose 35-40
+        for heave, pitch, sway and roll with a cap of 40, and 50-80 with a cap of 80, which cut the roll
+        error at 2 s from 0.54 to 0.43 of the roll RMS with the report's sensors.
     criterion : "aic" | "bic" (default "aic")
+    trend : "c" | "n" (default "c")
+        "c" fits each channel's mean (a static heel, a trim, a sensor offset); "n" forecasts about zero,
+        which suits motions known to be zero-mean and saves the mean's sampling error on slow channels.
     """
 
     name = "ar"
 
-    def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 60.0, max_order: int = 40,
-                 criterion: Literal["aic", "bic"] = "aic"):
+    def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 120.0, max_order: int = 80,
+                 criterion: Literal["aic", "bic"] = "aic", trend: Literal["c", "n"] = "c"):
         self.window_s = _positive(self.name, "window_s", window_s)
         self.refit_every_s = _positive(self.name, "refit_every_s", refit_every_s)
         if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
@@ -113,6 +119,9 @@ class ARPredictor:
         if criterion not in CRITERIA:
             raise EstimatorError(f"estimator 'ar': params.criterion must be one of {CRITERIA}, got {criterion!r}")
         self.criterion = criterion
+        if trend not in TRENDS:
+            raise EstimatorError(f"estimator 'ar': params.trend must be one of {TRENDS}, got {trend!r}")
+        self.trend = trend
         self._ctx: EstimatorContext | None = None
 
     # ------------------------------------------------------------------------------------------ protocol
@@ -153,7 +162,7 @@ class ARPredictor:
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True,
                              ready_after_s=self.window_s,
                              notes={"window_s": self.window_s, "refit_every_s": self.refit_every_s,
-                                    "max_order": self.max_order, "criterion": self.criterion,
+                                    "max_order": self.max_order, "criterion": self.criterion, "trend": self.trend,
                                     "sigma": "the AR's model-based σ (innovation variance and ψ-weights)"})
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -307,7 +316,7 @@ class ARPredictor:
 
     def _refit(self, window: np.ndarray) -> None:
         """Fit every channel on ``window`` (m, L) and precompute the estimate's gain and σ."""
-        fits = tuple(fit_ar(window[c], max_order=self.max_order, criterion=self.criterion)
+        fits = tuple(fit_ar(window[c], max_order=self.max_order, criterion=self.criterion, trend=self.trend)
                      for c in range(window.shape[0]))
         s2 = np.array([f.sigma2 for f in fits])
         R = self._R

@@ -76,7 +76,7 @@ def test_parse_and_evaluate_pass_and_fail():
     assert r["prediction.5s.pitch.normalised_error"].bound == (-math.inf, pytest.approx(0.55))
     assert r["estimation.heave.ratio"].bound == (pytest.approx(0.9), pytest.approx(1.1))
     line = r["estimation.pitch.ratio"].line()
-    assert line.startswith("FAIL estimation.pitch.ratio = 0.95 in [0.5, 0.9]") and "range" in line
+    assert line == "FAIL estimation.pitch.ratio = 0.95; bound [0.5, 0.9]; fixed range"
     ok = evaluate_gates(spec, _scores(estimation__pitch__ratio=0.7, prediction__5s__pitch__normalised_error=0.54))
     assert ok.passed and ok.exit_code == 0
 
@@ -198,8 +198,8 @@ def test_junit_xml_round_trip(tmp_path):
     failed = {c.get("name"): c.find("failure") for c in cases}
     assert failed["estimation.heave.ratio"] is None
     f = failed["estimation.pitch.ratio"]
-    assert f is not None and f.get("message").startswith("FAIL estimation.pitch.ratio = 0.95")
-    assert cases[0].find("system-out").text.startswith("PASS estimation.heave.ratio = 1.05")
+    assert f is not None and f.get("message").startswith("FAIL estimation.pitch.ratio = 0.95; bound [0.5, 0.9]")
+    assert cases[0].find("system-out").text == "PASS estimation.heave.ratio = 1.05; bound [0.9, 1.1]; target 1 ± 0.1"
     assert all(c.find("failure") is None for c in suites[1].findall("testcase"))
     err = suites[2].find("testcase").find("error")
     assert err.get("message") == "c.toml: [gates] k: bad"

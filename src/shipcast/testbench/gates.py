@@ -119,11 +119,11 @@ class GateResult:
     se: float | None = None
 
     def line(self) -> str:
-        """``PASS estimation.heave.ratio = 1.013 in [0.92, 1.08] (…)``."""
+        """``PASS estimation.heave.ratio = 1.013; bound [0.92, 1.08]; target 1 ± 0.08``."""
         lo, hi = self.bound
-        where = (f"in [{lo:.6g}, {hi:.6g}]" if math.isfinite(lo) and math.isfinite(hi) else
-                 f"<= {hi:.6g}" if math.isfinite(hi) else f">= {lo:.6g}")
-        return f"{'PASS' if self.passed else 'FAIL'} {self.name} = {self.measured:.6g} {where} ({self.detail})"
+        where = (f"[{lo:.4g}, {hi:.4g}]" if math.isfinite(lo) and math.isfinite(hi) else
+                 f"<= {hi:.4g}" if math.isfinite(hi) else f">= {lo:.4g}")
+        return f"{'PASS' if self.passed else 'FAIL'} {self.name} = {self.measured:.4g}; bound {where}; {self.detail}"
 
 
 @dataclass(frozen=True)
@@ -346,20 +346,20 @@ def _auto_se(g: Gate, output: str | None, measured: float, series: Mapping[str, 
 
 
 def _judge(g: Gate, name: str, measured: float, k: float, se: float | None) -> GateResult:
-    tol = k * se if g.tol == "auto" else float(g.tol)
-    tol_txt = (f"tol {k:g} SE = {tol:.3g} (SE {se:.3g})" if g.tol == "auto" else
-               f"tol {tol:g}" if tol else "")
+    auto = g.tol == "auto"
+    tol = k * se if auto else float(g.tol)
+    tol_txt = f"{k:g} SE (SE {se:.3g})" if auto else f"{tol:g}"
     if g.kind == "range" and g.target is not None:
         lo, hi = g.target - tol, g.target + tol
-        rule = f"target {g.target:g} ± {tol:.3g}" + (f"; {tol_txt}" if g.tol == "auto" else "")
+        rule = f"target {g.target:g} ± {tol_txt}"
     elif g.kind == "range":
-        lo, hi, rule = g.lo, g.hi, f"range [{g.lo:g}, {g.hi:g}]"
+        lo, hi, rule = g.lo, g.hi, "fixed range"
     elif g.kind == "ceiling":
         lo, hi = -math.inf, g.hi + tol
-        rule = f"ceiling {g.hi:g}" + (f" + {tol_txt}" if tol_txt else "")
+        rule = f"ceiling {g.hi:g}" + (f" + {tol_txt}" if auto or tol else "")
     else:
         lo, hi = g.lo - tol, math.inf
-        rule = f"floor {g.lo:g}" + (f" − {tol_txt}" if tol_txt else "")
+        rule = f"floor {g.lo:g}" + (f" − {tol_txt}" if auto or tol else "")
     if not math.isfinite(measured) and not (math.isinf(measured) and g.kind == "floor" and measured > 0):
         return GateResult(name=name, measured=measured, bound=(lo, hi), passed=False,
                           detail=f"{rule}; not measured ({measured})", se=se)
@@ -418,7 +418,7 @@ def _nees(g: Gate, scores: Mapping) -> GateResult:
     measured = float(nees["mean"])
     if g.auto_band:
         lo, hi = (float(b) for b in nees.get("band", (math.nan, math.nan)))
-        rule = f"the 95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples"
+        rule = f"95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples"
     else:
         lo, hi = g.lo, g.hi
         rule = f"band [{lo:g}, {hi:g}]"

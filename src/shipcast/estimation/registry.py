@@ -4,7 +4,8 @@
 keyword arguments.  :func:`register` adds one, as gymnasium's ``register(id, entry_point=...)`` lets a
 user's class stand beside the built-in ones.  :func:`load` resolves a spec:
 
-* a registered name: ``"ar"``, ``"persistence"``, ``"zero"`` (the lead adds ``"report-kf"``, ``"oracle"`` …);
+* a registered name: ``"report-kf"``, ``"ar"``, ``"persistence"``, ``"zero"`` … (``"oracle"`` is built by the
+  testbench, which alone has the truth's model);
 * ``"package.module:Class"``: a module importable from ``sys.path`` (an installed package, or a folder
   on ``PYTHONPATH``), through :func:`shipcast.estimation.protocol.load_estimator`;
 * ``"path/to/file.py:Class"``: a plugin file anywhere, imported from its path (the folder need not be
@@ -21,12 +22,14 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
+from .report_kf import ReportKF
 from .protocol import EstimatorError, load_estimator
 
 __all__ = ["BUILTINS", "register", "load", "import_file_module"]
 
 #: name -> factory(**params) of the built-in estimators
 BUILTINS: dict[str, Callable[..., Any]] = {
+    "report-kf": ReportKF,
     "ar": ARPredictor,
     "persistence": PersistenceEstimator,
     "zero": ZeroEstimator,

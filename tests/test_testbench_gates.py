@@ -7,11 +7,15 @@ lies within k = 4 sampling SEs of 1 unless the SE is wrong (a too-small SE makes
 too-large one makes it toothless: the test checks the SE against the theoretical one of
 ``scores.estimation_error_acov`` + ``scores.rms_relative_standard_error``).
 
-Total time: about 2 s.
+The last test gates a 400-s run of a shipped scenario (linear engine) scored with the examples/ plugin.
+
+Total time: about 3 s.
 """
 
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +24,9 @@ import tomllib
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.io.junit import junit_xml, write_junit
 from shipcast.models import build_model
-from shipcast.testbench.gates import GateError, evaluate_gates, parse_gates
+from shipcast.testbench.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
+from shipcast.testbench.runner import run_scenario
+from shipcast.testbench.scenario import load_scenario
 from shipcast.testbench.scores import estimation_error_acov, rms_relative_standard_error
 
 FT = 0.3048
@@ -204,3 +210,32 @@ def test_junit_xml_round_trip(tmp_path):
     err = suites[2].find("testcase").find("error")
     assert err.get("message") == "c.toml: [gates] k: bad"
     assert junit_xml(reports).startswith(b"<?xml version='1.0' encoding='utf-8'?>")
+
+
+def test_gates_on_a_run_of_the_example_plugin_pass_and_fail_when_tightened(tmp_path):
+    """A shipped scenario scored with the examples/ plugin (a file outside the package), gated from its Result:
+    ceilings just above the measured values pass, ceilings below them fail (exit code 1, JUnit failures);
+    "auto" ceilings at the measured value pass (measured ≤ ceiling + 4 SE) and at half of it fail."""
+    scn = load_scenario("dd963_sry_ss5_model")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=400.0))
+    plugin = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
+    result = run_scenario(scn, engine="linear", estimator=f"{plugin}:Smoother")
+    measured = {d: result.scores["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
+    series = series_from_result(result)
+    n_issue = result.scores["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
+    assert series["prediction.2s.roll.error"].size == n_issue
+    # the series reproduce the runner's score (the same samples, the same normaliser up to its window)
+    rms = math.sqrt(np.mean(series["prediction.2s.roll.error"] ** 2))
+    assert rms / result.scores["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
+
+    def gates(factor, tol=0.0):
+        return parse_gates({"prediction": {"2s": {d: {"max": v * factor, "tol": tol} for d, v in measured.items()}}})
+
+    ok = gate_result(gates(1.01), result)
+    assert ok.passed and ok.suite == "dd963_sry_ss5_model/smoother"
+    bad = gate_result(gates(0.99), result)
+    assert bad.exit_code == 1 and len(bad.failed) == 3
+    assert gate_result(gates(1.0, "auto"), result).passed
+    assert not gate_result(gates(0.5, "auto"), result).passed
+    root = ET.parse(write_junit(tmp_path / "g.xml", [ok, bad])).getroot()
+    assert [s.get("failures") for s in root.findall("testsuite")] == ["0", "3"]

@@ -47,7 +47,7 @@ from ..units import UnitError, parse_duration
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
-           "SERIES_KEYS", "DEFAULT_K"]
+           "series_from_result", "gate_result", "SERIES_KEYS", "DEFAULT_K"]
 
 #: "auto" tolerances are this many sampling standard errors unless ``[gates] k`` says otherwise; 4 SE
 #: leave a false alarm probability of 6e-5 per gate for a Gaussian score (the project's own gates use 4)
@@ -378,6 +378,8 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
     section by section (estimation, nees, prediction, horizon, landing), in file order within each.
     """
     src = spec.source
+    if hasattr(scores, "to_dict") and not isinstance(scores, Mapping):  # the runner's typed Scores
+        scores = scores.to_dict()
     results: list[GateResult] = []
 
     def check(g: Gate, out: str | None, path: tuple[str, ...]) -> None:
@@ -407,6 +409,59 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
             for g in mine:
                 check(g, None, ("deck", "false_safe"))
     return GateReport(results=tuple(results), suite=suite)
+
+
+def series_from_result(result: Any) -> dict[str, np.ndarray]:
+    """The error series of :data:`SERIES_KEYS` from a run's ``Result`` (its ``arrays`` and
+    ``scores["scoring_window"]["skip_s"]``), over the samples the runner scored:
+
+    * ``estimation.<o>.error`` = ``est.<o>`` − ``truth.<o>`` and ``estimation.<o>.sigma`` = ``sigma.<o>`` at
+      t ≥ skip (the σ only where the estimator gave one everywhere there);
+    * ``prediction.<h>s.<o>.error`` = ``pred.<o>.<h>s`` − ``truth.<o>`` and ``….truth`` = ``truth.<o>`` at the
+      predicted times t whose issue time t − h is ≥ skip and where the prediction is finite.
+
+    ``deck.false_safe`` is not derived (the runner keeps no per-issue-time flags): a landing gate with
+    ``tol = "auto"`` needs the caller to add that series.
+    """
+    a = result.arrays
+    t = np.asarray(a["t"], float)
+    skip = float(result.scores["scoring_window"]["skip_s"])
+    valid = t >= skip
+    out: dict[str, np.ndarray] = {}
+    for key, est in a.items():
+        if not key.startswith("est."):
+            continue
+        o = key[4:]
+        truth = a.get(f"truth.{o}")
+        if truth is None:
+            continue
+        out[f"estimation.{o}.error"] = (np.asarray(est, float) - truth)[valid]
+        sig = a.get(f"sigma.{o}")
+        if sig is not None and np.all(np.isfinite(np.asarray(sig)[valid])):
+            out[f"estimation.{o}.sigma"] = np.asarray(sig, float)[valid]
+    for key, pred in a.items():
+        if not key.startswith("pred."):
+            continue
+        o, _, lab = key[5:].rpartition(".")
+        truth = a.get(f"truth.{o}")
+        if truth is None or not lab.endswith("s"):
+            continue
+        h = float(lab[:-1])
+        pred = np.asarray(pred, float)
+        m = np.isfinite(pred) & (t - h >= skip - 1e-9)
+        out[f"prediction.{lab}.{o}.error"] = pred[m] - truth[m]
+        out[f"prediction.{lab}.{o}.truth"] = np.asarray(truth, float)[m]
+    return out
+
+
+def gate_result(spec: GateSpec, result: Any, *, suite: str | None = None) -> GateReport:
+    """:func:`evaluate_gates` on a run's ``Result``: its scores, and its series for "auto" tolerances
+    (:func:`series_from_result`).  ``suite`` defaults to the scenario's name and the estimator's."""
+    if suite is None:
+        est = result.scores.get("estimator", {}).get("name", "") if isinstance(result.scores, Mapping) else ""
+        scn = getattr(getattr(result, "scenario", None), "name", None) or result.meta.get("scenario", "run")
+        suite = f"{scn}/{est}" if est else str(scn)
+    return evaluate_gates(spec, result.scores, series=series_from_result(result), suite=suite)
 
 
 def _nees(g: Gate, scores: Mapping) -> GateResult:

@@ -239,3 +239,37 @@ def test_gates_on_a_run_of_the_example_plugin_pass_and_fail_when_tightened(tmp_p
     assert not gate_result(gates(0.5, "auto"), result).passed
     root = ET.parse(write_junit(tmp_path / "g.xml", [ok, bad])).getroot()
     assert [s.get("failures") for s in root.findall("testsuite")] == ["0", "3"]
+
+
+MODEL_CONSISTENT_GATES = tomllib.loads("""
+[gates]
+k = 4
+[gates.estimation]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.2s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.5s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.10s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.nees]
+band = "auto"
+""")["gates"]
+
+
+def test_the_projects_model_consistent_gates_as_a_gates_table():
+    """tests/test_gates_model_consistent.py's three gates (estimation error = σ, prediction error = the eq-80b
+    bound at 2/5/10 s, NEES in its band) as a [gates] table with "auto" tolerances, on a 1200-s run of the
+    shipped heave-pitch model-consistent scenario (exact linear samples of the truth's model, the report's
+    filter): all pass; the same table on a filter told a 2x smaller measurement noise than the truth's fails."""
+    scn = load_scenario("dd963_hp_ss5_model")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=1200.0))
+    spec = parse_gates(MODEL_CONSISTENT_GATES, source="MODEL_CONSISTENT_GATES")
+    rep = gate_result(spec, run_scenario(scn, engine="linear"))
+    names = [r.name for r in rep.results]
+    assert "estimation.deck.vertical.ratio" in names and "prediction.10s.pitch.ratio" in names
+    assert rep.passed, rep.lines()
+    assert all(r.se is not None and 0 < r.se < 0.05 for r in rep.results if r.name != "consistency.nees.mean")
+    wrong = replace(scn, filter=replace(scn.filter, noise={c: v / 2 for c, v in scn.sensors.noise.items()}))
+    bad = gate_result(spec, run_scenario(wrong, engine="linear"))
+    assert not bad.passed and "consistency.nees.mean" in [r.name for r in bad.failed]

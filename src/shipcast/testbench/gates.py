@@ -17,6 +17,9 @@ project's own model-consistent gates are the same mechanism.  The table::
     roll = { max = 0.5 }
     "*" = { max = 0.9, tol = "auto" }       # ≤ 0.9 + k SE ("not significantly worse than 0.9")
 
+    [gates.prediction_ratio."5s"]           # RMS prediction error / the estimator's σ at 5 s (1 = honest)
+    "*" = { target = 1.0, tol = "auto" }    # the same forms as [gates.estimation]
+
     [gates.horizon]                         # empirical horizon at the scenario's threshold (25 %) above a floor
     roll = { min = "3s" }                   # s; tol in s (a number; no "auto")
 
@@ -29,7 +32,7 @@ estimator.  ``"*"`` stands for every output the run scores in that section.
 
 :func:`parse_gates` turns the table into a :class:`GateSpec` (one-line :class:`GateError` naming the key
 and the value); :func:`evaluate_gates` checks a scores mapping of the runner's shape (``result.scores``:
-``estimation.<dof>.ratio``, ``prediction.<h>s.<dof>.normalised_error``, ``horizon_s.<dof>.empirical``,
+``estimation.<dof>.ratio``, ``prediction.<h>s.<dof>.{normalised_error,ratio}``, ``horizon_s.<dof>.empirical``,
 ``consistency.nees.{mean,band,in_band}``, ``deck.false_safe``) and, for ``"auto"``, the error series
 (:data:`SERIES_KEYS`), returning a :class:`GateReport` of frozen :class:`GateResult`.
 """
@@ -59,11 +62,12 @@ SERIES_KEYS = {
     "estimation": ("estimation.{dof}.error", "estimation.{dof}.sigma"),  # errors (N,); σ (N,) optional
     "prediction": ("prediction.{h}.{dof}.error", "prediction.{h}.{dof}.truth"),  # errors; truth at the
     # predicted times (optional: without it the normaliser's own sampling error is left out)
+    "prediction_ratio": ("prediction.{h}.{dof}.error", "prediction.{h}.{dof}.sigma"),  # errors; σ (optional)
     "landing": ("deck.false_safe",),  # (N,) 1 where the flag said "safe" and the deck was not, else 0
 }
 
 Kind = Literal["range", "ceiling", "floor", "band"]
-_SECTIONS = ("k", "estimation", "nees", "prediction", "horizon", "landing")
+_SECTIONS = ("k", "estimation", "nees", "prediction", "prediction_ratio", "horizon", "landing")
 
 
 class GateError(ShipcastError):
@@ -72,8 +76,8 @@ class GateError(ShipcastError):
 
 @dataclass(frozen=True)
 class Gate:
-    """One bound.  ``section`` (estimation, nees, prediction, horizon, landing), ``output`` (a DOF, a
-    deck output, ``"*"`` or None), ``horizon`` (the label ``"5s"``, prediction only), ``kind``:
+    """One bound.  ``section`` (estimation, nees, prediction, prediction_ratio, horizon, landing), ``output`` (a DOF, a
+    deck output, ``"*"`` or None), ``horizon`` (the label ``"5s"``, prediction sections only), ``kind``:
     ``range`` (lo ≤ m ≤ hi, or |m − target| ≤ tol), ``ceiling`` (m ≤ hi + tol), ``floor`` (m ≥ lo − tol),
     ``band`` (the NEES inside ``lo``/``hi``, or inside its own χ² band when ``auto_band``)."""
 
@@ -92,6 +96,7 @@ class Gate:
         ``horizon_s.roll.empirical``, ``consistency.nees.mean``, ``deck.false_safe`` (the scores' keys)."""
         return {"estimation": f"estimation.{output}.ratio",
                 "prediction": f"prediction.{self.horizon}.{output}.normalised_error",
+                "prediction_ratio": f"prediction.{self.horizon}.{output}.ratio",
                 "horizon": f"horizon_s.{output}.empirical", "nees": "consistency.nees.mean",
                 "landing": "deck.false_safe"}[self.section]
 
@@ -278,6 +283,12 @@ def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSp
                 for out, spec in _table(source, f"{where}.{hkey}", outs).items():
                     gates.append(_one_sided(source, f"{where}.{hkey}.{out}", "prediction", out, spec, "max",
                                             horizon=lab))
+        elif section == "prediction_ratio":
+            for hkey, outs in sec.items():
+                lab = _horizon_label(source, where, hkey)
+                for out, spec in _table(source, f"{where}.{hkey}", outs).items():
+                    gates.append(_range_gate(source, f"{where}.{hkey}.{out}", "prediction_ratio", out, spec,
+                                             horizon=lab))
         elif section == "horizon":
             for out, spec in sec.items():
                 gates.append(_one_sided(source, f"{where}.{out}", "horizon", out, spec, "min", auto_ok=False,
@@ -291,7 +302,7 @@ def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSp
                 raise _err(source, f"{where}.false_safe", f"max: a rate must lie in [0, 1], got {g.hi!r}")
             gates.append(g)
     if not gates:
-        raise _err(source, "gates", "no gates: give at least one of estimation, nees, prediction, horizon, landing")
+        raise _err(source, "gates", "no gates: give at least one of " + ", ".join(_SECTIONS[1:]))
     return GateSpec(gates=tuple(gates), k=k, source=source)
 
 
@@ -334,7 +345,7 @@ def _auto_se(g: Gate, output: str | None, measured: float, series: Mapping[str, 
             se, _ = mean_standard_error(np.asarray(series[need], float)[np.isfinite(series[need])])
             return se
         companion = series.get(opt[0]) if opt else None
-        if g.section == "estimation":
+        if g.section in ("estimation", "prediction_ratio"):
             r = rms_error(series[need], sigma=companion) if companion is not None else rms_error(series[need])
         else:
             r = rms_error(series[need], truth=companion) if companion is not None else rms_error(series[need])
@@ -397,12 +408,13 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
             available = list(_get(scores, (key,), src, mine[0].name_for(mine[0].output)))
             for g, out in _outputs(mine, available):
                 check(g, out, (key, out, leaf))
-        elif section == "prediction":
+        elif section in ("prediction", "prediction_ratio"):
+            leaf = "normalised_error" if section == "prediction" else "ratio"
             for h in dict.fromkeys(g.horizon for g in mine):
                 at_h = [g for g in mine if g.horizon == h]
                 available = list(_get(scores, ("prediction", h), src, at_h[0].name_for(at_h[0].output)))
                 for g, out in _outputs(at_h, available):
-                    check(g, out, ("prediction", h, out, "normalised_error"))
+                    check(g, out, ("prediction", h, out, leaf))
         elif section == "nees":
             results += [_nees(g, scores) for g in mine]
         else:
@@ -417,8 +429,9 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
 
     * ``estimation.<o>.error`` = ``est.<o>`` − ``truth.<o>`` and ``estimation.<o>.sigma`` = ``sigma.<o>`` at
       t ≥ skip (the σ only where the estimator gave one everywhere there);
-    * ``prediction.<h>s.<o>.error`` = ``pred.<o>.<h>s`` − ``truth.<o>`` and ``….truth`` = ``truth.<o>`` at the
-      predicted times t whose issue time t − h is ≥ skip and where the prediction is finite.
+    * ``prediction.<h>s.<o>.error`` = ``pred.<o>.<h>s`` − ``truth.<o>``, ``….truth`` = ``truth.<o>`` and
+      ``….sigma`` = ``pred_sigma.<o>.<h>s`` (where finite throughout) at the predicted times t whose issue
+      time t − h is ≥ skip and where the prediction is finite.
 
     ``deck.false_safe`` is not derived (the runner keeps no per-issue-time flags): a landing gate with
     ``tol = "auto"`` needs the caller to add that series.
@@ -451,6 +464,9 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
         m = np.isfinite(pred) & (t - h >= skip - 1e-9)
         out[f"prediction.{lab}.{o}.error"] = pred[m] - truth[m]
         out[f"prediction.{lab}.{o}.truth"] = np.asarray(truth, float)[m]
+        ps = a.get(f"pred_sigma.{o}.{lab}")
+        if ps is not None and np.all(np.isfinite(np.asarray(ps)[m])):
+            out[f"prediction.{lab}.{o}.sigma"] = np.asarray(ps, float)[m]
     return out
 
 

@@ -131,6 +131,7 @@ def test_nan_and_missing_nees_fail_but_missing_outputs_are_errors():
     ({"horizon": {"roll": {"min": 3, "tol": "auto"}}}, r"tol: 'auto' is not available here"),
     ({"landing": {"false_safe": {"max": 1.5}}}, r"max: a rate must lie in \[0, 1\], got 1.5"),
     ({"landing": {}}, r"false_safe: missing"),
+    ({"prediction_ratio": {"2s": {"heave": {"target": 1.0}}}}, r"\[gates.prediction_ratio.2s.heave\] tol: missing"),
 ])
 def test_parse_errors_name_the_key(table, match):
     with pytest.raises(GateError, match=match):

@@ -7,11 +7,15 @@ lies within k = 4 sampling SEs of 1 unless the SE is wrong (a too-small SE makes
 too-large one makes it toothless: the test checks the SE against the theoretical one of
 ``scores.estimation_error_acov`` + ``scores.rms_relative_standard_error``).
 
-Total time: about 2 s.
+The last test gates a 400-s run of a shipped scenario (linear engine) scored with the examples/ plugin.
+
+Total time: about 3 s.
 """
 
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +24,9 @@ import tomllib
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.io.junit import junit_xml, write_junit
 from shipcast.models import build_model
-from shipcast.testbench.gates import GateError, evaluate_gates, parse_gates
+from shipcast.testbench.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
+from shipcast.testbench.runner import run_scenario
+from shipcast.testbench.scenario import load_scenario
 from shipcast.testbench.scores import estimation_error_acov, rms_relative_standard_error
 
 FT = 0.3048
@@ -76,7 +82,7 @@ def test_parse_and_evaluate_pass_and_fail():
     assert r["prediction.5s.pitch.normalised_error"].bound == (-math.inf, pytest.approx(0.55))
     assert r["estimation.heave.ratio"].bound == (pytest.approx(0.9), pytest.approx(1.1))
     line = r["estimation.pitch.ratio"].line()
-    assert line.startswith("FAIL estimation.pitch.ratio = 0.95 in [0.5, 0.9]") and "range" in line
+    assert line == "FAIL estimation.pitch.ratio = 0.95; bound [0.5, 0.9]; fixed range"
     ok = evaluate_gates(spec, _scores(estimation__pitch__ratio=0.7, prediction__5s__pitch__normalised_error=0.54))
     assert ok.passed and ok.exit_code == 0
 
@@ -125,6 +131,7 @@ def test_nan_and_missing_nees_fail_but_missing_outputs_are_errors():
     ({"horizon": {"roll": {"min": 3, "tol": "auto"}}}, r"tol: 'auto' is not available here"),
     ({"landing": {"false_safe": {"max": 1.5}}}, r"max: a rate must lie in \[0, 1\], got 1.5"),
     ({"landing": {}}, r"false_safe: missing"),
+    ({"prediction_ratio": {"2s": {"heave": {"target": 1.0}}}}, r"\[gates.prediction_ratio.2s.heave\] tol: missing"),
 ])
 def test_parse_errors_name_the_key(table, match):
     with pytest.raises(GateError, match=match):
@@ -198,9 +205,72 @@ def test_junit_xml_round_trip(tmp_path):
     failed = {c.get("name"): c.find("failure") for c in cases}
     assert failed["estimation.heave.ratio"] is None
     f = failed["estimation.pitch.ratio"]
-    assert f is not None and f.get("message").startswith("FAIL estimation.pitch.ratio = 0.95")
-    assert cases[0].find("system-out").text.startswith("PASS estimation.heave.ratio = 1.05")
+    assert f is not None and f.get("message").startswith("FAIL estimation.pitch.ratio = 0.95; bound [0.5, 0.9]")
+    assert cases[0].find("system-out").text == "PASS estimation.heave.ratio = 1.05; bound [0.9, 1.1]; target 1 ± 0.1"
     assert all(c.find("failure") is None for c in suites[1].findall("testcase"))
     err = suites[2].find("testcase").find("error")
     assert err.get("message") == "c.toml: [gates] k: bad"
     assert junit_xml(reports).startswith(b"<?xml version='1.0' encoding='utf-8'?>")
+
+
+def test_gates_on_a_run_of_the_example_plugin_pass_and_fail_when_tightened(tmp_path):
+    """A shipped scenario scored with the examples/ plugin (a file outside the package), gated from its Result:
+    ceilings just above the measured values pass, ceilings below them fail (exit code 1, JUnit failures);
+    "auto" ceilings at the measured value pass (measured ≤ ceiling + 4 SE) and at half of it fail."""
+    scn = load_scenario("dd963_sry_ss5_model")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=400.0))
+    plugin = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
+    result = run_scenario(scn, engine="linear", estimator=f"{plugin}:Smoother")
+    measured = {d: result.scores["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
+    series = series_from_result(result)
+    n_issue = result.scores["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
+    assert series["prediction.2s.roll.error"].size == n_issue
+    # the series reproduce the runner's score (the same samples, the same normaliser up to its window)
+    rms = math.sqrt(np.mean(series["prediction.2s.roll.error"] ** 2))
+    assert rms / result.scores["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
+
+    def gates(factor, tol=0.0):
+        return parse_gates({"prediction": {"2s": {d: {"max": v * factor, "tol": tol} for d, v in measured.items()}}})
+
+    ok = gate_result(gates(1.01), result)
+    assert ok.passed and ok.suite == "dd963_sry_ss5_model/smoother"
+    bad = gate_result(gates(0.99), result)
+    assert bad.exit_code == 1 and len(bad.failed) == 3
+    assert gate_result(gates(1.0, "auto"), result).passed
+    assert not gate_result(gates(0.5, "auto"), result).passed
+    root = ET.parse(write_junit(tmp_path / "g.xml", [ok, bad])).getroot()
+    assert [s.get("failures") for s in root.findall("testsuite")] == ["0", "3"]
+
+
+MODEL_CONSISTENT_GATES = tomllib.loads("""
+[gates]
+k = 4
+[gates.estimation]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.2s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.5s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.prediction_ratio.10s]
+"*" = { target = 1.0, tol = "auto" }
+[gates.nees]
+band = "auto"
+""")["gates"]
+
+
+def test_the_projects_model_consistent_gates_as_a_gates_table():
+    """tests/test_gates_model_consistent.py's three gates (estimation error = σ, prediction error = the eq-80b
+    bound at 2/5/10 s, NEES in its band) as a [gates] table with "auto" tolerances, on a 1200-s run of the
+    shipped heave-pitch model-consistent scenario (exact linear samples of the truth's model, the report's
+    filter): all pass; the same table on a filter told a 2x smaller measurement noise than the truth's fails."""
+    scn = load_scenario("dd963_hp_ss5_model")
+    scn = replace(scn, truth=replace(scn.truth, duration_s=1200.0))
+    spec = parse_gates(MODEL_CONSISTENT_GATES, source="MODEL_CONSISTENT_GATES")
+    rep = gate_result(spec, run_scenario(scn, engine="linear"))
+    names = [r.name for r in rep.results]
+    assert "estimation.deck.vertical.ratio" in names and "prediction.10s.pitch.ratio" in names
+    assert rep.passed, rep.lines()
+    assert all(r.se is not None and 0 < r.se < 0.05 for r in rep.results if r.name != "consistency.nees.mean")
+    wrong = replace(scn, filter=replace(scn.filter, noise={c: v / 2 for c, v in scn.sensors.noise.items()}))
+    bad = gate_result(spec, run_scenario(wrong, engine="linear"))
+    assert not bad.passed and "consistency.nees.mean" in [r.name for r in bad.failed]

@@ -17,6 +17,9 @@ project's own model-consistent gates are the same mechanism.  The table::
     roll = { max = 0.5 }
     "*" = { max = 0.9, tol = "auto" }       # ≤ 0.9 + k SE ("not significantly worse than 0.9")
 
+    [gates.prediction_ratio."5s"]           # RMS prediction error / the estimator's σ at 5 s (1 = honest)
+    "*" = { target = 1.0, tol = "auto" }    # the same forms as [gates.estimation]
+
     [gates.horizon]                         # empirical horizon at the scenario's threshold (25 %) above a floor
     roll = { min = "3s" }                   # s; tol in s (a number; no "auto")
 
@@ -29,7 +32,7 @@ estimator.  ``"*"`` stands for every output the run scores in that section.
 
 :func:`parse_gates` turns the table into a :class:`GateSpec` (one-line :class:`GateError` naming the key
 and the value); :func:`evaluate_gates` checks a scores mapping of the runner's shape (``result.scores``:
-``estimation.<dof>.ratio``, ``prediction.<h>s.<dof>.normalised_error``, ``horizon_s.<dof>.empirical``,
+``estimation.<dof>.ratio``, ``prediction.<h>s.<dof>.{normalised_error,ratio}``, ``horizon_s.<dof>.empirical``,
 ``consistency.nees.{mean,band,in_band}``, ``deck.false_safe``) and, for ``"auto"``, the error series
 (:data:`SERIES_KEYS`), returning a :class:`GateReport` of frozen :class:`GateResult`.
 """
@@ -47,7 +50,7 @@ from ..units import UnitError, parse_duration
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
-           "SERIES_KEYS", "DEFAULT_K"]
+           "series_from_result", "gate_result", "SERIES_KEYS", "DEFAULT_K"]
 
 #: "auto" tolerances are this many sampling standard errors unless ``[gates] k`` says otherwise; 4 SE
 #: leave a false alarm probability of 6e-5 per gate for a Gaussian score (the project's own gates use 4)
@@ -59,11 +62,12 @@ SERIES_KEYS = {
     "estimation": ("estimation.{dof}.error", "estimation.{dof}.sigma"),  # errors (N,); σ (N,) optional
     "prediction": ("prediction.{h}.{dof}.error", "prediction.{h}.{dof}.truth"),  # errors; truth at the
     # predicted times (optional: without it the normaliser's own sampling error is left out)
+    "prediction_ratio": ("prediction.{h}.{dof}.error", "prediction.{h}.{dof}.sigma"),  # errors; σ (optional)
     "landing": ("deck.false_safe",),  # (N,) 1 where the flag said "safe" and the deck was not, else 0
 }
 
 Kind = Literal["range", "ceiling", "floor", "band"]
-_SECTIONS = ("k", "estimation", "nees", "prediction", "horizon", "landing")
+_SECTIONS = ("k", "estimation", "nees", "prediction", "prediction_ratio", "horizon", "landing")
 
 
 class GateError(ShipcastError):
@@ -72,8 +76,8 @@ class GateError(ShipcastError):
 
 @dataclass(frozen=True)
 class Gate:
-    """One bound.  ``section`` (estimation, nees, prediction, horizon, landing), ``output`` (a DOF, a
-    deck output, ``"*"`` or None), ``horizon`` (the label ``"5s"``, prediction only), ``kind``:
+    """One bound.  ``section`` (estimation, nees, prediction, prediction_ratio, horizon, landing), ``output`` (a DOF, a
+    deck output, ``"*"`` or None), ``horizon`` (the label ``"5s"``, prediction sections only), ``kind``:
     ``range`` (lo ≤ m ≤ hi, or |m − target| ≤ tol), ``ceiling`` (m ≤ hi + tol), ``floor`` (m ≥ lo − tol),
     ``band`` (the NEES inside ``lo``/``hi``, or inside its own χ² band when ``auto_band``)."""
 
@@ -92,6 +96,7 @@ class Gate:
         ``horizon_s.roll.empirical``, ``consistency.nees.mean``, ``deck.false_safe`` (the scores' keys)."""
         return {"estimation": f"estimation.{output}.ratio",
                 "prediction": f"prediction.{self.horizon}.{output}.normalised_error",
+                "prediction_ratio": f"prediction.{self.horizon}.{output}.ratio",
                 "horizon": f"horizon_s.{output}.empirical", "nees": "consistency.nees.mean",
                 "landing": "deck.false_safe"}[self.section]
 
@@ -119,11 +124,11 @@ class GateResult:
     se: float | None = None
 
     def line(self) -> str:
-        """``PASS estimation.heave.ratio = 1.013 in [0.92, 1.08] (…)``."""
+        """``PASS estimation.heave.ratio = 1.013; bound [0.92, 1.08]; target 1 ± 0.08``."""
         lo, hi = self.bound
-        where = (f"in [{lo:.6g}, {hi:.6g}]" if math.isfinite(lo) and math.isfinite(hi) else
-                 f"<= {hi:.6g}" if math.isfinite(hi) else f">= {lo:.6g}")
-        return f"{'PASS' if self.passed else 'FAIL'} {self.name} = {self.measured:.6g} {where} ({self.detail})"
+        where = (f"[{lo:.4g}, {hi:.4g}]" if math.isfinite(lo) and math.isfinite(hi) else
+                 f"<= {hi:.4g}" if math.isfinite(hi) else f">= {lo:.4g}")
+        return f"{'PASS' if self.passed else 'FAIL'} {self.name} = {self.measured:.4g}; bound {where}; {self.detail}"
 
 
 @dataclass(frozen=True)
@@ -278,6 +283,12 @@ def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSp
                 for out, spec in _table(source, f"{where}.{hkey}", outs).items():
                     gates.append(_one_sided(source, f"{where}.{hkey}.{out}", "prediction", out, spec, "max",
                                             horizon=lab))
+        elif section == "prediction_ratio":
+            for hkey, outs in sec.items():
+                lab = _horizon_label(source, where, hkey)
+                for out, spec in _table(source, f"{where}.{hkey}", outs).items():
+                    gates.append(_range_gate(source, f"{where}.{hkey}.{out}", "prediction_ratio", out, spec,
+                                             horizon=lab))
         elif section == "horizon":
             for out, spec in sec.items():
                 gates.append(_one_sided(source, f"{where}.{out}", "horizon", out, spec, "min", auto_ok=False,
@@ -291,7 +302,7 @@ def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSp
                 raise _err(source, f"{where}.false_safe", f"max: a rate must lie in [0, 1], got {g.hi!r}")
             gates.append(g)
     if not gates:
-        raise _err(source, "gates", "no gates: give at least one of estimation, nees, prediction, horizon, landing")
+        raise _err(source, "gates", "no gates: give at least one of " + ", ".join(_SECTIONS[1:]))
     return GateSpec(gates=tuple(gates), k=k, source=source)
 
 
@@ -334,7 +345,7 @@ def _auto_se(g: Gate, output: str | None, measured: float, series: Mapping[str, 
             se, _ = mean_standard_error(np.asarray(series[need], float)[np.isfinite(series[need])])
             return se
         companion = series.get(opt[0]) if opt else None
-        if g.section == "estimation":
+        if g.section in ("estimation", "prediction_ratio"):
             r = rms_error(series[need], sigma=companion) if companion is not None else rms_error(series[need])
         else:
             r = rms_error(series[need], truth=companion) if companion is not None else rms_error(series[need])
@@ -346,20 +357,20 @@ def _auto_se(g: Gate, output: str | None, measured: float, series: Mapping[str, 
 
 
 def _judge(g: Gate, name: str, measured: float, k: float, se: float | None) -> GateResult:
-    tol = k * se if g.tol == "auto" else float(g.tol)
-    tol_txt = (f"tol {k:g} SE = {tol:.3g} (SE {se:.3g})" if g.tol == "auto" else
-               f"tol {tol:g}" if tol else "")
+    auto = g.tol == "auto"
+    tol = k * se if auto else float(g.tol)
+    tol_txt = f"{k:g} SE (SE {se:.3g})" if auto else f"{tol:g}"
     if g.kind == "range" and g.target is not None:
         lo, hi = g.target - tol, g.target + tol
-        rule = f"target {g.target:g} ± {tol:.3g}" + (f"; {tol_txt}" if g.tol == "auto" else "")
+        rule = f"target {g.target:g} ± {tol_txt}"
     elif g.kind == "range":
-        lo, hi, rule = g.lo, g.hi, f"range [{g.lo:g}, {g.hi:g}]"
+        lo, hi, rule = g.lo, g.hi, "fixed range"
     elif g.kind == "ceiling":
         lo, hi = -math.inf, g.hi + tol
-        rule = f"ceiling {g.hi:g}" + (f" + {tol_txt}" if tol_txt else "")
+        rule = f"ceiling {g.hi:g}" + (f" + {tol_txt}" if auto or tol else "")
     else:
         lo, hi = g.lo - tol, math.inf
-        rule = f"floor {g.lo:g}" + (f" − {tol_txt}" if tol_txt else "")
+        rule = f"floor {g.lo:g}" + (f" − {tol_txt}" if auto or tol else "")
     if not math.isfinite(measured) and not (math.isinf(measured) and g.kind == "floor" and measured > 0):
         return GateResult(name=name, measured=measured, bound=(lo, hi), passed=False,
                           detail=f"{rule}; not measured ({measured})", se=se)
@@ -378,6 +389,8 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
     section by section (estimation, nees, prediction, horizon, landing), in file order within each.
     """
     src = spec.source
+    if hasattr(scores, "to_dict") and not isinstance(scores, Mapping):  # the runner's typed Scores
+        scores = scores.to_dict()
     results: list[GateResult] = []
 
     def check(g: Gate, out: str | None, path: tuple[str, ...]) -> None:
@@ -395,18 +408,76 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
             available = list(_get(scores, (key,), src, mine[0].name_for(mine[0].output)))
             for g, out in _outputs(mine, available):
                 check(g, out, (key, out, leaf))
-        elif section == "prediction":
+        elif section in ("prediction", "prediction_ratio"):
+            leaf = "normalised_error" if section == "prediction" else "ratio"
             for h in dict.fromkeys(g.horizon for g in mine):
                 at_h = [g for g in mine if g.horizon == h]
                 available = list(_get(scores, ("prediction", h), src, at_h[0].name_for(at_h[0].output)))
                 for g, out in _outputs(at_h, available):
-                    check(g, out, ("prediction", h, out, "normalised_error"))
+                    check(g, out, ("prediction", h, out, leaf))
         elif section == "nees":
             results += [_nees(g, scores) for g in mine]
         else:
             for g in mine:
                 check(g, None, ("deck", "false_safe"))
     return GateReport(results=tuple(results), suite=suite)
+
+
+def series_from_result(result: Any) -> dict[str, np.ndarray]:
+    """The error series of :data:`SERIES_KEYS` from a run's ``Result`` (its ``arrays`` and
+    ``scores["scoring_window"]["skip_s"]``), over the samples the runner scored:
+
+    * ``estimation.<o>.error`` = ``est.<o>`` − ``truth.<o>`` and ``estimation.<o>.sigma`` = ``sigma.<o>`` at
+      t ≥ skip (the σ only where the estimator gave one everywhere there);
+    * ``prediction.<h>s.<o>.error`` = ``pred.<o>.<h>s`` − ``truth.<o>``, ``….truth`` = ``truth.<o>`` and
+      ``….sigma`` = ``pred_sigma.<o>.<h>s`` (where finite throughout) at the predicted times t whose issue
+      time t − h is ≥ skip and where the prediction is finite.
+
+    ``deck.false_safe`` is not derived (the runner keeps no per-issue-time flags): a landing gate with
+    ``tol = "auto"`` needs the caller to add that series.
+    """
+    a = result.arrays
+    t = np.asarray(a["t"], float)
+    skip = float(result.scores["scoring_window"]["skip_s"])
+    valid = t >= skip
+    out: dict[str, np.ndarray] = {}
+    for key, est in a.items():
+        if not key.startswith("est."):
+            continue
+        o = key[4:]
+        truth = a.get(f"truth.{o}")
+        if truth is None:
+            continue
+        out[f"estimation.{o}.error"] = (np.asarray(est, float) - truth)[valid]
+        sig = a.get(f"sigma.{o}")
+        if sig is not None and np.all(np.isfinite(np.asarray(sig)[valid])):
+            out[f"estimation.{o}.sigma"] = np.asarray(sig, float)[valid]
+    for key, pred in a.items():
+        if not key.startswith("pred."):
+            continue
+        o, _, lab = key[5:].rpartition(".")
+        truth = a.get(f"truth.{o}")
+        if truth is None or not lab.endswith("s"):
+            continue
+        h = float(lab[:-1])
+        pred = np.asarray(pred, float)
+        m = np.isfinite(pred) & (t - h >= skip - 1e-9)
+        out[f"prediction.{lab}.{o}.error"] = pred[m] - truth[m]
+        out[f"prediction.{lab}.{o}.truth"] = np.asarray(truth, float)[m]
+        ps = a.get(f"pred_sigma.{o}.{lab}")
+        if ps is not None and np.all(np.isfinite(np.asarray(ps)[m])):
+            out[f"prediction.{lab}.{o}.sigma"] = np.asarray(ps, float)[m]
+    return out
+
+
+def gate_result(spec: GateSpec, result: Any, *, suite: str | None = None) -> GateReport:
+    """:func:`evaluate_gates` on a run's ``Result``: its scores, and its series for "auto" tolerances
+    (:func:`series_from_result`).  ``suite`` defaults to the scenario's name and the estimator's."""
+    if suite is None:
+        est = result.scores.get("estimator", {}).get("name", "") if isinstance(result.scores, Mapping) else ""
+        scn = getattr(getattr(result, "scenario", None), "name", None) or result.meta.get("scenario", "run")
+        suite = f"{scn}/{est}" if est else str(scn)
+    return evaluate_gates(spec, result.scores, series=series_from_result(result), suite=suite)
 
 
 def _nees(g: Gate, scores: Mapping) -> GateResult:
@@ -418,7 +489,7 @@ def _nees(g: Gate, scores: Mapping) -> GateResult:
     measured = float(nees["mean"])
     if g.auto_band:
         lo, hi = (float(b) for b in nees.get("band", (math.nan, math.nan)))
-        rule = f"the 95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples"
+        rule = f"95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples"
     else:
         lo, hi = g.lo, g.hi
         rule = f"band [{lo:g}, {hi:g}]"

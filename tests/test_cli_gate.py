@@ -51,7 +51,7 @@ def test_gate_passes_then_fails_when_tightened(scenario, tmp_path, capsys):
     junit = tmp_path / "g.xml"
     assert main(["gate", str(p), "--engine", "linear", "--junit", str(junit)]) == 0
     out = capsys.readouterr().out
-    m = re.search(r"PASS prediction\.2s\.roll\.normalised_error = ([0-9.]+) <= 5", out)
+    m = re.search(r"PASS prediction\.2s\.roll\.normalised_error = ([0-9.]+); bound <= 5", out)
     assert m, out
     measured = float(m.group(1))
     root = ET.parse(junit).getroot()
@@ -59,7 +59,7 @@ def test_gate_passes_then_fails_when_tightened(scenario, tmp_path, capsys):
     p = scenario(0.5 * measured)
     assert main(["gate", str(p), "--engine", "linear", "--junit", str(junit)]) == 1
     out = capsys.readouterr().out
-    assert f"FAIL prediction.2s.roll.normalised_error = {measured:.6g}" in out
+    assert re.search(rf"FAIL prediction\.2s\.roll\.normalised_error = {re.escape(m.group(1))}; bound <= ", out), out
     fails = ET.parse(junit).getroot().findall(".//failure")
     assert len(fails) == 1 and "prediction.2s.roll" in fails[0].get("message")
 

@@ -29,11 +29,15 @@ docs/validation_bench.md, "Model-consistent gates").
 The NEES band is two-sided 95 % for the mean of χ²(d) over N_eff = N / τ_int independent samples, with τ_int
 the integrated autocorrelation time of the NEES series itself (``scores.integrated_autocorr_time``).
 
+The bounds are the scenarios' own ``[gates]`` tables, evaluated by ``shipcast.testbench.gates`` — the one
+implementation ``shipcast gate`` runs for users — so the project's CI gates and a user's are the same code.
+
 Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo truths).
 """
 
 import pytest
 
+from shipcast.testbench.gates import gate_result, parse_gates
 from shipcast.testbench.result import horizon_label
 from shipcast.testbench.runner import run_scenario, sampling_errors
 from shipcast.testbench.scenario import load_scenario
@@ -41,8 +45,6 @@ from shipcast.testbench.scenario import load_scenario
 pytestmark = pytest.mark.slow
 
 CASES = ("dd963_hp_ss5_model", "dd963_sry_ss5_model")
-EST_TOL = 0.08  #: issue 5: estimation RMS error within ±8 % of the filter's σ
-PRED_TOL = 0.10  #: issue 5: prediction error within ±10 % of the bound at 2, 5, 10 s
 MIN_SIGMAS = 4.0  #: each tolerance must be at least this many sampling standard errors
 ACOV_LAGS = 6000  #: 600 s of lags: the slowest error mode (sway–yaw, ~50 s) has decayed to < 1e-5
 
@@ -53,43 +55,43 @@ def case(request):
     assert scn.truth.fidelity == "model-consistent" and scn.truth.duration_s == 3600.0
     result = run_scenario(scn, engine="mujoco")
     assert not result.partial
-    return scn, result
+    return scn, result, parse_gates(scn.gates, source=scn.source)
 
 
-def _sampling_errors(scn, result) -> dict[str, dict[str, float]]:
-    """{output: {"est": SE, "2s": SE, ...}} relative standard errors of the measured RMS values."""
-    return sampling_errors(scn, result, n_lags=ACOV_LAGS)
+def _tolerance(spec, section: str, horizon: str | None = None) -> float:
+    """The half-width of the scenario's "*" range gate in ``section`` (at ``horizon``)."""
+    g = next(g for g in spec.gates if g.section == section and g.output == "*" and (horizon is None or g.horizon == horizon))
+    return 0.5 * (g.hi - g.lo)
 
 
 def test_tolerances_are_at_least_four_sampling_sigmas(case):
-    scn, result = case
-    for name, se in _sampling_errors(scn, result).items():
-        assert EST_TOL >= MIN_SIGMAS * se["est"], (name, se)
+    scn, result, spec = case
+    est_tol = _tolerance(spec, "estimation")
+    assert est_tol == pytest.approx(0.08)  # issue 5: estimation RMS error within ±8 % of the filter's σ
+    for name, se in sampling_errors(scn, result, n_lags=ACOV_LAGS).items():
+        assert est_tol >= MIN_SIGMAS * se["est"], (name, se)
         for h in scn.predictor.horizons_s:
-            assert PRED_TOL >= MIN_SIGMAS * se[horizon_label(h)], (name, h, se)
+            lab = horizon_label(h)
+            pred_tol = _tolerance(spec, "prediction_ratio", lab)
+            assert pred_tol == pytest.approx(0.10)  # issue 5: prediction error within ±10 % of the bound
+            assert pred_tol >= MIN_SIGMAS * se[lab], (name, h, se)
 
 
-def test_estimation_error_matches_the_filter_sigma(case):
-    scn, result = case
-    est = result.scores["estimation"]
-    assert set(scn.vessel.dofs) <= set(est)
-    bad = {k: round(v["ratio"], 4) for k, v in est.items() if not abs(v["ratio"] - 1.0) <= EST_TOL}
-    assert not bad, f"{scn.name}: estimation RMS error / σ outside 1 ± {EST_TOL}: {bad}"
+def test_the_scenarios_gates_pass(case):
+    scn, result, spec = case
+    report = gate_result(spec, result)
+    names = {r.name for r in report.results}
+    for d in scn.vessel.dofs:
+        assert f"estimation.{d}.ratio" in names
+        for h in ("2s", "5s", "10s"):
+            assert f"prediction.{h}.{d}.ratio" in names
+    assert "consistency.nees.mean" in names
+    assert report.passed, "\n".join(r.line() for r in report.failed)
 
 
-@pytest.mark.parametrize("horizon", ["2s", "5s", "10s"])
-def test_prediction_error_matches_the_bound(case, horizon):
-    scn, result = case
-    pred = result.scores["prediction"][horizon]
-    assert set(scn.vessel.dofs) <= set(pred)
-    bad = {k: round(v["ratio"], 4) for k, v in pred.items() if not abs(v["ratio"] - 1.0) <= PRED_TOL}
-    assert not bad, f"{scn.name}: {horizon} prediction RMS error / bound outside 1 ± {PRED_TOL}: {bad}"
-
-
-def test_nees_is_in_its_chi2_band(case):
-    scn, result = case
+def test_nees_is_over_the_motions_and_its_band_is_about_its_dof(case):
+    scn, result, _ = case
     nees = result.scores["consistency"]["nees"]
     assert nees["dof"] == len(scn.vessel.dofs) and nees["over"].startswith("motions")
     lo, hi = nees["band"]
     assert lo < nees["dof"] < hi  # the band is about the χ² mean it tests
-    assert lo <= nees["mean"] <= hi, f"{scn.name}: NEES mean {nees['mean']:.3f} outside [{lo:.3f}, {hi:.3f}]"

@@ -28,8 +28,7 @@ def register(subparsers) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from ..io.junit import write_junit
-    from ..testbench.gate_run import gate_result
-    from ..testbench.gates import parse_gates
+    from ..testbench.gates import gate_result, parse_gates
     from ..testbench.runner import run_scenario
     from ..testbench.scenario import load_scenario
     from ..units import parse_duration

@@ -433,8 +433,8 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
       ``….sigma`` = ``pred_sigma.<o>.<h>s`` (where finite throughout) at the predicted times t whose issue
       time t − h is ≥ skip and where the prediction is finite.
 
-    ``deck.false_safe`` is not derived (the runner keeps no per-issue-time flags): a landing gate with
-    ``tol = "auto"`` needs the caller to add that series.
+    * ``deck.false_safe``: the runner's per-issue-time indicator (1 where the flag said "safe" and the deck
+      was not) from ``result.score_series``, where the run has a deck point.
     """
     a = result.arrays
     t = np.asarray(a["t"], float)
@@ -467,6 +467,9 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
         ps = a.get(f"pred_sigma.{o}.{lab}")
         if ps is not None and np.all(np.isfinite(np.asarray(ps)[m])):
             out[f"prediction.{lab}.{o}.sigma"] = np.asarray(ps, float)[m]
+    fs = getattr(result, "score_series", {}).get("deck.false_safe")
+    if fs is not None:
+        out["deck.false_safe"] = np.asarray(fs, float)
     return out
 
 

@@ -314,7 +314,7 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
             if not est_mask[j]:
                 continue
             err = yp[: N - lag, j][ok] - truth_y[lag:, j][ok]
-            rms = float(np.sqrt(np.nanmean(err ** 2))) if err.size else math.nan
+            rms = float(np.sqrt(np.nanmean(err ** 2))) if np.isfinite(err).any() else math.nan
             sv = ys[: N - lag, j][ok]
             bound = float(np.sqrt(np.mean(sv ** 2))) if np.isfinite(sv).all() and sv.size else math.nan
             if model_based:

@@ -88,6 +88,10 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
     derive = j_deck is not None and not est_mask[j_deck] and deck_output in deck_rows
     if derive:
         row = deck_rows[deck_output]
+    s0 = int(np.argmax(valid)) if valid.any() else N
+    if not valid[s0:].all():
+        raise ValueError("drive_estimator: the scored samples must be a suffix of the record (t ≥ skip)")
+    truth_finite = bool(np.isfinite(truth).all())
     ready = info.ready_after_s
     ready_index = int(np.searchsorted(t, ready, side="left"))
 
@@ -132,17 +136,23 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
             d.deck_pred[sl] = pm[:, pos_deck, j_deck]
             if ps is not None:
                 d.deck_sig[sl] = np.broadcast_to(ps, pm.shape)[:, pos_deck, j_deck]
-        # error curve: issue times i in this block that are scored and whose target i + lag exists
-        idx = np.arange(i0, i0 + n)
-        v = valid[sl]
+        # error curve: issue times i of this block that are scored and whose target i + lag exists; the scored
+        # issue times are a suffix (t ≥ skip), so each lag's pairs are two contiguous slices (no gathers)
+        a0 = max(i0, s0)
+        finite = np.isfinite(pm).all() and truth_finite
         for c, (lag, p) in enumerate(zip(curve_lags, pos_curve)):
-            ok = v & (idx + lag < N)
-            if not ok.any():
+            b0 = min(i0 + n, N - lag)
+            if b0 <= a0:
                 continue
-            e = pm[ok, p] - truth[idx[ok] + lag]
-            fin = np.isfinite(e)
-            d.curve_sse[c] += np.where(fin, e, 0.0).__pow__(2).sum(axis=0)
-            d.curve_n[c] += fin.sum(axis=0)
+            e = pm[a0 - i0: b0 - i0, p] - truth[a0 + lag: b0 + lag]
+            if finite:
+                d.curve_sse[c] += np.einsum("ik,ik->k", e, e)
+                d.curve_n[c] += b0 - a0
+            else:
+                fin = np.isfinite(e)
+                e = np.where(fin, e, 0.0)
+                d.curve_sse[c] += np.einsum("ik,ik->k", e, e)
+                d.curve_n[c] += fin.sum(axis=0)
         for key, val in extras.items():
             arr = extras_acc.get(key)
             if arr is None:

@@ -1,0 +1,608 @@
+"""The report's reduced-order filter model of any frequency-domain vessel database.
+
+The report (chapter 3) builds its filter model of the DD-963 from constant hydrodynamic coefficients,
+force transfer functions that are low-order rational functions of s driven by the wave elevation, and
+a rational shaping filter for the sea.  This module applies the same method to any
+:class:`~shipcast.hydro.database.VesselDatabase`, for the groups heave-pitch, sway-roll-yaw and
+five-dof, at zero and forward speed:
+
+* **sea**: the report's 6-state shaping filter (eq 51, :func:`shipcast.sea.shaping.shaping_filter`) in
+  encounter frequency, Var(η) = Hs²/16.  ``wm`` is the sea's modal (peak) frequency.  *Approximation*:
+  the rational spectrum is broader than Bretschneider and much broader than JONSWAP.
+* **forces**: for each DOF and direction of the sea a proper rational H(s) of order ``force_order``
+  fitted to the database's complex force RAO (:func:`shipcast.models.rational_fit.fit_force_rao`), weighted
+  by the sea spectrum over the band where it holds ≥ ``band_level`` of its peak.  The fit grid is
+  uniform in wave frequency ω, and H is evaluated at the encounter frequency ω_e = ω − ω²U cos β/g (so
+  the weights S(ω) Δω are the encounter spectrum's S_e dω_e).  η is the elevation at the hull's most
+  up-wave waterline point (:func:`upwave_offset`), which makes the force a causal response of η.  A fit
+  whose gain outside the band makes the model's own sea give more than 1.5× (or less than 1/1.5×) the
+  database's force variance is refitted over the wider band of that sea (``refit`` in the report); a
+  DOF whose force over the band is below ``EXCITATION_FLOOR`` of its largest over all headings is not
+  excited there (no states, order 0: pitch in beam seas, the lateral group's DOFs in head seas of a
+  symmetric hull).  When no DOF of the group is excited, or a fit's weighted error exceeds
+  ``max_fit_error``, :class:`~shipcast.models.fit_report.FitError` names the DOF, heading and band.
+* **ship**: M ẍ + Bt ẋ + C x = F on the model's DOFs in report axes.  ``hydro="constant"``: M = MRB +
+  A(ω*), Bt = B(ω*) + Bv with ω* the encounter frequency of ``omega_star`` (default ωm); the
+  report's choice.  ``hydro="radiation"`` (zero speed): M = MRB + A∞ and the fitted radiation memory of
+  the database (:func:`shipcast.hydro.radiation.build_radiation_model`, the Cummins truth's) as extra
+  states, so A(ω), B(ω) are the database's up to the retardation fit errors.  Bv is the database's
+  viscous damping at its lowest frequency (what the Cummins truth uses).  A DOF without restoring (sway,
+  yaw, surge: its row of C is zero) has no second integrator: its equation of motion is integrated
+  once, M_f· ẋ + Bt_f· x = ∫F_f (the report's sway-roll-yaw form, eqs 61–72), with ∫F_f = H_f(s)/s η
+  from a force fit with H_f(0) = 0; the model is then exact in the frequency domain and stable.  DOFs
+  the database couples to the group (MRB, A, B, Bv or C above ``COUPLING_REL``, e.g. surge of a
+  Capytaine hull whose reference point is at the waterline) join the model, with a note.
+
+Axes and outputs: the report's and the MuJoCo truth's hull frame, x forward, y port, z up (database b
+axes, x forward, y starboard, z down, give T = diag(1, −1, −1, 1, −1, −1) on surge … yaw: heave up,
+pitch bow down, sway to port, roll starboard down, yaw bow to port).  Outputs "eta", each model DOF
+("heave", "pitch", "sway", "roll", "yaw", "surge" when coupled), their ".vel" = C A x and ".acc" = C A² x
+(exact: the noise enters only the sea filter), so :func:`shipcast.models.deck_point_outputs` works.  The
+origin is the database's reference point.  Headings: ``heading`` is the report's φ (0 = head seas); the
+database's β = π − φ (:func:`shipcast.conventions.database_heading`).
+
+:func:`database_filter_model` is the entry point (with the on-disk cache of
+:mod:`shipcast.models.model_cache`); :func:`build_database_model` builds without it.  Pure math.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from functools import partial
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..conventions import GROUP_DOFS, database_heading
+from ..hydro.database import DOFS as DB_DOFS
+from ..hydro.database import VesselDatabase
+from ..hydro.frequency_domain import encounter_frequency, solve_rao
+from ..hydro.radiation import build_radiation_model
+from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
+from ..sea.spectra import bretschneider, jonswap
+from ..statespace import StateSpace
+from .directions import DIRECTION_RULES, spreading_quadrature
+from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
+from .model_cache import ModelCache
+from .rational_fit import ForceFit, fit_force_rao
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["database_filter_model", "build_database_model", "model_dofs", "force_fits", "model_rao", "fd_rao",
+           "sea_spectrum", "upwave_offset", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS"]
+
+#: database b axes -> report axes (x fwd, y port, z up), per database DOF (surge, sway, heave, roll, pitch, yaw)
+REPORT_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
+HYDRO_MODES = ("constant", "radiation")
+DOF_UNITS = {"surge": "m", "sway": "m", "heave": "m", "roll": "rad", "pitch": "rad", "yaw": "rad"}
+#: output order of the model's DOFs (the DD-963 builders'), then surge if the database couples it in
+_OUTPUT_ORDER = ("heave", "pitch", "sway", "roll", "yaw", "surge")
+#: a force fit whose sea-variance ratio is outside [1/REFIT_RATIO, REFIT_RATIO] is refitted (module doc)
+REFIT_RATIO = 1.5
+#: ... and so is a fit with a pole slower than SLOW_POLE × ωm (a near-integrator: in the discrete filter an
+#: eigenvalue ~1 that makes the Riccati equation ill-conditioned); the S-175's long-crested fits' slowest is 0.04 ωm
+SLOW_POLE = 0.02
+#: a DOF whose force over the band is below this fraction of its largest over every heading is not excited
+#: (a symmetric hull's BEM round-off at 0°/180° is ~1e-9 of it; a real excitation is > 1e-2)
+EXCITATION_FLOOR = 1e-3
+#: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
+COUPLING_REL = 1e-6
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+def sea_spectrum(spectrum: str, *, hs: float, wm: float, gamma: float = 3.3):
+    """S(ω) (one-sided, m²·s/rad) of a "jonswap" (peak ``wm`` rad/s, ``gamma``) or "bretschneider" sea,
+    ``hs`` m."""
+    if spectrum == "jonswap":
+        return partial(jonswap, hs=hs, wp=wm, gamma=gamma)
+    if spectrum == "bretschneider":
+        return partial(bretschneider, hs=hs, wm=wm)
+    raise DatabaseModelError(f"spectrum must be 'jonswap' or 'bretschneider' for this model, got {spectrum!r}")
+
+
+def _band(S, db: VesselDatabase, level: float, n: int) -> np.ndarray:
+    """Fit grid: ``n`` wave frequencies (rad/s) where ``S`` ≥ ``level`` × its peak, inside the data."""
+    wgrid = np.linspace(db.freqs[0], db.freqs[-1], 20001)
+    Sg = S(wgrid)
+    keep = wgrid[Sg >= level * Sg.max()]
+    return np.linspace(keep[0], keep[-1], n)
+
+
+def upwave_offset(db: VesselDatabase, beta: float) -> float:
+    """d = L/2 |cos β| + B/2 |sin β| (m): how far the hull's most up-wave waterline point lies ahead of
+    the reference point along the direction the waves come from (Lpp, B of ``db.main``; β rad)."""
+    L, B = float(db.main.get("Lpp", 0.0)), float(db.main.get("B", 0.0))
+    return 0.5 * L * abs(math.cos(beta)) + 0.5 * B * abs(math.sin(beta))
+
+
+def _finite(name: str, v, *, positive: bool = False) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise DatabaseModelError(f"{name} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or (positive and not x > 0):
+        raise DatabaseModelError(f"{name} must be {'positive and ' if positive else ''}finite, got {v!r}")
+    return x
+
+
+def _check_speed(db: VesselDatabase, speed: float) -> float:
+    U = _finite("speed", speed)
+    v = db.velocities
+    inside = (v[0] - 1e-9 <= U <= v[-1] + 1e-9) if v.size > 1 else abs(U - v[0]) <= 1e-9
+    if not inside:
+        grid = f"[{v[0]:g}, {v[-1]:g}] m/s" if v.size > 1 else f"{v[0]:g} m/s only"
+        raise DatabaseModelError(f"speed {U:g} m/s is outside the velocities of database {db.name!r} ({grid}); "
+                                 "the model does not extrapolate in speed")
+    return U
+
+
+def _coupled(X: np.ndarray, i: int, j: int) -> bool:
+    d = np.abs(np.diag(X))
+    scale = max(math.sqrt(d[i] * d[j]), 1e-3 * float(d.max()))
+    return bool(abs(X[i, j]) > COUPLING_REL * scale or abs(X[j, i]) > COUPLING_REL * scale) if scale > 0 else False
+
+
+def model_dofs(db: VesselDatabase, group: str, *, speed: float = 0.0, omega_star: float | None = None
+               ) -> tuple[tuple[int, ...], tuple[str, ...]]:
+    """(database DOF indices of the model, notes): the group's DOFs, then every DOF the database couples to
+    them at ``speed`` (m/s) through MRB, A(ω*), B(ω*), Bv or C (``COUPLING_REL``); ω* rad/s, default the
+    middle of the database's frequencies."""
+    if group not in GROUP_DOFS:
+        raise DatabaseModelError(f"group must be one of {', '.join(GROUP_DOFS)}, got {group!r}")
+    wstar = float(np.median(db.freqs)) if omega_star is None else float(omega_star)
+    mats = db.matrices(omega=[wstar], speed=speed)
+    Bv = db.matrices(omega=[db.freqs[0]], speed=speed)["Bv"][0]
+    Xs = {"MRB": db.mrb, "A": mats["A"][0], "B": mats["B"][0], "Bv": Bv, "C": mats["C"]}
+    have = [DB_DOFS.index(d) for d in GROUP_DOFS[group]]
+    notes = []
+    grow = True
+    while grow:
+        grow = False
+        for k in range(6):
+            if k in have:
+                continue
+            why = [(nm, i) for nm, X in Xs.items() for i in have if _coupled(X, i, k)]
+            if why:
+                nm, i = why[0]
+                notes.append(f"{DB_DOFS[k]} added to the model: the database couples it to {DB_DOFS[i]} "
+                             f"through {nm} ({nm}[{DB_DOFS[i]}, {DB_DOFS[k]}] = {Xs[nm][i, k]:.4g} SI)")
+                have.append(k)
+                grow = True
+    order = [DB_DOFS.index(d) for d in _OUTPUT_ORDER if DB_DOFS.index(d) in have]
+    return tuple(order), tuple(notes)
+
+
+def _sea_variance_ratio(fit: ForceFit, db: VesselDatabase, *, beta: float, speed: float, k: int,
+                        filt: ShapingFilter) -> float:
+    """Var(H η) / ∫ Sr(ω_e) |F_db(ω)|² dω_e: the force variance the model's own sea (the shaping filter
+    ``filt``, spectrum Sr in encounter frequency) makes through the fit H, exact over all frequencies
+    (Lyapunov of the sea filter in series with the fit), against what the database force of DOF ``k``
+    makes with that sea over the database's frequencies (up to the fold of ω_e in following seas)."""
+    if fit.zero_at_origin:
+        Af, bf, ci = fit.integral_realisation()
+        cf, df = ci @ Af, float(ci @ bf)
+    else:
+        Af, bf, cf, df = fit.realisation()
+    n = Af.shape[0]
+    A = np.zeros((6 + n, 6 + n))
+    A[:6, :6] = filt.A
+    A[6:, 6:] = Af
+    A[6:, 0] = bf
+    G = np.zeros((6 + n, 1))
+    G[:6, 0] = filt.b[:, 0]
+    c = np.concatenate([[df], np.zeros(5), cf])
+    X = sla.solve_continuous_lyapunov(A, -G @ G.T * filt.intensity)
+    w_db = np.linspace(db.freqs[0], db.freqs[-1], 3000)
+    jac = 1.0 - 2.0 * w_db * speed * math.cos(beta) / db.g  # dω_e/dω
+    w_db = w_db[jac > 0]
+    we = encounter_frequency(w_db, heading=beta, speed=speed, g=db.g)
+    F = db.rao("force", omega=w_db, heading=beta, speed=speed)[:, k]
+    return float(c @ X @ c / np.trapezoid(filt.spectrum(we) * np.abs(F) ** 2, we))
+
+
+def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sfit, S, Smax, Srmax, filt, beta, phi,
+             speed, d_up, band, band_level, n_fit, w_scale, max_fit_error, where_dir):
+    """One DOF's force fit at one order: the band fit, the wide-band refit if its out-of-band gain or a slow pole
+    calls for one (module docstring), the error check.  (fit, sea-variance ratio, status, refit info or None);
+    FitError naming the DOF, heading and band when it cannot be made at this order."""
+    U, g = speed, db.g
+    f = fit_force_rao(we_fit, F, Sfit, order=order, omega_scale=w_scale, dof=dof, zero_at_origin=integ)
+    ratio = _sea_variance_ratio(f, db, beta=beta, speed=U, k=k, filt=filt)
+    status, refit = "fitted", None
+    if not 1 / REFIT_RATIO <= ratio <= REFIT_RATIO or np.abs(f.poles).min() < SLOW_POLE * w_scale:
+        # out-of-band gain or a near-integrator: refit weighted by the fit sea + the model's own sea
+        wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
+                     * np.abs(1.0 - 2.0 * w * U * math.cos(beta) / g) / Srmax, db, band_level, n_fit)
+        we_wide = encounter_frequency(wide, heading=beta, speed=U, g=g)
+        Fw = sign * db.rao("force", omega=wide, heading=beta, speed=U)[:, k] * np.exp(-1j * wide**2 / g * d_up)
+        Sw = S(wide) / Smax + filt.spectrum(we_wide) * np.abs(1.0 - 2.0 * wide * U * math.cos(beta) / g) / Srmax
+        if np.any(np.diff(we_wide) <= 0):
+            raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: its refit band folds in encounter "
+                           f"frequency at {U:g} m/s (following seas)", dof=dof, heading_rad=phi, band=band)
+        f2 = fit_force_rao(we_wide, Fw, Sw, order=order, omega_scale=w_scale, dof=dof, min_pole=0.5 * float(we_wide[0]),
+                           max_pole=2.0 * float(we_wide[-1]), zero_at_origin=integ)
+        ratio2 = _sea_variance_ratio(f2, db, beta=beta, speed=U, k=k, filt=filt)
+        if not 1 / REFIT_RATIO <= ratio2 <= REFIT_RATIO:
+            raise FitError(
+                f"{db.name}: the {where(dof, phi, beta, band)}{where_dir} has a gain outside its band: the model's own "
+                f"sea makes {ratio:.3g}x the database's force variance through it, {ratio2:.3g}x after the wide-band "
+                f"refit (limit {REFIT_RATIO:g}x); it cannot be modelled at force_order {order}",
+                dof=dof, heading_rad=phi, band=band)
+        refit = (dof, ratio, ratio2)
+        f, ratio, status = f2, ratio2, "refit"
+    if not f.weighted_error <= max_fit_error:
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, f.band)}{where_dir}: the order-{order} rational fit misses "
+                       f"the database by {100 * f.weighted_error:.3g} % (spectrum-weighted), above max_fit_error "
+                       f"{100 * max_fit_error:g} %", dof=dof, heading_rad=phi, band=f.band)
+    return f, ratio, status, refit
+
+
+# ---------------------------------------------------------------------------------------------- the model
+def database_filter_model(db: VesselDatabase, *, group: str, speed: float, heading: float, hs: float, wm: float,
+                          spectrum: str = "bretschneider", gamma: float = 3.3, directions: int = 1,
+                          spreading_s: float | None = None, sea_variant: SeaVariant | str | None = None,
+                          cache: bool | ModelCache = True, **options) -> tuple[StateSpace, FitReport]:
+    """The filter model of ``db`` for ``group`` at one design point, and its fit report.
+
+    ``speed`` m/s (inside the database's velocities; A, B, RAOs interpolated linearly in speed between its
+    grid speeds), ``heading`` the report's φ rad (0 = head seas), ``hs`` m, ``wm`` rad/s (the sea's modal
+    frequency), ``spectrum``/``gamma`` the sea that weights the force fits, ``directions``/``spreading_s``
+    the short-crested model (cos-2s exponent), ``sea_variant`` the shaping filter's recipe (default
+    "peak-match").  ``cache``: reuse a model built before with the same database content, design point,
+    options and shipcast version (:mod:`shipcast.models.model_cache`, under ``$SHIPCAST_CACHE`` or
+    ``~/.cache/shipcast``; or pass a :class:`~shipcast.models.model_cache.ModelCache`).  ``options``: the keywords of :func:`build_database_model` (``hydro``,
+    ``force_order``, ``omega_star``, …).
+    """
+    kw = dict(group=group, speed=speed, heading=heading, hs=hs, wm=wm, spectrum=spectrum, gamma=gamma,
+              directions=directions, spreading_s=spreading_s,
+              sea_variant=SeaVariant.PEAK_MATCH if sea_variant is None else sea_variant, **options)
+    if cache is False or cache is None:
+        return build_database_model(db, **kw)
+    store = cache if isinstance(cache, ModelCache) else ModelCache.default()
+    return store.get_or_build(db, kw, build_database_model)
+
+
+def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: float, wm: float,
+                         speed: float = 0.0, spectrum: str = "jonswap", gamma: float = 3.3,
+                         hydro: str = "constant", omega_star: float | None = None, force_order: int = 6,
+                         band_level: float = 0.01, n_fit: int = 300,
+                         sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
+                         noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
+                         spreading_s: float | None = None, direction_rule: str = "gauss",
+                         max_fit_error: float = 0.20) -> tuple[StateSpace, FitReport]:
+    """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).
+
+    Parameters
+    ----------
+    group : "heave-pitch", "sway-roll-yaw" or "five-dof".
+    heading : report's φ, rad (0 = head seas).   hs : significant wave height, m.
+    wm : modal (peak) frequency of the sea, rad/s.   speed : m/s, inside the database's velocities.
+    spectrum, gamma : the sea whose band weights the force fits ("jonswap" with ``gamma`` or "bretschneider");
+        the model's own sea is always the report's rational shaping filter.
+    hydro : "constant" (A, B at ω*) or "radiation" (A∞ + fitted radiation states; zero speed only).
+    omega_star : wave frequency (rad/s) whose encounter frequency gives the constant A, B (default ``wm``).
+    force_order : order of each force fit (2, 4 or 6).
+    band_level : the fit band is where ``spectrum`` ≥ this fraction of its peak.
+    n_fit : number of fit frequencies in the band (the database RAO interpolated linearly).
+    sea_variant, noise_scaling : the shaping filter (:func:`shipcast.sea.shaping.shaping_filter`).
+    directions, spreading_s, direction_rule : N_d directions of the cos-2s sea (``spreading_s``) from
+        :func:`shipcast.models.directions.spreading_quadrature`; each its own shaping filter with
+        Var η_i = w_i Hs²/16 and its own force fits at β_i, referred to its own up-wave point; N_d = 1 is
+        the long-crested model.  With N_d > 1 the names carry the direction (``sea.d{i}.eta``, ``force.d{i}.heave1``).
+    max_fit_error : the largest weighted force-fit error accepted (fraction); above it, FitError.
+
+    Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
+    """
+    for name, v in (("hs", hs), ("wm", wm)):
+        _finite(name, v, positive=True)
+    heading = _finite("heading", heading)
+    U = _check_speed(db, speed)
+    if hydro not in HYDRO_MODES:
+        raise DatabaseModelError(f"hydro must be one of {', '.join(HYDRO_MODES)}, got {hydro!r}")
+    if hydro == "radiation" and U != 0.0:
+        raise DatabaseModelError(f"hydro 'radiation' is zero-speed only (the retardation functions of eq 79 are), "
+                                 f"got speed {U:g} m/s; use hydro 'constant'")
+    if not 0 < band_level < 1:
+        raise DatabaseModelError(f"band_level must be in (0, 1), got {band_level!r}")
+    if not (isinstance(max_fit_error, (int, float)) and max_fit_error > 0):
+        raise DatabaseModelError(f"max_fit_error must be a positive fraction, got {max_fit_error!r}")
+    if direction_rule not in DIRECTION_RULES:
+        raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
+    thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)
+    nd = thetas.size
+    beta0 = database_heading(heading)
+    w_star_wave = float(wm if omega_star is None else omega_star)
+    wstar = float(encounter_frequency(w_star_wave, heading=beta0, speed=U, g=db.g))
+    if not db.freqs[0] <= wstar <= db.freqs[-1]:
+        raise DatabaseModelError(f"omega_star {wstar!r} rad/s (encounter) is outside the database frequencies "
+                                 f"[{db.freqs[0]:g}, {db.freqs[-1]:g}] rad/s")
+    db.require("added_mass", "damping", "restoring", "force_rao")
+    idx, notes = model_dofs(db, group, speed=U, omega_star=wstar)
+    names_dof = [DB_DOFS[k] for k in idx]
+    sgn = REPORT_SIGN[list(idx)]
+    sub = np.ix_(idx, idx)
+    ss = np.outer(sgn, sgn)  # T X T: exact (±1)
+    mats = db.matrices(omega=[wstar], speed=U)
+    Bv = db.matrices(omega=[db.freqs[0]], speed=U)["Bv"][0]
+    Ct = mats["C"][sub] * ss
+    free = [j for j in range(len(idx)) if np.abs(Ct[j]).max() <= 1e-9 * max(np.abs(np.diag(Ct)).max(), 1e-300)]
+    free_set = set(free)
+    radiation = None
+    if hydro == "constant":
+        Mt = db.mrb[sub] * ss + mats["A"][0][sub] * ss
+        Bt = mats["B"][0][sub] * ss + Bv[sub] * ss
+    else:
+        radiation = build_radiation_model(db.freqs, db.added_mass[0], db.damping[0], damping_check="warn")
+        Mt = db.mrb[sub] * ss + radiation.A_inf[sub] * ss
+        Bt = Bv[sub] * ss + radiation.D_r[sub] * ss
+    filt = shaping_filter(hs=hs, wm=wm, speed=U, heading=heading, g=db.g, variant=sea_variant, scaling=noise_scaling)
+    S = sea_spectrum(spectrum, hs=hs, wm=wm, gamma=gamma)
+    wfit = _band(S, db, band_level, n_fit)
+    Sfit = S(wfit)
+    wg = np.linspace(db.freqs[0], db.freqs[-1], 20001)
+    Smax = float(S(wg).max())
+    w_scale = float(encounter_frequency(wm, heading=beta0, speed=U, g=db.g))
+    # the largest force of each model DOF over every database heading, on the fit band: the excitation reference
+    hmax = np.zeros(len(idx))
+    for h in db.headings:
+        hmax = np.maximum(hmax, np.abs(db.rao("force", omega=wfit, heading=float(h), speed=U)[:, idx]).max(axis=0))
+    betas, d_ups, fits_by_dir, entries, refits = [], [], [], [], []
+    for i_dir, th in enumerate(thetas):
+        phi_i = heading + float(th)
+        beta = database_heading(phi_i)
+        jac_fit = 1.0 - 2.0 * wfit * U * math.cos(beta) / db.g
+        we_fit = encounter_frequency(wfit, heading=beta, speed=U, g=db.g)
+        band = (float(we_fit[0]), float(we_fit[-1]))
+        if np.any(jac_fit <= 0) or we_fit[0] <= 0:
+            raise FitError(f"{db.name}: the encounter frequency folds inside the fit band of the {group} model at heading "
+                           f"φ {math.degrees(phi_i):.1f} deg (database β {math.degrees(beta):.1f} deg), speed {U:g} m/s, "
+                           f"wave band {wfit[0]:.3g}-{wfit[-1]:.3g} rad/s (following seas): no causal force fit in "
+                           "encounter frequency", dof=names_dof[0], heading_rad=phi_i, band=band)
+        Srw = filt.spectrum(encounter_frequency(wg, heading=beta, speed=U, g=db.g)) * np.abs(
+            1.0 - 2.0 * wg * U * math.cos(beta) / db.g)
+        Srmax = float(Srw.max())
+        d_up = upwave_offset(db, beta)
+        # forces per unit elevation at the most up-wave point (the wave there leads the reference point's by k d)
+        Fdb = sgn * db.rao("force", omega=wfit, heading=beta, speed=U)[:, idx] * np.exp(-1j * wfit**2 / db.g * d_up)[:, None]
+        fits: dict[int, ForceFit] = {}
+        for j, d in enumerate(names_dof):
+            integ = j in free_set
+            if np.abs(Fdb[:, j]).max() < EXCITATION_FLOOR * hmax[j]:
+                entries.append(ForceFitEntry(dof=d, direction=i_dir, heading_rad=phi_i, heading_db_rad=beta, band=band,
+                                             order=0, weighted_error=0.0, max_rel_error=0.0, status="not-excited",
+                                             sea_variance_ratio=float("nan"), integrated=integ))
+                continue
+            failures = []
+            for order in range(force_order, 1, -2):  # the requested order, then lower ones (fewer out-of-band poles)
+                try:
+                    f, ratio, status, refit = _fit_dof(
+                        db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), order=order, integ=integ, we_fit=we_fit,
+                        F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta, phi=phi_i, speed=U,
+                        d_up=d_up, band=band, band_level=band_level, n_fit=n_fit, w_scale=w_scale,
+                        max_fit_error=max_fit_error, where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
+                    break
+                except FitError as exc:
+                    failures.append(exc)
+            else:
+                raise failures[0]
+            if refit is not None:
+                refits.append((i_dir,) + refit)
+            if order != force_order:
+                notes += (f"{where(d, phi_i, beta, band)}: order {order} (order {force_order} failed: {failures[0]})",)
+            fits[j] = f
+            entries.append(ForceFitEntry(dof=d, direction=i_dir, heading_rad=phi_i, heading_db_rad=beta, band=f.band,
+                                         order=f.order, weighted_error=f.weighted_error, max_rel_error=f.max_rel_error,
+                                         status=status, sea_variance_ratio=ratio, integrated=integ))
+        fits_by_dir.append(fits)
+        betas.append(beta)
+        d_ups.append(d_up)
+    want = {DB_DOFS.index(d) for d in GROUP_DOFS[group]}
+    if not any(idx[j] in want for fs in fits_by_dir for j in fs):
+        raise FitError(f"{db.name}: no force on {', '.join(GROUP_DOFS[group])} at heading φ {math.degrees(heading):.1f} deg "
+                       f"(database β {math.degrees(beta0):.1f} deg) over the band {wfit[0]:.3g}-{wfit[-1]:.3g} rad/s "
+                       f"(below {EXCITATION_FLOOR:g} of its largest over the database headings): the {group} group is "
+                       "not excited at this heading", dof=GROUP_DOFS[group][0], heading_rad=heading,
+                       band=(float(wfit[0]), float(wfit[-1])))
+    model = _assemble(db, group=group, idx=idx, free=free, Mt=Mt, Bt=Bt, Ct=Ct, filt=filt, weights=weights,
+                      fits_by_dir=fits_by_dir, radiation=radiation, sgn=sgn)
+    fit_list = [f for fs in fits_by_dir for f in fs.values()]
+    first = fits_by_dir[0]
+    meta = dict(vessel=db.name, g=float(db.g), speed=U, heading=float(heading),
+                heading_db=betas[0] if nd == 1 else beta0, hs=float(hs), wm=float(wm),
+                omega_star=wstar, eta_point_upwave_m=d_ups[0] if nd == 1 else upwave_offset(db, beta0),
+                fit_spectrum=spectrum, sea_variant=filt.variant, noise_scaling=filt.scaling, omega0=filt.omega0,
+                alpha=filt.alpha, force_order=force_order, fit_band=fit_list[0].band,
+                force_fit_weighted_error={f.dof: f.weighted_error for f in first.values()},
+                force_fit_max_rel_error={f.dof: f.max_rel_error for f in first.values()},
+                directions=nd, force_refits=tuple(refits), hydro=hydro, model_dofs=tuple(names_dof),
+                free_dofs=tuple(names_dof[j] for j in free))
+    if nd > 1:
+        meta.update(spreading_s=float(spreading_s), direction_rule=direction_rule,
+                    direction_offsets_rad=tuple(float(t) for t in thetas),
+                    direction_weights=tuple(float(w) for w in weights),
+                    direction_heading_db=tuple(float(b) for b in betas),
+                    direction_eta_point_upwave_m=tuple(float(d) for d in d_ups),
+                    force_fit_weighted_error_max={d: max(fs[j].weighted_error for fs in fits_by_dir if j in fs)
+                                                  for j, d in enumerate(names_dof) if any(j in fs for fs in fits_by_dir)})
+    model = StateSpace(A=model.A, G=model.G, W=model.W, C=model.C, state_names=model.state_names,
+                       output_names=model.output_names, output_units=model.output_units, group=group,
+                       blocks=model.blocks, meta=meta)
+    object.__setattr__(model, "_force_fits", tuple(fit_list))  # for tests and reports (not part of the model's data)
+    rad_entries = () if radiation is None else tuple(
+        RadiationFitEntry(dof_i=DB_DOFS[f.i], dof_j=DB_DOFS[f.j], order=f.order, fit_error=float(f.fit_error))
+        for f in radiation.fits if f.i in idx and f.j in idx)
+    report = FitReport(vessel=db.name, group=group, model_dofs=tuple(names_dof), speed=U, heading_rad=float(heading),
+                       hs=float(hs), wm=float(wm), spectrum=spectrum, hydro=hydro, omega_star=wstar,
+                       forces=tuple(entries), radiation=rad_entries,
+                       notes=notes + ((f"no restoring in {', '.join(names_dof[j] for j in free)}: equation of motion "
+                                       "integrated once, forces fitted with H(0) = 0",) if free else ()))
+    return model, report
+
+
+def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: ShapingFilter, weights,
+              fits_by_dir, radiation, sgn) -> StateSpace:
+    """A, G, W, C of the model: sea blocks, force blocks, ship block (module docstring), radiation block."""
+    nd = len(fits_by_dir)
+    names_dof = [DB_DOFS[k] for k in idx]
+    ndof = len(idx)
+    free_set = set(free)
+    tag = (lambda i: "") if nd == 1 else (lambda i: f"d{i}.")
+    names: list[str] = []
+    blocks: dict[str, slice] = {}
+    for i in range(nd):
+        start = len(names)
+        names += [f"sea.{tag(i)}{n}" for n in ("eta", "eta_dot", "x3", "x4", "x5", "x6")]
+        if nd > 1:
+            blocks[f"sea.d{i}"] = slice(start, len(names))
+    blocks["sea"] = slice(0, 6 * nd)
+    for i, fits in enumerate(fits_by_dir):
+        for j, f in fits.items():
+            start = len(names)
+            names += [f"force.{tag(i)}{f.dof}{k + 1}" for k in range(f.order)]
+            blocks[f"force.{tag(i)}{f.dof}"] = slice(start, len(names))
+    blocks["force"] = slice(6 * nd, len(names))
+    s0 = len(names)
+    pos, vel = [], {}
+    for j, d in enumerate(names_dof):
+        pos.append(len(names))
+        names.append(d)
+        if j not in free_set:
+            vel[j] = len(names)
+            names.append(f"{d}.vel")
+    blocks["ship"] = slice(s0, len(names))
+    blocks[f"ship.{group}"] = blocks["ship"]
+    r0 = len(names)
+    if radiation is not None:
+        rfits = [f for f in radiation.fits if f.i in idx and f.j in idx]
+        names += [f"radiation.{DB_DOFS[f.i]}-{DB_DOFS[f.j]}.{k + 1}" for f in rfits for k in range(f.order)]
+        blocks["radiation"] = slice(r0, len(names))
+    n = len(names)
+    A = np.zeros((n, n))
+    G = np.zeros((n, nd))
+    eta = np.zeros(n)
+    Frows = np.zeros((ndof, n))
+    Irows = np.zeros((ndof, n))
+    for i, fits in enumerate(fits_by_dir):
+        e0 = 6 * i
+        A[e0:e0 + 6, e0:e0 + 6] = filt.A
+        G[e0:e0 + 6, i] = filt.b[:, 0]
+        eta[e0] = 1.0
+        for j, f in fits.items():
+            sl = blocks[f"force.{tag(i)}{f.dof}"]
+            if j in free_set:
+                Af, bf, ci = f.integral_realisation()
+                A[sl, sl] = Af
+                A[sl, e0] += bf
+                Irows[j, sl] += ci
+                Frows[j, sl] += ci @ Af  # F = d/dt ∫F = c (A z + b η)
+                Frows[j, e0] += ci @ bf
+            else:
+                Af, bf, cf, df = f.realisation()
+                A[sl, sl] = Af
+                A[sl, e0] += bf  # driven by η_i
+                Frows[j, sl] = cf
+                Frows[j, e0] += df
+    P = np.zeros((ndof, n))
+    P[np.arange(ndof), pos] = 1.0
+    V = np.zeros((ndof, n))
+    for j, k in vel.items():
+        V[j, k] = 1.0
+    # radiation memory μ = C_r (A_r ξ + B_r x) + D_r ẋ with ξ̇ = A_r ξ + B_r x (ξ = ∫χ: driven by the position,
+    # so that the once-integrated equation of a DOF without restoring carries C_r ξ + D_r x); report axes
+    Xi = np.zeros((0, n))
+    CrAr = CrBr = Cr = None
+    if radiation is not None:
+        nr = n - r0
+        Ar, Br, Cr = np.zeros((nr, nr)), np.zeros((nr, ndof)), np.zeros((ndof, nr))
+        o = 0
+        loc = {k: j for j, k in enumerate(idx)}
+        for f in rfits:
+            Ar[o:o + f.order, o:o + f.order] = f.A
+            Br[o:o + f.order, loc[f.j]] = f.B.ravel() * sgn[loc[f.j]]
+            Cr[loc[f.i], o:o + f.order] = f.C.ravel() * sgn[loc[f.i]]
+            o += f.order
+        Xi = np.zeros((nr, n))
+        Xi[np.arange(nr), r0 + np.arange(nr)] = 1.0
+        A[r0:] = Ar @ Xi + Br @ P
+        CrAr, CrBr = Cr @ Ar, Cr @ Br
+    if free:
+        f_, r_ = list(free), [j for j in range(ndof) if j not in free_set]
+        rhs = Irows[f_] - Bt[f_] @ P - Mt[np.ix_(f_, r_)] @ V[r_]
+        if radiation is not None:
+            rhs = rhs - Cr[f_] @ Xi
+        V[f_] = np.linalg.solve(Mt[np.ix_(f_, f_)], rhs)  # M_f· ẋ + Bt_f· x (+ C_r ξ) = ∫F_f
+    Minv = np.linalg.inv(Mt)
+    for j in range(ndof):
+        A[pos[j]] = V[j]
+    for r, row in vel.items():
+        acc = -(Minv[r] @ Ct) @ P - (Minv[r] @ Bt) @ V + Minv[r] @ Frows
+        if radiation is not None:
+            acc -= (Minv[r] @ CrAr) @ Xi + (Minv[r] @ CrBr) @ P
+        A[row] = acc
+    ev = np.linalg.eigvals(A)
+    if not np.all(ev.real < 0):
+        raise DatabaseModelError(f"{db.name} {group} model is not stable (max Re λ = {ev.real.max():.3g} 1/s): "
+                                 f"check the damping of {', '.join(names_dof)} in the database")
+    order = [d for d in _OUTPUT_ORDER if d in names_dof]
+    C_rows, onames, units = [eta], ["eta"], ["m"]
+    for d in order:
+        C_rows.append(P[names_dof.index(d)]); onames.append(d); units.append(DOF_UNITS[d])
+    base = C_rows[1:]
+    for d, r in zip(order, base):
+        C_rows.append(r @ A); onames.append(f"{d}.vel"); units.append(DOF_UNITS[d] + "/s")
+    for d, r in zip(order, base):
+        C_rows.append(r @ A @ A); onames.append(f"{d}.acc"); units.append(DOF_UNITS[d] + "/s^2")
+    W = np.diag(filt.intensity * weights) if nd > 1 else np.array([[filt.intensity]])
+    return StateSpace(A=A, G=G, W=W, C=np.array(C_rows), state_names=names, output_names=onames, output_units=units,
+                      group=group, blocks=blocks)
+
+
+def force_fits(model: StateSpace) -> tuple[ForceFit, ...]:
+    """The :class:`~shipcast.models.rational_fit.ForceFit` of each fitted DOF and direction of a model built here."""
+    try:
+        return model._force_fits  # type: ignore[attr-defined]
+    except AttributeError:
+        raise DatabaseModelError("this model was not built by shipcast.models.database_model") from None
+
+
+# ---------------------------------------------------------------------------------------------- checks
+def model_rao(model: StateSpace, omega, outputs, *, direction: int = 0) -> np.ndarray:
+    """The model's motion per unit wave amplitude at the reference point, (n, k) complex, at the *wave*
+    frequencies ``omega`` (rad/s): the model is evaluated at their encounter frequencies (meta speed,
+    heading_db, g).  (C (iω_e I − A)⁻¹ g) / (c_η (iω_e I − A)⁻¹ g), g the noise input of direction
+    ``direction`` and c_η that direction's elevation: the sea filter is divided out, leaving the force
+    fits and the ship per unit η_i (at direction i's up-wave point), referred to the reference point by e^{ikd}."""
+    omega = np.asarray(omega, dtype=float)
+    rows = np.array([model.C[model.output_index(o)] for o in outputs])
+    nd = model.G.shape[1]
+    if not 0 <= direction < nd:
+        raise DatabaseModelError(f"direction must be 0 .. {nd - 1} for this model, got {direction!r}")
+    if nd == 1:
+        ceta = model.C[model.output_index("eta")]
+        d = float(model.meta.get("eta_point_upwave_m", 0.0))
+        beta = float(model.meta.get("heading_db", 0.0))
+    else:
+        ceta = np.zeros(model.n_states)
+        ceta[model.blocks[f"sea.d{direction}"].start] = 1.0
+        d = float(model.meta["direction_eta_point_upwave_m"][direction])
+        beta = float(model.meta["direction_heading_db"][direction])
+    g = float(model.meta.get("g", 9.81))
+    we = encounter_frequency(omega, heading=beta, speed=float(model.meta.get("speed", 0.0)), g=g)
+    n = model.n_states
+    out = np.empty((omega.size, len(outputs)), dtype=complex)
+    gin = model.G[:, direction]
+    for k, w in enumerate(we):
+        x = sla.solve(1j * w * np.eye(n) - model.A, gin)
+        out[k] = rows @ x / (ceta @ x)
+    return out * np.exp(1j * omega**2 / g * d)[:, None]  # per unit elevation at the reference point
+
+
+def fd_rao(db: VesselDatabase, omega, dofs, *, heading: float, speed: float = 0.0) -> np.ndarray:
+    """The database's frequency-domain motions (n, k) of ``dofs`` in report axes per unit wave amplitude at the
+    wave frequencies ``omega`` (rad/s): :func:`shipcast.hydro.frequency_domain.solve_rao` with the Bv the
+    Cummins truth uses (the database's at its lowest frequency); ``heading`` the report's φ rad, ``speed`` m/s."""
+    Bv = db.matrices(omega=[db.freqs[0]], speed=speed)["Bv"][0]
+    X = solve_rao(db, omega=omega, heading=database_heading(heading), speed=speed, Bv=Bv)
+    k = [DB_DOFS.index(d) for d in dofs]
+    return REPORT_SIGN[k] * X[:, k]

@@ -70,7 +70,7 @@ from .rational_fit import ForceFit, fit_force_rao
 LOG = logging.getLogger(__name__)
 
 __all__ = ["database_filter_model", "build_database_model", "model_dofs", "force_fits", "model_rao", "fd_rao",
-           "sea_spectrum", "upwave_offset", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS"]
+           "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS"]
 
 #: database b axes -> report axes (x fwd, y port, z up), per database DOF (surge, sway, heave, roll, pitch, yaw)
 REPORT_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -109,10 +109,23 @@ def _band(S, db: VesselDatabase, level: float, n: int) -> np.ndarray:
     return np.linspace(keep[0], keep[-1], n)
 
 
+def hull_extent(db: VesselDatabase) -> tuple[float, float, str]:
+    """(L, B, where from) in m: ``Lpp`` and ``B`` of ``db.main``, or, when the database has none (a Capytaine
+    dataset holds no mesh), the waterplane's equivalent rectangle from the zero-speed restoring: C33 = ρ g A_wp,
+    C55 ≈ ρ g A_wp L²/12 (the waterplane's inertia; the BG term is ~1 % of it for a ship), B = A_wp / L."""
+    if "Lpp" in db.main and "B" in db.main:
+        return float(db.main["Lpp"]), float(db.main["B"]), "Lpp, B of the database"
+    C = db.restoring[0] if db.restoring is not None else np.zeros((6, 6))
+    if not (C[2, 2] > 0 and C[4, 4] > 0):
+        return 0.0, 0.0, "no Lpp, B and no heave/pitch restoring: up-wave offset 0"
+    L = math.sqrt(12.0 * C[4, 4] / C[2, 2])
+    return L, C[2, 2] / (db.rho * db.g) / L, "estimated from C33, C55 (the database gives no Lpp, B)"
+
+
 def upwave_offset(db: VesselDatabase, beta: float) -> float:
     """d = L/2 |cos β| + B/2 |sin β| (m): how far the hull's most up-wave waterline point lies ahead of
-    the reference point along the direction the waves come from (Lpp, B of ``db.main``; β rad)."""
-    L, B = float(db.main.get("Lpp", 0.0)), float(db.main.get("B", 0.0))
+    the reference point along the direction the waves come from (L, B of :func:`hull_extent`; β rad)."""
+    L, B, _ = hull_extent(db)
     return 0.5 * L * abs(math.cos(beta)) + 0.5 * B * abs(math.sin(beta))
 
 
@@ -333,7 +346,12 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         Mt = db.mrb[sub] * ss + mats["A"][0][sub] * ss
         Bt = mats["B"][0][sub] * ss + Bv[sub] * ss
     else:
-        radiation = build_radiation_model(db.freqs, db.added_mass[0], db.damping[0], damping_check="warn")
+        # the memory of the model's DOFs only: the others' A, B zeroed, so their K_ij are not significant and
+        # are not fitted (build_radiation_model skips a K_ij that is identically zero)
+        keep = np.zeros((6, 6), dtype=bool)
+        keep[sub] = True
+        radiation = build_radiation_model(db.freqs, np.where(keep, db.added_mass[0], 0.0),
+                                          np.where(keep, db.damping[0], 0.0), damping_check="warn")
         Mt = db.mrb[sub] * ss + radiation.A_inf[sub] * ss
         Bt = Bv[sub] * ss + radiation.D_r[sub] * ss
     filt = shaping_filter(hs=hs, wm=wm, speed=U, heading=heading, g=db.g, variant=sea_variant, scaling=noise_scaling)
@@ -435,7 +453,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     report = FitReport(vessel=db.name, group=group, model_dofs=tuple(names_dof), speed=U, heading_rad=float(heading),
                        hs=float(hs), wm=float(wm), spectrum=spectrum, hydro=hydro, omega_star=wstar,
                        forces=tuple(entries), radiation=rad_entries,
-                       notes=notes + ((f"no restoring in {', '.join(names_dof[j] for j in free)}: equation of motion "
+                       notes=notes + (f"up-wave point: {hull_extent(db)[2]}",) + ((f"no restoring in {', '.join(names_dof[j] for j in free)}: equation of motion "
                                        "integrated once, forces fitted with H(0) = 0",) if free else ()))
     return model, report
 
@@ -591,10 +609,13 @@ def model_rao(model: StateSpace, omega, outputs, *, direction: int = 0) -> np.nd
     we = encounter_frequency(omega, heading=beta, speed=float(model.meta.get("speed", 0.0)), g=g)
     n = model.n_states
     out = np.empty((omega.size, len(outputs)), dtype=complex)
-    gin = model.G[:, direction]
+    # balance first (a diagonal similarity T⁻¹ A T, exact in powers of 2): the radiation states' scales differ
+    # from the ship's by ~1e20, which leaves (iωI − A) ill-conditioned unbalanced
+    Ab, (sc, _) = sla.matrix_balance(model.A, permute=False, separate=True)
+    gin, rows_b, ceta_b = model.G[:, direction] / sc, rows * sc[None, :], ceta * sc
     for k, w in enumerate(we):
-        x = sla.solve(1j * w * np.eye(n) - model.A, gin)
-        out[k] = rows @ x / (ceta @ x)
+        x = np.linalg.solve(1j * w * np.eye(n) - Ab, gin)
+        out[k] = rows_b @ x / (ceta_b @ x)
     return out * np.exp(1j * omega**2 / g * d)[:, None]  # per unit elevation at the reference point
 
 

@@ -108,7 +108,9 @@ def test_s175_heave_pitch_is_the_committed_model(db):
     assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
     for k in "AGWC":
         np.testing.assert_allclose(getattr(m, k), ref[k], rtol=1e-9, atol=1e-9 * np.abs(ref[k]).max())
+    # hydro "auto" (the default here) keeps constant A, B: the approximation alone costs 6.5 / 8.0 % < 10 %
     assert rep.hydro == "constant" and rep.model_dofs == ("heave", "pitch") and len(rep.forces) == 2
+    assert max(e for _, e in rep.constant_coefficient_error) < 0.10
     json.dumps(rep.to_dict())  # JSON-able as it is
 
 
@@ -161,6 +163,18 @@ def test_s175_forward_speed_interpolates_in_speed(db):
     assert we_hi == pytest.approx(w_hi + w_hi**2 * 5.0 * math.cos(math.radians(45.0)) / db.g, rel=1e-9)
 
 
+def test_s175_five_dof_is_both_groups_on_one_sea(db):
+    """At zero speed the S-175's vertical and lateral DOFs are uncoupled (MRB, A, B, C), so the five-DOF model's
+    motions per unit wave are those of the two group models: same fits on the same grid, same ship blocks."""
+    kw = dict(heading=math.radians(60.0), hs=HS, wm=WP, spectrum="jonswap", force_order=4, n_fit=100)
+    m5, r5 = build_database_model(db, group="five-dof", **kw)
+    assert r5.model_dofs == ("heave", "pitch", "sway", "roll", "yaw") and m5.is_stable()
+    w = np.linspace(0.4, 1.3, 40)
+    for group in ("heave-pitch", "sway-roll-yaw"):
+        m, rep = build_database_model(db, group=group, **kw)
+        np.testing.assert_allclose(model_rao(m5, w, rep.model_dofs), model_rao(m, w, rep.model_dofs), rtol=1e-7)
+
+
 # ---------------------------------------------------------------------------------------------- refusals
 @pytest.mark.parametrize("kw, match", [
     (dict(group="sway-roll-yaw", heading=0.0), r"no force on sway, roll, yaw at heading φ 0\.0 deg \(database β 180\.0 deg\) over the band"),
@@ -198,7 +212,8 @@ def _same(a, b):
 
 def test_cache_hit_equals_a_fresh_build_bit_for_bit(db, tmp_path, caplog):
     cache = ModelCache(tmp_path)
-    kw = dict(group="heave-pitch", speed=0.0, heading=math.radians(45.0), hs=HS, wm=WP, spectrum="jonswap")
+    kw = dict(group="heave-pitch", speed=0.0, heading=math.radians(45.0), hs=HS, wm=WP, spectrum="jonswap",
+              force_order=4, n_fit=100)
     m1, r1 = database_filter_model(db, **kw, cache=cache)
     assert (cache.hits, cache.misses) == (0, 1) and len(list(tmp_path.glob("*.npz"))) == 1
     entry = next(tmp_path.glob("*.npz"))
@@ -261,6 +276,9 @@ def test_capytaine_box_both_groups(box_db, group):
     m, rep = build_database_model(box_db, group=group, heading=phi, hs=2.0, wm=0.8, spectrum="jonswap", force_order=4,
                                   n_fit=300)
     assert m.is_stable() and rep.max_weighted_error <= 0.20
+    # no viscous damping: the constant-coefficient approximation misses the sharp resonances by far more than the
+    # 10 % of hydro "auto", which would use radiation states here
+    assert max(e for _, e in rep.constant_coefficient_error) > 0.5
     if group == "heave-pitch":  # the waterline reference point couples surge to pitch: surge joins the model
         assert rep.model_dofs == ("heave", "pitch", "surge") and any("surge added" in n for n in rep.notes)
     print()

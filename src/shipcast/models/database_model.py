@@ -57,7 +57,7 @@ import scipy.linalg as sla
 from ..conventions import GROUP_DOFS, database_heading
 from ..hydro.database import DOFS as DB_DOFS
 from ..hydro.database import VesselDatabase
-from ..hydro.frequency_domain import encounter_frequency, solve_rao
+from ..hydro.frequency_domain import encounter_frequency, solve_rao, solve_with
 from ..hydro.radiation import build_radiation_model
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..sea.spectra import bretschneider, jonswap
@@ -86,6 +86,10 @@ SLOW_POLE = 0.02
 #: a DOF whose force over the band is below this fraction of its largest over every heading is not excited
 #: (a symmetric hull's BEM round-off at 0°/180° is ~1e-9 of it; a real excitation is > 1e-2)
 EXCITATION_FLOOR = 1e-3
+#: hydro "auto" uses radiation states when the constant-coefficient approximation alone misses the FD solution by
+#: more than this (spectrum-weighted) in some DOF: beyond it that approximation, not the force fits (≤ a few %),
+#: dominates the model's error (the S-175's heave-pitch at φ 45°: 6.5 / 8.0 %, kept constant as the report does)
+AUTO_CC_LIMIT = 0.10
 #: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
 COUPLING_REL = 1e-6
 
@@ -186,6 +190,25 @@ def model_dofs(db: VesselDatabase, group: str, *, speed: float = 0.0, omega_star
     return tuple(order), tuple(notes)
 
 
+def constant_coefficient_error(db: VesselDatabase, idx, *, omega, S, beta: float, speed: float, omega_star: float,
+                               Bv: np.ndarray) -> dict[str, float]:
+    """{dof: ‖X_cc − X_fd‖_S / ‖X_fd‖_S} over the wave frequencies ``omega`` (rad/s) weighted by ``S``: X_cc the FD
+    solve with A, B frozen at the encounter frequency ``omega_star`` (rad/s), X_fd with A(ω_e), B(ω_e); both with
+    the database's exact forces and the constant ``Bv``; ``beta`` rad (database), ``speed`` m/s."""
+    we = encounter_frequency(omega, heading=beta, speed=speed, g=db.g)
+    mats = db.matrices(omega=[omega_star], speed=speed)
+    F = db.rao("force", omega=omega, heading=beta, speed=speed)
+    n = we.size
+    Xcc = solve_with(omega=we, M=db.mrb, A=np.repeat(mats["A"], n, 0), B=np.repeat(mats["B"] + Bv[None], n, 0),
+                     C=mats["C"], F=F)
+    Xfd = solve_rao(db, omega=omega, heading=beta, speed=speed, Bv=Bv)
+    out = {}
+    for k in idx:
+        den = float(np.sum(S * np.abs(Xfd[:, k]) ** 2))
+        out[DB_DOFS[k]] = math.sqrt(float(np.sum(S * np.abs(Xcc[:, k] - Xfd[:, k]) ** 2)) / den) if den > 0 else 0.0
+    return out
+
+
 def _sea_variance_ratio(fit: ForceFit, db: VesselDatabase, *, beta: float, speed: float, k: int,
                         filt: ShapingFilter) -> float:
     """Var(H η) / ∫ Sr(ω_e) |F_db(ω)|² dω_e: the force variance the model's own sea (the shaping filter
@@ -265,11 +288,14 @@ def database_filter_model(db: VesselDatabase, *, group: str, speed: float, headi
     "peak-match").  ``cache``: reuse a model built before with the same database content, design point,
     options and shipcast version (:mod:`shipcast.models.model_cache`, under ``$SHIPCAST_CACHE`` or
     ``~/.cache/shipcast``; or pass a :class:`~shipcast.models.model_cache.ModelCache`).  ``options``: the keywords of :func:`build_database_model` (``hydro``,
-    ``force_order``, ``omega_star``, …).
+    default here "auto": constant A, B as in the report unless that approximation alone misses the FD solution
+    by more than ``AUTO_CC_LIMIT``, then radiation states; ``force_order``, ``omega_star``, …).  The report says
+    which was used (``FitReport.hydro``) and what the constant-coefficient approximation costs.
     """
     kw = dict(group=group, speed=speed, heading=heading, hs=hs, wm=wm, spectrum=spectrum, gamma=gamma,
               directions=directions, spreading_s=spreading_s,
               sea_variant=SeaVariant.PEAK_MATCH if sea_variant is None else sea_variant, **options)
+    kw.setdefault("hydro", "auto")
     if cache is False or cache is None:
         return build_database_model(db, **kw)
     store = cache if isinstance(cache, ModelCache) else ModelCache.default()
@@ -293,7 +319,10 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     wm : modal (peak) frequency of the sea, rad/s.   speed : m/s, inside the database's velocities.
     spectrum, gamma : the sea whose band weights the force fits ("jonswap" with ``gamma`` or "bretschneider");
         the model's own sea is always the report's rational shaping filter.
-    hydro : "constant" (A, B at ω*) or "radiation" (A∞ + fitted radiation states; zero speed only).
+    hydro : "constant" (A, B at ω*), "radiation" (A∞ + fitted radiation states; zero speed only) or "auto":
+        radiation states where they are needed, i.e. where the constant-coefficient approximation alone (the
+        FD solve with A, B frozen at ω* and the database's exact forces) misses the FD solution by more than
+        ``AUTO_CC_LIMIT`` in some DOF (spectrum-weighted over the fit band); constant otherwise, and at speed.
     omega_star : wave frequency (rad/s) whose encounter frequency gives the constant A, B (default ``wm``).
     force_order : order of each force fit (2, 4 or 6).
     band_level : the fit band is where ``spectrum`` ≥ this fraction of its peak.
@@ -311,8 +340,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         _finite(name, v, positive=True)
     heading = _finite("heading", heading)
     U = _check_speed(db, speed)
-    if hydro not in HYDRO_MODES:
-        raise DatabaseModelError(f"hydro must be one of {', '.join(HYDRO_MODES)}, got {hydro!r}")
+    if hydro not in HYDRO_MODES + ("auto",):
+        raise DatabaseModelError(f"hydro must be one of {', '.join(HYDRO_MODES + ('auto',))}, got {hydro!r}")
     if hydro == "radiation" and U != 0.0:
         raise DatabaseModelError(f"hydro 'radiation' is zero-speed only (the retardation functions of eq 79 are), "
                                  f"got speed {U:g} m/s; use hydro 'constant'")
@@ -341,6 +370,16 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     Ct = mats["C"][sub] * ss
     free = [j for j in range(len(idx)) if np.abs(Ct[j]).max() <= 1e-9 * max(np.abs(np.diag(Ct)).max(), 1e-300)]
     free_set = set(free)
+    S = sea_spectrum(spectrum, hs=hs, wm=wm, gamma=gamma)
+    wfit = _band(S, db, band_level, n_fit)
+    cc_err = constant_coefficient_error(db, idx, omega=wfit, S=S(wfit), beta=beta0, speed=U, omega_star=wstar, Bv=Bv)
+    hydro_asked = hydro
+    if hydro == "auto":
+        worst = max(cc_err.values())
+        hydro = "radiation" if worst > AUTO_CC_LIMIT and U == 0.0 else "constant"
+        notes += (f"hydro 'auto' chose '{hydro}': the constant-coefficient approximation alone misses the FD solution "
+                  f"by up to {100 * worst:.3g} % (limit {100 * AUTO_CC_LIMIT:g} %)"
+                  + (" (radiation states are zero-speed only)" if worst > AUTO_CC_LIMIT and U != 0.0 else ""),)
     radiation = None
     if hydro == "constant":
         Mt = db.mrb[sub] * ss + mats["A"][0][sub] * ss
@@ -355,8 +394,6 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         Mt = db.mrb[sub] * ss + radiation.A_inf[sub] * ss
         Bt = Bv[sub] * ss + radiation.D_r[sub] * ss
     filt = shaping_filter(hs=hs, wm=wm, speed=U, heading=heading, g=db.g, variant=sea_variant, scaling=noise_scaling)
-    S = sea_spectrum(spectrum, hs=hs, wm=wm, gamma=gamma)
-    wfit = _band(S, db, band_level, n_fit)
     Sfit = S(wfit)
     wg = np.linspace(db.freqs[0], db.freqs[-1], 20001)
     Smax = float(S(wg).max())
@@ -433,7 +470,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                 alpha=filt.alpha, force_order=force_order, fit_band=fit_list[0].band,
                 force_fit_weighted_error={f.dof: f.weighted_error for f in first.values()},
                 force_fit_max_rel_error={f.dof: f.max_rel_error for f in first.values()},
-                directions=nd, force_refits=tuple(refits), hydro=hydro, model_dofs=tuple(names_dof),
+                directions=nd, force_refits=tuple(refits), hydro=hydro, hydro_requested=hydro_asked,
+                model_dofs=tuple(names_dof),
                 free_dofs=tuple(names_dof[j] for j in free))
     if nd > 1:
         meta.update(spreading_s=float(spreading_s), direction_rule=direction_rule,
@@ -452,6 +490,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         for f in radiation.fits if f.i in idx and f.j in idx)
     report = FitReport(vessel=db.name, group=group, model_dofs=tuple(names_dof), speed=U, heading_rad=float(heading),
                        hs=float(hs), wm=float(wm), spectrum=spectrum, hydro=hydro, omega_star=wstar,
+                       constant_coefficient_error=tuple(cc_err.items()),
                        forces=tuple(entries), radiation=rad_entries,
                        notes=notes + (f"up-wave point: {hull_extent(db)[2]}",) + ((f"no restoring in {', '.join(names_dof[j] for j in free)}: equation of motion "
                                        "integrated once, forces fitted with H(0) = 0",) if free else ()))

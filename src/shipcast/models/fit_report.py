@@ -111,7 +111,9 @@ class FitReport:
     ``speed`` m/s, ``heading_rad`` (report's φ), ``hs`` m, ``wm`` rad/s, ``spectrum`` (the sea that weights
     the fits); ``hydro``: "constant" (A, B at ``omega_star`` rad/s, an encounter frequency) or "radiation"
     (A∞ and fitted radiation states, exact A(ω), B(ω) up to ``radiation`` fit errors); ``forces`` one
-    entry per DOF and direction; ``notes`` in words.
+    entry per DOF and direction; ``notes`` in words; ``constant_coefficient_error`` ((dof, ε), …): how far
+    the FD solve with A, B frozen at ω* (and exact forces) is from the full FD solution, spectrum-weighted
+    over the fit band (the report's approximation alone, whichever ``hydro`` is used).
     """
 
     vessel: str
@@ -127,6 +129,7 @@ class FitReport:
     forces: tuple[ForceFitEntry, ...]
     radiation: tuple[RadiationFitEntry, ...] = ()
     notes: tuple[str, ...] = field(default=())
+    constant_coefficient_error: tuple[tuple[str, float], ...] = ()
 
     @property
     def max_weighted_error(self) -> float:
@@ -147,6 +150,7 @@ class FitReport:
                 "hs_m": self.hs, "wm_rad_s": self.wm, "spectrum": self.spectrum, "hydro": self.hydro,
                 "omega_star_rad_s": self.omega_star, "max_weighted_error": self.max_weighted_error,
                 "forces": [f.to_dict() for f in self.forces], "radiation": [r.to_dict() for r in self.radiation],
+                "constant_coefficient_error": {d: e for d, e in self.constant_coefficient_error},
                 "notes": list(self.notes)}
 
     @classmethod
@@ -155,7 +159,8 @@ class FitReport:
                    heading_rad=float(d["heading_rad"]), hs=float(d["hs_m"]), wm=float(d["wm_rad_s"]),
                    spectrum=d["spectrum"], hydro=d["hydro"], omega_star=float(d["omega_star_rad_s"]),
                    forces=tuple(ForceFitEntry.from_dict(f) for f in d["forces"]),
-                   radiation=tuple(RadiationFitEntry.from_dict(r) for r in d["radiation"]), notes=tuple(d["notes"]))
+                   radiation=tuple(RadiationFitEntry.from_dict(r) for r in d["radiation"]), notes=tuple(d["notes"]),
+                   constant_coefficient_error=tuple((k, float(v)) for k, v in d["constant_coefficient_error"].items()))
 
     def table(self) -> str:
         """A plain-text table of the force fits (one line per DOF and direction) and radiation fits."""
@@ -165,6 +170,9 @@ class FitReport:
             lines.append(f"  {f.dof:6s} d{f.direction} β {math.degrees(f.heading_db_rad):6.1f} deg  order {f.order}  "
                          f"band {f.band[0]:.3f}-{f.band[1]:.3f} rad/s  weighted error {100 * f.weighted_error:.2f} %  "
                          f"max rel {100 * f.max_rel_error:.1f} %  {f.status}")
+        if self.constant_coefficient_error:
+            lines.append("  constant-coefficient approximation vs FD: " + ", ".join(
+                f"{d} {100 * e:.1f} %" for d, e in self.constant_coefficient_error))
         for r in self.radiation:
             lines.append(f"  K_{r.dof_i}-{r.dof_j}: order {r.order}, error {100 * r.fit_error:.2f} %")
         return "\n".join(lines)

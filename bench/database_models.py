@@ -69,18 +69,19 @@ def case(db, group, *, phi_deg, hs, wm, speed=0.0, radiation=True, **kw):
     if radiation and speed == 0.0:
         mr, _ = build_database_model(db, group=group, heading=phi, hs=hs, wm=wm, spectrum="jonswap", hydro="radiation", **kw)
         e_r = weighted(model_rao(mr, w, rep.model_dofs), X, S)
+    cc = dict(rep.constant_coefficient_error)
     for j, d in enumerate(rep.model_dofs):
         f = rep.force(d)
         print(f"| {db.name} | {group} | {phi_deg:g} | {speed:g} | {d} | {f.order} | {f.band[0]:.3f}-{f.band[1]:.3f} | "
-              f"{100 * f.weighted_error:.2f} | {f.status} | {100 * e_c[j]:.1f} | {100 * e_r[j]:.1f} |")
+              f"{100 * f.weighted_error:.2f} | {f.status} | {100 * cc[d]:.1f} | {100 * e_c[j]:.1f} | {100 * e_r[j]:.1f} |")
 
 
 def main() -> None:
     warnings.simplefilter("ignore")
     s175 = s175_database()
     print("| vessel | group | φ deg | U m/s | DOF | order | band rad/s | fit error % | status | "
-          "model vs FD %, constant A/B | model vs FD %, radiation |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "constant A/B alone vs FD % | model vs FD %, constant A/B | model vs FD %, radiation |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for group, phi in (("heave-pitch", 45.0), ("sway-roll-yaw", 60.0), ("sway-roll-yaw", 90.0)):
         case(s175, group, phi_deg=phi, hs=5.0, wm=0.56)
     for group, phi in (("heave-pitch", 45.0), ("sway-roll-yaw", 60.0)):

@@ -245,9 +245,6 @@ def test_cache_lives_under_shipcast_cache(db, tmp_path, monkeypatch):
 
 
 # ---------------------------------------------------------------------------------------------- a Capytaine body
-cpt = None
-
-
 @pytest.fixture(scope="module")
 def box_db(tmp_path_factory):
     """Box 40 x 8 x 3 m, CG 1 m below the waterline (reference point at the waterline: surge couples to

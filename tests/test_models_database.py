@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 
 from shipcast.conventions import ShipcastError
+from shipcast.estimation.kalman import dare_residual, design_discrete
 from shipcast.hydro.database import DOFS
 from shipcast.models import deck_point_outputs
 from shipcast.models.database_model import (REPORT_SIGN, build_database_model, database_filter_model, fd_rao,
@@ -150,6 +151,10 @@ def test_s175_radiation_states_remove_the_constant_coefficient_error(db):
         ec, er = _wn(Xc[:, j] - X[:, j], S) / _wn(X[:, j], S), _wn(Xr[:, j] - X[:, j], S) / _wn(X[:, j], S)
         print(f"  {d}: vs FD constant A/B {100 * ec:.2f} %, radiation states {100 * er:.2f} %")
         assert er < ec, d
+    # the filter's Riccati equation is solved to rounding on it (the radiation states are balanced): the DARE
+    # residual relative to the solution's largest entry at the 1e-9 level (scipy's solver reaches ~1e-13 here)
+    d = design_discrete(m_r, measured=["heave", "pitch"], V={"heave": 1e-3, "pitch": 3e-7}, dt=0.1)
+    assert dare_residual(d.Phi, d.H, d.Qd, d.Rd, d.P_prior) <= 1e-9 * np.abs(d.P_prior).max()
 
 
 def test_s175_forward_speed_interpolates_in_speed(db):

@@ -575,9 +575,12 @@ def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: Sh
         o = 0
         loc = {k: j for j, k in enumerate(idx)}
         for f in rfits:
+            # ξ' = ξ/a with a = √(‖B‖/‖C‖) (a similarity: same K̂): the fits put the kernel's scale (~1e8 SI) in B,
+            # which leaves ξ ~1e8 × the position and the filter's Riccati solution badly scaled
+            a = math.sqrt(float(np.linalg.norm(f.B)) / max(float(np.linalg.norm(f.C)), 1e-300))
             Ar[o:o + f.order, o:o + f.order] = f.A
-            Br[o:o + f.order, loc[f.j]] = f.B.ravel() * sgn[loc[f.j]]
-            Cr[loc[f.i], o:o + f.order] = f.C.ravel() * sgn[loc[f.i]]
+            Br[o:o + f.order, loc[f.j]] = f.B.ravel() / a * sgn[loc[f.j]]
+            Cr[loc[f.i], o:o + f.order] = f.C.ravel() * a * sgn[loc[f.i]]
             o += f.order
         Xi = np.zeros((nr, n))
         Xi[np.arange(nr), r0 + np.arange(nr)] = 1.0

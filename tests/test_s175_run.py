@@ -140,7 +140,6 @@ def test_shipped_scenario_loads_and_builds_its_own_filter_model():
 
 @pytest.mark.parametrize("path, value, key", [
     (("truth", "speed"), "5m/s", "[truth] speed"),
-    (("vessel", "group"), "sway-roll-yaw", "[vessel] group"),
     (("truth", "sea", "spectrum"), "two-peak", "[truth.sea] spectrum"),
     (("truth", "fidelity"), "report-physics", "[truth] fidelity"),
     (("truth", "sea", "omega_max"), "2.5rad/s", "[truth.sea] omega_max"),

@@ -202,6 +202,7 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
         est_record.update(name=info.name, version=info.version, estimates=list(info.estimates),
                           has_sigma=info.has_sigma, ready_after_s=info.ready_after_s)
         timings["estimator_start_s"] = time.perf_counter() - t0
+        result.meta["vessel"] = vessel.describe()  # now with the fit report of any model the estimator built
         _estimate_and_score(scn, est, info, ctx, td, result, progress, chunk, est_record, per_sample, timings)
     except KeyboardInterrupt:
         result.partial = True

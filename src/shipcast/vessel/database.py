@@ -17,7 +17,8 @@ import numpy as np
 from ..hydro import load_database
 from ..hydro.database import VesselDatabase
 from ..models import deck_point_outputs
-from ..models.s175 import S175ModelError, heave_pitch_model, upwave_offset
+from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent
+from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
 from ..truth.database_sea import DATABASE_SPECTRA, simulate_database_sea
@@ -42,14 +43,16 @@ def file_sha256(path: Path) -> str:
 class DatabaseVessel:
     """A vessel made of a :class:`~shipcast.hydro.database.VesselDatabase` (loaded lazily from ``path``).
 
-    Filter models: heave-pitch at zero speed by the report's method on the database
-    (:func:`shipcast.models.s175.heave_pitch_model`).  Truth: the zero-speed Cummins equation (eq 79) in
+    Filter models: heave-pitch, sway-roll-yaw and five-dof by the report's method on the database
+    (:func:`shipcast.models.database_model.database_filter_model`: rational force fits per heading, the sea's
+    shaping filter, constant A/B or radiation states where the constant approximation misses, cached on
+    disk).  Truth: the zero-speed Cummins equation (eq 79) in
     a JONSWAP or Bretschneider sea (:func:`shipcast.truth.database_sea.simulate_database_sea`), fidelity
     ``realistic-sea`` (long- or short-crested); ``model-consistent`` with the ``linear`` engine samples the
     filter model at the truth's sea.
     """
 
-    groups = ("heave-pitch",)
+    groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
                  name: str | None = None):
@@ -59,18 +62,20 @@ class DatabaseVessel:
         self._db = database
         self.name = name or (database.name if database is not None else self.path.stem)
         self._cummins = None
+        #: the fit report of every filter model built, by (group, speed, heading, hs, wm) (summary.json)
+        self.fit_reports: dict[tuple, dict] = {}
 
     @property
     def database(self) -> VesselDatabase:
         if self._db is None:
             db = load_database(self.path)
-            db.require_main("Lpp", "B", "T")  # the truth's hull and the filter's up-wave point need them
             self._db = db
         return self._db
 
     def describe(self) -> dict:
         db = self.database
         out = {"name": self.name, "kind": "frequency-domain database (Cummins truth)", "groups": list(self.groups),
+               "fit_reports": [dict(r, key=list(k)) for k, r in self.fit_reports.items()],
                "particulars": json_particulars(db.main), "speeds_m_s": [float(v) for v in np.atleast_1d(db.velocities)],
                "n_frequencies": int(len(db.freqs)), "n_headings": int(len(db.headings)),
                "display_length_unit": "m"}
@@ -120,13 +125,14 @@ class DatabaseVessel:
             raise VesselError("vessel.group", f"{group!r} is not modelled for the {self.name}; supported: "
                                               f"{', '.join(self.groups)}")
         d = design or DesignPoint(speed_m_s, heading_rad, hs_m, wm_rad_s, spectrum="jonswap")
-        kw = {"sea_variant": sea_variant} if sea_variant else {}
         try:
-            model = heave_pitch_model(self.database, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s,
-                                      spectrum=d.spectrum, gamma=d.gamma, directions=d.directions,
-                                      spreading_s=d.spreading_s, **kw)
-        except S175ModelError as exc:
+            model, report = database_filter_model(self.database, group=group, speed=speed_m_s, heading=heading_rad,
+                                                  hs=hs_m, wm=wm_rad_s, spectrum=d.spectrum, gamma=d.gamma,
+                                                  directions=d.directions, spreading_s=d.spreading_s,
+                                                  sea_variant=sea_variant)
+        except DatabaseModelError as exc:
             raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}") from None
+        self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = report.to_dict()
         if deck_point is not None:
             model = deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
         return model
@@ -144,9 +150,8 @@ class DatabaseVessel:
     # ------------------------------------------------------------------------------------------ truth
     def eta_point(self, heading_rad: float) -> tuple[float, float]:
         """The up-wave waterline point (body x, y, m, database axes) where the filter model's η is referenced."""
-        db = self.database
         beta0 = database_heading(heading_rad)
-        L, B = float(db.main["Lpp"]), float(db.main["B"])
+        L, B, _ = hull_extent(self.database)
         return -0.5 * L * np.sign(np.cos(beta0)), -0.5 * B * np.sign(np.sin(beta0))
 
     def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:

@@ -57,6 +57,10 @@ def register(subparsers) -> None:
                         "(a pipeline self-check, model-consistent scenarios only)")
     p.add_argument("--duration", default=None, help="override the truth duration, e.g. 600s (at most 24 h)")
     p.add_argument("--seed", default=None, help="override the truth seed (an integer ≥ 0)")
+    p.add_argument("--estimator", default=None, metavar="KIND",
+                   help="the estimator to score instead of the scenario's [estimator] kind: a built-in name "
+                        "(report-kf, oracle, ...) or a plugin 'module:Class' (its params: the scenario's "
+                        "[estimator] params)")
     p.add_argument("--memory-budget", default=os.environ.get(MEMORY_BUDGET_ENV, DEFAULT_MEMORY_BUDGET),
                    help=f"refuse a run estimated to need more memory, e.g. 2GB (env {MEMORY_BUDGET_ENV})")
     p.add_argument("--keep", type=int, default=3, help="run folders kept in DIR.runs (older ones are deleted)")
@@ -76,7 +80,8 @@ def _table(result) -> str:
     lines.append("  ".join(f"{h:>18}" for h in hdr))
     for d in dofs:
         row = [d, f"{s['estimation'][d]['ratio']:.3f}"]
-        row += [f"{s['prediction'][h][d]['ratio']:.3f}" for h in s.get("prediction", {})]
+        row += [f"{s['prediction'][h][d]['ratio']:.3f}" if d in s["prediction"][h] else "-"
+                for h in s.get("prediction", {})]
         hz = s["horizon_s"][d]["empirical"]
         row.append("∞" if math.isinf(hz) else f"{hz:.2f}")
         lines.append("  ".join(f"{c:>18}" for c in row))
@@ -102,7 +107,7 @@ def _table(result) -> str:
     return "\n".join(lines)
 
 
-def _simulate(scn, engine: str, progress):
+def _simulate(scn, engine: str, progress, estimator=None):
     """(Result, interrupted): the run, with the DD-963 truth stage run here so that it reports progress
     from inside the stepping loop and keeps what was simulated on Ctrl-C."""
     import time
@@ -120,7 +125,8 @@ def _simulate(scn, engine: str, progress):
             t0 = time.perf_counter()
             td = simulate_truth_stage(scn, progress=progress, extra=sea)
             truth_s = time.perf_counter() - t0
-        result = run_scenario(scn, engine=engine, progress=progress, truth=td)
+        result = run_scenario(scn, engine=engine, progress=progress, truth=td, estimator=estimator,
+                              estimator_params=dict(scn.estimator.params) if estimator else None)
         result.extra.update(sea)  # the truth's wave components, for the video
     except TruthInterrupted as exc:
         return partial_result(scn, exc, meta=meta), True
@@ -170,7 +176,7 @@ def main(args: argparse.Namespace) -> int:
             check_writable_file(args.video, name="--video")
         reporter = ProgressReporter()
         try:
-            result, interrupted = _simulate(scn, args.engine, reporter)
+            result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator)
         finally:
             reporter.close()
         prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}

@@ -27,8 +27,8 @@ import numpy as np
 from ..hydro.dd963 import load_dd963
 from ..truth import TruthInterrupted, TruthRecord, build_hull_model, simulate
 from ..truth.hull import hull_mesh
+from ..truth.record import TruthData
 from .result import Result
-from .runner import TruthData
 from .scenario import Scenario, ScenarioError
 from .truth_adapter import truth_config
 

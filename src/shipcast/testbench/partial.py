@@ -25,9 +25,10 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..hydro.dd963 import load_dd963
-from ..truth import TruthInterrupted, TruthRecord, build_hull_model, simulate
+from ..truth import TruthInterrupted, TruthRecord, simulate
 from ..truth.hull import hull_mesh
 from ..truth.record import TruthData
+from ..truth.record import truth_data_from_record as record_to_truth_data
 from .result import Result
 from .scenario import Scenario, ScenarioError
 from .truth_adapter import truth_config
@@ -40,34 +41,13 @@ Progress = Callable[[str, int, int], None]
 
 
 def truth_data_from_record(scn: Scenario, rec: TruthRecord) -> TruthData:
-    """The runner's :class:`TruthData` (sensor clock) of a DD-963 :class:`TruthRecord`, complete or partial.
-
-    ``rec`` may hold every physics step or only the sensor instants (``meta["record_stride"]``); the
-    signals are taken at the measurement times ``rec.t_meas``, whose count fixes every length.
-    """
-    t_meas = np.asarray(rec.t_meas, float)
-    stride = int(rec.meta.get("record_stride", 1))
-    dt = float(rec.meta["config"]["dt"]) if "config" in rec.meta else float(scn.truth.dt_s)
-    sstride = scn.decimation
-    idx = np.arange(t_meas.size) * (sstride // stride)  # rows of rec at the sensor instants
-    if idx.size and idx[-1] >= rec.t.size:
-        raise RuntimeError("truth record: fewer samples than measurement times")  # pragma: no cover
-    truth = {name: np.asarray(v, float)[idx] for name, v in rec.truth.items()
-             if not name.startswith("F.")}
-    meas = {ch: np.array(rec.measured[ch], float) for ch in scn.sensors.channels}
-    qpos = np.asarray(rec.qpos, float)[idx]
-    info = {"engine": "mujoco", "physics_steps": int(rec.meta.get("steps_done", rec.t.size * stride)),
-            "physics_dt_s": dt, "sensor_stride": sstride,
-            "truth_meta": {k: v for k, v in rec.meta.items() if k != "config"}}
-
-    def model_factory(dt=dt):
-        return build_hull_model(dt=dt)
-
+    """The runner's :class:`TruthData` (sensor clock) of a DD-963 :class:`TruthRecord` of ``scn``, complete or
+    partial (:func:`shipcast.truth.record.truth_data_from_record` with the scenario's step, stride, channels
+    and the DD-963's visual hull)."""
     p = load_dd963().particulars
     v, f = hull_mesh(length=p["length"], beam=p["beam"], draft=p["draft"], block_coefficient=p["block_coefficient"])
-    return TruthData(t=t_meas, truth=truth, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
-                     pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:7].copy(), qpos=qpos,
-                     model_factory=model_factory, hull=(np.asarray(v, float), np.asarray(f, np.uint32)), info=info)
+    return record_to_truth_data(rec, dt=scn.truth.dt_s, sensor_stride=scn.decimation, channels=scn.sensors.channels,
+                                hull=(np.asarray(v, float), np.asarray(f, np.uint32)))
 
 
 def sea_component_arrays(rec: TruthRecord) -> dict[str, np.ndarray]:

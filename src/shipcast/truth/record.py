@@ -8,7 +8,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["TruthRecord", "TruthData", "TruthInterrupted"]
+__all__ = ["TruthRecord", "TruthData", "TruthInterrupted", "truth_data_from_record"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -143,3 +143,35 @@ class TruthData:
     model_factory: Any = None
     hull: tuple[np.ndarray, np.ndarray] | None = None
     info: dict = field(default_factory=dict)
+
+
+def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, channels, hull=None) -> TruthData:
+    """The :class:`TruthData` (sensor clock) of a DD-963 TruthRecord, complete or partial (interrupted).
+
+    ``rec`` may hold every physics step or only the sensor instants (``simulate(..., keep="sensor")``,
+    ``meta["record_stride"]``); ``dt`` (s) is its physics step, ``sensor_stride`` the physics steps per sensor
+    sample, ``channels`` the measured channels, ``hull`` the (vertices, faces) of the visual hull.  The
+    count of measurement times ``rec.t_meas`` fixes every length.
+    """
+    from .hull import build_hull_model  # mujoco: only when a TruthData is made
+
+    t_meas = np.asarray(rec.t_meas, float)
+    stride = int(rec.meta.get("record_stride", 1))
+    if sensor_stride % stride:
+        raise ValueError(f"record kept every {stride} steps, not a divisor of the sensor stride {sensor_stride}")
+    idx = np.arange(t_meas.size) * (sensor_stride // stride)  # rows of rec at the sensor instants
+    if idx.size and idx[-1] >= rec.t.size:
+        raise ValueError("truth record: fewer samples than measurement times")
+    truth = {name: np.asarray(v, float)[idx] for name, v in rec.truth.items() if not name.startswith("F.")}
+    meas = {ch: np.array(rec.measured[ch], float) for ch in channels}
+    qpos = np.asarray(rec.qpos, float)[idx]
+    info = {"engine": "mujoco", "physics_steps": int(rec.meta.get("steps_done", rec.t.size * stride)),
+            "physics_dt_s": float(dt), "sensor_stride": int(sensor_stride),
+            "truth_meta": {k: v for k, v in rec.meta.items() if k != "config"}}
+
+    def model_factory(dt=float(dt)):
+        return build_hull_model(dt=dt)
+
+    return TruthData(t=t_meas, truth=truth, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
+                     pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:7].copy(), qpos=qpos,
+                     model_factory=model_factory, hull=hull, info=info)

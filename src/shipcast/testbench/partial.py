@@ -11,7 +11,8 @@ does (same :func:`shipcast.testbench.truth_adapter.truth_config`, same generator
 
 :func:`partial_result` turns that record into a partial :class:`~shipcast.testbench.result.Result`
 (truth and measurements up to the interruption, ``partial=True`` and the reason), which
-``shipcast run`` writes like any result.  The runner calls it as::
+``shipcast run`` writes like any result.  A runner that runs the truth itself catches it before its
+``KeyboardInterrupt`` handler::
 
     except TruthInterrupted as exc:
         result = partial_result(scn, exc, meta=result.meta)

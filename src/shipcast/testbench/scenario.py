@@ -897,7 +897,7 @@ def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
     of ``shipcast run`` holds none).
 
     The DD-963 coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py``
-    (docs/results.md: 22 MB per simulated hour for dd963_sry_ss5_model, 610 B a sample; the deck point of
+    (docs/results.md: 24 MB per simulated hour for dd963_sry_ss5_model, 660 B a sample; the deck point of
     dd963_hp_ss5_physics adds its window); the S-175 per-step figure is a conservative assumption (its
     Cummins truth keeps ~25 doubles a physics step), not a measurement.
     """
@@ -913,7 +913,7 @@ def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
 
 
 #: peak-memory coefficients, bytes (see memory_estimate_bytes)
-_BYTES_BASE = 250e6
+_BYTES_BASE = 300e6
 _BYTES_PER_SAMPLE = 800.0
 _BYTES_PER_WINDOW_SAMPLE = 24.0
 _BYTES_PER_STEP_S175 = 400.0

@@ -10,7 +10,7 @@ least three measured durations, and the fit's worst residual is printed beside i
     PYTHONPATH=/work/main/src python bench/bench_memory.py --label main   # the same on another checkout
     PYTHONPATH=src python bench/bench_memory.py --truth-only                 # the DD-963 truth stage alone
 
-``--truth-only`` runs ``shipcast.testbench.partial.simulate_truth_stage`` (the truth as ``shipcast run``
+``--truth-only`` runs ``shipcast.testbench.runner.simulate_truth`` (the truth as ``shipcast run``
 runs it: lazy excitation, only the sensor instants kept) instead of the whole pipeline.
 """
 
@@ -48,8 +48,8 @@ def main() -> None:
         for d in args.durations:
             if args.truth_only:
                 code = ("from shipcast.testbench.scenario import load_scenario, with_overrides\n"
-                        "from shipcast.testbench.partial import simulate_truth_stage\n"
-                        f"simulate_truth_stage(with_overrides(load_scenario({args.scenario!r}), duration='{d:g}s'))")
+                        "from shipcast.testbench.runner import simulate_truth\n"
+                        f"simulate_truth(with_overrides(load_scenario({args.scenario!r}), duration='{d:g}s'))")
                 rss, wall, rc = peak_rss([sys.executable, "-c", code])
             else:
                 argv = [sys.executable, "-m", "shipcast", "run", args.scenario, "--duration", f"{d:g}s",

@@ -14,7 +14,9 @@ SHIPPED = sorted(scenarios_dir().glob("*.toml"))
 
 
 def _base() -> dict:
-    return tomllib.loads(default_scenario_path().read_text())
+    d = tomllib.loads(default_scenario_path().read_text())
+    d.pop("gates")  # the default scenario's [gates] table has its own tests (test_cli_gate, test_testbench_gates)
+    return d
 
 
 def _write(tmp_path, data: dict, name="bad.toml") -> Path:

@@ -43,7 +43,7 @@ def test_ctrl_c_raises_truth_interrupted_with_the_partial_record(keep):
 
 
 def test_partial_result_of_an_interrupted_truth():
-    from shipcast.testbench.partial import partial_result, simulate_truth_stage
+    from shipcast.testbench.runner import Interrupted, run_scenario
     from shipcast.testbench.scenario import load_scenario, with_overrides
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="300s")
@@ -52,16 +52,25 @@ def test_partial_result_of_an_interrupted_truth():
         if stage == "truth" and done >= 15000:
             raise KeyboardInterrupt
 
-    with pytest.raises(TruthInterrupted) as info:
-        simulate_truth_stage(scn, progress=stop)
-    r = partial_result(scn, info.value, meta={"seed": scn.truth.seed})
+    with pytest.raises(Interrupted) as info:
+        run_scenario(scn, progress=stop)
+    r = info.value.result
+    assert isinstance(info.value.__context__, TruthInterrupted)
     # two chunks of 8200 steps (8192 rounded up to whole sensor periods of 10 steps): 16400 of 30000 steps
     assert r.partial and "truth stage at 55 %" in r.partial_reason
     n = len(r.arrays["t"])
     assert n == 1640 and {len(v) for v in r.arrays.values()} == {n}
     assert {"truth.heave", "truth.pitch", "meas.heave", "meas.pitch", "truth.deck.vertical"} <= set(r.arrays)
     assert r.extra["pose.qpos"].shape == (n, 7)
-    empty = partial_result(scn, TruthInterrupted(steps_done=0, steps_total=30000, record=None))
+    assert r.meta["seed"] == scn.truth.seed and r.meta["config_hash"] == scn.config_hash()
+
+    def stop_at_once(stage, done, total):
+        if stage == "truth":
+            raise KeyboardInterrupt
+
+    with pytest.raises(Interrupted) as info:
+        run_scenario(scn, progress=stop_at_once)
+    empty = info.value.result
     assert empty.arrays["t"].size == 0 and "nothing simulated yet" in empty.partial_reason
 
 

@@ -36,12 +36,11 @@ def test_the_field_reproduces_eta_at_the_ship_and_disperses():
 
 @pytest.fixture(scope="module")
 def short_run():
-    from shipcast.testbench.partial import simulate_truth_stage
     from shipcast.testbench.runner import run_scenario
     from shipcast.testbench.scenario import load_scenario, with_overrides
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_model"), duration="160s")  # has a deck point
-    return run_scenario(scn, truth=simulate_truth_stage(scn))
+    return run_scenario(scn)
 
 
 def test_video_frames_move_and_the_sea_is_not_uniform(short_run, tmp_path):
@@ -78,13 +77,13 @@ def test_video_frame_for_the_docs_shows_the_landing_flag(short_run):
 
 
 def test_a_component_truth_gives_its_own_components_to_the_video():
-    from shipcast.testbench.partial import simulate_truth_stage
+    from shipcast.testbench.runner import simulate_truth
     from shipcast.testbench.scenario import load_scenario, with_overrides
     from shipcast.viz.seafield import field_from_components
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="200s")
-    sea = {}
-    td = simulate_truth_stage(scn, extra=sea)
+    td = simulate_truth(scn)
+    sea = td.extra
     assert set(sea) == {"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}
     assert sea["sea.omega"].size == 200  # the scenario's components
     f = field_from_components(**{k[4:]: v for k, v in sea.items()}, max_terms=10**6)

@@ -108,39 +108,19 @@ def _table(result) -> str:
 
 
 def _simulate(scn, engine: str, progress, estimator=None):
-    """(Result, interrupted): the run, with the DD-963 truth stage run here so that it reports progress
-    from inside the stepping loop and keeps what was simulated on Ctrl-C."""
-    import time
-
+    """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
+    simulated from inside its stepping loop) gives the partial Result."""
     import numpy as np
 
-    from ..testbench.partial import partial_result, simulate_truth_stage
     from ..testbench.runner import Interrupted, run_scenario
-    from ..truth import TruthInterrupted
 
-    meta = {"seed": scn.truth.seed, "engine": engine, "config_hash": scn.config_hash()}
     try:
-        td, truth_s, sea = None, None, {}
-        if engine == "mujoco" and scn.vessel.name == "dd963":
-            t0 = time.perf_counter()
-            td = simulate_truth_stage(scn, progress=progress, extra=sea)
-            truth_s = time.perf_counter() - t0
-        result = run_scenario(scn, engine=engine, progress=progress, truth=td, estimator=estimator,
+        result = run_scenario(scn, engine=engine, progress=progress, estimator=estimator,
                               estimator_params=dict(scn.estimator.params) if estimator else None)
-        result.extra.update(sea)  # the truth's wave components, for the video
-    except TruthInterrupted as exc:
-        return partial_result(scn, exc, meta=meta), True
     except Interrupted as exc:
         result = exc.result
-        if isinstance(exc.__context__, TruthInterrupted) and not len(result.arrays.get("t", ())):
-            return partial_result(scn, exc.__context__, meta=result.meta), True
         result.arrays.setdefault("t", np.zeros(0))
         return result, True
-    if truth_s is not None:  # the truth ran before run_scenario: put its time back into the timings
-        tm = result.meta.setdefault("timings", {})
-        tm["truth_s"] = truth_s
-        tm["total_s"] = tm.get("total_s", 0.0) + truth_s
-        result.meta["real_time_factor"] = scn.truth.duration_s / tm["total_s"]
     return result, False
 
 

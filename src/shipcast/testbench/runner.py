@@ -36,7 +36,7 @@ import numpy as np
 from ..estimation import design_discrete, simulate_sampled
 from ..estimation.predictor import Predictor
 from ..estimation.protocol import derive_deck
-from ..truth.record import TruthData
+from ..truth.record import TruthData, TruthInterrupted
 from ..vessel import VesselError
 from . import scores as sc
 from .drive import drive_estimator
@@ -204,9 +204,27 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
         timings["estimator_start_s"] = time.perf_counter() - t0
         result.meta["vessel"] = vessel.describe()  # now with the fit report of any model the estimator built
         _estimate_and_score(scn, est, info, ctx, td, result, progress, chunk, est_record, per_sample, timings)
+    except TruthInterrupted as exc:  # Ctrl-C inside the truth: keep what was simulated
+        td = getattr(exc, "truth_data", None)
+        result.partial = True
+        if td is not None:
+            result.truth_data = td
+            result.model_factory = td.model_factory
+            result.meta["truth_info"] = td.info
+            _fill_truth(result, td)
+            result.partial_reason = (f"interrupted (Ctrl-C) during the truth stage at {100 * exc.fraction:.0f} % "
+                                     f"(t ≤ {float(td.t[-1]):.1f} s of {scn.truth.duration_s:g} s); truth and "
+                                     "measurements kept, no estimates")
+        else:
+            result.arrays["t"] = np.zeros(0)
+            result.partial_reason = "interrupted (Ctrl-C) during the truth stage; nothing simulated yet"
+        timings["total_s"] = time.perf_counter() - t_start
+        result.meta["timings"] = timings
+        raise Interrupted(result) from None
     except KeyboardInterrupt:
         result.partial = True
-        n = len(result.arrays.get("t", ()))
+        result.arrays.setdefault("t", np.zeros(0))
+        n = len(result.arrays["t"])
         done_t = float(result.arrays["t"][-1]) if n else 0.0
         result.partial_reason = (f"interrupted (Ctrl-C) during the {stage} stage; "
                                  f"{n} samples (t ≤ {done_t:.1f} s) kept" if n else
@@ -234,6 +252,7 @@ def _fill_truth(result: Result, td: TruthData) -> None:
     for ch, v in td.meas.items():
         a[f"meas.{ch}"] = np.asarray(v, float)
     x = result.extra
+    x.update(td.extra)
     if td.pose_t is not None:
         x["pose.t"], x["pose.pos"], x["pose.quat"] = td.pose_t, td.pose_pos, td.pose_quat
         if td.qpos is not None:

@@ -8,7 +8,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["TruthRecord", "TruthData", "TruthInterrupted", "truth_data_from_record"]
+__all__ = ["TruthRecord", "TruthData", "TruthInterrupted", "truth_data_from_record", "sea_component_arrays"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -99,7 +99,7 @@ class TruthInterrupted(KeyboardInterrupt):
     """Ctrl-C during a truth run, carrying what was simulated.
 
     A ``KeyboardInterrupt`` subclass, so code that treats Ctrl-C as such keeps working; code that knows
-    it builds a partial result from ``record`` (``shipcast.testbench.partial.partial_result``).
+    it builds a partial result from ``record`` (the vessel attaches ``truth_data``, the runner keeps it).
 
     record : TruthRecord or None
         The samples simulated so far (consistent lengths; None only inside ``HullSimulator.run``).
@@ -128,7 +128,8 @@ class TruthData:
     receives them (NaN = missing); ``states``: (N, n) true states in the filter model's coordinates
     (model-consistent linear truths only) with ``state_names``; ``pose_t`` (P,), ``pose_pos`` (P, 3) m,
     ``pose_quat`` (P, 4) w-x-y-z and ``qpos`` (P, 7) for recordings and video; ``model_factory`` () →
-    MjModel for the video; ``hull`` = (vertices (V, 3) m, faces (F, 3)); ``info``: provenance.
+    MjModel for the video; ``hull`` = (vertices (V, 3) m, faces (F, 3)); ``info``: provenance; ``extra``:
+    arrays on other axes for the Result (``sea.omega`` … the truth's wave components, for the video).
     """
 
     t: np.ndarray
@@ -143,6 +144,7 @@ class TruthData:
     model_factory: Any = None
     hull: tuple[np.ndarray, np.ndarray] | None = None
     info: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
 
 
 def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, channels, hull=None) -> TruthData:
@@ -175,3 +177,14 @@ def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, c
     return TruthData(t=t_meas, truth=truth, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
                      pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:7].copy(), qpos=qpos,
                      model_factory=model_factory, hull=hull, info=info)
+
+
+def sea_component_arrays(rec: TruthRecord) -> dict[str, np.ndarray]:
+    """``{"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}`` (K,) of the record's
+    component sea (all its parts concatenated; rad/s, m, rad, report heading φ), or {} without one: the
+    Result's ``extra`` arrays the video draws the truth's own sea from."""
+    parts = getattr(rec, "sea_components", None)
+    if not parts:
+        return {}
+    return {f"sea.{k}": np.concatenate([np.asarray(getattr(p, k), float) for p in parts])
+            for k in ("omega", "omega_e", "amplitude", "phase", "heading")}

@@ -14,7 +14,7 @@ from .. import truth as T
 from ..hydro.dd963 import load_dd963
 from ..paths import model_file
 from ..truth.config import TruthConfig
-from ..truth.record import TruthData
+from ..truth.record import TruthData, TruthInterrupted, sea_component_arrays, truth_data_from_record
 from .base import DesignPoint, Progress, VesselError, check_group, json_particulars
 
 LOG = logging.getLogger(__name__)
@@ -96,44 +96,26 @@ class DD963Vessel:
         return np.asarray(v, float), np.asarray(f, np.uint32)
 
     def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:
-        """The MuJoCo truth of ``config`` at the sensor clock (``t = rec.t_meas``): truth signals are the
-        physics-step values at the sample instants, the hull poses too (``pose_*``, ``qpos`` (N, 7)).
-        ``states`` is None: the MuJoCo state is not the filter model's state vector, so NEES is scored on
-        the motions."""
+        """The MuJoCo truth of ``config`` at the sensor clock: the loop keeps only the sensor instants
+        (memory grows at the sensor rate), reports ``progress("truth", done, total)`` from inside the
+        stepping loop, and on Ctrl-C raises :class:`~shipcast.truth.TruthInterrupted` with ``truth_data``,
+        the TruthData of what was simulated (None if nothing was).  ``states`` is None: the MuJoCo state
+        is not the filter model's state vector, so NEES is scored on the motions."""
         n = config.n_steps
+        cb = None
         if progress is not None:
             progress("truth", 0, n)
-        rec = T.simulate(config, rng)
-        if progress is not None:
-            progress("truth", n, n)
-        return truth_data_of_record(config, rec, hull=self.hull_mesh())
+            cb = lambda done, total: progress("truth", done, total)  # noqa: E731
+        try:
+            rec = T.simulate(config, rng, progress=cb, keep="sensor")
+        except TruthInterrupted as exc:
+            r = exc.record
+            exc.truth_data = self._truth_data(config, r) if r is not None and r.t_meas.size else None
+            raise
+        return self._truth_data(config, rec)
 
-
-def truth_data_of_record(cfg: TruthConfig, rec, *, hull) -> TruthData:
-    """The :class:`TruthData` (sensor clock) of a DD-963 :class:`~shipcast.truth.TruthRecord`."""
-    stride = cfg.sensor_stride()
-    t_meas = np.asarray(rec.t_meas, float)
-    idx = np.rint(t_meas / cfg.dt).astype(int)
-    if idx.size and (idx[-1] >= rec.t.size or not np.allclose(rec.t[idx], t_meas, rtol=0,
-                                                               atol=1e-9 * max(1.0, t_meas[-1]))):
-        raise RuntimeError("truth record: sensor times are not physics-step times")  # pragma: no cover
-    truth = {}
-    for name in (*cfg.dofs, "eta", "deck.vertical", "deck.lateral"):
-        if name in rec.truth:
-            truth[name] = np.asarray(rec[name], float)[idx]
-    for dof in cfg.dofs:
-        for suffix in (".vel", ".acc"):
-            if f"{dof}{suffix}" in rec.truth:
-                truth[f"{dof}{suffix}"] = np.asarray(rec[f"{dof}{suffix}"], float)[idx]
-    meas = {ch: np.array(rec.measured[ch], float) for ch in cfg.sensors.channels}
-    qpos = np.asarray(rec.qpos, float)[idx]
-    dt = cfg.dt
-    info = {"engine": "mujoco", "physics_steps": cfg.n_steps, "physics_dt_s": dt, "sensor_stride": stride,
-            "truth_meta": {k: v for k, v in rec.meta.items() if k != "config"}}
-
-    def model_factory(dt=dt):
-        return T.build_hull_model(dt=dt)
-
-    return TruthData(t=t_meas, truth=truth, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
-                     pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:7].copy(), qpos=qpos,
-                     model_factory=model_factory, hull=hull, info=info)
+    def _truth_data(self, config: TruthConfig, rec) -> TruthData:
+        td = truth_data_from_record(rec, dt=config.dt, sensor_stride=config.sensor_stride(),
+                                    channels=config.sensors.channels, hull=self.hull_mesh())
+        td.extra.update(sea_component_arrays(rec))
+        return td

@@ -11,7 +11,7 @@ from shipcast.paths import model_file
 
 MAT = str(model_file("s175", "s175.mat"))
 KEYS = {"td_vs_fd_amp_rel_err", "td_vs_fd_phase_err_deg", "fd_vs_db_amp_rel_err", "fd_vs_db_phase_err_deg", "n_freqs",
-        "n_compared", "excited"}
+        "n_compared", "excited", "fd_vs_db_data"}
 
 
 def test_info_text_and_json(capsys):
@@ -38,7 +38,10 @@ def test_errors_are_one_line_exit_2(capsys, argv, msg):
 def test_validate_json_schema_and_bounds(capsys):
     assert main(["vessel", "validate", MAT, "--headings", "90", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"dof"} and set(res["dof"]) == {"heave", "roll", "pitch"}
+    assert set(res) == {"headings", "omega_rad_s", "resonances", "dof"} and set(res["dof"]) == {"heave", "roll", "pitch"}
+    assert "180 = head seas" in res["headings"]
+    # the S-175's roll with the .mat's Bv (ζ ≈ 0.05 at 0.346 rad/s) is sampled at three points within ±2ζω_n
+    assert [r["dof"] for r in res["resonances"]] == ["roll"] and res["resonances"][0]["n_within_2_zeta_omega_n"] >= 3
     for dof, v in res["dof"].items():
         assert set(v) == {"heading_deg"} and set(v["heading_deg"]) == {"90"}
         e = v["heading_deg"]["90"]
@@ -48,6 +51,9 @@ def test_validate_json_schema_and_bounds(capsys):
     # heave/pitch reproduce the database; roll does not (VERES's own linearised roll damping)
     assert res["dof"]["heave"]["heading_deg"]["90"]["fd_vs_db_amp_rel_err"] < 1e-4
     assert res["dof"]["roll"]["heading_deg"]["90"]["fd_vs_db_amp_rel_err"] > 0.5
+    # ... and the table says that this is the data's (docs/validation_vessel.md, "Lightly damped roll")
+    assert res["dof"]["roll"]["heading_deg"]["90"]["fd_vs_db_data"]["explained_in"].startswith("docs/validation_vessel.md")
+    assert res["dof"]["heave"]["heading_deg"]["90"]["fd_vs_db_data"] is None
 
 
 def test_validate_forward_speed_reports_fd_only(capsys):

@@ -4,9 +4,20 @@
 the MuJoCo Cummins truth (``shipcast.truth.cummins``) and compares the steady-state response
 (a) with the frequency-domain solution of the same database,
 [−ω²(MRB + A(ω)) + iω(B(ω) + Bv) + C]⁻¹F(ω) (``td_vs_fd``), and (b) that frequency-domain
-solution with the database's own motion RAOs (``fd_vs_db``).  Errors are taken where |RAO|
+solution with the database's own motion RAOs (``fd_vs_db``, on the database's own frequencies
+in the band, where its RAOs are data and not interpolations).  Errors are taken where |RAO|
 > 10 % of its maximum over frequency.  ``--plots DIR`` also writes the radiation figures
 (A, B and fits; K(t) and the state-space responses).
+
+Headings are the database's β in degrees (180 = head seas, 90 = beam seas), not a scenario's
+report heading φ = 180° − β (``shipcast.conventions.report_heading``); the table header says so.
+
+The sweep frequencies (``sweep_frequencies``) are the database's own, thinned, plus three within
+±2ζω_n of each lightly damped (ζ < 0.1) resonance of heave, roll and pitch, so that the gate
+cannot pass by stepping over a peak; ``resonances`` in the result lists them.  Where FD against
+the database misses 3 % / 3°, the entry's ``fd_vs_db_data`` says what the database's RAOs leave
+unbalanced in the file's own equations (a damping they carry and the file lacks, typically
+roll), and the table marks the row ``[data n]`` with a pointer to docs/validation_vessel.md.
 
 Bv in both solves is the one constant matrix the time-domain truth uses (the database's
 Bv(ω) at ``--viscous-omega``, default its lowest frequency).  The Cummins truth is a
@@ -100,32 +111,40 @@ def cmd_info(args) -> int:
     return 0
 
 
-def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spacing: float = 0.06) -> np.ndarray:
-    """Sweep frequencies (rad/s) in [lo, hi]: the database's own frequencies, thinned to
-    ``min_spacing`` rad/s (so a multi-sine of a few hundred s resolves them), when at least
-    ``min_count`` remain; else ``max(min_count, 13)`` equally spaced ones (interpolated)."""
-    from ..hydro.frequency_domain import band_frequencies
+def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spacing: float = 0.06,
+                      Bv=None, speed: float = 0.0) -> np.ndarray:
+    """The gate's sweep frequencies (rad/s) in [lo, hi]: the database's own frequencies thinned to
+    ``min_spacing`` rad/s (else ``max(min_count, 13)`` equally spaced ones), plus three within
+    ±2ζω_n of each lightly damped resonance of heave, roll and pitch (ζ < 0.1 from the database's
+    M, A, B, C at ``speed`` m/s and ``Bv`` (6, 6); None = the truth's default, Bv(ω) at the lowest
+    data frequency).  See ``shipcast.hydro.frequency_domain.gate_frequencies``."""
+    from ..hydro.frequency_domain import gate_frequencies, resonances
 
-    try:
-        w = band_frequencies(db, lo=lo, hi=hi)
-    except ValueError:
-        w = np.array([])
-    sub: list[float] = []
-    for x in w:
-        if not sub or x - sub[-1] >= min_spacing:
-            sub.append(float(x))
-    if len(sub) >= min_count:
-        return np.array(sub)
-    lo_ = max(lo, float(db.freqs[0]))
-    hi_ = min(hi, float(db.freqs[-1]))
-    return np.linspace(lo_, hi_, max(min_count, 13))
+    if Bv is None:
+        Bv = db.matrices(omega=[db.freqs[0]], speed=speed)["Bv"][0]
+    peaks = resonances(db, Bv=Bv, speed=speed)
+    return gate_frequencies(db, lo=lo, hi=hi, peaks=peaks, min_count=min_count, min_spacing=min_spacing)
+
+
+#: where the table's data flag points
+DATA_FLAG_DOC = "docs/validation_vessel.md, section 'Lightly damped roll'"
+#: the gate's bound, also the threshold above which an FD-vs-DB disagreement is explained
+GATE_AMP, GATE_PHASE_DEG = 0.03, 3.0
 
 
 def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=DEFAULT_DOFS,
-             band=(0.3, 1.5), dt: float = 0.01, viscous_omega: float | None = None, model=None) -> dict:
-    """The ``validate`` result (module doc) as a dict; ``model`` a ready ``CumminsModel`` (optional)."""
+             band=(0.3, 1.5), dt: float = 0.01, viscous_omega: float | None = None, model=None,
+             time_domain: bool = True) -> dict:
+    """The ``validate`` result (module doc) as a dict; ``model`` a ready ``CumminsModel`` (optional);
+    ``time_domain=False`` skips the MuJoCo sweeps (the ``td_vs_fd`` fields are then null).
+
+    Headings are the database's β in degrees (180 = head seas).  Besides the per-entry errors the
+    result has ``resonances`` (the lightly damped ones the sweep samples densely: DOF, ω_n, ζ) and,
+    per entry, ``fd_vs_db_data``: null, or where FD against the database misses the 3 %/3° bound,
+    what the database's RAOs leave unbalanced in the file's own equations (``data_residual``).
+    """
     from ..hydro.database import dof_index
-    from ..hydro.frequency_domain import compare, solve_rao
+    from ..hydro.frequency_domain import band_frequencies, compare, data_residual, resonances, solve_rao
 
     dofs = tuple(dofs)
     for d in dofs:
@@ -135,8 +154,7 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
         raise ValueError(f"band must be 0 < lo < hi rad/s, got {band!r}")
     db.require("added_mass", "damping", "restoring", "force_rao")
     iu = db.speed_index(speed)
-    omega = sweep_frequencies(db, lo=lo, hi=hi)
-    td_ok = speed == 0.0
+    td_ok = speed == 0.0 and time_domain
     truth = None
     if td_ok:
         from ..truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
@@ -148,30 +166,92 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
     else:
         w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
         Bv = db.matrices(omega=[w_v], speed=db.velocities[iu])["Bv"][0]
-    out: dict = {"dof": {d: {"heading_deg": {}} for d in dofs}}
+    omega = sweep_frequencies(db, lo=lo, hi=hi, Bv=Bv, speed=float(db.velocities[iu]))
+    peaks = resonances(db, Bv=Bv, speed=float(db.velocities[iu]))
+    out: dict = {"headings": "database beta, deg (180 = head seas, 90 = beam seas; report phi = 180 - beta)",
+                 "omega_rad_s": omega.tolist(),
+                 "resonances": [{"dof": _DOF_NAMES[r.dof], "omega_n_rad_s": r.omega_n, "zeta": r.zeta,
+                                 "n_within_2_zeta_omega_n": int(np.sum(np.abs(omega - r.omega_n) <= 2 * r.half_width))}
+                                for r in peaks],
+                 "dof": {d: {"heading_deg": {}} for d in dofs}}
     Fmax = np.abs(db.force_rao[iu]).max(axis=(0, 1))  # (6,) over all headings and frequencies
+    try:
+        w_db = band_frequencies(db, lo=lo, hi=hi)
+    except ValueError:
+        w_db = np.array([])
     for h_deg in headings_deg:
         h = math.radians(h_deg)
         X = solve_rao(db, omega=omega, heading=h, speed=speed, Bv=Bv)
         F = db.rao("force", omega=omega, heading=h, speed=speed)
-        R = db.rao("motion", omega=omega, heading=h, speed=speed) if db.motion_rao is not None else None
+        R = None
+        if db.motion_rao is not None and w_db.size:  # on the database's own frequencies: its RAOs are data there
+            X_db = solve_rao(db, omega=w_db, heading=h, speed=speed, Bv=Bv)
+            R = db.rao("motion", omega=w_db, heading=h, speed=speed)
         sw = regular_wave_sweep(truth, db, omega=omega, heading=h) if td_ok else None
         for d in dofs:
             k = dof_index(d)
             excited = bool(np.abs(F[:, k]).max() >= 1e-3 * Fmax[k]) if Fmax[k] > 0 else False
             entry = {"td_vs_fd_amp_rel_err": None, "td_vs_fd_phase_err_deg": None,
                      "fd_vs_db_amp_rel_err": None, "fd_vs_db_phase_err_deg": None, "n_freqs": int(omega.size),
-                     "n_compared": 0, "excited": excited}
+                     "n_compared": 0, "excited": excited, "fd_vs_db_data": None}
             if excited and R is not None:
-                b = compare(X[:, k], R[:, k])
+                b = compare(X_db[:, k], R[:, k])
                 entry["fd_vs_db_amp_rel_err"], entry["fd_vs_db_phase_err_deg"] = _num(b.amp_rel_err), _num(b.phase_err_deg)
                 entry["n_compared"] = int(b.n_freqs)
+                if b.n_freqs and (b.amp_rel_err > GATE_AMP or b.phase_err_deg > GATE_PHASE_DEG):
+                    res = data_residual(db, omega=w_db, heading=h, dof=k, speed=speed, Bv=Bv)
+                    entry["fd_vs_db_data"] = {"kind": res.kind, "omega_peak_rad_s": res.omega_peak,
+                                              "missing_damping": res.missing_damping, "file_damping": res.file_damping,
+                                              "missing_stiffness": res.missing_stiffness, "explained_in": DATA_FLAG_DOC}
             if excited and sw is not None:
                 a = compare(sw.td[:, k], X[:, k])
                 entry["td_vs_fd_amp_rel_err"], entry["td_vs_fd_phase_err_deg"] = _num(a.amp_rel_err), _num(a.phase_err_deg)
                 entry["n_compared"] = int(a.n_freqs)
             out["dof"][d]["heading_deg"][f"{h_deg:g}"] = entry
     return out
+
+
+_DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+def format_table(res: dict, *, name: str, speed: float) -> list[str]:
+    """The ``validate`` table (lines of text) of a ``validate`` result; FD-vs-DB disagreements that the
+    database's own RAOs cause are marked ``[data]`` in the row and explained below the table."""
+    lines = [f"{name}: speed {speed:g} m/s; errors where |RAO| > 10 % of max (amplitude relative, phase deg)",
+             "  headings: the database's beta (180 = head seas, 90 = beam seas; a scenario's report heading "
+             "phi = 180 - beta)"]
+    for r in res.get("resonances", []):
+        lines.append(f"  lightly damped {r['dof']}: omega_n {r['omega_n_rad_s']:.4f} rad/s, zeta {r['zeta']:.4f}; "
+                     f"{r['n_within_2_zeta_omega_n']} sweep frequencies within +-2 zeta omega_n")
+    lines.append(f"  {'dof':<7s}{'beta deg':>8s}  {'TD vs FD amp':>12s} {'phase':>7s}  {'FD vs DB amp':>12s} {'phase':>7s}  "
+                 f"n compared / swept")
+    f = lambda v, fmt: "-" if v is None else format(v, fmt)  # noqa: E731
+    flagged = []
+    for d, v in res["dof"].items():
+        for h, e in v["heading_deg"].items():
+            if not e["excited"]:
+                lines.append(f"  {d:<7s}{h:>8s}  not excited at this heading (wave force < 1e-3 of its max)")
+                continue
+            row = (f"  {d:<7s}{h:>8s}  {f(e['td_vs_fd_amp_rel_err'], '12.4f')} {f(e['td_vs_fd_phase_err_deg'], '7.2f')}  "
+                   f"{f(e['fd_vs_db_amp_rel_err'], '12.4f')} {f(e['fd_vs_db_phase_err_deg'], '7.2f')}  "
+                   f"{e['n_compared']} / {e['n_freqs']}")
+            data = e.get("fd_vs_db_data")
+            if data is not None:
+                flagged.append((d, h, data))
+                row += f"  [data {len(flagged)}]"
+            lines.append(row)
+    for i, (d, h, data) in enumerate(flagged, 1):
+        unit = "N s/m" if d in ("surge", "sway", "heave") else "N m s/rad"
+        if data["kind"] == "damping":
+            what = (f"the database's RAOs carry a {d} damping {data['missing_damping']:.3g} {unit} that the file lacks "
+                    f"(the file has {data['file_damping']:.3g}) at {data['omega_peak_rad_s']:.3g} rad/s")
+        else:
+            what = (f"the database's RAOs do not solve the file's own {d} equation: missing damping "
+                    f"{data['missing_damping']:.3g} {unit} (file {data['file_damping']:.3g}), stiffness/inertia "
+                    f"{data['missing_stiffness']:.3g} at {data['omega_peak_rad_s']:.3g} rad/s")
+        lines.append(f"  [data {i}] {d} beta {h}: {what}; FD vs DB then measures the data, not shipcast "
+                     f"(see {data['explained_in']})")
+    return lines
 
 
 def _num(x: float):
@@ -215,17 +295,5 @@ def cmd_validate(args) -> int:
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
-    print(f"{db.name}: speed {speed:g} m/s; errors where |RAO| > 10 % of max "
-          f"(amplitude relative, phase deg)")
-    print(f"  {'dof':<7s}{'heading':>8s}  {'TD vs FD amp':>12s} {'phase':>7s}  {'FD vs DB amp':>12s} {'phase':>7s}  "
-          f"n compared / swept")
-    f = lambda v, fmt: "-" if v is None else format(v, fmt)  # noqa: E731
-    for d, v in res["dof"].items():
-        for h, e in v["heading_deg"].items():
-            if not e["excited"]:
-                print(f"  {d:<7s}{h:>8s}  not excited at this heading (wave force < 1e-3 of its max)")
-                continue
-            print(f"  {d:<7s}{h:>8s}  {f(e['td_vs_fd_amp_rel_err'], '12.4f')} {f(e['td_vs_fd_phase_err_deg'], '7.2f')}  "
-                  f"{f(e['fd_vs_db_amp_rel_err'], '12.4f')} {f(e['fd_vs_db_phase_err_deg'], '7.2f')}  "
-                  f"{e['n_compared']} / {e['n_freqs']}")
+    print("\n".join(format_table(res, name=db.name, speed=speed)))
     return 0

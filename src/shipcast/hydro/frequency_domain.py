@@ -24,7 +24,12 @@ import numpy as np
 
 from .database import VesselDatabase, dof_index
 
-__all__ = ["encounter_frequency", "solve_rao", "solve_with", "Agreement", "compare", "fd_vs_db", "band_frequencies"]
+__all__ = ["encounter_frequency", "solve_rao", "solve_with", "Agreement", "compare", "fd_vs_db", "band_frequencies",
+           "Resonance", "resonances", "gate_frequencies", "LIGHT_DAMPING", "DataResidual", "data_residual"]
+
+#: damping ratio below which a resonance is "lightly damped" (peak amplification 1/(2ζ) > 5): the
+#: validation gate samples it densely and the radiation fit must reproduce its damping
+LIGHT_DAMPING = 0.1
 
 
 def encounter_frequency(omega, *, heading: float, speed: float, g: float = 9.81) -> np.ndarray:
@@ -73,6 +78,98 @@ def band_frequencies(db: VesselDatabase, *, lo: float = 0.3, hi: float = 1.5) ->
 
 
 @dataclass(frozen=True)
+class Resonance:
+    """One uncoupled resonance of DOF ``dof`` (0..5): C_ii = ω_n²(M_ii + A_ii(ω_n)).
+
+    ``omega_n`` rad/s; ``zeta`` = (B_ii(ω_n) + Bv_ii)/(2 ω_n (M_ii + A_ii(ω_n))), dimensionless;
+    ``damping`` = B_ii(ω_n) + Bv_ii (N s/m or N m s/rad); ``inertia`` = M_ii + A_ii(ω_n) (kg or kg m²).
+    """
+
+    dof: int
+    omega_n: float
+    zeta: float
+    damping: float
+    inertia: float
+
+    @property
+    def half_width(self) -> float:
+        """ζ ω_n, rad/s: the half-power half-width of the peak."""
+        return self.zeta * self.omega_n
+
+
+def resonances(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float = 0.0, dofs=(2, 3, 4),
+               zeta_max: float = LIGHT_DAMPING) -> tuple[Resonance, ...]:
+    """The lightly damped (ζ < ``zeta_max``) resonances of ``dofs`` from the database's diagonal M, A(ω), B(ω), C.
+
+    ω_n: each downward zero crossing of C_ii − ω²(M_ii + A_ii(ω)) on the data grid, refined by
+    linear interpolation; A, B linear in ω between data (as ``VesselDatabase.matrices``).
+    ``Bv`` (6, 6): the viscous damping the model uses (the time-domain truth's constant matrix);
+    None takes the database's Bv(ω) at ω_n.  DOFs without stiffness (C_ii ≤ 0) have none.
+    Sorted by ω_n.
+    """
+    db.require("added_mass", "damping", "restoring")
+    iu = db.speed_index(speed)
+    w = db.freqs
+    out = []
+    for k in dofs:
+        Ck = float(db.restoring[iu][k, k])
+        if not Ck > 0:
+            continue
+        Mk = float(db.mrb[k, k])
+        A = db.added_mass[iu][:, k, k]
+        f = Ck - w ** 2 * (Mk + A)
+        for j in np.flatnonzero((f[:-1] > 0) & (f[1:] <= 0)):
+            wn = float(w[j] - f[j] * (w[j + 1] - w[j]) / (f[j + 1] - f[j]))
+            mats = db.matrices(omega=[wn], speed=db.velocities[iu])
+            bv = float(mats["Bv"][0][k, k]) if Bv is None else float(np.asarray(Bv)[k, k])
+            inertia = Mk + float(mats["A"][0][k, k])
+            damping = float(mats["B"][0][k, k]) + bv
+            zeta = damping / (2.0 * wn * inertia)
+            if zeta < zeta_max:
+                out.append(Resonance(dof=int(k), omega_n=wn, zeta=zeta, damping=damping, inertia=inertia))
+    return tuple(sorted(out, key=lambda r: r.omega_n))
+
+
+def gate_frequencies(db: VesselDatabase, *, lo: float, hi: float, peaks: tuple[Resonance, ...] = (),
+                     min_count: int = 12, min_spacing: float = 0.06,
+                     offsets: tuple[float, ...] = (-1.2, 0.0, 1.2)) -> np.ndarray:
+    """The validation gate's frequencies (rad/s, sorted) in [lo, hi].
+
+    The base set: the database's own frequencies thinned to ``min_spacing`` rad/s when at least
+    ``min_count`` remain, else ``max(min_count, 13)`` equally spaced ones.  Then, for each
+    resonance of ``peaks`` inside the band and the data, ω_n + o·ζω_n for o in ``offsets``
+    (three within ±2ζω_n by default, so the gate cannot step over a peak whose half-width is
+    far below the base spacing), with base frequencies closer than min|Δo|·ζω_n to one of them
+    dropped (so no two frequencies are closer than the resonance points are to each other).
+    """
+    try:
+        w = band_frequencies(db, lo=lo, hi=hi)
+    except ValueError:
+        w = np.array([])
+    sub: list[float] = []
+    for x in w:
+        if not sub or x - sub[-1] >= min_spacing:
+            sub.append(float(x))
+    if len(sub) >= min_count:
+        base = np.array(sub)
+    else:
+        base = np.linspace(max(lo, float(db.freqs[0])), min(hi, float(db.freqs[-1])), max(min_count, 13))
+    lo_ = max(lo, float(db.freqs[0]))
+    hi_ = min(hi, float(db.freqs[-1]))
+    extra: list[float] = []
+    gaps = np.diff(np.sort(np.asarray(offsets, dtype=float)))
+    for r in sorted(peaks, key=lambda r: r.zeta):  # the sharpest first: its points win a clash
+        keep = min((gaps.min() if gaps.size else 1.0) * r.half_width, 0.5 * min_spacing)
+        pts = [p for p in (r.omega_n + o * r.half_width for o in offsets) if lo_ <= p <= hi_]
+        pts = [p for p in pts if not extra or np.min(np.abs(np.array(extra) - p)) >= keep]  # e.g. roll = pitch of a cylinder
+        if not pts:
+            continue
+        base = base[np.min(np.abs(base[:, None] - np.array(pts)[None]), axis=1) >= keep]
+        extra.extend(pts)
+    return np.unique(np.concatenate([base, np.array(extra, dtype=float)]))
+
+
+@dataclass(frozen=True)
 class Agreement:
     """Largest relative amplitude error, largest |phase error| (deg) and how many frequencies counted."""
 
@@ -97,6 +194,52 @@ def compare(x: np.ndarray, ref: np.ndarray, *, threshold: float = 0.1) -> Agreem
     amp = float(np.max(np.abs(np.abs(x[sel]) / a[sel] - 1.0)))
     ph = float(np.degrees(np.max(np.abs(np.angle(x[sel] / ref[sel])))))
     return Agreement(amp, ph, int(sel.sum()))
+
+
+@dataclass(frozen=True)
+class DataResidual:
+    """What the database's own motion RAO X_db leaves unbalanced in one row k of the file's equations.
+
+    Z(ω) = (F − H(ω) X_db)_k / X_db,k with H = −ω²(M + A) + iω(B + Bv) + C: the impedance
+    (N/m, N·m/rad) the file would need in that row for its RAOs to solve it.  At the frequency
+    ``omega_peak`` (rad/s) of max |X_db,k| among those compared: ``missing_damping`` = Im Z/ω
+    (N s/m, N m s/rad; > 0 a dissipation the RAOs carry and the file lacks), ``file_damping`` =
+    B_kk + Bv_kk there, ``missing_stiffness`` = Re Z (an inertia/stiffness difference), and
+    ``kind``: "damping" when the residual is dissipative and at least as large as its real part
+    at the peak, else "balance".
+    """
+
+    dof: int
+    omega_peak: float
+    missing_damping: float
+    file_damping: float
+    missing_stiffness: float
+    kind: str
+
+
+def data_residual(db: VesselDatabase, *, omega, heading: float, dof: int, speed: float = 0.0,
+                  Bv: np.ndarray | None = None, threshold: float = 0.1) -> DataResidual:
+    """``DataResidual`` of DOF ``dof`` (0..5) at ``heading`` (rad, β) over ``omega`` (n,) wave frequencies rad/s,
+    where |X_db,k| > ``threshold``·max; ``Bv`` (6, 6) as in ``solve_rao``."""
+    db.require("motion_rao", "force_rao")
+    omega = np.asarray(omega, dtype=float).reshape(-1)
+    we = encounter_frequency(omega, heading=heading, speed=speed, g=db.g)
+    mats = db.matrices(omega=we, speed=speed)
+    Bvis = mats["Bv"] if Bv is None else np.asarray(Bv, dtype=float)[None]
+    H = (-we[:, None, None] ** 2 * (db.mrb[None] + mats["A"]) + 1j * we[:, None, None] * (mats["B"] + Bvis)
+         + mats["C"][None])
+    F = db.rao("force", omega=omega, heading=heading, speed=speed)
+    X = db.rao("motion", omega=omega, heading=heading, speed=speed)
+    xk = X[:, dof]
+    a = np.abs(xk)
+    sel = np.flatnonzero(a > threshold * a.max())
+    p = int(sel[np.argmax(a[sel])])
+    Z = (F[p, dof] - (H[p] @ X[p])[dof]) / xk[p]
+    b_file = float(mats["B"][p, dof, dof] + Bvis[min(p, Bvis.shape[0] - 1), dof, dof])
+    miss_b = float(Z.imag / we[p])
+    kind = "damping" if (miss_b > 0 and abs(Z.imag) >= abs(Z.real)) else "balance"
+    return DataResidual(dof=int(dof), omega_peak=float(omega[p]), missing_damping=miss_b, file_damping=b_file,
+                        missing_stiffness=float(Z.real), kind=kind)
 
 
 def fd_vs_db(db: VesselDatabase, *, omega, headings, speed: float = 0.0, dofs=("heave", "roll", "pitch"),

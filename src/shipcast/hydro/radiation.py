@@ -107,7 +107,9 @@ class SisoFit:
     ``stable``: all Re λ(A) < 0; ``passive``: Re K̂(iω) + D ≥ 0 on the check grid (diagonal
     terms).  ``D`` ≥ 0 (N s/m or N m s/rad) is the smallest feed-through that removes a
     realisation's slight negative Re K̂(iω) near ω = 0 (where B(0) = 0, eq 78); it is kept
-    below 1 % of max B, otherwise the order is rejected.
+    below 1 % of max B, otherwise the order is rejected.  ``resonance_error``: the largest
+    |Re K̂(iω_n) + D − B(ω_n)| / (B(ω_n) + Bv) over the lightly damped resonances it was checked at
+    (``fit_retardation``'s ``resonance_checks``; NaN when none).
     """
 
     i: int
@@ -121,6 +123,7 @@ class SisoFit:
     passive: bool
     errors_by_order: dict = field(default_factory=dict)
     D: float = 0.0
+    resonance_error: float = float("nan")
 
     def impulse(self, t: np.ndarray) -> np.ndarray:
         """K̂(t) for ``t`` (nt,) s, via the eigen-decomposition of A."""
@@ -164,7 +167,9 @@ def _logm_diag(Ad: np.ndarray) -> np.ndarray | None:
 
 
 def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol: float = 0.02,
-                    max_order: int = 20, dt_fit: float = 0.25, check_passive: bool = True) -> SisoFit:
+                    max_order: int = 20, dt_fit: float = 0.25, check_passive: bool = True,
+                    resonance_checks: tuple[tuple[float, float, float], ...] = (),
+                    resonance_tol: float = 0.005) -> SisoFit:
     """Hankel-SVD realisation of one retardation function ``k`` (nt,) sampled on ``t`` (nt,) s.
 
     The samples are resampled every ``dt_fit`` s; the discrete Markov parameters
@@ -172,6 +177,15 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
     The order is the smallest ≤ ``max_order`` whose model is stable, passive (Re K̂(iω) ≥ 0,
     checked when ``check_passive``) and has normalised error ≤ ``tol``; if none meets ``tol``
     the best stable (and passive) one is returned and a warning logged.
+
+    ``resonance_checks``: (ω_n rad/s, B(ω_n), scale) per lightly damped resonance of this DOF,
+    scale = B(ω_n) + Bv the total damping there.  An order must then also have
+    |Re K̂(iω_n) + D − B(ω_n)| ≤ ``resonance_tol``·scale at each.  Why: at a resonance of damping
+    ratio ζ the response is F/(iω_n(B + Bv)), so a damping error there is the same relative
+    response error, however small it is in the L2 norm of K(t) (B(ω_n) of a lightly damped roll
+    is a few % of max B; the passivity feed-through D alone was 1.9 % of it on a Wigley hull).
+    If no order meets both, the one with the smallest resonance error among those within
+    ``tol`` is returned (warning logged).
     """
     t = np.asarray(t, dtype=float)
     k = np.asarray(k, dtype=float)
@@ -188,7 +202,10 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
     U, s, Vt = np.linalg.svd(H0)
     norm = np.linalg.norm(k)
     w_chk = np.linspace(0.01, 4 * np.pi / dt_fit, 4000)
-    best, errors = None, {}
+    best, best_res, errors = None, None, {}
+    w_res = np.array([c[0] for c in resonance_checks], dtype=float)
+    b_res = np.array([c[1] for c in resonance_checks], dtype=float)
+    s_res = np.array([c[2] for c in resonance_checks], dtype=float)
     for n in range(1, min(max_order, r) + 1):
         Ad, Bd, Cd = _era(h, n, U, s, Vt, H1)
         lam_d = np.linalg.eigvals(Ad)
@@ -205,14 +222,27 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
             re = fit.freq_response(w_chk).real
             D = max(0.0, -float(re.min()))
             passive = D <= 0.01 * float(np.abs(re).max())
+        res_err = float("nan")
+        if w_res.size:
+            probe = SisoFit(i=i, j=j, A=Ac, B=Bd * scale, C=Cd, order=n, fit_error=err, stable=True, passive=True, D=D)
+            res_err = float(np.max(np.abs(probe.freq_response(w_res).real - b_res) / s_res))
         fit = SisoFit(i=i, j=j, A=Ac, B=Bd * scale, C=Cd, order=n, fit_error=err, D=D,
-                      stable=bool(np.all(np.linalg.eigvals(Ac).real < 0)), passive=passive, errors_by_order=errors)
+                      stable=bool(np.all(np.linalg.eigvals(Ac).real < 0)), passive=passive, errors_by_order=errors,
+                      resonance_error=res_err)
         if not (fit.stable and fit.passive):
             continue
         if best is None or err < best.fit_error:
             best = fit
         if err <= tol:
-            return fit
+            if not w_res.size or res_err <= resonance_tol:
+                return fit
+            if best_res is None or res_err < best_res.resonance_error:
+                best_res = fit
+    if best_res is not None:
+        LOG.warning("K_%d%d: no order up to %d meets the resonance tolerance %.3g; order %d has damping error %.3g "
+                    "of the total damping at the resonance", i + 1, j + 1, max_order, resonance_tol, best_res.order,
+                    best_res.resonance_error)
+        return best_res
     if best is None:
         raise ValueError(f"no stable{' passive' if check_passive else ''} realisation of K_{i + 1}{j + 1} up to order {max_order}")
     LOG.warning("K_%d%d: best stable model (order %d) has fit error %.3g > tol %.3g", i + 1, j + 1, best.order, best.fit_error, tol)
@@ -225,7 +255,8 @@ class RadiationModel:
 
     ``fits`` the SISO models; ``A_r`` (n, n), ``B_r`` (n, 6), ``C_r`` (6, n), ``D_r`` (6, 6)
     diagonal passivity feed-through (see ``SisoFit``); ``A_inf`` (6, 6)
-    the infinite-frequency added mass used with it; ``t``/``K`` the retardation functions fitted.
+    the infinite-frequency added mass used with it; ``t``/``K`` the retardation functions fitted;
+    ``notes`` what ``build_radiation_model`` did at lightly damped resonances, in words.
     """
 
     fits: tuple[SisoFit, ...]
@@ -236,6 +267,7 @@ class RadiationModel:
     A_inf: np.ndarray
     t: np.ndarray
     K: np.ndarray
+    notes: tuple[str, ...] = ()
 
     @property
     def n_states(self) -> int:
@@ -317,7 +349,8 @@ def check_damping(freqs: np.ndarray, B: np.ndarray, *, tol: float = 0.01) -> tup
 def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
                           dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
                           max_order: int = 20, a_inf_band: tuple[float, float] | None = None,
-                          symmetry_tol: float = 1e-3, damping_check: str = "raise") -> RadiationModel:
+                          symmetry_tol: float = 1e-3, damping_check: str = "raise", resonances=(),
+                          resonance_tol: float = 0.005) -> RadiationModel:
     """K(t) (eq 79/80), A∞ (Ogilvie, eq 63) and SISO fits of every significant K_ij.
 
     ``freqs`` (nw,) rad/s, ``A``/``B`` (nw, 6, 6) at zero speed.  K_ij is *significant* when
@@ -329,6 +362,16 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     Ogilvie's A∞(ω) over ``a_inf_band`` (rad/s; default the data frequencies above the median).
     ``damping_check``: "raise" (``DampingDataError`` for negative B_ii, ``DampingDataWarning``
     for a non-PSD sym(B); ``check_damping``), "warn" (both as warnings) or "off".
+
+    ``resonances``: the lightly damped resonances the model must reproduce (objects with ``dof``
+    0..5, ``omega_n`` rad/s, ``zeta`` and ``damping`` B_ii(ω_n) + Bv_ii, e.g.
+    ``shipcast.hydro.frequency_domain.resonances``).  At each, (a) the K_ii fit's damping must be
+    within ``resonance_tol`` of the total damping (``fit_retardation``), and (b) A∞_ii is the value
+    that makes the model's added mass A∞ + Im K̂(iω_n)/ω_n equal the data's A_ii(ω_n) (the
+    resonance with the smallest ζ where a DOF has several).  Why (b): near a resonance of damping
+    ratio ζ an added-mass error δA shifts the response by δA/(2ζ(M + A)), so data that are not
+    exactly Kramers–Kronig consistent (Ogilvie's A∞(ω) spreads over frequency) need the one
+    constant A∞ chosen where the response is sensitive to it; the choice stays inside that spread.
     """
     if damping_check not in ("raise", "warn", "off"):
         raise ValueError(f"damping_check must be 'raise', 'warn' or 'off', got {damping_check!r}")
@@ -360,7 +403,12 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
             ref = max(kmax[i, j], kmax[j, i])
             shared = i == j or np.abs(K[:, i, j] - K[:, j, i]).max() <= symmetry_tol * ref
             if shared:
-                f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j))
+                checks = ()
+                if i == j:
+                    checks = tuple((float(r.omega_n), float(np.interp(r.omega_n, freqs, B[:, i, i])), float(r.damping))
+                                   for r in resonances if r.dof == i)
+                f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j),
+                                    resonance_checks=checks, resonance_tol=resonance_tol)
                 fits.append(f)
                 if i != j:
                     A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
@@ -377,6 +425,21 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
         for j in range(i + 1, 6):
             if abs(A_inf[i, j] - A_inf[j, i]) <= symmetry_tol * max(abs(A_inf[i, j]), abs(A_inf[j, i]), 1e-300):
                 A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
+    notes = []
+    for i in range(6):  # (b) of the docstring: A∞_ii where the lightly damped response is sensitive to it
+        here = sorted((r for r in resonances if r.dof == i), key=lambda r: r.zeta)
+        diag = [f for f in fits if f.i == i and f.j == i]
+        if not here or not diag:
+            continue
+        r = here[0]
+        wn = float(r.omega_n)
+        a_data = float(np.interp(wn, freqs, A[:, i, i]))
+        new = a_data - float(diag[0].freq_response(np.array([wn]))[0].imag) / wn
+        spread = (float(a_w[sel, i, i].min()), float(a_w[sel, i, i].max()))
+        notes.append(f"A_inf[{i},{i}] = {new:.6g} (band mean {A_inf[i, i]:.6g}, Ogilvie spread {spread[0]:.6g}.."
+                     f"{spread[1]:.6g}) so that the model's added mass equals A(ω_n = {wn:.4g} rad/s), ζ = {r.zeta:.3g}")
+        LOG.info("radiation: %s", notes[-1])
+        A_inf[i, i] = new
     n = sum(f.order for f in fits)
     A_r, B_r, C_r, D_r = np.zeros((n, n)), np.zeros((n, 6)), np.zeros((6, n)), np.zeros((6, 6))
     o = 0
@@ -386,7 +449,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
         B_r[o:o + f.order, f.j] = f.B.ravel()
         C_r[f.i, o:o + f.order] = f.C.ravel()
         o += f.order
-    return RadiationModel(fits=tuple(fits), A_r=A_r, B_r=B_r, C_r=C_r, D_r=D_r, A_inf=A_inf, t=t, K=K)
+    return RadiationModel(fits=tuple(fits), A_r=A_r, B_r=B_r, C_r=C_r, D_r=D_r, A_inf=A_inf, t=t, K=K,
+                          notes=tuple(notes))
 
 
 def added_mass_infinity_ss(model: RadiationModel, freqs: np.ndarray, A: np.ndarray) -> np.ndarray:

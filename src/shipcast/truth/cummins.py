@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from ..hydro.database import VesselDatabase
+from ..hydro.frequency_domain import resonances
 from ..hydro.radiation import RadiationModel, build_radiation_model
 from .coupling import AddedMassCoupling
 from .hull import HULL_BODY, build_hull_spec
@@ -69,17 +70,20 @@ class CumminsModel:
         """Build from ``db`` at ``speed`` (m/s; 0 only: eq 79 assumes zero speed).
 
         ``viscous_omega`` (rad/s): frequency at which the database's Bv(ω) is taken (default
-        the lowest data frequency).  ``radiation``: a ready model, else ``build_radiation_model``.
+        the lowest data frequency).  ``radiation``: a ready model, else ``build_radiation_model``
+        with the database's lightly damped resonances (``frequency_domain.resonances``, with this Bv).
         """
         if speed != 0.0:
             raise ValueError(f"speed must be 0 m/s for the zero-speed Cummins model (eq 79), got {speed!r}")
         db.require("added_mass", "damping", "restoring")
         iu = db.speed_index(speed)
-        if radiation is None:
-            fit_kw = {"tol": 0.005, "max_order": 24, **fit_kw}
-            radiation = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **fit_kw)
         w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
         Bv = db.matrices(omega=[w_v], speed=speed)["Bv"][0]
+        if radiation is None:
+            # the lightly damped resonances (with the Bv this model uses): there the fit must hold
+            # the damping, and A∞ the data's added mass (build_radiation_model)
+            fit_kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), **fit_kw}
+            radiation = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **fit_kw)
         main = db.main
         part = {"length": float(main.get("Lpp", 100.0)), "beam": float(main.get("B", 15.0)),
                 "draft": float(main.get("T", 5.0)), "block_coefficient": float(main.get("C_B", 0.6))}

@@ -36,7 +36,7 @@ import numpy as np
 from shipcast.cli.vessel import validate
 from shipcast.hydro import bem_hulls, load_database
 from shipcast.hydro.frequency_domain import compare, gate_frequencies, resonances, solve_rao
-from shipcast.paths import MODELS_DIR
+from shipcast.paths import model_file
 from shipcast.truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
 
 ROLL = 3
@@ -61,7 +61,7 @@ def hull_databases(out: Path) -> dict:
             cpt.export_dataset(path, ds, format="netcdf")
             print(f"<!-- {name}: Capytaine solve {time.perf_counter() - t0:.1f} s -> {path} -->", file=sys.stderr)
         dbs[name] = load_database(path)
-    s175 = load_database(MODELS_DIR / "s175" / "s175.mat")
+    s175 = load_database(model_file("s175", "s175.mat"))
     Bv = np.array(s175.viscous_damping)
     Bv[..., ROLL, ROLL] *= 0.15
     dbs["s175_light_roll"] = dataclasses.replace(s175, viscous_damping=Bv, name="s175_light_roll")

@@ -73,18 +73,23 @@ def _roll(db):
 
 
 def test_each_hull_has_a_lightly_damped_roll_in_the_band(dbs):
+    """ζ and ω_n of ``resonances`` (the roll-dominated mode of the coupled M, A, B, C) checked against
+    the FD roll RAO itself: its peak and half-power width on a fine scan (ζ ≈ Δω_½/(2ω_p) for a
+    single-DOF peak with slowly varying force; allowed 30 %: the force and the coupled sway vary
+    over the peak)."""
     for name, db in dbs.items():
         r = _roll(db)
-        # ζ and ω_n recomputed here from the file's diagonal M, A, B, C (no Bv in a Capytaine file)
-        A = db.added_mass[0][:, ROLL, ROLL]
-        B = db.damping[0][:, ROLL, ROLL]
-        M, C = db.mrb[ROLL, ROLL], db.restoring[0][ROLL, ROLL]
-        assert C - r.omega_n ** 2 * (M + np.interp(r.omega_n, db.freqs, A)) == pytest.approx(0.0, abs=1e-3 * C)
-        zeta = np.interp(r.omega_n, db.freqs, B) / (2 * r.omega_n * (M + np.interp(r.omega_n, db.freqs, A)))
-        assert zeta == pytest.approx(r.zeta, rel=1e-9)
         assert 0.0 < r.zeta < 0.02, (name, r)
         assert 0.3 < r.omega_n < 1.5, (name, r)
-    assert len({_roll(db).omega_n for db in dbs.values()}) == 3  # three different hulls, three resonances
+        w = r.omega_n + r.half_width * np.linspace(-8, 8, 1601)
+        x = np.abs(solve_rao(db, omega=w, heading=np.pi / 2, Bv=np.zeros((6, 6)))[:, ROLL])
+        p = int(np.argmax(x))
+        above = w[x >= x[p] / np.sqrt(2)]
+        zeta_fd = (above[-1] - above[0]) / (2 * w[p])
+        assert abs(w[p] - r.omega_n) < 0.5 * r.half_width, (name, w[p], r.omega_n)
+        assert zeta_fd == pytest.approx(r.zeta, rel=0.3), (name, zeta_fd, r.zeta)
+        assert zeta_fd < 0.02, (name, zeta_fd)
+    assert len({round(_roll(db).omega_n, 3) for db in dbs.values()}) == 3  # three different hulls
 
 
 def test_gate_frequencies_sample_every_lightly_damped_peak(dbs):
@@ -108,11 +113,13 @@ def test_radiation_fit_holds_damping_and_added_mass_at_the_roll_resonance(dbs, m
         rad = models[name].radiation
         Dp = rad.freq_response(np.array([r.omega_n]))[0, ROLL, ROLL]  # includes the passivity feed-through
         B_data = np.interp(r.omega_n, db.freqs, db.damping[0][:, ROLL, ROLL])
-        A_data = np.interp(r.omega_n, db.freqs, db.added_mass[0][:, ROLL, ROLL])
-        # (a) fit_retardation's resonance tolerance, 0.5 % of the total damping (here all potential)
-        assert abs(Dp.real - B_data) <= 0.005 * r.damping, (name, Dp.real, B_data)
-        # (b) A∞ chosen so that A∞ + Im K̂(iω_n)/ω_n = A(ω_n): exact up to round-off
-        assert rad.A_inf[ROLL, ROLL] + Dp.imag / r.omega_n == pytest.approx(A_data, rel=1e-9)
+        # (a) fit_retardation's resonance tolerance, 0.5 % of the modal damping (here all potential), φ_roll = 1
+        assert abs(Dp.real - B_data) <= 0.005 * r.damping + 1e-9, (name, Dp.real, B_data)
+        # (b) A∞_44 chosen so that the modal added mass φᵀ(A∞ + Im K̂(iω_n)/ω_n)φ = φᵀA(ω_n)φ: exact up to round-off
+        phi = np.array(r.mode)
+        Dfull = rad.freq_response(np.array([r.omega_n]))[0]
+        A_all = db.matrices(omega=[r.omega_n])["A"][0]
+        assert phi @ (rad.A_inf + Dfull.imag / r.omega_n) @ phi == pytest.approx(phi @ A_all @ phi, rel=1e-9)
         assert any("A_inf[3,3]" in n for n in rad.notes), rad.notes
 
 

@@ -113,14 +113,14 @@ def wigley_mesh(*, length: float, beam: float, draft: float, nx: int, nz: int):
     return cpt.Mesh(vertices=np.array(verts), faces=np.array(faces), name="wigley")
 
 
-def wigley_hull(*, length: float = 60.0, beam: float = 8.0, draft: float = 3.5, cog_z: float = -0.6,
+def wigley_hull(*, length: float = 60.0, beam: float = 8.0, draft: float = 3.5, cog_z: float = -0.45,
                 nx: int = 20, nz: int = 5):
     """Ship-like Wigley hull (module doc); ``cog_z`` m (z up, waterplane 0)."""
     return _floating(wigley_mesh(length=length, beam=beam, draft=draft, nx=nx, nz=nz), cog_z=cog_z, name="wigley")
 
 
 def vertical_cylinder(*, radius: float = 6.0, draft: float = 8.0, cog_z: float = -6.5,
-                      gyration: tuple[float, float, float] = (2.5, 2.5, 3.5),
+                      gyration: tuple[float, float, float] = (6.5, 6.5, 3.5),
                       resolution: tuple[int, int, int] = (3, 16, 8)):
     """Vertical cylinder of ``radius`` and ``draft`` m (a small ballasted spar), CG at ``cog_z`` m with radii of
     gyration ``gyration`` m about it; ``resolution`` (radial, angular, vertical) panels."""

@@ -79,10 +79,13 @@ def band_frequencies(db: VesselDatabase, *, lo: float = 0.3, hi: float = 1.5) ->
 
 @dataclass(frozen=True)
 class Resonance:
-    """One uncoupled resonance of DOF ``dof`` (0..5): C_ii = ω_n²(M_ii + A_ii(ω_n)).
+    """One resonance of DOF ``dof`` (0..5): the undamped mode of the DOFs coupled to it that ``dof`` dominates.
 
-    ``omega_n`` rad/s; ``zeta`` = (B_ii(ω_n) + Bv_ii)/(2 ω_n (M_ii + A_ii(ω_n))), dimensionless;
-    ``damping`` = B_ii(ω_n) + Bv_ii (N s/m or N m s/rad); ``inertia`` = M_ii + A_ii(ω_n) (kg or kg m²).
+    ``omega_n`` rad/s: λ(ω_n) = ω_n² for the eigenvalue λ of (M + A(ω))⁻¹C on the coupled DOFs;
+    ``mode`` (6,) its real mode shape with mode[dof] = 1 (zeros outside the coupled DOFs);
+    ``inertia`` = φᵀ(M + A(ω_n))φ and ``damping`` = φᵀ(B(ω_n) + Bv)φ in ``dof``'s units (kg or kg m²;
+    N s/m or N m s/rad); ``zeta`` = damping/(2 ω_n inertia).  For a DOF that nothing couples to,
+    these are the diagonal C_ii = ω_n²(M_ii + A_ii(ω_n)) and ζ = (B_ii + Bv_ii)/(2ω_n(M_ii + A_ii)).
     """
 
     dof: int
@@ -90,6 +93,7 @@ class Resonance:
     zeta: float
     damping: float
     inertia: float
+    mode: tuple[float, ...] = (0.0,) * 6
 
     @property
     def half_width(self) -> float:
@@ -97,36 +101,76 @@ class Resonance:
         return self.zeta * self.omega_n
 
 
+def _dominant_mode(M: np.ndarray, C: np.ndarray, kk: int) -> tuple[float, np.ndarray]:
+    """(λ, φ with φ[kk] = 1) of the eigenpair of M⁻¹C whose mode has the largest share of kinetic energy in ``kk``."""
+    lam, V = np.linalg.eig(np.linalg.solve(M, C))
+    lam, V = lam.real, V.real
+    share = V[kk] ** 2 * M[kk, kk] / np.maximum(np.einsum("ij,ik,kj->j", V, M, V), 1e-300)
+    share = np.where(lam > 0, share, -1.0)
+    j = int(np.argmax(share))
+    return float(lam[j]), V[:, j] / V[kk, j]
+
+
+def _inertia_coupled(db: VesselDatabase, dof: int, iu: int, *, rel: float = 1e-3) -> np.ndarray:
+    """DOFs coupled to ``dof`` through M + A(ω) or C (connected component), |X_ij| > ``rel``·√(X_ii X_jj).
+
+    Not ``coupled_dofs``: that one also links through B and relative to each matrix's own diagonal,
+    so the round-off of a vanishing A_66 or B_66 (a cylinder's yaw) joins every DOF into one group and
+    mixes a cylinder's degenerate roll and pitch modes.  The undamped modes need inertia and stiffness."""
+    MA = db.mrb[None] + db.added_mass[iu]
+    d = np.einsum("wii->wi", MA)
+    adj = np.eye(6, dtype=bool) | np.any(np.abs(MA) > rel * np.sqrt(np.einsum("wi,wj->wij", d, d)), axis=0)
+    C = db.restoring[iu]
+    c = np.sqrt(np.abs(np.outer(np.diag(C), np.diag(C))))
+    adj |= (c > 0) & (np.abs(C) > rel * c)
+    comp = {dof}
+    while True:
+        new = comp | {j for i in comp for j in np.flatnonzero(adj[i] | adj[:, i])}
+        if new == comp:
+            return np.array(sorted(comp))
+        comp = new
+
+
 def resonances(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float = 0.0, dofs=(2, 3, 4),
                zeta_max: float = LIGHT_DAMPING) -> tuple[Resonance, ...]:
-    """The lightly damped (ζ < ``zeta_max``) resonances of ``dofs`` from the database's diagonal M, A(ω), B(ω), C.
+    """The lightly damped (ζ < ``zeta_max``) resonances of ``dofs`` (``Resonance``), sorted by ω_n.
 
-    ω_n: each downward zero crossing of C_ii − ω²(M_ii + A_ii(ω)) on the data grid, refined by
-    linear interpolation; A, B linear in ω between data (as ``VesselDatabase.matrices``).
-    ``Bv`` (6, 6): the viscous damping the model uses (the time-domain truth's constant matrix);
-    None takes the database's Bv(ω) at ω_n.  DOFs without stiffness (C_ii ≤ 0) have none.
-    Sorted by ω_n.
+    On the DOFs coupled to each (``coupled_dofs``: sway–roll–yaw or surge–heave–pitch for a ship),
+    ω_n is each downward zero crossing of λ(ω) − ω² on the data grid (λ of the mode that DOF
+    dominates), refined by linear interpolation; M, A, B at ω_n linear in ω between data.  Why the
+    coupled mode and not the diagonal alone: about a reference point away from the roll centre
+    (a box barge's waterplane, CG 1 m below) sway–roll coupling moves the roll peak from the
+    diagonal's 1.034 rad/s to 1.108 rad/s, a shift of 10 half-widths.  ``Bv`` (6, 6): the viscous
+    damping the model uses (the time-domain truth's constant matrix); None takes the database's
+    Bv(ω) at ω_n.  DOFs without stiffness (C_ii ≤ 0) have none.
     """
     db.require("added_mass", "damping", "restoring")
     iu = db.speed_index(speed)
     w = db.freqs
+    C = db.restoring[iu]
     out = []
     for k in dofs:
-        Ck = float(db.restoring[iu][k, k])
-        if not Ck > 0:
+        if not C[k, k] > 0:
             continue
-        Mk = float(db.mrb[k, k])
-        A = db.added_mass[iu][:, k, k]
-        f = Ck - w ** 2 * (Mk + A)
+        idx = _inertia_coupled(db, k, iu)
+        kk = int(np.flatnonzero(idx == k)[0])
+        sub = np.ix_(idx, idx)
+        Csub = C[sub]
+        f = np.array([_dominant_mode((db.mrb + db.added_mass[iu][j])[sub], Csub, kk)[0] for j in range(w.size)]) - w ** 2
         for j in np.flatnonzero((f[:-1] > 0) & (f[1:] <= 0)):
             wn = float(w[j] - f[j] * (w[j + 1] - w[j]) / (f[j + 1] - f[j]))
             mats = db.matrices(omega=[wn], speed=db.velocities[iu])
-            bv = float(mats["Bv"][0][k, k]) if Bv is None else float(np.asarray(Bv)[k, k])
-            inertia = Mk + float(mats["A"][0][k, k])
-            damping = float(mats["B"][0][k, k]) + bv
+            Msub = (db.mrb + mats["A"][0])[sub]
+            _, phi = _dominant_mode(Msub, Csub, kk)
+            bv = mats["Bv"][0] if Bv is None else np.asarray(Bv, dtype=float)
+            inertia = float(phi @ Msub @ phi)
+            damping = float(phi @ (mats["B"][0] + bv)[sub] @ phi)
             zeta = damping / (2.0 * wn * inertia)
-            if zeta < zeta_max:
-                out.append(Resonance(dof=int(k), omega_n=wn, zeta=zeta, damping=damping, inertia=inertia))
+            mode = np.zeros(6)
+            mode[idx] = phi
+            if 0 < zeta < zeta_max:
+                out.append(Resonance(dof=int(k), omega_n=wn, zeta=zeta, damping=damping, inertia=inertia,
+                                     mode=tuple(float(x) for x in mode)))
     return tuple(sorted(out, key=lambda r: r.omega_n))
 
 

@@ -346,6 +346,18 @@ def check_damping(freqs: np.ndarray, B: np.ndarray, *, tol: float = 0.01) -> tup
     return errors, warns
 
 
+def _checks(resonances, freqs: np.ndarray, B: np.ndarray, i: int, j: int) -> tuple[tuple[float, float, float], ...]:
+    """``fit_retardation``'s resonance checks of K_ij: (ω_n, B_ij(ω_n), modal damping / |φ_i φ_j|) for each
+    resonance whose mode φ involves both DOFs (a damping error δ in B_ij moves the modal damping by φ_i φ_j δ)."""
+    out = []
+    for r in resonances:
+        phi = np.asarray(r.mode, dtype=float) if np.any(r.mode) else np.eye(6)[r.dof]
+        w = abs(phi[i] * phi[j])
+        if w > 1e-9:
+            out.append((float(r.omega_n), float(np.interp(r.omega_n, freqs, B[:, i, j])), float(r.damping) / w))
+    return tuple(out)
+
+
 def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
                           dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
                           max_order: int = 20, a_inf_band: tuple[float, float] | None = None,
@@ -364,14 +376,17 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     for a non-PSD sym(B); ``check_damping``), "warn" (both as warnings) or "off".
 
     ``resonances``: the lightly damped resonances the model must reproduce (objects with ``dof``
-    0..5, ``omega_n`` rad/s, ``zeta`` and ``damping`` B_ii(ω_n) + Bv_ii, e.g.
-    ``shipcast.hydro.frequency_domain.resonances``).  At each, (a) the K_ii fit's damping must be
-    within ``resonance_tol`` of the total damping (``fit_retardation``), and (b) A∞_ii is the value
-    that makes the model's added mass A∞ + Im K̂(iω_n)/ω_n equal the data's A_ii(ω_n) (the
-    resonance with the smallest ζ where a DOF has several).  Why (b): near a resonance of damping
+    0..5, ``omega_n`` rad/s, ``zeta``, ``damping`` the modal B + Bv and ``mode`` φ (6,) with
+    φ_dof = 1, e.g. ``shipcast.hydro.frequency_domain.resonances``).  At each, (a) every K_ij fit
+    with φ_i φ_j ≠ 0 must have |Re K̂_ij(iω_n) + D − B_ij(ω_n)|·|φ_i φ_j| within ``resonance_tol``
+    of the modal damping (``fit_retardation``), and (b) A∞_dof,dof is shifted so that the model's
+    modal added mass φᵀ(A∞ + Im K̂(iω_n)/ω_n)φ equals the data's φᵀA(ω_n)φ (the resonance with the
+    smallest ζ where a DOF has several).  Why (b): near a resonance of damping
     ratio ζ an added-mass error δA shifts the response by δA/(2ζ(M + A)), so data that are not
-    exactly Kramers–Kronig consistent (Ogilvie's A∞(ω) spreads over frequency) need the one
-    constant A∞ chosen where the response is sensitive to it; the choice stays inside that spread.
+    exactly Kramers–Kronig consistent (Ogilvie's A∞(ω) spreads over frequency) and fits whose added
+    mass is slightly off at ω_n need the one constant A∞ chosen where the response is sensitive to
+    it.  The shift is of the order of the spread of the coupled terms (the modal gap includes
+    φ_j² times the sway or surge mismatch; 0.7 % of A∞_44 on the cylinder); ``notes`` records it.
     """
     if damping_check not in ("raise", "warn", "off"):
         raise ValueError(f"damping_check must be 'raise', 'warn' or 'off', got {damping_check!r}")
@@ -403,12 +418,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
             ref = max(kmax[i, j], kmax[j, i])
             shared = i == j or np.abs(K[:, i, j] - K[:, j, i]).max() <= symmetry_tol * ref
             if shared:
-                checks = ()
-                if i == j:
-                    checks = tuple((float(r.omega_n), float(np.interp(r.omega_n, freqs, B[:, i, i])), float(r.damping))
-                                   for r in resonances if r.dof == i)
                 f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j),
-                                    resonance_checks=checks, resonance_tol=resonance_tol)
+                                    resonance_checks=_checks(resonances, freqs, B, i, j), resonance_tol=resonance_tol)
                 fits.append(f)
                 if i != j:
                     A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
@@ -420,7 +431,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
             for a, b in ((i, j), (j, i)):
                 if kmax[a, b] > 0:
                     fits.append(fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order,
-                                                check_passive=False))
+                                                check_passive=False, resonance_checks=_checks(resonances, freqs, B, a, b),
+                                                resonance_tol=resonance_tol))
     for i in range(6):  # pairs with no significant memory: symmetric A∞ where the data are
         for j in range(i + 1, 6):
             if abs(A_inf[i, j] - A_inf[j, i]) <= symmetry_tol * max(abs(A_inf[i, j]), abs(A_inf[j, i]), 1e-300):
@@ -428,18 +440,22 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     notes = []
     for i in range(6):  # (b) of the docstring: A∞_ii where the lightly damped response is sensitive to it
         here = sorted((r for r in resonances if r.dof == i), key=lambda r: r.zeta)
-        diag = [f for f in fits if f.i == i and f.j == i]
-        if not here or not diag:
+        if not here:
             continue
         r = here[0]
         wn = float(r.omega_n)
-        a_data = float(np.interp(wn, freqs, A[:, i, i]))
-        new = a_data - float(diag[0].freq_response(np.array([wn]))[0].imag) / wn
+        phi = np.asarray(r.mode, dtype=float) if np.any(r.mode) else np.eye(6)[i]
+        Dp = np.zeros((6, 6), dtype=complex)
+        for f in fits:
+            Dp[f.i, f.j] += f.freq_response(np.array([wn]))[0]
+        A_data = np.array([np.interp(wn, freqs, A[:, a, b]) for a in range(6) for b in range(6)]).reshape(6, 6)
+        gap = float(phi @ (A_data - A_inf - Dp.imag / wn) @ phi) / phi[i] ** 2  # modal added mass: data − model
         spread = (float(a_w[sel, i, i].min()), float(a_w[sel, i, i].max()))
-        notes.append(f"A_inf[{i},{i}] = {new:.6g} (band mean {A_inf[i, i]:.6g}, Ogilvie spread {spread[0]:.6g}.."
-                     f"{spread[1]:.6g}) so that the model's added mass equals A(ω_n = {wn:.4g} rad/s), ζ = {r.zeta:.3g}")
+        notes.append(f"A_inf[{i},{i}] = {A_inf[i, i] + gap:.6g} (band mean {A_inf[i, i]:.6g}, Ogilvie spread "
+                     f"{spread[0]:.6g}..{spread[1]:.6g}) so that the model's modal added mass equals the data's at "
+                     f"ω_n = {wn:.4g} rad/s, ζ = {r.zeta:.3g}")
         LOG.info("radiation: %s", notes[-1])
-        A_inf[i, i] = new
+        A_inf[i, i] += gap
     n = sum(f.order for f in fits)
     A_r, B_r, C_r, D_r = np.zeros((n, n)), np.zeros((n, 6)), np.zeros((6, n)), np.zeros((6, 6))
     o = 0

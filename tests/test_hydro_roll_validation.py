@@ -4,7 +4,8 @@ Hulls (``shipcast.hydro.bem_hulls``, coarse meshes with a lid, no viscous dampin
 Capytaine NetCDF and read back with ``load_database``; the MSS .mat WAMIT-layout writer is
 another engineer's, so NetCDF only here): a box barge 40 × 8 × 3 m, a Wigley hull 60 × 8 × 3.5 m,
 a ballasted vertical cylinder R 6 m, T 8 m.  40 frequencies 0.05–2.0 rad/s, β = 90°, 135°, 180°.
-Each has a roll resonance in the band with ζ < 2 % (asserted from the data below).
+Each has a roll resonance in the band with ζ < 2 % (asserted from the data below, and checked
+against the half-power width of the FD roll RAO).
 
 What is checked, and where the bound comes from:
 * the gate's default frequencies put ≥ 3 within ±2ζω_n of every lightly damped resonance (the
@@ -17,8 +18,8 @@ What is checked, and where the bound comes from:
   flagged in the table and the missing damping is recovered.
 Timing: TD at dt = 0.02 s, not the command's 0.01 s, to halve the cost.  That is a coarser
 variant, not a looser bound: semi-implicit Euler lags by ω dt / 2 = 0.86° at 1.5 rad/s, and at a
-sharp resonance its O(dt) error is amplified by ~1/(2ζ) (box roll, ζ = 0.008: 1.9 % at dt = 0.02 s
-against 0.3 % at 0.01 s), still inside 3 % / 3°.  The dt = 0.01 s figures, finer meshes and the
+sharp resonance its O(dt) error is amplified (box roll, ζ = 0.006: 0.63 % at dt = 0.02 s here
+against 0.35 % at 0.01 s on the bench's finer mesh), still inside 3 % / 3°.  The dt = 0.01 s figures, finer meshes and the
 S-175 with a lightly damped roll are ``bench/validate_hulls.py``'s (docs/validation_vessel.md,
 "Lightly damped roll").
 """
@@ -148,8 +149,8 @@ def test_td_matches_fd_within_3_percent_3_degrees_through_the_resonance(dbs, mod
 def test_without_the_fit_conditions_the_linear_model_misses_more_at_the_peak(dbs, models):
     """The linear Cummins model (the exact steady state of what MuJoCo integrates) against FD at
     ω_n + (−1, 0, 1)ζω_n, Wigley hull, with and without the resonance conditions of the fit: the
-    default fit's damping there is 1.5 % off (docs/validation_vessel.md), the conditioned one ≤ 0.5 %,
-    so the error at the peak must at least halve (measured 1.4 % -> 0.8 % at ±3ζω_n)."""
+    default fit's damping there is ~1.8 % off (docs/validation_vessel.md), the conditioned one ≤ 0.5 %,
+    so the error at the peak must at least halve (measured 2.1 % -> 0.19 %)."""
     db = dbs["wigley"]
     r = _roll(db)
     w = r.omega_n + r.half_width * np.array([-1.0, 0.0, 1.0])

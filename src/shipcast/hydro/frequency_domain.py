@@ -144,6 +144,8 @@ def resonances(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float
     damping the model uses (the time-domain truth's constant matrix); None takes the database's
     Bv(ω) at ω_n.  DOFs without stiffness (C_ii ≤ 0) have none.
     """
+    if not (np.isfinite(zeta_max) and zeta_max > 0):
+        raise ValueError(f"zeta_max must be a positive damping ratio, got {zeta_max!r}")
     db.require("added_mass", "damping", "restoring")
     iu = db.speed_index(speed)
     w = db.freqs
@@ -186,6 +188,9 @@ def gate_frequencies(db: VesselDatabase, *, lo: float, hi: float, peaks: tuple[R
     far below the base spacing), with base frequencies closer than min|Δo|·ζω_n to one of them
     dropped (so no two frequencies are closer than the resonance points are to each other).
     """
+    o = np.asarray(offsets, dtype=float)
+    if o.ndim != 1 or np.unique(o[np.abs(o) <= 2.0]).size < 3:
+        raise ValueError(f"offsets must hold at least three distinct values within ±2 (units of ζω_n), got {offsets!r}")
     try:
         w = band_frequencies(db, lo=lo, hi=hi)
     except ValueError:

@@ -145,6 +145,7 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
     """
     from ..hydro.database import dof_index
     from ..hydro.frequency_domain import band_frequencies, compare, data_residual, resonances, solve_rao
+    from ..hydro.radiation import DOF_NAMES
 
     dofs = tuple(dofs)
     for d in dofs:
@@ -168,9 +169,13 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
         Bv = db.matrices(omega=[w_v], speed=db.velocities[iu])["Bv"][0]
     omega = sweep_frequencies(db, lo=lo, hi=hi, Bv=Bv, speed=float(db.velocities[iu]))
     peaks = resonances(db, Bv=Bv, speed=float(db.velocities[iu]))
+    if td_ok and omega.size > 1 and 6 * np.pi / float(np.min(np.diff(omega))) > 2e4:
+        LOG.warning("%s: the sharpest resonance (zeta %.2g) needs a %.0f-s multi-sine window per heading",
+                    db.name, min(r.zeta for r in peaks) if peaks else float("nan"),
+                    6 * np.pi / float(np.min(np.diff(omega))))
     out: dict = {"headings": "database beta, deg (180 = head seas, 90 = beam seas; report phi = 180 - beta)",
                  "omega_rad_s": omega.tolist(),
-                 "resonances": [{"dof": _DOF_NAMES[r.dof], "omega_n_rad_s": r.omega_n, "zeta": r.zeta,
+                 "resonances": [{"dof": DOF_NAMES[r.dof], "omega_n_rad_s": r.omega_n, "zeta": r.zeta,
                                  "n_within_2_zeta_omega_n": int(np.sum(np.abs(omega - r.omega_n) <= 2 * r.half_width))}
                                 for r in peaks],
                  "dof": {d: {"heading_deg": {}} for d in dofs}}
@@ -209,9 +214,6 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
                 entry["n_compared"] = int(a.n_freqs)
             out["dof"][d]["heading_deg"][f"{h_deg:g}"] = entry
     return out
-
-
-_DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 
 def format_table(res: dict, *, name: str, speed: float) -> list[str]:

@@ -8,7 +8,8 @@ does not grow with the number of horizons:
 * the prediction (and σ) at each *scored* horizon, aligned to the issue time (N, k) per horizon;
 * for the error curve, the sum of squared prediction errors and their count per (horizon, output),
   against the truth ``lag`` samples later, over the scored issue times;
-* for a deck point, the predicted deck displacement at lags 0 … W−1 (N, W) (the landing window);
+* for a deck point, the landing-window flag issued at each sample at each σ margin, from the predicted deck
+  displacement at lags 0 … W−1 (formed block by block: the (N, W) predictions are never held);
 * the forecast issued at one sample (the prediction fan), with its own horizons;
 * the estimator's named extras per sample (``nis``, ``sea.wm`` …).
 
@@ -44,8 +45,8 @@ class Drive:
     curve_lags: np.ndarray              # (T,) int
     curve_sse: np.ndarray               # (T, k)
     curve_n: np.ndarray                 # (T, k)
-    deck_pred: np.ndarray | None        # (N, W)
-    deck_sig: np.ndarray | None         # (N, W)
+    deck_flags: dict[float, np.ndarray]  # margin k -> (N,) bool: |ẑ| + k σ < threshold over lags 0 … W−1
+    deck_has_sigma: bool
     fan: Forecast | None
     extras: dict[str, np.ndarray] = field(default_factory=dict)
     done: int = 0
@@ -61,13 +62,15 @@ def _err(name, t, what):
 def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, truth: np.ndarray,
                     valid: np.ndarray, outputs: tuple[str, ...], scored_lags: np.ndarray, curve_lags: np.ndarray,
                     dt: float, deck_lags: int = 0, deck_output: str | None = None, deck_rows=None,
+                    deck_threshold: float = 0.0, deck_margins: tuple[float, ...] = (0.0,),
                     fan_index: int | None = None, fan_tau: np.ndarray | None = None, chunk: int = 4096,
                     progress: Callable[[str, int, int], None] | None = None, per_sample: bool = False) -> Drive:
     """Run ``est`` over the record; see the module doc.
 
     ``t`` (N,) s, ``Z`` (N, p) measurements, ``truth`` (N, k) true outputs (for the error curve), ``valid``
     (N,) the scored issue times, ``outputs`` (k,) names, ``scored_lags``/``curve_lags`` horizons in samples
-    of ``dt``; ``deck_lags`` W > 0 keeps the deck output ``deck_output`` at lags 0 … W−1; ``deck_rows``:
+    of ``dt``; ``deck_lags`` W > 0 flags the landing window of ``deck_output`` over lags 0 … W−1 against
+    ``deck_threshold`` (m) at each of ``deck_margins`` (σ; only margin 0 where the forecast has no σ); ``deck_rows``:
     {deck output: (k,) row} to derive a deck output the estimator leaves NaN from its rigid-body estimates;
     ``fan_index``/``fan_tau``: the sample after which the fan is issued and its horizons (s);
     ``per_sample`` forces the per-sample path even where ``update_many`` exists.
@@ -98,8 +101,8 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
     d = Drive(outputs=outputs, est=np.full((N, k), np.nan), sig=np.full((N, k), np.nan), scored_lags=scored_lags,
               pred=np.full((scored_lags.size, N, k), np.nan), pred_sig=np.full((scored_lags.size, N, k), np.nan),
               curve_lags=curve_lags, curve_sse=np.zeros((curve_lags.size, k)), curve_n=np.zeros((curve_lags.size, k)),
-              deck_pred=np.full((N, deck_lags), np.nan) if deck_lags else None,
-              deck_sig=np.full((N, deck_lags), np.nan) if deck_lags else None, fan=None, ready_index=ready_index)
+              deck_flags={k: np.zeros(N, bool) for k in deck_margins} if deck_lags else {}, deck_has_sigma=True,
+              fan=None, ready_index=ready_index)
     batch = getattr(est, "update_many", None) if not per_sample else None
     extras_acc: dict[str, np.ndarray] = {}
 
@@ -133,9 +136,15 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
         if ps is not None:
             d.pred_sig[:, sl] = np.moveaxis(np.broadcast_to(ps, pm.shape)[:, pos_scored], 1, 0)
         if deck_lags:
-            d.deck_pred[sl] = pm[:, pos_deck, j_deck]
-            if ps is not None:
-                d.deck_sig[sl] = np.broadcast_to(ps, pm.shape)[:, pos_deck, j_deck]
+            z = np.abs(pm[:, pos_deck, j_deck])  # (n, W)
+            s_ = None if ps is None else np.broadcast_to(ps, pm.shape)[:, pos_deck, j_deck]
+            if s_ is None or not np.isfinite(s_).all():
+                d.deck_has_sigma = False
+            for k, flags in d.deck_flags.items():
+                if k == 0.0:
+                    flags[sl] = np.all(z < deck_threshold, axis=1)
+                elif d.deck_has_sigma:
+                    flags[sl] = np.all(z + k * s_ < deck_threshold, axis=1)
         # error curve: issue times i of this block that are scored and whose target i + lag exists; the scored
         # issue times are a suffix (t ≥ skip), so each lag's pairs are two contiguous slices (no gathers)
         a0 = max(i0, s0)

@@ -290,7 +290,8 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     t0 = time.perf_counter()
     d = drive_estimator(est, info, t=t, Z=Z, truth=truth_y, valid=valid, outputs=outs, scored_lags=scored_lags,
                         curve_lags=lags, dt=dt, deck_lags=W, deck_output="deck.vertical" if W else None,
-                        deck_rows=deck_rows, fan_index=k0 if k0 < N else None, fan_tau=fan_tau, chunk=chunk,
+                        deck_rows=deck_rows, deck_threshold=dp.threshold_m if W else 0.0,
+                        deck_margins=tuple(sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma})) if W else (0.0,), fan_index=k0 if k0 < N else None, fan_tau=fan_tau, chunk=chunk,
                         progress=progress, per_sample=per_sample)
     timings["filter_s"] = time.perf_counter() - t0
     est_record["cost_us_per_sample"] = 1e6 * d.cost_s / max(d.done, 1)
@@ -425,19 +426,17 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     deck = None
     if W:
         j = outs.index("deck.vertical")
-        sig_w = d.deck_sig if np.isfinite(d.deck_sig).all() else None
-        kw = dict(truth=truth_y[:, j], predicted=d.deck_pred, threshold=dp.threshold_m, valid=valid, sigma=sig_w)
-        margins = sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma}) if sig_w is not None else [0.0]
-        by_k = {k: sc.landing_window_scores(margin=k, **kw) for k in margins}
-        main = by_k.get(dp.margin_sigma, by_k[0.0])
+        margins = sorted(d.deck_flags) if d.deck_has_sigma else [0.0]
+        by_k = {k: sc.landing_flag_scores(truth=truth_y[:, j], predicted_flag=d.deck_flags[k], threshold=dp.threshold_m,
+                                          window=W, valid=valid, margin=k) for k in margins}
         m_used = dp.margin_sigma if dp.margin_sigma in by_k else 0.0
+        main = by_k[m_used]
         true_flag = sc.landing_window_flags(truth_y[:, j], threshold=dp.threshold_m, window=W)
-        bound = np.abs(d.deck_pred) + (m_used * sig_w if m_used else 0.0)
-        pred_flag = np.all(bound < dp.threshold_m, axis=1)[: N - W + 1]
+        pred_flag = d.deck_flags[m_used][: N - W + 1]
         v = valid[: N - W + 1]
         result.score_series["deck.false_safe"] = (pred_flag & ~true_flag)[v].astype(float)
         values = dict(main, threshold_m=dp.threshold_m, window_s=dp.window_s)
-        if sig_w is None:
+        if not d.deck_has_sigma:
             values["note"] = "the estimator gives no σ for the deck: the flag thresholds the mean alone (margin 0)"
         deck = LandingScore(values=values, by_margin={f"{k:g}": {key: by_k[k][key] for key in
                                                                   ("accuracy", "false_safe", "predicted_safe_rate")}

@@ -32,7 +32,7 @@ _PRED_BLOCK_BYTES = 16e6
 
 __all__ = [
     "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time", "chi2_band_of_mean",
-    "prediction_curves", "horizon_at", "landing_window_flags", "landing_window_scores",
+    "prediction_curves", "horizon_at", "landing_window_flags", "landing_window_scores", "landing_flag_scores",
     "estimation_error_acov", "prediction_error_acov", "rms_relative_standard_error",
 ]
 
@@ -248,9 +248,20 @@ def landing_window_scores(*, truth: np.ndarray, predicted: np.ndarray, threshold
     if margin > 0 and (sigma is None or np.shape(sigma) not in ((W,), (N, W))):
         raise ValueError(f"margin > 0 needs sigma of shape ({W},) or ({N}, {W}), "
                          f"got {None if sigma is None else np.shape(sigma)}")
-    true_flag = landing_window_flags(truth, threshold=threshold, window=W)  # (N-W+1,)
     bound = np.abs(predicted) if margin == 0 else np.abs(predicted) + margin * np.asarray(sigma)
-    pred_flag = np.all(bound < threshold, axis=1)[: N - W + 1]
+    pred_flag = np.all(bound < threshold, axis=1)
+    return landing_flag_scores(truth=truth, predicted_flag=pred_flag, threshold=threshold, window=W, valid=valid,
+                               margin=margin)
+
+
+def landing_flag_scores(*, truth: np.ndarray, predicted_flag: np.ndarray, threshold: float, window: int,
+                        valid: np.ndarray, margin: float = 0.0) -> dict:
+    """:func:`landing_window_scores` from the predicted flags themselves: ``predicted_flag`` (N,) True where the
+    flag issued at t_k said "safe" over ``window`` samples (the testbench forms it block by block, so the
+    (N, W) predictions are never held)."""
+    N, W = len(truth), int(window)
+    true_flag = landing_window_flags(truth, threshold=threshold, window=W)  # (N-W+1,)
+    pred_flag = np.asarray(predicted_flag, bool)[: N - W + 1]
     v = valid[: N - W + 1]
     t, p = true_flag[v], pred_flag[v]
     if t.size == 0:

@@ -26,6 +26,7 @@ from ..models.s175 import DEFAULT_DIRECTIONS
 from ..vessel import DesignPoint, VesselError, get_vessel, vessel_from_file
 from ..vessel.registry import VesselLookupError
 from .scenario import Scenario, ScenarioError
+from .truth_adapter import station_keeping_setting
 
 __all__ = ["resolve_vessel", "design_point", "make_estimator", "filter_directions", "vessel_error", "channel_unit"]
 
@@ -63,7 +64,8 @@ def design_point(scn: Scenario) -> DesignPoint:
     s = scn.truth.sea
     return DesignPoint(speed_m_s=d.speed_m_s, heading_rad=d.heading_rad, hs_m=d.hs_m, wm_rad_s=d.wm_rad_s,
                        spectrum=s.spectrum, gamma=s.gamma, directions=filter_directions(scn),
-                       spreading_s=s.spreading_s or None)
+                       spreading_s=s.spreading_s or None,
+                       station_keeping=station_keeping_setting(scn.truth.station_keeping))
 
 
 def channel_unit(channel: str) -> str:

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from shipcast import units
+from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.vessel import registered
 
@@ -69,7 +70,8 @@ MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians
 SENSOR_PRESETS = ("report", "mru")
 
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
-_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"))
+_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
+                    ("truth", "station_keeping"))
 
 
 class ScenarioError(ValueError):
@@ -307,7 +309,9 @@ class SeaSpec:
 class TruthSpec:
     """How the truth is simulated: fidelity level, sea, ship speed ``speed_m_s`` (m/s), record
     ``duration_s`` (s), physics step ``dt_s`` (s), seed, and for report physics the names of the
-    report approximations to keep (see the truth package)."""
+    report approximations to keep (see the truth package).  ``station_keeping``: the mooring / DP system on
+    surge, sway and yaw (:class:`~shipcast.hydro.station_keeping.StationKeeping`), False (off) or None (unset:
+    the vessel's default, see :meth:`shipcast.vessel.database.DatabaseVessel.station_keeping`)."""
 
     fidelity: Fidelity
     sea: SeaSpec
@@ -316,6 +320,7 @@ class TruthSpec:
     dt_s: float = 0.01
     seed: int = 0
     keep_approximations: tuple[str, ...] = ()
+    station_keeping: StationKeeping | bool | None = None
 
     def __post_init__(self):
         if self.fidelity not in FIDELITIES:
@@ -553,8 +558,31 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         raise ctx.wrap(exc) from None
 
 
+def _parse_station_keeping(ctx: _Ctx, t: Mapping) -> StationKeeping | bool | None:
+    """``station_keeping = false`` (off), ``true`` (the defaults) or ``{ period = "150s", damping = 0.7,
+    dofs = ["surge", "sway", "yaw"] }`` (each optional); absent: None (the vessel's default)."""
+    if "station_keeping" not in t:
+        return None
+    v = t["station_keeping"]
+    if isinstance(v, bool):
+        return StationKeeping() if v else False
+    if not isinstance(v, Mapping):
+        raise ctx.error("station_keeping", f"expected true, false or a table {{ period = \"150s\", damping = 0.7 }}, "
+                                           f"got {v!r}")
+    sub = ctx.sub("station_keeping")
+    _check_keys(sub, v, (), ("period", "damping", "dofs"))
+    base = StationKeeping()
+    try:
+        return StationKeeping(period_s=_qty(sub, v, "period", "time", base.period_s, lo=0, lo_open=True, hi=1e5),
+                              damping=_number(sub, v, "damping", base.damping, lo=0, hi=10),
+                              dofs=_str_list(sub, v, "dofs", base.dofs))
+    except StationKeepingError as exc:
+        raise sub.error(None, str(exc)) from None
+
+
 def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
-    _check_keys(ctx, t, ("fidelity", "speed", "duration", "sea"), ("dt", "seed", "keep_approximations"))
+    _check_keys(ctx, t, ("fidelity", "speed", "duration", "sea"),
+                ("dt", "seed", "keep_approximations", "station_keeping"))
     fidelity = _choice(ctx, t, "fidelity", FIDELITIES, required=True)
     sea = _parse_sea(ctx.sub("sea"), t["sea"])
     seed = _number(ctx, t, "seed", 0, lo=0, integer=True)
@@ -563,7 +591,8 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
                          speed_m_s=_qty(ctx, t, "speed", "speed", lo=0, hi=30.0),
                          duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=86400.0),
                          dt_s=_qty(ctx, t, "dt", "time", 0.01, lo=1e-4, hi=0.1),
-                         seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"))
+                         seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"),
+                         station_keeping=_parse_station_keeping(ctx, t))
     except ScenarioError as exc:
         raise ctx.wrap(exc) from None
 

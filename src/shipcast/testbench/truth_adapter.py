@@ -26,6 +26,8 @@ scenario                           truth
 ``predictor.deck_point``           ``SensorConfig.deck_point`` (x, y, z) m
 ``truth.seed``                     ``vessel.simulate(config, np.random.default_rng(seed))`` — the
                                    truth splits it into the sea and sensor streams itself
+``truth.station_keeping``          ``TruthConfig.station_keeping``: the StationKeeping, ``"off"``
+                                   (false) or ``"auto"`` (unset: the vessel's default)
 =================================  =================================================================
 """
 
@@ -38,7 +40,7 @@ from .scenario import Scenario, ScenarioError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["truth_config", "PHYSICS_SWITCHES"]
+__all__ = ["truth_config", "PHYSICS_SWITCHES", "station_keeping_setting"]
 
 #: report approximations a report-physics scenario may keep (``truth.keep_approximations``)
 PHYSICS_SWITCHES = ("exact_spectrum", "force_at_wave_frequency", "quadratic_roll_damping", "nonlinear_rigid_body")
@@ -53,6 +55,13 @@ def _sea_changes(scn: Scenario):
         wm = c.wm_rad_s if c.wm_rad_s is not None else wm
         out.append(SeaChange(t_start=c.at_s, t_end=c.at_s + c.ramp_s, hs=hs, wm=wm))
     return tuple(out)
+
+
+def station_keeping_setting(value):
+    """The truth's station-keeping setting of a scenario's ``truth.station_keeping`` (None: "auto", False: "off")."""
+    if value is None:
+        return "auto"
+    return "off" if value is False else value
 
 
 def truth_config(scn: Scenario):
@@ -93,6 +102,7 @@ def truth_config(scn: Scenario):
                                disconnected=tuple(sens.disconnected),
                                deck_point=None if dp is None else (dp.x_m, dp.y_m, dp.z_m))
         return TruthConfig(group=scn.vessel.group, fidelity=tr.fidelity, speed=tr.speed_m_s, heading=s.heading_rad,
-                           sea=sea, duration=tr.duration_s, dt=tr.dt_s, physics=physics, sensors=sensors)
+                           sea=sea, duration=tr.duration_s, dt=tr.dt_s, physics=physics, sensors=sensors,
+                           station_keeping=station_keeping_setting(tr.station_keeping))
     except TruthConfigError as exc:
         raise ScenarioError(f"{scn.source}: the truth cannot run this scenario: {exc}") from None

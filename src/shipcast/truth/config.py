@@ -33,6 +33,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Mapping
 
+from ..hydro.station_keeping import StationKeeping
+
 __all__ = [
     "TruthConfigError", "Fidelity", "Physics", "SeaChange", "SeaConfig", "SensorConfig", "TruthConfig",
     "GROUP_DOFS", "SPECTRA", "CHANNEL_BASES",
@@ -360,6 +362,11 @@ class TruthConfig:
         :meth:`Physics.linear`).  None = every approximation removed.
     sensors
         :class:`SensorConfig`, or None for no measurements.
+    station_keeping
+        a mooring / DP system on the horizontal DOFs (:class:`shipcast.hydro.station_keeping.StationKeeping`:
+        natural period s, damping ratio), ``"off"``, or ``"auto"`` (default): the vessel's own default (a
+        database vessel at zero speed holds surge, sway and yaw when its filter model has a DOF without
+        restoring; the DD-963's forward-speed models have their own hydrodynamics: off).
     """
 
     group: Literal["heave-pitch", "sway-roll-yaw", "five-dof"] = "heave-pitch"
@@ -371,8 +378,12 @@ class TruthConfig:
     dt: float = 0.01
     physics: Physics | None = None
     sensors: SensorConfig | None = field(default_factory=SensorConfig)
+    station_keeping: StationKeeping | Literal["auto", "off"] = "auto"
 
     def __post_init__(self):
+        if not (isinstance(self.station_keeping, StationKeeping) or self.station_keeping in ("auto", "off")):
+            raise TruthConfigError(f"station_keeping must be a StationKeeping, 'auto' or 'off'; got "
+                                   f"{self.station_keeping!r}")
         if self.group not in GROUP_DOFS:
             raise TruthConfigError(f"group must be one of {', '.join(GROUP_DOFS)}; got {self.group!r}")
         try:

@@ -40,7 +40,10 @@ class DesignPoint:
     relative wave heading ``heading_rad`` (rad, the report's φ, 0 = head seas), significant wave height
     ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s); the spectrum's name and JONSWAP ``gamma`` for
     vessels whose models follow the sea's spectrum (database vessels), and the number of sea
-    ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested)."""
+    ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested);
+    ``station_keeping`` the mooring / DP system the filter model assumes (a
+    :class:`~shipcast.hydro.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
+    the testbench passes the truth's own, so the model and the truth share it)."""
 
     speed_m_s: float
     heading_rad: float
@@ -50,6 +53,7 @@ class DesignPoint:
     gamma: float = 3.3
     directions: int = 1
     spreading_s: float | None = None
+    station_keeping: Any = "auto"
 
 
 @runtime_checkable

@@ -7,6 +7,7 @@ loads any file :func:`shipcast.hydro.load_database` reads.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import logging
 import math
@@ -15,9 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from ..hydro import load_database
-from ..hydro.database import VesselDatabase
+from ..hydro.database import DOFS, VesselDatabase
+from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
+                                     with_station_keeping)
 from ..models import deck_point_outputs
-from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent
+from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
+from ..models.low_frequency import with_low_frequency_states
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
@@ -30,6 +34,13 @@ LOG = logging.getLogger(__name__)
 __all__ = ["DatabaseVessel", "file_sha256"]
 
 SEA_VARIANTS = (None, "peak-match", "listing")
+#: the station keeping ``"auto"`` gives a database vessel at zero speed (docs/validation_vessel.md, "Database
+#: vessels end to end"): a natural period far above the wave periods (150 s against 5-20 s), damping ratio 0.7
+DEFAULT_STATION_KEEPING = StationKeeping(period_s=150.0, damping=0.7)
+#: stationary σ (m, rad) of the filter model's slow state per held DOF (:mod:`shipcast.models.low_frequency`),
+#: correlation time the station keeping's period: a design allowance a few times the slow offsets measured
+#: on the S-175 (sway 0.37 m, yaw 0.013 rad mean over 200-1200 s on the default station keeping)
+LOW_FREQUENCY_SIGMA = {"surge": 1.0, "sway": 1.0, "yaw": 0.02}
 
 
 def file_sha256(path: Path) -> str:
@@ -50,6 +61,11 @@ class DatabaseVessel:
     a JONSWAP or Bretschneider sea (:func:`shipcast.truth.database_sea.simulate_database_sea`), fidelity
     ``realistic-sea`` (long- or short-crested); ``model-consistent`` with the ``linear`` engine samples the
     filter model at the truth's sea.
+
+    Station keeping (:mod:`shipcast.hydro.station_keeping`): the truth and the filter model get the same
+    mooring / DP restoring and damping on surge, sway and yaw (:meth:`station_keeping`); ``"auto"`` holds
+    them (``DEFAULT_STATION_KEEPING``) when the group's filter model has a DOF without restoring, so that
+    neither drifts freely at low frequency.
     """
 
     groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
@@ -99,6 +115,7 @@ class DatabaseVessel:
                                                     f"one of: {', '.join(DATABASE_SPECTRA)}")
         if s.sea_variant not in SEA_VARIANTS:
             raise VesselError("filter.sea_variant", f"unknown {s.sea_variant!r}")
+        self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         if engine == "linear":
             return
         if config.fidelity.value != "realistic-sea":
@@ -117,6 +134,45 @@ class DatabaseVessel:
             raise VesselError("truth.keep_approximations", "the DD-963 report-physics switches do not apply to "
                                                            f"the {self.name} Cummins truth, got {kept!r}")
 
+    # ------------------------------------------------------------------------------------------ station keeping
+    def station_keeping(self, group: str, *, speed_m_s: float = 0.0, setting="auto") -> StationKeeping | None:
+        """The station keeping that ``setting`` (a StationKeeping, ``"off"`` or ``"auto"``) means for ``group`` at
+        ``speed_m_s`` (m/s): ``"auto"`` is ``DEFAULT_STATION_KEEPING`` at zero speed when the group's model DOFs
+        (:func:`~shipcast.models.database_model.model_dofs`) include surge, sway or yaw without restoring, else
+        None (off)."""
+        if setting == "off" or setting is None:
+            return None
+        if isinstance(setting, StationKeeping):
+            if speed_m_s != 0.0:
+                raise VesselError("truth.station_keeping", f"a station-keeping system holds a ship at zero speed, "
+                                                           f"got speed {speed_m_s:g} m/s")
+            return setting
+        if setting != "auto":
+            raise VesselError("truth.station_keeping", f"expected a StationKeeping, 'auto' or 'off', got {setting!r}")
+        if speed_m_s != 0.0:
+            return None
+        db = self.database
+        try:
+            idx, _ = model_dofs(db, group, speed=speed_m_s)
+        except DatabaseModelError as exc:
+            raise VesselError("vessel.group", str(exc)) from None
+        C = db.restoring[db.speed_index(speed_m_s)] if db.restoring is not None else np.zeros((6, 6))
+        scale = max(float(np.abs(np.diag(C)).max()), 1e-300)
+        free = [DOFS[k] for k in idx if DOFS[k] in HORIZONTAL_DOFS and np.abs(C[k]).max() <= 1e-9 * scale]
+        return DEFAULT_STATION_KEEPING if free else None
+
+    def _held_database(self, sk: StationKeeping | None) -> VesselDatabase:
+        if sk is None:
+            return self.database
+        held = getattr(self, "_held", None)
+        if held is None or held[0] != sk:
+            try:
+                held = (sk, with_station_keeping(self.database, sk))
+            except StationKeepingError as exc:
+                raise VesselError("truth.station_keeping", str(exc)) from None
+            self._held = held
+        return held[1]
+
     # ------------------------------------------------------------------------------------------ models
     def filter_model(self, group: str, *, speed_m_s: float, heading_rad: float, hs_m: float, wm_rad_s: float,
                      sea_variant: str | None = None, deck_point=None, design: DesignPoint | None = None):
@@ -125,14 +181,20 @@ class DatabaseVessel:
             raise VesselError("vessel.group", f"{group!r} is not modelled for the {self.name}; supported: "
                                               f"{', '.join(self.groups)}")
         d = design or DesignPoint(speed_m_s, heading_rad, hs_m, wm_rad_s, spectrum="jonswap")
+        sk = self.station_keeping(group, speed_m_s=speed_m_s, setting=d.station_keeping)
         try:
-            model, report = database_filter_model(self.database, group=group, speed=speed_m_s, heading=heading_rad,
+            model, report = database_filter_model(self._held_database(sk), group=group, speed=speed_m_s, heading=heading_rad,
                                                   hs=hs_m, wm=wm_rad_s, spectrum=d.spectrum, gamma=d.gamma,
                                                   directions=d.directions, spreading_s=d.spreading_s,
                                                   sea_variant=sea_variant)
         except DatabaseModelError as exc:
             raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}") from None
-        self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = report.to_dict()
+        if sk is not None:  # the slow motion the station keeping leaves (models.low_frequency)
+            model = with_low_frequency_states(model, tau_s=sk.period_s,
+                                              sigma={d: LOW_FREQUENCY_SIGMA[d] for d in sk.dofs})
+        self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
+            report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),
+            low_frequency=model.meta.get("low_frequency"))
         if deck_point is not None:
             model = deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
         return model
@@ -143,7 +205,8 @@ class DatabaseVessel:
             return None
         s = config.sea
         dp = config.sensors.deck_point if config.sensors is not None else None
-        design = DesignPoint(config.speed, config.heading, s.hs, s.wm, spectrum=s.spectrum, gamma=s.gamma)
+        design = DesignPoint(config.speed, config.heading, s.hs, s.wm, spectrum=s.spectrum, gamma=s.gamma,
+                             station_keeping=config.station_keeping)
         return self.filter_model(config.group, speed_m_s=config.speed, heading_rad=config.heading, hs_m=s.hs,
                                  wm_rad_s=s.wm, sea_variant=s.sea_variant, deck_point=dp, design=design)
 
@@ -160,8 +223,16 @@ class DatabaseVessel:
         db = self.database
         if self._cummins is None:
             self._cummins = CumminsModel.from_database(db)
-        td = simulate_database_sea(db, config, rng, eta_point_b=self.eta_point(config.heading), cummins=self._cummins,
+        sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
+        cummins = self._cummins
+        if sk is not None:
+            # the same C_sk, B_sk as the filter model's database (with_station_keeping); A, B and the radiation fit
+            # are unchanged, so the free hull's model is reused
+            Csk, Bsk = station_keeping_matrices(db, sk, speed=config.speed)
+            cummins = dataclasses.replace(cummins, C=cummins.C + Csk, Bv=cummins.Bv + Bsk)
+        td = simulate_database_sea(db, config, rng, eta_point_b=self.eta_point(config.heading), cummins=cummins,
                                    progress=progress)
+        td.info["station_keeping"] = None if sk is None else sk.to_dict()
         td.info["sea"]["eta_point_upwave_m"] = upwave_offset(db, database_heading(config.heading))
         td.info["vessel"] = self.name
         return td

@@ -52,6 +52,10 @@ class DD963Vessel:
     # ------------------------------------------------------------------------------------------ checks
     def check(self, config: TruthConfig, design: DesignPoint | None, *, engine: str = "mujoco") -> None:
         check_group(self, config.group)
+        if config.station_keeping not in ("auto", "off"):
+            raise VesselError("truth.station_keeping", "the DD-963 runs at forward speed on the report's models, "
+                                                       "which have their own sway/yaw hydrodynamics: no station keeping "
+                                                       "(remove the key or set it to false)")
         w_ride = riding_frequency(config.speed, config.heading)
         if engine == "mujoco" and config.fidelity.value != "model-consistent" and w_ride is not None:
             s = config.sea

@@ -1,0 +1,211 @@
+"""Database vessels at zero speed with horizontal DOFs: the station keeping (shipcast.hydro.station_keeping) shared
+by the Cummins truth and the filter model, the filter's slow states (shipcast.models.low_frequency), and the
+end-to-end runs of the S-175 and a Capytaine box through ``run_scenario``.
+
+Why (docs/validation_vessel.md, "Database vessels end to end"): without restoring in sway and yaw the zero-speed
+Cummins truth drifts freely (S-175 sway mean 51 m after 1200 s) and the filter's roll estimate picked up a
+0.07 rad offset (error/σ 118).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from shipcast.hydro import load_database
+from shipcast.hydro.station_keeping import (StationKeeping, StationKeepingError, station_keeping_matrices,
+                                            with_station_keeping)
+from shipcast.models.database_model import build_database_model
+from shipcast.models.low_frequency import LowFrequencyError, with_low_frequency_states
+from shipcast.paths import model_file
+from shipcast.testbench.runner import run_scenario
+from shipcast.testbench.scenario import ScenarioError, scenario_from_dict, scenarios_dir
+from shipcast.testbench.truth_adapter import truth_config
+from shipcast.vessel import VesselError, get_vessel
+
+
+def _s175_sry(duration: str = "400s", **truth) -> dict:
+    d = tomllib.loads((scenarios_dir() / "s175_hp_jonswap.toml").read_text())
+    d["vessel"]["group"] = "sway-roll-yaw"
+    d["sensors"]["channels"] = ["sway", "roll", "yaw"]
+    # sway (0.1 m)^2, roll and yaw (0.1 deg)^2 per 0.1-s sample
+    d["sensors"]["noise"] = {"sway": "1e-3m^2", "roll": "3e-7rad^2", "yaw": "3e-7rad^2"}
+    d["truth"]["duration"] = duration
+    d["truth"].update(truth)
+    d["scoring"]["skip"] = "100s"
+    return d
+
+
+@pytest.fixture(scope="module")
+def s175():
+    return load_database(model_file("s175/s175.mat"))
+
+
+# ---------------------------------------------------------------------------------------------- the matrices
+def test_station_keeping_matrices_are_the_spring_damper_of_the_period(s175):
+    sk = StationKeeping(period_s=120.0, damping=0.5, dofs=("sway", "yaw"))
+    C, B = station_keeping_matrices(s175, sk)
+    wn = 2 * math.pi / 120.0
+    for i in (1, 5):  # sway, yaw: C = m ω_n², B = 2 ζ m ω_n with m = M_RB + A(ω_low) (module doc)
+        m = s175.mrb[i, i] + s175.added_mass[0, 0, i, i]
+        assert C[i, i] == pytest.approx(m * wn ** 2, rel=1e-12)
+        assert B[i, i] == pytest.approx(2 * 0.5 * m * wn, rel=1e-12)
+    assert np.count_nonzero(C) == 2 and np.count_nonzero(B) == 2  # surge not held: only the named DOFs
+    held = with_station_keeping(s175, sk)
+    np.testing.assert_array_equal(held.restoring[0] - s175.restoring[0], C)
+    assert with_station_keeping(s175, None) is s175
+
+
+@pytest.fixture(scope="module")
+def held_sry(s175):
+    """The S-175's sway-roll-yaw model on the default station keeping (coarse fit grid, no cache)."""
+    held = with_station_keeping(s175, StationKeeping())
+    return build_database_model(held, group="sway-roll-yaw", heading=math.radians(45.0), hs=5.0, wm=0.56,
+                                spectrum="jonswap", n_fit=100)
+
+
+def test_held_sway_roll_yaw_model_has_restoring_and_no_once_integrated_dof(held_sry):
+    _, rep = held_sry
+    assert not any("integrated once" in n for n in rep.notes)
+    assert not any(f.integrated for f in rep.forces)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(period_s=0.0), r"station_keeping\.period_s must be > 0 and finite, got 0\.0"),
+    (dict(damping=-0.1), r"station_keeping\.damping must be ≥ 0 and finite, got -0\.1"),
+    (dict(dofs=("heave",)), r"station_keeping\.dofs must be distinct names among surge, sway, yaw, got \['heave'\]"),
+])
+def test_bad_station_keeping_is_refused_naming_the_field(kw, match):
+    with pytest.raises(StationKeepingError, match=match):
+        StationKeeping(**kw)
+
+
+def test_low_frequency_states_are_gauss_markov_on_the_outputs(held_sry):
+    m, _ = held_sry
+    lf = with_low_frequency_states(m, sigma={"sway": 1.0, "yaw": 0.02, "surge": 1.0}, tau_s=150.0)
+    assert lf.state_names[-2:] == ("lf.sway", "lf.yaw")  # no surge output in this model: skipped
+    n = m.n_states
+    j = n + 1
+    assert lf.A[j, j] == -1 / 150.0 and lf.C[lf.output_index("yaw"), j] == 1.0
+    assert lf.C[lf.output_index("yaw.vel"), j] == -1 / 150.0 and lf.C[lf.output_index("roll"), j] == 0.0
+    # stationary variance of dx = -x/τ dt + dw, E[w w] = q: q τ / 2 = σ²  (Lyapunov of a first-order system)
+    assert lf.W[-1, -1] * 150.0 / 2 == pytest.approx(0.02 ** 2, rel=1e-12)
+    np.testing.assert_array_equal(lf.A[:n, :n], m.A)
+    with pytest.raises(LowFrequencyError, match=r"tau_s must be a positive time in s, got -1"):
+        with_low_frequency_states(m, sigma={"sway": 1.0}, tau_s=-1)
+
+
+# ---------------------------------------------------------------------------------------------- scenario key
+def test_scenario_key_parses_and_reaches_the_truth_config():
+    d = _s175_sry(station_keeping={"period": "120s", "damping": 0.5})
+    scn = scenario_from_dict(d, source="sk.toml")
+    assert truth_config(scn).station_keeping == StationKeeping(period_s=120.0, damping=0.5)
+    d["truth"]["station_keeping"] = False
+    assert truth_config(scenario_from_dict(d, source="sk.toml")).station_keeping == "off"
+    del d["truth"]["station_keeping"]  # unset: the vessel's default, and the scenario's hash as before the key
+    scn = scenario_from_dict(d, source="sk.toml")
+    assert truth_config(scn).station_keeping == "auto" and "station_keeping" not in scn.to_dict()["truth"]
+    d["truth"]["station_keeping"] = {"period": "-5s"}
+    with pytest.raises(ScenarioError, match=r"sk\.toml: \[truth\.station_keeping\] period: out of range"):
+        scenario_from_dict(d, source="sk.toml")
+    d["truth"]["station_keeping"] = {"stiffness": 3}
+    with pytest.raises(ScenarioError, match=r"sk\.toml: \[truth\.station_keeping\] stiffness: unknown key"):
+        scenario_from_dict(d, source="sk.toml")
+
+
+def test_auto_holds_sway_roll_yaw_not_the_s175_heave_pitch_nor_the_dd963():
+    s175 = get_vessel("s175")
+    assert s175.station_keeping("sway-roll-yaw") == StationKeeping(150.0, 0.7)
+    assert s175.station_keeping("heave-pitch") is None  # heave and pitch have restoring: truth unchanged
+    assert s175.station_keeping("sway-roll-yaw", setting="off") is None
+    d = tomllib.loads((scenarios_dir() / "dd963_sry_ss5_model.toml").read_text())
+    d["truth"]["station_keeping"] = True
+    with pytest.raises(VesselError, match=r"truth\.station_keeping: the DD-963 runs at forward speed"):
+        get_vessel("dd963").check(truth_config(scenario_from_dict(d, source="dd.toml")), None)
+
+
+# ---------------------------------------------------------------------------------------------- end to end
+def _raw_error(r, ch: str, t0: float) -> float:
+    a = r.arrays
+    sel = a["t"] >= t0
+    return float(np.sqrt(np.nanmean((a[f"meas.{ch}"][sel] - a[f"truth.{ch}"][sel]) ** 2)))
+
+
+def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
+    r = run_scenario(scenario_from_dict(_s175_sry("400s"), source="s175_sry.toml"))
+    assert r.meta["truth_info"]["station_keeping"]["period_s"] == 150.0
+    a = r.arrays
+    sel = a["t"] >= 100.0
+    # held: no free drift (free hull: sway mean 51 m, yaw −0.56 rad after 1200 s); 5 m and 0.1 rad are ~10× what
+    # the 150-s station keeping leaves (0.37 m, 0.013 rad over 200-1200 s)
+    assert abs(a["truth.sway"][sel].mean()) < 5.0 and abs(a["truth.yaw"][sel].mean()) < 0.1
+    est = r.scores["estimation"]
+    raw = _raw_error(r, "roll", 100.0)  # 0.1 deg white noise: 0.00173 rad
+    assert est["roll"]["rms_error"] < 0.7 * raw, (est["roll"], raw)
+    # error/σ: 1.00 over 1200 s (docs).  Over 300 scored s with a ~5-s error correlation (~60 independent samples)
+    # the RMS has a sampling SE of ~1/sqrt(2·60) ≈ 9 %; a reduced-order model on a Cummins truth misses the
+    # database by its fit errors (force fits ≤ 20 %, spectrum-weighted), which can raise the error above σ by as
+    # much: 0.6-1.6 is the sampling band widened by that model error, and far below the free hull's 118
+    for dof in ("sway", "roll", "yaw"):
+        assert 0.6 < est[dof]["ratio"] < 1.6, (dof, est[dof])
+
+
+@pytest.fixture(scope="module")
+def box_file(tmp_path_factory):
+    """Box 40 x 8 x 3 m, CG 1 m below the waterline, no viscous damping (so a lightly damped roll), coarse mesh
+    (16, 4, 4) with a lid, 12 frequencies 0.15-2.0 rad/s, β 90/135/180° (as tests/test_models_database.py)."""
+    cp = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
+    xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
+    rho, g = 1025.0, 9.81
+    mesh = cp.mesh_parallelepiped(size=(40.0, 8.0, 6.0), center=(0, 0, 0), resolution=(16, 4, 4)).immersed_part()
+    body = cp.FloatingBody(mesh=mesh, lid_mesh=mesh.generate_lid(z=-0.01),
+                           dofs=cp.rigid_body_dofs(rotation_center=(0, 0, 0)), center_of_mass=(0, 0, -1.0))
+    body.inertia_matrix = body.compute_rigid_body_inertia(rho=rho)
+    body.hydrostatic_stiffness = body.compute_hydrostatic_stiffness(rho=rho, g=g)
+    grid = xr.Dataset(coords={"omega": np.linspace(0.15, 2.0, 12), "wave_direction": [np.pi, 1.25 * np.pi, 1.5 * np.pi],
+                              "radiating_dof": list(body.dofs), "water_depth": [np.inf], "rho": [rho], "g": [g]})
+    ds = cp.BEMSolver().fill_dataset(grid, body, progress_bar=False)
+    path = tmp_path_factory.mktemp("boxrun") / "box40.nc"
+    cp.export_dataset(path, ds, format="netcdf")
+    return path
+
+
+def _box_scenario(path, group: str) -> dict:
+    d = tomllib.loads((scenarios_dir() / "s175_hp_jonswap.toml").read_text())
+    del d["vessel"]["name"]
+    d["vessel"].update(file=path.name, group=group)
+    d["truth"]["duration"] = "400s"
+    d["truth"]["sea"].update(hs="2m", wm="0.8rad/s", spreading=0)
+    d["scoring"]["skip"] = "100s"
+    ch = ["heave", "pitch"] if group == "heave-pitch" else ["sway", "roll", "yaw"]
+    d["sensors"]["channels"] = ch
+    d["sensors"]["noise"] = {c: ("1e-3m^2" if c in ("heave", "sway") else "3e-7rad^2") for c in ch}
+    return d
+
+
+@pytest.mark.parametrize("group", [pytest.param("heave-pitch", marks=pytest.mark.slow), "sway-roll-yaw"])
+def test_capytaine_box_end_to_end(box_file, group):
+    """Scores are printed (pytest -s); measured (docs): heave-pitch error/σ 1.07/1.20, sway-roll-yaw 1.04/1.72/1.30
+    with roll 0.0015 rad against the 0.00175 rad measurement.  heave-pitch is marked slow: its model build (the
+    heave, pitch and surge force fits of a hull with undamped resonances) takes ~25 s."""
+    r = run_scenario(scenario_from_dict(_box_scenario(box_file, group), source=str(box_file.parent / "box.toml")))
+    # the waterline reference point couples surge to pitch, so even heave-pitch gets the station keeping (surge)
+    assert r.meta["truth_info"]["station_keeping"] is not None
+    est = r.scores["estimation"]
+    print()
+    for ch, s in est.items():
+        raw = _raw_error(r, ch, 100.0)
+        print(f"  box {group} {ch}: rms error {s['rms_error']:.4g}, σ {s['sigma']:.4g}, error/σ {s['ratio']:.3g}, "
+              f"raw {raw:.4g}")
+        # every measured DOF is estimated better than measured (the filter adds information, not error); the
+        # undamped box roll is the hardest case: 0.88 x raw at this seed and 400 s (1.00 x at 300 s), a
+        # seeded, deterministic margin of ~1 sampling SE (300 scored s, ~10 %)
+        assert s["rms_error"] < raw, (ch, s, raw)
+        # a reduced-order model (4th-6th order force fits, fitted radiation) of a hull with no viscous damping: its
+        # lightly damped roll resonance makes the model's errors the largest of the tests here (1.7 at 400 s);
+        # 2.5 leaves the sampling band of a 200-s scored record (~±15 %) above it
+        assert s["ratio"] < 2.5, (ch, s)

@@ -209,3 +209,23 @@ def test_capytaine_box_end_to_end(box_file, group):
         # lightly damped roll resonance makes the model's errors the largest of the tests here (1.7 at 400 s);
         # 2.5 leaves the sampling band of a 200-s scored record (~±15 %) above it
         assert s["ratio"] < 2.5, (ch, s)
+
+
+# ---------------------------------------------------------------------------------------------- truth cache
+def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s175, tmp_path):
+    from shipcast.models.model_cache import ModelCache
+    from shipcast.models.radiation_cache import cached_radiation_model
+    from shipcast.truth.cummins import CumminsModel
+
+    ref = CumminsModel.from_database(s175).radiation  # the truth's fit with from_database's own defaults
+    store = ModelCache(tmp_path)
+    first = cached_radiation_model(s175, cache=store)
+    again = cached_radiation_model(s175, cache=store)
+    assert (store.misses, store.hits) == (1, 1)
+    for rad in (first, again):
+        for k in ("A_r", "B_r", "C_r", "D_r", "A_inf", "K"):
+            np.testing.assert_array_equal(getattr(rad, k), getattr(ref, k))
+        assert [(f.i, f.j, f.order, f.D) for f in rad.fits] == [(f.i, f.j, f.order, f.D) for f in ref.fits]
+        np.testing.assert_array_equal(rad.freq_response(np.array([0.5])), ref.freq_response(np.array([0.5])))
+    next(tmp_path.glob("*.npz")).write_bytes(b"not an npz")  # an unreadable entry is refitted, not trusted
+    np.testing.assert_array_equal(cached_radiation_model(s175, cache=store).A_r, ref.A_r)

@@ -22,6 +22,7 @@ from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKee
 from ..models import deck_point_outputs
 from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
 from ..models.low_frequency import with_low_frequency_states
+from ..models.radiation_cache import cached_radiation_model
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
@@ -221,8 +222,8 @@ class DatabaseVessel:
         from ..truth.cummins import CumminsModel
 
         db = self.database
-        if self._cummins is None:
-            self._cummins = CumminsModel.from_database(db)
+        if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
+            self._cummins = CumminsModel.from_database(db, radiation=cached_radiation_model(db))
         sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         cummins = self._cummins
         if sk is not None:

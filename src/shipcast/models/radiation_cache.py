@@ -1,0 +1,95 @@
+"""The Cummins truth's fitted radiation memory on disk, beside the filter models (:mod:`.model_cache`).
+
+A database vessel's truth needs the retardation fits of its database (:func:`shipcast.hydro.radiation.
+build_radiation_model`, ~2 s for the S-175) in every new process: with the filter model cached that fit was
+the largest one-off cost of ``shipcast run`` (docs/validation_vessel.md, "Database vessels end to end").  An
+entry is keyed like a filter model (:meth:`ModelCache.key`: the database's content, the options, shipcast's
+version and the digest of the fitting sources, ``hydro/radiation.py`` among them) with ``kind`` =
+``"cummins-radiation"`` in the options, so the two kinds never share a key; it holds every array of the
+:class:`~shipcast.hydro.radiation.RadiationModel` and its SISO fits (no pickle), given back bit for bit.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from ..hydro.database import VesselDatabase
+from ..hydro.radiation import RadiationModel, SisoFit, build_radiation_model
+from ..io.results import atomic_write_bytes
+from .model_cache import ModelCache
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["cached_radiation_model", "TRUTH_RADIATION_OPTIONS"]
+
+RADIATION_FORMAT = 1
+#: the options :meth:`shipcast.truth.cummins.CumminsModel.from_database` fits the truth's memory with (its
+#: defaults; tests/test_vessel_station_keeping.py checks the cached model equals that method's own fit)
+TRUTH_RADIATION_OPTIONS = {"a_inf_band": (0.3, 1.5), "tol": 0.005, "max_order": 24}
+
+
+def _store(path: Path, key: str, rad: RadiationModel) -> None:
+    arrays = {"A_r": rad.A_r, "B_r": rad.B_r, "C_r": rad.C_r, "D_r": rad.D_r, "A_inf": rad.A_inf, "t": rad.t,
+              "K": rad.K}
+    fits = []
+    for k, f in enumerate(rad.fits):
+        arrays[f"fit{k}.A"], arrays[f"fit{k}.B"], arrays[f"fit{k}.C"] = f.A, f.B, f.C
+        fits.append({"i": f.i, "j": f.j, "order": f.order, "fit_error": repr(float(f.fit_error)),
+                     "stable": bool(f.stable), "passive": bool(f.passive), "D": repr(float(f.D)),
+                     "errors_by_order": [[int(o), repr(float(e))] for o, e in f.errors_by_order.items()]})
+    arrays["header"] = np.array(json.dumps({"key": key, "format": RADIATION_FORMAT, "fits": fits}))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _load(path: Path, key: str) -> RadiationModel:
+    with np.load(path, allow_pickle=False) as z:
+        header = json.loads(str(z["header"]))
+        if header.get("key") != key or header.get("format") != RADIATION_FORMAT:
+            raise ValueError(f"entry holds key {str(header.get('key'))[:12]}…, format {header.get('format')!r}")
+        fits = tuple(SisoFit(i=int(f["i"]), j=int(f["j"]), A=z[f"fit{k}.A"], B=z[f"fit{k}.B"], C=z[f"fit{k}.C"],
+                             order=int(f["order"]), fit_error=float(f["fit_error"]), stable=bool(f["stable"]),
+                             passive=bool(f["passive"]), D=float(f["D"]),
+                             errors_by_order={int(o): float(e) for o, e in f["errors_by_order"]})
+                     for k, f in enumerate(header["fits"]))
+        return RadiationModel(fits=fits, A_r=z["A_r"], B_r=z["B_r"], C_r=z["C_r"], D_r=z["D_r"], A_inf=z["A_inf"],
+                              t=z["t"], K=z["K"])
+
+
+def cached_radiation_model(db: VesselDatabase, *, cache: ModelCache | bool = True) -> RadiationModel:
+    """The zero-speed radiation model of ``db`` fitted with ``TRUTH_RADIATION_OPTIONS``, from ``cache`` (a
+    :class:`ModelCache`, True = the default one, False = always fit) when an entry exists, else fitted and
+    stored.  An unreadable entry is refitted and overwritten, with a warning."""
+    db.require("added_mass", "damping")
+    iu = db.speed_index(0.0)
+
+    def build() -> RadiationModel:
+        opts = dict(TRUTH_RADIATION_OPTIONS)
+        return build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], **opts)
+
+    if cache is False or cache is None:
+        return build()
+    store = cache if isinstance(cache, ModelCache) else ModelCache.default()
+    key = store.key(db, {"kind": "cummins-radiation", "format": RADIATION_FORMAT, **TRUTH_RADIATION_OPTIONS})
+    p = store.path(key)
+    if p.is_file():
+        try:
+            rad = _load(p, key)
+            store.hits += 1
+            LOG.info("radiation cache hit: %s", p)
+            return rad
+        except Exception as exc:  # noqa: BLE001 (any unreadable entry is refitted, never trusted)
+            LOG.warning("radiation cache entry %s is unreadable (%s: %s); refitting", p, type(exc).__name__, exc)
+    store.misses += 1
+    rad = build()
+    try:
+        _store(p, key, rad)
+    except OSError as exc:
+        LOG.warning("could not write the radiation cache entry %s (%s); continuing without it", p, exc)
+    return rad

@@ -7,9 +7,13 @@ bow-quartering, cos-2s s = 4, dt 0.01 s, sensors at 0.1 s) in heave-pitch, and t
 (sway (0.1 m)², roll and yaw (0.1°)² per sample; the default 150-s station keeping).  Each scenario is written as
 a TOML file and run by the command-line entry point (``shipcast run FILE --out DIR --no-figures``; ``--figures``
 keeps the PNGs) after one warm-up run of the same scenario, so the model cache is WARM and the imports are done.
-Reported: the best of ``--repeat`` wall times (the machine is shared), the runner's stage timings of that run,
-and RTF = sea time / wall.  Bare ``mj_step`` (no forcing, no Python work) of the same compiled MuJoCo hull, same
-dt and number of steps, is timed in the same process as the ceiling.
+Reported: the best of ``--repeat`` wall times and process CPU times (``time.process_time``; on a shared,
+oversubscribed machine the CPU time is the cost of the run itself, the wall time adds the wait for a core), the
+runner's stage timings of the best run, and RTF = sea time / time.  Bare ``mj_step`` (no forcing, no Python
+work) of the same compiled MuJoCo hull, same dt and number of steps, is timed in the same process as the
+ceiling.  The load average is printed with the table.  "fresh process" is one more run of the same command as a
+new ``python -m shipcast run`` process (imports, the vessel file, the cached models read from disk included):
+its wall time and its CPU time (user + sys of the child).
 """
 
 from __future__ import annotations
@@ -18,6 +22,10 @@ import argparse
 import contextlib
 import io
 import json
+import os
+import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -47,14 +55,13 @@ def _scenario_text(group: str, duration_s: float) -> str:
     return text.replace('duration = "1800s"', f'duration = "{duration_s:g}s"')
 
 
-def _bare_mj_step(n: int, dt: float) -> float:
-    truth = CumminsTruth(CumminsModel.from_database(load_database(model_file("s175", "s175.mat"))), dt=dt)
+def _bare_mj_step(truth: CumminsTruth, n: int) -> tuple[float, float]:
     m = truth.mj_model
     d = mujoco.MjData(m)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         mujoco.mj_step(m, d)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def main(argv=None) -> None:
@@ -74,24 +81,36 @@ def main(argv=None) -> None:
             cmd = ["run", str(path), "--out", str(out)] + ([] if args.figures else ["--no-figures"])
             with contextlib.redirect_stdout(io.StringIO()):
                 shipcast_main(cmd)  # warm-up: model cache, imports
-            best, timings = float("inf"), {}
+            best, best_cpu, timings = float("inf"), float("inf"), {}
             for _ in range(args.repeat):
                 with contextlib.redirect_stdout(io.StringIO()):
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     shipcast_main(cmd)
-                    wall = time.perf_counter() - t0
+                    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                best_cpu = min(best_cpu, cpu)
                 if wall < best:
                     best = wall
                     timings = json.loads((out / "summary.json").read_text())["meta"]["timings"]
-            rows.append((group, best, timings))
-    t_bare = min(_bare_mj_step(n, dt) for _ in range(2))
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "shipcast", *cmd], check=True, stdout=subprocess.DEVNULL)
+            fresh = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            fresh_cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+            rows.append((group, best, best_cpu, timings, fresh, fresh_cpu))
+    truth = CumminsTruth(CumminsModel.from_database(load_database(model_file("s175", "s175.mat"))), dt=dt)
+    bare = [_bare_mj_step(truth, n) for _ in range(2)]
+    t_bare, c_bare = min(b[0] for b in bare), min(b[1] for b in bare)
     print(f"S-175, {args.duration:g} s of sea at dt = {dt:g} s ({n} steps), shipcast run "
-          f"{'with' if args.figures else 'without'} figures, warm model cache, best of {args.repeat}")
-    print(f"{'':16s}{'wall s':>9s}{'RTF':>9s}   stages (s)")
-    for group, wall, tm in rows:
-        st = ", ".join(f"{k[:-2]} {v:.2f}" for k, v in tm.items() if k != "total_s")
-        print(f"{group:16s}{wall:9.2f}{args.duration / wall:9.0f}   {st}")
-    print(f"{'bare mj_step':16s}{t_bare:9.2f}{args.duration / t_bare:9.0f}")
+          f"{'with' if args.figures else 'without'} figures, warm model cache, best of {args.repeat}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"{'':16s}{'wall s':>8s}{'RTF':>7s}{'CPU s':>8s}{'RTF':>7s}   runner stages, wall (s)")
+    for group, wall, cpu, tm, fresh, fresh_cpu in rows:
+        st = ", ".join(f"{k[:-2]} {v:.2f}" for k, v in tm.items())
+        print(f"{group:16s}{wall:8.2f}{args.duration / wall:7.0f}{cpu:8.2f}{args.duration / cpu:7.0f}   {st}")
+        print(f"{'  fresh process':16s}{fresh:8.2f}{args.duration / fresh:7.0f}{fresh_cpu:8.2f}"
+              f"{args.duration / fresh_cpu:7.0f}")
+    print(f"{'bare mj_step':16s}{t_bare:8.2f}{args.duration / t_bare:7.0f}{c_bare:8.2f}{args.duration / c_bare:7.0f}")
 
 
 if __name__ == "__main__":

@@ -79,6 +79,9 @@ class DatabaseVessel:
         self._db = database
         self.name = name or (database.name if database is not None else self.path.stem)
         self._cummins = None
+        #: σ (m, rad) of the filter's slow state per held DOF (``LOW_FREQUENCY_SIGMA``); None: no slow states
+        #: (the wave-frequency model alone, for comparison: bench/s175_sway_roll_yaw.py --no-slow-states)
+        self.low_frequency_sigma: dict[str, float] | None = dict(LOW_FREQUENCY_SIGMA)
         #: the fit report of every filter model built, by (group, speed, heading, hs, wm) (summary.json)
         self.fit_reports: dict[tuple, dict] = {}
 
@@ -190,9 +193,9 @@ class DatabaseVessel:
                                                   sea_variant=sea_variant)
         except DatabaseModelError as exc:
             raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}") from None
-        if sk is not None:  # the slow motion the station keeping leaves (models.low_frequency)
+        if sk is not None and self.low_frequency_sigma:  # the slow motion the station keeping leaves
             model = with_low_frequency_states(model, tau_s=sk.period_s,
-                                              sigma={d: LOW_FREQUENCY_SIGMA[d] for d in sk.dofs})
+                                              sigma={d: self.low_frequency_sigma[d] for d in sk.dofs})
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
             report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),
             low_frequency=model.meta.get("low_frequency"))

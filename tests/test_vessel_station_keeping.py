@@ -215,12 +215,16 @@ def test_capytaine_box_end_to_end(box_file, group):
 def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s175, tmp_path):
     from shipcast.models.model_cache import ModelCache
     from shipcast.models.radiation_cache import cached_radiation_model
-    from shipcast.truth.cummins import CumminsModel
+    from shipcast.truth.cummins import CumminsModel, fit_truth_radiation
 
     ref = CumminsModel.from_database(s175).radiation  # the truth's fit with from_database's own defaults
     store = ModelCache(tmp_path)
-    first = cached_radiation_model(s175, cache=store)
-    again = cached_radiation_model(s175, cache=store)
+
+    def cached():
+        return cached_radiation_model(s175, lambda: fit_truth_radiation(s175), recipe="test", cache=store)
+
+    first = cached()
+    again = cached()
     assert (store.misses, store.hits) == (1, 1)
     for rad in (first, again):
         for k in ("A_r", "B_r", "C_r", "D_r", "A_inf", "K"):
@@ -228,4 +232,4 @@ def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s1
         assert [(f.i, f.j, f.order, f.D) for f in rad.fits] == [(f.i, f.j, f.order, f.D) for f in ref.fits]
         np.testing.assert_array_equal(rad.freq_response(np.array([0.5])), ref.freq_response(np.array([0.5])))
     next(tmp_path.glob("*.npz")).write_bytes(b"not an npz")  # an unreadable entry is refitted, not trusted
-    np.testing.assert_array_equal(cached_radiation_model(s175, cache=store).A_r, ref.A_r)
+    np.testing.assert_array_equal(cached().A_r, ref.A_r)

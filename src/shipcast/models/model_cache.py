@@ -46,7 +46,8 @@ CACHE_FORMAT = 1
 #: modules whose source decides what a build gives (relative to the shipcast package)
 _BUILD_SOURCES = ("models/database_model.py", "models/rational_fit.py", "models/directions.py",
                   "models/fit_report.py", "models/model_cache.py", "sea/shaping.py", "sea/spectra.py",
-                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "statespace.py")
+                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "statespace.py",
+                  "truth/cummins.py")  # the truth's radiation recipe (fit_truth_radiation), cached beside the models
 _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass", "damping", "restoring",
                  "viscous_damping", "force_rao", "motion_rao")
 

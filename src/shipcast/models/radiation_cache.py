@@ -15,22 +15,20 @@ import io
 import json
 import logging
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from ..hydro.database import VesselDatabase
-from ..hydro.radiation import RadiationModel, SisoFit, build_radiation_model
+from ..hydro.radiation import RadiationModel, SisoFit
 from ..io.results import atomic_write_bytes
 from .model_cache import ModelCache
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["cached_radiation_model", "TRUTH_RADIATION_OPTIONS"]
+__all__ = ["cached_radiation_model"]
 
-RADIATION_FORMAT = 1
-#: the options :meth:`shipcast.truth.cummins.CumminsModel.from_database` fits the truth's memory with (its
-#: defaults; tests/test_vessel_station_keeping.py checks the cached model equals that method's own fit)
-TRUTH_RADIATION_OPTIONS = {"a_inf_band": (0.3, 1.5), "tol": 0.005, "max_order": 24}
+RADIATION_FORMAT = 2
 
 
 def _store(path: Path, key: str, rad: RadiationModel) -> None:
@@ -62,21 +60,16 @@ def _load(path: Path, key: str) -> RadiationModel:
                               t=z["t"], K=z["K"])
 
 
-def cached_radiation_model(db: VesselDatabase, *, cache: ModelCache | bool = True) -> RadiationModel:
-    """The zero-speed radiation model of ``db`` fitted with ``TRUTH_RADIATION_OPTIONS``, from ``cache`` (a
-    :class:`ModelCache`, True = the default one, False = always fit) when an entry exists, else fitted and
-    stored.  An unreadable entry is refitted and overwritten, with a warning."""
-    db.require("added_mass", "damping")
-    iu = db.speed_index(0.0)
-
-    def build() -> RadiationModel:
-        opts = dict(TRUTH_RADIATION_OPTIONS)
-        return build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], **opts)
-
+def cached_radiation_model(db: VesselDatabase, build: Callable[[], RadiationModel], *, recipe: str,
+                           cache: ModelCache | bool = True) -> RadiationModel:
+    """The radiation model ``build()`` fits for ``db`` (its recipe named by ``recipe``: the caller's fitting
+    function and options, part of the key with the database's content and the fitting sources' digest), from
+    ``cache`` (a :class:`ModelCache`, True = the default one, False = always fit) when an entry exists, else
+    fitted and stored.  An unreadable entry is refitted and overwritten, with a warning."""
     if cache is False or cache is None:
         return build()
     store = cache if isinstance(cache, ModelCache) else ModelCache.default()
-    key = store.key(db, {"kind": "cummins-radiation", "format": RADIATION_FORMAT, **TRUTH_RADIATION_OPTIONS})
+    key = store.key(db, {"kind": "cummins-radiation", "format": RADIATION_FORMAT, "recipe": recipe})
     p = store.path(key)
     if p.is_file():
         try:

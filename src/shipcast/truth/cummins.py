@@ -48,6 +48,25 @@ _P6 = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])  # b axes <-> MuJoCo hull axe
 _P3 = np.diag([1.0, -1.0, -1.0])
 
 
+def truth_bv(db: VesselDatabase, *, speed: float = 0.0, viscous_omega: float | None = None) -> np.ndarray:
+    """The database's viscous damping Bv (6, 6) at ``viscous_omega`` rad/s (default its lowest frequency):
+    the constant Bv of the Cummins truth."""
+    w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
+    return db.matrices(omega=[w_v], speed=speed)["Bv"][0]
+
+
+def fit_truth_radiation(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float = 0.0,
+                        a_inf_band: tuple[float, float] = (0.3, 1.5), **fit_kw) -> RadiationModel:
+    """The Cummins truth's radiation memory of ``db``: :func:`build_radiation_model` fitted where it matters,
+    at the database's lightly damped resonances (``frequency_domain.resonances`` with this ``Bv``): there the
+    fit must hold the damping, and A∞ the data's added mass.  The one recipe, used by
+    :meth:`CumminsModel.from_database` and by the on-disk cache (``shipcast.models.radiation_cache``)."""
+    iu = db.speed_index(speed)
+    Bv = truth_bv(db, speed=speed) if Bv is None else Bv
+    kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), **fit_kw}
+    return build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **kw)
+
+
 @dataclass(frozen=True)
 class CumminsModel:
     """The linear data of eq (74) for one vessel at one speed (b axes, about the database point).
@@ -77,13 +96,9 @@ class CumminsModel:
             raise ValueError(f"speed must be 0 m/s for the zero-speed Cummins model (eq 79), got {speed!r}")
         db.require("added_mass", "damping", "restoring")
         iu = db.speed_index(speed)
-        w_v = db.freqs[0] if viscous_omega is None else float(viscous_omega)
-        Bv = db.matrices(omega=[w_v], speed=speed)["Bv"][0]
+        Bv = truth_bv(db, speed=speed, viscous_omega=viscous_omega)
         if radiation is None:
-            # the lightly damped resonances (with the Bv this model uses): there the fit must hold
-            # the damping, and A∞ the data's added mass (build_radiation_model)
-            fit_kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), **fit_kw}
-            radiation = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **fit_kw)
+            radiation = fit_truth_radiation(db, Bv=Bv, speed=speed, a_inf_band=a_inf_band, **fit_kw)
         main = db.main
         part = {"length": float(main.get("Lpp", 100.0)), "beam": float(main.get("B", 15.0)),
                 "draft": float(main.get("T", 5.0)), "block_coefficient": float(main.get("C_B", 0.6))}

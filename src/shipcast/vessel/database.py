@@ -23,6 +23,7 @@ from ..models import deck_point_outputs
 from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
 from ..models.low_frequency import with_low_frequency_states
 from ..models.radiation_cache import cached_radiation_model
+from ..truth.cummins import CumminsModel, fit_truth_radiation
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
@@ -222,11 +223,11 @@ class DatabaseVessel:
         return -0.5 * L * np.sign(np.cos(beta0)), -0.5 * B * np.sign(np.sin(beta0))
 
     def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:
-        from ..truth.cummins import CumminsModel
 
         db = self.database
         if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
-            self._cummins = CumminsModel.from_database(db, radiation=cached_radiation_model(db))
+            rad = cached_radiation_model(db, lambda: fit_truth_radiation(db), recipe="truth.cummins.fit_truth_radiation")
+            self._cummins = CumminsModel.from_database(db, radiation=rad)
         sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         cummins = self._cummins
         if sk is not None:

@@ -130,3 +130,16 @@ def test_nan_before_ready_and_in_unestimated_outputs_is_allowed(tmp_path):
     assert r.scores["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
     assert "sway" not in r.scores["estimation"] and "roll" in r.scores["estimation"]
     assert np.isnan(r.arrays["est.sway"]).all()
+
+
+def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
+    """``persistence`` gives heave and pitch only: the testbench derives the deck motion from them (vertical =
+    heave − x·pitch, the small-angle kinematics of shipcast.models.deck_point_outputs) and flags the landing
+    window on the mean alone, saying so."""
+    r = runner.run_scenario(_short("dd963_hp_ss5_model", 300.0), engine="linear", estimator="persistence")
+    a = r.arrays
+    x = r.scenario.predictor.deck_point.x_m
+    np.testing.assert_allclose(a["est.deck.vertical"], a["est.heave"] - x * a["est.pitch"], rtol=1e-12, atol=1e-12)
+    deck = r.scores["deck"]
+    assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
+    assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000

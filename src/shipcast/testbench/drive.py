@@ -140,11 +140,11 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
             s_ = None if ps is None else np.broadcast_to(ps, pm.shape)[:, pos_deck, j_deck]
             if s_ is None or not np.isfinite(s_).all():
                 d.deck_has_sigma = False
-            for k, flags in d.deck_flags.items():
-                if k == 0.0:
+            for margin, flags in d.deck_flags.items():
+                if margin == 0.0:
                     flags[sl] = np.all(z < deck_threshold, axis=1)
                 elif d.deck_has_sigma:
-                    flags[sl] = np.all(z + k * s_ < deck_threshold, axis=1)
+                    flags[sl] = np.all(z + margin * s_ < deck_threshold, axis=1)
         # error curve: issue times i of this block that are scored and whose target i + lag exists; the scored
         # issue times are a suffix (t ≥ skip), so each lag's pairs are two contiguous slices (no gathers)
         a0 = max(i0, s0)

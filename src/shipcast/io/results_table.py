@@ -1,0 +1,227 @@
+"""The results table of a sweep: a Parquet dataset with one file per case, each written atomically.
+
+Layout under the sweep's output folder ``DIR``::
+
+    DIR/results/case-<config_hash>.parquet   one file per case: its rows, or one row with its error
+    DIR/runs/<config_hash>/summary.json       the case's run folder (shipcast.io.results)
+
+One row per case × output × horizon (outputs: the group's DOFs and the deck point's ``deck.vertical`` /
+``deck.lateral``; horizons: the scenario's scored horizons), with every axis value of the case, its
+``config_hash``, seed, status (``ok`` / ``failed``), error message and the versions.  Columns (SI):
+
+=============================  ===================================================================
+``case_index``, ``config_hash``  position in the sweep, resume key (:func:`shipcast.testbench.sweep.case_hash`)
+``speed_m_s``, ``heading_rad``    ship speed; relative heading φ (0 = head seas)
+``sea_index``, ``hs_m``,          sea state: position in the sweep file, Hs, ωm, scatter probability
+``wm_rad_s``, ``sea_probability`` (NaN when the sweep gives none)
+``seed``, ``estimator``           the truth's seed; the estimator's name
+``output``, ``horizon_s``         the DOF or deck signal; the prediction horizon τ
+``truth_rms``, ``truth_vel_rms``  RMS of the true motion and of its rate over the scoring window
+``est_rms_error``, ``est_sigma``  estimation error RMS, the filter's σ, their ratio
+``est_ratio``
+``pred_rms_error``,               prediction error RMS at τ, its theoretical bound (eq 80b), ratio,
+``pred_bound``, ``pred_ratio``,   error / truth RMS
+``pred_normalised_error``
+``horizon25_empirical_s``,        the horizon where the prediction error reaches 25 % of the RMS
+``horizon25_theory_s``            motion (inf = never within the curve)
+``landing_*``                     deck point: accuracy, false "safe", called safe, truly safe rates
+                                  (NaN without a deck point)
+``status``, ``error``             ``ok`` or ``failed`` with the one-line error
+``sweep``, ``scenario``,          provenance
+``shipcast_version``, ``versions``
+=============================  ===================================================================
+
+A file appears only complete (:func:`shipcast.io.results.atomic_write_bytes`), so a killed sweep leaves
+no partial or duplicate rows: a case either has its file or not, and its name is its config hash.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import io as _io
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+
+from shipcast.testbench.operability import motion_statistics
+from shipcast.testbench.result import horizon_label
+
+from .results import atomic_write_bytes, write_summary, write_timeseries
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["SCHEMA", "TABLE_DIR", "RUNS_DIR", "CaseWriter", "case_rows", "failed_row", "write_case_file",
+           "case_status", "read_results", "write_run_folder", "clean_stale", "versions"]
+
+TABLE_DIR = "results"
+RUNS_DIR = "runs"
+
+SCHEMA = pa.schema([
+    ("case_index", pa.int64()), ("config_hash", pa.string()),
+    ("speed_m_s", pa.float64()), ("heading_rad", pa.float64()),
+    ("sea_index", pa.int64()), ("hs_m", pa.float64()), ("wm_rad_s", pa.float64()), ("sea_probability", pa.float64()),
+    ("seed", pa.int64()), ("estimator", pa.string()),
+    ("output", pa.string()), ("horizon_s", pa.float64()),
+    ("truth_rms", pa.float64()), ("truth_vel_rms", pa.float64()),
+    ("est_rms_error", pa.float64()), ("est_sigma", pa.float64()), ("est_ratio", pa.float64()),
+    ("pred_rms_error", pa.float64()), ("pred_bound", pa.float64()), ("pred_ratio", pa.float64()),
+    ("pred_normalised_error", pa.float64()),
+    ("horizon25_empirical_s", pa.float64()), ("horizon25_theory_s", pa.float64()),
+    ("landing_accuracy", pa.float64()), ("landing_false_safe", pa.float64()),
+    ("landing_called_safe", pa.float64()), ("landing_truly_safe", pa.float64()),
+    ("status", pa.string()), ("error", pa.string()),
+    ("sweep", pa.string()), ("scenario", pa.string()), ("shipcast_version", pa.string()), ("versions", pa.string()),
+])
+_FLOATS = [f.name for f in SCHEMA if pa.types.is_floating(f.type)]
+#: the order rows are read back in (the table is the same whatever order the cases finished in)
+SORT_KEYS = [("case_index", "ascending"), ("output", "ascending"), ("horizon_s", "ascending")]
+
+
+def versions() -> dict[str, str]:
+    """Versions of shipcast and the libraries that decide its numbers (the same in every worker)."""
+    out = {}
+    for pkg in ("shipcast", "numpy", "scipy", "mujoco"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _base_row(case, sweep_name: str) -> dict[str, Any]:
+    v = versions()
+    row = {name: math.nan for name in _FLOATS}
+    row.update(case.axis_values())
+    row.update(config_hash=case.config_hash, output=None, status="ok", error="", sweep=sweep_name,
+               scenario=case.scenario.name, shipcast_version=v["shipcast"], versions=json.dumps(v, sort_keys=True))
+    return row
+
+
+def _f(x) -> float:
+    return math.nan if x is None else float(x)
+
+
+def case_rows(case, result, *, sweep_name: str, motion: dict[str, dict[str, float]]) -> list[dict[str, Any]]:
+    """The rows of a finished case: one per output × scored horizon.
+
+    ``result``: the :class:`shipcast.testbench.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
+    truth (:func:`shipcast.testbench.operability.motion_statistics`).
+    """
+    s = result.scores
+    deck = s.get("deck", {})
+    landing = {"landing_accuracy": _f(deck.get("accuracy")), "landing_false_safe": _f(deck.get("false_safe")),
+               "landing_called_safe": _f(deck.get("predicted_safe_rate")),
+               "landing_truly_safe": _f(deck.get("true_safe_rate"))}
+    base = _base_row(case, sweep_name)
+    rows = []
+    horizons = case.scenario.predictor.horizons_s
+    for out, est in s["estimation"].items():
+        hz = s["horizon_s"].get(out, {})
+        for h in horizons:
+            p = s["prediction"][horizon_label(h)][out]
+            r = dict(base)
+            r.update(landing)
+            r.update(output=out, horizon_s=float(h), truth_rms=_f(est["truth_rms"]),
+                     truth_vel_rms=_f(motion.get(out, {}).get("vel_rms")),
+                     est_rms_error=_f(est["rms_error"]), est_sigma=_f(est["sigma"]), est_ratio=_f(est["ratio"]),
+                     pred_rms_error=_f(p["rms_error"]), pred_bound=_f(p["bound"]), pred_ratio=_f(p["ratio"]),
+                     pred_normalised_error=_f(p["normalised_error"]),
+                     horizon25_empirical_s=_f(hz.get("empirical")), horizon25_theory_s=_f(hz.get("theory")))
+            rows.append(r)
+    return rows
+
+
+def failed_row(case, error: str, *, sweep_name: str) -> list[dict[str, Any]]:
+    """The one row of a case that failed: its axes, hash and the error (one line)."""
+    r = _base_row(case, sweep_name)
+    r.update(status="failed", error=" ".join(str(error).split()))
+    return [r]
+
+
+def _case_path(out_dir: str | Path, config_hash: str) -> Path:
+    return Path(out_dir) / TABLE_DIR / f"case-{config_hash}.parquet"
+
+
+def write_case_file(out_dir: str | Path, config_hash: str, rows: list[dict[str, Any]]) -> Path:
+    """Write the case's rows as ``DIR/results/case-<hash>.parquet``, atomically (all rows or no file)."""
+    table = pa.Table.from_pylist(rows, schema=SCHEMA)
+    buf = pa.BufferOutputStream()
+    pq.write_table(table, buf)
+    return atomic_write_bytes(_case_path(out_dir, config_hash), buf.getvalue().to_pybytes())
+
+
+def case_status(out_dir: str | Path) -> dict[str, str]:
+    """{config_hash: "ok" | "failed"} of the case files already in ``DIR/results``."""
+    folder = Path(out_dir) / TABLE_DIR
+    out = {}
+    for p in sorted(folder.glob("case-*.parquet")):
+        status = pq.read_table(p, columns=["status"]).column("status").to_pylist()
+        out[p.stem[len("case-"):]] = "ok" if status and all(x == "ok" for x in status) else "failed"
+    return out
+
+
+def clean_stale(out_dir: str | Path) -> int:
+    """Remove temporary files a killed sweep left in ``DIR/results`` (never a complete case file)."""
+    folder = Path(out_dir) / TABLE_DIR
+    n = 0
+    for p in folder.glob(".case-*.tmp"):
+        p.unlink(missing_ok=True)
+        n += 1
+    if n:
+        LOG.info("removed %d temporary files of an interrupted sweep in %s", n, folder)
+    return n
+
+
+def read_results(out_dir: str | Path) -> pa.Table:
+    """The whole results table of ``DIR`` (every case file), in a fixed row order (:data:`SORT_KEYS`)."""
+    folder = Path(out_dir) / TABLE_DIR
+    files = sorted(folder.glob("case-*.parquet"))
+    if not files:
+        return SCHEMA.empty_table()
+    table = pa.concat_tables([pq.read_table(p, schema=SCHEMA) for p in files])
+    return table.sort_by(SORT_KEYS)
+
+
+def write_run_folder(result, folder: str | Path, *, timeseries: bool = False) -> Path:
+    """Write one case's run folder with today's result writer (:mod:`shipcast.io.results`): ``summary.json``,
+    and ``timeseries.npz`` when ``timeseries``.  The one place a sweep writes a run folder."""
+    folder = Path(folder)
+    if timeseries:
+        write_timeseries(folder, result.arrays, extra=result.extra, partial=result.partial)
+    write_summary(folder, result.summary(), partial=result.partial, reason=result.partial_reason)
+    return folder
+
+
+class CaseWriter:
+    """What a sweep worker calls when a case ends: the run folder, then the case's table file.
+
+    Picklable (a plain object of paths and flags), so process-pool and Ray workers each write their own
+    cases' files.  ``__call__(case, result, error)``: ``result`` None and ``error`` a message for a failure.
+    """
+
+    def __init__(self, out_dir: str | Path, *, sweep_name: str, timeseries: bool = False):
+        self.out_dir = str(out_dir)
+        self.sweep_name = sweep_name
+        self.timeseries = bool(timeseries)
+
+    def __call__(self, case, result, error: str | None) -> None:
+        if result is None:
+            write_case_file(self.out_dir, case.config_hash, failed_row(case, error or "unknown error",
+                                                                       sweep_name=self.sweep_name))
+            return
+        write_run_folder(result, Path(self.out_dir) / RUNS_DIR / case.config_hash, timeseries=self.timeseries)
+        rows = case_rows(case, result, sweep_name=self.sweep_name, motion=motion_statistics(result))
+        write_case_file(self.out_dir, case.config_hash, rows)
+
+
+def table_to_csv_bytes(table: pa.Table) -> bytes:
+    """The table as CSV bytes (for small exports)."""
+    buf = _io.BytesIO()
+    pacsv.write_csv(table, buf)
+    return buf.getvalue()

@@ -10,7 +10,8 @@ Definitions (per case = one speed, heading, sea state and seed; statistics over 
 * **landing availability**: the fraction of the time the predictor calls a landing window safe (the
   scenario's ``[predictor.deck_point]`` rule and margin).
 * **horizon**: where the prediction error of the deck point's vertical motion (heave without a deck point)
-  reaches 25 % of its RMS (``horizon25_empirical_s``).
+  reaches 25 % of its RMS (``horizon25_empirical_s``); a seed whose error stays under 25 % over the whole
+  curve (inf) is left out of the cell's mean, and the cell is NaN when every seed is.
 * **estimation error**: RMS estimation error / RMS motion of the same signal.
 
 The operability of one (speed, heading) is Σ_i p_i · 1[within limits in sea state i], p_i the scatter

@@ -310,7 +310,8 @@ def vessel_data_files(scn: Scenario) -> tuple[Path, ...]:
     """The vessel data files a case of ``scn`` reads (their contents enter the case hash)."""
     from shipcast.paths import model_file
 
-    return {"dd963": (model_file("dd963", "dd963.toml"),), "s175": (model_file("s175", "s175.mat"),)}[scn.vessel.name]
+    files = {"dd963": (("dd963", "dd963.toml"),), "s175": (("s175", "s175.mat"),)}[scn.vessel.name]
+    return tuple(model_file(*f) for f in files)
 
 
 def shipcast_version() -> str:

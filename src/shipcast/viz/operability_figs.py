@@ -41,6 +41,8 @@ def _edges(x: np.ndarray, lo: float | None = None) -> np.ndarray:
 
 def _polar(ax, headings, speeds_kn, values, *, title: str, cmap: str, vmin=None, vmax=None, fmt="{:.2g}"):
     th = _edges(headings)
+    if headings.min() >= 0.0 and headings.max() <= math.pi:  # keep the half plane of φ ∈ [0°, 180°]
+        th = np.clip(th, 0.0, math.pi)
     r = _edges(speeds_kn, lo=0.0)
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)

@@ -1,0 +1,113 @@
+"""K hulls per MuJoCo model against one: aggregate real-time factor of the truth's stepping loop.
+
+    python bench/bench_multihull.py [--k 64] [--seconds 120] [--fidelity model-consistent] [--json]
+
+From one run (one process, one core, one BLAS thread): the K-hull loop (``shipcast.truth.multihull``), the
+single-hull loop (``HullSimulator.run``) on the first hull's forces, and bare ``mj_step`` of the K-hull
+model with no forces (the ceiling), each as an aggregate real-time factor = hulls × sea seconds / wall
+seconds, where the seconds are this process's CPU time (``time.process_time``: the figure per core, not
+diluted by other processes on a shared machine).  The excitation is precomputed before timing (it is the same for both loops); the end-to-end
+figure of ``simulate_many`` (excitation and records included) is printed as well.  Best of ``--repeat``.
+``--json`` prints {"k", "aggregate_rtf", "single_rtf", "bare_rtf", ...}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from shipcast.truth import Physics, SeaConfig, TruthConfig  # noqa: E402
+from shipcast.truth.excitation import build_excitation  # noqa: E402
+from shipcast.truth.multihull import MultiHullSimulator, simulate_many  # noqa: E402
+from shipcast.truth.simulator import HullSimulator  # noqa: E402
+
+
+def configs(k: int, seconds: float, fidelity: str, dt: float) -> list[TruthConfig]:
+    """K five-dof configs of one case (speed 15.5 ft/s, 45°, sea state 5), no sensors: the seeds of one case."""
+    physics = Physics.linear() if fidelity == "model-consistent" else Physics()
+    return [TruthConfig(group="five-dof", fidelity=fidelity, speed=15.5 * 0.3048, heading=np.pi / 4,
+                        sea=SeaConfig(hs=10 * 0.3048, wm=0.72), duration=seconds, dt=dt, physics=physics,
+                        sensors=None) for _ in range(k)]
+
+
+def best(fn, repeat: int) -> float:
+    """Least CPU time (s) of this process over ``repeat`` calls: on a shared machine the wall clock also
+    counts the time other processes hold the core, the process's CPU time does not."""
+    t = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        t.append(time.process_time() - t0)
+    return min(t)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--k", type=int, default=64)
+    ap.add_argument("--seconds", type=float, default=120.0, help="sea time per hull, s")
+    ap.add_argument("--dt", type=float, default=0.01)
+    ap.add_argument("--fidelity", default="model-consistent", choices=("model-consistent", "report-physics"))
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+    cfgs = configs(a.k, a.seconds, a.fidelity, a.dt)
+    excs = [build_excitation(c, np.random.default_rng(i).spawn(2)[0]) for i, c in enumerate(cfgs)]
+    F = np.stack([e.forces for e in excs])
+    xi0 = np.stack([np.zeros(6) if e.xi0 is None else e.xi0 for e in excs])
+    v0 = np.stack([np.zeros(6) if e.v0 is None else e.v0 for e in excs])
+    c0 = cfgs[0]
+    sims = [HullSimulator(group=c.group, speed=c.speed, heading=c.heading, dt=c.dt, physics=c.physics) for c in cfgs]
+    multi = MultiHullSimulator(sims)
+    n = F.shape[1]
+    stride = max(1, int(round(0.1 / a.dt)))  # the sensor clock: what a sweep keeps
+    t_multi = best(lambda: multi.run(F, xi0=xi0, v0=v0, record_stride=stride), a.repeat)
+    single = sims[0]
+    t_single = best(lambda: single.run(F[0], xi0=xi0[0], v0=v0[0]), a.repeat)
+    m, d = multi.model, multi.data
+
+    def bare():
+        mujoco.mj_resetData(m, d)
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+
+    t_bare = best(bare, a.repeat)
+    m1, d1 = single.model, single.data
+
+    def bare1():
+        mujoco.mj_resetData(m1, d1)
+        for _ in range(n):
+            mujoco.mj_step(m1, d1)
+
+    t_bare1 = best(bare1, a.repeat)
+    t_e2e = best(lambda: simulate_many(cfgs, [np.random.default_rng(i) for i in range(a.k)]), 1)
+    sea = a.seconds
+    out = {"k": a.k, "fidelity": a.fidelity, "dt_s": a.dt, "seconds_per_hull": sea,
+           "aggregate_rtf": a.k * sea / t_multi, "single_rtf": sea / t_single, "bare_rtf": a.k * sea / t_bare,
+           "bare_single_rtf": sea / t_bare1, "aggregate_rtf_end_to_end": a.k * sea / t_e2e,
+           "us_per_hull_step": {"k_hull_loop": 1e6 * t_multi / (a.k * n), "single_loop": 1e6 * t_single / n,
+                                "bare_k": 1e6 * t_bare / (a.k * n), "bare_single": 1e6 * t_bare1 / n,
+                                "k_hull_end_to_end": 1e6 * t_e2e / (a.k * n)},
+           "mujoco": mujoco.__version__}
+    if a.json:
+        print(json.dumps(out))
+        return
+    u = out["us_per_hull_step"]
+    print(f"{a.fidelity}, five-dof, dt = {a.dt} s, {sea:g} s of sea per hull, best of {a.repeat}")
+    print(f"K = {a.k} hulls in one model: aggregate {out['aggregate_rtf']:.0f}x real time "
+          f"({u['k_hull_loop']:.3f} us per hull-step); end to end (excitation, records) "
+          f"{out['aggregate_rtf_end_to_end']:.0f}x")
+    print(f"one hull (HullSimulator.run):  {out['single_rtf']:.0f}x ({u['single_loop']:.3f} us per step)")
+    print(f"bare mj_step, K = {a.k}: {out['bare_rtf']:.0f}x ({u['bare_k']:.3f} us per hull-step); "
+          f"one hull: {out['bare_single_rtf']:.0f}x ({u['bare_single']:.3f} us)")
+
+
+if __name__ == "__main__":
+    main()

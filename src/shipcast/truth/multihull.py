@@ -1,0 +1,475 @@
+"""K hulls in one MuJoCo model: independent free bodies stepped together, forces for all K in numpy.
+
+Why
+---
+Stepping one small body costs MuJoCo a fixed overhead per ``mj_step`` that dwarfs its arithmetic, and
+the single-hull loop (:class:`shipcast.truth.simulator.HullSimulator`) pays a dozen numpy calls a step
+on 6-vectors.  Put K hulls in one ``MjModel`` and both costs are shared: one ``mj_step1``/``mj_step2``
+for all K, and one numpy call per operation on (K, 6) arrays.  The hulls do not interact: no geoms
+collide (contacts are disabled, as for one hull), each has its own free joint, and each is forced
+through its own row of ``xfrc_applied``.
+
+What each hull integrates is exactly the single-hull truth (the same equations, the same coefficient
+matrices from :class:`HullSimulator`, the same excitation from :func:`shipcast.truth.excitation.
+build_excitation` with the same split of the seed, the same sensors): per hull
+
+linear (model-consistent)
+    a = K z + (M+A)⁻¹F (+ k_q p|p|), z = [Σq, q]; Q = M_RB(q) a + b; the centre-of-mass wrench of Q;
+nonlinear (report physics)
+    (M_RB(q) + A) a = F − [C B] z − b (held rows a_h = K_hold z), solved for all K at once
+    (``numpy.linalg.solve`` on the (K, 6, 6) stack: LAPACK dgesv per hull, as the single loop).
+
+Per step, for all K at once: the linear path forms Q = M_RB(q) a + b with ``mujoco.mj_mulM`` (MuJoCo's
+sparse product over every hull, one C call); the nonlinear path needs M_RB(q) itself for the solve and
+gathers every hull's 6×6 block in one ``numpy.take`` from MuJoCo's sparse inertia (each free body's
+block is dense in it; the gather index is found once by running ``mj_fullM`` on an index-valued copy, so
+it follows MuJoCo's layout whatever it is).  The centre-of-mass wrench f = Q_lin, t = R Q_rot − (R c) ×
+Q_lin is computed as R (Q_rot − c × Rᵀ Q_lin) on component-major copies (see ``_wrench_fn``).
+
+Equality (tests/test_truth_multihull.py): each hull's record equals :func:`shipcast.truth.simulate` of its
+config and seed to round-off, not to the bit: the products are summed in other orders than the single
+loop's (``mj_mulM``, the rearranged wrench, batched LAPACK against scipy's dgesv).  Measured: model-
+consistent ≤ 2e-14 relative on every signal; report physics ≤ 3e-14 on positions, velocities and
+measurements and ~1.5e-12 on accelerations (the round trip a → Q → qacc through two 6×6 solves, bounded
+by ~4 ε (κ(M_RB) + κ(M_RB + A)) ≈ 3e-12).
+
+Per hull, every physics step is recorded by default; ``record_stride`` keeps every n-th step only
+(memory: 25 doubles per hull-step, 2.3 GB for 64 hulls × 1800 s at 0.01 s unstrided).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import asdict
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from ..models import SIX_DOF, rigid_body_mass_matrix
+from .config import TruthConfig
+from .excitation import Excitation, build_excitation
+from .hull import rigid_body_parameters
+from .record import TruthRecord
+from .sensors import deck_point_signals, measure
+from .simulator import ROLL, HullSimulator, RawRun
+
+__all__ = ["MultiHullError", "build_multihull_model", "sparse_mass", "MultiHullSimulator", "simulate_many", "hull_body_name"]
+
+LOG = logging.getLogger(__name__)
+
+
+class MultiHullError(ValueError):
+    """Configurations that cannot share one K-hull model (different step, duration or physics)."""
+
+
+def hull_body_name(i: int) -> str:
+    return f"hull{i}"
+
+
+def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
+    """An ``MjModel`` of ``k`` DD-963 hull bodies (free joints, the single hull's mass properties), no geoms.
+
+    Options as the single hull (:func:`shipcast.truth.hull.build_hull_spec`): gravity 0, Euler integrator,
+    contacts disabled; ``dt`` the physics step, s.  The bodies carry no geoms (the visual hull is for
+    rendering, and :func:`shipcast.truth.build_hull_model` renders any one hull's ``qpos``).
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise MultiHullError(f"k must be a positive number of hulls, got {k!r}")
+    m, c, Ig = rigid_body_parameters(rigid_body_mass_matrix())
+    spec = mujoco.MjSpec()
+    spec.modelname = f"shipcast_hulls_{k}"
+    spec.option.timestep = float(dt)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    for i in range(k):
+        body = spec.worldbody.add_body()
+        body.name = hull_body_name(i)
+        body.pos = [0.0, 0.0, 0.0]
+        body.explicitinertial = True
+        body.mass = m
+        body.ipos = c.tolist()
+        body.fullinertia = [Ig[0, 0], Ig[1, 1], Ig[2, 2], Ig[0, 1], Ig[0, 2], Ig[1, 2]]
+        body.add_freejoint().name = f"{hull_body_name(i)}_free"
+    return spec.compile()
+
+
+def sparse_mass(data: mujoco.MjData) -> np.ndarray:
+    """The sparse joint-space inertia that ``mj_fullM`` reads: ``MjData.M`` (MuJoCo ≥ 3.3's CSR layout) or
+    ``MjData.qM`` (older MuJoCo)."""
+    return data.M if hasattr(data, "M") else data.qM
+
+
+def _mass_gather_index(model: mujoco.MjModel, data: mujoco.MjData, k: int) -> np.ndarray:
+    """Flat indices (k, 6, 6) into :func:`sparse_mass` of each hull's 6×6 block of the joint-space mass matrix."""
+    sparse = sparse_mass(data)
+    saved = sparse.copy()
+    sparse[:] = np.arange(sparse.size, dtype=float)
+    dense = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, dense)
+    sparse[:] = saved
+    idx = np.empty((k, 6, 6), dtype=np.intp)
+    for i in range(k):
+        blk = dense[6 * i:6 * i + 6, 6 * i:6 * i + 6]
+        idx[i] = np.rint(blk).astype(np.intp)
+    off = dense.copy()
+    for i in range(k):
+        off[6 * i:6 * i + 6, 6 * i:6 * i + 6] = 0.0
+    if np.any(off != 0.0):  # pragma: no cover - the bodies are independent trees
+        raise MultiHullError("the hulls' mass matrix has off-diagonal blocks: the bodies are not independent")
+    return idx
+
+
+class MultiHullSimulator:
+    """K hulls, each with the matrices of its own :class:`HullSimulator` (group, speed, heading), stepped together.
+
+    Parameters
+    ----------
+    hulls : sequence of HullSimulator
+        One per hull (they supply the linear gains or the nonlinear system; their own MuJoCo data is not
+        stepped).  All must have the same ``dt`` and physics treatment.
+    """
+
+    def __init__(self, hulls: Sequence[HullSimulator]):
+        hulls = list(hulls)
+        if not hulls:
+            raise MultiHullError("need at least one hull")
+        dt, nl = hulls[0].dt, hulls[0].physics.nonlinear_rigid_body
+        for h in hulls:
+            if h.dt != dt or h.physics.nonlinear_rigid_body != nl:
+                raise MultiHullError(f"every hull needs the same dt and rigid-body treatment; got dt {h.dt} s / "
+                                     f"nonlinear {h.physics.nonlinear_rigid_body} against {dt} s / {nl}")
+        self.hulls = hulls
+        self.k = len(hulls)
+        self.dt = dt
+        self.nonlinear = nl
+        self.model = build_multihull_model(k=self.k, dt=dt)
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+        self._midx = _mass_gather_index(self.model, self.data, self.k)
+        c = hulls[0].coupling._c
+        if not np.allclose(self.model.body_ipos[1:], c, rtol=0, atol=0):
+            raise MultiHullError("the K-hull model's centre of mass differs from the single hull's")  # pragma: no cover
+        self.c = tuple(float(v) for v in c)
+
+    # ------------------------------------------------------------------ state
+    def _reset(self, xi0: np.ndarray, v0: np.ndarray) -> None:
+        """Every hull's initial pose and velocity as :meth:`HullSimulator.reset` sets them."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        qpos = d.qpos.reshape(self.k, 7)
+        qvel = d.qvel.reshape(self.k, 6)
+        for i, h in enumerate(self.hulls):
+            h.reset(xi0[i], v0[i])  # the single hull's own conversion of ξ0 to a quaternion
+            qpos[i] = h.data.qpos
+            qvel[i] = h.data.qvel
+
+    def run(self, forces: np.ndarray, *, xi0: np.ndarray | None = None, v0: np.ndarray | None = None,
+            record_stride: int = 1) -> list[RawRun]:
+        """Step all hulls through ``forces`` (K, n, 6) N / N·m; returns one :class:`RawRun` per hull.
+
+        ``xi0``, ``v0`` (K, 6) initial positions and velocities (None = rest); ``record_stride``: keep every
+        n-th step (1 = all, as the single hull).
+        """
+        F = np.asarray(forces, dtype=float)
+        K = self.k
+        if F.ndim != 3 or F.shape[0] != K or F.shape[2] != 6 or not np.all(np.isfinite(F)):
+            raise MultiHullError(f"forces must be a finite (K={K}, n, 6) array, got shape {F.shape}")
+        if isinstance(record_stride, bool) or not isinstance(record_stride, int) or record_stride < 1:
+            raise MultiHullError(f"record_stride must be a positive integer, got {record_stride!r}")
+        xi0 = np.zeros((K, 6)) if xi0 is None else np.array(xi0, dtype=float).reshape(K, 6)
+        v0 = np.zeros((K, 6)) if v0 is None else np.array(v0, dtype=float).reshape(K, 6)
+        self._reset(xi0, v0)
+        n = F.shape[1]
+        nrec = -(-n // record_stride)
+        Z = np.empty((nrec, K, 12))
+        ACC = np.empty((nrec, K, 6))
+        QP = np.empty((nrec, K, 7))
+        if self.nonlinear:
+            self._loop_nonlinear(F, Z, ACC, QP, record_stride)
+        else:
+            self._loop_linear(F, xi0, Z, ACC, QP, record_stride)
+        return [RawRun(xi=Z[:, i, :6].copy(), vel=Z[:, i, 6:].copy(), acc=ACC[:, i].copy(), qpos=QP[:, i].copy())
+                for i in range(K)]
+
+    # ------------------------------------------------------------------ the wrench
+    def _wrench_fn(self):
+        """xfrc rows [f, t] of Q (K, 6) and R (K, 9): f = Q_lin, t = R Q_rot − (R c) × Q_lin (module doc).
+
+        With (R c) × v = R (c × (Rᵀ v)), t = R (Q_rot − S(c) Rᵀ Q_lin).  The products run on transposed
+        copies, component-major (3, 3, K) and (3, K), where every numpy call works on contiguous rows of K:
+        stacked (K, 3, 3) ``matmul``/``einsum`` and strided (K, 3) slices cost 3-8 µs a call at K = 64, the
+        contiguous form ~0.5-1 µs (bench/bench_multihull.py; measured with timeit on this machine).
+        Round-off differs from the single loop's expression (≤ 1e-15 relative per step).
+        """
+        K = self.k
+        c0, c1, c2 = self.c
+        Sc = np.array([[0.0, -c2, c1], [c2, 0.0, -c0], [-c1, c0, 0.0]])  # S(c) v = c × v
+        xfrc = self.data.xfrc_applied[1:K + 1]
+        RT = np.empty((9, K))
+        RT3 = RT.reshape(3, 3, K)  # RT3[i, j] = R_ij over the hulls
+        RJ3 = np.empty((3, 3, K))  # RJ3[j, i] = R_ij
+        QT = np.empty((6, K))
+        tmp = np.empty((3, 3, K))
+        u = np.empty((3, K))
+        w = np.empty((3, K))
+        tT = np.empty((3, K))
+        mul, add, dot, sub = np.multiply, np.add, np.dot, np.subtract
+
+        def wrench(Q, R):
+            RT[:] = R.T
+            QT[:] = Q.T
+            mul(RT3, QT[0:3, None, :], out=tmp)  # R_ij q_i
+            add(tmp[0], tmp[1], out=u)
+            add(u, tmp[2], out=u)  # u = Rᵀ Q_lin
+            dot(Sc, u, out=w)
+            sub(QT[3:6], w, out=w)  # w = Q_rot − c × u
+            RJ3[:] = RT3.transpose(1, 0, 2)
+            mul(RJ3, w[:, None, :], out=tmp)  # R_ij w_j at [j, i]
+            add(tmp[0], tmp[1], out=tT)
+            add(tT, tmp[2], out=tT)  # t = R w
+            xfrc[:, 3:6] = tT.T
+            xfrc[:, 0:3] = Q[:, 0:3]
+
+        return wrench
+
+    # ------------------------------------------------------------------ loops
+    def _loop_linear(self, F, xi0, Z, ACC, QP, stride) -> None:
+        """All K single-hull linear loops in one (see HullSimulator._loop_linear for the per-hull algebra).
+
+        Per step: a = K z + aF_k as one (K, 12) @ (12, 6) product when every hull has the same gains (the
+        seeds of one case), else one stacked (K, 6, 12) product; Q = M_RB(q) a + b by ``mj_mulM`` (MuJoCo's
+        sparse product over all hulls: one C call instead of gathering K blocks and a stacked product).
+        """
+        m, d, dt, K = self.model, self.data, self.dt, self.k
+        Kg = np.empty((K, 6, 12))
+        Minv = np.empty((K, 6, 6))
+        kq = np.empty((K, 6))
+        for i, h in enumerate(self.hulls):
+            Ki, Mi, kqi = h.linear_gains()
+            Ki = Ki.copy()
+            Ki[:, 0:6] *= dt
+            Kg[i], Minv[i], kq[i] = Ki, Mi, kqi
+        shared = bool(np.all(Kg == Kg[0]))
+        KsT = np.ascontiguousarray(Kg[0][:, 0:6].T)
+        KvT = np.ascontiguousarray(Kg[0][:, 6:12].T)
+        # aF[k] (K, 6): (M+A)⁻¹ F_k + K_pos ξ0/dt per hull, laid out step-major so a step reads one block
+        aF = np.empty((F.shape[1], K, 6))
+        for i in range(K):
+            aF[:, i, :] = F[i] @ Minv[i].T + (Kg[i][:, 0:6] @ (xi0[i] / dt))[None, :]
+        quad = bool(np.any(kq != 0.0))
+        # z = [Σq, q] per hull, as two contiguous (K, 6) blocks (numpy on strided (K, 6) views of a (K, 12)
+        # array costs several µs a call at K = 64); the stacked product needs them side by side
+        zs = np.zeros((K, 6))
+        zv = np.zeros((K, 6))
+        z = np.zeros((K, 12))
+        qpos = d.qpos.reshape(K, 7)
+        qvel = d.qvel.reshape(K, 6)
+        qacc = d.qacc.reshape(K, 6)
+        bias = d.qfrc_bias.reshape(K, 6)
+        R = d.xmat[1:K + 1]
+        zv[:] = qvel
+        a3 = np.empty((K, 6, 1))
+        a = a3[:, :, 0]
+        a_flat = a.reshape(-1)
+        av = np.empty((K, 6))
+        Q = np.empty((K, 6))
+        Q_flat = Q.reshape(-1)
+        z3 = z[:, :, None]
+        dot, matmul, mulM = np.dot, np.matmul, mujoco.mj_mulM
+        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+        wrench = self._wrench_fn()
+        n = F.shape[1]
+        V = np.empty((Z.shape[0], K, 12))
+        pr = np.empty(K) if quad else None
+        try:
+            for k in range(n):
+                rec = k % stride == 0
+                if rec:
+                    j = k // stride
+                    V[j, :, 0:6] = zs
+                    V[j, :, 6:12] = zv
+                    QP[j] = qpos
+                step1(m, d)
+                if shared:
+                    dot(zs, KsT, out=a)
+                    dot(zv, KvT, out=av)
+                    a += av
+                else:
+                    z[:, 0:6] = zs
+                    z[:, 6:12] = zv
+                    matmul(Kg, z3, out=a3)
+                a += aF[k]
+                if quad:
+                    p = zv[:, 3]
+                    np.multiply(p, np.abs(p), out=pr)
+                    a += kq * pr[:, None]
+                mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                Q += bias
+                wrench(Q, R)
+                step2(m, d)
+                if rec:
+                    ACC[k // stride] = qacc
+                zv[:] = qvel
+                zs += zv
+        finally:
+            d.xfrc_applied[:] = 0.0
+        Z[:, :, 0:3] = QP[:, :, 0:3]
+        Z[:, :, 3:6] = V[:, :, 3:6] * dt + xi0[None, :, 3:]
+        Z[:, :, 6:12] = V[:, :, 6:12]
+        LOG.debug("K-hull linear run: %d hulls x %d steps (shared gains: %s)", K, n, shared)
+
+    def _loop_nonlinear(self, F, Z, ACC, QP, stride) -> None:
+        """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull)."""
+        m, d, K = self.model, self.data, self.k
+        L = np.zeros((K, 6, 18))
+        A = np.empty((K, 6, 6))
+        held_mask = np.zeros((K, 6), dtype=bool)
+        bq = np.zeros(K)
+        Fr = np.array(F, dtype=float)
+        for i, h in enumerate(self.hulls):
+            f, hd = h.free, h.held
+            Li = np.zeros((6, 18))
+            Li[:, :12] = -np.hstack([h.C6, h.B6])
+            Li[f, 12 + f] = -1.0
+            Li[hd, :] = 0.0
+            Li[hd, :12] = h.K_hold[hd]
+            L[i] = Li
+            A[i] = h.coupling.A
+            held_mask[i, hd] = True
+            bq[i] = h.bq
+            Fr[i][:, hd] = 0.0
+        Fr = np.ascontiguousarray(np.moveaxis(Fr, 1, 0))  # (n, K, 6)
+        eye = np.broadcast_to(np.eye(6), (K, 6, 6))
+        hrow = np.broadcast_to(held_mask[:, :, None], (K, 6, 6))
+        quad = bool(np.any(bq != 0.0))
+        w = np.zeros((K, 18))
+        wp, we, wv, wb, z = w[:, 0:3], w[:, 3:6], w[:, 6:12], w[:, 12:18], w[:, 0:12]
+        qpos = d.qpos.reshape(K, 7)
+        qvel = d.qvel.reshape(K, 6)
+        qacc = d.qacc.reshape(K, 6)
+        bias = d.qfrc_bias.reshape(K, 6)
+        R = d.xmat[1:K + 1]
+        rhs3 = np.empty((K, 6, 1))
+        rhs = rhs3[:, :, 0]
+        S = np.empty((K, 6, 6))
+        Mb = np.empty((K, 6, 6))
+        Q3 = np.empty((K, 6, 1))
+        Q = Q3[:, :, 0]
+        midx, qM = self._midx, sparse_mass(d)
+        w3 = w[:, :, None]
+        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+        wrench = self._wrench_fn()
+        solve, matmul, take = np.linalg.solve, np.matmul, np.take
+        n = Fr.shape[0]
+        try:
+            for k in range(n):
+                step1(m, d)
+                wp[:] = qpos[:, 0:3]
+                s20 = np.clip(R[:, 6], -1.0, 1.0)
+                we[:, 0] = np.arctan2(R[:, 7], R[:, 8])
+                we[:, 1] = -np.arcsin(s20)
+                we[:, 2] = np.arctan2(R[:, 3], R[:, 0])
+                wv[:] = qvel
+                wb[:] = bias
+                if k % stride == 0:
+                    Z[k // stride] = z
+                    QP[k // stride] = qpos
+                matmul(L, w3, out=rhs3)
+                rhs += Fr[k]
+                if quad:
+                    p = qvel[:, 3]
+                    rhs[:, ROLL] -= bq * p * np.abs(p)
+                take(qM, midx, out=Mb)
+                np.add(Mb, A, out=S)
+                np.copyto(S, eye, where=hrow)
+                x3 = solve(S, rhs3)
+                matmul(Mb, x3, out=Q3)
+                Q += bias
+                wrench(Q, R)
+                step2(m, d)
+                if k % stride == 0:
+                    ACC[k // stride] = qacc
+        finally:
+            d.xfrc_applied[:] = 0.0
+        LOG.debug("K-hull nonlinear run: %d hulls x %d steps", K, n)
+
+
+def _record(config: TruthConfig, exc: Excitation, sim: HullSimulator, raw: RawRun, sensor_rng) -> TruthRecord:
+    """The TruthRecord of one hull, assembled as :func:`shipcast.truth.simulate` assembles it."""
+    n = config.n_steps
+    t = config.dt * np.arange(n)
+    truth: dict[str, np.ndarray] = {"eta": exc.eta}
+    for dof in config.dofs:
+        i = SIX_DOF.index(dof)
+        truth[dof] = raw.xi[:, i]
+        truth[f"{dof}.vel"] = raw.vel[:, i]
+        truth[f"{dof}.acc"] = raw.acc[:, i]
+        truth[f"F.{dof}"] = exc.forces[:, i]
+    sens = config.sensors
+    if sens is not None and sens.deck_point is not None:
+        deck = deck_point_signals(point=sens.deck_point, xi=raw.xi, vel=raw.vel, acc=raw.acc, qpos=raw.qpos,
+                                  linear=not config.physics.nonlinear_rigid_body)
+        have = set(config.dofs)
+        for key, v in deck.items():
+            need = {"heave", "pitch"} if "vertical" in key else {"sway", "roll", "yaw"}
+            if need <= have:
+                truth[key] = v
+    if sens is not None:
+        t_meas, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
+                                   stride=config.sensor_stride(), dt=config.dt, rng=sensor_rng)
+    else:
+        t_meas, measured = np.zeros(0), {}
+    meta = {
+        "config": asdict(config),
+        "fidelity": config.fidelity.value,
+        "physics_removed": config.physics.names_removed(),
+        "held_dofs": tuple(SIX_DOF[i] for i in sim.held),
+        "quadratic_roll_damping_Nms2": sim.bq,
+        "excitation": dict(exc.meta),
+        "mujoco_version": mujoco.__version__,
+        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied; K-hull model",
+    }
+    return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)
+
+
+def simulate_many(configs: Sequence[TruthConfig], rngs: Sequence[np.random.Generator]) -> list[TruthRecord]:
+    """:func:`shipcast.truth.simulate` of every (config, rng) pair, the hulls stepped together in one model.
+
+    The configs may differ in group, speed, heading, sea and sensors, but need the same ``dt``, duration
+    and rigid-body treatment.  Each ``rng`` is split like :func:`simulate` splits it, so hull i's record
+    equals ``simulate(configs[i], rngs[i])`` to round-off.
+    """
+    configs, rngs = list(configs), list(rngs)
+    if len(configs) != len(rngs) or not configs:
+        raise MultiHullError(f"need one rng per config, got {len(configs)} configs and {len(rngs)} rngs")
+    for i, (c, r) in enumerate(zip(configs, rngs)):
+        if not isinstance(c, TruthConfig):
+            raise TypeError(f"configs[{i}] must be a TruthConfig, got {type(c).__name__}")
+        if not isinstance(r, np.random.Generator):
+            raise TypeError(f"rngs[{i}] must be a numpy.random.Generator, got {type(r).__name__}")
+    n = configs[0].n_steps
+    for i, c in enumerate(configs):
+        if c.n_steps != n or c.dt != configs[0].dt:
+            raise MultiHullError(f"configs[{i}]: every hull needs the same dt and duration; got dt {c.dt} s, "
+                                 f"{c.n_steps} steps against {configs[0].dt} s, {n} steps")
+    streams = [r.spawn(2) for r in rngs]
+    excs = [build_excitation(c, s[0]) for c, s in zip(configs, streams)]
+    sims = [HullSimulator(group=c.group, speed=c.speed, heading=c.heading, dt=c.dt, physics=c.physics)
+            for c in configs]
+    multi = MultiHullSimulator(sims)
+    K = len(configs)
+    F = np.stack([e.forces for e in excs])
+    xi0 = np.stack([np.zeros(6) if e.xi0 is None else e.xi0 for e in excs])
+    v0 = np.stack([np.zeros(6) if e.v0 is None else e.v0 for e in excs])
+    raws = multi.run(F, xi0=xi0, v0=v0)
+    LOG.info("K-hull truth: %d hulls, %d steps", K, n)
+    return [_record(c, e, s, r, st[1]) for c, e, s, r, st in zip(configs, excs, sims, raws, streams)]
+
+
+def aggregate_real_time_factor(*, k: int, n_steps: int, dt: float, seconds: float) -> float:
+    """Sea time simulated by all hulls per wall-clock second: k · n · dt / seconds."""
+    return k * n_steps * dt / seconds if seconds > 0 else math.inf

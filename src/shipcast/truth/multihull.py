@@ -323,7 +323,12 @@ class MultiHullSimulator:
         LOG.debug("K-hull linear run: %d hulls x %d steps (shared gains: %s)", K, n, shared)
 
     def _loop_nonlinear(self, F, Z, ACC, QP, stride) -> None:
-        """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull)."""
+        """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull).
+
+        The batched ``numpy.linalg.solve`` of the K 6×6 systems is most of this loop's cost (~1.3 µs per
+        system at K = 64, the gufunc's per-matrix LAPACK call; bench/bench_multihull.py --fidelity
+        report-physics); it is kept, rather than a hand-written elimination, for LAPACK's pivoting.
+        """
         m, d, K = self.model, self.data, self.k
         L = np.zeros((K, 6, 18))
         A = np.empty((K, 6, 6))
@@ -343,6 +348,8 @@ class MultiHullSimulator:
             bq[i] = h.bq
             Fr[i][:, hd] = 0.0
         Fr = np.ascontiguousarray(np.moveaxis(Fr, 1, 0))  # (n, K, 6)
+        shared = bool(np.all(L == L[0]))
+        LT = np.ascontiguousarray(L[0].T)
         eye = np.broadcast_to(np.eye(6), (K, 6, 6))
         hrow = np.broadcast_to(held_mask[:, :, None], (K, 6, 6))
         quad = bool(np.any(bq != 0.0))
@@ -357,28 +364,38 @@ class MultiHullSimulator:
         rhs = rhs3[:, :, 0]
         S = np.empty((K, 6, 6))
         Mb = np.empty((K, 6, 6))
-        Q3 = np.empty((K, 6, 1))
-        Q = Q3[:, :, 0]
+        Q = np.empty((K, 6))
         midx, qM = self._midx, sparse_mass(d)
         w3 = w[:, :, None]
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         wrench = self._wrench_fn()
-        solve, matmul, take = np.linalg.solve, np.matmul, np.take
+        solve, matmul, take, dot, mulM = np.linalg.solve, np.matmul, np.take, np.dot, mujoco.mj_mulM
+        arctan2, arcsin, clip = np.arctan2, np.arcsin, np.clip
+        RT = np.empty((9, K))  # R component-major: contiguous rows of K (strided columns cost µs a call)
+        eT = np.empty((3, K))
+        x_flat = np.empty(6 * K)
+        Q_flat = Q.reshape(-1)
         n = Fr.shape[0]
         try:
             for k in range(n):
                 step1(m, d)
                 wp[:] = qpos[:, 0:3]
-                s20 = np.clip(R[:, 6], -1.0, 1.0)
-                we[:, 0] = np.arctan2(R[:, 7], R[:, 8])
-                we[:, 1] = -np.arcsin(s20)
-                we[:, 2] = np.arctan2(R[:, 3], R[:, 0])
+                RT[:] = R.T
+                clip(RT[6], -1.0, 1.0, out=eT[1])
+                arcsin(eT[1], out=eT[1])
+                np.negative(eT[1], out=eT[1])
+                arctan2(RT[7], RT[8], out=eT[0])
+                arctan2(RT[3], RT[0], out=eT[2])
+                we[:] = eT.T  # ZYX Euler angles (roll, pitch, yaw)
                 wv[:] = qvel
                 wb[:] = bias
                 if k % stride == 0:
                     Z[k // stride] = z
                     QP[k // stride] = qpos
-                matmul(L, w3, out=rhs3)
+                if shared:
+                    dot(w, LT, out=rhs)
+                else:
+                    matmul(L, w3, out=rhs3)
                 rhs += Fr[k]
                 if quad:
                     p = qvel[:, 3]
@@ -386,8 +403,8 @@ class MultiHullSimulator:
                 take(qM, midx, out=Mb)
                 np.add(Mb, A, out=S)
                 np.copyto(S, eye, where=hrow)
-                x3 = solve(S, rhs3)
-                matmul(Mb, x3, out=Q3)
+                x_flat[:] = solve(S, rhs3).reshape(-1)
+                mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
                 Q += bias
                 wrench(Q, R)
                 step2(m, d)

@@ -8,7 +8,8 @@ model with no forces (the ceiling), each as an aggregate real-time factor = hull
 seconds, where the seconds are this process's CPU time (``time.process_time``: the figure per core, not
 diluted by other processes on a shared machine).  The excitation is precomputed before timing (it is the same for both loops); the end-to-end
 figure of ``simulate_many`` (excitation and records included) is printed as well.  Best of ``--repeat``.
-``--json`` prints {"k", "aggregate_rtf", "single_rtf", "bare_rtf", ...}.
+``--json`` prints {"k", "aggregate_rtf", "single_rtf", "bare_rtf", ...}; ``--breakdown`` adds the CPU µs per step
+of the linear loop's pieces (forced ``mj_step1``/``mj_step2``, a = K z + aF, Q = M a + b, the wrench, z).
 """
 
 from __future__ import annotations
@@ -49,6 +50,52 @@ def best(fn, repeat: int) -> float:
     return min(t)
 
 
+def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int) -> dict[str, float]:
+    """CPU µs per step of the linear K-hull loop's pieces, added one at a time (a copy of the loop's calls on
+    the model's own buffers, shared gains; the forces are random, small and non-zero)."""
+    m, d, K = multi.model, multi.data, multi.k
+    Kg, _, _ = sim.linear_gains()
+    KsT = np.ascontiguousarray(Kg[:, 0:6].T) * multi.dt
+    KvT = np.ascontiguousarray(Kg[:, 6:12].T)
+    aF = np.random.default_rng(0).standard_normal((n, K, 6)) * 1e-3
+    zs, zv, a, av, Q = (np.zeros((K, 6)) for _ in range(5))
+    qvel, bias = d.qvel.reshape(K, 6), d.qfrc_bias.reshape(K, 6)
+    R = d.xmat[1:K + 1]
+    wrench = multi._wrench_fn()
+    af, Qf = a.reshape(-1), Q.reshape(-1)
+    step1, step2, mulM, dot, add = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_mulM, np.dot, np.add
+
+    def run(level: int, forced: bool = True) -> float:
+        mujoco.mj_resetData(m, d)
+        zs[:] = 0.0
+        zv[:] = 0.0
+        d.xfrc_applied[1:] = 1e-3 if forced else 0.0
+        t0 = time.process_time()
+        for k in range(n):
+            step1(m, d)
+            if level >= 1:
+                dot(zs, KsT, out=a)
+                dot(zv, KvT, out=av)
+                add(a, av, out=a)
+                add(a, aF[k], out=a)
+            if level >= 2:
+                mulM(m, d, Qf, af)
+                add(Q, bias, out=Q)
+            if level >= 3:
+                wrench(Q, R)
+            step2(m, d)
+            if level >= 4:
+                zv[:] = qvel
+                add(zs, zv, out=zs)
+        d.xfrc_applied[:] = 0.0
+        return 1e6 * (time.process_time() - t0) / n
+
+    levels = [run(lv) for lv in range(5)]
+    return {"step1_step2_zero_xfrc": run(0, forced=False), "step1_step2_forced": levels[0],
+            "a_Kz_aF": levels[1] - levels[0], "Q_mulM_bias": levels[2] - levels[1],
+            "wrench": levels[3] - levels[2], "z_update": levels[4] - levels[3], "sum": levels[4]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k", type=int, default=64)
@@ -57,6 +104,7 @@ def main() -> None:
     ap.add_argument("--fidelity", default="model-consistent", choices=("model-consistent", "report-physics"))
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--breakdown", action="store_true", help="also time the linear loop's pieces per step")
     a = ap.parse_args()
     cfgs = configs(a.k, a.seconds, a.fidelity, a.dt)
     excs = [build_excitation(c, np.random.default_rng(i).spawn(2)[0]) for i, c in enumerate(cfgs)]
@@ -96,6 +144,8 @@ def main() -> None:
                                 "bare_k": 1e6 * t_bare / (a.k * n), "bare_single": 1e6 * t_bare1 / n,
                                 "k_hull_end_to_end": 1e6 * t_e2e / (a.k * n)},
            "mujoco": mujoco.__version__}
+    if a.breakdown and not multi.nonlinear:
+        out["breakdown_us_per_step"] = breakdown(multi, single, n)
     if a.json:
         print(json.dumps(out))
         return
@@ -107,6 +157,8 @@ def main() -> None:
     print(f"one hull (HullSimulator.run):  {out['single_rtf']:.0f}x ({u['single_loop']:.3f} us per step)")
     print(f"bare mj_step, K = {a.k}: {out['bare_rtf']:.0f}x ({u['bare_k']:.3f} us per hull-step); "
           f"one hull: {out['bare_single_rtf']:.0f}x ({u['bare_single']:.3f} us)")
+    if "breakdown_us_per_step" in out:
+        print("per step, all hulls (CPU us): " + ", ".join(f"{k} {v:.1f}" for k, v in out["breakdown_us_per_step"].items()))
 
 
 if __name__ == "__main__":

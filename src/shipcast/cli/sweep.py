@@ -37,6 +37,9 @@ def register(subparsers) -> None:
     p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
                    help="run on Ray: 'auto' starts a local in-process cluster, else a cluster address "
                         "(needs pip install 'shipcast[ray]')")
+    p.add_argument("--hulls", type=int, default=1,
+                   help="run up to this many cases' truths as hulls of one MuJoCo model per task (default 1; "
+                        "equal to the one-hull truth to round-off)")
     p.add_argument("--timeseries", action="store_true", help="also keep each case's timeseries.npz")
     p.add_argument("--no-figures", action="store_true", help="skip the polar PNGs")
     p.add_argument("--json", action="store_true", help="print the counts and the table path as JSON")
@@ -95,7 +98,8 @@ def main(args: argparse.Namespace) -> int:
             print(f"[{progress[0]}/{n_total - len(done & {c.config_hash for c in sweep.cases})}] case {o.index} "
                   f"{o.config_hash} {o.status} ({o.seconds:.1f} s){tail}", file=sys.stderr)
 
-    counts = run_cases(sweep.cases, sink=sink, workers=workers, ray=args.ray, skip=done, on_outcome=on_outcome)
+    counts = run_cases(sweep.cases, sink=sink, workers=workers, ray=args.ray, skip=done, on_outcome=on_outcome,
+                        hulls=args.hulls)
     table_path = str(out / TABLE_DIR)
     written = {}
     if not counts.interrupted:

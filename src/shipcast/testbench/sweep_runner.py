@@ -32,10 +32,11 @@ from shipcast.conventions import ShipcastError
 
 from .runner import run_scenario
 from .sweep import Case
+from .truth_batch import batch_key, batch_truth, batchable
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["CaseOutcome", "SweepCounts", "run_cases", "run_one"]
+__all__ = ["CaseOutcome", "SweepCounts", "run_cases", "run_one", "run_batch", "batches"]
 
 Sink = Callable[[Case, object, "str | None"], None]
 #: environment of every worker: one BLAS/OpenMP thread (see module doc)
@@ -86,6 +87,54 @@ def run_one(case: Case, sink: Sink) -> CaseOutcome:
     return CaseOutcome(case.index, case.config_hash, "ok", "", time.perf_counter() - t0)
 
 
+def run_batch(cases: Sequence[Case], sink: Sink) -> list[CaseOutcome]:
+    """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.truth_batch`),
+    then score each (``run_scenario(scn, truth=...)``) and hand it to ``sink``.  If the batched truth fails,
+    every case runs alone, so each failure is recorded with its own error."""
+    if len(cases) == 1:
+        return [run_one(cases[0], sink)]
+    t0 = time.perf_counter()
+    try:
+        tds = batch_truth([c.scenario for c in cases])
+    except Exception as exc:
+        LOG.warning("batched truth of %d cases failed (%s: %s); running them one by one", len(cases),
+                    type(exc).__name__, exc)
+        return [run_one(c, sink) for c in cases]
+    t_truth = (time.perf_counter() - t0) / len(cases)
+    out = []
+    for c, td in zip(cases, tds):
+        t1 = time.perf_counter()
+        try:
+            result = run_scenario(c.scenario, truth=td)
+        except Exception as exc:
+            msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+            LOG.warning("case %d (%s) failed: %s", c.index, c.config_hash, msg)
+            sink(c, None, msg)
+            out.append(CaseOutcome(c.index, c.config_hash, "failed", msg, t_truth + time.perf_counter() - t1))
+            continue
+        sink(c, result, None)
+        out.append(CaseOutcome(c.index, c.config_hash, "ok", "", t_truth + time.perf_counter() - t1))
+    return out
+
+
+def batches(cases: Sequence[Case], hulls: int) -> list[list[Case]]:
+    """Groups of at most ``hulls`` cases that can share one K-hull model, in case order within a group;
+    cases that cannot be batched (not the DD-963 truth) are groups of one."""
+    groups: dict[tuple, list[Case]] = {}
+    out: list[list[Case]] = []
+    for c in cases:
+        if hulls <= 1 or not batchable(c.scenario):
+            out.append([c])
+            continue
+        g = groups.setdefault(batch_key(c.scenario), [])
+        g.append(c)
+        if len(g) == hulls:
+            out.append(list(g))
+            g.clear()
+    out.extend(list(g) for g in groups.values() if g)
+    return out
+
+
 def _worker_init() -> None:
     for k, v in WORKER_ENV.items():
         os.environ.setdefault(k, v)
@@ -97,15 +146,20 @@ def _pool_context():
 
 
 def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str | None = None,
-              skip: Iterable[str] = (), on_outcome: Callable[[CaseOutcome], None] | None = None) -> SweepCounts:
+              skip: Iterable[str] = (), on_outcome: Callable[[CaseOutcome], None] | None = None,
+              hulls: int = 1) -> SweepCounts:
     """Run every case whose ``config_hash`` is not in ``skip``; returns the :class:`SweepCounts`.
 
     ``workers`` ≥ 1 processes (or Ray CPUs); ``ray`` None (process pool), "auto" or an address.
+    ``hulls`` > 1 runs up to that many cases' truths as hulls of one MuJoCo model per task (equal to the
+    one-hull truth to round-off, ~1e-14, not to the bit: compare tables of the same ``hulls``).
     ``on_outcome`` is called in this process as each case ends (progress).  A Ctrl-C stops the sweep:
     cases not started are not run, the counts say ``interrupted``; every finished case has its files.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ShipcastError(f"--workers must be a positive integer, got {workers!r}")
+    if isinstance(hulls, bool) or not isinstance(hulls, int) or hulls < 1:
+        raise ShipcastError(f"--hulls must be a positive integer, got {hulls!r}")
     skip = set(skip)
     todo = [c for c in cases if c.config_hash not in skip]
     counts = SweepCounts(cases=len(cases), skipped=len(cases) - len(todo))
@@ -115,27 +169,31 @@ def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str |
         if on_outcome is not None:
             on_outcome(o)
 
+    groups = batches(todo, hulls)
     try:
         if ray is not None:
-            _run_ray(todo, sink=sink, workers=workers, address=ray, done=done)
-        elif workers == 1 or len(todo) <= 1:
-            for c in todo:
-                done(run_one(c, sink))
+            _run_ray(groups, sink=sink, workers=workers, address=ray, done=done)
+        elif workers == 1 or len(groups) <= 1:
+            for g in groups:
+                for o in run_batch(g, sink):
+                    done(o)
         else:
-            _run_pool(todo, sink=sink, workers=workers, done=done)
+            _run_pool(groups, sink=sink, workers=workers, done=done)
     except KeyboardInterrupt:
         counts.interrupted = True
     return counts
 
 
-def _run_pool(todo: Sequence[Case], *, sink: Sink, workers: int, done) -> None:
-    ex = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=_pool_context(), initializer=_worker_init)
+def _run_pool(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, done) -> None:
+    ex = ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=_pool_context(),
+                             initializer=_worker_init)
     try:
-        pending = {ex.submit(run_one, c, sink) for c in todo}
+        pending = {ex.submit(run_batch, g, sink) for g in groups}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
-                done(f.result())
+                for o in f.result():
+                    done(o)
     except BaseException:
         ex.shutdown(wait=True, cancel_futures=True)  # running cases finish (their files are complete)
         raise
@@ -150,7 +208,7 @@ def _import_ray():
     return ray
 
 
-def _run_ray(todo: Sequence[Case], *, sink: Sink, workers: int, address: str, done) -> None:
+def _run_ray(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, address: str, done) -> None:
     ray = _import_ray()
     started = False
     if not ray.is_initialized():
@@ -163,14 +221,15 @@ def _run_ray(todo: Sequence[Case], *, sink: Sink, workers: int, address: str, do
             ray.init(address=address, runtime_env=env, log_to_driver=False, configure_logging=False)
         started = True
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_one)
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_batch)
         sink_ref = ray.put(sink)
-        pending = [remote.remote(c, sink_ref) for c in todo]
+        pending = [remote.remote(list(g), sink_ref) for g in groups]
         try:
             while pending:
                 ready, pending = ray.wait(pending, num_returns=1)
                 for r in ready:
-                    done(ray.get(r))
+                    for o in ray.get(r):
+                        done(o)
         except BaseException:
             for r in pending:
                 ray.cancel(r)

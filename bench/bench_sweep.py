@@ -50,9 +50,22 @@ def main() -> int:
     ap.add_argument("--cases", type=int, default=None, help="only the first N cases")
     ap.add_argument("--out", default=None, help="output folder (default: a temporary one)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--hulls-scan", default=None, metavar="K,K,...",
+                    help="instead: CPU seconds per case, one worker, for each --hulls value (e.g. 1,4,8)")
     a = ap.parse_args()
     sweep = load_sweep(a.sweep)
     cases = sweep.cases if a.cases is None else sweep.cases[:a.cases]
+    if a.hulls_scan:
+        res = {}
+        for h in (int(x) for x in a.hulls_scan.split(",")):
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.process_time()
+                c = run_cases(cases, sink=CaseWriter(d, sweep_name=sweep.name), workers=1, hulls=h)
+                res[h] = (time.process_time() - t0) / len(cases)
+            print(f"--hulls {h}: {res[h]:.2f} CPU-s per case ({len(cases)} cases, {c.failed} failed)")
+        if a.json:
+            print(json.dumps({"cpu_s_per_case": res, "cases": len(cases)}))
+        return 0
     if a.cases is not None:
         sweep = replace(sweep, cases=tuple(cases))
     out = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="bench_sweep_"))

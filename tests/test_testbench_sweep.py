@@ -94,3 +94,13 @@ def test_hash_covers_the_vessel_data_content_and_the_version(tmp_path, monkeypat
     sw._file_sha256.cache_clear()
     monkeypatch.setattr(sw, "shipcast_version", lambda: "9.9.9")
     assert sw.case_hash(scn, estimator="report-kf") != h0
+
+
+def test_cli_bad_sweep_file_is_one_line(tmp_path, capsys):
+    from shipcast.cli import main
+
+    p = tmp_path / "bad.toml"
+    p.write_text('base = "dd963_5dof_deck_model"\n[axes]\nspeed = []\n')
+    assert main(["sweep", str(p), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"shipcast sweep: error: {p}: axes.speed: empty axis: give at least one value (or leave the axis out)"

@@ -88,15 +88,15 @@ def main(args: argparse.Namespace) -> int:
     clean_stale(out)
     done = {h for h, s in case_status(out).items() if s == "ok"}  # failed cases run again
     sink = CaseWriter(out, sweep_name=sweep.name, timeseries=args.timeseries)
-    n_total = len(sweep.cases)
+    n_todo = sum(c.config_hash not in done for c in sweep.cases)
     progress = [0]
 
     def on_outcome(o) -> None:
         progress[0] += 1
         if not args.json:
             tail = "" if o.status == "ok" else f"  FAILED: {o.error}"
-            print(f"[{progress[0]}/{n_total - len(done & {c.config_hash for c in sweep.cases})}] case {o.index} "
-                  f"{o.config_hash} {o.status} ({o.seconds:.1f} s){tail}", file=sys.stderr)
+            print(f"[{progress[0]}/{n_todo}] case {o.index} {o.config_hash} {o.status} ({o.seconds:.1f} s){tail}",
+                  file=sys.stderr)
 
     counts = run_cases(sweep.cases, sink=sink, workers=workers, ray=args.ray, skip=done, on_outcome=on_outcome,
                         hulls=args.hulls)

@@ -18,7 +18,7 @@ The operability of one (speed, heading) is Σ_i p_i · 1[within limits in sea st
 diagram's probabilities (equal weights when the sweep gives none); the sweep's operability is its mean over
 the (speed, heading) cells, i.e. every heading and speed of the sweep equally likely.  Both are computed
 per seed, and reported as the mean over seeds with a Student-t 95 % confidence interval of that mean
-(n_seeds − 1 degrees of freedom; NaN with one seed): the seeds are independent records, so the spread over
+(n_seeds − 1 degrees of freedom, clipped to [0, 1]; NaN with one seed): the seeds are independent records, so the spread over
 seeds is the sampling error of the finite records.
 
 Pure functions on columns (a mapping name → sequence, e.g. ``pyarrow.Table.to_pydict()``); no I/O.
@@ -249,6 +249,8 @@ def operability(columns: Mapping[str, Sequence], *, limits: DeckLimits, seas: Se
     polar, lo, hi = _mean_ci(np.moveaxis(per_seed, 2, 0), axis=0)
     overall_seed = per_seed.reshape(-1, seeds.size).mean(axis=0)  # headings and speeds equally likely
     m, l, h = _mean_ci(overall_seed[:, None], axis=0)
+    # a fraction's interval is clipped to [0, 1] (the t-interval of 4 seeds of 0/1 values can leave it)
+    lo, hi, l, h = (np.clip(x, 0.0, 1.0) for x in (lo, hi, l, h))
     if not np.all(np.isfinite(per_seed)):
         LOG.warning("operability: some cases are missing or failed; their cells and the overall figure are NaN")
     return Operability(limits=lim, weights=weights, polar=polar, polar_lo=lo, polar_hi=hi,

@@ -104,3 +104,11 @@ def test_cli_bad_sweep_file_is_one_line(tmp_path, capsys):
     assert main(["sweep", str(p), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"shipcast sweep: error: {p}: axes.speed: empty axis: give at least one value (or leave the axis out)"
+
+
+def test_estimator_axis_sets_each_cases_estimator_and_its_hash():
+    s = sweep_from_dict(_sweep(axes={"seed": [1], "estimator": ["report-kf", "zero"]}))
+    assert [c.scenario.estimator.kind for c in s.cases] == ["report-kf", "zero"]
+    assert [c.estimator for c in s.cases] == ["report-kf", "zero"]
+    assert s.cases[0].config_hash != s.cases[1].config_hash
+    assert sw.estimator_version("report-kf") == sw.shipcast_version()

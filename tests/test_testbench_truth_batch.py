@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shipcast.io.results_table import CaseWriter, read_results
-from shipcast.testbench import truth_adapter
+from shipcast.testbench.runner import simulate_truth
 from shipcast.testbench.scenario import ScenarioError, load_scenario
 from shipcast.testbench.sweep import sweep_from_dict
 from shipcast.testbench.sweep_runner import batches, run_cases
@@ -26,7 +26,7 @@ def test_batched_truth_equals_each_scenarios_own_truth():
     cases = sweep_from_dict(SWEEP).cases[:3]
     tds = batch_truth([c.scenario for c in cases])
     for c, td in zip(cases, tds):
-        ref = truth_adapter.simulate_truth(c.scenario, np.random.default_rng(c.scenario.truth.seed))
+        ref = simulate_truth(c.scenario, rng=np.random.default_rng(c.scenario.truth.seed))
         assert np.array_equal(td.t, ref.t)
         assert set(td.truth) == set(ref.truth) and set(td.meas) == set(ref.meas)
         # the K-hull truth equals the one-hull truth to round-off (tests/test_truth_multihull.py: ≤ 2e-14)

@@ -39,7 +39,7 @@ __all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names
 #: every array name ``timeseries.npz`` may hold, as regular expressions (the table above, the extra arrays
 #: and the ``partial`` flag); docs/validation_bench.md lists the same names, and a test checks a real run's file
 TIMESERIES_PATTERNS: tuple[str, ...] = (
-    r"t", r"partial",
+    r"t", r"partial", r"config_hash", r"seed",
     r"truth\.(heave|pitch|sway|roll|yaw|eta)", r"truth\.deck\.(vertical|lateral)",
     r"meas\.(heave|pitch|sway|roll|yaw)(\.vel|\.acc)?",
     r"(est|sigma)\.(heave|pitch|sway|roll|yaw)", r"(est|sigma)\.deck\.(vertical|lateral)(\.vel|\.acc)?",
@@ -48,7 +48,7 @@ TIMESERIES_PATTERNS: tuple[str, ...] = (
     r"curve\.tau", r"curve\.(empirical|theory)\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)",
     r"fan\.t", r"fan\.t0",
     r"fan\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)\.(mean|sigma|truth|perfect_mean|perfect_sigma)",
-    r"pose\.(t|pos|quat|qpos)", r"hull\.(vertices|faces)",
+    r"pose\.(t|pos|quat|qpos)", r"hull\.(vertices|faces)", r"sea\.(omega|omega_e|amplitude|phase|heading)",
 )
 
 
@@ -81,6 +81,10 @@ class Result:
     model_factory: Any = None
     #: the runner's TruthData (kept so another filter design can be scored on the same truth), or None
     truth_data: Any = None
+    #: the typed :class:`~shipcast.testbench.score_types.Scores` (``scores`` is its summary.json form)
+    typed_scores: Any = None
+    #: per-sample score series that are not written (e.g. ``deck.false_safe`` for the gates' auto tolerance)
+    score_series: dict = field(default_factory=dict)
 
     @property
     def dofs(self) -> tuple[str, ...]:

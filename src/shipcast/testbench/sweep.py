@@ -22,11 +22,11 @@ frequency); ``p`` gives its probability in a scatter diagram: either every sea s
 they sum to 1, or none has one (then they weigh equally).  The filter's design point follows the truth
 unless the base scenario sets ``[filter.design]`` itself.
 
-Each case is the base scenario's TOML with the axis values and the overrides written into it, parsed by
-:func:`shipcast.testbench.scenario.scenario_from_dict`, so a case is validated exactly like a scenario
-file.  Its :func:`case_hash` covers the resolved scenario, the content hash of every vessel data file
-the case reads, the estimator's identity and version and shipcast's version: the key by which a sweep
-resumes.
+Each case is the base scenario's TOML with the axis values and the overrides written into it (the
+estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.scenario_from_dict`,
+so a case is validated exactly like a scenario file.  Its :func:`case_hash` covers the resolved scenario,
+the vessel's description (with the content hash of the data file it reads), the estimator's identity and
+version and shipcast's version: the key by which a sweep resumes.
 
 Every problem is a :class:`SweepError` (a :class:`shipcast.conventions.ShipcastError`) naming the file,
 the key and the value.
@@ -49,21 +49,24 @@ from typing import Any, Mapping
 from shipcast import units
 from shipcast.conventions import ShipcastError
 
+from shipcast.estimation.registry import BUILTINS
+
+from .estimators import resolve_vessel
 from .scenario import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 
 __all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
-           "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS"]
+           "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]
 
 #: the axes a sweep may move, in the order cases are enumerated (the last varies fastest)
 AXES = ("speed", "heading", "sea", "seed", "estimator")
-#: the runner's own Kalman filter and predictor (the report's), the estimator of a sweep without that axis
+#: the report's Kalman filter and predictor: the default ``[estimator] kind`` of a scenario
 BUILTIN_ESTIMATOR = "report-kf"
 _TOP_KEYS = ("base", "name", "description", "axes", "overrides", "limits")
 #: probabilities of a scatter diagram must sum to 1 within this (a diagram printed to 4 decimals)
 _P_TOL = 1e-4
 #: the scenario keys each axis writes
 _AXIS_KEYS = {"truth.speed": "speed", "truth.seed": "seed", "truth.sea.heading": "heading", "truth.sea.hs": "sea",
-              "truth.sea.wm": "sea"}
+              "truth.sea.wm": "sea", "estimator.kind": "estimator"}
 
 
 class SweepError(ShipcastError):
@@ -231,17 +234,36 @@ def _seas(source: str, raw) -> list[SeaState]:
 
 
 def _estimators(source: str, raw) -> list[str]:
+    """Estimator kinds: a built-in name (``shipcast.estimation.registry.BUILTINS``, or "oracle") or an
+    import path ``"module:Class"``; each case's ``[estimator] kind``."""
     if not isinstance(raw, list) or not all(isinstance(x, str) for x in raw):
         raise _err(source, "axes.estimator", f"expected a list of estimator names, got {raw!r}")
     if not raw:
         raise _err(source, "axes.estimator", "empty axis: give at least one estimator (or leave the axis out)")
+    known = sorted(set(BUILTINS) | {"oracle"})
     for i, name in enumerate(raw):
-        if name != BUILTIN_ESTIMATOR:
-            # the runner on this branch scores its own Kalman filter only; the estimator seam
-            # (run_scenario(scn, estimator=...)) takes the other names when it lands
-            raise _err(source, f"axes.estimator[{i}]", f"unknown estimator {name!r}: this runner scores "
-                       f"{BUILTIN_ESTIMATOR!r} only")
+        if ":" not in name and name not in known:
+            raise _err(source, f"axes.estimator[{i}]", f"unknown estimator {name!r}: a built-in name "
+                       f"({', '.join(known)}) or 'module:Class'")
+    if len(set(raw)) != len(raw):
+        raise _err(source, "axes.estimator", f"duplicate estimators in {raw!r}")
     return list(raw)
+
+
+def estimator_version(kind: str) -> str:
+    """The version that identifies an estimator in the case hash: shipcast's for a built-in, else the
+    installed distribution of the plugin's top-level package (its module path when it has none)."""
+    if ":" not in kind:
+        return shipcast_version()
+    module = kind.rpartition(":")[0]
+    top = module.split(".")[0]
+    try:
+        return f"{top} {md.version(top)}"
+    except (md.PackageNotFoundError, ValueError):
+        p = Path(module)
+        if p.suffix == ".py" and p.is_file():  # a plugin file: its content is its version
+            return "sha256:" + _file_sha256(str(p.resolve()))
+        return f"{module} (no distribution)"
 
 
 def _set_dotted(data: dict, dotted: str, value, *, source: str, key: str) -> None:
@@ -306,14 +328,6 @@ def _file_sha256(path: str) -> str:
     return h.hexdigest()
 
 
-def vessel_data_files(scn: Scenario) -> tuple[Path, ...]:
-    """The vessel data files a case of ``scn`` reads (their contents enter the case hash)."""
-    from shipcast.paths import model_file
-
-    files = {"dd963": (("dd963", "dd963.toml"),), "s175": (("s175", "s175.mat"),)}[scn.vessel.name]
-    return tuple(model_file(*f) for f in files)
-
-
 def shipcast_version() -> str:
     try:
         return md.version("shipcast")
@@ -322,11 +336,12 @@ def shipcast_version() -> str:
 
 
 def case_hash(scn: Scenario, *, estimator: str) -> str:
-    """The resume key of a case: SHA-256 (16 hex digits) of the resolved scenario, the content hash of
-    every vessel data file it reads, the estimator's identity and version, and shipcast's version."""
-    doc = {"scenario": scn.to_dict(),
-           "files": {p.name: _file_sha256(str(p)) for p in vessel_data_files(scn)},
-           "estimator": {"name": estimator, "version": shipcast_version() if estimator == BUILTIN_ESTIMATOR else None},
+    """The resume key of a case: SHA-256 (16 hex digits) of the resolved scenario, the vessel's description
+    (``Vessel.describe()``: its identity and the SHA-256 of the data file it reads), the estimator's identity
+    and version (:func:`estimator_version`), and shipcast's version."""
+    doc = {"scenario": scn.to_dict(), "vessel": resolve_vessel(scn).describe(),
+           "estimator": {"kind": estimator, "params": dict(scn.estimator.params),
+                         "version": estimator_version(estimator)},
            "shipcast": shipcast_version()}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -376,7 +391,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
     headings = _values(source, "axes.heading", axes["heading"], "angle") if "heading" in axes else [s.heading_rad]
     seas = _seas(source, axes["sea"]) if "sea" in axes else [SeaState(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
     seeds = _seeds(source, axes["seed"]) if "seed" in axes else [t.seed]
-    ests = _estimators(source, axes["estimator"]) if "estimator" in axes else [BUILTIN_ESTIMATOR]
+    ests = _estimators(source, axes["estimator"]) if "estimator" in axes else [resolved.estimator.kind]
 
     cases = []
     for U in speeds:
@@ -390,6 +405,8 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
                         tr["seed"] = int(seed)
                         sd = tr.setdefault("sea", {})
                         sd["heading"], sd["hs"], sd["wm"] = f"{phi!r}rad", f"{sea.hs_m!r}m", f"{sea.wm_rad_s!r}rad/s"
+                        if "estimator" in axes:
+                            d.setdefault("estimator", {})["kind"] = est
                         where = (f"{source} case {len(cases)} (speed {U:.4g} m/s, heading {math.degrees(phi):.4g} deg, "
                                  f"sea {sea.index}, seed {seed})")
                         try:

@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import asdict
 from typing import Sequence
 
 import mujoco
@@ -52,8 +51,7 @@ from .config import TruthConfig
 from .excitation import Excitation, build_excitation
 from .hull import rigid_body_parameters
 from .record import TruthRecord
-from .sensors import deck_point_signals, measure
-from .simulator import ROLL, HullSimulator, RawRun
+from .simulator import ROLL, HullSimulator, RawRun, _record
 
 __all__ = ["MultiHullError", "build_multihull_model", "sparse_mass", "MultiHullSimulator", "simulate_many", "hull_body_name"]
 
@@ -415,50 +413,15 @@ class MultiHullSimulator:
         LOG.debug("K-hull nonlinear run: %d hulls x %d steps", K, n)
 
 
-def _record(config: TruthConfig, exc: Excitation, sim: HullSimulator, raw: RawRun, sensor_rng) -> TruthRecord:
-    """The TruthRecord of one hull, assembled as :func:`shipcast.truth.simulate` assembles it."""
-    n = config.n_steps
-    t = config.dt * np.arange(n)
-    truth: dict[str, np.ndarray] = {"eta": exc.eta}
-    for dof in config.dofs:
-        i = SIX_DOF.index(dof)
-        truth[dof] = raw.xi[:, i]
-        truth[f"{dof}.vel"] = raw.vel[:, i]
-        truth[f"{dof}.acc"] = raw.acc[:, i]
-        truth[f"F.{dof}"] = exc.forces[:, i]
-    sens = config.sensors
-    if sens is not None and sens.deck_point is not None:
-        deck = deck_point_signals(point=sens.deck_point, xi=raw.xi, vel=raw.vel, acc=raw.acc, qpos=raw.qpos,
-                                  linear=not config.physics.nonlinear_rigid_body)
-        have = set(config.dofs)
-        for key, v in deck.items():
-            need = {"heave", "pitch"} if "vertical" in key else {"sway", "roll", "yaw"}
-            if need <= have:
-                truth[key] = v
-    if sens is not None:
-        t_meas, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
-                                   stride=config.sensor_stride(), dt=config.dt, rng=sensor_rng)
-    else:
-        t_meas, measured = np.zeros(0), {}
-    meta = {
-        "config": asdict(config),
-        "fidelity": config.fidelity.value,
-        "physics_removed": config.physics.names_removed(),
-        "held_dofs": tuple(SIX_DOF[i] for i in sim.held),
-        "quadratic_roll_damping_Nms2": sim.bq,
-        "excitation": dict(exc.meta),
-        "mujoco_version": mujoco.__version__,
-        "integrator": "MuJoCo Euler (semi-implicit), exact added-mass coupling via xfrc_applied; K-hull model",
-    }
-    return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta)
-
-
-def simulate_many(configs: Sequence[TruthConfig], rngs: Sequence[np.random.Generator]) -> list[TruthRecord]:
+def simulate_many(configs: Sequence[TruthConfig], rngs: Sequence[np.random.Generator], *,
+                  keep: str = "physics") -> list[TruthRecord]:
     """:func:`shipcast.truth.simulate` of every (config, rng) pair, the hulls stepped together in one model.
 
     The configs may differ in group, speed, heading, sea and sensors, but need the same ``dt``, duration
-    and rigid-body treatment.  Each ``rng`` is split like :func:`simulate` splits it, so hull i's record
-    equals ``simulate(configs[i], rngs[i])`` to round-off.
+    and rigid-body treatment.  Each ``rng`` is split like :func:`simulate` splits it, and each record is
+    assembled by the simulator's own ``_record``, so hull i's record equals
+    ``simulate(configs[i], rngs[i], keep=keep)`` to round-off.  ``keep``: "physics" (every step) or
+    "sensor" (the sensor instants only, every ``sensor_stride()`` steps; the same stride for every config).
     """
     configs, rngs = list(configs), list(rngs)
     if len(configs) != len(rngs) or not configs:
@@ -473,6 +436,14 @@ def simulate_many(configs: Sequence[TruthConfig], rngs: Sequence[np.random.Gener
         if c.n_steps != n or c.dt != configs[0].dt:
             raise MultiHullError(f"configs[{i}]: every hull needs the same dt and duration; got dt {c.dt} s, "
                                  f"{c.n_steps} steps against {configs[0].dt} s, {n} steps")
+    if keep not in ("physics", "sensor"):
+        raise MultiHullError(f"keep must be 'physics' or 'sensor', got {keep!r}")
+    stride = 1
+    if keep == "sensor":
+        strides = {None if c.sensors is None else c.sensor_stride() for c in configs}
+        if len(strides) != 1 or None in strides:
+            raise MultiHullError(f"keep='sensor' needs sensors with one stride for every hull, got {strides}")
+        stride = strides.pop()
     streams = [r.spawn(2) for r in rngs]
     excs = [build_excitation(c, s[0]) for c, s in zip(configs, streams)]
     sims = [HullSimulator(group=c.group, speed=c.speed, heading=c.heading, dt=c.dt, physics=c.physics)
@@ -482,9 +453,10 @@ def simulate_many(configs: Sequence[TruthConfig], rngs: Sequence[np.random.Gener
     F = np.stack([e.forces for e in excs])
     xi0 = np.stack([np.zeros(6) if e.xi0 is None else e.xi0 for e in excs])
     v0 = np.stack([np.zeros(6) if e.v0 is None else e.v0 for e in excs])
-    raws = multi.run(F, xi0=xi0, v0=v0)
-    LOG.info("K-hull truth: %d hulls, %d steps", K, n)
-    return [_record(c, e, s, r, st[1]) for c, e, s, r, st in zip(configs, excs, sims, raws, streams)]
+    raws = multi.run(F, xi0=xi0, v0=v0, record_stride=stride)
+    LOG.info("K-hull truth: %d hulls, %d steps, kept every %d", K, n, stride)
+    return [_record(c, e, s, r, e.eta[::stride], e.forces[::stride], steps=n, stride=stride, sensor_rng=st[1])
+            for c, e, s, r, st in zip(configs, excs, sims, raws, streams)]
 
 
 def aggregate_real_time_factor(*, k: int, n_steps: int, dt: float, seconds: float) -> float:

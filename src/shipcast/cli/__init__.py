@@ -25,7 +25,7 @@ import logging  # noqa: E402
 import sys  # noqa: E402
 
 #: sub-command modules, in the order ``--help`` lists them
-_COMMANDS = ("model", "tables", "filter", "predict", "run", "compare", "gate", "vessel")
+_COMMANDS = ("model", "tables", "filter", "predict", "run", "compare", "gate", "vessel", "sweep")
 
 
 def _version() -> str:

@@ -140,6 +140,9 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
     a = r.arrays
     x = r.scenario.predictor.deck_point.x_m
     np.testing.assert_allclose(a["est.deck.vertical"], a["est.heave"] - x * a["est.pitch"], rtol=1e-12, atol=1e-12)
+    fan = r.extra
+    np.testing.assert_allclose(fan["fan.deck.vertical.mean"], fan["fan.heave.mean"] - x * fan["fan.pitch.mean"],
+                               rtol=1e-12, atol=1e-12)
     deck = r.scores["deck"]
     assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
     assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000

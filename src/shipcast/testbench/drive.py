@@ -88,9 +88,9 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
     est_mask = np.array([o in info.estimates for o in outputs])
     deck_rows = deck_rows or {}
     j_deck = outputs.index(deck_output) if deck_output in outputs else None
-    derive = j_deck is not None and not est_mask[j_deck] and deck_output in deck_rows
-    if derive:
-        row = deck_rows[deck_output]
+    # deck outputs the estimator leaves NaN: derived from its rigid-body estimates (rows over the DOF columns)
+    derived = [(outputs.index(o), row) for o, row in deck_rows.items() if o in outputs and not est_mask[outputs.index(o)]]
+    dof_cols = np.array([not o.startswith("deck.") for o in outputs])
     s0 = int(np.argmax(valid)) if valid.any() else N
     if not valid[s0:].all():
         raise ValueError("drive_estimator: the scored samples must be a suffix of the record (t ≥ skip)")
@@ -124,11 +124,11 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
     def store(i0, mean, sig, pm, ps, extras):
         n = len(mean)
         sl = slice(i0, i0 + n)
-        if derive:
-            mean = mean.copy()
-            mean[:, j_deck] = mean @ np.where(np.arange(k) == j_deck, 0.0, row)
-            pm = pm.copy()
-            pm[:, :, j_deck] = pm @ np.where(np.arange(k) == j_deck, 0.0, row)
+        if derived:
+            mean, pm = mean.copy(), pm.copy()
+            for j, row in derived:
+                mean[:, j] = mean[:, dof_cols] @ row[dof_cols]
+                pm[:, :, j] = pm[:, :, dof_cols] @ row[dof_cols]
         d.est[sl] = mean
         if sig is not None:
             d.sig[sl] = sig
@@ -226,7 +226,11 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
             if fan_index is not None and i1 == fan_index + 1:
                 t0 = time.perf_counter()
                 try:
-                    d.fan = est.predict(np.asarray(fan_tau, float))
+                    fan = est.predict(np.asarray(fan_tau, float))
+                    fm = np.array(fan.mean, float)
+                    for j, row in derived:
+                        fm[:, j] = fm[:, dof_cols] @ row[dof_cols]
+                    d.fan = Forecast(mean=fm, sigma=fan.sigma)
                 except Exception as exc:  # noqa: BLE001
                     raise _err(name, t[fan_index], f"raised {type(exc).__name__} in predict: {exc}") from exc
                 d.cost_s += time.perf_counter() - t0

@@ -412,8 +412,7 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         for j, o in enumerate(outs):
             if not est_mask[j]:
                 continue
-            mj = fm[:, j] if (o in info.estimates or o not in deck_rows) else fm @ deck_rows[o]
-            x[f"fan.{o}.mean"] = mj
+            x[f"fan.{o}.mean"] = fm[:, j]
             x[f"fan.{o}.sigma"] = fs[:, j] if fs is not None else np.full(fan_tau.size, np.nan)
             x[f"fan.{o}.truth"] = truth_y[k0: k0 + fan_len + 1, j]
         if model_based and td.states is not None and getattr(est, "states", None) is not None \

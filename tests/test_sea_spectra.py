@@ -138,3 +138,16 @@ def test_folded_mean_frequency_equals_encounter_domain_integral(speed, heading_d
     m1w = integrate.quad(lambda w: w * float(S(np.array([w]))[0]), 0, np.inf, limit=200)[0]
     ref = wm * (m1 / m0) / (m1w / m0w)
     assert effective_encounter_modal_frequency(speed=speed, heading=h, wm=wm, g=G) == pytest.approx(ref, rel=2e-6)
+
+
+def test_component_series_accepts_late_evenly_spaced_times():
+    """t = k·dt late in a 24-h record is evenly spaced to the round-off of |t| (an ulp of 6e4 s is 7e-12 s):
+    the series must not call it uneven (a 24-h run stopped at 70 % on this), and must equal its definition."""
+    from shipcast.sea.realisation import component_series
+
+    t = 6.048e4 + np.arange(4000) * 0.01
+    c = np.array([0.3 + 0.1j, -0.2j])
+    w = np.array([0.5, 1.1])
+    out = component_series(t, omega_e=w, coefficients=c)
+    ref = np.real(np.exp(1j * np.outer(t, w)) @ c)
+    np.testing.assert_allclose(out[:, 0], ref, rtol=0, atol=1e-9)

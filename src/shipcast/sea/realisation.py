@@ -149,7 +149,8 @@ def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.nda
     if n == 0:
         return out
     dt = t[1] - t[0] if n > 1 else 1.0
-    if n > 2 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+    # the spacing of t = k·dt carries the round-off of |t| itself (an ulp of 6e4 s is 7e-12 s, above 1e-9·dt)
+    if n > 2 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=4 * np.finfo(float).eps * float(np.abs(t).max())):
         raise RealisationError("component_series needs evenly spaced times")
     # Re(E C) as one real product [cos | sin] @ [Re C; −Im C]: half the flops of the complex GEMM,
     # and blocks of 256 rows keep the (block, 2K) table in cache.  Measured (K = 256, 4 outputs,

@@ -1,0 +1,470 @@
+"""``adaptive-kf``: a Kalman filter that learns the sea (ωm, Hs, |φ|) and its own model error online.
+
+It knows the ship's speed (``ctx.speed_m_s``), the channels and their noise, and builds every model
+through the vessel (``ctx.vessel_object.filter_model``).  The sea is the run's secret.
+
+How (details and measurements in docs/validation_adaptive.md):
+
+1. **Start** from the documented default guess :data:`DEFAULT_GUESS` (ωm 0.6 rad/s, Hs 2.5 m,
+   |φ| 60°; overridable by the ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` params), a steady-state
+   Kalman filter of the report's model there, started at x̂ = 0 with the stationary covariance.
+2. **Every** ``refit_s`` (30 s) **fit the sea** by windowed Whittle maximum likelihood
+   (:mod:`shipcast.estimation.sea_fit`): the Hann-tapered periodograms of the last ``window_s``
+   (600 s) of measurements, averaged with the stored periodograms of earlier windows (every
+   ``window_s``/2, at most ``memory_s`` back) unless a likelihood-ratio test says the sea has
+   changed, are fitted over a lattice of unit-Hs models in (ωm, |φ|) with Hs profiled out; then a
+   parabola per axis refines the lattice node.  σ of each estimate is its Cramér–Rao bound from the
+   Fisher information of the same likelihood.  **|φ|**: port and starboard seas give the same motion
+   statistics (the lateral forces are ∝ sin φ), so the heading estimated is |φ| ∈ [0, π]; where its
+   bound exceeds ``max_heading_sigma_rad`` (head seas for heave-pitch) ``sea.heading`` is NaN and
+   ``sea.heading.sigma`` is the bound.
+3. **Model error**: at the fitted design point, white force noise of intensity q_d ≥ 0 per DOF
+   (:func:`~shipcast.estimation.sea_fit.model_error_inputs`) is fitted by the same likelihood, jointly
+   with Hs.  Where the model is right q̂ ≈ 0 and the filter is the matched one; where it is not, the
+   fitted q enlarges the filter's covariance (and gain) to what the innovations support.
+4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
+   Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
+   new gain (vectorised) so that the state is the new model's.
+5. **Integrity** (:class:`~shipcast.estimation.integrity.IntegrityMonitor`): windowed NIS ratio and
+   missing-channel fraction → ``extras["integrity"]`` 0/1 and ``extras["integrity.nis_window"]``.
+
+Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
+converges back to the steady one (then the steady gain is used again).
+
+Extras per sample: ``nis``, ``integrity``, ``integrity.nis_window``, ``sea.wm``, ``sea.wm.sigma``,
+``sea.hs``, ``sea.hs.sigma``, ``sea.heading``, ``sea.heading.sigma`` (rad/s, m, rad; report φ
+convention, |φ|), ``sea.fit_segments``.  :meth:`AdaptiveKF.sea_estimate` gives the final values for
+``scores.sea_estimate``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..statespace import StateSpace
+from .kalman import DiscreteFilter, design_discrete
+from .predictor import transition_matrices
+from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .integrity import IntegrityMonitor
+from .sea_fit import (HANN_INFLATION, FrequencyBins, SeaLattice, fisher_information, fit_scale_and_model_error,
+                      model_error_inputs, periodogram, unit_response)
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["AdaptiveKF", "DEFAULT_GUESS", "make_adaptive_kf", "NAME"]
+
+NAME = "adaptive-kf"
+VERSION = "1"
+#: the documented default guess of the sea: deliberately none of the shipped scenarios' seas
+DEFAULT_GUESS = {"wm_rad_s": 0.6, "hs_m": 2.5, "heading_rad": math.radians(60.0)}
+_LATERAL = ("sway", "roll", "yaw")
+
+
+def _positive(name: str, value, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise EstimatorError(f"estimator {NAME!r}: param {name} must be a number in {unit}, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise EstimatorError(f"estimator {NAME!r}: param {name} must be a positive finite number in {unit}, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class _Design:
+    """One steady-state filter at a design point (SI): the model (with the model-error inputs),
+    its discrete filter, and the precomputed products the per-sample step needs."""
+
+    wm: float
+    phi: float
+    hs: float
+    q: np.ndarray
+    model: StateSpace
+    filt: DiscreteFilter
+    F: np.ndarray  # (I − K H) Φ
+    Sinv: np.ndarray
+    C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
+    out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
+
+
+class AdaptiveKF:
+    """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
+
+    ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (30 s); ``first_fit_s`` time of
+    the first fit (120 s); ``memory_s`` how far back stored windows are averaged (3600 s);
+    ``band_rad_s`` the fitted encounter-frequency band ([0.2, 3.0] rad/s); ``wm_range_rad_s`` and
+    ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
+    lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
+    ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
+    ``model_error`` fit the model-error force noise (True); ``redesign_rel``, ``redesign_phi_rad``;
+    ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``max_heading_sigma_rad`` (15°);
+    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess.
+    """
+
+    def __init__(self, **params: Any):
+        p = dict(params)
+        self.window_s = _positive("window_s", p.pop("window_s", 600.0), "s")
+        self.refit_s = _positive("refit_s", p.pop("refit_s", 30.0), "s")
+        self.first_fit_s = _positive("first_fit_s", p.pop("first_fit_s", 120.0), "s")
+        self.memory_s = _positive("memory_s", p.pop("memory_s", 3600.0), "s")
+        band = p.pop("band_rad_s", (0.2, 3.0))
+        self.band = (_positive("band_rad_s[0]", band[0], "rad/s"), _positive("band_rad_s[1]", band[1], "rad/s"))
+        wr = p.pop("wm_range_rad_s", (0.3, 1.6))
+        self.wm_range = (_positive("wm_range_rad_s[0]", wr[0], "rad/s"), _positive("wm_range_rad_s[1]", wr[1], "rad/s"))
+        self.wm_ratio = _positive("wm_ratio", p.pop("wm_ratio", 1.03), "")
+        if self.wm_ratio <= 1.0:
+            raise EstimatorError(f"estimator {NAME!r}: param wm_ratio must be > 1, got {self.wm_ratio!r}")
+        self.phi_step = _positive("phi_step_rad", p.pop("phi_step_rad", math.radians(5.0)), "rad")
+        self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 300.0), "s")
+        self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
+        self.model_error = bool(p.pop("model_error", True))
+        self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.05), "")
+        self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(3.0)), "rad")
+        self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
+        self.integrity_window_s = _positive("integrity_window_s", p.pop("integrity_window_s", 30.0), "s")
+        self.integrity_threshold = _positive("integrity_threshold", p.pop("integrity_threshold", 2.0), "")
+        self.max_heading_sigma = _positive("max_heading_sigma_rad", p.pop("max_heading_sigma_rad", math.radians(15.0)),
+                                           "rad")
+        self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
+                      "hs_m": _positive("hs0_m", p.pop("hs0_m", DEFAULT_GUESS["hs_m"]), "m"),
+                      "heading_rad": float(p.pop("heading0_rad", DEFAULT_GUESS["heading_rad"]))}
+        if p:
+            raise EstimatorError(f"estimator {NAME!r}: unknown param{'s' if len(p) > 1 else ''} {sorted(p)}")
+        self._ctx: EstimatorContext | None = None
+
+    # ------------------------------------------------------------------ start
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        """Build the lattice, the default-guess filter and the buffers (no randomness is used)."""
+        vessel = ctx.vessel_object
+        if vessel is None or not callable(getattr(vessel, "filter_model", None)):
+            raise EstimatorError(f"estimator {NAME!r}: needs ctx.vessel_object with a filter_model(group, *, speed_m_s, "
+                                 f"heading_rad, hs_m, wm_rad_s) method, got {type(vessel).__name__}")
+        dt = float(ctx.dt_s)
+        if not (math.isfinite(dt) and dt > 0):
+            raise EstimatorError(f"estimator {NAME!r}: ctx.dt_s must be a positive sample period in s, got {ctx.dt_s!r}")
+        self._ctx, self._vessel, self._dt = ctx, vessel, dt
+        self._group = ctx.group
+        self._channels = tuple(ctx.channels)
+        self._dofs = ctx.dofs
+        lateral = any(d in _LATERAL for d in self._dofs) or self._group != "heave-pitch"
+        rd = []
+        for ch in self._channels:
+            v = ctx.noise_variance.get(ch)
+            if v is None or not math.isfinite(float(v)) or float(v) < 0:
+                raise EstimatorError(f"estimator {NAME!r}: ctx.noise_variance[{ch!r}] must be a variance >= 0 (SI^2), "
+                                     f"got {v!r}")
+            rd.append(float(v))
+        probe = self._model(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral), 1.0)
+        missing = [c for c in self._channels if c not in probe.output_names]
+        if missing:
+            raise EstimatorError(f"estimator {NAME!r}: channels {missing} are not outputs of the vessel's "
+                                 f"{self._group!r} model ({', '.join(probe.output_names)})")
+        nodof = [d for d in self._dofs if d not in probe.output_names]
+        if nodof:
+            raise EstimatorError(f"estimator {NAME!r}: outputs {nodof} are not motions of the {self._group!r} model")
+        self._H = probe.output_rows(self._channels)
+        # a noise-free channel would make the innovation covariance singular: floor at 1e-12 of the
+        # channel's model variance (numerically, an exact sensor)
+        var = np.diag(self._H @ probe.stationary_covariance() @ self._H.T) * self.guess["hs_m"] ** 2
+        self._Rd = np.maximum(np.array(rd), 1e-12 * np.maximum(var, 1e-300))
+        self._Nd = self._Rd * dt / (2.0 * math.pi)  # two-sided noise density per rad/s
+        self._E_dofs = tuple(d for d in self._dofs)
+        # lattice
+        lo, hi = self.wm_range
+        n_wm = int(math.floor(math.log(hi / lo) / math.log(self.wm_ratio))) + 1
+        wm_nodes = lo * self.wm_ratio ** np.arange(n_wm)
+        if lateral:  # |sin φ| ≥ sin 1°: the lateral group is not excited at 0 and π
+            phi_nodes = np.arange(self.phi_step, math.pi - 0.5 * self.phi_step, self.phi_step)
+        else:
+            phi_nodes = np.arange(0.0, math.pi + 0.5 * self.phi_step, self.phi_step)
+        self._lateral = lateral
+        self._n_win = max(int(round(self.window_s / dt)), 16)
+        self._bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.band[0], hi=self.band[1])
+        self._lattice = SeaLattice(build=lambda w, f: self._model(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
+                                   bins=self._bins, noise_density=self._Nd, wm_nodes=wm_nodes, phi_nodes=phi_nodes)
+        # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
+        self._buf = np.zeros((self._n_win, len(self._channels)))
+        self._n_seen = 0
+        self._segments: list[tuple[float, np.ndarray]] = []  # (end time s, Fourier coefficients (J, p))
+        self._memory_start = -math.inf
+        self._next_segment = self.window_s
+        self._next_fit = self.first_fit_s
+        self._last_global = -math.inf
+        self._node: tuple[int, int] | None = None
+        self._fit: dict[str, float] = {}
+        self.n_fits = 0
+        self.n_redesigns = 0
+        self.n_resets = 0
+        self._unit_cache = None
+        # the default-guess design, started at x̂ = 0 with the stationary covariance
+        self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
+                                         self.guess["hs_m"], np.zeros(len(self._E_dofs)))
+        self._x = np.zeros(self._design.model.n_states)
+        self._P = self._design.filt.X.copy()
+        self._steady = False
+        self._t = -math.inf
+        self._pred_cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        p = len(self._channels)
+        self._monitor = IntegrityMonitor(window=max(int(round(self.integrity_window_s / dt)), 2), n_channels=p,
+                                         threshold=self.integrity_threshold)
+        self._out_idx = [ctx.outputs.index(d) for d in self._dofs]
+        self._n_out = len(ctx.outputs)
+        LOG.debug("adaptive-kf: %d x %d lattice, %d bins, window %d samples", wm_nodes.size, phi_nodes.size,
+                  self._bins.omega.size, self._n_win)
+        return EstimatorInfo(name=NAME, version=VERSION, estimates=self._dofs, has_sigma=True, ready_after_s=0.0,
+                             notes={"default_guess": dict(self.guess), "heading": "|phi| (port/starboard mirror), "
+                                    "report convention, rad", "method": "Whittle ML over a (wm, |phi|) lattice, Hs "
+                                    "profiled; model-error force noise by likelihood"})
+
+    def _clip_phi(self, phi: float, lateral: bool) -> float:
+        a = abs(float(phi)) % (2 * math.pi)
+        a = 2 * math.pi - a if a > math.pi else a
+        if lateral:
+            a = min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
+        return a
+
+    def _model(self, wm: float, phi: float, hs: float) -> StateSpace:
+        return self._vessel.filter_model(self._group, speed_m_s=float(self._ctx.speed_m_s), heading_rad=float(phi),
+                                         hs_m=float(hs), wm_rad_s=float(wm))
+
+    def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None) -> _Design:
+        base = self._model(wm, phi, 1.0) if unit is None else unit
+        E = model_error_inputs(base, self._E_dofs)
+        G = np.hstack([base.G, E])
+        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)))
+        model = StateSpace(A=base.A, G=G, W=W, C=base.C, state_names=base.state_names, output_names=base.output_names,
+                           output_units=base.output_units, group=base.group, blocks=base.blocks,
+                           meta={**dict(base.meta), "hs": hs, "model_error_q": [float(v) for v in q]})
+        filt = design_discrete(model, measured=self._channels, V=np.diag(self._Rd * self._dt), dt=self._dt)
+        K, Pp, S = filt.steady_gain(np.ones(len(self._channels), dtype=bool))
+        C_out = model.output_rows(self._dofs)
+        return _Design(wm=wm, phi=phi, hs=hs, q=np.asarray(q, dtype=float).copy(), model=model, filt=filt,
+                       F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), C_out=C_out,
+                       out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out))
+
+    # ------------------------------------------------------------------ per sample
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        """One measurement vector ``z`` (p,) SI at ``t_s`` s (NaN = missing channel)."""
+        if self._ctx is None:
+            raise EstimatorError(f"estimator {NAME!r}: update before start")
+        z = np.asarray(z, dtype=float)
+        if z.shape != (len(self._channels),):
+            raise EstimatorError(f"estimator {NAME!r}: z must have shape ({len(self._channels)},) at t = {t_s:g} s, "
+                                 f"got {z.shape}")
+        if np.isinf(z).any():
+            raise EstimatorError(f"estimator {NAME!r}: infinite measurement at t = {t_s:g} s (use NaN for a missing one)")
+        d = self._design
+        f = d.filt
+        x_prior = f.Phi @ self._x if self._n_seen else self._x
+        zp = f.H @ x_prior
+        used = ~np.isnan(z)
+        nis = math.nan
+        if self._steady and used.all():
+            nu = z - zp
+            self._x = x_prior + f.K @ nu
+            nis = float(nu @ d.Sinv @ nu)
+        else:
+            P = f.Phi @ self._P @ f.Phi.T + f.Qd if self._n_seen else self._P
+            if used.any():
+                Hs = f.H[used]
+                PHt = P @ Hs.T
+                S = Hs @ PHt + f.Rd[np.ix_(used, used)]
+                Si = np.linalg.inv(S)
+                K = PHt @ Si
+                nu = z[used] - zp[used]
+                self._x = x_prior + K @ nu
+                IKH = np.eye(P.shape[0]) - K @ Hs
+                Pn = IKH @ P @ IKH.T + K @ f.Rd[np.ix_(used, used)] @ K.T
+                nis = float(nu @ Si @ nu)
+            else:
+                self._x, Pn = x_prior, P
+            self._P = 0.5 * (Pn + Pn.T)
+            if used.all() and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
+                self._steady = True
+        # buffer (missing channels imputed with the prediction, for the periodogram)
+        self._buf[self._n_seen % self._n_win] = np.where(used, z, zp)
+        self._n_seen += 1
+        self._t = float(t_s)
+        degraded, ratio = self._monitor.push(nis, used)
+        if self._t >= self._next_segment:
+            self._store_segment()
+        if self._t >= self._next_fit:
+            self._refit()
+        mean = np.full(self._n_out, np.nan)
+        sig = np.full(self._n_out, np.nan)
+        d = self._design
+        mean[self._out_idx] = d.C_out @ self._x
+        var = d.out_var if self._steady else np.einsum("kn,nm,km->k", d.C_out, self._P, d.C_out)
+        sig[self._out_idx] = np.sqrt(np.maximum(var, 0.0))
+        extras = {"nis": nis, "integrity": float(degraded), "integrity.nis_window": ratio}
+        extras.update(self._sea_extras())
+        return Estimate(mean=mean, sigma=sig, extras=extras)
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
+        tau = np.atleast_1d(np.asarray(horizons_s, dtype=float))
+        if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0):
+            raise EstimatorError(f"estimator {NAME!r}: horizons must be finite and >= 0 s, got {tau!r}")
+        d = self._design
+        key = tau.tobytes()
+        hit = self._pred_cache.get(key)
+        if hit is None:
+            Phi = transition_matrices(d.model.A, tau)
+            CPhi = np.einsum("kn,hnm->hkm", d.C_out, Phi)
+            X = d.filt.X
+            base = np.einsum("kn,nm,km->k", d.C_out, X, d.C_out)
+            hit = (CPhi, base, X)
+            self._pred_cache[key] = hit
+        CPhi, base, X = hit
+        P0 = d.filt.P_post if self._steady else self._P
+        skey = (key, "sigma")
+        sig = self._pred_cache.get(skey) if self._steady else None
+        if sig is None:
+            M = CPhi @ (X - P0)  # (H, k, n)
+            var = base[None, :] - np.einsum("hkn,hkn->hk", M, CPhi)
+            sig = np.sqrt(np.maximum(var, 0.0))
+            if self._steady:
+                self._pred_cache[skey] = sig
+        H = tau.size
+        mean = np.full((H, self._n_out), np.nan)
+        sigma = np.full((H, self._n_out), np.nan)
+        mean[:, self._out_idx] = CPhi @ self._x
+        sigma[:, self._out_idx] = sig
+        return Forecast(mean=mean, sigma=sigma)
+
+    # ------------------------------------------------------------------ the sea fit
+    def _window(self, n: int | None = None) -> np.ndarray:
+        """The last ``n`` buffered samples (m, p), oldest first."""
+        m = min(self._n_seen, self._n_win) if n is None else min(n, self._n_seen, self._n_win)
+        end = self._n_seen % self._n_win
+        idx = (end - m + np.arange(m)) % self._n_win
+        return self._buf[idx]
+
+    def _store_segment(self) -> None:
+        d, _ = periodogram(self._window(), self._bins)
+        self._segments.append((self._t, d))
+        self._next_segment = self._t + 0.5 * self.window_s
+        keep = self._t - self.memory_s
+        self._segments = [s for s in self._segments if s[0] >= keep]
+
+    def _refit(self) -> None:
+        t = self._t
+        self._next_fit = t + self.refit_s
+        d_cur, frac = periodogram(self._window(), self._bins)
+        w_cur = frac / HANN_INFLATION
+        # stored windows at least half a window older than the current one, since the last change
+        mem = [d for (te, d) in self._segments if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
+        glob = t - self._last_global >= self.global_every_s or self._node is None
+        if glob:
+            self._last_global = t
+        D = np.stack([d_cur] + mem)
+        weight = (frac + len(mem)) / HANN_INFLATION
+        fit = self._lattice.search(D, weight=weight, start=self._node, global_search=glob)
+        if mem:  # change test on the current window alone: its own fit against the memory's
+            cur = self._lattice.search(d_cur[None], weight=w_cur, start=(fit.i_wm, fit.i_phi), global_search=False)
+            glr = cur.loglik - self._lattice.loglik_at(fit.i_wm, fit.i_phi, fit.s, d_cur[None], w_cur)
+            if glr > self.change_threshold:
+                LOG.debug("adaptive-kf: sea change at t = %.0f s (log-likelihood ratio %.1f)", t, glr)
+                self._memory_start = t - 0.5 * self.window_s + 1e-6  # forget the older windows
+                self.n_resets += 1
+                fit, D, weight = cur, d_cur[None], w_cur
+        self._node = (fit.i_wm, fit.i_phi)
+        self.n_fits += 1
+        # Cramér–Rao bounds at the lattice node
+        u0, dwm, dphi = self._lattice.derivatives(fit.i_wm, fit.i_phi)
+        Fi = fisher_information(u0, [dwm, dphi], fit.s, self._Nd, weight=weight)
+        try:
+            crb = np.linalg.inv(Fi)
+            sig = np.sqrt(np.maximum(np.diag(crb), 0.0))
+        except np.linalg.LinAlgError:
+            sig = np.full(3, np.inf)
+        # model error and Hs at the refined point (its model is built only when the point moved)
+        d0 = self._design
+        moved = (abs(math.log(fit.wm / d0.wm)) > self.redesign_rel or abs(fit.phi - d0.phi) > self.redesign_phi
+                 or self.n_redesigns == 0)
+        if moved:
+            unit = self._model(fit.wm, fit.phi, 1.0)
+        else:
+            unit = None
+        wm, phi = (fit.wm, fit.phi) if moved else (d0.wm, d0.phi)
+        ref = unit if unit is not None else self._unit_of(d0)
+        u = unit_response(ref, ref.output_rows(self._channels), self._bins.omega)[:, :, 0]
+        T = None
+        if self.model_error:
+            E = model_error_inputs(ref, self._E_dofs)
+            T = unit_response(ref, ref.output_rows(self._channels), self._bins.omega, inputs=E,
+                              intensity=np.ones(E.shape[1]))
+        s, q, _ = fit_scale_and_model_error(u, T, self._Nd, D, weight=weight, s0=fit.s)
+        if T is None:
+            q = np.zeros(len(self._E_dofs))
+        hs = math.sqrt(s)
+        self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": float(sig[1]),
+                     "hs": hs, "hs_sigma": float(sig[2]) / (2.0 * hs), "segments": float(D.shape[0]), "t": t}
+        q_old = d0.q
+        q_moved = np.any(np.abs(q - q_old) > self.redesign_rel * np.maximum(q_old, 1e-300) + 1e-300) and (
+            np.any(q > 0) or np.any(q_old > 0))
+        if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or (q_moved and np.max(
+                np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
+            self._redesign(wm, phi, hs, q, ref)
+
+    def _unit_of(self, d: _Design) -> StateSpace:
+        if self._unit_cache is None or self._unit_cache[0] != (d.wm, d.phi):
+            self._unit_cache = ((d.wm, d.phi), self._model(d.wm, d.phi, 1.0))
+        return self._unit_cache[1]
+
+    def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace) -> None:
+        self._unit_cache = ((wm, phi), unit)
+        new = self._make_design(wm, phi, hs, q, unit)
+        self._design = new
+        self._pred_cache = {}
+        self.n_redesigns += 1
+        # re-filter the last ``refilter_s`` of data with the new steady gain (the buffer is complete:
+        # imputed), so that the state is the new model's: a short loop (the block recurrence's set-up
+        # costs more than it saves at a few hundred steps)
+        Z = self._window(int(round(self.refilter_s / self._dt)))
+        f = new.filt
+        F, K = new.F, f.K
+        x = K @ Z[0]
+        for zk in Z[1:]:
+            x = F @ x + K @ zk
+        self._x = x
+        self._P = f.P_post.copy()
+        self._steady = True
+        LOG.debug("adaptive-kf: redesign at t = %.0f s: wm %.3f rad/s, |phi| %.1f deg, Hs %.2f m, q %s", self._t, wm,
+                  math.degrees(phi), hs, q)
+
+    # ------------------------------------------------------------------ sea estimate
+    def _sea_extras(self) -> dict[str, float]:
+        f = self._fit
+        if not f:
+            g = self.guess
+            return {"sea.wm": g["wm_rad_s"], "sea.wm.sigma": math.nan, "sea.hs": g["hs_m"], "sea.hs.sigma": math.nan,
+                    "sea.heading": abs(g["heading_rad"]), "sea.heading.sigma": math.nan, "sea.fit_segments": 0.0}
+        heading = f["phi"] if f["phi_sigma"] <= self.max_heading_sigma else math.nan
+        return {"sea.wm": f["wm"], "sea.wm.sigma": f["wm_sigma"], "sea.hs": f["hs"], "sea.hs.sigma": f["hs_sigma"],
+                "sea.heading": heading, "sea.heading.sigma": f["phi_sigma"], "sea.fit_segments": f["segments"]}
+
+    def sea_estimate(self) -> dict[str, Any]:
+        """Final values for ``scores.sea_estimate``: ``wm_rad_s``, ``hs_m``, ``heading_rad`` (|φ|, report
+        convention; None where its Cramér–Rao bound exceeds ``max_heading_sigma_rad``), their σ, the
+        heading's bound ``heading_crb_rad``, the model-error intensities and the fit counters."""
+        e = self._sea_extras()
+        d = self._design
+        head = e["sea.heading"]
+        return {"wm_rad_s": e["sea.wm"], "wm_sigma_rad_s": e["sea.wm.sigma"], "hs_m": e["sea.hs"],
+                "hs_sigma_m": e["sea.hs.sigma"], "heading_rad": None if not math.isfinite(head) else head,
+                "heading_crb_rad": e["sea.heading.sigma"], "heading_convention": "|phi|, report (0 = head seas)",
+                "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
+                "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
+                "default_guess": dict(self.guess)}
+
+
+def make_adaptive_kf(**params: Any) -> AdaptiveKF:
+    """Factory for the estimator registry: ``"adaptive-kf"`` → ``make_adaptive_kf(**params)``."""
+    return AdaptiveKF(**params)

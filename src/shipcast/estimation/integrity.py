@@ -1,0 +1,87 @@
+"""A windowed NIS test: is the filter to be trusted now?
+
+Each update's normalised innovation squared ν ᵀ S⁻¹ ν is χ²(p_k) when the filter's model and noise are
+right (p_k = channels used).  :class:`IntegrityMonitor` keeps the sums of NIS and of p_k over a sliding
+window of ``window`` samples and reports the ratio r = ΣNIS / Σp_k (1 when consistent).
+
+The filter is marked *degraded* when r exceeds ``threshold`` (a sensor that reads noise, a stuck or
+drifting channel, a sea the model cannot follow), or when a channel was missing for more than
+``max_missing`` of the window (a disconnected sensor that the filter skips leaves the NIS of the
+other channels in band, but the estimate of what it measured rests on the model alone).  The flag clears
+when r falls below ``clear`` × ``threshold`` (hysteresis, so that it does not chatter at the threshold).
+
+The threshold is a ratio, not a χ² quantile of ``window``·p independent values: the innovations of a
+filter whose model is only approximately right are correlated over a few wave periods, which makes
+the window's effective number of samples much smaller than its length.  docs/validation_adaptive.md
+measures its false-alarm rate and detection delay.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kalman import EstimationError
+
+__all__ = ["IntegrityMonitor"]
+
+
+class IntegrityMonitor:
+    """Sliding-window NIS ratio with a degraded flag (see the module docstring).
+
+    ``window`` samples (≥ 2); ``n_channels`` p; ``threshold`` > 1; ``clear`` in (0, 1]; ``max_missing``
+    in (0, 1].
+    """
+
+    def __init__(self, *, window: int, n_channels: int, threshold: float = 2.0, clear: float = 0.75,
+                 max_missing: float = 0.5):
+        if window < 2:
+            raise EstimationError(f"integrity window must hold at least 2 samples, got {window}")
+        if not (math.isfinite(threshold) and threshold > 1.0):
+            raise EstimationError(f"integrity threshold must be a ratio > 1, got {threshold!r}")
+        if not 0.0 < clear <= 1.0:
+            raise EstimationError(f"integrity clear must be in (0, 1], got {clear!r}")
+        if not 0.0 < max_missing <= 1.0:
+            raise EstimationError(f"integrity max_missing must be in (0, 1], got {max_missing!r}")
+        self.window = int(window)
+        self.threshold = float(threshold)
+        self.clear = float(clear)
+        self.max_missing = float(max_missing)
+        self._nis = np.zeros(self.window)
+        self._dof = np.zeros(self.window)
+        self._miss = np.zeros((self.window, n_channels), dtype=bool)
+        self._miss_count = np.zeros(n_channels, dtype=int)
+        self._sum_nis = 0.0
+        self._sum_dof = 0.0
+        self._k = 0
+        self.degraded = False
+
+    def push(self, nis: float, used: np.ndarray) -> tuple[bool, float]:
+        """Add one sample's NIS (NaN when nothing was measured) and its used-channel mask (p,) bool.
+
+        Returns (degraded, r) with r the window's NIS ratio (NaN until one channel was used).
+        """
+        j = self._k % self.window
+        if self._k >= self.window:
+            self._sum_nis -= self._nis[j]
+            self._sum_dof -= self._dof[j]
+            self._miss_count -= self._miss[j]
+        dof = float(np.count_nonzero(used))
+        v = float(nis) if dof > 0 and math.isfinite(nis) else 0.0
+        self._nis[j], self._dof[j] = v, dof
+        self._miss[j] = ~used
+        self._miss_count += ~used
+        self._sum_nis += v
+        self._sum_dof += dof
+        self._k += 1
+        r = self._sum_nis / self._sum_dof if self._sum_dof > 0 else math.nan
+        filled = min(self._k, self.window)
+        missing = self._miss_count.max() > self.max_missing * filled if self._k >= self.window else False
+        if filled < self.window:  # too few samples for a verdict
+            return self.degraded, r
+        if self.degraded:
+            self.degraded = missing or not (r < self.clear * self.threshold)
+        else:
+            self.degraded = missing or r > self.threshold
+        return self.degraded, r

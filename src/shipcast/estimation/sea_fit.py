@@ -1,0 +1,353 @@
+"""Windowed maximum-likelihood fit of the sea state (ωm, |φ|, Hs) to measured motions (Whittle).
+
+The report's models are parametric in the sea: for a design point θ = (ωm, φ) the measured outputs
+are y = C x with x driven by one white noise whose intensity is ∝ Hs².  The spectral density matrix
+(two-sided, per rad/s) of the measurements z = y + v is then
+
+    S(ω; θ, s) = s · u(ω; θ) u(ω; θ)ᴴ + Σ_d q_d t_d(ω) t_d(ω)ᴴ + N,      s = Hs²,
+
+with u = C (iω − A)⁻¹ G √(W₁/2π) the unit-Hs response, t_d the response to an optional model-error
+force noise in DOF d (intensity q_d, see :func:`model_error_inputs`) and N = Rd·Δt/2π the
+measurement noise.  Whittle's approximation of the Gaussian log-likelihood of a record of length T is
+
+    ℓ = −Σ_j [log det S(ω_j) + tr(S(ω_j)⁻¹ I_j)],   ω_j = 2πj/T,
+
+with I_j = d_j d_jᴴ the (tapered) periodogram.  Without the model-error term S − N is rank one, so by
+the matrix-determinant lemma and Sherman–Morrison ℓ depends on θ and s only through two scalars per
+frequency, a_j = uᴴN⁻¹u and b_j = |uᴴN⁻¹d_j|²:
+
+    ℓ(θ, s) = −Σ_j [log(1 + s a_j) − s b_j / (1 + s a_j)] + const,
+
+so Hs is profiled out by a vectorised Newton iteration and a whole lattice of (ωm, φ) models costs a
+few dot products per frequency (:func:`profile_hs`).  Why Whittle and not a bank of Kalman filters
+(MMAE): the bank needs one filter step per model per sample (100+ models × 16 states), the Whittle
+likelihood one FFT per refit and O(models × frequencies) per evaluation, for the same asymptotic
+efficiency (Whittle's estimator is asymptotically the exact ML estimator for a stationary Gaussian
+record).  Mirror symmetry: the lateral forces are ∝ sin φ, so −φ gives u → −u and the same S; the fit
+estimates |φ| ∈ [0, π].
+
+Pure numpy; SI and radians throughout.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..statespace import StateSpace
+from .kalman import EstimationError
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit",
+           "fit_scale_and_model_error", "model_error_inputs", "fisher_information", "HANN_INFLATION"]
+
+#: variance inflation of a Hann-tapered periodogram (N Σw⁴ / (Σw²)², → 35/18 for large N): the
+#: curvature of the tapered Whittle likelihood overstates the information by this factor
+HANN_INFLATION = 35.0 / 18.0
+
+
+@dataclass(frozen=True)
+class FrequencyBins:
+    """The Fourier frequencies ω_j = 2πj/T (rad/s) of a window of ``n`` samples of ``dt`` s inside
+    [``lo``, ``hi``] rad/s; ``index`` (J,) the FFT bins, ``omega`` (J,) rad/s."""
+
+    n: int
+    dt: float
+    lo: float
+    hi: float
+    index: np.ndarray
+    omega: np.ndarray
+
+    @classmethod
+    def make(cls, *, n: int, dt: float, lo: float, hi: float) -> "FrequencyBins":
+        if n < 16:
+            raise EstimationError(f"the fit window must hold at least 16 samples, got {n}")
+        if not (0.0 < lo < hi):
+            raise EstimationError(f"the fit band needs 0 < lo < hi rad/s, got lo={lo!r}, hi={hi!r}")
+        w = 2.0 * math.pi * np.fft.rfftfreq(n, dt)
+        idx = np.flatnonzero((w >= lo) & (w <= hi))
+        if idx.size < 8:
+            raise EstimationError(f"the fit band [{lo}, {hi}] rad/s holds only {idx.size} Fourier frequencies of a "
+                                  f"{n * dt:g} s window; lengthen the window or widen the band")
+        return cls(n=n, dt=dt, lo=lo, hi=hi, index=idx, omega=w[idx])
+
+
+def periodogram(z: np.ndarray, bins: FrequencyBins) -> tuple[np.ndarray, float]:
+    """Hann-tapered Fourier coefficients d_j (J, p) of ``z`` (m, p) at ``bins``, and the data fraction.
+
+    ``z`` may be shorter than the window (``m <= bins.n``): it is tapered over its own length and
+    zero-padded, so the bins stay those of the full window; the returned fraction m/n scales the
+    likelihood (adjacent bins of a short record are correlated).  E[d dᴴ] ≈ S(ω_j), the two-sided
+    spectral density per rad/s.
+    """
+    z = np.asarray(z, dtype=float)
+    m = z.shape[0]
+    if m > bins.n:
+        z = z[-bins.n:]
+        m = bins.n
+    w = np.hanning(m + 2)[1:-1]
+    zc = (z - z.mean(axis=0)) * w[:, None]
+    F = np.fft.rfft(zc, n=bins.n, axis=0)[bins.index]
+    F *= math.sqrt(bins.dt / (2.0 * math.pi * float(np.sum(w * w))))
+    return F, m / bins.n
+
+
+def unit_response(model: StateSpace, rows: np.ndarray, omega: np.ndarray, inputs: np.ndarray | None = None,
+                  intensity: np.ndarray | None = None) -> np.ndarray:
+    """Responses C (iω − A)⁻¹ B √(intensity/2π) of the measured rows: (J, p, q) complex.
+
+    ``rows`` (p, n) output rows (calibration included); default B = G and intensity = diag(W).
+    (A batched complex solve: the cascaded sea sections share a pole, so A is defective and a modal
+    form would be ill-conditioned.)
+    """
+    A = model.A
+    B = model.G if inputs is None else inputs
+    wgt = np.diag(model.W) if intensity is None else np.asarray(intensity, dtype=float)
+    n = A.shape[0]
+    M = 1j * omega[:, None, None] * np.eye(n)[None] - A[None]
+    X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (omega.size,) + B.shape))
+    return np.einsum("pn,jnq->jpq", rows, X) * np.sqrt(wgt / (2.0 * math.pi))[None, None, :]
+
+
+def profile_hs(a: np.ndarray, b: np.ndarray, *, weight: float = 1.0, iters: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """ML s = Hs² (m²) and the profile log-likelihood for each model of a bank.
+
+    ``a``, ``b`` (G, J): a_j = uᴴN⁻¹u, b_j = |uᴴN⁻¹d_j|² per model and frequency; ``weight`` scales ℓ
+    (the data fraction over the taper inflation).  Newton on log s, vectorised over the bank.
+    Returns (s (G,), ℓ (G,)) with ℓ = −weight Σ_j [log(1 + s a_j) − s b_j/(1 + s a_j)].
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    s = np.clip(np.sum(b - a, axis=1) / np.maximum(np.sum(a * a, axis=1), 1e-300), 1e-6, None)
+    x = np.log(s)
+    for _ in range(iters):
+        s = np.exp(x)
+        r = 1.0 + s[:, None] * a
+        g = np.sum((b - a * r) / (r * r), axis=1)  # dℓ/ds
+        h = np.sum((-a * a * r - 2.0 * a * (b - a * r)) / r**3, axis=1)  # d²ℓ/ds²
+        gx, hx = s * g, s * g + s * s * h  # in log s
+        step = np.where(hx < 0, -gx / np.where(hx < 0, hx, -1.0), np.sign(gx))
+        x = x + np.clip(step, -1.0, 1.0)
+    s = np.exp(x)
+    r = 1.0 + s[:, None] * a
+    ll = -weight * np.sum(np.log(r) - s[:, None] * b / r, axis=1)
+    return s, ll
+
+
+def model_error_inputs(model: StateSpace, dofs: Sequence[str]) -> np.ndarray:
+    """Input matrix E (n, d) of a model-error force noise, one column per DOF.
+
+    The noise enters where a force would: the DOF's velocity state ("<dof>.vel") when the model has
+    one, else its integrated-force state ("force.int_<dof>", the report's sway-roll-yaw form, whose
+    sway and yaw velocities are not states), else the position itself.
+    """
+    names = model.state_names
+    E = np.zeros((model.n_states, len(dofs)))
+    for j, d in enumerate(dofs):
+        for cand in (f"{d}.vel", f"force.int_{d}", d):
+            if cand in names:
+                E[names.index(cand), j] = 1.0
+                break
+        else:
+            raise EstimationError(f"model {model.group!r} has no state for a model-error force on {d!r}")
+    return E
+
+
+def fit_scale_and_model_error(u: np.ndarray, T: np.ndarray | None, Nd: np.ndarray, d: np.ndarray, *, weight: float,
+                              s0: float, iters: int = 30) -> tuple[float, np.ndarray, np.ndarray]:
+    """Whittle ML of s = Hs² and the model-error intensities q ≥ 0 at one design point.
+
+    ``u`` (J, p) unit-Hs response, ``T`` (J, p, r) model-error responses at unit intensity (None: fit s
+    only), ``Nd`` (p,) noise density, ``d`` (K, J, p) Fourier coefficients of K segments.  Fisher
+    scoring on columns normalised to equal signal-to-noise (q spans many decades otherwise), with the
+    non-negativity of q enforced by projection.  Returns (s, q (r,), Fisher information of (s, q)).
+    """
+    J, p = u.shape
+    r = 0 if T is None else T.shape[2]
+    V = u[:, :, None] if T is None else np.concatenate([u[:, :, None], T], axis=2)  # (J, p, 1 + r)
+    c = np.sqrt(np.mean(np.sum(np.abs(V) ** 2 / Nd[None, :, None], axis=1), axis=0))  # (1 + r,)
+    c = np.where(c > 0, c, 1.0)
+    Vn = V / c[None, None, :]
+    theta = np.concatenate([[max(s0, 1e-8) * c[0] ** 2], np.zeros(r)])
+    lower = np.concatenate([[1e-12 * theta[0]], np.zeros(r)])
+    N = np.diag(Nd)
+    Fi = np.zeros((1 + r, 1 + r))
+    I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]  # averaged periodogram (J, p, p)
+    for _ in range(iters):
+        S = N[None] + np.einsum("jpa,a,jqa->jpq", Vn, theta, Vn.conj())
+        Si = np.linalg.inv(S)
+        SiV = Si @ Vn  # (J, p, 1 + r)
+        quad = np.real(np.einsum("jpa,jpq,jqa->ja", SiV.conj(), I_avg, SiV))  # v_aᴴ S⁻¹ I S⁻¹ v_a
+        tr = np.real(np.einsum("jpa,jpa->ja", Vn.conj(), SiV))  # v_aᴴ S⁻¹ v_a
+        grad = weight * np.sum(quad - tr, axis=0)
+        G = np.einsum("jpa,jpb->jab", Vn.conj(), SiV)  # v_aᴴ S⁻¹ v_b
+        Fi = weight * np.sum(np.abs(G) ** 2, axis=0)
+        try:
+            step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(1 + r), grad)
+        except np.linalg.LinAlgError:
+            break
+        new = np.maximum(theta + step, lower)
+        new[0] = np.clip(new[0], theta[0] / 3.0, theta[0] * 3.0)  # s moves by at most 3x per iteration
+        done = np.all(np.abs(new - theta) <= 1e-7 * (np.abs(theta) + 1e-9 * theta[0]))
+        theta = new
+        if done:
+            break
+    scale = c**2
+    Fi_phys = Fi * np.outer(scale, scale)  # information of the physical (s, q)
+    return float(theta[0] / scale[0]), theta[1:] / scale[1:], Fi_phys
+
+
+def fisher_information(u0: np.ndarray, du: Sequence[np.ndarray], s: float, Nd: np.ndarray, *, weight: float) -> np.ndarray:
+    """Expected Fisher information of (θ_1 … θ_m, s) for S = s u uᴴ + N: (m + 1, m + 1).
+
+    ``u0`` (J, p) the response at the estimate, ``du`` the derivatives ∂u/∂θ_i (J, p) each (finite
+    differences on the lattice).  F_ab = weight Σ_j tr(S⁻¹ ∂_a S S⁻¹ ∂_b S).
+    """
+    J, p = u0.shape
+    S = np.diag(Nd)[None] + s * np.einsum("jp,jq->jpq", u0, u0.conj())
+    Si = np.linalg.inv(S)
+    dS = [s * (np.einsum("jp,jq->jpq", g, u0.conj()) + np.einsum("jp,jq->jpq", u0, g.conj())) for g in du]
+    dS.append(np.einsum("jp,jq->jpq", u0, u0.conj()))
+    M = [Si @ D for D in dS]
+    m = len(dS)
+    F = np.empty((m, m))
+    for i in range(m):
+        for k in range(i, m):
+            F[i, k] = F[k, i] = weight * float(np.real(np.einsum("jpq,jqp->", M[i], M[k])))
+    return F
+
+
+@dataclass(frozen=True)
+class LatticeFit:
+    """One lattice search: the best node (i_wm, i_phi), its s = Hs², the sub-node refined (ωm, |φ|)
+    (rad/s, rad), the profile log-likelihood there, and how many models the search evaluated."""
+
+    i_wm: int
+    i_phi: int
+    s: float
+    wm: float
+    phi: float
+    loglik: float
+    n_evaluated: int
+
+
+class SeaLattice:
+    """A lattice of unit-Hs design models over (ωm, |φ|), built lazily and cached.
+
+    ``build(wm, phi) -> StateSpace`` builds the filter model at Hs = 1 m; ``rows(model)`` gives the
+    measured rows (p, n).  ``wm_nodes`` (rad/s, geometric) and ``phi_nodes`` (rad) are the lattice;
+    ``coarse_step`` = (every k-th ωm node, every l-th φ node) is the global search's sub-lattice.
+    """
+
+    def __init__(self, *, build: Callable[[float, float], StateSpace], rows: Callable[[StateSpace], np.ndarray],
+                 bins: FrequencyBins, noise_density: np.ndarray, wm_nodes: np.ndarray, phi_nodes: np.ndarray,
+                 coarse_step: tuple[int, int] = (4, 3)):
+        self._build = build
+        self._rows = rows
+        self.bins = bins
+        self.Nd = np.asarray(noise_density, dtype=float)
+        self.wm_nodes = np.asarray(wm_nodes, dtype=float)
+        self.phi_nodes = np.asarray(phi_nodes, dtype=float)
+        self.coarse_step = coarse_step
+        self._u: dict[tuple[int, int], np.ndarray] = {}
+        self._w: dict[tuple[int, int], np.ndarray] = {}
+        self._a: dict[tuple[int, int], np.ndarray] = {}
+        self.n_built = 0
+
+    def response(self, i: int, k: int) -> np.ndarray:
+        """u (J, p) of node (i, k), built on first use."""
+        key = (i, k)
+        u = self._u.get(key)
+        if u is None:
+            model = self._build(float(self.wm_nodes[i]), float(self.phi_nodes[k]))
+            u = unit_response(model, self._rows(model), self.bins.omega)[:, :, 0]
+            self._u[key] = u
+            w = u / self.Nd[None, :]  # N⁻¹u
+            self._w[key] = w
+            self._a[key] = np.real(np.sum(u.conj() * w, axis=1))
+            self.n_built += 1
+        return u
+
+    def _evaluate(self, nodes: list[tuple[int, int]], d: np.ndarray, weight: float) -> tuple[np.ndarray, np.ndarray]:
+        for i, k in nodes:
+            self.response(i, k)
+        W = np.stack([self._w[n] for n in nodes])  # (G, J, p)
+        a = np.stack([self._a[n] for n in nodes])
+        b = np.mean(np.abs(np.einsum("gjp,kjp->gkj", W.conj(), d)) ** 2, axis=1)  # mean over segments
+        return profile_hs(a, b, weight=weight)
+
+    def loglik_at(self, i: int, k: int, s: float, d: np.ndarray, weight: float) -> float:
+        """ℓ at node (i, k) with s = Hs² fixed (the change test compares two fits on one window)."""
+        self.response(i, k)
+        b = np.mean(np.abs(np.einsum("jp,kjp->kj", self._w[(i, k)].conj(), d)) ** 2, axis=0)
+        r = 1.0 + s * self._a[(i, k)]
+        return float(-weight * np.sum(np.log(r) - s * b / r))
+
+    def search(self, d: np.ndarray, *, weight: float, start: tuple[int, int] | None = None,
+               global_search: bool = True, max_steps: int = 60) -> LatticeFit:
+        """Maximise the profile likelihood: the coarse sub-lattice (if ``global_search``), then hill-climb
+        on the full lattice from the better of its best node and ``start``, then a parabola per axis.
+
+        ``d`` (K, J, p): the Fourier coefficients of K segments (their periodograms are averaged);
+        ``weight`` the number of independent segments over the taper inflation."""
+        nI, nK = self.wm_nodes.size, self.phi_nodes.size
+        cache: dict[tuple[int, int], tuple[float, float]] = {}
+
+        def ev(nodes):
+            new = [n for n in nodes if n not in cache and 0 <= n[0] < nI and 0 <= n[1] < nK]
+            if new:
+                s, ll = self._evaluate(new, d, weight)
+                for n, si, li in zip(new, s, ll):
+                    cache[n] = (float(si), float(li))
+
+        cand = []
+        if global_search:
+            ci, ck = self.coarse_step
+            cand += [(i, k) for i in range(ci // 2, nI, ci) for k in range(ck // 2, nK, ck)]
+        if start is not None:
+            cand.append(start)
+        ev(cand)
+        best = max(cache, key=lambda n: cache[n][1])
+        for _ in range(max_steps):
+            i, k = best
+            nb = [(i + a, k + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
+            ev(nb)
+            nxt = max((n for n in nb + [best] if n in cache), key=lambda n: cache[n][1])
+            if nxt == best:
+                break
+            best = nxt
+        i, k = best
+        ev([(i - 1, k), (i + 1, k), (i, k - 1), (i, k + 1)])
+
+        def vertex(lm, l0, lp):
+            den = lm - 2.0 * l0 + lp
+            return 0.0 if den >= 0 else float(np.clip(0.5 * (lm - lp) / den, -0.5, 0.5))
+
+        lw = np.log(self.wm_nodes)
+        off_i = vertex(cache[(i - 1, k)][1], cache[best][1], cache[(i + 1, k)][1]) \
+            if (i - 1, k) in cache and (i + 1, k) in cache else 0.0
+        off_k = vertex(cache[(i, k - 1)][1], cache[best][1], cache[(i, k + 1)][1]) \
+            if (i, k - 1) in cache and (i, k + 1) in cache else 0.0
+        wm = float(np.exp(np.interp(i + off_i, np.arange(nI), lw)))
+        phi = float(np.interp(k + off_k, np.arange(nK), self.phi_nodes))
+        return LatticeFit(i_wm=i, i_phi=k, s=cache[best][0], wm=wm, phi=phi, loglik=cache[best][1],
+                          n_evaluated=len(cache))
+
+    def derivatives(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, ∂u/∂ωm, ∂u/∂φ) at node (i, k) by central (one-sided at the edges) differences."""
+        nI, nK = self.wm_nodes.size, self.phi_nodes.size
+        u0 = self.response(i, k)
+
+        def diff(lo, hi, x_lo, x_hi):
+            return (self.response(*hi) - self.response(*lo)) / (x_hi - x_lo)
+
+        ilo, ihi = max(i - 1, 0), min(i + 1, nI - 1)
+        klo, khi = max(k - 1, 0), min(k + 1, nK - 1)
+        dwm = diff((ilo, k), (ihi, k), self.wm_nodes[ilo], self.wm_nodes[ihi])
+        dphi = diff((i, klo), (i, khi), self.phi_nodes[klo], self.phi_nodes[khi])
+        return u0, dwm, dphi

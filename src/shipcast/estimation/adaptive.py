@@ -25,8 +25,13 @@ How (details and measurements in docs/validation_adaptive.md):
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
    Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
    new gain (vectorised) so that the state is the new model's.
-5. **Integrity** (:class:`~shipcast.estimation.integrity.IntegrityMonitor`): windowed NIS ratio and
-   missing-channel fraction → ``extras["integrity"]`` 0/1 and ``extras["integrity.nis_window"]``.
+5. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
+   ``integrity_window_s`` exceeds ``integrity_threshold`` or a channel was missing for half of it
+   (:class:`~shipcast.estimation.integrity.IntegrityMonitor`; the gross failures, within seconds), or
+   when one channel's innovation ratio ν²/S, averaged over ``matching_s`` (300 s), exceeds
+   1 + ``channel_threshold`` (0.10): the slow test for a sensor that reads noise only, which the sea
+   fit would otherwise explain away as a smaller sea.  ``extras["integrity.nis_window"]`` is the
+   window's ratio and ``extras["innovation_ratio.<channel>"]`` the per-channel ones.
 
 Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
 converges back to the steady one (then the steady gain is used again).
@@ -89,6 +94,7 @@ class _Design:
     filt: DiscreteFilter
     F: np.ndarray  # (I − K H) Φ
     Sinv: np.ndarray
+    Sdiag_inv: np.ndarray  # 1 / diag(S)
     C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
 
@@ -103,32 +109,37 @@ class AdaptiveKF:
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
     ``model_error`` fit the model-error force noise (True); ``redesign_rel``, ``redesign_phi_rad``;
-    ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``max_heading_sigma_rad`` (15°);
+    ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
+    ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
+    of the DOF's channel), ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess.
     """
 
     def __init__(self, **params: Any):
         p = dict(params)
         self.window_s = _positive("window_s", p.pop("window_s", 600.0), "s")
-        self.refit_s = _positive("refit_s", p.pop("refit_s", 30.0), "s")
+        self.refit_s = _positive("refit_s", p.pop("refit_s", 60.0), "s")
         self.first_fit_s = _positive("first_fit_s", p.pop("first_fit_s", 120.0), "s")
         self.memory_s = _positive("memory_s", p.pop("memory_s", 3600.0), "s")
         band = p.pop("band_rad_s", (0.2, 3.0))
         self.band = (_positive("band_rad_s[0]", band[0], "rad/s"), _positive("band_rad_s[1]", band[1], "rad/s"))
         wr = p.pop("wm_range_rad_s", (0.3, 1.6))
         self.wm_range = (_positive("wm_range_rad_s[0]", wr[0], "rad/s"), _positive("wm_range_rad_s[1]", wr[1], "rad/s"))
-        self.wm_ratio = _positive("wm_ratio", p.pop("wm_ratio", 1.03), "")
+        self.wm_ratio = _positive("wm_ratio", p.pop("wm_ratio", 1.05), "")
         if self.wm_ratio <= 1.0:
             raise EstimatorError(f"estimator {NAME!r}: param wm_ratio must be > 1, got {self.wm_ratio!r}")
-        self.phi_step = _positive("phi_step_rad", p.pop("phi_step_rad", math.radians(5.0)), "rad")
-        self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 300.0), "s")
+        self.phi_step = _positive("phi_step_rad", p.pop("phi_step_rad", math.radians(7.5)), "rad")
+        self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
-        self.model_error = bool(p.pop("model_error", True))
+        self.model_error = bool(p.pop("model_error", False))
+        self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
+        self.sigma_matching = bool(p.pop("sigma_matching", True))
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.05), "")
         self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(3.0)), "rad")
         self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
         self.integrity_window_s = _positive("integrity_window_s", p.pop("integrity_window_s", 30.0), "s")
         self.integrity_threshold = _positive("integrity_threshold", p.pop("integrity_threshold", 2.0), "")
+        self.channel_threshold = _positive("channel_threshold", p.pop("channel_threshold", 0.10), "")
         self.max_heading_sigma = _positive("max_heading_sigma_rad", p.pop("max_heading_sigma_rad", math.radians(15.0)),
                                            "rad")
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
@@ -214,6 +225,18 @@ class AdaptiveKF:
         self._monitor = IntegrityMonitor(window=max(int(round(self.integrity_window_s / dt)), 2), n_channels=p,
                                          threshold=self.integrity_threshold)
         self._out_idx = [ctx.outputs.index(d) for d in self._dofs]
+        self._ratio = np.ones(p)
+        self._channel_alarm = False
+        self._alpha = min(1.0, dt / self.matching_s)
+        self._ones = np.ones(len(self._dofs))
+        self._zshape = (p,)
+        self._all_used = np.ones(p, dtype=bool)
+        self._dofs_only = tuple(ctx.outputs) == tuple(self._dofs)
+        self._sig_cache = None
+        self._ratio_keys = [f"innovation_ratio.{ch}" for ch in self._channels]
+        self._ratio_cache = dict.fromkeys(self._ratio_keys, 1.0)
+        self._sea_cache = self._sea_extras()
+        self._dof_chan = np.array([self._channels.index(d) if d in self._channels else -1 for d in self._dofs])
         self._n_out = len(ctx.outputs)
         LOG.debug("adaptive-kf: %d x %d lattice, %d bins, window %d samples", wm_nodes.size, phi_nodes.size,
                   self._bins.omega.size, self._n_win)
@@ -245,7 +268,7 @@ class AdaptiveKF:
         K, Pp, S = filt.steady_gain(np.ones(len(self._channels), dtype=bool))
         C_out = model.output_rows(self._dofs)
         return _Design(wm=wm, phi=phi, hs=hs, q=np.asarray(q, dtype=float).copy(), model=model, filt=filt,
-                       F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), C_out=C_out,
+                       F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
                        out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out))
 
     # ------------------------------------------------------------------ per sample
@@ -254,22 +277,27 @@ class AdaptiveKF:
         if self._ctx is None:
             raise EstimatorError(f"estimator {NAME!r}: update before start")
         z = np.asarray(z, dtype=float)
-        if z.shape != (len(self._channels),):
-            raise EstimatorError(f"estimator {NAME!r}: z must have shape ({len(self._channels)},) at t = {t_s:g} s, "
-                                 f"got {z.shape}")
-        if np.isinf(z).any():
-            raise EstimatorError(f"estimator {NAME!r}: infinite measurement at t = {t_s:g} s (use NaN for a missing one)")
+        if z.shape != self._zshape:
+            raise EstimatorError(f"estimator {NAME!r}: z must have shape {self._zshape} at t = {t_s:g} s, got {z.shape}")
         d = self._design
         f = d.filt
         x_prior = f.Phi @ self._x if self._n_seen else self._x
         zp = f.H @ x_prior
-        used = ~np.isnan(z)
+        total = float(z.sum())
+        complete = total == total and total not in (math.inf, -math.inf)  # one test for no NaN and no inf
+        if not complete and np.isinf(z).any():
+            raise EstimatorError(f"estimator {NAME!r}: infinite measurement at t = {t_s:g} s (use NaN for a missing one)")
         nis = math.nan
-        if self._steady and used.all():
+        if self._steady and complete:
             nu = z - zp
             self._x = x_prior + f.K @ nu
             nis = float(nu @ d.Sinv @ nu)
+            # innovation covariance matching, per channel: EWMA of ν_j² / S_jj (1 when consistent)
+            self._ratio += self._alpha * (nu * nu * d.Sdiag_inv - self._ratio)
+            self._buf[self._n_seen % self._n_win] = z
+            used = self._all_used
         else:
+            used = ~np.isnan(z)
             P = f.Phi @ self._P @ f.Phi.T + f.Qd if self._n_seen else self._P
             if used.any():
                 Hs = f.H[used]
@@ -285,36 +313,58 @@ class AdaptiveKF:
             else:
                 self._x, Pn = x_prior, P
             self._P = 0.5 * (Pn + Pn.T)
-            if used.all() and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
+            if complete and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
                 self._steady = True
-        # buffer (missing channels imputed with the prediction, for the periodogram)
-        self._buf[self._n_seen % self._n_win] = np.where(used, z, zp)
+            # missing channels imputed with the prediction, for the periodogram
+            self._buf[self._n_seen % self._n_win] = np.where(used, z, zp)
         self._n_seen += 1
         self._t = float(t_s)
-        degraded, ratio = self._monitor.push(nis, used)
+        degraded, ratio = self._monitor.push(nis, used, complete)
+        if self._t >= self.matching_s:  # the slow per-channel test (a channel that reads noise only)
+            if self._channel_alarm:
+                self._channel_alarm = bool((self._ratio > 1.0 + 0.5 * self.channel_threshold).any())
+            else:
+                self._channel_alarm = bool((self._ratio > 1.0 + self.channel_threshold).any())
+            degraded = degraded or self._channel_alarm
         if self._t >= self._next_segment:
             self._store_segment()
         if self._t >= self._next_fit:
             self._refit()
-        mean = np.full(self._n_out, np.nan)
-        sig = np.full(self._n_out, np.nan)
         d = self._design
-        mean[self._out_idx] = d.C_out @ self._x
-        var = d.out_var if self._steady else np.einsum("kn,nm,km->k", d.C_out, self._P, d.C_out)
-        sig[self._out_idx] = np.sqrt(np.maximum(var, 0.0))
-        extras = {"nis": nis, "integrity": float(degraded), "integrity.nis_window": ratio}
-        extras.update(self._sea_extras())
+        if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
+            var = d.out_var if self._steady else np.einsum("kn,nm,km->k", d.C_out, self._P, d.C_out)
+            self._sig_cache = np.sqrt(np.maximum(var, 0.0)) * self._inflation()
+        if self._dofs_only:
+            mean, sig = d.C_out @ self._x, self._sig_cache.copy()
+        else:
+            mean = np.full(self._n_out, np.nan)
+            sig = np.full(self._n_out, np.nan)
+            mean[self._out_idx] = d.C_out @ self._x
+            sig[self._out_idx] = self._sig_cache
+        extras = {"nis": nis, "integrity": 1.0 if degraded else 0.0, "integrity.nis_window": ratio}
+        extras.update(self._sea_cache)
+        if self._n_seen % 10 == 0:
+            self._ratio_cache = dict(zip(self._ratio_keys, self._ratio.tolist()))
+        extras.update(self._ratio_cache)
         return Estimate(mean=mean, sigma=sig, extras=extras)
+
+    def _inflation(self) -> np.ndarray:
+        """σ factor per estimated DOF from innovation covariance matching: √max(1, ν²/S) of the channel
+        that measures the DOF (1 for a DOF no channel measures, or with ``sigma_matching`` off)."""
+        if not self.sigma_matching or self._t < self.matching_s:
+            return self._ones
+        r = np.sqrt(np.maximum(self._ratio, 1.0))
+        return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
         tau = np.atleast_1d(np.asarray(horizons_s, dtype=float))
-        if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0):
-            raise EstimatorError(f"estimator {NAME!r}: horizons must be finite and >= 0 s, got {tau!r}")
         d = self._design
         key = tau.tobytes()
         hit = self._pred_cache.get(key)
         if hit is None:
+            if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0):
+                raise EstimatorError(f"estimator {NAME!r}: horizons must be finite and >= 0 s, got {tau!r}")
             Phi = transition_matrices(d.model.A, tau)
             CPhi = np.einsum("kn,hnm->hkm", d.C_out, Phi)
             X = d.filt.X
@@ -329,8 +379,11 @@ class AdaptiveKF:
             M = CPhi @ (X - P0)  # (H, k, n)
             var = base[None, :] - np.einsum("hkn,hkn->hk", M, CPhi)
             sig = np.sqrt(np.maximum(var, 0.0))
+            sig.setflags(write=False)
             if self._steady:
                 self._pred_cache[skey] = sig
+        if self._dofs_only:
+            return Forecast(mean=CPhi @ self._x, sigma=sig)
         H = tau.size
         mean = np.full((H, self._n_out), np.nan)
         sigma = np.full((H, self._n_out), np.nan)
@@ -384,6 +437,13 @@ class AdaptiveKF:
             sig = np.sqrt(np.maximum(np.diag(crb), 0.0))
         except np.linalg.LinAlgError:
             sig = np.full(3, np.inf)
+        # |φ| resolved? the likelihood-ratio interval along φ: where it reaches head (or following) seas
+        # the local bound is not the whole story (|φ| is folded at 0 and π, the likelihood is flat there)
+        phi_lo, phi_hi = self._lattice.heading_interval(D, weight=weight, i=fit.i_wm, k=fit.i_phi)
+        unresolved = (phi_lo <= 1e-9) or (phi_hi >= math.pi - 1e-9)
+        phi_sigma = float(sig[1])
+        if unresolved:  # report the interval's half-width as the bound, as a 1σ figure
+            phi_sigma = max(phi_sigma, 0.5 * (phi_hi - phi_lo) / 1.96, self.max_heading_sigma * (1 + 1e-9))
         # model error and Hs at the refined point (its model is built only when the point moved)
         d0 = self._design
         moved = (abs(math.log(fit.wm / d0.wm)) > self.redesign_rel or abs(fit.phi - d0.phi) > self.redesign_phi
@@ -404,8 +464,10 @@ class AdaptiveKF:
         if T is None:
             q = np.zeros(len(self._E_dofs))
         hs = math.sqrt(s)
-        self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": float(sig[1]),
+        self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
+                     "phi_interval": (phi_lo, phi_hi),
                      "hs": hs, "hs_sigma": float(sig[2]) / (2.0 * hs), "segments": float(D.shape[0]), "t": t}
+        self._sea_cache = self._sea_extras()
         q_old = d0.q
         q_moved = np.any(np.abs(q - q_old) > self.redesign_rel * np.maximum(q_old, 1e-300) + 1e-300) and (
             np.any(q > 0) or np.any(q_old > 0))
@@ -452,14 +514,17 @@ class AdaptiveKF:
 
     def sea_estimate(self) -> dict[str, Any]:
         """Final values for ``scores.sea_estimate``: ``wm_rad_s``, ``hs_m``, ``heading_rad`` (|φ|, report
-        convention; None where its Cramér–Rao bound exceeds ``max_heading_sigma_rad``), their σ, the
-        heading's bound ``heading_crb_rad``, the model-error intensities and the fit counters."""
+        convention; None where head or following seas cannot be excluded or its bound exceeds
+        ``max_heading_sigma_rad``), their σ, the heading's bound ``heading_crb_rad`` (in head seas: half the
+        95 % likelihood-ratio interval ``heading_interval_rad`` over 1.96), the model-error intensities and the fit counters."""
         e = self._sea_extras()
         d = self._design
         head = e["sea.heading"]
         return {"wm_rad_s": e["sea.wm"], "wm_sigma_rad_s": e["sea.wm.sigma"], "hs_m": e["sea.hs"],
                 "hs_sigma_m": e["sea.hs.sigma"], "heading_rad": None if not math.isfinite(head) else head,
-                "heading_crb_rad": e["sea.heading.sigma"], "heading_convention": "|phi|, report (0 = head seas)",
+                "heading_crb_rad": e["sea.heading.sigma"],
+                "heading_interval_rad": list(self._fit.get("phi_interval", (math.nan, math.nan))),
+                "heading_convention": "|phi|, report (0 = head seas)",
                 "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "default_guess": dict(self.guess)}

@@ -48,17 +48,22 @@ class IntegrityMonitor:
         self.threshold = float(threshold)
         self.clear = float(clear)
         self.max_missing = float(max_missing)
-        self._nis = np.zeros(self.window)
-        self._dof = np.zeros(self.window)
-        self._miss = np.zeros((self.window, n_channels), dtype=bool)
-        self._miss_count = np.zeros(n_channels, dtype=int)
+        # plain Python lists and floats: this runs once per sample and numpy's per-call overhead on
+        # length-p arrays (~1 µs each) would be most of the cost
+        self._nis = [0.0] * self.window
+        self._dof = [0] * self.window
+        self._p = int(n_channels)
+        self._none_missing = (0,) * n_channels
+        self._miss: list[tuple[int, ...]] = [self._none_missing] * self.window
+        self._miss_count = [0] * n_channels
         self._sum_nis = 0.0
-        self._sum_dof = 0.0
+        self._sum_dof = 0
         self._k = 0
         self.degraded = False
 
-    def push(self, nis: float, used: np.ndarray) -> tuple[bool, float]:
-        """Add one sample's NIS (NaN when nothing was measured) and its used-channel mask (p,) bool.
+    def push(self, nis: float, used: np.ndarray, complete: bool = False) -> tuple[bool, float]:
+        """Add one sample's NIS (NaN when nothing was measured) and its used-channel mask (p,) bool
+        (``complete``: every channel was used, which skips looking at the mask).
 
         Returns (degraded, r) with r the window's NIS ratio (NaN until one channel was used).
         """
@@ -66,20 +71,25 @@ class IntegrityMonitor:
         if self._k >= self.window:
             self._sum_nis -= self._nis[j]
             self._sum_dof -= self._dof[j]
-            self._miss_count -= self._miss[j]
-        dof = float(np.count_nonzero(used))
+            old = self._miss[j]
+            if old is not self._none_missing and any(old):
+                self._miss_count = [c - o for c, o in zip(self._miss_count, old)]
+        if complete:
+            miss, dof = self._none_missing, self._p
+        else:
+            miss = tuple(0 if u else 1 for u in used.tolist())
+            dof = len(miss) - sum(miss)
         v = float(nis) if dof > 0 and math.isfinite(nis) else 0.0
-        self._nis[j], self._dof[j] = v, dof
-        self._miss[j] = ~used
-        self._miss_count += ~used
+        self._nis[j], self._dof[j], self._miss[j] = v, dof, miss
+        if miss is not self._none_missing and any(miss):
+            self._miss_count = [c + o for c, o in zip(self._miss_count, miss)]
         self._sum_nis += v
         self._sum_dof += dof
         self._k += 1
         r = self._sum_nis / self._sum_dof if self._sum_dof > 0 else math.nan
-        filled = min(self._k, self.window)
-        missing = self._miss_count.max() > self.max_missing * filled if self._k >= self.window else False
-        if filled < self.window:  # too few samples for a verdict
+        if self._k < self.window:  # too few samples for a verdict
             return self.degraded, r
+        missing = max(self._miss_count) > self.max_missing * self.window
         if self.degraded:
             self.degraded = missing or not (r < self.clear * self.threshold)
         else:

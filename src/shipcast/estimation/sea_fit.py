@@ -338,6 +338,46 @@ class SeaLattice:
         return LatticeFit(i_wm=i, i_phi=k, s=cache[best][0], wm=wm, phi=phi, loglik=cache[best][1],
                           n_evaluated=len(cache))
 
+    def heading_interval(self, d: np.ndarray, *, weight: float, i: int, k: int, drop: float = 1.92) -> tuple[float, float]:
+        """The profile likelihood-ratio interval of |φ| (rad) around the best node (i, k).
+
+        Walks the φ nodes outwards from ``k``; at each it maximises ℓ over ωm by following the ridge
+        (ωm and φ trade off through the encounter frequency) from the previous step's ωm node, and stops
+        where ℓ falls ``drop`` (1.92 = χ²₁ 95 %/2) below the best.  Returns the (lower, upper) node
+        headings inside; a lower end at a φ = 0 node (or an upper at π) means that head (following)
+        seas cannot be excluded."""
+        nI, nK = self.wm_nodes.size, self.phi_nodes.size
+        memo: dict[tuple[int, int], float] = {}
+
+        def ll(ii, kk):
+            if (ii, kk) not in memo:
+                memo[(ii, kk)] = float(self._evaluate([(ii, kk)], d, weight)[1][0])
+            return memo[(ii, kk)]
+
+        def ridge(ii, kk):
+            best_i = ii
+            for step in (-1, 1):
+                j = ii + step
+                while 0 <= j < nI and ll(j, kk) > ll(best_i, kk):
+                    best_i = j
+                    j += step
+            return best_i, ll(best_i, kk)
+
+        best = ll(i, k)
+        lo, ii = k, i
+        while lo > 0:
+            ii, v = ridge(ii, lo - 1)
+            if v < best - drop:
+                break
+            lo -= 1
+        hi, ii = k, i
+        while hi < nK - 1:
+            ii, v = ridge(ii, hi + 1)
+            if v < best - drop:
+                break
+            hi += 1
+        return float(self.phi_nodes[lo]), float(self.phi_nodes[hi])
+
     def derivatives(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, ∂u/∂ωm, ∂u/∂φ) at node (i, k) by central (one-sided at the edges) differences."""
         nI, nK = self.wm_nodes.size, self.phi_nodes.size

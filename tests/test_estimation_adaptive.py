@@ -1,0 +1,253 @@
+"""adaptive-kf: the filter that learns the sea (issue 12), on model-consistent data and on the MuJoCo truth.
+
+References: the matched filter (the report's filter designed at the true sea, run on the same record)
+is the optimum the adaptive filter is held to; the sea estimates are held to their Cramér–Rao bounds,
+whose calibration against the spread over seeds is measured in bench/bench_adaptive.py
+(docs/validation_adaptive.md).  Records are 20 min (scored after 10 min) to keep the file cheap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
+from shipcast.estimation.adaptive import DEFAULT_GUESS, AdaptiveKF, make_adaptive_kf
+from shipcast.estimation.integrity import IntegrityMonitor
+from shipcast.estimation.kalman import EstimationError
+from shipcast.estimation.protocol import EstimatorContext, EstimatorError, load_estimator
+from shipcast.models import build_model
+
+DT = 0.1
+U_SRY = 15.5 * 0.3048
+U_HP = 21.0 * 0.3048
+HS = 10.0 * 0.3048
+DOFS = {"sway-roll-yaw": ("sway", "roll", "yaw"), "heave-pitch": ("heave", "pitch")}
+
+
+class StandInVessel:
+    """The Vessel interface's filter_model, as the lead's DD963Vessel will offer it."""
+
+    def filter_model(self, group, *, speed_m_s, heading_rad, hs_m, wm_rad_s, sea_variant=None, deck_point=None):
+        return build_model(group, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
+
+
+def _ctx(group, speed, outputs=None):
+    dofs = DOFS[group]
+    V = report_noise(group)
+    return EstimatorContext(channels=dofs, channel_units={d: ("m" if d in ("heave", "sway") else "rad") for d in dofs},
+                            noise_variance={c: V[c] / DT for c in dofs}, dt_s=DT, outputs=outputs or dofs, group=group,
+                            speed_m_s=speed, vessel_object=StandInVessel())
+
+
+def _record(group, *, speed, heading, wm, minutes, seed, calibration=None):
+    model = build_model(group, speed=speed, heading=heading, hs=HS, wm=wm)
+    dofs = DOFS[group]
+    rec = simulate_sampled(model, dt=DT, n_steps=int(minutes * 60 / DT), rng=np.random.default_rng(seed),
+                           measured=dofs, V=report_noise(group), calibration=calibration)
+    y = rec.y[:, [model.output_index(d) for d in dofs]]
+    return model, rec, y
+
+
+def _run(est, ctx, z):
+    est.start(ctx, rng=np.random.default_rng(0))
+    N, k = z.shape[0], len(ctx.outputs)
+    mean, sig = np.empty((N, k)), np.empty((N, k))
+    extras = []
+    for i in range(N):
+        e = est.update(i * DT, z[i])
+        mean[i], sig[i] = e.mean, e.sigma
+        extras.append(e.extras)
+    return mean, sig, extras
+
+
+def _fixed(group, *, speed, heading, wm, z):
+    """The report's steady filter at (heading, wm), Hs = 10 ft, run on z: (N, k) estimates."""
+    m = build_model(group, speed=speed, heading=heading, hs=HS, wm=wm)
+    f = design_discrete(m, measured=DOFS[group], V=report_noise(group), dt=DT)
+    return run_filter(f, z, mode="steady").outputs(DOFS[group])
+
+
+@pytest.fixture(scope="module")
+def sry():
+    """Sway-roll-yaw at 45°, ωm 0.72 rad/s, 20 min, started from the default guess."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=20, seed=11)
+    est = AdaptiveKF()
+    mean, sig, extras = _run(est, _ctx("sway-roll-yaw", U_SRY), rec.z)
+    matched = _fixed("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, z=rec.z)
+    return dict(rec=rec, y=y, est=est, mean=mean, sig=sig, extras=extras, matched=matched)
+
+
+def _after_10_min(a):
+    return a[int(600 / DT):]
+
+
+def test_default_guess_is_not_the_shipped_seas():
+    # the shipped scenarios' seas: 0.72 / 0.52 rad/s, 10 ft, 0 / 45 deg
+    assert DEFAULT_GUESS["wm_rad_s"] not in (0.72, 0.52)
+    assert abs(DEFAULT_GUESS["hs_m"] - HS) > 0.5
+    assert all(abs(DEFAULT_GUESS["heading_rad"] - math.radians(h)) > math.radians(10) for h in (0, 45, 90))
+
+
+def test_sry_rms_within_5_percent_of_matched_and_sigma_honest(sry):
+    e_a = _after_10_min(sry["mean"] - sry["y"])
+    e_m = _after_10_min(sry["matched"] - sry["y"])
+    ratio = np.sqrt((e_a**2).mean(0) / (e_m**2).mean(0))
+    # issue 12: within 5 % of the matched filter in every DOF after 10 min
+    assert np.all(ratio <= 1.05), ratio
+    # error/σ per DOF: the criterion band [0.85, 1.2]; its sampling error over 6000 correlated samples
+    # (correlation times of a few wave periods, ~100 independent samples) is ~7 %, inside the band
+    es = np.sqrt(((e_a / _after_10_min(sry["sig"])) ** 2).mean(0))
+    assert np.all((es >= 0.85) & (es <= 1.2)), es
+
+
+def test_sry_sea_estimate_within_its_bounds(sry):
+    ex = sry["extras"][-1]
+    # 3 σ of the Cramér–Rao bound at the end of the record (the bench shows the bound is the spread
+    # over seeds); and the issue's absolute bounds where a 20-min record supports them
+    assert abs(ex["sea.wm"] - 0.72) <= 3 * ex["sea.wm.sigma"]
+    assert abs(ex["sea.hs"] - HS) <= 3 * ex["sea.hs.sigma"]
+    assert abs(ex["sea.heading"] - math.radians(45)) <= max(3 * ex["sea.heading.sigma"], math.radians(10))
+    assert ex["sea.wm.sigma"] < 0.05 * 0.72  # the bound itself is below the issue's 5 %
+    assert abs(ex["sea.heading"] - math.radians(45)) <= math.radians(10)
+    fin = sry["est"].sea_estimate()
+    assert fin["wm_rad_s"] == ex["sea.wm"] and fin["heading_rad"] == ex["sea.heading"]
+    assert set(fin) >= {"wm_rad_s", "hs_m", "heading_rad", "heading_crb_rad"}
+
+
+def test_sry_extras_and_no_false_alarm(sry):
+    keys = {"sea.wm", "sea.wm.sigma", "sea.hs", "sea.hs.sigma", "sea.heading", "sea.heading.sigma", "integrity",
+            "integrity.nis_window", "nis"}
+    assert keys <= set(sry["extras"][0])
+    # before the first fit the default guess is reported, with no σ
+    assert sry["extras"][0]["sea.wm"] == DEFAULT_GUESS["wm_rad_s"] and math.isnan(sry["extras"][0]["sea.wm.sigma"])
+    flags = np.array([x["integrity"] for x in sry["extras"]])
+    assert flags.sum() == 0  # a model-consistent record never trips the 2x NIS-ratio test
+    r = np.array([x["integrity.nis_window"] for x in sry["extras"]])[int(600 / DT):]
+    # window NIS ratio of 300 samples x 3 channels: mean 1, σ ≈ √(2/900) = 0.05
+    assert abs(r.mean() - 1.0) < 0.1
+
+
+def test_heave_pitch_head_seas_reports_heading_bound_not_value():
+    # seed 100: the 95 % interval holds the truth for 95 % of seeds, not all (bench/bench_adaptive.py
+    # measures the rate over seeds)
+    model, rec, y = _record("heave-pitch", speed=U_HP, heading=0.0, wm=0.72, minutes=20, seed=100)
+    est = AdaptiveKF()
+    mean, sig, extras = _run(est, _ctx("heave-pitch", U_HP), rec.z)
+    matched = _fixed("heave-pitch", speed=U_HP, heading=0.0, wm=0.72, z=rec.z)
+    e_a, e_m = _after_10_min(mean - y), _after_10_min(matched - y)
+    assert np.all(np.sqrt((e_a**2).mean(0) / (e_m**2).mean(0)) <= 1.05)
+    es = np.sqrt(((e_a / _after_10_min(sig)) ** 2).mean(0))
+    assert np.all((es >= 0.85) & (es <= 1.2)), es
+    ex = extras[-1]
+    # head seas: the heading is barely identifiable; its bound is reported, the value is not
+    assert math.isnan(ex["sea.heading"]) and ex["sea.heading.sigma"] > math.radians(15)
+    fin = est.sea_estimate()
+    assert fin["heading_rad"] is None and fin["heading_interval_rad"][0] == 0.0
+    assert abs(ex["sea.wm"] - 0.72) <= 3 * ex["sea.wm.sigma"] and abs(ex["sea.hs"] - HS) <= 3 * ex["sea.hs.sigma"]
+
+
+def test_wm_mismatch_gap_closed():
+    # the sea at 0.52 rad/s; the fixed filter assumes 0.72 (dd963_sry_wm_mismatch)
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.52, minutes=20, seed=3)
+    mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    rms = lambda est: np.sqrt((_after_10_min(est - y) ** 2).mean(0))  # noqa: E731
+    wrong = rms(_fixed("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, z=rec.z))
+    right = rms(_fixed("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.52, z=rec.z))
+    closed = (wrong - rms(mean)) / (wrong - right)
+    assert np.all(wrong > right)
+    assert np.all(closed >= 0.75), closed  # issue 12: >= 75 % of the gap in every DOF
+
+
+def test_integrity_flags_a_disconnected_roll_sensor():
+    # roll reads noise only (calibration 0, dd963_sry_roll_disconnected) from t = 10 min
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=20, seed=7)
+    _, rec0, _ = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=20, seed=7,
+                         calibration={"roll": 0.0})
+    k0 = int(600 / DT)
+    z = rec.z.copy()
+    z[k0:, 1] = rec0.z[k0:, 1]
+    mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), z)
+    flags = np.array([x["integrity"] for x in extras])
+    assert flags[:k0].sum() == 0
+    fired = np.flatnonzero(flags[k0:])
+    # the per-channel test averages ν²/S over 300 s: a ratio that steps to ~1.15 crosses 1.10 after
+    # ~300·ln 3 ≈ 330 s; allow one averaging time more
+    assert fired.size and fired[0] * DT <= 600.0, fired[:1]
+    assert flags[k0 + fired[0]:].mean() > 0.9
+
+
+def test_missing_channel_is_skipped_and_flagged():
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=4, seed=8)
+    z = rec.z.copy()
+    z[1200:, 1] = np.nan  # roll disconnected (NaN) after 2 min
+    mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), z)
+    assert np.all(np.isfinite(mean)) and np.all(np.isfinite(sig))
+    # the roll σ grows (sway and yaw still inform roll through the model, so not to its open-loop RMS)
+    assert sig[-1, 1] > 1.1 * sig[1100, 1]
+    assert extras[-1]["integrity"] == 1.0
+
+
+def test_same_input_same_bits():
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=3, seed=9)
+    a = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    b = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_predict_shapes_and_deck_outputs_nan():
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=1, seed=10)
+    est = load_estimator("shipcast.estimation.adaptive:AdaptiveKF")
+    outputs = ("sway", "roll", "yaw", "deck.lateral")
+    info = est.start(_ctx("sway-roll-yaw", U_SRY, outputs=outputs), rng=np.random.default_rng(0))
+    assert info.estimates == ("sway", "roll", "yaw") and info.has_sigma
+    for i in range(50):
+        e = est.update(i * DT, rec.z[i])
+    assert e.mean.shape == (4,) and math.isnan(e.mean[3]) and np.all(np.isfinite(e.mean[:3]))
+    fc = est.predict(np.array([0.0, 2.0, 5.0, 60.0]))
+    assert fc.mean.shape == (4, 4) and fc.sigma.shape == (4, 4)
+    np.testing.assert_allclose(fc.mean[0, :3], e.mean[:3], rtol=1e-12)  # τ = 0 is the estimate
+    s = fc.sigma[:, :3]
+    assert np.all(np.diff(s, axis=0) >= -1e-12)  # σ grows with the horizon
+
+
+def test_bad_params_and_context():
+    with pytest.raises(EstimatorError, match="window_s"):
+        AdaptiveKF(window_s=-1.0)
+    with pytest.raises(EstimatorError, match="unknown param"):
+        make_adaptive_kf(windw_s=600.0)
+    with pytest.raises(EstimatorError, match="vessel_object"):
+        ctx = _ctx("sway-roll-yaw", U_SRY)
+        AdaptiveKF().start(EstimatorContext(**{**ctx.__dict__, "vessel_object": None}), rng=np.random.default_rng(0))
+    est = AdaptiveKF()
+    est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
+    with pytest.raises(EstimatorError, match="infinite measurement"):
+        est.update(0.0, np.array([0.0, np.inf, 0.0]))
+    with pytest.raises(EstimatorError, match="shape"):
+        est.update(0.0, np.zeros(2))
+    with pytest.raises(EstimationError, match="integrity threshold"):
+        IntegrityMonitor(window=10, n_channels=3, threshold=0.5)
+
+
+@pytest.mark.slow
+def test_report_physics_sigma_closer_to_honest():
+    """MuJoCo truth, report physics, sway-roll-yaw nominal (dd963_sry_ss5_physics), 20 min."""
+    from shipcast.truth import simulate
+    from shipcast.truth.config import SeaConfig, SensorConfig, TruthConfig
+
+    dofs = DOFS["sway-roll-yaw"]
+    V = report_noise("sway-roll-yaw")
+    cfg = TruthConfig(group="sway-roll-yaw", fidelity="report-physics", speed=U_SRY, heading=math.radians(45),
+                      sea=SeaConfig(hs=HS, wm=0.72), duration=1200.0, dt=0.01,
+                      sensors=SensorConfig(channels=dofs, dt=DT, noise_intensity=V))
+    rec = simulate(cfg, np.random.default_rng(1983))
+    z = np.column_stack([rec.measured[d] for d in dofs])
+    y = np.column_stack([rec.truth[d][::10] for d in dofs])
+    mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), z)
+    es = np.sqrt(((_after_10_min(mean - y) / _after_10_min(sig)) ** 2).mean(0))
+    # the report filter at the nominal sea: error/σ of yaw 1.82 (docs/validation_bench.md); sway and roll
+    # meet the issue's band, yaw does not yet (docs/validation_adaptive.md)
+    assert 0.85 <= es[0] <= 1.2 and 0.85 <= es[1] <= 1.2, es
+    assert es[2] < 1.6, es

@@ -122,15 +122,19 @@ class Physics:
 
 @dataclass(frozen=True)
 class SeaChange:
-    """A change of sea state: from ``t_start`` to ``t_end`` (s) Hs and ωm ramp linearly to ``hs``, ``wm``.
+    """A change of sea state: from ``t_start`` to ``t_end`` (s) Hs and ωm ramp linearly to ``hs``, ``wm``,
+    and (when ``heading`` is given, rad, report φ) the relative wave heading ramps linearly to ``heading``.
 
-    ``t_end == t_start`` is a step.  Applies to the wind sea of a component sea.
+    ``t_end == t_start`` is a step.  Hs and ωm apply to the wind sea of a component sea.  A heading
+    change is a ship turn: every part of the sea (the swell too) turns by the same angle relative to the
+    ship.  ``heading`` None keeps the heading.
     """
 
     t_start: float
     t_end: float
     hs: float
     wm: float
+    heading: float | None = None
 
     def __post_init__(self):
         t0 = _finite("sea.changes.t_start", self.t_start, "s")
@@ -141,6 +145,12 @@ class SeaChange:
         _set(self, "t_end", t1)
         _set(self, "hs", _positive("sea.changes.hs", self.hs, "m"))
         _set(self, "wm", _positive("sea.changes.wm", self.wm, "rad/s"))
+        if self.heading is not None:
+            h = _finite("sea.changes.heading", self.heading, "rad")
+            if abs(h) > 2 * math.pi + 1e-9:
+                raise TruthConfigError(f"sea.changes.heading must be in radians (|heading| <= 2π), got {h!r}; "
+                                       "did you pass degrees?")
+            _set(self, "heading", h)
 
 
 @dataclass(frozen=True)
@@ -230,6 +240,30 @@ class SeaConfig:
             if b.t_start < a.t_end:
                 raise TruthConfigError(f"sea.changes overlap: one ends at {a.t_end} s, the next starts at {b.t_start} s")
         _set(self, "changes", ch)
+
+    @property
+    def turns(self) -> bool:
+        """True when a change moves the relative wave heading (a ship turn)."""
+        return any(c.heading is not None for c in self.changes)
+
+    def heading_at(self, t, heading0: float):
+        """Relative heading φ(t) (rad) of the wind sea, shaped like ``t`` (s): ``heading0`` (the run's
+        heading) ramped or stepped by the changes that carry a heading, piecewise linear."""
+        import numpy as np
+
+        t = np.asarray(t, dtype=float)
+        ph = np.full(t.shape, float(heading0))
+        p0 = float(heading0)
+        for c in self.changes:
+            if c.heading is None:
+                continue
+            if c.t_end > c.t_start:
+                f = np.clip((t - c.t_start) / (c.t_end - c.t_start), 0.0, 1.0)
+            else:
+                f = (t >= c.t_start).astype(float)
+            ph = np.where(t >= c.t_start, p0 + f * (c.heading - p0), ph)
+            p0 = c.heading
+        return ph
 
     def state_at(self, t) -> tuple:
         """(hs(t), wm(t)) of the wind sea, arrays shaped like ``t`` (s): piecewise-linear ramps/steps."""
@@ -424,6 +458,14 @@ class TruthConfig:
                 base = ch.split(".")[0]
                 if base in CHANNEL_BASES and base not in GROUP_DOFS[self.group]:
                     raise TruthConfigError(f"sensor channel {ch!r}: group {self.group!r} does not move {base}")
+        if self.group != "heave-pitch" and self.sea.spreading_s is None:
+            for c in self.sea.changes:
+                if c.heading is not None and abs(math.sin(c.heading)) < math.sin(math.radians(1.0)):
+                    raise TruthConfigError(
+                        f"sea.changes.heading {math.degrees(c.heading):.3g} deg: group {self.group!r} is not excited in "
+                        "head or following long-crested seas (lateral forces scale with sin φ)")
+        if self.sea.turns and self.sea.spectrum == "regular":
+            raise TruthConfigError("sea.changes with a heading need a component sea, not sea.spectrum 'regular'")
         if self.group != "heave-pitch" and abs(math.sin(self.heading)) < math.sin(math.radians(1.0)) \
                 and self.sea.spreading_s is None:
             raise TruthConfigError(

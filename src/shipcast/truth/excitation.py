@@ -13,7 +13,10 @@ these arrays, so its cost does not depend on the number of wave components.
   transfer function at the wave (or encounter) frequency.
 * :func:`component_excitation` — the report-physics and realistic-sea seas: ≥ 200
   random-phase components (:mod:`shipcast.sea.realisation`), forces from
-  ``shipcast.models.force_rao`` per component (eqs 13, 18, 19).
+  ``shipcast.models.force_rao`` per component (eqs 13, 18, 19); while the ship turns (a
+  ``SeaChange`` with a heading) :func:`turning_series` integrates each component's encounter phase
+  and follows its force transfer function with the relative heading.  The hull's own coefficients
+  stay those of the initial heading (the simulator builds them once).
 """
 
 from __future__ import annotations
@@ -269,14 +272,22 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excit
     F = np.zeros((t.size, len(_force_dofs(config.group))))
     eta = np.zeros(t.size)
     xi0, v0 = np.zeros(6), np.zeros(6)
+    if sea.turns and not (ph.exact_spectrum and ph.force_at_wave_frequency):
+        raise TruthConfigError("sea.changes with a heading (a ship turn) need physics.exact_spectrum and "
+                               "physics.force_at_wave_frequency: the model's encounter-frequency forms have no turn")
     for comp, scale in parts:
         w_eval = comp.omega if ph.force_at_wave_frequency else comp.omega_e
         H = group_force_rao(config, w_eval, comp.heading)
         c = comp.amplitude * np.exp(1j * comp.phase)
         coef = np.column_stack([c, c[:, None] * H])
-        out = component_series(t, omega_e=comp.omega_e, coefficients=coef, amplitude_scale=scale)
-        eta += out[:, 0]
-        F += out[:, 1:]
+        if sea.turns:
+            e_k, F_k = turning_series(config, comp, t, scale, g)
+            eta += e_k
+            F += F_k
+        else:
+            out = component_series(t, omega_e=comp.omega_e, coefficients=coef, amplitude_scale=scale)
+            eta += out[:, 0]
+            F += out[:, 1:]
         s0 = np.ones(comp.n) if scale is None else np.asarray(scale(t[:1]))[0]
         x, v = linear_steady_state(config, comp.omega_e, coef[:, 1:] * s0[:, None])
         xi0 += x
@@ -287,6 +298,77 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator) -> Excit
             "short_crested": spreading is not None}
     meta["start"] = "linear steady state of the components"
     return Excitation(forces=_embed(config.group, F), eta=eta, meta=meta, xi0=xi0, v0=v0)
+
+
+def _turn_integral(config: TruthConfig, beta: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """∫₀ᵗ cos(β_k + Δ(s)) ds (len(t), K) for the piecewise-linear turn Δ(t) = φ(t) − φ(0) (rad).
+
+    Exact on each linear piece: (sin(β + Δ(t)) − sin(β + Δ_i))/Δ' on a ramp, cos(β + Δ_i)(t − T_i)
+    where Δ is constant."""
+    sea = config.sea
+    knots = sorted({0.0, float(t[-1]) + 1.0, *[c.t_start for c in sea.changes], *[c.t_end for c in sea.changes]})
+    T = np.array([k for k in knots if k <= float(t[-1]) + 1.0])
+    # Δ is linear on each piece [T_i, T_{i+1}) and right-continuous (a step acts at t >= t_start): its
+    # value at T_i and its slope from the piece's midpoint, so a step between pieces is kept exact
+    d0 = sea.heading_at(T[:-1], config.heading) - config.heading
+    mid = sea.heading_at(0.5 * (T[:-1] + T[1:]), config.heading) - config.heading
+    d1 = d0 + 2.0 * (mid - d0)  # the left limit at T_{i+1}
+    I_knot = np.zeros((T.size, beta.size))
+    for i in range(T.size - 1):
+        I_knot[i + 1] = I_knot[i] + _piece(beta, d0[i], d1[i], T[i], T[i + 1], T[i + 1])
+    seg = np.clip(np.searchsorted(T, t, side="right") - 1, 0, T.size - 2)
+    out = np.empty((t.size, beta.size))
+    for i in np.unique(seg):
+        sel = seg == i
+        out[sel] = I_knot[i] + _piece(beta, d0[i], d1[i], T[i], T[i + 1], t[sel][:, None])
+    return out
+
+
+def _piece(beta, d0, d1, t0, t1, t):
+    """∫_{t0}^{t} cos(β + Δ(s)) ds on one linear piece of Δ from d0 at t0 to d1 at t1."""
+    b = (d1 - d0) / (t1 - t0) if t1 > t0 else 0.0
+    if abs(b) < 1e-12:
+        return np.cos(beta + d0) * (t - t0)
+    return (np.sin(beta + d0 + b * (t - t0)) - np.sin(beta + d0)) / b
+
+
+def turning_series(config: TruthConfig, comp: ComponentSea, t: np.ndarray, scale, g: float,
+                   block: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """η (n,) and the group's forces (n, ndof) of a component sea while the ship turns.
+
+    Each component's relative heading is β_k(t) = β_k + Δ(t), Δ the turn (``SeaConfig.heading_at``),
+    so its encounter phase is ψ_k(t) = ω_k t + (ω_k² U/g) ∫₀ᵗ cos β_k(s) ds + ε_k (eq 12 integrated,
+    exact for the piecewise-linear turn), and its force transfer function (eq 13, at the wave
+    frequency) follows β_k(t): evaluated on a 1° heading grid and interpolated, held over each block
+    of ``block`` steps (1 s at dt = 0.01 s; a turn of a few degrees per minute moves it by < 0.1°).
+    ``scale`` is the changing sea state's amplitude factor (as :func:`component_series` takes it).
+    """
+    n, K = t.size, comp.n
+    dofs = _force_dofs(config.group)
+    D_all = config.sea.heading_at(t, config.heading) - config.heading
+    step = math.radians(1.0)
+    lo = float(comp.heading.min() + D_all.min()) - step
+    hi = float(comp.heading.max() + D_all.max()) + step
+    grid = np.arange(lo, hi + step, step)
+    H_grid = np.stack([group_force_rao(config, comp.omega, h) for h in grid])  # (n_g, K, ndof)
+    kk = np.arange(K)
+    eta = np.empty(n)
+    F = np.empty((n, len(dofs)))
+    cU = comp.omega**2 * config.speed / g
+    for i0 in range(0, n, block):
+        i1 = min(i0 + block, n)
+        tb = t[i0:i1]
+        I = _turn_integral(config, comp.heading, tb)
+        psi = comp.omega[None, :] * tb[:, None] + cU[None, :] * I + comp.phase[None, :]
+        A = np.broadcast_to(comp.amplitude, psi.shape) if scale is None else comp.amplitude * np.asarray(scale(tb))
+        pos = (comp.heading + D_all[(i0 + i1) // 2] - lo) / step
+        j = np.clip(pos.astype(int), 0, grid.size - 2)
+        f = (pos - j)[:, None]
+        H = H_grid[j, kk] * (1.0 - f) + H_grid[j + 1, kk] * f  # (K, ndof)
+        ac, as_ = A * np.cos(psi), A * np.sin(psi)
+        eta[i0:i1] = ac.sum(axis=1)
+        F[i0:i1] = ac @ H.real - as_ @ H.imag
+    return eta, F
 
 
 def linear_steady_state(config: TruthConfig, omega_e: np.ndarray, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -185,8 +185,13 @@ def test_missing_channel_is_skipped_and_flagged():
     z[1200:, 1] = np.nan  # roll disconnected (NaN) after 2 min
     mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), z)
     assert np.all(np.isfinite(mean)) and np.all(np.isfinite(sig))
-    # the roll σ grows (sway and yaw still inform roll through the model, so not to its open-loop RMS)
-    assert sig[-1, 1] > 1.1 * sig[1100, 1]
+    # on one design (no sea fit) the time-varying covariance of the skipped channel can only grow:
+    # less information, never a smaller σ (the report's roll sensor is weak, σ_v = 0.045 rad, and sway
+    # and yaw inform roll through the model, so it grows by a little)
+    _, s_miss, _ = _run(AdaptiveKF(first_fit_s=1e9), _ctx("sway-roll-yaw", U_SRY), z)
+    _, s_full, _ = _run(AdaptiveKF(first_fit_s=1e9), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    assert np.all(s_miss[1300:, 1] > s_full[1300:, 1])
+    np.testing.assert_allclose(s_miss[:1200], s_full[:1200], rtol=1e-12)
     assert extras[-1]["integrity"] == 1.0
 
 

@@ -20,8 +20,11 @@ How (details and measurements in docs/validation_adaptive.md):
    ``sea.heading.sigma`` is the bound.
 3. **Model error**: at the fitted design point, white force noise of intensity q_d ≥ 0 per DOF
    (:func:`~shipcast.estimation.sea_fit.model_error_inputs`) is fitted by the same likelihood, jointly
-   with Hs.  Where the model is right q̂ ≈ 0 and the filter is the matched one; where it is not, the
-   fitted q enlarges the filter's covariance (and gain) to what the innovations support.
+   with Hs, and kept only where its log-likelihood ratio against Hs alone exceeds
+   ``model_error_threshold`` (30: the Whittle approximations give ratios up to ~12 on model-consistent
+   records, docs/validation_adaptive.md).  Where the model is right q = 0 and the filter is the matched
+   one; where it is not, the fitted q enlarges the filter's covariance and gain to what the measured
+   spectra support.
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
    Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
    new gain (vectorised) so that the state is the new model's.
@@ -58,7 +61,7 @@ from .predictor import transition_matrices
 from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
 from .sea_fit import (HANN_INFLATION, FrequencyBins, SeaLattice, fisher_information, fit_scale_and_model_error,
-                      model_error_inputs, periodogram, unit_response)
+                      model_error_inputs, periodogram, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
 
@@ -108,7 +111,7 @@ class AdaptiveKF:
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
-    ``model_error`` fit the model-error force noise (True); ``redesign_rel``, ``redesign_phi_rad``;
+    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
     of the DOF's channel), ``max_heading_sigma_rad`` (15°);
@@ -131,7 +134,8 @@ class AdaptiveKF:
         self.phi_step = _positive("phi_step_rad", p.pop("phi_step_rad", math.radians(7.5)), "rad")
         self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
-        self.model_error = bool(p.pop("model_error", False))
+        self.model_error = bool(p.pop("model_error", True))
+        self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 30.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.05), "")
@@ -196,7 +200,8 @@ class AdaptiveKF:
             phi_nodes = np.arange(0.0, math.pi + 0.5 * self.phi_step, self.phi_step)
         self._lateral = lateral
         self._n_win = max(int(round(self.window_s / dt)), 16)
-        self._bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.band[0], hi=self.band[1])
+        self._bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.band[0], hi=self.band[1],
+                                        min_samples=int(round(self.first_fit_s / dt)))
         self._lattice = SeaLattice(build=lambda w, f: self._model(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
                                    bins=self._bins, noise_density=self._Nd, wm_nodes=wm_nodes, phi_nodes=phi_nodes)
         # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
@@ -298,6 +303,9 @@ class AdaptiveKF:
             used = self._all_used
         else:
             used = ~np.isnan(z)
+            if self._steady:  # leaving the steady gain: the covariance restarts from the steady one
+                self._P = f.P_post.copy()
+                self._steady = False
             P = f.Phi @ self._P @ f.Phi.T + f.Qd if self._n_seen else self._P
             if used.any():
                 Hs = f.H[used]
@@ -332,21 +340,27 @@ class AdaptiveKF:
             self._refit()
         d = self._design
         if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
-            var = d.out_var if self._steady else np.einsum("kn,nm,km->k", d.C_out, self._P, d.C_out)
-            self._sig_cache = np.sqrt(np.maximum(var, 0.0)) * self._inflation()
+            P = d.filt.P_post if self._steady else self._P
+            g = self._inflation()
+            self._cov_cache = (d.C_out @ P @ d.C_out.T) * np.outer(g, g)
+            self._sig_cache = np.sqrt(np.maximum(np.diag(self._cov_cache), 0.0))
         if self._dofs_only:
             mean, sig = d.C_out @ self._x, self._sig_cache.copy()
+            return Estimate(mean=mean, sigma=sig, cov=self._cov_cache.copy(), extras=self._extras(nis, degraded, ratio))
         else:
             mean = np.full(self._n_out, np.nan)
             sig = np.full(self._n_out, np.nan)
             mean[self._out_idx] = d.C_out @ self._x
             sig[self._out_idx] = self._sig_cache
+        return Estimate(mean=mean, sigma=sig, extras=self._extras(nis, degraded, ratio))
+
+    def _extras(self, nis: float, degraded: bool, ratio: float) -> dict[str, float]:
         extras = {"nis": nis, "integrity": 1.0 if degraded else 0.0, "integrity.nis_window": ratio}
         extras.update(self._sea_cache)
         if self._n_seen % 10 == 0:
             self._ratio_cache = dict(zip(self._ratio_keys, self._ratio.tolist()))
         extras.update(self._ratio_cache)
-        return Estimate(mean=mean, sigma=sig, extras=extras)
+        return extras
 
     def _inflation(self) -> np.ndarray:
         """σ factor per estimated DOF from innovation covariance matching: √max(1, ν²/S) of the channel
@@ -409,8 +423,15 @@ class AdaptiveKF:
     def _refit(self) -> None:
         t = self._t
         self._next_fit = t + self.refit_s
-        d_cur, frac = periodogram(self._window(), self._bins)
+        # the record: the whole window once it is full, before that the longest of min·2^k samples
+        # (a few lengths only, each its own taper's spectral window for every lattice model)
+        avail = min(self._n_seen, self._n_win)
+        m = self._n_win if avail >= self._n_win else self._bins.min_samples * 2 ** int(
+            math.floor(math.log2(max(avail, self._bins.min_samples) / self._bins.min_samples)))
+        win = self._window(min(m, avail))
+        d_cur, frac = periodogram(win, self._bins)
         w_cur = frac / HANN_INFLATION
+        self._lattice.set_record_length(win.shape[0])
         # stored windows at least half a window older than the current one, since the last change
         mem = [d for (te, d) in self._segments if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
         glob = t - self._last_global >= self.global_every_s or self._node is None
@@ -430,8 +451,8 @@ class AdaptiveKF:
         self._node = (fit.i_wm, fit.i_phi)
         self.n_fits += 1
         # Cramér–Rao bounds at the lattice node
-        u0, dwm, dphi = self._lattice.derivatives(fit.i_wm, fit.i_phi)
-        Fi = fisher_information(u0, [dwm, dphi], fit.s, self._Nd, weight=weight)
+        M0, dMw, dMp = self._lattice.derivatives(fit.i_wm, fit.i_phi)
+        Fi = fisher_information(M0, [dMw, dMp], fit.s, self._Nd, weight=weight)
         try:
             crb = np.linalg.inv(Fi)
             sig = np.sqrt(np.maximum(np.diag(crb), 0.0))
@@ -454,15 +475,26 @@ class AdaptiveKF:
             unit = None
         wm, phi = (fit.wm, fit.phi) if moved else (d0.wm, d0.phi)
         ref = unit if unit is not None else self._unit_of(d0)
-        u = unit_response(ref, ref.output_rows(self._channels), self._bins.omega)[:, :, 0]
-        T = None
+        rows = ref.output_rows(self._channels)
+        kern = self._lattice.kernel()
+        E = model_error_inputs(ref, self._E_dofs)
+        # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
+        R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
+                          intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
+        M_u = smear(kern, R[:, :, 0])
+        theta, _ = fit_scale_and_model_error([M_u], self._Nd, D, weight=weight, s0=fit.s)
+        s, q = float(theta[0]), np.zeros(len(self._E_dofs))
+        self._me_lr = 0.0
         if self.model_error:
-            E = model_error_inputs(ref, self._E_dofs)
-            T = unit_response(ref, ref.output_rows(self._channels), self._bins.omega, inputs=E,
-                              intensity=np.ones(E.shape[1]))
-        s, q, _ = fit_scale_and_model_error(u, T, self._Nd, D, weight=weight, s0=fit.s)
-        if T is None:
-            q = np.zeros(len(self._E_dofs))
+            M_all = [M_u] + [smear(kern, R[:, :, 1 + a]) for a in range(E.shape[1])]
+            th_q, _ = fit_scale_and_model_error(M_all, self._Nd, D, weight=weight, s0=s)
+            if np.any(th_q[1:] > 0):
+                # keep the model-error term only where the likelihood supports it: the ratio against the
+                # fit without it (Hs alone) must exceed ``model_error_threshold``
+                self._me_lr = (whittle_loglik(M_all, th_q, self._Nd, D, weight=weight)
+                               - whittle_loglik([M_u], theta, self._Nd, D, weight=weight))
+                if self._me_lr >= self.model_error_threshold:
+                    s, q = float(th_q[0]), th_q[1:].copy()
         hs = math.sqrt(s)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
                      "phi_interval": (phi_lo, phi_hi),
@@ -526,6 +558,7 @@ class AdaptiveKF:
                 "heading_interval_rad": list(self._fit.get("phi_interval", (math.nan, math.nan))),
                 "heading_convention": "|phi|, report (0 = head seas)",
                 "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
+                "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "default_guess": dict(self.guess)}
 

@@ -19,7 +19,16 @@ frequency, a_j = uᴴN⁻¹u and b_j = |uᴴN⁻¹d_j|²:
     ℓ(θ, s) = −Σ_j [log(1 + s a_j) − s b_j / (1 + s a_j)] + const,
 
 so Hs is profiled out by a vectorised Newton iteration and a whole lattice of (ωm, φ) models costs a
-few dot products per frequency (:func:`profile_hs`).  Why Whittle and not a bank of Kalman filters
+few dot products per frequency (:func:`profile_hs`).
+
+**The taper's spectral window.**  The expected tapered periodogram is not S(ω_j) but S smoothed by the
+taper's spectral window K (E[d dᴴ] = ∫ K(ω_j − ω) S(ω) dω, :meth:`FrequencyBins.kernel`).  The roll
+resonance (half-power width ~0.02 rad/s) is as narrow as the Hann main lobe of a 600-s window, so
+comparing the periodogram with the unsmoothed S biases the fit and makes a spurious model-error term
+look significant (log-likelihood ratios of 160 on model-consistent records, 17 with a 1200-s window).
+So the fit compares with M_j = Σ_l κ_jl u(ω_l) u(ω_l)ᴴ on a 4× finer grid: S − N is then of rank ≤ p,
+and the same two-scalar form holds per eigen-direction of N^{-1/2} M N^{-1/2} (λ_ji, and b_ji the
+projections of the data), so the cost stays a few dot products per frequency and model.  Why Whittle and not a bank of Kalman filters
 (MMAE): the bank needs one filter step per model per sample (100+ models × 16 states), the Whittle
 likelihood one FFT per refit and O(models × frequencies) per evaluation, for the same asymptotic
 efficiency (Whittle's estimator is asymptotically the exact ML estimator for a stationary Gaussian
@@ -43,18 +52,20 @@ from .kalman import EstimationError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit",
-           "fit_scale_and_model_error", "model_error_inputs", "fisher_information", "HANN_INFLATION"]
+__all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit", "smear",
+           "fit_scale_and_model_error", "whittle_loglik", "model_error_inputs", "fisher_information", "HANN_INFLATION"]
 
 #: variance inflation of a Hann-tapered periodogram (N Σw⁴ / (Σw²)², → 35/18 for large N): the
 #: curvature of the tapered Whittle likelihood overstates the information by this factor
 HANN_INFLATION = 35.0 / 18.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FrequencyBins:
     """The Fourier frequencies ω_j = 2πj/T (rad/s) of a window of ``n`` samples of ``dt`` s inside
-    [``lo``, ``hi``] rad/s; ``index`` (J,) the FFT bins, ``omega`` (J,) rad/s."""
+    [``lo``, ``hi``] rad/s: ``index`` (J,) the FFT bins, ``omega`` (J,) rad/s; and ``fine`` (F,) rad/s, a
+    grid ``oversample`` times finer reaching ``span`` bins of the shortest fitted record beyond the band
+    (where the taper's spectral window is evaluated)."""
 
     n: int
     dt: float
@@ -62,9 +73,14 @@ class FrequencyBins:
     hi: float
     index: np.ndarray
     omega: np.ndarray
+    fine: np.ndarray
+    oversample: int
+    min_samples: int
+    span: float = 3.0
 
     @classmethod
-    def make(cls, *, n: int, dt: float, lo: float, hi: float) -> "FrequencyBins":
+    def make(cls, *, n: int, dt: float, lo: float, hi: float, min_samples: int | None = None,
+             oversample: int = 3) -> "FrequencyBins":
         if n < 16:
             raise EstimationError(f"the fit window must hold at least 16 samples, got {n}")
         if not (0.0 < lo < hi):
@@ -74,7 +90,32 @@ class FrequencyBins:
         if idx.size < 8:
             raise EstimationError(f"the fit band [{lo}, {hi}] rad/s holds only {idx.size} Fourier frequencies of a "
                                   f"{n * dt:g} s window; lengthen the window or widen the band")
-        return cls(n=n, dt=dt, lo=lo, hi=hi, index=idx, omega=w[idx])
+        m_min = n if min_samples is None else max(16, min(int(min_samples), n))
+        dw = 2.0 * math.pi / (n * dt)
+        reach = 3.0 * dw * n / m_min
+        step = dw / oversample
+        k0 = int(math.floor((w[idx[0]] - reach) / step))
+        k1 = int(math.ceil((w[idx[-1]] + reach) / step))
+        fine = step * np.arange(max(k0, 1), k1 + 1)
+        return cls(n=n, dt=dt, lo=lo, hi=hi, index=idx, omega=w[idx], fine=fine, oversample=oversample,
+                   min_samples=m_min)
+
+    def kernel(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """The Hann spectral window of a record of ``m`` samples (zero-padded to ``n``) on the fine grid:
+        (idx (J, L) fine-grid indices, κ (J, L) weights summing to 1 per bin), within ±3 bins of the
+        record's own resolution 2π/(m Δt) of each ω_j.  K(δ) = Δt/(2πΣw²) |Σ_k w_k e^{−iδkΔt}|²."""
+        m = int(min(max(m, self.min_samples), self.n))
+        step = self.fine[1] - self.fine[0]
+        L = int(math.ceil(self.span * 2.0 * math.pi / (m * self.dt) / step))
+        off = np.arange(-L, L + 1)
+        w = np.hanning(m + 2)[1:-1]
+        delta = off * step
+        K = np.abs(np.exp(-1j * np.outer(delta, np.arange(m) * self.dt)) @ w) ** 2  # (2L + 1,)
+        j0 = np.rint((self.omega - self.fine[0]) / step).astype(int)
+        idx = np.clip(j0[:, None] + off[None, :], 0, self.fine.size - 1)
+        # ω_j on the fine grid exactly (ω_j is a multiple of the fine step); weights normalised per bin
+        kap = np.broadcast_to(K / K.sum(), idx.shape).copy()
+        return idx, kap
 
 
 def periodogram(z: np.ndarray, bins: FrequencyBins) -> tuple[np.ndarray, float]:
@@ -158,37 +199,41 @@ def model_error_inputs(model: StateSpace, dofs: Sequence[str]) -> np.ndarray:
     return E
 
 
-def fit_scale_and_model_error(u: np.ndarray, T: np.ndarray | None, Nd: np.ndarray, d: np.ndarray, *, weight: float,
-                              s0: float, iters: int = 30) -> tuple[float, np.ndarray, np.ndarray]:
-    """Whittle ML of s = Hs² and the model-error intensities q ≥ 0 at one design point.
+def smear(kernel: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> np.ndarray:
+    """M_j = Σ_l κ_jl v(ω_l) v(ω_l)ᴴ: (J, p, p) from fine-grid responses ``v`` (F, p)."""
+    idx, kap = kernel
+    V = v[idx] * np.sqrt(kap)[:, :, None]  # (J, L, p); κ ≥ 0
+    return np.swapaxes(V, 1, 2) @ V.conj()  # batched BLAS (a three-operand einsum is far slower)
 
-    ``u`` (J, p) unit-Hs response, ``T`` (J, p, r) model-error responses at unit intensity (None: fit s
-    only), ``Nd`` (p,) noise density, ``d`` (K, J, p) Fourier coefficients of K segments.  Fisher
-    scoring on columns normalised to equal signal-to-noise (q spans many decades otherwise), with the
-    non-negativity of q enforced by projection.  Returns (s, q (r,), Fisher information of (s, q)).
+
+def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray, *, weight: float, s0: float,
+                              iters: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Whittle ML of θ = (s = Hs², q_1 … q_r) ≥ 0 for S = N + Σ_a θ_a M_a.
+
+    ``M`` [(J, p, p)]: the smoothed unit-Hs spectrum first, then one per model-error input at unit
+    intensity; ``Nd`` (p,) noise density; ``d`` (K, J, p) Fourier coefficients of K segments.  Fisher
+    scoring on components normalised to equal signal-to-noise (q spans many decades otherwise), with
+    θ ≥ 0 enforced by projection.  Returns (θ, the Fisher information of θ).
     """
-    J, p = u.shape
-    r = 0 if T is None else T.shape[2]
-    V = u[:, :, None] if T is None else np.concatenate([u[:, :, None], T], axis=2)  # (J, p, 1 + r)
-    c = np.sqrt(np.mean(np.sum(np.abs(V) ** 2 / Nd[None, :, None], axis=1), axis=0))  # (1 + r,)
+    Ms = np.stack(M)  # (A, J, p, p)
+    A = Ms.shape[0]
+    c = np.real(np.einsum("ajpp->a", Ms / Nd[None, None, :, None])) / Ms.shape[1]
     c = np.where(c > 0, c, 1.0)
-    Vn = V / c[None, None, :]
-    theta = np.concatenate([[max(s0, 1e-8) * c[0] ** 2], np.zeros(r)])
-    lower = np.concatenate([[1e-12 * theta[0]], np.zeros(r)])
+    Mn = Ms / c[:, None, None, None]
+    theta = np.concatenate([[max(s0, 1e-8) * c[0]], np.zeros(A - 1)])
+    lower = np.concatenate([[1e-12 * theta[0]], np.zeros(A - 1)])
     N = np.diag(Nd)
-    Fi = np.zeros((1 + r, 1 + r))
     I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]  # averaged periodogram (J, p, p)
+    Fi = np.zeros((A, A))
     for _ in range(iters):
-        S = N[None] + np.einsum("jpa,a,jqa->jpq", Vn, theta, Vn.conj())
+        S = N[None] + np.einsum("a,ajpq->jpq", theta, Mn)
         Si = np.linalg.inv(S)
-        SiV = Si @ Vn  # (J, p, 1 + r)
-        quad = np.real(np.einsum("jpa,jpq,jqa->ja", SiV.conj(), I_avg, SiV))  # v_aᴴ S⁻¹ I S⁻¹ v_a
-        tr = np.real(np.einsum("jpa,jpa->ja", Vn.conj(), SiV))  # v_aᴴ S⁻¹ v_a
-        grad = weight * np.sum(quad - tr, axis=0)
-        G = np.einsum("jpa,jpb->jab", Vn.conj(), SiV)  # v_aᴴ S⁻¹ v_b
-        Fi = weight * np.sum(np.abs(G) ** 2, axis=0)
+        SiM = np.einsum("jpq,ajqr->ajpr", Si, Mn)  # S⁻¹ M_a
+        R = Si @ I_avg @ Si - Si  # ∂ℓ/∂S (per bin, up to the weight)
+        grad = weight * np.real(np.einsum("jpq,ajqp->a", R, Mn))
+        Fi = weight * np.real(np.einsum("ajpq,bjqp->ab", SiM, SiM))
         try:
-            step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(1 + r), grad)
+            step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(A), grad)
         except np.linalg.LinAlgError:
             break
         new = np.maximum(theta + step, lower)
@@ -197,29 +242,29 @@ def fit_scale_and_model_error(u: np.ndarray, T: np.ndarray | None, Nd: np.ndarra
         theta = new
         if done:
             break
-    scale = c**2
-    Fi_phys = Fi * np.outer(scale, scale)  # information of the physical (s, q)
-    return float(theta[0] / scale[0]), theta[1:] / scale[1:], Fi_phys
+    return theta / c, Fi * np.outer(c, c)
 
 
-def fisher_information(u0: np.ndarray, du: Sequence[np.ndarray], s: float, Nd: np.ndarray, *, weight: float) -> np.ndarray:
-    """Expected Fisher information of (θ_1 … θ_m, s) for S = s u uᴴ + N: (m + 1, m + 1).
+def whittle_loglik(M: list[np.ndarray], theta: np.ndarray, Nd: np.ndarray, d: np.ndarray, *, weight: float) -> float:
+    """ℓ = −weight Σ_j [log det S_j + tr(S_j⁻¹ Ī_j)] for S = N + Σ_a θ_a M_a (``d`` (K, J, p))."""
+    S = np.diag(Nd)[None] + np.einsum("a,ajpq->jpq", np.asarray(theta, dtype=float), np.stack(M))
+    I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]
+    _, logdet = np.linalg.slogdet(S)
+    tr = np.real(np.einsum("jpq,jqp->j", np.linalg.inv(S), I_avg))
+    return float(-weight * np.sum(logdet + tr))
 
-    ``u0`` (J, p) the response at the estimate, ``du`` the derivatives ∂u/∂θ_i (J, p) each (finite
-    differences on the lattice).  F_ab = weight Σ_j tr(S⁻¹ ∂_a S S⁻¹ ∂_b S).
+
+def fisher_information(M0: np.ndarray, dM: Sequence[np.ndarray], s: float, Nd: np.ndarray, *, weight: float) -> np.ndarray:
+    """Expected Fisher information of (θ_1 … θ_m, s) for S = s M(θ) + N: (m + 1, m + 1).
+
+    ``M0`` (J, p, p) the smoothed unit-Hs spectrum at the estimate, ``dM`` its derivatives ∂M/∂θ_i
+    (finite differences on the lattice).  F_ab = weight Σ_j tr(S⁻¹ ∂_a S S⁻¹ ∂_b S).
     """
-    J, p = u0.shape
-    S = np.diag(Nd)[None] + s * np.einsum("jp,jq->jpq", u0, u0.conj())
+    S = np.diag(Nd)[None] + s * M0
     Si = np.linalg.inv(S)
-    dS = [s * (np.einsum("jp,jq->jpq", g, u0.conj()) + np.einsum("jp,jq->jpq", u0, g.conj())) for g in du]
-    dS.append(np.einsum("jp,jq->jpq", u0, u0.conj()))
-    M = [Si @ D for D in dS]
-    m = len(dS)
-    F = np.empty((m, m))
-    for i in range(m):
-        for k in range(i, m):
-            F[i, k] = F[k, i] = weight * float(np.real(np.einsum("jpq,jqp->", M[i], M[k])))
-    return F
+    dS = [s * D for D in dM] + [M0]
+    X = np.stack([Si @ D for D in dS])
+    return weight * np.real(np.einsum("ajpq,bjqp->ab", X, X))
 
 
 @dataclass(frozen=True)
@@ -251,41 +296,77 @@ class SeaLattice:
         self._rows = rows
         self.bins = bins
         self.Nd = np.asarray(noise_density, dtype=float)
+        self._isq = 1.0 / np.sqrt(self.Nd)
         self.wm_nodes = np.asarray(wm_nodes, dtype=float)
         self.phi_nodes = np.asarray(phi_nodes, dtype=float)
         self.coarse_step = coarse_step
         self._u: dict[tuple[int, int], np.ndarray] = {}
-        self._w: dict[tuple[int, int], np.ndarray] = {}
-        self._a: dict[tuple[int, int], np.ndarray] = {}
+        self._eig: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._M: dict[tuple[int, int, int], np.ndarray] = {}
+        self._kernels: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.m = bins.n  # the record length (samples) the likelihood is for: set before each search
         self.n_built = 0
 
+    def set_record_length(self, m: int) -> None:
+        """The record length (samples, ≤ the window) the next likelihoods are for: it sets the taper's
+        spectral window; smoothed spectra of other lengths are dropped (only the first fits, before a
+        whole window of data exists, use shorter records)."""
+        m = int(min(max(m, self.bins.min_samples), self.bins.n))
+        if m != self.m:
+            self._M = {k: v for k, v in self._M.items() if k[2] == m}
+            self._eig = {k: v for k, v in self._eig.items() if k[2] == m}
+            self._kernels = {k: v for k, v in self._kernels.items() if k == m}
+            self.m = m
+
+    def kernel(self, m: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        m = self.m if m is None else m
+        k = self._kernels.get(m)
+        if k is None:
+            k = self._kernels[m] = self.bins.kernel(m)
+        return k
+
     def response(self, i: int, k: int) -> np.ndarray:
-        """u (J, p) of node (i, k), built on first use."""
+        """u (F, p) of node (i, k) on the fine grid, built on first use."""
         key = (i, k)
         u = self._u.get(key)
         if u is None:
             model = self._build(float(self.wm_nodes[i]), float(self.phi_nodes[k]))
-            u = unit_response(model, self._rows(model), self.bins.omega)[:, :, 0]
+            u = unit_response(model, self._rows(model), self.bins.fine)[:, :, 0]
             self._u[key] = u
-            w = u / self.Nd[None, :]  # N⁻¹u
-            self._w[key] = w
-            self._a[key] = np.real(np.sum(u.conj() * w, axis=1))
             self.n_built += 1
         return u
 
+    def spectrum(self, i: int, k: int) -> np.ndarray:
+        """The smoothed unit-Hs spectrum M (J, p, p) of node (i, k) for the current record length."""
+        key = (i, k, self.m)
+        M = self._M.get(key)
+        if M is None:
+            M = self._M[key] = smear(self.kernel(), self.response(i, k))
+        return M
+
+    def _eigen(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (i, k, self.m)
+        e = self._eig.get(key)
+        if e is None:
+            A = self.spectrum(i, k) * np.outer(self._isq, self._isq)[None]
+            lam, Q = np.linalg.eigh(A)
+            # data projections |w_jiᴴ d_j|² on the unit eigen-directions, w_ji = N^{-1/2} q_ji
+            e = self._eig[key] = (np.maximum(lam, 0.0).reshape(-1), Q * self._isq[None, :, None])
+        return e
+
     def _evaluate(self, nodes: list[tuple[int, int]], d: np.ndarray, weight: float) -> tuple[np.ndarray, np.ndarray]:
-        for i, k in nodes:
-            self.response(i, k)
-        W = np.stack([self._w[n] for n in nodes])  # (G, J, p)
-        a = np.stack([self._a[n] for n in nodes])
-        b = np.mean(np.abs(np.einsum("gjp,kjp->gkj", W.conj(), d)) ** 2, axis=1)  # mean over segments
-        return profile_hs(a, b, weight=weight)
+        ev = [self._eigen(i, k) for i, k in nodes]
+        a = np.stack([e[0] for e in ev])  # (G, J·p)
+        W = np.stack([e[1] for e in ev])  # (G, J, p, p): columns w_ji
+        b = np.mean(np.abs(np.einsum("gjpi,kjp->gkji", W.conj(), d)) ** 2, axis=1)  # (G, J, p)
+        # the rank-one form's b = |uᴴN⁻¹d|² is λ times the projection on the unit eigen-direction
+        return profile_hs(a, a * b.reshape(len(nodes), -1), weight=weight)
 
     def loglik_at(self, i: int, k: int, s: float, d: np.ndarray, weight: float) -> float:
         """ℓ at node (i, k) with s = Hs² fixed (the change test compares two fits on one window)."""
-        self.response(i, k)
-        b = np.mean(np.abs(np.einsum("jp,kjp->kj", self._w[(i, k)].conj(), d)) ** 2, axis=0)
-        r = 1.0 + s * self._a[(i, k)]
+        lam, W = self._eigen(i, k)
+        b = lam * np.mean(np.abs(np.einsum("jpi,kjp->kji", W.conj(), d)) ** 2, axis=0).reshape(-1)
+        r = 1.0 + s * lam
         return float(-weight * np.sum(np.log(r) - s * b / r))
 
     def search(self, d: np.ndarray, *, weight: float, start: tuple[int, int] | None = None,
@@ -379,15 +460,10 @@ class SeaLattice:
         return float(self.phi_nodes[lo]), float(self.phi_nodes[hi])
 
     def derivatives(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(u, ∂u/∂ωm, ∂u/∂φ) at node (i, k) by central (one-sided at the edges) differences."""
+        """(M, ∂M/∂ωm, ∂M/∂φ) at node (i, k) by central (one-sided at the edges) differences."""
         nI, nK = self.wm_nodes.size, self.phi_nodes.size
-        u0 = self.response(i, k)
-
-        def diff(lo, hi, x_lo, x_hi):
-            return (self.response(*hi) - self.response(*lo)) / (x_hi - x_lo)
-
         ilo, ihi = max(i - 1, 0), min(i + 1, nI - 1)
         klo, khi = max(k - 1, 0), min(k + 1, nK - 1)
-        dwm = diff((ilo, k), (ihi, k), self.wm_nodes[ilo], self.wm_nodes[ihi])
-        dphi = diff((i, klo), (i, khi), self.phi_nodes[klo], self.phi_nodes[khi])
-        return u0, dwm, dphi
+        dwm = (self.spectrum(ihi, k) - self.spectrum(ilo, k)) / (self.wm_nodes[ihi] - self.wm_nodes[ilo])
+        dphi = (self.spectrum(i, khi) - self.spectrum(i, klo)) / (self.phi_nodes[khi] - self.phi_nodes[klo])
+        return self.spectrum(i, k), dwm, dphi

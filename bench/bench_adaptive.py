@@ -1,0 +1,326 @@
+"""adaptive-kf against the matched report filter: accuracy, consistency, sea estimates, integrity, cost.
+
+    PYTHONPATH=src python bench/bench_adaptive.py [--seeds 8] [--minutes 60] [--only cost,seeds,...]
+
+Sections (each prints a markdown table; docs/validation_adaptive.md holds the figures):
+
+* ``cost``      µs per measurement (update + predict at 3 horizons), amortised over a 1-h sway-roll-yaw
+                record, split into the model builds, the refits and the per-sample path; a 16×16 mat-vec
+                is timed alongside so a loaded machine can be recognised.
+* ``seeds``     model-consistent sway-roll-yaw 45° and heave-pitch 0°: the sea estimates at 10 and 60 min
+                over seeds against their Cramér–Rao bounds; RMS against the matched filter; NEES; error/σ.
+* ``mismatch``  the ωm-mismatch scenarios (0.52 rad/s sea, fixed filter at 0.72): share of the gap closed.
+* ``physics``   MuJoCo truth: report physics (sway-roll-yaw 45°, heave-pitch 0°) and the short-crested
+                swell realistic sea, against the report filter at the nominal design.
+* ``integrity`` false alarms on good records; detection delay of a roll sensor reading noise from 10 min.
+* ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
+from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.protocol import EstimatorContext
+from shipcast.models import build_model
+from shipcast.truth import simulate
+from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
+
+DT = 0.1
+HS = 10 * 0.3048
+U = {"sway-roll-yaw": 15.5 * 0.3048, "heave-pitch": 21 * 0.3048}
+DOFS = {"sway-roll-yaw": ("sway", "roll", "yaw"), "heave-pitch": ("heave", "pitch")}
+HORIZONS = np.array([2.0, 5.0, 10.0])
+
+
+class CountingVessel:
+    """filter_model through build_model, timing every build (the Vessel interface's method)."""
+
+    def __init__(self):
+        self.n = 0
+        self.seconds = 0.0
+
+    def filter_model(self, group, *, speed_m_s, heading_rad, hs_m, wm_rad_s, sea_variant=None, deck_point=None):
+        t = time.perf_counter()
+        m = build_model(group, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
+        self.seconds += time.perf_counter() - t
+        self.n += 1
+        return m
+
+
+def ctx_for(group, vessel):
+    dofs = DOFS[group]
+    V = report_noise(group)
+    return EstimatorContext(channels=dofs, channel_units={}, noise_variance={c: V[c] / DT for c in dofs}, dt_s=DT,
+                            outputs=dofs, group=group, speed_m_s=U[group], vessel_object=vessel)
+
+
+def run_adaptive(group, z, *, predict=False, **params):
+    vessel = CountingVessel()
+    est = AdaptiveKF(**params)
+    est.start(ctx_for(group, vessel), rng=np.random.default_rng(0))
+    N, k = z.shape[0], len(DOFS[group])
+    mean, cov = np.empty((N, k)), np.empty((N, k, k))
+    extras = []
+    t0 = time.perf_counter()
+    for i in range(N):
+        e = est.update(i * DT, z[i])
+        if predict:
+            est.predict(HORIZONS)
+        mean[i], cov[i] = e.mean, e.cov
+        extras.append(e.extras)
+    wall = time.perf_counter() - t0
+    return dict(est=est, mean=mean, cov=cov, extras=extras, wall=wall, vessel=vessel)
+
+
+def fixed_filter(group, z, *, heading, wm, hs=HS):
+    m = build_model(group, speed=U[group], heading=heading, hs=hs, wm=wm)
+    f = design_discrete(m, measured=DOFS[group], V=report_noise(group), dt=DT)
+    r = run_filter(f, z, mode="steady")
+    C = m.output_rows(DOFS[group])
+    return r.outputs(DOFS[group]), C @ f.P_post @ C.T
+
+
+def scores(mean, cov, y, skip_s=600.0):
+    sl = slice(int(skip_s / DT), None)
+    e = mean[sl] - y[sl]
+    cov = cov if cov.ndim == 2 else cov[sl]
+    if cov.ndim == 2:
+        cov = np.broadcast_to(cov, (e.shape[0],) + cov.shape)
+    sig = np.sqrt(np.diagonal(cov, axis1=1, axis2=2))
+    nees = np.einsum("ni,ni->n", e, np.linalg.solve(cov, e[:, :, None])[:, :, 0])
+    return dict(rms=np.sqrt((e**2).mean(0)), err_sigma=np.sqrt(((e / sig) ** 2).mean(0)), nees=float(nees.mean()))
+
+
+def model_record(group, *, heading, wm, minutes, seed, calibration=None):
+    m = build_model(group, speed=U[group], heading=heading, hs=HS, wm=wm)
+    rec = simulate_sampled(m, dt=DT, n_steps=int(minutes * 60 / DT), rng=np.random.default_rng(seed),
+                           measured=DOFS[group], V=report_noise(group), calibration=calibration)
+    return rec.z, rec.y[:, [m.output_index(d) for d in DOFS[group]]]
+
+
+def truth_record(group, *, fidelity, heading, minutes, seed, sea=None):
+    dofs = DOFS[group]
+    cfg = TruthConfig(group=group, fidelity=fidelity, speed=U[group], heading=heading,
+                      sea=sea or SeaConfig(hs=HS, wm=0.72), duration=minutes * 60.0, dt=0.01,
+                      sensors=SensorConfig(channels=dofs, dt=DT, noise_intensity=report_noise(group)))
+    rec = simulate(cfg, np.random.default_rng(seed))
+    return np.column_stack([rec.measured[d] for d in dofs]), np.column_stack([rec.truth[d][::10] for d in dofs])
+
+
+def fmt(a, p=3):
+    return "[" + ", ".join(f"{v:.{p}f}" for v in np.atleast_1d(a)) + "]"
+
+
+def matvec_us():
+    A, x = np.random.default_rng(0).random((16, 16)), np.ones(16)
+    t = time.perf_counter()
+    for _ in range(20000):
+        A @ x
+    return (time.perf_counter() - t) / 20000 * 1e6
+
+
+# ---------------------------------------------------------------------------- sections
+def section_cost(args, out):
+    z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
+    mv0 = matvec_us()
+    r = run_adaptive("sway-roll-yaw", z, predict=True)
+    mv1 = matvec_us()
+    N = z.shape[0]
+    est, v = r["est"], r["vessel"]
+    # the per-sample path alone: the same estimator, no further refits
+    est._next_fit = est._next_segment = math.inf
+    t = time.perf_counter()
+    for i in range(N, N + 5000):
+        est.update(i * DT, z[i - N])
+        est.predict(HORIZONS)
+    per_sample = (time.perf_counter() - t) / 5000 * 1e6
+    total = r["wall"] / N * 1e6
+    row = dict(total_us=total, per_sample_us=per_sample, model_builds=v.n, model_build_s=v.seconds,
+               model_build_us_per_sample=v.seconds / N * 1e6, fits=est.n_fits, redesigns=est.n_redesigns,
+               matvec_us=(mv0 + mv1) / 2)
+    out["cost"] = row
+    print("\n### cost (sway-roll-yaw, 1 h at 0.1 s, update + predict at 2/5/10 s)\n")
+    print("| amortised µs/measurement | per-sample path µs | model builds (count, s, µs/sample) | fits | redesigns | 16×16 mat-vec µs |")
+    print("|---|---|---|---|---|---|")
+    print(f"| {total:.1f} | {per_sample:.1f} | {v.n}, {v.seconds:.2f}, {v.seconds / N * 1e6:.1f} | {est.n_fits} | "
+          f"{est.n_redesigns} | {(mv0 + mv1) / 2:.2f} |")
+
+
+def section_seeds(args, out):
+    res = {}
+    for group, heading in (("sway-roll-yaw", math.radians(45)), ("heave-pitch", 0.0)):
+        rows = []
+        for seed in range(args.seeds):
+            z, y = model_record(group, heading=heading, wm=0.72, minutes=args.minutes, seed=1000 + seed)
+            r = run_adaptive(group, z)
+            mm, Pm = fixed_filter(group, z, heading=heading, wm=0.72)
+            sa, sm = scores(r["mean"], r["cov"], y), scores(mm, Pm, y)
+            at = {}
+            for label, tt in (("10min", 600.0), ("end", args.minutes * 60.0 - DT)):
+                x = r["extras"][int(tt / DT)]
+                at[label] = {k: x[f"sea.{k}"] for k in ("wm", "hs", "heading")}
+                at[label].update({f"{k}_sigma": x[f"sea.{k}.sigma"] for k in ("wm", "hs", "heading")})
+            rows.append(dict(seed=1000 + seed, rms_ratio=(sa["rms"] / sm["rms"]).tolist(), nees=sa["nees"],
+                             nees_matched=sm["nees"], err_sigma=sa["err_sigma"].tolist(), sea=at,
+                             interval=r["est"].sea_estimate()["heading_interval_rad"],
+                             integrity=float(np.mean([x["integrity"] for x in r["extras"]]))))
+        res[group] = rows
+        print(f"\n### model-consistent {group}, {math.degrees(heading):.0f} deg, wm 0.72 rad/s, Hs 10 ft, "
+              f"{args.seeds} seeds x {args.minutes} min (scored after 10 min)\n")
+        R = np.array([r["rms_ratio"] for r in rows])
+        ES = np.array([r["err_sigma"] for r in rows])
+        print("| | " + " | ".join(DOFS[group]) + " |")
+        print("|---|" + "---|" * len(DOFS[group]))
+        print("| RMS / matched, mean (max) | " + " | ".join(f"{m:.4f} ({x:.4f})" for m, x in zip(R.mean(0), R.max(0))) + " |")
+        print("| error/σ, mean (min–max) | " + " | ".join(f"{m:.3f} ({a:.3f}–{b:.3f})" for m, a, b in
+                                                         zip(ES.mean(0), ES.min(0), ES.max(0))) + " |")
+        nees = np.array([r["nees"] for r in rows]); nm = np.array([r["nees_matched"] for r in rows])
+        print(f"\nNEES mean over seeds {nees.mean():.3f} (min {nees.min():.3f}, max {nees.max():.3f}); matched filter "
+              f"{nm.mean():.3f}; dof {len(DOFS[group])}.  Integrity flag raised {np.mean([r['integrity'] for r in rows]):.4f} "
+              "of the samples.\n")
+        print("| at | ωm mean ± spread (mean CRB) rad/s | Hs mean ± spread (mean CRB) m | |φ| mean ± spread (mean CRB) deg |")
+        print("|---|---|---|---|")
+        for label in ("10min", "end"):
+            W = np.array([r["sea"][label]["wm"] for r in rows]); Ws = np.array([r["sea"][label]["wm_sigma"] for r in rows])
+            H = np.array([r["sea"][label]["hs"] for r in rows]); Hs_ = np.array([r["sea"][label]["hs_sigma"] for r in rows])
+            P = np.degrees([r["sea"][label]["heading"] for r in rows])
+            Ps = np.degrees([r["sea"][label]["heading_sigma"] for r in rows])
+            pstr = (f"{np.nanmean(P):.1f} ± {np.nanstd(P):.1f} ({np.nanmean(Ps):.1f})" if np.isfinite(P).any()
+                    else f"not reported (bound {np.mean(Ps):.1f})")
+            print(f"| {label} | {W.mean():.4f} ± {W.std():.4f} ({Ws.mean():.4f}) | {H.mean():.3f} ± {H.std():.3f} "
+                  f"({Hs_.mean():.3f}) | {pstr} |")
+        if group == "heave-pitch":
+            inside = np.mean([r["interval"][0] == 0.0 for r in rows])
+            print(f"\nhead seas inside the 95 % likelihood interval of |φ| at the end: {inside:.2f} of the seeds")
+    out["seeds"] = res
+
+
+def section_mismatch(args, out):
+    res = {}
+    print("\n### ωm mismatch: sea 0.52 rad/s, fixed filter at 0.72 rad/s, 60 min model-consistent, scored after 10 min\n")
+    print("| scenario | RMS fixed | RMS matched | RMS adaptive | gap closed |")
+    print("|---|---|---|---|---|")
+    for group, heading, seed in (("sway-roll-yaw", math.radians(45), 1982), ("heave-pitch", 0.0, 1963)):
+        z, y = model_record(group, heading=heading, wm=0.52, minutes=60, seed=seed)
+        r = run_adaptive(group, z)
+        wrong = scores(*fixed_filter(group, z, heading=heading, wm=0.72), y)["rms"]
+        right = scores(*fixed_filter(group, z, heading=heading, wm=0.52), y)["rms"]
+        ad = scores(r["mean"], r["cov"], y)["rms"]
+        closed = (wrong - ad) / (wrong - right)
+        res[group] = dict(fixed=wrong.tolist(), matched=right.tolist(), adaptive=ad.tolist(), closed=closed.tolist())
+        print(f"| {group} | {fmt(wrong, 4)} | {fmt(right, 4)} | {fmt(ad, 4)} | {fmt(closed, 3)} |")
+    out["mismatch"] = res
+
+
+def section_physics(args, out):
+    res = {}
+    print("\n### MuJoCo truth (60 min, scored after 10 min): adaptive-kf against the report filter at the nominal design\n")
+    print("| case | filter | RMS | error/σ | NEES (dof) | final ωm, Hs, |φ| |")
+    print("|---|---|---|---|---|---|")
+    cases = [("sry report physics", "sway-roll-yaw", "report-physics", math.radians(45), 1983, None),
+             ("hp report physics", "heave-pitch", "report-physics", 0.0, 1964, None),
+             ("sry short-crested swell", "sway-roll-yaw", "realistic-sea", math.radians(45), 2,
+              SeaConfig(spectrum="two-peak", hs=HS, wm=0.72, swell_hs=6 * 0.3048, swell_wm=0.40,
+                        swell_heading=math.radians(80), spreading_s=4.0, n_components=256,
+                        changes=(SeaChange(900.0, 1200.0, 12 * 0.3048, 0.62),)))]
+    for label, group, fid, heading, seed, sea in cases:
+        z, y = truth_record(group, fidelity=fid, heading=heading, minutes=60 if sea is None else 30, seed=seed, sea=sea)
+        r = run_adaptive(group, z)
+        sa = scores(r["mean"], r["cov"], y)
+        sf = scores(*fixed_filter(group, z, heading=heading, wm=0.72), y)
+        fe = r["est"].sea_estimate()
+        head = "—" if fe["heading_rad"] is None else f"{math.degrees(fe['heading_rad']):.1f}"
+        res[label] = dict(adaptive={k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in sa.items()},
+                          report_kf={k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in sf.items()},
+                          sea=fe)
+        print(f"| {label} | report-kf (nominal) | {fmt(sf['rms'], 4)} | {fmt(sf['err_sigma'])} | {sf['nees']:.2f} "
+              f"({len(DOFS[group])}) | — |")
+        print(f"| {label} | adaptive-kf | {fmt(sa['rms'], 4)} | {fmt(sa['err_sigma'])} | {sa['nees']:.2f} "
+              f"({len(DOFS[group])}) | {fe['wm_rad_s']:.3f}, {fe['hs_m']:.2f}, {head} |")
+    out["physics"] = res
+
+
+def section_integrity(args, out):
+    print("\n### integrity: roll sensor reading noise only (calibration 0) from t = 10 min, model-consistent 30 min\n")
+    print("| seed | false alarms before the failure (fraction of samples) | first alarm after the failure (s) | flagged after it (fraction) |")
+    print("|---|---|---|---|")
+    res = []
+    for seed in range(args.seeds):
+        z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=30, seed=2000 + seed)
+        z0, _ = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=30, seed=2000 + seed,
+                             calibration={"roll": 0.0})
+        k0 = int(600 / DT)
+        z = z.copy()
+        z[k0:, 1] = z0[k0:, 1]
+        r = run_adaptive("sway-roll-yaw", z)
+        f = np.array([x["integrity"] for x in r["extras"]])
+        fired = np.flatnonzero(f[k0:])
+        delay = fired[0] * DT if fired.size else math.inf
+        res.append(dict(seed=2000 + seed, false_alarm=float(f[:k0].mean()), delay_s=delay,
+                        after=float(f[k0 + (fired[0] if fired.size else 0):].mean())))
+        print(f"| {2000 + seed} | {f[:k0].mean():.4f} | {delay:.0f} | {res[-1]['after']:.3f} |")
+    out["integrity"] = res
+
+
+def section_change(args, out):
+    print("\n### changing sea: report physics, sway-roll-yaw, ωm 0.72 → 0.5 rad/s and Hs 3 → 5 m over 30 min "
+          "(from 10 min), relative heading 45° → 90° (a turn from 20 to 25 min), 60 min\n")
+    # Hs and ωm ramp linearly from 10 to 40 min; the turn (20 to 25 min) is its own change, since changes may
+    # not overlap: the ramp is split at its ends with the values of the straight line (as the scenario file)
+    hs_at = lambda t: 3.0 + 2.0 * (t - 600.0) / 1800.0  # noqa: E731
+    wm_at = lambda t: 0.72 - 0.22 * (t - 600.0) / 1800.0  # noqa: E731
+    sea = SeaConfig(hs=3.0, wm=0.72, changes=(SeaChange(600.0, 1200.0, hs_at(1200.0), wm_at(1200.0)),
+                                              SeaChange(1200.0, 1500.0, hs_at(1500.0), wm_at(1500.0),
+                                                        heading=math.radians(90.0)),
+                                              SeaChange(1500.0, 2400.0, 5.0, 0.5)))
+    z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
+    r = run_adaptive("sway-roll-yaw", z)
+    t = np.arange(z.shape[0]) * DT
+    hs_t, wm_t = sea.state_at(t)
+    ph_t = sea.heading_at(t, math.radians(45))
+    ex = r["extras"]
+    print("| t (min) | true ωm, Hs, |φ| | estimated ωm, Hs, |φ| (±CRB) |")
+    print("|---|---|---|")
+    rows = []
+    for m in (5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 59.9):
+        k = int(m * 600)
+        x = ex[k]
+        rows.append(dict(t_min=m, true=[float(wm_t[k]), float(hs_t[k]), float(ph_t[k])],
+                         est=[x["sea.wm"], x["sea.hs"], x["sea.heading"]]))
+        print(f"| {m:g} | {wm_t[k]:.3f}, {hs_t[k]:.2f}, {math.degrees(ph_t[k]):.0f} | {x['sea.wm']:.3f} ± "
+              f"{x['sea.wm.sigma']:.3f}, {x['sea.hs']:.2f} ± {x['sea.hs.sigma']:.2f}, "
+              f"{math.degrees(x['sea.heading']):.1f} ± {math.degrees(x['sea.heading.sigma']):.1f} |")
+    sa = scores(r["mean"], r["cov"], y)
+    print(f"\nerror/σ {fmt(sa['err_sigma'])}, NEES {sa['nees']:.2f} (dof 3); sea changes detected "
+          f"{r['est'].n_resets}; integrity flagged {np.mean([x['integrity'] for x in ex]):.3f} of the samples")
+    out["change"] = dict(rows=rows, err_sigma=sa["err_sigma"].tolist(), nees=sa["nees"], resets=r["est"].n_resets)
+
+
+SECTIONS = {"cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+            "integrity": section_integrity, "change": section_change}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--minutes", type=float, default=60.0)
+    ap.add_argument("--only", default=",".join(SECTIONS))
+    ap.add_argument("--json", default=None, help="write the figures to this JSON file")
+    args = ap.parse_args()
+    out = {}
+    for name in args.only.split(","):
+        SECTIONS[name](args, out)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1, default=float)
+
+
+if __name__ == "__main__":
+    main()

@@ -13,6 +13,7 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``physics``   MuJoCo truth: report physics (sway-roll-yaw 45°, heave-pitch 0°) and the short-crested
                 swell realistic sea, against the report filter at the nominal design.
 * ``integrity`` false alarms on good records; detection delay of a roll sensor reading noise from 10 min.
+* ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
 """
 
@@ -215,7 +216,7 @@ def section_mismatch(args, out):
         ad = scores(r["mean"], r["cov"], y)["rms"]
         closed = (wrong - ad) / (wrong - right)
         res[group] = dict(fixed=wrong.tolist(), matched=right.tolist(), adaptive=ad.tolist(), closed=closed.tolist())
-        print(f"| {group} | {fmt(wrong, 4)} | {fmt(right, 4)} | {fmt(ad, 4)} | {fmt(closed, 3)} |")
+        print(f"| {group} | {fmt(wrong, 5)} | {fmt(right, 5)} | {fmt(ad, 5)} | {fmt(closed, 3)} |")
     out["mismatch"] = res
 
 
@@ -303,7 +304,37 @@ def section_change(args, out):
     out["change"] = dict(rows=rows, err_sigma=sa["err_sigma"].tolist(), nees=sa["nees"], resets=r["est"].n_resets)
 
 
-SECTIONS = {"cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+def section_farprior(args, out):
+    print("\n### far prior (dd963_sry_far_prior): sea Hs 6 m, ωm 0.45 rad/s, 120°, model-consistent 60 min; "
+          "report filter at Hs 2 m, ωm 1.0 rad/s, 120°; adaptive-kf from its default guess and from the report filter's\n")
+    z, y = model_record_sea("sway-roll-yaw", heading=math.radians(120), wm=0.45, hs=6.0, minutes=60, seed=2013)
+    far = scores(*fixed_filter("sway-roll-yaw", z, heading=math.radians(120), wm=1.0, hs=2.0), y)
+    right = scores(*fixed_filter("sway-roll-yaw", z, heading=math.radians(120), wm=0.45, hs=6.0), y)
+    print("| filter | RMS | error/σ | NEES (3) | final ωm, Hs, |φ| |")
+    print("|---|---|---|---|---|")
+    print(f"| report-kf at the far prior | {fmt(far['rms'], 4)} | {fmt(far['err_sigma'])} | {far['nees']:.2f} | — |")
+    print(f"| report-kf at the true sea | {fmt(right['rms'], 4)} | {fmt(right['err_sigma'])} | {right['nees']:.2f} | — |")
+    res = dict(far=far, matched=right)
+    for label, params in (("default guess", {}), ("the far prior", dict(wm0_rad_s=1.0, hs0_m=2.0, heading0_rad=0.35))):
+        r = run_adaptive("sway-roll-yaw", z, **params)
+        sa = scores(r["mean"], r["cov"], y)
+        fe = r["est"].sea_estimate()
+        head = "—" if fe["heading_rad"] is None else f"{math.degrees(fe['heading_rad']):.1f}"
+        print(f"| adaptive-kf from {label} | {fmt(sa['rms'], 4)} | {fmt(sa['err_sigma'])} | {sa['nees']:.2f} | "
+              f"{fe['wm_rad_s']:.3f}, {fe['hs_m']:.2f}, {head} |")
+        res[label] = sa
+    out["farprior"] = {k: {kk: (vv.tolist() if hasattr(vv, "tolist") else vv) for kk, vv in v.items()}
+                       for k, v in res.items()}
+
+
+def model_record_sea(group, *, heading, wm, hs, minutes, seed):
+    m = build_model(group, speed=U[group], heading=heading, hs=hs, wm=wm)
+    rec = simulate_sampled(m, dt=DT, n_steps=int(minutes * 60 / DT), rng=np.random.default_rng(seed),
+                           measured=DOFS[group], V=report_noise(group))
+    return rec.z, rec.y[:, [m.output_index(d) for d in DOFS[group]]]
+
+
+SECTIONS = {"farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

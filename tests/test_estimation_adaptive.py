@@ -256,3 +256,16 @@ def test_report_physics_sigma_closer_to_honest():
     # meet the band, yaw does not yet (docs/validation_adaptive.md)
     assert 0.85 <= es[0] <= 1.2 and 0.85 <= es[1] <= 1.2, es
     assert es[2] < 1.6, es
+
+
+def test_unit_response_schur_path_equals_batched_solve():
+    from shipcast.estimation.sea_fit import unit_response
+
+    m = build_model("sway-roll-yaw", speed=U_SRY, heading=0.8, hs=1.0, wm=0.72)
+    w = np.linspace(0.05, 3.2, 400)
+    rows = m.output_rows(DOFS["sway-roll-yaw"])
+    # the naive reference: one LU solve per frequency
+    M = 1j * w[:, None, None] * np.eye(m.n_states)[None] - m.A[None]
+    X = np.linalg.solve(M, np.broadcast_to(m.G.astype(complex), (w.size,) + m.G.shape))
+    ref = np.einsum("pn,jnq->jpq", rows, X) * np.sqrt(np.diag(m.W) / (2 * math.pi))
+    np.testing.assert_allclose(unit_response(m, rows, w), ref, rtol=0, atol=1e-10 * np.abs(ref).max())

@@ -33,8 +33,12 @@ How (details and measurements in docs/validation_adaptive.md):
    (:class:`~shipcast.estimation.integrity.IntegrityMonitor`; the gross failures, within seconds), or
    when one channel's innovation ratio ν²/S, averaged over ``matching_s`` (300 s), exceeds
    1 + ``channel_threshold`` (0.10): the slow test for a sensor that reads noise only, which the sea
-   fit would otherwise explain away as a smaller sea.  ``extras["integrity.nis_window"]`` is the
-   window's ratio and ``extras["innovation_ratio.<channel>"]`` the per-channel ones.
+   fit would otherwise explain away as a smaller sea; or when the last sea fit needed a model-error
+   term with a log-likelihood ratio above ``integrity_model_error_lr`` (100): the model had to be
+   corrected far beyond what sampling explains (a broken sensor whose misfit the model error absorbs,
+   a sea the reduced-order model cannot describe).  ``extras["integrity.nis_window"]`` is the
+   window's ratio, ``extras["integrity.model_error_lr"]`` the fit's ratio and
+   ``extras["innovation_ratio.<channel>"]`` the per-channel ones.
 
 Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
 converges back to the steady one (then the steady gain is used again).
@@ -60,7 +64,7 @@ from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
 from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
-from .sea_fit import (HANN_INFLATION, FrequencyBins, SeaLattice, fisher_information, fit_scale_and_model_error,
+from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
                       model_error_inputs, periodogram, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
@@ -113,6 +117,7 @@ class AdaptiveKF:
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
+    ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
     of the DOF's channel), ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess.
@@ -138,12 +143,14 @@ class AdaptiveKF:
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 30.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
-        self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.05), "")
-        self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(3.0)), "rad")
+        self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
+        self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(1.5)), "rad")
         self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
         self.integrity_window_s = _positive("integrity_window_s", p.pop("integrity_window_s", 30.0), "s")
         self.integrity_threshold = _positive("integrity_threshold", p.pop("integrity_threshold", 2.0), "")
         self.channel_threshold = _positive("channel_threshold", p.pop("channel_threshold", 0.10), "")
+        self.integrity_model_error_lr = _positive("integrity_model_error_lr",
+                                                  p.pop("integrity_model_error_lr", 100.0), "")
         self.max_heading_sigma = _positive("max_heading_sigma_rad", p.pop("max_heading_sigma_rad", math.radians(15.0)),
                                            "rad")
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
@@ -232,6 +239,7 @@ class AdaptiveKF:
         self._out_idx = [ctx.outputs.index(d) for d in self._dofs]
         self._ratio = np.ones(p)
         self._channel_alarm = False
+        self._me_lr = 0.0
         self._alpha = min(1.0, dt / self.matching_s)
         self._ones = np.ones(len(self._dofs))
         self._zshape = (p,)
@@ -334,6 +342,7 @@ class AdaptiveKF:
             else:
                 self._channel_alarm = bool((self._ratio > 1.0 + self.channel_threshold).any())
             degraded = degraded or self._channel_alarm
+        degraded = degraded or self._me_lr > self.integrity_model_error_lr
         if self._t >= self._next_segment:
             self._store_segment()
         if self._t >= self._next_fit:
@@ -355,7 +364,8 @@ class AdaptiveKF:
         return Estimate(mean=mean, sigma=sig, extras=self._extras(nis, degraded, ratio))
 
     def _extras(self, nis: float, degraded: bool, ratio: float) -> dict[str, float]:
-        extras = {"nis": nis, "integrity": 1.0 if degraded else 0.0, "integrity.nis_window": ratio}
+        extras = {"nis": nis, "integrity": 1.0 if degraded else 0.0, "integrity.nis_window": ratio,
+                  "integrity.model_error_lr": self._me_lr}
         extras.update(self._sea_cache)
         if self._n_seen % 10 == 0:
             self._ratio_cache = dict(zip(self._ratio_keys, self._ratio.tolist()))
@@ -450,9 +460,10 @@ class AdaptiveKF:
                 fit, D, weight = cur, d_cur[None], w_cur
         self._node = (fit.i_wm, fit.i_phi)
         self.n_fits += 1
-        # Cramér–Rao bounds at the lattice node
-        M0, dMw, dMp = self._lattice.derivatives(fit.i_wm, fit.i_phi)
-        Fi = fisher_information(M0, [dMw, dMp], fit.s, self._Nd, weight=weight)
+        # off the lattice: Fisher scoring on the local spectra; Cramér–Rao bounds from its information
+        wm_r, phi_r, s_r, Fi = self._lattice.refine(fit.i_wm, fit.i_phi, D, weight=weight, s0=fit.s)
+        fit = LatticeFit(i_wm=fit.i_wm, i_phi=fit.i_phi, s=s_r, wm=wm_r, phi=phi_r, loglik=fit.loglik,
+                         n_evaluated=fit.n_evaluated)
         try:
             crb = np.linalg.inv(Fi)
             sig = np.sqrt(np.maximum(np.diag(crb), 0.0))
@@ -460,7 +471,14 @@ class AdaptiveKF:
             sig = np.full(3, np.inf)
         # |φ| resolved? the likelihood-ratio interval along φ: where it reaches head (or following) seas
         # the local bound is not the whole story (|φ| is folded at 0 and π, the likelihood is flat there)
-        phi_lo, phi_hi = self._lattice.heading_interval(D, weight=weight, i=fit.i_wm, k=fit.i_phi)
+        # (walked only where the local bound reaches a fold that the lattice holds: heave-pitch's 0 and π)
+        nodes = self._lattice.phi_nodes
+        near_head = nodes[0] <= 1e-9 and fit.phi - 3.0 * sig[1] < self.phi_step
+        near_follow = nodes[-1] >= math.pi - 1e-9 and fit.phi + 3.0 * sig[1] > math.pi - self.phi_step
+        if near_head or near_follow:
+            phi_lo, phi_hi = self._lattice.heading_interval(D, weight=weight, i=fit.i_wm, k=fit.i_phi)
+        else:
+            phi_lo, phi_hi = fit.phi - 1.96 * float(sig[1]), fit.phi + 1.96 * float(sig[1])
         unresolved = (phi_lo <= 1e-9) or (phi_hi >= math.pi - 1e-9)
         phi_sigma = float(sig[1])
         if unresolved:  # report the interval's half-width as the bound, as a 1σ figure

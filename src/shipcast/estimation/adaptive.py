@@ -115,8 +115,7 @@ class AdaptiveKF:
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
-    ``model_error`` fit the model-error force noise (True) where the fit's misfit statistic exceeds
-    ``misfit_z`` (3σ) and keep it where its likelihood ratio exceeds ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
+    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
@@ -142,7 +141,6 @@ class AdaptiveKF:
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 30.0), "")
-        self.misfit_z = _positive("misfit_z", p.pop("misfit_z", 3.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
@@ -242,7 +240,6 @@ class AdaptiveKF:
         self._ratio = np.ones(p)
         self._channel_alarm = False
         self._me_lr = 0.0
-        self._misfit_z = 0.0
         self._alpha = min(1.0, dt / self.matching_s)
         self._ones = np.ones(len(self._dofs))
         self._zshape = (p,)
@@ -506,15 +503,7 @@ class AdaptiveKF:
         theta, _ = fit_scale_and_model_error([M_u], self._Nd, D, weight=weight, s0=fit.s)
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
         self._me_lr = 0.0
-        # goodness of fit: Σ_j tr(S⁻¹ Ī_j) has mean J·p and variance ≈ 1.94·J·p/K_eff when the model is
-        # right (dᴴS⁻¹d ~ Gamma(p, 1) per bin and segment; Hann's neighbour correlation); the model-error
-        # term is fitted only where the misfit is significant (z > ``misfit_z``)
-        S1 = np.diag(self._Nd)[None] + s * M_u
-        dev = float(np.real(np.einsum("jpq,kjqp->", np.linalg.inv(S1), np.einsum("kjp,kjq->kjpq", D, D.conj()))) /
-                    D.shape[0])
-        Jp = M_u.shape[0] * M_u.shape[1]
-        self._misfit_z = (dev - Jp) / math.sqrt(HANN_INFLATION * Jp / max(weight * HANN_INFLATION, 1e-9))
-        if self.model_error and self._misfit_z > self.misfit_z:
+        if self.model_error:
             M_all = [M_u] + [smear(kern, R[:, :, 1 + a]) for a in range(E.shape[1])]
             th_q, _ = fit_scale_and_model_error(M_all, self._Nd, D, weight=weight, s0=s)
             if np.any(th_q[1:] > 0):
@@ -587,7 +576,7 @@ class AdaptiveKF:
                 "heading_interval_rad": list(self._fit.get("phi_interval", (math.nan, math.nan))),
                 "heading_convention": "|phi|, report (0 = head seas)",
                 "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
-                "model_error_loglik_ratio": float(self._me_lr), "misfit_z": float(self._misfit_z),
+                "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "default_guess": dict(self.guess)}
 

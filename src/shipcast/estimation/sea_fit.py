@@ -218,7 +218,7 @@ def smear(kernel: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> np.ndarray:
 
 
 def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray, *, weight: float, s0: float,
-                              iters: int = 15) -> tuple[np.ndarray, np.ndarray]:
+                              iters: int = 30) -> tuple[np.ndarray, np.ndarray]:
     """Whittle ML of θ = (s = Hs², q_1 … q_r) ≥ 0 for S = N + Σ_a θ_a M_a.
 
     ``M`` [(J, p, p)]: the smoothed unit-Hs spectrum first, then one per model-error input at unit

@@ -131,7 +131,7 @@ def matvec_us():
 def section_cost(args, out):
     z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
     mv0 = matvec_us()
-    r = run_adaptive("sway-roll-yaw", z, predict=True)
+    r = run_adaptive("sway-roll-yaw", z, predict=True, **({} if args.refit_s is None else {"refit_s": args.refit_s}))
     mv1 = matvec_us()
     N = z.shape[0]
     est, v = r["est"], r["vessel"]
@@ -147,7 +147,8 @@ def section_cost(args, out):
                model_build_us_per_sample=v.seconds / N * 1e6, fits=est.n_fits, redesigns=est.n_redesigns,
                matvec_us=(mv0 + mv1) / 2)
     out["cost"] = row
-    print("\n### cost (sway-roll-yaw, 1 h at 0.1 s, update + predict at 2/5/10 s)\n")
+    refit = "" if args.refit_s is None else f", refit_s = {args.refit_s:g} s"
+    print(f"\n### cost (sway-roll-yaw, 1 h at 0.1 s, update + predict at 2/5/10 s{refit})\n")
     print("| amortised µs/measurement | per-sample path µs | model builds (count, s, µs/sample) | fits | redesigns | 16×16 mat-vec µs |")
     print("|---|---|---|---|---|---|")
     print(f"| {total:.1f} | {per_sample:.1f} | {v.n}, {v.seconds:.2f}, {v.seconds / N * 1e6:.1f} | {est.n_fits} | "
@@ -344,6 +345,7 @@ def main():
     ap.add_argument("--minutes", type=float, default=60.0)
     ap.add_argument("--only", default=",".join(SECTIONS))
     ap.add_argument("--json", default=None, help="write the figures to this JSON file")
+    ap.add_argument("--refit-s", type=float, default=None, help="the cost section's refit period (s; default the estimator's)")
     args = ap.parse_args()
     out = {}
     for name in args.only.split(","):

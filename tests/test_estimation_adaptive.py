@@ -17,7 +17,7 @@ from shipcast.estimation import design_discrete, report_noise, run_filter, simul
 from shipcast.estimation.adaptive import DEFAULT_GUESS, AdaptiveKF, make_adaptive_kf
 from shipcast.estimation.integrity import IntegrityMonitor
 from shipcast.estimation.kalman import EstimationError
-from shipcast.estimation.protocol import EstimatorContext, EstimatorError, load_estimator
+from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError, load_estimator
 from shipcast.models import build_model
 
 DT = 0.1
@@ -205,6 +205,7 @@ def test_same_input_same_bits():
 def test_predict_shapes_and_deck_outputs_nan():
     model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=1, seed=10)
     est = load_estimator("shipcast.estimation.adaptive:AdaptiveKF")
+    assert isinstance(est, Estimator)  # the runtime-checkable protocol
     outputs = ("sway", "roll", "yaw", "deck.lateral")
     info = est.start(_ctx("sway-roll-yaw", U_SRY, outputs=outputs), rng=np.random.default_rng(0))
     assert info.estimates == ("sway", "roll", "yaw") and info.has_sigma
@@ -269,3 +270,28 @@ def test_unit_response_schur_path_equals_batched_solve():
     X = np.linalg.solve(M, np.broadcast_to(m.G.astype(complex), (w.size,) + m.G.shape))
     ref = np.einsum("pn,jnq->jpq", rows, X) * np.sqrt(np.diag(m.W) / (2 * math.pi))
     np.testing.assert_allclose(unit_response(m, rows, w), ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+
+
+def test_lattice_profile_likelihood_equals_the_full_whittle_likelihood():
+    """The rank-≤p eigen form of the lattice (fast path) against the full Whittle likelihood
+    −Σ_j [log det S_j + tr(S_j⁻¹ Ī_j)] (reference): their differences between models agree."""
+    from shipcast.estimation.sea_fit import FrequencyBins, SeaLattice, periodogram, whittle_loglik
+
+    dofs = DOFS["sway-roll-yaw"]
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=10, seed=12)
+    V = report_noise("sway-roll-yaw")
+    Nd = np.array([V[c] for c in dofs]) / (2 * math.pi)
+    bins = FrequencyBins.make(n=rec.z.shape[0], dt=DT, lo=0.2, hi=3.0)
+    lat = SeaLattice(build=lambda w, f: build_model("sway-roll-yaw", speed=U_SRY, heading=f, hs=1.0, wm=w),
+                     rows=lambda m: m.output_rows(dofs), bins=bins, noise_density=Nd,
+                     wm_nodes=np.array([0.6, 0.72]), phi_nodes=np.radians([45.0, 60.0]))
+    d, frac = periodogram(rec.z, bins)
+    D = d[None]
+    nodes = [(1, 0), (0, 1)]
+    s, ll = lat._evaluate(nodes, D, 1.0)
+    ref = [whittle_loglik([lat.spectrum(*n)], [si], Nd, D, weight=1.0) for n, si in zip(nodes, s)]
+    np.testing.assert_allclose(ll[0] - ll[1], ref[0] - ref[1], rtol=1e-9)
+    # and the profiled s is the maximiser of the reference likelihood along s
+    for n, si in zip(nodes, s):
+        f = [whittle_loglik([lat.spectrum(*n)], [si * c], Nd, D, weight=1.0) for c in (0.99, 1.0, 1.01)]
+        assert f[1] >= max(f[0], f[2])

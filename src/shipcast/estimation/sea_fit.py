@@ -54,7 +54,7 @@ from .kalman import EstimationError
 LOG = logging.getLogger(__name__)
 
 __all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit", "smear",
-           "fit_scale_and_model_error", "whittle_loglik", "model_error_inputs", "fisher_information", "HANN_INFLATION"]
+           "fit_scale_and_model_error", "whittle_loglik", "model_error_inputs", "HANN_INFLATION"]
 
 #: variance inflation of a Hann-tapered periodogram (N Σw⁴ / (Σw²)², → 35/18 for large N): the
 #: curvature of the tapered Whittle likelihood overstates the information by this factor
@@ -263,19 +263,6 @@ def whittle_loglik(M: list[np.ndarray], theta: np.ndarray, Nd: np.ndarray, d: np
     _, logdet = np.linalg.slogdet(S)
     tr = np.real(np.einsum("jpq,jqp->j", np.linalg.inv(S), I_avg))
     return float(-weight * np.sum(logdet + tr))
-
-
-def fisher_information(M0: np.ndarray, dM: Sequence[np.ndarray], s: float, Nd: np.ndarray, *, weight: float) -> np.ndarray:
-    """Expected Fisher information of (θ_1 … θ_m, s) for S = s M(θ) + N: (m + 1, m + 1).
-
-    ``M0`` (J, p, p) the smoothed unit-Hs spectrum at the estimate, ``dM`` its derivatives ∂M/∂θ_i
-    (finite differences on the lattice).  F_ab = weight Σ_j tr(S⁻¹ ∂_a S S⁻¹ ∂_b S).
-    """
-    S = np.diag(Nd)[None] + s * M0
-    Si = np.linalg.inv(S)
-    dS = [s * D for D in dM] + [M0]
-    X = np.stack([Si @ D for D in dS])
-    return weight * np.real(np.einsum("ajpq,bjqp->ab", X, X))
 
 
 @dataclass(frozen=True)
@@ -523,12 +510,3 @@ class SeaLattice:
             if done:
                 break
         return float(self.wm_nodes[i] + x[0]), float(self.phi_nodes[k] + x[1]), float(x[2]), Fi
-
-    def derivatives(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, ∂M/∂ωm, ∂M/∂φ) at node (i, k) by central (one-sided at the edges) differences."""
-        nI, nK = self.wm_nodes.size, self.phi_nodes.size
-        ilo, ihi = max(i - 1, 0), min(i + 1, nI - 1)
-        klo, khi = max(k - 1, 0), min(k + 1, nK - 1)
-        dwm = (self.spectrum(ihi, k) - self.spectrum(ilo, k)) / (self.wm_nodes[ihi] - self.wm_nodes[ilo])
-        dphi = (self.spectrum(i, khi) - self.spectrum(i, klo)) / (self.phi_nodes[khi] - self.phi_nodes[klo])
-        return self.spectrum(i, k), dwm, dphi

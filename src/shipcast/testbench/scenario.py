@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import re
 import tomllib
@@ -23,12 +24,20 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from shipcast import units
+from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
+from shipcast.estimation.protocol import KNOWABLE
+from shipcast.vessel import registered
+
+from .gates import parse_gates
+
+LOG = logging.getLogger(__name__)
 
 __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
-    "SensorSpec", "FilterSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
+    "SensorSpec", "FilterSpec", "EstimatorSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
     "load_scenario", "scenario_from_dict", "scenarios_dir", "default_scenario_path",
-    "GROUP_DOFS", "FIDELITIES", "SPECTRA",
+    "GROUP_DOFS", "FIDELITIES", "SPECTRA", "with_overrides", "memory_estimate_bytes", "disk_estimate_bytes",
+    "MAX_DURATION_S", "MAX_COMPONENTS",
 ]
 
 Group = Literal["heave-pitch", "sway-roll-yaw", "five-dof"]
@@ -42,6 +51,7 @@ GROUP_DOFS: dict[str, tuple[str, ...]] = {
 }
 FIDELITIES = ("model-consistent", "report-physics", "realistic-sea")
 SPECTRA = ("bretschneider", "jonswap", "two-peak")
+#: the built-in vessel names (others come from ``shipcast.vessel.register`` or ``[vessel] file``)
 VESSELS = ("dd963", "s175")
 _LINEAR_DOFS = ("heave", "sway", "surge")
 #: kinds of figure a scenario can tag with the report's figure numbers ([report_figures.estimate] roll = "4.4")
@@ -55,8 +65,17 @@ REPORT_NOISE: dict[str, dict[str, float]] = {
 }
 
 
+#: ``[sensors] preset = "mru"``: a modern motion reference unit's per-sample noise σ (SI), typical datasheet
+#: figures: roll and pitch 0.02° RMS, heave 5 cm (the larger of 5 cm and 5 % in a moderate sea), a
+#: gyrocompass's yaw 0.05° RMS and an RTK-GNSS/MRU lateral displacement 5 cm.  The noise intensity of a
+#: channel is V = σ² Δt at the scenario's sample period Δt (Rd = V/Δt = σ²).
+MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians(0.02), "heave": 0.05,
+                               "yaw": math.radians(0.05), "sway": 0.05}
+SENSOR_PRESETS = ("report", "mru")
+
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
-_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"))
+_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
+                    ("truth", "station_keeping"))
 
 
 class ScenarioError(ValueError):
@@ -107,6 +126,7 @@ def _qty(ctx: _Ctx, table, key, kind, default=None, *, lo=None, hi=None, lo_open
     except units.UnitError as exc:
         raise ctx.error(key, f"wrong unit or value: {exc}") from None
     _range(ctx, key, value, lo, hi, lo_open, table[key])
+    _warn_implausible(ctx, key, table[key], value)
     return value
 
 
@@ -139,6 +159,44 @@ def _number(ctx, table, key, default=None, *, lo=None, hi=None, lo_open=False, i
         raise ctx.error(key, f"not finite: {raw!r}")
     _range(ctx, key, float(raw), lo, hi, lo_open, raw)
     return int(raw) if integer else float(raw)
+
+
+#: the smallest significant wave height, m (below it the sea filter's gain underflows the filter design)
+MIN_HS_M = 0.01
+#: the smallest noise intensity, SI (a smaller one is a perfect sensor: the Riccati equation becomes singular)
+MIN_NOISE_INTENSITY = 1e-12
+#: the shaping-filter recipes a filter may name ([filter] sea_variant)
+SEA_VARIANTS = ("peak-match", "listing")
+#: a report figure number: "4.4", "5.10", "4.12a"
+_FIGURE_NUMBER = re.compile(r"\d{1,2}(\.\d{1,2}){0,2}[a-z]?")
+#: a name that becomes a file or folder name: starts with a letter, digit or underscore
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,99}")
+
+#: bare numbers (SI) that are implausible for their key, with the unit the user probably meant
+_PLAUSIBLE_SI = {
+    "speed": (0.0, 16.0, "m/s (a bare speed is m/s: 25 is 48.6 kn; write '25kn' or '25ft/s')"),
+    "hs": (0.0, 16.0, "m (a bare height is metres; write '10ft')"),
+    "wm": (0.1, 3.0, "rad/s (a bare frequency is rad/s; write '0.1Hz' for hertz)"),
+    "duration": (60.0, 86400.0, "s (a bare duration is seconds; write '10min')"),
+    "dt": (1e-3, 0.05, "s (a bare step is seconds; write '10ms')"),
+    "period": (0.01, 2.0, "s (a bare period is seconds; write '100ms')"),
+}
+
+
+def _is_bare_number(raw) -> bool:
+    if isinstance(raw, bool):
+        return False
+    if isinstance(raw, (int, float)):
+        return True
+    return isinstance(raw, str) and re.fullmatch(r"\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*", raw) is not None
+
+
+def _warn_implausible(ctx: "_Ctx", key: str, raw, value: float) -> None:
+    if key in _PLAUSIBLE_SI and _is_bare_number(raw):
+        lo, hi, unit = _PLAUSIBLE_SI[key]
+        if not lo <= value <= hi:
+            where = f"[{ctx.section}] " if ctx.section else ""
+            LOG.warning("%s: %s%s = %r is taken as %g %s", ctx.source, where, key, raw, value, unit)
 
 
 _INTENSITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -181,8 +239,9 @@ def _intensity(ctx: _Ctx, key: str, raw, channel: str) -> float:
             raise ctx.error(key, f"wrong unit: {raw!r} has dimension {got}, the {channel!r} channel needs {want}")
     else:
         si = value
-    if not (math.isfinite(si) and si > 0):
-        raise ctx.error(key, f"out of range: {raw!r} must be a positive finite intensity")
+    if not (math.isfinite(si) and si >= MIN_NOISE_INTENSITY):
+        raise ctx.error(key, f"out of range: {raw!r} must be a finite intensity ≥ {MIN_NOISE_INTENSITY:g} (SI); a "
+                        "smaller one is a perfect sensor and makes the filter's Riccati equation singular")
     return si
 
 
@@ -204,20 +263,33 @@ def _str_list(ctx, table, key, default=(), *, choices=None):
 # ---------------------------------------------------------------------------------------------- the schema
 @dataclass(frozen=True)
 class VesselSpec:
-    """Which vessel and which motion group.  ``name``: ``"dd963"`` or ``"s175"``."""
+    """Which vessel and which motion group.  ``name``: a registered vessel (``shipcast.vessel.registered()``:
+    ``"dd963"``, ``"s175"`` …); ``file``: a database file to load instead (relative to the scenario file)."""
 
     name: str = "dd963"
     group: Group = "sway-roll-yaw"
+    file: str | None = None
 
     def __post_init__(self):
-        if self.name not in VESSELS:
-            raise ScenarioError(f"vessel.name: unknown vessel {self.name!r}; known: {', '.join(VESSELS)}")
         if self.group not in GROUP_DOFS:
             raise ScenarioError(f"vessel.group: unknown group {self.group!r}; known: {', '.join(GROUP_DOFS)}")
 
     @property
     def dofs(self) -> tuple[str, ...]:
         return GROUP_DOFS[self.group]
+
+
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """The estimator the run scores: ``kind`` (a built-in name or ``"module:Class"``), its ``params`` table,
+    and what it is granted to know beyond speed, course, channels and vessel (``knows``: ``"sea"``)."""
+
+    kind: str = "report-kf"
+    params: Mapping[str, Any] = field(default_factory=dict)
+    knows: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "params", dict(self.params))
 
 
 @dataclass(frozen=True)
@@ -281,7 +353,9 @@ class SeaSpec:
 class TruthSpec:
     """How the truth is simulated: fidelity level, sea, ship speed ``speed_m_s`` (m/s), record
     ``duration_s`` (s), physics step ``dt_s`` (s), seed, and for report physics the names of the
-    report approximations to keep (see the truth package)."""
+    report approximations to keep (see the truth package).  ``station_keeping``: the mooring / DP system on
+    surge, sway and yaw (:class:`~shipcast.hydro.station_keeping.StationKeeping`), False (off) or None (unset:
+    the vessel's default, see :meth:`shipcast.vessel.database.DatabaseVessel.station_keeping`)."""
 
     fidelity: Fidelity
     sea: SeaSpec
@@ -290,6 +364,7 @@ class TruthSpec:
     dt_s: float = 0.01
     seed: int = 0
     keep_approximations: tuple[str, ...] = ()
+    station_keeping: StationKeeping | bool | None = None
 
     def __post_init__(self):
         if self.fidelity not in FIDELITIES:
@@ -427,6 +502,9 @@ class Scenario:
     scoring: ScoringSpec = field(default_factory=ScoringSpec)
     description: str = ""
     report_figures: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
+    #: the ``[gates]`` table as written (parsed by :func:`shipcast.testbench.gates.parse_gates` at load)
+    gates: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<dict>"
 
     def __post_init__(self):
@@ -441,9 +519,24 @@ class Scenario:
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             raise ScenarioError(f"{self.source}: [sensors] period: {self.sensors.period_s} s is not a whole multiple "
                                 f"of the physics step {self.truth.dt_s} s")
+        dt = self.sensors.period_s
+        seen: dict[int, float] = {}
+        for h in self.predictor.horizons_s:
+            lag = round(h / dt)
+            if lag < 1 or abs(h / dt - lag) > 1e-6 * max(1.0, h / dt):
+                raise ScenarioError(f"{self.source}: [predictor] horizons: {h:g} s is not a whole multiple of the "
+                                    f"sensor period {dt:g} s (predictions are issued at the samples)")
+            if lag in seen:
+                raise ScenarioError(f"{self.source}: [predictor] horizons: {seen[lag]:g} s and {h:g} s are the same "
+                                    "horizon")
+            seen[lag] = h
         if self.scoring.skip_s >= self.truth.duration_s - self.predictor.tmax_s:
             raise ScenarioError(f"{self.source}: [scoring] skip: {self.scoring.skip_s} s leaves nothing to score in a "
                                 f"{self.truth.duration_s} s record with predictions up to {self.predictor.tmax_s} s")
+        if self.scoring.skip_s + self.predictor.fan_t0_s >= self.truth.duration_s - dt:
+            raise ScenarioError(f"{self.source}: [predictor] fan_t0: {self.predictor.fan_t0_s:g} s after the scoring "
+                                f"start ({self.scoring.skip_s:g} s) is past the end of the {self.truth.duration_s:g} s "
+                                "record; the prediction figures would be empty")
 
     @property
     def decimation(self) -> int:
@@ -464,11 +557,20 @@ class Scenario:
                 t = t[p]
             if t.get(key) is None:
                 t.pop(key, None)
+        if not self.gates:
+            d.pop("gates")
+        if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
+            d.pop("estimator")
+        else:
+            d["estimator"]["knows"] = list(self.estimator.knows)
         return d
 
     def config_hash(self) -> str:
-        """SHA-256 of the canonical JSON of :meth:`to_dict` (the first 16 hex digits)."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        """SHA-256 of the canonical JSON of :meth:`to_dict` (the first 16 hex digits); the ``[gates]``
+        table is left out (it judges a run, it does not change it)."""
+        d = self.to_dict()
+        d.pop("gates", None)
+        blob = json.dumps(d, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def with_(self, **changes) -> "Scenario":
@@ -481,7 +583,7 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
     _check_keys(ctx, t, ("hs", "wm", "heading"),
                 ("spectrum", "spreading", "gamma", "components", "swell", "changes", "omega_max"))
     spectrum = _choice(ctx, t, "spectrum", SPECTRA, "bretschneider")
-    hs = _qty(ctx, t, "hs", "length", lo=0, lo_open=True, hi=30.0)
+    hs = _qty(ctx, t, "hs", "length", lo=MIN_HS_M, hi=30.0)
     wm = _qty(ctx, t, "wm", "frequency", lo=0.05, hi=5.0)
     heading = _qty(ctx, t, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)
     swell = None
@@ -489,7 +591,7 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         sc = ctx.sub("swell")
         st = t["swell"]
         _check_keys(sc, st, ("hs", "wm"), ("heading",))
-        swell = SwellSpec(hs_m=_qty(sc, st, "hs", "length", lo=0, lo_open=True, hi=30.0),
+        swell = SwellSpec(hs_m=_qty(sc, st, "hs", "length", lo=MIN_HS_M, hi=30.0),
                           wm_rad_s=_qty(sc, st, "wm", "frequency", lo=0.05, hi=5.0),
                           heading_rad=_qty(sc, st, "heading", "angle", heading, lo=-2 * math.pi, hi=2 * math.pi))
     changes = []
@@ -502,36 +604,61 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         if "hs" not in ct and "wm" not in ct:
             raise cc.error(None, "missing field: give hs and/or wm")
         changes.append(SeaChange(at_s=_qty(cc, ct, "at", "time", lo=0), ramp_s=_qty(cc, ct, "ramp", "time", 0.0, lo=0),
-                                 hs_m=_qty(cc, ct, "hs", "length", lo=0, lo_open=True, hi=30.0),
+                                 hs_m=_qty(cc, ct, "hs", "length", lo=MIN_HS_M, hi=30.0),
                                  wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0)))
     try:
         return SeaSpec(hs_m=hs, wm_rad_s=wm, heading_rad=heading, spectrum=spectrum,
                        spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),
                        gamma=_number(ctx, t, "gamma", 3.3, lo=1.0, hi=10.0),
-                       components=_number(ctx, t, "components", 200, lo=1, hi=100000, integer=True),
+                       components=_number(ctx, t, "components", 200, lo=1, hi=MAX_COMPONENTS, integer=True),
                        swell=swell, changes=tuple(changes),
                        omega_max_rad_s=_qty(ctx, t, "omega_max", "frequency", None, lo=1.5 * wm, hi=50.0))
     except ScenarioError as exc:
         raise ctx.wrap(exc) from None
 
 
+def _parse_station_keeping(ctx: _Ctx, t: Mapping) -> StationKeeping | bool | None:
+    """``station_keeping = false`` (off), ``true`` (the defaults) or ``{ period = "150s", damping = 0.7,
+    dofs = ["surge", "sway", "yaw"] }`` (each optional); absent: None (the vessel's default)."""
+    if "station_keeping" not in t:
+        return None
+    v = t["station_keeping"]
+    if isinstance(v, bool):
+        return StationKeeping() if v else False
+    if not isinstance(v, Mapping):
+        raise ctx.error("station_keeping", f"expected true, false or a table {{ period = \"150s\", damping = 0.7 }}, "
+                                           f"got {v!r}")
+    sub = ctx.sub("station_keeping")
+    _check_keys(sub, v, (), ("period", "damping", "dofs"))
+    base = StationKeeping()
+    try:
+        return StationKeeping(period_s=_qty(sub, v, "period", "time", base.period_s, lo=0, lo_open=True, hi=1e5),
+                              damping=_number(sub, v, "damping", base.damping, lo=0, hi=10),
+                              dofs=_str_list(sub, v, "dofs", base.dofs))
+    except StationKeepingError as exc:
+        raise sub.error(None, str(exc)) from None
+
+
 def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
-    _check_keys(ctx, t, ("fidelity", "speed", "duration", "sea"), ("dt", "seed", "keep_approximations"))
+    _check_keys(ctx, t, ("fidelity", "speed", "duration", "sea"),
+                ("dt", "seed", "keep_approximations", "station_keeping"))
     fidelity = _choice(ctx, t, "fidelity", FIDELITIES, required=True)
     sea = _parse_sea(ctx.sub("sea"), t["sea"])
     seed = _number(ctx, t, "seed", 0, lo=0, integer=True)
     try:
         return TruthSpec(fidelity=fidelity, sea=sea,
                          speed_m_s=_qty(ctx, t, "speed", "speed", lo=0, hi=30.0),
-                         duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=86400.0),
+                         duration_s=_qty(ctx, t, "duration", "time", lo=0, lo_open=True, hi=MAX_DURATION_S),
                          dt_s=_qty(ctx, t, "dt", "time", 0.01, lo=1e-4, hi=0.1),
-                         seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"))
+                         seed=seed, keep_approximations=_str_list(ctx, t, "keep_approximations"),
+                         station_keeping=_parse_station_keeping(ctx, t))
     except ScenarioError as exc:
         raise ctx.wrap(exc) from None
 
 
 def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
-    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed"))
+    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed", "preset"))
+    preset = _choice(ctx, t, "preset", SENSOR_PRESETS, "report")
     channels = _str_list(ctx, t, "channels")
     if not channels:
         raise ctx.error("channels", "need at least one channel")
@@ -540,9 +667,15 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
     if not isinstance(noise_t, Mapping):
         raise ctx.error("noise", f"expected a table channel = intensity, got {noise_t!r}")
     noise = {}
+    period = _qty(ctx, t, "period", "time", lo=1e-4, hi=10.0)
     for ch in channels:
         if ch in noise_t:
             noise[ch] = _intensity(nctx, ch, noise_t[ch], ch)
+        elif preset == "mru":
+            if ch not in MRU_SIGMA:
+                raise nctx.error(ch, f"missing field: the 'mru' preset has no figure for channel {ch!r} "
+                                     f"(it has {', '.join(MRU_SIGMA)}); give its intensity")
+            noise[ch] = MRU_SIGMA[ch] ** 2 * period
         elif ch in REPORT_NOISE.get(group, {}) or any(ch in v for v in REPORT_NOISE.values()):
             noise[ch] = next(v[ch] for v in REPORT_NOISE.values() if ch in v)  # the report's V for that channel
         else:
@@ -559,7 +692,6 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
         if ch not in channels:
             raise cctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
         calibration[ch] = _number(cctx, cal_t, ch, lo=0.0, hi=10.0)
-    period = _qty(ctx, t, "period", "time", lo=1e-4, hi=10.0)
     return SensorSpec(channels=channels, period_s=period, noise=noise, calibration=calibration,
                       dropout=_number(ctx, t, "dropout", 0.0, lo=0.0, hi=0.99),
                       disconnected=_str_list(ctx, t, "disconnected", choices=channels),
@@ -574,7 +706,7 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
     design = DesignPoint(speed_m_s=_qty(dctx, d, "speed", "speed", truth.speed_m_s, lo=0, hi=30.0),
                          heading_rad=_qty(dctx, d, "heading", "angle", truth.sea.heading_rad,
                                           lo=-2 * math.pi, hi=2 * math.pi),
-                         hs_m=_qty(dctx, d, "hs", "length", truth.sea.hs_m, lo=0, lo_open=True, hi=30.0),
+                         hs_m=_qty(dctx, d, "hs", "length", truth.sea.hs_m, lo=MIN_HS_M, hi=30.0),
                          wm_rad_s=_qty(dctx, d, "wm", "frequency", truth.sea.wm_rad_s, lo=0.05, hi=5.0))
     noise_t = t.get("noise", {})
     nctx = ctx.sub("noise")
@@ -586,8 +718,11 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
             raise nctx.error(ch, f"unknown key: not a measured channel ({', '.join(channels)})")
         noise[ch] = _intensity(nctx, ch, raw, ch)
     sv = t.get("sea_variant")
-    if sv is not None and not isinstance(sv, str):
-        raise ctx.error("sea_variant", f"expected a name, got {sv!r}")
+    if sv is not None and sv not in SEA_VARIANTS:
+        raise ctx.error("sea_variant", f"unknown value {sv!r}; choose one of: {', '.join(SEA_VARIANTS)}")
+    if t.get("states"):
+        raise ctx.error("states", "reduced-state prediction is not implemented: the predictor keeps every state of "
+                        "the filter model; remove the key")
     return FilterSpec(design=design, mode=_choice(ctx, t, "mode", ("steady", "time-varying"), "steady"),
                       sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise,
                       directions=_number(ctx, t, "directions", None, lo=1, hi=15, integer=True))
@@ -620,25 +755,52 @@ def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:
         raise ctx.wrap(exc) from None
 
 
+def _parse_estimator(ctx: _Ctx, t: Mapping) -> EstimatorSpec:
+    _check_keys(ctx, t, (), ("kind", "params", "knows"))
+    kind = t.get("kind", "report-kf")
+    if not isinstance(kind, str) or not kind.strip():
+        raise ctx.error("kind", f"expected an estimator name or 'module:Class', got {kind!r}")
+    params = t.get("params", {})
+    if not isinstance(params, Mapping):
+        raise ctx.error("params", f"expected a table of the estimator's parameters, got {params!r}")
+    return EstimatorSpec(kind=kind, params=dict(params), knows=_str_list(ctx, t, "knows", choices=KNOWABLE))
+
+
 def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
     """Build a :class:`Scenario` from the parsed TOML ``data``; ``source`` names it in messages."""
     top = _Ctx(source)
     _check_keys(top, data, ("name", "vessel", "truth", "sensors"),
-                ("description", "filter", "predictor", "scoring", "report_figures"))
+                ("description", "filter", "predictor", "scoring", "report_figures", "estimator", "gates"))
     name = data["name"]
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
-        raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ .), got {name!r}")
+    if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name):
+        raise top.error("name", f"expected a file-name-safe name (letters, digits, - _ ., starting with a letter, "
+                        f"digit or _; it names the output folder), got {name!r}")
     vctx = top.sub("vessel")
-    _check_keys(vctx, data["vessel"], ("group",), ("name",))
-    vessel = VesselSpec(name=_choice(vctx, data["vessel"], "name", VESSELS, "dd963"),
-                        group=_choice(vctx, data["vessel"], "group", tuple(GROUP_DOFS), required=True))
+    vt = data["vessel"]
+    _check_keys(vctx, vt, ("group",), ("name", "file"))
+    if "name" in vt and "file" in vt:
+        raise vctx.error("file", "give a vessel name or a database file, not both")
+    vfile = vt.get("file")
+    if vfile is not None and (not isinstance(vfile, str) or not vfile.strip()):
+        raise vctx.error("file", f"expected a path to a vessel database file, got {vfile!r}")
+    if vfile is None:
+        vname = vt.get("name", "dd963")
+        known = registered()
+        if vname not in known:
+            raise vctx.error("name", f"unknown value {vname!r}; choose one of: {', '.join(known)} "
+                                     "(or give file = \"PATH\" for a database file)")
+    else:
+        vname = Path(vfile).stem
+    vessel = VesselSpec(name=vname, file=vfile,
+                        group=_choice(vctx, vt, "group", tuple(GROUP_DOFS), required=True))
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
     filt = _parse_filter(top.sub("filter"), data.get("filter", {}), truth, sensors.channels)
     if filt.directions is not None:
-        if vessel.name != "s175":
-            raise top.sub("filter").error("directions", f"the directional (short-crested) filter model exists for "
-                                          f"the S-175 only, not for vessel {vessel.name!r}; remove the key")
+        if vessel.file is None and vessel.name == "dd963":
+            raise top.sub("filter").error("directions", "the directional (short-crested) filter model exists for "
+                                          "database vessels (of the shipped ones, the S-175 only), not for the "
+                                          "DD-963's parametric model; remove the key")
         if filt.directions > 1 and not truth.sea.spreading_s > 0:
             raise top.sub("filter").error("directions", f"{filt.directions} directions need a short-crested sea "
                                           "([truth.sea] spreading > 0); a long-crested sea is directions = 1")
@@ -656,13 +818,22 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         if not isinstance(table, Mapping) or not all(isinstance(v, str) for v in table.values()):
             raise fctx.error(kind, f"expected a table dof = 'figure number', got {table!r}")
         _check_keys(kctx, table, (), vessel.dofs)
+        for dof, num in table.items():
+            if not _FIGURE_NUMBER.fullmatch(num):
+                raise kctx.error(dof, f"expected a figure number such as '4.4' (it becomes part of a file name), "
+                                 f"got {num!r}")
         figs[kind] = dict(table)
+    estimator = _parse_estimator(top.sub("estimator"), data.get("estimator", {}))
+    gates = data.get("gates", {})
+    if gates:
+        parse_gates(gates, source=source)  # every problem in the table is found at load, naming the key
     desc = data.get("description", "")
     if not isinstance(desc, str):
         raise top.error("description", f"expected a string, got {desc!r}")
     try:
         return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
-                        scoring=scoring, description=desc, report_figures=figs, source=source)
+                        scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
+                        gates=dict(gates), source=source)
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None
@@ -678,8 +849,23 @@ def load_scenario(path: str | Path) -> Scenario:
     if not p.exists():
         raise FileNotFoundError(f"scenario file not found: {path} (shipped scenarios: "
                                 f"{', '.join(sorted(q.stem for q in scenarios_dir().glob('*.toml')))})")
+    if p.is_dir():
+        raise ScenarioError(f"{p}: is a folder, not a scenario file")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{p}: cannot read the scenario file ({exc.strerror or exc})") from None
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ScenarioError(f"{p}: the file is UTF-16 text; TOML must be UTF-8 (save it as UTF-8)")
+    if b"\x00" in raw:
+        raise ScenarioError(f"{p}: not a text file (it holds NUL bytes); a scenario is a UTF-8 TOML file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{p}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); TOML must "
+                            "be UTF-8") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
     return scenario_from_dict(data, source=str(p))
@@ -696,3 +882,74 @@ def default_scenario_path() -> Path:
     """The default case of ``shipcast run``: DD-963, sway-roll-yaw, sea state 5, model-consistent."""
     return scenarios_dir() / "dd963_sry_ss5_model.toml"
 
+
+# ---------------------------------------------------------------------------------------------- limits
+#: the longest truth record, s (24 h), for scenario files and ``--duration`` alike
+MAX_DURATION_S = 86400.0
+#: the most wave components of a truth sea: the truth's cost per step does not depend on it, but its
+#: precomputation holds component × chunk arrays (100000 components reached 13.6 GB); 4000 resolves any
+#: spectrum the truth uses to far below its sampling error
+MAX_COMPONENTS = 4000
+
+
+def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: str | int | None = None) -> Scenario:
+    """``scn`` with the command line's ``--duration`` and ``--seed`` applied, checked like the file's keys
+    (the duration obeys the same 24 h cap, the seed is an integer ≥ 0)."""
+    truth = scn.truth
+    if duration is not None:
+        try:
+            d = units.parse_quantity(duration, "time", name="--duration")
+        except units.UnitError as exc:
+            raise ScenarioError(str(exc)) from None
+        if not (truth.dt_s < d <= MAX_DURATION_S):
+            raise ScenarioError(f"--duration: {duration!r} must be longer than the physics step ({truth.dt_s:g} s) "
+                                f"and at most {MAX_DURATION_S:g} s (24 h)")
+        truth = replace(truth, duration_s=d)
+    if seed is not None:
+        text = str(seed).strip()
+        if not re.fullmatch(r"\+?\d+", text):
+            raise ScenarioError(f"--seed: {seed!r} must be an integer ≥ 0")
+        truth = replace(truth, seed=int(text))
+    if truth is scn.truth:
+        return scn
+    try:
+        return replace(scn, truth=truth)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{scn.source}: with --duration/--seed: {exc}") from None
+
+
+def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
+    """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base (imports, models), plus per
+    sensor sample (every time series of the Result, the filter's states, the npz), plus per deck-point
+    window sample (the landing-window fan, (N, window/period) floats), plus per wave component, plus per
+    physics step where the truth still holds physics-rate arrays (the S-175 Cummins truth; the DD-963 truth
+    of ``shipcast run`` holds none).
+
+    The DD-963 coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py``
+    (docs/results.md: 24 MB per simulated hour for dd963_sry_ss5_model, 660 B a sample; the deck point of
+    dd963_hp_ss5_physics adds its window); the S-175 per-step figure is a conservative assumption (its
+    Cummins truth keeps ~25 doubles a physics step), not a measurement.
+    """
+    n_steps = scn.truth.duration_s / scn.truth.dt_s
+    n_samples = scn.truth.duration_s / scn.sensors.period_s
+    per_sample = _BYTES_PER_SAMPLE
+    dp = scn.predictor.deck_point
+    if dp is not None:
+        per_sample += _BYTES_PER_WINDOW_SAMPLE * max(1.0, dp.window_s / scn.sensors.period_s)
+    per_step = _BYTES_PER_STEP_S175 if (scn.vessel.name == "s175" and engine == "mujoco") else 0.0
+    return int(_BYTES_BASE + per_sample * n_samples + per_step * n_steps
+               + _BYTES_PER_COMPONENT * scn.truth.sea.components)
+
+
+#: peak-memory coefficients, bytes (see memory_estimate_bytes)
+_BYTES_BASE = 300e6
+_BYTES_PER_SAMPLE = 800.0
+_BYTES_PER_WINDOW_SAMPLE = 24.0
+_BYTES_PER_STEP_S175 = 400.0
+_BYTES_PER_COMPONENT = 40e3
+
+
+def disk_estimate_bytes(scn: Scenario) -> int:
+    """An upper bound (bytes) of the result set's size on disk: every time series uncompressed, plus figures."""
+    n_samples = scn.truth.duration_s / scn.sensors.period_s
+    return int(20e6 + 8 * 80 * n_samples)

@@ -7,11 +7,11 @@ this module only draws them. :func:`write_table_plots` is what ``shipcast tables
 from __future__ import annotations
 
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io.atomic import atomic_path, ensure_folder
 
 LOG = logging.getLogger(__name__)
 
@@ -39,15 +39,8 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     """Write the figure atomically (temporary file in the same folder, then os.replace)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent, prefix=f".{path.stem}.")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 
@@ -103,7 +96,7 @@ def _slug(text: str) -> str:
 def write_table_plots(directory) -> list[Path]:
     """Write Figs 5.6, 5.7, 5.12–5.15 and the pole maps into ``directory``; returns the paths."""
     from ..estimation.tables import chapter5_curves, pole_map_data
-    directory = Path(directory)
+    directory = ensure_folder(directory, name="--plots")
     paths = []
     for fig, curves in chapter5_curves().items():
         paths.append(plot_prediction_curves(curves, title=_TITLES[fig],

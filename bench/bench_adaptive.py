@@ -13,6 +13,7 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``physics``   MuJoCo truth: report physics (sway-roll-yaw 45°, heave-pitch 0°) and the short-crested
                 swell realistic sea, against the report filter at the nominal design.
 * ``integrity`` false alarms on good records; detection delay of a roll sensor reading noise from 10 min.
+* ``seam``      the testbench's own scoring (``run_scenario``) of adaptive-kf by import path.
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
 """
@@ -335,7 +336,34 @@ def model_record_sea(group, *, heading, wm, hs, minutes, seed):
     return rec.z, rec.y[:, [m.output_index(d) for d in DOFS[group]]]
 
 
-SECTIONS = {"farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+def section_seam(args, out):
+    """The testbench's own scoring (run_scenario through DD963Vessel), ωm mismatch, 20 min linear engine."""
+    import dataclasses
+
+    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+
+    scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
+    scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=1200.0),
+                    scoring=dataclasses.replace(scn.scoring, skip_s=600.0))
+    print("\n### through the testbench: dd963_sry_wm_mismatch, 20 min (engine linear), scored after 10 min\n")
+    print("| estimator | RMS sway, roll, yaw | error/σ | NEES [band] | wall s |")
+    print("|---|---|---|---|---|")
+    res = {}
+    for est in ("report-kf", "shipcast.estimation.adaptive:AdaptiveKF"):
+        t = time.perf_counter()
+        r = run_scenario(scn, engine="linear", estimator=est)
+        wall = time.perf_counter() - t
+        d = r.scores.to_dict() if hasattr(r.scores, "to_dict") else r.scores
+        e = d["estimation"]
+        n = d["consistency"]["nees"]
+        print(f"| {est} | {fmt([e[k]['rms_error'] for k in ('sway', 'roll', 'yaw')], 5)} | "
+              f"{fmt([e[k]['ratio'] for k in ('sway', 'roll', 'yaw')])} | {n['mean']:.3f} {fmt(n['band'])} | {wall:.1f} |")
+        res[est] = dict(estimation=e, nees=n)
+    out["seam"] = res
+
+
+SECTIONS = {"seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

@@ -295,3 +295,26 @@ def test_lattice_profile_likelihood_equals_the_full_whittle_likelihood():
     for n, si in zip(nodes, s):
         f = [whittle_loglik([lat.spectrum(*n)], [si * c], Nd, D, weight=1.0) for c in (0.99, 1.0, 1.01)]
         assert f[1] >= max(f[0], f[2])
+
+
+def test_the_runner_scores_adaptive_kf_by_import_path():
+    """Through the testbench's estimator seam (run_scenario, DD963Vessel.filter_model): the ωm-mismatch
+    scenario, 20 min of the linear engine, scored after 10 min."""
+    import dataclasses
+
+    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+
+    scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
+    scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=1200.0),
+                    scoring=dataclasses.replace(scn.scoring, skip_s=600.0))
+    def scores(res):
+        sc = res.scores
+        return sc.to_dict() if hasattr(sc, "to_dict") else sc
+
+    fixed = scores(run_scenario(scn, engine="linear"))
+    adapt = scores(run_scenario(scn, engine="linear", estimator="shipcast.estimation.adaptive:AdaptiveKF"))
+    for dof in ("sway", "roll", "yaw"):
+        assert adapt["estimation"][dof]["rms_error"] < fixed["estimation"][dof]["rms_error"]
+    nees = adapt["consistency"]["nees"]
+    assert nees["in_band"], nees  # the band from the NEES series' own autocorrelation (scores.nees_score)

@@ -84,9 +84,9 @@ def test_a_component_truth_gives_its_own_components_to_the_video():
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="200s")
     td = simulate_truth(scn)
     sea = td.extra
-    assert set(sea) == {"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}
-    assert sea["sea.omega"].size == 200  # the scenario's components
-    f = field_from_components(**{k[4:]: v for k, v in sea.items()}, max_terms=10**6)
+    assert set(sea) == {"components.omega", "components.omega_e", "components.amplitude", "components.phase", "components.heading"}
+    assert sea["components.omega"].size == 200  # the scenario's components
+    f = field_from_components(**{k.split(".", 1)[1]: v for k, v in sea.items()}, max_terms=10**6)
     # at the ship the field is the truth's own η (sampled at the physics steps the record keeps)
     at_ship = np.array([f.elevation(float(tk), np.zeros(1), np.zeros(1))[0] for tk in td.t[:200]])
     np.testing.assert_allclose(at_ship, td.truth["eta"][:200], atol=1e-9 * np.abs(td.truth["eta"]).max() + 1e-12)

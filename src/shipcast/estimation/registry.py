@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
+from .adaptive import make_adaptive_kf
 from .report_kf import ReportKF
 from .protocol import EstimatorError, load_estimator
 
@@ -30,6 +31,7 @@ __all__ = ["BUILTINS", "register", "load", "import_file_module"]
 #: name -> factory(**params) of the built-in estimators
 BUILTINS: dict[str, Callable[..., Any]] = {
     "report-kf": ReportKF,
+    "adaptive-kf": make_adaptive_kf,
     "ar": ARPredictor,
     "persistence": PersistenceEstimator,
     "zero": ZeroEstimator,

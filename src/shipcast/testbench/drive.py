@@ -49,6 +49,7 @@ class Drive:
     deck_has_sigma: bool
     fan: Forecast | None
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    cov: np.ndarray | None = None        # (N, k, k) where the estimator gives a covariance (per-sample path)
     done: int = 0
     cost_s: float = 0.0
     ready_index: int = 0
@@ -202,6 +203,10 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
                         if fm.shape != (H, k):
                             raise _err(name, t[i], f"forecast of shape {fm.shape}, expected ({H}, {k})")
                         mean[j], pm[j] = em, fm
+                        if e.cov is not None:
+                            if d.cov is None:
+                                d.cov = np.full((N, k, k), np.nan)
+                            d.cov[i] = e.cov
                         es = e.sigma if e.sigma is not None else (np.sqrt(np.diag(e.cov)) if e.cov is not None else None)
                         if es is not None:
                             if sig is None:

@@ -48,7 +48,8 @@ TIMESERIES_PATTERNS: tuple[str, ...] = (
     r"curve\.tau", r"curve\.(empirical|theory)\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)",
     r"fan\.t", r"fan\.t0",
     r"fan\.(heave|pitch|sway|roll|yaw|deck\.vertical|deck\.lateral)\.(mean|sigma|truth|perfect_mean|perfect_sigma)",
-    r"pose\.(t|pos|quat|qpos)", r"hull\.(vertices|faces)", r"sea\.(omega|omega_e|amplitude|phase|heading)",
+    r"pose\.(t|pos|quat|qpos)", r"hull\.(vertices|faces)", r"components\.(omega|omega_e|amplitude|phase|heading)",
+    r"sea\.(wm|hs|heading)(\.sigma)?", r"sea\.fit_segments", r"integrity", r"integrity\.[a-z_]+", r"innovation_ratio\.[a-z.]+",
 )
 
 

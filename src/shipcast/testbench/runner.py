@@ -393,6 +393,15 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         if scn.filter.mode == "time-varying" and est_record.get("kind") in ("report-kf", "oracle"):
             nd["note"] = "P is the steady posterior covariance (the time-varying P has converged after the skip)"
         nees = ConsistencyScore.from_dict(nd)
+    elif jd and d.cov is not None and np.isfinite(d.cov[valid][:, jd][:, :, jd]).all():
+        Pm = d.cov[:, jd][:, :, jd]
+        err = truth_y[:, jd] - est_arr[:, jd]
+        ok = np.isfinite(Pm).all(axis=(1, 2))
+        a["nees"] = np.full(N, np.nan)
+        a["nees"][ok] = np.einsum("ni,ni->n", err[ok], np.linalg.solve(Pm[ok], err[ok][:, :, None])[:, :, 0])
+        nd = sc.nees_score(error=err[valid], P=Pm[valid])
+        nd["over"] = "motions (" + ", ".join(outs[j] for j in jd) + "), the estimator's covariance"
+        nees = ConsistencyScore.from_dict(nd)
     elif jd and np.isfinite(sig_arr[valid][:, jd]).all() and (sig_arr[valid][:, jd] > 0).all():
         with np.errstate(divide="ignore", invalid="ignore"):  # σ may be 0 or NaN outside the scored window
             e = (truth_y[:, jd] - est_arr[:, jd]) / sig_arr[:, jd]
@@ -440,12 +449,54 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         deck = LandingScore(values=values, by_margin={f"{k:g}": {key: by_k[k][key] for key in
                                                                   ("accuracy", "false_safe", "predicted_safe_rate")}
                                                       for k in margins if k in (0.0, 1.0, 2.0, 3.0)})
+    extra_scores = {}
+    if callable(getattr(est, "sea_estimate", None)):
+        extra_scores["sea_estimate"] = _sea_estimate_scores(scn, est.sea_estimate(), a, valid)
     typed = Scores(estimation=estimation, prediction=pred_scores, horizon=horizons, nees=nees, nis=nis, deck=deck,
                    scoring_window={"skip_s": skip, "n_samples": int(valid.sum()), "duration_s": float(valid.sum() * dt)},
-                   estimator=est_record)
+                   estimator=est_record, extra=extra_scores)
     result.typed_scores = typed
     result.scores = typed.to_dict()
     timings["predict_score_s"] = time.perf_counter() - t0
+
+
+def truth_sea_track(scn: Scenario, t: np.ndarray) -> dict[str, np.ndarray]:
+    """The truth's sea at times ``t`` (s): ``hs_m``, ``wm_rad_s``, ``heading_rad`` (the report's φ), following
+    ``[[truth.sea.changes]]`` (linear ramps; an omitted value keeps the previous one)."""
+    s = scn.truth.sea
+    cur = {"hs_m": s.hs_m, "wm_rad_s": s.wm_rad_s, "heading_rad": s.heading_rad}
+    out = {k: np.full(t.shape, v, float) for k, v in cur.items()}
+    for c in s.changes:
+        new = {"hs_m": c.hs_m, "wm_rad_s": c.wm_rad_s, "heading_rad": getattr(c, "heading_rad", None)}
+        for k, v in new.items():
+            if v is None:
+                continue
+            frac = np.clip((t - c.at_s) / c.ramp_s, 0.0, 1.0) if c.ramp_s > 0 else (t >= c.at_s).astype(float)
+            out[k] = np.where(t >= c.at_s, cur[k] + frac * (v - cur[k]), out[k])
+            cur[k] = v
+    return out
+
+
+def _sea_estimate_scores(scn: Scenario, final: dict, a: dict, valid: np.ndarray) -> dict:
+    """``scores.sea_estimate``: the estimator's final values (heading as |φ|, the report's convention), the
+    truth's at the end, and the time-averaged absolute errors over the scored window."""
+    t = a["t"]
+    track = truth_sea_track(scn, t)
+    phi = np.abs((track["heading_rad"] + np.pi) % (2 * np.pi) - np.pi)  # |φ| in [0, π]: port/starboard alike
+    truth_end = {"wm_rad_s": float(track["wm_rad_s"][-1]), "hs_m": float(track["hs_m"][-1]),
+                 "heading_abs_rad": float(phi[-1])}
+    errs = {}
+    for key, arr, ref in (("wm_rad_s", "sea.wm", track["wm_rad_s"]), ("hs_m", "sea.hs", track["hs_m"]),
+                          ("heading_rad", "sea.heading", phi)):
+        if arr in a:
+            e = np.abs(a[arr] - ref)[valid]
+            e = e[np.isfinite(e)]
+            errs[key] = float(e.mean()) if e.size else None
+    out = {k: (float(v) if isinstance(v, (int, float, np.floating)) else v) for k, v in dict(final).items()}
+    out["heading_convention"] = "|φ| (rad): the report's relative heading, 0 = head seas; port and starboard alike"
+    out["truth_at_end"] = truth_end
+    out["mean_abs_error"] = errs
+    return out
 
 
 # ---------------------------------------------------------------------------------------------- sampling theory

@@ -294,19 +294,21 @@ class EstimatorSpec:
 
 @dataclass(frozen=True)
 class SeaChange:
-    """A change of sea state during the run: from ``at_s`` the sea moves to ``hs_m``/``wm_rad_s``
-    over ``ramp_s`` seconds (0 = a step).  ``None`` keeps the previous value."""
+    """A change of sea state during the run: from ``at_s`` the sea moves to ``hs_m``/``wm_rad_s`` and the
+    relative wave heading to ``heading_rad`` (a ship turn; rad, 0 = head seas) over ``ramp_s`` seconds
+    (0 = a step).  ``None`` keeps the previous value."""
 
     at_s: float
     ramp_s: float = 0.0
     hs_m: float | None = None
     wm_rad_s: float | None = None
+    heading_rad: float | None = None
 
     def __post_init__(self):
         if not (self.at_s >= 0 and self.ramp_s >= 0):
             raise ScenarioError(f"sea change: at_s={self.at_s!r} and ramp_s={self.ramp_s!r} must be ≥ 0")
-        if self.hs_m is None and self.wm_rad_s is None:
-            raise ScenarioError("sea change: give hs and/or wm")
+        if self.hs_m is None and self.wm_rad_s is None and self.heading_rad is None:
+            raise ScenarioError("sea change: give hs, wm and/or heading")
 
 
 @dataclass(frozen=True)
@@ -563,6 +565,9 @@ class Scenario:
             d.pop("estimator")
         else:
             d["estimator"]["knows"] = list(self.estimator.knows)
+        for ch in d["truth"]["sea"]["changes"]:  # a change without a heading hashes as before headings existed
+            if ch.get("heading_rad") is None:
+                ch.pop("heading_rad", None)
         return d
 
     def config_hash(self) -> str:
@@ -600,12 +605,13 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         raise ctx.error("changes", "expected an array of tables [[truth.sea.changes]]")
     for i, ct in enumerate(raw_changes):
         cc = ctx.sub(f"changes[{i}]")
-        _check_keys(cc, ct, ("at",), ("ramp", "hs", "wm"))
-        if "hs" not in ct and "wm" not in ct:
-            raise cc.error(None, "missing field: give hs and/or wm")
+        _check_keys(cc, ct, ("at",), ("ramp", "hs", "wm", "heading"))
+        if "hs" not in ct and "wm" not in ct and "heading" not in ct:
+            raise cc.error(None, "missing field: give hs, wm and/or heading")
         changes.append(SeaChange(at_s=_qty(cc, ct, "at", "time", lo=0), ramp_s=_qty(cc, ct, "ramp", "time", 0.0, lo=0),
                                  hs_m=_qty(cc, ct, "hs", "length", lo=MIN_HS_M, hi=30.0),
-                                 wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0)))
+                                 wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0),
+                                 heading_rad=_qty(cc, ct, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)))
     try:
         return SeaSpec(hs_m=hs, wm_rad_s=wm, heading_rad=heading, spectrum=spectrum,
                        spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),

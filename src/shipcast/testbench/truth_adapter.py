@@ -16,7 +16,7 @@ scenario                           truth
 ``truth.sea.spreading``            ``SeaConfig.spreading_s`` (0 = long-crested = None)
 ``truth.sea.omega_max``            ``SeaConfig.omega_max`` (None = the truth's default band)
 ``truth.sea.swell``                ``SeaConfig.swell_{hs,wm,heading}``
-``truth.sea.changes[i]``           ``SeaChange(t_start=at, t_end=at+ramp, hs, wm)`` (an omitted
+``truth.sea.changes[i]``           ``SeaChange(t_start=at, t_end=at+ramp, hs, wm, heading)`` (an omitted
                                    value keeps the previous one)
 ``filter.sea_variant``             ``SeaConfig.sea_variant`` (so a model-consistent truth is the
                                    filter's own shaping filter)
@@ -53,7 +53,7 @@ def _sea_changes(scn: Scenario):
     for c in s.changes:
         hs = c.hs_m if c.hs_m is not None else hs
         wm = c.wm_rad_s if c.wm_rad_s is not None else wm
-        out.append(SeaChange(t_start=c.at_s, t_end=c.at_s + c.ramp_s, hs=hs, wm=wm))
+        out.append(SeaChange(t_start=c.at_s, t_end=c.at_s + c.ramp_s, hs=hs, wm=wm, heading=c.heading_rad))
     return tuple(out)
 
 

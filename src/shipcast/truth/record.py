@@ -129,7 +129,7 @@ class TruthData:
     (model-consistent linear truths only) with ``state_names``; ``pose_t`` (P,), ``pose_pos`` (P, 3) m,
     ``pose_quat`` (P, 4) w-x-y-z and ``qpos`` (P, 7) for recordings and video; ``model_factory`` () →
     MjModel for the video; ``hull`` = (vertices (V, 3) m, faces (F, 3)); ``info``: provenance; ``extra``:
-    arrays on other axes for the Result (``sea.omega`` … the truth's wave components, for the video).
+    arrays on other axes for the Result (``components.omega`` … the truth's wave components, for the video).
     """
 
     t: np.ndarray
@@ -180,11 +180,11 @@ def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, c
 
 
 def sea_component_arrays(rec: TruthRecord) -> dict[str, np.ndarray]:
-    """``{"sea.omega", "sea.omega_e", "sea.amplitude", "sea.phase", "sea.heading"}`` (K,) of the record's
+    """``{"components.omega", "components.omega_e", "components.amplitude", "components.phase", "components.heading"}`` (K,) of the record's
     component sea (all its parts concatenated; rad/s, m, rad, report heading φ), or {} without one: the
     Result's ``extra`` arrays the video draws the truth's own sea from."""
     parts = getattr(rec, "sea_components", None)
     if not parts:
         return {}
-    return {f"sea.{k}": np.concatenate([np.asarray(getattr(p, k), float) for p in parts])
+    return {f"components.{k}": np.concatenate([np.asarray(getattr(p, k), float) for p in parts])
             for k in ("omega", "omega_e", "amplitude", "phase", "heading")}

@@ -267,11 +267,11 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
     model = result.model_factory()
     qpos_all = x["pose.qpos"]
     t = np.asarray(a["t"], float)
-    if "sea.omega" in x:  # the truth's own wave components
-        field = field_from_components(**{k: x[f"sea.{k}"] for k in ("omega", "omega_e", "amplitude", "phase",
+    if "components.omega" in x:  # the truth's own wave components
+        field = field_from_components(**{k: x[f"components.{k}"] for k in ("omega", "omega_e", "amplitude", "phase",
                                                                       "heading")})
-        eta_scale = 2.0 * math.sqrt(0.5 * float(np.sum(np.square(x["sea.amplitude"])))) or 1.0
-        label = f"sea: the truth's own {x['sea.omega'].size} wave components"
+        eta_scale = 2.0 * math.sqrt(0.5 * float(np.sum(np.square(x["components.amplitude"])))) or 1.0
+        label = f"sea: the truth's own {x['components.omega'].size} wave components"
         if scn.truth.sea.changes:
             label += " (at the initial sea state)"
     elif "truth.eta" in a:  # the field from η over the window and 60 s before (so the strips have a sea too)

@@ -111,7 +111,6 @@ def main() -> None:
     F = np.stack([e.forces for e in excs])
     xi0 = np.stack([np.zeros(6) if e.xi0 is None else e.xi0 for e in excs])
     v0 = np.stack([np.zeros(6) if e.v0 is None else e.v0 for e in excs])
-    c0 = cfgs[0]
     sims = [HullSimulator(group=c.group, speed=c.speed, heading=c.heading, dt=c.dt, physics=c.physics) for c in cfgs]
     multi = MultiHullSimulator(sims)
     n = F.shape[1]

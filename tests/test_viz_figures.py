@@ -63,7 +63,9 @@ def test_figures_show_conditions_units_band_and_an_outside_legend(result, tmp_pa
 
 
 def test_other_vessels_plot_in_metres(result):
+    from shipcast.vessel import get_vessel
+
     scn = result.scenario
-    s175 = SimpleNamespace(scenario=SimpleNamespace(vessel=SimpleNamespace(name="s175"), truth=scn.truth))
+    s175 = SimpleNamespace(scenario=scn, truth=scn.truth, meta={"vessel": get_vessel("s175").describe()})
     assert figures._scale("heave", s175) == (1.0, "m")
     assert "Hs = 3.05 m" in figures.conditions(s175)

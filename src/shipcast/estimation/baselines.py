@@ -224,7 +224,7 @@ class ARPredictor:
             raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
                                  f"got {Z.shape}")
         h, steps = _horizon_steps(self.name, horizons_s, self._dt)
-        H, k, m, L = h.size, self._k, len(self._out_idx), self._L
+        H, k, L = h.size, self._k, self._L
         out_mean = np.full((N, k), np.nan)
         out_sigma = np.full((N, k), np.nan)
         pred_mean = np.full((N, H, k), np.nan)

@@ -467,7 +467,7 @@ class SeaLattice:
         Returns (ωm rad/s, φ rad, s m², Fisher information (3, 3) of (ωm, φ, s) there)."""
         nI, nK = self.wm_nodes.size, self.phi_nodes.size
         M0 = self.spectrum(i, k)
-        terms, hs, lims = [], [], []
+        terms, lims = [], []
         for axis, (lo, hi, x_lo, x0, x_hi) in enumerate((
                 (self.spectrum(max(i - 1, 0), k), self.spectrum(min(i + 1, nI - 1), k),
                  self.wm_nodes[max(i - 1, 0)], self.wm_nodes[i], self.wm_nodes[min(i + 1, nI - 1)]),

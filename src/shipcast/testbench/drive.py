@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast, derive_deck
+from ..estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
 
 __all__ = ["Drive", "drive_estimator"]
 

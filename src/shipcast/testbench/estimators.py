@@ -23,9 +23,8 @@ from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, S
 from ..estimation.registry import load as load_estimator_spec
 from ..estimation.report_kf import ReportKF
 from ..models.s175 import DEFAULT_DIRECTIONS
-from ..vessel import DesignPoint, VesselError, get_vessel, vessel_from_file
-from ..vessel.registry import VesselLookupError
-from .scenario import Scenario, ScenarioError
+from ..vessel import DesignPoint, VesselError
+from .scenario import Scenario, ScenarioError, vessel_object
 from .truth_adapter import station_keeping_setting
 
 __all__ = ["resolve_vessel", "design_point", "make_estimator", "filter_directions", "vessel_error", "channel_unit"]
@@ -38,17 +37,8 @@ def vessel_error(scn: Scenario, exc: VesselError) -> ScenarioError:
     return ScenarioError(f"{scn.source}: {where}: {exc.problem}")
 
 
-def resolve_vessel(scn: Scenario):
-    """The scenario's vessel object: ``[vessel] file`` (relative to the scenario file) or ``name``."""
-    try:
-        if scn.vessel.file:
-            p = Path(scn.vessel.file)
-            if not p.is_absolute() and scn.source not in ("<dict>", ""):
-                p = Path(scn.source).parent / p
-            return vessel_from_file(p)
-        return get_vessel(scn.vessel.name)
-    except VesselLookupError as exc:
-        raise ScenarioError(f"{scn.source}: [vessel] {'file' if scn.vessel.file else 'name'}: {exc}") from None
+#: the scenario's vessel object (``[vessel] file`` relative to the scenario file, or ``name``)
+resolve_vessel = vessel_object
 
 
 def filter_directions(scn: Scenario) -> int:

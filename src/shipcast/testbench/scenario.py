@@ -26,7 +26,8 @@ from typing import Any, Literal, Mapping
 from shipcast import units
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
-from shipcast.vessel import registered
+from shipcast.vessel import get_vessel, registered, vessel_from_file
+from shipcast.vessel.registry import VesselLookupError
 
 from .gates import parse_gates
 
@@ -803,10 +804,11 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
     filt = _parse_filter(top.sub("filter"), data.get("filter", {}), truth, sensors.channels)
     if filt.directions is not None:
-        if vessel.file is None and vessel.name == "dd963":
+        vobj = _vessel_object(vctx, vessel, source)
+        if not getattr(vobj, "directional_filter", False):
             raise top.sub("filter").error("directions", "the directional (short-crested) filter model exists for "
-                                          "database vessels (of the shipped ones, the S-175 only), not for the "
-                                          "DD-963's parametric model; remove the key")
+                                          "database vessels (of the shipped ones, the S-175 only), not for "
+                                          f"{vobj.name!r}; remove the key")
         if filt.directions > 1 and not truth.sea.spreading_s > 0:
             raise top.sub("filter").error("directions", f"{filt.directions} directions need a short-crested sea "
                                           "([truth.sea] spreading > 0); a long-crested sea is directions = 1")
@@ -843,6 +845,24 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None
+
+
+def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):
+    try:
+        if spec.file:
+            p = Path(spec.file)
+            if not p.is_absolute() and source not in ("<dict>", ""):
+                p = Path(source).parent / p
+            return vessel_from_file(p)
+        return get_vessel(spec.name)
+    except VesselLookupError as exc:
+        raise ctx.error("file" if spec.file else "name", str(exc)) from None
+
+
+def vessel_object(scn: Scenario):
+    """The scenario's vessel object (:mod:`shipcast.vessel`): ``[vessel] file`` (relative to the scenario
+    file) or ``[vessel] name`` through the registry; a ScenarioError naming the key if it cannot be had."""
+    return _vessel_object(_Ctx(scn.source).sub("vessel"), scn.vessel, scn.source)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -926,23 +946,19 @@ def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: 
 
 def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
     """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base (imports, models), plus per
-    sensor sample (every time series of the Result, the filter's states, the npz), plus per deck-point
-    window sample (the landing-window fan, (N, window/period) floats), plus per wave component, plus per
-    physics step where the truth still holds physics-rate arrays (the S-175 Cummins truth; the DD-963 truth
-    of ``shipcast run`` holds none).
+    sensor sample (every time series of the Result, the filter's states, the npz), plus per wave component,
+    plus per physics step where the vessel's truth still holds physics-rate arrays (its
+    ``truth_bytes_per_step``: the database Cummins truth; the DD-963 truth of ``shipcast run`` holds none).
 
     The DD-963 coefficients are upper envelopes of peak RSS measured by ``bench/bench_memory.py``
-    (docs/results.md: 24 MB per simulated hour for dd963_sry_ss5_model, 660 B a sample; the deck point of
-    dd963_hp_ss5_physics adds its window); the S-175 per-step figure is a conservative assumption (its
-    Cummins truth keeps ~25 doubles a physics step), not a measurement.
+    (docs/results.md: 24 MB per simulated hour for dd963_sry_ss5_model, 660 B a sample; a 24-h run of
+    dd963_hp_ss5_physics, with its deck point, peaked at 0.96 GB); the database vessels' per-step figure is
+    a conservative assumption, not a measurement.
     """
     n_steps = scn.truth.duration_s / scn.truth.dt_s
     n_samples = scn.truth.duration_s / scn.sensors.period_s
     per_sample = _BYTES_PER_SAMPLE
-    dp = scn.predictor.deck_point
-    if dp is not None:
-        per_sample += _BYTES_PER_WINDOW_SAMPLE * max(1.0, dp.window_s / scn.sensors.period_s)
-    per_step = _BYTES_PER_STEP_S175 if (scn.vessel.name == "s175" and engine == "mujoco") else 0.0
+    per_step = float(getattr(vessel_object(scn), "truth_bytes_per_step", 0.0)) if engine == "mujoco" else 0.0
     return int(_BYTES_BASE + per_sample * n_samples + per_step * n_steps
                + _BYTES_PER_COMPONENT * scn.truth.sea.components)
 
@@ -950,8 +966,6 @@ def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
 #: peak-memory coefficients, bytes (see memory_estimate_bytes)
 _BYTES_BASE = 300e6
 _BYTES_PER_SAMPLE = 800.0
-_BYTES_PER_WINDOW_SAMPLE = 24.0
-_BYTES_PER_STEP_S175 = 400.0
 _BYTES_PER_COMPONENT = 40e3
 
 

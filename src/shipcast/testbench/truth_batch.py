@@ -29,7 +29,7 @@ __all__ = ["batch_truth", "batchable", "batch_key"]
 
 def batchable(scn: Scenario) -> bool:
     """Whether ``scn``'s truth can run as one hull of a K-hull model (the DD-963 MuJoCo truth)."""
-    return scn.vessel.name == "dd963" and not getattr(scn.vessel, "file", None)
+    return bool(getattr(resolve_vessel(scn), "hull_batch", False))
 
 
 def batch_key(scn: Scenario) -> tuple:
@@ -47,8 +47,8 @@ def batch_truth(scenarios: Sequence[Scenario]) -> list[TruthData]:
     scenarios = list(scenarios)
     for s in scenarios:
         if not batchable(s):
-            raise ScenarioError(f"{s.source}: [vessel] name: only the DD-963 truth runs as K hulls per model, "
-                                f"not {s.vessel.name!r}")
+            raise ScenarioError(f"{s.source}: [vessel]: only a vessel whose truth is the DD-963 hull loop runs as "
+                                f"K hulls per model, not {resolve_vessel(s).name!r}")
     keys = {batch_key(s) for s in scenarios}
     if len(keys) > 1:
         raise ScenarioError(f"scenarios of one K-hull model need the same fidelity, dt and duration; got {sorted(keys)}")

@@ -46,9 +46,9 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from ..models import SIX_DOF, rigid_body_mass_matrix
+from ..models import rigid_body_mass_matrix
 from .config import TruthConfig
-from .excitation import Excitation, build_excitation
+from .excitation import build_excitation
 from .hull import rigid_body_parameters
 from .record import TruthRecord
 from .simulator import ROLL, HullSimulator, RawRun, _record

@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import logging
-import math
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +70,10 @@ class DatabaseVessel:
     """
 
     groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
+    directional_filter = True      # short-crested filter models over several directions ([filter] directions)
+    truth_bytes_per_step = 400.0   # the Cummins truth keeps ~25 doubles a physics step (an assumption, not measured)
+    hull_batch = False
+    display_length_unit = "m"
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
                  name: str | None = None):
@@ -99,7 +102,7 @@ class DatabaseVessel:
                "fit_reports": [dict(r, key=list(k)) for k, r in self.fit_reports.items()],
                "particulars": json_particulars(db.main), "speeds_m_s": [float(v) for v in np.atleast_1d(db.velocities)],
                "n_frequencies": int(len(db.freqs)), "n_headings": int(len(db.headings)),
-               "display_length_unit": "m"}
+               "display_length_unit": self.display_length_unit}
         if self.path is not None:
             out["source"] = self.path.name
             out["sha256"] = file_sha256(self.path)

@@ -41,13 +41,18 @@ class DD963Vessel:
 
     name = "dd963"
     groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
+    #: capabilities the testbench asks about (it never asks for the name)
+    directional_filter = False     # a short-crested, several-direction filter model ([filter] directions)
+    truth_bytes_per_step = 0.0     # memory the truth holds per physics step (the DD-963 loop keeps none)
+    hull_batch = True              # its truth runs as one hull of a K-hull MuJoCo model (truth.multihull)
+    display_length_unit = "ft"     # what the CLI prints and the figures plot its lengths in
 
     def describe(self) -> dict:
         path = model_file("dd963", "dd963.toml")
         p = load_dd963().particulars
         return {"name": self.name, "kind": "parametric (Triantafyllou, Bodson & Athans 1982)",
                 "groups": list(self.groups), "particulars": json_particulars(p), "source": str(path.name),
-                "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "display_length_unit": "ft"}
+                "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "display_length_unit": self.display_length_unit}
 
     # ------------------------------------------------------------------------------------------ checks
     def check(self, config: TruthConfig, design: DesignPoint | None, *, engine: str = "mujoco") -> None:

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from ..testbench.scenario import vessel_object
+
 from ..io.atomic import atomic_path
 from ..units import FT
 
@@ -34,7 +36,8 @@ __all__ = ["estimate_figures", "prediction_figures", "prediction_error_figure", 
 
 _ANGLES = ("pitch", "roll", "yaw")
 #: per vessel: (length unit shown in figures, metres per unit, speed unit, m/s per unit)
-LENGTH_UNITS = {"dd963": ("ft", FT, "ft/s", FT)}
+#: a vessel's ``display_length_unit`` -> (length unit, metres per unit, speed unit, m/s per unit)
+LENGTH_UNITS = {"ft": ("ft", FT, "ft/s", FT), "m": ("m", 1.0, "m/s", 1.0)}
 _SI_UNITS = ("m", 1.0, "m/s", 1.0)
 #: the ±σ band: visible over the lines, edges drawn
 BAND_ALPHA = 0.3
@@ -50,7 +53,10 @@ def _plt():
 
 
 def _units(result) -> tuple[str, float, str, float]:
-    return LENGTH_UNITS.get(result.scenario.vessel.name, _SI_UNITS)
+    unit = (getattr(result, "meta", {}) or {}).get("vessel", {}).get("display_length_unit")
+    if unit is None:  # a Result-like object without the run's vessel description: ask the scenario's vessel
+        unit = getattr(vessel_object(result.scenario), "display_length_unit", "m")
+    return LENGTH_UNITS.get(unit, _SI_UNITS)
 
 
 def _scale(dof: str, result=None) -> tuple[float, str]:

@@ -1,0 +1,283 @@
+"""``shipcast stream``: estimate and predict online from newline-delimited CSV or JSON on stdin.
+
+One JSON line per input line on stdout, flushed, with the keys ``t`` (s, the input's time; seconds
+after the first sample for UTC or unix stamps), ``age_s`` (the age of the newest sample used: 0 when
+the line held a value), each channel's estimate ``<name>`` and ``<name>.sigma``, each forecast
+``pred.<name>.<H>`` and ``pred.<name>.<H>.sigma`` (H as given, e.g. ``2s``), ``nis``, and ``integrity``
+where the estimator has one; SI, null where not available (before the estimator is ready).
+A malformed line (wrong number of fields, text where a number belongs, a time stamp missing or not
+after the previous one, a JSON line that does not parse) is reported on stderr with its line number
+and skipped: the stream goes on.
+
+    sensor-reader | shipcast stream --estimator identified --param fit_until=10min \\
+        --columns t=time,roll=ROLL,pitch=PITCH --units t=s,roll=deg,pitch=deg --horizons 2s,5s,10s
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from datetime import datetime
+from typing import Any, Callable, TextIO
+
+import numpy as np
+
+from ..conventions import DOFS, GROUP_DOFS
+from ..estimation.identified import IdentifiedEstimator
+from ..estimation.online import OnlinePredictor
+from ..estimation.protocol import EstimatorContext, EstimatorError, load_estimator
+from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
+from ..units import parse_duration, parse_speed
+
+#: the estimators ``--estimator`` knows by name (any other: "package.module:Class")
+BUILTINS = {"identified": IdentifiedEstimator}
+
+
+def register(sub) -> None:
+    p = sub.add_parser("stream", help="estimate and predict online from CSV or JSON lines on stdin",
+                       description=__doc__.splitlines()[0])
+    add_stream_args(p)
+    p.set_defaults(func=_run)
+
+
+def add_stream_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--estimator", default="identified", help="'identified' or 'package.module:Class'")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                   help="an estimator parameter (repeatable), e.g. fit_until=10min")
+    p.add_argument("--columns", required=True, help="shipcast name=input column, with t for time: t=time,roll=ROLL")
+    p.add_argument("--units", default=None, help="name=unit per column: t=s,roll=deg,heave=0.01m (default SI)")
+    p.add_argument("--frames", default=None, help="name=shipcast|ned per channel, *=ned for all (default shipcast)")
+    p.add_argument("--lever-arm", default=None, metavar="X,Y,Z",
+                   help="sensor position from the reference point, m, shipcast axes (x fwd, y port, z up)")
+    p.add_argument("--horizons", default="2s,5s,10s", help="prediction horizons, e.g. 2s,5s,10s")
+    p.add_argument("--format", choices=("csv", "json"), default="csv",
+                   help="input lines: CSV with a header line, or one JSON object per line")
+    p.add_argument("--dt", default="0.1s", help="nominal sample period (default 0.1 s)")
+    p.add_argument("--speed", default="0", help="ship speed, for estimators that use it (default 0 m/s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the generator passed to the estimator")
+
+
+def _value(text: str) -> Any:
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def _group_of(channels) -> str:
+    dofs = {c.split(".")[0] for c in channels} & set(DOFS)
+    for g in ("heave-pitch", "sway-roll-yaw"):
+        if dofs and dofs <= set(GROUP_DOFS[g]):
+            return g
+    return "five-dof"
+
+
+def _time_parser(unit: str) -> Callable[[Any], float]:
+    if unit == "utc":
+        def parse(v):
+            return datetime.fromisoformat(str(v).replace("Z", "+00:00")).timestamp()
+        return parse
+    scale = {"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0, "unix": 1.0}[unit]
+    return lambda v: float(v) * scale
+
+
+class StreamSetup:
+    """The parsed options: channel names, their input columns, SI factors (with frame signs), time parser."""
+
+    def __init__(self, args):
+        columns = parse_mapping(args.columns, name="--columns")
+        units = parse_mapping(args.units, name="--units")
+        frames = parse_mapping(args.frames, name="--frames")
+        if "t" not in columns:
+            raise LogError("--columns must map the time column, e.g. t=time")
+        self.channels = tuple(c for c in columns if c != "t")
+        if not self.channels:
+            raise LogError("--columns maps no channel besides t")
+        for k, v in frames.items():
+            if v not in FRAMES:
+                raise LogError(f"--frames {k}={v}: unknown frame; known: {', '.join(FRAMES)}")
+        t_unit = units.get("t", "s")
+        if t_unit not in TIME_UNITS:
+            raise LogError(f"--units t={t_unit}: unknown time unit; known: {', '.join(TIME_UNITS)}")
+        self.absolute_time = t_unit in ("utc", "unix")
+        self.parse_time = _time_parser(t_unit)
+        self.t_col = columns["t"]
+        self.cols = [columns[c] for c in self.channels]
+        fac = []
+        for c in self.channels:
+            f = unit_factor(units.get(c, channel_unit_si(c)), channel=c, path="<stdin>")
+            if frames.get(c, frames.get("*", "shipcast")) == "ned":
+                f *= NED_SIGNS.get(c.split(".")[0], 1.0)
+            fac.append(f)
+        self.factor = np.array(fac)
+        self.lever = None
+        if args.lever_arm:
+            try:
+                self.lever = [float(v) for v in args.lever_arm.split(",")]
+            except ValueError:
+                raise LogError(f"--lever-arm must be X,Y,Z in m, got {args.lever_arm!r}") from None
+            if len(self.lever) != 3:
+                raise LogError(f"--lever-arm must be X,Y,Z in m, got {args.lever_arm!r}")
+            self._lever_rows = self._lever_matrix()
+        self.horizon_labels = [h.strip() for h in args.horizons.split(",") if h.strip()]
+        self.horizons_s = np.array([parse_duration(h, name="--horizons") for h in self.horizon_labels])
+
+    def _lever_matrix(self) -> np.ndarray:
+        """(p, p) matrix taking sensor-point channels to the reference point (see io.logs.to_reference_point)."""
+        x, y, z = self.lever
+        idx = {c: i for i, c in enumerate(self.channels)}
+        M = np.eye(len(self.channels))
+        for dof, terms in {"heave": [("roll", -y), ("pitch", x)], "sway": [("roll", z), ("yaw", -x)]}.items():
+            if dof not in idx:
+                continue
+            for ang, c in terms:
+                if c == 0.0:
+                    continue
+                if ang not in idx:
+                    raise LogError(f"--lever-arm moves {dof} to the reference point with {ang}, which --columns "
+                                   "does not map")
+                M[idx[dof], idx[ang]] += c
+        return M
+
+    def to_si(self, raw: np.ndarray) -> np.ndarray:
+        z = raw * self.factor
+        if self.lever is not None:
+            z = self._lever_rows @ z  # a NaN angle makes the corrected channel NaN, as in read_log
+        return z
+
+
+def _fmt(x: float):
+    return x if math.isfinite(x) else None
+
+
+def _output_keys(channels, labels):
+    est = [(c, f"{c}.sigma") for c in channels]
+    pred = [[(f"pred.{c}.{h}", f"pred.{c}.{h}.sigma") for c in channels] for h in labels]
+    return est, pred
+
+
+def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
+    """Run the stream loop (the command's body; separate so tests drive it with StringIO)."""
+    setup = StreamSetup(args)
+    params = {}
+    for item in args.param:
+        k, sep, v = item.partition("=")
+        if not sep:
+            raise ValueError(f"--param {item!r} is not KEY=VALUE")
+        params[k.strip()] = _value(v.strip())
+    est = load_estimator(args.estimator, params, builtins=BUILTINS)
+    ctx = EstimatorContext(channels=setup.channels, channel_units={c: channel_unit_si(c) for c in setup.channels},
+                           noise_variance={}, dt_s=parse_duration(args.dt, name="--dt"), outputs=setup.channels,
+                           group=_group_of(setup.channels), speed_m_s=parse_speed(args.speed, name="--speed"),
+                           params=params)
+    op = OnlinePredictor(est, ctx, horizons_s=setup.horizons_s, rng=np.random.default_rng(args.seed))
+    est_keys, pred_keys = _output_keys(setup.channels, setup.horizon_labels)
+    p = len(setup.channels)
+    col_idx = None
+    t0 = None
+    t_prev = None
+    n_bad = 0
+    write, flush = stdout.write, stdout.flush
+
+    def bad(lineno: int, msg: str) -> None:
+        nonlocal n_bad
+        n_bad += 1
+        stderr.write(f"shipcast stream: line {lineno}: {msg}; skipped\n")
+        stderr.flush()
+
+    for lineno, line in enumerate(stdin, start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        if args.format == "csv":
+            fields = line.split(",")
+            if col_idx is None:
+                names = [f.strip() for f in fields]
+                missing = [c for c in [setup.t_col] + setup.cols if c not in names]
+                if missing:
+                    raise LogError(f"<stdin> line {lineno}: the header has no column {missing[0]!r}; "
+                                   f"it has {', '.join(names)}")
+                col_idx = [names.index(setup.t_col)] + [names.index(c) for c in setup.cols]
+                n_fields = len(names)
+                continue
+            if len(fields) != n_fields:
+                bad(lineno, f"{len(fields)} fields, the header has {n_fields}")
+                continue
+            t_raw = fields[col_idx[0]].strip()
+            vals = [fields[i].strip() for i in col_idx[1:]]
+        else:
+            try:
+                obj = json.loads(line)
+            except json.JSONDecodeError as exc:
+                bad(lineno, f"not JSON ({exc.msg})")
+                continue
+            if not isinstance(obj, dict):
+                bad(lineno, "not a JSON object")
+                continue
+            t_raw = obj.get(setup.t_col)
+            vals = [obj.get(c) for c in setup.cols]
+        if t_raw is None or t_raw == "":
+            bad(lineno, f"no time stamp in column {setup.t_col!r}")
+            continue
+        try:
+            t_abs = setup.parse_time(t_raw)
+        except (ValueError, TypeError):
+            bad(lineno, f"time stamp {t_raw!r} is not a time")
+            continue
+        raw = np.empty(p)
+        ok = True
+        for j, v in enumerate(vals):
+            if v is None or v == "" or v in ("nan", "NaN", "NA", "null"):
+                raw[j] = np.nan
+                continue
+            try:
+                raw[j] = float(v)
+            except (ValueError, TypeError):
+                bad(lineno, f"column {setup.cols[j]!r}: {v!r} is not a number")
+                ok = False
+                break
+        if not ok:
+            continue
+        if not math.isfinite(t_abs):
+            bad(lineno, f"time stamp {t_raw!r} is not finite")
+            continue
+        if t0 is None:
+            t0 = t_abs if setup.absolute_time else 0.0
+        t = t_abs - t0
+        if t_prev is not None and not t > t_prev:
+            bad(lineno, f"time stamp {t:.9g} s is not after the previous one ({t_prev:.9g} s)")
+            continue
+        z = setup.to_si(raw)
+        try:
+            out = op.push(t, z)
+        except EstimatorError as exc:
+            bad(lineno, str(exc))
+            continue
+        t_prev = t
+        rec = {"t": t, "age_s": _fmt(out.age_s)}
+        m, s = out.estimate.mean, out.estimate.sigma
+        for j, (km, ks) in enumerate(est_keys):
+            rec[km] = _fmt(float(m[j]))
+            rec[ks] = None if s is None else _fmt(float(s[j]))
+        fm, fs = out.forecast.mean, out.forecast.sigma
+        for h, keys in enumerate(pred_keys):
+            for j, (km, ks) in enumerate(keys):
+                rec[km] = _fmt(float(fm[h, j]))
+                rec[ks] = None if fs is None else _fmt(float(fs[h, j]))
+        nis = out.estimate.extras.get("nis") if out.estimate.extras else None
+        rec["nis"] = None if nis is None else _fmt(float(nis))
+        if out.integrity is not None:
+            rec["integrity"] = _fmt(out.integrity)
+        write(json.dumps(rec, separators=(",", ":")) + "\n")
+        flush()
+    if n_bad:
+        stderr.write(f"shipcast stream: {n_bad} malformed line(s) skipped\n")
+    return 0
+
+
+def _run(args) -> int:
+    return stream(args, sys.stdin, sys.stdout, sys.stderr)

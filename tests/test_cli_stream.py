@@ -1,0 +1,117 @@
+"""``shipcast stream`` and :class:`OnlinePredictor`: one line out per line in, bad lines skipped, units and age."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from shipcast.cli import build_parser
+from shipcast.cli.stream import stream
+from shipcast.estimation.online import OnlinePredictor
+from shipcast.estimation.protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from shipcast.units import DEG
+
+
+class Persist:
+    """A test estimator: holds the last finite value of each channel, σ = ``sigma`` + horizon, integrity 1."""
+
+    def __init__(self, sigma=0.5):
+        self.sigma = float(sigma)
+
+    def start(self, ctx, *, rng):
+        self.last = np.full(len(ctx.channels), np.nan)
+        return EstimatorInfo(name="persist", estimates=tuple(ctx.outputs), has_sigma=True)
+
+    def update(self, t_s, z):
+        ok = ~np.isnan(z)
+        self.last[ok] = z[ok]
+        return Estimate(mean=self.last.copy(), sigma=np.full(self.last.size, self.sigma), extras={"integrity": 1.0})
+
+    def predict(self, horizons_s):
+        h = np.asarray(horizons_s, dtype=float)
+        return Forecast(mean=np.tile(self.last, (h.size, 1)), sigma=self.sigma + h[:, None] + 0 * self.last[None])
+
+
+def _run(argv, text):
+    args = build_parser().parse_args(["stream"] + argv)
+    out, err = io.StringIO(), io.StringIO()
+    rc = stream(args, io.StringIO(text), out, err)
+    return rc, [json.loads(line) for line in out.getvalue().splitlines()], err.getvalue()
+
+
+PLUGIN = ["--estimator", "test_cli_stream:Persist", "--param", "sigma=0.25"]
+
+
+def test_one_output_line_per_good_input_line_in_si_with_age_and_integrity():
+    text = "time,ROLL,PITCH\n0.0,1.0,2.0\n0.1,,3.0\n0.2,,\n0.3,4.0,5.0\n"
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=time,roll=ROLL,pitch=PITCH", "--units", "roll=deg,pitch=deg",
+                                    "--frames", "pitch=ned", "--horizons", "2s,5s"], text)
+    assert rc == 0 and err == ""
+    assert [ln["t"] for ln in lines] == [0.0, 0.1, 0.2, 0.3]
+    # degrees -> rad; NED pitch (bow up) -> shipcast pitch (bow down)
+    assert lines[0]["roll"] == pytest.approx(DEG, rel=1e-15)
+    assert lines[1]["pitch"] == pytest.approx(-3 * DEG, rel=1e-15)
+    # the age of the newest sample used: 0 with data, 0.1 s after the all-empty line's predecessor
+    assert lines[1]["age_s"] == 0.0 and lines[2]["age_s"] == pytest.approx(0.1, abs=1e-12)
+    assert lines[3]["pred.roll.5s"] == pytest.approx(4 * DEG) and lines[3]["pred.roll.5s.sigma"] == 5.25
+    assert lines[0]["integrity"] == 1.0
+
+
+def test_malformed_lines_are_reported_with_their_number_and_skipped():
+    text = ("t,roll\n0,1\n0.1,abc\n0.2\n0,2\n,3\n0.3,4,5\n0.4,5\n")
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=t,roll=roll"], text)
+    assert rc == 0
+    assert [ln["t"] for ln in lines] == [0.0, 0.4]
+    msgs = err.splitlines()
+    assert msgs[0] == "shipcast stream: line 3: column 'roll': 'abc' is not a number; skipped"
+    assert msgs[1] == "shipcast stream: line 4: 1 fields, the header has 2; skipped"
+    assert msgs[2] == "shipcast stream: line 5: time stamp 0 s is not after the previous one (0 s); skipped"
+    assert msgs[3] == "shipcast stream: line 6: no time stamp in column 't'; skipped"
+    assert msgs[4] == "shipcast stream: line 7: 3 fields, the header has 2; skipped"
+    assert msgs[5] == "shipcast stream: 5 malformed line(s) skipped"
+
+
+def test_json_lines_and_utc_stamps():
+    text = ('{"ts": "2026-12-15T06:00:00Z", "r": 0.1}\n{"ts": "2026-12-15T06:00:00.5Z", "r": null}\n'
+            'not json\n{"ts": "2026-12-15T06:00:01Z", "r": 0.3}\n')
+    rc, lines, err = _run(PLUGIN + ["--format", "json", "--columns", "t=ts,roll=r", "--units", "t=utc"], text)
+    assert [ln["t"] for ln in lines] == [0.0, 0.5, 1.0]
+    assert lines[1]["roll"] == 0.1 and lines[1]["age_s"] == 0.5
+    assert "line 3: not JSON" in err
+
+
+def test_stream_runs_as_a_process_in_a_pipe():
+    # the real command line: one flushed line out per line in, exit status 0 at the end of the input
+    text = "t,roll\n" + "".join(f"{0.1 * k:.1f},{math.sin(0.1 * k):.6f}\n" for k in range(20))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(__file__), *sys.path])
+    proc = subprocess.run([sys.executable, "-m", "shipcast", "stream", "--estimator", "test_cli_stream:Persist",
+                           "--columns", "t=t,roll=roll"], input=text, capture_output=True, text=True, env=env,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert len(proc.stdout.splitlines()) == 20
+
+
+def test_bad_options_are_one_line_errors():
+    with pytest.raises(ValueError, match=r"--units roll=furlong: unknown unit 'furlong'"):
+        _run(PLUGIN + ["--columns", "t=t,roll=roll", "--units", "roll=furlong"], "t,roll\n0,1\n")
+    with pytest.raises(ValueError, match=r"<stdin> line 1: the header has no column 'ROLL'"):
+        _run(PLUGIN + ["--columns", "t=t,roll=ROLL"], "t,roll\n0,1\n")
+    with pytest.raises(EstimatorError, match=r"estimator 'nosuch': not a built-in \(identified\)"):
+        _run(["--estimator", "nosuch", "--columns", "t=t,roll=roll"], "t,roll\n0,1\n")
+
+
+def test_online_predictor_refuses_time_going_back():
+    ctx = EstimatorContext(channels=("roll",), channel_units={"roll": "rad"}, noise_variance={}, dt_s=0.1,
+                           outputs=("roll",), group="sway-roll-yaw", speed_m_s=0.0)
+    op = OnlinePredictor(Persist(), ctx, horizons_s=[1.0], rng=np.random.default_rng(0))
+    op.push(0.0, [0.1])
+    with pytest.raises(EstimatorError, match=r"t = 0.0 s is not after the previous one \(0.0 s\)"):
+        op.push(0.0, [0.2])

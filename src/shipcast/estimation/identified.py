@@ -1,0 +1,293 @@
+"""``identified``: an estimator that needs no vessel model. It identifies one from the measured motions.
+
+It buffers the samples of the fitting window [t₀, t₀ + ``fit_until``) (t₀ the first sample's time),
+identifies a reduced-order stochastic model from them (:func:`shipcast.estimation.identify.identify_modes`:
+modes driven by shaped noise, maximum likelihood, order by BIC), and from then on filters and predicts
+with it: the Kalman filter with the covariance propagated every step, the predictor e^{Aτ} x̂ with
+σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).  With ``refit_every`` it refits every
+so often on the last ``fit_window`` seconds (warm-started at the current order) and re-runs the filter
+over that window to restart from the new model's state.
+
+Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
+happens at the first sample at or after t₀ + fit_until and uses the samples before it.
+
+Irregular time stamps: every step uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of its own
+Δt; (Φ, Qd) are cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below
+any sensor's resolution), so a regular log costs one discretisation and a jittery one a bounded cache.
+The identified outputs are the measured channels themselves: ``estimates`` is the outputs the
+context asks for that are also channels (NaN for the others).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..statespace import van_loan
+from ..units import parse_duration
+from .identify import IdentifiedModel, identify_modes
+from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["IdentifiedEstimator", "ModelFilter"]
+
+_CACHE_SIZE = 512
+
+
+def _duration(value, name: str, *, allow_none: bool = False) -> float | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, str) and value.strip().lower() in ("none", "off", "") and allow_none:
+        return None
+    try:
+        out = parse_duration(value, name=name)
+    except ValueError as exc:
+        raise EstimatorError(f"estimator 'identified': {exc}") from None
+    if not out > 0:
+        raise EstimatorError(f"estimator 'identified': {name} must be > 0 s, got {value!r}")
+    return out
+
+
+class ModelFilter:
+    """Time-varying Kalman filter and predictor of an :class:`IdentifiedModel` at any time stamps.
+
+    ``step(dt_s, z)``: propagate by ``dt_s`` (s, exact discretisation; 0 for the first sample) and
+    update with ``z`` (p,) SI, NaN = dropout; returns the NIS (NaN when no channel was used).
+    ``x`` (n,) and ``P`` (n, n) are the posterior state and covariance.
+    """
+
+    def __init__(self, model: IdentifiedModel):
+        self.model = model
+        self.A, self.C, self.R, self.mu = model.A, model.C, model.R, model.mean
+        self.Qc = model.G @ model.G.T
+        self.X = sla.solve_continuous_lyapunov(self.A, -self.Qc)
+        self.X = 0.5 * (self.X + self.X.T)
+        self.n, self.p = self.A.shape[0], self.C.shape[0]
+        self.x = np.zeros(self.n)
+        self.P = self.X.copy()
+        self._disc: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._horizons: dict[bytes, np.ndarray] = {}
+        self._all = np.ones(self.p, dtype=bool)
+        self._Rdiag = np.diag(self.R)
+
+    def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(Φ, Qd) for a step of ``dt_s`` s, cached by Δt rounded to 1 µs (LRU, 512 entries)."""
+        key = int(round(dt_s * 1e6))
+        hit = self._disc.get(key)
+        if hit is None:
+            hit = van_loan(self.A, self.Qc, key * 1e-6)
+            self._disc[key] = hit
+            if len(self._disc) > _CACHE_SIZE:
+                self._disc.popitem(last=False)
+        else:
+            self._disc.move_to_end(key)
+        return hit
+
+    def step(self, dt_s: float, z: np.ndarray) -> float:
+        if dt_s > 0:
+            Phi, Qd = self.discretisation(dt_s)
+            self.x = Phi @ self.x
+            self.P = Phi @ self.P @ Phi.T + Qd
+        used = ~np.isnan(z)
+        if not used.any():
+            return float("nan")
+        if used.all():
+            H, R, nu = self.C, self._Rdiag, z - self.mu - self.C @ self.x
+        else:
+            H = self.C[used]
+            R = np.diag(self.R[used])
+            nu = z[used] - self.mu[used] - H @ self.x
+        PHt = self.P @ H.T
+        S = H @ PHt + R
+        cho = sla.cho_factor(S, check_finite=False)
+        Kt = sla.cho_solve(cho, PHt.T, check_finite=False)  # Kᵀ (k, n)
+        self.x = self.x + Kt.T @ nu
+        self.P = self.P - PHt @ Kt
+        self.P = 0.5 * (self.P + self.P.T)
+        return float(nu @ sla.cho_solve(cho, nu, check_finite=False))
+
+    def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
+        """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
+        self.x = np.zeros(self.n)
+        self.P = self.X.copy()
+        prev = None
+        for k in range(t_s.size):
+            self.step(0.0 if prev is None else float(t_s[k] - prev), Z[k])
+            prev = float(t_s[k])
+
+    def transitions(self, horizons_s: np.ndarray) -> np.ndarray:
+        """e^{Aτ} (H, n, n) for the horizons, cached by the horizon set."""
+        key = np.asarray(horizons_s, dtype=float).tobytes()
+        hit = self._horizons.get(key)
+        if hit is None:
+            hit = sla.expm(np.asarray(horizons_s, dtype=float)[:, None, None] * self.A[None])
+            self._horizons[key] = hit
+        return hit
+
+
+class IdentifiedEstimator:
+    """The ``identified`` estimator (see the module docstring).
+
+    Parameters (``[estimator] params``; durations as seconds or strings such as ``"30min"``)
+    ----------
+    fit_until : duration after the first sample before which the model is fitted (default 1800 s).
+    refit_every : refit period (default None: fit once and freeze).
+    fit_window : length of the sliding refit window (default ``fit_until``).
+    max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
+        (``"bic"`` or ``"aic"``), ``maxiter``: passed to :func:`identify_modes`.
+    model : an :class:`IdentifiedModel` to use instead of fitting one (no buffering; ready at once).
+    """
+
+    name = "identified"
+    version = "1"
+
+    def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
+                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "bic", maxiter: int = 400,
+                 model: IdentifiedModel | None = None):
+        self.fit_until_s = _duration(fit_until, "fit_until")
+        self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
+        self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
+        if int(max_modes) < 1:
+            raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
+        if criterion not in ("bic", "aic"):
+            raise EstimatorError(f"estimator 'identified': criterion must be 'bic' or 'aic', got {criterion!r}")
+        self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
+                           "criterion": criterion, "maxiter": int(maxiter)}
+        self._given_model = model
+        self.filter: ModelFilter | None = None
+
+    # ------------------------------------------------------------------ protocol
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        self.ctx = ctx
+        self.channels = tuple(ctx.channels)
+        p = len(self.channels)
+        self.outputs = tuple(ctx.outputs)
+        self.est_rows = np.array([self.channels.index(o) if o in self.channels else -1 for o in self.outputs])
+        self.estimated = self.est_rows >= 0
+        if not self.estimated.any():
+            raise EstimatorError(f"estimator 'identified': none of the outputs {list(self.outputs)} is a measured "
+                                 f"channel ({list(self.channels)}); it identifies and predicts measured channels")
+        cap = max(1024, int(math.ceil(self.fit_window_s / max(ctx.dt_s, 1e-3))) + 16)
+        self._bt = np.empty(cap)
+        self._bz = np.empty((cap, p))
+        self._bn = 0
+        self.t_first: float | None = None
+        self.t_prev: float | None = None
+        self.t_fit: float | None = None
+        self.fits: list[dict] = []
+        self.filter = None
+        if self._given_model is not None:
+            if self._given_model.channels != self.channels:
+                raise EstimatorError(f"estimator 'identified': the given model's channels {self._given_model.channels} "
+                                     f"are not the run's {self.channels}")
+            self.filter = ModelFilter(self._given_model)
+        ready = 0.0 if self._given_model is not None else self.fit_until_s
+        return EstimatorInfo(name=self.name, version=self.version,
+                             estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
+                             ready_after_s=ready, notes={"fit_until_s": self.fit_until_s,
+                                                         "refit_every_s": self.refit_every_s})
+
+    @property
+    def model(self) -> IdentifiedModel | None:
+        return None if self.filter is None else self.filter.model
+
+    def _append(self, t_s: float, z: np.ndarray) -> None:
+        if self._bn == self._bt.size:
+            keep_from = 0
+            if self.filter is not None and self.refit_every_s is not None:
+                # only the last fit_window is ever needed again: drop the rest before growing
+                keep_from = int(np.searchsorted(self._bt[:self._bn], t_s - self.fit_window_s))
+            n_keep = self._bn - keep_from
+            if n_keep + 1 > self._bt.size // 2:
+                bt, bz = np.empty(2 * self._bt.size), np.empty((2 * self._bt.size, self._bz.shape[1]))
+            else:
+                bt, bz = self._bt, self._bz
+            bt[:n_keep] = self._bt[keep_from:self._bn]
+            bz[:n_keep] = self._bz[keep_from:self._bn]
+            self._bt, self._bz, self._bn = bt, bz, n_keep
+        self._bt[self._bn] = t_s
+        self._bz[self._bn] = z
+        self._bn += 1
+
+    def _fit(self, t_s: float, *, first: bool) -> None:
+        bt, bz = self._bt[:self._bn], self._bz[:self._bn]
+        if first:
+            sel = bt < self.t_first + self.fit_until_s
+        else:
+            sel = bt > t_s - self.fit_window_s
+        start = None if first else self.filter.model
+        try:
+            model = identify_modes(bt[sel], bz[sel], channels=self.channels, start=start, **self.fit_kwargs)
+        except ValueError as exc:
+            raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
+        self.filter = ModelFilter(model)
+        # restart the filter from the new model over the window (past samples only), ending at t_s
+        run_sel = bt > (t_s - self.fit_window_s) if not first else np.ones(bt.size, dtype=bool)
+        self.filter.run(bt[run_sel], bz[run_sel])
+        self.t_fit = t_s
+        self.fits.append({"t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik, "bic": model.bic,
+                          "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist()})
+        LOG.info("identified: fitted %d mode(s) at t = %.6g s (ω = %s rad/s)", model.n_modes, t_s,
+                 np.array2string(model.omega_rad_s, precision=3))
+        if self.refit_every_s is None:
+            self._bn = 0  # the buffer is never needed again
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        t_s = float(t_s)
+        z = np.asarray(z, dtype=float).reshape(-1)
+        if z.shape != (len(self.channels),):
+            raise EstimatorError(f"estimator 'identified': z must have shape ({len(self.channels)},), got {z.shape}")
+        if self.t_prev is not None and not t_s > self.t_prev:
+            raise EstimatorError(f"estimator 'identified': t = {t_s!r} s is not after the previous sample "
+                                 f"({self.t_prev!r} s)")
+        if self.t_first is None:
+            self.t_first = t_s
+            if self.filter is not None:
+                self.t_fit = t_s  # a given model counts as fitted at the first sample (refits run from there)
+        nis = float("nan")
+        need_buffer = self.filter is None or self.refit_every_s is not None
+        if need_buffer:
+            self._append(t_s, z)
+        if self.filter is None:
+            if t_s >= self.t_first + self.fit_until_s:
+                self._fit(t_s, first=True)
+        elif (self.refit_every_s is not None and self.t_fit is not None
+              and t_s - self.t_fit >= self.refit_every_s):
+            self._fit(t_s, first=False)
+        else:
+            nis = self.filter.step(0.0 if self.t_prev is None else t_s - self.t_prev, z)
+        self.t_prev = t_s
+        k = len(self.outputs)
+        if self.filter is None:
+            return Estimate(mean=np.full(k, np.nan), sigma=np.full(k, np.nan), extras={"nis": nis})
+        f = self.filter
+        rows = self.est_rows[self.estimated]
+        Ce = f.C[rows]
+        mean = np.full(k, np.nan)
+        sigma = np.full(k, np.nan)
+        mean[self.estimated] = Ce @ f.x + f.mu[rows]
+        sigma[self.estimated] = np.sqrt(np.maximum(np.einsum("kn,nm,km->k", Ce, f.P, Ce), 0.0))
+        return Estimate(mean=mean, sigma=sigma, extras={"nis": nis})
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        horizons_s = np.asarray(horizons_s, dtype=float).reshape(-1)
+        H, k = horizons_s.size, len(self.outputs)
+        mean = np.full((H, k), np.nan)
+        sigma = np.full((H, k), np.nan)
+        if self.filter is None:
+            return Forecast(mean=mean, sigma=sigma)
+        f = self.filter
+        rows = self.est_rows[self.estimated]
+        Ce = f.C[rows]
+        CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s))
+        mean[:, self.estimated] = CPhi @ f.x + f.mu[rows]
+        cxc = np.einsum("kn,nm,km->k", Ce, f.X, Ce)
+        var = cxc[None] - np.einsum("hkn,nm,hkm->hk", CPhi, f.X - f.P, CPhi)
+        sigma[:, self.estimated] = np.sqrt(np.maximum(var, 0.0))
+        return Forecast(mean=mean, sigma=sigma)

@@ -1,0 +1,242 @@
+"""The ``identified`` estimator: the Whittle likelihood and its gradient, the exact sampled spectrum, the
+per-step exact discretisation at irregular stamps, causality, refits, errors, and (reduced) the accuracy
+criteria of issue 13 against the true-model Kalman predictor (full size: bench/bench_identified.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from shipcast.estimation import Predictor, design_discrete, kf_predict, kf_update, report_noise, run_filter
+from shipcast.estimation import identify as I
+from shipcast.estimation import simulate_sampled
+from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.protocol import EstimatorContext, EstimatorError
+from shipcast.models import build_model
+from shipcast.statespace import van_loan
+from shipcast.units import DEG, FT
+
+
+def _ctx(channels, dt=1.0):
+    return EstimatorContext(channels=tuple(channels), channel_units={}, noise_variance={}, dt_s=dt,
+                            outputs=tuple(channels), group="sway-roll-yaw", speed_m_s=15.5 * FT)
+
+
+def _theta(par, rng):
+    th = 0.3 * rng.standard_normal(par.size)
+    m = par.m
+    th[:m] = np.log(np.linspace(0.4, 1.1, m))
+    th[m:2 * m] = np.log(np.linspace(0.05, 0.3, m))
+    th[3 * m], th[3 * m + 1] = np.log(0.6), np.log(0.4)
+    return th
+
+
+@pytest.fixture(scope="module")
+def known_model():
+    """An IdentifiedModel with hand-set parameters (2 modes, 2 channels), a model to simulate from."""
+    rng = np.random.default_rng(3)
+    par = I._Param(2, 2, 1, np.array([1.0, 0.5]))
+    th = _theta(par, rng)
+    A, G, C, R = par.unpack(th)
+    return I.IdentifiedModel(channels=("roll", "yaw"), A=A, G=G, C=C, omega_rad_s=np.exp(th[:2]),
+                             zeta=np.exp(th[2:4]), shaping_omega_rad_s=0.6, shaping_zeta=0.4, R=R,
+                             mean=np.array([0.01, -0.02]), dt_fit_s=1.0, loglik=0.0, n_params=par.size,
+                             n_samples=0, bic=0.0, theta=th, n_noises=1, notes={"scale": [1.0, 0.5]})
+
+
+@pytest.mark.parametrize("p, m, near_coincident", [(3, 3, False), (2, 2, True), (1, 1, False)])
+def test_whittle_gradient_equals_central_differences(p, m, near_coincident):
+    rng = np.random.default_rng(p)
+    spec = I._periodogram(rng.standard_normal((600, p)), 0.5, 2.0, 50)
+    par = I._Param(m, p, 1, np.ones(p))
+    th = _theta(par, rng)
+    if near_coincident:  # a mode on the shaping pole: the batched-inverse path, not the eigenbasis one
+        th[0], th[m], th[3 * m], th[3 * m + 1] = np.log(0.6), np.log(0.4), np.log(0.6), np.log(0.4)
+    A, G, C, R = par.unpack(th)
+    ev = I._model_eval(A, G, C, R, 0.5, spec.theta)
+    assert (ev.T is not None) == near_coincident
+    nll, dC, dG, dR = I._nll_and_grad(ev, spec, A, G, 0.5)
+    g = par.grad(th, dC, dG, dR, R)
+
+    def f(t):
+        A, G, C, R = par.unpack(t)
+        return I.whittle_nll(I._model_spectrum(A, G, C, R, 0.5, spec.theta), spec)
+
+    h = 1e-6
+    k = np.arange(par.n_a, par.size)
+    num = np.array([(f(th + h * np.eye(par.size)[i]) - f(th - h * np.eye(par.size)[i])) / (2 * h) for i in k])
+    # central differences are accurate to ~h² f''' + eps·f/h ≈ 1e-12·1e3/1e-6 ≈ 1e-6 of these sums of ~300 bins
+    np.testing.assert_allclose(g[k], num, rtol=1e-5, atol=1e-5 * np.abs(num).max())
+    assert nll == pytest.approx(f(th), rel=1e-12)
+
+
+def test_model_spectrum_is_the_fourier_sum_of_the_sampled_autocovariance(known_model):
+    # independent reference: Γ_h = C Φ^h X Cᵀ (h ≥ 0) from scipy's Lyapunov solver and van_loan, summed
+    A, G, C, R = known_model.A, known_model.G, known_model.C, known_model.R
+    dt = 1.0
+    Phi, _ = van_loan(A, G @ G.T, dt)
+    X = sla.solve_continuous_lyapunov(A, -G @ G.T)
+    theta = np.array([0.1, 0.45, 1.3])
+    S_ref = np.zeros((3, 2, 2), dtype=complex)
+    Ph = np.eye(A.shape[0])
+    for h in range(3000):  # the slowest pole decays as e^{-ζωt}: 3000 s leaves < 1e-12
+        Gam = C @ Ph @ X @ C.T
+        S_ref += Gam[None] * np.exp(-1j * theta * h)[:, None, None]
+        if h:
+            S_ref += Gam.T[None] * np.exp(1j * theta * h)[:, None, None]
+        Ph = Ph @ Phi
+    S_ref += np.diag(R)[None]
+    S = I._model_spectrum(A, G, C, R, dt, theta)
+    np.testing.assert_allclose(S, S_ref, rtol=1e-9, atol=1e-12 * np.abs(S_ref).max())
+
+
+def test_irregular_stamps_use_the_exact_discretisation_of_each_step(known_model):
+    # reference: the pure core (kf_predict/kf_update) with van_loan of every step's own Δt, no cache
+    rng = np.random.default_rng(8)
+    t = np.cumsum(rng.uniform(0.5, 1.5, 60))
+    z = 0.3 * rng.standard_normal((60, 2))
+    z[7, 0] = np.nan
+    z[20] = np.nan
+    est = IdentifiedEstimator(model=known_model)
+    est.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    f = est.filter
+    x, P = np.zeros(f.n), f.X.copy()
+    for k in range(t.size):
+        e = est.update(t[k], z[k])
+        if k:
+            Phi, Qd = van_loan(known_model.A, known_model.G @ known_model.G.T, t[k] - t[k - 1])
+            x, P = kf_predict(x, P, Phi, Qd)
+        u = kf_update(x, P, z[k] - known_model.mean, known_model.C, np.diag(known_model.R))
+        x, P = u.x, u.P
+        # Δt is rounded to 1 µs in the cache: one step's state differs by ≤ |ẋ|·5e-7 s ≈ ‖A‖·|x|·5e-7
+        # (‖A‖ ≈ 1.3 1/s, |x| ≤ 0.3 here: 2e-7), and the filter does not amplify it
+        atol = 5e-7 * np.abs(known_model.A).sum(axis=1).max() * np.abs(x).max()
+        np.testing.assert_allclose(est.filter.x, x, rtol=0, atol=atol)
+        np.testing.assert_allclose(e.mean, known_model.C @ x + known_model.mean, rtol=0,
+                                   atol=atol * np.abs(known_model.C).sum(axis=1).max())
+    assert len(f._disc) == t.size - 1  # every jittered Δt its own discretisation
+    # a regular record: one discretisation, reused
+    est.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    for k in range(30):
+        est.update(0.5 * k, z[k])
+    assert len(est.filter._disc) == 1
+
+
+def test_forecast_sigma_is_the_closed_form_predictor(known_model):
+    # the forecast equals shipcast's Predictor (eq 80b: P0 = the filter's covariance) on the same state
+    est = IdentifiedEstimator(model=known_model)
+    est.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    for k in range(50):
+        est.update(float(k), 0.2 * rng.standard_normal(2))
+    fc = est.predict(np.array([2.0, 5.0, 10.0]))
+    pr = Predictor(known_model.statespace(), tau=[2.0, 5.0, 10.0])
+    np.testing.assert_allclose(fc.mean, pr.predict(est.filter.x) + known_model.mean, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(fc.sigma, pr.sigma(est.filter.P), rtol=1e-8)
+
+
+def _sim_log(dt, channels, n, seed):
+    model = build_model("sway-roll-yaw", speed=15.5 * FT, heading=45 * DEG, hs=10 * FT, wm=0.72)
+    V = {c: report_noise("sway-roll-yaw")[c] for c in channels}
+    rec = simulate_sampled(model, dt=dt, n_steps=n, rng=np.random.default_rng(seed), measured=channels, V=V)
+    return model, V, rec
+
+
+@pytest.fixture(scope="module")
+def one_hz_run():
+    """1 Hz, roll and yaw, 20 min to fit, 20 min scored (reduced from the issue's 30 min + 1 h)."""
+    dt, channels, n_fit, n_score = 1.0, ("roll", "yaw"), 1200, 1200
+    model, V, rec = _sim_log(dt, channels, n_fit + n_score, seed=11)
+    est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=3)
+    est.start(_ctx(channels, dt), rng=np.random.default_rng(0))
+    H = np.array([2.0, 5.0, 10.0])
+    pm = np.full((rec.t.size, 3, 2), np.nan)
+    ps = np.full_like(pm, np.nan)
+    for k in range(rec.t.size):
+        est.update(rec.t[k], rec.z[k])
+        fc = est.predict(H)
+        pm[k], ps[k] = fc.mean, fc.sigma
+    return dict(dt=dt, channels=channels, n_fit=n_fit, model=model, V=V, rec=rec, est=est, pm=pm, ps=ps, H=H)
+
+
+def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
+    r = one_hz_run
+    rec, model, channels, n_fit, H = r["rec"], r["model"], r["channels"], r["n_fit"], r["H"]
+    d = design_discrete(model, measured=channels, V=r["V"], dt=r["dt"])
+    fr = run_filter(d, rec.z, mode="steady")
+    pm_true = Predictor(model, tau=H, outputs=channels).predict(fr.x)
+    y = rec.y[:, [model.output_names.index(c) for c in channels]]
+    R_id = r["est"].model.R
+    assert np.all(np.isnan(r["pm"][:n_fit]))  # nothing before the fit: ready_after_s = fit_until
+    for h, tau in enumerate(H):
+        s = int(tau)
+        e_true = y[n_fit + s:] - pm_true[n_fit:rec.t.size - s, h]
+        e_id = y[n_fit + s:] - r["pm"][n_fit:rec.t.size - s, h]
+        ratio = np.sqrt((e_id ** 2).mean(0) / (e_true ** 2).mean(0))
+        # the issue's bar is 5 % with 30 min to fit (bench/bench_identified.py); with 20 min the
+        # parameter-estimation excess grows as 1/N (Akaike's FPE: MSE (1 + k/N), k ≈ 25, N_eff ≈ 1200 → ~1 %
+        # in RMS) and the paired ratio over 1200 correlated samples has an SE of ~2 %: 10 % is 3 SE above 1.04
+        assert np.all(ratio < 1.10), (tau, ratio)
+        ez = rec.z[n_fit + s:] - r["pm"][n_fit:rec.t.size - s, h]
+        cover = (np.abs(ez) <= 1.959964 * np.sqrt(r["ps"][n_fit:rec.t.size - s, h] ** 2 + R_id)).mean(0)
+        # binomial SE of a 95 % coverage over ~1200 samples whose errors are correlated over ~τ s:
+        # N_eff ≈ 1200/τ_c ≥ 200 → SE ≤ 1.5 %; 3 SE around 95 %
+        assert np.all((cover > 0.905) & (cover < 0.995)), (tau, cover)
+
+
+def test_identified_is_causal_and_ready_after_fit_until(one_hz_run):
+    # the same record with every sample after k0 replaced: all outputs up to k0 are bit-identical
+    r = one_hz_run
+    rec, n_fit = r["rec"], r["n_fit"]
+    k0 = n_fit + 30
+    z2 = rec.z.copy()
+    z2[k0 + 1:] = 0.0
+    est = IdentifiedEstimator(fit_until=n_fit * r["dt"], max_modes=3)
+    info = est.start(_ctx(r["channels"], r["dt"]), rng=np.random.default_rng(0))
+    assert info.ready_after_s == n_fit * r["dt"] and info.has_sigma
+    for k in range(k0 + 1):
+        est.update(rec.t[k], z2[k])
+        fc = est.predict(r["H"])
+        assert np.array_equal(fc.mean, r["pm"][k], equal_nan=True), k
+        assert np.array_equal(fc.sigma, r["ps"][k], equal_nan=True), k
+
+
+def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
+    rng = np.random.default_rng(4)
+    rec = known_model.statespace()
+    from shipcast.estimation import simulate_sampled as sim
+    s = sim(rec, dt=1.0, n_steps=3000, rng=rng, measured=("roll", "yaw"), V={"roll": 1e-3, "yaw": 1e-3})
+    est = IdentifiedEstimator(model=known_model, refit_every=600, fit_window=300, maxiter=30)
+    est.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    for k in range(3000):
+        e = est.update(s.t[k], s.z[k])
+        assert np.all(np.isfinite(e.mean))
+    assert [f["t_s"] for f in est.fits] == [600.0, 1200.0, 1800.0, 2400.0]
+    # the buffer holds the sliding window, not the record: it never grew past its first allocation
+    assert est._bt.size == 1024 and est._bn <= 1024
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"fit_until": -5}, r"estimator 'identified': fit_until must be > 0 s, got -5"),
+    ({"fit_until": "ten minutes"}, r"estimator 'identified': fit_until: cannot parse 'ten minutes' as a time"),
+    ({"criterion": "hqc"}, r"criterion must be 'bic' or 'aic', got 'hqc'"),
+    ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
+])
+def test_bad_parameters_are_named(kwargs, match):
+    with pytest.raises(EstimatorError, match=match):
+        IdentifiedEstimator(**kwargs)
+
+
+def test_outputs_that_are_not_channels_are_refused():
+    ctx = EstimatorContext(channels=("roll.vel",), channel_units={}, noise_variance={}, dt_s=0.1, outputs=("roll",),
+                           group="sway-roll-yaw", speed_m_s=0.0)
+    with pytest.raises(EstimatorError, match=r"none of the outputs \['roll'\] is a measured channel"):
+        IdentifiedEstimator().start(ctx, rng=np.random.default_rng(0))
+
+
+def test_identification_refuses_a_constant_channel():
+    t = np.arange(100.0)
+    z = np.column_stack([np.sin(0.5 * t), np.ones(100)])
+    with pytest.raises(I.IdentificationError, match=r"channel\(s\) \['yaw'\] are constant in the fitting window"):
+        I.identify_modes(t, z, channels=("roll", "yaw"))

@@ -24,7 +24,7 @@ import logging  # noqa: E402
 import sys  # noqa: E402
 
 #: sub-command modules, in the order ``--help`` lists them
-_COMMANDS = ("model", "tables", "filter", "predict", "run", "vessel", "stream")
+_COMMANDS = ("model", "tables", "filter", "predict", "run", "vessel", "stream", "replay")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -161,6 +161,7 @@ class IdentifiedEstimator:
                            "criterion": criterion, "maxiter": int(maxiter)}
         self._given_model = model
         self.filter: ModelFilter | None = None
+        self._pred_cache: dict = {}
 
     # ------------------------------------------------------------------ protocol
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
@@ -192,6 +193,12 @@ class IdentifiedEstimator:
                              estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
                              ready_after_s=ready, notes={"fit_until_s": self.fit_until_s,
                                                          "refit_every_s": self.refit_every_s})
+
+    @property
+    def measurement_noise_variance(self) -> dict[str, float] | None:
+        """{channel: R} the identified per-sample sensor-noise variance (SI²), None before the fit."""
+        m = self.model
+        return None if m is None else dict(zip(m.channels, m.R.tolist()))
 
     @property
     def model(self) -> IdentifiedModel | None:
@@ -272,7 +279,7 @@ class IdentifiedEstimator:
         mean = np.full(k, np.nan)
         sigma = np.full(k, np.nan)
         mean[self.estimated] = Ce @ f.x + f.mu[rows]
-        sigma[self.estimated] = np.sqrt(np.maximum(np.einsum("kn,nm,km->k", Ce, f.P, Ce), 0.0))
+        sigma[self.estimated] = np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
         return Estimate(mean=mean, sigma=sigma, extras={"nis": nis})
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
@@ -283,11 +290,18 @@ class IdentifiedEstimator:
         if self.filter is None:
             return Forecast(mean=mean, sigma=sigma)
         f = self.filter
-        rows = self.est_rows[self.estimated]
-        Ce = f.C[rows]
-        CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s))
-        mean[:, self.estimated] = CPhi @ f.x + f.mu[rows]
-        cxc = np.einsum("kn,nm,km->k", Ce, f.X, Ce)
-        var = cxc[None] - np.einsum("hkn,nm,hkm->hk", CPhi, f.X - f.P, CPhi)
-        sigma[:, self.estimated] = np.sqrt(np.maximum(var, 0.0))
+        key = (id(f), horizons_s.tobytes())
+        hit = self._pred_cache.get(key)
+        if hit is None:
+            rows = self.est_rows[self.estimated]
+            Ce = f.C[rows]
+            CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s)).reshape(-1, f.n)  # (H k, n)
+            cxc = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H)
+            hit = (CPhi, cxc, np.tile(f.mu[rows], H))
+            self._pred_cache = {key: hit}  # one filter, one horizon set at a time
+        CPhi, cxc, mu = hit
+        ke = int(self.estimated.sum())
+        mean[:, self.estimated] = (CPhi @ f.x + mu).reshape(H, ke)
+        var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
+        sigma[:, self.estimated] = np.sqrt(np.maximum(var, 0.0)).reshape(H, ke)
         return Forecast(mean=mean, sigma=sigma)

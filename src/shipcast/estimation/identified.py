@@ -105,12 +105,13 @@ class ModelFilter:
             nu = z[used] - self.mu[used] - H @ self.x
         PHt = self.P @ H.T
         S = H @ PHt + R
-        cho = sla.cho_factor(S, check_finite=False)
-        Kt = sla.cho_solve(cho, PHt.T, check_finite=False)  # Kᵀ (k, n)
+        # at most a few channels: numpy's inverse has far less call overhead than scipy's cho_* wrappers
+        Si = np.linalg.inv(S)
+        Kt = Si @ PHt.T  # Kᵀ (k, n)
         self.x = self.x + Kt.T @ nu
-        self.P = self.P - PHt @ Kt
-        self.P = 0.5 * (self.P + self.P.T)
-        return float(nu @ sla.cho_solve(cho, nu, check_finite=False))
+        P = self.P - PHt @ Kt
+        self.P = 0.5 * (P + P.T)
+        return float(nu @ Si @ nu)
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""

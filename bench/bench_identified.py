@@ -23,6 +23,7 @@ import numpy as np
 from shipcast.estimation import Predictor, design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.estimation.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext
+from shipcast.io.logs import write_log
 from shipcast.models import build_model
 from shipcast.units import DEG, FT
 
@@ -90,10 +91,19 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--max-modes", type=int, default=6)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--export-log", default=None, metavar="FILE.csv",
+                    help="only write the simulated log (channels, truth.<name> columns, design point) and stop")
     a = ap.parse_args(argv)
     channels = tuple(a.channels.split(","))
     n_fit, n_score = int(round(a.fit_min * 60 / a.dt)), int(round(a.score_min * 60 / a.dt))
     model, V, rec = simulate(dt=a.dt, channels=channels, n_fit=n_fit, n_score=n_score, seed=a.seed)
+    if a.export_log:
+        idx = [model.output_names.index(c) for c in channels]
+        write_log(a.export_log, rec.t, {c: rec.z[:, j] for j, c in enumerate(channels)},
+                  truth={c: rec.y[:, i] for c, i in zip(channels, idx)},
+                  header={"model": "sway-roll-yaw", "speed_m_s": 15.5 * FT, "heading_rad": 45 * DEG, "hs_m": 10 * FT,
+                          "wm_rad_s": 0.72, "seed": a.seed, "noise_variance_per_sample": {c: V[c] / a.dt for c in channels}})
+        return None
     pm_true, _ = true_predictions(model, V, rec, a.dt, channels)
     est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes)
     im = est.model

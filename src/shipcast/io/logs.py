@@ -49,7 +49,8 @@ from .results import atomic_write_bytes, to_jsonable
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["LogError", "MotionLog", "read_log", "write_log", "parse_mapping", "channel_unit_si", "FRAMES",
+__all__ = ["LogError", "MotionLog", "read_log", "write_log", "parse_mapping", "channel_unit_si", "unit_factor",
+           "to_reference_point", "FRAMES",
            "NED_SIGNS", "TIME_UNITS", "LOG_MAGIC"]
 
 LOG_MAGIC = "# shipcast-log 1"
@@ -124,7 +125,7 @@ def channel_unit_si(name: str) -> str:
 _SCALED = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*\*?\s*([^\d\s].*)$")
 
 
-def _unit_factor(unit: str, *, channel: str, path: str) -> float:
+def unit_factor(unit: str, *, channel: str, path: str) -> float:
     """SI factor of ``unit`` for ``channel`` (``"0.01deg"`` = 0.01 × π/180), checked against its dimension."""
     scale = 1.0
     m = _SCALED.match(unit)
@@ -276,8 +277,8 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
     for k, v in frames.items():
         if v not in FRAMES:
             raise LogError(f"{path}: --frames {k}={v}: unknown frame; known: {', '.join(FRAMES)}")
-    factors = {c: _unit_factor(units.get(c, channel_unit_si(c)), channel=c, path=str(path)) for c in chans}
-    tfactors = {c: _unit_factor(units.get(f"truth.{c}", units.get(c, channel_unit_si(c))), channel=c, path=str(path))
+    factors = {c: unit_factor(units.get(c, channel_unit_si(c)), channel=c, path=str(path)) for c in chans}
+    tfactors = {c: unit_factor(units.get(f"truth.{c}", units.get(c, channel_unit_si(c))), channel=c, path=str(path))
                 for c in truth_columns}
 
     table, first_line, header = _read_table(path)
@@ -314,8 +315,8 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
     out = {c: convert(c, columns[c], factors[c], c) for c in chans}
     truth = {c: convert(c, truth_columns[c], tfactors[c], f"truth.{c}") for c in truth_columns}
     if lever_arm_m is not None:
-        out = _to_reference_point(out, lever_arm_m, path=path)
-        truth = _to_reference_point(truth, lever_arm_m, path=path) if truth else truth
+        out = to_reference_point(out, lever_arm_m, path=path)
+        truth = to_reference_point(truth, lever_arm_m, path=path) if truth else truth
     dropped = int((~keep).sum())
     if dropped:
         LOG.warning("%s: %d row(s) without a time stamp dropped", path, dropped)
@@ -325,7 +326,7 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
     return MotionLog(t=tk, channels=out, truth=truth, units={c: channel_unit_si(c) for c in chans}, meta=meta)
 
 
-def _to_reference_point(ch: dict[str, np.ndarray], lever, *, path: Path) -> dict[str, np.ndarray]:
+def to_reference_point(ch: dict[str, np.ndarray], lever, *, path: Path) -> dict[str, np.ndarray]:
     x, y, z = (float(v) for v in lever)
     out = dict(ch)
     terms = {"heave": [("roll", -y), ("pitch", x)], "sway": [("roll", z), ("yaw", -x)]}

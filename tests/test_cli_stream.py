@@ -104,7 +104,7 @@ def test_bad_options_are_one_line_errors():
         _run(PLUGIN + ["--columns", "t=t,roll=roll", "--units", "roll=furlong"], "t,roll\n0,1\n")
     with pytest.raises(ValueError, match=r"<stdin> line 1: the header has no column 'ROLL'"):
         _run(PLUGIN + ["--columns", "t=t,roll=ROLL"], "t,roll\n0,1\n")
-    with pytest.raises(EstimatorError, match=r"estimator 'nosuch': not a built-in \(identified\)"):
+    with pytest.raises(EstimatorError, match=r"estimator 'nosuch': not a built-in \(.*identified.*\)"):
         _run(["--estimator", "nosuch", "--columns", "t=t,roll=roll"], "t,roll\n0,1\n")
 
 

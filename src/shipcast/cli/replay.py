@@ -18,15 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimation.identified import IdentifiedEstimator
-from ..estimation.protocol import load_estimator
+from ..estimation import registry
 from ..io.logs import parse_mapping, read_log
 from ..io.results import to_jsonable, write_summary, write_timeseries
 from ..testbench.replay import log_context, replay_log
 from ..units import parse_duration
 from .stream import _value
-
-BUILTINS = {"identified": IdentifiedEstimator}
 
 
 def register(sub) -> None:
@@ -38,7 +35,7 @@ def register(sub) -> None:
     p.add_argument("--frames", default=None, help="name=shipcast|ned per channel, *=ned for all")
     p.add_argument("--lever-arm", default=None, metavar="X,Y,Z", help="heave/sway sensor position, m, shipcast axes")
     p.add_argument("--truth-columns", default=None, help="name=file column of truth to score against instead")
-    p.add_argument("--estimator", default="identified", help="'identified' or 'package.module:Class'")
+    p.add_argument("--estimator", default="identified", help="a registered name (identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="an estimator parameter")
     p.add_argument("--fit-until", default=None, help="shorthand for --param fit_until=…")
     p.add_argument("--refit-every", default=None, help="shorthand for --param refit_every=…")
@@ -75,7 +72,7 @@ def _run(args) -> int:
     else:
         default_fit = 1800.0 if args.estimator == "identified" else 0.0  # IdentifiedEstimator's default
         score_from = float(log.t[0]) + parse_duration(params.get("fit_until", default_fit), name="fit_until")
-    est = load_estimator(args.estimator, params, builtins=BUILTINS)
+    est = registry.load(args.estimator, params)
     ctx = log_context(log, noise_variance=noise, params=params)
     res = replay_log(log, est, horizons_s=horizons, score_from_s=score_from, ctx=ctx,
                      truth_columns=bool(args.truth_columns), rng=np.random.default_rng(args.seed))

@@ -25,14 +25,11 @@ from typing import Any, Callable, TextIO
 import numpy as np
 
 from ..conventions import DOFS, GROUP_DOFS
-from ..estimation.identified import IdentifiedEstimator
 from ..estimation.online import OnlinePredictor
-from ..estimation.protocol import EstimatorContext, EstimatorError, load_estimator
+from ..estimation import registry
+from ..estimation.protocol import EstimatorContext, EstimatorError
 from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
 from ..units import parse_duration, parse_speed
-
-#: the estimators ``--estimator`` knows by name (any other: "package.module:Class")
-BUILTINS = {"identified": IdentifiedEstimator}
 
 
 def register(sub) -> None:
@@ -43,7 +40,7 @@ def register(sub) -> None:
 
 
 def add_stream_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--estimator", default="identified", help="'identified' or 'package.module:Class'")
+    p.add_argument("--estimator", default="identified", help="a registered name (identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="an estimator parameter (repeatable), e.g. fit_until=10min")
     p.add_argument("--columns", required=True, help="shipcast name=input column, with t for time: t=time,roll=ROLL")
@@ -169,7 +166,7 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
         if not sep:
             raise ValueError(f"--param {item!r} is not KEY=VALUE")
         params[k.strip()] = _value(v.strip())
-    est = load_estimator(args.estimator, params, builtins=BUILTINS)
+    est = registry.load(args.estimator, params)
     ctx = EstimatorContext(channels=setup.channels, channel_units={c: channel_unit_si(c) for c in setup.channels},
                            noise_variance={}, dt_s=parse_duration(args.dt, name="--dt"), outputs=setup.channels,
                            group=_group_of(setup.channels), speed_m_s=parse_speed(args.speed, name="--speed"),

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from .baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
+from .identified import IdentifiedEstimator
 from .report_kf import ReportKF
 from .protocol import EstimatorError, load_estimator
 
@@ -33,6 +34,7 @@ BUILTINS: dict[str, Callable[..., Any]] = {
     "ar": ARPredictor,
     "persistence": PersistenceEstimator,
     "zero": ZeroEstimator,
+    "identified": IdentifiedEstimator,
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")

@@ -122,8 +122,8 @@ def replay_log(log: MotionLog, estimator, *, horizons_s, score_from_s: float = 0
 
     ``horizons_s`` (H,) s scored; ``score_from_s`` (s, log time) the first forecast scored; ``ctx``
     (default :func:`log_context`); ``truth_columns``: score against ``log.truth`` (every channel must
-    have one) instead of the log's noisy future; ``curve_step_s``/``curve_max_s`` the error-curve grid
-    (default up to 2 × the longest horizon).
+    have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole number of the log's
+    median step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid.
     """
     H = np.atleast_1d(np.asarray(horizons_s, dtype=float))
     ctx = ctx or log_context(log)
@@ -133,7 +133,11 @@ def replay_log(log: MotionLog, estimator, *, horizons_s, score_from_s: float = 0
         if missing:
             raise EstimatorError(f"replay: --truth-columns gives no truth for {missing}")
     cmax = curve_max_s if curve_max_s is not None else 2.0 * float(H.max())
-    grid = np.arange(0.0, cmax + 0.5 * curve_step_s, curve_step_s)
+    # the curve's step is a whole number of the log's median step: a target interpolated between two
+    # noisy samples averages their noise and would make the curve zigzag
+    dt_log = float(np.median(np.diff(log.t))) if log.t.size > 1 else curve_step_s
+    step = dt_log * max(1, int(round(curve_step_s / dt_log)))
+    grid = np.arange(0.0, cmax + 0.5 * step, step)
     all_h = np.concatenate([H, grid])
     info = estimator.start(ctx, rng=rng)
     N, k = log.t.size, len(names)

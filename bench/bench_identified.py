@@ -90,6 +90,7 @@ def main(argv=None):
     ap.add_argument("--score-min", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--max-modes", type=int, default=6)
+    ap.add_argument("--criterion", choices=("bic", "aic"), default="aic", help="order selection")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--export-log", default=None, metavar="FILE.csv",
                     help="only write the simulated log (channels, truth.<name> columns, design point) and stop")
@@ -105,9 +106,10 @@ def main(argv=None):
                           "wm_rad_s": 0.72, "seed": a.seed, "noise_variance_per_sample": {c: V[c] / a.dt for c in channels}})
         return None
     pm_true, _ = true_predictions(model, V, rec, a.dt, channels)
-    est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes)
+    est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes,
+                                                criterion=a.criterion)
     im = est.model
-    res = {"dt_s": a.dt, "channels": channels, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
+    res = {"dt_s": a.dt, "channels": channels, "criterion": a.criterion, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
            "seed": a.seed, "fit_wall_s": t_fit, "filter_predict_us_per_sample": 1e6 * t_run / (rec.t.size - n_fit),
            "n_modes": im.n_modes, "omega_rad_s": im.omega_rad_s.tolist(), "zeta": im.zeta.tolist(),
            "shaping_omega_rad_s": im.shaping_omega_rad_s, "shaping_zeta": im.shaping_zeta,

@@ -2,7 +2,7 @@
 
 It buffers the samples of the fitting window [t₀, t₀ + ``fit_until``) (t₀ the first sample's time),
 identifies a reduced-order stochastic model from them (:func:`shipcast.estimation.identify.identify_modes`:
-modes driven by shaped noise, maximum likelihood, order by BIC), and from then on filters and predicts
+modes driven by shaped noise, maximum likelihood, order by AIC), and from then on filters and predicts
 with it: the Kalman filter with the covariance propagated every step, the predictor e^{Aτ} x̂ with
 σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).  With ``refit_every`` it refits every
 so often on the last ``fit_window`` seconds (warm-started at the current order) and re-runs the filter
@@ -149,7 +149,7 @@ class IdentifiedEstimator:
     version = "1"
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
-                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "bic", maxiter: int = 400,
+                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
                  model: IdentifiedModel | None = None):
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)

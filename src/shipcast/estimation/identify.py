@@ -22,7 +22,9 @@ used one by one and the noise-only band above is averaged in blocks (where S var
 
 Order selection: modes are added one at a time (each new mode starts at the frequency where the
 data's smoothed periodogram most exceeds the current model's spectrum) and the order with the
-smallest BIC (−2 ℓ + k log N) is kept.  The fitting window must be regular: irregular or gappy time
+smallest AIC (−2 ℓ + 2 k; ``criterion="bic"`` for −2 ℓ + k log N) is kept.  AIC is the default because
+BIC under-fitted: on one of three 30-min logs of bench/bench_identified.py it kept one mode and sway
+was predicted 10 % worse than by the true model at 2 s, against 2 % with AIC's four modes.  The fitting window must be regular: irregular or gappy time
 stamps are resampled to the median step by linear interpolation (said in the model's ``notes``).
 """
 
@@ -384,11 +386,11 @@ def _fit_order(spec: _Spectrum, dt: float, start, par: _Param, bounds, maxiter: 
 
 def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], max_modes: int = 6,
                    n_noises: int | None = None, fine_band_rad_s: float = 3.0, max_points: int = 200,
-                   maxiter: int = 400, criterion: str = "bic", min_modes: int = 1,
+                   maxiter: int = 400, criterion: str = "aic", min_modes: int = 1,
                    start: IdentifiedModel | None = None) -> IdentifiedModel:
     """Identify the modal model from samples ``z`` (N, p) SI at times ``t_s`` (N,) s.
 
-    ``max_modes``: the largest order tried (BIC picks among 1 … max_modes; with ``start`` only the
+    ``max_modes``: the largest order tried (``criterion`` picks among 1 … max_modes; with ``start`` only the
     start's order is refitted, warm-started: the sliding-window refit); ``n_noises`` q, the independent noises driving the modes besides the shaped one (default 1);
     ``fine_band_rad_s`` (rad/s) below which periodogram bins are used one by one; ``max_points``
     the number of averaged frequency points above the fine band; ``maxiter`` L-BFGS iterations per order.

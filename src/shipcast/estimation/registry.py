@@ -23,6 +23,7 @@ from typing import Any, Callable, Mapping
 
 from .baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
 from .adaptive import make_adaptive_kf
+from .identified import IdentifiedEstimator
 from .report_kf import ReportKF
 from .protocol import EstimatorError, load_estimator
 
@@ -35,6 +36,7 @@ BUILTINS: dict[str, Callable[..., Any]] = {
     "ar": ARPredictor,
     "persistence": PersistenceEstimator,
     "zero": ZeroEstimator,
+    "identified": IdentifiedEstimator,
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")

@@ -10,17 +10,18 @@ owns each area, each with the commands that reproduce its figures.
 from __future__ import annotations
 
 import datetime
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 from shipcast import __version__
+from shipcast.io.atomic import atomic_write_bytes
 from shipcast.report_tables import all_tables
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTIONS = ["validation_models.md", "validation_estimation.md", "validation_truth.md", "validation_bench.md",
-            "validation_vessel.md"]
+            "validation_vessel.md", "validation_estimators.md", "validation_baselines.md", "validation_adaptive.md",
+            "measured_motions.md", "results.md", "scaling.md"]
 
 
 def _fmt(v) -> str:
@@ -84,9 +85,7 @@ def main() -> int:
         if p.exists():
             parts += [p.read_text().rstrip(), ""]
     target = ROOT / "docs" / "validation.md"
-    tmp = target.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(parts) + "\n")
-    os.replace(tmp, target)
+    atomic_write_bytes(target, ("\n".join(parts) + "\n").encode())
     print(f"wrote {target}")
     return 0
 

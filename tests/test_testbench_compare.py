@@ -146,3 +146,23 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
     deck = r.scores["deck"]
     assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
     assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000
+
+
+def test_a_turning_ship_gives_the_estimator_its_course_schedule():
+    """[[truth.sea.changes]] heading = a ship turn: the estimator is told speed and course per sample
+    (ctx.schedule), not the relative heading; course(t) − course(0) = −(φ(t) − φ(0))."""
+    from shipcast.testbench.estimators import make_estimator
+    from shipcast.testbench.truth_adapter import truth_config
+
+    scn = load_scenario("dd963_sry_changing_sea")
+    est, ctx, rec = make_estimator(scn, runner.resolve_vessel(scn), truth_config(scn), spec="ar")
+    assert ctx.sea is None and "schedule" in rec
+    turn = [c for c in scn.truth.sea.changes if c.heading_rad is not None][0]
+    dphi = turn.heading_rad - scn.truth.sea.heading_rad
+    speed, course = ctx.schedule.at(turn.at_s + turn.ramp_s + 1.0)
+    assert course == pytest.approx(-dphi) and speed == pytest.approx(scn.truth.speed_m_s)
+    assert ctx.schedule.at(turn.at_s - 1.0)[1] == 0.0
+    assert ctx.schedule.at(turn.at_s + 0.5 * turn.ramp_s)[1] == pytest.approx(-0.5 * dphi)
+    _, ctx2, _ = make_estimator(load_scenario("dd963_sry_ss5_model"), runner.resolve_vessel(scn),
+                                truth_config(load_scenario("dd963_sry_ss5_model")), spec="ar")
+    assert ctx2.schedule is None

@@ -16,15 +16,18 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 
 from ..conventions import LINEAR_DOFS
-from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, SeaState
+from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule, SeaState
 from ..estimation.registry import load as load_estimator_spec
 from ..estimation.report_kf import ReportKF
 from ..models.s175 import DEFAULT_DIRECTIONS
 from ..vessel import DesignPoint, VesselError
 from .scenario import Scenario, ScenarioError, vessel_object
+from .truth_adapter import truth_sea_track
 from .truth_adapter import station_keeping_setting
 
 __all__ = ["resolve_vessel", "design_point", "make_estimator", "filter_directions", "vessel_error", "channel_unit"]
@@ -80,6 +83,19 @@ def _outputs(scn: Scenario, cfg) -> tuple[str, ...]:
     return tuple(outs)
 
 
+def course_schedule(scn: Scenario) -> Schedule | None:
+    """The ship's speed and course during the record when ``[[truth.sea.changes]]`` turn it (a heading change),
+    else None.  The waves' direction is fixed in the earth frame, so the course changes by minus the change
+    of the relative heading: course(t) − course(0) = −(φ(t) − φ(0)), rad; speed constant (m/s)."""
+    changes = [c for c in scn.truth.sea.changes if getattr(c, "heading_rad", None) is not None]
+    if not changes:
+        return None
+    knots = sorted({0.0, scn.truth.duration_s} | {c.at_s for c in changes} | {c.at_s + c.ramp_s for c in changes})
+    t = np.array([k for k in knots if k <= scn.truth.duration_s])
+    phi = truth_sea_track(scn, t)["heading_rad"]
+    return Schedule(t_s=t, speed_m_s=np.full(t.shape, scn.truth.speed_m_s), course_rad=-(phi - phi[0]))
+
+
 def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict | None = None,
                    engine: str = "mujoco"):
     """(estimator, context, record) for ``scn``; ``record`` goes to summary.json (what it was, what it knew)."""
@@ -124,13 +140,16 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
         est = kind
         record["kind"] = type(est).__module__ + ":" + type(est).__qualname__
     record["knows"] = list(knows)
+    schedule = course_schedule(scn)
+    if schedule is not None:
+        record["schedule"] = "course from [[truth.sea.changes]] headings (the ship turns; the waves' direction is fixed)"
     s = scn.truth.sea
     ctx = EstimatorContext(
         channels=tuple(scn.sensors.channels),
         channel_units={c: channel_unit(c) for c in scn.sensors.channels},
         noise_variance={c: float(scn.sensors.noise[c]) / scn.sensors.period_s for c in scn.sensors.channels},
         dt_s=scn.sensors.period_s, outputs=_outputs(scn, cfg), group=scn.vessel.group,
-        speed_m_s=scn.truth.speed_m_s, course_rad=0.0, vessel=vessel.describe(),
+        speed_m_s=scn.truth.speed_m_s, course_rad=0.0, schedule=schedule, vessel=vessel.describe(),
         sea=SeaState(hs_m=s.hs_m, wm_rad_s=s.wm_rad_s, heading_rad=s.heading_rad, spectrum=s.spectrum,
                      gamma=s.gamma) if "sea" in knows else None,
         deck_points=() if dp is None else (DeckPoint(dp.x_m, dp.y_m, dp.z_m),),

@@ -44,7 +44,7 @@ from .estimators import make_estimator, resolve_vessel, design_point, filter_dir
 from .result import Result, horizon_label
 from .scenario import Scenario, ScenarioError
 from .score_types import (ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores)
-from .truth_adapter import truth_config
+from .truth_adapter import truth_config, truth_sea_track
 
 LOG = logging.getLogger(__name__)
 
@@ -458,23 +458,6 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     result.typed_scores = typed
     result.scores = typed.to_dict()
     timings["predict_score_s"] = time.perf_counter() - t0
-
-
-def truth_sea_track(scn: Scenario, t: np.ndarray) -> dict[str, np.ndarray]:
-    """The truth's sea at times ``t`` (s): ``hs_m``, ``wm_rad_s``, ``heading_rad`` (the report's φ), following
-    ``[[truth.sea.changes]]`` (linear ramps; an omitted value keeps the previous one)."""
-    s = scn.truth.sea
-    cur = {"hs_m": s.hs_m, "wm_rad_s": s.wm_rad_s, "heading_rad": s.heading_rad}
-    out = {k: np.full(t.shape, v, float) for k, v in cur.items()}
-    for c in s.changes:
-        new = {"hs_m": c.hs_m, "wm_rad_s": c.wm_rad_s, "heading_rad": getattr(c, "heading_rad", None)}
-        for k, v in new.items():
-            if v is None:
-                continue
-            frac = np.clip((t - c.at_s) / c.ramp_s, 0.0, 1.0) if c.ramp_s > 0 else (t >= c.at_s).astype(float)
-            out[k] = np.where(t >= c.at_s, cur[k] + frac * (v - cur[k]), out[k])
-            cur[k] = v
-    return out
 
 
 def _sea_estimate_scores(scn: Scenario, final: dict, a: dict, valid: np.ndarray) -> dict:

@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import logging
 
+import numpy as np
+
 from ..truth import Physics, SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
 from .scenario import Scenario, ScenarioError
 
@@ -106,3 +108,20 @@ def truth_config(scn: Scenario):
                            station_keeping=station_keeping_setting(tr.station_keeping))
     except TruthConfigError as exc:
         raise ScenarioError(f"{scn.source}: the truth cannot run this scenario: {exc}") from None
+
+
+def truth_sea_track(scn: Scenario, t: np.ndarray) -> dict[str, np.ndarray]:
+    """The truth's sea at times ``t`` (s): ``hs_m``, ``wm_rad_s``, ``heading_rad`` (the report's φ), following
+    ``[[truth.sea.changes]]`` (linear ramps; an omitted value keeps the previous one)."""
+    s = scn.truth.sea
+    cur = {"hs_m": s.hs_m, "wm_rad_s": s.wm_rad_s, "heading_rad": s.heading_rad}
+    out = {k: np.full(t.shape, v, float) for k, v in cur.items()}
+    for c in s.changes:
+        new = {"hs_m": c.hs_m, "wm_rad_s": c.wm_rad_s, "heading_rad": getattr(c, "heading_rad", None)}
+        for k, v in new.items():
+            if v is None:
+                continue
+            frac = np.clip((t - c.at_s) / c.ramp_s, 0.0, 1.0) if c.ramp_s > 0 else (t >= c.at_s).astype(float)
+            out[k] = np.where(t >= c.at_s, cur[k] + frac * (v - cur[k]), out[k])
+            cur[k] = v
+    return out

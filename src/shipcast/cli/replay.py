@@ -7,43 +7,63 @@ writes ``DIR/summary.json`` (``scores.prediction[H][channel].normalised_error`` 
 ``scores.horizon_at_25_s``, ``scores.estimation.nis_mean``), ``DIR/timeseries.npz`` and the error-curve
 figure; ``--json`` prints the summary.  ``--fit-until`` and ``--refit-every`` are shorthands for the
 estimator's ``fit_until`` and ``refit_every`` parameters.  A bad log or option is one line on stderr,
-exit status 2, and nothing is written.
+exit status 2, and nothing is written.  ``--rerun FILE.rrd`` also writes a rerun recording, as ``run`` does.
+
+A log written by ``shipcast run --export-log`` carries its columns and its run's set-up in its header, so
+``--columns`` may be left out; with ``--truth-columns`` (alone: the header's truth columns) it is scored
+against the truth by the runner's own scoring, on the run's own vessel, design point, sensors and scoring
+window, so that ``report-kf`` reproduces the run's estimation and prediction scores:
+
+    shipcast run dd963_sry_ss5_model --engine linear --duration 600s --export-log run.csv
+    shipcast replay run.csv --estimator report-kf --truth-columns --out DIR
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from ..estimation import registry
-from ..io.logs import parse_mapping, read_log
+from ..io.logs import LogError, parse_mapping, read_log, read_log_header
+from ..io.resultset import check_writable_file
 from ..io.results import to_jsonable, write_summary, write_timeseries
+from ..testbench.log_export import is_export_header, scenario_from_header, truth_data_from_log
 from ..testbench.replay import log_context, replay_log
 from ..units import parse_duration
 from .stream import _value
+
+#: --horizons when neither the option nor an exported log's header gives them
+DEFAULT_HORIZONS = "2s,5s,10s"
 
 
 def register(sub) -> None:
     p = sub.add_parser("replay", help="filter and predict a recorded motion log, scored on its own future",
                        description=__doc__.splitlines()[0])
     p.add_argument("log", help="CSV or Parquet motion log")
-    p.add_argument("--columns", required=True, help="shipcast name=file column, with t for time")
+    p.add_argument("--columns", default=None,
+                   help="shipcast name=file column, with t for time (default: an exported log's header)")
     p.add_argument("--units", default=None, help="name=unit per column (default SI; t: s, ms, min, h, unix, utc)")
     p.add_argument("--frames", default=None, help="name=shipcast|ned per channel, *=ned for all")
     p.add_argument("--lever-arm", default=None, metavar="X,Y,Z", help="heave/sway sensor position, m, shipcast axes")
-    p.add_argument("--truth-columns", default=None, help="name=file column of truth to score against instead")
+    p.add_argument("--truth-columns", nargs="?", const="header", default=None,
+                   help="name=file column of truth to score against instead (alone: the exported log's truth "
+                        "columns, scored by the runner's own scoring)")
     p.add_argument("--estimator", default="identified", help="a registered name (identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="an estimator parameter")
     p.add_argument("--fit-until", default=None, help="shorthand for --param fit_until=…")
     p.add_argument("--refit-every", default=None, help="shorthand for --param refit_every=…")
     p.add_argument("--score-from", default=None, help="first forecast time scored (default: --fit-until, else 0)")
     p.add_argument("--noise", default=None, help="name=per-sample sensor-noise variance, SI² (for coverage95)")
-    p.add_argument("--horizons", default="2s,5s,10s")
+    p.add_argument("--horizons", default=None,
+                   help=f"scored horizons (default: an exported log's, else {DEFAULT_HORIZONS})")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="output folder (default out/replay-<log name>)")
+    p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun recording")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout")
     p.add_argument("--no-figures", action="store_true")
     p.set_defaults(func=_run)
@@ -60,12 +80,33 @@ def _run(args) -> int:
         params["fit_until"] = parse_duration(args.fit_until, name="--fit-until")
     if args.refit_every is not None:
         params["refit_every"] = parse_duration(args.refit_every, name="--refit-every")
-    horizons = np.array([parse_duration(h, name="--horizons") for h in args.horizons.split(",") if h.strip()])
+    if args.rerun:
+        check_writable_file(args.rerun, name="--rerun")
+    header = read_log_header(args.log)
+    exported = is_export_header(header)
+    columns = args.columns if args.columns is not None else (header.get("columns") if exported else None)
+    if columns is None:
+        raise LogError(f"{args.log}: --columns is needed (the log has no shipcast export header to take them from)")
+    truth_cols = args.truth_columns
+    if truth_cols == "header":
+        truth_cols = header.get("truth_columns") if exported else None
+        if not truth_cols:
+            raise LogError(f"{args.log}: --truth-columns without a mapping takes the header's 'truth_columns', "
+                           "which this log has none of; give name=column,…")
     lever = None
     if args.lever_arm:
         lever = [float(v) for v in args.lever_arm.split(",")]
-    log = read_log(args.log, columns=args.columns, units=args.units, frames=args.frames, lever_arm_m=lever,
-                   truth_columns=args.truth_columns)
+    log = read_log(args.log, columns=columns, units=args.units, frames=args.frames, lever_arm_m=lever,
+                   truth_columns=truth_cols)
+    out = Path(args.out) if args.out else Path("out") / f"replay-{Path(args.log).stem}"
+    if truth_cols and exported:
+        return _run_scored_as_run(args, log, header, params, out)
+    if args.estimator == "report-kf":  # its model needs a vessel and a design point: only an exported header has them
+        scenario_from_header(header, path=args.log)  # a header that cannot give them: the key it lacks
+        raise LogError(f"{args.log}: --estimator report-kf on an exported log is scored with --truth-columns "
+                       "(the runner's scoring); without truth use an estimator that needs no vessel model "
+                       "(identified, ar, …)")
+    horizons = _horizons(args.horizons or DEFAULT_HORIZONS)
     noise = {k: float(v) for k, v in parse_mapping(args.noise, name="--noise").items()}
     if args.score_from is not None:
         score_from = parse_duration(args.score_from, name="--score-from")
@@ -75,11 +116,10 @@ def _run(args) -> int:
     est = registry.load(args.estimator, params)
     ctx = log_context(log, noise_variance=noise, params=params)
     res = replay_log(log, est, horizons_s=horizons, score_from_s=score_from, ctx=ctx,
-                     truth_columns=bool(args.truth_columns), rng=np.random.default_rng(args.seed))
+                     truth_columns=bool(truth_cols), rng=np.random.default_rng(args.seed))
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
                "horizons_s": horizons.tolist(), "scores": res.scores}
-    out = Path(args.out) if args.out else Path("out") / f"replay-{Path(args.log).stem}"
     arrays, extra = res.timeseries()
     write_timeseries(out, arrays, extra=extra)
     if not args.no_figures:
@@ -87,6 +127,13 @@ def _run(args) -> int:
         plot_prediction_curves([res.prediction_curve()], title=f"replay {Path(args.log).name}: {res.info.name}",
                                path=out / "prediction_error.png")
     write_summary(out, summary)
+    if args.rerun:
+        from ..viz.recording import write_recording  # rerun only when a recording is asked for
+
+        view = SimpleNamespace(arrays=res.recording_arrays(), extra={}, dofs=res.channels,
+                               horizons=tuple(float(h) for h in horizons),
+                               scenario=SimpleNamespace(name=f"replay-{Path(args.log).stem}"))
+        write_recording(view, args.rerun)
     if args.json:
         print(json.dumps(to_jsonable(summary), indent=2))
     else:
@@ -95,4 +142,47 @@ def _run(args) -> int:
                                           f"{'-' if v['coverage95'] is None else format(v['coverage95'], '.3f')}"
                                           for c, v in per.items()))
         print(f"horizon at 25 %: {res.scores['horizon_at_25_s']}; wrote {out}", file=sys.stdout)
+    return 0
+
+
+def _horizons(text: str) -> np.ndarray:
+    return np.array([parse_duration(h, name="--horizons") for h in text.split(",") if h.strip()])
+
+
+def _run_scored_as_run(args, log, header: dict, params: dict, out: Path) -> int:
+    """An exported log with truth columns: rebuild the run (:mod:`shipcast.testbench.log_export`) and score
+    it with the runner's own scoring (``run_scenario(scn, truth=…)``); the same outputs as ``run``."""
+    from ..testbench.runner import run_scenario  # the runner's imports only on this path
+
+    scn = scenario_from_header(header, path=args.log)
+    if args.horizons is not None:
+        scn = replace(scn, predictor=replace(scn.predictor, horizons_s=tuple(float(h) for h in _horizons(args.horizons))))
+    if args.score_from is not None:
+        scn = replace(scn, scoring=replace(scn.scoring, skip_s=parse_duration(args.score_from, name="--score-from")))
+    td = truth_data_from_log(scn, t=log.t, channels=log.channels, truth=log.truth, path=args.log)
+    same = args.estimator == scn.estimator.kind and not params  # the run's own estimator, with its params
+    engine = header.get("engine") if header.get("engine") in ("mujoco", "linear") else "mujoco"
+    result = run_scenario(scn, engine=engine, truth=td, estimator=None if same else args.estimator,
+                          estimator_params=None if same else params)
+    result.meta["replay"] = {"log": log.meta, "estimator": args.estimator, "params": params,
+                             "target": "truth columns, the runner's scoring"}
+    write_timeseries(out, result.arrays, extra=result.extra,
+                     provenance={"config_hash": scn.config_hash(), "seed": scn.truth.seed})
+    if not args.no_figures:
+        from ..viz.figures import write_figures  # matplotlib only when figures are asked for
+
+        write_figures(result, out)
+    summary = {"command": "replay"} | result.summary()
+    write_summary(out, summary)
+    if args.rerun:
+        from ..viz.recording import write_recording
+
+        write_recording(result, args.rerun)
+    if args.json:
+        print(json.dumps(to_jsonable(summary), indent=2))
+    else:
+        from .run import _table
+
+        print(_table(result))
+        print(f"wrote {out}")
     return 0

@@ -1,6 +1,6 @@
 """Run a validation scenario: MuJoCo truth, sensors, Kalman filter, predictor and scores.
 
-shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--json] runs one scenario (a
+shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--export-log FILE.csv] [--json] runs one scenario (a
 TOML file, or the name of a shipped one in bench/scenarios; default: the DD-963 sway-roll-yaw sea-state-5
 case, model-consistent) through truth, filter, predictor and scores.
 
@@ -47,6 +47,10 @@ def register(subparsers) -> None:
                    help="scenario TOML file or shipped name (default: dd963_sry_ss5_model)")
     p.add_argument("--out", default=None, help="result set: a link to this run's folder (default: out/<scenario name>)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun recording")
+    p.add_argument("--export-log", default=None, metavar="FILE.csv",
+                   help="also write the run's sensor stream as a motion log that `shipcast replay` reads: 17 "
+                        "significant digits, the design point and the estimator's set-up in the header, the truth "
+                        "in truth.* columns (read only with --truth-columns)")
     p.add_argument("--video", default=None, metavar="FILE.mp4", help="also render an MP4 video (headless, EGL)")
     p.add_argument("--video-seconds", default="60s",
                    help=f"sea time in the video from the scoring start (0 < T ≤ {MAX_VIDEO_SECONDS:g} s)")
@@ -154,6 +158,8 @@ def main(args: argparse.Namespace) -> int:
             check_writable_file(args.rerun, name="--rerun")
         if args.video:
             check_writable_file(args.video, name="--video")
+        if args.export_log:
+            check_writable_file(args.export_log, name="--export-log", need_bytes=export_log_bytes(scn))
         reporter = ProgressReporter()
         try:
             result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator)
@@ -187,6 +193,8 @@ def main(args: argparse.Namespace) -> int:
         from ..viz.recording import write_recording
 
         write_recording(result, args.rerun)
+    if args.export_log:
+        _export_log(result, args.export_log, engine=args.engine)
     if args.video:
         _video(result, args.video, video_s)
     if args.json:
@@ -195,6 +203,23 @@ def main(args: argparse.Namespace) -> int:
         print(_table(result))
         print(f"results in {shown}/")
     return 0
+
+
+def export_log_bytes(scn) -> int:
+    """Upper bound of an exported log's size: 24 characters per value (17 digits, sign, exponent, comma),
+    time + channels + truth series (the group's DOFs, the deck outputs, the wave elevation) per sample."""
+    n = int(round(scn.truth.duration_s / scn.sensors.period_s)) + 1
+    cols = 1 + len(scn.sensors.channels) + len(scn.vessel.dofs) + 3
+    return 24 * cols * n + 4096
+
+
+def _export_log(result, path: str, *, engine: str) -> None:
+    """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.log_export`)."""
+    from ..io.logs import write_log
+    from ..testbench.log_export import export_columns, export_header
+
+    t, meas, truth = export_columns(result)
+    write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine, truth_names=truth))
 
 
 def _video(result, path: str, seconds: float) -> None:

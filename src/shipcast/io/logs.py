@@ -49,7 +49,7 @@ from .results import atomic_write_bytes, to_jsonable
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["LogError", "MotionLog", "read_log", "write_log", "parse_mapping", "channel_unit_si", "unit_factor",
+__all__ = ["LogError", "MotionLog", "read_log", "read_log_header", "write_log", "parse_mapping", "channel_unit_si", "unit_factor",
            "to_reference_point", "FRAMES",
            "NED_SIGNS", "TIME_UNITS", "LOG_MAGIC"]
 
@@ -155,6 +155,21 @@ def _header_lines(path: Path) -> tuple[int, dict]:
                 except json.JSONDecodeError as exc:
                     raise LogError(f"{path} line {n}: the '# header:' line is not JSON: {exc}") from None
     return n, header
+
+
+def read_log_header(path: str | Path) -> dict:
+    """The header JSON of a motion log (the ``# header:`` line of a CSV, the ``shipcast.header`` metadata of
+    a Parquet file), {} when it has none; a missing file is a :class:`LogError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise LogError(f"{path}: no such file")
+    if path.suffix.lower() in (".parquet", ".pq"):
+        try:
+            meta = pq.read_schema(path).metadata or {}
+        except Exception as exc:  # noqa: BLE001 - pyarrow's errors for a bad file are many
+            raise LogError(f"{path}: not a readable Parquet file: {exc}") from None
+        return json.loads(meta[b"shipcast.header"]) if b"shipcast.header" in meta else {}
+    return _header_lines(path)[1]
 
 
 def _read_table(path: Path) -> tuple[pa.Table, int, dict]:

@@ -44,7 +44,8 @@ def horizon_label(h: float) -> str:
 class ReplayResult:
     """``t`` (N,) s; ``channels``; ``z`` (N, k) the log; ``est`` / ``est_sigma`` (N, k); ``horizons_s``
     (H,); ``pred`` / ``pred_sigma`` (N, H, k); ``curve_tau`` (G,) and ``curve`` (G, k) normalised error;
-    ``nis`` (N,); ``scores`` (JSON-able dict); ``info`` the estimator's :class:`EstimatorInfo`."""
+    ``nis`` (N,); ``scores`` (JSON-able dict); ``info`` the estimator's :class:`EstimatorInfo`; ``truth``
+    {channel: (N,)} the log's truth columns, where read."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -60,6 +61,7 @@ class ReplayResult:
     scores: Mapping[str, Any]
     info: EstimatorInfo
     meta: Mapping[str, Any] = field(default_factory=dict)
+    truth: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def timeseries(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """(arrays on t, extra arrays) named as ``run`` names them: ``meas.<ch>``, ``est.<ch>``,
@@ -76,6 +78,26 @@ class ReplayResult:
         for j, c in enumerate(self.channels):
             extra[f"curve.{c}"] = self.curve[:, j]
         return arr, extra
+
+    def recording_arrays(self) -> dict[str, np.ndarray]:
+        """Arrays on ``t`` named as a run's Result names them, for a recording: ``meas.<ch>``, ``est.<ch>``,
+        ``sigma.<ch>``, ``truth.<ch>`` (the log's truth columns, where read), ``nis``, and ``pred.<ch>.<H>`` /
+        ``pred_sigma.<ch>.<H>`` at the time they predict (the forecast issued at t_i − H, interpolated
+        linearly between issue times on an irregular log; NaN before the first)."""
+        arr: dict[str, np.ndarray] = {"t": self.t, "nis": self.nis}
+        truth = self.truth
+        for j, c in enumerate(self.channels):
+            arr[f"meas.{c}"] = self.z[:, j]
+            arr[f"est.{c}"] = self.est[:, j]
+            arr[f"sigma.{c}"] = self.est_sigma[:, j]
+            if c in truth:
+                arr[f"truth.{c}"] = truth[c]
+            for h, hs in enumerate(self.horizons_s):
+                lab = horizon_label(hs)
+                arr[f"pred.{c}.{lab}"] = np.interp(self.t, self.t + hs, self.pred[:, h, j], left=np.nan, right=np.nan)
+                arr[f"pred_sigma.{c}.{lab}"] = np.interp(self.t, self.t + hs, self.pred_sigma[:, h, j], left=np.nan,
+                                                         right=np.nan)
+        return arr
 
     def prediction_curve(self) -> PredictionCurve:
         return PredictionCurve(tau=self.curve_tau, outputs=self.channels, sigma=self.curve,
@@ -206,4 +228,4 @@ def replay_log(log: MotionLog, estimator, *, horizons_s, score_from_s: float = 0
                             "nis_expected": float(np.mean(n_used[np.isfinite(nis[scored])])) if ok.any() else None}
     return ReplayResult(t=log.t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred[:, :H.size],
                         pred_sigma=pred_s[:, :H.size], curve_tau=grid, curve=curve, nis=nis, scores=scores, info=info,
-                        meta=dict(log.meta))
+                        meta=dict(log.meta), truth=dict(log.truth))

@@ -97,6 +97,19 @@ def test_replay_of_an_exported_run_reproduces_its_scores(exported, tmp_path, cap
     assert _close(run["scores"]["prediction"], rep2["scores"]["prediction"])
 
 
+def test_the_round_trip_of_a_mujoco_report_physics_run_is_exact_nees_included(tmp_path):
+    # the MuJoCo truth has no filter states, so the run's NEES is over the motions too: every score agrees
+    log = tmp_path / "phys.csv"
+    assert main(["run", "dd963_sry_ss5_physics", "--duration", "300s", "--export-log", str(log),
+                 "--out", str(tmp_path / "run"), "--no-figures"]) == 0
+    assert main(["replay", str(log), "--estimator", "report-kf", "--truth-columns", "--out", str(tmp_path / "rep"),
+                 "--no-figures"]) == 0
+    run = json.loads((tmp_path / "run" / "summary.json").read_text())["scores"]
+    rep = json.loads((tmp_path / "rep" / "summary.json").read_text())["scores"]
+    for key in ("estimation", "prediction", "horizon_s", "consistency", "scoring_window"):
+        assert _close(run[key], rep[key]), key
+
+
 def test_replay_without_truth_columns_scores_the_logs_future_and_records(exported, tmp_path):
     _, log, _ = exported
     rrd = tmp_path / "own.rrd"
@@ -160,3 +173,6 @@ def test_export_log_is_checked_writable_before_simulating(tmp_path, capsys):
                "--export-log", str(tmp_path / "adir"), "--out", str(tmp_path / "run"), "--no-figures"])
     assert rc == 2 and "--export-log" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+    rc = main(["run", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "600s",
+               "--export-log", str(tmp_path / "x.parquet"), "--out", str(tmp_path / "run"), "--no-figures"])
+    assert rc == 2 and "the exported log is CSV" in capsys.readouterr().err and not (tmp_path / "run").exists()

@@ -159,6 +159,8 @@ def main(args: argparse.Namespace) -> int:
         if args.video:
             check_writable_file(args.video, name="--video")
         if args.export_log:
+            if Path(args.export_log).suffix.lower() in (".parquet", ".pq"):
+                raise ShipcastError(f"--export-log {args.export_log}: the exported log is CSV; name it FILE.csv")
             check_writable_file(args.export_log, name="--export-log", need_bytes=export_log_bytes(scn))
         reporter = ProgressReporter()
         try:

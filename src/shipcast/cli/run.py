@@ -1,8 +1,9 @@
 """Run a validation scenario: MuJoCo truth, sensors, Kalman filter, predictor and scores.
 
-shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--export-log FILE.csv] [--json] runs one scenario (a
-TOML file, or the name of a shipped one in bench/scenarios; default: the DD-963 sway-roll-yaw sea-state-5
-case, model-consistent) through truth, filter, predictor and scores.
+shipcast run [SCENARIO] [--out DIR] [--rerun FILE.rrd] [--video FILE.mp4] [--export-log FILE.csv] [--json]
+runs one scenario (a TOML file, or the name of a shipped one in bench/scenarios; default: the DD-963
+sway-roll-yaw sea-state-5 case, model-consistent) through truth, filter, predictor and scores.
+``--export-log`` also writes the sensor stream, truth and set-up as a log ``shipcast replay`` reads back.
 
 Output: DIR (default out/<scenario name>) is a link to the run's own folder DIR.runs/<run id>/, which
 holds summary.json, timeseries.npz (with the arrays config_hash and seed, equal to the summary's) and the

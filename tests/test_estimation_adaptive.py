@@ -318,3 +318,55 @@ def test_the_runner_scores_adaptive_kf_by_import_path():
         assert adapt["estimation"][dof]["rms_error"] < fixed["estimation"][dof]["rms_error"]
     nees = adapt["consistency"]["nees"]
     assert nees["in_band"], nees  # the band from the NEES series' own autocorrelation (scores.nees_score)
+
+
+@pytest.mark.parametrize("outputs", [None, ("sway", "roll", "yaw", "deck.lateral")])
+def test_update_many_equals_the_per_sample_path(outputs):
+    """The batch path (what the testbench calls) against update + predict per sample, on a record that
+    goes through every branch: fits and redesigns (short window and refit period), stored windows,
+    dropouts (the time-varying covariance and back to steady), the per-channel test after matching_s,
+    a roll channel that reads noise (the alarms), blocks of uneven length, and an output the estimator
+    leaves NaN.  The two paths differ only in the order of floating-point operations (F x + K z against
+    Φx + K(z − HΦx), one matmul against many mat-vecs), and the filter is stable, so they agree to
+    round-off: rtol 1e-9 leaves 10⁶ ulps of room for that and is far below any modelling effect."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=8, seed=21)
+    z = rec.z.copy()
+    z[[700, 701, 2300], 0] = np.nan
+    z[3000:3040, 2] = np.nan
+    z[3500:, 1] = 0.05 * np.random.default_rng(3).standard_normal(z.shape[0] - 3500)
+    params = dict(window_s=120.0, first_fit_s=60.0, refit_s=30.0, matching_s=60.0)
+    horizons = np.array([0.0, 2.0, 5.0])
+    ctx = _ctx("sway-roll-yaw", U_SRY, outputs=outputs)
+    t = np.arange(z.shape[0]) * DT
+    a = AdaptiveKF(**params)
+    a.start(ctx, rng=np.random.default_rng(0))
+    N, k = z.shape[0], len(ctx.outputs)
+    mean, sig, pm, ps = np.empty((N, k)), np.empty((N, k)), np.empty((N, 3, k)), np.empty((N, 3, k))
+    ext: dict[str, np.ndarray] = {}
+    for i in range(N):
+        e = a.update(t[i], z[i])
+        f = a.predict(horizons)
+        mean[i], sig[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+        for key, v in e.extras.items():
+            ext.setdefault(key, np.empty(N))[i] = v
+    b = AdaptiveKF(**params)
+    b.start(ctx, rng=np.random.default_rng(0))
+    outs = [b.update_many(t[i0:i1], z[i0:i1], horizons) for i0, i1 in zip([0, 1, 777, 2500, 4001],
+                                                                         [1, 777, 2500, 4001, N])]
+    cat = lambda name: np.concatenate([getattr(o, name) for o in outs])  # noqa: E731
+    for got, want in ((cat("mean"), mean), (cat("sigma"), sig), (cat("pred_mean"), pm), (cat("pred_sigma"), ps)):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    assert set(outs[-1].extras) == set(ext)
+    for key, want in ext.items():
+        got = np.concatenate([o.extras[key] for o in outs])
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, err_msg=key)
+    assert ext["integrity"].any() and not ext["integrity"].all()  # both states were exercised
+    assert b.n_fits == a.n_fits > 5 and b.n_redesigns == a.n_redesigns > 0
+    assert b.n_bulk > 0.75 * N  # the bulk path did most of the work (not the start-up and the dropouts)
+    # the sea fits see the same buffer up to the dropouts' imputed values (the prediction, to round-off)
+    sa, sb = a.sea_estimate(), b.sea_estimate()
+    assert sa.keys() == sb.keys()
+    for key in ("wm_rad_s", "hs_m", "heading_rad", "wm_sigma_rad_s", "hs_sigma_m", "heading_crb_rad",
+                "heading_interval_rad"):
+        np.testing.assert_allclose(np.asarray(sb[key], float), np.asarray(sa[key], float), rtol=1e-9, err_msg=key)
+    assert sb["n_sea_changes"] == sa["n_sea_changes"]

@@ -58,11 +58,12 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.signal import lfilter
 
 from ..statespace import StateSpace
 from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
-from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
                       model_error_inputs, periodogram, smear, unit_response, whittle_loglik)
@@ -224,6 +225,7 @@ class AdaptiveKF:
         self.n_fits = 0
         self.n_redesigns = 0
         self.n_resets = 0
+        self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
@@ -380,8 +382,8 @@ class AdaptiveKF:
         r = np.sqrt(np.maximum(self._ratio, 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
 
-    def predict(self, horizons_s: np.ndarray) -> Forecast:
-        """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
+    def _forecast_rows(self, horizons_s) -> tuple[np.ndarray, np.ndarray]:
+        """(C Φ(τ) (H, k, n), σ (H, k)) of the current design and covariance, cached per horizon set."""
         tau = np.atleast_1d(np.asarray(horizons_s, dtype=float))
         d = self._design
         key = tau.tobytes()
@@ -406,14 +408,147 @@ class AdaptiveKF:
             sig.setflags(write=False)
             if self._steady:
                 self._pred_cache[skey] = sig
+        return CPhi, sig
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
+        CPhi, sig = self._forecast_rows(horizons_s)
         if self._dofs_only:
             return Forecast(mean=CPhi @ self._x, sigma=sig)
-        H = tau.size
+        H = CPhi.shape[0]
         mean = np.full((H, self._n_out), np.nan)
         sigma = np.full((H, self._n_out), np.nan)
         mean[:, self._out_idx] = CPhi @ self._x
         sigma[:, self._out_idx] = sig
         return Forecast(mean=mean, sigma=sigma)
+
+    # ------------------------------------------------------------------ the batch path
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` calls of :meth:`update` each followed by :meth:`predict` (``horizons_s``), in one call.
+
+        ``t_s`` (N,) s, ``Z`` (N, p) SI (NaN = missing).  Runs of complete samples in steady state with
+        no fit or stored window due are filtered in bulk (:meth:`_steady_run`: the same recursion, the
+        per-sample bookkeeping vectorised); every other sample goes through :meth:`update` itself.
+        Equal to the per-sample path to round-off (``tests/test_estimation_adaptive.py``)."""
+        if self._ctx is None:
+            raise EstimatorError(f"estimator {NAME!r}: update_many before start")
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        N = t.size
+        if Z.shape != (N,) + self._zshape:
+            raise EstimatorError(f"estimator {NAME!r}: update_many needs Z of shape ({N}, {self._zshape[0]}), "
+                                 f"got {Z.shape}")
+        H = np.atleast_1d(np.asarray(horizons_s, dtype=float)).size
+        k = self._n_out
+        mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
+        pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
+        extras: dict[str, np.ndarray] = {}
+        fin = np.isfinite(Z).all(axis=1)
+        i = 0
+        while i < N:
+            due = min(self._next_segment, self._next_fit)
+            if self._steady and self._n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
+                bad = ~fin[i:] | (t[i:] >= due)
+                j = i + (int(np.argmax(bad)) if bad.any() else N - i)
+                j = min(j, i + self._n_win)  # the buffer rows written in one run stay distinct
+                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N)
+                i = j
+                continue
+            e = self.update(float(t[i]), Z[i])
+            f = self.predict(horizons_s)
+            mean[i], sigma[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+            for key, v in e.extras.items():
+                arr = extras.get(key)
+                if arr is None:
+                    arr = extras[key] = np.full(N, np.nan)
+                arr[i] = v
+            i += 1
+        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras)
+
+    def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
+                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int) -> None:
+        """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict``
+        do, writing into the (L, …) output views.  The state recursion x̂_k = F x̂_{k−1} + K z_k is the
+        only sequential numpy step (one 16×16 mat-vec a sample); the innovations, NIS, the per-channel
+        innovation ratios (an EWMA: ``scipy.signal.lfilter``), the buffer, σ and the forecasts are
+        vectorised; the integrity monitor's window sums and the alarms' hysteresis run on Python floats."""
+        d = self._design
+        f = d.filt
+        L = t.size
+        n0 = self._n_seen
+        KZ = Z @ f.K.T
+        X = np.empty((L, f.K.shape[0]))
+        x = self._x
+        F = d.F
+        for k in range(L):
+            x = F @ x + KZ[k]
+            X[k] = x
+        Xprev = np.vstack([self._x[None], X[:-1]])
+        nu = Z - (Xprev @ f.Phi.T) @ f.H.T
+        nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
+        a = self._alpha
+        R, _ = lfilter([a], [1.0, a - 1.0], nu * nu * d.Sdiag_inv[None], axis=0, zi=((1.0 - a) * self._ratio)[None])
+        self._buf[(n0 + np.arange(L)) % self._n_win] = Z
+        flags, ratios = self._monitor.push_many_complete(nis.tolist())
+        # the slow per-channel alarm (hysteresis) from ``matching_s`` on, and the model-error alarm
+        hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
+        lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
+        me_alarm = self._me_lr > self.integrity_model_error_lr
+        alarm = self._channel_alarm
+        degraded = np.empty(L)
+        for k, tk in enumerate(t.tolist()):
+            g = flags[k]
+            if tk >= self.matching_s:
+                alarm = lo[k] if alarm else hi[k]
+                g = g or alarm
+            degraded[k] = 1.0 if (g or me_alarm) else 0.0
+        self._channel_alarm = alarm
+        self._x, self._ratio = x, R[-1].copy()
+        self._n_seen = n0 + L
+        self.n_bulk += L
+        self._t = float(t[-1])
+        # σ and the innovation ratios in the extras are refreshed on every 10th sample (as ``update``)
+        refresh = (n0 + 1 + np.arange(L)) % 10 == 0
+        last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
+        before = last < 0
+        base = d.C_out @ f.P_post @ d.C_out.T
+        if self.sigma_matching:
+            r = np.sqrt(np.maximum(R, 1.0))
+            G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
+            G[t < self.matching_s] = 1.0
+        else:
+            G = np.ones((L, len(self._dofs)))
+        sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
+        sig[before] = self._sig_cache
+        Rx = R[np.maximum(last, 0)]
+        Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
+        if refresh.any():
+            g_last = G[last[-1]]
+            self._cov_cache = base * np.outer(g_last, g_last)
+            self._sig_cache = sig[-1].copy()
+            self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
+        CPhi, psig = self._forecast_rows(horizons_s)
+        Hn, k, n = CPhi.shape
+        P = (X @ CPhi.reshape(Hn * k, n).T).reshape(L, Hn, k)
+        if self._dofs_only:
+            mean[:] = X @ d.C_out.T
+            sigma[:] = sig
+            pm[:] = P
+            ps[:] = psig
+        else:
+            mean[:, self._out_idx] = X @ d.C_out.T
+            sigma[:, self._out_idx] = sig
+            pm[:, :, self._out_idx] = P
+            ps[:, :, self._out_idx] = psig
+        cols = {"nis": nis, "integrity": degraded, "integrity.nis_window": np.asarray(ratios),
+                "integrity.model_error_lr": self._me_lr}
+        cols.update(self._sea_cache)
+        cols.update({key: Rx[:, c] for c, key in enumerate(self._ratio_keys)})
+        for key, v in cols.items():
+            arr = extras.get(key)
+            if arr is None:
+                arr = extras[key] = np.full(N, np.nan)
+            arr[i0:i0 + L] = v
 
     # ------------------------------------------------------------------ the sea fit
     def _window(self, n: int | None = None) -> np.ndarray:

@@ -95,3 +95,37 @@ class IntegrityMonitor:
         else:
             self.degraded = missing or r > self.threshold
         return self.degraded, r
+
+    def push_many_complete(self, nis: list[float]) -> tuple[list[bool], list[float]]:
+        """``push(v, used, complete=True)`` for each NIS value of ``nis`` in turn (every channel used):
+        the same float arithmetic in the same order, so the same bits.  Returns the per-sample
+        (degraded, r) lists."""
+        flags, ratios = [], []
+        w, p = self.window, self._p
+        none = self._none_missing
+        nis_buf, dof_buf, miss_buf = self._nis, self._dof, self._miss
+        clear_at, threshold, limit = self.clear * self.threshold, self.threshold, self.max_missing * self.window
+        for v in nis:
+            j = self._k % w
+            if self._k >= w:
+                self._sum_nis -= nis_buf[j]
+                self._sum_dof -= dof_buf[j]
+                old = miss_buf[j]
+                if old is not none and any(old):
+                    self._miss_count = [c - o for c, o in zip(self._miss_count, old)]
+            v = v if math.isfinite(v) else 0.0
+            nis_buf[j], dof_buf[j], miss_buf[j] = v, p, none
+            self._sum_nis += v
+            self._sum_dof += p
+            self._k += 1
+            r = self._sum_nis / self._sum_dof if self._sum_dof > 0 else math.nan
+            if self._k >= w:
+                missing = max(self._miss_count) > limit
+                if self.degraded:
+                    self.degraded = missing or not (r < clear_at)
+                else:
+                    self.degraded = missing or r > threshold
+            flags.append(self.degraded)
+            ratios.append(r)
+        return flags, ratios
+

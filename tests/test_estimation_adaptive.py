@@ -328,7 +328,8 @@ def test_update_many_equals_the_per_sample_path(outputs):
     a roll channel that reads noise (the alarms), blocks of uneven length, and an output the estimator
     leaves NaN.  The two paths differ only in the order of floating-point operations (F x + K z against
     Φx + K(z − HΦx), one matmul against many mat-vecs), and the filter is stable, so they agree to
-    round-off: rtol 1e-9 leaves 10⁶ ulps of room for that and is far below any modelling effect."""
+    round-off: rtol 1e-9 (and 1e-9 of each quantity's scale near zero) leaves 10⁶ ulps of room for
+    that and is far below any modelling effect."""
     model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=8, seed=21)
     z = rec.z.copy()
     z[[700, 701, 2300], 0] = np.nan
@@ -355,11 +356,12 @@ def test_update_many_equals_the_per_sample_path(outputs):
                                                                          [1, 777, 2500, 4001, N])]
     cat = lambda name: np.concatenate([getattr(o, name) for o in outs])  # noqa: E731
     for got, want in ((cat("mean"), mean), (cat("sigma"), sig), (cat("pred_mean"), pm), (cat("pred_sigma"), ps)):
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        # atol: 1e-9 of the quantity's scale (a forecast crossing zero has no relative precision)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(want)))
     assert set(outs[-1].extras) == set(ext)
     for key, want in ext.items():
         got = np.concatenate([o.extras[key] for o in outs])
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, err_msg=key)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(want)), err_msg=key)
     assert ext["integrity"].any() and not ext["integrity"].all()  # both states were exercised
     assert b.n_fits == a.n_fits > 5 and b.n_redesigns == a.n_redesigns > 0
     assert b.n_bulk > 0.75 * N  # the bulk path did most of the work (not the start-up and the dropouts)

@@ -151,3 +151,19 @@ def test_component_series_accepts_late_evenly_spaced_times():
     out = component_series(t, omega_e=w, coefficients=c)
     ref = np.real(np.exp(1j * np.outer(t, w)) @ c)
     np.testing.assert_allclose(out[:, 0], ref, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("speed, heading_deg", [(4.72, 135.0), (6.4, 180.0), (2.0, 100.0), (10.0, 170.0)])
+def test_folded_mean_frequency_closed_form_equals_wave_domain_quadrature(speed, heading_deg):
+    """The closed-form (incomplete-gamma) moments equal adaptive quadrature of the wave-domain moments
+    m1_e = ∫|ω + aω²| S dω, m0 = ∫S dω, split at the ride frequency and at 40 ωm (quad's error ~1e-10)."""
+    wm, h = 0.72, math.radians(heading_deg)
+    S = lambda w: float(bretschneider(np.array([w]), hs=4.0, wm=wm)[0])  # noqa: E731
+    a = speed * math.cos(h) / G
+    edges = sorted({0.0, 40.0 * wm, -1.0 / a}) + [np.inf]
+    m1e = sum(integrate.quad(lambda w: abs(w + a * w * w) * S(w), lo, hi, limit=400)[0]
+              for lo, hi in zip(edges[:-1], edges[1:]))
+    m0 = sum(integrate.quad(S, lo, hi, limit=400)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+    m1 = integrate.quad(lambda w: w * S(w), 0, np.inf, limit=200)[0]
+    ref = wm * (m1e / m0) / (m1 / m0)
+    assert effective_encounter_modal_frequency(speed=speed, heading=h, wm=wm, g=G) == pytest.approx(ref, rel=1e-8)

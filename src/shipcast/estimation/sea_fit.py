@@ -160,17 +160,18 @@ def unit_response(model: StateSpace, rows: np.ndarray, omega: np.ndarray, inputs
     s = 1j * np.asarray(omega, dtype=float)
     Y = np.empty((s.size, n, B.shape[1]), dtype=complex)
     for i in range(n - 1, -1, -1):
-        acc = Bt[i][None, :] + np.einsum("m,fmq->fq", T[i, i + 1:], Y[:, i + 1:, :]) if i < n - 1 else \
+        acc = Bt[i][None, :] + T[i, i + 1:] @ Y[:, i + 1:, :] if i < n - 1 else \
             np.broadcast_to(Bt[i][None, :], (s.size, B.shape[1]))
         Y[:, i, :] = acc / (s - T[i, i])[:, None]
-    return np.einsum("pn,fnq->fpq", Ct, Y) * np.sqrt(wgt / (2.0 * math.pi))[None, None, :]
+    return (Ct @ Y) * np.sqrt(wgt / (2.0 * math.pi))[None, None, :]
 
 
 def profile_hs(a: np.ndarray, b: np.ndarray, *, weight: float = 1.0, iters: int = 12) -> tuple[np.ndarray, np.ndarray]:
     """ML s = Hs² (m²) and the profile log-likelihood for each model of a bank.
 
     ``a``, ``b`` (G, J): a_j = uᴴN⁻¹u, b_j = |uᴴN⁻¹d_j|² per model and frequency; ``weight`` scales ℓ
-    (the data fraction over the taper inflation).  Newton on log s, vectorised over the bank.
+    (the data fraction over the taper inflation).  Newton on log s, vectorised over the bank, at most
+    ``iters`` steps (fewer once every model's step is below 1e-13).
     Returns (s (G,), ℓ (G,)) with ℓ = −weight Σ_j [log(1 + s a_j) − s b_j/(1 + s a_j)].
     """
     a = np.asarray(a, dtype=float)
@@ -183,8 +184,10 @@ def profile_hs(a: np.ndarray, b: np.ndarray, *, weight: float = 1.0, iters: int 
         g = np.sum((b - a * r) / (r * r), axis=1)  # dℓ/ds
         h = np.sum((-a * a * r - 2.0 * a * (b - a * r)) / r**3, axis=1)  # d²ℓ/ds²
         gx, hx = s * g, s * g + s * s * h  # in log s
-        step = np.where(hx < 0, -gx / np.where(hx < 0, hx, -1.0), np.sign(gx))
-        x = x + np.clip(step, -1.0, 1.0)
+        step = np.clip(np.where(hx < 0, -gx / np.where(hx < 0, hx, -1.0), np.sign(gx)), -1.0, 1.0)
+        x = x + step
+        if np.max(np.abs(step)) < 1e-13:  # converged (Newton: the next steps are below round-off)
+            break
     s = np.exp(x)
     r = 1.0 + s[:, None] * a
     ll = -weight * np.sum(np.log(r) - s[:, None] * b / r, axis=1)
@@ -234,15 +237,18 @@ def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray
     theta = np.concatenate([[max(s0, 1e-8) * c[0]], np.zeros(A - 1)])
     lower = np.concatenate([[1e-12 * theta[0]], np.zeros(A - 1)])
     N = np.diag(Nd)
-    I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]  # averaged periodogram (J, p, p)
+    I_avg = _averaged_periodogram(d)
     Fi = np.zeros((A, A))
+    # tr(X Y) = Σ X ⊙ Yᵀ: contractions over (j, p, q) as dot products of flattened arrays
+    MnT = np.ascontiguousarray(np.swapaxes(Mn, 2, 3)).reshape(A, -1)
+    Mflat = Mn.reshape(A, -1)
     for _ in range(iters):
-        S = N[None] + np.einsum("a,ajpq->jpq", theta, Mn)
+        S = N[None] + (theta @ Mflat).reshape(Mn.shape[1:])
         Si = np.linalg.inv(S)
-        SiM = np.einsum("jpq,ajqr->ajpr", Si, Mn)  # S⁻¹ M_a
+        SiM = Si[None] @ Mn  # S⁻¹ M_a (A, J, p, p)
         R = Si @ I_avg @ Si - Si  # ∂ℓ/∂S (per bin, up to the weight)
-        grad = weight * np.real(np.einsum("jpq,ajqp->a", R, Mn))
-        Fi = weight * np.real(np.einsum("ajpq,bjqp->ab", SiM, SiM))
+        grad = weight * np.real(MnT @ R.reshape(-1))
+        Fi = weight * np.real(SiM.reshape(A, -1) @ np.swapaxes(SiM, 2, 3).reshape(A, -1).T)
         try:
             step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(A), grad)
         except np.linalg.LinAlgError:
@@ -256,12 +262,19 @@ def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray
     return theta / c, Fi * np.outer(c, c)
 
 
+def _averaged_periodogram(d: np.ndarray) -> np.ndarray:
+    """Ī_j = mean over segments of d_j d_jᴴ: (J, p, p) from ``d`` (K, J, p)."""
+    dj = np.swapaxes(d, 0, 1)  # (J, K, p)
+    return (np.swapaxes(dj, 1, 2) @ dj.conj()) / d.shape[0]
+
+
 def whittle_loglik(M: list[np.ndarray], theta: np.ndarray, Nd: np.ndarray, d: np.ndarray, *, weight: float) -> float:
     """ℓ = −weight Σ_j [log det S_j + tr(S_j⁻¹ Ī_j)] for S = N + Σ_a θ_a M_a (``d`` (K, J, p))."""
-    S = np.diag(Nd)[None] + np.einsum("a,ajpq->jpq", np.asarray(theta, dtype=float), np.stack(M))
-    I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]
+    Ms = np.stack(M)
+    S = np.diag(Nd)[None] + (np.asarray(theta, dtype=float) @ Ms.reshape(Ms.shape[0], -1)).reshape(Ms.shape[1:])
+    I_avg = _averaged_periodogram(d)
     _, logdet = np.linalg.slogdet(S)
-    tr = np.real(np.einsum("jpq,jqp->j", np.linalg.inv(S), I_avg))
+    tr = np.real((np.linalg.inv(S) * np.swapaxes(I_avg, 1, 2)).sum(axis=(1, 2)))
     return float(-weight * np.sum(logdet + tr))
 
 
@@ -356,14 +369,17 @@ class SeaLattice:
         ev = [self._eigen(i, k) for i, k in nodes]
         a = np.stack([e[0] for e in ev])  # (G, J·p)
         W = np.stack([e[1] for e in ev])  # (G, J, p, p): columns w_ji
-        b = np.mean(np.abs(np.einsum("gjpi,kjp->gkji", W.conj(), d)) ** 2, axis=1)  # (G, J, p)
+        # projections w_jiᴴ d_kj: (G, J, p_i, K) by batched matmul, then the mean of |·|² over segments
+        proj = np.swapaxes(W.conj(), 2, 3) @ np.transpose(d, (1, 2, 0))[None]
+        b = np.mean(proj.real ** 2 + proj.imag ** 2, axis=3)  # (G, J, p)
         # the rank-one form's b = |uᴴN⁻¹d|² is λ times the projection on the unit eigen-direction
         return profile_hs(a, a * b.reshape(len(nodes), -1), weight=weight)
 
     def loglik_at(self, i: int, k: int, s: float, d: np.ndarray, weight: float) -> float:
         """ℓ at node (i, k) with s = Hs² fixed (the change test compares two fits on one window)."""
         lam, W = self._eigen(i, k)
-        b = lam * np.mean(np.abs(np.einsum("jpi,kjp->kji", W.conj(), d)) ** 2, axis=0).reshape(-1)
+        proj = np.swapaxes(W.conj(), 1, 2) @ np.transpose(d, (1, 2, 0))  # (J, p_i, K)
+        b = lam * np.mean(proj.real ** 2 + proj.imag ** 2, axis=2).reshape(-1)
         r = 1.0 + s * lam
         return float(-weight * np.sum(np.log(r) - s * b / r))
 
@@ -484,7 +500,7 @@ class SeaLattice:
                 lims.append((-(x0 - x_lo), x_hi - x0))
             terms.append((D1, D2))
         N = np.diag(self.Nd)
-        I_avg = np.einsum("kjp,kjq->jpq", d, d.conj()) / d.shape[0]
+        I_avg = _averaged_periodogram(d)
         x = np.array([0.0, 0.0, max(s0, 1e-8)])
         Fi = np.eye(3)
         for _ in range(iters):
@@ -494,9 +510,10 @@ class SeaLattice:
             S = N[None] + x[2] * M
             Si = np.linalg.inv(S)
             R = Si @ I_avg @ Si - Si
-            g = weight * np.array([np.real(np.einsum("jpq,jqp->", R, D)) for D in dS])
-            X = np.stack([Si @ D for D in dS])
-            Fi = weight * np.real(np.einsum("ajpq,bjqp->ab", X, X))
+            RT = np.swapaxes(R, 1, 2).reshape(-1)
+            g = weight * np.array([np.real(D.reshape(-1) @ RT) for D in dS])
+            X = Si[None] @ np.stack(dS)
+            Fi = weight * np.real(X.reshape(3, -1) @ np.swapaxes(X, 2, 3).reshape(3, -1).T)
             try:
                 step = np.linalg.solve(Fi, g)
             except np.linalg.LinAlgError:

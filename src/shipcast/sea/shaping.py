@@ -36,13 +36,12 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
-from scipy import integrate, optimize
+from scipy import optimize, special
 
-from .spectra import bretschneider, check_sea_parameters
+from .spectra import check_sea_parameters
 
 __all__ = [
     "SeaVariant", "NoiseScaling", "ZETA", "DELTA", "peak_match_coefficients", "table_2_1",
@@ -98,13 +97,20 @@ def table_2_1(alphas=None) -> list[tuple[float, float, float]]:
     return [(float(a), *peak_match_coefficients(float(a))[1:]) for a in alphas]
 
 
-@lru_cache(maxsize=1)
-def _bretschneider_mean_ratio() -> float:
-    """m1/m0 of the Bretschneider spectrum, in units of ωm (a pure number ≈ 1.296)."""
-    S = lambda w: float(bretschneider(np.array([w]), hs=4.0, wm=1.0)[0])  # m0 = 1  # noqa: E731
-    m0 = integrate.quad(S, 0, np.inf, limit=200)[0]
-    m1 = integrate.quad(lambda w: w * S(w), 0, np.inf, limit=200)[0]
-    return m1 / m0
+def _bretschneider_partial_moment(n: int, w0: float, wm: float) -> tuple[float, float]:
+    """∫ωⁿ S(ω) dω of the Bretschneider spectrum (eq 40) at H = 4 m (m0 = 1) over [0, ω0] and [ω0, ∞).
+
+    With u = 1.25 (ωm/ω)⁴ the integrand becomes (1.25^¼ ωm)ⁿ u^(−n/4) e^(−u) du, so the two parts
+    are (1.25^¼ ωm)ⁿ Γ(1 − n/4) times the regularised incomplete gamma functions Q and P at
+    u0 = 1.25 (ωm/ω0)⁴ (n < 4).  Exact; it replaced adaptive quadrature (scipy.integrate.quad), which
+    cost ~16 ms per following-sea model and most of adaptive-kf's model builds."""
+    scale = (1.25 ** 0.25 * wm) ** n * math.gamma(1.0 - 0.25 * n)
+    if w0 <= 0.0:
+        return 0.0, scale
+    if math.isinf(w0):
+        return scale, 0.0
+    u0 = 1.25 * (wm / w0) ** 4
+    return scale * float(special.gammaincc(1.0 - 0.25 * n, u0)), scale * float(special.gammainc(1.0 - 0.25 * n, u0))
 
 
 def effective_encounter_modal_frequency(*, speed: float, heading: float, wm: float, g: float) -> float:
@@ -115,23 +121,22 @@ def effective_encounter_modal_frequency(*, speed: float, heading: float, wm: flo
     The moments of the folded encounter spectrum are taken in the wave-frequency domain, where
     the change of variables summed over every branch (eq 41) is exact and has no Jacobian
     singularity at the fold: m0_e = ∫S(ω)dω and m1_e = ∫|ω + ω²U cos φ/g| S(ω)dω, split at
-    ω = g/(U|cos φ|) where ωe changes sign.  (Integrating S_e(ωe) itself with adaptive quadrature
-    gave the same value, 0.33 s per call for a spread sea's 18 following-sea component headings;
-    this is ~1 ms per heading; tests/test_sea_spectra.py checks both routes agree.)
+    ω = g/(U|cos φ|) where ωe changes sign, each part a Bretschneider partial moment in closed form
+    (:func:`_bretschneider_partial_moment`).  tests/test_sea_spectra.py checks the result against
+    the encounter-domain integral of S_e(ωe) and against quadrature of the wave-domain moments.
     """
     alpha = alpha_parameter(speed=speed, heading=heading, wm=wm, g=g)
     if alpha >= 0:
         return wm * (1.0 + alpha)
+    check_sea_parameters(hs=4.0, wm=wm)
     a = speed * math.cos(heading) / g  # < 0: ωe = ω + a ω²
-    S = lambda w: float(bretschneider(np.array([w]), hs=4.0, wm=wm)[0])  # m0 = 1  # noqa: E731
-    w_ride = -1.0 / a  # ωe = 0
-    body = lambda w: abs(w + a * w * w) * S(w)  # noqa: E731
-    # the spectrum's mass lies below ~40 ωm: split there too, or quad on [0, ω_ride] misses it when
-    # ω_ride is huge (near beam seas)
-    edges = sorted({0.0, 40.0 * wm, w_ride}) + [np.inf]
-    m1 = sum(integrate.quad(body, lo, hi, limit=400)[0] for lo, hi in zip(edges[:-1], edges[1:]))
-    m0 = sum(integrate.quad(S, lo, hi, limit=400)[0] for lo, hi in zip(edges[:-1], edges[1:]))
-    return (m1 / m0) / _bretschneider_mean_ratio()
+    w_ride = -1.0 / a  # ωe = 0: ω + aω² ≥ 0 below, < 0 above
+    m1_lo, m1_hi = _bretschneider_partial_moment(1, w_ride, wm)
+    m2_lo, m2_hi = _bretschneider_partial_moment(2, w_ride, wm)
+    m1 = (m1_lo + a * m2_lo) - (m1_hi + a * m2_hi)
+    m0 = sum(_bretschneider_partial_moment(0, w_ride, wm))
+    mean_ratio = sum(_bretschneider_partial_moment(1, w_ride, wm)) / wm  # m1/m0 in ω, in units of ωm
+    return (m1 / m0) / mean_ratio
 
 
 def _sea_A(omega0: float, zeta: float = ZETA) -> np.ndarray:

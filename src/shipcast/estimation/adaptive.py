@@ -227,6 +227,7 @@ class AdaptiveKF:
         self.n_resets = 0
         self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
+        self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
                                          self.guess["hs_m"], np.zeros(len(self._E_dofs)))
@@ -628,18 +629,23 @@ class AdaptiveKF:
             unit = None
         wm, phi = (fit.wm, fit.phi) if moved else (d0.wm, d0.phi)
         ref = unit if unit is not None else self._unit_of(d0)
-        rows = ref.output_rows(self._channels)
-        kern = self._lattice.kernel()
-        E = model_error_inputs(ref, self._E_dofs)
-        # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
-        R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
-                          intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
-        M_u = smear(kern, R[:, :, 0])
+        # the smoothed spectra of the sea input and the model-error inputs at (wm, phi): the same until
+        # the design point or the record length changes, so kept from the last refit that built them
+        key = (wm, phi, self._lattice.m)
+        if self._me_spectra is None or self._me_spectra[0] != key:
+            rows = ref.output_rows(self._channels)
+            kern = self._lattice.kernel()
+            E = model_error_inputs(ref, self._E_dofs)
+            # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
+            R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
+                              intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
+            self._me_spectra = (key, [smear(kern, R[:, :, a]) for a in range(R.shape[2] if self.model_error else 1)])
+        M_u = self._me_spectra[1][0]
         theta, _ = fit_scale_and_model_error([M_u], self._Nd, D, weight=weight, s0=fit.s)
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
         self._me_lr = 0.0
         if self.model_error:
-            M_all = [M_u] + [smear(kern, R[:, :, 1 + a]) for a in range(E.shape[1])]
+            M_all = self._me_spectra[1]
             th_q, _ = fit_scale_and_model_error(M_all, self._Nd, D, weight=weight, s0=s)
             if np.any(th_q[1:] > 0):
                 # keep the model-error term only where the likelihood supports it: the ratio against the

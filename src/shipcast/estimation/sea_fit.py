@@ -244,9 +244,9 @@ def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray
     Mflat = Mn.reshape(A, -1)
     for _ in range(iters):
         S = N[None] + (theta @ Mflat).reshape(Mn.shape[1:])
-        Si = np.linalg.inv(S)
+        Si = _inv_small(S)
         SiM = Si[None] @ Mn  # S⁻¹ M_a (A, J, p, p)
-        R = Si @ I_avg @ Si - Si  # ∂ℓ/∂S (per bin, up to the weight)
+        R = _sandwich(Si, I_avg)  # ∂ℓ/∂S (per bin, up to the weight)
         grad = weight * np.real(MnT @ R.reshape(-1))
         Fi = weight * np.real(SiM.reshape(A, -1) @ np.swapaxes(SiM, 2, 3).reshape(A, -1).T)
         try:
@@ -260,6 +260,43 @@ def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray
         if done:
             break
     return theta / c, Fi * np.outer(c, c)
+
+
+def _inv_small(S: np.ndarray) -> np.ndarray:
+    """Inverses of a stack (J, p, p) of small matrices.  p ≤ 3 by the adjugate: numpy's batched
+    inverse costs ~100 µs for 267 complex 3×3 (LAPACK set-up per matrix), the adjugate ~35 µs
+    (measured); the matrices here are spectral densities with the noise floor N > 0 on the diagonal,
+    well conditioned.  Larger p: np.linalg.inv."""
+    p = S.shape[-1]
+    if p == 1:
+        return 1.0 / S
+    if p == 2:
+        a, b, c, d = S[..., 0, 0], S[..., 0, 1], S[..., 1, 0], S[..., 1, 1]
+        out = np.empty_like(S)
+        out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = d, -b, -c, a
+        return out / (a * d - b * c)[..., None, None]
+    if p != 3:
+        return np.linalg.inv(S)
+    a, b, c = S[..., 0, 0], S[..., 0, 1], S[..., 0, 2]
+    d, e, f = S[..., 1, 0], S[..., 1, 1], S[..., 1, 2]
+    g, h, i = S[..., 2, 0], S[..., 2, 1], S[..., 2, 2]
+    out = np.empty_like(S)
+    out[..., 0, 0], out[..., 1, 0], out[..., 2, 0] = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * out[..., 0, 0] + b * out[..., 1, 0] + c * out[..., 2, 0]
+    out[..., 0, 1], out[..., 1, 1], out[..., 2, 1] = c * h - b * i, a * i - c * g, b * g - a * h
+    out[..., 0, 2], out[..., 1, 2], out[..., 2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
+    return out / det[..., None, None]
+
+
+def _sandwich(Si: np.ndarray, I: np.ndarray) -> np.ndarray:
+    """S⁻¹ I S⁻¹ − S⁻¹ (J, p, p), the Whittle gradient's kernel, as p broadcast products per factor
+    (numpy's batched matmul of tiny matrices: 120 µs at J = 267, p = 3; this: ~65 µs, measured)."""
+    def mm(x, y):
+        out = x[..., :, 0, None] * y[..., None, 0, :]
+        for q in range(1, x.shape[-1]):
+            out += x[..., :, q, None] * y[..., None, q, :]
+        return out
+    return mm(mm(Si, I), Si) - Si
 
 
 def _averaged_periodogram(d: np.ndarray) -> np.ndarray:
@@ -508,8 +545,8 @@ class SeaLattice:
             M = M0 + Dw * terms[0][0] + 0.5 * Dw * Dw * terms[0][1] + Dp * terms[1][0] + 0.5 * Dp * Dp * terms[1][1]
             dS = [x[2] * (terms[0][0] + Dw * terms[0][1]), x[2] * (terms[1][0] + Dp * terms[1][1]), M]
             S = N[None] + x[2] * M
-            Si = np.linalg.inv(S)
-            R = Si @ I_avg @ Si - Si
+            Si = _inv_small(S)
+            R = _sandwich(Si, I_avg)
             RT = np.swapaxes(R, 1, 2).reshape(-1)
             g = weight * np.array([np.real(D.reshape(-1) @ RT) for D in dS])
             X = Si[None] @ np.stack(dS)

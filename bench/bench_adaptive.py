@@ -4,9 +4,10 @@
 
 Sections (each prints a markdown table; docs/validation_adaptive.md holds the figures):
 
-* ``cost``      µs per measurement (update + predict at 3 horizons), amortised over a 1-h sway-roll-yaw
-                record, split into the model builds, the refits and the per-sample path; a 16×16 mat-vec
-                is timed alongside so a loaded machine can be recognised.
+* ``cost``      CPU µs per measurement (predict at 3 horizons), amortised over a 1-h sway-roll-yaw
+                record, for ``update_many`` (the testbench's path) and ``update`` + ``predict`` per sample,
+                with the path alone and the model builds; a 16×16 mat-vec is timed alongside so a loaded
+                machine can be recognised.
 * ``seeds``     model-consistent sway-roll-yaw 45° and heave-pitch 0°: the sea estimates at 10 and 60 min
                 over seeds against their Cramér–Rao bounds; RMS against the matched filter; NEES; error/σ.
 * ``mismatch``  the ωm-mismatch scenarios (0.52 rad/s sea, fixed filter at 0.72): share of the gap closed.
@@ -129,31 +130,62 @@ def matvec_us():
 
 
 # ---------------------------------------------------------------------------- sections
-def section_cost(args, out):
-    z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
-    mv0 = matvec_us()
-    r = run_adaptive("sway-roll-yaw", z, predict=True, **({} if args.refit_s is None else {"refit_s": args.refit_s}))
-    mv1 = matvec_us()
+def _cost_once(z, *, batch, params):
+    """CPU seconds (process time: the machine is shared) of one pass of adaptive-kf over ``z``:
+    ``update`` + ``predict`` per sample, or ``update_many`` in blocks of 4096 (the testbench's chunk)."""
+    vessel = CountingVessel()
+    est = AdaptiveKF(**params)
+    est.start(ctx_for("sway-roll-yaw", vessel), rng=np.random.default_rng(0))
     N = z.shape[0]
-    est, v = r["est"], r["vessel"]
-    # the per-sample path alone: the same estimator, no further refits
+    t = np.arange(N) * DT
+    c = time.process_time()
+    if batch:
+        for i0 in range(0, N, 4096):
+            est.update_many(t[i0:i0 + 4096], z[i0:i0 + 4096], HORIZONS)
+    else:
+        for i in range(N):
+            est.update(t[i], z[i])
+            est.predict(HORIZONS)
+    cpu = time.process_time() - c
+    # the path alone: the same estimator, no further fits or stored windows
     est._next_fit = est._next_segment = math.inf
-    t = time.perf_counter()
-    for i in range(N, N + 5000):
-        est.update(i * DT, z[i - N])
-        est.predict(HORIZONS)
-    per_sample = (time.perf_counter() - t) / 5000 * 1e6
-    total = r["wall"] / N * 1e6
-    row = dict(total_us=total, per_sample_us=per_sample, model_builds=v.n, model_build_s=v.seconds,
-               model_build_us_per_sample=v.seconds / N * 1e6, fits=est.n_fits, redesigns=est.n_redesigns,
-               matvec_us=(mv0 + mv1) / 2)
-    out["cost"] = row
+    M = 5000
+    t2 = (N + np.arange(M)) * DT
+    c = time.process_time()
+    if batch:
+        est.update_many(t2, z[:M], HORIZONS)
+    else:
+        for i in range(M):
+            est.update(t2[i], z[i])
+            est.predict(HORIZONS)
+    path = (time.process_time() - c) / M
+    return dict(us=cpu / N * 1e6, path_us=path * 1e6, builds=vessel.n, build_us=vessel.seconds / N * 1e6,
+                fits=est.n_fits, redesigns=est.n_redesigns)
+
+
+def section_cost(args, out):
+    """Amortised CPU µs per measurement over a 1-h sway-roll-yaw record (0.1 s), both paths, ``--repeats``
+    times each (the spread is the shared machine's); run with OPENBLAS_NUM_THREADS=1 for one core."""
+    z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
+    params = {} if args.refit_s is None else {"refit_s": args.refit_s}
+    rows = {}
+    for batch in (True, False):
+        runs = [_cost_once(z, batch=batch, params=params) for _ in range(args.repeats)]
+        rows["update_many" if batch else "update+predict"] = runs
+    mv = matvec_us()
+    out["cost"] = dict(rows, matvec_us=mv)
     refit = "" if args.refit_s is None else f", refit_s = {args.refit_s:g} s"
-    print(f"\n### cost (sway-roll-yaw, 1 h at 0.1 s, update + predict at 2/5/10 s{refit})\n")
-    print("| amortised µs/measurement | per-sample path µs | model builds (count, s, µs/sample) | fits | redesigns | 16×16 mat-vec µs |")
+    print(f"\n### cost (sway-roll-yaw, 1 h at 0.1 s, predict at 2/5/10 s{refit}; CPU µs per measurement, "
+          f"{args.repeats} runs: min – max)\n")
+    print("| path | amortised | the path alone (no fits) | model builds (count, µs/sample) | fits | redesigns |")
     print("|---|---|---|---|---|---|")
-    print(f"| {total:.1f} | {per_sample:.1f} | {v.n}, {v.seconds:.2f}, {v.seconds / N * 1e6:.1f} | {est.n_fits} | "
-          f"{est.n_redesigns} | {(mv0 + mv1) / 2:.2f} |")
+    for name, runs in rows.items():
+        us = [r["us"] for r in runs]
+        path = [r["path_us"] for r in runs]
+        b = [r["build_us"] for r in runs]
+        print(f"| {name} | {min(us):.1f} – {max(us):.1f} | {min(path):.1f} – {max(path):.1f} | {runs[0]['builds']}, "
+              f"{min(b):.1f} – {max(b):.1f} | {runs[0]['fits']} | {runs[0]['redesigns']} |")
+    print(f"\n16×16 mat-vec {mv:.2f} µs")
 
 
 def section_seeds(args, out):
@@ -374,6 +406,7 @@ def main():
     ap.add_argument("--only", default=",".join(SECTIONS))
     ap.add_argument("--json", default=None, help="write the figures to this JSON file")
     ap.add_argument("--refit-s", type=float, default=None, help="the cost section's refit period (s; default the estimator's)")
+    ap.add_argument("--repeats", type=int, default=3, help="the cost section's runs per path")
     args = ap.parse_args()
     out = {}
     for name in args.only.split(","):

@@ -297,6 +297,30 @@ def test_lattice_profile_likelihood_equals_the_full_whittle_likelihood():
         assert f[1] >= max(f[0], f[2])
 
 
+def test_profile_scale_equals_the_scoring_fit_of_hs_alone():
+    """Hs² by the eigen-form Newton iteration (fast path, what the refit uses) against Fisher scoring of
+    the full Whittle likelihood with one component (reference, ``fit_scale_and_model_error``, which stops
+    at a relative step of 1e-7): equal to that tolerance, on one and on several averaged segments."""
+    from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, fit_scale_and_model_error, periodogram,
+                                             profile_scale)
+
+    dofs = DOFS["sway-roll-yaw"]
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=10, seed=13)
+    V = report_noise("sway-roll-yaw")
+    Nd = np.array([V[c] for c in dofs]) / (2 * math.pi)
+    n = rec.z.shape[0] // 2
+    bins = FrequencyBins.make(n=n, dt=DT, lo=0.2, hi=3.0)
+    lat = SeaLattice(build=lambda w, f: build_model("sway-roll-yaw", speed=U_SRY, heading=f, hs=1.0, wm=w),
+                     rows=lambda m: m.output_rows(dofs), bins=bins, noise_density=Nd,
+                     wm_nodes=np.array([0.66, 0.72]), phi_nodes=np.radians([45.0, 52.5]))
+    D = np.stack([periodogram(rec.z[:n], bins)[0], periodogram(rec.z[n:], bins)[0]])
+    for node in ((1, 0), (0, 1)):
+        M = lat.spectrum(*node)
+        for d in (D[:1], D):
+            ref = fit_scale_and_model_error([M], Nd, d, weight=0.7, s0=1.0)[0][0]
+            assert profile_scale(M, Nd, d, weight=0.7) == pytest.approx(ref, rel=1e-6)
+
+
 def test_the_runner_scores_adaptive_kf_by_import_path():
     """Through the testbench's estimator seam (run_scenario, DD963Vessel.filter_model): the ωm-mismatch
     scenario, 20 min of the linear engine, scored after 10 min."""

@@ -66,7 +66,7 @@ from .predictor import transition_matrices
 from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
-                      model_error_inputs, periodogram, smear, unit_response, whittle_loglik)
+                      model_error_inputs, periodogram, profile_scale, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
 
@@ -641,7 +641,7 @@ class AdaptiveKF:
                               intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
             self._me_spectra = (key, [smear(kern, R[:, :, a]) for a in range(R.shape[2] if self.model_error else 1)])
         M_u = self._me_spectra[1][0]
-        theta, _ = fit_scale_and_model_error([M_u], self._Nd, D, weight=weight, s0=fit.s)
+        theta = np.array([profile_scale(M_u, self._Nd, D, weight=weight)])
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
         self._me_lr = 0.0
         if self.model_error:

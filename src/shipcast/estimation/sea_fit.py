@@ -54,7 +54,7 @@ from .kalman import EstimationError
 LOG = logging.getLogger(__name__)
 
 __all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit", "smear",
-           "fit_scale_and_model_error", "whittle_loglik", "model_error_inputs", "HANN_INFLATION"]
+           "fit_scale_and_model_error", "profile_scale", "whittle_loglik", "model_error_inputs", "HANN_INFLATION"]
 
 #: variance inflation of a Hann-tapered periodogram (N Σw⁴ / (Σw²)², → 35/18 for large N): the
 #: curvature of the tapered Whittle likelihood overstates the information by this factor
@@ -220,6 +220,23 @@ def smear(kernel: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> np.ndarray:
     return np.swapaxes(V, 1, 2) @ V.conj()  # batched BLAS (a three-operand einsum is far slower)
 
 
+def profile_scale(M: np.ndarray, Nd: np.ndarray, d: np.ndarray, *, weight: float) -> float:
+    """Whittle ML of s = Hs² (m²) alone for S = N + s M: ``M`` (J, p, p) the smoothed unit-Hs spectrum,
+    ``Nd`` (p,), ``d`` (K, J, p).  The same eigen-form as the lattice (:meth:`SeaLattice._eigen`): per
+    bin the eigenvalues λ of N^{-1/2} M N^{-1/2} and the data's projections on their directions, then
+    :func:`profile_hs`'s Newton iteration (to a step of 1e-13).  Equals
+    ``fit_scale_and_model_error([M], …)[0][0]`` to that function's convergence tolerance (1e-7) at a
+    fraction of its cost (one batched eigh against ~8 scoring steps on (J, p, p) matrices)."""
+    isq = 1.0 / np.sqrt(np.asarray(Nd, dtype=float))
+    lam, Q = np.linalg.eigh(M * np.outer(isq, isq)[None])
+    W = Q * isq[None, :, None]
+    proj = np.swapaxes(W.conj(), 1, 2) @ np.transpose(d, (1, 2, 0))  # (J, p_i, K)
+    lam = np.maximum(lam, 0.0).reshape(1, -1)
+    b = lam * np.mean(proj.real ** 2 + proj.imag ** 2, axis=2).reshape(1, -1)
+    s, _ = profile_hs(lam, b, weight=weight, iters=40)
+    return float(s[0])
+
+
 def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray, *, weight: float, s0: float,
                               iters: int = 30) -> tuple[np.ndarray, np.ndarray]:
     """Whittle ML of θ = (s = Hs², q_1 … q_r) ≥ 0 for S = N + Σ_a θ_a M_a.
@@ -242,13 +259,17 @@ def fit_scale_and_model_error(M: list[np.ndarray], Nd: np.ndarray, d: np.ndarray
     # tr(X Y) = Σ X ⊙ Yᵀ: contractions over (j, p, q) as dot products of flattened arrays
     MnT = np.ascontiguousarray(np.swapaxes(Mn, 2, 3)).reshape(A, -1)
     Mflat = Mn.reshape(A, -1)
+    J, p = Mn.shape[1], Mn.shape[2]
+    Mcat = np.ascontiguousarray(Mn.transpose(1, 2, 0, 3)).reshape(J, p, A * p)  # [M_1 … M_A] per bin
     for _ in range(iters):
         S = N[None] + (theta @ Mflat).reshape(Mn.shape[1:])
         Si = _inv_small(S)
-        SiM = Si[None] @ Mn  # S⁻¹ M_a (A, J, p, p)
+        SiM = (Si @ Mcat).reshape(J, p, A, p)  # S⁻¹ M_a, one batched product for every a
         R = _sandwich(Si, I_avg)  # ∂ℓ/∂S (per bin, up to the weight)
         grad = weight * np.real(MnT @ R.reshape(-1))
-        Fi = weight * np.real(SiM.reshape(A, -1) @ np.swapaxes(SiM, 2, 3).reshape(A, -1).T)
+        X = SiM.transpose(2, 0, 1, 3).reshape(A, -1)
+        Y = SiM.transpose(2, 0, 3, 1).reshape(A, -1)
+        Fi = weight * np.real(X @ Y.T)  # tr(S⁻¹M_a S⁻¹M_b)
         try:
             step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(A), grad)
         except np.linalg.LinAlgError:

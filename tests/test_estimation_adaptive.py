@@ -396,3 +396,19 @@ def test_update_many_equals_the_per_sample_path(outputs):
                 "heading_interval_rad"):
         np.testing.assert_allclose(np.asarray(sb[key], float), np.asarray(sa[key], float), rtol=1e-9, err_msg=key)
     assert sb["n_sea_changes"] == sa["n_sea_changes"]
+
+
+@pytest.mark.parametrize("bad", [0, 1.5, "2", True])
+def test_bad_blas_threads_names_the_param(bad):
+    with pytest.raises(EstimatorError, match=r"blas_threads must be a whole number >= 1 or None, got"):
+        AdaptiveKF(blas_threads=bad)
+
+
+def test_blas_threads_none_leaves_the_pool_and_gives_the_same_estimates():
+    """blas_threads only scopes the BLAS pool: with None (no limit) the estimates are the same to round-off
+    (a threaded BLAS may sum in another order: rtol 1e-9, as the batch test)."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=3, seed=9)
+    a = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    b = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0, blas_threads=None), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    np.testing.assert_allclose(b[0], a[0], rtol=1e-9, atol=1e-9 * np.abs(a[0]).max())
+    np.testing.assert_allclose(b[1], a[1], rtol=1e-9)

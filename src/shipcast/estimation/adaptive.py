@@ -51,6 +51,7 @@ convention, |φ|), ``sea.fit_segments``.  :meth:`AdaptiveKF.sea_estimate` gives 
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass
@@ -59,6 +60,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 from scipy.signal import lfilter
+from threadpoolctl import ThreadpoolController
 
 from ..statespace import StateSpace
 from .kalman import DiscreteFilter, design_discrete
@@ -121,7 +123,12 @@ class AdaptiveKF:
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
     of the DOF's channel), ``max_heading_sigma_rad`` (15°);
-    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess.
+    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
+    the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
+    small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
+    and spinning its threads than computing: on the 2-core development machine the amortised CPU cost
+    was 225–247 µs per measurement with the default 2 threads against 39–45 µs with 1 (bench cost
+    section).  The limit is scoped (threadpoolctl, restored on exit) and process-wide while it holds.
     """
 
     def __init__(self, **params: Any):
@@ -157,6 +164,10 @@ class AdaptiveKF:
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
                       "hs_m": _positive("hs0_m", p.pop("hs0_m", DEFAULT_GUESS["hs_m"]), "m"),
                       "heading_rad": float(p.pop("heading0_rad", DEFAULT_GUESS["heading_rad"]))}
+        bt = p.pop("blas_threads", 1)
+        if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
+            raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
+        self.blas_threads = bt
         if p:
             raise EstimatorError(f"estimator {NAME!r}: unknown param{'s' if len(p) > 1 else ''} {sorted(p)}")
         self._ctx: EstimatorContext | None = None
@@ -172,6 +183,7 @@ class AdaptiveKF:
         if not (math.isfinite(dt) and dt > 0):
             raise EstimatorError(f"estimator {NAME!r}: ctx.dt_s must be a positive sample period in s, got {ctx.dt_s!r}")
         self._ctx, self._vessel, self._dt = ctx, vessel, dt
+        self._blas = ThreadpoolController() if self.blas_threads is not None else None
         self._group = ctx.group
         self._channels = tuple(ctx.channels)
         self._dofs = ctx.dofs
@@ -349,7 +361,8 @@ class AdaptiveKF:
         if self._t >= self._next_segment:
             self._store_segment()
         if self._t >= self._next_fit:
-            self._refit()
+            with self._blas_limit():
+                self._refit()
         d = self._design
         if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
             P = d.filt.P_post if self._steady else self._P
@@ -383,6 +396,12 @@ class AdaptiveKF:
         r = np.sqrt(np.maximum(self._ratio, 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
 
+    def _blas_limit(self):
+        """A scope in which BLAS uses ``blas_threads`` threads (see the class docstring)."""
+        if self._blas is None:
+            return contextlib.nullcontext()
+        return self._blas.limit(limits=self.blas_threads, user_api="blas")
+
     def _forecast_rows(self, horizons_s) -> tuple[np.ndarray, np.ndarray]:
         """(C Φ(τ) (H, k, n), σ (H, k)) of the current design and covariance, cached per horizon set."""
         tau = np.atleast_1d(np.asarray(horizons_s, dtype=float))
@@ -392,7 +411,8 @@ class AdaptiveKF:
         if hit is None:
             if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0):
                 raise EstimatorError(f"estimator {NAME!r}: horizons must be finite and >= 0 s, got {tau!r}")
-            Phi = transition_matrices(d.model.A, tau)
+            with self._blas_limit():
+                Phi = transition_matrices(d.model.A, tau)
             CPhi = np.einsum("kn,hnm->hkm", d.C_out, Phi)
             X = d.filt.X
             base = np.einsum("kn,nm,km->k", d.C_out, X, d.C_out)
@@ -445,6 +465,12 @@ class AdaptiveKF:
         pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
         extras: dict[str, np.ndarray] = {}
         fin = np.isfinite(Z).all(axis=1)
+        with self._blas_limit():
+            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras)
+        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras)
+
+    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras) -> None:
+        N = t.size
         i = 0
         while i < N:
             due = min(self._next_segment, self._next_fit)
@@ -464,7 +490,6 @@ class AdaptiveKF:
                     arr = extras[key] = np.full(N, np.nan)
                 arr[i] = v
             i += 1
-        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras)
 
     def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
                     pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int) -> None:

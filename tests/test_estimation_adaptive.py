@@ -368,10 +368,13 @@ def test_update_many_equals_the_per_sample_path(outputs):
     N, k = z.shape[0], len(ctx.outputs)
     mean, sig, pm, ps = np.empty((N, k)), np.empty((N, k)), np.empty((N, 3, k)), np.empty((N, 3, k))
     ext: dict[str, np.ndarray] = {}
+    cov = np.full((N, 3, 3), np.nan)
     for i in range(N):
         e = a.update(t[i], z[i])
         f = a.predict(horizons)
         mean[i], sig[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+        if e.cov is not None:
+            cov[i] = e.cov
         for key, v in e.extras.items():
             ext.setdefault(key, np.empty(N))[i] = v
     b = AdaptiveKF(**params)
@@ -382,6 +385,10 @@ def test_update_many_equals_the_per_sample_path(outputs):
     for got, want in ((cat("mean"), mean), (cat("sigma"), sig), (cat("pred_mean"), pm), (cat("pred_sigma"), ps)):
         # atol: 1e-9 of the quantity's scale (a forecast crossing zero has no relative precision)
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(want)))
+    if outputs is None:  # the covariance of the motions, where update gives one
+        np.testing.assert_allclose(cat("cov"), cov, rtol=1e-9, atol=1e-9 * np.abs(cov).max())
+    else:
+        assert all(o.cov is None for o in outs)
     assert set(outs[-1].extras) == set(ext)
     for key, want in ext.items():
         got = np.concatenate([o.extras[key] for o in outs])

@@ -8,7 +8,7 @@ How (details and measurements in docs/validation_adaptive.md):
 1. **Start** from the documented default guess :data:`DEFAULT_GUESS` (ωm 0.6 rad/s, Hs 2.5 m,
    |φ| 60°; overridable by the ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` params), a steady-state
    Kalman filter of the report's model there, started at x̂ = 0 with the stationary covariance.
-2. **Every** ``refit_s`` (30 s) **fit the sea** by windowed Whittle maximum likelihood
+2. **Every** ``refit_s`` (60 s) **fit the sea** by windowed Whittle maximum likelihood
    (:mod:`shipcast.estimation.sea_fit`): the Hann-tapered periodograms of the last ``window_s``
    (600 s) of measurements, averaged with the stored periodograms of earlier windows (every
    ``window_s``/2, at most ``memory_s`` back) unless a likelihood-ratio test says the sea has
@@ -42,6 +42,9 @@ How (details and measurements in docs/validation_adaptive.md):
 
 Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
 converges back to the steady one (then the steady gain is used again).
+
+``update_many`` (the batch path the testbench uses) equals ``update`` + ``predict`` per sample to
+round-off; it filters the runs of complete steady samples between fits in bulk.
 
 Extras per sample: ``nis``, ``integrity``, ``integrity.nis_window``, ``sea.wm``, ``sea.wm.sigma``,
 ``sea.hs``, ``sea.hs.sigma``, ``sea.heading``, ``sea.heading.sigma`` (rad/s, m, rad; report φ
@@ -112,7 +115,7 @@ class _Design:
 class AdaptiveKF:
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
-    ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (30 s); ``first_fit_s`` time of
+    ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
     the first fit (120 s); ``memory_s`` how far back stored windows are averaged (3600 s);
     ``band_rad_s`` the fitted encounter-frequency band ([0.2, 3.0] rad/s); ``wm_range_rad_s`` and
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
@@ -464,12 +467,13 @@ class AdaptiveKF:
         mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
         pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
         extras: dict[str, np.ndarray] = {}
+        cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
         fin = np.isfinite(Z).all(axis=1)
         with self._blas_limit():
-            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras)
-        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras)
+            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov)
+        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras, cov=cov)
 
-    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras) -> None:
+    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov) -> None:
         N = t.size
         i = 0
         while i < N:
@@ -478,12 +482,15 @@ class AdaptiveKF:
                 bad = ~fin[i:] | (t[i:] >= due)
                 j = i + (int(np.argmax(bad)) if bad.any() else N - i)
                 j = min(j, i + self._n_win)  # the buffer rows written in one run stay distinct
-                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N)
+                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N,
+                                 None if cov is None else cov[i:j])
                 i = j
                 continue
             e = self.update(float(t[i]), Z[i])
             f = self.predict(horizons_s)
             mean[i], sigma[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+            if cov is not None:
+                cov[i] = e.cov
             for key, v in e.extras.items():
                 arr = extras.get(key)
                 if arr is None:
@@ -492,7 +499,8 @@ class AdaptiveKF:
             i += 1
 
     def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
-                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int) -> None:
+                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int,
+                    cov: np.ndarray | None = None) -> None:
         """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict``
         do, writing into the (L, …) output views.  The state recursion x̂_k = F x̂_{k−1} + K z_k is the
         only sequential numpy step (one 16×16 mat-vec a sample); the innovations, NIS, the per-channel
@@ -546,6 +554,10 @@ class AdaptiveKF:
             G = np.ones((L, len(self._dofs)))
         sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
         sig[before] = self._sig_cache
+        if cov is not None:
+            Gl = G[np.maximum(last, 0)]
+            cov[:] = base[None] * (Gl[:, :, None] * Gl[:, None, :])
+            cov[before] = self._cov_cache
         Rx = R[np.maximum(last, 0)]
         Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
         if refresh.any():

@@ -177,13 +177,15 @@ class Forecast:
 @dataclass(frozen=True)
 class BatchOutput:
     """``update_many``'s result for N samples, H horizons and k outputs: ``mean`` (N, k), ``sigma``
-    (N, k) or None, ``pred_mean`` (N, H, k), ``pred_sigma`` (N, H, k) or None, ``extras`` {name: (N,)}."""
+    (N, k) or None, ``pred_mean`` (N, H, k), ``pred_sigma`` (N, H, k) or None, ``extras`` {name: (N,)},
+    ``cov`` (N, k, k) or None (what ``Estimate.cov`` would have been per sample)."""
 
     mean: np.ndarray
     sigma: np.ndarray | None
     pred_mean: np.ndarray
     pred_sigma: np.ndarray | None
     extras: Mapping[str, np.ndarray] = field(default_factory=dict)
+    cov: np.ndarray | None = None
 
 
 @runtime_checkable

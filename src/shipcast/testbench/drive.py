@@ -49,7 +49,7 @@ class Drive:
     deck_has_sigma: bool
     fan: Forecast | None
     extras: dict[str, np.ndarray] = field(default_factory=dict)
-    cov: np.ndarray | None = None        # (N, k, k) where the estimator gives a covariance (per-sample path)
+    cov: np.ndarray | None = None        # (N, k, k) where the estimator gives a covariance
     done: int = 0
     cost_s: float = 0.0
     ready_index: int = 0
@@ -185,6 +185,11 @@ def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, t
                                          np.asarray(out.pred_mean, float),
                                          None if out.pred_sigma is None else np.asarray(out.pred_sigma, float))
                     extras = {kk: np.asarray(vv, float) for kk, vv in (out.extras or {}).items()}
+                    bcov = getattr(out, "cov", None)
+                    if bcov is not None:  # the estimator's covariance, as the per-sample path keeps it
+                        if d.cov is None:
+                            d.cov = np.full((N, k, k), np.nan)
+                        d.cov[i0:i1] = bcov
                 else:
                     n = i1 - i0
                     mean = np.full((n, k), np.nan)

@@ -419,3 +419,29 @@ def test_blas_threads_none_leaves_the_pool_and_gives_the_same_estimates():
     b = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0, blas_threads=None), _ctx("sway-roll-yaw", U_SRY), rec.z)
     np.testing.assert_allclose(b[0], a[0], rtol=1e-9, atol=1e-9 * np.abs(a[0]).max())
     np.testing.assert_allclose(b[1], a[1], rtol=1e-9)
+
+
+def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path():
+    """run_scenario drives adaptive-kf through update_many unless told per_sample: the scores, the NEES
+    from the estimator's own covariance included, must not depend on the path (rtol 1e-9, the batch test's
+    round-off).  10 min of the linear engine, scored after 5 min (the first fits at 2 min are in)."""
+    import dataclasses
+
+    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+
+    scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
+    scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=600.0),
+                    scoring=dataclasses.replace(scn.scoring, skip_s=300.0))
+    spec = "shipcast.estimation.adaptive:AdaptiveKF"
+    a = run_scenario(scn, engine="linear", estimator=spec)
+    b = run_scenario(scn, engine="linear", estimator=spec, truth=a.truth_data, per_sample=True)
+    sa, sb = (r.scores.to_dict() if hasattr(r.scores, "to_dict") else r.scores for r in (a, b))
+    for dof in ("sway", "roll", "yaw"):
+        assert sb["estimation"][dof]["rms_error"] == pytest.approx(sa["estimation"][dof]["rms_error"], rel=1e-9)
+        for h in ("2s", "5s", "10s"):
+            assert sb["prediction"][h][dof]["rms_error"] == pytest.approx(sa["prediction"][h][dof]["rms_error"],
+                                                                         rel=1e-9)
+    na, nb = sa["consistency"]["nees"], sb["consistency"]["nees"]
+    assert "covariance" in na["over"] and na["over"] == nb["over"]
+    assert nb["mean"] == pytest.approx(na["mean"], rel=1e-9)

@@ -297,6 +297,30 @@ def test_lattice_profile_likelihood_equals_the_full_whittle_likelihood():
         assert f[1] >= max(f[0], f[2])
 
 
+def test_profile_scale_equals_the_scoring_fit_of_hs_alone():
+    """Hs² by the eigen-form Newton iteration (fast path, what the refit uses) against Fisher scoring of
+    the full Whittle likelihood with one component (reference, ``fit_scale_and_model_error``, which stops
+    at a relative step of 1e-7): equal to that tolerance, on one and on several averaged segments."""
+    from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, fit_scale_and_model_error, periodogram,
+                                             profile_scale)
+
+    dofs = DOFS["sway-roll-yaw"]
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=10, seed=13)
+    V = report_noise("sway-roll-yaw")
+    Nd = np.array([V[c] for c in dofs]) / (2 * math.pi)
+    n = rec.z.shape[0] // 2
+    bins = FrequencyBins.make(n=n, dt=DT, lo=0.2, hi=3.0)
+    lat = SeaLattice(build=lambda w, f: build_model("sway-roll-yaw", speed=U_SRY, heading=f, hs=1.0, wm=w),
+                     rows=lambda m: m.output_rows(dofs), bins=bins, noise_density=Nd,
+                     wm_nodes=np.array([0.66, 0.72]), phi_nodes=np.radians([45.0, 52.5]))
+    D = np.stack([periodogram(rec.z[:n], bins)[0], periodogram(rec.z[n:], bins)[0]])
+    for node in ((1, 0), (0, 1)):
+        M = lat.spectrum(*node)
+        for d in (D[:1], D):
+            ref = fit_scale_and_model_error([M], Nd, d, weight=0.7, s0=1.0)[0][0]
+            assert profile_scale(M, Nd, d, weight=0.7) == pytest.approx(ref, rel=1e-6)
+
+
 def test_the_runner_scores_adaptive_kf_by_import_path():
     """Through the testbench's estimator seam (run_scenario, DD963Vessel.filter_model): the ωm-mismatch
     scenario, 20 min of the linear engine, scored after 10 min."""
@@ -318,3 +342,106 @@ def test_the_runner_scores_adaptive_kf_by_import_path():
         assert adapt["estimation"][dof]["rms_error"] < fixed["estimation"][dof]["rms_error"]
     nees = adapt["consistency"]["nees"]
     assert nees["in_band"], nees  # the band from the NEES series' own autocorrelation (scores.nees_score)
+
+
+@pytest.mark.parametrize("outputs", [None, ("sway", "roll", "yaw", "deck.lateral")])
+def test_update_many_equals_the_per_sample_path(outputs):
+    """The batch path (what the testbench calls) against update + predict per sample, on a record that
+    goes through every branch: fits and redesigns (short window and refit period), stored windows,
+    dropouts (the time-varying covariance and back to steady), the per-channel test after matching_s,
+    a roll channel that reads noise (the alarms), blocks of uneven length, and an output the estimator
+    leaves NaN.  The two paths differ only in the order of floating-point operations (F x + K z against
+    Φx + K(z − HΦx), one matmul against many mat-vecs), and the filter is stable, so they agree to
+    round-off: rtol 1e-9 (and 1e-9 of each quantity's scale near zero) leaves 10⁶ ulps of room for
+    that and is far below any modelling effect."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=8, seed=21)
+    z = rec.z.copy()
+    z[[700, 701, 2300], 0] = np.nan
+    z[3000:3040, 2] = np.nan
+    z[3500:, 1] = 0.05 * np.random.default_rng(3).standard_normal(z.shape[0] - 3500)
+    params = dict(window_s=120.0, first_fit_s=60.0, refit_s=30.0, matching_s=60.0)
+    horizons = np.array([0.0, 2.0, 5.0])
+    ctx = _ctx("sway-roll-yaw", U_SRY, outputs=outputs)
+    t = np.arange(z.shape[0]) * DT
+    a = AdaptiveKF(**params)
+    a.start(ctx, rng=np.random.default_rng(0))
+    N, k = z.shape[0], len(ctx.outputs)
+    mean, sig, pm, ps = np.empty((N, k)), np.empty((N, k)), np.empty((N, 3, k)), np.empty((N, 3, k))
+    ext: dict[str, np.ndarray] = {}
+    cov = np.full((N, 3, 3), np.nan)
+    for i in range(N):
+        e = a.update(t[i], z[i])
+        f = a.predict(horizons)
+        mean[i], sig[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+        if e.cov is not None:
+            cov[i] = e.cov
+        for key, v in e.extras.items():
+            ext.setdefault(key, np.empty(N))[i] = v
+    b = AdaptiveKF(**params)
+    b.start(ctx, rng=np.random.default_rng(0))
+    outs = [b.update_many(t[i0:i1], z[i0:i1], horizons) for i0, i1 in zip([0, 1, 777, 2500, 4001],
+                                                                         [1, 777, 2500, 4001, N])]
+    cat = lambda name: np.concatenate([getattr(o, name) for o in outs])  # noqa: E731
+    for got, want in ((cat("mean"), mean), (cat("sigma"), sig), (cat("pred_mean"), pm), (cat("pred_sigma"), ps)):
+        # atol: 1e-9 of the quantity's scale (a forecast crossing zero has no relative precision)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(want)))
+    if outputs is None:  # the covariance of the motions, where update gives one
+        np.testing.assert_allclose(cat("cov"), cov, rtol=1e-9, atol=1e-9 * np.abs(cov).max())
+    else:
+        assert all(o.cov is None for o in outs)
+    assert set(outs[-1].extras) == set(ext)
+    for key, want in ext.items():
+        got = np.concatenate([o.extras[key] for o in outs])
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(want)), err_msg=key)
+    assert ext["integrity"].any() and not ext["integrity"].all()  # both states were exercised
+    assert b.n_fits == a.n_fits > 5 and b.n_redesigns == a.n_redesigns > 0
+    assert b.n_bulk > 0.75 * N  # the bulk path did most of the work (not the start-up and the dropouts)
+    # the sea fits see the same buffer up to the dropouts' imputed values (the prediction, to round-off)
+    sa, sb = a.sea_estimate(), b.sea_estimate()
+    assert sa.keys() == sb.keys()
+    for key in ("wm_rad_s", "hs_m", "heading_rad", "wm_sigma_rad_s", "hs_sigma_m", "heading_crb_rad",
+                "heading_interval_rad"):
+        np.testing.assert_allclose(np.asarray(sb[key], float), np.asarray(sa[key], float), rtol=1e-9, err_msg=key)
+    assert sb["n_sea_changes"] == sa["n_sea_changes"]
+
+
+@pytest.mark.parametrize("bad", [0, 1.5, "2", True])
+def test_bad_blas_threads_names_the_param(bad):
+    with pytest.raises(EstimatorError, match=r"blas_threads must be a whole number >= 1 or None, got"):
+        AdaptiveKF(blas_threads=bad)
+
+
+def test_blas_threads_none_leaves_the_pool_and_gives_the_same_estimates():
+    """blas_threads only scopes the BLAS pool: with None (no limit) the estimates are the same to round-off
+    (a threaded BLAS may sum in another order: rtol 1e-9, as the batch test)."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=3, seed=9)
+    a = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    b = _run(AdaptiveKF(first_fit_s=60.0, refit_s=30.0, blas_threads=None), _ctx("sway-roll-yaw", U_SRY), rec.z)
+    np.testing.assert_allclose(b[0], a[0], rtol=1e-9, atol=1e-9 * np.abs(a[0]).max())
+    np.testing.assert_allclose(b[1], a[1], rtol=1e-9)
+
+
+def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path():
+    """run_scenario drives adaptive-kf through update_many unless told per_sample: the scores, the NEES
+    from the estimator's own covariance included, must not depend on the path (rtol 1e-9, the batch test's
+    round-off).  10 min of the linear engine, scored after 5 min (the first fits at 2 min are in)."""
+    import dataclasses
+
+    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+
+    scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
+    scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=600.0),
+                    scoring=dataclasses.replace(scn.scoring, skip_s=300.0))
+    spec = "shipcast.estimation.adaptive:AdaptiveKF"
+    a = run_scenario(scn, engine="linear", estimator=spec)
+    b = run_scenario(scn, engine="linear", estimator=spec, truth=a.truth_data, per_sample=True)
+    sa, sb = (r.scores.to_dict() if hasattr(r.scores, "to_dict") else r.scores for r in (a, b))
+    for dof in ("sway", "roll", "yaw"):
+        assert sb["estimation"][dof]["rms_error"] == pytest.approx(sa["estimation"][dof]["rms_error"], rel=1e-9)
+        for h in ("2s", "5s", "10s"):
+            assert sb["prediction"][h][dof]["rms_error"] == pytest.approx(sa["prediction"][h][dof]["rms_error"],
+                                                                         rel=1e-9)
+    na, nb = sa["consistency"]["nees"], sb["consistency"]["nees"]
+    assert "covariance" in na["over"] and na["over"] == nb["over"]
+    assert nb["mean"] == pytest.approx(na["mean"], rel=1e-9)

@@ -8,7 +8,7 @@ How (details and measurements in docs/validation_adaptive.md):
 1. **Start** from the documented default guess :data:`DEFAULT_GUESS` (ωm 0.6 rad/s, Hs 2.5 m,
    |φ| 60°; overridable by the ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` params), a steady-state
    Kalman filter of the report's model there, started at x̂ = 0 with the stationary covariance.
-2. **Every** ``refit_s`` (30 s) **fit the sea** by windowed Whittle maximum likelihood
+2. **Every** ``refit_s`` (60 s) **fit the sea** by windowed Whittle maximum likelihood
    (:mod:`shipcast.estimation.sea_fit`): the Hann-tapered periodograms of the last ``window_s``
    (600 s) of measurements, averaged with the stored periodograms of earlier windows (every
    ``window_s``/2, at most ``memory_s`` back) unless a likelihood-ratio test says the sea has
@@ -43,6 +43,9 @@ How (details and measurements in docs/validation_adaptive.md):
 Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
 converges back to the steady one (then the steady gain is used again).
 
+``update_many`` (the batch path the testbench uses) equals ``update`` + ``predict`` per sample to
+round-off; it filters the runs of complete steady samples between fits in bulk.
+
 Extras per sample: ``nis``, ``integrity``, ``integrity.nis_window``, ``sea.wm``, ``sea.wm.sigma``,
 ``sea.hs``, ``sea.hs.sigma``, ``sea.heading``, ``sea.heading.sigma`` (rad/s, m, rad; report φ
 convention, |φ|), ``sea.fit_segments``.  :meth:`AdaptiveKF.sea_estimate` gives the final values for
@@ -51,6 +54,7 @@ convention, |φ|), ``sea.fit_segments``.  :meth:`AdaptiveKF.sea_estimate` gives 
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass
@@ -58,14 +62,16 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.signal import lfilter
+from threadpoolctl import ThreadpoolController
 
 from ..statespace import StateSpace
 from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
-from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
-                      model_error_inputs, periodogram, smear, unit_response, whittle_loglik)
+                      model_error_inputs, periodogram, profile_scale, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
 
@@ -109,7 +115,7 @@ class _Design:
 class AdaptiveKF:
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
-    ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (30 s); ``first_fit_s`` time of
+    ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
     the first fit (120 s); ``memory_s`` how far back stored windows are averaged (3600 s);
     ``band_rad_s`` the fitted encounter-frequency band ([0.2, 3.0] rad/s); ``wm_range_rad_s`` and
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
@@ -120,7 +126,12 @@ class AdaptiveKF:
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
     of the DOF's channel), ``max_heading_sigma_rad`` (15°);
-    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess.
+    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
+    the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
+    small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
+    and spinning its threads than computing: on the 2-core development machine the amortised CPU cost
+    was 225–247 µs per measurement with the default 2 threads against 39–45 µs with 1 (bench cost
+    section).  The limit is scoped (threadpoolctl, restored on exit) and process-wide while it holds.
     """
 
     def __init__(self, **params: Any):
@@ -156,6 +167,10 @@ class AdaptiveKF:
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
                       "hs_m": _positive("hs0_m", p.pop("hs0_m", DEFAULT_GUESS["hs_m"]), "m"),
                       "heading_rad": float(p.pop("heading0_rad", DEFAULT_GUESS["heading_rad"]))}
+        bt = p.pop("blas_threads", 1)
+        if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
+            raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
+        self.blas_threads = bt
         if p:
             raise EstimatorError(f"estimator {NAME!r}: unknown param{'s' if len(p) > 1 else ''} {sorted(p)}")
         self._ctx: EstimatorContext | None = None
@@ -171,6 +186,7 @@ class AdaptiveKF:
         if not (math.isfinite(dt) and dt > 0):
             raise EstimatorError(f"estimator {NAME!r}: ctx.dt_s must be a positive sample period in s, got {ctx.dt_s!r}")
         self._ctx, self._vessel, self._dt = ctx, vessel, dt
+        self._blas = ThreadpoolController() if self.blas_threads is not None else None
         self._group = ctx.group
         self._channels = tuple(ctx.channels)
         self._dofs = ctx.dofs
@@ -224,7 +240,9 @@ class AdaptiveKF:
         self.n_fits = 0
         self.n_redesigns = 0
         self.n_resets = 0
+        self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
+        self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
                                          self.guess["hs_m"], np.zeros(len(self._E_dofs)))
@@ -346,7 +364,8 @@ class AdaptiveKF:
         if self._t >= self._next_segment:
             self._store_segment()
         if self._t >= self._next_fit:
-            self._refit()
+            with self._blas_limit():
+                self._refit()
         d = self._design
         if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
             P = d.filt.P_post if self._steady else self._P
@@ -380,8 +399,14 @@ class AdaptiveKF:
         r = np.sqrt(np.maximum(self._ratio, 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
 
-    def predict(self, horizons_s: np.ndarray) -> Forecast:
-        """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
+    def _blas_limit(self):
+        """A scope in which BLAS uses ``blas_threads`` threads (see the class docstring)."""
+        if self._blas is None:
+            return contextlib.nullcontext()
+        return self._blas.limit(limits=self.blas_threads, user_api="blas")
+
+    def _forecast_rows(self, horizons_s) -> tuple[np.ndarray, np.ndarray]:
+        """(C Φ(τ) (H, k, n), σ (H, k)) of the current design and covariance, cached per horizon set."""
         tau = np.atleast_1d(np.asarray(horizons_s, dtype=float))
         d = self._design
         key = tau.tobytes()
@@ -389,7 +414,8 @@ class AdaptiveKF:
         if hit is None:
             if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0):
                 raise EstimatorError(f"estimator {NAME!r}: horizons must be finite and >= 0 s, got {tau!r}")
-            Phi = transition_matrices(d.model.A, tau)
+            with self._blas_limit():
+                Phi = transition_matrices(d.model.A, tau)
             CPhi = np.einsum("kn,hnm->hkm", d.C_out, Phi)
             X = d.filt.X
             base = np.einsum("kn,nm,km->k", d.C_out, X, d.C_out)
@@ -406,14 +432,161 @@ class AdaptiveKF:
             sig.setflags(write=False)
             if self._steady:
                 self._pred_cache[skey] = sig
+        return CPhi, sig
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast at ``t + horizons_s`` (H,) s: mean (H, k) and σ (H, k) from P(τ) = X − Φ(X − P)Φᵀ (eq 79)."""
+        CPhi, sig = self._forecast_rows(horizons_s)
         if self._dofs_only:
             return Forecast(mean=CPhi @ self._x, sigma=sig)
-        H = tau.size
+        H = CPhi.shape[0]
         mean = np.full((H, self._n_out), np.nan)
         sigma = np.full((H, self._n_out), np.nan)
         mean[:, self._out_idx] = CPhi @ self._x
         sigma[:, self._out_idx] = sig
         return Forecast(mean=mean, sigma=sigma)
+
+    # ------------------------------------------------------------------ the batch path
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` calls of :meth:`update` each followed by :meth:`predict` (``horizons_s``), in one call.
+
+        ``t_s`` (N,) s, ``Z`` (N, p) SI (NaN = missing).  Runs of complete samples in steady state with
+        no fit or stored window due are filtered in bulk (:meth:`_steady_run`: the same recursion, the
+        per-sample bookkeeping vectorised); every other sample goes through :meth:`update` itself.
+        Equal to the per-sample path to round-off (``tests/test_estimation_adaptive.py``)."""
+        if self._ctx is None:
+            raise EstimatorError(f"estimator {NAME!r}: update_many before start")
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        N = t.size
+        if Z.shape != (N,) + self._zshape:
+            raise EstimatorError(f"estimator {NAME!r}: update_many needs Z of shape ({N}, {self._zshape[0]}), "
+                                 f"got {Z.shape}")
+        H = np.atleast_1d(np.asarray(horizons_s, dtype=float)).size
+        k = self._n_out
+        mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
+        pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
+        extras: dict[str, np.ndarray] = {}
+        cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
+        fin = np.isfinite(Z).all(axis=1)
+        with self._blas_limit():
+            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov)
+        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras, cov=cov)
+
+    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov) -> None:
+        N = t.size
+        i = 0
+        while i < N:
+            due = min(self._next_segment, self._next_fit)
+            if self._steady and self._n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
+                bad = ~fin[i:] | (t[i:] >= due)
+                j = i + (int(np.argmax(bad)) if bad.any() else N - i)
+                j = min(j, i + self._n_win)  # the buffer rows written in one run stay distinct
+                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N,
+                                 None if cov is None else cov[i:j])
+                i = j
+                continue
+            e = self.update(float(t[i]), Z[i])
+            f = self.predict(horizons_s)
+            mean[i], sigma[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
+            if cov is not None:
+                cov[i] = e.cov
+            for key, v in e.extras.items():
+                arr = extras.get(key)
+                if arr is None:
+                    arr = extras[key] = np.full(N, np.nan)
+                arr[i] = v
+            i += 1
+
+    def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
+                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int,
+                    cov: np.ndarray | None = None) -> None:
+        """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict``
+        do, writing into the (L, …) output views.  The state recursion x̂_k = F x̂_{k−1} + K z_k is the
+        only sequential numpy step (one 16×16 mat-vec a sample); the innovations, NIS, the per-channel
+        innovation ratios (an EWMA: ``scipy.signal.lfilter``), the buffer, σ and the forecasts are
+        vectorised; the integrity monitor's window sums and the alarms' hysteresis run on Python floats."""
+        d = self._design
+        f = d.filt
+        L = t.size
+        n0 = self._n_seen
+        KZ = Z @ f.K.T
+        X = np.empty((L, f.K.shape[0]))
+        x = self._x
+        F = d.F
+        for k in range(L):
+            x = F @ x + KZ[k]
+            X[k] = x
+        Xprev = np.vstack([self._x[None], X[:-1]])
+        nu = Z - (Xprev @ f.Phi.T) @ f.H.T
+        nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
+        a = self._alpha
+        R, _ = lfilter([a], [1.0, a - 1.0], nu * nu * d.Sdiag_inv[None], axis=0, zi=((1.0 - a) * self._ratio)[None])
+        self._buf[(n0 + np.arange(L)) % self._n_win] = Z
+        flags, ratios = self._monitor.push_many_complete(nis.tolist())
+        # the slow per-channel alarm (hysteresis) from ``matching_s`` on, and the model-error alarm
+        hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
+        lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
+        me_alarm = self._me_lr > self.integrity_model_error_lr
+        alarm = self._channel_alarm
+        degraded = np.empty(L)
+        for k, tk in enumerate(t.tolist()):
+            g = flags[k]
+            if tk >= self.matching_s:
+                alarm = lo[k] if alarm else hi[k]
+                g = g or alarm
+            degraded[k] = 1.0 if (g or me_alarm) else 0.0
+        self._channel_alarm = alarm
+        self._x, self._ratio = x, R[-1].copy()
+        self._n_seen = n0 + L
+        self.n_bulk += L
+        self._t = float(t[-1])
+        # σ and the innovation ratios in the extras are refreshed on every 10th sample (as ``update``)
+        refresh = (n0 + 1 + np.arange(L)) % 10 == 0
+        last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
+        before = last < 0
+        base = d.C_out @ f.P_post @ d.C_out.T
+        if self.sigma_matching:
+            r = np.sqrt(np.maximum(R, 1.0))
+            G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
+            G[t < self.matching_s] = 1.0
+        else:
+            G = np.ones((L, len(self._dofs)))
+        sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
+        sig[before] = self._sig_cache
+        if cov is not None:
+            Gl = G[np.maximum(last, 0)]
+            cov[:] = base[None] * (Gl[:, :, None] * Gl[:, None, :])
+            cov[before] = self._cov_cache
+        Rx = R[np.maximum(last, 0)]
+        Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
+        if refresh.any():
+            g_last = G[last[-1]]
+            self._cov_cache = base * np.outer(g_last, g_last)
+            self._sig_cache = sig[-1].copy()
+            self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
+        CPhi, psig = self._forecast_rows(horizons_s)
+        Hn, k, n = CPhi.shape
+        P = (X @ CPhi.reshape(Hn * k, n).T).reshape(L, Hn, k)
+        if self._dofs_only:
+            mean[:] = X @ d.C_out.T
+            sigma[:] = sig
+            pm[:] = P
+            ps[:] = psig
+        else:
+            mean[:, self._out_idx] = X @ d.C_out.T
+            sigma[:, self._out_idx] = sig
+            pm[:, :, self._out_idx] = P
+            ps[:, :, self._out_idx] = psig
+        cols = {"nis": nis, "integrity": degraded, "integrity.nis_window": np.asarray(ratios),
+                "integrity.model_error_lr": self._me_lr}
+        cols.update(self._sea_cache)
+        cols.update({key: Rx[:, c] for c, key in enumerate(self._ratio_keys)})
+        for key, v in cols.items():
+            arr = extras.get(key)
+            if arr is None:
+                arr = extras[key] = np.full(N, np.nan)
+            arr[i0:i0 + L] = v
 
     # ------------------------------------------------------------------ the sea fit
     def _window(self, n: int | None = None) -> np.ndarray:
@@ -493,18 +666,23 @@ class AdaptiveKF:
             unit = None
         wm, phi = (fit.wm, fit.phi) if moved else (d0.wm, d0.phi)
         ref = unit if unit is not None else self._unit_of(d0)
-        rows = ref.output_rows(self._channels)
-        kern = self._lattice.kernel()
-        E = model_error_inputs(ref, self._E_dofs)
-        # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
-        R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
-                          intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
-        M_u = smear(kern, R[:, :, 0])
-        theta, _ = fit_scale_and_model_error([M_u], self._Nd, D, weight=weight, s0=fit.s)
+        # the smoothed spectra of the sea input and the model-error inputs at (wm, phi): the same until
+        # the design point or the record length changes, so kept from the last refit that built them
+        key = (wm, phi, self._lattice.m)
+        if self._me_spectra is None or self._me_spectra[0] != key:
+            rows = ref.output_rows(self._channels)
+            kern = self._lattice.kernel()
+            E = model_error_inputs(ref, self._E_dofs)
+            # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
+            R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
+                              intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
+            self._me_spectra = (key, [smear(kern, R[:, :, a]) for a in range(R.shape[2] if self.model_error else 1)])
+        M_u = self._me_spectra[1][0]
+        theta = np.array([profile_scale(M_u, self._Nd, D, weight=weight)])
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
         self._me_lr = 0.0
         if self.model_error:
-            M_all = [M_u] + [smear(kern, R[:, :, 1 + a]) for a in range(E.shape[1])]
+            M_all = self._me_spectra[1]
             th_q, _ = fit_scale_and_model_error(M_all, self._Nd, D, weight=weight, s0=s)
             if np.any(th_q[1:] > 0):
                 # keep the model-error term only where the likelihood supports it: the ratio against the

@@ -176,3 +176,37 @@ def test_uniform_fan_grid_equals_expm_per_horizon():
     ref = np.stack([sla.expm(A * t) for t in tau])
     scale = np.abs(ref).max(axis=(1, 2))
     assert np.max(np.abs(fast - ref).max(axis=(1, 2)) / scale) < 1e-12
+
+
+def test_union_grid_rows_and_matrices_equal_expm_per_horizon():
+    """The power path on a non-uniform union of uniform grids (the testbench's 0.25-s curve grid ∪ scored
+    horizons 2.1/5/10 s ∪ deck lags 0-3 s at 0.1 s; common step 0.05 s), for whole transition matrices and
+    for a predictor's output rows, equals scipy's expm per τ within 1e-12 relative: the walk restarts from
+    expm every 32 steps, so at most 31 products of e^{AΔ} (each ~1e-16 relative) separate any entry from an
+    expm (the uniform-grid test above measures the same bound on 601 horizons)."""
+    import scipy.linalg as sla
+
+    from shipcast.estimation.predictor import _power_plan, output_transition_rows, transition_matrices
+    from shipcast.models import build_model
+    from shipcast.units import FT
+
+    m = build_model("sway-roll-yaw", speed=15.5 * FT, heading=np.radians(45), hs=10 * FT, wm=0.72)
+    A = m.A
+    tau = np.union1d(np.union1d(np.arange(0, 121) * 0.25, [2.1, 5.0, 10.0]), np.arange(31) * 0.1)
+    plan = _power_plan(tau)
+    assert plan is not None and plan[0] == pytest.approx(0.05, rel=1e-12)  # the new path is the one taken
+    ref = np.stack([sla.expm(A * t) for t in tau])
+    scale = np.abs(ref).max(axis=(1, 2))
+    fast = transition_matrices(A, tau)
+    assert np.max(np.abs(fast - ref).max(axis=(1, 2)) / scale) < 1e-12
+    C = m.C[:3]
+    rows = output_transition_rows(A, C, tau)
+    ref_rows = np.einsum("kn,hnm->hkm", C, ref)
+    rscale = np.abs(ref_rows).max(axis=(1, 2))
+    assert np.max(np.abs(rows - ref_rows).max(axis=(1, 2)) / rscale) < 1e-12
+    # the Predictor's rows and its lazily formed Φ are the same objects' values
+    pr = Predictor(m, tau=tau, outputs=list(m.output_names[:3]))
+    np.testing.assert_allclose(pr.CPhi, ref_rows, rtol=0, atol=1e-12 * rscale.max())
+    np.testing.assert_allclose(pr.Phi, ref, rtol=0, atol=1e-12 * scale.max())
+    # a grid with no common step (an irrational spread) takes the batched expm
+    assert _power_plan(np.sqrt(np.arange(40.0))) is None

@@ -5,7 +5,7 @@ P(τ) = X − e^{Aτ} (X − P0) e^{Aᵀτ}                    (closed-form solu
 
 with X the stationary covariance (A X + X Aᵀ + G W Gᵀ = 0): P0 = 0 is perfect state
 knowledge (eq 80a), P0 = the filter's error covariance uses the Kalman estimate (eq 80b).
-Φ(τ) = e^{Aτ} is computed once per horizon on the grid.
+C Φ(τ) = C e^{Aτ} is computed once per horizon on the grid (Φ itself only when asked for).
 """
 
 from __future__ import annotations
@@ -21,35 +21,93 @@ from .kalman import EstimationError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["Predictor", "transition_matrices"]
+__all__ = ["Predictor", "output_transition_rows", "transition_matrices"]
+
+
+#: restart the power recurrence from scipy's expm every this many steps of Δ, so that the product's
+#: round-off cannot accumulate over hundreds of steps
+_BLOCK = 32
+#: a power plan walks at most this many steps of Δ per horizon asked for (plus one block); beyond that
+#: (horizons far apart on a fine common step) one batched expm is cheaper
+_MAX_STEPS_PER_HORIZON = 8
+
+
+def _power_plan(tau: np.ndarray) -> tuple[float, np.ndarray] | None:
+    """(Δ, m) with τ = m Δ to round-off for integers m ≥ 0, when the grid is a union of uniform grids on a
+    common step Δ (the smallest positive spacing or a small fraction of it: a prediction fan, or the testbench's curve grid ∪ scored
+    horizons ∪ deck lags, all whole numbers of samples), it has more than ``_BLOCK`` horizons and walking
+    0 … max(m) is cheap; else None (one batched expm)."""
+    n_h = tau.size
+    if n_h <= _BLOCK:
+        return None
+    u = np.unique(tau)
+    gaps = np.diff(u)
+    if gaps.size == 0 or not gaps[0] > 0:
+        return None
+    atol = 1e-12 * max(1.0, float(u[-1]))
+    for q in range(1, 9):  # the common step may be a fraction of the smallest spacing (0.25-s grid ∪ 2.1 s: 0.05 s)
+        d = float(gaps.min()) / q
+        m = np.rint(tau / d)
+        if np.allclose(m * d, tau, rtol=0.0, atol=atol):
+            if m.max() > _MAX_STEPS_PER_HORIZON * n_h + _BLOCK:
+                return None
+            # Δ from the longest horizon, not from a difference of two (which loses ~1e-15 relative, walked up
+            # to 32 times and amplified by ‖A‖τ): 0.1 × 600 = 60.0 gives back 0.1 exactly
+            return float(u[-1]) / m.max(), m.astype(np.int64)
+    return None
+
+
+def _walk(A: np.ndarray, L: np.ndarray, d: float, m: np.ndarray) -> np.ndarray:
+    """L e^{A m_i Δ} for every i, shape (n_h, *L.shape): powers of e^{AΔ} applied from the left factor ``L``
+    (k, n) (the identity for whole transition matrices, output rows for a predictor), restarted from
+    ``L expm(A jΔ)`` at every multiple j of ``_BLOCK`` up to max(m).
+
+    Hand-written rather than n_h calls of scipy's expm for speed: a k × n row block times e^{AΔ} per step
+    costs k n² against ~n³ for one expm; docs/validation_vessel.md, "Speed", has the benchmark."""
+    m_max = int(m.max())
+    step = sla.expm(A * d)
+    starts = np.arange(0, m_max + 1, _BLOCK)
+    start_rows = L[None] @ sla.expm((starts * d)[:, None, None] * A[None, :, :])  # (n_s, k, n)
+    walked = np.empty((m_max + 1,) + L.shape)
+    walked[starts] = start_rows
+    for j in range(1, _BLOCK):
+        idx = starts + j
+        idx = idx[idx <= m_max]
+        if idx.size == 0:
+            break
+        walked[idx] = walked[idx - 1] @ step
+    return walked[m]
 
 
 def transition_matrices(A: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """e^{Aτ} for every τ of the grid, shape (n_h, n, n).
 
-    A uniform grid 0, Δ, 2Δ, … of more than 32 horizons (a prediction fan) is built as powers
-    e^{AΔ}ᵏ in blocks that restart from scipy's expm every 32 steps, so the product's round-off
-    cannot accumulate over hundreds of steps: 601 horizons of the 16-state sway-roll-yaw model
-    take 10–30× less time than one batched expm of all 601 (1.3 ms against 13.8 ms, best of three on the shared dev machine),
-    equal to it within 1e-13 relative (tests/test_estimation_predictor.py).
-    Any other grid is one batched scipy expm.
+    A grid of more than 32 horizons that is a union of uniform grids on a common step Δ (``_power_plan``:
+    a prediction fan 0, Δ, 2Δ, …, or a curve grid with scored horizons and deck lags added, all whole
+    numbers of samples) is built as powers e^{AΔ}ᵏ in blocks that restart from scipy's expm every 32
+    steps, so the product's round-off cannot accumulate: equal to expm per τ within 1e-12 relative
+    (tests/test_estimation_predictor.py).  Any other grid is one batched scipy expm.
     """
     tau = np.asarray(tau, dtype=float).reshape(-1)
-    n_h = tau.size
-    if n_h > 32 and tau[0] == 0.0:
-        d = tau[1] - tau[0]
-        if d > 0 and np.allclose(np.diff(tau), d, rtol=1e-12, atol=0.0) and np.allclose(tau, np.arange(n_h) * d,
-                                                                                       rtol=1e-12, atol=1e-15):
-            step = sla.expm(A * d)
-            starts = np.arange(0, n_h, 32)
-            out = np.empty((n_h, A.shape[0], A.shape[0]))
-            out[starts] = sla.expm(tau[starts, None, None] * A[None, :, :])
-            for k in range(1, 32):
-                idx = starts + k
-                idx = idx[idx < n_h]
-                out[idx] = out[idx - 1] @ step
-            return out
+    plan = _power_plan(tau)
+    if plan is not None:
+        return _walk(A, np.eye(A.shape[0]), *plan)
     return sla.expm(tau[:, None, None] * A[None, :, :])  # scipy's expm is batched over leading axes
+
+
+def output_transition_rows(A: np.ndarray, C: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """C e^{Aτ} for every τ of the grid, shape (n_h, k, n), for output rows C (k, n).
+
+    What a predictor needs (the mean C e^{Aτ} x̂ and the output covariance C P(τ) Cᵀ use only these rows):
+    on a ``_power_plan`` grid the k rows are walked by e^{AΔ} (k n² a step instead of n³), so the full
+    (n_h, n, n) transition matrices are never formed; else C times one batched expm.
+    """
+    tau = np.asarray(tau, dtype=float).reshape(-1)
+    C = np.asarray(C, dtype=float)
+    plan = _power_plan(tau)
+    if plan is not None:
+        return _walk(A, C, *plan)
+    return np.einsum("kn,hnm->hkm", C, sla.expm(tau[:, None, None] * A[None, :, :]))
 
 
 def _check_tau(tau) -> np.ndarray:
@@ -95,9 +153,16 @@ class Predictor:
             raise EstimationError("the predictor needs at least one output")
         self.output_names = names
         self.C = C
-        self.Phi = transition_matrices(model.A, self.tau)  # (n_h, n, n)
-        self.CPhi = np.einsum("kn,hnm->hkm", C, self.Phi)  # (n_h, k, n)
+        self.CPhi = output_transition_rows(model.A, C, self.tau)  # (n_h, k, n)
+        self._Phi = None
         self._X = model.stationary_covariance()
+
+    @property
+    def Phi(self) -> np.ndarray:
+        """Transition matrices e^{Aτ} (n_h, n, n), formed on first use (only ``state_covariance`` needs them)."""
+        if self._Phi is None:
+            self._Phi = transition_matrices(self.model.A, self.tau)
+        return self._Phi
 
     @property
     def X(self) -> np.ndarray:

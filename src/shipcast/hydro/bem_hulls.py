@@ -22,7 +22,7 @@ import numpy as np
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["HULLS", "box_barge", "wigley_hull", "vertical_cylinder", "solve"]
+__all__ = ["HULLS", "box_barge", "wigley_hull", "vertical_cylinder", "particulars", "solve"]
 
 RHO, G = 1025.0, 9.81
 
@@ -133,13 +133,30 @@ def vertical_cylinder(*, radius: float = 6.0, draft: float = 8.0, cog_z: float =
 HULLS = {"box_barge": box_barge, "wigley": wigley_hull, "vertical_cylinder": vertical_cylinder}
 
 
-def solve(body, *, omega: np.ndarray, headings_rad=(np.pi / 2, 0.75 * np.pi, np.pi)):
+def particulars(body) -> dict[str, float]:
+    """``Lpp``, ``B``, ``T`` (m) of ``body``'s immersed mesh: its x and y extents and its depth below the
+    waterplane (what an MSS ``main`` struct needs; Capytaine stores no ship dimensions)."""
+    v = np.asarray(body.mesh.vertices, dtype=float)
+    return {"Lpp": float(np.ptp(v[:, 0])), "B": float(np.ptp(v[:, 1])), "T": float(-v[:, 2].min())}
+
+
+def solve(body, *, omega: np.ndarray, headings_rad=(np.pi / 2, 0.75 * np.pi, np.pi), limits: bool = False):
     """Capytaine dataset of ``body`` at ``omega`` (n,) rad/s for shipcast headings β ``headings_rad``
-    (database convention, π = head seas; Capytaine's wave_direction is −β, see ``capytaine_io``)."""
+    (database convention, π = head seas; Capytaine's wave_direction is −β, see ``capytaine_io``).
+
+    ``limits``: also solve the radiation at ω = 0 and ω = ∞ (A(0), A(∞): what an MSS file in the
+    WAMIT-derived layout carries) and put the hull's ``particulars`` in the dataset's attributes (they
+    become the database's ``main``)."""
     cpt = _cpt()
     import xarray as xr
 
+    omega = np.asarray(omega, dtype=float)
+    if limits:
+        omega = np.concatenate([[0.0], omega[(omega > 0) & np.isfinite(omega)], [np.inf]])
     wave_direction = np.mod(-np.asarray(headings_rad, dtype=float), 2 * np.pi)
-    grid = xr.Dataset(coords={"omega": np.asarray(omega, dtype=float), "wave_direction": np.sort(wave_direction),
+    grid = xr.Dataset(coords={"omega": omega, "wave_direction": np.sort(wave_direction),
                               "radiating_dof": list(body.dofs), "water_depth": [np.inf], "rho": [RHO], "g": [G]})
-    return cpt.BEMSolver().fill_dataset(grid, body, progress_bar=False)
+    ds = cpt.BEMSolver().fill_dataset(grid, body, progress_bar=False)
+    if limits:
+        ds.attrs.update(particulars(body))
+    return ds

@@ -85,9 +85,12 @@ class ForceFit:
 def _sections_to_den(p: np.ndarray) -> np.ndarray:
     """Monic denominator ∏ (s'² + e^{p_2k} s' + e^{p_2k+1}): every section stable by construction."""
     d = np.array([1.0])
+    ab = np.exp(np.clip(p, -30.0, 30.0))
     for k in range(p.size // 2):
-        a, b = np.exp(np.clip(p[2 * k: 2 * k + 2], -30.0, 30.0))
-        d = np.polymul(d, [1.0, a, b])
+        # np.convolve, not np.polymul: the same products (polymul convolves after wrapping both in poly1d and
+        # trimming leading zeros, of which a monic section has none), without the wrapping that made this the
+        # largest cost of a force fit (called once per residual evaluation of least_squares)
+        d = np.convolve(d, np.array([1.0, ab[2 * k], ab[2 * k + 1]]))
     return d
 
 

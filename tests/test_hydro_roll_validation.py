@@ -1,8 +1,8 @@
 """Lightly damped roll through the validation gate on three Capytaine hulls of different form.
 
 Hulls (``shipcast.hydro.bem_hulls``, coarse meshes with a lid, no viscous damping, written as
-Capytaine NetCDF and read back with ``load_database``; the MSS .mat WAMIT-layout writer is
-another engineer's, so NetCDF only here): a box barge 40 × 8 × 3 m, a Wigley hull 60 × 8 × 3.5 m,
+Capytaine NetCDF and read back with ``load_database``, and as an MSS .mat in the WAMIT-derived
+layout read back with ``load_mss_mat``): a box barge 40 × 8 × 3 m, a Wigley hull 60 × 8 × 3.5 m,
 a ballasted vertical cylinder R 6 m, T 8 m.  40 frequencies 0.05–2.0 rad/s, β = 90°, 135°, 180°.
 Each has a roll resonance in the band with ζ < 2 % (asserted from the data below, and checked
 against the half-power width of the FD roll RAO).
@@ -36,7 +36,7 @@ cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
 from shipcast.cli.vessel import format_table, sweep_frequencies, validate  # noqa: E402
-from shipcast.hydro import bem_hulls, load_database  # noqa: E402
+from shipcast.hydro import bem_hulls, load_database, load_mss_mat, write_mss_mat  # noqa: E402
 from shipcast.hydro.frequency_domain import (compare, gate_frequencies, resonances,  # noqa: E402
                                              solve_rao, solve_with)
 from shipcast.truth.cummins import CumminsModel  # noqa: E402
@@ -48,25 +48,40 @@ ROLL = 3
 
 @pytest.fixture(scope="module")
 def hull_files(tmp_path_factory):
-    """The three hulls solved once per session and written as Capytaine NetCDF."""
+    """The three hulls solved once per session (with A(0), A(∞) and the particulars) and written as Capytaine
+    NetCDF (the finite frequencies only) and as an MSS .mat in the WAMIT-derived layout (ω = 0 and ∞ rows)."""
     logging.getLogger("capytaine").setLevel(logging.ERROR)
     out = {}
     d = tmp_path_factory.mktemp("hulls")
     for name, build in bem_hulls.HULLS.items():
-        ds = bem_hulls.solve(build(), omega=OMEGA, headings_rad=np.radians(HEADINGS_DEG))
-        out[name] = d / f"{name}.nc"
-        cpt.export_dataset(out[name], ds, format="netcdf")
+        ds = bem_hulls.solve(build(), omega=OMEGA, headings_rad=np.radians(HEADINGS_DEG), limits=True)
+        nc = d / f"{name}.nc"
+        cpt.export_dataset(nc, ds.sel(omega=OMEGA), format="netcdf")
+        full = d / f"{name}_limits.nc"
+        cpt.export_dataset(full, ds, format="netcdf")
+        out[name] = {"nc": nc, "mat": write_mss_mat(load_database(full), d / f"{name}_wamit.mat", layout="wamit")}
     return out
 
 
 @pytest.fixture(scope="module")
 def dbs(hull_files):
-    return {name: load_database(p) for name, p in hull_files.items()}
+    return {name: load_database(p["nc"]) for name, p in hull_files.items()}
 
 
 @pytest.fixture(scope="module")
 def models(dbs):
     return {name: CumminsModel.from_database(db) for name, db in dbs.items()}
+
+
+@pytest.fixture(scope="module")
+def mat_dbs(hull_files):
+    """The WAMIT-layout .mat files read back with the MSS loader (as ``load_database`` dispatches them)."""
+    out = {}
+    for name, p in hull_files.items():
+        db = load_mss_mat(p["mat"], layout="wamit")
+        assert db.added_mass_inf is not None and db.added_mass_zero is not None  # the layout's ω = 0, ∞ rows
+        out[name] = db
+    return out
 
 
 def _roll(db):
@@ -124,10 +139,10 @@ def test_radiation_fit_holds_damping_and_added_mass_at_the_roll_resonance(dbs, m
         assert any("A_inf[3,3]" in n for n in rad.notes), rad.notes
 
 
-def test_td_matches_fd_within_3_percent_3_degrees_through_the_resonance(dbs, models):
+def _gate(dbs, models, headings_deg=HEADINGS_DEG):
     report = []
     for name, db in dbs.items():
-        res = validate(db, headings_deg=HEADINGS_DEG, dt=0.02, model=models[name])
+        res = validate(db, headings_deg=headings_deg, dt=0.02, model=models[name] if models else None)
         r = _roll(db)
         n_near = [x["n_within_2_zeta_omega_n"] for x in res["resonances"] if x["dof"] == "roll"]
         assert n_near and n_near[0] >= 3, res["resonances"]
@@ -143,7 +158,27 @@ def test_td_matches_fd_within_3_percent_3_degrees_through_the_resonance(dbs, mod
                     n_roll_compared = max(n_roll_compared, e["n_compared"])
         # the roll comparison covers the peak: its three resonance points are above 10 % of the max
         assert n_roll_compared >= 3, (name, r)
-    print("\n".join(["TD vs FD (amp rel, phase), dt = 0.02 s:"] + report))
+        w = np.asarray(res["omega_rad_s"])
+        assert np.sum((w >= 0.3 - 1e-12) & (w <= 1.5 + 1e-12)) >= 12, (name, w)  # the issue's ≥ 12 in 0.3-1.5 rad/s
+    return report
+
+
+def test_td_matches_fd_within_3_percent_3_degrees_through_the_resonance(dbs, models):
+    print("\n".join(["TD vs FD (amp rel, phase), dt = 0.02 s:"] + _gate(dbs, models)))
+
+
+def test_wamit_layout_mat_passes_the_same_gate(mat_dbs, dbs):
+    """The same gate on the three hulls written as MSS .mat files in the WAMIT-derived layout (everything about
+    CO, ω = 0 and ∞ rows, RAOs on their own .w grids) and read back with the MSS loader: the truth's radiation fit
+    and the FD solution are built from the loaded file (no model passed in).  The same body, so the same roll
+    resonance: ω_n equal to the NetCDF's within 1e-6 relative (the .mat moves the matrices to the CG and back, an
+    exact congruence up to round-off).  Two of the three headings, to keep CI cheap: beam seas (heave, and the
+    roll resonance the gate is about) and head seas (pitch); 135° repeats both and the NetCDF test covers it."""
+    for name, db in mat_dbs.items():
+        assert _roll(db).omega_n == pytest.approx(_roll(dbs[name]).omega_n, rel=1e-6), name
+        assert _roll(db).zeta < 0.02, name
+    print("\n".join(["WAMIT-layout .mat, TD vs FD (amp rel, phase), dt = 0.02 s:"]
+                    + _gate(mat_dbs, None, headings_deg=(90.0, 180.0))))
 
 
 def test_without_the_fit_conditions_the_linear_model_misses_more_at_the_peak(dbs, models):

@@ -104,10 +104,10 @@ def test_hull_runs_end_to_end_with_finite_scores(runs, hull, group):
 @pytest.mark.parametrize("hull", list(bem_hulls.HULLS))
 def test_roll_estimate_beats_the_roll_measurement(runs, hull):
     """The filter fuses the 0.1° roll measurement with the model, so its roll error must fall below the raw
-    measurement error (0.00175 rad).  Measured on these coarse hulls and this seed (deterministic): 0.57 × raw
-    (box), 0.69 × (Wigley), 0.80-0.93 × (cylinder, whose roll resonance is nearest the sea).  The bound is the
-    raw error itself, not a fraction of it: over 200 scored s with a few-second error correlation the RMS has a
-    sampling SE of ~10 %, so the cylinder's margin is about one SE, and a tighter bound would test the seed."""
+    measurement error (0.00176 rad).  Measured on these coarse hulls and this seed (deterministic): 0.51 × raw
+    (box), 0.64 × (Wigley), 0.78 × (cylinder, whose roll resonance is nearest the sea).  The bound is the raw
+    error itself, not a fraction of it: over 200 scored s with a few-second error correlation the RMS has a
+    sampling SE of ~10 %, so the cylinder's margin is about two SE, and a tighter bound would test the seed."""
     r = runs[hull, "sway-roll-yaw"]
     est = r.scores["estimation"]["roll"]
     assert est["rms_error"] < _raw_error(r, "roll"), (hull, est)

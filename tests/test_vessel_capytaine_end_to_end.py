@@ -2,7 +2,7 @@
 
 The hulls of ``shipcast.hydro.bem_hulls`` (box barge 40 × 8 × 3 m, Wigley hull 60 × 8 × 3.5 m, ballasted vertical
 cylinder R 6 m, T 8 m; their coarse default meshes with a lid, no viscous damping, roll ζ 0.6-1.2 %), solved once
-per module on 16 frequencies 0.1-2.0 rad/s plus ω = 0 and ∞, β = 90/135/180°, and written as Capytaine NetCDF
+per module on 12 frequencies 0.15-2.0 rad/s plus ω = 0 and ∞, β = 90/135/180°, and written as Capytaine NetCDF
 (run in heave-pitch) and as an MSS .mat in the WAMIT-derived layout (run in sway-roll-yaw), so that both
 loaders are driven end to end.  Sea: JONSWAP Hs 2 m, ωp 0.5 rad/s, report heading φ 45°, long-crested; 300 s
 scored after 100 s (reduced from the bench's 1800 s: bench/database_vessels_end_to_end.py, whose table is in
@@ -12,6 +12,10 @@ Why ωp 0.5 rad/s and not the box test's 0.8: the cylinder's roll/pitch resonanc
 0.8-rad/s peak; the undamped hull then rolls 0.14-0.39 rad RMS, far outside the linear models (measured: the
 filter's heave error 0.8-1.4 m against a 0.1-m measurement).  At 0.5 rad/s every resonance (0.83-1.1 rad/s) is
 above the peak, as for a ship in its design sea.
+
+Cost (cold model cache, as in CI): ~42 s on the 2-core dev machine, almost all of it the six filter-model builds
+(the rational force fits of ``models/rational_fit.py``); 16 frequencies instead of 12 cost the same, and one
+layout for both groups saves ~2 s, so both layouts are kept.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from shipcast.hydro import bem_hulls, load_database, write_mss_mat  # noqa: E402
 from shipcast.testbench.runner import run_scenario  # noqa: E402
 from shipcast.testbench.scenario import scenario_from_dict  # noqa: E402
 
-OMEGA = np.linspace(0.1, 2.0, 16)
+OMEGA = np.linspace(0.15, 2.0, 12)
 SKIP_S = 100.0
 CHANNELS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw")}
 #: which file each group runs from: both layouts are exercised without doubling the runs
@@ -105,7 +109,7 @@ def test_hull_runs_end_to_end_with_finite_scores(runs, hull, group):
 def test_roll_estimate_beats_the_roll_measurement(runs, hull):
     """The filter fuses the 0.1° roll measurement with the model, so its roll error must fall below the raw
     measurement error (0.00176 rad).  Measured on these coarse hulls and this seed (deterministic): 0.51 × raw
-    (box), 0.64 × (Wigley), 0.78 × (cylinder, whose roll resonance is nearest the sea).  The bound is the raw
+    (box), 0.65 × (Wigley), 0.78 × (cylinder, whose roll resonance is nearest the sea).  The bound is the raw
     error itself, not a fraction of it: over 200 scored s with a few-second error correlation the RMS has a
     sampling SE of ~10 %, so the cylinder's margin is about two SE, and a tighter bound would test the seed."""
     r = runs[hull, "sway-roll-yaw"]

@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from bem_helpers import box40_netcdf
+
 from shipcast.conventions import ShipcastError
 from shipcast.estimation.kalman import dare_residual, design_discrete
 from shipcast.hydro.database import DOFS
@@ -252,24 +254,10 @@ def test_cache_lives_under_shipcast_cache(db, tmp_path, monkeypatch):
 # ---------------------------------------------------------------------------------------------- a Capytaine body
 @pytest.fixture(scope="module")
 def box_db(tmp_path_factory):
-    """Box 40 x 8 x 3 m, CG 1 m below the waterline (reference point at the waterline: surge couples to
-    pitch), no viscous damping, mesh (16, 4, 4) with a lid, 12 frequencies 0.15-2.0 rad/s, β 90/135/180°."""
-    cp = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
-    xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
+    """The coarse Capytaine box of tests/bem_helpers.py (surge couples to pitch), loaded."""
     from shipcast.hydro import load_database
 
-    rho, g = 1025.0, 9.81
-    mesh = cp.mesh_parallelepiped(size=(40.0, 8.0, 6.0), center=(0, 0, 0), resolution=(16, 4, 4)).immersed_part()
-    body = cp.FloatingBody(mesh=mesh, lid_mesh=mesh.generate_lid(z=-0.01),
-                           dofs=cp.rigid_body_dofs(rotation_center=(0, 0, 0)), center_of_mass=(0, 0, -1.0))
-    body.inertia_matrix = body.compute_rigid_body_inertia(rho=rho)
-    body.hydrostatic_stiffness = body.compute_hydrostatic_stiffness(rho=rho, g=g)
-    grid = xr.Dataset(coords={"omega": np.linspace(0.15, 2.0, 12), "wave_direction": [np.pi, 1.25 * np.pi, 1.5 * np.pi],
-                              "radiating_dof": list(body.dofs), "water_depth": [np.inf], "rho": [rho], "g": [g]})
-    ds = cp.BEMSolver().fill_dataset(grid, body, progress_bar=False)
-    path = tmp_path_factory.mktemp("box") / "box40.nc"
-    cp.export_dataset(path, ds, format="netcdf")
-    return load_database(path)
+    return load_database(box40_netcdf(tmp_path_factory.mktemp("box")))
 
 
 @pytest.mark.parametrize("group", ["heave-pitch", "sway-roll-yaw"])

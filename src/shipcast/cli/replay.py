@@ -35,7 +35,7 @@ from ..io.results import to_jsonable, write_summary, write_timeseries
 from ..testbench.log_export import is_export_header, scenario_from_header, truth_data_from_log
 from ..testbench.replay import log_context, replay_log
 from ..units import parse_duration
-from .stream import _value
+from .stream import parse_params
 
 #: --horizons when neither the option nor an exported log's header gives them
 DEFAULT_HORIZONS = "2s,5s,10s"
@@ -70,12 +70,7 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    params = {}
-    for item in args.param:
-        k, sep, v = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r} is not KEY=VALUE")
-        params[k.strip()] = _value(v.strip())
+    params = parse_params(args.param)
     if args.fit_until is not None:
         params["fit_until"] = parse_duration(args.fit_until, name="--fit-until")
     if args.refit_every is not None:

@@ -65,6 +65,17 @@ def _value(text: str) -> Any:
     return text
 
 
+def parse_params(items) -> dict[str, Any]:
+    """``--param KEY=VALUE`` options as the estimator's params (numbers as numbers)."""
+    params = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep:
+            raise ValueError(f"--param {item!r} is not KEY=VALUE")
+        params[k.strip()] = _value(v.strip())
+    return params
+
+
 def _group_of(channels) -> str:
     dofs = {c.split(".")[0] for c in channels} & set(DOFS)
     for g in ("heave-pitch", "sway-roll-yaw"):
@@ -160,12 +171,7 @@ def _output_keys(channels, labels):
 def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     """Run the stream loop (the command's body; separate so tests drive it with StringIO)."""
     setup = StreamSetup(args)
-    params = {}
-    for item in args.param:
-        k, sep, v = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r} is not KEY=VALUE")
-        params[k.strip()] = _value(v.strip())
+    params = parse_params(args.param)
     est = registry.load(args.estimator, params)
     ctx = EstimatorContext(channels=setup.channels, channel_units={c: channel_unit_si(c) for c in setup.channels},
                            noise_variance={}, dt_s=parse_duration(args.dt, name="--dt"), outputs=setup.channels,

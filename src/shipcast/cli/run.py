@@ -132,8 +132,8 @@ def _simulate(scn, engine: str, progress, estimator=None):
 def main(args: argparse.Namespace) -> int:
     from ..io.resultset import ResultSet, check_writable_file
     from ..io.results import to_jsonable, write_summary, write_timeseries
-    from ..testbench.scenario import (default_scenario_path, disk_estimate_bytes, load_scenario,
-                                      memory_estimate_bytes, with_overrides)
+    from ..testbench.limits import disk_estimate_bytes, memory_estimate_bytes
+    from ..testbench.scenario import default_scenario_path, load_scenario, with_overrides
     from ..units import format_bytes, parse_bytes, parse_duration
 
     scn = load_scenario(args.scenario or default_scenario_path())

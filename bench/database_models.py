@@ -27,22 +27,12 @@ from shipcast.sea.spectra import jonswap
 
 
 def box_database(folder: Path):
-    import capytaine as cpt
-    import xarray as xr
-
+    """The package's box barge (shipcast.hydro.bem_hulls), 40 frequencies 0.05-2.0 rad/s, β 90/135/180°."""
     from shipcast.hydro import load_database
+    from shipcast.hydro.bem_hulls import box_barge, export_netcdf, solve
 
-    rho, g = 1025.0, 9.81
-    mesh = cpt.mesh_parallelepiped(size=(40.0, 8.0, 6.0), center=(0, 0, 0), resolution=(16, 4, 4)).immersed_part()
-    body = cpt.FloatingBody(mesh=mesh, lid_mesh=mesh.generate_lid(z=-0.01),
-                            dofs=cpt.rigid_body_dofs(rotation_center=(0, 0, 0)), center_of_mass=(0, 0, -1.0))
-    body.inertia_matrix = body.compute_rigid_body_inertia(rho=rho)
-    body.hydrostatic_stiffness = body.compute_hydrostatic_stiffness(rho=rho, g=g)
-    grid = xr.Dataset(coords={"omega": np.linspace(0.05, 2.0, 40), "wave_direction": [np.pi, 1.25 * np.pi, 1.5 * np.pi],
-                              "radiating_dof": list(body.dofs), "water_depth": [np.inf], "rho": [rho], "g": [g]})
-    ds = cpt.BEMSolver().fill_dataset(grid, body, progress_bar=False)
     path = folder / "box40.nc"
-    cpt.export_dataset(path, ds, format="netcdf")
+    export_netcdf(solve(box_barge(), omega=np.linspace(0.05, 2.0, 40)), path)
     return load_database(path)
 
 

@@ -22,6 +22,8 @@ import warnings
 import numpy as np
 import pytest
 
+from bem_helpers import box40_netcdf
+
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
@@ -40,18 +42,8 @@ SYMMETRY_ZERO = {(180.0, "roll"), (90.0, "pitch")}
 
 @pytest.fixture(scope="module")
 def box_file(tmp_path_factory):
-    mesh = cpt.mesh_parallelepiped(size=(L, B_, 2 * T), center=(0, 0, 0), resolution=(16, 4, 4)).immersed_part()
-    body = cpt.FloatingBody(mesh=mesh, lid_mesh=mesh.generate_lid(z=-0.01),
-                            dofs=cpt.rigid_body_dofs(rotation_center=(0, 0, 0)), center_of_mass=(0, 0, -1.0))
-    body.inertia_matrix = body.compute_rigid_body_inertia(rho=RHO)
-    body.hydrostatic_stiffness = body.compute_hydrostatic_stiffness(rho=RHO, g=G)
-    # shipcast headings 180°, 135°, 90° (β = −wave_direction mod 2π)
-    grid = xr.Dataset(coords={"omega": np.linspace(0.05, 2.0, 40), "wave_direction": [np.pi, 1.25 * np.pi, 1.5 * np.pi],
-                              "radiating_dof": list(body.dofs), "water_depth": [np.inf], "rho": [RHO], "g": [G]})
-    ds = cpt.BEMSolver().fill_dataset(grid, body, progress_bar=False)
-    path = tmp_path_factory.mktemp("box") / "box40.nc"
-    cpt.export_dataset(path, ds, format="netcdf")
-    return path
+    # the package's box barge (L, B_, T above), shipcast headings 180°, 135°, 90°
+    return box40_netcdf(tmp_path_factory.mktemp("box"), omega=np.linspace(0.05, 2.0, 40))
 
 
 @pytest.fixture(scope="module")

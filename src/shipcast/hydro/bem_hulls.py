@@ -160,3 +160,8 @@ def solve(body, *, omega: np.ndarray, headings_rad=(np.pi / 2, 0.75 * np.pi, np.
     if limits:
         ds.attrs.update(particulars(body))
     return ds
+
+
+def export_netcdf(ds, path) -> None:
+    """Write a :func:`solve` dataset as Capytaine NetCDF (what ``shipcast.hydro.load_database`` reads)."""
+    _cpt().export_dataset(path, ds, format="netcdf")

@@ -101,6 +101,16 @@ class Resonance:
         return self.zeta * self.omega_n
 
 
+def _component(adj: np.ndarray, dof: int) -> np.ndarray:
+    """The DOFs connected to ``dof`` through the (6, 6) boolean coupling ``adj`` (either direction), sorted."""
+    comp = {dof}
+    while True:
+        new = comp | {j for i in comp for j in np.flatnonzero(adj[i] | adj[:, i])}
+        if new == comp:
+            return np.array(sorted(comp))
+        comp = new
+
+
 def _dominant_mode(M: np.ndarray, C: np.ndarray, kk: int) -> tuple[float, np.ndarray]:
     """(λ, φ with φ[kk] = 1) of the eigenpair of M⁻¹C whose mode has the largest share of kinetic energy in ``kk``."""
     lam, V = np.linalg.eig(np.linalg.solve(M, C))
@@ -123,12 +133,7 @@ def _inertia_coupled(db: VesselDatabase, dof: int, iu: int, *, rel: float = 1e-3
     C = db.restoring[iu]
     c = np.sqrt(np.abs(np.outer(np.diag(C), np.diag(C))))
     adj |= (c > 0) & (np.abs(C) > rel * c)
-    comp = {dof}
-    while True:
-        new = comp | {j for i in comp for j in np.flatnonzero(adj[i] | adj[:, i])}
-        if new == comp:
-            return np.array(sorted(comp))
-        comp = new
+    return _component(adj, dof)
 
 
 def resonances(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float = 0.0, dofs=(2, 3, 4),
@@ -315,12 +320,7 @@ def coupled_dofs(db: VesselDatabase, dof: int, *, rel: float = 1e-6) -> np.ndarr
         d = np.sqrt(np.abs(np.einsum("wii->wi", X)))
         ref = np.einsum("wi,wj->wij", d, d).max(axis=0)
         adj |= (np.abs(X).max(axis=0) > rel * np.maximum(ref, 1e-300))
-    comp = {dof}
-    while True:
-        new = comp | {j for i in comp for j in np.flatnonzero(adj[i] | adj[:, i])}
-        if new == comp:
-            return np.array(sorted(comp))
-        comp = new
+    return _component(adj, dof)
 
 
 def free_decay_fd(db: VesselDatabase, *, dof: str, x0: float, t: np.ndarray, Bv: np.ndarray | None = None,

@@ -17,10 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..hydro.dd963 import DD963
+from ..hydro.dd963 import DD963, load_dd963
+from .params import check_group, check_lateral_heading, check_speed_heading
 
 __all__ = ["HeavePitchForce", "LateralForce", "heave_pitch_force", "lateral_force", "MIN_CORNER_FRACTION",
-           "encounter_modal_frequency"]
+           "encounter_modal_frequency", "force_rao"]
 
 MIN_CORNER_FRACTION = 0.1
 
@@ -150,3 +151,30 @@ def lateral_force(d: DD963, *, speed: float, heading: float) -> LateralForce:
         C[k, i + 1] = Aj
     scale = np.repeat(np.asarray(gains, dtype=float), 2)
     return LateralForce(A=A, b=b, C=C, omegas=tuple(omegas), zetas=tuple(zetas), gains=gains, scale=scale)
+
+
+def force_rao(group: str, omega, *, speed: float, heading: float, wm: float, nmp_zeros: bool = True, data=None):
+    """The report's force transfer functions per unit wave amplitude at s = iω: (len(omega), ndof) complex.
+
+    Columns: heave-pitch -> (F.heave N/m, F.pitch N·m/m); sway-roll-yaw -> (F.sway, F.roll, F.yaw);
+    five-dof -> (F.sway, F.heave, F.roll, F.pitch, F.yaw) with the lateral all-pass.  ``omega`` rad/s
+    is whatever frequency the caller evaluates at (encounter for the model, wave for eq 13 physics).
+    """
+    group = check_group(group)
+    U, phi = check_speed_heading(speed=speed, heading=heading)
+    d = load_dd963() if data is None else data
+    s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
+    cols = {}
+    if group in ("heave-pitch", "five-dof"):
+        hp = heave_pitch_force(d, speed=U, heading=phi, wm=wm, nmp_zeros=nmp_zeros).transfer(s)
+        cols["F.heave"], cols["F.pitch"] = hp[:, 0], hp[:, 1]
+    if group in ("sway-roll-yaw", "five-dof"):
+        check_lateral_heading(phi)
+        lat = lateral_force(d, speed=U, heading=phi).transfer(s)
+        if group == "five-dof" and nmp_zeros:
+            wo = encounter_modal_frequency(speed=U, heading=phi, wm=wm, g=d.g)
+            lat = lat * ((s - wo) / (s + wo))[:, None]
+        cols["F.sway"], cols["F.roll"], cols["F.yaw"] = lat[:, 0], lat[:, 1], lat[:, 2]
+    order = {"heave-pitch": ("F.heave", "F.pitch"), "sway-roll-yaw": ("F.sway", "F.roll", "F.yaw"),
+             "five-dof": ("F.sway", "F.heave", "F.roll", "F.pitch", "F.yaw")}[group]
+    return np.stack([cols[k] for k in order], axis=1)

@@ -1,0 +1,220 @@
+"""A higher-order rational fit of the encounter Bretschneider spectrum, as an alternative shaping filter.
+
+The report's filter (:mod:`.shaping`) has the fixed shape y⁴/(1 + y⁴)³: its density rises only as ωe⁴
+below the peak, while the exact encounter spectrum is cut off by exp(−1.25 (ωm/ω)⁴).  At the DD-963's
+roll resonance (ωe = 0.484 rad/s, 45°, 15.5 ft/s) it puts about 157 times the exact density
+(docs/validation_truth.md).  This module fits instead
+
+    η / w = s^k / D(s),   D(s) = ∏_{i=0}^{m−1} (s² + a_i s + b_i),   n = 2m states, k = n − 2,
+
+by least squares on the log density, so the flank below the peak can rise as ωe^{2k}:
+
+* the fit is made in the normalised encounter frequency u = ωe/ωm, where the exact spectrum depends on
+  α = U ωm cos φ / g alone (x = ω/ωm, u = x + αx², S_e ωm/H² = (1.25/4) x⁻⁵ e^{−1.25 x⁻⁴}/(1 + 2αx));
+* the fit band is where the exact S_e is at least :data:`FIT_LEVEL` (10⁻⁴) of its peak, on a uniform
+  grid in u; the residual is log S_model − log S_e with its mean removed (the scale is set afterwards);
+* every a_i, b_i is the exponential of a free parameter (a, b > 0), so every section, and hence the
+  filter, is stable; the zeros are at s = 0 only (none in the right half-plane: the minimum-phase
+  spectral factor of a density whose zeros are at ω = 0);
+* the white-noise intensity is then set so that Var(η) = H²/16 (eq 39) exactly, by Lyapunov, as the
+  report's ``"variance"`` noise scaling does.
+
+Realisation (η, η̇ are states 0 and 1, as in the report's filter): section 0 is the strictly proper
+1/(s² + a₀s + b₀) whose states are (η, η̇); sections 1 … m−1 are s²/(s² + a_i s + b_i) (a feedthrough of
+their input, v − a_i ż − b_i z), cascaded upstream of it, the last one driven by w.  The noise therefore
+enters every section's second state; C G = 0 still holds for η (relative degree 2).
+
+Only head to beam seas (α ≥ 0): in following seas the encounter spectrum folds and has an integrable
+singularity at the fold (:mod:`.encounter`), which no rational density represents; the builder raises
+:class:`~shipcast.sea.spectra.SpectrumError` there.  Pure math (numpy/scipy).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import least_squares
+
+from .shaping import alpha_parameter
+from .spectra import SpectrumError, check_sea_parameters
+
+__all__ = ["SPECTRUM_MODELS", "FIT_LEVEL", "RationalSeaFilter", "rational_sea_filter", "exact_encounter_density",
+           "spectrum_order", "encounter_band"]
+
+#: the sea models a filter may name ([filter] spectrum): the report's filter, or a fit with 8 or 10 states
+SPECTRUM_MODELS = ("report", "order8", "order10")
+#: the fit band: where the exact encounter spectrum is at least this fraction of its peak (four decades)
+FIT_LEVEL = 1e-4
+#: above the peak the band ends where the exact spectrum falls to this fraction of its peak
+FIT_LEVEL_HIGH = 1e-2
+_N_GRID = 600
+
+
+def spectrum_order(name: str) -> int:
+    """Number of sea states of a fitted sea model name (``"order8"`` → 8); SpectrumError for any other."""
+    if name not in SPECTRUM_MODELS or name == "report":
+        raise SpectrumError(f"spectrum must be one of {', '.join(SPECTRUM_MODELS[1:])} for a fitted sea filter, "
+                            f"got {name!r}")
+    return int(name[len("order"):])
+
+
+def exact_encounter_density(u: np.ndarray, alpha: float) -> np.ndarray:
+    """S_e ωm / H² of the Bretschneider sea at normalised encounter frequencies ``u`` = ωe/ωm (α ≥ 0).
+
+    Eqs (40)–(42): x = ω/ωm solves u = x + αx², and S_e = S(ω)/(dωe/dω) with dωe/dω = 1 + 2αx."""
+    u = np.asarray(u, dtype=float)
+    x = 2.0 * u / (1.0 + np.sqrt(1.0 + 4.0 * alpha * u))  # eq (42), written without cancellation at α → 0
+    out = np.zeros_like(u)
+    pos = x > 0
+    xp = x[pos]
+    out[pos] = 1.25 / 4.0 * xp**-5 * np.exp(-1.25 * xp**-4) / (1.0 + 2.0 * alpha * xp)
+    return out
+
+
+def _log_model(p: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
+    """log |s^k / D(s)|² at s = iu for section parameters p = log(a_i), log(b_i)."""
+    ab = np.exp(np.clip(p, -30.0, 30.0))
+    s = 1j * u
+    out = 2.0 * k * np.log(u)
+    for i in range(p.size // 2):
+        out -= 2.0 * np.log(np.abs(s * s + ab[2 * i] * s + ab[2 * i + 1]))
+    return out
+
+
+def encounter_band(alpha: float, *, low: float = FIT_LEVEL, high: float = FIT_LEVEL_HIGH) -> tuple[float, float, float]:
+    """(u_lo, u_peak, u_hi) of the exact encounter spectrum in u = ωe/ωm (α ≥ 0): the frequencies below and
+    above its peak where it falls to ``low`` and ``high`` of the peak (a grid search, step 0.002)."""
+    wide = np.linspace(0.05, 12.0, 6000)
+    Sw = exact_encounter_density(wide, alpha)
+    i_pk = int(np.argmax(Sw))
+    below = np.nonzero(Sw[:i_pk] < low * Sw[i_pk])[0]
+    above = np.nonzero(Sw[i_pk:] < high * Sw[i_pk])[0]
+    u_lo = float(wide[below[-1] + 1]) if below.size else float(wide[0])
+    u_hi = float(wide[i_pk + above[0] - 1]) if above.size else float(wide[-1])
+    return u_lo, float(wide[i_pk]), u_hi
+
+
+def _fit_sections(alpha: float, n: int) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(sections (m, 2) of (a, b) in u units, band (u_lo, u_hi), rms and max |log error| on the band)."""
+    k = n - 2
+    u_lo, u_pk, u_hi = encounter_band(alpha)
+    u = np.linspace(u_lo, u_hi, _N_GRID)
+    y = np.log(exact_encounter_density(u, alpha))
+
+    def resid(p):
+        r = _log_model(p, u, k) - y
+        return r - r.mean()
+
+    best = None
+    m = n // 2
+    for w0 in (0.8, 1.0, 1.25):  # a fixed grid of starts around the peak; the best local minimum is kept
+        for z in (0.3, 0.6, 0.9):
+            wn = w0 * u_pk * np.linspace(0.85, 1.15, m)
+            p0 = np.log(np.column_stack([2.0 * z * wn, wn**2]).ravel())
+            r = least_squares(resid, p0, method="lm", max_nfev=400 * n)
+            if best is None or r.cost < best.cost:
+                best = r
+    e = resid(best.x)
+    sections = np.exp(best.x).reshape(m, 2)
+    return sections, np.array([u_lo, u_hi]), float(np.sqrt(np.mean(e**2))), float(np.max(np.abs(e)))
+
+
+@dataclass(frozen=True)
+class RationalSeaFilter:
+    """The fitted sea filter: ẋ = A x + b w, η = x[0], η̇ = x[1], E[w w] = ``intensity`` δ (two-sided).
+
+    Duck-compatible with :class:`~shipcast.sea.shaping.ShapingFilter` where the model builders use it.
+    ``sections`` (m, 2): (a_i rad/s, b_i rad²/s²) of D(s), section 0 the output section; ``k`` the
+    numerator power; ``band`` (lo, hi) rad/s of encounter frequency; ``log_rms_error``,
+    ``log_max_error``: of log S_model − log S_e on the fit band before the variance scaling (natural log);
+    ``omega0``: the exact encounter spectrum's peak, rad/s; ``hs`` m, ``wm`` rad/s.
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+    intensity: float
+    sections: np.ndarray
+    k: int
+    band: tuple[float, float]
+    log_rms_error: float
+    log_max_error: float
+    omega0: float
+    alpha: float
+    hs: float
+    wm: float
+    variant: str
+    scaling: str = "variance"
+    gamma: float | None = None
+    beta: float | None = None
+
+    @property
+    def n_states(self) -> int:
+        return int(self.A.shape[0])
+
+    def variance(self) -> float:
+        """Var(η), m² (Lyapunov)."""
+        X = sla.solve_continuous_lyapunov(self.A, -self.intensity * (self.b @ self.b.T))
+        return float(X[0, 0])
+
+    def transfer(self, omega_e) -> np.ndarray:
+        """η/w at s = iωe (complex, the shape of ``omega_e`` rad/s)."""
+        s = 1j * np.asarray(omega_e, dtype=float)
+        H = s**self.k
+        for a, b in self.sections:
+            H = H / (s * s + a * s + b)
+        return H
+
+    def spectrum(self, omega_e) -> np.ndarray:
+        """One-sided density of η in encounter frequency, m²·s/rad: intensity·|H(iωe)|²/π (∫₀^∞ = Var η)."""
+        return self.intensity * np.abs(self.transfer(omega_e)) ** 2 / math.pi
+
+
+def _realise(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A (n, n), b (n, 1)) of s^k/D(s) as the cascade of the module docstring."""
+    m = sections.shape[0]
+    n = 2 * m
+    A = np.zeros((n, n))
+    b = np.zeros((n, 1))
+    # y_row / y_w: the output of section i (i ≥ 1) as a row over the states and a coefficient of w
+    y_row, y_w = np.zeros(n), 1.0  # the input of the last section is w itself
+    for i in range(m - 1, -1, -1):
+        a_i, b_i = sections[i]
+        p, q = 2 * i, 2 * i + 1
+        A[p, q] = 1.0
+        A[q, p] = -b_i
+        A[q, q] = -a_i
+        A[q] += y_row  # z̈ = −b z − a ż + v, v = the upstream section's output
+        b[q, 0] = y_w
+        if i > 0:  # this section's output s²/(…) · v = v − a ż − b z feeds section i − 1
+            y_row = y_row.copy()
+            y_row[p] -= b_i
+            y_row[q] -= a_i
+    return A, b
+
+
+def rational_sea_filter(*, hs: float, wm: float, speed: float, heading: float, g: float,
+                        model: str = "order10") -> RationalSeaFilter:
+    """The fitted sea filter of ``model`` ("order8" | "order10") for a Bretschneider sea.
+
+    ``hs`` m, ``wm`` rad/s, ``speed`` m/s, ``heading`` rad (the report's φ, 0 = head seas), ``g`` m/s².
+    Raises SpectrumError for following seas (cos φ < 0 at speed; see the module docstring).
+    """
+    hs, wm = check_sea_parameters(hs=hs, wm=wm)
+    n = spectrum_order(model)
+    alpha = alpha_parameter(speed=speed, heading=heading, wm=wm, g=g)
+    if not (math.isfinite(alpha) and alpha >= 0.0):
+        raise SpectrumError(f"spectrum {model!r}: the fitted sea filter covers head to beam seas (alpha = "
+                            f"U wm cos(heading)/g >= 0), got alpha = {alpha:.4g} (speed {speed:g} m/s, heading "
+                            f"{heading:.4g} rad): the encounter spectrum folds in following seas; use 'report'")
+    sections_u, band_u, rms, mx = _fit_sections(alpha, n)
+    sections = sections_u * np.array([wm, wm**2])  # a in rad/s, b in rad²/s²
+    A, b = _realise(sections)
+    X = sla.solve_continuous_lyapunov(A, -(b @ b.T))
+    intensity = (hs**2 / 16.0) / float(X[0, 0])  # eq (39): Var(η) = H²/16
+    u_pk = encounter_band(alpha)[1]
+    return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=n - 2,
+                             band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
+                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=model)

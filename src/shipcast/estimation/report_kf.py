@@ -13,6 +13,7 @@ steady path where no sample is missing) and forecasts all horizons with one prod
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from typing import Mapping
 
 import numpy as np
@@ -29,13 +30,17 @@ class ReportKF:
     """The report's filter.  ``mode``: "steady" | "time-varying"; ``model``: a StateSpace to filter with
     (default: ``ctx.vessel_object.filter_model`` at ``ctx.design``); ``noise_intensity``: {channel: V} SI
     (default: V = Rd·Δt from ``ctx.noise_variance``); ``sea_variant``: the shaping-filter recipe;
-    ``keep_states``: record x̂ (N, n) in ``self.states`` (the testbench's full-state NEES)."""
+    ``keep_states``: record x̂ (N, n) in ``self.states`` (the testbench's full-state NEES); ``spectrum`` /
+    ``forces``: the filter model's sea and force filters where the vessel offers a choice (the DD-963:
+    "report" | "order8" | "order10" and "report" | "fitted"; None = the design point's, by default the
+    scenario's ``[filter] spectrum`` / ``forces``)."""
 
     VERSION = "1"
 
     def __init__(self, *, mode: str = "steady", model: StateSpace | None = None,
                  noise_intensity: Mapping[str, float] | None = None, sea_variant: str | None = None,
-                 keep_states: bool = False, name: str = "report-kf"):
+                 keep_states: bool = False, name: str = "report-kf", spectrum: str | None = None,
+                 forces: str | None = None):
         try:
             self.mode = FilterMode(mode)
         except ValueError:
@@ -45,14 +50,26 @@ class ReportKF:
         self.sea_variant = sea_variant
         self.keep_states = keep_states
         self.name = name
+        for key, value in (("spectrum", spectrum), ("forces", forces)):
+            if value is not None and not isinstance(value, str):
+                raise EstimatorError(f"estimator {name!r}: {key} must be a model name (a string), got {value!r}")
+        self.spectrum = spectrum
+        self.forces = forces
         self.model: StateSpace | None = None
         self.design: DiscreteFilter | None = None
+
+    def design_point(self, design):
+        """``design`` (a :class:`~shipcast.vessel.DesignPoint`) with this filter's ``spectrum`` / ``forces`` where given."""
+        if design is None:
+            return None
+        kw = {k: v for k, v in (("sea_model", self.spectrum), ("force_model", self.forces)) if v is not None}
+        return replace(design, **kw) if kw else design
 
     # ------------------------------------------------------------------------------------------ start
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
         model = self._model_given
         if model is None:
-            d = ctx.design
+            d = self.design_point(ctx.design)
             if d is None or ctx.vessel_object is None:
                 raise EstimatorError(f"estimator {self.name!r}: needs a design point and a vessel to build its model")
             dp = ctx.deck_points[0] if ctx.deck_points else None

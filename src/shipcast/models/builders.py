@@ -38,18 +38,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sea.rational_spectrum import SPECTRUM_MODELS, rational_sea_filter
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..statespace import StateSpace
 from ..hydro.dd963 import DD963, load_dd963
+from .fitted_forces import FORCE_MODELS, FittedForces, fitted_forces
 from .forces import heave_pitch_force, lateral_force
 from .hydro import ship_matrices
-from .params import check_group, check_lateral_heading, check_sea, check_speed_heading
+from .params import ModelParameterError, check_group, check_lateral_heading, check_sea, check_speed_heading
 
 __all__ = ["heave_pitch", "sway_roll_yaw", "five_dof", "two_peak", "build_model", "excitation_model",
            "deck_point_outputs", "DOF_UNITS"]
 
 DOF_UNITS = {"heave": "m", "sway": "m", "pitch": "rad", "roll": "rad", "yaw": "rad"}
-_SEA_NAMES = ("eta", "eta_dot", "x3", "x4", "x5", "x6")
+def _sea_names(n: int) -> list[str]:
+    return ["eta", "eta_dot"] + [f"x{i}" for i in range(3, n + 1)]
 
 
 class _Layout:
@@ -107,19 +110,23 @@ class _Sea:
 
 
 def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, heading: float, wm: float,
-              nmp_zeros: bool, data: DD963, group_name: str, meta: dict, with_ship: bool = True) -> StateSpace:
+              nmp_zeros: bool, data: DD963, group_name: str, meta: dict, with_ship: bool = True,
+              ff: FittedForces | None = None) -> StateSpace:
+    """The model's A, G, W, C.  ``ff``: fitted force filters instead of the report's (forces "fitted")."""
     lay = _Layout()
-    sea_slices = [lay.add(s.prefix, [f"{s.prefix}.{n}" for n in _SEA_NAMES]) for s in seas]
+    sea_slices = [lay.add(s.prefix, [f"{s.prefix}.{n}" for n in _sea_names(s.filt.A.shape[0])]) for s in seas]
     lateral = "sway-roll-yaw" in groups
     vertical = "heave-pitch" in groups
     five = lateral and vertical
     if vertical:
         if with_ship:
             hp_ship = lay.add("ship.heave-pitch", ["heave", "heave.vel", "pitch", "pitch.vel"])
-        hp_force = lay.add("force.heave-pitch", ["force.hp1", "force.hp2", "force.hp3", "force.hp4", "force.pitch_ap"])
+        hp_force = lay.add("force.heave-pitch", ["force.hp1", "force.hp2", "force.hp3", "force.hp4", "force.pitch_ap"]
+                           if ff is None else [nm for nm in ff.state_names() if nm.split(".")[1] in ("heave", "pitch")])
     if lateral:
         lat_force = lay.add("force.lateral", ["force.int_sway", "force.sway", "force.int_roll", "force.roll",
-                                              "force.int_yaw", "force.yaw"])
+                                              "force.int_yaw", "force.yaw"]
+                            if ff is None else [nm for nm in ff.state_names() if nm.split(".")[1] in _LATERAL])
         if with_ship:
             lat_ship = lay.add("ship.sway-roll-yaw", ["sway", "roll.vel", "roll", "yaw"])
     n = len(lay.names)
@@ -136,14 +143,19 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
     outputs: list[tuple[str, np.ndarray, str]] = [("eta", eta, "m")]
     force_rows: list[tuple[str, np.ndarray, str]] = []
     info = dict(meta)
+    if ff is not None:
+        info.update(forces="fitted", force_fit=ff.summary())
     if vertical:
-        hf = heave_pitch_force(data, speed=speed, heading=heading, wm=wm, nmp_zeros=nmp_zeros)
-        A[hp_force, hp_force] = hf.A
-        A[hp_force, :] += np.outer(hf.b, eta)  # force filter driven by η (eq 60: B_f C_s)
-        F_hp = np.zeros((2, n))
-        F_hp[:, hp_force] = hf.C
+        if ff is not None:
+            F_hp = _fitted_block(A, ff, ("heave", "pitch"), hp_force, eta)[0]
+        else:
+            hf = heave_pitch_force(data, speed=speed, heading=heading, wm=wm, nmp_zeros=nmp_zeros)
+            A[hp_force, hp_force] = hf.A
+            A[hp_force, :] += np.outer(hf.b, eta)  # force filter driven by η (eq 60: B_f C_s)
+            F_hp = np.zeros((2, n))
+            F_hp[:, hp_force] = hf.C
+            info.update(omega_a=hf.omega_a, omega_o=hf.omega_o)
         force_rows += [("F.heave", F_hp[0], "N"), ("F.pitch", F_hp[1], "N*m")]
-        info.update(omega_a=hf.omega_a, omega_o=hf.omega_o)
         if with_ship:
             mats = ship_matrices("heave-pitch", speed=speed, heading=heading, data=data)
             D = np.linalg.inv(mats.total_inertia)  # eq (56)
@@ -156,7 +168,19 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
                 A[row, vel] -= D[r] @ mats.B
                 A[row, :] += D[r] @ F_hp
             outputs += [("heave", _unit(n, i3), "m"), ("pitch", _unit(n, i5), "rad")]
-    if lateral:
+    if lateral and ff is not None:
+        F_lat, I_lat = _fitted_block(A, ff, _LATERAL, lat_force, eta)
+        force_rows += [("F.sway", F_lat[0], "N"), ("F.roll", F_lat[1], "N*m"), ("F.yaw", F_lat[2], "N*m")]
+        if with_ship:
+            mats = ship_matrices("sway-roll-yaw", speed=speed, heading=heading, data=data)
+            T, U = _tu_matrices(mats.total_inertia, mats.B, mats.C[1, 1])
+            # U acts on [∫F2, F2, ∫F4, F4, ∫F6, F6]; its ∫F4 column is zero (roll has restoring)
+            Fvec = np.array([I_lat[0], F_lat[0], np.zeros(n), F_lat[1], I_lat[2], F_lat[2]])
+            A[lat_ship, lat_ship] = T  # eq (66), eq (72a)
+            A[lat_ship, :] += U @ Fvec
+            outputs += [("sway", _unit(n, lat_ship.start), "m"), ("roll", _unit(n, lat_ship.start + 2), "rad"),
+                        ("yaw", _unit(n, lat_ship.start + 3), "rad")]
+    elif lateral:
         lf = lateral_force(data, speed=speed, heading=heading)
         A[lat_force, lat_force] = lf.A
         drive = eta_dot
@@ -193,6 +217,29 @@ def _assemble(groups: tuple[str, ...], seas: list[_Sea], *, speed: float, headin
         C_rows.append(pos_rows[nm] @ A @ A); names.append(f"{nm}.acc"); units.append(DOF_UNITS[nm] + "/s^2")
     return StateSpace(A=A, G=G, W=W, C=np.array(C_rows), state_names=lay.names, output_names=names,
                       output_units=units, group=group_name, blocks=_merge_blocks(lay.blocks), meta=info)
+
+
+_LATERAL = ("sway", "roll", "yaw")
+
+
+def _fitted_block(A: np.ndarray, ff: FittedForces, dofs: tuple[str, ...], block: slice,
+                  eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Put the fitted force filters of ``dofs`` into ``A`` at ``block`` (driven by η); return the rows of their
+    forces and integrated forces over the model's states: (len(dofs), n) each (zero rows where no ∫F)."""
+    n = A.shape[0]
+    idx = np.concatenate([np.arange(ff.slices[d].start, ff.slices[d].stop) for d in dofs])
+    A[block, block] = ff.A[np.ix_(idx, idx)]
+    A[block, :] += np.outer(ff.b[idx], eta)
+    F = np.zeros((len(dofs), n))
+    I = np.zeros((len(dofs), n))
+    nz = ff.n_states
+    for j, d in enumerate(dofs):
+        F[j, block] = ff.rows[d][idx]
+        F[j] += ff.rows[d][nz] * eta  # the feedthrough of η
+        if d in ff.int_rows:
+            I[j, block] = ff.int_rows[d][idx]
+            I[j] += ff.int_rows[d][nz] * eta
+    return F, I
 
 
 def _allpass_mode_row(hf) -> np.ndarray:
@@ -248,10 +295,37 @@ def _meta(U, phi, H, w, filt: ShapingFilter, **extra) -> dict:
                 omega0=filt.omega0, alpha=filt.alpha, **extra)
 
 
+def _check_options(spectrum: str, forces: str, noise_scaling) -> None:
+    if spectrum not in SPECTRUM_MODELS:
+        raise ModelParameterError(f"spectrum must be one of {', '.join(SPECTRUM_MODELS)}, got {spectrum!r}")
+    if forces not in FORCE_MODELS:
+        raise ModelParameterError(f"forces must be one of {', '.join(FORCE_MODELS)}, got {forces!r}")
+    if spectrum != "report" and NoiseScaling(noise_scaling) is not NoiseScaling.VARIANCE:
+        raise ModelParameterError(f"spectrum {spectrum!r} is scaled to Var(eta) = H^2/16; noise_scaling "
+                                  f"{NoiseScaling(noise_scaling).value!r} (eq 46) belongs to the report's filter")
+
+
+def _sea_filter(spectrum: str, *, hs, wm, speed, heading, g, variant, scaling):
+    """The report's shaping filter (``spectrum`` "report") or the fitted one (:mod:`shipcast.sea.rational_spectrum`)."""
+    if spectrum == "report":
+        return shaping_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, variant=variant, scaling=scaling)
+    try:
+        return rational_sea_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, model=spectrum)
+    except ValueError as exc:
+        raise ModelParameterError(str(exc)) from None
+
+
+def _force_fit(forces: str, group: str, *, speed, heading, wm, nmp_zeros, data) -> FittedForces | None:
+    if forces == "report":
+        return None
+    return fitted_forces(group, speed=speed, heading=heading, wm=wm, nmp_zeros=nmp_zeros, data=data)
+
+
 def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
                 sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
                 noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
-                nmp_zeros: bool = True, data: DD963 | None = None) -> StateSpace:
+                nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
+                forces: str = "report") -> StateSpace:
     """The 15-state heave-pitch model (eqs 51–60).
 
     Parameters
@@ -262,39 +336,54 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
     noise_scaling : "variance" (Var η = H²/16, default) or "peak-S0" (eq 46).
     nmp_zeros : False reflects the pitch moment's non-minimum-phase zero to −ωo (Fig 5.15);
         the state count stays 15 (the all-pass state becomes a cancelled mode).
+    spectrum : "report" (eq 51, default) or a fitted sea filter, "order8" | "order10"
+        (:mod:`shipcast.sea.rational_spectrum`; head to beam seas).
+    forces : "report" (eq 53, default) or "fitted" to the report-physics truth's transfer functions
+        (:mod:`shipcast.models.fitted_forces`; head to beam seas).
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
-    filt = shaping_filter(hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    _check_options(spectrum, forces, noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    ff = _force_fit(forces, "heave-pitch", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
     return _assemble(("heave-pitch",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros,
-                     data=d, group_name="heave-pitch", meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros))
+                     data=d, group_name="heave-pitch", ff=ff, meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
 
 
 def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
                   sea_variant: SeaVariant | str = SeaVariant.LISTING,
                   noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
-                  data: DD963 | None = None) -> StateSpace:
+                  data: DD963 | None = None, spectrum: str = "report", forces: str = "report") -> StateSpace:
     """The 16-state sway-roll-yaw model (eqs 61–72); same parameters as :func:`heave_pitch`.
 
     Raises ModelParameterError when |sin heading| < sin 1° (lateral group not excited).
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
-    filt = shaping_filter(hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    _check_options(spectrum, forces, noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    ff = _force_fit(forces, "sway-roll-yaw", speed=U, heading=phi, wm=w, nmp_zeros=True, data=d)
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
+    meta = _meta(U, phi, H, w, filt, **extra)
     return _assemble(("sway-roll-yaw",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=True, data=d,
-                     group_name="sway-roll-yaw", meta=_meta(U, phi, H, w, filt))
+                     group_name="sway-roll-yaw", meta=meta, ff=ff)
 
 
 def five_dof(*, speed: float, heading: float, hs: float, wm: float,
              sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
              noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
-             nmp_zeros: bool = True, data: DD963 | None = None) -> StateSpace:
+             nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
+             forces: str = "report") -> StateSpace:
     """Heave, pitch, sway, roll and yaw on one shared sea (26 states; see module docstring)."""
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
-    filt = shaping_filter(hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    _check_options(spectrum, forces, noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    ff = _force_fit(forces, "five-dof", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
     return _assemble(("heave-pitch", "sway-roll-yaw"), [_Sea("sea", filt)], speed=U, heading=phi, wm=w,
-                     nmp_zeros=nmp_zeros, data=d, group_name="five-dof",
-                     meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros))
+                     nmp_zeros=nmp_zeros, data=d, group_name="five-dof", ff=ff,
+                     meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
 
 
 def two_peak(group: str = "five-dof", *, speed: float, heading: float, hs: float, wm: float,

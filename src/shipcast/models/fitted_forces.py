@@ -148,7 +148,7 @@ def fitted_forces(group: str, *, speed: float, heading: float, wm: float, nmp_ze
         for j, dof in enumerate(dofs):
             weight = S * np.abs(X[:, j]) ** 2 / np.maximum(np.abs(Hs[:, j]) ** 2, 1e-300)
             fits[dof] = fit_force_rao(we, Hs[:, j], weight / weight.max(), order=order, omega_scale=u_pk * wm,
-                                      dof=dof, zero_at_origin=dof in _NO_RESTORING)
+                                      dof=dof, zero_at_origin=dof in _NO_RESTORING, min_pole=0.5 * float(we[0]))
     dofs = tuple(x for x in cols if x in fits)
     n = order * len(dofs)
     A = np.zeros((n, n))

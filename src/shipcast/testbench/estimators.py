@@ -58,7 +58,8 @@ def design_point(scn: Scenario) -> DesignPoint:
     return DesignPoint(speed_m_s=d.speed_m_s, heading_rad=d.heading_rad, hs_m=d.hs_m, wm_rad_s=d.wm_rad_s,
                        spectrum=s.spectrum, gamma=s.gamma, directions=filter_directions(scn),
                        spreading_s=s.spreading_s or None,
-                       station_keeping=station_keeping_setting(scn.truth.station_keeping))
+                       station_keeping=station_keeping_setting(scn.truth.station_keeping),
+                       sea_model=scn.filter.spectrum or "report", force_model=scn.filter.forces or "report")
 
 
 def channel_unit(channel: str) -> str:
@@ -111,9 +112,12 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
         if kind == "report-kf":
             est = ReportKF(mode=params.pop("mode", scn.filter.mode), noise_intensity=scn.filter_noise(),
                            sea_variant=scn.filter.sea_variant, keep_states=engine == "linear", **params)
+            design = est.design_point(design)
             knows = tuple(sorted(set(knows) | {"sea"}))
             record["design_point"] = {"speed_m_s": design.speed_m_s, "heading_rad": design.heading_rad,
                                       "hs_m": design.hs_m, "wm_rad_s": design.wm_rad_s}
+            if (design.sea_model, design.force_model) != ("report", "report"):
+                record["model"] = {"spectrum": design.sea_model, "forces": design.force_model}
         elif kind == "oracle":
             try:
                 model = vessel.truth_model(cfg)

@@ -26,6 +26,8 @@ from typing import Any, Literal, Mapping
 from shipcast import units
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
+from shipcast.models.fitted_forces import FORCE_MODELS
+from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
@@ -74,7 +76,7 @@ MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians
 SENSOR_PRESETS = ("report", "mru")
 
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
-_UNSET_WHEN_NONE = (("filter", "directions"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
+_UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter", "forces"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
                     ("truth", "station_keeping"))
 
 
@@ -278,6 +280,10 @@ class FilterSpec:
     #: S-175 only: number of sea directions of the short-crested filter model (None = derived: 1 for a
     #: long-crested truth sea, ``shipcast.models.s175.DEFAULT_DIRECTIONS`` when its spreading > 0)
     directions: int | None = None
+    #: the filter model's sea filter: None/"report" (eq 51) or the DD-963's fitted "order8" | "order10"
+    #: (shipcast.sea.rational_spectrum); and its force filters: None/"report" or "fitted" (shipcast.models.fitted_forces)
+    spectrum: str | None = None
+    forces: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "noise", dict(self.noise))
@@ -539,7 +545,7 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
 
 
 def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSpec:
-    _check_keys(ctx, t, (), ("mode", "sea_variant", "states", "noise", "design", "directions"))
+    _check_keys(ctx, t, (), ("mode", "sea_variant", "states", "noise", "design", "directions", "spectrum", "forces"))
     d = t.get("design", {})
     dctx = ctx.sub("design")
     _check_keys(dctx, d, (), ("speed", "heading", "hs", "wm"))
@@ -565,7 +571,9 @@ def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSp
                         "the filter model; remove the key")
     return FilterSpec(design=design, mode=_choice(ctx, t, "mode", ("steady", "time-varying"), "steady"),
                       sea_variant=sv, states=_str_list(ctx, t, "states"), noise=noise,
-                      directions=_number(ctx, t, "directions", None, lo=1, hi=15, integer=True))
+                      directions=_number(ctx, t, "directions", None, lo=1, hi=15, integer=True),
+                      spectrum=_choice(ctx, t, "spectrum", SPECTRUM_MODELS, None),
+                      forces=_choice(ctx, t, "forces", FORCE_MODELS, None))
 
 
 def _parse_predictor(ctx: _Ctx, t: Mapping) -> PredictorSpec:

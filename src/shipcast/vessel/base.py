@@ -43,7 +43,9 @@ class DesignPoint:
     ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested);
     ``station_keeping`` the mooring / DP system the filter model assumes (a
     :class:`~shipcast.hydro.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
-    the testbench passes the truth's own, so the model and the truth share it)."""
+    the testbench passes the truth's own, so the model and the truth share it); ``sea_model`` / ``force_model``
+    the reduced-order model's sea filter and force filters (``[filter] spectrum`` / ``forces``: "report", the
+    report's, or a fitted option a vessel may offer: the DD-963's "order8"/"order10" and "fitted")."""
 
     speed_m_s: float
     heading_rad: float
@@ -54,6 +56,8 @@ class DesignPoint:
     directions: int = 1
     spreading_s: float | None = None
     station_keeping: Any = "auto"
+    sea_model: str = "report"
+    force_model: str = "report"
 
 
 @runtime_checkable

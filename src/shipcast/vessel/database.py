@@ -123,6 +123,7 @@ class DatabaseVessel:
                                                     f"one of: {', '.join(DATABASE_SPECTRA)}")
         if s.sea_variant not in SEA_VARIANTS:
             raise VesselError("filter.sea_variant", f"unknown {s.sea_variant!r}")
+        _check_report_options(self.name, design)
         self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         if engine == "linear":
             return
@@ -189,6 +190,7 @@ class DatabaseVessel:
             raise VesselError("vessel.group", f"{group!r} is not modelled for the {self.name}; supported: "
                                               f"{', '.join(self.groups)}")
         d = design or DesignPoint(speed_m_s, heading_rad, hs_m, wm_rad_s, spectrum="jonswap")
+        _check_report_options(self.name, d)
         sk = self.station_keeping(group, speed_m_s=speed_m_s, setting=d.station_keeping)
         try:
             model, report = database_filter_model(self._held_database(sk), group=group, speed=speed_m_s, heading=heading_rad,
@@ -244,3 +246,14 @@ class DatabaseVessel:
         td.info["sea"]["eta_point_upwave_m"] = upwave_offset(db, database_heading(config.heading))
         td.info["vessel"] = self.name
         return td
+
+
+def _check_report_options(name: str, design: DesignPoint | None) -> None:
+    """A database model fits its forces to the database and weights them by the sea's own spectrum: the DD-963's
+    fitted sea and force options ([filter] spectrum / forces) do not apply to it."""
+    if design is None:
+        return
+    for key, value in (("spectrum", design.sea_model), ("forces", design.force_model)):
+        if value != "report":
+            raise VesselError(f"filter.{key}", f"{value!r} is an option of the DD-963's parametric model; the {name} "
+                                               "database model already fits its forces to the database: remove the key")

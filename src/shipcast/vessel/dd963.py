@@ -12,6 +12,8 @@ import numpy as np
 from .. import models
 from .. import truth as T
 from ..hydro.dd963 import load_dd963
+from ..models.fitted_forces import FORCE_MODELS
+from ..sea.rational_spectrum import SPECTRUM_MODELS
 from ..paths import model_file
 from ..truth.config import TruthConfig
 from ..truth.record import TruthData, TruthInterrupted, sea_component_arrays, truth_data_from_record
@@ -57,6 +59,20 @@ class DD963Vessel:
     # ------------------------------------------------------------------------------------------ checks
     def check(self, config: TruthConfig, design: DesignPoint | None, *, engine: str = "mujoco") -> None:
         check_group(self, config.group)
+        if design is not None:
+            if design.sea_model not in SPECTRUM_MODELS:
+                raise VesselError("filter.spectrum", f"unknown {design.sea_model!r}; choose one of: "
+                                                     f"{', '.join(SPECTRUM_MODELS)}")
+            if design.force_model not in FORCE_MODELS:
+                raise VesselError("filter.forces", f"unknown {design.force_model!r}; choose one of: "
+                                                   f"{', '.join(FORCE_MODELS)}")
+            fitted = [(k, v) for k, v in (("spectrum", design.sea_model), ("forces", design.force_model)) if v != "report"]
+            if fitted and design.speed_m_s * math.cos(design.heading_rad) < -1e-12:
+                key, value = fitted[0]
+                raise VesselError(f"filter.{key}", f"{value!r} is fitted for head to beam seas (U cos(heading) >= 0) "
+                                                   f"only; the design point is in following seas (heading "
+                                                   f"{math.degrees(design.heading_rad):.4g} deg at {design.speed_m_s:g} "
+                                                   "m/s): use 'report'")
         if config.station_keeping not in ("auto", "off"):
             raise VesselError("truth.station_keeping", "the DD-963 runs at forward speed on the report's models, "
                                                        "which have their own sway/yaw hydrodynamics: no station keeping "
@@ -75,11 +91,20 @@ class DD963Vessel:
     # ------------------------------------------------------------------------------------------ models
     def filter_model(self, group: str, *, speed_m_s: float, heading_rad: float, hs_m: float, wm_rad_s: float,
                      sea_variant: str | None = None, deck_point=None, design: DesignPoint | None = None):
-        """The report's parametric model (:func:`shipcast.models.build_model`) with deck outputs if asked."""
+        """The report's parametric model (:func:`shipcast.models.build_model`) with deck outputs if asked; the
+        design's ``sea_model`` / ``force_model`` choose the fitted sea and force filters instead of the report's."""
         kw = dict(speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
         if sea_variant:
             kw["sea_variant"] = sea_variant
-        model = models.build_model(group, **kw)
+        if design is not None and (design.sea_model, design.force_model) != ("report", "report"):
+            kw.update(spectrum=design.sea_model, forces=design.force_model)
+        try:
+            model = models.build_model(group, **kw)
+        except models.ModelParameterError as exc:
+            if "spectrum" in kw and ("spectrum" in str(exc) or "forces" in str(exc)):
+                raise VesselError("filter.spectrum" if str(exc).startswith("spectrum") else "filter.forces",
+                                  str(exc)) from None
+            raise
         if deck_point is not None:
             model = models.deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
         return model

@@ -66,16 +66,21 @@ def _target_errors(r: Result, dof: str, h: float, start_s: float) -> np.ndarray:
 
 def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = "mujoco",
                      progress: Callable[[str, int, int], None] | None = None,
-                     params: dict[str, dict] | None = None) -> ScenarioComparison:
-    """Run every estimator of ``estimators`` on one truth of ``scn`` and compare them (module doc)."""
+                     params: dict[str, dict] | None = None,
+                     kinds: dict[str, str] | None = None) -> ScenarioComparison:
+    """Run every estimator of ``estimators`` on one truth of ``scn`` and compare them (module doc).
+
+    ``params``: {row name: estimator params}; ``kinds``: {row name: estimator kind} for rows that are one kind
+    with different params (e.g. ``{"report-kf+order10": "report-kf"}``); a row's kind is its name otherwise."""
     params = params or {}
+    kinds = kinds or {}
     t0 = time.perf_counter()
     td = simulate_truth(scn, engine=engine, progress=progress)
     truth_s = time.perf_counter() - t0
     results: dict[str, Result] = {}
     for name in estimators:
         p = params.get(name, dict(scn.estimator.params) if name == scn.estimator.kind else {})
-        results[name] = run_scenario(scn, engine=engine, truth=td, estimator=name, estimator_params=p)
+        results[name] = run_scenario(scn, engine=engine, truth=td, estimator=kinds.get(name, name), estimator_params=p)
     start = max(r.scores["scoring_window"]["skip_s"] for r in results.values())
     any_r = next(iter(results.values()))
     t = any_r.arrays["t"]

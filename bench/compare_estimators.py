@@ -39,6 +39,27 @@ def mru_variant(name: str):
     return scenario_from_dict(d, source=f"{name} (MRU preset)")
 
 
+#: sections other bench scripts write into the same file between these markers (bench/compare_model_options.py)
+KEEP_BEGIN, KEEP_END = "<!-- section:", "<!-- end section:"
+
+
+def kept_sections(path: Path) -> list[str]:
+    """The marked sections of the file being regenerated, kept verbatim (each script owns its own section)."""
+    if not path.is_file():
+        return []
+    text = path.read_text()
+    out = []
+    start = text.find(KEEP_BEGIN)
+    while start >= 0:
+        end = text.find(KEEP_END, start)
+        if end < 0:
+            break
+        end = text.find("-->", end) + 3
+        out.append(text[start:end] + "\n")
+        start = text.find(KEEP_BEGIN, end)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=3600.0)
@@ -76,6 +97,7 @@ def main(argv=None) -> int:
               "| scenario | truth (s) | whole comparison (s) | µs per sample, each estimator |", "|---|---|---|---|"]
     for name, ts, wall, costs in timing:
         parts.append(f"| {name} | {ts:.2f} | {wall:.2f} | " + ", ".join(f"{k} {v:.1f}" for k, v in costs.items()) + " |")
+    parts += kept_sections(Path(args.out))
     Path(args.out).write_text("\n".join(parts) + "\n")
     print(f"wrote {args.out}")
     return 0

@@ -1,7 +1,7 @@
 """What the fitted sea filter and the fitted force filters buy the report's Kalman filter (issue 12, item 3).
 
-    PYTHONPATH=src .venv/bin/python bench/compare_model_options.py [--duration 3600] [--spectrum order10]
-        [--out docs/validation_model_options.md]
+    PYTHONPATH=src .venv/bin/python bench/compare_model_options.py [--duration S] [--spectrum order10]
+        [--out docs/validation_estimators.md]
 
 On the report-physics scenarios (heave-pitch and sway-roll-yaw at sea state 5) and the realistic
 short-crested one, ``report-kf`` with the report's model is compared with the same filter on the fitted
@@ -9,19 +9,34 @@ sea filter (``[filter] spectrum``), on the fitted force filters (``[filter] forc
 one truth per scenario (``shipcast.testbench.compare``: paired differences with SEs from the paired
 series' autocovariance).  Cells: RMS estimation error (SI), error/σ (RMS error over the filter's mean σ),
 NEES over the motions with its band, normalised prediction error at each horizon; the paired tables give
-X − report-kf (± SE) of the estimation RMS and of the normalised prediction error.  Writes the Markdown
-section to ``--out`` (docs/validation_estimators.md quotes it).
+X − report-kf (± SE) of the estimation RMS and of the normalised prediction error.  Before the tables,
+the fits themselves against their exact references.  Writes its section of ``--out`` between the markers
+``<!-- section: model-options -->`` … ``<!-- end section: model-options -->`` (replacing that section, or
+appending it); bench/compare_estimators.py keeps marked sections when it regenerates the file.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
+from shipcast import units
+from shipcast.hydro.dd963 import load_dd963
+from shipcast.models import build_model, force_rao
+from shipcast.models.fitted_forces import exact_force_transfer, fitted_forces
+from shipcast.sea.encounter import encounter_spectrum
+from shipcast.sea.rational_spectrum import rational_sea_filter
+from shipcast.sea.shaping import shaping_filter
+from shipcast.sea.spectra import bretschneider
 from shipcast.testbench.compare import compare_scenario
 from shipcast.testbench.scenario import load_scenario
+
+BEGIN, END = "<!-- section: model-options -->", "<!-- end section: model-options -->"
 
 SCENARIOS = ["dd963_hp_ss5_physics", "dd963_sry_ss5_physics", "dd963_sry_shortcrested_swell"]
 
@@ -73,17 +88,78 @@ def section(comp, names: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def fit_figures() -> str:
+    """The fits against their exact references at the two nominal conditions (sea state 5, ωm 0.72 rad/s)."""
+    g, hs, wm = load_dd963().g, 10 * units.FT, 0.72
+    conds = {"heave-pitch": dict(speed=21 * units.FT, heading=0.0),
+             "sway-roll-yaw": dict(speed=15.5 * units.FT, heading=math.radians(45.0))}
+    lines = ["Sea filter: one-sided density over the exact encounter Bretschneider density (eq 41, every branch), "
+             "at the sway-roll-yaw nominal condition (15.5 ft/s, 45°), and the largest |ln(S_model/S_exact)| where "
+             "the exact density is ≥ 1 % of its peak:", "",
+             "| sea filter | states | S/S_exact at ωe = 0.484 (roll resonance) | at 0.6 | at 0.9 | max \\|ln ratio\\| (≥ 1 % band) |",
+             "|---|---|---|---|---|---|"]
+    c = conds["sway-roll-yaw"]
+    we = np.linspace(0.3, 4.0, 3000)
+    ex = encounter_spectrum(we, lambda w: bretschneider(w, hs=hs, wm=wm), g=g, **c)
+    strong = ex >= 0.01 * ex.max()
+    pts = np.array([0.484, 0.6, 0.9])
+    ex_p = encounter_spectrum(pts, lambda w: bretschneider(w, hs=hs, wm=wm), g=g, **c)
+    filters = {"report": shaping_filter(hs=hs, wm=wm, g=g, variant="listing", **c)}
+    filters.update({m: rational_sea_filter(hs=hs, wm=wm, g=g, model=m, **c) for m in ("order8", "order10")})
+    for name, f in filters.items():
+        r = f.spectrum(pts) / ex_p
+        err = float(np.max(np.abs(np.log(f.spectrum(we[strong]) / ex[strong]))))
+        lines.append(f"| {name} | {f.A.shape[0]} | {r[0]:.3g} | {r[1]:.3g} | {r[2]:.3g} | {err:.3g} |")
+    lines += ["", "Force filters: |H_model/H_exact| at the encounter frequency of ωm (the spectral peak) and at the "
+                  "roll resonance, H_exact the report-physics truth's transfer function (eq 13: the report's functions "
+                  "at the wave frequency):", "",
+              "| group | ωe (rad/s) | DOF | report | fitted (order 4) |", "|---|---|---|---|---|"]
+    for group, c in conds.items():
+        ff = fitted_forces(group, wm=wm, **c)
+        for we_k in (wm + wm**2 * c["speed"] * math.cos(c["heading"]) / g, 0.484):
+            w = np.array([we_k])
+            exact = exact_force_transfer(group, w, wm=wm, **c)[0]
+            rep = force_rao(group, w, wm=wm, **c)[0]
+            fit = ff.transfer(w)[0]
+            for j, d in enumerate(ff.dofs):
+                lines.append(f"| {group} | {we_k:.3f} | {d} | {abs(rep[j] / exact[j]):.3f} | {abs(fit[j] / exact[j]):.4f} |")
+    lines += ["", "States of the filter model (report / +order10 / +fitted forces / both): heave-pitch "
+              + " / ".join(str(build_model("heave-pitch", hs=hs, wm=wm, **conds["heave-pitch"], **o).n_states)
+                           for o in ({}, {"spectrum": "order10"}, {"forces": "fitted"},
+                                     {"spectrum": "order10", "forces": "fitted"}))
+              + "; sway-roll-yaw "
+              + " / ".join(str(build_model("sway-roll-yaw", hs=hs, wm=wm, **conds["sway-roll-yaw"], **o).n_states)
+                           for o in ({}, {"spectrum": "order10"}, {"forces": "fitted"},
+                                     {"spectrum": "order10", "forces": "fitted"})) + ".", ""]
+    return "\n".join(lines) + "\n"
+
+
+INTRO = """## Fitted sea and force filters (issue 12, item 3)
+
+The report's reduced-order model makes two approximations that the report-physics truth does not
+(docs/validation_truth.md, attribution): its rational sea filter puts far too much energy below the
+encounter peak (157x the exact density at the roll resonance), and its force filters are the force
+transfer functions evaluated at the encounter frequency instead of the wave frequency (the head-sea heave
+force at the peak 2.4x too small).  Two options of `[filter]` (or `report-kf` params) replace them:
+`spectrum = "order10"` (a least-squares fit of the log encounter density, `shipcast.sea.rational_spectrum`)
+and `forces = "fitted"` (order-4 rational fits to the truth's exact transfer functions, weighted by the
+motion spectrum, `shipcast.models.fitted_forces`).  The defaults stay the report's.  Everything else about
+the filter is unchanged: designed at the truth's sea (the report's assumption), the sensors' noise.
+"""
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="s (default: each scenario's own)")
     ap.add_argument("--spectrum", default="order10")
-    ap.add_argument("--out", default="docs/validation_model_options.md")
+    ap.add_argument("--out", default="docs/validation_estimators.md")
     args = ap.parse_args(argv)
     var = variants(args.spectrum)
     names = list(var)
     cmd = "PYTHONPATH=src .venv/bin/python bench/compare_model_options.py" + (
         f" --duration {args.duration:g}" if args.duration else "") + f" --spectrum {args.spectrum}"
-    parts = [f"Generated by `{cmd}` (2-core development machine).", ""]
+    parts = [BEGIN, INTRO, f"Generated by `{cmd}` (2-core development machine).", "", "### The fits", "",
+             fit_figures(), "### What each buys on the testbench", ""]
     for name in SCENARIOS:
         scn = load_scenario(name)
         if args.duration:
@@ -92,7 +168,15 @@ def main(argv=None) -> int:
         comp = compare_scenario(scn, names, params=var, kinds={n: "report-kf" for n in names})
         parts.append(section(comp, names))
         print(f"{name}: {time.perf_counter() - t0:.1f} s", flush=True)
-    Path(args.out).write_text("\n".join(parts) + "\n")
+    parts.append(END)
+    block = "\n".join(parts)
+    out = Path(args.out)
+    text = out.read_text() if out.is_file() else ""
+    if BEGIN in text and END in text:
+        text = text[:text.index(BEGIN)] + block + text[text.index(END) + len(END):]
+    else:
+        text = text.rstrip("\n") + "\n\n" + block + "\n"
+    out.write_text(text)
     print(f"wrote {args.out}")
     return 0
 

@@ -30,7 +30,7 @@ from shipcast.hydro.dd963 import load_dd963
 from shipcast.models import build_model, force_rao
 from shipcast.models.fitted_forces import exact_force_transfer, fitted_forces
 from shipcast.sea.encounter import encounter_spectrum
-from shipcast.sea.rational_spectrum import rational_sea_filter
+from shipcast.sea.rational_spectrum import rational_sea_filter, spread_encounter_density
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import bretschneider
 from shipcast.testbench.compare import compare_scenario
@@ -110,6 +110,22 @@ def fit_figures() -> str:
         r = f.spectrum(pts) / ex_p
         err = float(np.max(np.abs(np.log(f.spectrum(we[strong]) / ex[strong]))))
         lines.append(f"| {name} | {f.A.shape[0]} | {r[0]:.3g} | {r[1]:.3g} | {r[2]:.3g} | {err:.3g} |")
+    spread = spread_encounter_density(pts / wm, a0=c["speed"] * wm / g, heading=c["heading"], s=4.0) * hs**2 / wm
+    err_pts = np.linspace(0.3, 4.0, 1500)
+    sp_grid = spread_encounter_density(err_pts / wm, a0=c["speed"] * wm / g, heading=c["heading"], s=4.0) * hs**2 / wm
+    strong_sp = sp_grid >= 0.01 * sp_grid.max()
+    lines += ["", "The same for a short-crested sea (cos-2s, s = 4, about the same mean heading: the realistic-sea "
+                  "scenario's wind sea), against its exact encounter density (`spread_encounter_density`, summed over "
+                  "directions; the fitted filter of a scenario with `[truth.sea] spreading` is fitted to it):", "",
+              "| sea filter | S/S_exact at ωe = 0.484 | at 0.6 | at 0.9 | max \\|ln ratio\\| (≥ 1 % band) |",
+              "|---|---|---|---|---|"]
+    short = dict(filters, **{"order10 (fitted to s = 4)": rational_sea_filter(hs=hs, wm=wm, g=g, model="order10",
+                                                                             spreading_s=4.0, **c)})
+    for name, f in short.items():
+        r = f.spectrum(pts) / spread
+        err = float(np.max(np.abs(np.log(f.spectrum(err_pts[strong_sp]) / sp_grid[strong_sp]))))
+        label = name if "fitted" in name else f"{name} (long-crested)"
+        lines.append(f"| {label} | {r[0]:.3g} | {r[1]:.3g} | {r[2]:.3g} | {err:.3g} |")
     lines += ["", "Force filters: |H_model/H_exact| at the encounter frequency of ωm (the spectral peak) and at the "
                   "roll resonance, H_exact the report-physics truth's transfer function (eq 13: the report's functions "
                   "at the wave frequency):", "",
@@ -143,7 +159,9 @@ transfer functions evaluated at the encounter frequency instead of the wave freq
 force at the peak 2.4x too small).  Two options of `[filter]` (or `report-kf` params) replace them:
 `spectrum = "order10"` (a least-squares fit of the log encounter density, `shipcast.sea.rational_spectrum`)
 and `forces = "fitted"` (order-4 rational fits to the truth's exact transfer functions, weighted by the
-motion spectrum, `shipcast.models.fitted_forces`).  The defaults stay the report's.  Everything else about
+motion spectrum, `shipcast.models.fitted_forces`).  In a short-crested sea (`[truth.sea] spreading`, which the
+design point carries) the sea filter is fitted to that sea's own encounter density, summed over directions;
+the forces are fitted at the mean heading.  The defaults stay the report's.  Everything else about
 the filter is unchanged: designed at the truth's sea (the report's assumption), the sensors' noise.
 """
 

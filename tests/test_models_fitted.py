@@ -90,9 +90,45 @@ def test_fitted_filter_realisation(fits):
         assert np.trapezoid(f.spectrum(grid), grid) == pytest.approx(HS**2 / 16, rel=1e-3)
 
 
+def test_short_crested_density_and_its_fit():
+    """The cos-2s sea's encounter density (exact bin averages over directions and wave frequencies) carries the variance,
+    tends to the long-crested one as s grows, and is far fuller below the peak; the order-10 filter fitted to it
+    follows it at the roll resonance, where the long-crested fit would miss it by a factor ~50."""
+    from shipcast.sea.rational_spectrum import exact_encounter_density, spread_encounter_density
+
+    a0 = SRY["speed"] * WM / G
+    grid = np.linspace(0.0, 12.0, 24001)
+    d4 = spread_encounter_density(grid, a0=a0, heading=SRY["heading"], s=4.0)
+    # ∫ S_e du = ∫ S dx = 1/16 (eq 39 over H²) less the waves outside the truth's band 0.4-6 ωm: e^{-1.25·6^-4}
+    # − e^{-1.25·0.4^-4} = 0.99904 of it (the bin averages are exact; the trapezoid over 0.0005 steps adds < 1e-4)
+    band_share = math.exp(-1.25 * 6.0**-4) - math.exp(-1.25 * 0.4**-4)
+    assert np.trapezoid(d4, grid) * 16 == pytest.approx(band_share, rel=1e-3)
+    # s = 400: directions within ~4° (σ_θ = √(2/s)); in head seas cos θ moves u by < 0.3 % (αx²θ²/2u), which moves the
+    # density by < 1 % about its peak: the long-crested density
+    u = np.array([1.2, 1.47, 1.8, 2.4])  # about the peak (u = 1.47) of the head-sea density, α = 0.47
+    a0_hp = HP["speed"] * WM / G
+    np.testing.assert_allclose(spread_encounter_density(u, a0=a0_hp, heading=0.0, s=400.0),
+                               exact_encounter_density(u, a0_hp), rtol=0.01)
+    u_roll = ROLL_RESONANCE / WM
+    full = float(spread_encounter_density(np.array([u_roll]), a0=a0, heading=SRY["heading"], s=4.0)[0])
+    long = float(exact_encounter_density(np.array([u_roll]), a0 * math.cos(SRY["heading"]))[0])
+    assert full / long > 20.0  # measured 48
+    f = rational_sea_filter(hs=HS, wm=WM, g=G, model="order10", spreading_s=4.0, **SRY)
+    ratio = float(f.spectrum(np.array([ROLL_RESONANCE]))[0]) / (full * HS**2 / WM)
+    print(f"short-crested (s = 4): spread/long-crested at the roll resonance {full / long:.1f}; fit/spread {ratio:.3f}; "
+          f"fit log errors rms {f.log_rms_error:.3f}, max {f.log_max_error:.3f}")
+    # the fuller flank is easier for a rational density than the exp(−1.25 x⁻⁴) cut-off: band rms log error 0.003,
+    # largest 0.026 (measured); bounds 0.02 and 0.08 (a factor 3 margin, for other conditions), 5 % at the resonance
+    assert f.log_rms_error <= 0.02 and f.log_max_error <= 0.08
+    assert ratio == pytest.approx(1.0, abs=0.05)
+    assert f.variance() == pytest.approx(HS**2 / 16, rel=1e-9)
+
+
 def test_fitted_filter_refuses_following_seas_and_unknown_names():
     with pytest.raises(SpectrumError, match=r"spectrum 'order10'.*head to beam seas.*alpha = -"):
         rational_sea_filter(hs=HS, wm=WM, speed=5.0, heading=math.radians(150.0), g=G, model="order10")
+    with pytest.raises(SpectrumError, match=r"spreading_s must be > 0 \(cos-2s exponent\), got -1"):
+        rational_sea_filter(hs=HS, wm=WM, g=G, model="order10", spreading_s=-1.0, **SRY)
     with pytest.raises(SpectrumError, match=r"spectrum must be one of order8, order10.*'order7'"):
         rational_sea_filter(hs=HS, wm=WM, speed=5.0, heading=0.0, g=G, model="order7")
     with pytest.raises(ModelParameterError, match=r"forces must be one of report, fitted, got 'exact'"):

@@ -305,12 +305,13 @@ def _check_options(spectrum: str, forces: str, noise_scaling) -> None:
                                   f"{NoiseScaling(noise_scaling).value!r} (eq 46) belongs to the report's filter")
 
 
-def _sea_filter(spectrum: str, *, hs, wm, speed, heading, g, variant, scaling):
+def _sea_filter(spectrum: str, *, hs, wm, speed, heading, g, variant, scaling, spreading_s=None):
     """The report's shaping filter (``spectrum`` "report") or the fitted one (:mod:`shipcast.sea.rational_spectrum`)."""
     if spectrum == "report":
         return shaping_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, variant=variant, scaling=scaling)
     try:
-        return rational_sea_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, model=spectrum)
+        return rational_sea_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, model=spectrum,
+                                   spreading_s=spreading_s)
     except ValueError as exc:
         raise ModelParameterError(str(exc)) from None
 
@@ -325,7 +326,7 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
                 sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
                 noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
                 nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
-                forces: str = "report") -> StateSpace:
+                forces: str = "report", spreading_s: float | None = None) -> StateSpace:
     """The 15-state heave-pitch model (eqs 51–60).
 
     Parameters
@@ -340,12 +341,16 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
         (:mod:`shipcast.sea.rational_spectrum`; head to beam seas).
     forces : "report" (eq 53, default) or "fitted" to the report-physics truth's transfer functions
         (:mod:`shipcast.models.fitted_forces`; head to beam seas).
+    spreading_s : the cos-2s exponent of a short-crested sea whose encounter density a fitted ``spectrum`` is
+        fitted to (None: long-crested); the report's filter and the force fits (at the mean heading) ignore it.
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
+                       spreading_s=spreading_s)
     ff = _force_fit(forces, "heave-pitch", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
+                                                       "spreading_s": spreading_s}
     return _assemble(("heave-pitch",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros,
                      data=d, group_name="heave-pitch", ff=ff, meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
 
@@ -353,7 +358,8 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
 def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
                   sea_variant: SeaVariant | str = SeaVariant.LISTING,
                   noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
-                  data: DD963 | None = None, spectrum: str = "report", forces: str = "report") -> StateSpace:
+                  data: DD963 | None = None, spectrum: str = "report", forces: str = "report",
+                  spreading_s: float | None = None) -> StateSpace:
     """The 16-state sway-roll-yaw model (eqs 61–72); same parameters as :func:`heave_pitch`.
 
     Raises ModelParameterError when |sin heading| < sin 1° (lateral group not excited).
@@ -361,9 +367,11 @@ def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
     _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
+                       spreading_s=spreading_s)
     ff = _force_fit(forces, "sway-roll-yaw", speed=U, heading=phi, wm=w, nmp_zeros=True, data=d)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
+                                                       "spreading_s": spreading_s}
     meta = _meta(U, phi, H, w, filt, **extra)
     return _assemble(("sway-roll-yaw",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=True, data=d,
                      group_name="sway-roll-yaw", meta=meta, ff=ff)
@@ -373,14 +381,16 @@ def five_dof(*, speed: float, heading: float, hs: float, wm: float,
              sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
              noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
              nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
-             forces: str = "report") -> StateSpace:
+             forces: str = "report", spreading_s: float | None = None) -> StateSpace:
     """Heave, pitch, sway, roll and yaw on one shared sea (26 states; see module docstring)."""
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
     _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
+                       spreading_s=spreading_s)
     ff = _force_fit(forces, "five-dof", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces}
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
+                                                       "spreading_s": spreading_s}
     return _assemble(("heave-pitch", "sway-roll-yaw"), [_Sea("sea", filt)], speed=U, heading=phi, wm=w,
                      nmp_zeros=nmp_zeros, data=d, group_name="five-dof", ff=ff,
                      meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))

@@ -24,7 +24,10 @@ Realisation (η, η̇ are states 0 and 1, as in the report's filter): section 0 
 their input, v − a_i ż − b_i z), cascaded upstream of it, the last one driven by w.  The noise therefore
 enters every section's second state; C G = 0 still holds for η (relative degree 2).
 
-Only head to beam seas (α ≥ 0): in following seas the encounter spectrum folds and has an integrable
+A short-crested sea (``spreading_s``, cos-2s) is fitted on its own encounter density, summed over directions
+(:func:`spread_encounter_density`), whose flank below the peak is far fuller than the long-crested one.
+
+Only head to beam seas (α ≥ 0) at the mean heading: in following seas the encounter spectrum folds and has an integrable
 singularity at the fold (:mod:`.encounter`), which no rational density represents; the builder raises
 :class:`~shipcast.sea.spectra.SpectrumError` there.  Pure math (numpy/scipy).
 """
@@ -42,7 +45,7 @@ from .shaping import alpha_parameter
 from .spectra import SpectrumError, check_sea_parameters
 
 __all__ = ["SPECTRUM_MODELS", "FIT_LEVEL", "RationalSeaFilter", "rational_sea_filter", "exact_encounter_density",
-           "spectrum_order", "encounter_band"]
+           "spectrum_order", "encounter_band", "spread_encounter_density"]
 
 #: the sea models a filter may name ([filter] spectrum): the report's filter, or a fit with 8 or 10 states
 SPECTRUM_MODELS = ("report", "order8", "order10")
@@ -50,6 +53,11 @@ SPECTRUM_MODELS = ("report", "order8", "order10")
 FIT_LEVEL = 1e-4
 #: above the peak the band ends where the exact spectrum falls to this fraction of its peak
 FIT_LEVEL_HIGH = 1e-2
+#: a short-crested sea's band starts at this fraction of its peak: the waves it overtakes (from behind, above
+#: g/(U|cos|)) leave a floor of about 2e-4 of the peak at low encounter frequency (45°, s = 4, 15.5 ft/s)
+FIT_LEVEL_SPREAD = 1e-3
+#: the short-crested density's waves run over this band of multiples of ωm (the truth's default band, 0.4–6 ωm)
+SPREAD_X_MIN, SPREAD_X_MAX = 0.4, 6.0
 _N_GRID = 600
 
 
@@ -84,11 +92,11 @@ def _log_model(p: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
     return out
 
 
-def encounter_band(alpha: float, *, low: float = FIT_LEVEL, high: float = FIT_LEVEL_HIGH) -> tuple[float, float, float]:
-    """(u_lo, u_peak, u_hi) of the exact encounter spectrum in u = ωe/ωm (α ≥ 0): the frequencies below and
-    above its peak where it falls to ``low`` and ``high`` of the peak (a grid search, step 0.002)."""
+def _band_of(density, *, low: float, high: float) -> tuple[float, float, float]:
+    """(u_lo, u_peak, u_hi) of a normalised density: the contiguous region around its peak where it is at least
+    ``low`` (below the peak) and ``high`` (above) of the peak (a grid search on u ∈ [0.05, 12], step 0.002)."""
     wide = np.linspace(0.05, 12.0, 6000)
-    Sw = exact_encounter_density(wide, alpha)
+    Sw = density(wide)
     i_pk = int(np.argmax(Sw))
     below = np.nonzero(Sw[:i_pk] < low * Sw[i_pk])[0]
     above = np.nonzero(Sw[i_pk:] < high * Sw[i_pk])[0]
@@ -97,12 +105,63 @@ def encounter_band(alpha: float, *, low: float = FIT_LEVEL, high: float = FIT_LE
     return u_lo, float(wide[i_pk]), u_hi
 
 
-def _fit_sections(alpha: float, n: int) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """(sections (m, 2) of (a, b) in u units, band (u_lo, u_hi), rms and max |log error| on the band)."""
+def encounter_band(alpha: float, *, low: float = FIT_LEVEL, high: float = FIT_LEVEL_HIGH) -> tuple[float, float, float]:
+    """(u_lo, u_peak, u_hi) of the exact long-crested encounter spectrum in u = ωe/ωm (α ≥ 0): the frequencies
+    below and above its peak where it falls to ``low`` and ``high`` of the peak (step 0.002)."""
+    return _band_of(lambda u: exact_encounter_density(u, alpha), low=low, high=high)
+
+
+def _cumulative(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """∫ S dx of eq (40) over H² ωm⁻¹ from 0 to x, the waves restricted to [lo, hi]: (1/16) e^{−1.25 x⁻⁴} in closed form."""
+    xc = np.clip(x, lo, hi)
+    return np.exp(-1.25 * xc**-4.0) / 16.0
+
+
+def spread_encounter_density(u, *, a0: float, heading: float, s: float, x_min: float = SPREAD_X_MIN,
+                             x_max: float = SPREAD_X_MAX, n_theta: int = 360, bin_width: float = 0.005) -> np.ndarray:
+    """S_e ωm / H² in u = |ωe|/ωm of a short-crested Bretschneider sea, cos-2s spreading D(θ) ∝ cos^{2s}(θ/2)
+    about the mean relative heading ``heading`` (rad), ``a0`` = U ωm / g.
+
+    A wave of frequency x = ω/ωm from direction φ + θ meets the ship at u = |x + a x²|, a = a0 cos(φ + θ) (eq 12),
+    which folds for the directions from behind (a < 0: a rising branch up to u = 1/(4|a|), a falling one back to 0
+    at x = 1/|a|, and the overtaken waves beyond).  The density is the exact average over each u-bin of width
+    ``bin_width``: the wave variance whose u falls in the bin, ∫ S dx over each branch's x-interval (closed form,
+    :func:`_cumulative`), summed over the branches and over ``n_theta`` directions weighted by D(θ) dθ, divided by
+    the bin width; read at ``u`` by linear interpolation between bin centres.  Why bins: summed over directions,
+    the folds' integrable singularities (:mod:`.encounter`) sit at a different u for each direction, and a bin
+    average has none.  The waves run over x ∈ [``x_min``, ``x_max``] (the truth's default band, 0.4–6 ωm).
+    """
+    th = np.linspace(-math.pi, math.pi, n_theta, endpoint=False)
+    D = np.cos(th / 2.0) ** (2.0 * s)
+    D /= D.sum()
+    a = (a0 * np.cos(heading + th))[:, None]
+    edges = np.arange(0.0, 12.0 + bin_width, bin_width)[None, :]
+    F = lambda x: _cumulative(x, x_min, x_max)  # noqa: E731
+    mass = np.zeros((th.size, edges.size))  # cumulative variance below each edge, per direction
+    ahead = a[:, 0] >= 0.0
+    aa = a[ahead]
+    mass[ahead] = F(2.0 * edges / (1.0 + np.sqrt(1.0 + 4.0 * aa * edges)))  # eq (42), one branch
+    b = -a[~ahead]
+    if b.size:
+        u_top = 1.0 / (4.0 * b)  # the fold
+        uc = np.minimum(edges, u_top)
+        root = np.sqrt(np.maximum(1.0 - 4.0 * b * uc, 0.0))
+        x1 = 2.0 * uc / (1.0 + root)  # rising branch: x from 0 to 1/(2b)
+        x2 = (1.0 + root) / (2.0 * b)  # falling branch: x from 1/(2b) down to 1/b as u rises from u_top to 0
+        x3 = (1.0 + np.sqrt(1.0 + 4.0 * b * edges)) / (2.0 * b)  # overtaken: x from 1/b up
+        mass[~ahead] = F(x1) + (F(1.0 / b) - F(x2)) + (F(x3) - F(1.0 / b))
+    dens = (D[:, None] * np.diff(mass, axis=1)).sum(axis=0) / bin_width
+    centres = 0.5 * (edges[0, 1:] + edges[0, :-1])
+    return np.interp(np.asarray(u, dtype=float), centres, dens)
+
+
+def _fit_sections(density, n: int, *, low: float) -> tuple[np.ndarray, np.ndarray, float, float, float]:
+    """(sections (m, 2) of (a, b) in u units, band (u_lo, u_hi), rms and max |log error| on the band, u_peak)
+    of the fit of a normalised ``density`` (a callable of u)."""
     k = n - 2
-    u_lo, u_pk, u_hi = encounter_band(alpha)
+    u_lo, u_pk, u_hi = _band_of(density, low=low, high=FIT_LEVEL_HIGH)
     u = np.linspace(u_lo, u_hi, _N_GRID)
-    y = np.log(exact_encounter_density(u, alpha))
+    y = np.log(density(u))
 
     def resid(p):
         r = _log_model(p, u, k) - y
@@ -119,7 +178,7 @@ def _fit_sections(alpha: float, n: int) -> tuple[np.ndarray, np.ndarray, float, 
                 best = r
     e = resid(best.x)
     sections = np.exp(best.x).reshape(m, 2)
-    return sections, np.array([u_lo, u_hi]), float(np.sqrt(np.mean(e**2))), float(np.max(np.abs(e)))
+    return sections, np.array([u_lo, u_hi]), float(np.sqrt(np.mean(e**2))), float(np.max(np.abs(e))), u_pk
 
 
 @dataclass(frozen=True)
@@ -147,6 +206,7 @@ class RationalSeaFilter:
     wm: float
     variant: str
     scaling: str = "variance"
+    spreading_s: float | None = None
     gamma: float | None = None
     beta: float | None = None
 
@@ -196,10 +256,15 @@ def _realise(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rational_sea_filter(*, hs: float, wm: float, speed: float, heading: float, g: float,
-                        model: str = "order10") -> RationalSeaFilter:
+                        model: str = "order10", spreading_s: float | None = None) -> RationalSeaFilter:
     """The fitted sea filter of ``model`` ("order8" | "order10") for a Bretschneider sea.
 
-    ``hs`` m, ``wm`` rad/s, ``speed`` m/s, ``heading`` rad (the report's φ, 0 = head seas), ``g`` m/s².
+    ``hs`` m, ``wm`` rad/s, ``speed`` m/s, ``heading`` rad (the report's φ, 0 = head seas; the mean heading of a
+    short-crested sea), ``g`` m/s², ``spreading_s``: None for a long-crested sea, else the cos-2s exponent s of a
+    short-crested one, whose encounter density (:func:`spread_encounter_density`) the filter is fitted to: its
+    flank below the peak is far fuller (the waves from abeam and behind meet the ship at lower ωe; at the DD-963's
+    roll resonance, 45°, s = 4, about 48 times the long-crested density).  Its band starts where it falls to
+    :data:`FIT_LEVEL_SPREAD` of its peak (above the floor of the overtaken waves).
     Raises SpectrumError for following seas (cos φ < 0 at speed; see the module docstring).
     """
     hs, wm = check_sea_parameters(hs=hs, wm=wm)
@@ -209,12 +274,22 @@ def rational_sea_filter(*, hs: float, wm: float, speed: float, heading: float, g
         raise SpectrumError(f"spectrum {model!r}: the fitted sea filter covers head to beam seas (alpha = "
                             f"U wm cos(heading)/g >= 0), got alpha = {alpha:.4g} (speed {speed:g} m/s, heading "
                             f"{heading:.4g} rad): the encounter spectrum folds in following seas; use 'report'")
-    sections_u, band_u, rms, mx = _fit_sections(alpha, n)
+    if spreading_s is None:
+        sections_u, band_u, rms, mx, u_pk = _fit_sections(lambda u: exact_encounter_density(u, alpha), n,
+                                                          low=FIT_LEVEL)
+    else:
+        s = float(spreading_s)
+        if not (math.isfinite(s) and s > 0):
+            raise SpectrumError(f"spreading_s must be > 0 (cos-2s exponent), got {spreading_s!r}")
+        grid = np.linspace(0.0, 12.0, 4801)
+        table = spread_encounter_density(grid, a0=speed * wm / g, heading=heading, s=s)  # the histogram, once
+        sections_u, band_u, rms, mx, u_pk = _fit_sections(lambda u: np.interp(u, grid, table), n,
+                                                          low=FIT_LEVEL_SPREAD)
     sections = sections_u * np.array([wm, wm**2])  # a in rad/s, b in rad²/s²
     A, b = _realise(sections)
     X = sla.solve_continuous_lyapunov(A, -(b @ b.T))
     intensity = (hs**2 / 16.0) / float(X[0, 0])  # eq (39): Var(η) = H²/16
-    u_pk = encounter_band(alpha)[1]
     return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=n - 2,
                              band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
-                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=model)
+                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=model,
+                             spreading_s=None if spreading_s is None else float(spreading_s))

@@ -98,6 +98,8 @@ class DD963Vessel:
             kw["sea_variant"] = sea_variant
         if design is not None and (design.sea_model, design.force_model) != ("report", "report"):
             kw.update(spectrum=design.sea_model, forces=design.force_model)
+            if design.sea_model != "report" and design.spreading_s:
+                kw["spreading_s"] = design.spreading_s  # fitted to the short-crested sea's own encounter density
         try:
             model = models.build_model(group, **kw)
         except models.ModelParameterError as exc:

@@ -9,6 +9,11 @@ the significant wave height H (m) and the modal frequency ωm (rad/s), and retur
 * :func:`five_dof` — both groups on one sea (25 states, see below).
 * :func:`two_peak` — a second sea filter for swell (the report's chapter-4 case).
 
+Options of the first three (defaults: the report's): ``spectrum`` "order8" | "order10", a sea filter of 8 or
+10 states fitted to the exact encounter spectrum (:mod:`shipcast.sea.rational_spectrum`), and ``forces``
+"fitted", force filters fitted to the report-physics truth's transfer functions
+(:mod:`shipcast.models.fitted_forces`), each DOF's driven by η; the ship block is the report's.
+
 Five-DOF: the remark after eq (31) says the lateral forces take the same non-minimum-phase
 all-pass (s − ωo)/(s + ωo) as pitch when all five motions are modelled together.  The lateral
 filters are driven by (s − ωo)/(s + ωo) η̇ = η̇ − 2ωo η + 2ωo² η/(s + ωo), and η/(s + ωo) is
@@ -352,7 +357,8 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
     extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
                                                        "spreading_s": spreading_s}
     return _assemble(("heave-pitch",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros,
-                     data=d, group_name="heave-pitch", ff=ff, meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
+                     data=d, group_name="heave-pitch", ff=ff,
+                     meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
 
 
 def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,

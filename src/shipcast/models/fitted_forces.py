@@ -106,8 +106,8 @@ class FittedForces:
         """The realised filters' F/η at s = iωe: (len, ndof) complex (from A, b and the rows)."""
         we = np.atleast_1d(np.asarray(omega_e, dtype=float))
         n = self.n_states
-        Z = np.linalg.solve(1j * we[:, None, None] * np.eye(n)[None] - self.A[None], np.broadcast_to(self.b, (we.size, n))
-                            [:, :, None])[:, :, 0]
+        rhs = np.broadcast_to(self.b, (we.size, n))[:, :, None]
+        Z = np.linalg.solve(1j * we[:, None, None] * np.eye(n)[None] - self.A[None], rhs)[:, :, 0]
         return np.stack([Z @ self.rows[d][:n] + self.rows[d][n] for d in self.dofs], axis=1)
 
     def summary(self) -> dict:

@@ -11,8 +11,10 @@ by least squares on the log density, so the flank below the peak can rise as ωe
 
 * the fit is made in the normalised encounter frequency u = ωe/ωm, where the exact spectrum depends on
   α = U ωm cos φ / g alone (x = ω/ωm, u = x + αx², S_e ωm/H² = (1.25/4) x⁻⁵ e^{−1.25 x⁻⁴}/(1 + 2αx));
-* the fit band is where the exact S_e is at least :data:`FIT_LEVEL` (10⁻⁴) of its peak, on a uniform
-  grid in u; the residual is log S_model − log S_e with its mean removed (the scale is set afterwards);
+* the fit band runs from where the exact S_e falls to :data:`FIT_LEVEL` (10⁻⁴) of its peak below the peak
+  (the steep flank, where the DD-963's roll resonance sits) to where it falls to :data:`FIT_LEVEL_HIGH`
+  (10⁻²) above it, on a uniform grid in u; the residual is log S_model − log S_e with its mean removed (the
+  scale is set afterwards); scipy's least_squares (Levenberg–Marquardt) from a fixed grid of 9 starts;
 * every a_i, b_i is the exponential of a free parameter (a, b > 0), so every section, and hence the
   filter, is stable; the zeros are at s = 0 only (none in the right half-plane: the minimum-phase
   spectral factor of a density whose zeros are at ω = 0);
@@ -27,8 +29,8 @@ enters every section's second state; C G = 0 still holds for η (relative degree
 A short-crested sea (``spreading_s``, cos-2s) is fitted on its own encounter density, summed over directions
 (:func:`spread_encounter_density`), whose flank below the peak is far fuller than the long-crested one.
 
-Only head to beam seas (α ≥ 0) at the mean heading: in following seas the encounter spectrum folds and has an integrable
-singularity at the fold (:mod:`.encounter`), which no rational density represents; the builder raises
+Only head to beam seas (α ≥ 0) at the mean heading: in following seas the encounter spectrum folds and has an
+integrable singularity at the fold (:mod:`.encounter`), which no rational density represents; the builder raises
 :class:`~shipcast.sea.spectra.SpectrumError` there.  Pure math (numpy/scipy).
 """
 

@@ -269,3 +269,16 @@ def test_vessel_refuses_fitted_options_in_following_seas():
     dp = DesignPoint(speed_m_s=4.7, heading_rad=math.radians(135.0), hs_m=HS, wm_rad_s=WM, force_model="fitted")
     with pytest.raises(VesselError, match=r"filter.forces: 'fitted' is fitted for head to beam seas.*heading 135 deg"):
         DD963Vessel().check(cfg, dp)
+    # the same refusal where the filter model is built (a report-kf param can ask for it after the scenario's check)
+    with pytest.raises(VesselError, match=r"filter.spectrum: spectrum 'order10': the fitted sea filter covers head to "
+                                          r"beam seas .*alpha = -"):
+        DD963Vessel().filter_model("sway-roll-yaw", speed_m_s=4.7, heading_rad=math.radians(135.0), hs_m=HS,
+                                   wm_rad_s=WM, design=DesignPoint(4.7, math.radians(135.0), HS, WM, sea_model="order10"))
+
+
+def test_report_kf_option_params_are_checked():
+    from shipcast.estimation.protocol import EstimatorError
+    from shipcast.estimation.report_kf import ReportKF
+
+    with pytest.raises(EstimatorError, match=r"estimator 'report-kf': spectrum must be a model name \(a string\), got 10"):
+        ReportKF(spectrum=10)

@@ -58,7 +58,7 @@ class ReportKF:
         self.model: StateSpace | None = None
         self.design: DiscreteFilter | None = None
 
-    def design_point(self, design):
+    def with_model_options(self, design):
         """``design`` (a :class:`~shipcast.vessel.DesignPoint`) with this filter's ``spectrum`` / ``forces`` where given."""
         if design is None:
             return None
@@ -69,7 +69,7 @@ class ReportKF:
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
         model = self._model_given
         if model is None:
-            d = self.design_point(ctx.design)
+            d = self.with_model_options(ctx.design)
             if d is None or ctx.vessel_object is None:
                 raise EstimatorError(f"estimator {self.name!r}: needs a design point and a vessel to build its model")
             dp = ctx.deck_points[0] if ctx.deck_points else None

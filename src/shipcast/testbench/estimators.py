@@ -112,7 +112,7 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
         if kind == "report-kf":
             est = ReportKF(mode=params.pop("mode", scn.filter.mode), noise_intensity=scn.filter_noise(),
                            sea_variant=scn.filter.sea_variant, keep_states=engine == "linear", **params)
-            design = est.design_point(design)
+            design = est.with_model_options(design)
             knows = tuple(sorted(set(knows) | {"sea"}))
             record["design_point"] = {"speed_m_s": design.speed_m_s, "heading_rad": design.heading_rad,
                                       "hs_m": design.hs_m, "wm_rad_s": design.wm_rad_s}

@@ -102,11 +102,11 @@ class DD963Vessel:
                 kw["spreading_s"] = design.spreading_s  # fitted to the short-crested sea's own encounter density
         try:
             model = models.build_model(group, **kw)
-        except models.ModelParameterError as exc:
-            if "spectrum" in kw and ("spectrum" in str(exc) or "forces" in str(exc)):
-                raise VesselError("filter.spectrum" if str(exc).startswith("spectrum") else "filter.forces",
-                                  str(exc)) from None
-            raise
+        except models.ModelParameterError as exc:  # an option's refusal names the option's key
+            key = next((k for k in ("spectrum", "forces") if "spectrum" in kw and str(exc).startswith(k)), None)
+            if key is None:
+                raise
+            raise VesselError(f"filter.{key}", str(exc)) from None
         if deck_point is not None:
             model = models.deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
         return model

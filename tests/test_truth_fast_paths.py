@@ -85,8 +85,12 @@ def test_fast_loops_match_the_coupling(group, nonlinear):
         scale = np.max(np.abs(want))
         err = np.max(np.abs(got - want)) / scale
         print(f"\n{group} {'nonlinear' if nonlinear else 'linear'} {name}: max |fast - reference| / max |reference| = {err:.1e}")
-        # largest on the held DOFs, whose accelerations are themselves round-off (~1e-11 m/s²)
-        assert err < 1e-9, (name, err)
+        # The two paths solve the same system and differ in summation order only (one product L w against
+        # −[C B] z and the hold law apart; the wrench in floats against the coupling's), a few ulps per step.
+        # With the held DOFs substituted exactly (held rows s·e_h, truth.coupling's module doc) the solve
+        # keeps those ulps ulps: measured ≤ 5e-15 over 6000 steps; 1e-12 leaves 200x for other BLAS builds.
+        # (With held rows e_h the nonlinear accelerations differed by up to 2.6e-10.)
+        assert err < 1e-12, (name, err)
 
 
 def test_model_consistent_recursion_matches_the_step_loop():

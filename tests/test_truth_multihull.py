@@ -8,6 +8,7 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 import pytest
+from scipy.linalg.lapack import dgesv, dgetrf
 
 from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate
 from shipcast.truth.multihull import (MultiHullError, MultiHullSimulator, _mass_gather_index, build_multihull_model,
@@ -76,26 +77,50 @@ def test_report_physics_hulls_equal_the_single_hull_truth():
     recs = simulate_many(cfgs, [np.random.default_rng(20 + i) for i in range(len(cfgs))])
     for i, c in enumerate(cfgs):
         ref = simulate(c, np.random.default_rng(20 + i))
+        # Both loops solve the same 6x6 system each step; they differ only in the order of a few sums (the
+        # right-hand side as one (K, 18) x (18, 6) product against the single loop's (6, 18) x (18,), numpy's
+        # arctan2/arcsin against libm's, mj_mulM against a dense product, the rearranged wrench), each a few
+        # ulps per step.  With the held DOFs substituted exactly (held rows s·e_h, truth.coupling's module
+        # doc; test_held_rows_are_their_own_pivots below) the solve amplifies those ulps only by the free
+        # block's condition, so every signal, accelerations included, agrees to ~1e-14 (measured ≤ 7e-15 over
+        # these 2000 steps).  The bound is the issue's 1e-12; with held rows e_h (s = 1) the accelerations
+        # differed by 2.3e-12 and this assertion failed.
         for name, v in ref.truth.items():
-            if name.endswith(".acc"):
-                continue
             assert _rel(recs[i].truth[name], v) <= 1e-12, name
         for name, v in ref.measured.items():
             assert _rel(recs[i].measured[name], v) <= 1e-12, name
-        # The recorded acceleration is MuJoCo's qacc = M_RB⁻¹(Q − b) with Q = M_RB a + b, a the solution of
-        # (M_RB + A) a = rhs: a round trip through two 6x6 solves, each with a forward error of ~ε·κ
-        # (Higham, Accuracy and Stability, §7.1).  The K-hull loop solves with numpy's batched LAPACK and the
-        # single loop with scipy's dgesv (different builds round differently), so the two accelerations may
-        # differ by up to the sum of both computations' bounds: 2·2·ε·(κ(M_RB) + κ(M_RB + A)) ≈ 3e-12
-        # relative; positions and velocities, integrals of it, agree to ~1e-14 (above).
-        sim = HullSimulator(group=c.group, speed=c.speed, heading=c.heading, dt=c.dt, physics=c.physics)
-        f = sim.free
-        kappa = np.linalg.cond(sim.M6) + np.linalg.cond((sim.M6 + sim.A6)[np.ix_(f, f)])
-        tol = 4.0 * np.finfo(float).eps * kappa
-        assert 1e-12 < tol < 1e-11
-        for name, v in ref.truth.items():
-            if name.endswith(".acc"):
-                assert _rel(recs[i].truth[name], v) <= tol, name
+        assert _rel(recs[i].qpos, ref.qpos) <= 1e-12
+
+
+@pytest.mark.parametrize("group", ["five-dof", "heave-pitch", "sway-roll-yaw"])
+def test_held_rows_are_their_own_pivots(group):
+    """The held rows s·e_h of (M_RB + A) a = rhs pivot on themselves, so the 6x6 solve substitutes the prescribed
+    accelerations exactly and pivots only among the free rows (truth.coupling's module doc)."""
+    sim = HullSimulator(group=group, speed=5.0, heading=1.0, dt=0.01, physics=Physics())
+    c, h = sim.coupling, sim.held
+    s = c.held_scale
+    assert s == 2.0 ** round(math.log2(s)) and s >= 64 * (np.linalg.norm(sim.M6) + np.linalg.norm(sim.A6))
+    rng = np.random.default_rng(4)
+    M = np.zeros((6, 6))
+    for _ in range(20):  # random attitudes and right-hand sides of the loop's magnitudes
+        q = rng.standard_normal(4)
+        sim.data.qpos[3:7] = q / np.linalg.norm(q)
+        mujoco.mj_forward(sim.model, sim.data)
+        mujoco.mj_fullM(sim.model, sim.data, M)
+        S = M + c.A
+        S[h, :] = 0.0
+        S[h, h] = s
+        _, piv, _ = dgetrf(S)
+        assert all(piv[i] == i for i in h), piv  # LAPACK's partial pivoting keeps each held row for its column
+        a_h = rng.standard_normal(len(h)) * 1e-3
+        rhs = rng.standard_normal(6) * np.array([1e5, 1e5, 1e6, 1e6, 1e8, 1e7])
+        rhs[h] = s * a_h
+        assert np.array_equal(dgesv(S, rhs)[2][h], a_h)  # (s·a_h) / s: exact for a power of two
+    # the old held rows e_h (s = 1): surge's column pivots on the pitch row (-9.8e6 kg·m against 1), which is
+    # what folded the pitch equation into every row and cost ~1e-12 in the accelerations
+    S[h, h] = 1.0
+    if group == "five-dof":
+        assert dgetrf(S)[1][0] != 0
 
 
 def test_bad_inputs_are_named():

@@ -43,6 +43,18 @@ rather than solved for (the truth holds surge, and the DOFs of the other motion 
 Their rows of the system are replaced by a_h = ``held_acc``; the wrench still includes the
 force that holds them, so MuJoCo's qacc equals the prescribed value there too.
 
+A held row is s·a_h = s·held_acc, not a_h = held_acc: s (``held_scale``) is a power of two above
+every entry the LU can meet in that column (:func:`held_pivot_scale`).  With s = 1 LAPACK's partial
+pivoting takes a free row as the pivot of a held column (DD-963 surge: the pitch row's −9.8e6 kg·m
+against the held row's 1), so the pitch equation is folded into every row and the free DOFs'
+accelerations carry a rounding error ~ε·κ(M_RB + A) ≈ 1e-12 relative instead of ~1e-15: large
+enough that one ulp of difference anywhere in a step (a product summed in another order) moved
+heave and pitch acceleration by 2e-12 (tests/test_truth_multihull.py).  With s the held row is the
+pivot and eliminates its column exactly (multipliers S_ih/s and the right-hand side s·a_h are exact
+in binary floating point), i.e. the prescribed a_h is substituted exactly and the LU pivots only
+among the free rows: the solve of the free block with the held accelerations moved to the
+right-hand side, in one dgesv of the 6×6 system.
+
 Added-mass frame
 ----------------
 ``frame="generalized"``: A is constant in MuJoCo's free-joint coordinates.
@@ -64,13 +76,15 @@ API (stable; the S-175 Cummins truth reuses it with A = A∞)
 from __future__ import annotations
 
 import logging
+import math
 from typing import Literal, Sequence
 
 import mujoco
 import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
 
-__all__ = ["CouplingError", "AddedMassCoupling", "generalized_to_xfrc", "xfrc_to_generalized", "free_body_dofs"]
+__all__ = ["CouplingError", "AddedMassCoupling", "generalized_to_xfrc", "xfrc_to_generalized", "free_body_dofs",
+           "held_pivot_scale"]
 
 LOG = logging.getLogger(__name__)
 
@@ -93,6 +107,21 @@ def free_body_dofs(model: mujoco.MjModel, body: str | int) -> slice:
         raise CouplingError(f"body {body!r} must have exactly one free joint")
     adr = int(model.body_dofadr[bid])
     return slice(adr, adr + 6)
+
+
+def held_pivot_scale(rigid_mass: np.ndarray, added_mass: np.ndarray) -> float:
+    """The power of two s that scales a held row e_h of the 6×6 system (M_RB + A) a = rhs (module doc).
+
+    ``rigid_mass`` M_RB and ``added_mass`` A, (6, 6) SI, at any attitude: their Frobenius norms do not
+    change when the hull rotates (the rotation only rotates their 3×3 blocks), so ‖M_RB‖_F + ‖A‖_F
+    bounds every entry of the system at every step.  Partial pivoting bounds the growth of an entry
+    before its column's turn by 2^(n−1) = 32 for n = 6, so s = the power of two ≥ 64 (‖M_RB‖_F + ‖A‖_F)
+    is always the pivot of its column.  A power of two, so s·a_h and S_ih / s are exact.
+    """
+    bound = 64.0 * (float(np.linalg.norm(rigid_mass)) + float(np.linalg.norm(added_mass)))
+    if not (math.isfinite(bound) and bound > 0.0):
+        raise CouplingError(f"the mass matrices must be finite and not both zero; their norm bound is {bound!r}")
+    return math.ldexp(1.0, math.frexp(bound)[1])
 
 
 def generalized_to_xfrc(model: mujoco.MjModel, data: mujoco.MjData, body: str | int, Q: np.ndarray,
@@ -171,9 +200,15 @@ class AddedMassCoupling:
         self._c = model.body_ipos[self.body].copy()  # COM in the body frame (r = R c)
         self._cl = tuple(float(v) for v in self._c)
         self._Rflat = data.xmat[self.body]
-        # flat indices of the held rows of the 6x6 system and the identity values they get
+        # the held rows' scale s (module doc), from M_RB at the model's reference pose
+        scratch = mujoco.MjData(model)
+        mujoco.mj_forward(model, scratch)
+        M0 = np.zeros((6, 6))
+        mujoco.mj_fullM(model, scratch, M0)
+        self.held_scale = held_pivot_scale(M0, A)
+        # flat indices of the held rows of the 6x6 system and the values s·e_h they get
         self._held_flat = np.array([6 * i + j for i in held for j in range(6)], dtype=int)
-        self._held_vals = np.array([1.0 if i == j else 0.0 for i in held for j in range(6)])
+        self._held_vals = np.array([self.held_scale if i == j else 0.0 for i in held for j in range(6)])
 
     # ------------------------------------------------------------------ pieces
     def mass_matrix(self) -> np.ndarray:
@@ -198,10 +233,10 @@ class AddedMassCoupling:
         rhs = self._rhs
         np.subtract(tau, self._bias, out=rhs)
         if self._held_flat.size:
-            # held rows -> identity rows; np.put with precomputed flat indices is one call instead of
-            # two fancy-index assignments (speed; bench/bench_truth.py)
+            # held rows -> s·e_h, right-hand side s·a_h (module doc); np.put with precomputed flat indices
+            # is one call instead of two fancy-index assignments (speed; bench/bench_truth.py)
             np.put(S, self._held_flat, self._held_vals)
-            np.put(rhs, self.held, 0.0 if held_acc is None else held_acc)
+            np.put(rhs, self.held, 0.0 if held_acc is None else self.held_scale * np.asarray(held_acc, dtype=float))
         # LAPACK dgesv directly: the same LU solve as np.linalg.solve without its gufunc overhead
         # (~4 µs instead of ~6-17 µs for a 6x6; bench/bench_truth.py)
         lu, piv, x, info = _dgesv(S, rhs)

@@ -27,11 +27,11 @@ it follows MuJoCo's layout whatever it is).  The centre-of-mass wrench f = Q_lin
 Q_lin is computed as R (Q_rot − c × Rᵀ Q_lin) on component-major copies (see ``_wrench_fn``).
 
 Equality (tests/test_truth_multihull.py): each hull's record equals :func:`shipcast.truth.simulate` of its
-config and seed to round-off, not to the bit: the products are summed in other orders than the single
-loop's (``mj_mulM``, the rearranged wrench, batched LAPACK against scipy's dgesv).  Measured: model-
-consistent ≤ 2e-14 relative on every signal; report physics ≤ 3e-14 on positions, velocities and
-measurements and ~1.5e-12 on accelerations (the round trip a → Q → qacc through two 6×6 solves, bounded
-by ~4 ε (κ(M_RB) + κ(M_RB + A)) ≈ 3e-12).
+config and seed to round-off, not to the bit: a few products are summed in other orders than the single
+loop's (the right-hand side as one (K, ·) product, ``mj_mulM``, the rearranged wrench; numpy's arctan2 and
+arcsin against libm's).  The nonlinear solve uses the same system as the single loop, held rows s·e_h
+included (``HullSimulator.nonlinear_rows``, :mod:`shipcast.truth.coupling`), so those ulps stay ulps.
+Measured: ≤ 2e-14 relative on every signal in both fidelities, accelerations included.
 
 Per hull, every physics step is recorded by default; ``record_stride`` keeps every n-th step only
 (memory: 25 doubles per hull-step, 2.3 GB for 64 hulls × 1800 s at 0.01 s unstrided).
@@ -333,22 +333,18 @@ class MultiHullSimulator:
         held_mask = np.zeros((K, 6), dtype=bool)
         bq = np.zeros(K)
         Fr = np.array(F, dtype=float)
+        held_S = np.zeros((K, 6, 6))  # the held rows' s·e_h (HullSimulator.nonlinear_rows, the coupling's doc)
         for i, h in enumerate(self.hulls):
-            f, hd = h.free, h.held
-            Li = np.zeros((6, 18))
-            Li[:, :12] = -np.hstack([h.C6, h.B6])
-            Li[f, 12 + f] = -1.0
-            Li[hd, :] = 0.0
-            Li[hd, :12] = h.K_hold[hd]
-            L[i] = Li
+            hd = h.held
+            L[i] = h.nonlinear_rows()
             A[i] = h.coupling.A
             held_mask[i, hd] = True
+            held_S[i, hd, hd] = h.coupling.held_scale
             bq[i] = h.bq
             Fr[i][:, hd] = 0.0
         Fr = np.ascontiguousarray(np.moveaxis(Fr, 1, 0))  # (n, K, 6)
         shared = bool(np.all(L == L[0]))
         LT = np.ascontiguousarray(L[0].T)
-        eye = np.broadcast_to(np.eye(6), (K, 6, 6))
         hrow = np.broadcast_to(held_mask[:, :, None], (K, 6, 6))
         quad = bool(np.any(bq != 0.0))
         w = np.zeros((K, 18))
@@ -400,7 +396,7 @@ class MultiHullSimulator:
                     rhs[:, ROLL] -= bq * p * np.abs(p)
                 take(qM, midx, out=Mb)
                 np.add(Mb, A, out=S)
-                np.copyto(S, eye, where=hrow)
+                np.copyto(S, held_S, where=hrow)
                 x_flat[:] = solve(S, rhs3).reshape(-1)
                 mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
                 Q += bias

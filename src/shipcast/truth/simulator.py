@@ -196,6 +196,21 @@ class HullSimulator:
         kq = -self.bq * Minv[:, ROLL]
         return K, Minv, kq
 
+    def nonlinear_rows(self) -> np.ndarray:
+        """L (6, 18) of the nonlinear path's right-hand side rhs = L w + F, w = [ξ (6), q (6), b (6)].
+
+        Free rows −[C B] z − b; held rows s·K_hold z, the hold law scaled by the coupling's power of two
+        s (``AddedMassCoupling.held_scale``: the held rows of the system are s·e_h, see the coupling's
+        module doc).  The K-hull loop (``shipcast.truth.multihull``) uses the same rows.
+        """
+        f, h = self.free, self.held
+        L = np.zeros((6, 18))
+        L[:, :12] = -np.hstack([self.C6, self.B6])
+        L[f, 12 + f] = -1.0
+        L[h, :] = 0.0
+        L[h, :12] = self.coupling.held_scale * self.K_hold[h]
+        return L
+
     # ------------------------------------------------------------------ stepping
     def reset(self, xi0=None, v0=None) -> None:
         """Zero state, or ξ0 (6: m, rad — rotation vector if linear, ZYX Euler angles if not) and q0 (6)."""
@@ -353,13 +368,14 @@ class HullSimulator:
         LOG.debug("linear hull run: %d steps", n)
 
     def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
-        """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
+        """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows s·a_h = s·K_hold z.
 
         The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame
         "generalized"), assembled with fewer numpy calls per step (bench/bench_truth.py):
 
         * w = [ξ (6), q (6), b (6)] and one product L w gives the whole right-hand side but F:
-          free rows −[C B] z − b, held rows the hold law K_hold z (held rows of S are identity);
+          free rows −[C B] z − b, held rows the hold law s·K_hold z (held rows of S are s·e_h, s the
+          coupling's ``held_scale``: the held DOFs are substituted exactly, ``nonlinear_rows``);
         * F with its held columns zeroed (they are overwritten by the hold law in the coupling);
         * Q = M_RB(q) a + b is applied as its centre-of-mass wrench in ``xfrc_applied``, in float
           arithmetic on the R already read for the Euler angles (see _loop_linear).
@@ -368,12 +384,8 @@ class HullSimulator:
         round-off (tests/test_truth_fast_paths.py::test_fast_loops_match_the_coupling).
         """
         m, d, c = self.model, self.data, self.coupling
-        f, h = self.free, self.held
-        L = np.zeros((6, 18))
-        L[:, :12] = -np.hstack([self.C6, self.B6])
-        L[f, 12 + f] = -1.0
-        L[h, :] = 0.0
-        L[h, :12] = self.K_hold[h]
+        h = self.held
+        L = self.nonlinear_rows()
         if c.frame != "generalized":  # HullSimulator builds it so; A is then constant
             raise RuntimeError("the nonlinear loop assumes the coupling's frame 'generalized' (A constant)")
         A = c.A

@@ -6,10 +6,12 @@ From one run (one process, one core, one BLAS thread): the K-hull loop (``shipca
 single-hull loop (``HullSimulator.run``) on the first hull's forces, and bare ``mj_step`` of the K-hull
 model with no forces (the ceiling), each as an aggregate real-time factor = hulls × sea seconds / wall
 seconds, where the seconds are this process's CPU time (``time.process_time``: the figure per core, not
-diluted by other processes on a shared machine).  The excitation is precomputed before timing (it is the same for both loops); the end-to-end
-figure of ``simulate_many`` (excitation and records included) is printed as well.  Best of ``--repeat``.
-``--json`` prints {"k", "aggregate_rtf", "single_rtf", "bare_rtf", ...}; ``--breakdown`` adds the CPU µs per step
-of the linear loop's pieces (forced ``mj_step1``/``mj_step2``, a = K z + aF, Q = M a + b, the wrench, z).
+diluted by other processes on a shared machine).  The excitation is precomputed before timing (it is the
+same for both loops); the end-to-end figure of ``simulate_many`` (excitation and records included) is
+printed as well.  Best of ``--repeat`` (the medians too).  ``--json`` prints {"k", "aggregate_rtf",
+"single_rtf", "bare_rtf", ...}; ``--breakdown`` adds the CPU µs per step (min and median over ``--repeat``)
+of the linear loop's pieces (forced ``mj_step1``/``mj_step2``, a = K z + aF, Q = M a + b, the wrench into
+``xfrc_applied``, z, and the records and loop overhead of the loop as run).
 """
 
 from __future__ import annotations
@@ -39,20 +41,22 @@ def configs(k: int, seconds: float, fidelity: str, dt: float) -> list[TruthConfi
                         sensors=None) for _ in range(k)]
 
 
-def best(fn, repeat: int) -> float:
-    """Least CPU time (s) of this process over ``repeat`` calls: on a shared machine the wall clock also
-    counts the time other processes hold the core, the process's CPU time does not."""
+def cpu_times(fn, repeat: int) -> tuple[float, float]:
+    """(least, median) CPU time (s) of this process over ``repeat`` calls: on a shared machine the wall clock
+    also counts the time other processes hold the core, the process's CPU time does not."""
     t = []
     for _ in range(repeat):
         t0 = time.process_time()
         fn()
         t.append(time.process_time() - t0)
-    return min(t)
+    return min(t), float(np.median(t))
 
 
-def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int) -> dict[str, float]:
-    """CPU µs per step of the linear K-hull loop's pieces, added one at a time (a copy of the loop's calls on
-    the model's own buffers, shared gains; the forces are random, small and non-zero)."""
+def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int, repeat: int) -> dict[str, dict[str, float]]:
+    """CPU µs per step (min and median over ``repeat``) of the linear K-hull loop's pieces, added one at a time
+    to a copy of the loop's calls on the model's own buffers (shared gains; the forces are random, small and
+    non-zero); each piece is the difference between two levels (of their minima, and of their medians), and
+    "loop_as_run" is ``MultiHullSimulator.run`` itself (recording every 10th step, the sensor clock)."""
     m, d, K = multi.model, multi.data, multi.k
     Kg, _, _ = sim.linear_gains()
     KsT = np.ascontiguousarray(Kg[:, 0:6].T) * multi.dt
@@ -61,16 +65,15 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int) -> dict[str
     zs, zv, a, av, Q = (np.zeros((K, 6)) for _ in range(5))
     qvel, bias = d.qvel.reshape(K, 6), d.qfrc_bias.reshape(K, 6)
     R = d.xmat[1:K + 1]
-    wrench = multi._wrench_fn()
+    RT, wrench = multi._wrench_fn()
     af, Qf = a.reshape(-1), Q.reshape(-1)
     step1, step2, mulM, dot, add = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_mulM, np.dot, np.add
 
-    def run(level: int, forced: bool = True) -> float:
+    def run(level: int, forced: bool = True) -> None:
         mujoco.mj_resetData(m, d)
         zs[:] = 0.0
         zv[:] = 0.0
         d.xfrc_applied[1:] = 1e-3 if forced else 0.0
-        t0 = time.process_time()
         for k in range(n):
             step1(m, d)
             if level >= 1:
@@ -82,18 +85,30 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int) -> dict[str
                 mulM(m, d, Qf, af)
                 add(Q, bias, out=Q)
             if level >= 3:
-                wrench(Q, R)
+                RT[:] = R.T
+                wrench(Q)
             step2(m, d)
             if level >= 4:
                 zv[:] = qvel
                 add(zs, zv, out=zs)
         d.xfrc_applied[:] = 0.0
-        return 1e6 * (time.process_time() - t0) / n
 
-    levels = [run(lv) for lv in range(5)]
-    return {"step1_step2_zero_xfrc": run(0, forced=False), "step1_step2_forced": levels[0],
-            "a_Kz_aF": levels[1] - levels[0], "Q_mulM_bias": levels[2] - levels[1],
-            "wrench": levels[3] - levels[2], "z_update": levels[4] - levels[3], "sum": levels[4]}
+    def us(fn) -> tuple[float, float]:
+        lo, med = cpu_times(fn, repeat)
+        return 1e6 * lo / n, 1e6 * med / n
+
+    zero = us(lambda: run(0, forced=False))
+    lv = [us(lambda lv=lv: run(lv)) for lv in range(5)]
+    F = np.ascontiguousarray(np.random.default_rng(1).standard_normal((K, n, 6)))
+    loop = us(lambda: multi.run(F, record_stride=max(1, int(round(0.1 / multi.dt)))))
+    names = ["step1_step2_forced", "a_Kz_aF", "Q_mulM_bias", "wrench_xfrc", "z_update"]
+    out = {"step1_step2_zero_xfrc": {"min": zero[0], "median": zero[1]}}
+    for i, name in enumerate(names):
+        out[name] = {"min": lv[i][0] - (lv[i - 1][0] if i else 0.0), "median": lv[i][1] - (lv[i - 1][1] if i else 0.0)}
+    out["sum"] = {"min": lv[4][0], "median": lv[4][1]}
+    out["loop_as_run"] = {"min": loop[0], "median": loop[1]}
+    out["records_and_loop_overhead"] = {"min": loop[0] - lv[4][0], "median": loop[1] - lv[4][1]}
+    return out
 
 
 def main() -> None:
@@ -115,9 +130,9 @@ def main() -> None:
     multi = MultiHullSimulator(sims)
     n = F.shape[1]
     stride = max(1, int(round(0.1 / a.dt)))  # the sensor clock: what a sweep keeps
-    t_multi = best(lambda: multi.run(F, xi0=xi0, v0=v0, record_stride=stride), a.repeat)
+    t_multi = cpu_times(lambda: multi.run(F, xi0=xi0, v0=v0, record_stride=stride), a.repeat)
     single = sims[0]
-    t_single = best(lambda: single.run(F[0], xi0=xi0[0], v0=v0[0]), a.repeat)
+    t_single = cpu_times(lambda: single.run(F[0], xi0=xi0[0], v0=v0[0]), a.repeat)
     m, d = multi.model, multi.data
 
     def bare():
@@ -125,7 +140,7 @@ def main() -> None:
         for _ in range(n):
             mujoco.mj_step(m, d)
 
-    t_bare = best(bare, a.repeat)
+    t_bare = cpu_times(bare, a.repeat)
     m1, d1 = single.model, single.data
 
     def bare1():
@@ -133,23 +148,26 @@ def main() -> None:
         for _ in range(n):
             mujoco.mj_step(m1, d1)
 
-    t_bare1 = best(bare1, a.repeat)
-    t_e2e = best(lambda: simulate_many(cfgs, [np.random.default_rng(i) for i in range(a.k)]), 1)
+    t_bare1 = cpu_times(bare1, a.repeat)
+    t_e2e = cpu_times(lambda: simulate_many(cfgs, [np.random.default_rng(i) for i in range(a.k)]), 1)
     sea = a.seconds
-    out = {"k": a.k, "fidelity": a.fidelity, "dt_s": a.dt, "seconds_per_hull": sea,
-           "aggregate_rtf": a.k * sea / t_multi, "single_rtf": sea / t_single, "bare_rtf": a.k * sea / t_bare,
-           "bare_single_rtf": sea / t_bare1, "aggregate_rtf_end_to_end": a.k * sea / t_e2e,
-           "us_per_hull_step": {"k_hull_loop": 1e6 * t_multi / (a.k * n), "single_loop": 1e6 * t_single / n,
-                                "bare_k": 1e6 * t_bare / (a.k * n), "bare_single": 1e6 * t_bare1 / n,
-                                "k_hull_end_to_end": 1e6 * t_e2e / (a.k * n)},
+    out = {"k": a.k, "fidelity": a.fidelity, "dt_s": a.dt, "seconds_per_hull": sea, "repeat": a.repeat,
+           "aggregate_rtf": a.k * sea / t_multi[0], "single_rtf": sea / t_single[0], "bare_rtf": a.k * sea / t_bare[0],
+           "bare_single_rtf": sea / t_bare1[0], "aggregate_rtf_end_to_end": a.k * sea / t_e2e[0],
+           "median": {"aggregate_rtf": a.k * sea / t_multi[1], "single_rtf": sea / t_single[1],
+                      "bare_rtf": a.k * sea / t_bare[1], "bare_single_rtf": sea / t_bare1[1]},
+           "us_per_hull_step": {"k_hull_loop": 1e6 * t_multi[0] / (a.k * n), "single_loop": 1e6 * t_single[0] / n,
+                                "bare_k": 1e6 * t_bare[0] / (a.k * n), "bare_single": 1e6 * t_bare1[0] / n,
+                                "k_hull_end_to_end": 1e6 * t_e2e[0] / (a.k * n)},
            "mujoco": mujoco.__version__}
     if a.breakdown and not multi.nonlinear:
-        out["breakdown_us_per_step"] = breakdown(multi, single, n)
+        out["breakdown_us_per_step"] = breakdown(multi, single, n, a.repeat)
     if a.json:
         print(json.dumps(out))
         return
     u = out["us_per_hull_step"]
-    print(f"{a.fidelity}, five-dof, dt = {a.dt} s, {sea:g} s of sea per hull, best of {a.repeat}")
+    print(f"{a.fidelity}, five-dof, dt = {a.dt} s, {sea:g} s of sea per hull, best of {a.repeat} "
+          f"(median: aggregate {out['median']['aggregate_rtf']:.0f}x, single {out['median']['single_rtf']:.0f}x)")
     print(f"K = {a.k} hulls in one model: aggregate {out['aggregate_rtf']:.0f}x real time "
           f"({u['k_hull_loop']:.3f} us per hull-step); end to end (excitation, records) "
           f"{out['aggregate_rtf_end_to_end']:.0f}x")
@@ -157,7 +175,8 @@ def main() -> None:
     print(f"bare mj_step, K = {a.k}: {out['bare_rtf']:.0f}x ({u['bare_k']:.3f} us per hull-step); "
           f"one hull: {out['bare_single_rtf']:.0f}x ({u['bare_single']:.3f} us)")
     if "breakdown_us_per_step" in out:
-        print("per step, all hulls (CPU us): " + ", ".join(f"{k} {v:.1f}" for k, v in out["breakdown_us_per_step"].items()))
+        print("per step, all hulls (CPU us, min / median): " + ", ".join(
+            f"{k} {v['min']:.1f} / {v['median']:.1f}" for k, v in out["breakdown_us_per_step"].items()))
 
 
 if __name__ == "__main__":

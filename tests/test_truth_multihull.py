@@ -11,8 +11,8 @@ import pytest
 from scipy.linalg.lapack import dgesv, dgetrf
 
 from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate
-from shipcast.truth.multihull import (MultiHullError, MultiHullSimulator, _mass_gather_index, build_multihull_model,
-                                      simulate_many, sparse_mass)
+from shipcast.truth.multihull import (UNUSED_STAGES, MultiHullError, MultiHullSimulator, _mass_gather_index,
+                                      build_multihull_model, simulate_many, sparse_mass)
 from shipcast.truth.simulator import HullSimulator
 
 FT = 0.3048
@@ -150,3 +150,18 @@ def test_record_stride_keeps_every_nth_step_of_the_full_record():
     for a, b in zip(full, strided):
         assert np.array_equal(a.xi[::10], b.xi) and np.array_equal(a.acc[::10], b.acc)
         assert math.isclose(b.xi.shape[0], 50)
+
+
+@pytest.mark.parametrize("physics", [Physics.linear(), Physics()], ids=["linear", "nonlinear"])
+def test_unused_stages_change_no_bit(physics):
+    """The K-hull model skips MuJoCo stages it has nothing for (UNUSED_STAGES): the records are the same bits."""
+    sims = [HullSimulator(group="five-dof", speed=U, heading=phi, dt=0.01, physics=physics) for U, phi, _, _ in CASES]
+    multi = MultiHullSimulator(sims)
+    assert multi.model.opt.disableflags & UNUSED_STAGES == UNUSED_STAGES
+    F = np.random.default_rng(2).standard_normal((3, 400, 6)) * 1e6
+    fast = multi.run(F, record_stride=3)
+    multi.model.opt.disableflags &= ~UNUSED_STAGES
+    full = multi.run(F, record_stride=3)
+    for a, b in zip(fast, full):
+        for name in ("xi", "vel", "acc", "qpos"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name

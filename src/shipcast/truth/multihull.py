@@ -62,6 +62,19 @@ class MultiHullError(ValueError):
     """Configurations that cannot share one K-hull model (different step, duration or physics)."""
 
 
+_D = mujoco.mjtDisableBit
+#: the pipeline stages the hulls have nothing for (no joint springs or dampers, actuators, sensors or
+#: constraints, so Euler's implicit damping has nothing to do): MuJoCo skips them instead of computing
+#: zeros, which saves ~2 µs of the ~31 µs forced step at K = 64 and changes no bit of the result
+#: (tests/test_truth_multihull.py::test_unused_stages_change_no_bit)
+UNUSED_STAGES = int(_D.mjDSBL_SPRING | _D.mjDSBL_DAMPER | _D.mjDSBL_ACTUATION | _D.mjDSBL_SENSOR
+                    | _D.mjDSBL_CONSTRAINT | _D.mjDSBL_WARMSTART | _D.mjDSBL_EULERDAMP)
+
+
+#: physics steps per block of the linear loop's precomputed accelerations aF (64 hulls: 200 kB a block)
+FORCE_BLOCK = 64
+
+
 def hull_body_name(i: int) -> str:
     return f"hull{i}"
 
@@ -70,7 +83,7 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     """An ``MjModel`` of ``k`` DD-963 hull bodies (free joints, the single hull's mass properties), no geoms.
 
     Options as the single hull (:func:`shipcast.truth.hull.build_hull_spec`): gravity 0, Euler integrator,
-    contacts disabled; ``dt`` the physics step, s.  The bodies carry no geoms (the visual hull is for
+    contacts disabled, and the stages of :data:`UNUSED_STAGES` skipped; ``dt`` the physics step, s.  The bodies carry no geoms (the visual hull is for
     rendering, and :func:`shipcast.truth.build_hull_model` renders any one hull's ``qpos``).
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
@@ -81,7 +94,7 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     spec.option.timestep = float(dt)
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | UNUSED_STAGES
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     for i in range(k):
         body = spec.worldbody.add_body()
@@ -195,81 +208,91 @@ class MultiHullSimulator:
 
     # ------------------------------------------------------------------ the wrench
     def _wrench_fn(self):
-        """xfrc rows [f, t] of Q (K, 6) and R (K, 9): f = Q_lin, t = R Q_rot − (R c) × Q_lin (module doc).
+        """The xfrc rows [f, t] of every hull from Q (K, 6) and R: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
 
-        With (R c) × v = R (c × (Rᵀ v)), t = R (Q_rot − S(c) Rᵀ Q_lin).  The products run on transposed
-        copies, component-major (3, 3, K) and (3, K), where every numpy call works on contiguous rows of K:
-        stacked (K, 3, 3) ``matmul``/``einsum`` and strided (K, 3) slices cost 3-8 µs a call at K = 64, the
-        contiguous form ~0.5-1 µs (bench/bench_multihull.py; measured with timeit on this machine).
-        Round-off differs from the single loop's expression (≤ 1e-15 relative per step).
+        Returns ``(RT, wrench)``: ``RT`` a (9, K) buffer that the caller fills with R component-major
+        (``RT[:] = xmat.T``, row 3i + j = R_ij over the hulls; the nonlinear loop reads its Euler angles
+        from the same copy), and ``wrench(Q)`` that writes ``xfrc_applied`` of all K hulls.
+
+        t is linear in the 36 products R_aj q_b (a, j, b = 0..2) and R_aj q_{3+j}: both sets come from one
+        broadcast multiply each on component-major rows of K, and one (3, 36) × (36, K) product with fixed
+        coefficients (1 for R Q_rot; −ε_iab c_j for −(R c) × Q_lin) sums them; t lands in the rotation
+        rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  Six numpy calls at any K:
+        numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop (bench/bench_multihull.py
+        --breakdown: 5.4 µs a step at K = 64 against 8.7 µs for the 13-call form R (Q_rot − c × Rᵀ Q_lin)).
+        Round-off differs from the single loop's float expression (≤ 1e-15 relative per step).
         """
         K = self.k
-        c0, c1, c2 = self.c
-        Sc = np.array([[0.0, -c2, c1], [c2, 0.0, -c0], [-c1, c0, 0.0]])  # S(c) v = c × v
+        c = self.c
+        eps = np.zeros((3, 3, 3))  # Levi-Civita: (r × q)_i = Σ ε_iab r_a q_b
+        eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
+        eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
+        # coefficients of t_i on the products: column 3(3a + j) + b ↔ R_aj q_b, column 27 + 3a + j ↔ R_aj q_{3+j}
+        T = np.zeros((3, 36))
+        for i in range(3):
+            for a in range(3):
+                for j in range(3):
+                    T[i, 9 * a + 3 * j:9 * a + 3 * j + 3] -= eps[i, a, :] * c[j]  # −(R c) × Q_lin, r_a = Σ_j R_aj c_j
+            T[i, 27 + 3 * i:27 + 3 * i + 3] = 1.0  # (R Q_rot)_i
         xfrc = self.data.xfrc_applied[1:K + 1]
-        RT = np.empty((9, K))
-        RT3 = RT.reshape(3, 3, K)  # RT3[i, j] = R_ij over the hulls
-        RJ3 = np.empty((3, 3, K))  # RJ3[j, i] = R_ij
-        QT = np.empty((6, K))
-        tmp = np.empty((3, 3, K))
-        u = np.empty((3, K))
-        w = np.empty((3, K))
-        tT = np.empty((3, K))
-        mul, add, dot, sub = np.multiply, np.add, np.dot, np.subtract
+        RT = np.zeros((9, K))
+        QT = np.zeros((6, K))
+        P = np.zeros((36, K))
+        P_lin = P[0:27].reshape(9, 3, K)  # [3a + j, b] = R_aj q_b
+        P_rot = P[27:36].reshape(3, 3, K)  # [a, j] = R_aj q_{3+j}
+        RT3 = RT.reshape(3, 3, K)
+        t = QT[3:6]
+        mul, dot = np.multiply, np.dot
 
-        def wrench(Q, R):
-            RT[:] = R.T
+        def wrench(Q):
             QT[:] = Q.T
-            mul(RT3, QT[0:3, None, :], out=tmp)  # R_ij q_i
-            add(tmp[0], tmp[1], out=u)
-            add(u, tmp[2], out=u)  # u = Rᵀ Q_lin
-            dot(Sc, u, out=w)
-            sub(QT[3:6], w, out=w)  # w = Q_rot − c × u
-            RJ3[:] = RT3.transpose(1, 0, 2)
-            mul(RJ3, w[:, None, :], out=tmp)  # R_ij w_j at [j, i]
-            add(tmp[0], tmp[1], out=tT)
-            add(tT, tmp[2], out=tT)  # t = R w
-            xfrc[:, 3:6] = tT.T
-            xfrc[:, 0:3] = Q[:, 0:3]
+            mul(RT[:, None, :], QT[None, 0:3, :], P_lin)
+            mul(RT3, QT[None, 3:6, :], P_rot)
+            dot(T, P, t)  # Q_rot is no longer needed: t takes its rows
+            xfrc[:] = QT.T
 
-        return wrench
+        return RT, wrench
 
     # ------------------------------------------------------------------ loops
     def _loop_linear(self, F, xi0, Z, ACC, QP, stride) -> None:
         """All K single-hull linear loops in one (see HullSimulator._loop_linear for the per-hull algebra).
 
-        Per step: a = K z + aF_k as one (K, 12) @ (12, 6) product when every hull has the same gains (the
+        Per step: a = K z + aF_k as two (K, 6) @ (6, 6) products when every hull has the same gains (the
         seeds of one case), else one stacked (K, 6, 12) product; Q = M_RB(q) a + b by ``mj_mulM`` (MuJoCo's
-        sparse product over all hulls: one C call instead of gathering K blocks and a stacked product).
+        sparse product over all hulls: one C call instead of gathering K blocks and a stacked product); the
+        wrench of every hull in six numpy calls (``_wrench_fn``).  aF = (M+A)⁻¹F + K_pos ξ0/dt is formed per
+        block of :data:`FORCE_BLOCK` steps (one stacked product, step-major), so it is computed while it is
+        in cache and never held for the whole run (37 MB for 64 hulls × 120 s).
         """
         m, d, dt, K = self.model, self.data, self.dt, self.k
+        n = F.shape[1]
         Kg = np.empty((K, 6, 12))
-        Minv = np.empty((K, 6, 6))
+        MinvT = np.empty((K, 6, 6))
         kq = np.empty((K, 6))
+        off = np.empty((K, 6))
         for i, h in enumerate(self.hulls):
             Ki, Mi, kqi = h.linear_gains()
             Ki = Ki.copy()
             Ki[:, 0:6] *= dt
-            Kg[i], Minv[i], kq[i] = Ki, Mi, kqi
+            Kg[i], MinvT[i], kq[i] = Ki, Mi.T, kqi
+            off[i] = Ki[:, 0:6] @ (xi0[i] / dt)  # the ξ0 part of K_pos (ξ0 + dt Σq), folded into aF
         shared = bool(np.all(Kg == Kg[0]))
         KsT = np.ascontiguousarray(Kg[0][:, 0:6].T)
         KvT = np.ascontiguousarray(Kg[0][:, 6:12].T)
-        # aF[k] (K, 6): (M+A)⁻¹ F_k + K_pos ξ0/dt per hull, laid out step-major so a step reads one block
-        aF = np.empty((F.shape[1], K, 6))
-        for i in range(K):
-            aF[:, i, :] = F[i] @ Minv[i].T + (Kg[i][:, 0:6] @ (xi0[i] / dt))[None, :]
         quad = bool(np.any(kq != 0.0))
-        # z = [Σq, q] per hull, as two contiguous (K, 6) blocks (numpy on strided (K, 6) views of a (K, 12)
-        # array costs several µs a call at K = 64); the stacked product needs them side by side
+        B = stride * -(-FORCE_BLOCK // stride)  # steps per force block: whole kept rows
+        aFh = np.empty((K, B, 6))  # one block of aF, hull-major as the product gives it
+        aF = np.empty((B, K, 6))  # the same, step-major: a step reads one contiguous (K, 6) row
+        # z = [Σq, q] per hull, as two contiguous (K, 6) blocks: Σq in zs, and q is MuJoCo's own qvel (a
+        # contiguous (K, 6) view); numpy on strided (K, 6) views of a (K, 12) array costs several µs a call
+        # at K = 64.  The stacked product of unshared gains needs them side by side in z.
         zs = np.zeros((K, 6))
-        zv = np.zeros((K, 6))
         z = np.zeros((K, 12))
         qpos = d.qpos.reshape(K, 7)
         qvel = d.qvel.reshape(K, 6)
         qacc = d.qacc.reshape(K, 6)
         bias = d.qfrc_bias.reshape(K, 6)
         R = d.xmat[1:K + 1]
-        zv[:] = qvel
         a3 = np.empty((K, 6, 1))
         a = a3[:, :, 0]
         a_flat = a.reshape(-1)
@@ -277,47 +300,51 @@ class MultiHullSimulator:
         Q = np.empty((K, 6))
         Q_flat = Q.reshape(-1)
         z3 = z[:, :, None]
-        dot, matmul, mulM = np.dot, np.matmul, mujoco.mj_mulM
+        # positional out= arguments: numpy parses them faster than keywords (~0.1 µs a call)
+        dot, matmul, add, mul, mulM = np.dot, np.matmul, np.add, np.multiply, mujoco.mj_mulM
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        wrench = self._wrench_fn()
-        n = F.shape[1]
-        V = np.empty((Z.shape[0], K, 12))
-        pr = np.empty(K) if quad else None
+        RT, wrench = self._wrench_fn()
+        S = np.empty((Z.shape[0], K, 6))  # Σq at the kept steps (positions: ξ0 + dt Σq)
+        pr = np.empty(K)
+        j = 0
         try:
-            for k in range(n):
-                rec = k % stride == 0
-                if rec:
-                    j = k // stride
-                    V[j, :, 0:6] = zs
-                    V[j, :, 6:12] = zv
+            for b0 in range(0, n, B):
+                nb = min(B, n - b0)
+                matmul(F[:, b0:b0 + nb], MinvT, aFh[:, :nb])
+                add(aFh[:, :nb].transpose(1, 0, 2), off, aF[:nb])
+                # one pass per kept row: the row, then its `stride` steps (ACC keeps the first one's qacc)
+                for r0 in range(0, nb, stride):
+                    S[j] = zs
+                    Z[j, :, 6:12] = qvel
                     QP[j] = qpos
-                step1(m, d)
-                if shared:
-                    dot(zs, KsT, out=a)
-                    dot(zv, KvT, out=av)
-                    a += av
-                else:
-                    z[:, 0:6] = zs
-                    z[:, 6:12] = zv
-                    matmul(Kg, z3, out=a3)
-                a += aF[k]
-                if quad:
-                    p = zv[:, 3]
-                    np.multiply(p, np.abs(p), out=pr)
-                    a += kq * pr[:, None]
-                mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                Q += bias
-                wrench(Q, R)
-                step2(m, d)
-                if rec:
-                    ACC[k // stride] = qacc
-                zv[:] = qvel
-                zs += zv
+                    for k in range(r0, min(r0 + stride, nb)):
+                        step1(m, d)
+                        if shared:
+                            dot(zs, KsT, a)
+                            dot(qvel, KvT, av)
+                            add(a, av, a)
+                        else:
+                            z[:, 0:6] = zs
+                            z[:, 6:12] = qvel
+                            matmul(Kg, z3, a3)
+                        add(a, aF[k], a)
+                        if quad:
+                            p = qvel[:, 3]
+                            mul(p, np.abs(p), pr)
+                            a += kq * pr[:, None]
+                        mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                        add(Q, bias, Q)
+                        RT[:] = R.T
+                        wrench(Q)
+                        step2(m, d)
+                        if k == r0:
+                            ACC[j] = qacc
+                        add(zs, qvel, zs)
+                    j += 1
         finally:
             d.xfrc_applied[:] = 0.0
         Z[:, :, 0:3] = QP[:, :, 0:3]
-        Z[:, :, 3:6] = V[:, :, 3:6] * dt + xi0[None, :, 3:]
-        Z[:, :, 6:12] = V[:, :, 6:12]
+        Z[:, :, 3:6] = S[:, :, 3:6] * dt + xi0[None, :, 3:]
         LOG.debug("K-hull linear run: %d hulls x %d steps (shared gains: %s)", K, n, shared)
 
     def _loop_nonlinear(self, F, Z, ACC, QP, stride) -> None:
@@ -362,10 +389,9 @@ class MultiHullSimulator:
         midx, qM = self._midx, sparse_mass(d)
         w3 = w[:, :, None]
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        wrench = self._wrench_fn()
+        RT, wrench = self._wrench_fn()  # RT: R component-major, contiguous rows of K (the wrench reads it too)
         solve, matmul, take, dot, mulM = np.linalg.solve, np.matmul, np.take, np.dot, mujoco.mj_mulM
         arctan2, arcsin, clip = np.arctan2, np.arcsin, np.clip
-        RT = np.empty((9, K))  # R component-major: contiguous rows of K (strided columns cost µs a call)
         eT = np.empty((3, K))
         x_flat = np.empty(6 * K)
         Q_flat = Q.reshape(-1)
@@ -400,7 +426,7 @@ class MultiHullSimulator:
                 x_flat[:] = solve(S, rhs3).reshape(-1)
                 mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
                 Q += bias
-                wrench(Q, R)
+                wrench(Q)
                 step2(m, d)
                 if k % stride == 0:
                     ACC[k // stride] = qacc

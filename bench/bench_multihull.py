@@ -65,7 +65,8 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int, repeat: int
     zs, zv, a, av, Q = (np.zeros((K, 6)) for _ in range(5))
     qvel, bias = d.qvel.reshape(K, 6), d.qfrc_bias.reshape(K, 6)
     R = d.xmat[1:K + 1]
-    RT, wrench = multi._wrench_fn()
+    wb = multi._wrench_buffers()
+    RT, wrench = wb.RT, wb.write
     af, Qf = a.reshape(-1), Q.reshape(-1)
     step1, step2, mulM, dot, add = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_mulM, np.dot, np.add
 
@@ -86,7 +87,7 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int, repeat: int
                 add(Q, bias, out=Q)
             if level >= 3:
                 RT[:] = R.T
-                wrench(Q)
+                wrench(Q, copy_R=False)
             step2(m, d)
             if level >= 4:
                 zv[:] = qvel

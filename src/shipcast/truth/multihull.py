@@ -24,7 +24,7 @@ sparse product over every hull, one C call); the nonlinear path needs M_RB(q) it
 gathers every hull's 6×6 block in one ``numpy.take`` from MuJoCo's sparse inertia (each free body's
 block is dense in it; the gather index is found once by running ``mj_fullM`` on an index-valued copy, so
 it follows MuJoCo's layout whatever it is).  The centre-of-mass wrench f = Q_lin, t = R Q_rot − (R c) ×
-Q_lin is computed as R (Q_rot − c × Rᵀ Q_lin) on component-major copies (see ``_wrench_fn``).
+Q_lin is linear in 36 products of R and Q, summed by one product with fixed coefficients (``_wrench_buffers``).
 
 Equality (tests/test_truth_multihull.py): each hull's record equals :func:`shipcast.truth.simulate` of its
 config and seed to round-off, not to the bit: a few products are summed in other orders than the single
@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import mujoco
@@ -134,6 +135,42 @@ def _mass_gather_index(model: mujoco.MjModel, data: mujoco.MjData, k: int) -> np
     return idx
 
 
+@dataclass(frozen=True)
+class _WrenchBuffers:
+    """Work arrays of the K hulls' wrench (``MultiHullSimulator._wrench_buffers``), component-major (·, K).
+
+    ``R`` (K, 9) MuJoCo's xmat rows of the hulls, ``RT`` (9, K) their copy, row 3i + j = R_ij; ``QT`` (6, K)
+    Qᵀ, whose rows 3-5 (``t``) receive the torques; ``P`` (36, K) the products, ``P_lin`` (9, 3, K) =
+    R_aj q_b and ``P_rot`` (3, 3, K) = R_aj q_{3+j} views of it, ``RT_lin``/``QT_lin``/``RT3``/``QT_rot``
+    the broadcast views that make them; ``T`` (3, 36) the coefficients; ``xfrc`` (K, 6) the hulls' rows.
+    """
+
+    R: np.ndarray
+    RT: np.ndarray
+    QT: np.ndarray
+    P: np.ndarray
+    T: np.ndarray
+    xfrc: np.ndarray
+    RT_lin: np.ndarray
+    QT_lin: np.ndarray
+    P_lin: np.ndarray
+    RT3: np.ndarray
+    QT_rot: np.ndarray
+    P_rot: np.ndarray
+    t: np.ndarray
+
+    def write(self, Q: np.ndarray, *, copy_R: bool = True) -> None:
+        """xfrc_applied of every hull from Q (K, 6) (M_RB a + b); ``copy_R=False`` when ``RT`` is already this
+        step's R.  The loops inline these lines."""
+        if copy_R:
+            self.RT[:] = self.R.T
+        self.QT[:] = Q.T
+        np.multiply(self.RT_lin, self.QT_lin, self.P_lin)
+        np.multiply(self.RT3, self.QT_rot, self.P_rot)
+        np.dot(self.T, self.P, self.t)  # Q_rot is no longer needed: t takes its rows
+        self.xfrc[:] = self.QT.T
+
+
 class MultiHullSimulator:
     """K hulls, each with the matrices of its own :class:`HullSimulator` (group, speed, heading), stepped together.
 
@@ -207,51 +244,38 @@ class MultiHullSimulator:
                 for i in range(K)]
 
     # ------------------------------------------------------------------ the wrench
-    def _wrench_fn(self):
-        """The xfrc rows [f, t] of every hull from Q (K, 6) and R: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
-
-        Returns ``(RT, wrench)``: ``RT`` a (9, K) buffer that the caller fills with R component-major
-        (``RT[:] = xmat.T``, row 3i + j = R_ij over the hulls; the nonlinear loop reads its Euler angles
-        from the same copy), and ``wrench(Q)`` that writes ``xfrc_applied`` of all K hulls.
+    def _wrench_buffers(self) -> "_WrenchBuffers":
+        """The buffers and coefficients of the xfrc rows [f, t] of every hull: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
 
         t is linear in the 36 products R_aj q_b (a, j, b = 0..2) and R_aj q_{3+j}: both sets come from one
         broadcast multiply each on component-major rows of K, and one (3, 36) × (36, K) product with fixed
         coefficients (1 for R Q_rot; −ε_iab c_j for −(R c) × Q_lin) sums them; t lands in the rotation
-        rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  Six numpy calls at any K:
-        numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop (bench/bench_multihull.py
-        --breakdown: 5.4 µs a step at K = 64 against 8.7 µs for the 13-call form R (Q_rot − c × Rᵀ Q_lin)).
-        Round-off differs from the single loop's float expression (≤ 1e-15 relative per step).
+        rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  With R copied component-
+        major, six numpy calls at any K (:meth:`_WrenchBuffers.write`; the loops inline them, a Python call
+        costing ~0.2 µs a step): numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop
+        (bench/bench_multihull.py --breakdown; the 13-call form R (Q_rot − c × Rᵀ Q_lin) cost 8.7 µs a step
+        at K = 64 against 5.4 µs).  Round-off differs from the single loop's float expression (≤ 1e-15
+        relative per step).
         """
         K = self.k
         c = self.c
         eps = np.zeros((3, 3, 3))  # Levi-Civita: (r × q)_i = Σ ε_iab r_a q_b
         eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
         eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
-        # coefficients of t_i on the products: column 3(3a + j) + b ↔ R_aj q_b, column 27 + 3a + j ↔ R_aj q_{3+j}
+        # coefficients of t_i on the products: column 9a + 3j + b ↔ R_aj q_b, column 27 + 3a + j ↔ R_aj q_{3+j}
         T = np.zeros((3, 36))
         for i in range(3):
             for a in range(3):
                 for j in range(3):
                     T[i, 9 * a + 3 * j:9 * a + 3 * j + 3] -= eps[i, a, :] * c[j]  # −(R c) × Q_lin, r_a = Σ_j R_aj c_j
             T[i, 27 + 3 * i:27 + 3 * i + 3] = 1.0  # (R Q_rot)_i
-        xfrc = self.data.xfrc_applied[1:K + 1]
         RT = np.zeros((9, K))
         QT = np.zeros((6, K))
         P = np.zeros((36, K))
-        P_lin = P[0:27].reshape(9, 3, K)  # [3a + j, b] = R_aj q_b
-        P_rot = P[27:36].reshape(3, 3, K)  # [a, j] = R_aj q_{3+j}
-        RT3 = RT.reshape(3, 3, K)
-        t = QT[3:6]
-        mul, dot = np.multiply, np.dot
-
-        def wrench(Q):
-            QT[:] = Q.T
-            mul(RT[:, None, :], QT[None, 0:3, :], P_lin)
-            mul(RT3, QT[None, 3:6, :], P_rot)
-            dot(T, P, t)  # Q_rot is no longer needed: t takes its rows
-            xfrc[:] = QT.T
-
-        return RT, wrench
+        return _WrenchBuffers(R=self.data.xmat[1:K + 1], RT=RT, QT=QT, P=P, T=T, xfrc=self.data.xfrc_applied[1:K + 1],
+                              RT_lin=RT[:, None, :], QT_lin=QT[None, 0:3, :], P_lin=P[0:27].reshape(9, 3, K),
+                              RT3=RT.reshape(3, 3, K), QT_rot=QT[None, 3:6, :], P_rot=P[27:36].reshape(3, 3, K),
+                              t=QT[3:6])
 
     # ------------------------------------------------------------------ loops
     def _loop_linear(self, F, xi0, Z, ACC, QP, stride) -> None:
@@ -260,7 +284,7 @@ class MultiHullSimulator:
         Per step: a = K z + aF_k as two (K, 6) @ (6, 6) products when every hull has the same gains (the
         seeds of one case), else one stacked (K, 6, 12) product; Q = M_RB(q) a + b by ``mj_mulM`` (MuJoCo's
         sparse product over all hulls: one C call instead of gathering K blocks and a stacked product); the
-        wrench of every hull in six numpy calls (``_wrench_fn``).  aF = (M+A)⁻¹F + K_pos ξ0/dt is formed per
+        wrench of every hull in six numpy calls (``_wrench_buffers``, inlined).  aF = (M+A)⁻¹F + K_pos ξ0/dt is formed per
         block of :data:`FORCE_BLOCK` steps (one stacked product, step-major), so it is computed while it is
         in cache and never held for the whole run (37 MB for 64 hulls × 120 s).
         """
@@ -303,7 +327,9 @@ class MultiHullSimulator:
         # positional out= arguments: numpy parses them faster than keywords (~0.1 µs a call)
         dot, matmul, add, mul, mulM = np.dot, np.matmul, np.add, np.multiply, mujoco.mj_mulM
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        RT, wrench = self._wrench_fn()
+        wb = self._wrench_buffers()
+        RT, QT, P, T, t, xfrc = wb.RT, wb.QT, wb.P, wb.T, wb.t, wb.xfrc
+        RT_lin, QT_lin, P_lin, RT3, QT_rot, P_rot = wb.RT_lin, wb.QT_lin, wb.P_lin, wb.RT3, wb.QT_rot, wb.P_rot
         S = np.empty((Z.shape[0], K, 6))  # Σq at the kept steps (positions: ξ0 + dt Σq)
         pr = np.empty(K)
         j = 0
@@ -334,8 +360,12 @@ class MultiHullSimulator:
                             a += kq * pr[:, None]
                         mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
                         add(Q, bias, Q)
-                        RT[:] = R.T
-                        wrench(Q)
+                        RT[:] = R.T  # the wrench (_WrenchBuffers.write, inlined)
+                        QT[:] = Q.T
+                        mul(RT_lin, QT_lin, P_lin)
+                        mul(RT3, QT_rot, P_rot)
+                        dot(T, P, t)
+                        xfrc[:] = QT.T
                         step2(m, d)
                         if k == r0:
                             ACC[j] = qacc
@@ -389,7 +419,8 @@ class MultiHullSimulator:
         midx, qM = self._midx, sparse_mass(d)
         w3 = w[:, :, None]
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        RT, wrench = self._wrench_fn()  # RT: R component-major, contiguous rows of K (the wrench reads it too)
+        wbuf = self._wrench_buffers()
+        RT, wrench = wbuf.RT, wbuf.write  # RT: R component-major, contiguous rows of K (the wrench reads it too)
         solve, matmul, take, dot, mulM = np.linalg.solve, np.matmul, np.take, np.dot, mujoco.mj_mulM
         arctan2, arcsin, clip = np.arctan2, np.arcsin, np.clip
         eT = np.empty((3, K))
@@ -426,7 +457,7 @@ class MultiHullSimulator:
                 x_flat[:] = solve(S, rhs3).reshape(-1)
                 mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
                 Q += bias
-                wrench(Q)
+                wrench(Q, copy_R=False)  # RT is this step's R (the Euler angles' copy)
                 step2(m, d)
                 if k % stride == 0:
                     ACC[k // stride] = qacc

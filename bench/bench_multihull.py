@@ -56,42 +56,46 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int, repeat: int
     """CPU µs per step (min and median over ``repeat``) of the linear K-hull loop's pieces, added one at a time
     to a copy of the loop's calls on the model's own buffers (shared gains; the forces are random, small and
     non-zero); each piece is the difference between two levels (of their minima, and of their medians), and
-    "loop_as_run" is ``MultiHullSimulator.run`` itself (recording every 10th step, the sensor clock)."""
+    "loop_as_run" is ``MultiHullSimulator.run`` itself (recording every 10th step, the sensor clock), so
+    "records_and_loop_overhead" holds the records, the loop's Python and the per-block aF products."""
     m, d, K = multi.model, multi.data, multi.k
     Kg, _, _ = sim.linear_gains()
     KsT = np.ascontiguousarray(Kg[:, 0:6].T) * multi.dt
     KvT = np.ascontiguousarray(Kg[:, 6:12].T)
     aF = np.random.default_rng(0).standard_normal((n, K, 6)) * 1e-3
-    zs, zv, a, av, Q = (np.zeros((K, 6)) for _ in range(5))
+    zs, a, av, Q = (np.zeros((K, 6)) for _ in range(4))
     qvel, bias = d.qvel.reshape(K, 6), d.qfrc_bias.reshape(K, 6)
-    R = d.xmat[1:K + 1]
     wb = multi._wrench_buffers()
-    RT, wrench = wb.RT, wb.write
+    R, RT, QT, P, T, t, xfrc = wb.R, wb.RT, wb.QT, wb.P, wb.T, wb.t, wb.xfrc
+    RT_lin, QT_lin, P_lin, RT3, QT_rot, P_rot = wb.RT_lin, wb.QT_lin, wb.P_lin, wb.RT3, wb.QT_rot, wb.P_rot
     af, Qf = a.reshape(-1), Q.reshape(-1)
-    step1, step2, mulM, dot, add = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_mulM, np.dot, np.add
+    step1, step2, mulM = mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_mulM
+    dot, add, mul = np.dot, np.add, np.multiply
 
     def run(level: int, forced: bool = True) -> None:
         mujoco.mj_resetData(m, d)
         zs[:] = 0.0
-        zv[:] = 0.0
         d.xfrc_applied[1:] = 1e-3 if forced else 0.0
         for k in range(n):
             step1(m, d)
-            if level >= 1:
-                dot(zs, KsT, out=a)
-                dot(zv, KvT, out=av)
-                add(a, av, out=a)
-                add(a, aF[k], out=a)
-            if level >= 2:
+            if level >= 1:  # a = K z + aF_k
+                dot(zs, KsT, a)
+                dot(qvel, KvT, av)
+                add(a, av, a)
+                add(a, aF[k], a)
+            if level >= 2:  # Q = M_RB(q) a + b
                 mulM(m, d, Qf, af)
-                add(Q, bias, out=Q)
-            if level >= 3:
+                add(Q, bias, Q)
+            if level >= 3:  # the wrench into xfrc_applied
                 RT[:] = R.T
-                wrench(Q, copy_R=False)
+                QT[:] = Q.T
+                mul(RT_lin, QT_lin, P_lin)
+                mul(RT3, QT_rot, P_rot)
+                dot(T, P, t)
+                xfrc[:] = QT.T
             step2(m, d)
-            if level >= 4:
-                zv[:] = qvel
-                add(zs, zv, out=zs)
+            if level >= 4:  # z: Σq += q
+                add(zs, qvel, zs)
         d.xfrc_applied[:] = 0.0
 
     def us(fn) -> tuple[float, float]:

@@ -1,6 +1,7 @@
 """K hulls per MuJoCo model against one: aggregate real-time factor of the truth's stepping loop.
 
     python bench/bench_multihull.py [--k 64] [--seconds 120] [--fidelity model-consistent] [--json]
+    python bench/bench_multihull.py --equality --seconds 20     # per-hull agreement with the single hull
 
 From one run (one process, one core, one BLAS thread): the K-hull loop (``shipcast.truth.multihull``), the
 single-hull loop (``HullSimulator.run``) on the first hull's forces, and bare ``mj_step`` of the K-hull
@@ -27,7 +28,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from shipcast.truth import Physics, SeaConfig, TruthConfig  # noqa: E402
+from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate  # noqa: E402
 from shipcast.truth.excitation import build_excitation  # noqa: E402
 from shipcast.truth.multihull import MultiHullSimulator, simulate_many  # noqa: E402
 from shipcast.truth.simulator import HullSimulator  # noqa: E402
@@ -116,6 +117,38 @@ def breakdown(multi: MultiHullSimulator, sim: HullSimulator, n: int, repeat: int
     return out
 
 
+def equality(seconds: float) -> dict[str, dict[str, float]]:
+    """Max relative difference (max |K-hull − single| / max |single| per signal, then the max over the signals
+    of a kind) between ``simulate_many`` and ``simulate`` for three different five-dof cases in one model
+    (the cases and sensors of tests/test_truth_multihull.py, the flight-deck point included), seeds 10-12,
+    per fidelity: {"model-consistent": {"positions_velocities_qpos", "measurements", "accelerations"}, ...}."""
+    ft = 0.3048
+    sensors = SensorConfig(channels=("heave", "pitch", "sway", "roll", "yaw"), dt=0.1,
+                           noise_intensity={"heave": 0.75 * ft**2, "pitch": 3e-4, "sway": 0.1 * ft**2, "roll": 2e-4,
+                                            "yaw": 2e-4}, deck_point=(-190 * ft, 0.0, 20 * ft))
+    cases = [(3.0, 0.5, 2.0, 0.8), (5.0, 1.2, 4.0, 0.6), (7.0, 2.0, 3.0, 0.72)]
+
+    def rel(x, y) -> float:
+        return float(np.max(np.abs(x - y)) / max(float(np.max(np.abs(y))), 1e-300))
+
+    out = {}
+    for fidelity, physics in (("model-consistent", Physics.linear()), ("report-physics", Physics())):
+        cfgs = [TruthConfig(group="five-dof", fidelity=fidelity, speed=U, heading=phi, sea=SeaConfig(hs=hs, wm=wm),
+                            duration=seconds, dt=0.01, physics=physics, sensors=sensors) for U, phi, hs, wm in cases]
+        recs = simulate_many(cfgs, [np.random.default_rng(10 + i) for i in range(len(cfgs))])
+        worst = {"positions_velocities_qpos": 0.0, "measurements": 0.0, "accelerations": 0.0}
+        for i, c in enumerate(cfgs):
+            ref = simulate(c, np.random.default_rng(10 + i))
+            for name, v in ref.truth.items():
+                key = "accelerations" if name.endswith(".acc") else "positions_velocities_qpos"
+                worst[key] = max(worst[key], rel(recs[i].truth[name], v))
+            for name, v in ref.measured.items():
+                worst["measurements"] = max(worst["measurements"], rel(recs[i].measured[name], v))
+            worst["positions_velocities_qpos"] = max(worst["positions_velocities_qpos"], rel(recs[i].qpos, ref.qpos))
+        out[fidelity] = worst
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k", type=int, default=64)
@@ -125,7 +158,17 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--breakdown", action="store_true", help="also time the linear loop's pieces per step")
+    ap.add_argument("--equality", action="store_true",
+                    help="instead: per-hull agreement with the single-hull truth (three cases, both fidelities)")
     a = ap.parse_args()
+    if a.equality:
+        eq = equality(a.seconds)
+        if a.json:
+            print(json.dumps(eq))
+        else:
+            for fid, w in eq.items():
+                print(f"{fid}, {a.seconds:g} s: max relative difference " + ", ".join(f"{k} {v:.1e}" for k, v in w.items()))
+        return
     cfgs = configs(a.k, a.seconds, a.fidelity, a.dt)
     excs = [build_excitation(c, np.random.default_rng(i).spawn(2)[0]) for i, c in enumerate(cfgs)]
     F = np.stack([e.forces for e in excs])

@@ -16,7 +16,7 @@ build_excitation` with the same split of the seed, the same sensors): per hull
 linear (model-consistent)
     a = K z + (M+A)⁻¹F (+ k_q p|p|), z = [Σq, q]; Q = M_RB(q) a + b; the centre-of-mass wrench of Q;
 nonlinear (report physics)
-    (M_RB(q) + A) a = F − [C B] z − b (held rows a_h = K_hold z), solved for all K at once
+    (M_RB(q) + A) a = F − [C B] z − b (held rows s·a_h = s·K_hold z), solved for all K at once
     (``numpy.linalg.solve`` on the (K, 6, 6) stack: LAPACK dgesv per hull, as the single loop).
 
 Per step, for all K at once: the linear path forms Q = M_RB(q) a + b with ``mujoco.mj_mulM`` (MuJoCo's
@@ -252,10 +252,9 @@ class MultiHullSimulator:
         coefficients (1 for R Q_rot; −ε_iab c_j for −(R c) × Q_lin) sums them; t lands in the rotation
         rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  With R copied component-
         major, six numpy calls at any K (:meth:`_WrenchBuffers.write`; the loops inline them, a Python call
-        costing ~0.2 µs a step): numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop
-        (bench/bench_multihull.py --breakdown; the 13-call form R (Q_rot − c × Rᵀ Q_lin) cost 8.7 µs a step
-        at K = 64 against 5.4 µs).  Round-off differs from the single loop's float expression (≤ 1e-15
-        relative per step).
+        costing ~0.2 µs a step): numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop, so the
+        fewest calls win (bench/bench_multihull.py --breakdown; docs/scaling.md).  Round-off differs from the
+        single loop's float expression (≤ 1e-15 relative per step).
         """
         K = self.k
         c = self.c

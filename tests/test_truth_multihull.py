@@ -150,6 +150,12 @@ def test_record_stride_keeps_every_nth_step_of_the_full_record():
     for a, b in zip(full, strided):
         assert np.array_equal(a.xi[::10], b.xi) and np.array_equal(a.acc[::10], b.acc)
         assert math.isclose(b.xi.shape[0], 50)
+    # a length and stride that leave partial force blocks and a partial last row (493 = 70·7 + 3, stride 7)
+    full = multi.run(F[:, :493])
+    strided = multi.run(F[:, :493], record_stride=7)
+    for a, b in zip(full, strided):
+        for name in ("xi", "vel", "acc", "qpos"):
+            assert np.array_equal(getattr(a, name)[::7], getattr(b, name)), name
 
 
 @pytest.mark.parametrize("physics", [Physics.linear(), Physics()], ids=["linear", "nonlinear"])

@@ -116,21 +116,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="sea time, s")
     a = ap.parse_args()
-    cfg = TruthConfig(group="five-dof", fidelity="report-physics", speed=3.0, heading=0.5, sea=SeaConfig(hs=2.0, wm=0.8),
-                      duration=a.seconds, dt=0.01, physics=Physics(), sensors=None)
+    cfg = TruthConfig(group="five-dof", fidelity="report-physics", speed=3.0, heading=0.5,
+                      sea=SeaConfig(hs=2.0, wm=0.8), duration=a.seconds, dt=0.01, physics=Physics(), sensors=None)
     exc = build_excitation(cfg, np.random.default_rng(20).spawn(2)[0])
     sim = HullSimulator(group=cfg.group, speed=cfg.speed, heading=cfg.heading, dt=cfg.dt, physics=cfg.physics)
     multi = MultiHullSimulator([sim])
     dofs = [SIX_DOF.index(x) for x in cfg.dofs]
     ref_now = run(sim, multi, exc.forces, exc.xi0, exc.v0, SINGLE, sim.coupling.held_scale)
     same = np.array_equal(ref_now, sim.run(exc.forces, xi0=exc.xi0, v0=exc.v0).acc)
-    print(f"five-dof report physics, {a.seconds:g} s; all single kernels, held rows s·e_h: HullSimulator.run's bits: {same}")
+    print(f"five-dof report physics, {a.seconds:g} s; all single kernels, held rows s·e_h: "
+          f"HullSimulator.run's bits: {same}")
     print("max |acc - all-single-kernels acc| / max |acc| per DOF (" + ", ".join(cfg.dofs) + ")")
-    for label, s in (("held rows e_h (s = 1, before)", 1.0), (f"held rows s·e_h (s = 2^{math.log2(sim.coupling.held_scale):.0f}, now)",
-                                                             sim.coupling.held_scale)):
+    s_now = sim.coupling.held_scale
+    for label, s in (("held rows e_h (s = 1, before)", 1.0),
+                     (f"held rows s·e_h (s = 2^{math.log2(s_now):.0f}, now)", s_now)):
         ref = ref_now if s != 1.0 else run(sim, multi, exc.forces, exc.xi0, exc.v0, SINGLE, s)
         print(label)
-        variants = [(f"{key} = {K_HULL[key]}", {**SINGLE, key: K_HULL[key]}) for key in SINGLE] + [("all five K-hull kernels", K_HULL)]
+        variants = [(f"{key} = {K_HULL[key]}", {**SINGLE, key: K_HULL[key]}) for key in SINGLE]
+        variants.append(("all five K-hull kernels", K_HULL))
         for name, kernels in variants:
             acc = run(sim, multi, exc.forces, exc.xi0, exc.v0, kernels, s)
             err = np.abs(acc - ref)[:, dofs].max(axis=0) / np.abs(ref)[:, dofs].max(axis=0)

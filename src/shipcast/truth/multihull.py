@@ -84,8 +84,9 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     """An ``MjModel`` of ``k`` DD-963 hull bodies (free joints, the single hull's mass properties), no geoms.
 
     Options as the single hull (:func:`shipcast.truth.hull.build_hull_spec`): gravity 0, Euler integrator,
-    contacts disabled, and the stages of :data:`UNUSED_STAGES` skipped; ``dt`` the physics step, s.  The bodies carry no geoms (the visual hull is for
-    rendering, and :func:`shipcast.truth.build_hull_model` renders any one hull's ``qpos``).
+    contacts disabled, and the stages of :data:`UNUSED_STAGES` skipped; ``dt`` the physics step, s.  The
+    bodies carry no geoms (the visual hull is for rendering, and :func:`shipcast.truth.build_hull_model`
+    renders any one hull's ``qpos``).
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise MultiHullError(f"k must be a positive number of hulls, got {k!r}")
@@ -245,7 +246,7 @@ class MultiHullSimulator:
 
     # ------------------------------------------------------------------ the wrench
     def _wrench_buffers(self) -> "_WrenchBuffers":
-        """The buffers and coefficients of the xfrc rows [f, t] of every hull: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
+        """Buffers and coefficients of every hull's xfrc row [f, t]: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
 
         t is linear in the 36 products R_aj q_b (a, j, b = 0..2) and R_aj q_{3+j}: both sets come from one
         broadcast multiply each on component-major rows of K, and one (3, 36) × (36, K) product with fixed
@@ -266,7 +267,8 @@ class MultiHullSimulator:
         for i in range(3):
             for a in range(3):
                 for j in range(3):
-                    T[i, 9 * a + 3 * j:9 * a + 3 * j + 3] -= eps[i, a, :] * c[j]  # −(R c) × Q_lin, r_a = Σ_j R_aj c_j
+                    # −(R c) × Q_lin, with r_a = Σ_j R_aj c_j
+                    T[i, 9 * a + 3 * j:9 * a + 3 * j + 3] -= eps[i, a, :] * c[j]
             T[i, 27 + 3 * i:27 + 3 * i + 3] = 1.0  # (R Q_rot)_i
         RT = np.zeros((9, K))
         QT = np.zeros((6, K))
@@ -283,9 +285,9 @@ class MultiHullSimulator:
         Per step: a = K z + aF_k as two (K, 6) @ (6, 6) products when every hull has the same gains (the
         seeds of one case), else one stacked (K, 6, 12) product; Q = M_RB(q) a + b by ``mj_mulM`` (MuJoCo's
         sparse product over all hulls: one C call instead of gathering K blocks and a stacked product); the
-        wrench of every hull in six numpy calls (``_wrench_buffers``, inlined).  aF = (M+A)⁻¹F + K_pos ξ0/dt is formed per
-        block of :data:`FORCE_BLOCK` steps (one stacked product, step-major), so it is computed while it is
-        in cache and never held for the whole run (37 MB for 64 hulls × 120 s).
+        wrench of every hull in six numpy calls (``_wrench_buffers``, inlined).  aF = (M+A)⁻¹F + K_pos ξ0/dt
+        is formed per block of :data:`FORCE_BLOCK` steps (one stacked product, step-major), so it is computed
+        while it is in cache and never held for the whole run (37 MB for 64 hulls × 120 s).
         """
         m, d, dt, K = self.model, self.data, self.dt, self.k
         n = F.shape[1]

@@ -386,11 +386,11 @@ class MultiHullSimulator:
         report-physics); it is kept, rather than a hand-written elimination, for LAPACK's pivoting.
         """
         m, d, K = self.model, self.data, self.k
+        n = F.shape[1]
         L = np.zeros((K, 6, 18))
         A = np.empty((K, 6, 6))
         held_mask = np.zeros((K, 6), dtype=bool)
         bq = np.zeros(K)
-        Fr = np.array(F, dtype=float)
         held_S = np.zeros((K, 6, 6))  # the held rows' s·e_h (HullSimulator.nonlinear_rows, the coupling's doc)
         for i, h in enumerate(self.hulls):
             hd = h.held
@@ -399,8 +399,11 @@ class MultiHullSimulator:
             held_mask[i, hd] = True
             held_S[i, hd, hd] = h.coupling.held_scale
             bq[i] = h.bq
-            Fr[i][:, hd] = 0.0
-        Fr = np.ascontiguousarray(np.moveaxis(Fr, 1, 0))  # (n, K, 6)
+        # the forces step-major with the held columns zeroed, one block of FORCE_BLOCK steps at a time (a copy of
+        # the whole run would be 37 MB for 64 hulls × 120 s)
+        B = FORCE_BLOCK
+        Fb = np.empty((B, K, 6))
+        held_b = np.broadcast_to(held_mask, (B, K, 6))
         shared = bool(np.all(L == L[0]))
         LT = np.ascontiguousarray(L[0].T)
         hrow = np.broadcast_to(held_mask[:, :, None], (K, 6, 6))
@@ -425,11 +428,16 @@ class MultiHullSimulator:
         solve, matmul, take, dot, mulM = np.linalg.solve, np.matmul, np.take, np.dot, mujoco.mj_mulM
         arctan2, arcsin, clip = np.arctan2, np.arcsin, np.clip
         eT = np.empty((3, K))
-        x_flat = np.empty(6 * K)
         Q_flat = Q.reshape(-1)
-        n = Fr.shape[0]
+        tq = np.empty(K)
+        ta = np.empty(K)
         try:
             for k in range(n):
+                kb = k % B
+                if kb == 0:
+                    nb = min(B, n - k)
+                    Fb[:nb] = F[:, k:k + nb].transpose(1, 0, 2)
+                    np.copyto(Fb[:nb], 0.0, where=held_b[:nb])
                 step1(m, d)
                 wp[:] = qpos[:, 0:3]
                 RT[:] = R.T
@@ -448,15 +456,17 @@ class MultiHullSimulator:
                     dot(w, LT, out=rhs)
                 else:
                     matmul(L, w3, out=rhs3)
-                rhs += Fr[k]
-                if quad:
+                rhs += Fb[kb]
+                if quad:  # (b_q p)|p| in the single loop's order, on preallocated rows
                     p = qvel[:, 3]
-                    rhs[:, ROLL] -= bq * p * np.abs(p)
+                    np.multiply(bq, p, out=tq)
+                    np.abs(p, out=ta)
+                    np.multiply(tq, ta, out=tq)
+                    np.subtract(rhs[:, ROLL], tq, out=rhs[:, ROLL])
                 take(qM, midx, out=Mb)
                 np.add(Mb, A, out=S)
                 np.copyto(S, held_S, where=hrow)
-                x_flat[:] = solve(S, rhs3).reshape(-1)
-                mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
+                mulM(m, d, Q_flat, solve(S, rhs3).reshape(-1))  # Q = M_RB(q) a + b (solve's result is contiguous)
                 Q += bias
                 wrench(Q, copy_R=False)  # RT is this step's R (the Euler angles' copy)
                 step2(m, d)

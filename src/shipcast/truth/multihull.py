@@ -381,9 +381,10 @@ class MultiHullSimulator:
     def _loop_nonlinear(self, F, Z, ACC, QP, stride) -> None:
         """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull).
 
-        The batched ``numpy.linalg.solve`` of the K 6×6 systems is most of this loop's cost (~1.3 µs per
-        system at K = 64, the gufunc's per-matrix LAPACK call; bench/bench_multihull.py --fidelity
-        report-physics); it is kept, rather than a hand-written elimination, for LAPACK's pivoting.
+        The batched ``numpy.linalg.solve`` of the K 6×6 systems is the largest single cost of this loop (about
+        a third of a step at K = 64: the gufunc's per-matrix LAPACK call; docs/scaling.md); it is kept, rather
+        than a hand-written elimination, for LAPACK's pivoting, which with the held rows s·e_h pivots among
+        the free rows only and gives scipy's ``dgesv`` bits on these systems (bench/multihull_kernels.py).
         """
         m, d, K = self.model, self.data, self.k
         n = F.shape[1]

@@ -16,7 +16,7 @@ build_excitation` with the same split of the seed, the same sensors): per hull
 linear (model-consistent)
     a = K z + (M+A)⁻¹F (+ k_q p|p|), z = [Σq, q]; Q = M_RB(q) a + b; the centre-of-mass wrench of Q;
 nonlinear (report physics)
-    (M_RB(q) + A) a = F − [C B] z − b (held rows a_h = K_hold z), solved for all K at once
+    (M_RB(q) + A) a = F − [C B] z − b (held rows s·a_h = s·K_hold z), solved for all K at once
     (``numpy.linalg.solve`` on the (K, 6, 6) stack: LAPACK dgesv per hull, as the single loop).
 
 Per step, for all K at once: the linear path forms Q = M_RB(q) a + b with ``mujoco.mj_mulM`` (MuJoCo's
@@ -24,14 +24,14 @@ sparse product over every hull, one C call); the nonlinear path needs M_RB(q) it
 gathers every hull's 6×6 block in one ``numpy.take`` from MuJoCo's sparse inertia (each free body's
 block is dense in it; the gather index is found once by running ``mj_fullM`` on an index-valued copy, so
 it follows MuJoCo's layout whatever it is).  The centre-of-mass wrench f = Q_lin, t = R Q_rot − (R c) ×
-Q_lin is computed as R (Q_rot − c × Rᵀ Q_lin) on component-major copies (see ``_wrench_fn``).
+Q_lin is linear in 36 products of R and Q, summed by one product with fixed coefficients (``_wrench_buffers``).
 
 Equality (tests/test_truth_multihull.py): each hull's record equals :func:`shipcast.truth.simulate` of its
-config and seed to round-off, not to the bit: the products are summed in other orders than the single
-loop's (``mj_mulM``, the rearranged wrench, batched LAPACK against scipy's dgesv).  Measured: model-
-consistent ≤ 2e-14 relative on every signal; report physics ≤ 3e-14 on positions, velocities and
-measurements and ~1.5e-12 on accelerations (the round trip a → Q → qacc through two 6×6 solves, bounded
-by ~4 ε (κ(M_RB) + κ(M_RB + A)) ≈ 3e-12).
+config and seed to round-off, not to the bit: a few products are summed in other orders than the single
+loop's (the right-hand side as one (K, ·) product, ``mj_mulM``, the rearranged wrench; numpy's arctan2 and
+arcsin against libm's).  The nonlinear solve uses the same system as the single loop, held rows s·e_h
+included (``HullSimulator.nonlinear_rows``, :mod:`shipcast.truth.coupling`), so those ulps stay ulps.
+Measured: ≤ 2e-14 relative on every signal in both fidelities, accelerations included.
 
 Per hull, every physics step is recorded by default; ``record_stride`` keeps every n-th step only
 (memory: 25 doubles per hull-step, 2.3 GB for 64 hulls × 1800 s at 0.01 s unstrided).
@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
 import mujoco
@@ -62,6 +63,19 @@ class MultiHullError(ValueError):
     """Configurations that cannot share one K-hull model (different step, duration or physics)."""
 
 
+_D = mujoco.mjtDisableBit
+#: the pipeline stages the hulls have nothing for (no joint springs or dampers, actuators, sensors or
+#: constraints, so Euler's implicit damping has nothing to do): MuJoCo skips them instead of computing
+#: zeros, which saves ~2 µs of the ~31 µs forced step at K = 64 and changes no bit of the result
+#: (tests/test_truth_multihull.py::test_unused_stages_change_no_bit)
+UNUSED_STAGES = int(_D.mjDSBL_SPRING | _D.mjDSBL_DAMPER | _D.mjDSBL_ACTUATION | _D.mjDSBL_SENSOR
+                    | _D.mjDSBL_CONSTRAINT | _D.mjDSBL_WARMSTART | _D.mjDSBL_EULERDAMP)
+
+
+#: physics steps per block of the linear loop's precomputed accelerations aF (64 hulls: 200 kB a block)
+FORCE_BLOCK = 64
+
+
 def hull_body_name(i: int) -> str:
     return f"hull{i}"
 
@@ -70,8 +84,9 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     """An ``MjModel`` of ``k`` DD-963 hull bodies (free joints, the single hull's mass properties), no geoms.
 
     Options as the single hull (:func:`shipcast.truth.hull.build_hull_spec`): gravity 0, Euler integrator,
-    contacts disabled; ``dt`` the physics step, s.  The bodies carry no geoms (the visual hull is for
-    rendering, and :func:`shipcast.truth.build_hull_model` renders any one hull's ``qpos``).
+    contacts disabled, and the stages of :data:`UNUSED_STAGES` skipped; ``dt`` the physics step, s.  The
+    bodies carry no geoms (the visual hull is for rendering, and :func:`shipcast.truth.build_hull_model`
+    renders any one hull's ``qpos``).
     """
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise MultiHullError(f"k must be a positive number of hulls, got {k!r}")
@@ -81,7 +96,7 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     spec.option.timestep = float(dt)
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | UNUSED_STAGES
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     for i in range(k):
         body = spec.worldbody.add_body()
@@ -119,6 +134,42 @@ def _mass_gather_index(model: mujoco.MjModel, data: mujoco.MjData, k: int) -> np
     if np.any(off != 0.0):  # pragma: no cover - the bodies are independent trees
         raise MultiHullError("the hulls' mass matrix has off-diagonal blocks: the bodies are not independent")
     return idx
+
+
+@dataclass(frozen=True)
+class _WrenchBuffers:
+    """Work arrays of the K hulls' wrench (``MultiHullSimulator._wrench_buffers``), component-major (·, K).
+
+    ``R`` (K, 9) MuJoCo's xmat rows of the hulls, ``RT`` (9, K) their copy, row 3i + j = R_ij; ``QT`` (6, K)
+    Qᵀ, whose rows 3-5 (``t``) receive the torques; ``P`` (36, K) the products, ``P_lin`` (9, 3, K) =
+    R_aj q_b and ``P_rot`` (3, 3, K) = R_aj q_{3+j} views of it, ``RT_lin``/``QT_lin``/``RT3``/``QT_rot``
+    the broadcast views that make them; ``T`` (3, 36) the coefficients; ``xfrc`` (K, 6) the hulls' rows.
+    """
+
+    R: np.ndarray
+    RT: np.ndarray
+    QT: np.ndarray
+    P: np.ndarray
+    T: np.ndarray
+    xfrc: np.ndarray
+    RT_lin: np.ndarray
+    QT_lin: np.ndarray
+    P_lin: np.ndarray
+    RT3: np.ndarray
+    QT_rot: np.ndarray
+    P_rot: np.ndarray
+    t: np.ndarray
+
+    def write(self, Q: np.ndarray, *, copy_R: bool = True) -> None:
+        """xfrc_applied of every hull from Q (K, 6) (M_RB a + b); ``copy_R=False`` when ``RT`` is already this
+        step's R.  The loops inline these lines."""
+        if copy_R:
+            self.RT[:] = self.R.T
+        self.QT[:] = Q.T
+        np.multiply(self.RT_lin, self.QT_lin, self.P_lin)
+        np.multiply(self.RT3, self.QT_rot, self.P_rot)
+        np.dot(self.T, self.P, self.t)  # Q_rot is no longer needed: t takes its rows
+        self.xfrc[:] = self.QT.T
 
 
 class MultiHullSimulator:
@@ -194,82 +245,79 @@ class MultiHullSimulator:
                 for i in range(K)]
 
     # ------------------------------------------------------------------ the wrench
-    def _wrench_fn(self):
-        """xfrc rows [f, t] of Q (K, 6) and R (K, 9): f = Q_lin, t = R Q_rot − (R c) × Q_lin (module doc).
+    def _wrench_buffers(self) -> "_WrenchBuffers":
+        """Buffers and coefficients of every hull's xfrc row [f, t]: f = Q_lin, t = R Q_rot − (R c) × Q_lin.
 
-        With (R c) × v = R (c × (Rᵀ v)), t = R (Q_rot − S(c) Rᵀ Q_lin).  The products run on transposed
-        copies, component-major (3, 3, K) and (3, K), where every numpy call works on contiguous rows of K:
-        stacked (K, 3, 3) ``matmul``/``einsum`` and strided (K, 3) slices cost 3-8 µs a call at K = 64, the
-        contiguous form ~0.5-1 µs (bench/bench_multihull.py; measured with timeit on this machine).
-        Round-off differs from the single loop's expression (≤ 1e-15 relative per step).
+        t is linear in the 36 products R_aj q_b (a, j, b = 0..2) and R_aj q_{3+j}: both sets come from one
+        broadcast multiply each on component-major rows of K, and one (3, 36) × (36, K) product with fixed
+        coefficients (1 for R Q_rot; −ε_iab c_j for −(R c) × Q_lin) sums them; t lands in the rotation
+        rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  With R copied component-
+        major, six numpy calls at any K (:meth:`_WrenchBuffers.write`; the loops inline them, a Python call
+        costing ~0.2 µs a step): numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop, so the
+        fewest calls win (bench/bench_multihull.py --breakdown; docs/scaling.md).  Round-off differs from the
+        single loop's float expression (≤ 1e-15 relative per step).
         """
         K = self.k
-        c0, c1, c2 = self.c
-        Sc = np.array([[0.0, -c2, c1], [c2, 0.0, -c0], [-c1, c0, 0.0]])  # S(c) v = c × v
-        xfrc = self.data.xfrc_applied[1:K + 1]
-        RT = np.empty((9, K))
-        RT3 = RT.reshape(3, 3, K)  # RT3[i, j] = R_ij over the hulls
-        RJ3 = np.empty((3, 3, K))  # RJ3[j, i] = R_ij
-        QT = np.empty((6, K))
-        tmp = np.empty((3, 3, K))
-        u = np.empty((3, K))
-        w = np.empty((3, K))
-        tT = np.empty((3, K))
-        mul, add, dot, sub = np.multiply, np.add, np.dot, np.subtract
-
-        def wrench(Q, R):
-            RT[:] = R.T
-            QT[:] = Q.T
-            mul(RT3, QT[0:3, None, :], out=tmp)  # R_ij q_i
-            add(tmp[0], tmp[1], out=u)
-            add(u, tmp[2], out=u)  # u = Rᵀ Q_lin
-            dot(Sc, u, out=w)
-            sub(QT[3:6], w, out=w)  # w = Q_rot − c × u
-            RJ3[:] = RT3.transpose(1, 0, 2)
-            mul(RJ3, w[:, None, :], out=tmp)  # R_ij w_j at [j, i]
-            add(tmp[0], tmp[1], out=tT)
-            add(tT, tmp[2], out=tT)  # t = R w
-            xfrc[:, 3:6] = tT.T
-            xfrc[:, 0:3] = Q[:, 0:3]
-
-        return wrench
+        c = self.c
+        eps = np.zeros((3, 3, 3))  # Levi-Civita: (r × q)_i = Σ ε_iab r_a q_b
+        eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
+        eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
+        # coefficients of t_i on the products: column 9a + 3j + b ↔ R_aj q_b, column 27 + 3a + j ↔ R_aj q_{3+j}
+        T = np.zeros((3, 36))
+        for i in range(3):
+            for a in range(3):
+                for j in range(3):
+                    # −(R c) × Q_lin, with r_a = Σ_j R_aj c_j
+                    T[i, 9 * a + 3 * j:9 * a + 3 * j + 3] -= eps[i, a, :] * c[j]
+            T[i, 27 + 3 * i:27 + 3 * i + 3] = 1.0  # (R Q_rot)_i
+        RT = np.zeros((9, K))
+        QT = np.zeros((6, K))
+        P = np.zeros((36, K))
+        return _WrenchBuffers(R=self.data.xmat[1:K + 1], RT=RT, QT=QT, P=P, T=T, xfrc=self.data.xfrc_applied[1:K + 1],
+                              RT_lin=RT[:, None, :], QT_lin=QT[None, 0:3, :], P_lin=P[0:27].reshape(9, 3, K),
+                              RT3=RT.reshape(3, 3, K), QT_rot=QT[None, 3:6, :], P_rot=P[27:36].reshape(3, 3, K),
+                              t=QT[3:6])
 
     # ------------------------------------------------------------------ loops
     def _loop_linear(self, F, xi0, Z, ACC, QP, stride) -> None:
         """All K single-hull linear loops in one (see HullSimulator._loop_linear for the per-hull algebra).
 
-        Per step: a = K z + aF_k as one (K, 12) @ (12, 6) product when every hull has the same gains (the
+        Per step: a = K z + aF_k as two (K, 6) @ (6, 6) products when every hull has the same gains (the
         seeds of one case), else one stacked (K, 6, 12) product; Q = M_RB(q) a + b by ``mj_mulM`` (MuJoCo's
-        sparse product over all hulls: one C call instead of gathering K blocks and a stacked product).
+        sparse product over all hulls: one C call instead of gathering K blocks and a stacked product); the
+        wrench of every hull in six numpy calls (``_wrench_buffers``, inlined).  aF = (M+A)⁻¹F + K_pos ξ0/dt
+        is formed per block of :data:`FORCE_BLOCK` steps (one stacked product, step-major), so it is computed
+        while it is in cache and never held for the whole run (37 MB for 64 hulls × 120 s).
         """
         m, d, dt, K = self.model, self.data, self.dt, self.k
+        n = F.shape[1]
         Kg = np.empty((K, 6, 12))
-        Minv = np.empty((K, 6, 6))
+        MinvT = np.empty((K, 6, 6))
         kq = np.empty((K, 6))
+        off = np.empty((K, 6))
         for i, h in enumerate(self.hulls):
             Ki, Mi, kqi = h.linear_gains()
             Ki = Ki.copy()
             Ki[:, 0:6] *= dt
-            Kg[i], Minv[i], kq[i] = Ki, Mi, kqi
+            Kg[i], MinvT[i], kq[i] = Ki, Mi.T, kqi
+            off[i] = Ki[:, 0:6] @ (xi0[i] / dt)  # the ξ0 part of K_pos (ξ0 + dt Σq), folded into aF
         shared = bool(np.all(Kg == Kg[0]))
         KsT = np.ascontiguousarray(Kg[0][:, 0:6].T)
         KvT = np.ascontiguousarray(Kg[0][:, 6:12].T)
-        # aF[k] (K, 6): (M+A)⁻¹ F_k + K_pos ξ0/dt per hull, laid out step-major so a step reads one block
-        aF = np.empty((F.shape[1], K, 6))
-        for i in range(K):
-            aF[:, i, :] = F[i] @ Minv[i].T + (Kg[i][:, 0:6] @ (xi0[i] / dt))[None, :]
         quad = bool(np.any(kq != 0.0))
-        # z = [Σq, q] per hull, as two contiguous (K, 6) blocks (numpy on strided (K, 6) views of a (K, 12)
-        # array costs several µs a call at K = 64); the stacked product needs them side by side
+        B = stride * -(-FORCE_BLOCK // stride)  # steps per force block: whole kept rows
+        aFh = np.empty((K, B, 6))  # one block of aF, hull-major as the product gives it
+        aF = np.empty((B, K, 6))  # the same, step-major: a step reads one contiguous (K, 6) row
+        # z = [Σq, q] per hull, as two contiguous (K, 6) blocks: Σq in zs, and q is MuJoCo's own qvel (a
+        # contiguous (K, 6) view); numpy on strided (K, 6) views of a (K, 12) array costs several µs a call
+        # at K = 64.  The stacked product of unshared gains needs them side by side in z.
         zs = np.zeros((K, 6))
-        zv = np.zeros((K, 6))
         z = np.zeros((K, 12))
         qpos = d.qpos.reshape(K, 7)
         qvel = d.qvel.reshape(K, 6)
         qacc = d.qacc.reshape(K, 6)
         bias = d.qfrc_bias.reshape(K, 6)
         R = d.xmat[1:K + 1]
-        zv[:] = qvel
         a3 = np.empty((K, 6, 1))
         a = a3[:, :, 0]
         a_flat = a.reshape(-1)
@@ -277,78 +325,88 @@ class MultiHullSimulator:
         Q = np.empty((K, 6))
         Q_flat = Q.reshape(-1)
         z3 = z[:, :, None]
-        dot, matmul, mulM = np.dot, np.matmul, mujoco.mj_mulM
+        # positional out= arguments: numpy parses them faster than keywords (~0.1 µs a call)
+        dot, matmul, add, mul, mulM = np.dot, np.matmul, np.add, np.multiply, mujoco.mj_mulM
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        wrench = self._wrench_fn()
-        n = F.shape[1]
-        V = np.empty((Z.shape[0], K, 12))
-        pr = np.empty(K) if quad else None
+        wb = self._wrench_buffers()
+        RT, QT, P, T, t, xfrc = wb.RT, wb.QT, wb.P, wb.T, wb.t, wb.xfrc
+        RT_lin, QT_lin, P_lin, RT3, QT_rot, P_rot = wb.RT_lin, wb.QT_lin, wb.P_lin, wb.RT3, wb.QT_rot, wb.P_rot
+        S = np.empty((Z.shape[0], K, 6))  # Σq at the kept steps (positions: ξ0 + dt Σq)
+        pr = np.empty(K)
+        j = 0
         try:
-            for k in range(n):
-                rec = k % stride == 0
-                if rec:
-                    j = k // stride
-                    V[j, :, 0:6] = zs
-                    V[j, :, 6:12] = zv
+            for b0 in range(0, n, B):
+                nb = min(B, n - b0)
+                matmul(F[:, b0:b0 + nb], MinvT, aFh[:, :nb])
+                add(aFh[:, :nb].transpose(1, 0, 2), off, aF[:nb])
+                # one pass per kept row: the row, then its `stride` steps (ACC keeps the first one's qacc)
+                for r0 in range(0, nb, stride):
+                    S[j] = zs
+                    Z[j, :, 6:12] = qvel
                     QP[j] = qpos
-                step1(m, d)
-                if shared:
-                    dot(zs, KsT, out=a)
-                    dot(zv, KvT, out=av)
-                    a += av
-                else:
-                    z[:, 0:6] = zs
-                    z[:, 6:12] = zv
-                    matmul(Kg, z3, out=a3)
-                a += aF[k]
-                if quad:
-                    p = zv[:, 3]
-                    np.multiply(p, np.abs(p), out=pr)
-                    a += kq * pr[:, None]
-                mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
-                Q += bias
-                wrench(Q, R)
-                step2(m, d)
-                if rec:
-                    ACC[k // stride] = qacc
-                zv[:] = qvel
-                zs += zv
+                    for k in range(r0, min(r0 + stride, nb)):
+                        step1(m, d)
+                        if shared:
+                            dot(zs, KsT, a)
+                            dot(qvel, KvT, av)
+                            add(a, av, a)
+                        else:
+                            z[:, 0:6] = zs
+                            z[:, 6:12] = qvel
+                            matmul(Kg, z3, a3)
+                        add(a, aF[k], a)
+                        if quad:
+                            p = qvel[:, 3]
+                            mul(p, np.abs(p), pr)
+                            a += kq * pr[:, None]
+                        mulM(m, d, Q_flat, a_flat)  # Q = M_RB(q) a + b: MuJoCo's qacc = M_RB⁻¹(Q − b) = a
+                        add(Q, bias, Q)
+                        RT[:] = R.T  # the wrench (_WrenchBuffers.write, inlined)
+                        QT[:] = Q.T
+                        mul(RT_lin, QT_lin, P_lin)
+                        mul(RT3, QT_rot, P_rot)
+                        dot(T, P, t)
+                        xfrc[:] = QT.T
+                        step2(m, d)
+                        if k == r0:
+                            ACC[j] = qacc
+                        add(zs, qvel, zs)
+                    j += 1
         finally:
             d.xfrc_applied[:] = 0.0
         Z[:, :, 0:3] = QP[:, :, 0:3]
-        Z[:, :, 3:6] = V[:, :, 3:6] * dt + xi0[None, :, 3:]
-        Z[:, :, 6:12] = V[:, :, 6:12]
+        Z[:, :, 3:6] = S[:, :, 3:6] * dt + xi0[None, :, 3:]
         LOG.debug("K-hull linear run: %d hulls x %d steps (shared gains: %s)", K, n, shared)
 
     def _loop_nonlinear(self, F, Z, ACC, QP, stride) -> None:
         """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull).
 
-        The batched ``numpy.linalg.solve`` of the K 6×6 systems is most of this loop's cost (~1.3 µs per
-        system at K = 64, the gufunc's per-matrix LAPACK call; bench/bench_multihull.py --fidelity
-        report-physics); it is kept, rather than a hand-written elimination, for LAPACK's pivoting.
+        The batched ``numpy.linalg.solve`` of the K 6×6 systems is the largest single cost of this loop (about
+        a third of a step at K = 64: the gufunc's per-matrix LAPACK call; docs/scaling.md); it is kept, rather
+        than a hand-written elimination, for LAPACK's pivoting, which with the held rows s·e_h pivots among
+        the free rows only and gives scipy's ``dgesv`` bits on these systems (bench/multihull_kernels.py).
         """
         m, d, K = self.model, self.data, self.k
+        n = F.shape[1]
         L = np.zeros((K, 6, 18))
         A = np.empty((K, 6, 6))
         held_mask = np.zeros((K, 6), dtype=bool)
         bq = np.zeros(K)
-        Fr = np.array(F, dtype=float)
+        held_S = np.zeros((K, 6, 6))  # the held rows' s·e_h (HullSimulator.nonlinear_rows, the coupling's doc)
         for i, h in enumerate(self.hulls):
-            f, hd = h.free, h.held
-            Li = np.zeros((6, 18))
-            Li[:, :12] = -np.hstack([h.C6, h.B6])
-            Li[f, 12 + f] = -1.0
-            Li[hd, :] = 0.0
-            Li[hd, :12] = h.K_hold[hd]
-            L[i] = Li
+            hd = h.held
+            L[i] = h.nonlinear_rows()
             A[i] = h.coupling.A
             held_mask[i, hd] = True
+            held_S[i, hd, hd] = h.coupling.held_scale
             bq[i] = h.bq
-            Fr[i][:, hd] = 0.0
-        Fr = np.ascontiguousarray(np.moveaxis(Fr, 1, 0))  # (n, K, 6)
+        # the forces step-major with the held columns zeroed, one block of FORCE_BLOCK steps at a time (a copy of
+        # the whole run would be 37 MB for 64 hulls × 120 s)
+        B = FORCE_BLOCK
+        Fb = np.empty((B, K, 6))
+        held_b = np.broadcast_to(held_mask, (B, K, 6))
         shared = bool(np.all(L == L[0]))
         LT = np.ascontiguousarray(L[0].T)
-        eye = np.broadcast_to(np.eye(6), (K, 6, 6))
         hrow = np.broadcast_to(held_mask[:, :, None], (K, 6, 6))
         quad = bool(np.any(bq != 0.0))
         w = np.zeros((K, 18))
@@ -366,16 +424,21 @@ class MultiHullSimulator:
         midx, qM = self._midx, sparse_mass(d)
         w3 = w[:, :, None]
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        wrench = self._wrench_fn()
+        wbuf = self._wrench_buffers()
+        RT, wrench = wbuf.RT, wbuf.write  # RT: R component-major, contiguous rows of K (the wrench reads it too)
         solve, matmul, take, dot, mulM = np.linalg.solve, np.matmul, np.take, np.dot, mujoco.mj_mulM
         arctan2, arcsin, clip = np.arctan2, np.arcsin, np.clip
-        RT = np.empty((9, K))  # R component-major: contiguous rows of K (strided columns cost µs a call)
         eT = np.empty((3, K))
-        x_flat = np.empty(6 * K)
         Q_flat = Q.reshape(-1)
-        n = Fr.shape[0]
+        tq = np.empty(K)
+        ta = np.empty(K)
         try:
             for k in range(n):
+                kb = k % B
+                if kb == 0:
+                    nb = min(B, n - k)
+                    Fb[:nb] = F[:, k:k + nb].transpose(1, 0, 2)
+                    np.copyto(Fb[:nb], 0.0, where=held_b[:nb])
                 step1(m, d)
                 wp[:] = qpos[:, 0:3]
                 RT[:] = R.T
@@ -394,17 +457,19 @@ class MultiHullSimulator:
                     dot(w, LT, out=rhs)
                 else:
                     matmul(L, w3, out=rhs3)
-                rhs += Fr[k]
-                if quad:
+                rhs += Fb[kb]
+                if quad:  # (b_q p)|p| in the single loop's order, on preallocated rows
                     p = qvel[:, 3]
-                    rhs[:, ROLL] -= bq * p * np.abs(p)
+                    np.multiply(bq, p, out=tq)
+                    np.abs(p, out=ta)
+                    np.multiply(tq, ta, out=tq)
+                    np.subtract(rhs[:, ROLL], tq, out=rhs[:, ROLL])
                 take(qM, midx, out=Mb)
                 np.add(Mb, A, out=S)
-                np.copyto(S, eye, where=hrow)
-                x_flat[:] = solve(S, rhs3).reshape(-1)
-                mulM(m, d, Q_flat, x_flat)  # Q = M_RB(q) a + b
+                np.copyto(S, held_S, where=hrow)
+                mulM(m, d, Q_flat, solve(S, rhs3).reshape(-1))  # Q = M_RB(q) a + b (solve's result is contiguous)
                 Q += bias
-                wrench(Q, R)
+                wrench(Q, copy_R=False)  # RT is this step's R (the Euler angles' copy)
                 step2(m, d)
                 if k % stride == 0:
                     ACC[k // stride] = qacc

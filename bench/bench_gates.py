@@ -27,6 +27,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from shipcast.io.series_names import named_series
 from shipcast.testbench import scores as sc
 from shipcast.testbench.result import horizon_label
 from shipcast.testbench.runner import run_scenario
@@ -117,7 +118,7 @@ def part_mismatch() -> dict:
         mscn = replace(scn, filter=replace(scn.filter, design=replace(scn.filter.design,
                                                                       wm_rad_s=scn.truth.sea.wm_rad_s)))
         ok = run_scenario(mscn, engine="mujoco", truth=mis.truth_data)
-        a, b = mis.arrays, ok.arrays
+        (a, _), (b, _) = named_series(mis), named_series(ok)
         v = a["t"] >= scn.scoring.skip_s
         v5 = a["t"] >= scn.scoring.skip_s + 5.0
         rows = {}

@@ -18,6 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from shipcast.io.series_names import named_series
 from shipcast.testbench.runner import run_scenario
 from shipcast.testbench.scenario import scenario_from_dict, scenarios_dir
 from shipcast.vessel import get_vessel
@@ -41,7 +42,7 @@ def main(argv=None) -> None:
         d["truth"]["station_keeping"] = {"period": f"{float(args.station_keeping):g}s"}
     scn = scenario_from_dict(d, source="s175_sway_roll_yaw")
     r = run_scenario(replace(scn, truth=replace(scn.truth, duration_s=args.duration)))
-    a = r.arrays
+    a, _ = named_series(r)
     sel = a["t"] >= scn.scoring.skip_s
     print(f"station keeping: {r.meta['truth_info'].get('station_keeping')}; timings {r.meta['timings']}")
     print(f"{'':6s}{'truth mean':>12s}{'truth rms':>11s}{'rms err':>10s}{'sigma':>10s}{'err/sig':>9s}{'raw':>10s}"

@@ -41,7 +41,7 @@ def pair(request):
     matched_scn = replace(scn, filter=replace(scn.filter, design=replace(scn.filter.design,
                                                                          wm_rad_s=scn.truth.sea.wm_rad_s)))
     matched = run_scenario(matched_scn, engine="mujoco", truth=mis.truth_data)
-    np.testing.assert_array_equal(mis.arrays["meas." + scn.vessel.dofs[0]], matched.arrays["meas." + scn.vessel.dofs[0]])
+    np.testing.assert_array_equal(mis.series("meas", scn.vessel.dofs[0]), matched.series("meas", scn.vessel.dofs[0]))
     return scn, mis, matched
 
 
@@ -56,19 +56,19 @@ def _paired_z(e_mis: np.ndarray, e_ok: np.ndarray) -> tuple[float, float]:
 
 def test_mismatched_estimate_is_worse_than_matched(pair):
     scn, mis, ok = pair
-    a, b = mis.arrays, ok.arrays
-    v = a["t"] >= scn.scoring.skip_s
+    v = mis.t >= scn.scoring.skip_s
     for dof in scn.vessel.dofs:
-        D, z = _paired_z(a[f"est.{dof}"][v] - a[f"truth.{dof}"][v], b[f"est.{dof}"][v] - b[f"truth.{dof}"][v])
+        D, z = _paired_z((mis.series("est", dof) - mis.series("truth", dof))[v],
+                         (ok.series("est", dof) - ok.series("truth", dof))[v])
         assert z > Z_MIN, f"{scn.name} {dof}: extra MSE {D:.3g} is only {z:.2f} standard errors"
         assert mis.scores["estimation"][dof]["rms_error"] > ok.scores["estimation"][dof]["rms_error"]
 
 
 def test_mismatched_5s_prediction_is_worse_than_matched(pair):
     scn, mis, ok = pair
-    a, b = mis.arrays, ok.arrays
-    v = a["t"] >= scn.scoring.skip_s + 5.0  # predictions issued inside the scoring window
+    v = mis.t >= scn.scoring.skip_s + 5.0  # predictions issued inside the scoring window
     for dof in scn.vessel.dofs:
-        D, z = _paired_z(a[f"pred.{dof}.5s"][v] - a[f"truth.{dof}"][v], b[f"pred.{dof}.5s"][v] - b[f"truth.{dof}"][v])
+        D, z = _paired_z((mis.series("pred", dof, 5.0) - mis.series("truth", dof))[v],
+                         (ok.series("pred", dof, 5.0) - ok.series("truth", dof))[v])
         assert z > Z_MIN, f"{scn.name} {dof}: extra 5-s prediction MSE {D:.3g} is only {z:.2f} standard errors"
         assert mis.scores["prediction"]["5s"][dof]["rms_error"] > ok.scores["prediction"]["5s"][dof]["rms_error"]

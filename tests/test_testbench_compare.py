@@ -129,7 +129,7 @@ def test_nan_before_ready_and_in_unestimated_outputs_is_allowed(tmp_path):
     r = runner.run_scenario(_short("dd963_sry_ss5_model", 400.0), engine="linear", estimator=_plugin(tmp_path, body))
     assert r.scores["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
     assert "sway" not in r.scores["estimation"] and "roll" in r.scores["estimation"]
-    assert np.isnan(r.arrays["est.sway"]).all()
+    assert np.isnan(r.series("est", "sway")).all()
 
 
 def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
@@ -137,12 +137,11 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
     heave − x·pitch, the small-angle kinematics of shipcast.models.deck_point_outputs) and flags the landing
     window on the mean alone, saying so."""
     r = runner.run_scenario(_short("dd963_hp_ss5_model", 300.0), engine="linear", estimator="persistence")
-    a = r.arrays
     x = r.scenario.predictor.deck_point.x_m
-    np.testing.assert_allclose(a["est.deck.vertical"], a["est.heave"] - x * a["est.pitch"], rtol=1e-12, atol=1e-12)
-    fan = r.extra
-    np.testing.assert_allclose(fan["fan.deck.vertical.mean"], fan["fan.heave.mean"] - x * fan["fan.pitch.mean"],
-                               rtol=1e-12, atol=1e-12)
+    est = {d: r.series("est", d) for d in ("deck.vertical", "heave", "pitch")}
+    np.testing.assert_allclose(est["deck.vertical"], est["heave"] - x * est["pitch"], rtol=1e-12, atol=1e-12)
+    fan = {d: r.series("fan", d, part="mean") for d in ("deck.vertical", "heave", "pitch")}
+    np.testing.assert_allclose(fan["deck.vertical"], fan["heave"] - x * fan["pitch"], rtol=1e-12, atol=1e-12)
     deck = r.scores["deck"]
     assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
     assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000

@@ -42,7 +42,7 @@ def exported(tmp_path_factory):
 def test_the_header_rebuilds_the_scenario(name):
     # wm_mismatch: a design point other than the truth's sea; hp_ss5: a deck point
     scn = load_scenario(scenarios_dir() / f"{name}.toml")
-    back = scenario_from_header(json.loads(json.dumps(export_header(scn, engine="linear", truth_names=()))),
+    back = scenario_from_header(json.loads(json.dumps(export_header(scn, engine="linear", truth_columns={}))),
                                 path="x.csv")
     want = scn.to_dict()
     want.pop("report_figures"), want.pop("description"), want.pop("gates", None)  # not needed to rerun it

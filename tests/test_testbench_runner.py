@@ -142,7 +142,7 @@ def test_ctrl_c_in_the_filter_leaves_a_partial_result():
         runner.run_scenario(scn, engine="linear", progress=progress, chunk=2048)
     r = info.value.result
     assert r.partial and "filter stage" in r.partial_reason and "2048 samples" in r.partial_reason
-    assert {len(v) for v in r.arrays.values()} == {2048}
+    assert {len(v) for k, v in r.store.items() if k.on_t} == {2048}
 
 
 def test_cli_ctrl_c_writes_partial_files(tmp_path, monkeypatch):
@@ -172,6 +172,6 @@ def test_reusing_a_truth_scores_another_design_on_the_same_record():
     a = runner.run_scenario(scn, engine="linear")
     matched = replace(scn, filter=replace(scn.filter, design=replace(scn.filter.design, wm_rad_s=0.52)))
     b = runner.run_scenario(matched, engine="linear", truth=a.truth_data)
-    np.testing.assert_array_equal(a.arrays["truth.roll"], b.arrays["truth.roll"])
-    np.testing.assert_array_equal(a.arrays["meas.roll"], b.arrays["meas.roll"])
-    assert not np.array_equal(a.arrays["est.roll"], b.arrays["est.roll"])
+    np.testing.assert_array_equal(a.series("truth", "roll"), b.series("truth", "roll"))
+    np.testing.assert_array_equal(a.series("meas", "roll"), b.series("meas", "roll"))
+    assert not np.array_equal(a.series("est", "roll"), b.series("est", "roll"))

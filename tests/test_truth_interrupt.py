@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from shipcast.truth import SeaConfig, SensorConfig, TruthConfig, TruthInterrupted, simulate
+from shipcast.testbench.series import SeriesKey
 
 CFG = TruthConfig(group="heave-pitch", fidelity="report-physics", speed=6.4, heading=0.0,
                   sea=SeaConfig(hs=3.0, wm=0.72), duration=60.0,
@@ -58,10 +59,11 @@ def test_partial_result_of_an_interrupted_truth():
     assert isinstance(info.value.__context__, TruthInterrupted)
     # two chunks of 8200 steps (8192 rounded up to whole sensor periods of 10 steps): 16400 of 30000 steps
     assert r.partial and "truth stage at 55 %" in r.partial_reason
-    n = len(r.arrays["t"])
-    assert n == 1640 and {len(v) for v in r.arrays.values()} == {n}
-    assert {"truth.heave", "truth.pitch", "meas.heave", "meas.pitch", "truth.deck.vertical"} <= set(r.arrays)
-    assert r.extra["pose.qpos"].shape == (n, 7)
+    n = r.n_samples
+    assert n == 1640 and {len(v) for k, v in r.store.items() if k.on_t} == {n}
+    assert {SeriesKey("truth", "heave"), SeriesKey("truth", "pitch"), SeriesKey("meas", "heave"),
+            SeriesKey("meas", "pitch"), SeriesKey("truth", "deck.vertical")} <= set(r.store)
+    assert r.series("truth_aux", "pose.qpos").shape == (n, 7)
     assert r.meta["seed"] == scn.truth.seed and r.meta["config_hash"] == scn.config_hash()
 
     def stop_at_once(stage, done, total):
@@ -71,7 +73,7 @@ def test_partial_result_of_an_interrupted_truth():
     with pytest.raises(Interrupted) as info:
         run_scenario(scn, progress=stop_at_once)
     empty = info.value.result
-    assert empty.arrays["t"].size == 0 and "nothing simulated yet" in empty.partial_reason
+    assert empty.t.size == 0 and "nothing simulated yet" in empty.partial_reason
 
 
 def test_progress_lines_when_not_on_a_terminal():

@@ -82,9 +82,8 @@ def runs(hull_files):
 
 
 def _raw_error(r, ch: str) -> float:
-    a = r.arrays
-    sel = a["t"] >= SKIP_S
-    return float(np.sqrt(np.nanmean((a[f"meas.{ch}"][sel] - a[f"truth.{ch}"][sel]) ** 2)))
+    sel = r.t >= SKIP_S
+    return float(np.sqrt(np.nanmean((r.series("meas", ch)[sel] - r.series("truth", ch)[sel]) ** 2)))
 
 
 @pytest.mark.parametrize("group", list(CHANNELS))

@@ -105,8 +105,8 @@ def test_vessel_file_relative_to_the_scenario_runs_a_database_end_to_end(tmp_pat
     assert r.meta["vessel"]["source"] == "myship.mat" and len(r.meta["vessel"]["sha256"]) == 64
     assert r.meta["truth_info"]["vessel"] == "myship"
     ref = runner.run_scenario(replace(load_scenario("s175_hp_jonswap"), truth=scn.truth))  # same file by name
-    np.testing.assert_array_equal(r.arrays["truth.heave"], ref.arrays["truth.heave"])
-    np.testing.assert_array_equal(r.arrays["est.pitch"], ref.arrays["est.pitch"])
+    np.testing.assert_array_equal(r.series("truth", "heave"), ref.series("truth", "heave"))
+    np.testing.assert_array_equal(r.series("est", "pitch"), ref.series("est", "pitch"))
     d["vessel"]["file"] = "nope.mat"
     with pytest.raises(ScenarioError, match=r"mine\.toml: \[vessel\] file: .*nope\.mat: vessel file not found"):
         runner.run_scenario(scenario_from_dict(d, source=str(src)))

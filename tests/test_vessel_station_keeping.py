@@ -131,19 +131,17 @@ def test_auto_holds_sway_roll_yaw_not_the_s175_heave_pitch_nor_the_dd963():
 
 # ---------------------------------------------------------------------------------------------- end to end
 def _raw_error(r, ch: str, t0: float) -> float:
-    a = r.arrays
-    sel = a["t"] >= t0
-    return float(np.sqrt(np.nanmean((a[f"meas.{ch}"][sel] - a[f"truth.{ch}"][sel]) ** 2)))
+    sel = r.t >= t0
+    return float(np.sqrt(np.nanmean((r.series("meas", ch)[sel] - r.series("truth", ch)[sel]) ** 2)))
 
 
 def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
     r = run_scenario(scenario_from_dict(_s175_sry("400s"), source="s175_sry.toml"))
     assert r.meta["truth_info"]["station_keeping"]["period_s"] == 150.0
-    a = r.arrays
-    sel = a["t"] >= 100.0
+    sel = r.t >= 100.0
     # held: no free drift (free hull: sway mean 51 m, yaw −0.56 rad after 1200 s); 5 m and 0.1 rad are ~10× what
     # the 150-s station keeping leaves (0.37 m, 0.013 rad over 200-1200 s)
-    assert abs(a["truth.sway"][sel].mean()) < 5.0 and abs(a["truth.yaw"][sel].mean()) < 0.1
+    assert abs(r.series("truth", "sway")[sel].mean()) < 5.0 and abs(r.series("truth", "yaw")[sel].mean()) < 0.1
     est = r.scores["estimation"]
     raw = _raw_error(r, "roll", 100.0)  # 0.1 deg white noise: 0.00173 rad
     assert est["roll"]["rms_error"] < 0.7 * raw, (est["roll"], raw)

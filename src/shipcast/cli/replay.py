@@ -31,7 +31,8 @@ import numpy as np
 from ..estimation import registry
 from ..io.logs import LogError, parse_mapping, read_log, read_log_header
 from ..io.resultset import check_writable_file
-from ..io.results import to_jsonable, write_summary, write_timeseries
+from ..io.series_names import replay_file_arrays
+from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary, write_timeseries
 from ..testbench.log_export import is_export_header, scenario_from_header, truth_data_from_log
 from ..testbench.replay import log_context, replay_log
 from ..units import parse_duration
@@ -115,7 +116,7 @@ def _run(args) -> int:
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
                "horizons_s": horizons.tolist(), "scores": res.scores}
-    arrays, extra = res.timeseries()
+    arrays, extra = replay_file_arrays(res)
     write_timeseries(out, arrays, extra=extra)
     if not args.no_figures:
         from ..viz.prediction_figs import plot_prediction_curves  # matplotlib only when figures are asked for
@@ -125,7 +126,7 @@ def _run(args) -> int:
     if args.rerun:
         from ..viz.recording import write_recording  # rerun only when a recording is asked for
 
-        view = SimpleNamespace(arrays=res.recording_arrays(), extra={}, dofs=res.channels,
+        view = SimpleNamespace(store=res.recording_store(), dofs=res.channels,
                                horizons=tuple(float(h) for h in horizons),
                                scenario=SimpleNamespace(name=f"replay-{Path(args.log).stem}"))
         write_recording(view, args.rerun)
@@ -161,13 +162,12 @@ def _run_scored_as_run(args, log, header: dict, params: dict, out: Path) -> int:
                           estimator_params=None if same else params)
     result.meta["replay"] = {"log": log.meta, "estimator": args.estimator, "params": params,
                              "target": "truth columns, the runner's scoring"}
-    write_timeseries(out, result.arrays, extra=result.extra,
-                     provenance={"config_hash": scn.config_hash(), "seed": scn.truth.seed})
+    write_result_timeseries(out, result, provenance={"config_hash": scn.config_hash(), "seed": scn.truth.seed})
     if not args.no_figures:
         from ..viz.figures import write_figures  # matplotlib only when figures are asked for
 
         write_figures(result, out)
-    summary = {"command": "replay"} | result.summary()
+    summary = {"command": "replay"} | result_summary(result)
     write_summary(out, summary)
     if args.rerun:
         from ..viz.recording import write_recording

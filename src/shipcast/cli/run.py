@@ -115,8 +115,6 @@ def _table(result) -> str:
 def _simulate(scn, engine: str, progress, estimator=None):
     """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
     simulated from inside its stepping loop) gives the partial Result."""
-    import numpy as np
-
     from ..testbench.runner import Interrupted, run_scenario
 
     try:
@@ -124,14 +122,13 @@ def _simulate(scn, engine: str, progress, estimator=None):
                               estimator_params=dict(scn.estimator.params) if estimator else None)
     except Interrupted as exc:
         result = exc.result
-        result.arrays.setdefault("t", np.zeros(0))
         return result, True
     return result, False
 
 
 def main(args: argparse.Namespace) -> int:
     from ..io.resultset import ResultSet, check_writable_file
-    from ..io.results import to_jsonable, write_summary, write_timeseries
+    from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
     from ..testbench.limits import disk_estimate_bytes, memory_estimate_bytes
     from ..testbench.scenario import default_scenario_path, load_scenario, with_overrides
     from ..units import format_bytes, parse_bytes, parse_duration
@@ -170,7 +167,7 @@ def main(args: argparse.Namespace) -> int:
             reporter.close()
         prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
         try:
-            write_timeseries(rs.path, result.arrays, extra=result.extra, partial=result.partial, provenance=prov)
+            write_result_timeseries(rs.path, result, provenance=prov)
             if not args.no_figures and not result.partial:
                 from ..viz.figures import write_figures
 
@@ -180,7 +177,7 @@ def main(args: argparse.Namespace) -> int:
                     result.partial, interrupted = True, True
                     result.partial_reason = ("interrupted (Ctrl-C) while writing the figures: scores and time series "
                                              "are complete, some figures are missing")
-            write_summary(rs.path, result.summary(), partial=result.partial, reason=result.partial_reason)
+            write_summary(rs.path, result_summary(result), partial=result.partial, reason=result.partial_reason)
         except KeyboardInterrupt:
             print(f"shipcast run: interrupted while writing the result set; nothing published, {out} unchanged",
                   file=sys.stderr)
@@ -188,7 +185,7 @@ def main(args: argparse.Namespace) -> int:
         shown = rs.publish(partial=result.partial)
     if interrupted:
         if args.json:
-            print(json.dumps(to_jsonable(result.summary()), indent=2))
+            print(json.dumps(to_jsonable(result_summary(result)), indent=2))
         print(f"shipcast run: interrupted; partial result written to {shown} ({result.partial_reason})",
               file=sys.stderr)
         return 130
@@ -201,7 +198,7 @@ def main(args: argparse.Namespace) -> int:
     if args.video:
         _video(result, args.video, video_s)
     if args.json:
-        print(json.dumps(to_jsonable(result.summary()), indent=2))
+        print(json.dumps(to_jsonable(result_summary(result)), indent=2))
     else:
         print(_table(result))
         print(f"results in {shown}/")
@@ -218,18 +215,19 @@ def export_log_bytes(scn) -> int:
 
 def _export_log(result, path: str, *, engine: str) -> None:
     """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.log_export`)."""
-    from ..io.logs import write_log
+    from ..io.logs import truth_columns, write_log
     from ..testbench.log_export import export_columns, export_header
 
     t, meas, truth = export_columns(result)
-    write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine, truth_names=truth))
+    write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine,
+                                                                   truth_columns=truth_columns(truth)))
 
 
 def _video(result, path: str, seconds: float) -> None:
     """Render ``seconds`` of sea time from the scoring start (see :mod:`shipcast.viz.video`)."""
     from ..viz import video
 
-    if result.model_factory is None or "pose.qpos" not in result.extra:
+    if result.model_factory is None or result.series("truth_aux", "pose.qpos") is None:
         raise ShipcastError("--video needs the MuJoCo truth (engine 'mujoco'): this run has no hull poses")
     video.write_result_video(result, path, seconds=seconds)
 

@@ -358,6 +358,11 @@ def to_reference_point(ch: dict[str, np.ndarray], lever, *, path: Path) -> dict[
     return out
 
 
+def truth_columns(names) -> dict[str, str]:
+    """{truth name: its column in a written log} (``truth.<name>``): the one place those columns are named."""
+    return {k: f"truth.{k}" for k in names}
+
+
 def write_log(path: str | Path, t: np.ndarray, channels: Mapping[str, np.ndarray], *,
               truth: Mapping[str, np.ndarray] | None = None, header: Mapping[str, Any] | None = None) -> Path:
     """Write a motion log CSV atomically: ``t`` (N,) s, ``channels`` {name: (N,)} SI, ``truth`` {name: (N,)}
@@ -367,7 +372,7 @@ def write_log(path: str | Path, t: np.ndarray, channels: Mapping[str, np.ndarray
     written as an empty field.  Columns are named as shipcast names them, in SI, shipcast frame.
     """
     t = np.asarray(t, dtype=float).reshape(-1)
-    names = ["t"] + list(channels) + [f"truth.{k}" for k in (truth or {})]
+    names = ["t"] + list(channels) + list(truth_columns(truth or {}).values())
     cols = [t] + [np.asarray(v, dtype=float).reshape(-1) for v in channels.values()]
     cols += [np.asarray(v, dtype=float).reshape(-1) for v in (truth or {}).values()]
     for nm, c in zip(names, cols):

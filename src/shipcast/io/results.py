@@ -22,11 +22,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from .atomic import atomic_path, atomic_write_bytes
+from .series_names import named_series
 
 LOG = logging.getLogger(__name__)
 
 __all__ = ["atomic_write_bytes", "write_summary", "write_timeseries", "read_summary", "read_timeseries",
-           "SUMMARY_NAME", "TIMESERIES_NAME", "PROVENANCE_NAMES", "to_jsonable"]
+           "result_summary", "write_result_timeseries", "SUMMARY_NAME", "TIMESERIES_NAME", "PROVENANCE_NAMES", "to_jsonable"]
 
 SUMMARY_NAME = "summary.json"
 TIMESERIES_NAME = "timeseries.npz"
@@ -113,6 +114,21 @@ def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, p
         np.savez_compressed(fh, **payload)
     LOG.info("wrote %s (%d arrays, %d samples)%s", path, len(payload), n, " (partial)" if partial else "")
     return path
+
+
+def result_summary(result: Any) -> dict[str, Any]:
+    """``result.summary()`` with its ``arrays``: the file names of every series, made from the typed keys."""
+    arrays, extra = named_series(result)
+    return dict(result.summary(), arrays=sorted(arrays) + sorted(extra))
+
+
+def write_result_timeseries(out_dir: str | Path, result: Any, *,
+                            provenance: Mapping[str, str | int] | None = None) -> Path:
+    """:func:`write_timeseries` of a run's Result, its series named from their typed keys."""
+    arrays, extra = named_series(result)
+    if "t" not in arrays:  # nothing simulated yet: an empty time axis, still a readable result set
+        arrays = {"t": np.zeros(0)}
+    return write_timeseries(out_dir, arrays, extra=extra, partial=result.partial, provenance=provenance)
 
 
 def read_summary(path: str | Path) -> dict:

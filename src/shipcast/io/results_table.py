@@ -52,7 +52,7 @@ import pyarrow.parquet as pq
 from shipcast.testbench.operability import motion_statistics
 from shipcast.testbench.result import horizon_label
 
-from .results import atomic_write_bytes, write_summary, write_timeseries
+from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
 LOG = logging.getLogger(__name__)
 
@@ -193,8 +193,8 @@ def write_run_folder(result, folder: str | Path, *, timeseries: bool = False) ->
     and ``timeseries.npz`` when ``timeseries``.  The one place a sweep writes a run folder."""
     folder = Path(folder)
     if timeseries:
-        write_timeseries(folder, result.arrays, extra=result.extra, partial=result.partial)
-    write_summary(folder, result.summary(), partial=result.partial, reason=result.partial_reason)
+        write_result_timeseries(folder, result)
+    write_summary(folder, result_summary(result), partial=result.partial, reason=result.partial_reason)
     return folder
 
 

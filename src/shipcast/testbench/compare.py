@@ -21,6 +21,7 @@ import numpy as np
 
 from . import scores as sc
 from .result import Result, horizon_label
+from .series import CURVE_TAU
 from .runner import run_scenario, simulate_truth
 from .scenario import Scenario
 from .statistics import paired_difference
@@ -58,10 +59,14 @@ class ScenarioComparison:
 
 def _target_errors(r: Result, dof: str, h: float, start_s: float) -> np.ndarray:
     """(N,) prediction error at the target time, NaN unless the issue time t − h ≥ ``start_s``."""
-    a = r.arrays
-    t = a["t"]
-    e = a[f"pred.{dof}.{horizon_label(h)}"] - a[f"truth.{dof}"]
+    t = r.t
+    e = r.series("pred", dof, h) - r.series("truth", dof)
     return np.where(t - h >= start_s - 1e-9, e, np.nan)
+
+
+def _estimation_errors(r: Result, dof: str) -> np.ndarray:
+    """(N,) estimate − truth of ``dof``."""
+    return r.series("est", dof) - r.series("truth", dof)
 
 
 def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = "mujoco",
@@ -78,17 +83,16 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
         results[name] = run_scenario(scn, engine=engine, truth=td, estimator=name, estimator_params=p)
     start = max(r.scores["scoring_window"]["skip_s"] for r in results.values())
     any_r = next(iter(results.values()))
-    t = any_r.arrays["t"]
+    t = any_r.t
     valid = t >= start - 1e-9
-    dofs = [d for d in scn.vessel.dofs if f"truth.{d}" in any_r.arrays]
-    truth_rms = {d: float(np.std(any_r.arrays[f"truth.{d}"][valid])) for d in dofs}
-    tau = any_r.extra["curve.tau"]
+    dofs = [d for d in scn.vessel.dofs if any_r.series("truth", d) is not None]
+    truth_rms = {d: float(np.std(any_r.series("truth", d)[valid])) for d in dofs}
+    tau = any_r.store[CURVE_TAU]
     rows = {}
     for name, r in results.items():
-        a = r.arrays
         est = {}
         for d in dofs:
-            e = (a[f"est.{d}"] - a[f"truth.{d}"])[valid]
+            e = _estimation_errors(r, d)[valid]
             est[d] = float(np.sqrt(np.nanmean(e ** 2))) if np.isfinite(e).any() else math.nan
         pred = {}
         for h in scn.predictor.horizons_s:
@@ -97,8 +101,8 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                 e = _target_errors(r, d, h, start)
                 pred[float(h)][d] = (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d]
                                      if np.isfinite(e).any() else math.nan)
-        hz = {d: (sc.horizon_at(tau, r.extra[f"curve.empirical.{d}"], scn.predictor.threshold)
-                  if f"curve.empirical.{d}" in r.extra else math.nan) for d in dofs}
+        hz = {d: (sc.horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
+                  if r.series("curve_empirical", d) is not None else math.nan) for d in dofs}
         nees = r.scores.get("consistency", {}).get("nees")
         rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
                                   nees=None if nees is None else {"mean": nees["mean"], "dof": nees["dof"],
@@ -124,8 +128,8 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                     pe[float(h)][d] = paired_difference(ea[both], eb[both], normaliser=truth_rms[d])
             ee = {}
             for d in dofs:
-                ea = (results[A].arrays[f"est.{d}"] - results[A].arrays[f"truth.{d}"])[valid]
-                eb = (results[B].arrays[f"est.{d}"] - results[B].arrays[f"truth.{d}"])[valid]
+                ea = _estimation_errors(results[A], d)[valid]
+                eb = _estimation_errors(results[B], d)[valid]
                 both = np.isfinite(ea) & np.isfinite(eb)
                 if both.sum() >= 16:
                     ee[d] = paired_difference(ea[both], eb[both])

@@ -47,6 +47,7 @@ import numpy as np
 
 from ..conventions import ShipcastError
 from ..units import UnitError, parse_duration
+from .score_types import horizon_key as horizon_label  # the scores' "2s" keys
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
@@ -424,7 +425,7 @@ def evaluate_gates(spec: GateSpec, scores: Mapping[str, Any], *, series: Mapping
 
 
 def series_from_result(result: Any) -> dict[str, np.ndarray]:
-    """The error series of :data:`SERIES_KEYS` from a run's ``Result`` (its ``arrays`` and
+    """The error series of :data:`SERIES_KEYS` from a run's ``Result`` (its typed series and
     ``scores["scoring_window"]["skip_s"]``), over the samples the runner scored:
 
     * ``estimation.<o>.error`` = ``est.<o>`` − ``truth.<o>`` and ``estimation.<o>.sigma`` = ``sigma.<o>`` at
@@ -436,35 +437,30 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
     * ``deck.false_safe``: the runner's per-issue-time indicator (1 where the flag said "safe" and the deck
       was not) from ``result.score_series``, where the run has a deck point.
     """
-    a = result.arrays
-    t = np.asarray(a["t"], float)
+    t = np.asarray(result.t, float)
     skip = float(result.scores["scoring_window"]["skip_s"])
     valid = t >= skip
     out: dict[str, np.ndarray] = {}
-    for key, est in a.items():
-        if not key.startswith("est."):
-            continue
-        o = key[4:]
-        truth = a.get(f"truth.{o}")
+    for key in result.keys("est"):
+        o = key.name
+        truth = result.series("truth", o)
         if truth is None:
             continue
-        out[f"estimation.{o}.error"] = (np.asarray(est, float) - truth)[valid]
-        sig = a.get(f"sigma.{o}")
+        out[f"estimation.{o}.error"] = (np.asarray(result.store[key], float) - truth)[valid]
+        sig = result.series("sigma", o)
         if sig is not None and np.all(np.isfinite(np.asarray(sig)[valid])):
             out[f"estimation.{o}.sigma"] = np.asarray(sig, float)[valid]
-    for key, pred in a.items():
-        if not key.startswith("pred."):
+    for key in result.keys("pred"):
+        o, h = key.name, key.horizon_s
+        truth = result.series("truth", o)
+        if truth is None:
             continue
-        o, _, lab = key[5:].rpartition(".")
-        truth = a.get(f"truth.{o}")
-        if truth is None or not lab.endswith("s"):
-            continue
-        h = float(lab[:-1])
-        pred = np.asarray(pred, float)
+        lab = horizon_label(h)
+        pred = np.asarray(result.store[key], float)
         m = np.isfinite(pred) & (t - h >= skip - 1e-9)
         out[f"prediction.{lab}.{o}.error"] = pred[m] - truth[m]
         out[f"prediction.{lab}.{o}.truth"] = np.asarray(truth, float)[m]
-        ps = a.get(f"pred_sigma.{o}.{lab}")
+        ps = result.series("pred_sigma", o, h)
         if ps is not None and np.all(np.isfinite(np.asarray(ps)[m])):
             out[f"prediction.{lab}.{o}.sigma"] = np.asarray(ps, float)[m]
     fs = getattr(result, "score_series", {}).get("deck.false_safe")

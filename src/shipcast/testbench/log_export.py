@@ -55,16 +55,16 @@ def is_export_header(header: Mapping[str, Any]) -> bool:
 def export_columns(result) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(t (N,) s, {channel: measurements (N,)}, {name: truth (N,)}) of a run's Result, SI, shipcast frame:
     the measured channels as the estimator received them (NaN = dropout) and every truth series."""
-    a = result.arrays
-    t = np.asarray(a["t"], float)
-    meas = {c: np.asarray(a[f"meas.{c}"], float) for c in result.scenario.sensors.channels}
-    truth = {k[len("truth."):]: np.asarray(v, float) for k, v in a.items()
-             if k.startswith("truth.") and np.ndim(v) == 1 and np.shape(v) == t.shape}
+    t = np.asarray(result.t, float)
+    meas = {c: np.asarray(result.series("meas", c), float) for c in result.scenario.sensors.channels}
+    truth = {k.name: np.asarray(result.store[k], float) for k in result.keys("truth")
+             if np.ndim(result.store[k]) == 1 and np.shape(result.store[k]) == t.shape}
     return t, meas, truth
 
 
-def export_header(scn: Scenario, *, engine: str, truth_names) -> dict[str, Any]:
-    """The ``# header:`` JSON of ``scn``'s exported log (see the module doc); ``truth_names`` the truth columns."""
+def export_header(scn: Scenario, *, engine: str, truth_columns: Mapping[str, str]) -> dict[str, Any]:
+    """The ``# header:`` JSON of ``scn``'s exported log (see the module doc); ``truth_columns`` {truth name:
+    its column in the log} (named by the log writer, :func:`shipcast.io.logs.truth_columns`)."""
     v = scn.vessel
     vessel: dict[str, Any] = {"group": v.group}
     if v.file:
@@ -100,7 +100,7 @@ def export_header(scn: Scenario, *, engine: str, truth_names) -> dict[str, Any]:
         "estimator": {"kind": scn.estimator.kind, "params": dict(scn.estimator.params),
                       "knows": list(scn.estimator.knows)},
         "columns": {"t": "t", **{c: c for c in ch}},
-        "truth_columns": {n: f"truth.{n}" for n in truth_names},
+        "truth_columns": dict(truth_columns),
     }
 
 

@@ -53,7 +53,7 @@ def motion_statistics(result) -> dict[str, dict[str, float]]:
     scn = result.scenario
     td = result.truth_data
     out: dict[str, dict[str, float]] = {}
-    t = np.asarray(result.arrays["t"])
+    t = np.asarray(result.t)
     valid = t >= scn.scoring.skip_s
     truth = dict(td.truth) if td is not None else {}
     vel = {d: np.asarray(truth[f"{d}.vel"], float) for d in ("heave", "pitch", "sway", "roll", "yaw")
@@ -65,7 +65,7 @@ def motion_statistics(result) -> dict[str, dict[str, float]]:
         if {"sway", "roll", "yaw"} <= set(vel):
             vel["deck.lateral"] = vel["sway"] - dp.z_m * vel["roll"] + dp.x_m * vel["yaw"]
     for name in result.scores.get("estimation", {}):
-        arr = result.arrays.get(f"truth.{name}")
+        arr = result.series("truth", name)
         rms = float(np.std(arr[valid])) if arr is not None else math.nan
         v = vel.get(name)
         out[name] = {"rms": rms, "vel_rms": float(np.std(v[valid])) if v is not None and v.shape == t.shape

@@ -28,6 +28,7 @@ import numpy as np
 from ..estimation.analyses import PredictionCurve, horizon_at
 from ..estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
 from ..io.logs import MotionLog
+from .series import TIME, SeriesKey
 
 LOG = logging.getLogger(__name__)
 
@@ -63,41 +64,25 @@ class ReplayResult:
     meta: Mapping[str, Any] = field(default_factory=dict)
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
 
-    def timeseries(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-        """(arrays on t, extra arrays) named as ``run`` names them: ``meas.<ch>``, ``est.<ch>``,
-        ``est.<ch>.sigma``, ``pred.<ch>.<H>``, ``pred.<ch>.<H>.sigma``, ``nis``; ``curve.tau``, ``curve.<ch>``."""
-        arr: dict[str, np.ndarray] = {"t": self.t, "nis": self.nis}
-        for j, c in enumerate(self.channels):
-            arr[f"meas.{c}"] = self.z[:, j]
-            arr[f"est.{c}"] = self.est[:, j]
-            arr[f"est.{c}.sigma"] = self.est_sigma[:, j]
-            for h, hs in enumerate(self.horizons_s):
-                arr[f"pred.{c}.{horizon_label(hs)}"] = self.pred[:, h, j]
-                arr[f"pred.{c}.{horizon_label(hs)}.sigma"] = self.pred_sigma[:, h, j]
-        extra = {"curve.tau": self.curve_tau}
-        for j, c in enumerate(self.channels):
-            extra[f"curve.{c}"] = self.curve[:, j]
-        return arr, extra
-
-    def recording_arrays(self) -> dict[str, np.ndarray]:
-        """Arrays on ``t`` named as a run's Result names them, for a recording: ``meas.<ch>``, ``est.<ch>``,
-        ``sigma.<ch>``, ``truth.<ch>`` (the log's truth columns, where read), ``nis``, and ``pred.<ch>.<H>`` /
-        ``pred_sigma.<ch>.<H>`` at the time they predict (the forecast issued at t_i − H, interpolated
-        linearly between issue times on an irregular log; NaN before the first)."""
-        arr: dict[str, np.ndarray] = {"t": self.t, "nis": self.nis}
+    def recording_store(self) -> dict[SeriesKey, np.ndarray]:
+        """The series on ``t`` under a run's typed keys, for a recording: measurements, estimates and σ,
+        the log's truth columns (where read), ``nis``, and the predictions / σ at the time they predict
+        (the forecast issued at t_i − H, interpolated linearly between issue times on an irregular log;
+        NaN before the first)."""
+        store: dict[SeriesKey, np.ndarray] = {TIME: self.t, SeriesKey("estimator", "nis"): self.nis}
         truth = self.truth
         for j, c in enumerate(self.channels):
-            arr[f"meas.{c}"] = self.z[:, j]
-            arr[f"est.{c}"] = self.est[:, j]
-            arr[f"sigma.{c}"] = self.est_sigma[:, j]
+            store[SeriesKey("meas", c)] = self.z[:, j]
+            store[SeriesKey("est", c)] = self.est[:, j]
+            store[SeriesKey("sigma", c)] = self.est_sigma[:, j]
             if c in truth:
-                arr[f"truth.{c}"] = truth[c]
+                store[SeriesKey("truth", c)] = truth[c]
             for h, hs in enumerate(self.horizons_s):
-                lab = horizon_label(hs)
-                arr[f"pred.{c}.{lab}"] = np.interp(self.t, self.t + hs, self.pred[:, h, j], left=np.nan, right=np.nan)
-                arr[f"pred_sigma.{c}.{lab}"] = np.interp(self.t, self.t + hs, self.pred_sigma[:, h, j], left=np.nan,
-                                                         right=np.nan)
-        return arr
+                store[SeriesKey("pred", c, horizon_s=hs)] = np.interp(self.t, self.t + hs, self.pred[:, h, j],
+                                                                      left=np.nan, right=np.nan)
+                store[SeriesKey("pred_sigma", c, horizon_s=hs)] = np.interp(self.t, self.t + hs, self.pred_sigma[:, h, j],
+                                                                            left=np.nan, right=np.nan)
+        return store
 
     def prediction_curve(self) -> PredictionCurve:
         return PredictionCurve(tau=self.curve_tau, outputs=self.channels, sigma=self.curve,

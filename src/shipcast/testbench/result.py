@@ -1,6 +1,8 @@
-"""The Result of a run: named arrays, scores and provenance, handed to io/ and viz/.
+"""The Result of a run: typed series, scores and provenance, handed to io/ and viz/.
 
-Array names (``timeseries.npz``; all SI, one sample per filter step at ``t``):
+The series are stored under typed keys (:mod:`shipcast.testbench.series`).  Their file names in
+``timeseries.npz``, made at the io edge (:mod:`shipcast.io.series_names`; all SI, one sample per filter
+step at ``t``):
 
 ========================  =====================================================================
 ``t``                     sample times, s (the filter's clock, every ``sensors.period``)
@@ -33,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .scenario import Scenario
+from .series import TIME, SeriesKey, SeriesKind
 
 __all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names"]
 
@@ -62,18 +65,21 @@ def undocumented_names(names) -> list[str]:
 
 
 def horizon_label(tau_s: float) -> str:
-    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the horizon suffix of prediction array names."""
+    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the horizon keys of the scores (``scores["prediction"]["2s"]``)."""
     return f"{tau_s:g}s"
 
 
 @dataclass
 class Result:
-    """What a run produced.  ``arrays``: time series on ``t``; ``extra``: curves, fan and poses;
-    ``scores``: nested dict of floats; ``meta``: seeds, versions, config hash, timings."""
+    """What a run produced.
+
+    ``store``: every series keyed by its typed :class:`~shipcast.testbench.series.SeriesKey` (the time
+    series on ``t`` and the arrays on other axes: curve, fan, poses); the file names of the table above
+    are made from the keys only at the io edge (:mod:`shipcast.io.series_names`).  ``scores``: nested
+    dict of floats; ``meta``: seeds, versions, config hash, timings."""
 
     scenario: Scenario
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
-    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    store: dict[SeriesKey, np.ndarray] = field(default_factory=dict)
     scores: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
     partial: bool = False
@@ -93,29 +99,39 @@ class Result:
 
     @property
     def t(self) -> np.ndarray:
-        return self.arrays["t"]
+        """(N,) s: the sample times (empty before anything was simulated)."""
+        t = self.store.get(TIME)
+        return np.zeros(0) if t is None else t
+
+    @property
+    def n_samples(self) -> int:
+        return int(len(self.t))
 
     @property
     def horizons(self) -> tuple[float, ...]:
         return self.scenario.predictor.horizons_s
 
-    def series(self, kind: str, dof: str, tau: float | None = None) -> np.ndarray | None:
-        """``series("truth", "roll")``, ``series("pred", "roll", 5.0)``; None if absent."""
-        name = f"{kind}.{dof}" if tau is None else f"{kind}.{dof}.{horizon_label(tau)}"
-        return self.arrays.get(name)
+    def series(self, kind: SeriesKind, name: str | None = None, tau: float | None = None,
+               part: str | None = None) -> np.ndarray | None:
+        """``series("truth", "roll")``, ``series("pred", "roll", 5.0)``, ``series("fan", "roll", part="mean")``;
+        None if the run has no such series."""
+        return self.store.get(SeriesKey(kind, name, horizon_s=tau, part=part))
+
+    def keys(self, kind: SeriesKind) -> list[SeriesKey]:
+        """The keys of every series of ``kind`` the run holds, in the order they were stored."""
+        return [k for k in self.store if k.kind == kind]
 
     def summary(self) -> dict[str, Any]:
-        """The content of summary.json: scenario as run, scores, provenance."""
+        """The content of summary.json but its ``arrays`` list (the file names: added at the io edge,
+        :func:`shipcast.io.results.result_summary`): scenario as run, scores, provenance."""
         return {"scenario": self.scenario.name, "description": self.scenario.description,
                 "source": self.scenario.source, "config_hash": self.scenario.config_hash(),
                 "scores": self.scores, "meta": self.meta, "scenario_as_run": self.scenario.to_dict(),
-                "n_samples": int(len(self.arrays.get("t", ()))),
-                "arrays": sorted(self.arrays) + sorted(self.extra)}
+                "n_samples": self.n_samples}
 
     def truncated(self, n: int) -> "Result":
         """A copy keeping the first ``n`` samples of every time series (for partial results)."""
-        arrays = {k: v[:n] for k, v in self.arrays.items()}
-        return Result(scenario=self.scenario, arrays=arrays, extra=dict(self.extra), scores=dict(self.scores),
+        store = {k: (v[:n] if k.on_t else v) for k, v in self.store.items()}
+        return Result(scenario=self.scenario, store=store, scores=dict(self.scores),
                       meta=dict(self.meta), partial=self.partial, partial_reason=self.partial_reason,
                       model_factory=self.model_factory)
-

@@ -42,6 +42,7 @@ from . import scores as sc
 from .drive import drive_estimator
 from .estimators import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
 from .result import Result, horizon_label
+from .series import CURVE_TAU, FAN_T, FAN_T0, NEES, TIME, SeriesKey
 from .scenario import Scenario, ScenarioError
 from .score_types import (ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores)
 from .truth_adapter import truth_config, truth_sea_track
@@ -216,16 +217,16 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
                                      f"(t ≤ {float(td.t[-1]):.1f} s of {scn.truth.duration_s:g} s); truth and "
                                      "measurements kept, no estimates")
         else:
-            result.arrays["t"] = np.zeros(0)
+            result.store[TIME] = np.zeros(0)
             result.partial_reason = "interrupted (Ctrl-C) during the truth stage; nothing simulated yet"
         timings["total_s"] = time.perf_counter() - t_start
         result.meta["timings"] = timings
         raise Interrupted(result) from None
     except KeyboardInterrupt:
         result.partial = True
-        result.arrays.setdefault("t", np.zeros(0))
-        n = len(result.arrays["t"])
-        done_t = float(result.arrays["t"][-1]) if n else 0.0
+        result.store.setdefault(TIME, np.zeros(0))
+        n = result.n_samples
+        done_t = float(result.t[-1]) if n else 0.0
         result.partial_reason = (f"interrupted (Ctrl-C) during the {stage} stage; "
                                  f"{n} samples (t ≤ {done_t:.1f} s) kept" if n else
                                  f"interrupted (Ctrl-C) during the {stage} stage; nothing simulated yet")
@@ -239,26 +240,15 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
 
 
 def _fill_truth(result: Result, td: TruthData) -> None:
-    a = result.arrays
-    a["t"] = np.asarray(td.t, float)
-    for dof in result.dofs:
-        if dof in td.truth:
-            a[f"truth.{dof}"] = np.asarray(td.truth[dof], float)
-    if "eta" in td.truth:
-        a["truth.eta"] = np.asarray(td.truth["eta"], float)
-    for dname in ("deck.vertical", "deck.lateral"):
-        if dname in td.truth:
-            a[f"truth.{dname}"] = np.asarray(td.truth[dname], float)
+    a = result.store
+    a[TIME] = np.asarray(td.t, float)
+    for name in (*result.dofs, "eta", "deck.vertical", "deck.lateral"):
+        if name in td.truth:
+            a[SeriesKey("truth", name)] = np.asarray(td.truth[name], float)
     for ch, v in td.meas.items():
-        a[f"meas.{ch}"] = np.asarray(v, float)
-    x = result.extra
-    x.update(td.extra)
-    if td.pose_t is not None:
-        x["pose.t"], x["pose.pos"], x["pose.quat"] = td.pose_t, td.pose_pos, td.pose_quat
-        if td.qpos is not None:
-            x["pose.qpos"] = td.qpos
-    if td.hull is not None:
-        x["hull.vertices"], x["hull.faces"] = td.hull
+        a[SeriesKey("meas", ch)] = np.asarray(v, float)
+    for name, v in td.aux_arrays().items():  # poses, hull mesh, wave components: named by the truth
+        a[SeriesKey("truth_aux", name)] = v
 
 
 def _model_based(est) -> bool:
@@ -268,15 +258,15 @@ def _model_based(est) -> bool:
 
 def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, progress, chunk, est_record,
                         per_sample, timings) -> None:
-    a, x = result.arrays, result.extra
+    a = result.store
     dt = scn.sensors.period_s
-    t = a["t"]
+    t = result.t
     N = len(t)
     skip = max(scn.scoring.skip_s, float(info.ready_after_s))
     valid = t >= skip
     outs = tuple(ctx.outputs)
     dofs = ctx.dofs
-    truth_y = np.stack([a[f"truth.{o}"] for o in outs], axis=1)
+    truth_y = np.stack([a[SeriesKey("truth", o)] for o in outs], axis=1)
     truth_rms = np.std(truth_y[valid], axis=0)
     Z = np.stack([td.meas[c] for c in scn.sensors.channels], axis=1)
     tau, lags = _tau_grid(scn)
@@ -298,15 +288,13 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     m = d.done
     if d.interrupted:
         for key in list(a):
-            a[key] = a[key][:m]
+            if key.on_t:
+                a[key] = a[key][:m]
     for j, o in enumerate(outs):
-        a[f"est.{o}"] = d.est[:m, j]
-        a[f"sigma.{o}"] = d.sig[:m, j]
-    for key, v in d.extras.items():
-        if key == "nis_dof":
-            a[key] = v[:m].astype(int)
-        else:
-            a[key] = v[:m]
+        a[SeriesKey("est", o)] = d.est[:m, j]
+        a[SeriesKey("sigma", o)] = d.sig[:m, j]
+    for name, v in d.extras.items():  # the estimator's own per-sample extras, under its names
+        a[SeriesKey("estimator", name)] = v[:m].astype(int) if name == "nis_dof" else v[:m]
     if d.interrupted:
         raise KeyboardInterrupt
     t0 = time.perf_counter()
@@ -321,17 +309,16 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         model_rms = pred_th.rms()
     for s, h in enumerate(scn.predictor.horizons_s):
         lag = int(scored_lags[s])
-        lab = horizon_label(h)
         entry = {}
         yp, ys = d.pred[s], d.pred_sig[s]
         ok = valid[: N - lag]
         for j, o in enumerate(outs):
             arr = np.full(N, np.nan)
             arr[lag:] = yp[: N - lag, j]
-            a[f"pred.{o}.{lab}"] = arr
+            a[SeriesKey("pred", o, horizon_s=h)] = arr
             sarr = np.full(N, np.nan)
             sarr[lag:] = ys[: N - lag, j]
-            a[f"pred_sigma.{o}.{lab}"] = np.where(np.isnan(arr), np.nan, sarr)
+            a[SeriesKey("pred_sigma", o, horizon_s=h)] = np.where(np.isnan(arr), np.nan, sarr)
             if not est_mask[j]:
                 continue
             err = yp[: N - lag, j][ok] - truth_y[lag:, j][ok]
@@ -347,7 +334,7 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
                                        normalised_error=rms / float(truth_rms[j]), normalised_bound=nb)
         pred_scores[float(h)] = entry
     # ---- error curve and horizons
-    x["curve.tau"] = tau
+    a[CURVE_TAU] = tau
     emp = np.sqrt(d.curve_sse / np.maximum(d.curve_n, 1)) / truth_rms
     emp[d.curve_n == 0] = np.nan
     thr = scn.predictor.threshold
@@ -355,10 +342,10 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     for j, o in enumerate(outs):
         if not est_mask[j]:
             continue
-        x[f"curve.empirical.{o}"] = emp[:, j]
+        a[SeriesKey("curve_empirical", o)] = emp[:, j]
         th = pf = math.nan
         if model_based:
-            x[f"curve.theory.{o}"] = sig_tau[:, j] / model_rms[j]
+            a[SeriesKey("curve_theory", o)] = sig_tau[:, j] / model_rms[j]
             th = sc.horizon_at(tau, sig_tau[:, j] / model_rms[j], thr)
             pf = sc.horizon_at(tau, sig_perfect[:, j] / model_rms[j], thr)
         horizons[o] = HorizonScore(empirical=sc.horizon_at(tau, emp[:, j], thr), theory=th, perfect_state_theory=pf,
@@ -387,7 +374,7 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
             kind = "motions (" + ", ".join(outs[j] for j in jd) + ")"
         L = np.linalg.cholesky(nees_P)
         yv = np.linalg.solve(L, nees_err.T).T
-        a["nees"] = np.sum(yv * yv, axis=1)
+        a[NEES] = np.sum(yv * yv, axis=1)
         nd = sc.nees_score(error=nees_err[valid], P=nees_P)
         nd["over"] = kind
         if scn.filter.mode == "time-varying" and est_record.get("kind") in ("report-kf", "oracle"):
@@ -397,39 +384,41 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
         Pm = d.cov[:, jd][:, :, jd]
         err = truth_y[:, jd] - est_arr[:, jd]
         ok = np.isfinite(Pm).all(axis=(1, 2))
-        a["nees"] = np.full(N, np.nan)
-        a["nees"][ok] = np.einsum("ni,ni->n", err[ok], np.linalg.solve(Pm[ok], err[ok][:, :, None])[:, :, 0])
+        a[NEES] = np.full(N, np.nan)
+        a[NEES][ok] = np.einsum("ni,ni->n", err[ok], np.linalg.solve(Pm[ok], err[ok][:, :, None])[:, :, 0])
         nd = sc.nees_score(error=err[valid], P=Pm[valid])
         nd["over"] = "motions (" + ", ".join(outs[j] for j in jd) + "), the estimator's covariance"
         nees = ConsistencyScore.from_dict(nd)
     elif jd and np.isfinite(sig_arr[valid][:, jd]).all() and (sig_arr[valid][:, jd] > 0).all():
         with np.errstate(divide="ignore", invalid="ignore"):  # σ may be 0 or NaN outside the scored window
             e = (truth_y[:, jd] - est_arr[:, jd]) / sig_arr[:, jd]
-        a["nees"] = np.sum(e * e, axis=1)
-        nd = sc.nis_score(nis=a["nees"][valid], dof=len(jd))
+        a[NEES] = np.sum(e * e, axis=1)
+        nd = sc.nis_score(nis=a[NEES][valid], dof=len(jd))
         nd["over"] = "motions (" + ", ".join(outs[j] for j in jd) + "), diagonal: the estimator gives σ, not a covariance"
         nees = ConsistencyScore.from_dict(nd)
     nis = None
-    if "nis" in a and "nis_dof" in a:
-        nis = ConsistencyScore.from_dict(sc.nis_score(nis=a["nis"][valid], dof=a["nis_dof"][valid]))
+    nis_s, nis_dof = result.series("estimator", "nis"), result.series("estimator", "nis_dof")
+    if nis_s is not None and nis_dof is not None:
+        nis = ConsistencyScore.from_dict(sc.nis_score(nis=nis_s[valid], dof=nis_dof[valid]))
     # ---- prediction fan from fan_t0 after the scoring start
     if d.fan is not None:
-        x["fan.t"] = t[k0] + fan_tau
-        x["fan.t0"] = np.array(t[k0])
+        a[FAN_T] = t[k0] + fan_tau
+        a[FAN_T0] = np.array(t[k0])
         fm = np.asarray(d.fan.mean, float)
         fs = None if d.fan.sigma is None else np.asarray(d.fan.sigma, float)
         for j, o in enumerate(outs):
             if not est_mask[j]:
                 continue
-            x[f"fan.{o}.mean"] = fm[:, j]
-            x[f"fan.{o}.sigma"] = fs[:, j] if fs is not None else np.full(fan_tau.size, np.nan)
-            x[f"fan.{o}.truth"] = truth_y[k0: k0 + fan_len + 1, j]
+            a[SeriesKey("fan", o, part="mean")] = fm[:, j]
+            a[SeriesKey("fan", o, part="sigma")] = fs[:, j] if fs is not None else np.full(fan_tau.size, np.nan)
+            a[SeriesKey("fan", o, part="truth")] = truth_y[k0: k0 + fan_len + 1, j]
         if model_based and td.states is not None and getattr(est, "states", None) is not None \
                 and tuple(td.state_names) == est.model.state_names:
             fp = Predictor(est.model, tau=fan_tau, outputs=list(outs))
             mp, sp = fp.predict(td.states[k0]), fp.sigma(P0=None)
             for j, o in enumerate(outs):
-                x[f"fan.{o}.perfect_mean"], x[f"fan.{o}.perfect_sigma"] = mp[:, j], sp[:, j]
+                a[SeriesKey("fan", o, part="perfect_mean")] = mp[:, j]
+                a[SeriesKey("fan", o, part="perfect_sigma")] = sp[:, j]
     # ---- deck point: landing-window flag
     deck = None
     if W:
@@ -451,7 +440,7 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
                                                       for k in margins if k in (0.0, 1.0, 2.0, 3.0)})
     extra_scores = {}
     if callable(getattr(est, "sea_estimate", None)):
-        extra_scores["sea_estimate"] = _sea_estimate_scores(scn, est.sea_estimate(), a, valid)
+        extra_scores["sea_estimate"] = _sea_estimate_scores(scn, est.sea_estimate(), result, valid)
     typed = Scores(estimation=estimation, prediction=pred_scores, horizon=horizons, nees=nees, nis=nis, deck=deck,
                    scoring_window={"skip_s": skip, "n_samples": int(valid.sum()), "duration_s": float(valid.sum() * dt)},
                    estimator=est_record, extra=extra_scores)
@@ -460,19 +449,20 @@ def _estimate_and_score(scn, est, info, ctx, td: TruthData, result: Result, prog
     timings["predict_score_s"] = time.perf_counter() - t0
 
 
-def _sea_estimate_scores(scn: Scenario, final: dict, a: dict, valid: np.ndarray) -> dict:
+def _sea_estimate_scores(scn: Scenario, final: dict, result: Result, valid: np.ndarray) -> dict:
     """``scores.sea_estimate``: the estimator's final values (heading as |φ|, the report's convention), the
     truth's at the end, and the time-averaged absolute errors over the scored window."""
-    t = a["t"]
+    t = result.t
     track = truth_sea_track(scn, t)
     phi = np.abs((track["heading_rad"] + np.pi) % (2 * np.pi) - np.pi)  # |φ| in [0, π]: port/starboard alike
     truth_end = {"wm_rad_s": float(track["wm_rad_s"][-1]), "hs_m": float(track["hs_m"][-1]),
                  "heading_abs_rad": float(phi[-1])}
     errs = {}
-    for key, arr, ref in (("wm_rad_s", "sea.wm", track["wm_rad_s"]), ("hs_m", "sea.hs", track["hs_m"]),
-                          ("heading_rad", "sea.heading", phi)):
-        if arr in a:
-            e = np.abs(a[arr] - ref)[valid]
+    for key, extra, ref in (("wm_rad_s", "sea.wm", track["wm_rad_s"]), ("hs_m", "sea.hs", track["hs_m"]),
+                            ("heading_rad", "sea.heading", phi)):
+        arr = result.series("estimator", extra)  # the adaptive estimator's own extras
+        if arr is not None:
+            e = np.abs(arr - ref)[valid]
             e = e[np.isfinite(e)]
             errs[key] = float(e.mean()) if e.size else None
     out = {k: (float(v) if isinstance(v, (int, float, np.floating)) else v) for k, v in dict(final).items()}

@@ -17,7 +17,7 @@ __all__ = ["EstimationScore", "PredictionScore", "HorizonScore", "ConsistencySco
 
 
 def horizon_key(tau_s: float) -> str:
-    """``2.0 -> "2s"``: the key of a horizon in summary.json and in array names."""
+    """``2.0 -> "2s"``: the key of a horizon in summary.json's scores."""
     return f"{tau_s:g}s"
 
 

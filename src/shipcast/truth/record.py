@@ -146,6 +146,19 @@ class TruthData:
     info: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
+    def aux_arrays(self) -> dict[str, np.ndarray]:
+        """The truth's arrays beside the motions, under the truth's own names: ``extra`` (the wave
+        components ``components.*``), the hull poses ``pose.t``/``pose.pos``/``pose.quat``/``pose.qpos`` and
+        its visual mesh ``hull.vertices``/``hull.faces``, where present."""
+        aux = dict(self.extra)
+        if self.pose_t is not None:
+            aux.update({"pose.t": self.pose_t, "pose.pos": self.pose_pos, "pose.quat": self.pose_quat})
+            if self.qpos is not None:
+                aux["pose.qpos"] = self.qpos
+        if self.hull is not None:
+            aux["hull.vertices"], aux["hull.faces"] = self.hull
+        return aux
+
 
 def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, channels, hull=None) -> TruthData:
     """The :class:`TruthData` (sensor clock) of a DD-963 TruthRecord, complete or partial (interrupted).

@@ -8,6 +8,7 @@ from pathlib import Path
 
 
 from ..io.results import atomic_write_bytes
+from ..io.series_names import named_series
 
 __all__ = ["prediction_error_comparison"]
 
@@ -21,14 +22,15 @@ def prediction_error_comparison(comp, path: str | Path, *, threshold: float | No
     import matplotlib.pyplot as plt
 
     scn = comp.scenario
-    dofs = [d for d in scn.vessel.dofs if any(f"curve.empirical.{d}" in r.extra for r in comp.results.values())]
+    curves = {name: named_series(r)[1] for name, r in comp.results.items()}
+    dofs = [d for d in scn.vessel.dofs if any(f"curve.empirical.{d}" in x for x in curves.values())]
     fig, axes = plt.subplots(1, len(dofs), figsize=(4.2 * len(dofs), 3.6), squeeze=False, sharey=True)
     thr = scn.predictor.threshold if threshold is None else threshold
     for ax, d in zip(axes[0], dofs):
-        for name, r in comp.results.items():
+        for name, x in curves.items():
             key = f"curve.empirical.{d}"
-            if key in r.extra:
-                ax.plot(r.extra["curve.tau"], r.extra[key], lw=1.6, label=name)
+            if key in x:
+                ax.plot(x["curve.tau"], x[key], lw=1.6, label=name)
         ax.axhline(thr, color="0.4", lw=0.8, ls="--")
         ax.set_title(d)
         ax.set_xlabel("horizon τ (s)")

@@ -28,6 +28,7 @@ import numpy as np
 from ..testbench.scenario import vessel_object
 
 from ..io.atomic import atomic_path
+from ..io.series_names import named_series
 from ..units import FT
 
 LOG = logging.getLogger(__name__)
@@ -103,7 +104,7 @@ def estimate_figures(result: Any, out_dir: str | Path, *, window_s: float = 100.
     plt = _plt()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    a = result.arrays
+    a, _ = named_series(result)
     t = a["t"]
     t0 = result.scenario.scoring.skip_s
     sel = (t >= t0) & (t <= t0 + window_s)
@@ -138,7 +139,7 @@ def prediction_figures(result: Any, out_dir: str | Path, *, before_s: float = 40
     plt = _plt()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    a, x = result.arrays, result.extra
+    a, x = named_series(result)
     if "fan.t" not in x:
         return []
     t = a["t"]
@@ -177,7 +178,7 @@ def prediction_figures(result: Any, out_dir: str | Path, *, before_s: float = 40
 
 def prediction_error_figure(result: Any, out_dir: str | Path) -> Path | None:
     """Prediction error / RMS motion against horizon: measured (solid) beside theory (dashed)."""
-    x = result.extra
+    _, x = named_series(result)
     if "curve.tau" not in x:
         return None
     plt = _plt()

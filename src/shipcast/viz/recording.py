@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from ..io.atomic import atomic_path
+from ..io.series_names import named_series
 
 LOG = logging.getLogger(__name__)
 
@@ -78,8 +79,7 @@ def write_recording(result: Any, path: str | Path, *, max_frames: int = 600, sea
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    arrays: Mapping[str, np.ndarray] = result.arrays
-    extra: Mapping[str, np.ndarray] = getattr(result, "extra", {}) or {}
+    arrays, extra = named_series(result)
     name = getattr(getattr(result, "scenario", None), "name", "shipcast")
     rec = rr.RecordingStream("shipcast", recording_id=f"{name}")
     with atomic_path(path) as tmp:  # unique temporary name, mode 0644, removed on failure

@@ -24,6 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..io.atomic import atomic_path
+from ..io.series_names import named_series
 
 LOG = logging.getLogger(__name__)
 
@@ -258,7 +259,7 @@ def write_result_video(result, path: str | Path, *, seconds: float, t_start: flo
     from .seafield import field_from_components, field_from_elevation
 
     scn = result.scenario
-    a, x = result.arrays, result.extra
+    a, x = named_series(result)
     pt = np.asarray(x["pose.t"], float)
     t0 = scn.scoring.skip_s if t_start is None else float(t_start)
     sel = np.flatnonzero((pt >= t0 - 1e-9) & (pt <= t0 + seconds + 1e-9))
@@ -394,7 +395,7 @@ def render_result_frame(result, t_s: float, **kw) -> np.ndarray:
 
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "one.mp4"
-        pt = np.asarray(result.extra["pose.t"], float)
+        pt = np.asarray(named_series(result)[1]["pose.t"], float)
         i = int(np.argmin(np.abs(pt - t_s)))
         write_result_video(result, p, t_start=float(pt[i]), seconds=float(pt[min(i + 1, pt.size - 1)] - pt[i]), **kw)
         with imageio.get_reader(p, format="FFMPEG") as rd:

@@ -106,12 +106,17 @@ class TruthInterrupted(KeyboardInterrupt):
     steps_done, steps_total : int
         Physics steps completed and planned.
     raw : the simulator's RawRun of the completed steps (``HullSimulator.run`` only).
+    segment_start : int
+        The physics step ``record`` starts at: 0, or in a segmented run the first step of the unfinished segment.
     """
 
-    def __init__(self, *, steps_done: int, steps_total: int, record: "TruthRecord | None" = None, raw=None):
+    def __init__(self, *, steps_done: int, steps_total: int, record: "TruthRecord | None" = None, raw=None,
+                 segment_start: int = 0):
         super().__init__(f"truth interrupted after {steps_done} of {steps_total} physics steps")
         self.steps_done, self.steps_total = int(steps_done), int(steps_total)
         self.record, self.raw = record, raw
+        #: first physics step of ``record`` / ``raw`` (> 0 when a segmented run was interrupted in a later segment)
+        self.segment_start = int(segment_start)
 
     @property
     def fraction(self) -> float:

@@ -9,6 +9,7 @@ throughout for a disconnected channel.  Randomness only from the generator passe
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Mapping
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from .config import SensorConfig
 
-__all__ = ["measure", "deck_point_signals"]
+__all__ = ["measure", "deck_point_signals", "SensorStream"]
 
 
 def deck_point_signals(*, point, xi: np.ndarray, vel: np.ndarray, acc: np.ndarray, qpos: np.ndarray,
@@ -94,3 +95,61 @@ def measure(sensors: SensorConfig, *, channels: tuple[str, ...], truth: Mapping[
             y = np.full(idx.size, np.nan)
         out[ch] = y
     return t_meas, out
+
+
+#: draws per call while a SensorStream moves a generator past another channel's draws (bounded memory)
+_SKIP_BLOCK = 65536
+
+
+def _skip(rng: np.random.Generator, kind: str, n: int) -> None:
+    """Advance ``rng`` past ``n`` draws of ``kind`` ("normal" / "uniform"), in blocks: consecutive draws of a
+    numpy Generator are the same bits as one draw of their total."""
+    for k in range(0, n, _SKIP_BLOCK):
+        m = min(_SKIP_BLOCK, n - k)
+        rng.standard_normal(m) if kind == "normal" else rng.uniform(0.0, 1.0, m)
+
+
+class SensorStream:
+    """:func:`measure` of a record delivered in consecutive pieces, the same bits as one call on the whole.
+
+    :func:`measure` draws, channel after channel, the record's noise and then its dropouts from one
+    generator.  Here each channel has two generators, copies of ``rng`` moved to where that channel's
+    noise and its dropout draws begin (``n_total`` samples each), and :meth:`take` draws the next piece
+    from them.  ``sensors``, ``channels`` and ``rng`` as for :func:`measure`; ``n_total``: sensor samples
+    of the whole record; ``dt`` (s): the sensor period.
+    """
+
+    def __init__(self, sensors: SensorConfig, *, channels: tuple[str, ...], n_total: int, dt: float,
+                 rng: np.random.Generator):
+        self.sensors, self.channels, self.dt = sensors, tuple(channels), float(dt)
+        self.n_total, self.done = int(n_total), 0
+        self._gens = []
+        for _ in self.channels:
+            g_noise = copy.deepcopy(rng)
+            _skip(rng, "normal", self.n_total)
+            g_drop = copy.deepcopy(rng)
+            _skip(rng, "uniform", self.n_total)
+            self._gens.append((g_noise, g_drop))
+
+    def take(self, truth: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """{channel: (m,)} measurements of the next ``m`` sensor samples, ``truth`` {name: (m,)} at those instants."""
+        m = next(iter(truth.values())).size
+        if self.done + m > self.n_total:
+            raise ValueError(f"SensorStream: {self.done} + {m} samples is more than the record's {self.n_total}")
+        s = self.sensors
+        out = {}
+        for ch, (g_noise, g_drop) in zip(self.channels, self._gens):
+            if ch not in truth:
+                raise ValueError(f"sensor channel {ch!r} is not produced by this run; available: {', '.join(truth)}")
+            y = s.calibration.get(ch, 1.0) * np.asarray(truth[ch], float)
+            V = s.noise_intensity.get(ch, 0.0)
+            noise = g_noise.standard_normal(m)
+            if V > 0:
+                y = y + math.sqrt(V / self.dt) * noise
+            drop = g_drop.uniform(0.0, 1.0, m) < s.dropout_probability
+            y = np.where(drop, np.nan, y)
+            if ch in s.disconnected:
+                y = np.full(m, np.nan)
+            out[ch] = y
+        self.done += m
+        return out

@@ -45,7 +45,7 @@ import functools
 import logging
 import math
 from dataclasses import asdict, dataclass
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Iterator
 
 import mujoco
 import numpy as np
@@ -57,9 +57,9 @@ from .coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
 from .hull import HULL_BODY, build_hull_model
 from .record import TruthInterrupted, TruthRecord
-from .sensors import deck_point_signals, measure
+from .sensors import SensorStream, deck_point_signals, measure
 
-__all__ = ["HullSimulator", "RawRun", "simulate", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA",
+__all__ = ["HullSimulator", "RawRun", "simulate", "simulate_segments", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA",
            "DEFAULT_CHUNK", "TruthInterrupted"]
 
 LOG = logging.getLogger(__name__)
@@ -259,14 +259,55 @@ class HullSimulator:
         QP = np.empty((m, 7))
         loop = self._loop_nonlinear if self.physics.nonlinear_rigid_body else self._loop_linear
         try:
-            loop(blocks, n, Z, ACC, QP, stride=s, chunk=c, progress=progress)
+            for _ in loop(blocks, n, Z, ACC, QP, stride=s, chunk=c, progress=progress):
+                pass
         except _Stopped as stop:
             k = -(-stop.done // s)
             raw = RawRun(xi=Z[:k, :6], vel=Z[:k, 6:], acc=ACC[:k], qpos=QP[:k])
             raise TruthInterrupted(steps_done=stop.done, steps_total=n, raw=raw) from None
         return RawRun(xi=Z[:, :6], vel=Z[:, 6:], acc=ACC, qpos=QP)
 
-    def _loop_linear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
+    def run_segments(self, blocks: Iterable[np.ndarray], *, n_steps: int, segment_steps: int, xi0=None, v0=None,
+                     progress: Progress | None = None, keep_stride: int = 1,
+                     chunk: int = DEFAULT_CHUNK) -> Iterator[tuple[int, int, RawRun]]:
+        """:meth:`run` over consecutive force ``blocks`` of ``chunk`` rows (``n_steps`` in all), handing on the
+        kept steps in segments of ``segment_steps`` physics steps (a multiple of ``chunk``): yields
+        ``(first step, end step, RawRun of the kept steps in between)``.  One stepping loop runs throughout,
+        so the segments put together are the same bits as :meth:`run`; only one segment's outputs are held.
+
+        A KeyboardInterrupt during the loop raises :class:`TruthInterrupted` whose ``raw`` holds the kept
+        steps of the unfinished segment (``segment_start`` its first step).
+        """
+        s = int(keep_stride)
+        c = int(chunk)
+        if c % s or segment_steps % c or segment_steps < c:
+            raise ValueError(f"segment_steps {segment_steps} must be a multiple of chunk {c}, itself a multiple of "
+                             f"keep_stride {s}")
+        n = int(n_steps)
+        rows = segment_steps // s
+        Z, ACC, QP = np.empty((rows, 12)), np.empty((rows, 6)), np.empty((rows, 7))
+        origin = [0]
+        self.reset(xi0, v0)
+        loop = self._loop_nonlinear if self.physics.nonlinear_rigid_body else self._loop_linear
+        start = 0
+
+        def piece(end: int) -> RawRun:
+            k = -(-(end - start) // s)
+            return RawRun(xi=Z[:k, :6].copy(), vel=Z[:k, 6:].copy(), acc=ACC[:k].copy(), qpos=QP[:k].copy())
+
+        try:
+            for done in loop(_checked_blocks(blocks, c), n, Z, ACC, QP, stride=s, chunk=c, progress=progress,
+                             origin=origin):
+                if done - start == segment_steps or done == n:
+                    out = piece(done)
+                    yield start, done, out
+                    start, origin[0] = done, done // s
+        except _Stopped as stop:
+            raise TruthInterrupted(steps_done=stop.done, steps_total=n, raw=piece(stop.done),
+                                   segment_start=start) from None
+
+    def _loop_linear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None,
+                                origin: list[int] | None = None):
         """The linear path: a = K z + (M+A)⁻¹F (+ k_q p|p|), written so that each step costs a few
         numpy calls on fixed-size buffers (bench/bench_truth.py has the per-call profile).
 
@@ -304,7 +345,8 @@ class HullSimulator:
 
         def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
             li = slice(0, rows, stride)
-            o = slice(base // stride, base // stride + len(range(0, rows, stride)))
+            b = base // stride - (origin[0] if origin else 0)  # rows of the outputs start at kept row origin[0]
+            o = slice(b, b + len(range(0, rows, stride)))
             QP[o] = QPb[li]
             ACC[o] = ACCb[li]
             Z[o, 0:3] = QPb[li, 0:3]
@@ -345,6 +387,7 @@ class HullSimulator:
                 done += cn
                 if progress is not None:
                     progress(done, n)
+                yield done  # after each chunk: the caller may hand on a full segment of the outputs
         except KeyboardInterrupt:
             keep(done, j)  # rows < j of this chunk are complete
             raise _Stopped(done + j) from None
@@ -352,7 +395,8 @@ class HullSimulator:
             xfrc[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
         LOG.debug("linear hull run: %d steps", n)
 
-    def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None) -> None:
+    def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None,
+                                   origin: list[int] | None = None):
         """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
 
         The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame
@@ -402,7 +446,8 @@ class HullSimulator:
 
         def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
             li = slice(0, rows, stride)
-            o = slice(base // stride, base // stride + len(range(0, rows, stride)))
+            b = base // stride - (origin[0] if origin else 0)  # rows of the outputs start at kept row origin[0]
+            o = slice(b, b + len(range(0, rows, stride)))
             Z[o], QP[o], ACC[o] = Zb[li], QPb[li], ACCb[li]
 
         done = j = 0
@@ -452,6 +497,7 @@ class HullSimulator:
                 done += cn
                 if progress is not None:
                     progress(done, n)
+                yield done  # after each chunk: the caller may hand on a full segment of the outputs
         except KeyboardInterrupt:
             keep(done, j)  # rows < j of this chunk are complete
             raise _Stopped(done + j) from None
@@ -521,12 +567,69 @@ def simulate(config: TruthConfig, rng: np.random.Generator, *, progress: Progres
     return _record(config, exc, sim, raw, kept_eta, kept_F, steps=n, stride=stride, sensor_rng=sensor_rng)
 
 
-def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, kept_eta: np.ndarray,
-            kept_F: np.ndarray, *, steps: int, stride: int, sensor_rng: np.random.Generator) -> TruthRecord:
-    """The TruthRecord of the first ``steps`` physics steps, kept every ``stride`` steps (``kept_eta``,
-    ``kept_F``: the excitation at the kept steps)."""
+def simulate_segments(config: TruthConfig, rng: np.random.Generator, *, segment_steps: int,
+                      progress: Progress | None = None, chunk: int = DEFAULT_CHUNK) -> Iterator[TruthRecord]:
+    """:func:`simulate` with ``keep="sensor"``, handed on in consecutive segments: yields the TruthRecord of
+    each ``segment_steps`` physics steps (rounded up to whole chunks), its ``t`` continuing the last.  The
+    hull, the excitation and the sensors (:class:`~shipcast.truth.sensors.SensorStream`) continue across
+    segments, so the records put together are the same bits as ``simulate(config, rng, keep="sensor",
+    chunk=chunk)``, and only one segment is held at a time.
+
+    Raises :class:`TruthInterrupted` on Ctrl-C; its ``record`` holds the unfinished segment's samples, from
+    physics step ``segment_start``.
+    """
+    if not isinstance(config, TruthConfig):
+        raise TypeError(f"config must be a TruthConfig, got {type(config).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if config.sensors is None:
+        raise ValueError("simulate_segments needs a configuration with sensors")
+    if int(segment_steps) != segment_steps or segment_steps < 1:
+        raise ValueError(f"segment_steps must be a positive integer, got {segment_steps!r}")
+    stride = config.sensor_stride()
+    chunk = stride * -(-int(chunk) // stride)
+    seg = chunk * -(-int(segment_steps) // chunk)
     n = config.n_steps
-    idx = np.arange(0, steps, stride)
+    sea_rng, sensor_rng = rng.spawn(2)
+    exc = build_excitation(config, sea_rng, lazy=True)
+    sim = HullSimulator(group=config.group, speed=config.speed, heading=config.heading, dt=config.dt,
+                        physics=config.physics)
+    sens = config.sensors
+    stream = SensorStream(sens, channels=sens.resolved_channels(config.group), n_total=len(range(0, n, stride)),
+                          dt=config.dt * stride, rng=sensor_rng)
+    rows = seg // stride
+    kept_eta, kept_F = np.empty(rows), np.empty((rows, 6))
+    seg_of_block = seg // chunk
+
+    def source_blocks():  # the excitation at the kept steps, into the current segment's buffers
+        for k, (F6, eta) in enumerate(exc.iter_blocks(chunk)):
+            o = (k % seg_of_block) * (chunk // stride)
+            r = len(range(0, len(eta), stride))
+            kept_eta[o:o + r] = eta[::stride]
+            kept_F[o:o + r] = F6[::stride]
+            yield F6
+
+    try:
+        for start, end, raw in sim.run_segments(source_blocks(), n_steps=n, segment_steps=seg, xi0=exc.xi0,
+                                                v0=exc.v0, progress=progress, keep_stride=stride, chunk=chunk):
+            yield _record(config, exc, sim, raw, kept_eta, kept_F, steps=end, stride=stride, sensor_rng=None,
+                          start=start, stream=stream)
+    except TruthInterrupted as stop:
+        rec = _record(config, exc, sim, stop.raw, kept_eta, kept_F, steps=stop.steps_done, stride=stride,
+                      sensor_rng=None, start=stop.segment_start, stream=stream)
+        LOG.info("segmented truth run interrupted after %d of %d steps", stop.steps_done, stop.steps_total)
+        raise TruthInterrupted(steps_done=stop.steps_done, steps_total=stop.steps_total, record=rec,
+                               segment_start=stop.segment_start) from None
+
+
+def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, kept_eta: np.ndarray,
+            kept_F: np.ndarray, *, steps: int, stride: int, sensor_rng: np.random.Generator | None,
+            start: int = 0, stream: SensorStream | None = None) -> TruthRecord:
+    """The TruthRecord of physics steps ``start`` … ``steps`` − 1, kept every ``stride`` steps (``kept_eta``,
+    ``kept_F``: the excitation at those kept steps); measured with ``sensor_rng`` (a whole record) or by the
+    ``stream`` of a segmented run."""
+    n = config.n_steps
+    idx = np.arange(start, steps, stride)
     m = idx.size
     t = config.dt * idx
     truth: dict[str, np.ndarray] = {"eta": kept_eta[:m]}
@@ -547,9 +650,12 @@ def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, kept_eta:
                 truth[k] = v
     if sens is not None:
         sstride = config.sensor_stride()
-        t_meas, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
-                                   stride=sstride // stride, dt=config.dt * stride, rng=sensor_rng)
-        t_meas = config.dt * np.arange(0, steps, sstride)  # the same bits as measure's own dt·idx at stride 1
+        if stream is not None:
+            measured = stream.take(truth)
+        else:
+            _, measured = measure(sens, channels=sens.resolved_channels(config.group), truth=truth,
+                                  stride=sstride // stride, dt=config.dt * stride, rng=sensor_rng)
+        t_meas = config.dt * np.arange(start, steps, sstride)  # the same bits as measure's own dt·idx at stride 1
     else:
         t_meas, measured = np.zeros(0), {}
     meta = {
@@ -564,6 +670,7 @@ def _record(config: TruthConfig, exc, sim: HullSimulator, raw: RawRun, kept_eta:
         "record_stride": stride,
         "steps_done": int(steps),
         "steps_total": int(n),
+        "segment_start": int(start),
     }
     LOG.info("truth run: %s %s, %d of %d steps, kept every %d", config.group, config.fidelity.value, steps, n, stride)
     return TruthRecord(t=t, truth=truth, t_meas=t_meas, measured=measured, qpos=raw.qpos, meta=meta,

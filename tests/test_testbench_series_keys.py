@@ -126,6 +126,6 @@ def test_a_runs_series_round_trip_through_the_file(tmp_path):
         sorted(n for n in names if not parse_series_name(n).on_t)
     on_t, other = named_series(r)
     for n in names:
-        np.testing.assert_array_equal(ts[n], (on_t | other)[n])
+        np.testing.assert_array_equal(ts[n], on_t[n] if n in on_t else other[n])
     with pytest.raises(TypeError):
         on_t["t"] = np.zeros(3)  # the name view is read-only

@@ -112,14 +112,14 @@ def _table(result) -> str:
     return "\n".join(lines)
 
 
-def _simulate(scn, engine: str, progress, estimator=None):
+def _simulate(scn, engine: str, progress, estimator=None, sink=None):
     """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
-    simulated from inside its stepping loop) gives the partial Result."""
+    simulated from inside its stepping loop) gives the partial Result.  ``sink``: where its series go."""
     from ..testbench.runner import Interrupted, run_scenario
 
     try:
         result = run_scenario(scn, engine=engine, progress=progress, estimator=estimator,
-                              estimator_params=dict(scn.estimator.params) if estimator else None)
+                              estimator_params=dict(scn.estimator.params) if estimator else None, sink=sink)
     except Interrupted as exc:
         result = exc.result
         return result, True
@@ -129,6 +129,7 @@ def _simulate(scn, engine: str, progress, estimator=None):
 def main(args: argparse.Namespace) -> int:
     from ..io.resultset import ResultSet, check_writable_file
     from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
+    from ..io.spool import SPOOL_NAME, NpySpool, npz_store
     from ..testbench.limits import disk_estimate_bytes, memory_estimate_bytes
     from ..testbench.scenario import default_scenario_path, load_scenario, with_overrides
     from ..units import format_bytes, parse_bytes, parse_duration
@@ -161,13 +162,24 @@ def main(args: argparse.Namespace) -> int:
                 raise ShipcastError(f"--export-log {args.export_log}: the exported log is CSV; name it FILE.csv")
             check_writable_file(args.export_log, name="--export-log", need_bytes=export_log_bytes(scn))
         reporter = ProgressReporter()
+        # the series go to disk as they are made (memory independent of the duration), and are read back from
+        # timeseries.npz once it is written; the spool folder lives inside the run's incoming folder
+        spool = NpySpool(rs.path / SPOOL_NAME, n_rows=int(round(scn.truth.duration_s / scn.sensors.period_s)))
         try:
-            result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator)
+            try:
+                result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator, sink=spool)
+            finally:
+                reporter.close()
+            prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
+            ts_path = write_result_timeseries(rs.path, result, provenance=prov)
+            result.store = npz_store(result.store, ts_path)
+        except KeyboardInterrupt:
+            print(f"shipcast run: interrupted while writing the result set; nothing published, {out} unchanged",
+                  file=sys.stderr)
+            return 130
         finally:
-            reporter.close()
-        prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
+            spool.close()
         try:
-            write_result_timeseries(rs.path, result, provenance=prov)
             if not args.no_figures and not result.partial:
                 from ..viz.figures import write_figures
 

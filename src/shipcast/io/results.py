@@ -15,11 +15,13 @@ from __future__ import annotations
 import json
 import logging
 import math
+import zipfile
 import os  # noqa: F401  (tests patch os.replace through this module)
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from numpy.lib import format as npy
 
 from .atomic import atomic_path, atomic_write_bytes
 from .series_names import named_series
@@ -91,29 +93,48 @@ def write_timeseries(out_dir: str | Path, arrays: Mapping[str, np.ndarray], *, p
     """
     if "t" not in arrays:
         raise ValueError("write_timeseries: arrays must include the time vector 't'")
-    n = len(arrays["t"])
-    payload: dict[str, np.ndarray] = {}
-    for name, arr in arrays.items():
-        a = np.asarray(arr)
-        if a.ndim < 1 or a.shape[0] != n:
-            raise ValueError(f"write_timeseries: array {name!r} has {a.shape[0]} rows, 't' has {n}")
+    raw_a = getattr(arrays, "raw", arrays.__getitem__)  # a spooled series is copied, not loaded
+    raw_x = getattr(extra, "raw", extra.__getitem__) if extra else None
+    n = _shape(raw_a("t"))[0]
+    payload: dict[str, Any] = {}
+    for name in arrays:
+        a = _entry(raw_a(name))
+        if len(a.shape) < 1 or a.shape[0] != n:
+            raise ValueError(f"write_timeseries: array {name!r} has {a.shape[0] if a.shape else 0} rows, 't' has {n}")
         if name == "partial" or name in PROVENANCE_NAMES:
             raise ValueError(f"write_timeseries: {name!r} is a reserved name")
         payload[name] = a
-    for name, arr in (extra or {}).items():
+    for name in (extra or {}):
         if name in payload or name == "partial" or name in PROVENANCE_NAMES:
             raise ValueError(f"write_timeseries: extra array {name!r} collides with a time series name")
-        payload[name] = np.asarray(arr)
+        payload[name] = _entry(raw_x(name))
     payload["partial"] = np.array(bool(partial))
     for name, value in (provenance or {}).items():
         if name not in PROVENANCE_NAMES:
             raise ValueError(f"write_timeseries: unknown provenance {name!r}; known: {', '.join(PROVENANCE_NAMES)}")
         payload[name] = np.array(value)
     path = Path(out_dir) / TIMESERIES_NAME
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # streamed to the file: no copy of it in memory
-        np.savez_compressed(fh, **payload)
+    # streamed to the file one array at a time, each a member NAME.npy of a deflated zip (the layout of
+    # np.savez_compressed, which needs every array in memory at once): a spooled series is copied piecewise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh, \
+            zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+        for name, a in payload.items():
+            with zf.open(name + ".npy", "w", force_zip64=True) as member:
+                if hasattr(a, "write_npy"):
+                    a.write_npy(member)
+                else:
+                    npy.write_array(member, a, allow_pickle=False)
     LOG.info("wrote %s (%d arrays, %d samples)%s", path, len(payload), n, " (partial)" if partial else "")
     return path
+
+
+def _shape(a) -> tuple[int, ...]:
+    return tuple(a.shape) if hasattr(a, "shape") else np.shape(a)
+
+
+def _entry(a):
+    """A spooled series as it is (it writes itself), anything else as an ndarray."""
+    return a if hasattr(a, "write_npy") else np.asanyarray(a)
 
 
 def result_summary(result: Any) -> dict[str, Any]:

@@ -17,7 +17,8 @@ import numpy as np
 
 from ..testbench.series import FAN_PARTS, SeriesKey
 
-__all__ = ["series_name", "parse_series_name", "named_series", "series_names", "horizon_label", "replay_file_arrays"]
+__all__ = ["series_name", "parse_series_name", "named_series", "series_names", "horizon_label", "replay_file_arrays",
+           "NamedSeries"]
 
 #: names a result set reserves for its provenance and flag (never a series)
 RESERVED = ("partial", "config_hash", "seed")
@@ -90,19 +91,44 @@ def series_names(keys: Iterable[SeriesKey]) -> list[str]:
     return sorted(seen)
 
 
+class NamedSeries(Mapping):
+    """A read-only view of a Result's store by file name: ``view[name]`` is the series (loaded from disk for a
+    spooled store), :meth:`raw` the store's own entry (a :class:`~shipcast.io.spool.SpooledArray` is copied
+    into the file without being loaded)."""
+
+    def __init__(self, store: Mapping, keys: dict[str, SeriesKey]):
+        self._store, self._keys = store, keys
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._store[self._keys[name]]
+
+    def raw(self, name: str):
+        raw = getattr(self._store, "raw", None)
+        return raw(self._keys[name]) if raw is not None else self._store[self._keys[name]]
+
+    def __iter__(self):
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __contains__(self, name) -> bool:
+        return name in self._keys
+
+
 def named_series(result: Any) -> tuple[Mapping[str, np.ndarray], Mapping[str, np.ndarray]]:
     """(arrays on ``t``, arrays on other axes) of ``result`` by file name, read-only.
 
-    A :class:`~shipcast.testbench.result.Result` is named from its typed store; an object that already
-    carries named ``arrays`` / ``extra`` mappings (a replay's recording, a test's stand-in) is passed through.
+    A :class:`~shipcast.testbench.result.Result` is named from its typed store (:class:`NamedSeries`); an
+    object that already carries named ``arrays`` / ``extra`` mappings (a test's stand-in) is passed through.
     """
     store = getattr(result, "store", None)
     if store is None:
         return MappingProxyType(dict(result.arrays)), MappingProxyType(dict(getattr(result, "extra", {}) or {}))
     series_names(store)  # refuses two keys with one name
-    on_t = {series_name(k): v for k, v in store.items() if k.on_t}
-    other = {series_name(k): v for k, v in store.items() if not k.on_t}
-    return MappingProxyType(on_t), MappingProxyType(other)
+    on_t = {series_name(k): k for k in store if k.on_t}
+    other = {series_name(k): k for k in store if not k.on_t}
+    return NamedSeries(store, on_t), NamedSeries(store, other)
 
 
 def replay_file_arrays(res: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:

@@ -1,22 +1,25 @@
-"""Drive any estimator (:mod:`shipcast.estimation.protocol`) over a record and collect what the scores need.
+"""Drive any estimator (:mod:`shipcast.estimation.protocol`) over a record, segment by segment, and keep what
+the scores need as running sums.
 
-One pass over the samples, in blocks: each block is filtered by the estimator's ``update_many`` where it
-has one (else ``update`` + ``predict`` per sample), and what the scores need is kept as it goes, so memory
-does not grow with the number of horizons:
+:class:`Driver` is fed consecutive segments of the record (``feed``: times, measurements, truth, the scored
+mask) and filters each in blocks, by the estimator's ``update_many`` where it has one (else ``update`` +
+``predict`` per sample).  It writes each block's series to a :class:`~shipcast.testbench.sink.SeriesSink` and
+keeps no array of the record's length:
 
-* the estimate and σ of every output, per sample (N, k);
-* the prediction (and σ) at each *scored* horizon, aligned to the issue time (N, k) per horizon;
-* for the error curve, the sum of squared prediction errors and their count per (horizon, output),
-  against the truth ``lag`` samples later, over the scored issue times;
-* for a deck point, the landing-window flag issued at each sample at each σ margin, from the predicted deck
-  displacement at lags 0 … W−1 (formed block by block: the (N, W) predictions are never held);
-* the forecast issued at one sample (the prediction fan), with its own horizons;
-* the estimator's named extras per sample (``nis``, ``sea.wm`` …).
+* the estimate and σ of every output (``est`` / ``sigma``) and the estimator's named extras;
+* the prediction (and σ) at each *scored* horizon, aligned to the time it predicts (``pred`` / ``pred_sigma``);
+* for the error curve, the sum of squared prediction errors and their count per (horizon, output) against
+  the truth ``lag`` samples later, over the scored issue times.  A prediction whose target lies in a later
+  segment waits in a tail of the last max-lag issue times (``(L, T, k)``) until that truth arrives; the
+  scored horizons' σ (for the bound) likewise;
+* the estimation error sums per output (RMS error, RMS σ, the truth's moments where the error is finite);
+* for a deck point, the landing-window flag issued at each sample at each σ margin (internal series);
+* the forecast issued at one sample (the prediction fan), with its own horizons.
 
 Every output is checked: shape, and NaN after ``ready_after_s`` in an output the estimator says it
 estimates — an :class:`~shipcast.estimation.protocol.EstimatorError` naming the estimator and the sample
-time.  An exception inside the estimator becomes the same error.  A ``KeyboardInterrupt`` leaves the
-arrays filled up to the last complete block (``Drive.done``, ``Drive.interrupted``).
+time.  An exception inside the estimator becomes the same error.  A ``KeyboardInterrupt`` propagates after
+the last complete block was written (``Driver.done`` samples).
 """
 
 from __future__ import annotations
@@ -28,227 +31,295 @@ from typing import Callable
 import numpy as np
 
 from ..estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
+from .series import SeriesKey
+from .sink import SeriesSink
+from .streaming import Moments
 
-__all__ = ["Drive", "drive_estimator"]
+__all__ = ["Driver", "deck_flag_key"]
 
 
-@dataclass
-class Drive:
-    """What :func:`drive_estimator` kept (see the module doc).  ``done``: samples processed."""
-
-    outputs: tuple[str, ...]
-    est: np.ndarray                     # (N, k)
-    sig: np.ndarray                     # (N, k), NaN where no σ
-    scored_lags: np.ndarray             # (S,) int
-    pred: np.ndarray                    # (S, N, k) prediction issued at i for i + lag (indexed by issue time)
-    pred_sig: np.ndarray                # (S, N, k)
-    curve_lags: np.ndarray              # (T,) int
-    curve_sse: np.ndarray               # (T, k)
-    curve_n: np.ndarray                 # (T, k)
-    deck_flags: dict[float, np.ndarray]  # margin k -> (N,) bool: |ẑ| + k σ < threshold over lags 0 … W−1
-    deck_has_sigma: bool
-    fan: Forecast | None
-    extras: dict[str, np.ndarray] = field(default_factory=dict)
-    cov: np.ndarray | None = None        # (N, k, k) where the estimator gives a covariance
-    done: int = 0
-    cost_s: float = 0.0
-    ready_index: int = 0
-    interrupted: bool = False
+def deck_flag_key(margin: float) -> str:
+    """The internal (unwritten) sink key of the landing-window flags at a σ margin."""
+    return f"deck_flags@{margin:g}"
 
 
 def _err(name, t, what):
     return EstimatorError(f"estimator {name!r}: {what} at t = {t:.6g} s")
 
 
-def drive_estimator(est, info: EstimatorInfo, *, t: np.ndarray, Z: np.ndarray, truth: np.ndarray,
-                    valid: np.ndarray, outputs: tuple[str, ...], scored_lags: np.ndarray, curve_lags: np.ndarray,
-                    dt: float, deck_lags: int = 0, deck_output: str | None = None, deck_rows=None,
-                    deck_threshold: float = 0.0, deck_margins: tuple[float, ...] = (0.0,),
-                    fan_index: int | None = None, fan_tau: np.ndarray | None = None, chunk: int = 4096,
-                    progress: Callable[[str, int, int], None] | None = None, per_sample: bool = False) -> Drive:
-    """Run ``est`` over the record; see the module doc.
 
-    ``t`` (N,) s, ``Z`` (N, p) measurements, ``truth`` (N, k) true outputs (for the error curve), ``valid``
-    (N,) the scored issue times, ``outputs`` (k,) names, ``scored_lags``/``curve_lags`` horizons in samples
-    of ``dt``; ``deck_lags`` W > 0 flags the landing window of ``deck_output`` over lags 0 … W−1 against
-    ``deck_threshold`` (m) at each of ``deck_margins`` (σ; only margin 0 where the forecast has no σ); ``deck_rows``:
-    {deck output: (k,) row} to derive a deck output the estimator leaves NaN from its rigid-body estimates;
-    ``fan_index``/``fan_tau``: the sample after which the fan is issued and its horizons (s);
-    ``per_sample`` forces the per-sample path even where ``update_many`` exists.
+@dataclass
+class Driver:
+    """Feed an estimator a record in segments (module doc).
+
+    ``est``, ``info``: the started estimator; ``outputs`` (k,) the scored output names; ``n_total``: samples
+    of the whole record (the planned length: predictions whose target lies beyond it are not kept);
+    ``scored_horizons_s`` (S,) the scored horizons as the scenario gives them (s), ``scored_lags`` (S,) / ``curve_lags`` (T,) horizons in samples of ``dt`` (s), every scored lag also a
+    curve lag; ``sink`` receives the series.  ``deck_lags`` W > 0 flags the landing window of
+    ``deck_output`` over lags 0 … W−1 against ``deck_threshold`` (m) at each of ``deck_margins`` (σ; margin 0
+    only where the forecast has no σ); ``deck_rows``: {deck output: (k,) row} to derive a deck output the
+    estimator leaves NaN from its rigid-body estimates; ``fan_index`` / ``fan_tau``: the sample after which
+    the fan is issued and its horizons (s); ``chunk``: block length (samples); ``per_sample`` forces the
+    per-sample path even where ``update_many`` exists; ``on_block(i0, mean, sigma, cov, truth)``: called after
+    each block (the runner's per-sample NEES).
     """
-    name = info.name
-    N, k = truth.shape
-    scored_lags = np.asarray(scored_lags, int)
-    curve_lags = np.asarray(curve_lags, int)
-    all_lags = np.union1d(np.union1d(scored_lags, curve_lags), np.arange(deck_lags))
-    horizons = all_lags * dt
-    H = all_lags.size
-    pos_scored = np.searchsorted(all_lags, scored_lags)
-    pos_curve = np.searchsorted(all_lags, curve_lags)
-    pos_deck = np.searchsorted(all_lags, np.arange(deck_lags))
-    est_mask = np.array([o in info.estimates for o in outputs])
-    deck_rows = deck_rows or {}
-    j_deck = outputs.index(deck_output) if deck_output in outputs else None
-    # deck outputs the estimator leaves NaN: derived from its rigid-body estimates (rows over the DOF columns)
-    derived = [(outputs.index(o), row) for o, row in deck_rows.items() if o in outputs and not est_mask[outputs.index(o)]]
-    dof_cols = np.array([not o.startswith("deck.") for o in outputs])
-    s0 = int(np.argmax(valid)) if valid.any() else N
-    if not valid[s0:].all():
-        raise ValueError("drive_estimator: the scored samples must be a suffix of the record (t ≥ skip)")
-    truth_finite = bool(np.isfinite(truth).all())
-    ready = info.ready_after_s
-    ready_index = int(np.searchsorted(t, ready, side="left"))
 
-    d = Drive(outputs=outputs, est=np.full((N, k), np.nan), sig=np.full((N, k), np.nan), scored_lags=scored_lags,
-              pred=np.full((scored_lags.size, N, k), np.nan), pred_sig=np.full((scored_lags.size, N, k), np.nan),
-              curve_lags=curve_lags, curve_sse=np.zeros((curve_lags.size, k)), curve_n=np.zeros((curve_lags.size, k)),
-              deck_flags={k: np.zeros(N, bool) for k in deck_margins} if deck_lags else {}, deck_has_sigma=True,
-              fan=None, ready_index=ready_index)
-    batch = getattr(est, "update_many", None) if not per_sample else None
-    extras_acc: dict[str, np.ndarray] = {}
+    est: object
+    info: EstimatorInfo
+    outputs: tuple[str, ...]
+    n_total: int
+    scored_horizons_s: tuple[float, ...]
+    scored_lags: np.ndarray
+    curve_lags: np.ndarray
+    dt: float
+    sink: SeriesSink
+    deck_lags: int = 0
+    deck_output: str | None = None
+    deck_rows: dict = field(default_factory=dict)
+    deck_threshold: float = 0.0
+    deck_margins: tuple[float, ...] = (0.0,)
+    fan_index: int | None = None
+    fan_tau: np.ndarray | None = None
+    chunk: int = 4096
+    progress: Callable[[str, int, int], None] | None = None
+    per_sample: bool = False
+    on_block: Callable | None = None
+    # ---- what the driver kept (read these after the last feed)
+    done: int = 0
+    cost_s: float = 0.0
+    deck_has_sigma: bool = True
+    fan: Forecast | None = None
+    has_cov: bool = False
 
-    def check_block(i0, mean, sig, pm, ps):
+    def __post_init__(self):
+        k = len(self.outputs)
+        self.scored_lags = np.asarray(self.scored_lags, int)
+        self.curve_lags = np.asarray(self.curve_lags, int)
+        all_lags = np.union1d(np.union1d(self.scored_lags, self.curve_lags), np.arange(self.deck_lags))
+        self.horizons = all_lags * self.dt
+        self.H = all_lags.size
+        self._pos_scored = np.searchsorted(all_lags, self.scored_lags)
+        self._pos_curve = np.searchsorted(all_lags, self.curve_lags)
+        self._pos_deck = np.searchsorted(all_lags, np.arange(self.deck_lags))
+        self._scored_in_curve = np.searchsorted(self.curve_lags, self.scored_lags)
+        if not np.array_equal(self.curve_lags[self._scored_in_curve], self.scored_lags):
+            raise ValueError("Driver: every scored lag must also be a curve lag")
+        self.est_mask = np.array([o in self.info.estimates for o in self.outputs])
+        self._derived = [(self.outputs.index(o), row) for o, row in self.deck_rows.items()
+                         if o in self.outputs and not self.est_mask[self.outputs.index(o)]]
+        self._dof_cols = np.array([not o.startswith("deck.") for o in self.outputs])
+        self._j_deck = self.outputs.index(self.deck_output) if self.deck_output in self.outputs else None
+        self._batch = None if self.per_sample else getattr(self.est, "update_many", None)
+        T, S = self.curve_lags.size, self.scored_lags.size
+        self.curve_sse, self.curve_n = np.zeros((T, k)), np.zeros((T, k))
+        self.bound_ss, self.bound_n = np.zeros((S, k)), np.zeros((S, k))
+        self.bound_finite = np.ones((S, k), bool)
+        # estimation sums over the scored samples where the error is finite
+        self.est_n, self.est_se, self.est_ss = np.zeros(k), np.zeros(k), np.zeros(k)
+        self.est_truth = Moments(k)
+        L = int(self.curve_lags.max()) if T else 0
+        self._L = L
+        # the tail: predictions (curve lags) and σ (scored lags) of the last L issue times, NaN before the start
+        self._tail_pm = np.full((L, T, k), np.nan)
+        self._tail_ps = np.full((L, S, k), np.nan)
+        self._tail_valid = np.zeros(L, bool)
+        self._s0 = None  # first scored issue time
+
+    # ------------------------------------------------------------------------------------------ feeding
+    def feed(self, t: np.ndarray, Z: np.ndarray, truth: np.ndarray, valid: np.ndarray) -> None:
+        """Filter the next segment: ``t`` (n,) s, ``Z`` (n, p) measurements, ``truth`` (n, k) true outputs,
+        ``valid`` (n,) the scored issue times (a suffix of the record: t ≥ skip)."""
+        n0 = self.done
+        n = len(t)
+        if valid.any() and self._s0 is None:
+            self._s0 = n0 + int(np.argmax(valid))
+        if self._s0 is not None and not valid[max(0, self._s0 - n0):].all():
+            raise ValueError("Driver: the scored samples must be a suffix of the record (t ≥ skip)")
+        c = max(1, self.chunk)  # blocks end at whole multiples of chunk of the record, whatever the segments
+        cuts = {0, n} | {b - n0 for b in range(-(-n0 // c) * c, n0 + n, c)}
+        if self.fan_index is not None and 0 < self.fan_index + 1 - n0 < n:
+            cuts.add(self.fan_index + 1 - n0)  # end a block right after the fan's issue sample
+        bounds = sorted(cuts)
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            self._block(n0 + a, t[a:b], Z[a:b], truth[a:b], valid[a:b])
+            self.done = n0 + b
+            if self.fan_index is not None and self.done == self.fan_index + 1:
+                self._issue_fan(t[b - 1])
+            if self.progress is not None:
+                self.progress("filter", self.done, self.n_total)
+
+    def _run_estimator(self, i0, t, Z):
+        name, k, H = self.info.name, len(self.outputs), self.H
+        cur = i0
+        cov = None
+        try:
+            if self._batch is not None:
+                out: BatchOutput = self._batch(t, Z, self.horizons)
+                mean = np.asarray(out.mean, float)
+                sig = None if out.sigma is None else np.asarray(out.sigma, float)
+                pm = np.asarray(out.pred_mean, float)
+                ps = None if out.pred_sigma is None else np.asarray(out.pred_sigma, float)
+                extras = {kk: np.asarray(vv, float) for kk, vv in (out.extras or {}).items()}
+                cov = getattr(out, "cov", None)
+                return mean, sig, pm, ps, extras, cov
+            n = len(t)
+            mean, sig, pm, ps, extras = np.full((n, k), np.nan), None, np.full((n, H, k), np.nan), None, {}
+            for j in range(n):
+                cur = i0 + j
+                e: Estimate = self.est.update(float(t[j]), Z[j])
+                f: Forecast = self.est.predict(self.horizons)
+                em, fm = np.asarray(e.mean, float), np.asarray(f.mean, float)
+                if em.shape != (k,):
+                    raise _err(name, t[j], f"estimate of shape {em.shape}, expected ({k},) for outputs {self.outputs}")
+                if fm.shape != (H, k):
+                    raise _err(name, t[j], f"forecast of shape {fm.shape}, expected ({H}, {k})")
+                mean[j], pm[j] = em, fm
+                if e.cov is not None:
+                    if cov is None:
+                        cov = np.full((n, k, k), np.nan)
+                    cov[j] = e.cov
+                es = e.sigma if e.sigma is not None else (np.sqrt(np.diag(e.cov)) if e.cov is not None else None)
+                if es is not None:
+                    if sig is None:
+                        sig = np.full((n, k), np.nan)
+                    sig[j] = es
+                if f.sigma is not None:
+                    if ps is None:
+                        ps = np.full((n, H, k), np.nan)
+                    ps[j] = f.sigma
+                for kk, vv in (e.extras or {}).items():
+                    if kk not in extras:
+                        extras[kk] = np.full(n, np.nan)
+                    extras[kk][j] = vv
+            return mean, sig, pm, ps, extras, cov
+        except (EstimatorError, KeyboardInterrupt):
+            raise
+        except Exception as exc:  # noqa: BLE001 - an estimator's failure is reported as the estimator's
+            raise _err(name, t[cur - i0], f"raised {type(exc).__name__}: {exc}") from exc
+
+    def _check(self, i0, t, mean, sig, pm):
+        name, k, H = self.info.name, len(self.outputs), self.H
         if mean.shape != (len(mean), k):
-            raise _err(name, t[i0], f"estimate of shape {mean.shape[1:]}, expected ({k},) for outputs {outputs}")
+            raise _err(name, t[0], f"estimate of shape {mean.shape[1:]}, expected ({k},) for outputs {self.outputs}")
         if pm.shape[1:] != (H, k):
-            raise _err(name, t[i0], f"forecast of shape {pm.shape[1:]}, expected ({H}, {k})")
+            raise _err(name, t[0], f"forecast of shape {pm.shape[1:]}, expected ({H}, {k})")
         if sig is not None and sig.shape != mean.shape:
-            raise _err(name, t[i0], f"sigma of shape {sig.shape[1:]}, expected ({k},)")
-        lo = max(0, ready_index - i0)
+            raise _err(name, t[0], f"sigma of shape {sig.shape[1:]}, expected ({k},)")
+        lo = int(np.searchsorted(t, self.info.ready_after_s, side="left"))
         if lo < len(mean):
-            bad = ~np.isfinite(mean[lo:, est_mask]).all(axis=1) | ~np.isfinite(pm[lo:][:, :, est_mask]).all(axis=(1, 2))
+            m = self.est_mask
+            bad = ~np.isfinite(mean[lo:, m]).all(axis=1) | ~np.isfinite(pm[lo:][:, :, m]).all(axis=(1, 2))
             if bad.any():
-                i = i0 + lo + int(np.argmax(bad))
-                raise _err(name, t[i], f"non-finite estimate or forecast after it declared itself ready "
-                                       f"(ready_after_s = {ready:g} s)")
+                raise _err(name, t[lo + int(np.argmax(bad))], "non-finite estimate or forecast after it declared "
+                                                              f"itself ready (ready_after_s = {self.info.ready_after_s:g} s)")
 
-    def store(i0, mean, sig, pm, ps, extras):
-        n = len(mean)
-        sl = slice(i0, i0 + n)
-        if derived:
+    def _block(self, i0, t, Z, truth, valid) -> None:
+        t0 = time.perf_counter()
+        mean, sig, pm, ps, extras, cov = self._run_estimator(i0, t, Z)
+        self.cost_s += time.perf_counter() - t0
+        self._check(i0, t, mean, sig, pm)
+        n, k = len(mean), len(self.outputs)
+        if self._derived:
             mean, pm = mean.copy(), pm.copy()
-            for j, row in derived:
-                mean[:, j] = mean[:, dof_cols] @ row[dof_cols]
-                pm[:, :, j] = pm[:, :, dof_cols] @ row[dof_cols]
-        d.est[sl] = mean
-        if sig is not None:
-            d.sig[sl] = sig
-        d.pred[:, sl] = np.moveaxis(pm[:, pos_scored], 1, 0)
-        if ps is not None:
-            d.pred_sig[:, sl] = np.moveaxis(np.broadcast_to(ps, pm.shape)[:, pos_scored], 1, 0)
-        if deck_lags:
-            z = np.abs(pm[:, pos_deck, j_deck])  # (n, W)
-            s_ = None if ps is None else np.broadcast_to(ps, pm.shape)[:, pos_deck, j_deck]
-            if s_ is None or not np.isfinite(s_).all():
-                d.deck_has_sigma = False
-            for margin, flags in d.deck_flags.items():
-                if margin == 0.0:
-                    flags[sl] = np.all(z < deck_threshold, axis=1)
-                elif d.deck_has_sigma:
-                    flags[sl] = np.all(z + margin * s_ < deck_threshold, axis=1)
-        # error curve: issue times i of this block that are scored and whose target i + lag exists; the scored
-        # issue times are a suffix (t ≥ skip), so each lag's pairs are two contiguous slices (no gathers)
-        a0 = max(i0, s0)
-        finite = np.isfinite(pm).all() and truth_finite
-        for c, (lag, p) in enumerate(zip(curve_lags, pos_curve)):
-            b0 = min(i0 + n, N - lag)
-            if b0 <= a0:
+            for j, row in self._derived:
+                mean[:, j] = mean[:, self._dof_cols] @ row[self._dof_cols]
+                pm[:, :, j] = pm[:, :, self._dof_cols] @ row[self._dof_cols]
+        sigma = np.full((n, k), np.nan) if sig is None else sig
+        psb = None if ps is None else np.broadcast_to(ps, pm.shape)
+        sink, N = self.sink, self.n_total
+        for j, o in enumerate(self.outputs):
+            sink.write(SeriesKey("est", o), i0, mean[:, j])
+            sink.write(SeriesKey("sigma", o), i0, sigma[:, j])
+        for name, v in extras.items():  # the estimator's own per-sample extras, under its names
+            sink.write(SeriesKey("estimator", name), i0, v.astype(int) if name == "nis_dof" else v)
+        # predictions at the scored horizons, at the time they predict (issue i → row i + lag, kept below N)
+        # (the first lag rows predict nothing: the sink fills that gap with NaN)
+        for h, lag, p in zip(self.scored_horizons_s, self.scored_lags, self._pos_scored):
+            a0, rows = i0 + lag, min(n, max(0, N - i0 - lag))
+            if rows <= 0:
                 continue
-            e = pm[a0 - i0: b0 - i0, p] - truth[a0 + lag: b0 + lag]
-            if finite:
-                d.curve_sse[c] += np.einsum("ik,ik->k", e, e)
-                d.curve_n[c] += b0 - a0
-            else:
-                fin = np.isfinite(e)
-                e = np.where(fin, e, 0.0)
-                d.curve_sse[c] += np.einsum("ik,ik->k", e, e)
-                d.curve_n[c] += fin.sum(axis=0)
-        for key, val in extras.items():
-            arr = extras_acc.get(key)
-            if arr is None:
-                arr = extras_acc[key] = np.full(N, np.nan)
-            arr[sl] = val
-
-    done = 0
-    cuts = set(range(0, N, max(1, chunk))) | {N}
-    if fan_index is not None and fan_index + 1 < N:
-        cuts.add(fan_index + 1)  # end a block right after the fan's issue sample
-    bounds = sorted(cuts)
-    try:
-        for i0, i1 in zip(bounds[:-1], bounds[1:]):
-            t0 = time.perf_counter()
-            cur = i0  # the sample being processed, for messages
-            try:
-                if batch is not None:
-                    out: BatchOutput = batch(t[i0:i1], Z[i0:i1], horizons)
-                    mean, sig, pm, ps = (np.asarray(out.mean, float), None if out.sigma is None else np.asarray(out.sigma, float),
-                                         np.asarray(out.pred_mean, float),
-                                         None if out.pred_sigma is None else np.asarray(out.pred_sigma, float))
-                    extras = {kk: np.asarray(vv, float) for kk, vv in (out.extras or {}).items()}
-                    bcov = getattr(out, "cov", None)
-                    if bcov is not None:  # the estimator's covariance, as the per-sample path keeps it
-                        if d.cov is None:
-                            d.cov = np.full((N, k, k), np.nan)
-                        d.cov[i0:i1] = bcov
+            for j, o in enumerate(self.outputs):
+                yp = pm[:rows, p, j]
+                sv = np.full(rows, np.nan) if psb is None else psb[:rows, p, j]
+                sink.write(SeriesKey("pred", o, horizon_s=h), a0, yp)
+                sink.write(SeriesKey("pred_sigma", o, horizon_s=h), a0, np.where(np.isnan(yp), np.nan, sv))
+        if self.deck_lags:
+            z = np.abs(pm[:, self._pos_deck, self._j_deck])  # (n, W)
+            s_ = None if psb is None else psb[:, self._pos_deck, self._j_deck]
+            if s_ is None or not np.isfinite(s_).all():
+                self.deck_has_sigma = False
+            for margin in self.deck_margins:
+                if margin == 0.0:
+                    flags = np.all(z < self.deck_threshold, axis=1)
+                elif self.deck_has_sigma:
+                    flags = np.all(z + margin * s_ < self.deck_threshold, axis=1)
                 else:
-                    n = i1 - i0
-                    mean = np.full((n, k), np.nan)
-                    sig = None
-                    pm = np.full((n, H, k), np.nan)
-                    ps = None
-                    extras = {}
-                    for j in range(n):
-                        i = cur = i0 + j
-                        e: Estimate = est.update(float(t[i]), Z[i])
-                        f: Forecast = est.predict(horizons)
-                        em = np.asarray(e.mean, float)
-                        fm = np.asarray(f.mean, float)
-                        if em.shape != (k,):
-                            raise _err(name, t[i], f"estimate of shape {em.shape}, expected ({k},) for outputs {outputs}")
-                        if fm.shape != (H, k):
-                            raise _err(name, t[i], f"forecast of shape {fm.shape}, expected ({H}, {k})")
-                        mean[j], pm[j] = em, fm
-                        if e.cov is not None:
-                            if d.cov is None:
-                                d.cov = np.full((N, k, k), np.nan)
-                            d.cov[i] = e.cov
-                        es = e.sigma if e.sigma is not None else (np.sqrt(np.diag(e.cov)) if e.cov is not None else None)
-                        if es is not None:
-                            if sig is None:
-                                sig = np.full((n, k), np.nan)
-                            sig[j] = es
-                        if f.sigma is not None:
-                            if ps is None:
-                                ps = np.full((n, H, k), np.nan)
-                            ps[j] = f.sigma
-                        for kk, vv in (e.extras or {}).items():
-                            if kk not in extras:
-                                extras[kk] = np.full(n, np.nan)
-                            extras[kk][j] = vv
-            except (EstimatorError, KeyboardInterrupt):
-                raise
-            except Exception as exc:  # noqa: BLE001 - an estimator's failure is reported as the estimator's
-                raise _err(name, t[cur], f"raised {type(exc).__name__}: {exc}") from exc
-            d.cost_s += time.perf_counter() - t0
-            check_block(i0, mean, sig, pm, ps)
-            store(i0, mean, sig, pm, ps, extras)
-            done = i1
-            if fan_index is not None and i1 == fan_index + 1:
-                t0 = time.perf_counter()
-                try:
-                    fan = est.predict(np.asarray(fan_tau, float))
-                    fm = np.array(fan.mean, float)
-                    for j, row in derived:
-                        fm[:, j] = fm[:, dof_cols] @ row[dof_cols]
-                    d.fan = Forecast(mean=fm, sigma=fan.sigma)
-                except Exception as exc:  # noqa: BLE001
-                    raise _err(name, t[fan_index], f"raised {type(exc).__name__} in predict: {exc}") from exc
-                d.cost_s += time.perf_counter() - t0
-            if progress is not None:
-                progress("filter", done, N)
-    except KeyboardInterrupt:
-        d.interrupted = True
-    finally:
-        d.done = done
-        d.extras = extras_acc
-    return d
+                    flags = np.zeros(n, bool)
+                sink.write(deck_flag_key(margin), i0, flags)
+        # estimation sums over the scored samples where the error is finite
+        err = mean - truth
+        ok = np.isfinite(err) & valid[:, None]
+        self.est_n += ok.sum(axis=0)
+        self.est_se += np.square(np.where(ok, err, 0.0)).sum(axis=0)
+        self.est_ss += np.square(np.where(ok, sigma, 0.0)).sum(axis=0)
+        self.est_truth.add(truth, ok)
+        self._score_predictions(i0, n, pm, psb, truth)
+        if cov is not None:
+            self.has_cov = True
+        if self.on_block is not None:
+            self.on_block(i0, mean, sigma, cov, truth)
+
+    def _score_predictions(self, i0, n, pm, psb, truth) -> None:
+        """Add the errors of every prediction whose target falls in this block (issued here or in the tail)."""
+        L, s0 = self._L, self._s0
+        if s0 is None:
+            s0 = self.n_total  # nothing scored yet
+        Pc = pm[:, self._pos_curve]                     # (n, T, k)
+        Ps = None if psb is None else psb[:, self._pos_scored]
+        for c, lag in enumerate(self.curve_lags):
+            # issue times i with target i + lag in [i0, i0 + n) and i ≥ s0: from the tail (i < i0) and this block
+            lo = max(i0 - lag, s0)
+            for src, a, b, base in (("tail", lo, min(i0, i0 + n - lag), i0 - L), ("block", max(lo, i0), i0 + n - lag, i0)):
+                if b <= a:
+                    continue
+                P = self._tail_pm if src == "tail" else Pc
+                e = P[a - base: b - base, c] - truth[a + lag - i0: b + lag - i0]
+                fin = np.isfinite(e)
+                self.curve_sse[c] += np.square(np.where(fin, e, 0.0)).sum(axis=0)
+                self.curve_n[c] += fin.sum(axis=0)
+        for s, lag in enumerate(self.scored_lags):
+            lo = max(i0 - lag, s0)
+            for src, a, b, base in (("tail", lo, min(i0, i0 + n - lag), i0 - L), ("block", max(lo, i0), i0 + n - lag, i0)):
+                if b <= a:
+                    continue
+                if src == "tail":
+                    sv = self._tail_ps[a - base: b - base, s]
+                else:
+                    sv = np.full((b - a, len(self.outputs)), np.nan) if Ps is None else Ps[a - base: b - base, s]
+                self.bound_finite[s] &= np.isfinite(sv).all(axis=0)
+                self.bound_ss[s] += (sv ** 2).sum(axis=0)
+                self.bound_n[s] += b - a
+        if L:  # the tail: the last L issue times
+            if n >= L:
+                self._tail_pm[:] = Pc[n - L:]
+                if Ps is not None:
+                    self._tail_ps[:] = Ps[n - L:]
+                else:
+                    self._tail_ps[:] = np.nan
+            else:
+                self._tail_pm[:-n] = self._tail_pm[n:]
+                self._tail_pm[-n:] = Pc
+                self._tail_ps[:-n] = self._tail_ps[n:]
+                self._tail_ps[-n:] = np.nan if Ps is None else Ps
+
+    def _issue_fan(self, t_last: float) -> None:
+        t0 = time.perf_counter()
+        try:
+            fan = self.est.predict(np.asarray(self.fan_tau, float))
+            fm = np.array(fan.mean, float)
+            for j, row in self._derived:
+                fm[:, j] = fm[:, self._dof_cols] @ row[self._dof_cols]
+            self.fan = Forecast(mean=fm, sigma=fan.sigma)
+        except Exception as exc:  # noqa: BLE001
+            raise _err(self.info.name, t_last, f"raised {type(exc).__name__} in predict: {exc}") from exc
+        self.cost_s += time.perf_counter() - t0

@@ -16,8 +16,8 @@ from .config import (Fidelity, Physics, SeaChange, SeaConfig, SensorConfig, Trut
 from .coupling import AddedMassCoupling, generalized_to_xfrc
 from .hull import HULL_BODY, build_hull_model
 from .record import TruthInterrupted, TruthRecord
-from .simulator import HullSimulator, simulate
+from .simulator import HullSimulator, simulate, simulate_segments
 
 __all__ = ["TruthConfig", "SeaConfig", "SeaChange", "SensorConfig", "Physics", "Fidelity", "TruthConfigError",
-           "TruthRecord", "TruthInterrupted", "simulate", "HullSimulator", "build_hull_model", "HULL_BODY", "AddedMassCoupling",
+           "TruthRecord", "TruthInterrupted", "simulate", "simulate_segments", "HullSimulator", "build_hull_model", "HULL_BODY", "AddedMassCoupling",
            "generalized_to_xfrc"]

@@ -151,18 +151,22 @@ class TruthData:
     info: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
-    def aux_arrays(self) -> dict[str, np.ndarray]:
-        """The truth's arrays beside the motions, under the truth's own names: ``extra`` (the wave
-        components ``components.*``), the hull poses ``pose.t``/``pose.pos``/``pose.quat``/``pose.qpos`` and
-        its visual mesh ``hull.vertices``/``hull.faces``, where present."""
-        aux = dict(self.extra)
+    def aux_arrays(self, *, per_sample: bool | None = None) -> dict[str, np.ndarray]:
+        """The truth's arrays beside the motions, under the truth's own names: the hull poses
+        ``pose.t``/``pose.pos``/``pose.quat``/``pose.qpos`` (one row per sample), ``extra`` (the wave
+        components ``components.*``) and the visual mesh ``hull.vertices``/``hull.faces``, where present.
+        ``per_sample``: True for the poses only, False for the others, None for all."""
+        poses: dict[str, np.ndarray] = {}
         if self.pose_t is not None:
-            aux.update({"pose.t": self.pose_t, "pose.pos": self.pose_pos, "pose.quat": self.pose_quat})
+            poses = {"pose.t": self.pose_t, "pose.pos": self.pose_pos, "pose.quat": self.pose_quat}
             if self.qpos is not None:
-                aux["pose.qpos"] = self.qpos
+                poses["pose.qpos"] = self.qpos
+        other = dict(self.extra)
         if self.hull is not None:
-            aux["hull.vertices"], aux["hull.faces"] = self.hull
-        return aux
+            other["hull.vertices"], other["hull.faces"] = self.hull
+        if per_sample is None:
+            return {**other, **poses}
+        return poses if per_sample else other
 
 
 def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, channels, hull=None) -> TruthData:

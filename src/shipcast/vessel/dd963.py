@@ -123,8 +123,29 @@ class DD963Vessel:
             raise
         return self._truth_data(config, rec)
 
-    def _truth_data(self, config: TruthConfig, rec) -> TruthData:
+    def simulate_segments(self, config: TruthConfig, rng: np.random.Generator, *, segment_s: float,
+                          progress: Progress | None = None):
+        """:meth:`simulate` handed on in segments of ``segment_s`` seconds (rounded up to whole chunks of the
+        stepping loop): yields a TruthData per segment, the same bits as :meth:`simulate` put together
+        (:func:`shipcast.truth.simulator.simulate_segments`), so a long record is never held whole.  On
+        Ctrl-C, :class:`~shipcast.truth.TruthInterrupted` carries the unfinished segment's ``truth_data``."""
+        n = config.n_steps
+        cb = None
+        if progress is not None:
+            progress("truth", 0, n)
+            cb = lambda done, total: progress("truth", done, total)  # noqa: E731
+        hull = self.hull_mesh()
+        try:
+            for rec in T.simulate_segments(config, rng, segment_steps=max(1, int(round(segment_s / config.dt))),
+                                         progress=cb):
+                yield self._truth_data(config, rec, hull=hull)
+        except TruthInterrupted as exc:
+            r = exc.record
+            exc.truth_data = self._truth_data(config, r, hull=hull) if r is not None and r.t_meas.size else None
+            raise
+
+    def _truth_data(self, config: TruthConfig, rec, *, hull=None) -> TruthData:
         td = truth_data_from_record(rec, dt=config.dt, sensor_stride=config.sensor_stride(),
-                                    channels=config.sensors.channels, hull=self.hull_mesh())
+                                    channels=config.sensors.channels, hull=self.hull_mesh() if hull is None else hull)
         td.extra.update(sea_component_arrays(rec))
         return td

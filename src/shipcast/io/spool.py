@@ -56,14 +56,17 @@ class SpooledArray:
     def nbytes(self) -> int:
         return self.rows * int(np.prod(self.trail, dtype=np.int64)) * self.dtype.itemsize
 
-    def load(self) -> np.ndarray:
-        count = self.rows * int(np.prod(self.trail, dtype=np.int64))
+    def load(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Rows ``start`` … ``stop`` − 1 (default: all) as a fresh array."""
+        stop = self.rows if stop is None else max(start, min(stop, self.rows))
+        per_row = int(np.prod(self.trail, dtype=np.int64))
+        count = (stop - start) * per_row
         with open(self.path, "rb") as fh:
-            fh.seek(self.offset)
+            fh.seek(self.offset + start * per_row * self.dtype.itemsize)
             a = np.fromfile(fh, dtype=self.dtype, count=count)
         if a.size != count:
             raise OSError(f"{self.path}: {a.size} values on disk, {count} expected")
-        return a.reshape(self.shape)
+        return a.reshape((stop - start, *self.trail))
 
     def write_npy(self, out) -> None:
         npy.write_array_header_1_0(out, {"descr": npy.dtype_to_descr(self.dtype), "fortran_order": False,
@@ -169,6 +172,11 @@ class NpySpool:
         if key in self._whole:
             return self._whole[key]
         return self._entry(key).load()
+
+    def read_rows(self, key: Hashable, start: int, stop: int) -> np.ndarray:
+        if key in self._whole:
+            return self._whole[key][start:stop]
+        return self._entry(key).load(start, stop)
 
     def rename(self, src: Hashable, dst: Hashable) -> None:
         if dst in self:

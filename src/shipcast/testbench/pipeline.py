@@ -29,13 +29,13 @@ from .result import Result
 from .score_types import ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores
 from .series import CURVE_TAU, FAN_T, FAN_T0, NEES, TIME, SeriesKey
 from .sink import SeriesSink
-from .streaming import Moments
+from .streaming import Moments, chi2_summary_stream
 from .truth_adapter import truth_sea_track
 
 __all__ = ["Pipeline", "tau_grid", "write_truth", "model_based"]
 
-#: internal sink keys of the candidate NEES series (one becomes ``nees``)
-_NEES_MOTIONS, _NEES_COV, _NEES_DIAG = "nees.motions", "nees.cov", "nees.diag"
+#: internal sink keys of the candidate NEES series (one becomes ``nees``) and of the true landing-window flags
+_NEES_MOTIONS, _NEES_COV, _NEES_DIAG, _DECK_TRUE = "nees.motions", "nees.cov", "nees.diag", "deck_true"
 
 
 def tau_grid(scn) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +113,7 @@ class Pipeline:
                              fan_index=k0 if k0 < N else None, fan_tau=self.fan_tau, chunk=chunk, progress=progress,
                              per_sample=per_sample, on_block=self._nees_block)
         self._valid_block = None
+        self._deck_tail = np.zeros(0)
 
     # ------------------------------------------------------------------------------------------ segments
     def add_truth(self, td: TruthData) -> tuple[int, np.ndarray | None]:
@@ -139,6 +140,12 @@ class Pipeline:
             self.fan_truth[a - self.k0: b - self.k0] = truth_y[a - i0: b - i0]
         if td.states is not None and i0 <= self.k0 < i0 + n:
             self.fan_state = np.asarray(td.states[self.k0 - i0], float)
+        if self.W:  # the true landing-window flag of each issue time whose window ends in this segment
+            z = np.concatenate([self._deck_tail, truth_y[:, self.outs.index("deck.vertical")]])
+            if z.size >= self.W:
+                self.sink.write(_DECK_TRUE, i0 - self._deck_tail.size,
+                                sc.landing_window_flags(z, threshold=self.dp.threshold_m, window=self.W))
+            self._deck_tail = z[-(self.W - 1):] if self.W > 1 else z[:0]
         Z = np.stack([td.meas[c] for c in self.scn.sensors.channels], axis=1)
         self._valid_block = (i0, valid)
         self.segments += 1
@@ -233,17 +240,16 @@ class Pipeline:
             sg = float(np.sqrt(d.est_ss[j] / n)) if n else math.nan
             estimation[o] = EstimationScore(rms_error=rms, sigma=sg, ratio=rms / sg if sg > 0 else math.nan,
                                             truth_rms=float(tr[j]) if n else math.nan)
-        valid = self._valid()
-        nees = self._nees_score(td_whole, valid)
+        nees = self._nees_score(td_whole)
         nis = None
         ks, kd = SeriesKey("estimator", "nis"), SeriesKey("estimator", "nis_dof")
         if ks in sink and kd in sink:
-            nis = ConsistencyScore.from_dict(sc.nis_score(nis=sink.read(ks)[valid], dof=sink.read(kd)[valid]))
+            nis = ConsistencyScore.from_dict(self._chi2(ks, kd))
         self._fan(td_whole)
-        deck = self._deck(result, valid)
+        deck = self._deck(result)
         extra_scores = {}
         if callable(getattr(est, "sea_estimate", None)):
-            extra_scores["sea_estimate"] = self._sea_estimate_scores(est.sea_estimate(), valid)
+            extra_scores["sea_estimate"] = self._sea_estimate_scores(est.sea_estimate(), self._valid())
         typed = Scores(estimation=estimation, prediction=pred_scores, horizon=horizons, nees=nees, nis=nis, deck=deck,
                        scoring_window={"skip_s": self.skip, "n_samples": self.n_valid,
                                        "duration_s": float(self.n_valid * dt)},
@@ -251,7 +257,26 @@ class Pipeline:
         result.typed_scores = typed
         result.scores = typed.to_dict()
 
-    def _nees_score(self, td: TruthData | None, valid: np.ndarray) -> ConsistencyScore | None:
+    def _scored(self) -> tuple[int, int]:
+        """(first, end) sample of the scored window (a suffix of the record)."""
+        n = self.sink.rows(TIME)
+        s0 = self.driver._s0
+        return (n if s0 is None else min(s0, n)), n
+
+    def _chi2(self, key, dof) -> dict:
+        """:func:`~shipcast.testbench.scores.nis_score` of a series over the scored window, read in chunks
+        (``dof``: a number or the key of a per-sample dof series)."""
+        a, b = self._scored()
+
+        def chunks():
+            for r0 in range(a, b, 1 << 16):
+                r1 = min(r0 + (1 << 16), b)
+                d = dof if isinstance(dof, (int, float)) else self.sink.read_rows(dof, r0, r1)
+                yield self.sink.read_rows(key, r0, r1), d
+
+        return chi2_summary_stream(chunks)
+
+    def _nees_score(self, td: TruthData | None) -> ConsistencyScore | None:
         """The run's NEES series (written as ``nees``) and its score: the full state where the truth is the
         filter's own model (one segment), else the motions with the filter's P, the estimator's covariance, or
         its σ."""
@@ -270,19 +295,19 @@ class Pipeline:
             else:
                 sink.rename(_NEES_MOTIONS, NEES)
                 dof, over = len(jd), f"motions ({motions})"
-            nd = sc.nis_score(nis=sink.read(NEES)[valid], dof=dof)
+            nd = self._chi2(NEES, dof)
             nd["over"] = over
             if scn.filter.mode == "time-varying" and self.est_record.get("kind") in ("report-kf", "oracle"):
                 nd["note"] = "P is the steady posterior covariance (the time-varying P has converged after the skip)"
             return ConsistencyScore.from_dict(nd)
         if jd and self.driver.has_cov and self.cov_ok and _NEES_COV in sink:
             sink.rename(_NEES_COV, NEES)
-            nd = sc.nis_score(nis=sink.read(NEES)[valid], dof=len(jd))
+            nd = self._chi2(NEES, len(jd))
             nd["over"] = f"motions ({motions}), the estimator's covariance"
             return ConsistencyScore.from_dict(nd)
         if jd and self.diag_ok and _NEES_DIAG in sink:
             sink.rename(_NEES_DIAG, NEES)
-            nd = sc.nis_score(nis=sink.read(NEES)[valid], dof=len(jd))
+            nd = self._chi2(NEES, len(jd))
             nd["over"] = f"motions ({motions}), diagonal: the estimator gives σ, not a covariance"
             return ConsistencyScore.from_dict(nd)
         return None
@@ -311,22 +336,35 @@ class Pipeline:
                 s.put(SeriesKey("fan", o, part="perfect_mean"), mp[:, j])
                 s.put(SeriesKey("fan", o, part="perfect_sigma"), sp[:, j])
 
-    def _deck(self, result: Result, valid: np.ndarray) -> LandingScore | None:
-        """The landing-window scores, from the deck truth and the flags read back (one margin at a time)."""
-        W, d, dp = self.W, self.driver, self.dp
+    def _deck(self, result: Result) -> LandingScore | None:
+        """The landing-window scores: counts over the scored issue times of the predicted flags (per σ margin)
+        against the true flags, both read in chunks (``scores.landing_flag_scores``, streamed)."""
+        W, d, dp, sink = self.W, self.driver, self.dp, self.sink
         if not W:
             return None
-        truth = self.sink.read(SeriesKey("truth", "deck.vertical"))
-        N = truth.size
+        a, n = self._scored()
+        b = max(a, n - W + 1)  # issue times whose window lies inside the record
         margins = sorted(d.deck_margins) if d.deck_has_sigma else [0.0]
-        by_k = {k: sc.landing_flag_scores(truth=truth, predicted_flag=self.sink.read(deck_flag_key(k))[:N],
-                                          threshold=dp.threshold_m, window=W, valid=valid, margin=k) for k in margins}
-        m_used = dp.margin_sigma if dp.margin_sigma in by_k else 0.0
+        m_used = dp.margin_sigma if dp.margin_sigma in margins else 0.0
+        by_k, false_safe = {}, []
+        for k in margins:
+            c = np.zeros(5, np.int64)  # agree, false safe, false unsafe, truly safe, called safe
+            for r0 in range(a, b, 1 << 16):
+                r1 = min(r0 + (1 << 16), b)
+                t, p = sink.read_rows(_DECK_TRUE, r0, r1), sink.read_rows(deck_flag_key(k), r0, r1)
+                c += [np.count_nonzero(t == p), np.count_nonzero(p & ~t), np.count_nonzero(~p & t),
+                      np.count_nonzero(t), np.count_nonzero(p)]
+                if k == m_used:
+                    false_safe.append(p & ~t)
+            m = b - a
+            by_k[k] = ({"accuracy": math.nan, "n_issue_times": 0} if m == 0 else
+                       {"accuracy": float(c[0] / m), "false_safe": float(c[1] / m), "false_unsafe": float(c[2] / m),
+                        "true_safe_rate": float(c[3] / m), "predicted_safe_rate": float(c[4] / m),
+                        "n_issue_times": int(m),
+                        "margin_sigma": float(k)})
         main = by_k[m_used]
-        true_flag = sc.landing_window_flags(truth, threshold=dp.threshold_m, window=W)
-        pred_flag = self.sink.read(deck_flag_key(m_used))[: N - W + 1]
-        v = valid[: N - W + 1]
-        result.score_series["deck.false_safe"] = (pred_flag & ~true_flag)[v].astype(float)
+        # the gates' auto tolerance reads this indicator (1 where the flag said "safe" and the deck was not)
+        result.score_series["deck.false_safe"] = np.concatenate(false_safe) if false_safe else np.zeros(0, bool)
         values = dict(main, threshold_m=dp.threshold_m, window_s=dp.window_s)
         if not d.deck_has_sigma:
             values["note"] = "the estimator gives no σ for the deck: the flag thresholds the mean alone (margin 0)"

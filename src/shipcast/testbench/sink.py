@@ -18,14 +18,14 @@ import numpy as np
 
 from .series import SeriesKey
 
-__all__ = ["SeriesSink", "MemorySink", "gap_block"]
+__all__ = ["SeriesSink", "MemorySink", "gap_block", "row_chunks"]
 
 
 class SeriesSink(Protocol):
     """Series written in order: ``write(key, start, block)`` puts rows ``start …`` of a series (``start`` ≥ the
     rows written so far; a gap is filled with NaN, or False / 0 for a bool / integer series); ``put(key,
-    array)`` stores a whole small array (curves, the fan, the hull mesh); ``rows(key)`` and ``read(key)`` (the
-    rows written so far) read back; ``rename(src, dst)`` gives a series another key; ``finish(n)`` ends the run and returns the Result's store
+    array)`` stores a whole small array (curves, the fan, the hull mesh); ``rows(key)``, ``read(key)`` (the
+    rows written so far) and ``read_rows(key, start, stop)`` read back; ``rename(src, dst)`` gives a series another key; ``finish(n)`` ends the run and returns the Result's store
     (``SeriesKey`` entries only), every series on ``t`` cut to ``n`` rows."""
 
     def write(self, key: Hashable, start: int, block: np.ndarray) -> None: ...
@@ -41,6 +41,8 @@ class SeriesSink(Protocol):
     def keys(self) -> Iterator[Hashable]: ...
 
     def rename(self, src: Hashable, dst: Hashable) -> None: ...
+
+    def read_rows(self, key: Hashable, start: int, stop: int) -> np.ndarray: ...
 
     def finish(self, n: int) -> Mapping[SeriesKey, np.ndarray]: ...
 
@@ -99,6 +101,9 @@ class MemorySink:
         self._blocks[dst] = self._blocks.pop(src)
         self._rows[dst] = self._rows.pop(src)
 
+    def read_rows(self, key: Hashable, start: int, stop: int) -> np.ndarray:
+        return self.read(key)[start:stop]
+
     def finish(self, n: int) -> dict[SeriesKey, np.ndarray]:
         out: dict[SeriesKey, np.ndarray] = {}
         for key in self._rows:
@@ -107,3 +112,9 @@ class MemorySink:
         out.update(self._whole)
         self._blocks.clear()
         return out
+
+
+def row_chunks(sink: SeriesSink, key: Hashable, start: int, stop: int, *, rows: int = 1 << 16):
+    """The rows ``start`` … ``stop`` − 1 of a series in consecutive chunks of ``rows`` (bounded memory)."""
+    for a in range(start, stop, rows):
+        yield sink.read_rows(key, a, min(a + rows, stop))

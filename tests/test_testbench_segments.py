@@ -13,7 +13,7 @@ from shipcast.io.results import read_timeseries, write_result_timeseries
 from shipcast.io.series_names import named_series
 from shipcast.io.spool import NpySpool
 from shipcast.testbench.estimators import resolve_vessel
-from shipcast.testbench.runner import run_scenario
+from shipcast.testbench.runner import Interrupted, run_scenario
 from shipcast.testbench.scenario import load_scenario, with_overrides
 from shipcast.testbench.sink import MemorySink
 from shipcast.testbench.truth_adapter import truth_config
@@ -123,3 +123,26 @@ def test_spooled_store_reads_back_by_name(tmp_path):
         on_t, other = named_series(r)
         assert on_t["truth.heave"].shape == (2 * SEG_SAMPLES,) and "curve.tau" in other
         np.testing.assert_array_equal(r.series("truth", "heave"), on_t["truth.heave"])
+
+
+def test_ctrl_c_in_a_later_segments_truth_keeps_the_estimated_segments():
+    """Ctrl-C while the truth of segment 3 is simulated: the partial Result holds the two segments already
+    estimated, every series on t with the same length, and says so."""
+    scn = _scn(4)
+
+    def stop(stage, done, total):
+        if stage == "truth" and done > 2 * 8200:  # physics steps: inside the third segment
+            raise KeyboardInterrupt
+
+    with pytest.raises(Interrupted) as info:
+        run_scenario(scn, chunk=CHUNK, segment_s=1.0, progress=stop)
+    r = info.value.result
+    assert r.partial and "truth stage" in r.partial_reason and f"{2 * SEG_SAMPLES} samples with their estimates" \
+        in r.partial_reason
+    assert {len(v) for k, v in r.store.items() if k.on_t} == {2 * SEG_SAMPLES}
+    assert r.series("est", "heave") is not None and np.isfinite(r.series("est", "heave")[-1])
+
+
+def test_bad_segment_length_is_refused():
+    with pytest.raises(ValueError, match="segment_s must be a positive number of seconds, got 0"):
+        run_scenario(_scn(2), segment_s=0)

@@ -16,10 +16,16 @@ Stages (each reports progress through an optional callback ``progress(stage, don
    the estimator's ``ready_after_s``).  For an estimator with a linear model (``report-kf``, ``oracle``)
    the theory beside the measurement (the bound √(cP(τ)cᵀ), the theoretical horizons, full-state NEES).
 
+The stages run segment by segment (:mod:`shipcast.testbench.pipeline`): the truth comes in segments of
+``segment_s`` (the vessel's ``simulate_segments``; one segment otherwise), each segment's series go to a
+sink (:mod:`shipcast.testbench.sink`; ``shipcast run`` passes the on-disk :class:`shipcast.io.spool.NpySpool`)
+and the estimator continues over them, so a run's memory does not grow with its duration.
+
 No vessel name is compared here: the runner asks the vessel object.
 
-A ``KeyboardInterrupt`` inside a stage ends the run early: the Result holds what exists, with
-``partial=True`` and the reason; :func:`run_scenario` raises :class:`Interrupted` carrying it.
+A ``KeyboardInterrupt`` inside a stage ends the run early: the Result holds what exists (every series on
+``t`` cut to the samples all of them reached), with ``partial=True`` and the reason; :func:`run_scenario`
+raises :class:`Interrupted` carrying it.
 """
 
 from __future__ import annotations

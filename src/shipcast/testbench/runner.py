@@ -177,7 +177,7 @@ def _truth_segments(scn: Scenario, vessel, cfg, rng, *, engine: str, truth, prog
 def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | None = None,
                  chunk: int = 4096, truth: TruthData | Iterable[TruthData] | None = None, estimator: Any = None,
                  estimator_params: dict | None = None, per_sample: bool = False, sink: SeriesSink | None = None,
-                 segment_s: float = DEFAULT_SEGMENT_S) -> Result:
+                 segment_s: float | None = None) -> Result:
     """Run ``scn`` and return its Result.
 
     Parameters
@@ -193,14 +193,19 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     per_sample : drive the estimator per sample even where it has a batch path (the equality tests).
     sink : where the series go (:mod:`shipcast.testbench.sink`): in memory by default; ``shipcast run``
         passes :class:`shipcast.io.spool.NpySpool`, which keeps them on disk.
-    segment_s : seconds of record per segment (the DD-963 MuJoCo truth; other truths are one segment).  A
-        record of one segment keeps its :class:`TruthData` as ``result.truth_data``; a longer one does not.
+    segment_s : seconds of record per segment (the DD-963 MuJoCo truth; other truths are one segment).  None:
+        :data:`DEFAULT_SEGMENT_S` when a ``sink`` is given, else the whole record as one segment (everything
+        is in memory then anyway).  A record of one segment keeps its :class:`TruthData` as
+        ``result.truth_data`` (another estimator can be scored on it, the operability reads its velocities);
+        a longer one does not.
 
     Raises :class:`Interrupted` (carrying the partial Result) on Ctrl-C.
     """
     if engine not in ("mujoco", "linear"):
         raise ValueError(f"engine must be 'mujoco' or 'linear', got {engine!r}")
-    if not (isinstance(segment_s, (int, float)) and math.isfinite(segment_s) and segment_s > 0):
+    if segment_s is None:
+        segment_s = DEFAULT_SEGMENT_S if sink is not None else math.inf
+    if not (isinstance(segment_s, (int, float)) and not isinstance(segment_s, bool) and segment_s > 0):
         raise ValueError(f"segment_s must be a positive number of seconds, got {segment_s!r}")
     t_start = time.perf_counter()
     timings: dict[str, float] = {"truth_s": 0.0, "filter_s": 0.0}

@@ -136,7 +136,8 @@ class DD963Vessel:
             cb = lambda done, total: progress("truth", done, total)  # noqa: E731
         hull = self.hull_mesh()
         try:
-            for rec in T.simulate_segments(config, rng, segment_steps=max(1, int(round(segment_s / config.dt))),
+            steps = config.n_steps if not math.isfinite(segment_s) else max(1, int(round(segment_s / config.dt)))
+            for rec in T.simulate_segments(config, rng, segment_steps=min(steps, max(config.n_steps, 1)),
                                          progress=cb):
                 yield self._truth_data(config, rec, hull=hull)
         except TruthInterrupted as exc:

@@ -234,6 +234,10 @@ class HullSimulator:
 
         A KeyboardInterrupt during the loop raises :class:`TruthInterrupted` with ``raw`` the RawRun of
         the steps completed so far (``steps_done`` of ``steps_total``).
+
+        The stepping loops (``_loop_linear``, ``_loop_nonlinear``) are generators that yield the steps done
+        after each chunk, writing the kept rows from row ``origin[0]`` of the outputs on: here they are
+        drained into whole-run outputs, :meth:`run_segments` hands the outputs on segment by segment.
         """
         if int(keep_stride) != keep_stride or keep_stride < 1:
             raise ValueError(f"keep_stride must be a positive integer, got {keep_stride!r}")
@@ -307,7 +311,7 @@ class HullSimulator:
                                    segment_start=start) from None
 
     def _loop_linear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None,
-                                origin: list[int] | None = None):
+                     origin: list[int] | None = None):
         """The linear path: a = K z + (M+A)⁻¹F (+ k_q p|p|), written so that each step costs a few
         numpy calls on fixed-size buffers (bench/bench_truth.py has the per-call profile).
 
@@ -396,7 +400,7 @@ class HullSimulator:
         LOG.debug("linear hull run: %d steps", n)
 
     def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None,
-                                   origin: list[int] | None = None):
+                     origin: list[int] | None = None):
         """(M_RB(q) + A) a = F − [C B] z − b (+ quadratic roll damping), held rows a_h = K_hold z.
 
         The same system and the same LAPACK solve as ``AddedMassCoupling.apply`` (frame

@@ -112,26 +112,24 @@ def _table(result) -> str:
     return "\n".join(lines)
 
 
-def _simulate(scn, engine: str, progress, estimator=None):
+def _simulate(scn, engine: str, progress, estimator=None, sink=None):
     """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
-    simulated from inside its stepping loop) gives the partial Result."""
-    import numpy as np
-
+    simulated from inside its stepping loop) gives the partial Result.  ``sink``: where its series go."""
     from ..testbench.runner import Interrupted, run_scenario
 
     try:
         result = run_scenario(scn, engine=engine, progress=progress, estimator=estimator,
-                              estimator_params=dict(scn.estimator.params) if estimator else None)
+                              estimator_params=dict(scn.estimator.params) if estimator else None, sink=sink)
     except Interrupted as exc:
         result = exc.result
-        result.arrays.setdefault("t", np.zeros(0))
         return result, True
     return result, False
 
 
 def main(args: argparse.Namespace) -> int:
     from ..io.resultset import ResultSet, check_writable_file
-    from ..io.results import to_jsonable, write_summary, write_timeseries
+    from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
+    from ..io.spool import SPOOL_NAME, NpySpool, npz_store
     from ..testbench.limits import disk_estimate_bytes, memory_estimate_bytes
     from ..testbench.scenario import default_scenario_path, load_scenario, with_overrides
     from ..units import format_bytes, parse_bytes, parse_duration
@@ -164,13 +162,24 @@ def main(args: argparse.Namespace) -> int:
                 raise ShipcastError(f"--export-log {args.export_log}: the exported log is CSV; name it FILE.csv")
             check_writable_file(args.export_log, name="--export-log", need_bytes=export_log_bytes(scn))
         reporter = ProgressReporter()
+        # the series go to disk as they are made (memory independent of the duration), and are read back from
+        # timeseries.npz once it is written; the spool folder lives inside the run's incoming folder
+        spool = NpySpool(rs.path / SPOOL_NAME, n_rows=int(round(scn.truth.duration_s / scn.sensors.period_s)))
         try:
-            result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator)
+            try:
+                result, interrupted = _simulate(scn, args.engine, reporter, estimator=args.estimator, sink=spool)
+            finally:
+                reporter.close()
+            prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
+            ts_path = write_result_timeseries(rs.path, result, provenance=prov)
+            result.store = npz_store(result.store, ts_path)
+        except KeyboardInterrupt:
+            print(f"shipcast run: interrupted while writing the result set; nothing published, {out} unchanged",
+                  file=sys.stderr)
+            return 130
         finally:
-            reporter.close()
-        prov = {"config_hash": scn.config_hash(), "seed": scn.truth.seed}
+            spool.close()
         try:
-            write_timeseries(rs.path, result.arrays, extra=result.extra, partial=result.partial, provenance=prov)
             if not args.no_figures and not result.partial:
                 from ..viz.figures import write_figures
 
@@ -180,7 +189,7 @@ def main(args: argparse.Namespace) -> int:
                     result.partial, interrupted = True, True
                     result.partial_reason = ("interrupted (Ctrl-C) while writing the figures: scores and time series "
                                              "are complete, some figures are missing")
-            write_summary(rs.path, result.summary(), partial=result.partial, reason=result.partial_reason)
+            write_summary(rs.path, result_summary(result), partial=result.partial, reason=result.partial_reason)
         except KeyboardInterrupt:
             print(f"shipcast run: interrupted while writing the result set; nothing published, {out} unchanged",
                   file=sys.stderr)
@@ -188,7 +197,7 @@ def main(args: argparse.Namespace) -> int:
         shown = rs.publish(partial=result.partial)
     if interrupted:
         if args.json:
-            print(json.dumps(to_jsonable(result.summary()), indent=2))
+            print(json.dumps(to_jsonable(result_summary(result)), indent=2))
         print(f"shipcast run: interrupted; partial result written to {shown} ({result.partial_reason})",
               file=sys.stderr)
         return 130
@@ -201,7 +210,7 @@ def main(args: argparse.Namespace) -> int:
     if args.video:
         _video(result, args.video, video_s)
     if args.json:
-        print(json.dumps(to_jsonable(result.summary()), indent=2))
+        print(json.dumps(to_jsonable(result_summary(result)), indent=2))
     else:
         print(_table(result))
         print(f"results in {shown}/")
@@ -218,18 +227,19 @@ def export_log_bytes(scn) -> int:
 
 def _export_log(result, path: str, *, engine: str) -> None:
     """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.log_export`)."""
-    from ..io.logs import write_log
+    from ..io.logs import truth_columns, write_log
     from ..testbench.log_export import export_columns, export_header
 
     t, meas, truth = export_columns(result)
-    write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine, truth_names=truth))
+    write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine,
+                                                                   truth_columns=truth_columns(truth)))
 
 
 def _video(result, path: str, seconds: float) -> None:
     """Render ``seconds`` of sea time from the scoring start (see :mod:`shipcast.viz.video`)."""
     from ..viz import video
 
-    if result.model_factory is None or "pose.qpos" not in result.extra:
+    if result.model_factory is None or result.series("truth_aux", "pose.qpos") is None:
         raise ShipcastError("--video needs the MuJoCo truth (engine 'mujoco'): this run has no hull poses")
     video.write_result_video(result, path, seconds=seconds)
 

@@ -106,12 +106,17 @@ class TruthInterrupted(KeyboardInterrupt):
     steps_done, steps_total : int
         Physics steps completed and planned.
     raw : the simulator's RawRun of the completed steps (``HullSimulator.run`` only).
+    segment_start : int
+        The physics step ``record`` starts at: 0, or in a segmented run the first step of the unfinished segment.
     """
 
-    def __init__(self, *, steps_done: int, steps_total: int, record: "TruthRecord | None" = None, raw=None):
+    def __init__(self, *, steps_done: int, steps_total: int, record: "TruthRecord | None" = None, raw=None,
+                 segment_start: int = 0):
         super().__init__(f"truth interrupted after {steps_done} of {steps_total} physics steps")
         self.steps_done, self.steps_total = int(steps_done), int(steps_total)
         self.record, self.raw = record, raw
+        #: first physics step of ``record`` / ``raw`` (> 0 when a segmented run was interrupted in a later segment)
+        self.segment_start = int(segment_start)
 
     @property
     def fraction(self) -> float:
@@ -145,6 +150,23 @@ class TruthData:
     hull: tuple[np.ndarray, np.ndarray] | None = None
     info: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+
+    def aux_arrays(self, *, per_sample: bool | None = None) -> dict[str, np.ndarray]:
+        """The truth's arrays beside the motions, under the truth's own names: the hull poses
+        ``pose.t``/``pose.pos``/``pose.quat``/``pose.qpos`` (one row per sample), ``extra`` (the wave
+        components ``components.*``) and the visual mesh ``hull.vertices``/``hull.faces``, where present.
+        ``per_sample``: True for the poses only, False for the others, None for all."""
+        poses: dict[str, np.ndarray] = {}
+        if self.pose_t is not None:
+            poses = {"pose.t": self.pose_t, "pose.pos": self.pose_pos, "pose.quat": self.pose_quat}
+            if self.qpos is not None:
+                poses["pose.qpos"] = self.qpos
+        other = dict(self.extra)
+        if self.hull is not None:
+            other["hull.vertices"], other["hull.faces"] = self.hull
+        if per_sample is None:
+            return {**other, **poses}
+        return poses if per_sample else other
 
 
 def truth_data_from_record(rec: TruthRecord, *, dt: float, sensor_stride: int, channels, hull=None) -> TruthData:

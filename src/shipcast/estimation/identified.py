@@ -11,6 +11,16 @@ over that window to restart from the new model's state.
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
 happens at the first sample at or after t₀ + fit_until and uses the samples before it.
 
+Model swap (``swap_after``, s): a (re)fit is *requested* at sample k (the first at or after its time) and
+uses the samples up to k.  With ``swap_after = 0`` (the default) it runs there and then, in the caller, and
+the new model serves sample k on.  With ``swap_after > 0`` it runs in a worker thread (``fit_worker =
+"thread"``) while the stream keeps serving from the current model (NaN before the first model), and the new
+model takes effect at the first sample at or after t_k + swap_after: it is re-run through the samples
+(k, k_swap] and serves k_swap on.  The swap sample is fixed by the time stamps, not by when the worker
+finishes: if the fit is not done by then, that sample waits for it.  So a given input gives the same
+output bits on any machine, fast or slow, threaded or inline (``fit_worker = "inline"`` runs the fit at
+k in the caller and swaps at k_swap: the reference the thread is tested against).
+
 Irregular time stamps: every step uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of its own
 Δt; (Φ, Qd) are cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below
 any sensor's resolution), so a regular log costs one discretisation and a jittery one a bounded cache.
@@ -22,8 +32,10 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
+import time
 from collections import OrderedDict
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import scipy.linalg as sla
@@ -38,9 +50,10 @@ LOG = logging.getLogger(__name__)
 __all__ = ["IdentifiedEstimator", "ModelFilter"]
 
 _CACHE_SIZE = 512
+_FIT_WORKERS = ("thread", "inline")
 
 
-def _duration(value, name: str, *, allow_none: bool = False) -> float | None:
+def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
     if value is None and allow_none:
         return None
     if isinstance(value, str) and value.strip().lower() in ("none", "off", "") and allow_none:
@@ -49,8 +62,10 @@ def _duration(value, name: str, *, allow_none: bool = False) -> float | None:
         out = parse_duration(value, name=name)
     except ValueError as exc:
         raise EstimatorError(f"estimator 'identified': {exc}") from None
+    if allow_zero and out == 0:
+        return 0.0
     if not out > 0:
-        raise EstimatorError(f"estimator 'identified': {name} must be > 0 s, got {value!r}")
+        raise EstimatorError(f"estimator 'identified': {name} must be {'>=' if allow_zero else '>'} 0 s, got {value!r}")
     return out
 
 
@@ -132,6 +147,41 @@ class ModelFilter:
         return hit
 
 
+class _FitJob:
+    """One (re)fit requested at ``t_request_s`` (s) and due to take effect at ``swap_at_s`` (s).
+
+    ``work()`` runs in a daemon worker thread (``threaded``) or at once in the caller; :meth:`result`
+    waits for it (the wait, s of wall clock, is kept in ``wait_s``) and re-raises its error.
+    """
+
+    def __init__(self, work: Callable[[], "ModelFilter"], *, t_request_s: float, swap_at_s: float, threaded: bool):
+        self.t_request_s, self.swap_at_s = t_request_s, swap_at_s
+        self._result: ModelFilter | None = None
+        self._error: BaseException | None = None
+        self.wait_s = 0.0
+        self._thread = None
+        if threaded:
+            self._thread = threading.Thread(target=self._run, args=(work,), name="shipcast-identified-fit", daemon=True)
+            self._thread.start()
+        else:
+            self._run(work)
+
+    def _run(self, work) -> None:
+        try:
+            self._result = work()
+        except BaseException as exc:  # handed to the caller at the swap
+            self._error = exc
+
+    def result(self) -> "ModelFilter":
+        if self._thread is not None:
+            t0 = time.perf_counter()
+            self._thread.join()
+            self.wait_s = time.perf_counter() - t0
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
 class IdentifiedEstimator:
     """The ``identified`` estimator (see the module docstring).
 
@@ -143,6 +193,10 @@ class IdentifiedEstimator:
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"bic"`` or ``"aic"``), ``maxiter``: passed to :func:`identify_modes`.
     model : an :class:`IdentifiedModel` to use instead of fitting one (no buffering; ready at once).
+    swap_after : delay from a fit's request to the sample at which its model takes effect (default 0:
+        fitted inline, in effect at once; > 0: fitted in the background, see the module docstring).
+    fit_worker : ``"thread"`` (default) or ``"inline"``: where a fit with ``swap_after > 0`` runs; the
+        outputs are the same bits either way.
     """
 
     name = "identified"
@@ -150,7 +204,7 @@ class IdentifiedEstimator:
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
-                 model: IdentifiedModel | None = None):
+                 model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
@@ -158,6 +212,13 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
         if criterion not in ("bic", "aic"):
             raise EstimatorError(f"estimator 'identified': criterion must be 'bic' or 'aic', got {criterion!r}")
+        self.swap_after_s = _duration(swap_after, "swap_after", allow_zero=True)
+        if self.refit_every_s is not None and not self.swap_after_s < self.refit_every_s:
+            raise EstimatorError(f"estimator 'identified': swap_after ({self.swap_after_s:g} s) must be shorter than "
+                                 f"refit_every ({self.refit_every_s:g} s)")
+        if fit_worker not in _FIT_WORKERS:
+            raise EstimatorError(f"estimator 'identified': fit_worker must be 'thread' or 'inline', got {fit_worker!r}")
+        self.fit_worker = fit_worker
         self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
                            "criterion": criterion, "maxiter": int(maxiter)}
         self._given_model = model
@@ -184,6 +245,7 @@ class IdentifiedEstimator:
         self.t_fit: float | None = None
         self.fits: list[dict] = []
         self.filter = None
+        self._job: _FitJob | None = None
         if self._given_model is not None:
             if self._given_model.channels != self.channels:
                 raise EstimatorError(f"estimator 'identified': the given model's channels {self._given_model.channels} "
@@ -192,8 +254,9 @@ class IdentifiedEstimator:
         ready = 0.0 if self._given_model is not None else self.fit_until_s
         return EstimatorInfo(name=self.name, version=self.version,
                              estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
-                             ready_after_s=ready, notes={"fit_until_s": self.fit_until_s,
-                                                         "refit_every_s": self.refit_every_s})
+                             ready_after_s=ready + (self.swap_after_s if self._given_model is None else 0.0),
+                             notes={"fit_until_s": self.fit_until_s, "refit_every_s": self.refit_every_s,
+                                    "swap_after_s": self.swap_after_s})
 
     @property
     def measurement_noise_variance(self) -> dict[str, float] | None:
@@ -209,8 +272,12 @@ class IdentifiedEstimator:
         if self._bn == self._bt.size:
             keep_from = 0
             if self.filter is not None and self.refit_every_s is not None:
-                # only the last fit_window is ever needed again: drop the rest before growing
-                keep_from = int(np.searchsorted(self._bt[:self._bn], t_s - self.fit_window_s))
+                # only the last fit_window (and the samples a pending fit will be re-run through) is
+                # ever needed again: drop the rest before growing
+                t_keep = t_s - self.fit_window_s
+                if self._job is not None:
+                    t_keep = min(t_keep, self._job.t_request_s)
+                keep_from = int(np.searchsorted(self._bt[:self._bn], t_keep))
             n_keep = self._bn - keep_from
             if n_keep + 1 > self._bt.size // 2:
                 bt, bz = np.empty(2 * self._bt.size), np.empty((2 * self._bt.size, self._bz.shape[1]))
@@ -223,26 +290,46 @@ class IdentifiedEstimator:
         self._bz[self._bn] = z
         self._bn += 1
 
-    def _fit(self, t_s: float, *, first: bool) -> None:
+    def _request_fit(self, t_s: float, *, first: bool) -> None:
+        """Start the (re)fit on the samples up to ``t_s`` (copied: the worker shares nothing with the stream)."""
         bt, bz = self._bt[:self._bn], self._bz[:self._bn]
-        if first:
-            sel = bt < self.t_first + self.fit_until_s
-        else:
-            sel = bt > t_s - self.fit_window_s
+        sel = bt < self.t_first + self.fit_until_s if first else bt > t_s - self.fit_window_s
+        run_sel = np.ones(bt.size, dtype=bool) if first else bt > t_s - self.fit_window_s
+        fit_t, fit_z, run_t, run_z = bt[sel].copy(), bz[sel].copy(), bt[run_sel].copy(), bz[run_sel].copy()
         start = None if first else self.filter.model
-        try:
-            model = identify_modes(bt[sel], bz[sel], channels=self.channels, start=start, **self.fit_kwargs)
-        except ValueError as exc:
-            raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
-        self.filter = ModelFilter(model)
-        # restart the filter from the new model over the window (past samples only), ending at t_s
-        run_sel = bt > (t_s - self.fit_window_s) if not first else np.ones(bt.size, dtype=bool)
-        self.filter.run(bt[run_sel], bz[run_sel])
+        channels, kwargs = self.channels, dict(self.fit_kwargs)
+
+        def work() -> ModelFilter:
+            try:
+                model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
+            except ValueError as exc:
+                raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
+            f = ModelFilter(model)
+            f.run(run_t, run_z)  # restart from the new model over the window (past samples only), ending at t_s
+            return f
+
+        threaded = self.swap_after_s > 0 and self.fit_worker == "thread"
+        self._job = _FitJob(work, t_request_s=t_s, swap_at_s=t_s + self.swap_after_s, threaded=threaded)
         self.t_fit = t_s
-        self.fits.append({"t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik, "bic": model.bic,
-                          "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist()})
-        LOG.info("identified: fitted %d mode(s) at t = %.6g s (ω = %s rad/s)", model.n_modes, t_s,
-                 np.array2string(model.omega_rad_s, precision=3))
+
+    def _swap(self, t_s: float) -> None:
+        """Put the pending fit's model in, re-run through the samples after its request up to ``t_s``."""
+        job, self._job = self._job, None
+        f = job.result()
+        bt, bz = self._bt[:self._bn], self._bz[:self._bn]
+        k0 = int(np.searchsorted(bt, job.t_request_s, side="right"))
+        prev = job.t_request_s
+        for k in range(k0, self._bn):
+            f.step(float(bt[k] - prev), bz[k])
+            prev = float(bt[k])
+        self.filter = f
+        model = f.model
+        self.fits.append({"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik,
+                          "bic": model.bic, "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist(),
+                          "swap_wait_s": job.wait_s})
+        LOG.info("identified: fitted %d mode(s) on the samples to t = %.6g s, in effect from t = %.6g s "
+                 "(ω = %s rad/s; the swap waited %.3g s)", model.n_modes, job.t_request_s, t_s,
+                 np.array2string(model.omega_rad_s, precision=3), job.wait_s)
         if self.refit_every_s is None:
             self._bn = 0  # the buffer is never needed again
 
@@ -259,16 +346,17 @@ class IdentifiedEstimator:
             if self.filter is not None:
                 self.t_fit = t_s  # a given model counts as fitted at the first sample (refits run from there)
         nis = float("nan")
-        need_buffer = self.filter is None or self.refit_every_s is not None
-        if need_buffer:
+        if self.filter is None or self.refit_every_s is not None or self._job is not None:
             self._append(t_s, z)
-        if self.filter is None:
-            if t_s >= self.t_first + self.fit_until_s:
-                self._fit(t_s, first=True)
-        elif (self.refit_every_s is not None and self.t_fit is not None
-              and t_s - self.t_fit >= self.refit_every_s):
-            self._fit(t_s, first=False)
-        else:
+        if self._job is None:
+            if self.filter is None and self.t_fit is None and t_s >= self.t_first + self.fit_until_s:
+                self._request_fit(t_s, first=True)
+            elif (self.filter is not None and self.refit_every_s is not None and self.t_fit is not None
+                  and t_s - self.t_fit >= self.refit_every_s):
+                self._request_fit(t_s, first=False)
+        if self._job is not None and t_s >= self._job.swap_at_s:
+            self._swap(t_s)  # the new model has been run through this sample
+        elif self.filter is not None:
             nis = self.filter.step(0.0 if self.t_prev is None else t_s - self.t_prev, z)
         self.t_prev = t_s
         k = len(self.outputs)

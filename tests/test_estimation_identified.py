@@ -56,19 +56,23 @@ def test_whittle_gradient_equals_central_differences(p, m, near_coincident):
     A, G, C, R = par.unpack(th)
     ev = I._model_eval(A, G, C, R, 0.5, spec.theta)
     assert (ev.T is not None) == near_coincident
-    nll, dC, dG, dR = I._nll_and_grad(ev, spec, A, G, 0.5)
+    nll, dC, dG, dR, gPhi, Psi = I._nll_and_grad(ev, spec, A, G, 0.5)
     g = par.grad(th, dC, dG, dR, R)
+    g[:par.n_a] = I._a_gradient(par.directions(th), A, G, 0.5, gPhi, Psi)
 
     def f(t):
         A, G, C, R = par.unpack(t)
         return I.whittle_nll(I._model_spectrum(A, G, C, R, 0.5, spec.theta), spec)
 
     h = 1e-6
-    k = np.arange(par.n_a, par.size)
+    k = np.arange(par.size)  # every parameter: those of A (ω, ζ, κ, shaping) through dΦ, dQd, and the rest
     num = np.array([(f(th + h * np.eye(par.size)[i]) - f(th - h * np.eye(par.size)[i])) / (2 * h) for i in k])
     # central differences are accurate to ~h² f''' + eps·f/h ≈ 1e-12·1e3/1e-6 ≈ 1e-6 of these sums of ~300 bins
     np.testing.assert_allclose(g[k], num, rtol=1e-5, atol=1e-5 * np.abs(num).max())
     assert nll == pytest.approx(f(th), rel=1e-12)
+    # the Daleckii–Krein path for dΦ, dQd against scipy's expm_frechet (its fallback), forced here
+    g_ref = I._a_gradient(par.directions(th), A, G, 0.5, gPhi, Psi, cond_max=0.0)
+    np.testing.assert_allclose(g[:par.n_a], g_ref, rtol=1e-7, atol=1e-9 * np.abs(g_ref).max())
 
 
 def test_model_spectrum_is_the_fourier_sum_of_the_sampled_autocovariance(known_model):

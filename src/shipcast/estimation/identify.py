@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.optimize as sopt
 
 from ..conventions import ShipcastError
@@ -249,14 +250,16 @@ def whittle_nll(S: np.ndarray, spec: _Spectrum) -> float:
 
 
 def _nll_and_grad(ev: _Eval, spec: _Spectrum, A: np.ndarray, G: np.ndarray, dt: float):
-    """(nll, ∂nll/∂C (p, n), ∂nll/∂G (n, q), ∂nll/∂R (p,)) with A held fixed.
+    """(nll, ∂nll/∂C (p, n), ∂nll/∂G (n, q), ∂nll/∂R (p,), ∂nll/∂Φ (n, n), ∂nll/∂Qd (n, n)).
 
     dnll = Σ_f Re tr(Γ_f dS_f), Γ_f = w_f S_f⁻¹ − S_f⁻¹ I_f S_f⁻¹; S_f = M_f Qd M_fᴴ + R with
     M_f = C T_f; Qd = ∫₀^Δ e^{As} G Gᵀ e^{Aᵀs} ds is linear in G Gᵀ, its adjoint ∫₀^Δ e^{Aᵀs} Ψ e^{As} ds.
+    Through Φ: dM_f = M_f dΦ T_f, so dnll = 2 Re tr(dΦ Ξ) + tr(Ψ dQd) with Ξ = Σ_f T_f Qd M_fᴴ Γ_f M_f
+    (the A-dependent parameters' gradient then needs only dΦ, dQd: :func:`_a_gradient`).
     """
     Si, logdet = _hinv_logdet(ev.S)
     if np.isnan(logdet).any():
-        return np.inf, None, None, None
+        return np.inf, None, None, None, None, None
     SiI = np.einsum("fij,fjk->fik", Si, spec.I_sum)
     nll = float(np.sum(spec.weight * logdet) + np.einsum("fii->", SiI).real)
     Gam = spec.weight[:, None, None] * Si - np.einsum("fij,fjk->fik", SiI, Si)
@@ -267,24 +270,70 @@ def _nll_and_grad(ev: _Eval, spec: _Spectrum, A: np.ndarray, G: np.ndarray, dt: 
     QMG = (ev.Qd @ MHG.transpose(1, 0, 2).reshape(n, F * p)).reshape(n, F, p)  # (n, F, p)
     if ev.T is None:
         VQ = (ev.Vi @ QMG.reshape(n, F * p)).reshape(n, F, p)
-        B = np.einsum("fk,kfp->kp", ev.r, VQ)
-        dC = 2.0 * (ev.V @ B).real.T
+        RVQ = ev.r.T[:, :, None] * VQ  # (n, F, p): diag(r_f) V⁻¹ Qd M_fᴴ Γ_f
+        dC = 2.0 * (ev.V @ RVQ.sum(axis=1)).real.T
+        Xi = ev.V @ (RVQ.reshape(n, F * p) @ ev.M.reshape(F * p, n))
     else:
         dC = 2.0 * np.einsum("fnk,kfp->np", ev.T, QMG).real.T
+        TQ = np.einsum("fnk,kfp->fnp", ev.T, QMG)
+        Xi = TQ.transpose(1, 0, 2).reshape(n, F * p) @ ev.M.reshape(F * p, n)
     # Ψ = Σ_f M_fᴴ Γ_f M_f as one 2-D product over (f, i)
     GM = np.einsum("fij,fjm->fim", Gam, ev.M)
     Psi = (ev.M.conj().reshape(F * p, n).T @ GM.reshape(F * p, n)).real
     Psi = 0.5 * (Psi + Psi.T)
     Om = van_loan(A.T, Psi, dt)[1]
     dG = 2.0 * Om @ G
-    return nll, dC, dG, dR
+    return nll, dC, dG, dR, 2.0 * Xi.real.T, Psi
+
+
+def _a_gradient(directions, A: np.ndarray, G: np.ndarray, dt: float, gPhi: np.ndarray, Psi: np.ndarray, *,
+                cond_max: float = 1e6) -> np.ndarray:
+    """∂nll/∂θ_a for the parameters that enter A (and G): Σ gΦ ⊙ dΦ + Σ Ψ ⊙ dQd per direction (dA, dG).
+
+    (Φ, Qd) come from Van Loan's block exponential of M = [[−A, G Gᵀ], [0, Aᵀ]] Δ, so their derivatives are
+    blocks of its Fréchet derivative L(M, dM) along dM = [[−dA, dG Gᵀ + G dGᵀ], [0, dAᵀ]] Δ.  Where M's
+    eigenvectors U are well conditioned, L = U ((U⁻¹ dM U) ∘ D) U⁻¹ with the divided differences
+    D_ij = (e^{μ_i} − e^{μ_j}) / (μ_i − μ_j) (Daleckii–Krein), for all directions at once: two small batched
+    products instead of one scipy ``expm_frechet`` per direction (~25x less, and that call was 40 % of a fit).
+    Elsewhere (cond U ≥ ``cond_max``: a mode on the shaping pole) scipy's ``expm_frechet``.  Exact either way, where the forward
+    differences this replaces (step 1e-6) had an error of ~ε|nll|/h and cost one likelihood per parameter.
+    """
+    n = A.shape[0]
+    Mb = np.zeros((2 * n, 2 * n))
+    Mb[:n, :n] = -A * dt
+    Mb[:n, n:] = (G @ G.T) * dt
+    Mb[n:, n:] = A.T * dt
+    K = len(directions)
+    dM = np.zeros((K, 2 * n, 2 * n))
+    for k, (dA, dG) in enumerate(directions):
+        dM[k, :n, :n] = -dA * dt
+        dM[k, :n, n:] = (dG @ G.T + G @ dG.T) * dt
+        dM[k, n:, n:] = dA.T * dt
+    E = sla.expm(Mb)
+    Phi, E12 = E[n:, n:].T, E[:n, n:]
+    mu, U = np.linalg.eig(Mb)
+    if np.linalg.cond(U) < cond_max:
+        Ui = np.linalg.inv(U)
+        diff = mu[:, None] - mu[None, :]
+        small = np.abs(diff) < 1e-8
+        safe = np.where(small, 1.0, diff)
+        # e^{μ_j} expm1(μ_i − μ_j) / (μ_i − μ_j), its limit e^{μ_j}(1 + δ/2) where the two coincide
+        D = np.exp(mu)[None, :] * np.where(small, 1.0 + 0.5 * diff, np.expm1(diff) / safe)
+        L = U[None] @ ((Ui[None] @ dM @ U[None]) * D[None]) @ Ui[None]
+        if np.isrealobj(Mb):
+            L = L.real
+    else:
+        L = np.stack([sla.expm_frechet(Mb, dM[k], compute_expm=False, check_finite=False) for k in range(K)])
+    dPhi = np.transpose(L[:, n:, n:], (0, 2, 1))
+    dQd = dPhi @ E12 + Phi[None] @ L[:, :n, n:]  # Qd = Φ E12 (symmetric; Ψ is, so no symmetrising needed)
+    return np.einsum("ij,kij->k", gPhi, dPhi) + np.einsum("ij,kij->k", Psi, dQd)
 
 
 class _Param:
     """θ ↔ (A, G, C, R), scaled so every entry is O(1).
 
     θ = [log ω (m), log ζ (m), κ (m), log ω_s, log ζ_s | C/scale (p × n) | b̂ (m × q) | log R/scale² (p)];
-    the first 3 m + 2 enter A (gradient by forward differences), the rest analytically.
+    the first 3 m + 2 enter A (and G's scales; :meth:`directions`), the rest enter C, G and R linearly.
     Shaping: s̈ + 2 ζ_s ω_s ṡ + ω_s² s = g_s w₀ with g_s = 2 √(ζ_s ω_s³) (unit variance s).
     Mode i: q̈_i + 2 ζ_i ω_i q̇_i + ω_i² q_i = κ_i ω_i² s + g_i b̂_i · w, g_i = 2 √(ζ_i ω_i³).
     """
@@ -324,6 +373,43 @@ class _Param:
         R = self.scale ** 2 * np.exp(lr)
         return A, G, C, R
 
+    def directions(self, th) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(∂A/∂θ_k (n, n), ∂G/∂θ_k (n, 1 + q)) for the 3 m + 2 parameters that enter A, in θ's order."""
+        m, q, n = self.m, self.q, self.n
+        lw, lz, kap, lws, lzs, c, bh, lr = self.split(th)
+        omega, zeta, ws, zs = np.exp(lw), np.exp(lz), float(np.exp(lws[0])), float(np.exp(lzs[0]))
+        bh = bh.reshape(m, q)
+        gi = 2.0 * np.sqrt(zeta * omega ** 3)
+        gs = 2.0 * math.sqrt(zs * ws ** 3)
+        out = []
+
+        def blank():
+            return np.zeros((n, n)), np.zeros((n, 1 + q))
+
+        for i in range(m):  # log ω_i
+            r, c0 = 3 + 2 * i, 2 + 2 * i
+            dA, dG = blank()
+            dA[r, c0], dA[r, r], dA[r, 0] = -2.0 * omega[i] ** 2, -2.0 * zeta[i] * omega[i], 2.0 * kap[i] * omega[i] ** 2
+            dG[r, 1:] = 1.5 * gi[i] * bh[i]
+            out.append((dA, dG))
+        for i in range(m):  # log ζ_i
+            r = 3 + 2 * i
+            dA, dG = blank()
+            dA[r, r] = -2.0 * zeta[i] * omega[i]
+            dG[r, 1:] = 0.5 * gi[i] * bh[i]
+            out.append((dA, dG))
+        for i in range(m):  # κ_i
+            dA, dG = blank()
+            dA[3 + 2 * i, 0] = omega[i] ** 2
+            out.append((dA, dG))
+        dA, dG = blank()  # log ω_s
+        dA[1, 0], dA[1, 1], dG[1, 0] = -2.0 * ws ** 2, -2.0 * zs * ws, 1.5 * gs
+        out.append((dA, dG))
+        dA, dG = blank()  # log ζ_s
+        dA[1, 1], dG[1, 0] = -2.0 * zs * ws, 0.5 * gs
+        out.append((dA, dG))
+        return out
+
     def modes(self, th):
         lw, lz, kap, lws, lzs = self.split(th)[:5]
         return np.exp(lw), np.exp(lz), float(np.exp(lws[0])), float(np.exp(lzs[0]))
@@ -350,13 +436,8 @@ class _Param:
 
 
 def _fit_order(spec: _Spectrum, dt: float, start, par: _Param, bounds, maxiter: int):
-    """L-BFGS on θ: the gradient is analytic in C, the noise inputs and R, and a forward difference
-    in the 3 m + 2 parameters of A only."""
-
-    def value(th):
-        A, G, C, R = par.unpack(th)
-        with np.errstate(all="ignore"):
-            return whittle_nll(_model_spectrum(A, G, C, R, dt, spec.theta), spec)
+    """L-BFGS on θ with the exact gradient (analytic in C, the noise inputs and R; through the Fréchet
+    derivative of Van Loan's exponential in the 3 m + 2 parameters of A)."""
 
     def fg(th):
         A, G, C, R = par.unpack(th)
@@ -364,16 +445,11 @@ def _fit_order(spec: _Spectrum, dt: float, start, par: _Param, bounds, maxiter: 
             return 1e300, np.zeros_like(th)
         with np.errstate(all="ignore"):
             ev = _model_eval(A, G, C, R, dt, spec.theta)
-            nll, dC, dG, dR = _nll_and_grad(ev, spec, A, G, dt)
+            nll, dC, dG, dR, gPhi, Psi = _nll_and_grad(ev, spec, A, G, dt)
         if not np.isfinite(nll):
             return 1e300, np.zeros_like(th)
         g = par.grad(th, dC, dG, dR, R)
-        h = 1e-6
-        for k in range(par.n_a):
-            tk = th.copy()
-            tk[k] += h
-            fk = value(tk)
-            g[k] = (fk - nll) / h if np.isfinite(fk) else 0.0
+        g[:par.n_a] = _a_gradient(par.directions(th), A, G, dt, gPhi, Psi)
         return nll, g
 
     lo = np.array([b[0] if b[0] is not None else -np.inf for b in bounds])

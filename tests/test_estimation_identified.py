@@ -127,6 +127,31 @@ def test_irregular_stamps_use_the_exact_discretisation_of_each_step(known_model)
     assert len(est.filter._disc) == 1
 
 
+def test_the_steady_state_path_equals_the_general_recursion(known_model):
+    # the general path (steady_rtol = 0: the covariance recursion every step) is the reference; a regular record
+    # with dropouts (one channel, then both) leaves and re-enters the steady state
+    from shipcast.estimation.identified import ModelFilter
+    rng = np.random.default_rng(12)
+    n = 4000  # the slowest, weakly observed mode (ζω = 0.02 1/s) needs ~1500 s for P to settle to 1e-13
+    z = 0.3 * rng.standard_normal((n, 2))
+    z[3000, 0] = np.nan
+    z[3400:3403] = np.nan
+    fast, ref = ModelFilter(known_model), ModelFilter(known_model, steady_rtol=0.0)
+    engaged = 0
+    for k in range(n):
+        dt = 0.0 if k == 0 else 0.5
+        n_fast, n_ref = fast.step(dt, z[k]), ref.step(dt, z[k])
+        engaged += fast._steady is not None
+        # P frozen once a step changes it by ≤ 1e-13 relative; the recursion contracts by ρ ≈ e^{-2ζωΔt} = 0.98
+        # per step for the slowest mode, so P (and the gain) is within 1e-13/(1 − ρ) = 5e-12 relative; x sums
+        # that gain error over the filter's memory, ≤ 1/(1 − ρ) = 50 steps: ≤ 2.5e-10 of |x|; 1e-9 leaves 4x
+        np.testing.assert_allclose(fast.x, ref.x, rtol=0, atol=1e-9 * np.abs(ref.x).max())
+        np.testing.assert_allclose(n_fast, n_ref, rtol=1e-9, equal_nan=True)
+    np.testing.assert_allclose(fast.P, ref.P, rtol=1e-10, atol=0)
+    assert engaged > 1000  # the fast path did serve the later steps, and left it at the dropouts
+    assert ref._steady is None
+
+
 def test_forecast_sigma_is_the_closed_form_predictor(known_model):
     # the forecast equals shipcast's Predictor (eq 80b: P0 = the filter's covariance) on the same state
     est = IdentifiedEstimator(model=known_model)

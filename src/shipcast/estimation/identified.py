@@ -75,9 +75,16 @@ class ModelFilter:
     ``step(dt_s, z)``: propagate by ``dt_s`` (s, exact discretisation; 0 for the first sample) and
     update with ``z`` (p,) SI, NaN = dropout; returns the NIS (NaN when no channel was used).
     ``x`` (n,) and ``P`` (n, n) are the posterior state and covariance.
+
+    Steady state: once a step with every channel and the same Δt as the step before changes P by at most
+    ``steady_rtol`` × max |P| (1e-13 by default; 0 = never), the gain is frozen and the following steps of that
+    Δt with every channel skip the covariance recursion (x only: 4x cheaper).  A dropout or another Δt goes
+    back to the general path from the frozen P.  Then P differs from the recursion's by at most
+    steady_rtol / (1 − ρ) relative (ρ the Riccati recursion's contraction per step), ~1e-10; a test bounds the
+    difference of the outputs over a record with dropouts.
     """
 
-    def __init__(self, model: IdentifiedModel):
+    def __init__(self, model: IdentifiedModel, *, steady_rtol: float = 1e-13):
         self.model = model
         self.A, self.C, self.R, self.mu = model.A, model.C, model.R, model.mean
         self.Qc = model.G @ model.G.T
@@ -90,6 +97,10 @@ class ModelFilter:
         self._horizons: dict[bytes, np.ndarray] = {}
         self._all = np.ones(self.p, dtype=bool)
         self._Rdiag = np.diag(self.R)
+        self.steady_rtol = steady_rtol
+        self._steady: tuple | None = None
+        self._last_key: int | None = None
+        self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
 
     def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, Qd) for a step of ``dt_s`` s, cached by Δt rounded to 1 µs (LRU, 512 entries)."""
@@ -105,14 +116,27 @@ class ModelFilter:
         return hit
 
     def step(self, dt_s: float, z: np.ndarray) -> float:
+        used = ~np.isnan(z)
+        full = bool(used.all())
+        key = int(round(dt_s * 1e6)) if dt_s > 0 else None
+        st = self._steady
+        if st is not None and full and key == st[0]:
+            # the steady state: P has stopped changing for this Δt with every channel, so has the gain
+            Phi, Kt, Si = st[1], st[2], st[3]
+            self.x = Phi @ self.x
+            nu = z - self.mu - self.C @ self.x
+            self.x = self.x + Kt.T @ nu
+            return float(nu @ Si @ nu)
+        self._steady = None
+        P_prior_prev = self.P
         if dt_s > 0:
             Phi, Qd = self.discretisation(dt_s)
             self.x = Phi @ self.x
             self.P = Phi @ self.P @ Phi.T + Qd
-        used = ~np.isnan(z)
         if not used.any():
+            self.P_version += 1
             return float("nan")
-        if used.all():
+        if full:
             H, R, nu = self.C, self._Rdiag, z - self.mu - self.C @ self.x
         else:
             H = self.C[used]
@@ -126,12 +150,20 @@ class ModelFilter:
         self.x = self.x + Kt.T @ nu
         P = self.P - PHt @ Kt
         self.P = 0.5 * (P + P.T)
+        self.P_version += 1
+        if full and key is not None and key == self._last_key and self.steady_rtol > 0:
+            change = np.max(np.abs(self.P - P_prior_prev))
+            if change <= self.steady_rtol * np.max(np.abs(self.P)):
+                self._steady = (key, Phi, Kt, Si)
+        self._last_key = key if full else None
         return float(nu @ Si @ nu)
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
+        self._steady, self._last_key = None, None
+        self.P_version += 1
         prev = None
         for k in range(t_s.size):
             self.step(0.0 if prev is None else float(t_s[k] - prev), Z[k])
@@ -151,7 +183,8 @@ class _FitJob:
     """One (re)fit requested at ``t_request_s`` (s) and due to take effect at ``swap_at_s`` (s).
 
     ``work()`` runs in a daemon worker thread (``threaded``) or at once in the caller; :meth:`result`
-    waits for it (the wait, s of wall clock, is kept in ``wait_s``) and re-raises its error.
+    waits for it (the wait, s of wall clock, is kept in ``wait_s``; the work's own CPU time in ``cpu_s``)
+    and re-raises its error.
     """
 
     def __init__(self, work: Callable[[], "ModelFilter"], *, t_request_s: float, swap_at_s: float, threaded: bool):
@@ -159,6 +192,7 @@ class _FitJob:
         self._result: ModelFilter | None = None
         self._error: BaseException | None = None
         self.wait_s = 0.0
+        self.cpu_s = 0.0
         self._thread = None
         if threaded:
             self._thread = threading.Thread(target=self._run, args=(work,), name="shipcast-identified-fit", daemon=True)
@@ -167,10 +201,12 @@ class _FitJob:
             self._run(work)
 
     def _run(self, work) -> None:
+        c0 = time.thread_time()
         try:
             self._result = work()
         except BaseException as exc:  # handed to the caller at the swap
             self._error = exc
+        self.cpu_s = time.thread_time() - c0
 
     def result(self) -> "ModelFilter":
         if self._thread is not None:
@@ -223,7 +259,8 @@ class IdentifiedEstimator:
                            "criterion": criterion, "maxiter": int(maxiter)}
         self._given_model = model
         self.filter: ModelFilter | None = None
-        self._pred_cache: dict = {}
+        self._pred_cache: tuple | None = None
+        self._sigma_cache: tuple | None = None
 
     # ------------------------------------------------------------------ protocol
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
@@ -326,7 +363,7 @@ class IdentifiedEstimator:
         model = f.model
         self.fits.append({"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik,
                           "bic": model.bic, "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist(),
-                          "swap_wait_s": job.wait_s})
+                          "swap_wait_s": job.wait_s, "fit_cpu_s": job.cpu_s})
         LOG.info("identified: fitted %d mode(s) on the samples to t = %.6g s, in effect from t = %.6g s "
                  "(ω = %s rad/s; the swap waited %.3g s)", model.n_modes, job.t_request_s, t_s,
                  np.array2string(model.omega_rad_s, precision=3), job.wait_s)
@@ -379,18 +416,20 @@ class IdentifiedEstimator:
         if self.filter is None:
             return Forecast(mean=mean, sigma=sigma)
         f = self.filter
-        key = (id(f), horizons_s.tobytes())
-        hit = self._pred_cache.get(key)
-        if hit is None:
+        hb = horizons_s.tobytes()
+        pc = self._pred_cache
+        if pc is None or pc[0] is not f or pc[1] != hb:  # the filter itself, not its id (ids are reused)
             rows = self.est_rows[self.estimated]
             Ce = f.C[rows]
             CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s)).reshape(-1, f.n)  # (H k, n)
             cxc = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H)
-            hit = (CPhi, cxc, np.tile(f.mu[rows], H))
-            self._pred_cache = {key: hit}  # one filter, one horizon set at a time
-        CPhi, cxc, mu = hit
+            pc = self._pred_cache = (f, hb, CPhi, cxc, np.tile(f.mu[rows], H))  # one filter, one horizon set
+            self._sigma_cache = None
+        CPhi, cxc, mu = pc[2:]
         ke = int(self.estimated.sum())
         mean[:, self.estimated] = (CPhi @ f.x + mu).reshape(H, ke)
-        var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
-        sigma[:, self.estimated] = np.sqrt(np.maximum(var, 0.0)).reshape(H, ke)
+        if self._sigma_cache is None or self._sigma_cache[0] != f.P_version:
+            var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
+            self._sigma_cache = (f.P_version, np.sqrt(np.maximum(var, 0.0)).reshape(H, ke))
+        sigma[:, self.estimated] = self._sigma_cache[1]  # σ depends on P only: unchanged in the steady state
         return Forecast(mean=mean, sigma=sigma)

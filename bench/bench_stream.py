@@ -15,6 +15,12 @@ left.  Reported:
   (or, inline, the fit) line; the p99.9 and below are the steady-state loop.
 
     PYTHONPATH=src python bench/bench_stream.py [--minutes 60] [--fit-min 5] [--swap-after 30s] [--refit-every 10min]
+
+The same hour through the command as a process (start-up and imports included):
+
+    PYTHONPATH=src python bench/bench_stream.py --write-csv hour.csv
+    time shipcast stream --estimator identified --param fit_until=5min --param swap_after=30s \
+        --columns t=t,sway=sway_m,roll=roll_deg,yaw=yaw_deg --units roll=deg,yaw=deg < hour.csv > out.jsonl
 """
 
 from __future__ import annotations
@@ -80,6 +86,8 @@ def main(argv=None):
     ap.add_argument("--swap-after", default="30s", help="identified's swap_after (0: the fit inline, as before)")
     ap.add_argument("--refit-every", default=None, help="identified's refit_every (default: fit once)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--write-csv", default=None, metavar="FILE",
+                    help="only write the input lines to FILE (to time `shipcast stream < FILE` as a process) and stop")
     a = ap.parse_args(argv)
     dt = 0.1
     n = int(round(a.minutes * 60 / dt))
@@ -89,6 +97,10 @@ def main(argv=None):
                            V={c: report_noise("sway-roll-yaw")[c] for c in ch})
     lines = ["t,sway_m,roll_deg,yaw_deg\n"] + [f"{rec.t[k]:.1f},{rec.z[k, 0]:.5f},{rec.z[k, 1] / DEG:.4f},"
                                                f"{rec.z[k, 2] / DEG:.4f}\n" for k in range(n)]
+    if a.write_csv:
+        with open(a.write_csv, "w") as fh:
+            fh.writelines(lines)
+        return None
     argl = ["stream", "--estimator", "identified", "--param", f"fit_until={a.fit_min}min",
             "--param", f"swap_after={a.swap_after}",
             "--columns", "t=t,sway=sway_m,roll=roll_deg,yaw=yaw_deg", "--units", "roll=deg,yaw=deg",

@@ -14,6 +14,10 @@ left.  Reported:
 * per-line latency percentiles (line read → output line written, wall clock): the maximum is the swap
   (or, inline, the fit) line; the p99.9 and below are the steady-state loop.
 
+``--pace`` feeds the lines at a fixed rate instead, as a sensor would (a line that arrives while the loop is
+busy waits, and its latency counts from its arrival), to show what the background fit does to the lines
+served meanwhile.
+
     PYTHONPATH=src python bench/bench_stream.py [--minutes 60] [--fit-min 5] [--swap-after 30s] [--refit-every 10min]
 
 The same hour through the command as a process (start-up and imports included):
@@ -46,15 +50,24 @@ from shipcast.units import DEG, FT  # noqa: E402
 class _Timed:
     """stdin/stdout stand-ins that stamp (wall clock) when each line is read and written."""
 
-    def __init__(self, lines):
+    def __init__(self, lines, pace_hz: float = 0.0):
         self.lines = lines
+        self.pace_hz = pace_hz
         self.t_read = np.empty(len(lines))
         self.t_write = np.empty(len(lines))
         self.n_written = 0
 
     def __iter__(self):
+        t0 = time.perf_counter()
         for i, ln in enumerate(self.lines):
-            self.t_read[i] = time.perf_counter()
+            if self.pace_hz > 0:  # a sensor: line i arrives at t0 + i / pace (the loop may be late, never early)
+                t_arrive = t0 + i / self.pace_hz
+                wait = t_arrive - time.perf_counter()
+                if wait > 0:
+                    time.sleep(wait)
+                self.t_read[i] = t_arrive  # a late loop's queueing counts
+            else:
+                self.t_read[i] = time.perf_counter()
             yield ln
 
     def write(self, s):
@@ -85,6 +98,8 @@ def main(argv=None):
     ap.add_argument("--fit-min", type=float, default=5.0)
     ap.add_argument("--swap-after", default="30s", help="identified's swap_after (0: the fit inline, as before)")
     ap.add_argument("--refit-every", default=None, help="identified's refit_every (default: fit once)")
+    ap.add_argument("--pace", type=float, default=0.0, metavar="LINES_PER_S",
+                    help="feed the lines at this rate, as a sensor would (default 0: as fast as the loop takes them)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--write-csv", default=None, metavar="FILE",
                     help="only write the input lines to FILE (to time `shipcast stream < FILE` as a process) and stop")
@@ -112,7 +127,7 @@ def main(argv=None):
 
     box, real, load = _estimator_of(args)
     stream_module.registry.load = load
-    io_ = _Timed(lines)
+    io_ = _Timed(lines, a.pace)
     err = io.StringIO()
     try:
         c0, w0 = time.process_time(), time.perf_counter()
@@ -123,7 +138,7 @@ def main(argv=None):
     lat = io_.t_write[:io_.n_written] - io_.t_read[1:io_.n_written + 1]  # line 0 is the header
     fits = box["est"].fits
     fit_cpu = float(sum(f["fit_cpu_s"] for f in fits))
-    res = {"samples": n, "swap_after": a.swap_after, "refit_every": a.refit_every, "cpu_s": cpu, "wall_s": wall,
+    res = {"samples": n, "pace_lines_per_s": a.pace, "swap_after": a.swap_after, "refit_every": a.refit_every, "cpu_s": cpu, "wall_s": wall,
            "samples_per_cpu_s": n / cpu, "samples_per_wall_s": n / wall, "fits": len(fits), "fit_cpu_s": fit_cpu,
            "samples_per_cpu_s_outside_fits": n / (cpu - fit_cpu),
            "swap_wait_s": [round(f["swap_wait_s"], 4) for f in fits], "modes": [f["n_modes"] for f in fits],

@@ -9,8 +9,11 @@ A malformed line (wrong number of fields, text where a number belongs, a time st
 after the previous one, a JSON line that does not parse) is reported on stderr with its line number
 and skipped: the stream goes on.
 
-    sensor-reader | shipcast stream --estimator identified --param fit_until=10min \\
+    sensor-reader | shipcast stream --estimator identified --param fit_until=10min --param swap_after=30s \\
         --columns t=time,roll=ROLL,pitch=PITCH --units t=s,roll=deg,pitch=deg --horizons 2s,5s,10s
+
+(``swap_after``: the identified model is fitted in a background thread and takes effect 30 s of stream time
+after the fit's request, so the stream does not stall for the fit; see ``shipcast.estimation.identified``.)
 """
 
 from __future__ import annotations

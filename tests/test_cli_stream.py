@@ -115,3 +115,21 @@ def test_online_predictor_refuses_time_going_back():
     op.push(0.0, [0.1])
     with pytest.raises(EstimatorError, match=r"t = 0.0 s is not after the previous one \(0.0 s\)"):
         op.push(0.0, [0.2])
+
+
+def test_stream_with_a_background_fit_serves_on_and_swaps_at_the_stamped_sample():
+    # identified fitted on the first 40 s in a worker thread, in effect 5 s of stream time later: null before
+    # 45 s, numbers from the 45 s line on, one output line per input line throughout, and the same lines as
+    # the inline fit (fit_worker=inline)
+    rng = np.random.default_rng(5)
+    t = np.arange(80.0)
+    roll = np.sin(0.5 * t) + 0.1 * rng.standard_normal(t.size)
+    text = "time,ROLL\n" + "".join(f"{a:.1f},{b:.6f}\n" for a, b in zip(t, roll))
+    base = ["--estimator", "identified", "--param", "fit_until=40s", "--param", "swap_after=5s", "--param",
+            "max_modes=1", "--param", "maxiter=30", "--columns", "t=time,roll=ROLL", "--dt", "1s", "--horizons", "2s"]
+    rc, lines, err = _run(base, text)
+    assert rc == 0 and err == "" and len(lines) == t.size
+    assert all(ln["pred.roll.2s"] is None for ln in lines[:45])
+    assert all(math.isfinite(ln["pred.roll.2s"]) for ln in lines[45:])
+    _, inline, _ = _run(base + ["--param", "fit_worker=inline"], text)
+    assert inline == lines

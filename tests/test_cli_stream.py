@@ -133,3 +133,28 @@ def test_stream_with_a_background_fit_serves_on_and_swaps_at_the_stamped_sample(
     assert all(math.isfinite(ln["pred.roll.2s"]) for ln in lines[45:])
     _, inline, _ = _run(base + ["--param", "fit_worker=inline"], text)
     assert inline == lines
+
+
+@pytest.mark.parametrize("sigma_none, integrity", [(False, None), (True, 0.5), (False, float("nan"))])
+def test_line_format_is_the_json_encoder_text(sigma_none, integrity):
+    # reference: the record as a dict through json.dumps (floats by repr, non-finite and missing σ as null)
+    from shipcast.cli.stream import LineFormat
+
+    ch, labels = ("sway", "roll"), ("2s", "10s")
+    rng = np.random.default_rng(1)
+    mean, sigma = rng.standard_normal(2), None if sigma_none else np.array([np.inf, 0.1])
+    fm, fs = rng.standard_normal((2, 2)), np.array([[np.nan, 1e-300], [-0.0, 3.0]])
+    fm[1, 0] = np.nan
+    rec = {"t": 12.3, "age_s": 0.0}
+    for j, c in enumerate(ch):
+        rec[c] = float(mean[j])
+        rec[f"{c}.sigma"] = None if sigma is None or not math.isfinite(sigma[j]) else float(sigma[j])
+    for h, lab in enumerate(labels):
+        for j, c in enumerate(ch):
+            rec[f"pred.{c}.{lab}"] = float(fm[h, j]) if math.isfinite(fm[h, j]) else None
+            rec[f"pred.{c}.{lab}.sigma"] = float(fs[h, j]) if math.isfinite(fs[h, j]) else None
+    rec["nis"] = None
+    if integrity is not None:
+        rec["integrity"] = integrity if math.isfinite(integrity) else None
+    text = LineFormat(ch, labels).line(12.3, 0.0, mean, sigma, fm, fs, None, integrity)
+    assert text == json.dumps(rec, separators=(",", ":")) + "\n"

@@ -161,14 +161,39 @@ class StreamSetup:
         return z
 
 
-def _fmt(x: float):
-    return x if math.isfinite(x) else None
+class LineFormat:
+    """One output line's JSON text from its values, the keys fixed at start.
 
+    The text is what ``json.dumps(record, separators=(",", ":"))`` gives for the record of keys ``t``, ``age_s``,
+    ``<ch>``, ``<ch>.sigma``, ``pred.<ch>.<H>``, ``pred.<ch>.<H>.sigma``, ``nis`` (and ``integrity`` where
+    given): floats by ``repr``, non-finite values and a missing σ as ``null``.  Built from precomputed key
+    prefixes, without a dict and the encoder per line (they were a third of the loop's time per line).
+    """
 
-def _output_keys(channels, labels):
-    est = [(c, f"{c}.sigma") for c in channels]
-    pred = [[(f"pred.{c}.{h}", f"pred.{c}.{h}.sigma") for c in channels] for h in labels]
-    return est, pred
+    def __init__(self, channels, labels):
+        keys = ["t", "age_s"] + [k for c in channels for k in (c, f"{c}.sigma")]
+        keys += [k for h in labels for c in channels for k in (f"pred.{c}.{h}", f"pred.{c}.{h}.sigma")]
+        keys.append("nis")
+        self._prefixes = [json.dumps(k) + ":" for k in keys]
+        self._k, self._H = len(channels), len(labels)
+        self._vals = np.empty(len(keys))
+        self._integrity = json.dumps("integrity") + ":"
+
+    def line(self, t: float, age_s: float, mean, sigma, fmean, fsigma, nis, integrity) -> str:
+        """``mean``, ``sigma`` (k,) or None; ``fmean``, ``fsigma`` (H, k) or None; ``nis``, ``integrity`` or None."""
+        k, H, v = self._k, self._H, self._vals
+        v[0], v[1] = t, age_s
+        v[2:2 + 2 * k:2] = mean
+        v[3:2 + 2 * k:2] = np.nan if sigma is None else sigma
+        pred = v[2 + 2 * k:2 + 2 * k + 2 * H * k].reshape(H, k, 2)
+        pred[..., 0] = np.nan if fmean is None else fmean
+        pred[..., 1] = np.nan if fsigma is None else fsigma
+        v[-1] = np.nan if nis is None else nis
+        ok = np.isfinite(v).tolist()
+        text = ",".join([p + (repr(x) if f else "null") for p, x, f in zip(self._prefixes, v.tolist(), ok)])
+        if integrity is not None:
+            text += "," + self._integrity + (repr(float(integrity)) if math.isfinite(integrity) else "null")
+        return "{" + text + "}\n"
 
 
 def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
@@ -181,7 +206,7 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
                            group=_group_of(setup.channels), speed_m_s=parse_speed(args.speed, name="--speed"),
                            params=params)
     op = OnlinePredictor(est, ctx, horizons_s=setup.horizons_s, rng=np.random.default_rng(args.seed))
-    est_keys, pred_keys = _output_keys(setup.channels, setup.horizon_labels)
+    fmt = LineFormat(setup.channels, setup.horizon_labels)
     p = len(setup.channels)
     col_idx = None
     t0 = None
@@ -264,21 +289,9 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
             bad(lineno, str(exc))
             continue
         t_prev = t
-        rec = {"t": t, "age_s": _fmt(out.age_s)}
-        m, s = out.estimate.mean, out.estimate.sigma
-        for j, (km, ks) in enumerate(est_keys):
-            rec[km] = _fmt(float(m[j]))
-            rec[ks] = None if s is None else _fmt(float(s[j]))
-        fm, fs = out.forecast.mean, out.forecast.sigma
-        for h, keys in enumerate(pred_keys):
-            for j, (km, ks) in enumerate(keys):
-                rec[km] = _fmt(float(fm[h, j]))
-                rec[ks] = None if fs is None else _fmt(float(fs[h, j]))
         nis = out.estimate.extras.get("nis") if out.estimate.extras else None
-        rec["nis"] = None if nis is None else _fmt(float(nis))
-        if out.integrity is not None:
-            rec["integrity"] = _fmt(out.integrity)
-        write(json.dumps(rec, separators=(",", ":")) + "\n")
+        write(fmt.line(t, out.age_s, out.estimate.mean, out.estimate.sigma, out.forecast.mean, out.forecast.sigma,
+                       nis, out.integrity))
         flush()
     if n_bad:
         stderr.write(f"shipcast stream: {n_bad} malformed line(s) skipped\n")

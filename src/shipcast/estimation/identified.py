@@ -78,7 +78,7 @@ class ModelFilter:
 
     Steady state: once a step with every channel and the same Δt as the step before changes P by at most
     ``steady_rtol`` × max |P| (1e-13 by default; 0 = never), the gain is frozen and the following steps of that
-    Δt with every channel skip the covariance recursion (x only: 4x cheaper).  A dropout or another Δt goes
+    Δt with every channel skip the covariance recursion (the state only).  A dropout or another Δt goes
     back to the general path from the frozen P.  Then P differs from the recursion's by at most
     steady_rtol / (1 − ρ) relative (ρ the Riccati recursion's contraction per step), ~1e-10; a test bounds the
     difference of the outputs over a record with dropouts.

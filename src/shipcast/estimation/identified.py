@@ -261,6 +261,7 @@ class IdentifiedEstimator:
         self.filter: ModelFilter | None = None
         self._pred_cache: tuple | None = None
         self._sigma_cache: tuple | None = None
+        self._est_cache: list | None = None
 
     # ------------------------------------------------------------------ protocol
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
@@ -400,12 +401,17 @@ class IdentifiedEstimator:
         if self.filter is None:
             return Estimate(mean=np.full(k, np.nan), sigma=np.full(k, np.nan), extras={"nis": nis})
         f = self.filter
-        rows = self.est_rows[self.estimated]
-        Ce = f.C[rows]
+        ec = self._est_cache
+        if ec is None or ec[0] is not f:  # the rows of C for the estimated outputs, once per filter
+            rows = self.est_rows[self.estimated]
+            ec = self._est_cache = [f, f.C[rows], f.mu[rows], -1, None]
+        _, Ce, mu_e = ec[:3]
+        if ec[3] != f.P_version:  # σ depends on P only: unchanged in the steady state
+            ec[3], ec[4] = f.P_version, np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
         mean = np.full(k, np.nan)
         sigma = np.full(k, np.nan)
-        mean[self.estimated] = Ce @ f.x + f.mu[rows]
-        sigma[self.estimated] = np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
+        mean[self.estimated] = Ce @ f.x + mu_e
+        sigma[self.estimated] = ec[4]
         return Estimate(mean=mean, sigma=sigma, extras={"nis": nis})
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:

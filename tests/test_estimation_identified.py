@@ -229,7 +229,7 @@ def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
                                        "ahead 15-55 % worse than the true model (bench, seeds 1-5 at 10 Hz; 1.09 at "
                                        "1 Hz). The model class reaches 1.003 fitted to the true spectrum with 3 modes, "
                                        "but that mode is worth ~9 nats in 30 min, below AIC's 10, and the fit at that "
-                                       "order leaves 1.17: the information in 30 min, docs/measured_motions.md")
+                                       "order leaves 1.17-1.42 (seeds 3-5): the information in 30 min, docs/measured_motions.md")
 def test_identified_yaw_at_2s_and_5s_within_10_percent_of_the_true_model(one_hz_run):
     res = _ratios_and_coverage(one_hz_run)
     assert res[2.0][0][1] < 1.10 and res[5.0][0][1] < 1.10

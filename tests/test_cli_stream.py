@@ -115,3 +115,46 @@ def test_online_predictor_refuses_time_going_back():
     op.push(0.0, [0.1])
     with pytest.raises(EstimatorError, match=r"t = 0.0 s is not after the previous one \(0.0 s\)"):
         op.push(0.0, [0.2])
+
+
+def test_stream_with_a_background_fit_serves_on_and_swaps_at_the_stamped_sample():
+    # identified fitted on the first 40 s in a worker thread, in effect 5 s of stream time later: null before
+    # 45 s, numbers from the 45 s line on, one output line per input line throughout, and the same lines as
+    # the inline fit (fit_worker=inline)
+    rng = np.random.default_rng(5)
+    t = np.arange(80.0)
+    roll = np.sin(0.5 * t) + 0.1 * rng.standard_normal(t.size)
+    text = "time,ROLL\n" + "".join(f"{a:.1f},{b:.6f}\n" for a, b in zip(t, roll))
+    base = ["--estimator", "identified", "--param", "fit_until=40s", "--param", "swap_after=5s", "--param",
+            "max_modes=1", "--param", "maxiter=30", "--columns", "t=time,roll=ROLL", "--dt", "1s", "--horizons", "2s"]
+    rc, lines, err = _run(base, text)
+    assert rc == 0 and err == "" and len(lines) == t.size
+    assert all(ln["pred.roll.2s"] is None for ln in lines[:45])
+    assert all(math.isfinite(ln["pred.roll.2s"]) for ln in lines[45:])
+    _, inline, _ = _run(base + ["--param", "fit_worker=inline"], text)
+    assert inline == lines
+
+
+@pytest.mark.parametrize("sigma_none, integrity", [(False, None), (True, 0.5), (False, float("nan"))])
+def test_line_format_is_the_json_encoder_text(sigma_none, integrity):
+    # reference: the record as a dict through json.dumps (floats by repr, non-finite and missing σ as null)
+    from shipcast.cli.stream import LineFormat
+
+    ch, labels = ("sway", "roll"), ("2s", "10s")
+    rng = np.random.default_rng(1)
+    mean, sigma = rng.standard_normal(2), None if sigma_none else np.array([np.inf, 0.1])
+    fm, fs = rng.standard_normal((2, 2)), np.array([[np.nan, 1e-300], [-0.0, 3.0]])
+    fm[1, 0] = np.nan
+    rec = {"t": 12.3, "age_s": 0.0}
+    for j, c in enumerate(ch):
+        rec[c] = float(mean[j])
+        rec[f"{c}.sigma"] = None if sigma is None or not math.isfinite(sigma[j]) else float(sigma[j])
+    for h, lab in enumerate(labels):
+        for j, c in enumerate(ch):
+            rec[f"pred.{c}.{lab}"] = float(fm[h, j]) if math.isfinite(fm[h, j]) else None
+            rec[f"pred.{c}.{lab}.sigma"] = float(fs[h, j]) if math.isfinite(fs[h, j]) else None
+    rec["nis"] = None
+    if integrity is not None:
+        rec["integrity"] = integrity if math.isfinite(integrity) else None
+    text = LineFormat(ch, labels).line(12.3, 0.0, mean, sigma, fm, fs, None, integrity)
+    assert text == json.dumps(rec, separators=(",", ":")) + "\n"

@@ -56,19 +56,23 @@ def test_whittle_gradient_equals_central_differences(p, m, near_coincident):
     A, G, C, R = par.unpack(th)
     ev = I._model_eval(A, G, C, R, 0.5, spec.theta)
     assert (ev.T is not None) == near_coincident
-    nll, dC, dG, dR = I._nll_and_grad(ev, spec, A, G, 0.5)
+    nll, dC, dG, dR, gPhi, Psi = I._nll_and_grad(ev, spec, A, G, 0.5)
     g = par.grad(th, dC, dG, dR, R)
+    g[:par.n_a] = I._a_gradient(par.directions(th), A, G, 0.5, gPhi, Psi)
 
     def f(t):
         A, G, C, R = par.unpack(t)
         return I.whittle_nll(I._model_spectrum(A, G, C, R, 0.5, spec.theta), spec)
 
     h = 1e-6
-    k = np.arange(par.n_a, par.size)
+    k = np.arange(par.size)  # every parameter: those of A (ω, ζ, κ, shaping) through dΦ, dQd, and the rest
     num = np.array([(f(th + h * np.eye(par.size)[i]) - f(th - h * np.eye(par.size)[i])) / (2 * h) for i in k])
     # central differences are accurate to ~h² f''' + eps·f/h ≈ 1e-12·1e3/1e-6 ≈ 1e-6 of these sums of ~300 bins
     np.testing.assert_allclose(g[k], num, rtol=1e-5, atol=1e-5 * np.abs(num).max())
     assert nll == pytest.approx(f(th), rel=1e-12)
+    # the Daleckii–Krein path for dΦ, dQd against scipy's expm_frechet (its fallback), forced here
+    g_ref = I._a_gradient(par.directions(th), A, G, 0.5, gPhi, Psi, cond_max=0.0)
+    np.testing.assert_allclose(g[:par.n_a], g_ref, rtol=1e-7, atol=1e-9 * np.abs(g_ref).max())
 
 
 def test_model_spectrum_is_the_fourier_sum_of_the_sampled_autocovariance(known_model):
@@ -121,6 +125,31 @@ def test_irregular_stamps_use_the_exact_discretisation_of_each_step(known_model)
     for k in range(30):
         est.update(0.5 * k, z[k])
     assert len(est.filter._disc) == 1
+
+
+def test_the_steady_state_path_equals_the_general_recursion(known_model):
+    # the general path (steady_rtol = 0: the covariance recursion every step) is the reference; a regular record
+    # with dropouts (one channel, then both) leaves and re-enters the steady state
+    from shipcast.estimation.identified import ModelFilter
+    rng = np.random.default_rng(12)
+    n = 4000  # the slowest, weakly observed mode (ζω = 0.02 1/s) needs ~1500 s for P to settle to 1e-13
+    z = 0.3 * rng.standard_normal((n, 2))
+    z[3000, 0] = np.nan
+    z[3400:3403] = np.nan
+    fast, ref = ModelFilter(known_model), ModelFilter(known_model, steady_rtol=0.0)
+    engaged = 0
+    for k in range(n):
+        dt = 0.0 if k == 0 else 0.5
+        n_fast, n_ref = fast.step(dt, z[k]), ref.step(dt, z[k])
+        engaged += fast._steady is not None
+        # P frozen once a step changes it by ≤ 1e-13 relative; the recursion contracts by ρ ≈ e^{-2ζωΔt} = 0.98
+        # per step for the slowest mode, so P (and the gain) is within 1e-13/(1 − ρ) = 5e-12 relative; x sums
+        # that gain error over the filter's memory, ≤ 1/(1 − ρ) = 50 steps: ≤ 2.5e-10 of |x|; 1e-9 leaves 4x
+        np.testing.assert_allclose(fast.x, ref.x, rtol=0, atol=1e-9 * np.abs(ref.x).max())
+        np.testing.assert_allclose(n_fast, n_ref, rtol=1e-9, equal_nan=True)
+    np.testing.assert_allclose(fast.P, ref.P, rtol=1e-10, atol=0)
+    assert engaged > 1000  # the fast path did serve the later steps, and left it at the dropouts
+    assert ref._steady is None
 
 
 def test_forecast_sigma_is_the_closed_form_predictor(known_model):
@@ -197,8 +226,10 @@ def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
 
 
 @pytest.mark.xfail(strict=True, reason="known gap: yaw (its signal below the sensor noise per sample) predicted 2 s "
-                                       "ahead 14-59 % worse than the true model (bench, three seeds at 10 Hz; 1.08 "
-                                       "at 1 Hz), docs/measured_motions.md")
+                                       "ahead 15-55 % worse than the true model (bench, seeds 1-5 at 10 Hz; 1.09 at "
+                                       "1 Hz). The model class reaches 1.003 fitted to the true spectrum with 3 modes, "
+                                       "but that mode is worth ~9 nats in 30 min, below AIC's 10, and the fit at that "
+                                       "order leaves 1.17-1.42 (seeds 3-5): the information in 30 min, docs/measured_motions.md")
 def test_identified_yaw_at_2s_and_5s_within_10_percent_of_the_true_model(one_hz_run):
     res = _ratios_and_coverage(one_hz_run)
     assert res[2.0][0][1] < 1.10 and res[5.0][0][1] < 1.10

@@ -11,6 +11,16 @@ over that window to restart from the new model's state.
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
 happens at the first sample at or after t₀ + fit_until and uses the samples before it.
 
+Model swap (``swap_after``, s): a (re)fit is *requested* at sample k (the first at or after its time) and
+uses the samples up to k.  With ``swap_after = 0`` (the default) it runs there and then, in the caller, and
+the new model serves sample k on.  With ``swap_after > 0`` it runs in a worker thread (``fit_worker =
+"thread"``) while the stream keeps serving from the current model (NaN before the first model), and the new
+model takes effect at the first sample at or after t_k + swap_after: it is re-run through the samples
+(k, k_swap] and serves k_swap on.  The swap sample is fixed by the time stamps, not by when the worker
+finishes: if the fit is not done by then, that sample waits for it.  So a given input gives the same
+output bits on any machine, fast or slow, threaded or inline (``fit_worker = "inline"`` runs the fit at
+k in the caller and swaps at k_swap: the reference the thread is tested against).
+
 Irregular time stamps: every step uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of its own
 Δt; (Φ, Qd) are cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below
 any sensor's resolution), so a regular log costs one discretisation and a jittery one a bounded cache.
@@ -22,8 +32,10 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
+import time
 from collections import OrderedDict
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import scipy.linalg as sla
@@ -38,9 +50,10 @@ LOG = logging.getLogger(__name__)
 __all__ = ["IdentifiedEstimator", "ModelFilter"]
 
 _CACHE_SIZE = 512
+_FIT_WORKERS = ("thread", "inline")
 
 
-def _duration(value, name: str, *, allow_none: bool = False) -> float | None:
+def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
     if value is None and allow_none:
         return None
     if isinstance(value, str) and value.strip().lower() in ("none", "off", "") and allow_none:
@@ -49,8 +62,10 @@ def _duration(value, name: str, *, allow_none: bool = False) -> float | None:
         out = parse_duration(value, name=name)
     except ValueError as exc:
         raise EstimatorError(f"estimator 'identified': {exc}") from None
+    if allow_zero and out == 0:
+        return 0.0
     if not out > 0:
-        raise EstimatorError(f"estimator 'identified': {name} must be > 0 s, got {value!r}")
+        raise EstimatorError(f"estimator 'identified': {name} must be {'>=' if allow_zero else '>'} 0 s, got {value!r}")
     return out
 
 
@@ -60,9 +75,16 @@ class ModelFilter:
     ``step(dt_s, z)``: propagate by ``dt_s`` (s, exact discretisation; 0 for the first sample) and
     update with ``z`` (p,) SI, NaN = dropout; returns the NIS (NaN when no channel was used).
     ``x`` (n,) and ``P`` (n, n) are the posterior state and covariance.
+
+    Steady state: once a step with every channel and the same Δt as the step before changes P by at most
+    ``steady_rtol`` × max |P| (1e-13 by default; 0 = never), the gain is frozen and the following steps of that
+    Δt with every channel skip the covariance recursion (the state only).  A dropout or another Δt goes
+    back to the general path from the frozen P.  Then P differs from the recursion's by at most
+    steady_rtol / (1 − ρ) relative (ρ the Riccati recursion's contraction per step), ~1e-10; a test bounds the
+    difference of the outputs over a record with dropouts.
     """
 
-    def __init__(self, model: IdentifiedModel):
+    def __init__(self, model: IdentifiedModel, *, steady_rtol: float = 1e-13):
         self.model = model
         self.A, self.C, self.R, self.mu = model.A, model.C, model.R, model.mean
         self.Qc = model.G @ model.G.T
@@ -75,6 +97,10 @@ class ModelFilter:
         self._horizons: dict[bytes, np.ndarray] = {}
         self._all = np.ones(self.p, dtype=bool)
         self._Rdiag = np.diag(self.R)
+        self.steady_rtol = steady_rtol
+        self._steady: tuple | None = None
+        self._last_key: int | None = None
+        self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
 
     def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, Qd) for a step of ``dt_s`` s, cached by Δt rounded to 1 µs (LRU, 512 entries)."""
@@ -90,14 +116,27 @@ class ModelFilter:
         return hit
 
     def step(self, dt_s: float, z: np.ndarray) -> float:
+        used = ~np.isnan(z)
+        full = bool(used.all())
+        key = int(round(dt_s * 1e6)) if dt_s > 0 else None
+        st = self._steady
+        if st is not None and full and key == st[0]:
+            # the steady state: P has stopped changing for this Δt with every channel, so has the gain
+            Phi, Kt, Si = st[1], st[2], st[3]
+            self.x = Phi @ self.x
+            nu = z - self.mu - self.C @ self.x
+            self.x = self.x + Kt.T @ nu
+            return float(nu @ Si @ nu)
+        self._steady = None
+        P_prior_prev = self.P
         if dt_s > 0:
             Phi, Qd = self.discretisation(dt_s)
             self.x = Phi @ self.x
             self.P = Phi @ self.P @ Phi.T + Qd
-        used = ~np.isnan(z)
         if not used.any():
+            self.P_version += 1
             return float("nan")
-        if used.all():
+        if full:
             H, R, nu = self.C, self._Rdiag, z - self.mu - self.C @ self.x
         else:
             H = self.C[used]
@@ -111,12 +150,20 @@ class ModelFilter:
         self.x = self.x + Kt.T @ nu
         P = self.P - PHt @ Kt
         self.P = 0.5 * (P + P.T)
+        self.P_version += 1
+        if full and key is not None and key == self._last_key and self.steady_rtol > 0:
+            change = np.max(np.abs(self.P - P_prior_prev))
+            if change <= self.steady_rtol * np.max(np.abs(self.P)):
+                self._steady = (key, Phi, Kt, Si)
+        self._last_key = key if full else None
         return float(nu @ Si @ nu)
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
+        self._steady, self._last_key = None, None
+        self.P_version += 1
         prev = None
         for k in range(t_s.size):
             self.step(0.0 if prev is None else float(t_s[k] - prev), Z[k])
@@ -132,6 +179,45 @@ class ModelFilter:
         return hit
 
 
+class _FitJob:
+    """One (re)fit requested at ``t_request_s`` (s) and due to take effect at ``swap_at_s`` (s).
+
+    ``work()`` runs in a daemon worker thread (``threaded``) or at once in the caller; :meth:`result`
+    waits for it (the wait, s of wall clock, is kept in ``wait_s``; the work's own CPU time in ``cpu_s``)
+    and re-raises its error.
+    """
+
+    def __init__(self, work: Callable[[], "ModelFilter"], *, t_request_s: float, swap_at_s: float, threaded: bool):
+        self.t_request_s, self.swap_at_s = t_request_s, swap_at_s
+        self._result: ModelFilter | None = None
+        self._error: BaseException | None = None
+        self.wait_s = 0.0
+        self.cpu_s = 0.0
+        self._thread = None
+        if threaded:
+            self._thread = threading.Thread(target=self._run, args=(work,), name="shipcast-identified-fit", daemon=True)
+            self._thread.start()
+        else:
+            self._run(work)
+
+    def _run(self, work) -> None:
+        c0 = time.thread_time()
+        try:
+            self._result = work()
+        except BaseException as exc:  # handed to the caller at the swap
+            self._error = exc
+        self.cpu_s = time.thread_time() - c0
+
+    def result(self) -> "ModelFilter":
+        if self._thread is not None:
+            t0 = time.perf_counter()
+            self._thread.join()
+            self.wait_s = time.perf_counter() - t0
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
 class IdentifiedEstimator:
     """The ``identified`` estimator (see the module docstring).
 
@@ -143,6 +229,10 @@ class IdentifiedEstimator:
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"bic"`` or ``"aic"``), ``maxiter``: passed to :func:`identify_modes`.
     model : an :class:`IdentifiedModel` to use instead of fitting one (no buffering; ready at once).
+    swap_after : delay from a fit's request to the sample at which its model takes effect (default 0:
+        fitted inline, in effect at once; > 0: fitted in the background, see the module docstring).
+    fit_worker : ``"thread"`` (default) or ``"inline"``: where a fit with ``swap_after > 0`` runs; the
+        outputs are the same bits either way.
     """
 
     name = "identified"
@@ -150,7 +240,7 @@ class IdentifiedEstimator:
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
-                 model: IdentifiedModel | None = None):
+                 model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
@@ -158,11 +248,20 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
         if criterion not in ("bic", "aic"):
             raise EstimatorError(f"estimator 'identified': criterion must be 'bic' or 'aic', got {criterion!r}")
+        self.swap_after_s = _duration(swap_after, "swap_after", allow_zero=True)
+        if self.refit_every_s is not None and not self.swap_after_s < self.refit_every_s:
+            raise EstimatorError(f"estimator 'identified': swap_after ({self.swap_after_s:g} s) must be shorter than "
+                                 f"refit_every ({self.refit_every_s:g} s)")
+        if fit_worker not in _FIT_WORKERS:
+            raise EstimatorError(f"estimator 'identified': fit_worker must be 'thread' or 'inline', got {fit_worker!r}")
+        self.fit_worker = fit_worker
         self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
                            "criterion": criterion, "maxiter": int(maxiter)}
         self._given_model = model
         self.filter: ModelFilter | None = None
-        self._pred_cache: dict = {}
+        self._pred_cache: tuple | None = None
+        self._sigma_cache: tuple | None = None
+        self._est_cache: list | None = None
 
     # ------------------------------------------------------------------ protocol
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
@@ -184,6 +283,7 @@ class IdentifiedEstimator:
         self.t_fit: float | None = None
         self.fits: list[dict] = []
         self.filter = None
+        self._job: _FitJob | None = None
         if self._given_model is not None:
             if self._given_model.channels != self.channels:
                 raise EstimatorError(f"estimator 'identified': the given model's channels {self._given_model.channels} "
@@ -192,8 +292,9 @@ class IdentifiedEstimator:
         ready = 0.0 if self._given_model is not None else self.fit_until_s
         return EstimatorInfo(name=self.name, version=self.version,
                              estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
-                             ready_after_s=ready, notes={"fit_until_s": self.fit_until_s,
-                                                         "refit_every_s": self.refit_every_s})
+                             ready_after_s=ready + (self.swap_after_s if self._given_model is None else 0.0),
+                             notes={"fit_until_s": self.fit_until_s, "refit_every_s": self.refit_every_s,
+                                    "swap_after_s": self.swap_after_s})
 
     @property
     def measurement_noise_variance(self) -> dict[str, float] | None:
@@ -209,8 +310,12 @@ class IdentifiedEstimator:
         if self._bn == self._bt.size:
             keep_from = 0
             if self.filter is not None and self.refit_every_s is not None:
-                # only the last fit_window is ever needed again: drop the rest before growing
-                keep_from = int(np.searchsorted(self._bt[:self._bn], t_s - self.fit_window_s))
+                # only the last fit_window (and the samples a pending fit will be re-run through) is
+                # ever needed again: drop the rest before growing
+                t_keep = t_s - self.fit_window_s
+                if self._job is not None:
+                    t_keep = min(t_keep, self._job.t_request_s)
+                keep_from = int(np.searchsorted(self._bt[:self._bn], t_keep))
             n_keep = self._bn - keep_from
             if n_keep + 1 > self._bt.size // 2:
                 bt, bz = np.empty(2 * self._bt.size), np.empty((2 * self._bt.size, self._bz.shape[1]))
@@ -223,26 +328,46 @@ class IdentifiedEstimator:
         self._bz[self._bn] = z
         self._bn += 1
 
-    def _fit(self, t_s: float, *, first: bool) -> None:
+    def _request_fit(self, t_s: float, *, first: bool) -> None:
+        """Start the (re)fit on the samples up to ``t_s`` (copied: the worker shares nothing with the stream)."""
         bt, bz = self._bt[:self._bn], self._bz[:self._bn]
-        if first:
-            sel = bt < self.t_first + self.fit_until_s
-        else:
-            sel = bt > t_s - self.fit_window_s
+        sel = bt < self.t_first + self.fit_until_s if first else bt > t_s - self.fit_window_s
+        run_sel = np.ones(bt.size, dtype=bool) if first else bt > t_s - self.fit_window_s
+        fit_t, fit_z, run_t, run_z = bt[sel].copy(), bz[sel].copy(), bt[run_sel].copy(), bz[run_sel].copy()
         start = None if first else self.filter.model
-        try:
-            model = identify_modes(bt[sel], bz[sel], channels=self.channels, start=start, **self.fit_kwargs)
-        except ValueError as exc:
-            raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
-        self.filter = ModelFilter(model)
-        # restart the filter from the new model over the window (past samples only), ending at t_s
-        run_sel = bt > (t_s - self.fit_window_s) if not first else np.ones(bt.size, dtype=bool)
-        self.filter.run(bt[run_sel], bz[run_sel])
+        channels, kwargs = self.channels, dict(self.fit_kwargs)
+
+        def work() -> ModelFilter:
+            try:
+                model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
+            except ValueError as exc:
+                raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
+            f = ModelFilter(model)
+            f.run(run_t, run_z)  # restart from the new model over the window (past samples only), ending at t_s
+            return f
+
+        threaded = self.swap_after_s > 0 and self.fit_worker == "thread"
+        self._job = _FitJob(work, t_request_s=t_s, swap_at_s=t_s + self.swap_after_s, threaded=threaded)
         self.t_fit = t_s
-        self.fits.append({"t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik, "bic": model.bic,
-                          "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist()})
-        LOG.info("identified: fitted %d mode(s) at t = %.6g s (ω = %s rad/s)", model.n_modes, t_s,
-                 np.array2string(model.omega_rad_s, precision=3))
+
+    def _swap(self, t_s: float) -> None:
+        """Put the pending fit's model in, re-run through the samples after its request up to ``t_s``."""
+        job, self._job = self._job, None
+        f = job.result()
+        bt, bz = self._bt[:self._bn], self._bz[:self._bn]
+        k0 = int(np.searchsorted(bt, job.t_request_s, side="right"))
+        prev = job.t_request_s
+        for k in range(k0, self._bn):
+            f.step(float(bt[k] - prev), bz[k])
+            prev = float(bt[k])
+        self.filter = f
+        model = f.model
+        self.fits.append({"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik,
+                          "bic": model.bic, "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist(),
+                          "swap_wait_s": job.wait_s, "fit_cpu_s": job.cpu_s})
+        LOG.info("identified: fitted %d mode(s) on the samples to t = %.6g s, in effect from t = %.6g s "
+                 "(ω = %s rad/s; the swap waited %.3g s)", model.n_modes, job.t_request_s, t_s,
+                 np.array2string(model.omega_rad_s, precision=3), job.wait_s)
         if self.refit_every_s is None:
             self._bn = 0  # the buffer is never needed again
 
@@ -259,28 +384,34 @@ class IdentifiedEstimator:
             if self.filter is not None:
                 self.t_fit = t_s  # a given model counts as fitted at the first sample (refits run from there)
         nis = float("nan")
-        need_buffer = self.filter is None or self.refit_every_s is not None
-        if need_buffer:
+        if self.filter is None or self.refit_every_s is not None or self._job is not None:
             self._append(t_s, z)
-        if self.filter is None:
-            if t_s >= self.t_first + self.fit_until_s:
-                self._fit(t_s, first=True)
-        elif (self.refit_every_s is not None and self.t_fit is not None
-              and t_s - self.t_fit >= self.refit_every_s):
-            self._fit(t_s, first=False)
-        else:
+        if self._job is None:
+            if self.filter is None and self.t_fit is None and t_s >= self.t_first + self.fit_until_s:
+                self._request_fit(t_s, first=True)
+            elif (self.filter is not None and self.refit_every_s is not None and self.t_fit is not None
+                  and t_s - self.t_fit >= self.refit_every_s):
+                self._request_fit(t_s, first=False)
+        if self._job is not None and t_s >= self._job.swap_at_s:
+            self._swap(t_s)  # the new model has been run through this sample
+        elif self.filter is not None:
             nis = self.filter.step(0.0 if self.t_prev is None else t_s - self.t_prev, z)
         self.t_prev = t_s
         k = len(self.outputs)
         if self.filter is None:
             return Estimate(mean=np.full(k, np.nan), sigma=np.full(k, np.nan), extras={"nis": nis})
         f = self.filter
-        rows = self.est_rows[self.estimated]
-        Ce = f.C[rows]
+        ec = self._est_cache
+        if ec is None or ec[0] is not f:  # the rows of C for the estimated outputs, once per filter
+            rows = self.est_rows[self.estimated]
+            ec = self._est_cache = [f, f.C[rows], f.mu[rows], -1, None]
+        _, Ce, mu_e = ec[:3]
+        if ec[3] != f.P_version:  # σ depends on P only: unchanged in the steady state
+            ec[3], ec[4] = f.P_version, np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
         mean = np.full(k, np.nan)
         sigma = np.full(k, np.nan)
-        mean[self.estimated] = Ce @ f.x + f.mu[rows]
-        sigma[self.estimated] = np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
+        mean[self.estimated] = Ce @ f.x + mu_e
+        sigma[self.estimated] = ec[4]
         return Estimate(mean=mean, sigma=sigma, extras={"nis": nis})
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
@@ -291,18 +422,20 @@ class IdentifiedEstimator:
         if self.filter is None:
             return Forecast(mean=mean, sigma=sigma)
         f = self.filter
-        key = (id(f), horizons_s.tobytes())
-        hit = self._pred_cache.get(key)
-        if hit is None:
+        hb = horizons_s.tobytes()
+        pc = self._pred_cache
+        if pc is None or pc[0] is not f or pc[1] != hb:  # the filter itself, not its id (ids are reused)
             rows = self.est_rows[self.estimated]
             Ce = f.C[rows]
             CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s)).reshape(-1, f.n)  # (H k, n)
             cxc = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H)
-            hit = (CPhi, cxc, np.tile(f.mu[rows], H))
-            self._pred_cache = {key: hit}  # one filter, one horizon set at a time
-        CPhi, cxc, mu = hit
+            pc = self._pred_cache = (f, hb, CPhi, cxc, np.tile(f.mu[rows], H))  # one filter, one horizon set
+            self._sigma_cache = None
+        CPhi, cxc, mu = pc[2:]
         ke = int(self.estimated.sum())
         mean[:, self.estimated] = (CPhi @ f.x + mu).reshape(H, ke)
-        var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
-        sigma[:, self.estimated] = np.sqrt(np.maximum(var, 0.0)).reshape(H, ke)
+        if self._sigma_cache is None or self._sigma_cache[0] != f.P_version:
+            var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
+            self._sigma_cache = (f.P_version, np.sqrt(np.maximum(var, 0.0)).reshape(H, ke))
+        sigma[:, self.estimated] = self._sigma_cache[1]  # σ depends on P only: unchanged in the steady state
         return Forecast(mean=mean, sigma=sigma)

@@ -30,7 +30,7 @@ import numpy as np
 
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
-from shipcast.estimation.protocol import EstimatorContext
+from shipcast.estimation.protocol import EstimatorContext, Schedule
 from shipcast.models import build_model
 from shipcast.truth import simulate
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
@@ -57,17 +57,17 @@ class CountingVessel:
         return m
 
 
-def ctx_for(group, vessel):
+def ctx_for(group, vessel, schedule=None):
     dofs = DOFS[group]
     V = report_noise(group)
     return EstimatorContext(channels=dofs, channel_units={}, noise_variance={c: V[c] / DT for c in dofs}, dt_s=DT,
-                            outputs=dofs, group=group, speed_m_s=U[group], vessel_object=vessel)
+                            outputs=dofs, group=group, speed_m_s=U[group], vessel_object=vessel, schedule=schedule)
 
 
-def run_adaptive(group, z, *, predict=False, **params):
+def run_adaptive(group, z, *, predict=False, schedule=None, **params):
     vessel = CountingVessel()
     est = AdaptiveKF(**params)
-    est.start(ctx_for(group, vessel), rng=np.random.default_rng(0))
+    est.start(ctx_for(group, vessel, schedule), rng=np.random.default_rng(0))
     N, k = z.shape[0], len(DOFS[group])
     mean, cov = np.empty((N, k)), np.empty((N, k, k))
     extras = []
@@ -316,7 +316,7 @@ def section_change(args, out):
                                                         heading=math.radians(90.0)),
                                               SeaChange(1500.0, 2400.0, 5.0, 0.5)))
     z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
-    r = run_adaptive("sway-roll-yaw", z)
+    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
     t = np.arange(z.shape[0]) * DT
     hs_t, wm_t = sea.state_at(t)
     ph_t = sea.heading_at(t, math.radians(45))
@@ -336,6 +336,17 @@ def section_change(args, out):
     print(f"\nerror/σ {fmt(sa['err_sigma'])}, NEES {sa['nees']:.2f} (dof 3); sea changes detected "
           f"{r['est'].n_resets}; integrity flagged {np.mean([x['integrity'] for x in ex]):.3f} of the samples")
     out["change"] = dict(rows=rows, err_sigma=sa["err_sigma"].tolist(), nees=sa["nees"], resets=r["est"].n_resets)
+
+
+def turn_schedule(sea, heading0, duration_s):
+    """The ship's course while the sea's relative heading turns, as the runner gives it
+    (``shipcast.testbench.estimators.course_schedule``): the waves' direction is fixed, so
+    course(t) − course(0) = −(φ(t) − φ(0)); speed constant."""
+    knots = sorted({0.0, duration_s} | {c.t_start for c in sea.changes if c.heading is not None}
+                   | {c.t_end for c in sea.changes if c.heading is not None})
+    t = np.array(knots)
+    phi = sea.heading_at(t, heading0)
+    return Schedule(t_s=t, speed_m_s=np.full(t.shape, U["sway-roll-yaw"]), course_rad=-(phi - phi[0]))
 
 
 def section_farprior(args, out):

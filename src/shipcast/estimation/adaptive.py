@@ -21,10 +21,18 @@ How (details and measurements in docs/validation_adaptive.md):
 3. **Model error**: at the fitted design point, white force noise of intensity q_d ≥ 0 per DOF
    (:func:`~shipcast.estimation.sea_fit.model_error_inputs`) is fitted by the same likelihood, jointly
    with Hs, and kept only where its log-likelihood ratio against Hs alone exceeds
-   ``model_error_threshold`` (30: the Whittle approximations give ratios up to ~12 on model-consistent
-   records, docs/validation_adaptive.md).  Where the model is right q = 0 and the filter is the matched
-   one; where it is not, the fitted q enlarges the filter's covariance and gain to what the measured
-   spectra support.
+   ``model_error_threshold`` (6: under a right model twice the ratio of this boundary test is
+   asymptotically a χ̄² mixture of χ²₀…χ²₃ with weights 1/8, 3/8, 3/8, 1/8, so P(ratio > 6) ≈ 2e-3 per
+   fit; the largest ratio over twelve model-consistent hours was 3.6, docs/validation_adaptive.md).
+   Where the model is right q = 0 and the filter is the matched one; where it is not, the fitted q
+   enlarges the filter's covariance and gain to what the measured spectra support.
+   **Below the wave band** (``lf_band_rad_s``, 0.005–0.15 rad/s, where the report's model has no power)
+   the truth's sway and yaw can drift (second-order and nonlinear forces the model lacks).  One
+   first-order state per DOF of ``lf_dofs`` (sway, yaw; ẋ = −a x + w, a = ``lf_corner_rad_s`` 0.02 rad/s,
+   added to the DOF's output) takes it, its intensity fitted channel by channel by the Whittle likelihood
+   of the low-frequency bins (:func:`~shipcast.estimation.sea_fit.fit_low_frequency`) and kept under the
+   same threshold (for one boundary parameter P(ratio > 6) = P(χ²₁ > 12)/2 ≈ 3e-4).  Without it the
+   filter read the drift as wave motion and carried it into its yaw estimate.
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
    Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
    new gain (vectorised) so that the state is the new model's.
@@ -70,8 +78,9 @@ from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
 from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .integrity import IntegrityMonitor
-from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
-                      model_error_inputs, periodogram, profile_scale, smear, unit_response, whittle_loglik)
+from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
+                      fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
+                      profile_scale, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
 
@@ -110,6 +119,8 @@ class _Design:
     Sdiag_inv: np.ndarray  # 1 / diag(S)
     C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
+    q_lf: np.ndarray  # (n_lf,) intensities of the low-frequency error states
+    amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
 
 
 class AdaptiveKF:
@@ -121,7 +132,9 @@ class AdaptiveKF:
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
-    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
+    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
+    ``lf_dofs`` (("sway", "yaw")), ``lf_corner_rad_s`` (0.02 rad/s), ``lf_band_rad_s`` ((0.005, 0.15) rad/s) the
+    low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
@@ -151,9 +164,12 @@ class AdaptiveKF:
         self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
         self.model_error = bool(p.pop("model_error", True))
-        self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 30.0), "")
+        self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
+        self.matching = p.pop("matching", "prior")
+        if self.matching not in ("innovation", "prior"):
+            raise EstimatorError(f"estimator {NAME!r}: param matching must be 'innovation' or 'prior', got {self.matching!r}")
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
         self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(1.5)), "rad")
         self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
@@ -162,6 +178,16 @@ class AdaptiveKF:
         self.channel_threshold = _positive("channel_threshold", p.pop("channel_threshold", 0.10), "")
         self.integrity_model_error_lr = _positive("integrity_model_error_lr",
                                                   p.pop("integrity_model_error_lr", 100.0), "")
+        lf = p.pop("lf_dofs", ("sway", "yaw"))
+        if isinstance(lf, str) or not all(isinstance(x, str) for x in lf):
+            raise EstimatorError(f"estimator {NAME!r}: param lf_dofs must be a list of DOF names, got {lf!r}")
+        self.lf_dofs = tuple(lf)
+        self.lf_corner = _positive("lf_corner_rad_s", p.pop("lf_corner_rad_s", 0.02), "rad/s")
+        lfb = p.pop("lf_band_rad_s", (0.005, 0.15))
+        self.lf_band = (_positive("lf_band_rad_s[0]", lfb[0], "rad/s"), _positive("lf_band_rad_s[1]", lfb[1], "rad/s"))
+        if self.lf_band[1] > self.band[0]:
+            raise EstimatorError(f"estimator {NAME!r}: param lf_band_rad_s must lie below band_rad_s "
+                                 f"({self.band[0]} rad/s), got {lfb!r}")
         self.max_heading_sigma = _positive("max_heading_sigma_rad", p.pop("max_heading_sigma_rad", math.radians(15.0)),
                                            "rad")
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
@@ -225,12 +251,25 @@ class AdaptiveKF:
         self._n_win = max(int(round(self.window_s / dt)), 16)
         self._bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.band[0], hi=self.band[1],
                                         min_samples=int(round(self.first_fit_s / dt)))
+        # the low-frequency error states: measured DOFs among ``lf_dofs``, fitted below the wave band
+        self._lf_dofs = tuple(d for d in self.lf_dofs if d in self._channels and d in self._dofs)
+        self._lf_bins = None
+        if self._lf_dofs:
+            try:
+                self._lf_bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.lf_band[0], hi=self.lf_band[1],
+                                                   min_samples=int(round(self.first_fit_s / dt)))
+            except Exception as exc:  # noqa: BLE001 - too few low-frequency bins in this window: no LF states
+                LOG.info("adaptive-kf: no low-frequency error states (%s)", exc)
+                self._lf_dofs = ()
+        self._lf_chan = np.array([self._channels.index(d) for d in self._lf_dofs], dtype=int)
+        self._lf_lr = np.zeros(len(self._lf_dofs))
         self._lattice = SeaLattice(build=lambda w, f: self._model(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
                                    bins=self._bins, noise_density=self._Nd, wm_nodes=wm_nodes, phi_nodes=phi_nodes)
         # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
         self._buf = np.zeros((self._n_win, len(self._channels)))
         self._n_seen = 0
         self._segments: list[tuple[float, np.ndarray]] = []  # (end time s, Fourier coefficients (J, p))
+        self._lf_segments: list[np.ndarray] = []  # the same windows' low-frequency coefficients
         self._memory_start = -math.inf
         self._next_segment = self.window_s
         self._next_fit = self.first_fit_s
@@ -243,9 +282,11 @@ class AdaptiveKF:
         self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
         self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
+        self._lf_spectra = None  # ((model id, record length), (J, n_lf, inputs) densities, the model)
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
-                                         self.guess["hs_m"], np.zeros(len(self._E_dofs)))
+                                         self.guess["hs_m"], np.zeros(len(self._E_dofs)),
+                                         q_lf=np.zeros(len(self._lf_dofs)))
         self._x = np.zeros(self._design.model.n_states)
         self._P = self._design.filt.X.copy()
         self._steady = False
@@ -287,20 +328,41 @@ class AdaptiveKF:
         return self._vessel.filter_model(self._group, speed_m_s=float(self._ctx.speed_m_s), heading_rad=float(phi),
                                          hs_m=float(hs), wm_rad_s=float(wm))
 
-    def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None) -> _Design:
+    def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
+                     q_lf: np.ndarray | None = None) -> _Design:
+        """The steady filter at (ωm rad/s, |φ| rad, Hs m) with model-error force intensities ``q`` and the
+        low-frequency error states' intensities ``q_lf`` (None: the current design's).  The model is the
+        vessel's, augmented by one first-order state lf.<dof> per DOF of ``lf_dofs`` (ẋ = −a x + w, added to
+        the DOF's output; a = ``lf_corner_rad_s``): with q_lf = 0 it stays zero and the filter is the
+        vessel model's own."""
         base = self._model(wm, phi, 1.0) if unit is None else unit
+        if q_lf is None:
+            q_lf = self._design.q_lf if getattr(self, "_design", None) is not None else np.zeros(len(self._lf_dofs))
+        q_lf = np.maximum(np.asarray(q_lf, dtype=float), 0.0)
         E = model_error_inputs(base, self._E_dofs)
-        G = np.hstack([base.G, E])
-        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)))
-        model = StateSpace(A=base.A, G=G, W=W, C=base.C, state_names=base.state_names, output_names=base.output_names,
-                           output_units=base.output_units, group=base.group, blocks=base.blocks,
-                           meta={**dict(base.meta), "hs": hs, "model_error_q": [float(v) for v in q]})
+        n, r, m = base.n_states, base.G.shape[1] + E.shape[1], len(self._lf_dofs)
+        A = sla.block_diag(base.A, -self.lf_corner * np.eye(m))
+        G = np.zeros((n + m, r + m))
+        G[:n, :r] = np.hstack([base.G, E])
+        G[n:, r:] = np.eye(m)
+        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)), np.diag(q_lf))
+        C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
+        for j, dof in enumerate(self._lf_dofs):
+            C[base.output_index(dof), n + j] = 1.0
+        blocks = dict(base.blocks)
+        if m:
+            blocks["low_frequency"] = slice(n, n + m)
+        model = StateSpace(A=A, G=G, W=W, C=C, state_names=tuple(base.state_names) + tuple(f"lf.{d}" for d in self._lf_dofs),
+                           output_names=base.output_names, output_units=base.output_units, group=base.group,
+                           blocks=blocks, meta={**dict(base.meta), "hs": hs, "model_error_q": [float(v) for v in q],
+                                                "low_frequency_q": [float(v) for v in q_lf]})
         filt = design_discrete(model, measured=self._channels, V=np.diag(self._Rd * self._dt), dt=self._dt)
         K, Pp, S = filt.steady_gain(np.ones(len(self._channels), dtype=bool))
         C_out = model.output_rows(self._dofs)
         return _Design(wm=wm, phi=phi, hs=hs, q=np.asarray(q, dtype=float).copy(), model=model, filt=filt,
                        F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
-                       out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out))
+                       out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out), q_lf=q_lf.copy(),
+                       amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
 
     # ------------------------------------------------------------------ per sample
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -396,8 +458,26 @@ class AdaptiveKF:
         that measures the DOF (1 for a DOF no channel measures, or with ``sigma_matching`` off)."""
         if not self.sigma_matching or self._t < self.matching_s:
             return self._ones
-        r = np.sqrt(np.maximum(self._ratio, 1.0))
+        r = np.sqrt(np.maximum(self._gain_of(self._ratio), 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
+
+    def _gain_of(self, ratio: np.ndarray) -> np.ndarray:
+        """The variance factor λ of each channel's estimate from its innovation ratio r (…, p) (the
+        ``matching_s`` EWMA of ν²/S).
+
+        ``matching = "prior"`` (covariance matching of the prior error, after Mehra): E[ν²] = HP⁻Hᵀ + R, so an
+        excess (r − 1)·S of the innovation variance is an excess of the prediction error, whose variance is
+        then λ = 1 + (r − 1)·S/(HP⁻Hᵀ) times the filter's; applied where it is significant, r − 1 > 2 SE
+        (SE = √(2α/(2 − α)), the EWMA's standard error under a right model, α = Δt/``matching_s``), and only
+        on channels that can resolve it, S/(HP⁻Hᵀ)·SE ≤ 1 (a channel whose noise dominates its innovation,
+        the DD-963 yaw sensor: S/HP⁻Hᵀ ≈ 1500, would turn the EWMA's sampling noise into σ factors of ten);
+        elsewhere λ = r, the innovation ratio itself (``matching = "innovation"``)."""
+        if self.matching == "innovation":
+            return ratio
+        amp = self._design.amp
+        se = math.sqrt(2.0 * self._alpha / (2.0 - self._alpha))
+        prior = np.where(ratio - 1.0 > 2.0 * se, 1.0 + (ratio - 1.0) * amp, 1.0)
+        return np.where(amp * se <= 1.0, prior, ratio)
 
     def _blas_limit(self):
         """A scope in which BLAS uses ``blas_threads`` threads (see the class docstring)."""
@@ -547,7 +627,7 @@ class AdaptiveKF:
         before = last < 0
         base = d.C_out @ f.P_post @ d.C_out.T
         if self.sigma_matching:
-            r = np.sqrt(np.maximum(R, 1.0))
+            r = np.sqrt(np.maximum(self._gain_of(R), 1.0))
             G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
             G[t < self.matching_s] = 1.0
         else:
@@ -597,10 +677,15 @@ class AdaptiveKF:
         return self._buf[idx]
 
     def _store_segment(self) -> None:
-        d, _ = periodogram(self._window(), self._bins)
+        win = self._window()
+        d, _ = periodogram(win, self._bins)
         self._segments.append((self._t, d))
+        if self._lf_bins is not None:
+            self._lf_segments.append(periodogram(win, self._lf_bins)[0])
         self._next_segment = self._t + 0.5 * self.window_s
         keep = self._t - self.memory_s
+        if self._lf_bins is not None:
+            self._lf_segments = [s for s, (te, _) in zip(self._lf_segments, self._segments) if te >= keep]
         self._segments = [s for s in self._segments if s[0] >= keep]
 
     def _refit(self) -> None:
@@ -616,7 +701,10 @@ class AdaptiveKF:
         w_cur = frac / HANN_INFLATION
         self._lattice.set_record_length(win.shape[0])
         # stored windows at least half a window older than the current one, since the last change
-        mem = [d for (te, d) in self._segments if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
+        keep = [i for i, (te, _) in enumerate(self._segments)
+                if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
+        mem = [self._segments[i][1] for i in keep]
+        lf_mem = [self._lf_segments[i] for i in keep] if self._lf_bins is not None else []
         glob = t - self._last_global >= self.global_every_s or self._node is None
         if glob:
             self._last_global = t
@@ -631,6 +719,7 @@ class AdaptiveKF:
                 self._memory_start = t - 0.5 * self.window_s + 1e-6  # forget the older windows
                 self.n_resets += 1
                 fit, D, weight = cur, d_cur[None], w_cur
+                lf_mem = []
         self._node = (fit.i_wm, fit.i_phi)
         self.n_fits += 1
         # off the lattice: Fisher scoring on the local spectra; Cramér–Rao bounds from its information
@@ -691,6 +780,7 @@ class AdaptiveKF:
                                - whittle_loglik([M_u], theta, self._Nd, D, weight=weight))
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
+        q_lf = self._fit_low_frequency(win, lf_mem, weight, ref, s, q)
         hs = math.sqrt(s)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
                      "phi_interval": (phi_lo, phi_hi),
@@ -699,18 +789,47 @@ class AdaptiveKF:
         q_old = d0.q
         q_moved = np.any(np.abs(q - q_old) > self.redesign_rel * np.maximum(q_old, 1e-300) + 1e-300) and (
             np.any(q > 0) or np.any(q_old > 0))
-        if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or (q_moved and np.max(
+        lf_moved = bool(np.any(q_lf > 0) or np.any(d0.q_lf > 0)) and np.max(
+            np.abs(np.log((q_lf + 1e-300) / (d0.q_lf + 1e-300))), initial=0.0) > math.log1p(0.25)
+        if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or lf_moved or (q_moved and np.max(
                 np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
-            self._redesign(wm, phi, hs, q, ref)
+            self._redesign(wm, phi, hs, q, ref, q_lf)
+
+    def _fit_low_frequency(self, win: np.ndarray, lf_mem: list[np.ndarray], weight: float, unit: StateSpace,
+                           s: float, q_force: np.ndarray) -> np.ndarray:
+        """The low-frequency error intensities q_lf (n_lf,) from the window ``win`` (m, p) and the stored
+        windows ``lf_mem``, over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
+        = Hs² m², ``q_force`` the force model error), each kept where its log-likelihood ratio against
+        zero reaches ``model_error_threshold`` (the same test as the force model error)."""
+        if self._lf_bins is None:
+            return np.zeros(0)
+        m = win.shape[0]
+        key = (id(unit), m)
+        if self._lf_spectra is None or self._lf_spectra[0] != key:
+            E = model_error_inputs(unit, self._E_dofs)
+            R = unit_response(unit, unit.output_rows(self._channels), self._lf_bins.fine,
+                              inputs=np.hstack([unit.G, E]),
+                              intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
+            kern = self._lf_bins.kernel(m)
+            self._lf_spectra = (key, np.stack([smear(kern, R[:, :, a]) for a in range(R.shape[2])]), unit)
+        th = np.concatenate([[s], q_force])
+        B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
+        d_lf, _ = periodogram(win, self._lf_bins)
+        D = np.stack([d_lf] + lf_mem)
+        g = low_frequency_density(self._lf_bins, m, self.lf_corner)
+        q, lr = fit_low_frequency(D, self._Nd, g, self._lf_chan, weight=weight, base=B)
+        self._lf_lr = lr
+        return np.where(lr >= self.model_error_threshold, q, 0.0)
 
     def _unit_of(self, d: _Design) -> StateSpace:
         if self._unit_cache is None or self._unit_cache[0] != (d.wm, d.phi):
             self._unit_cache = ((d.wm, d.phi), self._model(d.wm, d.phi, 1.0))
         return self._unit_cache[1]
 
-    def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace) -> None:
+    def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace,
+                  q_lf: np.ndarray | None = None) -> None:
         self._unit_cache = ((wm, phi), unit)
-        new = self._make_design(wm, phi, hs, q, unit)
+        new = self._make_design(wm, phi, hs, q, unit, q_lf)
         self._design = new
         self._pred_cache = {}
         self.n_redesigns += 1
@@ -755,6 +874,8 @@ class AdaptiveKF:
                 "heading_convention": "|phi|, report (0 = head seas)",
                 "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
                 "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
+                "low_frequency_q": {dof: float(v) for dof, v in zip(self._lf_dofs, d.q_lf)},
+                "low_frequency_loglik_ratio": {dof: float(v) for dof, v in zip(self._lf_dofs, self._lf_lr)},
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "default_guess": dict(self.guess)}
 

@@ -54,7 +54,8 @@ from .kalman import EstimationError
 LOG = logging.getLogger(__name__)
 
 __all__ = ["FrequencyBins", "periodogram", "unit_response", "profile_hs", "SeaLattice", "LatticeFit", "smear",
-           "fit_scale_and_model_error", "profile_scale", "whittle_loglik", "model_error_inputs", "HANN_INFLATION"]
+           "fit_scale_and_model_error", "profile_scale", "whittle_loglik", "model_error_inputs", "HANN_INFLATION",
+           "low_frequency_density", "fit_low_frequency"]
 
 #: variance inflation of a Hann-tapered periodogram (N Σw⁴ / (Σw²)², → 35/18 for large N): the
 #: curvature of the tapered Whittle likelihood overstates the information by this factor
@@ -585,3 +586,74 @@ class SeaLattice:
             if done:
                 break
         return float(self.wm_nodes[i] + x[0]), float(self.phi_nodes[k] + x[1]), float(x[2]), Fi
+
+
+def low_frequency_density(bins: FrequencyBins, m: int, corner_rad_s: float) -> np.ndarray:
+    """g_j (J,): the two-sided density per rad/s, at ``bins.omega`` and smoothed by the Hann spectral
+    window of an ``m``-sample record, of a first-order low-frequency state ẋ = −a x + w (a =
+    ``corner_rad_s``) driven by white noise of unit intensity: |1/(iω + a)|² / 2π."""
+    idx, kap = bins.kernel(m)
+    g = 1.0 / (2.0 * math.pi * (bins.fine ** 2 + corner_rad_s ** 2))
+    return np.sum(kap * g[idx], axis=1)
+
+
+def fit_low_frequency(d: np.ndarray, Nd: np.ndarray, g: np.ndarray, channels: Sequence[int], *, weight: float,
+                      base: np.ndarray | None = None, iters: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Whittle ML of the intensities q_c ≥ 0 of low-frequency error terms, one per channel c of
+    ``channels``, each incoherent with everything else, below the wave band:
+
+        S_j = N + B_j + Σ_c q_c g_j e_c e_cᵀ,
+
+    B the fitted model's own (coherent, rank ≤ its inputs) density there: the waves reach low encounter
+    frequencies in quartering and following seas, and the report's rational sea spectrum has a low-
+    frequency tail that the sway response (no restoring) magnifies.  The test is on the whole spectral
+    matrix: low-frequency motion that the model explains has the model's coherence between channels, an
+    error term does not.
+
+    ``d`` (K, J, p) Fourier coefficients of K segments at the low-frequency bins, ``Nd`` (p,) the noise
+    density, ``g`` (J,) :func:`low_frequency_density`, ``base`` (J, p, p) B (None: 0).  Fisher scoring,
+    projected on q ≥ 0.  Returns (q (r,), the log-likelihood ratio of q against q = 0, ≥ 0)."""
+    ch = np.asarray(channels, dtype=int)
+    r = ch.size
+    J, p = d.shape[1], d.shape[2]
+    I_avg = _averaged_periodogram(d)
+    S0 = np.zeros((J, p, p), dtype=complex) if base is None else np.asarray(base, dtype=complex).copy()
+    S0[:, np.arange(p), np.arange(p)] += np.asarray(Nd, dtype=float)[None, :]
+    g = np.asarray(g, dtype=float)
+
+    def S_of(q):
+        S = S0.copy()
+        S[:, ch, ch] += g[:, None] * q[None, :]
+        return S
+
+    def ll(q):
+        S = S_of(q)
+        _, logdet = np.linalg.slogdet(S)
+        tr = np.real((_inv_small(S) * np.swapaxes(I_avg, 1, 2)).sum(axis=(1, 2)))
+        return -weight * float(np.sum(logdet + tr))
+
+    # start: the per-channel moment estimate of the excess over the model's density
+    ex = np.real(I_avg[:, ch, ch] - S0[:, ch, ch])
+    q = np.maximum(np.sum(g[:, None] * ex, axis=0) / np.sum(g * g), 0.0)
+    l0 = ll(np.zeros(r))
+    best, lbest = np.zeros(r), l0
+    for _ in range(iters):
+        S = S_of(q)
+        Si = _inv_small(S)
+        R = _sandwich(Si, I_avg)
+        grad = weight * np.sum(g[:, None] * np.real(R[:, ch, ch]), axis=0)
+        Sc = Si[:, ch][:, :, ch]  # (J, r, r)
+        Fi = weight * np.einsum("j,jab->ab", g * g, np.abs(Sc) ** 2)
+        try:
+            step = np.linalg.solve(Fi + 1e-12 * np.trace(Fi) * np.eye(r), grad)
+        except np.linalg.LinAlgError:
+            break
+        new = np.maximum(q + step, 0.0)
+        lq = ll(new)
+        if lq > lbest:
+            best, lbest = new, lq
+        done = np.all(np.abs(new - q) <= 1e-7 * (q + 1e-30))
+        q = new
+        if done:
+            break
+    return best, np.full(r, lbest - l0)

@@ -445,3 +445,115 @@ def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path()
     na, nb = sa["consistency"]["nees"], sb["consistency"]["nees"]
     assert "covariance" in na["over"] and na["over"] == nb["over"]
     assert nb["mean"] == pytest.approx(na["mean"], rel=1e-9)
+
+
+# --------------------------------------------------------------------------- model error below the wave band
+def _lf_bins_and_density(n_bins=14):
+    from shipcast.estimation.sea_fit import FrequencyBins, low_frequency_density
+
+    bins = FrequencyBins.make(n=6000, dt=DT, lo=0.005, hi=0.15)
+    assert bins.omega.size == n_bins  # 600-s window: ω_j = 2πj/600 s, j = 1 … 14
+    return bins, low_frequency_density(bins, 6000, 0.02)
+
+
+def _complex_gaussian(rng, S, K):
+    """K independent draws of d ~ CN(0, S_j) per bin: (K, J, p)."""
+    L = np.linalg.cholesky(S)  # (J, p, p)
+    w = (rng.standard_normal((K,) + S.shape[:2]) + 1j * rng.standard_normal((K,) + S.shape[:2])) / math.sqrt(2)
+    return np.einsum("jab,kjb->kja", L, w)
+
+
+def test_fit_low_frequency_recovers_the_intensity_and_ignores_the_models_own_coherent_power():
+    """Synthetic Whittle data (exact complex Gaussian periodogram ordinates, K = 40 windows of 14 bins):
+    S_j = N + B_j + q g_j e_0 e_0ᵀ with B a rank-one coherent density across the three channels, as the
+    report's model puts at low frequency in quartering seas.  (a) q is recovered within 4 of its
+    standard errors from the Fisher information Σ_j K g_j² |S⁻¹_00|²; (b) with q = 0 the fit keeps
+    nothing (ratio below the estimator's threshold 6: P ≈ 1e-3 under the χ̄² law, seeded) although B puts
+    many times the noise in the sway channel — the test of a per-channel fit would have kept it."""
+    from shipcast.estimation.sea_fit import fit_low_frequency
+
+    bins, g = _lf_bins_and_density()
+    rng = np.random.default_rng(5)
+    Nd = np.array([1.4e-3, 3.2e-5, 3.2e-5])
+    u = np.array([1.0, 0.05, 0.01])[None, :] * np.sqrt(50 * Nd[0] * np.exp(-bins.omega / 0.05))[:, None]
+    B = u[:, :, None] * u[:, None, :]  # (J, 3, 3), rank one
+    q = 2e-4  # sway: q g ≈ 28 N at 0.02 rad/s, 4 N at 0.06 rad/s (B: 41 N and 13 N there)
+    S = B + np.diag(Nd)[None]
+    S1 = S.copy()
+    S1[:, 0, 0] += q * g
+    K = 40
+    qh, lr = fit_low_frequency(_complex_gaussian(rng, S1, K), Nd, g, [0, 2], weight=1.0, base=B)
+    se = 1.0 / math.sqrt(K * np.sum(g * g * np.abs(np.linalg.inv(S1)[:, 0, 0]) ** 2))
+    assert abs(qh[0] - q) < 4 * se, (qh, q, se)
+    assert lr[0] > 6
+    qh0, lr0 = fit_low_frequency(_complex_gaussian(rng, S, K), Nd, g, [0, 2], weight=1.0, base=B)
+    assert np.all(B[:, 0, 0] > Nd[0])  # the model's own power dominates the sway noise at these bins
+    assert lr0[0] < 6, (qh0, lr0)
+
+
+def test_low_frequency_states_leave_a_right_model_unchanged(sry):
+    """On the model-consistent record the low-frequency error is never kept (q_lf = 0): its states stay
+    zero and the estimates equal those of the filter without them, to round-off of the larger Riccati
+    solution (rtol 1e-7)."""
+    fin = sry["est"].sea_estimate()
+    assert all(v == 0.0 for v in fin["low_frequency_q"].values()), fin
+    mean, sig, _ = _run(AdaptiveKF(lf_dofs=()), _ctx("sway-roll-yaw", U_SRY), sry["rec"].z)
+    np.testing.assert_allclose(mean, sry["mean"], rtol=1e-7, atol=1e-7 * float(np.abs(sry["mean"]).max()))
+    np.testing.assert_allclose(sig, sry["sig"], rtol=1e-7)
+
+
+def test_a_sway_drift_is_taken_by_the_low_frequency_state():
+    """A drift the report's model lacks (a first-order process, corner 0.02 rad/s, σ 0.3 m: at 0.02 rad/s
+    ~500 times the sensor's noise density) added to the truth's sway and its measurement, 20 min: the
+    low-frequency term is kept, and every DOF's error/σ is in the issue's band [0.85, 1.2] (sampling
+    error ~7 %, as above).  Without the term the filter reads the drift as wave motion and carries it, by
+    the model's sway–yaw coupling, into its yaw estimate: yaw error/σ ≈ 3 (the changing sea's failure)."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=20, seed=11)
+    rng = np.random.default_rng(8)
+    a, sd = 0.02, 0.3
+    phi = math.exp(-a * DT)
+    w = rng.standard_normal(y.shape[0]) * sd * math.sqrt(1 - phi * phi)
+    drift = np.empty(y.shape[0])
+    drift[0] = sd * rng.standard_normal()
+    for k in range(1, drift.size):
+        drift[k] = phi * drift[k - 1] + w[k]
+    y = y.copy()
+    z = rec.z.copy()
+    y[:, 0] += drift
+    z[:, 0] += drift
+    res = {}
+    for label, params in (("lf", {}), ("none", {"lf_dofs": ()})):
+        est = AdaptiveKF(**params)
+        mean, sig, _ = _run(est, _ctx("sway-roll-yaw", U_SRY), z)
+        e = _after_10_min(mean - y)
+        res[label] = (np.sqrt((e**2).mean(0)), np.sqrt(((e / _after_10_min(sig)) ** 2).mean(0)), est.sea_estimate())
+    rms, es, fin = res["lf"]
+    assert fin["low_frequency_q"]["sway"] > 0 and fin["low_frequency_loglik_ratio"]["sway"] > 6
+    assert np.all((es >= 0.85) & (es <= 1.2)), es
+    assert res["none"][1][2] > 2.0, res["none"][1]
+    assert rms[2] < 0.5 * res["none"][0][2], (rms, res["none"][0])
+
+
+def test_prior_matching_is_gated_by_significance_and_resolution():
+    """λ = 1 + (r − 1)·S/(HP⁻Hᵀ) only where r − 1 exceeds 2 of the EWMA's standard errors and the channel
+    resolves it (S/(HP⁻Hᵀ)·SE ≤ 1); elsewhere the innovation ratio itself."""
+    est = AdaptiveKF()
+    est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
+    amp = est._design.amp
+    se = math.sqrt(2 * est._alpha / (2 - est._alpha))
+    assert amp[0] * se <= 1 and amp[1] * se <= 1 and amp[2] * se > 1  # the DD-963 yaw sensor's noise dominates
+    r = np.array([1.0 + 3 * se, 1.0 + 1.5 * se, 1.0 + 3 * se])
+    lam = est._gain_of(r)
+    np.testing.assert_allclose(lam, [1 + 3 * se * amp[0], 1.0, r[2]], rtol=1e-12)
+    est_i = AdaptiveKF(matching="innovation")
+    est_i.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
+    np.testing.assert_allclose(est_i._gain_of(r), r)
+
+
+@pytest.mark.parametrize("params, match", [({"matching": "mehra"}, "matching must be"),
+                                           ({"lf_dofs": "sway"}, "lf_dofs must be a list"),
+                                           ({"lf_band_rad_s": (0.01, 0.3)}, "lf_band_rad_s must lie below"),
+                                           ({"lf_corner_rad_s": 0.0}, "lf_corner_rad_s")])
+def test_bad_model_error_params_name_the_param(params, match):
+    with pytest.raises(EstimatorError, match=match):
+        AdaptiveKF(**params)

@@ -103,6 +103,16 @@ def _positive(name: str, value, unit: str) -> float:
     return v
 
 
+def _inflate(cov: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``cov`` (k, k) with each DOF's variance multiplied by g² (g ≥ 1), the excess added as an error
+    independent of the other DOFs' (the model-error forces are independent per DOF): the σ are g·σ,
+    the correlations fall by 1/(g_i g_j)."""
+    out = cov.copy()
+    idx = np.arange(cov.shape[0])
+    out[idx, idx] *= g * g
+    return out
+
+
 @dataclass(frozen=True)
 class _Design:
     """One steady-state filter at a design point (SI): the model (with the model-error inputs),
@@ -432,7 +442,7 @@ class AdaptiveKF:
         if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
             P = d.filt.P_post if self._steady else self._P
             g = self._inflation()
-            self._cov_cache = (d.C_out @ P @ d.C_out.T) * np.outer(g, g)
+            self._cov_cache = _inflate(d.C_out @ P @ d.C_out.T, g)
             self._sig_cache = np.sqrt(np.maximum(np.diag(self._cov_cache), 0.0))
         if self._dofs_only:
             mean, sig = d.C_out @ self._x, self._sig_cache.copy()
@@ -636,13 +646,15 @@ class AdaptiveKF:
         sig[before] = self._sig_cache
         if cov is not None:
             Gl = G[np.maximum(last, 0)]
-            cov[:] = base[None] * (Gl[:, :, None] * Gl[:, None, :])
+            k = base.shape[0]
+            cov[:] = base[None]
+            cov[:, np.arange(k), np.arange(k)] += np.diag(base)[None] * (Gl * Gl - 1.0)
             cov[before] = self._cov_cache
         Rx = R[np.maximum(last, 0)]
         Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
         if refresh.any():
             g_last = G[last[-1]]
-            self._cov_cache = base * np.outer(g_last, g_last)
+            self._cov_cache = _inflate(base, g_last)
             self._sig_cache = sig[-1].copy()
             self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
         CPhi, psig = self._forecast_rows(horizons_s)

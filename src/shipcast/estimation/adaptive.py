@@ -36,7 +36,12 @@ How (details and measurements in docs/validation_adaptive.md):
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
    Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
    new gain (vectorised) so that the state is the new model's.
-5. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
+5. **σ matching**: each DOF's variance is multiplied by λ of the channel that measures it, from the
+   channel's innovation ratio r (an EWMA of ν²/S over ``matching_s``, restarted at each redesign):
+   λ = 1 + (r − 1)·S/(HP⁻Hᵀ), the prior error that the innovations' excess implies, where r − 1 is
+   significant and the channel resolves it; else λ = max(1, r) (:meth:`AdaptiveKF._gain_of`).  The
+   excess is added as an error independent of the other DOFs' (the correlations fall).
+6. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
    ``integrity_window_s`` exceeds ``integrity_threshold`` or a channel was missing for half of it
    (:class:`~shipcast.estimation.integrity.IntegrityMonitor`; the gross failures, within seconds), or
    when one channel's innovation ratio ν²/S, averaged over ``matching_s`` (300 s), exceeds
@@ -147,8 +152,9 @@ class AdaptiveKF:
     low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
-    ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
-    of the DOF's channel), ``max_heading_sigma_rad`` (15°);
+    ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
+    variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
+    covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (2.5) its significance, ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
     the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
     small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
@@ -178,6 +184,7 @@ class AdaptiveKF:
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
         self.matching = p.pop("matching", "prior")
+        self.matching_z = _positive("matching_z", p.pop("matching_z", 2.5), "")
         if self.matching not in ("innovation", "prior"):
             raise EstimatorError(f"estimator {NAME!r}: param matching must be 'innovation' or 'prior', got {self.matching!r}")
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
@@ -307,6 +314,10 @@ class AdaptiveKF:
                                          threshold=self.integrity_threshold)
         self._out_idx = [ctx.outputs.index(d) for d in self._dofs]
         self._ratio = np.ones(p)
+        # the innovation ratios for σ matching: the same EWMA, restarted at every redesign from the
+        # re-filtered data (:meth:`_redesign`) so that it measures the current design only
+        self._mratio = np.ones(p)
+        self._mratio_k0, self._mratio_n0 = 0, 1.0
         self._channel_alarm = False
         self._me_lr = 0.0
         self._alpha = min(1.0, dt / self.matching_s)
@@ -397,6 +408,7 @@ class AdaptiveKF:
             nis = float(nu @ d.Sinv @ nu)
             # innovation covariance matching, per channel: EWMA of ν_j² / S_jj (1 when consistent)
             self._ratio += self._alpha * (nu * nu * d.Sdiag_inv - self._ratio)
+            self._mratio += self._alpha * (nu * nu * d.Sdiag_inv - self._mratio)
             self._buf[self._n_seen % self._n_win] = z
             used = self._all_used
         else:
@@ -468,26 +480,41 @@ class AdaptiveKF:
         that measures the DOF (1 for a DOF no channel measures, or with ``sigma_matching`` off)."""
         if not self.sigma_matching or self._t < self.matching_s:
             return self._ones
-        r = np.sqrt(np.maximum(self._gain_of(self._ratio), 1.0))
+        r = np.sqrt(np.maximum(self._gain_of(self._mratio, self._n_seen - self._mratio_k0), 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
 
-    def _gain_of(self, ratio: np.ndarray) -> np.ndarray:
+    def _ratio_se(self, k) -> np.ndarray | float:
+        """Standard error of the matching EWMA ``k`` samples after its restart from the mean of
+        ``_mratio_n0`` samples, under a right model (ν²/S has variance 2):
+        √(2[(1 − α)^{2k}/n₀ + α/(2 − α)(1 − (1 − α)^{2k})]); k = None: the EWMA's steady value √(2α/(2 − α))."""
+        a = self._alpha
+        if k is None:
+            return math.sqrt(2.0 * a / (2.0 - a))
+        decay = (1.0 - a) ** (2.0 * np.asarray(k, dtype=float))
+        return np.sqrt(2.0 * (decay / self._mratio_n0 + a / (2.0 - a) * (1.0 - decay)))
+
+    def _gain_of(self, ratio: np.ndarray, k=None) -> np.ndarray:
         """The variance factor λ of each channel's estimate from its innovation ratio r (…, p) (the
         ``matching_s`` EWMA of ν²/S).
 
         ``matching = "prior"`` (covariance matching of the prior error, after Mehra): E[ν²] = HP⁻Hᵀ + R, so an
         excess (r − 1)·S of the innovation variance is an excess of the prediction error, whose variance is
-        then λ = 1 + (r − 1)·S/(HP⁻Hᵀ) times the filter's; applied where it is significant, r − 1 > 2 SE
-        (SE = √(2α/(2 − α)), the EWMA's standard error under a right model, α = Δt/``matching_s``), and only
-        on channels that can resolve it, S/(HP⁻Hᵀ)·SE ≤ 1 (a channel whose noise dominates its innovation,
+        then λ = 1 + (r − 1)·S/(HP⁻Hᵀ) times the filter's; applied where it is significant, r − 1 > z·SE
+        (z = ``matching_z``, 2.5: P ≈ 0.6 % per sample under a right model; 2 over-inflated roll on a
+        20-min ωm-mismatch record, error/σ 0.85, and 3 left the short-crested swell's roll at 1.22)
+        (SE the EWMA's standard error under a right model, :meth:`_ratio_se`: √(2α/(2 − α)) in steady state,
+        α = Δt/``matching_s``, larger ``k`` samples after a redesign restarted it), and only on channels that
+        can resolve it, S/(HP⁻Hᵀ)·SE ≤ 1 (the steady SE) (a channel whose noise dominates its innovation,
         the DD-963 yaw sensor: S/HP⁻Hᵀ ≈ 1500, would turn the EWMA's sampling noise into σ factors of ten);
         elsewhere λ = r, the innovation ratio itself (``matching = "innovation"``)."""
         if self.matching == "innovation":
             return ratio
         amp = self._design.amp
-        se = math.sqrt(2.0 * self._alpha / (2.0 - self._alpha))
-        prior = np.where(ratio - 1.0 > 2.0 * se, 1.0 + (ratio - 1.0) * amp, 1.0)
-        return np.where(amp * se <= 1.0, prior, ratio)
+        se = self._ratio_se(k)
+        if np.ndim(se):
+            se = np.asarray(se)[:, None]
+        prior = np.where(ratio - 1.0 > self.matching_z * se, 1.0 + (ratio - 1.0) * amp, 1.0)
+        return np.where(amp * self._ratio_se(None) <= 1.0, prior, ratio)
 
     def _blas_limit(self):
         """A scope in which BLAS uses ``blas_threads`` threads (see the class docstring)."""
@@ -611,7 +638,9 @@ class AdaptiveKF:
         nu = Z - (Xprev @ f.Phi.T) @ f.H.T
         nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
         a = self._alpha
-        R, _ = lfilter([a], [1.0, a - 1.0], nu * nu * d.Sdiag_inv[None], axis=0, zi=((1.0 - a) * self._ratio)[None])
+        u2 = nu * nu * d.Sdiag_inv[None]
+        R, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self._ratio)[None])
+        Rm, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self._mratio)[None])
         self._buf[(n0 + np.arange(L)) % self._n_win] = Z
         flags, ratios = self._monitor.push_many_complete(nis.tolist())
         # the slow per-channel alarm (hysteresis) from ``matching_s`` on, and the model-error alarm
@@ -627,7 +656,7 @@ class AdaptiveKF:
                 g = g or alarm
             degraded[k] = 1.0 if (g or me_alarm) else 0.0
         self._channel_alarm = alarm
-        self._x, self._ratio = x, R[-1].copy()
+        self._x, self._ratio, self._mratio = x, R[-1].copy(), Rm[-1].copy()
         self._n_seen = n0 + L
         self.n_bulk += L
         self._t = float(t[-1])
@@ -637,7 +666,7 @@ class AdaptiveKF:
         before = last < 0
         base = d.C_out @ f.P_post @ d.C_out.T
         if self.sigma_matching:
-            r = np.sqrt(np.maximum(self._gain_of(R), 1.0))
+            r = np.sqrt(np.maximum(self._gain_of(Rm, n0 + 1 + np.arange(L) - self._mratio_k0), 1.0))
             G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
             G[t < self.matching_s] = 1.0
         else:
@@ -851,10 +880,18 @@ class AdaptiveKF:
         Z = self._window(int(round(self.refilter_s / self._dt)))
         f = new.filt
         F, K = new.F, f.K
-        x = K @ Z[0]
-        for zk in Z[1:]:
-            x = F @ x + K @ zk
+        X = np.empty((Z.shape[0], F.shape[0]))
+        x = X[0] = K @ Z[0]
+        for k in range(1, Z.shape[0]):
+            x = X[k] = F @ x + K @ Z[k]
         self._x = x
+        # the matching EWMA restarts from the new design's innovation ratios over the second half of the
+        # re-filtered data (the first half is the state's transient from x = K z₀)
+        h = Z.shape[0] // 2
+        if h >= 2:
+            nu = Z[h:] - X[h - 1:-1] @ (f.H @ f.Phi).T
+            self._mratio = np.mean(nu * nu * new.Sdiag_inv[None], axis=0)
+            self._mratio_k0, self._mratio_n0 = self._n_seen, float(Z.shape[0] - h)
         self._P = f.P_post.copy()
         self._steady = True
         LOG.debug("adaptive-kf: redesign at t = %.0f s: wm %.3f rad/s, |phi| %.1f deg, Hs %.2f m, q %s", self._t, wm,

@@ -17,6 +17,8 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``seam``      the testbench's own scoring (``run_scenario``) of adaptive-kf by import path.
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
+* ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
+                at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 """
 
 from __future__ import annotations
@@ -338,6 +340,60 @@ def section_change(args, out):
     out["change"] = dict(rows=rows, err_sigma=sa["err_sigma"].tolist(), nees=sa["nees"], resets=r["est"].n_resets)
 
 
+def changing_sea():
+    """The changing sea of ``dd963_sry_changing_sea`` (as section ``change``)."""
+    hs_at = lambda t: 3.0 + 2.0 * (t - 600.0) / 1800.0  # noqa: E731
+    wm_at = lambda t: 0.72 - 0.22 * (t - 600.0) / 1800.0  # noqa: E731
+    return SeaConfig(hs=3.0, wm=0.72, changes=(SeaChange(600.0, 1200.0, hs_at(1200.0), wm_at(1200.0)),
+                                               SeaChange(1200.0, 1500.0, hs_at(1500.0), wm_at(1500.0),
+                                                         heading=math.radians(90.0)),
+                                               SeaChange(1500.0, 2400.0, 5.0, 0.5)))
+
+
+def section_follow(args, out):
+    """Does the changing sea's estimate follow within 5 min?  Under report physics the fitted sea is the
+    model family's best fit, not the truth's sea (section ``physics``), so the reference at each time t is
+    what adaptive-kf reads on a steady record of the sea at t (report physics, 30 min, seed 7): the
+    estimate follows within 5 min where est(t) is nearer ref(t) than ref(t − 5 min)."""
+    sea = changing_sea()
+    z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
+    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
+    marks = (15, 20, 25, 30, 35, 40, 45, 50)
+    ref = {}
+    for m in marks:
+        t = m * 60.0
+        hs, wm = (float(np.ravel(v)[0]) for v in sea.state_at(np.array([t])))
+        ph = float(sea.heading_at(np.array([t]), math.radians(45))[0])
+        if any(abs(hs - ref[k]["sea"][1]) < 1e-9 and abs(wm - ref[k]["sea"][0]) < 1e-9 and abs(ph - ref[k]["sea"][2]) < 1e-9
+               for k in ref):
+            ref[m] = next(ref[k] for k in ref if ref[k]["sea"] == (wm, hs, ph))
+            continue
+        zs, _ = truth_record("sway-roll-yaw", fidelity="report-physics", heading=ph, minutes=30, seed=7,
+                             sea=SeaConfig(hs=hs, wm=wm))
+        x = run_adaptive("sway-roll-yaw", zs)["extras"][-1]
+        ref[m] = dict(sea=(wm, hs, ph), est=(x["sea.wm"], x["sea.hs"], x["sea.heading"]),
+                      crb=(x["sea.wm.sigma"], x["sea.hs.sigma"], x["sea.heading.sigma"]))
+    print("\n### changing sea: the estimate at t against adaptive-kf on a steady record of the sea at t and at t − 5 min "
+          "(report physics, steady records 30 min, seed 7)\n")
+    print("| t (min) | sea at t: ωm, Hs, |φ| | estimate at t | steady at t (± CRB) | steady at t − 5 min | nearer t? ωm, Hs, |φ| |")
+    print("|---|---|---|---|---|---|")
+    rows = []
+    for m in marks[1:]:
+        x = r["extras"][int(m * 600)]
+        est = np.array([x["sea.wm"], x["sea.hs"], x["sea.heading"]])
+        a, b = np.array(ref[m]["est"]), np.array(ref[m - 5]["est"])
+        near = np.abs(est - a) < np.abs(est - b)
+        same = np.isclose(a, b)
+        tag = ", ".join("—" if s_ else ("yes" if n else "no") for n, s_ in zip(near, same))
+        wm, hs, ph = ref[m]["sea"]
+        c = ref[m]["crb"]
+        print(f"| {m} | {wm:.3f}, {hs:.2f}, {math.degrees(ph):.0f} | {est[0]:.3f}, {est[1]:.2f}, {math.degrees(est[2]):.1f} | "
+              f"{a[0]:.3f} ± {c[0]:.3f}, {a[1]:.2f} ± {c[1]:.2f}, {math.degrees(a[2]):.1f} ± {math.degrees(c[2]):.1f} | "
+              f"{b[0]:.3f}, {b[1]:.2f}, {math.degrees(b[2]):.1f} | {tag} |")
+        rows.append(dict(t_min=m, est=est.tolist(), ref=list(a), ref_5min_before=list(b), nearer=near.tolist()))
+    out["follow"] = rows
+
+
 def turn_schedule(sea, heading0, duration_s):
     """The ship's course while the sea's relative heading turns, as the runner gives it
     (``shipcast.testbench.estimators.course_schedule``): the waves' direction is fixed, so
@@ -406,7 +462,7 @@ def section_seam(args, out):
     out["seam"] = res
 
 
-SECTIONS = {"seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+SECTIONS = {"follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

@@ -34,8 +34,11 @@ How (details and measurements in docs/validation_adaptive.md):
    same threshold (for one boundary parameter P(ratio > 6) = P(χ²₁ > 12)/2 ≈ 3e-4).  Without it the
    filter read the drift as wave motion and carried it into its yaw estimate.
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
-   Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
-   new gain (vectorised) so that the state is the new model's.
+   Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``refilter_s`` (240 s) of data with
+   the new gain so that the state is the new model's; the σ-matching EWMA restarts from the new design's
+   innovations over the second half of it (the first half is the state's transient from x = K z₀: with
+   120 s in all, the transient inflated the restart and roll error/σ fell to 0.69 on a 20-min
+   ωm-mismatch record; with 240 s, 0.85).
 5. **σ matching**: each DOF's variance is multiplied by λ of the channel that measures it, from the
    channel's innovation ratio r (an EWMA of ν²/S over ``matching_s``, restarted at each redesign):
    λ = 1 + (r − 1)·S/(HP⁻Hᵀ), the prior error that the innovations' excess implies, where r − 1 is
@@ -149,7 +152,7 @@ class AdaptiveKF:
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
     ``lf_dofs`` (("sway", "yaw")), ``lf_corner_rad_s`` (0.02 rad/s), ``lf_band_rad_s`` ((0.005, 0.15) rad/s) the
-    low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``;
+    low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``; ``refilter_s`` (240 s) the data re-filtered at a redesign;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
@@ -189,7 +192,7 @@ class AdaptiveKF:
             raise EstimatorError(f"estimator {NAME!r}: param matching must be 'innovation' or 'prior', got {self.matching!r}")
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
         self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(1.5)), "rad")
-        self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
+        self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 240.0), "s")
         self.integrity_window_s = _positive("integrity_window_s", p.pop("integrity_window_s", 30.0), "s")
         self.integrity_threshold = _positive("integrity_threshold", p.pop("integrity_threshold", 2.0), "")
         self.channel_threshold = _positive("channel_threshold", p.pop("channel_threshold", 0.10), "")

@@ -302,7 +302,8 @@ class AdaptiveKF:
         self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
         self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
-        self._lf_spectra = None  # ((model id, record length), (J, n_lf, inputs) densities, the model)
+        self._lf_spectra = None  # ((model id, record length), (inputs, J, p, p) densities, the model)
+        self._lf_kernels: dict[int, tuple] = {}  # record length -> (the LF bins' kernel, g)
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
                                          self.guess["hs_m"], np.zeros(len(self._E_dofs)),
@@ -848,19 +849,21 @@ class AdaptiveKF:
         if self._lf_bins is None:
             return np.zeros(0)
         m = win.shape[0]
+        if m not in self._lf_kernels:  # the taper's spectral window and g of a record length: a few lengths only
+            kern = self._lf_bins.kernel(m)
+            self._lf_kernels[m] = (kern, low_frequency_density(self._lf_bins, m, self.lf_corner, kernel=kern))
+        kern, g = self._lf_kernels[m]
         key = (id(unit), m)
         if self._lf_spectra is None or self._lf_spectra[0] != key:
             E = model_error_inputs(unit, self._E_dofs)
             R = unit_response(unit, unit.output_rows(self._channels), self._lf_bins.fine,
                               inputs=np.hstack([unit.G, E]),
                               intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
-            kern = self._lf_bins.kernel(m)
             self._lf_spectra = (key, np.stack([smear(kern, R[:, :, a]) for a in range(R.shape[2])]), unit)
         th = np.concatenate([[s], q_force])
         B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
         d_lf, _ = periodogram(win, self._lf_bins)
         D = np.stack([d_lf] + lf_mem)
-        g = low_frequency_density(self._lf_bins, m, self.lf_corner)
         q, lr = fit_low_frequency(D, self._Nd, g, self._lf_chan, weight=weight, base=B)
         self._lf_lr = lr
         return np.where(lr >= self.model_error_threshold, q, 0.0)
@@ -883,10 +886,11 @@ class AdaptiveKF:
         Z = self._window(int(round(self.refilter_s / self._dt)))
         f = new.filt
         F, K = new.F, f.K
+        KZ = Z @ K.T
         X = np.empty((Z.shape[0], F.shape[0]))
-        x = X[0] = K @ Z[0]
+        x = X[0] = KZ[0]
         for k in range(1, Z.shape[0]):
-            x = X[k] = F @ x + K @ Z[k]
+            x = X[k] = F @ x + KZ[k]
         self._x = x
         # the matching EWMA restarts from the new design's innovation ratios over the second half of the
         # re-filtered data (the first half is the state's transient from x = K z₀)

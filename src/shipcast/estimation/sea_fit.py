@@ -588,11 +588,13 @@ class SeaLattice:
         return float(self.wm_nodes[i] + x[0]), float(self.phi_nodes[k] + x[1]), float(x[2]), Fi
 
 
-def low_frequency_density(bins: FrequencyBins, m: int, corner_rad_s: float) -> np.ndarray:
+def low_frequency_density(bins: FrequencyBins, m: int, corner_rad_s: float,
+                          kernel: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """g_j (J,): the two-sided density per rad/s, at ``bins.omega`` and smoothed by the Hann spectral
-    window of an ``m``-sample record, of a first-order low-frequency state ẋ = −a x + w (a =
-    ``corner_rad_s``) driven by white noise of unit intensity: |1/(iω + a)|² / 2π."""
-    idx, kap = bins.kernel(m)
+    window of an ``m``-sample record (``kernel``: ``bins.kernel(m)`` when already computed), of a
+    first-order low-frequency state ẋ = −a x + w (a = ``corner_rad_s``) driven by white noise of unit
+    intensity: |1/(iω + a)|² / 2π."""
+    idx, kap = bins.kernel(m) if kernel is None else kernel
     g = 1.0 / (2.0 * math.pi * (bins.fine ** 2 + corner_rad_s ** 2))
     return np.sum(kap * g[idx], axis=1)
 

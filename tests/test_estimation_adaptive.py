@@ -535,7 +535,7 @@ def test_a_sway_drift_is_taken_by_the_low_frequency_state():
 
 
 def test_prior_matching_is_gated_by_significance_and_resolution():
-    """λ = 1 + (r − 1)·S/(HP⁻Hᵀ) only where r − 1 exceeds ``matching_z`` (2.5) of the EWMA's standard errors
+    """λ = 1 + (r − 1)·S/(HP⁻Hᵀ) only where r − 1 exceeds ``matching_z`` (3) of the EWMA's standard errors
     and the channel resolves it (S/(HP⁻Hᵀ)·SE ≤ 1); elsewhere the innovation ratio itself.  Just after a
     restart from n₀ samples the standard error is √(2/n₀), and it relaxes to the EWMA's √(2α/(2 − α))."""
     est = AdaptiveKF()
@@ -544,8 +544,8 @@ def test_prior_matching_is_gated_by_significance_and_resolution():
     se = est._ratio_se(None)
     assert se == pytest.approx(math.sqrt(2 * est._alpha / (2 - est._alpha)))
     assert amp[0] * se <= 1 and amp[1] * se <= 1 and amp[2] * se > 1  # the DD-963 yaw sensor's noise dominates
-    r = np.array([1.0 + 3 * se, 1.0 + 2 * se, 1.0 + 3 * se])
-    np.testing.assert_allclose(est._gain_of(r), [1 + 3 * se * amp[0], 1.0, r[2]], rtol=1e-12)
+    r = np.array([1.0 + 4 * se, 1.0 + 2 * se, 1.0 + 4 * se])
+    np.testing.assert_allclose(est._gain_of(r), [1 + (r[0] - 1) * amp[0], 1.0, r[2]], rtol=1e-12)
     est._mratio_n0 = 600.0
     assert est._ratio_se(0) == pytest.approx(math.sqrt(2 / 600)) and est._ratio_se(10**7) == pytest.approx(se)
     # right after a restart from 600 samples the same excess is not significant

@@ -147,7 +147,7 @@ class AdaptiveKF(BatchPath):
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
     variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
-    covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (2.5) its significance, ``max_heading_sigma_rad`` (15°);
+    covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
     the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
     small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
@@ -179,7 +179,7 @@ class AdaptiveKF(BatchPath):
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
         self.matching = p.pop("matching", "prior")
-        self.matching_z = _positive("matching_z", p.pop("matching_z", 2.5), "")
+        self.matching_z = _positive("matching_z", p.pop("matching_z", 3.0), "")
         if self.matching not in ("innovation", "prior"):
             raise EstimatorError(f"estimator {NAME!r}: param matching must be 'innovation' or 'prior', got {self.matching!r}")
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
@@ -496,8 +496,9 @@ class AdaptiveKF(BatchPath):
         ``matching = "prior"`` (covariance matching of the prior error, after Mehra): E[ν²] = HP⁻Hᵀ + R, so an
         excess (r − 1)·S of the innovation variance is an excess of the prediction error, whose variance is
         then λ = 1 + (r − 1)·S/(HP⁻Hᵀ) times the filter's; applied where it is significant, r − 1 > z·SE
-        (z = ``matching_z``, 2.5: P ≈ 0.6 % per sample under a right model; 2 over-inflated roll on a
-        20-min ωm-mismatch record, error/σ 0.85, and 3 left the short-crested swell's roll at 1.22)
+        (z = ``matching_z``, 3: P ≈ 0.13 % per sample under a right model.  Measured, roll error/σ on the
+        20-min ωm-mismatch record through the runner / on the short-crested swell: z = 2: 0.75 / 1.16;
+        2.5: 0.85 / 1.20; 3: 0.94 / 1.20; 3.5: 1.02 / 1.22; 4.5: 1.04 / 1.24)
         (SE the EWMA's standard error under a right model, :meth:`_ratio_se`: √(2α/(2 − α)) in steady state,
         α = Δt/``matching_s``, larger ``k`` samples after a redesign restarted it), and only on channels that
         can resolve it, S/(HP⁻Hᵀ)·SE ≤ 1 (the steady SE) (a channel whose noise dominates its innovation,

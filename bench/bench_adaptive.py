@@ -17,6 +17,7 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``seam``      the testbench's own scoring (``run_scenario``) of adaptive-kf by import path.
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
+* ``compare``   adaptive-kf's rows of docs/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
 * ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
                 at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 """
@@ -462,7 +463,28 @@ def section_seam(args, out):
     out["seam"] = res
 
 
-SECTIONS = {"follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+def section_compare(args, out):
+    """adaptive-kf's rows of docs/validation_estimators.md: ``bench/compare_estimators.py``'s scenarios and
+    settings, with report-kf (and oracle where that script runs it) beside it, scored over t ≥ 1800 s, the
+    common window of that page (set there by the ``identified`` estimator's ``ready_after_s``)."""
+    from dataclasses import replace
+
+    from compare_estimators import MRU, SCENARIOS, mru_variant
+    from shipcast.cli.compare import table
+    from shipcast.testbench.compare import compare_scenario
+    from shipcast.testbench.scenario import load_scenario
+
+    for name in SCENARIOS + [f"{m}_mru" for m in MRU]:
+        scn = mru_variant(name[:-4]) if name.endswith("_mru") else load_scenario(name)
+        scn = replace(scn, truth=replace(scn.truth, duration_s=3600.0),
+                      scoring=replace(scn.scoring, skip_s=max(scn.scoring.skip_s, 1800.0)))
+        names = ["report-kf", "adaptive-kf"]
+        if scn.truth.fidelity == "model-consistent":
+            names = ["report-kf", "oracle", "adaptive-kf"] if "wm_mismatch" not in name else names + ["oracle"]
+        print(table(compare_scenario(scn, names)), flush=True)
+
+
+SECTIONS = {"compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

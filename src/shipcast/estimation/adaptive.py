@@ -38,7 +38,7 @@ How (details and measurements in docs/validation_adaptive.md):
    the new gain so that the state is the new model's; the σ-matching EWMA restarts from the new design's
    innovations over the second half of it (the first half is the state's transient from x = K z₀: with
    120 s in all, the transient inflated the restart and roll error/σ fell to 0.69 on a 20-min
-   ωm-mismatch record; with 240 s, 0.85).
+   ωm-mismatch record; with 240 s, 0.85, both at ``matching_z`` 2.5).
 5. **σ matching**: each DOF's variance is multiplied by λ of the channel that measures it, from the
    channel's innovation ratio r (an EWMA of ν²/S over ``matching_s``, restarted at each redesign):
    λ = 1 + (r − 1)·S/(HP⁻Hᵀ), the prior error that the innovations' excess implies, where r − 1 is

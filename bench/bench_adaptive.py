@@ -17,6 +17,9 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``seam``      the testbench's own scoring (``run_scenario``) of adaptive-kf by import path.
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
+* ``compare``   adaptive-kf's rows of docs/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
+* ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
+                at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import numpy as np
 
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
-from shipcast.estimation.protocol import EstimatorContext
+from shipcast.estimation.protocol import EstimatorContext, Schedule
 from shipcast.models import build_model
 from shipcast.truth import simulate
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
@@ -57,17 +60,17 @@ class CountingVessel:
         return m
 
 
-def ctx_for(group, vessel):
+def ctx_for(group, vessel, schedule=None):
     dofs = DOFS[group]
     V = report_noise(group)
     return EstimatorContext(channels=dofs, channel_units={}, noise_variance={c: V[c] / DT for c in dofs}, dt_s=DT,
-                            outputs=dofs, group=group, speed_m_s=U[group], vessel_object=vessel)
+                            outputs=dofs, group=group, speed_m_s=U[group], vessel_object=vessel, schedule=schedule)
 
 
-def run_adaptive(group, z, *, predict=False, **params):
+def run_adaptive(group, z, *, predict=False, schedule=None, **params):
     vessel = CountingVessel()
     est = AdaptiveKF(**params)
-    est.start(ctx_for(group, vessel), rng=np.random.default_rng(0))
+    est.start(ctx_for(group, vessel, schedule), rng=np.random.default_rng(0))
     N, k = z.shape[0], len(DOFS[group])
     mean, cov = np.empty((N, k)), np.empty((N, k, k))
     extras = []
@@ -316,7 +319,7 @@ def section_change(args, out):
                                                         heading=math.radians(90.0)),
                                               SeaChange(1500.0, 2400.0, 5.0, 0.5)))
     z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
-    r = run_adaptive("sway-roll-yaw", z)
+    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
     t = np.arange(z.shape[0]) * DT
     hs_t, wm_t = sea.state_at(t)
     ph_t = sea.heading_at(t, math.radians(45))
@@ -336,6 +339,71 @@ def section_change(args, out):
     print(f"\nerror/σ {fmt(sa['err_sigma'])}, NEES {sa['nees']:.2f} (dof 3); sea changes detected "
           f"{r['est'].n_resets}; integrity flagged {np.mean([x['integrity'] for x in ex]):.3f} of the samples")
     out["change"] = dict(rows=rows, err_sigma=sa["err_sigma"].tolist(), nees=sa["nees"], resets=r["est"].n_resets)
+
+
+def changing_sea():
+    """The changing sea of ``dd963_sry_changing_sea`` (as section ``change``)."""
+    hs_at = lambda t: 3.0 + 2.0 * (t - 600.0) / 1800.0  # noqa: E731
+    wm_at = lambda t: 0.72 - 0.22 * (t - 600.0) / 1800.0  # noqa: E731
+    return SeaConfig(hs=3.0, wm=0.72, changes=(SeaChange(600.0, 1200.0, hs_at(1200.0), wm_at(1200.0)),
+                                               SeaChange(1200.0, 1500.0, hs_at(1500.0), wm_at(1500.0),
+                                                         heading=math.radians(90.0)),
+                                               SeaChange(1500.0, 2400.0, 5.0, 0.5)))
+
+
+def section_follow(args, out):
+    """Does the changing sea's estimate follow within 5 min?  Under report physics the fitted sea is the
+    model family's best fit, not the truth's sea (section ``physics``), so the reference at each time t is
+    what adaptive-kf reads on a steady record of the sea at t (report physics, 30 min, seed 7): the
+    estimate follows within 5 min where est(t) is nearer ref(t) than ref(t − 5 min)."""
+    sea = changing_sea()
+    z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
+    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
+    marks = (15, 20, 25, 30, 35, 40, 45, 50)
+    ref = {}
+    for m in marks:
+        t = m * 60.0
+        hs, wm = (float(np.ravel(v)[0]) for v in sea.state_at(np.array([t])))
+        ph = float(sea.heading_at(np.array([t]), math.radians(45))[0])
+        if any(abs(hs - ref[k]["sea"][1]) < 1e-9 and abs(wm - ref[k]["sea"][0]) < 1e-9 and abs(ph - ref[k]["sea"][2]) < 1e-9
+               for k in ref):
+            ref[m] = next(ref[k] for k in ref if ref[k]["sea"] == (wm, hs, ph))
+            continue
+        zs, _ = truth_record("sway-roll-yaw", fidelity="report-physics", heading=ph, minutes=30, seed=7,
+                             sea=SeaConfig(hs=hs, wm=wm))
+        x = run_adaptive("sway-roll-yaw", zs)["extras"][-1]
+        ref[m] = dict(sea=(wm, hs, ph), est=(x["sea.wm"], x["sea.hs"], x["sea.heading"]),
+                      crb=(x["sea.wm.sigma"], x["sea.hs.sigma"], x["sea.heading.sigma"]))
+    print("\n### changing sea: the estimate at t against adaptive-kf on a steady record of the sea at t and at t − 5 min "
+          "(report physics, steady records 30 min, seed 7)\n")
+    print("| t (min) | sea at t: ωm, Hs, |φ| | estimate at t | steady at t (± CRB) | steady at t − 5 min | nearer t? ωm, Hs, |φ| |")
+    print("|---|---|---|---|---|---|")
+    rows = []
+    for m in marks[1:]:
+        x = r["extras"][int(m * 600)]
+        est = np.array([x["sea.wm"], x["sea.hs"], x["sea.heading"]])
+        a, b = np.array(ref[m]["est"]), np.array(ref[m - 5]["est"])
+        near = np.abs(est - a) < np.abs(est - b)
+        same = np.isclose(a, b)
+        tag = ", ".join("—" if s_ else ("yes" if n else "no") for n, s_ in zip(near, same))
+        wm, hs, ph = ref[m]["sea"]
+        c = ref[m]["crb"]
+        print(f"| {m} | {wm:.3f}, {hs:.2f}, {math.degrees(ph):.0f} | {est[0]:.3f}, {est[1]:.2f}, {math.degrees(est[2]):.1f} | "
+              f"{a[0]:.3f} ± {c[0]:.3f}, {a[1]:.2f} ± {c[1]:.2f}, {math.degrees(a[2]):.1f} ± {math.degrees(c[2]):.1f} | "
+              f"{b[0]:.3f}, {b[1]:.2f}, {math.degrees(b[2]):.1f} | {tag} |")
+        rows.append(dict(t_min=m, est=est.tolist(), ref=list(a), ref_5min_before=list(b), nearer=near.tolist()))
+    out["follow"] = rows
+
+
+def turn_schedule(sea, heading0, duration_s):
+    """The ship's course while the sea's relative heading turns, as the runner gives it
+    (``shipcast.testbench.estimators.course_schedule``): the waves' direction is fixed, so
+    course(t) − course(0) = −(φ(t) − φ(0)); speed constant."""
+    knots = sorted({0.0, duration_s} | {c.t_start for c in sea.changes if c.heading is not None}
+                   | {c.t_end for c in sea.changes if c.heading is not None})
+    t = np.array(knots)
+    phi = sea.heading_at(t, heading0)
+    return Schedule(t_s=t, speed_m_s=np.full(t.shape, U["sway-roll-yaw"]), course_rad=-(phi - phi[0]))
 
 
 def section_farprior(args, out):
@@ -395,7 +463,28 @@ def section_seam(args, out):
     out["seam"] = res
 
 
-SECTIONS = {"seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+def section_compare(args, out):
+    """adaptive-kf's rows of docs/validation_estimators.md: ``bench/compare_estimators.py``'s scenarios and
+    settings, with report-kf (and oracle where that script runs it) beside it, scored over t ≥ 1800 s, the
+    common window of that page (set there by the ``identified`` estimator's ``ready_after_s``)."""
+    from dataclasses import replace
+
+    from compare_estimators import MRU, SCENARIOS, mru_variant
+    from shipcast.cli.compare import table
+    from shipcast.testbench.compare import compare_scenario
+    from shipcast.testbench.scenario import load_scenario
+
+    for name in SCENARIOS + [f"{m}_mru" for m in MRU]:
+        scn = mru_variant(name[:-4]) if name.endswith("_mru") else load_scenario(name)
+        scn = replace(scn, truth=replace(scn.truth, duration_s=3600.0),
+                      scoring=replace(scn.scoring, skip_s=max(scn.scoring.skip_s, 1800.0)))
+        names = ["report-kf", "adaptive-kf"]
+        if scn.truth.fidelity == "model-consistent":
+            names = ["report-kf", "oracle", "adaptive-kf"] if "wm_mismatch" not in name else names + ["oracle"]
+        print(table(compare_scenario(scn, names)), flush=True)
+
+
+SECTIONS = {"compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

@@ -21,14 +21,30 @@ How (details and measurements in docs/validation_adaptive.md):
 3. **Model error**: at the fitted design point, white force noise of intensity q_d ≥ 0 per DOF
    (:func:`~shipcast.estimation.sea_fit.model_error_inputs`) is fitted by the same likelihood, jointly
    with Hs, and kept only where its log-likelihood ratio against Hs alone exceeds
-   ``model_error_threshold`` (30: the Whittle approximations give ratios up to ~12 on model-consistent
-   records, docs/validation_adaptive.md).  Where the model is right q = 0 and the filter is the matched
-   one; where it is not, the fitted q enlarges the filter's covariance and gain to what the measured
-   spectra support.
+   ``model_error_threshold`` (6: under a right model twice the ratio of this boundary test is
+   asymptotically a χ̄² mixture of χ²₀…χ²₃ with weights 1/8, 3/8, 3/8, 1/8, so P(ratio > 6) ≈ 2e-3 per
+   fit; the largest ratio over twelve model-consistent hours was 3.6, docs/validation_adaptive.md).
+   Where the model is right q = 0 and the filter is the matched one; where it is not, the fitted q
+   enlarges the filter's covariance and gain to what the measured spectra support.
+   **Below the wave band** (``lf_band_rad_s``, 0.005–0.15 rad/s, where the report's model has no power)
+   the truth's sway and yaw can drift (second-order and nonlinear forces the model lacks).  One
+   first-order state per DOF of ``lf_dofs`` (sway, yaw; ẋ = −a x + w, a = ``lf_corner_rad_s`` 0.02 rad/s,
+   added to the DOF's output) takes it, its intensity fitted channel by channel by the Whittle likelihood
+   of the low-frequency bins (:func:`~shipcast.estimation.sea_fit.fit_low_frequency`) and kept under the
+   same threshold (for one boundary parameter P(ratio > 6) = P(χ²₁ > 12)/2 ≈ 3e-4).  Without it the
+   filter read the drift as wave motion and carried it into its yaw estimate.
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
-   Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``window_s``/2 of data with the
-   new gain (vectorised) so that the state is the new model's.
-5. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
+   Hs or q, or ``redesign_phi_rad`` in |φ|), and re-filter the last ``refilter_s`` (240 s) of data with
+   the new gain so that the state is the new model's; the σ-matching EWMA restarts from the new design's
+   innovations over the second half of it (the first half is the state's transient from x = K z₀: with
+   120 s in all, the transient inflated the restart and roll error/σ fell to 0.69 on a 20-min
+   ωm-mismatch record; with 240 s, 0.85, both at ``matching_z`` 2.5).
+5. **σ matching**: each DOF's variance is multiplied by λ of the channel that measures it, from the
+   channel's innovation ratio r (an EWMA of ν²/S over ``matching_s``, restarted at each redesign):
+   λ = 1 + (r − 1)·S/(HP⁻Hᵀ), the prior error that the innovations' excess implies, where r − 1 is
+   significant and the channel resolves it; else λ = max(1, r) (:meth:`AdaptiveKF._gain_of`).  The
+   excess is added as an error independent of the other DOFs' (the correlations fall).
+6. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
    ``integrity_window_s`` exceeds ``integrity_threshold`` or a channel was missing for half of it
    (:class:`~shipcast.estimation.integrity.IntegrityMonitor`; the gross failures, within seconds), or
    when one channel's innovation ratio ν²/S, averaged over ``matching_s`` (300 s), exceeds
@@ -62,16 +78,17 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.signal import lfilter
 from threadpoolctl import ThreadpoolController
 
 from ..statespace import StateSpace
 from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
-from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .adaptive_batch import BatchPath, inflate_variances
 from .integrity import IntegrityMonitor
-from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error,
-                      model_error_inputs, periodogram, profile_scale, smear, unit_response, whittle_loglik)
+from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
+                      fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
+                      profile_scale, smear, unit_response, whittle_loglik)
 
 LOG = logging.getLogger(__name__)
 
@@ -110,9 +127,11 @@ class _Design:
     Sdiag_inv: np.ndarray  # 1 / diag(S)
     C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
+    q_lf: np.ndarray  # (n_lf,) intensities of the low-frequency error states
+    amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
 
 
-class AdaptiveKF:
+class AdaptiveKF(BatchPath):
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
     ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
@@ -121,11 +140,14 @@ class AdaptiveKF:
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
-    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (30); ``redesign_rel``, ``redesign_phi_rad``;
+    ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
+    ``lf_dofs`` (("sway", "yaw")), ``lf_corner_rad_s`` (0.02 rad/s), ``lf_band_rad_s`` ((0.005, 0.15) rad/s) the
+    low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``; ``refilter_s`` (240 s) the data re-filtered at a redesign;
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
-    ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: σ × √max(1, ν²/S)
-    of the DOF's channel), ``max_heading_sigma_rad`` (15°);
+    ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
+    variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
+    covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
     the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
     small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
@@ -133,6 +155,8 @@ class AdaptiveKF:
     was 225–247 µs per measurement with the default 2 threads against 39–45 µs with 1 (bench cost
     section).  The limit is scoped (threadpoolctl, restored on exit) and process-wide while it holds.
     """
+
+    _estimator_name = NAME
 
     def __init__(self, **params: Any):
         p = dict(params)
@@ -151,17 +175,31 @@ class AdaptiveKF:
         self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
         self.model_error = bool(p.pop("model_error", True))
-        self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 30.0), "")
+        self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
         self.sigma_matching = bool(p.pop("sigma_matching", True))
+        self.matching = p.pop("matching", "prior")
+        self.matching_z = _positive("matching_z", p.pop("matching_z", 3.0), "")
+        if self.matching not in ("innovation", "prior"):
+            raise EstimatorError(f"estimator {NAME!r}: param matching must be 'innovation' or 'prior', got {self.matching!r}")
         self.redesign_rel = _positive("redesign_rel", p.pop("redesign_rel", 0.03), "")
         self.redesign_phi = _positive("redesign_phi_rad", p.pop("redesign_phi_rad", math.radians(1.5)), "rad")
-        self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 120.0), "s")
+        self.refilter_s = _positive("refilter_s", p.pop("refilter_s", 240.0), "s")
         self.integrity_window_s = _positive("integrity_window_s", p.pop("integrity_window_s", 30.0), "s")
         self.integrity_threshold = _positive("integrity_threshold", p.pop("integrity_threshold", 2.0), "")
         self.channel_threshold = _positive("channel_threshold", p.pop("channel_threshold", 0.10), "")
         self.integrity_model_error_lr = _positive("integrity_model_error_lr",
                                                   p.pop("integrity_model_error_lr", 100.0), "")
+        lf = p.pop("lf_dofs", ("sway", "yaw"))
+        if isinstance(lf, str) or not all(isinstance(x, str) for x in lf):
+            raise EstimatorError(f"estimator {NAME!r}: param lf_dofs must be a list of DOF names, got {lf!r}")
+        self.lf_dofs = tuple(lf)
+        self.lf_corner = _positive("lf_corner_rad_s", p.pop("lf_corner_rad_s", 0.02), "rad/s")
+        lfb = p.pop("lf_band_rad_s", (0.005, 0.15))
+        self.lf_band = (_positive("lf_band_rad_s[0]", lfb[0], "rad/s"), _positive("lf_band_rad_s[1]", lfb[1], "rad/s"))
+        if self.lf_band[1] > self.band[0]:
+            raise EstimatorError(f"estimator {NAME!r}: param lf_band_rad_s must lie below band_rad_s "
+                                 f"({self.band[0]} rad/s), got {lfb!r}")
         self.max_heading_sigma = _positive("max_heading_sigma_rad", p.pop("max_heading_sigma_rad", math.radians(15.0)),
                                            "rad")
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
@@ -225,12 +263,25 @@ class AdaptiveKF:
         self._n_win = max(int(round(self.window_s / dt)), 16)
         self._bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.band[0], hi=self.band[1],
                                         min_samples=int(round(self.first_fit_s / dt)))
+        # the low-frequency error states: measured DOFs among ``lf_dofs``, fitted below the wave band
+        self._lf_dofs = tuple(d for d in self.lf_dofs if d in self._channels and d in self._dofs)
+        self._lf_bins = None
+        if self._lf_dofs:
+            try:
+                self._lf_bins = FrequencyBins.make(n=self._n_win, dt=dt, lo=self.lf_band[0], hi=self.lf_band[1],
+                                                   min_samples=int(round(self.first_fit_s / dt)))
+            except Exception as exc:  # noqa: BLE001 - too few low-frequency bins in this window: no LF states
+                LOG.info("adaptive-kf: no low-frequency error states (%s)", exc)
+                self._lf_dofs = ()
+        self._lf_chan = np.array([self._channels.index(d) for d in self._lf_dofs], dtype=int)
+        self._lf_lr = np.zeros(len(self._lf_dofs))
         self._lattice = SeaLattice(build=lambda w, f: self._model(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
                                    bins=self._bins, noise_density=self._Nd, wm_nodes=wm_nodes, phi_nodes=phi_nodes)
         # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
         self._buf = np.zeros((self._n_win, len(self._channels)))
         self._n_seen = 0
         self._segments: list[tuple[float, np.ndarray]] = []  # (end time s, Fourier coefficients (J, p))
+        self._lf_segments: list[np.ndarray] = []  # the same windows' low-frequency coefficients
         self._memory_start = -math.inf
         self._next_segment = self.window_s
         self._next_fit = self.first_fit_s
@@ -243,9 +294,12 @@ class AdaptiveKF:
         self.n_bulk = 0  # samples filtered by update_many's bulk path
         self._unit_cache = None
         self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
+        self._lf_spectra = None  # ((model id, record length), (inputs, J, p, p) densities, the model)
+        self._lf_kernels: dict[int, tuple] = {}  # record length -> (the LF bins' kernel, g)
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
-                                         self.guess["hs_m"], np.zeros(len(self._E_dofs)))
+                                         self.guess["hs_m"], np.zeros(len(self._E_dofs)),
+                                         q_lf=np.zeros(len(self._lf_dofs)))
         self._x = np.zeros(self._design.model.n_states)
         self._P = self._design.filt.X.copy()
         self._steady = False
@@ -256,6 +310,10 @@ class AdaptiveKF:
                                          threshold=self.integrity_threshold)
         self._out_idx = [ctx.outputs.index(d) for d in self._dofs]
         self._ratio = np.ones(p)
+        # the innovation ratios for σ matching: the same EWMA, restarted at every redesign from the
+        # re-filtered data (:meth:`_redesign`) so that it measures the current design only
+        self._mratio = np.ones(p)
+        self._mratio_k0, self._mratio_n0 = 0, 1.0
         self._channel_alarm = False
         self._me_lr = 0.0
         self._alpha = min(1.0, dt / self.matching_s)
@@ -287,20 +345,41 @@ class AdaptiveKF:
         return self._vessel.filter_model(self._group, speed_m_s=float(self._ctx.speed_m_s), heading_rad=float(phi),
                                          hs_m=float(hs), wm_rad_s=float(wm))
 
-    def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None) -> _Design:
+    def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
+                     q_lf: np.ndarray | None = None) -> _Design:
+        """The steady filter at (ωm rad/s, |φ| rad, Hs m) with model-error force intensities ``q`` and the
+        low-frequency error states' intensities ``q_lf`` (None: the current design's).  The model is the
+        vessel's, augmented by one first-order state lf.<dof> per DOF of ``lf_dofs`` (ẋ = −a x + w, added to
+        the DOF's output; a = ``lf_corner_rad_s``): with q_lf = 0 it stays zero and the filter is the
+        vessel model's own."""
         base = self._model(wm, phi, 1.0) if unit is None else unit
+        if q_lf is None:
+            q_lf = self._design.q_lf if getattr(self, "_design", None) is not None else np.zeros(len(self._lf_dofs))
+        q_lf = np.maximum(np.asarray(q_lf, dtype=float), 0.0)
         E = model_error_inputs(base, self._E_dofs)
-        G = np.hstack([base.G, E])
-        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)))
-        model = StateSpace(A=base.A, G=G, W=W, C=base.C, state_names=base.state_names, output_names=base.output_names,
-                           output_units=base.output_units, group=base.group, blocks=base.blocks,
-                           meta={**dict(base.meta), "hs": hs, "model_error_q": [float(v) for v in q]})
+        n, r, m = base.n_states, base.G.shape[1] + E.shape[1], len(self._lf_dofs)
+        A = sla.block_diag(base.A, -self.lf_corner * np.eye(m))
+        G = np.zeros((n + m, r + m))
+        G[:n, :r] = np.hstack([base.G, E])
+        G[n:, r:] = np.eye(m)
+        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)), np.diag(q_lf))
+        C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
+        for j, dof in enumerate(self._lf_dofs):
+            C[base.output_index(dof), n + j] = 1.0
+        blocks = dict(base.blocks)
+        if m:
+            blocks["low_frequency"] = slice(n, n + m)
+        model = StateSpace(A=A, G=G, W=W, C=C, state_names=tuple(base.state_names) + tuple(f"lf.{d}" for d in self._lf_dofs),
+                           output_names=base.output_names, output_units=base.output_units, group=base.group,
+                           blocks=blocks, meta={**dict(base.meta), "hs": hs, "model_error_q": [float(v) for v in q],
+                                                "low_frequency_q": [float(v) for v in q_lf]})
         filt = design_discrete(model, measured=self._channels, V=np.diag(self._Rd * self._dt), dt=self._dt)
         K, Pp, S = filt.steady_gain(np.ones(len(self._channels), dtype=bool))
         C_out = model.output_rows(self._dofs)
         return _Design(wm=wm, phi=phi, hs=hs, q=np.asarray(q, dtype=float).copy(), model=model, filt=filt,
                        F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
-                       out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out))
+                       out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out), q_lf=q_lf.copy(),
+                       amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
 
     # ------------------------------------------------------------------ per sample
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -325,6 +404,7 @@ class AdaptiveKF:
             nis = float(nu @ d.Sinv @ nu)
             # innovation covariance matching, per channel: EWMA of ν_j² / S_jj (1 when consistent)
             self._ratio += self._alpha * (nu * nu * d.Sdiag_inv - self._ratio)
+            self._mratio += self._alpha * (nu * nu * d.Sdiag_inv - self._mratio)
             self._buf[self._n_seen % self._n_win] = z
             used = self._all_used
         else:
@@ -370,7 +450,7 @@ class AdaptiveKF:
         if self._n_seen % 10 == 0 or not self._steady or self._sig_cache is None:
             P = d.filt.P_post if self._steady else self._P
             g = self._inflation()
-            self._cov_cache = (d.C_out @ P @ d.C_out.T) * np.outer(g, g)
+            self._cov_cache = inflate_variances(d.C_out @ P @ d.C_out.T, g)
             self._sig_cache = np.sqrt(np.maximum(np.diag(self._cov_cache), 0.0))
         if self._dofs_only:
             mean, sig = d.C_out @ self._x, self._sig_cache.copy()
@@ -396,8 +476,42 @@ class AdaptiveKF:
         that measures the DOF (1 for a DOF no channel measures, or with ``sigma_matching`` off)."""
         if not self.sigma_matching or self._t < self.matching_s:
             return self._ones
-        r = np.sqrt(np.maximum(self._ratio, 1.0))
+        r = np.sqrt(np.maximum(self._gain_of(self._mratio, self._n_seen - self._mratio_k0), 1.0))
         return np.where(self._dof_chan >= 0, r[np.maximum(self._dof_chan, 0)], 1.0)
+
+    def _ratio_se(self, k) -> np.ndarray | float:
+        """Standard error of the matching EWMA ``k`` samples after its restart from the mean of
+        ``_mratio_n0`` samples, under a right model (ν²/S has variance 2):
+        √(2[(1 − α)^{2k}/n₀ + α/(2 − α)(1 − (1 − α)^{2k})]); k = None: the EWMA's steady value √(2α/(2 − α))."""
+        a = self._alpha
+        if k is None:
+            return math.sqrt(2.0 * a / (2.0 - a))
+        decay = (1.0 - a) ** (2.0 * np.asarray(k, dtype=float))
+        return np.sqrt(2.0 * (decay / self._mratio_n0 + a / (2.0 - a) * (1.0 - decay)))
+
+    def _gain_of(self, ratio: np.ndarray, k=None) -> np.ndarray:
+        """The variance factor λ of each channel's estimate from its innovation ratio r (…, p) (the
+        ``matching_s`` EWMA of ν²/S).
+
+        ``matching = "prior"`` (covariance matching of the prior error, after Mehra): E[ν²] = HP⁻Hᵀ + R, so an
+        excess (r − 1)·S of the innovation variance is an excess of the prediction error, whose variance is
+        then λ = 1 + (r − 1)·S/(HP⁻Hᵀ) times the filter's; applied where it is significant, r − 1 > z·SE
+        (z = ``matching_z``, 3: P ≈ 0.13 % per sample under a right model.  Measured, roll error/σ on the
+        20-min ωm-mismatch record through the runner / on the short-crested swell: z = 2: 0.75 / 1.16;
+        2.5: 0.85 / 1.20; 3: 0.94 / 1.20; 3.5: 1.02 / 1.22; 4.5: 1.04 / 1.24)
+        (SE the EWMA's standard error under a right model, :meth:`_ratio_se`: √(2α/(2 − α)) in steady state,
+        α = Δt/``matching_s``, larger ``k`` samples after a redesign restarted it), and only on channels that
+        can resolve it, S/(HP⁻Hᵀ)·SE ≤ 1 (the steady SE) (a channel whose noise dominates its innovation,
+        the DD-963 yaw sensor: S/HP⁻Hᵀ ≈ 1500, would turn the EWMA's sampling noise into σ factors of ten);
+        elsewhere λ = r, the innovation ratio itself (``matching = "innovation"``)."""
+        if self.matching == "innovation":
+            return ratio
+        amp = self._design.amp
+        se = self._ratio_se(k)
+        if np.ndim(se):
+            se = np.asarray(se)[:, None]
+        prior = np.where(ratio - 1.0 > self.matching_z * se, 1.0 + (ratio - 1.0) * amp, 1.0)
+        return np.where(amp * self._ratio_se(None) <= 1.0, prior, ratio)
 
     def _blas_limit(self):
         """A scope in which BLAS uses ``blas_threads`` threads (see the class docstring)."""
@@ -446,148 +560,6 @@ class AdaptiveKF:
         sigma[:, self._out_idx] = sig
         return Forecast(mean=mean, sigma=sigma)
 
-    # ------------------------------------------------------------------ the batch path
-    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
-        """``len(t_s)`` calls of :meth:`update` each followed by :meth:`predict` (``horizons_s``), in one call.
-
-        ``t_s`` (N,) s, ``Z`` (N, p) SI (NaN = missing).  Runs of complete samples in steady state with
-        no fit or stored window due are filtered in bulk (:meth:`_steady_run`: the same recursion, the
-        per-sample bookkeeping vectorised); every other sample goes through :meth:`update` itself.
-        Equal to the per-sample path to round-off (``tests/test_estimation_adaptive.py``)."""
-        if self._ctx is None:
-            raise EstimatorError(f"estimator {NAME!r}: update_many before start")
-        t = np.asarray(t_s, dtype=float).reshape(-1)
-        Z = np.asarray(Z, dtype=float)
-        N = t.size
-        if Z.shape != (N,) + self._zshape:
-            raise EstimatorError(f"estimator {NAME!r}: update_many needs Z of shape ({N}, {self._zshape[0]}), "
-                                 f"got {Z.shape}")
-        H = np.atleast_1d(np.asarray(horizons_s, dtype=float)).size
-        k = self._n_out
-        mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
-        pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
-        extras: dict[str, np.ndarray] = {}
-        cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
-        fin = np.isfinite(Z).all(axis=1)
-        with self._blas_limit():
-            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov)
-        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras, cov=cov)
-
-    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov) -> None:
-        N = t.size
-        i = 0
-        while i < N:
-            due = min(self._next_segment, self._next_fit)
-            if self._steady and self._n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
-                bad = ~fin[i:] | (t[i:] >= due)
-                j = i + (int(np.argmax(bad)) if bad.any() else N - i)
-                j = min(j, i + self._n_win)  # the buffer rows written in one run stay distinct
-                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N,
-                                 None if cov is None else cov[i:j])
-                i = j
-                continue
-            e = self.update(float(t[i]), Z[i])
-            f = self.predict(horizons_s)
-            mean[i], sigma[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
-            if cov is not None:
-                cov[i] = e.cov
-            for key, v in e.extras.items():
-                arr = extras.get(key)
-                if arr is None:
-                    arr = extras[key] = np.full(N, np.nan)
-                arr[i] = v
-            i += 1
-
-    def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
-                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int,
-                    cov: np.ndarray | None = None) -> None:
-        """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict``
-        do, writing into the (L, …) output views.  The state recursion x̂_k = F x̂_{k−1} + K z_k is the
-        only sequential numpy step (one 16×16 mat-vec a sample); the innovations, NIS, the per-channel
-        innovation ratios (an EWMA: ``scipy.signal.lfilter``), the buffer, σ and the forecasts are
-        vectorised; the integrity monitor's window sums and the alarms' hysteresis run on Python floats."""
-        d = self._design
-        f = d.filt
-        L = t.size
-        n0 = self._n_seen
-        KZ = Z @ f.K.T
-        X = np.empty((L, f.K.shape[0]))
-        x = self._x
-        F = d.F
-        for k in range(L):
-            x = F @ x + KZ[k]
-            X[k] = x
-        Xprev = np.vstack([self._x[None], X[:-1]])
-        nu = Z - (Xprev @ f.Phi.T) @ f.H.T
-        nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
-        a = self._alpha
-        R, _ = lfilter([a], [1.0, a - 1.0], nu * nu * d.Sdiag_inv[None], axis=0, zi=((1.0 - a) * self._ratio)[None])
-        self._buf[(n0 + np.arange(L)) % self._n_win] = Z
-        flags, ratios = self._monitor.push_many_complete(nis.tolist())
-        # the slow per-channel alarm (hysteresis) from ``matching_s`` on, and the model-error alarm
-        hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
-        lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
-        me_alarm = self._me_lr > self.integrity_model_error_lr
-        alarm = self._channel_alarm
-        degraded = np.empty(L)
-        for k, tk in enumerate(t.tolist()):
-            g = flags[k]
-            if tk >= self.matching_s:
-                alarm = lo[k] if alarm else hi[k]
-                g = g or alarm
-            degraded[k] = 1.0 if (g or me_alarm) else 0.0
-        self._channel_alarm = alarm
-        self._x, self._ratio = x, R[-1].copy()
-        self._n_seen = n0 + L
-        self.n_bulk += L
-        self._t = float(t[-1])
-        # σ and the innovation ratios in the extras are refreshed on every 10th sample (as ``update``)
-        refresh = (n0 + 1 + np.arange(L)) % 10 == 0
-        last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
-        before = last < 0
-        base = d.C_out @ f.P_post @ d.C_out.T
-        if self.sigma_matching:
-            r = np.sqrt(np.maximum(R, 1.0))
-            G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
-            G[t < self.matching_s] = 1.0
-        else:
-            G = np.ones((L, len(self._dofs)))
-        sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
-        sig[before] = self._sig_cache
-        if cov is not None:
-            Gl = G[np.maximum(last, 0)]
-            cov[:] = base[None] * (Gl[:, :, None] * Gl[:, None, :])
-            cov[before] = self._cov_cache
-        Rx = R[np.maximum(last, 0)]
-        Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
-        if refresh.any():
-            g_last = G[last[-1]]
-            self._cov_cache = base * np.outer(g_last, g_last)
-            self._sig_cache = sig[-1].copy()
-            self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
-        CPhi, psig = self._forecast_rows(horizons_s)
-        Hn, k, n = CPhi.shape
-        P = (X @ CPhi.reshape(Hn * k, n).T).reshape(L, Hn, k)
-        if self._dofs_only:
-            mean[:] = X @ d.C_out.T
-            sigma[:] = sig
-            pm[:] = P
-            ps[:] = psig
-        else:
-            mean[:, self._out_idx] = X @ d.C_out.T
-            sigma[:, self._out_idx] = sig
-            pm[:, :, self._out_idx] = P
-            ps[:, :, self._out_idx] = psig
-        cols = {"nis": nis, "integrity": degraded, "integrity.nis_window": np.asarray(ratios),
-                "integrity.model_error_lr": self._me_lr}
-        cols.update(self._sea_cache)
-        cols.update({key: Rx[:, c] for c, key in enumerate(self._ratio_keys)})
-        for key, v in cols.items():
-            arr = extras.get(key)
-            if arr is None:
-                arr = extras[key] = np.full(N, np.nan)
-            arr[i0:i0 + L] = v
-
     # ------------------------------------------------------------------ the sea fit
     def _window(self, n: int | None = None) -> np.ndarray:
         """The last ``n`` buffered samples (m, p), oldest first."""
@@ -597,10 +569,15 @@ class AdaptiveKF:
         return self._buf[idx]
 
     def _store_segment(self) -> None:
-        d, _ = periodogram(self._window(), self._bins)
+        win = self._window()
+        d, _ = periodogram(win, self._bins)
         self._segments.append((self._t, d))
+        if self._lf_bins is not None:
+            self._lf_segments.append(periodogram(win, self._lf_bins)[0])
         self._next_segment = self._t + 0.5 * self.window_s
         keep = self._t - self.memory_s
+        if self._lf_bins is not None:
+            self._lf_segments = [s for s, (te, _) in zip(self._lf_segments, self._segments) if te >= keep]
         self._segments = [s for s in self._segments if s[0] >= keep]
 
     def _refit(self) -> None:
@@ -616,7 +593,10 @@ class AdaptiveKF:
         w_cur = frac / HANN_INFLATION
         self._lattice.set_record_length(win.shape[0])
         # stored windows at least half a window older than the current one, since the last change
-        mem = [d for (te, d) in self._segments if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
+        keep = [i for i, (te, _) in enumerate(self._segments)
+                if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
+        mem = [self._segments[i][1] for i in keep]
+        lf_mem = [self._lf_segments[i] for i in keep] if self._lf_bins is not None else []
         glob = t - self._last_global >= self.global_every_s or self._node is None
         if glob:
             self._last_global = t
@@ -631,6 +611,7 @@ class AdaptiveKF:
                 self._memory_start = t - 0.5 * self.window_s + 1e-6  # forget the older windows
                 self.n_resets += 1
                 fit, D, weight = cur, d_cur[None], w_cur
+                lf_mem = []
         self._node = (fit.i_wm, fit.i_phi)
         self.n_fits += 1
         # off the lattice: Fisher scoring on the local spectra; Cramér–Rao bounds from its information
@@ -691,6 +672,7 @@ class AdaptiveKF:
                                - whittle_loglik([M_u], theta, self._Nd, D, weight=weight))
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
+        q_lf = self._fit_low_frequency(win, lf_mem, weight, ref, s, q)
         hs = math.sqrt(s)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
                      "phi_interval": (phi_lo, phi_hi),
@@ -699,18 +681,49 @@ class AdaptiveKF:
         q_old = d0.q
         q_moved = np.any(np.abs(q - q_old) > self.redesign_rel * np.maximum(q_old, 1e-300) + 1e-300) and (
             np.any(q > 0) or np.any(q_old > 0))
-        if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or (q_moved and np.max(
+        lf_moved = bool(np.any(q_lf > 0) or np.any(d0.q_lf > 0)) and np.max(
+            np.abs(np.log((q_lf + 1e-300) / (d0.q_lf + 1e-300))), initial=0.0) > math.log1p(0.25)
+        if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or lf_moved or (q_moved and np.max(
                 np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
-            self._redesign(wm, phi, hs, q, ref)
+            self._redesign(wm, phi, hs, q, ref, q_lf)
+
+    def _fit_low_frequency(self, win: np.ndarray, lf_mem: list[np.ndarray], weight: float, unit: StateSpace,
+                           s: float, q_force: np.ndarray) -> np.ndarray:
+        """The low-frequency error intensities q_lf (n_lf,) from the window ``win`` (m, p) and the stored
+        windows ``lf_mem``, over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
+        = Hs² m², ``q_force`` the force model error), each kept where its log-likelihood ratio against
+        zero reaches ``model_error_threshold`` (the same test as the force model error)."""
+        if self._lf_bins is None:
+            return np.zeros(0)
+        m = win.shape[0]
+        if m not in self._lf_kernels:  # the taper's spectral window and g of a record length: a few lengths only
+            kern = self._lf_bins.kernel(m)
+            self._lf_kernels[m] = (kern, low_frequency_density(self._lf_bins, m, self.lf_corner, kernel=kern))
+        kern, g = self._lf_kernels[m]
+        key = (id(unit), m)
+        if self._lf_spectra is None or self._lf_spectra[0] != key:
+            E = model_error_inputs(unit, self._E_dofs)
+            R = unit_response(unit, unit.output_rows(self._channels), self._lf_bins.fine,
+                              inputs=np.hstack([unit.G, E]),
+                              intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
+            self._lf_spectra = (key, np.stack([smear(kern, R[:, :, a]) for a in range(R.shape[2])]), unit)
+        th = np.concatenate([[s], q_force])
+        B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
+        d_lf, _ = periodogram(win, self._lf_bins)
+        D = np.stack([d_lf] + lf_mem)
+        q, lr = fit_low_frequency(D, self._Nd, g, self._lf_chan, weight=weight, base=B)
+        self._lf_lr = lr
+        return np.where(lr >= self.model_error_threshold, q, 0.0)
 
     def _unit_of(self, d: _Design) -> StateSpace:
         if self._unit_cache is None or self._unit_cache[0] != (d.wm, d.phi):
             self._unit_cache = ((d.wm, d.phi), self._model(d.wm, d.phi, 1.0))
         return self._unit_cache[1]
 
-    def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace) -> None:
+    def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace,
+                  q_lf: np.ndarray | None = None) -> None:
         self._unit_cache = ((wm, phi), unit)
-        new = self._make_design(wm, phi, hs, q, unit)
+        new = self._make_design(wm, phi, hs, q, unit, q_lf)
         self._design = new
         self._pred_cache = {}
         self.n_redesigns += 1
@@ -720,10 +733,19 @@ class AdaptiveKF:
         Z = self._window(int(round(self.refilter_s / self._dt)))
         f = new.filt
         F, K = new.F, f.K
-        x = K @ Z[0]
-        for zk in Z[1:]:
-            x = F @ x + K @ zk
+        KZ = Z @ K.T
+        X = np.empty((Z.shape[0], F.shape[0]))
+        x = X[0] = KZ[0]
+        for k in range(1, Z.shape[0]):
+            x = X[k] = F @ x + KZ[k]
         self._x = x
+        # the matching EWMA restarts from the new design's innovation ratios over the second half of the
+        # re-filtered data (the first half is the state's transient from x = K z₀)
+        h = Z.shape[0] // 2
+        if h >= 2:
+            nu = Z[h:] - X[h - 1:-1] @ (f.H @ f.Phi).T
+            self._mratio = np.mean(nu * nu * new.Sdiag_inv[None], axis=0)
+            self._mratio_k0, self._mratio_n0 = self._n_seen, float(Z.shape[0] - h)
         self._P = f.P_post.copy()
         self._steady = True
         LOG.debug("adaptive-kf: redesign at t = %.0f s: wm %.3f rad/s, |phi| %.1f deg, Hs %.2f m, q %s", self._t, wm,
@@ -755,6 +777,8 @@ class AdaptiveKF:
                 "heading_convention": "|phi|, report (0 = head seas)",
                 "model_error_q": {dof: float(v) for dof, v in zip(self._E_dofs, d.q)},
                 "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
+                "low_frequency_q": {dof: float(v) for dof, v in zip(self._lf_dofs, d.q_lf)},
+                "low_frequency_loglik_ratio": {dof: float(v) for dof, v in zip(self._lf_dofs, self._lf_lr)},
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "default_guess": dict(self.guess)}
 

@@ -99,6 +99,21 @@ def test_stream_runs_as_a_process_in_a_pipe():
     assert len(proc.stdout.splitlines()) == 20
 
 
+def test_stream_loads_only_what_it_runs():
+    # a stream process's start-up is part of its throughput (issue 13: ≥ 5000 samples per CPU-s over an
+    # hour, docs/measured_motions.md): `shipcast stream --estimator identified` builds only its own
+    # sub-command and the one estimator it runs, so the other commands' stacks (MuJoCo, the testbench,
+    # statsmodels, filterpy, pandas) are never imported.  Checked by module, not by a timing.
+    code = ("import sys, io; sys.stdin = io.StringIO('t,roll\\n'); from shipcast.cli import main; "
+            "rc = main(['stream', '--estimator', 'identified', '--columns', 't=t,roll=roll']); "
+            "heavy = sorted(m for m in ('mujoco', 'statsmodels', 'filterpy', 'pandas', 'shipcast.testbench.runner', "
+            "'shipcast.estimation.baselines', 'shipcast.estimation.adaptive', 'matplotlib') if m in sys.modules); "
+            "print(rc, heavy)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split("\n")[-2] == "0 []", proc.stdout
+
+
 def test_bad_options_are_one_line_errors():
     with pytest.raises(ValueError, match=r"--units roll=furlong: unknown unit 'furlong'"):
         _run(PLUGIN + ["--columns", "t=t,roll=roll", "--units", "roll=furlong"], "t,roll\n0,1\n")

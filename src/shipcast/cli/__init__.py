@@ -37,7 +37,10 @@ def _version() -> str:
         return "unknown"
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line, or with ``only`` the one sub-command named (what :func:`main` builds
+    when the command line names one: each sub-command module imports its own stack — MuJoCo, the
+    testbench, statsmodels — and ``shipcast stream`` should not pay ~1.5 CPU-s of imports for the others)."""
     from .help import HelpFormatter
 
     parser = argparse.ArgumentParser(prog="shipcast", description=__doc__.splitlines()[0],
@@ -47,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     # bad arguments are one line and exit status 2, like the commands' ValueErrors (no usage dump)
     parser.error = lambda message: parser.exit(2, f"{parser.prog}: error: {message}\n")  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in _COMMANDS:
+    for name in ((only,) if only in _COMMANDS else _COMMANDS):
         importlib.import_module(f"shipcast.cli.{name}").register(sub)
     _uniform_help(parser)
     return parser
@@ -76,8 +79,19 @@ def _one_line_error(p: argparse.ArgumentParser):
     return error
 
 
+def _named_command(argv: list[str]) -> str | None:
+    """The sub-command ``argv`` names, when only top-level flags (``-v``) come before it."""
+    for token in argv:
+        if token in _COMMANDS:
+            return token
+        if not token.startswith("-") or token in ("-h", "--help", "--version"):
+            return None
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=_named_command(argv))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING - 10 * args.verbose, format="%(levelname)s %(name)s: %(message)s")
     if not getattr(args, "func", None):

@@ -39,42 +39,37 @@ Analyses (``analyses``)
     ``discrete_filter_sensitivity(...)``: the same for a DiscreteFilter.
 """
 
-from .kalman import (
-    ContinuousFilter,
-    DiscreteFilter,
-    EstimationError,
-    FilterMode,
-    FilterRun,
-    UpdateResult,
-    care_residual,
-    chi2_mean_band,
-    dare_residual,
-    design_continuous,
-    design_discrete,
-    design_filter,
-    kf_predict,
-    kf_update,
-    nees,
-    run_filter,
-)
-from .filter import OnlineKalmanFilter
-from .noise import report_noise
+# The names below are imported on first use (PEP 562), so that importing one submodule, e.g.
+# ``shipcast.estimation.identified`` for ``shipcast stream``, does not pull in filterpy, scipy.stats and
+# the covariance analyses: they cost ~0.5 CPU-s of a stream process's start-up (python -X importtime).
+import importlib
 
-__all__ = [
-    "ContinuousFilter", "DiscreteFilter", "EstimationError", "FilterMode", "FilterRun", "UpdateResult",
-    "care_residual", "chi2_mean_band", "dare_residual", "design_continuous", "design_discrete",
-    "design_filter", "kf_predict", "kf_update", "nees", "run_filter", "OnlineKalmanFilter", "report_noise",
-]
+_LAZY = {
+    **{n: "kalman" for n in ("ContinuousFilter", "DiscreteFilter", "EstimationError", "FilterMode", "FilterRun",
+                             "UpdateResult", "care_residual", "chi2_mean_band", "dare_residual", "design_continuous",
+                             "design_discrete", "design_filter", "kf_predict", "kf_update", "nees", "run_filter")},
+    "OnlineKalmanFilter": "filter",
+    "report_noise": "noise",
+    "Predictor": "predictor",
+    "SampledRecord": "simulate", "simulate_sampled": "simulate",
+    **{n: "analyses" for n in ("PredictionCurve", "ReducedModel", "SensitivityResult", "discrete_filter_sensitivity",
+                               "filter_sensitivity", "horizon_at", "mismatch_prediction_curve",
+                               "prediction_error_curve", "reduced_prediction_curve", "reduced_state_model",
+                               "state_map_by_name")},
+}
 
-from .predictor import Predictor
-from .simulate import SampledRecord, simulate_sampled
-from .analyses import (
-    PredictionCurve, ReducedModel, SensitivityResult, discrete_filter_sensitivity, filter_sensitivity, horizon_at,
-    mismatch_prediction_curve, prediction_error_curve, reduced_prediction_curve, reduced_state_model,
-    state_map_by_name,
-)
+__all__ = list(_LAZY)
 
-__all__ += ["Predictor", "PredictionCurve", "ReducedModel", "SensitivityResult", "discrete_filter_sensitivity",
-            "filter_sensitivity", "horizon_at", "mismatch_prediction_curve", "prediction_error_curve",
-            "reduced_prediction_curve", "reduced_state_model", "state_map_by_name", "SampledRecord",
-            "simulate_sampled"]
+
+def __getattr__(name: str):
+    try:
+        sub = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f"{__name__}.{sub}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

@@ -15,28 +15,50 @@ user's class stand beside the built-in ones.  :func:`load` resolves a spec:
 from __future__ import annotations
 
 import hashlib
+import importlib
 import importlib.util
 import re
 import sys
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
-from .adaptive import make_adaptive_kf
-from .identified import IdentifiedEstimator
-from .report_kf import ReportKF
 from .protocol import EstimatorError, load_estimator
 
 __all__ = ["BUILTINS", "register", "load", "import_file_module"]
 
+
+class _Deferred:
+    """A built-in's factory, imported when first called: the estimators' modules pull in statsmodels,
+    filterpy and the report's model builders (~1 CPU-s of ``python -X importtime``), which a process that
+    runs one estimator (``shipcast stream --estimator identified``) should not pay for the others."""
+
+    __slots__ = ("path", "_factory")
+
+    def __init__(self, path: str):
+        self.path = path
+        self._factory = None
+
+    def resolve(self) -> Callable[..., Any]:
+        if self._factory is None:
+            mod, _, attr = self.path.partition(":")
+            self._factory = getattr(importlib.import_module(mod), attr)
+        return self._factory
+
+    def __call__(self, **params):
+        return self.resolve()(**params)
+
+    def __repr__(self) -> str:
+        return f"<built-in estimator {self.path}>"
+
+
 #: name -> factory(**params) of the built-in estimators
 BUILTINS: dict[str, Callable[..., Any]] = {
-    "report-kf": ReportKF,
-    "adaptive-kf": make_adaptive_kf,
-    "ar": ARPredictor,
-    "persistence": PersistenceEstimator,
-    "zero": ZeroEstimator,
-    "identified": IdentifiedEstimator,
+    "report-kf": _Deferred("shipcast.estimation.report_kf:ReportKF"),
+    "adaptive-kf": _Deferred("shipcast.estimation.adaptive:make_adaptive_kf"),
+    "ar": _Deferred("shipcast.estimation.baselines:ARPredictor"),
+    "persistence": _Deferred("shipcast.estimation.baselines:PersistenceEstimator"),
+    "zero": _Deferred("shipcast.estimation.baselines:ZeroEstimator"),
+    "identified": _Deferred("shipcast.estimation.identified:IdentifiedEstimator"),
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")
@@ -54,7 +76,10 @@ def register(name: str, factory: Callable[..., Any], *, replace: bool = False) -
                              "starting with a letter")
     if not callable(factory):
         raise EstimatorError(f"estimator {name!r}: the factory must be callable, got {type(factory).__name__}")
-    if name in BUILTINS and not replace and BUILTINS[name] is not factory:
+    current = BUILTINS.get(name)
+    if isinstance(current, _Deferred) and current.resolve() is factory:
+        return
+    if name in BUILTINS and not replace and current is not factory:
         raise EstimatorError(f"estimator {name!r} is already registered ({BUILTINS[name]!r}); pass replace=True")
     BUILTINS[name] = factory
 

@@ -37,6 +37,7 @@ from shipcast.estimation.protocol import EstimatorContext, Schedule
 from shipcast.models import build_model
 from shipcast.truth import simulate
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
+from shipcast.vessel.dd963 import DD963Vessel
 
 DT = 0.1
 HS = 10 * 0.3048
@@ -45,16 +46,17 @@ DOFS = {"sway-roll-yaw": ("sway", "roll", "yaw"), "heave-pitch": ("heave", "pitc
 HORIZONS = np.array([2.0, 5.0, 10.0])
 
 
-class CountingVessel:
-    """filter_model through build_model, timing every build (the Vessel interface's method)."""
+class CountingVessel(DD963Vessel):
+    """The DD-963 vessel, timing every filter_model build (the Vessel interface's method; with forces
+    "fitted" the force fits themselves are timed by the cache, ``est.sea_estimate()["force_model"]``)."""
 
     def __init__(self):
         self.n = 0
         self.seconds = 0.0
 
-    def filter_model(self, group, *, speed_m_s, heading_rad, hs_m, wm_rad_s, sea_variant=None, deck_point=None):
+    def filter_model(self, group, **kw):
         t = time.perf_counter()
-        m = build_model(group, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
+        m = super().filter_model(group, **kw)
         self.seconds += time.perf_counter() - t
         self.n += 1
         return m

@@ -85,6 +85,7 @@ from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
 from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .adaptive_batch import BatchPath, inflate_variances
+from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
                       fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
@@ -148,7 +149,11 @@ class AdaptiveKF(BatchPath):
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
     variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
     covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
-    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``blas_threads`` (1) the BLAS threads
+    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``forces`` ("report", the default, or
+    "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
+    :mod:`~shipcast.estimation.adaptive_forces`; choose "fitted" where the truth is report physics or a real
+    ship, "report" where it is the report's own model) and ``force_cache`` (that cache's folder; false: memory
+    only); ``blas_threads`` (1) the BLAS threads
     the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are
     small (16 states, 3 channels, a few hundred bins), and a threaded OpenBLAS spends more time starting
     and spinning its threads than computing: on the 2-core development machine the amortised CPU cost
@@ -205,6 +210,14 @@ class AdaptiveKF(BatchPath):
         self.guess = {"wm_rad_s": _positive("wm0_rad_s", p.pop("wm0_rad_s", DEFAULT_GUESS["wm_rad_s"]), "rad/s"),
                       "hs_m": _positive("hs0_m", p.pop("hs0_m", DEFAULT_GUESS["hs_m"]), "m"),
                       "heading_rad": float(p.pop("heading0_rad", DEFAULT_GUESS["heading_rad"]))}
+        self.forces = p.pop("forces", "report")
+        if self.forces not in ADAPTIVE_FORCE_MODELS:
+            raise EstimatorError(f"estimator {NAME!r}: param forces must be one of "
+                                 f"{', '.join(repr(f) for f in ADAPTIVE_FORCE_MODELS)}, got {self.forces!r}")
+        self.force_cache = p.pop("force_cache", None)
+        if self.force_cache not in (None, False) and not isinstance(self.force_cache, str):
+            raise EstimatorError(f"estimator {NAME!r}: param force_cache must be a folder (a string), false (memory "
+                                 f"only) or absent (the user cache folder), got {self.force_cache!r}")
         bt = p.pop("blas_threads", 1)
         if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
             raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
@@ -224,6 +237,8 @@ class AdaptiveKF(BatchPath):
         if not (math.isfinite(dt) and dt > 0):
             raise EstimatorError(f"estimator {NAME!r}: ctx.dt_s must be a positive sample period in s, got {ctx.dt_s!r}")
         self._ctx, self._vessel, self._dt = ctx, vessel, dt
+        self._models = AdaptiveModels(vessel, ctx.group, speed=float(ctx.speed_m_s), forces=self.forces,
+                                      cache_root=self.force_cache, name=NAME)
         self._blas = ThreadpoolController() if self.blas_threads is not None else None
         self._group = ctx.group
         self._channels = tuple(ctx.channels)
@@ -332,7 +347,7 @@ class AdaptiveKF(BatchPath):
         return EstimatorInfo(name=NAME, version=VERSION, estimates=self._dofs, has_sigma=True, ready_after_s=0.0,
                              notes={"default_guess": dict(self.guess), "heading": "|phi| (port/starboard mirror), "
                                     "report convention, rad", "method": "Whittle ML over a (wm, |phi|) lattice, Hs "
-                                    "profiled; model-error force noise by likelihood"})
+                                    "profiled; model-error force noise by likelihood", "forces": self.forces})
 
     def _clip_phi(self, phi: float, lateral: bool) -> float:
         a = abs(float(phi)) % (2 * math.pi)
@@ -342,8 +357,7 @@ class AdaptiveKF(BatchPath):
         return a
 
     def _model(self, wm: float, phi: float, hs: float) -> StateSpace:
-        return self._vessel.filter_model(self._group, speed_m_s=float(self._ctx.speed_m_s), heading_rad=float(phi),
-                                         hs_m=float(hs), wm_rad_s=float(wm))
+        return self._models.build(wm, phi, hs)
 
     def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
                      q_lf: np.ndarray | None = None) -> _Design:
@@ -780,6 +794,7 @@ class AdaptiveKF(BatchPath):
                 "low_frequency_q": {dof: float(v) for dof, v in zip(self._lf_dofs, d.q_lf)},
                 "low_frequency_loglik_ratio": {dof: float(v) for dof, v in zip(self._lf_dofs, self._lf_lr)},
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
+                "force_model": self._models.summary(),
                 "default_guess": dict(self.guess)}
 
 

@@ -321,17 +321,32 @@ def _sea_filter(spectrum: str, *, hs, wm, speed, heading, g, variant, scaling, s
         raise ModelParameterError(str(exc)) from None
 
 
-def _force_fit(forces: str, group: str, *, speed, heading, wm, nmp_zeros, data) -> FittedForces | None:
+def _force_fit(forces: str, group: str, *, speed, heading, wm, nmp_zeros, data,
+               given: FittedForces | None = None) -> FittedForces | None:
+    """The force filters of ``forces`` "fitted": ``given`` (fitted beforehand, e.g. on the grid of
+    :class:`~shipcast.models.force_filter_cache.ForceFilterCache`) or fitted here; None for "report"."""
+    if given is not None:
+        want = tuple(d for d in ("sway", "heave", "roll", "pitch", "yaw") if d in _GROUP_FORCE_DOFS[group])
+        if forces != "fitted":
+            raise ModelParameterError(f"force_filters: given, but forces is {forces!r}; they belong to forces 'fitted'")
+        if set(given.dofs) != set(want):
+            raise ModelParameterError(f"force_filters: fitted for {list(given.dofs)}, the {group!r} model needs {list(want)}")
+        return given
     if forces == "report":
         return None
     return fitted_forces(group, speed=speed, heading=heading, wm=wm, nmp_zeros=nmp_zeros, data=data)
+
+
+_GROUP_FORCE_DOFS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw"),
+                     "five-dof": ("sway", "heave", "roll", "pitch", "yaw")}
 
 
 def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
                 sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
                 noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
                 nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
-                forces: str = "report", spreading_s: float | None = None) -> StateSpace:
+                forces: str = "report", spreading_s: float | None = None,
+                force_filters: FittedForces | None = None) -> StateSpace:
     """The 15-state heave-pitch model (eqs 51–60).
 
     Parameters
@@ -348,12 +363,15 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
         (:mod:`shipcast.models.fitted_forces`; head to beam seas).
     spreading_s : the cos-2s exponent of a short-crested sea whose encounter density a fitted ``spectrum`` is
         fitted to (None: long-crested); the report's filter and the force fits (at the mean heading) ignore it.
+    force_filters : with ``forces`` "fitted", filters fitted beforehand (they are used as given, e.g. those of a
+        nearby grid node from :class:`~shipcast.models.force_filter_cache.ForceFilterCache`); None: fitted here.
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     _check_options(spectrum, forces, noise_scaling)
     filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
                        spreading_s=spreading_s)
-    ff = _force_fit(forces, "heave-pitch", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
+    ff = _force_fit(forces, "heave-pitch", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d,
+                    given=force_filters)
     extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
                                                        "spreading_s": spreading_s}
     return _assemble(("heave-pitch",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros,
@@ -365,7 +383,7 @@ def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
                   sea_variant: SeaVariant | str = SeaVariant.LISTING,
                   noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
                   data: DD963 | None = None, spectrum: str = "report", forces: str = "report",
-                  spreading_s: float | None = None) -> StateSpace:
+                  spreading_s: float | None = None, force_filters: FittedForces | None = None) -> StateSpace:
     """The 16-state sway-roll-yaw model (eqs 61–72); same parameters as :func:`heave_pitch`.
 
     Raises ModelParameterError when |sin heading| < sin 1° (lateral group not excited).
@@ -375,7 +393,8 @@ def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
     _check_options(spectrum, forces, noise_scaling)
     filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
                        spreading_s=spreading_s)
-    ff = _force_fit(forces, "sway-roll-yaw", speed=U, heading=phi, wm=w, nmp_zeros=True, data=d)
+    ff = _force_fit(forces, "sway-roll-yaw", speed=U, heading=phi, wm=w, nmp_zeros=True, data=d,
+                    given=force_filters)
     extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
                                                        "spreading_s": spreading_s}
     meta = _meta(U, phi, H, w, filt, **extra)
@@ -387,14 +406,16 @@ def five_dof(*, speed: float, heading: float, hs: float, wm: float,
              sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
              noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE,
              nmp_zeros: bool = True, data: DD963 | None = None, spectrum: str = "report",
-             forces: str = "report", spreading_s: float | None = None) -> StateSpace:
+             forces: str = "report", spreading_s: float | None = None,
+             force_filters: FittedForces | None = None) -> StateSpace:
     """Heave, pitch, sway, roll and yaw on one shared sea (26 states; see module docstring)."""
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
     _check_options(spectrum, forces, noise_scaling)
     filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
                        spreading_s=spreading_s)
-    ff = _force_fit(forces, "five-dof", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d)
+    ff = _force_fit(forces, "five-dof", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d,
+                    given=force_filters)
     extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
                                                        "spreading_s": spreading_s}
     return _assemble(("heave-pitch", "sway-roll-yaw"), [_Sea("sea", filt)], speed=U, heading=phi, wm=w,

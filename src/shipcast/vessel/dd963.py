@@ -13,6 +13,7 @@ from .. import models
 from .. import truth as T
 from ..hydro.dd963 import load_dd963
 from ..models.fitted_forces import FORCE_MODELS
+from ..models.force_filter_cache import ForceFilterCache
 from ..sea.rational_spectrum import SPECTRUM_MODELS
 from ..paths import model_file
 from ..truth.config import TruthConfig
@@ -90,9 +91,12 @@ class DD963Vessel:
 
     # ------------------------------------------------------------------------------------------ models
     def filter_model(self, group: str, *, speed_m_s: float, heading_rad: float, hs_m: float, wm_rad_s: float,
-                     sea_variant: str | None = None, deck_point=None, design: DesignPoint | None = None):
+                     sea_variant: str | None = None, deck_point=None, design: DesignPoint | None = None,
+                     force_filters=None):
         """The report's parametric model (:func:`shipcast.models.build_model`) with deck outputs if asked; the
-        design's ``sea_model`` / ``force_model`` choose the fitted sea and force filters instead of the report's."""
+        design's ``sea_model`` / ``force_model`` choose the fitted sea and force filters instead of the report's.
+        ``force_filters``: fitted force filters computed beforehand (from :meth:`force_filter_cache`), used as
+        given: the force model is then "fitted" whatever the design says."""
         kw = dict(speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
         if sea_variant:
             kw["sea_variant"] = sea_variant
@@ -100,6 +104,8 @@ class DD963Vessel:
             kw.update(spectrum=design.sea_model, forces=design.force_model)
             if design.sea_model != "report" and design.spreading_s:
                 kw["spreading_s"] = design.spreading_s  # fitted to the short-crested sea's own encounter density
+        if force_filters is not None:
+            kw.update(forces="fitted", force_filters=force_filters)
         try:
             model = models.build_model(group, **kw)
         except models.ModelParameterError as exc:  # an option's refusal names the option's key
@@ -110,6 +116,14 @@ class DD963Vessel:
         if deck_point is not None:
             model = models.deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])
         return model
+
+    def force_filter_cache(self, group: str, *, speed_m_s: float, grid=None, root=None):
+        """A :class:`~shipcast.models.force_filter_cache.ForceFilterCache` of the fitted force filters (force
+        model "fitted") of ``group`` at ``speed_m_s`` m/s on ``grid`` (a ``ForceGrid``; None: the default
+        2.5° × √1.05 grid), on disk under ``root`` (None: the user cache folder; False: memory only): for
+        estimators that redesign their model at many design points."""
+        check_group(self, group)
+        return ForceFilterCache(group, speed=speed_m_s, grid=grid, root=root)
 
     def truth_model(self, config: TruthConfig):
         """The model-consistent truth's linearisation: the report's model at the truth's own sea."""

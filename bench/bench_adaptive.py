@@ -1,6 +1,6 @@
 """adaptive-kf against the matched report filter: accuracy, consistency, sea estimates, integrity, cost.
 
-    PYTHONPATH=src python bench/bench_adaptive.py [--seeds 8] [--minutes 60] [--only cost,seeds,...]
+    PYTHONPATH=src python bench/bench_adaptive.py [--seeds 8] [--minutes 60] [--only cost,seeds,...] [--forces fitted]
 
 Sections (each prints a markdown table; docs/validation_adaptive.md holds the figures):
 
@@ -18,6 +18,10 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
 * ``compare``   adaptive-kf's rows of docs/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
+* ``physics_seeds`` the ``physics`` cases over ``--seeds`` seeds, adaptive-kf with each of ``--forces-list``
+                (report, fitted: :mod:`shipcast.estimation.adaptive_forces`).
+* ``mc_forces`` model-consistent sway-roll-yaw 45° / heave-pitch 0°: adaptive-kf with each of ``--forces-list``
+                against the matched filter (``fitted`` is a mismatch there: the truth's forces are the report's).
 * ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
                 at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 """
@@ -172,14 +176,14 @@ def section_cost(args, out):
     """Amortised CPU µs per measurement over a 1-h sway-roll-yaw record (0.1 s), both paths, ``--repeats``
     times each (the spread is the shared machine's); run with OPENBLAS_NUM_THREADS=1 for one core."""
     z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
-    params = {} if args.refit_s is None else {"refit_s": args.refit_s}
+    params = ({} if args.refit_s is None else {"refit_s": args.refit_s}) | {"forces": args.forces}
     rows = {}
     for batch in (True, False):
         runs = [_cost_once(z, batch=batch, params=params) for _ in range(args.repeats)]
         rows["update_many" if batch else "update+predict"] = runs
     mv = matvec_us()
     out["cost"] = dict(rows, matvec_us=mv)
-    refit = "" if args.refit_s is None else f", refit_s = {args.refit_s:g} s"
+    refit = ("" if args.refit_s is None else f", refit_s = {args.refit_s:g} s") + f", forces {args.forces!r}"
     print(f"\n### cost (sway-roll-yaw, 1 h at 0.1 s, predict at 2/5/10 s{refit}; CPU µs per measurement, "
           f"{args.repeats} runs: min – max)\n")
     print("| path | amortised | the path alone (no fits) | model builds (count, µs/sample) | fits | redesigns |")
@@ -321,7 +325,8 @@ def section_change(args, out):
                                                         heading=math.radians(90.0)),
                                               SeaChange(1500.0, 2400.0, 5.0, 0.5)))
     z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
-    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
+    r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0), forces=args.forces)
+    print(f"adaptive-kf forces = {args.forces!r}\n")
     t = np.arange(z.shape[0]) * DT
     hs_t, wm_t = sea.state_at(t)
     ph_t = sea.heading_at(t, math.radians(45))
@@ -486,7 +491,84 @@ def section_compare(args, out):
         print(table(compare_scenario(scn, names)), flush=True)
 
 
-SECTIONS = {"compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+def _agg(rows):
+    """mean (min–max) strings of NEES and of each DOF's error/σ over seeds."""
+    nees = np.array([r["nees"] for r in rows])
+    es = np.array([r["err_sigma"] for r in rows])
+    e = ", ".join(f"{es[:, j].mean():.3f} ({es[:, j].min():.3f}–{es[:, j].max():.3f})" for j in range(es.shape[1]))
+    return f"{nees.mean():.3f} ({nees.min():.3f}–{nees.max():.3f})", e
+
+
+def section_physics_seeds(args, out):
+    """Report physics (sway-roll-yaw 45° seeds 1983+k, heave-pitch 0° seeds 1964+k, 60 min) and the short-crested
+    swell (30 min, seeds 2+k), ``--seeds`` each, adaptive-kf from its default guess with each of ``--forces-list``."""
+    forces_list = args.forces_list.split(",")
+    print(f"\n### MuJoCo truth, {args.seeds} seeds (scored after 10 min): adaptive-kf, forces {forces_list}; "
+          "mean over seeds (min–max)\n")
+    print("| case | forces | NEES (dof) | error/σ per DOF | RMS (mean) | final ωm, Hs, |φ| (mean over seeds) | wall s |")
+    print("|---|---|---|---|---|---|---|")
+    res = {}
+    swell = SeaConfig(spectrum="two-peak", hs=HS, wm=0.72, swell_hs=6 * 0.3048, swell_wm=0.40,
+                      swell_heading=math.radians(80), spreading_s=4.0, n_components=256,
+                      changes=(SeaChange(900.0, 1200.0, 12 * 0.3048, 0.62),))
+    cases = [("sry report physics", "sway-roll-yaw", "report-physics", math.radians(45), 1983, None, args.minutes),
+             ("hp report physics", "heave-pitch", "report-physics", 0.0, 1964, None, args.minutes),
+             ("sry short-crested swell", "sway-roll-yaw", "realistic-sea", math.radians(45), 2, swell,
+              min(args.minutes, 30.0))]
+    only = set(args.cases.split(",")) if args.cases else None
+    for label, group, fid, heading, seed0, sea, minutes in cases:
+        if only and label not in only:
+            continue
+        recs = [truth_record(group, fidelity=fid, heading=heading, minutes=minutes, seed=seed0 + k, sea=sea)
+                for k in range(args.seeds)]
+        for forces in forces_list:
+            rows, t0 = [], time.perf_counter()
+            for z, y in recs:
+                r = run_adaptive(group, z, forces=forces)
+                sa = scores(r["mean"], r["cov"], y)
+                fe = r["est"].sea_estimate()
+                rows.append(dict(nees=sa["nees"], err_sigma=sa["err_sigma"].tolist(), rms=sa["rms"].tolist(),
+                                 sea=[fe["wm_rad_s"], fe["hs_m"], fe["heading_rad"]], force_model=fe["force_model"]))
+            wall = time.perf_counter() - t0
+            n, e = _agg(rows)
+            sea_m = np.array([[r["sea"][0], r["sea"][1]] for r in rows]).mean(0)
+            hd = [r["sea"][2] for r in rows if r["sea"][2] is not None]
+            hd_s = f"{math.degrees(np.mean(hd)):.1f} ({len(hd)}/{len(rows)} resolved)" if hd else "— (unresolved)"
+            rms = np.mean([r["rms"] for r in rows], axis=0)
+            print(f"| {label} | {forces} | {n} ({len(DOFS[group])}) | {e} | {fmt(rms, 4)} | {sea_m[0]:.3f}, "
+                  f"{sea_m[1]:.2f}, {hd_s} | {wall:.0f} |", flush=True)
+            res[f"{label} / {forces}"] = rows
+    out["physics_seeds"] = res
+
+
+def section_mc_forces(args, out):
+    """Model-consistent truth (the report's model: sway-roll-yaw 45°, heave-pitch 0°, ωm 0.72, 60 min, seeds
+    1000+k): adaptive-kf with each of ``--forces-list`` against the matched filter."""
+    forces_list = args.forces_list.split(",")
+    print(f"\n### model-consistent, {args.seeds} seeds × {args.minutes:g} min: adaptive-kf forces {forces_list} "
+          "against the matched filter (scored after 10 min); mean (min–max) over seeds\n")
+    print("| group | forces | RMS / matched per DOF, max over seeds | NEES (dof) | error/σ per DOF |")
+    print("|---|---|---|---|---|")
+    res = {}
+    for group, heading in (("sway-roll-yaw", math.radians(45)), ("heave-pitch", 0.0)):
+        recs = [model_record(group, heading=heading, wm=0.72, minutes=args.minutes, seed=1000 + k)
+                for k in range(args.seeds)]
+        matched = [scores(*fixed_filter(group, z, heading=heading, wm=0.72), y) for z, y in recs]
+        for forces in forces_list:
+            rows = []
+            for (z, y), sm in zip(recs, matched):
+                r = run_adaptive(group, z, forces=forces)
+                sa = scores(r["mean"], r["cov"], y)
+                rows.append(dict(nees=sa["nees"], err_sigma=sa["err_sigma"].tolist(),
+                                 rms_ratio=(sa["rms"] / sm["rms"]).tolist()))
+            n, e = _agg(rows)
+            ratio = np.max([r["rms_ratio"] for r in rows], axis=0)
+            print(f"| {group} | {forces} | {fmt(ratio, 4)} | {n} ({len(DOFS[group])}) | {e} |", flush=True)
+            res[f"{group} / {forces}"] = rows
+    out["mc_forces"] = res
+
+
+SECTIONS = {"physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 
@@ -498,6 +580,9 @@ def main():
     ap.add_argument("--json", default=None, help="write the figures to this JSON file")
     ap.add_argument("--refit-s", type=float, default=None, help="the cost section's refit period (s; default the estimator's)")
     ap.add_argument("--repeats", type=int, default=3, help="the cost section's runs per path")
+    ap.add_argument("--forces", default="report", help="adaptive-kf's forces in the cost and change sections")
+    ap.add_argument("--forces-list", default="report,fitted", help="the forces compared by physics_seeds, mc_forces")
+    ap.add_argument("--cases", default="", help="physics_seeds: only these case labels (comma-separated)")
     args = ap.parse_args()
     out = {}
     for name in args.only.split(","):

@@ -11,7 +11,7 @@ heading and ωm (the fit band and its weight follow the motion spectrum; the pit
   node).  The filters returned are those fitted *at the node*; the caller keeps the exact (φ, ωm) for its
   sea filter.  What the quantisation costs is measured in docs/validation_adaptive.md;
 * a node is fitted once per process and cache (memory) and once per machine (disk): entries are
-  ``<key>.npz`` files (arrays and one JSON header, no pickle) under ``$SHIPCAST_CACHE/force_filters`` or
+  ``<key>.npz`` files (one float array and one JSON header, no pickle) under ``$SHIPCAST_CACHE/force_filters`` or
   ``~/.cache/shipcast/force_filters``, written atomically; ``key`` is the sha256 of the group, speed, node,
   grid, fit order and options, the DD-963 data file's bytes, shipcast's version and the source of the
   modules the fit depends on (an edit to the fitting code invalidates what it built).  An unreadable entry,
@@ -46,7 +46,7 @@ LOG = logging.getLogger(__name__)
 
 __all__ = ["ForceGrid", "ForceFilterCache", "force_cache_dir", "FORCE_CACHE_FORMAT"]
 
-FORCE_CACHE_FORMAT = 1
+FORCE_CACHE_FORMAT = 2
 #: modules whose source decides what a fit gives (relative to the shipcast package)
 _FIT_SOURCES = ("models/fitted_forces.py", "models/rational_fit.py", "models/forces.py", "models/hydro.py",
                 "models/force_filter_cache.py", "sea/rational_spectrum.py", "hydro/dd963.py")
@@ -100,34 +100,57 @@ class ForceGrid:
         return self.point(*self.node(heading, wm))
 
 
-def _pack(ff: FittedForces) -> tuple[dict, dict]:
+def _pack(ff: FittedForces) -> tuple[dict, np.ndarray]:
+    """(JSON header, one float64 array holding every array end to end): one npz member, because reading a
+    member costs about 0.1 ms (a zip entry) and a filter set has ~20 arrays; the header names each
+    array's offset and shape, and the complex poles are stored as (real, imag) pairs."""
+    parts: list[np.ndarray] = []
+    index: dict[str, list] = {}
+
+    def put(name: str, a: np.ndarray) -> None:
+        a = np.asarray(a)
+        cplx = np.iscomplexobj(a)
+        flat = np.column_stack([a.real.ravel(), a.imag.ravel()]).ravel() if cplx else a.astype(float).ravel()
+        index[name] = [int(sum(p.size for p in parts)), list(a.shape), bool(cplx)]
+        parts.append(flat)
+
+    put("A", ff.A)
+    put("b", ff.b)
+    for d in ff.dofs:
+        put(f"row.{d}", ff.rows[d])
+    for d in ff.int_rows:
+        put(f"int_row.{d}", ff.int_rows[d])
+    for f in ff.fits.values():
+        put(f"fit.{f.dof}.num", f.num)
+        put(f"fit.{f.dof}.den", f.den)
+        put(f"fit.{f.dof}.poles", f.poles)
     header = {"dofs": list(ff.dofs), "band": list(ff.band),
               "slices": {d: [s.start, s.stop] for d, s in ff.slices.items()},
-              "int_dofs": sorted(ff.int_rows),
+              "int_dofs": sorted(ff.int_rows), "index": index,
               "fits": [{"dof": f.dof, "order": f.order, "omega_scale": f.omega_scale, "band": list(f.band),
                         "weighted_error": f.weighted_error, "max_rel_error": f.max_rel_error, "n_iter": f.n_iter,
                         "zero_at_origin": f.zero_at_origin} for f in ff.fits.values()]}
-    arrays = {"A": ff.A, "b": ff.b}
-    for d in ff.dofs:
-        arrays[f"row.{d}"] = ff.rows[d]
-    for d in ff.int_rows:
-        arrays[f"int_row.{d}"] = ff.int_rows[d]
-    for f in ff.fits.values():
-        arrays[f"fit.{f.dof}.num"], arrays[f"fit.{f.dof}.den"], arrays[f"fit.{f.dof}.poles"] = f.num, f.den, f.poles
-    return header, arrays
+    return header, np.concatenate(parts) if parts else np.zeros(0)
 
 
-def _unpack(header: dict, z) -> FittedForces:
-    fits = {f["dof"]: ForceFit(dof=f["dof"], order=int(f["order"]), num=z[f"fit.{f['dof']}.num"],
-                               den=z[f"fit.{f['dof']}.den"], omega_scale=float(f["omega_scale"]),
-                               poles=z[f"fit.{f['dof']}.poles"], band=tuple(float(x) for x in f["band"]),
+def _unpack(header: dict, data: np.ndarray) -> FittedForces:
+    def get(name: str) -> np.ndarray:
+        off, shape, cplx = header["index"][name]
+        n = int(np.prod(shape, dtype=int))
+        if cplx:
+            v = data[off:off + 2 * n].reshape(n, 2)
+            return (v[:, 0] + 1j * v[:, 1]).reshape(shape)
+        return data[off:off + n].reshape(shape).copy()
+
+    fits = {f["dof"]: ForceFit(dof=f["dof"], order=int(f["order"]), num=get(f"fit.{f['dof']}.num"),
+                               den=get(f"fit.{f['dof']}.den"), omega_scale=float(f["omega_scale"]),
+                               poles=get(f"fit.{f['dof']}.poles"), band=tuple(float(x) for x in f["band"]),
                                weighted_error=float(f["weighted_error"]), max_rel_error=float(f["max_rel_error"]),
                                n_iter=int(f["n_iter"]), zero_at_origin=bool(f["zero_at_origin"]))
             for f in header["fits"]}
     dofs = tuple(header["dofs"])
-    return FittedForces(dofs=dofs, fits=fits, A=np.array(z["A"]), b=np.array(z["b"]),
-                        rows={d: np.array(z[f"row.{d}"]) for d in dofs},
-                        int_rows={d: np.array(z[f"int_row.{d}"]) for d in header["int_dofs"]},
+    return FittedForces(dofs=dofs, fits=fits, A=get("A"), b=get("b"), rows={d: get(f"row.{d}") for d in dofs},
+                        int_rows={d: get(f"int_row.{d}") for d in header["int_dofs"]},
                         slices={d: slice(int(a), int(b)) for d, (a, b) in header["slices"].items()},
                         band=tuple(float(x) for x in header["band"]))
 
@@ -182,7 +205,7 @@ class ForceFilterCache:
                     header = json.loads(str(z["header"]))
                     if header.get("key") != key or header.get("format") != FORCE_CACHE_FORMAT:
                         raise ValueError(f"entry holds key {str(header.get('key'))[:12]}…, format {header.get('format')!r}")
-                    ff = _unpack(header, z)
+                    ff = _unpack(header, z["data"])
                 self.hits_disk += 1
             except Exception as exc:  # noqa: BLE001 (an unreadable entry is refitted, never trusted)
                 LOG.warning("force filter cache entry %s is unreadable (%s: %s); refitting it", path,
@@ -196,10 +219,10 @@ class ForceFilterCache:
             self.fit_seconds += time.perf_counter() - t
             self.fits += 1
             if path is not None:
-                header, arrays = _pack(ff)
+                header, data = _pack(ff)
                 header.update(key=key, format=FORCE_CACHE_FORMAT, version=__version__)
                 buf = io.BytesIO()
-                np.savez(buf, header=np.array(json.dumps(header)), **arrays)
+                np.savez(buf, header=np.array(json.dumps(header)), data=data)
                 try:
                     atomic_write_bytes(path, buf.getvalue())
                 except OSError as exc:

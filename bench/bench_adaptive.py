@@ -22,6 +22,8 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
                 (report, fitted: :mod:`shipcast.estimation.adaptive_forces`).
 * ``mc_forces`` model-consistent sway-roll-yaw 45° / heave-pitch 0°: adaptive-kf with each of ``--forces-list``
                 against the matched filter (``fitted`` is a mismatch there: the truth's forces are the report's).
+* ``compare_forces`` adaptive-kf forces "fitted" (row ``adaptive-kf+fitted``) beside report-kf and adaptive-kf in
+                the report-physics and short-crested scenarios of docs/validation_estimators.md (t ≥ 1800 s).
 * ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
                 at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 """
@@ -491,6 +493,31 @@ def section_compare(args, out):
         print(table(compare_scenario(scn, names)), flush=True)
 
 
+def section_compare_forces(args, out):
+    """adaptive-kf with forces "fitted" beside report-kf and adaptive-kf (report forces) in
+    docs/validation_estimators.md's report-physics and realistic-sea scenarios, through the testbench
+    (``compare_scenario``, row ``adaptive-kf+fitted``), scored over t ≥ 1800 s as section ``compare``."""
+    from dataclasses import replace
+
+    from compare_estimators import mru_variant
+    from shipcast.cli.compare import table
+    from shipcast.testbench.compare import compare_scenario
+    from shipcast.testbench.scenario import load_scenario
+
+    names = ["dd963_sry_ss5_physics", "dd963_hp_ss5_physics", "dd963_sry_shortcrested_swell",
+             "dd963_sry_ss5_physics_mru", "dd963_hp_ss5_physics_mru"]
+    only = set(args.cases.split(",")) if args.cases else None
+    for name in names:
+        if only and name not in only:
+            continue
+        scn = mru_variant(name[:-4]) if name.endswith("_mru") else load_scenario(name)
+        scn = replace(scn, truth=replace(scn.truth, duration_s=3600.0),
+                      scoring=replace(scn.scoring, skip_s=max(scn.scoring.skip_s, 1800.0)))
+        rows = ["report-kf", "adaptive-kf", "adaptive-kf+fitted"]
+        print(table(compare_scenario(scn, rows, params={"adaptive-kf+fitted": {"forces": "fitted"}},
+                                     kinds={"adaptive-kf+fitted": "adaptive-kf"})), flush=True)
+
+
 def _agg(rows):
     """mean (min–max) strings of NEES and of each DOF's error/σ over seeds."""
     nees = np.array([r["nees"] for r in rows])
@@ -568,7 +595,7 @@ def section_mc_forces(args, out):
     out["mc_forces"] = res
 
 
-SECTIONS = {"physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+SECTIONS = {"compare_forces": section_compare_forces, "physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

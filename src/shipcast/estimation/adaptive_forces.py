@@ -8,8 +8,8 @@
 does).  A fit costs 0.2–0.6 s and adaptive-kf builds a model at every lattice node it visits and at every
 redesign, so the filters come from the vessel's (heading, ωm) grid cache
 (:class:`~shipcast.models.force_filter_cache.ForceFilterCache`): fitted at the grid node nearest the design
-point (2.5°, ωm ratio √1.05 by default), once per machine.  The sea filter, the ship block and the all-pass
-bookkeeping stay at the exact design point.  Where the node is in following seas (U cos φ < 0, where no fit
+point (2.5°, ωm ratio √1.05 by default), once per machine.  The sea filter and the ship block stay at the
+exact design point.  Where the node is in following seas (U cos φ < 0, where no fit
 exists: the encounter frequency folds) the report's force filters are used (the model says which in
 ``meta["forces"]``).  Under a model-consistent truth "fitted" is a mismatch (the truth's forces are the
 report's), measured in docs/validation_adaptive.md.

@@ -123,7 +123,7 @@ def random_phase_components(*, spectrum: Callable[[np.ndarray], np.ndarray], ome
 
 def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.ndarray,
                      amplitude_scale: Callable[[np.ndarray], np.ndarray] | None = None,
-                     block: int = BLOCK) -> np.ndarray:
+                     block: int = BLOCK, dt: float | None = None) -> np.ndarray:
     """Σ_k Re(c_{k,j} · s_k(t) · e^{i ωe_k t}) for every output j: (len(t), m) real.
 
     Parameters
@@ -136,6 +136,11 @@ def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.nda
         c_k = a_k e^{iε_k} H_k: amplitude, phase and transfer function of each component.
     amplitude_scale : callable, optional
         s(t_block) -> (len(t_block), K) real factors (a changing sea state); None = 1.
+    dt : float, optional
+        The step of ``t``, s; None: ``t[1] − t[0]``.  A piece ``t = k·dt``, k = k0 … k1 − 1, of a longer
+        record gives the record's own bits at those rows when ``dt`` is passed and k0 is a whole multiple of
+        ``block`` (the blocks then start at the same times; ``t[1] − t[0]`` of a late piece carries the
+        round-off of t itself).
     """
     t = np.asarray(t, dtype=float)
     w = np.asarray(omega_e, dtype=float)
@@ -148,7 +153,10 @@ def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.nda
     out = np.empty((n, C.shape[1]))
     if n == 0:
         return out
-    dt = t[1] - t[0] if n > 1 else 1.0
+    if dt is None:
+        dt = t[1] - t[0] if n > 1 else 1.0
+    elif not (np.isfinite(dt) and dt > 0):
+        raise RealisationError(f"component_series: dt must be a positive step in s, got {dt!r}")
     # the spacing of t = k·dt carries the round-off of |t| itself (an ulp of 6e4 s is 7e-12 s, above 1e-9·dt)
     if n > 2 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=4 * np.finfo(float).eps * float(np.abs(t).max())):
         raise RealisationError("component_series needs evenly spaced times")

@@ -198,6 +198,8 @@ class CumminsTruth:
         self.body = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_BODY, HULL_BODY)
         self.Phi, self.Gam = model.radiation.discretize(dt)
         self.chi = np.zeros(model.radiation.n_states)
+        #: χ of the last step :meth:`run` took (None after a reset): where ``run(..., resume=True)`` goes on
+        self._chi_last: np.ndarray | None = None
 
     def reset(self, *, eta0=None, nu0=None, chi0=None) -> None:
         """Rest pose plus small initial η0 (6,) (m, rad; b axes), ν0 (6,), radiation states χ0."""
@@ -215,6 +217,7 @@ class CumminsTruth:
         d.qvel[:3] = R_mj @ nu_mj[:3]
         d.qvel[3:] = nu_mj[3:]
         self.chi = np.zeros(self.model.radiation.n_states) if chi0 is None else np.array(chi0, dtype=float)
+        self._chi_last = None
 
     def _state(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.mj_data
@@ -280,10 +283,17 @@ class CumminsTruth:
         self._fast = (W0, W1)
         return self._fast
 
-    def run(self, tau_exc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def run(self, tau_exc: np.ndarray, *, resume: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step once per row of ``tau_exc`` (n, 6) (N, N·m in b axes at each step's start time).
 
-        Returns (t (n+1,), η (n+1, 6), ν (n+1, 6)) including the initial state.
+        Returns (t (n+1,), η (n+1, 6), ν (n+1, 6)) including the initial state; t counts from this call's
+        first step.  Every row, the last included, is read with the same float arithmetic, so the last row
+        of one call is the same bits as the first row of the next.
+
+        ``resume``: go on from where the last ``run`` ended (after no :meth:`reset`), exactly as one run of
+        the two calls' rows would: the radiation update continues from the last step's χ_{k−1} (the
+        general step W1) instead of passing a given χ through (W0).  So a record run in pieces is the
+        same bits as one run (tests/test_cummins_segments.py).  Without a previous run it is a fresh run.
 
         The same equations as :meth:`_run_reference` (the plain loop on
         ``AddedMassCoupling.apply``), rearranged so that a step is mj_step1, one float-math
@@ -322,7 +332,12 @@ class CumminsTruth:
         hist = np.empty((n + 1, 12))
         wa = np.zeros(nx + 24)
         wb = np.zeros(nx + 24)
-        wa[:nx] = self.chi
+        W = W0
+        if resume and self._chi_last is not None:
+            wa[:nx] = self._chi_last
+            W = W1
+        else:
+            wa[:nx] = self.chi
         R = d.xmat[self.body]
         xpos = d.xpos[self.body]
         qvel, bias = d.qvel, d.qfrc_bias
@@ -333,7 +348,6 @@ class CumminsTruth:
         offset = (c0, c1, c2) != (0.0, 0.0, 0.0)
         atan2, asin, dot = math.atan2, math.asin, np.dot
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        W = W0
         wc, wn = wa, wb
         try:
             for k in range(n):
@@ -376,9 +390,12 @@ class CumminsTruth:
             mujoco.mj_kinematics(m, d)
         finally:
             xfrc[:] = 0.0
-        eta, nu = self._state()
-        hist[n, :6], hist[n, 6:] = eta, nu
+        # the last state with the loop's own float arithmetic: the bits mj_step1 of a resumed run reads
+        # (mj_step1 computes the same kinematics of the same qpos; qvel is unchanged)
+        hist[n] = _state_row(R.tolist(), xpos.tolist(), qvel.tolist())
+        nu = hist[n, 6:]
         if n:
+            self._chi_last = wc[:nx].copy()
             self.chi = self.Phi @ wc[:nx] + self.Gam @ nu  # exact ZOH over the last step
         return np.arange(n + 1) * self.dt, hist[:, :6].copy(), hist[:, 6:].copy()
 
@@ -411,7 +428,21 @@ class CumminsTruth:
             eta_h[k + 1], nu_h[k + 1] = self._state()
             chi = Phi @ chi + Gam @ nu_h[k + 1]  # exact ZOH over the step just integrated
         self.chi = chi
+        self._chi_last = None  # the reference loop keeps no χ_{k−1}: a resumed fast run starts afresh
         return np.arange(n + 1) * self.dt, eta_h, nu_h
+
+
+def _state_row(R: list, xpos: list, qvel: list) -> tuple:
+    """(η (6), ν (6)) in b axes from MuJoCo's ``xmat`` (9), ``xpos`` (3) and ``qvel`` (6) as float lists: the
+    expressions of :meth:`CumminsTruth.run`'s loop, term for term (the same bits)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    x0, x1, x2 = xpos
+    v0, v1, v2, w0, w1, w2 = qvel
+    s20 = -r20 if -1.0 <= r20 <= 1.0 else (-1.0 if r20 > 1.0 else 1.0)
+    return (x0, -x1, -x2,
+            math.atan2(r21, r22), -math.asin(s20), math.atan2(-r10, r00),
+            r00 * v0 + r10 * v1 + r20 * v2, -(r01 * v0 + r11 * v1 + r21 * v2),
+            -(r02 * v0 + r12 * v1 + r22 * v2), w0, -w1, -w2)
 
 
 def multisine_phasors(t: np.ndarray, x: np.ndarray, *, omega: np.ndarray) -> np.ndarray:

@@ -10,7 +10,9 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import logging
+import math
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -26,8 +28,8 @@ from ..truth.cummins import CumminsModel, fit_truth_radiation
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
-from ..truth.database_sea import DATABASE_SPECTRA, simulate_database_sea
-from ..truth.record import TruthData
+from ..truth.database_sea import DATABASE_SPECTRA, simulate_database_sea_segments
+from ..truth.record import TruthData, TruthInterrupted
 from .base import DesignPoint, Progress, VesselError, check_group, json_particulars
 
 LOG = logging.getLogger(__name__)
@@ -71,7 +73,9 @@ class DatabaseVessel:
 
     groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
     directional_filter = True      # short-crested filter models over several directions ([filter] directions)
-    truth_bytes_per_step = 400.0   # the Cummins truth keeps ~25 doubles a physics step (an assumption, not measured)
+    #: memory the truth holds per physics step of the record: none, its physics-rate arrays are one segment's
+    #: (simulate_segments; bench/bench_memory.py, docs/results.md "Memory")
+    truth_bytes_per_step = 0.0
     hull_batch = False
     display_length_unit = "m"
 
@@ -227,8 +231,8 @@ class DatabaseVessel:
         L, B, _ = hull_extent(self.database)
         return -0.5 * L * np.sign(np.cos(beta0)), -0.5 * B * np.sign(np.sin(beta0))
 
-    def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:
-
+    def _truth_model(self, config: TruthConfig) -> tuple[CumminsModel, StationKeeping | None]:
+        """The Cummins model of the truth of ``config`` (the free hull's, with the station keeping's C, B)."""
         db = self.database
         if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
             rad = cached_radiation_model(db, lambda: fit_truth_radiation(db), recipe="truth.cummins.fit_truth_radiation")
@@ -240,10 +244,42 @@ class DatabaseVessel:
             # are unchanged, so the free hull's model is reused
             Csk, Bsk = station_keeping_matrices(db, sk, speed=config.speed)
             cummins = dataclasses.replace(cummins, C=cummins.C + Csk, Bv=cummins.Bv + Bsk)
-        td = simulate_database_sea(db, config, rng, eta_point_b=self.eta_point(config.heading), cummins=cummins,
-                                   progress=progress)
+        return cummins, sk
+
+    def simulate(self, config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None) -> TruthData:
+        """The Cummins truth of ``config`` at the sensor clock, the whole record as one segment of
+        :meth:`simulate_segments` (the same code).  On Ctrl-C, :class:`~shipcast.truth.TruthInterrupted`
+        carries ``truth_data``, the TruthData of what was simulated (None if nothing was)."""
+        (td,) = tuple(self.simulate_segments(config, rng, segment_s=math.inf, progress=progress))
+        return td
+
+    def simulate_segments(self, config: TruthConfig, rng: np.random.Generator, *, segment_s: float,
+                          progress: Progress | None = None) -> Iterator[TruthData]:
+        """:meth:`simulate` handed on in segments of ``segment_s`` seconds (rounded up to whole chunks of the
+        stepping loop, :func:`shipcast.truth.database_sea.chunk_steps`): yields a TruthData per segment, the
+        same bits as :meth:`simulate` put together (:func:`~shipcast.truth.database_sea.simulate_database_sea_segments`),
+        so a long record is never held whole.  On Ctrl-C, :class:`~shipcast.truth.TruthInterrupted` carries the
+        unfinished segment's ``truth_data`` (None if none of it was simulated)."""
+        if not (isinstance(segment_s, (int, float)) and not isinstance(segment_s, bool) and segment_s > 0):
+            raise ValueError(f"segment_s must be a positive number of seconds, got {segment_s!r}")
+        cummins, sk = self._truth_model(config)
+        n = max(int(round(config.duration / config.dt)), 1)
+        steps = n if not math.isfinite(segment_s) else min(n, max(1, int(round(segment_s / config.dt))))
+        db = self.database
+        upwave = upwave_offset(db, database_heading(config.heading))
+        try:
+            for td in simulate_database_sea_segments(db, config, rng, segment_steps=steps,
+                                                     eta_point_b=self.eta_point(config.heading), cummins=cummins,
+                                                     progress=progress):
+                yield self._labelled(td, sk, upwave)
+        except TruthInterrupted as exc:
+            td = getattr(exc, "truth_data", None)
+            exc.truth_data = self._labelled(td, sk, upwave) if td is not None else None
+            raise
+
+    def _labelled(self, td: TruthData, sk: StationKeeping | None, upwave) -> TruthData:
         td.info["station_keeping"] = None if sk is None else sk.to_dict()
-        td.info["sea"]["eta_point_upwave_m"] = upwave_offset(db, database_heading(config.heading))
+        td.info["sea"]["eta_point_upwave_m"] = upwave
         td.info["vessel"] = self.name
         return td
 

@@ -10,15 +10,16 @@ __all__ = ["memory_estimate_bytes", "disk_estimate_bytes"]
 def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
     """Estimated peak memory (bytes) of ``shipcast run`` for ``scn``: a fixed base (imports, models, one
     segment's and one filter block's buffers), plus per sensor sample, plus per wave component, plus per
-    physics step where the vessel's truth still holds physics-rate arrays (its ``truth_bytes_per_step``:
-    the database Cummins truth; the DD-963 truth of ``shipcast run`` holds none).
+    physics step where the vessel's truth still holds physics-rate arrays for the whole record (its
+    ``truth_bytes_per_step``: 0 for the built-in vessels, whose MuJoCo truths are handed on in segments; a
+    user's vessel may declare its own).
 
-    Per sample: a truth handed on in segments (the DD-963 MuJoCo truth, ``simulate_segments``) with the
+    Per sample: a truth handed on in segments (the DD-963 and database MuJoCo truths, ``simulate_segments``) with the
     series spooled to disk keeps only what reads a whole series back at the end (the NEES / landing scores,
     ≤ 3 series of 8 B) and the gates' false-"safe" indicator: 40 B is an upper envelope.  A truth simulated
-    whole (the linear engine, a database vessel) is held in memory: 800 B, the envelope measured before
+    whole (the linear engine) is held in memory: 800 B, the envelope measured before
     the segments.  Measured by ``bench/bench_memory.py`` (docs/results.md: dd963_hp_ss5_physics peaks at
-    about 0.30 GB for 1 h, 4 h and 24 h alike).
+    about 0.30 GB for 1 h, 4 h and 24 h alike; s175_hp_jonswap, see there).
     """
     n_steps = scn.truth.duration_s / scn.truth.dt_s
     n_samples = scn.truth.duration_s / scn.sensors.period_s

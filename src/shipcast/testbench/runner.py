@@ -153,7 +153,7 @@ DEFAULT_SEGMENT_S = 1800.0
 def _truth_segments(scn: Scenario, vessel, cfg, rng, *, engine: str, truth, progress,
                     segment_s: float) -> Iterator[TruthData]:
     """The truth record as consecutive TruthData segments: the vessel's own ``simulate_segments`` where it has
-    one (the DD-963 MuJoCo truth), else the whole record as one segment (a given truth, the linear engine, a
+    one (the DD-963 and database MuJoCo truths), else the whole record as one segment (a given truth, the linear engine, a
     vessel without segments)."""
     if isinstance(truth, TruthData):
         yield truth
@@ -193,7 +193,7 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     per_sample : drive the estimator per sample even where it has a batch path (the equality tests).
     sink : where the series go (:mod:`shipcast.testbench.sink`): in memory by default; ``shipcast run``
         passes :class:`shipcast.io.spool.NpySpool`, which keeps them on disk.
-    segment_s : seconds of record per segment (the DD-963 MuJoCo truth; other truths are one segment).  None:
+    segment_s : seconds of record per segment (the DD-963 and database MuJoCo truths; other truths are one segment).  None:
         :data:`DEFAULT_SEGMENT_S` when a ``sink`` is given, else the whole record as one segment (everything
         is in memory then anyway).  A record of one segment keeps its :class:`TruthData` as
         ``result.truth_data`` (another estimator can be scored on it, the operability reads its velocities);

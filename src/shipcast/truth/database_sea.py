@@ -244,7 +244,8 @@ def _segment(cfg: TruthConfig, state: np.ndarray, series: np.ndarray, a: int, b:
     quat = np.concatenate([q[:, 3:], q[:, :3]], axis=1)
     quat *= np.where(quat[:, :1] < 0, -1.0, 1.0)
     qpos = np.concatenate([pos, quat], axis=1)
-    seg_info = dict(info, sea=dict(info["sea"]), physics_steps=int(b), segment_steps=[int(a), int(b)])
+    # physics_steps: the record's; segment_steps: this segment's first and end step
+    seg_info = dict(info, sea=dict(info["sea"]), segment_steps=[int(a), int(b)])
     return TruthData(t=t_meas, truth=truth_out, meas=meas, states=None, state_names=(), pose_t=t_meas.copy(),
                      pose_pos=qpos[:, :3].copy(), pose_quat=qpos[:, 3:].copy(), qpos=qpos,
                      model_factory=model_factory, hull=hull, info=seg_info)

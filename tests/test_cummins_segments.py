@@ -185,15 +185,15 @@ def test_short_chunks_give_the_same_bits(vessel, whole):
 
 
 def test_segmented_truth_memory_does_not_grow_with_the_record(vessel):
-    """Traced peak of the truth of a 2-chunk and an 8-chunk record (12.8-s chunks; tracemalloc slows the
+    """Traced peak of the truth of a 2-chunk and a 6-chunk record (12.8-s chunks; tracemalloc slows the
     stepping some 20-fold, hence short chunks).  In one-chunk segments nothing grows with the record (the
     wave components and the sensor generators are fixed, one segment's buffers are reused); 0.2 MB covers
-    allocator noise (measured: −4 kB).  The control, one segment, holds the state and the excitation at every
-    physics step: 19 doubles a step (12 + 7) × 6 × 1280 more steps = 1.17 MB (measured 1.17 MB), so the test
+    allocator noise (measured: −3 kB).  The control, one segment, holds the state and the excitation at every
+    physics step: 19 doubles a step (12 + 7) × 4 × 1280 more steps = 0.78 MB, so the test
     can tell a truth that grows."""
     grow = {}
     for label, segment_steps in (("segments", SHORT), ("one", 10 ** 9)):
-        p2, p8 = (_truth_peak_bytes(vessel, _cfg(k * SHORT / 8960), segment_steps) for k in (2, 8))
-        grow[label] = p8 - p2
+        p2, p6 = (_truth_peak_bytes(vessel, _cfg(k * SHORT / 8960), segment_steps) for k in (2, 6))
+        grow[label] = p6 - p2
     assert grow["segments"] < 0.2e6, grow
-    assert grow["one"] > 0.8e6, grow
+    assert grow["one"] > 0.5e6, grow

@@ -8,6 +8,7 @@ least three measured durations, and the fit's worst residual is printed beside i
     PYTHONPATH=src python bench/bench_memory.py                       # default scenario, 900/1800/3600 s
     PYTHONPATH=src python bench/bench_memory.py --durations 600 1200 2400 --scenario dd963_hp_ss5_physics
     PYTHONPATH=/work/main/src python bench/bench_memory.py --label main   # the same on another checkout
+    PYTHONPATH=src python bench/bench_memory.py --scenario s175_hp_jonswap --durations 3600 14400 86400  # a database vessel
     PYTHONPATH=src python bench/bench_memory.py --truth-only                 # the DD-963 truth stage alone
 
 ``--truth-only`` runs ``shipcast.testbench.runner.simulate_truth`` (the truth as ``shipcast run``

@@ -11,6 +11,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from shipcast.sea.realisation import BLOCK, RealisationError, component_series
 from shipcast.testbench.estimators import resolve_vessel
 from shipcast.testbench.runner import Interrupted, run_scenario
 from shipcast.testbench.scenario import load_scenario, with_overrides
@@ -56,6 +57,28 @@ def _cat(segs, name):
 def test_chunk_is_whole_blocks_and_strides(whole):
     cfg, _ = whole
     assert chunk_steps(cfg) == round(CHUNK_S / cfg.dt) == 8960
+
+
+def test_a_piece_of_the_excitation_is_the_whole_records():
+    """component_series over steps k0 … k1 − 1 with ``dt`` passed: the whole record's bits where k0 and k1 are
+    whole blocks or k1 the record's end (the same blocks, the same products: what the chunks of the truth
+    use), else the same sum from other blocks (a shorter product may round otherwise).  Bound for those: each phase ω·t (≤ 1.5 rad/s × 600 s = 900 rad) carries an
+    ulp-level round-off, 900 × 2.2e-16 ≈ 2e-13 rad, so each of the K terms moves by ≤ 2e-13 of its amplitude
+    and the sum by ≤ 2e-13 × Σ|c_k|; Σ|c_k| is some √K ≈ 17 times the series' peak, ≤ 4e-12 of the peak:
+    1e-11 of it is the test (measured: 3.5e-14 and 5.8e-16 of the peak)."""
+    rng = np.random.default_rng(0)
+    K, dt, n = 300, 0.01, 60_000
+    w = rng.uniform(0.3, 1.5, K)
+    C = (rng.standard_normal((K, 7)) + 1j * rng.standard_normal((K, 7))) / np.sqrt(K)
+    whole = component_series(np.arange(n) * dt, omega_e=w, coefficients=C)
+    for k0, k1 in ((131 * BLOCK, 200 * BLOCK), (200 * BLOCK, n)):  # n = 234 blocks + 96: a short last block
+        piece = component_series(np.arange(k0, k1) * dt, omega_e=w, coefficients=C, dt=dt)
+        np.testing.assert_array_equal(piece, whole[k0:k1])
+    for k0, k1 in ((131 * BLOCK + 100, 200 * BLOCK), (131 * BLOCK, 200 * BLOCK + 77)):  # off the blocks
+        piece = component_series(np.arange(k0, k1) * dt, omega_e=w, coefficients=C, dt=dt)
+        assert np.abs(piece - whole[k0:k1]).max() <= 1e-11 * np.abs(whole).max()
+    with pytest.raises(RealisationError, match=r"component_series: dt must be a positive step in s, got -0\.01"):
+        component_series(np.arange(10) * dt, omega_e=w, coefficients=C, dt=-0.01)
 
 
 def test_cummins_run_in_pieces_is_one_run(vessel, whole):

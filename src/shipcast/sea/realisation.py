@@ -138,9 +138,9 @@ def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.nda
         s(t_block) -> (len(t_block), K) real factors (a changing sea state); None = 1.
     dt : float, optional
         The step of ``t``, s; None: ``t[1] − t[0]``.  A piece ``t = k·dt``, k = k0 … k1 − 1, of a longer
-        record gives the record's own bits at those rows when ``dt`` is passed and k0 is a whole multiple of
-        ``block`` (the blocks then start at the same times; ``t[1] − t[0]`` of a late piece carries the
-        round-off of t itself).
+        record gives the record's own bits at those rows when ``dt`` is passed, k0 is a whole multiple of
+        ``block`` and k1 is one too or the record's end (the same blocks and products; ``t[1] − t[0]`` of a
+        late piece carries the round-off of t itself).  Other pieces agree to round-off.
     """
     t = np.asarray(t, dtype=float)
     w = np.asarray(omega_e, dtype=float)

@@ -139,7 +139,7 @@ def test_ctrl_c_in_a_later_segment_keeps_that_segments_whole_chunks(vessel, whol
         for td in vessel.simulate_segments(cfg, np.random.default_rng(5), segment_s=2 * CHUNK_S, progress=stop):
             got.append(td)
     exc = info.value
-    assert calls == [0, 8960, 17920, 26880] or calls == [8960, 17920, 26880]  # from inside the stepping, per chunk
+    assert calls == [0, 8960, 17920, 26880]  # from inside the stepping, per chunk
     assert len(got) == 1 and exc.segment_start == 17920 and exc.steps_done == 26880 and exc.steps_total == 30016
     td = exc.truth_data
     assert td.info["vessel"] == full.info["vessel"]
@@ -220,3 +220,21 @@ def test_segmented_truth_memory_does_not_grow_with_the_record(vessel):
         grow[label] = p6 - p2
     assert grow["segments"] < 0.2e6, grow
     assert grow["one"] > 0.5e6, grow
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"segment_s": 0.0}, r"segment_s must be a positive number of seconds, got 0\.0"),
+    ({"segment_s": True}, r"segment_s must be a positive number of seconds, got True"),
+])
+def test_bad_segment_length_is_refused(vessel, kw, match):
+    with pytest.raises(ValueError, match=match):
+        next(vessel.simulate_segments(_cfg(1), np.random.default_rng(0), **kw))
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"segment_steps": 0}, r"segment_steps must be a positive integer, got 0"),
+    ({"segment_steps": 10, "chunk": 2.5}, r"chunk must be a positive integer, got 2\.5"),
+])
+def test_bad_segment_or_chunk_steps_are_refused(vessel, kw, match):
+    with pytest.raises(ValueError, match=match):
+        next(simulate_database_sea_segments(vessel.database, _cfg(1), np.random.default_rng(0), **kw))

@@ -109,8 +109,8 @@ def simulate_database_sea_segments(db: VesselDatabase, cfg: TruthConfig, rng: np
     (tests/test_cummins_segments.py), and only one segment's physics-rate arrays are held.
 
     ``chunk``: physics steps per call of the stepping loop, rounded up by :func:`chunk_steps` (progress and
-    Ctrl-C granularity; the bits do not depend on it).  ``progress("truth", done, total)`` is called after
-    every chunk.  Ctrl-C during the stepping raises
+    Ctrl-C granularity; the bits do not depend on it).  ``progress("truth", done, total)`` is called before the
+    first chunk and after every chunk.  Ctrl-C during the stepping raises
     :class:`~shipcast.truth.TruthInterrupted` (``segment_start``: the unfinished segment's first step) whose
     ``truth_data`` is the TruthData of that segment's whole chunks (None when none was finished).
     """
@@ -174,6 +174,8 @@ def simulate_database_sea_segments(db: VesselDatabase, cfg: TruthConfig, rng: np
     # one more for the step after it (the last chunk's final state)
     state = np.empty((rows + 2, 12))
     series = np.empty((rows, 7))  # the excitation and η at the segment's steps
+    if progress is not None:
+        progress("truth", 0, n)
     a = 0
     while a < n:
         b = min(a + seg, n)

@@ -92,7 +92,12 @@ def test_a_vessel_defined_in_the_test_runs_through_the_runner(twin):
         runner.run_scenario(scenario_from_dict(d, source="twin.toml"))
 
 
-def test_vessel_file_relative_to_the_scenario_runs_a_database_end_to_end(tmp_path):
+def test_vessel_file_relative_to_the_scenario_runs_a_database_end_to_end(tmp_path, monkeypatch):
+    # the two vessels ("myship" from the file, "s175" by name) are two cache entries; both are fitted here,
+    # in one process, so the bit-for-bit comparison below does not depend on which process (with which BLAS
+    # threading) filled a shared ~/.cache entry earlier (the radiation fit's states are then equal only to
+    # round-off: motions ~2e-12 relative)
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
     shutil.copy(Path(models.__file__).parents[3] / "models" / "s175" / "s175.mat", tmp_path / "myship.mat")
     d = _data("s175_hp_jonswap")
     del d["vessel"]["name"]

@@ -75,6 +75,27 @@ def test_a_plugin_file_outside_the_package_is_scored_by_run_and_compare(tmp_path
     assert (tmp_path / "cmp" / "dd963_sry_ss5_model_compare.md").read_text().count("|") > 20
 
 
+def test_a_variant_row_is_one_kind_with_other_params(tmp_path, capsys):
+    # --variant NAME=KIND,KEY=VALUE adds a row of a known kind with its own params; on the same truth a
+    # variant whose params are the defaults must give exactly the plain row's numbers (paired diff 0)
+    assert main(["compare", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "300s", "--estimators",
+                 "report-kf", "--variant", "kf-steady=report-kf,mode=steady", "--out", str(tmp_path / "cmp"),
+                 "--no-figures", "--json"]) == 0
+    j = json.loads(capsys.readouterr().out)["scenarios"]["dd963_sry_ss5_model"]
+    assert set(j["estimators"]) == {"report-kf", "kf-steady"}
+    a, b = j["estimators"]["report-kf"], j["estimators"]["kf-steady"]
+    assert a["estimation"] == b["estimation"] and a["prediction"] == b["prediction"]
+    from shipcast.cli import build_parser
+
+    for bad, match in (("noequals", r"--variant 'noequals': expected NAME=KIND"),
+                       ("x=report-kf,mode", r"parameter 'mode' is not KEY=VALUE"),
+                       ("report-kf=report-kf", r"the row name 'report-kf' is taken")):
+        with pytest.raises(ValueError, match=match):
+            args = build_parser().parse_args(["compare", "dd963_sry_ss5_model", "--estimators", "report-kf",
+                                              "--variant", bad, "--out", str(tmp_path / "bad")])
+            args.func(args)
+
+
 def _plugin(tmp_path: Path, body: str) -> str:
     f = tmp_path / "plug.py"
     f.write_text(textwrap.dedent('''

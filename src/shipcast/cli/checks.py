@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
 from ..conventions import ShipcastError
 
@@ -39,3 +40,24 @@ def finite_float(name: str, *, positive: bool = False):
             raise argparse.ArgumentTypeError(f"{text!r} must be a finite number{' > 0' if positive else ''}")
         return v
     return parse
+
+
+def param_value(text: str) -> Any:
+    """A parameter given on the command line: an int, else a float, else the text as given."""
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_params(items) -> dict[str, Any]:
+    """``--param KEY=VALUE`` options as the estimator's params (numbers as numbers)."""
+    params = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep:
+            raise ValueError(f"--param {item!r} is not KEY=VALUE")
+        params[k.strip()] = param_value(v.strip())
+    return params

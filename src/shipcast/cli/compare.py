@@ -16,6 +16,8 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from .checks import param_value
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("compare", help="compare estimators on the same truth, with paired standard errors",
@@ -24,6 +26,9 @@ def register(subparsers) -> None:
     p.add_argument("scenarios", nargs="+", help="scenario TOML files or shipped names")
     p.add_argument("--estimators", default="report-kf,ar,persistence",
                    help="comma-separated estimators: built-in names or plugins 'module:Class' / 'file.py:Class'")
+    p.add_argument("--variant", action="append", default=[], metavar="NAME=KIND,KEY=VALUE,…",
+                   help="one more row: estimator KIND with these params, named NAME (repeatable), e.g. "
+                        "'adaptive-kf+fitted=adaptive-kf,forces=fitted'")
     p.add_argument("--out", default="out/compare", help="output folder")
     p.add_argument("--json", action="store_true", help="print the comparison as one JSON object (SI)")
     p.add_argument("--engine", choices=("mujoco", "linear"), default="mujoco", help="truth engine")
@@ -82,6 +87,26 @@ def table(comp) -> str:
     return "\n".join(lines) + "\n"
 
 
+def parse_variant(text: str) -> tuple[str, str, dict]:
+    """``"NAME=KIND,KEY=VALUE,…"`` → (row name, estimator kind, params); numbers become numbers.
+
+    >>> parse_variant("adaptive-kf+fitted=adaptive-kf,forces=fitted")
+    ('adaptive-kf+fitted', 'adaptive-kf', {'forces': 'fitted'})
+    """
+    head, *items = [x.strip() for x in text.split(",")]
+    name, sep, kind = (x.strip() for x in head.partition("="))
+    if not sep or not name or not kind:
+        raise ValueError(f"--variant {text!r}: expected NAME=KIND[,KEY=VALUE…], e.g. "
+                         "'adaptive-kf+fitted=adaptive-kf,forces=fitted'")
+    params = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep or not k.strip():
+            raise ValueError(f"--variant {text!r}: parameter {item!r} is not KEY=VALUE")
+        params[k.strip()] = param_value(v.strip())
+    return name, kind, params
+
+
 def main(args: argparse.Namespace) -> int:
     from ..io.results import atomic_write_bytes, to_jsonable
     from ..testbench.compare import compare_scenario, comparison_to_dict
@@ -93,6 +118,13 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError(f"--estimators: give at least one estimator, got {args.estimators!r}")
     if len(set(names)) != len(names):
         raise ValueError(f"--estimators: {args.estimators!r} names an estimator twice")
+    kinds, params = {}, {}
+    for text in args.variant:
+        name, kind, p = parse_variant(text)
+        if name in names:
+            raise ValueError(f"--variant {text!r}: the row name {name!r} is taken; give the variant its own name")
+        names.append(name)
+        kinds[name], params[name] = kind, p
     scns = []
     for s in args.scenarios:  # every file is read and checked before any simulation starts
         scn = load_scenario(s)
@@ -108,7 +140,7 @@ def main(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     comps = []
     for scn in scns:
-        comp = compare_scenario(scn, names, engine=args.engine)
+        comp = compare_scenario(scn, names, engine=args.engine, params=params, kinds=kinds)
         comps.append(comp)
         atomic_write_bytes(out / f"{scn.name}_compare.md", table(comp).encode())
         if not args.no_figures:

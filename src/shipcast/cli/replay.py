@@ -36,7 +36,7 @@ from ..io.results import result_summary, to_jsonable, write_result_timeseries, w
 from ..testbench.log_export import is_export_header, scenario_from_header, truth_data_from_log
 from ..testbench.replay import log_context, replay_log
 from ..units import parse_duration
-from .stream import parse_params
+from .checks import parse_params
 
 #: --horizons when neither the option nor an exported log's header gives them
 DEFAULT_HORIZONS = "2s,5s,10s"

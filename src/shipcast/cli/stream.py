@@ -33,6 +33,7 @@ from ..estimation import registry
 from ..estimation.protocol import EstimatorContext, EstimatorError
 from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
 from ..units import parse_duration, parse_speed
+from .checks import parse_params
 
 
 def register(sub) -> None:
@@ -57,26 +58,6 @@ def add_stream_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt", default="0.1s", help="nominal sample period (default 0.1 s)")
     p.add_argument("--speed", default="0", help="ship speed, for estimators that use it (default 0 m/s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the generator passed to the estimator")
-
-
-def _value(text: str) -> Any:
-    for conv in (int, float):
-        try:
-            return conv(text)
-        except ValueError:
-            pass
-    return text
-
-
-def parse_params(items) -> dict[str, Any]:
-    """``--param KEY=VALUE`` options as the estimator's params (numbers as numbers)."""
-    params = {}
-    for item in items:
-        k, sep, v = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r} is not KEY=VALUE")
-        params[k.strip()] = _value(v.strip())
-    return params
 
 
 def _group_of(channels) -> str:

@@ -28,7 +28,6 @@ import io
 import json
 import logging
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +38,7 @@ from .. import __version__
 from ..io.atomic import atomic_write_bytes
 from ..paths import model_file
 from .fitted_forces import FORCE_ORDER, FittedForces, fitted_forces
+from .model_cache import cache_root, sources_digest
 from .params import ModelParameterError
 from .rational_fit import ForceFit
 
@@ -54,18 +54,11 @@ _FIT_SOURCES = ("models/fitted_forces.py", "models/rational_fit.py", "models/for
 
 def force_cache_dir() -> Path:
     """``$SHIPCAST_CACHE/force_filters`` if the variable is set, else ``~/.cache/shipcast/force_filters``."""
-    root = os.environ.get("SHIPCAST_CACHE")
-    return (Path(root) if root else Path.home() / ".cache" / "shipcast") / "force_filters"
+    return cache_root() / "force_filters"
 
 
 def _source_digest() -> str:
-    h = hashlib.sha256()
-    pkg = Path(__file__).resolve().parents[1]
-    for rel in _FIT_SOURCES:
-        p = pkg / rel
-        h.update(rel.encode() + b"\0" + (p.read_bytes() if p.is_file() else b"missing"))
-    h.update(b"data\0" + model_file("dd963", "dd963.toml").read_bytes())
-    return h.hexdigest()
+    return sources_digest(_FIT_SOURCES, b"data\0" + model_file("dd963", "dd963.toml").read_bytes())
 
 
 @dataclass(frozen=True)

@@ -52,10 +52,28 @@ _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass",
                  "viscous_damping", "force_rao", "motion_rao")
 
 
+def cache_root() -> Path:
+    """``$SHIPCAST_CACHE`` if the variable is set, else ``~/.cache/shipcast``: every on-disk cache lives below it."""
+    root = os.environ.get("SHIPCAST_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "shipcast"
+
+
 def cache_dir() -> Path:
     """``$SHIPCAST_CACHE/models`` if the variable is set, else ``~/.cache/shipcast/models``."""
-    root = os.environ.get("SHIPCAST_CACHE")
-    return (Path(root) if root else Path.home() / ".cache" / "shipcast") / "models"
+    return cache_root() / "models"
+
+
+def sources_digest(rels, *extra: bytes) -> str:
+    """SHA-256 over the package's source files ``rels`` (paths relative to the package, a missing one
+    counted as such) and any ``extra`` bytes: the part of a cache key that changes with the fitting code."""
+    h = hashlib.sha256()
+    pkg = Path(__file__).resolve().parents[1]
+    for rel in rels:
+        p = pkg / rel
+        h.update(rel.encode() + b"\0" + (p.read_bytes() if p.is_file() else b"missing"))
+    for e in extra:
+        h.update(e)
+    return h.hexdigest()
 
 
 def database_digest(db: VesselDatabase) -> str:
@@ -78,12 +96,7 @@ def database_digest(db: VesselDatabase) -> str:
 
 
 def _source_digest() -> str:
-    h = hashlib.sha256()
-    pkg = Path(__file__).resolve().parents[1]
-    for rel in _BUILD_SOURCES:
-        p = pkg / rel
-        h.update(rel.encode() + b"\0" + (p.read_bytes() if p.is_file() else b"missing"))
-    return h.hexdigest()
+    return sources_digest(_BUILD_SOURCES)
 
 
 def _canon(v: Any) -> Any:

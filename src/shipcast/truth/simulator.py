@@ -82,6 +82,14 @@ def _checked_blocks(blocks: Iterable[np.ndarray], chunk: int):
         yield b
 
 
+def _kept_rows(base: int, rows: int, stride: int, origin: list[int] | None) -> tuple[slice, slice]:
+    """(rows of a chunk's buffers, rows of the outputs) for the kept steps of a chunk of ``rows`` steps that
+    starts at step ``base``: every ``stride``-th step; the outputs' rows start at kept row ``origin[0]``
+    (a segment's first kept row; 0 for a whole record)."""
+    b = base // stride - (origin[0] if origin else 0)
+    return slice(0, rows, stride), slice(b, b + len(range(0, rows, stride)))
+
+
 class _Stopped(Exception):
     """Internal: the loop was interrupted after ``done`` complete physics steps."""
 
@@ -363,9 +371,7 @@ class HullSimulator:
         xi0_rot = self._xi0[3:]
 
         def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
-            li = slice(0, rows, stride)
-            b = base // stride - (origin[0] if origin else 0)  # rows of the outputs start at kept row origin[0]
-            o = slice(b, b + len(range(0, rows, stride)))
+            li, o = _kept_rows(base, rows, stride, origin)
             QP[o] = QPb[li]
             ACC[o] = ACCb[li]
             Z[o, 0:3] = QPb[li, 0:3]
@@ -461,9 +467,7 @@ class HullSimulator:
         ACCb = np.empty((chunk, 6))
 
         def keep(base: int, rows: int) -> None:  # the kept steps of this chunk into the outputs
-            li = slice(0, rows, stride)
-            b = base // stride - (origin[0] if origin else 0)  # rows of the outputs start at kept row origin[0]
-            o = slice(b, b + len(range(0, rows, stride)))
+            li, o = _kept_rows(base, rows, stride, origin)
             Z[o], QP[o], ACC[o] = Zb[li], QPb[li], ACCb[li]
 
         done = j = 0

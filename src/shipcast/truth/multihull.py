@@ -59,6 +59,13 @@ __all__ = ["MultiHullError", "build_multihull_model", "sparse_mass", "MultiHullS
 LOG = logging.getLogger(__name__)
 
 
+def _hull_views(d, K: int):
+    """Per-hull views of MuJoCo's data of K free hulls (bodies 1 … K): qpos (K, 7), qvel, qacc and
+    qfrc_bias (K, 6), and the rotation matrices xmat (K, 9); views, so they follow every mj_step."""
+    return (d.qpos.reshape(K, 7), d.qvel.reshape(K, 6), d.qacc.reshape(K, 6), d.qfrc_bias.reshape(K, 6),
+            d.xmat[1:K + 1])
+
+
 class MultiHullError(ValueError):
     """Configurations that cannot share one K-hull model (different step, duration or physics)."""
 
@@ -313,11 +320,7 @@ class MultiHullSimulator:
         # at K = 64.  The stacked product of unshared gains needs them side by side in z.
         zs = np.zeros((K, 6))
         z = np.zeros((K, 12))
-        qpos = d.qpos.reshape(K, 7)
-        qvel = d.qvel.reshape(K, 6)
-        qacc = d.qacc.reshape(K, 6)
-        bias = d.qfrc_bias.reshape(K, 6)
-        R = d.xmat[1:K + 1]
+        qpos, qvel, qacc, bias, R = _hull_views(d, K)
         a3 = np.empty((K, 6, 1))
         a = a3[:, :, 0]
         a_flat = a.reshape(-1)
@@ -411,11 +414,7 @@ class MultiHullSimulator:
         quad = bool(np.any(bq != 0.0))
         w = np.zeros((K, 18))
         wp, we, wv, wb, z = w[:, 0:3], w[:, 3:6], w[:, 6:12], w[:, 12:18], w[:, 0:12]
-        qpos = d.qpos.reshape(K, 7)
-        qvel = d.qvel.reshape(K, 6)
-        qacc = d.qacc.reshape(K, 6)
-        bias = d.qfrc_bias.reshape(K, 6)
-        R = d.xmat[1:K + 1]
+        qpos, qvel, qacc, bias, R = _hull_views(d, K)
         rhs3 = np.empty((K, 6, 1))
         rhs = rhs3[:, :, 0]
         S = np.empty((K, 6, 6))

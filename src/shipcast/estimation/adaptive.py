@@ -83,7 +83,7 @@ from threadpoolctl import ThreadpoolController
 from ..statespace import StateSpace
 from .kalman import DiscreteFilter, design_discrete
 from .predictor import transition_matrices
-from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
 from .adaptive_batch import BatchPath, inflate_variances
 from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
@@ -103,13 +103,7 @@ _LATERAL = ("sway", "roll", "yaw")
 
 
 def _positive(name: str, value, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise EstimatorError(f"estimator {NAME!r}: param {name} must be a number in {unit}, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise EstimatorError(f"estimator {NAME!r}: param {name} must be a positive finite number in {unit}, got {value!r}")
-    return v
+    return positive_param(NAME, name, value, unit)
 
 
 @dataclass(frozen=True)

@@ -35,27 +35,20 @@ Neither reference gives a σ.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from .autoregression import CRITERIA, TRENDS, ARFit, fit_ar, forecast_rows
-from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
 
 LOG = logging.getLogger(__name__)
 
 __all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator"]
 
 VERSION = "1"
-
-
-def _positive(name: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise EstimatorError(f"estimator {name!r}: params.{key} must be a positive number, got {value!r}")
-    return float(value)
 
 
 def _horizon_steps(name: str, horizons_s, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -111,8 +104,8 @@ class ARPredictor:
 
     def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 120.0, max_order: int = 80,
                  criterion: Literal["aic", "bic"] = "aic", trend: Literal["c", "n"] = "c"):
-        self.window_s = _positive(self.name, "window_s", window_s)
-        self.refit_every_s = _positive(self.name, "refit_every_s", refit_every_s)
+        self.window_s = positive_param(self.name, "window_s", window_s)
+        self.refit_every_s = positive_param(self.name, "refit_every_s", refit_every_s)
         if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
             raise EstimatorError(f"estimator 'ar': params.max_order must be an integer >= 1, got {max_order!r}")
         self.max_order = max_order

@@ -52,6 +52,7 @@ from ..conventions import ShipcastError
 __all__ = [
     "SeaState", "DeckPoint", "Schedule", "EstimatorContext", "EstimatorInfo", "Estimate", "Forecast",
     "BatchOutput", "Estimator", "EstimatorError", "load_estimator", "derive_deck", "KNOWABLE",
+    "positive_param",
 ]
 
 #: what a run may grant an estimator beyond speed, course, channels and vessel (``[estimator] knows``)
@@ -270,3 +271,16 @@ def check_finite_after(name: str, t_s: float, ready_after_s: float, values: np.n
 
 def is_finite_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def positive_param(estimator: str, key: str, value, unit: str = "") -> float:
+    """``value`` of an estimator's param ``key`` as a positive finite float, or an :class:`EstimatorError`
+    naming the estimator, the param, its unit and the value (a bool is not a number)."""
+    try:
+        v = float(value) if not isinstance(value, bool) else math.nan
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        where = f" in {unit}" if unit else ""
+        raise EstimatorError(f"estimator {estimator!r}: params.{key} must be a positive number{where}, got {value!r}")
+    return v

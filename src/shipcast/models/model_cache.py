@@ -178,22 +178,31 @@ class ModelCache:
         """The stored (model, report) of ``options`` if there is a readable entry, else ``build(db, **options)``,
         stored before it is returned."""
         key = self.key(db, options)
+        return self.load_or_build(key, what="model", load=lambda p: self.load(p, key=key),
+                                  build=lambda: build(db, **options),
+                                  store=lambda p, out: self.store(p, key=key, model=out[0], report=out[1]))
+
+    def load_or_build(self, key: str, *, what: str, load: Callable[[Path], Any], build: Callable[[], Any],
+                      store: Callable[[Path, Any], Any]) -> Any:
+        """The entry ``key``: ``load(path)`` if it is there and readable, else ``build()``, then ``store(path, it)``
+        (a failed write is a warning, the built value is returned all the same).  An unreadable entry is rebuilt
+        and overwritten, never trusted.  Counts ``hits`` and ``misses``; ``what`` names the entry in the log."""
         p = self.path(key)
         if p.is_file():
             try:
-                out = self.load(p, key=key)
+                out = load(p)
                 self.hits += 1
-                LOG.info("model cache hit: %s", p)
+                LOG.info("%s cache hit: %s", what, p)
                 return out
             except Exception as exc:  # noqa: BLE001 (any unreadable entry is rebuilt, never trusted)
-                LOG.warning("model cache entry %s is unreadable (%s: %s); rebuilding it", p, type(exc).__name__, exc)
+                LOG.warning("%s cache entry %s is unreadable (%s: %s); rebuilding it", what, p, type(exc).__name__, exc)
         self.misses += 1
-        model, report = build(db, **options)
+        out = build()
         try:
-            self.store(p, key=key, model=model, report=report)
+            store(p, out)
         except OSError as exc:
-            LOG.warning("could not write the model cache entry %s (%s); continuing without it", p, exc)
-        return model, report
+            LOG.warning("could not write the %s cache entry %s (%s); continuing without it", what, p, exc)
+        return out
 
     @staticmethod
     def store(path: Path, *, key: str, model: StateSpace, report: FitReport) -> Path:

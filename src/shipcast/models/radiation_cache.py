@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import json
-import logging
 from pathlib import Path
 from typing import Callable
 
@@ -24,7 +23,6 @@ from ..hydro.radiation import RadiationModel, SisoFit
 from ..io.results import atomic_write_bytes
 from .model_cache import ModelCache
 
-LOG = logging.getLogger(__name__)
 
 __all__ = ["cached_radiation_model"]
 
@@ -70,19 +68,5 @@ def cached_radiation_model(db: VesselDatabase, build: Callable[[], RadiationMode
         return build()
     store = cache if isinstance(cache, ModelCache) else ModelCache.default()
     key = store.key(db, {"kind": "cummins-radiation", "format": RADIATION_FORMAT, "recipe": recipe})
-    p = store.path(key)
-    if p.is_file():
-        try:
-            rad = _load(p, key)
-            store.hits += 1
-            LOG.info("radiation cache hit: %s", p)
-            return rad
-        except Exception as exc:  # noqa: BLE001 (any unreadable entry is refitted, never trusted)
-            LOG.warning("radiation cache entry %s is unreadable (%s: %s); refitting", p, type(exc).__name__, exc)
-    store.misses += 1
-    rad = build()
-    try:
-        _store(p, key, rad)
-    except OSError as exc:
-        LOG.warning("could not write the radiation cache entry %s (%s); continuing without it", p, exc)
-    return rad
+    return store.load_or_build(key, what="radiation", load=lambda p: _load(p, key), build=build,
+                               store=lambda p, rad: _store(p, key, rad))

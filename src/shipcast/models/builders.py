@@ -337,6 +337,19 @@ def _force_fit(forces: str, group: str, *, speed, heading, wm, nmp_zeros, data,
     return fitted_forces(group, speed=speed, heading=heading, wm=wm, nmp_zeros=nmp_zeros, data=data)
 
 
+def _sea_and_forces(group: str, *, spectrum: str, forces: str, noise_scaling, sea_variant, spreading_s, nmp_zeros,
+                    force_filters: FittedForces | None, U, phi, H, w, d):
+    """The options checked, then the sea filter, the fitted force filters (None for "report") and the meta
+    entries that name non-default options, shared by the one-sea builders."""
+    _check_options(spectrum, forces, noise_scaling)
+    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
+                       spreading_s=spreading_s)
+    ff = _force_fit(forces, group, speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d, given=force_filters)
+    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
+                                                       "spreading_s": spreading_s}
+    return filt, ff, extra
+
+
 _GROUP_FORCE_DOFS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw"),
                      "five-dof": ("sway", "heave", "roll", "pitch", "yaw")}
 
@@ -367,13 +380,9 @@ def heave_pitch(*, speed: float, heading: float, hs: float, wm: float,
         nearby grid node from :class:`~shipcast.models.force_filter_cache.ForceFilterCache`); None: fitted here.
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
-    _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
-                       spreading_s=spreading_s)
-    ff = _force_fit(forces, "heave-pitch", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d,
-                    given=force_filters)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
-                                                       "spreading_s": spreading_s}
+    filt, ff, extra = _sea_and_forces("heave-pitch", spectrum=spectrum, forces=forces, noise_scaling=noise_scaling,
+                                      sea_variant=sea_variant, spreading_s=spreading_s, nmp_zeros=nmp_zeros,
+                                      force_filters=force_filters, U=U, phi=phi, H=H, w=w, d=d)
     return _assemble(("heave-pitch",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros,
                      data=d, group_name="heave-pitch", ff=ff,
                      meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))
@@ -390,13 +399,9 @@ def sway_roll_yaw(*, speed: float, heading: float, hs: float, wm: float,
     """
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
-    _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
-                       spreading_s=spreading_s)
-    ff = _force_fit(forces, "sway-roll-yaw", speed=U, heading=phi, wm=w, nmp_zeros=True, data=d,
-                    given=force_filters)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
-                                                       "spreading_s": spreading_s}
+    filt, ff, extra = _sea_and_forces("sway-roll-yaw", spectrum=spectrum, forces=forces, noise_scaling=noise_scaling,
+                                      sea_variant=sea_variant, spreading_s=spreading_s, nmp_zeros=True,
+                                      force_filters=force_filters, U=U, phi=phi, H=H, w=w, d=d)
     meta = _meta(U, phi, H, w, filt, **extra)
     return _assemble(("sway-roll-yaw",), [_Sea("sea", filt)], speed=U, heading=phi, wm=w, nmp_zeros=True, data=d,
                      group_name="sway-roll-yaw", meta=meta, ff=ff)
@@ -411,13 +416,9 @@ def five_dof(*, speed: float, heading: float, hs: float, wm: float,
     """Heave, pitch, sway, roll and yaw on one shared sea (26 states; see module docstring)."""
     U, phi, H, w, d = _common(speed, heading, hs, wm, data)
     check_lateral_heading(phi)
-    _check_options(spectrum, forces, noise_scaling)
-    filt = _sea_filter(spectrum, hs=H, wm=w, speed=U, heading=phi, g=d.g, variant=sea_variant, scaling=noise_scaling,
-                       spreading_s=spreading_s)
-    ff = _force_fit(forces, "five-dof", speed=U, heading=phi, wm=w, nmp_zeros=nmp_zeros, data=d,
-                    given=force_filters)
-    extra = {} if spectrum == forces == "report" else {"spectrum": spectrum, "forces": forces,
-                                                       "spreading_s": spreading_s}
+    filt, ff, extra = _sea_and_forces("five-dof", spectrum=spectrum, forces=forces, noise_scaling=noise_scaling,
+                                      sea_variant=sea_variant, spreading_s=spreading_s, nmp_zeros=nmp_zeros,
+                                      force_filters=force_filters, U=U, phi=phi, H=H, w=w, d=d)
     return _assemble(("heave-pitch", "sway-roll-yaw"), [_Sea("sea", filt)], speed=U, heading=phi, wm=w,
                      nmp_zeros=nmp_zeros, data=d, group_name="five-dof", ff=ff,
                      meta=_meta(U, phi, H, w, filt, nmp_zeros=nmp_zeros, **extra))

@@ -435,22 +435,27 @@ class _Param:
         return b
 
 
+def _objective(th: np.ndarray, par: "_Param", spec: _Spectrum, dt: float) -> tuple[float, np.ndarray]:
+    """(negative Whittle log-likelihood, its exact gradient in θ); (1e300, 0) where θ is not admissible."""
+    A, G, C, R = par.unpack(th)
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return 1e300, np.zeros_like(th)
+    with np.errstate(all="ignore"):
+        ev = _model_eval(A, G, C, R, dt, spec.theta)
+        nll, dC, dG, dR, gPhi, Psi = _nll_and_grad(ev, spec, A, G, dt)
+    if not np.isfinite(nll):
+        return 1e300, np.zeros_like(th)
+    g = par.grad(th, dC, dG, dR, R)
+    g[:par.n_a] = _a_gradient(par.directions(th), A, G, dt, gPhi, Psi)
+    return nll, g
+
+
 def _fit_order(spec: _Spectrum, dt: float, start, par: _Param, bounds, maxiter: int):
     """L-BFGS on θ with the exact gradient (analytic in C, the noise inputs and R; through the Fréchet
     derivative of Van Loan's exponential in the 3 m + 2 parameters of A)."""
 
     def fg(th):
-        A, G, C, R = par.unpack(th)
-        if np.max(np.linalg.eigvals(A).real) >= 0:
-            return 1e300, np.zeros_like(th)
-        with np.errstate(all="ignore"):
-            ev = _model_eval(A, G, C, R, dt, spec.theta)
-            nll, dC, dG, dR, gPhi, Psi = _nll_and_grad(ev, spec, A, G, dt)
-        if not np.isfinite(nll):
-            return 1e300, np.zeros_like(th)
-        g = par.grad(th, dC, dG, dR, R)
-        g[:par.n_a] = _a_gradient(par.directions(th), A, G, dt, gPhi, Psi)
-        return nll, g
+        return _objective(th, par, spec, dt)
 
     lo = np.array([b[0] if b[0] is not None else -np.inf for b in bounds])
     hi = np.array([b[1] if b[1] is not None else np.inf for b in bounds])

@@ -31,6 +31,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
 import numpy as np  # noqa: E402
+import scipy.linalg as sla  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_identified as BI  # noqa: E402
@@ -99,6 +100,46 @@ def report(store, key, r, title, ch, H):
                                            f"({within[h, j]:.2f})" for j, c in enumerate(ch)), flush=True)
 
 
+def block_index(par, name, channels):
+    """θ's indices of a named block: ``modes`` (ω, ζ, κ of the modes and the shaping oscillator), ``R``, or
+    ``c:<channel>`` (that channel's output row).  (Not the noise gains b̂: at b̂ ≈ 0 fixing them leaves the mode
+    scalings numerically singular.)"""
+    o = np.cumsum((0,) + par.sizes)
+    if name == "modes":
+        return np.arange(o[0], o[5])
+    if name == "R":
+        return np.arange(o[7], o[8])
+    if name.startswith("c:"):
+        j = channels.index(name[2:])
+        return o[5] + j * par.n + np.arange(par.n)
+    raise SystemExit(f"--known: unknown block {name!r} (modes, R, c:<channel>)")
+
+
+def known_cov(info, par, th, known):
+    """J⁻¹ restricted to the parameters not in ``known`` (those known exactly: a prior that fixes them),
+    with the per-mode invariances that survive (those with no component on a known parameter) projected out."""
+    k = th.size
+    free = np.ones(k, dtype=bool)
+    free[known] = False
+    o = np.cumsum((0,) + par.sizes)
+    lw, lz, kap, lws, lzs, c, bh, lr = par.split(th)
+    tang = []
+    for i in range(par.m):  # mode i's scaling tangent; it survives where it moves no known parameter
+        t = np.zeros(k)
+        t[o[2] + i] = kap[i]
+        cc = np.zeros((par.p, par.n))
+        cc[:, 2 + 2 * i:4 + 2 * i] = -c.reshape(par.p, par.n)[:, 2 + 2 * i:4 + 2 * i]
+        t[o[5]:o[6]] = cc.ravel()
+        t[o[6] + i * par.q:o[6] + (i + 1) * par.q] = bh.reshape(par.m, par.q)[i]
+        if not np.any(t[known]):
+            tang.append(t[free])
+    Jf = info.J[np.ix_(free, free)]
+    basis = sla.null_space(np.array(tang)) if tang else np.eye(int(free.sum()))
+    cov = np.zeros((k, k))
+    cov[np.ix_(free, free)] = basis @ np.linalg.inv(basis.T @ Jf @ basis) @ basis.T
+    return cov
+
+
 def _seeds(text):
     if not text:
         return []
@@ -119,6 +160,9 @@ def main(argv=None):
     ap.add_argument("--minutes", default="30,60,90,180", help="record lengths the bound is reported for, min")
     ap.add_argument("--bootstrap", type=int, default=0,
                     help="also this many maximum-likelihood fits to random periodograms per record length")
+    ap.add_argument("--known", action="append", default=[],
+                    help="also the Cramér–Rao bound with these blocks known exactly (modes, R, c:<channel>; "
+                         "comma-separated; repeatable)")
     ap.add_argument("--seeds", default="", help="real fits on these bench seeds, e.g. 1-5")
     ap.add_argument("--json", default=None, metavar="FILE", help="write every number here")
     a = ap.parse_args(argv)
@@ -159,6 +203,13 @@ def main(argv=None):
             res.setdefault("local", {}).setdefault(label, {})[f"{minutes:g}"] = lb.tolist()
             print(f"  {minutes:g} min, second-order √E[MSE]/MSE_opt, {label}: " + " | ".join(
                 f"{t:g} s " + " ".join(f"{c} {lb[h, j]:.3f}" for j, c in enumerate(ch)) for h, t in enumerate(H)))
+        for kn in a.known:
+            idx = np.concatenate([block_index(par, b, ch) for b in kn.split(",")])
+            lb = np.sqrt(IB.local_excess_bound(truth, par, th_star, known_cov(info, par, th_star, idx) * (n_fit / n),
+                                               dt_s=dt, horizons_s=H, mean_cov=mean_cov))
+            res.setdefault("known", {}).setdefault(kn, {})[f"{minutes:g}"] = lb.tolist()
+            print(f"  {minutes:g} min, second-order, Cramér–Rao with {kn} known: " + " | ".join(
+                f"{t:g} s " + " ".join(f"{c} {lb[h, j]:.3f}" for j, c in enumerate(ch)) for h, t in enumerate(H)))
         report(res["bound"], f"{minutes:g}", r, f"{minutes:g} min, θ ~ N(θ*, H⁻¹KH⁻¹)", ch, H)
         if a.bootstrap:
             c0 = time.process_time()
@@ -176,7 +227,7 @@ def main(argv=None):
         row = {}
         start = as_model(par, th_star, ch, scale, dt, n_fit, np.zeros(p))
         for label, kw in (("warm at θ*", {"start": start, "n_noises": q}),
-                          ("default (AIC, cold)", {"max_modes": 6})):
+                          ("default (AIC, cold)", {"max_modes": 6, "n_noises": q})):
             c0 = time.process_time()
             m = I.identify_modes(t, z, channels=ch, **kw)
             r = np.sqrt(IB.predictor_mse(truth, IB.SampledSystem.from_identified(m), dt_s=dt, horizons_s=H) / opt)

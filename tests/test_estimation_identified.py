@@ -225,11 +225,12 @@ def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
         assert np.all((cover > 0.905) & (cover < 0.995)), (tau, cover)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: yaw (its signal below the sensor noise per sample) predicted 2 s "
-                                       "ahead 15-55 % worse than the true model (bench, seeds 1-5 at 10 Hz; 1.09 at "
-                                       "1 Hz). The model class reaches 1.003 fitted to the true spectrum with 3 modes, "
-                                       "but that mode is worth ~9 nats in 30 min, below AIC's 10, and the fit at that "
-                                       "order leaves 1.17-1.42 (seeds 3-5): the information in 30 min, docs/measured_motions.md")
+@pytest.mark.xfail(strict=True, reason="information limit (bench/identified_bound.py, docs/measured_motions.md): "
+                                       "yaw's signal is below its sensor noise per sample; the maximum-likelihood "
+                                       "fit of this model class from 30 min predicts yaw 2 s ahead with a median "
+                                       "error ratio of 1.18 at 10 Hz (none of 40 periodogram-bootstrap fits within "
+                                       "5 %) and 1.08 at 1 Hz (7 % within), the local Cramer-Rao bound carried to "
+                                       "the prediction error 1.18 / 1.10; with 20 min here the excess is 1.5x larger")
 def test_identified_yaw_at_2s_and_5s_within_10_percent_of_the_true_model(one_hz_run):
     res = _ratios_and_coverage(one_hz_run)
     assert res[2.0][0][1] < 1.10 and res[5.0][0][1] < 1.10

@@ -103,6 +103,7 @@ def test_fisher_information_equals_the_expected_hessian_at_the_truth(small):
     # the per-mode scalings leave the spectrum unchanged: J vanishes along them (and only along them)
     assert np.abs(info.null.T @ info.J @ info.null).max() < 1e-6 * scale
     assert np.linalg.eigvalsh(info.basis.T @ info.J @ info.basis).min() > 1e-6 * scale
+    assert info.basis.shape[1] == par.n_free == par.size - par.m  # what the information criteria count
     # ... and the prediction error with them: mode 0's input gains × 1.3, its output columns / 1.3
     o = np.cumsum((0,) + par.sizes)
     moved_th = th.copy()

@@ -22,7 +22,8 @@ used one by one and the noise-only band above is averaged in blocks (where S var
 
 Order selection: modes are added one at a time (each new mode starts at the frequency where the
 data's smoothed periodogram most exceeds the current model's spectrum) and the order with the
-smallest AIC (−2 ℓ + 2 k; ``criterion="bic"`` for −2 ℓ + k log N) is kept.  AIC is the default because
+smallest AIC (−2 ℓ + 2 k; ``criterion="bic"`` for −2 ℓ + k log N) is kept, k the identifiable parameters
+(θ's size less the one scaling per mode that changes no spectrum: 9 a mode with three channels, not 10).  AIC is the default because
 BIC under-fitted: on one of three 30-min logs of bench/bench_identified.py it kept one mode and sway
 was predicted 10 % worse than by the true model at 2 s, against 2 % with AIC's four modes.  The fitting window must be regular: irregular or gappy time
 stamps are resampled to the median step by linear interpolation (said in the model's ``notes``).
@@ -59,7 +60,8 @@ class IdentifiedModel:
     (s, ṡ, q_1, q̇_1, …); ``omega_rad_s`` (m,) rad/s and ``zeta`` (m,) of the modes and
     ``shaping_omega_rad_s``, ``shaping_zeta`` of the noise's shaping oscillator (for display);
     ``R`` (p,) per-sample measurement noise variance (SI²); ``mean`` (p,) SI; ``dt_fit_s`` the
-    fitting grid's step (s); ``loglik`` the Whittle log-likelihood; ``n_params``; ``n_samples``;
+    fitting grid's step (s); ``loglik`` the Whittle log-likelihood; ``n_params`` the identifiable parameters
+    (``_Param.n_free``); ``n_samples``;
     ``bic`` (or AIC, by ``notes["criterion"]``); ``theta`` the fitted parameter vector; ``notes``.
     """
 
@@ -348,6 +350,13 @@ class _Param:
     def size(self) -> int:
         return sum(self.sizes)
 
+    @property
+    def n_free(self) -> int:
+        """The identifiable parameters: θ's size less its invariant directions, which change no spectrum
+        (one scaling per mode: κ_i, b̂_i up by α and mode i's output columns down by α; and the q(q − 1)/2
+        rotations of the q white noises).  The information criteria count these, not θ's size."""
+        return self.size - self.m - self.q * (self.q - 1) // 2
+
     def split(self, th):
         o = np.cumsum((0,) + self.sizes)
         return [th[o[k]:o[k + 1]] for k in range(len(self.sizes))]
@@ -465,16 +474,38 @@ def _fit_order(spec: _Spectrum, dt: float, start, par: _Param, bounds, maxiter: 
     return res.x, float(res.fun)
 
 
+def _new_mode_starts(w_rad: np.ndarray, ratio: np.ndarray, n_starts: int) -> list[tuple[float, float]]:
+    """(ω rad/s, ζ) starts for a new mode: the frequency where the data most exceed the model, lightly damped
+    (ζ 0.05: a missed resonance), then broad (ζ 0.25: a missed band, as a wave-force band seen by a
+    low-SNR channel) at that frequency and at the next local maxima of ``ratio`` at least 15 % away."""
+    order = np.argsort(ratio)[::-1]
+    first = float(w_rad[order[0]])
+    out = [(first, 0.05)]
+    peaks = [first]
+    is_max = np.r_[False, (ratio[1:-1] >= ratio[:-2]) & (ratio[1:-1] >= ratio[2:]), False]
+    for i in order:
+        if len(out) >= n_starts:
+            break
+        w = float(w_rad[i])
+        if w == first and (first, 0.25) not in out:
+            out.append((first, 0.25))
+        elif is_max[i] and np.isfinite(ratio[i]) and all(abs(w / pk - 1.0) > 0.15 for pk in peaks):
+            peaks.append(w)
+            out.append((w, 0.25))
+    return out[:max(1, n_starts)]
+
+
 def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], max_modes: int = 6,
                    n_noises: int | None = None, fine_band_rad_s: float = 3.0, max_points: int = 200,
-                   maxiter: int = 400, criterion: str = "aic", min_modes: int = 1,
+                   maxiter: int = 400, criterion: str = "aic", min_modes: int = 1, n_starts: int = 1,
                    start: IdentifiedModel | None = None) -> IdentifiedModel:
     """Identify the modal model from samples ``z`` (N, p) SI at times ``t_s`` (N,) s.
 
     ``max_modes``: the largest order tried (``criterion`` picks among 1 … max_modes; with ``start`` only the
     start's order is refitted, warm-started: the sliding-window refit); ``n_noises`` q, the independent noises driving the modes besides the shaped one (default 1);
     ``fine_band_rad_s`` (rad/s) below which periodogram bins are used one by one; ``max_points``
-    the number of averaged frequency points above the fine band; ``maxiter`` L-BFGS iterations per order.
+    the number of averaged frequency points above the fine band; ``maxiter`` L-BFGS iterations per order;
+    ``n_starts`` the starts tried for each new mode, the best likelihood kept (:func:`_new_mode_starts`).
     """
     channels = tuple(channels)
     Z, dt, filled = regular_window(t_s, z)
@@ -501,7 +532,7 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
     def finish(par, th, nll, notes):
         A, G, C, R = par.unpack(th)
         omega, zeta, ws, zs = par.modes(th)
-        k = par.size
+        k = par.n_free
         return IdentifiedModel(channels=channels, A=A, G=G, C=C, omega_rad_s=omega, zeta=zeta, shaping_omega_rad_s=ws,
                                shaping_zeta=zs, R=R, mean=mean, dt_fit_s=dt, loglik=-nll, n_params=k, n_samples=N,
                                bic=2 * nll + k * math.log(N * p), theta=th, n_noises=q,
@@ -542,13 +573,19 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
             share = diag_data / diag_data.sum(axis=0)
             ratio = (np.log(diag_data / diag_model) * share).max(axis=1)
             ratio[w_rad > 0.9 * nyq] = -np.inf
-            w_new = float(w_rad[int(np.argmax(ratio))])
             lw, lz, kap, lws, lzs, c, bh, lr = pp.split(prev)
             c_new = np.hstack([c.reshape(p, pp.n), np.full((p, 1), 0.05), np.zeros((p, 1))])
-            th0 = np.concatenate([lw, [math.log(w_new)], lz, [math.log(0.05)], kap, [0.1], lws, lzs, c_new.ravel(),
-                                  np.vstack([bh.reshape(m - 1, q), np.full((1, q), 0.1)]).ravel(), lr])
-        th, nll = _fit_order(spec, dt, th0, par, par.bounds(N, dt), maxiter)
-        value = 2 * nll + par.size * (math.log(N * p) if criterion == "bic" else 2.0)
+            starts = []
+            for w_new, z_new in _new_mode_starts(w_rad, ratio, int(n_starts)):
+                starts.append(np.concatenate([lw, [math.log(w_new)], lz, [math.log(z_new)], kap, [0.1], lws, lzs,
+                                              c_new.ravel(), np.vstack([bh.reshape(m - 1, q), np.full((1, q), 0.1)]).ravel(),
+                                              lr]))
+        th, nll = None, np.inf
+        for th0 in ([th0] if prev is None else starts):
+            th_k, nll_k = _fit_order(spec, dt, th0, par, par.bounds(N, dt), maxiter)
+            if nll_k < nll:
+                th, nll = th_k, nll_k
+        value = 2 * nll + par.n_free * (math.log(N * p) if criterion == "bic" else 2.0)
         crit[m] = value
         LOG.info("identified: %d mode(s): -loglik %.6g, %s %.6g", m, nll, criterion, value)
         prev = th

@@ -349,14 +349,23 @@ def bootstrap_fits(par: "_id._Param", th_star: np.ndarray, *, dt_s: float, spec_
 def ratios_of(truth: SampledSystem, par: "_id._Param", thetas: np.ndarray, *, dt_s: float, horizons_s,
               means: np.ndarray | None = None) -> np.ndarray:
     """(len(thetas), H, p) the exact RMS prediction-error ratios of the models ``par.unpack(θ)`` (mean
-    ``means[i]`` (p,) SI, default the true mean) to the true model's optimal predictor."""
+    ``means[i]`` (p,) SI, default the true mean) to the true model's optimal predictor; inf for a model whose
+    Riccati equation has no stabilising solution (logged)."""
     opt = optimal_predictor_mse(truth, dt_s=dt_s, horizons_s=horizons_s)
     out = np.empty((len(thetas),) + opt.shape)
+    failed = 0
     for d, th in enumerate(thetas):
         A, G, C, R = par.unpack(th)
         mean = truth.mean if means is None else means[d]
-        out[d] = np.sqrt(predictor_mse(truth, SampledSystem(A=A, G=G, C=C, R=R, mean=mean), dt_s=dt_s,
-                                       horizons_s=horizons_s) / opt)
+        try:
+            out[d] = np.sqrt(predictor_mse(truth, SampledSystem(A=A, G=G, C=C, R=R, mean=mean), dt_s=dt_s,
+                                           horizons_s=horizons_s) / opt)
+        except np.linalg.LinAlgError:  # no steady filter (a pole on the unit circle to working precision)
+            out[d] = np.inf
+            failed += 1
+    if failed:
+        LOG.warning("bound: %d of %d models have no steady Kalman filter; their ratio is counted as inf",
+                    failed, len(thetas))
     return out
 
 
@@ -381,11 +390,17 @@ def local_excess_bound(truth: SampledSystem, par: "_id._Param", th_star: np.ndar
     f0 = f(th_star)
     ev, U = np.linalg.eigh(0.5 * (cov + cov.T))
     out = f0.copy()
+    negative = np.zeros_like(f0)
     for lam, u in zip(ev, U.T):
         if lam <= 1e-14 * ev.max():
             continue
         curv = (f(th_star + step * u) + f(th_star - step * u) - 2.0 * f0) / step ** 2
         out += 0.5 * lam * curv
+        negative += 0.5 * lam * np.minimum(curv, 0.0)
+    if np.any(negative < -0.01 * np.abs(out - f0)):
+        LOG.warning("bound: the exact error has negative curvature along well-spread directions (%.3g of the "
+                    "excess): the second-order expansion does not hold over this covariance",
+                    float((negative / np.where(out != f0, np.abs(out - f0), 1.0)).min()))
     if mean_cov is not None:
         for col in np.linalg.cholesky(mean_cov).T:
             out += f(th_star, truth.mean + col) - f0

@@ -92,6 +92,7 @@ def main(argv=None):
     ap.add_argument("--max-modes", type=int, default=6)
     ap.add_argument("--criterion", choices=("bic", "aic"), default="aic", help="order selection")
     ap.add_argument("--n-noises", type=int, default=None, help="white noises driving the modes (default 1)")
+    ap.add_argument("--n-starts", type=int, default=1, help="starts tried for each new mode")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--export-log", default=None, metavar="FILE.csv",
                     help="only write the simulated log (channels, truth.<name> columns, design point) and stop")
@@ -108,7 +109,8 @@ def main(argv=None):
         return None
     pm_true, _ = true_predictions(model, V, rec, a.dt, channels)
     est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes,
-                                                criterion=a.criterion, n_noises=a.n_noises)
+                                                criterion=a.criterion, n_noises=a.n_noises,
+                                                n_starts=a.n_starts)
     im = est.model
     res = {"dt_s": a.dt, "channels": channels, "criterion": a.criterion, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
            "seed": a.seed, "fit_wall_s": t_fit, "filter_predict_us_per_sample": 1e6 * t_run / (rec.t.size - n_fit),

@@ -278,6 +278,7 @@ def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
     ({"fit_until": "ten minutes"}, r"estimator 'identified': fit_until: cannot parse 'ten minutes' as a time"),
     ({"criterion": "hqc"}, r"criterion must be 'bic' or 'aic', got 'hqc'"),
     ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
+    ({"n_starts": 0}, r"n_starts must be >= 1, got 0"),
 ])
 def test_bad_parameters_are_named(kwargs, match):
     with pytest.raises(EstimatorError, match=match):

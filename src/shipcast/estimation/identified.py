@@ -227,7 +227,8 @@ class IdentifiedEstimator:
     refit_every : refit period (default None: fit once and freeze).
     fit_window : length of the sliding refit window (default ``fit_until``).
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
-        (``"bic"`` or ``"aic"``), ``maxiter``: passed to :func:`identify_modes`.
+        (``"bic"`` or ``"aic"``), ``maxiter``, ``n_starts`` (starts per new mode, default 1): passed to
+        :func:`identify_modes`.
     model : an :class:`IdentifiedModel` to use instead of fitting one (no buffering; ready at once).
     swap_after : delay from a fit's request to the sample at which its model takes effect (default 0:
         fitted inline, in effect at once; > 0: fitted in the background, see the module docstring).
@@ -240,6 +241,7 @@ class IdentifiedEstimator:
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
+                 n_starts: int = 1,
                  model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
@@ -255,8 +257,10 @@ class IdentifiedEstimator:
         if fit_worker not in _FIT_WORKERS:
             raise EstimatorError(f"estimator 'identified': fit_worker must be 'thread' or 'inline', got {fit_worker!r}")
         self.fit_worker = fit_worker
+        if int(n_starts) < 1:
+            raise EstimatorError(f"estimator 'identified': n_starts must be >= 1, got {n_starts!r}")
         self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
-                           "criterion": criterion, "maxiter": int(maxiter)}
+                           "criterion": criterion, "maxiter": int(maxiter), "n_starts": int(n_starts)}
         self._given_model = model
         self.filter: ModelFilter | None = None
         self._pred_cache: tuple | None = None

@@ -93,6 +93,9 @@ def main(argv=None):
     ap.add_argument("--criterion", choices=("bic", "aic"), default="aic", help="order selection")
     ap.add_argument("--n-noises", type=int, default=None, help="white noises driving the modes (default 1)")
     ap.add_argument("--n-starts", type=int, default=1, help="starts tried for each new mode")
+    ap.add_argument("--refit-every", default=None, help="refit period (e.g. 10min; default: fit once)")
+    ap.add_argument("--fit-window", default=None,
+                    help="the refit window (default --fit-min: sliding; longer than the log: a growing window)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--export-log", default=None, metavar="FILE.csv",
                     help="only write the simulated log (channels, truth.<name> columns, design point) and stop")
@@ -110,9 +113,10 @@ def main(argv=None):
     pm_true, _ = true_predictions(model, V, rec, a.dt, channels)
     est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes,
                                                 criterion=a.criterion, n_noises=a.n_noises,
-                                                n_starts=a.n_starts)
+                                                n_starts=a.n_starts, refit_every=a.refit_every,
+                                                fit_window=a.fit_window)
     im = est.model
-    res = {"dt_s": a.dt, "channels": channels, "criterion": a.criterion, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
+    res = {"refits": [{"t_s": f["t_s"], "n_modes": f["n_modes"]} for f in est.fits], "dt_s": a.dt, "channels": channels, "criterion": a.criterion, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
            "seed": a.seed, "fit_wall_s": t_fit, "filter_predict_us_per_sample": 1e6 * t_run / (rec.t.size - n_fit),
            "n_modes": im.n_modes, "omega_rad_s": im.omega_rad_s.tolist(), "zeta": im.zeta.tolist(),
            "shaping_omega_rad_s": im.shaping_omega_rad_s, "shaping_zeta": im.shaping_zeta,

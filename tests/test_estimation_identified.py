@@ -297,3 +297,15 @@ def test_identification_refuses_a_constant_channel():
     z = np.column_stack([np.sin(0.5 * t), np.ones(100)])
     with pytest.raises(I.IdentificationError, match=r"channel\(s\) \['yaw'\] are constant in the fitting window"):
         I.identify_modes(t, z, channels=("roll", "yaw"))
+
+
+def test_new_mode_starts_are_the_largest_excess_then_distinct_peaks():
+    w = np.linspace(0.1, 2.0, 381)  # 0.005 rad/s steps
+    bump = lambda c, h: h * np.exp(-((w - c) / 0.03) ** 2)  # noqa: E731
+    ratio = bump(0.5, 1.0) + bump(1.2, 0.6) + bump(1.3, 0.3) + bump(1.8, 0.2)
+    starts = I._new_mode_starts(w, ratio, 4)
+    assert starts[0] == (pytest.approx(0.5, abs=0.005), 0.05)  # a missed resonance first
+    assert starts[1] == (starts[0][0], 0.25)  # then the same place, broad
+    # then the next local maxima 15 % or more away in frequency: 1.2, not 1.3 (within 15 % of 1.2), then 1.8
+    assert [round(x, 2) for x, _ in starts[2:]] == [1.2, 1.8] and all(z == 0.25 for _, z in starts[2:])
+    assert I._new_mode_starts(w, ratio, 1) == starts[:1]

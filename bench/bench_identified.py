@@ -94,6 +94,7 @@ def main(argv=None):
     ap.add_argument("--n-noises", type=int, default=None, help="white noises driving the modes (default 1)")
     ap.add_argument("--n-starts", type=int, default=1, help="starts tried for each new mode")
     ap.add_argument("--refit-every", default=None, help="refit period (e.g. 10min; default: fit once)")
+    ap.add_argument("--refit-order", choices=("keep", "grow"), default="keep", help="a refit's order")
     ap.add_argument("--fit-window", default=None,
                     help="the refit window (default --fit-min: sliding; longer than the log: a growing window)")
     ap.add_argument("--json", action="store_true")
@@ -114,7 +115,7 @@ def main(argv=None):
     est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes,
                                                 criterion=a.criterion, n_noises=a.n_noises,
                                                 n_starts=a.n_starts, refit_every=a.refit_every,
-                                                fit_window=a.fit_window)
+                                                fit_window=a.fit_window, refit_order=a.refit_order)
     im = est.model
     res = {"refits": [{"t_s": f["t_s"], "n_modes": f["n_modes"]} for f in est.fits], "dt_s": a.dt, "channels": channels, "criterion": a.criterion, "fit_s": a.fit_min * 60, "score_s": a.score_min * 60,
            "seed": a.seed, "fit_wall_s": t_fit, "filter_predict_us_per_sample": 1e6 * t_run / (rec.t.size - n_fit),

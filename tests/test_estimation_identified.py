@@ -10,6 +10,7 @@ import scipy.linalg as sla
 
 from shipcast.estimation import Predictor, design_discrete, kf_predict, kf_update, report_noise, run_filter
 from shipcast.estimation import identify as I
+from shipcast.estimation import identify_bounds as IB
 from shipcast.estimation import simulate_sampled
 from shipcast.estimation.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
@@ -279,6 +280,7 @@ def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
     ({"criterion": "hqc"}, r"criterion must be 'bic' or 'aic', got 'hqc'"),
     ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
     ({"n_starts": 0}, r"n_starts must be >= 1, got 0"),
+    ({"refit_order": "shrink"}, r"refit_order must be 'keep' or 'grow', got 'shrink'"),
 ])
 def test_bad_parameters_are_named(kwargs, match):
     with pytest.raises(EstimatorError, match=match):
@@ -309,3 +311,21 @@ def test_new_mode_starts_are_the_largest_excess_then_distinct_peaks():
     # then the next local maxima 15 % or more away in frequency: 1.2, not 1.3 (within 15 % of 1.2), then 1.8
     assert [round(x, 2) for x, _ in starts[2:]] == [1.2, 1.8] and all(z == 0.25 for _, z in starts[2:])
     assert I._new_mode_starts(w, ratio, 1) == starts[:1]
+
+
+def test_a_growing_refit_adds_the_mode_the_data_ask_for(known_model):
+    # the log comes from a 2-mode model; a 1-mode model refitted with grow=True on it becomes 2 modes (AIC prefers
+    # them by far: the second mode carries a fifth of the variance), with grow=False it stays at 1
+    s = simulate_sampled(known_model.statespace(), dt=1.0, n_steps=3000, rng=np.random.default_rng(6),
+                         measured=("roll", "yaw"), V={"roll": 1e-3, "yaw": 1e-3})
+    one = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), max_modes=1, maxiter=150)
+    kept = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), start=one, maxiter=150)
+    grown = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), start=one, grow=True, maxiter=150)
+    assert one.n_modes == kept.n_modes == 1 and grown.n_modes == 2
+    crit = grown.notes["criterion_by_order"]
+    assert crit[2] < crit[1] - 10  # by more than AIC's fluctuation of a few units
+    # and it predicts better: the exact 2-s error of each model's predictor on the true system
+    truth = IB.SampledSystem(A=known_model.A, G=known_model.G, C=known_model.C, R=np.array([1e-3, 1e-3]))
+    err = [IB.predictor_mse(truth, IB.SampledSystem.from_identified(m), dt_s=1.0, horizons_s=[2.0])[0]
+           for m in (kept, grown)]
+    assert np.all(err[1] < err[0]), err

@@ -51,6 +51,7 @@ __all__ = ["IdentifiedEstimator", "ModelFilter"]
 
 _CACHE_SIZE = 512
 _FIT_WORKERS = ("thread", "inline")
+_REFIT_ORDERS = ("keep", "grow")
 
 
 def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
@@ -229,6 +230,9 @@ class IdentifiedEstimator:
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"bic"`` or ``"aic"``), ``maxiter``, ``n_starts`` (starts per new mode, default 1): passed to
         :func:`identify_modes`.
+    refit_order : ``"keep"`` (default: a refit keeps the current order) or ``"grow"`` (a refit also tries one
+        mode more, kept where the criterion prefers it: a growing window, ``fit_window`` longer than the log,
+        gathers the information for modes the first window could not afford).
     model : an :class:`IdentifiedModel` to use instead of fitting one (no buffering; ready at once).
     swap_after : delay from a fit's request to the sample at which its model takes effect (default 0:
         fitted inline, in effect at once; > 0: fitted in the background, see the module docstring).
@@ -241,7 +245,7 @@ class IdentifiedEstimator:
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
-                 n_starts: int = 1,
+                 n_starts: int = 1, refit_order: str = "keep",
                  model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
@@ -257,6 +261,9 @@ class IdentifiedEstimator:
         if fit_worker not in _FIT_WORKERS:
             raise EstimatorError(f"estimator 'identified': fit_worker must be 'thread' or 'inline', got {fit_worker!r}")
         self.fit_worker = fit_worker
+        if refit_order not in _REFIT_ORDERS:
+            raise EstimatorError(f"estimator 'identified': refit_order must be 'keep' or 'grow', got {refit_order!r}")
+        self.refit_order = refit_order
         if int(n_starts) < 1:
             raise EstimatorError(f"estimator 'identified': n_starts must be >= 1, got {n_starts!r}")
         self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
@@ -340,6 +347,8 @@ class IdentifiedEstimator:
         fit_t, fit_z, run_t, run_z = bt[sel].copy(), bz[sel].copy(), bt[run_sel].copy(), bz[run_sel].copy()
         start = None if first else self.filter.model
         channels, kwargs = self.channels, dict(self.fit_kwargs)
+        if not first:
+            kwargs["grow"] = self.refit_order == "grow"
 
         def work() -> ModelFilter:
             try:

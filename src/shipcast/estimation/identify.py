@@ -498,14 +498,15 @@ def _new_mode_starts(w_rad: np.ndarray, ratio: np.ndarray, n_starts: int) -> lis
 def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], max_modes: int = 6,
                    n_noises: int | None = None, fine_band_rad_s: float = 3.0, max_points: int = 200,
                    maxiter: int = 400, criterion: str = "aic", min_modes: int = 1, n_starts: int = 1,
-                   start: IdentifiedModel | None = None) -> IdentifiedModel:
+                   start: IdentifiedModel | None = None, grow: bool = False) -> IdentifiedModel:
     """Identify the modal model from samples ``z`` (N, p) SI at times ``t_s`` (N,) s.
 
     ``max_modes``: the largest order tried (``criterion`` picks among 1 … max_modes; with ``start`` only the
     start's order is refitted, warm-started: the sliding-window refit); ``n_noises`` q, the independent noises driving the modes besides the shaped one (default 1);
     ``fine_band_rad_s`` (rad/s) below which periodogram bins are used one by one; ``max_points``
     the number of averaged frequency points above the fine band; ``maxiter`` L-BFGS iterations per order;
-    ``n_starts`` the starts tried for each new mode, the best likelihood kept (:func:`_new_mode_starts`).
+    ``n_starts`` the starts tried for each new mode, the best likelihood kept (:func:`_new_mode_starts`);
+    ``grow`` (with ``start``): also try one mode more than the start's, kept where ``criterion`` prefers it.
     """
     channels = tuple(channels)
     Z, dt, filled = regular_window(t_s, z)
@@ -539,6 +540,26 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
                                notes={"filled_fraction": filled, "criterion": criterion, "scale": scale.tolist(),
                                       **notes})
 
+    def grow_starts(prev: np.ndarray, m_prev: int) -> list[np.ndarray]:
+        """θ starts for m_prev + 1 modes from the m_prev-mode fit ``prev``: its parameters and one new mode."""
+        pp = _Param(m_prev, p, q, scale)
+        A, G, C, R = pp.unpack(prev)
+        S = _model_spectrum(A, G, C, R, dt, spec.theta)
+        # the frequency where some channel's data most exceed the model (the log of the ratio,
+        # weighted by the data's share of that channel's variance, so noise-only bins do not win)
+        diag_model = np.einsum("fjj->fj", S).real
+        share = diag_data / diag_data.sum(axis=0)
+        ratio = (np.log(diag_data / diag_model) * share).max(axis=1)
+        ratio[w_rad > 0.9 * nyq] = -np.inf
+        lw, lz, kap, lws, lzs, c, bh, lr = pp.split(prev)
+        c_new = np.hstack([c.reshape(p, pp.n), np.full((p, 1), 0.05), np.zeros((p, 1))])
+        return [np.concatenate([lw, [math.log(w_new)], lz, [math.log(z_new)], kap, [0.1], lws, lzs, c_new.ravel(),
+                                np.vstack([bh.reshape(m_prev, q), np.full((1, q), 0.1)]).ravel(), lr])
+                for w_new, z_new in _new_mode_starts(w_rad, ratio, int(n_starts))]
+
+    def value_of(par: _Param, nll: float) -> float:
+        return 2 * nll + par.n_free * (math.log(N * p) if criterion == "bic" else 2.0)
+
     if start is not None:
         if start.channels != channels or start.n_noises != q:
             raise IdentificationError(f"identified: refit channels {channels} differ from the model's {start.channels}")
@@ -550,7 +571,18 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
         th0[o[5]:o[6]] = (th0[o[5]:o[6]].reshape(p, par.n) * (old_scale / scale)[:, None]).ravel()
         th0[o[7]:o[8]] += 2 * np.log(old_scale / scale)
         th, nll = _fit_order(spec, dt, th0, par, par.bounds(N, dt), maxiter)
-        return finish(par, th, nll, {"orders_tried": [start.n_modes], "criterion_by_order": {}})
+        crit = {par.m: value_of(par, nll)}
+        if grow and par.m < int(max_modes):
+            # one mode more, started from this fit; kept where the criterion prefers it (a longer window holds
+            # the information for a mode that the first one did not)
+            up = _Param(par.m + 1, p, q, scale)
+            for th1 in grow_starts(th, par.m):
+                th_u, nll_u = _fit_order(spec, dt, th1, up, up.bounds(N, dt), maxiter)
+                crit[up.m] = min(crit.get(up.m, np.inf), value_of(up, nll_u))
+                if value_of(up, nll_u) < value_of(par, nll):
+                    par, th, nll = up, th_u, nll_u
+            LOG.info("identified: refit at %d mode(s) (%s by order: %s)", par.m, criterion, crit)
+        return finish(par, th, nll, {"orders_tried": sorted(crit), "criterion_by_order": crit})
 
     best = None
     crit: dict[int, float] = {}
@@ -563,29 +595,12 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
             th0 = np.concatenate([[math.log(w0)], [math.log(0.1)], [1.0], [math.log(w0)], [math.log(0.3)],
                                   np.hstack([np.zeros((p, 2)), np.full((p, 1), 0.5), np.zeros((p, 1))]).ravel(),
                                   np.full(q, 0.1), np.full(p, math.log(0.1))])
-        else:
-            pp = _Param(m - 1, p, q, scale)
-            A, G, C, R = pp.unpack(prev)
-            S = _model_spectrum(A, G, C, R, dt, spec.theta)
-            # the frequency where some channel's data most exceed the model (the log of the ratio,
-            # weighted by the data's share of that channel's variance, so noise-only bins do not win)
-            diag_model = np.einsum("fjj->fj", S).real
-            share = diag_data / diag_data.sum(axis=0)
-            ratio = (np.log(diag_data / diag_model) * share).max(axis=1)
-            ratio[w_rad > 0.9 * nyq] = -np.inf
-            lw, lz, kap, lws, lzs, c, bh, lr = pp.split(prev)
-            c_new = np.hstack([c.reshape(p, pp.n), np.full((p, 1), 0.05), np.zeros((p, 1))])
-            starts = []
-            for w_new, z_new in _new_mode_starts(w_rad, ratio, int(n_starts)):
-                starts.append(np.concatenate([lw, [math.log(w_new)], lz, [math.log(z_new)], kap, [0.1], lws, lzs,
-                                              c_new.ravel(), np.vstack([bh.reshape(m - 1, q), np.full((1, q), 0.1)]).ravel(),
-                                              lr]))
         th, nll = None, np.inf
-        for th0 in ([th0] if prev is None else starts):
+        for th0 in ([th0] if prev is None else grow_starts(prev, m - 1)):
             th_k, nll_k = _fit_order(spec, dt, th0, par, par.bounds(N, dt), maxiter)
             if nll_k < nll:
                 th, nll = th_k, nll_k
-        value = 2 * nll + par.n_free * (math.log(N * p) if criterion == "bic" else 2.0)
+        value = value_of(par, nll)
         crit[m] = value
         LOG.info("identified: %d mode(s): -loglik %.6g, %s %.6g", m, nll, criterion, value)
         prev = th

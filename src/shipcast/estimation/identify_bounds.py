@@ -25,7 +25,15 @@ The model is invariant to one scaling per mode (its input gains κ_i, b̂_i up b
 α), so J is singular along those m directions: they are projected out, and a draw along them would change
 no prediction.  :func:`ratio_draws` draws θ̂ and evaluates each draw's exact error as a ratio to the true
 model's optimal predictor's: the distribution of the prediction-error ratio a 30-min (or any) record
-allows an asymptotically efficient estimator of this class.
+allows an asymptotically efficient estimator of this class.  :func:`local_excess_bound` is its mean to second
+order, f(θ*) + ½ tr(∇²f V): with V = J⁻¹ the Cramér–Rao bound carried to the prediction error.
+
+Finite record.  Where the record is short for the weakly determined directions the Gaussian limit overstates
+the spread: :func:`bootstrap_fits` refits the class to random periodograms with the asymptotic law
+(:func:`periodogram_draw`), the finite-record law of the local maximum-likelihood fit.
+
+Why hand-written and not a library: no library gives the exact steady predictor error of a mismatched model
+(scipy's Riccati, Lyapunov and expm solve each equation), or the Whittle information of this model.
 """
 
 from __future__ import annotations

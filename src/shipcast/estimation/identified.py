@@ -241,7 +241,7 @@ class IdentifiedEstimator:
     """
 
     name = "identified"
-    version = "1"
+    version = "2"  # 2: AIC counts the identifiable parameters (one fewer a mode)
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,

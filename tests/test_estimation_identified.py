@@ -10,6 +10,7 @@ import scipy.linalg as sla
 
 from shipcast.estimation import Predictor, design_discrete, kf_predict, kf_update, report_noise, run_filter
 from shipcast.estimation import identify as I
+from shipcast.estimation import identify_bounds as IB
 from shipcast.estimation import simulate_sampled
 from shipcast.estimation.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
@@ -225,11 +226,12 @@ def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
         assert np.all((cover > 0.905) & (cover < 0.995)), (tau, cover)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: yaw (its signal below the sensor noise per sample) predicted 2 s "
-                                       "ahead 15-55 % worse than the true model (bench, seeds 1-5 at 10 Hz; 1.09 at "
-                                       "1 Hz). The model class reaches 1.003 fitted to the true spectrum with 3 modes, "
-                                       "but that mode is worth ~9 nats in 30 min, below AIC's 10, and the fit at that "
-                                       "order leaves 1.17-1.42 (seeds 3-5): the information in 30 min, docs/measured_motions.md")
+@pytest.mark.xfail(strict=True, reason="information limit (bench/identified_bound.py, docs/measured_motions.md): "
+                                       "yaw's signal is below its sensor noise per sample; the maximum-likelihood "
+                                       "fit of this model class from 30 min predicts yaw 2 s ahead with a median "
+                                       "error ratio of 1.18 at 10 Hz (none of 40 periodogram-bootstrap fits within "
+                                       "5 %) and 1.08 at 1 Hz (7 % within), the local Cramer-Rao bound carried to "
+                                       "the prediction error 1.18 / 1.10; with 20 min here the excess is 1.5x larger")
 def test_identified_yaw_at_2s_and_5s_within_10_percent_of_the_true_model(one_hz_run):
     res = _ratios_and_coverage(one_hz_run)
     assert res[2.0][0][1] < 1.10 and res[5.0][0][1] < 1.10
@@ -277,6 +279,8 @@ def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
     ({"fit_until": "ten minutes"}, r"estimator 'identified': fit_until: cannot parse 'ten minutes' as a time"),
     ({"criterion": "hqc"}, r"criterion must be 'bic' or 'aic', got 'hqc'"),
     ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
+    ({"n_starts": 0}, r"n_starts must be >= 1, got 0"),
+    ({"refit_order": "shrink"}, r"refit_order must be 'keep' or 'grow', got 'shrink'"),
 ])
 def test_bad_parameters_are_named(kwargs, match):
     with pytest.raises(EstimatorError, match=match):
@@ -295,3 +299,33 @@ def test_identification_refuses_a_constant_channel():
     z = np.column_stack([np.sin(0.5 * t), np.ones(100)])
     with pytest.raises(I.IdentificationError, match=r"channel\(s\) \['yaw'\] are constant in the fitting window"):
         I.identify_modes(t, z, channels=("roll", "yaw"))
+
+
+def test_new_mode_starts_are_the_largest_excess_then_distinct_peaks():
+    w = np.linspace(0.1, 2.0, 381)  # 0.005 rad/s steps
+    bump = lambda c, h: h * np.exp(-((w - c) / 0.03) ** 2)  # noqa: E731
+    ratio = bump(0.5, 1.0) + bump(1.2, 0.6) + bump(1.3, 0.3) + bump(1.8, 0.2)
+    starts = I._new_mode_starts(w, ratio, 4)
+    assert starts[0] == (pytest.approx(0.5, abs=0.005), 0.05)  # a missed resonance first
+    assert starts[1] == (starts[0][0], 0.25)  # then the same place, broad
+    # then the next local maxima 15 % or more away in frequency: 1.2, not 1.3 (within 15 % of 1.2), then 1.8
+    assert [round(x, 2) for x, _ in starts[2:]] == [1.2, 1.8] and all(z == 0.25 for _, z in starts[2:])
+    assert I._new_mode_starts(w, ratio, 1) == starts[:1]
+
+
+def test_a_growing_refit_adds_the_mode_the_data_ask_for(known_model):
+    # the log comes from a 2-mode model; a 1-mode model refitted with grow=True on it becomes 2 modes (AIC prefers
+    # them by far: the second mode carries a fifth of the variance), with grow=False it stays at 1
+    s = simulate_sampled(known_model.statespace(), dt=1.0, n_steps=3000, rng=np.random.default_rng(6),
+                         measured=("roll", "yaw"), V={"roll": 1e-3, "yaw": 1e-3})
+    one = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), max_modes=1, maxiter=150)
+    kept = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), start=one, maxiter=150)
+    grown = I.identify_modes(s.t, s.z, channels=("roll", "yaw"), start=one, grow=True, maxiter=150)
+    assert one.n_modes == kept.n_modes == 1 and grown.n_modes == 2
+    crit = grown.notes["criterion_by_order"]
+    assert crit[2] < crit[1] - 10  # by more than AIC's fluctuation of a few units
+    # and it predicts better: the exact 2-s error of each model's predictor on the true system
+    truth = IB.SampledSystem(A=known_model.A, G=known_model.G, C=known_model.C, R=np.array([1e-3, 1e-3]))
+    err = [IB.predictor_mse(truth, IB.SampledSystem.from_identified(m), dt_s=1.0, horizons_s=[2.0])[0]
+           for m in (kept, grown)]
+    assert np.all(err[1] < err[0]), err

@@ -87,6 +87,8 @@ from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo,
 from .adaptive_batch import BatchPath, inflate_variances
 from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
+from .adaptive_second import SecondSystem
+from .sea_systems import secondary_lr_threshold
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
                       fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
                       profile_scale, smear, unit_response, whittle_loglik)
@@ -124,9 +126,10 @@ class _Design:
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
     q_lf: np.ndarray  # (n_lf,) intensities of the low-frequency error states
     amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
+    sec: tuple | None = None  # the second wave system (ωm₂ rad/s, |φ₂| rad, Hs₂ m), None: one system
 
 
-class AdaptiveKF(BatchPath):
+class AdaptiveKF(BatchPath, SecondSystem):
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
     ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
@@ -212,6 +215,10 @@ class AdaptiveKF(BatchPath):
         if self.force_cache not in (None, False) and not isinstance(self.force_cache, str):
             raise EstimatorError(f"estimator {NAME!r}: param force_cache must be a folder (a string), false (memory "
                                  f"only) or absent (the user cache folder), got {self.force_cache!r}")
+        self.second_system = bool(p.pop("second_system", False))
+        st = p.pop("second_system_threshold", None)
+        self.second_system_threshold = None if st is None else _positive("second_system_threshold", st, "")
+        self.second_every_s = _positive("second_every_s", p.pop("second_every_s", 300.0), "s")
         bt = p.pop("blas_threads", 1)
         if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
             raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
@@ -305,6 +312,12 @@ class AdaptiveKF(BatchPath):
         self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
         self._lf_spectra = None  # ((model id, record length), (inputs, J, p, p) densities, the model)
         self._lf_kernels: dict[int, tuple] = {}  # record length -> (the LF bins' kernel, g)
+        self._sec_node: tuple[int, int] | None = None  # the second system's lattice node, kept between fits
+        self._sec_lr = 0.0
+        self._sec_last = -math.inf
+        self._sec_unit = None  # ((primary point, secondary node), combined unit model)
+        self._sec_threshold = (self.second_system_threshold if self.second_system_threshold is not None
+                               else secondary_lr_threshold(wm_nodes.size * phi_nodes.size))
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
                                          self.guess["hs_m"], np.zeros(len(self._E_dofs)),
@@ -354,13 +367,18 @@ class AdaptiveKF(BatchPath):
         return self._models.build(wm, phi, hs)
 
     def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
-                     q_lf: np.ndarray | None = None) -> _Design:
+                     q_lf: np.ndarray | None = None, sec: tuple | None = None) -> _Design:
         """The steady filter at (ωm rad/s, |φ| rad, Hs m) with model-error force intensities ``q`` and the
         low-frequency error states' intensities ``q_lf`` (None: the current design's).  The model is the
         vessel's, augmented by one first-order state lf.<dof> per DOF of ``lf_dofs`` (ẋ = −a x + w, added to
         the DOF's output; a = ``lf_corner_rad_s``): with q_lf = 0 it stays zero and the filter is the
         vessel model's own."""
         base = self._model(wm, phi, 1.0) if unit is None else unit
+        W_sea = base.W * hs * hs
+        if sec is not None:  # the second wave system (:mod:`~shipcast.estimation.sea_systems`) at Hs₂ = sec[2]
+            r1 = base.G.shape[1]
+            base = self._combined_unit(wm, phi, base, sec[:2])
+            W_sea = sla.block_diag(W_sea, base.W[r1:, r1:] * sec[2] * sec[2])
         if q_lf is None:
             q_lf = self._design.q_lf if getattr(self, "_design", None) is not None else np.zeros(len(self._lf_dofs))
         q_lf = np.maximum(np.asarray(q_lf, dtype=float), 0.0)
@@ -370,7 +388,7 @@ class AdaptiveKF(BatchPath):
         G = np.zeros((n + m, r + m))
         G[:n, :r] = np.hstack([base.G, E])
         G[n:, r:] = np.eye(m)
-        W = sla.block_diag(base.W * hs * hs, np.diag(np.maximum(q, 0.0)), np.diag(q_lf))
+        W = sla.block_diag(W_sea, np.diag(np.maximum(q, 0.0)), np.diag(q_lf))
         C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
         for j, dof in enumerate(self._lf_dofs):
             C[base.output_index(dof), n + j] = 1.0
@@ -387,7 +405,7 @@ class AdaptiveKF(BatchPath):
         return _Design(wm=wm, phi=phi, hs=hs, q=np.asarray(q, dtype=float).copy(), model=model, filt=filt,
                        F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S), Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
                        out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out), q_lf=q_lf.copy(),
-                       amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
+                       amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)), sec=sec)
 
     # ------------------------------------------------------------------ per sample
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -680,11 +698,22 @@ class AdaptiveKF(BatchPath):
                                - whittle_loglik([M_u], theta, self._Nd, D, weight=weight))
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
-        q_lf = self._fit_low_frequency(win, lf_mem, weight, ref, s, q)
+        sec, scales, lf_unit = None, s, ref
+        if self.second_system:
+            sec, s, q, wm, phi, ref, fit = self._fit_second(D, weight, s, q, wm, phi, ref, fit, glob)
+            moved = moved or sec != d0.sec or (wm, phi) != (d0.wm, d0.phi)
+            if sec is not None:
+                lf_unit = self._combined_unit(wm, phi, ref, sec[:2])
+                scales = np.array([s, sec[2] ** 2])
+        q_lf = self._fit_low_frequency(win, lf_mem, weight, lf_unit, scales, q)
         hs = math.sqrt(s)
+        if sec is not None:  # two systems: the primary's point is the joint fit's
+            fit = LatticeFit(i_wm=fit.i_wm, i_phi=fit.i_phi, s=s, wm=wm, phi=phi, loglik=fit.loglik,
+                             n_evaluated=fit.n_evaluated)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
                      "phi_interval": (phi_lo, phi_hi),
-                     "hs": hs, "hs_sigma": float(sig[2]) / (2.0 * hs), "segments": float(D.shape[0]), "t": t}
+                     "hs": hs, "hs_sigma": float(sig[2]) / (2.0 * hs), "segments": float(D.shape[0]), "t": t,
+                     "sec": sec}
         self._sea_cache = self._sea_extras()
         q_old = d0.q
         q_moved = np.any(np.abs(q - q_old) > self.redesign_rel * np.maximum(q_old, 1e-300) + 1e-300) and (
@@ -693,7 +722,7 @@ class AdaptiveKF(BatchPath):
             np.abs(np.log((q_lf + 1e-300) / (d0.q_lf + 1e-300))), initial=0.0) > math.log1p(0.25)
         if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or lf_moved or (q_moved and np.max(
                 np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
-            self._redesign(wm, phi, hs, q, ref, q_lf)
+            self._redesign(wm, phi, hs, q, ref, q_lf, sec)
 
     def _fit_low_frequency(self, win: np.ndarray, lf_mem: list[np.ndarray], weight: float, unit: StateSpace,
                            s: float, q_force: np.ndarray) -> np.ndarray:
@@ -715,7 +744,7 @@ class AdaptiveKF(BatchPath):
                               inputs=np.hstack([unit.G, E]),
                               intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
             self._lf_spectra = (key, np.stack([smear(kern, R[:, :, a]) for a in range(R.shape[2])]), unit)
-        th = np.concatenate([[s], q_force])
+        th = np.concatenate([np.atleast_1d(s), q_force])
         B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
         d_lf, _ = periodogram(win, self._lf_bins)
         D = np.stack([d_lf] + lf_mem)
@@ -729,9 +758,9 @@ class AdaptiveKF(BatchPath):
         return self._unit_cache[1]
 
     def _redesign(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace,
-                  q_lf: np.ndarray | None = None) -> None:
+                  q_lf: np.ndarray | None = None, sec: tuple | None = None) -> None:
         self._unit_cache = ((wm, phi), unit)
-        new = self._make_design(wm, phi, hs, q, unit, q_lf)
+        new = self._make_design(wm, phi, hs, q, unit, q_lf, sec)
         self._design = new
         self._pred_cache = {}
         self.n_redesigns += 1
@@ -764,11 +793,18 @@ class AdaptiveKF(BatchPath):
         f = self._fit
         if not f:
             g = self.guess
-            return {"sea.wm": g["wm_rad_s"], "sea.wm.sigma": math.nan, "sea.hs": g["hs_m"], "sea.hs.sigma": math.nan,
-                    "sea.heading": abs(g["heading_rad"]), "sea.heading.sigma": math.nan, "sea.fit_segments": 0.0}
+            out = {"sea.wm": g["wm_rad_s"], "sea.wm.sigma": math.nan, "sea.hs": g["hs_m"], "sea.hs.sigma": math.nan,
+                   "sea.heading": abs(g["heading_rad"]), "sea.heading.sigma": math.nan, "sea.fit_segments": 0.0}
+            if self.second_system:
+                out.update(dict.fromkeys(("sea2.wm", "sea2.hs", "sea2.heading"), math.nan), **{"sea2.loglik_ratio": 0.0})
+            return out
         heading = f["phi"] if f["phi_sigma"] <= self.max_heading_sigma else math.nan
-        return {"sea.wm": f["wm"], "sea.wm.sigma": f["wm_sigma"], "sea.hs": f["hs"], "sea.hs.sigma": f["hs_sigma"],
-                "sea.heading": heading, "sea.heading.sigma": f["phi_sigma"], "sea.fit_segments": f["segments"]}
+        out = {"sea.wm": f["wm"], "sea.wm.sigma": f["wm_sigma"], "sea.hs": f["hs"], "sea.hs.sigma": f["hs_sigma"],
+               "sea.heading": heading, "sea.heading.sigma": f["phi_sigma"], "sea.fit_segments": f["segments"]}
+        if self.second_system:  # the second system (NaN where none is kept) and its log-likelihood ratio
+            sec = f.get("sec") or (math.nan,) * 3
+            out.update({"sea2.wm": sec[0], "sea2.hs": sec[2], "sea2.heading": sec[1], "sea2.loglik_ratio": self._sec_lr})
+        return out
 
     def sea_estimate(self) -> dict[str, Any]:
         """Final values for ``scores.sea_estimate``: ``wm_rad_s``, ``hs_m``, ``heading_rad`` (|φ|, report
@@ -787,6 +823,10 @@ class AdaptiveKF(BatchPath):
                 "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
                 "low_frequency_q": {dof: float(v) for dof, v in zip(self._lf_dofs, d.q_lf)},
                 "low_frequency_loglik_ratio": {dof: float(v) for dof, v in zip(self._lf_dofs, self._lf_lr)},
+                "second_system": None if not self.second_system else {
+                    "kept": d.sec is not None, "wm_rad_s": None if d.sec is None else d.sec[0],
+                    "heading_rad": None if d.sec is None else d.sec[1], "hs_m": None if d.sec is None else d.sec[2],
+                    "loglik_ratio": float(self._sec_lr), "threshold": float(self._sec_threshold)},
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "force_model": self._models.summary(),
                 "default_guess": dict(self.guess)}

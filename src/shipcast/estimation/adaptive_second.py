@@ -1,0 +1,76 @@
+"""adaptive-kf's optional second wave system (``second_system = true``): the fit at each refit and the
+combined model (:mod:`shipcast.estimation.sea_systems`).  A mixin of
+:class:`~shipcast.estimation.adaptive.AdaptiveKF`: it uses the estimator's own state and methods.
+
+At every refit, after the one-system fit (ωm, |φ|, Hs and the model-error q), a second long-crested system
+(ωm₂, |φ₂|, Hs₂) is searched on the same lattice (globally when the primary's search is global, else
+locally from the last secondary node; while none is kept, only every ``second_every_s``, 300 s, and at
+the global searches: a swell persists for hours, and the search costs ~10 µs per measurement when run at
+every refit), the two alternately re-fitted, and θ = (Hs₁², Hs₂², q) fitted
+jointly.  It is kept only where the log-likelihood ratio against the one-system fit reaches the threshold
+(:func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`: a Bonferroni bound over the lattice's
+nodes of the boundary test s₂ ≥ 0, ≈ 10.4 for the 35 × 23 sway-roll-yaw lattice, at 2e-3 per fit under a
+one-system truth).  Without a kept system the estimator is the one-system one exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..statespace import StateSpace
+from .sea_systems import combine_systems, fit_two_systems
+
+__all__ = ["SecondSystem"]
+
+
+class SecondSystem:
+    """The second-system fit and model for :class:`~shipcast.estimation.adaptive.AdaptiveKF`."""
+
+    def _combined_unit(self, wm: float, phi: float, unit: StateSpace, sec_point: tuple) -> StateSpace:
+        """The unit-Hs model of two systems: ``unit`` (the primary at (ωm, |φ|)) and the secondary at
+        ``sec_point`` = (ωm₂, |φ₂|), cached for the last pair."""
+        key = (wm, phi, float(sec_point[0]), float(sec_point[1]))
+        if self._sec_unit is None or self._sec_unit[0] != key:
+            self._sec_unit = (key, combine_systems(unit, self._model(float(sec_point[0]), float(sec_point[1]), 1.0)))
+        return self._sec_unit[1]
+
+    def _fit_second(self, D: np.ndarray, weight: float, s: float, q: np.ndarray, wm: float, phi: float,
+                    ref: StateSpace, fit, glob: bool):
+        """The second system at this refit.  ``D`` (K, J, p) the segments, ``s`` = Hs₁² and ``q`` the
+        one-system fit at (``wm``, ``phi``) (its unit model ``ref``, lattice fit ``fit``).
+
+        Returns (sec, s, q, wm, phi, ref, fit): sec = (ωm₂, |φ₂|, Hs₂, i₂, k₂) or None (not kept: the
+        other values unchanged); where kept, the primary's point is its lattice node when the joint fit
+        moved it, and s, q the joint fit's.  A kept secondary whose node and Hs₂ (within ``redesign_rel``)
+        did not move is returned as the current design's, so that it does not force a redesign."""
+        if self._design.sec is None and self._t - self._sec_last < self.second_every_s and not glob:
+            return None, s, q, wm, phi, ref, fit  # no second system now: searched every ``second_every_s``
+        self._sec_last = self._t
+        spectra = self._me_spectra[1]
+        E = list(spectra[1:]) if self.model_error else []
+        theta1 = np.concatenate([[s], q if self.model_error else np.zeros(0)])
+        tf = fit_two_systems(self._lattice, spectra[0], E, self._Nd, D, weight=weight, theta1=theta1,
+                             node1=(fit.i_wm, fit.i_phi), start2=self._sec_node, global_search=glob,
+                             gate=0.5 * self._sec_threshold)
+        self._sec_lr = tf.lr
+        # the search starts from the last secondary node, kept or not (globally every ``global_every_s``)
+        self._sec_node = tf.secondary if tf.secondary[0] >= 0 else None
+        if tf.secondary[0] < 0 or tf.lr < self._sec_threshold or tf.theta[1] <= 0.0:
+            return None, s, q, wm, phi, ref, fit
+        prim, secn, s, s2 = tf.primary, tf.secondary, float(tf.theta[0]), float(tf.theta[1])
+        if s2 > s:  # the primary is the larger system (its ship block is the model's, its sea is ``sea.*``)
+            prim, secn, s, s2 = secn, prim, s2, s
+        self._sec_node = secn
+        i2, k2 = secn
+        lat = self._lattice
+        hs2 = math.sqrt(s2)
+        if prim != (fit.i_wm, fit.i_phi):  # the primary moved to another lattice node
+            wm, phi = float(lat.wm_nodes[prim[0]]), float(lat.phi_nodes[prim[1]])
+            ref = self._model(wm, phi, 1.0)
+        q = np.asarray(tf.theta[2:], dtype=float).copy() if self.model_error else q
+        old = self._design.sec
+        if old is not None and old[3:] == (i2, k2) and abs(math.log(hs2 / old[2])) <= self.redesign_rel:
+            return old, s, q, wm, phi, ref, fit
+        return (float(lat.wm_nodes[i2]), float(lat.phi_nodes[k2]), hs2, i2, k2), s, q, wm, phi, ref, fit

@@ -26,6 +26,13 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
                 the report-physics and short-crested scenarios of docs/validation_estimators.md (t ≥ 1800 s).
 * ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
                 at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
+* ``swell``     the second wave system (``second_system = true``): model-consistent two-system records (a wind
+                sea plus a swell simulated from the combined model; ``--seeds`` × ``--minutes``) against the
+                matched two-system filter, and the MuJoCo realistic seas (the short-crested swell, a swell from
+                130° and a spread sea without swell, ``--seeds`` × 30 min), adaptive-kf with and without it.
+
+``--adaptive-params JSON`` adds params to every adaptive-kf the sections build (e.g. '{"second_system": true}'
+to rerun ``seeds``, ``mismatch``, ``physics_seeds`` or ``cost`` with the second system).
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ import numpy as np
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
 from shipcast.estimation.protocol import EstimatorContext, Schedule
+from shipcast.estimation.sea_systems import combine_systems
 from shipcast.models import build_model
 from shipcast.truth import simulate
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
@@ -50,6 +58,8 @@ HS = 10 * 0.3048
 U = {"sway-roll-yaw": 15.5 * 0.3048, "heave-pitch": 21 * 0.3048}
 DOFS = {"sway-roll-yaw": ("sway", "roll", "yaw"), "heave-pitch": ("heave", "pitch")}
 HORIZONS = np.array([2.0, 5.0, 10.0])
+#: params added to every adaptive-kf of this run (``--adaptive-params``; set once by main)
+ADAPTIVE_PARAMS: dict = {}
 
 
 class CountingVessel(DD963Vessel):
@@ -77,7 +87,7 @@ def ctx_for(group, vessel, schedule=None):
 
 def run_adaptive(group, z, *, predict=False, schedule=None, **params):
     vessel = CountingVessel()
-    est = AdaptiveKF(**params)
+    est = AdaptiveKF(**(ADAPTIVE_PARAMS | params))
     est.start(ctx_for(group, vessel, schedule), rng=np.random.default_rng(0))
     N, k = z.shape[0], len(DOFS[group])
     mean, cov = np.empty((N, k)), np.empty((N, k, k))
@@ -145,7 +155,7 @@ def _cost_once(z, *, batch, params):
     """CPU seconds (process time: the machine is shared) of one pass of adaptive-kf over ``z``:
     ``update`` + ``predict`` per sample, or ``update_many`` in blocks of 4096 (the testbench's chunk)."""
     vessel = CountingVessel()
-    est = AdaptiveKF(**params)
+    est = AdaptiveKF(**(ADAPTIVE_PARAMS | params))
     est.start(ctx_for("sway-roll-yaw", vessel), rng=np.random.default_rng(0))
     N = z.shape[0]
     t = np.arange(N) * DT
@@ -595,7 +605,99 @@ def section_mc_forces(args, out):
     out["mc_forces"] = res
 
 
-SECTIONS = {"compare_forces": section_compare_forces, "physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+SWELL_SEAS = {  # the MuJoCo realistic seas of the swell section (sway-roll-yaw 45°, 30 min, seeds 2+k)
+    "short-crested swell (bench case)": SeaConfig(spectrum="two-peak", hs=HS, wm=0.72, swell_hs=6 * 0.3048,
+                                                  swell_wm=0.40, swell_heading=math.radians(80), spreading_s=4.0,
+                                                  n_components=256, changes=(SeaChange(900.0, 1200.0, 12 * 0.3048, 0.62),)),
+    "swell from 130° (not tuned on)": SeaConfig(spectrum="two-peak", hs=HS, wm=0.80, swell_hs=5 * 0.3048, swell_wm=0.50,
+                                                swell_heading=math.radians(130), spreading_s=4.0, n_components=256),
+    "spread only, no swell (not tuned on)": SeaConfig(spectrum="bretschneider", hs=HS, wm=0.72, spreading_s=4.0,
+                                                      n_components=256),
+}
+#: model-consistent two-system seas (ωm rad/s, φ deg, Hs m) × 2: the first is the one the tests use
+TWO_SYSTEM_SEAS = {"wind 0.72/45°/3 m + swell 0.40/110°/2 m": ((0.72, 45.0, 3.0), (0.40, 110.0, 2.0)),
+                   "wind 0.85/30°/2.5 m + swell 0.45/135°/2 m (not tuned on)": ((0.85, 30.0, 2.5), (0.45, 135.0, 2.0)),
+                   "wind 0.60/75°/3.5 m + swell 0.35/20°/1.5 m (not tuned on)": ((0.60, 75.0, 3.5), (0.35, 20.0, 1.5))}
+
+
+def _two_system_model(sea):
+    (w1, p1, h1), (w2, p2, h2) = sea
+    g = "sway-roll-yaw"
+    return combine_systems(build_model(g, speed=U[g], heading=math.radians(p1), hs=h1, wm=w1),
+                           build_model(g, speed=U[g], heading=math.radians(p2), hs=h2, wm=w2))
+
+
+def section_swell(args, out):
+    """The second wave system: model-consistent two-system records against the matched two-system filter, and the
+    MuJoCo realistic seas; adaptive-kf from its default guess, without and with ``second_system``."""
+    g = "sway-roll-yaw"
+    res = {}
+    print(f"\n### two wave systems, model-consistent ({args.seeds} seeds × {args.minutes:g} min, seeds 3000+k, scored "
+          "after 10 min): adaptive-kf one system / second_system against the matched two-system filter\n")
+    print("| sea | filter | RMS / matched, max over seeds | NEES (3), mean (min–max) | error/σ, mean (max) | kept | "
+          "final sea (mean over seeds): primary; secondary |")
+    print("|---|---|---|---|---|---|---|")
+    for label, sea in TWO_SYSTEM_SEAS.items():
+        m = _two_system_model(sea)
+        f = design_discrete(m, measured=DOFS[g], V=report_noise(g), dt=DT)
+        C = m.output_rows(DOFS[g])
+        recs = []
+        for k in range(args.seeds):
+            rec = simulate_sampled(m, dt=DT, n_steps=int(args.minutes * 600), rng=np.random.default_rng(3000 + k),
+                                   measured=DOFS[g], V=report_noise(g))
+            recs.append((rec.z, rec.y[:, [m.output_index(d) for d in DOFS[g]]]))
+        matched = [scores(run_filter(f, z, mode="steady").outputs(DOFS[g]), C @ f.P_post @ C.T, y) for z, y in recs]
+        nm = np.array([s_["nees"] for s_ in matched])
+        print(f"| {label} | matched (the truth's model) | 1 | {nm.mean():.3f} ({nm.min():.3f}–{nm.max():.3f}) | "
+              f"{fmt(np.mean([s_['err_sigma'] for s_ in matched], axis=0))} | — | — |")
+        for name, params in (("adaptive-kf", {}), ("adaptive-kf second_system", {"second_system": True})):
+            rows = []
+            for (z, y), sm in zip(recs, matched):
+                r = run_adaptive(g, z, **params)
+                sa = scores(r["mean"], r["cov"], y)
+                fe = r["est"].sea_estimate()
+                sec = fe.get("second_system") or {}
+                rows.append(dict(nees=sa["nees"], err_sigma=sa["err_sigma"].tolist(),
+                                 rms_ratio=(sa["rms"] / sm["rms"]).tolist(), kept=bool(sec.get("kept")),
+                                 sea=[fe["wm_rad_s"], fe["hs_m"], fe["heading_rad"]],
+                                 sec=[sec.get("wm_rad_s"), sec.get("hs_m"), sec.get("heading_rad")]))
+            res[f"{label} / {name}"] = rows
+            nees = np.array([r_["nees"] for r_ in rows]); es = np.array([r_["err_sigma"] for r_ in rows])
+            prim = np.array([r_["sea"] for r_ in rows], dtype=float)
+            kept = [r_ for r_ in rows if r_["kept"]]
+            secs = np.array([r_["sec"] for r_ in kept], dtype=float) if kept else None
+            ps = (f"{prim[:, 0].mean():.3f}, {np.degrees(np.nanmean(prim[:, 2])):.1f}°, {prim[:, 1].mean():.2f} m; "
+                  + (f"{secs[:, 0].mean():.3f}, {np.degrees(secs[:, 2].mean()):.1f}°, {secs[:, 1].mean():.2f} m"
+                     if kept else "—"))
+            print(f"| {label} | {name} | {fmt(np.max([r_['rms_ratio'] for r_ in rows], axis=0), 4)} | {nees.mean():.3f} "
+                  f"({nees.min():.3f}–{nees.max():.3f}) | {fmt(es.mean(0))} ({fmt(es.max(0))}) | {len(kept)}/{len(rows)} "
+                  f"| {ps} |", flush=True)
+    print(f"\n### MuJoCo realistic seas (sway-roll-yaw 45°, {args.seeds} seeds × 30 min, seeds 2+k, scored after 10 min)\n")
+    print("| sea | filter | NEES (3), mean (min–max) | error/σ, mean (min–max) per DOF | RMS (mean) | kept | "
+          "largest second-system ratio (threshold) |")
+    print("|---|---|---|---|---|---|---|")
+    for label, sea in SWELL_SEAS.items():
+        recs = [truth_record(g, fidelity="realistic-sea", heading=math.radians(45), minutes=30, seed=2 + k, sea=sea)
+                for k in range(args.seeds)]
+        for name, params in (("adaptive-kf", {}), ("adaptive-kf second_system", {"second_system": True})):
+            rows = []
+            for z, y in recs:
+                r = run_adaptive(g, z, **params)
+                sa = scores(r["mean"], r["cov"], y)
+                sec = r["est"].sea_estimate().get("second_system") or {}
+                lr = max((x.get("sea2.loglik_ratio", 0.0) for x in r["extras"]), default=0.0)
+                rows.append(dict(nees=sa["nees"], err_sigma=sa["err_sigma"].tolist(), rms=sa["rms"].tolist(),
+                                 kept=bool(sec.get("kept")), lr_max=float(lr), threshold=sec.get("threshold")))
+            res[f"mujoco {label} / {name}"] = rows
+            n, e = _agg(rows)
+            lr = (f"{max(r_['lr_max'] for r_ in rows):.1f} ({rows[0]['threshold']:.1f})" if rows[0]["threshold"]
+                  else "—")
+            print(f"| {label} | {name} | {n} | {e} | {fmt(np.mean([r_['rms'] for r_ in rows], axis=0), 4)} | "
+                  f"{sum(r_['kept'] for r_ in rows)}/{len(rows)} | {lr} |", flush=True)
+    out["swell"] = res
+
+
+SECTIONS = {"swell": section_swell, "compare_forces": section_compare_forces, "physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 
@@ -610,7 +712,9 @@ def main():
     ap.add_argument("--forces", default="report", help="adaptive-kf's forces in the cost and change sections")
     ap.add_argument("--forces-list", default="report,fitted", help="the forces compared by physics_seeds, mc_forces")
     ap.add_argument("--cases", default="", help="physics_seeds: only these case labels (comma-separated)")
+    ap.add_argument("--adaptive-params", default="{}", help="JSON params added to every adaptive-kf of the run")
     args = ap.parse_args()
+    ADAPTIVE_PARAMS.update(json.loads(args.adaptive_params))
     out = {}
     for name in args.only.split(","):
         SECTIONS[name](args, out)

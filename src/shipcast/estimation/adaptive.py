@@ -88,7 +88,6 @@ from .adaptive_batch import BatchPath, inflate_variances
 from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
 from .adaptive_second import SecondSystem
-from .sea_systems import secondary_lr_threshold
 from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
                       fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
                       profile_scale, smear, unit_response, whittle_loglik)
@@ -146,7 +145,10 @@ class AdaptiveKF(BatchPath, SecondSystem):
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
     variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
     covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
-    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``forces`` ("report", the default, or
+    ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``second_system`` (False) a second long-crested
+    wave system in the model, kept where the likelihood supports it, ``second_system_threshold`` (None: the Bonferroni
+    bound of :func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`) and ``second_every_s`` (300 s) its
+    search period while none is kept (:mod:`~shipcast.estimation.adaptive_second`); ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
     :mod:`~shipcast.estimation.adaptive_forces`; choose "fitted" where the truth is report physics or a real
     ship, "report" where it is the report's own model) and ``force_cache`` (that cache's folder; false: memory
@@ -215,10 +217,7 @@ class AdaptiveKF(BatchPath, SecondSystem):
         if self.force_cache not in (None, False) and not isinstance(self.force_cache, str):
             raise EstimatorError(f"estimator {NAME!r}: param force_cache must be a folder (a string), false (memory "
                                  f"only) or absent (the user cache folder), got {self.force_cache!r}")
-        self.second_system = bool(p.pop("second_system", False))
-        st = p.pop("second_system_threshold", None)
-        self.second_system_threshold = None if st is None else _positive("second_system_threshold", st, "")
-        self.second_every_s = _positive("second_every_s", p.pop("second_every_s", 300.0), "s")
+        self._init_second(p, _positive)
         bt = p.pop("blas_threads", 1)
         if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
             raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
@@ -312,12 +311,7 @@ class AdaptiveKF(BatchPath, SecondSystem):
         self._me_spectra = None  # ((wm, phi, record length), [M_sea, M_error_1 …])
         self._lf_spectra = None  # ((model id, record length), (inputs, J, p, p) densities, the model)
         self._lf_kernels: dict[int, tuple] = {}  # record length -> (the LF bins' kernel, g)
-        self._sec_node: tuple[int, int] | None = None  # the second system's lattice node, kept between fits
-        self._sec_lr = 0.0
-        self._sec_last = -math.inf
-        self._sec_unit = None  # ((primary point, secondary node), combined unit model)
-        self._sec_threshold = (self.second_system_threshold if self.second_system_threshold is not None
-                               else secondary_lr_threshold(wm_nodes.size * phi_nodes.size))
+        self._start_second(wm_nodes.size * phi_nodes.size)
         # the default-guess design, started at x̂ = 0 with the stationary covariance
         self._design = self._make_design(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral),
                                          self.guess["hs_m"], np.zeros(len(self._E_dofs)),
@@ -699,7 +693,7 @@ class AdaptiveKF(BatchPath, SecondSystem):
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
         sec, scales, lf_unit = None, s, ref
-        if self.second_system:
+        if self.second_system:  # a second wave system (:mod:`~shipcast.estimation.adaptive_second`)
             sec, s, q, wm, phi, ref, fit = self._fit_second(D, weight, s, q, wm, phi, ref, fit, glob)
             moved = moved or sec != d0.sec or (wm, phi) != (d0.wm, d0.phi)
             if sec is not None:
@@ -729,7 +723,8 @@ class AdaptiveKF(BatchPath, SecondSystem):
         """The low-frequency error intensities q_lf (n_lf,) from the window ``win`` (m, p) and the stored
         windows ``lf_mem``, over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
         = Hs² m², ``q_force`` the force model error), each kept where its log-likelihood ratio against
-        zero reaches ``model_error_threshold`` (the same test as the force model error)."""
+        zero reaches ``model_error_threshold`` (the same test as the force model error).  With a second wave system
+        ``unit`` is the two-system unit model and ``s`` = (Hs₁², Hs₂²)."""
         if self._lf_bins is None:
             return np.zeros(0)
         m = win.shape[0]
@@ -793,18 +788,13 @@ class AdaptiveKF(BatchPath, SecondSystem):
         f = self._fit
         if not f:
             g = self.guess
-            out = {"sea.wm": g["wm_rad_s"], "sea.wm.sigma": math.nan, "sea.hs": g["hs_m"], "sea.hs.sigma": math.nan,
-                   "sea.heading": abs(g["heading_rad"]), "sea.heading.sigma": math.nan, "sea.fit_segments": 0.0}
-            if self.second_system:
-                out.update(dict.fromkeys(("sea2.wm", "sea2.hs", "sea2.heading"), math.nan), **{"sea2.loglik_ratio": 0.0})
-            return out
+            return {"sea.wm": g["wm_rad_s"], "sea.wm.sigma": math.nan, "sea.hs": g["hs_m"], "sea.hs.sigma": math.nan,
+                    "sea.heading": abs(g["heading_rad"]), "sea.heading.sigma": math.nan, "sea.fit_segments": 0.0,
+                    **self._second_extras(None)}
         heading = f["phi"] if f["phi_sigma"] <= self.max_heading_sigma else math.nan
-        out = {"sea.wm": f["wm"], "sea.wm.sigma": f["wm_sigma"], "sea.hs": f["hs"], "sea.hs.sigma": f["hs_sigma"],
-               "sea.heading": heading, "sea.heading.sigma": f["phi_sigma"], "sea.fit_segments": f["segments"]}
-        if self.second_system:  # the second system (NaN where none is kept) and its log-likelihood ratio
-            sec = f.get("sec") or (math.nan,) * 3
-            out.update({"sea2.wm": sec[0], "sea2.hs": sec[2], "sea2.heading": sec[1], "sea2.loglik_ratio": self._sec_lr})
-        return out
+        return {"sea.wm": f["wm"], "sea.wm.sigma": f["wm_sigma"], "sea.hs": f["hs"], "sea.hs.sigma": f["hs_sigma"],
+                "sea.heading": heading, "sea.heading.sigma": f["phi_sigma"], "sea.fit_segments": f["segments"],
+                **self._second_extras(f.get("sec"))}
 
     def sea_estimate(self) -> dict[str, Any]:
         """Final values for ``scores.sea_estimate``: ``wm_rad_s``, ``hs_m``, ``heading_rad`` (|φ|, report
@@ -823,10 +813,7 @@ class AdaptiveKF(BatchPath, SecondSystem):
                 "model_error_loglik_ratio": float(getattr(self, "_me_lr", 0.0)),
                 "low_frequency_q": {dof: float(v) for dof, v in zip(self._lf_dofs, d.q_lf)},
                 "low_frequency_loglik_ratio": {dof: float(v) for dof, v in zip(self._lf_dofs, self._lf_lr)},
-                "second_system": None if not self.second_system else {
-                    "kept": d.sec is not None, "wm_rad_s": None if d.sec is None else d.sec[0],
-                    "heading_rad": None if d.sec is None else d.sec[1], "hs_m": None if d.sec is None else d.sec[2],
-                    "loglik_ratio": float(self._sec_lr), "threshold": float(self._sec_threshold)},
+                "second_system": self._second_summary(),
                 "n_fits": self.n_fits, "n_redesigns": self.n_redesigns, "n_sea_changes": self.n_resets,
                 "force_model": self._models.summary(),
                 "default_guess": dict(self.guess)}

@@ -20,13 +20,48 @@ import math
 import numpy as np
 
 from ..statespace import StateSpace
-from .sea_systems import combine_systems, fit_two_systems
+from .sea_systems import combine_systems, fit_two_systems, secondary_lr_threshold
 
 __all__ = ["SecondSystem"]
 
 
 class SecondSystem:
     """The second-system fit and model for :class:`~shipcast.estimation.adaptive.AdaptiveKF`."""
+
+    def _init_second(self, p: dict, positive) -> None:
+        """Pop the params ``second_system``, ``second_system_threshold``, ``second_every_s`` from ``p``."""
+        self.second_system = bool(p.pop("second_system", False))
+        st = p.pop("second_system_threshold", None)
+        self.second_system_threshold = None if st is None else positive("second_system_threshold", st, "")
+        self.second_every_s = positive("second_every_s", p.pop("second_every_s", 300.0), "s")
+
+    def _start_second(self, n_nodes: int) -> None:
+        """The per-run state, for a lattice of ``n_nodes`` (ωm, |φ|) nodes."""
+        self._sec_node = None  # the secondary's last lattice node (kept or not): the next local search's start
+        self._sec_lr = 0.0
+        self._sec_last = -math.inf
+        self._sec_unit = None  # ((primary point, secondary point), the two-system unit model)
+        self._sec_threshold = (self.second_system_threshold if self.second_system_threshold is not None
+                               else secondary_lr_threshold(n_nodes))
+
+    def _second_extras(self, sec) -> dict[str, float]:
+        """``sea2.wm``, ``sea2.hs``, ``sea2.heading`` (rad/s, m, rad; NaN where none is kept) and
+        ``sea2.loglik_ratio`` (the last search's), with ``second_system`` on; else nothing."""
+        if not self.second_system:
+            return {}
+        sec = sec or (math.nan,) * 3
+        return {"sea2.wm": sec[0], "sea2.hs": sec[2], "sea2.heading": sec[1], "sea2.loglik_ratio": self._sec_lr}
+
+    def _second_summary(self) -> dict | None:
+        """``sea_estimate()["second_system"]``: kept, its ωm₂ (rad/s), |φ₂| (rad, report convention), Hs₂ (m), the
+        last log-likelihood ratio and the threshold; None with ``second_system`` off.  The primary's σ in
+        ``sea_estimate`` stay the one-system fit's Cramér–Rao bounds."""
+        if not self.second_system:
+            return None
+        d = self._design.sec
+        return {"kept": d is not None, "wm_rad_s": None if d is None else d[0], "heading_rad": None if d is None else d[1],
+                "hs_m": None if d is None else d[2], "loglik_ratio": float(self._sec_lr),
+                "threshold": float(self._sec_threshold)}
 
     def _combined_unit(self, wm: float, phi: float, unit: StateSpace, sec_point: tuple) -> StateSpace:
         """The unit-Hs model of two systems: ``unit`` (the primary at (ωm, |φ|)) and the secondary at

@@ -218,46 +218,31 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     N = np.diag(Nd).astype(complex)[None]
     q = np.asarray(theta1[1:], dtype=float)
     ll1 = whittle_loglik([M1] + list(E), theta1, Nd, d, weight=weight)
+    n_ev = 0
     # the searches leave the model-error forces out (q = 0): white forcing per DOF is full rank and would
     # absorb part of what a second system explains; the joint fit below re-fits q with both systems
-
-    def alternate(node_p, Mp, s1, node_s):
-        s2, last_s, lr_s, n_ev = 0.0, None, 0.0, 0
-        for r in range(rounds):
-            node_s, s2, lr_s, n = search_given_base(lattice, N + s1 * Mp, d, weight=weight, start=node_s,
-                                                    global_search=global_search, exclude=node_p)
-            n_ev += n
-            if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
-                break  # no candidate: the primary is not re-fitted
-            M2 = lattice.spectrum(*node_s)
-            new_p, s1, _, n = search_given_base(lattice, N + s2 * M2, d, weight=weight, start=node_p,
-                                                global_search=global_search, exclude=node_s)
-            n_ev += n
-            if new_p == node_p and node_s == last_s:
-                break  # converged: neither node moved in this round
-            last_s = node_s
-            if new_p != node_p:
-                node_p, Mp = new_p, lattice.spectrum(*new_p)
-            LOG.debug("fit_two_systems round %d: secondary %s s2 %.3g, primary %s s1 %.3g", r, node_s, s2, node_p, s1)
-        return node_p, Mp, s1, node_s, s2, lr_s, n_ev
-
-    node_p, Mp, s1, node_s, s2, lr_s, n_ev = alternate(node1, M1, float(theta1[0]), start2)
+    s1, Mp, node_p, node_s = float(theta1[0]), M1, node1, start2
+    s2, last_s, lr_s = 0.0, None, 0.0
+    for r in range(rounds):
+        node_s, s2, lr_s, n = search_given_base(lattice, N + s1 * Mp, d, weight=weight, start=node_s,
+                                                global_search=global_search, exclude=node_p)
+        n_ev += n
+        if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
+            break  # no candidate: the primary is not re-fitted
+        M2 = lattice.spectrum(*node_s)
+        new_p, s1n, _, n = search_given_base(lattice, N + s2 * M2, d, weight=weight, start=node_p,
+                                             global_search=global_search, exclude=node_s)
+        n_ev += n
+        s1 = s1n
+        if new_p == node_p and node_s == last_s:
+            break  # converged: neither node moved in this round
+        last_s = node_s
+        if new_p != node_p:
+            node_p, Mp = new_p, lattice.spectrum(*new_p)
+        LOG.debug("fit_two_systems round %d: secondary %s s2 %.3g, primary %s s1 %.3g", r, node_s, s2, node_p, s1)
     if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
         return TwoSystemFit(primary=node1, secondary=node_s, theta=np.concatenate([theta1[:1], [0.0], q]),
                             lr=0.0 if node_s[0] < 0 else float(lr_s), fisher=np.zeros((0, 0)), n_evaluated=n_ev)
-    if global_search:
-        # coordinate ascent can stop on a ridge: at the global searches start once more with the roles swapped
-        # (the secondary found as the primary, the other searched afresh) and keep the pair of higher likelihood
-        best = (whittle_loglik([Mp, lattice.spectrum(*node_s)], [s1, s2], Nd, d, weight=weight),
-                node_p, Mp, s1, node_s, s2)
-        alt = alternate(node_s, lattice.spectrum(*node_s), s2, None)
-        n_ev += alt[6]
-        if alt[3][0] >= 0 and alt[4] > 0.0 and alt[5] >= gate:
-            ll_alt = whittle_loglik([alt[1], lattice.spectrum(*alt[3])], [alt[2], alt[4]], Nd, d, weight=weight)
-            if ll_alt > best[0]:
-                best = (ll_alt,) + alt[:5]
-                LOG.debug("fit_two_systems: the swapped start won (%.1f)", ll_alt)
-        _, node_p, Mp, s1, node_s, s2 = best
     Ms = [Mp, lattice.spectrum(*node_s)] + list(E)
     # the joint fit: q starts at 0 in fit_scale_and_model_error, so the search's (s1, s2) and q seed a
     # scoring from (s1, 0, …): its first steps restore s2 and q (projected gradient, θ ≥ 0)

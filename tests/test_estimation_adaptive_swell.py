@@ -189,12 +189,12 @@ def test_two_system_record_keeps_and_recovers_the_second_system():
     assert abs(math.log(sec["wm_rad_s"] / SWELL[0])) <= 3 * crb[3] / SWELL[0] + half_wm
     assert abs(sec["heading_rad"] - SWELL[1]) <= 3 * crb[4] + half_phi
     # NEES over the last 20 min (12 000 samples, correlation times of a few wave periods: ~200 independent
-    # values, so its sampling SE is ~√(2·3/200) ≈ 0.17): the two-system filter within ±25 % of dof 3, and the
-    # one-system filter's excess (4–7 on such records, bench) well outside it
+    # values, so its sampling SE is ~√(2·3/200) ≈ 0.17): the two-system filter within the issue's ±25 % of
+    # dof 3, the one-system filter outside it (4.2–5.1 on such records over 6 seeds × 60 min, bench)
     n1, _ = _scores(out1, y)
     n2, es2 = _scores(out2, y)
     assert 2.25 <= n2 <= 3.75, n2
-    assert n1 > n2 + 0.75, (n1, n2)
+    assert n1 > 3.75, n1
     assert np.all((es2 > 0.85) & (es2 < 1.2)), es2
 
 

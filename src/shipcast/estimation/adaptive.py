@@ -147,7 +147,7 @@ class AdaptiveKF(BatchPath, SecondSystem):
     covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``second_system`` (False) a second long-crested
     wave system in the model, kept where the likelihood supports it, ``second_system_threshold`` (None: the Bonferroni
-    bound of :func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`) and ``second_every_s`` (300 s) its
+    bound of :func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`) and ``second_every_s`` (600 s) its
     search period while none is kept (:mod:`~shipcast.estimation.adaptive_second`); ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
     :mod:`~shipcast.estimation.adaptive_forces`; choose "fitted" where the truth is report physics or a real

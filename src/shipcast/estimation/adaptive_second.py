@@ -4,9 +4,10 @@ combined model (:mod:`shipcast.estimation.sea_systems`).  A mixin of
 
 At every refit, after the one-system fit (ωm, |φ|, Hs and the model-error q), a second long-crested system
 (ωm₂, |φ₂|, Hs₂) is searched on the same lattice (globally when the primary's search is global, else
-locally from the last secondary node; while none is kept, only every ``second_every_s``, 300 s, and at
-the global searches: a swell persists for hours, and the search costs ~10 µs per measurement when run at
-every refit), the two alternately re-fitted, and θ = (Hs₁², Hs₂², q) fitted
+locally from the last secondary node; while none is kept, only every ``second_every_s``, 600 s, and at
+the global searches, and it climbs from its first nodes only where their best ratio reaches a quarter of
+the threshold: a swell persists for hours, and on the bench's 1-h cost record the search at every 300 s with
+every climb cost 7–10 µs per measurement), the two alternately re-fitted, and θ = (Hs₁², Hs₂², q) fitted
 jointly.  It is kept only where the log-likelihood ratio against the one-system fit reaches the threshold
 (:func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`: a Bonferroni bound over the lattice's
 nodes of the boundary test s₂ ≥ 0, ≈ 10.4 for the 35 × 23 sway-roll-yaw lattice, at 2e-3 per fit under a
@@ -33,7 +34,7 @@ class SecondSystem:
         self.second_system = bool(p.pop("second_system", False))
         st = p.pop("second_system_threshold", None)
         self.second_system_threshold = None if st is None else positive("second_system_threshold", st, "")
-        self.second_every_s = positive("second_every_s", p.pop("second_every_s", 300.0), "s")
+        self.second_every_s = positive("second_every_s", p.pop("second_every_s", 600.0), "s")
 
     def _start_second(self, n_nodes: int) -> None:
         """The per-run state, for a lattice of ``n_nodes`` (ωm, |φ|) nodes."""

@@ -32,6 +32,7 @@ import scipy.linalg as sla
 from scipy.stats import chi2
 
 import logging
+import math
 
 from ..statespace import StateSpace
 from .kalman import EstimationError
@@ -135,20 +136,22 @@ def _whitened_ratio(lattice: SeaLattice, nodes: list[tuple[int, int]], Li: np.nd
     measurement over a record) and the search only ranks nodes; the kept system's θ and log-likelihood
     ratio come from the whole spectra (:func:`fit_two_systems`)."""
     V = np.stack([_dominant(lattice, i, k) for i, k in nodes])  # (G, J, p)
-    X = np.einsum("jpq,gjq->gjp", Li, V)
+    X = (Li[None] @ V[..., None])[..., 0]  # batched matmuls (einsum with these shapes is several times slower)
     a = np.sum(X.real ** 2 + X.imag ** 2, axis=2)  # (G, J)
-    c = np.einsum("gjp,jpk->gjk", X.conj(), dw)
+    c = (X.conj()[:, :, None, :] @ dw[None])[:, :, 0, :]  # (G, J, K)
     b = np.mean(c.real ** 2 + c.imag ** 2, axis=2)
-    return profile_hs(a, b, weight=weight, iters=40)
+    return profile_hs(a, b, weight=weight)
 
 
 def search_given_base(lattice: SeaLattice, B: np.ndarray, d: np.ndarray, *, weight: float,
                       start: tuple[int, int] | None, global_search: bool, exclude: tuple[int, int] | None = None,
-                      max_steps: int = 40) -> tuple[tuple[int, int], float, float, int]:
+                      max_steps: int = 40, climb_if: float = -math.inf) -> tuple[tuple[int, int], float, float, int]:
     """The lattice node whose unit spectrum, scaled by its own ML s ≥ 0, best adds to the base spectral
     matrix ``B`` (J, p, p) (noise plus the other, fixed, components): the coarse sub-lattice (if
     ``global_search``) and ``start``, then a hill-climb on the full lattice (8 neighbours).  ``d`` (K, J, p)
-    the segments' Fourier coefficients; ``exclude`` a node not to return (the other system's).
+    the segments' Fourier coefficients; ``exclude`` a node not to return (the other system's); ``climb_if``: no hill-climb where the best of the
+    first candidates has a ratio below it (a screen: the coarse nodes' spectra are the primary's global search's,
+    already built, and climbing builds new ones).
 
     Returns (node, s = Hs² m², log-likelihood ratio against s = 0, models evaluated)."""
     L = np.linalg.cholesky(B)
@@ -173,7 +176,7 @@ def search_given_base(lattice: SeaLattice, B: np.ndarray, d: np.ndarray, *, weig
     if not cache:
         return (-1, -1), 0.0, 0.0, 0
     best = max(cache, key=lambda n: cache[n][1])
-    for _ in range(max_steps):
+    for _ in range(max_steps if cache[best][1] >= climb_if else 0):
         i, k = best
         nb = [(i + a, k + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
         ev(nb)
@@ -217,7 +220,6 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     Nd = np.asarray(Nd, dtype=float)
     N = np.diag(Nd).astype(complex)[None]
     q = np.asarray(theta1[1:], dtype=float)
-    ll1 = whittle_loglik([M1] + list(E), theta1, Nd, d, weight=weight)
     n_ev = 0
     # the searches leave the model-error forces out (q = 0): white forcing per DOF is full rank and would
     # absorb part of what a second system explains; the joint fit below re-fits q with both systems
@@ -225,7 +227,8 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     s2, last_s, lr_s = 0.0, None, 0.0
     for r in range(rounds):
         node_s, s2, lr_s, n = search_given_base(lattice, N + s1 * Mp, d, weight=weight, start=node_s,
-                                                global_search=global_search, exclude=node_p)
+                                                global_search=global_search, exclude=node_p,
+                                                climb_if=0.5 * gate if r == 0 else -math.inf)
         n_ev += n
         if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
             break  # no candidate: the primary is not re-fitted
@@ -243,6 +246,7 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
         return TwoSystemFit(primary=node1, secondary=node_s, theta=np.concatenate([theta1[:1], [0.0], q]),
                             lr=0.0 if node_s[0] < 0 else float(lr_s), fisher=np.zeros((0, 0)), n_evaluated=n_ev)
+    ll1 = whittle_loglik([M1] + list(E), theta1, Nd, d, weight=weight)
     Ms = [Mp, lattice.spectrum(*node_s)] + list(E)
     # the joint fit: q starts at 0 in fit_scale_and_model_error, so the search's (s1, s2) and q seed a
     # scoring from (s1, 0, …): its first steps restore s2 and q (projected gradient, θ ≥ 0)

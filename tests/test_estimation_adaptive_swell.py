@@ -20,7 +20,7 @@ from scipy.stats import chi2
 from shipcast.estimation import report_noise, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
-from shipcast.estimation.protocol import EstimatorContext
+from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, periodogram, smear, unit_response,
                                          whittle_loglik)
 from shipcast.estimation.sea_systems import (_dominant, _whitened_ratio, combine_systems, secondary_lr_threshold)
@@ -199,7 +199,14 @@ def test_two_system_record_keeps_and_recovers_the_second_system():
 
 
 @pytest.mark.parametrize("params, match", [({"second_system_threshold": -1.0}, "second_system_threshold"),
-                                           ({"second_every_s": 0.0}, "second_every_s")])
+                                           ({"second_every_s": 0.0}, "second_every_s"),
+                                           ({"second_system": "yes"}, "second_system must be true or false, got 'yes'"),
+                                           ({"second_system": 1}, "second_system must be true or false, got 1")])
 def test_bad_second_system_params_name_the_param(params, match):
-    with pytest.raises(Exception, match=match):
+    with pytest.raises(EstimatorError, match=match):
         AdaptiveKF(**params)
+
+
+def test_second_system_from_the_command_line_text():
+    assert AdaptiveKF(second_system="true").second_system is True
+    assert AdaptiveKF(second_system="False").second_system is False

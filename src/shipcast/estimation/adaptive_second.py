@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from ..statespace import StateSpace
+from .protocol import EstimatorError
 from .sea_systems import combine_systems, fit_two_systems, secondary_lr_threshold
 
 __all__ = ["SecondSystem"]
@@ -31,7 +32,12 @@ class SecondSystem:
 
     def _init_second(self, p: dict, positive) -> None:
         """Pop the params ``second_system``, ``second_system_threshold``, ``second_every_s`` from ``p``."""
-        self.second_system = bool(p.pop("second_system", False))
+        v = p.pop("second_system", False)
+        if isinstance(v, str) and v.strip().lower() in ("true", "false"):  # the command line's --param gives text
+            v = v.strip().lower() == "true"
+        if not isinstance(v, (bool, np.bool_)):
+            raise EstimatorError(f"estimator 'adaptive-kf': param second_system must be true or false, got {v!r}")
+        self.second_system = bool(v)
         st = p.pop("second_system_threshold", None)
         self.second_system_threshold = None if st is None else positive("second_system_threshold", st, "")
         self.second_every_s = positive("second_every_s", p.pop("second_every_s", 600.0), "s")

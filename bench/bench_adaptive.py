@@ -187,7 +187,12 @@ def _cost_once(z, *, batch, params):
 def section_cost(args, out):
     """Amortised CPU µs per measurement over a 1-h sway-roll-yaw record (0.1 s), both paths, ``--repeats``
     times each (the spread is the shared machine's); run with OPENBLAS_NUM_THREADS=1 for one core."""
-    z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
+    if args.cost_record == "two-system":  # the first TWO_SYSTEM_SEAS sea (where a second system is kept)
+        m = _two_system_model(next(iter(TWO_SYSTEM_SEAS.values())))
+        z = simulate_sampled(m, dt=DT, n_steps=36000, rng=np.random.default_rng(1), measured=DOFS["sway-roll-yaw"],
+                             V=report_noise("sway-roll-yaw")).z
+    else:
+        z, y = model_record("sway-roll-yaw", heading=math.radians(45), wm=0.72, minutes=60, seed=1)
     params = ({} if args.refit_s is None else {"refit_s": args.refit_s}) | {"forces": args.forces}
     rows = {}
     for batch in (True, False):
@@ -195,7 +200,9 @@ def section_cost(args, out):
         rows["update_many" if batch else "update+predict"] = runs
     mv = matvec_us()
     out["cost"] = dict(rows, matvec_us=mv)
-    refit = ("" if args.refit_s is None else f", refit_s = {args.refit_s:g} s") + f", forces {args.forces!r}"
+    refit = ("" if args.refit_s is None else f", refit_s = {args.refit_s:g} s") + f", forces {args.forces!r}" + (
+        f", {args.cost_record} record" if args.cost_record != "one-system" else "") + (
+        f", params {ADAPTIVE_PARAMS}" if ADAPTIVE_PARAMS else "")
     print(f"\n### cost (sway-roll-yaw, 1 h at 0.1 s, predict at 2/5/10 s{refit}; CPU µs per measurement, "
           f"{args.repeats} runs: min – max)\n")
     print("| path | amortised | the path alone (no fits) | model builds (count, µs/sample) | fits | redesigns |")
@@ -713,6 +720,9 @@ def main():
     ap.add_argument("--forces-list", default="report,fitted", help="the forces compared by physics_seeds, mc_forces")
     ap.add_argument("--cases", default="", help="physics_seeds: only these case labels (comma-separated)")
     ap.add_argument("--adaptive-params", default="{}", help="JSON params added to every adaptive-kf of the run")
+    ap.add_argument("--cost-record", default="one-system", choices=("one-system", "two-system"),
+                    help="the cost section's record: model-consistent one-system (45°, 0.72 rad/s) or the first "
+                         "two-system sea of the swell section")
     args = ap.parse_args()
     ADAPTIVE_PARAMS.update(json.loads(args.adaptive_params))
     out = {}

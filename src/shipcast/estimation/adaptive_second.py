@@ -48,6 +48,7 @@ class SecondSystem:
         self._sec_lr = 0.0
         self._sec_last = -math.inf
         self._sec_unit = None  # ((primary point, secondary point), the two-system unit model)
+        self._sec_dominant: dict = {}  # the lattice nodes' dominant components (sea_systems._dominant)
         self._sec_threshold = (self.second_system_threshold if self.second_system_threshold is not None
                                else secondary_lr_threshold(n_nodes))
 
@@ -95,6 +96,7 @@ class SecondSystem:
         theta1 = np.concatenate([[s], q if self.model_error else np.zeros(0)])
         tf = fit_two_systems(self._lattice, spectra[0], E, self._Nd, D, weight=weight, theta1=theta1,
                              node1=(fit.i_wm, fit.i_phi), start2=self._sec_node, global_search=glob,
+                             rounds=8 if glob else 2, cache=self._sec_dominant,
                              gate=0.5 * self._sec_threshold)
         self._sec_lr = tf.lr
         # the search starts from the last secondary node, kept or not (globally every ``global_every_s``)

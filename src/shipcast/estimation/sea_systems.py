@@ -116,17 +116,26 @@ def secondary_lr_threshold(n_nodes: int, *, p_false: float = 2e-3) -> float:
     return 0.5 * float(chi2.isf(2.0 * p_false / n_nodes, df=1))
 
 
-def _dominant(lattice: SeaLattice, i: int, k: int) -> np.ndarray:
+def _dominant(lattice: SeaLattice, i: int, k: int, cache: dict | None = None) -> np.ndarray:
     """v (J, p): the dominant eigen-component of node (i, k)'s smoothed unit spectrum, M ≈ v vᴴ per bin
-    (from the lattice's cached eigen-form of N^{-1/2} M N^{-1/2}: v = N^{1/2} q_max √λ_max)."""
+    (from the lattice's cached eigen-form of N^{-1/2} M N^{-1/2}: v = N^{1/2} q_max √λ_max); kept in
+    ``cache`` under (i, k, record length) when one is given."""
+    key = (i, k, lattice.m)
+    if cache is not None and key in cache:
+        return cache[key]
     lam, W = lattice._eigen(i, k)
     J, p = W.shape[0], W.shape[1]
     lam = lam.reshape(J, p)
-    return lattice.Nd[None, :] * W[:, :, -1] * np.sqrt(lam[:, -1])[:, None]
+    v = lattice.Nd[None, :] * W[:, :, -1] * np.sqrt(lam[:, -1])[:, None]
+    if cache is not None:
+        if cache and next(iter(cache))[2] != lattice.m:
+            cache.clear()  # another record length: the lattice dropped its spectra too
+        cache[key] = v
+    return v
 
 
 def _whitened_ratio(lattice: SeaLattice, nodes: list[tuple[int, int]], Li: np.ndarray, dw: np.ndarray,
-                    weight: float) -> tuple[np.ndarray, np.ndarray]:
+                    weight: float, cache: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(s (G,), ℓ(s) − ℓ(0) (G,)) of S = B + s v vᴴ for each node, B = L Lᴴ per bin (``Li`` = L⁻¹ (J, p, p),
     ``dw`` (J, p, K) the whitened data L⁻¹ d), v the node's dominant component (:func:`_dominant`).  With
     x = L⁻¹ v: ℓ(s) − ℓ(0) = −weight Σ_j [log(1 + s a_j) − s b_j / (1 + s a_j)], a_j = |x_j|²,
@@ -135,7 +144,7 @@ def _whitened_ratio(lattice: SeaLattice, nodes: list[tuple[int, int]], Li: np.nd
     eigh per node and bin made the search 15× dearer (profiled: 3.5 ms per 70-node batch, 330 µs per
     measurement over a record) and the search only ranks nodes; the kept system's θ and log-likelihood
     ratio come from the whole spectra (:func:`fit_two_systems`)."""
-    V = np.stack([_dominant(lattice, i, k) for i, k in nodes])  # (G, J, p)
+    V = np.stack([_dominant(lattice, i, k, cache) for i, k in nodes])  # (G, J, p)
     X = (Li[None] @ V[..., None])[..., 0]  # batched matmuls (einsum with these shapes is several times slower)
     a = np.sum(X.real ** 2 + X.imag ** 2, axis=2)  # (G, J)
     c = (X.conj()[:, :, None, :] @ dw[None])[:, :, 0, :]  # (G, J, K)
@@ -145,13 +154,14 @@ def _whitened_ratio(lattice: SeaLattice, nodes: list[tuple[int, int]], Li: np.nd
 
 def search_given_base(lattice: SeaLattice, B: np.ndarray, d: np.ndarray, *, weight: float,
                       start: tuple[int, int] | None, global_search: bool, exclude: tuple[int, int] | None = None,
-                      max_steps: int = 40, climb_if: float = -math.inf) -> tuple[tuple[int, int], float, float, int]:
+                      max_steps: int = 40, climb_if: float = -math.inf,
+                      dominant: dict | None = None) -> tuple[tuple[int, int], float, float, int]:
     """The lattice node whose unit spectrum, scaled by its own ML s ≥ 0, best adds to the base spectral
     matrix ``B`` (J, p, p) (noise plus the other, fixed, components): the coarse sub-lattice (if
     ``global_search``) and ``start``, then a hill-climb on the full lattice (8 neighbours).  ``d`` (K, J, p)
     the segments' Fourier coefficients; ``exclude`` a node not to return (the other system's); ``climb_if``: no hill-climb where the best of the
     first candidates has a ratio below it (a screen: the coarse nodes' spectra are the primary's global search's,
-    already built, and climbing builds new ones).
+    already built, and climbing builds new ones); ``dominant`` a cache of the nodes' dominant components.
 
     Returns (node, s = Hs² m², log-likelihood ratio against s = 0, models evaluated)."""
     L = np.linalg.cholesky(B)
@@ -163,7 +173,7 @@ def search_given_base(lattice: SeaLattice, B: np.ndarray, d: np.ndarray, *, weig
     def ev(nodes):
         new = [n for n in dict.fromkeys(nodes) if n not in cache and 0 <= n[0] < nI and 0 <= n[1] < nK and n != exclude]
         if new:
-            s, ll = _whitened_ratio(lattice, new, Li, dw, weight)
+            s, ll = _whitened_ratio(lattice, new, Li, dw, weight, dominant)
             cache.update({n: (float(si), float(li)) for n, si, li in zip(new, s, ll)})
 
     cand = []
@@ -203,7 +213,7 @@ class TwoSystemFit:
 
 def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd: np.ndarray, d: np.ndarray, *,
                     weight: float, theta1: np.ndarray, node1: tuple[int, int], start2: tuple[int, int] | None,
-                    global_search: bool, rounds: int = 8, gate: float = 0.0) -> TwoSystemFit:
+                    global_search: bool, rounds: int = 8, gate: float = 0.0, cache: dict | None = None) -> TwoSystemFit:
     """Add a second long-crested system to a one-system fit and re-fit both.
 
     ``M1`` (J, p, p) the primary's smoothed unit spectrum at its fitted point, ``E`` the model-error inputs'
@@ -228,13 +238,13 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     for r in range(rounds):
         node_s, s2, lr_s, n = search_given_base(lattice, N + s1 * Mp, d, weight=weight, start=node_s,
                                                 global_search=global_search, exclude=node_p,
-                                                climb_if=0.5 * gate if r == 0 else -math.inf)
+                                                climb_if=0.5 * gate if r == 0 else -math.inf, dominant=cache)
         n_ev += n
         if node_s[0] < 0 or s2 <= 0.0 or lr_s < gate:
             break  # no candidate: the primary is not re-fitted
         M2 = lattice.spectrum(*node_s)
         new_p, s1n, _, n = search_given_base(lattice, N + s2 * M2, d, weight=weight, start=node_p,
-                                             global_search=global_search, exclude=node_s)
+                                             global_search=global_search, exclude=node_s, dominant=cache)
         n_ev += n
         s1 = s1n
         if new_p == node_p and node_s == last_s:

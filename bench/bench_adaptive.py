@@ -216,13 +216,25 @@ def section_cost(args, out):
     print(f"\n16×16 mat-vec {mv:.2f} µs")
 
 
+def _second_line(runs) -> str:
+    """With ``second_system`` on: how many of ``runs`` (run_adaptive results) ever kept a second system, and the
+    largest log-likelihood ratio of its search; '' otherwise."""
+    if not ADAPTIVE_PARAMS.get("second_system"):
+        return ""
+    ever = sum(any(math.isfinite(x["sea2.wm"]) for x in r["extras"]) for r in runs)
+    lr = max(max(x["sea2.loglik_ratio"] for x in r["extras"]) for r in runs)
+    th = runs[0]["est"].sea_estimate()["second_system"]["threshold"]
+    return f"Second system: kept at some sample in {ever} of {len(runs)} records; largest ratio {lr:.2f} (threshold {th:.2f})."
+
+
 def section_seeds(args, out):
     res = {}
     for group, heading in (("sway-roll-yaw", math.radians(45)), ("heave-pitch", 0.0)):
-        rows = []
+        rows, runs = [], []
         for seed in range(args.seeds):
             z, y = model_record(group, heading=heading, wm=0.72, minutes=args.minutes, seed=1000 + seed)
             r = run_adaptive(group, z)
+            runs.append(dict(extras=r["extras"], est=r["est"]))
             mm, Pm = fixed_filter(group, z, heading=heading, wm=0.72)
             sa, sm = scores(r["mean"], r["cov"], y), scores(mm, Pm, y)
             at = {}
@@ -247,7 +259,7 @@ def section_seeds(args, out):
         nees = np.array([r["nees"] for r in rows]); nm = np.array([r["nees_matched"] for r in rows])
         print(f"\nNEES mean over seeds {nees.mean():.3f} (min {nees.min():.3f}, max {nees.max():.3f}); matched filter "
               f"{nm.mean():.3f}; dof {len(DOFS[group])}.  Integrity flag raised {np.mean([r['integrity'] for r in rows]):.4f} "
-              "of the samples.\n")
+              f"of the samples.  {_second_line(runs)}\n")
         print("| at | ωm mean ± spread (mean CRB) rad/s | Hs mean ± spread (mean CRB) m | |φ| mean ± spread (mean CRB) deg |")
         print("|---|---|---|---|")
         for label in ("10min", "end"):
@@ -270,6 +282,7 @@ def section_mismatch(args, out):
     print("\n### ωm mismatch: sea 0.52 rad/s, fixed filter at 0.72 rad/s, 60 min model-consistent, scored after 10 min\n")
     print("| scenario | RMS fixed | RMS matched | RMS adaptive | gap closed |")
     print("|---|---|---|---|---|")
+    runs_m = []
     for group, heading, seed in (("sway-roll-yaw", math.radians(45), 1982), ("heave-pitch", 0.0, 1963)):
         z, y = model_record(group, heading=heading, wm=0.52, minutes=60, seed=seed)
         r = run_adaptive(group, z)
@@ -277,8 +290,11 @@ def section_mismatch(args, out):
         right = scores(*fixed_filter(group, z, heading=heading, wm=0.52), y)["rms"]
         ad = scores(r["mean"], r["cov"], y)["rms"]
         closed = (wrong - ad) / (wrong - right)
+        runs_m.append(r)
         res[group] = dict(fixed=wrong.tolist(), matched=right.tolist(), adaptive=ad.tolist(), closed=closed.tolist())
         print(f"| {group} | {fmt(wrong, 5)} | {fmt(right, 5)} | {fmt(ad, 5)} | {fmt(closed, 3)} |")
+    if _second_line(runs_m):
+        print("\n" + _second_line(runs_m))
     out["mismatch"] = res
 
 

@@ -10,29 +10,30 @@ no longer tied to roll and sway by one fixed transfer-function ratio.
 :func:`combine_systems` builds the filter model: the excitation states (sea shaping filter and force
 filters) of both systems, their sum driving the primary system's ship block.  The ship block of the
 report's models depends weakly on the design point (its coefficients are read at the encounter frequency
-of the design; 0.3–1 % between 45°/0.72 rad/s and 80°/0.40 rad/s for the DD-963 sway-roll-yaw group), so
+of the design: for the DD-963 sway-roll-yaw group < 1 % in most entries between 45°/0.72 rad/s and
+80°/0.40 rad/s, up to ~10 % in the roll-to-sway coupling between 30°/0.85 rad/s and 135°/0.45 rad/s), so
 the primary's ship block is kept (the larger system's) and the secondary system's forces enter it with the
 secondary model's own force-to-ship coupling.  Why not the sum of two whole models: the sway position has
 no restoring force, so two copies of it would leave an undetectable (marginally stable, unobservable)
 difference mode and no steady Kalman filter.
 
 :func:`secondary_lr_threshold` is the likelihood-ratio threshold under which a second system is dropped:
-the search over a lattice of (ωm₂, |φ₂|) nodes with a boundary scale s₂ ≥ 0 (module docstring of
-:func:`secondary_lr_threshold`).
+the search over a lattice of (ωm₂, |φ₂|) nodes with a boundary scale s₂ ≥ 0 (its docstring).
+:func:`search_given_base` and :func:`fit_two_systems` are the fit; adaptive-kf calls them from
+:mod:`~shipcast.estimation.adaptive_second`.
 
 Pure numpy; SI and radians.
 """
 
 from __future__ import annotations
 
+import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 from scipy.stats import chi2
-
-import logging
-import math
 
 from ..statespace import StateSpace
 from .kalman import EstimationError
@@ -109,8 +110,9 @@ def secondary_lr_threshold(n_nodes: int, *, p_false: float = 2e-3) -> float:
     At one node, under the null, twice the ratio is asymptotically ½χ²₀ + ½χ²₁ (s₂ on its boundary), so
     P(ratio > c) = ½ P(χ²₁ > 2c).  The search takes the maximum over the nodes; neighbouring nodes' spectra
     overlap, so they are far from independent and a Bonferroni bound over all ``n_nodes`` is conservative
-    (it overstates the threshold).  Bonferroni: c = ½ χ²₁⁻¹(1 − 2 p_false / n_nodes).  With ~600 nodes and
-    p_false = 2e-3 (the model-error term's per-fit rate) c ≈ 7.8."""
+    (it overstates the threshold).  Bonferroni: c = ½ χ²₁⁻¹(1 − 2 p_false / n_nodes).  With the 35 × 23 = 805
+    nodes of adaptive-kf's sway-roll-yaw lattice and p_false = 2e-3 (the model-error term's per-fit rate)
+    c = 10.42."""
     if n_nodes < 1 or not (0.0 < p_false < 1.0):
         raise EstimationError(f"secondary_lr_threshold: need n_nodes >= 1 and 0 < p_false < 1, got {n_nodes}, {p_false}")
     return 0.5 * float(chi2.isf(2.0 * p_false / n_nodes, df=1))
@@ -123,7 +125,7 @@ def _dominant(lattice: SeaLattice, i: int, k: int, cache: dict | None = None) ->
     key = (i, k, lattice.m)
     if cache is not None and key in cache:
         return cache[key]
-    lam, W = lattice._eigen(i, k)
+    lam, W = lattice._eigen(i, k)  # the lattice's own cache (sea_fit.SeaLattice), shared with its search
     J, p = W.shape[0], W.shape[1]
     lam = lam.reshape(J, p)
     v = lattice.Nd[None, :] * W[:, :, -1] * np.sqrt(lam[:, -1])[:, None]

@@ -21,7 +21,7 @@ from shipcast.estimation import report_noise, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
-from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, periodogram, smear, unit_response,
+from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, periodogram, unit_response,
                                          whittle_loglik)
 from shipcast.estimation.sea_systems import (_dominant, _whitened_ratio, combine_systems, secondary_lr_threshold)
 from shipcast.models import build_model

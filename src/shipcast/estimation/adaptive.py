@@ -87,9 +87,10 @@ from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo,
 from .adaptive_batch import BatchPath, inflate_variances
 from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
-from .sea_fit import (HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency,
-                      fit_scale_and_model_error, low_frequency_density, model_error_inputs, periodogram,
-                      profile_scale, smear, unit_response, whittle_loglik)
+from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency, fit_scale_and_model_error,
+                      low_frequency_density, model_error_inputs, periodogram, profile_scale, smear, unit_response,
+                      whittle_loglik)
+from .sea_memory import SeaMemory
 
 LOG = logging.getLogger(__name__)
 
@@ -173,6 +174,12 @@ class AdaptiveKF(BatchPath):
         self.phi_step = _positive("phi_step_rad", p.pop("phi_step_rad", math.radians(7.5)), "rad")
         self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
+        # the stored windows' forgetting and the short-record change test (:mod:`.sea_memory`)
+        fs, sts = p.pop("forget_s", None), p.pop("short_test_s", None)
+        self.forget_s = None if fs is None else _positive("forget_s", fs, "s")
+        self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
+        self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 12.0), "")
+        self.post_change = bool(p.pop("post_change", False))
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
@@ -289,9 +296,12 @@ class AdaptiveKF(BatchPath):
         # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
         self._buf = np.zeros((self._n_win, len(self._channels)))
         self._n_seen = 0
-        self._segments: list[tuple[float, np.ndarray]] = []  # (end time s, Fourier coefficients (J, p))
-        self._lf_segments: list[np.ndarray] = []  # the same windows' low-frequency coefficients
-        self._memory_start = -math.inf
+        self._memory = SeaMemory(window_s=self.window_s, memory_s=self.memory_s, dt=dt, n_window=self._n_win,
+                                 min_samples=self._bins.min_samples, change_threshold=self.change_threshold,
+                                 forget_s=self.forget_s, short_test_s=self.short_test_s,
+                                 short_threshold=self.short_threshold, post_change=self.post_change)
+        if self.short_test_s is not None:  # the window and the short record alternate: keep both lengths' spectra
+            self._lattice.keep_lengths = 2
         self._next_segment = self.window_s
         self._next_fit = self.first_fit_s
         self._last_global = -math.inf
@@ -577,49 +587,19 @@ class AdaptiveKF(BatchPath):
         return self._buf[idx]
 
     def _store_segment(self) -> None:
-        win = self._window()
-        d, _ = periodogram(win, self._bins)
-        self._segments.append((self._t, d))
-        if self._lf_bins is not None:
-            self._lf_segments.append(periodogram(win, self._lf_bins)[0])
-        self._next_segment = self._t + 0.5 * self.window_s
-        keep = self._t - self.memory_s
-        if self._lf_bins is not None:
-            self._lf_segments = [s for s, (te, _) in zip(self._lf_segments, self._segments) if te >= keep]
-        self._segments = [s for s in self._segments if s[0] >= keep]
+        self._next_segment = self._memory.store(self._t, self._window(), self._bins, self._lf_bins)
 
     def _refit(self) -> None:
         t = self._t
         self._next_fit = t + self.refit_s
-        # the record: the whole window once it is full, before that the longest of min·2^k samples
-        # (a few lengths only, each its own taper's spectral window for every lattice model)
-        avail = min(self._n_seen, self._n_win)
-        m = self._n_win if avail >= self._n_win else self._bins.min_samples * 2 ** int(
-            math.floor(math.log2(max(avail, self._bins.min_samples) / self._bins.min_samples)))
-        win = self._window(min(m, avail))
-        d_cur, frac = periodogram(win, self._bins)
-        w_cur = frac / HANN_INFLATION
-        self._lattice.set_record_length(win.shape[0])
-        # stored windows at least half a window older than the current one, since the last change
-        keep = [i for i, (te, _) in enumerate(self._segments)
-                if te <= t - 0.5 * self.window_s + 1e-9 and te >= self._memory_start]
-        mem = [self._segments[i][1] for i in keep]
-        lf_mem = [self._lf_segments[i] for i in keep] if self._lf_bins is not None else []
         glob = t - self._last_global >= self.global_every_s or self._node is None
         if glob:
             self._last_global = t
-        D = np.stack([d_cur] + mem)
-        weight = (frac + len(mem)) / HANN_INFLATION
-        fit = self._lattice.search(D, weight=weight, start=self._node, global_search=glob)
-        if mem:  # change test on the current window alone: its own fit against the memory's
-            cur = self._lattice.search(d_cur[None], weight=w_cur, start=(fit.i_wm, fit.i_phi), global_search=False)
-            glr = cur.loglik - self._lattice.loglik_at(fit.i_wm, fit.i_phi, fit.s, d_cur[None], w_cur)
-            if glr > self.change_threshold:
-                LOG.debug("adaptive-kf: sea change at t = %.0f s (log-likelihood ratio %.1f)", t, glr)
-                self._memory_start = t - 0.5 * self.window_s + 1e-6  # forget the older windows
-                self.n_resets += 1
-                fit, D, weight = cur, d_cur[None], w_cur
-                lf_mem = []
+        # the record, the stored windows and the change tests (:class:`~shipcast.estimation.sea_memory.SeaMemory`)
+        sel = self._memory.select(t, self._lattice, self._window, n_seen=self._n_seen, node=self._node,
+                                  global_search=glob)
+        fit, D, weight, win, lf_mem = sel.fit, sel.D, sel.weight, sel.win, (sel.lf_scale, sel.lf_mem)
+        self.n_resets = self._memory.n_resets
         self._node = (fit.i_wm, fit.i_phi)
         self.n_fits += 1
         # off the lattice: Fisher scoring on the local spectra; Cramér–Rao bounds from its information
@@ -695,10 +675,11 @@ class AdaptiveKF(BatchPath):
                 np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
             self._redesign(wm, phi, hs, q, ref, q_lf)
 
-    def _fit_low_frequency(self, win: np.ndarray, lf_mem: list[np.ndarray], weight: float, unit: StateSpace,
+    def _fit_low_frequency(self, win: np.ndarray, lf_mem: tuple[float, list], weight: float, unit: StateSpace,
                            s: float, q_force: np.ndarray) -> np.ndarray:
         """The low-frequency error intensities q_lf (n_lf,) from the window ``win`` (m, p) and the stored
-        windows ``lf_mem``, over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
+        windows ``lf_mem`` (the current record's scale, the stored windows scaled as the sea fit's
+        :class:`~shipcast.estimation.sea_memory.Selection`), over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
         = Hs² m², ``q_force`` the force model error), each kept where its log-likelihood ratio against
         zero reaches ``model_error_threshold`` (the same test as the force model error)."""
         if self._lf_bins is None:
@@ -718,7 +699,7 @@ class AdaptiveKF(BatchPath):
         th = np.concatenate([[s], q_force])
         B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
         d_lf, _ = periodogram(win, self._lf_bins)
-        D = np.stack([d_lf] + lf_mem)
+        D = np.stack([lf_mem[0] * d_lf] + lf_mem[1])
         q, lr = fit_low_frequency(D, self._Nd, g, self._lf_chan, weight=weight, base=B)
         self._lf_lr = lr
         return np.where(lr >= self.model_error_threshold, q, 0.0)

@@ -375,17 +375,23 @@ class SeaLattice:
         self._M: dict[tuple[int, int, int], np.ndarray] = {}
         self._kernels: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.m = bins.n  # the record length (samples) the likelihood is for: set before each search
+        self.keep_lengths = 1  # record lengths whose smoothed spectra stay cached (set_record_length)
+        self._lengths = [self.m]
         self.n_built = 0
 
     def set_record_length(self, m: int) -> None:
         """The record length (samples, ≤ the window) the next likelihoods are for: it sets the taper's
-        spectral window; smoothed spectra of other lengths are dropped (only the first fits, before a
-        whole window of data exists, use shorter records)."""
+        spectral window.  The smoothed spectra of the ``keep_lengths`` most recently used lengths are
+        kept (the window and the short change test's record alternate at every refit); older lengths'
+        are dropped (the first fits, before a whole window of data exists, use shorter records)."""
         m = int(min(max(m, self.bins.min_samples), self.bins.n))
         if m != self.m:
-            self._M = {k: v for k, v in self._M.items() if k[2] == m}
-            self._eig = {k: v for k, v in self._eig.items() if k[2] == m}
-            self._kernels = {k: v for k, v in self._kernels.items() if k == m}
+            self._lengths = [x for x in self._lengths if x != m] + [m]
+            keep = set(self._lengths[-self.keep_lengths:])
+            self._lengths = [x for x in self._lengths if x in keep]
+            self._M = {k: v for k, v in self._M.items() if k[2] in keep}
+            self._eig = {k: v for k, v in self._eig.items() if k[2] in keep}
+            self._kernels = {k: v for k, v in self._kernels.items() if k in keep}
             self.m = m
 
     def kernel(self, m: int | None = None) -> tuple[np.ndarray, np.ndarray]:

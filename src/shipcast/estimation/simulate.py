@@ -2,6 +2,9 @@
 
 This is the linear model simulated from itself (what the Monte Carlo tests of the filter
 and the bench's "model-consistent" scenarios need); the physics truth lives in ``shipcast.truth``.
+:func:`simulate_piecewise` is the same for a sea that changes in time: a sequence of models (one per
+block of samples, e.g. the report's model at the sea of each 10-s block of a ramp) simulated as one
+time-varying linear system, exactly discretised block by block, the state carried across the switches.
 Randomness only from the passed-in generator; the recursion is vectorised
 (:func:`~shipcast.estimation.recurrence.linear_recurrence`).
 """
@@ -17,7 +20,7 @@ from ..statespace import StateSpace
 from .kalman import EstimationError, _check_dt, _measured_names, _noise_intensity, _per_channel
 from .recurrence import linear_recurrence
 
-__all__ = ["SampledRecord", "simulate_sampled"]
+__all__ = ["SampledRecord", "simulate_sampled", "simulate_piecewise"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,3 +105,69 @@ def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.rand
     H = model.output_rows(names)
     z = (x @ H.T) * cal[None, :] + v @ np.linalg.cholesky(Vm / dt).T
     return SampledRecord(t=np.arange(n_steps) * dt, x=x, y=y, z=z, measured=names, output_names=model.output_names)
+
+
+def simulate_piecewise(models: Sequence[StateSpace], *, block_steps: int, dt: float, n_steps: int,
+                       rng: np.random.Generator, measured: Sequence[str], V, calibration=None,
+                       x0=None) -> SampledRecord:
+    """Simulate a piecewise-constant linear system exactly at sample period ``dt`` (s).
+
+    ``models[b]`` holds for samples ``b·block_steps`` … ``(b + 1)·block_steps − 1`` (the last model to the
+    end): x_k = Φ_b x_{k−1} + w_k with (Φ_b, Qd_b) the exact discretisation of block b's model, and
+    y_k = C_b x_k, z_k = c·H_b x_k + v_k.  The state is carried across each switch, so the motions'
+    statistics move to the new block's over the system's own relaxation time (as a ship's would); no
+    switch transient is added.  All models must share the state and output names (the report's model
+    of one group at different seas does).  Randomness: w (N − 1, n) and v (N, p) are drawn once, in
+    that order, so the same seed gives the same bits; ``x0`` defaults to a draw from ``models[0]``'s
+    stationary distribution (drawn first).
+
+    Parameters
+    ----------
+    models : sequence of StateSpace, at least one
+    block_steps : int ≥ 1, samples per block
+    dt, n_steps, rng, measured, V, calibration, x0 : as :func:`simulate_sampled`
+    """
+    dt = _check_dt(dt)
+    models = list(models)
+    if not models:
+        raise EstimationError("simulate_piecewise: models must hold at least one model, got none")
+    if not isinstance(rng, np.random.Generator):
+        raise EstimationError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    block_steps = int(block_steps)
+    if block_steps < 1:
+        raise EstimationError(f"simulate_piecewise: block_steps must be >= 1, got {block_steps}")
+    n_steps = int(n_steps)
+    if n_steps < 1:
+        raise EstimationError(f"n_steps must be >= 1, got {n_steps}")
+    m0 = models[0]
+    for b, m in enumerate(models[1:], start=1):
+        if tuple(m.state_names) != tuple(m0.state_names) or tuple(m.output_names) != tuple(m0.output_names):
+            raise EstimationError(f"simulate_piecewise: models[{b}] has other states or outputs than models[0] "
+                                  f"({m.n_states} states, outputs {', '.join(m.output_names)})")
+    names = _measured_names(m0, measured)
+    Vm = _noise_intensity(V, names)
+    cal = _per_channel("calibration", calibration, names, 1.0)
+    n = m0.n_states
+    if x0 is None:
+        x0 = _psd_sqrt(m0.stationary_covariance()) @ rng.standard_normal(n)
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (n,):
+        raise EstimationError(f"x0 must have shape ({n},), got {x0.shape}")
+    w = rng.standard_normal((n_steps - 1, n))
+    v = rng.standard_normal((n_steps, len(names)))
+    x = np.empty((n_steps, n))
+    y = np.empty((n_steps, len(m0.output_names)))
+    z = np.empty((n_steps, len(names)))
+    x[0] = x0
+    n_blocks = -(-n_steps // block_steps)
+    for b in range(n_blocks):
+        m = models[min(b, len(models) - 1)]
+        k0, k1 = b * block_steps, min((b + 1) * block_steps, n_steps)
+        Phi, Qd = m.discretize(dt)
+        lo = max(k0, 1)  # x_k for k in [lo, k1) from x_{lo-1}; x_0 is given
+        if k1 > lo:
+            x[lo:k1] = linear_recurrence(F=Phi, B=_psd_sqrt(Qd), u=w[lo - 1:k1 - 1], x_init=x[lo - 1])
+        y[k0:k1] = x[k0:k1] @ m.C.T
+        z[k0:k1] = x[k0:k1] @ m.output_rows(names).T
+    z = z * cal[None, :] + v @ np.linalg.cholesky(Vm / dt).T
+    return SampledRecord(t=np.arange(n_steps) * dt, x=x, y=y, z=z, measured=names, output_names=m0.output_names)

@@ -175,11 +175,12 @@ class AdaptiveKF(BatchPath):
         self.global_every_s = _positive("global_every_s", p.pop("global_every_s", 600.0), "s")
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
         # the stored windows' forgetting and the short-record change test (:mod:`.sea_memory`)
-        fs, sts = p.pop("forget_s", None), p.pop("short_test_s", None)
+        # (defaults chosen by measurement, docs/validation_adaptive.md *Changing sea*; None / False: off)
+        fs, sts = p.pop("forget_s", 900.0), p.pop("short_test_s", 240.0)
         self.forget_s = None if fs is None else _positive("forget_s", fs, "s")
         self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
-        self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 12.0), "")
-        self.post_change = bool(p.pop("post_change", False))
+        self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 8.0), "")
+        self.post_change = bool(p.pop("post_change", True))
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
@@ -649,6 +650,8 @@ class AdaptiveKF(BatchPath):
         M_u = self._me_spectra[1][0]
         theta = np.array([profile_scale(M_u, self._Nd, D, weight=weight)])
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
+        # a record cut short by a change cannot clear a model-error alarm raised on a whole window
+        me_lr_held = self._me_lr if (win.shape[0] < self._n_win and math.isfinite(self._memory.start)) else 0.0
         self._me_lr = 0.0
         if self.model_error:
             M_all = self._me_spectra[1]
@@ -660,6 +663,7 @@ class AdaptiveKF(BatchPath):
                                - whittle_loglik([M_u], theta, self._Nd, D, weight=weight))
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
+        self._me_lr = max(self._me_lr, me_lr_held)
         q_lf = self._fit_low_frequency(win, lf_mem, weight, ref, s, q)
         hs = math.sqrt(s)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,

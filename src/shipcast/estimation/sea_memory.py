@@ -122,6 +122,7 @@ class SeaMemory:
         self.start = -math.inf  # the last change, s
         self.n_resets = 0
         self.reset_times: list[float] = []
+        self.history: list[tuple[float, float, float]] = []  # (t s, window test's ratio, short test's) per refit
 
     def store(self, t: float, win: np.ndarray, bins: FrequencyBins, lf_bins: FrequencyBins | None) -> float:
         """Store the periodogram of the window ``win`` (m, p) ending at ``t``; returns the next store time."""
@@ -201,5 +202,6 @@ class SeaMemory:
                     D, weight, n_eff, win, lf_mem, lf_scale = d_s[None], w_s, frac_s, z_s, [], 1.0
                 else:
                     lattice.set_record_length(m_used)
+        self.history.append((t, glr, glr_s))
         return Selection(fit=fit, D=D, weight=weight, win=win, lf_mem=lf_mem, lf_scale=lf_scale, n_eff=n_eff,
                          glr=glr, glr_short=glr_s)

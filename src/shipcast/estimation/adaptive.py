@@ -181,6 +181,7 @@ class AdaptiveKF(BatchPath):
         self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
         self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 8.0), "")
         self.post_change = bool(p.pop("post_change", True))
+        self.hold_model_error = bool(p.pop("hold_model_error", True))
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
         self.matching_s = _positive("matching_s", p.pop("matching_s", 300.0), "s")
@@ -336,6 +337,7 @@ class AdaptiveKF(BatchPath):
         self._mratio_k0, self._mratio_n0 = 0, 1.0
         self._channel_alarm = False
         self._me_lr = 0.0
+        self._q_whole = np.zeros(len(self._E_dofs))  # the model-error q of the last whole-window fit
         self._alpha = min(1.0, dt / self.matching_s)
         self._ones = np.ones(len(self._dofs))
         self._zshape = (p,)
@@ -650,8 +652,10 @@ class AdaptiveKF(BatchPath):
         M_u = self._me_spectra[1][0]
         theta = np.array([profile_scale(M_u, self._Nd, D, weight=weight)])
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
-        # a record cut short by a change cannot clear a model-error alarm raised on a whole window
-        me_lr_held = self._me_lr if (win.shape[0] < self._n_win and math.isfinite(self._memory.start)) else 0.0
+        # a record cut short by a change cannot clear a model-error alarm, nor the model-error term, that a
+        # whole window supported (the model's error is the model's, not the sea's)
+        cut = win.shape[0] < self._n_win and math.isfinite(self._memory.start)
+        me_lr_held = self._me_lr if cut else 0.0
         self._me_lr = 0.0
         if self.model_error:
             M_all = self._me_spectra[1]
@@ -664,7 +668,12 @@ class AdaptiveKF(BatchPath):
                 if self._me_lr >= self.model_error_threshold:
                     s, q = float(th_q[0]), th_q[1:].copy()
         self._me_lr = max(self._me_lr, me_lr_held)
-        q_lf = self._fit_low_frequency(win, lf_mem, weight, ref, s, q)
+        if cut and self.hold_model_error:
+            q = np.maximum(q, self._q_whole)
+        elif not cut:
+            self._q_whole = q
+        # the drift below the wave band is not the sea: its fit keeps the whole window and its stored windows
+        q_lf = self._fit_low_frequency(self._window(), lf_mem, sel.lf_weight, ref, s, q)
         hs = math.sqrt(s)
         self._fit = {"wm": fit.wm, "wm_sigma": float(sig[0]), "phi": fit.phi, "phi_sigma": phi_sigma,
                      "phi_interval": (phi_lo, phi_hi),

@@ -76,8 +76,9 @@ def record_samples(avail: int, *, n_window: int, min_samples: int) -> int:
 @dataclass(frozen=True, eq=False)
 class Selection:
     """The data of one refit: the lattice fit on it, the segment stack D (K, J, p) and its Whittle weight,
-    the current record ``win`` (m, p), the low-frequency memory (scaled as D; ``lf_scale`` the current
-    record's factor), n_eff, and the change tests' log-likelihood ratios (NaN: not run)."""
+    the current record ``win`` (m, p), the low-frequency memory for the whole current window (every stored
+    window, weighted by age but not cut at a change: the drift below the wave band is not the sea; scaled
+    as D, ``lf_scale`` the current window's factor, ``lf_weight`` its Whittle weight), n_eff, and the change tests' log-likelihood ratios (NaN: not run)."""
 
     fit: LatticeFit
     D: np.ndarray
@@ -85,6 +86,7 @@ class Selection:
     win: np.ndarray
     lf_mem: list
     lf_scale: float
+    lf_weight: float
     n_eff: float
     glr: float
     glr_short: float
@@ -164,9 +166,11 @@ class SeaMemory:
             use = [s for s in self.segments if s[0] <= t - 0.5 * self.window_s + eps and s[0] >= self.start]
         w = memory_weights([t - s[0] for s in use], self.forget_s)
         D, weight, n_eff = weighted_segments(d_cur, frac, [s[1] for s in use], w, self.inflation)
-        scale = np.sqrt(D.shape[0] * np.concatenate([[frac], w]) / (frac + w.sum())) if use else np.ones(1)
-        lf_mem = [sc * s[2] for sc, s in zip(scale[1:], use)] if use and use[0][2] is not None else []
-        lf_scale = float(scale[0]) if use else 1.0
+        lf_use = [s for s in self.segments if s[0] <= t - 0.5 * self.window_s + eps and s[2] is not None]
+        w_lf = np.concatenate([[1.0], memory_weights([t - s[0] for s in lf_use], self.forget_s)])
+        lf_sc = np.sqrt(w_lf.size * w_lf / w_lf.sum())
+        lf_mem, lf_scale = [sc * s[2] for sc, s in zip(lf_sc[1:], lf_use)], float(lf_sc[0])
+        lf_weight = float(w_lf.sum() ** 2 / np.sum(w_lf * w_lf)) / self.inflation
         fit = lattice.search(D, weight=weight, start=node, global_search=global_search)
         glr = glr_s = math.nan
         reset = False
@@ -177,7 +181,7 @@ class SeaMemory:
                 LOG.debug("sea memory: change at t = %.0f s (window test, log-likelihood ratio %.1f)", t, glr)
                 self._reset(t, t - 0.5 * self.window_s + 1e-6)
                 reset = True
-                fit, D, weight, n_eff, lf_mem, lf_scale = cur, d_cur[None], w_cur, frac, [], 1.0
+                fit, D, weight, n_eff = cur, d_cur[None], w_cur, frac
                 if self.post_change:  # refit on the data since the change
                     win, d_cur, frac = self._record(t, window, n_seen, bins)
                     lattice.set_record_length(win.shape[0])
@@ -199,9 +203,10 @@ class SeaMemory:
                     LOG.debug("sea memory: change at t = %.0f s (short test, log-likelihood ratio %.1f)", t, glr_s)
                     self._reset(t, t - z_s.shape[0] * self.dt)
                     fit = lattice.search(d_s[None], weight=w_s, start=(cur_s.i_wm, cur_s.i_phi), global_search=True)
-                    D, weight, n_eff, win, lf_mem, lf_scale = d_s[None], w_s, frac_s, z_s, [], 1.0
+                    D, weight, n_eff, win = d_s[None], w_s, frac_s, z_s
                 else:
                     lattice.set_record_length(m_used)
         self.history.append((t, glr, glr_s))
-        return Selection(fit=fit, D=D, weight=weight, win=win, lf_mem=lf_mem, lf_scale=lf_scale, n_eff=n_eff,
+        return Selection(fit=fit, D=D, weight=weight, win=win, lf_mem=lf_mem, lf_scale=lf_scale, lf_weight=lf_weight,
+                         n_eff=n_eff,
                          glr=glr, glr_short=glr_s)

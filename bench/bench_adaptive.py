@@ -364,7 +364,9 @@ def section_follow(args, out):
     """Does the changing sea's estimate follow within 5 min?  Under report physics the fitted sea is the
     model family's best fit, not the truth's sea (section ``physics``), so the reference at each time t is
     what adaptive-kf reads on a steady record of the sea at t (report physics, 30 min, seed 7): the
-    estimate follows within 5 min where est(t) is nearer ref(t) than ref(t − 5 min)."""
+    estimate follows within 5 min where est(t) is nearer ref(t) than ref(t − 5 min) (coarse), or where it
+    lies within [ref(t − 5 min), ref(t)] widened by 3 × the larger of its σ and the references' (column
+    "within")."""
     sea = changing_sea()
     z, y = truth_record("sway-roll-yaw", fidelity="report-physics", heading=math.radians(45), minutes=60, seed=7, sea=sea)
     r = run_adaptive("sway-roll-yaw", z, schedule=turn_schedule(sea, math.radians(45), 3600.0))
@@ -385,22 +387,29 @@ def section_follow(args, out):
                       crb=(x["sea.wm.sigma"], x["sea.hs.sigma"], x["sea.heading.sigma"]))
     print("\n### changing sea: the estimate at t against adaptive-kf on a steady record of the sea at t and at t − 5 min "
           "(report physics, steady records 30 min, seed 7)\n")
-    print("| t (min) | sea at t: ωm, Hs, |φ| | estimate at t | steady at t (± CRB) | steady at t − 5 min | nearer t? ωm, Hs, |φ| |")
-    print("|---|---|---|---|---|---|")
+    print("| t (min) | sea at t: ωm, Hs, |φ| | estimate at t (± CRB) | steady at t (± CRB) | steady at t − 5 min | "
+          "nearer t? ωm, Hs, |φ| | within? ωm, Hs, |φ| |")
+    print("|---|---|---|---|---|---|---|")
     rows = []
     for m in marks[1:]:
         x = r["extras"][int(m * 600)]
         est = np.array([x["sea.wm"], x["sea.hs"], x["sea.heading"]])
+        sig = np.array([x["sea.wm.sigma"], x["sea.hs.sigma"], x["sea.heading.sigma"]])
         a, b = np.array(ref[m]["est"]), np.array(ref[m - 5]["est"])
+        tol = 3.0 * np.maximum(sig, np.maximum(np.array(ref[m]["crb"]), np.array(ref[m - 5]["crb"])))
+        inside = (est >= np.minimum(a, b) - tol) & (est <= np.maximum(a, b) + tol)
+        within = ", ".join("yes" if v else "no" for v in inside)
         near = np.abs(est - a) < np.abs(est - b)
         same = np.isclose(a, b)
         tag = ", ".join("—" if s_ else ("yes" if n else "no") for n, s_ in zip(near, same))
         wm, hs, ph = ref[m]["sea"]
         c = ref[m]["crb"]
-        print(f"| {m} | {wm:.3f}, {hs:.2f}, {math.degrees(ph):.0f} | {est[0]:.3f}, {est[1]:.2f}, {math.degrees(est[2]):.1f} | "
+        print(f"| {m} | {wm:.3f}, {hs:.2f}, {math.degrees(ph):.0f} | {est[0]:.3f} ± {sig[0]:.3f}, {est[1]:.2f} ± "
+              f"{sig[1]:.2f}, {math.degrees(est[2]):.1f} ± {math.degrees(sig[2]):.1f} | "
               f"{a[0]:.3f} ± {c[0]:.3f}, {a[1]:.2f} ± {c[1]:.2f}, {math.degrees(a[2]):.1f} ± {math.degrees(c[2]):.1f} | "
-              f"{b[0]:.3f}, {b[1]:.2f}, {math.degrees(b[2]):.1f} | {tag} |")
-        rows.append(dict(t_min=m, est=est.tolist(), ref=list(a), ref_5min_before=list(b), nearer=near.tolist()))
+              f"{b[0]:.3f}, {b[1]:.2f}, {math.degrees(b[2]):.1f} | {tag} | {within} |")
+        rows.append(dict(t_min=m, est=est.tolist(), ref=list(a), ref_5min_before=list(b), nearer=near.tolist(),
+                         within=inside.tolist()))
     out["follow"] = rows
 
 

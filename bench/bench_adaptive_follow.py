@@ -120,7 +120,9 @@ def section_ramp(args, params, out):
                 e, sg = estimates(r["extras"], int(m * 600))
                 print(f"    t {m:2d} min: truth {truth[int(m*600)].round(3)}  est {e.round(3)} ± {sg.round(3)}")
     M = np.array([x["met"] for x in res])
-    print(f"\nall seeds: met {M.mean(0).round(3).tolist()} (fraction of {len(times)} checks × {args.seeds} seeds)")
+    W = np.array([x["worst"] for x in res])
+    print(f"\nall seeds: met {M.mean(0).round(3).tolist()} (fraction of {len(times)} checks × {args.seeds} seeds); "
+          f"seeds with every check met: {', '.join(str(int(v)) for v in (M >= 1.0).sum(0))} of {args.seeds}")
     out["ramp"] = res
 
 
@@ -146,6 +148,9 @@ def section_steps(args, params, out):
                     e, sg = estimates(r["extras"], int(m * 600))
                     print(f"    t {m:2d} min: truth {truth[int(m*600)].round(3)}  est {e.round(3)} ± {sg.round(3)}")
         res[kind] = rows
+        first = np.array([r["first"] for r in rows])
+        print(f"\nstep {kind}: 5 min after the step within {Z:g} σ of the new value in "
+              f"{', '.join(f'{int(v)}/{len(rows)}' for v in (first <= Z).sum(0))} seeds (ωm, Hs, |φ|)\n")
     out["steps"] = res
 
 
@@ -156,7 +161,7 @@ def _value(v: str):
     try:
         return float(v) if any(c in v for c in ".e") else int(v)
     except ValueError:
-        return {"true": True, "false": False}.get(v.lower(), v)
+        return {"true": True, "false": False, "none": None}.get(v.lower(), v)
 
 
 def main():

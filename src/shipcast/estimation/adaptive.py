@@ -176,7 +176,7 @@ class AdaptiveKF(BatchPath):
         self.change_threshold = _positive("change_threshold", p.pop("change_threshold", 12.0), "")
         # the stored windows' forgetting and the short-record change test (:mod:`.sea_memory`)
         # (defaults chosen by measurement, docs/validation_adaptive.md *Changing sea*; None / False: off)
-        fs, sts = p.pop("forget_s", 900.0), p.pop("short_test_s", 240.0)
+        fs, sts = p.pop("forget_s", None), p.pop("short_test_s", 240.0)
         self.forget_s = None if fs is None else _positive("forget_s", fs, "s")
         self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
         self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 8.0), "")

@@ -12,7 +12,8 @@ How (details and measurements in docs/validation_adaptive.md):
    (:mod:`shipcast.estimation.sea_fit`): the Hann-tapered periodograms of the last ``window_s``
    (600 s) of measurements, averaged with the stored periodograms of earlier windows (every
    ``window_s``/2, at most ``memory_s`` back) unless a likelihood-ratio test says the sea has
-   changed, are fitted over a lattice of unit-Hs models in (ωm, |φ|) with Hs profiled out; then a
+   changed (the window against the memory, and the last ``short_test_s`` against the fit in use; after
+   a change only the data since it: :class:`~shipcast.estimation.sea_memory.SeaMemory`), are fitted over a lattice of unit-Hs models in (ωm, |φ|) with Hs profiled out; then a
    parabola per axis refines the lattice node.  σ of each estimate is its Cramér–Rao bound from the
    Fisher information of the same likelihood.  **|φ|**: port and starboard seas give the same motion
    statistics (the lateral forces are ∝ sin φ), so the heading estimated is |φ| ∈ [0, π]; where its
@@ -136,6 +137,10 @@ class AdaptiveKF(BatchPath):
     ``wm_ratio`` the ωm lattice (geometric, [0.3, 1.6] rad/s, ratio 1.03); ``phi_step_rad`` the |φ|
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
+    ``short_test_s`` (240 s; None: off) and ``short_threshold`` (8: measured P ≈ 0.3 % per refit on steady
+    model-consistent seas) the short-record change test, ``post_change`` (True) fit only the data since a
+    change, ``forget_s`` (None: equal weights) the stored windows' forgetting time (:mod:`.sea_memory`);
+    ``hold_model_error`` (True) a record cut short by a change keeps the last whole window's model-error term;
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
     ``lf_dofs`` (("sway", "yaw")), ``lf_corner_rad_s`` (0.02 rad/s), ``lf_band_rad_s`` ((0.005, 0.15) rad/s) the
     low-frequency error states; ``redesign_rel``, ``redesign_phi_rad``; ``refilter_s`` (240 s) the data re-filtered at a redesign;

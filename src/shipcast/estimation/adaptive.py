@@ -186,6 +186,7 @@ class AdaptiveKF(BatchPath):
         self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
         self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 8.0), "")
         self.post_change = bool(p.pop("post_change", True))
+        self.short_every = int(_positive("short_every", p.pop("short_every", 1), ""))
         self.hold_model_error = bool(p.pop("hold_model_error", True))
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
@@ -306,7 +307,8 @@ class AdaptiveKF(BatchPath):
         self._memory = SeaMemory(window_s=self.window_s, memory_s=self.memory_s, dt=dt, n_window=self._n_win,
                                  min_samples=self._bins.min_samples, change_threshold=self.change_threshold,
                                  forget_s=self.forget_s, short_test_s=self.short_test_s,
-                                 short_threshold=self.short_threshold, post_change=self.post_change)
+                                 short_threshold=self.short_threshold, post_change=self.post_change,
+                                 short_every=self.short_every)
         if self.short_test_s is not None:  # the window and the short record alternate: keep both lengths' spectra
             self._lattice.keep_lengths = 2
         self._next_segment = self.window_s

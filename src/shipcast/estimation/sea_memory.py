@@ -114,12 +114,14 @@ class SeaMemory:
 
     def __init__(self, *, window_s: float, memory_s: float, dt: float, n_window: int, min_samples: int,
                  change_threshold: float, forget_s: float | None = None, short_test_s: float | None = None,
-                 short_threshold: float = 12.0, post_change: bool = False, inflation: float = HANN_INFLATION):
+                 short_threshold: float = 12.0, post_change: bool = False, inflation: float = HANN_INFLATION,
+                 short_every: int = 1):
         self.window_s, self.memory_s, self.dt = window_s, memory_s, dt
         self.n_window, self.min_samples = n_window, min_samples
         self.change_threshold, self.forget_s = change_threshold, forget_s
         self.short_test_s, self.short_threshold = short_test_s, short_threshold
         self.post_change, self.inflation = post_change, inflation
+        self.short_every, self._n_select = int(short_every), 0  # the short test at every short_every-th refit
         self.segments: list[tuple[float, np.ndarray, np.ndarray | None]] = []  # (end s, d (J, p), low-freq d)
         self.start = -math.inf  # the last change, s
         self.n_resets = 0
@@ -188,7 +190,8 @@ class SeaMemory:
                     w_cur = frac / self.inflation
                     fit = lattice.search(d_cur[None], weight=w_cur, start=(cur.i_wm, cur.i_phi), global_search=True)
                     D, weight, n_eff = d_cur[None], w_cur, frac
-        if self.short_test_s is not None and not reset:
+        self._n_select += 1
+        if self.short_test_s is not None and not reset and (self._n_select - 1) % self.short_every == 0:
             m_s = record_samples(int(round(self.short_test_s / self.dt)), n_window=self.n_window,
                                  min_samples=self.min_samples)
             if m_s < win.shape[0] or D.shape[0] > 1:

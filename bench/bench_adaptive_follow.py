@@ -13,7 +13,8 @@ Two causes of a lag are measured apart (docs/validation_adaptive.md, *Changing s
 * ``steps``  model-consistent steps at 20 min (ωm 0.72 → 0.5; Hs 3 → 5 m; |φ| 45° → 90°), 40 min: the
              estimate 5 min after the step (and at every minute after that) within ``Z`` σ of the new value.
 
-Every row: the fraction of the checks met per parameter (ωm, Hs, |φ|), the largest miss in units of σ,
+adaptive-kf runs with its change tracking on (``short_test_s = 240``, opt-in in the estimator) unless
+``--param short_test_s=none`` says otherwise.  Every row: the fraction of the checks met per parameter (ωm, Hs, |φ|), the largest miss in units of σ,
 and the motions' error/σ and NEES over the record after 10 min.
 """
 
@@ -171,7 +172,8 @@ def main():
     ap.add_argument("--param", action="append", default=[], help="adaptive-kf param KEY=VALUE")
     ap.add_argument("--trace", action="store_true", help="print the estimates every 5 min")
     args = ap.parse_args()
-    params = {k: _value(v) for k, v in (p.split("=", 1) for p in args.param)}
+    # the change tracking is opt-in in adaptive-kf (short_test_s); this bench measures it unless told otherwise
+    params = {"short_test_s": 240.0, **{k: _value(v) for k, v in (p.split("=", 1) for p in args.param)}}
     out = {}
     for name in args.only.split(","):
         SECTIONS[name](args, params, out)

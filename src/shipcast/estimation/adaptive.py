@@ -142,8 +142,8 @@ class AdaptiveKF(BatchPath, SecondSystem):
     ``short_test_s`` (None: off, the default; 240 s follows a changing sea within 5 min where the model
     is right, for 7–9 µs a measurement and a false change alarm about every 6 h of steady sea,
     docs/validation_adaptive.md) and ``short_threshold`` (8: measured P ≈ 0.3 % per refit on steady
-    model-consistent seas) the short-record change test, ``post_change`` (True) fit only the data since a
-    change, ``forget_s`` (None: equal weights) the stored windows' forgetting time (:mod:`.sea_memory`);
+    model-consistent seas) the short-record change test, ``post_change`` (default: on with the short
+    test) fit only the data since a change, ``forget_s`` (None: equal weights) the stored windows' forgetting time (:mod:`.sea_memory`);
     ``hold_model_error`` (True) a record cut short by a change keeps the last whole window's model-error term;
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
     ``lf_dofs`` (("sway", "yaw")), ``lf_corner_rad_s`` (0.02 rad/s), ``lf_band_rad_s`` ((0.005, 0.15) rad/s) the
@@ -192,7 +192,8 @@ class AdaptiveKF(BatchPath, SecondSystem):
         self.forget_s = None if fs is None else _positive("forget_s", fs, "s")
         self.short_test_s = None if sts is None else _positive("short_test_s", sts, "s")
         self.short_threshold = _positive("short_threshold", p.pop("short_threshold", 8.0), "")
-        self.post_change = bool(p.pop("post_change", True))
+        pc = p.pop("post_change", None)  # default: with the short test (the two make the change tracking)
+        self.post_change = (self.short_test_s is not None) if pc is None else bool(pc)
         self.short_every = int(_positive("short_every", p.pop("short_every", 1), ""))
         self.hold_model_error = bool(p.pop("hold_model_error", True))
         self.model_error = bool(p.pop("model_error", True))
@@ -700,8 +701,10 @@ class AdaptiveKF(BatchPath, SecondSystem):
             if sec is not None:
                 lf_unit = self._combined_unit(wm, phi, ref, sec[:2])
                 scales = np.array([s, sec[2] ** 2])
-        # the drift below the wave band is not the sea: its fit keeps the whole window and its stored windows
-        q_lf = self._fit_low_frequency(self._window(), lf_mem, sel.lf_weight, lf_unit, scales, q)
+        # the drift below the wave band is not the sea: with the change tracking its fit keeps the whole window
+        # and its stored windows (:meth:`~shipcast.estimation.sea_memory.SeaMemory.select`)
+        q_lf = self._fit_low_frequency(self._window() if self.post_change else win, lf_mem, sel.lf_weight, lf_unit,
+                                       scales, q)
         hs = math.sqrt(s)
         if sec is not None:  # two systems: the primary's point is the joint fit's
             fit = LatticeFit(i_wm=fit.i_wm, i_phi=fit.i_phi, s=s, wm=wm, phi=phi, loglik=fit.loglik,

@@ -209,6 +209,11 @@ class SeaMemory:
                     D, weight, n_eff, win = d_s[None], w_s, frac_s, z_s
                 else:
                     lattice.set_record_length(m_used)
+        if not self.post_change:  # without the change tracking the drift fit keeps the sea's own selection
+            # (the stored windows since the last change, none at a reset, the sea's weight), as before it:
+            # the whole-history drift fit moved the report-physics changing sea's NEES from 7.47 to 8.17
+            lf_mem = [] if reset else [sg[2] for sg in use if sg[2] is not None]
+            lf_scale, lf_weight = 1.0, weight
         self.history.append((t, glr, glr_s))
         return Selection(fit=fit, D=D, weight=weight, win=win, lf_mem=lf_mem, lf_scale=lf_scale, lf_weight=lf_weight,
                          n_eff=n_eff,

@@ -64,6 +64,18 @@ def _psd_sqrt(Q: np.ndarray) -> np.ndarray:
     return U * np.sqrt(np.clip(w, 0.0, None))[None, :]
 
 
+def _draws(model: StateSpace, x0, rng: np.random.Generator, n_steps: int, n_meas: int):
+    """The initial state (drawn from the stationary covariance when ``x0`` is None, else checked), the
+    process draws (n_steps − 1, n) and the measurement draws (n_steps, n_meas), in that order from ``rng``."""
+    n = model.n_states
+    if x0 is None:
+        x0 = _psd_sqrt(model.stationary_covariance()) @ rng.standard_normal(n)
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (n,):
+        raise EstimationError(f"x0 must have shape ({n},), got {x0.shape}")
+    return x0, rng.standard_normal((n_steps - 1, n)), rng.standard_normal((n_steps, n_meas))
+
+
 def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.random.Generator,
                      measured: Sequence[str], V, calibration=None, x0=None) -> SampledRecord:
     """Simulate the model exactly at sample period ``dt`` (s).
@@ -90,13 +102,7 @@ def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.rand
     cal = _per_channel("calibration", calibration, names, 1.0)
     n = model.n_states
     Phi, Qd = model.discretize(dt)
-    if x0 is None:
-        x0 = _psd_sqrt(model.stationary_covariance()) @ rng.standard_normal(n)
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (n,):
-        raise EstimationError(f"x0 must have shape ({n},), got {x0.shape}")
-    w = rng.standard_normal((n_steps - 1, n))
-    v = rng.standard_normal((n_steps, len(names)))
+    x0, w, v = _draws(model, x0, rng, n_steps, len(names))
     x = np.empty((n_steps, n))
     x[0] = x0
     if n_steps > 1:
@@ -148,13 +154,7 @@ def simulate_piecewise(models: Sequence[StateSpace], *, block_steps: int, dt: fl
     Vm = _noise_intensity(V, names)
     cal = _per_channel("calibration", calibration, names, 1.0)
     n = m0.n_states
-    if x0 is None:
-        x0 = _psd_sqrt(m0.stationary_covariance()) @ rng.standard_normal(n)
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (n,):
-        raise EstimationError(f"x0 must have shape ({n},), got {x0.shape}")
-    w = rng.standard_normal((n_steps - 1, n))
-    v = rng.standard_normal((n_steps, len(names)))
+    x0, w, v = _draws(m0, x0, rng, n_steps, len(names))
     x = np.empty((n_steps, n))
     y = np.empty((n_steps, len(m0.output_names)))
     z = np.empty((n_steps, len(names)))

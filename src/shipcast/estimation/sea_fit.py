@@ -351,6 +351,21 @@ class LatticeFit:
     n_evaluated: int
 
 
+def hill_climb(ev, cache: dict, best: tuple[int, int], max_steps: int) -> tuple[int, int]:
+    """Climb a lattice's log-likelihood from node ``best``: evaluate its 8 neighbours (``ev(nodes)`` fills
+    ``cache[node] = (s, loglik)`` for the nodes it accepts) and move to the best, at most ``max_steps`` times,
+    until no neighbour is better.  Returns the node reached."""
+    for _ in range(max_steps):
+        i, k = best
+        nb = [(i + a, k + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
+        ev(nb)
+        nxt = max((n for n in nb + [best] if n in cache), key=lambda n: cache[n][1])
+        if nxt == best:
+            break
+        best = nxt
+    return best
+
+
 class SeaLattice:
     """A lattice of unit-Hs design models over (ωm, |φ|), built lazily and cached.
 
@@ -472,15 +487,7 @@ class SeaLattice:
         if start is not None:
             cand.append(start)
         ev(cand)
-        best = max(cache, key=lambda n: cache[n][1])
-        for _ in range(max_steps):
-            i, k = best
-            nb = [(i + a, k + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
-            ev(nb)
-            nxt = max((n for n in nb + [best] if n in cache), key=lambda n: cache[n][1])
-            if nxt == best:
-                break
-            best = nxt
+        best = hill_climb(ev, cache, max(cache, key=lambda n: cache[n][1]), max_steps)
         i, k = best
         ev([(i - 1, k), (i + 1, k), (i, k - 1), (i, k + 1)])
 

@@ -37,7 +37,7 @@ from scipy.stats import chi2
 
 from ..statespace import StateSpace
 from .kalman import EstimationError
-from .sea_fit import SeaLattice, fit_scale_and_model_error, profile_hs, whittle_loglik
+from .sea_fit import SeaLattice, fit_scale_and_model_error, hill_climb, profile_hs, whittle_loglik
 
 LOG = logging.getLogger(__name__)
 
@@ -188,14 +188,7 @@ def search_given_base(lattice: SeaLattice, B: np.ndarray, d: np.ndarray, *, weig
     if not cache:
         return (-1, -1), 0.0, 0.0, 0
     best = max(cache, key=lambda n: cache[n][1])
-    for _ in range(max_steps if cache[best][1] >= climb_if else 0):
-        i, k = best
-        nb = [(i + a, k + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
-        ev(nb)
-        nxt = max((n for n in nb + [best] if n in cache), key=lambda n: cache[n][1])
-        if nxt == best:
-            break
-        best = nxt
+    best = hill_climb(ev, cache, best, max_steps if cache[best][1] >= climb_if else 0)
     return best, cache[best][0], cache[best][1], len(cache)
 
 

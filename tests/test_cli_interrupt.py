@@ -92,7 +92,12 @@ def test_sigkill_never_leaves_a_mixed_result_set(tmp_path):
     store = runs_dir(out)
 
     def incoming(pattern):
-        return lambda: any(store.glob(f".incoming-*/{pattern}"))
+        def ready():
+            try:
+                return any(store.glob(f".incoming-*/{pattern}"))
+            except FileNotFoundError:  # a folder listed, then removed before it was scanned (the new run
+                return False           # cleans up what the killed one left): not the kill point yet
+        return ready
 
     # kill points: during the truth, while the npz is being written (its temporary file exists), and just
     # after the npz was published inside the new run folder (the moment that mixed the sets before)

@@ -58,9 +58,7 @@ def oracle_fit(spec, dt, scale, p, q, max_modes, log=print):
     diag = np.einsum("fjj->fj", spec.I_sum).real / spec.weight[:, None]
     par = I._Param(1, p, q, scale)
     w0 = float(w_rad[int(np.argmax((diag / scale ** 2).sum(axis=1)))])
-    th0 = np.concatenate([[math.log(w0)], [math.log(0.1)], [1.0], [math.log(w0)], [math.log(0.3)],
-                          np.hstack([np.zeros((p, 2)), np.full((p, 1), 0.5), np.zeros((p, 1))]).ravel(),
-                          np.full(q, 0.1), np.full(p, math.log(0.1))])
+    th0 = I.first_mode_start(w0, p, q)
     th, nll = I._fit_order(spec, dt, th0, par, par.bounds(spec.n, dt), 400)
     out = [(par, th, nll)]
     for m in range(2, max_modes + 1):

@@ -121,9 +121,7 @@ def main(argv=None):
     diag = np.einsum("fjj->fj", spec.I_sum).real / spec.weight[:, None]
     par = I._Param(1, p, q, scale)
     w0 = float(w_rad[int(np.argmax((diag / scale ** 2).sum(axis=1)))])
-    th0 = np.concatenate([[math.log(w0)], [math.log(0.1)], [1.0], [math.log(w0)], [math.log(0.3)],
-                          np.hstack([np.zeros((p, 2)), np.full((p, 1), 0.5), np.zeros((p, 1))]).ravel(),
-                          np.full(q, 0.1), np.full(p, math.log(0.1))])
+    th0 = I.first_mode_start(w0, p, q)
     prev, nll = I._fit_order(spec, dt, th0, par, par.bounds(n_fit, dt), 400)
     print(f"{'oracle' if a.oracle else 'leaky oracle' if a.leaky_oracle else 'periodogram'}, seed {a.seed}; ratios sway roll yaw per horizon")
     print(f"1 mode: -loglik {nll:.1f}; {score(par, prev, nll)}", flush=True)

@@ -424,7 +424,7 @@ class _Param:
         return np.exp(lw), np.exp(lz), float(np.exp(lws[0])), float(np.exp(lzs[0]))
 
     def grad(self, th, dC, dG, dR, R):
-        m, q = self.m, self.q
+        m = self.m
         o = np.cumsum((0,) + self.sizes)
         g = np.zeros_like(th)
         g[o[5]:o[6]] = (dC * self.scale[:, None]).ravel()
@@ -493,6 +493,15 @@ def _new_mode_starts(w_rad: np.ndarray, ratio: np.ndarray, n_starts: int) -> lis
             peaks.append(w)
             out.append((w, 0.25))
     return out[:max(1, n_starts)]
+
+
+def first_mode_start(w0: float, p: int, q: int) -> np.ndarray:
+    """The one-mode fit's starting θ: the mode and the shaping oscillator at ``w0`` rad/s (ζ 0.1 and 0.3),
+    each of the ``p`` channels seeing the mode's velocity with weight 0.5, ``q`` white inputs of 0.1 and
+    log R = log 0.1 (in the scaled units of :class:`_Param`)."""
+    return np.concatenate([[math.log(w0)], [math.log(0.1)], [1.0], [math.log(w0)], [math.log(0.3)],
+                           np.hstack([np.zeros((p, 2)), np.full((p, 1), 0.5), np.zeros((p, 1))]).ravel(),
+                           np.full(q, 0.1), np.full(p, math.log(0.1))])
 
 
 def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], max_modes: int = 6,
@@ -592,9 +601,7 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
         par = _Param(m, p, q, scale)
         if prev is None:
             w0 = float(w_rad[int(np.argmax((diag_data / scale ** 2).sum(axis=1)))])
-            th0 = np.concatenate([[math.log(w0)], [math.log(0.1)], [1.0], [math.log(w0)], [math.log(0.3)],
-                                  np.hstack([np.zeros((p, 2)), np.full((p, 1), 0.5), np.zeros((p, 1))]).ravel(),
-                                  np.full(q, 0.1), np.full(p, math.log(0.1))])
+            th0 = first_mode_start(w0, p, q)
         th, nll = None, np.inf
         for th0 in ([th0] if prev is None else grow_starts(prev, m - 1)):
             th_k, nll_k = _fit_order(spec, dt, th0, par, par.bounds(N, dt), maxiter)

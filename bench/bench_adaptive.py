@@ -729,7 +729,61 @@ def section_swell(args, out):
     out["swell"] = res
 
 
-SECTIONS = {"swell": section_swell, "compare_forces": section_compare_forces, "physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
+#: the realistic seas of the spreading section: the swell section's, and two spreads not tuned on
+SPREAD_SEAS = {**SWELL_SEAS,
+               "spread only, s = 2 (not tuned on)": SeaConfig(spectrum="bretschneider", hs=HS, wm=0.72, spreading_s=2.0,
+                                                              n_components=256),
+               "spread only, s = 10 (not tuned on)": SeaConfig(spectrum="bretschneider", hs=HS, wm=0.72,
+                                                               spreading_s=10.0, n_components=256)}
+SPREAD_FILTERS = (("adaptive-kf", {}), ("spreading_s = 4", {"spreading_s": 4.0}),
+                  ("spreading_s = 4, forces = fitted", {"spreading_s": 4.0, "forces": "fitted"}))
+
+
+def section_spreading(args, out):
+    """A short-crested sea in the filter's model (``spreading_s``): the MuJoCo realistic seas and, as checks of
+    what the option costs where the sea is long-crested, the long-crested report-physics sea and a
+    model-consistent one (sway-roll-yaw 45°, 30 min, seeds 2+k, scored after 10 min)."""
+    g = "sway-roll-yaw"
+    print(f"\n### A short-crested sea in the filter model ({args.seeds} seeds × 30 min, seeds 2+k, scored after 10 min)\n")
+    print("| sea | filter | NEES (3), mean (min–max) | error/σ, mean (min–max) per DOF | RMS (mean) | "
+          "final ωm, Hs, \\|φ\\| (mean) | CPU µs/sample (update) |")
+    print("|---|---|---|---|---|---|---|")
+    res = {}
+    cases = {f"MuJoCo {k}": v for k, v in SPREAD_SEAS.items()}
+    cases["MuJoCo long-crested report physics"] = "report-physics"
+    cases["model-consistent long-crested"] = "model"
+    want = [c for c in args.cases.split(";") if c] if args.cases else list(cases)  # ";": labels hold commas
+    for label in want:
+        sea = cases[label]
+        recs = []
+        for k in range(args.seeds):
+            if sea == "model":
+                recs.append(model_record(g, heading=math.radians(45), wm=0.72, minutes=30, seed=2 + k))
+            elif sea == "report-physics":
+                recs.append(truth_record(g, fidelity="report-physics", heading=math.radians(45), minutes=30, seed=2 + k))
+            else:
+                recs.append(truth_record(g, fidelity="realistic-sea", heading=math.radians(45), minutes=30, seed=2 + k,
+                                         sea=sea))
+        for name, params in SPREAD_FILTERS:
+            rows = []
+            for z, y in recs:
+                c = time.process_time()
+                r = run_adaptive(g, z, **params)
+                cpu = (time.process_time() - c) / z.shape[0] * 1e6
+                sa = scores(r["mean"], r["cov"], y)
+                fe = r["est"].sea_estimate()
+                rows.append(dict(nees=sa["nees"], err_sigma=sa["err_sigma"].tolist(), rms=sa["rms"].tolist(),
+                                 sea=[fe["wm_rad_s"], fe["hs_m"], fe["heading_rad"]], cpu_us=cpu))
+            res[f"{label} / {name}"] = rows
+            n, e = _agg(rows)
+            sea_m = np.array([r_["sea"] for r_ in rows], dtype=float)
+            print(f"| {label} | {name} | {n} | {e} | {fmt(np.mean([r_['rms'] for r_ in rows], axis=0), 4)} | "
+                  f"{sea_m[:, 0].mean():.3f}, {sea_m[:, 1].mean():.2f} m, {np.degrees(np.nanmean(sea_m[:, 2])):.1f}° | "
+                  f"{np.median([r_['cpu_us'] for r_ in rows]):.0f} |", flush=True)
+    out["spreading"] = res
+
+
+SECTIONS = {"swell": section_swell, "spreading": section_spreading, "compare_forces": section_compare_forces, "physics_seeds": section_physics_seeds, "mc_forces": section_mc_forces, "compare": section_compare, "follow": section_follow, "seam": section_seam, "farprior": section_farprior, "cost": section_cost, "seeds": section_seeds, "mismatch": section_mismatch, "physics": section_physics,
             "integrity": section_integrity, "change": section_change}
 
 

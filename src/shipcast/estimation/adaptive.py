@@ -91,9 +91,10 @@ from .integrity import IntegrityMonitor
 from .adaptive_second import SecondSystem
 from .adaptive_report import SeaReport
 from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency, fit_scale_and_model_error,
-                      low_frequency_density, model_error_inputs, periodogram, profile_scale, smear, unit_response,
+                      low_frequency_density, model_error_inputs, periodogram, profile_scale, unit_response,
                       whittle_loglik)
 from .sea_memory import SeaMemory
+from .adaptive_spread import Spreading
 
 LOG = logging.getLogger(__name__)
 
@@ -131,7 +132,7 @@ class _Design:
     sec: tuple | None = None  # the second wave system (ωm₂ rad/s, |φ₂| rad, Hs₂ m), None: one system
 
 
-class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
+class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
     ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
@@ -157,7 +158,13 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``second_system`` (False) a second long-crested
     wave system in the model, kept where the likelihood supports it, ``second_system_threshold`` (None: the Bonferroni
     bound of :func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`) and ``second_every_s`` (600 s) its
-    search period while none is kept (:mod:`~shipcast.estimation.adaptive_second`); ``forces`` ("report", the default, or
+    search period while none is kept (:mod:`~shipcast.estimation.adaptive_second`); ``spreading_s`` (None: a
+    long-crested sea, the report's) the cos-2s exponent of a short-crested sea in the filter's model, as
+    ``spreading_directions`` (3) Gauss directions each with its own independent excitation
+    (:func:`~shipcast.estimation.sea_systems.sum_directions`; the (ωm, |φ|) search stays long-crested,
+    :meth:`_model`): the measurements cannot resolve the spreading (the yaw hides under its sensor's noise), so it
+    is the user's to give, from a wave radar, a buoy or a forecast; measured in docs/validation_adaptive.md
+    *Short-crested sea in the model*; ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
     :mod:`~shipcast.estimation.adaptive_forces`; choose "fitted" where the truth is report physics or a real
     ship, "report" where it is the report's own model) and ``force_cache`` (that cache's folder; false: memory
@@ -237,6 +244,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
             raise EstimatorError(f"estimator {NAME!r}: param force_cache must be a folder (a string), false (memory "
                                  f"only) or absent (the user cache folder), got {self.force_cache!r}")
         self._init_second(p, _positive)
+        self._init_spreading(p, _positive)
         bt = p.pop("blas_threads", 1)
         if bt is not None and (isinstance(bt, bool) or not isinstance(bt, int) or bt < 1):
             raise EstimatorError(f"estimator {NAME!r}: param blas_threads must be a whole number >= 1 or None, got {bt!r}")
@@ -270,6 +278,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
                 raise EstimatorError(f"estimator {NAME!r}: ctx.noise_variance[{ch!r}] must be a variance >= 0 (SI^2), "
                                      f"got {v!r}")
             rd.append(float(v))
+        self._lateral = lateral
         probe = self._model(self.guess["wm_rad_s"], self._clip_phi(self.guess["heading_rad"], lateral), 1.0)
         missing = [c for c in self._channels if c not in probe.output_names]
         if missing:
@@ -279,6 +288,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
         if nodof:
             raise EstimatorError(f"estimator {NAME!r}: outputs {nodof} are not motions of the {self._group!r} model")
         self._H = probe.output_rows(self._channels)
+        self._n_sea_in = probe.G.shape[1]  # the wave inputs of one system (the directions of a short-crested sea)
         # a noise-free channel would make the innovation covariance singular: floor at 1e-12 of the
         # channel's model variance (numerically, an exact sensor)
         var = np.diag(self._H @ probe.stationary_covariance() @ self._H.T) * self.guess["hs_m"] ** 2
@@ -309,7 +319,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
                 self._lf_dofs = ()
         self._lf_chan = np.array([self._channels.index(d) for d in self._lf_dofs], dtype=int)
         self._lf_lr = np.zeros(len(self._lf_dofs))
-        self._lattice = SeaLattice(build=lambda w, f: self._model(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
+        self._lattice = SeaLattice(build=lambda w, f: self._models.build(w, f, 1.0), rows=lambda m: m.output_rows(self._channels),
                                    bins=self._bins, noise_density=self._Nd, wm_nodes=wm_nodes, phi_nodes=phi_nodes)
         # buffers: raw measurements (for the change test and re-filtering), imputed for the FFT
         self._buf = np.zeros((self._n_win, len(self._channels)))
@@ -380,9 +390,6 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
         if lateral:
             a = min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
         return a
-
-    def _model(self, wm: float, phi: float, hs: float) -> StateSpace:
-        return self._models.build(wm, phi, hs)
 
     def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
                      q_lf: np.ndarray | None = None, sec: tuple | None = None) -> _Design:
@@ -671,7 +678,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
             # one solve for the sea input and the model-error inputs (unit intensity; the sea's is W)
             R = unit_response(ref, rows, self._bins.fine, inputs=np.hstack([ref.G, E]),
                               intensity=np.concatenate([np.diag(ref.W), np.ones(E.shape[1])]))
-            self._me_spectra = (key, [smear(kern, R[:, :, a]) for a in range(R.shape[2] if self.model_error else 1)])
+            self._me_spectra = (key, self._input_spectra(kern, R, ref.G.shape[1], E.shape[1] if self.model_error else 0))
         M_u = self._me_spectra[1][0]
         theta = np.array([profile_scale(M_u, self._Nd, D, weight=weight)])
         s, q = float(theta[0]), np.zeros(len(self._E_dofs))
@@ -745,7 +752,7 @@ class AdaptiveKF(BatchPath, SecondSystem, SeaReport):
             R = unit_response(unit, unit.output_rows(self._channels), self._lf_bins.fine,
                               inputs=np.hstack([unit.G, E]),
                               intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
-            self._lf_spectra = (key, np.stack([smear(kern, R[:, :, a]) for a in range(R.shape[2])]), unit)
+            self._lf_spectra = (key, np.stack(self._input_spectra(kern, R, unit.G.shape[1], E.shape[1])), unit)
         th = np.concatenate([np.atleast_1d(s), q_force])
         B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
         d_lf, _ = periodogram(win, self._lf_bins)

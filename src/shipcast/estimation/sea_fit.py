@@ -417,22 +417,28 @@ class SeaLattice:
         return k
 
     def response(self, i: int, k: int) -> np.ndarray:
-        """u (F, p) of node (i, k) on the fine grid, built on first use."""
+        """u (F, p, r) of node (i, k) on the fine grid, one column per wave input (r = 1 for a long-crested
+        model, the directions of a short-crested one), built on first use."""
         key = (i, k)
         u = self._u.get(key)
         if u is None:
             model = self._build(float(self.wm_nodes[i]), float(self.phi_nodes[k]))
-            u = unit_response(model, self._rows(model), self.bins.fine)[:, :, 0]
+            u = unit_response(model, self._rows(model), self.bins.fine)
             self._u[key] = u
             self.n_built += 1
         return u
 
     def spectrum(self, i: int, k: int) -> np.ndarray:
-        """The smoothed unit-Hs spectrum M (J, p, p) of node (i, k) for the current record length."""
+        """The smoothed unit-Hs spectrum M (J, p, p) of node (i, k) for the current record length (the wave
+        inputs' sum: they are independent)."""
         key = (i, k, self.m)
         M = self._M.get(key)
         if M is None:
-            M = self._M[key] = smear(self.kernel(), self.response(i, k))
+            u = self.response(i, k)
+            M = smear(self.kernel(), u[:, :, 0])
+            for a in range(1, u.shape[2]):
+                M = M + smear(self.kernel(), u[:, :, a])
+            self._M[key] = M
         return M
 
     def _eigen(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray]:

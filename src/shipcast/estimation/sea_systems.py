@@ -41,7 +41,7 @@ from .sea_fit import SeaLattice, fit_scale_and_model_error, hill_climb, profile_
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["combine_systems", "secondary_lr_threshold", "SECONDARY_PREFIX", "search_given_base", "TwoSystemFit",
+__all__ = ["combine_systems", "sum_directions", "DIRECTION_PREFIX", "secondary_lr_threshold", "SECONDARY_PREFIX", "search_given_base", "TwoSystemFit",
            "fit_two_systems"]
 
 #: the prefix of the secondary system's state names
@@ -258,3 +258,45 @@ def fit_two_systems(lattice: SeaLattice, M1: np.ndarray, E: list[np.ndarray], Nd
     th, Fi = fit_scale_and_model_error(Ms, Nd, d, weight=weight, s0=s1)
     ll2 = whittle_loglik(Ms, th, Nd, d, weight=weight)
     return TwoSystemFit(primary=node_p, secondary=node_s, theta=th, lr=float(ll2 - ll1), fisher=Fi, n_evaluated=n_ev)
+
+
+#: the prefix of the k-th extra direction's state names in :func:`sum_directions`
+DIRECTION_PREFIX = "dir{k}."
+
+
+def sum_directions(models: list[StateSpace], weights) -> StateSpace:
+    """One model of a short-crested sea: ``models`` the long-crested models of one group at the directions of a
+    spreading quadrature (θ_k and weights w_k, Σ w = 1, e.g. :func:`shipcast.models.directions.spreading_quadrature`),
+    each its own excitation (shaping filter and force filters) driven by independent white noise of intensity
+    w_k W_k, their forces summed into the first model's ship block (:func:`combine_systems`, chained; put the
+    central direction first).  States [first's excitation, direction 1's (``dir1.<name>``), …, ship block];
+    ``blocks["direction.k"]`` the k-th extra direction's excitation.
+
+    Why independent: the wave components of different directions have independent phases, so their forces
+    add in power, and the sway, roll and yaw forces (each with its own dependence on the heading) are no longer
+    one scalar wave's transfer-function ratios: the spectral matrix has rank up to N_d, where one long-crested
+    input gives rank one.  The ship block is the first's (its coefficients depend weakly on the design heading,
+    :func:`combine_systems`)."""
+    w = np.asarray(weights, dtype=float)
+    if len(models) != w.size or w.size < 1 or np.any(w <= 0):
+        raise EstimationError(f"sum_directions: need one positive weight per model, got {len(models)} models and "
+                              f"weights {w.tolist()}")
+    m = models[0]
+    r = m.G.shape[1]
+    for k, other in enumerate(models[1:], start=1):
+        m = combine_systems(m, other)
+        pre = DIRECTION_PREFIX.format(k=k)
+        names = tuple(pre + s[len(SECONDARY_PREFIX):] if s.startswith(SECONDARY_PREFIX) else s for s in m.state_names)
+        blocks = dict(m.blocks)
+        blocks[f"direction.{k}"] = blocks.pop("swell")
+        meta = dict(m.meta)
+        meta.pop("secondary", None)
+        m = StateSpace(A=m.A, G=m.G, W=m.W, C=m.C, state_names=names, output_names=m.output_names,
+                       output_units=m.output_units, group=m.group, blocks=blocks, meta=meta)
+    if m.G.shape[1] != r * w.size:
+        raise EstimationError("sum_directions: the models must have the same number of noise inputs")
+    sw = np.sqrt(np.repeat(w, r))
+    W = m.W * np.outer(sw, sw)  # block-diagonal: block k times w_k
+    return StateSpace(A=m.A, G=m.G, W=W, C=m.C, state_names=m.state_names, output_names=m.output_names,
+                      output_units=m.output_units, group=m.group, blocks=m.blocks,
+                      meta={**dict(m.meta), "direction_weights": [float(v) for v in w]})

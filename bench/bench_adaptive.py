@@ -181,7 +181,7 @@ def _cost_once(z, *, batch, params):
             est.predict(HORIZONS)
     path = (time.process_time() - c) / M
     return dict(us=cpu / N * 1e6, path_us=path * 1e6, builds=vessel.n, build_us=vessel.seconds / N * 1e6,
-                fits=est.n_fits, redesigns=est.n_redesigns)
+                fits=est.n_fits, redesigns=est.n_redesigns, short_nodes=est._memory.short_evaluated)
 
 
 def section_cost(args, out):

@@ -1,6 +1,6 @@
 """adaptive-kf in a sea that changes: does the estimate follow each change within 5 minutes?
 
-    PYTHONPATH=src python bench/bench_adaptive_follow.py [--seeds 6] [--only ramp,steps] [--param KEY=VALUE ...]
+    PYTHONPATH=src python bench/bench_adaptive_follow.py [--seeds 6] [--only ramp,steps,steady] [--param KEY=VALUE ...]
 
 Two causes of a lag are measured apart (docs/validation_adaptive.md, *Changing sea*):
 
@@ -10,6 +10,8 @@ Two causes of a lag are measured apart (docs/validation_adaptive.md, *Changing s
              10–40 min, a turn 45° → 90° at 20–25 min), 60 min.  The truth's sea is the reference: at every
              minute t from 12 min on, the estimate follows where it lies within the truth's values over
              [t − 5 min, t] widened by ``Z`` × its own reported σ (the Cramér–Rao bound of its fit).
+* ``steady`` (not run by default) steady model-consistent hours: the short test's ratio at every refit and
+             the changes it declares (its false-alarm rate).
 * ``steps``  model-consistent steps at 20 min (ωm 0.72 → 0.5; Hs 3 → 5 m; |φ| 45° → 90°), 40 min: the
              estimate 5 min after the step (and at every minute after that) within ``Z`` σ of the new value.
 
@@ -155,7 +157,31 @@ def section_steps(args, params, out):
     out["steps"] = res
 
 
-SECTIONS = {"ramp": section_ramp, "steps": section_steps}
+def section_steady(args, params, out):
+    """The short test's false alarms: steady model-consistent hours (sway-roll-yaw 45°, 0.72 rad/s, Hs 3.05 m,
+    seeds 1000+k), the ratio of every refit at which it ran, and the changes declared."""
+    from bench_adaptive import model_record
+    print(f"\n### steady model-consistent hours, params {params}: the short test's ratio at every refit\n")
+    print("| seed | refits tested | median | 99th percentile | largest | > 6 | > 8 | changes declared |")
+    print("|---|---|---|---|---|---|---|---|")
+    allr, changes = [], 0
+    for s in range(args.seeds):
+        z, _ = model_record(GROUP, heading=math.radians(45), wm=0.72, minutes=60, seed=1000 + s)
+        r = run_adaptive(GROUP, z, **params)
+        g = np.array([h[2] for h in r["est"]._memory.history], dtype=float)
+        g = g[np.isfinite(g)]
+        allr.append(g)
+        changes += r["est"].n_resets
+        print(f"| {1000 + s} | {g.size} | {np.median(g):.2f} | {np.percentile(g, 99):.2f} | {g.max():.2f} | "
+              f"{int((g > 6).sum())} | {int((g > 8).sum())} | {r['est'].n_resets} |", flush=True)
+    g = np.concatenate(allr)
+    print(f"\nall: {g.size} refits, median {np.median(g):.2f}, 99th percentile {np.percentile(g, 99):.2f}, "
+          f"P(> 6) = {np.mean(g > 6):.4f}, P(> 8) = {np.mean(g > 8):.4f}; {changes} changes declared in "
+          f"{args.seeds} h")
+    out["steady"] = dict(ratios=g.tolist(), changes=changes)
+
+
+SECTIONS = {"ramp": section_ramp, "steps": section_steps, "steady": section_steady}
 
 
 def _value(v: str):

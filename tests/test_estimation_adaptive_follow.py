@@ -138,6 +138,26 @@ def test_no_change_declared_on_a_steady_sea():
         assert np.all(np.abs(e[-1] - [0.72, 3.0, PHI45]) <= Z * s[-1]), (e[-1], s[-1])
 
 
+def test_the_restricted_short_climb_is_a_lower_bound_of_the_full_one():
+    # ``short_steps`` (1, the default) limits the short record's own lattice fit to one move from the fit's
+    # node: its ratio can only be lower than the full climb's (60 moves) at every refit, and where no change
+    # is declared the sea fits themselves are the same
+    m = build_model("sway-roll-yaw", speed=U, heading=PHI45, hs=3.0, wm=0.72)
+    rec = simulate_sampled(m, dt=DT, n_steps=int(1500 / DT), rng=np.random.default_rng(45), measured=DOFS,
+                           V=report_noise("sway-roll-yaw"))
+    e1, _, est1 = _estimates(rec.z)
+    e60, _, est60 = _estimates(rec.z, short_steps=60)
+    assert est1.short_steps == 1 and est1.n_resets == est60.n_resets == 0
+    g1 = np.array([h[2] for h in est1._memory.history], dtype=float)
+    g60 = np.array([h[2] for h in est60._memory.history], dtype=float)
+    ok = np.isfinite(g1)
+    assert ok.sum() >= 15 and np.array_equal(ok, np.isfinite(g60))
+    assert np.all(g1[ok] <= g60[ok] + 1e-9), np.max(g1[ok] - g60[ok])
+    assert np.any(g1[ok] < g60[ok] - 1e-6)  # the climb did go further somewhere: the test can fail
+    np.testing.assert_array_equal(e1, e60)
+    assert est1._memory.short_evaluated < est60._memory.short_evaluated
+
+
 def test_forgetting_weights_and_effective_count():
     d = np.arange(12, dtype=float).reshape(4, 3) * (1 + 1j)
     mem = [d * 2.0, d * 3.0]
@@ -178,6 +198,6 @@ def test_bad_input_names_the_parameter():
     hp = build_model("heave-pitch", speed=U, heading=0.0, hs=3.0, wm=0.72)
     with pytest.raises(EstimationError, match=r"models\[1\] has other states"):
         simulate_piecewise([m, hp], block_steps=10, **kw)
-    for key in ("forget_s", "short_test_s", "short_threshold"):
+    for key in ("forget_s", "short_test_s", "short_threshold", "short_steps"):
         with pytest.raises(EstimatorError, match=key):
             AdaptiveKF(**{key: -1.0})

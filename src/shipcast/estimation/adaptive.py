@@ -142,9 +142,11 @@ class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
     lattice step (5°); ``global_every_s`` period of the global (coarse-lattice) search (300 s);
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
     ``short_test_s`` (None: off, the default; 240 s follows a changing sea within 5 min where the model
-    is right, for 7–9 µs a measurement and a false change alarm about every 6 h of steady sea,
+    is right, for 3–4 µs a measurement and a false change alarm about every 6 h of steady sea,
     docs/validation_adaptive.md) and ``short_threshold`` (8: measured P ≈ 0.3 % per refit on steady
-    model-consistent seas) the short-record change test, ``post_change`` (default: on with the short
+    model-consistent seas; 0.3 % also with the restricted climb) the short-record change test, ``short_steps`` (1)
+    the moves of its lattice climb from the fit's node (a lower bound of its ratio: 60 moves cost 4 µs a
+    measurement more and followed the same steps, docs/validation_adaptive.md), ``post_change`` (default: on with the short
     test) fit only the data since a change, ``forget_s`` (None: equal weights) the stored windows' forgetting time (:mod:`.sea_memory`);
     ``hold_model_error`` (True) a record cut short by a change keeps the last whole window's model-error term;
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
@@ -203,6 +205,7 @@ class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
         pc = p.pop("post_change", None)  # default: with the short test (the two make the change tracking)
         self.post_change = (self.short_test_s is not None) if pc is None else bool(pc)
         self.short_every = int(_positive("short_every", p.pop("short_every", 1), ""))
+        self.short_steps = int(_positive("short_steps", p.pop("short_steps", 1), ""))
         self.hold_model_error = bool(p.pop("hold_model_error", True))
         self.model_error = bool(p.pop("model_error", True))
         self.model_error_threshold = _positive("model_error_threshold", p.pop("model_error_threshold", 6.0), "")
@@ -328,7 +331,7 @@ class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
                                  min_samples=self._bins.min_samples, change_threshold=self.change_threshold,
                                  forget_s=self.forget_s, short_test_s=self.short_test_s,
                                  short_threshold=self.short_threshold, post_change=self.post_change,
-                                 short_every=self.short_every)
+                                 short_every=self.short_every, short_steps=self.short_steps)
         if self.short_test_s is not None:  # the window and the short record alternate: keep both lengths' spectra
             self._lattice.keep_lengths = 2
         self._next_segment = self.window_s

@@ -106,6 +106,9 @@ class SeaMemory:
       the window's centre;
     * with ``short_test_s``: the last ``short_test_s`` (rounded down to a supported record length)
       against the fit in use, threshold ``short_threshold``; the change is placed at that record's start.
+      The short record's own fit climbs at most ``short_steps`` moves from the fit's node (1: its 3 × 3
+      neighbourhood and the best neighbour's), so its ratio is a lower bound of the full search's: cheaper,
+      and fewer false alarms (docs/validation_adaptive.md, *Changing sea*).
       Why: a 600-s Hann window weights its last minutes little, so a step is seen late; the short record
       is all new data a few minutes after a step.
 
@@ -115,16 +118,18 @@ class SeaMemory:
     def __init__(self, *, window_s: float, memory_s: float, dt: float, n_window: int, min_samples: int,
                  change_threshold: float, forget_s: float | None = None, short_test_s: float | None = None,
                  short_threshold: float = 12.0, post_change: bool = False, inflation: float = HANN_INFLATION,
-                 short_every: int = 1):
+                 short_every: int = 1, short_steps: int = 1):
         self.window_s, self.memory_s, self.dt = window_s, memory_s, dt
         self.n_window, self.min_samples = n_window, min_samples
         self.change_threshold, self.forget_s = change_threshold, forget_s
         self.short_test_s, self.short_threshold = short_test_s, short_threshold
         self.post_change, self.inflation = post_change, inflation
         self.short_every, self._n_select = int(short_every), 0  # the short test at every short_every-th refit
+        self.short_steps = int(short_steps)  # the short record's hill-climb: at most this many moves
         self.segments: list[tuple[float, np.ndarray, np.ndarray | None]] = []  # (end s, d (J, p), low-freq d)
         self.start = -math.inf  # the last change, s
         self.n_resets = 0
+        self.short_evaluated = 0  # nodes the short test's searches evaluated (its cost)
         self.reset_times: list[float] = []
         self.history: list[tuple[float, float, float]] = []  # (t s, window test's ratio, short test's) per refit
 
@@ -200,7 +205,9 @@ class SeaMemory:
                 d_s, frac_s = periodogram(z_s, bins)
                 lattice.set_record_length(z_s.shape[0])
                 w_s = frac_s / self.inflation
-                cur_s = lattice.search(d_s[None], weight=w_s, start=(fit.i_wm, fit.i_phi), global_search=False)
+                cur_s = lattice.search(d_s[None], weight=w_s, start=(fit.i_wm, fit.i_phi), global_search=False,
+                                       max_steps=self.short_steps)
+                self.short_evaluated += cur_s.n_evaluated
                 glr_s = cur_s.loglik - lattice.loglik_at(fit.i_wm, fit.i_phi, fit.s, d_s[None], w_s)
                 if glr_s > self.short_threshold:
                     LOG.debug("sea memory: change at t = %.0f s (short test, log-likelihood ratio %.1f)", t, glr_s)

@@ -123,7 +123,6 @@ def section_ramp(args, params, out):
                 e, sg = estimates(r["extras"], int(m * 600))
                 print(f"    t {m:2d} min: truth {truth[int(m*600)].round(3)}  est {e.round(3)} ± {sg.round(3)}")
     M = np.array([x["met"] for x in res])
-    W = np.array([x["worst"] for x in res])
     print(f"\nall seeds: met {M.mean(0).round(3).tolist()} (fraction of {len(times)} checks × {args.seeds} seeds); "
           f"seeds with every check met: {', '.join(str(int(v)) for v in (M >= 1.0).sum(0))} of {args.seeds}")
     out["ramp"] = res

@@ -32,3 +32,23 @@ def random_model(rng: np.random.Generator, *, n: int = 8, q: int = 2, k: int = 4
     C = rng.normal(size=(k, n))
     return StateSpace(A=A, G=G, W=np.eye(q), C=C, state_names=[f"s{i}" for i in range(n)],
                       output_names=[f"o{i}" for i in range(k)], group="random")
+
+
+class ReportModelVessel:
+    """A stand-in vessel whose filter model is the report's (:func:`shipcast.models.build_model`): what
+    adaptive-kf needs of ``ctx.vessel_object``, without the DD-963 vessel's data."""
+
+    def filter_model(self, group, *, speed_m_s, heading_rad, hs_m, wm_rad_s, sea_variant=None, deck_point=None):
+        from shipcast.models import build_model
+        return build_model(group, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
+
+
+def sway_roll_yaw_context(*, dt: float, speed: float):
+    """The estimator context of the sway-roll-yaw channels with the report's sensor noise (eq 81)."""
+    from shipcast.estimation import report_noise
+    from shipcast.estimation.protocol import EstimatorContext
+    dofs = ("sway", "roll", "yaw")
+    V = report_noise("sway-roll-yaw")
+    return EstimatorContext(channels=dofs, channel_units={"sway": "m", "roll": "rad", "yaw": "rad"},
+                            noise_variance={c: V[c] / dt for c in dofs}, dt_s=dt, outputs=dofs,
+                            group="sway-roll-yaw", speed_m_s=speed, vessel_object=ReportModelVessel())

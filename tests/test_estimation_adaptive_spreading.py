@@ -19,11 +19,13 @@ import pytest
 from shipcast.estimation import report_noise, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
-from shipcast.estimation.protocol import EstimatorContext, EstimatorError
+from shipcast.estimation.protocol import EstimatorError
 from shipcast.estimation.sea_fit import unit_response
 from shipcast.estimation.sea_systems import sum_directions
 from shipcast.models import build_model
 from shipcast.models.directions import spreading_quadrature
+
+from estimation_helpers import sway_roll_yaw_context
 
 DT = 0.1
 U = 15.5 * 0.3048
@@ -32,20 +34,12 @@ DOFS = ("sway", "roll", "yaw")
 HS = 10 * 0.3048
 
 
-class StandInVessel:
-    def filter_model(self, group, *, speed_m_s, heading_rad, hs_m, wm_rad_s, sea_variant=None, deck_point=None):
-        return build_model(group, speed=speed_m_s, heading=heading_rad, hs=hs_m, wm=wm_rad_s)
-
-
 def _model(wm, phi, hs=1.0):
     return build_model(G, speed=U, heading=phi, hs=hs, wm=wm)
 
 
 def _ctx():
-    V = report_noise(G)
-    return EstimatorContext(channels=DOFS, channel_units={"sway": "m", "roll": "rad", "yaw": "rad"},
-                            noise_variance={c: V[c] / DT for c in DOFS}, dt_s=DT, outputs=DOFS, group=G,
-                            speed_m_s=U, vessel_object=StandInVessel())
+    return sway_roll_yaw_context(dt=DT, speed=U)
 
 
 def _spectral_matrix(m, omega):

@@ -90,11 +90,11 @@ from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
 from .adaptive_second import SecondSystem
 from .adaptive_report import SeaReport
-from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_low_frequency, fit_scale_and_model_error,
-                      low_frequency_density, model_error_inputs, periodogram, profile_scale, unit_response,
-                      whittle_loglik)
+from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error, model_error_inputs,
+                      profile_scale, unit_response, whittle_loglik)
 from .sea_memory import SeaMemory
 from .adaptive_spread import Spreading
+from .adaptive_lowfreq import LowFrequency
 
 LOG = logging.getLogger(__name__)
 
@@ -132,7 +132,7 @@ class _Design:
     sec: tuple | None = None  # the second wave system (ωm₂ rad/s, |φ₂| rad, Hs₂ m), None: one system
 
 
-class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
+class AdaptiveKF(BatchPath, SecondSystem, Spreading, LowFrequency, SeaReport):
     """The ``adaptive-kf`` estimator (see the module docstring).  Keyword parameters (SI):
 
     ``window_s`` fit window (600 s); ``refit_s`` period of the sea fit (60 s); ``first_fit_s`` time of
@@ -733,36 +733,6 @@ class AdaptiveKF(BatchPath, SecondSystem, Spreading, SeaReport):
         if moved or abs(math.log(hs / d0.hs)) > self.redesign_rel or lf_moved or (q_moved and np.max(
                 np.abs(np.log((q + 1e-300) / (q_old + 1e-300)))) > math.log1p(0.25)):
             self._redesign(wm, phi, hs, q, ref, q_lf, sec)
-
-    def _fit_low_frequency(self, win: np.ndarray, lf_mem: tuple[float, list], weight: float, unit: StateSpace,
-                           s: float, q_force: np.ndarray) -> np.ndarray:
-        """The low-frequency error intensities q_lf (n_lf,) from the window ``win`` (m, p) and the stored
-        windows ``lf_mem`` (the current record's scale, the stored windows scaled as the sea fit's
-        :class:`~shipcast.estimation.sea_memory.Selection`), over the fitted model's own density there (``unit`` the unit-Hs model, ``s``
-        = Hs² m², ``q_force`` the force model error), each kept where its log-likelihood ratio against
-        zero reaches ``model_error_threshold`` (the same test as the force model error).  With a second wave system
-        ``unit`` is the two-system unit model and ``s`` = (Hs₁², Hs₂²)."""
-        if self._lf_bins is None:
-            return np.zeros(0)
-        m = win.shape[0]
-        if m not in self._lf_kernels:  # the taper's spectral window and g of a record length: a few lengths only
-            kern = self._lf_bins.kernel(m)
-            self._lf_kernels[m] = (kern, low_frequency_density(self._lf_bins, m, self.lf_corner, kernel=kern))
-        kern, g = self._lf_kernels[m]
-        key = (id(unit), m)
-        if self._lf_spectra is None or self._lf_spectra[0] != key:
-            E = model_error_inputs(unit, self._E_dofs)
-            R = unit_response(unit, unit.output_rows(self._channels), self._lf_bins.fine,
-                              inputs=np.hstack([unit.G, E]),
-                              intensity=np.concatenate([np.diag(unit.W), np.ones(E.shape[1])]))
-            self._lf_spectra = (key, np.stack(self._input_spectra(kern, R, unit.G.shape[1], E.shape[1])), unit)
-        th = np.concatenate([np.atleast_1d(s), q_force])
-        B = np.tensordot(th, self._lf_spectra[1], axes=1)  # (J, p, p)
-        d_lf, _ = periodogram(win, self._lf_bins)
-        D = np.stack([lf_mem[0] * d_lf] + lf_mem[1])
-        q, lr = fit_low_frequency(D, self._Nd, g, self._lf_chan, weight=weight, base=B)
-        self._lf_lr = lr
-        return np.where(lr >= self.model_error_threshold, q, 0.0)
 
     def _unit_of(self, d: _Design) -> StateSpace:
         if self._unit_cache is None or self._unit_cache[0] != (d.wm, d.phi):

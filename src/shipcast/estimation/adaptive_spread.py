@@ -63,10 +63,5 @@ class Spreading:
         its ``self._n_sea_in`` independent inputs, the directions of a short-crested sea), then one per
         model-error input."""
         g = self._n_sea_in
-        out = []
-        for j in range(0, n_wave, g):
-            M = smear(kern, R[:, :, j])
-            for a in range(j + 1, j + g):
-                M = M + smear(kern, R[:, :, a])
-            out.append(M)
-        return out + [smear(kern, R[:, :, n_wave + a]) for a in range(n_error)]
+        return ([smear(kern, R[:, :, j:j + g]) for j in range(0, n_wave, g)]
+                + [smear(kern, R[:, :, n_wave + a]) for a in range(n_error)])

@@ -215,9 +215,14 @@ def model_error_inputs(model: StateSpace, dofs: Sequence[str]) -> np.ndarray:
 
 
 def smear(kernel: tuple[np.ndarray, np.ndarray], v: np.ndarray) -> np.ndarray:
-    """M_j = Σ_l κ_jl v(ω_l) v(ω_l)ᴴ: (J, p, p) from fine-grid responses ``v`` (F, p)."""
+    """M_j = Σ_l κ_jl v(ω_l) v(ω_l)ᴴ: (J, p, p) from fine-grid responses ``v`` (F, p); for ``v`` (F, p, r), the
+    responses to r independent inputs, the sum over them (one product: the inputs join the kernel's axis)."""
     idx, kap = kernel
-    V = v[idx] * np.sqrt(kap)[:, :, None]  # (J, L, p); κ ≥ 0
+    if v.ndim == 3:
+        V = np.swapaxes(v[idx] * np.sqrt(kap)[:, :, None, None], 2, 3)  # (J, L, r, p)
+        V = V.reshape(V.shape[0], -1, V.shape[3])
+    else:
+        V = v[idx] * np.sqrt(kap)[:, :, None]  # (J, L, p); κ ≥ 0
     return np.swapaxes(V, 1, 2) @ V.conj()  # batched BLAS (a three-operand einsum is far slower)
 
 
@@ -434,11 +439,7 @@ class SeaLattice:
         key = (i, k, self.m)
         M = self._M.get(key)
         if M is None:
-            u = self.response(i, k)
-            M = smear(self.kernel(), u[:, :, 0])
-            for a in range(1, u.shape[2]):
-                M = M + smear(self.kernel(), u[:, :, a])
-            self._M[key] = M
+            M = self._M[key] = smear(self.kernel(), self.response(i, k))
         return M
 
     def _eigen(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -29,11 +29,11 @@ import numpy as np
 from bench_adaptive import DOFS, DT, SWELL_SEAS, U, model_record, run_adaptive, scores, truth_record
 from shipcast.estimation import report_noise, run_filter
 from shipcast.estimation.adaptive_forces import AdaptiveModels
+from shipcast.estimation.adaptive_spread import fold_heading, spread_directions, spread_model
 from shipcast.estimation.kalman import design_discrete
 from shipcast.estimation.sea_fit import (HANN_INFLATION, fit_scale_and_model_error, model_error_inputs, periodogram,
                                          smear, unit_response, whittle_loglik)
-from shipcast.estimation.sea_systems import combine_systems, sum_directions
-from shipcast.models.directions import spreading_quadrature
+from shipcast.estimation.sea_systems import combine_systems
 from shipcast.vessel.dd963 import DD963Vessel
 
 G = "sway-roll-yaw"
@@ -41,20 +41,12 @@ SWELL = (0.40, math.radians(80.0))
 MODELS = AdaptiveModels(DD963Vessel(), G, speed=U[G], forces="report")
 
 
-def fold(a):
-    a = abs(a) % (2 * math.pi)
-    a = 2 * math.pi - a if a > math.pi else a
-    return min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
-
-
 def long_crested(wm, phi):
-    return MODELS.build(wm, fold(phi), 1.0)
+    return MODELS.build(wm, fold_heading(phi), 1.0)
 
 
 def spread(wm, phi, s=4.0, n=3):
-    th, w = spreading_quadrature(n, s, "gauss")
-    o = np.argsort(np.abs(th), kind="stable")
-    return sum_directions([long_crested(wm, phi + t) for t in th[o]], w[o])
+    return spread_model(MODELS.build, wm, phi, 1.0, spread_directions(s, n))
 
 
 def yaw_only(m):

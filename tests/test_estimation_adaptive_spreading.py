@@ -18,6 +18,7 @@ import pytest
 
 from shipcast.estimation import report_noise, simulate_sampled
 from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.adaptive_spread import spread_directions, spread_model
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorError
 from shipcast.estimation.sea_fit import unit_response
@@ -48,17 +49,8 @@ def _spectral_matrix(m, omega):
 
 
 def _spread_truth(s, n, phi=math.radians(45.0), wm=0.72):
-    """A short-crested sea of the report's model: n Gauss directions of the cos-2s spreading s (folded into
-    the lateral group's heading range as adaptive-kf folds them)."""
-    th, w = spreading_quadrature(n, s, "gauss")
-    o = np.argsort(np.abs(th), kind="stable")
-
-    def fold(a):
-        a = abs(a) % (2 * math.pi)
-        a = 2 * math.pi - a if a > math.pi else a
-        return min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
-
-    return sum_directions([_model(wm, fold(phi + t), HS) for t in th[o]], w[o])
+    """A short-crested sea of the report's model: n Gauss directions of the cos-2s spreading s."""
+    return spread_model(_model, wm, phi, HS, spread_directions(s, n))
 
 
 # --------------------------------------------------------------------------- the summed model

@@ -93,7 +93,7 @@ from .adaptive_report import SeaReport
 from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error, model_error_inputs,
                       profile_scale, unit_response, whittle_loglik)
 from .sea_memory import SeaMemory
-from .adaptive_spread import Spreading
+from .adaptive_spread import Spreading, fold_heading
 from .adaptive_lowfreq import LowFrequency
 
 LOG = logging.getLogger(__name__)
@@ -388,11 +388,7 @@ class AdaptiveKF(BatchPath, SecondSystem, Spreading, LowFrequency, SeaReport):
                                     "profiled; model-error force noise by likelihood", "forces": self.forces})
 
     def _clip_phi(self, phi: float, lateral: bool) -> float:
-        a = abs(float(phi)) % (2 * math.pi)
-        a = 2 * math.pi - a if a > math.pi else a
-        if lateral:
-            a = min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
-        return a
+        return fold_heading(phi, lateral)
 
     def _make_design(self, wm: float, phi: float, hs: float, q: np.ndarray, unit: StateSpace | None = None,
                      q_lf: np.ndarray | None = None, sec: tuple | None = None) -> _Design:

@@ -10,6 +10,8 @@ docs/validation_adaptive.md (*Short-crested sea in the model*).
 
 from __future__ import annotations
 
+import math
+
 from typing import Any, Callable
 
 import numpy as np
@@ -20,9 +22,37 @@ from .protocol import EstimatorError
 from .sea_fit import smear
 from .sea_systems import sum_directions
 
-__all__ = ["Spreading"]
+__all__ = ["Spreading", "fold_heading", "spread_directions", "spread_model"]
 
 NAME = "adaptive-kf"
+
+
+def fold_heading(phi: float, lateral: bool = True) -> float:
+    """|φ| folded into [0, π] (report φ, rad): port and starboard seas give the same motion statistics.  For
+    the lateral group (``lateral``) kept 2° from head and following seas, where its forces vanish (∝ sin φ)
+    and its force filters degenerate."""
+    a = abs(float(phi)) % (2 * math.pi)
+    a = 2 * math.pi - a if a > math.pi else a
+    if lateral:
+        a = min(max(a, math.radians(2.0)), math.pi - math.radians(2.0))
+    return a
+
+
+def spread_directions(s: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(θ (n,), w (n,)): the n Gauss directions of the cos-2s spreading ``s`` about the mean heading and their
+    weights, the central direction first (:func:`sum_directions` keeps its ship block)."""
+    th, w = spreading_quadrature(n, s, "gauss")
+    order = np.argsort(np.abs(th), kind="stable")
+    return th[order], w[order]
+
+
+def spread_model(build: Callable[[float, float, float], StateSpace], wm: float, phi: float, hs: float,
+                 directions: tuple[np.ndarray, np.ndarray], lateral: bool = True) -> StateSpace:
+    """The short-crested model at (ωm, mean |φ|, Hs): ``build(wm, phi, hs)`` at each direction φ + θ_k (folded,
+    :func:`fold_heading`, which leaves an independent direction's spectral matrix unchanged: the lateral
+    motions all change sign under the mirror), summed by :func:`sum_directions` with the weights."""
+    th, w = directions
+    return sum_directions([build(wm, fold_heading(phi + t, lateral), hs) for t in th], w)
 
 
 class Spreading:
@@ -41,22 +71,19 @@ class Spreading:
             raise EstimatorError(f"estimator {NAME!r}: params spreading_s and second_system cannot be combined "
                                  "(one short-crested sea, or a long-crested sea plus a second system)")
         if self.spreading_s is not None and nd > 1:
-            th, w = spreading_quadrature(nd, self.spreading_s, "gauss")
-            order = np.argsort(np.abs(th), kind="stable")  # the central direction first: its ship block is kept
-            self._spread = (th[order], w[order])
+            self._spread = spread_directions(self.spreading_s, nd)
 
     def _model(self, wm: float, phi: float, hs: float) -> StateSpace:
         """The filter's model at (ωm, |φ|, Hs): the vessel's long-crested one, or with ``spreading_s`` the sum
         of the spreading quadrature's directions φ + θ_k (each folded into [0, π] by the port/starboard
-        mirror, which leaves an independent direction's spectral matrix unchanged, :meth:`_clip_phi`).
+        mirror, which leaves an independent direction's spectral matrix unchanged, :func:`fold_heading`).
         The lattice search of (ωm, |φ|) always uses the long-crested model: under report physics the spread
         model's likelihood along the mean heading is biased towards head seas (a spread-only MuJoCo sea at
         45° was fitted at 7.5–15° with Hs 2.9–4.6 m for 3.05 m, docs/validation_adaptive.md), so the spread
         model is the design's (and Hs's and the model error's) only."""
         if self._spread is None:
             return self._models.build(wm, phi, hs)
-        th, w = self._spread
-        return sum_directions([self._models.build(wm, self._clip_phi(phi + t, self._lateral), hs) for t in th], w)
+        return spread_model(self._models.build, wm, phi, hs, self._spread, self._lateral)
 
     def _input_spectra(self, kern, R: np.ndarray, n_wave: int, n_error: int) -> list[np.ndarray]:
         """Smoothed spectra of the responses ``R`` (F, p, n_wave + n_error…): one per wave system (the sum over

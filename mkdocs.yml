@@ -27,6 +27,9 @@ markdown_extensions:
       generic: true
   - pymdownx.superfences
   - pymdownx.details
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
 plugins:
   - search
   - mkdocstrings:

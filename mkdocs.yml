@@ -38,7 +38,12 @@ plugins:
         python:
           paths: [src]
           options:
-            docstring_style: null
+            docstring_style: numpy
+            # shipcast's docstrings are numpy-style where they have sections and free text elsewhere: a
+            # section-like word in free text ("Returns") is not a parameter to warn about
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
             show_source: false
             show_signature_annotations: true
             separate_signature: true

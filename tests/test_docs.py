@@ -109,3 +109,28 @@ def test_mkdocs_strict_build(tmp_path):
         assert (tmp_path / "site" / page).is_file(), page
     estimator = re.sub(r"<[^>]+>", "", (tmp_path / "site" / "tutorial/estimator/index.html").read_text(encoding="utf-8"))
     assert "class Smoother" in estimator  # examples/my_estimator.py included, not copied
+
+
+def _toml_blocks():
+    for path in sorted(DOCS.rglob("*.md")):
+        for m in re.finditer(r"```toml\n(.*?)```", path.read_text(encoding="utf-8"), re.S):
+            yield path.relative_to(ROOT), m.group(1)
+
+
+def test_the_guide_s_scenario_and_gate_snippets_parse():
+    import importlib
+    import tomllib
+
+    parse = _load("scenario_reference")._parser()
+    gates_module = next(m for m in (importlib.import_module("shipcast.testbench"),
+                                    importlib.import_module("shipcast.testbench.gates")) if hasattr(m, "parse_gates"))
+    scenarios = gates = 0
+    for path, block in _toml_blocks():
+        data = tomllib.loads(block)
+        if "truth" in data:  # a whole scenario
+            parse(data, source=str(path))
+            scenarios += 1
+        elif "gates" in data and len(data) == 1:
+            gates_module.parse_gates(data["gates"], source=str(path))
+            gates += 1
+    assert scenarios >= 1 and gates >= 1, (scenarios, gates)

@@ -51,6 +51,9 @@ plugins:
             filters: ["!^_"]
             show_if_no_docstring: false
             heading_level: 3
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
 validation:
   nav:
     omitted_files: warn

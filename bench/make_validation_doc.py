@@ -102,11 +102,20 @@ def machine() -> str:
             f"Python {platform.python_version()}; " + ", ".join(versions))
 
 
-def _gated_scenarios() -> list[Path]:
-    from shipcast.testbench.scenario import scenarios_dir
+def _scenarios_dir() -> Path:
+    """The shipped scenarios' folder, from the module of the public ``shipcast.load_scenario``."""
+    import importlib
 
+    import shipcast
+
+    module = importlib.import_module(shipcast.load_scenario.__module__)
+    finder = getattr(module, "scenarios_dir", None) or importlib.import_module("shipcast.paths").scenarios_dir
+    return finder()
+
+
+def _gated_scenarios() -> list[Path]:
     out = []
-    for p in sorted(scenarios_dir().glob("*.toml")):
+    for p in sorted(_scenarios_dir().glob("*.toml")):
         if "gates" in tomllib.loads(p.read_text(encoding="utf-8")):
             out.append(p)
     return out

@@ -118,12 +118,10 @@ def _toml_blocks():
 
 
 def test_the_guide_s_scenario_and_gate_snippets_parse():
-    import importlib
     import tomllib
 
     parse = _load("scenario_reference")._parser()
-    gates_module = next(m for m in (importlib.import_module("shipcast.testbench"),
-                                    importlib.import_module("shipcast.testbench.gates")) if hasattr(m, "parse_gates"))
+    parse_gates = parse.__globals__["parse_gates"]  # what the scenario parser itself checks [gates] with
     scenarios = gates = 0
     for path, block in _toml_blocks():
         data = tomllib.loads(block)
@@ -131,6 +129,6 @@ def test_the_guide_s_scenario_and_gate_snippets_parse():
             parse(data, source=str(path))
             scenarios += 1
         elif "gates" in data and len(data) == 1:
-            gates_module.parse_gates(data["gates"], source=str(path))
+            parse_gates(data["gates"], source=str(path))
             gates += 1
     assert scenarios >= 1 and gates >= 1, (scenarios, gates)

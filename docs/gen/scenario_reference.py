@@ -37,14 +37,20 @@ class ReferenceError(RuntimeError):
     """The parser and the descriptions disagree."""
 
 
-def _parser():
+def scenario_module():
+    """The module that parses scenario files: the one that defines the public ``shipcast.load_scenario``."""
     if str(ROOT / "src") not in sys.path:
         sys.path.insert(0, str(ROOT / "src"))
-    for module in ("shipcast.testbench", "shipcast.testbench.scenario"):
-        fn = getattr(importlib.import_module(module), "scenario_from_dict", None)
-        if fn is not None:
-            return fn
-    raise ReferenceError("cannot find scenario_from_dict in shipcast.testbench")
+    import shipcast
+
+    return importlib.import_module(shipcast.load_scenario.__module__)
+
+
+def _parser():
+    fn = getattr(scenario_module(), "scenario_from_dict", None)
+    if fn is None:
+        raise ReferenceError(f"{scenario_module().__name__} has no scenario_from_dict beside load_scenario")
+    return fn
 
 
 def _error_of(parse, data: Mapping, source: str) -> str | None:

@@ -19,7 +19,7 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
 * ``compare``   adaptive-kf's rows of docs/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
 * ``physics_seeds`` the ``physics`` cases over ``--seeds`` seeds, adaptive-kf with each of ``--forces-list``
-                (report, fitted: :mod:`shipcast.estimation.adaptive_forces`).
+                (report, fitted: :mod:`shipcast.estimation.sea.forces`).
 * ``mc_forces`` model-consistent sway-roll-yaw 45° / heave-pitch 0°: adaptive-kf with each of ``--forces-list``
                 against the matched filter (``fitted`` is a mismatch there: the truth's forces are the report's).
 * ``compare_forces`` adaptive-kf forces "fitted" (row ``adaptive-kf+fitted``) beside report-kf and adaptive-kf in
@@ -45,9 +45,9 @@ import time
 import numpy as np
 
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
-from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.sea.estimator import AdaptiveKF
 from shipcast.estimation.protocol import EstimatorContext, Schedule
-from shipcast.estimation.sea_systems import combine_systems
+from shipcast.estimation.sea.likelihood.systems import combine_systems
 from shipcast.models import build_model
 from shipcast.truth import simulate
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig
@@ -501,7 +501,7 @@ def section_seam(args, out):
     print("| estimator | RMS sway, roll, yaw | error/σ | NEES [band] | wall s |")
     print("|---|---|---|---|---|")
     res = {}
-    for est in ("report-kf", "shipcast.estimation.adaptive:AdaptiveKF"):
+    for est in ("report-kf", "shipcast.estimation.sea.estimator:AdaptiveKF"):
         t = time.perf_counter()
         r = run_scenario(scn, engine="linear", estimator=est)
         wall = time.perf_counter() - t

@@ -5,7 +5,7 @@
 Two causes of a lag are measured apart (docs/validation_adaptive.md, *Changing sea*):
 
 * ``ramp``   the estimator's own tracking lag, where the model is right: a **model-consistent** changing
-             sea (:func:`shipcast.estimation.simulate.simulate_piecewise`: the report's model at the sea of
+             sea (:func:`shipcast.estimation.kalman.simulate.simulate_piecewise`: the report's model at the sea of
              each 10-s block), the sea of ``dd963_sry_changing_sea`` (ωm 0.72 → 0.5 rad/s and Hs 3 → 5 m over
              10–40 min, a turn 45° → 90° at 20–25 min), 60 min.  The truth's sea is the reference: at every
              minute t from 12 min on, the estimate follows where it lies within the truth's values over
@@ -30,7 +30,7 @@ import numpy as np
 
 from bench_adaptive import DOFS, DT, U, changing_sea, run_adaptive, scores
 from shipcast.estimation import report_noise
-from shipcast.estimation.simulate import simulate_piecewise
+from shipcast.estimation.kalman.simulate import simulate_piecewise
 from shipcast.models import build_model
 from shipcast.truth.config import SeaConfig
 

@@ -28,7 +28,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
-from shipcast.estimation.tables import HP_MEASURED, HP_NOMINAL, SRY_MEASURED, SRY_NOMINAL
+from shipcast.estimation.report.tables import HP_MEASURED, HP_NOMINAL, SRY_MEASURED, SRY_NOMINAL
 from shipcast.models import heave_pitch, sway_roll_yaw
 
 DT = 0.1  # s

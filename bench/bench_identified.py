@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from shipcast.estimation import Predictor, design_discrete, report_noise, run_filter, simulate_sampled
-from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.io.logs import write_log
 from shipcast.models import build_model

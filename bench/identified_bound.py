@@ -4,7 +4,7 @@
    frequency bins of a ``--fit-min`` record (the infinite-data limit of the Whittle likelihood), order by order
    with several starts for each new mode.
 2. The asymptotic covariance H⁻¹ K H⁻¹ of the maximum-likelihood θ̂ for that record
-   (:func:`shipcast.estimation.identify_bounds.whittle_information`), scaled to 30, 60, 90 and 180 min.
+   (:func:`shipcast.estimation.identify.bounds.whittle_information`), scaled to 30, 60, 90 and 180 min.
 3. ``--draws`` draws θ̂ ~ N(θ*, cov) (and the mean ~ its sample-mean distribution); each draw's *exact*
    prediction error on the true system (no simulation: :func:`predictor_mse`) as a ratio to the true model's
    optimal predictor.  Printed: median and 10 / 25 / 75 / 90 % quantiles per channel and horizon, and the
@@ -36,8 +36,8 @@ import scipy.linalg as sla  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_identified as BI  # noqa: E402
 
-from shipcast.estimation import identify as I  # noqa: E402
-from shipcast.estimation import identify_bounds as IB  # noqa: E402
+from shipcast.estimation.identify import modes as I  # noqa: E402
+from shipcast.estimation.identify import bounds as IB  # noqa: E402
 from shipcast.estimation import report_noise  # noqa: E402
 from shipcast.models import build_model  # noqa: E402
 from shipcast.units import DEG, FT  # noqa: E402

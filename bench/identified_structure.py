@@ -28,8 +28,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_identified as B  # noqa: E402
 
-from shipcast.estimation import identify as I  # noqa: E402
-from shipcast.estimation.identified import IdentifiedEstimator  # noqa: E402
+from shipcast.estimation.identify import modes as I  # noqa: E402
+from shipcast.estimation.identify.identified import IdentifiedEstimator  # noqa: E402
 from shipcast.estimation.protocol import EstimatorContext  # noqa: E402
 
 STARTS_RAD_S = (0.3, 0.5, 0.7, 0.9, 1.2, 1.6)

@@ -24,9 +24,9 @@ import numpy as np
 from scipy.signal import welch
 
 from bench_adaptive import DOFS, DT, SWELL_SEAS, U, run_adaptive, scores, truth_record
-from shipcast.estimation.sea_fit import (HANN_INFLATION, fit_scale_and_model_error, model_error_inputs, periodogram,
+from shipcast.estimation.sea.likelihood.whittle import (HANN_INFLATION, fit_scale_and_model_error, model_error_inputs, periodogram,
                                          smear, unit_response, whittle_loglik)
-from shipcast.estimation.sea_systems import combine_systems
+from shipcast.estimation.sea.likelihood.systems import combine_systems
 from shipcast.vessel.dd963 import DD963Vessel
 
 G = "sway-roll-yaw"

@@ -4,7 +4,7 @@
 
 Development diagnostics for adaptive-kf's realistic-sea line (docs/validation_adaptive.md, *Short-crested sea
 in the model*); every filter here is a fixed steady Kalman filter whose scales (Hs² per wave system, the
-white model-error force q per DOF) are fitted by the Whittle likelihood (:mod:`shipcast.estimation.sea_fit`)
+white model-error force q per DOF) are fitted by the Whittle likelihood (:mod:`shipcast.estimation.sea.likelihood.whittle`)
 on the window it is scored on: an oracle of the sea's structure, not an estimator.
 
 1. ``coherence``: can the likelihood see spreading?  An independent, wave-shaped yaw force (the report's yaw
@@ -28,12 +28,12 @@ import numpy as np
 
 from bench_adaptive import DOFS, DT, SWELL_SEAS, U, model_record, run_adaptive, scores, truth_record
 from shipcast.estimation import report_noise, run_filter
-from shipcast.estimation.adaptive_forces import AdaptiveModels
-from shipcast.estimation.adaptive_spread import fold_heading, spread_directions, spread_model
+from shipcast.estimation.sea.forces import AdaptiveModels
+from shipcast.estimation.sea.model import fold_heading, spread_directions, spread_model
 from shipcast.estimation.kalman import design_discrete
-from shipcast.estimation.sea_fit import (HANN_INFLATION, fit_scale_and_model_error, model_error_inputs, periodogram,
+from shipcast.estimation.sea.likelihood.whittle import (HANN_INFLATION, fit_scale_and_model_error, model_error_inputs, periodogram,
                                          smear, unit_response, whittle_loglik)
-from shipcast.estimation.sea_systems import combine_systems
+from shipcast.estimation.sea.likelihood.systems import combine_systems
 from shipcast.vessel.dd963 import DD963Vessel
 
 G = "sway-roll-yaw"

@@ -107,7 +107,7 @@ def test_stream_loads_only_what_it_runs():
     code = ("import sys, io; sys.stdin = io.StringIO('t,roll\\n'); from shipcast.cli import main; "
             "rc = main(['stream', '--estimator', 'identified', '--columns', 't=t,roll=roll']); "
             "heavy = sorted(m for m in ('mujoco', 'statsmodels', 'filterpy', 'pandas', 'shipcast.testbench.runner', "
-            "'shipcast.estimation.baselines', 'shipcast.estimation.adaptive', 'matplotlib') if m in sys.modules); "
+            "'shipcast.estimation.baselines.estimators', 'shipcast.estimation.sea.estimator', 'matplotlib') if m in sys.modules); "
             "print(rc, heavy)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr

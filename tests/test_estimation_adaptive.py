@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
-from shipcast.estimation.adaptive import DEFAULT_GUESS, AdaptiveKF, make_adaptive_kf
-from shipcast.estimation.integrity import IntegrityMonitor
+from shipcast.estimation.sea.estimator import DEFAULT_GUESS, AdaptiveKF, make_adaptive_kf
+from shipcast.estimation.sea.integrity import IntegrityMonitor
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError, load_estimator
 from shipcast.models import build_model
@@ -204,7 +204,7 @@ def test_same_input_same_bits():
 
 def test_predict_shapes_and_deck_outputs_nan():
     model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=1, seed=10)
-    est = load_estimator("shipcast.estimation.adaptive:AdaptiveKF")
+    est = load_estimator("shipcast.estimation.sea.estimator:AdaptiveKF")
     assert isinstance(est, Estimator)  # the runtime-checkable protocol
     outputs = ("sway", "roll", "yaw", "deck.lateral")
     info = est.start(_ctx("sway-roll-yaw", U_SRY, outputs=outputs), rng=np.random.default_rng(0))
@@ -260,7 +260,7 @@ def test_report_physics_sigma_closer_to_honest():
 
 
 def test_unit_response_schur_path_equals_batched_solve():
-    from shipcast.estimation.sea_fit import unit_response
+    from shipcast.estimation.sea.likelihood.whittle import unit_response
 
     m = build_model("sway-roll-yaw", speed=U_SRY, heading=0.8, hs=1.0, wm=0.72)
     w = np.linspace(0.05, 3.2, 400)
@@ -275,7 +275,7 @@ def test_unit_response_schur_path_equals_batched_solve():
 def test_lattice_profile_likelihood_equals_the_full_whittle_likelihood():
     """The rank-≤p eigen form of the lattice (fast path) against the full Whittle likelihood
     −Σ_j [log det S_j + tr(S_j⁻¹ Ī_j)] (reference): their differences between models agree."""
-    from shipcast.estimation.sea_fit import FrequencyBins, SeaLattice, periodogram, whittle_loglik
+    from shipcast.estimation.sea.likelihood.whittle import FrequencyBins, SeaLattice, periodogram, whittle_loglik
 
     dofs = DOFS["sway-roll-yaw"]
     model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=10, seed=12)
@@ -301,7 +301,7 @@ def test_profile_scale_equals_the_scoring_fit_of_hs_alone():
     """Hs² by the eigen-form Newton iteration (fast path, what the refit uses) against Fisher scoring of
     the full Whittle likelihood with one component (reference, ``fit_scale_and_model_error``, which stops
     at a relative step of 1e-7): equal to that tolerance, on one and on several averaged segments."""
-    from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, fit_scale_and_model_error, periodogram,
+    from shipcast.estimation.sea.likelihood.whittle import (FrequencyBins, SeaLattice, fit_scale_and_model_error, periodogram,
                                              profile_scale)
 
     dofs = DOFS["sway-roll-yaw"]
@@ -337,7 +337,7 @@ def test_the_runner_scores_adaptive_kf_by_import_path():
         return sc.to_dict() if hasattr(sc, "to_dict") else sc
 
     fixed = scores(run_scenario(scn, engine="linear"))
-    adapt = scores(run_scenario(scn, engine="linear", estimator="shipcast.estimation.adaptive:AdaptiveKF"))
+    adapt = scores(run_scenario(scn, engine="linear", estimator="shipcast.estimation.sea.estimator:AdaptiveKF"))
     for dof in ("sway", "roll", "yaw"):
         assert adapt["estimation"][dof]["rms_error"] < fixed["estimation"][dof]["rms_error"]
     nees = adapt["consistency"]["nees"]
@@ -433,7 +433,7 @@ def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path()
     scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
     scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=600.0),
                     scoring=dataclasses.replace(scn.scoring, skip_s=300.0))
-    spec = "shipcast.estimation.adaptive:AdaptiveKF"
+    spec = "shipcast.estimation.sea.estimator:AdaptiveKF"
     a = run_scenario(scn, engine="linear", estimator=spec)
     b = run_scenario(scn, engine="linear", estimator=spec, truth=a.truth_data, per_sample=True)
     sa, sb = (r.scores.to_dict() if hasattr(r.scores, "to_dict") else r.scores for r in (a, b))
@@ -449,7 +449,7 @@ def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path()
 
 # --------------------------------------------------------------------------- model error below the wave band
 def _lf_bins_and_density(n_bins=14):
-    from shipcast.estimation.sea_fit import FrequencyBins, low_frequency_density
+    from shipcast.estimation.sea.likelihood.whittle import FrequencyBins, low_frequency_density
 
     bins = FrequencyBins.make(n=6000, dt=DT, lo=0.005, hi=0.15)
     assert bins.omega.size == n_bins  # 600-s window: ω_j = 2πj/600 s, j = 1 … 14
@@ -470,7 +470,7 @@ def test_fit_low_frequency_recovers_the_intensity_and_ignores_the_models_own_coh
     standard errors from the Fisher information Σ_j K g_j² |S⁻¹_00|²; (b) with q = 0 the fit keeps
     nothing (ratio below the estimator's threshold 6: P ≈ 1e-3 under the χ̄² law, seeded) although B puts
     many times the noise in the sway channel — the test of a per-channel fit would have kept it."""
-    from shipcast.estimation.sea_fit import fit_low_frequency
+    from shipcast.estimation.sea.likelihood.whittle import fit_low_frequency
 
     bins, g = _lf_bins_and_density()
     rng = np.random.default_rng(5)

@@ -1,7 +1,7 @@
 """adaptive-kf in a changing sea (issue 12, "the estimates follow each change within 5 minutes").
 
 Where the model is right (model-consistent records of a sea that changes: the report's model at the
-sea of each block, :func:`shipcast.estimation.simulate.simulate_piecewise`) the truth's sea is the
+sea of each block, :func:`shipcast.estimation.kalman.simulate.simulate_piecewise`) the truth's sea is the
 reference.  A step: 5 min after it the estimate lies within 3 of its reported σ of the new value.  A
 ramp: the estimate at t lies within the truth's values over [t − 5 min, t] widened by 3 σ.  Why 3 σ:
 σ is the fit's Cramér–Rao bound, which matches the estimates' spread over seeds on steady records
@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import report_noise, simulate_sampled
-from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.sea.estimator import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
-from shipcast.estimation.sea_memory import memory_weights, record_samples, weighted_segments
-from shipcast.estimation.simulate import simulate_piecewise
+from shipcast.estimation.sea.likelihood.memory import memory_weights, record_samples, weighted_segments
+from shipcast.estimation.kalman.simulate import simulate_piecewise
 from shipcast.models import build_model
 
 DT = 0.1

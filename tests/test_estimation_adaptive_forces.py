@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import report_noise
-from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.sea.estimator import AdaptiveKF
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 from shipcast.models import build_model
 from shipcast.truth import simulate

@@ -1,4 +1,4 @@
-"""adaptive-kf's short-crested sea in the filter model (``spreading_s``, :func:`shipcast.estimation.sea_systems.sum_directions`).
+"""adaptive-kf's short-crested sea in the filter model (``spreading_s``, :func:`shipcast.estimation.sea.likelihood.systems.sum_directions`).
 
 References: the summed model against the single long-crested model (exact where every direction is the same
 heading); the rank of the spectral matrix (one per independent direction, against one for a long-crested
@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import report_noise, simulate_sampled
-from shipcast.estimation.adaptive import AdaptiveKF
-from shipcast.estimation.adaptive_spread import spread_directions, spread_model
+from shipcast.estimation.sea.estimator import AdaptiveKF
+from shipcast.estimation.sea.model import spread_directions, spread_model
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorError
-from shipcast.estimation.sea_fit import unit_response
-from shipcast.estimation.sea_systems import sum_directions
+from shipcast.estimation.sea.likelihood.whittle import unit_response
+from shipcast.estimation.sea.likelihood.systems import sum_directions
 from shipcast.models import build_model
 from shipcast.models.directions import spreading_quadrature
 

@@ -1,4 +1,4 @@
-"""adaptive-kf's optional second wave system (``second_system = true``, :mod:`shipcast.estimation.sea_systems`).
+"""adaptive-kf's optional second wave system (``second_system = true``, :mod:`shipcast.estimation.sea.likelihood.systems`).
 
 References: the combined model's responses against the single models' (exact where the ship blocks are the
 same); the threshold against the χ̄² tail it is defined by; the search's fast likelihood ratio against the
@@ -18,12 +18,12 @@ import pytest
 from scipy.stats import chi2
 
 from shipcast.estimation import report_noise, simulate_sampled
-from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.sea.estimator import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorError
-from shipcast.estimation.sea_fit import (FrequencyBins, SeaLattice, periodogram, unit_response,
+from shipcast.estimation.sea.likelihood.whittle import (FrequencyBins, SeaLattice, periodogram, unit_response,
                                          whittle_loglik)
-from shipcast.estimation.sea_systems import (_dominant, _whitened_ratio, combine_systems, secondary_lr_threshold)
+from shipcast.estimation.sea.likelihood.systems import (_dominant, _whitened_ratio, combine_systems, secondary_lr_threshold)
 from shipcast.models import build_model
 
 from estimation_helpers import sway_roll_yaw_context

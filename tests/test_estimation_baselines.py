@@ -23,7 +23,7 @@ from statsmodels.tsa.ar_model import ar_select_order
 from statsmodels.tsa.arima_process import ArmaProcess
 
 from shipcast.estimation import Predictor, design_discrete, report_noise, run_filter, simulate_sampled
-from shipcast.estimation.autoregression import fit_ar, forecast_rows, information_criteria, select_order
+from shipcast.estimation.baselines.autoregression import fit_ar, forecast_rows, information_criteria, select_order
 from shipcast.estimation.baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
 from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError
 from shipcast.estimation.registry import BUILTINS, load, register

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shipcast.estimation.tables import chapter5_curves
+from shipcast.estimation.report.tables import chapter5_curves
 from shipcast.viz.prediction_figs import write_table_plots
 
 

@@ -9,10 +9,10 @@ import pytest
 import scipy.linalg as sla
 
 from shipcast.estimation import Predictor, design_discrete, kf_predict, kf_update, report_noise, run_filter
-from shipcast.estimation import identify as I
-from shipcast.estimation import identify_bounds as IB
+from shipcast.estimation.identify import modes as I
+from shipcast.estimation.identify import bounds as IB
 from shipcast.estimation import simulate_sampled
-from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 from shipcast.models import build_model
 from shipcast.statespace import van_loan
@@ -131,7 +131,7 @@ def test_irregular_stamps_use_the_exact_discretisation_of_each_step(known_model)
 def test_the_steady_state_path_equals_the_general_recursion(known_model):
     # the general path (steady_rtol = 0: the covariance recursion every step) is the reference; a regular record
     # with dropouts (one channel, then both) leaves and re-enters the steady state
-    from shipcast.estimation.identified import ModelFilter
+    from shipcast.estimation.identify.identified import ModelFilter
     rng = np.random.default_rng(12)
     n = 4000  # the slowest, weakly observed mode (ζω = 0.02 1/s) needs ~1500 s for P to settle to 1e-13
     z = 0.3 * rng.standard_normal((n, 2))

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import Predictor, design_discrete, report_noise, simulate_sampled
-from shipcast.estimation import identify as I
-from shipcast.estimation import identify_bounds as IB
-from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.identify import modes as I
+from shipcast.estimation.identify import bounds as IB
+from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.models import build_model
 from shipcast.units import DEG, FT

@@ -11,7 +11,7 @@ import pytest
 
 from shipcast.estimation import identified as identified_module
 from shipcast.estimation import simulate_sampled
-from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 from shipcast.models import build_model
 from shipcast.units import DEG, FT

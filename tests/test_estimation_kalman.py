@@ -8,10 +8,10 @@ import scipy.linalg as sla
 from filterpy.kalman import KalmanFilter
 
 from shipcast.estimation import (
-    EstimationError, OnlineKalmanFilter, design_continuous, design_discrete, kf_predict, kf_update, run_filter,
+    EstimationError, OnlineKalmanFilter, design_continuous, design_discrete, joseph_covariance, kf_predict, kf_update, run_filter,
     simulate_sampled,
 )
-from shipcast.estimation.recurrence import linear_recurrence
+from shipcast.recurrence import linear_recurrence
 
 from estimation_helpers import random_model
 
@@ -254,3 +254,37 @@ def test_non_finite_measurement_block(model):
     r = run_filter(f, z)
     assert np.all(r.n_used[12:15] == 0) and np.all(np.isfinite(r.x))
     assert np.allclose(r.x[13], f.Phi @ r.x[12], rtol=0, atol=1e-15)
+
+
+def test_online_filter_is_the_pure_core_and_equals_filterpy_to_round_off(model):
+    """OnlineKalmanFilter's time-varying step is kf_predict + kf_update; filterpy's KalmanFilter (the same
+    predict and Joseph-form update, written independently) is the reference.  The two do the same
+    arithmetic in the same order up to numpy's matrix-product kernels on (n,) against (n, 1) operands, on a
+    stable filter whose errors do not grow: 1e-12 of each quantity's scale over 2000 steps with gaps."""
+    rng = np.random.default_rng(8)
+    f = design_discrete(model, measured=MEAS, V=V, dt=0.1)
+    z = simulate_sampled(model, dt=0.1, n_steps=2000, rng=rng, measured=MEAS, V=V).z.copy()
+    z[rng.random(z.shape) < 0.05] = np.nan
+    z[7] = np.nan
+    xs, Ps = _filterpy_reference(f, z, f.X)
+    online = OnlineKalmanFilter(f)
+    for k in range(z.shape[0]):
+        x = online.step(z[k])
+        assert np.max(np.abs(x - xs[k])) <= 1e-12 * np.abs(xs).max(), k
+        assert np.max(np.abs(online.P - Ps[k])) <= 1e-12 * np.abs(Ps).max(), k
+
+
+def test_joseph_covariance_is_the_optimal_update_and_the_designs_use_it(model):
+    """With the optimal gain K = P Hᵀ S⁻¹ the Joseph form equals (I − K H) P (algebra: the cross terms cancel),
+    to round-off of the entries' scale (1e-12 of |P|); and the discrete design's steady posterior is the Joseph
+    update of its DARE prior with its own gain (the same function: bit-equal)."""
+    f = design_discrete(model, measured=MEAS, V=V, dt=0.1)
+    P, H, R = f.P_prior, f.H, f.Rd
+    K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
+    J = joseph_covariance(P, K, H, R)
+    np.testing.assert_allclose(J, (np.eye(P.shape[0]) - K @ H) @ P, rtol=0, atol=1e-12 * np.abs(P).max())
+    np.testing.assert_allclose(J, J.T, rtol=0, atol=1e-12 * np.abs(P).max())  # symmetric by construction
+    np.testing.assert_array_equal(f.P_post, 0.5 * (joseph_covariance(P, f.K, H, R) + joseph_covariance(P, f.K, H, R).T))
+    Ks, Ps, _ = f.steady_gain(np.array([True, False, True]))
+    used = np.array([True, False, True])
+    np.testing.assert_array_equal(Ps, joseph_covariance(P, Ks, H[used], R[np.ix_(used, used)]))

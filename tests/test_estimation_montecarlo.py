@@ -22,7 +22,7 @@ import scipy.linalg as sla
 
 from shipcast.estimation import chi2_mean_band, design_discrete, nees, report_noise, run_filter, simulate_sampled
 from shipcast.models import sway_roll_yaw
-from shipcast.estimation.tables import SRY_NOMINAL, SRY_MEASURED
+from shipcast.estimation.report.tables import SRY_NOMINAL, SRY_MEASURED
 
 DT = 0.2  # s
 N = 50_000  # samples (10 000 s of sea)
@@ -105,7 +105,7 @@ def transient():
     sample on, and P_k (not the steady P) is its error covariance: the transient is what is tested.
     Data by the exact discretisation (Φ = e^{AΔt}, Van Loan Qd, Rd = V/dt), vectorised over the runs.
     """
-    from shipcast.estimation.tables import HP_MEASURED, HP_NOMINAL
+    from shipcast.estimation.report.tables import HP_MEASURED, HP_NOMINAL
     from shipcast.models import heave_pitch
     model = heave_pitch(**HP_NOMINAL)
     V = report_noise("heave-pitch")

@@ -166,7 +166,7 @@ def test_uniform_fan_grid_equals_expm_per_horizon():
     """The blocked-power path of transition_matrices (uniform grids of > 32 horizons) equals expm per τ."""
     import scipy.linalg as sla
 
-    from shipcast.estimation.predictor import transition_matrices
+    from shipcast.estimation.kalman.predictor import transition_matrices
     from shipcast.models import build_model
     from shipcast.units import FT
 
@@ -186,7 +186,7 @@ def test_union_grid_rows_and_matrices_equal_expm_per_horizon():
     expm (the uniform-grid test above measures the same bound on 601 horizons)."""
     import scipy.linalg as sla
 
-    from shipcast.estimation.predictor import _power_plan, output_transition_rows, transition_matrices
+    from shipcast.estimation.kalman.predictor import _power_plan, output_transition_rows, transition_matrices
     from shipcast.models import build_model
     from shipcast.units import FT
 

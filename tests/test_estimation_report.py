@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import Predictor, prediction_error_curve
-from shipcast.estimation.tables import (
+from shipcast.estimation.report.tables import (
     PRINTED_4_2, PRINTED_4_5, TABLE_4_3_CASES, hp_filter, pole_match_error, sry_filter, table_4_2, table_4_3,
     table_4_3_values, table_4_5,
 )
@@ -74,7 +74,7 @@ def test_table_4_3_wm052_roll_alternatives():
     5 % is ~4x the worst deviation of the reproduced entries, so "moves sway or yaw by > 5 %" is a
     real disagreement, not rounding. Our 0.599° is 1.8 % from 0.61, the misprint we believe.
     """
-    from shipcast.estimation.tables import PRINTED_WM052, wm052_roll_alternatives
+    from shipcast.estimation.report.tables import PRINTED_WM052, wm052_roll_alternatives
     alts = wm052_roll_alternatives()
     assert len(alts) == 9
     for label, v in alts:
@@ -114,7 +114,7 @@ def test_table_4_2_a01el_vp3_hypothesis():
     """
     from shipcast.models import heave_pitch
     from shipcast.sea.shaping import peak_match_coefficients
-    from shipcast.estimation.tables import HP_NOMINAL, a01el_vp3_intensity_ratio, a01el_vp3_model, \
+    from shipcast.estimation.report.tables import HP_NOMINAL, a01el_vp3_intensity_ratio, a01el_vp3_model, \
         slow_pair_intensity_factor
     base = heave_pitch(**HP_NOMINAL)
     _, gamma, _ = peak_match_coefficients(base.meta["alpha"])

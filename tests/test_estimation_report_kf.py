@@ -1,4 +1,4 @@
-"""The report's filter as an estimator of the protocol (shipcast.estimation.report_kf).
+"""The report's filter as an estimator of the protocol (shipcast.estimation.report.report_kf).
 
 * its batch path (``update_many``) equals ``update`` + ``predict`` per sample (the protocol's rule for a
   batch optimisation), steady and time-varying, with dropouts;
@@ -18,7 +18,7 @@ import pytest
 from shipcast import units
 from shipcast.estimation import Predictor, design_discrete, simulate_sampled
 from shipcast.estimation.protocol import Estimator, EstimatorContext
-from shipcast.estimation.report_kf import ReportKF
+from shipcast.estimation.report.report_kf import ReportKF
 from shipcast.testbench import runner
 from shipcast.testbench.scenario import load_scenario
 from shipcast.vessel import get_vessel

@@ -278,7 +278,7 @@ def test_vessel_refuses_fitted_options_in_following_seas():
 
 def test_report_kf_option_params_are_checked():
     from shipcast.estimation.protocol import EstimatorError
-    from shipcast.estimation.report_kf import ReportKF
+    from shipcast.estimation.report.report_kf import ReportKF
 
     with pytest.raises(EstimatorError, match=r"estimator 'report-kf': spectrum must be a model name \(a string\), got 10"):
         ReportKF(spectrum=10)

@@ -10,8 +10,8 @@ import pytest
 
 from shipcast.cli import main
 from shipcast.estimation import simulate_sampled
-from shipcast.estimation import identify as I
-from shipcast.estimation.identified import IdentifiedEstimator
+from shipcast.estimation.identify import modes as I
+from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.io.logs import read_log, write_log
 from shipcast.testbench.replay import future_targets, replay_log
 

@@ -41,7 +41,7 @@ _API = {
     "Estimate": ("shipcast.estimation.protocol", "Estimate"),
     "Forecast": ("shipcast.estimation.protocol", "Forecast"),
     "BatchOutput": ("shipcast.estimation.protocol", "BatchOutput"),
-    "ReportKF": ("shipcast.estimation.report_kf", "ReportKF"),
+    "ReportKF": ("shipcast.estimation.report.report_kf", "ReportKF"),
     "register_estimator": ("shipcast.estimation.registry", "register"),
     "get_vessel": ("shipcast.vessel", "get_vessel"),
     "vessel_from_file": ("shipcast.vessel", "vessel_from_file"),

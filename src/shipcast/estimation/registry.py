@@ -53,12 +53,12 @@ class _Deferred:
 
 #: name -> factory(**params) of the built-in estimators
 BUILTINS: dict[str, Callable[..., Any]] = {
-    "report-kf": _Deferred("shipcast.estimation.report_kf:ReportKF"),
-    "adaptive-kf": _Deferred("shipcast.estimation.adaptive:make_adaptive_kf"),
-    "ar": _Deferred("shipcast.estimation.baselines:ARPredictor"),
-    "persistence": _Deferred("shipcast.estimation.baselines:PersistenceEstimator"),
-    "zero": _Deferred("shipcast.estimation.baselines:ZeroEstimator"),
-    "identified": _Deferred("shipcast.estimation.identified:IdentifiedEstimator"),
+    "report-kf": _Deferred("shipcast.estimation.report.report_kf:ReportKF"),
+    "adaptive-kf": _Deferred("shipcast.estimation.sea.estimator:make_adaptive_kf"),
+    "ar": _Deferred("shipcast.estimation.baselines.estimators:ARPredictor"),
+    "persistence": _Deferred("shipcast.estimation.baselines.estimators:PersistenceEstimator"),
+    "zero": _Deferred("shipcast.estimation.baselines.estimators:ZeroEstimator"),
+    "identified": _Deferred("shipcast.estimation.identify.identified:IdentifiedEstimator"),
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")

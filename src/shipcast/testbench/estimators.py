@@ -23,7 +23,7 @@ import numpy as np
 from ..conventions import LINEAR_DOFS
 from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule, SeaState
 from ..estimation.registry import load as load_estimator_spec
-from ..estimation.report_kf import ReportKF
+from ..estimation.report.report_kf import ReportKF
 from ..models.s175 import DEFAULT_DIRECTIONS
 from ..vessel import DesignPoint, VesselError
 from .scenario import Scenario, ScenarioError, vessel_object

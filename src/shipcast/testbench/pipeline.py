@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ..estimation.predictor import Predictor
+from ..estimation.kalman.predictor import Predictor
 from ..estimation.protocol import derive_deck
 from ..truth.record import TruthData
 from . import scores as sc

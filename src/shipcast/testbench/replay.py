@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..estimation.analyses import PredictionCurve, horizon_at
+from ..estimation.report.analyses import PredictionCurve, horizon_at
 from ..estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
 from ..io.logs import MotionLog
 from .series import TIME, SeriesKey

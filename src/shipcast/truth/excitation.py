@@ -29,6 +29,7 @@ from typing import Callable, Iterator, Mapping
 import numpy as np
 
 from ..models import SIX_DOF
+from ..recurrence import linear_recurrence
 from ..sea.realisation import ComponentSea, component_series, random_phase_components
 from .config import Fidelity, TruthConfig, TruthConfigError
 
@@ -105,7 +106,6 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator, *
     (ζ ≈ 0.02) needs ~100 s as well.  Starting stationary removes that transient exactly
     (docs/validation_truth.md, "sway and yaw RMS").
     """
-    from ..estimation.recurrence import linear_recurrence
     from ..models import build_model, excitation_model
 
     sea = config.sea

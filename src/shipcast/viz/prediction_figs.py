@@ -95,7 +95,7 @@ def _slug(text: str) -> str:
 
 def write_table_plots(directory) -> list[Path]:
     """Write Figs 5.6, 5.7, 5.12–5.15 and the pole maps into ``directory``; returns the paths."""
-    from ..estimation.tables import chapter5_curves, pole_map_data
+    from ..estimation.report.tables import chapter5_curves, pole_map_data
     directory = ensure_folder(directory, name="--plots")
     paths = []
     for fig, curves in chapter5_curves().items():

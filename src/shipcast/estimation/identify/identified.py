@@ -40,10 +40,10 @@ from typing import Any, Callable
 import numpy as np
 import scipy.linalg as sla
 
-from ..statespace import van_loan
-from ..units import parse_duration
-from .identify import IdentifiedModel, identify_modes
-from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from ...statespace import van_loan
+from ...units import parse_duration
+from .modes import IdentifiedModel, identify_modes
+from ..protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
 LOG = logging.getLogger(__name__)
 

@@ -16,11 +16,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..models.directions import MAX_DIRECTIONS, spreading_quadrature
-from ..statespace import StateSpace
-from .protocol import EstimatorError
-from .sea_fit import smear
-from .sea_systems import sum_directions
+from ...models.directions import MAX_DIRECTIONS, spreading_quadrature
+from ...statespace import StateSpace
+from ..protocol import EstimatorError
+from .likelihood.whittle import smear
+from .likelihood.systems import sum_directions
 
 __all__ = ["Spreading", "fold_heading", "spread_directions", "spread_model"]
 

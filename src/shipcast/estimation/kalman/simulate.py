@@ -16,9 +16,10 @@ from typing import Sequence
 
 import numpy as np
 
-from ..statespace import StateSpace
-from .kalman import EstimationError, _check_dt, _measured_names, _noise_intensity, _per_channel
-from .recurrence import linear_recurrence
+from ...statespace import StateSpace
+from .core import EstimationError
+from .design import _check_dt, _measured_names, _noise_intensity, _per_channel
+from ...recurrence import linear_recurrence
 
 __all__ = ["SampledRecord", "simulate_sampled", "simulate_piecewise"]
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from .protocol import BatchOutput, EstimatorError
+from ..protocol import BatchOutput, EstimatorError
 
 __all__ = ["BatchPath", "inflate_variances"]
 

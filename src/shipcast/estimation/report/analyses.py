@@ -32,9 +32,9 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..statespace import StateSpace
-from .kalman import ContinuousFilter, DiscreteFilter, EstimationError
-from .predictor import Predictor, _check_tau, transition_matrices
+from ...statespace import StateSpace
+from ..kalman import ContinuousFilter, DiscreteFilter, EstimationError
+from ..kalman.predictor import Predictor, _check_tau, transition_matrices
 
 LOG = logging.getLogger(__name__)
 

@@ -10,13 +10,13 @@ import math
 
 import numpy as np
 
-from ..models import heave_pitch, sway_roll_yaw
-from ..models.tables import match_poles
-from ..report_tables import Row, Table, register_table
-from ..units import DEG, FT
+from ...models import heave_pitch, sway_roll_yaw
+from ...models.tables import match_poles
+from ...report_tables import Row, Table, register_table
+from ...units import DEG, FT
 from .analyses import filter_sensitivity
-from .kalman import design_continuous
-from .noise import report_noise
+from ..kalman import design_continuous
+from ..kalman.noise import report_noise
 
 __all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
            "table_4_3_values", "table_4_2_investigation", "a01el_vp3_model",
@@ -77,7 +77,7 @@ def wm052_roll_alternatives() -> list[tuple[str, tuple[float, float, float]]]:
     """
     from scipy.optimize import brentq
 
-    from ..hydro.dd963 import load_dd963
+    from ...hydro.dd963 import load_dd963
     filt = sry_filter()
     d0 = load_dd963()
     truth_pt = {**SRY_NOMINAL, "wm": 0.52}
@@ -370,7 +370,7 @@ def _pick(curve, j):
 
 def pole_map_data() -> dict[str, dict[str, np.ndarray]]:
     """{table: {"ours": poles, "printed": poles}} for the pole maps of Tables 4.1, 4.2, 4.4, 4.5."""
-    from ..models.tables import PRINTED_4_1, PRINTED_4_4
+    from ...models.tables import PRINTED_4_1, PRINTED_4_4
     out = {}
     for wm, printed in PRINTED_4_1.items():
         out[f"Table 4.1 (wm = {wm})"] = {"ours": heave_pitch(**{**HP_NOMINAL, "wm": wm}).poles(),

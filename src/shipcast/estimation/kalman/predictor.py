@@ -16,8 +16,8 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..statespace import StateSpace
-from .kalman import EstimationError
+from ...statespace import StateSpace
+from .core import EstimationError
 
 LOG = logging.getLogger(__name__)
 

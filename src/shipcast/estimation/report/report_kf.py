@@ -18,10 +18,10 @@ from typing import Mapping
 
 import numpy as np
 
-from ..statespace import StateSpace
-from .kalman import DiscreteFilter, FilterMode, design_discrete, run_filter
-from .predictor import Predictor
-from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from ...statespace import StateSpace
+from ..kalman import DiscreteFilter, FilterMode, design_discrete, run_filter
+from ..kalman.predictor import Predictor
+from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
 __all__ = ["ReportKF"]
 

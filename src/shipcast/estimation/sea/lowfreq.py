@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..statespace import StateSpace
-from .sea_fit import fit_low_frequency, low_frequency_density, model_error_inputs, periodogram, unit_response
+from ...statespace import StateSpace
+from .likelihood.whittle import fit_low_frequency, low_frequency_density, model_error_inputs, periodogram, unit_response
 
 __all__ = ["LowFrequency"]
 

@@ -1,10 +1,10 @@
 """A thin stateful Kalman filter for sample-by-sample (real-time) use.
 
-The time-varying form delegates to filterpy's ``KalmanFilter`` (predict/update with the
-exact Φ, Qd, Rd of a :class:`~shipcast.estimation.kalman.DiscreteFilter`); a sample with a
-missing channel is passed to filterpy with the observed rows of H and R only. The
-steady form holds the constant DARE gain. For whole records use
-:func:`~shipcast.estimation.kalman.run_filter`, whose steady path is vectorised.
+The time-varying form is the pure core's :func:`~shipcast.estimation.kalman.core.kf_predict` and
+:func:`~shipcast.estimation.kalman.core.kf_update` (with the exact Φ, Qd, Rd of a
+:class:`~shipcast.estimation.kalman.DiscreteFilter`; a missing channel is skipped); filterpy's
+``KalmanFilter`` is its cross-check in the tests. The steady form holds the constant DARE gain. For
+whole records use :func:`~shipcast.estimation.kalman.run_filter`, whose steady path is vectorised.
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
-
-from .kalman import DiscreteFilter, EstimationError, FilterMode
+from .core import EstimationError, FilterMode, kf_predict, kf_update
+from .design import DiscreteFilter
 
 LOG = logging.getLogger(__name__)
 
@@ -29,7 +28,7 @@ class OnlineKalmanFilter:
     design : DiscreteFilter
         From :func:`design_discrete`.
     mode : FilterMode or str
-        ``"time-varying"`` (filterpy ``KalmanFilter``) or ``"steady"`` (constant gain).
+        ``"time-varying"`` (:func:`kf_predict` + :func:`kf_update`) or ``"steady"`` (constant gain).
     x0 : (n,) initial prior mean (default 0).
     P0 : (n, n) initial prior covariance (default the stationary covariance X).
 
@@ -51,14 +50,8 @@ class OnlineKalmanFilter:
         P0 = design.X if P0 is None else np.asarray(P0, dtype=float)
         if P0.shape != (n, n):
             raise EstimationError(f"P0 must have shape ({n}, {n}), got {P0.shape}")
-        kf = KalmanFilter(dim_x=n, dim_z=p)
-        kf.F = design.Phi.copy()
-        kf.Q = design.Qd.copy()
-        kf.H = design.H.copy()
-        kf.R = design.Rd.copy()
-        kf.x = x0.reshape(n, 1).copy()
-        kf.P = P0.copy() if self.mode is FilterMode.TIME_VARYING else design.P_prior.copy()
-        self._kf = kf
+        self._x = x0.copy()
+        self._P = P0.copy() if self.mode is FilterMode.TIME_VARYING else design.P_prior.copy()
         self.k = 0
         self.innovation = np.full(p, np.nan)
         self.S = np.empty((0, 0))
@@ -67,11 +60,11 @@ class OnlineKalmanFilter:
 
     @property
     def x(self) -> np.ndarray:
-        return self._kf.x[:, 0].copy()
+        return self._x.copy()
 
     @property
     def P(self) -> np.ndarray:
-        return self._kf.P.copy()
+        return self._P.copy()
 
     def step(self, z) -> np.ndarray:
         """Process one sample z (p,) (NaN = missing channel); returns the posterior x̂ (n,)."""
@@ -80,23 +73,24 @@ class OnlineKalmanFilter:
             raise EstimationError(f"z must have shape ({self._p},), got {z.shape}")
         if np.any(np.isinf(z)):
             raise EstimationError(f"z has an infinite entry at sample {self.k}: {z.tolist()} (NaN marks a missing sample)")
-        kf, d = self._kf, self.design
+        d = self.design
         if self.k > 0:
             if self.mode is FilterMode.TIME_VARYING:
-                kf.predict()
+                self._x, self._P = kf_predict(self._x, self._P, d.Phi, d.Qd)
             else:
-                kf.x = d.Phi @ kf.x
+                self._x = d.Phi @ self._x
         used = ~np.isnan(z)
         self.innovation = np.full(self._p, np.nan)
         if used.any():
             if self.mode is FilterMode.TIME_VARYING:
-                kf.update(z[used].reshape(-1, 1), R=d.Rd[np.ix_(used, used)], H=d.H[used])
-                nu, S = kf.y[:, 0], kf.S
+                r = kf_update(self._x, self._P, z, d.H, d.Rd)
+                self._x, self._P = r.x, r.P
+                nu, S = r.innovation[used], r.S[np.ix_(used, used)]
             else:
                 K, P, S = d.steady_gain(used)
-                nu = z[used] - d.H[used] @ kf.x[:, 0]
-                kf.x = kf.x + (K @ nu)[:, None]
-                kf.P = P.copy()
+                nu = z[used] - d.H[used] @ self._x
+                self._x = self._x + K @ nu
+                self._P = P.copy()
             self.innovation[used] = nu
             self.S = np.array(S)
             self.nis = float(nu @ np.linalg.solve(S, nu))
@@ -104,7 +98,7 @@ class OnlineKalmanFilter:
         else:
             self.S, self.nis, self.loglik = np.empty((0, 0)), float("nan"), 0.0
             if self.mode is FilterMode.STEADY:
-                kf.P = d.P_prior.copy()
+                self._P = d.P_prior.copy()
         self.k += 1
         return self.x
 

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from statsmodels.tsa.ar_model import AutoReg
 
-from ..conventions import ShipcastError
+from ...conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 

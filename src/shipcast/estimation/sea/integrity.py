@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .kalman import EstimationError
+from ..kalman import EstimationError
 
 __all__ = ["IntegrityMonitor"]
 

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from .autoregression import CRITERIA, TRENDS, ARFit, fit_ar, forecast_rows
-from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
+from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
 
 LOG = logging.getLogger(__name__)
 

@@ -35,9 +35,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.stats import chi2
 
-from ..statespace import StateSpace
-from .kalman import EstimationError
-from .sea_fit import SeaLattice, fit_scale_and_model_error, hill_climb, profile_hs, whittle_loglik
+from ....statespace import StateSpace
+from ...kalman import EstimationError
+from .whittle import SeaLattice, fit_scale_and_model_error, hill_climb, profile_hs, whittle_loglik
 
 LOG = logging.getLogger(__name__)
 

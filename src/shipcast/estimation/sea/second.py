@@ -20,9 +20,9 @@ import math
 
 import numpy as np
 
-from ..statespace import StateSpace
-from .protocol import EstimatorError
-from .sea_systems import combine_systems, fit_two_systems, secondary_lr_threshold
+from ...statespace import StateSpace
+from ..protocol import EstimatorError
+from .likelihood.systems import combine_systems, fit_two_systems, secondary_lr_threshold
 
 __all__ = ["SecondSystem"]
 

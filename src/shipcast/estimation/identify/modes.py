@@ -40,8 +40,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.optimize as sopt
 
-from ..conventions import ShipcastError
-from ..statespace import StateSpace, van_loan
+from ...conventions import ShipcastError
+from ...statespace import StateSpace, van_loan
 
 LOG = logging.getLogger(__name__)
 

@@ -45,9 +45,9 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.optimize as sopt
 
-from ..conventions import ShipcastError
-from ..statespace import StateSpace, van_loan
-from . import identify as _id
+from ...conventions import ShipcastError
+from ...statespace import StateSpace, van_loan
+from . import modes as _id
 
 LOG = logging.getLogger(__name__)
 

@@ -81,20 +81,20 @@ import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import ThreadpoolController
 
-from ..statespace import StateSpace
-from .kalman import DiscreteFilter, design_discrete
-from .predictor import transition_matrices
-from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
-from .adaptive_batch import BatchPath, inflate_variances
-from .adaptive_forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
+from ...statespace import StateSpace
+from ..kalman import DiscreteFilter, design_discrete
+from ..kalman.predictor import transition_matrices
+from ..protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast, positive_param
+from .filter import BatchPath, inflate_variances
+from .forces import ADAPTIVE_FORCE_MODELS, AdaptiveModels
 from .integrity import IntegrityMonitor
-from .adaptive_second import SecondSystem
-from .adaptive_report import SeaReport
-from .sea_fit import (FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error, model_error_inputs,
+from .second import SecondSystem
+from .report import SeaReport
+from .likelihood.whittle import (FrequencyBins, LatticeFit, SeaLattice, fit_scale_and_model_error, model_error_inputs,
                       profile_scale, unit_response, whittle_loglik)
-from .sea_memory import SeaMemory
-from .adaptive_spread import Spreading, fold_heading
-from .adaptive_lowfreq import LowFrequency
+from .likelihood.memory import SeaMemory
+from .model import Spreading, fold_heading
+from .lowfreq import LowFrequency
 
 LOG = logging.getLogger(__name__)
 

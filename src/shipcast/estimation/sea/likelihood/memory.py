@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .sea_fit import HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, periodogram
+from .whittle import HANN_INFLATION, FrequencyBins, LatticeFit, SeaLattice, periodogram
 
 LOG = logging.getLogger(__name__)
 

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..statespace import StateSpace
-from .protocol import EstimatorError
+from ...statespace import StateSpace
+from ..protocol import EstimatorError
 
 __all__ = ["ADAPTIVE_FORCE_MODELS", "AdaptiveModels"]
 

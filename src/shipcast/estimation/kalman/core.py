@@ -1,0 +1,139 @@
+"""The pure Kalman core (report chapter 4, Appendix 3): one prediction, one measurement update in Joseph
+form, and the consistency scores.  Every filter in shipcast updates through :func:`kf_update` or, where it
+already holds the gain, :func:`joseph_covariance`.
+
+* :func:`kf_predict`, :func:`kf_update` — pure functions; a NaN in a channel skips that channel's update only.
+* :func:`joseph_covariance` — (I − K H) P (I − K H)ᵀ + K R Kᵀ: the posterior covariance for any gain K,
+  symmetric and positive semi-definite by construction.
+* :func:`nees`, :func:`chi2_mean_band` — consistency scores.
+
+All quantities SI.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = ["EstimationError", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
+           "chi2_mean_band"]
+
+_LOG2PI = math.log(2.0 * math.pi)
+
+class EstimationError(ValueError):
+    """Bad input to a filter, predictor or covariance analysis."""
+
+
+class FilterMode(str, enum.Enum):
+    """How :func:`run_filter` propagates the covariance."""
+
+    TIME_VARYING = "time-varying"  #: covariance propagated every step (initial P0 -> DARE)
+    STEADY = "steady"  #: constant steady-state gain from the DARE
+
+
+def kf_predict(x: np.ndarray, P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One prediction step: (Φ x, Φ P Φᵀ + Qd). Shapes x (n,), P (n, n). Inputs are not modified."""
+    return Phi @ x, Phi @ P @ Phi.T + Qd
+
+
+@dataclass(frozen=True)
+class UpdateResult:
+    """Result of :func:`kf_update`. ``innovation`` (p,) and ``S`` (p, p) carry NaN for skipped channels."""
+
+    x: np.ndarray
+    P: np.ndarray
+    innovation: np.ndarray
+    S: np.ndarray
+    nis: float
+    loglik: float
+    used: np.ndarray
+
+
+def kf_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R: np.ndarray) -> UpdateResult:
+    """Measurement update with NaN-channel skipping, Joseph form (as filterpy's ``update``).
+
+    Parameters
+    ----------
+    x : (n,) prior state;  P : (n, n) prior covariance
+    z : (p,) measurement; NaN marks a missing channel (skipped); ±inf is an error
+    H : (p, n) measurement matrix;  R : (p, p) measurement-noise covariance (discrete)
+    """
+    z = np.asarray(z, dtype=float)
+    p = H.shape[0]
+    if z.shape != (p,):
+        raise EstimationError(f"z must have shape ({p},), got {z.shape}")
+    if np.any(np.isinf(z)):
+        raise EstimationError(f"z has an infinite entry: {z.tolist()} (use NaN for a missing sample)")
+    used = ~np.isnan(z)
+    n_used = int(used.sum())
+    if n_used == 0:
+        return UpdateResult(x.copy(), P.copy(), np.full(p, np.nan), np.full((p, p), np.nan), float("nan"), 0.0, used)
+    if n_used == p:  # common case: no fancy indexing
+        Hs, Rs, zs = H, R, z
+    else:
+        Hs, Rs, zs = H[used], R[np.ix_(used, used)], z[used]
+    nu = zs - Hs @ x
+    PHt = P @ Hs.T
+    S = Hs @ PHt + Rs
+    # small dense matrices: numpy's LAPACK calls have less overhead than scipy's wrappers here
+    Lc = np.linalg.cholesky(S)  # raises LinAlgError if S is not positive definite
+    Sinv = np.linalg.inv(S)
+    K = PHt @ Sinv
+    x_new = x + K @ nu
+    P_new = joseph_covariance(P, K, Hs, Rs)
+    nis = float(nu @ Sinv @ nu)
+    logdet = 2.0 * float(np.log(np.diag(Lc)).sum())
+    ll = -0.5 * (nis + logdet + n_used * _LOG2PI)
+    if n_used == p:
+        innov, S_full = nu, S
+    else:
+        innov = np.full(p, np.nan)
+        S_full = np.full((p, p), np.nan)
+        innov[used] = nu
+        S_full[np.ix_(used, used)] = S
+    return UpdateResult(x_new, P_new, innov, S_full, nis, ll, used)
+
+
+def joseph_covariance(P: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The Joseph-form posterior covariance (I − K H) P (I − K H)ᵀ + K R Kᵀ (n, n) of the prior ``P`` (n, n)
+    updated with gain ``K`` (n, p) through ``H`` (p, n) and measurement noise ``R`` (p, p).  Valid for any K
+    (the optimal one gives the usual (I − K H) P), and symmetric positive semi-definite by construction."""
+    IKH = np.eye(P.shape[0]) - K @ H
+    return IKH @ P @ IKH.T + K @ R @ K.T
+
+
+def nees(x_true: np.ndarray, x_hat: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Normalised estimation error squared e_kᵀ P_k⁻¹ e_k per step.
+
+    x_true, x_hat : (N, n); P : (n, n) (steady) or (N, n, n). Returns (N,).
+    """
+    x_true = np.asarray(x_true, dtype=float)
+    x_hat = np.asarray(x_hat, dtype=float)
+    if x_true.shape != x_hat.shape or x_true.ndim != 2:
+        raise EstimationError(f"x_true and x_hat must both be (N, n), got {x_true.shape} and {x_hat.shape}")
+    e = x_true - x_hat
+    P = np.asarray(P, dtype=float)
+    if P.ndim == 2:
+        cf = sla.cho_factor(P)
+        return np.einsum("ij,ij->i", e, sla.cho_solve(cf, e.T).T)
+    if P.shape != (e.shape[0], e.shape[1], e.shape[1]):
+        raise EstimationError(f"P must be (n, n) or (N, n, n) = {(e.shape[0], e.shape[1], e.shape[1])}, got {P.shape}")
+    return np.einsum("ij,ij->i", e, np.linalg.solve(P, e[:, :, None])[:, :, 0])
+
+
+def chi2_mean_band(*, dof: int, n_samples: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Two-sided band for the mean of ``n_samples`` independent χ²(dof) values.
+
+    N·mean ~ χ²(N·dof), so the band is χ²⁻¹((1∓c)/2; N·dof)/N. For correlated samples use
+    the number of independent samples (record length / correlation time) for ``n_samples``.
+    """
+    from scipy.stats import chi2
+    if dof < 1 or n_samples < 1:
+        raise EstimationError(f"dof and n_samples must be >= 1, got dof={dof}, n_samples={n_samples}")
+    a = (1.0 - confidence) / 2.0
+    k = dof * n_samples
+    return float(chi2.ppf(a, k) / n_samples), float(chi2.ppf(1.0 - a, k) / n_samples)

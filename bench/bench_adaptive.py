@@ -169,7 +169,7 @@ def _cost_once(z, *, batch, params):
             est.predict(HORIZONS)
     cpu = time.process_time() - c
     # the path alone: the same estimator, no further fits or stored windows
-    est._next_fit = est._next_segment = math.inf
+    est.identifier.next_fit = est.identifier.next_segment = math.inf
     M = 5000
     t2 = (N + np.arange(M)) * DT
     c = time.process_time()
@@ -181,7 +181,7 @@ def _cost_once(z, *, batch, params):
             est.predict(HORIZONS)
     path = (time.process_time() - c) / M
     return dict(us=cpu / N * 1e6, path_us=path * 1e6, builds=vessel.n, build_us=vessel.seconds / N * 1e6,
-                fits=est.n_fits, redesigns=est.n_redesigns, short_nodes=est._memory.short_evaluated)
+                fits=est.n_fits, redesigns=est.n_redesigns, short_nodes=est.identifier.memory.short_evaluated)
 
 
 def section_cost(args, out):

@@ -167,7 +167,7 @@ def section_steady(args, params, out):
     for s in range(args.seeds):
         z, _ = model_record(GROUP, heading=math.radians(45), wm=0.72, minutes=60, seed=1000 + s)
         r = run_adaptive(GROUP, z, **params)
-        g = np.array([h[2] for h in r["est"]._memory.history], dtype=float)
+        g = np.array([h[2] for h in r["est"].identifier.memory.history], dtype=float)
         g = g[np.isfinite(g)]
         allr.append(g)
         changes += r["est"].n_resets

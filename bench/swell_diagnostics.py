@@ -76,7 +76,7 @@ def main():
     print("|---|---|---|---|---|")
     r = run_adaptive(G, recs[0][:3000])
     est = r["est"]
-    bins, kern, Nd = est._bins, est._lattice.kernel(), est._Nd
+    bins, kern, Nd = est.identifier.bins, est.identifier.lattice.kernel(), est.identifier.noise_density
     models = {"one system 0.55 rad/s, 62° (adaptive-kf's fit)": mk(0.55, 62),
               "one system 0.72 rad/s, 45° (the wind sea alone)": mk(0.72, 45),
               "two: 0.72/45° + 0.40/80° (the truth's wind sea and swell)": combine_systems(mk(0.72, 45), mk(0.40, 80)),

@@ -93,7 +93,7 @@ def segments(z, a, b, bins):
 
 def fit_context(z):
     est = run_adaptive(G, z[:3000])["est"]
-    return est._Nd, est._lattice.kernel(), est._bins, 1.5 / HANN_INFLATION
+    return est.identifier.noise_density, est.identifier.lattice.kernel(), est.identifier.bins, 1.5 / HANN_INFLATION
 
 
 def section_coherence(args):

@@ -540,19 +540,20 @@ def test_prior_matching_is_gated_by_significance_and_resolution():
     restart from n₀ samples the standard error is √(2/n₀), and it relaxes to the EWMA's √(2α/(2 − α))."""
     est = AdaptiveKF()
     est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
-    amp = est._design.amp
-    se = est._ratio_se(None)
-    assert se == pytest.approx(math.sqrt(2 * est._alpha / (2 - est._alpha)))
+    m = est.matcher
+    amp = est.filter.design.amp
+    se = m.ratio_se(None)
+    assert se == pytest.approx(math.sqrt(2 * m.alpha / (2 - m.alpha)))
     assert amp[0] * se <= 1 and amp[1] * se <= 1 and amp[2] * se > 1  # the DD-963 yaw sensor's noise dominates
     r = np.array([1.0 + 4 * se, 1.0 + 2 * se, 1.0 + 4 * se])
-    np.testing.assert_allclose(est._gain_of(r), [1 + (r[0] - 1) * amp[0], 1.0, r[2]], rtol=1e-12)
-    est._mratio_n0 = 600.0
-    assert est._ratio_se(0) == pytest.approx(math.sqrt(2 / 600)) and est._ratio_se(10**7) == pytest.approx(se)
+    np.testing.assert_allclose(m.gain_of(r, amp), [1 + (r[0] - 1) * amp[0], 1.0, r[2]], rtol=1e-12)
+    m.restart(m.mratio, k0=0, n0=600.0)
+    assert m.ratio_se(0) == pytest.approx(math.sqrt(2 / 600)) and m.ratio_se(10**7) == pytest.approx(se)
     # right after a restart from 600 samples the same excess is not significant
-    np.testing.assert_allclose(est._gain_of(r[None], np.array([0]))[0], [1.0, 1.0, r[2]], rtol=1e-12)
+    np.testing.assert_allclose(m.gain_of(r[None], amp, np.array([0]))[0], [1.0, 1.0, r[2]], rtol=1e-12)
     est_i = AdaptiveKF(matching="innovation")
     est_i.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
-    np.testing.assert_allclose(est_i._gain_of(r), r)
+    np.testing.assert_allclose(est_i.matcher.gain_of(r, est_i.filter.design.amp), r)
 
 
 @pytest.mark.parametrize("params, match", [({"matching": "mehra"}, "matching must be"),

@@ -131,9 +131,9 @@ def test_no_change_declared_on_a_steady_sea():
         rec = simulate_sampled(m, dt=DT, n_steps=int(1500 / DT), rng=np.random.default_rng(seed), measured=DOFS,
                                V=report_noise("sway-roll-yaw"))
         e, s, est = _estimates(rec.z)
-        hist = np.array([h[2] for h in est._memory.history], dtype=float)
-        assert est.n_resets == 0, est._memory.reset_times
-        assert np.isfinite(hist).sum() >= 15 and np.nanmax(hist) < est.short_threshold
+        hist = np.array([h[2] for h in est.identifier.memory.history], dtype=float)
+        assert est.n_resets == 0, est.identifier.memory.reset_times
+        assert np.isfinite(hist).sum() >= 15 and np.nanmax(hist) < est.config.short_threshold
         # and the estimate at the end is the steady sea's within 3 σ
         assert np.all(np.abs(e[-1] - [0.72, 3.0, PHI45]) <= Z * s[-1]), (e[-1], s[-1])
 
@@ -147,15 +147,15 @@ def test_the_restricted_short_climb_is_a_lower_bound_of_the_full_one():
                            V=report_noise("sway-roll-yaw"))
     e1, _, est1 = _estimates(rec.z)
     e60, _, est60 = _estimates(rec.z, short_steps=60)
-    assert est1.short_steps == 1 and est1.n_resets == est60.n_resets == 0
-    g1 = np.array([h[2] for h in est1._memory.history], dtype=float)
-    g60 = np.array([h[2] for h in est60._memory.history], dtype=float)
+    assert est1.config.short_steps == 1 and est1.n_resets == est60.n_resets == 0
+    g1 = np.array([h[2] for h in est1.identifier.memory.history], dtype=float)
+    g60 = np.array([h[2] for h in est60.identifier.memory.history], dtype=float)
     ok = np.isfinite(g1)
     assert ok.sum() >= 15 and np.array_equal(ok, np.isfinite(g60))
     assert np.all(g1[ok] <= g60[ok] + 1e-9), np.max(g1[ok] - g60[ok])
     assert np.any(g1[ok] < g60[ok] - 1e-6)  # the climb did go further somewhere: the test can fail
     np.testing.assert_array_equal(e1, e60)
-    assert est1._memory.short_evaluated < est60._memory.short_evaluated
+    assert est1.identifier.memory.short_evaluated < est60.identifier.memory.short_evaluated
 
 
 def test_forgetting_weights_and_effective_count():

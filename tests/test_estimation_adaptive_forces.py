@@ -74,7 +74,7 @@ def test_fitted_runs_end_to_end_and_the_cache_gives_the_same_bits(record, tmp_pa
     fm = est.sea_estimate()["force_model"]
     assert fm["forces"] == "fitted" and fm["builds_fitted"] > 0 and fm["fits"] > 0
     assert est.n_redesigns >= 1  # the sea fits (t = 120, 180 s) moved the design from the default guess
-    assert est._design.model.meta["forces"] == "fitted"  # the current design carries the fitted filters
+    assert est.filter.design.model.meta["forces"] == "fitted"  # the current design carries the fitted filters
     assert np.all(np.isfinite(out.mean)) and np.all(out.sigma > 0)
     # a second run on the same disk cache fits nothing and gives the same bits
     est2, out2 = _run(record, tmp_path)

@@ -117,8 +117,8 @@ def test_spread_filter_is_consistent_on_a_short_crested_sea_the_long_crested_one
     np.testing.assert_array_equal(out.extras["sea.wm"], res["long-crested"][3].extras["sea.wm"])
     np.testing.assert_array_equal(out.extras["sea.heading"], res["long-crested"][3].extras["sea.heading"])
     # the design is the 3-direction model (16 + 2 × 12 states) plus the low-frequency states
-    assert est._design.model.n_states == 16 + 24 + len(est._lf_dofs)
-    assert est._design.model.meta["direction_weights"] == pytest.approx(
+    assert est.filter.design.model.n_states == 16 + 24 + len(est.sea_model.lf_dofs)
+    assert est.filter.design.model.meta["direction_weights"] == pytest.approx(
         spreading_quadrature(3, 4.0, "gauss")[1][[1, 0, 2]].tolist())
 
 

@@ -202,5 +202,5 @@ def test_bad_second_system_params_name_the_param(params, match):
 
 
 def test_second_system_from_the_command_line_text():
-    assert AdaptiveKF(second_system="true").second_system is True
-    assert AdaptiveKF(second_system="False").second_system is False
+    assert AdaptiveKF(second_system="true").config.second_system is True
+    assert AdaptiveKF(second_system="False").config.second_system is False

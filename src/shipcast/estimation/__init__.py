@@ -77,8 +77,8 @@ MOVED_MODULES = {f"{__name__}.{old}": f"{__name__}.{new}" for old, new in {
     "noise": "kalman.noise", "report_kf": "report.report_kf", "analyses": "report.analyses",
     "tables": "report.tables", "identified": "identify.identified", "identify_bounds": "identify.bounds",
     "autoregression": "baselines.autoregression", "adaptive": "sea.estimator", "adaptive_forces": "sea.forces",
-    "adaptive_spread": "sea.model", "adaptive_second": "sea.second", "adaptive_batch": "sea.filter",
-    "adaptive_lowfreq": "sea.lowfreq", "adaptive_report": "sea.report", "integrity": "sea.integrity",
+    "adaptive_spread": "sea.model", "adaptive_second": "sea.identifier", "adaptive_batch": "sea.filter",
+    "adaptive_lowfreq": "sea.identifier", "adaptive_report": "sea.estimator", "integrity": "sea.integrity",
     "sea_fit": "sea.likelihood.whittle", "sea_memory": "sea.likelihood.memory",
     "sea_systems": "sea.likelihood.systems"}.items()}
 MOVED_MODULES[f"{__name__}.recurrence"] = "shipcast.recurrence"

@@ -1,15 +1,30 @@
-"""The batch path of ``adaptive-kf`` (:class:`~shipcast.estimation.adaptive.AdaptiveKF`): ``update_many``,
-which the testbench calls, equal to ``update`` + ``predict`` per sample to round-off
-(``tests/test_estimation_adaptive.py``).  A mixin: it uses the estimator's own state and methods."""
+"""The one Kalman filter of ``adaptive-kf``: :class:`SeaFilter`, steady or time-varying, with :meth:`~SeaFilter.update`
+(one sample) and :meth:`~SeaFilter.run` (a block of complete samples in steady state), which the per-sample path and
+the batch path of :class:`~shipcast.estimation.sea.estimator.AdaptiveKF` both call: one state machine.
+
+* Steady state, complete sample: the design's constant gain, x̂ = Φx̂ + K(z − HΦx̂).
+* A missing channel (NaN) leaves the steady gain: the covariance restarts from the steady posterior and is
+  propagated and updated by the pure core (:func:`~shipcast.estimation.kalman.core.kf_update`, Joseph form) over
+  the channels measured; it returns to the steady gain when it has converged back to the steady one.
+* :meth:`~SeaFilter.run` is the steady recursion in its posterior form x̂_k = F x̂_{k−1} + K z_k (F = (I − KH)Φ), one
+  16×16 mat-vec a sample; the innovations and NIS are then one matrix product each.
+* :meth:`~SeaFilter.redesign` re-filters the last samples with a new design's steady gain, so that the state is the
+  new model's.
+"""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
 import numpy as np
-from scipy.signal import lfilter
 
-from ..protocol import BatchOutput, EstimatorError
+from ...statespace import StateSpace
+from ..kalman import DiscreteFilter, design_discrete, kf_update
+from .model import SeaTheta
 
-__all__ = ["BatchPath", "inflate_variances"]
+__all__ = ["SteadyDesign", "SeaFilter", "inflate_variances"]
 
 
 def inflate_variances(cov: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -22,153 +37,126 @@ def inflate_variances(cov: np.ndarray, g: np.ndarray) -> np.ndarray:
     return out
 
 
-class BatchPath:
-    """``update_many`` and the bulk filtering of steady runs, for :class:`~shipcast.estimation.adaptive.AdaptiveKF`
-    (which sets ``_estimator_name``)."""
+@dataclass(frozen=True, eq=False)
+class SteadyDesign:
+    """One steady-state filter at a sea θ (SI): the model, its discrete filter, and the precomputed products the
+    per-sample step needs."""
 
-    _estimator_name = "adaptive-kf"
+    theta: SeaTheta
+    model: StateSpace
+    filt: DiscreteFilter
+    F: np.ndarray  # (I − K H) Φ
+    Sinv: np.ndarray
+    Sdiag_inv: np.ndarray  # 1 / diag(S)
+    C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
+    out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
+    amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
 
-    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
-        """``len(t_s)`` calls of :meth:`update` each followed by :meth:`predict` (``horizons_s``), in one call.
+    @classmethod
+    def build(cls, theta: SeaTheta, model: StateSpace, *, channels: Sequence[str], dofs: Sequence[str],
+              noise_variance: np.ndarray, dt_s: float) -> "SteadyDesign":
+        """The steady filter of ``model`` (the sea model at ``theta``) measuring ``channels`` with discrete noise
+        variances ``noise_variance`` (p,) SI² at the sample period ``dt_s`` s; ``dofs`` the estimated motions."""
+        filt = design_discrete(model, measured=tuple(channels), V=np.diag(noise_variance * dt_s), dt=dt_s)
+        K, Pp, S = filt.steady_gain(np.ones(len(channels), dtype=bool))
+        C_out = model.output_rows(tuple(dofs))
+        return cls(theta=theta, model=model, filt=filt, F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S),
+                   Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
+                   out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out),
+                   amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
 
-        ``t_s`` (N,) s, ``Z`` (N, p) SI (NaN = missing).  Runs of complete samples in steady state with
-        no fit or stored window due are filtered in bulk (:meth:`_steady_run`: the same recursion, the
-        per-sample bookkeeping vectorised); every other sample goes through :meth:`update` itself.
-        Equal to the per-sample path to round-off (``tests/test_estimation_adaptive.py``)."""
-        if self._ctx is None:
-            raise EstimatorError(f"estimator {self._estimator_name!r}: update_many before start")
-        t = np.asarray(t_s, dtype=float).reshape(-1)
-        Z = np.asarray(Z, dtype=float)
-        N = t.size
-        if Z.shape != (N,) + self._zshape:
-            raise EstimatorError(f"estimator {self._estimator_name!r}: update_many needs Z of shape ({N}, {self._zshape[0]}), "
-                                 f"got {Z.shape}")
-        H = np.atleast_1d(np.asarray(horizons_s, dtype=float)).size
-        k = self._n_out
-        mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
-        pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
-        extras: dict[str, np.ndarray] = {}
-        cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
-        fin = np.isfinite(Z).all(axis=1)
-        with self._blas_limit():
-            self._update_block(t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov)
-        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras=extras, cov=cov)
 
-    def _update_block(self, t, Z, horizons_s, fin, mean, sigma, pm, ps, extras, cov) -> None:
-        N = t.size
-        i = 0
-        while i < N:
-            due = min(self._next_segment, self._next_fit)
-            if self._steady and self._n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
-                bad = ~fin[i:] | (t[i:] >= due)
-                j = i + (int(np.argmax(bad)) if bad.any() else N - i)
-                j = min(j, i + self._n_win)  # the buffer rows written in one run stay distinct
-                self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i, N,
-                                 None if cov is None else cov[i:j])
-                i = j
-                continue
-            e = self.update(float(t[i]), Z[i])
-            f = self.predict(horizons_s)
-            mean[i], sigma[i], pm[i], ps[i] = e.mean, e.sigma, f.mean, f.sigma
-            if cov is not None:
-                cov[i] = e.cov
-            for key, v in e.extras.items():
-                arr = extras.get(key)
-                if arr is None:
-                    arr = extras[key] = np.full(N, np.nan)
-                arr[i] = v
-            i += 1
+class SeaFilter:
+    """The filter's state: x̂ (n,), P (n, n) and whether the steady gain is in use, for the current
+    :class:`SteadyDesign` (replaced by :meth:`redesign`).  Starts at x̂ = 0 with the stationary covariance."""
 
-    def _steady_run(self, t: np.ndarray, Z: np.ndarray, horizons_s, mean: np.ndarray, sigma: np.ndarray,
-                    pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int,
-                    cov: np.ndarray | None = None) -> None:
-        """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict``
-        do, writing into the (L, …) output views.  The state recursion x̂_k = F x̂_{k−1} + K z_k is the
-        only sequential numpy step (one 16×16 mat-vec a sample); the innovations, NIS, the per-channel
-        innovation ratios (an EWMA: ``scipy.signal.lfilter``), the buffer, σ and the forecasts are
-        vectorised; the integrity monitor's window sums and the alarms' hysteresis run on Python floats."""
-        d = self._design
+    def __init__(self, design: SteadyDesign):
+        self.design = design
+        self.x = np.zeros(design.model.n_states)
+        self._P = design.filt.X.copy()
+        self.steady = False
+        self.n_seen = 0
+
+    @property
+    def P(self) -> np.ndarray:
+        """The posterior covariance (n, n): the design's steady one in steady state (read-only: not a copy)."""
+        return self.design.filt.P_post if self.steady else self._P
+
+    def update(self, z: np.ndarray, complete: bool):
+        """One measurement vector ``z`` (p,) SI (NaN = missing; ``complete``: none is).  Returns (nis, used,
+        row, u2): the NIS (NaN when nothing was measured), the used-channel mask (p,) bool, the sample to keep
+        for the sea fit (the missing channels imputed with the prediction) and, on the steady gain, ν²/S per
+        channel (p,) (else None)."""
+        d = self.design
         f = d.filt
-        L = t.size
-        n0 = self._n_seen
+        x_prior = f.Phi @ self.x if self.n_seen else self.x
+        zp = f.H @ x_prior
+        nis = math.nan
+        u2 = None
+        if self.steady and complete:
+            nu = z - zp
+            self.x = x_prior + f.K @ nu
+            nis = float(nu @ d.Sinv @ nu)
+            u2 = nu * nu * d.Sdiag_inv
+            used, row = None, z
+        else:
+            used = ~np.isnan(z)
+            if self.steady:  # leaving the steady gain: the covariance restarts from the steady one
+                self._P = f.P_post.copy()
+                self.steady = False
+            P = f.Phi @ self._P @ f.Phi.T + f.Qd if self.n_seen else self._P
+            if used.any():
+                r = kf_update(x_prior, P, z, f.H, f.Rd)
+                self.x, Pn, nis = r.x, r.P, r.nis
+            else:
+                self.x, Pn = x_prior, P
+            self._P = 0.5 * (Pn + Pn.T)
+            if complete and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
+                self.steady = True
+            row = np.where(used, z, zp)
+        self.n_seen += 1
+        return nis, used, row, u2
+
+    def run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """L complete samples ``Z`` (L, p) on the steady gain (the filter must be steady, past its first sample):
+        the posterior states X (L, n), the NIS (L,) and ν²/S per channel (L, p), as L calls of :meth:`update`
+        give them to round-off (F x + K z against Φx + K(z − HΦx))."""
+        d = self.design
+        f = d.filt
+        L = Z.shape[0]
         KZ = Z @ f.K.T
         X = np.empty((L, f.K.shape[0]))
-        x = self._x
+        x = self.x
         F = d.F
         for k in range(L):
             x = F @ x + KZ[k]
             X[k] = x
-        Xprev = np.vstack([self._x[None], X[:-1]])
+        Xprev = np.vstack([self.x[None], X[:-1]])
         nu = Z - (Xprev @ f.Phi.T) @ f.H.T
         nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
-        a = self._alpha
-        u2 = nu * nu * d.Sdiag_inv[None]
-        R, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self._ratio)[None])
-        Rm, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self._mratio)[None])
-        self._buf[(n0 + np.arange(L)) % self._n_win] = Z
-        flags, ratios = self._monitor.push_many_complete(nis.tolist())
-        # the slow per-channel alarm (hysteresis) from ``matching_s`` on, and the model-error alarm
-        hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
-        lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
-        me_alarm = self._me_lr > self.integrity_model_error_lr
-        alarm = self._channel_alarm
-        degraded = np.empty(L)
-        for k, tk in enumerate(t.tolist()):
-            g = flags[k]
-            if tk >= self.matching_s:
-                alarm = lo[k] if alarm else hi[k]
-                g = g or alarm
-            degraded[k] = 1.0 if (g or me_alarm) else 0.0
-        self._channel_alarm = alarm
-        self._x, self._ratio, self._mratio = x, R[-1].copy(), Rm[-1].copy()
-        self._n_seen = n0 + L
-        self.n_bulk += L
-        self._t = float(t[-1])
-        # σ and the innovation ratios in the extras are refreshed on every 10th sample (as ``update``)
-        refresh = (n0 + 1 + np.arange(L)) % 10 == 0
-        last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
-        before = last < 0
-        base = d.C_out @ f.P_post @ d.C_out.T
-        if self.sigma_matching:
-            r = np.sqrt(np.maximum(self._gain_of(Rm, n0 + 1 + np.arange(L) - self._mratio_k0), 1.0))
-            G = np.where(self._dof_chan[None] >= 0, r[:, np.maximum(self._dof_chan, 0)], 1.0)
-            G[t < self.matching_s] = 1.0
-        else:
-            G = np.ones((L, len(self._dofs)))
-        sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
-        sig[before] = self._sig_cache
-        if cov is not None:
-            Gl = G[np.maximum(last, 0)]
-            k = base.shape[0]
-            cov[:] = base[None]
-            cov[:, np.arange(k), np.arange(k)] += np.diag(base)[None] * (Gl * Gl - 1.0)
-            cov[before] = self._cov_cache
-        Rx = R[np.maximum(last, 0)]
-        Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
-        if refresh.any():
-            g_last = G[last[-1]]
-            self._cov_cache = inflate_variances(base, g_last)
-            self._sig_cache = sig[-1].copy()
-            self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
-        CPhi, psig = self._forecast_rows(horizons_s)
-        Hn, k, n = CPhi.shape
-        P = (X @ CPhi.reshape(Hn * k, n).T).reshape(L, Hn, k)
-        if self._dofs_only:
-            mean[:] = X @ d.C_out.T
-            sigma[:] = sig
-            pm[:] = P
-            ps[:] = psig
-        else:
-            mean[:, self._out_idx] = X @ d.C_out.T
-            sigma[:, self._out_idx] = sig
-            pm[:, :, self._out_idx] = P
-            ps[:, :, self._out_idx] = psig
-        cols = {"nis": nis, "integrity": degraded, "integrity.nis_window": np.asarray(ratios),
-                "integrity.model_error_lr": self._me_lr}
-        cols.update(self._sea_cache)
-        cols.update({key: Rx[:, c] for c, key in enumerate(self._ratio_keys)})
-        for key, v in cols.items():
-            arr = extras.get(key)
-            if arr is None:
-                arr = extras[key] = np.full(N, np.nan)
-            arr[i0:i0 + L] = v
+        self.x = x
+        self.n_seen += L
+        return X, nis, nu * nu * d.Sdiag_inv[None]
+
+    def redesign(self, design: SteadyDesign, Z: np.ndarray) -> tuple[np.ndarray, int] | None:
+        """Switch to ``design`` and re-filter the last samples ``Z`` (m, p, complete: imputed) with its steady
+        gain, so that the state is the new model's: a short loop (the block recurrence's set-up costs more than it
+        saves at a few hundred steps).  Returns the new design's mean ν²/S per channel (p,) over the second half
+        of ``Z`` and its number of samples (the first half is the state's transient from x̂ = K z₀), or None
+        when ``Z`` is too short."""
+        self.design = design
+        f = design.filt
+        F, K = design.F, f.K
+        KZ = Z @ K.T
+        X = np.empty((Z.shape[0], F.shape[0]))
+        x = X[0] = KZ[0]
+        for k in range(1, Z.shape[0]):
+            x = X[k] = F @ x + KZ[k]
+        self.x = x
+        self._P = f.P_post.copy()
+        self.steady = True
+        h = Z.shape[0] // 2
+        if h < 2:
+            return None
+        nu = Z[h:] - X[h - 1:-1] @ (f.H @ f.Phi).T
+        return np.mean(nu * nu * design.Sdiag_inv[None], axis=0), Z.shape[0] - h

@@ -14,6 +14,10 @@ The threshold is a ratio, not a χ² quantile of ``window``·p independent value
 filter whose model is only approximately right are correlated over a few wave periods, which makes
 the window's effective number of samples much smaller than its length.  docs/validation_adaptive.md
 measures its false-alarm rate and detection delay.
+
+:class:`SeaIntegrity` is ``adaptive-kf``'s integrity: the window test above, the slow per-channel test of the
+innovation ratios (a sensor that reads noise only, which the sea fit would otherwise explain away as a smaller
+sea) and the model-error alarm (the last sea fit needed a model-error term far beyond what sampling explains).
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import numpy as np
 
 from ..kalman import EstimationError
 
-__all__ = ["IntegrityMonitor"]
+__all__ = ["IntegrityMonitor", "SeaIntegrity"]
 
 
 class IntegrityMonitor:
@@ -129,3 +133,50 @@ class IntegrityMonitor:
             ratios.append(r)
         return flags, ratios
 
+
+
+class SeaIntegrity:
+    """``adaptive-kf``'s degraded flag: the :class:`IntegrityMonitor` of ``window`` samples and ``threshold``; from
+    ``matching_s`` s on, the per-channel alarm, raised when a channel's innovation ratio exceeds
+    1 + ``channel_threshold`` and cleared below 1 + ``channel_threshold``/2; and the model-error alarm, a sea fit's
+    model-error log-likelihood ratio above ``model_error_lr``."""
+
+    def __init__(self, *, window: int, n_channels: int, threshold: float, channel_threshold: float,
+                 matching_s: float, model_error_lr: float):
+        self.monitor = IntegrityMonitor(window=window, n_channels=n_channels, threshold=threshold)
+        self.channel_threshold = float(channel_threshold)
+        self.matching_s = float(matching_s)
+        self.model_error_lr = float(model_error_lr)
+        self.channel_alarm = False
+
+    def push(self, nis: float, used: np.ndarray | None, complete: bool, ratio: np.ndarray, t_s: float,
+             model_error_lr: float) -> tuple[bool, float]:
+        """One sample at ``t_s`` s: its NIS, used-channel mask (p,) bool (None when ``complete``), the innovation
+        ratios (p,) after it and the last fit's model-error ratio.  Returns (degraded, the window's NIS ratio)."""
+        degraded, r = self.monitor.push(nis, used, complete)
+        if t_s >= self.matching_s:  # the slow per-channel test (a channel that reads noise only)
+            if self.channel_alarm:
+                self.channel_alarm = bool((ratio > 1.0 + 0.5 * self.channel_threshold).any())
+            else:
+                self.channel_alarm = bool((ratio > 1.0 + self.channel_threshold).any())
+            degraded = degraded or self.channel_alarm
+        return degraded or model_error_lr > self.model_error_lr, r
+
+    def push_many_complete(self, nis: np.ndarray, R: np.ndarray, t_s: np.ndarray,
+                           model_error_lr: float) -> tuple[np.ndarray, list[float]]:
+        """:meth:`push` for L complete samples: NIS (L,), innovation ratios (L, p), times (L,) s.  Returns the
+        degraded flags as floats (L,) (1: degraded) and the window's NIS ratios (L,)."""
+        flags, ratios = self.monitor.push_many_complete(nis.tolist())
+        hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
+        lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
+        me_alarm = model_error_lr > self.model_error_lr
+        alarm = self.channel_alarm
+        degraded = np.empty(len(hi))
+        for k, tk in enumerate(t_s.tolist()):
+            g = flags[k]
+            if tk >= self.matching_s:
+                alarm = lo[k] if alarm else hi[k]
+                g = g or alarm
+            degraded[k] = 1.0 if (g or me_alarm) else 0.0
+        self.channel_alarm = alarm
+        return degraded, ratios

@@ -6,7 +6,7 @@ and the bench's "model-consistent" scenarios need); the physics truth lives in `
 block of samples, e.g. the report's model at the sea of each 10-s block of a ramp) simulated as one
 time-varying linear system, exactly discretised block by block, the state carried across the switches.
 Randomness only from the passed-in generator; the recursion is vectorised
-(:func:`~shipcast.estimation.recurrence.linear_recurrence`).
+(:func:`~shipcast.recurrence.linear_recurrence`).
 """
 
 from __future__ import annotations

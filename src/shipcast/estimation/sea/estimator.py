@@ -9,18 +9,18 @@ How (details and measurements in docs/validation_adaptive.md):
    |φ| 60°; overridable by the ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` params), a steady-state
    Kalman filter of the report's model there, started at x̂ = 0 with the stationary covariance.
 2. **Every** ``refit_s`` (60 s) **fit the sea** by windowed Whittle maximum likelihood
-   (:mod:`shipcast.estimation.sea_fit`): the Hann-tapered periodograms of the last ``window_s``
+   (:mod:`shipcast.estimation.sea.likelihood.whittle`): the Hann-tapered periodograms of the last ``window_s``
    (600 s) of measurements, averaged with the stored periodograms of earlier windows (every
    ``window_s``/2, at most ``memory_s`` back) unless a likelihood-ratio test says the sea has
    changed (the window against the memory, and the last ``short_test_s`` against the fit in use; after
-   a change only the data since it: :class:`~shipcast.estimation.sea_memory.SeaMemory`), are fitted over a lattice of unit-Hs models in (ωm, |φ|) with Hs profiled out; then a
+   a change only the data since it: :class:`~shipcast.estimation.sea.likelihood.memory.SeaMemory`), are fitted over a lattice of unit-Hs models in (ωm, |φ|) with Hs profiled out; then a
    parabola per axis refines the lattice node.  σ of each estimate is its Cramér–Rao bound from the
    Fisher information of the same likelihood.  **|φ|**: port and starboard seas give the same motion
    statistics (the lateral forces are ∝ sin φ), so the heading estimated is |φ| ∈ [0, π]; where its
    bound exceeds ``max_heading_sigma_rad`` (head seas for heave-pitch) ``sea.heading`` is NaN and
    ``sea.heading.sigma`` is the bound.
 3. **Model error**: at the fitted design point, white force noise of intensity q_d ≥ 0 per DOF
-   (:func:`~shipcast.estimation.sea_fit.model_error_inputs`) is fitted by the same likelihood, jointly
+   (:func:`~shipcast.estimation.sea.likelihood.whittle.model_error_inputs`) is fitted by the same likelihood, jointly
    with Hs, and kept only where its log-likelihood ratio against Hs alone exceeds
    ``model_error_threshold`` (6: under a right model twice the ratio of this boundary test is
    asymptotically a χ̄² mixture of χ²₀…χ²₃ with weights 1/8, 3/8, 3/8, 1/8, so P(ratio > 6) ≈ 2e-3 per
@@ -31,7 +31,7 @@ How (details and measurements in docs/validation_adaptive.md):
    the truth's sway and yaw can drift (second-order and nonlinear forces the model lacks).  One
    first-order state per DOF of ``lf_dofs`` (sway, yaw; ẋ = −a x + w, a = ``lf_corner_rad_s`` 0.02 rad/s,
    added to the DOF's output) takes it, its intensity fitted channel by channel by the Whittle likelihood
-   of the low-frequency bins (:func:`~shipcast.estimation.sea_fit.fit_low_frequency`) and kept under the
+   of the low-frequency bins (:func:`~shipcast.estimation.sea.likelihood.whittle.fit_low_frequency`) and kept under the
    same threshold (for one boundary parameter P(ratio > 6) = P(χ²₁ > 12)/2 ≈ 3e-4).  Without it the
    filter read the drift as wave motion and carried it into its yaw estimate.
 4. **Redesign** the filter when the estimate moved (a relative change of ``redesign_rel`` in ωm,
@@ -43,11 +43,11 @@ How (details and measurements in docs/validation_adaptive.md):
 5. **σ matching**: each DOF's variance is multiplied by λ of the channel that measures it, from the
    channel's innovation ratio r (an EWMA of ν²/S over ``matching_s``, restarted at each redesign):
    λ = 1 + (r − 1)·S/(HP⁻Hᵀ), the prior error that the innovations' excess implies, where r − 1 is
-   significant and the channel resolves it; else λ = max(1, r) (:meth:`AdaptiveKF._gain_of`).  The
+   significant and the channel resolves it; else λ = max(1, r) (:meth:`~.matching.CovarianceMatcher.gain_of`).  The
    excess is added as an error independent of the other DOFs' (the correlations fall).
 6. **Integrity**: degraded (``extras["integrity"]`` = 1) when the windowed NIS ratio of the last
    ``integrity_window_s`` exceeds ``integrity_threshold`` or a channel was missing for half of it
-   (:class:`~shipcast.estimation.integrity.IntegrityMonitor`; the gross failures, within seconds), or
+   (:class:`~shipcast.estimation.sea.integrity.SeaIntegrity`; the gross failures, within seconds), or
    when one channel's innovation ratio ν²/S, averaged over ``matching_s`` (300 s), exceeds
    1 + ``channel_threshold`` (0.10): the slow test for a sensor that reads noise only, which the sea
    fit would otherwise explain away as a smaller sea; or when the last sea fit needed a model-error
@@ -62,6 +62,13 @@ converges back to the steady one (then the steady gain is used again).
 
 ``update_many`` (the batch path the testbench uses) equals ``update`` + ``predict`` per sample to
 round-off; it filters the runs of complete steady samples between fits in bulk.
+
+The parts, each with its own interface, that :class:`AdaptiveKF` coordinates: the frozen
+:class:`~.config.AdaptiveConfig`; the :class:`~.model.SeaModel` (the filter's StateSpace from θ); the
+:class:`~.identifier.SeaIdentifier` (steps 2–3: ``fit(…) → SeaFit``, the lattice and the memory) and its
+:class:`~.identifier.MeasurementBuffer`; the one :class:`~.filter.SeaFilter` (``update`` per sample, ``run`` over
+a steady block: the per-sample and the batch paths share it); the :class:`~.matching.CovarianceMatcher`
+(step 5) and the :class:`~.integrity.SeaIntegrity` monitor (step 6).
 
 Extras per sample: ``nis``, ``integrity``, ``integrity.nis_window``, ``sea.wm``, ``sea.wm.sigma``,
 ``sea.hs``, ``sea.hs.sigma``, ``sea.heading``, ``sea.heading.sigma`` (rad/s, m, rad; report φ
@@ -121,20 +128,20 @@ class AdaptiveKF:
     ``integrity_window_s`` (30 s), ``integrity_threshold`` (2.0), ``channel_threshold`` (0.10),
     ``integrity_model_error_lr`` (100),
     ``matching_s`` (300 s, the per-channel innovation average), ``sigma_matching`` (True: each DOF's
-    variance × λ of its channel, :meth:`_gain_of`), ``matching`` ("prior": λ from the prior error's
+    variance × λ of its channel, :meth:`~.matching.CovarianceMatcher.gain_of`), ``matching`` ("prior": λ from the prior error's
     covariance matching; "innovation": λ = ν²/S) and ``matching_z`` (3) its significance, ``max_heading_sigma_rad`` (15°);
     ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` the default guess; ``second_system`` (False) a second long-crested
     wave system in the model, kept where the likelihood supports it, ``second_system_threshold`` (None: the Bonferroni
-    bound of :func:`~shipcast.estimation.sea_systems.secondary_lr_threshold`) and ``second_every_s`` (600 s) its
-    search period while none is kept (:mod:`~shipcast.estimation.adaptive_second`); ``spreading_s`` (None: a
+    bound of :func:`~shipcast.estimation.sea.likelihood.systems.secondary_lr_threshold`) and ``second_every_s`` (600 s) its
+    search period while none is kept (:mod:`~shipcast.estimation.sea.identifier`); ``spreading_s`` (None: a
     long-crested sea, the report's) the cos-2s exponent of a short-crested sea in the filter's model, as
     ``spreading_directions`` (3) Gauss directions each with its own independent excitation
-    (:func:`~shipcast.estimation.sea_systems.sum_directions`; the (ωm, |φ|) search stays long-crested,
+    (:func:`~shipcast.estimation.sea.likelihood.systems.sum_directions`; the (ωm, |φ|) search stays long-crested,
     :meth:`_model`): the measurements cannot resolve the spreading (the yaw hides under its sensor's noise), so it
     is the user's to give, from a wave radar, a buoy or a forecast; measured in docs/validation_adaptive.md
     *Short-crested sea in the model*; ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
-    :mod:`~shipcast.estimation.adaptive_forces`; choose "fitted" where the truth is report physics or a real
+    :mod:`~shipcast.estimation.sea.forces`; choose "fitted" where the truth is report physics or a real
     ship, "report" where it is the report's own model) and ``force_cache`` (that cache's folder; false: memory
     only); ``blas_threads`` (1) the BLAS threads
     the fits and the batch path may use (None: leave the BLAS pool as it is).  Why 1: the matrices are

@@ -11,7 +11,7 @@
 Spreading: a cos-2s sea (D(θ) ∝ cos^{2s}(θ/2) about the mean heading, the truth's spreading) as ``spreading_directions``
 Gauss directions of D (:func:`shipcast.models.directions.spreading_quadrature`), each its own long-crested
 report model with independent noise, their forces summed into one ship block
-(:func:`~shipcast.estimation.sea_systems.sum_directions`).  What it buys and what it does not is measured in
+(:func:`~shipcast.estimation.sea.likelihood.systems.sum_directions`).  What it buys and what it does not is measured in
 docs/validation_adaptive.md (*Short-crested sea in the model*).
 """
 

@@ -1,7 +1,7 @@
 """Which data the sea fit sees: the stored windows' weights (forgetting), the record after a change,
-and the short-record change test's inputs (adaptive-kf, :mod:`shipcast.estimation.adaptive`).
+and the short-record change test's inputs (adaptive-kf, :mod:`shipcast.estimation.sea.estimator`).
 
-The sea fit (:mod:`shipcast.estimation.sea_fit`) averages the Hann periodogram of the current window
+The sea fit (:mod:`shipcast.estimation.sea.likelihood.whittle`) averages the Hann periodogram of the current window
 with stored periodograms of earlier windows ("the memory").  In a steady sea every stored window is as
 good as the current one and equal weights give the smallest Cramér–Rao bound; in a sea that drifts the
 old windows bias the estimate towards the past.  Two tools trade the two:
@@ -50,7 +50,7 @@ def weighted_segments(d_cur: np.ndarray, frac: float, mem: Sequence[np.ndarray],
     weight, ≤ 1); ``mem`` the stored windows' coefficients with weights ``w_mem`` (K − 1,).  Each
     segment is scaled by √(K a_i / Σ a) (a = (frac, w_mem)), so that mean_i d_i d_iᴴ = Σ a_i I_i / Σ a.
     The Whittle weight is n_eff / ``inflation`` with n_eff = (Σ a)² / Σ a² (the taper's variance
-    inflation as in :data:`~shipcast.estimation.sea_fit.HANN_INFLATION`); with equal weights
+    inflation as in :data:`~shipcast.estimation.sea.likelihood.whittle.HANN_INFLATION`); with equal weights
     (w_mem = 1, frac = 1) D is the plain stack and n_eff = K, the fit without forgetting exactly."""
     if not len(mem):
         return d_cur[None], frac / inflation, frac

@@ -20,7 +20,7 @@ difference mode and no steady Kalman filter.
 :func:`secondary_lr_threshold` is the likelihood-ratio threshold under which a second system is dropped:
 the search over a lattice of (ωm₂, |φ₂|) nodes with a boundary scale s₂ ≥ 0 (its docstring).
 :func:`search_given_base` and :func:`fit_two_systems` are the fit; adaptive-kf calls them from
-:mod:`~shipcast.estimation.adaptive_second`.
+:mod:`~shipcast.estimation.sea.identifier`.
 
 Pure numpy; SI and radians.
 """
@@ -141,7 +141,7 @@ def _whitened_ratio(lattice: SeaLattice, nodes: list[tuple[int, int]], Li: np.nd
     """(s (G,), ℓ(s) − ℓ(0) (G,)) of S = B + s v vᴴ for each node, B = L Lᴴ per bin (``Li`` = L⁻¹ (J, p, p),
     ``dw`` (J, p, K) the whitened data L⁻¹ d), v the node's dominant component (:func:`_dominant`).  With
     x = L⁻¹ v: ℓ(s) − ℓ(0) = −weight Σ_j [log(1 + s a_j) − s b_j / (1 + s a_j)], a_j = |x_j|²,
-    b_j = mean_k |x_jᴴ d̃_jk|², the lattice's rank-one form (:func:`~shipcast.estimation.sea_fit.profile_hs`)
+    b_j = mean_k |x_jᴴ d̃_jk|², the lattice's rank-one form (:func:`~shipcast.estimation.sea.likelihood.whittle.profile_hs`)
     with N replaced by B.  Why the dominant component and not the whole smoothed spectrum: a batched 3×3
     eigh per node and bin made the search 15× dearer (profiled: 3.5 ms per 70-node batch, 330 µs per
     measurement over a record) and the search only ranks nodes; the kept system's θ and log-likelihood

@@ -47,6 +47,7 @@ import scipy.optimize as sopt
 
 from ...conventions import ShipcastError
 from ...statespace import StateSpace, van_loan
+from ..kalman.core import joseph_covariance
 from . import modes as _id
 
 LOG = logging.getLogger(__name__)
@@ -112,8 +113,7 @@ def _steady_filter(sys: SampledSystem, dt_s: float):
     P = sla.solve_discrete_are(Phi.T, sys.C.T, 0.5 * (Qd + Qd.T), Rm)
     S = sys.C @ P @ sys.C.T + Rm
     K = sla.solve(S, sys.C @ P, assume_a="pos").T
-    IKC = np.eye(P.shape[0]) - K @ sys.C
-    P_post = IKC @ P @ IKC.T + K @ Rm @ K.T
+    P_post = joseph_covariance(P, K, sys.C, Rm)
     return Phi, K, 0.5 * (P_post + P_post.T)
 
 

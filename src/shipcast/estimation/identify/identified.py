@@ -42,6 +42,7 @@ import scipy.linalg as sla
 
 from ...statespace import van_loan
 from ...units import parse_duration
+from ..kalman.core import kf_update
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
@@ -137,27 +138,16 @@ class ModelFilter:
         if not used.any():
             self.P_version += 1
             return float("nan")
-        if full:
-            H, R, nu = self.C, self._Rdiag, z - self.mu - self.C @ self.x
-        else:
-            H = self.C[used]
-            R = np.diag(self.R[used])
-            nu = z[used] - self.mu[used] - H @ self.x
-        PHt = self.P @ H.T
-        S = H @ PHt + R
-        # at most a few channels: numpy's inverse has far less call overhead than scipy's cho_* wrappers
-        Si = np.linalg.inv(S)
-        Kt = Si @ PHt.T  # Kᵀ (k, n)
-        self.x = self.x + Kt.T @ nu
-        P = self.P - PHt @ Kt
-        self.P = 0.5 * (P + P.T)
+        r = kf_update(self.x, self.P, z - self.mu, self.C, self._Rdiag)  # the pure core (Joseph form)
+        self.x = r.x
+        self.P = 0.5 * (r.P + r.P.T)
         self.P_version += 1
         if full and key is not None and key == self._last_key and self.steady_rtol > 0:
             change = np.max(np.abs(self.P - P_prior_prev))
             if change <= self.steady_rtol * np.max(np.abs(self.P)):
-                self._steady = (key, Phi, Kt, Si)
+                self._steady = (key, Phi, r.K.T, np.linalg.inv(r.S))
         self._last_key = key if full else None
-        return float(nu @ Si @ nu)
+        return r.nis
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""

@@ -42,7 +42,8 @@ def kf_predict(x: np.ndarray, P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) ->
 
 @dataclass(frozen=True)
 class UpdateResult:
-    """Result of :func:`kf_update`. ``innovation`` (p,) and ``S`` (p, p) carry NaN for skipped channels."""
+    """Result of :func:`kf_update`. ``innovation`` (p,) and ``S`` (p, p) carry NaN for skipped channels;
+    ``K`` (n, k) is the gain of the k channels used (None when none was)."""
 
     x: np.ndarray
     P: np.ndarray
@@ -51,6 +52,7 @@ class UpdateResult:
     nis: float
     loglik: float
     used: np.ndarray
+    K: np.ndarray | None = None
 
 
 def kf_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R: np.ndarray) -> UpdateResult:
@@ -95,7 +97,7 @@ def kf_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R: np.
         S_full = np.full((p, p), np.nan)
         innov[used] = nu
         S_full[np.ix_(used, used)] = S
-    return UpdateResult(x_new, P_new, innov, S_full, nis, ll, used)
+    return UpdateResult(x_new, P_new, innov, S_full, nis, ll, used, K)
 
 
 def joseph_covariance(P: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:

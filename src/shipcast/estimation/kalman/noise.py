@@ -8,6 +8,7 @@ They are continuous intensities. The values live in the DD-963 data file
 
 from __future__ import annotations
 
+from ...hydro.dd963 import load_dd963
 from .core import EstimationError
 
 __all__ = ["report_noise", "CHANNELS"]
@@ -26,7 +27,6 @@ def report_noise(group: str, *, data=None) -> dict[str, float]:
     if group not in CHANNELS:
         raise EstimationError(f"group must be one of {sorted(CHANNELS) + ['five-dof']}, got {group!r}")
     if data is None:
-        from ...hydro.dd963 import load_dd963
         data = load_dd963()
     values = data.measurement_noise[group.replace("-", "_")]
     return dict(zip(CHANNELS[group], (float(v) for v in values)))

@@ -9,14 +9,16 @@ import dataclasses
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
+from ...hydro.dd963 import load_dd963
 from ...models import heave_pitch, sway_roll_yaw
-from ...models.tables import match_poles
+from ...models.tables import PRINTED_4_1, PRINTED_4_4, match_poles
 from ...report_tables import Row, Table, register_table
 from ...units import DEG, FT
-from .analyses import filter_sensitivity
 from ..kalman import design_continuous
 from ..kalman.noise import report_noise
+from .analyses import PredictionCurve, filter_sensitivity, mismatch_prediction_curve, prediction_error_curve
 
 __all__ = ["SRY_NOMINAL", "HP_NOMINAL", "PRINTED_4_2", "PRINTED_4_5", "TABLE_4_3_CASES", "sry_filter", "hp_filter",
            "table_4_3_values", "table_4_2_investigation", "a01el_vp3_model",
@@ -75,9 +77,6 @@ def wm052_roll_alternatives() -> list[tuple[str, tuple[float, float, float]]]:
     Each changes one thing in the truth model (or the filter) and keeps the rest as in our row.
     The FBV entry solves for the truth roll-damping factor that gives the printed 0.91 deg.
     """
-    from scipy.optimize import brentq
-
-    from ...hydro.dd963 import load_dd963
     filt = sry_filter()
     d0 = load_dd963()
     truth_pt = {**SRY_NOMINAL, "wm": 0.52}
@@ -251,7 +250,6 @@ def table_4_2_investigation() -> list[tuple[str, float, float, complex, float, f
 
 def slow_pair_intensity_factor() -> float:
     """Factor k on the sea-noise intensity W at which our slowest filter pole reaches |−0.0936+0.094i|."""
-    from scipy.optimize import brentq
     base = heave_pitch(**HP_NOMINAL)
     target = abs(-0.0936 + 0.0940j)
 
@@ -339,7 +337,6 @@ def chapter5_curves(*, tmax: float = 30.0, dtau: float = 0.05) -> dict[str, list
     * "5.12"–"5.14": sway / roll / yaw, predictor at ωm = 0.72 in a 0.52 sea (perfect state), beside exact;
     * "5.15": heave, pitch, predictor without the non-minimum-phase zero, beside exact.
     """
-    from .analyses import mismatch_prediction_curve, prediction_error_curve
     tau = np.linspace(0.0, tmax, int(round(tmax / dtau)) + 1)
     hp, sry = hp_filter(), sry_filter()
     out = {
@@ -363,14 +360,12 @@ def chapter5_curves(*, tmax: float = 30.0, dtau: float = 0.05) -> dict[str, list
 
 
 def _pick(curve, j):
-    from .analyses import PredictionCurve
     return PredictionCurve(tau=curve.tau, outputs=(curve.outputs[j],), sigma=curve.sigma[:, [j]],
                            rms=curve.rms[[j]], label=curve.label)
 
 
 def pole_map_data() -> dict[str, dict[str, np.ndarray]]:
     """{table: {"ours": poles, "printed": poles}} for the pole maps of Tables 4.1, 4.2, 4.4, 4.5."""
-    from ...models.tables import PRINTED_4_1, PRINTED_4_4
     out = {}
     for wm, printed in PRINTED_4_1.items():
         out[f"Table 4.1 (wm = {wm})"] = {"ours": heave_pitch(**{**HP_NOMINAL, "wm": wm}).poles(),

@@ -104,7 +104,8 @@ def joseph_covariance(P: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray
     """The Joseph-form posterior covariance (I − K H) P (I − K H)ᵀ + K R Kᵀ (n, n) of the prior ``P`` (n, n)
     updated with gain ``K`` (n, p) through ``H`` (p, n) and measurement noise ``R`` (p, p).  Valid for any K
     (the optimal one gives the usual (I − K H) P), and symmetric positive semi-definite by construction."""
-    IKH = np.eye(P.shape[0]) - K @ H
+    IKH = -(K @ H)
+    IKH.flat[::IKH.shape[0] + 1] += 1.0  # I − K H without building I: the same bits, 1 − v = 1 + (−v)
     return IKH @ P @ IKH.T + K @ R @ K.T
 
 

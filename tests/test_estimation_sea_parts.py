@@ -237,3 +237,13 @@ def test_identifier_fit_finds_the_sea_within_its_bounds():
     assert abs(fit.hs - 3.0) < 4 * fit.hs_sigma
     assert abs(fit.phi - math.radians(45)) < 4 * fit.phi_sigma
     assert ident.sea_extras(est.config.guess)["sea.wm"] == fit.wm
+
+
+def test_the_estimator_is_composed_not_mixed_in():
+    """AdaptiveKF has no project base class; it holds the parts as attributes after start."""
+    assert AdaptiveKF.__bases__ == (object,)
+    est = AdaptiveKF()
+    est.start(sway_roll_yaw_context(dt=DT, speed=U), rng=np.random.default_rng(0))
+    parts = (est.config, est.sea_model, est.identifier, est.buffer, est.filter, est.matcher, est.integrity)
+    assert [type(p).__name__ for p in parts] == ["AdaptiveConfig", "SeaModel", "SeaIdentifier", "MeasurementBuffer",
+                                                 "SeaFilter", "CovarianceMatcher", "SeaIntegrity"]

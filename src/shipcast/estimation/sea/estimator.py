@@ -137,7 +137,7 @@ class AdaptiveKF:
     long-crested sea, the report's) the cos-2s exponent of a short-crested sea in the filter's model, as
     ``spreading_directions`` (3) Gauss directions each with its own independent excitation
     (:func:`~shipcast.estimation.sea.likelihood.systems.sum_directions`; the (ωm, |φ|) search stays long-crested,
-    :meth:`_model`): the measurements cannot resolve the spreading (the yaw hides under its sensor's noise), so it
+    :meth:`~.model.SeaModel.unit`): the measurements cannot resolve the spreading (the yaw hides under its sensor's noise), so it
     is the user's to give, from a wave radar, a buoy or a forecast; measured in docs/validation_adaptive.md
     *Short-crested sea in the model*; ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,

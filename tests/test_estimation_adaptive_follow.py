@@ -1,7 +1,7 @@
 """adaptive-kf in a changing sea (issue 12, "the estimates follow each change within 5 minutes").
 
 Where the model is right (model-consistent records of a sea that changes: the report's model at the
-sea of each block, :func:`shipcast.estimation.simulate.simulate_piecewise`) the truth's sea is the
+sea of each block, :func:`shipcast.estimation.kalman.simulate.simulate_piecewise`) the truth's sea is the
 reference.  A step: 5 min after it the estimate lies within 3 of its reported σ of the new value.  A
 ramp: the estimate at t lies within the truth's values over [t − 5 min, t] widened by 3 σ.  Why 3 σ:
 σ is the fit's Cramér–Rao bound, which matches the estimates' spread over seeds on steady records
@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 from shipcast.estimation import report_noise, simulate_sampled
-from shipcast.estimation.adaptive import AdaptiveKF
+from shipcast.estimation.sea.estimator import AdaptiveKF
 from shipcast.estimation.kalman import EstimationError
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
-from shipcast.estimation.sea_memory import memory_weights, record_samples, weighted_segments
-from shipcast.estimation.simulate import simulate_piecewise
+from shipcast.estimation.sea.likelihood.memory import memory_weights, record_samples, weighted_segments
+from shipcast.estimation.kalman.simulate import simulate_piecewise
 from shipcast.models import build_model
 
 DT = 0.1
@@ -131,9 +131,9 @@ def test_no_change_declared_on_a_steady_sea():
         rec = simulate_sampled(m, dt=DT, n_steps=int(1500 / DT), rng=np.random.default_rng(seed), measured=DOFS,
                                V=report_noise("sway-roll-yaw"))
         e, s, est = _estimates(rec.z)
-        hist = np.array([h[2] for h in est._memory.history], dtype=float)
-        assert est.n_resets == 0, est._memory.reset_times
-        assert np.isfinite(hist).sum() >= 15 and np.nanmax(hist) < est.short_threshold
+        hist = np.array([h[2] for h in est.identifier.memory.history], dtype=float)
+        assert est.n_resets == 0, est.identifier.memory.reset_times
+        assert np.isfinite(hist).sum() >= 15 and np.nanmax(hist) < est.config.short_threshold
         # and the estimate at the end is the steady sea's within 3 σ
         assert np.all(np.abs(e[-1] - [0.72, 3.0, PHI45]) <= Z * s[-1]), (e[-1], s[-1])
 
@@ -147,15 +147,15 @@ def test_the_restricted_short_climb_is_a_lower_bound_of_the_full_one():
                            V=report_noise("sway-roll-yaw"))
     e1, _, est1 = _estimates(rec.z)
     e60, _, est60 = _estimates(rec.z, short_steps=60)
-    assert est1.short_steps == 1 and est1.n_resets == est60.n_resets == 0
-    g1 = np.array([h[2] for h in est1._memory.history], dtype=float)
-    g60 = np.array([h[2] for h in est60._memory.history], dtype=float)
+    assert est1.config.short_steps == 1 and est1.n_resets == est60.n_resets == 0
+    g1 = np.array([h[2] for h in est1.identifier.memory.history], dtype=float)
+    g60 = np.array([h[2] for h in est60.identifier.memory.history], dtype=float)
     ok = np.isfinite(g1)
     assert ok.sum() >= 15 and np.array_equal(ok, np.isfinite(g60))
     assert np.all(g1[ok] <= g60[ok] + 1e-9), np.max(g1[ok] - g60[ok])
     assert np.any(g1[ok] < g60[ok] - 1e-6)  # the climb did go further somewhere: the test can fail
     np.testing.assert_array_equal(e1, e60)
-    assert est1._memory.short_evaluated < est60._memory.short_evaluated
+    assert est1.identifier.memory.short_evaluated < est60.identifier.memory.short_evaluated
 
 
 def test_forgetting_weights_and_effective_count():

@@ -1,0 +1,162 @@
+"""The one Kalman filter of ``adaptive-kf``: :class:`SeaFilter`, steady or time-varying, with :meth:`~SeaFilter.update`
+(one sample) and :meth:`~SeaFilter.run` (a block of complete samples in steady state), which the per-sample path and
+the batch path of :class:`~shipcast.estimation.sea.estimator.AdaptiveKF` both call: one state machine.
+
+* Steady state, complete sample: the design's constant gain, x̂ = Φx̂ + K(z − HΦx̂).
+* A missing channel (NaN) leaves the steady gain: the covariance restarts from the steady posterior and is
+  propagated and updated by the pure core (:func:`~shipcast.estimation.kalman.core.kf_update`, Joseph form) over
+  the channels measured; it returns to the steady gain when it has converged back to the steady one.
+* :meth:`~SeaFilter.run` is the steady recursion in its posterior form x̂_k = F x̂_{k−1} + K z_k (F = (I − KH)Φ), one
+  16×16 mat-vec a sample; the innovations and NIS are then one matrix product each.
+* :meth:`~SeaFilter.redesign` re-filters the last samples with a new design's steady gain, so that the state is the
+  new model's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ...statespace import StateSpace
+from ..kalman import DiscreteFilter, design_discrete, kf_update
+from .model import SeaTheta
+
+__all__ = ["SteadyDesign", "SeaFilter", "inflate_variances"]
+
+
+def inflate_variances(cov: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``cov`` (k, k) with each DOF's variance multiplied by g² (g ≥ 1), the excess added as an error
+    independent of the other DOFs' (the model-error forces are independent per DOF): the σ are g·σ,
+    the correlations fall by 1/(g_i g_j)."""
+    out = cov.copy()
+    idx = np.arange(cov.shape[0])
+    out[idx, idx] *= g * g
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SteadyDesign:
+    """One steady-state filter at a sea θ (SI): the model, its discrete filter, and the precomputed products the
+    per-sample step needs."""
+
+    theta: SeaTheta
+    model: StateSpace
+    filt: DiscreteFilter
+    F: np.ndarray  # (I − K H) Φ
+    Sinv: np.ndarray
+    Sdiag_inv: np.ndarray  # 1 / diag(S)
+    C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
+    out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
+    amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
+
+    @classmethod
+    def build(cls, theta: SeaTheta, model: StateSpace, *, channels: Sequence[str], dofs: Sequence[str],
+              noise_variance: np.ndarray, dt_s: float) -> "SteadyDesign":
+        """The steady filter of ``model`` (the sea model at ``theta``) measuring ``channels`` with discrete noise
+        variances ``noise_variance`` (p,) SI² at the sample period ``dt_s`` s; ``dofs`` the estimated motions."""
+        filt = design_discrete(model, measured=tuple(channels), V=np.diag(noise_variance * dt_s), dt=dt_s)
+        K, Pp, S = filt.steady_gain(np.ones(len(channels), dtype=bool))
+        C_out = model.output_rows(tuple(dofs))
+        return cls(theta=theta, model=model, filt=filt, F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S),
+                   Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
+                   out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out),
+                   amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
+
+
+class SeaFilter:
+    """The filter's state: x̂ (n,), P (n, n) and whether the steady gain is in use, for the current
+    :class:`SteadyDesign` (replaced by :meth:`redesign`).  Starts at x̂ = 0 with the stationary covariance."""
+
+    def __init__(self, design: SteadyDesign):
+        self.design = design
+        self.x = np.zeros(design.model.n_states)
+        self._P = design.filt.X.copy()
+        self.steady = False
+        self.n_seen = 0
+
+    @property
+    def P(self) -> np.ndarray:
+        """The posterior covariance (n, n): the design's steady one in steady state (read-only: not a copy)."""
+        return self.design.filt.P_post if self.steady else self._P
+
+    def update(self, z: np.ndarray, complete: bool):
+        """One measurement vector ``z`` (p,) SI (NaN = missing; ``complete``: none is).  Returns (nis, used,
+        row, u2): the NIS (NaN when nothing was measured), the used-channel mask (p,) bool, the sample to keep
+        for the sea fit (the missing channels imputed with the prediction) and, on the steady gain, ν²/S per
+        channel (p,) (else None)."""
+        d = self.design
+        f = d.filt
+        x_prior = f.Phi @ self.x if self.n_seen else self.x
+        zp = f.H @ x_prior
+        nis = math.nan
+        u2 = None
+        if self.steady and complete:
+            nu = z - zp
+            self.x = x_prior + f.K @ nu
+            nis = float(nu @ d.Sinv @ nu)
+            u2 = nu * nu * d.Sdiag_inv
+            used, row = None, z
+        else:
+            used = ~np.isnan(z)
+            if self.steady:  # leaving the steady gain: the covariance restarts from the steady one
+                self._P = f.P_post.copy()
+                self.steady = False
+            P = f.Phi @ self._P @ f.Phi.T + f.Qd if self.n_seen else self._P
+            if used.any():
+                r = kf_update(x_prior, P, z, f.H, f.Rd)
+                self.x, Pn, nis = r.x, r.P, r.nis
+            else:
+                self.x, Pn = x_prior, P
+            self._P = 0.5 * (Pn + Pn.T)
+            if complete and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
+                self.steady = True
+            row = np.where(used, z, zp)
+        self.n_seen += 1
+        return nis, used, row, u2
+
+    def run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """L complete samples ``Z`` (L, p) on the steady gain (the filter must be steady, past its first sample):
+        the posterior states X (L, n), the NIS (L,) and ν²/S per channel (L, p), as L calls of :meth:`update`
+        give them to round-off (F x + K z against Φx + K(z − HΦx))."""
+        d = self.design
+        f = d.filt
+        L = Z.shape[0]
+        KZ = Z @ f.K.T
+        X = np.empty((L, f.K.shape[0]))
+        x = self.x
+        F = d.F
+        for k in range(L):
+            x = F @ x + KZ[k]
+            X[k] = x
+        Xprev = np.vstack([self.x[None], X[:-1]])
+        nu = Z - (Xprev @ f.Phi.T) @ f.H.T
+        nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)
+        self.x = x
+        self.n_seen += L
+        return X, nis, nu * nu * d.Sdiag_inv[None]
+
+    def redesign(self, design: SteadyDesign, Z: np.ndarray) -> tuple[np.ndarray, int] | None:
+        """Switch to ``design`` and re-filter the last samples ``Z`` (m, p, complete: imputed) with its steady
+        gain, so that the state is the new model's: a short loop (the block recurrence's set-up costs more than it
+        saves at a few hundred steps).  Returns the new design's mean ν²/S per channel (p,) over the second half
+        of ``Z`` and its number of samples (the first half is the state's transient from x̂ = K z₀), or None
+        when ``Z`` is too short."""
+        self.design = design
+        f = design.filt
+        F, K = design.F, f.K
+        KZ = Z @ K.T
+        X = np.empty((Z.shape[0], F.shape[0]))
+        x = X[0] = KZ[0]
+        for k in range(1, Z.shape[0]):
+            x = X[k] = F @ x + KZ[k]
+        self.x = x
+        self._P = f.P_post.copy()
+        self.steady = True
+        h = Z.shape[0] // 2
+        if h < 2:
+            return None
+        nu = Z[h:] - X[h - 1:-1] @ (f.H @ f.Phi).T
+        return np.mean(nu * nu * design.Sdiag_inv[None], axis=0), Z.shape[0] - h

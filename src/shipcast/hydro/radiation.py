@@ -27,7 +27,7 @@ LOG = logging.getLogger(__name__)
 __all__ = [
     "tail_coefficients", "damping_on_grid", "retardation", "added_mass_infinity",
     "SisoFit", "fit_retardation", "RadiationModel", "build_radiation_model",
-    "viscous_ramp", "viscous_exponential", "check_damping", "DampingDataError", "DampingDataWarning",
+    "viscous_ramp", "viscous_exponential", "check_damping", "memory_response_peak", "DampingDataError", "DampingDataWarning",
 ]
 
 
@@ -360,6 +360,19 @@ def _checks(resonances, freqs: np.ndarray, B: np.ndarray, i: int, j: int) -> tup
     return tuple(out)
 
 
+def memory_response_peak(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, A_inf: np.ndarray) -> np.ndarray:
+    """max over the data frequencies of |K_ij(iω)| = |B_ij(ω) + iω(A_ij(ω) − A∞_ij)| (6, 6): the size of the
+    radiation memory's frequency response (eq 71), which is what a coupled DOF feels.
+
+    Why beside max|K_ij(t)|: K(t) is an integral of B over frequency, so a coupling whose damping is
+    small or changes sign but whose added mass varies (the supply vessel's sway-roll: max|K_24| 4.5 % of
+    √(max|K_22| max|K_44|), but |K_24(iω)| 11 % of its diagonals') looks insignificant in the time domain
+    while it moves the beam-sea roll response by several per cent.
+    """
+    w = np.asarray(freqs, dtype=float)[:, None, None]
+    return np.abs(np.asarray(B) + 1j * w * (np.asarray(A) - np.asarray(A_inf)[None])).max(axis=0)
+
+
 def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
                           dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
                           max_order: int = 20, a_inf_band: tuple[float, float] | None = None,
@@ -368,7 +381,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     """K(t) (eq 79/80), A∞ (Ogilvie, eq 63) and SISO fits of every significant K_ij.
 
     ``freqs`` (nw,) rad/s, ``A``/``B`` (nw, 6, 6) at zero speed.  K_ij is *significant* when
-    max|K_ij| > ``significance``·√(max|K_ii|·max|K_jj|).  K is symmetric at zero speed, so
+    max|K_ij| > ``significance``·√(max|K_ii|·max|K_jj|), or when the same holds for the peak of its
+    frequency response over the data (``memory_response_peak``).  K is symmetric at zero speed, so
     K_ij and K_ji share one fit (and A∞_ij = A∞_ji) when the data are symmetric to
     ``symmetry_tol`` (max|K_ij − K_ji| relative to max|K_ij|); otherwise (a coarse BEM mesh
     breaks reciprocity by ~1–10 %) each is fitted on its own, so the model reproduces the
@@ -410,10 +424,12 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
         raise ValueError(f"a_inf_band {a_inf_band!r} rad/s selects no data frequency")
     A_inf = a_w[sel].mean(axis=0)
     kmax = np.abs(K).max(axis=0)
+    hmax = memory_response_peak(freqs, A, B, A_inf)
     fits = []
     for i in range(6):
         for j in range(i, 6):
-            sig = [kmax[a, b] > 0 and kmax[a, b] > significance * np.sqrt(kmax[i, i] * kmax[j, j])
+            sig = [kmax[a, b] > 0 and (kmax[a, b] > significance * np.sqrt(kmax[i, i] * kmax[j, j])
+                                       or hmax[a, b] > significance * np.sqrt(hmax[i, i] * hmax[j, j]))
                    for a, b in ((i, j), (j, i))]
             if not any(sig):
                 continue

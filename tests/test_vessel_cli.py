@@ -38,7 +38,8 @@ def test_errors_are_one_line_exit_2(capsys, argv, msg):
 def test_validate_json_schema_and_bounds(capsys):
     assert main(["vessel", "validate", MAT, "--headings", "90", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"headings", "omega_rad_s", "resonances", "dof"} and set(res["dof"]) == {"heave", "roll", "pitch"}
+    assert set(res) == {"headings", "omega_rad_s", "resonances", "dof", "irregular_frequencies"}
+    assert set(res["dof"]) == {"heave", "roll", "pitch"} and res["irregular_frequencies"]["method"] == "none"
     assert "180 = head seas" in res["headings"]
     # the S-175's roll with the .mat's Bv (ζ ≈ 0.05 at 0.346 rad/s) is sampled at three points within ±2ζω_n
     assert [r["dof"] for r in res["resonances"]] == ["roll"] and res["resonances"][0]["n_within_2_zeta_omega_n"] >= 3

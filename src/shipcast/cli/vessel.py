@@ -61,6 +61,10 @@ def register(subparsers) -> None:
     pi.add_argument("file", help="vessel database: .mat MSS (ShipX- or WAMIT-derived), .nc Capytaine, .re1/.re8 "
                                  "VERES, or any file of a WAMIT set (.1, .3, .hst with .gdf, .frc)")
     pi.add_argument("--json", action="store_true", help="print JSON")
+    pi.add_argument("--strict", action="store_true", help="refuse a file with irregular frequencies instead of "
+                                                           "repairing them")
+    pi.add_argument("--plots", default=None, metavar="DIR", help="also draw the RAOs and the added-mass and damping "
+                                                                  "curves (PNG) into DIR")
     pi.set_defaults(func=cmd_info)
     pv = sub.add_parser("validate", help="regular-wave sweeps in the MuJoCo Cummins truth vs FD and the database RAOs")
     pv.add_argument("file", help="vessel database (.mat MSS, .nc Capytaine)")
@@ -72,6 +76,8 @@ def register(subparsers) -> None:
     pv.add_argument("--viscous-omega", type=finite_float("--viscous-omega", positive=True), default=None, help="frequency (rad/s) at which Bv(ω) is taken")
     pv.add_argument("--json", action="store_true", help="print the JSON result only")
     pv.add_argument("--plots", default=None, metavar="DIR", help="also write the radiation figures (PNG) to DIR")
+    pv.add_argument("--strict", action="store_true", help="refuse a file with irregular frequencies instead of "
+                                                           "repairing them")
     pv.set_defaults(func=cmd_validate)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
@@ -92,11 +98,27 @@ def _parse_speed(text: str) -> float:
     return float(parse_speed(text, name="--speed"))
 
 
-def cmd_info(args) -> int:
+def _load(args):
+    """The database of ``args.file`` with its irregular frequencies repaired (or refused with ``--strict``)."""
     from ..hydro import load_database
+    from ..hydro.irregular import repaired_or_refused
 
-    db = load_database(args.file)
+    return repaired_or_refused(load_database(args.file), strict=args.strict, where=Path(args.file).name)
+
+
+def cmd_info(args) -> int:
+    from ..hydro.seakeeping import seakeeping_summary, summary_lines
+
+    db, repair = _load(args)
     s = db.summary()
+    can_solve = all(getattr(db, k) is not None for k in ("added_mass", "damping", "restoring"))
+    s["seakeeping"] = seakeeping_summary(db, speed=float(db.velocities[0])) if can_solve else None
+    s["irregular_frequencies"] = repair.to_dict()
+    if args.plots:
+        from ..viz.vessel_figs import write_database_figures
+
+        for p_ in write_database_figures(db, Path(args.plots)):
+            print(f"wrote {p_}", file=sys.stderr)
     if args.json:
         print(json.dumps(s, indent=1))
         return 0
@@ -115,6 +137,9 @@ def cmd_info(args) -> int:
     if missing:
         print(f"  warning: no {', '.join(missing)} (m) in the particulars; a scenario that needs them will refuse "
               "this file")
+    if s["seakeeping"] is not None:
+        print("\n".join(summary_lines(s["seakeeping"])))
+    print("\n".join("  " + x for x in repair.table()))
     for n in s["notes"]:
         print(f"  note: {n}")
     return 0
@@ -270,8 +295,6 @@ def _num(x: float):
 
 
 def cmd_validate(args) -> int:
-    from ..hydro import load_database
-
     headings = _parse_list(args.headings, "headings")
     if any(abs(h) > 360 for h in headings):
         raise ValueError(f"--headings are degrees within ±360, got {args.headings!r}")
@@ -282,7 +305,7 @@ def cmd_validate(args) -> int:
     speed = _parse_speed(args.speed)
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise ValueError(f"--dt must be a positive step in s, got {args.dt!r}")
-    db = load_database(args.file)
+    db, repair = _load(args)
     db.speed_index(speed)  # a speed not in the database fails here, before any work
     from ..hydro.database import dof_index
 
@@ -303,8 +326,9 @@ def cmd_validate(args) -> int:
               file=sys.stderr)
     res = validate(db, speed=speed, headings_deg=headings, dofs=dofs, band=tuple(band), dt=args.dt,
                    viscous_omega=args.viscous_omega, model=model)
+    res["irregular_frequencies"] = repair.to_dict()
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
-    print("\n".join(format_table(res, name=db.name, speed=speed)))
+    print("\n".join(format_table(res, name=db.name, speed=speed) + ["  " + x for x in repair.table()]))
     return 0

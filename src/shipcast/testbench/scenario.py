@@ -105,6 +105,8 @@ class VesselSpec:
     name: str = "dd963"
     group: Group = "sway-roll-yaw"
     file: str | None = None
+    #: refuse a database file with irregular frequencies instead of repairing it
+    strict: bool = False
 
     def __post_init__(self):
         if self.group not in GROUP_DOFS:
@@ -399,6 +401,8 @@ class Scenario:
                 t = t[p]
             if t.get(key) is None:
                 t.pop(key, None)
+        if not self.vessel.strict:  # the default leaves the dict (and hash) as before the key existed
+            d["vessel"].pop("strict")
         if not self.gates:
             d.pop("gates")
         if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
@@ -625,7 +629,9 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
                         f"digit or _; it names the output folder), got {name!r}")
     vctx = top.sub("vessel")
     vt = data["vessel"]
-    _check_keys(vctx, vt, ("group",), ("name", "file"))
+    _check_keys(vctx, vt, ("group",), ("name", "file", "strict"))
+    if not isinstance(vt.get("strict", False), bool):
+        raise vctx.error("strict", f"expected true or false, got {vt['strict']!r}")
     if "name" in vt and "file" in vt:
         raise vctx.error("file", "give a vessel name or a database file, not both")
     vfile = vt.get("file")
@@ -639,7 +645,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
                                      "(or give file = \"PATH\" for a database file)")
     else:
         vname = Path(vfile).stem
-    vessel = VesselSpec(name=vname, file=vfile,
+    vessel = VesselSpec(name=vname, file=vfile, strict=vt.get("strict", False),
                         group=_choice(vctx, vt, "group", tuple(GROUP_DOFS), required=True))
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
@@ -694,7 +700,7 @@ def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):
             p = Path(spec.file)
             if not p.is_absolute() and source not in ("<dict>", ""):
                 p = Path(source).parent / p
-            return vessel_from_file(p)
+            return vessel_from_file(p, strict=spec.strict)
         return get_vessel(spec.name)
     except VesselLookupError as exc:
         raise ctx.error("file" if spec.file else "name", str(exc)) from None

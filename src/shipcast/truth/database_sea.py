@@ -44,7 +44,7 @@ from .sensors import SensorStream
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["simulate_database_sea", "simulate_database_sea_segments", "euler_rates", "DATABASE_SPECTRA"]
+__all__ = ["simulate_database_sea", "simulate_database_sea_segments", "euler_rates", "DATABASE_SPECTRA", "sea_spectrum"]
 
 DATABASE_SPECTRA = ("jonswap", "bretschneider")
 Progress = Callable[[str, int, int], None]
@@ -53,7 +53,8 @@ Progress = Callable[[str, int, int], None]
 CHUNK_STEPS = 8192
 
 
-def _spectrum(name: str, *, hs: float, wm: float, gamma: float):
+def sea_spectrum(name: str, *, hs: float, wm: float, gamma: float):
+    """S(ω) (m²s, ω rad/s) of the truth's sea: JONSWAP (peak ``wm``, ``gamma``) or Bretschneider (modal ``wm``)."""
     if name == "jonswap":
         return lambda w: jonswap(w, hs=hs, wp=wm, gamma=gamma)
     return lambda w: bretschneider(w, hs=hs, wm=wm)
@@ -121,7 +122,7 @@ def simulate_database_sea_segments(db: VesselDatabase, cfg: TruthConfig, rng: np
     s, sens = cfg.sea, cfg.sensors
     if sens is None:
         raise ValueError("the database truth needs a configuration with sensors")
-    S = _spectrum(s.spectrum, hs=s.hs, wm=s.wm, gamma=s.gamma)
+    S = sea_spectrum(s.spectrum, hs=s.hs, wm=s.wm, gamma=s.gamma)
     wg = np.linspace(db.freqs[0], db.freqs[-1], 20001)
     Sg = S(wg)
     band = wg[Sg >= 1e-3 * Sg.max()]

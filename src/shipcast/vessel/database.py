@@ -18,6 +18,7 @@ import numpy as np
 
 from ..hydro import load_database
 from ..hydro.database import DOFS, VesselDatabase
+from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_refused
 from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
                                      with_station_keeping)
 from ..models import deck_point_outputs
@@ -28,7 +29,7 @@ from ..truth.cummins import CumminsModel, fit_truth_radiation
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
-from ..truth.database_sea import DATABASE_SPECTRA, simulate_database_sea_segments
+from ..truth.database_sea import DATABASE_SPECTRA, sea_spectrum, simulate_database_sea_segments
 from ..truth.record import TruthData, TruthInterrupted
 from .base import DesignPoint, Progress, VesselError, check_group, json_particulars
 
@@ -80,12 +81,18 @@ class DatabaseVessel:
     display_length_unit = "m"
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
-                 name: str | None = None):
+                 name: str | None = None, strict: bool = False):
         if path is None and database is None:
             raise ValueError("DatabaseVessel needs a database file path or a VesselDatabase")
+        if not isinstance(strict, bool):
+            raise TypeError(f"strict must be True or False, got {strict!r}")
         self.path = Path(path) if path is not None else None
-        self._db = database
+        #: refuse a database with irregular frequencies instead of repairing it ([vessel] strict = true)
+        self.strict = strict
+        #: what the load repaired (:mod:`shipcast.hydro.irregular`); None until the database is loaded
+        self.repair: FrequencyRepair | None = None
         self.name = name or (database.name if database is not None else self.path.stem)
+        self._db = None if database is None else self._repaired(database)
         self._cummins = None
         #: σ (m, rad) of the filter's slow state per held DOF (``LOW_FREQUENCY_SIGMA``); None: no slow states
         #: (the wave-frequency model alone, for comparison: bench/s175_sway_roll_yaw.py --no-slow-states)
@@ -95,14 +102,38 @@ class DatabaseVessel:
 
     @property
     def database(self) -> VesselDatabase:
+        """The database, its irregular frequencies repaired (``repair``), or IrregularFrequencyError when
+        ``strict`` and it has some."""
         if self._db is None:
-            db = load_database(self.path)
-            self._db = db
+            self._db = self._repaired(load_database(self.path))
         return self._db
+
+    def _repaired(self, db: VesselDatabase) -> VesselDatabase:
+        db, self.repair = repaired_or_refused(db, strict=self.strict,
+                                              where=self.path.name if self.path is not None else db.name)
+        if self.repair.repaired:
+            LOG.warning("%s: %s", self.name, self.repair.summary_line())
+        return db
+
+    def check_repair_band(self, *, spectrum: str, hs_m: float, wm_rad_s: float, gamma: float) -> float:
+        """The share of the sea's energy over the frequencies the repair replaced (-); VesselError naming
+        ``vessel.file`` when it is ≥ ``WAVE_BAND_ENERGY``: the repair would change the motions scored."""
+        self.database  # noqa: B018 (loads and repairs)
+        if self.repair is None or not self.repair.repaired:
+            return 0.0
+        frac = self.repair.energy_fraction(sea_spectrum(spectrum, hs=hs_m, wm=wm_rad_s, gamma=gamma))
+        if frac >= WAVE_BAND_ENERGY:
+            raise VesselError("vessel.file", f"the irregular-frequency repair of {self.name} replaces data at "
+                                             f"{', '.join(f'{x:.3g}' for x in self.repair.removed_rad_s)} rad/s, where "
+                                             f"the sea carries {100 * frac:.2g} % of its energy (>= "
+                                             f"{100 * WAVE_BAND_ENERGY:g} %): the run would score motions made by the "
+                                             "repair; use a database solved with an irregular-frequency lid")
+        return frac
 
     def describe(self) -> dict:
         db = self.database
         out = {"name": self.name, "kind": "frequency-domain database (Cummins truth)", "groups": list(self.groups),
+               "irregular_frequencies": None if self.repair is None else self.repair.to_dict(),
                "fit_reports": [dict(r, key=list(k)) for k, r in self.fit_reports.items()],
                "particulars": json_particulars(db.main), "speeds_m_s": [float(v) for v in np.atleast_1d(db.velocities)],
                "n_frequencies": int(len(db.freqs)), "n_headings": int(len(db.headings)),
@@ -128,6 +159,8 @@ class DatabaseVessel:
         if s.sea_variant not in SEA_VARIANTS:
             raise VesselError("filter.sea_variant", f"unknown {s.sea_variant!r}")
         _check_report_options(self.name, design)
+        if s.spectrum in DATABASE_SPECTRA:
+            self.check_repair_band(spectrum=s.spectrum, hs_m=s.hs, wm_rad_s=s.wm, gamma=s.gamma)
         self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         if engine == "linear":
             return

@@ -64,12 +64,13 @@ def get_vessel(name: str) -> Vessel:
     return v
 
 
-def vessel_from_file(path: str | Path) -> Vessel:
-    """A :class:`DatabaseVessel` of the database file ``path`` (loaded when first used)."""
+def vessel_from_file(path: str | Path, *, strict: bool = False) -> Vessel:
+    """A :class:`DatabaseVessel` of the database file ``path`` (loaded when first used); ``strict``: refuse a
+    file with irregular frequencies instead of repairing them."""
     p = Path(path)
     if not p.is_file():
         raise VesselLookupError(f"{p}: vessel file not found")
-    key = f"file:{p.resolve()}"
+    key = f"file:{p.resolve()}" + (":strict" if strict else "")
     if key not in _CACHE:
-        _CACHE[key] = DatabaseVessel(p)
+        _CACHE[key] = DatabaseVessel(p, strict=strict)
     return _CACHE[key]

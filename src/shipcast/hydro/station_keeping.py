@@ -6,7 +6,9 @@ force RAOs do not vanish at low frequency, so a Cummins truth from rest drifts f
 bow-quartering JONSWAP Hs 5 m: sway mean 51 m and yaw mean −0.56 rad after 1200 s) while a filter model
 with forces fitted H(0) = 0 cannot follow it.  A real ship at zero speed is moored or on DP; the usual
 model in DP and mooring studies is a spring–damper on the horizontal DOFs with a natural period far
-above the wave periods (100–200 s), leaving the wave-frequency motions nearly free.  Both the Cummins truth
+above the wave periods (100–200 s), leaving the wave-frequency motions nearly free.  The defaults are a
+DP system's position loops as a DP engineer tunes them: bandwidth period 100 s in surge, sway and yaw and
+critical damping (ζ = 1).  Both the Cummins truth
 and the filter model are given the *same* matrices (:func:`with_station_keeping`), so they agree at low
 frequency.
 
@@ -17,9 +19,13 @@ For each DOF i of ``dofs`` (uncoupled, in the database's b axes about its refere
 
 with A at the database's lowest frequency (A(0) where the file gives it).  ``B_sk`` is added to the
 viscous damping Bv at every frequency and speed, ``C_sk`` to the restoring.  At a wave frequency ω the
-spring is (ω_n/ω)² of the inertia (0.7 % at 150 s and 0.5 rad/s) and the damper 2ζ ω_n/ω (12 % at
-ζ = 0.7): the wave-frequency sway and yaw change by < 1 % in amplitude and a few degrees in phase, and
-the truth and the filter carry the same change.  Pure math: no I/O.
+spring is (ω_n/ω)² of the inertia (1.6 % at 100 s and 0.5 rad/s) and the damper 2ζ ω_n/ω (25 % at ζ = 1),
+in quadrature with it: the wave-frequency sway and yaw change by ≈ (2ζω_n/ω)²/2 ≈ 3 % in amplitude and
+~14° in phase at 0.5 rad/s, less above, and the truth and the filter carry the same change.  (A real DP's
+wave filter keeps its thrust off the wave-frequency motion; this linear damper does not, which is the
+conservative side for the estimator: the model it is given is the truth's.)  The slow motion that the
+station keeping leaves (mean and slow-drift offsets from what the linear model does not carry) is the
+filter's slow states' (:mod:`shipcast.models.low_frequency`).  Pure math: no I/O.
 """
 
 from __future__ import annotations
@@ -47,8 +53,8 @@ class StationKeeping:
     """A mooring / DP system: natural ``period_s`` (s, > 0) and damping ratio ``damping`` (-, ≥ 0) of each
     held DOF in ``dofs`` (a subset of surge, sway, yaw)."""
 
-    period_s: float = 150.0
-    damping: float = 0.7
+    period_s: float = 100.0
+    damping: float = 1.0
     dofs: tuple[str, ...] = HORIZONTAL_DOFS
 
     def __post_init__(self):

@@ -35,16 +35,37 @@ from .base import DesignPoint, Progress, VesselError, check_group, json_particul
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["DatabaseVessel", "file_sha256"]
+__all__ = ["DatabaseVessel", "file_sha256", "low_frequency_sigma"]
 
 SEA_VARIANTS = (None, "peak-match", "listing")
-#: the station keeping ``"auto"`` gives a database vessel at zero speed (docs/validation_vessel.md, "Database
-#: vessels end to end"): a natural period far above the wave periods (150 s against 5-20 s), damping ratio 0.7
-DEFAULT_STATION_KEEPING = StationKeeping(period_s=150.0, damping=0.7)
-#: stationary σ (m, rad) of the filter model's slow state per held DOF (:mod:`shipcast.models.low_frequency`),
-#: correlation time the station keeping's period: a design allowance a few times the slow offsets measured
-#: on the S-175 (sway 0.37 m, yaw 0.013 rad mean over 200-1200 s on the default station keeping)
-LOW_FREQUENCY_SIGMA = {"surge": 1.0, "sway": 1.0, "yaw": 0.02}
+#: the station keeping ``"auto"`` gives a database vessel at zero speed: a DP system's position loops as a DP
+#: engineer tunes them, bandwidth period 100 s in surge, sway and yaw (ω_n = 0.063 rad/s, far below the waves'
+#: 0.3-1.5 rad/s) and critical damping (ζ = 1, no overshoot of a set-point change); the Cummins truth and the
+#: filter model carry the same matrices (:mod:`shipcast.hydro.station_keeping`)
+DEFAULT_STATION_KEEPING = StationKeeping(period_s=100.0, damping=1.0)
+#: stationary σ of the filter model's slow state per held DOF (:mod:`shipcast.models.low_frequency`,
+#: correlation time the station keeping's period): surge and sway ``LOW_FREQUENCY_SIGMA_LENGTH`` of the hull
+#: length (m per m), yaw ``LOW_FREQUENCY_SIGMA_YAW`` (rad): a DP footprint of a few metres and ~3°.  Why so
+#: wide: the truth's slow motion is forced by what the linear model lacks (the rigid body's and the added
+#: mass's quadratic velocity terms, whose mean and difference-frequency parts a P-D station keeping answers
+#: with an offset), and it grows with the sea: the supply vessel in JONSWAP Hs 3 m, φ 60° on the default
+#: holds sway 1-7 m mean with 1-6 m slow standard deviation and yaw 0.01-0.1 rad mean (ωp 0.9-0.6 rad/s,
+#: bench/vessel_station_keeping.py).  An allowance under the slow motion is what made the filter
+#: inconsistent (sway error/σ 1.87 with σ = 1 m at ωp 0.6 rad/s); well above it costs the estimate little
+#: (a measured position pins the slow state) and widens the prediction bounds (error/σ 0.94-1.00 and the
+#: 10-s sway prediction's error/bound 1.05 → 0.27 from σ = 5 m to 20 m at ωp 0.6 rad/s).
+LOW_FREQUENCY_SIGMA_LENGTH = 0.05
+LOW_FREQUENCY_SIGMA_YAW = 0.05
+
+
+def low_frequency_sigma(db: VesselDatabase) -> dict[str, float]:
+    """The filter's slow-state σ per held DOF for ``db`` (m, m, rad): ``LOW_FREQUENCY_SIGMA_LENGTH``·L for
+    surge and sway (L the hull length, :func:`~shipcast.models.database_model.hull_extent`), and
+    ``LOW_FREQUENCY_SIGMA_YAW`` for yaw (L = 20 m, so 1 m, when the database gives no length at all)."""
+    L = hull_extent(db)[0]
+    L = L if L > 0 else 20.0  # no length to be had (no Lpp and no waterplane): a 1-m allowance
+    return {"surge": LOW_FREQUENCY_SIGMA_LENGTH * L, "sway": LOW_FREQUENCY_SIGMA_LENGTH * L,
+            "yaw": LOW_FREQUENCY_SIGMA_YAW}
 
 
 def file_sha256(path: Path) -> str:
@@ -94,9 +115,10 @@ class DatabaseVessel:
         self.name = name or (database.name if database is not None else self.path.stem)
         self._db = None if database is None else self._repaired(database)
         self._cummins = None
-        #: σ (m, rad) of the filter's slow state per held DOF (``LOW_FREQUENCY_SIGMA``); None: no slow states
-        #: (the wave-frequency model alone, for comparison: bench/s175_sway_roll_yaw.py --no-slow-states)
-        self.low_frequency_sigma: dict[str, float] | None = dict(LOW_FREQUENCY_SIGMA)
+        #: σ (m, rad) of the filter's slow state per held DOF; "auto": :func:`low_frequency_sigma` of the
+        #: database; None: no slow states (the wave-frequency model alone, for comparison:
+        #: bench/s175_sway_roll_yaw.py --no-slow-states)
+        self.low_frequency_sigma: dict[str, float] | str | None = "auto"
         #: the fit report of every filter model built, by (group, speed, heading, hs, wm) (summary.json)
         self.fit_reports: dict[tuple, dict] = {}
 
@@ -237,8 +259,9 @@ class DatabaseVessel:
         except DatabaseModelError as exc:
             raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}") from None
         if sk is not None and self.low_frequency_sigma:  # the slow motion the station keeping leaves
-            model = with_low_frequency_states(model, tau_s=sk.period_s,
-                                              sigma={d: self.low_frequency_sigma[d] for d in sk.dofs})
+            sig = (low_frequency_sigma(self.database) if self.low_frequency_sigma == "auto"
+                   else self.low_frequency_sigma)
+            model = with_low_frequency_states(model, tau_s=sk.period_s, sigma={d: sig[d] for d in sk.dofs})
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
             report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),
             low_frequency=model.meta.get("low_frequency"))

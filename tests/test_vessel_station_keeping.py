@@ -120,7 +120,7 @@ def test_scenario_key_parses_and_reaches_the_truth_config():
 
 def test_auto_holds_sway_roll_yaw_not_the_s175_heave_pitch_nor_the_dd963():
     s175 = get_vessel("s175")
-    assert s175.station_keeping("sway-roll-yaw") == StationKeeping(150.0, 0.7)
+    assert s175.station_keeping("sway-roll-yaw") == StationKeeping(100.0, 1.0)  # DP bandwidth 100 s, critical damping
     assert s175.station_keeping("heave-pitch") is None  # heave and pitch have restoring: truth unchanged
     assert s175.station_keeping("sway-roll-yaw", setting="off") is None
     d = tomllib.loads((scenarios_dir() / "dd963_sry_ss5_model.toml").read_text())
@@ -137,10 +137,10 @@ def _raw_error(r, ch: str, t0: float) -> float:
 
 def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
     r = run_scenario(scenario_from_dict(_s175_sry("400s"), source="s175_sry.toml"))
-    assert r.meta["truth_info"]["station_keeping"]["period_s"] == 150.0
+    assert r.meta["truth_info"]["station_keeping"]["period_s"] == 100.0
     sel = r.t >= 100.0
     # held: no free drift (free hull: sway mean 51 m, yaw −0.56 rad after 1200 s); 5 m and 0.1 rad are ~10× what
-    # the 150-s station keeping leaves (0.37 m, 0.013 rad over 200-1200 s)
+    # a 150-s station keeping left (0.37 m, 0.013 rad over 200-1200 s), and the default is stiffer
     assert abs(r.series("truth", "sway")[sel].mean()) < 5.0 and abs(r.series("truth", "yaw")[sel].mean()) < 0.1
     est = r.scores["estimation"]
     raw = _raw_error(r, "roll", 100.0)  # 0.1 deg white noise: 0.00173 rad

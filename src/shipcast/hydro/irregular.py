@@ -11,9 +11,14 @@ Found (:func:`find_irregular_frequencies`), on the diagonal of A(ω) and B(ω) o
 * *negative damping*: B_ii(ω) < −``negative_tol``·max_ω |B_ii| (the energy radiated is ≥ 0);
 * *spikes*, at ω ≥ ``omega_min``: |X(ω_k) − m_k| > ``spike_tol``·max_ω |m| where m is the running median
   of X over ``window`` frequencies (7: a feature of ≤ 3 frequencies is gone from it, a smooth curve is left
-  as is, since the median of a monotone window is its centre).  The running median clips a smooth peak by
-  its curvature over the window: on the supply vessel's and the S-175's grids (0.05-0.6 rad/s apart above
-  1 rad/s) up to 0.089 and 0.085 of max (their B_66 peaks); ``spike_tol`` = 0.2 stays twice above that.
+  as is, since the median of a monotone window is its centre), and the point must stick out from *both*
+  neighbours, each by more than ``spike_tol`` of max (one neighbour at the ends).  The running median
+  clips a smooth peak by its curvature over the window: on the supply vessel's and the S-175's grids
+  (0.05-0.6 rad/s apart above 1 rad/s) up to 0.089 and 0.085 of max (their B_66 peaks), on a 12-frequency
+  box barge 0.51 (its pitch damping peak over 3 points); ``spike_tol`` = 0.2 stays twice above the ship
+  grids, and the two-sided test keeps a peak resolved by a few points, whose neighbour on one side is
+  near it, from being taken for a spike (a narrow feature of two frequencies is then found only when
+  one of them has negative damping).
   ``omega_min`` (:func:`lowest_irregular_frequency`) keeps the test off the low-frequency end, where a
   coarse grid puts real features (the heave and pitch added mass of the S-175 and the supply vessel turn
   over between 0.1 and 0.25 rad/s: 16-22 % of max against the running median) and where no irregular
@@ -187,7 +192,13 @@ def find_irregular_frequencies(freqs: np.ndarray, A: np.ndarray | None, B: np.nd
                 m = median_filter(d, size=(1, window), mode="nearest")
                 ref = np.maximum(np.abs(m).max(axis=1, keepdims=True), 1e-300)
                 r = (d - m) / ref
-                for k in np.flatnonzero((np.abs(r).max(axis=0) > spike_tol) & (freqs >= omega_min)):
+                jl = np.diff(d, axis=1, prepend=np.nan) / ref  # X_k − X_{k−1}
+                jr = -np.diff(d, axis=1, append=np.nan) / ref  # X_k − X_{k+1}
+                with np.errstate(invalid="ignore"):
+                    sticks = np.where(np.isnan(jl), np.abs(jr), np.where(np.isnan(jr), np.abs(jl),
+                                      np.where(jl * jr > 0, np.minimum(np.abs(jl), np.abs(jr)), 0.0)))
+                spike = (np.abs(r) > spike_tol) & (sticks > spike_tol)
+                for k in np.flatnonzero(spike.any(axis=0) & (freqs >= omega_min)):
                     if int(k) not in hits:
                         j = int(np.argmax(np.abs(r[:, k])))
                         hits[int(k)] = ("spike", float(r[j, k]))

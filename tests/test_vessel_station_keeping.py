@@ -10,6 +10,7 @@ Cummins truth drifts freely (S-175 sway mean 51 m after 1200 s) and the filter's
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import tomllib
 
 import numpy as np
@@ -218,3 +219,55 @@ def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s1
         np.testing.assert_array_equal(rad.freq_response(np.array([0.5])), ref.freq_response(np.array([0.5])))
     next(tmp_path.glob("*.npz")).write_bytes(b"not an npz")  # an unreadable entry is refitted, not trusted
     np.testing.assert_array_equal(cached().A_r, ref.A_r)
+
+
+# ---------------------------------------------------------------------------------------------- supply vessel
+def _supply_sry(wm: str) -> dict:
+    """The MSS supply vessel (tests/data/supply.mat, MIT, tests/data/LICENSE-MSS.txt) at zero speed on the default
+    station keeping, sway-roll-yaw, JONSWAP Hs 3 m, report heading 60°, 1500 s scored after 300 s."""
+    d = _s175_sry("1500s")
+    del d["vessel"]["name"]
+    d["vessel"]["file"] = str(Path(__file__).parent / "data" / "supply.mat")
+    d["truth"]["sea"].update(hs="3m", wm=wm, heading="60deg", spreading=0)
+    d["scoring"]["skip"] = "300s"
+    return d
+
+
+def test_supply_vessel_held_and_consistent_in_every_dof():
+    """error/σ within the issue's [0.8, 1.25] in sway, roll and yaw (measured 0.92 / 1.01 / 0.89 at ωp 0.6 rad/s,
+    0.92 / 0.97 / 0.89 at 0.75).  Sampling: 1200 scored s with a ~5-s error correlation, ~240 independent samples,
+    a standard error of the RMS of ~1/√480 ≈ 5 %, so the band is ≥ 2 SE from each figure.  At the roll resonance
+    (ωp 0.6 rad/s) the slow sway is largest (mean 6.7 m, slow std 5.5 m on the default)."""
+    r = run_scenario(scenario_from_dict(_supply_sry("0.6rad/s"), source="supply.toml"))
+    assert r.meta["truth_info"]["station_keeping"] == {"period_s": 100.0, "damping": 1.0,
+                                                        "dofs": ["surge", "sway", "yaw"]}
+    for dof, e in r.scores["estimation"].items():
+        assert 0.8 <= e["ratio"] <= 1.25, (dof, e)
+    sel = r.t >= 300.0
+    assert abs(r.series("truth", "sway")[sel]).max() < 82.8  # held within a hull length
+
+
+def test_supply_vessel_inconsistency_was_the_slow_state_allowance():
+    """The cause, on one record: the former 150-s, ζ 0.7 station keeping at ωp 0.6 rad/s leaves sway 15 m mean and
+    12.5 m slow std; the former 1-m allowance lies far under it (sway error/σ 1.87 measured), the allowance from the
+    hull length (4.1 m) does not (0.93 measured).  Bounds as above (5 % SE)."""
+    from shipcast.testbench.scenario import vessel_object
+
+    d = _supply_sry("0.6rad/s")
+    d["truth"]["station_keeping"] = {"period": "150s", "damping": 0.7}
+    scn = scenario_from_dict(d, source="supply.toml")
+    r = run_scenario(scn)
+    assert 0.8 <= r.scores["estimation"]["sway"]["ratio"] <= 1.25, r.scores["estimation"]
+    v = vessel_object(scn)
+    try:
+        v.low_frequency_sigma = {"surge": 1.0, "sway": 1.0, "yaw": 0.02}
+        old = run_scenario(scn, truth=r.truth_data)
+    finally:
+        v.low_frequency_sigma = "auto"
+    assert old.scores["estimation"]["sway"]["ratio"] > 1.5, old.scores["estimation"]
+
+
+def test_supply_vessel_consistent_off_resonance():
+    r = run_scenario(scenario_from_dict(_supply_sry("0.75rad/s"), source="supply.toml"))
+    for dof, e in r.scores["estimation"].items():
+        assert 0.8 <= e["ratio"] <= 1.25, (dof, e)

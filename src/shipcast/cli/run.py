@@ -79,6 +79,8 @@ def _table(result) -> str:
     lines = [f"scenario {result.scenario.name}" + (f": {desc}" if desc else "")]
     if result.partial:
         lines.append(f"PARTIAL RESULT: {result.partial_reason}")
+    for f in result.meta.get("motion_check") or ():
+        lines.append(f"IMPLAUSIBLE TRUTH: {f['message']}")
     if not dofs:
         return "\n".join(lines)
     hdr = ["", "est err/σ"] + [f"pred {h} err/bound" for h in s.get("prediction", {})] + ["horizon 25 % (s)"]

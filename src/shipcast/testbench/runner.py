@@ -42,6 +42,7 @@ import numpy as np
 from ..estimation import design_discrete, simulate_sampled
 from ..truth.record import TruthData, TruthInterrupted
 from ..vessel import VesselError
+from ..vessel.motion_check import check_motions
 from . import scores as sc
 from .estimators import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
 from .pipeline import Pipeline, write_truth
@@ -259,6 +260,7 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
         timings["predict_score_s"] = time.perf_counter() - t0
         result.truth_data = first
         _finish(result, sink)
+        _motion_check(result, vessel)
     except TruthInterrupted as exc:  # Ctrl-C inside the truth: keep what was simulated
         td = getattr(exc, "truth_data", None)
         result.partial = True
@@ -289,6 +291,18 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     result.meta["real_time_factor"] = scn.truth.duration_s / timings["total_s"]
     result.meta["segments"] = pipe.segments if pipe is not None else 0
     return result
+
+
+def _motion_check(result: Result, vessel) -> None:
+    """The truth's plausibility for its sea (:func:`shipcast.vessel.motion_check.check_motions`) into
+    ``meta["motion_check"]`` (a list of flags, empty when plausible), each flag also a warning."""
+    pose = lambda n: result.store.get(SeriesKey("truth_aux", n))  # noqa: E731
+    flags = check_motions(t=result.t, roll=result.series("truth", "roll"), heave=result.series("truth", "heave"),
+                          horizontal=pose("pose.pos"), horizontal_t=pose("pose.t"), hs_m=result.scenario.truth.sea.hs_m,
+                          length_m=getattr(vessel, "length_m", None))
+    result.meta["motion_check"] = [f.to_dict() for f in flags]
+    for f in flags:
+        LOG.warning("%s: implausible truth: %s", result.scenario.name, f.message)
 
 
 def _finish(result: Result, sink: SeriesSink) -> int:

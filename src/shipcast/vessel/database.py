@@ -137,6 +137,12 @@ class DatabaseVessel:
             LOG.warning("%s: %s", self.name, self.repair.summary_line())
         return db
 
+    @property
+    def length_m(self) -> float | None:
+        """The hull length (m, :func:`~shipcast.models.database_model.hull_extent`); None when unknown."""
+        L = hull_extent(self.database)[0]
+        return L if L > 0 else None
+
     def check_repair_band(self, *, spectrum: str, hs_m: float, wm_rad_s: float, gamma: float) -> float:
         """The share of the sea's energy over the frequencies the repair replaced (-); VesselError naming
         ``vessel.file`` when it is ≥ ``WAVE_BAND_ENERGY``: the repair would change the motions scored."""

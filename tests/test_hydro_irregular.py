@@ -164,3 +164,29 @@ def test_scenario_strict_key_reaches_the_vessel(tmp_path):
     d["vessel"]["strict"] = "yes"
     with pytest.raises(ScenarioError, match=r"\[vessel\] strict: expected true or false, got 'yes'"):
         scenario_from_dict(d)
+
+
+def test_the_vessel_warns_in_one_line_at_load(supply, caplog):
+    with caplog.at_level("WARNING", logger="shipcast.vessel.database"):
+        v = DatabaseVessel(database=_inject(supply, INJECTED), name="fpso-like")
+    recs = [r for r in caplog.records if r.name == "shipcast.vessel.database"]
+    assert len(recs) == 1 and "\n" not in recs[0].getMessage()
+    assert recs[0].getMessage().startswith("fpso-like: irregular frequencies repaired (removed and interpolated): "
+                                           "2 frequencies 1.57, 2.09 rad/s")
+    assert v.describe()["irregular_frequencies"]["method"] == "remove"
+
+
+def test_info_plots_draw_raos_and_coefficients(tmp_path, capsys):
+    assert main(["vessel", "info", str(SUPPLY), "--plots", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
+        "added_mass_damping_123.png", "added_mass_damping_456.png", "rao_123.png", "rao_456.png"]
+    assert main(["vessel", "info", str(SUPPLY), "--json"]) == 0
+    import json
+
+    s = json.loads(capsys.readouterr().out)["seakeeping"]
+    # GM_T of the file's own particulars (main.GM_T = 2.144 m) from C44 / (m g)
+    assert s["GM_T_m"] == pytest.approx(2.144, rel=2e-3)
+    # roll: the lightly damped resonance of the gate (ω_n 0.603 rad/s, ζ 0.0755 with the .mat's Bv)
+    assert s["natural"]["roll"]["omega_n_rad_s"] == pytest.approx(0.6029, rel=1e-3)
+    assert s["natural"]["roll"]["period_s"] == pytest.approx(2 * math.pi / 0.6029, rel=1e-3)
+    assert 0.07 < s["natural"]["roll"]["zeta"] < 0.08 and s["natural"]["heave"]["zeta"] > 0.1

@@ -1,6 +1,15 @@
 """``shipcast vessel info FILE`` and ``shipcast vessel validate FILE [--speed 0] [--headings 90,135,180] [--json]``.
 
-``info`` prints a database's particulars and axes.  ``validate`` runs regular-wave sweeps in
+``info`` prints a database's particulars and axes, GM_T and GM_L, the natural periods and damping ratios of
+heave, roll and pitch (``shipcast.hydro.seakeeping``) and what was repaired; ``--plots DIR`` draws the RAOs
+(amplitude and phase against ω, by heading) and the added-mass and damping curves.
+
+Both commands repair a database's irregular frequencies first (``shipcast.hydro.irregular``: negative
+damping and narrow spikes of A and B, removed and interpolated or cut above with the β/ω³ tail) and print
+what they repaired as a table (``irregular_frequencies`` in the JSON); ``--strict`` refuses such a file in
+one line (exit 2), as ``[vessel] strict = true`` does for a run.
+
+``validate`` runs regular-wave sweeps in
 the MuJoCo Cummins truth (``shipcast.truth.cummins``) and compares the steady-state response
 (a) with the frequency-domain solution of the same database,
 [−ω²(MRB + A(ω)) + iω(B(ω) + Bv) + C]⁻¹F(ω) (``td_vs_fd``), and (b) that frequency-domain

@@ -180,6 +180,7 @@ def test_info_plots_draw_raos_and_coefficients(tmp_path, capsys):
     assert main(["vessel", "info", str(SUPPLY), "--plots", str(tmp_path / "figs")]) == 0
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
         "added_mass_damping_123.png", "added_mass_damping_456.png", "rao_123.png", "rao_456.png"]
+    capsys.readouterr()
     assert main(["vessel", "info", str(SUPPLY), "--json"]) == 0
     import json
 

@@ -86,7 +86,8 @@ def run_case(work: Path, **kw) -> dict:
     t = a["t"]
     sel = t >= SKIP_S
     dt = float(t[1] - t[0])
-    res = {"estimation": s["scores"]["estimation"], "motion_check": s.get("motion_check"), "truth": {}}
+    res = {"estimation": s["scores"]["estimation"], "motion_check": s["meta"].get("motion_check"), "truth": {},
+           "fit_reports": s["meta"].get("vessel", {}).get("fit_reports")}
     for c in GROUPS[kw["group"]]:
         x = a[f"truth.{c}"]
         lf = slow_part(x[sel], dt)

@@ -19,7 +19,7 @@ import pytest
 from shipcast.cli import main
 from shipcast.hydro import load_database, write_mss_mat
 from shipcast.hydro.irregular import (IrregularFrequencyError, find_irregular_frequencies, lowest_irregular_frequency,
-                                      repair_irregular_frequencies, repaired_or_refused)
+                                      repair_irregular_frequencies, repaired_or_refused, with_injected_spikes)
 from shipcast.hydro.radiation import DampingDataError, build_radiation_model, check_damping
 from shipcast.paths import model_file
 from shipcast.truth.database_sea import sea_spectrum
@@ -35,14 +35,8 @@ def supply():
 
 
 def _inject(db, spikes):
-    """``db`` with irregular frequencies injected: ``spikes`` [(ω rad/s, entry 'A'/'B', dof, factor of max|X_ii|)]
-    added to X_ii at the data frequency nearest ω (also in the coupled entries, as a BEM solve would have them)."""
-    A, B = np.array(db.added_mass), np.array(db.damping)
-    for w, which, i, f in spikes:
-        k = int(np.argmin(np.abs(db.freqs - w)))
-        X = A if which == "A" else B
-        X[:, k, i, i] += f * np.abs(X[:, :, i, i]).max()
-    return dataclasses.replace(db, added_mass=A, damping=B)
+    """``db`` with irregular frequencies injected (``with_injected_spikes``)."""
+    return with_injected_spikes(db, spikes)
 
 
 INJECTED = [(2.094, "B", 1, -1.0), (1.571, "A", 2, 0.4), (1.571, "B", 3, 0.6)]

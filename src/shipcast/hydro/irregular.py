@@ -58,7 +58,8 @@ from scipy.ndimage import median_filter
 from .database import DOFS, VesselDatabase, VesselDataError
 
 __all__ = ["IrregularFrequency", "FrequencyRepair", "find_irregular_frequencies", "repair_irregular_frequencies",
-           "IrregularFrequencyError", "WAVE_BAND_ENERGY", "lowest_irregular_frequency", "repaired_or_refused"]
+           "IrregularFrequencyError", "WAVE_BAND_ENERGY", "lowest_irregular_frequency", "repaired_or_refused",
+           "with_injected_spikes"]
 
 #: the share of the sea's energy (m0) over the repaired intervals above which a repair is refused
 WAVE_BAND_ENERGY = 0.01
@@ -281,3 +282,17 @@ def repaired_or_refused(db: VesselDatabase, *, strict: bool = False, where: str 
             f"{_fmt(sorted({f.omega_rad_s for f in found}))} rad/s in {', '.join(sorted({f.entry for f in found}))}; "
             "strict refuses them (without it they are repaired)")
     return db, FrequencyRepair(method="none")
+
+
+def with_injected_spikes(db: VesselDatabase, spikes) -> VesselDatabase:
+    """``db`` with synthetic irregular frequencies, for checks of the repair (a lid-less panel code's kind):
+    ``spikes`` [(ω rad/s, "A" or "B", dof index 0..5, factor)] adds factor·max_ω|X_ii| to X_ii at the data
+    frequency nearest ω, at every speed (a negative factor on B makes a negative damping)."""
+    A, B = np.array(db.added_mass, dtype=float), np.array(db.damping, dtype=float)
+    for w, which, i, f in spikes:
+        if which not in ("A", "B") or not (0 <= int(i) < 6):
+            raise ValueError(f"a spike is (omega, 'A' or 'B', dof 0..5, factor), got {(w, which, i, f)!r}")
+        k = int(np.argmin(np.abs(db.freqs - w)))
+        X = A if which == "A" else B
+        X[:, k, i, i] += f * np.abs(X[:, :, i, i]).max()
+    return replace(db, added_mass=A, damping=B, notes=db.notes + (f"synthetic irregular frequencies: {list(spikes)}",))

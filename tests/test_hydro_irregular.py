@@ -55,7 +55,9 @@ def test_lowest_irregular_frequency_is_below_the_beam_bound(supply):
     assert lowest_irregular_frequency(supply) == pytest.approx(0.8 * math.sqrt(9.81 * math.pi / 19.2), rel=1e-6)
 
 
-def test_injected_spikes_and_negative_damping_are_found_and_removed(supply):
+@pytest.mark.parametrize("path", [SUPPLY, model_file("s175", "s175.mat")])
+def test_injected_spikes_and_negative_damping_are_found_and_removed(path):
+    supply = load_database(path)  # the S-175 has five speeds: the injection and the repair act on each
     bad = _inject(supply, INJECTED)
     assert check_damping(bad.freqs, bad.damping[0])[0]  # today's check refuses it
     with pytest.raises(DampingDataError, match=r"B_22 \(sway\) < 0 at ω = 2.09"):
@@ -66,7 +68,10 @@ def test_injected_spikes_and_negative_damping_are_found_and_removed(supply):
     fixed, rep = repair_irregular_frequencies(bad)
     assert rep.method == "remove" and rep.removed_rad_s == pytest.approx([1.5707963, 2.094395], rel=1e-6)
     assert fixed.freqs.size == supply.freqs.size - 2 and fixed.force_rao.shape[2] == fixed.freqs.size
-    np.testing.assert_allclose(rep.intervals, [(1.3962634, 1.7951958), (1.7951958, 2.513274)], rtol=1e-6)
+    w = supply.freqs  # the kept neighbours of 1.571 and 2.094 rad/s
+    k1, k2 = int(np.argmin(np.abs(w - 1.571))), int(np.argmin(np.abs(w - 2.094)))
+    assert k2 == k1 + 2
+    np.testing.assert_allclose(rep.intervals, [(w[k1 - 1], w[k1 + 1]), (w[k2 - 1], w[k2 + 1])], rtol=1e-12)
     # the repaired data are the clean data at every kept frequency, and pass the radiation check
     keep = np.isin(supply.freqs, fixed.freqs)
     np.testing.assert_array_equal(fixed.added_mass, supply.added_mass[:, keep])

@@ -20,7 +20,8 @@ from shipcast.cli import main
 from shipcast.hydro import load_database, write_mss_mat
 from shipcast.hydro.irregular import (IrregularFrequencyError, find_irregular_frequencies, lowest_irregular_frequency,
                                       repair_irregular_frequencies, repaired_or_refused, with_injected_spikes)
-from shipcast.hydro.radiation import DampingDataError, build_radiation_model, check_damping
+from shipcast.hydro.radiation import (DampingDataError, added_mass_infinity, build_radiation_model, check_damping,
+                                       retardation)
 from shipcast.paths import model_file
 from shipcast.truth.database_sea import sea_spectrum
 from shipcast.vessel import VesselError
@@ -190,3 +191,24 @@ def test_info_plots_draw_raos_and_coefficients(tmp_path, capsys):
     assert s["natural"]["roll"]["omega_n_rad_s"] == pytest.approx(0.6029, rel=1e-3)
     assert s["natural"]["roll"]["period_s"] == pytest.approx(2 * math.pi / 0.6029, rel=1e-3)
     assert 0.07 < s["natural"]["roll"]["zeta"] < 0.08 and s["natural"]["heave"]["zeta"] > 0.1
+
+
+def test_repair_restores_the_kramers_kronig_consistency(supply):
+    """Ogilvie's A∞(ω) = A(ω) + (1/ω)∫K sin ωt dt is one constant for data that satisfy Kramers–Kronig; its
+    spread over 0.5-2.6 rad/s (relative to its mean) measures the inconsistency.  Measured: clean 0.018 / 0.062 /
+    0.003 (sway, heave, roll: the BEM's own), injected 0.73 / 0.84 / 0.16, repaired 0.026 / 0.066 / 0.005.  The
+    bounds: the injection must raise it 5-fold (it does 13-50-fold) and the repair bring it back within 1.5x
+    the clean data's + 0.01 (linear interpolation over the removed frequencies, the K(t) it gives is smooth)."""
+    t = np.arange(0.0, 60.0 + 1e-9, 0.05)
+
+    def spread(d):
+        w = d.freqs
+        a = added_mass_infinity(w, d.added_mass[0], retardation(w, d.damping[0], t=t), t)
+        sel = (w >= 0.5) & (w <= 2.6)
+        return np.array([(a[sel, i, i].max() - a[sel, i, i].min()) / abs(a[sel, i, i].mean()) for i in (1, 2, 3)])
+
+    bad = _inject(supply, INJECTED)
+    fixed, _ = repair_irregular_frequencies(bad)
+    clean, before, after = spread(supply), spread(bad), spread(fixed)
+    assert np.all(before > 5 * clean), (clean, before)
+    assert np.all(after < 1.5 * clean + 0.01), (clean, after)

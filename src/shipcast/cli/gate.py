@@ -3,7 +3,8 @@
 ``shipcast gate SCENARIO... [--estimator KIND] [--junit FILE]`` runs each scenario (its truth, the
 estimator, the scores) and checks the scenario's ``[gates]`` table: one line per gate with the measured
 value, the bound and PASS or FAIL.  Exit status 0 when every gate passes, 1 when any fails, 2 for bad
-input (a scenario without a ``[gates]`` table, a malformed table, a bad estimator).  ``--junit FILE``
+input (a scenario without a ``[gates]`` table, a malformed table, a bad estimator) and for a run that could
+not be gated (an estimator that exits, raises, hangs or returns invalid output: a JUnit ``<error>``).  ``--junit FILE``
 writes JUnit XML, one testcase per gate, so a CI system shows each gate as a test.
 """
 
@@ -27,6 +28,7 @@ def register(subparsers) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from ..estimation.plugin_guard import printable
     from ..io.junit import write_junit
     from ..testbench.gates import gate_result, parse_gates
     from ..testbench.runner import run_scenario
@@ -48,18 +50,24 @@ def main(args: argparse.Namespace) -> int:
         folder = Path(args.junit).resolve().parent
         if Path(args.junit).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
             raise ValueError(f"--junit: {args.junit}: not a writable file path (its folder must exist and be writable)")
-    reports = []
+    reports, errors = [], {}
     for scn, spec in scns:
-        r = run_scenario(scn, engine=args.engine, estimator=args.estimator,
-                         estimator_params=dict(scn.estimator.params) if args.estimator else None)
+        try:  # a run that cannot be gated (a plugin that exits, raises, hangs or returns nonsense) is an error
+            r = run_scenario(scn, engine=args.engine, estimator=args.estimator,
+                             estimator_params=dict(scn.estimator.params) if args.estimator else None)
+        except Exception as exc:  # noqa: BLE001 - recorded as the run's JUnit <error>, exit status 2
+            suite = f"{scn.name}/{args.estimator or scn.estimator.kind}"
+            errors[suite] = printable(f"{type(exc).__name__}: {exc}" if not isinstance(exc, ValueError) else exc)
+            print(f"{printable(suite)}: ERROR {errors[suite]}", file=sys.stderr)
+            continue
         rep = gate_result(spec, r)
         reports.append(rep)
-        print(f"{rep.suite}:")
+        print(f"{printable(rep.suite)}:")
         for line in rep.lines():
-            print(f"  {line}")
+            print(f"  {printable(line)}")
     if args.junit:
-        write_junit(args.junit, reports)
+        write_junit(args.junit, reports, errors=errors)
     n_fail = sum(len(r.failed) for r in reports)
     n = sum(len(r.results) for r in reports)
-    print(f"{n - n_fail} passed, {n_fail} failed", file=sys.stderr)
-    return 1 if n_fail else 0
+    print(f"{n - n_fail} passed, {n_fail} failed, {len(errors)} errors", file=sys.stderr)
+    return 2 if errors else 1 if n_fail else 0

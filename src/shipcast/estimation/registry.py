@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+from .plugin_guard import GuardedEstimator, guarded_call, printable
 from .protocol import EstimatorError, load_estimator
 
 __all__ = ["BUILTINS", "register", "load", "import_file_module"]
@@ -100,19 +101,38 @@ def import_file_module(path: str | Path):
         raise EstimatorError(f"estimator file {str(path)!r}: not an importable Python file")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[mod_name] = mod
-    try:
-        spec.loader.exec_module(mod)
-    except Exception as exc:  # noqa: BLE001 - any failure inside a plugin file is the plugin's
+
+    def execute() -> None:
+        try:
+            spec.loader.exec_module(mod)
+        except Exception as exc:  # noqa: BLE001 - any failure inside a plugin file is the plugin's
+            raise EstimatorError(f"estimator file {str(path)!r} cannot be imported: {type(exc).__name__}: "
+                                 f"{printable(exc)}") from None
+
+    try:  # an exit or a hang at import time too
+        guarded_call(str(path), "import of the file", execute)
+    except BaseException:
         del sys.modules[mod_name]
-        raise EstimatorError(f"estimator file {str(path)!r} cannot be imported: {type(exc).__name__}: {exc}") from None
+        raise
     return mod
 
 
 def load(spec: str, params: Mapping[str, Any] | None = None):
     """An estimator instance from a registered name, ``"module:Class"`` or ``"file.py:Class"``,
-    constructed with ``params``; every failure is one :class:`EstimatorError` line naming ``spec``."""
+    constructed with ``params``; every failure is one :class:`EstimatorError` line naming ``spec``.
+
+    A plugin (an import path or a file, not a registered name) is imported and constructed behind
+    :func:`shipcast.estimation.plugin_guard.guarded_call` and returned as a
+    :class:`~shipcast.estimation.plugin_guard.GuardedEstimator`: its exits, exceptions, hangs, prints and
+    invalid outputs become :class:`EstimatorError` lines."""
     if not isinstance(spec, str) or not spec:
         raise EstimatorError(f"estimator spec must be a non-empty string, got {spec!r}")
+    if spec in BUILTINS:
+        return load_estimator(spec, params, builtins=BUILTINS)
+    return GuardedEstimator(guarded_call(spec, "loading", _load_plugin, spec, params), name=spec)
+
+
+def _load_plugin(spec: str, params: Mapping[str, Any] | None):
     path, sep, attr = spec.rpartition(":")
     if sep and path.endswith(".py"):
         mod = import_file_module(path)

@@ -16,7 +16,7 @@ keeps no array of the record's length:
 * for a deck point, the landing-window flag issued at each sample at each σ margin (internal series);
 * the forecast issued at one sample (the prediction fan), with its own horizons.
 
-Every output is checked: shape, and NaN after ``ready_after_s`` in an output the estimator says it
+Every output is checked: shape, a negative σ, and NaN after ``ready_after_s`` in an output the estimator says it
 estimates — an :class:`~shipcast.estimation.protocol.EstimatorError` naming the estimator and the sample
 time.  An exception inside the estimator becomes the same error.  A ``KeyboardInterrupt`` propagates after
 the last complete block was written (``Driver.done`` samples).
@@ -197,7 +197,7 @@ class Driver:
         except Exception as exc:  # noqa: BLE001 - an estimator's failure is reported as the estimator's
             raise _err(name, t[cur - i0], f"raised {type(exc).__name__}: {exc}") from exc
 
-    def _check(self, i0, t, mean, sig, pm):
+    def _check(self, i0, t, mean, sig, pm, ps=None):
         name, k, H = self.info.name, len(self.outputs), self.H
         if mean.shape != (len(mean), k):
             raise _err(name, t[0], f"estimate of shape {mean.shape[1:]}, expected ({k},) for outputs {self.outputs}")
@@ -205,6 +205,10 @@ class Driver:
             raise _err(name, t[0], f"forecast of shape {pm.shape[1:]}, expected ({H}, {k})")
         if sig is not None and sig.shape != mean.shape:
             raise _err(name, t[0], f"sigma of shape {sig.shape[1:]}, expected ({k},)")
+        for what, s in (("sigma", sig), ("forecast sigma", ps)):
+            neg = None if s is None else (s < 0).reshape(len(s), -1).any(axis=1)
+            if neg is not None and neg.any():
+                raise _err(name, t[int(np.argmax(neg))], f"negative {what}: a σ must be ≥ 0")
         lo = int(np.searchsorted(t, self.info.ready_after_s, side="left"))
         if lo < len(mean):
             m = self.est_mask
@@ -217,7 +221,7 @@ class Driver:
         t0 = time.perf_counter()
         mean, sig, pm, ps, extras, cov = self._run_estimator(i0, t, Z)
         self.cost_s += time.perf_counter() - t0
-        self._check(i0, t, mean, sig, pm)
+        self._check(i0, t, mean, sig, pm, ps)
         n, k = len(mean), len(self.outputs)
         if self._derived:
             mean, pm = mean.copy(), pm.copy()

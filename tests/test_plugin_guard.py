@@ -169,9 +169,9 @@ def test_exit_at_import_is_an_error(tmp_path):
 
 # --------------------------------------------------------------------------------------------- run
 @pytest.mark.parametrize("cls, match", [
-    ("Exits", r"update\(\) called sys.exit\(0\)"),
+    ("Exits", r"update\(\) at t = 0 s called sys.exit\(0\)"),
     ("Raises", r"raised RuntimeError: boom\\x1b\[31m in the plugin"),
-    ("Hangs", r"update\(\) did not return within 1 s"),
+    ("Hangs", r"update\(\) at t = 0 s did not return within 1 s"),
     ("NegativeSigma", r"sigma -1: a σ must be ≥ 0"),
     ("StartNone", r"start\(\) returned NoneType, expected an EstimatorInfo"),
     ("WrongShape", r"estimate of shape \(4,\), expected \(3,\)"),

@@ -88,10 +88,8 @@ def test_hash_covers_the_vessel_data_content_and_the_version(tmp_path, monkeypat
     assert sw.case_hash(scn, estimator="report-kf") == h0  # same content elsewhere: same hash
     with open(models / "dd963" / "dd963.toml", "a") as fh:
         fh.write("\n# edited\n")
-    sw._file_sha256.cache_clear()
     assert sw.case_hash(scn, estimator="report-kf") != h0
     monkeypatch.delenv("SHIPCAST_MODELS")
-    sw._file_sha256.cache_clear()
     monkeypatch.setattr(sw, "shipcast_version", lambda: "9.9.9")
     assert sw.case_hash(scn, estimator="report-kf") != h0
 

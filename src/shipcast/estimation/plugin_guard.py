@@ -93,10 +93,13 @@ def _alarm(timeout_s: float) -> Iterator[None]:
             signal.setitimer(signal.ITIMER_REAL, max(outer - (time.monotonic() - t0), 1e-3))
 
 
-def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s: float | None = None, **kwargs):
+def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s: float | None = None,
+                 exceptions: bool = True, **kwargs):
     """``fn(*args, **kwargs)`` as plugin code: stdout sent to stderr, and an exit, an exception or a run
     past ``timeout_s`` (s; None: :func:`plugin_timeout_s`) raised as one :class:`EstimatorError`
-    ``"estimator NAME: WHAT ..."``.  An :class:`EstimatorError` and ``KeyboardInterrupt`` pass unchanged."""
+    ``"estimator NAME: WHAT ..."``.  An :class:`EstimatorError` and ``KeyboardInterrupt`` pass unchanged, and
+    so does an ``Exception`` when ``exceptions`` is False (the caller reports those itself, as the
+    testbench's driver does with the sample time)."""
     limit = plugin_timeout_s() if timeout_s is None else timeout_s
     saved = sys.stdout
     sys.stdout = sys.stderr
@@ -105,16 +108,26 @@ def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s:
             return fn(*args, **kwargs)
     except (KeyboardInterrupt, EstimatorError):
         raise
+    except Exception:
+        if not exceptions:
+            raise
+        raise_as_error(name, what)
     except _PluginTimeout:
         raise EstimatorError(f"estimator {printable(name)!r}: {what} did not return within {limit:g} s "
                              f"(a hang? {TIMEOUT_ENV} sets the limit)") from None
     except SystemExit as exc:
         raise EstimatorError(f"estimator {printable(name)!r}: {what} called sys.exit({printable(exc.code)})") from None
-    except BaseException as exc:  # noqa: BLE001 - whatever a plugin raises is the plugin's error
-        raise EstimatorError(f"estimator {printable(name)!r}: {what} raised {type(exc).__name__}: "
-                             f"{printable(exc)}") from None
+    except BaseException:  # noqa: BLE001 - whatever a plugin raises is the plugin's error
+        raise_as_error(name, what)
     finally:
         sys.stdout = saved
+
+
+def raise_as_error(name: str, what: str) -> None:
+    """Raise the exception being handled as one :class:`EstimatorError` line naming the plugin."""
+    exc = sys.exc_info()[1]
+    raise EstimatorError(f"estimator {printable(name)!r}: {what} raised {type(exc).__name__}: "
+                         f"{printable(exc)}") from None
 
 
 def _sigma_ok(name: str, what: str, sigma, shape: tuple[int, ...]) -> None:
@@ -148,7 +161,8 @@ class GuardedEstimator:
         return getattr(self._est, attr)
 
     def _call(self, what: str, fn, *args):
-        return guarded_call(self._name, what, fn, *args)
+        # an ordinary exception passes on to the driver, which names the estimator and the sample time
+        return guarded_call(self._name, what, fn, *args, exceptions=what == "start()")
 
     def start(self, ctx, *, rng: np.random.Generator) -> EstimatorInfo:
         info = self._call("start()", lambda: self._est.start(ctx, rng=rng))
@@ -159,7 +173,7 @@ class GuardedEstimator:
         return info
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
-        e = self._call("update()", self._est.update, t_s, z)
+        e = self._call(f"update() at t = {t_s:.6g} s", self._est.update, t_s, z)
         if not isinstance(e, Estimate):
             raise EstimatorError(f"estimator {printable(self._name)!r}: update() at t = {t_s:.6g} s returned "
                                  f"{printable(type(e).__name__)}, expected an Estimate")

@@ -30,6 +30,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..estimation.plugin_guard import printable
 from ..estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
 from .series import SeriesKey
 from .sink import SeriesSink
@@ -44,7 +45,7 @@ def deck_flag_key(margin: float) -> str:
 
 
 def _err(name, t, what):
-    return EstimatorError(f"estimator {name!r}: {what} at t = {t:.6g} s")
+    return EstimatorError(printable(f"estimator {name!r}: {what} at t = {t:.6g} s", limit=1000))
 
 
 

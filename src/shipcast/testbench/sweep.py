@@ -26,7 +26,13 @@ Each case is the base scenario's TOML with the axis values and the overrides wri
 estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.scenario_from_dict`,
 so a case is validated exactly like a scenario file.  Its :func:`case_hash` covers the resolved scenario,
 the vessel's description (with the content hash of the data file it reads), the estimator's identity and
-version and shipcast's version: the key by which a sweep resumes.
+version (for a plugin, the hash of its source files: :mod:`shipcast.testbench.case_identity`) and
+shipcast's version: the key by which a sweep resumes.
+
+Before any case is built the size is checked: the product of the axes' lengths (and each range's length)
+must not exceed ``max_cases`` (:data:`MAX_CASES` unless the caller allows more).  Two values of one axis
+that are the same quantity written twice (``5.1444444m/s`` and ``10kn``; ``-350deg`` and ``10deg``) are
+refused, and seeds are integers in [0, 2**63 − 1].
 
 Every problem is a :class:`SweepError` (a :class:`shipcast.conventions.ShipcastError`) naming the file,
 the key and the value.
@@ -35,9 +41,7 @@ the key and the value.
 from __future__ import annotations
 
 import copy
-import functools
 import hashlib
-import importlib.metadata as md
 import json
 import math
 import re
@@ -51,11 +55,12 @@ from shipcast.conventions import ShipcastError
 
 from shipcast.estimation.registry import BUILTINS
 
+from .case_identity import estimator_version, shipcast_version
 from .estimators import resolve_vessel
 from .scenario import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 
 __all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
-           "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]
+           "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version", "MAX_CASES", "MAX_SEED"]
 
 #: the axes a sweep may move, in the order cases are enumerated (the last varies fastest)
 AXES = ("speed", "heading", "sea", "seed", "estimator")
@@ -64,6 +69,13 @@ BUILTIN_ESTIMATOR = "report-kf"
 _TOP_KEYS = ("base", "name", "description", "axes", "overrides", "limits")
 #: probabilities of a scatter diagram must sum to 1 within this (a diagram printed to 4 decimals)
 _P_TOL = 1e-4
+#: the most cases a sweep may expand to unless the caller allows more (``shipcast sweep --max-cases``)
+MAX_CASES = 100_000
+#: seeds are integers in [0, MAX_SEED]: what a signed 64-bit column (the results table) holds
+MAX_SEED = 2**63 - 1
+#: two axis values closer than this are one value written twice (SI: m/s, rad, m, rad/s); a unit
+#: conversion's rounding (5.1444444 m/s against 10 kn) is ~1e-8
+_SAME = 1e-6
 #: the scenario keys each axis writes
 _AXIS_KEYS = {"truth.speed": "speed", "truth.seed": "seed", "truth.sea.heading": "heading", "truth.sea.hs": "sea",
               "truth.sea.wm": "sea", "estimator.kind": "estimator"}
@@ -136,6 +148,10 @@ class Sweep:
     limits: DeckLimits
     overrides: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    #: {axis: number of values} in enumeration order; their product is ``len(cases)``
+    shape: Mapping[str, int] = field(default_factory=dict)
+    #: SHA-256 (16 hex digits) of what decides the set of cases: the base, the axes and the overrides
+    fingerprint: str = ""
 
     @property
     def weighted(self) -> bool:
@@ -160,8 +176,9 @@ def _quantity(source: str, key: str, raw, kind: str) -> float:
 _EXAMPLE = {"speed": "10kn", "angle": "45deg", "length": "2m", "frequency": "0.8rad/s", "time": "10s"}
 
 
-def _values(source: str, key: str, raw, kind: str) -> list[float]:
-    """A list of quantities, or a range {from, to, step} with its end point included."""
+def _values(source: str, key: str, raw, kind: str, *, limit: int = MAX_CASES) -> list[float]:
+    """A list of quantities, or a range {from, to, step} with its end point included (at most ``limit``
+    values, counted before the list is built)."""
     if isinstance(raw, Mapping):
         extra = set(raw) - {"from", "to", "step"}
         if extra or not {"from", "to", "step"} <= set(raw):
@@ -170,6 +187,9 @@ def _values(source: str, key: str, raw, kind: str) -> list[float]:
         if not s > 0 or b < a:
             raise _err(source, key, f"a range needs step > 0 and to ≥ from; got {dict(raw)!r}")
         n = int(math.floor((b - a) / s + 1e-9)) + 1  # end point included when it falls on the grid
+        if n > limit:
+            raise _err(source, key, f"the range {dict(raw)!r} has {n} values, more than the {limit} cases allowed "
+                       "(--max-cases)")
         return [a + i * s for i in range(n)]
     if not isinstance(raw, list):
         raise _err(source, key, f"expected a list or a range {{from, to, step}}, got {raw!r}")
@@ -178,19 +198,25 @@ def _values(source: str, key: str, raw, kind: str) -> list[float]:
     return [_quantity(source, f"{key}[{i}]", v, kind) for i, v in enumerate(raw)]
 
 
-def _seeds(source: str, raw) -> list[int]:
+def _seeds(source: str, raw, *, limit: int = MAX_CASES) -> list[int]:
     if isinstance(raw, Mapping):
         if set(raw) != {"from", "to"} or not all(isinstance(raw[k], int) and not isinstance(raw[k], bool)
                                                   for k in raw) or raw["to"] < raw["from"]:
             raise _err(source, "axes.seed", f"a seed range is {{from = 1, to = 8}} with integers, got {dict(raw)!r}")
+        for k in ("from", "to"):
+            if not 0 <= raw[k] <= MAX_SEED:
+                raise _err(source, f"axes.seed.{k}", f"a seed is an integer in [0, 2**63 - 1], got {raw[k]!r}")
+        if raw["to"] - raw["from"] + 1 > limit:
+            raise _err(source, "axes.seed", f"the range {dict(raw)!r} has {raw['to'] - raw['from'] + 1} seeds, more "
+                       f"than the {limit} cases allowed (--max-cases)")
         return list(range(raw["from"], raw["to"] + 1))
     if not isinstance(raw, list):
         raise _err(source, "axes.seed", f"expected a list of integers, got {raw!r}")
     if not raw:
         raise _err(source, "axes.seed", "empty axis: give at least one seed (or leave the axis out)")
     for i, s in enumerate(raw):
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise _err(source, f"axes.seed[{i}]", f"expected a non-negative integer, got {s!r}")
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
+            raise _err(source, f"axes.seed[{i}]", f"expected an integer in [0, 2**63 - 1], got {s!r}")
     if len(set(raw)) != len(raw):
         raise _err(source, "axes.seed", f"duplicate seeds in {raw!r}")
     return list(raw)
@@ -250,22 +276,6 @@ def _estimators(source: str, raw) -> list[str]:
     return list(raw)
 
 
-def estimator_version(kind: str) -> str:
-    """The version that identifies an estimator in the case hash: shipcast's for a built-in, else the
-    installed distribution of the plugin's top-level package (its module path when it has none)."""
-    if ":" not in kind:
-        return shipcast_version()
-    module = kind.rpartition(":")[0]
-    top = module.split(".")[0]
-    try:
-        return f"{top} {md.version(top)}"
-    except (md.PackageNotFoundError, ValueError):
-        p = Path(module)
-        if p.suffix == ".py" and p.is_file():  # a plugin file: its content is its version
-            return "sha256:" + _file_sha256(str(p.resolve()))
-        return f"{module} (no distribution)"
-
-
 def _set_dotted(data: dict, dotted: str, value, *, source: str, key: str) -> None:
     parts = dotted.split(".")
     if not all(re.fullmatch(r"[A-Za-z0-9_]+", p) for p in parts):
@@ -319,36 +329,62 @@ def _limits(source: str, raw) -> DeckLimits:
 
 
 # ---------------------------------------------------------------------------------------------- hashing
-@functools.lru_cache(maxsize=None)
-def _file_sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def shipcast_version() -> str:
-    try:
-        return md.version("shipcast")
-    except md.PackageNotFoundError:  # pragma: no cover - running from a source tree without metadata
-        return "unknown"
-
-
-def case_hash(scn: Scenario, *, estimator: str) -> str:
+def case_hash(scn: Scenario, *, estimator: str, version: str | None = None, engine: str = "mujoco") -> str:
     """The resume key of a case: SHA-256 (16 hex digits) of the resolved scenario, the vessel's description
     (``Vessel.describe()``: its identity and the SHA-256 of the data file it reads), the estimator's identity
-    and version (:func:`estimator_version`), and shipcast's version."""
+    and version (``version``, else :func:`~shipcast.testbench.case_identity.estimator_version`: for a plugin
+    the hash of its source files), shipcast's version, and the truth ``engine`` when it is not MuJoCo."""
     doc = {"scenario": scn.to_dict(), "vessel": resolve_vessel(scn).describe(),
            "estimator": {"kind": estimator, "params": dict(scn.estimator.params),
-                         "version": estimator_version(estimator)},
+                         "version": estimator_version(estimator) if version is None else version},
            "shipcast": shipcast_version()}
+    if engine != "mujoco":
+        doc["engine"] = engine
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 # ---------------------------------------------------------------------------------------------- parsing
-def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_dir: Path | None = None) -> Sweep:
-    """Build a :class:`Sweep` from a parsed sweep file ``data``; ``sweep_dir`` resolves a relative base."""
+def _near_duplicates(source: str, key: str, raw, values: list, *, unit: str, periodic: bool = False) -> None:
+    """Refuse two values of one axis that are the same within :data:`_SAME` (``periodic``: angles modulo 2π)."""
+    def norm(v):
+        return math.remainder(v, 2.0 * math.pi) if periodic else v
+
+    order = sorted(range(len(values)), key=lambda i: norm(values[i]))
+    pairs = list(zip(order[:-1], order[1:]))
+    if periodic and len(order) > 2:
+        pairs.append((order[-1], order[0]))  # across the wrap at ±π
+    for i, j in pairs:
+        d = abs(norm(values[i]) - norm(values[j]))
+        if periodic:
+            d = min(d, 2.0 * math.pi - d)
+        if d <= _SAME:
+            ri, rj = (raw[i], raw[j]) if isinstance(raw, list) else (values[i], values[j])
+            raise _err(source, key, f"{ri!r} (item {i}) and {rj!r} (item {j}) are the same value "
+                       f"({values[i]:.9g} and {values[j]:.9g} {unit}{', modulo 360 deg' if periodic else ''}): "
+                       "give each value once")
+
+
+def _check_seas(source: str, seas: list[SeaState]) -> None:
+    for a in range(len(seas)):
+        for b in range(a + 1, len(seas)):
+            if abs(seas[a].hs_m - seas[b].hs_m) <= _SAME and abs(seas[a].wm_rad_s - seas[b].wm_rad_s) <= _SAME:
+                raise _err(source, "axes.sea", f"sea states {a} and {b} are the same (hs {seas[a].hs_m:.9g} m, "
+                           f"wm {seas[a].wm_rad_s:.9g} rad/s): give each once")
+
+
+def _fingerprint(base_data, axes, overrides) -> str:
+    doc = {"base": base_data, "axes": axes, "overrides": overrides}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_dir: Path | None = None,
+                    max_cases: int = MAX_CASES, engine: str = "mujoco") -> Sweep:
+    """Build a :class:`Sweep` from a parsed sweep file ``data``; ``sweep_dir`` resolves a relative base.
+
+    The number of cases (the product of the axes' lengths) is checked against ``max_cases`` before any
+    case is built; ``engine`` (the truth engine the cases will run on) enters each case's hash."""
+    if isinstance(max_cases, bool) or not isinstance(max_cases, int) or max_cases < 1:
+        raise SweepError(f"--max-cases must be a positive integer, got {max_cases!r}")
     if not isinstance(data, Mapping):
         raise SweepError(f"{source}: expected a table, got {type(data).__name__}")
     for key in data:
@@ -387,11 +423,26 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
     except ScenarioError as exc:
         raise _err(source, "overrides", str(exc)) from None
     t, s = resolved.truth, resolved.truth.sea
-    speeds = _values(source, "axes.speed", axes["speed"], "speed") if "speed" in axes else [t.speed_m_s]
-    headings = _values(source, "axes.heading", axes["heading"], "angle") if "heading" in axes else [s.heading_rad]
+    lim = max_cases
+    speeds = _values(source, "axes.speed", axes["speed"], "speed", limit=lim) if "speed" in axes else [t.speed_m_s]
+    headings = (_values(source, "axes.heading", axes["heading"], "angle", limit=lim) if "heading" in axes
+                else [s.heading_rad])
     seas = _seas(source, axes["sea"]) if "sea" in axes else [SeaState(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
-    seeds = _seeds(source, axes["seed"]) if "seed" in axes else [t.seed]
+    seeds = _seeds(source, axes["seed"], limit=lim) if "seed" in axes else [t.seed]
     ests = _estimators(source, axes["estimator"]) if "estimator" in axes else [resolved.estimator.kind]
+    shape = {"speed": len(speeds), "heading": len(headings), "sea": len(seas), "seed": len(seeds),
+             "estimator": len(ests)}
+    n_cases = math.prod(shape.values())
+    if n_cases > max_cases:
+        sizes = " x ".join(f"{n} {k}" for k, n in shape.items())
+        raise _err(source, "axes", f"the sweep expands to {n_cases} cases ({sizes}), more than --max-cases "
+                   f"{max_cases}: split it, or raise --max-cases")
+    if "speed" in axes:
+        _near_duplicates(source, "axes.speed", axes["speed"], speeds, unit="m/s")
+    if "heading" in axes:
+        _near_duplicates(source, "axes.heading", axes["heading"], headings, unit="rad", periodic=True)
+    _check_seas(source, seas)
+    versions = {e: estimator_version(e) for e in ests}  # once per sweep: a plugin's sources are read once
 
     cases = []
     for U in speeds:
@@ -414,16 +465,19 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
                         except ScenarioError as exc:
                             raise SweepError(str(exc)) from None
                         cases.append(Case(index=len(cases), speed_m_s=U, heading_rad=phi, sea=sea, seed=int(seed),
-                                          estimator=est, scenario=scn, config_hash=case_hash(scn, estimator=est)))
+                                          estimator=est, scenario=scn,
+                                          config_hash=case_hash(scn, estimator=est, version=versions[est],
+                                                                engine=engine)))
     hashes = [c.config_hash for c in cases]
     if len(set(hashes)) != len(hashes):
         raise _err(source, "axes", "two cases resolve to the same scenario (a repeated axis value)")
     return Sweep(name=name, source=source, base=base_path, cases=tuple(cases), seas=tuple(seas), limits=limits,
-                 overrides=dict(overrides), description=desc)
+                 overrides=dict(overrides), description=desc, shape=shape,
+                 fingerprint=_fingerprint(base_data, axes, overrides))
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate the sweep file at ``path``."""
+def load_sweep(path: str | Path, *, max_cases: int = MAX_CASES, engine: str = "mujoco") -> Sweep:
+    """Read and validate the sweep file at ``path`` (``max_cases``, ``engine``: :func:`sweep_from_dict`)."""
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"sweep file not found: {path}")
@@ -431,4 +485,4 @@ def load_sweep(path: str | Path) -> Sweep:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SweepError(f"{p}: not valid TOML: {exc}") from None
-    return sweep_from_dict(data, source=str(p), sweep_dir=p.resolve().parent)
+    return sweep_from_dict(data, source=str(p), sweep_dir=p.resolve().parent, max_cases=max_cases, engine=engine)

@@ -32,7 +32,14 @@ One row per case × output × horizon (outputs: the group's DOFs and the deck po
 =============================  ===================================================================
 
 A file appears only complete (:func:`shipcast.io.results.atomic_write_bytes`), so a killed sweep leaves
-no partial or duplicate rows: a case either has its file or not, and its name is its config hash.
+no partial or duplicate rows: a case either has its file or not, and its name is its config hash.  The
+writer's temporary files (``.case-<hash>.<random>.tmp.parquet``) that a killed sweep leaves are removed by
+:func:`clean_stale`; a case file that does not read back (damaged on disk, truncated by a full disk) is
+*quarantined*: renamed ``case-<hash>.parquet.damaged`` with a one-line warning, and the case counts as not
+run, so the sweep runs it again.
+
+``DIR/sweep.json`` records which sweep the folder belongs to (its name and fingerprint: the base, axes and
+overrides): :func:`claim_folder` refuses a folder that another sweep's cases are in.
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ import io as _io
 import json
 import logging
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -52,15 +60,25 @@ import pyarrow.parquet as pq
 from shipcast.testbench.operability import motion_statistics
 from shipcast.testbench.result import horizon_label
 
+from shipcast.conventions import ShipcastError
+
 from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["SCHEMA", "TABLE_DIR", "RUNS_DIR", "CaseWriter", "case_rows", "failed_row", "write_case_file",
-           "case_status", "read_results", "write_run_folder", "clean_stale", "versions"]
+__all__ = ["SCHEMA", "TABLE_DIR", "RUNS_DIR", "MANIFEST", "CaseWriter", "case_rows", "failed_row", "write_case_file",
+           "case_status", "read_results", "write_run_folder", "clean_stale", "versions", "quarantine",
+           "claim_folder", "FolderInUse"]
 
 TABLE_DIR = "results"
 RUNS_DIR = "runs"
+MANIFEST = "sweep.json"
+#: the suffix a quarantined (unreadable) case file is renamed with
+DAMAGED = ".damaged"
+
+
+class FolderInUse(ShipcastError):
+    """The output folder holds the cases of another sweep."""
 
 SCHEMA = pa.schema([
     ("case_index", pa.int64()), ("config_hash", pa.string()),
@@ -156,36 +174,105 @@ def write_case_file(out_dir: str | Path, config_hash: str, rows: list[dict[str, 
     return atomic_write_bytes(_case_path(out_dir, config_hash), buf.getvalue().to_pybytes())
 
 
-def case_status(out_dir: str | Path) -> dict[str, str]:
-    """{config_hash: "ok" | "failed"} of the case files already in ``DIR/results``."""
+def quarantine(path: Path, problem: str) -> Path:
+    """Rename the unreadable case file ``path`` aside (``….parquet.damaged``, numbered if that exists) with a
+    one-line warning; returns the new path."""
+    dest = path.with_name(path.name + DAMAGED)
+    i = 1
+    while dest.exists():
+        dest = path.with_name(f"{path.name}{DAMAGED}.{i}")
+        i += 1
+    os.replace(path, dest)
+    LOG.warning("%s", " ".join(f"damaged case file {path} ({problem}); moved to {dest.name}, the case runs "
+                                  "again".split()))
+    return dest
+
+
+def _read_case(p: Path, columns: list[str] | None = None) -> pa.Table | None:
+    """The case file ``p``, or None after quarantining it when it does not read back."""
+    try:
+        return pq.read_table(p, columns=columns, schema=SCHEMA)
+    except (pa.ArrowException, OSError, ValueError) as exc:
+        quarantine(p, f"{type(exc).__name__}: {exc}")
+        return None
+
+
+def _case_files(out_dir: str | Path, hashes) -> list[Path]:
     folder = Path(out_dir) / TABLE_DIR
+    if hashes is None:
+        return sorted(folder.glob("case-*.parquet"))
+    return [p for p in (_case_path(out_dir, h) for h in sorted(set(hashes))) if p.is_file()]
+
+
+def case_status(out_dir: str | Path, hashes=None) -> dict[str, str]:
+    """{config_hash: "ok" | "failed"} of the case files already in ``DIR/results`` (only those of ``hashes``
+    when given); a damaged file is quarantined and left out."""
     out = {}
-    for p in sorted(folder.glob("case-*.parquet")):
-        status = pq.read_table(p, columns=["status"]).column("status").to_pylist()
+    for p in _case_files(out_dir, hashes):
+        t = _read_case(p, ["status"])
+        if t is None:
+            continue
+        status = t.column("status").to_pylist()
         out[p.stem[len("case-"):]] = "ok" if status and all(x == "ok" for x in status) else "failed"
     return out
 
 
+#: the temporary names :func:`shipcast.io.atomic.atomic_path` gives a case file while it is written
+_TEMPORARIES = (".case-*.tmp.parquet", ".case-*.tmp")
+
+
 def clean_stale(out_dir: str | Path) -> int:
-    """Remove temporary files a killed sweep left in ``DIR/results`` (never a complete case file)."""
+    """Remove temporary files a killed sweep left in ``DIR/results`` (``.case-<hash>.<random>.tmp.parquet``;
+    never a complete case file)."""
     folder = Path(out_dir) / TABLE_DIR
     n = 0
-    for p in folder.glob(".case-*.tmp"):
-        p.unlink(missing_ok=True)
-        n += 1
+    for pattern in _TEMPORARIES:
+        for p in folder.glob(pattern):
+            p.unlink(missing_ok=True)
+            n += 1
     if n:
         LOG.info("removed %d temporary files of an interrupted sweep in %s", n, folder)
     return n
 
 
-def read_results(out_dir: str | Path) -> pa.Table:
-    """The whole results table of ``DIR`` (every case file), in a fixed row order (:data:`SORT_KEYS`)."""
-    folder = Path(out_dir) / TABLE_DIR
-    files = sorted(folder.glob("case-*.parquet"))
-    if not files:
+def read_results(out_dir: str | Path, hashes=None) -> pa.Table:
+    """The results table of ``DIR`` (every case file, or only those of the config hashes ``hashes``), in a
+    fixed row order (:data:`SORT_KEYS`); a damaged file is quarantined and left out."""
+    tables = [t for t in (_read_case(p) for p in _case_files(out_dir, hashes)) if t is not None]
+    if not tables:
         return SCHEMA.empty_table()
-    table = pa.concat_tables([pq.read_table(p, schema=SCHEMA) for p in files])
-    return table.sort_by(SORT_KEYS)
+    return pa.concat_tables(tables).sort_by(SORT_KEYS)
+
+
+def claim_folder(out_dir: str | Path, *, name: str, fingerprint: str, hashes, force_new: bool = False) -> None:
+    """Mark ``DIR`` as the folder of the sweep ``name`` with ``fingerprint`` (``DIR/sweep.json``).
+
+    Refused (:class:`FolderInUse`, one line) when the folder belongs to a sweep of another fingerprint, or
+    (a folder without ``sweep.json``) holds case files not among ``hashes``, unless ``force_new``: then the
+    folder is this sweep's from now on (the other files stay; tables and operability read only this
+    sweep's cases)."""
+    out = Path(out_dir)
+    path = out / MANIFEST
+    if not force_new:
+        if path.is_file():
+            try:
+                old = json.loads(path.read_text(encoding="utf-8"))
+                theirs = str(old.get("fingerprint", ""))
+                their_name = str(old.get("name", "?"))
+            except (OSError, ValueError, AttributeError):
+                theirs, their_name = "unreadable", "?"
+            if theirs != fingerprint:
+                raise FolderInUse(f"--out {out}: holds the cases of another sweep ({their_name!r}, other axes, "
+                                  "base or overrides than this sweep file's); give a new folder, or --force-new to "
+                                  "use this one anyway")
+        else:
+            mine = set(hashes)
+            foreign = [p for p in _case_files(out, None) if p.stem[len("case-"):] not in mine]
+            if foreign:
+                raise FolderInUse(f"--out {out}: holds {len(foreign)} case files that are not cases of this sweep "
+                                  f"(e.g. {foreign[0].name}); give a new folder, or --force-new to use this one anyway")
+    doc = {"name": name, "fingerprint": fingerprint}
+    atomic_write_bytes(path, (json.dumps(doc, sort_keys=True) + "\n").encode())
 
 
 def write_run_folder(result, folder: str | Path, *, timeseries: bool = False) -> Path:

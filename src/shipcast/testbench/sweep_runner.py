@@ -13,7 +13,12 @@ A case that raises is reported to the sink with its one-line error and the sweep
 
 Workers: ``workers = 1`` runs in this process; more use ``concurrent.futures.ProcessPoolExecutor`` with
 a ``forkserver`` context (``spawn`` where forkserver does not exist): a fresh interpreter per worker,
-no inherited MuJoCo or BLAS state.  ``ray = "auto"`` starts an in-process local Ray cluster with
+no inherited MuJoCo or BLAS state.  The pool's processes never outlive the sweep
+(:mod:`shipcast.testbench.lifeline`): workers ignore Ctrl-C (this process stops them), and they and
+the fork server die with this process even when it is killed.  A Ctrl-C cancels the queued cases and
+ends the running ones (their files are written atomically, so none is left half written) within a few
+seconds.  A worker that dies (a plugin calling ``os._exit``, a crash) fails only the case it ran: the cases
+that were running beside it are run again, one per fresh worker.  ``ray = "auto"`` starts an in-process local Ray cluster with
 ``num_cpus = workers``; any other string is a cluster address for ``ray.init(address=...)``.  Ray is
 the optional extra ``shipcast[ray]``.
 """
@@ -23,13 +28,17 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import signal
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 from shipcast.conventions import ShipcastError
+from shipcast.estimation.plugin_guard import TIMEOUT_ENV, printable
 
+from . import lifeline
 from .runner import run_scenario
 from .sweep import Case
 from .truth_batch import batch_key, batch_truth, batchable
@@ -41,6 +50,8 @@ __all__ = ["CaseOutcome", "SweepCounts", "run_cases", "run_one", "run_batch", "b
 Sink = Callable[[Case, object, "str | None"], None]
 #: environment of every worker: one BLAS/OpenMP thread (see module doc)
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: after a Ctrl-C, running workers get this long (s) to end on SIGTERM before they are killed
+STOP_GRACE_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -73,13 +84,25 @@ class SweepCounts:
             self.failed += 1
 
 
-def run_one(case: Case, sink: Sink) -> CaseOutcome:
-    """Run ``case`` and hand its Result (or its error) to ``sink``; never raises for a failing case."""
+def _one_line(exc: BaseException) -> str:
+    return printable(f"{type(exc).__name__}: {exc}", limit=1000)
+
+
+def _not_partial(result):
+    """A run that Ctrl-C cut short is no case result: the interrupt goes on to stop the sweep."""
+    if getattr(result, "partial", False):
+        raise KeyboardInterrupt
+    return result
+
+
+def run_one(case: Case, sink: Sink, engine: str = "mujoco") -> CaseOutcome:
+    """Run ``case`` (truth ``engine``) and hand its Result (or its error) to ``sink``; never raises for a
+    failing case (a Ctrl-C propagates, and nothing is written for the case it cut short)."""
     t0 = time.perf_counter()
     try:
-        result = run_scenario(case.scenario)
+        result = _not_partial(run_scenario(case.scenario, engine=engine))
     except Exception as exc:  # a failing case is recorded and the sweep goes on
-        msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+        msg = _one_line(exc)
         LOG.warning("case %d (%s) failed: %s", case.index, case.config_hash, msg)
         sink(case, None, msg)
         return CaseOutcome(case.index, case.config_hash, "failed", msg, time.perf_counter() - t0)
@@ -87,12 +110,13 @@ def run_one(case: Case, sink: Sink) -> CaseOutcome:
     return CaseOutcome(case.index, case.config_hash, "ok", "", time.perf_counter() - t0)
 
 
-def run_batch(cases: Sequence[Case], sink: Sink) -> list[CaseOutcome]:
+def run_batch(cases: Sequence[Case], sink: Sink, engine: str = "mujoco") -> list[CaseOutcome]:
     """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.truth_batch`),
     then score each (``run_scenario(scn, truth=...)``) and hand it to ``sink``.  If the batched truth fails,
-    every case runs alone, so each failure is recorded with its own error."""
-    if len(cases) == 1:
-        return [run_one(cases[0], sink)]
+    every case runs alone, so each failure is recorded with its own error.  With ``engine`` other than MuJoCo
+every case runs alone."""
+    if len(cases) == 1 or engine != "mujoco":
+        return [run_one(c, sink, engine) for c in cases]
     t0 = time.perf_counter()
     try:
         tds = batch_truth([c.scenario for c in cases])
@@ -105,9 +129,9 @@ def run_batch(cases: Sequence[Case], sink: Sink) -> list[CaseOutcome]:
     for c, td in zip(cases, tds):
         t1 = time.perf_counter()
         try:
-            result = run_scenario(c.scenario, truth=td)
+            result = _not_partial(run_scenario(c.scenario, truth=td))
         except Exception as exc:
-            msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+            msg = _one_line(exc)
             LOG.warning("case %d (%s) failed: %s", c.index, c.config_hash, msg)
             sink(c, None, msg)
             out.append(CaseOutcome(c.index, c.config_hash, "failed", msg, t_truth + time.perf_counter() - t1))
@@ -135,26 +159,38 @@ def batches(cases: Sequence[Case], hulls: int) -> list[list[Case]]:
     return out
 
 
-def _worker_init() -> None:
+def _worker_init(parent_pid: int, env: dict[str, str]) -> None:
     for k, v in WORKER_ENV.items():
         os.environ.setdefault(k, v)
+    os.environ.update(env)  # this process's settings now, not the fork server's from when it started
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep's process decides what a Ctrl-C stops
+    lifeline.die_with(parent_pid)
+
+
+def _settings() -> dict[str, str]:
+    """The environment settings a worker takes from this process (the plugin timeout)."""
+    return {k: os.environ[k] for k in (TIMEOUT_ENV,) if k in os.environ}
 
 
 def _pool_context():
     methods = mp.get_all_start_methods()
-    return mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+    ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+    if ctx.get_start_method() == "forkserver":  # the fork server, too, dies with the process that started it
+        ctx.set_forkserver_preload([f"{__package__}.lifeline_preload"])
+    return ctx
 
 
 def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str | None = None,
               skip: Iterable[str] = (), on_outcome: Callable[[CaseOutcome], None] | None = None,
-              hulls: int = 1) -> SweepCounts:
+              hulls: int = 1, engine: str = "mujoco") -> SweepCounts:
     """Run every case whose ``config_hash`` is not in ``skip``; returns the :class:`SweepCounts`.
 
     ``workers`` ≥ 1 processes (or Ray CPUs); ``ray`` None (process pool), "auto" or an address.
     ``hulls`` > 1 runs up to that many cases' truths as hulls of one MuJoCo model per task (equal to the
     one-hull truth to round-off, ~1e-14, not to the bit: compare tables of the same ``hulls``).
     ``on_outcome`` is called in this process as each case ends (progress).  A Ctrl-C stops the sweep:
-    cases not started are not run, the counts say ``interrupted``; every finished case has its files.
+    cases not started are not run, running ones are stopped, the counts say ``interrupted``; every finished
+    case has its files.  ``engine``: the truth engine of every case ("mujoco" or "linear").
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ShipcastError(f"--workers must be a positive integer, got {workers!r}")
@@ -172,32 +208,83 @@ def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str |
     groups = batches(todo, hulls)
     try:
         if ray is not None:
-            _run_ray(groups, sink=sink, workers=workers, address=ray, done=done)
+            _run_ray(groups, sink=sink, workers=workers, address=ray, done=done, engine=engine)
         elif workers == 1 or len(groups) <= 1:
             for g in groups:
-                for o in run_batch(g, sink):
+                for o in run_batch(g, sink, engine):
                     done(o)
         else:
-            _run_pool(groups, sink=sink, workers=workers, done=done)
+            _run_pool(groups, sink=sink, workers=workers, done=done, engine=engine)
     except KeyboardInterrupt:
         counts.interrupted = True
     return counts
 
 
-def _run_pool(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, done) -> None:
+def _run_pool(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, done, engine: str) -> None:
+    broken = _pool_round(groups, sink=sink, workers=workers, done=done, engine=engine)
+    if broken:  # a worker died: the cases it took down run again; twice broken, each runs in a worker of its own
+        broken = _pool_round(broken, sink=sink, workers=workers, done=done, engine=engine)
+    for g in broken:
+        if _pool_round([g], sink=sink, workers=1, done=done, engine=engine):
+            for c in g:  # it killed its own worker: that is this case's failure
+                msg = ("the worker process died while running this case (os._exit, a crash or the memory limit: "
+                       "a process-level failure of the estimator or the truth)")
+                LOG.warning("case %d (%s) failed: %s", c.index, c.config_hash, msg)
+                sink(c, None, msg)
+                done(CaseOutcome(c.index, c.config_hash, "failed", msg, 0.0))
+
+
+def _pool_round(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, done, engine: str) -> list:
+    """Run ``groups`` on one pool; returns the groups whose worker died (the pool broke) unfinished."""
     ex = ProcessPoolExecutor(max_workers=min(workers, len(groups)), mp_context=_pool_context(),
-                             initializer=_worker_init)
+                             initializer=_worker_init, initargs=(os.getpid(), _settings()))
+    broken = []
     try:
-        pending = {ex.submit(run_batch, g, sink) for g in groups}
+        futures = {ex.submit(run_batch, g, sink, engine): g for g in groups}
+        pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
-                for o in f.result():
+                try:
+                    outcomes = f.result()
+                except BrokenProcessPool:
+                    broken.append(futures[f])
+                    continue
+                for o in outcomes:
                     done(o)
     except BaseException:
-        ex.shutdown(wait=True, cancel_futures=True)  # running cases finish (their files are complete)
+        _stop_pool(ex)
         raise
-    ex.shutdown(wait=True)
+    if broken:
+        _stop_pool(ex)
+    else:
+        ex.shutdown(wait=True)
+    return sorted(broken, key=lambda g: g[0].index)
+
+
+def _stop_pool(ex: ProcessPoolExecutor) -> None:
+    """Cancel the queued cases and end the workers now: SIGTERM, then SIGKILL after :data:`STOP_GRACE_S`
+    (a second Ctrl-C meanwhile is ignored, so no worker is left running)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        procs = list((getattr(ex, "_processes", None) or {}).values())
+        ex.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+        deadline = time.monotonic() + STOP_GRACE_S
+        for p in procs:
+            p.join(max(0.0, deadline - time.monotonic()))
+        for p in procs:
+            if p.is_alive():
+                p.kill()
+                p.join(1.0)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _import_ray():
@@ -208,7 +295,8 @@ def _import_ray():
     return ray
 
 
-def _run_ray(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, address: str, done) -> None:
+def _run_ray(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, address: str, done,
+             engine: str = "mujoco") -> None:
     ray = _import_ray()
     started = False
     if not ray.is_initialized():
@@ -223,7 +311,7 @@ def _run_ray(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, addr
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(run_batch)
         sink_ref = ray.put(sink)
-        pending = [remote.remote(list(g), sink_ref) for g in groups]
+        pending = [remote.remote(list(g), sink_ref, engine) for g in groups]
         try:
             while pending:
                 ready, pending = ray.wait(pending, num_returns=1)

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> int:
     from ..estimation.plugin_guard import printable
     from ..io.junit import write_junit
     from ..testbench.gates import gate_result, parse_gates
-    from ..testbench.runner import run_scenario
+    from ..testbench.runner import Interrupted, run_scenario
     from ..testbench.scenario import load_scenario
     from ..units import parse_duration
 
@@ -55,6 +55,8 @@ def main(args: argparse.Namespace) -> int:
         try:  # a run that cannot be gated (a plugin that exits, raises, hangs or returns nonsense) is an error
             r = run_scenario(scn, engine=args.engine, estimator=args.estimator,
                              estimator_params=dict(scn.estimator.params) if args.estimator else None)
+        except Interrupted:  # Ctrl-C: nothing to gate
+            raise KeyboardInterrupt from None
         except Exception as exc:  # noqa: BLE001 - recorded as the run's JUnit <error>, exit status 2
             suite = f"{scn.name}/{args.estimator or scn.estimator.kind}"
             errors[suite] = printable(f"{type(exc).__name__}: {exc}" if not isinstance(exc, ValueError) else exc)

@@ -39,7 +39,7 @@ from shipcast.conventions import ShipcastError
 from shipcast.estimation.plugin_guard import TIMEOUT_ENV, printable
 
 from . import lifeline
-from .runner import run_scenario
+from .runner import Interrupted, run_scenario
 from .sweep import Case
 from .truth_batch import batch_key, batch_truth, batchable
 
@@ -88,19 +88,14 @@ def _one_line(exc: BaseException) -> str:
     return printable(f"{type(exc).__name__}: {exc}", limit=1000)
 
 
-def _not_partial(result):
-    """A run that Ctrl-C cut short is no case result: the interrupt goes on to stop the sweep."""
-    if getattr(result, "partial", False):
-        raise KeyboardInterrupt
-    return result
-
-
 def run_one(case: Case, sink: Sink, engine: str = "mujoco") -> CaseOutcome:
     """Run ``case`` (truth ``engine``) and hand its Result (or its error) to ``sink``; never raises for a
     failing case (a Ctrl-C propagates, and nothing is written for the case it cut short)."""
     t0 = time.perf_counter()
     try:
-        result = _not_partial(run_scenario(case.scenario, engine=engine))
+        result = run_scenario(case.scenario, engine=engine)
+    except Interrupted:  # Ctrl-C: no result for this case, and the sweep stops
+        raise KeyboardInterrupt from None
     except Exception as exc:  # a failing case is recorded and the sweep goes on
         msg = _one_line(exc)
         LOG.warning("case %d (%s) failed: %s", case.index, case.config_hash, msg)
@@ -129,7 +124,9 @@ every case runs alone."""
     for c, td in zip(cases, tds):
         t1 = time.perf_counter()
         try:
-            result = _not_partial(run_scenario(c.scenario, truth=td))
+            result = run_scenario(c.scenario, truth=td)
+        except Interrupted:
+            raise KeyboardInterrupt from None
         except Exception as exc:
             msg = _one_line(exc)
             LOG.warning("case %d (%s) failed: %s", c.index, c.config_hash, msg)
@@ -176,7 +173,7 @@ def _pool_context():
     methods = mp.get_all_start_methods()
     ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
     if ctx.get_start_method() == "forkserver":  # the fork server, too, dies with the process that started it
-        ctx.set_forkserver_preload([f"{__package__}.lifeline_preload"])
+        ctx.set_forkserver_preload(["__main__", f"{__package__}.lifeline_preload"])
     return ctx
 
 

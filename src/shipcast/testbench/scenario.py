@@ -490,7 +490,7 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
                 ("dt", "seed", "keep_approximations", "station_keeping"))
     fidelity = _choice(ctx, t, "fidelity", FIDELITIES, required=True)
     sea = _parse_sea(ctx.sub("sea"), t["sea"])
-    seed = _number(ctx, t, "seed", 0, lo=0, integer=True)
+    seed = _number(ctx, t, "seed", 0, lo=0, hi=2**63 - 1, integer=True)
     try:
         return TruthSpec(fidelity=fidelity, sea=sea,
                          speed_m_s=_qty(ctx, t, "speed", "speed", lo=0, hi=30.0),
@@ -774,8 +774,8 @@ def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: 
         truth = replace(truth, duration_s=d)
     if seed is not None:
         text = str(seed).strip()
-        if not re.fullmatch(r"\+?\d+", text):
-            raise ScenarioError(f"--seed: {seed!r} must be an integer ≥ 0")
+        if not re.fullmatch(r"\+?\d+", text) or int(text) > 2**63 - 1:
+            raise ScenarioError(f"--seed: {seed!r} must be an integer ≥ 0 and < 2**63")
         truth = replace(truth, seed=int(text))
     if truth is scn.truth:
         return scn

@@ -129,10 +129,10 @@ def test_failing_case_is_recorded_and_retried(sweep_file, tmp_path, monkeypatch)
     real = sweep_runner.run_scenario
     bad = cases[1].config_hash
 
-    def flaky(scn):
+    def flaky(scn, **kw):
         if scn.config_hash() == cases[1].scenario.config_hash():
             raise RuntimeError("injected failure\nsecond line")
-        return real(scn)
+        return real(scn, **kw)
 
     monkeypatch.setattr(sweep_runner, "run_scenario", flaky)
     sink = CaseWriter(tmp_path, sweep_name=sweep.name)

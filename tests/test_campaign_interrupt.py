@@ -73,29 +73,38 @@ def wait_gone(sid: int, bound_s: float) -> list[int]:
     return session_processes(sid)
 
 
+def _in_truth(pid: int) -> bool:
+    """Whether the sweep's process has been busy for a while (its CPU time, from /proc: past its imports)."""
+    fields = Path(f"/proc/{pid}/stat").read_bytes().rsplit(b")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK") > 6.0
+
+
 def _terminal_signals() -> None:
     """In the child before exec: Ctrl-C's default action, as under a terminal (a test runner started in the
     background may have SIGINT ignored, which the child would inherit)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def start_sweep(tmp_path: Path, workers: int, n_seeds: int) -> tuple[subprocess.Popen, Path]:
+def start_sweep(tmp_path: Path, workers: int, n_seeds: int, *, builtin: bool = False) -> tuple[subprocess.Popen, Path]:
+    """The slow plugin's sweep; ``builtin``: the ``zero`` estimator on 1-h MuJoCo records instead (its cases
+    run in the sweep's own process with one worker), started once the first case runs."""
     plug = tmp_path / "slow.py"
     plug.write_text(SLOW)
     marks = tmp_path / "marks"
     marks.mkdir()
     sweep = tmp_path / "slow.toml"
     seeds = ", ".join(str(i) for i in range(1, n_seeds + 1))
-    sweep.write_text(f'base = "dd963_sry_ss5_model"\n[axes]\nseed = [{seeds}]\nestimator = ["{plug.as_posix()}:Slow"]\n'
-                     '[overrides]\n"truth.duration" = "200s"\n')
+    est, duration, engine = ("zero", "3600s", "mujoco") if builtin else (f"{plug.as_posix()}:Slow", "200s", "linear")
+    sweep.write_text(f'base = "dd963_sry_ss5_model"\n[axes]\nseed = [{seeds}]\nestimator = ["{est}"]\n'
+                     f'[overrides]\n"truth.duration" = "{duration}"\n')
     env = dict(os.environ, PYTHONPATH=str(SRC), SLOW_MARKS=str(marks), SHIPCAST_CACHE_DIR=str(tmp_path / "cache"),
                XDG_CACHE_HOME=str(tmp_path / "cache"))
     proc = subprocess.Popen([sys.executable, "-m", "shipcast", "sweep", str(sweep), "--out", str(tmp_path / "out"),
-                             "--engine", "linear", "--workers", str(workers), "--no-figures"],
+                             "--engine", engine, "--workers", str(workers), "--no-figures"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
                             preexec_fn=_terminal_signals)
     t_end = time.monotonic() + 120
-    while len(list(marks.iterdir())) < workers:
+    while (len(list(marks.iterdir())) < workers) if not builtin else not _in_truth(proc.pid):
         if proc.poll() is not None or time.monotonic() > t_end:
             proc.kill()
             out, err = proc.communicate()
@@ -105,9 +114,9 @@ def start_sweep(tmp_path: Path, workers: int, n_seeds: int) -> tuple[subprocess.
     return proc, marks
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_ctrl_c_ends_the_sweep_within_10_s_and_leaves_no_process(tmp_path, workers):
-    proc, marks = start_sweep(tmp_path, workers, n_seeds=6)
+@pytest.mark.parametrize("workers, builtin", [(1, False), (2, False), (1, True)])
+def test_ctrl_c_ends_the_sweep_within_10_s_and_leaves_no_process(tmp_path, workers, builtin):
+    proc, marks = start_sweep(tmp_path, workers, n_seeds=6, builtin=builtin)
     started = len(list(marks.iterdir()))
     t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole foreground group
@@ -117,7 +126,7 @@ def test_ctrl_c_ends_the_sweep_within_10_s_and_leaves_no_process(tmp_path, worke
         os.killpg(proc.pid, signal.SIGKILL)
         pytest.fail("the sweep did not exit after Ctrl-C")
     elapsed = time.monotonic() - t0
-    print(f"SIGINT with {workers} worker(s): exit after {elapsed:.2f} s")
+    print(f"SIGINT with {workers} worker(s){' in-process' if builtin else ''}: exit after {elapsed:.2f} s")
     text = err.decode()
     assert proc.returncode == 130, text[-2000:]
     assert elapsed < SIGINT_BOUND_S, f"exit took {elapsed:.1f} s"

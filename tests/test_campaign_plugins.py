@@ -101,10 +101,11 @@ def test_exiting_and_hanging_plugins_are_failed_cases(plugs, tmp_path, workers, 
     assert status == "failed" and "did not return within 1 s" in err
 
 
-def test_a_plugin_that_kills_its_worker_fails_only_its_own_cases(plugs, tmp_path, capsys):
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_plugin_that_kills_its_worker_fails_only_its_own_cases(plugs, tmp_path, workers, capsys):
     sw = _sweep(tmp_path, [f"{plugs}:Const", f"{plugs}:KillsWorker"], seeds="1")
     out = tmp_path / "out"
-    rc = cli_main(["sweep", str(sw), "--out", str(out), "--engine", "linear", "--workers", "2", "--json",
+    rc = cli_main(["sweep", str(sw), "--out", str(out), "--engine", "linear", "--workers", workers, "--json",
                    "--no-figures"])
     assert rc == 1
     doc = json.loads(capsys.readouterr().out)

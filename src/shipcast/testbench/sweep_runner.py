@@ -11,7 +11,8 @@ passes in (the command line passes :class:`shipcast.io.results_table.CaseWriter`
 calls it, so every case's files are written by exactly one worker, and this module needs no I/O code.
 A case that raises is reported to the sink with its one-line error and the sweep goes on.
 
-Workers: ``workers = 1`` runs in this process; more use ``concurrent.futures.ProcessPoolExecutor`` with
+Workers: ``workers = 1`` runs in this process (a case of a plugin estimator in one worker process, so a
+plugin calling ``os._exit`` or crashing cannot end the sweep); more use ``concurrent.futures.ProcessPoolExecutor`` with
 a ``forkserver`` context (``spawn`` where forkserver does not exist): a fresh interpreter per worker,
 no inherited MuJoCo or BLAS state.  The pool's processes never outlive the sweep
 (:mod:`shipcast.testbench.lifeline`): workers ignore Ctrl-C (this process stops them), and they and
@@ -206,7 +207,7 @@ def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str |
     try:
         if ray is not None:
             _run_ray(groups, sink=sink, workers=workers, address=ray, done=done, engine=engine)
-        elif workers == 1 or len(groups) <= 1:
+        elif not any(_is_plugin(c) for c in todo) and (workers == 1 or len(groups) <= 1):
             for g in groups:
                 for o in run_batch(g, sink, engine):
                     done(o)
@@ -215,6 +216,12 @@ def run_cases(cases: Sequence[Case], *, sink: Sink, workers: int = 1, ray: str |
     except KeyboardInterrupt:
         counts.interrupted = True
     return counts
+
+
+def _is_plugin(case: Case) -> bool:
+    """A case whose estimator is a plugin (an import path or a file): it runs in a worker process even with
+    one worker, so that a plugin that ends its process ends only its case."""
+    return ":" in case.estimator
 
 
 def _run_pool(groups: Sequence[Sequence[Case]], *, sink: Sink, workers: int, done, engine: str) -> None:

@@ -61,6 +61,7 @@ from shipcast.testbench.operability import motion_statistics
 from shipcast.testbench.result import horizon_label
 
 from shipcast.conventions import ShipcastError
+from shipcast.estimation.plugin_guard import printable
 
 from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
@@ -183,8 +184,8 @@ def quarantine(path: Path, problem: str) -> Path:
         dest = path.with_name(f"{path.name}{DAMAGED}.{i}")
         i += 1
     os.replace(path, dest)
-    LOG.warning("%s", " ".join(f"damaged case file {path} ({problem}); moved to {dest.name}, the case runs "
-                                  "again".split()))
+    LOG.warning("%s", printable(f"damaged case file {path} ({problem}); moved to {dest.name}, the case runs again",
+                                limit=1000))
     return dest
 
 

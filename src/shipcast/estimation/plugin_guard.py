@@ -13,8 +13,10 @@ traceback:
 
 The timeout (s) of one plugin call (import, construction, ``start``, one ``update``/``predict``/
 ``update_many``) is :data:`DEFAULT_TIMEOUT_S` unless the environment variable ``SHIPCAST_PLUGIN_TIMEOUT``
-gives another (a number of seconds > 0).  It is enforced by ``SIGALRM`` in the main thread of a
-process (every sweep worker runs its cases there); elsewhere a call has no time limit.  A
+gives another (a number of seconds > 0).  It is enforced by a watchdog thread that sends ``SIGALRM`` to
+the main thread of the process (every sweep worker runs its cases there) once the deadline has passed;
+in another thread a call has no time limit.  A plugin stuck inside C code that does not return to Python
+is not stopped by it.  A
 ``KeyboardInterrupt`` always passes through.
 """
 
@@ -26,8 +28,7 @@ import signal
 import sys
 import threading
 import time
-from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 import numpy as np
 
@@ -69,28 +70,62 @@ def plugin_timeout_s() -> float:
     return value
 
 
-@contextmanager
-def _alarm(timeout_s: float) -> Iterator[None]:
-    """Raise :class:`_PluginTimeout` in this thread after ``timeout_s`` (main thread only; else no limit)."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
-        yield
-        return
+class _Watchdog:
+    """The timer of guarded calls in the main thread: a call sets a deadline (the earliest of nested calls
+    wins); a daemon thread, started at the first guarded call of a process, polls it every :data:`POLL_S`
+    and, once it has passed, sends SIGALRM to the main thread, whose handler raises
+    :class:`_PluginTimeout` in the plugin's code (a blocking ``time.sleep`` is interrupted too).  The
+    handler stays installed (installing it per call would cost more than a small plugin's update); outside
+    a passed deadline it hands the signal to the handler that was there before."""
 
-    def on_alarm(signum, frame):
-        raise _PluginTimeout()
+    POLL_S = 0.05
 
-    previous = signal.signal(signal.SIGALRM, on_alarm)
-    t0 = time.monotonic()
-    outer, _ = signal.setitimer(signal.ITIMER_REAL, timeout_s)
-    if 0.0 < outer < timeout_s:  # inside a guarded call with less time left: keep its deadline
-        signal.setitimer(signal.ITIMER_REAL, outer)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
-        signal.signal(signal.SIGALRM, previous)
-        if outer > 0.0:  # give the enclosing call back what is left of its time
-            signal.setitimer(signal.ITIMER_REAL, max(outer - (time.monotonic() - t0), 1e-3))
+    def __init__(self):
+        self.deadline: float | None = None
+        self.fired: float | None = None
+        self.previous = None
+        self.pid: int | None = None
+
+    def _handler(self, signum, frame):
+        d = self.deadline
+        if d is not None and time.monotonic() >= d:
+            raise _PluginTimeout()
+        prev = self.previous
+        if callable(prev):
+            prev(signum, frame)
+
+    def _poll(self, main_ident: int) -> None:
+        while True:
+            time.sleep(self.POLL_S)
+            d = self.deadline
+            if d is not None and d != self.fired and time.monotonic() >= d:
+                self.fired = d
+                signal.pthread_kill(main_ident, signal.SIGALRM)
+
+    def usable(self) -> bool:
+        """Whether this thread can be timed (the main thread, with pthread_kill); starts the watchdog."""
+        if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_kill"):
+            return False
+        if self.pid != os.getpid():  # the first call in this process (a forked child has no watchdog thread)
+            self.previous = signal.signal(signal.SIGALRM, self._handler)
+            threading.Thread(target=self._poll, args=(threading.main_thread().ident,), daemon=True,
+                             name="shipcast-plugin-watchdog").start()
+            self.pid = os.getpid()
+        return True
+
+    def arm(self, timeout_s: float) -> float | None:
+        """Set the deadline ``timeout_s`` from now (or keep an enclosing call's earlier one); returns the
+        enclosing call's deadline for :meth:`disarm`."""
+        outer = self.deadline
+        d = time.monotonic() + timeout_s
+        self.deadline = d if outer is None else min(outer, d)
+        return outer
+
+    def disarm(self, outer: float | None) -> None:
+        self.deadline = outer
+
+
+_WATCHDOG = _Watchdog()
 
 
 def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s: float | None = None,
@@ -103,9 +138,15 @@ def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s:
     limit = plugin_timeout_s() if timeout_s is None else timeout_s
     saved = sys.stdout
     sys.stdout = sys.stderr
+    timed = _WATCHDOG.usable()
     try:
-        with _alarm(limit):
+        if not timed:
             return fn(*args, **kwargs)
+        outer = _WATCHDOG.arm(limit)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            _WATCHDOG.disarm(outer)
     except (KeyboardInterrupt, EstimatorError):
         raise
     except Exception:
@@ -151,6 +192,7 @@ class GuardedEstimator:
     def __init__(self, est: Any, *, name: str):
         self._est = est
         self._name = name
+        self._timeout_s = plugin_timeout_s()
         self._k: int | None = None
         if callable(getattr(est, "update_many", None)):
             self.update_many = self._update_many
@@ -162,7 +204,7 @@ class GuardedEstimator:
 
     def _call(self, what: str, fn, *args):
         # an ordinary exception passes on to the driver, which names the estimator and the sample time
-        return guarded_call(self._name, what, fn, *args, exceptions=what == "start()")
+        return guarded_call(self._name, what, fn, *args, timeout_s=self._timeout_s, exceptions=what == "start()")
 
     def start(self, ctx, *, rng: np.random.Generator) -> EstimatorInfo:
         info = self._call("start()", lambda: self._est.start(ctx, rng=rng))

@@ -61,6 +61,11 @@ PLUGINS = textwrap.dedent('''
         def update(self, t_s, z):
             return Estimate(mean=np.zeros(self.k), sigma=-np.ones(self.k))
 
+    class InfiniteForecastSigma(Const):
+        def predict(self, horizons_s):
+            n = len(horizons_s)
+            return Forecast(mean=np.zeros((n, self.k)), sigma=np.full((n, self.k), np.inf))
+
     class StartNone(Const):
         def start(self, ctx, *, rng):
             super().start(ctx, rng=rng)
@@ -172,7 +177,8 @@ def test_exit_at_import_is_an_error(tmp_path):
     ("Exits", r"update\(\) at t = 0 s called sys.exit\(0\)"),
     ("Raises", r"raised RuntimeError: boom\\x1b\[31m in the plugin"),
     ("Hangs", r"update\(\) at t = 0 s did not return within 1 s"),
-    ("NegativeSigma", r"sigma -1: a σ must be ≥ 0"),
+    ("NegativeSigma", r"sigma -1: a σ must be ≥ 0 and finite .* at t = 0 s"),
+    ("InfiniteForecastSigma", r"forecast sigma inf: a σ must be ≥ 0 and finite"),
     ("StartNone", r"start\(\) returned NoneType, expected an EstimatorInfo"),
     ("WrongShape", r"estimate of shape \(4,\), expected \(3,\)"),
     ("NonFinite", r"non-finite estimate or forecast"),
@@ -217,17 +223,3 @@ def test_gate_junit_stays_valid_xml_with_control_characters_in_the_name(plugin_f
     names = [s.get("name") for s in root.iter("testsuite")]
     assert any("odd\\x1b[31m\\x07name\\x00" in n for n in names), names
     assert all(ln.isprintable() for ln in out.splitlines())
-
-
-def test_guarded_estimator_checks_forecast_sigma(plugin_file):
-    est = registry.load(f"{plugin_file}:Const")
-
-    class Ctx:
-        outputs = ("roll", "pitch")
-
-    info = est.start(Ctx(), rng=np.random.default_rng(0))
-    assert isinstance(info, EstimatorInfo)
-    est._est.predict = lambda h: __import__("shipcast.estimation.protocol", fromlist=["Forecast"]).Forecast(
-        mean=np.zeros((len(h), 2)), sigma=np.full((len(h), 2), np.inf))
-    with pytest.raises(EstimatorError, match=r"predict\(\): sigma inf"):
-        est.predict(np.array([1.0, 2.0]))

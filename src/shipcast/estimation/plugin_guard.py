@@ -5,9 +5,10 @@ Whatever plugin code does while it is imported, constructed or called becomes on
 traceback:
 
 * ``sys.exit()`` / ``SystemExit``, any exception, and a call that runs longer than the timeout (a hang);
-* output the protocol does not allow: ``start()`` returning something other than an
-  :class:`~shipcast.estimation.protocol.EstimatorInfo`, an ``update`` that returns no ``Estimate``, a
-  mean of the wrong shape, a negative or non-finite σ (NaN is allowed: "no σ for this output");
+* results of the wrong type: ``start()`` returning something other than an
+  :class:`~shipcast.estimation.protocol.EstimatorInfo`, ``update`` no ``Estimate``, ``predict`` no
+  ``Forecast``, ``update_many`` no ``BatchOutput`` (the values, shapes and σ of every estimator are
+  checked by the testbench's driver, :mod:`shipcast.testbench.drive`);
 * while plugin code runs, ``sys.stdout`` is the standard error, so what a plugin prints never mixes
   with a command's ``--json`` output.
 
@@ -171,20 +172,8 @@ def raise_as_error(name: str, what: str) -> None:
                          f"{printable(exc)}") from None
 
 
-def _sigma_ok(name: str, what: str, sigma, shape: tuple[int, ...]) -> None:
-    if sigma is None:
-        return
-    s = np.asarray(sigma, float)
-    if s.shape != shape:
-        raise EstimatorError(f"estimator {printable(name)!r}: {what} sigma of shape {s.shape}, expected {shape}")
-    if np.any(s < 0) or np.any(np.isinf(s)):
-        bad = s[(s < 0) | np.isinf(s)].flat[0]
-        raise EstimatorError(f"estimator {printable(name)!r}: {what} sigma {bad:g}: a σ must be ≥ 0 and finite "
-                             "(NaN for none)")
-
-
 class GuardedEstimator:
-    """A plugin estimator behind :func:`guarded_call`, with its outputs checked (module doc).
+    """A plugin estimator behind :func:`guarded_call`, with the types of its results checked (module doc).
 
     ``est``: the plugin's object; ``name``: its spec (``"module:Class"``).  It has ``update_many`` only
     when the plugin has one; any other attribute is the plugin's own."""
@@ -193,7 +182,6 @@ class GuardedEstimator:
         self._est = est
         self._name = name
         self._timeout_s = plugin_timeout_s()
-        self._k: int | None = None
         if callable(getattr(est, "update_many", None)):
             self.update_many = self._update_many
 
@@ -211,7 +199,6 @@ class GuardedEstimator:
         if not isinstance(info, EstimatorInfo):
             raise EstimatorError(f"estimator {printable(self._name)!r}: start() returned {printable(type(info).__name__)}, "
                                  "expected an EstimatorInfo")
-        self._k = len(ctx.outputs)
         return info
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -219,8 +206,6 @@ class GuardedEstimator:
         if not isinstance(e, Estimate):
             raise EstimatorError(f"estimator {printable(self._name)!r}: update() at t = {t_s:.6g} s returned "
                                  f"{printable(type(e).__name__)}, expected an Estimate")
-        if self._k is not None:
-            _sigma_ok(self._name, f"update() at t = {t_s:.6g} s:", e.sigma, (self._k,))
         return e
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
@@ -228,8 +213,6 @@ class GuardedEstimator:
         if not isinstance(f, Forecast):
             raise EstimatorError(f"estimator {printable(self._name)!r}: predict() returned "
                                  f"{printable(type(f).__name__)}, expected a Forecast")
-        if self._k is not None:
-            _sigma_ok(self._name, "predict():", f.sigma, (len(np.atleast_1d(horizons_s)), self._k))
         return f
 
     def _update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
@@ -237,10 +220,6 @@ class GuardedEstimator:
         if not isinstance(out, BatchOutput):
             raise EstimatorError(f"estimator {printable(self._name)!r}: update_many() returned "
                                  f"{printable(type(out).__name__)}, expected a BatchOutput")
-        if self._k is not None:
-            n, H = len(t_s), len(np.atleast_1d(horizons_s))
-            _sigma_ok(self._name, "update_many():", out.sigma, (n, self._k))
-            _sigma_ok(self._name, "update_many(): forecast", out.pred_sigma, (n, H, self._k))
         return out
 
     def __repr__(self) -> str:

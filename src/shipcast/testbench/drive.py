@@ -16,7 +16,7 @@ keeps no array of the record's length:
 * for a deck point, the landing-window flag issued at each sample at each σ margin (internal series);
 * the forecast issued at one sample (the prediction fan), with its own horizons.
 
-Every output is checked: shape, a negative σ, and NaN after ``ready_after_s`` in an output the estimator says it
+Every output is checked: shape, a negative or infinite σ, and NaN after ``ready_after_s`` in an output the estimator says it
 estimates — an :class:`~shipcast.estimation.protocol.EstimatorError` naming the estimator and the sample
 time.  An exception inside the estimator becomes the same error.  A ``KeyboardInterrupt`` propagates after
 the last complete block was written (``Driver.done`` samples).
@@ -207,9 +207,11 @@ class Driver:
         if sig is not None and sig.shape != mean.shape:
             raise _err(name, t[0], f"sigma of shape {sig.shape[1:]}, expected ({k},)")
         for what, s in (("sigma", sig), ("forecast sigma", ps)):
-            neg = None if s is None else (s < 0).reshape(len(s), -1).any(axis=1)
-            if neg is not None and neg.any():
-                raise _err(name, t[int(np.argmax(neg))], f"negative {what}: a σ must be ≥ 0")
+            bad = None if s is None else ((s < 0) | np.isinf(s)).reshape(len(s), -1)
+            if bad is not None and bad.any():
+                i = int(np.argmax(bad.any(axis=1)))
+                value = s.reshape(len(s), -1)[i][bad[i]][0]
+                raise _err(name, t[i], f"{what} {value:g}: a σ must be ≥ 0 and finite (NaN for none)")
         lo = int(np.searchsorted(t, self.info.ready_after_s, side="left"))
         if lo < len(mean):
             m = self.est_mask

@@ -17,8 +17,7 @@ The timeout (s) of one plugin call (import, construction, ``start``, one ``updat
 gives another (a number of seconds > 0).  It is enforced by a watchdog thread that sends ``SIGALRM`` to
 the main thread of the process (every sweep worker runs its cases there) once the deadline has passed;
 in another thread a call has no time limit.  A plugin stuck inside C code that does not return to Python
-is not stopped by it.  A
-``KeyboardInterrupt`` always passes through.
+is not stopped by it.  A ``KeyboardInterrupt`` always passes through.
 """
 
 from __future__ import annotations
@@ -45,7 +44,7 @@ TIMEOUT_ENV = "SHIPCAST_PLUGIN_TIMEOUT"
 
 
 class _PluginTimeout(BaseException):
-    """Raised inside a plugin call by the alarm (a BaseException so a plugin's ``except Exception`` cannot
+    """Raised inside a plugin call by the watchdog's signal (a BaseException so a plugin's ``except Exception`` cannot
     swallow it)."""
 
 

@@ -79,6 +79,11 @@ PLUGINS = textwrap.dedent('''
         def update(self, t_s, z):
             return Estimate(mean=np.full(self.k, np.inf), sigma=np.ones(self.k))
 
+    class ExitsHard(Const):
+        def update(self, t_s, z):
+            import os
+            os._exit(0)
+
     class OddName(Const):
         name = "odd\\x1b[31m\\x07name\\x00"
 ''')
@@ -223,3 +228,20 @@ def test_gate_junit_stays_valid_xml_with_control_characters_in_the_name(plugin_f
     names = [s.get("name") for s in root.iter("testsuite")]
     assert any("odd\\x1b[31m\\x07name\\x00" in n for n in names), names
     assert all(ln.isprintable() for ln in out.splitlines())
+
+
+def test_gate_killed_by_its_plugin_leaves_a_junit_error(plugin_file, tmp_path):
+    """os._exit(0) inside the plugin ends the process with status 0 before any result is written: the JUnit
+    file written before the runs still says the gate did not finish, so a CI job does not go green."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    xml = tmp_path / "hard.xml"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    p = subprocess.run([sys.executable, "-m", "shipcast", *GATE, "--estimator", f"{plugin_file}:ExitsHard",
+                        "--junit", str(xml)], env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0  # what os._exit(0) does to any process
+    root = ET.parse(xml).getroot()
+    assert root.get("errors") == "1" and "did not finish" in root.find(".//error").get("message")

@@ -50,6 +50,9 @@ def main(args: argparse.Namespace) -> int:
         folder = Path(args.junit).resolve().parent
         if Path(args.junit).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
             raise ValueError(f"--junit: {args.junit}: not a writable file path (its folder must exist and be writable)")
+    if args.junit:  # until the gates are written: an error, so a run that dies (os._exit, a crash) is not green
+        write_junit(args.junit, [], errors={"shipcast gate": "the gate run did not finish: the process ended "
+                                                               "before it wrote the gates' results"})
     reports, errors = [], {}
     for scn, spec in scns:
         try:  # a run that cannot be gated (a plugin that exits, raises, hangs or returns nonsense) is an error

@@ -31,6 +31,12 @@ def test_a_ten_million_case_sweep_is_refused_before_building_cases(monkeypatch):
     assert len(calls) == 2  # the base, and the base with the overrides: no case
 
 
+def test_the_command_line_default_is_the_library_s():
+    from shipcast.cli import sweep as cli_sweep
+
+    assert cli_sweep.MAX_CASES == sw.MAX_CASES == 100_000
+
+
 def test_a_range_too_long_is_refused_before_its_list_is_built():
     with pytest.raises(SweepError, match=r"axes.speed: the range .* has \d{9,10} values, more than the 100000"):
         sweep_from_dict(_data(speed={"from": "1m/s", "to": "2m/s", "step": "1e-9m/s"}), source="s.toml")

@@ -44,7 +44,8 @@ def register(subparsers) -> None:
     p.add_argument("sweep", help="sweep TOML file")
     p.add_argument("--out", required=True, help="output folder (results table, run folders, operability)")
     p.add_argument("--workers", type=int, default=None,
-                   help="worker processes (default: the CPUs available); 1 runs in this process")
+                   help="worker processes (default: the CPUs available, at most the cases to run); 1 runs in "
+                        "this process (a plugin estimator's cases in one worker process)")
     p.add_argument("--ray", default=None, metavar="auto|ADDRESS",
                    help="run on Ray: 'auto' starts a local in-process cluster, else a cluster address "
                         "(needs pip install 'shipcast[ray]')")

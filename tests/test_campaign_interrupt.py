@@ -138,6 +138,16 @@ def test_ctrl_c_ends_the_sweep_within_10_s_and_leaves_no_process(tmp_path, worke
     assert list((tmp_path / "out" / "results").glob("case-*.parquet")) == []
 
 
+def test_the_fork_server_preload_exists():
+    """The fork server ignores a preload that does not import: a renamed module would silently lose its
+    parent-death signal."""
+    import importlib.util
+
+    from shipcast.testbench import lifeline
+
+    assert importlib.util.find_spec(lifeline.PRELOAD) is not None
+
+
 def test_sigkill_of_the_sweep_leaves_no_orphan(tmp_path):
     proc, _ = start_sweep(tmp_path, 2, n_seeds=4)
     helpers = [p for p in session_processes(proc.pid) if p != proc.pid]

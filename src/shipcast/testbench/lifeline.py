@@ -23,10 +23,12 @@ import sys
 import threading
 import time
 
-__all__ = ["die_with_parent", "watch", "die_with", "alive", "POLL_S"]
+__all__ = ["die_with_parent", "watch", "die_with", "alive", "POLL_S", "PRELOAD"]
 
 #: seconds between two checks of the watched process
 POLL_S = 0.5
+#: the module a pool's fork server preloads (it calls :func:`die_with_parent` on import)
+PRELOAD = __name__ + "_preload"
 _PR_SET_PDEATHSIG = 1
 
 

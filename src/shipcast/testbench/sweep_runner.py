@@ -174,7 +174,7 @@ def _pool_context():
     methods = mp.get_all_start_methods()
     ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
     if ctx.get_start_method() == "forkserver":  # the fork server, too, dies with the process that started it
-        ctx.set_forkserver_preload(["__main__", f"{__package__}.lifeline_preload"])
+        ctx.set_forkserver_preload(["__main__", lifeline.PRELOAD])
     return ctx
 
 

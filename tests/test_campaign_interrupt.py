@@ -10,6 +10,7 @@ knows the workers are busy."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
@@ -86,7 +88,7 @@ def _terminal_signals() -> None:
 
 
 def start_sweep(tmp_path: Path, workers: int, n_seeds: int, *, builtin: bool = False) -> tuple[subprocess.Popen, Path]:
-    """The slow plugin's sweep; ``builtin``: the ``zero`` estimator on 1-h MuJoCo records instead (its cases
+    """The slow plugin's sweep; ``builtin``: the ``zero`` estimator on 24-h MuJoCo records instead (its cases
     run in the sweep's own process with one worker), started once the first case runs."""
     plug = tmp_path / "slow.py"
     plug.write_text(SLOW)
@@ -94,7 +96,7 @@ def start_sweep(tmp_path: Path, workers: int, n_seeds: int, *, builtin: bool = F
     marks.mkdir()
     sweep = tmp_path / "slow.toml"
     seeds = ", ".join(str(i) for i in range(1, n_seeds + 1))
-    est, duration, engine = ("zero", "3600s", "mujoco") if builtin else (f"{plug.as_posix()}:Slow", "200s", "linear")
+    est, duration, engine = ("zero", "86400s", "mujoco") if builtin else (f"{plug.as_posix()}:Slow", "200s", "linear")
     sweep.write_text(f'base = "dd963_sry_ss5_model"\n[axes]\nseed = [{seeds}]\nestimator = ["{est}"]\n'
                      f'[overrides]\n"truth.duration" = "{duration}"\n')
     env = dict(os.environ, PYTHONPATH=str(SRC), SLOW_MARKS=str(marks), SHIPCAST_CACHE_DIR=str(tmp_path / "cache"),
@@ -134,8 +136,13 @@ def test_ctrl_c_ends_the_sweep_within_10_s_and_leaves_no_process(tmp_path, worke
     assert wait_gone(proc.pid, ORPHAN_BOUND_S) == []
     # queued cases were cancelled, not started after the interrupt
     assert len(list(marks.iterdir())) == started
-    # nothing half-written: no case file of a case cut short (each slow case needs ~1000 s)
-    assert list((tmp_path / "out" / "results").glob("case-*.parquet")) == []
+    # nothing half-written: a case file for each case reported done, none for a case cut short
+    n_done = int(re.search(r"\((\d+) cases done now\)", text).group(1))
+    files = list((tmp_path / "out" / "results").glob("case-*.parquet"))
+    assert len(files) == n_done
+    assert all(set(pq.read_table(f, columns=["status"]).column("status").to_pylist()) == {"ok"} for f in files)
+    if not builtin:
+        assert n_done == 0  # each slow case needs ~1000 s
 
 
 def test_the_fork_server_preload_exists():

@@ -130,7 +130,7 @@ def test_plugin_prints_stay_out_of_the_json(plugs, tmp_path, workers):
 
 
 def test_an_edited_plugin_module_is_run_again(tmp_path, monkeypatch, capsys):
-    """The audit's case: a top-level module on sys.path with no distribution, its GAIN edited between runs."""
+    """A top-level module on sys.path with no distribution, its GAIN edited between runs."""
     folder = tmp_path / "plugdir"
     folder.mkdir()
     (folder / "plugmod_edit.py").write_text(PLUGINS)

@@ -448,7 +448,7 @@ def section_follow(args, out):
 
 def turn_schedule(sea, heading0, duration_s):
     """The ship's course while the sea's relative heading turns, as the runner gives it
-    (``shipcast.testbench.estimators.course_schedule``): the waves' direction is fixed, so
+    (``shipcast.testbench.run.setup.course_schedule``): the waves' direction is fixed, so
     course(t) − course(0) = −(φ(t) − φ(0)); speed constant."""
     knots = sorted({0.0, duration_s} | {c.t_start for c in sea.changes if c.heading is not None}
                    | {c.t_end for c in sea.changes if c.heading is not None})
@@ -491,8 +491,8 @@ def section_seam(args, out):
     """The testbench's own scoring (run_scenario through DD963Vessel), ωm mismatch, 20 min linear engine."""
     import dataclasses
 
-    from shipcast.testbench.runner import run_scenario
-    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+    from shipcast.testbench.run.runner import run_scenario
+    from shipcast.testbench.scenario.schema import load_scenario, scenarios_dir
 
     scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
     scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=1200.0),
@@ -522,8 +522,8 @@ def section_compare(args, out):
 
     from compare_estimators import MRU, SCENARIOS, mru_variant
     from shipcast.cli.compare import table
-    from shipcast.testbench.compare import compare_scenario
-    from shipcast.testbench.scenario import load_scenario
+    from shipcast.testbench.campaign.compare import compare_scenario
+    from shipcast.testbench.scenario.schema import load_scenario
 
     for name in SCENARIOS + [f"{m}_mru" for m in MRU]:
         scn = mru_variant(name[:-4]) if name.endswith("_mru") else load_scenario(name)
@@ -543,8 +543,8 @@ def section_compare_forces(args, out):
 
     from compare_estimators import mru_variant
     from shipcast.cli.compare import table
-    from shipcast.testbench.compare import compare_scenario
-    from shipcast.testbench.scenario import load_scenario
+    from shipcast.testbench.campaign.compare import compare_scenario
+    from shipcast.testbench.scenario.schema import load_scenario
 
     names = ["dd963_sry_ss5_physics", "dd963_hp_ss5_physics", "dd963_sry_shortcrested_swell",
              "dd963_sry_ss5_physics_mru", "dd963_hp_ss5_physics_mru"]

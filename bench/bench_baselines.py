@@ -32,8 +32,8 @@ from shipcast.estimation import Predictor, design_discrete, report_noise, run_fi
 from shipcast.estimation.baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.models import build_model
-from shipcast.testbench.scores import horizon_at
-from shipcast.testbench.statistics import paired_difference
+from shipcast.testbench.scoring.metrics import horizon_at
+from shipcast.testbench.scoring.statistics import paired_difference
 
 FT = 0.3048
 DT = 0.1

@@ -28,11 +28,11 @@ from dataclasses import replace
 import numpy as np
 
 from shipcast.io.series_names import named_series
-from shipcast.testbench import scores as sc
-from shipcast.testbench.result import horizon_label
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.runner import sampling_errors as runner_sampling_errors
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.scoring import metrics as sc
+from shipcast.testbench.run.result import horizon_label
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.run.runner import sampling_errors as runner_sampling_errors
+from shipcast.testbench.scenario.schema import load_scenario
 
 ACOV_LAGS = 6000  # as tests/test_gates_model_consistent.py
 EST_TOL, PRED_TOL = 0.08, 0.10

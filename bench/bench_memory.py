@@ -11,7 +11,7 @@ least three measured durations, and the fit's worst residual is printed beside i
     PYTHONPATH=src python bench/bench_memory.py --scenario s175_hp_jonswap --durations 3600 14400 86400  # a database vessel
     PYTHONPATH=src python bench/bench_memory.py --truth-only                 # the DD-963 truth stage alone
 
-``--truth-only`` runs ``shipcast.testbench.runner.simulate_truth`` (the truth as ``shipcast run``
+``--truth-only`` runs ``shipcast.testbench.run.runner.simulate_truth`` (the truth as ``shipcast run``
 runs it: lazy excitation, only the sensor instants kept) instead of the whole pipeline.
 """
 
@@ -48,8 +48,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for d in args.durations:
             if args.truth_only:
-                code = ("from shipcast.testbench.scenario import load_scenario, with_overrides\n"
-                        "from shipcast.testbench.runner import simulate_truth\n"
+                code = ("from shipcast.testbench.scenario.schema import load_scenario, with_overrides\n"
+                        "from shipcast.testbench.run.runner import simulate_truth\n"
                         f"simulate_truth(with_overrides(load_scenario({args.scenario!r}), duration='{d:g}s'))")
                 rss, wall, rc = peak_rss([sys.executable, "-c", code])
             else:

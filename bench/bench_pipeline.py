@@ -84,7 +84,7 @@ def bare_mj_step(dt: float, n_steps: int, repeat: int) -> float:
 
 def truth_parts(scn, repeat: int) -> dict[str, float]:
     """Seconds of the truth's two parts: precomputed excitation, and the hull stepping loop."""
-    from shipcast.testbench.truth_adapter import truth_config
+    from shipcast.testbench.scenario.truth_adapter import truth_config
     from shipcast.truth import HullSimulator
     from shipcast.truth.excitation import build_excitation
 
@@ -98,7 +98,7 @@ def truth_parts(scn, repeat: int) -> dict[str, float]:
 
 def pipeline(scn, repeat: int) -> dict[str, float]:
     """The runner's stage timings of the best (shortest total) of ``repeat`` runs."""
-    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.run.runner import run_scenario
 
     best = None
     for _ in range(repeat):
@@ -109,7 +109,7 @@ def pipeline(scn, repeat: int) -> dict[str, float]:
 
 
 def measure(name: str, duration: float, repeat: int) -> dict:
-    from shipcast.testbench.scenario import load_scenario
+    from shipcast.testbench.scenario.schema import load_scenario
 
     scn = load_scenario(name)
     scn = replace(scn, truth=replace(scn.truth, duration_s=duration))

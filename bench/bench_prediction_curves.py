@@ -1,5 +1,5 @@
 """A/B in one process: the runner's predict+score stage with the per-horizon gather that prediction_curves used before
-(kept here verbatim as ``old``) against the blocked one now in shipcast.testbench.scores, on the same truth record.
+(kept here verbatim as ``old``) against the blocked one now in shipcast.testbench.scoring.metrics, on the same truth record.
 
     flock /tmp/shipcast_bench.lock .venv/bin/python bench/bench_prediction_curves.py dd963_sry_ss5_model dd963_hp_ss5_model
 
@@ -7,9 +7,9 @@ Best of 3 alternating runs each; also checks that the curves and the scores are 
 """
 import sys
 import numpy as np
-from shipcast.testbench import scores as sc
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.scoring import metrics as sc
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import load_scenario
 
 new = sc.prediction_curves
 def old(*, x_hat, C, truth, phis, lags, valid, truth_rms=None):  # the previous implementation, verbatim

@@ -28,8 +28,8 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from shipcast.cli.sweep import write_operability  # noqa: E402
 from shipcast.io.results_table import CaseWriter, read_results  # noqa: E402
-from shipcast.testbench.sweep import load_sweep  # noqa: E402
-from shipcast.testbench.sweep_runner import run_cases  # noqa: E402
+from shipcast.testbench.campaign.sweep import load_sweep  # noqa: E402
+from shipcast.testbench.campaign.sweep_runner import run_cases  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 

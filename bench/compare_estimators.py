@@ -6,7 +6,7 @@ motion-reference-unit sensor preset (``[sensors] preset = "mru"``) beside the re
         [--variant NAME=KIND,KEY=VALUE …] [--out docs/validation_estimators.md]
 
 Each scenario's truth is simulated once and every estimator sees the same measurements
-(``shipcast.testbench.compare``); the table cells are the normalised RMS prediction errors over the
+(``shipcast.testbench.campaign.compare``); the table cells are the normalised RMS prediction errors over the
 common scoring window, and the paired table gives X − report-kf ± its SE.
 """
 
@@ -20,8 +20,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from shipcast.cli.compare import parse_variant, table
-from shipcast.testbench.compare import compare_scenario
-from shipcast.testbench.scenario import load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.campaign.compare import compare_scenario
+from shipcast.testbench.scenario.schema import load_scenario, scenario_from_dict, scenarios_dir
 
 SCENARIOS = ["dd963_sry_ss5_model", "dd963_hp_ss5_model", "dd963_sry_ss5_physics", "dd963_hp_ss5_physics",
              "dd963_sry_wm_mismatch", "dd963_hp_wm_mismatch", "dd963_sry_shortcrested_swell"]

@@ -6,7 +6,7 @@
 On the report-physics scenarios (heave-pitch and sway-roll-yaw at sea state 5) and the realistic
 short-crested one, ``report-kf`` with the report's model is compared with the same filter on the fitted
 sea filter (``[filter] spectrum``), on the fitted force filters (``[filter] forces``) and on both, all on
-one truth per scenario (``shipcast.testbench.compare``: paired differences with SEs from the paired
+one truth per scenario (``shipcast.testbench.campaign.compare``: paired differences with SEs from the paired
 series' autocovariance).  Cells: RMS estimation error (SI), error/σ (RMS error over the filter's mean σ),
 NEES over the motions with its band, normalised prediction error at each horizon; the paired tables give
 X − report-kf (± SE) of the estimation RMS and of the normalised prediction error.  Before the tables,
@@ -35,8 +35,8 @@ from shipcast.sea.encounter import encounter_spectrum
 from shipcast.sea.rational_spectrum import rational_sea_filter, spread_encounter_density
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import bretschneider
-from shipcast.testbench.compare import compare_scenario
-from shipcast.testbench.scenario import load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.campaign.compare import compare_scenario
+from shipcast.testbench.scenario.schema import load_scenario, scenario_from_dict, scenarios_dir
 
 BEGIN, END = "<!-- section: model-options -->", "<!-- end section: model-options -->"
 

@@ -17,8 +17,8 @@ import pstats  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from shipcast.testbench.runner import run_scenario  # noqa: E402
-from shipcast.testbench.scenario import load_scenario  # noqa: E402
+from shipcast.testbench.run.runner import run_scenario  # noqa: E402
+from shipcast.testbench.scenario.schema import load_scenario  # noqa: E402
 
 
 def main(argv) -> int:

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 
 from shipcast.io.series_names import named_series
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import scenario_from_dict, scenarios_dir
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import scenario_from_dict, scenarios_dir
 from shipcast.vessel import get_vessel
 
 

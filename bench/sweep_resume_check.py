@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from shipcast.io.results_table import read_results
-from shipcast.testbench.sweep import load_sweep
+from shipcast.testbench.campaign.sweep import load_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ import re
 import pytest
 
 from shipcast.cli import main
-from shipcast.testbench.scenario import default_scenario_path, load_scenario
+from shipcast.testbench.scenario.schema import default_scenario_path, load_scenario
 
 
 def _err(capsys, argv, pattern):
@@ -125,14 +125,14 @@ def test_bad_scenario_is_one_line_naming_file_and_key(capsys, tmp_path, monkeypa
 def test_implausible_bare_numbers_warn(caplog, tmp_path):
     p = tmp_path / "s.toml"
     p.write_text(_scn_text(**{'speed = "15.5ft/s"': "speed = 25", 'hs = "10ft"': "hs = 20"}))
-    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.scenario"):
+    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.scenario.schema"):
         s = load_scenario(p)
     assert s.truth.speed_m_s == 25.0  # SI, as documented
     text = caplog.text
     assert "[truth] speed = 25 is taken as 25 m/s" in text and "48.6 kn" in text
     assert "[truth.sea] hs = 20 is taken as 20 m" in text
     caplog.clear()
-    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.scenario"):
+    with caplog.at_level(logging.WARNING, logger="shipcast.testbench.scenario.schema"):
         load_scenario(default_scenario_path())  # units everywhere: no warning
     assert caplog.text == ""
 

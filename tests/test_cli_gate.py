@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from shipcast.cli import main
-from shipcast.testbench.scenario import scenarios_dir
+from shipcast.testbench.scenario.schema import scenarios_dir
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
 

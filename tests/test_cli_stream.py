@@ -106,7 +106,7 @@ def test_stream_loads_only_what_it_runs():
     # statsmodels, filterpy, pandas) are never imported.  Checked by module, not by a timing.
     code = ("import sys, io; sys.stdin = io.StringIO('t,roll\\n'); from shipcast.cli import main; "
             "rc = main(['stream', '--estimator', 'identified', '--columns', 't=t,roll=roll']); "
-            "heavy = sorted(m for m in ('mujoco', 'statsmodels', 'filterpy', 'pandas', 'shipcast.testbench.runner', "
+            "heavy = sorted(m for m in ('mujoco', 'statsmodels', 'filterpy', 'pandas', 'shipcast.testbench.run.runner', "
             "'shipcast.estimation.baselines', 'shipcast.estimation.adaptive', 'matplotlib') if m in sys.modules); "
             "print(rc, heavy)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

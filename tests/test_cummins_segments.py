@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from shipcast.sea.realisation import BLOCK, RealisationError, component_series
-from shipcast.testbench.estimators import resolve_vessel
-from shipcast.testbench.runner import Interrupted, run_scenario
-from shipcast.testbench.scenario import load_scenario, with_overrides
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run.setup import resolve_vessel
+from shipcast.testbench.run.runner import Interrupted, run_scenario
+from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.truth import TruthInterrupted
 from shipcast.truth.cummins import CumminsTruth
 from shipcast.truth.database_sea import chunk_steps, simulate_database_sea_segments

@@ -326,8 +326,8 @@ def test_the_runner_scores_adaptive_kf_by_import_path():
     scenario, 20 min of the linear engine, scored after 10 min."""
     import dataclasses
 
-    from shipcast.testbench.runner import run_scenario
-    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+    from shipcast.testbench.run.runner import run_scenario
+    from shipcast.testbench.scenario.schema import load_scenario, scenarios_dir
 
     scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
     scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=1200.0),
@@ -427,8 +427,8 @@ def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path()
     round-off).  10 min of the linear engine, scored after 5 min (the first fits at 2 min are in)."""
     import dataclasses
 
-    from shipcast.testbench.runner import run_scenario
-    from shipcast.testbench.scenario import load_scenario, scenarios_dir
+    from shipcast.testbench.run.runner import run_scenario
+    from shipcast.testbench.scenario.schema import load_scenario, scenarios_dir
 
     scn = load_scenario(scenarios_dir() / "dd963_sry_wm_mismatch.toml")
     scn = scn.with_(truth=dataclasses.replace(scn.truth, duration_s=600.0),

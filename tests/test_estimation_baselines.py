@@ -28,8 +28,8 @@ from shipcast.estimation.baselines import ARPredictor, PersistenceEstimator, Zer
 from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError
 from shipcast.estimation.registry import BUILTINS, load, register
 from shipcast.models import build_model
-from shipcast.testbench.scores import rms_relative_standard_error
-from shipcast.testbench.statistics import paired_difference, rms_error
+from shipcast.testbench.scoring.metrics import rms_relative_standard_error
+from shipcast.testbench.scoring.statistics import paired_difference, rms_error
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FT = 0.3048

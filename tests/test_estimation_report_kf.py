@@ -19,8 +19,8 @@ from shipcast import units
 from shipcast.estimation import Predictor, design_discrete, simulate_sampled
 from shipcast.estimation.protocol import Estimator, EstimatorContext
 from shipcast.estimation.report_kf import ReportKF
-from shipcast.testbench import runner
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.run import runner
+from shipcast.testbench.scenario.schema import load_scenario
 from shipcast.vessel import get_vessel
 
 OUTS = ("sway", "roll", "yaw")

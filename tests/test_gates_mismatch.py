@@ -22,9 +22,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shipcast.testbench import scores as sc
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.scoring import metrics as sc
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import load_scenario
 
 pytestmark = pytest.mark.slow
 

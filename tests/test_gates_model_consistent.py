@@ -29,7 +29,7 @@ docs/validation_bench.md, "Model-consistent gates").
 The NEES band is two-sided 95 % for the mean of χ²(d) over N_eff = N / τ_int independent samples, with τ_int
 the integrated autocorrelation time of the NEES series itself (``scores.integrated_autocorr_time``).
 
-The bounds are the scenarios' own ``[gates]`` tables, evaluated by ``shipcast.testbench.gates`` — the one
+The bounds are the scenarios' own ``[gates]`` tables, evaluated by ``shipcast.testbench.scoring.gates`` — the one
 implementation ``shipcast gate`` runs for users — so the project's CI gates and a user's are the same code.
 
 Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo truths).
@@ -37,10 +37,10 @@ Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo 
 
 import pytest
 
-from shipcast.testbench.gates import gate_result, parse_gates
-from shipcast.testbench.result import horizon_label
-from shipcast.testbench.runner import run_scenario, sampling_errors
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.scoring.gates import gate_result, parse_gates
+from shipcast.testbench.run.result import horizon_label
+from shipcast.testbench.run.runner import run_scenario, sampling_errors
+from shipcast.testbench.scenario.schema import load_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -41,8 +41,8 @@ from dataclasses import replace
 
 import pytest
 
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import load_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -7,8 +7,8 @@ import pytest
 
 from shipcast.io.results import read_timeseries, write_timeseries
 from shipcast.io.spool import NpySpool, SpooledStore
-from shipcast.testbench.series import TIME, SeriesKey
-from shipcast.testbench.sink import MemorySink
+from shipcast.testbench.run.series import TIME, SeriesKey
+from shipcast.testbench.run.sink import MemorySink
 
 ROLL = SeriesKey("truth", "roll")
 POSE = SeriesKey("truth_aux", "pose.qpos")

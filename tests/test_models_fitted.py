@@ -209,7 +209,7 @@ def test_defaults_unchanged():
 
 
 def _scenario_with(tmp_path, name, extra):
-    from shipcast.testbench.scenario import scenarios_dir
+    from shipcast.testbench.scenario.schema import scenarios_dir
 
     text = (scenarios_dir() / "dd963_sry_ss5_physics.toml").read_text()
     text = text.replace('name = "dd963_sry_ss5_physics"', f'name = "{name}"', 1)
@@ -223,8 +223,8 @@ def test_options_run_end_to_end_in_shipcast_run(tmp_path, capsys):
     """`shipcast run` on a short report-physics record with both options: the filter is built on the fitted
     model (26 states), summary.json records the choice, and the estimator param route gives the same bits."""
     from shipcast.cli import main
-    from shipcast.testbench.runner import run_scenario
-    from shipcast.testbench.scenario import load_scenario
+    from shipcast.testbench.run.runner import run_scenario
+    from shipcast.testbench.scenario.schema import load_scenario
 
     path = _scenario_with(tmp_path, "sry_fitted", 'spectrum = "order10"\nforces = "fitted"')
     out = tmp_path / "out"
@@ -248,7 +248,7 @@ def test_options_run_end_to_end_in_shipcast_run(tmp_path, capsys):
 
 
 def test_scenario_options_errors(tmp_path):
-    from shipcast.testbench.scenario import ScenarioError, load_scenario
+    from shipcast.testbench.scenario.schema import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match=r"\[filter\] spectrum: unknown value 'order7'; choose one of: report, "
                                             r"order8, order10"):

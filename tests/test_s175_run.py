@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from shipcast.testbench.scenario import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.models.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
                                   model_response, s175_database)
 from shipcast.sea.shaping import shaping_filter
@@ -131,7 +131,7 @@ def _data():
 
 
 def test_shipped_scenario_loads_and_builds_its_own_filter_model():
-    from shipcast.testbench.runner import build_filter_model
+    from shipcast.testbench.run.runner import build_filter_model
 
     scn = load_scenario("s175_hp_jonswap")
     m = build_filter_model(scn)
@@ -145,7 +145,7 @@ def test_shipped_scenario_loads_and_builds_its_own_filter_model():
     (("truth", "sea", "omega_max"), "2.5rad/s", "[truth.sea] omega_max"),
 ])
 def test_unsupported_s175_cases_are_rejected_naming_file_and_key(tmp_path, path, value, key):
-    from shipcast.testbench.runner import run_scenario
+    from shipcast.testbench.run.runner import run_scenario
 
     data = _data()
     t = data
@@ -299,7 +299,7 @@ def test_filter_directions_key_is_validated(tmp_path, vessel, directions, spread
 def test_directions_default_and_hash():
     """Unset, the key is derived (1 long-crested, DEFAULT_DIRECTIONS short-crested) and leaves the scenario's
     dict — so every DD-963 scenario and hash is as before the key existed."""
-    from shipcast.testbench.runner import s175_directions
+    from shipcast.testbench.run.runner import s175_directions
     from shipcast.models.s175 import DEFAULT_DIRECTIONS
 
     scn = load_scenario("s175_hp_jonswap")

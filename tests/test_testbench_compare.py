@@ -20,9 +20,9 @@ import pytest
 
 from shipcast.cli import main
 from shipcast.estimation.protocol import EstimatorError
-from shipcast.testbench import compare as cmp
-from shipcast.testbench import runner
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.campaign import compare as cmp
+from shipcast.testbench.run import runner
+from shipcast.testbench.scenario.schema import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
 
@@ -171,8 +171,8 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
 def test_a_turning_ship_gives_the_estimator_its_course_schedule():
     """[[truth.sea.changes]] heading = a ship turn: the estimator is told speed and course per sample
     (ctx.schedule), not the relative heading; course(t) − course(0) = −(φ(t) − φ(0))."""
-    from shipcast.testbench.estimators import make_estimator
-    from shipcast.testbench.truth_adapter import truth_config
+    from shipcast.testbench.run.setup import make_estimator
+    from shipcast.testbench.scenario.truth_adapter import truth_config
 
     scn = load_scenario("dd963_sry_changing_sea")
     est, ctx, rec = make_estimator(scn, runner.resolve_vessel(scn), truth_config(scn), spec="ar")

@@ -1,4 +1,4 @@
-"""Accuracy gates (shipcast.testbench.gates) and their JUnit XML (shipcast.io.junit).
+"""Accuracy gates (shipcast.testbench.scoring.gates) and their JUnit XML (shipcast.io.junit).
 
 Scores are dicts of the runner's shape (``result.scores``).  The "auto" tolerance is exercised on a real
 filter: the report's heave-pitch Kalman filter on 1200 s of data from its own model, where the RMS
@@ -24,10 +24,10 @@ import tomllib
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.io.junit import junit_xml, write_junit
 from shipcast.models import build_model
-from shipcast.testbench.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import load_scenario
-from shipcast.testbench.scores import estimation_error_acov, rms_relative_standard_error
+from shipcast.testbench.scoring.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import load_scenario
+from shipcast.testbench.scoring.metrics import estimation_error_acov, rms_relative_standard_error
 
 FT = 0.3048
 

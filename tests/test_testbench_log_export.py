@@ -21,8 +21,8 @@ import pytest
 
 from shipcast.cli import main
 from shipcast.io.logs import read_log, read_log_header
-from shipcast.testbench.log_export import LogHeaderError, export_header, scenario_from_header
-from shipcast.testbench.scenario import default_scenario_path, load_scenario, scenarios_dir
+from shipcast.testbench.replay.log_export import LogHeaderError, export_header, scenario_from_header
+from shipcast.testbench.scenario.schema import default_scenario_path, load_scenario, scenarios_dir
 
 RTOL = 1e-9  # the bar for the round trip (the agreement is exact: see the module doc)
 

@@ -13,7 +13,7 @@ from shipcast.estimation import simulate_sampled
 from shipcast.estimation import identify as I
 from shipcast.estimation.identified import IdentifiedEstimator
 from shipcast.io.logs import read_log, write_log
-from shipcast.testbench.replay import future_targets, replay_log
+from shipcast.testbench.replay.log_replay import future_targets, replay_log
 
 
 @pytest.fixture(scope="module")

@@ -15,10 +15,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shipcast.testbench import runner
-from shipcast.testbench.result import undocumented_names
-from shipcast.testbench.scenario import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run import runner
+from shipcast.testbench.run.result import undocumented_names
+from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.io.results import read_summary, read_timeseries
 from shipcast.units import FT
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from shipcast.testbench.scenario import (Scenario, ScenarioError, default_scenario_path, load_scenario,
+from shipcast.testbench.scenario.schema import (Scenario, ScenarioError, default_scenario_path, load_scenario,
                                      scenario_from_dict, scenarios_dir)
 from shipcast.units import FT
 
@@ -145,7 +145,7 @@ def test_omega_max_band_limit_and_following_sea_warning(caplog):
     band reaches g/(U|cos φ|) (ωe = 0) is warned about; an unset key leaves the config hash unchanged."""
     import logging
 
-    from shipcast.testbench.truth_adapter import truth_config
+    from shipcast.testbench.scenario.truth_adapter import truth_config
     from shipcast.vessel import get_vessel
     from shipcast.vessel.dd963 import riding_frequency
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from shipcast.testbench import scores
+from shipcast.testbench.scoring import metrics as scores
 
 
 def _system():

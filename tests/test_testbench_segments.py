@@ -12,11 +12,11 @@ import pytest
 from shipcast.io.results import read_timeseries, write_result_timeseries
 from shipcast.io.series_names import named_series
 from shipcast.io.spool import NpySpool
-from shipcast.testbench.estimators import resolve_vessel
-from shipcast.testbench.runner import Interrupted, run_scenario
-from shipcast.testbench.scenario import load_scenario, with_overrides
-from shipcast.testbench.sink import MemorySink
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run.setup import resolve_vessel
+from shipcast.testbench.run.runner import Interrupted, run_scenario
+from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+from shipcast.testbench.run.sink import MemorySink
+from shipcast.testbench.scenario.truth_adapter import truth_config
 
 #: the DD-963 truth's shortest segment: one chunk of its stepping loop, 8200 steps of 0.01 s = 82 s = 820
 #: samples at the 0.1 s sensor period; a filter block of 205 samples divides it, so a segmented run and a

@@ -12,12 +12,12 @@ import pytest
 import shipcast.testbench as testbench_pkg
 from shipcast.io.results import read_timeseries, result_summary, write_result_timeseries
 from shipcast.io.series_names import named_series, parse_series_name, series_name, series_names
-from shipcast.testbench import runner
-from shipcast.testbench.result import TIMESERIES_PATTERNS, undocumented_names
-from shipcast.testbench.scenario import load_scenario
-from shipcast.testbench.series import SeriesKey
+from shipcast.testbench.run import runner
+from shipcast.testbench.run.result import TIMESERIES_PATTERNS, undocumented_names
+from shipcast.testbench.scenario.schema import load_scenario
+from shipcast.testbench.run.series import SeriesKey
 
-#: one example name per array a run may write (hand-written from the table in shipcast.testbench.result);
+#: one example name per array a run may write (hand-written from the table in shipcast.testbench.run.result);
 #: the test below checks that every pattern of TIMESERIES_PATTERNS has at least one
 EXAMPLES = (
     "t", "truth.heave", "truth.eta", "truth.deck.vertical", "truth.deck.lateral", "meas.roll", "meas.roll.vel",
@@ -98,12 +98,12 @@ def test_testbench_builds_no_series_names():
     literal that is one of TIMESERIES_PATTERNS): series are typed keys there, the names are made by
     shipcast.io.series_names only.  Docstrings (the tables that document the names) and comments are prose."""
     found = []
-    for path in sorted(Path(testbench_pkg.__file__).parent.glob("*.py")):
+    for path in sorted(Path(testbench_pkg.__file__).parent.rglob("*.py")):
         code = re.sub(r'"""[\s\S]*?"""', '""', path.read_text(encoding="utf-8"))
         for line in code.splitlines():
             line = line.split("  #", 1)[0]
             if _BUILT.search(line):
-                found.append(f"{path.name}: {line.strip()}")
+                found.append(f"{path.relative_to(Path(testbench_pkg.__file__).parent)}: {line.strip()}")
                 continue
             for lit in _LITERAL.findall(line):
                 if "." in lit and not undocumented_names([lit]) and not _ESTIMATORS_OWN.fullmatch(lit):

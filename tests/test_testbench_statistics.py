@@ -1,4 +1,4 @@
-"""Sampling errors from the measured series (shipcast.testbench.statistics) against Monte Carlo and theory.
+"""Sampling errors from the measured series (shipcast.testbench.scoring.statistics) against Monte Carlo and theory.
 
 The model: two Gaussian error series on the same truth, x_t (estimator A) and y_t (estimator B), each
 AR(1) or AR(2) driven by unit-variance innovations ε_t and η_t with corr(ε_t, η_t) = ρ (so A's and B's
@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 import scipy.signal as ss
 
-from shipcast.testbench.statistics import PairedDifference, StatisticsError, paired_difference, rms_error
+from shipcast.testbench.scoring.statistics import PairedDifference, StatisticsError, paired_difference, rms_error
 
 N = 4000
 R = 1000

@@ -1,4 +1,4 @@
-"""Streamed sufficient statistics against their whole-series counterparts (testbench/streaming.py)."""
+"""Streamed sufficient statistics against their whole-series counterparts (testbench/scoring/running.py)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from shipcast.testbench import scores as sc
-from shipcast.testbench.streaming import Moments, autocorr_time_stream, chi2_summary_stream
+from shipcast.testbench.scoring import metrics as sc
+from shipcast.testbench.scoring.running import Moments, autocorr_time_stream, chi2_summary_stream
 
 
 def _chunks(x, size):

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from shipcast.testbench import sweep as sw
-from shipcast.testbench.scenario import scenarios_dir
-from shipcast.testbench.sweep import SweepError, load_sweep, sweep_from_dict
+from shipcast.testbench.campaign import sweep as sw
+from shipcast.testbench.scenario.schema import scenarios_dir
+from shipcast.testbench.campaign.sweep import SweepError, load_sweep, sweep_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 BASE = "dd963_5dof_deck_model"

@@ -20,10 +20,10 @@ import pytest
 
 from shipcast.cli import main as cli_main
 from shipcast.io.results_table import CaseWriter, case_status, read_results
-from shipcast.testbench import sweep_runner
-from shipcast.testbench.operability import operability
-from shipcast.testbench.sweep import load_sweep
-from shipcast.testbench.sweep_runner import run_cases
+from shipcast.testbench.campaign import sweep_runner
+from shipcast.testbench.campaign.operability import operability
+from shipcast.testbench.campaign.sweep import load_sweep
+from shipcast.testbench.campaign.sweep_runner import run_cases
 
 SWEEP = """
 name = "ci_reduced"

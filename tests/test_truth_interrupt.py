@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from shipcast.truth import SeaConfig, SensorConfig, TruthConfig, TruthInterrupted, simulate
-from shipcast.testbench.series import SeriesKey
+from shipcast.testbench.run.series import SeriesKey
 
 CFG = TruthConfig(group="heave-pitch", fidelity="report-physics", speed=6.4, heading=0.0,
                   sea=SeaConfig(hs=3.0, wm=0.72), duration=60.0,
@@ -44,8 +44,8 @@ def test_ctrl_c_raises_truth_interrupted_with_the_partial_record(keep):
 
 
 def test_partial_result_of_an_interrupted_truth():
-    from shipcast.testbench.runner import Interrupted, run_scenario
-    from shipcast.testbench.scenario import load_scenario, with_overrides
+    from shipcast.testbench.run.runner import Interrupted, run_scenario
+    from shipcast.testbench.scenario.schema import load_scenario, with_overrides
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="300s")
 

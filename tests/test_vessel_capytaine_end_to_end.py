@@ -30,8 +30,8 @@ cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional
 pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
 from shipcast.hydro import bem_hulls, load_database, write_mss_mat  # noqa: E402
-from shipcast.testbench.runner import run_scenario  # noqa: E402
-from shipcast.testbench.scenario import scenario_from_dict  # noqa: E402
+from shipcast.testbench.run.runner import run_scenario  # noqa: E402
+from shipcast.testbench.scenario.schema import scenario_from_dict  # noqa: E402
 
 OMEGA = np.linspace(0.15, 2.0, 12)
 SKIP_S = 100.0

@@ -20,8 +20,8 @@ import pytest
 
 from shipcast import models
 from shipcast.estimation import simulate_sampled
-from shipcast.testbench import runner
-from shipcast.testbench.scenario import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.run import runner
+from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.truth.record import TruthData
 from shipcast.vessel import DesignPoint, Vessel, VesselError, register
 from shipcast.vessel.registry import _REGISTRY

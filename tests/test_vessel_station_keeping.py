@@ -23,9 +23,9 @@ from shipcast.hydro.station_keeping import (StationKeeping, StationKeepingError,
 from shipcast.models.database_model import build_database_model
 from shipcast.models.low_frequency import LowFrequencyError, with_low_frequency_states
 from shipcast.paths import model_file
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import ScenarioError, scenario_from_dict, scenarios_dir
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import ScenarioError, scenario_from_dict, scenarios_dir
+from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.vessel import VesselError, get_vessel
 
 

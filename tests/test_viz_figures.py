@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shipcast.io.atomic import default_file_mode
-from shipcast.testbench.scenario import default_scenario_path, load_scenario
+from shipcast.testbench.scenario.schema import default_scenario_path, load_scenario
 from shipcast.units import FT
 from shipcast.viz import figures
 

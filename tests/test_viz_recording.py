@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from shipcast.testbench.scenario import load_scenario, default_scenario_path
+from shipcast.testbench.scenario.schema import load_scenario, default_scenario_path
 from shipcast.viz import figures, recording
 
 

@@ -47,8 +47,8 @@ _API = {
     "vessel_from_file": ("shipcast.vessel", "vessel_from_file"),
     "register_vessel": ("shipcast.vessel", "register"),
     "load_database": ("shipcast.hydro", "load_database"),
-    "load_scenario": ("shipcast.testbench.scenario", "load_scenario"),
-    "run_scenario": ("shipcast.testbench.runner", "run_scenario"),
+    "load_scenario": ("shipcast.testbench.scenario.schema", "load_scenario"),
+    "run_scenario": ("shipcast.testbench.run.runner", "run_scenario"),
     "ShipcastError": ("shipcast.conventions", "ShipcastError"),
 }
 

@@ -109,8 +109,8 @@ def parse_variant(text: str) -> tuple[str, str, dict]:
 
 def main(args: argparse.Namespace) -> int:
     from ..io.results import atomic_write_bytes, to_jsonable
-    from ..testbench.compare import compare_scenario, comparison_to_dict
-    from ..testbench.scenario import load_scenario
+    from ..testbench.campaign.compare import compare_scenario, comparison_to_dict
+    from ..testbench.scenario.schema import load_scenario
     from ..units import parse_duration
 
     names = [e.strip() for e in args.estimators.split(",") if e.strip()]

@@ -28,9 +28,9 @@ def register(subparsers) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from ..io.junit import write_junit
-    from ..testbench.gates import gate_result, parse_gates
-    from ..testbench.runner import run_scenario
-    from ..testbench.scenario import load_scenario
+    from ..testbench.scoring.gates import gate_result, parse_gates
+    from ..testbench.run.runner import run_scenario
+    from ..testbench.scenario.schema import load_scenario
     from ..units import parse_duration
 
     scns = []

@@ -33,8 +33,8 @@ from ..io.logs import LogError, parse_mapping, read_log, read_log_header
 from ..io.resultset import check_writable_file
 from ..io.series_names import replay_file_arrays
 from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary, write_timeseries
-from ..testbench.log_export import is_export_header, scenario_from_header, truth_data_from_log
-from ..testbench.replay import log_context, replay_log
+from ..testbench.replay.log_export import is_export_header, scenario_from_header, truth_data_from_log
+from ..testbench.replay.log_replay import log_context, replay_log
 from ..units import parse_duration
 from .checks import parse_params
 
@@ -146,9 +146,9 @@ def _horizons(text: str) -> np.ndarray:
 
 
 def _run_scored_as_run(args, log, header: dict, params: dict, out: Path) -> int:
-    """An exported log with truth columns: rebuild the run (:mod:`shipcast.testbench.log_export`) and score
+    """An exported log with truth columns: rebuild the run (:mod:`shipcast.testbench.replay.log_export`) and score
     it with the runner's own scoring (``run_scenario(scn, truth=…)``); the same outputs as ``run``."""
-    from ..testbench.runner import run_scenario  # the runner's imports only on this path
+    from ..testbench.run.runner import run_scenario  # the runner's imports only on this path
 
     scn = scenario_from_header(header, path=args.log)
     if args.horizons is not None:

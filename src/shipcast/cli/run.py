@@ -115,7 +115,7 @@ def _table(result) -> str:
 def _simulate(scn, engine: str, progress, estimator=None, sink=None):
     """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
     simulated from inside its stepping loop) gives the partial Result.  ``sink``: where its series go."""
-    from ..testbench.runner import Interrupted, run_scenario
+    from ..testbench.run.runner import Interrupted, run_scenario
 
     try:
         result = run_scenario(scn, engine=engine, progress=progress, estimator=estimator,
@@ -130,8 +130,8 @@ def main(args: argparse.Namespace) -> int:
     from ..io.resultset import ResultSet, check_writable_file
     from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
     from ..io.spool import SPOOL_NAME, NpySpool, npz_store
-    from ..testbench.limits import disk_estimate_bytes, memory_estimate_bytes
-    from ..testbench.scenario import default_scenario_path, load_scenario, with_overrides
+    from ..testbench.scenario.resources import disk_estimate_bytes, memory_estimate_bytes
+    from ..testbench.scenario.schema import default_scenario_path, load_scenario, with_overrides
     from ..units import format_bytes, parse_bytes, parse_duration
 
     scn = load_scenario(args.scenario or default_scenario_path())
@@ -226,9 +226,9 @@ def export_log_bytes(scn) -> int:
 
 
 def _export_log(result, path: str, *, engine: str) -> None:
-    """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.log_export`)."""
+    """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.replay.log_export`)."""
     from ..io.logs import truth_columns, write_log
-    from ..testbench.log_export import export_columns, export_header
+    from ..testbench.replay.log_export import export_columns, export_header
 
     t, meas, truth = export_columns(result)
     write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine,

@@ -57,7 +57,7 @@ def write_operability(sweep, out: Path, *, figures: bool = True) -> dict:
     """Operability CSVs (and figures) of the table in ``out``; returns {name: path} of what was written."""
     from ..io.results import atomic_write_bytes
     from ..io.results_table import read_results
-    from ..testbench.operability import operability
+    from ..testbench.campaign.operability import operability
 
     table = read_results(out)
     if table.num_rows == 0 or "ok" not in set(table.column("status").to_pylist()):
@@ -76,8 +76,8 @@ def write_operability(sweep, out: Path, *, figures: bool = True) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     from ..io.results_table import TABLE_DIR, CaseWriter, case_status, clean_stale
-    from ..testbench.sweep import load_sweep
-    from ..testbench.sweep_runner import run_cases
+    from ..testbench.campaign.sweep import load_sweep
+    from ..testbench.campaign.sweep_runner import run_cases
 
     sweep = load_sweep(args.sweep)
     out = Path(args.out)

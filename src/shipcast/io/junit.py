@@ -11,7 +11,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from ..testbench.gates import GateReport
+from ..testbench.scoring.gates import GateReport
 from .results import atomic_write_bytes
 
 __all__ = ["junit_xml", "write_junit"]

@@ -10,7 +10,7 @@ One row per case × output × horizon (outputs: the group's DOFs and the deck po
 ``config_hash``, seed, status (``ok`` / ``failed``), error message and the versions.  Columns (SI):
 
 =============================  ===================================================================
-``case_index``, ``config_hash``  position in the sweep, resume key (:func:`shipcast.testbench.sweep.case_hash`)
+``case_index``, ``config_hash``  position in the sweep, resume key (:func:`shipcast.testbench.campaign.sweep.case_hash`)
 ``speed_m_s``, ``heading_rad``    ship speed; relative heading φ (0 = head seas)
 ``sea_index``, ``hs_m``,          sea state: position in the sweep file, Hs, ωm, scatter probability
 ``wm_rad_s``, ``sea_probability`` (NaN when the sweep gives none)
@@ -49,8 +49,8 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from shipcast.testbench.operability import motion_statistics
-from shipcast.testbench.result import horizon_label
+from shipcast.testbench.campaign.operability import motion_statistics
+from shipcast.testbench.run.result import horizon_label
 
 from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
@@ -110,8 +110,8 @@ def _f(x) -> float:
 def case_rows(case, result, *, sweep_name: str, motion: dict[str, dict[str, float]]) -> list[dict[str, Any]]:
     """The rows of a finished case: one per output × scored horizon.
 
-    ``result``: the :class:`shipcast.testbench.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
-    truth (:func:`shipcast.testbench.operability.motion_statistics`).
+    ``result``: the :class:`shipcast.testbench.run.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
+    truth (:func:`shipcast.testbench.campaign.operability.motion_statistics`).
     """
     s = result.scores
     deck = s.get("deck", {})

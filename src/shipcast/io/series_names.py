@@ -1,8 +1,8 @@
 """The names of a run's series in ``timeseries.npz`` and ``summary.json``: made here, and only here.
 
-The testbench keys every series by a typed :class:`~shipcast.testbench.series.SeriesKey`; the file names
+The testbench keys every series by a typed :class:`~shipcast.testbench.run.series.SeriesKey`; the file names
 (``truth.roll``, ``pred.roll.2s``, ``pred_sigma.deck.vertical.5s``, ``curve.empirical.heave``,
-``fan.pitch.mean`` …, listed as patterns in :data:`shipcast.testbench.result.TIMESERIES_PATTERNS`) are
+``fan.pitch.mean`` …, listed as patterns in :data:`shipcast.testbench.run.result.TIMESERIES_PATTERNS`) are
 built by :func:`series_name` and read back by :func:`parse_series_name`, its inverse on every name a run
 writes.  :func:`named_series` is the read-only name view of a Result that the writers and viz use.
 """
@@ -15,7 +15,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from ..testbench.series import FAN_PARTS, SeriesKey
+from ..testbench.run.series import FAN_PARTS, SeriesKey
 
 __all__ = ["series_name", "parse_series_name", "named_series", "series_names", "horizon_label", "replay_file_arrays",
            "NamedSeries"]
@@ -119,7 +119,7 @@ class NamedSeries(Mapping):
 def named_series(result: Any) -> tuple[Mapping[str, np.ndarray], Mapping[str, np.ndarray]]:
     """(arrays on ``t``, arrays on other axes) of ``result`` by file name, read-only.
 
-    A :class:`~shipcast.testbench.result.Result` is named from its typed store (:class:`NamedSeries`); an
+    A :class:`~shipcast.testbench.run.result.Result` is named from its typed store (:class:`NamedSeries`); an
     object that already carries named ``arrays`` / ``extra`` mappings (a test's stand-in) is passed through.
     """
     store = getattr(result, "store", None)
@@ -133,7 +133,7 @@ def named_series(result: Any) -> tuple[Mapping[str, np.ndarray], Mapping[str, np
 
 def replay_file_arrays(res: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(arrays on t, extra arrays) of ``shipcast replay``'s ``timeseries.npz`` for a measured log
-    (:class:`~shipcast.testbench.replay.ReplayResult`), in that file's own documented layout
+    (:class:`~shipcast.testbench.replay.log_replay.ReplayResult`), in that file's own documented layout
     (docs/measured_motions.md): ``meas.<ch>``, ``est.<ch>``, ``est.<ch>.sigma``, and the forecast *at its
     issue time* ``pred.<ch>.<H>`` / ``pred.<ch>.<H>.sigma``, ``nis``; ``curve.tau``, ``curve.<ch>``."""
     arr: dict[str, np.ndarray] = {"t": res.t, "nis": res.nis}

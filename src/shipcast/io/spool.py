@@ -1,6 +1,6 @@
 """A run's series on disk while it runs: one ``.npy`` file per series, written by appends.
 
-:class:`NpySpool` is the :class:`~shipcast.testbench.sink.SeriesSink` of ``shipcast run``: each series
+:class:`NpySpool` is the :class:`~shipcast.testbench.run.sink.SeriesSink` of ``shipcast run``: each series
 is a ``.npy`` file in a spool folder (inside the run's own incoming folder), created with the record's
 planned shape in its header and appended to block by block (plain ``write`` calls, no memory map, so the
 resident memory stays that of one block).  A series is read back whole only when a score asks for it
@@ -23,9 +23,9 @@ from typing import Hashable, Iterator, Mapping
 import numpy as np
 from numpy.lib import format as npy
 
-from ..testbench.series import SeriesKey
+from ..testbench.run.series import SeriesKey
 from .series_names import series_name
-from ..testbench.sink import gap_block
+from ..testbench.run.sink import gap_block
 
 LOG = logging.getLogger(__name__)
 
@@ -111,7 +111,7 @@ class _File:
 
 
 class NpySpool:
-    """A :class:`~shipcast.testbench.sink.SeriesSink` on disk (module doc).  ``folder`` must not exist yet (it
+    """A :class:`~shipcast.testbench.run.sink.SeriesSink` on disk (module doc).  ``folder`` must not exist yet (it
     is created); ``n_rows``: the record's planned samples, written in each file's header."""
 
     def __init__(self, folder: str | Path, *, n_rows: int):

@@ -15,7 +15,7 @@ __all__ = ["prediction_error_comparison"]
 
 def prediction_error_comparison(comp, path: str | Path, *, threshold: float | None = None) -> Path:
     """One panel per DOF: RMS prediction error / RMS motion against horizon for each estimator of ``comp``
-    (a :class:`shipcast.testbench.compare.ScenarioComparison`), with the threshold line."""
+    (a :class:`shipcast.testbench.campaign.compare.ScenarioComparison`), with the threshold line."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)

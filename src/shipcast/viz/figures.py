@@ -9,7 +9,7 @@
   the theoretical curve (Figs 5.6, 5.7 for the run's data).
 
 Input is a Result-like object (``arrays``, ``extra``, ``dofs``, ``scenario``); see
-:mod:`shipcast.testbench.result` for the array names.  Angles are plotted in degrees; lengths in the
+:mod:`shipcast.testbench.run.result` for the array names.  Angles are plotted in degrees; lengths in the
 vessel's display unit, the one ``shipcast`` prints for it: **feet for the DD-963** (the report's unit),
 metres for any other vessel (:data:`LENGTH_UNITS`).  Titles carry the truth's conditions (speed, heading φ
 with 0 = head seas, Hs, ωm, fidelity) in the same units; legends sit outside the axes; ±σ bands are drawn
@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ..testbench.scenario import vessel_object
+from ..testbench.scenario.schema import vessel_object
 
 from ..io.atomic import atomic_path
 from ..io.series_names import named_series

@@ -63,7 +63,7 @@ def _polar(ax, headings, speeds_kn, values, *, title: str, cmap: str, vmin=None,
 def write_operability_figures(op, out_dir: str | Path) -> list[Path]:
     """Write ``polar_sea<i>.png`` per sea state and ``operability_polar.png`` into ``out_dir``; returns the paths.
 
-    ``op``: :class:`shipcast.testbench.operability.Operability`.
+    ``op``: :class:`shipcast.testbench.campaign.operability.Operability`.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -3,7 +3,7 @@ the scores need as running sums.
 
 :class:`Driver` is fed consecutive segments of the record (``feed``: times, measurements, truth, the scored
 mask) and filters each in blocks, by the estimator's ``update_many`` where it has one (else ``update`` +
-``predict`` per sample).  It writes each block's series to a :class:`~shipcast.testbench.sink.SeriesSink` and
+``predict`` per sample).  It writes each block's series to a :class:`~shipcast.testbench.run.sink.SeriesSink` and
 keeps no array of the record's length:
 
 * the estimate and σ of every output (``est`` / ``sigma``) and the estimator's named extras;
@@ -30,10 +30,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
+from ...estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
 from .series import SeriesKey
 from .sink import SeriesSink
-from .streaming import Moments
+from ..scoring.running import Moments
 
 __all__ = ["Driver", "deck_flag_key"]
 

@@ -5,7 +5,7 @@ estimates), never holding a whole record itself.  :class:`MemorySink` keeps them
 ``compare``, sweeps); :class:`shipcast.io.spool.NpySpool` appends them to one ``.npy`` file each, so a
 long run's memory does not grow with its duration.  Both satisfy :class:`SeriesSink`.
 
-Keys are :class:`~shipcast.testbench.series.SeriesKey` for the series of the Result, or plain strings for
+Keys are :class:`~shipcast.testbench.run.series.SeriesKey` for the series of the Result, or plain strings for
 the runner's own per-sample work (landing flags, candidate NEES series) that :meth:`SeriesSink.finish`
 drops.
 """

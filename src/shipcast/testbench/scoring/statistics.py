@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..conventions import ShipcastError
-from .scores import integrated_autocorr_time
+from ...conventions import ShipcastError
+from .metrics import integrated_autocorr_time
 
 __all__ = ["StatisticsError", "ScoreSE", "PairedDifference", "mean_standard_error", "rms_error",
            "paired_difference", "MIN_SAMPLES"]

@@ -1,5 +1,5 @@
 """The fields of a scenario file: typed, unit-checked readers that name the file, the table and the key in
-every error (``bench/x.toml: [truth.sea] hs: out of range: …``).  Used by :mod:`shipcast.testbench.scenario`.
+every error (``bench/x.toml: [truth.sea] hs: out of range: …``).  Used by :mod:`shipcast.testbench.scenario.schema`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 from shipcast import units
 
-LOG = logging.getLogger("shipcast.testbench.scenario")  # the warnings read as the scenario loader's
+LOG = logging.getLogger("shipcast.testbench.scenario.schema")  # the warnings read as the scenario loader's
 
 _LINEAR_DOFS = ("heave", "sway", "surge")
 

@@ -25,10 +25,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..estimation.analyses import PredictionCurve, horizon_at
-from ..estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
-from ..io.logs import MotionLog
-from .series import TIME, SeriesKey
+from ...estimation.analyses import PredictionCurve, horizon_at
+from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
+from ...io.logs import MotionLog
+from ..run.series import TIME, SeriesKey
 
 LOG = logging.getLogger(__name__)
 

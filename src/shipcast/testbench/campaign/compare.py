@@ -1,9 +1,9 @@
 """``shipcast compare``: several estimators on the same truth, with paired sampling errors.
 
-Each scenario's truth is simulated once (:func:`shipcast.testbench.runner.simulate_truth`) and every
+Each scenario's truth is simulated once (:func:`shipcast.testbench.run.runner.simulate_truth`) and every
 estimator sees the same measurements (``run_scenario(..., truth=...)``), so the differences are paired:
 their common noise — the same sea, the same sensor noise — cancels, and what is left is measured by
-the autocovariance of the paired error series (:func:`shipcast.testbench.statistics.paired_difference`),
+the autocovariance of the paired error series (:func:`shipcast.testbench.scoring.statistics.paired_difference`),
 which holds for any estimator.  ``diff`` is A's normalised error minus B's; "A beats B" is diff < −2 se.
 
 The comparison is scored over the samples every estimator scores (t ≥ the latest of the scenario's skip
@@ -19,12 +19,12 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from . import scores as sc
-from .result import Result, horizon_label
-from .series import CURVE_TAU
-from .runner import run_scenario, simulate_truth
-from .scenario import Scenario
-from .statistics import paired_difference
+from ..scoring import metrics as sc
+from ..run.result import Result, horizon_label
+from ..run.series import CURVE_TAU
+from ..run.runner import run_scenario, simulate_truth
+from ..scenario.schema import Scenario
+from ..scoring.statistics import paired_difference
 
 __all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict"]
 

@@ -5,7 +5,7 @@
 round-off whether it is seen whole or in pieces.  :func:`chi2_summary_stream` is the NEES / NIS summary
 with the effective sample count from :func:`autocorr_time_stream`, the integrated autocorrelation time of
 a series read in chunks (scipy's ``fftconvolve`` per chunk).  Tests check each against its whole-series
-counterpart in :mod:`shipcast.testbench.scores`.
+counterpart in :mod:`shipcast.testbench.scoring.metrics`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.stats import chi2
 
-from .scores import chi2_band_of_mean, integrated_autocorr_time
+from .metrics import chi2_band_of_mean, integrated_autocorr_time
 
 __all__ = ["Moments", "autocorr_time_stream", "chi2_summary_stream", "MAX_LAG"]
 
@@ -67,7 +67,7 @@ MAX_LAG = 8192
 
 def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float = 5.0,
                          max_lag: int = MAX_LAG) -> float:
-    """:func:`shipcast.testbench.scores.integrated_autocorr_time` of a series read in chunks.
+    """:func:`shipcast.testbench.scoring.metrics.integrated_autocorr_time` of a series read in chunks.
 
     ``chunks()`` gives a fresh iterator over consecutive pieces of the series (NaN left out, as there).
     Two passes: the mean, then the autocovariance at lags 0 … ``max_lag`` summed chunk by chunk with the
@@ -111,7 +111,7 @@ def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float
 
 def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarray]]], *,
                         confidence: float = 0.95) -> dict:
-    """The χ² consistency summary of :func:`shipcast.testbench.scores.nis_score` (mean, mean dof, the band
+    """The χ² consistency summary of :func:`shipcast.testbench.scoring.metrics.nis_score` (mean, mean dof, the band
     of the mean from the effective sample count, the share inside the per-sample band) of a series read in
     chunks: ``chunks()`` gives fresh (values, dof) pieces."""
     a = (1.0 - confidence) / 2.0

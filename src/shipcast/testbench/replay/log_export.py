@@ -16,7 +16,7 @@ header holds the run's scenario as far as the estimator and the scores see it:
   (``skip_s``), ``estimator`` (``kind``, ``params``, ``knows``), ``engine``;
 * ``columns`` / ``truth_columns``: the ``--columns`` / ``--truth-columns`` mappings that read it back.
 
-:func:`scenario_from_header` rebuilds the :class:`~shipcast.testbench.scenario.Scenario` (a missing or bad
+:func:`scenario_from_header` rebuilds the :class:`~shipcast.testbench.scenario.schema.Scenario` (a missing or bad
 key is a :class:`LogHeaderError` naming the file and the key) and :func:`truth_data_from_log` the
 :class:`~shipcast.truth.record.TruthData`, so that ``run_scenario(scn, truth=td)`` scores a replay with the
 runner's own code.  The values are written with 17 significant digits, so the round trip is exact.
@@ -30,11 +30,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..conventions import GROUP_DOFS, ShipcastError
-from ..hydro.station_keeping import StationKeeping, StationKeepingError
-from ..truth.record import TruthData
-from ..vessel import registered
-from .scenario import (DeckPointSpec, DesignPoint, EstimatorSpec, FilterSpec, PredictorSpec, Scenario, ScenarioError,
+from ...conventions import GROUP_DOFS, ShipcastError
+from ...hydro.station_keeping import StationKeeping, StationKeepingError
+from ...truth.record import TruthData
+from ...vessel import registered
+from ..scenario.schema import (DeckPointSpec, DesignPoint, EstimatorSpec, FilterSpec, PredictorSpec, Scenario, ScenarioError,
                        ScoringSpec, SeaSpec, SensorSpec, TruthSpec, VesselSpec)
 
 __all__ = ["EXPORT_FORMAT", "LogHeaderError", "export_header", "export_columns", "scenario_from_header",

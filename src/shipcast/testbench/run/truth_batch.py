@@ -1,8 +1,8 @@
 """The MuJoCo truths of several scenarios at once: K hulls in one model (:mod:`shipcast.truth.multihull`).
 
-:func:`batch_truth` is :func:`shipcast.testbench.truth_adapter.simulate_truth` for a list of DD-963
+:func:`batch_truth` is :func:`shipcast.testbench.scenario.truth_adapter.simulate_truth` for a list of DD-963
 scenarios that share a physics step, a duration and a rigid-body treatment (the seeds of one case, or the
-cases of a sweep at one fidelity): each scenario's :class:`~shipcast.testbench.runner.TruthData` equals its
+cases of a sweep at one fidelity): each scenario's :class:`~shipcast.testbench.run.runner.TruthData` equals its
 own ``simulate_truth`` to round-off (tests/test_testbench_truth_batch.py), and
 ``run_scenario(scn, truth=td)`` scores it.  The record becomes a TruthData by the same
 ``truth_data_from_record`` the DD-963 vessel uses.
@@ -18,9 +18,9 @@ import numpy as np
 from shipcast.truth.multihull import simulate_many
 from shipcast.truth.record import TruthData, sea_component_arrays, truth_data_from_record
 
-from .estimators import resolve_vessel
-from .scenario import Scenario, ScenarioError
-from .truth_adapter import truth_config
+from .setup import resolve_vessel
+from ..scenario.schema import Scenario, ScenarioError
+from ..scenario.truth_adapter import truth_config
 
 LOG = logging.getLogger(__name__)
 

@@ -23,7 +23,7 @@ they sum to 1, or none has one (then they weigh equally).  The filter's design p
 unless the base scenario sets ``[filter.design]`` itself.
 
 Each case is the base scenario's TOML with the axis values and the overrides written into it (the
-estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.scenario_from_dict`,
+estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.schema.scenario_from_dict`,
 so a case is validated exactly like a scenario file.  Its :func:`case_hash` covers the resolved scenario,
 the vessel's description (with the content hash of the data file it reads), the estimator's identity and
 version and shipcast's version: the key by which a sweep resumes.
@@ -51,8 +51,8 @@ from shipcast.conventions import ShipcastError
 
 from shipcast.estimation.registry import BUILTINS
 
-from .estimators import resolve_vessel
-from .scenario import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
+from ..run.setup import resolve_vessel
+from ..scenario.schema import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 
 __all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
            "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]

@@ -37,8 +37,8 @@ import logging
 
 import numpy as np
 
-from ..truth import Physics, SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
-from .scenario import Scenario, ScenarioError
+from ...truth import Physics, SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
+from .schema import Scenario, ScenarioError
 
 LOG = logging.getLogger(__name__)
 

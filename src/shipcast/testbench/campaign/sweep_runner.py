@@ -1,6 +1,6 @@
 """Run the cases of a sweep: in this process, on a local process pool, or on a Ray cluster.
 
-Each case is :func:`shipcast.testbench.runner.run_scenario` of its resolved scenario; its random
+Each case is :func:`shipcast.testbench.run.runner.run_scenario` of its resolved scenario; its random
 numbers come only from its own seed (``truth.seed``), so a case gives the same bits whichever worker
 runs it and in whatever order: the results table is identical for 1 or N workers, pool or Ray.  The
 BLAS is kept to one thread per worker (the matrices are at most ~16×16; extra threads only compete
@@ -30,9 +30,9 @@ from typing import Callable, Iterable, Sequence
 
 from shipcast.conventions import ShipcastError
 
-from .runner import run_scenario
+from ..run.runner import run_scenario
 from .sweep import Case
-from .truth_batch import batch_key, batch_truth, batchable
+from ..run.truth_batch import batch_key, batch_truth, batchable
 
 LOG = logging.getLogger(__name__)
 
@@ -88,7 +88,7 @@ def run_one(case: Case, sink: Sink) -> CaseOutcome:
 
 
 def run_batch(cases: Sequence[Case], sink: Sink) -> list[CaseOutcome]:
-    """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.truth_batch`),
+    """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.run.truth_batch`),
     then score each (``run_scenario(scn, truth=...)``) and hand it to ``sink``.  If the batched truth fails,
     every case runs alone, so each failure is recorded with its own error."""
     if len(cases) == 1:

@@ -31,7 +31,7 @@ from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
-from .gates import parse_gates
+from ..scoring.gates import parse_gates
 
 LOG = logging.getLogger(__name__)
 
@@ -80,7 +80,7 @@ _UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter",
                     ("truth", "station_keeping"))
 
 
-from .scenario_fields import (  # the field readers; ScenarioError is re-exported from here
+from .fields import (  # the field readers; ScenarioError is re-exported from here
     MIN_HS_M,
     SEA_VARIANTS,
     ScenarioError,
@@ -345,7 +345,7 @@ class Scenario:
     description: str = ""
     report_figures: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
-    #: the ``[gates]`` table as written (parsed by :func:`shipcast.testbench.gates.parse_gates` at load)
+    #: the ``[gates]`` table as written (parsed by :func:`shipcast.testbench.scoring.gates.parse_gates` at load)
     gates: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<dict>"
 

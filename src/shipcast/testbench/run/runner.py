@@ -1,24 +1,24 @@
-"""Scenario → truth → estimator → scores → :class:`~shipcast.testbench.result.Result`.
+"""Scenario → truth → estimator → scores → :class:`~shipcast.testbench.run.result.Result`.
 
 Stages (each reports progress through an optional callback ``progress(stage, done, total)``):
 
 1. **truth** — the scenario's vessel (:mod:`shipcast.vessel`, from ``[vessel] name`` or ``file``) simulates
-   its MuJoCo truth from the scenario's truth config (:mod:`shipcast.testbench.truth_adapter`), at the
+   its MuJoCo truth from the scenario's truth config (:mod:`shipcast.testbench.scenario.truth_adapter`), at the
    sensor clock.  ``engine="linear"`` instead samples the truth's own linear model exactly
    (``shipcast.estimation.simulate_sampled``): a check of this pipeline that bypasses MuJoCo, used by the
    fast runner tests; only for model-consistent scenarios.
 2. **filter** — any estimator (:mod:`shipcast.estimation.protocol`; ``[estimator] kind``, default the
    report's filter ``report-kf`` designed at ``[filter]``'s design point) is driven over the
-   measurements in blocks (:mod:`shipcast.testbench.drive`), so a Ctrl-C keeps what was estimated.
+   measurements in blocks (:mod:`shipcast.testbench.run.drive`), so a Ctrl-C keeps what was estimated.
 3. **predict / score** — predictions at the scored horizons, the error curve against horizon, the
    prediction fan issued at ``fan_t0``, the landing-window flags for a deck point, and the typed scores
-   (:mod:`shipcast.testbench.score_types`) over the scoring window (t ≥ the later of ``scoring.skip`` and
+   (:mod:`shipcast.testbench.scoring.typed`) over the scoring window (t ≥ the later of ``scoring.skip`` and
    the estimator's ``ready_after_s``).  For an estimator with a linear model (``report-kf``, ``oracle``)
    the theory beside the measurement (the bound √(cP(τ)cᵀ), the theoretical horizons, full-state NEES).
 
-The stages run segment by segment (:mod:`shipcast.testbench.pipeline`): the truth comes in segments of
+The stages run segment by segment (:mod:`shipcast.testbench.run.pipeline`): the truth comes in segments of
 ``segment_s`` (the vessel's ``simulate_segments``; one segment otherwise), each segment's series go to a
-sink (:mod:`shipcast.testbench.sink`; ``shipcast run`` passes the on-disk :class:`shipcast.io.spool.NpySpool`)
+sink (:mod:`shipcast.testbench.run.sink`; ``shipcast run`` passes the on-disk :class:`shipcast.io.spool.NpySpool`)
 and the estimator continues over them, so a run's memory does not grow with its duration.
 
 No vessel name is compared here: the runner asks the vessel object.
@@ -39,17 +39,17 @@ from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
-from ..estimation import design_discrete, simulate_sampled
-from ..truth.record import TruthData, TruthInterrupted
-from ..vessel import VesselError
-from . import scores as sc
-from .estimators import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
+from ...estimation import design_discrete, simulate_sampled
+from ...truth.record import TruthData, TruthInterrupted
+from ...vessel import VesselError
+from ..scoring import metrics as sc
+from .setup import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
 from .pipeline import Pipeline, write_truth
 from .result import Result, horizon_label
 from .series import TIME, SeriesKey
 from .sink import MemorySink, SeriesSink
-from .scenario import Scenario, ScenarioError
-from .truth_adapter import truth_config
+from ..scenario.schema import Scenario, ScenarioError
+from ..scenario.truth_adapter import truth_config
 
 LOG = logging.getLogger(__name__)
 
@@ -191,7 +191,7 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     estimator : None (the scenario's ``[estimator]``, default ``report-kf``), a built-in name or
         ``"module:Class"``, or an estimator object; ``estimator_params`` its ``params``.
     per_sample : drive the estimator per sample even where it has a batch path (the equality tests).
-    sink : where the series go (:mod:`shipcast.testbench.sink`): in memory by default; ``shipcast run``
+    sink : where the series go (:mod:`shipcast.testbench.run.sink`): in memory by default; ``shipcast run``
         passes :class:`shipcast.io.spool.NpySpool`, which keeps them on disk.
     segment_s : seconds of record per segment (the DD-963 and database MuJoCo truths; other truths are one segment).  None:
         :data:`DEFAULT_SEGMENT_S` when a ``sink`` is given, else the whole record as one segment (everything

@@ -20,15 +20,15 @@ import numpy as np
 
 
 
-from ..conventions import LINEAR_DOFS
-from ..estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule, SeaState
-from ..estimation.registry import load as load_estimator_spec
-from ..estimation.report_kf import ReportKF
-from ..models.s175 import DEFAULT_DIRECTIONS
-from ..vessel import DesignPoint, VesselError
-from .scenario import Scenario, ScenarioError, vessel_object
-from .truth_adapter import truth_sea_track
-from .truth_adapter import station_keeping_setting
+from ...conventions import LINEAR_DOFS
+from ...estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule, SeaState
+from ...estimation.registry import load as load_estimator_spec
+from ...estimation.report_kf import ReportKF
+from ...models.s175 import DEFAULT_DIRECTIONS
+from ...vessel import DesignPoint, VesselError
+from ..scenario.schema import Scenario, ScenarioError, vessel_object
+from ..scenario.truth_adapter import truth_sea_track
+from ..scenario.truth_adapter import station_keeping_setting
 
 __all__ = ["resolve_vessel", "design_point", "make_estimator", "filter_directions", "vessel_error", "channel_unit"]
 

@@ -45,9 +45,9 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from ..conventions import ShipcastError
-from ..units import UnitError, parse_duration
-from .score_types import horizon_key as horizon_label  # the scores' "2s" keys
+from ...conventions import ShipcastError
+from ...units import UnitError, parse_duration
+from .typed import horizon_key as horizon_label  # the scores' "2s" keys
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",

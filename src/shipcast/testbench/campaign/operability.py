@@ -3,7 +3,7 @@ horizon and the estimation error, and the operability against deck limits weight
 
 Definitions (per case = one speed, heading, sea state and seed; statistics over the scoring window)
 
-* **within limits**: every applied deck limit (:class:`shipcast.testbench.sweep.DeckLimits`) holds for the
+* **within limits**: every applied deck limit (:class:`shipcast.testbench.campaign.sweep.DeckLimits`) holds for the
   case's true motion: RMS roll ≤ limit, RMS pitch ≤ limit, RMS heave velocity ≤ limit.  The heave velocity
   is the deck point's vertical velocity when the scenario has one (the landing spot is where a helicopter
   meets the deck), else the origin's heave velocity.
@@ -176,7 +176,7 @@ def _index(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def operability(columns: Mapping[str, Sequence], *, limits: DeckLimits, seas: Sequence | None = None) -> Operability:
     """Aggregate a sweep's results table (``columns``: name → sequence, every row) into :class:`Operability`.
 
-    ``seas``: the sweep's :class:`~shipcast.testbench.sweep.SeaState` list (for the probabilities and the sea
+    ``seas``: the sweep's :class:`~shipcast.testbench.campaign.sweep.SeaState` list (for the probabilities and the sea
     states that have no completed case); default: those found in the table.  Failed cases are left out; a
     cell none of whose seeds completed is NaN.
     """

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .scenario import Scenario, vessel_object
+from .schema import Scenario, vessel_object
 
 __all__ = ["memory_estimate_bytes", "disk_estimate_bytes"]
 

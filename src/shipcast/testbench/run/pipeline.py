@@ -1,13 +1,13 @@
-"""The run's estimation and scoring, segment by segment: what :func:`~shipcast.testbench.runner.run_scenario`
+"""The run's estimation and scoring, segment by segment: what :func:`~shipcast.testbench.run.runner.run_scenario`
 does with each segment of truth, and the typed scores at the end.
 
 :class:`Pipeline` takes consecutive segments of the truth record (:class:`~shipcast.truth.record.TruthData`
 pieces: the whole record is one segment for short runs, a compare's shared truth or the linear engine).
-Each segment's series go to the sink (:mod:`shipcast.testbench.sink`) and the estimator is driven over it
-(:class:`~shipcast.testbench.drive.Driver`), so nothing of the record's length is held here:
+Each segment's series go to the sink (:mod:`shipcast.testbench.run.sink`) and the estimator is driven over it
+(:class:`~shipcast.testbench.run.drive.Driver`), so nothing of the record's length is held here:
 
 * the scores that are sums (RMS errors, the claimed σ, the truth's RMS, the error curve, the bound) are
-  accumulated as sufficient statistics (:mod:`shipcast.testbench.streaming`);
+  accumulated as sufficient statistics (:mod:`shipcast.testbench.scoring.running`);
 * the scores that need a whole series — the NEES and NIS means with their band (the effective sample
   count from the series' autocorrelation), the landing window (runs of W samples) and the adaptive
   estimator's sea errors — read their series back from the sink, one (or, for the landing window, three)
@@ -20,17 +20,17 @@ import math
 
 import numpy as np
 
-from ..estimation.predictor import Predictor
-from ..estimation.protocol import derive_deck
-from ..truth.record import TruthData
-from . import scores as sc
+from ...estimation.predictor import Predictor
+from ...estimation.protocol import derive_deck
+from ...truth.record import TruthData
+from ..scoring import metrics as sc
 from .drive import Driver, deck_flag_key
 from .result import Result
-from .score_types import ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores
+from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, LandingScore, PredictionScore, Scores
 from .series import CURVE_TAU, FAN_T, FAN_T0, NEES, TIME, SeriesKey
 from .sink import SeriesSink
-from .streaming import Moments, chi2_summary_stream
-from .truth_adapter import truth_sea_track
+from ..scoring.running import Moments, chi2_summary_stream
+from ..scenario.truth_adapter import truth_sea_track
 
 __all__ = ["Pipeline", "tau_grid", "write_truth", "model_based"]
 
@@ -264,7 +264,7 @@ class Pipeline:
         return (n if s0 is None else min(s0, n)), n
 
     def _chi2(self, key, dof) -> dict:
-        """:func:`~shipcast.testbench.scores.nis_score` of a series over the scored window, read in chunks
+        """:func:`~shipcast.testbench.scoring.metrics.nis_score` of a series over the scored window, read in chunks
         (``dof``: a number or the key of a per-sample dof series)."""
         a, b = self._scored()
 

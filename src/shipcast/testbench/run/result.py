@@ -1,6 +1,6 @@
 """The Result of a run: typed series, scores and provenance, handed to io/ and viz/.
 
-The series are stored under typed keys (:mod:`shipcast.testbench.series`).  Their file names in
+The series are stored under typed keys (:mod:`shipcast.testbench.run.series`).  Their file names in
 ``timeseries.npz``, made at the io edge (:mod:`shipcast.io.series_names`; all SI, one sample per filter
 step at ``t``):
 
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import Scenario
+from ..scenario.schema import Scenario
 from .series import TIME, SeriesKey, SeriesKind
 
 __all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names"]
@@ -73,7 +73,7 @@ def horizon_label(tau_s: float) -> str:
 class Result:
     """What a run produced.
 
-    ``store``: every series keyed by its typed :class:`~shipcast.testbench.series.SeriesKey` (the time
+    ``store``: every series keyed by its typed :class:`~shipcast.testbench.run.series.SeriesKey` (the time
     series on ``t`` and the arrays on other axes: curve, fan, poses); the file names of the table above
     are made from the keys only at the io edge (:mod:`shipcast.io.series_names`).  ``scores``: nested
     dict of floats; ``meta``: seeds, versions, config hash, timings."""
@@ -88,7 +88,7 @@ class Result:
     model_factory: Any = None
     #: the runner's TruthData (kept so another filter design can be scored on the same truth), or None
     truth_data: Any = None
-    #: the typed :class:`~shipcast.testbench.score_types.Scores` (``scores`` is its summary.json form)
+    #: the typed :class:`~shipcast.testbench.scoring.typed.Scores` (``scores`` is its summary.json form)
     typed_scores: Any = None
     #: per-sample score series that are not written (e.g. ``deck.false_safe`` for the gates' auto tolerance)
     score_series: dict = field(default_factory=dict)

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from shipcast import __version__
-from shipcast.io.atomic import atomic_write_bytes
+from shipcast.fs import atomic_write_bytes
 from shipcast.report_tables import all_tables
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -69,7 +69,7 @@ def test_out_is_a_file_and_plots_is_a_file(capsys, tmp_path):
 
 
 def test_vessel_validate_plots_file_is_one_line(tmp_path):
-    from shipcast.io.atomic import ensure_folder
+    from shipcast.fs import ensure_folder
     from shipcast.conventions import ShipcastError
 
     f = tmp_path / "file"

@@ -8,7 +8,7 @@ import stat
 import numpy as np
 import pytest
 
-from shipcast.io import atomic
+from shipcast import fs as atomic
 from shipcast.io.results import read_summary, write_summary, write_timeseries
 from shipcast.io.resultset import ResultSet, ResultSetError, check_writable_file, read_result_set
 

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from shipcast.io.atomic import default_file_mode
+from shipcast.fs import default_file_mode
 from shipcast.testbench.scenario.schema import default_scenario_path, load_scenario
 from shipcast.units import FT
 from shipcast.viz import figures

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..io.atomic import ensure_folder
+from ..fs import ensure_folder
 from ..report_tables import all_tables
 
 

@@ -1,6 +1,6 @@
 """Results on disk: ``summary.json`` and ``timeseries.npz``, written atomically.
 
-Every file is written with :func:`shipcast.io.atomic.atomic_write_bytes` (a unique temporary file in
+Every file is written with :func:`shipcast.fs.atomic_write_bytes` (a unique temporary file in
 the destination folder, then :func:`os.replace`): a reader (or a Ctrl-C) sees either the previous
 complete file or the new complete one, never half a file.  :mod:`shipcast.io.resultset` makes the
 pair (and the figures) one result set.
@@ -23,7 +23,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.lib import format as npy
 
-from .atomic import atomic_path, atomic_write_bytes
+from ..fs import atomic_path, atomic_write_bytes
 from .series_names import named_series
 
 LOG = logging.getLogger(__name__)

@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..io.atomic import atomic_write_bytes
+from ..fs import atomic_write_bytes, cache_root
 from ..paths import model_file
 from .fitted_forces import FORCE_ORDER, FittedForces, fitted_forces
-from .model_cache import cache_root, sources_digest
+from .model_cache import sources_digest
 from .params import ModelParameterError
 from .rational_fit import ForceFit
 

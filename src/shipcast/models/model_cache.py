@@ -12,7 +12,7 @@ A model is stored under a key, the sha256 of
 
 Entries are ``<key>.npz`` files (no pickle: arrays, and one JSON header as a unicode array) under
 ``$SHIPCAST_CACHE/models`` or ``~/.cache/shipcast/models``, written atomically
-(:func:`shipcast.io.results.atomic_write_bytes`, a leaf module with no shipcast imports).  An entry that
+(:func:`shipcast.fs.atomic_write_bytes`, among the foundations).  An entry that
 cannot be read back, or whose header names another key, is rebuilt and overwritten, with a warning.
 A hit gives the stored arrays, names, meta and fit report bit for bit.
 """
@@ -25,7 +25,6 @@ import io
 import json
 import logging
 import math
-import os
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -33,7 +32,7 @@ import numpy as np
 
 from .. import __version__
 from ..hydro.database import VesselDatabase
-from ..io.results import atomic_write_bytes
+from ..fs import atomic_write_bytes, cache_root
 from ..statespace import StateSpace
 from .fit_report import FitReport
 from .rational_fit import ForceFit
@@ -46,16 +45,9 @@ CACHE_FORMAT = 1
 #: modules whose source decides what a build gives (relative to the shipcast package)
 _BUILD_SOURCES = ("models/database_model.py", "models/rational_fit.py", "models/directions.py",
                   "models/fit_report.py", "models/model_cache.py", "sea/shaping.py", "sea/spectra.py",
-                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "statespace.py",
-                  "truth/cummins.py")  # the truth's radiation recipe (fit_truth_radiation), cached beside the models
+                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "statespace.py")
 _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass", "damping", "restoring",
                  "viscous_damping", "force_rao", "motion_rao")
-
-
-def cache_root() -> Path:
-    """``$SHIPCAST_CACHE`` if the variable is set, else ``~/.cache/shipcast``: every on-disk cache lives below it."""
-    root = os.environ.get("SHIPCAST_CACHE")
-    return Path(root) if root else Path.home() / ".cache" / "shipcast"
 
 
 def cache_dir() -> Path:

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..hydro.database import VesselDatabase
 from ..hydro.radiation import RadiationModel, SisoFit
-from ..io.results import atomic_write_bytes
+from ..fs import atomic_write_bytes
 from .model_cache import ModelCache
 
 
@@ -61,7 +61,8 @@ def _load(path: Path, key: str) -> RadiationModel:
 def cached_radiation_model(db: VesselDatabase, build: Callable[[], RadiationModel], *, recipe: str,
                            cache: ModelCache | bool = True) -> RadiationModel:
     """The radiation model ``build()`` fits for ``db`` (its recipe named by ``recipe``: the caller's fitting
-    function and options, part of the key with the database's content and the fitting sources' digest), from
+    function and options, with the digest of its source where the caller's code decides the fit, part of the
+    key with the database's content and the fitting sources' digest), from
     ``cache`` (a :class:`ModelCache`, True = the default one, False = always fit) when an entry exists, else
     fitted and stored.  An unreadable entry is refitted and overwritten, with a warning."""
     if cache is False or cache is None:

@@ -24,6 +24,7 @@ from ..models import deck_point_outputs
 from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
 from ..models.low_frequency import with_low_frequency_states
 from ..models.radiation_cache import cached_radiation_model
+from ..models.model_cache import sources_digest
 from ..truth.cummins import CumminsModel, fit_truth_radiation
 from ..models.s175 import upwave_offset
 from ..conventions import database_heading
@@ -235,7 +236,8 @@ class DatabaseVessel:
         """The Cummins model of the truth of ``config`` (the free hull's, with the station keeping's C, B)."""
         db = self.database
         if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
-            rad = cached_radiation_model(db, lambda: fit_truth_radiation(db), recipe="truth.cummins.fit_truth_radiation")
+            rad = cached_radiation_model(db, lambda: fit_truth_radiation(db),  # the recipe: its name and source digest
+                                         recipe="truth.cummins.fit_truth_radiation:" + sources_digest(("truth/cummins.py",)))
             self._cummins = CumminsModel.from_database(db, radiation=rad)
         sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         cummins = self._cummins

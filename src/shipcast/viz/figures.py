@@ -27,7 +27,7 @@ import numpy as np
 
 from ..testbench.scenario.schema import vessel_object
 
-from ..io.atomic import atomic_path
+from ..fs import atomic_path
 from ..io.series_names import named_series
 from ..units import FT
 
@@ -93,7 +93,7 @@ def _fig_name(result, kind: str, dof: str, default: str) -> tuple[str, str]:
 
 
 def _save(fig, path: Path) -> Path:
-    """Save atomically (:func:`shipcast.io.atomic.atomic_path`: unique temporary name, mode 0644)."""
+    """Save atomically (:func:`shipcast.fs.atomic_path`: unique temporary name, mode 0644)."""
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
     return path

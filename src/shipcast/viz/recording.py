@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io.atomic import atomic_path
+from ..fs import atomic_path
 from ..io.series_names import named_series
 
 LOG = logging.getLogger(__name__)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_path, ensure_folder
+from ..fs import atomic_path, ensure_folder
 
 LOG = logging.getLogger(__name__)
 

@@ -1,5 +1,6 @@
-"""The one atomic-write helper: every file shipcast writes goes through :func:`atomic_path` or
-:func:`atomic_write_bytes`.
+"""The file-system foundations: the one atomic-write helper and the root of the on-disk caches.
+
+Every file shipcast writes goes through :func:`atomic_path` or :func:`atomic_write_bytes`.
 
 A file is written to a *unique* temporary name in the destination folder (``tempfile.mkstemp``: a
 planted file or symlink under a guessable name is never followed), flushed and fsync'ed, given the
@@ -18,11 +19,18 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
-from ..conventions import ShipcastError
+from .conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["atomic_path", "atomic_write_bytes", "default_file_mode", "ensure_folder"]
+__all__ = ["atomic_path", "atomic_write_bytes", "default_file_mode", "ensure_folder", "cache_root"]
+
+
+def cache_root() -> Path:
+    """``$SHIPCAST_CACHE`` if the variable is set, else ``~/.cache/shipcast``: every on-disk cache lives below it
+    (read from the environment at each call)."""
+    root = os.environ.get("SHIPCAST_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "shipcast"
 
 
 def default_file_mode() -> int:

@@ -32,7 +32,7 @@ from shipcast.estimation import Predictor, design_discrete, report_noise, run_fi
 from shipcast.estimation.baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.models import build_model
-from shipcast.testbench.scoring.metrics import horizon_at
+from shipcast.measures import horizon_at
 from shipcast.testbench.scoring.statistics import paired_difference
 
 FT = 0.3048

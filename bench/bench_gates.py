@@ -29,7 +29,7 @@ import numpy as np
 
 from shipcast.io.series_names import named_series
 from shipcast.testbench.scoring import metrics as sc
-from shipcast.testbench.run.result import horizon_label
+from shipcast.conventions import horizon_label
 from shipcast.testbench.run.runner import run_scenario
 from shipcast.testbench.run.runner import sampling_errors as runner_sampling_errors
 from shipcast.testbench.scenario.schema import load_scenario

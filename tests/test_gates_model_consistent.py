@@ -38,7 +38,7 @@ Total time of this file on the 2-core CI machine: about 30 s (two 3600-s MuJoCo 
 import pytest
 
 from shipcast.testbench.scoring.gates import gate_result, parse_gates
-from shipcast.testbench.run.result import horizon_label
+from shipcast.conventions import horizon_label
 from shipcast.testbench.run.runner import run_scenario, sampling_errors
 from shipcast.testbench.scenario.schema import load_scenario
 

@@ -17,7 +17,7 @@ from typing import Mapping
 
 __all__ = [
     "ShipcastError", "GROUPS", "GROUP_DOFS", "FIDELITIES", "SPECTRA", "DOFS", "LINEAR_DOFS",
-    "database_heading", "report_heading",
+    "database_heading", "report_heading", "horizon_label",
 ]
 
 
@@ -38,6 +38,12 @@ DOFS = ("heave", "pitch", "sway", "roll", "yaw")
 LINEAR_DOFS = ("heave", "sway", "surge")
 FIDELITIES = ("model-consistent", "report-physics", "realistic-sea")
 SPECTRA = ("bretschneider", "jonswap", "two-peak")
+
+
+def horizon_label(tau_s: float) -> str:
+    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the name of a prediction horizon (s) wherever one is written (the
+    scores' keys ``prediction["2s"]``, the series ``pred.roll.2s``, a results table's columns)."""
+    return f"{float(tau_s):g}s"
 
 
 def database_heading(phi_rad: float) -> float:

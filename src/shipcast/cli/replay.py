@@ -4,8 +4,8 @@
         --estimator identified --fit-until 30min --score-from 30min --horizons 2s,5s,10s --out DIR
 
 writes ``DIR/summary.json`` (``scores.prediction[H][channel].normalised_error`` and ``.coverage95``,
-``scores.horizon_at_25_s``, ``scores.estimation.nis_mean``), ``DIR/timeseries.npz`` and the error-curve
-figure; ``--json`` prints the summary.  ``--fit-until`` and ``--refit-every`` are shorthands for the
+``scores.horizon_s[channel].empirical``, ``scores.consistency.nis``: the run's score layout),
+``DIR/timeseries.npz`` and the error-curve figure; ``--json`` prints the summary.  ``--fit-until`` and ``--refit-every`` are shorthands for the
 estimator's ``fit_until`` and ``refit_every`` parameters.  A bad log or option is one line on stderr,
 exit status 2, and nothing is written.  ``--rerun FILE.rrd`` also writes a rerun recording, as ``run`` does.
 
@@ -28,6 +28,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ..conventions import horizon_label
 from ..estimation import registry
 from ..io.logs import LogError, parse_mapping, read_log, read_log_header
 from ..io.resultset import check_writable_file
@@ -115,7 +116,7 @@ def _run(args) -> int:
                      truth_columns=bool(truth_cols), rng=np.random.default_rng(args.seed))
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
-               "horizons_s": horizons.tolist(), "scores": res.scores}
+               "horizons_s": horizons.tolist(), "clock": dict(res.clock), "scores": res.to_dict()}
     arrays, extra = replay_file_arrays(res)
     write_timeseries(out, arrays, extra=extra)
     if not args.no_figures:
@@ -133,11 +134,12 @@ def _run(args) -> int:
     if args.json:
         print(json.dumps(to_jsonable(summary), indent=2))
     else:
-        for h, per in res.scores["prediction"].items():
-            print(f"{h:>6}: " + "  ".join(f"{c} err {v['normalised_error']:.3f} cov95 "
-                                          f"{'-' if v['coverage95'] is None else format(v['coverage95'], '.3f')}"
-                                          for c, v in per.items()))
-        print(f"horizon at 25 %: {res.scores['horizon_at_25_s']}; wrote {out}", file=sys.stdout)
+        for h, per in res.scores.prediction.items():
+            print(f"{horizon_label(h):>6}: " + "  ".join(
+                f"{c} err {v.normalised_error:.3f} cov95 {'-' if v.coverage95 is None else format(v.coverage95, '.3f')}"
+                for c, v in per.items()))
+        at = {c: v.empirical for c, v in res.scores.horizon.items()}
+        print(f"horizon at 25 %: {at}; wrote {out}", file=sys.stdout)
     return 0
 
 

@@ -50,8 +50,8 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from shipcast.testbench.campaign.operability import motion_statistics
-from shipcast.testbench.run.result import horizon_label
 
+from ..conventions import horizon_label
 from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
 LOG = logging.getLogger(__name__)

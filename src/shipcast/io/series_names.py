@@ -15,18 +15,15 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from ..conventions import horizon_label
 from ..testbench.run.series import FAN_PARTS, SeriesKey
 
-__all__ = ["series_name", "parse_series_name", "named_series", "series_names", "horizon_label", "replay_file_arrays",
+__all__ = ["series_name", "parse_series_name", "named_series", "series_names", "replay_file_arrays",
            "NamedSeries"]
 
 #: names a result set reserves for its provenance and flag (never a series)
 RESERVED = ("partial", "config_hash", "seed")
 
-
-def horizon_label(tau_s: float) -> str:
-    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the horizon suffix of prediction array names."""
-    return f"{float(tau_s):g}s"
 
 
 _FIXED = {"t": "t", "nees": "nees", "curve_tau": "curve.tau", "fan_t": "fan.t", "fan_t0": "fan.t0"}

@@ -19,8 +19,9 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..scoring import metrics as sc
-from ..run.result import Result, horizon_label
+from ...conventions import horizon_label
+from ...measures import horizon_at
+from ..run.result import Result
 from ..run.series import CURVE_TAU
 from ..run.runner import run_scenario, simulate_truth
 from ..scenario.schema import Scenario
@@ -106,7 +107,7 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                 e = _target_errors(r, d, h, start)
                 pred[float(h)][d] = (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d]
                                      if np.isfinite(e).any() else math.nan)
-        hz = {d: (sc.horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
+        hz = {d: (horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
                   if r.series("curve_empirical", d) is not None else math.nan) for d in dofs}
         nees = r.scores.get("consistency", {}).get("nees")
         rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,

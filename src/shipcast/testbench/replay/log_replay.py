@@ -1,18 +1,28 @@
-"""Replay a recorded motion log through any estimator and score its predictions against the log's own future.
+"""Replay a recorded motion log through any estimator, on the run's own driver and scoring, and score its
+predictions against the log's own future (or its truth columns).
 
-The only truth a log has is its own later samples.  For a forecast issued at sample time t_i with
-horizon h the target is the log at t_i + h: the sample there, or the linear interpolation between
-the two samples around it when both are finite and at most 1.5 median steps apart (else that
-forecast is not scored).  Scores over the forecasts issued at t ≥ ``score_from_s``:
+The log is put on its clock first (:func:`log_clock`): the median step dt, each sample in the step slot
+nearest its time (within a quarter step), an empty slot a dropout (a row of NaN at the slot's time, which
+the estimator sees as a sample with nothing measured).  The record then goes through
+:class:`~shipcast.testbench.run.drive.Driver`, as a run's does: the same estimator calls, shape checks,
+the NaN-after-ready check and the one error naming the estimator and the sample time.  A forecast issued at
+slot i with horizon h = lag·dt is scored against slot i + lag: the log's own (noisy) sample there, or the
+truth column.  Horizons must therefore be whole numbers of the log's step.
 
-* ``normalised_error``: RMS(target − forecast) / RMS(target − its mean), per horizon and channel;
-* ``coverage95``: the share of targets inside forecast ± 1.96 √(σ² + R), the forecast's own σ combined
-  with the sensor noise R (per sample, SI²; the log is a noisy measurement).  R is the context's
-  ``noise_variance`` where given, else the estimator's own ``measurement_noise_variance`` where it has
-  one, else 0 (and a warning).  With truth columns the targets are the truth and R = 0, as in ``run``;
-* the error curve on a horizon grid and the horizon at 25 % of the RMS motion;
-* ``nis``: the mean normalised innovation squared the estimator reports (``extras["nis"]``), and the
-  mean number of channels it used (its expectation for a consistent filter).
+Scores (typed, :class:`~shipcast.testbench.scoring.typed.Scores`; ``to_dict()`` is summary.json's form),
+over the forecasts issued at t ≥ ``score_from_s``:
+
+* ``prediction.<H>s.<channel>``: the run's :class:`PredictionScore` (RMS error, the RMS σ claimed, the error
+  normalised by the target's RMS about its mean) with ``coverage95``, the share of targets inside forecast
+  ± 1.96 √(σ² + R), and ``n``, the forecasts scored.  R is the sensor noise of a noisy target (per sample,
+  SI²): the context's ``noise_variance`` where given, else the estimator's own ``measurement_noise_variance``
+  where it has one when scoring starts, else 0 (and a warning).  With truth columns the targets are the truth and R = 0;
+* ``horizon_s.<channel>.empirical``: the horizon where the normalised error curve reaches 25 %
+  (:func:`shipcast.measures.horizon_at`: inf when it stays below on the grid);
+* ``consistency.nis``: the χ² summary of the normalised innovation squared the estimator reports
+  (``extras["nis"]``) with its dof (``extras["nis_dof"]``, else the channels measured in the sample), as
+  for a run;
+* ``estimation.<channel>`` against the truth columns only (against a noisy log it would score the noise).
 
 Causal by construction: every forecast is read right after the update at its own sample.
 """
@@ -20,33 +30,59 @@ Causal by construction: every forecast is read right after the update at its own
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ...estimation.analyses import PredictionCurve, horizon_at
+from ...conventions import ShipcastError
+from ...estimation.analyses import PredictionCurve
 from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
-from ...io.logs import MotionLog
+from ...measures import horizon_at
+from ..run.drive import Driver
 from ..run.series import TIME, SeriesKey
+from ..run.sink import MemorySink
+from ..scoring.running import Moments, chi2_summary_stream
+from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, PredictionScore, Scores
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ReplayResult", "replay_log", "log_context", "future_targets", "horizon_label"]
+__all__ = ["ReplayError", "ReplayResult", "MotionRecord", "replay_log", "log_context", "log_clock"]
 
-Z95 = 1.959963984540054
+#: the horizon threshold of the replay's error curve (a fraction of the target's RMS)
+THRESHOLD = 0.25
 
 
-def horizon_label(h: float) -> str:
-    return f"{h:g}s"
+class ReplayError(ShipcastError):
+    """A log the replay cannot put on one clock, or a horizon off that clock: the message names the log
+    (or option), the value and the problem."""
+
+
+class MotionRecord(Protocol):
+    """What the replay reads from a log (:class:`shipcast.io.logs.MotionLog` is one): ``t`` (N,) s increasing;
+    ``names`` the channels; ``matrix(names)`` (N, p) SI, NaN = dropout; ``truth`` {channel: (N,)}; ``units``
+    {channel: SI unit}; ``meta`` (file, header, …)."""
+
+    t: np.ndarray
+    truth: Mapping[str, np.ndarray]
+    units: Mapping[str, str]
+    meta: Mapping[str, Any]
+
+    @property
+    def names(self) -> tuple[str, ...]: ...
+
+    def matrix(self, names: Sequence[str] | None = None) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, eq=False)
 class ReplayResult:
-    """``t`` (N,) s; ``channels``; ``z`` (N, k) the log; ``est`` / ``est_sigma`` (N, k); ``horizons_s``
-    (H,); ``pred`` / ``pred_sigma`` (N, H, k); ``curve_tau`` (G,) and ``curve`` (G, k) normalised error;
-    ``nis`` (N,); ``scores`` (JSON-able dict); ``info`` the estimator's :class:`EstimatorInfo`; ``truth``
-    {channel: (N,)} the log's truth columns, where read."""
+    """``t`` (N,) s the log's clock (empty slots at their slot time); ``channels``; ``z`` (N, k) the log;
+    ``est`` / ``est_sigma`` (N, k); ``horizons_s`` (H,); ``pred`` / ``pred_sigma`` (N, H, k) the forecasts at
+    their issue time; ``curve_tau`` (G,) s and ``curve`` (G, k) the normalised error; ``nis`` (N,);
+    ``scores`` the typed :class:`Scores` (``to_dict()``: the JSON form); ``info`` the estimator's
+    :class:`EstimatorInfo`; ``truth`` {channel: (N,)} the log's truth columns, where read; ``meta`` the log's
+    and ``clock`` {dt_s, empty_slots}."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -59,29 +95,35 @@ class ReplayResult:
     curve_tau: np.ndarray
     curve: np.ndarray
     nis: np.ndarray
-    scores: Mapping[str, Any]
+    scores: Scores
     info: EstimatorInfo
     meta: Mapping[str, Any] = field(default_factory=dict)
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
+    clock: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """The scores in summary.json's form."""
+        return self.scores.to_dict()
 
     def recording_store(self) -> dict[SeriesKey, np.ndarray]:
         """The series on ``t`` under a run's typed keys, for a recording: measurements, estimates and σ,
         the log's truth columns (where read), ``nis``, and the predictions / σ at the time they predict
-        (the forecast issued at t_i − H, interpolated linearly between issue times on an irregular log;
-        NaN before the first)."""
+        (the forecast issued ``lag`` slots earlier; NaN before the first)."""
         store: dict[SeriesKey, np.ndarray] = {TIME: self.t, SeriesKey("estimator", "nis"): self.nis}
-        truth = self.truth
+        dt = float(self.clock.get("dt_s", 1.0))
+        n = self.t.size
         for j, c in enumerate(self.channels):
             store[SeriesKey("meas", c)] = self.z[:, j]
             store[SeriesKey("est", c)] = self.est[:, j]
             store[SeriesKey("sigma", c)] = self.est_sigma[:, j]
-            if c in truth:
-                store[SeriesKey("truth", c)] = truth[c]
+            if c in self.truth:
+                store[SeriesKey("truth", c)] = self.truth[c]
             for h, hs in enumerate(self.horizons_s):
-                store[SeriesKey("pred", c, horizon_s=hs)] = np.interp(self.t, self.t + hs, self.pred[:, h, j],
-                                                                      left=np.nan, right=np.nan)
-                store[SeriesKey("pred_sigma", c, horizon_s=hs)] = np.interp(self.t, self.t + hs, self.pred_sigma[:, h, j],
-                                                                            left=np.nan, right=np.nan)
+                lag = int(round(hs / dt))
+                for kind, a in (("pred", self.pred), ("pred_sigma", self.pred_sigma)):
+                    v = np.full(n, np.nan)
+                    v[lag:] = a[: n - lag, h, j]
+                    store[SeriesKey(kind, c, horizon_s=hs)] = v
         return store
 
     def prediction_curve(self) -> PredictionCurve:
@@ -89,7 +131,7 @@ class ReplayResult:
                                rms=np.ones(len(self.channels)), label="replay")
 
 
-def log_context(log: MotionLog, *, noise_variance: Mapping[str, float] | None = None,
+def log_context(log: MotionRecord, *, noise_variance: Mapping[str, float] | None = None,
                 params: Mapping[str, Any] | None = None, speed_m_s: float = 0.0,
                 group: str = "five-dof") -> EstimatorContext:
     """The :class:`EstimatorContext` of a log: its channels (also the outputs), SI units, median step."""
@@ -99,118 +141,192 @@ def log_context(log: MotionLog, *, noise_variance: Mapping[str, float] | None = 
                             speed_m_s=speed_m_s, params=dict(params or {}))
 
 
-def future_targets(t: np.ndarray, y: np.ndarray, horizons_s: np.ndarray) -> np.ndarray:
-    """y at t_i + h (N, H, k): the sample there or the interpolation between its finite neighbours when
-    they are at most 1.5 median steps apart; NaN otherwise (beyond the end, in a gap)."""
-    N, k = y.shape
+def log_clock(t: np.ndarray, *, name: str = "log") -> tuple[float, np.ndarray, int]:
+    """(dt s, slot (N,) int, slots) of sample times ``t`` (N,) s: the median step, each sample's step slot
+    from the first, and the number of slots.  Raises :class:`ReplayError` for a sample more than a quarter
+    step off its slot or two samples in one slot."""
+    t = np.asarray(t, float)
+    if t.size < 2:
+        raise ReplayError(f"{name}: {t.size} sample(s); a replay needs at least 2")
     dt = float(np.median(np.diff(t)))
-    out = np.full((N, horizons_s.size, k), np.nan)
-    for h, hs in enumerate(horizons_s):
-        tq = t + hs
-        j = np.searchsorted(t, tq, side="left")
-        exact = (j < N) & (np.abs(t[np.minimum(j, N - 1)] - tq) <= 1e-9 * max(1.0, abs(hs)))
-        jj = np.minimum(j, N - 1)
-        out[exact, h] = y[jj[exact]]
-        lo = j - 1
-        inter = ~exact & (lo >= 0) & (j < N)
-        lo_i, hi_i = lo[inter], j[inter]
-        gap = t[hi_i] - t[lo_i]
-        w = ((tq[inter] - t[lo_i]) / gap)[:, None]
-        vals = (1 - w) * y[lo_i] + w * y[hi_i]
-        vals[gap > 1.5 * dt] = np.nan
-        out[np.flatnonzero(inter), h] = vals
-    return out
+    k = np.rint((t - t[0]) / dt).astype(np.int64)
+    off = np.abs(t - t[0] - k * dt)
+    bad = np.flatnonzero(off > 0.25 * dt)
+    if bad.size:
+        i = int(bad[0])
+        raise ReplayError(f"{name}: the sample at t = {t[i]:.9g} s is {off[i]:.3g} s off the log's clock "
+                          f"(median step {dt:.6g} s from t = {t[0]:.9g} s); the replay needs one clock")
+    dup = np.flatnonzero(np.diff(k) == 0)
+    if dup.size:
+        i = int(dup[0]) + 1
+        raise ReplayError(f"{name}: the samples at t = {t[i - 1]:.9g} s and {t[i]:.9g} s fall in one step of the "
+                          f"log's clock (median step {dt:.6g} s)")
+    return dt, k, int(k[-1]) + 1
 
 
-def replay_log(log: MotionLog, estimator, *, horizons_s, score_from_s: float = 0.0,
+def _on_clock(log: MotionRecord, names, slot, n, dt) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones."""
+    t = log.t[0] + dt * np.arange(n)
+    t[slot] = log.t  # a sample keeps its own time stamp
+    Z = np.full((n, len(names)), np.nan)
+    Z[slot] = log.matrix(names)
+    truth = {}
+    for c, v in log.truth.items():
+        a = np.full(n, np.nan)
+        a[slot] = v
+        truth[c] = a
+    return t, Z, truth
+
+
+def _lags(horizons_s: np.ndarray, dt: float, *, name: str) -> np.ndarray:
+    lags = np.rint(horizons_s / dt).astype(np.int64)
+    off = np.abs(lags * dt - horizons_s)
+    for h, o, lag in zip(horizons_s, off, lags):
+        if o > 1e-6 * dt or lag < 1:
+            raise ReplayError(f"{name}: horizon {h:g} s is not a whole number (≥ 1) of the log's step {dt:.6g} s")
+    return lags
+
+
+def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) -> np.ndarray:
+    R = np.zeros(len(names))
+    if truth_columns:
+        return R
+    own = getattr(estimator, "measurement_noise_variance", None)
+    for j, c in enumerate(names):
+        if c in ctx.noise_variance:
+            R[j] = float(ctx.noise_variance[c])
+        elif own is not None and c in own:
+            R[j] = float(own[c])
+        else:
+            LOG.warning("replay: no sensor-noise variance for %s: coverage95 uses the forecast σ alone", c)
+    return R
+
+
+def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float = 0.0,
                ctx: EstimatorContext | None = None, truth_columns: bool = False, rng: np.random.Generator,
                curve_step_s: float = 0.5, curve_max_s: float | None = None) -> ReplayResult:
-    """Run ``estimator`` over ``log`` sample by sample and score it (see the module docstring).
+    """Run ``estimator`` over ``log`` through the run's driver and score it (see the module docstring).
 
-    ``horizons_s`` (H,) s scored; ``score_from_s`` (s, log time) the first forecast scored; ``ctx``
-    (default :func:`log_context`); ``truth_columns``: score against ``log.truth`` (every channel must
-    have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole number of the log's
-    median step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid.
+    ``horizons_s`` (H,) s scored, whole numbers of the log's step; ``score_from_s`` (s, log time) the first
+    forecast scored; ``ctx`` (default :func:`log_context`); ``truth_columns``: score against ``log.truth``
+    (every channel must have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole
+    number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid.
     """
     H = np.atleast_1d(np.asarray(horizons_s, dtype=float))
     ctx = ctx or log_context(log)
-    names = ctx.channels
+    names = tuple(ctx.channels)
+    where = str(log.meta.get("file", "log"))
     if truth_columns:
         missing = [c for c in names if c not in log.truth]
         if missing:
             raise EstimatorError(f"replay: --truth-columns gives no truth for {missing}")
+    dt, slot, n = log_clock(log.t, name=where)
+    t, Z, truth = _on_clock(log, names, slot, n, dt)
+    scored_lags = _lags(H, dt, name="horizons")
     cmax = curve_max_s if curve_max_s is not None else 2.0 * float(H.max())
-    # the curve's step is a whole number of the log's median step: a target interpolated between two
-    # noisy samples averages their noise and would make the curve zigzag
-    dt_log = float(np.median(np.diff(log.t))) if log.t.size > 1 else curve_step_s
-    step = dt_log * max(1, int(round(curve_step_s / dt_log)))
-    grid = np.arange(0.0, cmax + 0.5 * step, step)
-    all_h = np.concatenate([H, grid])
+    step = max(1, int(round(curve_step_s / dt)))
+    # the curve's step is a whole number of the log's step: a target between two noisy samples would average
+    # their noise and make the curve zigzag
+    grid = step * np.arange(int(math.floor(cmax / (step * dt) + 0.5)) + 1)
+    curve_lags = np.union1d(grid, scored_lags)
+    target = np.column_stack([truth[c] for c in names]) if truth_columns else Z
     info = estimator.start(ctx, rng=rng)
-    N, k = log.t.size, len(names)
-    Z = log.matrix(names)
-    est = np.full((N, k), np.nan)
-    est_s = np.full((N, k), np.nan)
-    pred = np.full((N, all_h.size, k), np.nan)
-    pred_s = np.full((N, all_h.size, k), np.nan)
-    nis = np.full(N, np.nan)
-    for i in range(N):
-        e = estimator.update(float(log.t[i]), Z[i])
-        f = estimator.predict(all_h)
-        est[i] = e.mean
-        if e.sigma is not None:
-            est_s[i] = e.sigma
-        pred[i] = f.mean
-        if f.sigma is not None:
-            pred_s[i] = f.sigma
-        if e.extras and "nis" in e.extras:
-            nis[i] = e.extras["nis"]
-    # the sensor noise added to the forecast σ for a band tested against the (noisy) log
-    if truth_columns:
-        R = np.zeros(k)
-        target_y = np.column_stack([log.truth[c] for c in names])
-    else:
-        target_y = Z
-        R = np.zeros(k)
-        own = getattr(estimator, "measurement_noise_variance", None)
-        for j, c in enumerate(names):
-            if c in ctx.noise_variance:
-                R[j] = float(ctx.noise_variance[c])
-            elif own is not None and c in own:
-                R[j] = float(own[c])
-            else:
-                LOG.warning("replay: no sensor-noise variance for %s: coverage95 uses the forecast σ alone", c)
-    targets = future_targets(log.t, target_y, all_h)
-    scored = log.t >= score_from_s
-    scores: dict[str, Any] = {"prediction": {}, "horizon_at_25_s": {}, "score_from_s": score_from_s,
-                              "n_scored_forecasts": int(scored.sum()),
-                              "target": "truth columns" if truth_columns else "the log's own future",
-                              "sensor_noise_variance": dict(zip(names, R.tolist()))}
-    err = targets - pred
-    curve = np.full((grid.size, k), np.nan)
-    for j, c in enumerate(names):
-        ok_all = scored & np.isfinite(target_y[:, j])
-        rms = float(np.sqrt(np.var(target_y[ok_all, j]))) if ok_all.any() else float("nan")
-        for h, hs in enumerate(all_h):
-            e = err[scored, h, j]
-            ok = np.isfinite(e)
-            if not ok.any():
+    valid = t >= score_from_s
+    pred = np.full((n, H.size, len(names)), np.nan)
+    pred_s = np.full_like(pred, np.nan)
+
+    def keep(i0, pm, ps):
+        pred[i0: i0 + len(pm)] = pm
+        if ps is not None:
+            pred_s[i0: i0 + len(pm)] = ps
+
+    noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
+
+    def band_var():
+        noise.append(_sensor_noise(estimator, ctx, names, truth_columns))
+        return noise[0]
+
+    sink = MemorySink()
+    d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
+               scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var)
+    d.feed(t, Z, target, valid)
+    R = noise[0] if noise else np.zeros(len(names))
+    scores = _scores(d, sink, names, H, t, Z, target, valid, score_from_s=score_from_s, dt=dt,
+                     truth_columns=truth_columns, R=R)
+    curve = _curve(d, target, valid)
+    nis_key = SeriesKey("estimator", "nis")
+    nis = sink.read(nis_key) if nis_key in sink else np.full(n, np.nan)
+    est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
+    est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
+    return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
+                        pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
+                        meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)})
+
+
+def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(k,) RMS of each target about its mean over the scored samples where it is finite."""
+    m = Moments(target.shape[1], skip_nan=True)
+    m.add(target, valid)
+    return m.std()
+
+
+def _curve(d: Driver, target: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        curve = np.sqrt(d.curve_sse / d.curve_n) / _target_rms(target, valid)
+    curve[d.curve_n == 0] = np.nan
+    return curve
+
+
+def _scores(d: Driver, sink: MemorySink, names, H, t, Z, target, valid, *, score_from_s, dt, truth_columns,
+            R) -> Scores:
+    rms = _target_rms(target, valid)
+    curve = _curve(d, target, valid)
+    prediction: dict[float, dict[str, PredictionScore]] = {}
+    for s, h in enumerate(H):
+        c = int(d._scored_in_curve[s])
+        entry = {}
+        for j, o in enumerate(names):
+            n_ok = int(d.cover_n[s, j])
+            if n_ok == 0:
                 continue
-            nerr = float(np.sqrt(np.mean(e[ok] ** 2)) / rms)
-            if h < H.size:
-                s = pred_s[scored, h, j][ok]
-                band = Z95 * np.sqrt(s ** 2 + R[j])
-                cover = float(np.mean(np.abs(e[ok]) <= band)) if np.all(np.isfinite(s)) else None
-                scores["prediction"].setdefault(horizon_label(hs), {})[c] = {
-                    "normalised_error": nerr, "coverage95": cover, "n": int(ok.sum())}
-            else:
-                curve[h - H.size, j] = nerr
-        fin = np.isfinite(curve[:, j])
-        scores["horizon_at_25_s"][c] = horizon_at(grid[fin], curve[fin, j], 0.25) if fin.sum() > 1 else None
-    n_used = np.isfinite(Z[scored]).sum(axis=1)
-    ok = scored & np.isfinite(nis)
-    scores["estimation"] = {"nis_mean": float(np.mean(nis[ok])) if ok.any() else None,
-                            "nis_expected": float(np.mean(n_used[np.isfinite(nis[scored])])) if ok.any() else None}
-    return ReplayResult(t=log.t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred[:, :H.size],
-                        pred_sigma=pred_s[:, :H.size], curve_tau=grid, curve=curve, nis=nis, scores=scores, info=info,
-                        meta=dict(log.meta), truth=dict(log.truth))
+            err = float(np.sqrt(d.curve_sse[c, j] / d.curve_n[c, j]))
+            ok = d.bound_finite[s, j] and d.bound_n[s, j] > 0
+            bound = float(np.sqrt(d.bound_ss[s, j] / d.bound_n[s, j])) if ok else math.nan
+            cover = float(d.cover_in[s, j] / n_ok) if d.cover_sigma_ok[s, j] else None
+            entry[o] = PredictionScore(rms_error=err, bound=bound, ratio=err / bound if bound > 0 else math.nan,
+                                       normalised_error=err / float(rms[j]), normalised_bound=bound / float(rms[j]),
+                                       coverage95=cover, n=n_ok)
+        prediction[float(h)] = entry
+    tau = d.curve_lags * dt
+    horizon = {o: HorizonScore(empirical=horizon_at(tau, curve[:, j], THRESHOLD), theory=math.nan,
+                               perfect_state_theory=math.nan, threshold=THRESHOLD)
+               for j, o in enumerate(names) if np.isfinite(curve[:, j]).sum() > 1}
+    estimation = {}
+    if truth_columns:
+        tr = d.est_truth.std()
+        for j, o in enumerate(names):
+            k = d.est_n[j]
+            if not k:
+                continue
+            e, sg = float(np.sqrt(d.est_se[j] / k)), float(np.sqrt(d.est_ss[j] / k))
+            estimation[o] = EstimationScore(rms_error=e, sigma=sg, ratio=e / sg if sg > 0 else math.nan,
+                                            truth_rms=float(tr[j]))
+    n_scored = int(valid.sum())
+    return Scores(estimation=estimation, prediction=prediction, horizon=horizon, nees=None,
+                  nis=_nis(sink, Z, valid), deck=None,
+                  scoring_window={"skip_s": float(score_from_s), "n_samples": n_scored,
+                                  "duration_s": float(n_scored * dt)},
+                  extra={"target": "truth columns" if truth_columns else "the log's own future",
+                         "sensor_noise_variance": dict(zip(names, R.tolist()))})
+
+
+def _nis(sink: MemorySink, Z: np.ndarray, valid: np.ndarray) -> ConsistencyScore | None:
+    """The χ² summary of the estimator's NIS over the scored samples; its dof the estimator's ``nis_dof``, else
+    the channels measured in each sample."""
+    key, dof_key = SeriesKey("estimator", "nis"), SeriesKey("estimator", "nis_dof")
+    if key not in sink or not np.isfinite(sink.read(key)[valid]).any():
+        return None
+    a = int(np.argmax(valid))
+    v = sink.read(key)[a:]
+    dof = sink.read(dof_key)[a:] if dof_key in sink else np.isfinite(Z[a:]).sum(axis=1)
+    return ConsistencyScore.from_dict(chi2_summary_stream(lambda: iter([(v, dof)])))

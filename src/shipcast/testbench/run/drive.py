@@ -14,7 +14,12 @@ keeps no array of the record's length:
   scored horizons' σ (for the bound) likewise;
 * the estimation error sums per output (RMS error, RMS σ, the truth's moments where the error is finite);
 * for a deck point, the landing-window flag issued at each sample at each σ margin (internal series);
-* the forecast issued at one sample (the prediction fan), with its own horizons.
+* the forecast issued at one sample (the prediction fan), with its own horizons;
+* where ``band_var`` is given, the share of targets inside forecast ± z₀.₉₇₅ √(σ² + R) at each scored horizon
+  (the coverage of the 95 % band, with R the variance of a noisy target: a replayed log's own future).
+
+:meth:`Driver.step` runs the same estimator calls and checks on one sample, with no record and no sums:
+the online path of ``shipcast stream``.
 
 Every output is checked: shape, and NaN after ``ready_after_s`` in an output the estimator says it
 estimates — an :class:`~shipcast.estimation.protocol.EstimatorError` naming the estimator and the sample
@@ -35,7 +40,10 @@ from .series import SeriesKey
 from .sink import SeriesSink
 from ..scoring.running import Moments
 
-__all__ = ["Driver", "deck_flag_key"]
+__all__ = ["Driver", "deck_flag_key", "Z95"]
+
+#: the two-sided 95 % point of the standard normal (scipy.stats.norm.ppf(0.975))
+Z95 = 1.959963984540054
 
 
 def deck_flag_key(margin: float) -> str:
@@ -61,7 +69,11 @@ class Driver:
     estimator leaves NaN from its rigid-body estimates; ``fan_index`` / ``fan_tau``: the sample after which
     the fan is issued and its horizons (s); ``chunk``: block length (samples); ``per_sample`` forces the
     per-sample path even where ``update_many`` exists; ``on_block(i0, mean, sigma, cov, truth)``: called after
-    each block (the runner's per-sample NEES).
+    each block (the runner's per-sample NEES); ``on_forecast(i0, mean, sigma)``: called after each block with
+    the forecasts at the scored horizons at their issue times, (n, S, k) and σ or None (a replay's arrays);
+    ``band_var`` (k,) SI², or a callable giving it, called once when the first scored block is reached (an
+    estimator that learns its sensor noise knows it by then): count the coverage of the 95 % band widened by
+    this target variance.
     """
 
     est: object
@@ -84,6 +96,8 @@ class Driver:
     progress: Callable[[str, int, int], None] | None = None
     per_sample: bool = False
     on_block: Callable | None = None
+    on_forecast: Callable | None = None
+    band_var: np.ndarray | Callable | None = None
     # ---- what the driver kept (read these after the last feed)
     done: int = 0
     cost_s: float = 0.0
@@ -114,6 +128,9 @@ class Driver:
         self.curve_sse, self.curve_n = np.zeros((T, k)), np.zeros((T, k))
         self.bound_ss, self.bound_n = np.zeros((S, k)), np.zeros((S, k))
         self.bound_finite = np.ones((S, k), bool)
+        # coverage of the 95 % band at the scored lags: targets inside, finite errors, σ finite wherever scored
+        self.cover_in, self.cover_n = np.zeros((S, k)), np.zeros((S, k))
+        self.cover_sigma_ok = np.ones((S, k), bool)
         # estimation sums over the scored samples where the error is finite
         self.est_n, self.est_se, self.est_ss = np.zeros(k), np.zeros(k), np.zeros(k)
         self.est_truth = Moments(k)
@@ -148,13 +165,31 @@ class Driver:
             if self.progress is not None:
                 self.progress("filter", self.done, self.n_total)
 
-    def _run_estimator(self, i0, t, Z):
-        name, k, H = self.info.name, len(self.outputs), self.H
+    @classmethod
+    def online(cls, est, info: EstimatorInfo, outputs: tuple[str, ...]) -> "Driver":
+        """A driver for :meth:`step` alone: no record, no sink, no scores."""
+        none = np.zeros(0, int)
+        return cls(est, info, outputs=tuple(outputs), n_total=0, scored_horizons_s=(), scored_lags=none,
+                   curve_lags=none, dt=1.0, sink=None, per_sample=True)
+
+    def step(self, t: float, z: np.ndarray, horizons_s: np.ndarray):
+        """One sample through the estimator with the checks of :meth:`feed`: ``t`` s, ``z`` (p,), forecasts at
+        ``horizons_s`` (H,) s.  Returns (mean (k,), σ (k,) or None, forecast (H, k), its σ or None, extras)."""
+        tt = np.array([float(t)])
+        mean, sig, pm, ps, extras, _ = self._run_estimator(self.done, tt, np.asarray(z, float)[None, :], horizons_s)
+        self._check(tt, mean, sig, pm, len(horizons_s))
+        self.done += 1
+        return (mean[0], None if sig is None else sig[0], pm[0], None if ps is None else ps[0],
+                {kk: vv[0] for kk, vv in extras.items()})
+
+    def _run_estimator(self, i0, t, Z, horizons=None):
+        horizons = self.horizons if horizons is None else horizons
+        name, k, H = self.info.name, len(self.outputs), len(horizons)
         cur = i0
         cov = None
         try:
             if self._batch is not None:
-                out: BatchOutput = self._batch(t, Z, self.horizons)
+                out: BatchOutput = self._batch(t, Z, horizons)
                 mean = np.asarray(out.mean, float)
                 sig = None if out.sigma is None else np.asarray(out.sigma, float)
                 pm = np.asarray(out.pred_mean, float)
@@ -167,7 +202,7 @@ class Driver:
             for j in range(n):
                 cur = i0 + j
                 e: Estimate = self.est.update(float(t[j]), Z[j])
-                f: Forecast = self.est.predict(self.horizons)
+                f: Forecast = self.est.predict(horizons)
                 em, fm = np.asarray(e.mean, float), np.asarray(f.mean, float)
                 if em.shape != (k,):
                     raise _err(name, t[j], f"estimate of shape {em.shape}, expected ({k},) for outputs {self.outputs}")
@@ -197,8 +232,8 @@ class Driver:
         except Exception as exc:  # noqa: BLE001 - an estimator's failure is reported as the estimator's
             raise _err(name, t[cur - i0], f"raised {type(exc).__name__}: {exc}") from exc
 
-    def _check(self, i0, t, mean, sig, pm):
-        name, k, H = self.info.name, len(self.outputs), self.H
+    def _check(self, t, mean, sig, pm, H=None):
+        name, k, H = self.info.name, len(self.outputs), self.H if H is None else H
         if mean.shape != (len(mean), k):
             raise _err(name, t[0], f"estimate of shape {mean.shape[1:]}, expected ({k},) for outputs {self.outputs}")
         if pm.shape[1:] != (H, k):
@@ -217,7 +252,7 @@ class Driver:
         t0 = time.perf_counter()
         mean, sig, pm, ps, extras, cov = self._run_estimator(i0, t, Z)
         self.cost_s += time.perf_counter() - t0
-        self._check(i0, t, mean, sig, pm)
+        self._check(t, mean, sig, pm)
         n, k = len(mean), len(self.outputs)
         if self._derived:
             mean, pm = mean.copy(), pm.copy()
@@ -268,12 +303,16 @@ class Driver:
             self.has_cov = True
         if self.on_block is not None:
             self.on_block(i0, mean, sigma, cov, truth)
+        if self.on_forecast is not None:
+            self.on_forecast(i0, pm[:, self._pos_scored], None if psb is None else psb[:, self._pos_scored])
 
     def _score_predictions(self, i0, n, pm, psb, truth) -> None:
         """Add the errors of every prediction whose target falls in this block (issued here or in the tail)."""
         L, s0 = self._L, self._s0
         if s0 is None:
             s0 = self.n_total  # nothing scored yet
+        elif callable(self.band_var):
+            self.band_var = np.asarray(self.band_var(), float)
         Pc = pm[:, self._pos_curve]                     # (n, T, k)
         Ps = None if psb is None else psb[:, self._pos_scored]
         for c, lag in enumerate(self.curve_lags):
@@ -299,6 +338,15 @@ class Driver:
                 self.bound_finite[s] &= np.isfinite(sv).all(axis=0)
                 self.bound_ss[s] += (sv ** 2).sum(axis=0)
                 self.bound_n[s] += b - a
+                if self.band_var is not None:
+                    P = self._tail_pm if src == "tail" else Pc
+                    e = P[a - base: b - base, self._scored_in_curve[s]] - truth[a + lag - i0: b + lag - i0]
+                    fin = np.isfinite(e)
+                    with np.errstate(invalid="ignore"):
+                        inside = np.abs(e) <= Z95 * np.sqrt(sv ** 2 + self.band_var)
+                    self.cover_in[s] += (inside & fin).sum(axis=0)
+                    self.cover_n[s] += fin.sum(axis=0)
+                    self.cover_sigma_ok[s] &= (np.isfinite(sv) | ~fin).all(axis=0)
         if L:  # the tail: the last L issue times
             if n >= L:
                 self._tail_pm[:] = Pc[n - L:]

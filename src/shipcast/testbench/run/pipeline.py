@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from ...estimation.predictor import Predictor
+from ...measures import horizon_at
 from ...estimation.protocol import derive_deck
 from ...truth.record import TruthData
 from ..scoring import metrics as sc
@@ -225,9 +226,9 @@ class Pipeline:
             th = pf = math.nan
             if self.model_based:
                 sink.put(SeriesKey("curve_theory", o), sig_tau[:, j] / model_rms[j])
-                th = sc.horizon_at(self.tau, sig_tau[:, j] / model_rms[j], thr)
-                pf = sc.horizon_at(self.tau, sig_perfect[:, j] / model_rms[j], thr)
-            horizons[o] = HorizonScore(empirical=sc.horizon_at(self.tau, emp[:, j], thr), theory=th,
+                th = horizon_at(self.tau, sig_tau[:, j] / model_rms[j], thr)
+                pf = horizon_at(self.tau, sig_perfect[:, j] / model_rms[j], thr)
+            horizons[o] = HorizonScore(empirical=horizon_at(self.tau, emp[:, j], thr), theory=th,
                                        perfect_state_theory=pf, threshold=thr)
         # ---- estimation error against the claimed σ (sums over the scored samples with a finite error)
         estimation = {}

@@ -37,7 +37,7 @@ import numpy as np
 from ..scenario.schema import Scenario
 from .series import TIME, SeriesKey, SeriesKind
 
-__all__ = ["Result", "horizon_label", "TIMESERIES_PATTERNS", "undocumented_names"]
+__all__ = ["Result", "TIMESERIES_PATTERNS", "undocumented_names"]
 
 #: every array name ``timeseries.npz`` may hold, as regular expressions (the table above, the extra arrays
 #: and the ``partial`` flag); docs/validation_bench.md lists the same names, and a test checks a real run's file
@@ -62,11 +62,6 @@ def undocumented_names(names) -> list[str]:
 
     pats = [re.compile(p) for p in TIMESERIES_PATTERNS]
     return [n for n in names if not any(p.fullmatch(n) for p in pats)]
-
-
-def horizon_label(tau_s: float) -> str:
-    """``2.0 -> "2s"``, ``0.5 -> "0.5s"``: the horizon keys of the scores (``scores["prediction"]["2s"]``)."""
-    return f"{tau_s:g}s"
 
 
 @dataclass

@@ -45,7 +45,8 @@ from ...vessel import VesselError
 from ..scoring import metrics as sc
 from .setup import make_estimator, resolve_vessel, design_point, filter_directions, vessel_error
 from .pipeline import Pipeline, write_truth
-from .result import Result, horizon_label
+from ...conventions import horizon_label
+from .result import Result
 from .series import TIME, SeriesKey
 from .sink import MemorySink, SeriesSink
 from ..scenario.schema import Scenario, ScenarioError

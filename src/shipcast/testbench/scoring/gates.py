@@ -45,9 +45,8 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from ...conventions import ShipcastError
+from ...conventions import ShipcastError, horizon_label
 from ...units import UnitError, parse_duration
-from .typed import horizon_key as horizon_label  # the scores' "2s" keys
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
@@ -241,7 +240,7 @@ def _horizon_label(source, where, key) -> str:
         raise _err(source, where, f"{key!r}: not a horizon ({exc})") from None
     if h <= 0:
         raise _err(source, where, f"{key!r}: a prediction horizon must be > 0 s")
-    return f"{h:g}s"  # the runner's horizon_label
+    return horizon_label(h)
 
 
 def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSpec:

@@ -9,7 +9,8 @@ All functions are pure numpy on arrays already restricted to the scoring window.
   (:func:`integrated_autocorr_time`, Sokal's adaptive window).
 * :func:`prediction_curves` — the empirical prediction error against horizon, normalised by the truth
   RMS, beside the theoretical curve √(c P(τ) cᵀ / c X cᵀ), P(τ) = X − Φ(τ)(X − P₀)Φ(τ)ᵀ (eq 80b).
-* :func:`horizon_at` — the first horizon where a curve reaches the threshold (25 %).
+* the first horizon where a curve reaches the threshold and the χ² band of a mean live in
+  :mod:`shipcast.measures` (:func:`~shipcast.measures.horizon_at`, :func:`~shipcast.measures.chi2_mean_band`).
 * :func:`landing_window_scores` — how often the predicted landing-window flag was right.
 * Sampling theory for the CI gates: :func:`estimation_error_acov` and :func:`prediction_error_acov` give
   the exact autocovariance of the steady filter's output error (model-consistent truth), from which
@@ -25,14 +26,16 @@ from typing import Sequence
 import numpy as np
 from scipy.stats import chi2
 
+from ...measures import chi2_mean_band
+
 LOG = logging.getLogger(__name__)
 
 #: largest block of predictions :func:`prediction_curves` forms in one matrix product, bytes
 _PRED_BLOCK_BYTES = 16e6
 
 __all__ = [
-    "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time", "chi2_band_of_mean",
-    "prediction_curves", "horizon_at", "landing_window_flags", "landing_window_scores", "landing_flag_scores",
+    "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time",
+    "prediction_curves", "landing_window_flags", "landing_window_scores", "landing_flag_scores",
     "estimation_error_acov", "prediction_error_acov", "rms_relative_standard_error",
 ]
 
@@ -89,13 +92,6 @@ def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0) -> float:
     return float(max(taus[m], 1.0))
 
 
-def chi2_band_of_mean(*, dof: float, n_eff: float, confidence: float = 0.95) -> tuple[float, float]:
-    """Band for the mean of χ²(dof) samples: χ²⁻¹((1∓c)/2; N_eff·dof)/N_eff (N_eff may be fractional)."""
-    a = (1.0 - confidence) / 2.0
-    k = dof * n_eff
-    return float(chi2.ppf(a, k) / n_eff), float(chi2.ppf(1.0 - a, k) / n_eff)
-
-
 def _chi2_summary(values: np.ndarray, dof: np.ndarray | int, confidence: float = 0.95) -> dict:
     v = np.asarray(values, float)
     dof_arr = np.broadcast_to(np.asarray(dof, float), v.shape)
@@ -106,7 +102,7 @@ def _chi2_summary(values: np.ndarray, dof: np.ndarray | int, confidence: float =
     mean_dof = float(d.mean())
     tau = integrated_autocorr_time(v)
     n_eff = v.size / tau
-    lo, hi = chi2_band_of_mean(dof=mean_dof, n_eff=n_eff, confidence=confidence)
+    lo, hi = chi2_mean_band(dof=mean_dof, n_samples=n_eff, confidence=confidence)
     a = (1.0 - confidence) / 2.0
     inside = (v >= chi2.ppf(a, d)) & (v <= chi2.ppf(1 - a, d))
     mean = float(v.mean())
@@ -194,24 +190,6 @@ def prediction_curves(*, x_hat: np.ndarray, C: np.ndarray, truth: np.ndarray, ph
                 ms[bad] = np.nanmean(err[:, bad] ** 2, axis=0)
             out[j] = np.sqrt(ms) / truth_rms
     return out
-
-
-def horizon_at(tau: np.ndarray, curve: np.ndarray, threshold: float = 0.25) -> float:
-    """First τ (s) where ``curve`` (T,) reaches ``threshold``, linearly interpolated; inf if never.
-
-    ``curve`` is an error ratio that starts below the threshold and grows; if it starts at or above
-    the threshold the horizon is 0.
-    """
-    tau = np.asarray(tau, float)
-    curve = np.asarray(curve, float)
-    above = np.flatnonzero(curve >= threshold)
-    if above.size == 0:
-        return math.inf
-    j = int(above[0])
-    if j == 0:
-        return 0.0
-    c0, c1 = curve[j - 1], curve[j]
-    return float(tau[j - 1] + (threshold - c0) / (c1 - c0) * (tau[j] - tau[j - 1]))
 
 
 def landing_window_flags(z: np.ndarray, *, threshold: float, window: int) -> np.ndarray:

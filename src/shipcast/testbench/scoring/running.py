@@ -17,7 +17,8 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.stats import chi2
 
-from .metrics import chi2_band_of_mean, integrated_autocorr_time
+from ...measures import chi2_mean_band
+from .metrics import integrated_autocorr_time
 
 __all__ = ["Moments", "autocorr_time_stream", "chi2_summary_stream", "MAX_LAG"]
 
@@ -134,7 +135,7 @@ def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarr
     mean, mean_dof = sv / n, sd / n
     tau = autocorr_time_stream(lambda: (v for v, _ in kept()))
     n_eff = n / tau
-    lo, hi = chi2_band_of_mean(dof=mean_dof, n_eff=n_eff, confidence=confidence)
+    lo, hi = chi2_mean_band(dof=mean_dof, n_samples=n_eff, confidence=confidence)
     return {"mean": mean, "dof": mean_dof, "band": [lo, hi], "in_band": bool(lo <= mean <= hi),
             "n_samples": int(n), "autocorr_time_samples": tau, "n_eff": n_eff,
             "fraction_in_sample_band": inside / n}

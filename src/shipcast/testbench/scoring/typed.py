@@ -12,13 +12,9 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any, Mapping
 
-__all__ = ["EstimationScore", "PredictionScore", "HorizonScore", "ConsistencyScore", "LandingScore", "Scores",
-           "horizon_key"]
+from ...conventions import horizon_label
 
-
-def horizon_key(tau_s: float) -> str:
-    """``2.0 -> "2s"``: the key of a horizon in summary.json's scores."""
-    return f"{tau_s:g}s"
+__all__ = ["EstimationScore", "PredictionScore", "HorizonScore", "ConsistencyScore", "LandingScore", "Scores"]
 
 
 @dataclass(frozen=True)
@@ -34,13 +30,24 @@ class EstimationScore:
 @dataclass(frozen=True)
 class PredictionScore:
     """At one horizon: RMS prediction error, the RMS σ claimed (``bound``, √(cP(τ)cᵀ) for the report's
-    filter), their ratio, and both normalised by the RMS motion."""
+    filter), their ratio, and both normalised by the RMS motion; a replay against a noisy log adds
+    ``coverage95`` (the share of targets inside the forecast's 95 % band, None where the forecast has no σ)
+    and ``n`` (the forecasts scored), which a run leaves None and out of its dict."""
 
     rms_error: float
     bound: float
     ratio: float
     normalised_error: float
     normalised_bound: float
+    coverage95: float | None = None
+    n: int | None = None
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if self.n is None:
+            d.pop("coverage95")
+            d.pop("n")
+        return d
 
 
 @dataclass(frozen=True)
@@ -106,7 +113,7 @@ class Scores:
         ``consistency.{nees,nis}``, ``deck``, ``scoring_window``, ``estimator`` and any extra sections."""
         out: dict[str, Any] = {
             "estimation": {k: asdict(v) for k, v in self.estimation.items()},
-            "prediction": {horizon_key(h): {k: asdict(v) for k, v in e.items()} for h, e in self.prediction.items()},
+            "prediction": {horizon_label(h): {k: v.to_dict() for k, v in e.items()} for h, e in self.prediction.items()},
             "horizon_s": {k: asdict(v) for k, v in self.horizon.items()},
             "consistency": {},
         }

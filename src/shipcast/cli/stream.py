@@ -28,9 +28,9 @@ from typing import Any, Callable, TextIO
 import numpy as np
 
 from ..conventions import DOFS, GROUP_DOFS
-from ..estimation.online import OnlinePredictor
 from ..estimation import registry
 from ..estimation.protocol import EstimatorContext, EstimatorError
+from ..testbench.run.drive import Driver
 from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
 from ..units import parse_duration, parse_speed
 from .checks import parse_params
@@ -186,7 +186,12 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
                            noise_variance={}, dt_s=parse_duration(args.dt, name="--dt"), outputs=setup.channels,
                            group=_group_of(setup.channels), speed_m_s=parse_speed(args.speed, name="--speed"),
                            params=params)
-    op = OnlinePredictor(est, ctx, horizons_s=setup.horizons_s, rng=np.random.default_rng(args.seed))
+    horizons = setup.horizons_s
+    if horizons.ndim != 1 or horizons.size == 0 or not np.all(np.isfinite(horizons)) or np.any(horizons < 0):
+        raise EstimatorError(f"--horizons must be a non-empty list of finite times >= 0 s, got {args.horizons!r}")
+    info = est.start(ctx, rng=np.random.default_rng(args.seed))
+    driver = Driver.online(est, info, ctx.outputs)  # the run's estimator calls and checks, one sample at a time
+    t_data = None  # the time of the newest sample that held a value (for age_s)
     fmt = LineFormat(setup.channels, setup.horizon_labels)
     p = len(setup.channels)
     col_idx = None
@@ -265,14 +270,17 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
             continue
         z = setup.to_si(raw)
         try:
-            out = op.push(t, z)
+            mean, sigma, fmean, fsigma, extras = driver.step(t, z, horizons)
         except EstimatorError as exc:
             bad(lineno, str(exc))
             continue
         t_prev = t
-        nis = out.estimate.extras.get("nis") if out.estimate.extras else None
-        write(fmt.line(t, out.age_s, out.estimate.mean, out.estimate.sigma, out.forecast.mean, out.forecast.sigma,
-                       nis, out.integrity))
+        if not np.isnan(z).all():
+            t_data = t
+        age = math.nan if t_data is None else t - t_data
+        integ = extras.get("integrity")
+        write(fmt.line(t, age, mean, sigma, fmean, fsigma, extras.get("nis"),
+                       None if integ is None else float(integ)))
         flush()
     if n_bad:
         stderr.write(f"shipcast stream: {n_bad} malformed line(s) skipped\n")

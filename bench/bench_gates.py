@@ -53,7 +53,7 @@ def part_model() -> dict:
         scn = load_scenario(name)
         r = run_scenario(scn, engine="mujoco")
         se = sampling_errors(scn, r)
-        s = r.scores
+        s = r.scores.to_dict()
         rows = {}
         for dof in scn.vessel.dofs:
             row = {"est": {"ratio": s["estimation"][dof]["ratio"], "se": se[dof]["est"],
@@ -76,7 +76,7 @@ def part_seeds(seeds=(1982, 1, 2, 3, 4)) -> dict:
     per = {}
     for seed in seeds:
         r = run_scenario(_with(scn0, seed=seed), engine="mujoco")
-        per[seed] = {d: r.scores["estimation"][d]["ratio"] for d in scn0.vessel.dofs}
+        per[seed] = {d: r.scores.to_dict()["estimation"][d]["ratio"] for d in scn0.vessel.dofs}
     mean = {d: float(np.mean([per[k][d] for k in per])) for d in scn0.vessel.dofs}
     sd = {d: float(np.std([per[k][d] for k in per], ddof=1)) for d in scn0.vessel.dofs}
     return {"scenario": scn0.name, "duration_s": scn0.truth.duration_s, "per_seed": per, "mean": mean, "sd": sd}
@@ -87,7 +87,7 @@ def part_physics(seeds=(1983, 1, 2, 3, 4, 5), duration=1800.0) -> dict:
     keys = ("2s", "5s", "10s", "est_ratio", "horizon_25", "truth_rms", "est_rms", "sigma")
     per = {}
     for seed in seeds:
-        s = run_scenario(_with(scn0, seed=seed, duration_s=duration), engine="mujoco").scores
+        s = run_scenario(_with(scn0, seed=seed, duration_s=duration), engine="mujoco").scores.to_dict()
         e = s["estimation"]["roll"]
         per[seed] = {**{h: s["prediction"][h]["roll"]["normalised_error"] for h in ("2s", "5s", "10s")},
                      "est_ratio": e["ratio"], "horizon_25": s["horizon_s"]["roll"]["empirical"],
@@ -126,17 +126,17 @@ def part_mismatch() -> dict:
             D, z = _paired(a[f"est.{dof}"][v] - a[f"truth.{dof}"][v], b[f"est.{dof}"][v] - b[f"truth.{dof}"][v])
             D5, z5 = _paired(a[f"pred.{dof}.5s"][v5] - a[f"truth.{dof}"][v5],
                              b[f"pred.{dof}.5s"][v5] - b[f"truth.{dof}"][v5])
-            em, eo = mis.scores["estimation"][dof], ok.scores["estimation"][dof]
-            pm, po = mis.scores["prediction"]["5s"][dof], ok.scores["prediction"]["5s"][dof]
+            em, eo = mis.scores.to_dict()["estimation"][dof], ok.scores.to_dict()["estimation"][dof]
+            pm, po = mis.scores.to_dict()["prediction"]["5s"][dof], ok.scores.to_dict()["prediction"]["5s"][dof]
             rows[dof] = {"est_rms_mis": em["rms_error"], "est_rms_matched": eo["rms_error"],
                          "est_ratio_mis": em["ratio"], "est_ratio_matched": eo["ratio"], "est_z": z,
                          "pred5_rms_mis": pm["rms_error"], "pred5_rms_matched": po["rms_error"], "pred5_z": z5,
                          "truth_rms": em["truth_rms"]}
         out[name] = {"seed": scn.truth.seed, "duration_s": scn.truth.duration_s,
                      "filter_wm": scn.filter.design.wm_rad_s, "sea_wm": scn.truth.sea.wm_rad_s, "dofs": rows,
-                     "nees_mis": mis.scores["consistency"]["nees"]["mean"],
-                     "nees_matched": ok.scores["consistency"]["nees"]["mean"],
-                     "nees_band": mis.scores["consistency"]["nees"]["band"]}
+                     "nees_mis": mis.scores.to_dict()["consistency"]["nees"]["mean"],
+                     "nees_matched": ok.scores.to_dict()["consistency"]["nees"]["mean"],
+                     "nees_band": mis.scores.to_dict()["consistency"]["nees"]["band"]}
     return out
 
 

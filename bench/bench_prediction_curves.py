@@ -37,6 +37,6 @@ for name in sys.argv[1:]:
     sc.prediction_curves = new
     o = min(res["old"], key=lambda x: x[0]); n = min(res["new"], key=lambda x: x[0])
     d = max(float(np.max(np.abs(o[1].store[k] - n[1].store[k]))) for k in o[1].keys("curve_empirical"))
-    same = o[1].scores["horizon_s"] == n[1].scores["horizon_s"] and o[1].scores["prediction"] == n[1].scores["prediction"]
+    same = o[1].scores.to_dict()["horizon_s"] == n[1].scores.to_dict()["horizon_s"] and o[1].scores.to_dict()["prediction"] == n[1].scores.to_dict()["prediction"]
     print(f"{name} ({scn.truth.duration_s:g} s): predict+score best of 3: old {o[0]:.3f} s, new {n[0]:.3f} s; "
           f"max |Δ curve| {d:.2e}; horizon/prediction scores identical: {same}")

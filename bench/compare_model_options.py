@@ -89,7 +89,7 @@ def section(comp, names: list[str]) -> str:
     lines += ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
     for n in names:
         r, res = rows[n], comp.results[n]
-        est = res.scores["estimation"]
+        est = res.scores.to_dict()["estimation"]
         nees = "-" if r.nees is None else f"{r.nees['mean']:.3g} [{r.nees['band'][0]:.3g}, {r.nees['band'][1]:.3g}]"
         cells = ([n, f"{r.cost_us_per_sample:.1f}"] + [_f(r.estimation[d], 4) for d in dofs]
                  + [_f(est[d]["ratio"]) for d in dofs] + [nees] + [_f(r.prediction[h][d]) for h in hs for d in dofs])

@@ -49,7 +49,7 @@ def main(argv=None) -> None:
           f"{'est mean':>10s}{'corr':>7s}")
     for k in ("sway", "roll", "yaw"):
         t_, e_, m_ = a[f"truth.{k}"][sel], a[f"est.{k}"][sel], a[f"meas.{k}"][sel]
-        s = r.scores["estimation"][k]
+        s = r.scores.to_dict()["estimation"][k]
         raw = float(np.sqrt(np.nanmean((m_ - t_) ** 2)))
         print(f"{k:6s}{t_.mean():12.4g}{t_.std():11.4g}{s['rms_error']:10.4g}{s['sigma']:10.4g}{s['ratio']:9.3g}"
               f"{raw:10.4g}{e_.mean():10.4g}{np.corrcoef(t_, e_)[0, 1]:7.3f}")

@@ -98,11 +98,11 @@ def test_runner_per_sample_and_block_paths_give_the_same_scores():
     a = runner.run_scenario(scn, engine="linear")
     b = runner.run_scenario(scn, engine="linear", truth=a.truth_data, per_sample=True)
     for d in OUTS:
-        assert b.scores["estimation"][d]["rms_error"] == pytest.approx(a.scores["estimation"][d]["rms_error"], rel=1e-9)
+        assert b.scores.to_dict()["estimation"][d]["rms_error"] == pytest.approx(a.scores.to_dict()["estimation"][d]["rms_error"], rel=1e-9)
         for h in ("2s", "5s", "10s"):
-            assert b.scores["prediction"][h][d]["rms_error"] == pytest.approx(
-                a.scores["prediction"][h][d]["rms_error"], rel=1e-9)
-    assert b.scores["estimator"]["kind"] == "report-kf" and "sea" in b.scores["estimator"]["knows"]
+            assert b.scores.to_dict()["prediction"][h][d]["rms_error"] == pytest.approx(
+                a.scores.to_dict()["prediction"][h][d]["rms_error"], rel=1e-9)
+    assert b.scores.to_dict()["estimator"]["kind"] == "report-kf" and "sea" in b.scores.to_dict()["estimator"]["knows"]
 
 
 def test_oracle_is_the_filter_of_the_truths_own_model():
@@ -117,9 +117,9 @@ def test_oracle_is_the_filter_of_the_truths_own_model():
     ora = runner.run_scenario(scn, engine="linear", truth=mis.truth_data, estimator="oracle")
     matched = replace(scn, filter=replace(scn.filter, design=replace(scn.filter.design, wm_rad_s=0.52)))
     kf = runner.run_scenario(matched, engine="linear", truth=mis.truth_data)
-    assert ora.scores["estimator"]["kind"] == "oracle" and "truth model" in ora.scores["estimator"]["knows"]
+    assert ora.scores.to_dict()["estimator"]["kind"] == "oracle" and "truth model" in ora.scores.to_dict()["estimator"]["knows"]
     for d in OUTS:
-        o, k, m = (r.scores["estimation"][d]["rms_error"] for r in (ora, kf, mis))
+        o, k, m = (r.scores.to_dict()["estimation"][d]["rms_error"] for r in (ora, kf, mis))
         assert o == pytest.approx(k, rel=1e-9)
         assert o < 0.97 * m, (d, o, m)
     with pytest.raises(Exception, match="oracle.*model-consistent"):

@@ -61,7 +61,7 @@ def test_mismatched_estimate_is_worse_than_matched(pair):
         D, z = _paired_z((mis.series("est", dof) - mis.series("truth", dof))[v],
                          (ok.series("est", dof) - ok.series("truth", dof))[v])
         assert z > Z_MIN, f"{scn.name} {dof}: extra MSE {D:.3g} is only {z:.2f} standard errors"
-        assert mis.scores["estimation"][dof]["rms_error"] > ok.scores["estimation"][dof]["rms_error"]
+        assert mis.scores.to_dict()["estimation"][dof]["rms_error"] > ok.scores.to_dict()["estimation"][dof]["rms_error"]
 
 
 def test_mismatched_5s_prediction_is_worse_than_matched(pair):
@@ -71,4 +71,4 @@ def test_mismatched_5s_prediction_is_worse_than_matched(pair):
         D, z = _paired_z((mis.series("pred", dof, 5.0) - mis.series("truth", dof))[v],
                          (ok.series("pred", dof, 5.0) - ok.series("truth", dof))[v])
         assert z > Z_MIN, f"{scn.name} {dof}: extra 5-s prediction MSE {D:.3g} is only {z:.2f} standard errors"
-        assert mis.scores["prediction"]["5s"][dof]["rms_error"] > ok.scores["prediction"]["5s"][dof]["rms_error"]
+        assert mis.scores.to_dict()["prediction"]["5s"][dof]["rms_error"] > ok.scores.to_dict()["prediction"]["5s"][dof]["rms_error"]

@@ -91,7 +91,7 @@ def test_the_scenarios_gates_pass(case):
 
 def test_nees_is_over_the_motions_and_its_band_is_about_its_dof(case):
     scn, result, _ = case
-    nees = result.scores["consistency"]["nees"]
+    nees = result.scores.to_dict()["consistency"]["nees"]
     assert nees["dof"] == len(scn.vessel.dofs) and nees["over"].startswith("motions")
     lo, hi = nees["band"]
     assert lo < nees["dof"] < hi  # the band is about the χ² mean it tests

@@ -64,17 +64,17 @@ def result():
 
 @pytest.mark.parametrize("horizon", ["2s", "5s", "10s"])
 def test_roll_prediction_error_stays_under_its_ceiling(result, horizon):
-    e = result.scores["prediction"][horizon]["roll"]["normalised_error"]
+    e = result.scores.to_dict()["prediction"][horizon]["roll"]["normalised_error"]
     assert e <= CEILING[horizon], f"roll {horizon}: normalised prediction error {e:.4f} > ceiling {CEILING[horizon]:.4f}"
 
 
 def test_roll_estimate_error_matches_its_sigma_within_the_seed_spread(result):
-    r = result.scores["estimation"]["roll"]["ratio"]
+    r = result.scores.to_dict()["estimation"]["roll"]["ratio"]
     lo, hi = EST_RATIO_BAND
     assert lo <= r <= hi, f"roll estimation RMS error / σ = {r:.4f} outside [{lo:.3f}, {hi:.3f}]"
 
 
 def test_roll_horizon_is_reported(result):
-    h = result.scores["horizon_s"]["roll"]
+    h = result.scores.to_dict()["horizon_s"]["roll"]
     assert h["threshold"] == 0.25 and h["empirical"] >= 0.0
     assert h["perfect_state_theory"] > h["theory"] > 0.0  # the model's own curves (eq 80a/b) do cross 25 %

@@ -244,7 +244,7 @@ def test_options_run_end_to_end_in_shipcast_run(tmp_path, capsys):
     fitted = load_scenario(path)
     b = run_scenario(replace(fitted, truth=replace(fitted.truth, duration_s=150.0)))
     np.testing.assert_array_equal(a.series("est", "roll"), b.series("est", "roll"))
-    assert a.scores["estimator"]["model"] == {"spectrum": "order10", "forces": "fitted"}
+    assert a.scores.to_dict()["estimator"]["model"] == {"spectrum": "order10", "forces": "fitted"}
 
 
 def test_scenario_options_errors(tmp_path):

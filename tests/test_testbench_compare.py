@@ -148,8 +148,8 @@ def test_nan_before_ready_and_in_unestimated_outputs_is_allowed(tmp_path):
     body = body.replace("return Estimate(mean=np.zeros(self.k))",
                         "m = np.zeros(self.k); m[0] = np.nan\n        return Estimate(mean=m if t >= 150 else np.full(self.k, np.nan))")
     r = runner.run_scenario(_short("dd963_sry_ss5_model", 400.0), engine="linear", estimator=_plugin(tmp_path, body))
-    assert r.scores["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
-    assert "sway" not in r.scores["estimation"] and "roll" in r.scores["estimation"]
+    assert r.scores.to_dict()["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
+    assert "sway" not in r.scores.to_dict()["estimation"] and "roll" in r.scores.to_dict()["estimation"]
     assert np.isnan(r.series("est", "sway")).all()
 
 
@@ -163,7 +163,7 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
     np.testing.assert_allclose(est["deck.vertical"], est["heave"] - x * est["pitch"], rtol=1e-12, atol=1e-12)
     fan = {d: r.series("fan", d, part="mean") for d in ("deck.vertical", "heave", "pitch")}
     np.testing.assert_allclose(fan["deck.vertical"], fan["heave"] - x * fan["pitch"], rtol=1e-12, atol=1e-12)
-    deck = r.scores["deck"]
+    deck = r.scores.to_dict()["deck"]
     assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
     assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000
 

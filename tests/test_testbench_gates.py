@@ -1,6 +1,6 @@
 """Accuracy gates (shipcast.testbench.scoring.gates) and their JUnit XML (shipcast.io.junit).
 
-Scores are dicts of the runner's shape (``result.scores``).  The "auto" tolerance is exercised on a real
+Scores are dicts of the runner's shape (``result.scores.to_dict()``).  The "auto" tolerance is exercised on a real
 filter: the report's heave-pitch Kalman filter on 1200 s of data from its own model, where the RMS
 estimation error equals the filter's σ in expectation (the filter is optimal and honest), so the ratio
 lies within k = 4 sampling SEs of 1 unless the SE is wrong (a too-small SE makes the gate flaky, a
@@ -221,13 +221,13 @@ def test_gates_on_a_run_of_the_example_plugin_pass_and_fail_when_tightened(tmp_p
     scn = replace(scn, truth=replace(scn.truth, duration_s=400.0))
     plugin = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
     result = run_scenario(scn, engine="linear", estimator=f"{plugin}:Smoother")
-    measured = {d: result.scores["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
+    measured = {d: result.scores.to_dict()["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
     series = series_from_result(result)
-    n_issue = result.scores["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
+    n_issue = result.scores.to_dict()["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
     assert series["prediction.2s.roll.error"].size == n_issue
     # the series reproduce the runner's score (the same samples, the same normaliser up to its window)
     rms = math.sqrt(np.mean(series["prediction.2s.roll.error"] ** 2))
-    assert rms / result.scores["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
+    assert rms / result.scores.to_dict()["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
 
     def gates(factor, tol=0.0):
         return parse_gates({"prediction": {"2s": {d: {"max": v * factor, "tol": tol} for d, v in measured.items()}}})

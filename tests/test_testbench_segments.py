@@ -58,7 +58,7 @@ def test_segmented_run_gives_the_one_segment_runs_series_and_scores(pair):
             np.testing.assert_allclose(b, a, rtol=1e-12, err_msg=str(key))
         else:
             np.testing.assert_array_equal(b, a, err_msg=str(key))
-    fa, fb = _flat(whole.scores), _flat(seg.scores)
+    fa, fb = _flat(whole.scores.to_dict()), _flat(seg.scores.to_dict())
     assert set(fa) == set(fb)
     for k in fa:
         if "cost_us" not in k:  # sums in another order: round-off, far below any sampling error
@@ -78,7 +78,7 @@ def test_a_spooled_run_writes_the_in_memory_runs_file(tmp_path):
     for name in a:
         np.testing.assert_array_equal(b[name], a[name], err_msg=name)
     assert not (tmp_path / "spool").exists()
-    fa, fb = _flat(mem.scores), _flat(disk.scores)
+    fa, fb = _flat(mem.scores.to_dict()), _flat(disk.scores.to_dict())
     assert {k: v for k, v in fa.items() if "cost_us" not in k} == {k: v for k, v in fb.items() if "cost_us" not in k}
 
 

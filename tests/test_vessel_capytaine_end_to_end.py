@@ -91,14 +91,14 @@ def _raw_error(r, ch: str) -> float:
 def test_hull_runs_end_to_end_with_finite_scores(runs, hull, group):
     r = runs[hull, group]
     assert r.meta["truth_info"]["vessel"] == f"{hull}{'_wamit' if LAYOUT[group] == 'mat' else ''}"
-    est = r.scores["estimation"]
+    est = r.scores.to_dict()["estimation"]
     assert set(est) == set(CHANNELS[group])
     for ch, s in est.items():
         assert math.isfinite(s["rms_error"]) and math.isfinite(s["ratio"]) and s["sigma"] > 0, (ch, s)
         for h in ("2s", "5s", "10s"):
-            p = r.scores["prediction"][h][ch]
+            p = r.scores.to_dict()["prediction"][h][ch]
             assert math.isfinite(p["normalised_error"]) and math.isfinite(p["normalised_bound"]), (h, ch, p)
-    nees = r.scores["consistency"]["nees"]
+    nees = r.scores.to_dict()["consistency"]["nees"]
     assert math.isfinite(nees["mean"]) and nees["n_samples"] > 0
     print(f"\n  {hull} {group}: " + ", ".join(f"{ch} err {s['rms_error']:.3g} (raw {_raw_error(r, ch):.3g}) "
                                             f"err/σ {s['ratio']:.2f}" for ch, s in est.items()))
@@ -112,5 +112,5 @@ def test_roll_estimate_beats_the_roll_measurement(runs, hull):
     error itself, not a fraction of it: over 200 scored s with a few-second error correlation the RMS has a
     sampling SE of ~10 %, so the cylinder's margin is about two SE, and a tighter bound would test the seed."""
     r = runs[hull, "sway-roll-yaw"]
-    est = r.scores["estimation"]["roll"]
+    est = r.scores.to_dict()["estimation"]["roll"]
     assert est["rms_error"] < _raw_error(r, "roll"), (hull, est)

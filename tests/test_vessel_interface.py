@@ -86,7 +86,7 @@ def test_a_vessel_defined_in_the_test_runs_through_the_runner(twin):
     # its truth is the filter's own model, so the filter's σ is honest: error/σ = 1 within sampling error
     # (400 s - 100 s skip of 0.1 s samples, error correlation ~10 s: ~30 independent samples, SE ~ 13 %)
     for dof in ("sway", "roll", "yaw"):
-        assert 0.6 < r.scores["estimation"][dof]["ratio"] < 1.4, (dof, r.scores["estimation"][dof])
+        assert 0.6 < r.scores.to_dict()["estimation"][dof]["ratio"] < 1.4, (dof, r.scores.to_dict()["estimation"][dof])
     d["truth"]["speed"] = "15m/s"
     with pytest.raises(ScenarioError, match=r"twin\.toml: \[truth\] speed: 15 m/s is faster"):
         runner.run_scenario(scenario_from_dict(d, source="twin.toml"))

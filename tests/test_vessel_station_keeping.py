@@ -142,7 +142,7 @@ def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
     # held: no free drift (free hull: sway mean 51 m, yaw −0.56 rad after 1200 s); 5 m and 0.1 rad are ~10× what
     # the 150-s station keeping leaves (0.37 m, 0.013 rad over 200-1200 s)
     assert abs(r.series("truth", "sway")[sel].mean()) < 5.0 and abs(r.series("truth", "yaw")[sel].mean()) < 0.1
-    est = r.scores["estimation"]
+    est = r.scores.to_dict()["estimation"]
     raw = _raw_error(r, "roll", 100.0)  # 0.1 deg white noise: 0.00173 rad
     assert est["roll"]["rms_error"] < 0.7 * raw, (est["roll"], raw)
     # error/σ: 1.00 over 1200 s (docs).  Over 300 scored s with a ~5-s error correlation (~60 independent samples)
@@ -180,7 +180,7 @@ def test_capytaine_box_end_to_end(box_file, group):
     r = run_scenario(scenario_from_dict(_box_scenario(box_file, group), source=str(box_file.parent / "box.toml")))
     # the waterline reference point couples surge to pitch, so even heave-pitch gets the station keeping (surge)
     assert r.meta["truth_info"]["station_keeping"] is not None
-    est = r.scores["estimation"]
+    est = r.scores.to_dict()["estimation"]
     print()
     for ch, s in est.items():
         raw = _raw_error(r, ch, 100.0)

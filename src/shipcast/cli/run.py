@@ -73,7 +73,7 @@ def register(subparsers) -> None:
 
 
 def _table(result) -> str:
-    s = result.scores
+    s = {} if result.scores is None else result.scores.to_dict()
     dofs = [d for d in result.dofs if d in s.get("estimation", {})]
     desc = result.scenario.description.strip()
     lines = [f"scenario {result.scenario.name}" + (f": {desc}" if desc else "")]

@@ -113,7 +113,7 @@ def case_rows(case, result, *, sweep_name: str, motion: dict[str, dict[str, floa
     ``result``: the :class:`shipcast.testbench.run.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
     truth (:func:`shipcast.testbench.campaign.operability.motion_statistics`).
     """
-    s = result.scores
+    s = result.scores.to_dict()
     deck = s.get("deck", {})
     landing = {"landing_accuracy": _f(deck.get("accuracy")), "landing_false_safe": _f(deck.get("false_safe")),
                "landing_called_safe": _f(deck.get("predicted_safe_rate")),

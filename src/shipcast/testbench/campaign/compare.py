@@ -87,7 +87,7 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
     for name in estimators:
         p = params.get(name, dict(scn.estimator.params) if name == scn.estimator.kind else {})
         results[name] = run_scenario(scn, engine=engine, truth=td, estimator=kinds.get(name, name), estimator_params=p)
-    start = max(r.scores["scoring_window"]["skip_s"] for r in results.values())
+    start = max(r.scores.scoring_window["skip_s"] for r in results.values())
     any_r = next(iter(results.values()))
     t = any_r.t
     valid = t >= start - 1e-9
@@ -109,13 +109,12 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                                      if np.isfinite(e).any() else math.nan)
         hz = {d: (horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
                   if r.series("curve_empirical", d) is not None else math.nan) for d in dofs}
-        nees = r.scores.get("consistency", {}).get("nees")
+        nees = r.scores.nees
         rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
-                                  nees=None if nees is None else {"mean": nees["mean"], "dof": nees["dof"],
-                                                                  "band": list(nees["band"]),
-                                                                  "in_band": nees["in_band"]},
-                                  cost_us_per_sample=float(r.scores["estimator"]["cost_us_per_sample"]),
-                                  knows=tuple(r.scores["estimator"]["knows"]))
+                                  nees=None if nees is None else {"mean": nees.mean, "dof": nees.dof,
+                                                                  "band": list(nees.band), "in_band": nees.in_band},
+                                  cost_us_per_sample=float(r.scores.estimator["cost_us_per_sample"]),
+                                  knows=tuple(r.scores.estimator["knows"]))
     paired: dict[str, dict[str, dict]] = {}
     names = list(results)
     for A in names:

@@ -64,7 +64,7 @@ def motion_statistics(result) -> dict[str, dict[str, float]]:
             vel["deck.vertical"] = vel["heave"] - dp.x_m * vel["pitch"] + (dp.y_m * vel["roll"] if dp.y_m else 0.0)
         if {"sway", "roll", "yaw"} <= set(vel):
             vel["deck.lateral"] = vel["sway"] - dp.z_m * vel["roll"] + dp.x_m * vel["yaw"]
-    for name in result.scores.get("estimation", {}):
+    for name in result.scores.estimation:
         arr = result.series("truth", name)
         rms = float(np.std(arr[valid])) if arr is not None else math.nan
         v = vel.get(name)

@@ -186,7 +186,7 @@ class Pipeline:
         return self.sink.read(TIME) >= self.skip
 
     def score(self, result: Result, td_whole: TruthData | None) -> None:
-        """The typed scores (``result.typed_scores`` / ``result.scores``), the curve and the fan, once every
+        """The typed scores (``result.scores``), the curve and the fan, once every
         segment was fed.  ``td_whole``: the TruthData when the record was one segment (its full states)."""
         scn, d, outs, sink, dt = self.scn, self.driver, self.outs, self.sink, self.dt
         est, thr = self.est, scn.predictor.threshold
@@ -255,8 +255,7 @@ class Pipeline:
                        scoring_window={"skip_s": self.skip, "n_samples": self.n_valid,
                                        "duration_s": float(self.n_valid * dt)},
                        estimator=self.est_record, extra=extra_scores)
-        result.typed_scores = typed
-        result.scores = typed.to_dict()
+        result.scores = typed
 
     def _scored(self) -> tuple[int, int]:
         """(first, end) sample of the scored window (a suffix of the record)."""

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..scenario.schema import Scenario
+from ..scoring.typed import Scores
 from .series import TIME, SeriesKey, SeriesKind
 
 __all__ = ["Result", "TIMESERIES_PATTERNS", "undocumented_names"]
@@ -70,12 +71,13 @@ class Result:
 
     ``store``: every series keyed by its typed :class:`~shipcast.testbench.run.series.SeriesKey` (the time
     series on ``t`` and the arrays on other axes: curve, fan, poses); the file names of the table above
-    are made from the keys only at the io edge (:mod:`shipcast.io.series_names`).  ``scores``: nested
-    dict of floats; ``meta``: seeds, versions, config hash, timings."""
+    are made from the keys only at the io edge (:mod:`shipcast.io.series_names`).  ``scores``: the typed
+    :class:`~shipcast.testbench.scoring.typed.Scores` (None before the run was scored; ``scores.to_dict()`` is
+    summary.json's form); ``meta``: seeds, versions, config hash, timings."""
 
     scenario: Scenario
     store: dict[SeriesKey, np.ndarray] = field(default_factory=dict)
-    scores: dict[str, Any] = field(default_factory=dict)
+    scores: Scores | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     partial: bool = False
     partial_reason: str = ""
@@ -83,8 +85,6 @@ class Result:
     model_factory: Any = None
     #: the runner's TruthData (kept so another filter design can be scored on the same truth), or None
     truth_data: Any = None
-    #: the typed :class:`~shipcast.testbench.scoring.typed.Scores` (``scores`` is its summary.json form)
-    typed_scores: Any = None
     #: per-sample score series that are not written (e.g. ``deck.false_safe`` for the gates' auto tolerance)
     score_series: dict = field(default_factory=dict)
 
@@ -121,12 +121,12 @@ class Result:
         :func:`shipcast.io.results.result_summary`): scenario as run, scores, provenance."""
         return {"scenario": self.scenario.name, "description": self.scenario.description,
                 "source": self.scenario.source, "config_hash": self.scenario.config_hash(),
-                "scores": self.scores, "meta": self.meta, "scenario_as_run": self.scenario.to_dict(),
+                "scores": {} if self.scores is None else self.scores.to_dict(), "meta": self.meta, "scenario_as_run": self.scenario.to_dict(),
                 "n_samples": self.n_samples}
 
     def truncated(self, n: int) -> "Result":
         """A copy keeping the first ``n`` samples of every time series (for partial results)."""
         store = {k: (v[:n] if k.on_t else v) for k, v in self.store.items()}
-        return Result(scenario=self.scenario, store=store, scores=dict(self.scores),
+        return Result(scenario=self.scenario, store=store, scores=self.scores,
                       meta=dict(self.meta), partial=self.partial, partial_reason=self.partial_reason,
                       model_factory=self.model_factory)

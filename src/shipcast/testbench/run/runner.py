@@ -329,9 +329,9 @@ def sampling_errors(scn: Scenario, result: Result, *, n_lags: int = 6000) -> dic
     model = build_filter_model(scn)
     dt = scn.sensors.period_s
     des = design_discrete(model, measured=scn.sensors.channels, V=scn.filter_noise(), dt=dt)
-    n = result.scores["scoring_window"]["n_samples"]
+    n = result.scores.scoring_window["n_samples"]
     out = {}
-    for name in result.scores["estimation"]:
+    for name in result.scores.estimation:
         c = model.output_rows([name])[0]
         se = {"est": sc.rms_relative_standard_error(sc.estimation_error_acov(F=des.F, P=des.P_post, c=c,
                                                                                 n_lags=n_lags), n)}

@@ -437,7 +437,7 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
       was not) from ``result.score_series``, where the run has a deck point.
     """
     t = np.asarray(result.t, float)
-    skip = float(result.scores["scoring_window"]["skip_s"])
+    skip = float(_scores_of(result)["scoring_window"]["skip_s"])
     valid = t >= skip
     out: dict[str, np.ndarray] = {}
     for key in result.keys("est"):
@@ -471,11 +471,18 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
 def gate_result(spec: GateSpec, result: Any, *, suite: str | None = None) -> GateReport:
     """:func:`evaluate_gates` on a run's ``Result``: its scores, and its series for "auto" tolerances
     (:func:`series_from_result`).  ``suite`` defaults to the scenario's name and the estimator's."""
+    scores = _scores_of(result)
     if suite is None:
-        est = result.scores.get("estimator", {}).get("name", "") if isinstance(result.scores, Mapping) else ""
+        est = scores.get("estimator", {}).get("name", "")
         scn = getattr(getattr(result, "scenario", None), "name", None) or result.meta.get("scenario", "run")
         suite = f"{scn}/{est}" if est else str(scn)
-    return evaluate_gates(spec, result.scores, series=series_from_result(result), suite=suite)
+    return evaluate_gates(spec, scores, series=series_from_result(result), suite=suite)
+
+
+def _scores_of(result: Any) -> Mapping[str, Any]:
+    """A run's scores in their dict form: a Result's typed scores' ``to_dict()``, or a mapping as given."""
+    s = result.scores
+    return s.to_dict() if hasattr(s, "to_dict") else (s if isinstance(s, Mapping) else {})
 
 
 def _nees(g: Gate, scores: Mapping) -> GateResult:

@@ -177,12 +177,12 @@ def test_a_turning_ship_gives_the_estimator_its_course_schedule():
     scn = load_scenario("dd963_sry_changing_sea")
     est, ctx, rec = make_estimator(scn, runner.resolve_vessel(scn), truth_config(scn), spec="ar")
     assert ctx.sea is None and "schedule" in rec
-    turn = [c for c in scn.truth.sea.changes if c.heading_rad is not None][0]
-    dphi = turn.heading_rad - scn.truth.sea.heading_rad
-    speed, course = ctx.schedule.at(turn.at_s + turn.ramp_s + 1.0)
+    turn = [c for c in scn.truth.sea.changes if c.heading is not None][0]
+    dphi = turn.heading - scn.truth.sea.heading_rad
+    speed, course = ctx.schedule.at(turn.t_end + 1.0)
     assert course == pytest.approx(-dphi) and speed == pytest.approx(scn.truth.speed_m_s)
-    assert ctx.schedule.at(turn.at_s - 1.0)[1] == 0.0
-    assert ctx.schedule.at(turn.at_s + 0.5 * turn.ramp_s)[1] == pytest.approx(-0.5 * dphi)
+    assert ctx.schedule.at(turn.t_start - 1.0)[1] == 0.0
+    assert ctx.schedule.at(0.5 * (turn.t_start + turn.t_end))[1] == pytest.approx(-0.5 * dphi)
     _, ctx2, _ = make_estimator(load_scenario("dd963_sry_ss5_model"), runner.resolve_vessel(scn),
                                 truth_config(load_scenario("dd963_sry_ss5_model")), spec="ar")
     assert ctx2.schedule is None

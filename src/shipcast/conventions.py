@@ -1,5 +1,7 @@
 """One home for shipcast's shared vocabulary: motion groups and their DOFs, fidelity and spectrum names,
-the heading conventions with their one converter, and the base exception.
+the heading conventions with their one converter, the base exception, the name of a prediction horizon, and
+the two records every layer passes: a sea state (:class:`SeaState`) and the design point a filter model is
+built for (:class:`DesignPoint`).
 
 Headings
     * **Scenarios, the report and every model** use the report's relative heading φ (rad): 0 = head seas,
@@ -13,11 +15,12 @@ Headings
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 __all__ = [
     "ShipcastError", "GROUPS", "GROUP_DOFS", "FIDELITIES", "SPECTRA", "DOFS", "LINEAR_DOFS",
-    "database_heading", "report_heading", "horizon_label",
+    "database_heading", "report_heading", "horizon_label", "SeaState", "DesignPoint",
 ]
 
 
@@ -57,3 +60,43 @@ def report_heading(beta_rad: float) -> float:
     (−π, π]."""
     phi = (math.pi - float(beta_rad)) % (2.0 * math.pi)
     return phi - 2.0 * math.pi if phi > math.pi else phi
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """A sea state: significant wave height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s), relative
+    wave heading ``heading_rad`` (rad, the report's φ: 0 = head seas, π/2 = waves from starboard... see
+    docs/scenarios.md), the spectrum's name and the JONSWAP ``gamma``."""
+
+    hs_m: float
+    wm_rad_s: float
+    heading_rad: float
+    spectrum: str = "bretschneider"
+    gamma: float = 3.3
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    """The sea and ship condition a filter model is built for (SI): ship speed ``speed_m_s`` (m/s),
+    relative wave heading ``heading_rad`` (rad, the report's φ, 0 = head seas), significant wave height
+    ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s); the spectrum's name and JONSWAP ``gamma`` for
+    vessels whose models follow the sea's spectrum (database vessels), and the number of sea
+    ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested);
+    ``station_keeping`` the mooring / DP system the filter model assumes (a
+    :class:`~shipcast.hydro.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
+    the testbench passes the truth's own, so the model and the truth share it); ``sea_model`` / ``force_model``
+    the reduced-order model's sea filter and force filters (``[filter] spectrum`` / ``forces``: "report", the
+    report's, or a fitted option a vessel may offer: the DD-963's "order8"/"order10" and "fitted").  A scenario's
+    ``[filter.design]`` sets the first four; the run fills the rest from the truth and the ``[filter]`` table."""
+
+    speed_m_s: float
+    heading_rad: float
+    hs_m: float
+    wm_rad_s: float
+    spectrum: str = "bretschneider"
+    gamma: float = 3.3
+    directions: int = 1
+    spreading_s: float | None = None
+    station_keeping: Any = "auto"
+    sea_model: str = "report"
+    force_model: str = "report"

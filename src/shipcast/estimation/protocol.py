@@ -47,7 +47,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..conventions import ShipcastError
+from ..conventions import SeaState, ShipcastError  # SeaState: defined once, among the foundations
 
 __all__ = [
     "SeaState", "DeckPoint", "Schedule", "EstimatorContext", "EstimatorInfo", "Estimate", "Forecast",
@@ -62,19 +62,6 @@ KNOWABLE = ("sea",)
 class EstimatorError(ShipcastError):
     """An estimator that cannot be loaded, started or run: the message names the estimator (and the
     sample time for a failure during a run)."""
-
-
-@dataclass(frozen=True)
-class SeaState:
-    """A sea state: significant wave height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s), relative
-    wave heading ``heading_rad`` (rad, the report's φ: 0 = head seas, π/2 = waves from starboard... see
-    docs/scenarios.md), the spectrum's name and the JONSWAP ``gamma``."""
-
-    hs_m: float
-    wm_rad_s: float
-    heading_rad: float
-    spectrum: str = "bretschneider"
-    gamma: float = 3.3
 
 
 @dataclass(frozen=True)

@@ -124,18 +124,20 @@ class Physics:
 
 @dataclass(frozen=True)
 class SeaChange:
-    """A change of sea state: from ``t_start`` to ``t_end`` (s) Hs and ωm ramp linearly to ``hs``, ``wm``,
-    and (when ``heading`` is given, rad, report φ) the relative wave heading ramps linearly to ``heading``.
+    """A change of sea state during a run, the one definition the scenarios and the truth share: from
+    ``t_start`` to ``t_end`` (s) Hs and ωm ramp linearly to ``hs`` (m), ``wm`` (rad/s), and the relative wave
+    heading to ``heading`` (rad, report φ); None keeps the previous value (a :class:`SeaConfig` fills Hs and
+    ωm in from the sea before the change, so the truth's own code always sees numbers).
 
     ``t_end == t_start`` is a step.  Hs and ωm apply to the wind sea of a component sea.  A heading
     change is a ship turn: every part of the sea (the swell too) turns by the same angle relative to the
-    ship.  ``heading`` None keeps the heading.
+    ship.
     """
 
     t_start: float
     t_end: float
-    hs: float
-    wm: float
+    hs: float | None = None
+    wm: float | None = None
     heading: float | None = None
 
     def __post_init__(self):
@@ -143,10 +145,14 @@ class SeaChange:
         t1 = _finite("sea.changes.t_end", self.t_end, "s")
         if t0 < 0 or t1 < t0:
             raise TruthConfigError(f"sea.changes needs 0 <= t_start <= t_end, got t_start={t0!r} s, t_end={t1!r} s")
+        if self.hs is None and self.wm is None and self.heading is None:
+            raise TruthConfigError("sea.changes: give hs, wm and/or heading")
         _set(self, "t_start", t0)
         _set(self, "t_end", t1)
-        _set(self, "hs", _positive("sea.changes.hs", self.hs, "m"))
-        _set(self, "wm", _positive("sea.changes.wm", self.wm, "rad/s"))
+        if self.hs is not None:
+            _set(self, "hs", _positive("sea.changes.hs", self.hs, "m"))
+        if self.wm is not None:
+            _set(self, "wm", _positive("sea.changes.wm", self.wm, "rad/s"))
         if self.heading is not None:
             h = _finite("sea.changes.heading", self.heading, "rad")
             if abs(h) > 2 * math.pi + 1e-9:
@@ -241,7 +247,12 @@ class SeaConfig:
         for a, b in zip(ch[:-1], ch[1:]):
             if b.t_start < a.t_end:
                 raise TruthConfigError(f"sea.changes overlap: one ends at {a.t_end} s, the next starts at {b.t_start} s")
-        _set(self, "changes", ch)
+        hs, wm, resolved = self.hs, self.wm, []
+        for c in ch:  # an omitted Hs or ωm keeps the one before the change
+            hs = hs if c.hs is None else c.hs
+            wm = wm if c.wm is None else c.wm
+            resolved.append(c if (c.hs is not None and c.wm is not None) else replace(c, hs=hs, wm=wm))
+        _set(self, "changes", tuple(resolved))
 
     @property
     def turns(self) -> bool:

@@ -17,7 +17,7 @@ from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..conventions import ShipcastError
+from ..conventions import DesignPoint, ShipcastError  # DesignPoint: defined once, among the foundations
 
 __all__ = ["Vessel", "VesselError", "DesignPoint", "Progress"]
 
@@ -32,32 +32,6 @@ class VesselError(ShipcastError):
         super().__init__(f"{key}: {problem}")
         self.key = key
         self.problem = problem
-
-
-@dataclass(frozen=True)
-class DesignPoint:
-    """The sea and ship condition a filter model is built for (SI): ship speed ``speed_m_s`` (m/s),
-    relative wave heading ``heading_rad`` (rad, the report's φ, 0 = head seas), significant wave height
-    ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s); the spectrum's name and JONSWAP ``gamma`` for
-    vessels whose models follow the sea's spectrum (database vessels), and the number of sea
-    ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested);
-    ``station_keeping`` the mooring / DP system the filter model assumes (a
-    :class:`~shipcast.hydro.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
-    the testbench passes the truth's own, so the model and the truth share it); ``sea_model`` / ``force_model``
-    the reduced-order model's sea filter and force filters (``[filter] spectrum`` / ``forces``: "report", the
-    report's, or a fitted option a vessel may offer: the DD-963's "order8"/"order10" and "fitted")."""
-
-    speed_m_s: float
-    heading_rad: float
-    hs_m: float
-    wm_rad_s: float
-    spectrum: str = "bretschneider"
-    gamma: float = 3.3
-    directions: int = 1
-    spreading_s: float | None = None
-    station_keeping: Any = "auto"
-    sea_model: str = "report"
-    force_model: str = "report"
 
 
 @runtime_checkable

@@ -176,7 +176,7 @@ def _index(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def operability(columns: Mapping[str, Sequence], *, limits: DeckLimits, seas: Sequence | None = None) -> Operability:
     """Aggregate a sweep's results table (``columns``: name → sequence, every row) into :class:`Operability`.
 
-    ``seas``: the sweep's :class:`~shipcast.testbench.campaign.sweep.SeaState` list (for the probabilities and the sea
+    ``seas``: the sweep's :class:`~shipcast.testbench.campaign.sweep.ScatterSea` list (for the probabilities and the sea
     states that have no completed case); default: those found in the table.  Failed cases are left out; a
     cell none of whose seeds completed is NaN.
     """

@@ -54,7 +54,7 @@ from shipcast.estimation.registry import BUILTINS
 from ..run.setup import resolve_vessel
 from ..scenario.schema import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 
-__all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
+__all__ = ["SweepError", "ScatterSea", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
            "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]
 
 #: the axes a sweep may move, in the order cases are enumerated (the last varies fastest)
@@ -74,9 +74,10 @@ class SweepError(ShipcastError):
 
 
 @dataclass(frozen=True)
-class SeaState:
-    """One sea state of the sweep: significant height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s),
-    its probability in the scatter diagram (None = not given) and its position ``index`` in the file."""
+class ScatterSea:
+    """One row of the sweep's scatter diagram: significant height ``hs_m`` (m), modal frequency ``wm_rad_s``
+    (rad/s), its probability (None = not given) and its position ``index`` in the file.  Not a
+    :class:`shipcast.conventions.SeaState`: the heading is an axis of its own, crossed with every row."""
 
     index: int
     hs_m: float
@@ -110,7 +111,7 @@ class Case:
     index: int
     speed_m_s: float
     heading_rad: float
-    sea: SeaState
+    sea: ScatterSea
     seed: int
     estimator: str
     scenario: Scenario
@@ -132,7 +133,7 @@ class Sweep:
     source: str
     base: str
     cases: tuple[Case, ...]
-    seas: tuple[SeaState, ...]
+    seas: tuple[ScatterSea, ...]
     limits: DeckLimits
     overrides: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
@@ -196,7 +197,7 @@ def _seeds(source: str, raw) -> list[int]:
     return list(raw)
 
 
-def _seas(source: str, raw) -> list[SeaState]:
+def _seas(source: str, raw) -> list[ScatterSea]:
     if not isinstance(raw, list):
         raise _err(source, "axes.sea", f"expected a list of tables {{hs, wm}} or {{hs, tp}} (with p for a scatter "
                    f"diagram), got {raw!r}")
@@ -222,7 +223,7 @@ def _seas(source: str, raw) -> list[SeaState]:
         p = t.get("p")
         if p is not None and (isinstance(p, bool) or not isinstance(p, (int, float)) or not 0 <= p <= 1):
             raise _err(source, f"{key}.p", f"a probability must be a number in [0, 1], got {p!r}")
-        out.append(SeaState(index=i, hs_m=hs, wm_rad_s=wm, probability=None if p is None else float(p)))
+        out.append(ScatterSea(index=i, hs_m=hs, wm_rad_s=wm, probability=None if p is None else float(p)))
     given = [s.probability is not None for s in out]
     if any(given) and not all(given):
         raise _err(source, "axes.sea", "a scatter diagram gives p for every sea state (or for none)")
@@ -389,7 +390,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
     t, s = resolved.truth, resolved.truth.sea
     speeds = _values(source, "axes.speed", axes["speed"], "speed") if "speed" in axes else [t.speed_m_s]
     headings = _values(source, "axes.heading", axes["heading"], "angle") if "heading" in axes else [s.heading_rad]
-    seas = _seas(source, axes["sea"]) if "sea" in axes else [SeaState(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
+    seas = _seas(source, axes["sea"]) if "sea" in axes else [ScatterSea(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
     seeds = _seeds(source, axes["seed"]) if "seed" in axes else [t.seed]
     ests = _estimators(source, axes["estimator"]) if "estimator" in axes else [resolved.estimator.kind]
 

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -21,11 +22,12 @@ import numpy as np
 
 
 from ...conventions import LINEAR_DOFS
-from ...estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule, SeaState
+from ...conventions import DesignPoint, SeaState
+from ...estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule
 from ...estimation.registry import load as load_estimator_spec
 from ...estimation.report_kf import ReportKF
 from ...models.s175 import DEFAULT_DIRECTIONS
-from ...vessel import DesignPoint, VesselError
+from ...vessel import VesselError
 from ..scenario.schema import Scenario, ScenarioError, vessel_object
 from ..scenario.truth_adapter import truth_sea_track
 from ..scenario.truth_adapter import station_keeping_setting
@@ -53,13 +55,11 @@ def filter_directions(scn: Scenario) -> int:
 
 
 def design_point(scn: Scenario) -> DesignPoint:
-    d = scn.filter.design
+    """The scenario's ``[filter.design]`` point completed from the truth's sea and the ``[filter]`` table."""
     s = scn.truth.sea
-    return DesignPoint(speed_m_s=d.speed_m_s, heading_rad=d.heading_rad, hs_m=d.hs_m, wm_rad_s=d.wm_rad_s,
-                       spectrum=s.spectrum, gamma=s.gamma, directions=filter_directions(scn),
-                       spreading_s=s.spreading_s or None,
-                       station_keeping=station_keeping_setting(scn.truth.station_keeping),
-                       sea_model=scn.filter.spectrum or "report", force_model=scn.filter.forces or "report")
+    return replace(scn.filter.design, spectrum=s.spectrum, gamma=s.gamma, directions=filter_directions(scn),
+                   spreading_s=s.spreading_s or None, station_keeping=station_keeping_setting(scn.truth.station_keeping),
+                   sea_model=scn.filter.spectrum or "report", force_model=scn.filter.forces or "report")
 
 
 def channel_unit(channel: str) -> str:
@@ -88,10 +88,10 @@ def course_schedule(scn: Scenario) -> Schedule | None:
     """The ship's speed and course during the record when ``[[truth.sea.changes]]`` turn it (a heading change),
     else None.  The waves' direction is fixed in the earth frame, so the course changes by minus the change
     of the relative heading: course(t) − course(0) = −(φ(t) − φ(0)), rad; speed constant (m/s)."""
-    changes = [c for c in scn.truth.sea.changes if getattr(c, "heading_rad", None) is not None]
+    changes = [c for c in scn.truth.sea.changes if c.heading is not None]
     if not changes:
         return None
-    knots = sorted({0.0, scn.truth.duration_s} | {c.at_s for c in changes} | {c.at_s + c.ramp_s for c in changes})
+    knots = sorted({0.0, scn.truth.duration_s} | {c.t_start for c in changes} | {c.t_end for c in changes})
     t = np.array([k for k in knots if k <= scn.truth.duration_s])
     phi = truth_sea_track(scn, t)["heading_rad"]
     return Schedule(t_s=t, speed_m_s=np.full(t.shape, scn.truth.speed_m_s), course_rad=-(phi - phi[0]))

@@ -24,10 +24,12 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from shipcast import units
+from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fitted_forces import FORCE_MODELS
 from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
+from shipcast.truth.config import SeaChange  # the one definition, shared with the truth
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
@@ -114,6 +116,9 @@ class VesselSpec:
     def dofs(self) -> tuple[str, ...]:
         return GROUP_DOFS[self.group]
 
+#: the design point's fields a scenario sets (``[filter.design]``), in its dict and hash
+_DESIGN_KEYS = ("speed_m_s", "heading_rad", "hs_m", "wm_rad_s")
+
 
 @dataclass(frozen=True)
 class EstimatorSpec:
@@ -126,25 +131,6 @@ class EstimatorSpec:
 
     def __post_init__(self):
         object.__setattr__(self, "params", dict(self.params))
-
-
-@dataclass(frozen=True)
-class SeaChange:
-    """A change of sea state during the run: from ``at_s`` the sea moves to ``hs_m``/``wm_rad_s`` and the
-    relative wave heading to ``heading_rad`` (a ship turn; rad, 0 = head seas) over ``ramp_s`` seconds
-    (0 = a step).  ``None`` keeps the previous value."""
-
-    at_s: float
-    ramp_s: float = 0.0
-    hs_m: float | None = None
-    wm_rad_s: float | None = None
-    heading_rad: float | None = None
-
-    def __post_init__(self):
-        if not (self.at_s >= 0 and self.ramp_s >= 0):
-            raise ScenarioError(f"sea change: at_s={self.at_s!r} and ramp_s={self.ramp_s!r} must be ≥ 0")
-        if self.hs_m is None and self.wm_rad_s is None and self.heading_rad is None:
-            raise ScenarioError("sea change: give hs, wm and/or heading")
 
 
 @dataclass(frozen=True)
@@ -254,16 +240,6 @@ class SensorSpec:
 
     def calibration_of(self, channel: str) -> float:
         return 0.0 if channel in self.disconnected else float(self.calibration.get(channel, 1.0))
-
-
-@dataclass(frozen=True)
-class DesignPoint:
-    """The sea and ship condition the filter is designed for (SI); may differ from the truth's."""
-
-    speed_m_s: float
-    heading_rad: float
-    hs_m: float
-    wm_rad_s: float
 
 
 @dataclass(frozen=True)
@@ -393,6 +369,8 @@ class Scenario:
         """A JSON-able dict of the scenario as run, SI units (used in summary.json and the config hash)."""
         d = asdict(self)
         d.pop("source")
+        # [filter.design] gives the design point's sea and speed; the rest is the run's (run.setup.design_point)
+        d["filter"]["design"] = {k: d["filter"]["design"][k] for k in _DESIGN_KEYS}
         for *path, key in _UNSET_WHEN_NONE:  # an unset key leaves the dict (and hash) as before it existed
             t = d
             for p in path:
@@ -405,9 +383,11 @@ class Scenario:
             d.pop("estimator")
         else:
             d["estimator"]["knows"] = list(self.estimator.knows)
-        for ch in d["truth"]["sea"]["changes"]:  # a change without a heading hashes as before headings existed
-            if ch.get("heading_rad") is None:
-                ch.pop("heading_rad", None)
+        # a change in the file's own terms (at, ramp): the dict (and hash) the scenario always had; one without
+        # a heading hashes as before headings existed
+        d["truth"]["sea"]["changes"] = [
+            {"at_s": c.t_start, "ramp_s": c.t_end - c.t_start, "hs_m": c.hs, "wm_rad_s": c.wm,
+             **({} if c.heading is None else {"heading_rad": c.heading})} for c in self.truth.sea.changes]
         return d
 
     def config_hash(self) -> str:
@@ -448,10 +428,10 @@ def _parse_sea(ctx: _Ctx, t: Mapping) -> SeaSpec:
         _check_keys(cc, ct, ("at",), ("ramp", "hs", "wm", "heading"))
         if "hs" not in ct and "wm" not in ct and "heading" not in ct:
             raise cc.error(None, "missing field: give hs, wm and/or heading")
-        changes.append(SeaChange(at_s=_qty(cc, ct, "at", "time", lo=0), ramp_s=_qty(cc, ct, "ramp", "time", 0.0, lo=0),
-                                 hs_m=_qty(cc, ct, "hs", "length", lo=MIN_HS_M, hi=30.0),
-                                 wm_rad_s=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0),
-                                 heading_rad=_qty(cc, ct, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)))
+        at, ramp = _qty(cc, ct, "at", "time", lo=0), _qty(cc, ct, "ramp", "time", 0.0, lo=0)
+        changes.append(SeaChange(t_start=at, t_end=at + ramp, hs=_qty(cc, ct, "hs", "length", lo=MIN_HS_M, hi=30.0),
+                                 wm=_qty(cc, ct, "wm", "frequency", lo=0.05, hi=5.0),
+                                 heading=_qty(cc, ct, "heading", "angle", lo=-2 * math.pi, hi=2 * math.pi)))
     try:
         return SeaSpec(hs_m=hs, wm_rad_s=wm, heading_rad=heading, spectrum=spectrum,
                        spreading_s=_number(ctx, t, "spreading", 0.0, lo=0, hi=100),

@@ -16,8 +16,8 @@ scenario                           truth
 ``truth.sea.spreading``            ``SeaConfig.spreading_s`` (0 = long-crested = None)
 ``truth.sea.omega_max``            ``SeaConfig.omega_max`` (None = the truth's default band)
 ``truth.sea.swell``                ``SeaConfig.swell_{hs,wm,heading}``
-``truth.sea.changes[i]``           ``SeaChange(t_start=at, t_end=at+ramp, hs, wm, heading)`` (an omitted
-                                   value keeps the previous one)
+``truth.sea.changes[i]``           the same :class:`~shipcast.truth.SeaChange` (``t_start`` = at, ``t_end`` =
+                                   at + ramp; an omitted value keeps the previous one)
 ``filter.sea_variant``             ``SeaConfig.sea_variant`` (so a model-consistent truth is the
                                    filter's own shaping filter)
 ``truth.keep_approximations``      ``Physics`` switches set to False (report physics only)
@@ -37,26 +37,15 @@ import logging
 
 import numpy as np
 
-from ...truth import Physics, SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
+from ...truth import Physics, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
 from .schema import Scenario, ScenarioError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["truth_config", "PHYSICS_SWITCHES", "station_keeping_setting"]
+__all__ = ["truth_config", "truth_sea", "truth_sea_track", "PHYSICS_SWITCHES", "station_keeping_setting"]
 
 #: report approximations a report-physics scenario may keep (``truth.keep_approximations``)
 PHYSICS_SWITCHES = ("exact_spectrum", "force_at_wave_frequency", "quadratic_roll_damping", "nonlinear_rigid_body")
-
-
-def _sea_changes(scn: Scenario):
-    s = scn.truth.sea
-    out = []
-    hs, wm = s.hs_m, s.wm_rad_s
-    for c in s.changes:
-        hs = c.hs_m if c.hs_m is not None else hs
-        wm = c.wm_rad_s if c.wm_rad_s is not None else wm
-        out.append(SeaChange(t_start=c.at_s, t_end=c.at_s + c.ramp_s, hs=hs, wm=wm, heading=c.heading_rad))
-    return tuple(out)
 
 
 def station_keeping_setting(value):
@@ -64,6 +53,22 @@ def station_keeping_setting(value):
     if value is None:
         return "auto"
     return "off" if value is False else value
+
+
+def truth_sea(scn: Scenario) -> SeaConfig:
+    """The truth's :class:`~shipcast.truth.SeaConfig` of ``scn`` (a :class:`ScenarioError` naming the file
+    where the truth cannot run the sea)."""
+    s = scn.truth.sea
+    try:
+        return SeaConfig(
+            spectrum=s.spectrum, hs=s.hs_m, wm=s.wm_rad_s, gamma=s.gamma,
+            swell_hs=s.swell.hs_m if s.swell else None, swell_wm=s.swell.wm_rad_s if s.swell else None,
+            swell_heading=s.swell.heading_rad if s.swell else None,
+            spreading_s=s.spreading_s if s.spreading_s > 0 else None,
+            n_components=max(int(s.components), 200), sea_variant=scn.filter.sea_variant,
+            changes=s.changes, omega_max=s.omega_max_rad_s)
+    except TruthConfigError as exc:
+        raise ScenarioError(f"{scn.source}: [truth.sea] the truth cannot run this sea: {exc}") from None
 
 
 def truth_config(scn: Scenario):
@@ -76,16 +81,7 @@ def truth_config(scn: Scenario):
     if s.spreading_s > 0 and tr.fidelity != "realistic-sea":
         raise ScenarioError(f"{scn.source}: [truth] fidelity: {tr.fidelity!r} cannot run a short-crested sea "
                             f"([truth.sea] spreading = {s.spreading_s:g}): use 'realistic-sea' or spreading = 0")
-    try:
-        sea = SeaConfig(
-            spectrum=s.spectrum, hs=s.hs_m, wm=s.wm_rad_s, gamma=s.gamma,
-            swell_hs=s.swell.hs_m if s.swell else None, swell_wm=s.swell.wm_rad_s if s.swell else None,
-            swell_heading=s.swell.heading_rad if s.swell else None,
-            spreading_s=s.spreading_s if s.spreading_s > 0 else None,
-            n_components=max(int(s.components), 200), sea_variant=scn.filter.sea_variant,
-            changes=_sea_changes(scn), omega_max=s.omega_max_rad_s)
-    except TruthConfigError as exc:
-        raise ScenarioError(f"{scn.source}: [truth.sea] the truth cannot run this sea: {exc}") from None
+    sea = truth_sea(scn)
     if tr.fidelity == "model-consistent":
         if tr.keep_approximations:
             raise ScenarioError(f"{scn.source}: [truth] keep_approximations: a model-consistent truth keeps every "
@@ -112,16 +108,10 @@ def truth_config(scn: Scenario):
 
 def truth_sea_track(scn: Scenario, t: np.ndarray) -> dict[str, np.ndarray]:
     """The truth's sea at times ``t`` (s): ``hs_m``, ``wm_rad_s``, ``heading_rad`` (the report's φ), following
-    ``[[truth.sea.changes]]`` (linear ramps; an omitted value keeps the previous one)."""
-    s = scn.truth.sea
-    cur = {"hs_m": s.hs_m, "wm_rad_s": s.wm_rad_s, "heading_rad": s.heading_rad}
-    out = {k: np.full(t.shape, v, float) for k, v in cur.items()}
-    for c in s.changes:
-        new = {"hs_m": c.hs_m, "wm_rad_s": c.wm_rad_s, "heading_rad": getattr(c, "heading_rad", None)}
-        for k, v in new.items():
-            if v is None:
-                continue
-            frac = np.clip((t - c.at_s) / c.ramp_s, 0.0, 1.0) if c.ramp_s > 0 else (t >= c.at_s).astype(float)
-            out[k] = np.where(t >= c.at_s, cur[k] + frac * (v - cur[k]), out[k])
-            cur[k] = v
-    return out
+    ``[[truth.sea.changes]]`` (linear ramps; an omitted value keeps the previous one): the truth's own
+    :meth:`~shipcast.truth.SeaConfig.state_at` and :meth:`~shipcast.truth.SeaConfig.heading_at`."""
+    t = np.asarray(t, float)
+    sea = truth_sea(scn)
+    hs, wm = sea.state_at(t)
+    return {"hs_m": np.asarray(hs, float), "wm_rad_s": np.asarray(wm, float),
+            "heading_rad": np.asarray(sea.heading_at(t, scn.truth.sea.heading_rad), float)}

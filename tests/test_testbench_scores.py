@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from shipcast.measures import MeasureError, chi2_mean_band, horizon_at
 from shipcast.testbench.scoring import metrics as scores
 
 
@@ -118,10 +119,29 @@ def test_nees_of_consistent_white_errors_is_in_band():
 
 
 def test_horizon_interpolates_and_handles_edges():
+    """The one horizon helper (shipcast.measures): linear interpolation, inf beyond the grid, tau[0] when the
+    curve starts above, NaN (unknown) when the point before the crossing is NaN, and a threshold ≤ 0 is an
+    error naming it."""
     tau = np.array([0.0, 1.0, 2.0, 3.0])
-    assert scores.horizon_at(tau, np.array([0.0, 0.1, 0.3, 0.5]), 0.25) == pytest.approx(1.75)
-    assert scores.horizon_at(tau, np.array([0.0, 0.1, 0.2, 0.2]), 0.25) == math.inf
-    assert scores.horizon_at(tau, np.array([0.3, 0.4, 0.5, 0.6]), 0.25) == 0.0
+    assert horizon_at(tau, np.array([0.0, 0.1, 0.3, 0.5]), 0.25) == pytest.approx(1.75)
+    assert horizon_at(tau, np.array([0.0, 0.1, 0.2, 0.2]), 0.25) == math.inf
+    assert horizon_at(tau, np.array([0.3, 0.4, 0.5, 0.6]), 0.25) == 0.0
+    assert math.isnan(horizon_at(tau, np.array([0.0, np.nan, 0.3, 0.5]), 0.25))
+    with pytest.raises(MeasureError, match=r"threshold must be > 0.*-0\.5"):
+        horizon_at(tau, tau, -0.5)
+
+
+def test_chi2_mean_band_is_the_exact_band_of_a_mean_of_chi2_values():
+    """N·mean of N independent χ²(d) values is χ²(N·d): for d = 2 it is a Gamma(N, 2) sum, so the band is the
+    Gamma quantiles / N (an independent reference: scipy.stats.gamma); fractional N_eff passes through."""
+    from scipy.stats import gamma
+    lo, hi = chi2_mean_band(dof=2, n_samples=50)
+    assert lo == pytest.approx(gamma.ppf(0.025, 50, scale=2.0) / 50, rel=1e-12)
+    assert hi == pytest.approx(gamma.ppf(0.975, 50, scale=2.0) / 50, rel=1e-12)
+    lo2, hi2 = chi2_mean_band(dof=2.0, n_samples=50.5)
+    assert lo < lo2 < 2.0 < hi2 < hi
+    with pytest.raises(MeasureError, match=r"n_samples=0"):
+        chi2_mean_band(dof=2, n_samples=0)
 
 
 def test_landing_window_flags_and_scores():

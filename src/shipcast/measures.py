@@ -26,7 +26,7 @@ def horizon_at(tau, curve, threshold: float = 0.25) -> float:
     """First horizon τ (s) where ``curve`` (a normalised error, e.g. RMS error / RMS motion) reaches
     ``threshold``, linearly interpolated between grid points; ``tau[0]`` if it starts at or above it; inf if
     it never reaches it on the grid (see the module doc).  ``tau`` (T,) s increasing, ``curve`` (T,); a NaN
-    point of the curve never counts as reaching the threshold."""
+    point never counts as reaching the threshold, and a NaN just before the crossing gives NaN (unknown)."""
     tau = np.asarray(tau, dtype=float)
     curve = np.asarray(curve, dtype=float)
     if not threshold > 0:

@@ -166,7 +166,7 @@ def test_empty_description_prints_no_header():
     scn = load_scenario(default_scenario_path())
     from dataclasses import replace
 
-    r = SimpleNamespace(scenario=replace(scn, description=""), scores={}, partial=False, dofs=scn.vessel.dofs,
+    r = SimpleNamespace(scenario=replace(scn, description=""), scores=None, partial=False, dofs=scn.vessel.dofs,
                         meta={})
     assert _table(r).splitlines()[0] == "scenario dd963_sry_ss5_model"
 

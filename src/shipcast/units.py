@@ -28,7 +28,7 @@ __all__ = [
     "FT", "LONG_TON_FORCE", "KNOT", "DEG", "G_STANDARD",
     "UnitError", "to_si", "from_si", "parse_quantity", "parse_heading",
     "parse_speed", "parse_length", "parse_frequency", "parse_duration", "si_unit_of", "parse_bytes",
-    "format_bytes",
+    "format_bytes", "number_problem",
 ]
 
 FT = 0.3048  #: metre per international foot
@@ -68,6 +68,28 @@ def _dim_vector(dim: str) -> dict[str, int]:
     for sym, exp in re.findall(r"([MLT])(-?\d*)", dim):
         out[sym] = out.get(sym, 0) + (int(exp) if exp not in ("", "-") else (1 if exp == "" else -1))
     return out
+
+
+def number_problem(raw, *, value: float | None = None, lo: float | None = None, hi: float | None = None,
+                   lo_open: bool = False, integer: bool = False) -> str | None:
+    """The problem with a number read from a file or an option, in the one wording the checkers share, or
+    None when it is fine.  ``raw``: as given; ``value``: its SI value when ``raw`` was a quantity that was
+    parsed already (then only the range is checked), else ``raw`` must be a number itself (an integer with
+    ``integer``; a bool is not a number) and finite; ``lo`` ≤ value (``lo`` < value with ``lo_open``) ≤ ``hi``.
+
+    The callers put the file, table and key in front: ``"<file>: [truth.sea] hs: out of range: '-3m' (= -3 SI)
+    must be > 0"``."""
+    if value is None:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or (integer and not isinstance(raw, int)):
+            return f"expected {'an integer' if integer else 'a number'}, got {raw!r}"
+        if not math.isfinite(raw):
+            return f"not finite: {raw!r}"
+        value = float(raw)
+    if lo is not None and (value < lo or (lo_open and value <= lo)):
+        return f"out of range: {raw!r} (= {value:.6g} SI) must be {'>' if lo_open else '≥'} {lo:g}"
+    if hi is not None and value > hi:
+        return f"out of range: {raw!r} (= {value:.6g} SI) must be ≤ {hi:g}"
+    return None
 
 
 def _parse_unit(expr: str) -> tuple[float, dict[str, int]]:

@@ -7,6 +7,7 @@ import math
 from typing import Any
 
 from ..conventions import ShipcastError
+from ..units import number_problem
 
 __all__ = ["check_range", "finite_float", "fmt"]
 
@@ -20,8 +21,7 @@ def check_range(value: float, *, name: str, raw, lo: float, hi: float, unit: str
                 lo_open: bool = False, also: str = "") -> float:
     """``value`` (SI) if ``lo ≤ value ≤ hi`` (``lo < value`` with ``lo_open``), else a one-line ShipcastError:
     ``--hs: '1e300m' is 1e+300 m; it must be between 0.01 m and 30 m``; ``also`` adds the value in other units."""
-    ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
+    if number_problem(value, lo=lo, hi=hi, lo_open=lo_open):
         u = f" {unit}" if unit else ""
         low = f"above {fmt(lo)}{u}" if lo_open else f"at least {fmt(lo)}{u}"
         shown = f"{raw!r} is {fmt(value)}{u}{also}" if not isinstance(raw, (int, float)) else f"{fmt(value)}{u}"

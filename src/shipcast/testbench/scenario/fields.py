@@ -69,11 +69,9 @@ def _qty(ctx: _Ctx, table, key, kind, default=None, *, lo=None, hi=None, lo_open
 
 
 def _range(ctx, key, value, lo, hi, lo_open, raw):
-    if lo is not None and (value < lo or (lo_open and value <= lo)):
-        rel = ">" if lo_open else "≥"
-        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be {rel} {lo:g}")
-    if hi is not None and value > hi:
-        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be ≤ {hi:g}")
+    problem = units.number_problem(raw, value=value, lo=lo, hi=hi, lo_open=lo_open)
+    if problem:
+        raise ctx.error(key, problem)
 
 
 def _choice(ctx, table, key, choices, default=None, *, required=False):
@@ -91,11 +89,9 @@ def _number(ctx, table, key, default=None, *, lo=None, hi=None, lo_open=False, i
     if key not in table:
         return default
     raw = table[key]
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or (integer and not isinstance(raw, int)):
-        raise ctx.error(key, f"expected {'an integer' if integer else 'a number'}, got {raw!r}")
-    if not math.isfinite(raw):
-        raise ctx.error(key, f"not finite: {raw!r}")
-    _range(ctx, key, float(raw), lo, hi, lo_open, raw)
+    problem = units.number_problem(raw, lo=lo, hi=hi, lo_open=lo_open, integer=integer)
+    if problem:
+        raise ctx.error(key, problem)
     return int(raw) if integer else float(raw)
 
 

@@ -46,7 +46,7 @@ from typing import Any, Literal, Mapping, Sequence
 import numpy as np
 
 from ...conventions import ShipcastError, horizon_label
-from ...units import UnitError, parse_duration
+from ...units import UnitError, number_problem, parse_duration
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
@@ -162,10 +162,9 @@ def _err(source: str, where: str, problem: str) -> GateError:
 
 
 def _number(source, where, key, value, *, positive=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _err(source, where, f"{key}: expected a finite number, got {value!r}")
-    if positive and value < 0:
-        raise _err(source, where, f"{key}: must be >= 0, got {value!r}")
+    problem = number_problem(value, lo=0.0 if positive else None)
+    if problem:
+        raise _err(source, where, f"{key}: {problem}")
     return float(value)
 
 

@@ -26,7 +26,7 @@ from shipcast.truth.record import TruthData
 from shipcast.vessel import DesignPoint, Vessel, VesselError, register
 from shipcast.vessel.registry import _REGISTRY
 
-SRC = Path(runner.__file__).parent
+SRC = Path(runner.__file__).parents[1]  # shipcast/testbench
 
 
 class LinearTwin:
@@ -127,7 +127,7 @@ def test_unknown_vessel_name_is_refused_naming_the_known_ones():
 
 def test_no_vessel_name_is_compared_in_the_runner():
     pat = re.compile(r"""(vessel\.name|\.name)\s*(==|!=|\bin\b)\s*['"(]|['"](dd963|s175)['"]\s*(==|!=)""")
-    for f in ("runner.py", "truth_adapter.py", "drive.py", "estimators.py"):
+    for f in ("run/runner.py", "scenario/truth_adapter.py", "run/drive.py", "run/setup.py", "run/pipeline.py"):
         text = (SRC / f).read_text()
         assert not pat.search(text), f
         assert '"s175"' not in text and "'s175'" not in text, f

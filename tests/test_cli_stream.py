@@ -173,3 +173,13 @@ def test_line_format_is_the_json_encoder_text(sigma_none, integrity):
         rec["integrity"] = integrity if math.isfinite(integrity) else None
     text = LineFormat(ch, labels).line(12.3, 0.0, mean, sigma, fm, fs, None, integrity)
     assert text == json.dumps(rec, separators=(",", ":")) + "\n"
+
+
+def test_stream_checks_each_line_as_a_run_does():
+    """The stream goes through the run's driver: an estimate that is NaN after the estimator declared itself ready
+    (Persist is ready at once, and has nothing to hold before the first value) is the driver's one-line error for
+    that line, which is skipped; the next line is served."""
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=t,roll=roll"], "t,roll\n0,\n1,0.1\n")
+    assert rc == 0 and [ln["t"] for ln in lines] == [1.0] and lines[0]["roll"] == 0.1
+    assert ("line 2: estimator 'persist': non-finite estimate or forecast after it declared itself ready "
+            "(ready_after_s = 0 s) at t = 0 s; skipped") in err

@@ -112,6 +112,30 @@ def test_no_import_points_up_or_sideways():
     assert not bad, "forbidden imports:\n" + "\n".join(bad)
 
 
+#: the heavy stacks and the only parts that may import them: MuJoCo in the truth (and viz, which renders its
+#: frames for the video), plotting and recording in viz
+CONFINED = {"mujoco": {"truth", "viz"}, "matplotlib": {"viz"}, "rerun": {"viz"}}
+
+
+def confinement_violations() -> list[str]:
+    """Every import of MuJoCo, matplotlib or rerun outside the part that owns it, as 'file:line: module'."""
+    out = []
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG).as_posix()
+        me = rel.split("/")[0] if "/" in rel else Path(rel).stem
+        for line, target in _imports(path):
+            top = target.split(".")[0]
+            if top in CONFINED and me not in CONFINED[top]:
+                out.append(f"{rel}:{line}: imports {target} (only {', '.join(sorted(CONFINED[top]))} may)")
+    return out
+
+
+def test_mujoco_and_plotting_stay_in_their_parts():
+    """The math never imports MuJoCo, rerun or matplotlib: truth/ steps MuJoCo (viz/ renders it), viz/ plots."""
+    bad = confinement_violations()
+    assert not bad, "\n".join(bad)
+
+
 def test_every_part_of_the_package_has_a_layer():
     parts = {p.stem if p.is_file() else p.name for p in PKG.iterdir()
              if (p.suffix == ".py" or (p / "__init__.py").is_file())}

@@ -10,7 +10,7 @@ import pytest
 
 from shipcast.cli import main as cli_main
 from shipcast.testbench import sweep as sw
-from shipcast.testbench.sweep import SweepError, sweep_from_dict
+from shipcast.testbench.campaign.sweep import SweepError, sweep_from_dict
 
 
 def _data(**axes):

@@ -17,7 +17,7 @@ import pytest
 from shipcast.cli import main as cli_main
 from shipcast.io.atomic import atomic_path
 from shipcast.io.results_table import MANIFEST, case_status, clean_stale, read_results, write_case_file
-from shipcast.testbench.sweep import load_sweep
+from shipcast.testbench.campaign.sweep import load_sweep
 
 
 def _sweep(tmp_path: Path, name: str, speeds: str, seeds: str = "1") -> Path:

@@ -18,8 +18,8 @@ import pytest
 
 from shipcast.cli import main as cli_main
 from shipcast.io.results_table import read_results
-from shipcast.testbench.case_identity import estimator_version
-from shipcast.testbench.sweep import load_sweep
+from shipcast.testbench.campaign.case_identity import estimator_version
+from shipcast.testbench.campaign.sweep import load_sweep
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from shipcast.measures import MeasureError
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
@@ -68,8 +70,9 @@ def test_prediction_covariance_tends_to_X(model):
 def test_horizon_interpolation():
     tau = np.array([0.0, 1.0, 2.0, 3.0])
     assert horizon_at(tau, np.array([0.0, 0.1, 0.3, 0.5]), 0.25) == pytest.approx(1.75)
-    assert np.isnan(horizon_at(tau, np.array([0.0, 0.1, 0.2, 0.2]), 0.25))
-    with pytest.raises(EstimationError, match=r"threshold must be > 0.*-0\.5"):
+    # never reached on the grid: the horizon is longer than the grid, inf (shipcast.measures)
+    assert horizon_at(tau, np.array([0.0, 0.1, 0.2, 0.2]), 0.25) == np.inf
+    with pytest.raises(MeasureError, match=r"threshold must be > 0.*-0\.5"):
         horizon_at(tau, tau, -0.5)
 
 

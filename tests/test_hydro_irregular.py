@@ -151,7 +151,7 @@ def test_wamit_layout_with_irregular_frequencies_validates_end_to_end(wamit_file
 def test_scenario_strict_key_reaches_the_vessel(tmp_path):
     import tomllib
 
-    from shipcast.testbench.scenario import ScenarioError, scenario_from_dict, scenarios_dir, vessel_object
+    from shipcast.testbench.scenario.schema import ScenarioError, scenario_from_dict, scenarios_dir, vessel_object
 
     d = tomllib.loads((scenarios_dir() / "s175_hp_jonswap.toml").read_text())
     d["vessel"] = {"file": str(SUPPLY), "group": "heave-pitch"}

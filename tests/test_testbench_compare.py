@@ -20,9 +20,9 @@ import pytest
 
 from shipcast.cli import main
 from shipcast.estimation.protocol import EstimatorError
-from shipcast.testbench import compare as cmp
-from shipcast.testbench import runner
-from shipcast.testbench.scenario import load_scenario
+from shipcast.testbench.campaign import compare as cmp
+from shipcast.testbench.run import runner
+from shipcast.testbench.scenario.schema import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
 
@@ -148,8 +148,8 @@ def test_nan_before_ready_and_in_unestimated_outputs_is_allowed(tmp_path):
     body = body.replace("return Estimate(mean=np.zeros(self.k))",
                         "m = np.zeros(self.k); m[0] = np.nan\n        return Estimate(mean=m if t >= 150 else np.full(self.k, np.nan))")
     r = runner.run_scenario(_short("dd963_sry_ss5_model", 400.0), engine="linear", estimator=_plugin(tmp_path, body))
-    assert r.scores["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
-    assert "sway" not in r.scores["estimation"] and "roll" in r.scores["estimation"]
+    assert r.scores.to_dict()["scoring_window"]["skip_s"] == 150.0  # the later of [scoring] skip (100 s) and ready_after_s
+    assert "sway" not in r.scores.to_dict()["estimation"] and "roll" in r.scores.to_dict()["estimation"]
     assert np.isnan(r.series("est", "sway")).all()
 
 
@@ -163,7 +163,7 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
     np.testing.assert_allclose(est["deck.vertical"], est["heave"] - x * est["pitch"], rtol=1e-12, atol=1e-12)
     fan = {d: r.series("fan", d, part="mean") for d in ("deck.vertical", "heave", "pitch")}
     np.testing.assert_allclose(fan["deck.vertical"], fan["heave"] - x * fan["pitch"], rtol=1e-12, atol=1e-12)
-    deck = r.scores["deck"]
+    deck = r.scores.to_dict()["deck"]
     assert "mean alone" in deck["note"] and set(deck["by_margin"]) == {"0"}
     assert 0.0 <= deck["false_safe"] <= 1.0 and deck["n_issue_times"] > 1000
 
@@ -171,18 +171,18 @@ def test_a_deck_point_is_derived_from_an_estimators_rigid_body_motions():
 def test_a_turning_ship_gives_the_estimator_its_course_schedule():
     """[[truth.sea.changes]] heading = a ship turn: the estimator is told speed and course per sample
     (ctx.schedule), not the relative heading; course(t) − course(0) = −(φ(t) − φ(0))."""
-    from shipcast.testbench.estimators import make_estimator
-    from shipcast.testbench.truth_adapter import truth_config
+    from shipcast.testbench.run.setup import make_estimator
+    from shipcast.testbench.scenario.truth_adapter import truth_config
 
     scn = load_scenario("dd963_sry_changing_sea")
     est, ctx, rec = make_estimator(scn, runner.resolve_vessel(scn), truth_config(scn), spec="ar")
     assert ctx.sea is None and "schedule" in rec
-    turn = [c for c in scn.truth.sea.changes if c.heading_rad is not None][0]
-    dphi = turn.heading_rad - scn.truth.sea.heading_rad
-    speed, course = ctx.schedule.at(turn.at_s + turn.ramp_s + 1.0)
+    turn = [c for c in scn.truth.sea.changes if c.heading is not None][0]
+    dphi = turn.heading - scn.truth.sea.heading_rad
+    speed, course = ctx.schedule.at(turn.t_end + 1.0)
     assert course == pytest.approx(-dphi) and speed == pytest.approx(scn.truth.speed_m_s)
-    assert ctx.schedule.at(turn.at_s - 1.0)[1] == 0.0
-    assert ctx.schedule.at(turn.at_s + 0.5 * turn.ramp_s)[1] == pytest.approx(-0.5 * dphi)
+    assert ctx.schedule.at(turn.t_start - 1.0)[1] == 0.0
+    assert ctx.schedule.at(0.5 * (turn.t_start + turn.t_end))[1] == pytest.approx(-0.5 * dphi)
     _, ctx2, _ = make_estimator(load_scenario("dd963_sry_ss5_model"), runner.resolve_vessel(scn),
                                 truth_config(load_scenario("dd963_sry_ss5_model")), spec="ar")
     assert ctx2.schedule is None

@@ -1,6 +1,6 @@
-"""Accuracy gates (shipcast.testbench.gates) and their JUnit XML (shipcast.io.junit).
+"""Accuracy gates (shipcast.testbench.scoring.gates) and their JUnit XML (shipcast.io.junit).
 
-Scores are dicts of the runner's shape (``result.scores``).  The "auto" tolerance is exercised on a real
+Scores are dicts of the runner's shape (``result.scores.to_dict()``).  The "auto" tolerance is exercised on a real
 filter: the report's heave-pitch Kalman filter on 1200 s of data from its own model, where the RMS
 estimation error equals the filter's σ in expectation (the filter is optimal and honest), so the ratio
 lies within k = 4 sampling SEs of 1 unless the SE is wrong (a too-small SE makes the gate flaky, a
@@ -24,10 +24,10 @@ import tomllib
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.io.junit import junit_xml, write_junit
 from shipcast.models import build_model
-from shipcast.testbench.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import load_scenario
-from shipcast.testbench.scores import estimation_error_acov, rms_relative_standard_error
+from shipcast.testbench.scoring.gates import GateError, evaluate_gates, gate_result, parse_gates, series_from_result
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import load_scenario
+from shipcast.testbench.scoring.metrics import estimation_error_acov, rms_relative_standard_error
 
 FT = 0.3048
 
@@ -112,11 +112,11 @@ def test_nan_and_missing_nees_fail_but_missing_outputs_are_errors():
 @pytest.mark.parametrize("table, match", [
     ({"estimaton": {}}, r"\[gates\] estimaton: unknown key \(allowed: k, estimation"),
     ({"k": 0}, r"k: must be > 0 standard errors, got 0"),
-    ({"k": "four"}, r"k: expected a finite number, got 'four'"),
+    ({"k": "four"}, r"k: expected a number, got 'four'"),
     ({}, r"no gates"),
     ({"estimation": {"heave": {"target": 1.0}}}, r"\[gates.estimation.heave\] tol: missing"),
     ({"estimation": {"heave": {"target": 1.0, "tol": "x"}}}, r"tol: expected a number >= 0 or \"auto\", got 'x'"),
-    ({"estimation": {"heave": {"target": 1.0, "tol": -0.1}}}, r"tol: must be >= 0, got -0.1"),
+    ({"estimation": {"heave": {"target": 1.0, "tol": -0.1}}}, r"tol: out of range: -0.1 \(= -0.1 SI\) must be ≥ 0"),
     ({"estimation": {"heave": {"lo": 1.2, "hi": 1.0}}}, r"lo = 1.2 is above hi = 1"),
     ({"estimation": {"heave": {"lo": 0.9}}}, r"hi: missing"),
     ({"estimation": {"heave": {"lo": 0.9, "hi": 1.1, "tol": 0.1}}}, r"either lo and hi, or target and tol"),
@@ -126,7 +126,8 @@ def test_nan_and_missing_nees_fail_but_missing_outputs_are_errors():
     ({"nees": {"band": "wide"}}, r"band: expected \"auto\" or \[lo, hi\], got 'wide'"),
     ({"prediction": {"soon": {"heave": {"max": 0.5}}}}, r"\[gates.prediction\] 'soon': not a horizon"),
     ({"prediction": {"5s": {"heave": {"min": 0.5}}}}, r"\[gates.prediction.5s.heave\] min: unknown key"),
-    ({"prediction": {"5s": {"heave": {"max": True}}}}, r"max: expected a finite number, got True"),
+    ({"prediction": {"5s": {"heave": {"max": True}}}}, r"max: expected a number, got True"),
+    ({"prediction": {"5s": {"heave": {"max": float("inf")}}}}, r"max: not finite: inf"),
     ({"horizon": {"roll": {"min": "3ft"}}}, r"\[gates.horizon.roll\] min: '3ft' is not a time"),
     ({"horizon": {"roll": {"min": 3, "tol": "auto"}}}, r"tol: 'auto' is not available here"),
     ({"landing": {"false_safe": {"max": 1.5}}}, r"max: a rate must lie in \[0, 1\], got 1.5"),
@@ -221,13 +222,13 @@ def test_gates_on_a_run_of_the_example_plugin_pass_and_fail_when_tightened(tmp_p
     scn = replace(scn, truth=replace(scn.truth, duration_s=400.0))
     plugin = Path(__file__).resolve().parents[1] / "examples" / "my_estimator.py"
     result = run_scenario(scn, engine="linear", estimator=f"{plugin}:Smoother")
-    measured = {d: result.scores["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
+    measured = {d: result.scores.to_dict()["prediction"]["2s"][d]["normalised_error"] for d in ("sway", "roll", "yaw")}
     series = series_from_result(result)
-    n_issue = result.scores["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
+    n_issue = result.scores.to_dict()["scoring_window"]["n_samples"] - 20  # issue times with t + 2 s inside the record
     assert series["prediction.2s.roll.error"].size == n_issue
     # the series reproduce the runner's score (the same samples, the same normaliser up to its window)
     rms = math.sqrt(np.mean(series["prediction.2s.roll.error"] ** 2))
-    assert rms / result.scores["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
+    assert rms / result.scores.to_dict()["prediction"]["2s"]["roll"]["rms_error"] == pytest.approx(1.0, rel=1e-12)
 
     def gates(factor, tol=0.0):
         return parse_gates({"prediction": {"2s": {d: {"max": v * factor, "tol": tol} for d, v in measured.items()}}})

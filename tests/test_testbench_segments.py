@@ -12,11 +12,11 @@ import pytest
 from shipcast.io.results import read_timeseries, write_result_timeseries
 from shipcast.io.series_names import named_series
 from shipcast.io.spool import NpySpool
-from shipcast.testbench.estimators import resolve_vessel
-from shipcast.testbench.runner import Interrupted, run_scenario
-from shipcast.testbench.scenario import load_scenario, with_overrides
-from shipcast.testbench.sink import MemorySink
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run.setup import resolve_vessel
+from shipcast.testbench.run.runner import Interrupted, run_scenario
+from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+from shipcast.testbench.run.sink import MemorySink
+from shipcast.testbench.scenario.truth_adapter import truth_config
 
 #: the DD-963 truth's shortest segment: one chunk of its stepping loop, 8200 steps of 0.01 s = 82 s = 820
 #: samples at the 0.1 s sensor period; a filter block of 205 samples divides it, so a segmented run and a
@@ -58,7 +58,7 @@ def test_segmented_run_gives_the_one_segment_runs_series_and_scores(pair):
             np.testing.assert_allclose(b, a, rtol=1e-12, err_msg=str(key))
         else:
             np.testing.assert_array_equal(b, a, err_msg=str(key))
-    fa, fb = _flat(whole.scores), _flat(seg.scores)
+    fa, fb = _flat(whole.scores.to_dict()), _flat(seg.scores.to_dict())
     assert set(fa) == set(fb)
     for k in fa:
         if "cost_us" not in k:  # sums in another order: round-off, far below any sampling error
@@ -78,7 +78,7 @@ def test_a_spooled_run_writes_the_in_memory_runs_file(tmp_path):
     for name in a:
         np.testing.assert_array_equal(b[name], a[name], err_msg=name)
     assert not (tmp_path / "spool").exists()
-    fa, fb = _flat(mem.scores), _flat(disk.scores)
+    fa, fb = _flat(mem.scores.to_dict()), _flat(disk.scores.to_dict())
     assert {k: v for k, v in fa.items() if "cost_us" not in k} == {k: v for k, v in fb.items() if "cost_us" not in k}
 
 

@@ -20,13 +20,13 @@ import pytest
 
 from shipcast import models
 from shipcast.estimation import simulate_sampled
-from shipcast.testbench import runner
-from shipcast.testbench.scenario import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
+from shipcast.testbench.run import runner
+from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.truth.record import TruthData
 from shipcast.vessel import DesignPoint, Vessel, VesselError, register
 from shipcast.vessel.registry import _REGISTRY
 
-SRC = Path(runner.__file__).parent
+SRC = Path(runner.__file__).parents[1]  # shipcast/testbench
 
 
 class LinearTwin:
@@ -86,7 +86,7 @@ def test_a_vessel_defined_in_the_test_runs_through_the_runner(twin):
     # its truth is the filter's own model, so the filter's σ is honest: error/σ = 1 within sampling error
     # (400 s - 100 s skip of 0.1 s samples, error correlation ~10 s: ~30 independent samples, SE ~ 13 %)
     for dof in ("sway", "roll", "yaw"):
-        assert 0.6 < r.scores["estimation"][dof]["ratio"] < 1.4, (dof, r.scores["estimation"][dof])
+        assert 0.6 < r.scores.to_dict()["estimation"][dof]["ratio"] < 1.4, (dof, r.scores.to_dict()["estimation"][dof])
     d["truth"]["speed"] = "15m/s"
     with pytest.raises(ScenarioError, match=r"twin\.toml: \[truth\] speed: 15 m/s is faster"):
         runner.run_scenario(scenario_from_dict(d, source="twin.toml"))
@@ -127,7 +127,7 @@ def test_unknown_vessel_name_is_refused_naming_the_known_ones():
 
 def test_no_vessel_name_is_compared_in_the_runner():
     pat = re.compile(r"""(vessel\.name|\.name)\s*(==|!=|\bin\b)\s*['"(]|['"](dd963|s175)['"]\s*(==|!=)""")
-    for f in ("runner.py", "truth_adapter.py", "drive.py", "estimators.py"):
+    for f in ("run/runner.py", "scenario/truth_adapter.py", "run/drive.py", "run/setup.py", "run/pipeline.py"):
         text = (SRC / f).read_text()
         assert not pat.search(text), f
         assert '"s175"' not in text and "'s175'" not in text, f

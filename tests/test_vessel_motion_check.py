@@ -49,8 +49,8 @@ def test_free_supply_vessel_drift_is_flagged_in_the_run(capsys):
     import tomllib
 
     from shipcast.cli.run import _table
-    from shipcast.testbench.runner import run_scenario
-    from shipcast.testbench.scenario import scenario_from_dict, scenarios_dir
+    from shipcast.testbench.run.runner import run_scenario
+    from shipcast.testbench.scenario.schema import scenario_from_dict, scenarios_dir
 
     d = tomllib.loads((scenarios_dir() / "s175_hp_jonswap.toml").read_text())
     d["vessel"] = {"file": str(Path(__file__).parent / "data" / "supply.mat"), "group": "heave-pitch"}

@@ -24,9 +24,9 @@ from shipcast.hydro.station_keeping import (StationKeeping, StationKeepingError,
 from shipcast.models.database_model import build_database_model
 from shipcast.models.low_frequency import LowFrequencyError, with_low_frequency_states
 from shipcast.paths import model_file
-from shipcast.testbench.runner import run_scenario
-from shipcast.testbench.scenario import ScenarioError, scenario_from_dict, scenarios_dir
-from shipcast.testbench.truth_adapter import truth_config
+from shipcast.testbench.run.runner import run_scenario
+from shipcast.testbench.scenario.schema import ScenarioError, scenario_from_dict, scenarios_dir
+from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.vessel import VesselError, get_vessel
 
 
@@ -143,7 +143,7 @@ def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
     # held: no free drift (free hull: sway mean 51 m, yaw −0.56 rad after 1200 s); 5 m and 0.1 rad are ~10× what
     # a 150-s station keeping left (0.37 m, 0.013 rad over 200-1200 s), and the default is stiffer
     assert abs(r.series("truth", "sway")[sel].mean()) < 5.0 and abs(r.series("truth", "yaw")[sel].mean()) < 0.1
-    est = r.scores["estimation"]
+    est = r.scores.to_dict()["estimation"]
     raw = _raw_error(r, "roll", 100.0)  # 0.1 deg white noise: 0.00173 rad
     assert est["roll"]["rms_error"] < 0.7 * raw, (est["roll"], raw)
     # error/σ: 1.00 over 1200 s (docs).  Over 300 scored s with a ~5-s error correlation (~60 independent samples)
@@ -181,7 +181,7 @@ def test_capytaine_box_end_to_end(box_file, group):
     r = run_scenario(scenario_from_dict(_box_scenario(box_file, group), source=str(box_file.parent / "box.toml")))
     # the waterline reference point couples surge to pitch, so even heave-pitch gets the station keeping (surge)
     assert r.meta["truth_info"]["station_keeping"] is not None
-    est = r.scores["estimation"]
+    est = r.scores.to_dict()["estimation"]
     print()
     for ch, s in est.items():
         raw = _raw_error(r, ch, 100.0)
@@ -251,7 +251,7 @@ def test_supply_vessel_inconsistency_was_the_slow_state_allowance():
     """The cause, on one record: the former 150-s, ζ 0.7 station keeping at ωp 0.6 rad/s leaves sway 15 m mean and
     12.5 m slow std; the former 1-m allowance lies far under it (sway error/σ 1.87 measured), the allowance from the
     hull length (4.1 m) does not (0.93 measured).  Bounds as above (5 % SE)."""
-    from shipcast.testbench.scenario import vessel_object
+    from shipcast.testbench.scenario.schema import vessel_object
 
     d = _supply_sry("0.6rad/s")
     d["truth"]["station_keeping"] = {"period": "150s", "damping": 0.7}

@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 LOG = logging.getLogger(__name__)
-#: the default of --max-cases (shipcast.testbench.sweep.MAX_CASES, not imported here: --help stays fast)
+#: the default of --max-cases (shipcast.testbench.campaign.sweep.MAX_CASES, not imported here: --help stays fast)
 MAX_CASES = 100_000
 
 
@@ -75,7 +75,7 @@ def write_operability(sweep, out: Path, *, figures: bool = True) -> dict:
     returns {name: path} of what was written."""
     from ..io.results import atomic_write_bytes
     from ..io.results_table import read_results
-    from ..testbench.operability import operability
+    from ..testbench.campaign.operability import operability
 
     table = read_results(out, hashes=[c.config_hash for c in sweep.cases])
     if table.num_rows == 0 or "ok" not in set(table.column("status").to_pylist()):
@@ -115,8 +115,8 @@ def _workers(requested: int | None, n_todo: int) -> int:
 
 def main(args: argparse.Namespace) -> int:
     from ..io.results_table import TABLE_DIR, CaseWriter, case_status, claim_folder, clean_stale
-    from ..testbench.sweep import load_sweep
-    from ..testbench.sweep_runner import run_cases
+    from ..testbench.campaign.sweep import load_sweep
+    from ..testbench.campaign.sweep_runner import run_cases
 
     if args.max_cases < 1:
         raise ValueError(f"--max-cases must be an integer ≥ 1, got {args.max_cases}")

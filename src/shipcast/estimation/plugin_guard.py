@@ -8,7 +8,7 @@ traceback:
 * results of the wrong type: ``start()`` returning something other than an
   :class:`~shipcast.estimation.protocol.EstimatorInfo`, ``update`` no ``Estimate``, ``predict`` no
   ``Forecast``, ``update_many`` no ``BatchOutput`` (the values, shapes and σ of every estimator are
-  checked by the testbench's driver, :mod:`shipcast.testbench.drive`);
+  checked by the testbench's driver, :mod:`shipcast.testbench.run.drive`);
 * while plugin code runs, ``sys.stdout`` is the standard error, so what a plugin prints never mixes
   with a command's ``--json`` output.
 

@@ -10,7 +10,7 @@ One row per case × output × horizon (outputs: the group's DOFs and the deck po
 ``config_hash``, seed, status (``ok`` / ``failed``), error message and the versions.  Columns (SI):
 
 =============================  ===================================================================
-``case_index``, ``config_hash``  position in the sweep, resume key (:func:`shipcast.testbench.sweep.case_hash`)
+``case_index``, ``config_hash``  position in the sweep, resume key (:func:`shipcast.testbench.campaign.sweep.case_hash`)
 ``speed_m_s``, ``heading_rad``    ship speed; relative heading φ (0 = head seas)
 ``sea_index``, ``hs_m``,          sea state: position in the sweep file, Hs, ωm, scatter probability
 ``wm_rad_s``, ``sea_probability`` (NaN when the sweep gives none)
@@ -57,11 +57,10 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from shipcast.testbench.operability import motion_statistics
-from shipcast.testbench.result import horizon_label
+from ..testbench.campaign.operability import motion_statistics
 
-from shipcast.conventions import ShipcastError
-from shipcast.estimation.plugin_guard import printable
+from ..conventions import ShipcastError, horizon_label
+from ..estimation.plugin_guard import printable
 
 from .results import atomic_write_bytes, result_summary, write_result_timeseries, write_summary
 
@@ -129,10 +128,10 @@ def _f(x) -> float:
 def case_rows(case, result, *, sweep_name: str, motion: dict[str, dict[str, float]]) -> list[dict[str, Any]]:
     """The rows of a finished case: one per output × scored horizon.
 
-    ``result``: the :class:`shipcast.testbench.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
-    truth (:func:`shipcast.testbench.operability.motion_statistics`).
+    ``result``: the :class:`shipcast.testbench.run.result.Result`; ``motion``: {output: {"rms", "vel_rms"}} of the
+    truth (:func:`shipcast.testbench.campaign.operability.motion_statistics`).
     """
-    s = result.scores
+    s = result.scores.to_dict()
     deck = s.get("deck", {})
     landing = {"landing_accuracy": _f(deck.get("accuracy")), "landing_false_safe": _f(deck.get("false_safe")),
                "landing_called_safe": _f(deck.get("predicted_safe_rate")),

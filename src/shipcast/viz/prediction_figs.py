@@ -1,6 +1,6 @@
 """PNG figures of the report's chapter-5 covariance curves and the pole maps of Tables 4.1, 4.2, 4.4, 4.5.
 
-The numbers come from :mod:`shipcast.estimation.tables` (``chapter5_curves``, ``pole_map_data``);
+The numbers come from :mod:`shipcast.estimation.report.tables` (``chapter5_curves``, ``pole_map_data``);
 this module only draws them. :func:`write_table_plots` is what ``shipcast tables --plots DIR`` calls.
 """
 
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_path, ensure_folder
+from ..fs import atomic_path, ensure_folder
 
 LOG = logging.getLogger(__name__)
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ...measures import chi2_mean_band  # the one definition; re-exported here
+
 __all__ = ["EstimationError", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
            "chi2_mean_band"]
 
@@ -128,15 +130,3 @@ def nees(x_true: np.ndarray, x_hat: np.ndarray, P: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", e, np.linalg.solve(P, e[:, :, None])[:, :, 0])
 
 
-def chi2_mean_band(*, dof: int, n_samples: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Two-sided band for the mean of ``n_samples`` independent χ²(dof) values.
-
-    N·mean ~ χ²(N·dof), so the band is χ²⁻¹((1∓c)/2; N·dof)/N. For correlated samples use
-    the number of independent samples (record length / correlation time) for ``n_samples``.
-    """
-    from scipy.stats import chi2
-    if dof < 1 or n_samples < 1:
-        raise EstimationError(f"dof and n_samples must be >= 1, got dof={dof}, n_samples={n_samples}")
-    a = (1.0 - confidence) / 2.0
-    k = dof * n_samples
-    return float(chi2.ppf(a, k) / n_samples), float(chi2.ppf(1.0 - a, k) / n_samples)

@@ -32,6 +32,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from ...measures import horizon_at  # the one definition (inf beyond the grid); re-exported here
 from ...statespace import StateSpace
 from ..kalman import ContinuousFilter, DiscreteFilter, EstimationError
 from ..kalman.predictor import Predictor, _check_tau, transition_matrices
@@ -46,28 +47,6 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------- curves and horizons
-def horizon_at(tau, ratio, threshold: float = 0.25) -> float:
-    """First horizon (s) where ``ratio`` (RMS error / RMS motion) reaches ``threshold``.
-
-    Linear interpolation between grid points; NaN if the curve stays below the threshold on
-    the grid (the horizon is then longer than ``tau[-1]``). ``tau`` (n_h,), ``ratio`` (n_h,).
-    """
-    tau = np.asarray(tau, dtype=float)
-    ratio = np.asarray(ratio, dtype=float)
-    if not (0.0 < threshold):
-        raise EstimationError(f"threshold must be > 0 (a fraction of the RMS motion), got {threshold!r}")
-    if tau.shape != ratio.shape or tau.ndim != 1:
-        raise EstimationError(f"tau and ratio must be 1-D of equal length, got {tau.shape} and {ratio.shape}")
-    above = np.nonzero(ratio >= threshold)[0]
-    if above.size == 0:
-        return float("nan")
-    i = int(above[0])
-    if i == 0:
-        return float(tau[0])
-    r0, r1 = ratio[i - 1], ratio[i]
-    return float(tau[i - 1] + (threshold - r0) / (r1 - r0) * (tau[i] - tau[i - 1]))
-
-
 @dataclass(frozen=True, eq=False)
 class PredictionCurve:
     """RMS prediction error against horizon.

@@ -23,10 +23,10 @@ they sum to 1, or none has one (then they weigh equally).  The filter's design p
 unless the base scenario sets ``[filter.design]`` itself.
 
 Each case is the base scenario's TOML with the axis values and the overrides written into it (the
-estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.scenario_from_dict`,
+estimator axis sets ``[estimator] kind``), parsed by :func:`shipcast.testbench.scenario.schema.scenario_from_dict`,
 so a case is validated exactly like a scenario file.  Its :func:`case_hash` covers the resolved scenario,
 the vessel's description (with the content hash of the data file it reads), the estimator's identity and
-version (for a plugin, the hash of its source files: :mod:`shipcast.testbench.case_identity`) and
+version (for a plugin, the hash of its source files: :mod:`shipcast.testbench.campaign.case_identity`) and
 shipcast's version: the key by which a sweep resumes.
 
 Before any case is built the size is checked: the product of the axes' lengths (and each range's length)
@@ -55,11 +55,11 @@ from shipcast.conventions import ShipcastError
 
 from shipcast.estimation.registry import BUILTINS
 
+from ..run.setup import resolve_vessel
+from ..scenario.schema import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 from .case_identity import estimator_version, shipcast_version
-from .estimators import resolve_vessel
-from .scenario import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
 
-__all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
+__all__ = ["SweepError", "ScatterSea", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
            "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version", "MAX_CASES", "MAX_SEED"]
 
 #: the axes a sweep may move, in the order cases are enumerated (the last varies fastest)
@@ -86,9 +86,10 @@ class SweepError(ShipcastError):
 
 
 @dataclass(frozen=True)
-class SeaState:
-    """One sea state of the sweep: significant height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s),
-    its probability in the scatter diagram (None = not given) and its position ``index`` in the file."""
+class ScatterSea:
+    """One row of the sweep's scatter diagram: significant height ``hs_m`` (m), modal frequency ``wm_rad_s``
+    (rad/s), its probability (None = not given) and its position ``index`` in the file.  Not a
+    :class:`shipcast.conventions.SeaState`: the heading is an axis of its own, crossed with every row."""
 
     index: int
     hs_m: float
@@ -122,7 +123,7 @@ class Case:
     index: int
     speed_m_s: float
     heading_rad: float
-    sea: SeaState
+    sea: ScatterSea
     seed: int
     estimator: str
     scenario: Scenario
@@ -144,7 +145,7 @@ class Sweep:
     source: str
     base: str
     cases: tuple[Case, ...]
-    seas: tuple[SeaState, ...]
+    seas: tuple[ScatterSea, ...]
     limits: DeckLimits
     overrides: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
@@ -222,7 +223,7 @@ def _seeds(source: str, raw, *, limit: int = MAX_CASES) -> list[int]:
     return list(raw)
 
 
-def _seas(source: str, raw) -> list[SeaState]:
+def _seas(source: str, raw) -> list[ScatterSea]:
     if not isinstance(raw, list):
         raise _err(source, "axes.sea", f"expected a list of tables {{hs, wm}} or {{hs, tp}} (with p for a scatter "
                    f"diagram), got {raw!r}")
@@ -248,7 +249,7 @@ def _seas(source: str, raw) -> list[SeaState]:
         p = t.get("p")
         if p is not None and (isinstance(p, bool) or not isinstance(p, (int, float)) or not 0 <= p <= 1):
             raise _err(source, f"{key}.p", f"a probability must be a number in [0, 1], got {p!r}")
-        out.append(SeaState(index=i, hs_m=hs, wm_rad_s=wm, probability=None if p is None else float(p)))
+        out.append(ScatterSea(index=i, hs_m=hs, wm_rad_s=wm, probability=None if p is None else float(p)))
     given = [s.probability is not None for s in out]
     if any(given) and not all(given):
         raise _err(source, "axes.sea", "a scatter diagram gives p for every sea state (or for none)")
@@ -332,7 +333,7 @@ def _limits(source: str, raw) -> DeckLimits:
 def case_hash(scn: Scenario, *, estimator: str, version: str | None = None, engine: str = "mujoco") -> str:
     """The resume key of a case: SHA-256 (16 hex digits) of the resolved scenario, the vessel's description
     (``Vessel.describe()``: its identity and the SHA-256 of the data file it reads), the estimator's identity
-    and version (``version``, else :func:`~shipcast.testbench.case_identity.estimator_version`: for a plugin
+    and version (``version``, else :func:`~shipcast.testbench.campaign.case_identity.estimator_version`: for a plugin
     the hash of its source files), shipcast's version, and the truth ``engine`` when it is not MuJoCo."""
     doc = {"scenario": scn.to_dict(), "vessel": resolve_vessel(scn).describe(),
            "estimator": {"kind": estimator, "params": dict(scn.estimator.params),
@@ -364,7 +365,7 @@ def _near_duplicates(source: str, key: str, raw, values: list, *, unit: str, per
                        "give each value once")
 
 
-def _check_seas(source: str, seas: list[SeaState]) -> None:
+def _check_seas(source: str, seas: list[ScatterSea]) -> None:
     for a in range(len(seas)):
         for b in range(a + 1, len(seas)):
             if abs(seas[a].hs_m - seas[b].hs_m) <= _SAME and abs(seas[a].wm_rad_s - seas[b].wm_rad_s) <= _SAME:
@@ -427,7 +428,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
     speeds = _values(source, "axes.speed", axes["speed"], "speed", limit=lim) if "speed" in axes else [t.speed_m_s]
     headings = (_values(source, "axes.heading", axes["heading"], "angle", limit=lim) if "heading" in axes
                 else [s.heading_rad])
-    seas = _seas(source, axes["sea"]) if "sea" in axes else [SeaState(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
+    seas = _seas(source, axes["sea"]) if "sea" in axes else [ScatterSea(index=0, hs_m=s.hs_m, wm_rad_s=s.wm_rad_s)]
     seeds = _seeds(source, axes["seed"], limit=lim) if "seed" in axes else [t.seed]
     ests = _estimators(source, axes["estimator"]) if "estimator" in axes else [resolved.estimator.kind]
     shape = {"speed": len(speeds), "heading": len(headings), "sea": len(seas), "seed": len(seeds),

@@ -5,7 +5,7 @@
 round-off whether it is seen whole or in pieces.  :func:`chi2_summary_stream` is the NEES / NIS summary
 with the effective sample count from :func:`autocorr_time_stream`, the integrated autocorrelation time of
 a series read in chunks (scipy's ``fftconvolve`` per chunk).  Tests check each against its whole-series
-counterpart in :mod:`shipcast.testbench.scores`.
+counterpart in :mod:`shipcast.testbench.scoring.metrics`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.stats import chi2
 
-from .scores import chi2_band_of_mean, integrated_autocorr_time
+from ...measures import chi2_mean_band
+from .metrics import integrated_autocorr_time
 
 __all__ = ["Moments", "autocorr_time_stream", "chi2_summary_stream", "MAX_LAG"]
 
@@ -67,7 +68,7 @@ MAX_LAG = 8192
 
 def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float = 5.0,
                          max_lag: int = MAX_LAG) -> float:
-    """:func:`shipcast.testbench.scores.integrated_autocorr_time` of a series read in chunks.
+    """:func:`shipcast.testbench.scoring.metrics.integrated_autocorr_time` of a series read in chunks.
 
     ``chunks()`` gives a fresh iterator over consecutive pieces of the series (NaN left out, as there).
     Two passes: the mean, then the autocovariance at lags 0 … ``max_lag`` summed chunk by chunk with the
@@ -111,7 +112,7 @@ def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float
 
 def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarray]]], *,
                         confidence: float = 0.95) -> dict:
-    """The χ² consistency summary of :func:`shipcast.testbench.scores.nis_score` (mean, mean dof, the band
+    """The χ² consistency summary of :func:`shipcast.testbench.scoring.metrics.nis_score` (mean, mean dof, the band
     of the mean from the effective sample count, the share inside the per-sample band) of a series read in
     chunks: ``chunks()`` gives fresh (values, dof) pieces."""
     a = (1.0 - confidence) / 2.0
@@ -134,7 +135,7 @@ def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarr
     mean, mean_dof = sv / n, sd / n
     tau = autocorr_time_stream(lambda: (v for v, _ in kept()))
     n_eff = n / tau
-    lo, hi = chi2_band_of_mean(dof=mean_dof, n_eff=n_eff, confidence=confidence)
+    lo, hi = chi2_mean_band(dof=mean_dof, n_samples=n_eff, confidence=confidence)
     return {"mean": mean, "dof": mean_dof, "band": [lo, hi], "in_band": bool(lo <= mean <= hi),
             "n_samples": int(n), "autocorr_time_samples": tau, "n_eff": n_eff,
             "fraction_in_sample_band": inside / n}

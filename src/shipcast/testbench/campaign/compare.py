@@ -1,9 +1,9 @@
 """``shipcast compare``: several estimators on the same truth, with paired sampling errors.
 
-Each scenario's truth is simulated once (:func:`shipcast.testbench.runner.simulate_truth`) and every
+Each scenario's truth is simulated once (:func:`shipcast.testbench.run.runner.simulate_truth`) and every
 estimator sees the same measurements (``run_scenario(..., truth=...)``), so the differences are paired:
 their common noise — the same sea, the same sensor noise — cancels, and what is left is measured by
-the autocovariance of the paired error series (:func:`shipcast.testbench.statistics.paired_difference`),
+the autocovariance of the paired error series (:func:`shipcast.testbench.scoring.statistics.paired_difference`),
 which holds for any estimator.  ``diff`` is A's normalised error minus B's; "A beats B" is diff < −2 se.
 
 The comparison is scored over the samples every estimator scores (t ≥ the latest of the scenario's skip
@@ -19,12 +19,13 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from . import scores as sc
-from .result import Result, horizon_label
-from .series import CURVE_TAU
-from .runner import run_scenario, simulate_truth
-from .scenario import Scenario
-from .statistics import paired_difference
+from ...conventions import horizon_label
+from ...measures import horizon_at
+from ..run.result import Result
+from ..run.series import CURVE_TAU
+from ..run.runner import run_scenario, simulate_truth
+from ..scenario.schema import Scenario
+from ..scoring.statistics import paired_difference
 
 __all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict"]
 
@@ -86,7 +87,7 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
     for name in estimators:
         p = params.get(name, dict(scn.estimator.params) if name == scn.estimator.kind else {})
         results[name] = run_scenario(scn, engine=engine, truth=td, estimator=kinds.get(name, name), estimator_params=p)
-    start = max(r.scores["scoring_window"]["skip_s"] for r in results.values())
+    start = max(r.scores.scoring_window["skip_s"] for r in results.values())
     any_r = next(iter(results.values()))
     t = any_r.t
     valid = t >= start - 1e-9
@@ -106,15 +107,14 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                 e = _target_errors(r, d, h, start)
                 pred[float(h)][d] = (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d]
                                      if np.isfinite(e).any() else math.nan)
-        hz = {d: (sc.horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
+        hz = {d: (horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
                   if r.series("curve_empirical", d) is not None else math.nan) for d in dofs}
-        nees = r.scores.get("consistency", {}).get("nees")
+        nees = r.scores.nees
         rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
-                                  nees=None if nees is None else {"mean": nees["mean"], "dof": nees["dof"],
-                                                                  "band": list(nees["band"]),
-                                                                  "in_band": nees["in_band"]},
-                                  cost_us_per_sample=float(r.scores["estimator"]["cost_us_per_sample"]),
-                                  knows=tuple(r.scores["estimator"]["knows"]))
+                                  nees=None if nees is None else {"mean": nees.mean, "dof": nees.dof,
+                                                                  "band": list(nees.band), "in_band": nees.in_band},
+                                  cost_us_per_sample=float(r.scores.estimator["cost_us_per_sample"]),
+                                  knows=tuple(r.scores.estimator["knows"]))
     paired: dict[str, dict[str, dict]] = {}
     names = list(results)
     for A in names:

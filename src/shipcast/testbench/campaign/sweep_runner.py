@@ -1,6 +1,6 @@
 """Run the cases of a sweep: in this process, on a local process pool, or on a Ray cluster.
 
-Each case is :func:`shipcast.testbench.runner.run_scenario` of its resolved scenario; its random
+Each case is :func:`shipcast.testbench.run.runner.run_scenario` of its resolved scenario; its random
 numbers come only from its own seed (``truth.seed``), so a case gives the same bits whichever worker
 runs it and in whatever order: the results table is identical for 1 or N workers, pool or Ray.  The
 BLAS is kept to one thread per worker (the matrices are at most ~16×16; extra threads only compete
@@ -15,7 +15,7 @@ Workers: ``workers = 1`` runs in this process (a case of a plugin estimator in o
 plugin calling ``os._exit`` or crashing cannot end the sweep); more use ``concurrent.futures.ProcessPoolExecutor`` with
 a ``forkserver`` context (``spawn`` where forkserver does not exist): a fresh interpreter per worker,
 no inherited MuJoCo or BLAS state.  The pool's processes never outlive the sweep
-(:mod:`shipcast.testbench.lifeline`): workers ignore Ctrl-C (this process stops them), and they and
+(:mod:`shipcast.testbench.campaign.lifeline`): workers ignore Ctrl-C (this process stops them), and they and
 the fork server die with this process even when it is killed.  A Ctrl-C cancels the queued cases and
 ends the running ones (their files are written atomically, so none is left half written) within a few
 seconds.  A worker that dies (a plugin calling ``os._exit``, a crash) fails only the case it ran: the cases
@@ -40,9 +40,9 @@ from shipcast.conventions import ShipcastError
 from shipcast.estimation.plugin_guard import TIMEOUT_ENV, printable
 
 from . import lifeline
-from .runner import Interrupted, run_scenario
+from ..run.runner import Interrupted, run_scenario
 from .sweep import Case
-from .truth_batch import batch_key, batch_truth, batchable
+from ..run.truth_batch import batch_key, batch_truth, batchable
 
 LOG = logging.getLogger(__name__)
 
@@ -107,7 +107,7 @@ def run_one(case: Case, sink: Sink, engine: str = "mujoco") -> CaseOutcome:
 
 
 def run_batch(cases: Sequence[Case], sink: Sink, engine: str = "mujoco") -> list[CaseOutcome]:
-    """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.truth_batch`),
+    """Run ``cases`` with their truths as hulls of one MuJoCo model (:mod:`shipcast.testbench.run.truth_batch`),
     then score each (``run_scenario(scn, truth=...)``) and hand it to ``sink``.  If the batched truth fails,
     every case runs alone, so each failure is recorded with its own error.  With ``engine`` other than MuJoCo
 every case runs alone."""

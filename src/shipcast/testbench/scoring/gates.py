@@ -45,9 +45,8 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from ..conventions import ShipcastError
-from ..units import UnitError, parse_duration
-from .score_types import horizon_key as horizon_label  # the scores' "2s" keys
+from ...conventions import ShipcastError, horizon_label
+from ...units import UnitError, number_problem, parse_duration
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
@@ -163,10 +162,9 @@ def _err(source: str, where: str, problem: str) -> GateError:
 
 
 def _number(source, where, key, value, *, positive=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _err(source, where, f"{key}: expected a finite number, got {value!r}")
-    if positive and value < 0:
-        raise _err(source, where, f"{key}: must be >= 0, got {value!r}")
+    problem = number_problem(value, lo=0.0 if positive else None)
+    if problem:
+        raise _err(source, where, f"{key}: {problem}")
     return float(value)
 
 
@@ -241,7 +239,7 @@ def _horizon_label(source, where, key) -> str:
         raise _err(source, where, f"{key!r}: not a horizon ({exc})") from None
     if h <= 0:
         raise _err(source, where, f"{key!r}: a prediction horizon must be > 0 s")
-    return f"{h:g}s"  # the runner's horizon_label
+    return horizon_label(h)
 
 
 def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSpec:
@@ -438,7 +436,7 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
       was not) from ``result.score_series``, where the run has a deck point.
     """
     t = np.asarray(result.t, float)
-    skip = float(result.scores["scoring_window"]["skip_s"])
+    skip = float(_scores_of(result)["scoring_window"]["skip_s"])
     valid = t >= skip
     out: dict[str, np.ndarray] = {}
     for key in result.keys("est"):
@@ -472,11 +470,18 @@ def series_from_result(result: Any) -> dict[str, np.ndarray]:
 def gate_result(spec: GateSpec, result: Any, *, suite: str | None = None) -> GateReport:
     """:func:`evaluate_gates` on a run's ``Result``: its scores, and its series for "auto" tolerances
     (:func:`series_from_result`).  ``suite`` defaults to the scenario's name and the estimator's."""
+    scores = _scores_of(result)
     if suite is None:
-        est = result.scores.get("estimator", {}).get("name", "") if isinstance(result.scores, Mapping) else ""
+        est = scores.get("estimator", {}).get("name", "")
         scn = getattr(getattr(result, "scenario", None), "name", None) or result.meta.get("scenario", "run")
         suite = f"{scn}/{est}" if est else str(scn)
-    return evaluate_gates(spec, result.scores, series=series_from_result(result), suite=suite)
+    return evaluate_gates(spec, scores, series=series_from_result(result), suite=suite)
+
+
+def _scores_of(result: Any) -> Mapping[str, Any]:
+    """A run's scores in their dict form: a Result's typed scores' ``to_dict()``, or a mapping as given."""
+    s = result.scores
+    return s.to_dict() if hasattr(s, "to_dict") else (s if isinstance(s, Mapping) else {})
 
 
 def _nees(g: Gate, scores: Mapping) -> GateResult:

@@ -1,5 +1,5 @@
 """The fields of a scenario file: typed, unit-checked readers that name the file, the table and the key in
-every error (``bench/x.toml: [truth.sea] hs: out of range: …``).  Used by :mod:`shipcast.testbench.scenario`.
+every error (``bench/x.toml: [truth.sea] hs: out of range: …``).  Used by :mod:`shipcast.testbench.scenario.schema`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 from shipcast import units
 
-LOG = logging.getLogger("shipcast.testbench.scenario")  # the warnings read as the scenario loader's
+LOG = logging.getLogger("shipcast.testbench.scenario.schema")  # the warnings read as the scenario loader's
 
 _LINEAR_DOFS = ("heave", "sway", "surge")
 
@@ -69,11 +69,9 @@ def _qty(ctx: _Ctx, table, key, kind, default=None, *, lo=None, hi=None, lo_open
 
 
 def _range(ctx, key, value, lo, hi, lo_open, raw):
-    if lo is not None and (value < lo or (lo_open and value <= lo)):
-        rel = ">" if lo_open else "≥"
-        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be {rel} {lo:g}")
-    if hi is not None and value > hi:
-        raise ctx.error(key, f"out of range: {raw!r} (= {value:.6g} SI) must be ≤ {hi:g}")
+    problem = units.number_problem(raw, value=value, lo=lo, hi=hi, lo_open=lo_open)
+    if problem:
+        raise ctx.error(key, problem)
 
 
 def _choice(ctx, table, key, choices, default=None, *, required=False):
@@ -91,11 +89,9 @@ def _number(ctx, table, key, default=None, *, lo=None, hi=None, lo_open=False, i
     if key not in table:
         return default
     raw = table[key]
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or (integer and not isinstance(raw, int)):
-        raise ctx.error(key, f"expected {'an integer' if integer else 'a number'}, got {raw!r}")
-    if not math.isfinite(raw):
-        raise ctx.error(key, f"not finite: {raw!r}")
-    _range(ctx, key, float(raw), lo, hi, lo_open, raw)
+    problem = units.number_problem(raw, lo=lo, hi=hi, lo_open=lo_open, integer=integer)
+    if problem:
+        raise ctx.error(key, problem)
     return int(raw) if integer else float(raw)
 
 

@@ -3,7 +3,7 @@ horizon and the estimation error, and the operability against deck limits weight
 
 Definitions (per case = one speed, heading, sea state and seed; statistics over the scoring window)
 
-* **within limits**: every applied deck limit (:class:`shipcast.testbench.sweep.DeckLimits`) holds for the
+* **within limits**: every applied deck limit (:class:`shipcast.testbench.campaign.sweep.DeckLimits`) holds for the
   case's true motion: RMS roll ≤ limit, RMS pitch ≤ limit, RMS heave velocity ≤ limit.  The heave velocity
   is the deck point's vertical velocity when the scenario has one (the landing spot is where a helicopter
   meets the deck), else the origin's heave velocity.
@@ -64,7 +64,7 @@ def motion_statistics(result) -> dict[str, dict[str, float]]:
             vel["deck.vertical"] = vel["heave"] - dp.x_m * vel["pitch"] + (dp.y_m * vel["roll"] if dp.y_m else 0.0)
         if {"sway", "roll", "yaw"} <= set(vel):
             vel["deck.lateral"] = vel["sway"] - dp.z_m * vel["roll"] + dp.x_m * vel["yaw"]
-    for name in result.scores.get("estimation", {}):
+    for name in result.scores.estimation:
         arr = result.series("truth", name)
         rms = float(np.std(arr[valid])) if arr is not None else math.nan
         v = vel.get(name)
@@ -176,7 +176,7 @@ def _index(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def operability(columns: Mapping[str, Sequence], *, limits: DeckLimits, seas: Sequence | None = None) -> Operability:
     """Aggregate a sweep's results table (``columns``: name → sequence, every row) into :class:`Operability`.
 
-    ``seas``: the sweep's :class:`~shipcast.testbench.sweep.SeaState` list (for the probabilities and the sea
+    ``seas``: the sweep's :class:`~shipcast.testbench.campaign.sweep.ScatterSea` list (for the probabilities and the sea
     states that have no completed case); default: those found in the table.  Failed cases are left out; a
     cell none of whose seeds completed is NaN.
     """

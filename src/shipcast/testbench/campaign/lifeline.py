@@ -4,7 +4,7 @@ Two mechanisms, each enough on its own where it applies:
 
 * :func:`die_with_parent`: on Linux, ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` asks the kernel to kill this
   process when its parent ends.  The ``forkserver`` of a pool (a child of the sweep's process) gets it by
-  importing :mod:`shipcast.testbench.lifeline_preload`, which the pool names as the fork server's preload;
+  importing :mod:`shipcast.testbench.campaign.lifeline_preload`, which the pool names as the fork server's preload;
   its workers are children of the fork server and call it in their initializer.
 * :func:`watch`: a daemon thread that checks every :data:`POLL_S` seconds whether the sweep's process
   (by pid) still runs, and ends this one (``os._exit``) when it does not: for a worker whose parent is not

@@ -230,8 +230,9 @@ def test_ar_errors_are_named():
     with pytest.raises(EstimatorError, match=r"measurement at t = 0 s has shape \(3,\), expected \(2,\)"):
         ar.update(0.0, np.zeros(3))
     ar.update(0.0, np.zeros(2))
-    with pytest.raises(EstimatorError, match="sample at t = 0.5 s comes 0.5 s after the previous one"):
-        ar.update(0.5, np.zeros(2))
+    with pytest.raises(EstimatorError, match="sample at t = 0.04 s comes 0.04 s after the previous one, less than "
+                                             "half the sample period dt_s = 0.1 s"):
+        ar.update(0.04, np.zeros(2))
     with pytest.raises(EstimatorError, match="horizons must be a 1-D array of finite times >= 0 s"):
         ar.predict(np.array([-1.0]))
 

@@ -11,8 +11,8 @@ and its error Σ_{j<m} ψ_j e_{t+m−j} has variance σ² Σ_{j<m} ψ_j², with 
 of the MA(∞) form, ψ_0 = 1).  :func:`forecast_rows` returns the rows r_m for the asked steps once per
 fit, so a forecast at every horizon is one small (H, p) · (p,) product.
 
-Fitting is statsmodels' ``AutoReg`` (conditional least squares, ``trend="c"`` or ``"n"``).  The order is chosen as
-``statsmodels.tsa.ar_model.ar_select_order`` chooses it (same common sample, hold-back = max_order,
+Fitting is conditional least squares as statsmodels' ``AutoReg`` (``trend="c"`` or ``"n"``), by QR.  The
+order is chosen as ``statsmodels.tsa.ar_model.ar_select_order`` chooses it (same common sample, hold-back = max_order,
 same AIC/BIC definitions, ties to the lower order), but from one QR factorisation of the largest lag
 matrix instead of max_order + 1 separate OLS fits: the residual sum of squares of the nested fit with
 the first j columns is Σ_{i≥j} (Qᵀy)_i², read off the R factor of [X y].  On a 6000-sample window with
@@ -29,13 +29,14 @@ from typing import Literal
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from statsmodels.tsa.ar_model import AutoReg
+import scipy.linalg as sla
 
 from ..conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "forecast_rows", "CRITERIA", "TRENDS"]
+__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "fit_ar_order", "forecast_rows", "CRITERIA",
+           "TRENDS"]
 
 CRITERIA = ("aic", "bic")
 TRENDS = ("c", "n")
@@ -114,7 +115,7 @@ def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["a
 
 def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic",
            trend: Literal["c", "n"] = "c") -> ARFit:
-    """Select the order (:func:`select_order`) and fit AR(p) by statsmodels ``AutoReg``, with a constant
+    """Select the order (:func:`select_order`) and fit AR(p) (:func:`fit_ar_order`), with a constant
     (``trend="c"``: the mean is fitted, e.g. a static heel or a sensor offset) or about zero (``"n"``).
 
     ``x`` (n,) must be finite (the caller fills dropouts).  Raises :class:`ShipcastError` for a
@@ -123,9 +124,24 @@ def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = 
     x = np.asarray(x, float)
     if not np.all(np.isfinite(x)):
         raise ShipcastError(f"fit_ar: the series holds {int((~np.isfinite(x)).sum())} non-finite samples")
-    p = select_order(x, max_order=max_order, criterion=criterion, trend=trend)
-    res = AutoReg(x, lags=p, trend=trend).fit()
-    params = np.asarray(res.params, float)
+    return fit_ar_order(x, select_order(x, max_order=max_order, criterion=criterion, trend=trend), trend=trend)
+
+
+def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> ARFit:
+    """AR(``p``) of ``x`` (n,) finite by conditional least squares on t ≥ p, with a constant
+    (``trend="c"``) or about zero (``"n"``): statsmodels ``AutoReg(x, lags=p, trend=trend).fit()``'s
+    parameters and σ² = SSR/nobs, solved by one QR of the lag matrix (AutoReg's pseudo-inverse is an SVD,
+    ~30 ms at p = 80; tests/test_estimation_baselines.py checks the two agree)."""
+    x = np.asarray(x, float)
+    y, X = _lag_matrix(x, p, trend == "c")
+    if X.shape[1]:
+        q, r = np.linalg.qr(X)
+        params = sla.solve_triangular(r, q.T @ y)
+        resid = y - X @ params
+    else:
+        params, resid = np.zeros(0), y
+    nobs = y.size
+    sigma2 = float(resid @ resid) / nobs
     if trend == "c":
         const, phi = float(params[0]), params[1:].copy()
         s = 1.0 - float(phi.sum())
@@ -142,8 +158,7 @@ def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = 
             LOG.warning("AR(%d) fit is not stationary (a companion root on or outside the unit circle): "
                         "its long-horizon forecasts grow", p)
     phi.setflags(write=False)
-    return ARFit(order=p, const=const, phi=phi, mean=mean, sigma2=float(res.sigma2), nobs=int(res.nobs),
-                 stationary=stationary)
+    return ARFit(order=p, const=const, phi=phi, mean=mean, sigma2=sigma2, nobs=int(nobs), stationary=stationary)
 
 
 def forecast_rows(fit: ARFit, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,8 +18,10 @@ equal to its per-sample path (tests/test_estimation_baselines.py).
     Outputs that are not measured channels (sway when only roll is measured, deck points) are NaN and
     not in ``EstimatorInfo.estimates`` (the testbench derives deck motion from the rigid-body ones).
     Dropouts (NaN in z): the estimate is the one-step forecast ẑ_{t|t−1}; the regressors and the fit
-    window **hold the last value** (0 before the first one).  Samples must come every ``dt_s`` (a gap
-    of more than half a period either way is an error): the AR is a model in samples.
+    window **hold the last value** (0 before the first one).  The AR is a model in samples of ``dt_s``:
+    a sample that comes Δ after the previous one is round(Δ/dt_s) samples later, and the samples in
+    between are dropouts (a real log's gaps, e.g. a buoy's file joins); a sample sooner than half a
+    period after the previous one is an error.
 
 ``persistence`` — :class:`PersistenceEstimator`
     Last measurement held: the estimate of a measured output is its latest finite measurement (0, the
@@ -162,7 +164,10 @@ class ARPredictor:
         """Take one measurement vector (p,), NaN for a dropout; return the estimate (k,) and its σ."""
         self._require_started()
         z = _check_z(self.name, z, self._p, t_s)
-        self._check_time(float(t_s))
+        missing = self._missing_before(float(t_s))
+        if missing:
+            self._fill_gap(missing)
+        self._t_last = float(t_s)
         zc = z[self._ch_idx]
         fin = np.isfinite(zc)
         val = np.where(fin, zc, self._last)
@@ -208,7 +213,8 @@ class ARPredictor:
         return Forecast(mean=mean, sigma=sigma)
 
     def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
-        """``len(t_s)`` updates each followed by ``predict(horizons_s)``, vectorised between refits."""
+        """``len(t_s)`` updates each followed by ``predict(horizons_s)``, vectorised between refits; the
+        samples of a gap are dropouts, as in :meth:`update`."""
         self._require_started()
         t = np.asarray(t_s, dtype=float).reshape(-1)
         Z = np.asarray(Z, dtype=float)
@@ -216,6 +222,25 @@ class ARPredictor:
         if Z.shape != (N, self._p):
             raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
                                  f"got {Z.shape}")
+        if N == 0:
+            return self._update_regular(t, Z, horizons_s)
+        gaps = self._steps_between(t)  # (N,) samples since the previous one, 1 on a regular record
+        if np.all(gaps == 1):
+            return self._update_regular(t, Z, horizons_s)
+        pos = np.cumsum(gaps) - 1  # each real sample's place on the regular grid
+        t0 = t[0] - (gaps[0] - 1) * self._dt
+        tf = t0 + self._dt * np.arange(pos[-1] + 1)
+        tf[pos] = t
+        Zf = np.full((tf.size, self._p), np.nan)
+        Zf[pos] = Z
+        out = self._update_regular(tf, Zf, horizons_s)
+        self._t_last = float(t[-1])
+        return BatchOutput(mean=out.mean[pos], sigma=out.sigma[pos], pred_mean=out.pred_mean[pos],
+                           pred_sigma=out.pred_sigma[pos])
+
+    def _update_regular(self, t: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """The batch path on samples every ``dt_s`` (the gaps already filled with dropouts)."""
+        N = t.size
         h, steps = _horizon_steps(self.name, horizons_s, self._dt)
         H, k, L = h.size, self._k, self._L
         out_mean = np.full((N, k), np.nan)
@@ -224,7 +249,6 @@ class ARPredictor:
         pred_sigma = np.full((N, H, k), np.nan)
         if N == 0:
             return BatchOutput(mean=out_mean, sigma=out_sigma, pred_mean=pred_mean, pred_sigma=pred_sigma)
-        self._check_times(t)
         zc = Z[:, self._ch_idx].T  # (m, N)
         fin = np.isfinite(zc)
         # hold the last value through dropouts: forward fill from the carried value
@@ -284,22 +308,31 @@ class ARPredictor:
         if self._ctx is None:
             raise EstimatorError(f"estimator {self.name!r}: start(ctx, rng=...) must be called before update/predict")
 
-    def _check_time(self, t_s: float) -> None:
-        if self._t_last is not None:
-            d = t_s - self._t_last
-            if not abs(d - self._dt) <= 0.5 * self._dt:
-                raise EstimatorError(f"estimator {self.name!r}: sample at t = {t_s:.6g} s comes {d:.6g} s after the "
-                                     f"previous one; the AR needs samples every dt_s = {self._dt:g} s")
-        self._t_last = t_s
+    def _missing_before(self, t_s: float) -> int:
+        """The dropouts between the previous sample and one at ``t_s`` s (round(Δ/dt) − 1), or an error for a
+        sample sooner than half a period after the previous one."""
+        if self._t_last is None:
+            return 0
+        return int(self._steps_between(np.array([t_s]))[0]) - 1
 
-    def _check_times(self, t: np.ndarray) -> None:
+    def _steps_between(self, t: np.ndarray) -> np.ndarray:
+        """(N,) whole samples of ``dt_s`` from each time stamp's predecessor (the first's is the last one
+        seen; 1 when there is none); raises for a step below half a period."""
         full = t if self._t_last is None else np.concatenate([[self._t_last], t])
         d = np.diff(full)
-        bad = np.flatnonzero(~(np.abs(d - self._dt) <= 0.5 * self._dt))
+        bad = np.flatnonzero(~(d >= 0.5 * self._dt))
         if bad.size:
             j = int(bad[0])
             raise EstimatorError(f"estimator {self.name!r}: sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s "
-                                 f"after the previous one; the AR needs samples every dt_s = {self._dt:g} s")
+                                 f"after the previous one, less than half the sample period dt_s = {self._dt:g} s")
+        steps = np.rint(d / self._dt).astype(np.int64)
+        return steps if self._t_last is not None else np.concatenate([[1], steps])
+
+    def _fill_gap(self, missing: int) -> None:
+        """Advance through ``missing`` dropouts (the samples of a gap), as ``missing`` updates with NaN."""
+        t = self._t_last + self._dt * np.arange(1, missing + 1)
+        self._update_regular(t, np.full((missing, self._p), np.nan), np.zeros(1))
+        self._t_last = float(t[-1])
 
     def _refit_due(self, n: int) -> bool:
         return n >= self._L and (n - self._L) % self._n_refit == 0
@@ -309,8 +342,7 @@ class ARPredictor:
 
     def _refit(self, window: np.ndarray) -> None:
         """Fit every channel on ``window`` (m, L) and precompute the estimate's gain and σ."""
-        fits = tuple(fit_ar(window[c], max_order=self.max_order, criterion=self.criterion, trend=self.trend)
-                     for c in range(window.shape[0]))
+        fits = tuple(self._fit_channel(window[c]) for c in range(window.shape[0]))
         s2 = np.array([f.sigma2 for f in fits])
         R = self._R
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -329,6 +361,10 @@ class ARPredictor:
         self._fits = fits
         self._rows_cache = {}
         LOG.debug("estimator 'ar': refit at sample %d: orders %s", self._n, [f.order for f in fits])
+
+    def _fit_channel(self, x: np.ndarray) -> ARFit:
+        """The AR of one channel's window ``x`` (L,): order by the information criterion."""
+        return fit_ar(x, max_order=self.max_order, criterion=self.criterion, trend=self.trend)
 
     def _rows_for(self, steps: np.ndarray) -> _Rows:
         key = steps.tobytes()

@@ -59,6 +59,8 @@ BUILTINS: dict[str, Callable[..., Any]] = {
     "persistence": _Deferred("shipcast.estimation.baselines:PersistenceEstimator"),
     "zero": _Deferred("shipcast.estimation.baselines:ZeroEstimator"),
     "identified": _Deferred("shipcast.estimation.identified:IdentifiedEstimator"),
+    "long-ar": _Deferred("shipcast.estimation.long_ar:LongARPredictor"),
+    "default": _Deferred("shipcast.estimation.forecast_default:DefaultForecaster"),
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")

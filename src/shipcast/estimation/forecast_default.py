@@ -1,0 +1,454 @@
+"""``default``: an online combination of forecasts that does not lose to the trivial baselines.
+
+Components (``components``): the vessel's own Kalman predictor where the run has a vessel and a design
+point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.design``), the long-memory AR
+(``"long-ar"``, :mod:`.long_ar`) and last-value persistence (``"persistence"``); any registered name may be
+added.  The running mean μ of each channel is the implicit last component: the combination is
+
+    ŷ_{t+h|t} = μ_t + Σ_c a_c(h, t) (f_c(t+h|t) − μ_t)                                          (1)
+
+per modelled channel, with weights a(h, t) (C,) on a grid of horizons h_g (``grid_s``, whole samples).
+Weights with Σa < 1 shrink toward the mean; a = 0 *is* the mean, whose normalised error is 1.
+
+**Causal weights.**  A forecast issued at sample n for h_g is scored at sample n + h_g (no look-ahead): the
+pair (d = f − μ_n, y = z_{n+h_g} − μ_n) enters exponentially weighted moments, forgetting factor
+λ = exp(−Δt/``memory_s``),
+
+    G ← λG + d dᵀ,   b ← λb + d y,   a = (G + κ I)⁻¹ (b + κ a₀),   κ = n₀ v,                     (2)
+
+the weighted least-squares combination with a ridge of n₀ = ``prior_s``/Δt pseudo-samples toward the prior
+a₀ (1 on the first component, the model or the AR) scaled by the channel's variance v.  In-sample (2)
+beats every component, and the mean, in weighted MSE; out of sample it loses at most the estimation error
+of C weights from ~``memory_s``/Δt correlated pairs.  The weights are re-solved every ``weights_every_s``.
+A component's NaN forecast (before it is ready) counts as the mean (d = 0).
+
+**σ from its own residuals.**  The combination's matured errors e = y − ŷ give, per channel and grid
+horizon, an EW mean square (memory ``sigma_memory_s``, the same n₀ pseudo-samples of v: the mean's error
+before any pair matures) minus the sensor noise R (the target is a noisy measurement; σ is of the motion),
+floored at 5 % of the mean square.  Other horizons interpolate the weights and σ² linearly in h between
+grid points (flat beyond), and a horizon off the sample grid interpolates the components' forecasts at the
+two samples around it.  Horizon 0 is the estimate: the first component's (its σ), else the measurement.
+
+Gaps: a sample Δ after the previous one is round(Δ/Δt) samples later; the samples between are missing (no
+target, no forecast issued), as the AR takes them.  ``update_many`` is the per-sample recursion run on
+arrays (equal to it to round-off; tests/test_estimation_default.py).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.signal as ss
+
+from .baselines import PersistenceEstimator
+from .long_ar import LongARPredictor
+from .protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
+                       positive_param)
+from .report_kf import ReportKF
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter"]
+
+VERSION = "1"
+#: the horizons (s) the weights and σ are kept at (besides one sample)
+DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
+SIGMA_FLOOR = 0.05
+
+
+def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
+    """x_i = λ x_{i−1} + u_i along axis 0 from x_{−1} = ``x0``: (N, …) → (N, …)."""
+    if u.shape[0] == 1:
+        return (lam * x0 + u[0])[None]
+    return ss.lfilter([1.0], [1.0, -lam], u, axis=0, zi=(lam * x0)[None])[0]
+
+
+class DefaultForecaster:
+    """The combination of the module docstring.
+
+    Parameters
+    ----------
+    components : sequence of str (default ("model", "long-ar", "persistence"))
+        "model" (the report filter at the run's design point; left out where the run has no vessel),
+        "long-ar", "persistence", or any registered estimator name.
+    grid_s : sequence of float, s (default :data:`DEFAULT_GRID_S`)
+    memory_s : float, s (default 1800)  — the weights' forgetting time.
+    sigma_memory_s : float, s (default 900) — σ's forgetting time.
+    mean_memory_s : float, s (default 1800) — the running mean's.
+    prior_s : float, s (default 60) — n₀ Δt, the prior's weight in samples of time.
+    weights_every_s : float, s (default 1) — how often the weights are re-solved.
+    """
+
+    name = "default"
+
+    def __init__(self, *, components: Sequence[str] = ("model", "long-ar", "persistence"),
+                 grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
+                 mean_memory_s: float = 1800.0, prior_s: float = 60.0, weights_every_s: float = 1.0,
+                 component_params: dict[str, dict[str, Any]] | None = None):
+        if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
+            raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "
+                                 f"got {components!r}")
+        self.components = tuple(components)
+        g = np.atleast_1d(np.asarray(grid_s, dtype=float))
+        if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
+            raise EstimatorError(f"estimator 'default': params.grid_s must be positive horizons in s, got {grid_s!r}")
+        self.grid_s = g
+        self.memory_s = positive_param(self.name, "memory_s", memory_s, "s")
+        self.sigma_memory_s = positive_param(self.name, "sigma_memory_s", sigma_memory_s, "s")
+        self.mean_memory_s = positive_param(self.name, "mean_memory_s", mean_memory_s, "s")
+        self.prior_s = positive_param(self.name, "prior_s", prior_s, "s")
+        self.weights_every_s = positive_param(self.name, "weights_every_s", weights_every_s, "s")
+        self.component_params = dict(component_params or {})
+        self._ctx: EstimatorContext | None = None
+
+    # ------------------------------------------------------------------------------------------ start
+    def _make(self, name: str):
+        params = dict(self.component_params.get(name, {}))
+        if name == "model":
+            return ReportKF(name="default.model", **params)
+        if name == "long-ar":
+            return LongARPredictor(**params)
+        if name == "persistence":
+            return PersistenceEstimator()
+        from .registry import load  # the registry names this module: import it when a user names another
+        return load(name, params)
+
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        """Start the components (the model only where ``ctx`` has a vessel and a design point)."""
+        dt = float(ctx.dt_s)
+        self._dt = dt
+        self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
+        modelled = tuple(ctx.outputs[j] for j in self._out_idx)
+        self._ch_idx = np.array([ctx.channels.index(o) for o in modelled], dtype=np.int64)
+        self._k, self._p, m = len(ctx.outputs), len(ctx.channels), len(modelled)
+        self._comps, self._comp_names, self._comp_cols = [], [], []
+        rngs = rng.spawn(len(self.components))
+        for name, r in zip(self.components, rngs):
+            if name == "model" and (ctx.vessel_object is None or ctx.design is None):
+                LOG.info("estimator 'default': no vessel model in this run: combining %s",
+                         [c for c in self.components if c != "model"])
+                continue
+            est = self._make(name)
+            try:
+                info = est.start(ctx, rng=r)
+            except EstimatorError as exc:
+                if name == "model":
+                    LOG.warning("estimator 'default': the model component cannot start (%s): left out", exc)
+                    continue
+                raise
+            self._comps.append(est)
+            self._comp_names.append(name)
+            # which of ctx.outputs this component gives for each modelled channel
+            self._comp_cols.append(np.array([o in info.estimates for o in modelled]))
+        C = len(self._comps)
+        if C == 0:
+            raise EstimatorError("estimator 'default': no component could start")
+        steps = np.unique(np.concatenate([[1], np.maximum(1, np.rint(self.grid_s / dt))]).astype(np.int64))
+        self._gsteps = steps
+        Gn, M = steps.size, int(steps.max())
+        self._M = M
+        self._lam = math.exp(-dt / self.memory_s)
+        self._lam_s = math.exp(-dt / self.sigma_memory_s)
+        self._lam_mu = math.exp(-dt / self.mean_memory_s)
+        self._n0 = self.prior_s / dt
+        self._K = max(1, int(round(self.weights_every_s / dt)))
+        self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
+        self._a0 = np.zeros(C)
+        self._a0[0] = 1.0
+        # state: ring of what was issued (index = step mod M), moments, mean sums, the step counter
+        self._ring_d = np.zeros((M, Gn, m, C))
+        self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
+        self._ring_mu = np.zeros((M, m))
+        self._ring_ok = np.zeros(M, bool)
+        self._G = np.zeros((Gn, m, C, C))
+        self._b = np.zeros((Gn, m, C))
+        self._S2 = np.zeros((Gn, m))
+        self._cnt = np.zeros((Gn, m))
+        self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
+        self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
+        self._step = -1
+        self._t_last: float | None = None
+        self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
+        self._cache: dict[bytes, tuple] = {}
+        self._ctx = ctx
+        self._modelled = modelled
+        return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
+                             notes={"components": list(self._comp_names) + ["mean"],
+                                    "grid_steps": steps.tolist(), "memory_s": self.memory_s,
+                                    "sigma_memory_s": self.sigma_memory_s, "prior_s": self.prior_s,
+                                    "sigma": "the combination's own causal residuals per channel and horizon"})
+
+    # ------------------------------------------------------------------------------------------ horizons
+    def _plan(self, horizons_s) -> tuple:
+        """For asked horizons (H,): the component query times (Q,) s, and per horizon the two query columns,
+        the interpolation weight between them, the grid interpolation matrix (H, Gn) and the step-0 mask."""
+        h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
+        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
+            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
+        key = h.tobytes()
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        x = h / self._dt
+        near = np.rint(x)
+        exact = np.abs(x - near) < 1e-6
+        lo = np.where(exact, near, np.floor(x)).astype(np.int64)
+        hi = np.where(exact, near, np.floor(x) + 1).astype(np.int64)
+        w = np.where(exact, 0.0, x - np.floor(x))
+        q_steps, inv = np.unique(np.concatenate([lo, hi]), return_inverse=True)
+        col_lo, col_hi = inv[:h.size], inv[h.size:]
+        gh = self._gsteps * self._dt
+        eye = np.eye(gh.size)
+        interp = np.column_stack([np.interp(h, gh, eye[g]) for g in range(gh.size)])  # (H, Gn)
+        zero = (lo == 0) & (w == 0.0)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, interp, zero)
+        if len(self._cache) > 16:
+            self._cache.clear()
+        self._cache[key] = hit
+        return hit
+
+    # ------------------------------------------------------------------------------------------ the core
+    def _core(self, Z: np.ndarray, Fg: np.ndarray) -> tuple:
+        """Advance over N regular samples.  ``Z`` (N, m) measured (NaN missing); ``Fg`` (N, Gn, m, C) the
+        components' forecasts at the grid (NaN = none).  Returns (μ (N, m), v (N, m), a (N, Gn, m, C), σ² (N, Gn, m))."""
+        N, m = Z.shape
+        Gn, C, M = self._gsteps.size, len(self._comps), self._M
+        fin = np.isfinite(Z)
+        z0 = np.where(fin, Z, 0.0)
+        u = np.stack([fin, z0, z0 * z0], axis=-1).astype(float)
+        W = ew_filter(u, self._lam_mu, self._W)  # (N, m, 3)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mu = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
+            v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - mu * mu, 0.0)
+        d = np.nan_to_num(Fg - mu[:, None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (N, Gn, m, C)
+        n_idx = self._step + 1 + np.arange(N)  # the regular step of each sample
+        # matured pairs: issued at n − g (in the ring or earlier in this block)
+        Dm = np.zeros((N, Gn, m, C))
+        MUm = np.zeros((N, Gn, m))
+        OKm = np.zeros((N, Gn), bool)
+        src_block = n_idx[:, None] - self._gsteps[None, :] - (self._step + 1)  # index into this block, < 0: ring
+        inb = src_block >= 0
+        ii, gg = np.nonzero(inb)
+        Dm[ii, gg] = d[src_block[ii, gg], gg]
+        MUm[ii, gg] = mu[src_block[ii, gg]]
+        OKm[ii, gg] = True
+        ii, gg = np.nonzero(~inb)
+        slot = (n_idx[ii] - self._gsteps[gg]) % M
+        Dm[ii, gg] = self._ring_d[slot, gg]
+        MUm[ii, gg] = self._ring_mu[slot]
+        OKm[ii, gg] = self._ring_ok[slot] & (n_idx[ii] - self._gsteps[gg] >= 0)
+        y = z0[:, None, :] - MUm  # (N, Gn, m)
+        valid = OKm[:, :, None] & fin[:, None, :]
+        vf = valid.astype(float)
+        y = np.where(valid, y, 0.0)
+        G = ew_filter(vf[..., None, None] * Dm[..., :, None] * Dm[..., None, :], self._lam, self._G)
+        b = ew_filter(vf[..., None] * Dm * y[..., None], self._lam, self._b)
+        # weights at the solve steps, held between them
+        a = np.empty((N, Gn, m, C))
+        solve_at = np.flatnonzero(n_idx % self._K == 0)
+        kap = (self._n0 * v + 1e-200)[:, None, :, None]  # (N, 1, m, 1)
+        if solve_at.size:
+            A = G[solve_at] + kap[solve_at][..., None] * np.eye(C)
+            rhs = b[solve_at] + kap[solve_at] * self._a0
+            sol = np.linalg.solve(A, rhs[..., None])[..., 0]
+        prev = self._a
+        last = -1
+        for j, s in enumerate(solve_at):
+            a[last + 1:s] = prev
+            a[s] = sol[j]
+            prev, last = sol[j], s
+        a[last + 1:] = prev
+        comb = np.einsum("ngmc,ngmc->ngm", a, d)  # (N, Gn, m) the combination's deviation forecasts
+        # the combination's matured errors (its own forecasts, issued n − g)
+        Cm = np.zeros((N, Gn, m))
+        ii, gg = np.nonzero(inb)
+        Cm[ii, gg] = comb[src_block[ii, gg], gg]
+        ii, gg = np.nonzero(~inb)
+        Cm[ii, gg] = self._ring_c[(n_idx[ii] - self._gsteps[gg]) % M, gg]
+        e2 = np.where(valid, (y - Cm) ** 2, 0.0)
+        S2 = ew_filter(e2, self._lam_s, self._S2)
+        cnt = ew_filter(vf, self._lam_s, self._cnt)
+        n0 = self._n0
+        mse = (S2 + n0 * v[:, None, :]) / (cnt + n0)
+        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
+        # carry the state; the ring takes the last M issued rows
+        issued = np.isfinite(Fg).any(axis=(1, 2, 3))
+        keep = np.arange(max(0, N - M), N)
+        slot = n_idx[keep] % M
+        self._ring_d[slot] = d[keep]
+        self._ring_c[slot] = comb[keep]
+        self._ring_mu[slot] = mu[keep]
+        self._ring_ok[slot] = issued[keep]
+        self._W, self._G, self._b, self._S2, self._cnt = W[-1], G[-1], b[-1], S2[-1], cnt[-1]
+        self._a = a[-1].copy()
+        self._step = int(n_idx[-1])
+        return mu, v, a, sig2
+
+    # ------------------------------------------------------------------------------------------ protocol
+    def _require_started(self) -> None:
+        if self._ctx is None:
+            raise EstimatorError("estimator 'default': start(ctx, rng=...) must be called before update/predict")
+
+    def _check_z(self, z: np.ndarray, t_s: float) -> np.ndarray:
+        z = np.asarray(z, dtype=float)
+        if z.shape != (self._p,):
+            raise EstimatorError(f"estimator 'default': measurement at t = {t_s:.6g} s has shape {z.shape}, "
+                                 f"expected ({self._p},) (one value per channel)")
+        return z
+
+    def _steps_between(self, t: np.ndarray) -> np.ndarray:
+        full = t if self._t_last is None else np.concatenate([[self._t_last], t])
+        d = np.diff(full)
+        bad = np.flatnonzero(~(d >= 0.5 * self._dt))
+        if bad.size:
+            j = int(bad[0])
+            raise EstimatorError(f"estimator 'default': sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s after "
+                                 f"the previous one, less than half the sample period dt_s = {self._dt:g} s")
+        steps = np.rint(d / self._dt).astype(np.int64)
+        return steps if self._t_last is not None else np.concatenate([[1], steps])
+
+    def _estimate(self, comp_mean: np.ndarray, comp_sig: np.ndarray, zc: np.ndarray, mu, v):
+        """(estimate (N, m), σ (N, m)) from the components' estimates (N, C, m) and σ: the first finite one,
+        else the measurement (σ √R), else the mean (σ √v)."""
+        est = np.where(np.isfinite(zc), zc, mu)
+        sig = np.where(np.isfinite(zc), np.sqrt(self._R), np.sqrt(v))
+        for c in range(comp_mean.shape[1] - 1, -1, -1):
+            ok = np.isfinite(comp_mean[:, c]) & np.isfinite(comp_sig[:, c])
+            est = np.where(ok, comp_mean[:, c], est)
+            sig = np.where(ok, comp_sig[:, c], sig)
+        return est, sig
+
+    def _gather(self, means, sigmas) -> tuple[np.ndarray, np.ndarray]:
+        """Components' outputs (N, k)/(N, Q, k) per component → (N, C, m) / (N, Q, C, m) of the modelled
+        channels, NaN where a component does not give that channel."""
+        C = len(self._comps)
+        out_m = np.stack([np.where(self._comp_cols[c], means[c][..., self._out_idx], np.nan) for c in range(C)], axis=-2)
+        out_s = np.stack([np.where(self._comp_cols[c], sigmas[c][..., self._out_idx], np.nan) for c in range(C)],
+                         axis=-2)
+        return out_m, out_s
+
+    def _advance(self, gaps: np.ndarray, Zc: np.ndarray, Fq: np.ndarray, plan_grid: np.ndarray) -> tuple:
+        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core."""
+        pos = np.cumsum(gaps) - 1
+        Nf = int(pos[-1]) + 1
+        m = Zc.shape[1]
+        Gn, C = self._gsteps.size, len(self._comps)
+        Zf = np.full((Nf, m), np.nan)
+        Zf[pos] = Zc
+        Fg = np.full((Nf, Gn, m, C), np.nan)
+        Fg[pos] = np.moveaxis(Fq[:, plan_grid], 2, 3)  # (N, Gn, C, m) → (N, Gn, m, C)
+        mu, v, a, sig2 = self._core(Zf, Fg)
+        return mu[pos], v[pos], a[pos], sig2[pos]
+
+    def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
+        """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
+        ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
+        _, col_lo, col_hi, w, interp, zero = plan
+        F = (1.0 - w)[None, :, None, None] * Fq[:, col_lo] + w[None, :, None, None] * Fq[:, col_hi]
+        dev = np.nan_to_num(F - mu[:, None, None, :], nan=0.0)  # (N, H, C, m)
+        ah = np.einsum("hg,ngmc->nhcm", interp, a)
+        pm = mu[:, None, :] + np.einsum("nhcm,nhcm->nhm", ah, dev)
+        ps = np.sqrt(np.einsum("hg,ngm->nhm", interp, sig2))
+        pm[:, zero] = est[:, None]
+        ps[:, zero] = est_sig[:, None]
+        return pm, ps
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        """One measurement vector (p,), NaN for a dropout; the estimate (k,) and its σ."""
+        self._require_started()
+        t_s = float(t_s)
+        z = self._check_z(z, t_s)
+        gaps = self._steps_between(np.array([t_s]))
+        grid_plan = self._plan(self._gsteps * self._dt)
+        means, sigmas, fq = [], [], []
+        for est in self._comps:
+            e = est.update(t_s, z)
+            f = est.predict(grid_plan[0])
+            means.append(np.asarray(e.mean, float)[None])
+            sigmas.append(np.full((1, self._k), np.nan) if e.sigma is None else np.asarray(e.sigma, float)[None])
+            fq.append(np.asarray(f.mean, float)[None])
+        cm, cs = self._gather(means, sigmas)
+        Fq = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (1, Q, C, m)
+        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        zc = z[self._ch_idx][None]
+        mu, v, a, sig2 = self._advance(gaps, zc, Fq, grid_plan[1])
+        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
+        self._t_last = t_s
+        mean = np.full(self._k, np.nan)
+        sigma = np.full(self._k, np.nan)
+        mean[self._out_idx], sigma[self._out_idx] = est[-1], est_sig[-1]
+        return Estimate(mean=mean, sigma=sigma)
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from the last update."""
+        self._require_started()
+        plan = self._plan(horizons_s)
+        H = plan[4].shape[0]
+        mean = np.full((H, self._k), np.nan)
+        sigma = np.full((H, self._k), np.nan)
+        if self._state is None:
+            return Forecast(mean=mean, sigma=sigma)
+        mu, v, est, est_sig, sig2, a = self._state
+        fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
+        Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
+        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
+        mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
+        return Forecast(mean=mean, sigma=sigma)
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` updates each followed by ``predict(horizons_s)``: the components' own batch paths
+        (where they have one) and the core's recursions on arrays."""
+        self._require_started()
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        N = t.size
+        if Z.shape != (N, self._p):
+            raise EstimatorError(f"estimator 'default': update_many needs Z of shape ({N}, {self._p}), got {Z.shape}")
+        plan = self._plan(horizons_s)
+        H = plan[4].shape[0]
+        out_m = np.full((N, self._k), np.nan)
+        out_s = np.full((N, self._k), np.nan)
+        pred_m = np.full((N, H, self._k), np.nan)
+        pred_s = np.full((N, H, self._k), np.nan)
+        if N == 0:
+            return BatchOutput(mean=out_m, sigma=out_s, pred_mean=pred_m, pred_sigma=pred_s)
+        gaps = self._steps_between(t)
+        gq = self._gsteps * self._dt
+        q_all = np.concatenate([gq, plan[0]])
+        means, sigmas, fq = [], [], []
+        for est in self._comps:
+            many = getattr(est, "update_many", None)
+            if many is not None:
+                o = many(t, Z, q_all)
+                means.append(np.asarray(o.mean, float))
+                sigmas.append(np.full((N, self._k), np.nan) if o.sigma is None else np.asarray(o.sigma, float))
+                fq.append(np.asarray(o.pred_mean, float))
+            else:
+                mm, sg, ff = np.empty((N, self._k)), np.full((N, self._k), np.nan), np.empty((N, q_all.size, self._k))
+                for i in range(N):
+                    e = est.update(float(t[i]), Z[i])
+                    mm[i] = e.mean
+                    if e.sigma is not None:
+                        sg[i] = e.sigma
+                    ff[i] = est.predict(q_all).mean
+                means.append(mm)
+                sigmas.append(sg)
+                fq.append(ff)
+        cm, cs = self._gather(means, sigmas)
+        Fall = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (N, Gq + Q, C, m)
+        Fall = np.where(np.stack(self._comp_cols)[None, None], Fall, np.nan)
+        zc = Z[:, self._ch_idx]
+        Gq = gq.size
+        mu, v, a, sig2 = self._advance(gaps, zc, Fall, np.arange(Gq))
+        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
+        self._t_last = float(t[-1])
+        pm, ps = self._combine(plan, Fall[:, Gq:], mu, a, sig2, est, est_sig)
+        out_m[:, self._out_idx], out_s[:, self._out_idx] = est, est_sig
+        pred_m[:, :, self._out_idx], pred_s[:, :, self._out_idx] = pm, ps
+        return BatchOutput(mean=out_m, sigma=out_s, pred_mean=pred_m, pred_sigma=pred_s)

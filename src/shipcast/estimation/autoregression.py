@@ -135,7 +135,7 @@ def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> AR
     x = np.asarray(x, float)
     y, X = _lag_matrix(x, p, trend == "c")
     if X.shape[1]:
-        q, r = np.linalg.qr(X)
+        q, r = sla.qr(X, mode="economic")
         params = sla.solve_triangular(r, q.T @ y)
         resid = y - X @ params
     else:

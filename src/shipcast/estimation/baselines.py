@@ -100,14 +100,22 @@ class ARPredictor:
     trend : "c" | "n" (default "c")
         "c" fits each channel's mean (a static heel, a trim, a sensor offset); "n" forecasts about zero,
         which suits motions known to be zero-mean and saves the mean's sampling error on slow channels.
+    first_fit_s : float, s (default: ``window_s``)
+        The first fit (and ``ready_after_s``), on the samples so far; the window then grows to ``window_s``.
     """
 
     name = "ar"
 
     def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 120.0, max_order: int = 80,
-                 criterion: Literal["aic", "bic"] = "aic", trend: Literal["c", "n"] = "c"):
+                 criterion: Literal["aic", "bic"] = "aic", trend: Literal["c", "n"] = "c",
+                 first_fit_s: float | None = None):
         self.window_s = positive_param(self.name, "window_s", window_s)
         self.refit_every_s = positive_param(self.name, "refit_every_s", refit_every_s)
+        self.first_fit_s = self.window_s if first_fit_s is None else positive_param(self.name, "first_fit_s",
+                                                                                      first_fit_s, "s")
+        if self.first_fit_s > self.window_s:
+            raise EstimatorError(f"estimator {self.name!r}: params.first_fit_s = {self.first_fit_s:g} s exceeds "
+                                 f"window_s = {self.window_s:g} s")
         if isinstance(max_order, bool) or not isinstance(max_order, int) or max_order < 1:
             raise EstimatorError(f"estimator 'ar': params.max_order must be an integer >= 1, got {max_order!r}")
         self.max_order = max_order
@@ -124,13 +132,16 @@ class ARPredictor:
         """Set up the channel models; ``rng`` is unused (the AR is deterministic)."""
         dt = float(ctx.dt_s)
         L = int(round(self.window_s / dt))
-        if L < 4 * (self.max_order + 2):
-            raise EstimatorError(f"estimator 'ar': params.window_s = {self.window_s:g} s is {L} samples at dt = "
+        L0 = int(round(self.first_fit_s / dt))
+        if L0 < 4 * (self.max_order + 2):
+            what = "window_s" if self.first_fit_s == self.window_s else "first_fit_s"
+            raise EstimatorError(f"estimator {self.name!r}: params.{what} = {L0 * dt:g} s is {L0} samples at dt = "
                                  f"{dt:g} s; an AR search up to max_order = {self.max_order} needs at least "
                                  f"{4 * (self.max_order + 2)} samples")
         self._ctx = ctx
         self._dt = dt
         self._L = L
+        self._L0 = L0
         self._n_refit = max(1, int(round(self.refit_every_s / dt)))
         self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
         modelled = tuple(ctx.outputs[j] for j in self._out_idx)
@@ -155,7 +166,7 @@ class ARPredictor:
             LOG.warning("estimator 'ar': none of the outputs %s is a measured channel %s: every output is NaN",
                         ctx.outputs, ctx.channels)
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True,
-                             ready_after_s=self.window_s,
+                             ready_after_s=self.first_fit_s,
                              notes={"window_s": self.window_s, "refit_every_s": self.refit_every_s,
                                     "max_order": self.max_order, "criterion": self.criterion, "trend": self.trend,
                                     "sigma": "the AR's model-based σ (innovation variance and ψ-weights)"})
@@ -178,7 +189,7 @@ class ARPredictor:
         self._hist[:, i + L] = val
         self._n += 1
         if self._refit_due(self._n):
-            self._refit(self._hist[:, i + 1: i + 1 + L])
+            self._refit(self._hist[:, i + 1: i + 1 + L][:, L - min(self._n, L):])
         mean = np.full(self._k, np.nan)
         sigma = np.full(self._k, np.nan)
         if self._fits is not None:
@@ -268,7 +279,7 @@ class ARPredictor:
             if a == b:
                 continue
             if a in refits:
-                self._refit(ext[:, off + a + 1 - L: off + a + 1])
+                self._refit(ext[:, max(0, off + a + 1 - L): off + a + 1])
             if self._fits is None:
                 continue
             rw = self._rows_for(steps)
@@ -335,10 +346,10 @@ class ARPredictor:
         self._t_last = float(t[-1])
 
     def _refit_due(self, n: int) -> bool:
-        return n >= self._L and (n - self._L) % self._n_refit == 0
+        return n >= self._L0 and (n - self._L0) % self._n_refit == 0
 
     def _refit_due_array(self, n: np.ndarray) -> np.ndarray:
-        return (n >= self._L) & ((n - self._L) % self._n_refit == 0)
+        return (n >= self._L0) & ((n - self._L0) % self._n_refit == 0)
 
     def _refit(self, window: np.ndarray) -> None:
         """Fit every channel on ``window`` (m, L) and precompute the estimate's gain and σ."""

@@ -78,7 +78,7 @@ class DefaultForecaster:
     memory_s : float, s (default 1800)  — the weights' forgetting time.
     sigma_memory_s : float, s (default 900) — σ's forgetting time.
     mean_memory_s : float, s (default 1800) — the running mean's.
-    prior_s : float, s (default 60) — n₀ Δt, the prior's weight in samples of time.
+    prior_s : float, s (default 10) — n₀ Δt, the prior's weight in samples of time.
     weights_every_s : float, s (default 1) — how often the weights are re-solved.
     """
 
@@ -86,7 +86,7 @@ class DefaultForecaster:
 
     def __init__(self, *, components: Sequence[str] = ("model", "long-ar", "persistence"),
                  grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
-                 mean_memory_s: float = 1800.0, prior_s: float = 60.0, weights_every_s: float = 1.0,
+                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
                  component_params: dict[str, dict[str, Any]] | None = None):
         if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
             raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "
@@ -110,7 +110,7 @@ class DefaultForecaster:
         if name == "model":
             return ReportKF(name="default.model", **params)
         if name == "long-ar":
-            return LongARPredictor(**params)
+            return LongARPredictor(**({"first_fit_s": 300.0} | params))
         if name == "persistence":
             return PersistenceEstimator()
         from .registry import load  # the registry names this module: import it when a user names another
@@ -156,19 +156,20 @@ class DefaultForecaster:
         self._n0 = self.prior_s / dt
         self._K = max(1, int(round(self.weights_every_s / dt)))
         self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
-        self._a0 = np.zeros(C)
-        self._a0[0] = 1.0
         # state: ring of what was issued (index = step mod M), moments, mean sums, the step counter
         self._ring_d = np.zeros((M, Gn, m, C))
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
         self._ring_mu = np.zeros((M, m))
-        self._ring_ok = np.zeros(M, bool)
+        self._ring_ok = np.zeros((M, m), bool)
         self._G = np.zeros((Gn, m, C, C))
         self._b = np.zeros((Gn, m, C))
         self._S2 = np.zeros((Gn, m))
+        self._Y = np.zeros((Gn, m))
+        self._cw = np.zeros((Gn, m))
         self._cnt = np.zeros((Gn, m))
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
-        self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
+        self._a = np.zeros((Gn, m, C))
+        self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
         self._step = -1
         self._t_last: float | None = None
         self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
@@ -213,59 +214,127 @@ class DefaultForecaster:
     # ------------------------------------------------------------------------------------------ the core
     def _core(self, Z: np.ndarray, Fg: np.ndarray) -> tuple:
         """Advance over N regular samples.  ``Z`` (N, m) measured (NaN missing); ``Fg`` (N, Gn, m, C) the
-        components' forecasts at the grid (NaN = none).  Returns (μ (N, m), v (N, m), a (N, Gn, m, C), σ² (N, Gn, m))."""
+        components' forecasts at the grid (NaN = none).  Returns (μ (N, m), v (N, m), a (N, Gn, m, C),
+        σ² (N, Gn, m)).
+
+        Where the set of components that forecast a channel changes (one becomes ready), that channel's
+        moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
+        issued before the change are dropped: a component's forecast counted as the mean while it was not
+        ready would bias its weight for a whole memory."""
+        pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
+        issued = np.isfinite(Fg).any(axis=(1, 2, 3))
+        cuts, prev = [], self._pattern
+        for i in np.flatnonzero(issued):
+            if not np.array_equal(pattern[i], prev):
+                cuts.append((int(i), pattern[i] != prev))
+                prev = pattern[i]
+        if not cuts:
+            return self._segment(Z, Fg, issued)
+        parts, a0 = [], 0
+        for i, changed in cuts:
+            if i > a0:
+                parts.append(self._segment(Z[a0:i], Fg[a0:i], issued[a0:i]))
+            self._restart(np.flatnonzero(changed.any(axis=1)), pattern[i])
+            a0 = i
+        parts.append(self._segment(Z[a0:], Fg[a0:], issued[a0:]))
+        return tuple(np.concatenate(x) for x in zip(*parts))
+
+    def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
+        """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
+        _, v = self._mean_var(self._W)
+        v = v[channels]
+        C = len(self._comps)
+        a = np.where(pattern[channels][None], self._a[:, channels], 0.0)  # (Gn, mc, C)
+        kap = (self._n0 * v)[None, :, None]
+        self._G[:, channels] = kap[..., None] * np.eye(C)
+        self._b[:, channels] = kap * a
+        self._Y[:, channels] = 0.0
+        self._cw[:, channels] = 0.0
+        self._a[:, channels] = a
+        self._ring_ok[:, channels] = False
+        self._pattern = pattern.copy()
+
+    def _mean_var(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(μ, v) (…, m) from the EW sums ``W`` (…, m, 3) = (Σ1, Σz, Σz²): v the variance about the raw
+        mean, μ the raw mean shrunk toward 0 by the positive-part factor 1 − q/μ̂², q = (R + τ max(v − R, 0))/Σ1
+        its sampling variance (white sensor noise R, the motion correlated over τ = 30 s of samples): a
+        motion's mean is 0 unless the log shows an offset beyond the mean's own noise."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            raw = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
+            v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - raw * raw, 0.0)
+            q = (self._R + (30.0 / self._dt) * np.maximum(v - self._R, 0.0)) / W[..., 0]
+            f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
+        return raw * f, v
+
+    def _stein(self, a: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
+        """The positive-part (James-Stein) shrinkage factor (S, Gn, m) of weights ``a`` toward the mean.
+
+        Per pair, the weights explain e = aᵀb/n of the target's mean square Y/n in-sample (n = ``cw`` EW
+        pairs).  C weights fitted to targets with no relation to the components would explain about
+        q = C ((g + 1) r_m + R)/n: the residual's motion part r_m = max(Y/n − e − R, 0), whose products with
+        the h-step deviations stay correlated over about g + 1 samples, and the sensor noise R, white.  The
+        factor is 1 − q/e clipped to [0, 1]: the mean where the skill is not distinguishable from the fit's
+        own noise."""
+        C = a.shape[-1]
+        g1 = self._gsteps[None, :, None] + 1.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            e = np.einsum("sgmc,sgmc->sgm", a, b) / cw
+            r_m = np.maximum(Y / cw - e - self._R, 0.0)
+            q = C * (g1 * r_m + self._R) / cw
+            f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
+        return np.clip(np.nan_to_num(f, nan=0.0), 0.0, 1.0)
+
+    def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
+        """:meth:`_core` on a stretch with one pattern of components."""
         N, m = Z.shape
         Gn, C, M = self._gsteps.size, len(self._comps), self._M
         fin = np.isfinite(Z)
         z0 = np.where(fin, Z, 0.0)
         u = np.stack([fin, z0, z0 * z0], axis=-1).astype(float)
         W = ew_filter(u, self._lam_mu, self._W)  # (N, m, 3)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mu = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
-            v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - mu * mu, 0.0)
+        mu, v = self._mean_var(W)
         d = np.nan_to_num(Fg - mu[:, None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (N, Gn, m, C)
         n_idx = self._step + 1 + np.arange(N)  # the regular step of each sample
-        # matured pairs: issued at n − g (in the ring or earlier in this block)
+        # matured pairs: issued at n − g (in the ring or earlier in this stretch)
         Dm = np.zeros((N, Gn, m, C))
         MUm = np.zeros((N, Gn, m))
-        OKm = np.zeros((N, Gn), bool)
-        src_block = n_idx[:, None] - self._gsteps[None, :] - (self._step + 1)  # index into this block, < 0: ring
-        inb = src_block >= 0
+        OKm = np.zeros((N, Gn, m), bool)
+        src = n_idx[:, None] - self._gsteps[None, :] - (self._step + 1)  # index into this stretch, < 0: ring
+        inb = src >= 0
         ii, gg = np.nonzero(inb)
-        Dm[ii, gg] = d[src_block[ii, gg], gg]
-        MUm[ii, gg] = mu[src_block[ii, gg]]
-        OKm[ii, gg] = True
+        Dm[ii, gg] = d[src[ii, gg], gg]
+        MUm[ii, gg] = mu[src[ii, gg]]
+        OKm[ii, gg] = issued[src[ii, gg]][:, None]
         ii, gg = np.nonzero(~inb)
         slot = (n_idx[ii] - self._gsteps[gg]) % M
         Dm[ii, gg] = self._ring_d[slot, gg]
         MUm[ii, gg] = self._ring_mu[slot]
-        OKm[ii, gg] = self._ring_ok[slot] & (n_idx[ii] - self._gsteps[gg] >= 0)
-        y = z0[:, None, :] - MUm  # (N, Gn, m)
-        valid = OKm[:, :, None] & fin[:, None, :]
+        OKm[ii, gg] = self._ring_ok[slot] & (n_idx[ii] - self._gsteps[gg] >= 0)[:, None]
+        valid = OKm & fin[:, None, :]
         vf = valid.astype(float)
-        y = np.where(valid, y, 0.0)
+        y = np.where(valid, z0[:, None, :] - MUm, 0.0)  # (N, Gn, m)
         G = ew_filter(vf[..., None, None] * Dm[..., :, None] * Dm[..., None, :], self._lam, self._G)
         b = ew_filter(vf[..., None] * Dm * y[..., None], self._lam, self._b)
-        # weights at the solve steps, held between them
+        Y = ew_filter(y * y, self._lam, self._Y)
+        cw = ew_filter(vf, self._lam, self._cw)
+        # weights at the solve steps, held between them; a vanishing ridge toward the mean (a = 0)
         a = np.empty((N, Gn, m, C))
         solve_at = np.flatnonzero(n_idx % self._K == 0)
-        kap = (self._n0 * v + 1e-200)[:, None, :, None]  # (N, 1, m, 1)
+        prev, last = self._a, -1
         if solve_at.size:
-            A = G[solve_at] + kap[solve_at][..., None] * np.eye(C)
-            rhs = b[solve_at] + kap[solve_at] * self._a0
-            sol = np.linalg.solve(A, rhs[..., None])[..., 0]
-        prev = self._a
-        last = -1
-        for j, s in enumerate(solve_at):
-            a[last + 1:s] = prev
-            a[s] = sol[j]
-            prev, last = sol[j], s
+            eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
+            sol = np.linalg.solve(G[solve_at] + eps * np.eye(C), b[solve_at][..., None])[..., 0]
+            sol *= self._stein(sol, b[solve_at], Y[solve_at], cw[solve_at])[..., None]
+            for j, s_ in enumerate(solve_at):
+                a[last + 1:s_] = prev
+                a[s_] = sol[j]
+                prev, last = sol[j], s_
         a[last + 1:] = prev
         comb = np.einsum("ngmc,ngmc->ngm", a, d)  # (N, Gn, m) the combination's deviation forecasts
         # the combination's matured errors (its own forecasts, issued n − g)
         Cm = np.zeros((N, Gn, m))
         ii, gg = np.nonzero(inb)
-        Cm[ii, gg] = comb[src_block[ii, gg], gg]
+        Cm[ii, gg] = comb[src[ii, gg], gg]
         ii, gg = np.nonzero(~inb)
         Cm[ii, gg] = self._ring_c[(n_idx[ii] - self._gsteps[gg]) % M, gg]
         e2 = np.where(valid, (y - Cm) ** 2, 0.0)
@@ -274,15 +343,15 @@ class DefaultForecaster:
         n0 = self._n0
         mse = (S2 + n0 * v[:, None, :]) / (cnt + n0)
         sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
-        # carry the state; the ring takes the last M issued rows
-        issued = np.isfinite(Fg).any(axis=(1, 2, 3))
+        # carry the state; the ring takes the last M rows
         keep = np.arange(max(0, N - M), N)
         slot = n_idx[keep] % M
         self._ring_d[slot] = d[keep]
         self._ring_c[slot] = comb[keep]
         self._ring_mu[slot] = mu[keep]
-        self._ring_ok[slot] = issued[keep]
+        self._ring_ok[slot] = issued[keep][:, None]
         self._W, self._G, self._b, self._S2, self._cnt = W[-1], G[-1], b[-1], S2[-1], cnt[-1]
+        self._Y, self._cw = Y[-1], cw[-1]
         self._a = a[-1].copy()
         self._step = int(n_idx[-1])
         return mu, v, a, sig2

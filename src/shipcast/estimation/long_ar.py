@@ -5,8 +5,8 @@ wave group's memory, and AIC on a short window of a 1-Hz record stops short of t
 long for the one-step noise).  :func:`holdout_order` chooses the order as a forecaster is judged:
 
 * the window x (n,) is split at n_f = (1 − ``holdout_frac``)·n; every candidate order is fitted by
-  least squares on x[:n_f] (nested fits on the common sample t ≥ max order, from one QR of the largest lag
-  matrix, as :func:`shipcast.estimation.autoregression.information_criteria`);
+  least squares on x[:n_f] (nested fits on the common sample t ≥ max order, from one triangular factor of
+  the largest lag matrix, as :func:`shipcast.estimation.autoregression.information_criteria`);
 * each is scored on the held-out part with a rolling origin: from every origin o ≥ n_f − 1 the m-step
   forecast (eq (1) of :mod:`.autoregression`, the parameters fixed from x[:n_f]) is compared with
   x[o + m], for the steps of ``score_horizons_s``; the score is the sum over the steps of the mean squared
@@ -67,7 +67,12 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
                             f"{n} in the window, {n_f} to fit and {n - n_f} held out")
     c = int(trend == "c")
     y, X = _lag_matrix(x[:n_f], P, bool(c))
-    r = np.linalg.qr(np.column_stack([X, y]), mode="r")
+    # the R factor of [X y] from its Gram matrix (a BLAS-3 product and a Cholesky: ~4x cheaper than a QR at
+    # 4000 x 240); a relative 1e-12 on the diagonal keeps an exactly periodic window factorisable
+    Xy = np.column_stack([X, y])
+    gram = Xy.T @ Xy
+    gram[np.diag_indices_from(gram)] += 1e-12 * np.trace(gram) / gram.shape[0]
+    r = sla.cholesky(gram, lower=False)
     val = x[n_f:]
     var = float(np.var(val))
     if not var > 0:
@@ -110,7 +115,7 @@ class LongARPredictor(ARPredictor):
 
     Parameters
     ----------
-    window_s : float, s (default 900)
+    window_s : float, s (default 600)
         The fit window (and the wait before the first fit): 70 % fits the candidates, 30 % scores them.
     refit_every_s : float, s (default 300)
     max_lag_s : float, s (default 60)
@@ -120,14 +125,16 @@ class LongARPredictor(ARPredictor):
         The horizons of the held-out score (rounded to whole samples, at least 1); one step is always added.
     holdout_frac : float (default 0.3)
     trend : "c" | "n" (default "c")
+    first_fit_s : float, s (default ``window_s``) — as :class:`~shipcast.estimation.baselines.ARPredictor`'s.
     """
 
     name = "long-ar"
 
-    def __init__(self, *, window_s: float = 900.0, refit_every_s: float = 300.0, max_lag_s: float = 60.0,
+    def __init__(self, *, window_s: float = 600.0, refit_every_s: float = 300.0, max_lag_s: float = 60.0,
                  max_order: int = 240, score_horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
-                 holdout_frac: float = 0.3, trend: Literal["c", "n"] = "c"):
-        super().__init__(window_s=window_s, refit_every_s=refit_every_s, max_order=max_order, trend=trend)
+                 holdout_frac: float = 0.3, trend: Literal["c", "n"] = "c", first_fit_s: float | None = None):
+        super().__init__(window_s=window_s, refit_every_s=refit_every_s, max_order=max_order, trend=trend,
+                         first_fit_s=first_fit_s)
         self.max_lag_s = positive_param(self.name, "max_lag_s", max_lag_s, "s")
         self._order_cap = max_order
         h = np.atleast_1d(np.asarray(score_horizons_s, dtype=float))
@@ -146,11 +153,11 @@ class LongARPredictor(ARPredictor):
         self.max_order = max(1, min(self._order_cap, int(round(self.max_lag_s / dt))))
         self._score_steps = np.unique(np.concatenate([[1], np.maximum(1, np.rint(self.score_horizons_s / dt))
                                                       ]).astype(np.int64))
-        L = int(round(self.window_s / dt))
+        L = int(round(self.first_fit_s / dt))
         need = int(np.ceil(self._score_steps.max() + 10 + 2 * (self.max_order + 2) / (1 - self.holdout_frac)))
         if L < need:
-            raise EstimatorError(f"estimator {self.name!r}: params.window_s = {self.window_s:g} s is {L} samples at "
-                                 f"dt = {dt:g} s; a held-out search up to {self.max_order} lags with horizons up to "
+            raise EstimatorError(f"estimator {self.name!r}: params.first_fit_s = {self.first_fit_s:g} s is {L} "
+                                 f"samples at dt = {dt:g} s; a held-out search up to {self.max_order} lags with horizons up to "
                                  f"{self._score_steps.max()} samples needs at least {need}")
         info = super().start(ctx, rng=rng)
         notes = dict(info.notes) | {"max_lag_s": self.max_lag_s, "max_order": self.max_order,

@@ -222,7 +222,8 @@ class DefaultForecaster:
         issued before the change are dropped: a component's forecast counted as the mean while it was not
         ready would bias its weight for a whole memory."""
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
-        issued = np.isfinite(Fg).any(axis=(1, 2, 3))
+        # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
+        issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
         cuts, prev = [], self._pattern
         for i in np.flatnonzero(issued):
             if not np.array_equal(pattern[i], prev):

@@ -78,7 +78,9 @@ def _batch(est, t, Z, h, cuts):
     parts = []
     for a, b in zip([0] + cuts, cuts + [len(t)]):
         o = est.update_many(t[a:b], Z[a:b], h)
-        parts.append((o.mean, o.sigma, o.pred_mean, o.pred_sigma))
+        nan = np.full(o.mean.shape, np.nan)
+        parts.append((o.mean, nan if o.sigma is None else o.sigma, o.pred_mean,
+                      np.full(o.pred_mean.shape, np.nan) if o.pred_sigma is None else o.pred_sigma))
     return [np.concatenate([p[j] for p in parts]) for j in range(4)]
 
 

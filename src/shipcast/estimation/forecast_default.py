@@ -156,6 +156,9 @@ class DefaultForecaster:
         self._n0 = self.prior_s / dt
         self._K = max(1, int(round(self.weights_every_s / dt)))
         self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
+        # the prior weights: the vessel's own predictor where there is one (optimal where its model holds),
+        # else the mean
+        self._a0 = np.array([1.0 if n == "model" else 0.0 for n in self._comp_names])
         # state: ring of what was issued (index = step mod M), moments, mean sums, the step counter
         self._ring_d = np.zeros((M, Gn, m, C))
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
@@ -168,7 +171,7 @@ class DefaultForecaster:
         self._cw = np.zeros((Gn, m))
         self._cnt = np.zeros((Gn, m))
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
-        self._a = np.zeros((Gn, m, C))
+        self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
         self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
         self._step = -1
         self._t_last: float | None = None
@@ -267,20 +270,22 @@ class DefaultForecaster:
             f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
         return raw * f, v
 
-    def _stein(self, a: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The positive-part (James-Stein) shrinkage factor (S, Gn, m) of weights ``a`` toward the mean.
+    def _stein(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
+        """The positive-part (James-Stein) shrinkage factor (S, Gn, m) of weights ``a`` toward the prior a₀.
 
-        Per pair, the weights explain e = aᵀb/n of the target's mean square Y/n in-sample (n = ``cw`` EW
-        pairs).  C weights fitted to targets with no relation to the components would explain about
+        Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the target's mean square Y/n
+        than a₀ does, in-sample (n = ``cw`` EW pairs; = aᵀb/n for a₀ = 0, the mean).  C weights fitted to
+        targets with no relation to the components beyond a₀ would gain about
         q = C ((g + 1) r_m + R)/n: the residual's motion part r_m = max(Y/n − e − R, 0), whose products with
         the h-step deviations stay correlated over about g + 1 samples, and the sensor noise R, white.  The
         factor is 1 − q/e clipped to [0, 1]: the mean where the skill is not distinguishable from the fit's
-        own noise."""
+        own noise, a₀'s."""
         C = a.shape[-1]
         g1 = self._gsteps[None, :, None] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
-            e = np.einsum("sgmc,sgmc->sgm", a, b) / cw
-            r_m = np.maximum(Y / cw - e - self._R, 0.0)
+            da = a - self._a0
+            e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
+            r_m = np.maximum(Y / cw - np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a) / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
             f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
         return np.clip(np.nan_to_num(f, nan=0.0), 0.0, 1.0)
@@ -324,8 +329,9 @@ class DefaultForecaster:
         prev, last = self._a, -1
         if solve_at.size:
             eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
-            sol = np.linalg.solve(G[solve_at] + eps * np.eye(C), b[solve_at][..., None])[..., 0]
-            sol *= self._stein(sol, b[solve_at], Y[solve_at], cw[solve_at])[..., None]
+            Gs = G[solve_at] + eps * np.eye(C)
+            sol = np.linalg.solve(Gs, (b[solve_at] + eps[..., 0] * self._a0)[..., None])[..., 0]
+            sol = self._a0 + self._stein(sol, Gs, Y[solve_at], cw[solve_at])[..., None] * (sol - self._a0)
             for j, s_ in enumerate(solve_at):
                 a[last + 1:s_] = prev
                 a[s_] = sol[j]

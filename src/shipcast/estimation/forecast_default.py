@@ -43,7 +43,7 @@ from typing import Any, Sequence
 import numpy as np
 import scipy.signal as ss
 
-from .baselines import PersistenceEstimator
+from .baselines import ARPredictor, PersistenceEstimator
 from .long_ar import LongARPredictor
 from .protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
                        positive_param)
@@ -71,7 +71,7 @@ class DefaultForecaster:
 
     Parameters
     ----------
-    components : sequence of str (default ("model", "long-ar", "persistence"))
+    components : sequence of str (default ("model", "long-ar", "ar", "persistence"))
         "model" (the report filter at the run's design point; left out where the run has no vessel),
         "long-ar", "persistence", or any registered estimator name.
     grid_s : sequence of float, s (default :data:`DEFAULT_GRID_S`)
@@ -80,14 +80,16 @@ class DefaultForecaster:
     mean_memory_s : float, s (default 1800) — the running mean's.
     prior_s : float, s (default 10) — n₀ Δt, the prior's weight in samples of time.
     weights_every_s : float, s (default 1) — how often the weights are re-solved.
+    model_prior : float (default 1) — the model component's prior weight a₀.
+    component_params : {component: {param: value}} — passed to the components' constructors.
     """
 
     name = "default"
 
-    def __init__(self, *, components: Sequence[str] = ("model", "long-ar", "persistence"),
+    def __init__(self, *, components: Sequence[str] = ("model", "long-ar", "ar", "persistence"),
                  grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
                  mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
-                 component_params: dict[str, dict[str, Any]] | None = None):
+                 model_prior: float = 1.0, component_params: dict[str, dict[str, Any]] | None = None):
         if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
             raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "
                                  f"got {components!r}")
@@ -102,15 +104,21 @@ class DefaultForecaster:
         self.prior_s = positive_param(self.name, "prior_s", prior_s, "s")
         self.weights_every_s = positive_param(self.name, "weights_every_s", weights_every_s, "s")
         self.component_params = dict(component_params or {})
+        if isinstance(model_prior, bool) or not isinstance(model_prior, (int, float)) or not 0 <= model_prior <= 1:
+            raise EstimatorError(f"estimator 'default': params.model_prior must be a number in [0, 1], got {model_prior!r}")
+        self.model_prior = float(model_prior)
         self._ctx: EstimatorContext | None = None
 
     # ------------------------------------------------------------------------------------------ start
-    def _make(self, name: str):
+    def _make(self, name: str, dt: float):
         params = dict(self.component_params.get(name, {}))
         if name == "model":
             return ReportKF(name="default.model", **params)
         if name == "long-ar":
             return LongARPredictor(**({"first_fit_s": 300.0} | params))
+        if name == "ar":  # its first fit as soon as its order search allows, and by 300 s at most
+            first = max(300.0, 4 * (80 + 2) * dt)
+            return ARPredictor(**({"first_fit_s": first} | params)) if first <= 600.0 else ARPredictor(**params)
         if name == "persistence":
             return PersistenceEstimator()
         from .registry import load  # the registry names this module: import it when a user names another
@@ -131,7 +139,7 @@ class DefaultForecaster:
                 LOG.info("estimator 'default': no vessel model in this run: combining %s",
                          [c for c in self.components if c != "model"])
                 continue
-            est = self._make(name)
+            est = self._make(name, dt)
             try:
                 info = est.start(ctx, rng=r)
             except EstimatorError as exc:
@@ -156,9 +164,9 @@ class DefaultForecaster:
         self._n0 = self.prior_s / dt
         self._K = max(1, int(round(self.weights_every_s / dt)))
         self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
-        # the prior weights: the vessel's own predictor where there is one (optimal where its model holds),
-        # else the mean
-        self._a0 = np.array([1.0 if n == "model" else 0.0 for n in self._comp_names])
+        # the prior weights: on the vessel's own predictor where there is one (optimal where its model
+        # holds), else the mean
+        self._a0 = np.array([self.model_prior if n == "model" else 0.0 for n in self._comp_names])
         # state: ring of what was issued (index = step mod M), moments, mean sums, the step counter
         self._ring_d = np.zeros((M, Gn, m, C))
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
@@ -188,7 +196,8 @@ class DefaultForecaster:
     # ------------------------------------------------------------------------------------------ horizons
     def _plan(self, horizons_s) -> tuple:
         """For asked horizons (H,): the component query times (Q,) s, and per horizon the two query columns,
-        the interpolation weight between them, the grid interpolation matrix (H, Gn) and the step-0 mask."""
+        the interpolation weight between them, the grid points around it with their weight, and the step-0
+        mask."""
         h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
         if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
             raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
@@ -204,11 +213,14 @@ class DefaultForecaster:
         w = np.where(exact, 0.0, x - np.floor(x))
         q_steps, inv = np.unique(np.concatenate([lo, hi]), return_inverse=True)
         col_lo, col_hi = inv[:h.size], inv[h.size:]
+        # the grid points around each horizon and the linear weight between them (flat outside the grid)
         gh = self._gsteps * self._dt
-        eye = np.eye(gh.size)
-        interp = np.column_stack([np.interp(h, gh, eye[g]) for g in range(gh.size)])  # (H, Gn)
+        g_lo = np.clip(np.searchsorted(gh, h, side="right") - 1, 0, gh.size - 1)
+        g_hi = np.minimum(g_lo + 1, gh.size - 1)
+        span = gh[g_hi] - gh[g_lo]
+        g_w = np.where(span > 0, np.clip((h - gh[g_lo]) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
         zero = (lo == 0) & (w == 0.0)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, interp, zero)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w), zero)
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -227,11 +239,10 @@ class DefaultForecaster:
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
         # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
         issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
-        cuts, prev = [], self._pattern
-        for i in np.flatnonzero(issued):
-            if not np.array_equal(pattern[i], prev):
-                cuts.append((int(i), pattern[i] != prev))
-                prev = pattern[i]
+        rows = np.flatnonzero(issued)
+        seq = np.concatenate([self._pattern[None], pattern[rows]])  # the patterns in issue order
+        moved = np.flatnonzero((seq[1:] != seq[:-1]).any(axis=(1, 2)))
+        cuts = [(int(rows[k]), seq[k + 1] != seq[k]) for k in moved]
         if not cuts:
             return self._segment(Z, Fg, issued)
         parts, a0 = [], 0
@@ -287,8 +298,15 @@ class DefaultForecaster:
             e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
             r_m = np.maximum(Y / cw - np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a) / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
-            f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
-        return np.clip(np.nan_to_num(f, nan=0.0), 0.0, 1.0)
+            f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
+            if np.any(self._a0):
+                # the model is one model of every channel: where the channels that can tell (their gain and its
+                # noise each relative to the channel's mean square) say it is off, a channel whose own
+                # measurements cannot tell (noise-dominated) leaves the prior too
+                s2 = Y / cw
+                f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)
+                f = np.maximum(f, np.clip(np.nan_to_num(f_pool, nan=0.0), 0.0, 1.0)[..., None])
+        return f
 
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
@@ -422,12 +440,15 @@ class DefaultForecaster:
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
-        _, col_lo, col_hi, w, interp, zero = plan
-        F = (1.0 - w)[None, :, None, None] * Fq[:, col_lo] + w[None, :, None, None] * Fq[:, col_hi]
-        dev = np.nan_to_num(F - mu[:, None, None, :], nan=0.0)  # (N, H, C, m)
-        ah = np.einsum("hg,ngmc->nhcm", interp, a)
-        pm = mu[:, None, :] + np.einsum("nhcm,nhcm->nhm", ah, dev)
-        ps = np.sqrt(np.einsum("hg,ngm->nhm", interp, sig2))
+        _, col_lo, col_hi, w, (g_lo, g_hi, g_w), zero = plan
+        F = Fq[:, col_lo]
+        if w.any():
+            F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
+        dev = np.nan_to_num(F.transpose(0, 1, 3, 2) - mu[:, None, :, None], nan=0.0)  # (N, H, m, C)
+        gw = g_w[None, :, None]
+        ah = (1.0 - gw[..., None]) * a[:, g_lo] + gw[..., None] * a[:, g_hi]  # (N, H, m, C)
+        pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
+        ps = np.sqrt((1.0 - gw) * sig2[:, g_lo] + gw * sig2[:, g_hi])
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
         return pm, ps
@@ -463,7 +484,7 @@ class DefaultForecaster:
         """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from the last update."""
         self._require_started()
         plan = self._plan(horizons_s)
-        H = plan[4].shape[0]
+        H = plan[5].size
         mean = np.full((H, self._k), np.nan)
         sigma = np.full((H, self._k), np.nan)
         if self._state is None:
@@ -486,7 +507,7 @@ class DefaultForecaster:
         if Z.shape != (N, self._p):
             raise EstimatorError(f"estimator 'default': update_many needs Z of shape ({N}, {self._p}), got {Z.shape}")
         plan = self._plan(horizons_s)
-        H = plan[4].shape[0]
+        H = plan[5].size
         out_m = np.full((N, self._k), np.nan)
         out_s = np.full((N, self._k), np.nan)
         pred_m = np.full((N, H, self._k), np.nan)

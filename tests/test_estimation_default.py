@@ -226,7 +226,7 @@ def test_never_worse_than_the_baselines_on_a_simulated_sea():
     t, z, truth = _record(n=8000)
     ctx = _ctx(noise={"heave": 0.09, "roll": 4e-6})
     pm = {}
-    for name, est in (("default", DefaultForecaster(components=("long-ar", "persistence"))),
+    for name, est in (("default", DefaultForecaster()),
                       ("zero", ZeroEstimator()), ("persistence", PersistenceEstimator()), ("ar", ARPredictor())):
         est.start(ctx, rng=np.random.default_rng(0))
         o = _batch(est, t, z, H, [2000, 4000, 6000])

@@ -157,7 +157,9 @@ def compare_table(scenario: str, estimators: list[str], duration: str | None) ->
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data" / "measured"))
+    shared = next((d for d in (ROOT.parent / "shared", ROOT.parents[1] / "shared") if d.is_dir()), ROOT.parent / "shared")
+    ap.add_argument("--data", default=str(shared / "data" / "measured"),
+                    help="folder of the measured records (default ../shared/data/measured)")
     ap.add_argument("--hours", type=float, default=6.0, help="hours of the buoy record (default 6)")
     ap.add_argument("--estimators", default="default,long-ar,ar,persistence,zero")
     ap.add_argument("--scenarios", default="dd963_sry_ss5_physics,dd963_sry_ss5_model")

@@ -1,9 +1,10 @@
 """``default``: an online combination of forecasts that does not lose to the trivial baselines.
 
 Components (``components``): the vessel's own Kalman predictor where the run has a vessel and a design
-point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.design``), the long-memory AR
-(``"long-ar"``, :mod:`.long_ar`) and last-value persistence (``"persistence"``); any registered name may be
-added.  The running mean μ of each channel is the implicit last component: the combination is
+point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.design``: the report's
+assumption, as ``report-kf``), the long-memory AR (``"long-ar"``, :mod:`.long_ar`), the AR baseline
+(``"ar"``) and last-value persistence (``"persistence"``); any registered name may be added.  The running
+mean μ of each channel is the implicit last component: the combination is
 
     ŷ_{t+h|t} = μ_t + Σ_c a_c(h, t) (f_c(t+h|t) − μ_t)                                          (1)
 
@@ -14,24 +15,33 @@ Weights with Σa < 1 shrink toward the mean; a = 0 *is* the mean, whose normalis
 pair (d = f − μ_n, y = z_{n+h_g} − μ_n) enters exponentially weighted moments, forgetting factor
 λ = exp(−Δt/``memory_s``),
 
-    G ← λG + d dᵀ,   b ← λb + d y,   a = (G + κ I)⁻¹ (b + κ a₀),   κ = n₀ v,                     (2)
+    G ← λG + d dᵀ,   b ← λb + d y,   â = G⁻¹ b,                                                  (2)
 
-the weighted least-squares combination with a ridge of n₀ = ``prior_s``/Δt pseudo-samples toward the prior
-a₀ (1 on the first component, the model or the AR) scaled by the channel's variance v.  In-sample (2)
-beats every component, and the mean, in weighted MSE; out of sample it loses at most the estimation error
-of C weights from ~``memory_s``/Δt correlated pairs.  The weights are re-solved every ``weights_every_s``.
-A component's NaN forecast (before it is ready) counts as the mean (d = 0).
+the weighted least-squares combination: in-sample it beats every component, and the mean, in weighted MSE.
+Out of sample it loses the estimation error of C weights from correlated pairs, so the weights used are
+shrunk toward a prior a₀ (1 on the model where there is one, optimal where its model holds; else 0, the
+mean) by the positive-part James-Stein factor f = 1 − q/e (clipped to [0, 1]): e the in-sample gain of â
+over a₀ per pair, q the gain C weights would show by chance, from the residual's motion part (correlated
+over the horizon) and the sensor noise R (white).  Where a model is a component, a channel also leaves a₀
+when the channels' pooled evidence says the model is off (one model serves every channel; a channel whose
+measurements are noise-dominated cannot tell by itself).  The weights are re-solved every
+``weights_every_s``.  A component's NaN forecast (before it is ready) would count as the mean and bias
+its weight: when the set of components that forecast a channel changes, that channel's moments restart
+from n₀ = ``prior_s``/Δt pseudo-samples of the weights in force, and the pairs issued before are dropped.
+The mean μ is the EW mean (``mean_memory_s``), shrunk toward 0 by the same positive-part rule.
 
 **σ from its own residuals.**  The combination's matured errors e = y − ŷ give, per channel and grid
-horizon, an EW mean square (memory ``sigma_memory_s``, the same n₀ pseudo-samples of v: the mean's error
-before any pair matures) minus the sensor noise R (the target is a noisy measurement; σ is of the motion),
-floored at 5 % of the mean square.  Other horizons interpolate the weights and σ² linearly in h between
-grid points (flat beyond), and a horizon off the sample grid interpolates the components' forecasts at the
-two samples around it.  Horizon 0 is the estimate: the first component's (its σ), else the measurement.
+horizon, an EW mean square (memory ``sigma_memory_s``, with n₀ pseudo-samples of the channel's variance v:
+the mean's error before any pair matures) minus the sensor noise R (the target is a noisy measurement; σ is
+of the motion), floored at 5 % of the mean square.  Other horizons interpolate the weights and σ² linearly in
+h between grid points (flat beyond), and a horizon off the sample grid interpolates the components'
+forecasts at the two samples around it.  Horizon 0 is the estimate: the first component's that has a σ,
+else the measurement.
 
 Gaps: a sample Δ after the previous one is round(Δ/Δt) samples later; the samples between are missing (no
-target, no forecast issued), as the AR takes them.  ``update_many`` is the per-sample recursion run on
-arrays (equal to it to round-off; tests/test_estimation_default.py).
+target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.
+``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
+tests/test_estimation_default.py).
 """
 
 from __future__ import annotations

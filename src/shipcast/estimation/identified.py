@@ -35,6 +35,7 @@ import math
 import threading
 import time
 from collections import OrderedDict
+from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
@@ -47,7 +48,7 @@ from .protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo,
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["IdentifiedEstimator", "ModelFilter"]
+__all__ = ["IdentifiedEstimator", "ModelFilter", "holdout_identify", "holdout_score"]
 
 _CACHE_SIZE = 512
 _FIT_WORKERS = ("thread", "inline")
@@ -228,8 +229,8 @@ class IdentifiedEstimator:
     refit_every : refit period (default None: fit once and freeze).
     fit_window : length of the sliding refit window (default ``fit_until``).
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
-        (``"bic"`` or ``"aic"``), ``maxiter``, ``n_starts`` (starts per new mode, default 1): passed to
-        :func:`identify_modes`.
+        (``"bic"``, ``"aic"`` or ``"holdout"``: the order by :func:`holdout_identify`'s held-out forecast score),
+        ``maxiter``, ``n_starts`` (starts per new mode, default 1): passed to :func:`identify_modes`.
     refit_order : ``"keep"`` (default: a refit keeps the current order) or ``"grow"`` (a refit also tries one
         mode more, kept where the criterion prefers it: a growing window, ``fit_window`` longer than the log,
         gathers the information for modes the first window could not afford).
@@ -252,8 +253,9 @@ class IdentifiedEstimator:
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
         if int(max_modes) < 1:
             raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
-        if criterion not in ("bic", "aic"):
-            raise EstimatorError(f"estimator 'identified': criterion must be 'bic' or 'aic', got {criterion!r}")
+        if criterion not in ("bic", "aic", "holdout"):
+            raise EstimatorError(f"estimator 'identified': criterion must be 'bic', 'aic' or 'holdout', got {criterion!r}")
+        self.holdout = criterion == "holdout"
         self.swap_after_s = _duration(swap_after, "swap_after", allow_zero=True)
         if self.refit_every_s is not None and not self.swap_after_s < self.refit_every_s:
             raise EstimatorError(f"estimator 'identified': swap_after ({self.swap_after_s:g} s) must be shorter than "
@@ -267,7 +269,8 @@ class IdentifiedEstimator:
         if int(n_starts) < 1:
             raise EstimatorError(f"estimator 'identified': n_starts must be >= 1, got {n_starts!r}")
         self.fit_kwargs = {"max_modes": int(max_modes), "n_noises": None if n_noises is None else int(n_noises),
-                           "criterion": criterion, "maxiter": int(maxiter), "n_starts": int(n_starts)}
+                           "criterion": "aic" if criterion == "holdout" else criterion, "maxiter": int(maxiter),
+                           "n_starts": int(n_starts)}
         self._given_model = model
         self.filter: ModelFilter | None = None
         self._pred_cache: tuple | None = None
@@ -346,13 +349,16 @@ class IdentifiedEstimator:
         run_sel = np.ones(bt.size, dtype=bool) if first else bt > t_s - self.fit_window_s
         fit_t, fit_z, run_t, run_z = bt[sel].copy(), bz[sel].copy(), bt[run_sel].copy(), bz[run_sel].copy()
         start = None if first else self.filter.model
-        channels, kwargs = self.channels, dict(self.fit_kwargs)
+        channels, kwargs, holdout = self.channels, dict(self.fit_kwargs), self.holdout
         if not first:
             kwargs["grow"] = self.refit_order == "grow"
 
         def work() -> ModelFilter:
             try:
-                model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
+                if start is None and holdout:
+                    model = holdout_identify(fit_t, fit_z, channels=channels, **kwargs)
+                else:
+                    model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
             except ValueError as exc:
                 raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
             f = ModelFilter(model)
@@ -452,3 +458,58 @@ class IdentifiedEstimator:
             self._sigma_cache = (f.P_version, np.sqrt(np.maximum(var, 0.0)).reshape(H, ke))
         sigma[:, self.estimated] = self._sigma_cache[1]  # σ depends on P only: unchanged in the steady state
         return Forecast(mean=mean, sigma=sigma)
+
+
+def holdout_score(model: IdentifiedModel, t_s: np.ndarray, z: np.ndarray, *, score_from_s: float,
+                  horizons_s=(2.0, 5.0, 10.0)) -> float:
+    """The held-out forecast score of ``model`` on samples ``z`` (N, p) at ``t_s`` (N,) s: the model's
+    filter runs over every sample (causal: the forecast issued at t_k uses the samples up to t_k), and the
+    forecasts issued at t_k ≥ ``score_from_s`` are compared with the sample at t_k + h (where one lies within
+    1 % of a median step of it); the score is Σ over horizons and channels of MSE / the held-out variance."""
+    f = ModelFilter(model)
+    h = np.asarray(horizons_s, dtype=float)
+    T = f.transitions(h)  # (H, n, n)
+    dt = float(np.median(np.diff(t_s)))
+    lag = np.rint(h / dt).astype(np.int64)
+    sse = np.zeros((h.size, z.shape[1]))
+    cnt = np.zeros((h.size, z.shape[1]))
+    prev = None
+    for k in range(t_s.size):
+        f.step(0.0 if prev is None else float(t_s[k] - prev), z[k])
+        prev = float(t_s[k])
+        if t_s[k] < score_from_s:
+            continue
+        pred = f.mu + (T @ f.x) @ f.C.T  # (H, p)
+        for i, (m, hs) in enumerate(zip(lag, h)):
+            j = k + m
+            if j < t_s.size and abs(t_s[j] - t_s[k] - hs) <= 0.01 * dt:
+                e = z[j] - pred[i]
+                ok = np.isfinite(e)
+                sse[i, ok] += e[ok] ** 2
+                cnt[i, ok] += 1
+    held = z[t_s >= score_from_s]
+    var = np.nanvar(held, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return float(np.nansum(sse / np.maximum(cnt, 1) / var))
+
+
+def holdout_identify(t_s: np.ndarray, z: np.ndarray, *, channels, horizons_s=(2.0, 5.0, 10.0),
+                     holdout_frac: float = 0.3, tolerance: float = 0.005, **fit_kwargs) -> IdentifiedModel:
+    """:func:`identify_modes` with the order chosen by a causal held-out forecast score (rolling origin
+    inside the window): every order is fitted on the first 1 − ``holdout_frac`` of the window's time
+    (its own criterion only stops the search two orders past its best), scored by :func:`holdout_score`
+    on the rest, and the lowest order within ``tolerance`` (relative) of the best score is refitted on
+    the whole window, warm-started from its held-out fit.  The scores are in ``notes["holdout_scores"]``."""
+    t_s = np.asarray(t_s, dtype=float)
+    z = np.asarray(z, dtype=float)
+    cut = t_s[0] + (1.0 - holdout_frac) * (t_s[-1] - t_s[0])
+    train = t_s < cut
+    models: dict[int, IdentifiedModel] = {}
+    identify_modes(t_s[train], z[train], channels=channels, all_orders=models, **fit_kwargs)
+    scores = {m: holdout_score(mod, t_s, z, score_from_s=cut, horizons_s=horizons_s) for m, mod in models.items()}
+    best = min(scores.values())
+    m = min(k for k, v in scores.items() if v <= best * (1.0 + tolerance))
+    LOG.info("identified: held-out scores by order %s: %d mode(s)", scores, m)
+    final = identify_modes(t_s, z, channels=channels, start=models[m], **fit_kwargs)
+    return replace(final, notes={**final.notes, "holdout_scores": scores, "order": "held-out forecast score",
+                                 "holdout_frac": holdout_frac})

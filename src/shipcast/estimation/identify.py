@@ -507,7 +507,8 @@ def first_mode_start(w0: float, p: int, q: int) -> np.ndarray:
 def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], max_modes: int = 6,
                    n_noises: int | None = None, fine_band_rad_s: float = 3.0, max_points: int = 200,
                    maxiter: int = 400, criterion: str = "aic", min_modes: int = 1, n_starts: int = 1,
-                   start: IdentifiedModel | None = None, grow: bool = False) -> IdentifiedModel:
+                   start: IdentifiedModel | None = None, grow: bool = False,
+                   all_orders: dict | None = None) -> IdentifiedModel:
     """Identify the modal model from samples ``z`` (N, p) SI at times ``t_s`` (N,) s.
 
     ``max_modes``: the largest order tried (``criterion`` picks among 1 … max_modes; with ``start`` only the
@@ -515,7 +516,8 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
     ``fine_band_rad_s`` (rad/s) below which periodogram bins are used one by one; ``max_points``
     the number of averaged frequency points above the fine band; ``maxiter`` L-BFGS iterations per order;
     ``n_starts`` the starts tried for each new mode, the best likelihood kept (:func:`_new_mode_starts`);
-    ``grow`` (with ``start``): also try one mode more than the start's, kept where ``criterion`` prefers it.
+    ``grow`` (with ``start``): also try one mode more than the start's, kept where ``criterion`` prefers it;
+    ``all_orders``: a dict that receives {order: model} of every order fitted (for a held-out choice).
     """
     channels = tuple(channels)
     Z, dt, filled = regular_window(t_s, z)
@@ -611,6 +613,8 @@ def identify_modes(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], m
         crit[m] = value
         LOG.info("identified: %d mode(s): -loglik %.6g, %s %.6g", m, nll, criterion, value)
         prev = th
+        if all_orders is not None:
+            all_orders[m] = finish(par, th, nll, {"orders_tried": [m], "criterion_by_order": {m: value}})
         if m < min_modes:
             continue
         if best is None or value < best[2]:

@@ -150,7 +150,8 @@ def compare_table(scenario: str, estimators: list[str], duration: str | None) ->
         for h in H:
             for c in chans:
                 v = p.get(f"{h:g}s", {}).get(c)
-                cells.append("-" if v is None else f"{v['diff']:+.3f} ± {v['se']:.3f}" + (" *" if abs(v["diff"]) > 2 * v["se"] else ""))
+                # compare's JSON holds default − X under paired/default/X
+                cells.append("-" if v is None else f"{-v['diff']:+.3f} ± {v['se']:.3f}" + (" *" if abs(v["diff"]) > 2 * v["se"] else ""))
         lines.append(f"| {e} | " + " | ".join(cells) + " |")
     return lines + [""]
 

@@ -19,20 +19,21 @@ pair (d = f − μ_n, y = z_{n+h_g} − μ_n) enters exponentially weighted mome
 
 the weighted least-squares combination: in-sample it beats every component, and the mean, in weighted MSE.
 Out of sample it loses the estimation error of C weights from correlated pairs, so the weights used are
-shrunk toward a prior a₀ (1 on the model where there is one, optimal where its model holds; else 0, the
-mean) by the positive-part James-Stein factor f = 1 − q/e (clipped to [0, 1]): e the in-sample gain of â
-over a₀ per pair, q the gain C weights would show by chance, from the residual's motion part (correlated
-over the horizon) and the sensor noise R (white).  Where a model is a component, a channel also leaves a₀
-when the channels' pooled evidence says the model is off (one model serves every channel; a channel whose
-measurements are noise-dominated cannot tell by itself).  The weights are re-solved every
+shrunk toward the mean by the positive-part James-Stein factor f = 1 − q/e (clipped to [0, 1]): e the
+in-sample gain of â over the mean per pair, q the gain C weights would show by chance, from the residual's
+motion part (correlated over the horizon) and the sensor noise R (white).  Where a model is a component
+(optimal where its model holds) they are shrunk toward the model instead (a₀ = 1 on it), as far as the
+channels' pooled evidence does not show the model off: one model serves every channel, and a channel whose
+measurements are noise-dominated cannot tell by itself.  The weights are re-solved every
 ``weights_every_s``.  A component's NaN forecast (before it is ready) would count as the mean and bias
 its weight: when the set of components that forecast a channel changes, that channel's moments restart
-from n₀ = ``prior_s``/Δt pseudo-samples of the weights in force, and the pairs issued before are dropped.
+from n₀ = ``prior_s``/Δt pseudo-samples of the weights in force, the pairs issued before are dropped, and
+σ's moments restart.
 The mean μ is the EW mean (``mean_memory_s``), shrunk toward 0 by the same positive-part rule.
 
 **σ from its own residuals.**  The combination's matured errors e = y − ŷ give, per channel and grid
-horizon, an EW mean square (memory ``sigma_memory_s``, with n₀ pseudo-samples of the channel's variance v:
-the mean's error before any pair matures) minus the sensor noise R (the target is a noisy measurement; σ is
+horizon, an EW mean square (memory ``sigma_memory_s``; the channel's variance v, the mean's error, until
+10 pairs have matured) minus the sensor noise R (the target is a noisy measurement; σ is
 of the motion), floored at 5 % of the mean square.  Other horizons interpolate the weights and σ² linearly in
 h between grid points (flat beyond), and a horizon off the sample grid interpolates the components'
 forecasts at the two samples around it.  Horizon 0 is the estimate: the first component's that has a σ,
@@ -67,6 +68,8 @@ VERSION = "1"
 #: the horizons (s) the weights and σ are kept at (besides one sample)
 DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
 SIGMA_FLOOR = 0.05
+#: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
+MIN_PAIRS = 10.0
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -275,6 +278,8 @@ class DefaultForecaster:
         self._b[:, channels] = kap * a
         self._Y[:, channels] = 0.0
         self._cw[:, channels] = 0.0
+        self._S2[:, channels] = 0.0  # σ too: the errors before the change were another combination's
+        self._cnt[:, channels] = 0.0
         self._a[:, channels] = a
         self._ring_ok[:, channels] = False
         self._pattern = pattern.copy()
@@ -291,32 +296,42 @@ class DefaultForecaster:
             f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
         return raw * f, v
 
-    def _stein(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The positive-part (James-Stein) shrinkage factor (S, Gn, m) of weights ``a`` toward the prior a₀.
+    def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> tuple:
+        """The positive-part (James-Stein) factor (S, Gn, m) that shrinks weights ``a`` toward ``a0``, and its
+        evidence e and chance gain q per pair (S, Gn, m).
 
         Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the target's mean square Y/n
-        than a₀ does, in-sample (n = ``cw`` EW pairs; = aᵀb/n for a₀ = 0, the mean).  C weights fitted to
-        targets with no relation to the components beyond a₀ would gain about
-        q = C ((g + 1) r_m + R)/n: the residual's motion part r_m = max(Y/n − e − R, 0), whose products with
-        the h-step deviations stay correlated over about g + 1 samples, and the sensor noise R, white.  The
-        factor is 1 − q/e clipped to [0, 1]: the mean where the skill is not distinguishable from the fit's
-        own noise, a₀'s."""
+        than a₀ does, in-sample (n = ``cw`` EW pairs).  C weights fitted to targets with no relation to the
+        components beyond a₀ would gain about q = C ((g + 1) r_m + R)/n: the residual's motion part
+        r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
+        g + 1 samples, and the sensor noise R, white.  The factor is 1 − q/e clipped to [0, 1]."""
         C = a.shape[-1]
         g1 = self._gsteps[None, :, None] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
-            da = a - self._a0
+            da = a - a0
             e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
             r_m = np.maximum(Y / cw - np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a) / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
             f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
-            if np.any(self._a0):
-                # the model is one model of every channel: where the channels that can tell (their gain and its
-                # noise each relative to the channel's mean square) say it is off, a channel whose own
-                # measurements cannot tell (noise-dominated) leaves the prior too
-                s2 = Y / cw
-                f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)
-                f = np.maximum(f, np.clip(np.nan_to_num(f_pool, nan=0.0), 0.0, 1.0)[..., None])
-        return f
+        return f, e, q
+
+    def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
+        """The weights used (S, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
+        where a model is a component, toward the model as far as the channels' pooled evidence (the gain
+        over the model and its chance value, each relative to the channel's mean square) does not show the
+        model off: one model serves every channel, and a channel whose measurements are noise-dominated
+        cannot tell by itself."""
+        f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw)
+        toward_mean = f0[..., None] * a
+        if not np.any(self._a0):
+            return toward_mean
+        fm, e, q = self._stein(a, self._a0, G, Y, cw)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s2 = Y / cw
+            f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)
+        off = np.clip(np.nan_to_num(f_pool, nan=0.0), 0.0, 1.0)[..., None, None]  # (S, Gn, 1, 1)
+        toward_model = self._a0 + fm[..., None] * (a - self._a0)
+        return (1.0 - off) * toward_model + off * toward_mean
 
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
@@ -359,7 +374,7 @@ class DefaultForecaster:
             eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
             Gs = G[solve_at] + eps * np.eye(C)
             sol = np.linalg.solve(Gs, (b[solve_at] + eps[..., 0] * self._a0)[..., None])[..., 0]
-            sol = self._a0 + self._stein(sol, Gs, Y[solve_at], cw[solve_at])[..., None] * (sol - self._a0)
+            sol = self._shrink(sol, Gs, Y[solve_at], cw[solve_at])
             for j, s_ in enumerate(solve_at):
                 a[last + 1:s_] = prev
                 a[s_] = sol[j]
@@ -375,8 +390,8 @@ class DefaultForecaster:
         e2 = np.where(valid, (y - Cm) ** 2, 0.0)
         S2 = ew_filter(e2, self._lam_s, self._S2)
         cnt = ew_filter(vf, self._lam_s, self._cnt)
-        n0 = self._n0
-        mse = (S2 + n0 * v[:, None, :]) / (cnt + n0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mse = np.where(cnt >= MIN_PAIRS, S2 / cnt, v[:, None, :])
         sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
         # carry the state; the ring takes the last M rows
         keep = np.arange(max(0, N - M), N)

@@ -41,7 +41,7 @@ import numpy as np
 
 from shipcast.estimation.registry import load
 from shipcast.io.logs import MotionLog, read_log
-from shipcast.testbench.replay import future_targets, replay_log
+from shipcast.testbench.replay import future_targets, log_context, replay_log
 from shipcast.testbench.statistics import StatisticsError, paired_difference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,22 +81,38 @@ def measured_logs(data: Path, hours: float) -> dict[str, tuple[MotionLog, float]
     return {f"buoy ({hours:g} h, 0.78125 s)": (buoy, 1200.0), "semi-sub (Δt = 1 s assumed)": (semi, 1200.0)}
 
 
+def batch_cost(est, log: MotionLog, grid: np.ndarray, block: int = 1000) -> float:
+    """µs of process CPU per sample of ``update_many`` over ``log`` in blocks, at the replay's horizons."""
+    est.start(log_context(log), rng=np.random.default_rng(0))
+    many = getattr(est, "update_many", None)
+    if many is None:
+        return float("nan")
+    h = np.concatenate([H, grid])
+    Z = log.matrix()
+    c = time.process_time()
+    for a in range(0, log.t.size, block):
+        many(log.t[a:a + block], Z[a:a + block], h)
+    return 1e6 * (time.process_time() - c) / log.t.size
+
+
 def replay_table(name: str, log: MotionLog, score_from: float, estimators: list[str]) -> list[str]:
-    res, cost = {}, {}
+    res, cost, batch = {}, {}, {}
     for e in estimators:
         est = Timed(load(e))
         res[e] = replay_log(log, est, horizons_s=H, score_from_s=score_from, rng=np.random.default_rng(0),
                             curve_max_s=10.0)
         cost[e] = 1e6 * est.cpu_s / max(est.n, 1)
-        print(f"  {name}: {e} done ({cost[e]:.0f} µs/sample)", file=sys.stderr, flush=True)
+        batch[e] = batch_cost(load(e), log, res[e].curve_tau)
+        print(f"  {name}: {e} done ({cost[e]:.0f} µs/sample, batch {batch[e]:.0f})", file=sys.stderr, flush=True)
     Z = log.matrix()
     targets = future_targets(log.t, Z, H)
     sc = log.t >= score_from
     rms = np.nanstd(np.where(sc[:, None], Z, np.nan), axis=0)
     chans = log.names
-    head = ["estimator"] + [f"{h:g}s {c}" for h in H for c in chans] + ["µs/sample"]
+    head = ["estimator"] + [f"{h:g}s {c}" for h in H for c in chans] + ["µs/sample", "batch µs/sample"]
     lines = [f"### {name}", "", f"Scored from t = {score_from:g} s, {int(sc.sum())} forecasts. "
-             "Normalised error (95 % coverage); below: X − default ± paired SE (`*`: beyond 2 SE).", "",
+             "Normalised error (95 % coverage); µs of CPU per sample, per-sample path (`update` + `predict`) and "
+             "batch path (`update_many`, blocks of 1000); below: X − default ± paired SE (`*`: beyond 2 SE).", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for e in estimators:
         cells = []
@@ -105,8 +121,8 @@ def replay_table(name: str, log: MotionLog, score_from: float, estimators: list[
                 v = res[e].scores["prediction"][f"{h:g}s"][c]
                 cov = "" if v["coverage95"] is None else f" ({v['coverage95']:.3f})"
                 cells.append(f"{v['normalised_error']:.3f}{cov}")
-        lines.append(f"| {e} | " + " | ".join(cells) + f" | {cost[e]:.0f} |")
-    lines += ["", "| X − default | " + " | ".join(head[1:-1]) + " |", "|" + "---|" * (len(head) - 1)]
+        lines.append(f"| {e} | " + " | ".join(cells) + f" | {cost[e]:.0f} | {batch[e]:.0f} |")
+    lines += ["", "| X − default | " + " | ".join(head[1:-2]) + " |", "|" + "---|" * (len(head) - 2)]
     ref = (targets - res["default"].pred)[sc] if "default" in res else None
     for e in estimators:
         if e == "default" or ref is None:

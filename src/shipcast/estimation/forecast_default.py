@@ -34,8 +34,9 @@ The mean μ is the EW mean (``mean_memory_s``), shrunk toward 0 by the same posi
 **σ from its own residuals.**  The combination's matured errors e = y − ŷ give, per channel and grid
 horizon, an EW mean square (memory ``sigma_memory_s``; the channel's variance v, the mean's error, until
 10 pairs have matured) minus the sensor noise R (the target is a noisy measurement; σ is
-of the motion), floored at 5 % of the mean square.  Other horizons interpolate the weights and σ² linearly in
-h between grid points (flat beyond), and a horizon off the sample grid interpolates the components'
+of the motion), floored at 5 % of the mean square.  Other horizons interpolate the weights linearly in h and
+ln σ² linearly in ln h between grid points (flat beyond; the grid holds the samples on both sides of each
+``grid_s``), and a horizon off the sample grid interpolates the components'
 forecasts at the two samples around it.  Horizon 0 is the estimate: the first component's that has a σ,
 else the measurement.
 
@@ -58,6 +59,7 @@ from .baselines import ARPredictor, PersistenceEstimator
 from .long_ar import LongARPredictor
 from .protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
                        positive_param)
+from .registry import load
 from .report_kf import ReportKF
 
 LOG = logging.getLogger(__name__)
@@ -86,7 +88,8 @@ class DefaultForecaster:
     ----------
     components : sequence of str (default ("model", "long-ar", "ar", "persistence"))
         "model" (the report filter at the run's design point; left out where the run has no vessel),
-        "long-ar", "persistence", or any registered estimator name.
+        "long-ar" (first fit at 300 s), "ar" (first fit at 300 s where its order search allows),
+        "persistence", or any registered estimator name.
     grid_s : sequence of float, s (default :data:`DEFAULT_GRID_S`)
     memory_s : float, s (default 1800)  — the weights' forgetting time.
     sigma_memory_s : float, s (default 900) — σ's forgetting time.
@@ -129,12 +132,11 @@ class DefaultForecaster:
             return ReportKF(name="default.model", **params)
         if name == "long-ar":
             return LongARPredictor(**({"first_fit_s": 300.0} | params))
-        if name == "ar":  # its first fit as soon as its order search allows, and by 300 s at most
+        if name == "ar":  # the baseline itself, its first fit as soon as its order search allows (by 300 s)
             first = max(300.0, 4 * (80 + 2) * dt)
-            return ARPredictor(**({"first_fit_s": first} | params)) if first <= 600.0 else ARPredictor(**params)
+            return ARPredictor(**(({"first_fit_s": first} if first <= 600.0 else {}) | params))
         if name == "persistence":
             return PersistenceEstimator()
-        from .registry import load  # the registry names this module: import it when a user names another
         return load(name, params)
 
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
@@ -167,7 +169,9 @@ class DefaultForecaster:
         C = len(self._comps)
         if C == 0:
             raise EstimatorError("estimator 'default': no component could start")
-        steps = np.unique(np.concatenate([[1], np.maximum(1, np.rint(self.grid_s / dt))]).astype(np.int64))
+        # the samples on either side of each grid horizon (a horizon off the sample grid lies between two)
+        steps = np.unique(np.concatenate([[1], np.maximum(1, np.floor(self.grid_s / dt + 1e-9)),
+                                          np.ceil(self.grid_s / dt - 1e-9)]).astype(np.int64))
         self._gsteps = steps
         Gn, M = steps.size, int(steps.max())
         self._M = M
@@ -232,8 +236,13 @@ class DefaultForecaster:
         g_hi = np.minimum(g_lo + 1, gh.size - 1)
         span = gh[g_hi] - gh[g_lo]
         g_w = np.where(span > 0, np.clip((h - gh[g_lo]) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
+        # σ² in ln h (exact for a power law σ² ∝ hᵏ, as at short horizons)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lspan = np.log(gh[g_hi]) - np.log(gh[g_lo])
+            g_wl = np.where(lspan > 0, np.clip((np.log(np.maximum(h, gh[0])) - np.log(gh[g_lo]))
+                                               / np.where(lspan > 0, lspan, 1.0), 0.0, 1.0), 0.0)
         zero = (lo == 0) & (w == 0.0)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w), zero)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero)
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -465,7 +474,7 @@ class DefaultForecaster:
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
-        _, col_lo, col_hi, w, (g_lo, g_hi, g_w), zero = plan
+        _, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero = plan
         F = Fq[:, col_lo]
         if w.any():
             F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
@@ -473,7 +482,9 @@ class DefaultForecaster:
         gw = g_w[None, :, None]
         ah = (1.0 - gw[..., None]) * a[:, g_lo] + gw[..., None] * a[:, g_hi]  # (N, H, m, C)
         pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
-        ps = np.sqrt((1.0 - gw) * sig2[:, g_lo] + gw * sig2[:, g_hi])
+        wl = g_wl[None, :, None]
+        ls = np.log(np.maximum(sig2, 1e-300))
+        ps = np.exp(0.5 * ((1.0 - wl) * ls[:, g_lo] + wl * ls[:, g_hi]))
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
         return pm, ps

@@ -48,7 +48,7 @@ from .protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, E
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator"]
+__all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator", "steps_between"]
 
 VERSION = "1"
 
@@ -59,6 +59,21 @@ def _horizon_steps(name: str, horizons_s, dt_s: float) -> tuple[np.ndarray, np.n
     if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
         raise EstimatorError(f"estimator {name!r}: horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
     return h, np.rint(h / dt_s).astype(np.int64)
+
+
+def steps_between(name: str, t: np.ndarray, t_last: float | None, dt_s: float) -> np.ndarray:
+    """(N,) whole samples of ``dt_s`` s from each time stamp of ``t`` (N,) s to its predecessor (the first's is
+    ``t_last``, the last one seen; 1 when there is none): round(Δ/dt), so a gap of k missing samples is k + 1.
+    Raises :class:`EstimatorError` naming the estimator for a step below half a period."""
+    full = t if t_last is None else np.concatenate([[t_last], t])
+    d = np.diff(full)
+    bad = np.flatnonzero(~(d >= 0.5 * dt_s))
+    if bad.size:
+        j = int(bad[0])
+        raise EstimatorError(f"estimator {name!r}: sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s after the "
+                             f"previous one, less than half the sample period dt_s = {dt_s:g} s")
+    steps = np.rint(d / dt_s).astype(np.int64)
+    return steps if t_last is not None else np.concatenate([[1], steps])
 
 
 def _check_z(name: str, z, p: int, t_s: float) -> np.ndarray:
@@ -327,17 +342,7 @@ class ARPredictor:
         return int(self._steps_between(np.array([t_s]))[0]) - 1
 
     def _steps_between(self, t: np.ndarray) -> np.ndarray:
-        """(N,) whole samples of ``dt_s`` from each time stamp's predecessor (the first's is the last one
-        seen; 1 when there is none); raises for a step below half a period."""
-        full = t if self._t_last is None else np.concatenate([[self._t_last], t])
-        d = np.diff(full)
-        bad = np.flatnonzero(~(d >= 0.5 * self._dt))
-        if bad.size:
-            j = int(bad[0])
-            raise EstimatorError(f"estimator {self.name!r}: sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s "
-                                 f"after the previous one, less than half the sample period dt_s = {self._dt:g} s")
-        steps = np.rint(d / self._dt).astype(np.int64)
-        return steps if self._t_last is not None else np.concatenate([[1], steps])
+        return steps_between(self.name, t, self._t_last, self._dt)
 
     def _fill_gap(self, missing: int) -> None:
         """Advance through ``missing`` dropouts (the samples of a gap), as ``missing`` updates with NaN."""

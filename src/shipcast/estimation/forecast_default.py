@@ -55,7 +55,7 @@ from typing import Any, Sequence
 import numpy as np
 import scipy.signal as ss
 
-from .baselines import ARPredictor, PersistenceEstimator
+from .baselines import ARPredictor, PersistenceEstimator, steps_between
 from .long_ar import LongARPredictor
 from .protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
                        positive_param)
@@ -428,15 +428,7 @@ class DefaultForecaster:
         return z
 
     def _steps_between(self, t: np.ndarray) -> np.ndarray:
-        full = t if self._t_last is None else np.concatenate([[self._t_last], t])
-        d = np.diff(full)
-        bad = np.flatnonzero(~(d >= 0.5 * self._dt))
-        if bad.size:
-            j = int(bad[0])
-            raise EstimatorError(f"estimator 'default': sample at t = {full[j + 1]:.6g} s comes {d[j]:.6g} s after "
-                                 f"the previous one, less than half the sample period dt_s = {self._dt:g} s")
-        steps = np.rint(d / self._dt).astype(np.int64)
-        return steps if self._t_last is not None else np.concatenate([[1], steps])
+        return steps_between(self.name, t, self._t_last, self._dt)
 
     def _estimate(self, comp_mean: np.ndarray, comp_sig: np.ndarray, zc: np.ndarray, mu, v):
         """(estimate (N, m), σ (N, m)) from the components' estimates (N, C, m) and σ: the first finite one,

@@ -122,6 +122,12 @@ def replay_table(name: str, log: MotionLog, score_from: float, estimators: list[
                 cov = "" if v["coverage95"] is None else f" ({v['coverage95']:.3f})"
                 cells.append(f"{v['normalised_error']:.3f}{cov}")
         lines.append(f"| {e} | " + " | ".join(cells) + f" | {cost[e]:.0f} | {batch[e]:.0f} |")
+    dt = float(np.median(np.diff(log.t)))
+    off = [f"{h:g} s" for h in H if abs(h / dt - round(h / dt)) > 1e-6]
+    if off:
+        lines += ["", f"{', '.join(off)} fall between samples (Δt = {dt:g} s): the target there is the linear "
+                  "interpolation of the two samples around it, smoother than the motion itself, so a band that is "
+                  "right for the motion covers it a little more than 95 %."]
     lines += ["", "| X − default | " + " | ".join(head[1:-2]) + " |", "|" + "---|" * (len(head) - 2)]
     ref = (targets - res["default"].pred)[sc] if "default" in res else None
     for e in estimators:

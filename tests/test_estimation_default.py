@@ -11,7 +11,7 @@ References, each independent of the code under test:
   2 SE, with the exceedances counted as independent once per (horizon + one wave period), the span over
   which a forecast error stays correlated.
 
-Total time: about a minute on the 2-core machine (the buoy replay runs the per-sample path).
+Total time: about two minutes on the 2-core machine (the measured replays run the per-sample path).
 """
 
 from pathlib import Path
@@ -247,28 +247,35 @@ def test_never_worse_than_the_baselines_on_a_simulated_sea():
         assert np.all(cov >= 0.90 - tol) and np.all(cov <= 0.98 + tol), (h, cov, tol)
 
 
-@pytest.fixture(scope="module")
-def buoy():
-    return read_log(DATA / "waverider_00-01h.csv", columns="t=time_s,heave=heave_m,north=north_m,west=west_m")
+RECORDS = {
+    # the buoy's first hour (two file joins, one sample missing at each); its peak period is about 12 s
+    "buoy": ("waverider_00-01h.csv", "t=time_s,heave=heave_m,north=north_m,west=west_m", 12.0),
+    # the basin run, one row per sample taken as 1 s (undocumented step); the wave probe is a channel
+    "semi-sub": ("semisub_run1_3000.csv", "t=sample,heave=heave,wave=wave_probe", 12.0),
+}
 
 
 @pytest.mark.slow
-def test_never_worse_and_covered_on_the_buoy_record(buoy):
-    assert np.sum(np.diff(buoy.t) > 1.0) == 2  # the two file joins, one sample missing at each
+@pytest.mark.parametrize("record", sorted(RECORDS))
+def test_never_worse_and_covered_on_a_measured_record(record):
+    fname, columns, period_s = RECORDS[record]
+    log = read_log(DATA / fname, columns=columns)
+    if record == "buoy":
+        assert np.sum(np.diff(log.t) > 1.0) == 2  # the two file joins, one sample missing at each
     score_from = 1200.0
     res = {}
     for name in ("default", "zero", "persistence", "ar"):
-        res[name] = replay_log(buoy, load(name), horizons_s=H, score_from_s=score_from, rng=np.random.default_rng(0),
+        res[name] = replay_log(log, load(name), horizons_s=H, score_from_s=score_from, rng=np.random.default_rng(0),
                                curve_max_s=10.0)
-    Z = buoy.matrix()
-    targets = future_targets(buoy.t, Z, H)
-    sc = buoy.t >= score_from
+    Z = log.matrix()
+    targets = future_targets(log.t, Z, H)
+    sc = log.t >= score_from
     rms = np.nanstd(Z[sc], axis=0)
     errs = {n: {h: (targets - r.pred)[sc, hi] for hi, h in enumerate(H)} for n, r in res.items()}
-    _check_never_worse(errs, rms, "buoy")
-    dt = float(np.median(np.diff(buoy.t)))
-    for hi, h in enumerate(H):
-        n_eff = sc.sum() * dt / (h + 12.0)  # the buoy's peak period is about 12 s
+    _check_never_worse(errs, rms, record)
+    dt = float(np.median(np.diff(log.t)))
+    for h in H:
+        n_eff = sc.sum() * dt / (h + period_s)
         tol = 2.0 * np.sqrt(0.95 * 0.05 / n_eff)
         for c, v in res["default"].scores["prediction"][f"{h:g}s"].items():
             assert 0.90 - tol <= v["coverage95"] <= 0.98 + tol, (h, c, v, tol)

@@ -51,6 +51,8 @@ LOG = logging.getLogger(__name__)
 __all__ = ["IdentifiedEstimator", "ModelFilter", "holdout_identify", "holdout_score"]
 
 _CACHE_SIZE = 512
+#: the fewest samples a held-out order search fits on (below, the window is not split)
+MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
 
@@ -229,7 +231,9 @@ class IdentifiedEstimator:
     refit_every : refit period (default None: fit once and freeze).
     fit_window : length of the sliding refit window (default ``fit_until``).
     max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
-        (``"bic"``, ``"aic"`` or ``"holdout"``: the order by :func:`holdout_identify`'s held-out forecast score),
+        (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
+        measured records chose models that forecast better and moved less with the window than AIC's; or
+        ``"bic"``, ``"aic"``),
         ``maxiter``, ``n_starts`` (starts per new mode, default 1): passed to :func:`identify_modes`.
     refit_order : ``"keep"`` (default: a refit keeps the current order) or ``"grow"`` (a refit also tries one
         mode more, kept where the criterion prefers it: a growing window, ``fit_window`` longer than the log,
@@ -242,10 +246,10 @@ class IdentifiedEstimator:
     """
 
     name = "identified"
-    version = "2"  # 2: AIC counts the identifiable parameters (one fewer a mode)
+    version = "3"  # 2: AIC counts the identifiable parameters (one fewer a mode); 3: the order by a held-out score
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
-                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "aic", maxiter: int = 400,
+                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "holdout", maxiter: int = 400,
                  n_starts: int = 1, refit_order: str = "keep",
                  model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
         self.fit_until_s = _duration(fit_until, "fit_until")
@@ -499,11 +503,14 @@ def holdout_identify(t_s: np.ndarray, z: np.ndarray, *, channels, horizons_s=(2.
     inside the window): every order is fitted on the first 1 − ``holdout_frac`` of the window's time
     (its own criterion only stops the search two orders past its best), scored by :func:`holdout_score`
     on the rest, and the lowest order within ``tolerance`` (relative) of the best score is refitted on
-    the whole window, warm-started from its held-out fit.  The scores are in ``notes["holdout_scores"]``."""
+    the whole window, warm-started from its held-out fit.  The scores are in ``notes["holdout_scores"]``.
+    A window whose fitting part would hold fewer than :data:`MIN_HOLDOUT_FIT` samples is not split."""
     t_s = np.asarray(t_s, dtype=float)
     z = np.asarray(z, dtype=float)
     cut = t_s[0] + (1.0 - holdout_frac) * (t_s[-1] - t_s[0])
     train = t_s < cut
+    if train.sum() < MIN_HOLDOUT_FIT:  # too short to split: the criterion on the whole window
+        return identify_modes(t_s, z, channels=channels, **fit_kwargs)
     models: dict[int, IdentifiedModel] = {}
     identify_modes(t_s[train], z[train], channels=channels, all_orders=models, **fit_kwargs)
     scores = {m: holdout_score(mod, t_s, z, score_from_s=cut, horizons_s=horizons_s) for m, mod in models.items()}

@@ -1,7 +1,7 @@
 """How far ahead can the motion be predicted: every built-in forecaster on measured records and shipped scenarios.
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python bench/bench_forecast.py [--hours 6] [--out bench/bench_forecast.md]
-        [--scenarios dd963_sry_ss5_physics,dd963_sry_ss5_model] [--estimators default,long-ar,ar,persistence,zero]
+        [--scenarios dd963_sry_ss5_physics,dd963_sry_ss5_model] [--estimators default,identified,long-ar,ar,persistence,zero] [--adaptive]
 
 Measured records (``--data``, default ../shared/data/measured), replayed sample by sample through
 :func:`shipcast.testbench.replay.replay_log` (the per-sample path, scored against the log's own future):
@@ -184,7 +184,7 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=str(shared / "data" / "measured"),
                     help="folder of the measured records (default ../shared/data/measured)")
     ap.add_argument("--hours", type=float, default=6.0, help="hours of the buoy record (default 6)")
-    ap.add_argument("--estimators", default="default,long-ar,ar,persistence,zero")
+    ap.add_argument("--estimators", default="default,identified,long-ar,ar,persistence,zero")
     ap.add_argument("--scenarios", default="dd963_sry_ss5_physics,dd963_sry_ss5_model")
     ap.add_argument("--adaptive", action="store_true", help="add adaptive-kf to the scenario comparisons")
     ap.add_argument("--duration", default=None, help="override the scenarios' truth duration, e.g. 1800s")

@@ -121,7 +121,7 @@ def replay_table(name: str, log: MotionLog, score_from: float, estimators: list[
                 v = res[e].scores["prediction"][f"{h:g}s"][c]
                 cov = "" if v["coverage95"] is None else f" ({v['coverage95']:.3f})"
                 cells.append(f"{v['normalised_error']:.3f}{cov}")
-        lines.append(f"| {e} | " + " | ".join(cells) + f" | {cost[e]:.0f} | {batch[e]:.0f} |")
+        lines.append(f"| {e} | " + " | ".join(cells) + f" | {cost[e]:.0f} | " + ("-" if not np.isfinite(batch[e]) else f"{batch[e]:.0f}") + " |")
     dt = float(np.median(np.diff(log.t)))
     off = [f"{h:g} s" for h in H if abs(h / dt - round(h / dt)) > 1e-6]
     if off:

@@ -2,7 +2,8 @@
 
 Components (``components``): the vessel's own Kalman predictor where the run has a vessel and a design
 point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.design``: the report's
-assumption, as ``report-kf``), the long-memory AR (``"long-ar"``, :mod:`.long_ar`), the AR baseline
+assumption, as ``report-kf``), the model identified from the measurements (``"identified"``,
+:mod:`.identified`: ready after its fit, 1800 s by default), the long-memory AR (``"long-ar"``, :mod:`.long_ar`), the AR baseline
 (``"ar"``) and last-value persistence (``"persistence"``); any registered name may be added.  The running
 mean μ of each channel is the implicit last component: the combination is
 
@@ -86,7 +87,7 @@ class DefaultForecaster:
 
     Parameters
     ----------
-    components : sequence of str (default ("model", "long-ar", "ar", "persistence"))
+    components : sequence of str (default ("model", "identified", "long-ar", "ar", "persistence"))
         "model" (the report filter at the run's design point; left out where the run has no vessel),
         "long-ar" (first fit at 300 s), "ar" (first fit at 300 s where its order search allows),
         "persistence", or any registered estimator name.
@@ -102,7 +103,7 @@ class DefaultForecaster:
 
     name = "default"
 
-    def __init__(self, *, components: Sequence[str] = ("model", "long-ar", "ar", "persistence"),
+    def __init__(self, *, components: Sequence[str] = ("model", "identified", "long-ar", "ar", "persistence"),
                  grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
                  mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
                  model_prior: float = 1.0, component_params: dict[str, dict[str, Any]] | None = None):

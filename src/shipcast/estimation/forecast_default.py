@@ -5,8 +5,7 @@ point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.de
 assumption, as ``report-kf``), the model identified from the measurements (``"identified"``,
 :mod:`.identified`: ready after its fit, 1800 s by default), the long-memory AR (``"long-ar"``,
 :mod:`.long_ar`), the AR baseline (``"ar"``) and last-value persistence (``"persistence"``); any registered
-name may be added.  The running
-mean μ of each channel is the implicit last component: the combination is
+name may be added.  The running mean μ of each channel is the implicit last component: the combination is
 
     ŷ_{t+h|t} = μ_t + Σ_c a_c(h, t) (f_c(t+h|t) − μ_t)                                          (1)
 

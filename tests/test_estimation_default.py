@@ -11,7 +11,8 @@ References, each independent of the code under test:
   2 SE, with the exceedances counted as independent once per (horizon + one wave period), the span over
   which a forecast error stays correlated.
 
-Total time: about two minutes on the 2-core machine (the measured replays run the per-sample path).
+Total time: about three minutes on the 2-core machine (the measured replays run the per-sample path, and the
+default fits its identified component at 1800 s).
 """
 
 from pathlib import Path

@@ -9,7 +9,7 @@ import time
 import pytest
 
 from shipcast.cli import main as cli_main
-from shipcast.testbench import sweep as sw
+from shipcast.testbench.campaign import sweep as sw
 from shipcast.testbench.campaign.sweep import SweepError, sweep_from_dict
 
 

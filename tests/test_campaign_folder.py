@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from shipcast.cli import main as cli_main
-from shipcast.io.atomic import atomic_path
+from shipcast.fs import atomic_path
 from shipcast.io.results_table import MANIFEST, case_status, clean_stale, read_results, write_case_file
 from shipcast.testbench.campaign.sweep import load_sweep
 

@@ -150,7 +150,7 @@ def test_the_fork_server_preload_exists():
     parent-death signal."""
     import importlib.util
 
-    from shipcast.testbench import lifeline
+    from shipcast.testbench.campaign import lifeline
 
     assert importlib.util.find_spec(lifeline.PRELOAD) is not None
 

@@ -60,6 +60,8 @@ BUILTINS: dict[str, Callable[..., Any]] = {
     "persistence": _Deferred("shipcast.estimation.baselines.estimators:PersistenceEstimator"),
     "zero": _Deferred("shipcast.estimation.baselines.estimators:ZeroEstimator"),
     "identified": _Deferred("shipcast.estimation.identify.identified:IdentifiedEstimator"),
+    "long-ar": _Deferred("shipcast.estimation.baselines.long_ar:LongARPredictor"),
+    "default": _Deferred("shipcast.estimation.baselines.combination:DefaultForecaster"),
 }
 
 _NAME = re.compile(r"^[a-z][a-z0-9_.-]*$")

@@ -217,7 +217,7 @@ def case_status(out_dir: str | Path, hashes=None) -> dict[str, str]:
     return out
 
 
-#: the temporary names :func:`shipcast.io.atomic.atomic_path` gives a case file while it is written
+#: the temporary names :func:`shipcast.fs.atomic_path` gives a case file while it is written
 _TEMPORARIES = (".case-*.tmp.parquet", ".case-*.tmp")
 
 

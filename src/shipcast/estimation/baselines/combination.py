@@ -1,0 +1,580 @@
+"""``default``: an online combination of forecasts that does not lose to the trivial baselines.
+
+Components (``components``): the vessel's own Kalman predictor where the run has a vessel and a design
+point (``"model"``: the report filter, :class:`.report_kf.ReportKF`, at ``ctx.design``: the report's
+assumption, as ``report-kf``), the model identified from the measurements (``"identified"``,
+:mod:`.identified`: ready after its fit, 1800 s by default), the long-memory AR (``"long-ar"``,
+:mod:`.long_ar`), the AR baseline (``"ar"``) and last-value persistence (``"persistence"``); any registered
+name may be added.  The running mean μ of each channel is the implicit last component: the combination is
+
+    ŷ_{t+h|t} = μ_t + Σ_c a_c(h, t) (f_c(t+h|t) − μ_t)                                          (1)
+
+per modelled channel, with weights a(h, t) (C,) on a grid of horizons h_g (``grid_s``, whole samples).
+Weights with Σa < 1 shrink toward the mean; a = 0 *is* the mean, whose normalised error is 1.
+
+**Causal weights.**  A forecast issued at sample n for h_g is scored at sample n + h_g (no look-ahead): the
+pair (d = f − μ_n, y = z_{n+h_g} − μ_n) enters exponentially weighted moments, forgetting factor
+λ = exp(−Δt/``memory_s``),
+
+    G ← λG + d dᵀ,   b ← λb + d y,   â = G⁻¹ b,                                                  (2)
+
+the weighted least-squares combination: in-sample it beats every component, and the mean, in weighted MSE.
+Out of sample it loses the estimation error of C weights from correlated pairs, so the weights used are
+shrunk toward the mean by the positive-part James-Stein factor f = 1 − q/e (clipped to [0, 1]): e the
+in-sample gain of â over the mean per pair, q the gain C weights would show by chance, from the residual's
+motion part (correlated over the horizon) and the sensor noise R (white).  Where a model is a component
+(optimal where its model holds) they are shrunk toward the model instead (a₀ = 1 on it), as far as the
+channels' pooled evidence does not show the model off: one model serves every channel, and a channel whose
+measurements are noise-dominated cannot tell by itself.  The weights are re-solved every
+``weights_every_s``.  A component's NaN forecast (before it is ready) would count as the mean and bias
+its weight: when the set of components that forecast a channel changes, that channel's moments restart
+from n₀ = ``prior_s``/Δt pseudo-samples of the weights in force, the pairs issued before are dropped, and
+σ's moments restart.
+The mean μ is the EW mean (``mean_memory_s``), shrunk toward 0 by the same positive-part rule.
+
+**σ from its own residuals.**  The combination's matured errors e = y − ŷ give, per channel and grid
+horizon, an EW mean square (memory ``sigma_memory_s``; the channel's variance v, the mean's error, until
+10 pairs have matured) minus the sensor noise R (the target is a noisy measurement; σ is
+of the motion), floored at 5 % of the mean square.  Other horizons interpolate the weights linearly in h and
+ln σ² linearly in ln h between grid points (flat beyond; the grid holds the samples on both sides of each
+``grid_s``), and a horizon off the sample grid interpolates the components'
+forecasts at the two samples around it.  Horizon 0 is the estimate: the first component's that has a σ,
+else the measurement.
+
+Gaps: a sample Δ after the previous one is round(Δ/Δt) samples later; the samples between are missing (no
+target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.
+``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
+tests/test_estimation_default.py).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.signal as ss
+
+from .estimators import ARPredictor, PersistenceEstimator, steps_between
+from .long_ar import LongARPredictor
+from ..protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
+                       positive_param)
+from ..registry import load
+from ..report.report_kf import ReportKF
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter"]
+
+VERSION = "1"
+#: the horizons (s) the weights and σ are kept at (besides one sample)
+DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
+SIGMA_FLOOR = 0.05
+#: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
+MIN_PAIRS = 10.0
+
+
+def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
+    """x_i = λ x_{i−1} + u_i along axis 0 from x_{−1} = ``x0``: (N, …) → (N, …)."""
+    if u.shape[0] == 1:
+        return (lam * x0 + u[0])[None]
+    return ss.lfilter([1.0], [1.0, -lam], u, axis=0, zi=(lam * x0)[None])[0]
+
+
+class DefaultForecaster:
+    """The combination of the module docstring.
+
+    Parameters
+    ----------
+    components : sequence of str (default ("model", "identified", "long-ar", "ar", "persistence"))
+        "model" (the report filter at the run's design point; left out where the run has no vessel),
+        "long-ar" (first fit at 300 s), "ar" (first fit at 300 s where its order search allows),
+        "persistence", or any registered estimator name.
+    grid_s : sequence of float, s (default :data:`DEFAULT_GRID_S`)
+    memory_s : float, s (default 1800)  — the weights' forgetting time.
+    sigma_memory_s : float, s (default 900) — σ's forgetting time.
+    mean_memory_s : float, s (default 1800) — the running mean's.
+    prior_s : float, s (default 10) — n₀ Δt, the prior's weight in samples of time.
+    weights_every_s : float, s (default 1) — how often the weights are re-solved.
+    model_prior : float (default 1) — the model component's prior weight a₀.
+    component_params : {component: {param: value}} — passed to the components' constructors.
+    """
+
+    name = "default"
+
+    def __init__(self, *, components: Sequence[str] = ("model", "identified", "long-ar", "ar", "persistence"),
+                 grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
+                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
+                 model_prior: float = 1.0, component_params: dict[str, dict[str, Any]] | None = None):
+        if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
+            raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "
+                                 f"got {components!r}")
+        self.components = tuple(components)
+        g = np.atleast_1d(np.asarray(grid_s, dtype=float))
+        if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
+            raise EstimatorError(f"estimator 'default': params.grid_s must be positive horizons in s, got {grid_s!r}")
+        self.grid_s = g
+        self.memory_s = positive_param(self.name, "memory_s", memory_s, "s")
+        self.sigma_memory_s = positive_param(self.name, "sigma_memory_s", sigma_memory_s, "s")
+        self.mean_memory_s = positive_param(self.name, "mean_memory_s", mean_memory_s, "s")
+        self.prior_s = positive_param(self.name, "prior_s", prior_s, "s")
+        self.weights_every_s = positive_param(self.name, "weights_every_s", weights_every_s, "s")
+        self.component_params = dict(component_params or {})
+        if isinstance(model_prior, bool) or not isinstance(model_prior, (int, float)) or not 0 <= model_prior <= 1:
+            raise EstimatorError(f"estimator 'default': params.model_prior must be a number in [0, 1], got {model_prior!r}")
+        self.model_prior = float(model_prior)
+        self._ctx: EstimatorContext | None = None
+
+    # ------------------------------------------------------------------------------------------ start
+    def _make(self, name: str, dt: float):
+        params = dict(self.component_params.get(name, {}))
+        if name == "model":
+            return ReportKF(name="default.model", **params)
+        if name == "long-ar":
+            return LongARPredictor(**({"first_fit_s": 300.0} | params))
+        if name == "ar":  # the baseline itself, its first fit as soon as its order search allows (by 300 s)
+            first = max(300.0, 4 * (80 + 2) * dt)
+            return ARPredictor(**(({"first_fit_s": first} if first <= 600.0 else {}) | params))
+        if name == "persistence":
+            return PersistenceEstimator()
+        return load(name, params)
+
+    def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
+        """Start the components (the model only where ``ctx`` has a vessel and a design point)."""
+        dt = float(ctx.dt_s)
+        self._dt = dt
+        self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
+        modelled = tuple(ctx.outputs[j] for j in self._out_idx)
+        self._ch_idx = np.array([ctx.channels.index(o) for o in modelled], dtype=np.int64)
+        self._k, self._p, m = len(ctx.outputs), len(ctx.channels), len(modelled)
+        self._comps, self._comp_names, self._comp_cols = [], [], []
+        rngs = rng.spawn(len(self.components))
+        for name, r in zip(self.components, rngs):
+            if name == "model" and (ctx.vessel_object is None or ctx.design is None):
+                LOG.info("estimator 'default': no vessel model in this run: combining %s",
+                         [c for c in self.components if c != "model"])
+                continue
+            est = self._make(name, dt)
+            try:
+                info = est.start(ctx, rng=r)
+            except EstimatorError as exc:
+                if name == "model":
+                    LOG.warning("estimator 'default': the model component cannot start (%s): left out", exc)
+                    continue
+                raise
+            self._comps.append(est)
+            self._comp_names.append(name)
+            # which of ctx.outputs this component gives for each modelled channel
+            self._comp_cols.append(np.array([o in info.estimates for o in modelled]))
+        C = len(self._comps)
+        if C == 0:
+            raise EstimatorError("estimator 'default': no component could start")
+        # the samples on either side of each grid horizon (a horizon off the sample grid lies between two)
+        steps = np.unique(np.concatenate([[1], np.maximum(1, np.floor(self.grid_s / dt + 1e-9)),
+                                          np.ceil(self.grid_s / dt - 1e-9)]).astype(np.int64))
+        self._gsteps = steps
+        Gn, M = steps.size, int(steps.max())
+        self._M = M
+        self._lam = math.exp(-dt / self.memory_s)
+        self._lam_s = math.exp(-dt / self.sigma_memory_s)
+        self._lam_mu = math.exp(-dt / self.mean_memory_s)
+        self._n0 = self.prior_s / dt
+        self._K = max(1, int(round(self.weights_every_s / dt)))
+        self._R = np.array([float(ctx.noise_variance.get(o, 0.0)) for o in modelled])
+        # the prior weights: on the vessel's own predictor where there is one (optimal where its model
+        # holds), else the mean
+        self._a0 = np.array([self.model_prior if n == "model" else 0.0 for n in self._comp_names])
+        # state: ring of what was issued (index = step mod M), moments, mean sums, the step counter
+        self._ring_d = np.zeros((M, Gn, m, C))
+        self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
+        self._ring_mu = np.zeros((M, m))
+        self._ring_ok = np.zeros((M, m), bool)
+        self._G = np.zeros((Gn, m, C, C))
+        self._b = np.zeros((Gn, m, C))
+        self._S2 = np.zeros((Gn, m))
+        self._Y = np.zeros((Gn, m))
+        self._cw = np.zeros((Gn, m))
+        self._cnt = np.zeros((Gn, m))
+        self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
+        self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
+        self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
+        self._step = -1
+        self._t_last: float | None = None
+        self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
+        self._cache: dict[bytes, tuple] = {}
+        self._ctx = ctx
+        self._modelled = modelled
+        return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
+                             notes={"components": list(self._comp_names) + ["mean"],
+                                    "grid_steps": steps.tolist(), "memory_s": self.memory_s,
+                                    "sigma_memory_s": self.sigma_memory_s, "prior_s": self.prior_s,
+                                    "sigma": "the combination's own causal residuals per channel and horizon"})
+
+    # ------------------------------------------------------------------------------------------ horizons
+    def _plan(self, horizons_s) -> tuple:
+        """For asked horizons (H,): the component query times (Q,) s, and per horizon the two query columns,
+        the interpolation weight between them, the grid points around it with their weight, and the step-0
+        mask."""
+        h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
+        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
+            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
+        key = h.tobytes()
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        x = h / self._dt
+        near = np.rint(x)
+        exact = np.abs(x - near) < 1e-6
+        lo = np.where(exact, near, np.floor(x)).astype(np.int64)
+        hi = np.where(exact, near, np.floor(x) + 1).astype(np.int64)
+        w = np.where(exact, 0.0, x - np.floor(x))
+        q_steps, inv = np.unique(np.concatenate([lo, hi]), return_inverse=True)
+        col_lo, col_hi = inv[:h.size], inv[h.size:]
+        # the grid points around each horizon and the linear weight between them (flat outside the grid)
+        gh = self._gsteps * self._dt
+        g_lo = np.clip(np.searchsorted(gh, h, side="right") - 1, 0, gh.size - 1)
+        g_hi = np.minimum(g_lo + 1, gh.size - 1)
+        span = gh[g_hi] - gh[g_lo]
+        g_w = np.where(span > 0, np.clip((h - gh[g_lo]) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
+        # σ² in ln h (exact for a power law σ² ∝ hᵏ, as at short horizons)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lspan = np.log(gh[g_hi]) - np.log(gh[g_lo])
+            g_wl = np.where(lspan > 0, np.clip((np.log(np.maximum(h, gh[0])) - np.log(gh[g_lo]))
+                                               / np.where(lspan > 0, lspan, 1.0), 0.0, 1.0), 0.0)
+        zero = (lo == 0) & (w == 0.0)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero)
+        if len(self._cache) > 16:
+            self._cache.clear()
+        self._cache[key] = hit
+        return hit
+
+    # ------------------------------------------------------------------------------------------ the core
+    def _core(self, Z: np.ndarray, Fg: np.ndarray) -> tuple:
+        """Advance over N regular samples.  ``Z`` (N, m) measured (NaN missing); ``Fg`` (N, Gn, m, C) the
+        components' forecasts at the grid (NaN = none).  Returns (μ (N, m), v (N, m), a (N, Gn, m, C),
+        σ² (N, Gn, m)).
+
+        Where the set of components that forecast a channel changes (one becomes ready), that channel's
+        moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
+        issued before the change are dropped: a component's forecast counted as the mean while it was not
+        ready would bias its weight for a whole memory."""
+        pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
+        # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
+        issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
+        rows = np.flatnonzero(issued)
+        seq = np.concatenate([self._pattern[None], pattern[rows]])  # the patterns in issue order
+        moved = np.flatnonzero((seq[1:] != seq[:-1]).any(axis=(1, 2)))
+        cuts = [(int(rows[k]), seq[k + 1] != seq[k]) for k in moved]
+        if not cuts:
+            return self._segment(Z, Fg, issued)
+        parts, a0 = [], 0
+        for i, changed in cuts:
+            if i > a0:
+                parts.append(self._segment(Z[a0:i], Fg[a0:i], issued[a0:i]))
+            self._restart(np.flatnonzero(changed.any(axis=1)), pattern[i])
+            a0 = i
+        parts.append(self._segment(Z[a0:], Fg[a0:], issued[a0:]))
+        return tuple(np.concatenate(x) for x in zip(*parts))
+
+    def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
+        """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
+        _, v = self._mean_var(self._W)
+        v = v[channels]
+        C = len(self._comps)
+        a = np.where(pattern[channels][None], self._a[:, channels], 0.0)  # (Gn, mc, C)
+        kap = (self._n0 * v)[None, :, None]
+        self._G[:, channels] = kap[..., None] * np.eye(C)
+        self._b[:, channels] = kap * a
+        self._Y[:, channels] = 0.0
+        self._cw[:, channels] = 0.0
+        self._S2[:, channels] = 0.0  # σ too: the errors before the change were another combination's
+        self._cnt[:, channels] = 0.0
+        self._a[:, channels] = a
+        self._ring_ok[:, channels] = False
+        self._pattern = pattern.copy()
+
+    def _mean_var(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(μ, v) (…, m) from the EW sums ``W`` (…, m, 3) = (Σ1, Σz, Σz²): v the variance about the raw
+        mean, μ the raw mean shrunk toward 0 by the positive-part factor 1 − q/μ̂², q = (R + τ max(v − R, 0))/Σ1
+        its sampling variance (white sensor noise R, the motion correlated over τ = 30 s of samples): a
+        motion's mean is 0 unless the log shows an offset beyond the mean's own noise."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            raw = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
+            v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - raw * raw, 0.0)
+            q = (self._R + (30.0 / self._dt) * np.maximum(v - self._R, 0.0)) / W[..., 0]
+            f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
+        return raw * f, v
+
+    def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> tuple:
+        """The positive-part (James-Stein) factor (S, Gn, m) that shrinks weights ``a`` toward ``a0``, and its
+        evidence e and chance gain q per pair (S, Gn, m).
+
+        Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the target's mean square Y/n
+        than a₀ does, in-sample (n = ``cw`` EW pairs).  C weights fitted to targets with no relation to the
+        components beyond a₀ would gain about q = C ((g + 1) r_m + R)/n: the residual's motion part
+        r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
+        g + 1 samples, and the sensor noise R, white.  The factor is 1 − q/e clipped to [0, 1]."""
+        C = a.shape[-1]
+        g1 = self._gsteps[None, :, None] + 1.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            da = a - a0
+            e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
+            r_m = np.maximum(Y / cw - np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a) / cw - self._R, 0.0)
+            q = C * (g1 * r_m + self._R) / cw
+            f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
+        return f, e, q
+
+    def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
+        """The weights used (S, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
+        where a model is a component, toward the model as far as the channels' pooled evidence (the gain
+        over the model and its chance value, each relative to the channel's mean square) does not show the
+        model off: one model serves every channel, and a channel whose measurements are noise-dominated
+        cannot tell by itself."""
+        f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw)
+        toward_mean = f0[..., None] * a
+        if not np.any(self._a0):
+            return toward_mean
+        fm, e, q = self._stein(a, self._a0, G, Y, cw)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s2 = Y / cw
+            f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)
+        off = np.clip(np.nan_to_num(f_pool, nan=0.0), 0.0, 1.0)[..., None, None]  # (S, Gn, 1, 1)
+        toward_model = self._a0 + fm[..., None] * (a - self._a0)
+        return (1.0 - off) * toward_model + off * toward_mean
+
+    def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
+        """:meth:`_core` on a stretch with one pattern of components."""
+        N, m = Z.shape
+        Gn, C, M = self._gsteps.size, len(self._comps), self._M
+        fin = np.isfinite(Z)
+        z0 = np.where(fin, Z, 0.0)
+        u = np.stack([fin, z0, z0 * z0], axis=-1).astype(float)
+        W = ew_filter(u, self._lam_mu, self._W)  # (N, m, 3)
+        mu, v = self._mean_var(W)
+        d = np.nan_to_num(Fg - mu[:, None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (N, Gn, m, C)
+        n_idx = self._step + 1 + np.arange(N)  # the regular step of each sample
+        # matured pairs: issued at n − g (in the ring or earlier in this stretch)
+        Dm = np.zeros((N, Gn, m, C))
+        MUm = np.zeros((N, Gn, m))
+        OKm = np.zeros((N, Gn, m), bool)
+        src = n_idx[:, None] - self._gsteps[None, :] - (self._step + 1)  # index into this stretch, < 0: ring
+        inb = src >= 0
+        ii, gg = np.nonzero(inb)
+        Dm[ii, gg] = d[src[ii, gg], gg]
+        MUm[ii, gg] = mu[src[ii, gg]]
+        OKm[ii, gg] = issued[src[ii, gg]][:, None]
+        ii, gg = np.nonzero(~inb)
+        slot = (n_idx[ii] - self._gsteps[gg]) % M
+        Dm[ii, gg] = self._ring_d[slot, gg]
+        MUm[ii, gg] = self._ring_mu[slot]
+        OKm[ii, gg] = self._ring_ok[slot] & (n_idx[ii] - self._gsteps[gg] >= 0)[:, None]
+        valid = OKm & fin[:, None, :]
+        vf = valid.astype(float)
+        y = np.where(valid, z0[:, None, :] - MUm, 0.0)  # (N, Gn, m)
+        G = ew_filter(vf[..., None, None] * Dm[..., :, None] * Dm[..., None, :], self._lam, self._G)
+        b = ew_filter(vf[..., None] * Dm * y[..., None], self._lam, self._b)
+        Y = ew_filter(y * y, self._lam, self._Y)
+        cw = ew_filter(vf, self._lam, self._cw)
+        # weights at the solve steps, held between them; a vanishing ridge toward the mean (a = 0)
+        a = np.empty((N, Gn, m, C))
+        solve_at = np.flatnonzero(n_idx % self._K == 0)
+        prev, last = self._a, -1
+        if solve_at.size:
+            eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
+            Gs = G[solve_at] + eps * np.eye(C)
+            sol = np.linalg.solve(Gs, (b[solve_at] + eps[..., 0] * self._a0)[..., None])[..., 0]
+            sol = self._shrink(sol, Gs, Y[solve_at], cw[solve_at])
+            for j, s_ in enumerate(solve_at):
+                a[last + 1:s_] = prev
+                a[s_] = sol[j]
+                prev, last = sol[j], s_
+        a[last + 1:] = prev
+        comb = np.einsum("ngmc,ngmc->ngm", a, d)  # (N, Gn, m) the combination's deviation forecasts
+        # the combination's matured errors (its own forecasts, issued n − g)
+        Cm = np.zeros((N, Gn, m))
+        ii, gg = np.nonzero(inb)
+        Cm[ii, gg] = comb[src[ii, gg], gg]
+        ii, gg = np.nonzero(~inb)
+        Cm[ii, gg] = self._ring_c[(n_idx[ii] - self._gsteps[gg]) % M, gg]
+        e2 = np.where(valid, (y - Cm) ** 2, 0.0)
+        S2 = ew_filter(e2, self._lam_s, self._S2)
+        cnt = ew_filter(vf, self._lam_s, self._cnt)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mse = np.where(cnt >= MIN_PAIRS, S2 / cnt, v[:, None, :])
+        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
+        # carry the state; the ring takes the last M rows
+        keep = np.arange(max(0, N - M), N)
+        slot = n_idx[keep] % M
+        self._ring_d[slot] = d[keep]
+        self._ring_c[slot] = comb[keep]
+        self._ring_mu[slot] = mu[keep]
+        self._ring_ok[slot] = issued[keep][:, None]
+        self._W, self._G, self._b, self._S2, self._cnt = W[-1], G[-1], b[-1], S2[-1], cnt[-1]
+        self._Y, self._cw = Y[-1], cw[-1]
+        self._a = a[-1].copy()
+        self._step = int(n_idx[-1])
+        return mu, v, a, sig2
+
+    # ------------------------------------------------------------------------------------------ protocol
+    def _require_started(self) -> None:
+        if self._ctx is None:
+            raise EstimatorError("estimator 'default': start(ctx, rng=...) must be called before update/predict")
+
+    def _check_z(self, z: np.ndarray, t_s: float) -> np.ndarray:
+        z = np.asarray(z, dtype=float)
+        if z.shape != (self._p,):
+            raise EstimatorError(f"estimator 'default': measurement at t = {t_s:.6g} s has shape {z.shape}, "
+                                 f"expected ({self._p},) (one value per channel)")
+        return z
+
+    def _steps_between(self, t: np.ndarray) -> np.ndarray:
+        return steps_between(self.name, t, self._t_last, self._dt)
+
+    def _estimate(self, comp_mean: np.ndarray, comp_sig: np.ndarray, zc: np.ndarray, mu, v):
+        """(estimate (N, m), σ (N, m)) from the components' estimates (N, C, m) and σ: the first finite one,
+        else the measurement (σ √R), else the mean (σ √v)."""
+        est = np.where(np.isfinite(zc), zc, mu)
+        sig = np.where(np.isfinite(zc), np.sqrt(self._R), np.sqrt(v))
+        for c in range(comp_mean.shape[1] - 1, -1, -1):
+            ok = np.isfinite(comp_mean[:, c]) & np.isfinite(comp_sig[:, c])
+            est = np.where(ok, comp_mean[:, c], est)
+            sig = np.where(ok, comp_sig[:, c], sig)
+        return est, sig
+
+    def _gather(self, means, sigmas) -> tuple[np.ndarray, np.ndarray]:
+        """Components' outputs (N, k)/(N, Q, k) per component → (N, C, m) / (N, Q, C, m) of the modelled
+        channels, NaN where a component does not give that channel."""
+        C = len(self._comps)
+        out_m = np.stack([np.where(self._comp_cols[c], means[c][..., self._out_idx], np.nan) for c in range(C)], axis=-2)
+        out_s = np.stack([np.where(self._comp_cols[c], sigmas[c][..., self._out_idx], np.nan) for c in range(C)],
+                         axis=-2)
+        return out_m, out_s
+
+    def _advance(self, gaps: np.ndarray, Zc: np.ndarray, Fq: np.ndarray, plan_grid: np.ndarray) -> tuple:
+        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core."""
+        pos = np.cumsum(gaps) - 1
+        Nf = int(pos[-1]) + 1
+        m = Zc.shape[1]
+        Gn, C = self._gsteps.size, len(self._comps)
+        Zf = np.full((Nf, m), np.nan)
+        Zf[pos] = Zc
+        Fg = np.full((Nf, Gn, m, C), np.nan)
+        Fg[pos] = np.moveaxis(Fq[:, plan_grid], 2, 3)  # (N, Gn, C, m) → (N, Gn, m, C)
+        mu, v, a, sig2 = self._core(Zf, Fg)
+        return mu[pos], v[pos], a[pos], sig2[pos]
+
+    def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
+        """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
+        ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
+        _, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero = plan
+        F = Fq[:, col_lo]
+        if w.any():
+            F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
+        dev = np.nan_to_num(F.transpose(0, 1, 3, 2) - mu[:, None, :, None], nan=0.0)  # (N, H, m, C)
+        gw = g_w[None, :, None]
+        ah = (1.0 - gw[..., None]) * a[:, g_lo] + gw[..., None] * a[:, g_hi]  # (N, H, m, C)
+        pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
+        wl = g_wl[None, :, None]
+        ls = np.log(np.maximum(sig2, 1e-300))
+        ps = np.exp(0.5 * ((1.0 - wl) * ls[:, g_lo] + wl * ls[:, g_hi]))
+        pm[:, zero] = est[:, None]
+        ps[:, zero] = est_sig[:, None]
+        return pm, ps
+
+    def update(self, t_s: float, z: np.ndarray) -> Estimate:
+        """One measurement vector (p,), NaN for a dropout; the estimate (k,) and its σ."""
+        self._require_started()
+        t_s = float(t_s)
+        z = self._check_z(z, t_s)
+        gaps = self._steps_between(np.array([t_s]))
+        grid_plan = self._plan(self._gsteps * self._dt)
+        means, sigmas, fq = [], [], []
+        for est in self._comps:
+            e = est.update(t_s, z)
+            f = est.predict(grid_plan[0])
+            means.append(np.asarray(e.mean, float)[None])
+            sigmas.append(np.full((1, self._k), np.nan) if e.sigma is None else np.asarray(e.sigma, float)[None])
+            fq.append(np.asarray(f.mean, float)[None])
+        cm, cs = self._gather(means, sigmas)
+        Fq = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (1, Q, C, m)
+        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        zc = z[self._ch_idx][None]
+        mu, v, a, sig2 = self._advance(gaps, zc, Fq, grid_plan[1])
+        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
+        self._t_last = t_s
+        mean = np.full(self._k, np.nan)
+        sigma = np.full(self._k, np.nan)
+        mean[self._out_idx], sigma[self._out_idx] = est[-1], est_sig[-1]
+        return Estimate(mean=mean, sigma=sigma)
+
+    def predict(self, horizons_s: np.ndarray) -> Forecast:
+        """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from the last update."""
+        self._require_started()
+        plan = self._plan(horizons_s)
+        H = plan[5].size
+        mean = np.full((H, self._k), np.nan)
+        sigma = np.full((H, self._k), np.nan)
+        if self._state is None:
+            return Forecast(mean=mean, sigma=sigma)
+        mu, v, est, est_sig, sig2, a = self._state
+        fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
+        Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
+        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
+        mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
+        return Forecast(mean=mean, sigma=sigma)
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` updates each followed by ``predict(horizons_s)``: the components' own batch paths
+        (where they have one) and the core's recursions on arrays."""
+        self._require_started()
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        N = t.size
+        if Z.shape != (N, self._p):
+            raise EstimatorError(f"estimator 'default': update_many needs Z of shape ({N}, {self._p}), got {Z.shape}")
+        plan = self._plan(horizons_s)
+        H = plan[5].size
+        out_m = np.full((N, self._k), np.nan)
+        out_s = np.full((N, self._k), np.nan)
+        pred_m = np.full((N, H, self._k), np.nan)
+        pred_s = np.full((N, H, self._k), np.nan)
+        if N == 0:
+            return BatchOutput(mean=out_m, sigma=out_s, pred_mean=pred_m, pred_sigma=pred_s)
+        gaps = self._steps_between(t)
+        gq = self._gsteps * self._dt
+        q_all = np.concatenate([gq, plan[0]])
+        means, sigmas, fq = [], [], []
+        for est in self._comps:
+            many = getattr(est, "update_many", None)
+            if many is not None:
+                o = many(t, Z, q_all)
+                means.append(np.asarray(o.mean, float))
+                sigmas.append(np.full((N, self._k), np.nan) if o.sigma is None else np.asarray(o.sigma, float))
+                fq.append(np.asarray(o.pred_mean, float))
+            else:
+                mm, sg, ff = np.empty((N, self._k)), np.full((N, self._k), np.nan), np.empty((N, q_all.size, self._k))
+                for i in range(N):
+                    e = est.update(float(t[i]), Z[i])
+                    mm[i] = e.mean
+                    if e.sigma is not None:
+                        sg[i] = e.sigma
+                    ff[i] = est.predict(q_all).mean
+                means.append(mm)
+                sigmas.append(sg)
+                fq.append(ff)
+        cm, cs = self._gather(means, sigmas)
+        Fall = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (N, Gq + Q, C, m)
+        Fall = np.where(np.stack(self._comp_cols)[None, None], Fall, np.nan)
+        zc = Z[:, self._ch_idx]
+        Gq = gq.size
+        mu, v, a, sig2 = self._advance(gaps, zc, Fall, np.arange(Gq))
+        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
+        self._t_last = float(t[-1])
+        pm, ps = self._combine(plan, Fall[:, Gq:], mu, a, sig2, est, est_sig)
+        out_m[:, self._out_idx], out_s[:, self._out_idx] = est, est_sig
+        pred_m[:, :, self._out_idx], pred_s[:, :, self._out_idx] = pm, ps
+        return BatchOutput(mean=out_m, sigma=out_s, pred_mean=pred_m, pred_sigma=pred_s)

@@ -9,7 +9,8 @@ five-dof, at zero and forward speed:
 * **sea**: the report's 6-state shaping filter (eq 51, :func:`shipcast.sea.shaping.shaping_filter`) in
   encounter frequency, Var(η) = Hs²/16.  ``wm`` is the sea's modal (peak) frequency.  *Approximation*:
   the rational spectrum is broader than Bretschneider and much broader than JONSWAP.
-* **forces**: for each DOF and direction of the sea a proper rational H(s) of order ``force_order``
+* **forces**: for each DOF and direction of the sea a proper rational H(s) of order ``force_order`` (or
+  higher, up to ``max_force_order``, while the in-band error exceeds ``fit_target``: :func:`_choose_order`)
   fitted to the database's complex force RAO (:func:`shipcast.models.rational_fit.fit_force_rao`), weighted
   by the sea spectrum over the band where it holds ≥ ``band_level`` of its peak.  The fit grid is
   uniform in wave frequency ω, and H is evaluated at the encounter frequency ω_e = ω − ω²U cos β/g (so
@@ -65,7 +66,7 @@ from ..statespace import StateSpace
 from .directions import DIRECTION_RULES, spreading_quadrature
 from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from .model_cache import ModelCache
-from .rational_fit import ForceFit, fit_force_rao
+from .rational_fit import MAX_ORDER, ForceFit, fit_force_rao
 
 LOG = logging.getLogger(__name__)
 
@@ -86,6 +87,10 @@ SLOW_POLE = 0.02
 #: a DOF whose force over the band is below this fraction of its largest over every heading is not excited
 #: (a symmetric hull's BEM round-off at 0°/180° is ~1e-9 of it; a real excitation is > 1e-2)
 EXCITATION_FLOOR = 1e-3
+#: a force fit whose in-band spectrum-weighted error exceeds this is made again at higher orders (up to
+#: ``max_force_order``): a few % of force error is the size of the constant-coefficient approximation's own, and
+#: the S-175's order-6 fits (≤ 1.7 %) meet it
+FIT_TARGET = 0.03
 #: hydro "auto" uses radiation states when the constant-coefficient approximation alone misses the FD solution by
 #: more than this (spectrum-weighted) in some DOF: beyond it that approximation, not the force fits (≤ a few %),
 #: dominates the model's error (the S-175's heave-pitch at φ 45°: 6.5 / 8.0 %, kept constant as the report does)
@@ -246,6 +251,14 @@ def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sf
     f = fit_force_rao(we_fit, F, Sfit, order=order, omega_scale=w_scale, dof=dof, zero_at_origin=integ)
     ratio = _sea_variance_ratio(f, db, beta=beta, speed=U, k=k, filt=filt)
     status, refit = "fitted", None
+    if not (1 / REFIT_RATIO <= ratio <= REFIT_RATIO and np.abs(f.poles).min() >= SLOW_POLE * w_scale):
+        # the free fit parks spare poles at a bound (a near-integrator, an out-of-band pair of ζ ~ 0.003), the more
+        # so the higher its order: first the band fit again with its poles kept in [0.5, 2] × the band, ζ ≥ 0.1
+        fc = fit_force_rao(we_fit, F, Sfit, order=order, omega_scale=w_scale, dof=dof, zero_at_origin=integ,
+                           min_pole=0.5 * float(we_fit[0]), max_pole=2.0 * float(we_fit[-1]))
+        rc = _sea_variance_ratio(fc, db, beta=beta, speed=U, k=k, filt=filt)
+        if 1 / REFIT_RATIO <= rc <= REFIT_RATIO:
+            f, ratio = fc, rc
     if not 1 / REFIT_RATIO <= ratio <= REFIT_RATIO or np.abs(f.poles).min() < SLOW_POLE * w_scale:
         # out-of-band gain or a near-integrator: refit weighted by the fit sea + the model's own sea
         wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
@@ -272,6 +285,46 @@ def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sf
                        f"the database by {100 * f.weighted_error:.3g} % (spectrum-weighted), above max_fit_error "
                        f"{100 * max_fit_error:g} %", dof=dof, heading_rad=phi, band=f.band)
     return f, ratio, status, refit
+
+
+def band_error(fit: ForceFit, we_fit: np.ndarray, F: np.ndarray, Sfit: np.ndarray) -> float:
+    """√(Σ S |H(iω_e) − F|² / Σ S |F|²) of ``fit`` on the fit grid (``we_fit`` rad/s encounter, ``F`` the force per
+    unit η, ``Sfit`` the fit sea): the in-band error of a fit whether it was made on the band or refitted wider."""
+    return math.sqrt(float(np.sum(Sfit * np.abs(fit(we_fit) - F) ** 2) / np.sum(Sfit * np.abs(F) ** 2)))
+
+
+def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float):
+    """(order, result of ``fit_one(order=...)``, why in words): the force fit's order by its in-band error.
+
+    ``force_order`` first; if its in-band error (:func:`band_error`) exceeds ``fit_target``, the higher even orders
+    up to ``max_force_order`` in turn, stopping at the first that meets the target, else the one with the smallest
+    in-band error (a force the sea excites with notches, e.g. heave in head seas at λ ≈ L, needs more sections);
+    only when none of these can be made (FitError), the lower orders, the first that can be made (fewer
+    out-of-band poles).  The first FitError is raised when no order can be made."""
+    failures, tried = [], []
+    ups = list(range(force_order, max(max_force_order, force_order) + 1, 2))
+    for order in ups + list(range(force_order - 2, 1, -2)):
+        if order < force_order and tried:
+            break
+        try:
+            res = fit_one(order=order)
+        except FitError as exc:
+            LOG.debug("force fit at order %d: %s", order, exc)
+            failures.append(exc)
+            continue
+        tried.append((band_error(res[0], we_fit, F, Sfit), order, res))
+        if tried[-1][0] <= fit_target or order < force_order:
+            break
+    if not tried:
+        raise failures[0]
+    err, order, res = min(tried, key=lambda t: (t[0], t[1])) if tried[-1][0] > fit_target else tried[-1]
+    if order == force_order:
+        return order, res, ""
+    if order < force_order:
+        return order, res, f"order {force_order} failed: {failures[0]}"
+    first = (f"misses the band by {100 * tried[0][0]:.3g} % > {100 * fit_target:g} %" if tried[0][1] == force_order
+             else f"failed: {failures[0]}")
+    return order, res, f"order {force_order} {first}; in-band error {100 * err:.3g} %"
 
 
 # ---------------------------------------------------------------------------------------------- the model
@@ -309,7 +362,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                          sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
                          noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
                          spreading_s: float | None = None, direction_rule: str = "gauss",
-                         max_fit_error: float = 0.20) -> tuple[StateSpace, FitReport]:
+                         max_fit_error: float = 0.20, max_force_order: int = MAX_ORDER,
+                         fit_target: float = FIT_TARGET) -> tuple[StateSpace, FitReport]:
     """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).
 
     Parameters
@@ -324,7 +378,10 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         FD solve with A, B frozen at ω* and the database's exact forces) misses the FD solution by more than
         ``AUTO_CC_LIMIT`` in some DOF (spectrum-weighted over the fit band); constant otherwise, and at speed.
     omega_star : wave frequency (rad/s) whose encounter frequency gives the constant A, B (default ``wm``).
-    force_order : order of each force fit (2, 4 or 6).
+    force_order : the first order tried for each force fit (even, 2 … ``MAX_ORDER``).
+    max_force_order, fit_target : a fit whose in-band spectrum-weighted error exceeds ``fit_target`` (fraction) is
+        made again at the higher even orders up to ``max_force_order``; the first that meets the target is kept,
+        else the one with the smallest in-band error (:func:`_choose_order`).
     band_level : the fit band is where ``spectrum`` ≥ this fraction of its peak.
     n_fit : number of fit frequencies in the band (the database RAO interpolated linearly).
     sea_variant, noise_scaling : the shaping filter (:func:`shipcast.sea.shaping.shaping_filter`).
@@ -349,6 +406,11 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         raise DatabaseModelError(f"band_level must be in (0, 1), got {band_level!r}")
     if not (isinstance(max_fit_error, (int, float)) and max_fit_error > 0):
         raise DatabaseModelError(f"max_fit_error must be a positive fraction, got {max_fit_error!r}")
+    for name, v in (("force_order", force_order), ("max_force_order", max_force_order)):
+        if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 2 <= v <= MAX_ORDER and v % 2 == 0):
+            raise DatabaseModelError(f"{name} must be an even integer in [2, {MAX_ORDER}], got {v!r}")
+    if not (isinstance(fit_target, (int, float)) and fit_target > 0):
+        raise DatabaseModelError(f"fit_target must be a positive fraction, got {fit_target!r}")
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)
@@ -428,23 +490,18 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                              order=0, weighted_error=0.0, max_rel_error=0.0, status="not-excited",
                                              sea_variance_ratio=float("nan"), integrated=integ))
                 continue
-            failures = []
-            for order in range(force_order, 1, -2):  # the requested order, then lower ones (fewer out-of-band poles)
-                try:
-                    f, ratio, status, refit = _fit_dof(
-                        db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), order=order, integ=integ, we_fit=we_fit,
-                        F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta, phi=phi_i, speed=U,
-                        d_up=d_up, band=band, band_level=band_level, n_fit=n_fit, w_scale=w_scale,
-                        max_fit_error=max_fit_error, where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
-                    break
-                except FitError as exc:
-                    failures.append(exc)
-            else:
-                raise failures[0]
+            fit_one = partial(_fit_dof, db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ, we_fit=we_fit,
+                              F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta, phi=phi_i,
+                              speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit, w_scale=w_scale,
+                              max_fit_error=max_fit_error, where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
+            order, (f, ratio, status, refit), why = _choose_order(fit_one, we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit,
+                                                                  force_order=force_order,
+                                                                  max_force_order=max_force_order,
+                                                                  fit_target=fit_target)
             if refit is not None:
                 refits.append((i_dir,) + refit)
             if order != force_order:
-                notes += (f"{where(d, phi_i, beta, band)}: order {order} (order {force_order} failed: {failures[0]})",)
+                notes += (f"{where(d, phi_i, beta, band)}: order {order} ({why})",)
             fits[j] = f
             entries.append(ForceFitEntry(dof=d, direction=i_dir, heading_rad=phi_i, heading_db_rad=beta, band=f.band,
                                          order=f.order, weighted_error=f.weighted_error, max_rel_error=f.max_rel_error,

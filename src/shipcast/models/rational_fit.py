@@ -16,7 +16,10 @@ from scipy.optimize import least_squares
 
 from .fit_report import DatabaseModelError
 
-__all__ = ["ForceFit", "fit_force_rao"]
+__all__ = ["ForceFit", "fit_force_rao", "MAX_ORDER"]
+
+#: the highest order of a force fit (six second-order sections)
+MAX_ORDER = 12
 
 
 @dataclass(frozen=True)
@@ -127,8 +130,8 @@ def fit_force_rao(omega: np.ndarray, F: np.ndarray, weight: np.ndarray, *, order
     model integrates once (:meth:`ForceFit.integral_realisation`).  Every wave force of linear theory
     vanishes as ω → 0 on these DOFs (they are the long-wave limits of a pressure gradient).
     """
-    if order not in (2, 4, 6):
-        raise DatabaseModelError(f"force_order must be 2, 4 or 6, got {order!r}")
+    if not (isinstance(order, (int, np.integer)) and 2 <= order <= MAX_ORDER and order % 2 == 0):
+        raise DatabaseModelError(f"force_order must be an even integer in [2, {MAX_ORDER}], got {order!r}")
     omega = np.asarray(omega, dtype=float)
     F = np.asarray(F, dtype=complex)
     w = np.sqrt(np.maximum(np.asarray(weight, dtype=float), 0.0))

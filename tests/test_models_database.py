@@ -34,8 +34,8 @@ from shipcast.conventions import ShipcastError
 from shipcast.estimation.kalman import dare_residual, design_discrete
 from shipcast.hydro.database import DOFS
 from shipcast.models import deck_point_outputs
-from shipcast.models.database_model import (REPORT_SIGN, build_database_model, database_filter_model, fd_rao,
-                                            force_fits, model_rao)
+from shipcast.models.database_model import (AUTO_CC_LIMIT, REPORT_SIGN, build_database_model, database_filter_model,
+                                            fd_rao, force_fits, model_rao)
 from shipcast.models.fit_report import DatabaseModelError, FitError, FitReport
 from shipcast.models.model_cache import ModelCache
 from shipcast.models.s175 import s175_database
@@ -107,13 +107,14 @@ def test_s175_heave_pitch_is_the_committed_model(db):
     """Snapshot (cbf5406), compared to 1e-9 relative as in tests/test_s175_run.py."""
     ref = np.load(Path(__file__).parent / "data" / "s175_hp_longcrested_cbf5406.npz")
     m, rep = database_filter_model(db, group="heave-pitch", speed=0.0, heading=math.radians(45.0), hs=HS, wm=WP,
-                                   spectrum="jonswap", cache=False)
+                                   spectrum="jonswap", cache=False, hydro="constant")
     assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
     for k in "AGWC":
         np.testing.assert_allclose(getattr(m, k), ref[k], rtol=1e-9, atol=1e-9 * np.abs(ref[k]).max())
-    # hydro "auto" (the default here) keeps constant A, B: the approximation alone costs 6.5 / 8.0 % < 10 %
+    # the constant-coefficient approximation alone costs 6.4 / 8.0 %: above AUTO_CC_LIMIT, so "auto" (the default
+    # of database_filter_model) adds radiation states here; the snapshot is the report's constant-A, B model
     assert rep.hydro == "constant" and rep.model_dofs == ("heave", "pitch") and len(rep.forces) == 2
-    assert max(e for _, e in rep.constant_coefficient_error) < 0.10
+    assert AUTO_CC_LIMIT < max(e for _, e in rep.constant_coefficient_error) < 0.10
     json.dumps(rep.to_dict())  # JSON-able as it is
 
 

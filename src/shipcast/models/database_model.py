@@ -92,9 +92,10 @@ EXCITATION_FLOOR = 1e-3
 #: the S-175's order-6 fits (≤ 1.7 %) meet it
 FIT_TARGET = 0.03
 #: hydro "auto" uses radiation states when the constant-coefficient approximation alone misses the FD solution by
-#: more than this (spectrum-weighted) in some DOF: beyond it that approximation, not the force fits (≤ a few %),
-#: dominates the model's error (the S-175's heave-pitch at φ 45°: 6.5 / 8.0 %, kept constant as the report does)
-AUTO_CC_LIMIT = 0.10
+#: more than this (spectrum-weighted) in some DOF: beyond it that approximation, not the force fits (≤ FIT_TARGET),
+#: dominates the model's error.  The supply vessel's heave-pitch (5-9 %) was over-confident with constant A, B in
+#: head seas (filter error/σ 1.26, 0.98 with radiation states); the S-175's at φ 45° (6.4 / 8.0 %) gets them too
+AUTO_CC_LIMIT = 0.05
 #: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
 COUPLING_REL = 1e-6
 

@@ -6,7 +6,8 @@ the filter model's heave/pitch RAO against the frequency-domain solution over th
 
 The runs are those of ``bench/vessel_station_keeping.py`` (one in-process ``shipcast run`` per heading and seed,
 JONSWAP γ 3.3, long-crested, sensors at 0.1 s, scored after 300 s) in the heave-pitch group.  The RAO columns use
-the model the run's filter uses (the vessel's ``filter_model`` at the run's sea, station keeping included) against
+the model the run's filter uses (the vessel's ``filter_model`` at the run's sea, station keeping included, without the slow
+states of the held DOFs, which add nothing at wave frequencies) against
 :func:`shipcast.models.database_model.fd_rao` of the same (held) database: the JONSWAP-weighted relative error
 ‖X_m − X_fd‖_S / ‖X_fd‖_S over the band where S ≥ 1 % of its peak, and the largest |X_m − X_fd| / |X_fd| over
 0.8–1.2 rad/s.  ``--no-run``: the RAO table only.  Prints Markdown.
@@ -35,7 +36,11 @@ DOFS = ("heave", "pitch")
 def rao_errors(vessel: DatabaseVessel, *, heading_deg: float, hs: float, wm: float) -> dict:
     """{dof: (S-weighted relative error, max relative error over 0.8-1.2 rad/s)} and the force fits' orders."""
     phi = math.radians(heading_deg)
-    model = vessel.filter_model("heave-pitch", speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm)
+    slow, vessel.low_frequency_sigma = vessel.low_frequency_sigma, None  # the wave-frequency model (one noise input)
+    try:
+        model = vessel.filter_model("heave-pitch", speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm)
+    finally:
+        vessel.low_frequency_sigma = slow
     db = vessel._held_database(vessel.station_keeping("heave-pitch"))
     S = sea_spectrum("jonswap", hs=hs, wm=wm)
     w = np.linspace(0.2, min(3.0, float(db.freqs[-1])), 561)

@@ -34,8 +34,8 @@ from shipcast.conventions import ShipcastError
 from shipcast.estimation.kalman import dare_residual, design_discrete
 from shipcast.hydro.database import DOFS
 from shipcast.models import deck_point_outputs
-from shipcast.models.database_model import (AUTO_CC_LIMIT, REPORT_SIGN, build_database_model, database_filter_model,
-                                            fd_rao, force_fits, model_rao)
+from shipcast.models.database_model import (AUTO_CC_LIMIT, FIT_TARGET, REPORT_SIGN, build_database_model,
+                                            database_filter_model, fd_rao, force_fits, model_rao)
 from shipcast.models.fit_report import DatabaseModelError, FitError, FitReport
 from shipcast.models.model_cache import ModelCache
 from shipcast.models.s175 import s175_database
@@ -183,6 +183,36 @@ def test_s175_five_dof_is_both_groups_on_one_sea(db):
         np.testing.assert_allclose(model_rao(m5, w, rep.model_dofs), model_rao(m, w, rep.model_dofs), rtol=1e-7)
 
 
+# ---------------------------------------------------------------------------------------------- supply vessel
+SUPPLY = Path(__file__).parent / "data" / "supply.mat"  # MSS supply vessel, MIT (tests/data/LICENSE-MSS.txt)
+
+
+def test_supply_head_sea_heave_force_takes_the_order_its_band_needs():
+    """The supply vessel's heave force in head seas (φ 180° at zero speed, JONSWAP Hs 3 m, ωp 0.75 rad/s) has notches
+    in the sea's band (λ ≈ L/n): no fit of order ≤ 6 meets FIT_TARGET there (with the order capped at 6 the heave
+    falls back to a lower order), and the order chosen up to 12 does.  Checked through the Minkowski bound of the
+    module docstring (which also recomputes each "fitted" error from the fit's residual), the fits' share of the
+    model's heave error against the constant-coefficient FD solve is at least halved (the capped fit misses by ~5
+    times the target, so a halving is a loose demand on a fit that meets it)."""
+    from shipcast.hydro import load_database
+
+    sdb = load_database(SUPPLY)
+    kw = dict(group="heave-pitch", heading=math.pi, hs=3.0, wm=0.75, spectrum="jonswap", hydro="constant")
+    capped, rep6 = build_database_model(sdb, max_force_order=6, **kw)
+    model, rep = build_database_model(sdb, **kw)
+    heave6 = next(e for e in rep6.forces if e.dof == "heave")
+    heave = next(e for e in rep.forces if e.dof == "heave")
+    assert heave6.order <= 6 and heave.order > 6 and heave.status == "fitted"
+    assert heave.weighted_error <= FIT_TARGET < heave6.weighted_error
+    assert any(n.startswith("heave force") and f"order {heave.order} (order 6 " in n for n in rep.notes), rep.notes
+    r6 = check_against_constant_coefficient_fd(sdb, capped, rep6, hs=3.0, wm=0.75, phi=math.pi)
+    r = check_against_constant_coefficient_fd(sdb, model, rep, hs=3.0, wm=0.75, phi=math.pi)
+    print(f"\n  supply heave, fits' share of the model error: {100 * r6['heave'][2]:.1f} % (order <= 6), "
+          f"{100 * r['heave'][2]:.1f} % (order {heave.order}); model vs FD {100 * r6['heave'][0]:.1f} -> "
+          f"{100 * r['heave'][0]:.1f} %")
+    assert r["heave"][2] < 0.5 * r6["heave"][2]
+
+
 # ---------------------------------------------------------------------------------------------- refusals
 @pytest.mark.parametrize("kw, match", [
     (dict(group="sway-roll-yaw", heading=0.0), r"no force on sway, roll, yaw at heading φ 0\.0 deg \(database β 180\.0 deg\) over the band"),
@@ -190,6 +220,9 @@ def test_s175_five_dof_is_both_groups_on_one_sea(db):
     (dict(group="heave-pitch", heading=0.5, speed=2.0, hydro="radiation"), r"hydro 'radiation' is zero-speed only"),
     (dict(group="roll-only", heading=0.5), r"group must be one of heave-pitch, sway-roll-yaw, five-dof, got 'roll-only'"),
     (dict(group="heave-pitch", heading=0.5, hs=float("nan")), r"hs must be positive and finite, got nan"),
+    (dict(group="heave-pitch", heading=0.5, force_order=7), r"force_order must be an even integer in \[2, 12\], got 7"),
+    (dict(group="heave-pitch", heading=0.5, max_force_order=14), r"max_force_order must be an even integer in \[2, 12\], got 14"),
+    (dict(group="heave-pitch", heading=0.5, fit_target=0.0), r"fit_target must be a positive fraction, got 0\.0"),
 ])
 def test_refusals_are_one_line_and_name_the_problem(db, kw, match):
     args = dict(hs=HS, wm=WP, spectrum="jonswap") | kw

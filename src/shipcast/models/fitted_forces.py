@@ -130,7 +130,7 @@ def fitted_forces(group: str, *, speed: float, heading: float, wm: float, nmp_ze
     """Fit the group's force filters to :func:`exact_force_transfer` (module docstring).
 
     ``speed`` m/s, ``heading`` rad (0 = head seas), ``wm`` rad/s (the sea that weights the fit and the
-    all-pass of the five-DOF lateral forces), ``order`` 2, 4 or 6 per DOF."""
+    all-pass of the five-DOF lateral forces), ``order`` even, 2 … 12 per DOF."""
     d = load_dd963() if data is None else data
     c = _check_heading(speed, heading)
     alpha = c * wm / d.g

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from shipcast.testbench import sweep as sw
-from shipcast.testbench.scenario import scenarios_dir
+from shipcast.paths import models_dir
 from shipcast.testbench.sweep import SweepError, load_sweep, sweep_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
@@ -83,7 +83,7 @@ def test_hash_covers_the_vessel_data_content_and_the_version(tmp_path, monkeypat
     scn = sweep_from_dict(_sweep()).cases[0].scenario
     h0 = sw.case_hash(scn, estimator="report-kf")
     models = tmp_path / "models"
-    shutil.copytree(scenarios_dir().parent.parent / "models" / "dd963", models / "dd963")
+    shutil.copytree(models_dir() / "dd963", models / "dd963")
     monkeypatch.setenv("SHIPCAST_MODELS", str(models))
     assert sw.case_hash(scn, estimator="report-kf") == h0  # same content elsewhere: same hash
     with open(models / "dd963" / "dd963.toml", "a") as fh:

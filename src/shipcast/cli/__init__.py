@@ -25,7 +25,7 @@ import logging  # noqa: E402
 import sys  # noqa: E402
 
 #: sub-command modules, in the order ``--help`` lists them
-_COMMANDS = ("model", "tables", "filter", "predict", "run", "compare", "gate", "vessel", "sweep", "stream", "replay")
+_COMMANDS = ("model", "tables", "filter", "predict", "run", "scenarios", "compare", "gate", "vessel", "sweep", "stream", "replay")
 
 
 def _version() -> str:

@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, Mapping
 
-from shipcast import units
+from shipcast import paths, units
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fitted_forces import FORCE_MODELS
@@ -710,12 +710,10 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate the scenario TOML file at ``path`` (a path, or a shipped scenario's name)."""
     p = Path(path)
     if not p.exists() and not p.suffix:
-        cand = scenarios_dir() / f"{p.name}.toml"
-        if cand.exists():
-            p = cand
+        p = paths.shipped_scenario(p.name) or p
     if not p.exists():
         raise FileNotFoundError(f"scenario file not found: {path} (shipped scenarios: "
-                                f"{', '.join(sorted(q.stem for q in scenarios_dir().glob('*.toml')))})")
+                                f"{', '.join(paths.shipped_scenarios())})")
     if p.is_dir():
         raise ScenarioError(f"{p}: is a folder, not a scenario file")
     try:
@@ -739,10 +737,8 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def scenarios_dir() -> Path:
-    """The repository's ``bench/scenarios`` folder (next to ``models/``)."""
-    from shipcast.paths import models_dir
-
-    return models_dir().parent / "bench" / "scenarios"
+    """The shipped scenarios' folder: inside the installed package, or the repository's ``bench/scenarios``."""
+    return paths.scenarios_dir()
 
 
 def default_scenario_path() -> Path:

@@ -48,11 +48,12 @@ from typing import Any, Mapping
 
 from shipcast import units
 from shipcast.conventions import ShipcastError
+from shipcast.paths import shipped_scenario, shipped_scenarios
 
 from shipcast.estimation.registry import BUILTINS
 
 from .estimators import resolve_vessel
-from .scenario import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
+from .scenario import Scenario, ScenarioError, scenario_from_dict
 
 __all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
            "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]
@@ -286,9 +287,9 @@ def _load_base(source: str, base, sweep_dir: Path) -> tuple[dict, str]:
     p = Path(base)
     cand = p if p.is_absolute() else sweep_dir / p
     if not cand.exists() and not p.suffix:
-        cand = scenarios_dir() / f"{p.name}.toml"
+        cand = shipped_scenario(p.name) or cand
     if not cand.exists():
-        shipped = ", ".join(sorted(q.stem for q in scenarios_dir().glob("*.toml")))
+        shipped = ", ".join(shipped_scenarios())
         raise _err(source, "base", f"the base scenario {base!r} does not load: no such file next to the sweep "
                    f"file and no shipped scenario of that name (shipped: {shipped})")
     try:

@@ -15,6 +15,7 @@ The public API (imported on first use, so ``import shipcast`` stays fast)::
     scn = shipcast.load_scenario("dd963_sry_ss5_model"); result = shipcast.run_scenario(scn)
     shipcast.get_vessel("s175"), shipcast.vessel_from_file(PATH)   # vessels
     shipcast.Estimator, shipcast.EstimatorContext, shipcast.Estimate, shipcast.Forecast   # write your own
+    shipcast.OnlinePredictor(estimator, ctx, horizons_s=[2, 5, 10], rng=...).push(t, z)   # a live stream
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ _API = {
     "Estimate": ("shipcast.estimation.protocol", "Estimate"),
     "Forecast": ("shipcast.estimation.protocol", "Forecast"),
     "BatchOutput": ("shipcast.estimation.protocol", "BatchOutput"),
+    "OnlinePredictor": ("shipcast.estimation.online", "OnlinePredictor"),
     "ReportKF": ("shipcast.estimation.report_kf", "ReportKF"),
     "register_estimator": ("shipcast.estimation.registry", "register"),
     "get_vessel": ("shipcast.vessel", "get_vessel"),

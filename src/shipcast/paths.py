@@ -6,7 +6,8 @@ build time from the repository's ``models/``, ``bench/scenarios/``, ``bench/swee
 lie in the repository, next to ``src/``. ``$SHIPCAST_MODELS``, when set, names another vessel-data
 folder and wins over both.
 
-Shipped scenarios are registered by their file name without ``.toml`` (:func:`shipped_scenarios`).
+Shipped scenarios and sweeps are registered by their file name without ``.toml`` (:func:`shipped_scenarios`,
+:func:`shipped_sweeps`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 __all__ = ["models_dir", "model_file", "scenarios_dir", "sweeps_dir", "examples_dir", "shipped_scenarios",
-           "shipped_scenario", "MODELS_ENV"]
+           "shipped_scenario", "shipped_sweeps", "MODELS_ENV"]
 
 #: environment variable naming a vessel-data folder to use instead of the shipped one
 MODELS_ENV = "SHIPCAST_MODELS"
@@ -99,3 +100,8 @@ def shipped_scenarios() -> dict[str, Path]:
 def shipped_scenario(name: str) -> Path | None:
     """The shipped scenario file registered as ``name``, or None if there is none of that name."""
     return shipped_scenarios().get(name)
+
+
+def shipped_sweeps() -> dict[str, Path]:
+    """Every shipped sweep, by name (its file name without ``.toml``), sorted by name."""
+    return {p.stem: p for p in sorted(sweeps_dir().glob("*.toml"))}

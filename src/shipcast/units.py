@@ -44,7 +44,7 @@ _BASE: dict[str, float] = {
     "rad": 1.0, "deg": DEG, "°": DEG,
     "kg": 1.0, "t": 1000.0, "N": 1.0, "kN": 1e3, "MN": 1e6,
     "ton": LONG_TON_FORCE, "lbf": 4.4482216152605,
-    "kn": KNOT, "kt": KNOT, "knot": KNOT, "knots": KNOT,
+    "kn": KNOT, "kt": KNOT, "kts": KNOT, "knot": KNOT, "knots": KNOT,
     "Hz": 2.0 * math.pi,  # as an angular frequency: 1 Hz = 2π rad/s
     "1": 1.0,
 }
@@ -55,7 +55,7 @@ _DIM: dict[str, str] = {
     "s": "T", "ms": "T", "min": "T", "h": "T",
     "rad": "", "deg": "", "°": "", "1": "",
     "kg": "M", "t": "M", "N": "MLT-2", "kN": "MLT-2", "MN": "MLT-2", "ton": "MLT-2", "lbf": "MLT-2",
-    "kn": "LT-1", "kt": "LT-1", "knot": "LT-1", "knots": "LT-1", "Hz": "T-1",
+    "kn": "LT-1", "kt": "LT-1", "kts": "LT-1", "knot": "LT-1", "knots": "LT-1", "Hz": "T-1",
 }
 
 

@@ -72,6 +72,11 @@ def register(subparsers) -> None:
     p.set_defaults(func=main)
 
 
+def _number(v) -> bool:
+    """A finite score (an estimator without σ leaves its ratios None, or NaN in memory)."""
+    return v is not None and math.isfinite(v)
+
+
 def _table(result) -> str:
     s = result.scores
     dofs = [d for d in result.dofs if d in s.get("estimation", {})]
@@ -81,11 +86,19 @@ def _table(result) -> str:
         lines.append(f"PARTIAL RESULT: {result.partial_reason}")
     if not dofs:
         return "\n".join(lines)
-    hdr = ["", "est err/σ"] + [f"pred {h} err/bound" for h in s.get("prediction", {})] + ["horizon 25 % (s)"]
+    # errors against the estimator's own σ; where it gives none, against the RMS motion (its RMS errors)
+    has_sigma = all(_number(s["estimation"][d].get("ratio")) for d in dofs)
+    pred_key = "ratio" if has_sigma else "normalised_error"
+    if not has_sigma:
+        lines.append("the estimator gives no σ: its RMS errors / the RMS motion")
+    hdr = (["", "est err/σ" if has_sigma else "est err/RMS"]
+           + [f"pred {h} err/{'bound' if has_sigma else 'RMS'}" for h in s.get("prediction", {})] + ["horizon 25 % (s)"])
     lines.append("  ".join(f"{h:>18}" for h in hdr))
     for d in dofs:
-        row = [d, f"{s['estimation'][d]['ratio']:.3f}"]
-        row += [f"{s['prediction'][h][d]['ratio']:.3f}" if d in s["prediction"][h] else "-"
+        e = s["estimation"][d]
+        est = e["ratio"] if has_sigma else e["rms_error"] / e["truth_rms"]
+        row = [d, f"{est:.3f}"]
+        row += [f"{s['prediction'][h][d][pred_key]:.3f}" if d in s["prediction"][h] else "-"
                 for h in s.get("prediction", {})]
         hz = s["horizon_s"][d]["empirical"]
         row.append("∞" if math.isinf(hz) else f"{hz:.2f}")

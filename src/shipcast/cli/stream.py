@@ -31,7 +31,7 @@ from ..conventions import DOFS, GROUP_DOFS
 from ..estimation.online import OnlinePredictor
 from ..estimation import registry
 from ..estimation.protocol import EstimatorContext, EstimatorError
-from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
+from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping, unit_factor
 from ..units import parse_duration, parse_speed
 from .checks import parse_params
 
@@ -89,6 +89,7 @@ class StreamSetup:
         self.channels = tuple(c for c in columns if c != "t")
         if not self.channels:
             raise LogError("--columns maps no channel besides t")
+        check_channel_names(self.channels, option="--columns")
         for k, v in frames.items():
             if v not in FRAMES:
                 raise LogError(f"--frames {k}={v}: unknown frame; known: {', '.join(FRAMES)}")

@@ -30,7 +30,7 @@ LOG = logging.getLogger(__name__)
 def register(subparsers) -> None:
     p = subparsers.add_parser("sweep", help="run a sweep (speed x heading x sea x seed) and tabulate operability",
                               description=__doc__.splitlines()[0])
-    p.add_argument("sweep", help="sweep TOML file")
+    p.add_argument("sweep", help="sweep TOML file, or a shipped sweep's name (operability_example)")
     p.add_argument("--out", required=True, help="output folder (results table, run folders, operability)")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: the CPUs available); 1 runs in this process")

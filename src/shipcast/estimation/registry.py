@@ -90,7 +90,7 @@ def import_file_module(path: str | Path):
     :class:`EstimatorError` naming the file when it is missing or fails to import."""
     p = Path(path).expanduser()
     if not p.is_file():
-        raise EstimatorError(f"estimator file {str(path)!r}: no such file")
+        raise EstimatorError(f"estimator file {str(path)!r}: no such file ({p.absolute()})")
     resolved = p.resolve()
     mod_name = f"shipcast_plugin_{resolved.stem}_{hashlib.sha1(str(resolved).encode()).hexdigest()[:8]}"
     if mod_name in sys.modules:

@@ -29,6 +29,7 @@ column names, truth in ``truth.<name>`` columns that readers ignore unless asked
 
 from __future__ import annotations
 
+import difflib
 import io as _io
 import json
 import logging
@@ -64,6 +65,21 @@ _ANGLES = ("roll", "pitch", "yaw")
 
 class LogError(ShipcastError):
     """A motion log that cannot be read: the message names the file, the line or column, and the problem."""
+
+
+#: what a log's channel may be: a motion (with ``.vel`` or ``.acc`` for its rate), the wave elevation, a deck motion
+CHANNEL_NAMES = tuple(f"{base}{suffix}" for base in (*NED_SIGNS, "deck.vertical", "deck.lateral")
+                      for suffix in ("", ".vel", ".acc")) + ("eta",)
+
+
+def check_channel_names(names: Sequence[str], *, option: str) -> None:
+    """Refuse a channel name shipcast does not know (``rolll``), naming ``option`` and the closest name."""
+    for n in names:
+        if n not in CHANNEL_NAMES:
+            close = difflib.get_close_matches(n, CHANNEL_NAMES, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise LogError(f"{option}: {n!r} is not a channel shipcast knows (a motion {', '.join(NED_SIGNS)}, "
+                           f"optionally .vel or .acc; eta; deck.vertical, deck.lateral){hint}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,6 +300,8 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
     chans = [c for c in columns if c != "t"]
     if not chans:
         raise LogError(f"{path}: --columns maps no channel besides t")
+    check_channel_names(chans, option="--columns")
+    check_channel_names(list(truth_columns), option="--truth-columns")
     for k in set(units) - set(columns) - {"t"} - {f"truth.{c}" for c in truth_columns}:
         raise LogError(f"{path}: --units names {k!r}, which --columns does not map")
     t_unit = units.get("t", "s")

@@ -26,6 +26,7 @@ from ..estimation.registry import load as load_estimator_spec
 from ..estimation.report_kf import ReportKF
 from ..models.s175 import DEFAULT_DIRECTIONS
 from ..vessel import DesignPoint, VesselError
+from .gates import scored_outputs
 from .scenario import Scenario, ScenarioError, vessel_object
 from .truth_adapter import truth_sea_track
 from .truth_adapter import station_keeping_setting
@@ -74,14 +75,7 @@ def channel_unit(channel: str) -> str:
 
 
 def _outputs(scn: Scenario, cfg) -> tuple[str, ...]:
-    outs = list(scn.vessel.dofs)
-    if scn.predictor.deck_point is not None:
-        have = set(cfg.dofs)
-        if {"heave", "pitch"} <= have:
-            outs.append("deck.vertical")
-        if {"sway", "roll", "yaw"} <= have:
-            outs.append("deck.lateral")
-    return tuple(outs)
+    return scored_outputs(scn.vessel.dofs, deck_dofs=cfg.dofs if scn.predictor.deck_point is not None else None)
 
 
 def course_schedule(scn: Scenario) -> Schedule | None:
@@ -132,13 +126,17 @@ def make_estimator(scn: Scenario, vessel, cfg, *, spec: Any = None, params: dict
             knows = tuple(sorted(set(knows) | {"sea", "truth model"}))
         else:
             path, sep, attr = kind.rpartition(":")
-            if sep and path.endswith(".py") and not Path(path).is_absolute() and scn.source not in ("<dict>", ""):
+            from_file = spec is None  # the scenario's [estimator] kind, not the caller's (--estimator)
+            if (from_file and sep and path.endswith(".py") and not Path(path).is_absolute()
+                    and scn.source not in ("<dict>", "")):
                 cand = Path(scn.source).parent / path  # a plugin file named in a scenario: beside the scenario
                 if cand.is_file():
                     kind = f"{cand}:{attr}"
             try:
                 est = load_estimator_spec(kind, params)
             except EstimatorError as exc:
+                if not from_file:  # the caller's spec: its own error, not the scenario file's
+                    raise
                 raise ScenarioError(f"{scn.source}: [estimator] kind: {exc}") from None
     else:
         est = kind

@@ -39,6 +39,7 @@ and the value); :func:`evaluate_gates` checks a scores mapping of the runner's s
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, Mapping, Sequence
@@ -51,7 +52,7 @@ from .score_types import horizon_key as horizon_label  # the scores' "2s" keys
 from .statistics import StatisticsError, mean_standard_error, rms_error
 
 __all__ = ["GateError", "Gate", "GateSpec", "GateResult", "GateReport", "parse_gates", "evaluate_gates",
-           "series_from_result", "gate_result", "SERIES_KEYS", "DEFAULT_K"]
+           "series_from_result", "gate_result", "SERIES_KEYS", "DEFAULT_K", "scored_outputs", "check_gate_outputs"]
 
 #: "auto" tolerances are this many sampling standard errors unless ``[gates] k`` says otherwise; 4 SE
 #: leave a false alarm probability of 6e-5 per gate for a Gaussian score (the project's own gates use 4)
@@ -305,6 +306,32 @@ def parse_gates(table: Mapping[str, Any], *, source: str = "scenario") -> GateSp
     if not gates:
         raise _err(source, "gates", "no gates: give at least one of " + ", ".join(_SECTIONS[1:]))
     return GateSpec(gates=tuple(gates), k=k, source=source)
+
+
+def scored_outputs(dofs: Sequence[str], *, deck_dofs: Sequence[str] | None = None) -> tuple[str, ...]:
+    """The outputs a run scores: the group's ``dofs``, and with a deck point (``deck_dofs``: the DOFs the
+    truth moves) ``deck.vertical`` where heave and pitch are among them, ``deck.lateral`` where sway, roll, yaw are."""
+    outs = list(dofs)
+    if deck_dofs is not None:
+        have = set(deck_dofs)
+        if {"heave", "pitch"} <= have:
+            outs.append("deck.vertical")
+        if {"sway", "roll", "yaw"} <= have:
+            outs.append("deck.lateral")
+    return tuple(outs)
+
+
+def check_gate_outputs(spec: GateSpec, outputs: Sequence[str]) -> None:
+    """Refuse, before anything runs, a gate on an output the run does not score (a misspelt ``rol``): one
+    :class:`GateError` naming the table, the output, what is scored and the closest name."""
+    for g in spec.gates:
+        if g.output in (None, "*") or g.output in outputs:
+            continue
+        where = f"gates.{g.section}" + (f".{g.horizon}" if g.horizon else "") + f".{g.output}"
+        close = difflib.get_close_matches(g.output, outputs, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise _err(spec.source, where, f"{g.output!r} is not an output this scenario scores (it scores: "
+                   f"{', '.join(outputs)}){hint}")
 
 
 # ---------------------------------------------------------------------------------------------- evaluation

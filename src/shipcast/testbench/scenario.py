@@ -31,7 +31,7 @@ from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
-from .gates import parse_gates
+from .gates import check_gate_outputs, parse_gates, scored_outputs
 
 LOG = logging.getLogger(__name__)
 
@@ -674,18 +674,21 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         figs[kind] = dict(table)
     estimator = _parse_estimator(top.sub("estimator"), data.get("estimator", {}))
     gates = data.get("gates", {})
-    if gates:
-        parse_gates(gates, source=source)  # every problem in the table is found at load, naming the key
+    gate_spec = parse_gates(gates, source=source) if gates else None  # every problem found at load, by key
     desc = data.get("description", "")
     if not isinstance(desc, str):
         raise top.error("description", f"expected a string, got {desc!r}")
     try:
-        return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
-                        scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
-                        gates=dict(gates), source=source)
+        scn = Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
+                       scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
+                       gates=dict(gates), source=source)
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None
+    if gate_spec is not None:  # a gate on an output the run does not score: now, not after the simulation
+        deck = scn.vessel.dofs if predictor.deck_point is not None else None
+        check_gate_outputs(gate_spec, scored_outputs(scn.vessel.dofs, deck_dofs=deck))
+    return scn
 
 
 def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):

@@ -48,7 +48,7 @@ from typing import Any, Mapping
 
 from shipcast import units
 from shipcast.conventions import ShipcastError
-from shipcast.paths import shipped_scenario, shipped_scenarios
+from shipcast.paths import shipped_scenario, shipped_scenarios, shipped_sweeps
 
 from shipcast.estimation.registry import BUILTINS
 
@@ -424,10 +424,12 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
 
 
 def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate the sweep file at ``path``."""
+    """Read and validate the sweep file at ``path`` (a path, or a shipped sweep's name)."""
     p = Path(path)
+    if not p.exists() and not p.suffix:
+        p = shipped_sweeps().get(p.name, p)
     if not p.is_file():
-        raise FileNotFoundError(f"sweep file not found: {path}")
+        raise FileNotFoundError(f"sweep file not found: {path} (shipped sweeps: {', '.join(shipped_sweeps())})")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:

@@ -133,8 +133,16 @@ def test_the_local_bound_is_the_mean_of_gaussian_draws_for_a_long_record(small):
     se = excess.std(axis=0, ddof=1) / np.sqrt(excess.shape[0])
     assert np.all(local > 1.0)
     assert np.all(np.abs(excess.mean(axis=0) - (local - 1.0)) < 4 * se), (excess.mean(axis=0), local - 1.0, se)
+    # the same call with the same seed gives the same bits (the promise of a passed Generator)
+    five = IB.ratio_draws(truth, par, th, cov, dt_s=DT, horizons_s=H, n_draws=5, rng=np.random.default_rng(3))
     again = IB.ratio_draws(truth, par, th, cov, dt_s=DT, horizons_s=H, n_draws=5, rng=np.random.default_rng(3))
-    np.testing.assert_array_equal(again, r[:5])  # same seed, same bits
+    np.testing.assert_array_equal(again, five)
+    # fewer draws from the same seed are the first draws: the same normal deviates, but the (n_draws, k) @ (k, k)
+    # product that colours them may take another BLAS kernel for another n_draws, so they agree to round-off
+    # (a few ulp of O(1) numbers; 1e-12 leaves 3 orders of margin), not bit for bit; a different draw would move
+    # a ratio by about its excess, r - 1 ~ 1e-5, far outside it
+    np.testing.assert_allclose(five, r[:5], rtol=1e-12, atol=0)
+    assert np.all(np.abs(r[:5] - r[5:10]) > 1e-12)  # the tolerance separates draws
 
 
 def test_random_periodograms_have_the_expected_spectrum(small):

@@ -1,7 +1,7 @@
 """The report's reduced-order filter model from any database (``shipcast.models.database_model``) and its cache.
 
-* Heave-pitch of the S-175 through the generic entry point is the model committed in cbf5406 (a
-  **snapshot**, ``tests/data/s175_hp_longcrested_cbf5406.npz``: a regression pin, not a validation).
+* Heave-pitch of the S-175 through the generic entry point is the committed model (a
+  **snapshot**, ``tests/data/s175_hp_longcrested_snapshot.npz``: a regression pin, not a validation).
 * Sway-roll-yaw of the S-175 and both groups of a Capytaine box against the frequency-domain solution.
   The model is the constant-coefficient ship (A, B at ω*) driven by the force fits, so against the FD
   solve with the *same* constant coefficients and the database's exact forces (X_cc = Z⁻¹F) it differs
@@ -23,12 +23,12 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bem_helpers import box40_netcdf
+from s175_snapshot import FIT_RTOL, assert_is_the_snapshot, max_relative_difference
 
 from shipcast.conventions import ShipcastError
 from shipcast.estimation.kalman import dare_residual, design_discrete
@@ -104,13 +104,14 @@ def check_against_constant_coefficient_fd(db, model, report, *, hs, wm, phi):
 
 # ---------------------------------------------------------------------------------------------- S-175
 def test_s175_heave_pitch_is_the_committed_model(db):
-    """Snapshot (cbf5406), compared to 1e-9 relative as in tests/test_s175_run.py."""
-    ref = np.load(Path(__file__).parent / "data" / "s175_hp_longcrested_cbf5406.npz")
+    """The snapshot (tests/s175_snapshot.py), compared at the tolerance its fits' stopping criterion supports;
+    a model one percent away in ωm is outside that tolerance (so it can fail)."""
     m, rep = database_filter_model(db, group="heave-pitch", speed=0.0, heading=math.radians(45.0), hs=HS, wm=WP,
                                    spectrum="jonswap", cache=False)
-    assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
-    for k in "AGWC":
-        np.testing.assert_allclose(getattr(m, k), ref[k], rtol=1e-9, atol=1e-9 * np.abs(ref[k]).max())
+    assert_is_the_snapshot(m)
+    off, _ = database_filter_model(db, group="heave-pitch", speed=0.0, heading=math.radians(45.0), hs=HS,
+                                   wm=1.01 * WP, spectrum="jonswap", cache=False)
+    assert max_relative_difference(off) > 100 * FIT_RTOL
     # hydro "auto" (the default here) keeps constant A, B: the approximation alone costs 6.5 / 8.0 % < 10 %
     assert rep.hydro == "constant" and rep.model_dofs == ("heave", "pitch") and len(rep.forces) == 2
     assert max(e for _, e in rep.constant_coefficient_error) < 0.10

@@ -34,6 +34,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from s175_snapshot import assert_is_the_snapshot
 
 from shipcast.testbench.scenario import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.models.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
@@ -201,20 +202,12 @@ def model3(db):
     return heave_pitch_model(db, heading=HEADING, hs=HS, wm=WP, directions=DEFAULT_DIRECTIONS, spreading_s=SPREAD)
 
 
-def test_one_direction_is_the_long_crested_model_of_cbf5406(model, db):
-    """N_d = 1 (with or without a spreading) is the model as committed in cbf5406: its matrices were saved
-    from that commit (``tests/data/s175_hp_longcrested_cbf5406.npz``); bit-identical on the machine that
-    made them, compared here to 1e-9 relative so that another BLAS's last bits do not fail it."""
-    from pathlib import Path
-
-    ref = np.load(Path(__file__).parent / "data" / "s175_hp_longcrested_cbf5406.npz")
+def test_one_direction_is_the_long_crested_model(model, db):
+    """N_d = 1 (with or without a spreading) is the committed long-crested model (the snapshot of
+    tests/s175_snapshot.py, compared at the tolerance its fits' stopping criterion supports)."""
     m1 = heave_pitch_model(db, heading=HEADING, hs=HS, wm=WP, directions=1, spreading_s=SPREAD)
     for m in (model, m1):
-        assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
-        for k in "AGWC":
-            X = getattr(m, k)
-            assert X.shape == ref[k].shape
-            np.testing.assert_allclose(X, ref[k], rtol=1e-9, atol=1e-9 * np.abs(ref[k]).max())
+        assert_is_the_snapshot(m)
         assert m.meta["directions"] == 1 and m.meta["force_refits"] == ()
 
 

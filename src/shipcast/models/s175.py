@@ -5,7 +5,7 @@ fits per heading, constant or fitted A/B, the sea's shaping filter), lives in
 :mod:`shipcast.models.database_model`; the fits in :mod:`shipcast.models.rational_fit`, the directions
 of a short-crested sea in :mod:`shipcast.models.directions`.  This module keeps the S-175 names the
 testbench and the benchmarks use: :func:`heave_pitch_model` (any database, heave-pitch group; its
-long-crested S-175 build is the one committed in cbf5406, ``tests/data/s175_hp_longcrested_cbf5406.npz``),
+long-crested S-175 build is the committed snapshot ``tests/data/s175_hp_longcrested_snapshot.npz``),
 :func:`s175_heave_pitch`, the heave-pitch checks against the frequency-domain solution and the
 directional spectra.  Headings are the report's φ (0 = head seas); the database's β = π − φ
 (:func:`shipcast.conventions.database_heading`).

@@ -1,17 +1,48 @@
-"""Shared test fixtures."""
+"""Shared test fixtures, and the suite's own cache.
+
+The suite never reads or writes the user's ``~/.cache/shipcast``: at start-up ``$SHIPCAST_CACHE`` (the one
+variable shipcast's caches read, :func:`shipcast.models.model_cache.cache_root`) is pointed at a fresh
+temporary folder for the session, which subprocesses inherit and which is removed at the end
+(tests/test_suite_hermetic.py checks it).
+"""
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
 
 import pytest
 
-from shipcast.cli import main
+#: the environment variable every on-disk cache of shipcast lives below
+CACHE_ENV = "SHIPCAST_CACHE"
+_SESSION_CACHE: Path | None = None
+
+
+def pytest_configure(config):
+    global _SESSION_CACHE
+    _SESSION_CACHE = Path(tempfile.mkdtemp(prefix="shipcast-test-cache-"))
+    os.environ[CACHE_ENV] = str(_SESSION_CACHE)
+
+
+def pytest_unconfigure(config):
+    if _SESSION_CACHE is not None:
+        shutil.rmtree(_SESSION_CACHE, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def session_cache() -> Path:
+    """The session's cache folder (``$SHIPCAST_CACHE`` for every test and subprocess)."""
+    assert _SESSION_CACHE is not None
+    return _SESSION_CACHE
 
 
 @pytest.fixture
 def cli_json(capsys):
     """Run ``shipcast ARGV`` in-process, check exit status 0 and return its JSON output."""
+    from shipcast.cli import main
 
     def run(argv: list[str]):
         assert main(argv) == 0

@@ -1,0 +1,39 @@
+"""The suite keeps to its own cache (tests/conftest.py): ``$SHIPCAST_CACHE`` is a session folder outside the
+home directory, a model built with the default cache lands there, and nothing lands under ``~/.cache/shipcast``
+(here a temporary HOME, so that another program's use of the real one cannot disturb the check)."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from shipcast.models.database_model import database_filter_model
+from shipcast.models.model_cache import cache_root
+from shipcast.models.s175 import s175_database
+
+
+def test_the_cache_is_the_sessions_not_the_users(session_cache):
+    assert os.environ["SHIPCAST_CACHE"] == str(session_cache)
+    assert cache_root() == session_cache
+    assert Path.home() not in session_cache.parents
+
+
+def test_a_cached_build_writes_only_the_session_cache(session_cache, tmp_path, monkeypatch):
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.setenv("HOME", str(home))
+    assert Path.home() == home
+    before = set((session_cache / "models").glob("*.npz"))
+    database_filter_model(s175_database(), group="heave-pitch", speed=0.0, heading=math.radians(30.0), hs=4.0,
+                          wm=0.6, spectrum="jonswap", force_order=4, n_fit=60)  # default cache=True
+    assert len(set((session_cache / "models").glob("*.npz")) - before) == 1
+    assert not (home / ".cache").exists()
+
+
+def test_subprocesses_inherit_the_session_cache(session_cache):
+    out = subprocess.run([sys.executable, "-c", "from shipcast.models.model_cache import cache_root; print(cache_root())"],
+                         capture_output=True, text=True, check=True, timeout=120).stdout.strip()
+    assert out == str(session_cache)

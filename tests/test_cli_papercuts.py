@@ -126,3 +126,17 @@ def test_estimator_without_sigma_gets_its_rms_errors(tmp_path, capsys, monkeypat
     for dof in ("sway", "roll", "yaw"):
         row = next(ln.split() for ln in out.splitlines() if ln.split()[:1] == [dof])
         assert float(row[1]) == pytest.approx(est[dof]["rms_error"] / est[dof]["truth_rms"], abs=5e-4)  # printed to 3 digits
+
+
+def test_a_plugin_mistake_in_start_is_one_line_before_the_simulation(tmp_path, capsys, monkeypatch, no_simulation):
+    """``ctx.dt`` for ``ctx.dt_s`` in a plugin's start: one line naming the estimator, the exception, the
+    plugin's line and the field meant; the truth is not simulated."""
+    plugin = tmp_path / "bad_est.py"
+    text = EXAMPLE.read_text()
+    assert "self.x[self.cols] = 0.0  #" in text
+    plugin.write_text(text.replace("self.x[self.cols] = 0.0  #", "self.x[self.cols] = 0.0 * ctx.dt  #"))
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--estimator", "bad_est.py:Smoother", "--out", "o"]) == 2
+    err = _one_line_error(capsys)
+    assert re.search(r"estimator 'bad_est\.py:Smoother': start raised AttributeError: .*'dt' \(at .*bad_est\.py, "
+                     r"line \d+\); did you mean ctx\.dt_s\?", err), err

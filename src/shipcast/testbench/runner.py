@@ -30,16 +30,20 @@ raises :class:`Interrupted` carrying it.
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import logging
 import math
 import platform
 import time
+import traceback
 import importlib.metadata as md
 from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
 from ..estimation import design_discrete, simulate_sampled
+from ..estimation.protocol import EstimatorError
 from ..truth.record import TruthData, TruthInterrupted
 from ..vessel import VesselError
 from . import scores as sc
@@ -221,6 +225,14 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     first: TruthData | None = None
     try:
         rng = np.random.default_rng(scn.truth.seed)
+        stage = "estimator start"  # before the truth: a plugin's mistake costs no simulation
+        t0 = time.perf_counter()
+        info = _start(est, ctx, spec=estimator if isinstance(estimator, str) else est_record.get("kind"),
+                      seed=scn.truth.seed)
+        est_record.update(name=info.name, version=info.version, estimates=list(info.estimates),
+                          has_sigma=info.has_sigma, ready_after_s=info.ready_after_s)
+        timings["estimator_start_s"] = time.perf_counter() - t0
+        result.meta["vessel"] = vessel.describe()  # now with the fit report of any model the estimator built
         segments = _truth_segments(scn, vessel, cfg, rng, engine=engine, truth=truth, progress=progress,
                                    segment_s=segment_s)
         while True:
@@ -237,12 +249,6 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
                 first = td
                 result.model_factory = td.model_factory
                 result.meta["truth_info"] = td.info
-                t0 = time.perf_counter()
-                info = est.start(ctx, rng=np.random.default_rng(np.random.SeedSequence(scn.truth.seed).spawn(1)[0]))
-                est_record.update(name=info.name, version=info.version, estimates=list(info.estimates),
-                                  has_sigma=info.has_sigma, ready_after_s=info.ready_after_s)
-                timings["estimator_start_s"] = time.perf_counter() - t0
-                result.meta["vessel"] = vessel.describe()  # now with the fit report of any model the estimator built
                 pipe = Pipeline(scn, est, info, ctx, sink=sink, n_total=n_total, chunk=chunk, progress=progress,
                                 per_sample=per_sample, est_record=est_record)
             else:
@@ -289,6 +295,25 @@ def run_scenario(scn: Scenario, *, engine: str = "mujoco", progress: Progress | 
     result.meta["real_time_factor"] = scn.truth.duration_s / timings["total_s"]
     result.meta["segments"] = pipe.segments if pipe is not None else 0
     return result
+
+
+def _start(est, ctx, *, spec, seed: int):
+    """``est.start(ctx, rng=…)`` with the estimator's own generator (spawned from the truth's seed); an
+    exception from inside it (a plugin's mistake, such as ``ctx.dt`` for ``ctx.dt_s``) becomes one
+    :class:`EstimatorError` line naming the estimator, the exception, where it was raised and, for a
+    context field that does not exist, the closest that does."""
+    try:
+        return est.start(ctx, rng=np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0]))
+    except (ValueError, MemoryError):  # shipcast's own errors (ShipcastError is a ValueError) say what they are
+        raise
+    except Exception as exc:  # noqa: BLE001 - any other failure inside start is the estimator's
+        frame = traceback.extract_tb(exc.__traceback__)[-1]
+        hint = ""
+        if isinstance(exc, AttributeError) and getattr(exc, "obj", None) is ctx:
+            close = difflib.get_close_matches(exc.name, [f.name for f in dataclasses.fields(ctx)], n=1)
+            hint = f"; did you mean ctx.{close[0]}?" if close else ""
+        raise EstimatorError(f"estimator {spec!r}: start raised {type(exc).__name__}: {exc} (at "
+                             f"{frame.filename}, line {frame.lineno}){hint}") from exc
 
 
 def _finish(result: Result, sink: SeriesSink) -> int:

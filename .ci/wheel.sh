@@ -58,4 +58,4 @@ if [ "$ALL" = 1 ]; then
   "$SC" filter --group sway-roll-yaw --speed 15.5ft/s --heading 45deg --hs 10ft --wm 0.72 >/dev/null
   "$VENV/bin/python" -c "from shipcast.testbench.sweep import load_sweep; s = load_sweep('operability_example'); print('sweep', s.name, len(s.cases), 'cases')"
 fi
-echo "wheel check passed"
+echo "wheel check passed in ${SECONDS} s"

@@ -140,3 +140,20 @@ def test_a_plugin_mistake_in_start_is_one_line_before_the_simulation(tmp_path, c
     err = _one_line_error(capsys)
     assert re.search(r"estimator 'bad_est\.py:Smoother': start raised AttributeError: .*'dt' \(at .*bad_est\.py, "
                      r"line \d+\); did you mean ctx\.dt_s\?", err), err
+
+
+def test_a_sweep_over_all_headings_of_the_five_dof_group_is_refused_before_running(tmp_path, capsys):
+    """Head and following long-crested seas do not excite sway, roll and yaw: the sweep says so at load (before
+    any case runs) instead of losing those cases from its table and polars."""
+    from shipcast.testbench.sweep import SweepError, load_sweep
+
+    p = tmp_path / "all.toml"
+    p.write_text('name = "all"\nbase = "dd963_5dof_deck_model"\n[axes]\nheading = { from = "0deg", to = "180deg", '
+                 'step = "45deg" }\n')
+    with pytest.raises(SweepError, match=r"all\.toml case 0 \(.*heading 0 deg.*\): .*group 'five-dof' is not excited "
+                                         r"in head or following long-crested seas"):
+        load_sweep(p)
+    assert main(["sweep", str(p), "--out", str(tmp_path / "o")]) == 2
+    assert "not excited in head or following" in _one_line_error(capsys)
+    assert not (tmp_path / "o").exists()
+    assert len(load_sweep("operability_example").cases) == 224  # a shipped sweep, by name: 15-165 deg runs

@@ -54,6 +54,7 @@ from shipcast.estimation.registry import BUILTINS
 
 from .estimators import resolve_vessel
 from .scenario import Scenario, ScenarioError, scenario_from_dict
+from .truth_adapter import truth_config
 
 __all__ = ["SweepError", "SeaState", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
            "AXES", "BUILTIN_ESTIMATOR", "STANAG_4154_LIMITS", "estimator_version"]
@@ -412,6 +413,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
                                  f"sea {sea.index}, seed {seed})")
                         try:
                             scn = scenario_from_dict(d, source=where)
+                            truth_config(scn)  # a case the truth cannot run (a head sea for sway) is refused now
                         except ScenarioError as exc:
                             raise SweepError(str(exc)) from None
                         cases.append(Case(index=len(cases), speed_m_s=U, heading_rad=phi, sea=sea, seed=int(seed),

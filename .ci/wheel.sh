@@ -3,8 +3,9 @@
 # far from the checkout, so that only what the wheel carries is found.
 #   bash .ci/wheel.sh          the default case (`shipcast run`), the scenario list and the example plugin
 #   bash .ci/wheel.sh --all    also every shipped scenario by name (short runs) and the shipped vessels
-# PYTHON picks the interpreter that builds and makes the venv (default python3); WHEEL_VENV and WHEEL_WORK
-# override the venv and the scratch folder (default: fresh temporary folders, removed at the end).
+# PYTHON is the interpreter of the fresh venv (default python3); BUILD_PYTHON builds the wheel (default the
+# checkout's .venv from .ci/install.sh, else a build venv of its own); WHEEL_VENV and WHEEL_WORK override the
+# venv and the scratch folder (default: fresh temporary folders, removed at the end).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$(pwd)
@@ -14,15 +15,18 @@ WORK=${WHEEL_WORK:-$(mktemp -d)}
 VENV=${WHEEL_VENV:-$WORK/venv}
 [ -n "${WHEEL_WORK:-}" ] || trap 'rm -rf "$WORK"' EXIT
 
-"$PY" -m pip --version >/dev/null
-"$PY" -c "import build" 2>/dev/null || "$PY" -m pip install -q build
-"$PY" -m build --outdir "$WORK/dist" "$REPO" >"$WORK/build.log" 2>&1 || { tail -20 "$WORK/build.log"; exit 1; }
+BPY=${BUILD_PYTHON:-}
+if [ -z "$BPY" ]; then
+  if [ -x .venv/bin/python ]; then BPY=.venv/bin/python; else "$PY" -m venv "$WORK/buildvenv"; BPY="$WORK/buildvenv/bin/python"; fi
+fi
+"$BPY" -c "import build" 2>/dev/null || "$BPY" -m pip install -q build
+"$BPY" -m build --outdir "$WORK/dist" "$REPO" >"$WORK/build.log" 2>&1 || { tail -20 "$WORK/build.log"; exit 1; }
 WHL=$(ls "$WORK"/dist/shipcast-*.whl)
 echo "built $(basename "$WHL")"
 # the wheel must carry the shipped files: a vessel, a scenario, a sweep, the example
 for f in _data/models/dd963/dd963.toml _data/models/s175/s175.mat _data/scenarios/dd963_sry_ss5_model.toml \
          _data/sweeps/operability_example.toml _data/examples/my_estimator.py; do
-  "$PY" -c "import sys, zipfile; sys.exit('shipcast/$f' not in zipfile.ZipFile(sys.argv[1]).namelist())" "$WHL" \
+  "$BPY" -c "import sys, zipfile; sys.exit('shipcast/$f' not in zipfile.ZipFile(sys.argv[1]).namelist())" "$WHL" \
     || { echo "the wheel lacks shipcast/$f"; exit 1; }
 done
 

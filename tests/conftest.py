@@ -16,6 +16,10 @@ from pathlib import Path
 
 import pytest
 
+# first, before numpy is imported anywhere: shipcast.cli sets one BLAS thread (as every shipcast process,
+# the sweep's workers included, runs), so in-process results equal the subprocesses' to the bit
+from shipcast.cli import main
+
 #: the environment variable every on-disk cache of shipcast lives below
 CACHE_ENV = "SHIPCAST_CACHE"
 _SESSION_CACHE: Path | None = None
@@ -42,7 +46,6 @@ def session_cache() -> Path:
 @pytest.fixture
 def cli_json(capsys):
     """Run ``shipcast ARGV`` in-process, check exit status 0 and return its JSON output."""
-    from shipcast.cli import main
 
     def run(argv: list[str]):
         assert main(argv) == 0

@@ -123,6 +123,7 @@ def _linear(out, *extra):
     return main(["run", "dd963_sry_ss5_model", "--engine", "linear", "--duration", "1000s", "--out", str(out), *extra])
 
 
+@pytest.mark.slow
 def test_ctrl_c_after_a_good_result_keeps_it_and_writes_the_partial_beside(tmp_path, monkeypatch):
     from shipcast.cli import run as cli_run
 

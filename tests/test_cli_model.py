@@ -56,6 +56,7 @@ def test_model_errors_are_one_line_with_status_2(capsys, argv, message):
 
 
 
+@pytest.mark.slow
 def test_closed_pipe_is_not_a_traceback():
     """``shipcast predict --json | head -c 10``: the reader leaves after 10 bytes of an 80 kB
     answer (far more than a pipe buffer), so the write fails; no traceback, status 141."""

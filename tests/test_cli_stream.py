@@ -49,6 +49,7 @@ def _run(argv, text):
 PLUGIN = ["--estimator", "test_cli_stream:Persist", "--param", "sigma=0.25"]
 
 
+@pytest.mark.slow
 def test_one_output_line_per_good_input_line_in_si_with_age_and_integrity():
     text = "time,ROLL,PITCH\n0.0,1.0,2.0\n0.1,,3.0\n0.2,,\n0.3,4.0,5.0\n"
     rc, lines, err = _run(PLUGIN + ["--columns", "t=time,roll=ROLL,pitch=PITCH", "--units", "roll=deg,pitch=deg",

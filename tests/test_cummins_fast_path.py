@@ -35,6 +35,7 @@ def _relmax(a, b):
     return float(np.max(np.abs(a - b).max(axis=0) / np.maximum(np.abs(b).max(axis=0), 1e-300)))
 
 
+@pytest.mark.slow
 def test_fast_loop_equals_reference_irregular_sea(setup):
     truth, tau = setup
     eta0 = np.array([0.3, -0.4, 0.5, 0.08, -0.03, 0.2])  # all DOFs moving, attitude off zero

@@ -65,6 +65,7 @@ def sweeps(db, model):
     return {h: regular_wave_sweep(truth, db, omega=w, heading=np.radians(h)) for h in HEADINGS_DEG}
 
 
+@pytest.mark.slow
 def test_box_is_a_different_vessel(db, model):
     np.testing.assert_allclose(db.r_cg, [0.0, 0.0, 1.0])
     assert np.all(model.Bv == 0)
@@ -78,6 +79,7 @@ def test_box_is_a_different_vessel(db, model):
             assert f.fit_error < 0.05 and f.stable and f.passive
 
 
+@pytest.mark.slow
 def test_td_matches_fd_within_3_percent_3_degrees(db, model, sweeps):
     report = []
     for h, sw in sweeps.items():

@@ -54,6 +54,7 @@ def _cat(segs, name):
     return np.concatenate([getattr(s, name) for s in segs])
 
 
+@pytest.mark.slow
 def test_chunk_is_whole_blocks_and_strides(whole):
     cfg, _ = whole
     assert chunk_steps(cfg) == round(CHUNK_S / cfg.dt) == 8960
@@ -151,6 +152,7 @@ def test_ctrl_c_in_a_later_segment_keeps_that_segments_whole_chunks(vessel, whol
         np.testing.assert_array_equal(td.meas[ch], full.meas[ch][rows], err_msg=ch)
 
 
+@pytest.mark.slow
 def test_the_runner_streams_a_database_vessel_and_keeps_a_partial_result():
     scn = _scn(3)
     # filter blocks of 224 samples divide a chunk's 896, so the segmented run filters the same blocks
@@ -207,6 +209,7 @@ def test_short_chunks_give_the_same_bits(vessel, whole):
                                       err_msg=name)
 
 
+@pytest.mark.slow
 def test_segmented_truth_memory_does_not_grow_with_the_record(vessel):
     """Traced peak of the truth of a 2-chunk and a 6-chunk record (12.8-s chunks; tracemalloc slows the
     stepping some 20-fold, hence short chunks).  In one-chunk segments nothing grows with the record (the

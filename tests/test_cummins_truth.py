@@ -53,6 +53,7 @@ def sweeps(db, truth):
     return {h: regular_wave_sweep(truth, db, omega=w, heading=np.radians(h)) for h in HEADINGS_DEG}
 
 
+@pytest.mark.slow
 def test_retardation_fits_and_a_inf_routes(db, model):
     rad = model.radiation
     diag = {f.i: f for f in rad.fits if f.i == f.j}
@@ -68,6 +69,7 @@ def test_retardation_fits_and_a_inf_routes(db, model):
         assert abs(a_ss[i, i] / rad.A_inf[i, i] - 1) < 0.02, (i, a_ss[i, i], rad.A_inf[i, i])
 
 
+@pytest.mark.slow
 def test_td_matches_fd_within_3_percent_3_degrees(db, model, sweeps):
     for h, sw in sweeps.items():
         assert sw.omega.size >= 12 and sw.omega[0] >= 0.3 and sw.omega[-1] <= 1.5

@@ -321,6 +321,7 @@ def test_profile_scale_equals_the_scoring_fit_of_hs_alone():
             assert profile_scale(M, Nd, d, weight=0.7) == pytest.approx(ref, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_runner_scores_adaptive_kf_by_import_path():
     """Through the testbench's estimator seam (run_scenario, DD963Vessel.filter_model): the ωm-mismatch
     scenario, 20 min of the linear engine, scored after 10 min."""
@@ -345,6 +346,7 @@ def test_the_runner_scores_adaptive_kf_by_import_path():
 
 
 @pytest.mark.parametrize("outputs", [None, ("sway", "roll", "yaw", "deck.lateral")])
+@pytest.mark.slow
 def test_update_many_equals_the_per_sample_path(outputs):
     """The batch path (what the testbench calls) against update + predict per sample, on a record that
     goes through every branch: fits and redesigns (short window and refit period), stored windows,
@@ -411,6 +413,7 @@ def test_bad_blas_threads_names_the_param(bad):
         AdaptiveKF(blas_threads=bad)
 
 
+@pytest.mark.slow
 def test_blas_threads_none_leaves_the_pool_and_gives_the_same_estimates():
     """blas_threads only scopes the BLAS pool: with None (no limit) the estimates are the same to round-off
     (a threaded BLAS may sum in another order: rtol 1e-9, as the batch test)."""
@@ -421,6 +424,7 @@ def test_blas_threads_none_leaves_the_pool_and_gives_the_same_estimates():
     np.testing.assert_allclose(b[1], a[1], rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_the_runner_gives_the_same_scores_on_the_batch_and_the_per_sample_path():
     """run_scenario drives adaptive-kf through update_many unless told per_sample: the scores, the NEES
     from the estimator's own covariance included, must not depend on the path (rtol 1e-9, the batch test's
@@ -502,6 +506,7 @@ def test_low_frequency_states_leave_a_right_model_unchanged(sry):
     np.testing.assert_allclose(sig, sry["sig"], rtol=1e-7)
 
 
+@pytest.mark.slow
 def test_a_sway_drift_is_taken_by_the_low_frequency_state():
     """A drift the report's model lacks (a first-order process, corner 0.02 rad/s, σ 0.3 m: at 0.02 rad/s
     ~500 times the sensor's noise density) added to the truth's sway and its measurement, 20 min: the

@@ -84,6 +84,7 @@ def _miss(e, s, truth, t_s, lag_s):
 PHI45, PHI90 = math.radians(45.0), math.radians(90.0)
 
 
+@pytest.mark.slow
 def test_a_step_in_wm_is_followed_within_5_minutes():
     # a step at 12 min: ωm 0.72 → 0.5 rad/s (Hs 3 m, 45°)
     z, truth = _changing(lambda t: ((0.5 if t >= 720.0 else 0.72), 3.0, PHI45), 18, seed=41)
@@ -95,6 +96,7 @@ def test_a_step_in_wm_is_followed_within_5_minutes():
     assert _miss(e0, s0, truth, 1020.0, 0.0)[0] > Z
 
 
+@pytest.mark.slow
 def test_a_turn_is_followed_within_5_minutes():
     # a step turn at 12 min, 45° → 90° (ωm 0.72, Hs 3 m).  Just after the change the heading is fitted
     # from 240–480 s of data: its σ is 10–20° and where it exceeds 15° sea.heading is NaN (not resolved);
@@ -106,6 +108,7 @@ def test_a_turn_is_followed_within_5_minutes():
     assert np.all(_miss(e, s, truth, 1020.0, 0.0) <= Z), (e[10200], s[10200])
 
 
+@pytest.mark.slow
 def test_a_ramp_is_followed_within_5_minutes():
     # ωm 0.72 → 0.5 rad/s and Hs 3 → 5 m linearly from 8 min over 20 min (1.5 × the changing sea's
     # rates), 45°; checked every minute from 10 to 30 min
@@ -138,6 +141,7 @@ def test_no_change_declared_on_a_steady_sea():
         assert np.all(np.abs(e[-1] - [0.72, 3.0, PHI45]) <= Z * s[-1]), (e[-1], s[-1])
 
 
+@pytest.mark.slow
 def test_the_restricted_short_climb_is_a_lower_bound_of_the_full_one():
     # ``short_steps`` (1, the default) limits the short record's own lattice fit to one move from the fit's
     # node: its ratio can only be lower than the full climb's (60 moves) at every refit, and where no change

@@ -69,6 +69,7 @@ def _run(z, cache):
     return est, out
 
 
+@pytest.mark.slow
 def test_fitted_runs_end_to_end_and_the_cache_gives_the_same_bits(record, tmp_path):
     est, out = _run(record, tmp_path)
     fm = est.sea_estimate()["force_model"]

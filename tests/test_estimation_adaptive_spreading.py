@@ -94,6 +94,7 @@ def test_sum_directions_rejects_mismatched_weights():
 
 
 # --------------------------------------------------------------------------- the estimator
+@pytest.mark.slow
 def test_spread_filter_is_consistent_on_a_short_crested_sea_the_long_crested_one_is_not():
     """Truth: 7 directions of cos-2s s = 4 (finer than the filter's 3), 30 min, scored after 10 min.  The
     band is the issue's (NEES within ±25 % of 3, error/σ in [0.85, 1.2]); the long-crested filter's NEES on

@@ -121,6 +121,7 @@ def test_search_ratio_equals_the_whittle_likelihood_of_the_dominant_component():
 
 
 # --------------------------------------------------------------------------- the estimator
+@pytest.mark.slow
 def test_one_system_record_keeps_one_system_and_the_same_estimates():
     m = _model(WIND[0], WIND[1], WIND[2])
     rec = simulate_sampled(m, dt=DT, n_steps=12000, rng=np.random.default_rng(21), measured=DOFS, V=report_noise(G))
@@ -165,6 +166,7 @@ def _crb_two_systems(T_s):
     return np.sqrt(np.diag(np.linalg.inv(F)))
 
 
+@pytest.mark.slow
 def test_two_system_record_keeps_and_recovers_the_second_system():
     """30 min of a wind sea (0.72 rad/s, 45°, Hs 3 m) plus a swell (0.40 rad/s, 110°, Hs 2 m), simulated from
     the combined model: the second system is kept, both systems' (ωm, |φ|) are within 3 CRB of the truth's plus

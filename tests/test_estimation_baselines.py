@@ -49,6 +49,7 @@ def _ar2(rng, n, phi=(1.6, -0.8), burn=500):
 
 # ---------------------------------------------------------------------------------------- AR fitting
 @pytest.mark.parametrize("criterion, trend", [("aic", "c"), ("bic", "c"), ("aic", "n")])
+@pytest.mark.slow
 def test_order_search_equals_statsmodels(criterion, trend):
     rng = np.random.default_rng(11)
     for noise in (0.0, 1.0, 2.0):
@@ -105,6 +106,7 @@ def test_ar_forecast_mse_matches_the_theoretical_h_step_mse():
 
 
 @pytest.mark.parametrize("group", ["heave-pitch", "sway-roll-yaw"])
+@pytest.mark.slow
 def test_ar_is_not_better_than_the_kalman_predictor_on_model_consistent_data(group):
     """On data from the report's own model the steady Kalman predictor e^{Aτ}x̂ is the optimal linear
     predictor, so the AR's normalised error minus the KF's, paired on the same record, must not be

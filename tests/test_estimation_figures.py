@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from shipcast.estimation.tables import chapter5_curves
 from shipcast.viz.prediction_figs import write_table_plots
 
 
+@pytest.mark.slow
 def test_write_table_plots(tmp_path):
     paths = write_table_plots(tmp_path)
     names = {p.name for p in paths}

@@ -210,6 +210,7 @@ def _ratios_and_coverage(r):
     return out
 
 
+@pytest.mark.slow
 def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
     r = one_hz_run
     assert np.all(np.isnan(r["pm"][:r["n_fit"]]))  # nothing before the fit: ready_after_s = fit_until
@@ -237,6 +238,7 @@ def test_identified_yaw_at_2s_and_5s_within_10_percent_of_the_true_model(one_hz_
     assert res[2.0][0][1] < 1.10 and res[5.0][0][1] < 1.10
 
 
+@pytest.mark.slow
 def test_identified_is_causal_and_ready_after_fit_until():
     # the same record with every sample after k0 replaced: all outputs up to k0 are bit-identical
     dt, n_fit = 1.0, 600
@@ -259,6 +261,7 @@ def test_identified_is_causal_and_ready_after_fit_until():
     assert not np.array_equal(runs[0][k0 + 1:], runs[1][k0 + 1:])
 
 
+@pytest.mark.slow
 def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
     rng = np.random.default_rng(4)
     rec = known_model.statespace()
@@ -313,6 +316,7 @@ def test_new_mode_starts_are_the_largest_excess_then_distinct_peaks():
     assert I._new_mode_starts(w, ratio, 1) == starts[:1]
 
 
+@pytest.mark.slow
 def test_a_growing_refit_adds_the_mode_the_data_ask_for(known_model):
     # the log comes from a 2-mode model; a 1-mode model refitted with grow=True on it becomes 2 modes (AIC prefers
     # them by far: the second mode carries a fifth of the variance), with grow=False it stays at 1

@@ -119,6 +119,7 @@ def test_fisher_information_equals_the_expected_hessian_at_the_truth(small):
     np.testing.assert_allclose(info.cov_for(800), 0.5 * info.cov, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_the_local_bound_is_the_mean_of_gaussian_draws_for_a_long_record(small):
     # for a long record (here 2e6 samples) the draws stay where the exact error is quadratic in θ, so the
     # second-order mean (local_excess_bound) and the Monte Carlo mean of ratio_draws agree within the Monte

@@ -55,6 +55,7 @@ def _slow_fit(monkeypatch, delay_s):
     monkeypatch.setattr(identified_module, "identify_modes", slow)
 
 
+@pytest.mark.slow
 def test_the_swap_sample_is_fixed_by_the_stamps_and_the_bits_do_not_depend_on_the_worker(record, monkeypatch):
     swap = 30.0
     inline = IdentifiedEstimator(fit_until=N_FIT * DT, swap_after=swap, fit_worker="inline", **FIT)
@@ -77,6 +78,7 @@ def test_the_swap_sample_is_fixed_by_the_stamps_and_the_bits_do_not_depend_on_th
     np.testing.assert_array_equal(out[k_swap:], now[k_swap:])
 
 
+@pytest.mark.slow
 def test_a_refit_runs_in_the_background_while_the_old_model_serves(record, monkeypatch):
     kw = dict(fit_until=200 * DT, refit_every=150 * DT, fit_window=200 * DT, swap_after=20.0, **FIT)
     ref = _run(IdentifiedEstimator(fit_worker="inline", **kw), record)

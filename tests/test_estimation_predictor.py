@@ -162,6 +162,7 @@ def test_predictor_bad_input(model):
         Predictor(model, tau=[1.0], outputs=["x"])
 
 
+@pytest.mark.slow
 def test_uniform_fan_grid_equals_expm_per_horizon():
     """The blocked-power path of transition_matrices (uniform grids of > 32 horizons) equals expm per τ."""
     import scipy.linalg as sla

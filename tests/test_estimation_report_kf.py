@@ -105,6 +105,7 @@ def test_runner_per_sample_and_block_paths_give_the_same_scores():
     assert b.scores["estimator"]["kind"] == "report-kf" and "sea" in b.scores["estimator"]["knows"]
 
 
+@pytest.mark.slow
 def test_oracle_is_the_filter_of_the_truths_own_model():
     """``oracle`` = the Kalman filter of the truth's linearisation: on a model-consistent truth it equals
     ``report-kf`` designed at the truth's sea (the same filter, to round-off), and with report-kf designed

@@ -95,6 +95,7 @@ def test_eigen_logarithm_equals_scipy_logm():
     np.testing.assert_allclose(_logm_diag(Ad) / 0.25, Ac, atol=1e-8 * np.abs(Ac).max())
 
 
+@pytest.mark.slow
 def test_damping_check_names_dof_and_frequencies():
     """Negative B_ii (what an unlidded or too-coarse BEM solve gives near irregular frequencies)
     is an error naming the DOF and the frequencies; a non-PSD sym(B) with B_ii ≥ 0 a warning."""

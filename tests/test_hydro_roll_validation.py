@@ -88,6 +88,7 @@ def _roll(db):
     return [r for r in resonances(db, Bv=np.zeros((6, 6))) if r.dof == ROLL][0]
 
 
+@pytest.mark.slow
 def test_each_hull_has_a_lightly_damped_roll_in_the_band(dbs):
     """ζ and ω_n of ``resonances`` (the roll-dominated mode of the coupled M, A, B, C) checked against
     the FD roll RAO itself: its peak and half-power width on a fine scan (ζ ≈ Δω_½/(2ω_p) for a
@@ -123,6 +124,7 @@ def test_gate_frequencies_sample_every_lightly_damped_peak(dbs):
         assert np.sum(np.abs(base - r.omega_n) <= 2 * r.half_width) < 3, (name, base)
 
 
+@pytest.mark.slow
 def test_radiation_fit_holds_damping_and_added_mass_at_the_roll_resonance(dbs, models):
     for name, db in dbs.items():
         r = _roll(db)
@@ -163,10 +165,12 @@ def _gate(dbs, models, headings_deg=HEADINGS_DEG):
     return report
 
 
+@pytest.mark.slow
 def test_td_matches_fd_within_3_percent_3_degrees_through_the_resonance(dbs, models):
     print("\n".join(["TD vs FD (amp rel, phase), dt = 0.02 s:"] + _gate(dbs, models)))
 
 
+@pytest.mark.slow
 def test_wamit_layout_mat_passes_the_same_gate(mat_dbs, dbs):
     """The same gate on the three hulls written as MSS .mat files in the WAMIT-derived layout (everything about
     CO, ω = 0 and ∞ rows, RAOs on their own .w grids) and read back with the MSS loader: the truth's radiation fit

@@ -138,6 +138,7 @@ def test_s175_sway_roll_yaw_against_fd(db, sry):
     np.testing.assert_array_equal(row, m.C[1] - 20.0 * m.C[2] + 10.0 * m.C[3])
 
 
+@pytest.mark.slow
 def test_s175_radiation_states_remove_the_constant_coefficient_error(db):
     kw = dict(group="heave-pitch", heading=math.radians(45.0), hs=HS, wm=WP, spectrum="jonswap")
     m_c, _ = build_database_model(db, **kw)
@@ -262,6 +263,7 @@ def box_db(tmp_path_factory):
 
 
 @pytest.mark.parametrize("group", ["heave-pitch", "sway-roll-yaw"])
+@pytest.mark.slow
 def test_capytaine_box_both_groups(box_db, group):
     phi = math.radians(45.0)
     m, rep = build_database_model(box_db, group=group, heading=phi, hs=2.0, wm=0.8, spectrum="jonswap", force_order=4,

@@ -219,6 +219,7 @@ def _scenario_with(tmp_path, name, extra):
     return p
 
 
+@pytest.mark.slow
 def test_options_run_end_to_end_in_shipcast_run(tmp_path, capsys):
     """`shipcast run` on a short report-physics record with both options: the filter is built on the fitted
     model (26 states), summary.json records the choice, and the estimator param route gives the same bits."""

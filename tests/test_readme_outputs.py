@@ -70,6 +70,7 @@ def test_number_matching_is_to_the_last_printed_digit():
     assert _matches("horizon 3.82 s", "horizon 3.83 s") and not _matches("horizon 3.82 s", "horizon 3.84 s")
 
 
+@pytest.mark.slow
 def test_readme_default_run_table(tmp_path, capsys, monkeypatch):
     """``shipcast run`` (the default case): every line of the README's table, NEES and NIS lines included."""
     block = next(b for b in _blocks() if b.startswith("scenario dd963_sry_ss5_model:"))

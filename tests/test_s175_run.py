@@ -168,6 +168,7 @@ def test_unsupported_s175_cases_are_rejected_naming_file_and_key(tmp_path, path,
         assert str(value).split("m/s")[0] in msg, msg
 
 
+@pytest.mark.slow
 def test_shipcast_run_end_to_end(tmp_path):
     from shipcast.cli import main
 
@@ -224,6 +225,7 @@ def test_spreading_quadrature_is_the_truths_cos2s():
             assert np.sum(w * x**p) == pytest.approx(np.trapezoid(D * th**p, th), rel=1e-5)
 
 
+@pytest.mark.slow
 def test_directional_model_covariance_vs_directional_fd_integral(db, model3):
     """The directional model's stationary heave/pitch covariance against the FD solution integrated over
     the same directions with the model's own (rational) sea, and against the fine (721-direction) integral.

@@ -37,6 +37,7 @@ def comparison():
     return cmp.compare_scenario(_short("dd963_sry_ss5_model", 1500.0), ["report-kf", "oracle", "ar"], engine="linear")
 
 
+@pytest.mark.slow
 def test_the_kalman_filter_is_at_least_as_good_as_ar_on_its_own_model(comparison):
     c = comparison
     assert set(c.rows) == {"report-kf", "oracle", "ar"}

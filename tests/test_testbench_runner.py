@@ -94,6 +94,7 @@ def cli_run(tmp_path_factory):
     return main(argv), out / "res"
 
 
+@pytest.mark.slow
 def test_cli_writes_summary_timeseries_figures_recording_video(cli_run, capsys):
     status, res = cli_run
     assert status == 0

@@ -96,6 +96,7 @@ def _peak_bytes(scn, segs, sink_of, tmp_path) -> int:
         tracemalloc.stop()
 
 
+@pytest.mark.slow
 def test_scoring_and_writing_memory_does_not_grow_with_the_record(tmp_path):
     """Peak traced memory of estimating, scoring and writing a 2-segment and a 6-segment record (the truth
     simulated before).  On disk, what may grow is what reads a whole series back: the NEES, NIS and landing

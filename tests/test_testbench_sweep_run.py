@@ -58,6 +58,7 @@ def pool_dir(sweep_file, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_pool_writes_one_file_per_case_and_the_operability(pool_dir, capsys):
     t = read_results(pool_dir)
     assert t.num_rows == N_CASES * N_OUTPUTS * N_HORIZONS
@@ -74,6 +75,7 @@ def test_pool_writes_one_file_per_case_and_the_operability(pool_dir, capsys):
     assert np.all(np.isfinite(cols["truth_vel_rms"]))
 
 
+@pytest.mark.slow
 def test_table_is_identical_for_one_worker_and_for_ray(pool_dir, sweep_file, tmp_path):
     pytest.importorskip("ray")
     sweep = load_sweep(sweep_file)

@@ -38,6 +38,7 @@ def test_batched_truth_equals_each_scenarios_own_truth():
         assert td.info["physics_steps"] == ref.info["physics_steps"]
 
 
+@pytest.mark.slow
 def test_sweep_with_hulls_scores_like_one_hull_per_case(tmp_path):
     sweep = sweep_from_dict(SWEEP)
     cases = sweep.cases

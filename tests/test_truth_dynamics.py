@@ -65,6 +65,7 @@ def test_free_decay_matches_model_poles(group, dof, speed, heading):
     assert abs(z_s / z_m - 1) < 0.01
 
 
+@pytest.mark.slow
 def test_added_mass_three_times_rigid_mass_is_bounded_for_an_hour():
     """A = 3·M_RB (all six DOFs, so A/M = 3 everywhere), nonlinear rigid body, irregular sea, 1 h.
 

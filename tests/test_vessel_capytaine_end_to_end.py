@@ -88,6 +88,7 @@ def _raw_error(r, ch: str) -> float:
 
 @pytest.mark.parametrize("group", list(CHANNELS))
 @pytest.mark.parametrize("hull", list(bem_hulls.HULLS))
+@pytest.mark.slow
 def test_hull_runs_end_to_end_with_finite_scores(runs, hull, group):
     r = runs[hull, group]
     assert r.meta["truth_info"]["vessel"] == f"{hull}{'_wamit' if LAYOUT[group] == 'mat' else ''}"

@@ -135,6 +135,7 @@ def _raw_error(r, ch: str, t0: float) -> float:
     return float(np.sqrt(np.nanmean((r.series("meas", ch)[sel] - r.series("truth", ch)[sel]) ** 2)))
 
 
+@pytest.mark.slow
 def test_s175_sway_roll_yaw_end_to_end_roll_beats_the_measurement():
     r = run_scenario(scenario_from_dict(_s175_sry("400s"), source="s175_sry.toml"))
     assert r.meta["truth_info"]["station_keeping"]["period_s"] == 150.0
@@ -173,6 +174,7 @@ def _box_scenario(path, group: str) -> dict:
 
 
 @pytest.mark.parametrize("group", [pytest.param("heave-pitch", marks=pytest.mark.slow), "sway-roll-yaw"])
+@pytest.mark.slow
 def test_capytaine_box_end_to_end(box_file, group):
     """Scores are printed (pytest -s); measured (docs): heave-pitch error/σ 1.07/1.20, sway-roll-yaw 1.04/1.72/1.30
     with roll 0.0015 rad against the 0.00175 rad measurement.  heave-pitch is marked slow: its model build (the

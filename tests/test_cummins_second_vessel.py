@@ -33,6 +33,8 @@ from shipcast.hydro import load_database  # noqa: E402
 from shipcast.hydro.frequency_domain import compare, solve_rao  # noqa: E402
 from shipcast.hydro.radiation import DampingDataWarning  # noqa: E402
 
+pytestmark = pytest.mark.slow  # a Capytaine BEM solve of the box and its Cummins truth (module fixtures)
+
 RHO, G = 1025.0, 9.81
 L, B_, T = 40.0, 8.0, 3.0
 HEADINGS_DEG = (90.0, 135.0, 180.0)
@@ -65,7 +67,6 @@ def sweeps(db, model):
     return {h: regular_wave_sweep(truth, db, omega=w, heading=np.radians(h)) for h in HEADINGS_DEG}
 
 
-@pytest.mark.slow
 def test_box_is_a_different_vessel(db, model):
     np.testing.assert_allclose(db.r_cg, [0.0, 0.0, 1.0])
     assert np.all(model.Bv == 0)
@@ -79,7 +80,6 @@ def test_box_is_a_different_vessel(db, model):
             assert f.fit_error < 0.05 and f.stable and f.passive
 
 
-@pytest.mark.slow
 def test_td_matches_fd_within_3_percent_3_degrees(db, model, sweeps):
     report = []
     for h, sw in sweeps.items():

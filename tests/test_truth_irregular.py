@@ -24,7 +24,7 @@ T_RUN = 7200.0
 CASES = {"heave-pitch": (21.0 * FT, 0.0), "sway-roll-yaw": (15.5 * FT, math.pi / 4)}
 
 
-@pytest.mark.parametrize("group", list(CASES))
+@pytest.mark.parametrize("group", [pytest.param(g, marks=pytest.mark.slow) if g == "sway-roll-yaw" else g for g in CASES])
 def test_irregular_rms_matches_lyapunov(group):
     speed, heading = CASES[group]
     model = models.build_model(group, speed=speed, heading=heading, hs=10 * FT, wm=0.72)

@@ -33,6 +33,8 @@ from shipcast.hydro import bem_hulls, load_database, write_mss_mat  # noqa: E402
 from shipcast.testbench.runner import run_scenario  # noqa: E402
 from shipcast.testbench.scenario import scenario_from_dict  # noqa: E402
 
+pytestmark = pytest.mark.slow  # three Capytaine BEM solves and end-to-end runs (module fixtures)
+
 OMEGA = np.linspace(0.15, 2.0, 12)
 SKIP_S = 100.0
 CHANNELS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw")}
@@ -88,7 +90,6 @@ def _raw_error(r, ch: str) -> float:
 
 @pytest.mark.parametrize("group", list(CHANNELS))
 @pytest.mark.parametrize("hull", list(bem_hulls.HULLS))
-@pytest.mark.slow
 def test_hull_runs_end_to_end_with_finite_scores(runs, hull, group):
     r = runs[hull, group]
     assert r.meta["truth_info"]["vessel"] == f"{hull}{'_wamit' if LAYOUT[group] == 'mat' else ''}"

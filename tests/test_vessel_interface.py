@@ -92,6 +92,7 @@ def test_a_vessel_defined_in_the_test_runs_through_the_runner(twin):
         runner.run_scenario(scenario_from_dict(d, source="twin.toml"))
 
 
+@pytest.mark.slow
 def test_vessel_file_relative_to_the_scenario_runs_a_database_end_to_end(tmp_path, monkeypatch):
     # the two vessels ("myship" from the file, "s175" by name) are two cache entries; both are fitted here,
     # in one process, so the bit-for-bit comparison below does not depend on which process (with which BLAS

@@ -10,8 +10,8 @@ if ! "$PY" -c "import mkdocs, material, mkdocstrings_handlers.python" 2>/dev/nul
 fi
 export PYTHONPATH="$PWD/src${PYTHONPATH:+:$PYTHONPATH}"
 export NO_MKDOCS_2_WARNING=1
-SHIPCAST_CACHE_DIR=${SHIPCAST_CACHE_DIR:-$(mktemp -d)}
-export SHIPCAST_CACHE_DIR
+SHIPCAST_CACHE=${SHIPCAST_CACHE:-$(mktemp -d)}
+export SHIPCAST_CACHE
 "$PY" -m mkdocs build --strict
 "$PY" bench/make_validation_doc.py --out site/validation-evidence.md
 echo "docs built in $PWD/site"

@@ -1,12 +1,46 @@
-"""Shared test fixtures."""
+"""Shared test fixtures, and the suite's own cache.
+
+The suite never reads or writes the user's ``~/.cache/shipcast``: at start-up ``$SHIPCAST_CACHE`` (the one
+variable shipcast's caches read, :func:`shipcast.models.model_cache.cache_root`) is pointed at a fresh
+temporary folder for the session, which subprocesses inherit and which is removed at the end
+(tests/test_suite_hermetic.py checks it).
+"""
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
 
 import pytest
 
+# first, before numpy is imported anywhere: shipcast.cli sets one BLAS thread (as every shipcast process,
+# the sweep's workers included, runs), so in-process results equal the subprocesses' to the bit
 from shipcast.cli import main
+
+#: the environment variable every on-disk cache of shipcast lives below
+CACHE_ENV = "SHIPCAST_CACHE"
+_SESSION_CACHE: Path | None = None
+
+
+def pytest_configure(config):
+    global _SESSION_CACHE
+    _SESSION_CACHE = Path(tempfile.mkdtemp(prefix="shipcast-test-cache-"))
+    os.environ[CACHE_ENV] = str(_SESSION_CACHE)
+
+
+def pytest_unconfigure(config):
+    if _SESSION_CACHE is not None:
+        shutil.rmtree(_SESSION_CACHE, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def session_cache() -> Path:
+    """The session's cache folder (``$SHIPCAST_CACHE`` for every test and subprocess)."""
+    assert _SESSION_CACHE is not None
+    return _SESSION_CACHE
 
 
 @pytest.fixture

@@ -99,7 +99,7 @@ def start_sweep(tmp_path: Path, workers: int, n_seeds: int, *, builtin: bool = F
     est, duration, engine = ("zero", "86400s", "mujoco") if builtin else (f"{plug.as_posix()}:Slow", "200s", "linear")
     sweep.write_text(f'base = "dd963_sry_ss5_model"\n[axes]\nseed = [{seeds}]\nestimator = ["{est}"]\n'
                      f'[overrides]\n"truth.duration" = "{duration}"\n')
-    env = dict(os.environ, PYTHONPATH=str(SRC), SLOW_MARKS=str(marks), SHIPCAST_CACHE_DIR=str(tmp_path / "cache"),
+    env = dict(os.environ, PYTHONPATH=str(SRC), SLOW_MARKS=str(marks), SHIPCAST_CACHE=str(tmp_path / "cache"),
                XDG_CACHE_HOME=str(tmp_path / "cache"))
     proc = subprocess.Popen([sys.executable, "-m", "shipcast", "sweep", str(sweep), "--out", str(tmp_path / "out"),
                              "--engine", engine, "--workers", str(workers), "--no-figures"],

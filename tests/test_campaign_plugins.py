@@ -119,7 +119,7 @@ def test_a_plugin_that_kills_its_worker_fails_only_its_own_cases(plugs, tmp_path
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_plugin_prints_stay_out_of_the_json(plugs, tmp_path, workers):
     sw = _sweep(tmp_path, [f"{plugs}:Prints"], seeds="1")
-    env = dict(os.environ, PYTHONPATH=str(SRC), SHIPCAST_CACHE_DIR=str(tmp_path / "c"), XDG_CACHE_HOME=str(tmp_path / "c"))
+    env = dict(os.environ, PYTHONPATH=str(SRC), SHIPCAST_CACHE=str(tmp_path / "c"), XDG_CACHE_HOME=str(tmp_path / "c"))
     p = subprocess.run([sys.executable, "-m", "shipcast", "sweep", str(sw), "--out", str(tmp_path / "out"), "--engine",
                         "linear", "--workers", workers, "--json", "--no-figures"], env=env, capture_output=True,
                        text=True, timeout=300)

@@ -33,6 +33,8 @@ from shipcast.hydro import load_database  # noqa: E402
 from shipcast.hydro.frequency_domain import compare, solve_rao  # noqa: E402
 from shipcast.hydro.radiation import DampingDataWarning  # noqa: E402
 
+pytestmark = pytest.mark.slow  # a Capytaine BEM solve of the box and its Cummins truth (module fixtures)
+
 RHO, G = 1025.0, 9.81
 L, B_, T = 40.0, 8.0, 3.0
 HEADINGS_DEG = (90.0, 135.0, 180.0)

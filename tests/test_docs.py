@@ -99,7 +99,7 @@ def _have_mkdocs() -> bool:
                     "(pip install '.[docs]')")
 def test_mkdocs_strict_build(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]),
-               SHIPCAST_CACHE_DIR=str(tmp_path / "cache"), NO_MKDOCS_2_WARNING="1")
+               SHIPCAST_CACHE=str(tmp_path / "cache"), NO_MKDOCS_2_WARNING="1")
     proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(ROOT / "mkdocs.yml"),
                            "-d", str(tmp_path / "site")], cwd=ROOT, env=env, capture_output=True, text=True,
                           timeout=600)

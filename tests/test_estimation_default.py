@@ -5,7 +5,7 @@ References, each independent of the code under test:
 * a record whose future is changed is the reference of causality (the past outputs must not move);
 * a gap in the time stamps against the same record with the missing samples given as NaN dropouts;
 * the trivial baselines (zero, persistence, ar) on the same data, with the paired standard error of
-  ``shipcast.testbench.statistics.paired_difference`` (from the error series' own autocorrelation) as the
+  ``shipcast.testbench.scoring.statistics.paired_difference`` (from the error series' own autocorrelation) as the
   tolerance of "never worse": the default's normalised error ≤ the best baseline's + 2 SE (and ≤ 1 + 2 SE);
 * the binomial standard error of a coverage: the 95 % band must cover 0.90-0.98 of the outcomes within
   2 SE, with the exceedances counted as independent once per (horizon + one wave period), the span over

@@ -1,4 +1,4 @@
-"""The identified model's order by a causal held-out forecast score (shipcast.estimation.identified.holdout_identify).
+"""The identified model's order by a causal held-out forecast score (shipcast.estimation.identify.identified.holdout_identify).
 
 References: the score's definition recomputed by hand for the chosen model (the filter's forecasts against
 the samples h later), and the choice rule (the lowest order within the tolerance of the best score).

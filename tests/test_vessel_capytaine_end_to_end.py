@@ -33,6 +33,8 @@ from shipcast.hydro import bem_hulls, load_database, write_mss_mat  # noqa: E402
 from shipcast.testbench.run.runner import run_scenario  # noqa: E402
 from shipcast.testbench.scenario.schema import scenario_from_dict  # noqa: E402
 
+pytestmark = pytest.mark.slow  # three Capytaine BEM solves and end-to-end runs (module fixtures)
+
 OMEGA = np.linspace(0.15, 2.0, 12)
 SKIP_S = 100.0
 CHANNELS = {"heave-pitch": ("heave", "pitch"), "sway-roll-yaw": ("sway", "roll", "yaw")}

@@ -6,13 +6,13 @@ long for the one-step noise).  :func:`holdout_order` chooses the order as a fore
 
 * the window x (n,) is split at n_f = (1 − ``holdout_frac``)·n; every candidate order is fitted by
   least squares on x[:n_f] (nested fits on the common sample t ≥ max order, from one triangular factor of
-  the largest lag matrix, as :func:`shipcast.estimation.autoregression.information_criteria`);
+  the largest lag matrix, as :func:`shipcast.estimation.baselines.autoregression.information_criteria`);
 * each is scored on the held-out part with a rolling origin: from every origin o ≥ n_f − 1 the m-step
   forecast (eq (1) of :mod:`.autoregression`, the parameters fixed from x[:n_f]) is compared with
   x[o + m], for the steps of ``score_horizons_s``; the score is the sum over the steps of the mean squared
   error over the held-out variance (1 per step for the mean alone);
 * the chosen order is the lowest whose score is within ``tolerance`` (relative) of the best, and it is
-  refitted on the whole window (:func:`shipcast.estimation.autoregression.fit_ar_order`).
+  refitted on the whole window (:func:`shipcast.estimation.baselines.autoregression.fit_ar_order`).
 
 The candidates are order 0 (the mean) and a geometric grid up to ``max_lag_s`` of lags (60 s by default:
 five periods of a 12-s swell), capped at ``max_order`` samples (the QR's cost grows as n·p²: at 0.1-s

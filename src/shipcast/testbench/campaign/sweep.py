@@ -52,11 +52,13 @@ from typing import Any, Mapping
 
 from shipcast import units
 from shipcast.conventions import ShipcastError
+from shipcast.paths import shipped_scenario, shipped_scenarios, shipped_sweeps
 
 from shipcast.estimation.registry import BUILTINS
 
 from ..run.setup import resolve_vessel
-from ..scenario.schema import Scenario, ScenarioError, scenario_from_dict, scenarios_dir
+from ..scenario.schema import Scenario, ScenarioError, scenario_from_dict
+from ..scenario.truth_adapter import truth_config
 from .case_identity import estimator_version, shipcast_version
 
 __all__ = ["SweepError", "ScatterSea", "DeckLimits", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_hash",
@@ -297,9 +299,9 @@ def _load_base(source: str, base, sweep_dir: Path) -> tuple[dict, str]:
     p = Path(base)
     cand = p if p.is_absolute() else sweep_dir / p
     if not cand.exists() and not p.suffix:
-        cand = scenarios_dir() / f"{p.name}.toml"
+        cand = shipped_scenario(p.name) or cand
     if not cand.exists():
-        shipped = ", ".join(sorted(q.stem for q in scenarios_dir().glob("*.toml")))
+        shipped = ", ".join(shipped_scenarios())
         raise _err(source, "base", f"the base scenario {base!r} does not load: no such file next to the sweep "
                    f"file and no shipped scenario of that name (shipped: {shipped})")
     try:
@@ -463,6 +465,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
                                  f"sea {sea.index}, seed {seed})")
                         try:
                             scn = scenario_from_dict(d, source=where)
+                            truth_config(scn)  # a case the truth cannot run (a head sea for sway) is refused now
                         except ScenarioError as exc:
                             raise SweepError(str(exc)) from None
                         cases.append(Case(index=len(cases), speed_m_s=U, heading_rad=phi, sea=sea, seed=int(seed),
@@ -478,10 +481,13 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sweep_di
 
 
 def load_sweep(path: str | Path, *, max_cases: int = MAX_CASES, engine: str = "mujoco") -> Sweep:
-    """Read and validate the sweep file at ``path`` (``max_cases``, ``engine``: :func:`sweep_from_dict`)."""
+    """Read and validate the sweep file at ``path`` (a path, or a shipped sweep's name; ``max_cases``,
+    ``engine``: :func:`sweep_from_dict`)."""
     p = Path(path)
+    if not p.exists() and not p.suffix:
+        p = shipped_sweeps().get(p.name, p)
     if not p.is_file():
-        raise FileNotFoundError(f"sweep file not found: {path}")
+        raise FileNotFoundError(f"sweep file not found: {path} (shipped sweeps: {', '.join(shipped_sweeps())})")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:

@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, Mapping
 
-from shipcast import units
+from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
@@ -33,7 +33,7 @@ from shipcast.truth.config import SeaChange  # the one definition, shared with t
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
-from ..scoring.gates import parse_gates
+from ..scoring.gates import check_gate_outputs, parse_gates, scored_outputs
 
 LOG = logging.getLogger(__name__)
 
@@ -660,18 +660,21 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
         figs[kind] = dict(table)
     estimator = _parse_estimator(top.sub("estimator"), data.get("estimator", {}))
     gates = data.get("gates", {})
-    if gates:
-        parse_gates(gates, source=source)  # every problem in the table is found at load, naming the key
+    gate_spec = parse_gates(gates, source=source) if gates else None  # every problem found at load, by key
     desc = data.get("description", "")
     if not isinstance(desc, str):
         raise top.error("description", f"expected a string, got {desc!r}")
     try:
-        return Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
-                        scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
-                        gates=dict(gates), source=source)
+        scn = Scenario(name=name, vessel=vessel, truth=truth, sensors=sensors, filter=filt, predictor=predictor,
+                       scoring=scoring, description=desc, report_figures=figs, estimator=estimator,
+                       gates=dict(gates), source=source)
     except ScenarioError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(source) else f"{source}: {msg}") from None
+    if gate_spec is not None:  # a gate on an output the run does not score: now, not after the simulation
+        deck = scn.vessel.dofs if predictor.deck_point is not None else None
+        check_gate_outputs(gate_spec, scored_outputs(scn.vessel.dofs, deck_dofs=deck))
+    return scn
 
 
 def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):
@@ -696,12 +699,10 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate the scenario TOML file at ``path`` (a path, or a shipped scenario's name)."""
     p = Path(path)
     if not p.exists() and not p.suffix:
-        cand = scenarios_dir() / f"{p.name}.toml"
-        if cand.exists():
-            p = cand
+        p = paths.shipped_scenario(p.name) or p
     if not p.exists():
         raise FileNotFoundError(f"scenario file not found: {path} (shipped scenarios: "
-                                f"{', '.join(sorted(q.stem for q in scenarios_dir().glob('*.toml')))})")
+                                f"{', '.join(paths.shipped_scenarios())})")
     if p.is_dir():
         raise ScenarioError(f"{p}: is a folder, not a scenario file")
     try:
@@ -725,10 +726,8 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def scenarios_dir() -> Path:
-    """The repository's ``bench/scenarios`` folder (next to ``models/``)."""
-    from shipcast.paths import models_dir
-
-    return models_dir().parent / "bench" / "scenarios"
+    """The shipped scenarios' folder: inside the installed package, or the repository's ``bench/scenarios``."""
+    return paths.scenarios_dir()
 
 
 def default_scenario_path() -> Path:

@@ -17,7 +17,7 @@ from shipcast.cli import main
 from shipcast.estimation.online import OnlinePredictor
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.io.logs import LogError, read_log
-from shipcast.testbench import runner
+from shipcast.testbench.run import runner
 from shipcast.testbench.scoring.gates import GateError
 from shipcast.testbench.scenario.schema import default_scenario_path, load_scenario
 

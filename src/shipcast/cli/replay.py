@@ -64,6 +64,8 @@ def register(sub) -> None:
     p.add_argument("--horizons", default=None,
                    help=f"scored horizons (default: an exported log's, else {DEFAULT_HORIZONS})")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--bad-samples", choices=("dropout", "refuse"), default="dropout",
+                   help="a non-finite or implausible sample: a counted dropout (default) or a refusal")
     p.add_argument("--out", default=None, help="output folder (default out/replay-<log name>)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun recording")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout")
@@ -113,7 +115,8 @@ def _run(args) -> int:
     est = registry.load(args.estimator, params)
     ctx = log_context(log, noise_variance=noise, params=params)
     res = replay_log(log, est, horizons_s=horizons, score_from_s=score_from, ctx=ctx,
-                     truth_columns=bool(truth_cols), rng=np.random.default_rng(args.seed))
+                     truth_columns=bool(truth_cols), rng=np.random.default_rng(args.seed),
+                     bad_samples=args.bad_samples)
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
                "horizons_s": horizons.tolist(), "clock": dict(res.clock), "scores": res.to_dict()}

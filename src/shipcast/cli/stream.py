@@ -58,6 +58,8 @@ def add_stream_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt", default="0.1s", help="nominal sample period (default 0.1 s)")
     p.add_argument("--speed", default="0", help="ship speed, for estimators that use it (default 0 m/s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the generator passed to the estimator")
+    p.add_argument("--bad-samples", choices=("dropout", "refuse"), default="dropout",
+                   help="a non-finite or implausible sample: a counted dropout (default) or a refusal")
 
 
 def _group_of(channels) -> str:
@@ -190,7 +192,8 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     if horizons.ndim != 1 or horizons.size == 0 or not np.all(np.isfinite(horizons)) or np.any(horizons < 0):
         raise EstimatorError(f"--horizons must be a non-empty list of finite times >= 0 s, got {args.horizons!r}")
     info = est.start(ctx, rng=np.random.default_rng(args.seed))
-    driver = Driver.online(est, info, ctx.outputs)  # the run's estimator calls and checks, one sample at a time
+    driver = Driver.online(est, info, ctx.outputs, channels=ctx.channels, channel_units=dict(ctx.channel_units),
+                           bad_samples=args.bad_samples)  # the run's estimator calls and checks, one sample at a time
     t_data = None  # the time of the newest sample that held a value (for age_s)
     fmt = LineFormat(setup.channels, setup.horizon_labels)
     p = len(setup.channels)

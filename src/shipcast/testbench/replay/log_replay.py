@@ -204,13 +204,15 @@ def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) 
 
 def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float = 0.0,
                ctx: EstimatorContext | None = None, truth_columns: bool = False, rng: np.random.Generator,
-               curve_step_s: float = 0.5, curve_max_s: float | None = None) -> ReplayResult:
+               curve_step_s: float = 0.5, curve_max_s: float | None = None,
+               bad_samples: str = "dropout") -> ReplayResult:
     """Run ``estimator`` over ``log`` through the run's driver and score it (see the module docstring).
 
     ``horizons_s`` (H,) s scored, whole numbers of the log's step; ``score_from_s`` (s, log time) the first
     forecast scored; ``ctx`` (default :func:`log_context`); ``truth_columns``: score against ``log.truth``
     (every channel must have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole
-    number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid.
+    number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid;
+    ``bad_samples`` ``"dropout"`` | ``"refuse"``: a non-finite or implausible sample (the driver's screen).
     """
     H = np.atleast_1d(np.asarray(horizons_s, dtype=float))
     ctx = ctx or log_context(log)
@@ -248,8 +250,12 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
 
     sink = MemorySink()
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
-               scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var)
+               scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
+               channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples)
+    target = d.clean_truth(t, target)  # a bad sample of the log is no target either
     d.feed(t, Z, target, valid)
+    if d.screen.summary():
+        LOG.warning("%s", d.screen.summary())
     R = noise[0] if noise else np.zeros(len(names))
     scores = _scores(d, sink, names, H, t, Z, target, valid, score_from_s=score_from_s, dt=dt,
                      truth_columns=truth_columns, R=R)

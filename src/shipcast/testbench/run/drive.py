@@ -21,6 +21,10 @@ keeps no array of the record's length:
 :meth:`Driver.step` runs the same estimator calls and checks on one sample, with no record and no sums:
 the online path of ``shipcast stream``.
 
+Every measurement is screened first (:mod:`shipcast.testbench.run.samples`): a non-finite or implausible value
+is a dropout (counted, warned about) or refused with one line naming the channel, time and value
+(``bad_samples``); a whole record fed at once with a constant channel is refused before filtering.
+
 Every output is checked: shape, a negative or infinite σ, and NaN after ``ready_after_s`` in an output the estimator says it
 estimates — an :class:`~shipcast.estimation.protocol.EstimatorError` naming the estimator and the sample
 time.  An exception inside the estimator becomes the same error.  A ``KeyboardInterrupt`` propagates after
@@ -37,6 +41,7 @@ import numpy as np
 
 from ...estimation.plugin_guard import printable
 from ...estimation.protocol import BatchOutput, Estimate, EstimatorError, EstimatorInfo, Forecast
+from .samples import BadSamplePolicy, SampleScreen, check_not_constant
 from .series import SeriesKey
 from .sink import SeriesSink
 from ..scoring.running import Moments
@@ -74,7 +79,9 @@ class Driver:
     the forecasts at the scored horizons at their issue times, (n, S, k) and σ or None (a replay's arrays);
     ``band_var`` (k,) SI², or a callable giving it, called once when the first scored block is reached (an
     estimator that learns its sensor noise knows it by then): count the coverage of the 95 % band widened by
-    this target variance.
+    this target variance.  ``channels`` (p,) / ``channel_units`` {channel: SI unit}: the measured channels (the
+    estimator context's), for the screen's plausibility limits and messages; ``bad_samples``: the
+    :class:`~shipcast.testbench.run.samples.BadSamplePolicy` (``screen.summary()`` counts the dropouts).
     """
 
     est: object
@@ -99,6 +106,9 @@ class Driver:
     on_block: Callable | None = None
     on_forecast: Callable | None = None
     band_var: np.ndarray | Callable | None = None
+    channels: tuple[str, ...] = ()
+    channel_units: dict = field(default_factory=dict)
+    bad_samples: BadSamplePolicy | str = BadSamplePolicy.DROPOUT
     # ---- what the driver kept (read these after the last feed)
     done: int = 0
     cost_s: float = 0.0
@@ -142,6 +152,9 @@ class Driver:
         self._tail_ps = np.full((L, S, k), np.nan)
         self._tail_valid = np.zeros(L, bool)
         self._s0 = None  # first scored issue time
+        self.screen = SampleScreen(self.channels, self.channel_units, self.bad_samples)
+        # the truth a replay scores against is the log itself: its bad values are no target (never refused)
+        self._truth_screen = SampleScreen(self.outputs, self.channel_units, BadSamplePolicy.DROPOUT, warn=False)
 
     # ------------------------------------------------------------------------------------------ feeding
     def feed(self, t: np.ndarray, Z: np.ndarray, truth: np.ndarray, valid: np.ndarray) -> None:
@@ -149,6 +162,10 @@ class Driver:
         ``valid`` (n,) the scored issue times (a suffix of the record: t ≥ skip)."""
         n0 = self.done
         n = len(t)
+        if n0 == 0 and n >= 2 and n == self.n_total:  # the whole record at once (a replay): refuse a dead channel
+            check_not_constant(Z, self.channels, units=self.channel_units)
+        Z = self.screen.apply(t, Z)
+        truth = self._truth_screen.apply(t, truth)
         if valid.any() and self._s0 is None:
             self._s0 = n0 + int(np.argmax(valid))
         if self._s0 is not None and not valid[max(0, self._s0 - n0):].all():
@@ -166,18 +183,26 @@ class Driver:
             if self.progress is not None:
                 self.progress("filter", self.done, self.n_total)
 
+    def clean_truth(self, t: np.ndarray, truth: np.ndarray) -> np.ndarray:
+        """``truth`` (n, k) with the values the screen would refuse as NaN (no target), as :meth:`feed` scores it."""
+        return self._truth_screen.apply(t, truth)
+
     @classmethod
-    def online(cls, est, info: EstimatorInfo, outputs: tuple[str, ...]) -> "Driver":
-        """A driver for :meth:`step` alone: no record, no sink, no scores."""
+    def online(cls, est, info: EstimatorInfo, outputs: tuple[str, ...], *, channels: tuple[str, ...] = (),
+               channel_units: dict | None = None,
+               bad_samples: BadSamplePolicy | str = BadSamplePolicy.DROPOUT) -> "Driver":
+        """A driver for :meth:`step` alone: no record, no sink, no scores (the screen as in :meth:`feed`)."""
         none = np.zeros(0, int)
         return cls(est, info, outputs=tuple(outputs), n_total=0, scored_horizons_s=(), scored_lags=none,
-                   curve_lags=none, dt=1.0, sink=None, per_sample=True)
+                   curve_lags=none, dt=1.0, sink=None, per_sample=True, channels=tuple(channels),
+                   channel_units=dict(channel_units or {}), bad_samples=bad_samples)
 
     def step(self, t: float, z: np.ndarray, horizons_s: np.ndarray):
         """One sample through the estimator with the checks of :meth:`feed`: ``t`` s, ``z`` (p,), forecasts at
         ``horizons_s`` (H,) s.  Returns (mean (k,), σ (k,) or None, forecast (H, k), its σ or None, extras)."""
         tt = np.array([float(t)])
-        mean, sig, pm, ps, extras, _ = self._run_estimator(self.done, tt, np.asarray(z, float)[None, :], horizons_s)
+        Z = self.screen.apply(tt, np.asarray(z, float).reshape(1, -1))
+        mean, sig, pm, ps, extras, _ = self._run_estimator(self.done, tt, Z, horizons_s)
         self._check(tt, mean, sig, pm, ps, H=len(horizons_s))
         self.done += 1
         return (mean[0], None if sig is None else sig[0], pm[0], None if ps is None else ps[0],

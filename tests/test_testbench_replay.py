@@ -70,9 +70,9 @@ def test_a_replay_scores_exactly_what_a_hand_count_gives():
     h = 2 s.  Counted by hand: the slots, the gap, the last lag slots without a target."""
     from shipcast.io.logs import MotionLog
     t = np.concatenate([np.arange(0.0, 10.0), np.arange(12.0, 20.0)])  # slots 10, 11 empty
-    log = MotionLog(t=t, channels={"roll": t.copy()}, units={"roll": "rad"})
+    log = MotionLog(t=t, channels={"sway": t.copy()}, units={"sway": "m"})
     res = replay_log(log, _Echo(), horizons_s=[1.0, 2.0], score_from_s=0.0, rng=np.random.default_rng(0))
-    p1, p2 = res.scores.prediction[1.0]["roll"], res.scores.prediction[2.0]["roll"]
+    p1, p2 = res.scores.prediction[1.0]["sway"], res.scores.prediction[2.0]["sway"]
     # h = 1: issue slots 0..18 with a target; targets in slots 10, 11 are missing: 19 − 2 = 17.  The issue at
     # slot 10 (empty: the estimate holds 9) → target 11 is missing anyway; at slot 11 (holds 9) → target 12
     # exists with error 12 − 9 = 3, so the errors are sixteen −1 and one −3

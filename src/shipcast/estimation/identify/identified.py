@@ -42,7 +42,7 @@ import scipy.linalg as sla
 
 from ...statespace import van_loan
 from ...units import parse_duration
-from ..kalman.core import kf_update
+from ..kalman.core import check_state, kf_update
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
@@ -53,6 +53,9 @@ __all__ = ["IdentifiedEstimator", "ModelFilter"]
 _CACHE_SIZE = 512
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
+#: a gap of more than this many times the slowest decay time 1 / min(−Re λ(A)) leaves e^{AΔt} below
+#: e^{−36} ≈ 2e-16, under double round-off: the exact prediction over it is the prior (x = 0, P = X)
+_GAP_DECAYS = 36.0
 
 
 def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
@@ -84,6 +87,11 @@ class ModelFilter:
     back to the general path from the frozen P.  Then P differs from the recursion's by at most
     steady_rtol / (1 − ρ) relative (ρ the Riccati recursion's contraction per step), ~1e-10; a test bounds the
     difference of the outputs over a record with dropouts.
+
+    A gap longer than 36 of the slowest decay times (``reset_after_s``) resets the state to its prior
+    (x = 0, P = X, the stationary covariance), which is the exact prediction over it to round-off, without the
+    matrix exponential of a huge Δt (whose Van Loan blocks overflow).  The state after every step must be
+    finite (:class:`~shipcast.estimation.kalman.core.FilterStateError` otherwise).
     """
 
     def __init__(self, model: IdentifiedModel, *, steady_rtol: float = 1e-13):
@@ -103,6 +111,9 @@ class ModelFilter:
         self._steady: tuple | None = None
         self._last_key: int | None = None
         self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
+        decay = -np.max(np.linalg.eigvals(self.A).real)
+        self.reset_after_s = _GAP_DECAYS / decay if decay > 0 else math.inf
+        self.n_resets = 0
 
     def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, Qd) for a step of ``dt_s`` s, cached by Δt rounded to 1 µs (LRU, 512 entries)."""
@@ -128,10 +139,16 @@ class ModelFilter:
             self.x = Phi @ self.x
             nu = z - self.mu - self.C @ self.x
             self.x = self.x + Kt.T @ nu
+            if not math.isfinite(float(self.x.sum())):
+                check_state(self.x, None, where=f"a step of {dt_s:g} s")
             return float(nu @ Si @ nu)
         self._steady = None
         P_prior_prev = self.P
-        if dt_s > 0:
+        if dt_s > self.reset_after_s:  # a long gap: the prior, exactly (module doc)
+            self.x, self.P = np.zeros(self.n), self.X.copy()
+            self.n_resets += 1
+            key = None
+        elif dt_s > 0:
             Phi, Qd = self.discretisation(dt_s)
             self.x = Phi @ self.x
             self.P = Phi @ self.P @ Phi.T + Qd

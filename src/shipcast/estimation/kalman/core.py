@@ -6,6 +6,8 @@ already holds the gain, :func:`joseph_covariance`.
 * :func:`joseph_covariance` — (I − K H) P (I − K H)ᵀ + K R Kᵀ: the posterior covariance for any gain K,
   symmetric and positive semi-definite by construction.
 * :func:`nees`, :func:`chi2_mean_band` — consistency scores.
+* :func:`check_state` — the state and covariance must stay finite: a filter never carries a NaN or ±inf
+  forward (:class:`FilterStateError`, naming the sample, instead of NaN outputs for the rest of a record).
 
 All quantities SI.
 """
@@ -21,13 +23,26 @@ import scipy.linalg as sla
 
 from ...measures import chi2_mean_band  # the one definition; re-exported here
 
-__all__ = ["EstimationError", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
+__all__ = ["EstimationError", "FilterStateError", "check_state", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
            "chi2_mean_band"]
 
 _LOG2PI = math.log(2.0 * math.pi)
 
 class EstimationError(ValueError):
     """Bad input to a filter, predictor or covariance analysis."""
+
+
+class FilterStateError(EstimationError):
+    """A filter's state or covariance became non-finite (an overflow, or a non-finite input that got through)."""
+
+
+def check_state(x: np.ndarray, P: np.ndarray | None, *, where: str) -> None:
+    """Raise :class:`FilterStateError` naming ``where`` (e.g. ``"sample 12"``) unless the state ``x`` (n,) — or
+    a block of states (N, n) — and the covariance ``P`` (n, n) (or None) are finite."""
+    if not np.isfinite(x).all() or (P is not None and not np.isfinite(P).all()):
+        what = "state" if not np.isfinite(x).all() else "covariance"
+        raise FilterStateError(f"Kalman filter: the {what} became non-finite at {where} (a measurement too "
+                               "large for the model, or a non-finite input); the filter cannot go on from it")
 
 
 class FilterMode(str, enum.Enum):
@@ -89,6 +104,7 @@ def kf_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R: np.
     K = PHt @ Sinv
     x_new = x + K @ nu
     P_new = joseph_covariance(P, K, Hs, Rs)
+    check_state(x_new, P_new, where="an update")
     nis = float(nu @ Sinv @ nu)
     logdet = 2.0 * float(np.log(np.diag(Lc)).sum())
     ll = -0.5 * (nis + logdet + n_used * _LOG2PI)

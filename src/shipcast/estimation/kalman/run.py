@@ -14,7 +14,7 @@ import scipy.linalg as sla
 from scipy.linalg.lapack import dpotrf as _dpotrf, dpotrs as _dpotrs
 
 from ...recurrence import linear_recurrence
-from .core import EstimationError, FilterMode, joseph_covariance, kf_update
+from .core import EstimationError, FilterMode, check_state, joseph_covariance, kf_update
 from .design import DiscreteFilter
 
 __all__ = ["FilterRun", "run_filter"]
@@ -203,8 +203,10 @@ def run_filter(design: DiscreteFilter, z, *, mode: FilterMode | str = FilterMode
             Pbuf[k % chunk] = P
             if k % chunk == chunk - 1 or k == N - 1:
                 lo = k - k % chunk
+                _check_block(xs[lo:k + 1], Pbuf[:k - lo + 1], lo)
                 _covariance_summaries(Pbuf[:k - lo + 1], C, Pd[lo:k + 1], ovar[lo:k + 1])
     if store_P:
+        _check_block(xs, Pfull, 0)
         for lo in range(0, N, chunk):
             _covariance_summaries(Pfull[lo:lo + chunk], C, Pd[lo:lo + chunk], ovar[lo:lo + chunk])
     if complete.any():
@@ -215,6 +217,17 @@ def run_filter(design: DiscreteFilter, z, *, mode: FilterMode | str = FilterMode
         ll[complete] = -0.5 * (q + 2.0 * np.log(np.diagonal(Lc, axis1=1, axis2=2)).sum(axis=1) + p * _LOG2PI)
     return FilterRun(design=design, mode=mode, x=xs, P_diag=Pd, P=Pfull, output_var=ovar, innovations=innov,
                      S=S_all, nis=nis, n_used=nused, loglik=ll)
+
+
+def _check_block(xs: np.ndarray, Ps: np.ndarray | None, k0: int) -> None:
+    """check_state over a block of states xs (b, n) and covariances Ps (b, n, n) from sample k0, naming the
+    first non-finite sample."""
+    bad = ~np.isfinite(xs).all(axis=1)
+    if Ps is not None:
+        bad |= ~np.isfinite(Ps).all(axis=(1, 2))
+    if bad.any():
+        k = int(np.argmax(bad))
+        check_state(xs[k], None if Ps is None else Ps[k], where=f"sample {k0 + k}")
 
 
 def _covariance_summaries(Ps: np.ndarray, C: np.ndarray, diag_out: np.ndarray, ovar_out: np.ndarray) -> None:
@@ -234,6 +247,7 @@ def _run_steady_fast(design: DiscreteFilter, z: np.ndarray, x0: np.ndarray, stor
         xs[0] = x0 + K @ (z[0] - H @ x0)
         if N > 1:
             xs[1:] = linear_recurrence(F=design.F, B=K, u=z[1:], x_init=xs[0], block=block)
+    _check_block(xs, None, 0)
     prior = np.empty((N, n))
     if N:
         prior[0] = x0

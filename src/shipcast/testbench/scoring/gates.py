@@ -493,7 +493,8 @@ def _nees(g: Gate, scores: Mapping) -> GateResult:
     measured = float(nees["mean"])
     if g.auto_band:
         lo, hi = (float(b) for b in nees.get("band", (math.nan, math.nan)))
-        rule = f"95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples"
+        rule = (f"95 % χ² band of the mean over {float(nees.get('n_eff', math.nan)):.4g} effective samples, "
+                f"widened for the τ measured on this run (Student t, {float(nees.get('band_dof', math.nan)):.3g} dof)")
     else:
         lo, hi = g.lo, g.hi
         rule = f"band [{lo:g}, {hi:g}]"

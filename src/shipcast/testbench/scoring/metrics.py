@@ -24,7 +24,7 @@ import math
 from typing import Sequence
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.stats import chi2, norm, t as student_t
 
 from ...measures import chi2_mean_band
 
@@ -69,27 +69,57 @@ def estimation_scores(*, truth: np.ndarray, estimate: np.ndarray, sigma: np.ndar
     return out
 
 
-def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0) -> float:
+def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0, with_window: bool = False):
     """Integrated autocorrelation time τ_int = 1 + 2 Σ ρ(L) of a series, in samples.
 
     FFT autocorrelation, summed up to Sokal's adaptive window (the smallest M with M ≥ c·τ_int(M)).
     N / τ_int is the number of effectively independent samples for the variance of the mean.
+    ``with_window``: return (τ_int, M) (M in samples, 0 for a series too short or constant).
     """
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     n = x.size
     if n < 8:
-        return 1.0
+        return (1.0, 0) if with_window else 1.0
     x = x - x.mean()
     f = np.fft.rfft(x, n=2 * n)
     acf = np.fft.irfft(f * np.conj(f))[:n]
     if acf[0] <= 0:
-        return 1.0
+        return (1.0, 0) if with_window else 1.0
     rho = acf / acf[0]
     taus = 2.0 * np.cumsum(rho) - 1.0
     window = np.arange(n) >= c * taus
     m = int(np.argmax(window)) if window.any() else n - 1
-    return float(max(taus[m], 1.0))
+    tau = float(max(taus[m], 1.0))
+    return (tau, m) if with_window else tau
+
+
+def chi2_band_of_series(*, dof: float, n_samples: int, tau: float, window: int,
+                        confidence: float = 0.95) -> dict:
+    """The ``confidence`` band of the mean of a correlated χ²(``dof``) series of ``n_samples`` values whose
+    integrated autocorrelation time ``tau`` (samples) was measured on the series itself over Sokal's window
+    ``window`` = M (samples), so that the band holds at any record length:
+
+    * the measured τ is biased low by the series' own mean, subtracted before the autocorrelation: each of the
+      2M + 1 summed lags loses var(mean) = σ² τ / N, so E[τ̂] ≈ τ (1 − (2M + 1)/N) / (1 − τ/N); τ is corrected
+      by that factor (the correction is 20-50 % for a record of a few dozen τ, negligible for a long one);
+    * N_eff = N / τ, and the χ² band of the mean of N_eff independent values (:func:`chi2_mean_band`);
+    * τ itself is uncertain: a rectangular lag window of 2M + 1 lags estimates the spectrum at zero with
+      ν = N / (2M + 1) degrees of freedom (relative variance 2 (2M + 1)/N), so the band's half-widths about
+      ``dof`` are widened by t_ν / z, the Student quantile over the normal one at the same confidence.
+
+    Returns {"band": [lo, hi], "n_eff", "autocorr_time_samples" (corrected), "autocorr_window_samples" M,
+    "band_dof" ν}."""
+    n = float(n_samples)
+    f = (2 * window + 1) / n
+    tau_c = max(float(tau) * (1.0 - tau / n) / max(1.0 - f, 0.05), 1.0)
+    n_eff = n / tau_c
+    lo, hi = chi2_mean_band(dof=dof, n_samples=n_eff, confidence=confidence)
+    nu = max(n / (2 * window + 1), 1.0)
+    q = 0.5 + confidence / 2.0
+    widen = float(student_t.ppf(q, nu) / norm.ppf(q))
+    return {"band": [max(dof - (dof - lo) * widen, 0.0), dof + (hi - dof) * widen], "n_eff": n_eff,
+            "autocorr_time_samples": tau_c, "autocorr_window_samples": int(window), "band_dof": nu}
 
 
 def _chi2_summary(values: np.ndarray, dof: np.ndarray | int, confidence: float = 0.95) -> dict:
@@ -100,14 +130,13 @@ def _chi2_summary(values: np.ndarray, dof: np.ndarray | int, confidence: float =
         return {"mean": math.nan, "dof": 0, "band": [math.nan, math.nan], "in_band": False}
     v, d = v[ok], dof_arr[ok]
     mean_dof = float(d.mean())
-    tau = integrated_autocorr_time(v)
-    n_eff = v.size / tau
-    lo, hi = chi2_mean_band(dof=mean_dof, n_samples=n_eff, confidence=confidence)
+    tau, window = integrated_autocorr_time(v, with_window=True)
+    b = chi2_band_of_series(dof=mean_dof, n_samples=v.size, tau=tau, window=window, confidence=confidence)
+    lo, hi = b["band"]
     a = (1.0 - confidence) / 2.0
     inside = (v >= chi2.ppf(a, d)) & (v <= chi2.ppf(1 - a, d))
     mean = float(v.mean())
-    return {"mean": mean, "dof": mean_dof, "band": [lo, hi], "in_band": bool(lo <= mean <= hi),
-            "n_samples": int(v.size), "autocorr_time_samples": tau, "n_eff": n_eff,
+    return {"mean": mean, "dof": mean_dof, **b, "in_band": bool(lo <= mean <= hi), "n_samples": int(v.size),
             "fraction_in_sample_band": float(inside.mean())}
 
 

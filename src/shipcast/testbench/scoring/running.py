@@ -17,8 +17,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.stats import chi2
 
-from ...measures import chi2_mean_band
-from .metrics import integrated_autocorr_time
+from .metrics import chi2_band_of_series, integrated_autocorr_time
 
 __all__ = ["Moments", "autocorr_time_stream", "chi2_summary_stream", "MAX_LAG"]
 
@@ -67,7 +66,7 @@ MAX_LAG = 8192
 
 
 def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float = 5.0,
-                         max_lag: int = MAX_LAG) -> float:
+                         max_lag: int = MAX_LAG, with_window: bool = False):
     """:func:`shipcast.testbench.scoring.metrics.integrated_autocorr_time` of a series read in chunks.
 
     ``chunks()`` gives a fresh iterator over consecutive pieces of the series (NaN left out, as there).
@@ -75,6 +74,7 @@ def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float
     last ``max_lag`` values kept (an FFT correlation per chunk: memory of a chunk, not of the series), and
     Sokal's adaptive window on it.  Equal to the whole-series FFT to round-off (tests/test_testbench_streaming.py)
     whenever the window falls below ``max_lag``; otherwise the whole series is read once and handed to it.
+    ``with_window``: return (τ_int, Sokal's window M in samples).
     """
     n, total = 0, 0.0
     for x in chunks():
@@ -83,7 +83,7 @@ def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float
         n += x.size
         total += float(x.sum())
     if n < 8:
-        return 1.0
+        return (1.0, 0) if with_window else 1.0
     mean = total / n
     L = min(int(max_lag), n - 1)
     acf = np.zeros(L + 1)
@@ -101,13 +101,15 @@ def autocorr_time_stream(chunks: Callable[[], Iterable[np.ndarray]], *, c: float
         acf[ok] += conv[ks[ok]]
         hist = z[-L:] if L else np.zeros(0)
     if acf[0] <= 0:
-        return 1.0
+        return (1.0, 0) if with_window else 1.0
     taus = 2.0 * np.cumsum(acf / acf[0]) - 1.0
     window = np.arange(L + 1) >= c * taus
     if not window.any() and L < n - 1:  # the window lies beyond max_lag: the whole-series estimate
-        return integrated_autocorr_time(np.concatenate([np.asarray(x, float) for x in chunks()]), c=c)
+        return integrated_autocorr_time(np.concatenate([np.asarray(x, float) for x in chunks()]), c=c,
+                                        with_window=with_window)
     k = int(np.argmax(window)) if window.any() else L
-    return float(max(taus[k], 1.0))
+    tau = float(max(taus[k], 1.0))
+    return (tau, k) if with_window else tau
 
 
 def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarray]]], *,
@@ -133,9 +135,8 @@ def chi2_summary_stream(chunks: Callable[[], Iterable[tuple[np.ndarray, np.ndarr
     if n == 0:
         return {"mean": math.nan, "dof": 0, "band": [math.nan, math.nan], "in_band": False}
     mean, mean_dof = sv / n, sd / n
-    tau = autocorr_time_stream(lambda: (v for v, _ in kept()))
-    n_eff = n / tau
-    lo, hi = chi2_mean_band(dof=mean_dof, n_samples=n_eff, confidence=confidence)
-    return {"mean": mean, "dof": mean_dof, "band": [lo, hi], "in_band": bool(lo <= mean <= hi),
-            "n_samples": int(n), "autocorr_time_samples": tau, "n_eff": n_eff,
+    tau, window = autocorr_time_stream(lambda: (v for v, _ in kept()), with_window=True)
+    b = chi2_band_of_series(dof=mean_dof, n_samples=n, tau=tau, window=window, confidence=confidence)
+    lo, hi = b["band"]
+    return {"mean": mean, "dof": mean_dof, **b, "in_band": bool(lo <= mean <= hi), "n_samples": int(n),
             "fraction_in_sample_band": inside / n}

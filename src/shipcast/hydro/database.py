@@ -49,6 +49,25 @@ class VesselDataError(ShipcastError):
     names the file and the field.  The one such error of ``shipcast.hydro`` (the DD-963 loader's too)."""
 
 
+#: the restored DOFs (heave, roll, pitch) and the unit of their stiffness C[k, k]
+_RESTORED = ((2, "heave", "N/m"), (3, "roll", "N·m/rad"), (4, "pitch", "N·m/rad"))
+
+
+def _check_stable(C: np.ndarray | None, velocities: np.ndarray, *, where: str) -> None:
+    """Refuse a negative hydrostatic stiffness C[k, k] of heave, roll or pitch (``C`` (nu, 6, 6)): the hull is
+    statically unstable there (a negative metacentric height, or a sign error in the file), so every motion
+    model and simulation of it grows without bound."""
+    if C is None:
+        return
+    for k, dof, unit in _RESTORED:
+        bad = np.flatnonzero(C[:, k, k] < 0)
+        if bad.size:
+            i = int(bad[0])
+            raise VesselDataError(f"{where}: restoring C[{dof},{dof}] = {C[i, k, k]:g} {unit} at {velocities[i]:g} m/s "
+                                  f"is negative: the hull is statically unstable in {dof} (a negative metacentric "
+                                  "height, or a sign error in the file); fix the hydrostatics before using it")
+
+
 class ExtrapolationError(ValueError):
     """An interpolation request outside the database's axes."""
 
@@ -163,6 +182,7 @@ class VesselDatabase:
             set_(k, _array(k, getattr(self, k), (nu, 6, 6)))
         for k in ("force_rao", "motion_rao"):
             set_(k, _array(k, getattr(self, k), (nu, nh, nw, 6), complex_=True))
+        _check_stable(self.restoring, self.velocities, where=f"vessel database {self.name!r} ({self.source})")
         if not (np.isfinite(self.rho) and 500 < self.rho < 2000):
             raise VesselDataError(f"rho must be a water density in kg/m^3, got {self.rho!r}")
         if not (np.isfinite(self.g) and 9.0 < self.g < 10.5):

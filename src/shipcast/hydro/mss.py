@@ -101,14 +101,22 @@ def _slots(a: np.ndarray, *, label: str, nw: int, nh: int, nu: int, path: Path) 
     if a.ndim != 3 or a.shape[:2] != (nw, nh):
         raise VesselDataError(f"{path.name}: {label} has shape {a.shape}, expected ({nw}, {nh}, speeds)")
     if a.shape[2] < nu:
-        raise VesselDataError(f"{path.name}: {label} has {a.shape[2]} speed slots for {nu} velocities")
+        raise VesselDataError(f"{path.name}: {label} has {a.shape[2]} speed columns (its last axis) but "
+                              f"vessel.velocities lists {nu} speeds: give it one column per listed speed")
+    if a.shape[2] > nu and not np.all(np.isfinite(a[:, :, nu:])):
+        raise VesselDataError(f"{path.name}: {label} has NaN/inf in its speed columns {nu}..{a.shape[2] - 1}, beyond "
+                              f"the {nu} speeds of vessel.velocities: list every speed the RAOs were computed at in "
+                              "vessel.velocities, or delete those columns")
     if a.shape[2] > nu and np.any(a[:, :, nu:] != 0.0):
         extra = float(np.nanmax(np.abs(a[:, :, nu:])))
         raise VesselDataError(
             f"{path.name}: {label} has {a.shape[2]} speed slots for {nu} velocities and slots "
             f"{nu}..{a.shape[2] - 1} are not empty (max |value| {extra:g}): cannot tell which slot is which speed")
     if not np.all(np.isfinite(a[:, :, :nu])):
-        raise VesselDataError(f"{path.name}: {label} contains NaN/inf")
+        iw, ih, iu = (int(i) for i in np.argwhere(~np.isfinite(a[:, :, :nu]))[0])
+        raise VesselDataError(f"{path.name}: {label} is NaN/inf at frequency index {iw}, heading index {ih}, speed "
+                              f"index {iu} (of vessel.velocities): recompute the RAOs there, or remove that frequency "
+                              "from the file")
     return a[:, :, :nu]
 
 

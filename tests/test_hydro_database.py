@@ -216,7 +216,7 @@ def test_nan_in_data(tmp_path):
         load_mss_mat(_write(tmp_path, v))
     v = _vessel()
     v["motionRAO"]["phase"][4][1, 1, 0] = np.nan
-    with pytest.raises(VesselDataError, match=r"motionRAO.phase\{5\} contains NaN"):
+    with pytest.raises(VesselDataError, match=r"motionRAO.phase\{5\} is NaN/inf at frequency index 1, heading index 1, speed index 0"):
         load_mss_mat(_write(tmp_path, v))
 
 

@@ -214,7 +214,7 @@ def _copy(v):
     (lambda v: v["forceRAO"].update(w=v["forceRAO"]["w"] * 1.01),
      r"bad\.mat: forceRAO.w\[0\] = 0.505 rad/s is not one of the finite vessel.freqs .*inconsistent grids"),
     (lambda v: v["B"].__setitem__((2, 2, 3), np.nan), r"bad\.mat: B contains NaN/inf at index \(2, 2, 3, 0\)"),
-    (lambda v: v["forceRAO"]["phase"][3].__setitem__((1, 1), np.nan), r"bad\.mat: forceRAO.phase\{4\} contains NaN"),
+    (lambda v: v["forceRAO"]["phase"][3].__setitem__((1, 1), np.nan), r"bad\.mat: forceRAO.phase\{4\} is NaN/inf at frequency index 1, heading index 1, speed index 0"),
     (lambda v: v.update(freqs=v["freqs"][[0, 2, 1, 3, 4, 5]]),
      r"bad\.mat: freqs must be strictly increasing .*freqs\[1\]"),
     (lambda v: v["forceRAO"].update(w=v["forceRAO"]["w"][::-1]), r"bad\.mat: forceRAO.w must be strictly increasing"),

@@ -43,7 +43,7 @@ class _Naive:
 def test_plausibility_limits_per_dof_and_unit():
     assert plausible_limit("roll", "rad") == pytest.approx(math.pi / 2)  # beyond 90°: a capsized hull
     assert plausible_limit("heave", "m") == 50.0
-    assert plausible_limit("yaw", "rad") == pytest.approx(math.pi)  # the unit's limit
+    assert plausible_limit("yaw", "rad") == pytest.approx(2 * math.pi)  # the unit's: a compass heading passes
     assert plausible_limit("roll.vel", "rad/s") == 10.0
     assert plausible_limit("x", None) == math.inf  # unknown unit: only non-finite values are bad
 

@@ -47,9 +47,10 @@ class BadSampleError(ShipcastError):
 
 
 #: the largest plausible |value| of a ship-motion channel, by SI unit (the motion about the mean: a ship's
-#: surge or sway drift over a record stays well below 1 km; 50 m/s is ~100 kn; 100 m/s² is ~10 g; 10 rad/s
-#: is a full turn in 0.6 s)
-_UNIT_LIMITS = {"m": 1.0e3, "m/s": 50.0, "m/s^2": 100.0, "rad": math.pi, "rad/s": 10.0, "rad/s^2": 100.0}
+#: surge or sway drift over a record stays well below 1 km; 50 m/s is ~100 kn; 100 m/s² is ~10 g; an angle
+#: within a full turn, so that a yaw logged as a compass heading in [0, 2π) passes while degrees read as
+#: radians do not; 10 rad/s is a full turn in 0.6 s)
+_UNIT_LIMITS = {"m": 1.0e3, "m/s": 50.0, "m/s^2": 100.0, "rad": 2 * math.pi, "rad/s": 10.0, "rad/s^2": 100.0}
 #: tighter limits for the displacement of some degrees of freedom: a roll or pitch beyond 90° is a capsized
 #: or pitch-poled hull, a heave of more than 50 m is beyond any sea's wave height
 _DOF_LIMITS = {"roll": math.pi / 2, "pitch": math.pi / 2, "heave": 50.0}

@@ -139,3 +139,21 @@ def test_a_long_gap_resets_the_filter_to_its_prior(known):  # noqa: F811
     assert np.trace(f.P) > np.trace(P_before) and f.n_resets == 1
     f.step(1.0, Z[200])  # and it filters on from there
     assert np.isfinite(f.x).all() and np.isfinite(f.P).all()
+
+
+def test_cli_replay_refuses_a_bad_sample_in_one_line_or_counts_it(tmp_path, capsys, caplog):
+    from shipcast.cli import main
+
+    y = np.sin(0.3 * np.arange(300.0))
+    y[150] = 1088.0  # a raw count among radians
+    p = tmp_path / "counts.csv"
+    p.write_text("t,roll\n" + "".join(f"{k},{v!r}\n" for k, v in enumerate(y.tolist())))
+    args = ["replay", str(p), "--columns", "t=t,roll=roll", "--estimator", "persistence", "--horizons", "2s",
+            "--no-figures"]
+    rc = main(args + ["--out", str(tmp_path / "o1"), "--bad-samples", "refuse"])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert "channel 'roll' at t = 150 s is 1088: |roll| > 1.571 rad" in err and not (tmp_path / "o1").exists()
+    with caplog.at_level(logging.WARNING):  # the library's warnings (the CLI's handler prints them on stderr)
+        rc = main(args + ["--out", str(tmp_path / "o2")])
+    assert rc == 0 and "bad samples taken as dropouts: roll 1 (first at t = 150 s: 1088)" in caplog.text

@@ -68,8 +68,10 @@ def test_false_failures_are_nominal_on_a_short_correlated_record_and_a_mis_tuned
 
 
 @pytest.mark.slow
-def test_the_shipped_nees_gate_at_600_s_fails_at_the_nominal_rate_and_catches_noise_x4():
-    """The defect: at --duration 600s the optimal filter failed the shipped NEES gate on 3 of 10 seeds."""
+def test_the_shipped_nees_gate_fails_at_the_nominal_rate_at_600_s_and_an_hour_and_catches_noise_x4():
+    """The defect: at --duration 600s the optimal filter failed the shipped NEES gate on 3 of 10 seeds.  The
+    linear engine samples the filter's own model exactly, so the filter is optimal and the NEES is over the full
+    state (dof 16)."""
     from shipcast.testbench.run.runner import run_scenario
     from shipcast.testbench.scenario.schema import load_scenario
     from shipcast.testbench.scoring.gates import gate_result, parse_gates
@@ -86,6 +88,8 @@ def test_the_shipped_nees_gate_at_600_s_fails_at_the_nominal_rate_and_catches_no
         return next(r for r in rep.results if r.name == "consistency.nees.mean").passed
 
     fails = sum(not nees_passed(600.0, seed) for seed in range(1, 11))
+    assert fails <= 2, fails
+    fails = sum(not nees_passed(3600.0, seed) for seed in range(101, 111))  # the shipped duration
     assert fails <= 2, fails
     # the filter told the sensors are 4× noisier than they are: its NEES mean is ~12 of 16 over an hour
     assert not nees_passed(3600.0, 101, noise_scale=4.0)

@@ -1,7 +1,8 @@
 """The Kalman core and the report's filter machinery (chapter 4), by module:
 
 ``core``       the pure functions: :func:`kf_predict`, :func:`kf_update` (Joseph form, the one update every filter
-               uses), :func:`joseph_covariance`, :func:`nees`, :func:`chi2_mean_band`, :class:`EstimationError`;
+               uses), :func:`joseph_covariance`, :func:`nees`, :func:`chi2_mean_band`, :class:`EstimationError`,
+               :func:`check_state` and its :class:`FilterStateError` (a state that stopped being finite);
 ``design``     :func:`design_continuous` (CARE), :func:`design_discrete` (exact discretisation, DARE), :func:`design_filter`;
 ``run``        :func:`run_filter` over a whole record (time-varying or steady, vectorised steady path);
 ``filter``     :class:`OnlineKalmanFilter`, the thin stateful filter (``step``);
@@ -14,8 +15,8 @@ imported on first use, so that importing the core does not import the predictor'
 """
 
 from ..lazy import lazy_exports
-from .core import (EstimationError, FilterMode, UpdateResult, chi2_mean_band, joseph_covariance, kf_predict,
-                   kf_update, nees)
+from .core import (EstimationError, FilterMode, FilterStateError, UpdateResult, check_state, chi2_mean_band,
+                   joseph_covariance, kf_predict, kf_update, nees)
 from .design import (ContinuousFilter, DiscreteFilter, care_residual, dare_residual, design_continuous,
                      design_discrete, design_filter)
 from .run import FilterRun, run_filter
@@ -24,7 +25,7 @@ _LAZY = {"OnlineKalmanFilter": "filter", "Predictor": "predictor", "transition_m
          "SampledRecord": "simulate", "simulate_sampled": "simulate", "simulate_piecewise": "simulate",
          "report_noise": "noise"}
 
-__all__ = ["EstimationError", "FilterMode", "UpdateResult", "chi2_mean_band", "joseph_covariance", "kf_predict",
+__all__ = ["EstimationError", "FilterMode", "FilterStateError", "check_state", "UpdateResult", "chi2_mean_band", "joseph_covariance", "kf_predict",
            "kf_update", "nees", "ContinuousFilter", "DiscreteFilter", "care_residual", "dare_residual",
            "design_continuous", "design_discrete", "design_filter", "FilterRun", "run_filter", *_LAZY]
 

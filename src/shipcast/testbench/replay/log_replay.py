@@ -257,7 +257,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     if d.screen.summary():
         LOG.warning("%s", d.screen.summary())
     R = noise[0] if noise else np.zeros(len(names))
-    scores = _scores(d, sink, names, H, t, Z, target, valid, score_from_s=score_from_s, dt=dt,
+    scores = _scores(d, sink, names, H, t, d.clean_truth(t, Z), target, valid, score_from_s=score_from_s, dt=dt,
                      truth_columns=truth_columns, R=R)
     curve = _curve(d, target, valid)
     nis_key = SeriesKey("estimator", "nis")

@@ -157,3 +157,14 @@ def test_cli_replay_refuses_a_bad_sample_in_one_line_or_counts_it(tmp_path, caps
     with caplog.at_level(logging.WARNING):  # the library's warnings (the CLI's handler prints them on stderr)
         rc = main(args + ["--out", str(tmp_path / "o2")])
     assert rc == 0 and "bad samples taken as dropouts: roll 1 (first at t = 150 s: 1088)" in caplog.text
+
+
+def test_cli_stream_keeps_estimating_after_an_inf_line_or_refuses_it():
+    """Without the screen a held-value estimator holds the inf and every later line carries no roll."""
+    from test_cli_stream import PLUGIN, _run
+
+    text = "time,ROLL\n0.0,0.01\n0.1,inf\n0.2,0.02\n0.3,0.03\n"
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=time,roll=ROLL", "--horizons", "2s"], text)
+    assert rc == 0 and [ln["roll"] for ln in lines] == [0.01, 0.01, 0.02, 0.03]
+    with pytest.raises(BadSampleError, match=r"channel 'roll' at t = 0\.1 s is inf"):
+        _run(PLUGIN + ["--columns", "t=time,roll=ROLL", "--horizons", "2s", "--bad-samples", "refuse"], text)

@@ -183,3 +183,59 @@ def test_stream_checks_each_line_as_a_run_does():
     assert rc == 0 and [ln["t"] for ln in lines] == [1.0] and lines[0]["roll"] == 0.1
     assert ("line 2: estimator 'persist': non-finite estimate or forecast after it declared itself ready "
             "(ready_after_s = 0 s) at t = 0 s; skipped") in err
+
+
+def test_json_stream_refuses_a_mapped_key_the_first_object_lacks():
+    # the first object is the stream's header, as the header line of CSV: a mapped key it lacks is a typo in
+    # --columns (else `persistence` would print "roll": 0.0 forever), refused before any output line
+    text = '{"t": 0, "pitch": 0.1}\n{"t": 0.1, "pitch": 0.2}\n'
+    with pytest.raises(ValueError, match=r"<stdin> line 1: the first JSON object has no key 'roll' .*it has t, pitch"):
+        _run(PLUGIN + ["--format", "json", "--columns", "t=t,roll=roll"], text)
+
+
+def test_json_true_and_false_are_not_numbers():
+    # float(True) is 1.0 in Python; JSON true is no measurement: the line is malformed and skipped
+    text = '{"t": 0, "r": 0.5}\n{"t": 0.1, "r": true}\n{"t": 0.2, "r": false}\n{"t": 0.3, "r": 0.25}\n'
+    rc, lines, err = _run(PLUGIN + ["--format", "json", "--columns", "t=t,roll=r"], text)
+    assert rc == 0
+    assert [ln["t"] for ln in lines] == [0.0, 0.3]
+    msgs = err.splitlines()
+    assert msgs[0] == "shipcast stream: line 2: column 'r': true is not a number; skipped"
+    assert msgs[1] == "shipcast stream: line 3: column 'r': false is not a number; skipped"
+
+
+@pytest.mark.parametrize("opt, match", [
+    (["--dt", "0"], r"--dt 0: the sample period must be a finite time > 0 s"),
+    (["--dt=-1s"], r"--dt -1s: the sample period must be a finite time > 0 s"),
+    (["--speed=-5kn"], r"--speed -5kn: the ship's speed must be finite and >= 0 m/s"),
+])
+def test_stream_refuses_a_period_or_speed_out_of_range(opt, match):
+    # with `ar`, --dt 0 was a ZeroDivisionError traceback; now refused before the estimator starts
+    with pytest.raises(ValueError, match=match):
+        _run(["--estimator", "ar", "--columns", "t=t,roll=roll"] + opt, "t,roll\n0,1\n")
+
+
+def test_stream_cli_exits_2_with_one_line_for_dt_zero_with_ar():
+    from shipcast.cli import main
+
+    err = io.StringIO()
+    old_in, old_err = sys.stdin, sys.stderr
+    sys.stdin, sys.stderr = io.StringIO("t,roll\n0,1\n0.1,2\n"), err
+    try:
+        rc = main(["stream", "--estimator", "ar", "--dt", "0", "--columns", "t=t,roll=roll"])
+    finally:
+        sys.stdin, sys.stderr = old_in, old_err
+    assert rc == 2
+    lines = err.getvalue().splitlines()
+    assert lines == ["shipcast stream: error: --dt 0: the sample period must be a finite time > 0 s"]
+
+
+def test_binary_bytes_in_a_line_are_escaped_and_cut():
+    # garbage on stdin (a binary file piped by mistake): the report is one printable line of bounded length
+    junk = "".join(chr(c) for c in range(1, 32) if c not in (10, 13)) + "\x7f\x1b[2J" + "x" * 2000
+    text = f"t,roll\n0,1\n0.1,{junk}\n"
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=t,roll=roll"], text)
+    assert rc == 0 and len(lines) == 1
+    msg = err.splitlines()[0]
+    assert msg.isprintable() and "\x1b" not in msg
+    assert len(msg) < 400

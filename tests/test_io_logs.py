@@ -125,3 +125,29 @@ def test_parse_mapping_rejects_malformed_items():
     assert parse_mapping("t=time, roll = r", name="--columns") == {"t": "time", "roll": "r"}
     with pytest.raises(LogError, match=r"--columns: 'roll' is not NAME=VALUE"):
         parse_mapping("t=time,roll", name="--columns")
+
+
+def test_a_duplicated_mapped_column_is_one_line(tmp_path):
+    # pyarrow keeps both columns and `table.column("roll")` raised KeyError('Field "roll" exists 2 times')
+    p = tmp_path / "dup.csv"
+    p.write_text("t,roll,roll\n0,1,2\n1,2,3\n")
+    with pytest.raises(LogError, match=r"dup.csv: column 'roll' \(for roll\) appears 2 times in the file's header"):
+        read_log(p, columns="t=t,roll=roll")
+
+
+def test_binary_garbage_is_never_echoed(tmp_path):
+    # a binary file read as a CSV: its bytes may land in a message (a column name, a value); the message is one
+    # printable line, cut to LogError's limit
+    from shipcast.io.logs import MESSAGE_LIMIT
+
+    p = tmp_path / "garbage.csv"
+    p.write_bytes(b"t,roll\n0,1\n1,\x1b[2J\x07\x00\x01\xfe\xff" + b"\x9b" * 3000 + b"\n")
+    with pytest.raises(LogError) as info:
+        read_log(p, columns="t=t,roll=roll")
+    msg = str(info.value)
+    assert msg.isprintable() and "\x1b" not in msg and "\x07" not in msg
+    assert len(msg) <= MESSAGE_LIMIT
+    p.write_bytes(b"\x1b[31m\x00\x01,\x02\n" * 3)
+    with pytest.raises(LogError) as info:
+        read_log(p, columns="t=t,roll=roll")
+    assert str(info.value).isprintable() and len(str(info.value)) <= MESSAGE_LIMIT

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..conventions import DOFS, GROUP_DOFS
 from ..estimation import registry
+from ..estimation.plugin_guard import printable
 from ..estimation.protocol import EstimatorContext, EstimatorError
 from ..testbench.run.drive import Driver
 from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, parse_mapping, unit_factor
@@ -182,10 +183,16 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     setup = StreamSetup(args)
     params = parse_params(args.param)
     est = registry.load(args.estimator, params)
+    dt_s = parse_duration(args.dt, name="--dt")
+    if not (math.isfinite(dt_s) and dt_s > 0):
+        raise LogError(f"--dt {args.dt}: the sample period must be a finite time > 0 s")
+    speed = parse_speed(args.speed, name="--speed")
+    if not (math.isfinite(speed) and speed >= 0):
+        raise LogError(f"--speed {args.speed}: the ship's speed must be finite and >= 0 m/s "
+                       "(a ship going astern is not modelled)")
     ctx = EstimatorContext(channels=setup.channels, channel_units={c: channel_unit_si(c) for c in setup.channels},
-                           noise_variance={}, dt_s=parse_duration(args.dt, name="--dt"), outputs=setup.channels,
-                           group=_group_of(setup.channels), speed_m_s=parse_speed(args.speed, name="--speed"),
-                           params=params)
+                           noise_variance={}, dt_s=dt_s, outputs=setup.channels,
+                           group=_group_of(setup.channels), speed_m_s=speed, params=params)
     horizons = setup.horizons_s
     if horizons.ndim != 1 or horizons.size == 0 or not np.all(np.isfinite(horizons)) or np.any(horizons < 0):
         raise EstimatorError(f"--horizons must be a non-empty list of finite times >= 0 s, got {args.horizons!r}")
@@ -195,6 +202,7 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     fmt = LineFormat(setup.channels, setup.horizon_labels)
     p = len(setup.channels)
     col_idx = None
+    checked_keys = False
     t0 = None
     t_prev = None
     n_bad = 0
@@ -203,7 +211,7 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     def bad(lineno: int, msg: str) -> None:
         nonlocal n_bad
         n_bad += 1
-        stderr.write(f"shipcast stream: line {lineno}: {msg}; skipped\n")
+        stderr.write(f"shipcast stream: line {lineno}: {printable(msg, limit=300)}; skipped\n")
         stderr.flush()
 
     for lineno, line in enumerate(stdin, start=1):
@@ -235,6 +243,12 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
             if not isinstance(obj, dict):
                 bad(lineno, "not a JSON object")
                 continue
+            if not checked_keys:  # the first object is the stream's header: every mapped column must be in it
+                missing = [c for c in [setup.t_col] + setup.cols if c not in obj]
+                if missing:
+                    raise LogError(f"<stdin> line {lineno}: the first JSON object has no key {missing[0]!r} "
+                                   f"(mapped by --columns); it has {', '.join(map(str, obj)) or 'no key'}")
+                checked_keys = True
             t_raw = obj.get(setup.t_col)
             vals = [obj.get(c) for c in setup.cols]
         if t_raw is None or t_raw == "":
@@ -248,6 +262,10 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
         raw = np.empty(p)
         ok = True
         for j, v in enumerate(vals):
+            if isinstance(v, (bool, dict, list)):  # JSON true/false/objects are not numbers (float(True) is 1.0)
+                bad(lineno, f"column {setup.cols[j]!r}: {json.dumps(v)} is not a number")
+                ok = False
+                break
             if v is None or v == "" or v in ("nan", "NaN", "NA", "null"):
                 raw[j] = np.nan
                 continue

@@ -44,6 +44,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from ..conventions import ShipcastError
+from ..estimation.plugin_guard import printable
 from ..units import UnitError, _parse_unit
 from .results import atomic_write_bytes, to_jsonable
 
@@ -63,7 +64,17 @@ _ANGLES = ("roll", "pitch", "yaw")
 
 
 class LogError(ShipcastError):
-    """A motion log that cannot be read: the message names the file, the line or column, and the problem."""
+    """A motion log that cannot be read: the message names the file, the line or column, and the problem.
+
+    The message is one printable line (:func:`~shipcast.estimation.plugin_guard.printable`): bytes of a
+    garbage file quoted in it become escapes and a long quote is cut, so nothing binary reaches a terminal."""
+
+    def __init__(self, message: object = ""):
+        super().__init__(printable(message, limit=MESSAGE_LIMIT))
+
+
+#: the longest message of a :class:`LogError` (characters)
+MESSAGE_LIMIT = 400
 
 
 @dataclass(frozen=True, eq=False)
@@ -298,6 +309,10 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
 
     table, first_line, header = _read_table(path)
     have = table.column_names
+    for name, col in list(columns.items()) + [(f"truth.{k}", v) for k, v in truth_columns.items()]:
+        if have.count(col) > 1:
+            raise LogError(f"{path}: column {col!r} (for {name}) appears {have.count(col)} times in the file's "
+                           "header; rename the duplicates so that each mapped column is one")
     for name, col in list(columns.items()) + [(f"truth.{k}", v) for k, v in truth_columns.items()]:
         if col not in have:
             raise LogError(f"{path}: column {col!r} (for {name}) not found; the file has {', '.join(have)}")

@@ -48,23 +48,23 @@ def _fmt(v: float, nd: int = 3) -> str:
 
 def table(comp) -> str:
     """The comparison as a Markdown table (SI; errors normalised by the RMS motion where so named)."""
-    scn = comp.scenario
     rows = comp.rows
     names = list(rows)
-    dofs = list(next(iter(rows.values())).estimation)
-    hs = list(next(iter(rows.values())).prediction)
-    lines = [f"### {scn.name}", "", scn.description or "", "",
-             f"Scored over t ≥ {comp.window['start_s']:g} s ({comp.window['n_samples']} samples), one truth "
-             f"simulation ({comp.truth_s:.1f} s) shared by all estimators.", ""]
-    hdr = ["estimator", "knows"] + [f"est RMS {d}" for d in dofs] + [f"pred {h:g}s {d}" for h in hs for d in dofs] \
+    first = next(iter(rows.values()))
+    hs = list(first.prediction)
+    dofs = list(first.estimation) or list(dict.fromkeys(d for per in first.prediction.values() for d in per))
+    lines = [f"### {comp.name}", "", comp.description, "",
+             f"Scored over t ≥ {comp.window['start_s']:g} s ({comp.window['n_samples']} samples), {comp.basis}", ""]
+    est_dofs = list(first.estimation)  # none on a log scored against its own future
+    hdr = ["estimator", "knows"] + [f"est RMS {d}" for d in est_dofs] + [f"pred {h:g}s {d}" for h in hs for d in dofs] \
         + [f"horizon {d} (s)" for d in dofs] + ["NEES (band)", "µs/sample"]
     lines.append("| " + " | ".join(hdr) + " |")
     lines.append("|" + "---|" * len(hdr))
     for n in names:
         r = rows[n]
         nees = "-" if r.nees is None else (f"{r.nees['mean']:.3g} [{r.nees['band'][0]:.3g}, {r.nees['band'][1]:.3g}]")
-        cells = [n, ", ".join(r.knows) or "-"] + [_fmt(r.estimation[d], 4) for d in dofs] \
-            + [_fmt(r.prediction[h][d]) for h in hs for d in dofs] + [_fmt(r.horizon_s[d]) for d in dofs] \
+        cells = [n, ", ".join(r.knows) or "-"] + [_fmt(r.estimation.get(d, math.nan), 4) for d in est_dofs] \
+            + [_fmt(r.prediction[h].get(d, math.nan)) for h in hs for d in dofs] + [_fmt(r.horizon_s[d]) for d in dofs] \
             + [nees, f"{r.cost_us_per_sample:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     ref = names[0]

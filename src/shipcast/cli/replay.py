@@ -29,18 +29,24 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..conventions import horizon_label
-from ..estimation import registry
 from ..io.logs import LogError, parse_mapping, read_log, read_log_header
 from ..io.resultset import check_writable_file
 from ..io.series_names import replay_file_arrays
 from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary, write_timeseries
 from ..testbench.replay.log_export import is_export_header, scenario_from_header, truth_data_from_log
-from ..testbench.replay.log_replay import log_context, replay_log
+from ..testbench.campaign.compare import comparison_to_dict
+from ..testbench.replay.log_compare import compare_log, not_better_than, plan_fit
+from ..testbench.replay.log_replay import log_context
 from ..units import parse_duration
 from .checks import parse_params
+from .progress import ProgressReporter
 
 #: --horizons when neither the option nor an exported log's header gives them
 DEFAULT_HORIZONS = "2s,5s,10s"
+#: the baselines replayed beside the estimator (``--no-baselines`` skips them)
+BASELINES = ("ar", "zero")
+#: logs of at least this many samples show progress on stderr
+PROGRESS_MIN_SAMPLES = 100_000
 
 
 def register(sub) -> None:
@@ -66,6 +72,8 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="output folder (default out/replay-<log name>)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write a rerun recording")
+    p.add_argument("--no-baselines", action="store_true",
+                   help=f"do not replay the baselines ({', '.join(BASELINES)}) beside the estimator")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout")
     p.add_argument("--no-figures", action="store_true")
     p.set_defaults(func=_run)
@@ -105,18 +113,30 @@ def _run(args) -> int:
                        "(identified, ar, …)")
     horizons = _horizons(args.horizons or DEFAULT_HORIZONS)
     noise = {k: float(v) for k, v in parse_mapping(args.noise, name="--noise").items()}
-    if args.score_from is not None:
-        score_from = parse_duration(args.score_from, name="--score-from")
-    else:
-        default_fit = 1800.0 if args.estimator == "identified" else 0.0  # IdentifiedEstimator's default
-        score_from = float(log.t[0]) + parse_duration(params.get("fit_until", default_fit), name="fit_until")
-    est = registry.load(args.estimator, params)
+    score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
+    plan = plan_fit(log, [args.estimator], params={args.estimator: params}, score_from_s=score_from)
+    if plan.note:
+        print(f"shipcast replay: {plan.note}", file=sys.stderr)
+    params = plan.params[args.estimator]
+    baselines = [] if args.no_baselines else [b for b in BASELINES if b != args.estimator]
     ctx = log_context(log, noise_variance=noise, params=params)
-    res = replay_log(log, est, horizons_s=horizons, score_from_s=score_from, ctx=ctx,
-                     truth_columns=bool(truth_cols), rng=np.random.default_rng(args.seed))
+    reporter = ProgressReporter(prefix="shipcast replay") if log.t.size >= PROGRESS_MIN_SAMPLES else None
+    try:
+        comp = compare_log(log, [args.estimator, *baselines], horizons_s=horizons, score_from_s=plan.score_from_s,
+                           rng_seed=args.seed, params={args.estimator: params}, ctx=ctx,
+                           truth_columns=bool(truth_cols), keep=[args.estimator], progress=reporter)
+    finally:
+        if reporter is not None:
+            reporter.close()
+    res = comp.results[args.estimator]
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
                "horizons_s": horizons.tolist(), "clock": dict(res.clock), "scores": res.to_dict()}
+    if baselines:
+        summary["baselines"] = comparison_to_dict([comp], key="logs")["logs"][comp.name] | {
+            "not_better_than_zero": {horizon_label(h): cs for h, cs in
+                                     not_better_than(comp, args.estimator, "zero").items()} if "zero" in baselines
+            else {}}
     arrays, extra = replay_file_arrays(res)
     write_timeseries(out, arrays, extra=extra)
     if not args.no_figures:
@@ -140,7 +160,39 @@ def _run(args) -> int:
                 for c, v in per.items()))
         at = {c: v.empirical for c, v in res.scores.horizon.items()}
         print(f"horizon at 25 %: {at}; wrote {out}", file=sys.stdout)
+        if baselines:
+            print(baseline_table(comp, args.estimator))
     return 0
+
+
+def baseline_table(comp, name: str) -> str:
+    """The replayed estimator's normalised errors beside the baselines', one row each, with its paired
+    difference to ``zero`` (± SE) and a ``!`` at every horizon and channel where it is not significantly better
+    than ``zero`` (difference not below −2 SE)."""
+    hs = list(comp.rows[name].prediction)
+    cols = [(h, c) for h in hs for c in comp.channels]
+    w = max(len(n) for n in comp.rows) + 2
+    head = " " * w + "".join(f"{c + ' ' + horizon_label(h):>22}" for h, c in cols)
+    lines = ["normalised prediction error (RMS error / RMS of the target), beside the baselines:", head]
+    flagged = not_better_than(comp, name, "zero") if "zero" in comp.rows and name != "zero" else {}
+    for row_name, row in comp.rows.items():
+        cells = []
+        for h, c in cols:
+            v = row.prediction.get(h, {}).get(c, float("nan"))
+            txt = f"{v:.3f}"
+            if row_name == name and "zero" in comp.paired.get(name, {}):
+                p = comp.paired[name]["zero"]["prediction"].get(h, {}).get(c)
+                txt = (f"{v:.3f} ({p.diff:+.3f}±{p.se:.3f})" if p is not None else txt) \
+                    + ("!" if c in flagged.get(h, []) else " ")
+            cells.append(f"{txt:>22}")
+        lines.append(f"{row_name:<{w}}" + "".join(cells))
+    if flagged:
+        where = ", ".join(f"{c} {horizon_label(h)}" for h, cs in flagged.items() for c in cs)
+        lines.append(f"! {name} is not significantly better than zero (paired difference ≥ −2 SE) at: {where}")
+    elif "zero" in comp.rows and name != "zero":
+        lines.append(f"{name} beats zero by more than 2 paired SE at every horizon and channel "
+                     "(in brackets: its difference to zero ± SE)")
+    return "\n".join(lines)
 
 
 def _horizons(text: str) -> np.ndarray:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -25,9 +25,9 @@ from ..run.result import Result
 from ..run.series import CURVE_TAU
 from ..run.runner import run_scenario, simulate_truth
 from ..scenario.schema import Scenario
-from ..scoring.statistics import paired_difference
+from ..scoring.statistics import MIN_SAMPLES, paired_difference
 
-__all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict"]
+__all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict", "paired_differences"]
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,19 @@ class ScenarioComparison:
     results: dict[str, Result] = field(repr=False)
     window: dict[str, float]
     truth_s: float
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+    @property
+    def description(self) -> str:
+        return self.scenario.description or ""
+
+    @property
+    def basis(self) -> str:
+        """What the rows share, in one sentence (the table's caption)."""
+        return f"one truth simulation ({self.truth_s:.1f} s) shared by all estimators."
 
 
 def _target_errors(r: Result, dof: str, h: float, start_s: float) -> np.ndarray:
@@ -115,37 +128,57 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
                                                                   "band": list(nees.band), "in_band": nees.in_band},
                                   cost_us_per_sample=float(r.scores.estimator["cost_us_per_sample"]),
                                   knows=tuple(r.scores.estimator["knows"]))
+    pred_err = {name: {float(h): {d: _target_errors(r, d, h, start) for d in dofs} for h in scn.predictor.horizons_s}
+                for name, r in results.items()}
+    est_err = {name: {d: _estimation_errors(r, d)[valid] for d in dofs} for name, r in results.items()}
+    paired = paired_differences(pred_err, normaliser=truth_rms, est_errors=est_err)
+    return ScenarioComparison(scenario=scn, rows=rows, paired=paired, results=results,
+                              window={"start_s": float(start), "n_samples": int(valid.sum())}, truth_s=truth_s)
+
+
+def paired_differences(pred_errors: Mapping[str, Mapping[float, Mapping[str, np.ndarray]]], *,
+                       normaliser: Mapping[str, float],
+                       est_errors: Mapping[str, Mapping[str, np.ndarray]] | None = None) -> dict[str, dict[str, dict]]:
+    """Every ordered pair (A, B) of estimators: ``[A][B]["prediction"][h][dof]`` the
+    :class:`~shipcast.testbench.scoring.statistics.PairedDifference` of A's normalised prediction error minus
+    B's, and ``[A][B]["estimation"][dof]`` of their plain RMS estimation errors.
+
+    ``pred_errors`` {name: {h s: {dof: (N,) SI}}}: each estimator's errors on one common sample index (NaN
+    where not scored), ``normaliser`` {dof: SI} the target's RMS, ``est_errors`` {name: {dof: (M,) SI}} the
+    estimation errors, likewise aligned.  A pair with fewer than ``MIN_SAMPLES`` finite samples in common is
+    left out."""
+    est_errors = est_errors or {}
     paired: dict[str, dict[str, dict]] = {}
-    names = list(results)
+    names = list(pred_errors)
     for A in names:
         paired[A] = {}
         for B in names:
             if A == B:
                 continue
-            pe = {}
-            for h in scn.predictor.horizons_s:
-                pe[float(h)] = {}
-                for d in dofs:
-                    ea, eb = _target_errors(results[A], d, h, start), _target_errors(results[B], d, h, start)
+            pe: dict[float, dict] = {}
+            for h, per in pred_errors[A].items():
+                pe[h] = {}
+                for d, ea in per.items():
+                    eb = pred_errors[B][h][d]
                     both = np.isfinite(ea) & np.isfinite(eb)
-                    if both.sum() < 16:
-                        continue
-                    pe[float(h)][d] = paired_difference(ea[both], eb[both], normaliser=truth_rms[d])
+                    if both.sum() >= MIN_SAMPLES:
+                        pe[h][d] = paired_difference(ea[both], eb[both], normaliser=normaliser[d])
             ee = {}
-            for d in dofs:
-                ea = _estimation_errors(results[A], d)[valid]
-                eb = _estimation_errors(results[B], d)[valid]
+            for d, ea in est_errors.get(A, {}).items():
+                eb = est_errors.get(B, {}).get(d)
+                if eb is None:
+                    continue
                 both = np.isfinite(ea) & np.isfinite(eb)
-                if both.sum() >= 16:
+                if both.sum() >= MIN_SAMPLES:
                     ee[d] = paired_difference(ea[both], eb[both])
             paired[A][B] = {"prediction": pe, "estimation": ee}
-    return ScenarioComparison(scenario=scn, rows=rows, paired=paired, results=results,
-                              window={"start_s": float(start), "n_samples": int(valid.sum())}, truth_s=truth_s)
+    return paired
 
 
-def comparison_to_dict(comps: Sequence[ScenarioComparison]) -> dict:
-    """The ``--json`` object: ``{"scenarios": {NAME: {"estimators": …, "paired": …}}}`` (README)."""
-    out: dict[str, Any] = {"scenarios": {}}
+def comparison_to_dict(comps: Sequence[Any], *, key: str = "scenarios") -> dict:
+    """The ``--json`` object: ``{"scenarios": {NAME: {"estimators": …, "paired": …}}}`` (README); ``key``
+    ``"logs"`` for comparisons on logs (:class:`~shipcast.testbench.replay.log_compare.LogComparison`)."""
+    out: dict[str, Any] = {key: {}}
     for c in comps:
         ests = {}
         for name, row in c.rows.items():
@@ -160,6 +193,8 @@ def comparison_to_dict(comps: Sequence[ScenarioComparison]) -> dict:
                                          for h, e in v["prediction"].items()},
                           "estimation": {d: {"diff": p.diff, "se": p.se} for d, p in v["estimation"].items()}}
                       for B, v in bs.items()} for A, bs in c.paired.items()}
-        out["scenarios"][c.scenario.name] = {"estimators": ests, "paired": paired, "window": dict(c.window),
-                                             "truth_simulations": 1, "truth_s": c.truth_s}
+        entry = {"estimators": ests, "paired": paired, "window": dict(c.window)}
+        if key == "scenarios":
+            entry |= {"truth_simulations": 1, "truth_s": c.truth_s}
+        out[key][c.name] = entry
     return out

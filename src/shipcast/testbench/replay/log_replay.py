@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -48,7 +48,7 @@ from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, Pre
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ReplayError", "ReplayResult", "MotionRecord", "replay_log", "log_context", "log_clock"]
+__all__ = ["ReplayError", "ReplayResult", "MotionRecord", "replay_log", "log_context", "log_clock", "check_scored_window"]
 
 #: the horizon threshold of the replay's error curve (a fraction of the target's RMS)
 THRESHOLD = 0.25
@@ -100,6 +100,31 @@ class ReplayResult:
     meta: Mapping[str, Any] = field(default_factory=dict)
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
     clock: Mapping[str, Any] = field(default_factory=dict)
+    target: np.ndarray | None = None
+    score_from_index: int = 0
+    cost_s: float = 0.0
+
+    def prediction_errors(self, horizon_s: float) -> np.ndarray:
+        """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
+        own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
+        or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
+        h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
+        lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
+        n = self.t.size
+        e = np.full((n, len(self.channels)), np.nan)
+        if lag < n:
+            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
+        e[: self.score_from_index] = np.nan
+        return e
+
+    def normaliser(self) -> np.ndarray:
+        """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
+        return _target_rms(self.target, np.arange(self.t.size) >= self.score_from_index)
+
+    @property
+    def cost_us_per_sample(self) -> float:
+        """The estimator's time per sample (µs), as the driver measured it."""
+        return 1e6 * self.cost_s / max(self.t.size, 1)
 
     def to_dict(self) -> dict:
         """The scores in summary.json's form."""
@@ -202,15 +227,39 @@ def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) 
     return R
 
 
+def check_scored_window(log: MotionRecord, *, horizons_s, score_from_s: float, why: str = "") -> None:
+    """Raise :class:`ReplayError` when no forecast issued at t ≥ ``score_from_s`` (s, log time) can reach a
+    target inside the log at the longest of ``horizons_s`` (s): a replay that would score nothing.  ``why``
+    says where ``score_from_s`` came from (it ends the message)."""
+    where = str(log.meta.get("file", "log"))
+    t0, t1 = float(log.t[0]), float(log.t[-1])
+    hmax = float(np.max(horizons_s))
+    if score_from_s + hmax > t1:
+        raise ReplayError(f"{where}: nothing to score: the log runs from t = {t0:.6g} s to {t1:.6g} s "
+                          f"({t1 - t0:.6g} s), scoring starts at t = {score_from_s:.6g} s{why} and the longest "
+                          f"horizon is {hmax:g} s; score earlier (--score-from, a shorter fit) or give a longer log")
+
+
+#: samples fed to the driver per segment (its own blocks are shorter): the replay's working memory
+SEGMENT = 1 << 16
+
+
 def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float = 0.0,
                ctx: EstimatorContext | None = None, truth_columns: bool = False, rng: np.random.Generator,
-               curve_step_s: float = 0.5, curve_max_s: float | None = None) -> ReplayResult:
+               curve_step_s: float = 0.5, curve_max_s: float | None = None,
+               progress: Callable[[str, int, int], None] | None = None) -> ReplayResult:
     """Run ``estimator`` over ``log`` through the run's driver and score it (see the module docstring).
 
     ``horizons_s`` (H,) s scored, whole numbers of the log's step; ``score_from_s`` (s, log time) the first
     forecast scored; ``ctx`` (default :func:`log_context`); ``truth_columns``: score against ``log.truth``
     (every channel must have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole
-    number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid.
+    number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid;
+    ``progress(stage, done, total)`` is told after each of the driver's blocks.
+
+    The error curve's 2 × 151 horizons live only in the driver's running sums and its tail of the last
+    max-lag issue times; what is kept per sample is the log on its clock, the estimate and σ, and the forecasts
+    at the scored horizons.  A replay that scores nothing (the scored window shorter than the longest horizon,
+    or no finite forecast in it) is a :class:`ReplayError` saying why.
     """
     H = np.atleast_1d(np.asarray(horizons_s, dtype=float))
     ctx = ctx or log_context(log)
@@ -220,6 +269,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         missing = [c for c in names if c not in log.truth]
         if missing:
             raise EstimatorError(f"replay: --truth-columns gives no truth for {missing}")
+    check_scored_window(log, horizons_s=H, score_from_s=score_from_s)
     dt, slot, n = log_clock(log.t, name=where)
     t, Z, truth = _on_clock(log, names, slot, n, dt)
     scored_lags = _lags(H, dt, name="horizons")
@@ -248,8 +298,14 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
 
     sink = MemorySink()
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
-               scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var)
-    d.feed(t, Z, target, valid)
+               scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
+               progress=progress)
+    for a in range(0, n, SEGMENT):  # the log streams through the driver segment by segment
+        d.feed(t[a: a + SEGMENT], Z[a: a + SEGMENT], target[a: a + SEGMENT], valid[a: a + SEGMENT])
+    if not d.curve_n[d._scored_in_curve].any():  # no finite error at any scored horizon and channel
+        raise ReplayError(f"{where}: nothing scored: estimator {info.name!r} gave no finite forecast with a "
+                          f"target in the scored window (t ≥ {score_from_s:.6g} s, ready after "
+                          f"{info.ready_after_s:g} s)")
     R = noise[0] if noise else np.zeros(len(names))
     scores = _scores(d, sink, names, H, t, Z, target, valid, score_from_s=score_from_s, dt=dt,
                      truth_columns=truth_columns, R=R)
@@ -260,7 +316,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
-                        meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)})
+                        meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
+                        target=target, score_from_index=int(np.argmax(valid)) if valid.any() else n, cost_s=d.cost_s)
 
 
 def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:

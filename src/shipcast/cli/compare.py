@@ -23,9 +23,20 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("compare", help="compare estimators on the same truth, with paired standard errors",
                               description=__doc__.splitlines()[0],
                               formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("scenarios", nargs="+", help="scenario TOML files or shipped names")
-    p.add_argument("--estimators", default="report-kf,ar,persistence",
-                   help="comma-separated estimators: built-in names or plugins 'module:Class' / 'file.py:Class'")
+    p.add_argument("scenarios", nargs="*", help="scenario TOML files or shipped names (none with --log)")
+    p.add_argument("--estimators", default=None,
+                   help="comma-separated estimators: built-in names or plugins 'module:Class' / 'file.py:Class' "
+                        f"(default {DEFAULT_ESTIMATORS}; with --log: {','.join(log_estimators())})")
+    p.add_argument("--log", default=None, metavar="LOG",
+                   help="compare on a recorded motion log (CSV or Parquet), scored against its own future, "
+                        "instead of scenarios")
+    p.add_argument("--columns", default=None, help="with --log: shipcast name=file column, with t for time")
+    p.add_argument("--units", default=None, help="with --log: name=unit per column (default SI)")
+    p.add_argument("--frames", default=None, help="with --log: name=shipcast|ned per channel, *=ned for all")
+    p.add_argument("--horizons", default="2s,5s,10s", help="with --log: the scored horizons")
+    p.add_argument("--score-from", default=None,
+                   help="with --log: first forecast time scored (default: the first sample plus the longest "
+                        "fit window of the estimators)")
     p.add_argument("--variant", action="append", default=[], metavar="NAME=KIND,KEY=VALUE,…",
                    help="one more row: estimator KIND with these params, named NAME (repeatable), e.g. "
                         "'adaptive-kf+fitted=adaptive-kf,forces=fitted'")
@@ -36,6 +47,18 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=None, help="override every scenario's truth seed")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=main)
+
+
+#: --estimators on scenarios when not given
+DEFAULT_ESTIMATORS = "report-kf,ar,persistence"
+
+
+def log_estimators() -> list[str]:
+    """--estimators on a log when not given: the built-ins that need no vessel model (``default`` first where it
+    is registered)."""
+    from ..estimation.registry import BUILTINS
+
+    return [n for n in ("default", "identified", "ar", "persistence", "zero") if n in BUILTINS]
 
 
 def _fmt(v: float, nd: int = 3) -> str:
@@ -113,11 +136,22 @@ def main(args: argparse.Namespace) -> int:
     from ..testbench.scenario.schema import load_scenario
     from ..units import parse_duration
 
-    names = [e.strip() for e in args.estimators.split(",") if e.strip()]
+    if args.log is not None and args.scenarios:
+        raise ValueError(f"compare: give scenarios or --log, not both (got --log {args.log} and "
+                         f"{' '.join(args.scenarios)})")
+    if args.log is None and not args.scenarios:
+        raise ValueError("compare: give at least one scenario, or --log LOG")
+    if args.log is None:
+        for opt in ("columns", "units", "frames", "score_from"):
+            if getattr(args, opt) is not None:
+                raise ValueError(f"--{opt.replace('_', '-')} is for --log (a recorded log); scenarios set their own")
+    text = args.estimators if args.estimators is not None else (
+        ",".join(log_estimators()) if args.log is not None else DEFAULT_ESTIMATORS)
+    names = [e.strip() for e in text.split(",") if e.strip()]
     if not names:
-        raise ValueError(f"--estimators: give at least one estimator, got {args.estimators!r}")
+        raise ValueError(f"--estimators: give at least one estimator, got {text!r}")
     if len(set(names)) != len(names):
-        raise ValueError(f"--estimators: {args.estimators!r} names an estimator twice")
+        raise ValueError(f"--estimators: {text!r} names an estimator twice")
     kinds, params = {}, {}
     for text in args.variant:
         name, kind, p = parse_variant(text)
@@ -125,6 +159,8 @@ def main(args: argparse.Namespace) -> int:
             raise ValueError(f"--variant {text!r}: the row name {name!r} is taken; give the variant its own name")
         names.append(name)
         kinds[name], params[name] = kind, p
+    if args.log is not None:
+        return _main_log(args, names, kinds, params)
     scns = []
     for s in args.scenarios:  # every file is read and checked before any simulation starts
         scn = load_scenario(s)
@@ -155,5 +191,57 @@ def main(args: argparse.Namespace) -> int:
         json.dump(obj, sys.stdout, indent=2)
         print()
     else:
+        print(f"results in {out}/")
+    return 0
+
+
+def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: dict) -> int:
+    """``compare --log``: every estimator replayed on one log (:func:`shipcast.testbench.replay.log_compare.compare_log`),
+    the same table, figure and JSON as on scenarios (under ``"logs"``)."""
+    from ..io.logs import LogError, read_log
+    from ..io.results import atomic_write_bytes, to_jsonable
+    from ..testbench.campaign.compare import comparison_to_dict
+    from ..testbench.replay.log_compare import compare_log, plan_fit
+    from ..testbench.replay.log_replay import log_context
+    from ..units import parse_duration
+    from .progress import ProgressReporter
+
+    if args.columns is None:
+        raise LogError(f"{args.log}: --columns is needed with --log, e.g. t=time,roll=ROLL")
+    if args.duration is not None:
+        raise ValueError("--duration is for scenarios (a simulated truth); a log has its own")
+    horizons = [parse_duration(h, name="--horizons") for h in args.horizons.split(",") if h.strip()]
+    if not horizons:
+        raise ValueError(f"--horizons: give at least one horizon, got {args.horizons!r}")
+    log = read_log(args.log, columns=args.columns, units=args.units, frames=args.frames)
+    score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
+    plan = plan_fit(log, names, params=params, kinds=kinds, score_from_s=score_from)
+    if plan.note:
+        print(f"shipcast compare: {plan.note}", file=sys.stderr)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} is a file, not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    reporter = ProgressReporter(prefix="shipcast compare") if log.t.size >= 100_000 else None
+    try:
+        comp = compare_log(log, names, horizons_s=horizons, score_from_s=plan.score_from_s, params=plan.params,
+                           kinds=kinds, ctx=log_context(log), progress=reporter,
+                           rng_seed=0 if args.seed is None else int(args.seed))
+    finally:
+        if reporter is not None:
+            reporter.close()
+    stem = Path(args.log).stem
+    atomic_write_bytes(out / f"{stem}_compare.md", table(comp).encode())
+    if not args.no_figures:
+        from ..viz.compare_figs import log_prediction_error_comparison
+
+        log_prediction_error_comparison(comp, out / f"{stem}_prediction_error.png")
+    obj = to_jsonable(comparison_to_dict([comp], key="logs"))
+    atomic_write_bytes(out / "compare.json", json.dumps(obj, indent=2).encode())
+    if args.json:
+        json.dump(obj, sys.stdout, indent=2)
+        print()
+    else:
+        print(table(comp))
         print(f"results in {out}/")
     return 0

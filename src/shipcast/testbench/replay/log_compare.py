@@ -63,10 +63,8 @@ def _row(name: str, res: ReplayResult) -> EstimatorRow:
     pred = {float(h): {c: v.normalised_error for c, v in per.items()} for h, per in res.scores.prediction.items()}
     est = {c: v.rms_error for c, v in res.scores.estimation.items()}
     hz = {c: res.scores.horizon[c].empirical if c in res.scores.horizon else math.nan for c in res.channels}
-    nis = res.scores.nis
-    return EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
-                        nees=None if nis is None else {"mean": nis.mean, "dof": nis.dof, "band": list(nis.band),
-                                                       "in_band": nis.in_band},
+    # no NEES on a log (no true state); the estimator's NIS stays in its own replay's scores
+    return EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz, nees=None,
                         cost_us_per_sample=res.cost_us_per_sample, knows=())
 
 

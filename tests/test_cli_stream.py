@@ -239,3 +239,35 @@ def test_binary_bytes_in_a_line_are_escaped_and_cut():
     msg = err.splitlines()[0]
     assert msg.isprintable() and "\x1b" not in msg
     assert len(msg) < 400
+
+
+class _Discard:
+    def write(self, text):
+        return len(text)
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.slow
+def test_stream_memory_does_not_grow_with_the_stream():
+    # lines come from a generator and go to a sink that keeps nothing, through an estimator that keeps nothing
+    # either: whatever the peak grows by from 2k to 20k lines is held by the stream loop and the driver.  The
+    # allocator's noise stays well under 128 kB; one float per line kept would be 144 kB, a line's text or
+    # its output record several MB.  (An estimator's own memory is its business: the AR's is its fit window.)
+    import tracemalloc
+
+    estimator = ["--estimator", "test_cli_stream:Persist"]
+
+    def peak(n):
+        lines = ("t,roll\n" if i == 0 else f"{0.1 * i:.1f},{math.sin(0.3 * i):.6f}\n" for i in range(n + 1))
+        args = build_parser().parse_args(["stream", *estimator, "--columns", "t=t,roll=roll"])
+        tracemalloc.start()
+        try:
+            assert stream(args, lines, _Discard(), io.StringIO()) == 0
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    peak(300)  # imports and first-call caches before measuring
+    assert peak(20_000) - peak(2_000) < 128_000

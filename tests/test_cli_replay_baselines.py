@@ -172,14 +172,15 @@ def _peak_bytes(path) -> int:
 
 
 def test_replay_memory_grows_only_by_the_per_sample_series(tmp_path):
-    # 20k and 200k rows: the growth per row is what the replay keeps per sample (the log on its clock t, z;
-    # the estimate and σ; the forecast and σ at the 3 scored horizons at issue time and in the driver's sink at
-    # target time: 8 B × (1 + 3k + 4 S k) = 232 B for k = 2 channels, S = 3; +25 % for the blocks and lists
-    # around them), never the forecasts at the error curve's 21 lags (1-s steps to 20 s at 1 Hz: another
-    # 8 B × 21 × k = 336 B per row if they were kept).  1M rows then stay far below 1 GB.
+    # 20k and 200k rows: the growth per row is what the replay keeps per sample, with its transient copies:
+    # the log's t and its matrix, and both on the clock (2 + 2k); the estimate and σ, in the sink's blocks and
+    # joined (4k); the forecast and σ at the S = 3 scored horizons at issue time (2Sk): 8 B × (2 + 6k + 2Sk)
+    # = 208 B for k = 2 channels (+25 % for the lists and block overheads around them).  What must never be
+    # kept per row is the forecasts at the error curve's 21 lags (1-s steps to 20 s at 1 Hz: another
+    # 8 B × 21 × k = 336 B per row).  1M rows then stay far below 1 GB.
     small, large = _write(tmp_path / "a.csv", 20_000), _write(tmp_path / "b.csv", 200_000)
     p_small, p_large = _peak_bytes(small), _peak_bytes(large)
     per_row = (p_large - p_small) / 180_000
     k, S = 2, 3
-    assert per_row <= 1.25 * 8 * (1 + 3 * k + 4 * S * k), per_row
+    assert per_row <= 1.25 * 8 * (2 + 6 * k + 2 * S * k), per_row
     assert per_row * 1_000_000 < 1e9

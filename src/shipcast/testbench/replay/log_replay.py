@@ -296,7 +296,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         noise.append(_sensor_noise(estimator, ctx, names, truth_columns))
         return noise[0]
 
-    sink = MemorySink()
+    sink = _ReplaySink()
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
                progress=progress)
@@ -318,6 +318,16 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
                         target=target, score_from_index=int(np.argmax(valid)) if valid.any() else n, cost_s=d.cost_s)
+
+
+class _ReplaySink(MemorySink):
+    """The replay's sink: the driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are not
+    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``)."""
+
+    def write(self, key, start: int, block: np.ndarray) -> None:
+        if isinstance(key, SeriesKey) and key.kind in ("pred", "pred_sigma"):
+            return
+        super().write(key, start, block)
 
 
 def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:

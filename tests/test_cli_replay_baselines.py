@@ -140,17 +140,22 @@ def test_a_short_log_is_fitted_on_a_stated_fraction_of_itself(tmp_path):
     log = read_log(short, columns=COLS)
     plan = plan_fit(log, ["identified", "ar"])  # identified's default window is 1800 s, the log lasts 999 s
     assert plan.params["identified"]["fit_until"] == pytest.approx(FIT_FRACTION * 999.0)
-    assert plan.score_from_s == pytest.approx(FIT_FRACTION * 999.0)
+    # both rows are scored on the same samples: from the longer of the two windows (the AR's 600 s)
+    assert plan.score_from_s == pytest.approx(max(FIT_FRACTION * 999.0, 600.0))
     assert "not longer than the default fit window (identified's 1800 s)" in plan.note and "60 %" in plan.note
     assert "fit_until" not in plan.params["ar"]
     given = plan_fit(log, ["identified"], params={"identified": {"fit_until": 300.0}})
     assert given.params["identified"]["fit_until"] == 300.0 and not given.note
+    assert given.score_from_s == 300.0
+    # the AR's sliding window is its fit window: on a 599-s log it becomes 60 % of it too
+    ar = plan_fit(read_log(_write(tmp_path / "shorter.csv", 600), columns=COLS), ["ar"])
+    assert ar.params["ar"]["window_s"] == pytest.approx(FIT_FRACTION * 599.0) and "ar's 600 s" in ar.note
 
 
 def test_a_replay_that_would_score_nothing_is_refused_with_why(tmp_path):
     short = _write(tmp_path / "short.csv", 200)
-    rc, out, err = _cli(["replay", str(short), "--columns", COLS, "--estimator", "ar", "--score-from", "195s",
-                         "--out", str(tmp_path / "r"), "--no-figures"])
+    rc, out, err = _cli(["replay", str(short), "--columns", COLS, "--estimator", "ar", "--param", "window_s=100",
+                         "--score-from", "195s", "--out", str(tmp_path / "r"), "--no-figures"])
     assert rc == 2 and out == ""
     assert len(err.splitlines()) == 1
     assert "nothing to score: the log runs from t = 0 s to 199 s (199 s), scoring starts at t = 195 s" in err

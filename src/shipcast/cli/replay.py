@@ -114,16 +114,16 @@ def _run(args) -> int:
     horizons = _horizons(args.horizons or DEFAULT_HORIZONS)
     noise = {k: float(v) for k, v in parse_mapping(args.noise, name="--noise").items()}
     score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
-    plan = plan_fit(log, [args.estimator], params={args.estimator: params}, score_from_s=score_from)
+    baselines = [] if args.no_baselines else [b for b in BASELINES if b != args.estimator]
+    plan = plan_fit(log, [args.estimator, *baselines], params={args.estimator: params}, score_from_s=score_from)
     if plan.note:
         print(f"shipcast replay: {plan.note}", file=sys.stderr)
     params = plan.params[args.estimator]
-    baselines = [] if args.no_baselines else [b for b in BASELINES if b != args.estimator]
     ctx = log_context(log, noise_variance=noise, params=params)
     reporter = ProgressReporter(prefix="shipcast replay") if log.t.size >= PROGRESS_MIN_SAMPLES else None
     try:
         comp = compare_log(log, [args.estimator, *baselines], horizons_s=horizons, score_from_s=plan.score_from_s,
-                           rng_seed=args.seed, params={args.estimator: params}, ctx=ctx,
+                           rng_seed=args.seed, params=plan.params, ctx=ctx,
                            truth_columns=bool(truth_cols), keep=[args.estimator], progress=reporter)
     finally:
         if reporter is not None:

@@ -9,8 +9,8 @@ standard error comes from the autocovariance of the paired series, by the same c
 B's; "A beats B" is diff < −2 se.
 
 Memory: of each replay only its scores, its error curve and its errors at the scored horizons
-((N, k) per horizon) are kept, except for the estimators named in ``keep``, whose whole
-:class:`ReplayResult` is returned (the replay command writes its own estimator's series).
+((N, H, k)) are kept (``replay_log(series=False)``), except for the estimators named in ``keep``, whose
+whole :class:`ReplayResult` is returned (the replay command writes its own estimator's series).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from ...estimation.protocol import EstimatorContext
 from ..campaign.compare import EstimatorRow, paired_differences
 from .log_replay import MotionRecord, ReplayResult, check_scored_window, log_context, replay_log
 
-__all__ = ["LogComparison", "compare_log", "not_better_than", "FitPlan", "plan_fit", "FIT_FRACTION"]
+__all__ = ["LogComparison", "compare_log", "not_better_than", "FitPlan", "plan_fit", "FIT_FRACTION", "FIT_ATTRIBUTES"]
 
 
 @dataclass(frozen=True)
@@ -92,12 +92,12 @@ def compare_log(log: MotionRecord, estimators: Sequence[str], *, horizons_s, sco
         est = registry.load(kinds.get(name, name), params.get(name, {}))
         stage = f"replay {name}"
         res = replay_log(log, est, horizons_s=H, score_from_s=score_from_s, ctx=ctx, truth_columns=truth_columns,
-                         rng=np.random.default_rng(rng_seed),
+                         rng=np.random.default_rng(rng_seed), series=name in keep or truth_columns,
                          progress=None if progress is None else (lambda s, d, n, _st=stage: progress(_st, d, n)))
         rows[name] = _row(name, res)
         curves[name] = (res.curve_tau, res.curve)
-        errs = {float(h): res.prediction_errors(float(h)) for h in H}
-        pred_err[name] = {h: {c: e[:, j] for j, c in enumerate(res.channels)} for h, e in errs.items()}
+        pred_err[name] = {float(h): {c: res.prediction_errors(float(h))[:, j] for j, c in enumerate(res.channels)}
+                          for h in H}
         if truth_columns:
             valid = np.arange(res.t.size) >= res.score_from_index
             est_err[name] = {c: np.where(valid, res.est[:, j] - res.target[:, j], np.nan)
@@ -128,6 +128,9 @@ def not_better_than(comp: LogComparison, name: str, ref: str, *, k: float = 2.0)
 
 #: the share of a log fitted on when the log is shorter than an estimator's default fit window
 FIT_FRACTION = 0.6
+#: (attribute, parameter) by which an estimator states the fit window it waits for before it forecasts (s):
+#: ``identified``'s ``fit_until``, the AR's sliding ``window_s``
+FIT_ATTRIBUTES = (("fit_until_s", "fit_until"), ("window_s", "window_s"))
 
 
 @dataclass(frozen=True)
@@ -145,9 +148,10 @@ def plan_fit(log: MotionRecord, estimators: Sequence[str], *, params: Mapping[st
              kinds: Mapping[str, str] | None = None, score_from_s: float | None = None) -> FitPlan:
     """The fit windows and the first scored time of ``estimators`` replayed on ``log``.
 
-    An estimator that fits a model first says so by its ``fit_until_s`` attribute (s after the first sample;
-    ``identified`` does).  Where the row's params do not set ``fit_until`` and the log is not longer than that
-    default, the window becomes :data:`FIT_FRACTION` of the log (and ``note`` says so): a default that would
+    An estimator that fits a model first says so by an attribute of :data:`FIT_ATTRIBUTES` (s after the first
+    sample: ``identified``'s ``fit_until_s``, the AR's ``window_s``).  Where the row's params do not set that
+    parameter and the log is not longer than its default, the window becomes :data:`FIT_FRACTION` of the log
+    (and ``note`` says so): a default that would
     leave nothing to score is not a default.  A window the user gave is kept as given (a replay that then scores
     nothing is refused by :func:`check_scored_window`).  Scoring starts at ``score_from_s`` where given, else at
     the first sample plus the longest window, so every row is scored on the same samples."""
@@ -158,16 +162,18 @@ def plan_fit(log: MotionRecord, estimators: Sequence[str], *, params: Mapping[st
     fits, shortened = {}, []
     for name in estimators:
         est = registry.load(kinds.get(name, name), params[name])
-        fit = getattr(est, "fit_until_s", None)
-        if fit is None:
-            fits[name] = 0.0
-            continue
-        fit = float(fit)
-        if "fit_until" not in params[name] and duration <= fit:
-            params[name]["fit_until"] = FIT_FRACTION * duration
-            shortened.append((name, fit))
-            fit = FIT_FRACTION * duration
-        fits[name] = fit
+        fits[name] = 0.0
+        for attr, key in FIT_ATTRIBUTES:
+            fit = getattr(est, attr, None)
+            if not isinstance(fit, (int, float)):
+                continue
+            fit = float(fit)
+            if key not in params[name] and duration <= fit:
+                params[name][key] = FIT_FRACTION * duration
+                shortened.append((name, fit))
+                fit = FIT_FRACTION * duration
+            fits[name] = fit
+            break
     note = ""
     if shortened:
         who = ", ".join(f"{n}'s {f:g} s" for n, f in shortened)

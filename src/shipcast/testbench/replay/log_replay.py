@@ -82,7 +82,9 @@ class ReplayResult:
     their issue time; ``curve_tau`` (G,) s and ``curve`` (G, k) the normalised error; ``nis`` (N,);
     ``scores`` the typed :class:`Scores` (``to_dict()``: the JSON form); ``info`` the estimator's
     :class:`EstimatorInfo`; ``truth`` {channel: (N,)} the log's truth columns, where read; ``meta`` the log's
-    and ``clock`` {dt_s, empty_slots}."""
+    and ``clock`` {dt_s, empty_slots}; ``target`` (N, k) what the forecasts are scored against (the log or its
+    truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
+    the issue time (:meth:`prediction_errors`), ``cost_s`` the estimator's time."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -103,19 +105,14 @@ class ReplayResult:
     target: np.ndarray | None = None
     score_from_index: int = 0
     cost_s: float = 0.0
+    errors: np.ndarray | None = None
 
     def prediction_errors(self, horizon_s: float) -> np.ndarray:
         """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
         own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
         or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
         h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
-        lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
-        n = self.t.size
-        e = np.full((n, len(self.channels)), np.nan)
-        if lag < n:
-            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
-        e[: self.score_from_index] = np.nan
-        return e
+        return self.errors[:, h]
 
     def normaliser(self) -> np.ndarray:
         """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
@@ -247,14 +244,16 @@ SEGMENT = 1 << 16
 def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float = 0.0,
                ctx: EstimatorContext | None = None, truth_columns: bool = False, rng: np.random.Generator,
                curve_step_s: float = 0.5, curve_max_s: float | None = None,
-               progress: Callable[[str, int, int], None] | None = None) -> ReplayResult:
+               progress: Callable[[str, int, int], None] | None = None, series: bool = True) -> ReplayResult:
     """Run ``estimator`` over ``log`` through the run's driver and score it (see the module docstring).
 
     ``horizons_s`` (H,) s scored, whole numbers of the log's step; ``score_from_s`` (s, log time) the first
     forecast scored; ``ctx`` (default :func:`log_context`); ``truth_columns``: score against ``log.truth``
     (every channel must have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole
     number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid;
-    ``progress(stage, done, total)`` is told after each of the driver's blocks.
+    ``progress(stage, done, total)`` is told after each of the driver's blocks; ``series=False`` keeps the
+    scores and the forecast errors alone (``est``, ``est_sigma``, ``pred`` and ``pred_sigma`` then have no
+    rows, and the NIS series is kept for its score only): a baseline row of a comparison.
 
     The error curve's 2 × 151 horizons live only in the driver's running sums and its tail of the last
     max-lag issue times; what is kept per sample is the log on its clock, the estimate and σ, and the forecasts
@@ -282,13 +281,22 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     target = np.column_stack([truth[c] for c in names]) if truth_columns else Z
     info = estimator.start(ctx, rng=rng)
     valid = t >= score_from_s
-    pred = np.full((n, H.size, len(names)), np.nan)
-    pred_s = np.full_like(pred, np.nan)
+    k = len(names)
+    shape = (n if series else 0, H.size, k)
+    pred, pred_s = np.full(shape, np.nan), np.full(shape, np.nan)
+    errors = np.full((n, H.size, k), np.nan)  # issue-time errors, NaN before scoring and past the end
+    s0 = int(np.argmax(valid)) if valid.any() else n
 
     def keep(i0, pm, ps):
-        pred[i0: i0 + len(pm)] = pm
-        if ps is not None:
-            pred_s[i0: i0 + len(pm)] = ps
+        m = len(pm)
+        if series:
+            pred[i0: i0 + m] = pm
+            if ps is not None:
+                pred_s[i0: i0 + m] = ps
+        for h, lag in enumerate(scored_lags):
+            a, b = max(i0, s0), min(i0 + m, n - lag)
+            if b > a:
+                errors[a:b, h] = pm[a - i0: b - i0, h] - target[a + lag: b + lag]
 
     noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
 
@@ -296,7 +304,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         noise.append(_sensor_noise(estimator, ctx, names, truth_columns))
         return noise[0]
 
-    sink = _ReplaySink()
+    sink = _ReplaySink(series=series)
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
                progress=progress)
@@ -312,20 +320,31 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     curve = _curve(d, target, valid)
     nis_key = SeriesKey("estimator", "nis")
     nis = sink.read(nis_key) if nis_key in sink else np.full(n, np.nan)
-    est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
-    est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
+    if series:
+        est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
+        est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
+    else:
+        est = est_s = np.zeros((0, k))
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
-                        target=target, score_from_index=int(np.argmax(valid)) if valid.any() else n, cost_s=d.cost_s)
+                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors)
 
 
 class _ReplaySink(MemorySink):
     """The replay's sink: the driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are not
-    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``)."""
+    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); without
+    ``series`` only the estimator's NIS (for its score) is kept."""
+
+    def __init__(self, *, series: bool = True):
+        super().__init__()
+        self.series = series
 
     def write(self, key, start: int, block: np.ndarray) -> None:
         if isinstance(key, SeriesKey) and key.kind in ("pred", "pred_sigma"):
+            return
+        if not self.series and not (isinstance(key, SeriesKey) and key.kind == "estimator"
+                                    and key.name in ("nis", "nis_dof")):
             return
         super().write(key, start, block)
 

@@ -84,7 +84,8 @@ class ReplayResult:
     :class:`EstimatorInfo`; ``truth`` {channel: (N,)} the log's truth columns, where read; ``meta`` the log's
     and ``clock`` {dt_s, empty_slots}; ``target`` (N, k) what the forecasts are scored against (the log or its
     truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
-    the issue time (:meth:`prediction_errors`), ``cost_s`` the estimator's time."""
+    the issue time where the replay kept no series (else :meth:`prediction_errors` forms them from ``pred``),
+    ``cost_s`` the estimator's time."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -112,7 +113,15 @@ class ReplayResult:
         own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
         or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
         h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
-        return self.errors[:, h]
+        if self.errors is not None:  # a replay without series kept its errors alone
+            return self.errors[:, h]
+        lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
+        n = self.t.size
+        e = np.full((n, len(self.channels)), np.nan)
+        if lag < n:
+            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
+        e[: self.score_from_index] = np.nan
+        return e
 
     def normaliser(self) -> np.ndarray:
         """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
@@ -284,7 +293,9 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     k = len(names)
     shape = (n if series else 0, H.size, k)
     pred, pred_s = np.full(shape, np.nan), np.full(shape, np.nan)
-    errors = np.full((n, H.size, k), np.nan)  # issue-time errors, NaN before scoring and past the end
+    # without series, the issue-time errors alone (NaN before scoring and past the end); with series they are
+    # formed from ``pred`` when asked for
+    errors = None if series else np.full((n, H.size, k), np.nan)
     s0 = int(np.argmax(valid)) if valid.any() else n
 
     def keep(i0, pm, ps):
@@ -293,7 +304,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
             pred[i0: i0 + m] = pm
             if ps is not None:
                 pred_s[i0: i0 + m] = ps
-        for h, lag in enumerate(scored_lags):
+        for h, lag in enumerate(scored_lags if errors is not None else ()):
             a, b = max(i0, s0), min(i0 + m, n - lag)
             if b > a:
                 errors[a:b, h] = pm[a - i0: b - i0, h] - target[a + lag: b + lag]

@@ -65,7 +65,8 @@ def register(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="an estimator parameter")
     p.add_argument("--fit-until", default=None, help="shorthand for --param fit_until=…")
     p.add_argument("--refit-every", default=None, help="shorthand for --param refit_every=…")
-    p.add_argument("--score-from", default=None, help="first forecast time scored (default: --fit-until, else 0)")
+    p.add_argument("--score-from", default=None, help="first forecast time scored (default: the first sample plus the longest fit window of the "
+                        "estimator and the baselines: --fit-until, the AR's window_s)")
     p.add_argument("--noise", default=None, help="name=per-sample sensor-noise variance, SI² (for coverage95)")
     p.add_argument("--horizons", default=None,
                    help=f"scored horizons (default: an exported log's, else {DEFAULT_HORIZONS})")

@@ -149,7 +149,7 @@ def test_cli_replay_refuses_a_bad_sample_in_one_line_or_counts_it(tmp_path, caps
     p = tmp_path / "counts.csv"
     p.write_text("t,roll\n" + "".join(f"{k},{v!r}\n" for k, v in enumerate(y.tolist())))
     args = ["replay", str(p), "--columns", "t=t,roll=roll", "--estimator", "persistence", "--horizons", "2s",
-            "--no-figures"]
+            "--no-figures", "--no-baselines"]  # no baselines: no note on their fit window, the error alone
     rc = main(args + ["--out", str(tmp_path / "o1"), "--bad-samples", "refuse"])
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1

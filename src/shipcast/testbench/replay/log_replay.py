@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -48,7 +48,7 @@ from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, Pre
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ReplayError", "ReplayResult", "MotionRecord", "replay_log", "log_context", "log_clock"]
+__all__ = ["ReplayError", "ReplayResult", "MotionRecord", "replay_log", "log_context", "log_clock", "check_scored_window"]
 
 #: the horizon threshold of the replay's error curve (a fraction of the target's RMS)
 THRESHOLD = 0.25
@@ -82,7 +82,10 @@ class ReplayResult:
     their issue time; ``curve_tau`` (G,) s and ``curve`` (G, k) the normalised error; ``nis`` (N,);
     ``scores`` the typed :class:`Scores` (``to_dict()``: the JSON form); ``info`` the estimator's
     :class:`EstimatorInfo`; ``truth`` {channel: (N,)} the log's truth columns, where read; ``meta`` the log's
-    and ``clock`` {dt_s, empty_slots}."""
+    and ``clock`` {dt_s, empty_slots}; ``target`` (N, k) what the forecasts are scored against (the log or its
+    truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
+    the issue time where the replay kept no series (else :meth:`prediction_errors` forms them from ``pred``),
+    ``cost_s`` the estimator's time."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -100,6 +103,34 @@ class ReplayResult:
     meta: Mapping[str, Any] = field(default_factory=dict)
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
     clock: Mapping[str, Any] = field(default_factory=dict)
+    target: np.ndarray | None = None
+    score_from_index: int = 0
+    cost_s: float = 0.0
+    errors: np.ndarray | None = None
+
+    def prediction_errors(self, horizon_s: float) -> np.ndarray:
+        """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
+        own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
+        or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
+        h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
+        if self.errors is not None:  # a replay without series kept its errors alone
+            return self.errors[:, h]
+        lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
+        n = self.t.size
+        e = np.full((n, len(self.channels)), np.nan)
+        if lag < n:
+            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
+        e[: self.score_from_index] = np.nan
+        return e
+
+    def normaliser(self) -> np.ndarray:
+        """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
+        return _target_rms(self.target, np.arange(self.t.size) >= self.score_from_index)
+
+    @property
+    def cost_us_per_sample(self) -> float:
+        """The estimator's time per sample (µs), as the driver measured it."""
+        return 1e6 * self.cost_s / max(self.t.size, 1)
 
     def to_dict(self) -> dict:
         """The scores in summary.json's form."""
@@ -202,10 +233,28 @@ def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) 
     return R
 
 
+def check_scored_window(log: MotionRecord, *, horizons_s, score_from_s: float, why: str = "") -> None:
+    """Raise :class:`ReplayError` when no forecast issued at t ≥ ``score_from_s`` (s, log time) can reach a
+    target inside the log at the longest of ``horizons_s`` (s): a replay that would score nothing.  ``why``
+    says where ``score_from_s`` came from (it ends the message)."""
+    where = str(log.meta.get("file", "log"))
+    t0, t1 = float(log.t[0]), float(log.t[-1])
+    hmax = float(np.max(horizons_s))
+    if score_from_s + hmax > t1:
+        raise ReplayError(f"{where}: nothing to score: the log runs from t = {t0:.6g} s to {t1:.6g} s "
+                          f"({t1 - t0:.6g} s), scoring starts at t = {score_from_s:.6g} s{why} and the longest "
+                          f"horizon is {hmax:g} s; score earlier (--score-from, a shorter fit) or give a longer log")
+
+
+#: samples fed to the driver per segment (its own blocks are shorter): the replay's working memory
+SEGMENT = 1 << 16
+
+
 def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float = 0.0,
                ctx: EstimatorContext | None = None, truth_columns: bool = False, rng: np.random.Generator,
                curve_step_s: float = 0.5, curve_max_s: float | None = None,
-               bad_samples: str = "dropout") -> ReplayResult:
+               bad_samples: str = "dropout", progress: Callable[[str, int, int], None] | None = None,
+               series: bool = True) -> ReplayResult:
     """Run ``estimator`` over ``log`` through the run's driver and score it (see the module docstring).
 
     ``horizons_s`` (H,) s scored, whole numbers of the log's step; ``score_from_s`` (s, log time) the first
@@ -213,6 +262,14 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     (every channel must have one) instead of the log's noisy future; ``curve_step_s`` (rounded to a whole
     number of the log's step) and ``curve_max_s`` (default 2 × the longest horizon) the error-curve grid;
     ``bad_samples`` ``"dropout"`` | ``"refuse"``: a non-finite or implausible sample (the driver's screen).
+    ``progress(stage, done, total)`` is told after each of the driver's blocks; ``series=False`` keeps the
+    scores and the forecast errors alone (``est``, ``est_sigma``, ``pred`` and ``pred_sigma`` then have no
+    rows, and the NIS series is kept for its score only): a baseline row of a comparison.
+
+    The error curve's 2 × 151 horizons live only in the driver's running sums and its tail of the last
+    max-lag issue times; what is kept per sample is the log on its clock, the estimate and σ, and the forecasts
+    at the scored horizons.  A replay that scores nothing (the scored window shorter than the longest horizon,
+    or no finite forecast in it) is a :class:`ReplayError` saying why.
     """
     H = np.atleast_1d(np.asarray(horizons_s, dtype=float))
     ctx = ctx or log_context(log)
@@ -222,6 +279,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         missing = [c for c in names if c not in log.truth]
         if missing:
             raise EstimatorError(f"replay: --truth-columns gives no truth for {missing}")
+    check_scored_window(log, horizons_s=H, score_from_s=score_from_s)
     dt, slot, n = log_clock(log.t, name=where)
     t, Z, truth = _on_clock(log, names, slot, n, dt)
     scored_lags = _lags(H, dt, name="horizons")
@@ -234,13 +292,24 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     target = np.column_stack([truth[c] for c in names]) if truth_columns else Z
     info = estimator.start(ctx, rng=rng)
     valid = t >= score_from_s
-    pred = np.full((n, H.size, len(names)), np.nan)
-    pred_s = np.full_like(pred, np.nan)
+    k = len(names)
+    shape = (n if series else 0, H.size, k)
+    pred, pred_s = np.full(shape, np.nan), np.full(shape, np.nan)
+    # without series, the issue-time errors alone (NaN before scoring and past the end); with series they are
+    # formed from ``pred`` when asked for
+    errors = None if series else np.full((n, H.size, k), np.nan)
+    s0 = int(np.argmax(valid)) if valid.any() else n
 
     def keep(i0, pm, ps):
-        pred[i0: i0 + len(pm)] = pm
-        if ps is not None:
-            pred_s[i0: i0 + len(pm)] = ps
+        m = len(pm)
+        if series:
+            pred[i0: i0 + m] = pm
+            if ps is not None:
+                pred_s[i0: i0 + m] = ps
+        for h, lag in enumerate(scored_lags if errors is not None else ()):
+            a, b = max(i0, s0), min(i0 + m, n - lag)
+            if b > a:
+                errors[a:b, h] = pm[a - i0: b - i0, h] - target[a + lag: b + lag]
 
     noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
 
@@ -248,25 +317,52 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         noise.append(_sensor_noise(estimator, ctx, names, truth_columns))
         return noise[0]
 
-    sink = MemorySink()
+    sink = _ReplaySink(series=series)
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
-               channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples)
+               channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples, progress=progress)
     target = d.clean_truth(t, target)  # a bad sample of the log is no target either
-    d.feed(t, Z, target, valid)
+    for a in range(0, n, SEGMENT):  # the log streams through the driver segment by segment
+        d.feed(t[a: a + SEGMENT], Z[a: a + SEGMENT], target[a: a + SEGMENT], valid[a: a + SEGMENT])
     if d.screen.summary():
         LOG.warning("%s", d.screen.summary())
+    if not d.curve_n[d._scored_in_curve].any():  # no finite error at any scored horizon and channel
+        raise ReplayError(f"{where}: nothing scored: estimator {info.name!r} gave no finite forecast with a "
+                          f"target in the scored window (t ≥ {score_from_s:.6g} s, ready after "
+                          f"{info.ready_after_s:g} s)")
     R = noise[0] if noise else np.zeros(len(names))
     scores = _scores(d, sink, names, H, t, d.clean_truth(t, Z), target, valid, score_from_s=score_from_s, dt=dt,
                      truth_columns=truth_columns, R=R)
     curve = _curve(d, target, valid)
     nis_key = SeriesKey("estimator", "nis")
     nis = sink.read(nis_key) if nis_key in sink else np.full(n, np.nan)
-    est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
-    est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
+    if series:
+        est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
+        est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
+    else:
+        est = est_s = np.zeros((0, k))
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
-                        meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)})
+                        meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
+                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors)
+
+
+class _ReplaySink(MemorySink):
+    """The replay's sink: the driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are not
+    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); without
+    ``series`` only the estimator's NIS (for its score) is kept."""
+
+    def __init__(self, *, series: bool = True):
+        super().__init__()
+        self.series = series
+
+    def write(self, key, start: int, block: np.ndarray) -> None:
+        if isinstance(key, SeriesKey) and key.kind in ("pred", "pred_sigma"):
+            return
+        if not self.series and not (isinstance(key, SeriesKey) and key.kind == "estimator"
+                                    and key.name in ("nis", "nis_dof")):
+            return
+        super().write(key, start, block)
 
 
 def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:

@@ -138,7 +138,7 @@ def test_a_plugin_mistake_in_start_is_one_line_before_the_simulation(tmp_path, c
     monkeypatch.chdir(tmp_path)
     assert main(["run", "--estimator", "bad_est.py:Smoother", "--out", "o"]) == 2
     err = _one_line_error(capsys)
-    assert re.search(r"estimator 'bad_est\.py:Smoother': start raised AttributeError: .*'dt' \(at .*bad_est\.py, "
+    assert re.search(r"estimator 'bad_est\.py:Smoother': start(?:\(\))? raised AttributeError: .*'dt' \(at .*bad_est\.py, "
                      r"line \d+\); did you mean ctx\.dt_s\?", err), err
 
 

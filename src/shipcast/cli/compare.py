@@ -202,7 +202,7 @@ def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: d
     from ..io.results import atomic_write_bytes, to_jsonable
     from ..testbench.campaign.compare import comparison_to_dict
     from ..testbench.replay.log_compare import compare_log, plan_fit
-    from ..testbench.replay.log_replay import log_context
+    from ..testbench.replay.log_replay import horizons_on_clock, log_context
     from ..units import parse_duration
     from .progress import ProgressReporter
 
@@ -214,6 +214,9 @@ def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: d
     if not horizons:
         raise ValueError(f"--horizons: give at least one horizon, got {args.horizons!r}")
     log = read_log(args.log, columns=args.columns, units=args.units, frames=args.frames)
+    horizons, moved = horizons_on_clock(log, horizons)
+    if moved:
+        print(f"shipcast compare: {moved}", file=sys.stderr)
     score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
     plan = plan_fit(log, names, params=params, kinds=kinds, score_from_s=score_from)
     if plan.note:

@@ -36,7 +36,7 @@ from ..io.results import result_summary, to_jsonable, write_result_timeseries, w
 from ..testbench.replay.log_export import is_export_header, scenario_from_header, truth_data_from_log
 from ..testbench.campaign.compare import comparison_to_dict
 from ..testbench.replay.log_compare import compare_log, not_better_than, plan_fit
-from ..testbench.replay.log_replay import log_context
+from ..testbench.replay.log_replay import horizons_on_clock, log_context
 from ..units import parse_duration
 from .checks import parse_params
 from .progress import ProgressReporter
@@ -61,7 +61,7 @@ def register(sub) -> None:
     p.add_argument("--truth-columns", nargs="?", const="header", default=None,
                    help="name=file column of truth to score against instead (alone: the exported log's truth "
                         "columns, scored by the runner's own scoring)")
-    p.add_argument("--estimator", default="identified", help="a registered name (identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
+    p.add_argument("--estimator", default="default", help="a registered name (default, identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="an estimator parameter")
     p.add_argument("--fit-until", default=None, help="shorthand for --param fit_until=…")
     p.add_argument("--refit-every", default=None, help="shorthand for --param refit_every=…")
@@ -85,7 +85,11 @@ def register(sub) -> None:
 def _run(args) -> int:
     params = parse_params(args.param)
     if args.fit_until is not None:
-        params["fit_until"] = parse_duration(args.fit_until, name="--fit-until")
+        fit_until = parse_duration(args.fit_until, name="--fit-until")
+        if args.estimator == "default":  # the combination's identified component is the one that fits first
+            params.setdefault("component_params", {}).setdefault("identified", {})["fit_until"] = fit_until
+        else:
+            params["fit_until"] = fit_until
     if args.refit_every is not None:
         params["refit_every"] = parse_duration(args.refit_every, name="--refit-every")
     if args.rerun:
@@ -114,7 +118,9 @@ def _run(args) -> int:
         raise LogError(f"{args.log}: --estimator report-kf on an exported log is scored with --truth-columns "
                        "(the runner's scoring); without truth use an estimator that needs no vessel model "
                        "(identified, ar, …)")
-    horizons = _horizons(args.horizons or DEFAULT_HORIZONS)
+    horizons, moved = horizons_on_clock(log, _horizons(args.horizons or DEFAULT_HORIZONS))
+    if moved:
+        print(f"shipcast replay: {moved}", file=sys.stderr)
     noise = {k: float(v) for k, v in parse_mapping(args.noise, name="--noise").items()}
     score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
     baselines = [] if args.no_baselines else [b for b in BASELINES if b != args.estimator]
@@ -162,8 +168,8 @@ def _run(args) -> int:
             print(f"{horizon_label(h):>6}: " + "  ".join(
                 f"{c} err {v.normalised_error:.3f} cov95 {'-' if v.coverage95 is None else format(v.coverage95, '.3f')}"
                 for c, v in per.items()))
-        at = {c: v.empirical for c, v in res.scores.horizon.items()}
-        print(f"horizon at 25 %: {at}; wrote {out}", file=sys.stdout)
+        at = ", ".join(f"{c} {v.empirical:.2f} s" for c, v in res.scores.horizon.items())
+        print(f"horizon where the error reaches 25 % of the motion: {at}; wrote {out}", file=sys.stdout)
         if baselines:
             print(baseline_table(comp, args.estimator))
     return 0

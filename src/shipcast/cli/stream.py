@@ -45,7 +45,7 @@ def register(sub) -> None:
 
 
 def add_stream_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--estimator", default="identified", help="a registered name (identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
+    p.add_argument("--estimator", default="default", help="a registered name (default, identified, report-kf, ar, …), 'package.module:Class' or 'file.py:Class'")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="an estimator parameter (repeatable), e.g. fit_until=10min")
     p.add_argument("--columns", required=True, help="shipcast name=input column, with t for time: t=time,roll=ROLL")

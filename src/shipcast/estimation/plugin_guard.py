@@ -22,12 +22,15 @@ is not stopped by it.  A ``KeyboardInterrupt`` always passes through.
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
 import os
 import signal
 import sys
 import threading
 import time
+import traceback
 from typing import Any, Callable
 
 import numpy as np
@@ -164,11 +167,25 @@ def guarded_call(name: str, what: str, fn: Callable[..., Any], *args, timeout_s:
         sys.stdout = saved
 
 
+def where_and_hint(exc: BaseException) -> str:
+    """`` (at FILE, line N)`` of the innermost frame of ``exc``, and for an attribute a dataclass (the estimator's
+    context) does not have, ``; did you mean ctx.NAME?`` with its closest field: the end of a one-line error."""
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {printable(tb[-1].filename)}, line {tb[-1].lineno})" if tb else ""
+    obj = getattr(exc, "obj", None) if isinstance(exc, AttributeError) else None
+    if obj is not None and dataclasses.is_dataclass(obj) and isinstance(exc.name, str):
+        close = difflib.get_close_matches(exc.name, [f.name for f in dataclasses.fields(obj)], n=1)
+        if close:
+            return f"{where}; did you mean ctx.{close[0]}?"
+    return where
+
+
 def raise_as_error(name: str, what: str) -> None:
-    """Raise the exception being handled as one :class:`EstimatorError` line naming the plugin."""
+    """Raise the exception being handled as one :class:`EstimatorError` line naming the plugin, where it was
+    raised and, for a context field that does not exist, the closest that does."""
     exc = sys.exc_info()[1]
     raise EstimatorError(f"estimator {printable(name)!r}: {what} raised {type(exc).__name__}: "
-                         f"{printable(exc)}") from None
+                         f"{printable(exc)}{where_and_hint(exc)}") from None
 
 
 class GuardedEstimator:

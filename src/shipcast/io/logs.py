@@ -84,13 +84,16 @@ CHANNEL_NAMES = tuple(f"{base}{suffix}" for base in (*NED_SIGNS, "deck.vertical"
 
 
 def check_channel_names(names: Sequence[str], *, option: str) -> None:
-    """Refuse a channel name shipcast does not know (``rolll``), naming ``option`` and the closest name."""
+    """Refuse a channel name that looks like a misspelt motion (``rolll`` for ``roll``), naming ``option`` and the
+    name it is close to.  A name close to none (a buoy's ``north``, a basin's ``wave`` probe) is a channel of the
+    log's own: the estimators that take any channel (``default``, ``ar``, ``identified``, …) forecast it."""
     for n in names:
         if n not in CHANNEL_NAMES:
-            close = difflib.get_close_matches(n, CHANNEL_NAMES, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise LogError(f"{option}: {n!r} is not a channel shipcast knows (a motion {', '.join(NED_SIGNS)}, "
-                           f"optionally .vel or .acc; eta; deck.vertical, deck.lateral){hint}")
+            close = difflib.get_close_matches(n, CHANNEL_NAMES, n=1, cutoff=0.75)
+            if close:
+                raise LogError(f"{option}: {n!r} is not a channel shipcast knows (a motion {', '.join(NED_SIGNS)}, "
+                               f"optionally .vel or .acc; eta; deck.vertical, deck.lateral); did you mean "
+                               f"{close[0]!r}?")
 
 
 @dataclass(frozen=True, eq=False)

@@ -195,6 +195,22 @@ def log_clock(t: np.ndarray, *, name: str = "log") -> tuple[float, np.ndarray, i
     return dt, k, int(k[-1]) + 1
 
 
+def horizons_on_clock(log: MotionRecord, horizons_s) -> tuple[np.ndarray, str | None]:
+    """The scored horizons ``horizons_s`` (H,) s moved to the nearest whole number (≥ 1) of the log's step, and a
+    one-line note naming the moved ones (None when none moved).  A replay scores the log's own samples, never
+    an interpolation between two (which is smoother than the motion and would flatter the band), so a 2-s
+    horizon on a 1.28-Hz buoy is scored at 3 steps, 2.34 s."""
+    h = np.atleast_1d(np.asarray(horizons_s, float))
+    dt, _, _ = log_clock(log.t, name=str(log.meta.get("file", "log")))
+    steps = np.maximum(1, np.rint(h / dt)).astype(np.int64)
+    on = steps * dt
+    moved = [f"{a:g} s -> {b:.4g} s" for a, b in zip(h, on) if abs(a - b) > 1e-6 * dt]
+    note = None if not moved else (f"horizons moved to whole steps of the log's {dt:.6g} s clock: "
+                                   + ", ".join(moved))
+    uniq, idx = np.unique(on, return_index=True)
+    return on[np.sort(idx)], note
+
+
 def _on_clock(log: MotionRecord, names, slot, n, dt) -> tuple[np.ndarray, np.ndarray, dict]:
     """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones."""
     t = log.t[0] + dt * np.arange(n)
@@ -218,7 +234,7 @@ def _lags(horizons_s: np.ndarray, dt: float, *, name: str) -> np.ndarray:
     return lags
 
 
-def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) -> np.ndarray:
+def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool, *, warn: bool = True) -> np.ndarray:
     R = np.zeros(len(names))
     if truth_columns:
         return R
@@ -228,7 +244,7 @@ def _sensor_noise(estimator, ctx: EstimatorContext, names, truth_columns: bool) 
             R[j] = float(ctx.noise_variance[c])
         elif own is not None and c in own:
             R[j] = float(own[c])
-        else:
+        elif warn:
             LOG.warning("replay: no sensor-noise variance for %s: coverage95 uses the forecast σ alone", c)
     return R
 
@@ -314,7 +330,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
 
     def band_var():
-        noise.append(_sensor_noise(estimator, ctx, names, truth_columns))
+        noise.append(_sensor_noise(estimator, ctx, names, truth_columns, warn=series))  # a baseline row: quiet
         return noise[0]
 
     sink = _ReplaySink(series=series)

@@ -30,19 +30,17 @@ raises :class:`Interrupted` carrying it.
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import logging
 import math
 import platform
 import time
-import traceback
 import importlib.metadata as md
 from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
 from ...estimation import design_discrete, simulate_sampled
+from ...estimation.plugin_guard import where_and_hint
 from ...estimation.protocol import EstimatorError
 from ...truth.record import TruthData, TruthInterrupted
 from ...vessel import VesselError
@@ -322,13 +320,8 @@ def _start(est, ctx, *, spec, seed: int):
     except (ValueError, MemoryError):  # shipcast's own errors (ShipcastError is a ValueError) say what they are
         raise
     except Exception as exc:  # noqa: BLE001 - any other failure inside start is the estimator's
-        frame = traceback.extract_tb(exc.__traceback__)[-1]
-        hint = ""
-        if isinstance(exc, AttributeError) and getattr(exc, "obj", None) is ctx:
-            close = difflib.get_close_matches(exc.name, [f.name for f in dataclasses.fields(ctx)], n=1)
-            hint = f"; did you mean ctx.{close[0]}?" if close else ""
-        raise EstimatorError(f"estimator {spec!r}: start raised {type(exc).__name__}: {exc} (at "
-                             f"{frame.filename}, line {frame.lineno}){hint}") from exc
+        raise EstimatorError(f"estimator {spec!r}: start raised {type(exc).__name__}: {exc}"
+                             f"{where_and_hint(exc)}") from exc
 
 
 def _finish(result: Result, sink: SeriesSink) -> int:

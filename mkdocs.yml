@@ -75,6 +75,7 @@ nav:
       - Gate accuracy in CI: howto/gates.md
       - Compare estimators and sweep: howto/compare-sweep.md
       - Replay or stream a log: howto/replay-stream.md
+      - How far ahead can my ship's motion be predicted?: howto/how-far-ahead.md
       - Use a vessel database: howto/vessel-databases.md
       - Render figures, recordings and video: howto/rendering.md
   - Reference:

@@ -2,7 +2,7 @@
 
     PYTHONPATH=src python bench/bench_adaptive.py [--seeds 8] [--minutes 60] [--only cost,seeds,...] [--forces fitted]
 
-Sections (each prints a markdown table; docs/validation_adaptive.md holds the figures):
+Sections (each prints a markdown table; notes/validation_adaptive.md holds the figures):
 
 * ``cost``      CPU µs per measurement (predict at 3 horizons), amortised over a 1-h sway-roll-yaw
                 record, for ``update_many`` (the testbench's path) and ``update`` + ``predict`` per sample,
@@ -17,13 +17,13 @@ Sections (each prints a markdown table; docs/validation_adaptive.md holds the fi
 * ``seam``      the testbench's own scoring (``run_scenario``) of adaptive-kf by import path.
 * ``farprior``  dd963_sry_far_prior: the report filter and adaptive-kf started far from the sea.
 * ``change``    the changing sea (ωm 0.72 → 0.5 rad/s, Hs 3 → 5 m over 30 min, a turn 45° → 90°).
-* ``compare``   adaptive-kf's rows of docs/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
+* ``compare``   adaptive-kf's rows of notes/validation_estimators.md (its scenarios, scored over t ≥ 1800 s).
 * ``physics_seeds`` the ``physics`` cases over ``--seeds`` seeds, adaptive-kf with each of ``--forces-list``
                 (report, fitted: :mod:`shipcast.estimation.sea.forces`).
 * ``mc_forces`` model-consistent sway-roll-yaw 45° / heave-pitch 0°: adaptive-kf with each of ``--forces-list``
                 against the matched filter (``fitted`` is a mismatch there: the truth's forces are the report's).
 * ``compare_forces`` adaptive-kf forces "fitted" (row ``adaptive-kf+fitted``) beside report-kf and adaptive-kf in
-                the report-physics and short-crested scenarios of docs/validation_estimators.md (t ≥ 1800 s).
+                the report-physics and short-crested scenarios of notes/validation_estimators.md (t ≥ 1800 s).
 * ``follow``    the changing sea's estimates against adaptive-kf's on steady records of the sea at t and
                 at t − 5 min (the lag test under report physics, where the fit is the model's best fit).
 * ``swell``     the second wave system (``second_system = true``): model-consistent two-system records (a wind
@@ -515,7 +515,7 @@ def section_seam(args, out):
 
 
 def section_compare(args, out):
-    """adaptive-kf's rows of docs/validation_estimators.md: ``bench/compare_estimators.py``'s scenarios and
+    """adaptive-kf's rows of notes/validation_estimators.md: ``bench/compare_estimators.py``'s scenarios and
     settings, with report-kf (and oracle where that script runs it) beside it, scored over t ≥ 1800 s, the
     common window of that page (set there by the ``identified`` estimator's ``ready_after_s``)."""
     from dataclasses import replace
@@ -537,7 +537,7 @@ def section_compare(args, out):
 
 def section_compare_forces(args, out):
     """adaptive-kf with forces "fitted" beside report-kf and adaptive-kf (report forces) in
-    docs/validation_estimators.md's report-physics and realistic-sea scenarios, through the testbench
+    notes/validation_estimators.md's report-physics and realistic-sea scenarios, through the testbench
     (``compare_scenario``, row ``adaptive-kf+fitted``), scored over t ≥ 1800 s as section ``compare``."""
     from dataclasses import replace
 

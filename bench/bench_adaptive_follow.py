@@ -2,7 +2,7 @@
 
     PYTHONPATH=src python bench/bench_adaptive_follow.py [--seeds 6] [--only ramp,steps,steady] [--param KEY=VALUE ...]
 
-Two causes of a lag are measured apart (docs/validation_adaptive.md, *Changing sea*):
+Two causes of a lag are measured apart (notes/validation_adaptive.md, *Changing sea*):
 
 * ``ramp``   the estimator's own tracking lag, where the model is right: a **model-consistent** changing
              sea (:func:`shipcast.estimation.kalman.simulate.simulate_piecewise`: the report's model at the sea of

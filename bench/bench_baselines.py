@@ -1,4 +1,4 @@
-"""The baselines beside the report's Kalman predictor on model-consistent records (docs/validation_baselines.md).
+"""The baselines beside the report's Kalman predictor on model-consistent records (notes/validation_baselines.md).
 
     PYTHONPATH=src .venv/bin/python bench/bench_baselines.py [--duration 3600] [--seed 1982] [--json FILE]
 

@@ -1,4 +1,4 @@
-"""The figures behind the testbench's CI accuracy gates (docs/validation_bench.md), measured by the gates' own code.
+"""The figures behind the testbench's CI accuracy gates (notes/validation_bench.md), measured by the gates' own code.
 
     .venv/bin/python bench/bench_gates.py [--part model|seeds|physics|mismatch ...] [--json FILE]
 

@@ -1,9 +1,9 @@
-"""The estimator comparison of docs/validation_estimators.md: every shipped DD-963 scenario class, the
+"""The estimator comparison of notes/validation_estimators.md: every shipped DD-963 scenario class, the
 report's filter beside the baselines, with paired standard errors; and the horizons under the modern
 motion-reference-unit sensor preset (``[sensors] preset = "mru"``) beside the report's noise.
 
     .venv/bin/python bench/compare_estimators.py [--duration 3600] [--estimators report-kf,ar,persistence,zero]
-        [--variant NAME=KIND,KEY=VALUE …] [--out docs/validation_estimators.md]
+        [--variant NAME=KIND,KEY=VALUE …] [--out notes/validation_estimators.md]
 
 Each scenario's truth is simulated once and every estimator sees the same measurements
 (``shipcast.testbench.campaign.compare``); the table cells are the normalised RMS prediction errors over the
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("--estimators", default="report-kf,ar,persistence,zero")
     ap.add_argument("--variant", action="append", default=[], metavar="NAME=KIND,KEY=VALUE",
                     help="one more row, as `shipcast compare --variant` (repeatable)")
-    ap.add_argument("--out", default="docs/validation_estimators.md")
+    ap.add_argument("--out", default="notes/validation_estimators.md")
     args = ap.parse_args(argv)
     ests = args.estimators.split(",")
     variants = [parse_variant(v) for v in args.variant]
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
              "`ar`, `persistence` and `zero` know only the measurements. On model-consistent scenarios `oracle` "
              "(the filter of the truth's own model) is the limit. A row named `KIND+…` is a variant: that estimator "
              "with the params given by `--variant` in the command above (e.g. `forces = \"fitted\"`, the force "
-             "filters fitted to the report-physics truth: docs/validation_adaptive.md).", ""]
+             "filters fitted to the report-physics truth: notes/validation_adaptive.md).", ""]
     timing = []
     for name in SCENARIOS + [f"{m}_mru" for m in MRU]:
         scn = mru_variant(name[:-4]) if name.endswith("_mru") else load_scenario(name)

@@ -1,7 +1,7 @@
 """What the fitted sea filter and the fitted force filters buy the report's Kalman filter (issue 12, item 3).
 
     PYTHONPATH=src .venv/bin/python bench/compare_model_options.py [--duration S] [--spectrum order10]
-        [--out docs/validation_estimators.md]
+        [--out notes/validation_estimators.md]
 
 On the report-physics scenarios (heave-pitch and sway-roll-yaw at sea state 5) and the realistic
 short-crested one, ``report-kf`` with the report's model is compared with the same filter on the fitted
@@ -172,7 +172,7 @@ def fit_figures() -> str:
 INTRO = """## Fitted sea and force filters (issue 12, item 3)
 
 The report's reduced-order model makes two approximations that the report-physics truth does not
-(docs/validation_truth.md, attribution): its rational sea filter puts far too much energy below the
+(notes/validation_truth.md, attribution): its rational sea filter puts far too much energy below the
 encounter peak (157x the exact density at the roll resonance), and its force filters are the force
 transfer functions evaluated at the encounter frequency instead of the wave frequency (the head-sea heave
 force at the peak 2.4x too small).  Two options of `[filter]` (or `report-kf` params) replace them:
@@ -215,7 +215,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="s (default: each scenario's own)")
     ap.add_argument("--spectrum", default="order10")
-    ap.add_argument("--out", default="docs/validation_estimators.md")
+    ap.add_argument("--out", default="notes/validation_estimators.md")
     args = ap.parse_args(argv)
     var = variants(args.spectrum)
     names = list(var)

@@ -1,4 +1,4 @@
-"""Fit errors of the database filter model (docs/validation_models.md, "Reduced-order models from a database").
+"""Fit errors of the database filter model (notes/validation_models.md, "Reduced-order models from a database").
 
 For the S-175 (MSS, both groups, zero speed and 5 m/s) and a Capytaine box (40 x 8 x 3 m, CG 1 m below the
 waterline, mesh (16, 4, 4) with a lid, 40 frequencies 0.05-2.0 rad/s, no viscous damping) prints, per model,

@@ -7,7 +7,7 @@ For each ``bench/scenarios/*.toml`` it runs, as a subprocess (exactly what a use
     shipcast run bench/scenarios/NAME.toml --out OUT/NAME --rerun OUT/NAME/NAME.rrd --video OUT/NAME/NAME.mp4
 
 then reads ``OUT/NAME/summary.json`` and lists what was produced (summary, time series, PNGs, .rrd, .mp4,
-with sizes) and the key scores as a markdown table (the one in docs/validation_bench.md):
+with sizes) and the key scores as a markdown table (the one in notes/validation_bench.md):
 estimation RMS error / filter σ per DOF, prediction RMS error / bound at each horizon, NEES mean and its
 95 % band, the horizon at 25 % and the run's real-time factor.  ``--table-only`` skips the runs and
 tabulates what is already in OUT.

@@ -2,7 +2,7 @@
 
     PYTHONPATH=src python bench/swell_oracle.py [--only coherence,structures] [--seeds 3]
 
-Development diagnostics for adaptive-kf's realistic-sea line (docs/validation_adaptive.md, *Short-crested sea
+Development diagnostics for adaptive-kf's realistic-sea line (notes/validation_adaptive.md, *Short-crested sea
 in the model*); every filter here is a fixed steady Kalman filter whose scales (Hs² per wave system, the
 white model-error force q per DOF) are fitted by the Whittle likelihood (:mod:`shipcast.estimation.sea.likelihood.whittle`)
 on the window it is scored on: an oracle of the sea's structure, not an estimator.

@@ -1,5 +1,5 @@
 """Report physics vs the model: RMS of each DOF, each difference attributed by switching the
-report's approximations one at a time (issue 4; docs/validation_truth.md).
+report's approximations one at a time (issue 4; notes/validation_truth.md).
 
     .venv/bin/python bench/truth_attribution.py [--duration 3600] [--seeds 2] [--components 2048]
 

@@ -102,7 +102,7 @@ def test_stream_runs_as_a_process_in_a_pipe():
 
 def test_stream_loads_only_what_it_runs():
     # a stream process's start-up is part of its throughput (issue 13: ≥ 5000 samples per CPU-s over an
-    # hour, docs/measured_motions.md): `shipcast stream --estimator identified` builds only its own
+    # hour, notes/measured_motions.md): `shipcast stream --estimator identified` builds only its own
     # sub-command and the one estimator it runs, so the other commands' stacks (MuJoCo, the testbench,
     # statsmodels, filterpy, pandas) are never imported.  Checked by module, not by a timing.
     code = ("import sys, io; sys.stdin = io.StringIO('t,roll\\n'); from shipcast.cli import main; "

@@ -3,7 +3,7 @@
 References: the matched filter (the report's filter designed at the true sea, run on the same record)
 is the optimum the adaptive filter is held to; the sea estimates are held to their Cramér–Rao bounds,
 whose calibration against the spread over seeds is measured in bench/bench_adaptive.py
-(docs/validation_adaptive.md).  Records are 20 min (scored after 10 min) to keep the file cheap.
+(notes/validation_adaptive.md).  Records are 20 min (scored after 10 min) to keep the file cheap.
 """
 
 from __future__ import annotations
@@ -253,8 +253,8 @@ def test_report_physics_sigma_closer_to_honest():
     y = np.column_stack([rec.truth[d][::10] for d in dofs])
     mean, sig, extras = _run(AdaptiveKF(), _ctx("sway-roll-yaw", U_SRY), z)
     es = np.sqrt(((_after_10_min(mean - y) / _after_10_min(sig)) ** 2).mean(0))
-    # the report filter at the nominal sea: error/σ of yaw 1.82 (docs/validation_bench.md); sway and roll
-    # meet the issue's band, yaw does not yet (docs/validation_adaptive.md)
+    # the report filter at the nominal sea: error/σ of yaw 1.82 (notes/validation_bench.md); sway and roll
+    # meet the issue's band, yaw does not yet (notes/validation_adaptive.md)
     assert 0.85 <= es[0] <= 1.2 and 0.85 <= es[1] <= 1.2, es
     assert es[2] < 1.6, es
 

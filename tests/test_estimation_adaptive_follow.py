@@ -5,7 +5,7 @@ sea of each block, :func:`shipcast.estimation.kalman.simulate.simulate_piecewise
 reference.  A step: 5 min after it the estimate lies within 3 of its reported σ of the new value.  A
 ramp: the estimate at t lies within the truth's values over [t − 5 min, t] widened by 3 σ.  Why 3 σ:
 σ is the fit's Cramér–Rao bound, which matches the estimates' spread over seeds on steady records
-(docs/validation_adaptive.md, model-consistent table), so a lag-free estimate misses by sampling alone
+(notes/validation_adaptive.md, model-consistent table), so a lag-free estimate misses by sampling alone
 with P ≈ 0.27 % per check.  One test also runs the estimator with the new mechanism off (the stored
 windows averaged until the 600-s window test fires) on the ωm step and shows that it misses: the
 check can fail.
@@ -101,7 +101,7 @@ def test_a_turn_is_followed_within_5_minutes():
     # a step turn at 12 min, 45° → 90° (ωm 0.72, Hs 3 m).  Just after the change the heading is fitted
     # from 240–480 s of data: its σ is 10–20° and where it exceeds 15° sea.heading is NaN (not resolved);
     # 5 min after the turn it is resolved and within 3 σ of 90°.  The heading steps over seeds are in
-    # docs/validation_adaptive.md (not every seed meets this at 5 min)
+    # notes/validation_adaptive.md (not every seed meets this at 5 min)
     z, truth = _changing(lambda t: (0.72, 3.0, PHI90 if t >= 720.0 else PHI45), 18, seed=42)
     e, s, est = _estimates(z)
     assert est.n_resets >= 1
@@ -128,7 +128,7 @@ def test_a_ramp_is_followed_within_5_minutes():
 
 def test_no_change_declared_on_a_steady_sea():
     # the short test's ratio under a right model: about χ²₃/2 (measured over 6 steady hours: P(> 8) = 0.3 %
-    # per refit, docs/validation_adaptive.md); on this 25-min steady record it never reaches 8
+    # per refit, notes/validation_adaptive.md); on this 25-min steady record it never reaches 8
     m = build_model("sway-roll-yaw", speed=U, heading=PHI45, hs=3.0, wm=0.72)
     for seed in (44,):
         rec = simulate_sampled(m, dt=DT, n_steps=int(1500 / DT), rng=np.random.default_rng(seed), measured=DOFS,

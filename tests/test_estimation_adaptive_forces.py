@@ -1,7 +1,7 @@
 """adaptive-kf's ``forces`` param: the fitted force filters from the vessel's grid cache, end to end.
 
 A short (200 s) report-physics record keeps it cheap; the consistency figures (6 seeds × 60 min) are
-bench/bench_adaptive.py --only physics_seeds (docs/validation_adaptive.md).  The lattice is narrowed
+bench/bench_adaptive.py --only physics_seeds (notes/validation_adaptive.md).  The lattice is narrowed
 (ωm 0.62–0.82 rad/s, |φ| every 22.5°) so that the first run fits few grid nodes.
 """
 

@@ -6,7 +6,7 @@ sea); on a record simulated from a finer short-crested model than the filter's (
 truth's cos-2s spreading against the filter's 3, no MuJoCo), the issue's consistency line: NEES within ±25 %
 of its 3 degrees of freedom and every error/σ in [0.85, 1.2], where the long-crested filter's NEES is not.
 The MuJoCo runs (6 seeds of each realistic sea) are bench/bench_adaptive.py's ``spreading`` section
-(docs/validation_adaptive.md).
+(notes/validation_adaptive.md).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ full Whittle likelihood; on records simulated from the model itself (no MuJoCo),
 (ωm₂, |φ₂|) against the truth's within a bound from the Cramér–Rao bound of the record's Whittle
 likelihood (computed here, independently of the estimator, by finite differences of the models' spectra).
 The full-size runs (6 seeds × 60 min, and the MuJoCo swell) are bench/bench_adaptive.py's ``two_systems`` and
-``physics_seeds`` sections (docs/validation_adaptive.md).
+``physics_seeds`` sections (notes/validation_adaptive.md).
 """
 
 from __future__ import annotations

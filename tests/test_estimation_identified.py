@@ -227,7 +227,7 @@ def test_identified_predicts_nearly_as_well_as_the_true_model(one_hz_run):
         assert np.all((cover > 0.905) & (cover < 0.995)), (tau, cover)
 
 
-@pytest.mark.xfail(strict=True, reason="information limit (bench/identified_bound.py, docs/measured_motions.md): "
+@pytest.mark.xfail(strict=True, reason="information limit (bench/identified_bound.py, notes/measured_motions.md): "
                                        "yaw's signal is below its sensor noise per sample; the maximum-likelihood "
                                        "fit of this model class from 30 min predicts yaw 2 s ahead with a median "
                                        "error ratio of 1.18 at 10 Hz (none of 40 periodogram-bootstrap fits within "

@@ -1,7 +1,7 @@
 """identify_bounds: the exact prediction error of a wrong model's steady Kalman predictor (against the
 report's predictor and against a simulation), the Whittle Fisher information (information equality, the
 invariant directions), the random periodogram's law, and the bound's seeding and errors.  The full-size
-bound is bench/identified_bound.py (docs/measured_motions.md)."""
+bound is bench/identified_bound.py (notes/measured_motions.md)."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ prediction horizon.  Measured on a finite record, the difference D = mean(e_mis�
 standard error SE = std(d_k) √(τ_int / N), τ_int the integrated autocorrelation time of d_k
 (``scores.integrated_autocorr_time``).  The gate asserts D > 3 SE for every DOF, for the estimate and for the
 5-s prediction.  Measured on the shipped 3600-s records (``bench/bench_gates.py --part mismatch``;
-docs/validation_bench.md, "ωm mismatch"): estimate D / SE = 9.1 (heave), 12.8 (pitch), 9.5 (sway), 6.7 (roll),
+notes/validation_bench.md, "ωm mismatch"): estimate D / SE = 9.1 (heave), 12.8 (pitch), 9.5 (sway), 6.7 (roll),
 8.0 (yaw); 5-s prediction 7.9, 9.4, 8.0, 10.2, 9.8.
 
 Time on the 2-core CI machine: about 30 s (two 3600-s truths, four filters).

@@ -25,7 +25,7 @@ would make the gate a coin toss fails loudly).  The remaining room covers the tr
 discretisation: MuJoCo's semi-implicit Euler at dt = 0.01 s against the filter's exact
 discretisation; over 5 seeds of the sway-roll-yaw case (1982, 1, 2, 3, 4) the estimation ratios averaged
 1.011 (sway), 1.008 (roll), 1.019 (yaw), seed SD 1.3-2.0 % (``bench/bench_gates.py --part seeds``;
-docs/validation_bench.md, "Model-consistent gates").
+notes/validation_bench.md, "Model-consistent gates").
 The NEES band is two-sided 95 % for the mean of χ²(d) over N_eff = N / τ_int independent samples, with τ_int
 the integrated autocorrelation time of the NEES series itself (``scores.integrated_autocorr_time``).
 

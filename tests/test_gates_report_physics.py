@@ -22,7 +22,7 @@ threshold θ is where the curve first reaches θ; a curve under its ceiling reac
 
     normalised RMS roll prediction error at τ  ≤  ceiling(τ) = mean + 3 SD over the 6 seeds
 
-Measured (the 6-seed loop, now ``bench/bench_gates.py --part physics``; docs/validation_bench.md, "Report
+Measured (the 6-seed loop, now ``bench/bench_gates.py --part physics``; notes/validation_bench.md, "Report
 physics"), 1800-s records, when the constants were pinned (a re-measurement on 2026-12-15 gave
 0.5828 ± 0.0130, 0.9748 ± 0.0134, 1.2565 ± 0.0099 and 0.967 ± 0.015: ceilings within 0.005 of these):
 

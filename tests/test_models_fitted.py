@@ -27,7 +27,7 @@ G = load_dd963().g
 HS, WM = 10 * units.FT, 0.72
 SRY = dict(speed=15.5 * units.FT, heading=math.radians(45.0))  # the sway-roll-yaw nominal condition
 HP = dict(speed=21.0 * units.FT, heading=0.0)  # the heave-pitch nominal condition
-ROLL_RESONANCE = 0.484  # rad/s, the roll pole −0.0098 ± 0.4844j of the nominal model (docs/validation_truth.md)
+ROLL_RESONANCE = 0.484  # rad/s, the roll pole −0.0098 ± 0.4844j of the nominal model (notes/validation_truth.md)
 
 
 def _exact(we, cond):
@@ -40,7 +40,7 @@ def fits():
 
 
 def test_fitted_density_at_roll_resonance(fits):
-    """The report's filter: ~157x the exact density at the roll resonance (docs/validation_truth.md); order 10: within 25 %."""
+    """The report's filter: ~157x the exact density at the roll resonance (notes/validation_truth.md); order 10: within 25 %."""
     report = shaping_filter(hs=HS, wm=WM, g=G, variant="listing", **SRY)
     ex = float(_exact(np.array([ROLL_RESONANCE]), SRY)[0])
     r_report = float(report.spectrum(np.array([ROLL_RESONANCE]))[0]) / ex
@@ -139,7 +139,7 @@ def test_fitted_filter_refuses_following_seas_and_unknown_names():
 
 def test_fitted_forces_match_the_truths_transfer_functions():
     """Head-sea heave at the encounter frequency of the spectral peak: the report's filter is 2.39x too small
-    (docs/validation_truth.md); the fitted filter is within 2 % of the truth's transfer function, every DOF."""
+    (notes/validation_truth.md); the fitted filter is within 2 % of the truth's transfer function, every DOF."""
     for group, cond in (("heave-pitch", HP), ("sway-roll-yaw", SRY)):
         ff = fitted_forces(group, wm=WM, **cond)
         we_peak = WM + WM**2 * cond["speed"] * math.cos(cond["heading"]) / G  # eq (12) at ωm

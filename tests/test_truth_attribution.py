@@ -4,7 +4,7 @@ With every switch off, report physics (a random-phase component sea of the model
 encounter spectrum, forces at the encounter frequency, linear damping, linear rigid body) must
 reproduce the model's Lyapunov RMS; with only the exact spectrum switched on it must reproduce the
 sampling-free spectral prediction (which for roll is 0.31 of the model: the finding of
-docs/validation_truth.md).  Tolerance: 3 σ, σ the Gaussian sampling σ of a 1800-s RMS from the
+notes/validation_truth.md).  Tolerance: 3 σ, σ the Gaussian sampling σ of a 1800-s RMS from the
 model's autocovariance (shipcast.truth.stats): the record after a 300-s start is 1500 s; a
 random-phase sum with fixed amplitudes fluctuates less than a Gaussian process, except for roll
 whose resonance (bandwidth 2ζω ≈ 0.02 rad/s) spans only ~5 of the 1024 components, which adds a

@@ -66,7 +66,7 @@ def report_heading(beta_rad: float) -> float:
 class SeaState:
     """A sea state: significant wave height ``hs_m`` (m), modal frequency ``wm_rad_s`` (rad/s), relative
     wave heading ``heading_rad`` (rad, the report's φ: 0 = head seas, π/2 = waves from starboard... see
-    docs/scenarios.md), the spectrum's name and the JONSWAP ``gamma``."""
+    notes/scenarios.md), the spectrum's name and the JONSWAP ``gamma``."""
 
     hs_m: float
     wm_rad_s: float

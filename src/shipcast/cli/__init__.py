@@ -15,7 +15,7 @@ import os
 # matrix shipcast multiplies is at most 16x16 or N x 16, so BLAS threads buy nothing, and on a
 # busy machine their spinning made a run several times slower (bench/bench_pipeline.py
 # --blas-threads: predict + score of a 600 s run 3.04 s with the default threads under load,
-# 0.052 s with one; docs/validation_bench.md).
+# 0.052 s with one; notes/validation_bench.md).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 

@@ -39,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
     for s in args.scenarios:  # all inputs checked before the first run
         scn = load_scenario(s)
         if not scn.gates:
-            raise ValueError(f"{scn.source}: no [gates] table: nothing to check (see docs/gates.md)")
+            raise ValueError(f"{scn.source}: no [gates] table: nothing to check (see notes/gates.md)")
         if args.duration is not None:
             scn = replace(scn, truth=replace(scn.truth, duration_s=parse_duration(args.duration, name="--duration")))
         scns.append((scn, parse_gates(scn.gates, source=scn.source)))

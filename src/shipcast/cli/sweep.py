@@ -1,7 +1,7 @@
 """Run a sweep of scenarios and tabulate the operability.
 
 ``shipcast sweep SWEEP.toml --out DIR [--workers N] [--ray auto|ADDRESS] [--json]`` runs every case of the
-sweep file (a base scenario × speeds × headings × sea states × seeds × estimators; docs/scaling.md) on a
+sweep file (a base scenario × speeds × headings × sea states × seeds × estimators; notes/scaling.md) on a
 local process pool (default: one worker per CPU) or a Ray cluster, skips the cases whose results are
 already in DIR (by config hash), and writes:
 

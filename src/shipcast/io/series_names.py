@@ -131,7 +131,7 @@ def named_series(result: Any) -> tuple[Mapping[str, np.ndarray], Mapping[str, np
 def replay_file_arrays(res: Any) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(arrays on t, extra arrays) of ``shipcast replay``'s ``timeseries.npz`` for a measured log
     (:class:`~shipcast.testbench.replay.log_replay.ReplayResult`), in that file's own documented layout
-    (docs/measured_motions.md): ``meas.<ch>``, ``est.<ch>``, ``est.<ch>.sigma``, and the forecast *at its
+    (notes/measured_motions.md): ``meas.<ch>``, ``est.<ch>``, ``est.<ch>.sigma``, and the forecast *at its
     issue time* ``pred.<ch>.<H>`` / ``pred.<ch>.<H>.sigma``, ``nis``; ``curve.tau``, ``curve.<ch>``."""
     arr: dict[str, np.ndarray] = {"t": res.t, "nis": res.nis}
     for j, c in enumerate(res.channels):

@@ -8,7 +8,7 @@ e^{iωe t}.  Seen from the encountered elevation η, the truth's exact transfer 
     H_exact(iωe) = F(iω(ωe)),   ω(ωe) = 2ωe / (1 + √(1 + 4ωe U cos φ / g))   (eq 42),
 
 and the model's F(iωe) misses it: in head seas at 21 ft/s the heave force at the spectral peak is
-2.39 times too small (docs/validation_truth.md).  This module fits, per DOF, a proper rational H(s) of
+2.39 times too small (notes/validation_truth.md).  This module fits, per DOF, a proper rational H(s) of
 order :data:`FORCE_ORDER` driven by η to H_exact (:func:`shipcast.models.rational_fit.fit_force_rao`:
 stable sections, variable projection), the database model's method applied to the truth's own functions:
 

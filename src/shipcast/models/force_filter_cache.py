@@ -9,7 +9,7 @@ heading and ωm (the fit band and its weight follow the motion spectrum; the pit
   φ in steps of ``phi_step_rad`` (2.5°), ωm on a geometric grid ``wm_ref``·``wm_ratio``^k (0.3 rad/s ·
   √1.05^k, so that every node of adaptive-kf's default (ωm, |φ|) lattice, 0.3·1.05^j and 7.5°·l, is a grid
   node).  The filters returned are those fitted *at the node*; the caller keeps the exact (φ, ωm) for its
-  sea filter.  What the quantisation costs is measured in docs/validation_adaptive.md;
+  sea filter.  What the quantisation costs is measured in notes/validation_adaptive.md;
 * a node is fitted once per process and cache (memory) and once per machine (disk): entries are
   ``<key>.npz`` files (one float array and one JSON header, no pickle) under ``$SHIPCAST_CACHE/force_filters`` or
   ``~/.cache/shipcast/force_filters``, written atomically; ``key`` is the sha256 of the group, speed, node,

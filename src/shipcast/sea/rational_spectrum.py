@@ -3,7 +3,7 @@
 The report's filter (:mod:`.shaping`) has the fixed shape y⁴/(1 + y⁴)³: its density rises only as ωe⁴
 below the peak, while the exact encounter spectrum is cut off by exp(−1.25 (ωm/ω)⁴).  At the DD-963's
 roll resonance (ωe = 0.484 rad/s, 45°, 15.5 ft/s) it puts about 157 times the exact density
-(docs/validation_truth.md).  This module fits instead
+(notes/validation_truth.md).  This module fits instead
 
     η / w = s^k / D(s),   D(s) = ∏_{i=0}^{m−1} (s² + a_i s + b_i),   n = 2m states, k = n − 2,
 

@@ -104,7 +104,7 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator, *
     which rings out through the slow sway–yaw pole pair (−0.020 ± 0.060j rad/s at the nominal
     condition, time constant 50 s) with an amplitude of many sway RMS, and roll
     (ζ ≈ 0.02) needs ~100 s as well.  Starting stationary removes that transient exactly
-    (docs/validation_truth.md, "sway and yaw RMS").
+    (notes/validation_truth.md, "sway and yaw RMS").
     """
     from ..models import build_model, excitation_model
 

@@ -261,7 +261,7 @@ class MultiHullSimulator:
         rows of Qᵀ, so one transposed assignment writes [f, t] for every hull.  With R copied component-
         major, six numpy calls at any K (:meth:`_WrenchBuffers.write`; the loops inline them, a Python call
         costing ~0.2 µs a step): numpy's cost here is per call (~0.5-1 µs at K = 64), not per flop, so the
-        fewest calls win (bench/bench_multihull.py --breakdown; docs/scaling.md).  Round-off differs from the
+        fewest calls win (bench/bench_multihull.py --breakdown; notes/scaling.md).  Round-off differs from the
         single loop's float expression (≤ 1e-15 relative per step).
         """
         K = self.k
@@ -385,7 +385,7 @@ class MultiHullSimulator:
         """All K single-hull nonlinear loops in one (HullSimulator._loop_nonlinear per hull).
 
         The batched ``numpy.linalg.solve`` of the K 6×6 systems is the largest single cost of this loop (about
-        a third of a step at K = 64: the gufunc's per-matrix LAPACK call; docs/scaling.md); it is kept, rather
+        a third of a step at K = 64: the gufunc's per-matrix LAPACK call; notes/scaling.md); it is kept, rather
         than a hand-written elimination, for LAPACK's pivoting, which with the held rows s·e_h pivots among
         the free rows only and gives scipy's ``dgesv`` bits on these systems (bench/multihull_kernels.py).
         """

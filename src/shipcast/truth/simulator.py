@@ -24,7 +24,7 @@ nonlinear
     Rotating A alone with the hull while B keeps its speed terms (−U·a22 … are the linearised
     Munk terms of the same A) is inconsistent, and it measurably drives sway and yaw, which
     have no restoring, into a second-order drift (yaw std +74 % instead of +4 % in 1500 s,
-    docs/validation_truth.md); ``AddedMassCoupling(frame="body")`` remains available.
+    notes/validation_truth.md); ``AddedMassCoupling(frame="body")`` remains available.
 
 Surge and the DOFs of the other motion group
 --------------------------------------------
@@ -118,7 +118,7 @@ def quadratic_roll_damping() -> tuple[float, float, float]:
     The model's rational sea spectrum is *not* the reference: at the roll resonance
     (ωe = 0.484 rad/s, wave frequency 0.42 rad/s) it carries ~160× the exact encounter
     spectral density and it gives ~10× the exact spectrum's roll variance
-    (docs/validation_truth.md), so a B_q calibrated on it gives an equivalent FBV of only
+    (notes/validation_truth.md), so a B_q calibrated on it gives an equivalent FBV of only
     ~1.6 in the real nominal sea.
     """
     from ..sea import spectra

@@ -97,7 +97,7 @@ class DatabaseVessel:
     groups = ("heave-pitch", "sway-roll-yaw", "five-dof")
     directional_filter = True      # short-crested filter models over several directions ([filter] directions)
     #: memory the truth holds per physics step of the record: none, its physics-rate arrays are one segment's
-    #: (simulate_segments; bench/bench_memory.py, docs/results.md "Memory")
+    #: (simulate_segments; bench/bench_memory.py, notes/results.md "Memory")
     truth_bytes_per_step = 0.0
     hull_batch = False
     display_length_unit = "m"

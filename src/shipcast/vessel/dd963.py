@@ -31,7 +31,7 @@ def riding_frequency(speed_m_s: float, heading_rad: float) -> float | None:
     A component there pushes sway and yaw (which have no restoring) quasi-statically, and the report's
     lateral force functions, evaluated at the wave frequency, do not attenuate such short waves
     (|F(2.94)|/|F(0.72)| = 0.92 / 0.89 / 0.69 in sway / roll / yaw at U = 15.5 ft/s, 135°), so a truth
-    whose band reaches it drifts by metres in sway (docs/validation_bench.md).
+    whose band reaches it drifts by metres in sway (notes/validation_bench.md).
     """
     c = math.cos(heading_rad)
     if c >= 0 or speed_m_s <= 0:

@@ -7,7 +7,7 @@ only**: the MjModel and the per-frame poses come from the truth package; nothing
 EGL: set ``MUJOCO_GL=egl`` before Python starts (the CLI does it for you).  If mujoco was already
 imported with another backend, :func:`ensure_egl` switches the renderer to mujoco's EGL context.
 On a CPU-only machine Mesa's EGL (llvmpipe) renders; on Debian 12 the packages are
-``libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri`` (see docs/validation_bench.md).
+``libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri`` (see notes/validation_bench.md).
 
 Frames are written with imageio-ffmpeg (H.264, yuv420p) to a temporary file that is then renamed.
 """

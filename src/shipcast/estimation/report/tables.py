@@ -60,7 +60,7 @@ TABLE_4_3_CASES = (
 )
 PRINTED_4_3_RMS = (0.60, 4.56, 0.227)
 
-#: why a row misses (established by :func:`wm052_roll_alternatives`; see docs/validation_estimation.md)
+#: why a row misses (established by :func:`wm052_roll_alternatives`; see notes/validation_estimation.md)
 _MISS_REASON = {
     ("wm=0.52 rad/sec", "roll"): (
         "not reproduced: we believe the printed 0.91 is a misprint (or OCR misread) of 0.61: the same row's "

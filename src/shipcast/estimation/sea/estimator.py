@@ -3,7 +3,7 @@
 It knows the ship's speed (``ctx.speed_m_s``), the channels and their noise, and builds every model
 through the vessel (``ctx.vessel_object.filter_model``).  The sea is the run's secret.
 
-How (details and measurements in docs/validation_adaptive.md):
+How (details and measurements in notes/validation_adaptive.md):
 
 1. **Start** from the documented default guess :data:`DEFAULT_GUESS` (ωm 0.6 rad/s, Hs 2.5 m,
    |φ| 60°; overridable by the ``wm0_rad_s``, ``hs0_m``, ``heading0_rad`` params), a steady-state
@@ -24,7 +24,7 @@ How (details and measurements in docs/validation_adaptive.md):
    with Hs, and kept only where its log-likelihood ratio against Hs alone exceeds
    ``model_error_threshold`` (6: under a right model twice the ratio of this boundary test is
    asymptotically a χ̄² mixture of χ²₀…χ²₃ with weights 1/8, 3/8, 3/8, 1/8, so P(ratio > 6) ≈ 2e-3 per
-   fit; the largest ratio over twelve model-consistent hours was 3.6, docs/validation_adaptive.md).
+   fit; the largest ratio over twelve model-consistent hours was 3.6, notes/validation_adaptive.md).
    Where the model is right q = 0 and the filter is the matched one; where it is not, the fitted q
    enlarges the filter's covariance and gain to what the measured spectra support.
    **Below the wave band** (``lf_band_rad_s``, 0.005–0.15 rad/s, where the report's model has no power)
@@ -116,10 +116,10 @@ class AdaptiveKF:
     ``change_threshold`` the log-likelihood ratio that declares a new sea (12, χ²₃/2 at p ≈ 1e-5);
     ``short_test_s`` (None: off, the default; 240 s follows a changing sea within 5 min where the model
     is right, for 3–4 µs a measurement and a false change alarm about every 6 h of steady sea,
-    docs/validation_adaptive.md) and ``short_threshold`` (8: measured P ≈ 0.3 % per refit on steady
+    notes/validation_adaptive.md) and ``short_threshold`` (8: measured P ≈ 0.3 % per refit on steady
     model-consistent seas; 0.3 % also with the restricted climb) the short-record change test, ``short_steps`` (1)
     the moves of its lattice climb from the fit's node (a lower bound of its ratio: 60 moves cost 4 µs a
-    measurement more and followed the same steps, docs/validation_adaptive.md), ``post_change`` (default: on with the short
+    measurement more and followed the same steps, notes/validation_adaptive.md), ``post_change`` (default: on with the short
     test) fit only the data since a change, ``forget_s`` (None: equal weights) the stored windows' forgetting time (:mod:`.sea_memory`);
     ``hold_model_error`` (True) a record cut short by a change keeps the last whole window's model-error term;
     ``model_error`` fit the model-error force noise (True) and ``model_error_threshold`` (6);
@@ -138,7 +138,7 @@ class AdaptiveKF:
     ``spreading_directions`` (3) Gauss directions each with its own independent excitation
     (:func:`~shipcast.estimation.sea.likelihood.systems.sum_directions`; the (ωm, |φ|) search stays long-crested,
     :meth:`~.model.SeaModel.unit`): the measurements cannot resolve the spreading (the yaw hides under its sensor's noise), so it
-    is the user's to give, from a wave radar, a buoy or a forecast; measured in docs/validation_adaptive.md
+    is the user's to give, from a wave radar, a buoy or a forecast; measured in notes/validation_adaptive.md
     *Short-crested sea in the model*; ``forces`` ("report", the default, or
     "fitted": the vessel's force filters fitted to the report-physics truth, from its (heading, ωm) grid cache,
     :mod:`~shipcast.estimation.sea.forces`; choose "fitted" where the truth is report physics or a real

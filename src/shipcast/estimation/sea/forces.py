@@ -12,7 +12,7 @@ point (2.5°, ωm ratio √1.05 by default), once per machine.  The sea filter a
 exact design point.  Where the node is in following seas (U cos φ < 0, where no fit
 exists: the encounter frequency folds) the report's force filters are used (the model says which in
 ``meta["forces"]``).  Under a model-consistent truth "fitted" is a mismatch (the truth's forces are the
-report's), measured in docs/validation_adaptive.md.
+report's), measured in notes/validation_adaptive.md.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ when r falls below ``clear`` × ``threshold`` (hysteresis, so that it does not c
 
 The threshold is a ratio, not a χ² quantile of ``window``·p independent values: the innovations of a
 filter whose model is only approximately right are correlated over a few wave periods, which makes
-the window's effective number of samples much smaller than its length.  docs/validation_adaptive.md
+the window's effective number of samples much smaller than its length.  notes/validation_adaptive.md
 measures its false-alarm rate and detection delay.
 
 :class:`SeaIntegrity` is ``adaptive-kf``'s integrity: the window test above, the slow per-channel test of the

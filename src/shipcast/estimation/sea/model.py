@@ -12,7 +12,7 @@ Spreading: a cos-2s sea (D(θ) ∝ cos^{2s}(θ/2) about the mean heading, the tr
 Gauss directions of D (:func:`shipcast.models.directions.spreading_quadrature`), each its own long-crested
 report model with independent noise, their forces summed into one ship block
 (:func:`~shipcast.estimation.sea.likelihood.systems.sum_directions`).  What it buys and what it does not is measured in
-docs/validation_adaptive.md (*Short-crested sea in the model*).
+notes/validation_adaptive.md (*Short-crested sea in the model*).
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ class SeaModel:
         its directions φ + θ_k (:func:`spread_model`).  The lattice search of (ωm, |φ|) always uses the
         long-crested model: under report physics the spread model's likelihood along the mean heading is biased
         towards head seas (a spread-only MuJoCo sea at 45° was fitted at 7.5–15° with Hs 2.9–4.6 m for 3.05 m,
-        docs/validation_adaptive.md), so the spread model is the design's (and Hs's and the model error's) only."""
+        notes/validation_adaptive.md), so the spread model is the design's (and Hs's and the model error's) only."""
         if self.spread is None:
             return self.models.build(wm, phi, 1.0)
         return spread_model(self.models.build, wm, phi, 1.0, self.spread, self.lateral)

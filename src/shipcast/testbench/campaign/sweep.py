@@ -1,6 +1,6 @@
 """Sweep files: a base scenario and its axes (speed × heading × sea state × seed × estimator), parsed into cases.
 
-A sweep file is TOML (docs/scaling.md has the whole format)::
+A sweep file is TOML (notes/scaling.md has the whole format)::
 
     base = "dd963_5dof_deck_model"   # a shipped scenario's name, or a path relative to the sweep file
     [axes]

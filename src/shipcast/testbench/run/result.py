@@ -15,7 +15,7 @@ step at ``t``):
 ``pred_sigma.<dof>.<τ>s`` its σ from P(τ) (eq 80b)
 ``nis``                   normalised innovation squared per step (NaN where nothing was measured)
 ``nis_dof``               channels used in that step
-``nees``                  normalised estimation error squared of the motions (see ``docs/scenarios.md``)
+``nees``                  normalised estimation error squared of the motions (see ``notes/scenarios.md``)
 ``truth.deck.vertical``    deck-point vertical (and ``.lateral``) displacement, m, with ``est.``, ``sigma.``,
                           ``pred.`` … when the scenario sets a deck point
 ========================  =====================================================================
@@ -41,7 +41,7 @@ from .series import TIME, SeriesKey, SeriesKind
 __all__ = ["Result", "TIMESERIES_PATTERNS", "undocumented_names"]
 
 #: every array name ``timeseries.npz`` may hold, as regular expressions (the table above, the extra arrays
-#: and the ``partial`` flag); docs/validation_bench.md lists the same names, and a test checks a real run's file
+#: and the ``partial`` flag); notes/validation_bench.md lists the same names, and a test checks a real run's file
 TIMESERIES_PATTERNS: tuple[str, ...] = (
     r"t", r"partial", r"config_hash", r"seed",
     r"truth\.(heave|pitch|sway|roll|yaw|eta)", r"truth\.deck\.(vertical|lateral)",

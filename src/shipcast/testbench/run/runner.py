@@ -150,7 +150,7 @@ def _versions() -> dict[str, str]:
 
 
 #: seconds of record per segment of a run: its truth, estimates and series are handed on segment by segment,
-#: so a run's memory does not grow with its duration (bench/bench_memory.py, docs/results.md)
+#: so a run's memory does not grow with its duration (bench/bench_memory.py, notes/results.md)
 DEFAULT_SEGMENT_S = 1800.0
 
 

@@ -18,7 +18,7 @@ def memory_estimate_bytes(scn: Scenario, *, engine: str = "mujoco") -> int:
     series spooled to disk keeps only what reads a whole series back at the end (the NEES / landing scores,
     ≤ 3 series of 8 B) and the gates' false-"safe" indicator: 40 B is an upper envelope.  A truth simulated
     whole (the linear engine) is held in memory: 800 B, the envelope measured before
-    the segments.  Measured by ``bench/bench_memory.py`` (docs/results.md: dd963_hp_ss5_physics peaks at
+    the segments.  Measured by ``bench/bench_memory.py`` (notes/results.md: dd963_hp_ss5_physics peaks at
     about 0.30 GB for 1 h, 4 h and 24 h alike; s175_hp_jonswap, see there).
     """
     n_steps = scn.truth.duration_s / scn.truth.dt_s

@@ -3,7 +3,7 @@
 A scenario says which vessel and motion group, how the truth is simulated (fidelity, sea,
 speed, duration, physics step, seed), what the sensors measure, how the filter is designed
 (its design point may differ from the truth), what the predictor forecasts and which part of
-the record is scored.  The format is documented in ``docs/scenarios.md``; every quantity is a
+the record is scored.  The format is documented in ``notes/scenarios.md``; every quantity is a
 unit string parsed by :mod:`shipcast.units` (``"15.5ft/s"``, ``"45deg"``, ``"0.1s"``), stored SI.
 
 Every problem in a file is a :class:`ScenarioError` (a ``ValueError``) whose message names the
@@ -151,7 +151,7 @@ class SeaSpec:
     mean heading ``heading_rad`` (rad, 0 = head seas, the report's φ), cos-2s spreading exponent
     ``spreading_s`` (0 = long-crested), JONSWAP ``gamma``, number of components, optional swell and
     changes over time.  ``omega_max_rad_s``: upper wave frequency of the truth's components (None =
-    the truth's default, 6 ωm); see docs/scenarios.md for when to lower it."""
+    the truth's default, 6 ωm); see notes/scenarios.md for when to lower it."""
 
     hs_m: float
     wm_rad_s: float

@@ -108,7 +108,7 @@ class SeaMemory:
       against the fit in use, threshold ``short_threshold``; the change is placed at that record's start.
       The short record's own fit climbs at most ``short_steps`` moves from the fit's node (1: its 3 × 3
       neighbourhood and the best neighbour's), so its ratio is a lower bound of the full search's: cheaper,
-      and fewer false alarms (docs/validation_adaptive.md, *Changing sea*).
+      and fewer false alarms (notes/validation_adaptive.md, *Changing sea*).
       Why: a 600-s Hann window weights its last minutes little, so a step is seen late; the short record
       is all new data a few minutes after a step.
 

@@ -67,8 +67,9 @@ def test_near_duplicate_axis_values_are_refused(axes, match):
 
 
 def test_distinct_close_values_are_kept():
-    # 0.01 kn apart (5e-3 m/s) is a real grid, far above the 1e-6 of a unit conversion's rounding
-    s = sweep_from_dict(_data(speed=["10kn", "10.01kn"], heading=["0deg", "359deg"]), source="s.toml")
+    # 0.01 kn apart (5e-3 m/s) is a real grid, far above the 1e-6 of a unit conversion's rounding; 5° and 355°
+    # are 10° apart across the wrap (not head seas themselves: sway-roll-yaw is not excited there)
+    s = sweep_from_dict(_data(speed=["10kn", "10.01kn"], heading=["5deg", "355deg"]), source="s.toml")
     assert len(s.cases) == 4
 
 

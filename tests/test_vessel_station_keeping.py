@@ -243,7 +243,7 @@ def test_supply_vessel_held_and_consistent_in_every_dof():
     r = run_scenario(scenario_from_dict(_supply_sry("0.6rad/s"), source="supply.toml"))
     assert r.meta["truth_info"]["station_keeping"] == {"period_s": 100.0, "damping": 1.0,
                                                         "dofs": ["surge", "sway", "yaw"]}
-    for dof, e in r.scores["estimation"].items():
+    for dof, e in r.scores.to_dict()["estimation"].items():
         assert 0.8 <= e["ratio"] <= 1.25, (dof, e)
     sel = r.t >= 300.0
     assert abs(r.series("truth", "sway")[sel]).max() < 82.8  # held within a hull length
@@ -259,17 +259,17 @@ def test_supply_vessel_inconsistency_was_the_slow_state_allowance():
     d["truth"]["station_keeping"] = {"period": "150s", "damping": 0.7}
     scn = scenario_from_dict(d, source="supply.toml")
     r = run_scenario(scn)
-    assert 0.8 <= r.scores["estimation"]["sway"]["ratio"] <= 1.25, r.scores["estimation"]
+    assert 0.8 <= r.scores.to_dict()["estimation"]["sway"]["ratio"] <= 1.25, r.scores.to_dict()["estimation"]
     v = vessel_object(scn)
     try:
         v.low_frequency_sigma = {"surge": 1.0, "sway": 1.0, "yaw": 0.02}
         old = run_scenario(scn, truth=r.truth_data)
     finally:
         v.low_frequency_sigma = "auto"
-    assert old.scores["estimation"]["sway"]["ratio"] > 1.5, old.scores["estimation"]
+    assert old.scores.to_dict()["estimation"]["sway"]["ratio"] > 1.5, old.scores.to_dict()["estimation"]
 
 
 def test_supply_vessel_consistent_off_resonance():
     r = run_scenario(scenario_from_dict(_supply_sry("0.75rad/s"), source="supply.toml"))
-    for dof, e in r.scores["estimation"].items():
+    for dof, e in r.scores.to_dict()["estimation"].items():
         assert 0.8 <= e["ratio"] <= 1.25, (dof, e)

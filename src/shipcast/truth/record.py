@@ -10,6 +10,10 @@ import numpy as np
 
 __all__ = ["TruthRecord", "TruthData", "TruthInterrupted", "truth_data_from_record", "sea_component_arrays"]
 
+#: the truth's own names of its pose arrays (time s, position m): the keys of :meth:`TruthData.aux` that the
+#: motion check reads
+POSE_T, POSE_POS = "pose.t", "pose.pos"
+
 
 def _frozen(a) -> np.ndarray:
     arr = np.array(a, dtype=float, copy=True)
@@ -158,7 +162,7 @@ class TruthData:
         ``per_sample``: True for the poses only, False for the others, None for all."""
         poses: dict[str, np.ndarray] = {}
         if self.pose_t is not None:
-            poses = {"pose.t": self.pose_t, "pose.pos": self.pose_pos, "pose.quat": self.pose_quat}
+            poses = {POSE_T: self.pose_t, POSE_POS: self.pose_pos, "pose.quat": self.pose_quat}
             if self.qpos is not None:
                 poses["pose.qpos"] = self.qpos
         other = dict(self.extra)

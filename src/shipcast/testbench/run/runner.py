@@ -42,7 +42,7 @@ import numpy as np
 from ...estimation import design_discrete, simulate_sampled
 from ...estimation.plugin_guard import where_and_hint
 from ...estimation.protocol import EstimatorError
-from ...truth.record import TruthData, TruthInterrupted
+from ...truth.record import POSE_POS, POSE_T, TruthData, TruthInterrupted
 from ...vessel import VesselError
 from ...vessel.motion_check import check_motions
 from ..scoring import metrics as sc
@@ -303,7 +303,7 @@ def _motion_check(result: Result, vessel) -> None:
     ``meta["motion_check"]`` (a list of flags, empty when plausible), each flag also a warning."""
     pose = lambda n: result.store.get(SeriesKey("truth_aux", n))  # noqa: E731
     flags = check_motions(t=result.t, roll=result.series("truth", "roll"), heave=result.series("truth", "heave"),
-                          horizontal=pose("pose.pos"), horizontal_t=pose("pose.t"), hs_m=result.scenario.truth.sea.hs_m,
+                          horizontal=pose(POSE_POS), horizontal_t=pose(POSE_T), hs_m=result.scenario.truth.sea.hs_m,
                           length_m=getattr(vessel, "length_m", None))
     result.meta["motion_check"] = [f.to_dict() for f in flags]
     for f in flags:

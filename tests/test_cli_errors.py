@@ -49,7 +49,7 @@ def _scn_text(**subs) -> str:
     (["run", "--video-seconds", "1e6"], r"--video-seconds: .*≤ 600 s"),
     (["run", "--out", ""], r"--out: empty path"),
     (["run", "--memory-budget", "1MB"], r"would need about .* of memory, over the budget of 1 MB"),
-    (["vessel", "validate", "x.mat", "--viscous-omega", "nan"], r"--viscous-omega: 'nan' must be a finite number"),
+    (["vessel", "validate", "x.mat", "--viscous-omega", "nan"], r"--viscous-omega: must be finite, got 'nan'"),
 ])
 def test_bad_arguments_are_one_line(capsys, tmp_path, monkeypatch, argv, pattern):
     monkeypatch.chdir(tmp_path)

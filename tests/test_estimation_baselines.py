@@ -215,7 +215,7 @@ def test_ar_info_dropouts_and_sigma():
 
 
 def test_ar_errors_are_named():
-    with pytest.raises(EstimatorError, match="params.window_s must be a positive number, got -5"):
+    with pytest.raises(EstimatorError, match=r"params\.window_s must be > 0, got -5"):
         ARPredictor(window_s=-5)
     with pytest.raises(EstimatorError, match="params.max_order must be an integer >= 1, got 2.5"):
         ARPredictor(max_order=2.5)

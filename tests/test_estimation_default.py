@@ -94,7 +94,7 @@ def test_default_is_a_registered_estimator_and_errors_are_named():
     info = est.start(_ctx(), rng=np.random.default_rng(0))
     assert info.name == "default" and info.has_sigma and info.estimates == ("heave", "roll")
     assert info.notes["components"] == ["identified", "long-ar", "ar", "persistence", "mean"]  # no vessel: no model component
-    with pytest.raises(EstimatorError, match="params.memory_s must be a positive number in s, got -1"):
+    with pytest.raises(EstimatorError, match=r"params\.memory_s must be > 0 s, got -1"):
         DefaultForecaster(memory_s=-1)
     with pytest.raises(EstimatorError, match="params.components must be a list of estimator names"):
         DefaultForecaster(components="ar")

@@ -39,7 +39,7 @@ def test_config_is_frozen_normalised_and_names_bad_values():
     assert AdaptiveConfig(second_system="True").second_system is True  # the command line's text
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.window_s = 1.0
-    with pytest.raises(EstimatorError, match=r"params.window_s must be a positive number in s, got -1"):
+    with pytest.raises(EstimatorError, match=r"params\.window_s must be > 0 s, got -1"):
         AdaptiveConfig(window_s=-1)
     with pytest.raises(EstimatorError, match=r"unknown params \['a', 'b'\]"):
         AdaptiveConfig.from_params({"a": 1, "b": 2})

@@ -222,7 +222,7 @@ def test_supply_head_sea_heave_force_takes_the_order_its_band_needs():
     (dict(group="heave-pitch", heading=0.5, speed=20.0), r"speed 20 m/s is outside the velocities of database 's175' \(\[0, 10\.2889\] m/s\); the model does not extrapolate in speed"),
     (dict(group="heave-pitch", heading=0.5, speed=2.0, hydro="radiation"), r"hydro 'radiation' is zero-speed only"),
     (dict(group="roll-only", heading=0.5), r"group must be one of heave-pitch, sway-roll-yaw, five-dof, got 'roll-only'"),
-    (dict(group="heave-pitch", heading=0.5, hs=float("nan")), r"hs must be positive and finite, got nan"),
+    (dict(group="heave-pitch", heading=0.5, hs=float("nan")), r"hs must be finite, got nan m"),
     (dict(group="heave-pitch", heading=0.5, force_order=7), r"force_order must be an even integer in \[2, 12\], got 7"),
     (dict(group="heave-pitch", heading=0.5, max_force_order=14), r"max_force_order must be an even integer in \[2, 12\], got 14"),
     (dict(group="heave-pitch", heading=0.5, fit_target=0.0), r"fit_target must be a positive fraction, got 0\.0"),

@@ -63,11 +63,11 @@ def test_following_seas_models_are_defined_and_documented():
 
 @pytest.mark.parametrize("kw, msg", [
     (dict(speed=float("nan")), "speed must be finite"),
-    (dict(speed=-1.0), "speed must be >= 0"),
+    (dict(speed=-1.0), r"speed must be ≥ 0 m/s \(the models have no astern case\), got -1\.0"),
     (dict(hs=0.0), "hs .* must be > 0"),
     (dict(hs=-2.0), "hs .* must be > 0"),
     (dict(wm=0.0), "wm .* must be > 0"),
-    (dict(wm=float("inf")), "wm must be finite"),
+    (dict(wm=float("inf")), r"wm \(modal frequency\) must be finite, got inf"),
     (dict(heading=45.0), "heading must be in radians"),
 ])
 def test_bad_parameters_raise_value_error_naming_them(kw, msg):

@@ -2,8 +2,10 @@
 
 import math
 
+import numpy as np
 import pytest
 
+from shipcast import units
 from shipcast.units import (DEG, FT, KNOT, LONG_TON_FORCE, UnitError, parse_duration, parse_frequency, parse_heading,
                             parse_length, parse_quantity, parse_speed, to_si)
 
@@ -54,3 +56,51 @@ def test_bad_quantities_name_the_parameter(call, text, msg):
         call(text, name="--thing")
     with pytest.raises(ValueError, match="--thing"):
         call(text, name="--thing")
+
+
+# ------------------------------------------------------------------------------------ the one number check
+class _CallerError(ValueError):
+    """Stands for a caller's own error class, which check_number must raise."""
+
+
+@pytest.mark.parametrize("value, kw, match", [
+    (-1, dict(kind="positive", unit="m"), r"^hs must be > 0 m, got -1$"),
+    (0.0, dict(kind="positive"), r"^hs must be > 0, got 0\.0$"),
+    (-0.5, dict(kind="nonnegative", unit="m/s", why="(no astern)"), r"^hs must be ≥ 0 m/s \(no astern\), got -0\.5$"),
+    (float("nan"), dict(unit="m"), r"^hs must be finite, got nan m$"),
+    (float("-inf"), dict(kind="positive"), r"^hs must be finite, got -inf$"),
+    ("abc", dict(unit="s"), r"^hs must be a number in s, got 'abc'$"),
+    (None, {}, r"^hs must be a number, got None$"),
+    (True, dict(kind="positive"), r"^hs must be a number, got True$"),
+    (2.5, dict(kind="int"), r"^hs must be an integer, got 2\.5$"),
+    (25.0, dict(lo=1.0, hi=20.0), r"^hs must be ≤ 20, got 25\.0$"),
+    (1.0, dict(lo=1.0, lo_open=True), r"^hs must be > 1, got 1\.0$"),
+])
+def test_check_number_raises_the_callers_class_with_one_line(value, kw, match):
+    with pytest.raises(_CallerError, match=match):
+        units.check_number(value, name="hs", error=_CallerError, **kw)
+
+
+def test_check_number_returns_the_value_as_float_or_int():
+    assert units.check_number(np.float32(0.5), name="x", kind="positive") == 0.5
+    assert units.check_number("3", name="x") == 3.0  # what float() accepts, as the checkers it replaced did
+    n = units.check_number(np.int64(4), name="n", kind="int", lo=1)
+    assert n == 4 and type(n) is int
+    assert units.check_number(0.0, name="x", kind="nonnegative") == 0.0
+    assert units.check_number(20.0, name="x", lo=1.0, hi=20.0) == 20.0  # the bounds are inclusive
+    with pytest.raises(ValueError, match="unknown kind"):
+        units.check_number(1.0, name="x", kind="negative")
+
+
+def test_number_problem_and_check_number_agree_on_every_bound():
+    """The two wordings (a file's raw value, a function's argument) break on the same values."""
+    cases = [(-1.0, dict(lo=0.0, lo_open=True)), (0.0, dict(lo=0.0, lo_open=True)), (0.0, dict(lo=0.0)),
+             (5.0, dict(hi=4.0)), (4.0, dict(hi=4.0)), (float("nan"), dict(lo=0.0)), (3.0, dict(lo=1.0, hi=5.0))]
+    for v, kw in cases:
+        file_says = units.number_problem(v, **kw)
+        try:
+            units.check_number(v, name="x", **kw)
+            fn_says = None
+        except ValueError as exc:
+            fn_says = str(exc)
+        assert (file_says is None) == (fn_says is None), (v, kw, file_says, fn_says)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Literal
 
 from .conventions import ShipcastError
 
@@ -28,7 +29,7 @@ __all__ = [
     "FT", "LONG_TON_FORCE", "KNOT", "DEG", "G_STANDARD",
     "UnitError", "to_si", "from_si", "parse_quantity", "parse_heading",
     "parse_speed", "parse_length", "parse_frequency", "parse_duration", "si_unit_of", "parse_bytes",
-    "format_bytes", "number_problem",
+    "format_bytes", "number_problem", "check_number", "NumberKind",
 ]
 
 FT = 0.3048  #: metre per international foot
@@ -70,6 +71,16 @@ def _dim_vector(dim: str) -> dict[str, int]:
     return out
 
 
+def _relation_broken(value: float, *, lo: float | None, hi: float | None, lo_open: bool) -> str | None:
+    """The bound ``value`` breaks, written as the relation it must satisfy (``"> 0"``, ``"≥ 1"``, ``"≤ 20"``),
+    or None when ``lo`` ≤ value (``lo`` < value with ``lo_open``) ≤ ``hi``.  NaN breaks every bound."""
+    if lo is not None and not (value > lo or (not lo_open and value == lo)):
+        return f"{'>' if lo_open else '≥'} {lo:g}"
+    if hi is not None and not value <= hi:
+        return f"≤ {hi:g}"
+    return None
+
+
 def number_problem(raw, *, value: float | None = None, lo: float | None = None, hi: float | None = None,
                    lo_open: bool = False, integer: bool = False) -> str | None:
     """The problem with a number read from a file or an option, in the one wording the checkers share, or
@@ -78,18 +89,72 @@ def number_problem(raw, *, value: float | None = None, lo: float | None = None, 
     ``integer``; a bool is not a number) and finite; ``lo`` ≤ value (``lo`` < value with ``lo_open``) ≤ ``hi``.
 
     The callers put the file, table and key in front: ``"<file>: [truth.sea] hs: out of range: '-3m' (= -3 SI)
-    must be > 0"``."""
+    must be > 0"``.  :func:`check_number` is the same check for a value passed to a function."""
     if value is None:
         if isinstance(raw, bool) or not isinstance(raw, (int, float)) or (integer and not isinstance(raw, int)):
             return f"expected {'an integer' if integer else 'a number'}, got {raw!r}"
         if not math.isfinite(raw):
             return f"not finite: {raw!r}"
         value = float(raw)
-    if lo is not None and (value < lo or (lo_open and value <= lo)):
-        return f"out of range: {raw!r} (= {value:.6g} SI) must be {'>' if lo_open else '≥'} {lo:g}"
-    if hi is not None and value > hi:
-        return f"out of range: {raw!r} (= {value:.6g} SI) must be ≤ {hi:g}"
+    broken = _relation_broken(value, lo=lo, hi=hi, lo_open=lo_open)
+    if broken:
+        return f"out of range: {raw!r} (= {value:.6g} SI) must be {broken}"
     return None
+
+
+#: what :func:`check_number` requires besides ``lo``/``hi``: any finite number, > 0, ≥ 0, or a finite integer
+NumberKind = Literal["finite", "positive", "nonnegative", "int"]
+
+
+def check_number(value, *, name: str, kind: NumberKind = "finite", unit: str = "", lo: float | None = None,
+                 hi: float | None = None, lo_open: bool = False, why: str = "",
+                 error: type[Exception] = ValueError) -> float:
+    """``value`` as a finite float (an int with ``kind="int"``), or ``error`` raised with one line naming the
+    parameter, the value as given and the problem: ``"hs must be > 0 m, got -1"``.
+
+    Parameters
+    ----------
+    value
+        Anything ``float()`` accepts except a bool (NumPy scalars included), in the unit ``unit``.
+    name : str
+        How the message names the parameter, with any context in front (``"sea.hs"``,
+        ``"estimator 'ar': params.window_s"``).
+    kind : {"finite", "positive", "nonnegative", "int"}
+        ``"positive"`` adds value > 0, ``"nonnegative"`` value ≥ 0, ``"int"`` a whole number (an int, or a
+        float with no fractional part, such as a NumPy integer).
+    unit : str
+        The unit the value is in (SI), for the message only; ``""`` for a plain number.
+    lo, hi : float, optional
+        Further bounds in ``unit``: ``lo`` ≤ value (``lo`` < value with ``lo_open``) ≤ ``hi``.
+    why : str
+        A reason added to the message after the bound (``"(the models have no astern case)"``).
+    error : exception class
+        The caller's error class (a ``ValueError`` subclass, so that callers keep catching it).
+    """
+    if kind not in ("finite", "positive", "nonnegative", "int"):
+        raise ValueError(f"check_number: unknown kind {kind!r}")
+    in_unit = f" in {unit}" if unit else ""
+    u = f" {unit}" if unit else ""
+    try:
+        v = math.nan if isinstance(value, bool) else float(value)
+        ok_type = not isinstance(value, bool)
+    except (TypeError, ValueError):
+        ok_type = False
+    if not ok_type:
+        raise error(f"{name} must be {'an integer' if kind == 'int' else 'a number'}{in_unit}, got {value!r}")
+    if not math.isfinite(v):
+        raise error(f"{name} must be finite, got {value!r}{u}")
+    if kind == "int" and not v.is_integer():
+        raise error(f"{name} must be an integer{in_unit}, got {value!r}")
+    for bound in ((0.0, None, True) if kind == "positive" else (0.0, None, False) if kind == "nonnegative"
+                  else None, (lo, hi, lo_open)):
+        if bound is None:
+            continue
+        broken = _relation_broken(v, lo=bound[0], hi=bound[1], lo_open=bound[2])
+        if broken:
+            reason = f" {why}" if why else ""
+            raise error(f"{name} must be {broken}{u}{reason}, got {value!r}")
+    return int(v) if kind == "int" else v
 
 
 def _parse_unit(expr: str) -> tuple[float, dict[str, int]]:

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from ..conventions import ShipcastError
-from ..units import number_problem
+from ..units import check_number, number_problem
 
 __all__ = ["check_range", "finite_float", "fmt"]
 
@@ -29,16 +28,14 @@ def check_range(value: float, *, name: str, raw, lo: float, hi: float, unit: str
     return value
 
 
-def finite_float(name: str, *, positive: bool = False):
-    """An argparse ``type`` accepting a finite float (and > 0 with ``positive``), with a one-line error."""
+def finite_float(name: str, *, positive: bool = False, unit: str = ""):
+    """An argparse ``type`` accepting a finite float in ``unit`` (and > 0 with ``positive``), with a one-line
+    error after argparse's ``argument <name>:`` (``"must be > 0 rad/s, got '-1'"``)."""
     def parse(text: str) -> float:
         try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not math.isfinite(v) or (positive and v <= 0):
-            raise argparse.ArgumentTypeError(f"{text!r} must be a finite number{' > 0' if positive else ''}")
-        return v
+            return check_number(text, name=name, kind="positive" if positive else "finite", unit=unit)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{name} ")) from None
     return parse
 
 

@@ -41,13 +41,13 @@ instantiated with the run's ``params`` table as keyword arguments.
 from __future__ import annotations
 
 import importlib
-import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
 from ..conventions import SeaState, ShipcastError  # SeaState: defined once, among the foundations
+from ..units import check_number
 
 __all__ = [
     "SeaState", "DeckPoint", "Schedule", "EstimatorContext", "EstimatorInfo", "Estimate", "Forecast",
@@ -256,18 +256,8 @@ def check_finite_after(name: str, t_s: float, ready_after_s: float, values: np.n
                              f"ready (ready_after_s = {ready_after_s:g} s)")
 
 
-def is_finite_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def positive_param(estimator: str, key: str, value, unit: str = "") -> float:
-    """``value`` of an estimator's param ``key`` as a positive finite float, or an :class:`EstimatorError`
-    naming the estimator, the param, its unit and the value (a bool is not a number)."""
-    try:
-        v = float(value) if not isinstance(value, bool) else math.nan
-    except (TypeError, ValueError):
-        v = math.nan
-    if not (math.isfinite(v) and v > 0):
-        where = f" in {unit}" if unit else ""
-        raise EstimatorError(f"estimator {estimator!r}: params.{key} must be a positive number{where}, got {value!r}")
-    return v
+    """``value`` of an estimator's param ``key`` (in ``unit``) as a positive finite float, or an
+    :class:`EstimatorError` naming the estimator, the param, its unit and the value (a bool is not a number)."""
+    return check_number(value, name=f"estimator {estimator!r}: params.{key}", kind="positive", unit=unit,
+                        error=EstimatorError)

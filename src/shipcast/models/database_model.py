@@ -63,6 +63,7 @@ from ..hydro.radiation import build_radiation_model
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..sea.spectra import bretschneider, jonswap
 from ..statespace import StateSpace
+from ..units import check_number
 from .directions import DIRECTION_RULES, spreading_quadrature
 from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from .model_cache import ModelCache
@@ -139,18 +140,8 @@ def upwave_offset(db: VesselDatabase, beta: float) -> float:
     return 0.5 * L * abs(math.cos(beta)) + 0.5 * B * abs(math.sin(beta))
 
 
-def _finite(name: str, v, *, positive: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise DatabaseModelError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or (positive and not x > 0):
-        raise DatabaseModelError(f"{name} must be {'positive and ' if positive else ''}finite, got {v!r}")
-    return x
-
-
 def _check_speed(db: VesselDatabase, speed: float) -> float:
-    U = _finite("speed", speed)
+    U = check_number(speed, name="speed", unit="m/s", error=DatabaseModelError)
     v = db.velocities
     inside = (v[0] - 1e-9 <= U <= v[-1] + 1e-9) if v.size > 1 else abs(U - v[0]) <= 1e-9
     if not inside:
@@ -394,9 +385,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
 
     Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
     """
-    for name, v in (("hs", hs), ("wm", wm)):
-        _finite(name, v, positive=True)
-    heading = _finite("heading", heading)
+    for name, v, unit in (("hs", hs, "m"), ("wm", wm, "rad/s")):
+        check_number(v, name=name, kind="positive", unit=unit, error=DatabaseModelError)
+    heading = check_number(heading, name="heading", unit="rad", error=DatabaseModelError)
     U = _check_speed(db, speed)
     if hydro not in HYDRO_MODES + ("auto",):
         raise DatabaseModelError(f"hydro must be one of {', '.join(HYDRO_MODES + ('auto',))}, got {hydro!r}")

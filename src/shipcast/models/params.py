@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+from ..units import check_number
+
 __all__ = ["Group", "GROUPS", "ModelParameterError", "check_group", "check_speed_heading", "check_lateral_heading"]
 
 Group = Literal["heave-pitch", "sway-roll-yaw", "five-dof"]
@@ -24,36 +26,21 @@ def check_group(group: str) -> str:
     return group
 
 
-def _finite(name: str, value, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ModelParameterError(f"{name} must be a number in {unit}, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ModelParameterError(f"{name} must be finite, got {value!r} {unit}")
-    return v
-
-
 def check_speed_heading(*, speed, heading) -> tuple[float, float]:
     """``speed`` ≥ 0 m/s, ``heading`` finite rad (any value; wrapped by cos/sin)."""
-    U = _finite("speed", speed, "m/s")
-    if U < 0:
-        raise ModelParameterError(f"speed must be >= 0 m/s (the models have no astern case), got {U!r}")
+    U = check_number(speed, name="speed", kind="nonnegative", unit="m/s", why="(the models have no astern case)",
+                     error=ModelParameterError)
     if U > 30.0:
         raise ModelParameterError(f"speed {U!r} m/s is out of range for the DD-963 models (<= 30 m/s)")
-    h = _finite("heading", heading, "rad")
+    h = check_number(heading, name="heading", unit="rad", error=ModelParameterError)
     if abs(h) > 4 * math.pi:
         raise ModelParameterError(f"heading must be in radians (|heading| <= 4π); got {h!r} — did you pass degrees?")
     return U, h
 
 
 def check_sea(*, hs, wm) -> tuple[float, float]:
-    H = _finite("hs", hs, "m")
-    if H <= 0:
-        raise ModelParameterError(f"hs (significant wave height) must be > 0 m, got {H!r}")
-    w = _finite("wm", wm, "rad/s")
-    if w <= 0:
-        raise ModelParameterError(f"wm (modal frequency) must be > 0 rad/s, got {w!r}")
+    H = check_number(hs, name="hs (significant wave height)", kind="positive", unit="m", error=ModelParameterError)
+    w = check_number(wm, name="wm (modal frequency)", kind="positive", unit="rad/s", error=ModelParameterError)
     if w > 10.0:
         raise ModelParameterError(f"wm {w!r} rad/s is out of range (<= 10 rad/s); did you pass Hz·2π twice?")
     return H, w

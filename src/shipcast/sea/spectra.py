@@ -13,6 +13,8 @@ import math
 import numpy as np
 from scipy import integrate
 
+from ..units import check_number
+
 __all__ = [
     "SpectrumError", "bretschneider", "jonswap", "two_peak", "spectral_moment", "significant_height",
     "report_two_sided", "check_sea_parameters",
@@ -23,18 +25,10 @@ class SpectrumError(ValueError):
     """Bad sea-state parameters."""
 
 
-def _positive(name: str, value: float, unit: str) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise SpectrumError(f"{name} must be finite, got {value!r} {unit}")
-    if v <= 0:
-        raise SpectrumError(f"{name} must be > 0 {unit}, got {value!r}")
-    return v
-
-
 def check_sea_parameters(*, hs: float, wm: float) -> tuple[float, float]:
     """Validate significant wave height ``hs`` (m) and modal frequency ``wm`` (rad/s)."""
-    return _positive("hs", hs, "m"), _positive("wm", wm, "rad/s")
+    return (check_number(hs, name="hs", kind="positive", unit="m", error=SpectrumError),
+            check_number(wm, name="wm", kind="positive", unit="rad/s", error=SpectrumError))
 
 
 def bretschneider(omega, *, hs: float, wm: float) -> np.ndarray:
@@ -73,8 +67,7 @@ def jonswap(omega, *, hs: float, wp: float, gamma: float = 3.3,
     Parameters: ``omega`` rad/s; ``hs`` m; ``wp`` peak frequency rad/s; ``gamma`` ≥ 1.
     """
     hs, wp = check_sea_parameters(hs=hs, wm=wp)
-    if not (math.isfinite(gamma) and 1.0 <= gamma <= 20.0):
-        raise SpectrumError(f"gamma must be in [1, 20], got {gamma!r}")
+    gamma = check_number(gamma, name="gamma", lo=1.0, hi=20.0, error=SpectrumError)
     w = np.asarray(omega, dtype=float)
     return _jonswap_shape(w, wp, gamma, sigma_a, sigma_b) * (hs**2 / 16.0) / _jonswap_m0(wp, gamma, sigma_a, sigma_b)
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Mapping
 
 from ..hydro.station_keeping import StationKeeping
+from ..units import check_number
 
 __all__ = [
     "TruthConfigError", "Fidelity", "Physics", "SeaChange", "SeaConfig", "SensorConfig", "TruthConfig",
@@ -63,22 +64,11 @@ class Fidelity(str, enum.Enum):
 
 
 def _finite(name: str, value, unit: str) -> float:
-    if isinstance(value, bool):
-        raise TruthConfigError(f"{name} must be a number in {unit}, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TruthConfigError(f"{name} must be a number in {unit}, got {value!r}") from None
-    if not math.isfinite(v):
-        raise TruthConfigError(f"{name} must be finite, got {value!r} {unit}")
-    return v
+    return check_number(value, name=name, unit=unit, error=TruthConfigError)
 
 
 def _positive(name: str, value, unit: str) -> float:
-    v = _finite(name, value, unit)
-    if v <= 0:
-        raise TruthConfigError(f"{name} must be > 0 {unit}, got {v!r}")
-    return v
+    return check_number(value, name=name, kind="positive", unit=unit, error=TruthConfigError)
 
 
 def _set(obj, name: str, value) -> None:

@@ -228,9 +228,11 @@ def test_bad_dimensions_and_names(model):
         run_filter(f, np.zeros((10, 3)), mode="fast")
 
 
-@pytest.mark.parametrize("dt", [0.0, -0.1, float("nan"), float("inf")])
-def test_bad_dt(model, dt):
-    with pytest.raises(EstimationError, match=r"dt must be a positive finite time step in s, got"):
+@pytest.mark.parametrize("dt, match", [(0.0, r"dt must be > 0 s, got 0\.0"), (-0.1, r"dt must be > 0 s, got -0\.1"),
+                                       (float("nan"), r"dt must be finite, got nan s"),
+                                       (float("inf"), r"dt must be finite, got inf s")])
+def test_bad_dt(model, dt, match):
+    with pytest.raises(EstimationError, match=match):
         design_discrete(model, measured=MEAS, V=V, dt=dt)
 
 

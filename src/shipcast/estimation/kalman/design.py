@@ -18,7 +18,6 @@ All quantities SI: V in m²·s for lengths, rad²·s for angles (a continuous in
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -26,6 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...statespace import StateSpace
+from ...units import check_number
 from .core import EstimationError, joseph_covariance
 
 LOG = logging.getLogger(__name__)
@@ -92,13 +92,14 @@ def _noise_intensity(V, measured: tuple[str, ...]) -> np.ndarray:
 
 
 def _check_dt(dt) -> float:
-    try:
-        dt = float(dt)
-    except (TypeError, ValueError):
-        raise EstimationError(f"dt must be a positive time step in s, got {dt!r}") from None
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise EstimationError(f"dt must be a positive finite time step in s, got {dt!r}")
-    return dt
+    return check_number(dt, name="dt", kind="positive", unit="s", error=EstimationError)
+
+
+def _rms_by_output(filt, outputs: Sequence[str] | None) -> dict[str, float]:
+    """{output: √(C P Cᵀ)_ii} for ``filt.error_covariance``, SI: the same for both filter forms."""
+    names = filt.model.output_names if outputs is None else tuple(outputs)
+    d = np.diag(filt.error_covariance(names))
+    return {nm: float(np.sqrt(max(v, 0.0))) for nm, v in zip(names, d)}
 
 
 def care_residual(A: np.ndarray, H: np.ndarray, Qc: np.ndarray, V: np.ndarray, P: np.ndarray) -> float:
@@ -151,9 +152,7 @@ class ContinuousFilter:
         return C @ self.P @ C.T
 
     def error_rms(self, outputs: Sequence[str] | None = None) -> dict[str, float]:
-        names = self.model.output_names if outputs is None else tuple(outputs)
-        d = np.diag(self.error_covariance(names))
-        return {nm: float(np.sqrt(max(v, 0.0))) for nm, v in zip(names, d)}
+        return _rms_by_output(self, outputs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,9 +199,7 @@ class DiscreteFilter:
         return C @ self.P_post @ C.T
 
     def error_rms(self, outputs: Sequence[str] | None = None) -> dict[str, float]:
-        names = self.model.output_names if outputs is None else tuple(outputs)
-        d = np.diag(self.error_covariance(names))
-        return {nm: float(np.sqrt(max(v, 0.0))) for nm, v in zip(names, d)}
+        return _rms_by_output(self, outputs)
 
     def steady_gain(self, used: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(K, P_post, S) from P_prior for the channel subset ``used`` (bool (p,)); cached by pattern."""

@@ -78,7 +78,7 @@ def test_a_piece_of_the_excitation_is_the_whole_records():
     for k0, k1 in ((131 * BLOCK + 100, 200 * BLOCK), (131 * BLOCK, 200 * BLOCK + 77)):  # off the blocks
         piece = component_series(np.arange(k0, k1) * dt, omega_e=w, coefficients=C, dt=dt)
         assert np.abs(piece - whole[k0:k1]).max() <= 1e-11 * np.abs(whole).max()
-    with pytest.raises(RealisationError, match=r"component_series: dt must be a positive step in s, got -0\.01"):
+    with pytest.raises(RealisationError, match=r"component_series: dt must be > 0 s, got -0\.01"):
         component_series(np.arange(10) * dt, omega_e=w, coefficients=C, dt=-0.01)
 
 
@@ -235,8 +235,8 @@ def test_bad_segment_length_is_refused(vessel, kw, match):
 
 
 @pytest.mark.parametrize("kw, match", [
-    ({"segment_steps": 0}, r"segment_steps must be a positive integer, got 0"),
-    ({"segment_steps": 10, "chunk": 2.5}, r"chunk must be a positive integer, got 2\.5"),
+    ({"segment_steps": 0}, r"segment_steps must be ≥ 1, got 0"),
+    ({"segment_steps": 10, "chunk": 2.5}, r"chunk must be an integer, got 2\.5"),
 ])
 def test_bad_segment_or_chunk_steps_are_refused(vessel, kw, match):
     with pytest.raises(ValueError, match=match):

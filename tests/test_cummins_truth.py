@@ -132,12 +132,12 @@ def test_irregular_sea_is_reproducible_and_bounded(db, truth):
 def test_input_errors(db, model):
     with pytest.raises(ValueError, match="speed must be 0 m/s"):
         CumminsModel.from_database(db, speed=2.572222, radiation=model.radiation)
-    with pytest.raises(ValueError, match="dt must be a positive time step"):
+    with pytest.raises(ValueError, match=r"dt must be > 0 s, got"):
         CumminsTruth(model, dt=0.0)
     tr = CumminsTruth(model, dt=0.01)
     with pytest.raises(ValueError, match="tau_exc must be a finite"):
         tr.run(np.zeros((3, 5)))
-    with pytest.raises(ValueError, match="amplitude must be a positive"):
+    with pytest.raises(ValueError, match=r"amplitude \(of the wave\) must be > 0 m, got"):
         regular_wave_sweep(tr, db, omega=[0.5], heading=0.0, amplitude=-1.0)
     with pytest.raises(ValueError, match="start must be"):
         regular_wave_sweep(tr, db, omega=[0.5], heading=0.0, start="cold")

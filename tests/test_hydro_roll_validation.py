@@ -246,12 +246,12 @@ def test_bad_band_is_refused(dbs):
 
 def test_bad_resonance_arguments_are_refused(dbs):
     db = dbs["box_barge"]
-    with pytest.raises(ValueError, match=r"zeta_max must be a positive damping ratio, got -0\.1"):
+    with pytest.raises(ValueError, match=r"zeta_max \(a damping ratio\) must be > 0, got -0\.1"):
         resonances(db, zeta_max=-0.1)
     with pytest.raises(ValueError, match=r"offsets must hold at least three distinct values within ±2"):
         gate_frequencies(db, lo=0.3, hi=1.5, peaks=resonances(db), offsets=(-3.0, 0.0, 3.0))
     from shipcast.hydro.radiation import fit_retardation
 
     t = np.linspace(0.0, 10.0, 201)
-    with pytest.raises(ValueError, match=r"resonance_tol must be a positive fraction of the damping, got 0"):
+    with pytest.raises(ValueError, match=r"resonance_tol \(a fraction of the damping\) must be > 0, got 0"):
         fit_retardation(t, np.exp(-t), resonance_checks=((1.0, 1.0, 1.0),), resonance_tol=0)

@@ -225,7 +225,7 @@ def test_supply_head_sea_heave_force_takes_the_order_its_band_needs():
     (dict(group="heave-pitch", heading=0.5, hs=float("nan")), r"hs must be finite, got nan m"),
     (dict(group="heave-pitch", heading=0.5, force_order=7), r"force_order must be an even integer in \[2, 12\], got 7"),
     (dict(group="heave-pitch", heading=0.5, max_force_order=14), r"max_force_order must be an even integer in \[2, 12\], got 14"),
-    (dict(group="heave-pitch", heading=0.5, fit_target=0.0), r"fit_target must be a positive fraction, got 0\.0"),
+    (dict(group="heave-pitch", heading=0.5, fit_target=0.0), r"fit_target \(a fraction\) must be > 0, got 0\.0"),
 ])
 def test_refusals_are_one_line_and_name_the_problem(db, kw, match):
     args = dict(hs=HS, wm=WP, spectrum="jonswap") | kw

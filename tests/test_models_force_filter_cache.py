@@ -37,9 +37,9 @@ def test_grid_nodes_hold_the_adaptive_lattice():
         assert abs(math.log(q_wm / wm0)) <= 0.5 * math.log(g.wm_ratio) + 1e-12
 
 
-@pytest.mark.parametrize("kw, match", [({"phi_step_rad": 0.0}, "phi_step_rad must be a finite number > 0"),
-                                       ({"wm_ratio": 1.0}, "wm_ratio must be a finite number > 1"),
-                                       ({"wm_ref": float("nan")}, "wm_ref must be a finite number > 0")])
+@pytest.mark.parametrize("kw, match", [({"phi_step_rad": 0.0}, r"force grid: phi_step_rad must be > 0, got 0\.0"),
+                                       ({"wm_ratio": 1.0}, r"force grid: wm_ratio must be > 1, got 1\.0"),
+                                       ({"wm_ref": float("nan")}, r"force grid: wm_ref must be finite, got nan")])
 def test_grid_rejects_bad_parameters(kw, match):
     with pytest.raises(ModelParameterError, match=match):
         ForceGrid(**kw)

@@ -149,7 +149,7 @@ def test_bad_input_is_named():
         paired_difference(np.full(100, np.nan), x)
     with pytest.raises(StatisticsError, match="must be a 1-D series"):
         rms_error(np.zeros((10, 2)))
-    with pytest.raises(StatisticsError, match="normaliser must be a positive truth RMS, got -1"):
+    with pytest.raises(StatisticsError, match=r"normaliser \(a truth RMS\) must be > 0, got -1"):
         rms_error(np.ones(100), normaliser=-1.0)
     with pytest.raises(StatisticsError, match="squared err holds negative values"):
         rms_error(sq=-np.ones(100))

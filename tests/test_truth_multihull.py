@@ -129,7 +129,7 @@ def test_bad_inputs_are_named():
         simulate_many([cfgs[0], replace(cfgs[1], duration=20.0)], [np.random.default_rng(0)] * 2)
     with pytest.raises(MultiHullError, match=r"need one rng per config, got 2 configs and 1 rngs"):
         simulate_many(cfgs[:2], [np.random.default_rng(0)])
-    with pytest.raises(MultiHullError, match=r"k must be a positive number of hulls, got 0"):
+    with pytest.raises(MultiHullError, match=r"k \(the number of hulls\) must be ≥ 1, got 0"):
         build_multihull_model(k=0)
     sims = [HullSimulator(group="five-dof", speed=3.0, heading=0.5, dt=0.01, physics=Physics.linear())] * 2
     multi = MultiHullSimulator(sims)

@@ -67,5 +67,5 @@ def test_ctrl_c_in_a_later_segment_keeps_that_segments_samples():
 
 
 def test_bad_segment_length_is_refused():
-    with pytest.raises(ValueError, match="segment_steps must be a positive integer, got 0"):
+    with pytest.raises(ValueError, match="segment_steps must be ≥ 1, got 0"):
         next(simulate_segments(CASES[0], np.random.default_rng(3), segment_steps=0))

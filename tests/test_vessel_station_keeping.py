@@ -77,8 +77,8 @@ def test_held_sway_roll_yaw_model_has_restoring_and_no_once_integrated_dof(held_
 
 
 @pytest.mark.parametrize("kw, match", [
-    (dict(period_s=0.0), r"station_keeping\.period_s must be > 0 and finite, got 0\.0"),
-    (dict(damping=-0.1), r"station_keeping\.damping must be ≥ 0 and finite, got -0\.1"),
+    (dict(period_s=0.0), r"station_keeping\.period_s must be > 0 s, got 0\.0"),
+    (dict(damping=-0.1), r"station_keeping\.damping \(a damping ratio\) must be ≥ 0, got -0\.1"),
     (dict(dofs=("heave",)), r"station_keeping\.dofs must be distinct names among surge, sway, yaw, got \['heave'\]"),
 ])
 def test_bad_station_keeping_is_refused_naming_the_field(kw, match):
@@ -97,7 +97,7 @@ def test_low_frequency_states_are_gauss_markov_on_the_outputs(held_sry):
     # stationary variance of dx = -x/τ dt + dw, E[w w] = q: q τ / 2 = σ²  (Lyapunov of a first-order system)
     assert lf.W[-1, -1] * 150.0 / 2 == pytest.approx(0.02 ** 2, rel=1e-12)
     np.testing.assert_array_equal(lf.A[:n, :n], m.A)
-    with pytest.raises(LowFrequencyError, match=r"tau_s must be a positive time in s, got -1"):
+    with pytest.raises(LowFrequencyError, match=r"tau_s must be > 0 s, got -1"):
         with_low_frequency_states(m, sigma={"sway": 1.0}, tau_s=-1)
 
 

@@ -16,6 +16,8 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from .units import check_number
+
 __all__ = ["StateSpace", "ModelError", "van_loan"]
 
 
@@ -43,8 +45,7 @@ def van_loan(A: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.n
     Returns ``(Phi, Qd)`` with Φ = e^{AΔt} and Qd = ∫₀^Δt e^{As} Qc e^{Aᵀs} ds, computed
     with Van Loan's block-matrix exponential (one ``scipy.linalg.expm`` call).
     """
-    if not (np.isfinite(dt) and dt > 0):
-        raise ModelError(f"dt must be a positive finite time step in s, got {dt!r}")
+    check_number(dt, name="dt", kind="positive", unit="s", error=ModelError)
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -A

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import check_number
 from .database import VesselDatabase, dof_index
 
 __all__ = ["encounter_frequency", "solve_rao", "solve_with", "Agreement", "compare", "fd_vs_db", "band_frequencies",
@@ -149,8 +150,7 @@ def resonances(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float
     damping the model uses (the time-domain truth's constant matrix); None takes the database's
     Bv(ω) at ω_n.  DOFs without stiffness (C_ii ≤ 0) have none.
     """
-    if not (np.isfinite(zeta_max) and zeta_max > 0):
-        raise ValueError(f"zeta_max must be a positive damping ratio, got {zeta_max!r}")
+    check_number(zeta_max, name="zeta_max (a damping ratio)", kind="positive")
     db.require("added_mass", "damping", "restoring")
     iu = db.speed_index(speed)
     w = db.freqs

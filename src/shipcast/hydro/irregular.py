@@ -55,6 +55,7 @@ from typing import Callable, Literal
 import numpy as np
 from scipy.ndimage import median_filter
 
+from ..units import check_number
 from .database import DOFS, VesselDatabase, VesselDataError
 
 __all__ = ["IrregularFrequency", "FrequencyRepair", "find_irregular_frequencies", "repair_irregular_frequencies",
@@ -168,8 +169,7 @@ def find_irregular_frequencies(freqs: np.ndarray, A: np.ndarray | None, B: np.nd
     """
     freqs = np.asarray(freqs, dtype=float)
     for name, v in (("negative_tol", negative_tol), ("spike_tol", spike_tol)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive fraction, got {v!r}")
+        check_number(v, name=f"{name} (a fraction)", kind="positive")
     if not (isinstance(window, (int, np.integer)) and window >= 3 and window % 2 == 1):
         raise ValueError(f"window must be an odd number of frequencies >= 3, got {window!r}")
     idx = np.arange(freqs.size) if index_map is None else np.asarray(index_map)

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from ..units import check_number
+
 LOG = logging.getLogger(__name__)
 
 __all__ = [
@@ -191,8 +193,8 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
     k = np.asarray(k, dtype=float)
     if t.shape != k.shape or t.ndim != 1:
         raise ValueError(f"t and k must be 1-D of equal length, got {t.shape} and {k.shape}")
-    if resonance_checks and not (np.isfinite(resonance_tol) and resonance_tol > 0):
-        raise ValueError(f"resonance_tol must be a positive fraction of the damping, got {resonance_tol!r}")
+    if resonance_checks:
+        check_number(resonance_tol, name="resonance_tol (a fraction of the damping)", kind="positive")
     scale = np.abs(k).max()
     if not scale > 0:
         raise ValueError(f"K_{i + 1}{j + 1}(t) is identically zero: nothing to fit")

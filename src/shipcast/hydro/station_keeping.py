@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..units import check_number
 from .database import DOFS, VesselDatabase
 
 __all__ = ["StationKeeping", "StationKeepingError", "station_keeping_matrices", "with_station_keeping",
@@ -58,12 +59,10 @@ class StationKeeping:
     dofs: tuple[str, ...] = HORIZONTAL_DOFS
 
     def __post_init__(self):
-        for name, v, lo_open in (("period_s", self.period_s, True), ("damping", self.damping, False)):
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-                raise StationKeepingError(f"station_keeping.{name} must be a number, got {v!r}")
-            if not math.isfinite(v) or v < 0 or (lo_open and v == 0):
-                raise StationKeepingError(f"station_keeping.{name} must be {'> 0' if lo_open else '≥ 0'} and finite, "
-                                          f"got {v!r}")
+        check_number(self.period_s, name="station_keeping.period_s", kind="positive", unit="s",
+                     error=StationKeepingError)
+        check_number(self.damping, name="station_keeping.damping (a damping ratio)", kind="nonnegative",
+                     error=StationKeepingError)
         if self.damping > 10:
             raise StationKeepingError(f"station_keeping.damping is a damping ratio (-), got {self.damping!r}")
         dofs = tuple(self.dofs)

@@ -396,13 +396,11 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                  f"got speed {U:g} m/s; use hydro 'constant'")
     if not 0 < band_level < 1:
         raise DatabaseModelError(f"band_level must be in (0, 1), got {band_level!r}")
-    if not (isinstance(max_fit_error, (int, float)) and max_fit_error > 0):
-        raise DatabaseModelError(f"max_fit_error must be a positive fraction, got {max_fit_error!r}")
+    check_number(max_fit_error, name="max_fit_error (a fraction)", kind="positive", error=DatabaseModelError)
     for name, v in (("force_order", force_order), ("max_force_order", max_force_order)):
         if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 2 <= v <= MAX_ORDER and v % 2 == 0):
             raise DatabaseModelError(f"{name} must be an even integer in [2, {MAX_ORDER}], got {v!r}")
-    if not (isinstance(fit_target, (int, float)) and fit_target > 0):
-        raise DatabaseModelError(f"fit_target must be a positive fraction, got {fit_target!r}")
+    check_number(fit_target, name="fit_target (a fraction)", kind="positive", error=DatabaseModelError)
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)

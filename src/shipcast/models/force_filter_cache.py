@@ -37,6 +37,7 @@ import numpy as np
 from .. import __version__
 from ..fs import atomic_write_bytes, cache_root
 from ..paths import model_file
+from ..units import check_number
 from .fitted_forces import FORCE_ORDER, FittedForces, fitted_forces
 from .model_cache import sources_digest
 from .params import ModelParameterError
@@ -73,8 +74,7 @@ class ForceGrid:
     def __post_init__(self):
         for name, v, lo in (("phi_step_rad", self.phi_step_rad, 0.0), ("wm_ref", self.wm_ref, 0.0),
                             ("wm_ratio", self.wm_ratio, 1.0)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
-                raise ModelParameterError(f"force grid: {name} must be a finite number > {lo:g}, got {v!r}")
+            check_number(v, name=f"force grid: {name}", lo=lo, lo_open=True, error=ModelParameterError)
 
     def node(self, heading: float, wm: float) -> tuple[int, int]:
         """(i_phi, i_wm) of the node nearest (``heading`` rad, ``wm`` rad/s): φ by its difference, ωm by its ratio."""
@@ -156,8 +156,7 @@ class ForceFilterCache:
 
     def __init__(self, group: str, *, speed: float, grid: ForceGrid | None = None, nmp_zeros: bool = True,
                  order: int = FORCE_ORDER, root: str | Path | None | bool = None):
-        if not (math.isfinite(float(speed)) and float(speed) >= 0):
-            raise ModelParameterError(f"force filter cache: speed must be a finite number >= 0 (m/s), got {speed!r}")
+        check_number(speed, name="force filter cache: speed", kind="nonnegative", unit="m/s", error=ModelParameterError)
         self.group = str(group)
         self.speed = float(speed)
         self.grid = ForceGrid() if grid is None else grid

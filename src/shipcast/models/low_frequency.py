@@ -21,12 +21,12 @@ horizons, nearly a random walk over them.  Pure math.
 
 from __future__ import annotations
 
-import math
 from typing import Mapping
 
 import numpy as np
 
 from ..statespace import StateSpace
+from ..units import check_number
 
 __all__ = ["with_low_frequency_states", "LowFrequencyError"]
 
@@ -39,13 +39,12 @@ def with_low_frequency_states(model: StateSpace, *, sigma: Mapping[str, float], 
     """``model`` with one slow state ``lf.<dof>`` per entry of ``sigma`` (dof → stationary σ, m or rad) of
     correlation time ``tau_s`` (s) (module docstring).  A DOF the model has no position output for is skipped.
     States, noise inputs and their intensities are appended; the model's own are unchanged."""
-    if not (isinstance(tau_s, (int, float)) and math.isfinite(tau_s) and tau_s > 0):
-        raise LowFrequencyError(f"tau_s must be a positive time in s, got {tau_s!r}")
+    check_number(tau_s, name="tau_s", kind="positive", unit="s", error=LowFrequencyError)
     dofs = [d for d in sigma if d in model.output_names]
     for d in dofs:
         s = sigma[d]
-        if not (isinstance(s, (int, float)) and math.isfinite(s) and s > 0):
-            raise LowFrequencyError(f"sigma[{d!r}] must be a positive standard deviation (m or rad), got {s!r}")
+        check_number(s, name=f"sigma[{d!r}] (a standard deviation)", kind="positive", unit="m or rad",
+                     error=LowFrequencyError)
     if not dofs:
         return model
     n, q, m = model.n_states, model.G.shape[1], len(dofs)

@@ -27,6 +27,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..units import check_number
+
 __all__ = ["RealisationError", "ComponentSea", "random_phase_components", "cos2s_headings", "component_series",
            "BLOCK"]
 
@@ -68,8 +70,7 @@ def cos2s_headings(n: int, *, mean: float, s: float, rng: np.random.Generator, n
 
     Inverse-CDF sampling on a fine grid (the CDF has no closed form for non-integer s).
     """
-    if not (math.isfinite(s) and s > 0):
-        raise RealisationError(f"spreading exponent s must be > 0, got {s!r}")
+    check_number(s, name="spreading exponent s", kind="positive", error=RealisationError)
     th = np.linspace(-math.pi, math.pi, n_grid)
     pdf = np.cos(th / 2.0) ** (2.0 * s)
     cdf = np.concatenate([[0.0], np.cumsum(0.5 * (pdf[1:] + pdf[:-1]) * np.diff(th))])
@@ -155,8 +156,8 @@ def component_series(t: np.ndarray, *, omega_e: np.ndarray, coefficients: np.nda
         return out
     if dt is None:
         dt = t[1] - t[0] if n > 1 else 1.0
-    elif not (np.isfinite(dt) and dt > 0):
-        raise RealisationError(f"component_series: dt must be a positive step in s, got {dt!r}")
+    else:
+        check_number(dt, name="component_series: dt", kind="positive", unit="s", error=RealisationError)
     # the spacing of t = k·dt carries the round-off of |t| itself (an ulp of 6e4 s is 7e-12 s, above 1e-9·dt)
     if n > 2 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=4 * np.finfo(float).eps * float(np.abs(t).max())):
         raise RealisationError("component_series needs evenly spaced times")

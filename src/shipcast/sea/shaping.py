@@ -41,6 +41,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import optimize, special
 
+from ..units import check_number
 from .spectra import check_sea_parameters
 
 __all__ = [
@@ -82,8 +83,7 @@ def _fx(x: float, alpha: float) -> float:
 
 def peak_match_coefficients(alpha: float) -> tuple[float, float, float]:
     """(x*, γ(α) = z*, β(α)) of the heave-pitch peak-match construction, α ≥ 0."""
-    if not (math.isfinite(alpha) and alpha >= 0):
-        raise ValueError(f"alpha must be finite and >= 0 for the peak-match construction, got {alpha!r}")
+    check_number(alpha, name="alpha", kind="nonnegative", why="(the peak-match construction)")
     x = optimize.brentq(_fx, 0.2, 5.0, args=(alpha,), xtol=1e-14, rtol=1e-14)
     z = x + alpha * x**2
     # height of S(ω)/(dωe/dω) at its peak over the height of the ζ = 0.707 rational shape's peak

@@ -35,6 +35,7 @@ import numpy as np
 from ..hydro.database import VesselDatabase
 from ..hydro.frequency_domain import resonances
 from ..hydro.radiation import RadiationModel, build_radiation_model
+from ..units import check_number
 from .coupling import AddedMassCoupling
 from .hull import HULL_BODY, build_hull_spec
 
@@ -183,8 +184,7 @@ class CumminsTruth:
     """
 
     def __init__(self, model: CumminsModel, *, dt: float = 0.01):
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive time step in s, got {dt!r}")
+        check_number(dt, name="dt", kind="positive", unit="s")
         self.model = model
         self.dt = float(dt)
         M6_mj = _P6[:, None] * model.M * _P6[None, :]
@@ -505,10 +505,9 @@ def regular_wave_sweep(truth: "CumminsTruth", db: VesselDatabase, *, omega, head
     omega = np.sort(np.asarray(omega, dtype=float).reshape(-1))
     if omega.size == 0 or np.any(omega <= 0):
         raise ValueError(f"omega must be positive frequencies in rad/s, got {omega.tolist()}")
-    if amplitude is not None and not (np.isfinite(amplitude) and amplitude > 0):
-        raise ValueError(f"amplitude must be a positive wave amplitude in m, got {amplitude!r}")
-    if not (np.isfinite(max_angle_deg) and max_angle_deg > 0):
-        raise ValueError(f"max_angle_deg must be a positive angle in degrees, got {max_angle_deg!r}")
+    if amplitude is not None:
+        check_number(amplitude, name="amplitude (of the wave)", kind="positive", unit="m")
+    check_number(max_angle_deg, name="max_angle_deg", kind="positive", unit="deg")
     if omega.size > 1 and np.min(np.diff(omega)) <= 0:
         raise ValueError(f"omega values must be distinct, got {omega.tolist()}")
     if window_s is None:

@@ -36,6 +36,7 @@ from ..conventions import database_heading
 from ..hydro.database import VesselDatabase
 from ..sea.realisation import BLOCK, component_series, random_phase_components
 from ..sea.spectra import bretschneider, jonswap
+from ..units import check_number
 from .config import TruthConfig
 from .cummins import CumminsModel, CumminsTruth
 from .hull import hull_mesh
@@ -115,10 +116,8 @@ def simulate_database_sea_segments(db: VesselDatabase, cfg: TruthConfig, rng: np
     :class:`~shipcast.truth.TruthInterrupted` (``segment_start``: the unfinished segment's first step) whose
     ``truth_data`` is the TruthData of that segment's whole chunks (None when none was finished).
     """
-    if int(segment_steps) != segment_steps or segment_steps < 1:
-        raise ValueError(f"segment_steps must be a positive integer, got {segment_steps!r}")
-    if int(chunk) != chunk or chunk < 1:
-        raise ValueError(f"chunk must be a positive integer, got {chunk!r}")
+    check_number(segment_steps, name="segment_steps", kind="int", lo=1)
+    check_number(chunk, name="chunk", kind="int", lo=1)
     s, sens = cfg.sea, cfg.sensors
     if sens is None:
         raise ValueError("the database truth needs a configuration with sensors")

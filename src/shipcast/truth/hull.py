@@ -35,10 +35,11 @@ Cm = 0.83 (assumed; the report gives only Cb) and px from Cb = Cp·Cm = 0.461.
 from __future__ import annotations
 
 import logging
-import math
 
 import mujoco
 import numpy as np
+
+from ..units import check_number
 
 __all__ = ["HullError", "hull_mesh", "rigid_body_parameters", "build_hull_spec", "build_hull_model",
            "HULL_BODY", "MIDSHIP_COEFFICIENT"]
@@ -62,8 +63,7 @@ def hull_mesh(*, length: float, beam: float, draft: float, block_coefficient: fl
     Returns ``(vertices (nv, 3) m, faces (nf, 3) int)``, outward-facing, in the hull frame.
     """
     for name, v in (("length", length), ("beam", beam), ("draft", draft)):
-        if not (math.isfinite(v) and v > 0):
-            raise HullError(f"{name} must be a positive length in m, got {v!r}")
+        check_number(v, name=name, kind="positive", unit="m", error=HullError)
     cm = MIDSHIP_COEFFICIENT
     if not 0 < block_coefficient < cm:
         raise HullError(f"block_coefficient must be in (0, {cm}) for this form, got {block_coefficient!r}")

@@ -48,6 +48,7 @@ import mujoco
 import numpy as np
 
 from ..models import rigid_body_mass_matrix
+from ..units import check_number
 from .config import TruthConfig
 from .excitation import build_excitation
 from .hull import rigid_body_parameters
@@ -95,8 +96,7 @@ def build_multihull_model(*, k: int, dt: float = 0.01) -> mujoco.MjModel:
     bodies carry no geoms (the visual hull is for rendering, and :func:`shipcast.truth.build_hull_model`
     renders any one hull's ``qpos``).
     """
-    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-        raise MultiHullError(f"k must be a positive number of hulls, got {k!r}")
+    k = check_number(k, name="k (the number of hulls)", kind="int", lo=1, error=MultiHullError)
     m, c, Ig = rigid_body_parameters(rigid_body_mass_matrix())
     spec = mujoco.MjSpec()
     spec.modelname = f"shipcast_hulls_{k}"
@@ -234,8 +234,7 @@ class MultiHullSimulator:
         K = self.k
         if F.ndim != 3 or F.shape[0] != K or F.shape[2] != 6 or not np.all(np.isfinite(F)):
             raise MultiHullError(f"forces must be a finite (K={K}, n, 6) array, got shape {F.shape}")
-        if isinstance(record_stride, bool) or not isinstance(record_stride, int) or record_stride < 1:
-            raise MultiHullError(f"record_stride must be a positive integer, got {record_stride!r}")
+        record_stride = check_number(record_stride, name="record_stride", kind="int", lo=1, error=MultiHullError)
         xi0 = np.zeros((K, 6)) if xi0 is None else np.array(xi0, dtype=float).reshape(K, 6)
         v0 = np.zeros((K, 6)) if v0 is None else np.array(v0, dtype=float).reshape(K, 6)
         self._reset(xi0, v0)

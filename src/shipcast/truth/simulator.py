@@ -52,6 +52,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
+from ..units import check_number
 from .config import GROUP_DOFS, Physics, TruthConfig
 from .coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
@@ -262,10 +263,8 @@ class HullSimulator:
         after each chunk, writing the kept rows from row ``origin[0]`` of the outputs on: here they are
         drained into whole-run outputs, :meth:`run_segments` hands the outputs on segment by segment.
         """
-        if int(keep_stride) != keep_stride or keep_stride < 1:
-            raise ValueError(f"keep_stride must be a positive integer, got {keep_stride!r}")
-        if int(chunk) != chunk or chunk < 1:
-            raise ValueError(f"chunk must be a positive integer, got {chunk!r}")
+        check_number(keep_stride, name="keep_stride", kind="int", lo=1)
+        check_number(chunk, name="chunk", kind="int", lo=1)
         s = int(keep_stride)
         c = s * -(-int(chunk) // s)  # a whole number of kept rows per chunk
         if isinstance(forces, np.ndarray) or n_steps is None:
@@ -604,8 +603,7 @@ def simulate_segments(config: TruthConfig, rng: np.random.Generator, *, segment_
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     if config.sensors is None:
         raise ValueError("simulate_segments needs a configuration with sensors")
-    if int(segment_steps) != segment_steps or segment_steps < 1:
-        raise ValueError(f"segment_steps must be a positive integer, got {segment_steps!r}")
+    check_number(segment_steps, name="segment_steps", kind="int", lo=1)
     stride = config.sensor_stride()
     chunk = stride * -(-int(chunk) // stride)
     seg = chunk * -(-int(segment_steps) // chunk)

@@ -21,6 +21,8 @@ import math
 import numpy as np
 import scipy.linalg
 
+from ..units import check_number
+
 __all__ = ["rms_sampling_sigma", "correlation_time"]
 
 
@@ -36,6 +38,5 @@ def correlation_time(model, name: str) -> float:
 
 def rms_sampling_sigma(model, name: str, duration: float) -> float:
     """Relative standard deviation of the RMS of output ``name`` estimated over ``duration`` s of record."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be > 0 s, got {duration!r}")
+    check_number(duration, name="duration", kind="positive", unit="s")
     return math.sqrt(correlation_time(model, name) / duration)

@@ -87,6 +87,7 @@ from typing import Any
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
+from ...units import check_number
 from ..kalman.predictor import transition_matrices
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .config import DEFAULT_GUESS, NAME, AdaptiveConfig
@@ -164,9 +165,7 @@ class AdaptiveKF:
         if vessel is None or not callable(getattr(vessel, "filter_model", None)):
             raise EstimatorError(f"estimator {NAME!r}: needs ctx.vessel_object with a filter_model(group, *, speed_m_s, "
                                  f"heading_rad, hs_m, wm_rad_s) method, got {type(vessel).__name__}")
-        dt = float(ctx.dt_s)
-        if not (math.isfinite(dt) and dt > 0):
-            raise EstimatorError(f"estimator {NAME!r}: ctx.dt_s must be a positive sample period in s, got {ctx.dt_s!r}")
+        dt = check_number(ctx.dt_s, name=f"estimator {NAME!r}: ctx.dt_s", kind="positive", unit="s", error=EstimatorError)
         models = AdaptiveModels(vessel, ctx.group, speed=float(ctx.speed_m_s), forces=cfg.forces,
                                 cache_root=cfg.force_cache, name=NAME)
         self._blas = ThreadpoolController() if cfg.blas_threads is not None else None
@@ -175,10 +174,8 @@ class AdaptiveKF:
         rd = []
         for ch in channels:
             v = ctx.noise_variance.get(ch)
-            if v is None or not math.isfinite(float(v)) or float(v) < 0:
-                raise EstimatorError(f"estimator {NAME!r}: ctx.noise_variance[{ch!r}] must be a variance >= 0 (SI^2), "
-                                     f"got {v!r}")
-            rd.append(float(v))
+            rd.append(check_number(v, name=f"estimator {NAME!r}: ctx.noise_variance[{ch!r}] (a variance)",
+                                   kind="nonnegative", unit="SI^2", error=EstimatorError))
         n_win = max(int(round(cfg.window_s / dt)), 16)
         # the low-frequency error states: measured DOFs among ``lf_dofs``, fitted below the wave band
         lf_dofs, lf_bins = low_frequency_bins(tuple(d for d in cfg.lf_dofs if d in channels and d in dofs),

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ...units import check_number
 from ..kalman import EstimationError
 
 __all__ = ["IntegrityMonitor", "SeaIntegrity"]
@@ -42,8 +43,7 @@ class IntegrityMonitor:
                  max_missing: float = 0.5):
         if window < 2:
             raise EstimationError(f"integrity window must hold at least 2 samples, got {window}")
-        if not (math.isfinite(threshold) and threshold > 1.0):
-            raise EstimationError(f"integrity threshold must be a ratio > 1, got {threshold!r}")
+        check_number(threshold, name="integrity threshold (a ratio)", lo=1.0, lo_open=True, error=EstimationError)
         if not 0.0 < clear <= 1.0:
             raise EstimationError(f"integrity clear must be in (0, 1], got {clear!r}")
         if not 0.0 < max_missing <= 1.0:

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...conventions import ShipcastError
+from ...units import check_number
 from .metrics import integrated_autocorr_time
 
 __all__ = ["StatisticsError", "ScoreSE", "PairedDifference", "mean_standard_error", "rms_error",
@@ -163,8 +164,7 @@ def rms_error(err=None, *, sq=None, normaliser: float | None = None, truth=None,
     a = float(m[0])
     rms = math.sqrt(a)
     if normaliser is not None:
-        if not (isinstance(normaliser, (int, float)) and math.isfinite(normaliser) and normaliser > 0):
-            raise StatisticsError(f"normaliser must be a positive truth RMS, got {normaliser!r}")
+        check_number(normaliser, name="normaliser (a truth RMS)", kind="positive", error=StatisticsError)
         value = rms / normaliser
         grad = np.array([_sqrt_grad(a, 1.0 / normaliser)])
     elif truth is not None:
@@ -220,8 +220,7 @@ def paired_difference(err_a=None, err_b=None, *, sq_a=None, sq_b=None, normalise
     m = X.mean(axis=0)
     a, b = float(m[0]), float(m[1])
     if normaliser is not None:
-        if not (isinstance(normaliser, (int, float)) and math.isfinite(normaliser) and normaliser > 0):
-            raise StatisticsError(f"normaliser must be a positive truth RMS, got {normaliser!r}")
+        check_number(normaliser, name="normaliser (a truth RMS)", kind="positive", error=StatisticsError)
         scale = 1.0 / normaliser
     elif truth is not None:
         v = float(m[3] - m[2] ** 2)

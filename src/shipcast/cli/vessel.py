@@ -81,7 +81,8 @@ def register(subparsers) -> None:
     pv.add_argument("--headings", default="90,135,180", help="headings in degrees, comma separated (default %(default)s)")
     pv.add_argument("--dofs", default=",".join(DEFAULT_DOFS), help="DOFs to report (default %(default)s)")
     pv.add_argument("--band", default="0.3,1.5", help="frequency band lo,hi in rad/s (default %(default)s)")
-    pv.add_argument("--dt", type=float, default=0.01, help="MuJoCo physics step, s (default %(default)s)")
+    pv.add_argument("--dt", type=finite_float("--dt", positive=True, unit="s"), default=0.01,
+                    help="MuJoCo physics step, s (default %(default)s)")
     pv.add_argument("--viscous-omega", type=finite_float("--viscous-omega", positive=True), default=None, help="frequency (rad/s) at which Bv(ω) is taken")
     pv.add_argument("--json", action="store_true", help="print the JSON result only")
     pv.add_argument("--plots", default=None, metavar="DIR", help="also write the radiation figures (PNG) to DIR")
@@ -312,8 +313,6 @@ def cmd_validate(args) -> int:
         raise ValueError(f"--band must be lo,hi in rad/s, got {args.band!r}")
     dofs = [d.strip() for d in args.dofs.split(",") if d.strip()]
     speed = _parse_speed(args.speed)
-    if not (math.isfinite(args.dt) and args.dt > 0):
-        raise ValueError(f"--dt must be a positive step in s, got {args.dt!r}")
     db, repair = _load(args)
     db.speed_index(speed)  # a speed not in the database fails here, before any work
     from ..hydro.database import dof_index

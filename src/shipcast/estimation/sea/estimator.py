@@ -165,7 +165,8 @@ class AdaptiveKF:
         if vessel is None or not callable(getattr(vessel, "filter_model", None)):
             raise EstimatorError(f"estimator {NAME!r}: needs ctx.vessel_object with a filter_model(group, *, speed_m_s, "
                                  f"heading_rad, hs_m, wm_rad_s) method, got {type(vessel).__name__}")
-        dt = check_number(ctx.dt_s, name=f"estimator {NAME!r}: ctx.dt_s", kind="positive", unit="s", error=EstimatorError)
+        dt = check_number(ctx.dt_s, name=f"estimator {NAME!r}: ctx.dt_s", kind="positive", unit="s",
+                          error=EstimatorError)
         models = AdaptiveModels(vessel, ctx.group, speed=float(ctx.speed_m_s), forces=cfg.forces,
                                 cache_root=cfg.force_cache, name=NAME)
         self._blas = ThreadpoolController() if cfg.blas_threads is not None else None

@@ -167,10 +167,9 @@ class SeaSpec:
     def __post_init__(self):
         if self.spectrum not in SPECTRA:
             raise ScenarioError(f"sea.spectrum: unknown spectrum {self.spectrum!r}; known: {', '.join(SPECTRA)}")
-        for name in ("hs_m", "wm_rad_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ScenarioError(f"sea.{name}: must be positive and finite, got {v!r}")
+        for name, unit in (("hs_m", "m"), ("wm_rad_s", "rad/s")):
+            units.check_number(getattr(self, name), name=f"sea.{name}", kind="positive", unit=unit,
+                               error=ScenarioError)
         if (self.spectrum == "two-peak") != (self.swell is not None):
             raise ScenarioError("sea: a 'two-peak' spectrum needs a [truth.sea.swell] table, and only it takes one")
 

@@ -50,6 +50,8 @@ def _scn_text(**subs) -> str:
     (["run", "--out", ""], r"--out: empty path"),
     (["run", "--memory-budget", "1MB"], r"would need about .* of memory, over the budget of 1 MB"),
     (["vessel", "validate", "x.mat", "--viscous-omega", "nan"], r"--viscous-omega: must be finite, got 'nan'"),
+    (["vessel", "validate", "x.mat", "--dt=-1"], r"--dt: must be > 0 s, got '-1'"),
+    (["vessel", "validate", "x.mat", "--dt", "abc"], r"--dt: must be a number in s, got 'abc'"),
 ])
 def test_bad_arguments_are_one_line(capsys, tmp_path, monkeypatch, argv, pattern):
     monkeypatch.chdir(tmp_path)

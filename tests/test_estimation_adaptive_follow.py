@@ -197,7 +197,7 @@ def test_bad_input_names_the_parameter():
     kw = dict(dt=DT, n_steps=100, rng=np.random.default_rng(0), measured=DOFS, V=report_noise("sway-roll-yaw"))
     with pytest.raises(EstimationError, match="models must hold at least one"):
         simulate_piecewise([], block_steps=10, **kw)
-    with pytest.raises(EstimationError, match="block_steps must be >= 1, got 0"):
+    with pytest.raises(EstimationError, match="block_steps must be ≥ 1, got 0"):
         simulate_piecewise([m], block_steps=0, **kw)
     hp = build_model("heave-pitch", speed=U, heading=0.0, hs=3.0, wm=0.72)
     with pytest.raises(EstimationError, match=r"models\[1\] has other states"):

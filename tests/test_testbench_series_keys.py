@@ -61,11 +61,12 @@ def test_parsed_keys_are_typed():
 
 @pytest.mark.parametrize("args, match", [
     (("bogus", "roll"), "kind 'bogus' is not one of"),
-    (("pred", "roll"), "kind 'pred' needs a finite horizon_s"),
+    (("pred", "roll"), r"kind 'pred': horizon_s must be a number in s, got None"),
     (("est", "roll", 2.0), "kind 'est' takes no horizon_s"),
     (("truth",), "kind 'truth' needs a name"),
     (("t", "roll"), "kind 't' takes no name"),
-    (("pred", "roll", float("nan")), "needs a finite horizon_s"),
+    (("pred", "roll", float("nan")), r"kind 'pred': horizon_s must be finite, got nan s"),
+    (("pred", "roll", -1.0), r"kind 'pred': horizon_s must be ≥ 0 s, got -1\.0"),
     (("fan", "roll"), "a fan's part must be one of"),
 ])
 def test_bad_keys_are_refused_with_the_field_and_the_value(args, match):

@@ -103,8 +103,7 @@ def random_phase_components(*, spectrum: Callable[[np.ndarray], np.ndarray], ome
     """
     if not (math.isfinite(omega_min) and math.isfinite(omega_max) and 0 < omega_min < omega_max):
         raise RealisationError(f"need 0 < omega_min < omega_max (rad/s), got {omega_min!r}, {omega_max!r}")
-    if n_components < 1:
-        raise RealisationError(f"n_components must be >= 1, got {n_components!r}")
+    check_number(n_components, name="n_components", kind="int", lo=1, error=RealisationError)
     dw = (omega_max - omega_min) / n_components
     edges = omega_min + dw * np.arange(n_components)
     omega = edges + dw * rng.uniform(0.0, 1.0, n_components)

@@ -216,10 +216,9 @@ class SeaConfig:
             if s > 100:
                 raise TruthConfigError(f"sea.spreading_s must be <= 100 (100 is nearly long-crested), got {s!r}")
             _set(self, "spreading_s", s)
-        if isinstance(self.n_components, bool) or not isinstance(self.n_components, int):
-            raise TruthConfigError(f"sea.n_components must be an integer, got {self.n_components!r}")
-        if self.spectrum != "regular" and self.n_components < 200:
-            raise TruthConfigError(f"sea.n_components must be >= 200, got {self.n_components!r}")
+        _set(self, "n_components", check_number(self.n_components, name="sea.n_components", kind="int",
+                                                lo=None if self.spectrum == "regular" else 200,
+                                                error=TruthConfigError))
         for name in ("omega_min", "omega_max"):
             if getattr(self, name) is not None:
                 _set(self, name, _positive(f"sea.{name}", getattr(self, name), "rad/s"))

@@ -17,6 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from ...statespace import StateSpace
+from ...units import check_number
 from .core import EstimationError
 from .design import _check_dt, _measured_names, _noise_intensity, _per_channel
 from ...recurrence import linear_recurrence
@@ -95,9 +96,7 @@ def simulate_sampled(model: StateSpace, *, dt: float, n_steps: int, rng: np.rand
     dt = _check_dt(dt)
     if not isinstance(rng, np.random.Generator):
         raise EstimationError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    n_steps = int(n_steps)
-    if n_steps < 1:
-        raise EstimationError(f"n_steps must be >= 1, got {n_steps}")
+    n_steps = check_number(n_steps, name="n_steps", kind="int", lo=1, error=EstimationError)
     names = _measured_names(model, measured)
     Vm = _noise_intensity(V, names)
     cal = _per_channel("calibration", calibration, names, 1.0)
@@ -140,12 +139,9 @@ def simulate_piecewise(models: Sequence[StateSpace], *, block_steps: int, dt: fl
         raise EstimationError("simulate_piecewise: models must hold at least one model, got none")
     if not isinstance(rng, np.random.Generator):
         raise EstimationError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    block_steps = int(block_steps)
-    if block_steps < 1:
-        raise EstimationError(f"simulate_piecewise: block_steps must be >= 1, got {block_steps}")
-    n_steps = int(n_steps)
-    if n_steps < 1:
-        raise EstimationError(f"n_steps must be >= 1, got {n_steps}")
+    block_steps = check_number(block_steps, name="simulate_piecewise: block_steps", kind="int", lo=1,
+                               error=EstimationError)
+    n_steps = check_number(n_steps, name="n_steps", kind="int", lo=1, error=EstimationError)
     m0 = models[0]
     for b, m in enumerate(models[1:], start=1):
         if tuple(m.state_names) != tuple(m0.state_names) or tuple(m.output_names) != tuple(m0.output_names):

@@ -44,10 +44,8 @@ class IntegrityMonitor:
         if window < 2:
             raise EstimationError(f"integrity window must hold at least 2 samples, got {window}")
         check_number(threshold, name="integrity threshold (a ratio)", lo=1.0, lo_open=True, error=EstimationError)
-        if not 0.0 < clear <= 1.0:
-            raise EstimationError(f"integrity clear must be in (0, 1], got {clear!r}")
-        if not 0.0 < max_missing <= 1.0:
-            raise EstimationError(f"integrity max_missing must be in (0, 1], got {max_missing!r}")
+        for name, v in (("clear", clear), ("max_missing", max_missing)):
+            check_number(v, name=f"integrity {name} (a fraction)", lo=0.0, lo_open=True, hi=1.0, error=EstimationError)
         self.window = int(window)
         self.threshold = float(threshold)
         self.clear = float(clear)

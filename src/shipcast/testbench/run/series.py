@@ -25,9 +25,10 @@ Kinds on other axes: ``curve_tau`` (T,) s and ``curve_empirical`` / ``curve_theo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal, get_args
+
+from ...units import check_number
 
 __all__ = ["SeriesKey", "SeriesKind", "ON_T_KINDS", "TIME", "NEES", "CURVE_TAU", "FAN_T", "FAN_T0", "FAN_PARTS"]
 
@@ -64,10 +65,8 @@ class SeriesKey:
         elif not isinstance(self.name, str) or not self.name:
             raise ValueError(f"SeriesKey: kind {self.kind!r} needs a name (an output or channel), got {self.name!r}")
         if self.kind in _WITH_HORIZON:
-            h = self.horizon_s
-            if isinstance(h, bool) or not isinstance(h, (int, float)) or not math.isfinite(h) or h < 0:
-                raise ValueError(f"SeriesKey: kind {self.kind!r} needs a finite horizon_s ≥ 0 s, got {h!r}")
-            object.__setattr__(self, "horizon_s", float(h))
+            object.__setattr__(self, "horizon_s", check_number(
+                self.horizon_s, name=f"SeriesKey: kind {self.kind!r}: horizon_s", kind="nonnegative", unit="s"))
         elif self.horizon_s is not None:
             raise ValueError(f"SeriesKey: kind {self.kind!r} takes no horizon_s, got {self.horizon_s!r}")
         if self.kind == "fan":

@@ -63,6 +63,7 @@ from ..hydro.radiation import build_radiation_model
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..sea.spectra import bretschneider, jonswap
 from ..statespace import StateSpace
+from ..units import check_number
 from .directions import DIRECTION_RULES, spreading_quadrature
 from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from .model_cache import ModelCache
@@ -139,18 +140,8 @@ def upwave_offset(db: VesselDatabase, beta: float) -> float:
     return 0.5 * L * abs(math.cos(beta)) + 0.5 * B * abs(math.sin(beta))
 
 
-def _finite(name: str, v, *, positive: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise DatabaseModelError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or (positive and not x > 0):
-        raise DatabaseModelError(f"{name} must be {'positive and ' if positive else ''}finite, got {v!r}")
-    return x
-
-
 def _check_speed(db: VesselDatabase, speed: float) -> float:
-    U = _finite("speed", speed)
+    U = check_number(speed, name="speed", unit="m/s", error=DatabaseModelError)
     v = db.velocities
     inside = (v[0] - 1e-9 <= U <= v[-1] + 1e-9) if v.size > 1 else abs(U - v[0]) <= 1e-9
     if not inside:
@@ -394,9 +385,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
 
     Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
     """
-    for name, v in (("hs", hs), ("wm", wm)):
-        _finite(name, v, positive=True)
-    heading = _finite("heading", heading)
+    for name, v, unit in (("hs", hs, "m"), ("wm", wm, "rad/s")):
+        check_number(v, name=name, kind="positive", unit=unit, error=DatabaseModelError)
+    heading = check_number(heading, name="heading", unit="rad", error=DatabaseModelError)
     U = _check_speed(db, speed)
     if hydro not in HYDRO_MODES + ("auto",):
         raise DatabaseModelError(f"hydro must be one of {', '.join(HYDRO_MODES + ('auto',))}, got {hydro!r}")
@@ -405,13 +396,11 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                  f"got speed {U:g} m/s; use hydro 'constant'")
     if not 0 < band_level < 1:
         raise DatabaseModelError(f"band_level must be in (0, 1), got {band_level!r}")
-    if not (isinstance(max_fit_error, (int, float)) and max_fit_error > 0):
-        raise DatabaseModelError(f"max_fit_error must be a positive fraction, got {max_fit_error!r}")
+    check_number(max_fit_error, name="max_fit_error (a fraction)", kind="positive", error=DatabaseModelError)
     for name, v in (("force_order", force_order), ("max_force_order", max_force_order)):
         if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 2 <= v <= MAX_ORDER and v % 2 == 0):
             raise DatabaseModelError(f"{name} must be an even integer in [2, {MAX_ORDER}], got {v!r}")
-    if not (isinstance(fit_target, (int, float)) and fit_target > 0):
-        raise DatabaseModelError(f"fit_target must be a positive fraction, got {fit_target!r}")
+    check_number(fit_target, name="fit_target (a fraction)", kind="positive", error=DatabaseModelError)
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Mapping
 
 from ..hydro.station_keeping import StationKeeping
+from ..units import check_number
 
 __all__ = [
     "TruthConfigError", "Fidelity", "Physics", "SeaChange", "SeaConfig", "SensorConfig", "TruthConfig",
@@ -63,22 +64,11 @@ class Fidelity(str, enum.Enum):
 
 
 def _finite(name: str, value, unit: str) -> float:
-    if isinstance(value, bool):
-        raise TruthConfigError(f"{name} must be a number in {unit}, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TruthConfigError(f"{name} must be a number in {unit}, got {value!r}") from None
-    if not math.isfinite(v):
-        raise TruthConfigError(f"{name} must be finite, got {value!r} {unit}")
-    return v
+    return check_number(value, name=name, unit=unit, error=TruthConfigError)
 
 
 def _positive(name: str, value, unit: str) -> float:
-    v = _finite(name, value, unit)
-    if v <= 0:
-        raise TruthConfigError(f"{name} must be > 0 {unit}, got {v!r}")
-    return v
+    return check_number(value, name=name, kind="positive", unit=unit, error=TruthConfigError)
 
 
 def _set(obj, name: str, value) -> None:
@@ -226,10 +216,9 @@ class SeaConfig:
             if s > 100:
                 raise TruthConfigError(f"sea.spreading_s must be <= 100 (100 is nearly long-crested), got {s!r}")
             _set(self, "spreading_s", s)
-        if isinstance(self.n_components, bool) or not isinstance(self.n_components, int):
-            raise TruthConfigError(f"sea.n_components must be an integer, got {self.n_components!r}")
-        if self.spectrum != "regular" and self.n_components < 200:
-            raise TruthConfigError(f"sea.n_components must be >= 200, got {self.n_components!r}")
+        _set(self, "n_components", check_number(self.n_components, name="sea.n_components", kind="int",
+                                                lo=None if self.spectrum == "regular" else 200,
+                                                error=TruthConfigError))
         for name in ("omega_min", "omega_max"):
             if getattr(self, name) is not None:
                 _set(self, name, _positive(f"sea.{name}", getattr(self, name), "rad/s"))

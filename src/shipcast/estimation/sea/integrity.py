@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ...units import check_number
 from ..kalman import EstimationError
 
 __all__ = ["IntegrityMonitor", "SeaIntegrity"]
@@ -42,12 +43,9 @@ class IntegrityMonitor:
                  max_missing: float = 0.5):
         if window < 2:
             raise EstimationError(f"integrity window must hold at least 2 samples, got {window}")
-        if not (math.isfinite(threshold) and threshold > 1.0):
-            raise EstimationError(f"integrity threshold must be a ratio > 1, got {threshold!r}")
-        if not 0.0 < clear <= 1.0:
-            raise EstimationError(f"integrity clear must be in (0, 1], got {clear!r}")
-        if not 0.0 < max_missing <= 1.0:
-            raise EstimationError(f"integrity max_missing must be in (0, 1], got {max_missing!r}")
+        check_number(threshold, name="integrity threshold (a ratio)", lo=1.0, lo_open=True, error=EstimationError)
+        for name, v in (("clear", clear), ("max_missing", max_missing)):
+            check_number(v, name=f"integrity {name} (a fraction)", lo=0.0, lo_open=True, hi=1.0, error=EstimationError)
         self.window = int(window)
         self.threshold = float(threshold)
         self.clear = float(clear)

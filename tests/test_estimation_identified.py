@@ -333,3 +333,46 @@ def test_a_growing_refit_adds_the_mode_the_data_ask_for(known_model):
     err = [IB.predictor_mse(truth, IB.SampledSystem.from_identified(m), dt_s=1.0, horizons_s=[2.0])[0]
            for m in (kept, grown)]
     assert np.all(err[1] < err[0]), err
+
+
+@pytest.mark.parametrize("refit", [None, 1500.0])
+def test_update_many_equals_the_per_sample_path(known_model, refit, monkeypatch):
+    # the per-sample path (update + predict) is the reference; the record leaves and re-enters the steady state
+    # at dropouts (one channel, then both), a 3-sample gap and an irregular stamp, and the batch is cut at
+    # arbitrary points; with refit the sliding refits (and their buffer) run inside the batch
+    rng = np.random.default_rng(21)
+    n = 8000  # the slowest mode's P settles to the steady state's 1e-13 in ~3000 steps after the last dropout
+    t = 0.5 * np.arange(n)
+    t[1700] += 0.13
+    keep = np.ones(n, bool)
+    keep[[2200, 2201, 2202]] = False
+    t = t[keep]
+    z = 0.3 * rng.standard_normal((t.size, 2))
+    z[1500, 0] = np.nan
+    z[2500:2503] = np.nan
+    h = np.array([0.0, 0.5, 2.0, 3.3, 10.0])
+    kw = {} if refit is None else {"refit_every": refit, "fit_window": 300, "maxiter": 20}
+    a = IdentifiedEstimator(model=known_model, **kw)
+    a.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    ref = [np.empty((t.size, 2)), np.empty((t.size, 2)), np.empty((t.size, h.size, 2)), np.empty((t.size, h.size, 2)),
+           np.empty(t.size)]
+    for i in range(t.size):
+        e, f = a.update(t[i], z[i]), a.predict(h)
+        ref[0][i], ref[1][i], ref[2][i], ref[3][i], ref[4][i] = e.mean, e.sigma, f.mean, f.sigma, e.extras["nis"]
+    from shipcast.estimation.identify.identified import ModelFilter
+    served, run = [], ModelFilter.steady_run
+    monkeypatch.setattr(ModelFilter, "steady_run", lambda self, Z_: served.append(len(Z_)) or run(self, Z_))
+    b = IdentifiedEstimator(model=known_model, **kw)
+    b.start(_ctx(("roll", "yaw")), rng=np.random.default_rng(0))
+    parts = [b.update_many(t[i:j], z[i:j], h) for i, j in zip([0, 1, 900, 901, 2100, 6000], [1, 900, 901, 2100, 6000, t.size])]
+    got = [np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")]
+    got.append(np.concatenate([o.extras["nis"] for o in parts]))
+    assert b.filter.steady_key is not None and sum(served) > 1000  # the recurrence served the record's end
+    # the recurrence sums the same products in another order: round-off, amplified at most by the filter's
+    # memory (1/(1 − ρ) ≈ 50 steps for the slowest mode, ρ = e^{−2ζωΔt}): 1e-9 of the scale leaves a wide margin
+    for r_, g_ in zip(ref, got):
+        scale = np.nanmax(np.abs(r_))
+        np.testing.assert_allclose(g_, r_, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_array_equal(np.isnan(g_), np.isnan(r_))
+    if refit is not None:
+        assert [f_["t_s"] for f_ in b.fits] == [f_["t_s"] for f_ in a.fits] and len(b.fits) == 2

@@ -41,11 +41,12 @@ from typing import Any, Callable
 import numpy as np
 import scipy.linalg as sla
 
+from ...recurrence import linear_recurrence
 from ...statespace import van_loan
 from ...units import parse_duration
 from ..kalman.core import check_state, kf_update
 from .modes import IdentifiedModel, identify_modes
-from ..protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
 LOG = logging.getLogger(__name__)
 
@@ -168,6 +169,29 @@ class ModelFilter:
                 self._steady = (key, Phi, r.K.T, np.linalg.inv(r.S))
         self._last_key = key if full else None
         return r.nis
+
+    def steady_run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The steady-state steps (:meth:`step`'s fast branch) over ``Z`` (N, p), every channel finite and each
+        step of the frozen gain's Δt: x_k = (I − K C) Φ x_{k−1} + K (z_k − μ) by
+        :func:`shipcast.recurrence.linear_recurrence`.  Returns the posterior states (N, n) and the NIS (N,);
+        ``x`` ends at the last one.  Requires the steady state (``steady_key`` not None)."""
+        _, Phi, Kt, Si = self._steady
+        K = Kt.T
+        F = Phi - K @ (self.C @ Phi)
+        u = Z - self.mu
+        X = linear_recurrence(F=F, B=K, u=u, x_init=self.x)
+        prior = np.vstack([self.x[None], X[:-1]]) @ Phi.T
+        nu = u - prior @ self.C.T
+        if not np.isfinite(X).all():
+            k = int(np.flatnonzero(~np.isfinite(X).all(axis=1))[0])
+            check_state(X[k], None, where=f"step {k} of a steady-state run")
+        self.x = X[-1].copy()
+        return X, np.einsum("kp,pq,kq->k", nu, Si, nu)
+
+    @property
+    def steady_key(self) -> int | None:
+        """The Δt (µs) of the frozen gain, None off the steady state."""
+        return None if self._steady is None else self._steady[0]
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
@@ -427,6 +451,10 @@ class IdentifiedEstimator:
         elif self.filter is not None:
             nis = self.filter.step(0.0 if self.t_prev is None else t_s - self.t_prev, z)
         self.t_prev = t_s
+        return self._estimate_now(nis)
+
+    def _estimate_now(self, nis: float | None) -> Estimate:
+        """The estimate (k,) and σ at the filter's current state."""
         k = len(self.outputs)
         if self.filter is None:
             return Estimate(mean=np.full(k, np.nan), sigma=np.full(k, np.nan), extras={"nis": nis})
@@ -443,6 +471,64 @@ class IdentifiedEstimator:
         mean[self.estimated] = Ce @ f.x + mu_e
         sigma[self.estimated] = ec[4]
         return Estimate(mean=mean, sigma=sigma, extras={"nis": nis})
+
+    def _steady_span(self, t: np.ndarray, Z: np.ndarray, i: int) -> int:
+        """The end j of the samples i … j − 1 that :meth:`update` would serve by the steady state alone: a model in
+        effect, no fit pending or due, every channel finite, each step of the frozen gain's Δt."""
+        f = self.filter
+        if f is None or self._job is not None or f.steady_key is None or self.t_prev is None or i >= t.size:
+            return i
+        prev = np.concatenate([[self.t_prev], t[i:-1]])
+        ok = (np.rint((t[i:] - prev) * 1e6) == f.steady_key) & np.isfinite(Z[i:]).all(axis=1)
+        if self.refit_every_s is not None:
+            ok &= t[i:] - self.t_fit < self.refit_every_s
+        bad = np.flatnonzero(~ok)
+        return int(t.size if bad.size == 0 else i + bad[0])
+
+    def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
+        """``len(t_s)`` updates each followed by ``predict(horizons_s)``: the per-sample path, except that a run of
+        samples the steady state serves (:meth:`_steady_span`) is one linear recurrence
+        (:meth:`ModelFilter.steady_run`), its estimates and forecasts matrix products of its states, and their σ
+        the steady state's (constant, as P)."""
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        Z = np.asarray(Z, dtype=float)
+        h = np.asarray(horizons_s, dtype=float).reshape(-1)
+        N, H, k = t.size, h.size, len(self.outputs)
+        if Z.shape != (N, len(self.channels)):
+            raise EstimatorError(f"estimator 'identified': update_many needs Z of shape ({N}, {len(self.channels)}), "
+                                 f"got {Z.shape}")
+        if N and self.t_prev is not None and not t[0] > self.t_prev or np.any(np.diff(t) <= 0):
+            bad = int(np.flatnonzero(np.diff(np.concatenate([[-np.inf if self.t_prev is None else self.t_prev], t]))
+                                     <= 0)[0])
+            raise EstimatorError(f"estimator 'identified': t = {t[bad]!r} s is not after the previous sample")
+        mean, sigma = np.full((N, k), np.nan), np.full((N, k), np.nan)
+        pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
+        nis = np.full(N, np.nan)
+        i = 0
+        while i < N:
+            j = self._steady_span(t, Z, i)
+            if j - i < 2:  # the per-sample path (a run of one is not worth the recurrence's set-up)
+                j = max(j, i + 1)
+                for q in range(i, j):
+                    e, fc = self.update(float(t[q]), Z[q]), self.predict(h)
+                    mean[q], sigma[q], nis[q] = e.mean, e.sigma, e.extras["nis"]
+                    pm[q], ps[q] = fc.mean, fc.sigma
+                i = j
+                continue
+            if self.refit_every_s is not None:
+                for q in range(i, j):
+                    self._append(float(t[q]), Z[q])
+            X, nis[i:j] = self.filter.steady_run(Z[i:j])
+            self.t_prev = float(t[j - 1])
+            e, fc = self._estimate_now(float("nan")), self.predict(h)  # at x_{j−1}: fills the caches, σ is the run's
+            _, Ce, mu_e = self._est_cache[:3]
+            mean[i:j, self.estimated] = X @ Ce.T + mu_e
+            sigma[i:j] = e.sigma
+            CPhi, _, mu = self._pred_cache[2:]
+            pm[i:j][:, :, self.estimated] = (X @ CPhi.T + mu).reshape(j - i, H, -1)
+            ps[i:j] = fc.sigma
+            i = j
+        return BatchOutput(mean=mean, sigma=sigma, pred_mean=pm, pred_sigma=ps, extras={"nis": nis})
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         horizons_s = np.asarray(horizons_s, dtype=float).reshape(-1)

@@ -1,0 +1,112 @@
+"""Cost of the ``default`` forecaster per sample, beside the costs of its own components.
+
+Two records, each replayed through ``update_many`` in blocks (as the testbench's driver feeds it) at the
+horizons a replay asks for (the scored 2/5/10 s and the error curve's whole steps up to 20 s):
+
+* the buoy extract ``tests/data/measured/waverider_00-01h.csv`` (heave, north, west at 1.28 Hz, 1 h);
+* a simulated sway-roll-yaw log: three narrow-band resonant motions (AR(2), poles at 0.4 / 0.6 / 0.3 rad/s)
+  plus white sensor noise at Δt = 0.25 s, 1 h (seeded), the same shape of problem as the DD-963 physics runs.
+
+For each it prints the default's µs of process CPU per sample, each component's own cost (the same
+estimator, parameters and context, run alone through its own ``update_many`` where it has one, else
+``update`` + ``predict`` per sample), and the ratio default / Σ components: the combination's own share is
+what the ratio exceeds 1 by.  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
+
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.signal as ss
+
+from shipcast.estimation.baselines.combination import DefaultForecaster
+from shipcast.estimation.protocol import EstimatorContext
+from shipcast.io.logs import read_log
+from shipcast.testbench.replay.log_replay import log_context
+
+ROOT = Path(__file__).resolve().parents[1]
+H = np.array([2.0, 5.0, 10.0])
+
+
+def replay_horizons(dt: float, curve_max_s: float = 20.0) -> np.ndarray:
+    """The scored horizons and the error curve's whole steps of ``dt`` up to ``curve_max_s`` (s)."""
+    step = max(1, int(round(0.5 / dt)))
+    grid = step * np.arange(int(np.floor(curve_max_s / (step * dt) + 0.5)) + 1)
+    return np.union1d(np.rint(H / dt), grid) * dt
+
+
+def buoy() -> tuple[np.ndarray, np.ndarray, EstimatorContext]:
+    log = read_log(ROOT / "tests" / "data" / "measured" / "waverider_00-01h.csv",
+                   columns="t=time_s,heave=heave_m,north=north_m,west=west_m")
+    return log.t, log.matrix(), log_context(log)
+
+
+def simulated_sry(seed: int = 3, dt: float = 0.25, hours: float = 1.0) -> tuple[np.ndarray, np.ndarray, EstimatorContext]:
+    rng = np.random.default_rng(seed)
+    n = int(hours * 3600 / dt)
+    cols = []
+    for w, r, scale in ((0.4, 0.995, 0.05), (0.6, 0.99, 0.002), (0.3, 0.995, 0.001)):
+        a = [1.0, -2.0 * r * np.cos(w * dt), r * r]
+        cols.append(scale * ss.lfilter([1.0], a, rng.standard_normal(n + 4000))[4000:])
+    truth = np.column_stack(cols)
+    sd = np.array([0.05, 0.0005, 0.0003])
+    z = truth + sd * rng.standard_normal(truth.shape)
+    ch = ("sway", "roll", "yaw")
+    ctx = EstimatorContext(channels=ch, channel_units={"sway": "m", "roll": "rad", "yaw": "rad"},
+                           noise_variance=dict(zip(ch, (sd ** 2).tolist())), dt_s=dt, outputs=ch, group="sry",
+                           speed_m_s=0.0)
+    return dt * np.arange(n), z, ctx
+
+
+def cost_us(est, t, Z, ctx, h, block: int) -> float:
+    """µs of process CPU per sample of ``start`` + the whole record in blocks."""
+    c = time.process_time()
+    est.start(ctx, rng=np.random.default_rng(0))
+    many = getattr(est, "update_many", None)
+    for a in range(0, t.size, block):
+        if many is not None:
+            many(t[a:a + block], Z[a:a + block], h)
+        else:
+            for i in range(a, min(a + block, t.size)):
+                est.update(float(t[i]), Z[i])
+                est.predict(h)
+    return 1e6 * (time.process_time() - c) / t.size
+
+
+def report(name: str, t, Z, ctx, block: int) -> None:
+    h = replay_horizons(float(ctx.dt_s))
+    d = DefaultForecaster()
+    total = cost_us(d, t, Z, ctx, h, block)
+    print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, blocks of {block}")
+    print(f"  default: {total:.1f} µs/sample")
+    # each component alone: the same estimator the default made (its parameters and start context)
+    comp_sum = 0.0
+    for cname in d._comp_names:
+        c = d._make(cname, float(ctx.dt_s))
+        q = np.concatenate([d._gsteps * float(ctx.dt_s), h])
+        us = cost_us(c, t, Z, ctx, np.unique(q), block)
+        comp_sum += us
+        print(f"  component {cname}: {us:.1f} µs/sample")
+    print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}; "
+          f"the combination's own share ≈ {total - comp_sum:.1f} µs/sample")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--block", type=int, default=1000, help="samples per update_many call (default 1000)")
+    ap.add_argument("--record", choices=("buoy", "sry", "both"), default="both")
+    a = ap.parse_args(argv)
+    if a.record in ("buoy", "both"):
+        report("buoy extract (waverider_00-01h)", *buoy(), a.block)
+    if a.record in ("sry", "both"):
+        report("simulated sway-roll-yaw (Δt 0.25 s)", *simulated_sry(), a.block)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -78,12 +78,20 @@ def cost_us(est, t, Z, ctx, h, block: int) -> float:
     return 1e6 * (time.process_time() - c) / t.size
 
 
-def report(name: str, t, Z, ctx, block: int) -> None:
+def fit_us(est, n: int) -> float:
+    """µs per sample of the one-off model fits an ``identified`` estimator ran (their own CPU time)."""
+    return 1e6 * sum(f["fit_cpu_s"] for f in getattr(est, "fits", None) or []) / n if isinstance(
+        getattr(est, "fits", None), list) else 0.0
+
+
+def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None) -> None:
     h = replay_horizons(float(ctx.dt_s))
-    d = DefaultForecaster()
+    d = DefaultForecaster() if components is None else DefaultForecaster(components=components)
     total = cost_us(d, t, Z, ctx, h, block)
+    fits = sum(fit_us(c, t.size) for c in d._comps)
     print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, blocks of {block}")
-    print(f"  default: {total:.1f} µs/sample")
+    print(f"  default {d._comp_names}: {total:.1f} µs/sample, of which the identified model's one-off fits "
+          f"{fits:.1f} (streaming {total - fits:.1f})")
     # each component alone: the same estimator the default made (its parameters and start context)
     comp_sum = 0.0
     for cname in d._comp_names:
@@ -91,7 +99,7 @@ def report(name: str, t, Z, ctx, block: int) -> None:
         q = np.concatenate([d._gsteps * float(ctx.dt_s), h])
         us = cost_us(c, t, Z, ctx, np.unique(q), block)
         comp_sum += us
-        print(f"  component {cname}: {us:.1f} µs/sample")
+        print(f"  component {cname}: {us:.1f} µs/sample (one-off fits {fit_us(c, t.size):.1f})")
     print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}; "
           f"the combination's own share ≈ {total - comp_sum:.1f} µs/sample")
 
@@ -100,11 +108,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--block", type=int, default=1000, help="samples per update_many call (default 1000)")
     ap.add_argument("--record", choices=("buoy", "sry", "both"), default="both")
+    ap.add_argument("--components", default=None, help="comma-separated components (default: the default's own)")
     a = ap.parse_args(argv)
+    comps = None if a.components is None else tuple(a.components.split(","))
     if a.record in ("buoy", "both"):
-        report("buoy extract (waverider_00-01h)", *buoy(), a.block)
+        report("buoy extract (waverider_00-01h)", *buoy(), a.block, comps)
     if a.record in ("sry", "both"):
-        report("simulated sway-roll-yaw (Δt 0.25 s)", *simulated_sry(), a.block)
+        report("simulated sway-roll-yaw (Δt 0.25 s)", *simulated_sry(), a.block, comps)
     return 0
 
 

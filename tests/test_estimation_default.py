@@ -305,3 +305,41 @@ def test_ew_filter_is_the_recursion():
         ref.append(x)
     np.testing.assert_allclose(ew_filter(u, 0.9, x0), np.array(ref), rtol=1e-12)
     np.testing.assert_allclose(ew_filter(u[:1], 0.9, x0), np.array(ref[:1]), rtol=1e-15)
+
+
+def test_the_step_down_stationarity_test_is_the_companion_eigenvalues():
+    # the reference: the largest |eigenvalue| of the companion matrix, on (a) polynomials built from known roots
+    # (p <= 12, where the coefficients are well conditioned; radii 1e-3 away from the unit circle) and (b) AR(80)
+    # fits of a narrow-band record, as fitted and with the coefficients scaled by 0.9 ... 1.1 (cases whose largest
+    # |eigenvalue| lies within 1e-6 of 1 are skipped: there the eigenvalues' own round-off decides)
+    from shipcast.estimation.baselines.autoregression import is_stationary
+
+    def ref(phi):
+        T = np.zeros((phi.size, phi.size))
+        T[0] = phi
+        T[1:, :-1] = np.eye(phi.size - 1)
+        return float(np.max(np.abs(np.linalg.eigvals(T))))
+
+    rng = np.random.default_rng(7)
+    checked = {True: 0, False: 0}
+    for trial in range(300):
+        p = int(rng.integers(1, 13))
+        n_c = int(rng.integers(0, p // 2 + 1))
+        radii = rng.uniform(0.05, 1.0 if trial % 2 else 1.3, size=p - n_c)
+        radii = np.where(np.abs(radii - 1.0) < 1e-3, 0.5, radii)
+        roots = list(radii[n_c:] * rng.choice([-1.0, 1.0], size=p - 2 * n_c))
+        for r_, w_ in zip(radii[:n_c], rng.uniform(0.0, np.pi, n_c)):
+            roots += [r_ * np.exp(1j * w_), r_ * np.exp(-1j * w_)]
+        phi = -np.real(np.poly(roots))[1:]
+        expected = bool(np.max(np.abs(roots)) < 1.0)
+        assert is_stationary(phi) == expected == (ref(phi) < 1.0), (p, roots)
+        checked[expected] += 1
+    for seed in range(3):
+        phi0 = fit_ar_order(_resonant(np.random.default_rng(seed), 3000), 80).phi
+        for scale in np.linspace(0.9, 1.1, 21):
+            rho = ref(scale * phi0)
+            if abs(rho - 1.0) > 1e-6:
+                assert is_stationary(scale * phi0) == (rho < 1.0), (seed, scale, rho)
+                checked[rho < 1.0] += 1
+    assert min(checked.values()) > 50  # both answers were exercised
+    assert not is_stationary(np.array([1.0])) and is_stationary(np.array([0.999])) and is_stationary(np.zeros(0))

@@ -35,7 +35,7 @@ from ...conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "fit_ar_order", "forecast_rows", "CRITERIA",
+__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "fit_ar_order", "forecast_rows", "is_stationary", "CRITERIA",
            "TRENDS"]
 
 CRITERIA = ("aic", "bic")
@@ -150,15 +150,26 @@ def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> AR
         const, phi, mean = 0.0, params.copy(), 0.0
     stationary = True
     if p > 0:
-        T = np.zeros((p, p))
-        T[0] = phi
-        T[1:, :-1] = np.eye(p - 1)
-        stationary = bool(np.max(np.abs(np.linalg.eigvals(T))) < 1.0)
+        stationary = is_stationary(phi)
         if not stationary:
             LOG.warning("AR(%d) fit is not stationary (a companion root on or outside the unit circle): "
                         "its long-horizon forecasts grow", p)
     phi.setflags(write=False)
     return ARFit(order=p, const=const, phi=phi, mean=mean, sigma2=sigma2, nobs=int(nobs), stationary=stationary)
+
+
+def is_stationary(phi: np.ndarray) -> bool:
+    """Whether x_t = Σ φ_i x_{t−i} (``phi`` (p,)) is stationary: every root of z^p − φ₁z^{p−1} − … − φ_p (the
+    companion matrix's eigenvalues) inside the unit circle.  By the Schur-Cohn step-down recursion (Levinson's,
+    reversed): the polynomial a = (1, −φ₁, …, −φ_p) is stable iff every reflection coefficient k_m = a_m of
+    a⁽ᵐ⁻¹⁾_i = (a⁽ᵐ⁾_i − k_m a⁽ᵐ⁾_{m−i}) / (1 − k_m²) has |k_m| < 1 (O(p²), against the eigenvalues' O(p³))."""
+    a = -np.asarray(phi, dtype=float)
+    for m in range(a.size, 0, -1):
+        k = a[m - 1]
+        if not abs(k) < 1.0:
+            return False
+        a = (a[:m - 1] - k * a[m - 2::-1]) / (1.0 - k * k) if m > 1 else a[:0]
+    return True
 
 
 def forecast_rows(fit: ARFit, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

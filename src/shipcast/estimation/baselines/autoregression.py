@@ -130,13 +130,15 @@ def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = 
 def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> ARFit:
     """AR(``p``) of ``x`` (n,) finite by conditional least squares on t ≥ p, with a constant
     (``trend="c"``) or about zero (``"n"``): statsmodels ``AutoReg(x, lags=p, trend=trend).fit()``'s
-    parameters and σ² = SSR/nobs, solved by one QR of the lag matrix (AutoReg's pseudo-inverse is an SVD,
+    parameters and σ² = SSR/nobs, solved by one QR of the lag matrix and the target (AutoReg's pseudo-inverse is an SVD,
     ~30 ms at p = 80; tests/test_estimation_baselines.py checks the two agree)."""
     x = np.asarray(x, float)
     y, X = _lag_matrix(x, p, trend == "c")
     if X.shape[1]:
-        q, r = sla.qr(X, mode="economic")
-        params = sla.solve_triangular(r, q.T @ y)
+        # R of the QR of [X y]: its last column above the diagonal is Qᵀy (Q is never formed)
+        r = sla.qr(np.column_stack([X, y]), mode="r", overwrite_a=True)[0]
+        k = X.shape[1]
+        params = sla.solve_triangular(r[:k, :k], r[:k, k])
         resid = y - X @ params
     else:
         params, resid = np.zeros(0), y

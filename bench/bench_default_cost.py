@@ -13,6 +13,11 @@ estimator, parameters and context, run alone through its own ``update_many`` whe
 what the ratio exceeds 1 by.  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py
+
+``--save FILE`` writes the default's outputs (estimate, σ, forecasts and their σ on both records) to an .npz;
+``--compare FILE`` reads one written by another version of the code (e.g. ``PYTHONPATH=`` another checkout) and
+prints the largest difference of each, relative to its largest magnitude: an optimisation must leave them at
+round-off (1e-9 relative at most).
 """
 
 from __future__ import annotations
@@ -84,6 +89,15 @@ def fit_us(est, n: int) -> float:
         getattr(est, "fits", None), list) else 0.0
 
 
+def outputs(t, Z, ctx, block: int) -> dict[str, np.ndarray]:
+    """The default's update_many outputs over the record in blocks."""
+    d = DefaultForecaster()
+    d.start(ctx, rng=np.random.default_rng(0))
+    h = replay_horizons(float(ctx.dt_s))
+    parts = [d.update_many(t[a:a + block], Z[a:a + block], h) for a in range(0, t.size, block)]
+    return {k: np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
+
+
 def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None) -> None:
     h = replay_horizons(float(ctx.dt_s))
     d = DefaultForecaster() if components is None else DefaultForecaster(components=components)
@@ -93,15 +107,19 @@ def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None)
     print(f"  default {d._comp_names}: {total:.1f} µs/sample, of which the identified model's one-off fits "
           f"{fits:.1f} (streaming {total - fits:.1f})")
     # each component alone: the same estimator the default made (its parameters and start context)
-    comp_sum = 0.0
+    comp_sum = comp_fits = 0.0
     for cname in d._comp_names:
         c = d._make(cname, float(ctx.dt_s))
         q = np.concatenate([d._gsteps * float(ctx.dt_s), h])
         us = cost_us(c, t, Z, ctx, np.unique(q), block)
         comp_sum += us
+        comp_fits += fit_us(c, t.size)
         print(f"  component {cname}: {us:.1f} µs/sample (one-off fits {fit_us(c, t.size):.1f})")
-    print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}; "
-          f"the combination's own share ≈ {total - comp_sum:.1f} µs/sample")
+    stream, comp_stream = total - fits, comp_sum - comp_fits
+    print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}")
+    print(f"  without the one-off fits (their CPU varies run to run with the optimiser's path and the machine's "
+          f"load): default {stream:.1f}, Σ components {comp_stream:.1f} µs/sample, ratio {stream / comp_stream:.2f}; "
+          f"the combination's own share ≈ {stream - comp_stream:.1f} µs/sample")
 
 
 def main(argv=None) -> int:
@@ -109,12 +127,31 @@ def main(argv=None) -> int:
     ap.add_argument("--block", type=int, default=1000, help="samples per update_many call (default 1000)")
     ap.add_argument("--record", choices=("buoy", "sry", "both"), default="both")
     ap.add_argument("--components", default=None, help="comma-separated components (default: the default's own)")
+    ap.add_argument("--save", type=Path, default=None, help="write the default's outputs to this .npz and stop")
+    ap.add_argument("--compare", type=Path, default=None, help="compare the default's outputs with this .npz and stop")
+    ap.add_argument("--hours", type=float, default=1.0, help="the simulated log's length (default 1 h)")
     a = ap.parse_args(argv)
     comps = None if a.components is None else tuple(a.components.split(","))
+    records = {"buoy": buoy, "sry": lambda: simulated_sry(hours=a.hours)}
+    if a.save is not None or a.compare is not None:
+        out = {f"{r}_{k}": v for r, f in records.items() for k, v in outputs(*f(), a.block).items()}
+        if a.save is not None:
+            np.savez(a.save, **out)
+            return 0
+        ref = np.load(a.compare)
+        for k, v in out.items():
+            x = ref[k]
+            if not np.array_equal(np.isnan(x), np.isnan(v)):
+                print(f"{k}: the NaN patterns differ")
+                continue
+            ok = np.isfinite(x)
+            scale = float(np.max(np.abs(x[ok]))) if ok.any() else 1.0
+            print(f"{k} {x.shape}: max |Δ| / max |x| = {np.max(np.abs(v[ok] - x[ok])) / scale:.3g}")
+        return 0
     if a.record in ("buoy", "both"):
         report("buoy extract (waverider_00-01h)", *buoy(), a.block, comps)
     if a.record in ("sry", "both"):
-        report("simulated sway-roll-yaw (Δt 0.25 s)", *simulated_sry(), a.block, comps)
+        report(f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)", *records["sry"](), a.block, comps)
     return 0
 
 

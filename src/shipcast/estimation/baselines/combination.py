@@ -306,7 +306,8 @@ class DefaultForecaster:
             f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
         return raw * f, v
 
-    def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> tuple:
+    def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray,
+               aGa: np.ndarray) -> tuple:
         """The positive-part (James-Stein) factor (S, Gn, m) that shrinks weights ``a`` toward ``a0``, and its
         evidence e and chance gain q per pair (S, Gn, m).
 
@@ -314,13 +315,17 @@ class DefaultForecaster:
         than a₀ does, in-sample (n = ``cw`` EW pairs).  C weights fitted to targets with no relation to the
         components beyond a₀ would gain about q = C ((g + 1) r_m + R)/n: the residual's motion part
         r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
-        g + 1 samples, and the sensor noise R, white.  The factor is 1 − q/e clipped to [0, 1]."""
+        g + 1 samples, and the sensor noise R, white.  The factor is 1 − q/e clipped to [0, 1].  ``aGa`` (S, Gn, m)
+        is aᵀGa (the evidence itself where a₀ = 0)."""
         C = a.shape[-1]
         g1 = self._gsteps[None, :, None] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
-            da = a - a0
-            e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
-            r_m = np.maximum(Y / cw - np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a) / cw - self._R, 0.0)
+            if np.any(a0):
+                da = a - a0
+                e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
+            else:
+                e = aGa / cw
+            r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
             f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
         return f, e, q
@@ -331,11 +336,12 @@ class DefaultForecaster:
         over the model and its chance value, each relative to the channel's mean square) does not show the
         model off: one model serves every channel, and a channel whose measurements are noise-dominated
         cannot tell by itself."""
-        f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw)
+        aGa = np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a)
+        f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw, aGa)
         toward_mean = f0[..., None] * a
         if not np.any(self._a0):
             return toward_mean
-        fm, e, q = self._stein(a, self._a0, G, Y, cw)
+        fm, e, q = self._stein(a, self._a0, G, Y, cw, aGa)
         with np.errstate(invalid="ignore", divide="ignore"):
             s2 = Y / cw
             f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)

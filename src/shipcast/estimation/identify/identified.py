@@ -26,6 +26,11 @@ Irregular time stamps: every step uses the exact discretisation Φ = e^{AΔt}, Q
 any sensor's resolution), so a regular log costs one discretisation and a jittery one a bounded cache.
 The identified outputs are the measured channels themselves: ``estimates`` is the outputs the
 context asks for that are also channels (NaN for the others).
+
+Batch path: ``update_many`` is the per-sample path, except that a run of samples the steady state serves (a
+model in effect, no fit pending or due, every channel finite, one Δt) is one linear recurrence
+(:func:`shipcast.recurrence.linear_recurrence`) and its estimates and forecasts matrix products of the states;
+equal to the per-sample path to round-off (tests/test_estimation_identified.py).
 """
 
 from __future__ import annotations

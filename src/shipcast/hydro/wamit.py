@@ -220,19 +220,32 @@ def _volume_from_out(stem: Path) -> float | None:
     return None if m is None else float(np.mean([float(x) for x in m.groups()]))
 
 
+def _scales_from_out(stem: Path) -> tuple[float, float] | None:
+    """(ULEN m, GRAV m/s²) of the ``.out`` file's header, or None."""
+    out = stem.with_name(stem.name + ".out")
+    if not out.is_file():
+        return None
+    m = re.search(r"Gravity:\s*([-+0-9.eE]+)\s+Length scale:\s*([-+0-9.eE]+)", out.read_text(errors="replace"))
+    return None if m is None else (float(m.group(2)), float(m.group(1)))
+
+
 def _stem(path: Path) -> Path:
     return path.with_suffix("") if path.suffix.lower() in WAMIT_SUFFIXES + (".out", ".4") else path
 
 
 def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Path | None = None,
                rho: float | None = None, mass_kg: float | None = None, lpp: float | None = None,
-               beam: float | None = None, draught: float | None = None, name: str | None = None) -> VesselDatabase:
+               beam: float | None = None, draught: float | None = None, ulen: float | None = None,
+               g: float | None = None, name: str | None = None) -> VesselDatabase:
     """A ``VesselDatabase`` from a WAMIT output set (module doc): ``path`` is the stem or any file of it.
 
     ``gdf``/``frc``: the geometry and force-control files when their stems differ.  ``rho``
     (kg/m³): for an alternative-1 ``.frc`` (default 1025, noted).  ``mass_kg``: ρ∇ for an
     alternative-1 ``.frc`` without ``.out``.  ``lpp``/``beam``/``draught`` (m): the particulars,
-    else the ``.gdf`` panels' extents.  Units: SI; the reference point is the WAMIT origin.
+    else the ``.gdf`` panels' extents.  A set without a low-order ``.gdf`` (a geometry given by a
+    subroutine, IGDEF < 0, or a high-order spline file): ULEN (m) and GRAV (m/s²) from ``ulen``/``g``,
+    else the ``.out`` header, and the particulars must be passed.  Units: SI; the reference point is
+    the WAMIT origin.
     """
     stem = _stem(Path(path))
     p1 = stem.with_name(stem.name + ".1")
@@ -240,13 +253,33 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         raise FileNotFoundError(f"WAMIT added-mass file not found: {p1} (a WAMIT set needs its .1 file)")
     p3 = next((q for q in (stem.with_name(stem.name + s) for s in (".3", ".2")) if q.is_file()), None)
     phst = stem.with_name(stem.name + ".hst")
-    pgdf = _find(stem, ".gdf", gdf, required=True, what="geometry (ULEN, GRAV)")
     pfrc = _find(stem, ".frc", frc, required=True, what="force-control (mass properties)")
-    geo = read_wamit_gdf_header(pgdf)
-    L, g = geo["ulen"], geo["g"]
+    out_scales = _scales_from_out(stem)
+    pgdf = _find(stem, ".gdf", gdf, required=False, what="geometry (ULEN, GRAV)")
+    if pgdf is not None and ulen is None and g is None:
+        geo = read_wamit_gdf_header(pgdf)
+        L, g_, scale_src = geo["ulen"], geo["g"], pgdf.name
+    else:
+        geo = None
+        L0, g0 = out_scales if out_scales is not None else (None, None)
+        L, g_ = (ulen if ulen is not None else L0), (g if g is not None else g0)
+        scale_src = "the arguments" if out_scales is None else f"{stem.name}.out"
+        if L is None or g is None:
+            raise VesselDataError(f"{stem.name}: WAMIT set needs the geometry (ULEN, GRAV) file {stem.name}.gdf, or "
+                                  f"its {stem.name}.out, or ulen= (m) and g= (m/s^2) (a set whose geometry is a "
+                                  f"subroutine has no .gdf); got ulen={ulen!r}, g={g!r}")
+        if not (np.isfinite(L) and L > 0):
+            raise VesselDataError(f"{stem.name}: ULEN must be a length > 0 m, got {L!r}")
+        if not (np.isfinite(g_) and 9.0 < g_ < 10.5):
+            raise VesselDataError(f"{stem.name}: g must be gravity in m/s^2, got {g_!r}")
+        missing = [k for k, v in (("lpp", lpp), ("beam", beam), ("draught", draught)) if v is None]
+        if missing:
+            raise VesselDataError(f"{stem.name}: no low-order .gdf to take the particulars from; pass "
+                                  f"{', '.join(m_ + '= (m)' for m_ in missing)}")
+    g = float(g_)
     fr = _read_frc(pfrc)
     notes = [f"WAMIT set {stem.name}: nondimensional values scaled with rho, g = {g:g} m/s^2 and ULEN = {L:g} m "
-             f"(from {pgdf.name})", f"mass properties from {pfrc.name} (alternative {fr['alt']})"]
+             f"(from {scale_src})", f"mass properties from {pfrc.name} (alternative {fr['alt']})"]
     if fr["alt"] == 2:
         rho_ = fr["rho"]
         if rho is not None and not np.isclose(rho, rho_):
@@ -331,17 +364,20 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         extras["frc.external_stiffness"] = frames.rotate_matrix(T, fr["stiffness"])
         notes.append(f"{pfrc.name} external stiffness kept in extras, not added to C")
     # particulars from the panels (symmetry planes double the half given)
-    P = geo["panels"].reshape(-1, 3)
-    ext = {"Lpp": (2 * np.abs(P[:, 0]).max() if geo["isx"] == 1 else np.ptp(P[:, 0])),
-           "B": (2 * np.abs(P[:, 1]).max() if geo["isy"] == 1 else np.ptp(P[:, 1])),
-           "T": float(-P[:, 2].min())}
+    ext = {}
+    if geo is not None:
+        P = geo["panels"].reshape(-1, 3)
+        ext = {"Lpp": (2 * np.abs(P[:, 0]).max() if geo["isx"] == 1 else np.ptp(P[:, 0])),
+               "B": (2 * np.abs(P[:, 1]).max() if geo["isy"] == 1 else np.ptp(P[:, 1])),
+               "T": float(-P[:, 2].min())}
     main = {}
     for key, given in (("Lpp", lpp), ("B", beam), ("T", draught)):
         val = float(given) if given is not None else float(ext[key])
         if not (np.isfinite(val) and val > 0):
-            raise VesselDataError(f"{pgdf.name}: particular {key} = {val!r} m from the panels is not > 0; pass it")
+            where = pgdf.name if given is None else stem.name
+            raise VesselDataError(f"{where}: particular {key} = {val!r} m is not > 0; pass it")
         main[key] = val
-    if lpp is None or beam is None or draught is None:
+    if geo is not None and (lpp is None or beam is None or draught is None):
         notes.append(f"particulars from the {pgdf.name} panels (x, y extents; depth below z = 0): "
                      f"Lpp {main['Lpp']:g} m, B {main['B']:g} m, T {main['T']:g} m")
     mv = lambda X: frames.rotate_matrix(T, X)[None]  # noqa: E731
@@ -352,7 +388,8 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
             reference="WAMIT origin (x fwd, y port, z up); b axes x fwd, y stbd, z down",
             added_mass=mv(A[keep]), damping=mv(B[keep]), restoring=None if C is None else mv(C),
             viscous_damping=Bv, force_rao=force, main=main, extras=extras,
-            source=", ".join(str(q) for q in (p1, p3, phst if C is not None else None, pgdf, pfrc) if q is not None),
+            source=", ".join(str(q) for q in (p1, p3, phst if C is not None else None, pgdf if geo is not None else None,
+                                              pfrc) if q is not None),
             notes=tuple(notes + ["WAMIT axes (x fwd, y port, z up) -> b axes with T = diag(1,-1,-1,1,-1,-1)"]),
             **{k: mv(X) for k, X in lim.items()})
     except VesselDataError as exc:

@@ -1,4 +1,4 @@
-"""The MSS toolbox's WAMIT run of an FPSO, read by ``load_wamit`` as the files come.
+"""The MSS toolbox's WAMIT runs of an FPSO and a semi-submersible, read by ``load_wamit`` as the files come.
 
 The files (``tests/data/wamit/fpso/``, MIT licence, see the README there) are WAMIT 6.3 output of a
 200 x 44 x 12 m FPSO whose geometry was a subroutine (IGDEF = -11): the set has no low-order ``.gdf``,
@@ -110,3 +110,48 @@ def test_the_cut_carries_under_one_percent_of_a_moored_fpso_sea(fpso, tp_s):
     got = rep.energy_fraction(lambda w: bretschneider(w, hs=3.0, wm=wm))
     assert got == pytest.approx(exact, rel=1e-3)  # trapezoid on 30001 points up to 30 rad/s
     assert rep.energy_fraction(lambda w: jonswap(w, hs=3.0, wp=wm)) < exact < 0.01
+
+
+# ----------------------------------------------------------------------------- the semi-submersible, with forces
+SEMI = Path(__file__).parent / "data" / "wamit" / "semisub"
+#: semisub.out: "Gravity: 9.81000  Length scale: 1.00000"; the particulars of the .frc title
+SEMI_KW = dict(ulen=1.0, g=9.81, lpp=115.0, beam=80.0, draught=21.0)
+
+
+@pytest.fixture(scope="module")
+def semisub():
+    return load_wamit(SEMI / "semisub.1", **SEMI_KW)
+
+
+def test_semisub_files_and_what_the_reader_makes_of_them(semisub):
+    assert (SEMI / "semisub.1").stat().st_size == 17080  # as stored at cybergalactic/MSS
+    lines = (SEMI / "semisub.3").read_text().splitlines()
+    assert len(lines) == 28 * 4 * 6  # periods 4.5-50 s x headings 90, 130, 140, 180 x modes
+    for ln in lines:  # each copied line is self-consistent: |X| and arg X agree with Re X, Im X
+        mod, pha, re, im = (float(t) for t in ln.split()[3:])
+        assert math.hypot(re, im) == pytest.approx(mod, rel=2e-6, abs=1e-12)
+        if mod > 1e-3:
+            assert abs((math.degrees(math.atan2(im, re)) - pha + 180) % 360 - 180) < 1e-3
+    # the .frc's mass matrix is rho * volume of semisub.out (1025 * 50708.6 m^3 = 5.198e7 kg, 4 digits)
+    np.testing.assert_allclose(semisub.mrb[0, 0], 1025.0 * 50708.6, rtol=1e-4)
+    np.testing.assert_allclose(np.degrees(semisub.headings), [180, 220, 230, 270])  # beta = 360 - beta_W
+    np.testing.assert_allclose(semisub.restoring[0, 2, 2], 1025.0 * 9.81 * 973.1387, rtol=1e-12)
+    assert semisub.viscous_damping is not None and semisub.viscous_damping[0, 0, 3, 3] == pytest.approx(2e9)
+    _, rep = repaired_or_refused(semisub)
+    assert rep.method == "none"  # a clean run: nothing is repaired (and nothing may be found)
+
+
+def test_semisub_time_domain_matches_frequency_domain_in_pitch(semisub):
+    """``vessel validate``'s TD vs FD bound (3 %, 3 deg) in pitch at head and bow-quartering seas (the
+    mirror of 135 deg is 225 deg here); heave and roll miss it (4-5 %, 3-4 %: see the bench script), so
+    only their phases, which hold, are checked."""
+    from shipcast.cli.vessel import validate
+
+    res = validate(semisub, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"))
+    pitch = res["dof"]["pitch"]["heading_deg"]
+    for h in ("180", "225"):
+        assert pitch[h]["td_vs_fd_amp_rel_err"] <= 0.03 and pitch[h]["td_vs_fd_phase_err_deg"] <= 3.0
+    for d in ("heave", "roll"):
+        for e in res["dof"][d]["heading_deg"].values():
+            if e["excited"]:
+                assert e["td_vs_fd_phase_err_deg"] <= 3.0

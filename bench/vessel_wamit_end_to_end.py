@@ -1,0 +1,75 @@
+"""The MSS toolbox's WAMIT output sets (``tests/data/wamit``) through the reader, the irregular-frequency
+repair and ``vessel validate`` (time domain against frequency domain), one table per set.
+
+    PYTHONPATH=src python bench/vessel_wamit_end_to_end.py [--sets fpso,semisub] [--json OUT.json]
+
+The sets have no low-order ``.gdf`` (their geometry was a subroutine), so the length scale, gravity
+and particulars are passed as their ``.out`` files print them (see ``tests/data/wamit/README.md``).
+The WAMIT headings 0-180 deg become shipcast's beta = 360 - beta_W, i.e. 180-360 deg: beam seas are
+270 deg here, the mirror image of 90 deg for these port-starboard-symmetric hulls.  A set without its
+exciting-force file (the FPSO) stops after the repair.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "wamit"
+
+#: per set: the .1 file and load_wamit's arguments as the set's .out file prints them
+SETS = {
+    "fpso": (DATA / "fpso" / "fpso.1",
+             dict(ulen=1.0, g=9.81, rho=1025.0, mass_kg=1025.0 * 97960.9, lpp=200.0, beam=44.0, draught=12.0)),
+    "semisub": (DATA / "semisub" / "semisub.1", dict(ulen=1.0, g=9.81, lpp=115.0, beam=80.0, draught=21.0)),
+}
+
+
+def run(name: str, *, headings_deg, dt: float) -> dict:
+    from shipcast.cli.vessel import format_table, validate
+    from shipcast.hydro import load_wamit
+    from shipcast.hydro.irregular import repaired_or_refused
+
+    path, kw = SETS[name]
+    db, rep = repaired_or_refused(load_wamit(path, **kw))
+    out = {"set": name, "n_freqs": int(db.freqs.size), "repair": rep.to_dict(), "validate": None}
+    print(f"== {name}: {db.freqs.size} frequencies {db.freqs.min():.3g}-{db.freqs.max():.3g} rad/s; "
+          f"{rep.summary_line()}")
+    print("\n".join(rep.table()))
+    if db.force_rao is None:
+        print(f"{name}: no exciting forces in the set: validate skipped")
+        return out
+    t0 = time.perf_counter()
+    res = validate(db, headings_deg=headings_deg, dt=dt)
+    out["validate"] = res
+    out["validate_wall_s"] = time.perf_counter() - t0
+    print("\n".join(format_table(res, name=db.name, speed=0.0)))
+    print(f"({out['validate_wall_s']:.0f} s)")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sets", default="fpso,semisub", help="comma-separated set names (%(default)s)")
+    ap.add_argument("--headings", default="180,225,270", help="shipcast headings, deg (%(default)s)")
+    ap.add_argument("--dt", type=float, default=0.01, help="MuJoCo step, s (%(default)s)")
+    ap.add_argument("--json", default=None, help="write the results to this JSON file")
+    args = ap.parse_args(argv)
+    names = [s.strip() for s in args.sets.split(",") if s.strip()]
+    bad = [s for s in names if s not in SETS]
+    if bad:
+        print(f"--sets: unknown set {bad[0]!r}; known: {', '.join(SETS)}", file=sys.stderr)
+        return 2
+    headings = [float(h) for h in args.headings.split(",")]
+    results = [run(s, headings_deg=headings, dt=args.dt) for s in names]
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

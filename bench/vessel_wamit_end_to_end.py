@@ -8,6 +8,10 @@ and particulars are passed as their ``.out`` files print them (see ``tests/data/
 The WAMIT headings 0-180 deg become shipcast's beta = 360 - beta_W, i.e. 180-360 deg: beam seas are
 270 deg here, the mirror image of 90 deg for these port-starboard-symmetric hulls.  A set without its
 exciting-force file (the FPSO) stops after the repair.
+
+``--run``: the repaired database is written as an MSS .mat (WAMIT layout) and given to ``shipcast run`` in
+heave-pitch and sway-roll-yaw on a long-crested JONSWAP sea (Hs 3 m, Tp 10 s, beta 225 deg, i.e. report
+heading -45 deg) for ``--duration`` s; every error/sigma is printed.
 """
 
 from __future__ import annotations
@@ -52,12 +56,48 @@ def run(name: str, *, headings_deg, dt: float) -> dict:
     return out
 
 
+def run_groups(name: str, *, duration_s: float, work: Path) -> dict:
+    import contextlib
+    import io
+
+    from database_vessels_end_to_end import GROUPS, scenario_text
+    from shipcast.cli import main as shipcast_main
+    from shipcast.hydro import load_wamit, write_mss_mat
+    from shipcast.hydro.irregular import repaired_or_refused
+
+    path, kw = SETS[name]
+    db, _ = repaired_or_refused(load_wamit(path, **kw))
+    mat = write_mss_mat(db, work / f"{name}_wamit.mat", layout="wamit")
+    out = {}
+    for group in GROUPS:
+        stem = f"{name}_{group}".replace("-", "_")
+        toml = work / f"{stem}.toml"
+        text = scenario_text(name=stem, file=Path(mat).resolve(), group=group, duration_s=duration_s, hs="3m",
+                             wm=f"{2 * 3.141592653589793 / 10.0:.4f}rad/s", spreading=0)
+        toml.write_text(text.replace('heading = "45deg"', 'heading = "-45deg"'))
+        err = io.StringIO()
+        t0 = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+            rc = shipcast_main(["run", str(toml), "--out", str(work / f"out_{stem}"), "--no-figures"])
+        if rc not in (0, None):
+            print(f"{name} {group}: shipcast run exited {rc}: {err.getvalue().strip()[-400:]}")
+            continue
+        sc = json.loads((work / f"out_{stem}" / "summary.json").read_text())["scores"]
+        out[group] = {d: e["ratio"] for d, e in sc["estimation"].items()}
+        print(f"{name} {group}: error/sigma " + ", ".join(f"{d} {r:.2f}" for d, r in out[group].items())
+              + f" ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sets", default="fpso,semisub", help="comma-separated set names (%(default)s)")
     ap.add_argument("--headings", default="180,225,270", help="shipcast headings, deg (%(default)s)")
     ap.add_argument("--dt", type=float, default=0.01, help="MuJoCo step, s (%(default)s)")
     ap.add_argument("--json", default=None, help="write the results to this JSON file")
+    ap.add_argument("--run", action="store_true", help="also shipcast run both groups (sets with forces)")
+    ap.add_argument("--duration", type=float, default=1800.0, help="sea time of --run, s (%(default)s)")
+    ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
     names = [s.strip() for s in args.sets.split(",") if s.strip()]
     bad = [s for s in names if s not in SETS]
@@ -66,6 +106,16 @@ def main(argv=None) -> int:
         return 2
     headings = [float(h) for h in args.headings.split(",")]
     results = [run(s, headings_deg=headings, dt=args.dt) for s in names]
+    if args.run:
+        import tempfile
+
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        with tempfile.TemporaryDirectory() as tmp:
+            work = args.work or Path(tmp)
+            work.mkdir(parents=True, exist_ok=True)
+            for r in results:
+                if r["validate"] is not None:
+                    r["run_error_over_sigma"] = run_groups(r["set"], duration_s=args.duration, work=work)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

@@ -155,3 +155,17 @@ def test_semisub_time_domain_matches_frequency_domain_in_pitch(semisub):
         for e in res["dof"][d]["heading_deg"].values():
             if e["excited"]:
                 assert e["td_vs_fd_phase_err_deg"] <= 3.0
+
+
+def test_semisub_heave_miss_is_next_to_its_undamped_resonance(semisub):
+    """Where the heave miss of the default band (0.3-1.5 rad/s: 4-5 %) lies: between 0.3 and 0.4 rad/s, just
+    above the heave resonance (omega_n 0.28 rad/s, zeta 0.0005: potential damping only, which the radiation
+    fit of K_33 itself reports it cannot resolve there).  From 0.4 rad/s up, heave and quartering-sea roll meet
+    the 3 %/3 deg bound; beam-sea roll (270 deg) still misses it (3.6 %), which is reported, not asserted."""
+    from shipcast.cli.vessel import validate
+
+    res = validate(semisub, headings_deg=(180.0, 225.0), dofs=("heave", "roll"), band=(0.4, 1.5))
+    for d, hs in (("heave", ("180", "225")), ("roll", ("225",))):
+        for h in hs:
+            e = res["dof"][d]["heading_deg"][h]
+            assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)

@@ -4,7 +4,9 @@
 simulates each scenario's truth once, runs every estimator on the same measurements, and writes per
 scenario a table (``DIR/<scenario>_compare.md``) and a figure of normalised prediction error against
 horizon (``DIR/<scenario>_prediction_error.png``), and ``DIR/compare.json``.  Each difference carries its
-paired standard error: "A beats B" means diff < −2 se.
+paired standard error: "A beats B" means diff < −2 se.  Beside each normalised error, for an estimator that
+gives a σ: the coverage of its 95 % band (the share of targets inside forecast ± 1.96 σ) ± its binomial SE,
+marked ``!`` outside 0.90–0.98.
 """
 
 from __future__ import annotations
@@ -69,8 +71,16 @@ def _fmt(v: float, nd: int = 3) -> str:
     return f"{v:.{nd}g}"
 
 
+def _coverage_cell(c) -> str:
+    """A :class:`~shipcast.testbench.scoring.typed.CoverageScore` as ``0.951 ± 0.004`` (``!`` outside its range)."""
+    if c is None:
+        return "-"
+    return f"{c.value:.3f} ± {c.se:.3f}{'' if c.in_range else ' !'}"
+
+
 def table(comp) -> str:
-    """The comparison as a Markdown table (SI; errors normalised by the RMS motion where so named)."""
+    """The comparison as a Markdown table (SI; errors normalised by the RMS motion where so named), with the
+    95 % band's coverage beside each normalised error where some estimator gives a σ."""
     rows = comp.rows
     names = list(rows)
     first = next(iter(rows.values()))
@@ -79,7 +89,10 @@ def table(comp) -> str:
     lines = [f"### {comp.name}", "", comp.description, "",
              f"Scored over t ≥ {comp.window['start_s']:g} s ({comp.window['n_samples']} samples), {comp.basis}", ""]
     est_dofs = list(first.estimation)  # none on a log scored against its own future
-    hdr = ["estimator", "knows"] + [f"est RMS {d}" for d in est_dofs] + [f"pred {h:g}s {d}" for h in hs for d in dofs] \
+    cov = any(r.coverage for r in rows.values())
+    pred_hdr = [x for h in hs for d in dofs
+                for x in ([f"pred {h:g}s {d}"] + ([f"cov95 {h:g}s {d}"] if cov else []))]
+    hdr = ["estimator", "knows"] + [f"est RMS {d}" for d in est_dofs] + pred_hdr \
         + [f"horizon {d} (s)" for d in dofs] + ["NEES (band)", "µs/sample"]
     lines.append("| " + " | ".join(hdr) + " |")
     lines.append("|" + "---|" * len(hdr))
@@ -87,7 +100,10 @@ def table(comp) -> str:
         r = rows[n]
         nees = "-" if r.nees is None else (f"{r.nees['mean']:.3g} [{r.nees['band'][0]:.3g}, {r.nees['band'][1]:.3g}]")
         cells = [n, ", ".join(r.knows) or "-"] + [_fmt(r.estimation.get(d, math.nan), 4) for d in est_dofs] \
-            + [_fmt(r.prediction[h].get(d, math.nan)) for h in hs for d in dofs] + [_fmt(r.horizon_s[d]) for d in dofs] \
+            + [x for h in hs for d in dofs
+               for x in ([_fmt(r.prediction[h].get(d, math.nan))]
+                         + ([_coverage_cell(r.coverage.get(h, {}).get(d))] if cov else []))] \
+            + [_fmt(r.horizon_s[d]) for d in dofs] \
             + [nees, f"{r.cost_us_per_sample:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     ref = names[0]
@@ -107,6 +123,10 @@ def table(comp) -> str:
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
         lines.append("`*`: |diff| > 2 SE.")
+    if cov:
+        lines += ["", "cov95: the share of targets inside the forecast's 95 % band ± its binomial SE (from the "
+                      "effective number of independent, overlapping forecasts); `!`: outside 0.90–0.98; "
+                      "`-`: no σ."]
     return "\n".join(lines) + "\n"
 
 

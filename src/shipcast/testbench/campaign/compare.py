@@ -8,6 +8,11 @@ which holds for any estimator.  ``diff`` is A's normalised error minus B's; "A b
 
 The comparison is scored over the samples every estimator scores (t ≥ the latest of the scenario's skip
 and every estimator's ``ready_after_s``), so all rows of a table rest on the same data.
+
+Where an estimator gives a σ with its forecasts, its row carries the coverage of its 95 % band per horizon
+and DOF (:func:`~shipcast.testbench.scoring.statistics.band_coverage`: the share of the truth inside
+forecast ± 1.96 σ over the same scored forecasts, with its binomial SE from the effective number of
+independent forecasts), read against 0.90–0.98.
 """
 
 from __future__ import annotations
@@ -25,16 +30,19 @@ from ..run.result import Result
 from ..run.series import CURVE_TAU
 from ..run.runner import run_scenario, simulate_truth
 from ..scenario.schema import Scenario
-from ..scoring.statistics import MIN_SAMPLES, paired_difference
+from ..scoring.statistics import MIN_SAMPLES, StatisticsError, band_coverage, paired_difference
+from ..scoring.typed import CoverageScore
 
-__all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict", "paired_differences"]
+__all__ = ["EstimatorRow", "ScenarioComparison", "compare_scenario", "comparison_to_dict", "paired_differences",
+           "coverages"]
 
 
 @dataclass(frozen=True)
 class EstimatorRow:
     """One estimator's scores on the common window: estimation RMS error (SI) per DOF, normalised
     prediction error per horizon (s) and DOF, empirical 25 % horizon (s) per DOF, NEES (mean, band) where a
-    σ is given, and the per-sample cost (µs)."""
+    σ is given, the per-sample cost (µs), and ``coverage`` {horizon s: {DOF: :class:`CoverageScore`}} of the
+    forecasts' 95 % band where they give a σ (empty where none does)."""
 
     name: str
     estimation: dict[str, float]
@@ -43,6 +51,7 @@ class EstimatorRow:
     nees: dict[str, Any] | None
     cost_us_per_sample: float
     knows: tuple[str, ...]
+    coverage: dict[float, dict[str, CoverageScore]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -107,33 +116,53 @@ def compare_scenario(scn: Scenario, estimators: Sequence[str], *, engine: str = 
     dofs = [d for d in scn.vessel.dofs if any_r.series("truth", d) is not None]
     truth_rms = {d: float(np.std(any_r.series("truth", d)[valid])) for d in dofs}
     tau = any_r.store[CURVE_TAU]
+    hs = [float(h) for h in scn.predictor.horizons_s]
+    pred_err = {name: {h: {d: _target_errors(r, d, h, start) for d in dofs} for h in hs} for name, r in results.items()}
     rows = {}
     for name, r in results.items():
         est = {}
         for d in dofs:
             e = _estimation_errors(r, d)[valid]
             est[d] = float(np.sqrt(np.nanmean(e ** 2))) if np.isfinite(e).any() else math.nan
-        pred = {}
-        for h in scn.predictor.horizons_s:
-            pred[float(h)] = {}
-            for d in dofs:
-                e = _target_errors(r, d, h, start)
-                pred[float(h)][d] = (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d]
-                                     if np.isfinite(e).any() else math.nan)
+        pred = {h: {d: (float(np.sqrt(np.nanmean(e ** 2))) / truth_rms[d] if np.isfinite(e).any() else math.nan)
+                    for d, e in per.items()} for h, per in pred_err[name].items()}
         hz = {d: (horizon_at(tau, r.series("curve_empirical", d), scn.predictor.threshold)
                   if r.series("curve_empirical", d) is not None else math.nan) for d in dofs}
+        # the band against the truth (R = 0): σ is the estimator's σ of the motion
+        cover = coverages(pred_err[name], {h: {d: r.series("pred_sigma", d, h) for d in dofs} for h in hs})
         nees = r.scores.nees
         rows[name] = EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz,
                                   nees=None if nees is None else {"mean": nees.mean, "dof": nees.dof,
                                                                   "band": list(nees.band), "in_band": nees.in_band},
                                   cost_us_per_sample=float(r.scores.estimator["cost_us_per_sample"]),
-                                  knows=tuple(r.scores.estimator["knows"]))
-    pred_err = {name: {float(h): {d: _target_errors(r, d, h, start) for d in dofs} for h in scn.predictor.horizons_s}
-                for name, r in results.items()}
+                                  knows=tuple(r.scores.estimator["knows"]), coverage=cover)
     est_err = {name: {d: _estimation_errors(r, d)[valid] for d in dofs} for name, r in results.items()}
     paired = paired_differences(pred_err, normaliser=truth_rms, est_errors=est_err)
     return ScenarioComparison(scenario=scn, rows=rows, paired=paired, results=results,
                               window={"start_s": float(start), "n_samples": int(valid.sum())}, truth_s=truth_s)
+
+
+def coverages(errors: Mapping[float, Mapping[str, np.ndarray]],
+              sigmas: Mapping[float, Mapping[str, np.ndarray | None]], *,
+              noise_var: Mapping[str, float] | None = None) -> dict[float, dict[str, CoverageScore]]:
+    """{h s: {dof: :class:`CoverageScore`}} of one estimator's 95 % band: ``errors`` {h: {dof: (N,) SI}} its
+    forecast errors (NaN where not scored), ``sigmas`` {h: {dof: (N,) SI or None}} the forecasts' σ on the same
+    samples, ``noise_var`` {dof: SI²} the variance of a noisy target (none against the truth).  A (h, dof)
+    without a σ at every scored forecast, or with fewer than ``MIN_SAMPLES`` of them, is left out."""
+    noise_var = noise_var or {}
+    out: dict[float, dict[str, CoverageScore]] = {}
+    for h, per in errors.items():
+        for d, e in per.items():
+            sg = sigmas.get(h, {}).get(d)
+            if sg is None:
+                continue
+            try:
+                c = band_coverage(e, sg, noise_var=float(noise_var.get(d, 0.0)))
+            except StatisticsError:
+                continue
+            if c is not None:
+                out.setdefault(h, {})[d] = c
+    return out
 
 
 def paired_differences(pred_errors: Mapping[str, Mapping[float, Mapping[str, np.ndarray]]], *,
@@ -175,6 +204,12 @@ def paired_differences(pred_errors: Mapping[str, Mapping[float, Mapping[str, np.
     return paired
 
 
+def _prediction_entry(row: EstimatorRow, h: float, d: str, v: float) -> dict:
+    """One (horizon, DOF) of a row in the JSON: its normalised error and, where scored, the band's coverage."""
+    c = row.coverage.get(h, {}).get(d)
+    return {"normalised_error": v} if c is None else {"normalised_error": v, "coverage95": c.to_dict()}
+
+
 def comparison_to_dict(comps: Sequence[Any], *, key: str = "scenarios") -> dict:
     """The ``--json`` object: ``{"scenarios": {NAME: {"estimators": …, "paired": …}}}`` (README); ``key``
     ``"logs"`` for comparisons on logs (:class:`~shipcast.testbench.replay.log_compare.LogComparison`)."""
@@ -183,7 +218,7 @@ def comparison_to_dict(comps: Sequence[Any], *, key: str = "scenarios") -> dict:
         ests = {}
         for name, row in c.rows.items():
             ests[name] = {"estimation": {d: {"rms_error": v} for d, v in row.estimation.items()},
-                          "prediction": {horizon_label(h): {d: {"normalised_error": v} for d, v in e.items()}
+                          "prediction": {horizon_label(h): {d: _prediction_entry(row, h, d, v) for d, v in e.items()}
                                          for h, e in row.prediction.items()},
                           "horizon_s": dict(row.horizon_s), "cost_us_per_sample": row.cost_us_per_sample,
                           "knows": list(row.knows)}

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...estimation import registry
 from ...estimation.protocol import EstimatorContext
-from ..campaign.compare import EstimatorRow, paired_differences
+from ..campaign.compare import EstimatorRow, coverages, paired_differences
 from .log_replay import MotionRecord, ReplayResult, check_scored_window, log_context, replay_log
 
 __all__ = ["LogComparison", "compare_log", "not_better_than", "FitPlan", "plan_fit", "FIT_FRACTION", "FIT_ATTRIBUTES"]
@@ -63,9 +63,13 @@ def _row(name: str, res: ReplayResult) -> EstimatorRow:
     pred = {float(h): {c: v.normalised_error for c, v in per.items()} for h, per in res.scores.prediction.items()}
     est = {c: v.rms_error for c, v in res.scores.estimation.items()}
     hz = {c: res.scores.horizon[c].empirical if c in res.scores.horizon else math.nan for c in res.channels}
+    # the band widened by the target's sensor noise R, as the replay's own coverage95
+    cover = coverages({h: {c: res.prediction_errors(h)[:, j] for j, c in enumerate(res.channels)} for h in pred},
+                      {h: {c: res.prediction_sigma(h)[:, j] for j, c in enumerate(res.channels)} for h in pred},
+                      noise_var=res.scores.extra.get("sensor_noise_variance"))
     # no NEES on a log (no true state); the estimator's NIS stays in its own replay's scores
     return EstimatorRow(name=name, estimation=est, prediction=pred, horizon_s=hz, nees=None,
-                        cost_us_per_sample=res.cost_us_per_sample, knows=())
+                        cost_us_per_sample=res.cost_us_per_sample, knows=(), coverage=cover)
 
 
 def compare_log(log: MotionRecord, estimators: Sequence[str], *, horizons_s, score_from_s: float,

@@ -85,6 +85,7 @@ class ReplayResult:
     and ``clock`` {dt_s, empty_slots}; ``target`` (N, k) what the forecasts are scored against (the log or its
     truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
     the issue time where the replay kept no series (else :meth:`prediction_errors` forms them from ``pred``),
+    ``error_sigma`` (N, H, k) SI their σ, likewise (else :meth:`prediction_sigma` reads ``pred_sigma``),
     ``cost_s`` the estimator's time."""
 
     t: np.ndarray
@@ -107,6 +108,7 @@ class ReplayResult:
     score_from_index: int = 0
     cost_s: float = 0.0
     errors: np.ndarray | None = None
+    error_sigma: np.ndarray | None = None
 
     def prediction_errors(self, horizon_s: float) -> np.ndarray:
         """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
@@ -122,6 +124,12 @@ class ReplayResult:
             e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
         e[: self.score_from_index] = np.nan
         return e
+
+    def prediction_sigma(self, horizon_s: float) -> np.ndarray:
+        """(N, k) SI: the σ of the forecast issued at slot i at ``horizon_s``, aligned as
+        :meth:`prediction_errors` (NaN where the forecast gives none)."""
+        h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
+        return (self.error_sigma if self.error_sigma is not None else self.pred_sigma)[:, h]
 
     def normaliser(self) -> np.ndarray:
         """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
@@ -314,6 +322,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     # without series, the issue-time errors alone (NaN before scoring and past the end); with series they are
     # formed from ``pred`` when asked for
     errors = None if series else np.full((n, H.size, k), np.nan)
+    errors_s = None if series else np.full((n, H.size, k), np.nan)
     s0 = int(np.argmax(valid)) if valid.any() else n
 
     def keep(i0, pm, ps):
@@ -326,6 +335,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
             a, b = max(i0, s0), min(i0 + m, n - lag)
             if b > a:
                 errors[a:b, h] = pm[a - i0: b - i0, h] - target[a + lag: b + lag]
+                if ps is not None:
+                    errors_s[a:b, h] = ps[a - i0: b - i0, h]
 
     noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
 
@@ -360,7 +371,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
-                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors)
+                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors,
+                        error_sigma=errors_s)
 
 
 class _ReplaySink(MemorySink):

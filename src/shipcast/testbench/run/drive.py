@@ -45,11 +45,9 @@ from .samples import BadSamplePolicy, SampleScreen, check_not_constant
 from .series import SeriesKey
 from .sink import SeriesSink
 from ..scoring.running import Moments
+from ..scoring.statistics import Z95
 
 __all__ = ["Driver", "deck_flag_key", "Z95"]
-
-#: the two-sided 95 % point of the standard normal (scipy.stats.norm.ppf(0.975))
-Z95 = 1.959963984540054
 
 
 def deck_flag_key(margin: float) -> str:

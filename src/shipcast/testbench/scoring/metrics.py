@@ -34,7 +34,7 @@ LOG = logging.getLogger(__name__)
 _PRED_BLOCK_BYTES = 16e6
 
 __all__ = [
-    "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time",
+    "estimation_scores", "nees_score", "nis_score", "integrated_autocorr_time", "effective_sample_size",
     "prediction_curves", "landing_window_flags", "landing_window_scores", "landing_flag_scores",
     "estimation_error_acov", "prediction_error_acov", "rms_relative_standard_error",
 ]
@@ -94,15 +94,26 @@ def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0, with_window: bool
     return (tau, m) if with_window else tau
 
 
+def effective_sample_size(*, n_samples: int, tau: float, window: int) -> tuple[float, float]:
+    """(N_eff, τ corrected) of a series of ``n_samples`` values whose integrated autocorrelation time ``tau``
+    (samples) was measured on the series itself over Sokal's window ``window`` = M (samples): the measured τ
+    is biased low by the series' own mean, subtracted before the autocorrelation (each of the 2M + 1 summed
+    lags loses var(mean) = σ² τ / N), so E[τ̂] ≈ τ (1 − (2M + 1)/N) / (1 − τ/N); τ is corrected by that
+    factor (floored at 1 sample) and N_eff = N / τ."""
+    n = float(n_samples)
+    f = (2 * window + 1) / n
+    tau_c = max(float(tau) * (1.0 - tau / n) / max(1.0 - f, 0.05), 1.0)
+    return n / tau_c, tau_c
+
+
 def chi2_band_of_series(*, dof: float, n_samples: int, tau: float, window: int,
                         confidence: float = 0.95) -> dict:
     """The ``confidence`` band of the mean of a correlated χ²(``dof``) series of ``n_samples`` values whose
     integrated autocorrelation time ``tau`` (samples) was measured on the series itself over Sokal's window
     ``window`` = M (samples), so that the band holds at any record length:
 
-    * the measured τ is biased low by the series' own mean, subtracted before the autocorrelation: each of the
-      2M + 1 summed lags loses var(mean) = σ² τ / N, so E[τ̂] ≈ τ (1 − (2M + 1)/N) / (1 − τ/N); τ is corrected
-      by that factor (the correction is 20-50 % for a record of a few dozen τ, negligible for a long one);
+    * the measured τ is biased low by the series' own mean and corrected (:func:`effective_sample_size`; the
+      correction is 20-50 % for a record of a few dozen τ, negligible for a long one);
     * N_eff = N / τ, and the χ² band of the mean of N_eff independent values (:func:`chi2_mean_band`);
     * τ itself is uncertain: a rectangular lag window of 2M + 1 lags estimates the spectrum at zero with
       ν = N / (2M + 1) degrees of freedom (relative variance 2 (2M + 1)/N), so the band's half-widths about
@@ -111,9 +122,7 @@ def chi2_band_of_series(*, dof: float, n_samples: int, tau: float, window: int,
     Returns {"band": [lo, hi], "n_eff", "autocorr_time_samples" (corrected), "autocorr_window_samples" M,
     "band_dof" ν}."""
     n = float(n_samples)
-    f = (2 * window + 1) / n
-    tau_c = max(float(tau) * (1.0 - tau / n) / max(1.0 - f, 0.05), 1.0)
-    n_eff = n / tau_c
+    n_eff, tau_c = effective_sample_size(n_samples=n_samples, tau=tau, window=window)
     lo, hi = chi2_mean_band(dof=dof, n_samples=n_eff, confidence=confidence)
     nu = max(n / (2 * window + 1), 1.0)
     q = 0.5 + confidence / 2.0

@@ -21,6 +21,10 @@ correlation (the same truth, the same measurements) cancels in the difference as
   ratio to its own σ) and its SE: the ``"auto"`` tolerance of the gates.
 * :func:`paired_difference` — A's normalised RMS error minus B's and its SE: "A beats B" is
   ``diff < −2 se`` (``PairedDifference.a_beats_b``).
+* :func:`band_coverage` — the share of targets inside a forecast's 95 % band, ± Z₉₅ √(σ² + R), and its
+  binomial SE √(p(1 − p)/N_eff): the inside/outside indicator of overlapping forecasts is correlated over
+  about the horizon, so N_eff = N / τ_int of the indicator series itself, with τ_int corrected for the
+  series' own mean as the NEES band corrects it (:func:`~.metrics.effective_sample_size`).
 
 Samples where any input is NaN are left out (the series is closed up across the gap, which slightly
 understates τ_int near gaps).  Errors and truths are in SI units; the scores they give are in the error's
@@ -36,13 +40,16 @@ import numpy as np
 
 from ...conventions import ShipcastError
 from ...units import check_number
-from .metrics import integrated_autocorr_time
+from .metrics import effective_sample_size, integrated_autocorr_time
+from .typed import COVERAGE_ACCEPT, CoverageScore
 
 __all__ = ["StatisticsError", "ScoreSE", "PairedDifference", "mean_standard_error", "rms_error",
-           "paired_difference", "MIN_SAMPLES"]
+           "paired_difference", "band_coverage", "MIN_SAMPLES", "Z95"]
 
 #: fewest paired finite samples a standard error is computed from
 MIN_SAMPLES = 16
+#: the two-sided 95 % point of the standard normal (scipy.stats.norm.ppf(0.975))
+Z95 = 1.959963984540054
 
 
 class StatisticsError(ShipcastError):
@@ -237,3 +244,36 @@ def paired_difference(err_a=None, err_b=None, *, sq_a=None, sq_b=None, normalise
         grad += [dv * (-2.0 * m[2]), dv]
     se, tau = mean_standard_error((X - m) @ np.asarray(grad))
     return PairedDifference(diff=diff, se=se, a=va, b=vb, n=int(X.shape[0]), autocorr_time=tau)
+
+
+def band_coverage(err, sigma, *, noise_var: float = 0.0,
+                  accept: tuple[float, float] = COVERAGE_ACCEPT) -> CoverageScore | None:
+    """The coverage of a forecast's 95 % band and its binomial SE (module doc).
+
+    Parameters
+    ----------
+    err : (N,) forecast − target (SI), NaN where not scored; the scored samples are those with a finite error.
+    sigma : (N,) the forecast's σ at the same samples (SI).
+    noise_var : R (SI²), the variance of a noisy target (a measurement rather than the truth): the band is
+        ± Z₉₅ √(σ² + R); 0 against the truth.
+    accept : the range of coverage read as honest (:class:`~.typed.CoverageScore`).
+
+    Returns None where σ is not finite at every scored sample (the forecast gives no band); raises
+    :class:`StatisticsError` for fewer than ``MIN_SAMPLES`` scored samples.
+    """
+    e = _series("err", err)
+    s = _series("sigma", sigma, e.size)
+    check_number(noise_var, name="noise_var (the target's variance, SI^2)", kind="nonnegative", error=StatisticsError)
+    scored = np.isfinite(e)
+    n = int(scored.sum())
+    if n < MIN_SAMPLES:
+        raise StatisticsError(f"a coverage needs at least {MIN_SAMPLES} scored forecasts, got {n}")
+    if not np.isfinite(s[scored]).all():
+        return None
+    inside = (np.abs(e[scored]) <= Z95 * np.sqrt(s[scored] ** 2 + noise_var)).astype(float)
+    p = float(inside.mean())
+    tau, window = integrated_autocorr_time(inside, with_window=True)
+    n_eff, tau_c = effective_sample_size(n_samples=n, tau=tau, window=window)
+    n_eff = max(n_eff, 1.0)  # at least one independent forecast: the SE of a share is at most 1/2
+    return CoverageScore(value=p, se=math.sqrt(p * (1.0 - p) / n_eff), n=n, n_eff=n_eff, autocorr_time=tau_c,
+                         accept=tuple(accept))

@@ -2,7 +2,8 @@
 
 :class:`Scores` holds :class:`EstimationScore`, :class:`PredictionScore` (per horizon in s, per output),
 :class:`HorizonScore`, :class:`ConsistencyScore` (NEES, NIS) and the landing-window scores; string keys such
-as ``"2s"`` are made only by :meth:`Scores.to_dict`, the form summary.json holds (its layout is
+as ``"2s"`` are made only by :meth:`Scores.to_dict`; :class:`CoverageScore` is the coverage of a forecast's
+95 % band with its binomial standard error, the form summary.json holds (its layout is
 documented in the README, "Reading the scores").
 """
 
@@ -14,7 +15,11 @@ from typing import Any, Mapping
 
 from ...conventions import horizon_label
 
-__all__ = ["EstimationScore", "PredictionScore", "HorizonScore", "ConsistencyScore", "LandingScore", "Scores"]
+__all__ = ["EstimationScore", "PredictionScore", "HorizonScore", "ConsistencyScore", "CoverageScore", "LandingScore",
+           "Scores", "COVERAGE_ACCEPT"]
+
+#: the coverage of a 95 % band that reads as honest (an estimator's band is scored against it)
+COVERAGE_ACCEPT = (0.90, 0.98)
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,30 @@ class ConsistencyScore:
     def to_dict(self) -> dict:
         return {"mean": self.mean, "dof": self.dof, "band": list(self.band), "in_band": self.in_band,
                 **dict(self.details)}
+
+
+@dataclass(frozen=True)
+class CoverageScore:
+    """The share of targets inside a forecast's 95 % band (``value``, dimensionless) over ``n`` forecasts, its
+    binomial standard error √(p(1 − p)/N_eff) with N_eff = ``n_eff`` the effectively independent forecasts
+    (the indicator series' integrated autocorrelation time ``autocorr_time``, samples: overlapping forecasts
+    share their errors), and ``accept`` the range read as honest."""
+
+    value: float
+    se: float
+    n: int
+    n_eff: float
+    autocorr_time: float
+    accept: tuple[float, float] = COVERAGE_ACCEPT
+
+    @property
+    def in_range(self) -> bool:
+        """``value`` lies inside ``accept`` (ends included)."""
+        return self.accept[0] <= self.value <= self.accept[1]
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "se": self.se, "n": self.n, "n_eff": self.n_eff,
+                "autocorr_time_samples": self.autocorr_time, "accept": list(self.accept), "in_range": self.in_range}
 
 
 @dataclass(frozen=True)

@@ -102,6 +102,24 @@ def test_compare_on_a_log_pairs_the_estimators_as_on_scenarios(log_path):
     assert not not_better_than(comp, "ar", "zero")
 
 
+def test_compare_on_a_log_scores_the_band_as_the_replay_does(log_path):
+    # compare's coverage (from the kept errors and σ, with its SE) is the replay's own coverage95 (the driver's
+    # running count): the same forecasts, the same band ± 1.96 √(σ² + R)
+    log = read_log(log_path, columns=COLS)
+    comp = compare_log(log, ["ar", "zero"], horizons_s=[2.0, 5.0], score_from_s=600.0)
+    alone = replay_log(log, registry.load("ar", {}), horizons_s=[2.0, 5.0], score_from_s=600.0,
+                       rng=np.random.default_rng(0))
+    for h in (2.0, 5.0):
+        for c in ("roll", "pitch"):
+            cov = comp.rows["ar"].coverage[h][c]
+            assert cov.value == pytest.approx(alone.scores.prediction[h][c].coverage95, abs=1e-12)
+            assert cov.n == alone.scores.prediction[h][c].n
+            # the AR's σ on an AR process is honest: 0.95 within 3 SE, plus 0.01 for its σ fitted on 600
+            # samples (relative error ≈ 1/√(2·600) = 3 %, which moves the coverage by 2φ(1.96)·1.96·0.03 ≈ 0.007)
+            assert abs(cov.value - 0.95) < 3 * cov.se + 0.01, (h, c, cov)
+    assert comp.rows["zero"].coverage == {}
+
+
 def test_compare_cli_on_a_log_prints_the_table_and_writes_json(log_path, tmp_path):
     rc, out, err = _cli(["compare", "--log", str(log_path), "--columns", COLS, "--estimators", "ar,zero",
                          "--horizons", "2s", "--score-from", "600s", "--out", str(tmp_path / "c"), "--no-figures"])
@@ -111,6 +129,8 @@ def test_compare_cli_on_a_log_prints_the_table_and_writes_json(log_path, tmp_pat
     entry = obj["logs"][str(log_path)]
     p = entry["paired"]["zero"]["ar"]["prediction"]["2s"]["roll"]
     assert p["diff"] > 2 * p["se"]  # zero is worse than ar
+    assert entry["estimators"]["ar"]["prediction"]["2s"]["roll"]["coverage95"]["se"] > 0
+    assert "cov95 2s roll" in out
     rc, _, err = _cli(["compare", "dd963_sry_ss5_model", "--log", str(log_path), "--columns", COLS])
     assert rc == 2 and "give scenarios or --log, not both" in err
 

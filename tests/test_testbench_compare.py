@@ -58,6 +58,43 @@ def test_the_kalman_filter_is_at_least_as_good_as_ar_on_its_own_model(comparison
     assert j["truth_simulations"] == 1
 
 
+@pytest.mark.slow
+def test_the_kalman_filters_band_covers_95_percent_of_its_own_model(comparison):
+    """On its own model (linear truth) the steady filter's σ from P(τ) is the exact forecast-error σ, so its
+    95 % band holds 95 % of the truth: within 3 binomial SE (from the effective number of overlapping
+    forecasts) at every horizon and DOF; the oracle is the same filter, so the same coverage."""
+    from shipcast.cli.compare import table
+
+    c = comparison
+    for h in (2.0, 5.0, 10.0):
+        for d in ("sway", "roll", "yaw"):
+            cov = c.rows["report-kf"].coverage[h][d]
+            assert abs(cov.value - 0.95) < 3 * cov.se, (h, d, cov)
+            assert cov.n_eff < cov.n / 5  # forecasts 0.1 s apart over seconds of horizon overlap
+            assert c.rows["oracle"].coverage[h][d].value == cov.value
+            assert d in c.rows["ar"].coverage[h]
+    j = cmp.comparison_to_dict([c])["scenarios"]["dd963_sry_ss5_model"]["estimators"]["report-kf"]
+    entry = j["prediction"]["5s"]["roll"]["coverage95"]
+    assert set(entry) >= {"value", "se", "n", "n_eff", "in_range"} and entry["in_range"] is True
+    md = table(c)
+    assert "cov95 5s roll" in md and f"{c.rows['report-kf'].coverage[5.0]['roll'].value:.3f} ± " in md
+
+
+def test_a_band_outside_the_range_is_marked_and_an_estimator_without_sigma_has_none():
+    from shipcast.cli.compare import table
+
+    c = cmp.compare_scenario(_short("dd963_sry_ss5_model", 300.0), ["report-kf", "zero"], engine="linear")
+    assert c.rows["zero"].coverage == {}  # zero gives no σ
+    j = cmp.comparison_to_dict([c])["scenarios"]["dd963_sry_ss5_model"]["estimators"]
+    assert "coverage95" not in j["zero"]["prediction"]["2s"]["roll"]
+    # the same row with its band halved: coverage 2Φ(0.98) − 1 = 0.67, marked
+    r = c.rows["report-kf"]
+    half = {h: {d: replace(v, value=0.67) for d, v in per.items()} for h, per in r.coverage.items()}
+    c.rows["report-kf"] = replace(r, coverage=half)
+    md = table(c)
+    assert "0.670 ± " in md and " !" in md and "| zero | " in md
+
+
 def test_a_plugin_file_outside_the_package_is_scored_by_run_and_compare(tmp_path, capsys):
     spec = f"{EXAMPLE}:Smoother"
     out = tmp_path / "run"

@@ -19,9 +19,9 @@ the records carry no sensor-noise figure), and the estimator's cost in µs of pr
 ``update`` + ``predict`` (the replay's horizons: the scored ones and its error-curve grid), refits included.
 
 Shipped scenarios (``--scenarios``), through the existing command line ``shipcast compare NAME --estimators
-… --json``: its normalised errors, its paired differences X − default with their SE and its µs per sample
-(the testbench's batch path; the estimators listed plus ``report-kf`` and, with ``--adaptive``,
-``adaptive-kf``).  The band's coverage is not in compare's output.
+… --json``: its normalised errors with the 95 % coverage of each estimator's band against the truth (where
+it gives a σ), its paired differences X − default with their SE and its µs per sample (the testbench's
+batch path; the estimators listed plus ``report-kf`` and, with ``--adaptive``, ``adaptive-kf``).
 
 Writes the markdown tables to ``--out`` and prints them.
 """
@@ -149,6 +149,12 @@ def replay_table(name: str, log: MotionLog, score_from: float, estimators: list[
     return lines + [""]
 
 
+def _cell(entry: dict) -> str:
+    """One (horizon, channel) of compare's JSON as the log tables print it: ``0.650 (0.953)``."""
+    cov = entry.get("coverage95")
+    return f"{entry['normalised_error']:.3f}" + ("" if cov is None else f" ({cov['value']:.3f})")
+
+
 def compare_table(scenario: str, estimators: list[str], duration: str | None) -> list[str]:
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "shipcast", "compare", scenario, "--estimators", ",".join(estimators), "--json",
@@ -160,11 +166,11 @@ def compare_table(scenario: str, estimators: list[str], duration: str | None) ->
     ests = d["estimators"]
     chans = list(ests[estimators[0]]["prediction"]["2s"])
     head = ["estimator"] + [f"{h:g}s {c}" for h in H for c in chans] + ["µs/sample"]
-    lines = [f"### `shipcast compare {scenario}`", "", "Normalised error; below: X − default ± paired SE "
-             "(`*`: beyond 2 SE).", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = [f"### `shipcast compare {scenario}`", "", "Normalised error (95 % coverage of the truth); below: "
+             "X − default ± paired SE (`*`: beyond 2 SE).", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for e in estimators:
         p = ests[e]["prediction"]
-        cells = [f"{p[f'{h:g}s'][c]['normalised_error']:.3f}" for h in H for c in chans]
+        cells = [_cell(p[f"{h:g}s"][c]) for h in H for c in chans]
         lines.append(f"| {e} | " + " | ".join(cells) + f" | {ests[e]['cost_us_per_sample']:.1f} |")
     lines += ["", "| X − default | " + " | ".join(head[1:-1]) + " |", "|" + "---|" * (len(head) - 1)]
     paired = d.get("paired", {}).get("default", {})

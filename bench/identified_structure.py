@@ -40,7 +40,7 @@ def _expected_periodogram(model, idx, R, dt, N, spec):
     Fourier frequencies, binned as ``spec`` (the fine bins one by one, the blocks summed)."""
     import scipy.linalg as sla
 
-    from shipcast.statespace import van_loan
+    from shipcast.linear.statespace import van_loan
 
     Qc = model.G @ model.W @ model.G.T
     Phi, _ = van_loan(model.A, Qc, dt)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shipcast.statespace import StateSpace
+from shipcast.linear.statespace import StateSpace
 
 
 def random_model(rng: np.random.Generator, *, n: int = 8, q: int = 2, k: int = 4, margin: float = 0.3,

@@ -15,7 +15,7 @@ from shipcast.estimation import simulate_sampled
 from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 from shipcast.models import build_model
-from shipcast.statespace import van_loan
+from shipcast.linear.statespace import van_loan
 from shipcast.units import DEG, FT
 
 

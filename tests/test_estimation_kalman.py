@@ -11,7 +11,7 @@ from shipcast.estimation import (
     EstimationError, OnlineKalmanFilter, design_continuous, design_discrete, joseph_covariance, kf_predict, kf_update, run_filter,
     simulate_sampled,
 )
-from shipcast.recurrence import linear_recurrence
+from shipcast.linear.recurrence import linear_recurrence
 
 from estimation_helpers import random_model
 

@@ -14,7 +14,7 @@ from shipcast.estimation import (
     filter_sensitivity, horizon_at, mismatch_prediction_curve, prediction_error_curve, reduced_prediction_curve,
     reduced_state_model,
 )
-from shipcast.statespace import StateSpace
+from shipcast.linear.statespace import StateSpace
 
 from estimation_helpers import random_model
 

@@ -2,8 +2,8 @@
 relative or absolute (and every ``importlib.import_module`` of a literal name), points down or sideways
 within one layer, never up, and estimation and truth do not import each other.
 
-The order (docs/architecture.md): the foundations (units, conventions, paths, fs, measures, report_tables, the
-package root's version) → sea → hydro → statespace (and the linear recurrence beside it) → models →
+The order (docs/architecture.md): the foundations (units, conventions, paths, fs, lazy, measures, report_tables,
+the package root's version) → sea → hydro → linear (the LTI object and its linear recurrence) → models →
 {estimation | truth} → vessel → testbench → io → viz → cli.  The package root's ``__init__`` is the public
 facade: it names its API as strings and loads them on first use, so it sits on top with the command line.
 """
@@ -21,8 +21,8 @@ PKG = Path(shipcast.__file__).resolve().parent
 
 #: rank of each top-level part of shipcast; a module may import only ranks ≤ its own
 RANK = {
-    "units": 0, "conventions": 0, "paths": 0, "fs": 0, "measures": 0, "report_tables": 0, "": 0,
-    "sea": 1, "hydro": 2, "statespace": 3, "recurrence": 3, "models": 4, "estimation": 5, "truth": 5, "vessel": 6,
+    "units": 0, "conventions": 0, "paths": 0, "fs": 0, "lazy": 0, "measures": 0, "report_tables": 0, "": 0,
+    "sea": 1, "hydro": 2, "linear": 3, "models": 4, "estimation": 5, "truth": 5, "vessel": 6,
     "testbench": 7, "io": 8, "viz": 9, "cli": 10, "__main__": 10, "__init__": 10,
 }
 #: parts of one rank that must not import each other

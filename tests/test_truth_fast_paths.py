@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from shipcast.recurrence import linear_recurrence
+from shipcast.linear.recurrence import linear_recurrence
 from shipcast.models import SIX_DOF, excitation_model
 from shipcast.sea.realisation import component_series
 from shipcast.truth import HullSimulator, Physics, TruthConfig

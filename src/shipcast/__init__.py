@@ -22,13 +22,21 @@ from __future__ import annotations
 
 import importlib
 
+from .lazy import install_module_aliases
+
 __version__ = "0.1.0"
+
+#: the module paths of the flat layout, which docs, the README and users' scripts may name, and the module that
+#: holds their code now (``import`` gives that module itself); each subpackage lists its own
+MOVED_MODULES = {f"shipcast.{old}": f"shipcast.{new}" for old, new in {
+    "statespace": "linear.statespace", "recurrence": "linear.recurrence"}.items()}
+install_module_aliases(MOVED_MODULES)
 
 _API = {
     "units": ("shipcast.units", None),
     "build_model": ("shipcast.models", "build_model"),
     "deck_point_outputs": ("shipcast.models", "deck_point_outputs"),
-    "StateSpace": ("shipcast.statespace", "StateSpace"),
+    "StateSpace": ("shipcast.linear.statespace", "StateSpace"),
     "design_discrete": ("shipcast.estimation", "design_discrete"),
     "design_continuous": ("shipcast.estimation", "design_continuous"),
     "run_filter": ("shipcast.estimation", "run_filter"),

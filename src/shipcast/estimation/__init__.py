@@ -50,7 +50,7 @@ Analyses (``report.analyses``)
 # The names below are imported on first use (PEP 562), so that importing one submodule, e.g.
 # ``shipcast.estimation.identify.identified`` for ``shipcast stream``, does not pull in filterpy, scipy.stats and
 # the covariance analyses: they cost ~0.5 CPU-s of a stream process's start-up (python -X importtime).
-from .lazy import install_module_aliases, lazy_exports
+from ..lazy import install_module_aliases, lazy_exports
 
 _LAZY = {
     **{n: "kalman" for n in ("ContinuousFilter", "DiscreteFilter", "EstimationError", "FilterMode", "FilterRun",
@@ -81,5 +81,5 @@ MOVED_MODULES = {f"{__name__}.{old}": f"{__name__}.{new}" for old, new in {
     "adaptive_lowfreq": "sea.identifier", "adaptive_report": "sea.estimator", "integrity": "sea.integrity",
     "sea_fit": "sea.likelihood.whittle", "sea_memory": "sea.likelihood.memory",
     "sea_systems": "sea.likelihood.systems"}.items()}
-MOVED_MODULES[f"{__name__}.recurrence"] = "shipcast.recurrence"
+MOVED_MODULES[f"{__name__}.recurrence"] = "shipcast.linear.recurrence"
 install_module_aliases(MOVED_MODULES)

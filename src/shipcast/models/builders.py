@@ -45,7 +45,7 @@ import numpy as np
 
 from ..sea.rational_spectrum import SPECTRUM_MODELS, rational_sea_filter
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
-from ..statespace import StateSpace
+from ..linear.statespace import StateSpace
 from ..hydro.dd963 import DD963, load_dd963
 from .fitted_forces import FORCE_MODELS, FittedForces, fitted_forces
 from .forces import heave_pitch_force, lateral_force

@@ -62,7 +62,7 @@ from ..hydro.frequency_domain import encounter_frequency, solve_rao, solve_with
 from ..hydro.radiation import build_radiation_model
 from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
 from ..sea.spectra import bretschneider, jonswap
-from ..statespace import StateSpace
+from ..linear.statespace import StateSpace
 from ..units import check_number
 from .directions import DIRECTION_RULES, spreading_quadrature
 from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where

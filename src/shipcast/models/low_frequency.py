@@ -25,7 +25,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..statespace import StateSpace
+from ..linear.statespace import StateSpace
 from ..units import check_number
 
 __all__ = ["with_low_frequency_states", "LowFrequencyError"]

@@ -33,7 +33,7 @@ import numpy as np
 from .. import __version__
 from ..hydro.database import VesselDatabase
 from ..fs import atomic_write_bytes, cache_root
-from ..statespace import StateSpace
+from ..linear.statespace import StateSpace
 from .fit_report import FitReport
 from .rational_fit import ForceFit
 
@@ -45,7 +45,7 @@ CACHE_FORMAT = 1
 #: modules whose source decides what a build gives (relative to the shipcast package)
 _BUILD_SOURCES = ("models/database_model.py", "models/rational_fit.py", "models/directions.py",
                   "models/fit_report.py", "models/model_cache.py", "sea/shaping.py", "sea/spectra.py",
-                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "statespace.py")
+                  "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "linear/statespace.py")
 _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass", "damping", "restoring",
                  "viscous_damping", "force_rao", "motion_rao")
 

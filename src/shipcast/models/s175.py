@@ -21,7 +21,7 @@ import scipy.linalg as sla
 from ..conventions import database_heading
 from ..hydro.database import VesselDatabase
 from ..sea.shaping import NoiseScaling, SeaVariant
-from ..statespace import StateSpace
+from ..linear.statespace import StateSpace
 from .database_model import build_database_model, fd_rao, force_fits, model_rao, sea_spectrum, upwave_offset
 from .directions import DEFAULT_DIRECTIONS, DIRECTION_RULES, MAX_DIRECTIONS, spreading_density, spreading_quadrature
 from .fit_report import DatabaseModelError

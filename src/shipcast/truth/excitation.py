@@ -29,7 +29,7 @@ from typing import Callable, Iterator, Mapping
 import numpy as np
 
 from ..models import SIX_DOF
-from ..recurrence import linear_recurrence
+from ..linear.recurrence import linear_recurrence
 from ..sea.realisation import ComponentSea, component_series, random_phase_components
 from .config import Fidelity, TruthConfig, TruthConfigError
 

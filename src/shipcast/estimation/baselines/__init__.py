@@ -5,7 +5,7 @@
 ``autoregression``  the AR fit and its forecasts (:func:`fit_ar`, :func:`forecast_rows`).
 """
 
-from ..lazy import lazy_exports
+from ...lazy import lazy_exports
 
 _LAZY = {**{n: "estimators" for n in ("ARPredictor", "PersistenceEstimator", "ZeroEstimator")},
          **{n: "autoregression" for n in ("ARFit", "select_order", "information_criteria", "fit_ar", "forecast_rows",

@@ -5,7 +5,7 @@
 ``bounds``      what the identified model's prediction can lose against the optimum (sampling bounds).
 """
 
-from ..lazy import lazy_exports
+from ...lazy import lazy_exports
 
 _LAZY = {**{n: "modes" for n in ("IdentificationError", "IdentifiedModel", "identify_modes", "whittle_nll",
                                  "regular_window")},

@@ -46,7 +46,7 @@ import scipy.linalg as sla
 import scipy.optimize as sopt
 
 from ...conventions import ShipcastError
-from ...statespace import StateSpace, van_loan
+from ...linear.statespace import StateSpace, van_loan
 from ..kalman.core import joseph_covariance
 from . import modes as _id
 

@@ -46,8 +46,8 @@ from typing import Any, Callable
 import numpy as np
 import scipy.linalg as sla
 
-from ...recurrence import linear_recurrence
-from ...statespace import van_loan
+from ...linear.recurrence import linear_recurrence
+from ...linear.statespace import van_loan
 from ...units import parse_duration
 from ..kalman.core import check_state, kf_update
 from .modes import IdentifiedModel, identify_modes

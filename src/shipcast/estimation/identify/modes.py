@@ -41,7 +41,7 @@ import scipy.linalg as sla
 import scipy.optimize as sopt
 
 from ...conventions import ShipcastError
-from ...statespace import StateSpace, van_loan
+from ...linear.statespace import StateSpace, van_loan
 
 LOG = logging.getLogger(__name__)
 

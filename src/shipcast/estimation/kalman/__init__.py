@@ -14,7 +14,7 @@ The names of ``core``, ``design`` and ``run`` are importable from here (they wer
 imported on first use, so that importing the core does not import the predictor's or the simulator's modules.
 """
 
-from ..lazy import lazy_exports
+from ...lazy import lazy_exports
 from .core import (EstimationError, FilterMode, FilterStateError, UpdateResult, check_state, chi2_mean_band,
                    joseph_covariance, kf_predict, kf_update, nees)
 from .design import (ContinuousFilter, DiscreteFilter, care_residual, dare_residual, design_continuous,

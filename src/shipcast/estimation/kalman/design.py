@@ -24,7 +24,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ...units import check_number
 from .core import EstimationError, joseph_covariance
 

@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from .core import EstimationError
 
 LOG = logging.getLogger(__name__)

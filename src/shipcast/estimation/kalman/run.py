@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg.lapack import dpotrf as _dpotrf, dpotrs as _dpotrs
 
-from ...recurrence import linear_recurrence
+from ...linear.recurrence import linear_recurrence
 from .core import EstimationError, FilterMode, check_state, joseph_covariance, kf_update
 from .design import DiscreteFilter
 

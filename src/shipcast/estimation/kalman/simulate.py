@@ -16,11 +16,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ...units import check_number
 from .core import EstimationError
 from .design import _check_dt, _measured_names, _noise_intensity, _per_channel
-from ...recurrence import linear_recurrence
+from ...linear.recurrence import linear_recurrence
 
 __all__ = ["SampledRecord", "simulate_sampled", "simulate_piecewise"]
 

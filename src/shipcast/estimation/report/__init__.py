@@ -5,7 +5,7 @@
 ``tables``     the report's tables recomputed (registered with :mod:`shipcast.report_tables`).
 """
 
-from ..lazy import lazy_exports
+from ...lazy import lazy_exports
 
 _LAZY = {"ReportKF": "report_kf",
          **{n: "analyses" for n in ("PredictionCurve", "ReducedModel", "SensitivityResult", "discrete_filter_sensitivity",

@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...measures import horizon_at  # the one definition (inf beyond the grid); re-exported here
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ..kalman import ContinuousFilter, DiscreteFilter, EstimationError
 from ..kalman.predictor import Predictor, _check_tau, transition_matrices
 

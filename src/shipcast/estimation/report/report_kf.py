@@ -18,7 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ..kalman import DiscreteFilter, FilterMode, design_discrete, run_filter
 from ..kalman.predictor import Predictor
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast

@@ -12,7 +12,7 @@
 ``likelihood``  the Whittle likelihood of the sea: the lattice, the stored windows, two systems.
 """
 
-from ..lazy import lazy_exports
+from ...lazy import lazy_exports
 
 _LAZY = {"AdaptiveKF": "estimator", "DEFAULT_GUESS": "config", "make_adaptive_kf": "estimator",
          "AdaptiveConfig": "config", "SeaModel": "model", "SeaTheta": "model", "SeaIdentifier": "identifier",

@@ -20,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ..kalman import DiscreteFilter, design_discrete, kf_update
 from .model import SeaTheta
 

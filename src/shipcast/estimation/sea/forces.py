@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from ..protocol import EstimatorError
 
 __all__ = ["ADAPTIVE_FORCE_MODELS", "AdaptiveModels"]

@@ -36,7 +36,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from .config import AdaptiveConfig
 from .likelihood.memory import SeaMemory
 from .likelihood.systems import fit_two_systems, secondary_lr_threshold

@@ -27,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...models.directions import spreading_quadrature
-from ...statespace import StateSpace
+from ...linear.statespace import StateSpace
 from .forces import AdaptiveModels
 from .likelihood.systems import combine_systems, sum_directions
 from .likelihood.whittle import model_error_inputs, smear

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.stats import chi2
 
-from ....statespace import StateSpace
+from ....linear.statespace import StateSpace
 from ...kalman import EstimationError
 from .whittle import SeaLattice, fit_scale_and_model_error, hill_climb, profile_hs, whittle_loglik
 

@@ -48,7 +48,7 @@ from typing import Callable, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ....statespace import StateSpace
+from ....linear.statespace import StateSpace
 from ...kalman import EstimationError
 
 LOG = logging.getLogger(__name__)

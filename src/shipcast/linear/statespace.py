@@ -16,7 +16,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from .units import check_number
+from ..units import check_number
 
 __all__ = ["StateSpace", "ModelError", "van_loan"]
 

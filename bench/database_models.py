@@ -29,7 +29,7 @@ from shipcast.sea.spectra import jonswap
 def box_database(folder: Path):
     """The package's box barge (shipcast.hydro.bem_hulls), 40 frequencies 0.05-2.0 rad/s, β 90/135/180°."""
     from shipcast.hydro import load_database
-    from shipcast.hydro.bem_hulls import box_barge, export_netcdf, solve
+    from shipcast.hydro.formats.bem_hulls import box_barge, export_netcdf, solve
 
     path = folder / "box40.nc"
     export_netcdf(solve(box_barge(), omega=np.linspace(0.05, 2.0, 40)), path)

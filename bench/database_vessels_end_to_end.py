@@ -36,7 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from shipcast.cli import main as shipcast_main
-from shipcast.hydro import bem_hulls, load_database, write_mss_mat
+from shipcast.hydro import load_database, write_mss_mat
+from shipcast.hydro.formats import bem_hulls
 from shipcast.paths import model_file
 
 BENCH_HULLS = {  # the meshes of bench/validate_hulls.py (finer than the tests')

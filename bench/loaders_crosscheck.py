@@ -25,7 +25,7 @@ import capytaine as cpt
 import xarray as xr
 
 from shipcast.hydro import load_capytaine, load_mss_mat, load_wamit, write_mss_mat
-from shipcast.hydro.capytaine_io import export_wamit_set
+from shipcast.hydro.formats.capytaine_io import export_wamit_set
 
 
 def rel(a, b) -> float:

@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 
 from shipcast.cli.vessel import validate
-from shipcast.hydro import bem_hulls, load_database
+from shipcast.hydro import load_database
+from shipcast.hydro.formats import bem_hulls
 from shipcast.hydro.frequency_domain import compare, gate_frequencies, resonances, solve_rao
 from shipcast.paths import model_file
 from shipcast.truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep

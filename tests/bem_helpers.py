@@ -15,7 +15,7 @@ def box40_netcdf(folder: Path, *, omega=None) -> Path:
     as ``folder/box40.nc``."""
     pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
     pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
-    from shipcast.hydro.bem_hulls import box_barge, export_netcdf, solve
+    from shipcast.hydro.formats.bem_hulls import box_barge, export_netcdf, solve
 
     omega = np.linspace(0.15, 2.0, 12) if omega is None else omega
     path = Path(folder) / "box40.nc"

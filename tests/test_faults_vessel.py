@@ -12,7 +12,7 @@ import scipy.io as sio
 
 from shipcast.cli import main
 from shipcast.hydro.database import VesselDataError
-from shipcast.hydro.files import load_database
+from shipcast.hydro.formats.files import load_database
 
 SUPPLY = Path(__file__).parent / "data" / "supply.mat"  # the MSS supply vessel (tests/data/README.md)
 

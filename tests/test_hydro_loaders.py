@@ -29,10 +29,10 @@ from shipcast.cli import main  # noqa: E402
 from shipcast.conventions import ShipcastError  # noqa: E402
 from shipcast.hydro import (UnusableVesselFile, VesselDataError, load_capytaine, load_database,  # noqa: E402
                             load_mss_mat, load_veres, load_wamit, write_mss_mat)
-from shipcast.hydro.capytaine_io import export_wamit_set  # noqa: E402
+from shipcast.hydro.formats.capytaine_io import export_wamit_set  # noqa: E402
 from shipcast.hydro.dd963 import VesselDataError as DD963Error  # noqa: E402
-from shipcast.hydro.mss import mss_struct  # noqa: E402
-from shipcast.hydro.wamit import write_wamit_frc, write_wamit_gdf  # noqa: E402
+from shipcast.hydro.formats.mss import mss_struct  # noqa: E402
+from shipcast.hydro.formats.wamit import write_wamit_frc, write_wamit_gdf  # noqa: E402
 from shipcast.paths import model_file  # noqa: E402
 
 RHO, G = 1025.0, 9.81

@@ -36,7 +36,8 @@ cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
 from shipcast.cli.vessel import format_table, sweep_frequencies, validate  # noqa: E402
-from shipcast.hydro import bem_hulls, load_database, load_mss_mat, write_mss_mat  # noqa: E402
+from shipcast.hydro import load_database, load_mss_mat, write_mss_mat  # noqa: E402
+from shipcast.hydro.formats import bem_hulls  # noqa: E402
 from shipcast.hydro.frequency_domain import (compare, gate_frequencies, resonances,  # noqa: E402
                                              solve_rao, solve_with)
 from shipcast.truth.cummins import CumminsModel  # noqa: E402

@@ -29,7 +29,8 @@ import pytest
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
-from shipcast.hydro import bem_hulls, load_database, write_mss_mat  # noqa: E402
+from shipcast.hydro import load_database, write_mss_mat  # noqa: E402
+from shipcast.hydro.formats import bem_hulls  # noqa: E402
 from shipcast.testbench.run.runner import run_scenario  # noqa: E402
 from shipcast.testbench.scenario.schema import scenario_from_dict  # noqa: E402
 

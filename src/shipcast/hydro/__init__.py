@@ -4,17 +4,27 @@ Databases (``VesselDatabase``, conventions in ``shipcast.hydro.database``) come 
 ``vessel`` .mat files in the ShipX- and WAMIT-derived layouts (``load_mss_mat``), raw
 ShipX/VERES ``.re1``/``.re8`` files (``load_veres``), Capytaine NetCDF datasets
 (``load_capytaine``, optional ``bem`` extra) and WAMIT output sets (``load_wamit``).
-``load_database(path)`` picks the loader from the file suffix (``shipcast.hydro.files``).
+``load_database(path)`` picks the loader from the file suffix (``shipcast.hydro.formats.files``).
+
+The package by subject: the database type, the DD-963 data, frames, radiation, frequency-domain response,
+seakeeping figures, irregular frequencies and station keeping here; the file formats in ``formats/``.
 """
 
 from __future__ import annotations
 
+from ..lazy import install_module_aliases
 from .database import DOFS, ExtrapolationError, VesselDatabase, VesselDataError, dof_index
-from .files import DATABASE_SUFFIXES, UnusableVesselFile, load_capytaine, load_database
-from .mss import load_mss_mat, write_mss_mat
-from .veres import load_veres, read_veres_tf
-from .wamit import load_wamit
+from .formats.files import DATABASE_SUFFIXES, UnusableVesselFile, load_capytaine, load_database
+from .formats.mss import load_mss_mat, write_mss_mat
+from .formats.veres import load_veres, read_veres_tf
+from .formats.wamit import load_wamit
 
 __all__ = ["DOFS", "VesselDatabase", "VesselDataError", "UnusableVesselFile", "ExtrapolationError", "dof_index",
            "load_mss_mat", "write_mss_mat", "load_veres", "read_veres_tf", "load_capytaine", "load_wamit",
            "load_database", "DATABASE_SUFFIXES"]
+
+#: the module paths of the flat layout, which docs, bench/ and users' scripts may name, and the module that holds
+#: their code now (``import`` gives that module itself)
+MOVED_MODULES = {f"{__name__}.{old}": f"{__name__}.formats.{old}"
+                 for old in ("files", "mss", "veres", "wamit", "capytaine_io", "bem_hulls")}
+install_module_aliases(MOVED_MODULES)

@@ -39,8 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import frames
-from .database import VesselDatabase, VesselDataError, _axis, _grid_index
+from .. import frames
+from ..database import VesselDatabase, VesselDataError, _axis, _grid_index
 
 LOG = logging.getLogger(__name__)
 

@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import frames
-from .database import VesselDatabase, VesselDataError
+from .. import frames
+from ..database import VesselDatabase, VesselDataError
 from .wamit import write_wamit_frc, write_wamit_gdf
 
 LOG = logging.getLogger(__name__)

@@ -16,7 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .capytaine_io import load_capytaine
-from .database import VesselDatabase, VesselDataError
+from ..database import VesselDatabase, VesselDataError
 from .mss import load_mss_mat
 from .veres import load_veres
 from .wamit import WAMIT_SUFFIXES, load_wamit

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .database import VesselDatabase, VesselDataError
-from . import frames
+from ..database import VesselDatabase, VesselDataError
+from .. import frames
 
 LOG = logging.getLogger(__name__)
 

@@ -48,8 +48,8 @@ from typing import Literal
 import numpy as np
 import scipy.io as sio
 
-from . import frames
-from .database import VesselDatabase, VesselDataError, _axis, _grid_index
+from .. import frames
+from ..database import VesselDatabase, VesselDataError, _axis, _grid_index
 
 LOG = logging.getLogger(__name__)
 

@@ -30,7 +30,7 @@ import numpy as np
 from shipcast import units
 from shipcast.hydro.dd963 import load_dd963
 from shipcast.models import build_model, force_rao
-from shipcast.models.fitted_forces import exact_force_transfer, fitted_forces
+from shipcast.models.fit.fitted_forces import exact_force_transfer, fitted_forces
 from shipcast.sea.encounter import encounter_spectrum
 from shipcast.sea.rational_spectrum import rational_sea_filter, spread_encounter_density
 from shipcast.sea.shaping import shaping_filter

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from shipcast.models.database_model import build_database_model, database_filter_model, fd_rao, model_rao
-from shipcast.models.fit_report import FitError
-from shipcast.models.model_cache import ModelCache
-from shipcast.models.s175 import s175_database
+from shipcast.models.database.database_model import build_database_model, database_filter_model, fd_rao, model_rao
+from shipcast.models.fit.fit_report import FitError
+from shipcast.models.cache.model_cache import ModelCache
+from shipcast.models.database.s175 import s175_database
 from shipcast.sea.spectra import jonswap
 
 

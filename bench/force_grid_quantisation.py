@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
-from shipcast.models.fitted_forces import exact_force_transfer, fitted_forces
-from shipcast.models.force_filter_cache import ForceGrid
+from shipcast.models.fit.fitted_forces import exact_force_transfer, fitted_forces
+from shipcast.models.cache.force_filter_cache import ForceGrid
 from shipcast.sea.rational_spectrum import exact_encounter_density
 
 U = {"sway-roll-yaw": 15.5 * 0.3048, "heave-pitch": 21 * 0.3048}

@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from vessel_station_keeping import run_case  # noqa: E402
 
-from shipcast.models.database_model import fd_rao, force_fits, model_rao, sea_spectrum  # noqa: E402
+from shipcast.models.database.database_model import fd_rao, force_fits, model_rao, sea_spectrum  # noqa: E402
 from shipcast.vessel.database import DatabaseVessel  # noqa: E402
 
 DOFS = ("heave", "pitch")

@@ -24,7 +24,7 @@ from shipcast.estimation.protocol import EstimatorError
 from shipcast.estimation.sea.likelihood.whittle import unit_response
 from shipcast.estimation.sea.likelihood.systems import sum_directions
 from shipcast.models import build_model
-from shipcast.models.directions import spreading_quadrature
+from shipcast.models.database.directions import spreading_quadrature
 
 from estimation_helpers import sway_roll_yaw_context
 

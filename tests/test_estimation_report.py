@@ -15,7 +15,7 @@ from shipcast.estimation.report.tables import (
     PRINTED_4_2, PRINTED_4_5, TABLE_4_3_CASES, hp_filter, pole_match_error, sry_filter, table_4_2, table_4_3,
     table_4_3_values, table_4_5,
 )
-from shipcast.models.tables import match_poles
+from shipcast.models.dd963.tables import match_poles
 from shipcast.report_tables import all_tables
 
 TAU = np.linspace(0.0, 30.0, 3001)  # 0.01 s grid: interpolation error of the horizon << 1 ms

@@ -17,7 +17,7 @@ import pytest
 from shipcast import units
 from shipcast.hydro.dd963 import load_dd963
 from shipcast.models import ModelParameterError, build_model, force_rao
-from shipcast.models.fitted_forces import exact_force_transfer, fitted_forces
+from shipcast.models.fit.fitted_forces import exact_force_transfer, fitted_forces
 from shipcast.sea.encounter import encounter_spectrum
 from shipcast.sea.rational_spectrum import SpectrumError, rational_sea_filter
 from shipcast.sea.shaping import shaping_filter

@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from shipcast.models.fitted_forces import fitted_forces
-from shipcast.models.force_filter_cache import ForceFilterCache, ForceGrid
-from shipcast.models.params import ModelParameterError
+from shipcast.models.fit.fitted_forces import fitted_forces
+from shipcast.models.cache.force_filter_cache import ForceFilterCache, ForceGrid
+from shipcast.models.dd963.params import ModelParameterError
 
 U_HP = 21.0 * 0.3048
 

@@ -7,7 +7,7 @@ import pytest
 
 from shipcast.models import (deck_point_outputs, excitation_model, five_dof, force_rao, heave_pitch, ship_matrices,
                              sway_roll_yaw, two_peak)
-from shipcast.models.tables import PRINTED_4_1, PRINTED_4_4, match_poles
+from shipcast.models.dd963.tables import PRINTED_4_1, PRINTED_4_4, match_poles
 from shipcast.units import DEG, FT
 
 HP = dict(speed=21 * FT, heading=0.0, hs=10 * FT)

@@ -37,7 +37,7 @@ import scipy.linalg as sla
 from s175_snapshot import assert_is_the_snapshot
 
 from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
-from shipcast.models.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
+from shipcast.models.database.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
                                   model_response, s175_database)
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import jonswap
@@ -198,7 +198,7 @@ SPREAD = 4.0  #: the shipped scenario's cos-2s exponent
 
 @pytest.fixture(scope="module")
 def model3(db):
-    from shipcast.models.s175 import DEFAULT_DIRECTIONS
+    from shipcast.models.database.s175 import DEFAULT_DIRECTIONS
 
     return heave_pitch_model(db, heading=HEADING, hs=HS, wm=WP, directions=DEFAULT_DIRECTIONS, spreading_s=SPREAD)
 
@@ -213,7 +213,7 @@ def test_one_direction_is_the_long_crested_model(model, db):
 
 
 def test_spreading_quadrature_is_the_truths_cos2s():
-    from shipcast.models.s175 import spreading_density, spreading_quadrature
+    from shipcast.models.database.s175 import spreading_density, spreading_quadrature
 
     th = np.linspace(-math.pi, math.pi, 20001)
     D = spreading_density(th, SPREAD)
@@ -238,7 +238,7 @@ def test_directional_model_covariance_vs_directional_fd_integral(db, model3):
     (share of heave variance a linear filter of the whole pitch record explains) is 1 for one direction and
     0.42 for the fine FD sea; the directional model's must be within 0.1 of the FD on its own rule
     (a measured 0.03; an N_d = 1 model is 0.5 away)."""
-    from shipcast.models.s175 import fd_directional_spectra, model_spectra, spectral_summary, spreading_quadrature
+    from shipcast.models.database.s175 import fd_directional_spectra, model_spectra, spectral_summary, spreading_quadrature
 
     filt = shaping_filter(hs=HS, wm=WP, speed=0.0, heading=HEADING, g=db.g)
     w = np.linspace(db.freqs[0], db.freqs[-1], 1200)
@@ -295,7 +295,7 @@ def test_directions_default_and_hash():
     """Unset, the key is derived (1 long-crested, DEFAULT_DIRECTIONS short-crested) and leaves the scenario's
     dict — so every DD-963 scenario and hash is as before the key existed."""
     from shipcast.testbench.run.runner import s175_directions
-    from shipcast.models.s175 import DEFAULT_DIRECTIONS
+    from shipcast.models.database.s175 import DEFAULT_DIRECTIONS
 
     scn = load_scenario("s175_hp_jonswap")
     assert scn.filter.directions is None and s175_directions(scn) == DEFAULT_DIRECTIONS

@@ -11,7 +11,7 @@ from shipcast.sea.shaping import (DELTA, ZETA, effective_encounter_modal_frequen
                                   shaping_filter, table_2_1)
 from shipcast.sea.spectra import SpectrumError, bretschneider, jonswap, spectral_moment, two_peak
 from shipcast.units import FT
-from shipcast.models.tables import PRINTED_2_1
+from shipcast.models.dd963.tables import PRINTED_2_1
 
 G = 32.2 * FT
 

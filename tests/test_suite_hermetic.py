@@ -10,9 +10,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from shipcast.models.database_model import database_filter_model
-from shipcast.models.model_cache import cache_root
-from shipcast.models.s175 import s175_database
+from shipcast.models.database.database_model import database_filter_model
+from shipcast.models.cache.model_cache import cache_root
+from shipcast.models.database.s175 import s175_database
 
 
 def test_the_cache_is_the_sessions_not_the_users(session_cache):

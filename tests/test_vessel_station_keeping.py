@@ -21,8 +21,8 @@ from bem_helpers import box40_netcdf
 from shipcast.hydro import load_database
 from shipcast.hydro.station_keeping import (StationKeeping, StationKeepingError, station_keeping_matrices,
                                             with_station_keeping)
-from shipcast.models.database_model import build_database_model
-from shipcast.models.low_frequency import LowFrequencyError, with_low_frequency_states
+from shipcast.models.database.database_model import build_database_model
+from shipcast.models.database.low_frequency import LowFrequencyError, with_low_frequency_states
 from shipcast.paths import model_file
 from shipcast.testbench.run.runner import run_scenario
 from shipcast.testbench.scenario.schema import ScenarioError, scenario_from_dict, scenarios_dir
@@ -201,8 +201,8 @@ def test_capytaine_box_end_to_end(box_file, group):
 
 # ---------------------------------------------------------------------------------------------- truth cache
 def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s175, tmp_path):
-    from shipcast.models.model_cache import ModelCache
-    from shipcast.models.radiation_cache import cached_radiation_model
+    from shipcast.models.cache.model_cache import ModelCache
+    from shipcast.models.cache.radiation_cache import cached_radiation_model
     from shipcast.truth.cummins import CumminsModel, fit_truth_radiation
 
     ref = CumminsModel.from_database(s175).radiation  # the truth's fit with from_database's own defaults

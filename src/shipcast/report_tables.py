@@ -47,7 +47,7 @@ class Table:
 _REGISTRY: dict[str, Callable[[], Table]] = {}
 
 #: modules that register tables when imported
-_PROVIDERS = ("shipcast.models.tables", "shipcast.estimation.report.tables")
+_PROVIDERS = ("shipcast.models.dd963.tables", "shipcast.estimation.report.tables")
 
 
 def register_table(name: str):

@@ -200,7 +200,7 @@ def build_hull_model(*, dt: float = 0.01, data=None) -> mujoco.MjModel:
     from the vessel data file; ``dt`` is the physics step in s.  Replay a run by writing
     ``TruthRecord.qpos[k]`` into ``MjData.qpos`` and calling ``mujoco.mj_forward``.
     """
-    from ..models.hydro import rigid_body_mass_matrix
+    from ..models.dd963.hydro import rigid_body_mass_matrix
     from ..hydro.dd963 import load_dd963
 
     d = load_dd963() if data is None else data

@@ -22,12 +22,12 @@ from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_ref
 from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
                                      with_station_keeping)
 from ..models import deck_point_outputs
-from ..models.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
-from ..models.low_frequency import with_low_frequency_states
-from ..models.radiation_cache import cached_radiation_model
-from ..models.model_cache import sources_digest
+from ..models.database.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
+from ..models.database.low_frequency import with_low_frequency_states
+from ..models.cache.radiation_cache import cached_radiation_model
+from ..models.cache.model_cache import sources_digest
 from ..truth.cummins import CumminsModel, fit_truth_radiation
-from ..models.s175 import upwave_offset
+from ..models.database.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
 from ..truth.database_sea import DATABASE_SPECTRA, sea_spectrum, simulate_database_sea_segments

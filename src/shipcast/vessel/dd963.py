@@ -12,8 +12,8 @@ import numpy as np
 from .. import models
 from .. import truth as T
 from ..hydro.dd963 import load_dd963
-from ..models.fitted_forces import FORCE_MODELS
-from ..models.force_filter_cache import ForceFilterCache
+from ..models.fit.fitted_forces import FORCE_MODELS
+from ..models.cache.force_filter_cache import ForceFilterCache
 from ..sea.rational_spectrum import SPECTRUM_MODELS
 from ..paths import model_file
 from ..truth.config import TruthConfig

@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 
 from ...hydro.dd963 import load_dd963
 from ...models import heave_pitch, sway_roll_yaw
-from ...models.tables import PRINTED_4_1, PRINTED_4_4, match_poles
+from ...models.dd963.tables import PRINTED_4_1, PRINTED_4_4, match_poles
 from ...report_tables import Row, Table, register_table
 from ...units import DEG, FT
 from ..kalman import design_continuous

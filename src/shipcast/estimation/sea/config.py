@@ -11,7 +11,7 @@ from typing import Any, Literal, Mapping
 
 import numpy as np
 
-from ...models.directions import MAX_DIRECTIONS
+from ...models.database.directions import MAX_DIRECTIONS
 from ..protocol import EstimatorError, positive_param
 from .forces import ADAPTIVE_FORCE_MODELS
 

@@ -26,7 +26,7 @@ import numpy as np
 
 import scipy.linalg as sla
 
-from ...models.directions import spreading_quadrature
+from ...models.database.directions import spreading_quadrature
 from ...linear.statespace import StateSpace
 from .forces import AdaptiveModels
 from .likelihood.systems import combine_systems, sum_directions

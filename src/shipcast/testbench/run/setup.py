@@ -26,7 +26,7 @@ from ...conventions import DesignPoint, SeaState
 from ...estimation.protocol import DeckPoint, EstimatorContext, EstimatorError, Schedule
 from ...estimation.registry import load as load_estimator_spec
 from ...estimation.report.report_kf import ReportKF
-from ...models.s175 import DEFAULT_DIRECTIONS
+from ...models.database.s175 import DEFAULT_DIRECTIONS
 from ...vessel import VesselError
 from ..scoring.gates import scored_outputs
 from ..scenario.schema import Scenario, ScenarioError, vessel_object

@@ -27,7 +27,7 @@ from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.estimation.protocol import KNOWABLE
-from shipcast.models.fitted_forces import FORCE_MODELS
+from shipcast.models.fit.fitted_forces import FORCE_MODELS
 from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
 from shipcast.truth.config import SeaChange  # the one definition, shared with the truth
 from shipcast.vessel import get_vessel, registered, vessel_from_file

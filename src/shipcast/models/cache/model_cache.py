@@ -30,12 +30,12 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .. import __version__
-from ..hydro.database import VesselDatabase
-from ..fs import atomic_write_bytes, cache_root
-from ..linear.statespace import StateSpace
-from .fit_report import FitReport
-from .rational_fit import ForceFit
+from ... import __version__
+from ...hydro.database import VesselDatabase
+from ...fs import atomic_write_bytes, cache_root
+from ...linear.statespace import StateSpace
+from ..fit.fit_report import FitReport
+from ..fit.rational_fit import ForceFit
 
 LOG = logging.getLogger(__name__)
 
@@ -43,8 +43,8 @@ __all__ = ["ModelCache", "database_digest", "cache_dir", "CACHE_FORMAT"]
 
 CACHE_FORMAT = 1
 #: modules whose source decides what a build gives (relative to the shipcast package)
-_BUILD_SOURCES = ("models/database_model.py", "models/rational_fit.py", "models/directions.py",
-                  "models/fit_report.py", "models/model_cache.py", "sea/shaping.py", "sea/spectra.py",
+_BUILD_SOURCES = ("models/database/database_model.py", "models/fit/rational_fit.py", "models/database/directions.py",
+                  "models/fit/fit_report.py", "models/cache/model_cache.py", "sea/shaping.py", "sea/spectra.py",
                   "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "linear/statespace.py")
 _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass", "damping", "restoring",
                  "viscous_damping", "force_rao", "motion_rao")
@@ -59,7 +59,7 @@ def sources_digest(rels, *extra: bytes) -> str:
     """SHA-256 over the package's source files ``rels`` (paths relative to the package, a missing one
     counted as such) and any ``extra`` bytes: the part of a cache key that changes with the fitting code."""
     h = hashlib.sha256()
-    pkg = Path(__file__).resolve().parents[1]
+    pkg = Path(__file__).resolve().parents[2]
     for rel in rels:
         p = pkg / rel
         h.update(rel.encode() + b"\0" + (p.read_bytes() if p.is_file() else b"missing"))

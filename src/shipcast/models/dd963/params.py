@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from ..units import check_number
+from ...units import check_number
 
 __all__ = ["Group", "GROUPS", "ModelParameterError", "check_group", "check_speed_heading", "check_lateral_heading"]
 

@@ -55,19 +55,19 @@ from functools import partial
 import numpy as np
 import scipy.linalg as sla
 
-from ..conventions import GROUP_DOFS, database_heading
-from ..hydro.database import DOFS as DB_DOFS
-from ..hydro.database import VesselDatabase
-from ..hydro.frequency_domain import encounter_frequency, solve_rao, solve_with
-from ..hydro.radiation import build_radiation_model
-from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
-from ..sea.spectra import bretschneider, jonswap
-from ..linear.statespace import StateSpace
-from ..units import check_number
+from ...conventions import GROUP_DOFS, database_heading
+from ...hydro.database import DOFS as DB_DOFS
+from ...hydro.database import VesselDatabase
+from ...hydro.frequency_domain import encounter_frequency, solve_rao, solve_with
+from ...hydro.radiation import build_radiation_model
+from ...sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
+from ...sea.spectra import bretschneider, jonswap
+from ...linear.statespace import StateSpace
+from ...units import check_number
 from .directions import DIRECTION_RULES, spreading_quadrature
-from .fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
-from .model_cache import ModelCache
-from .rational_fit import MAX_ORDER, ForceFit, fit_force_rao
+from ..fit.fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
+from ..cache.model_cache import ModelCache
+from ..fit.rational_fit import MAX_ORDER, ForceFit, fit_force_rao
 
 LOG = logging.getLogger(__name__)
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..report_tables import Row, Table, register_table
-from ..sea.shaping import table_2_1
-from ..units import DEG, FT
+from ...report_tables import Row, Table, register_table
+from ...sea.shaping import table_2_1
+from ...units import DEG, FT
 from .builders import heave_pitch, sway_roll_yaw
 
 __all__ = ["match_poles", "PRINTED_2_1", "PRINTED_4_1", "PRINTED_4_4"]

@@ -16,7 +16,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..hydro.dd963 import DD963, load_dd963
+from ...hydro.dd963 import DD963, load_dd963
 from .params import Group, check_group, check_speed_heading
 
 __all__ = ["ShipMatrices", "ship_matrices", "rigid_body_mass_matrix", "SIX_DOF", "to_six_dof"]

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from ..conventions import ShipcastError
+from ...conventions import ShipcastError
 
 __all__ = ["DatabaseModelError", "FitError", "ForceFitEntry", "RadiationFitEntry", "FitReport"]
 

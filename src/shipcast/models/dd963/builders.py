@@ -43,11 +43,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sea.rational_spectrum import SPECTRUM_MODELS, rational_sea_filter
-from ..sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
-from ..linear.statespace import StateSpace
-from ..hydro.dd963 import DD963, load_dd963
-from .fitted_forces import FORCE_MODELS, FittedForces, fitted_forces
+from ...sea.rational_spectrum import SPECTRUM_MODELS, rational_sea_filter
+from ...sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
+from ...linear.statespace import StateSpace
+from ...hydro.dd963 import DD963, load_dd963
+from ..fit.fitted_forces import FORCE_MODELS, FittedForces, fitted_forces
 from .forces import heave_pitch_force, lateral_force
 from .hydro import ship_matrices
 from .params import ModelParameterError, check_group, check_lateral_heading, check_sea, check_speed_heading

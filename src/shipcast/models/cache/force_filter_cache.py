@@ -34,14 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..fs import atomic_write_bytes, cache_root
-from ..paths import model_file
-from ..units import check_number
-from .fitted_forces import FORCE_ORDER, FittedForces, fitted_forces
+from ... import __version__
+from ...fs import atomic_write_bytes, cache_root
+from ...paths import model_file
+from ...units import check_number
+from ..fit.fitted_forces import FORCE_ORDER, FittedForces, fitted_forces
 from .model_cache import sources_digest
-from .params import ModelParameterError
-from .rational_fit import ForceFit
+from ..dd963.params import ModelParameterError
+from ..fit.rational_fit import ForceFit
 
 LOG = logging.getLogger(__name__)
 
@@ -49,8 +49,9 @@ __all__ = ["ForceGrid", "ForceFilterCache", "force_cache_dir", "FORCE_CACHE_FORM
 
 FORCE_CACHE_FORMAT = 2
 #: modules whose source decides what a fit gives (relative to the shipcast package)
-_FIT_SOURCES = ("models/fitted_forces.py", "models/rational_fit.py", "models/forces.py", "models/hydro.py",
-                "models/force_filter_cache.py", "sea/rational_spectrum.py", "hydro/dd963.py")
+_FIT_SOURCES = ("models/fit/fitted_forces.py", "models/fit/rational_fit.py", "models/dd963/forces.py",
+                "models/dd963/hydro.py", "models/cache/force_filter_cache.py", "sea/rational_spectrum.py",
+                "hydro/dd963.py")
 
 
 def force_cache_dir() -> Path:

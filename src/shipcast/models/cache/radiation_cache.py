@@ -18,9 +18,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..hydro.database import VesselDatabase
-from ..hydro.radiation import RadiationModel, SisoFit
-from ..fs import atomic_write_bytes
+from ...hydro.database import VesselDatabase
+from ...hydro.radiation import RadiationModel, SisoFit
+from ...fs import atomic_write_bytes
 from .model_cache import ModelCache
 
 

@@ -18,14 +18,14 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
-from ..conventions import database_heading
-from ..hydro.database import VesselDatabase
-from ..sea.shaping import NoiseScaling, SeaVariant
-from ..linear.statespace import StateSpace
+from ...conventions import database_heading
+from ...hydro.database import VesselDatabase
+from ...sea.shaping import NoiseScaling, SeaVariant
+from ...linear.statespace import StateSpace
 from .database_model import build_database_model, fd_rao, force_fits, model_rao, sea_spectrum, upwave_offset
 from .directions import DEFAULT_DIRECTIONS, DIRECTION_RULES, MAX_DIRECTIONS, spreading_density, spreading_quadrature
-from .fit_report import DatabaseModelError
-from .rational_fit import ForceFit, fit_force_rao
+from ..fit.fit_report import DatabaseModelError
+from ..fit.rational_fit import ForceFit, fit_force_rao
 
 __all__ = ["ForceFit", "fit_force_rao", "heave_pitch_model", "s175_database", "s175_heave_pitch", "model_response",
            "fd_response", "database_heading", "S175ModelError", "HP_DOFS", "force_fits", "sea_spectrum",
@@ -38,8 +38,8 @@ S175ModelError = DatabaseModelError
 
 def s175_database() -> VesselDatabase:
     """The S-175 database of MSS (``models/s175/s175.mat``), about its CG."""
-    from ..paths import model_file
-    from ..hydro import load_mss_mat
+    from ...paths import model_file
+    from ...hydro import load_mss_mat
 
     return load_mss_mat(model_file("s175", "s175.mat"))
 

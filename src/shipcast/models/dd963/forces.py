@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..hydro.dd963 import DD963, load_dd963
+from ...hydro.dd963 import DD963, load_dd963
 from .params import check_group, check_lateral_heading, check_speed_heading
 
 __all__ = ["HeavePitchForce", "LateralForce", "heave_pitch_force", "lateral_force", "MIN_CORNER_FRACTION",
@@ -36,7 +36,7 @@ def encounter_modal_frequency(*, speed: float, heading: float, wm: float, g: flo
     (Notes: −1.058 at ωm = 0.72, −0.696 at 0.52 for U = 21 ft/s head seas.)  Folded like the
     sea filter for following seas (see :func:`shipcast.sea.shaping.effective_encounter_modal_frequency`).
     """
-    from ..sea.shaping import effective_encounter_modal_frequency
+    from ...sea.shaping import effective_encounter_modal_frequency
     return _fold(effective_encounter_modal_frequency(speed=speed, heading=heading, wm=wm, g=g), wm)
 
 

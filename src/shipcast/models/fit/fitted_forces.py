@@ -33,11 +33,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..hydro.dd963 import DD963, load_dd963
-from ..sea.rational_spectrum import encounter_band, exact_encounter_density
-from .forces import force_rao
-from .hydro import ship_matrices
-from .params import ModelParameterError
+from ...hydro.dd963 import DD963, load_dd963
+from ...sea.rational_spectrum import encounter_band, exact_encounter_density
+from ..dd963.forces import force_rao
+from ..dd963.hydro import ship_matrices
+from ..dd963.params import ModelParameterError
 from .rational_fit import ForceFit, fit_force_rao
 
 __all__ = ["FORCE_MODELS", "FORCE_ORDER", "FittedForces", "fitted_forces", "exact_force_transfer"]

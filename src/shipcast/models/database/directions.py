@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .fit_report import DatabaseModelError
+from ..fit.fit_report import DatabaseModelError
 
 __all__ = ["DEFAULT_DIRECTIONS", "MAX_DIRECTIONS", "DIRECTION_RULES", "spreading_density", "spreading_quadrature"]
 

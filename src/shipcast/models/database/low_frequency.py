@@ -25,8 +25,8 @@ from typing import Mapping
 
 import numpy as np
 
-from ..linear.statespace import StateSpace
-from ..units import check_number
+from ...linear.statespace import StateSpace
+from ...units import check_number
 
 __all__ = ["with_low_frequency_states", "LowFrequencyError"]
 

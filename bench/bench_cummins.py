@@ -24,7 +24,7 @@ import numpy as np
 
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
-from shipcast.truth.cummins import CumminsModel, CumminsTruth, irregular_wave_forces
+from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, irregular_wave_forces
 from shipcast.hydro import load_mss_mat
 
 

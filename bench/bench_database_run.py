@@ -34,7 +34,7 @@ import mujoco
 
 from shipcast.cli import main as shipcast_main
 from shipcast.testbench.scenario.schema import scenarios_dir
-from shipcast.truth.cummins import CumminsModel, CumminsTruth
+from shipcast.truth.database.cummins import CumminsModel, CumminsTruth
 from shipcast.hydro import load_database
 from shipcast.paths import model_file
 

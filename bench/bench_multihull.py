@@ -29,9 +29,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate  # noqa: E402
-from shipcast.truth.excitation import build_excitation  # noqa: E402
-from shipcast.truth.multihull import MultiHullSimulator, simulate_many  # noqa: E402
-from shipcast.truth.simulator import HullSimulator  # noqa: E402
+from shipcast.truth.dd963.excitation import build_excitation  # noqa: E402
+from shipcast.truth.dd963.multihull import MultiHullSimulator, simulate_many  # noqa: E402
+from shipcast.truth.dd963.simulator import HullSimulator  # noqa: E402
 
 
 def configs(k: int, seconds: float, fidelity: str, dt: float) -> list[TruthConfig]:

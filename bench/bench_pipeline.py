@@ -86,7 +86,7 @@ def truth_parts(scn, repeat: int) -> dict[str, float]:
     """Seconds of the truth's two parts: precomputed excitation, and the hull stepping loop."""
     from shipcast.testbench.scenario.truth_adapter import truth_config
     from shipcast.truth import HullSimulator
-    from shipcast.truth.excitation import build_excitation
+    from shipcast.truth.dd963.excitation import build_excitation
 
     cfg = truth_config(scn)
     t_exc, exc = _best(lambda: build_excitation(cfg, np.random.default_rng(scn.truth.seed)), repeat)

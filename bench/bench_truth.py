@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from shipcast.truth import HullSimulator, Physics, SeaConfig, TruthConfig, simulate
-from shipcast.truth.excitation import build_excitation
+from shipcast.truth.dd963.excitation import build_excitation
 
 FT = 0.3048
 

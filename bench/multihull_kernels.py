@@ -33,9 +33,9 @@ from scipy.linalg.lapack import dgesv  # noqa: E402
 
 from shipcast.models import SIX_DOF  # noqa: E402
 from shipcast.truth import Physics, SeaConfig, TruthConfig  # noqa: E402
-from shipcast.truth.excitation import build_excitation  # noqa: E402
-from shipcast.truth.multihull import MultiHullSimulator, sparse_mass  # noqa: E402
-from shipcast.truth.simulator import ROLL, HullSimulator  # noqa: E402
+from shipcast.truth.dd963.excitation import build_excitation  # noqa: E402
+from shipcast.truth.dd963.multihull import MultiHullSimulator, sparse_mass  # noqa: E402
+from shipcast.truth.dd963.simulator import ROLL, HullSimulator  # noqa: E402
 
 SINGLE = {"euler": "math", "rhs": "L.w", "solve": "dgesv", "Q": "dense", "wrench": "float"}
 K_HULL = {"euler": "numpy", "rhs": "w.LT", "solve": "numpy", "Q": "mj_mulM", "wrench": "K-hull"}

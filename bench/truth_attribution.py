@@ -21,7 +21,7 @@ import numpy as np
 
 from shipcast import models
 from shipcast.truth import Physics, SeaConfig, TruthConfig, simulate
-from shipcast.truth.attribution import equivalent_fbv, spectral_std
+from shipcast.truth.dd963.attribution import equivalent_fbv, spectral_std
 
 FT = 0.3048
 NAMES = ("exact_spectrum", "force_at_wave_frequency", "quadratic_roll_damping", "nonlinear_rigid_body")

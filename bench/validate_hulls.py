@@ -38,7 +38,7 @@ from shipcast.hydro import load_database
 from shipcast.hydro.formats import bem_hulls
 from shipcast.hydro.frequency_domain import compare, gate_frequencies, resonances, solve_rao
 from shipcast.paths import model_file
-from shipcast.truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
+from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
 
 ROLL = 3
 BENCH_HULLS = {  # finer than the tests' (16,4,4) / 20x5 / (3,16,8) meshes

@@ -15,7 +15,7 @@ from shipcast.paths import model_file
 from shipcast.hydro import load_mss_mat
 from shipcast.hydro.radiation import added_mass_infinity_ss
 from shipcast.hydro.frequency_domain import free_decay_fd
-from shipcast.truth.cummins import CumminsModel, CumminsTruth, free_decay, decay_metrics
+from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, free_decay, decay_metrics
 db = load_mss_mat(model_file("s175", "s175.mat"))
 model = CumminsModel.from_database(db); rad = model.radiation
 names = "surge sway heave roll pitch yaw".split()

@@ -16,7 +16,7 @@ import pytest
 
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
-from shipcast.truth.cummins import CumminsModel, CumminsTruth, irregular_wave_forces
+from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, irregular_wave_forces
 from shipcast.hydro import load_mss_mat
 
 

@@ -17,8 +17,8 @@ from shipcast.testbench.run.runner import Interrupted, run_scenario
 from shipcast.testbench.scenario.schema import load_scenario, with_overrides
 from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.truth import TruthInterrupted
-from shipcast.truth.cummins import CumminsTruth
-from shipcast.truth.database_sea import chunk_steps, simulate_database_sea_segments
+from shipcast.truth.database.cummins import CumminsTruth
+from shipcast.truth.database.database_sea import chunk_steps, simulate_database_sea_segments
 
 #: one chunk of the S-175 truth's stepping loop: 8192 steps rounded up to whole excitation blocks (256) and
 #: sensor strides (10): 8960 steps of 0.01 s = 89.6 s = 896 samples at the 0.1 s sensor period

@@ -20,7 +20,7 @@ import pytest
 
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
-from shipcast.truth.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay, irregular_wave_forces,
+from shipcast.truth.database.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay, irregular_wave_forces,
                                     regular_wave_sweep)
 from shipcast.hydro import load_mss_mat
 from shipcast.hydro.frequency_domain import compare, free_decay_fd, solve_rao

@@ -23,7 +23,7 @@ from shipcast.hydro.irregular import (IrregularFrequencyError, find_irregular_fr
 from shipcast.hydro.radiation import (DampingDataError, added_mass_infinity, build_radiation_model, check_damping,
                                        retardation)
 from shipcast.paths import model_file
-from shipcast.truth.database_sea import sea_spectrum
+from shipcast.truth.database.database_sea import sea_spectrum
 from shipcast.vessel import VesselError
 from shipcast.vessel.database import DatabaseVessel
 

@@ -40,7 +40,7 @@ from shipcast.hydro import load_database, load_mss_mat, write_mss_mat  # noqa: E
 from shipcast.hydro.formats import bem_hulls  # noqa: E402
 from shipcast.hydro.frequency_domain import (compare, gate_frequencies, resonances,  # noqa: E402
                                              solve_rao, solve_with)
-from shipcast.truth.cummins import CumminsModel  # noqa: E402
+from shipcast.truth.database.cummins import CumminsModel  # noqa: E402
 
 OMEGA = np.linspace(0.05, 2.0, 40)
 HEADINGS_DEG = (90.0, 135.0, 180.0)

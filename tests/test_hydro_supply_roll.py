@@ -22,7 +22,7 @@ from shipcast.cli.vessel import sweep_frequencies, validate
 from shipcast.hydro import load_database
 from shipcast.hydro.frequency_domain import compare, solve_rao
 from shipcast.hydro.radiation import memory_response_peak, retardation, added_mass_infinity
-from shipcast.truth.cummins import CumminsModel
+from shipcast.truth.database.cummins import CumminsModel
 
 SUPPLY = Path(__file__).parent / "data" / "supply.mat"
 ROLL, SWAY = 3, 1

@@ -172,7 +172,7 @@ def test_fitted_model_matches_the_report_physics_prediction():
     """With both options the model's stationary RMS equals the report-physics truth's linear prediction
     (exact spectrum, forces at ω, linear roll damping FBV = 3, which the quadratic damping equals at the nominal
     sea by construction) within 3 %; the report's model misses it by 27-270 %."""
-    from shipcast.truth.attribution import spectral_std
+    from shipcast.truth.dd963.attribution import spectral_std
     from shipcast.truth.config import Physics, SeaConfig, TruthConfig
 
     for group, cond in (("heave-pitch", HP), ("sway-roll-yaw", SRY)):

@@ -18,7 +18,7 @@ import pytest
 
 from shipcast import models
 from shipcast.truth import Physics, SeaConfig, TruthConfig, simulate
-from shipcast.truth.attribution import spectral_std
+from shipcast.truth.dd963.attribution import spectral_std
 from shipcast.truth.stats import rms_sampling_sigma
 
 FT = 0.3048

@@ -74,7 +74,7 @@ def test_added_mass_three_times_rigid_mass_is_bounded_for_an_hour():
     """
     cfg = TruthConfig(group="five-dof", fidelity="report-physics", speed=15.5 * FT, heading=math.pi / 4,
                       duration=3600.0, sensors=None)
-    from shipcast.truth.excitation import build_excitation
+    from shipcast.truth.dd963.excitation import build_excitation
     exc = build_excitation(cfg, np.random.default_rng(3))
     A3 = 3.0 * rigid_body_mass_matrix()
     sim = HullSimulator(group=cfg.group, speed=cfg.speed, heading=cfg.heading, dt=cfg.dt, physics=cfg.physics,

@@ -20,7 +20,7 @@ from shipcast.linear.recurrence import linear_recurrence
 from shipcast.models import SIX_DOF, excitation_model
 from shipcast.sea.realisation import component_series
 from shipcast.truth import HullSimulator, Physics, TruthConfig
-from shipcast.truth.excitation import _psd_factor, build_excitation
+from shipcast.truth.dd963.excitation import _psd_factor, build_excitation
 
 FT = 0.3048
 ROLL = SIX_DOF.index("roll")

@@ -21,7 +21,7 @@ import pytest
 from shipcast import models
 from shipcast.models import SIX_DOF
 from shipcast.truth import HullSimulator, Physics, SeaConfig, TruthConfig
-from shipcast.truth.excitation import regular_excitation
+from shipcast.truth.dd963.excitation import regular_excitation
 
 FT = 0.3048
 AMP = 0.1  # m: small amplitude

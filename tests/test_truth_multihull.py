@@ -11,9 +11,9 @@ import pytest
 from scipy.linalg.lapack import dgesv, dgetrf
 
 from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate
-from shipcast.truth.multihull import (UNUSED_STAGES, MultiHullError, MultiHullSimulator, _mass_gather_index,
+from shipcast.truth.dd963.multihull import (UNUSED_STAGES, MultiHullError, MultiHullSimulator, _mass_gather_index,
                                       build_multihull_model, simulate_many, sparse_mass)
-from shipcast.truth.simulator import HullSimulator
+from shipcast.truth.dd963.simulator import HullSimulator
 
 FT = 0.3048
 DECK = (-190 * FT, 0.0, 20 * FT)  # the flight-deck point of dd963_5dof_deck_model

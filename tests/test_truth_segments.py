@@ -7,7 +7,7 @@ import pytest
 
 from shipcast.truth import SeaConfig, SensorConfig, TruthConfig, TruthInterrupted
 from shipcast.truth.sensors import SensorStream, measure
-from shipcast.truth.simulator import simulate, simulate_segments
+from shipcast.truth.dd963.simulator import simulate, simulate_segments
 
 
 def _cfg(fidelity: str, group: str, channels: tuple[str, ...], deck=None) -> TruthConfig:

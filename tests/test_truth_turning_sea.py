@@ -9,7 +9,7 @@ import pytest
 
 from shipcast.sea.realisation import component_series
 from shipcast.truth.config import SeaChange, SeaConfig, SensorConfig, TruthConfig, TruthConfigError
-from shipcast.truth.excitation import build_excitation, group_force_rao, _force_dofs
+from shipcast.truth.dd963.excitation import build_excitation, group_force_rao, _force_dofs
 
 U = 15.5 * 0.3048
 PHI0 = math.radians(45.0)
@@ -47,7 +47,7 @@ def test_step_turn_continues_each_component_at_its_new_encounter_frequency():
     # component k continues after t1 at ωe_k(h1) from its phase at t1
     from shipcast.sea.realisation import random_phase_components
     from shipcast.sea import spectra
-    from shipcast.truth.excitation import _band, _dd963_g
+    from shipcast.truth.dd963.excitation import _band, _dd963_g
 
     g = _dd963_g()
     lo, hi = _band(cfg)
@@ -82,7 +82,7 @@ def test_turn_config_errors():
 
 
 def test_turn_integral_of_a_ramp_against_quadrature():
-    from shipcast.truth.excitation import _turn_integral
+    from shipcast.truth.dd963.excitation import _turn_integral
 
     cfg = _cfg([SeaChange(10.0, 40.0, 3.0, 0.72, heading=math.radians(90)), SeaChange(50.0, 50.0, 3.0, 0.72,
                                                                                      heading=math.radians(60))])

@@ -203,7 +203,7 @@ def test_capytaine_box_end_to_end(box_file, group):
 def test_cached_truth_radiation_equals_the_cummins_models_own_fit_bit_for_bit(s175, tmp_path):
     from shipcast.models.cache.model_cache import ModelCache
     from shipcast.models.cache.radiation_cache import cached_radiation_model
-    from shipcast.truth.cummins import CumminsModel, fit_truth_radiation
+    from shipcast.truth.database.cummins import CumminsModel, fit_truth_radiation
 
     ref = CumminsModel.from_database(s175).radiation  # the truth's fit with from_database's own defaults
     store = ModelCache(tmp_path)

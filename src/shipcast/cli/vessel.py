@@ -202,7 +202,7 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
     td_ok = speed == 0.0 and time_domain
     truth = None
     if td_ok:
-        from ..truth.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
+        from ..truth.database.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
 
         if model is None:
             model = CumminsModel.from_database(db, speed=0.0, viscous_omega=viscous_omega, a_inf_band=(lo, hi))
@@ -321,7 +321,7 @@ def cmd_validate(args) -> int:
         dof_index(d)
     model = None
     if args.plots and speed == 0.0:
-        from ..truth.cummins import CumminsModel
+        from ..truth.database.cummins import CumminsModel
 
         model = CumminsModel.from_database(db, viscous_omega=args.viscous_omega, a_inf_band=tuple(band))
         from ..viz.vessel_figs import write_radiation_figures

@@ -26,11 +26,11 @@ from ..models.database.database_model import DatabaseModelError, database_filter
 from ..models.database.low_frequency import with_low_frequency_states
 from ..models.cache.radiation_cache import cached_radiation_model
 from ..models.cache.model_cache import sources_digest
-from ..truth.cummins import CumminsModel, fit_truth_radiation
+from ..truth.database.cummins import CumminsModel, fit_truth_radiation
 from ..models.database.s175 import upwave_offset
 from ..conventions import database_heading
 from ..truth.config import Physics, TruthConfig
-from ..truth.database_sea import DATABASE_SPECTRA, sea_spectrum, simulate_database_sea_segments
+from ..truth.database.database_sea import DATABASE_SPECTRA, sea_spectrum, simulate_database_sea_segments
 from ..truth.record import TruthData, TruthInterrupted
 from .base import DesignPoint, Progress, VesselError, check_group, json_particulars
 
@@ -299,7 +299,7 @@ class DatabaseVessel:
         db = self.database
         if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
             rad = cached_radiation_model(db, lambda: fit_truth_radiation(db),  # the recipe: its name and source digest
-                                         recipe="truth.cummins.fit_truth_radiation:" + sources_digest(("truth/cummins.py",)))
+                                         recipe="truth.cummins.fit_truth_radiation:" + sources_digest(("truth/database/cummins.py",)))
             self._cummins = CumminsModel.from_database(db, radiation=rad)
         sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         cummins = self._cummins

@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from shipcast.truth.multihull import simulate_many
+from shipcast.truth.dd963.multihull import simulate_many
 from shipcast.truth.record import TruthData, sea_component_arrays, truth_data_from_record
 
 from .setup import resolve_vessel

@@ -32,12 +32,12 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from ..hydro.database import VesselDatabase
-from ..hydro.frequency_domain import resonances
-from ..hydro.radiation import RadiationModel, build_radiation_model
-from ..units import check_number
-from .coupling import AddedMassCoupling
-from .hull import HULL_BODY, build_hull_spec
+from ...hydro.database import VesselDatabase
+from ...hydro.frequency_domain import resonances
+from ...hydro.radiation import RadiationModel, build_radiation_model
+from ...units import check_number
+from ..coupling import AddedMassCoupling
+from ..hull import HULL_BODY, build_hull_spec
 
 LOG = logging.getLogger(__name__)
 

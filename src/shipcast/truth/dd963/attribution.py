@@ -9,10 +9,10 @@ import math
 
 import numpy as np
 
-from .. import models
-from ..sea import spectra
-from ..sea.encounter import wave_frequencies
-from .config import Physics, TruthConfig
+from ... import models
+from ...sea import spectra
+from ...sea.encounter import wave_frequencies
+from ..config import Physics, TruthConfig
 from .excitation import _dd963_g, linear_motion_rao
 
 __all__ = ["spectral_std", "equivalent_fbv"]

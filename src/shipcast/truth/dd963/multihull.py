@@ -47,12 +47,12 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from ..models import rigid_body_mass_matrix
-from ..units import check_number
-from .config import TruthConfig
+from ...models import rigid_body_mass_matrix
+from ...units import check_number
+from ..config import TruthConfig
 from .excitation import build_excitation
-from .hull import rigid_body_parameters
-from .record import TruthRecord
+from ..hull import rigid_body_parameters
+from ..record import TruthRecord
 from .simulator import ROLL, HullSimulator, RawRun, _record
 
 __all__ = ["MultiHullError", "build_multihull_model", "sparse_mass", "MultiHullSimulator", "simulate_many", "hull_body_name"]

@@ -51,14 +51,14 @@ import mujoco
 import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
 
-from ..models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
-from ..units import check_number
-from .config import GROUP_DOFS, Physics, TruthConfig
-from .coupling import AddedMassCoupling, CouplingError
+from ...models import SIX_DOF, rigid_body_mass_matrix, ship_matrices, to_six_dof
+from ...units import check_number
+from ..config import GROUP_DOFS, Physics, TruthConfig
+from ..coupling import AddedMassCoupling, CouplingError
 from .excitation import build_excitation
-from .hull import HULL_BODY, build_hull_model
-from .record import TruthInterrupted, TruthRecord
-from .sensors import SensorStream, deck_point_signals, measure
+from ..hull import HULL_BODY, build_hull_model
+from ..record import TruthInterrupted, TruthRecord
+from ..sensors import SensorStream, deck_point_signals, measure
 
 __all__ = ["HullSimulator", "RawRun", "simulate", "simulate_segments", "quadratic_roll_damping", "NOMINAL_ROLL_SEA", "HOLD_OMEGA",
            "DEFAULT_CHUNK", "TruthInterrupted"]
@@ -122,8 +122,8 @@ def quadratic_roll_damping() -> tuple[float, float, float]:
     (notes/validation_truth.md), so a B_q calibrated on it gives an equivalent FBV of only
     ~1.6 in the real nominal sea.
     """
-    from ..sea import spectra
-    from .config import SeaConfig
+    from ...sea import spectra
+    from ..config import SeaConfig
     from .excitation import linear_motion_rao
 
     nom = NOMINAL_ROLL_SEA

@@ -32,16 +32,16 @@ from typing import Callable, Iterator
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..conventions import database_heading
-from ..hydro.database import VesselDatabase
-from ..sea.realisation import BLOCK, component_series, random_phase_components
-from ..sea.spectra import bretschneider, jonswap
-from ..units import check_number
-from .config import TruthConfig
+from ...conventions import database_heading
+from ...hydro.database import VesselDatabase
+from ...sea.realisation import BLOCK, component_series, random_phase_components
+from ...sea.spectra import bretschneider, jonswap
+from ...units import check_number
+from ..config import TruthConfig
 from .cummins import CumminsModel, CumminsTruth
-from .hull import hull_mesh
-from .record import TruthData, TruthInterrupted
-from .sensors import SensorStream
+from ..hull import hull_mesh
+from ..record import TruthData, TruthInterrupted
+from ..sensors import SensorStream
 
 LOG = logging.getLogger(__name__)
 

@@ -28,10 +28,10 @@ from typing import Callable, Iterator, Mapping
 
 import numpy as np
 
-from ..models import SIX_DOF
-from ..linear.recurrence import linear_recurrence
-from ..sea.realisation import ComponentSea, component_series, random_phase_components
-from .config import Fidelity, TruthConfig, TruthConfigError
+from ...models import SIX_DOF
+from ...linear.recurrence import linear_recurrence
+from ...sea.realisation import ComponentSea, component_series, random_phase_components
+from ..config import Fidelity, TruthConfig, TruthConfigError
 
 __all__ = ["Excitation", "build_excitation", "model_consistent_excitation", "regular_excitation",
            "component_excitation", "group_force_rao"]
@@ -75,7 +75,7 @@ class Excitation:
 
 
 def _dd963_g() -> float:
-    from ..hydro.dd963 import load_dd963
+    from ...hydro.dd963 import load_dd963
     return load_dd963().g
 
 
@@ -106,7 +106,7 @@ def model_consistent_excitation(config: TruthConfig, rng: np.random.Generator, *
     (ζ ≈ 0.02) needs ~100 s as well.  Starting stationary removes that transient exactly
     (notes/validation_truth.md, "sway and yaw RMS").
     """
-    from ..models import build_model, excitation_model
+    from ...models import build_model, excitation_model
 
     sea = config.sea
     kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
@@ -172,7 +172,7 @@ def group_force_rao(config: TruthConfig, omega, heading) -> np.ndarray:
     Lateral forces of components within 1° of head/following seas are 0 (they scale with
     sin φ and the report's filters degenerate there).
     """
-    from ..models import force_rao
+    from ...models import force_rao
 
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     heading = np.broadcast_to(np.asarray(heading, dtype=float), omega.shape)
@@ -199,7 +199,7 @@ def regular_excitation(config: TruthConfig) -> Excitation:
     g = _dd963_g()
     we = sea.omega + sea.omega**2 * config.speed * math.cos(config.heading) / g  # eq (12)
     if config.fidelity is Fidelity.MODEL_CONSISTENT:
-        from ..models import excitation_model
+        from ...models import excitation_model
 
         kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
         exc = excitation_model(config.group, speed=config.speed, heading=config.heading, hs=sea.hs, wm=sea.wm, **kw)
@@ -218,7 +218,7 @@ def regular_excitation(config: TruthConfig) -> Excitation:
 
 
 def _wind_spectrum(config: TruthConfig, hs: float, wm: float):
-    from ..sea import spectra
+    from ...sea import spectra
 
     sea = config.sea
     if sea.spectrum == "jonswap":
@@ -228,8 +228,8 @@ def _wind_spectrum(config: TruthConfig, hs: float, wm: float):
 
 def _model_sea_components(config: TruthConfig, rng: np.random.Generator) -> ComponentSea:
     """Components of the model's rational encounter spectrum (eq 43), drawn in encounter frequency."""
-    from ..models import excitation_model
-    from ..sea.encounter import wave_frequencies
+    from ...models import excitation_model
+    from ...sea.encounter import wave_frequencies
 
     sea = config.sea
     kw = {} if sea.sea_variant is None else {"sea_variant": sea.sea_variant}
@@ -301,7 +301,7 @@ def component_excitation(config: TruthConfig, rng: np.random.Generator, *, lazy:
                 return Ak[i] * (1.0 - f) + Ak[i + 1] * f
         parts.append((wind, scale))
         if sea.spectrum == "two-peak":
-            from ..sea import spectra
+            from ...sea import spectra
             sh = config.heading if sea.swell_heading is None else sea.swell_heading
             swell = random_phase_components(
                 spectrum=lambda w: spectra.jonswap(w, hs=sea.swell_hs, wp=sea.swell_wm, gamma=sea.swell_gamma),
@@ -442,7 +442,7 @@ def linear_steady_state(config: TruthConfig, omega_e: np.ndarray, forces: np.nda
     component the ship rides with; its response has no steady state without restoring) are
     left out of the start.
     """
-    from ..models import ship_matrices
+    from ...models import ship_matrices
 
     mats = ship_matrices(config.group, speed=config.speed, heading=config.heading)
     Mt, B, C = mats.total_inertia, mats.B, mats.C
@@ -471,7 +471,7 @@ def linear_motion_rao(config: TruthConfig, omega: np.ndarray, *, force_at_wave_f
     FBV).  Used for the spectral (sampling-free) predictions of the attribution and for the
     calibration of the quadratic roll damping.
     """
-    from ..models import ship_matrices
+    from ...models import ship_matrices
 
     omega = np.asarray(omega, dtype=float)
     g = _dd963_g()

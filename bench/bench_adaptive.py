@@ -521,7 +521,7 @@ def section_compare(args, out):
     from dataclasses import replace
 
     from compare_estimators import MRU, SCENARIOS, mru_variant
-    from shipcast.cli.compare import table
+    from shipcast.cli.runs.compare import table
     from shipcast.testbench.campaign.compare import compare_scenario
     from shipcast.testbench.scenario.schema import load_scenario
 
@@ -542,7 +542,7 @@ def section_compare_forces(args, out):
     from dataclasses import replace
 
     from compare_estimators import mru_variant
-    from shipcast.cli.compare import table
+    from shipcast.cli.runs.compare import table
     from shipcast.testbench.campaign.compare import compare_scenario
     from shipcast.testbench.scenario.schema import load_scenario
 

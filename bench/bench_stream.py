@@ -41,7 +41,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from shipcast.cli import build_parser  # noqa: E402
-from shipcast.cli.stream import stream  # noqa: E402
+from shipcast.cli.data.stream import stream  # noqa: E402
 from shipcast.estimation import report_noise, simulate_sampled  # noqa: E402
 from shipcast.models import build_model  # noqa: E402
 from shipcast.units import DEG, FT  # noqa: E402
@@ -123,7 +123,7 @@ def main(argv=None):
     if a.refit_every:
         argl += ["--param", f"refit_every={a.refit_every}"]
     args = build_parser().parse_args(argl)
-    from shipcast.cli import stream as stream_module
+    from shipcast.cli.data import stream as stream_module
 
     box, real, load = _estimator_of(args)
     stream_module.registry.load = load

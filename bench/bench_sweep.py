@@ -26,7 +26,7 @@ from pathlib import Path
 for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
-from shipcast.cli.sweep import write_operability  # noqa: E402
+from shipcast.cli.runs.sweep import write_operability  # noqa: E402
 from shipcast.io.results_table import CaseWriter, read_results  # noqa: E402
 from shipcast.testbench.campaign.sweep import load_sweep  # noqa: E402
 from shipcast.testbench.campaign.sweep_runner import run_cases  # noqa: E402

@@ -19,7 +19,7 @@ import tomllib
 from dataclasses import replace
 from pathlib import Path
 
-from shipcast.cli.compare import parse_variant, table
+from shipcast.cli.runs.compare import parse_variant, table
 from shipcast.testbench.campaign.compare import compare_scenario
 from shipcast.testbench.scenario.schema import load_scenario, scenario_from_dict, scenarios_dir
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipcast.cli.vessel import validate
+from shipcast.cli.data.vessel import validate
 from shipcast.hydro import load_database
 from shipcast.hydro.formats import bem_hulls
 from shipcast.hydro.frequency_domain import compare, gate_frequencies, resonances, solve_rao

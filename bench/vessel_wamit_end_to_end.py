@@ -34,7 +34,7 @@ SETS = {
 
 
 def run(name: str, *, headings_deg, dt: float) -> dict:
-    from shipcast.cli.vessel import format_table, validate
+    from shipcast.cli.data.vessel import format_table, validate
     from shipcast.hydro import load_wamit
     from shipcast.hydro.irregular import repaired_or_refused
 

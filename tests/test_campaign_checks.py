@@ -32,7 +32,7 @@ def test_a_ten_million_case_sweep_is_refused_before_building_cases(monkeypatch):
 
 
 def test_the_command_line_default_is_the_library_s():
-    from shipcast.cli import sweep as cli_sweep
+    from shipcast.cli.runs import sweep as cli_sweep
 
     assert cli_sweep.MAX_CASES == sw.MAX_CASES == 100_000
 

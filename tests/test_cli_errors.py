@@ -163,7 +163,7 @@ def test_version_and_help(capsys):
 def test_empty_description_prints_no_header():
     from types import SimpleNamespace
 
-    from shipcast.cli.run import _table
+    from shipcast.cli.runs.run import _table
 
     scn = load_scenario(default_scenario_path())
     from dataclasses import replace

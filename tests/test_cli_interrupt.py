@@ -125,7 +125,7 @@ def _linear(out, *extra):
 
 @pytest.mark.slow
 def test_ctrl_c_after_a_good_result_keeps_it_and_writes_the_partial_beside(tmp_path, monkeypatch):
-    from shipcast.cli import run as cli_run
+    from shipcast.cli.runs import run as cli_run
 
     out = tmp_path / "res"
     assert _linear(out, "--no-figures", "--seed", "1") == 0

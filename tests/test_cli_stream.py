@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from shipcast.cli import build_parser
-from shipcast.cli.stream import stream
+from shipcast.cli.data.stream import stream
 from shipcast.estimation.online import OnlinePredictor
 from shipcast.estimation.protocol import Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from shipcast.units import DEG
@@ -154,7 +154,7 @@ def test_stream_with_a_background_fit_serves_on_and_swaps_at_the_stamped_sample(
 @pytest.mark.parametrize("sigma_none, integrity", [(False, None), (True, 0.5), (False, float("nan"))])
 def test_line_format_is_the_json_encoder_text(sigma_none, integrity):
     # reference: the record as a dict through json.dumps (floats by repr, non-finite and missing σ as null)
-    from shipcast.cli.stream import LineFormat
+    from shipcast.cli.data.stream import LineFormat
 
     ch, labels = ("sway", "roll"), ("2s", "10s")
     rng = np.random.default_rng(1)

@@ -27,7 +27,7 @@ from bem_helpers import box40_netcdf
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
-from shipcast.cli.vessel import sweep_frequencies  # noqa: E402
+from shipcast.cli.data.vessel import sweep_frequencies  # noqa: E402
 from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, regular_wave_sweep  # noqa: E402
 from shipcast.hydro import load_database  # noqa: E402
 from shipcast.hydro.frequency_domain import compare, solve_rao  # noqa: E402

@@ -47,7 +47,7 @@ def truth(model):
 
 @pytest.fixture(scope="module")
 def sweeps(db, truth):
-    from shipcast.cli.vessel import sweep_frequencies
+    from shipcast.cli.data.vessel import sweep_frequencies
 
     w = sweep_frequencies(db, lo=0.3, hi=1.5)
     return {h: regular_wave_sweep(truth, db, omega=w, heading=np.radians(h)) for h in HEADINGS_DEG}

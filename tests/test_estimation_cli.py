@@ -52,7 +52,7 @@ def test_filter_json_reproduces_table_4_3_basic_and_4_5(capsys):
 
 
 def test_filter_noise_in_ft2_is_converted(capsys):
-    from shipcast.cli.filter import parse_noise
+    from shipcast.cli.report.filter import parse_noise
     v = parse_noise("heave=0.75ft2,pitch=3e-4rad2", group="heave-pitch", measured=("heave", "pitch"))
     assert v["heave"] == pytest.approx(0.75 * FT ** 2, rel=1e-12) and v["pitch"] == pytest.approx(3e-4, rel=1e-12)
     a = _json(capsys, ["filter", "--group", "heave-pitch", "--json"])

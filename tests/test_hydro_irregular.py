@@ -137,7 +137,7 @@ def test_cli_info_shows_the_repair_and_strict_exits_2(wamit_file, capsys):
 def test_wamit_layout_with_irregular_frequencies_validates_end_to_end(wamit_file):
     """TD (MuJoCo Cummins truth of the repaired file) against FD within the issue's 3 % / 3° (the bound of
     tests/test_cummins_truth.py) in heave, roll and pitch at beam and head seas."""
-    from shipcast.cli.vessel import validate
+    from shipcast.cli.data.vessel import validate
 
     db, rep = repaired_or_refused(load_database(wamit_file))
     assert rep.repaired and db.added_mass_inf is not None

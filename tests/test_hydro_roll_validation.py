@@ -35,7 +35,7 @@ import pytest
 cpt = pytest.importorskip("capytaine", reason="capytaine not installed (optional 'bem' extra)")
 xr = pytest.importorskip("xarray", reason="xarray not installed (optional 'bem' extra)")
 
-from shipcast.cli.vessel import format_table, sweep_frequencies, validate  # noqa: E402
+from shipcast.cli.data.vessel import format_table, sweep_frequencies, validate  # noqa: E402
 from shipcast.hydro import load_database, load_mss_mat, write_mss_mat  # noqa: E402
 from shipcast.hydro.formats import bem_hulls  # noqa: E402
 from shipcast.hydro.frequency_domain import (compare, gate_frequencies, resonances,  # noqa: E402

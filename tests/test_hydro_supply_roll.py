@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shipcast.cli.vessel import sweep_frequencies, validate
+from shipcast.cli.data.vessel import sweep_frequencies, validate
 from shipcast.hydro import load_database
 from shipcast.hydro.frequency_domain import compare, solve_rao
 from shipcast.hydro.radiation import memory_response_peak, retardation, added_mass_infinity

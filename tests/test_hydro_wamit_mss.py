@@ -145,7 +145,7 @@ def test_semisub_time_domain_matches_frequency_domain_in_pitch(semisub):
     """``vessel validate``'s TD vs FD bound (3 %, 3 deg) in pitch at head and bow-quartering seas (the
     mirror of 135 deg is 225 deg here); heave and roll miss it (4-5 %, 3-4 %: see the bench script), so
     only their phases, which hold, are checked."""
-    from shipcast.cli.vessel import validate
+    from shipcast.cli.data.vessel import validate
 
     res = validate(semisub, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"))
     pitch = res["dof"]["pitch"]["heading_deg"]
@@ -162,7 +162,7 @@ def test_semisub_heave_miss_is_next_to_its_undamped_resonance(semisub):
     above the heave resonance (omega_n 0.28 rad/s, zeta 0.0005: potential damping only, which the radiation
     fit of K_33 itself reports it cannot resolve there).  From 0.4 rad/s up, heave and quartering-sea roll meet
     the 3 %/3 deg bound; beam-sea roll (270 deg) still misses it (3.6 %), which is reported, not asserted."""
-    from shipcast.cli.vessel import validate
+    from shipcast.cli.data.vessel import validate
 
     res = validate(semisub, headings_deg=(180.0, 225.0), dofs=("heave", "roll"), band=(0.4, 1.5))
     for d, hs in (("heave", ("180", "225")), ("roll", ("225",))):

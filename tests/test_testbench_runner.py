@@ -148,7 +148,7 @@ def test_ctrl_c_in_the_filter_leaves_a_partial_result():
 
 def test_cli_ctrl_c_writes_partial_files(tmp_path, monkeypatch):
     from shipcast.cli import main
-    from shipcast.cli import run as cli_run_mod
+    from shipcast.cli.runs import run as cli_run_mod
 
     class Bar:
         def __call__(self, stage, done, total):

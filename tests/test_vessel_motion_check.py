@@ -48,7 +48,7 @@ def test_free_supply_vessel_drift_is_flagged_in_the_run(capsys):
     sway 0 → 59 m within 200 s at Hs 3 m); the run's meta and its printed summary say so."""
     import tomllib
 
-    from shipcast.cli.run import _table
+    from shipcast.cli.runs.run import _table
     from shipcast.testbench.run.runner import run_scenario
     from shipcast.testbench.scenario.schema import scenario_from_dict, scenarios_dir
 

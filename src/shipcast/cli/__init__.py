@@ -1,7 +1,9 @@
 """The shipcast command line: the report's ship-motion models, filters and predictors, and the MuJoCo testbench.
 
-Each sub-command lives in its own module of this package and exposes
-register(subparsers); the function it sets as func returns an exit status.
+Each sub-command lives in its own module and exposes register(subparsers); the function it sets as func
+returns an exit status.  The modules by subject: ``report/`` (model, tables, filter, predict: the report's
+method), ``runs/`` (run, scenarios, compare, gate, sweep: the testbench), ``data/`` (vessel, stream, replay:
+the user's own files and measurements); the shared checks, help formatting and progress beside them.
 Errors the user can fix (bad parameters, bad files: ShipcastError and the other ValueErrors, and
 the operating system's errors on the files named) are printed as one line and exit with status 2,
 without a traceback.
@@ -24,8 +26,18 @@ import importlib  # noqa: E402
 import logging  # noqa: E402
 import sys  # noqa: E402
 
-#: sub-command modules, in the order ``--help`` lists them
-_COMMANDS = ("model", "tables", "filter", "predict", "run", "scenarios", "compare", "gate", "vessel", "sweep", "stream", "replay")
+from ..lazy import install_module_aliases  # noqa: E402
+
+#: each sub-command and its module (relative to this package), in the order ``--help`` lists them
+_COMMANDS = {"model": "report.model", "tables": "report.tables", "filter": "report.filter",
+             "predict": "report.predict", "run": "runs.run", "scenarios": "runs.scenarios", "compare": "runs.compare",
+             "gate": "runs.gate", "vessel": "data.vessel", "sweep": "runs.sweep", "stream": "data.stream",
+             "replay": "data.replay"}
+
+#: the module paths of the flat layout, which docs, bench/ and users' scripts may name, and the module that holds
+#: their code now (``import`` gives that module itself)
+MOVED_MODULES = {f"{__name__}.{name}": f"{__name__}.{module}" for name, module in _COMMANDS.items()}
+install_module_aliases(MOVED_MODULES)
 
 
 def _version() -> str:
@@ -51,7 +63,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser.error = lambda message: parser.exit(2, f"{parser.prog}: error: {message}\n")  # type: ignore[method-assign]
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in ((only,) if only in _COMMANDS else _COMMANDS):
-        importlib.import_module(f"shipcast.cli.{name}").register(sub)
+        importlib.import_module(f"{__name__}.{_COMMANDS[name]}").register(sub)
     _uniform_help(parser)
     return parser
 

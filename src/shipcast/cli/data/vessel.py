@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import finite_float
+from ..checks import finite_float
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -103,21 +103,21 @@ def _parse_list(text: str, name: str) -> list[float]:
 
 
 def _parse_speed(text: str) -> float:
-    from ..units import parse_speed
+    from ...units import parse_speed
 
     return float(parse_speed(text, name="--speed"))
 
 
 def _load(args):
     """The database of ``args.file`` with its irregular frequencies repaired (or refused with ``--strict``)."""
-    from ..hydro import load_database
-    from ..hydro.irregular import repaired_or_refused
+    from ...hydro import load_database
+    from ...hydro.irregular import repaired_or_refused
 
     return repaired_or_refused(load_database(args.file), strict=args.strict, where=Path(args.file).name)
 
 
 def cmd_info(args) -> int:
-    from ..hydro.seakeeping import seakeeping_summary, summary_lines
+    from ...hydro.seakeeping import seakeeping_summary, summary_lines
 
     db, repair = _load(args)
     s = db.summary()
@@ -125,7 +125,7 @@ def cmd_info(args) -> int:
     s["seakeeping"] = seakeeping_summary(db, speed=float(db.velocities[0])) if can_solve else None
     s["irregular_frequencies"] = repair.to_dict()
     if args.plots:
-        from ..viz.vessel_figs import write_database_figures
+        from ...viz.vessel_figs import write_database_figures
 
         for p_ in write_database_figures(db, Path(args.plots)):
             print(f"wrote {p_}", file=sys.stderr)
@@ -162,7 +162,7 @@ def sweep_frequencies(db, *, lo: float, hi: float, min_count: int = 12, min_spac
     ±2ζω_n of each lightly damped resonance of heave, roll and pitch (ζ < 0.1 from the database's
     M, A, B, C at ``speed`` m/s and ``Bv`` (6, 6); None = the truth's default, Bv(ω) at the lowest
     data frequency).  See ``shipcast.hydro.frequency_domain.gate_frequencies``."""
-    from ..hydro.frequency_domain import gate_frequencies, resonances
+    from ...hydro.frequency_domain import gate_frequencies, resonances
 
     if Bv is None:
         Bv = db.matrices(omega=[db.freqs[0]], speed=speed)["Bv"][0]
@@ -187,9 +187,9 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
     per entry, ``fd_vs_db_data``: null, or where FD against the database misses the 3 %/3° bound,
     what the database's RAOs leave unbalanced in the file's own equations (``data_residual``).
     """
-    from ..hydro.database import dof_index
-    from ..hydro.frequency_domain import band_frequencies, compare, data_residual, resonances, solve_rao
-    from ..hydro.radiation import DOF_NAMES
+    from ...hydro.database import dof_index
+    from ...hydro.frequency_domain import band_frequencies, compare, data_residual, resonances, solve_rao
+    from ...hydro.radiation import DOF_NAMES
 
     dofs = tuple(dofs)
     for d in dofs:
@@ -202,7 +202,7 @@ def validate(db, *, speed: float = 0.0, headings_deg=(90.0, 135.0, 180.0), dofs=
     td_ok = speed == 0.0 and time_domain
     truth = None
     if td_ok:
-        from ..truth.database.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
+        from ...truth.database.cummins import CumminsModel, CumminsTruth, regular_wave_sweep
 
         if model is None:
             model = CumminsModel.from_database(db, speed=0.0, viscous_omega=viscous_omega, a_inf_band=(lo, hi))
@@ -315,16 +315,16 @@ def cmd_validate(args) -> int:
     speed = _parse_speed(args.speed)
     db, repair = _load(args)
     db.speed_index(speed)  # a speed not in the database fails here, before any work
-    from ..hydro.database import dof_index
+    from ...hydro.database import dof_index
 
     for d in dofs:
         dof_index(d)
     model = None
     if args.plots and speed == 0.0:
-        from ..truth.database.cummins import CumminsModel
+        from ...truth.database.cummins import CumminsModel
 
         model = CumminsModel.from_database(db, viscous_omega=args.viscous_omega, a_inf_band=tuple(band))
-        from ..viz.vessel_figs import write_radiation_figures
+        from ...viz.vessel_figs import write_radiation_figures
 
         paths = write_radiation_figures(db, model.radiation, Path(args.plots), Bv=model.Bv)
         for p_ in paths:

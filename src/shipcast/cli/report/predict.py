@@ -17,12 +17,12 @@ import math
 
 import numpy as np
 
-from ..estimation import ContinuousFilter, mismatch_prediction_curve, prediction_error_curve
-from ..units import parse_duration, parse_quantity
-from ..conventions import ShipcastError
-from .checks import check_range
+from ...estimation import ContinuousFilter, mismatch_prediction_curve, prediction_error_curve
+from ...units import parse_duration, parse_quantity
+from ...conventions import ShipcastError
+from ..checks import check_range
 from .filter import _MOTIONS, add_filter_args, filter_setup_from_args, one_line_errors, sensitivity
-from .help import HelpFormatter, description_of
+from ..help import HelpFormatter, description_of
 
 #: bounds of the horizon grid: the longest horizon (the scenarios' tmax cap), the finest step and the most
 #: points (each point is an n×n matrix exponential and covariance)

@@ -14,13 +14,13 @@ import json
 import math
 from dataclasses import dataclass
 
-from ..estimation import (ContinuousFilter, SensitivityResult, design_continuous, design_discrete,
+from ...estimation import (ContinuousFilter, SensitivityResult, design_continuous, design_discrete,
                           discrete_filter_sensitivity, filter_sensitivity, report_noise)
-from ..estimation.kalman.noise import CHANNELS
-from ..conventions import ShipcastError
-from ..units import UnitError, parse_duration, parse_quantity
-from .checks import check_range
-from .help import HelpFormatter, description_of
+from ...estimation.kalman.noise import CHANNELS
+from ...conventions import ShipcastError
+from ...units import UnitError, parse_duration, parse_quantity
+from ..checks import check_range
+from ..help import HelpFormatter, description_of
 from .model import add_model_args, display, model_from_args, poles_list
 
 #: the smallest noise intensity (SI) a channel may have (the Riccati equation needs R > 0, well conditioned)
@@ -172,7 +172,7 @@ def filter_setup_from_args(args) -> FilterSetup:
 
 
 def _intensity_text(channel: str, v: float) -> str:
-    from ..units import FT
+    from ...units import FT
 
     if channel.split(".")[0] in ("heave", "sway", "surge"):
         return f"{channel} {v / FT**2:.4g} ft² ({v:.4g} m²)"
@@ -182,7 +182,7 @@ def _intensity_text(channel: str, v: float) -> str:
 def format_params(params: dict) -> str:
     """``speed 15.5 ft/s (4.724 m/s), heading 45 deg, Hs 10 ft (3.048 m), wm 0.72 rad/s``: the design point
     in the report's units (the ones the DD-963 options are usually given in) with SI beside."""
-    from ..units import FT
+    from ...units import FT
 
     parts = [f"speed {params['speed'] / FT:.4g} ft/s ({params['speed']:.4g} m/s)",
              f"heading {math.degrees(params['heading']):.4g} deg",

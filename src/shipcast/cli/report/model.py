@@ -11,10 +11,10 @@ import json
 import math
 
 
-from ..models import GROUPS, build_model
-from ..units import DEG, FT, parse_frequency, parse_heading, parse_length, parse_speed
-from .checks import check_range
-from .help import HelpFormatter
+from ...models import GROUPS, build_model
+from ...units import DEG, FT, parse_frequency, parse_heading, parse_length, parse_speed
+from ..checks import check_range
+from ..help import HelpFormatter
 
 #: the report's default scenario: sway-roll-yaw case of chapter 4 (sea state 5)
 DEFAULTS = {

@@ -27,14 +27,14 @@ from typing import Any, Callable, TextIO
 
 import numpy as np
 
-from ..conventions import DOFS, GROUP_DOFS
-from ..estimation import registry
-from ..estimation.plugin_guard import printable
-from ..estimation.protocol import EstimatorContext, EstimatorError
-from ..testbench.run.drive import Driver
-from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping, unit_factor
-from ..units import parse_duration, parse_speed
-from .checks import parse_params
+from ...conventions import DOFS, GROUP_DOFS
+from ...estimation import registry
+from ...estimation.plugin_guard import printable
+from ...estimation.protocol import EstimatorContext, EstimatorError
+from ...testbench.run.drive import Driver
+from ...io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping, unit_factor
+from ...units import parse_duration, parse_speed
+from ..checks import parse_params
 
 
 def register(sub) -> None:

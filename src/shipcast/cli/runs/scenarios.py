@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import tomllib
 
-from .. import paths
+from ... import paths
 
 
 def _description(path) -> str:

@@ -25,9 +25,9 @@ import os
 import sys
 from pathlib import Path
 
-from ..conventions import ShipcastError
-from .help import HelpFormatter, description_of
-from .progress import ProgressReporter
+from ...conventions import ShipcastError
+from ..help import HelpFormatter, description_of
+from ..progress import ProgressReporter
 
 # Headless rendering: mujoco reads MUJOCO_GL when it is first imported, so choose EGL before
 # anything imports it (a user's own MUJOCO_GL wins).
@@ -130,7 +130,7 @@ def _table(result) -> str:
 def _simulate(scn, engine: str, progress, estimator=None, sink=None):
     """(Result, interrupted): the run; a Ctrl-C anywhere (the truth reports progress and keeps what it
     simulated from inside its stepping loop) gives the partial Result.  ``sink``: where its series go."""
-    from ..testbench.run.runner import Interrupted, run_scenario
+    from ...testbench.run.runner import Interrupted, run_scenario
 
     try:
         result = run_scenario(scn, engine=engine, progress=progress, estimator=estimator,
@@ -142,12 +142,12 @@ def _simulate(scn, engine: str, progress, estimator=None, sink=None):
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..io.resultset import ResultSet, check_writable_file
-    from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
-    from ..io.spool import SPOOL_NAME, NpySpool, npz_store
-    from ..testbench.scenario.resources import disk_estimate_bytes, memory_estimate_bytes
-    from ..testbench.scenario.schema import default_scenario_path, load_scenario, with_overrides
-    from ..units import format_bytes, parse_bytes, parse_duration
+    from ...io.resultset import ResultSet, check_writable_file
+    from ...io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
+    from ...io.spool import SPOOL_NAME, NpySpool, npz_store
+    from ...testbench.scenario.resources import disk_estimate_bytes, memory_estimate_bytes
+    from ...testbench.scenario.schema import default_scenario_path, load_scenario, with_overrides
+    from ...units import format_bytes, parse_bytes, parse_duration
 
     scn = load_scenario(args.scenario or default_scenario_path())
     scn = with_overrides(scn, duration=args.duration, seed=args.seed)
@@ -196,7 +196,7 @@ def main(args: argparse.Namespace) -> int:
             spool.close()
         try:
             if not args.no_figures and not result.partial:
-                from ..viz.figures import write_figures
+                from ...viz.figures import write_figures
 
                 try:
                     write_figures(result, rs.path)
@@ -217,7 +217,7 @@ def main(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 130
     if args.rerun:
-        from ..viz.recording import write_recording
+        from ...viz.recording import write_recording
 
         write_recording(result, args.rerun)
     if args.export_log:
@@ -242,8 +242,8 @@ def export_log_bytes(scn) -> int:
 
 def _export_log(result, path: str, *, engine: str) -> None:
     """Write the run's sensor stream and truth as a motion log (:mod:`shipcast.testbench.replay.log_export`)."""
-    from ..io.logs import truth_columns, write_log
-    from ..testbench.replay.log_export import export_columns, export_header
+    from ...io.logs import truth_columns, write_log
+    from ...testbench.replay.log_export import export_columns, export_header
 
     t, meas, truth = export_columns(result)
     write_log(path, t, meas, truth=truth, header=export_header(result.scenario, engine=engine,
@@ -252,7 +252,7 @@ def _export_log(result, path: str, *, engine: str) -> None:
 
 def _video(result, path: str, seconds: float) -> None:
     """Render ``seconds`` of sea time from the scoring start (see :mod:`shipcast.viz.video`)."""
-    from ..viz import video
+    from ...viz import video
 
     if result.model_factory is None or result.series("truth_aux", "pose.qpos") is None:
         raise ShipcastError("--video needs the MuJoCo truth (engine 'mujoco'): this run has no hull poses")

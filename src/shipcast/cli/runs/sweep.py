@@ -73,9 +73,9 @@ def _cpus() -> int:
 def write_operability(sweep, out: Path, *, figures: bool = True) -> dict:
     """Operability CSVs (and figures) of this sweep's cases in ``out`` (other files there are left out);
     returns {name: path} of what was written."""
-    from ..io.results import atomic_write_bytes
-    from ..io.results_table import read_results
-    from ..testbench.campaign.operability import operability
+    from ...io.results import atomic_write_bytes
+    from ...io.results_table import read_results
+    from ...testbench.campaign.operability import operability
 
     table = read_results(out, hashes=[c.config_hash for c in sweep.cases])
     if table.num_rows == 0 or "ok" not in set(table.column("status").to_pylist()):
@@ -84,7 +84,7 @@ def write_operability(sweep, out: Path, *, figures: bool = True) -> dict:
     files = {"operability": atomic_write_bytes(out / "operability.csv", op.operability_csv().encode()),
              "cells": atomic_write_bytes(out / "operability_cells.csv", op.cells_csv().encode())}
     if figures:
-        from ..viz.operability_figs import write_operability_figures
+        from ...viz.operability_figs import write_operability_figures
 
         for p in write_operability_figures(op, out / "figures"):
             files[p.stem] = p
@@ -114,9 +114,9 @@ def _workers(requested: int | None, n_todo: int) -> int:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..io.results_table import TABLE_DIR, CaseWriter, case_status, claim_folder, clean_stale
-    from ..testbench.campaign.sweep import load_sweep
-    from ..testbench.campaign.sweep_runner import run_cases
+    from ...io.results_table import TABLE_DIR, CaseWriter, case_status, claim_folder, clean_stale
+    from ...testbench.campaign.sweep import load_sweep
+    from ...testbench.campaign.sweep_runner import run_cases
 
     if args.max_cases < 1:
         raise ValueError(f"--max-cases must be an integer ≥ 1, got {args.max_cases}")

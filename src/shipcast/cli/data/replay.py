@@ -28,18 +28,18 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..conventions import horizon_label
-from ..io.logs import LogError, parse_mapping, read_log, read_log_header
-from ..io.resultset import check_writable_file
-from ..io.series_names import replay_file_arrays
-from ..io.results import result_summary, to_jsonable, write_result_timeseries, write_summary, write_timeseries
-from ..testbench.replay.log_export import is_export_header, scenario_from_header, truth_data_from_log
-from ..testbench.campaign.compare import comparison_to_dict
-from ..testbench.replay.log_compare import compare_log, not_better_than, plan_fit
-from ..testbench.replay.log_replay import horizons_on_clock, log_context
-from ..units import parse_duration
-from .checks import parse_params
-from .progress import ProgressReporter
+from ...conventions import horizon_label
+from ...io.logs import LogError, parse_mapping, read_log, read_log_header
+from ...io.resultset import check_writable_file
+from ...io.series_names import replay_file_arrays
+from ...io.results import result_summary, to_jsonable, write_result_timeseries, write_summary, write_timeseries
+from ...testbench.replay.log_export import is_export_header, scenario_from_header, truth_data_from_log
+from ...testbench.campaign.compare import comparison_to_dict
+from ...testbench.replay.log_compare import compare_log, not_better_than, plan_fit
+from ...testbench.replay.log_replay import horizons_on_clock, log_context
+from ...units import parse_duration
+from ..checks import parse_params
+from ..progress import ProgressReporter
 
 #: --horizons when neither the option nor an exported log's header gives them
 DEFAULT_HORIZONS = "2s,5s,10s"
@@ -150,12 +150,12 @@ def _run(args) -> int:
     arrays, extra = replay_file_arrays(res)
     write_timeseries(out, arrays, extra=extra)
     if not args.no_figures:
-        from ..viz.prediction_figs import plot_prediction_curves  # matplotlib only when figures are asked for
+        from ...viz.prediction_figs import plot_prediction_curves  # matplotlib only when figures are asked for
         plot_prediction_curves([res.prediction_curve()], title=f"replay {Path(args.log).name}: {res.info.name}",
                                path=out / "prediction_error.png")
     write_summary(out, summary)
     if args.rerun:
-        from ..viz.recording import write_recording  # rerun only when a recording is asked for
+        from ...viz.recording import write_recording  # rerun only when a recording is asked for
 
         view = SimpleNamespace(store=res.recording_store(), dofs=res.channels,
                                horizons=tuple(float(h) for h in horizons),
@@ -212,7 +212,7 @@ def _horizons(text: str) -> np.ndarray:
 def _run_scored_as_run(args, log, header: dict, params: dict, out: Path) -> int:
     """An exported log with truth columns: rebuild the run (:mod:`shipcast.testbench.replay.log_export`) and score
     it with the runner's own scoring (``run_scenario(scn, truth=…)``); the same outputs as ``run``."""
-    from ..testbench.run.runner import run_scenario  # the runner's imports only on this path
+    from ...testbench.run.runner import run_scenario  # the runner's imports only on this path
 
     scn = scenario_from_header(header, path=args.log)
     if args.horizons is not None:
@@ -228,19 +228,19 @@ def _run_scored_as_run(args, log, header: dict, params: dict, out: Path) -> int:
                              "target": "truth columns, the runner's scoring"}
     write_result_timeseries(out, result, provenance={"config_hash": scn.config_hash(), "seed": scn.truth.seed})
     if not args.no_figures:
-        from ..viz.figures import write_figures  # matplotlib only when figures are asked for
+        from ...viz.figures import write_figures  # matplotlib only when figures are asked for
 
         write_figures(result, out)
     summary = {"command": "replay"} | result_summary(result)
     write_summary(out, summary)
     if args.rerun:
-        from ..viz.recording import write_recording
+        from ...viz.recording import write_recording
 
         write_recording(result, args.rerun)
     if args.json:
         print(json.dumps(to_jsonable(summary), indent=2))
     else:
-        from .run import _table
+        from ..runs.run import _table
 
         print(_table(result))
         print(f"wrote {out}")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..fs import ensure_folder
-from ..report_tables import all_tables
+from ...fs import ensure_folder
+from ...report_tables import all_tables
 
 
 def _fmt(v) -> str:
@@ -51,7 +51,7 @@ def _run(args) -> int:
     tables = all_tables()
     if args.plots:
         out = Path(args.plots)
-        from ..viz.prediction_figs import write_table_plots  # matplotlib lives in viz only
+        from ...viz.prediction_figs import write_table_plots  # matplotlib lives in viz only
         for path in write_table_plots(out):
             print(f"wrote {path}")
     if args.json:

@@ -16,7 +16,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from .checks import param_value
+from ..checks import param_value
 
 
 def register(subparsers) -> None:
@@ -56,7 +56,7 @@ DEFAULT_ESTIMATORS = "report-kf,ar,persistence"
 def log_estimators() -> list[str]:
     """--estimators on a log when not given: the built-ins that need no vessel model (``default`` first where it
     is registered)."""
-    from ..estimation.registry import BUILTINS
+    from ...estimation.registry import BUILTINS
 
     return [n for n in ("default", "identified", "ar", "persistence", "zero") if n in BUILTINS]
 
@@ -131,10 +131,10 @@ def parse_variant(text: str) -> tuple[str, str, dict]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..io.results import atomic_write_bytes, to_jsonable
-    from ..testbench.campaign.compare import compare_scenario, comparison_to_dict
-    from ..testbench.scenario.schema import load_scenario
-    from ..units import parse_duration
+    from ...io.results import atomic_write_bytes, to_jsonable
+    from ...testbench.campaign.compare import compare_scenario, comparison_to_dict
+    from ...testbench.scenario.schema import load_scenario
+    from ...units import parse_duration
 
     if args.log is not None and args.scenarios:
         raise ValueError(f"compare: give scenarios or --log, not both (got --log {args.log} and "
@@ -180,7 +180,7 @@ def main(args: argparse.Namespace) -> int:
         comps.append(comp)
         atomic_write_bytes(out / f"{scn.name}_compare.md", table(comp).encode())
         if not args.no_figures:
-            from ..viz.compare_figs import prediction_error_comparison
+            from ...viz.compare_figs import prediction_error_comparison
 
             prediction_error_comparison(comp, out / f"{scn.name}_prediction_error.png")
         if not args.json:
@@ -198,13 +198,13 @@ def main(args: argparse.Namespace) -> int:
 def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: dict) -> int:
     """``compare --log``: every estimator replayed on one log (:func:`shipcast.testbench.replay.log_compare.compare_log`),
     the same table, figure and JSON as on scenarios (under ``"logs"``)."""
-    from ..io.logs import LogError, read_log
-    from ..io.results import atomic_write_bytes, to_jsonable
-    from ..testbench.campaign.compare import comparison_to_dict
-    from ..testbench.replay.log_compare import compare_log, plan_fit
-    from ..testbench.replay.log_replay import horizons_on_clock, log_context
-    from ..units import parse_duration
-    from .progress import ProgressReporter
+    from ...io.logs import LogError, read_log
+    from ...io.results import atomic_write_bytes, to_jsonable
+    from ...testbench.campaign.compare import comparison_to_dict
+    from ...testbench.replay.log_compare import compare_log, plan_fit
+    from ...testbench.replay.log_replay import horizons_on_clock, log_context
+    from ...units import parse_duration
+    from ..progress import ProgressReporter
 
     if args.columns is None:
         raise LogError(f"{args.log}: --columns is needed with --log, e.g. t=time,roll=ROLL")
@@ -236,7 +236,7 @@ def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: d
     stem = Path(args.log).stem
     atomic_write_bytes(out / f"{stem}_compare.md", table(comp).encode())
     if not args.no_figures:
-        from ..viz.compare_figs import log_prediction_error_comparison
+        from ...viz.compare_figs import log_prediction_error_comparison
 
         log_prediction_error_comparison(comp, out / f"{stem}_prediction_error.png")
     obj = to_jsonable(comparison_to_dict([comp], key="logs"))

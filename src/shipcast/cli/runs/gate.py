@@ -28,12 +28,12 @@ def register(subparsers) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..estimation.plugin_guard import printable
-    from ..io.junit import write_junit
-    from ..testbench.scoring.gates import gate_result, parse_gates
-    from ..testbench.run.runner import Interrupted, run_scenario
-    from ..testbench.scenario.schema import load_scenario
-    from ..units import parse_duration
+    from ...estimation.plugin_guard import printable
+    from ...io.junit import write_junit
+    from ...testbench.scoring.gates import gate_result, parse_gates
+    from ...testbench.run.runner import Interrupted, run_scenario
+    from ...testbench.scenario.schema import load_scenario
+    from ...units import parse_duration
 
     scns = []
     for s in args.scenarios:  # all inputs checked before the first run

@@ -1,0 +1,1 @@
+"""The sub-commands on the report's method, no MuJoCo: ``model``, ``tables``, ``filter`` and ``predict``."""

@@ -12,7 +12,7 @@ from shipcast.testbench.run.runner import simulate_truth
 from shipcast.testbench.scenario.schema import ScenarioError, load_scenario
 from shipcast.testbench.campaign.sweep import sweep_from_dict
 from shipcast.testbench.campaign.sweep_runner import batches, run_cases
-from shipcast.testbench.run.truth_batch import batch_truth
+from shipcast.testbench.campaign.truth_batch import batch_truth
 
 SWEEP = {"base": "dd963_5dof_deck_model", "axes": {"heading": ["30deg", "120deg"], "seed": [1, 2]},
          "overrides": {"truth.duration": "150s"}}

@@ -1,2 +1,3 @@
 """Many runs: estimators compared on one truth (``compare``), sweeps and their runner (``sweep``,
-``sweep_runner``) and the operability tables (``operability``)."""
+``sweep_runner``), the truths of several scenarios as the hulls of one model (``truth_batch``) and the
+operability tables (``operability``)."""

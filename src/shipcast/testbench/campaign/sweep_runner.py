@@ -42,7 +42,7 @@ from shipcast.estimation.plugin_guard import TIMEOUT_ENV, printable
 from . import lifeline
 from ..run.runner import Interrupted, run_scenario
 from .sweep import Case
-from ..run.truth_batch import batch_key, batch_truth, batchable
+from .truth_batch import batch_key, batch_truth, batchable
 
 LOG = logging.getLogger(__name__)
 

@@ -18,7 +18,7 @@ import numpy as np
 from shipcast.truth.dd963.multihull import simulate_many
 from shipcast.truth.record import TruthData, sea_component_arrays, truth_data_from_record
 
-from .setup import resolve_vessel
+from ..run.setup import resolve_vessel
 from ..scenario.schema import Scenario, ScenarioError
 from ..scenario.truth_adapter import truth_config
 

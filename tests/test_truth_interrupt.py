@@ -104,3 +104,30 @@ def test_tty_bar_rate_counts_from_the_first_report():
     rep("filter", 8192, 36000)
     assert bar.n == 8192
     rep.close()
+
+
+@pytest.mark.parametrize("fidelity", ["model-consistent", "report-physics"])  # the linear and the nonlinear loop
+def test_ctrl_c_inside_a_chunk_keeps_the_steps_completed_before_it(monkeypatch, fidelity):
+    """Ctrl-C during physics step 1234 (inside the third chunk of 500): the record holds steps 0..1233, the
+    start of the uninterrupted run bit for bit."""
+    import mujoco
+
+    cfg = TruthConfig(group="heave-pitch", fidelity=fidelity, speed=6.4, heading=0.0, sea=SeaConfig(hs=3.0, wm=0.72),
+                      duration=30.0, sensors=None)
+    full = simulate(cfg, np.random.default_rng(1), chunk=500)
+    real_step2, calls = mujoco.mj_step2, []
+
+    def step2(m, d):
+        calls.append(None)
+        if len(calls) == 1235:
+            raise KeyboardInterrupt
+        real_step2(m, d)
+
+    monkeypatch.setattr(mujoco, "mj_step2", step2)
+    with pytest.raises(TruthInterrupted) as info:
+        simulate(cfg, np.random.default_rng(1), chunk=500)
+    rec = info.value.record
+    assert info.value.steps_done == 1234 and rec.t.size == 1234 and rec.qpos.shape == (1234, 7)
+    np.testing.assert_array_equal(rec.qpos, full.qpos[:1234])
+    for name in ("heave", "pitch", "eta"):
+        np.testing.assert_array_equal(rec.truth[name], full.truth[name][:1234])

@@ -98,6 +98,40 @@ class _Stopped(Exception):
         super().__init__(done)
         self.done = int(done)
 
+
+class _BlockStopped(Exception):
+    """Internal: Ctrl-C inside a force block, after its first ``rows`` steps were complete."""
+
+    def __init__(self, rows: int):
+        super().__init__(rows)
+        self.rows = int(rows)
+
+
+def _block_loop(blocks, n: int, step_block, keep, progress: Progress | None, xfrc: np.ndarray):
+    """The chunk loop both stepping loops share: for each force block, ``step_block(block)`` steps its rows
+    (returning their number, or raising :class:`_BlockStopped` with the rows completed on Ctrl-C),
+    ``keep(base, rows)`` writes the kept ones into the outputs, ``progress(done, n)`` is told, and the steps
+    done are yielded (the caller may hand on a full segment).  Ctrl-C raises :class:`_Stopped` with the complete
+    steps, their kept rows written; the hull's applied force ``xfrc`` is zeroed however the loop ends, leaving
+    none behind for a later step1/step2 of the same data."""
+    done = 0
+    try:
+        for Fblk in blocks:
+            try:
+                cn = step_block(Fblk)
+            except _BlockStopped as part:
+                keep(done, part.rows)  # rows < part.rows of this block are complete
+                raise _Stopped(done + part.rows) from None
+            keep(done, cn)
+            done += cn
+            if progress is not None:
+                progress(done, n)
+            yield done
+    except KeyboardInterrupt:  # between blocks: the steps done are complete and kept
+        raise _Stopped(done) from None
+    finally:
+        xfrc[:] = 0.0
+
 HOLD_OMEGA = 2.0  #: rad/s, bandwidth of the hold on surge and the other group's DOFs
 ROLL = SIX_DOF.index("roll")
 #: the report's nominal sway-roll-yaw condition (U = 15.5 ft/s, φ = 45°, H = 10 ft, ωm = 0.72 rad/s), SI
@@ -377,11 +411,12 @@ class HullSimulator:
             Z[o, 3:6] = V[li, 3:6] * dt + xi0_rot
             Z[o, 6:12] = V[li, 6:12]
 
-        done = j = 0
-        try:
-            for Fblk in blocks:
-                cn = Fblk.shape[0]
-                aF = Fblk @ Minv.T + aF_offset
+        def step_block(Fblk) -> int:
+            nonlocal a, Q, zs  # buffers updated in place (+=)
+            cn = Fblk.shape[0]
+            aF = Fblk @ Minv.T + aF_offset
+            j = 0
+            try:
                 for j in range(cn):
                     V[j] = z
                     QPb[j] = qpos
@@ -406,17 +441,11 @@ class HullSimulator:
                     ACCb[j] = qacc
                     zv[:] = qvel
                     zs += zv
-                keep(done, cn)
-                j = 0
-                done += cn
-                if progress is not None:
-                    progress(done, n)
-                yield done  # after each chunk: the caller may hand on a full segment of the outputs
-        except KeyboardInterrupt:
-            keep(done, j)  # rows < j of this chunk are complete
-            raise _Stopped(done + j) from None
-        finally:
-            xfrc[:] = 0.0  # leave no force behind for a later step1/step2 of this data (e.g. coupling.apply)
+            except KeyboardInterrupt:
+                raise _BlockStopped(j) from None
+            return cn
+
+        yield from _block_loop(blocks, n, step_block, keep, progress, xfrc)
         LOG.debug("linear hull run: %d steps", n)
 
     def _loop_nonlinear(self, blocks, n, Z, ACC, QP, *, stride: int, chunk: int, progress: Progress | None,
@@ -469,12 +498,12 @@ class HullSimulator:
             li, o = _kept_rows(base, rows, stride, origin)
             Z[o], QP[o], ACC[o] = Zb[li], QPb[li], ACCb[li]
 
-        done = j = 0
-        try:
-            for Fblk in blocks:
-                Fr = np.array(Fblk, dtype=float)  # a copy: the held columns are zeroed
-                Fr[:, h] = 0.0
-                cn = Fr.shape[0]
+        def step_block(Fblk) -> int:
+            nonlocal rhs, Q  # buffers updated in place (+=)
+            Fr = np.array(Fblk, dtype=float)  # a copy: the held columns are zeroed
+            Fr[:, h] = 0.0
+            j = 0
+            try:
                 for j, Fk in enumerate(Fr):
                     step1(m, d)
                     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R.tolist()
@@ -511,17 +540,11 @@ class HullSimulator:
                                r20 * q3 + r21 * q4 + r22 * q5 - rx * q1 + ry * q0)
                     step2(m, d)
                     ACCb[j] = qacc
-                keep(done, cn)
-                j = 0
-                done += cn
-                if progress is not None:
-                    progress(done, n)
-                yield done  # after each chunk: the caller may hand on a full segment of the outputs
-        except KeyboardInterrupt:
-            keep(done, j)  # rows < j of this chunk are complete
-            raise _Stopped(done + j) from None
-        finally:
-            xfrc[:] = 0.0
+            except KeyboardInterrupt:
+                raise _BlockStopped(j) from None
+            return Fr.shape[0]
+
+        yield from _block_loop(blocks, n, step_block, keep, progress, xfrc)
 
 
 def simulate(config: TruthConfig, rng: np.random.Generator, *, progress: Progress | None = None,

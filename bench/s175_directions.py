@@ -20,8 +20,8 @@ import warnings
 
 import numpy as np
 
-from shipcast.models.database.s175 import (S175ModelError, fd_directional_spectra, heave_pitch_model, model_spectra, s175_database,
-                                  spectral_summary, spreading_quadrature)
+from shipcast.models.database.s175 import (S175ModelError, fd_directional_spectra, heave_pitch_model, model_spectra,
+                                           s175_database, spectral_summary, spreading_quadrature)
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import jonswap
 

@@ -20,8 +20,8 @@ import pytest
 
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
-from shipcast.truth.database.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay, irregular_wave_forces,
-                                    regular_wave_sweep)
+from shipcast.truth.database.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay,
+                                             irregular_wave_forces, regular_wave_sweep)
 from shipcast.hydro import load_mss_mat
 from shipcast.hydro.frequency_domain import compare, free_decay_fd, solve_rao
 from shipcast.hydro.radiation import added_mass_infinity_ss

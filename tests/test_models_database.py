@@ -36,7 +36,7 @@ from shipcast.estimation.kalman import dare_residual, design_discrete
 from shipcast.hydro.database import DOFS
 from shipcast.models import deck_point_outputs
 from shipcast.models.database.database_model import (AUTO_CC_LIMIT, FIT_TARGET, REPORT_SIGN, build_database_model,
-                                            database_filter_model, fd_rao, force_fits, model_rao)
+                                                     database_filter_model, fd_rao, force_fits, model_rao)
 from shipcast.models.fit.fit_report import DatabaseModelError, FitError, FitReport
 from shipcast.models.cache.model_cache import ModelCache
 from shipcast.models.database.s175 import s175_database

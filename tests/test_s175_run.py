@@ -38,7 +38,7 @@ from s175_snapshot import assert_is_the_snapshot
 
 from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.models.database.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
-                                  model_response, s175_database)
+                                           model_response, s175_database)
 from shipcast.sea.shaping import shaping_filter
 from shipcast.sea.spectra import jonswap
 
@@ -238,7 +238,8 @@ def test_directional_model_covariance_vs_directional_fd_integral(db, model3):
     (share of heave variance a linear filter of the whole pitch record explains) is 1 for one direction and
     0.42 for the fine FD sea; the directional model's must be within 0.1 of the FD on its own rule
     (a measured 0.03; an N_d = 1 model is 0.5 away)."""
-    from shipcast.models.database.s175 import fd_directional_spectra, model_spectra, spectral_summary, spreading_quadrature
+    from shipcast.models.database.s175 import (fd_directional_spectra, model_spectra, spectral_summary,
+                                               spreading_quadrature)
 
     filt = shaping_filter(hs=HS, wm=WP, speed=0.0, heading=HEADING, g=db.g)
     w = np.linspace(db.freqs[0], db.freqs[-1], 1200)

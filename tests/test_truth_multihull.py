@@ -12,7 +12,7 @@ from scipy.linalg.lapack import dgesv, dgetrf
 
 from shipcast.truth import Physics, SeaConfig, SensorConfig, TruthConfig, simulate
 from shipcast.truth.dd963.multihull import (UNUSED_STAGES, MultiHullError, MultiHullSimulator, _mass_gather_index,
-                                      build_multihull_model, simulate_many, sparse_mass)
+                                            build_multihull_model, simulate_many, sparse_mass)
 from shipcast.truth.dd963.simulator import HullSimulator
 
 FT = 0.3048

@@ -299,7 +299,8 @@ class DatabaseVessel:
         db = self.database
         if self._cummins is None:  # the radiation fit from the on-disk cache (models.radiation_cache)
             rad = cached_radiation_model(db, lambda: fit_truth_radiation(db),  # the recipe: its name and source digest
-                                         recipe="truth.cummins.fit_truth_radiation:" + sources_digest(("truth/database/cummins.py",)))
+                                         recipe="truth.cummins.fit_truth_radiation:"
+                                         + sources_digest(("truth/database/cummins.py",)))
             self._cummins = CumminsModel.from_database(db, radiation=rad)
         sk = self.station_keeping(config.group, speed_m_s=config.speed, setting=config.station_keeping)
         cummins = self._cummins

@@ -32,7 +32,8 @@ from ...estimation import registry
 from ...estimation.plugin_guard import printable
 from ...estimation.protocol import EstimatorContext, EstimatorError
 from ...testbench.run.drive import Driver
-from ...io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping, unit_factor
+from ...io.logs import (NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping,
+                        unit_factor)
 from ...units import parse_duration, parse_speed
 from ..checks import parse_params
 

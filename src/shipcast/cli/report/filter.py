@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 from ...estimation import (ContinuousFilter, SensitivityResult, design_continuous, design_discrete,
-                          discrete_filter_sensitivity, filter_sensitivity, report_noise)
+                           discrete_filter_sensitivity, filter_sensitivity, report_noise)
 from ...estimation.kalman.noise import CHANNELS
 from ...conventions import ShipcastError
 from ...units import UnitError, parse_duration, parse_quantity

@@ -10,8 +10,6 @@ import pkgutil
 import re
 from pathlib import Path
 
-import pytest
-
 import shipcast
 
 PKG = Path(shipcast.__file__).resolve().parent
@@ -19,13 +17,9 @@ PKG = Path(shipcast.__file__).resolve().parent
 #: the most flat modules (besides ``__init__``) one package may hold: more, and it wants subpackages by subject
 MAX_MODULES = 8
 
-#: the packages that keep the module paths of their flat layout importable (each has a ``MOVED_MODULES``)
-WITH_OLD_PATHS = ("shipcast", "shipcast.estimation", "shipcast.hydro", "shipcast.models", "shipcast.truth",
-                  "shipcast.cli")
 
-
-def _packages(root: Path):
-    return sorted(p.parent for p in root.rglob("__init__.py"))
+def _packages(root: Path) -> list[Path]:
+    return sorted(p.parent for p in root.rglob("__init__.py"))  # every package, nested ones too
 
 
 def _flat_modules(pkg: Path) -> list[str]:
@@ -66,15 +60,23 @@ def test_every_module_imports():
         assert getattr(shipcast, name) is not None, name
 
 
-def _old_paths():
-    for pkg in WITH_OLD_PATHS:
-        yield from sorted(importlib.import_module(pkg).MOVED_MODULES.items())
+def _packages_with_old_paths() -> list[str]:
+    """The packages that keep the module paths of their flat layout importable: those whose ``__init__``
+    defines ``MOVED_MODULES`` (found in the source, so that collecting this file imports nothing)."""
+    return [".".join(("shipcast", *pkg.relative_to(PKG).parts)) for pkg in _packages(PKG)
+            if "\nMOVED_MODULES" in (pkg / "__init__.py").read_text(encoding="utf-8")]
 
 
-@pytest.mark.parametrize("old, new", list(_old_paths()))
-def test_old_module_paths_import_the_new_modules(old, new):
-    assert not (PKG.parent / (old.replace(".", "/") + ".py")).exists(), f"{old} is a file again: drop its alias"
-    assert importlib.import_module(old) is importlib.import_module(new)
+def test_old_module_paths_import_the_new_modules():
+    packages = _packages_with_old_paths()
+    assert {"shipcast", "shipcast.estimation", "shipcast.hydro", "shipcast.models", "shipcast.truth",
+            "shipcast.cli"} <= set(packages), packages
+    for pkg in packages:
+        moved = importlib.import_module(pkg).MOVED_MODULES
+        assert moved, pkg
+        for old, new in sorted(moved.items()):
+            assert not (PKG.parent / (old.replace(".", "/") + ".py")).exists(), f"{old} is a file again: drop its alias"
+            assert importlib.import_module(old) is importlib.import_module(new), (old, new)
 
 
 def test_the_sources_the_caches_hash_exist():

@@ -19,17 +19,17 @@ from pathlib import Path
 
 import numpy as np
 
-from shipcast.models.database_model import build_database_model, database_filter_model, fd_rao, model_rao
-from shipcast.models.fit_report import FitError
-from shipcast.models.model_cache import ModelCache
-from shipcast.models.s175 import s175_database
+from shipcast.models.database.database_model import build_database_model, database_filter_model, fd_rao, model_rao
+from shipcast.models.fit.fit_report import FitError
+from shipcast.models.cache.model_cache import ModelCache
+from shipcast.models.database.s175 import s175_database
 from shipcast.sea.spectra import jonswap
 
 
 def box_database(folder: Path):
     """The package's box barge (shipcast.hydro.bem_hulls), 40 frequencies 0.05-2.0 rad/s, β 90/135/180°."""
     from shipcast.hydro import load_database
-    from shipcast.hydro.bem_hulls import box_barge, export_netcdf, solve
+    from shipcast.hydro.formats.bem_hulls import box_barge, export_netcdf, solve
 
     path = folder / "box40.nc"
     export_netcdf(solve(box_barge(), omega=np.linspace(0.05, 2.0, 40)), path)

@@ -20,8 +20,8 @@ import pytest
 
 from shipcast.paths import model_file
 from shipcast.sea.spectra import jonswap
-from shipcast.truth.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay, irregular_wave_forces,
-                                    regular_wave_sweep)
+from shipcast.truth.database.cummins import (CumminsModel, CumminsTruth, decay_metrics, free_decay,
+                                             irregular_wave_forces, regular_wave_sweep)
 from shipcast.hydro import load_mss_mat
 from shipcast.hydro.frequency_domain import compare, free_decay_fd, solve_rao
 from shipcast.hydro.radiation import added_mass_infinity_ss
@@ -47,7 +47,7 @@ def truth(model):
 
 @pytest.fixture(scope="module")
 def sweeps(db, truth):
-    from shipcast.cli.vessel import sweep_frequencies
+    from shipcast.cli.data.vessel import sweep_frequencies
 
     w = sweep_frequencies(db, lo=0.3, hi=1.5)
     return {h: regular_wave_sweep(truth, db, omega=w, heading=np.radians(h)) for h in HEADINGS_DEG}

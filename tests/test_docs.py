@@ -132,3 +132,38 @@ def test_the_guide_s_scenario_and_gate_snippets_parse():
             parse_gates(data["gates"], source=str(path))
             gates += 1
     assert scenarios >= 1 and gates >= 1, (scenarios, gates)
+
+
+#: a dotted name the guide or the README shows in backticks, e.g. `shipcast.testbench.scoring.gates` or
+#: `shipcast.estimation.online.OnlinePredictor(...)`
+_DOTTED = re.compile(r"`(shipcast(?:\.[A-Za-z_][A-Za-z0-9_]*)+)")
+
+
+def _resolves(dotted: str) -> bool:
+    """A module, or an attribute of the longest importable module prefix, chained (``pkg.mod.Class.method``)."""
+    import importlib
+    parts = dotted.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        for attr in parts[cut:]:
+            if not hasattr(obj, attr):
+                return False
+            obj = getattr(obj, attr)
+        return True
+    return False
+
+
+def test_the_guide_names_only_modules_and_objects_that_exist():
+    files = [ROOT / "README.md", *sorted(p for p in DOCS.rglob("*.md") if GEN not in p.parents)]
+    missing = sorted({f"{p.relative_to(ROOT)}: {name}" for p in files
+                      for name in _DOTTED.findall(p.read_text(encoding="utf-8")) if not _resolves(name)})
+    assert missing == []
+
+
+def test_the_name_check_catches_a_stale_path():
+    assert _resolves("shipcast.testbench.scoring.gates.parse_gates")
+    assert not _resolves("shipcast.testbench.gates")
+    assert not _resolves("shipcast.estimation.OnlinePredictorX")

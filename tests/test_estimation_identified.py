@@ -178,7 +178,7 @@ def one_hz_run():
     """1 Hz, roll and yaw, 20 min to fit, 20 min scored (reduced from the issue's 30 min + 1 h)."""
     dt, channels, n_fit, n_score = 1.0, ("roll", "yaw"), 1200, 1200
     model, V, rec = _sim_log(dt, channels, n_fit + n_score, seed=11)
-    est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=3)
+    est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=3, structure="modes")
     est.start(_ctx(channels, dt), rng=np.random.default_rng(0))
     H = np.array([2.0, 5.0, 10.0])
     pm = np.full((rec.t.size, 3, 2), np.nan)
@@ -246,7 +246,7 @@ def test_identified_is_causal_and_ready_after_fit_until():
     k0 = n_fit + 20
     runs = []
     for z in (rec.z, np.where(np.arange(rec.t.size)[:, None] > k0, 0.0, rec.z)):
-        est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=1, maxiter=60)
+        est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=1, maxiter=60, structure="modes")
         info = est.start(_ctx(("roll",), dt), rng=np.random.default_rng(0))
         assert info.ready_after_s == n_fit * dt and info.has_sigma
         out = []

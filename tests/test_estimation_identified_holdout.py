@@ -38,7 +38,7 @@ def test_identified_estimator_with_the_holdout_criterion_runs_and_forecasts():
     t, z = _record(n=800)
     ctx = EstimatorContext(channels=("heave", "wave"), channel_units={"heave": "m", "wave": "m"},
                            noise_variance={}, dt_s=1.0, outputs=("heave", "wave"), group="test", speed_m_s=0.0)
-    est = IdentifiedEstimator(fit_until=600.0, criterion="holdout", max_modes=2, maxiter=100)
+    est = IdentifiedEstimator(fit_until=600.0, criterion="holdout", max_modes=2, maxiter=100, structure="modes")
     est.start(ctx, rng=np.random.default_rng(0))
     for i in range(t.size):
         est.update(t[i], z[i])

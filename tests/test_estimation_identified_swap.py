@@ -18,7 +18,7 @@ from shipcast.units import DEG, FT
 
 DT = 1.0
 N_FIT = 400  # 1 Hz: a short, cheap fit (1 mode, few iterations); these tests are about timing, not accuracy
-FIT = {"max_modes": 1, "maxiter": 40}
+FIT = {"structure": "modes", "max_modes": 1, "maxiter": 40}  # the modal fit: slow enough to be waited for
 
 
 def _ctx(channels):

@@ -39,17 +39,14 @@ import logging
 import math
 import threading
 import time
-from collections import OrderedDict
 from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
-import scipy.linalg as sla
 
-from ...recurrence import linear_recurrence
-from ...statespace import van_loan
 from ...units import parse_duration
-from ..kalman.core import check_state, kf_update
+from .arx import ARXModel, identify_arx
+from .model_filter import ARXFilter, ModelFilter
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
@@ -57,14 +54,11 @@ LOG = logging.getLogger(__name__)
 
 __all__ = ["IdentifiedEstimator", "ModelFilter", "holdout_identify", "holdout_score"]
 
-_CACHE_SIZE = 512
 #: the fewest samples a held-out order search fits on (below, the window is not split)
 MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
-#: a gap of more than this many times the slowest decay time 1 / min(−Re λ(A)) leaves e^{AΔt} below
-#: e^{−36} ≈ 2e-16, under double round-off: the exact prediction over it is the prior (x = 0, P = X)
-_GAP_DECAYS = 36.0
+_STRUCTURES = ("arx", "modes")
 
 
 def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
@@ -81,142 +75,6 @@ def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = 
     if not out > 0:
         raise EstimatorError(f"estimator 'identified': {name} must be {'>=' if allow_zero else '>'} 0 s, got {value!r}")
     return out
-
-
-class ModelFilter:
-    """Time-varying Kalman filter and predictor of an :class:`IdentifiedModel` at any time stamps.
-
-    ``step(dt_s, z)``: propagate by ``dt_s`` (s, exact discretisation; 0 for the first sample) and
-    update with ``z`` (p,) SI, NaN = dropout; returns the NIS (NaN when no channel was used).
-    ``x`` (n,) and ``P`` (n, n) are the posterior state and covariance.
-
-    Steady state: once a step with every channel and the same Δt as the step before changes P by at most
-    ``steady_rtol`` × max |P| (1e-13 by default; 0 = never), the gain is frozen and the following steps of that
-    Δt with every channel skip the covariance recursion (the state only).  A dropout or another Δt goes
-    back to the general path from the frozen P.  Then P differs from the recursion's by at most
-    steady_rtol / (1 − ρ) relative (ρ the Riccati recursion's contraction per step), ~1e-10; a test bounds the
-    difference of the outputs over a record with dropouts.
-
-    A gap longer than 36 of the slowest decay times (``reset_after_s``) resets the state to its prior
-    (x = 0, P = X, the stationary covariance), which is the exact prediction over it to round-off, without the
-    matrix exponential of a huge Δt (whose Van Loan blocks overflow).  The state after every step must be
-    finite (:class:`~shipcast.estimation.kalman.core.FilterStateError` otherwise).
-    """
-
-    def __init__(self, model: IdentifiedModel, *, steady_rtol: float = 1e-13):
-        self.model = model
-        self.A, self.C, self.R, self.mu = model.A, model.C, model.R, model.mean
-        self.Qc = model.G @ model.G.T
-        self.X = sla.solve_continuous_lyapunov(self.A, -self.Qc)
-        self.X = 0.5 * (self.X + self.X.T)
-        self.n, self.p = self.A.shape[0], self.C.shape[0]
-        self.x = np.zeros(self.n)
-        self.P = self.X.copy()
-        self._disc: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()
-        self._horizons: dict[bytes, np.ndarray] = {}
-        self._all = np.ones(self.p, dtype=bool)
-        self._Rdiag = np.diag(self.R)
-        self.steady_rtol = steady_rtol
-        self._steady: tuple | None = None
-        self._last_key: int | None = None
-        self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
-        decay = -np.max(np.linalg.eigvals(self.A).real)
-        self.reset_after_s = _GAP_DECAYS / decay if decay > 0 else math.inf
-        self.n_resets = 0
-
-    def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(Φ, Qd) for a step of ``dt_s`` s, cached by Δt rounded to 1 µs (LRU, 512 entries)."""
-        key = int(round(dt_s * 1e6))
-        hit = self._disc.get(key)
-        if hit is None:
-            hit = van_loan(self.A, self.Qc, key * 1e-6)
-            self._disc[key] = hit
-            if len(self._disc) > _CACHE_SIZE:
-                self._disc.popitem(last=False)
-        else:
-            self._disc.move_to_end(key)
-        return hit
-
-    def step(self, dt_s: float, z: np.ndarray) -> float:
-        used = ~np.isnan(z)
-        full = bool(used.all())
-        key = int(round(dt_s * 1e6)) if dt_s > 0 else None
-        st = self._steady
-        if st is not None and full and key == st[0]:
-            # the steady state: P has stopped changing for this Δt with every channel, so has the gain
-            Phi, Kt, Si = st[1], st[2], st[3]
-            self.x = Phi @ self.x
-            nu = z - self.mu - self.C @ self.x
-            self.x = self.x + Kt.T @ nu
-            if not math.isfinite(float(self.x.sum())):
-                check_state(self.x, None, where=f"a step of {dt_s:g} s")
-            return float(nu @ Si @ nu)
-        self._steady = None
-        P_prior_prev = self.P
-        if dt_s > self.reset_after_s:  # a long gap: the prior, exactly (module doc)
-            self.x, self.P = np.zeros(self.n), self.X.copy()
-            self.n_resets += 1
-            key = None
-        elif dt_s > 0:
-            Phi, Qd = self.discretisation(dt_s)
-            self.x = Phi @ self.x
-            self.P = Phi @ self.P @ Phi.T + Qd
-        if not used.any():
-            self.P_version += 1
-            return float("nan")
-        r = kf_update(self.x, self.P, z - self.mu, self.C, self._Rdiag)  # the pure core (Joseph form)
-        self.x = r.x
-        self.P = 0.5 * (r.P + r.P.T)
-        self.P_version += 1
-        if full and key is not None and key == self._last_key and self.steady_rtol > 0:
-            change = np.max(np.abs(self.P - P_prior_prev))
-            if change <= self.steady_rtol * np.max(np.abs(self.P)):
-                self._steady = (key, Phi, r.K.T, np.linalg.inv(r.S))
-        self._last_key = key if full else None
-        return r.nis
-
-    def steady_run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The steady-state steps (:meth:`step`'s fast branch) over ``Z`` (N, p), every channel finite and each
-        step of the frozen gain's Δt: x_k = (I − K C) Φ x_{k−1} + K (z_k − μ) by
-        :func:`shipcast.recurrence.linear_recurrence`.  Returns the posterior states (N, n) and the NIS (N,);
-        ``x`` ends at the last one.  Requires the steady state (``steady_key`` not None)."""
-        _, Phi, Kt, Si = self._steady
-        K = Kt.T
-        F = Phi - K @ (self.C @ Phi)
-        u = Z - self.mu
-        X = linear_recurrence(F=F, B=K, u=u, x_init=self.x)
-        prior = np.vstack([self.x[None], X[:-1]]) @ Phi.T
-        nu = u - prior @ self.C.T
-        if not np.isfinite(X).all():
-            k = int(np.flatnonzero(~np.isfinite(X).all(axis=1))[0])
-            check_state(X[k], None, where=f"step {k} of a steady-state run")
-        self.x = X[-1].copy()
-        return X, np.einsum("kp,pq,kq->k", nu, Si, nu)
-
-    @property
-    def steady_key(self) -> int | None:
-        """The Δt (µs) of the frozen gain, None off the steady state."""
-        return None if self._steady is None else self._steady[0]
-
-    def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
-        """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
-        self.x = np.zeros(self.n)
-        self.P = self.X.copy()
-        self._steady, self._last_key = None, None
-        self.P_version += 1
-        prev = None
-        for k in range(t_s.size):
-            self.step(0.0 if prev is None else float(t_s[k] - prev), Z[k])
-            prev = float(t_s[k])
-
-    def transitions(self, horizons_s: np.ndarray) -> np.ndarray:
-        """e^{Aτ} (H, n, n) for the horizons, cached by the horizon set."""
-        key = np.asarray(horizons_s, dtype=float).tobytes()
-        hit = self._horizons.get(key)
-        if hit is None:
-            hit = sla.expm(np.asarray(horizons_s, dtype=float)[:, None, None] * self.A[None])
-            self._horizons[key] = hit
-        return hit
 
 
 class _FitJob:
@@ -266,7 +124,14 @@ class IdentifiedEstimator:
     fit_until : duration after the first sample before which the model is fitted (default 1800 s).
     refit_every : refit period (default None: fit once and freeze).
     fit_window : length of the sliding refit window (default ``fit_until``).
-    max_modes : the largest number of modes tried (default 6); ``n_noises``, ``criterion``
+    structure : ``"arx"`` (the default: the joint ARX model of :func:`~shipcast.estimation.identify.arx.identify_arx`,
+        least squares with a ridge, its lags by the held-out score) or ``"modes"`` (the continuous-time modal model
+        of :func:`identify_modes`, maximum Whittle likelihood).  A given ``model`` sets it.
+    inputs : the exogenous channels (structure ``"arx"``): regressors of the outputs' equations, forecast by their
+        own AR inside the model and never estimated or forecast for the caller (NaN).
+    max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``ridge`` λ (default 1e-3), ``se_rule``
+        (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
+    max_modes : (structure ``"modes"``) the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
         measured records chose models that forecast better and moved less with the window than AIC's; or
         ``"bic"``, ``"aic"``),
@@ -282,12 +147,31 @@ class IdentifiedEstimator:
     """
 
     name = "identified"
-    version = "3"  # 2: AIC counts the identifiable parameters (one fewer a mode); 3: the order by a held-out score
+    version = "4"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "holdout", maxiter: int = 400,
                  n_starts: int = 1, refit_order: str = "keep",
-                 model: IdentifiedModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread"):
+                 model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
+                 structure: str = "arx", inputs: Any = (), max_lag: Any = 40.0, ridge: float = 1e-3,
+                 se_rule: float = 1.0):
+        if model is not None:
+            structure = "arx" if isinstance(model, ARXModel) else "modes"
+        if structure not in _STRUCTURES:
+            raise EstimatorError(f"estimator 'identified': structure must be 'arx' or 'modes', got {structure!r}")
+        self.structure = structure
+        if isinstance(inputs, str):
+            inputs = [c.strip() for c in inputs.split(",") if c.strip()]
+        self.inputs = tuple(inputs)
+        if self.inputs and structure != "arx":
+            raise EstimatorError(f"estimator 'identified': inputs {list(self.inputs)} need structure 'arx', "
+                                 f"got {structure!r}")
+        if not (isinstance(ridge, (int, float)) and 0 <= ridge < 1):
+            raise EstimatorError(f"estimator 'identified': ridge must lie in [0, 1), got {ridge!r}")
+        if not (isinstance(se_rule, (int, float)) and 0 <= se_rule <= 5):
+            raise EstimatorError(f"estimator 'identified': se_rule must lie in [0, 5] (standard errors), got {se_rule!r}")
+        self.arx_kwargs = {"max_lag_s": _duration(max_lag, "max_lag"), "ridge": float(ridge),
+                           "se_rule": float(se_rule)}
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
@@ -324,10 +208,15 @@ class IdentifiedEstimator:
         p = len(self.channels)
         self.outputs = tuple(ctx.outputs)
         self.est_rows = np.array([self.channels.index(o) if o in self.channels else -1 for o in self.outputs])
-        self.estimated = self.est_rows >= 0
+        unknown = [c for c in self.inputs if c not in self.channels]
+        if unknown:
+            raise EstimatorError(f"estimator 'identified': params.inputs {unknown} are not channels of the run "
+                                 f"({list(self.channels)})")
+        self.estimated = (self.est_rows >= 0) & np.array([o not in self.inputs for o in self.outputs])
         if not self.estimated.any():
             raise EstimatorError(f"estimator 'identified': none of the outputs {list(self.outputs)} is a measured "
-                                 f"channel ({list(self.channels)}); it identifies and predicts measured channels")
+                                 f"channel ({list(self.channels)}) other than an input {list(self.inputs)}; it "
+                                 f"identifies and predicts measured channels")
         cap = max(1024, int(math.ceil(self.fit_window_s / max(ctx.dt_s, 1e-3))) + 16)
         self._bt = np.empty(cap)
         self._bz = np.empty((cap, p))
@@ -342,13 +231,18 @@ class IdentifiedEstimator:
             if self._given_model.channels != self.channels:
                 raise EstimatorError(f"estimator 'identified': the given model's channels {self._given_model.channels} "
                                      f"are not the run's {self.channels}")
-            self.filter = ModelFilter(self._given_model)
+            self.filter = self._filter_of(self._given_model)
         ready = 0.0 if self._given_model is not None else self.fit_until_s
         return EstimatorInfo(name=self.name, version=self.version,
                              estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
                              ready_after_s=ready + (self.swap_after_s if self._given_model is None else 0.0),
                              notes={"fit_until_s": self.fit_until_s, "refit_every_s": self.refit_every_s,
-                                    "swap_after_s": self.swap_after_s})
+                                    "swap_after_s": self.swap_after_s, "structure": self.structure,
+                                    "inputs": list(self.inputs)})
+
+    @staticmethod
+    def _filter_of(model: IdentifiedModel | ARXModel) -> ModelFilter:
+        return ARXFilter(model) if isinstance(model, ARXModel) else ModelFilter(model)
 
     @property
     def measurement_noise_variance(self) -> dict[str, float] | None:
@@ -357,7 +251,7 @@ class IdentifiedEstimator:
         return None if m is None else dict(zip(m.channels, m.R.tolist()))
 
     @property
-    def model(self) -> IdentifiedModel | None:
+    def model(self) -> IdentifiedModel | ARXModel | None:
         return None if self.filter is None else self.filter.model
 
     def _append(self, t_s: float, z: np.ndarray) -> None:
@@ -392,16 +286,21 @@ class IdentifiedEstimator:
         channels, kwargs, holdout = self.channels, dict(self.fit_kwargs), self.holdout
         if not first:
             kwargs["grow"] = self.refit_order == "grow"
+        arx_kwargs = dict(self.arx_kwargs, inputs=self.inputs)
+        if self.structure == "arx" and start is not None and self.refit_order == "keep":
+            arx_kwargs["order"] = start.order
 
         def work() -> ModelFilter:
             try:
-                if start is None and holdout:
+                if self.structure == "arx":
+                    model = identify_arx(fit_t, fit_z, channels=channels, **arx_kwargs)
+                elif start is None and holdout:
                     model = holdout_identify(fit_t, fit_z, channels=channels, **kwargs)
                 else:
                     model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
             except ValueError as exc:
                 raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
-            f = ModelFilter(model)
+            f = self._filter_of(model)
             f.run(run_t, run_z)  # restart from the new model over the window (past samples only), ending at t_s
             return f
 
@@ -421,12 +320,16 @@ class IdentifiedEstimator:
             prev = float(bt[k])
         self.filter = f
         model = f.model
-        self.fits.append({"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "loglik": model.loglik,
-                          "bic": model.bic, "omega_rad_s": model.omega_rad_s.tolist(), "zeta": model.zeta.tolist(),
-                          "swap_wait_s": job.wait_s, "fit_cpu_s": job.cpu_s})
-        LOG.info("identified: fitted %d mode(s) on the samples to t = %.6g s, in effect from t = %.6g s "
-                 "(ω = %s rad/s; the swap waited %.3g s)", model.n_modes, job.t_request_s, t_s,
-                 np.array2string(model.omega_rad_s, precision=3), job.wait_s)
+        fit = {"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "structure": self.structure,
+               "swap_wait_s": job.wait_s, "fit_cpu_s": job.cpu_s}
+        if isinstance(model, ARXModel):
+            fit |= {"lags": model.order, "ridge": model.ridge}
+        else:
+            fit |= {"loglik": model.loglik, "bic": model.bic, "omega_rad_s": model.omega_rad_s.tolist(),
+                    "zeta": model.zeta.tolist()}
+        self.fits.append(fit)
+        LOG.info("identified (%s): order %d fitted on the samples to t = %.6g s, in effect from t = %.6g s "
+                 "(the swap waited %.3g s)", self.structure, model.n_modes, job.t_request_s, t_s, job.wait_s)
         if self.refit_every_s is None:
             self._bn = 0  # the buffer is never needed again
 
@@ -548,7 +451,7 @@ class IdentifiedEstimator:
         if pc is None or pc[0] is not f or pc[1] != hb:  # the filter itself, not its id (ids are reused)
             rows = self.est_rows[self.estimated]
             Ce = f.C[rows]
-            CPhi = np.einsum("kn,hnm->hkm", Ce, f.transitions(horizons_s)).reshape(-1, f.n)  # (H k, n)
+            CPhi = f.output_transitions(rows, horizons_s).reshape(-1, f.n)  # (H k, n)
             cxc = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H)
             pc = self._pred_cache = (f, hb, CPhi, cxc, np.tile(f.mu[rows], H))  # one filter, one horizon set
             self._sigma_cache = None

@@ -1,0 +1,309 @@
+"""A joint multichannel ARX model of measured motions, identified by least squares in one factorisation.
+
+Model (on the log's clock, step Δ s): with u_t = D⁻¹ (z_t − μ) the channels standardised (μ the window's
+mean, D its standard deviations),
+
+    u_t = Σ_{i=1..P} B_i u_{t−i} + e_t,     E[e eᵀ] = Σ                                           (1)
+
+Every output channel's equation takes the lags of every channel (the outputs and the exogenous inputs:
+a wave probe, a rudder); an input's own equation takes the inputs' lags only (an input is not driven by
+the ship), so the input's future enters an output's forecast through the input's own AR.  Inputs are
+regressors and never forecast targets of the estimator.
+
+Fit (ridge least squares, all orders at once).  The regressor row of target t is [u_{t−1}, u_{t−2}, …,
+u_{t−P}] (lag-major), so the model with k lags uses the first k p columns: one Cholesky factor L of the
+ridge Gram matrix XᵀX + λ N I (N rows, λ = ``ridge``) holds the factor of every order's normal equations
+in its leading blocks, and each order costs two triangular solves.  Rows whose target or lags hold a
+missing sample (NaN, or a slot of the clock with no sample: a gap) are left out; nothing is interpolated.
+The ridge keeps the fit of a window with long lags well posed and moves the coefficients continuously
+with the window (a shorter window shrinks them toward zero, the mean's forecast).
+
+Order (causal held-out score, rolling origin).  The candidates are a geometric grid of lag counts up to
+``max_lag_s``; each is fitted on the first 1 − ``holdout_frac`` of the window and forecasts, from every
+origin in the rest, the steps of ``horizons_s``; a forecast is a matrix product of the origin's lag
+window with the order's horizon rows (:func:`forecast_rows`), so the whole score is one product per order.
+Each origin's loss is Σ over horizons and output channels of e² / the held-out variance.  The order kept
+is the lowest whose mean loss exceeds the best order's by at most ``se_rule`` standard errors of the
+paired difference (batch means over ten contiguous blocks of origins, which carry the losses'
+autocorrelation): near-ties go to the simpler model, so a small change of the window does not flip the
+order between two that forecast alike.
+
+State-space form (for the Kalman filter of :class:`ARXFilter`): s_t = [u_t; …; u_{t−P+1}] (d = P p),
+s_t = T s_{t−1} + E₁ e_t with T's first block row [B_1 … B_P] and the shift below; the channels are
+z_t = μ + D s_t[:p] exactly (no sensor noise term: the lags absorb it).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.lib.stride_tricks import sliding_window_view
+
+from .modes import IdentificationError
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["ARXModel", "identify_arx", "forecast_rows", "lag_grid", "candidate_lags"]
+
+#: batch-means blocks of the held-out paired differences (the standard error of the order rule)
+N_BLOCKS = 10
+
+
+@dataclass(frozen=True, eq=False)
+class ARXModel:
+    """An identified ARX model (see the module docstring).
+
+    ``channels`` (p,) in the state's order; ``inputs`` the exogenous ones among them; ``dt_s`` the clock's step
+    (s); ``order`` P lags; ``B`` (p, P p) [B_1 … B_P] on the standardised scale; ``Sigma`` (p, p) its innovation
+    covariance; ``mean`` (p,) SI; ``scale`` (p,) SI, the standard deviations D; ``ridge`` λ; ``n_rows`` the
+    regression rows of the fit; ``notes`` the order search (scores, standard errors, the rule).
+    """
+
+    channels: tuple[str, ...]
+    inputs: tuple[str, ...]
+    dt_s: float
+    order: int
+    B: np.ndarray
+    Sigma: np.ndarray
+    mean: np.ndarray
+    scale: np.ndarray
+    ridge: float
+    n_rows: int
+    notes: Mapping[str, object] = field(default_factory=dict)
+
+    @property
+    def n_modes(self) -> int:
+        """The lags P (the estimator's fit log calls the order ``n_modes`` for either structure)."""
+        return int(self.order)
+
+    @property
+    def R(self) -> np.ndarray:
+        """(p,) the per-sample sensor-noise variance: zero (the lags absorb the sensor's noise)."""
+        return np.zeros(len(self.channels))
+
+    def companion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(T (d, d), Qd (d, d), C (p, d)) of the state-space form on the SI scale: s_t = D-scaled lags, so
+        z_t − μ = C s_t with C = [I 0 …]."""
+        p, P = len(self.channels), self.order
+        d = p * P
+        Dm = np.diag(self.scale)
+        Di = np.diag(1.0 / self.scale)
+        T = np.zeros((d, d))
+        for i in range(P):
+            T[:p, i * p:(i + 1) * p] = Dm @ self.B[:, i * p:(i + 1) * p] @ Di
+        T[p:, :d - p] = np.eye(d - p)
+        Qd = np.zeros((d, d))
+        Qd[:p, :p] = Dm @ self.Sigma @ Dm
+        C = np.zeros((p, d))
+        C[:, :p] = np.eye(p)
+        return T, Qd, C
+
+    def spectral_radius(self) -> float:
+        """The largest |eigenvalue| of T (< 1: stationary)."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.companion()[0])))) if self.order else 0.0
+
+
+def lag_grid(t_s: np.ndarray, z: np.ndarray, dt_s: float | None = None) -> tuple[np.ndarray, float]:
+    """The samples on their clock: (U (n, p) with NaN in the slots no sample fills, dt s).  The clock is the
+    median step from the first sample; each sample goes to its nearest slot (the last one wins a slot)."""
+    t_s = np.asarray(t_s, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if t_s.size < 16:
+        raise IdentificationError(f"identified: the fitting window holds {t_s.size} samples; at least 16 are needed")
+    dt = float(np.median(np.diff(t_s))) if dt_s is None else float(dt_s)
+    if not dt > 0:
+        raise IdentificationError(f"identified: the fitting window's median time step is {dt!r} s")
+    k = np.rint((t_s - t_s[0]) / dt).astype(np.int64)
+    out = np.full((int(k[-1]) + 1, z.shape[1]), np.nan)
+    out[k] = z
+    return out, dt
+
+
+def candidate_lags(max_lags: int, n_grid: int = 12) -> np.ndarray:
+    """A geometric grid of lag counts 1 … ``max_lags`` (about ``n_grid`` distinct), ascending."""
+    return np.unique(np.rint(np.geomspace(1, max(1, max_lags), n_grid)).astype(np.int64))
+
+
+def _regression(U: np.ndarray, P: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(X (n − P, P p) lag-major regressor rows, Y (n − P, p) targets, valid (n − P,) rows with no NaN)."""
+    n, p = U.shape
+    W = sliding_window_view(U, P + 1, axis=0)  # (n − P, p, P + 1): W[r, :, j] = U[r + j]
+    X = W[:, :, :P][:, :, ::-1].transpose(0, 2, 1).reshape(n - P, P * p)  # lag 1 first: U[t − 1], …, U[t − P]
+    Y = U[P:]
+    valid = np.isfinite(X).all(axis=1) & np.isfinite(Y).all(axis=1)
+    return X, Y, valid
+
+
+def _input_mask(p: int, P: int, is_input: np.ndarray) -> np.ndarray:
+    """(P p,) the regressor columns of the inputs' own lags."""
+    return np.tile(is_input, P)
+
+
+def _solve_orders(G: np.ndarray, b: np.ndarray, lags: Sequence[int], p: int, is_input: np.ndarray,
+                  ridge_n: float) -> dict[int, np.ndarray]:
+    """{k: B_k (p, k p)} for every lag count k from the Gram matrix G (P p, P p) and b = Xᵀ Y (P p, p) of the
+    largest order: the outputs' equations from the leading blocks of one Cholesky factor of G + ridge_n I, the
+    inputs' from the factor of the inputs' own columns (module docstring)."""
+    d = G.shape[0]
+    L = sla.cholesky(G + ridge_n * np.eye(d), lower=True)
+    cols_in = np.flatnonzero(_input_mask(p, d // p, is_input))
+    Li = sla.cholesky(G[np.ix_(cols_in, cols_in)] + ridge_n * np.eye(cols_in.size), lower=True) if cols_in.size else None
+    out_rows = np.flatnonzero(~is_input)
+    in_rows = np.flatnonzero(is_input)
+    r_in = int(is_input.sum())
+    res = {}
+    for k in lags:
+        kp = int(k) * p
+        B = np.zeros((p, kp))
+        w = sla.solve_triangular(L[:kp, :kp], b[:kp][:, out_rows], lower=True)
+        B[out_rows] = sla.solve_triangular(L[:kp, :kp].T, w, lower=False).T
+        if Li is not None:
+            kr = int(k) * r_in
+            w = sla.solve_triangular(Li[:kr, :kr], b[cols_in[:kr]][:, in_rows], lower=True)
+            B[np.ix_(in_rows, cols_in[:kr])] = sla.solve_triangular(Li[:kr, :kr].T, w, lower=False).T
+        res[int(k)] = B
+    return res
+
+
+def forecast_rows(B: np.ndarray, steps: Sequence[int]) -> np.ndarray:
+    """(len(steps), p, k p) the rows R_m = E₁ᵀ Tᵐ of the companion matrix of B (p, k p) for the steps m ≥ 1:
+    the m-step forecast from the lag window s (k p,) (newest first) is R_m s.  One pass R_{m+1} = R_m[:, :p] B
+    + (R_m shifted one block left)."""
+    p, d = B.shape
+    steps = np.asarray(steps, dtype=np.int64)
+    out = np.empty((steps.size, p, d))
+    R = np.zeros((p, d))
+    R[:, :p] = np.eye(p)
+    want = {int(m): i for i, m in enumerate(steps)}
+    for m in range(1, int(steps.max()) + 1):
+        nxt = R[:, :p] @ B
+        nxt[:, :d - p] += R[:, p:]
+        R = nxt
+        if m in want:
+            out[want[m]] = R
+    return out
+
+
+def _holdout(U: np.ndarray, X: np.ndarray, valid: np.ndarray, fits: dict[int, np.ndarray], *, p: int,
+             first_target: int, n_fit: int, steps: np.ndarray, outputs: np.ndarray) -> dict[int, np.ndarray]:
+    """{k: loss per held-out origin (n_o,)}: origins o = n_fit − 1 … (row r = o + 1 − P of X holds o's lag
+    window); NaN where the window or a target is missing."""
+    n = U.shape[0]
+    P = X.shape[1] // p
+    o = np.arange(n_fit - 1, n - int(steps.min()))
+    rows = o + 1 - P
+    S = X[rows]  # lag windows at the origins, newest first
+    valid_state = np.isfinite(S).all(axis=1)
+    var = np.nanvar(U[n_fit:, outputs], axis=0)
+    out = {}
+    for k, B in fits.items():
+        kp = k * p
+        Rm = forecast_rows(B, steps)[:, outputs, :]  # (H, q, k p)
+        pred = np.einsum("nd,hqd->nhq", S[:, :kp], Rm)
+        tgt = np.full(pred.shape, np.nan)
+        for h, m in enumerate(steps):
+            j = o + m
+            inside = j < n
+            tgt[inside, h] = U[j[inside]][:, outputs]
+        e2 = (tgt - pred) ** 2 / var
+        loss = e2.sum(axis=(1, 2))
+        loss[~(valid_state & np.isfinite(tgt).all(axis=(1, 2)))] = np.nan
+        out[k] = loss
+    return out
+
+
+def _batch_se(d: np.ndarray) -> float:
+    """Standard error of the mean of ``d`` (finite entries, in time order) by batch means over N_BLOCKS blocks."""
+    d = d[np.isfinite(d)]
+    if d.size < 2 * N_BLOCKS:
+        return float(np.std(d) / math.sqrt(max(d.size, 1)))
+    blocks = np.array_split(d, N_BLOCKS)
+    return float(np.std([b.mean() for b in blocks], ddof=1) / math.sqrt(N_BLOCKS))
+
+
+def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inputs: Sequence[str] = (),
+                 max_lag_s: float = 40.0, max_regressors: int = 240, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
+                 holdout_frac: float = 0.3, ridge: float = 1e-3, se_rule: float = 1.0,
+                 order: int | None = None, dt_s: float | None = None) -> ARXModel:
+    """Identify the ARX model (module docstring) from samples ``z`` (N, p) SI at ``t_s`` (N,) s.
+
+    ``inputs``: the exogenous channels (names in ``channels``); ``max_lag_s`` (s) the longest lag searched, capped
+    so that the lag matrix has at most ``max_regressors`` columns; ``horizons_s`` (s) the held-out score's
+    horizons (rounded to whole steps, ≥ 1); ``holdout_frac`` the held-out share of the window; ``ridge`` λ
+    (relative to the rows: λ N on the standardised Gram matrix); ``se_rule`` the near-tie width in standard
+    errors; ``order`` a given lag count (no search: a refit); ``dt_s`` the clock's step (default the median).
+    """
+    channels = tuple(channels)
+    inputs = tuple(inputs)
+    z = np.asarray(z, dtype=float)
+    p = z.shape[1]
+    if len(channels) != p:
+        raise IdentificationError(f"identified: {len(channels)} channel names for {p} columns")
+    unknown = [c for c in inputs if c not in channels]
+    if unknown:
+        raise IdentificationError(f"identified: inputs {unknown} are not channels of the log ({list(channels)})")
+    is_input = np.array([c in inputs for c in channels])
+    outputs = np.flatnonzero(~is_input)
+    if outputs.size == 0:
+        raise IdentificationError(f"identified: every channel {list(channels)} is an input; none is left to forecast")
+    Z, dt = lag_grid(t_s, z, dt_s)
+    mean = np.nanmean(Z, axis=0)
+    scale = np.nanstd(Z, axis=0)
+    flat = ~(scale > 1e-12 * np.abs(mean))  # round-off of a constant's mean is ~1e-16 of it
+    if np.any(flat):
+        bad = [channels[j] for j in np.flatnonzero(flat)]
+        raise IdentificationError(f"identified: channel(s) {bad} are constant in the fitting window")
+    U = (Z - mean) / scale
+    n = U.shape[0]
+    steps = np.unique(np.maximum(1, np.rint(np.asarray(horizons_s, dtype=float) / dt))).astype(np.int64)
+    P = max(1, min(int(round(max_lag_s / dt)), max_regressors // p, (n // 4) // p))
+    if order is not None:
+        P = int(order)
+    X, Y, valid = _regression(U, P)
+    n_fit = int(round((1.0 - holdout_frac) * n))
+    search = order is None and n - n_fit > int(steps.max()) + 2 * N_BLOCKS and valid[:max(n_fit - P, 0)].sum() > 2 * P * p
+    notes: dict = {"structure": "arx", "inputs": list(inputs), "dt_s": dt, "ridge": ridge,
+                   "missing_slots": int((~np.isfinite(Z).all(axis=1)).sum())}
+    if search:
+        tr = valid.copy()
+        tr[max(n_fit - P, 0):] = False  # targets t < n_fit
+        Xt, Yt = X[tr], Y[tr]
+        lags = candidate_lags(P)
+        fits = _solve_orders(Xt.T @ Xt, Xt.T @ Yt, lags, p, is_input, ridge * tr.sum())
+        losses = _holdout(U, X, valid, fits, p=p, first_target=P, n_fit=n_fit, steps=steps, outputs=outputs)
+        ok = np.all([np.isfinite(v) for v in losses.values()], axis=0)
+        means = {k: float(np.mean(v[ok])) for k, v in losses.items()}
+        best = min(means, key=means.get)
+        se = {k: _batch_se(losses[k][ok] - losses[best][ok]) for k in losses}
+        P = min(k for k in losses if means[k] - means[best] <= se_rule * se[k])
+        notes.update({"order": "held-out forecast score, simplest within se_rule SE of the best",
+                      "holdout_scores": means, "holdout_se": se, "best_lags": int(best), "se_rule": se_rule,
+                      "holdout_frac": holdout_frac, "score_steps": steps.tolist()})
+        LOG.info("identified (arx): held-out score by lags %s; %d lag(s) (best %d)",
+                 {k: round(v, 4) for k, v in means.items()}, P, best)
+        X, Y, valid = X[:, :P * p], Y, valid & np.isfinite(X[:, :P * p]).all(axis=1)
+    Xv, Yv = X[valid][:, :P * p], Y[valid]
+    if Xv.shape[0] < 2 * P * p + 2:
+        raise IdentificationError(f"identified: the fitting window holds {Xv.shape[0]} complete rows of {P} lags of "
+                                  f"{p} channels; at least {2 * P * p + 2} are needed")
+    lam = ridge
+    for _ in range(8):  # a non-stationary fit (rare, a short window): more ridge until it is stationary
+        B = _solve_orders(Xv.T @ Xv, Xv.T @ Yv, [P], p, is_input, lam * Xv.shape[0])[P]
+        E = Yv - Xv @ B.T
+        Sigma = E.T @ E / Xv.shape[0]
+        model = ARXModel(channels=channels, inputs=inputs, dt_s=dt, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),
+                         mean=mean, scale=scale, ridge=lam, n_rows=int(Xv.shape[0]), notes=notes)
+        rho = model.spectral_radius()
+        if rho < 1.0:
+            break
+        LOG.warning("identified (arx): %d lags with ridge %.3g are not stationary (spectral radius %.6f); "
+                    "more ridge", P, lam, rho)
+        lam *= 10.0
+    else:
+        raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius {rho:.6f})")
+    return model

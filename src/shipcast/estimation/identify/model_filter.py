@@ -238,24 +238,41 @@ class ARXFilter(ModelFilter):
         if m > self._reset_slots:
             self.x, self.P = np.zeros(self.n), self.X.copy()
             self.n_resets += 1
-        elif m > 0:
+        elif m == 1:  # T P Tᵀ + Qd by the companion structure: O(p d²), not O(d³)
+            self.x = np.concatenate([self._Bsi @ self.x, self.x[:-p]])
+            M = np.vstack([self._Bsi @ self.P, self.P[:-p]])  # T P
+            Pn = np.empty_like(M)
+            Pn[:, :p] = M @ self._Bsi.T
+            Pn[:, p:] = M[:, :-p]
+            Pn[:p, :p] += self.Qd[:p, :p]
+            self.P = 0.5 * (Pn + Pn.T)
+        elif m > 1:
             Phi, Qd = self.discretisation(dt_s)
             self.x = Phi @ self.x
             self.P = Phi @ self.P @ Phi.T + Qd
         self._run = (self._run + 1 if m <= 1 else 1) if full else 0
         self.P_version += 1
-        if not np.isfinite(z).any():
+        used = np.flatnonzero(np.isfinite(z))
+        if used.size == 0:
             return float("nan")
-        r = kf_update(self.x, self.P, z - self.mu, self.C, self._Rdiag)
-        self.x = r.x
-        self.P = 0.5 * (r.P + r.P.T)
+        # the update with exact channels (C = [I 0 …], R = 0): K = P[:, u] S⁻¹, S = P[u, u]; the observed lags
+        # are then known exactly, so their rows and columns of P are zero
+        PHt = self.P[:, used]
+        Si = np.linalg.inv(PHt[used])
+        nu = z[used] - self.mu[used] - self.x[used]
+        K = PHt @ Si
+        self.x = self.x + K @ nu
+        self.x[used] = z[used] - self.mu[used]
+        P = self.P - K @ PHt.T
+        P[used, :] = 0.0
+        P[:, used] = 0.0
+        self.P = 0.5 * (P + P.T)
         if self._run >= self.n // p:  # the state is the last P samples, exactly
-            self.x = self.x.copy()
             self.P = np.zeros((self.n, self.n))
             self._steady = (self._key,)
         if not math.isfinite(float(self.x.sum())):
             check_state(self.x, None, where=f"a step of {dt_s:g} s")
-        return r.nis
+        return float(nu @ Si @ nu)
 
     def steady_run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The steady-state steps over ``Z`` (N, p), every channel finite, one slot each: the states are the lag

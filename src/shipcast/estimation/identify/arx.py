@@ -139,34 +139,33 @@ def _regression(U: np.ndarray, P: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return X, Y, valid
 
 
-def _input_mask(p: int, P: int, is_input: np.ndarray) -> np.ndarray:
-    """(P p,) the regressor columns of the inputs' own lags."""
-    return np.tile(is_input, P)
+def _penalty(P: int, p: int, j: int, *, ridge_n: float, lag_decay: float, cross: float) -> np.ndarray:
+    """(P p,) the ridge weights of equation ``j``'s columns (lag-major): ridge_n · ℓ^lag_decay, times ``cross``
+    for another channel's lags (a Minnesota-type prior: far lags and other channels shrunk more)."""
+    lag = np.repeat(np.arange(1, P + 1, dtype=float), p)
+    own = np.tile(np.arange(p) == j, P)
+    return ridge_n * lag ** lag_decay * np.where(own, 1.0, cross)
 
 
 def _solve_orders(G: np.ndarray, b: np.ndarray, lags: Sequence[int], p: int, is_input: np.ndarray,
-                  ridge_n: float) -> dict[int, np.ndarray]:
+                  ridge_n: float, lag_decay: float = 0.0, cross: float = 1.0) -> dict[int, np.ndarray]:
     """{k: B_k (p, k p)} for every lag count k from the Gram matrix G (P p, P p) and b = Xᵀ Y (P p, p) of the
-    largest order: the outputs' equations from the leading blocks of one Cholesky factor of G + ridge_n I, the
-    inputs' from the factor of the inputs' own columns (module docstring)."""
+    largest order: each equation's from the leading blocks of one Cholesky factor of G + diag(its penalty)
+    (:func:`_penalty`; the penalty of the first k lags is the leading part of the largest order's, so one factor
+    serves every order), an output's on every column, an input's on the inputs' own columns."""
     d = G.shape[0]
-    L = sla.cholesky(G + ridge_n * np.eye(d), lower=True)
-    cols_in = np.flatnonzero(_input_mask(p, d // p, is_input))
-    Li = sla.cholesky(G[np.ix_(cols_in, cols_in)] + ridge_n * np.eye(cols_in.size), lower=True) if cols_in.size else None
-    out_rows = np.flatnonzero(~is_input)
-    in_rows = np.flatnonzero(is_input)
-    r_in = int(is_input.sum())
-    res = {}
-    for k in lags:
-        kp = int(k) * p
-        B = np.zeros((p, kp))
-        w = sla.solve_triangular(L[:kp, :kp], b[:kp][:, out_rows], lower=True)
-        B[out_rows] = sla.solve_triangular(L[:kp, :kp].T, w, lower=False).T
-        if Li is not None:
-            kr = int(k) * r_in
-            w = sla.solve_triangular(Li[:kr, :kr], b[cols_in[:kr]][:, in_rows], lower=True)
-            B[np.ix_(in_rows, cols_in[:kr])] = sla.solve_triangular(Li[:kr, :kr].T, w, lower=False).T
-        res[int(k)] = B
+    P = d // p
+    cols_in = np.flatnonzero(np.tile(is_input, P))
+    res = {int(k): np.zeros((p, int(k) * p)) for k in lags}
+    for j in range(p):
+        cols = cols_in if is_input[j] else np.arange(d)
+        w_j = _penalty(P, p, j, ridge_n=ridge_n, lag_decay=lag_decay, cross=cross)[cols]
+        L = sla.cholesky(G[np.ix_(cols, cols)] + np.diag(w_j), lower=True)
+        per_lag = cols.size // P
+        for k in lags:
+            kc = int(k) * per_lag
+            w = sla.solve_triangular(L[:kc, :kc], b[cols[:kc], j], lower=True)
+            res[int(k)][j, cols[:kc]] = sla.solve_triangular(L[:kc, :kc].T, w, lower=False)
     return res
 
 
@@ -229,7 +228,8 @@ def _batch_se(d: np.ndarray) -> float:
 def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inputs: Sequence[str] = (),
                  max_lag_s: float = 40.0, max_regressors: int = 240, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
                  holdout_frac: float = 0.3, ridge: float = 1e-3, se_rule: float = 1.0,
-                 order: int | None = None, dt_s: float | None = None) -> ARXModel:
+                 order: int | None = None, dt_s: float | None = None, lag_decay: float = 0.0,
+                 cross: float = 1.0) -> ARXModel:
     """Identify the ARX model (module docstring) from samples ``z`` (N, p) SI at ``t_s`` (N,) s.
 
     ``inputs``: the exogenous channels (names in ``channels``); ``max_lag_s`` (s) the longest lag searched, capped
@@ -274,7 +274,7 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
         tr[max(n_fit - P, 0):] = False  # targets t < n_fit
         Xt, Yt = X[tr], Y[tr]
         lags = candidate_lags(P)
-        fits = _solve_orders(Xt.T @ Xt, Xt.T @ Yt, lags, p, is_input, ridge * tr.sum())
+        fits = _solve_orders(Xt.T @ Xt, Xt.T @ Yt, lags, p, is_input, ridge * tr.sum(), lag_decay, cross)
         losses = _holdout(U, X, valid, fits, p=p, first_target=P, n_fit=n_fit, steps=steps, outputs=outputs)
         ok = np.all([np.isfinite(v) for v in losses.values()], axis=0)
         means = {k: float(np.mean(v[ok])) for k, v in losses.items()}
@@ -293,7 +293,7 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
                                   f"{p} channels; at least {2 * P * p + 2} are needed")
     lam = ridge
     for _ in range(8):  # a non-stationary fit (rare, a short window): more ridge until it is stationary
-        B = _solve_orders(Xv.T @ Xv, Xv.T @ Yv, [P], p, is_input, lam * Xv.shape[0])[P]
+        B = _solve_orders(Xv.T @ Xv, Xv.T @ Yv, [P], p, is_input, lam * Xv.shape[0], lag_decay, cross)[P]
         E = Yv - Xv @ B.T
         Sigma = E.T @ E / Xv.shape[0]
         model = ARXModel(channels=channels, inputs=inputs, dt_s=dt, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),

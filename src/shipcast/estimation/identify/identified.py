@@ -129,8 +129,8 @@ class IdentifiedEstimator:
         of :func:`identify_modes`, maximum Whittle likelihood).  A given ``model`` sets it.
     inputs : the exogenous channels (structure ``"arx"``): regressors of the outputs' equations, forecast by their
         own AR inside the model and never estimated or forecast for the caller (NaN).
-    max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``ridge`` λ (default 1e-3), ``se_rule``
-        (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
+    max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``lags`` a fixed number of lags (no
+        search); ``ridge`` λ (default 1e-3), ``se_rule`` (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
     max_modes : (structure ``"modes"``) the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
         measured records chose models that forecast better and moved less with the window than AIC's; or
@@ -154,7 +154,7 @@ class IdentifiedEstimator:
                  n_starts: int = 1, refit_order: str = "keep",
                  model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
                  structure: str = "arx", inputs: Any = (), max_lag: Any = 40.0, ridge: float = 1e-3,
-                 se_rule: float = 1.0):
+                 se_rule: float = 1.0, lags: int | None = None, lag_decay: float = 0.0, cross: float = 1.0):
         if model is not None:
             structure = "arx" if isinstance(model, ARXModel) else "modes"
         if structure not in _STRUCTURES:
@@ -170,8 +170,11 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': ridge must lie in [0, 1), got {ridge!r}")
         if not (isinstance(se_rule, (int, float)) and 0 <= se_rule <= 5):
             raise EstimatorError(f"estimator 'identified': se_rule must lie in [0, 5] (standard errors), got {se_rule!r}")
+        if lags is not None and not (isinstance(lags, int) and lags >= 1):
+            raise EstimatorError(f"estimator 'identified': lags must be a whole number >= 1, got {lags!r}")
         self.arx_kwargs = {"max_lag_s": _duration(max_lag, "max_lag"), "ridge": float(ridge),
-                           "se_rule": float(se_rule)}
+                           "se_rule": float(se_rule), "order": lags, "lag_decay": float(lag_decay),
+                           "cross": float(cross)}
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s

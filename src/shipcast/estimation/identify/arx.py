@@ -228,7 +228,7 @@ def _batch_se(d: np.ndarray) -> float:
 def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inputs: Sequence[str] = (),
                  max_lag_s: float = 40.0, max_regressors: int = 240, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
                  holdout_frac: float = 0.3, ridge: float = 1e-3, se_rule: float = 1.0,
-                 order: int | None = None, dt_s: float | None = None, lag_decay: float = 0.0,
+                 order: int | str | None = None, dt_s: float | None = None, lag_decay: float = 0.0,
                  cross: float = 1.0) -> ARXModel:
     """Identify the ARX model (module docstring) from samples ``z`` (N, p) SI at ``t_s`` (N,) s.
 
@@ -236,7 +236,7 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
     so that the lag matrix has at most ``max_regressors`` columns; ``horizons_s`` (s) the held-out score's
     horizons (rounded to whole steps, ≥ 1); ``holdout_frac`` the held-out share of the window; ``ridge`` λ
     (relative to the rows: λ N on the standardised Gram matrix); ``se_rule`` the near-tie width in standard
-    errors; ``order`` a given lag count (no search: a refit); ``dt_s`` the clock's step (default the median).
+    errors; ``order`` a given lag count or ``"all"`` (every lag to ``max_lag_s``): no search; ``dt_s`` the clock's step (default the median).
     """
     channels = tuple(channels)
     inputs = tuple(inputs)
@@ -262,6 +262,8 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
     n = U.shape[0]
     steps = np.unique(np.maximum(1, np.rint(np.asarray(horizons_s, dtype=float) / dt))).astype(np.int64)
     P = max(1, min(int(round(max_lag_s / dt)), max_regressors // p, (n // 4) // p))
+    if order == "all":  # every lag up to max_lag_s, no search
+        order = P
     if order is not None:
         P = int(order)
     X, Y, valid = _regression(U, P)

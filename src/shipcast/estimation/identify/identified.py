@@ -129,8 +129,8 @@ class IdentifiedEstimator:
         of :func:`identify_modes`, maximum Whittle likelihood).  A given ``model`` sets it.
     inputs : the exogenous channels (structure ``"arx"``): regressors of the outputs' equations, forecast by their
         own AR inside the model and never estimated or forecast for the caller (NaN).
-    max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``lags`` a fixed number of lags (no
-        search); ``ridge`` λ (default 1e-3), ``se_rule`` (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
+    max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``lags`` a fixed number of lags or ``"all"``
+        (every lag to ``max_lag``; no search); ``ridge`` λ (default 1e-3), ``se_rule`` (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
     max_modes : (structure ``"modes"``) the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
         measured records chose models that forecast better and moved less with the window than AIC's; or
@@ -170,8 +170,8 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': ridge must lie in [0, 1), got {ridge!r}")
         if not (isinstance(se_rule, (int, float)) and 0 <= se_rule <= 5):
             raise EstimatorError(f"estimator 'identified': se_rule must lie in [0, 5] (standard errors), got {se_rule!r}")
-        if lags is not None and not (isinstance(lags, int) and lags >= 1):
-            raise EstimatorError(f"estimator 'identified': lags must be a whole number >= 1, got {lags!r}")
+        if lags is not None and lags != "all" and not (isinstance(lags, int) and lags >= 1):
+            raise EstimatorError(f"estimator 'identified': lags must be a whole number >= 1 or 'all', got {lags!r}")
         self.arx_kwargs = {"max_lag_s": _duration(max_lag, "max_lag"), "ridge": float(ridge),
                            "se_rule": float(se_rule), "order": lags, "lag_decay": float(lag_decay),
                            "cross": float(cross)}

@@ -131,11 +131,28 @@ def test_forecast_maps_are_the_companion_powers():
 
 def test_the_order_is_the_simplest_within_se_rule_of_the_best():
     t, z = _var2(n=3000, seed=4)
-    m = identify_arx(t, z, channels=("a", "b"), max_lag_s=30.0)
+    m = identify_arx(t, z, channels=("a", "b"), max_lag_s=30.0, ridge=[1e-4], average=False)
     sc, se = m.notes["holdout_scores"], m.notes["holdout_se"]
     best = min(sc, key=sc.get)
-    assert m.order == min(k for k in sc if sc[k] - sc[best] <= m.notes["se_rule"] * se[k])
-    assert set(sc) == set(candidate_lags(30))
+    assert m.order == min(int(c.split("/")[1]) for c in sc if sc[c] - sc[best] <= m.notes["se_rule"] * se[c])
+    assert {int(c.split("/")[1]) for c in sc} == set(candidate_lags(30))
+
+
+def test_the_average_weights_are_exp_of_minus_half_z_squared_and_give_one_model():
+    t, z = _var2(n=3000, seed=4)
+    m = identify_arx(t, z, channels=("a", "b"), max_lag_s=30.0)
+    sc, se, w = m.notes["holdout_scores"], m.notes["holdout_se"], m.notes["weights"]
+    best = min(sc, key=sc.get)
+    raw = {c: np.exp(-0.5 * ((sc[c] - sc[best]) / se[c]) ** 2) if c != best else 1.0 for c in w}
+    tot = sum(raw.values())
+    for c in w:
+        assert w[c] == pytest.approx(raw[c] / tot, rel=1e-12)
+    assert sum(w.values()) == pytest.approx(1.0, rel=1e-12)
+    assert m.order == max(int(c.split("/")[1]) for c in w)  # the averaged model holds its longest candidate
+    # every candidate left out weighs less than exp(-49/2) (z >= 7)
+    for c in sc:
+        if c not in w and c != best:
+            assert (sc[c] - sc[best]) / se[c] >= 7.0
 
 
 def test_a_missing_sample_leaves_out_the_rows_that_touch_it_and_is_never_interpolated():
@@ -190,7 +207,8 @@ def test_the_estimator_batch_path_equals_the_per_sample_path_with_gaps_and_input
 @pytest.mark.parametrize("kwargs, match", [
     ({"structure": "lattice"}, r"structure must be 'arx' or 'modes', got 'lattice'"),
     ({"inputs": "wave", "structure": "modes"}, r"inputs \['wave'\] need structure 'arx'"),
-    ({"ridge": -1}, r"ridge must lie in \[0, 1\), got -1"),
+    ({"ridge": -1}, r"ridge must lie in \[0, 1\) \(one or several\), got -1"),
+    ({"ridge": "lots"}, r"ridge must lie in \[0, 1\) \(one or several\), got 'lots'"),
     ({"lags": 0}, r"lags must be a whole number >= 1 or 'all', got 0"),
 ])
 def test_bad_arx_parameters_are_named(kwargs, match):

@@ -50,6 +50,8 @@ LOG = logging.getLogger(__name__)
 
 __all__ = ["ARXModel", "identify_arx", "forecast_rows", "lag_grid", "candidate_lags"]
 
+#: the ridge candidates λ searched with the lags (relative to the rows, on the standardised scale)
+RIDGES = (1e-5, 1e-4, 1e-3, 1e-2)
 #: batch-means blocks of the held-out paired differences (the standard error of the order rule)
 N_BLOCKS = 10
 
@@ -189,7 +191,7 @@ def forecast_rows(B: np.ndarray, steps: Sequence[int]) -> np.ndarray:
 
 
 def _holdout(U: np.ndarray, X: np.ndarray, valid: np.ndarray, fits: dict[int, np.ndarray], *, p: int,
-             first_target: int, n_fit: int, steps: np.ndarray, outputs: np.ndarray) -> dict[int, np.ndarray]:
+             n_fit: int, steps: np.ndarray, outputs: np.ndarray) -> dict[int, np.ndarray]:
     """{k: loss per held-out origin (n_o,)}: origins o = n_fit − 1 … (row r = o + 1 − P of X holds o's lag
     window); NaN where the window or a target is missing."""
     n = U.shape[0]
@@ -227,16 +229,18 @@ def _batch_se(d: np.ndarray) -> float:
 
 def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inputs: Sequence[str] = (),
                  max_lag_s: float = 40.0, max_regressors: int = 240, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
-                 holdout_frac: float = 0.3, ridge: float = 1e-3, se_rule: float = 1.0,
+                 holdout_frac: float = 0.3, ridge: float | Sequence[float] = RIDGES, se_rule: float = 1.0,
                  order: int | str | None = None, dt_s: float | None = None, lag_decay: float = 0.0,
-                 cross: float = 1.0) -> ARXModel:
+                 cross: float = 1.0, average: bool = True) -> ARXModel:
     """Identify the ARX model (module docstring) from samples ``z`` (N, p) SI at ``t_s`` (N,) s.
 
     ``inputs``: the exogenous channels (names in ``channels``); ``max_lag_s`` (s) the longest lag searched, capped
     so that the lag matrix has at most ``max_regressors`` columns; ``horizons_s`` (s) the held-out score's
-    horizons (rounded to whole steps, ≥ 1); ``holdout_frac`` the held-out share of the window; ``ridge`` λ
-    (relative to the rows: λ N on the standardised Gram matrix); ``se_rule`` the near-tie width in standard
-    errors; ``order`` a given lag count or ``"all"`` (every lag to ``max_lag_s``): no search; ``dt_s`` the clock's step (default the median).
+    horizons (rounded to whole steps, ≥ 1); ``holdout_frac`` the held-out share of the window; ``ridge`` the λ
+    candidates (relative to the rows: λ N on the standardised Gram matrix; searched with the lags); ``lag_decay``
+    and ``cross`` shape the penalty (:func:`_penalty`); ``average`` (default): the candidates (λ, lags) averaged
+    with weights exp(−z²/2), z the paired held-out difference to the best in standard errors, else the simplest
+    within ``se_rule`` standard errors; ``order`` a given lag count or ``"all"`` (every lag to ``max_lag_s``): no search; ``dt_s`` the clock's step (default the median).
     """
     channels = tuple(channels)
     inputs = tuple(inputs)
@@ -269,43 +273,71 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
     X, Y, valid = _regression(U, P)
     n_fit = int(round((1.0 - holdout_frac) * n))
     search = order is None and n - n_fit > int(steps.max()) + 2 * N_BLOCKS and valid[:max(n_fit - P, 0)].sum() > 2 * P * p
-    notes: dict = {"structure": "arx", "inputs": list(inputs), "dt_s": dt, "ridge": ridge,
+    ridges = tuple(float(r) for r in np.atleast_1d(ridge))
+    notes: dict = {"structure": "arx", "inputs": list(inputs), "dt_s": dt, "ridges": list(ridges),
                    "missing_slots": int((~np.isfinite(Z).all(axis=1)).sum())}
     if search:
         tr = valid.copy()
         tr[max(n_fit - P, 0):] = False  # targets t < n_fit
         Xt, Yt = X[tr], Y[tr]
+        Gt, bt = Xt.T @ Xt, Xt.T @ Yt
         lags = candidate_lags(P)
-        fits = _solve_orders(Xt.T @ Xt, Xt.T @ Yt, lags, p, is_input, ridge * tr.sum(), lag_decay, cross)
-        losses = _holdout(U, X, valid, fits, p=p, first_target=P, n_fit=n_fit, steps=steps, outputs=outputs)
+        losses = {}
+        for lam in ridges:
+            fits = _solve_orders(Gt, bt, lags, p, is_input, lam * tr.sum(), lag_decay, cross)
+            for k, v in _holdout(U, X, valid, fits, p=p, n_fit=n_fit, steps=steps, outputs=outputs).items():
+                losses[(lam, k)] = v
         ok = np.all([np.isfinite(v) for v in losses.values()], axis=0)
-        means = {k: float(np.mean(v[ok])) for k, v in losses.items()}
+        means = {c: float(np.mean(v[ok])) for c, v in losses.items()}
         best = min(means, key=means.get)
-        se = {k: _batch_se(losses[k][ok] - losses[best][ok]) for k in losses}
-        P = min(k for k in losses if means[k] - means[best] <= se_rule * se[k])
-        notes.update({"order": "held-out forecast score, simplest within se_rule SE of the best",
-                      "holdout_scores": means, "holdout_se": se, "best_lags": int(best), "se_rule": se_rule,
-                      "holdout_frac": holdout_frac, "score_steps": steps.tolist()})
-        LOG.info("identified (arx): held-out score by lags %s; %d lag(s) (best %d)",
-                 {k: round(v, 4) for k, v in means.items()}, P, best)
-        X, Y, valid = X[:, :P * p], Y, valid & np.isfinite(X[:, :P * p]).all(axis=1)
+        se = {c: _batch_se(losses[c][ok] - losses[best][ok]) for c in losses}
+        if average:
+            z2 = {c: (max(means[c] - means[best], 0.0) / se[c]) ** 2 if se[c] > 0 else (0.0 if c == best else np.inf)
+                  for c in losses}
+            weights = {c: math.exp(-0.5 * v) for c, v in z2.items() if v < 7.0 ** 2}  # w < e^-24.5 left out
+        else:
+            simplest = min((c for c in losses if means[c] - means[best] <= se_rule * se[c]),
+                           key=lambda c: (c[1], -c[0]))
+            weights = {simplest: 1.0}
+        tot = sum(weights.values())
+        weights = {c: w / tot for c, w in weights.items()}
+        P = max(k for _, k in weights)
+        notes.update({"order": "held-out forecast score, " + (
+                          "candidates averaged with weights exp(-z^2/2), z their paired difference to the best in SE"
+                          if average else "the simplest within se_rule SE of the best"),
+                      "holdout_scores": {f"{lam:g}/{k}": v for (lam, k), v in means.items()},
+                      "holdout_se": {f"{lam:g}/{k}": v for (lam, k), v in se.items()},
+                      "weights": {f"{lam:g}/{k}": w for (lam, k), w in weights.items()},
+                      "best": f"{best[0]:g}/{best[1]}", "se_rule": se_rule, "holdout_frac": holdout_frac,
+                      "score_steps": steps.tolist()})
+        LOG.info("identified (arx): held-out score best at ridge %g, %d lags; %d candidate(s) kept, up to %d lags",
+                 best[0], best[1], len(weights), P)
+        X, valid = X[:, :P * p], valid & np.isfinite(X[:, :P * p]).all(axis=1)
+    else:
+        weights = {(ridges[0], P): 1.0}
     Xv, Yv = X[valid][:, :P * p], Y[valid]
     if Xv.shape[0] < 2 * P * p + 2:
         raise IdentificationError(f"identified: the fitting window holds {Xv.shape[0]} complete rows of {P} lags of "
                                   f"{p} channels; at least {2 * P * p + 2} are needed")
-    lam = ridge
-    for _ in range(8):  # a non-stationary fit (rare, a short window): more ridge until it is stationary
-        B = _solve_orders(Xv.T @ Xv, Xv.T @ Yv, [P], p, is_input, lam * Xv.shape[0], lag_decay, cross)[P]
+    G, bv = Xv.T @ Xv, Xv.T @ Yv
+    for attempt in range(8):  # a non-stationary fit (rare, a short window): 10x more ridge until it is stationary
+        boost = 10.0 ** attempt
+        B = np.zeros((p, P * p))
+        for lam in sorted({c[0] for c in weights}):
+            ks = sorted(k for l_, k in weights if l_ == lam)
+            lam_n = (lam if attempt == 0 else max(lam, 1e-6) * boost) * Xv.shape[0]
+            fits = _solve_orders(G, bv, ks, p, is_input, lam_n, lag_decay, cross)
+            for k in ks:
+                B[:, :k * p] += weights[(lam, k)] * fits[k]
         E = Yv - Xv @ B.T
         Sigma = E.T @ E / Xv.shape[0]
+        eff = float(sum(w * lam for (lam, _), w in weights.items()) * boost)
         model = ARXModel(channels=channels, inputs=inputs, dt_s=dt, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),
-                         mean=mean, scale=scale, ridge=lam, n_rows=int(Xv.shape[0]), notes=notes)
+                         mean=mean, scale=scale, ridge=eff, n_rows=int(Xv.shape[0]), notes=notes)
         rho = model.spectral_radius()
         if rho < 1.0:
             break
-        LOG.warning("identified (arx): %d lags with ridge %.3g are not stationary (spectral radius %.6f); "
-                    "more ridge", P, lam, rho)
-        lam *= 10.0
+        LOG.warning("identified (arx): %d lags are not stationary (spectral radius %.6f); more ridge", P, rho)
     else:
         raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius {rho:.6f})")
     return model

@@ -45,7 +45,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ...units import parse_duration
-from .arx import ARXModel, identify_arx
+from .arx import RIDGES, ARXModel, identify_arx
 from .model_filter import ARXFilter, ModelFilter
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
@@ -130,7 +130,8 @@ class IdentifiedEstimator:
     inputs : the exogenous channels (structure ``"arx"``): regressors of the outputs' equations, forecast by their
         own AR inside the model and never estimated or forecast for the caller (NaN).
     max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``lags`` a fixed number of lags or ``"all"``
-        (every lag to ``max_lag``; no search); ``ridge`` λ (default 1e-3), ``se_rule`` (default 1): passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
+        (every lag to ``max_lag``; no search); ``ridge`` the λ searched (default 1e-5 … 1e-2),
+        ``average`` (default true), ``se_rule`` (default 1), ``lag_decay``, ``cross``: passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
     max_modes : (structure ``"modes"``) the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
         measured records chose models that forecast better and moved less with the window than AIC's; or
@@ -153,8 +154,9 @@ class IdentifiedEstimator:
                  max_modes: int = 6, n_noises: int | None = None, criterion: str = "holdout", maxiter: int = 400,
                  n_starts: int = 1, refit_order: str = "keep",
                  model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
-                 structure: str = "arx", inputs: Any = (), max_lag: Any = 40.0, ridge: float = 1e-3,
-                 se_rule: float = 1.0, lags: int | None = None, lag_decay: float = 0.0, cross: float = 1.0):
+                 structure: str = "arx", inputs: Any = (), max_lag: Any = 40.0, ridge: Any = RIDGES,
+                 se_rule: float = 1.0, lags: int | None = None, lag_decay: float = 0.0, cross: float = 1.0,
+                 average: bool = True):
         if model is not None:
             structure = "arx" if isinstance(model, ARXModel) else "modes"
         if structure not in _STRUCTURES:
@@ -166,15 +168,19 @@ class IdentifiedEstimator:
         if self.inputs and structure != "arx":
             raise EstimatorError(f"estimator 'identified': inputs {list(self.inputs)} need structure 'arx', "
                                  f"got {structure!r}")
-        if not (isinstance(ridge, (int, float)) and 0 <= ridge < 1):
-            raise EstimatorError(f"estimator 'identified': ridge must lie in [0, 1), got {ridge!r}")
+        try:
+            ridges = np.atleast_1d(np.asarray(ridge, dtype=float)) if np.ndim(ridge) <= 1 else np.array([np.nan])
+        except (TypeError, ValueError):
+            ridges = np.array([np.nan])
+        if ridges.size == 0 or not np.all((ridges >= 0) & (ridges < 1)):
+            raise EstimatorError(f"estimator 'identified': ridge must lie in [0, 1) (one or several), got {ridge!r}")
         if not (isinstance(se_rule, (int, float)) and 0 <= se_rule <= 5):
             raise EstimatorError(f"estimator 'identified': se_rule must lie in [0, 5] (standard errors), got {se_rule!r}")
         if lags is not None and lags != "all" and not (isinstance(lags, int) and lags >= 1):
             raise EstimatorError(f"estimator 'identified': lags must be a whole number >= 1 or 'all', got {lags!r}")
-        self.arx_kwargs = {"max_lag_s": _duration(max_lag, "max_lag"), "ridge": float(ridge),
+        self.arx_kwargs = {"max_lag_s": _duration(max_lag, "max_lag"), "ridge": tuple(ridges.tolist()),
                            "se_rule": float(se_rule), "order": lags, "lag_decay": float(lag_decay),
-                           "cross": float(cross)}
+                           "cross": float(cross), "average": bool(average)}
         self.fit_until_s = _duration(fit_until, "fit_until")
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
         self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s

@@ -34,6 +34,8 @@ def register(subparsers) -> None:
     p.add_argument("--units", default=None, help="with --log: name=unit per column (default SI)")
     p.add_argument("--frames", default=None, help="with --log: name=shipcast|ned per channel, *=ned for all")
     p.add_argument("--horizons", default="2s,5s,10s", help="with --log: the scored horizons")
+    p.add_argument("--inputs", default=None, metavar="NAME,…",
+                   help="with --log: channels the identified and default rows take as exogenous inputs")
     p.add_argument("--score-from", default=None,
                    help="with --log: first forecast time scored (default: the first sample plus the longest "
                         "fit window of the estimators)")
@@ -142,7 +144,7 @@ def main(args: argparse.Namespace) -> int:
     if args.log is None and not args.scenarios:
         raise ValueError("compare: give at least one scenario, or --log LOG")
     if args.log is None:
-        for opt in ("columns", "units", "frames", "score_from"):
+        for opt in ("columns", "units", "frames", "score_from", "inputs"):
             if getattr(args, opt) is not None:
                 raise ValueError(f"--{opt.replace('_', '-')} is for --log (a recorded log); scenarios set their own")
     text = args.estimators if args.estimators is not None else (
@@ -205,6 +207,7 @@ def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: d
     from ..testbench.replay.log_replay import horizons_on_clock, log_context
     from ..units import parse_duration
     from .progress import ProgressReporter
+    from .replay import with_inputs
 
     if args.columns is None:
         raise LogError(f"{args.log}: --columns is needed with --log, e.g. t=time,roll=ROLL")
@@ -218,6 +221,9 @@ def _main_log(args: argparse.Namespace, names: list[str], kinds: dict, params: d
     if moved:
         print(f"shipcast compare: {moved}", file=sys.stderr)
     score_from = parse_duration(args.score_from, name="--score-from") if args.score_from is not None else None
+    if args.inputs is not None:
+        params = {n: with_inputs(kinds.get(n, n), params.get(n, {}), args.inputs) if kinds.get(n, n) in
+                  ("identified", "default") else params.get(n, {}) for n in names}
     plan = plan_fit(log, names, params=params, kinds=kinds, score_from_s=score_from)
     if plan.note:
         print(f"shipcast compare: {plan.note}", file=sys.stderr)

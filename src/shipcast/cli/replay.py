@@ -65,6 +65,9 @@ def register(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="an estimator parameter")
     p.add_argument("--fit-until", default=None, help="shorthand for --param fit_until=…")
     p.add_argument("--refit-every", default=None, help="shorthand for --param refit_every=…")
+    p.add_argument("--inputs", default=None, metavar="NAME,…",
+                   help="log channels that identified takes as exogenous inputs (a wave probe, a rudder): "
+                        "regressors of its model, not forecast by it (with default: its identified component)")
     p.add_argument("--score-from", default=None, help="first forecast time scored (default: the first sample plus the longest fit window of the "
                         "estimator and the baselines: --fit-until, the AR's window_s)")
     p.add_argument("--noise", default=None, help="name=per-sample sensor-noise variance, SI² (for coverage95)")
@@ -82,6 +85,23 @@ def register(sub) -> None:
     p.set_defaults(func=_run)
 
 
+def with_inputs(kind: str, params: dict, inputs: str) -> dict:
+    """``params`` with ``inputs`` ("wave,rudder") given to ``identified`` (or the default's identified component)."""
+    names = [c.strip() for c in inputs.split(",") if c.strip()]
+    if not names:
+        raise ValueError(f"--inputs: give at least one channel name, got {inputs!r}")
+    out = dict(params)
+    if kind == "default":
+        cp = dict(out.get("component_params", {}))
+        cp["identified"] = dict(cp.get("identified", {}), inputs=names)
+        out["component_params"] = cp
+    elif kind == "identified":
+        out["inputs"] = names
+    else:
+        raise ValueError(f"--inputs is for identified or default, not {kind!r}")
+    return out
+
+
 def _run(args) -> int:
     params = parse_params(args.param)
     if args.fit_until is not None:
@@ -92,6 +112,8 @@ def _run(args) -> int:
             params["fit_until"] = fit_until
     if args.refit_every is not None:
         params["refit_every"] = parse_duration(args.refit_every, name="--refit-every")
+    if args.inputs is not None:
+        params = with_inputs(args.estimator, params, args.inputs)
     if args.rerun:
         check_writable_file(args.rerun, name="--rerun")
     header = read_log_header(args.log)

@@ -6,6 +6,9 @@ VAR(2) of known coefficients (the fit within 5 standard errors of the OLS theory
 for the forecast maps.
 """
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -222,3 +225,34 @@ def test_an_unknown_input_is_named():
     t, z = _var2(n=100)
     with pytest.raises(IdentificationError, match=r"every channel \['a', 'b'\] is an input"):
         identify_arx(t, z, channels=("a", "b"), inputs=("a", "b"))
+
+
+def _cli(argv):
+    import contextlib
+    import io
+
+    from shipcast.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+SEMI = str(Path(__file__).parent / "data" / "measured" / "semisub_run1_3000.csv")
+
+
+def test_compare_log_takes_an_input_and_scores_only_the_forecast_channel(tmp_path):
+    rc, out, err = _cli(["compare", "--log", SEMI, "--columns", "t=sample,heave=heave,wave=wave_probe",
+                         "--estimators", "identified", "--inputs", "wave", "--score-from", "1500",
+                         "--out", str(tmp_path / "cmp"), "--no-figures", "--json"])
+    assert rc == 0, err
+    row = json.loads(out)["logs"][SEMI]["estimators"]["identified"]
+    assert set(row["prediction"]) == {"2s", "5s", "10s"}
+    assert all(set(per) == {"heave"} for per in row["prediction"].values())  # the input is never scored
+
+
+def test_inputs_on_an_estimator_that_takes_none_is_named(tmp_path):
+    rc, _, err = _cli(["replay", SEMI, "--columns", "t=sample,heave=heave,wave=wave_probe", "--estimator", "ar",
+                       "--inputs", "wave", "--out", str(tmp_path / "r"), "--no-figures"])
+    assert rc == 2 and "--inputs is for identified or default, not 'ar'" in err

@@ -1,12 +1,20 @@
 """``identified``: an estimator that needs no vessel model. It identifies one from the measured motions.
 
 It buffers the samples of the fitting window [t₀, t₀ + ``fit_until``) (t₀ the first sample's time),
-identifies a reduced-order stochastic model from them (:func:`shipcast.estimation.identify.identify_modes`:
-modes driven by shaped noise, maximum likelihood, order by AIC), and from then on filters and predicts
-with it: the Kalman filter with the covariance propagated every step, the predictor e^{Aτ} x̂ with
-σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).  With ``refit_every`` it refits every
-so often on the last ``fit_window`` seconds (warm-started at the current order) and re-runs the filter
-over that window to restart from the new model's state.
+identifies a model from them and from then on filters and predicts with it.  Two structures:
+
+* ``"arx"`` (the default): the joint ARX model of :func:`shipcast.estimation.identify.arx.identify_arx` (every
+  channel's lags, exogenous ``inputs`` as regressors; ridge least squares, the lags and ridge by a held-out
+  forecast score, every candidate from one factorisation), run by :class:`~.model_filter.ARXFilter` on the
+  model's clock: a missing channel or a gap is missing data, and the forecast at τ is C Tᵐ x̂ (m = τ / Δ slots)
+  with σ²(τ) = diag C (X − Tᵐ(X − P)Tᵐᵀ) Cᵀ;
+* ``"modes"``: a reduced-order stochastic model (:func:`shipcast.estimation.identify.identify_modes`: modes
+  driven by shaped noise, maximum likelihood, order by a held-out score or AIC), run by
+  :class:`~.model_filter.ModelFilter`: the Kalman filter with the covariance propagated every step, the
+  predictor e^{Aτ} x̂ with σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).
+
+With ``refit_every`` it refits every so often on the last ``fit_window`` seconds (at the current order) and
+re-runs the filter over that window to restart from the new model's state.
 
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
 happens at the first sample at or after t₀ + fit_until and uses the samples before it.
@@ -21,16 +29,17 @@ finishes: if the fit is not done by then, that sample waits for it.  So a given 
 output bits on any machine, fast or slow, threaded or inline (``fit_worker = "inline"`` runs the fit at
 k in the caller and swaps at k_swap: the reference the thread is tested against).
 
-Irregular time stamps: every step uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of its own
-Δt; (Φ, Qd) are cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below
-any sensor's resolution), so a regular log costs one discretisation and a jittery one a bounded cache.
-The identified outputs are the measured channels themselves: ``estimates`` is the outputs the
-context asks for that are also channels (NaN for the others).
+Irregular time stamps: the modal filter uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of each
+step's Δt, cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below any
+sensor's resolution); the ARX filter rounds each step to whole slots of its clock (a gap of m slots is m
+steps without a sample).  The identified outputs are the measured channels themselves: ``estimates`` is
+the outputs the context asks for that are also channels and not inputs (NaN for the others).
 
 Batch path: ``update_many`` is the per-sample path, except that a run of samples the steady state serves (a
-model in effect, no fit pending or due, every channel finite, one Δt) is one linear recurrence
-(:func:`shipcast.recurrence.linear_recurrence`) and its estimates and forecasts matrix products of the states;
-equal to the per-sample path to round-off (tests/test_estimation_identified.py).
+model in effect, no fit pending or due, every channel finite, one Δt) is served at once — a linear recurrence
+(:func:`shipcast.recurrence.linear_recurrence`) for the modal filter, the lag windows of the samples for the ARX
+filter — and its estimates and forecasts matrix products of the states; equal to the per-sample path to
+round-off (tests/test_estimation_identified.py, tests/test_estimation_identified_arx.py).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The ``identified`` estimator on model-consistent logs against the true-model Kalman predictor.
+"""The ``identified`` estimator's modal structure on model-consistent logs against the true-model Kalman predictor.
 
 A log is simulated from the report's sway-roll-yaw model (15.5 ft/s, φ = 45°, Hs = 10 ft,
 ωm = 0.72 rad/s; the report's sensor noise) with ``shipcast.estimation.simulate_sampled``; the
@@ -112,7 +112,8 @@ def main(argv=None):
                           "wm_rad_s": 0.72, "seed": a.seed, "noise_variance_per_sample": {c: V[c] / a.dt for c in channels}})
         return None
     pm_true, _ = true_predictions(model, V, rec, a.dt, channels)
-    est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, max_modes=a.max_modes,
+    est, pm, ps, t_fit, t_run = run_identified(rec, a.dt, channels, a.fit_min * 60, structure="modes",
+                                                max_modes=a.max_modes,
                                                 criterion=a.criterion, n_noises=a.n_noises,
                                                 n_starts=a.n_starts, refit_every=a.refit_every,
                                                 fit_window=a.fit_window, refit_order=a.refit_order)

@@ -280,9 +280,9 @@ def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
 @pytest.mark.parametrize("kwargs, match", [
     ({"fit_until": -5}, r"estimator 'identified': fit_until must be > 0 s, got -5"),
     ({"fit_until": "ten minutes"}, r"estimator 'identified': fit_until: cannot parse 'ten minutes' as a time"),
-    ({"criterion": "hqc"}, r"criterion must be 'bic', 'aic' or 'holdout', got 'hqc'"),
-    ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
-    ({"n_starts": 0}, r"n_starts must be >= 1, got 0"),
+    ({"criterion": "hqc", "structure": "modes"}, r"criterion must be 'bic', 'aic' or 'holdout', got 'hqc'"),
+    ({"max_modes": 0, "structure": "modes"}, r"max_modes must be >= 1, got 0"),
+    ({"n_starts": 0, "structure": "modes"}, r"n_starts must be >= 1, got 0"),
     ({"refit_order": "shrink"}, r"refit_order must be 'keep' or 'grow', got 'shrink'"),
 ])
 def test_bad_parameters_are_named(kwargs, match):

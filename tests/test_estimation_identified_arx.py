@@ -213,6 +213,7 @@ def test_the_estimator_batch_path_equals_the_per_sample_path_with_gaps_and_input
     ({"ridge": -1}, r"ridge must lie in \[0, 1\) \(one or several\), got -1"),
     ({"ridge": "lots"}, r"ridge must lie in \[0, 1\) \(one or several\), got 'lots'"),
     ({"lags": 0}, r"lags must be a whole number >= 1 or 'all', got 0"),
+    ({"max_modes": 3}, r"max_modes are for structure 'modes' \(the modal model\), not 'arx'"),
 ])
 def test_bad_arx_parameters_are_named(kwargs, match):
     with pytest.raises(EstimatorError, match=match):

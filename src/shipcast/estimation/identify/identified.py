@@ -160,8 +160,8 @@ class IdentifiedEstimator:
     version = "4"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure
 
     def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
-                 max_modes: int = 6, n_noises: int | None = None, criterion: str = "holdout", maxiter: int = 400,
-                 n_starts: int = 1, refit_order: str = "keep",
+                 max_modes: int | None = None, n_noises: int | None = None, criterion: str | None = None,
+                 maxiter: int | None = None, n_starts: int | None = None, refit_order: str = "keep",
                  model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
                  structure: str = "arx", inputs: Any = (), max_lag: Any = 40.0, ridge: Any = RIDGES,
                  se_rule: float = 1.0, lags: int | None = None, lag_decay: float = 0.0, cross: float = 1.0,
@@ -171,6 +171,15 @@ class IdentifiedEstimator:
         if structure not in _STRUCTURES:
             raise EstimatorError(f"estimator 'identified': structure must be 'arx' or 'modes', got {structure!r}")
         self.structure = structure
+        modal = {k: v for k, v in (("max_modes", max_modes), ("n_noises", n_noises), ("criterion", criterion),
+                                   ("maxiter", maxiter), ("n_starts", n_starts)) if v is not None}
+        if modal and structure != "modes":
+            raise EstimatorError(f"estimator 'identified': {', '.join(modal)} are for structure 'modes' (the modal "
+                                 f"model), not {structure!r}; give structure='modes' with them")
+        max_modes = 6 if max_modes is None else max_modes
+        criterion = "holdout" if criterion is None else criterion
+        maxiter = 400 if maxiter is None else maxiter
+        n_starts = 1 if n_starts is None else n_starts
         if isinstance(inputs, str):
             inputs = [c.strip() for c in inputs.split(",") if c.strip()]
         self.inputs = tuple(inputs)

@@ -257,3 +257,22 @@ def test_inputs_on_an_estimator_that_takes_none_is_named(tmp_path):
     rc, _, err = _cli(["replay", SEMI, "--columns", "t=sample,heave=heave,wave=wave_probe", "--estimator", "ar",
                        "--inputs", "wave", "--out", str(tmp_path / "r"), "--no-figures"])
     assert rc == 2 and "--inputs is for identified or default, not 'ar'" in err
+
+
+def test_the_filter_run_over_a_record_equals_its_steps():
+    t, z = _var2(n=900, seed=8)
+    m = identify_arx(t[:400], z[:400], channels=("a", "b"), max_lag_s=8.0)
+    zz = z.copy()
+    zz[500, 1] = np.nan
+    keep = np.ones(t.size, dtype=bool)
+    keep[[650, 651]] = False
+    tt, Z = t[keep], zz[keep]
+    a, b = ARXFilter(m), ARXFilter(m)
+    a.run(tt, Z)
+    prev = None
+    for k in range(tt.size):
+        b.step(0.0 if prev is None else tt[k] - prev, Z[k])
+        prev = tt[k]
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12 * np.max(np.abs(b.x)))
+    np.testing.assert_array_equal(a.P, b.P)
+    assert a.steady_key == b.steady_key is not None

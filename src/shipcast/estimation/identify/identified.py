@@ -479,14 +479,17 @@ class IdentifiedEstimator:
             rows = self.est_rows[self.estimated]
             Ce = f.C[rows]
             CPhi = f.output_transitions(rows, horizons_s).reshape(-1, f.n)  # (H k, n)
-            cxc = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H)
-            pc = self._pred_cache = (f, hb, CPhi, cxc, np.tile(f.mu[rows], H))  # one filter, one horizon set
+            # the prior part of σ²: C X Cᵀ − C Φ X Φᵀ Cᵀ (diag), once per filter and horizon set
+            base = np.tile(np.einsum("kn,nm,km->k", Ce, f.X, Ce), H) - np.sum((CPhi @ f.X) * CPhi, axis=1)
+            pc = self._pred_cache = (f, hb, CPhi, base, np.tile(f.mu[rows], H))  # one filter, one horizon set
             self._sigma_cache = None
-        CPhi, cxc, mu = pc[2:]
+        CPhi, base, mu = pc[2:]
         ke = int(self.estimated.sum())
         mean[:, self.estimated] = (CPhi @ f.x + mu).reshape(H, ke)
         if self._sigma_cache is None or self._sigma_cache[0] != f.P_version:
-            var = cxc - np.sum((CPhi @ (f.X - f.P)) * CPhi, axis=1)
+            nz = np.flatnonzero(np.any(f.P != 0.0, axis=0))  # P's support (the ARX filter's unknown lags only)
+            Cn = CPhi[:, nz]
+            var = base + np.sum((Cn @ f.P[np.ix_(nz, nz)]) * Cn, axis=1)
             self._sigma_cache = (f.P_version, np.sqrt(np.maximum(var, 0.0)).reshape(H, ke))
         sigma[:, self.estimated] = self._sigma_cache[1]  # σ depends on P only: unchanged in the steady state
         return Forecast(mean=mean, sigma=sigma)

@@ -291,9 +291,24 @@ class ARXFilter(ModelFilter):
         return S[1:], np.einsum("kp,pq,kq->k", nu, self._Si, nu)
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
-        """Filter a whole record from x = 0, P = X (stationary), ending at its last sample."""
-        self._run = 0
-        super().run(t_s, Z)
+        """Filter a whole record from x = 0, P = X (stationary), ending at its last sample: :meth:`step` per
+        sample, and each stretch the steady state serves (every channel, one slot a step) by :meth:`steady_run`."""
+        self.x = np.zeros(self.n)
+        self.P = self.X.copy()
+        self._steady, self._run = None, 0
+        self.P_version += 1
+        t_s = np.asarray(t_s, dtype=float)
+        one = np.r_[False, np.rint(np.diff(t_s) / self.dt) == 1] & np.isfinite(Z).all(axis=1)
+        k = 0
+        while k < t_s.size:
+            if self._steady is not None and one[k]:
+                bad = np.flatnonzero(~one[k:])
+                j = t_s.size if bad.size == 0 else k + int(bad[0])
+                self.steady_run(Z[k:j])
+                k = j
+                continue
+            self.step(0.0 if k == 0 else float(t_s[k] - t_s[k - 1]), Z[k])
+            k += 1
 
     def transitions(self, horizons_s: np.ndarray) -> np.ndarray:
         """T^m (H, d, d) for m = round(τ / Δ) slots of each horizon τ (s)."""

@@ -27,6 +27,8 @@ from shipcast.testbench.campaign.compare import paired_differences
 from shipcast.testbench.replay.log_replay import replay_log
 
 ROOT = Path(__file__).resolve().parents[1]
+#: ../shared beside the checkout (or beside its worktree folder)
+SHARED = next((d for d in (ROOT.parent / "shared", ROOT.parents[1] / "shared") if d.is_dir()), ROOT.parent / "shared")
 H = (2.0, 5.0, 10.0)
 
 
@@ -53,7 +55,7 @@ def main(argv=None):
     ap.add_argument("--fit-until", type=float, default=1200.0, help="s")
     ap.add_argument("--score-from", type=float, default=1800.0, help="s")
     a = ap.parse_args(argv)
-    path = (ROOT.parent / "shared" / "data" / "measured" / "semisub_run1.csv" if a.shared
+    path = (SHARED / "data" / "measured" / "semisub_run1.csv" if a.shared
             else ROOT / "tests" / "data" / "measured" / "semisub_run1_3000.csv")
     scores, paired = rows(path, fit_until_s=a.fit_until, score_from_s=a.score_from)
     print(f"{path.name}: identified fitted on {a.fit_until:g} s, heave scored from {a.score_from:g} s")

@@ -23,6 +23,8 @@ from shipcast.testbench.replay.log_compare import compare_log
 from shipcast.testbench.replay.log_replay import horizons_on_clock
 
 ROOT = Path(__file__).resolve().parents[1]
+#: ../shared beside the checkout (or beside its worktree folder)
+SHARED = next((d for d in (ROOT.parent / "shared", ROOT.parents[1] / "shared") if d.is_dir()), ROOT.parent / "shared")
 #: (test extract, the shared record, columns, estimator params) of each record
 RECORDS = {
     "buoy": ("waverider_00-01h.csv", "waverider_00-06h.csv", "t=time_s,heave=heave_m,north=north_m,west=west_m", {}),
@@ -49,7 +51,6 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", action="store_true", help="the records of ../shared/data/measured")
     ap.add_argument("--records", default=",".join(RECORDS))
-    ap.add_argument("--hours", type=float, default=None, help="only the first HOURS of each record")
     ap.add_argument("--param", action="append", default=[], help="KEY=VALUE for identified (JSON value)")
     a = ap.parse_args(argv)
     params = {}
@@ -59,13 +60,11 @@ def main(argv=None):
             params[k] = json.loads(v)
         except json.JSONDecodeError:
             params[k] = v
-    folder = ROOT.parent / "shared" / "data" / "measured" if a.shared else ROOT / "tests" / "data" / "measured"
+    folder = SHARED / "data" / "measured" if a.shared else ROOT / "tests" / "data" / "measured"
     worst = 0.0
     for rec in a.records.split(","):
         extract, full, columns, rec_params = RECORDS[rec]
         log = read_log(folder / (full if a.shared else extract), columns=columns)
-        if a.hours:
-            log = log.window(0.0, a.hours * 3600.0) if hasattr(log, "window") else log
         rows = window_table(log, params=rec_params | params)
         print(f"\n{rec} ({log.t.size} samples), identified {rec_params | params or ''}: fit 500 s vs 600 s, "
               f"scored from 600 s")

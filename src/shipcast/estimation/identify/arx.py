@@ -11,22 +11,24 @@ the ship), so the input's future enters an output's forecast through the input's
 regressors and never forecast targets of the estimator.
 
 Fit (ridge least squares, all orders at once).  The regressor row of target t is [u_{t−1}, u_{t−2}, …,
-u_{t−P}] (lag-major), so the model with k lags uses the first k p columns: one Cholesky factor L of the
-ridge Gram matrix XᵀX + λ N I (N rows, λ = ``ridge``) holds the factor of every order's normal equations
-in its leading blocks, and each order costs two triangular solves.  Rows whose target or lags hold a
-missing sample (NaN, or a slot of the clock with no sample: a gap) are left out; nothing is interpolated.
-The ridge keeps the fit of a window with long lags well posed and moves the coefficients continuously
-with the window (a shorter window shrinks them toward zero, the mean's forecast).
+u_{t−P}] (lag-major), so the model with k lags uses the first k p columns.  Equation j's penalty is diagonal,
+λ N ℓ^``lag_decay`` on a lag ℓ of its own channel and ``cross`` times that on another channel's (N rows; the
+defaults 0 and 1 make it a plain ridge λ N I): the penalty of the first k lags is the leading part of the
+largest order's, so one Cholesky factor of XᵀX + diag(penalty) per equation holds the factor of every
+order's normal equations in its leading blocks, and each order costs two triangular solves.  Rows whose
+target or lags hold a missing sample (NaN, or a slot of the clock with no sample: a gap) are left out;
+nothing is interpolated.  The ridge keeps a window with long lags well posed.
 
-Order (causal held-out score, rolling origin).  The candidates are a geometric grid of lag counts up to
-``max_lag_s``; each is fitted on the first 1 − ``holdout_frac`` of the window and forecasts, from every
-origin in the rest, the steps of ``horizons_s``; a forecast is a matrix product of the origin's lag
-window with the order's horizon rows (:func:`forecast_rows`), so the whole score is one product per order.
-Each origin's loss is Σ over horizons and output channels of e² / the held-out variance.  The order kept
-is the lowest whose mean loss exceeds the best order's by at most ``se_rule`` standard errors of the
-paired difference (batch means over ten contiguous blocks of origins, which carry the losses'
-autocorrelation): near-ties go to the simpler model, so a small change of the window does not flip the
-order between two that forecast alike.
+Order and ridge (causal held-out score, rolling origin).  The candidates are a geometric grid of lag counts
+up to ``max_lag_s`` times the λ of ``ridge``; each is fitted on the first 1 − ``holdout_frac`` of the window
+and forecasts, from every origin in the rest, the steps of ``horizons_s``; a forecast is a matrix product of
+the origin's lag window with the candidate's horizon rows (:func:`forecast_rows`), so the whole score is one
+product per candidate.  Each origin's loss is Σ over horizons and output channels of e² / the held-out
+variance; z_c is candidate c's mean loss above the best's in standard errors of the paired difference (batch
+means over ten contiguous blocks of origins, which carry the losses' autocorrelation).  By default
+(``average``) the candidates refitted on the whole window are averaged with weights ∝ exp(−z_c²/2) (z ≥ 7
+left out): one ARX model of the longest kept lag count, with no discrete jump of the order as the window
+changes.  Otherwise the simplest candidate (fewest lags, then the largest λ) within ``se_rule`` SE is kept.
 
 State-space form (for the Kalman filter of :class:`ARXFilter`): s_t = [u_t; …; u_{t−P+1}] (d = P p),
 s_t = T s_{t−1} + E₁ e_t with T's first block row [B_1 … B_P] and the shift below; the channels are
@@ -62,8 +64,8 @@ class ARXModel:
 
     ``channels`` (p,) in the state's order; ``inputs`` the exogenous ones among them; ``dt_s`` the clock's step
     (s); ``order`` P lags; ``B`` (p, P p) [B_1 … B_P] on the standardised scale; ``Sigma`` (p, p) its innovation
-    covariance; ``mean`` (p,) SI; ``scale`` (p,) SI, the standard deviations D; ``ridge`` λ; ``n_rows`` the
-    regression rows of the fit; ``notes`` the order search (scores, standard errors, the rule).
+    covariance; ``mean`` (p,) SI; ``scale`` (p,) SI, the standard deviations D; ``ridge`` the weighted λ of the kept
+    candidates; ``n_rows`` the regression rows of the fit; ``notes`` the order search (scores, standard errors, the rule).
     """
 
     channels: tuple[str, ...]
@@ -240,7 +242,8 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
     candidates (relative to the rows: λ N on the standardised Gram matrix; searched with the lags); ``lag_decay``
     and ``cross`` shape the penalty (:func:`_penalty`); ``average`` (default): the candidates (λ, lags) averaged
     with weights exp(−z²/2), z the paired held-out difference to the best in standard errors, else the simplest
-    within ``se_rule`` standard errors; ``order`` a given lag count or ``"all"`` (every lag to ``max_lag_s``): no search; ``dt_s`` the clock's step (default the median).
+    within ``se_rule`` standard errors; ``order`` a given lag count or ``"all"`` (every lag to ``max_lag_s``): no
+    search; ``dt_s`` the clock's step (default the median).
     """
     channels = tuple(channels)
     inputs = tuple(inputs)
@@ -272,7 +275,8 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
         P = int(order)
     X, Y, valid = _regression(U, P)
     n_fit = int(round((1.0 - holdout_frac) * n))
-    search = order is None and n - n_fit > int(steps.max()) + 2 * N_BLOCKS and valid[:max(n_fit - P, 0)].sum() > 2 * P * p
+    search = (order is None and n - n_fit > int(steps.max()) + 2 * N_BLOCKS
+              and valid[:max(n_fit - P, 0)].sum() > 2 * P * p)
     ridges = tuple(float(r) for r in np.atleast_1d(ridge))
     notes: dict = {"structure": "arx", "inputs": list(inputs), "dt_s": dt, "ridges": list(ridges),
                    "missing_slots": int((~np.isfinite(Z).all(axis=1)).sum())}

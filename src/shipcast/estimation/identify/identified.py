@@ -140,7 +140,8 @@ class IdentifiedEstimator:
         own AR inside the model and never estimated or forecast for the caller (NaN).
     max_lag : the longest lag searched (structure ``"arx"``; default 40 s); ``lags`` a fixed number of lags or ``"all"``
         (every lag to ``max_lag``; no search); ``ridge`` the λ searched (default 1e-5 … 1e-2),
-        ``average`` (default true), ``se_rule`` (default 1), ``lag_decay``, ``cross``: passed to :func:`~shipcast.estimation.identify.arx.identify_arx`.
+        ``average`` (default true), ``se_rule`` (default 1), ``lag_decay``, ``cross``: passed to
+        :func:`~shipcast.estimation.identify.arx.identify_arx`.
     max_modes : (structure ``"modes"``) the largest number of modes tried (default 6); ``n_noises``, ``criterion``
         (``"holdout"``, the default: the order by :func:`holdout_identify`'s held-out forecast score, which on
         measured records chose models that forecast better and moved less with the window than AIC's; or

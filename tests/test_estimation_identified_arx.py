@@ -276,3 +276,20 @@ def test_the_filter_run_over_a_record_equals_its_steps():
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12 * np.max(np.abs(b.x)))
     np.testing.assert_array_equal(a.P, b.P)
     assert a.steady_key == b.steady_key is not None
+
+
+def test_a_gap_of_many_decay_times_resets_the_arx_filter_to_its_prior():
+    """Past 36 decay times (|λ|^m < e^-36, λ the largest eigenvalue of T) T^m is below double round-off: the exact
+    prediction over the gap is the prior (x = 0, P = X), taken without the matrix power."""
+    t, z = _var2(n=600, seed=9)
+    m = identify_arx(t, z, channels=("a", "b"), order=2)
+    f = ARXFilter(m)
+    for k in range(10):
+        f.step(0.0 if k == 0 else 1.0, z[k])
+    gap = np.ceil(f.reset_after_s) + 1.0
+    f.step(gap, np.full(2, np.nan))
+    assert f.n_resets == 1
+    np.testing.assert_array_equal(f.x, 0.0)
+    np.testing.assert_array_equal(f.P, f.X)
+    rho = m.spectral_radius()
+    assert rho ** (gap / m.dt_s) < np.exp(-36.0)

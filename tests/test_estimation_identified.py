@@ -178,7 +178,7 @@ def one_hz_run():
     """1 Hz, roll and yaw, 20 min to fit, 20 min scored (reduced from the issue's 30 min + 1 h)."""
     dt, channels, n_fit, n_score = 1.0, ("roll", "yaw"), 1200, 1200
     model, V, rec = _sim_log(dt, channels, n_fit + n_score, seed=11)
-    est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=3)
+    est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=3, structure="modes")
     est.start(_ctx(channels, dt), rng=np.random.default_rng(0))
     H = np.array([2.0, 5.0, 10.0])
     pm = np.full((rec.t.size, 3, 2), np.nan)
@@ -246,7 +246,7 @@ def test_identified_is_causal_and_ready_after_fit_until():
     k0 = n_fit + 20
     runs = []
     for z in (rec.z, np.where(np.arange(rec.t.size)[:, None] > k0, 0.0, rec.z)):
-        est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=1, maxiter=60)
+        est = IdentifiedEstimator(fit_until=n_fit * dt, max_modes=1, maxiter=60, structure="modes")
         info = est.start(_ctx(("roll",), dt), rng=np.random.default_rng(0))
         assert info.ready_after_s == n_fit * dt and info.has_sigma
         out = []
@@ -280,9 +280,9 @@ def test_sliding_refit_uses_the_window_and_keeps_running(known_model):
 @pytest.mark.parametrize("kwargs, match", [
     ({"fit_until": -5}, r"estimator 'identified': fit_until must be > 0 s, got -5"),
     ({"fit_until": "ten minutes"}, r"estimator 'identified': fit_until: cannot parse 'ten minutes' as a time"),
-    ({"criterion": "hqc"}, r"criterion must be 'bic', 'aic' or 'holdout', got 'hqc'"),
-    ({"max_modes": 0}, r"max_modes must be >= 1, got 0"),
-    ({"n_starts": 0}, r"n_starts must be >= 1, got 0"),
+    ({"criterion": "hqc", "structure": "modes"}, r"criterion must be 'bic', 'aic' or 'holdout', got 'hqc'"),
+    ({"max_modes": 0, "structure": "modes"}, r"max_modes must be >= 1, got 0"),
+    ({"n_starts": 0, "structure": "modes"}, r"n_starts must be >= 1, got 0"),
     ({"refit_order": "shrink"}, r"refit_order must be 'keep' or 'grow', got 'shrink'"),
 ])
 def test_bad_parameters_are_named(kwargs, match):

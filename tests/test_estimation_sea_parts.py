@@ -168,15 +168,22 @@ def _matcher(**kw):
     return CovarianceMatcher(**{**args, **kw})
 
 
-def test_matcher_push_many_equals_push():
-    """The EWMA by lfilter against the per-sample recursion: the same sums in a different order, 1e-12."""
+def test_matcher_push_many_is_the_ewma_in_any_blocks():
+    """The EWMA by lfilter against the naive recursion r ← r + α(u − r) written here: the same sums in a different
+    order, 1e-12; and pushed in blocks (of one, as the per-sample path does, and uneven) as in one call."""
     u2 = np.random.default_rng(4).chisquare(1, size=(500, 2))
     a, b = _matcher(), _matcher()
     R, Rm = b.push_many(u2)
+    r = np.ones(2)
     for k in range(500):
-        a.push(u2[k])
-        np.testing.assert_allclose(R[k], a.ratio, rtol=1e-12)
-        np.testing.assert_allclose(Rm[k], a.mratio, rtol=1e-12)
+        r = r + a.alpha * (u2[k] - r)
+        np.testing.assert_allclose(R[k], r, rtol=1e-12)
+        np.testing.assert_allclose(Rm[k], r, rtol=1e-12)
+    for i0, i1 in ((0, 1), (1, 2), (2, 77), (77, 500)):
+        Ra, _ = a.push_many(u2[i0:i1])
+        np.testing.assert_allclose(Ra, R[i0:i1], rtol=1e-12)
+    c, d = _matcher(), _matcher()  # a block of one is lfilter's first step, bit for bit
+    np.testing.assert_array_equal(c.push_many(u2[:1])[0], d.push_many(u2[:2])[0][:1])
 
 
 def test_matcher_inflation():
@@ -202,12 +209,12 @@ def test_integrity_many_equals_one_at_a_time_and_the_alarms():
     t = np.arange(400) * 1.0
     kw = dict(window=20, n_channels=2, threshold=2.0, channel_threshold=0.1, matching_s=100.0, model_error_lr=100.0)
     a, b = SeaIntegrity(**kw), SeaIntegrity(**kw)
-    flags, ratios = b.push_many_complete(nis, R, t, 0.0)
-    one = [a.push(nis[k], None, True, R[k], t[k], 0.0) for k in range(400)]
-    assert flags.tolist() == [1.0 if g else 0.0 for g, _ in one] and ratios == [r for _, r in one]
+    flags, ratios = b.push_many(nis, None, R, t, 0.0)
+    one = [a.push_many(nis[k:k + 1], None, R[k:k + 1], t[k:k + 1], 0.0) for k in range(400)]
+    assert flags.tolist() == [g[0] for g, _ in one] and ratios == [r[0] for _, r in one]
     assert flags[230] == 1.0 and flags[150] == 0.0
     assert flags[310] == 1.0 and flags[350] == 1.0 and flags[390] == 0.0
-    assert SeaIntegrity(**kw).push(1.0, None, True, np.ones(2), 0.0, 150.0)[0]  # the model-error alarm
+    assert SeaIntegrity(**kw).push_many(np.ones(1), None, np.ones((1, 2)), np.zeros(1), 150.0)[0][0]  # model error
 
 
 # --------------------------------------------------------------------------- the identifier and its buffer

@@ -91,7 +91,7 @@ from ...units import check_number
 from ..kalman.predictor import transition_matrices
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .config import DEFAULT_GUESS, NAME, AdaptiveConfig
-from .filter import SeaFilter, SteadyDesign, inflate_variances
+from .filter import SeaFilter, SteadyDesign
 from .forces import AdaptiveModels
 from .identifier import MeasurementBuffer, SeaIdentifier, low_frequency_bins
 from .integrity import SeaIntegrity
@@ -227,8 +227,9 @@ class AdaptiveKF:
         self._dofs_only = tuple(ctx.outputs) == dofs
         self._n_out = len(ctx.outputs)
         self._sig_cache = self._cov_cache = None
-        self._ratio_keys = [f"innovation_ratio.{ch}" for ch in channels]
-        self._ratio_cache = dict.fromkeys(self._ratio_keys, 1.0)
+        self._col_names = ("nis", "integrity", "integrity.nis_window") + tuple(f"innovation_ratio.{ch}"
+                                                                                for ch in channels)
+        self._ratio_cache = np.ones(p)
         self._sea_cache = self.identifier.sea_extras(guess)
         lat = self.identifier.lattice
         LOG.debug("adaptive-kf: %d x %d lattice, %d bins, window %d samples", lat.wm_nodes.size, lat.phi_nodes.size,
@@ -264,7 +265,9 @@ class AdaptiveKF:
 
     # ------------------------------------------------------------------ per sample
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
-        """One measurement vector ``z`` (p,) SI at ``t_s`` s (NaN = missing channel)."""
+        """One measurement vector ``z`` (p,) SI at ``t_s`` s (NaN = missing channel).  The filter's step, then the
+        bookkeeping that :meth:`update_many`'s bulk path does for a block (:meth:`_absorb`, :meth:`_report`) on a
+        block of one, with the events due (a stored window, a fit, a redesign) between the two."""
         if self._ctx is None:
             raise EstimatorError(f"estimator {NAME!r}: update before start")
         z = np.asarray(z, dtype=float)
@@ -274,34 +277,90 @@ class AdaptiveKF:
         complete = total == total and total not in (math.inf, -math.inf)  # one test for no NaN and no inf
         if not complete and np.isinf(z).any():
             raise EstimatorError(f"estimator {NAME!r}: infinite measurement at t = {t_s:g} s (use NaN for a missing one)")
-        nis, used, row, u2 = self.filter.update(z, complete)
-        if u2 is not None:  # innovation covariance matching, per channel: EWMA of ν_j² / S_jj (1 when consistent)
-            self.matcher.push(u2)
-        self.buffer.push(row)
-        self._t = float(t_s)
-        ident = self.identifier
-        degraded, ratio = self.integrity.push(nis, used, complete, self.matcher.ratio, self._t, ident.model_error_lr)
+        f = self.filter
+        nis, used, row, u2 = f.update(z, complete)
+        t = np.array([float(t_s)])
+        n_seen = np.array([self.buffer.n_seen + 1])
+        nis = np.array([nis])
+        degraded, ratios, _, _ = self._absorb(t, nis, None if complete else used[None],
+                                              None if u2 is None else u2[None], row[None])
         self._events()
+        mean, sigma, cov, names, cols, fixed = self._report(t, f.x[None], n_seen, f.steady, self.matcher.ratio[None],
+                                                            self.matcher.mratio[None], nis, degraded, ratios)
+        extras = dict(zip(names, cols[0].tolist()))
+        extras.update(fixed)
+        return Estimate(mean=mean[0], sigma=sigma[0], cov=None if cov is None else cov[0], extras=extras)
+
+    def _absorb(self, t: np.ndarray, nis: np.ndarray, used: np.ndarray | None, u2: np.ndarray | None,
+                rows: np.ndarray) -> tuple[np.ndarray, list[float], np.ndarray, np.ndarray | None]:
+        """The bookkeeping of L filtered samples at times ``t`` (L,) s, for both paths: their ν²/S per channel
+        ``u2`` (L, p) into the matcher's EWMAs (None: off the steady gain, not matched), the ``rows`` (L, p) kept
+        for the sea fit into the buffer, the NIS (L,) and used-channel masks ``used`` (L, p) (None: complete)
+        into the integrity monitor.  Returns the degraded flags (L,), the window's NIS ratios (L,) and the
+        matcher's two EWMAs after each sample (R, Rm (L, p); Rm None when ``u2`` is)."""
+        R, Rm = (self.matcher.ratio[None], None) if u2 is None else self.matcher.push_many(u2)
+        self.buffer.push_many(rows)
+        self._t = float(t[-1])
+        degraded, ratios = self.integrity.push_many(nis, used, R, t, self.identifier.model_error_lr)
+        return degraded, ratios, R, Rm
+
+    def _report(self, t: np.ndarray, X: np.ndarray, n_seen: np.ndarray, steady: bool, R: np.ndarray,
+                Rm: np.ndarray, nis: np.ndarray, degraded: np.ndarray, ratios: list[float]):
+        """The outputs of L samples, for both paths: the posterior states ``X`` (L, n) of the current design and
+        covariance, the sample counts ``n_seen`` (L,) after each, whether the filter is ``steady`` (its covariance
+        the same for all L), the matcher's two EWMAs after each ``R``, ``Rm`` (L, p), the NIS, degraded flags and
+        window ratios (L,).  σ (and the covariance, and the innovation ratios in the extras) are refreshed on
+        every 10th sample and on every sample off the steady gain; between refreshes the last ones are repeated.
+        Returns (mean (L, k), σ (L, k), cov (L, k_dofs, k_dofs) or None, the names of the per-sample extras,
+        their values (L, m), the extras constant over the block {name: value})."""
         f = self.filter
         d = f.design
-        n_seen = self.buffer.n_seen
-        if n_seen % 10 == 0 or not f.steady or self._sig_cache is None:
-            g = self.matcher.inflation(self._t, n_seen, d.amp)
-            self._cov_cache = inflate_variances(d.C_out @ f.P @ d.C_out.T, g)
-            self._sig_cache = np.sqrt(np.maximum(np.diag(self._cov_cache), 0.0))
-        extras = {"nis": nis, "integrity": 1.0 if degraded else 0.0, "integrity.nis_window": ratio,
-                  "integrity.model_error_lr": ident.model_error_lr}
-        extras.update(self._sea_cache)
-        if n_seen % 10 == 0:
-            self._ratio_cache = dict(zip(self._ratio_keys, self.matcher.ratio.tolist()))
-        extras.update(self._ratio_cache)
+        L = t.size
+        tenth = n_seen % 10 == 0
+        refresh = tenth if steady and self._sig_cache is not None else np.ones(L, dtype=bool)
+        prev_sig, prev_cov = self._sig_cache, self._cov_cache
+        cov = None
+        if refresh.any():
+            base = d.C_out @ f.P @ d.C_out.T
+            kd = base.shape[0]
+            diag = (np.arange(kd), np.arange(kd))
+            last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
+            idx, before = np.maximum(last, 0), last < 0
+            G = self.matcher.inflation_many(t, n_seen, Rm, d.amp)
+            var = np.diag(base)[None] * (G * G)  # each DOF's variance × λ, the excess independent of the others'
+            sig = np.sqrt(np.maximum(var, 0.0))[idx]
+            if before.any():
+                sig[before] = prev_sig
+            self._sig_cache = sig[-1].copy()
+            self._cov_cache = base.copy()
+            self._cov_cache[diag] = var[last[-1]]
+            if self._dofs_only:
+                cov = np.repeat(base[None], L, axis=0)
+                cov[:, diag[0], diag[1]] = var[idx]
+                if before.any():
+                    cov[before] = prev_cov
+        else:
+            sig = np.repeat(prev_sig[None], L, axis=0)
+            if self._dofs_only:
+                cov = np.repeat(prev_cov[None], L, axis=0)
+        cols = np.empty((L, 3 + R.shape[1]))
+        cols[:, 0], cols[:, 1], cols[:, 2] = nis, degraded, ratios
+        if tenth.any():
+            lastr = np.maximum.accumulate(np.where(tenth, np.arange(L), -1))
+            cols[:, 3:] = R[np.maximum(lastr, 0)]
+            cols[lastr < 0, 3:] = self._ratio_cache
+            self._ratio_cache = R[lastr[-1]].copy()
+        else:
+            cols[:, 3:] = self._ratio_cache
+        fixed = {"integrity.model_error_lr": self.identifier.model_error_lr, **self._sea_cache}
+        est = X @ d.C_out.T
         if self._dofs_only:
-            return Estimate(mean=d.C_out @ f.x, sigma=self._sig_cache.copy(), cov=self._cov_cache.copy(), extras=extras)
-        mean = np.full(self._n_out, np.nan)
-        sig = np.full(self._n_out, np.nan)
-        mean[self._out_idx] = d.C_out @ f.x
-        sig[self._out_idx] = self._sig_cache
-        return Estimate(mean=mean, sigma=sig, extras=extras)
+            return est, sig, cov, self._col_names, cols, fixed
+        mean = np.full((L, self._n_out), np.nan)
+        sigma = np.full((L, self._n_out), np.nan)
+        mean[:, self._out_idx] = est
+        sigma[:, self._out_idx] = sig
+        return mean, sigma, None, self._col_names, cols, fixed
 
     def _events(self) -> None:
         """The stored window and the sea fit due at the current time, and the redesign a fit asks for."""
@@ -425,63 +484,32 @@ class AdaptiveKF:
                     pm: np.ndarray, ps: np.ndarray, extras: dict[str, np.ndarray], i0: int, N: int,
                     cov: np.ndarray | None = None) -> None:
         """L complete samples in steady state with no event due: what L calls of ``update`` + ``predict`` do,
-        writing into the (L, …) output views.  The filter's :meth:`~.filter.SeaFilter.run` is the only sequential
-        numpy step; the matcher's EWMAs, the buffer, σ and the forecasts are vectorised; the integrity monitor's
-        window sums and the alarms' hysteresis run on Python floats."""
+        writing into the (L, …) output views.  The filter's :meth:`~.filter.SeaFilter.run` in place of L steps,
+        then the same bookkeeping as :meth:`update` (:meth:`_absorb`, :meth:`_report`) on the block, and the
+        forecasts of the block in one product."""
         f = self.filter
-        d = f.design
         L = t.size
-        n0 = self.buffer.n_seen
+        n_seen = self.buffer.n_seen + 1 + np.arange(L)
         X, nis, u2 = f.run(Z)
-        R, Rm = self.matcher.push_many(u2)
-        self.buffer.push_many(Z)
-        me_lr = self.identifier.model_error_lr
-        degraded, ratios = self.integrity.push_many_complete(nis, R, t, me_lr)
+        degraded, ratios, R, Rm = self._absorb(t, nis, None, u2, Z)
         self.n_bulk += L
-        self._t = float(t[-1])
-        # σ and the innovation ratios in the extras are refreshed on every 10th sample (as ``update``)
-        refresh = (n0 + 1 + np.arange(L)) % 10 == 0
-        last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
-        before = last < 0
-        base = d.C_out @ f.P @ d.C_out.T
-        G = self.matcher.inflation_many(t, n0 + 1 + np.arange(L), Rm, d.amp)
-        sig = np.sqrt(np.maximum(np.diag(base)[None] * (G * G), 0.0))[np.maximum(last, 0)]
-        sig[before] = self._sig_cache
-        if cov is not None:
-            Gl = G[np.maximum(last, 0)]
-            k = base.shape[0]
-            cov[:] = base[None]
-            cov[:, np.arange(k), np.arange(k)] += np.diag(base)[None] * (Gl * Gl - 1.0)
-            cov[before] = self._cov_cache
-        Rx = R[np.maximum(last, 0)]
-        Rx[before] = [self._ratio_cache[key] for key in self._ratio_keys]
-        if refresh.any():
-            g_last = G[last[-1]]
-            self._cov_cache = inflate_variances(base, g_last)
-            self._sig_cache = sig[-1].copy()
-            self._ratio_cache = dict(zip(self._ratio_keys, R[last[-1]].tolist()))
+        e_mean, e_sig, e_cov, names, cols, fixed = self._report(t, X, n_seen, True, R, Rm, nis, degraded, ratios)
         CPhi, psig = self._forecast_rows(horizons_s)
         Hn, k, n = CPhi.shape
         P = (X @ CPhi.reshape(Hn * k, n).T).reshape(L, Hn, k)
+        mean[:], sigma[:] = e_mean, e_sig
+        if cov is not None:
+            cov[:] = e_cov
         if self._dofs_only:
-            mean[:] = X @ d.C_out.T
-            sigma[:] = sig
             pm[:] = P
             ps[:] = psig
         else:
-            mean[:, self._out_idx] = X @ d.C_out.T
-            sigma[:, self._out_idx] = sig
             pm[:, :, self._out_idx] = P
             ps[:, :, self._out_idx] = psig
-        cols = {"nis": nis, "integrity": degraded, "integrity.nis_window": np.asarray(ratios),
-                "integrity.model_error_lr": me_lr}
-        cols.update(self._sea_cache)
-        cols.update({key: Rx[:, c] for c, key in enumerate(self._ratio_keys)})
-        for key, v in cols.items():
-            arr = extras.get(key)
-            if arr is None:
-                arr = extras[key] = np.full(N, np.nan)
-            arr[i0:i0 + L] = v
+        for c, key in enumerate(names):
+            extras.setdefault(key, np.full(N, np.nan))[i0:i0 + L] = cols[:, c]
+        for key, v in fixed.items():
+            extras.setdefault(key, np.full(N, np.nan))[i0:i0 + L] = v
 
     # ------------------------------------------------------------------ the sea reported
     def sea_estimate(self) -> dict[str, Any]:

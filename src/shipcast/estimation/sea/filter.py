@@ -24,17 +24,7 @@ from ...statespace import StateSpace
 from ..kalman import DiscreteFilter, design_discrete, kf_update
 from .model import SeaTheta
 
-__all__ = ["SteadyDesign", "SeaFilter", "inflate_variances"]
-
-
-def inflate_variances(cov: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """``cov`` (k, k) with each DOF's variance multiplied by g² (g ≥ 1), the excess added as an error
-    independent of the other DOFs' (the model-error forces are independent per DOF): the σ are g·σ,
-    the correlations fall by 1/(g_i g_j)."""
-    out = cov.copy()
-    idx = np.arange(cov.shape[0])
-    out[idx, idx] *= g * g
-    return out
+__all__ = ["SteadyDesign", "SeaFilter"]
 
 
 @dataclass(frozen=True, eq=False)

@@ -63,51 +63,23 @@ class IntegrityMonitor:
         self._k = 0
         self.degraded = False
 
-    def push(self, nis: float, used: np.ndarray, complete: bool = False) -> tuple[bool, float]:
-        """Add one sample's NIS (NaN when nothing was measured) and its used-channel mask (p,) bool
-        (``complete``: every channel was used, which skips looking at the mask).
+    def push(self, nis: float, used: np.ndarray | None, complete: bool = False) -> tuple[bool, float]:
+        """One sample's NIS (NaN when nothing was measured) and its used-channel mask (p,) bool (``complete``:
+        every channel was used, and ``used`` is not looked at): :meth:`push_many` of one.  Returns (degraded, r)
+        with r the window's NIS ratio (NaN until one channel was used)."""
+        flags, ratios = self.push_many([nis], None if complete else np.asarray(used, dtype=bool)[None])
+        return flags[0], ratios[0]
 
-        Returns (degraded, r) with r the window's NIS ratio (NaN until one channel was used).
-        """
-        j = self._k % self.window
-        if self._k >= self.window:
-            self._sum_nis -= self._nis[j]
-            self._sum_dof -= self._dof[j]
-            old = self._miss[j]
-            if old is not self._none_missing and any(old):
-                self._miss_count = [c - o for c, o in zip(self._miss_count, old)]
-        if complete:
-            miss, dof = self._none_missing, self._p
-        else:
-            miss = tuple(0 if u else 1 for u in used.tolist())
-            dof = len(miss) - sum(miss)
-        v = float(nis) if dof > 0 and math.isfinite(nis) else 0.0
-        self._nis[j], self._dof[j], self._miss[j] = v, dof, miss
-        if miss is not self._none_missing and any(miss):
-            self._miss_count = [c + o for c, o in zip(self._miss_count, miss)]
-        self._sum_nis += v
-        self._sum_dof += dof
-        self._k += 1
-        r = self._sum_nis / self._sum_dof if self._sum_dof > 0 else math.nan
-        if self._k < self.window:  # too few samples for a verdict
-            return self.degraded, r
-        missing = max(self._miss_count) > self.max_missing * self.window
-        if self.degraded:
-            self.degraded = missing or not (r < self.clear * self.threshold)
-        else:
-            self.degraded = missing or r > self.threshold
-        return self.degraded, r
-
-    def push_many_complete(self, nis: list[float]) -> tuple[list[bool], list[float]]:
-        """``push(v, used, complete=True)`` for each NIS value of ``nis`` in turn (every channel used):
-        the same float arithmetic in the same order, so the same bits.  Returns the per-sample
-        (degraded, r) lists."""
+    def push_many(self, nis: list[float], used: np.ndarray | None = None) -> tuple[list[bool], list[float]]:
+        """The NIS values ``nis`` (L,) of L samples in turn, with their used-channel masks ``used`` (L, p) bool
+        (None: every channel of every sample was used).  Returns the per-sample (degraded, r) lists."""
         flags, ratios = [], []
         w, p = self.window, self._p
         none = self._none_missing
         nis_buf, dof_buf, miss_buf = self._nis, self._dof, self._miss
         clear_at, threshold, limit = self.clear * self.threshold, self.threshold, self.max_missing * self.window
-        for v in nis:
+        masks = None if used is None else used.tolist()
+        for i, v in enumerate(nis):
             j = self._k % w
             if self._k >= w:
                 self._sum_nis -= nis_buf[j]
@@ -115,13 +87,19 @@ class IntegrityMonitor:
                 old = miss_buf[j]
                 if old is not none and any(old):
                     self._miss_count = [c - o for c, o in zip(self._miss_count, old)]
-            v = v if math.isfinite(v) else 0.0
-            nis_buf[j], dof_buf[j], miss_buf[j] = v, p, none
+            if masks is None or all(masks[i]):
+                miss, dof = none, p
+            else:
+                miss = tuple(0 if u else 1 for u in masks[i])
+                dof = p - sum(miss)
+                self._miss_count = [c + o for c, o in zip(self._miss_count, miss)]
+            v = float(v) if dof > 0 and math.isfinite(v) else 0.0
+            nis_buf[j], dof_buf[j], miss_buf[j] = v, dof, miss
             self._sum_nis += v
-            self._sum_dof += p
+            self._sum_dof += dof
             self._k += 1
             r = self._sum_nis / self._sum_dof if self._sum_dof > 0 else math.nan
-            if self._k >= w:
+            if self._k >= w:  # else too few samples for a verdict
                 missing = max(self._miss_count) > limit
                 if self.degraded:
                     self.degraded = missing or not (r < clear_at)
@@ -130,7 +108,6 @@ class IntegrityMonitor:
             flags.append(self.degraded)
             ratios.append(r)
         return flags, ratios
-
 
 
 class SeaIntegrity:
@@ -147,32 +124,20 @@ class SeaIntegrity:
         self.model_error_lr = float(model_error_lr)
         self.channel_alarm = False
 
-    def push(self, nis: float, used: np.ndarray | None, complete: bool, ratio: np.ndarray, t_s: float,
-             model_error_lr: float) -> tuple[bool, float]:
-        """One sample at ``t_s`` s: its NIS, used-channel mask (p,) bool (None when ``complete``), the innovation
-        ratios (p,) after it and the last fit's model-error ratio.  Returns (degraded, the window's NIS ratio)."""
-        degraded, r = self.monitor.push(nis, used, complete)
-        if t_s >= self.matching_s:  # the slow per-channel test (a channel that reads noise only)
-            if self.channel_alarm:
-                self.channel_alarm = bool((ratio > 1.0 + 0.5 * self.channel_threshold).any())
-            else:
-                self.channel_alarm = bool((ratio > 1.0 + self.channel_threshold).any())
-            degraded = degraded or self.channel_alarm
-        return degraded or model_error_lr > self.model_error_lr, r
-
-    def push_many_complete(self, nis: np.ndarray, R: np.ndarray, t_s: np.ndarray,
-                           model_error_lr: float) -> tuple[np.ndarray, list[float]]:
-        """:meth:`push` for L complete samples: NIS (L,), innovation ratios (L, p), times (L,) s.  Returns the
-        degraded flags as floats (L,) (1: degraded) and the window's NIS ratios (L,)."""
-        flags, ratios = self.monitor.push_many_complete(nis.tolist())
+    def push_many(self, nis: np.ndarray, used: np.ndarray | None, R: np.ndarray, t_s: np.ndarray,
+                  model_error_lr: float) -> tuple[np.ndarray, list[float]]:
+        """L samples: their NIS (L,), used-channel masks (L, p) bool (None: every channel used), the innovation
+        ratios after each (L, p), times (L,) s, and the last fit's model-error ratio.  Returns the degraded flags
+        as floats (L,) (1: degraded) and the window's NIS ratios (L,)."""
+        flags, ratios = self.monitor.push_many(np.asarray(nis, dtype=float).tolist(), used)
         hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
         lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
         me_alarm = model_error_lr > self.model_error_lr
         alarm = self.channel_alarm
         degraded = np.empty(len(hi))
-        for k, tk in enumerate(t_s.tolist()):
+        for k, tk in enumerate(np.asarray(t_s, dtype=float).tolist()):
             g = flags[k]
-            if tk >= self.matching_s:
+            if tk >= self.matching_s:  # the slow per-channel test (a channel that reads noise only)
                 alarm = lo[k] if alarm else hi[k]
                 g = g or alarm
             degraded[k] = 1.0 if (g or me_alarm) else 0.0

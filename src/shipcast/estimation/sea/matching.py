@@ -39,17 +39,15 @@ class CovarianceMatcher:
         self.k0, self.n0 = 0, 1.0  # the matching EWMA's restart: the sample count then, and its samples' number
         self._ones = np.ones(self.dof_channel.size)
 
-    def push(self, u2: np.ndarray) -> None:
-        """One sample's ν²/S per channel (p,)."""
-        self.ratio += self.alpha * (u2 - self.ratio)
-        self.mratio += self.alpha * (u2 - self.mratio)
-
     def push_many(self, u2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """L samples' ν²/S (L, p), as L calls of :meth:`push` (an EWMA: ``scipy.signal.lfilter``).  Returns the
-        two EWMAs after each sample, (R (L, p), Rm (L, p))."""
+        """L samples' ν²/S (L, p) in turn, into both EWMAs (r ← r + α(ν²/S − r), by ``scipy.signal.lfilter``).
+        Returns the two EWMAs after each sample, (R (L, p), Rm (L, p))."""
         a = self.alpha
-        R, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self.ratio)[None])
-        Rm, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self.mratio)[None])
+        if u2.shape[0] == 1:  # lfilter's first step, b₀u + zᵢ with zᵢ = (1 − α)r, without its call overhead
+            R, Rm = a * u2 + (1.0 - a) * self.ratio, a * u2 + (1.0 - a) * self.mratio
+        else:
+            R, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self.ratio)[None])
+            Rm, _ = lfilter([a], [1.0, a - 1.0], u2, axis=0, zi=((1.0 - a) * self.mratio)[None])
         self.ratio, self.mratio = R[-1].copy(), Rm[-1].copy()
         return R, Rm
 
@@ -93,17 +91,15 @@ class CovarianceMatcher:
         return np.where(amp * self.ratio_se(None) <= 1.0, prior, ratio)
 
     def inflation(self, t_s: float, n_seen: int, amp: np.ndarray) -> np.ndarray:
-        """σ factor per estimated DOF (k,) at time ``t_s`` s after ``n_seen`` samples: √max(1, λ) of the channel
-        that measures the DOF (1 for a DOF no channel measures, before ``matching_s``, or with
-        ``sigma_matching`` off)."""
-        if not self.sigma_matching or t_s < self.matching_s:
-            return self._ones
-        r = np.sqrt(np.maximum(self.gain_of(self.mratio, amp, n_seen - self.k0), 1.0))
-        return np.where(self.dof_channel >= 0, r[np.maximum(self.dof_channel, 0)], 1.0)
+        """σ factor per estimated DOF (k,) now, at time ``t_s`` s after ``n_seen`` samples: :meth:`inflation_many`
+        of one, from the matching EWMA's present value."""
+        return self.inflation_many(np.array([t_s], dtype=float), np.array([n_seen]), self.mratio[None], amp)[0]
 
     def inflation_many(self, t_s: np.ndarray, n_seen: np.ndarray, Rm: np.ndarray, amp: np.ndarray) -> np.ndarray:
-        """:meth:`inflation` (L, k) at each of L samples, times ``t_s`` (L,) s, counts ``n_seen`` (L,), from the
-        matching EWMA's values ``Rm`` (L, p) after each (:meth:`push_many`)."""
+        """σ factor per estimated DOF (L, k) at each of L samples, times ``t_s`` (L,) s, counts ``n_seen`` (L,),
+        from the matching EWMA's values ``Rm`` (L, p) after each (:meth:`push_many`): √max(1, λ) of the channel
+        that measures the DOF (1 for a DOF no channel measures, before ``matching_s``, or with
+        ``sigma_matching`` off)."""
         if not self.sigma_matching:
             return np.ones((t_s.size, self.dof_channel.size))
         r = np.sqrt(np.maximum(self.gain_of(Rm, amp, n_seen - self.k0), 1.0))

@@ -16,7 +16,7 @@ import pytest
 from shipcast.estimation import design_discrete, report_noise, run_filter, simulate_sampled
 from shipcast.estimation.sea.estimator import DEFAULT_GUESS, AdaptiveKF, make_adaptive_kf
 from shipcast.estimation.sea.integrity import IntegrityMonitor
-from shipcast.estimation.kalman import EstimationError
+from shipcast.estimation.kalman import EstimationError, FilterStateError
 from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError, load_estimator
 from shipcast.models import build_model
 
@@ -229,8 +229,6 @@ def test_bad_params_and_context():
         AdaptiveKF().start(EstimatorContext(**{**ctx.__dict__, "vessel_object": None}), rng=np.random.default_rng(0))
     est = AdaptiveKF()
     est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
-    with pytest.raises(EstimatorError, match="infinite measurement"):
-        est.update(0.0, np.array([0.0, np.inf, 0.0]))
     with pytest.raises(EstimatorError, match="shape"):
         est.update(0.0, np.zeros(2))
     with pytest.raises(EstimationError, match="integrity threshold"):
@@ -405,6 +403,62 @@ def test_update_many_equals_the_per_sample_path(outputs):
                 "heading_interval_rad"):
         np.testing.assert_allclose(np.asarray(sb[key], float), np.asarray(sa[key], float), rtol=1e-9, err_msg=key)
     assert sb["n_sea_changes"] == sa["n_sea_changes"]
+
+
+def _run_many(est, ctx, t, z, horizons, cuts):
+    """update_many over the blocks [cuts[i], cuts[i + 1]) of (t, z): mean, sigma, pred_mean (N, …) and extras."""
+    est.start(ctx, rng=np.random.default_rng(0))
+    outs = [est.update_many(t[i0:i1], z[i0:i1], horizons) for i0, i1 in zip(cuts[:-1], cuts[1:])]
+    cat = lambda name: np.concatenate([getattr(o, name) for o in outs])  # noqa: E731
+    return cat("mean"), cat("sigma"), cat("pred_mean"), {k: np.concatenate([o.extras[k] for o in outs])
+                                                        for k in outs[-1].extras}
+
+
+@pytest.mark.slow
+def test_a_value_that_is_no_measurement_is_taken_as_missing(caplog):
+    """±inf, 1e308 (an overflow code) and NaN in the middle of a record, in update and in update_many: each is
+    taken as missing, so the outputs after it are finite and those of the record with that value NaN: the same
+    bits per sample (the same arithmetic on the same NaN), and 1e-9 (the batch test's round-off) on the batch
+    path.  Fits at 60 s and every 30 s, so that fits and redesigns follow the faults."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=4, seed=5)
+    params = dict(window_s=120.0, first_fit_s=60.0, refit_s=30.0, matching_s=60.0)
+    ctx = _ctx("sway-roll-yaw", U_SRY)
+    faults = {(900, 1): np.inf, (1300, 0): 1e308, (1310, 2): -np.inf, (1500, 2): np.nan}
+    bad, missing = rec.z.copy(), rec.z.copy()
+    for (i, j), v in faults.items():
+        bad[i, j], missing[i, j] = v, np.nan
+    with caplog.at_level("WARNING", logger="shipcast.estimation.sea.estimator"):
+        est = AdaptiveKF(**params)
+        got = _run(est, ctx, bad)
+    assert "not a measurement" in caplog.text and est.n_bad.tolist() == [1, 1, 1]
+    want = _run(AdaptiveKF(**params), ctx, missing)
+    assert np.isfinite(got[0]).all() and np.isfinite(got[1]).all()
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
+    t = np.arange(bad.shape[0]) * DT
+    horizons = np.array([0.0, 5.0])
+    cuts = [0, 1, 800, 1305, bad.shape[0]]
+    gb = _run_many(AdaptiveKF(**params), ctx, t, bad, horizons, cuts)
+    gm = _run_many(AdaptiveKF(**params), ctx, t, missing, horizons, cuts)
+    assert all(np.isfinite(a).all() for a in gb[:3])
+    for a, b in zip(gb[:3], gm[:3]):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(gb[0], got[0], rtol=1e-9, atol=1e-9 * np.abs(got[0]).max())
+    np.testing.assert_allclose(gb[1], got[1], rtol=1e-9)
+
+
+def test_a_non_finite_state_is_refused_not_carried():
+    """The last line of defence behind the bad-value screen: a state that becomes non-finite raises
+    FilterStateError naming the sample, in the per-sample step and in the block run."""
+    est = AdaptiveKF()
+    est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
+    f = est.filter
+    f.redesign(f.design, np.zeros((8, 3)))  # on the steady gain: no kf_update to refuse the inf first
+    with pytest.raises(FilterStateError, match="non-finite at sample 0"), np.errstate(invalid="ignore"):
+        f.update(np.array([np.inf, 0.0, 0.0]), True)
+    f.redesign(f.design, np.zeros((8, 3)))
+    with pytest.raises(FilterStateError, match="non-finite at sample 3"), np.errstate(invalid="ignore"):
+        f.run(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [np.inf, 0.0, 0.0]]))
 
 
 @pytest.mark.parametrize("bad", [0, 1.5, "2", True])

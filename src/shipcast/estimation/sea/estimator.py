@@ -58,7 +58,10 @@ How (details and measurements in notes/validation_adaptive.md):
    ``extras["innovation_ratio.<channel>"]`` the per-channel ones.
 
 Missing samples (NaN) are skipped channel by channel with the time-varying covariance, which
-converges back to the steady one (then the steady gain is used again).
+converges back to the steady one (then the steady gain is used again).  A value that is no measurement (±inf,
+or beyond :data:`~.filter.OUTLIER_SIGMAS` of the channel's stationary σ: an overflow code, a corrupted row) is
+taken as missing, with a warning for the first of each channel and a count (``n_bad``), in both paths; so no
+such value reaches the state, and a state that still becomes non-finite raises ``FilterStateError``.
 
 ``update_many`` (the batch path the testbench uses) equals ``update`` + ``predict`` per sample to
 round-off; it filters the runs of complete steady samples between fits in bulk.
@@ -91,7 +94,7 @@ from ...units import check_number
 from ..kalman.predictor import transition_matrices
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 from .config import DEFAULT_GUESS, NAME, AdaptiveConfig
-from .filter import SeaFilter, SteadyDesign
+from .filter import OUTLIER_SIGMAS, SeaFilter, SteadyDesign
 from .forces import AdaptiveModels
 from .identifier import MeasurementBuffer, SeaIdentifier, low_frequency_bins
 from .integrity import SeaIntegrity
@@ -220,6 +223,7 @@ class AdaptiveKF:
                                          dof_channel=np.array([channels.index(d) if d in channels else -1
                                                                for d in dofs]))
         self.n_bulk = 0  # samples filtered by update_many's bulk path
+        self.n_bad = np.zeros(p, dtype=int)  # values taken as missing per channel (±inf, beyond the design's z_limit)
         self._t = -math.inf
         self._pred_cache: dict = {}
         self._out_idx = [ctx.outputs.index(d) for d in dofs]
@@ -273,11 +277,12 @@ class AdaptiveKF:
         z = np.asarray(z, dtype=float)
         if z.shape != self._zshape:
             raise EstimatorError(f"estimator {NAME!r}: z must have shape {self._zshape} at t = {t_s:g} s, got {z.shape}")
-        total = float(z.sum())
-        complete = total == total and total not in (math.inf, -math.inf)  # one test for no NaN and no inf
-        if not complete and np.isinf(z).any():
-            raise EstimatorError(f"estimator {NAME!r}: infinite measurement at t = {t_s:g} s (use NaN for a missing one)")
         f = self.filter
+        complete = bool((np.abs(z) <= f.design.z_limit).all())  # False for a NaN, ±inf or a value beyond the limit
+        if not complete:
+            bad = f.bad_values(z)
+            if bad.any():
+                z = self._dropouts(t_s, z, bad)
         nis, used, row, u2 = f.update(z, complete)
         t = np.array([float(t_s)])
         n_seen = np.array([self.buffer.n_seen + 1])
@@ -290,6 +295,16 @@ class AdaptiveKF:
         extras = dict(zip(names, cols[0].tolist()))
         extras.update(fixed)
         return Estimate(mean=mean[0], sigma=sigma[0], cov=None if cov is None else cov[0], extras=extras)
+
+    def _dropouts(self, t_s: float, z: np.ndarray, bad: np.ndarray) -> np.ndarray:
+        """``z`` (p,) with its ``bad`` values (±inf, beyond ``z_limit``) made NaN: missing, as a dropout (the
+        first of each channel logged as a warning, all counted in ``n_bad``)."""
+        for j in np.flatnonzero(bad & (self.n_bad == 0)):
+            LOG.warning("estimator %r: channel %r at t = %.6g s is %g, not a measurement (infinite, or beyond %.3g, "
+                        "%.0e of its stationary sigma); taken as missing (further ones are counted)", NAME,
+                        self._channels[j], t_s, z[j], self.filter.design.z_limit[j], OUTLIER_SIGMAS)
+        self.n_bad += bad
+        return np.where(bad, np.nan, z)
 
     def _absorb(self, t: np.ndarray, nis: np.ndarray, used: np.ndarray | None, u2: np.ndarray | None,
                 rows: np.ndarray) -> tuple[np.ndarray, list[float], np.ndarray, np.ndarray | None]:
@@ -453,12 +468,14 @@ class AdaptiveKF:
         pm, ps = np.full((N, H, k), np.nan), np.full((N, H, k), np.nan)
         extras: dict[str, np.ndarray] = {}
         cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
-        fin = np.isfinite(Z).all(axis=1)
+        fin, fin_design = None, None  # the complete samples with no bad value (the current design's z_limit)
         with self._blas_limit():
             i = 0
             while i < N:
                 due = self.identifier.next_due
                 f = self.filter
+                if f.design is not fin_design:
+                    fin, fin_design = (np.abs(Z) <= f.design.z_limit).all(axis=1), f.design
                 if f.steady and f.n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
                     bad = ~fin[i:] | (t[i:] >= due)
                     j = i + (int(np.argmax(bad)) if bad.any() else N - i)

@@ -8,6 +8,10 @@ the batch path of :class:`~shipcast.estimation.sea.estimator.AdaptiveKF` both ca
   the channels measured; it returns to the steady gain when it has converged back to the steady one.
 * :meth:`~SeaFilter.run` is the steady recursion in its posterior form x̂_k = F x̂_{k−1} + K z_k (F = (I − KH)Φ), one
   16×16 mat-vec a sample; the innovations and NIS are then one matrix product each.
+* :meth:`~SeaFilter.bad_values` marks the values that are not measurements (±inf, or beyond
+  :data:`OUTLIER_SIGMAS` of the channel's stationary σ): the estimator takes them as missing, so that no such value
+  reaches the state; a state that still becomes non-finite raises
+  :class:`~shipcast.estimation.kalman.core.FilterStateError` (:func:`~shipcast.estimation.kalman.core.check_state`).
 * :meth:`~SeaFilter.redesign` re-filters the last samples with a new design's steady gain, so that the state is the
   new model's.
 """
@@ -21,10 +25,17 @@ from typing import Sequence
 import numpy as np
 
 from ...statespace import StateSpace
-from ..kalman import DiscreteFilter, design_discrete, kf_update
+from ..kalman import DiscreteFilter, check_state, design_discrete, kf_update
 from .model import SeaTheta
 
-__all__ = ["SteadyDesign", "SeaFilter"]
+__all__ = ["SteadyDesign", "SeaFilter", "OUTLIER_SIGMAS"]
+
+#: a channel's value beyond this many of its stationary σ (√(H X Hᵀ + R), the model's whole motion plus the noise)
+#: is no measurement: P(|N(0, 1)| > 10⁶) is 0 in double precision, and a sea, drift or offset that large against
+#: the model (a sea 10⁶ times the filter's Hs) is no sea; what gives it is a sensor's overflow code, a corrupted row
+#: or a value in the wrong unit.  Far above any model mismatch the filter is meant to follow (σ ratios of a few to
+#: a few hundred), far below the values whose squares overflow (~1e154).
+OUTLIER_SIGMAS = 1.0e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +52,7 @@ class SteadyDesign:
     C_out: np.ndarray  # (k_dofs, n) output rows of the estimated DOFs
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
     amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
+    z_limit: np.ndarray  # (p,) SI: OUTLIER_SIGMAS × the channel's stationary σ √(H X Hᵀ + R)_cc
 
     @classmethod
     def build(cls, theta: SeaTheta, model: StateSpace, *, channels: Sequence[str], dofs: Sequence[str],
@@ -53,7 +65,9 @@ class SteadyDesign:
         return cls(theta=theta, model=model, filt=filt, F=np.ascontiguousarray(filt.F), Sinv=np.linalg.inv(S),
                    Sdiag_inv=1.0 / np.diag(S), C_out=C_out,
                    out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out),
-                   amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)))
+                   amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)),
+                   z_limit=OUTLIER_SIGMAS * np.sqrt(np.einsum("pn,nm,pm->p", filt.H, filt.X, filt.H)
+                                                    + np.diag(filt.Rd)))
 
 
 class SeaFilter:
@@ -71,6 +85,12 @@ class SeaFilter:
     def P(self) -> np.ndarray:
         """The posterior covariance (n, n): the design's steady one in steady state (read-only: not a copy)."""
         return self.design.filt.P_post if self.steady else self._P
+
+    def bad_values(self, Z: np.ndarray) -> np.ndarray:
+        """The values of ``Z`` (…, p) SI that are not measurements, bool (…, p): ±inf, or beyond the design's
+        ``z_limit`` (:data:`OUTLIER_SIGMAS`); NaN (missing) is not bad."""
+        with np.errstate(invalid="ignore"):
+            return np.abs(Z) > self.design.z_limit
 
     def update(self, z: np.ndarray, complete: bool):
         """One measurement vector ``z`` (p,) SI (NaN = missing; ``complete``: none is).  Returns (nis, used,
@@ -104,6 +124,8 @@ class SeaFilter:
             if complete and np.linalg.norm(self._P - f.P_post) <= 1e-6 * np.linalg.norm(f.P_post):
                 self.steady = True
             row = np.where(used, z, zp)
+        if not math.isfinite(float(self.x.sum())):
+            check_state(self.x, None, where=f"sample {self.n_seen}")
         self.n_seen += 1
         return nis, used, row, u2
 
@@ -121,6 +143,9 @@ class SeaFilter:
         for k in range(L):
             x = F @ x + KZ[k]
             X[k] = x
+        if not np.isfinite(x).all():  # a non-finite state stays so under the recursion: the last one tells
+            k = int(np.flatnonzero(~np.isfinite(X).all(axis=1))[0])
+            check_state(X[k], None, where=f"sample {self.n_seen + k}")
         Xprev = np.vstack([self.x[None], X[:-1]])
         nu = Z - (Xprev @ f.Phi.T) @ f.H.T
         nis = np.einsum("lp,pq,lq->l", nu, d.Sinv, nu)

@@ -17,7 +17,7 @@ import pytest
 
 from shipcast import units
 from shipcast.estimation import Predictor, design_discrete, simulate_sampled
-from shipcast.estimation.protocol import Estimator, EstimatorContext
+from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError
 from shipcast.estimation.report.report_kf import ReportKF
 from shipcast.testbench.run import runner
 from shipcast.testbench.scenario.schema import load_scenario
@@ -126,3 +126,74 @@ def test_oracle_is_the_filter_of_the_truths_own_model():
     with pytest.raises(Exception, match="oracle.*model-consistent"):
         phys = load_scenario("dd963_sry_ss5_physics")
         runner.run_scenario(replace(phys, truth=replace(phys.truth, duration_s=300.0)), estimator="oracle")
+
+
+# --------------------------------------------------------------------------- gaps in the times
+@pytest.mark.parametrize("mode", ["steady", "time-varying"])
+def test_a_dropped_sample_is_a_missing_step(record, mode):
+    """A record with samples left out (one, and a run of 40) equals the record with those samples NaN: the filter
+    is fixed-step, so a gap of k − 1 samples is k − 1 steps of missing data.  Per sample and in blocks, which cut
+    across the gaps; the same recursion with the steps in other calls and products: round-off, rtol 1e-10 as above."""
+    model, rec, z = record
+    t = rec.t
+    drop = np.zeros(len(t), dtype=bool)
+    drop[[100, 101 + 50]] = True
+    drop[300:340] = True
+    nan = z.copy()
+    nan[drop] = np.nan
+    a, b, c = ReportKF(mode=mode), ReportKF(mode=mode), ReportKF(mode=mode)
+    for e in (a, b, c):
+        e.start(_ctx(), rng=np.random.default_rng(0))
+    hz = np.array([0.0, 5.0])
+    want = [a.update(float(t[i]), nan[i]) for i in range(len(t))]
+    keep = np.flatnonzero(~drop)
+    got = [b.update(float(t[i]), z[i]) for i in keep]
+    for i, e in zip(keep, got):  # one run_filter over the missing steps and the sample against one call each
+        np.testing.assert_allclose(e.mean, want[i].mean, rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(e.sigma, want[i].sigma, rtol=1e-12)
+    tk, zk = t[keep], z[keep]
+    outs = [c.update_many(tk[i:i + 97], zk[i:i + 97], hz) for i in range(0, len(tk), 97)]
+    bm = np.concatenate([o.mean for o in outs])
+    np.testing.assert_allclose(bm, np.array([want[i].mean for i in keep]), rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(np.concatenate([o.sigma for o in outs]), np.array([want[i].sigma for i in keep]),
+                               rtol=1e-12)
+    assert a.n_gap_resets == b.n_gap_resets == c.n_gap_resets == 0
+
+
+def test_a_gap_of_ten_hours_restarts_from_the_prior(record, caplog):
+    """10 h without samples (more than the model's memory, 36 slowest decay times, ~1 h here): the filter restarts
+    from its prior, x̂ = 0 and the stationary covariance X, with a warning; the sample after the gap is then the
+    pure core's update of (0, X) (kf_update, to round-off), and every output is finite.  Per sample and in a block."""
+    from shipcast.estimation.kalman import kf_update
+
+    model, rec, z = record
+    t = rec.t.copy()
+    t[300:] += 36_000.0
+    zz = rec.z
+    des = design_discrete(model, measured=list(CH), V=V, dt=DT)
+    Cd = model.output_rows(OUTS)
+    ref = kf_update(np.zeros(model.n_states), des.X, zz[300], des.H, des.Rd)
+    for batch in (False, True):
+        est = ReportKF(mode="time-varying")
+        est.start(_ctx(), rng=np.random.default_rng(0))
+        assert est.reset_after_s < 36_000.0
+        with caplog.at_level("WARNING", logger="shipcast.estimation.report.report_kf"):
+            if batch:
+                o = est.update_many(t, zz, np.array([2.0]))
+                mean, sig = o.mean, o.sigma
+            else:
+                es = [est.update(float(t[i]), zz[i]) for i in range(len(t))]
+                mean, sig = np.array([e.mean for e in es]), np.array([e.sigma for e in es])
+        assert "restarts from its prior" in caplog.text and est.n_gap_resets == 1
+        assert np.isfinite(mean).all() and np.isfinite(sig).all()
+        np.testing.assert_allclose(mean[300], Cd @ ref.x, rtol=1e-9, atol=1e-12 * np.abs(Cd @ ref.x).max())
+        np.testing.assert_allclose(sig[300], np.sqrt(np.diag(Cd @ ref.P @ Cd.T)), rtol=1e-9)
+        caplog.clear()
+
+
+def test_a_time_not_after_the_last_is_refused():
+    est = ReportKF()
+    est.start(_ctx(), rng=np.random.default_rng(0))
+    est.update(1.0, np.zeros(3))
+    with pytest.raises(EstimatorError, match=r"t = 1.0 s is not after the previous sample \(1.0 s\)"):
+        est.update(1.0, np.zeros(3))

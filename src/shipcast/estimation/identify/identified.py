@@ -49,7 +49,7 @@ import scipy.linalg as sla
 from ...recurrence import linear_recurrence
 from ...statespace import van_loan
 from ...units import parse_duration
-from ..kalman.core import check_state, kf_update
+from ..kalman.core import check_state, kf_update, prior_after_s
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
 
@@ -62,9 +62,6 @@ _CACHE_SIZE = 512
 MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
-#: a gap of more than this many times the slowest decay time 1 / min(−Re λ(A)) leaves e^{AΔt} below
-#: e^{−36} ≈ 2e-16, under double round-off: the exact prediction over it is the prior (x = 0, P = X)
-_GAP_DECAYS = 36.0
 
 
 def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
@@ -120,8 +117,7 @@ class ModelFilter:
         self._steady: tuple | None = None
         self._last_key: int | None = None
         self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
-        decay = -np.max(np.linalg.eigvals(self.A).real)
-        self.reset_after_s = _GAP_DECAYS / decay if decay > 0 else math.inf
+        self.reset_after_s = prior_after_s(self.A)
         self.n_resets = 0
 
     def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,8 @@
 
 ``core``       the pure functions: :func:`kf_predict`, :func:`kf_update` (Joseph form, the one update every filter
                uses), :func:`joseph_covariance`, :func:`nees`, :func:`chi2_mean_band`, :class:`EstimationError`,
-               :func:`check_state` and its :class:`FilterStateError` (a state that stopped being finite);
+               :func:`check_state` and its :class:`FilterStateError` (a state that stopped being finite),
+               :func:`prior_after_s` (the gap after which a filter restarts from its prior);
 ``design``     :func:`design_continuous` (CARE), :func:`design_discrete` (exact discretisation, DARE), :func:`design_filter`;
 ``run``        :func:`run_filter` over a whole record (time-varying or steady, vectorised steady path);
 ``filter``     :class:`OnlineKalmanFilter`, the thin stateful filter (``step``);
@@ -15,8 +16,8 @@ imported on first use, so that importing the core does not import the predictor'
 """
 
 from ..lazy import lazy_exports
-from .core import (EstimationError, FilterMode, FilterStateError, UpdateResult, check_state, chi2_mean_band,
-                   joseph_covariance, kf_predict, kf_update, nees)
+from .core import (PRIOR_DECAYS, EstimationError, FilterMode, FilterStateError, UpdateResult, check_state,
+                   chi2_mean_band, joseph_covariance, kf_predict, kf_update, nees, prior_after_s)
 from .design import (ContinuousFilter, DiscreteFilter, care_residual, dare_residual, design_continuous,
                      design_discrete, design_filter)
 from .run import FilterRun, run_filter
@@ -25,7 +26,8 @@ _LAZY = {"OnlineKalmanFilter": "filter", "Predictor": "predictor", "transition_m
          "SampledRecord": "simulate", "simulate_sampled": "simulate", "simulate_piecewise": "simulate",
          "report_noise": "noise"}
 
-__all__ = ["EstimationError", "FilterMode", "FilterStateError", "check_state", "UpdateResult", "chi2_mean_band", "joseph_covariance", "kf_predict",
+__all__ = ["EstimationError", "FilterMode", "FilterStateError", "check_state", "prior_after_s", "PRIOR_DECAYS",
+           "UpdateResult", "chi2_mean_band", "joseph_covariance", "kf_predict",
            "kf_update", "nees", "ContinuousFilter", "DiscreteFilter", "care_residual", "dare_residual",
            "design_continuous", "design_discrete", "design_filter", "FilterRun", "run_filter", *_LAZY]
 

@@ -6,6 +6,8 @@ already holds the gain, :func:`joseph_covariance`.
 * :func:`joseph_covariance` — (I − K H) P (I − K H)ᵀ + K R Kᵀ: the posterior covariance for any gain K,
   symmetric and positive semi-definite by construction.
 * :func:`nees`, :func:`chi2_mean_band` — consistency scores.
+* :func:`prior_after_s` — the gap after which the exact prediction of a stable model is its prior (x = 0, the
+  stationary covariance X): a filter resets to it there instead of predicting over the gap.
 * :func:`check_state` — the state and covariance must stay finite: a filter never carries a NaN or ±inf
   forward (:class:`FilterStateError`, naming the sample, instead of NaN outputs for the rest of a record).
 
@@ -23,7 +25,7 @@ import scipy.linalg as sla
 
 from ...measures import chi2_mean_band  # the one definition; re-exported here
 
-__all__ = ["EstimationError", "FilterStateError", "check_state", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
+__all__ = ["EstimationError", "FilterStateError", "check_state", "prior_after_s", "PRIOR_DECAYS", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
            "chi2_mean_band"]
 
 _LOG2PI = math.log(2.0 * math.pi)
@@ -43,6 +45,18 @@ def check_state(x: np.ndarray, P: np.ndarray | None, *, where: str) -> None:
         what = "state" if not np.isfinite(x).all() else "covariance"
         raise FilterStateError(f"Kalman filter: the {what} became non-finite at {where} (a measurement too "
                                "large for the model, or a non-finite input); the filter cannot go on from it")
+
+
+#: a gap of more than this many times the slowest decay time 1 / min(−Re λ(A)) leaves e^{AΔt} below
+#: e^{−36} ≈ 2e-16, under double round-off: the exact prediction over it is the prior (x = 0, P = X)
+PRIOR_DECAYS = 36.0
+
+
+def prior_after_s(A: np.ndarray) -> float:
+    """The gap (s) after which the prediction of the model ẋ = A x + w (A (n, n), 1/s) from any state is its prior
+    to round-off: :data:`PRIOR_DECAYS` slowest decay times; inf where A does not decay."""
+    decay = -float(np.max(np.linalg.eigvals(A).real))
+    return PRIOR_DECAYS / decay if decay > 0 else math.inf
 
 
 class FilterMode(str, enum.Enum):

@@ -5,6 +5,13 @@ The filter is the exact discretisation at the sample period (``design_discrete``
 time-varying covariance, designed at the run's design point (``ctx.design``, by default the truth's sea:
 the report assumes the sea known) with the noise intensities V the run gives it (Rd = V/Δt).
 
+The filter is fixed-step: a sample ``k`` steps after the previous one (a gap of k − 1 missing samples, found
+from the times ``t_s``) is k − 1 steps of missing data and then the sample, exactly as the record with those
+samples NaN.  A gap longer than the model's memory (:func:`~shipcast.estimation.kalman.core.prior_after_s`, 36
+slowest decay times, where the prediction over it is the prior to round-off) restarts the filter from its prior
+(x̂ = 0, the stationary covariance X) with a warning, instead of predicting over it; ``n_gap_resets`` counts them.
+A time that is not after the previous sample is refused.
+
 ``update_many`` filters a block of samples with :func:`shipcast.estimation.run_filter` (the vectorised
 steady path where no sample is missing) and forecasts all horizons with one product per block; it equals
 ``update`` + ``predict`` per sample to round-off (tests/test_estimation_report_kf.py).
@@ -13,15 +20,18 @@ steady path where no sample is missing) and forecasts all horizons with one prod
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import replace
 from typing import Mapping
 
 import numpy as np
 
 from ...statespace import StateSpace
-from ..kalman import DiscreteFilter, FilterMode, design_discrete, run_filter
+from ..kalman import DiscreteFilter, FilterMode, design_discrete, prior_after_s, run_filter
 from ..kalman.predictor import Predictor
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
+
+LOG = logging.getLogger(__name__)
 
 __all__ = ["ReportKF"]
 
@@ -94,6 +104,10 @@ class ReportKF:
         self._P_post = None
         self._pred_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._states: list[np.ndarray] = []
+        self._dt = float(ctx.dt_s)
+        self._t_last: float | None = None
+        self.reset_after_s = prior_after_s(model.A)
+        self.n_gap_resets = 0
         return EstimatorInfo(name=self.name, version=self.VERSION, estimates=self.estimates, has_sigma=True,
                              ready_after_s=0.0,
                              notes={"mode": self.mode.value, "n_states": model.n_states,
@@ -128,7 +142,9 @@ class ReportKF:
         mean[..., ~self._est_mask] = np.nan
         return mean, sig
 
-    def _filter(self, Z: np.ndarray):
+    def _filter(self, Z: np.ndarray, keep: np.ndarray | None = None):
+        """run_filter over ``Z`` (m, p) from the present prior; the prior moves to after its last row.  ``keep``:
+        the rows that are samples (the others are a gap's missing steps; all when None)."""
         r = run_filter(self.design, Z, mode=self.mode, x0=self._x_prior, P0=self._P_prior,
                        store_P=self.mode is FilterMode.TIME_VARYING)
         d = self.design
@@ -138,8 +154,47 @@ class ReportKF:
             self._P_post = r.P[-1]
             self._P_prior = d.Phi @ r.P[-1] @ d.Phi.T + d.Qd
         if self.keep_states:
-            self._states.append(r.x)
+            self._states.append(r.x if keep is None else r.x[keep])
         return r
+
+    def _filter_at(self, t: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Filter the samples ``Z`` (N, p) at times ``t`` (N,) s, each gap as its missing steps or, past the
+        model's memory, a restart from the prior (module docstring).  Returns x̂ (N, n), diag(C P Cᵀ) (N, n_out),
+        the NIS (N,) and the channels used (N,)."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        dt = np.diff(t, prepend=t[0] - self._dt if self._t_last is None else self._t_last)
+        if not (dt > 0).all():
+            k = int(np.flatnonzero(~(dt > 0))[0])
+            raise EstimatorError(f"estimator {self.name!r}: t = {float(t[k])!r} s is not after the previous sample "
+                                 f"({float(t[k] - dt[k])!r} s)")
+        steps = np.maximum(np.rint(dt / self._dt), 1).astype(np.int64)
+        self._t_last = float(t[-1])
+        if (steps == 1).all():
+            r = self._filter(Z)
+            return r.x, r.output_var, r.nis, r.n_used
+        reset = (steps - 1) * self._dt > self.reset_after_s
+        starts = np.unique(np.concatenate([[0], np.flatnonzero(reset), [len(t)]]))
+        parts = []
+        for a, b in zip(starts[:-1], starts[1:]):
+            k = steps[a:b].copy()
+            if reset[a]:
+                self._restart(t[a], (k[0] - 1) * self._dt)
+                k[0] = 1
+            rows = np.cumsum(k) - 1  # the samples' rows among their missing steps
+            Ze = np.full((int(rows[-1]) + 1, Z.shape[1]), np.nan)
+            Ze[rows] = Z[a:b]
+            r = self._filter(Ze, keep=rows)
+            parts.append((r.x[rows], r.output_var[rows], r.nis[rows], r.n_used[rows]))
+        return tuple(np.concatenate([p[i] for p in parts]) for i in range(4))
+
+    def _restart(self, t_s: float, gap_s: float) -> None:
+        """The prior (x̂ = 0, P = X) before the sample at ``t_s`` s after a gap of ``gap_s`` s past the memory."""
+        LOG.warning("estimator %r: a gap of %.6g s before t = %.6g s, longer than the model's memory (%.4g s): the "
+                    "filter restarts from its prior (the stationary covariance)", self.name, gap_s, t_s,
+                    self.reset_after_s)
+        self._x_prior = np.zeros(self.model.n_states)
+        self._P_prior = self.design.X
+        self.n_gap_resets += 1
 
     @property
     def states(self) -> np.ndarray | None:
@@ -148,24 +203,24 @@ class ReportKF:
 
     # ------------------------------------------------------------------------------------------ protocol
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
-        r = self._filter(np.asarray(z, float).reshape(1, -1))
-        mean, sig = self._outputs_of(r.x[0], r.output_var[0])
-        return Estimate(mean=mean, sigma=sig, extras={"nis": float(r.nis[0]), "nis_dof": float(r.n_used[0])})
+        x, ovar, nis, n_used = self._filter_at(np.array([float(t_s)]), np.asarray(z, float).reshape(1, -1))
+        mean, sig = self._outputs_of(x[0], ovar[0])
+        return Estimate(mean=mean, sigma=sig, extras={"nis": float(nis[0]), "nis_dof": float(n_used[0])})
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         CPhi, S = self._forecast_rows(horizons_s)
         return Forecast(mean=np.where(self._est_mask, CPhi @ self._x_post, np.nan), sigma=S)
 
     def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
-        r = self._filter(np.asarray(Z, float))
-        mean, sig = self._outputs_of(r.x, r.output_var)
+        x, ovar, nis, n_used = self._filter_at(t_s, np.asarray(Z, float))
+        mean, sig = self._outputs_of(x, ovar)
         CPhi, S = self._forecast_rows(horizons_s)
         Hn, k, n = CPhi.shape
-        pm = (r.x @ CPhi.reshape(Hn * k, n).T).reshape(len(r.x), Hn, k)
+        pm = (x @ CPhi.reshape(Hn * k, n).T).reshape(len(x), Hn, k)
         pm[:, :, ~self._est_mask] = np.nan
         ps = np.broadcast_to(S, pm.shape)
         return BatchOutput(mean=mean, sigma=sig, pred_mean=pm, pred_sigma=ps,
-                           extras={"nis": r.nis, "nis_dof": r.n_used.astype(float)})
+                           extras={"nis": nis, "nis_dof": n_used.astype(float)})
 
 
 def _jsonable(meta) -> bool:

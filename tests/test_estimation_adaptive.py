@@ -447,6 +447,81 @@ def test_a_value_that_is_no_measurement_is_taken_as_missing(caplog):
     np.testing.assert_allclose(gb[1], got[1], rtol=1e-9)
 
 
+@pytest.mark.slow
+def test_a_dropped_sample_is_a_missing_step():
+    """Samples left out of the times (one, and a run of 40) give the outputs of the record with them NaN: the filter
+    is fixed-step, so a gap of k − 1 samples is k − 1 steps of missing data (fits, stored windows and imputed rows
+    included).  Per sample: the same arithmetic on the same NaN, 1e-12 for the times' round-off (t₀ + jΔt against
+    iΔt; the gaps are away from the fit times, so no event moves); update_many, in blocks cut across the gaps,
+    against it to the batch test's 1e-9."""
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=4, seed=6)
+    params = dict(window_s=120.0, first_fit_s=60.0, refit_s=30.0, matching_s=60.0)
+    ctx = _ctx("sway-roll-yaw", U_SRY)
+    z, t = rec.z, np.arange(rec.z.shape[0]) * DT
+    drop = np.zeros(len(t), dtype=bool)
+    drop[1234] = True
+    drop[2000:2040] = True
+    nan = z.copy()
+    nan[drop] = np.nan
+    want = _run(AdaptiveKF(**params), ctx, nan)
+    keep = np.flatnonzero(~drop)
+    a = AdaptiveKF(**params)
+    a.start(ctx, rng=np.random.default_rng(0))
+    got = [a.update(t[i], z[i]) for i in keep]
+    np.testing.assert_allclose([e.mean for e in got], want[0][keep], rtol=1e-12, atol=1e-12 * np.abs(want[0]).max())
+    np.testing.assert_allclose([e.sigma for e in got], want[1][keep], rtol=1e-12)
+    b = _run_many(AdaptiveKF(**params), ctx, t[keep], z[keep], np.array([0.0, 5.0]), [0, 1, 1000, 1990, len(keep)])
+    np.testing.assert_allclose(b[0], want[0][keep], rtol=1e-9, atol=1e-9 * np.abs(want[0]).max())
+    np.testing.assert_allclose(b[1], want[1][keep], rtol=1e-9)
+    assert a.n_gap_resets == 0 and a.n_fits > 3
+
+
+@pytest.mark.slow
+def test_a_gap_of_ten_hours_restarts_from_the_prior(caplog):
+    """10 h without samples, far past the filter's memory (36 slowest decay times, ~1 h): the filter restarts from
+    its prior (x̂ = 0, the stationary covariance X of the design in use) with a warning, so the sample after the
+    gap is the pure core's update of (0, X) (kf_update, to round-off); every output after it is finite, through
+    the fits that follow.  Per sample and in update_many."""
+    from shipcast.estimation.kalman import kf_update
+
+    model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=4, seed=7)
+    params = dict(window_s=120.0, first_fit_s=60.0, refit_s=30.0, matching_s=60.0)
+    ctx = _ctx("sway-roll-yaw", U_SRY)
+    z, t = rec.z, np.arange(rec.z.shape[0]) * DT
+    t[1500:] += 36_000.0
+    for batch in (False, True):
+        est = AdaptiveKF(**params)
+        est.start(ctx, rng=np.random.default_rng(0))
+        with caplog.at_level("WARNING", logger="shipcast.estimation.sea.estimator"):
+            if batch:
+                o = [est.update_many(t[:1500], z[:1500], np.array([2.0]))]
+                d = est.filter.design
+                o.append(est.update_many(t[1500:1501], z[1500:1501], np.array([2.0])))
+            else:
+                o = [est.update(t[i], z[i]) for i in range(1500)]
+                d = est.filter.design
+                o.append(est.update(t[1500], z[1500]))
+        assert "restarts from its prior" in caplog.text and est.n_gap_resets == 1
+        assert est.filter.design is d  # no fit between: the prior is this design's
+        ref = kf_update(np.zeros(d.model.n_states), d.filt.X, z[1500], d.filt.H, d.filt.Rd)
+        np.testing.assert_allclose(est.filter.x, ref.x, rtol=1e-9, atol=1e-12 * np.abs(ref.x).max())
+        np.testing.assert_allclose(est.filter.P, 0.5 * (ref.P + ref.P.T), rtol=1e-9, atol=1e-12 * np.abs(ref.P).max())
+        rest = (est.update_many(t[1501:], z[1501:], np.array([2.0])) if batch else
+                [est.update(t[i], z[i]) for i in range(1501, len(t))])
+        means = rest.mean if batch else np.array([e.mean for e in rest])
+        sigmas = rest.sigma if batch else np.array([e.sigma for e in rest])
+        assert np.isfinite(means).all() and np.isfinite(sigmas).all() and est.n_fits > 3
+        caplog.clear()
+
+
+def test_a_time_not_after_the_last_is_refused():
+    est = AdaptiveKF()
+    est.start(_ctx("sway-roll-yaw", U_SRY), rng=np.random.default_rng(0))
+    est.update(1.0, np.zeros(3))
+    with pytest.raises(EstimatorError, match=r"t = 1.0 s is not after the previous sample \(1.0 s\)"):
+        est.update(1.0, np.zeros(3))
+
+
 def test_a_non_finite_state_is_refused_not_carried():
     """The last line of defence behind the bad-value screen: a state that becomes non-finite raises
     FilterStateError naming the sample, in the per-sample step and in the block run."""

@@ -61,7 +61,10 @@ Missing samples (NaN) are skipped channel by channel with the time-varying covar
 converges back to the steady one (then the steady gain is used again).  A value that is no measurement (±inf,
 or beyond :data:`~.filter.OUTLIER_SIGMAS` of the channel's stationary σ: an overflow code, a corrupted row) is
 taken as missing, with a warning for the first of each channel and a count (``n_bad``), in both paths; so no
-such value reaches the state, and a state that still becomes non-finite raises ``FilterStateError``.
+such value reaches the state, and a state that still becomes non-finite raises ``FilterStateError``.  The filter
+is fixed-step: a sample k steps (``ctx.dt_s``) after the previous one follows k − 1 steps of missing data, as
+in the record with those samples NaN; a gap past the filter's memory restarts it from its prior instead, with a
+warning (:meth:`AdaptiveKF._bridge`).  A time not after the previous sample is refused.
 
 ``update_many`` (the batch path the testbench uses) equals ``update`` + ``predict`` per sample to
 round-off; it filters the runs of complete steady samples between fits in bulk.
@@ -224,6 +227,7 @@ class AdaptiveKF:
                                                                for d in dofs]))
         self.n_bulk = 0  # samples filtered by update_many's bulk path
         self.n_bad = np.zeros(p, dtype=int)  # values taken as missing per channel (±inf, beyond the design's z_limit)
+        self.n_gap_resets = 0  # gaps past the filter's memory, restarted from the prior (_bridge)
         self._t = -math.inf
         self._pred_cache: dict = {}
         self._out_idx = [ctx.outputs.index(d) for d in dofs]
@@ -277,6 +281,13 @@ class AdaptiveKF:
         z = np.asarray(z, dtype=float)
         if z.shape != self._zshape:
             raise EstimatorError(f"estimator {NAME!r}: z must have shape {self._zshape} at t = {t_s:g} s, got {z.shape}")
+        if self.buffer.n_seen:
+            gap = t_s - self._t
+            if not gap > 0:
+                raise EstimatorError(f"estimator {NAME!r}: t = {float(t_s)!r} s is not after the previous sample "
+                                     f"({self._t!r} s)")
+            if gap > 1.5 * self._dt:
+                self._bridge(float(t_s), int(round(gap / self._dt)) - 1)
         f = self.filter
         complete = bool((np.abs(z) <= f.design.z_limit).all())  # False for a NaN, ±inf or a value beyond the limit
         if not complete:
@@ -295,6 +306,33 @@ class AdaptiveKF:
         extras = dict(zip(names, cols[0].tolist()))
         extras.update(fixed)
         return Estimate(mean=mean[0], sigma=sigma[0], cov=None if cov is None else cov[0], extras=extras)
+
+    def _bridge(self, t_s: float, m: int) -> None:
+        """``m`` missing samples before the one at ``t_s`` s: ``m`` per-sample steps of missing data, as the record
+        with them NaN; or, past the design's memory (``prior_after_s``, where the prediction is the prior to
+        round-off), a restart: the filter at its prior (x̂ = 0, the stationary covariance), the integrity window all
+        missing (what those steps would end in), and the sea learnt again from the data after the gap (the buffer
+        cleared, the next stored window and fit as at a start: :meth:`~.identifier.SeaIdentifier.resume`; fits on
+        the imputed prior mean of a long gap would find no sea).  Logged as a warning; ``n_gap_resets`` counts
+        them."""
+        dt = self._dt
+        if m * dt <= self.filter.design.prior_after_s:
+            t0, row = self._t, np.full(self._zshape, np.nan)
+            for j in range(1, m + 1):
+                self.update(t0 + j * dt, row)
+            return
+        LOG.warning("estimator %r: a gap of %.6g s before t = %.6g s, longer than the filter's memory (%.4g s): the "
+                    "filter restarts from its prior (the stationary covariance)", NAME, m * dt, t_s,
+                    self.filter.design.prior_after_s)
+        self.filter.reset()
+        self.buffer.clear()
+        self.identifier.resume(t_s)
+        w = min(m, self.integrity.monitor.window)
+        tw = t_s - dt * np.arange(w, 0, -1)
+        self.integrity.push_many(np.full(w, np.nan), np.zeros((w,) + self._zshape, dtype=bool),
+                                 np.repeat(self.matcher.ratio[None], w, axis=0), tw, self.identifier.model_error_lr)
+        self._t = t_s - dt
+        self.n_gap_resets += 1
 
     def _dropouts(self, t_s: float, z: np.ndarray, bad: np.ndarray) -> np.ndarray:
         """``z`` (p,) with its ``bad`` values (±inf, beyond ``z_limit``) made NaN: missing, as a dropout (the
@@ -469,6 +507,8 @@ class AdaptiveKF:
         extras: dict[str, np.ndarray] = {}
         cov = np.full((N, len(self._dofs), len(self._dofs)), np.nan) if self._dofs_only else None
         fin, fin_design = None, None  # the complete samples with no bad value (the current design's z_limit)
+        with np.errstate(invalid="ignore"):  # the first sample's step from t = -inf (before any)
+            one_step = np.abs(np.diff(t, prepend=self._t) - self._dt) <= 0.5 * self._dt  # no gap before
         with self._blas_limit():
             i = 0
             while i < N:
@@ -476,8 +516,9 @@ class AdaptiveKF:
                 f = self.filter
                 if f.design is not fin_design:
                     fin, fin_design = (np.abs(Z) <= f.design.z_limit).all(axis=1), f.design
-                if f.steady and f.n_seen > 0 and self._sig_cache is not None and fin[i] and t[i] < due:
-                    bad = ~fin[i:] | (t[i:] >= due)
+                if (f.steady and f.n_seen > 0 and self._sig_cache is not None and fin[i] and one_step[i]
+                        and t[i] < due):
+                    bad = ~fin[i:] | ~one_step[i:] | (t[i:] >= due)
                     j = i + (int(np.argmax(bad)) if bad.any() else N - i)
                     j = min(j, i + self.buffer.n_window)  # the buffer rows written in one run stay distinct
                     self._steady_run(t[i:j], Z[i:j], horizons_s, mean[i:j], sigma[i:j], pm[i:j], ps[i:j], extras, i,

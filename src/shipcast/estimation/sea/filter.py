@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from ...statespace import StateSpace
-from ..kalman import DiscreteFilter, check_state, design_discrete, kf_update
+from ..kalman import DiscreteFilter, check_state, design_discrete, kf_update, prior_after_s
 from .model import SeaTheta
 
 __all__ = ["SteadyDesign", "SeaFilter", "OUTLIER_SIGMAS"]
@@ -53,6 +53,7 @@ class SteadyDesign:
     out_var: np.ndarray  # (k_dofs,) diag(C P_post Cᵀ)
     amp: np.ndarray  # (p,) S_cc / (H P⁻ Hᵀ)_cc: an innovation ratio r means a prior error 1 + (r − 1)·amp larger
     z_limit: np.ndarray  # (p,) SI: OUTLIER_SIGMAS × the channel's stationary σ √(H X Hᵀ + R)_cc
+    prior_after_s: float  # s: the model's memory, past which the prediction is the prior (kalman.prior_after_s)
 
     @classmethod
     def build(cls, theta: SeaTheta, model: StateSpace, *, channels: Sequence[str], dofs: Sequence[str],
@@ -67,19 +68,26 @@ class SteadyDesign:
                    out_var=np.einsum("kn,nm,km->k", C_out, filt.P_post, C_out),
                    amp=np.diag(S) / np.maximum(np.diag(S) - np.diag(filt.Rd), 1e-300 * np.diag(S)),
                    z_limit=OUTLIER_SIGMAS * np.sqrt(np.einsum("pn,nm,pm->p", filt.H, filt.X, filt.H)
-                                                    + np.diag(filt.Rd)))
+                                                    + np.diag(filt.Rd)),
+                   prior_after_s=prior_after_s(model.A))
 
 
 class SeaFilter:
     """The filter's state: x̂ (n,), P (n, n) and whether the steady gain is in use, for the current
-    :class:`SteadyDesign` (replaced by :meth:`redesign`).  Starts at x̂ = 0 with the stationary covariance."""
+    :class:`SteadyDesign` (replaced by :meth:`redesign`).  Starts at x̂ = 0 with the stationary covariance (the
+    prior, which the first sample updates without a prediction), as after :meth:`reset`."""
 
     def __init__(self, design: SteadyDesign):
         self.design = design
-        self.x = np.zeros(design.model.n_states)
-        self._P = design.filt.X.copy()
-        self.steady = False
         self.n_seen = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the prior: x̂ = 0 and the stationary covariance X, the next sample updating it directly."""
+        self.x = np.zeros(self.design.model.n_states)
+        self._P = self.design.filt.X.copy()
+        self.steady = False
+        self._at_prior = True
 
     @property
     def P(self) -> np.ndarray:
@@ -99,7 +107,7 @@ class SeaFilter:
         channel (p,) (else None)."""
         d = self.design
         f = d.filt
-        x_prior = f.Phi @ self.x if self.n_seen else self.x
+        x_prior = self.x if self._at_prior else f.Phi @ self.x
         zp = f.H @ x_prior
         nis = math.nan
         u2 = None
@@ -114,7 +122,7 @@ class SeaFilter:
             if self.steady:  # leaving the steady gain: the covariance restarts from the steady one
                 self._P = f.P_post.copy()
                 self.steady = False
-            P = f.Phi @ self._P @ f.Phi.T + f.Qd if self.n_seen else self._P
+            P = self._P if self._at_prior else f.Phi @ self._P @ f.Phi.T + f.Qd
             if used.any():
                 r = kf_update(x_prior, P, z, f.H, f.Rd)
                 self.x, Pn, nis = r.x, r.P, r.nis
@@ -127,6 +135,7 @@ class SeaFilter:
         if not math.isfinite(float(self.x.sum())):
             check_state(self.x, None, where=f"sample {self.n_seen}")
         self.n_seen += 1
+        self._at_prior = False
         return nis, used, row, u2
 
     def run(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -170,6 +179,7 @@ class SeaFilter:
         self.x = x
         self._P = f.P_post.copy()
         self.steady = True
+        self._at_prior = False
         h = Z.shape[0] // 2
         if h < 2:
             return None

@@ -51,25 +51,32 @@ __all__ = ["MeasurementBuffer", "SeaFit", "SeaIdentifier", "low_frequency_bins",
 
 
 class MeasurementBuffer:
-    """The last ``n_window`` measurement vectors (p,) SI, a ring (the missing channels imputed by the filter)."""
+    """The last ``n_window`` measurement vectors (p,) SI, a ring (the missing channels imputed by the filter).
+    ``n_seen`` counts the rows pushed, ``n_valid`` those since the last :meth:`clear` (the data a fit may use)."""
 
     def __init__(self, n_window: int, n_channels: int):
         self.n_window = int(n_window)
         self._buf = np.zeros((self.n_window, n_channels))
         self.n_seen = 0
+        self.n_valid = 0
 
     def push(self, row: np.ndarray) -> None:
-        self._buf[self.n_seen % self.n_window] = row
-        self.n_seen += 1
+        self.push_many(np.asarray(row)[None])
 
     def push_many(self, rows: np.ndarray) -> None:
         """``rows`` (L, p), L ≤ ``n_window`` (the rows written stay distinct)."""
         self._buf[(self.n_seen + np.arange(rows.shape[0])) % self.n_window] = rows
         self.n_seen += rows.shape[0]
+        self.n_valid += rows.shape[0]
+
+    def clear(self) -> None:
+        """Forget the rows kept (after a gap past the filter's memory they are no data of the present sea)."""
+        self.n_valid = 0
 
     def window(self, n: int | None = None) -> np.ndarray:
         """The last ``n`` samples (m, p) (None: all kept), oldest first."""
-        m = min(self.n_seen, self.n_window) if n is None else min(n, self.n_seen, self.n_window)
+        kept = min(self.n_valid, self.n_window)
+        m = kept if n is None else min(n, kept)
         end = self.n_seen % self.n_window
         idx = (end - m + np.arange(m)) % self.n_window
         return self._buf[idx]
@@ -188,6 +195,12 @@ class SeaIdentifier:
         """The time (s) of the next stored window or refit."""
         return min(self.next_segment, self.next_fit)
 
+    def resume(self, t: float) -> None:
+        """After a gap past the filter's memory, at ``t`` s: the next stored window and fit as at a start, a
+        window and a first fit's time after ``t`` (the buffer was cleared)."""
+        self.next_segment = t + self.cfg.window_s
+        self.next_fit = t + self.cfg.first_fit_s
+
     def store(self, t: float, window: np.ndarray) -> None:
         """Store the periodograms of the window ``window`` (m, p) ending at ``t`` s."""
         self.next_segment = self.memory.store(t, window, self.bins, self.lf_bins)
@@ -206,7 +219,7 @@ class SeaIdentifier:
         if glob:
             self._last_global = t
         # the record, the stored windows and the change tests (:class:`~.likelihood.memory.SeaMemory`)
-        sel = self.memory.select(t, self.lattice, buffer.window, n_seen=buffer.n_seen, node=self._node,
+        sel = self.memory.select(t, self.lattice, buffer.window, n_seen=buffer.n_valid, node=self._node,
                                  global_search=glob)
         fit, D, weight, win, lf_mem = sel.fit, sel.D, sel.weight, sel.win, (sel.lf_scale, sel.lf_mem)
         self._node = (fit.i_wm, fit.i_phi)

@@ -478,10 +478,10 @@ def test_a_dropped_sample_is_a_missing_step():
 
 @pytest.mark.slow
 def test_a_gap_of_ten_hours_restarts_from_the_prior(caplog):
-    """10 h without samples, far past the filter's memory (36 slowest decay times, ~1 h): the filter restarts from
-    its prior (x̂ = 0, the stationary covariance X of the design in use) with a warning, so the sample after the
-    gap is the pure core's update of (0, X) (kf_update, to round-off); every output after it is finite, through
-    the fits that follow.  Per sample and in update_many."""
+    """10 h without samples, far past the filter's memory (~1 h: the sea memory, 36 slowest decay times): it
+    restarts from its prior (x̂ = 0, the stationary covariance X of the design in use) with a warning, so the sample
+    after the gap is the pure core's update of (0, X) (kf_update, to round-off); every output after it is finite,
+    through the fits that follow.  Per sample and in update_many."""
     from shipcast.estimation.kalman import kf_update
 
     model, rec, y = _record("sway-roll-yaw", speed=U_SRY, heading=math.radians(45), wm=0.72, minutes=4, seed=7)

@@ -25,7 +25,8 @@ import scipy.linalg as sla
 
 from ...measures import chi2_mean_band  # the one definition; re-exported here
 
-__all__ = ["EstimationError", "FilterStateError", "check_state", "prior_after_s", "PRIOR_DECAYS", "FilterMode", "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
+__all__ = ["EstimationError", "FilterStateError", "check_state", "prior_after_s", "PRIOR_DECAYS", "FilterMode",
+           "UpdateResult", "kf_predict", "kf_update", "joseph_covariance", "nees",
            "chi2_mean_band"]
 
 _LOG2PI = math.log(2.0 * math.pi)

@@ -6,11 +6,11 @@ time-varying covariance, designed at the run's design point (``ctx.design``, by 
 the report assumes the sea known) with the noise intensities V the run gives it (Rd = V/Δt).
 
 The filter is fixed-step: a sample ``k`` steps after the previous one (a gap of k − 1 missing samples, found
-from the times ``t_s``) is k − 1 steps of missing data and then the sample, exactly as the record with those
-samples NaN.  A gap longer than the model's memory (:func:`~shipcast.estimation.kalman.core.prior_after_s`, 36
-slowest decay times, where the prediction over it is the prior to round-off) restarts the filter from its prior
-(x̂ = 0, the stationary covariance X) with a warning, instead of predicting over it; ``n_gap_resets`` counts them.
-A time that is not after the previous sample is refused.
+from the times ``t_s``) follows the prediction over k − 1 steps of missing data, in closed form (Φᵏ⁻¹), as in the
+record with those samples NaN.  A gap longer than the model's memory
+(:func:`~shipcast.estimation.kalman.core.prior_after_s`, 36 slowest decay times, where that prediction is the
+prior to round-off) restarts the filter from its prior (x̂ = 0, the stationary covariance X) with a warning;
+``n_gap_resets`` counts them.  A time that is not after the previous sample is refused.
 
 ``update_many`` filters a block of samples with :func:`shipcast.estimation.run_filter` (the vectorised
 steady path where no sample is missing) and forecasts all horizons with one product per block; it equals
@@ -142,9 +142,8 @@ class ReportKF:
         mean[..., ~self._est_mask] = np.nan
         return mean, sig
 
-    def _filter(self, Z: np.ndarray, keep: np.ndarray | None = None):
-        """run_filter over ``Z`` (m, p) from the present prior; the prior moves to after its last row.  ``keep``:
-        the rows that are samples (the others are a gap's missing steps; all when None)."""
+    def _filter(self, Z: np.ndarray):
+        """run_filter over ``Z`` (m, p) from the present prior; the prior moves to after its last row."""
         r = run_filter(self.design, Z, mode=self.mode, x0=self._x_prior, P0=self._P_prior,
                        store_P=self.mode is FilterMode.TIME_VARYING)
         d = self.design
@@ -154,47 +153,53 @@ class ReportKF:
             self._P_post = r.P[-1]
             self._P_prior = d.Phi @ r.P[-1] @ d.Phi.T + d.Qd
         if self.keep_states:
-            self._states.append(r.x if keep is None else r.x[keep])
+            self._states.append(r.x)
         return r
 
     def _filter_at(self, t: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Filter the samples ``Z`` (N, p) at times ``t`` (N,) s, each gap as its missing steps or, past the
-        model's memory, a restart from the prior (module docstring).  Returns x̂ (N, n), diag(C P Cᵀ) (N, n_out),
-        the NIS (N,) and the channels used (N,)."""
+        """Filter the samples ``Z`` (N, p) at times ``t`` (N,) s, each gap as the prediction over its missing steps
+        or, past the model's memory, a restart from the prior (module docstring).  Returns x̂ (N, n),
+        diag(C P Cᵀ) (N, n_out), the NIS (N,) and the channels used (N,)."""
         t = np.asarray(t, dtype=float).reshape(-1)
         dt = np.diff(t, prepend=t[0] - self._dt if self._t_last is None else self._t_last)
         if not (dt > 0).all():
             k = int(np.flatnonzero(~(dt > 0))[0])
             raise EstimatorError(f"estimator {self.name!r}: t = {float(t[k])!r} s is not after the previous sample "
                                  f"({float(t[k] - dt[k])!r} s)")
-        steps = np.maximum(np.rint(dt / self._dt), 1).astype(np.int64)
+        missing = np.maximum(np.rint(dt / self._dt), 1).astype(np.int64) - 1
         self._t_last = float(t[-1])
-        if (steps == 1).all():
+        gaps = np.flatnonzero(missing)
+        if gaps.size == 0:
             r = self._filter(Z)
             return r.x, r.output_var, r.nis, r.n_used
-        reset = (steps - 1) * self._dt > self.reset_after_s
-        starts = np.unique(np.concatenate([[0], np.flatnonzero(reset), [len(t)]]))
         parts = []
-        for a, b in zip(starts[:-1], starts[1:]):
-            k = steps[a:b].copy()
-            if reset[a]:
-                self._restart(t[a], (k[0] - 1) * self._dt)
-                k[0] = 1
-            rows = np.cumsum(k) - 1  # the samples' rows among their missing steps
-            Ze = np.full((int(rows[-1]) + 1, Z.shape[1]), np.nan)
-            Ze[rows] = Z[a:b]
-            r = self._filter(Ze, keep=rows)
-            parts.append((r.x[rows], r.output_var[rows], r.nis[rows], r.n_used[rows]))
+        starts = np.unique(np.concatenate([[0], gaps]))  # each segment starts at 0 or after a gap
+        for a, b in zip(starts, np.concatenate([starts[1:], [len(t)]])):
+            if missing[a]:
+                self._skip(int(missing[a]), float(t[a]))
+            r = self._filter(Z[a:b])
+            parts.append((r.x, r.output_var, r.nis, r.n_used))
         return tuple(np.concatenate([p[i] for p in parts]) for i in range(4))
 
-    def _restart(self, t_s: float, gap_s: float) -> None:
-        """The prior (x̂ = 0, P = X) before the sample at ``t_s`` s after a gap of ``gap_s`` s past the memory."""
-        LOG.warning("estimator %r: a gap of %.6g s before t = %.6g s, longer than the model's memory (%.4g s): the "
-                    "filter restarts from its prior (the stationary covariance)", self.name, gap_s, t_s,
-                    self.reset_after_s)
-        self._x_prior = np.zeros(self.model.n_states)
-        self._P_prior = self.design.X
-        self.n_gap_resets += 1
+    def _skip(self, m: int, t_s: float) -> None:
+        """The prior of the sample at ``t_s`` s after ``m`` missing steps: the prediction over them, exactly (no
+        update in a missing step): x̂ ← Φᵐ x̂ and P ← Φᵐ (P − X) Φᵐᵀ + X (the steps' noise, Σ Φʲ Qd Φʲᵀ, is
+        X − Φᵐ X Φᵐᵀ for the stationary X = Φ X Φᵀ + Qd).  Past the model's memory, where Φᵐ is below round-off,
+        the prior itself (x̂ = 0, P = X), with a warning."""
+        d = self.design
+        if m * self._dt > self.reset_after_s:
+            LOG.warning("estimator %r: a gap of %.6g s before t = %.6g s, longer than the model's memory (%.4g s): "
+                        "the filter restarts from its prior (the stationary covariance)", self.name, m * self._dt,
+                        t_s, self.reset_after_s)
+            self._x_prior = np.zeros(self.model.n_states)
+            self._P_prior = d.X
+            self.n_gap_resets += 1
+            return
+        Phi_m = np.linalg.matrix_power(d.Phi, m)
+        self._x_prior = Phi_m @ self._x_prior
+        if self.mode is FilterMode.TIME_VARYING:
+            P = Phi_m @ (self._P_prior - d.X) @ Phi_m.T + d.X
+            self._P_prior = 0.5 * (P + P.T)
 
     @property
     def states(self) -> np.ndarray | None:

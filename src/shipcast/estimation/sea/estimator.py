@@ -308,22 +308,23 @@ class AdaptiveKF:
         return Estimate(mean=mean[0], sigma=sigma[0], cov=None if cov is None else cov[0], extras=extras)
 
     def _bridge(self, t_s: float, m: int) -> None:
-        """``m`` missing samples before the one at ``t_s`` s: ``m`` per-sample steps of missing data, as the record
-        with them NaN; or, past the design's memory (``prior_after_s``, where the prediction is the prior to
-        round-off), a restart: the filter at its prior (x̂ = 0, the stationary covariance), the integrity window all
-        missing (what those steps would end in), and the sea learnt again from the data after the gap (the buffer
-        cleared, the next stored window and fit as at a start: :meth:`~.identifier.SeaIdentifier.resume`; fits on
-        the imputed prior mean of a long gap would find no sea).  Logged as a warning; ``n_gap_resets`` counts
-        them."""
+        """``m`` missing samples before the one at ``t_s`` s: ``m`` per-sample steps of missing data, as the record with
+        them NaN; or, past the filter's memory, the shorter of the design's ``prior_after_s`` (where the prediction is
+        the prior to round-off) and ``memory_s`` (the sea memory's span, past which its stored windows have expired; it
+        also bounds the steps, 36 000 at 0.1 s), a restart: the filter at its prior (x̂ = 0, the stationary
+        covariance), the integrity window all missing (what those steps would end in), and the sea learnt again from the
+        data after the gap (the buffer cleared, the next stored window and fit as at a start:
+        :meth:`~.identifier.SeaIdentifier.resume`; fits on the imputed prior mean of a long gap would find no sea).
+        Logged as a warning; ``n_gap_resets`` counts them."""
         dt = self._dt
-        if m * dt <= self.filter.design.prior_after_s:
+        memory_s = min(self.filter.design.prior_after_s, self.config.memory_s)
+        if m * dt <= memory_s:
             t0, row = self._t, np.full(self._zshape, np.nan)
             for j in range(1, m + 1):
                 self.update(t0 + j * dt, row)
             return
         LOG.warning("estimator %r: a gap of %.6g s before t = %.6g s, longer than the filter's memory (%.4g s): the "
-                    "filter restarts from its prior (the stationary covariance)", NAME, m * dt, t_s,
-                    self.filter.design.prior_after_s)
+                    "filter restarts from its prior (the stationary covariance)", NAME, m * dt, t_s, memory_s)
         self.filter.reset()
         self.buffer.clear()
         self.identifier.resume(t_s)
@@ -489,8 +490,9 @@ class AdaptiveKF:
         """``len(t_s)`` calls of :meth:`update` each followed by :meth:`predict` (``horizons_s``), in one call.
 
         ``t_s`` (N,) s, ``Z`` (N, p) SI (NaN = missing).  Runs of complete samples in steady state with no fit or
-        stored window due go through the same filter's :meth:`~.filter.SeaFilter.run` (the per-sample
-        bookkeeping vectorised: :meth:`_steady_run`); every other sample goes through :meth:`update` itself.
+        stored window due, and no gap before them, go through the same filter's :meth:`~.filter.SeaFilter.run` and
+        the same bookkeeping as :meth:`update` on the block (:meth:`_steady_run`); every other sample goes through
+        :meth:`update` itself.
         Equal to the per-sample path to round-off (``tests/test_estimation_adaptive.py``)."""
         if self._ctx is None:
             raise EstimatorError(f"estimator {NAME!r}: update_many before start")

@@ -235,6 +235,7 @@ class AdaptiveKF:
         self._dofs_only = tuple(ctx.outputs) == dofs
         self._n_out = len(ctx.outputs)
         self._sig_cache = self._cov_cache = None
+        self._diag = (np.arange(len(dofs)), np.arange(len(dofs)))  # the diagonal of a (k_dofs, k_dofs) matrix
         self._col_names = ("nis", "integrity", "integrity.nis_window") + tuple(f"innovation_ratio.{ch}"
                                                                                 for ch in channels)
         self._ratio_cache = np.ones(p)
@@ -376,22 +377,23 @@ class AdaptiveKF:
         cov = None
         if refresh.any():
             base = d.C_out @ f.P @ d.C_out.T
-            kd = base.shape[0]
-            diag = (np.arange(kd), np.arange(kd))
-            last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
-            idx, before = np.maximum(last, 0), last < 0
             G = self.matcher.inflation_many(t, n_seen, Rm, d.amp)
             var = np.diag(base)[None] * (G * G)  # each DOF's variance × λ, the excess independent of the others'
-            sig = np.sqrt(np.maximum(var, 0.0))[idx]
-            if before.any():
-                sig[before] = prev_sig
+            sig, before = np.sqrt(np.maximum(var, 0.0)), None
+            if not refresh.all():  # each sample takes the last refreshed one (before the first: the caches)
+                last = np.maximum.accumulate(np.where(refresh, np.arange(L), -1))
+                idx = np.maximum(last, 0)
+                sig, var = sig[idx], var[idx]
+                if last[0] < 0:
+                    before = last < 0
+                    sig[before] = prev_sig
             self._sig_cache = sig[-1].copy()
             self._cov_cache = base.copy()
-            self._cov_cache[diag] = var[last[-1]]
+            self._cov_cache[self._diag] = var[-1]
             if self._dofs_only:
                 cov = np.repeat(base[None], L, axis=0)
-                cov[:, diag[0], diag[1]] = var[idx]
-                if before.any():
+                cov[:, self._diag[0], self._diag[1]] = var
+                if before is not None:
                     cov[before] = prev_cov
         else:
             sig = np.repeat(prev_sig[None], L, axis=0)

@@ -130,12 +130,15 @@ class SeaIntegrity:
         ratios after each (L, p), times (L,) s, and the last fit's model-error ratio.  Returns the degraded flags
         as floats (L,) (1: degraded) and the window's NIS ratios (L,)."""
         flags, ratios = self.monitor.push_many(np.asarray(nis, dtype=float).tolist(), used)
+        me_alarm = model_error_lr > self.model_error_lr
+        t_s = np.asarray(t_s, dtype=float)
+        if t_s[-1] < self.matching_s:  # (t_s increases) no per-channel test yet
+            return np.array([1.0 if (g or me_alarm) else 0.0 for g in flags]), ratios
         hi = (R > 1.0 + self.channel_threshold).any(axis=1).tolist()
         lo = (R > 1.0 + 0.5 * self.channel_threshold).any(axis=1).tolist()
-        me_alarm = model_error_lr > self.model_error_lr
         alarm = self.channel_alarm
         degraded = np.empty(len(hi))
-        for k, tk in enumerate(np.asarray(t_s, dtype=float).tolist()):
+        for k, tk in enumerate(t_s.tolist()):
             g = flags[k]
             if tk >= self.matching_s:  # the slow per-channel test (a channel that reads noise only)
                 alarm = lo[k] if alarm else hi[k]

@@ -37,7 +37,8 @@ class CovarianceMatcher:
         self.ratio = np.ones(n_channels)
         self.mratio = np.ones(n_channels)
         self.k0, self.n0 = 0, 1.0  # the matching EWMA's restart: the sample count then, and its samples' number
-        self._ones = np.ones(self.dof_channel.size)
+        self._measured = self.dof_channel >= 0
+        self._dof_index = np.maximum(self.dof_channel, 0)
 
     def push_many(self, u2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """L samples' ν²/S (L, p) in turn, into both EWMAs (r ← r + α(ν²/S − r), by ``scipy.signal.lfilter``).
@@ -100,9 +101,9 @@ class CovarianceMatcher:
         from the matching EWMA's values ``Rm`` (L, p) after each (:meth:`push_many`): √max(1, λ) of the channel
         that measures the DOF (1 for a DOF no channel measures, before ``matching_s``, or with
         ``sigma_matching`` off)."""
-        if not self.sigma_matching:
+        if not self.sigma_matching or t_s[-1] < self.matching_s:  # (t_s increases)
             return np.ones((t_s.size, self.dof_channel.size))
         r = np.sqrt(np.maximum(self.gain_of(Rm, amp, n_seen - self.k0), 1.0))
-        G = np.where(self.dof_channel[None] >= 0, r[:, np.maximum(self.dof_channel, 0)], 1.0)
+        G = np.where(self._measured[None], r[:, self._dof_index], 1.0)
         G[t_s < self.matching_s] = 1.0
         return G

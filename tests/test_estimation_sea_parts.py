@@ -224,6 +224,9 @@ def test_buffer_window_is_the_last_samples_oldest_first():
         buf.push(np.array([k]))
     buf.push_many(np.array([[7.0], [8.0]]))
     assert buf.window()[:, 0].tolist() == [4, 5, 6, 7, 8] and buf.window(2)[:, 0].tolist() == [7, 8]
+    buf.clear()  # after a gap past the memory: only the rows pushed since are data
+    buf.push_many(np.array([[9.0], [10.0]]))
+    assert buf.window()[:, 0].tolist() == [9, 10] and buf.window(5)[:, 0].tolist() == [9, 10] and buf.n_seen == 11
 
 
 def test_identifier_fit_finds_the_sea_within_its_bounds():

@@ -18,16 +18,13 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from ...linear.recurrence import linear_recurrence
 from ...linear.statespace import van_loan
-from ..kalman.core import check_state, kf_update
+from ..kalman.core import PRIOR_DECAYS, check_state, kf_update, prior_after_s
 from .arx import ARXModel
 from .modes import IdentifiedModel
 
 __all__ = ["ModelFilter", "ARXFilter"]
 
 _CACHE_SIZE = 512
-#: a gap of more than this many times the slowest decay time 1 / min(−Re λ(A)) leaves e^{AΔt} below
-#: e^{−36} ≈ 2e-16, under double round-off: the exact prediction over it is the prior (x = 0, P = X)
-_GAP_DECAYS = 36.0
 
 
 class ModelFilter:
@@ -67,8 +64,7 @@ class ModelFilter:
         self._steady: tuple | None = None
         self._last_key: int | None = None
         self.P_version = 0  # counts the changes of P (the predictor caches σ by it)
-        decay = -np.max(np.linalg.eigvals(self.A).real)
-        self.reset_after_s = _GAP_DECAYS / decay if decay > 0 else math.inf
+        self.reset_after_s = prior_after_s(self.A)
         self.n_resets = 0
 
     def discretisation(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -203,7 +199,7 @@ class ARXFilter(ModelFilter):
         self._last_key = None
         self.P_version = 0
         rho = model.spectral_radius()
-        self._reset_slots = _GAP_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
+        self._reset_slots = PRIOR_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
         self.reset_after_s = self._reset_slots * self.dt
         self.n_resets = 0
         self._Si = np.linalg.inv(self.Qd[:self.p, :self.p])

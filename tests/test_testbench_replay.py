@@ -115,7 +115,7 @@ def test_cli_replay_writes_summary_and_bad_logs_exit_2_with_nothing_written(know
     p = write_log(tmp_path / "short.csv", rec.t[:n], {"roll": rec.z[:n, 0], "yaw": rec.z[:n, 1]})
     out = tmp_path / "out"
     rc = main(["replay", str(p), "--columns", "t=t,roll=roll,yaw=yaw", "--estimator", "identified",
-               "--fit-until", "600s", "--param", "max_modes=1", "--param", "maxiter=60", "--horizons", "2s,5s",
+               "--fit-until", "600s", "--param", "structure=modes", "--param", "max_modes=1", "--param", "maxiter=60", "--horizons", "2s,5s",
                "--out", str(out), "--no-figures", "--json"])
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())

@@ -142,7 +142,8 @@ def test_stream_with_a_background_fit_serves_on_and_swaps_at_the_stamped_sample(
     roll = np.sin(0.5 * t) + 0.1 * rng.standard_normal(t.size)
     text = "time,ROLL\n" + "".join(f"{a:.1f},{b:.6f}\n" for a, b in zip(t, roll))
     base = ["--estimator", "identified", "--param", "fit_until=40s", "--param", "swap_after=5s",
-            "--param", "structure=modes", "--param", "max_modes=1", "--param", "maxiter=30", "--columns", "t=time,roll=ROLL", "--dt", "1s", "--horizons", "2s"]
+            "--param", "structure=modes", "--param", "max_modes=1", "--param", "maxiter=30",
+            "--columns", "t=time,roll=ROLL", "--dt", "1s", "--horizons", "2s"]
     rc, lines, err = _run(base, text)
     assert rc == 0 and err == "" and len(lines) == t.size
     assert all(ln["pred.roll.2s"] is None for ln in lines[:45])

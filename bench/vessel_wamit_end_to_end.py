@@ -6,8 +6,8 @@ repair and ``vessel validate`` (time domain against frequency domain), one table
 The sets have no low-order ``.gdf`` (their geometry was a subroutine), so the length scale, gravity
 and particulars are passed as their ``.out`` files print them (see ``tests/data/wamit/README.md``).
 The WAMIT headings 0-180 deg become shipcast's beta = 360 - beta_W, i.e. 180-360 deg: beam seas are
-270 deg here, the mirror image of 90 deg for these port-starboard-symmetric hulls.  A set without its
-exciting-force file (the FPSO) stops after the repair.
+270 deg here, the mirror image of 90 deg for these port-starboard-symmetric hulls.  Both sets carry a
+subset of their exciting-force files (four headings, 90-180 deg in WAMIT's terms).
 
 ``--run``: the repaired database is written as an MSS .mat (WAMIT layout) and given to ``shipcast run`` in
 heave-pitch and sway-roll-yaw on a long-crested JONSWAP sea (Hs 3 m, Tp 10 s, beta 225 deg, i.e. report

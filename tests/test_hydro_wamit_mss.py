@@ -4,8 +4,8 @@ The files (``tests/data/wamit/fpso/``, MIT licence, see the README there) are WA
 200 x 44 x 12 m FPSO whose geometry was a subroutine (IGDEF = -11): the set has no low-order ``.gdf``,
 and its ``.frc`` is alternative 1 (VCG and radii of gyration, no mass).  The scales and the volume are
 the run's ``.out`` header (not shipped: 1.2 MB): "Gravity: 9.81000  Length scale: 1.00000" and
-"Volumes (VOLX,VOLY,VOLZ): 97960.9 97961.0 97960.8".  The exciting-force file ``fpso.3`` (0.6 MB) is
-not shipped either, so the set here has radiation and hydrostatics only.
+"Volumes (VOLX,VOLY,VOLZ): 97960.9 97961.0 97960.8".  Its exciting forces (``fpso.3.gz``, four headings
+of ``fpso.3``) are tested in ``tests/test_wamit_fpso.py``.
 
 Independent references: the numbers printed in the files themselves (the reader must return them scaled
 by ρ L^k, ρ g L^k, with WAMIT's axes turned into shipcast's), the negative sway damping the issue tracker

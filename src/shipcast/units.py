@@ -225,13 +225,17 @@ _KINDS = {
     "frequency": _Kind("frequency", {"T": -1}, "rad/s"),
     "time": _Kind("time", {"T": 1}, "s"),
     "area": _Kind("area", {"L": 2}, "m^2"),
+    "mass": _Kind("mass", {"M": 1}, "kg"),
+    "density": _Kind("density", {"M": 1, "L": -3}, "kg/m^3"),
+    "acceleration": _Kind("acceleration", {"L": 1, "T": -2}, "m/s^2"),
     "dimensionless": _Kind("dimensionless", {}, "1"),
 }
 
 
 #: how a message names each kind, with its article ("an angle", not "a angle")
 _KIND_WORDS = {"length": "a length", "speed": "a speed", "angle": "an angle", "frequency": "a frequency",
-               "time": "a time", "area": "an area", "dimensionless": "a plain number"}
+               "time": "a time", "area": "an area", "dimensionless": "a plain number", "mass": "a mass",
+               "density": "a density", "acceleration": "an acceleration"}
 
 
 def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -> float:
@@ -241,7 +245,7 @@ def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -
     ----------
     text : str or number
         ``"15.5ft/s"``, ``"9.2kn"``, ``"10ft"``, ``"45deg"``, ``"0.72rad/s"``, or a bare number.
-    kind : {"length", "speed", "angle", "frequency", "time", "area", "dimensionless"}
+    kind : {"length", "speed", "angle", "frequency", "time", "area", "dimensionless", "mass", "density", "acceleration"}
         What the quantity is; used for the default unit of a bare number and for the
         dimension check (``"10ft"`` is rejected as a speed).
     name : str
@@ -276,7 +280,8 @@ def parse_quantity(text: str | float | int, kind: str, *, name: str = "value") -
 def _example(kind: str) -> str:
     return {
         "length": "10ft, 3.05m", "speed": "15.5ft/s, 9.2kn, 4.7m/s", "angle": "45deg, 0.785rad, 45",
-        "frequency": "0.72rad/s, 0.1Hz", "time": "30s, 2min", "area": "0.75ft^2",
+        "frequency": "0.72rad/s, 0.1Hz", "time": "30s, 2min", "area": "0.75ft^2", "mass": "1.0e8kg, 1.0e5t",
+        "density": "1025kg/m^3", "acceleration": "9.81m/s^2",
         "dimensionless": "0.9",
     }[kind]
 

@@ -5,7 +5,9 @@
 * ``.mat``: an MSS ``vessel`` struct, ShipX- or WAMIT-derived (``mss.load_mss_mat``);
 * ``.nc``: a Capytaine NetCDF dataset (``capytaine_io.load_capytaine``; xarray from the ``bem`` extra);
 * ``.re1``/``.re8``: raw ShipX/VERES transfer functions, with the ``.hyd`` beside them (``veres.load_veres``);
-* ``.1``, ``.2``, ``.3``, ``.hst``, ``.frc``, ``.gdf``: a WAMIT output set, by its stem (``wamit.load_wamit``).
+* ``.1``, ``.2``, ``.3``, ``.hst``, ``.frc``, ``.gdf``: a WAMIT output set, by its stem (``wamit.load_wamit``);
+* ``.toml``: a vessel file, ``[vessel] file`` and what a WAMIT set lacks in ``[vessel.wamit]``
+  (``wamit.load_vessel_file``).
 
 Any other file raises ``UnusableVesselFile``: one line saying what the file is (when the
 suffix is a known one, e.g. VERES's ``.hyd``) and which file of the same set to pass instead.
@@ -19,11 +21,11 @@ from .capytaine_io import load_capytaine
 from .database import VesselDatabase, VesselDataError
 from .mss import load_mss_mat
 from .veres import load_veres
-from .wamit import WAMIT_SUFFIXES, load_wamit
+from .wamit import WAMIT_SUFFIXES, load_vessel_file, load_wamit
 
 __all__ = ["load_database", "load_capytaine", "UnusableVesselFile", "DATABASE_SUFFIXES"]
 
-DATABASE_SUFFIXES = (".mat", ".nc", ".netcdf", ".re1", ".re8") + WAMIT_SUFFIXES
+DATABASE_SUFFIXES = (".mat", ".nc", ".netcdf", ".re1", ".re8", ".toml") + WAMIT_SUFFIXES
 
 #: suffix -> (what the file is, which files of its set shipcast reads instead)
 _KNOWN = {
@@ -35,8 +37,6 @@ _KNOWN = {
     ".out": ("a WAMIT log file", (".1",)),
     ".pot": ("a WAMIT input (potential control) file", (".1",)),
     ".cfg": ("a WAMIT configuration file", (".1",)),
-    ".toml": ("a TOML file: the DD-963 of the report is a parametric vessel, chosen by [vessel] name = \"dd963\"",
-              ()),
     ".h5": ("an HDF5 file (e.g. BEMIO/WEC-Sim), which shipcast does not read", (".nc", ".mat")),
 }
 
@@ -68,6 +68,11 @@ def load_database(path: str | Path) -> VesselDatabase:
             "or a WAMIT set (.1, .3, .hst)")
     if not p.is_file():
         raise FileNotFoundError(f"vessel database not found: {p}")
+    if suf == ".toml":
+        target, opts = load_vessel_file(p)
+        if target.suffix.lower() == ".toml":
+            raise VesselDataError(f"{p.name}: vessel.file names another vessel file ({target.name}); name the database")
+        return load_wamit(target, **opts) if opts else load_database(target)
     if suf == ".mat":
         return load_mss_mat(p)
     if suf in (".nc", ".netcdf"):

@@ -9,8 +9,8 @@ Files (WAMIT User Manual, ch. 4; the default output with periods in the first co
 * ``.1``  ``PER I J Ā_ij B̄_ij``: added mass and damping, I the force mode and J the motion mode
   (A_ij − iB_ij/ω = ρ∬ n_i φ_j dS).  PER = −1 is ω = 0 and PER = 0 is ω = ∞ (Ā only);
   A_ij = Ā ρ L^k and B_ij = B̄ ρ ω L^k, k = 3 + (number of rotational indices among i, j).
-* ``.3`` (or ``.2``, Haskind) ``PER β I |X̄| arg X̄ Re X̄ Im X̄``: exciting force per unit wave
-  amplitude; X_i = X̄ ρ g L^m, m = 2 for forces and 3 for moments.  Re/Im are read (the phase
+* ``.3`` (or ``.2``, Haskind; either may be gzipped, ``ship.3.gz``) ``PER β I |X̄| arg X̄ Re X̄ Im X̄``:
+  exciting force per unit wave amplitude; X_i = X̄ ρ g L^m, m = 2 for forces and 3 for moments.  Re/Im are read (the phase
   column has 3 decimals of a degree only).
 * ``.hst``  ``I J C̄_ij``: hydrostatic restoring, C_ij = C̄ ρ g L^k, k = 2 + (rotational indices).
 * ``.gdf``: line 2 ``ULEN GRAV`` (the length scale L, m, and g, m/s²), line 3 ``ISX ISY``
@@ -33,22 +33,38 @@ frequency that the ``.1`` file lacks is an inconsistent-grid error.
 
 from __future__ import annotations
 
+import gzip
 import logging
 import re
+import tomllib
 from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 
+from ..units import UnitError, parse_quantity
 from . import frames
 from .database import VesselDatabase, VesselDataError, _axis, _grid_index
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["load_wamit", "read_wamit_gdf_header", "write_wamit_frc", "write_wamit_gdf", "WAMIT_SUFFIXES"]
+__all__ = ["load_wamit", "read_wamit_gdf_header", "write_wamit_frc", "write_wamit_gdf", "WAMIT_SUFFIXES",
+           "WAMIT_OPTION_KEYS", "wamit_options", "load_vessel_file"]
 
 #: suffixes of a WAMIT set that ``load_database`` routes here
 WAMIT_SUFFIXES = (".1", ".2", ".3", ".hst", ".frc", ".gdf")
 _ROT = np.array([0, 0, 0, 1, 1, 1])
+
+
+def _text(path: Path) -> str:
+    """The text of ``path``; a ``.gz`` file is decompressed (a large ``.3`` may be stored gzipped)."""
+    if path.suffix.lower() == ".gz":
+        try:
+            with gzip.open(path, "rb") as f:
+                return f.read().decode(errors="replace")
+        except (OSError, EOFError) as exc:
+            raise VesselDataError(f"{path.name}: not a readable gzip file ({exc})") from None
+    return path.read_text(errors="replace")
 
 
 def _rows(path: Path, *, ncols: tuple[int, ...], what: str) -> list[list[float]]:
@@ -56,7 +72,7 @@ def _rows(path: Path, *, ncols: tuple[int, ...], what: str) -> list[list[float]]
     if not path.is_file():
         raise FileNotFoundError(f"WAMIT {what} file not found: {path}")
     rows = []
-    for n, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+    for n, line in enumerate(_text(path).splitlines(), start=1):
         tok = line.split()
         if not tok:
             continue
@@ -230,6 +246,8 @@ def _scales_from_out(stem: Path) -> tuple[float, float] | None:
 
 
 def _stem(path: Path) -> Path:
+    if path.suffix.lower() == ".gz":
+        path = path.with_suffix("")
     return path.with_suffix("") if path.suffix.lower() in WAMIT_SUFFIXES + (".out", ".4") else path
 
 
@@ -251,7 +269,7 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
     p1 = stem.with_name(stem.name + ".1")
     if not p1.is_file():
         raise FileNotFoundError(f"WAMIT added-mass file not found: {p1} (a WAMIT set needs its .1 file)")
-    p3 = next((q for q in (stem.with_name(stem.name + s) for s in (".3", ".2")) if q.is_file()), None)
+    p3 = next((q for q in (stem.with_name(stem.name + s) for s in (".3", ".3.gz", ".2", ".2.gz")) if q.is_file()), None)
     phst = stem.with_name(stem.name + ".hst")
     pfrc = _find(stem, ".frc", frc, required=True, what="force-control (mass properties)")
     out_scales = _scales_from_out(stem)
@@ -396,6 +414,62 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         raise VesselDataError(f"{stem.name} (WAMIT): {exc}") from None
     LOG.info("loaded WAMIT set %s: %d freqs, %d headings", stem.name, db.freqs.size, db.headings.size)
     return db
+
+
+# ----------------------------------------------------------------------------- what a set lacks, from a table
+#: the ``[vessel.wamit]`` keys (a scenario's or a vessel file's): key -> (load_wamit argument, quantity kind)
+WAMIT_OPTION_KEYS = {"ulen": ("ulen", "length"), "g": ("g", "acceleration"), "rho": ("rho", "density"),
+                     "mass": ("mass_kg", "mass"), "lpp": ("lpp", "length"), "beam": ("beam", "length"),
+                     "draught": ("draught", "length")}
+
+
+def wamit_options(table: Mapping[str, Any], *, where: str = "vessel.wamit") -> dict[str, float]:
+    """``load_wamit``'s keyword arguments (SI) from a ``[vessel.wamit]`` table of quantities with units
+    (``ulen = "1m"``, ``g = "9.81m/s^2"``, ``rho = "1025kg/m^3"``, ``mass = "1.0e8kg"``, ``lpp``, ``beam``,
+    ``draught`` in m; a bare number is SI).  VesselDataError naming ``where.key`` and the value otherwise."""
+    if not isinstance(table, Mapping):
+        raise VesselDataError(f"{where}: expected a table of {', '.join(WAMIT_OPTION_KEYS)}, got {table!r}")
+    out = {}
+    for key, raw in table.items():
+        if key not in WAMIT_OPTION_KEYS:
+            raise VesselDataError(f"{where}.{key}: unknown key; allowed keys here: {', '.join(WAMIT_OPTION_KEYS)}")
+        arg, kind = WAMIT_OPTION_KEYS[key]
+        try:
+            v = parse_quantity(raw, kind, name=f"{where}.{key}")
+        except UnitError as exc:
+            raise VesselDataError(str(exc)) from None
+        if not v > 0:
+            raise VesselDataError(f"{where}.{key}: must be > 0, got {raw!r}")
+        out[arg] = v
+    return out
+
+
+def load_vessel_file(path: str | Path):
+    """The database a vessel file names: a TOML file whose ``[vessel]`` table has ``file`` (a database file,
+    relative to the vessel file) and, for a WAMIT set, a ``[vessel.wamit]`` table (:func:`wamit_options`)
+    with what the set lacks.  Returns ``(database path, load_wamit options)``; VesselDataError naming the
+    file and key when the file is not such a table."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise VesselDataError(f"{path.name}: cannot read the vessel file ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise VesselDataError(f"{path.name}: not valid TOML ({exc})") from None
+    vt = data.get("vessel")
+    if not isinstance(vt, Mapping) or not isinstance(vt.get("file"), str) or not vt["file"].strip():
+        raise VesselDataError(f"{path.name}: a vessel file needs a [vessel] table with file = \"PATH\" (a database "
+                              "file, relative to it); the DD-963 of the report is chosen by [vessel] name = \"dd963\" "
+                              "in a scenario")
+    extra = sorted(set(vt) - {"file", "wamit"})
+    if extra:
+        raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit")
+    target = Path(vt["file"])
+    target = target if target.is_absolute() else path.parent / target
+    opts = wamit_options(vt["wamit"], where=f"{path.name}: vessel.wamit") if "wamit" in vt else {}
+    if opts and _stem(target) == target:
+        raise VesselDataError(f"{path.name}: vessel.wamit: only for a WAMIT set (.1, .3, .hst …), not {target.name}")
+    return target, opts
 
 
 # ----------------------------------------------------------------------------- writers (inputs of a set)

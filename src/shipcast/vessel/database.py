@@ -16,7 +16,7 @@ from typing import Iterator
 
 import numpy as np
 
-from ..hydro import load_database
+from ..hydro import load_database, load_wamit
 from ..hydro.database import DOFS, VesselDatabase
 from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_refused
 from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
@@ -103,7 +103,7 @@ class DatabaseVessel:
     display_length_unit = "m"
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
-                 name: str | None = None, strict: bool = False):
+                 name: str | None = None, strict: bool = False, wamit: dict[str, float] | None = None):
         if path is None and database is None:
             raise ValueError("DatabaseVessel needs a database file path or a VesselDatabase")
         if not isinstance(strict, bool):
@@ -111,6 +111,8 @@ class DatabaseVessel:
         self.path = Path(path) if path is not None else None
         #: refuse a database with irregular frequencies instead of repairing it ([vessel] strict = true)
         self.strict = strict
+        #: ``load_wamit``'s arguments for a WAMIT set ``path`` that lacks scales or particulars ([vessel.wamit])
+        self.wamit = dict(wamit or {})
         #: what the load repaired (:mod:`shipcast.hydro.irregular`); None until the database is loaded
         self.repair: FrequencyRepair | None = None
         self.name = name or (database.name if database is not None else self.path.stem)
@@ -128,7 +130,8 @@ class DatabaseVessel:
         """The database, its irregular frequencies repaired (``repair``), or IrregularFrequencyError when
         ``strict`` and it has some."""
         if self._db is None:
-            self._db = self._repaired(load_database(self.path))
+            raw = load_wamit(self.path, **self.wamit) if self.wamit else load_database(self.path)
+            self._db = self._repaired(raw)
         return self._db
 
     def _repaired(self, db: VesselDatabase) -> VesselDatabase:

@@ -64,13 +64,14 @@ def get_vessel(name: str) -> Vessel:
     return v
 
 
-def vessel_from_file(path: str | Path, *, strict: bool = False) -> Vessel:
+def vessel_from_file(path: str | Path, *, strict: bool = False, wamit: dict[str, float] | None = None) -> Vessel:
     """A :class:`DatabaseVessel` of the database file ``path`` (loaded when first used); ``strict``: refuse a
-    file with irregular frequencies instead of repairing them."""
+    file with irregular frequencies instead of repairing them; ``wamit``: ``load_wamit``'s arguments for a
+    WAMIT set that lacks scales or particulars (``[vessel.wamit]``)."""
     p = Path(path)
     if not p.is_file():
         raise VesselLookupError(f"{p}: vessel file not found")
-    key = f"file:{p.resolve()}" + (":strict" if strict else "")
+    key = f"file:{p.resolve()}" + (":strict" if strict else "") + (f":{sorted(wamit.items())}" if wamit else "")
     if key not in _CACHE:
-        _CACHE[key] = DatabaseVessel(p, strict=strict)
+        _CACHE[key] = DatabaseVessel(p, strict=strict, wamit=wamit)
     return _CACHE[key]

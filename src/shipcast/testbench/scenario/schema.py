@@ -26,6 +26,8 @@ from typing import Any, Literal, Mapping
 from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
+from shipcast.hydro.wamit import WAMIT_SUFFIXES, wamit_options
+from shipcast.hydro.database import VesselDataError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fitted_forces import FORCE_MODELS
 from shipcast.sea.rational_spectrum import SPECTRUM_MODELS
@@ -109,6 +111,8 @@ class VesselSpec:
     file: str | None = None
     #: refuse a database file with irregular frequencies instead of repairing it
     strict: bool = False
+    #: what a WAMIT set ``file`` lacks (``[vessel.wamit]``): ``load_wamit``'s arguments, SI, as sorted pairs
+    wamit: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
         if self.group not in GROUP_DOFS:
@@ -380,6 +384,10 @@ class Scenario:
                 t.pop(key, None)
         if not self.vessel.strict:  # the default leaves the dict (and hash) as before the key existed
             d["vessel"].pop("strict")
+        if self.vessel.wamit:
+            d["vessel"]["wamit"] = dict(self.vessel.wamit)
+        else:
+            d["vessel"].pop("wamit")
         if not self.gates:
             d.pop("gates")
         if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
@@ -608,7 +616,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
                         f"digit or _; it names the output folder), got {name!r}")
     vctx = top.sub("vessel")
     vt = data["vessel"]
-    _check_keys(vctx, vt, ("group",), ("name", "file", "strict"))
+    _check_keys(vctx, vt, ("group",), ("name", "file", "strict", "wamit"))
     if not isinstance(vt.get("strict", False), bool):
         raise vctx.error("strict", f"expected true or false, got {vt['strict']!r}")
     if "name" in vt and "file" in vt:
@@ -624,7 +632,17 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
                                      "(or give file = \"PATH\" for a database file)")
     else:
         vname = Path(vfile).stem
-    vessel = VesselSpec(name=vname, file=vfile, strict=vt.get("strict", False),
+    wamit = ()
+    if "wamit" in vt:
+        if vfile is None or Path(vfile).suffix.lower() not in WAMIT_SUFFIXES \
+                and not vfile.lower().endswith((".3.gz", ".2.gz")):
+            raise vctx.error("wamit", "only with file = a WAMIT set (.1, .3, .hst …): the scales and particulars "
+                                      "such a set lacks")
+        try:
+            wamit = tuple(sorted(wamit_options(vt["wamit"], where=f"{source}: vessel.wamit").items()))
+        except VesselDataError as exc:
+            raise ScenarioError(str(exc)) from None
+    vessel = VesselSpec(name=vname, file=vfile, strict=vt.get("strict", False), wamit=wamit,
                         group=_choice(vctx, vt, "group", tuple(GROUP_DOFS), required=True))
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
@@ -682,7 +700,7 @@ def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):
             p = Path(spec.file)
             if not p.is_absolute() and source not in ("<dict>", ""):
                 p = Path(source).parent / p
-            return vessel_from_file(p, strict=spec.strict)
+            return vessel_from_file(p, strict=spec.strict, wamit=dict(spec.wamit))
         return get_vessel(spec.name)
     except VesselLookupError as exc:
         raise ctx.error("file" if spec.file else "name", str(exc)) from None

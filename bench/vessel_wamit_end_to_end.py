@@ -9,9 +9,10 @@ The WAMIT headings 0-180 deg become shipcast's beta = 360 - beta_W, i.e. 180-360
 270 deg here, the mirror image of 90 deg for these port-starboard-symmetric hulls.  Both sets carry a
 subset of their exciting-force files (four headings, 90-180 deg in WAMIT's terms).
 
-``--run``: the repaired database is written as an MSS .mat (WAMIT layout) and given to ``shipcast run`` in
-heave-pitch and sway-roll-yaw on a long-crested JONSWAP sea (Hs 3 m, Tp 10 s, beta 225 deg, i.e. report
-heading -45 deg) for ``--duration`` s; every error/sigma is printed.
+``--run``: the set is given to ``shipcast run`` as a vessel file (``[vessel] file`` and ``[vessel.wamit]``,
+the same scales and particulars) in heave-pitch and sway-roll-yaw on a long-crested JONSWAP sea at zero
+speed (``--hs``, ``--tp``, ``--heading``: default Hs 3.5 m, Tp 11 s, report heading -45 deg, i.e. beta
+225 deg) for ``--duration`` s; every error/sigma is printed.
 """
 
 from __future__ import annotations
@@ -56,25 +57,40 @@ def run(name: str, *, headings_deg, dt: float) -> dict:
     return out
 
 
-def run_groups(name: str, *, duration_s: float, work: Path) -> dict:
+#: load_wamit's argument -> ([vessel.wamit] key, unit) of a vessel file
+_WAMIT_KEYS = {"ulen": ("ulen", "m"), "g": ("g", "m/s^2"), "rho": ("rho", "kg/m^3"), "mass_kg": ("mass", "kg"),
+               "lpp": ("lpp", "m"), "beam": ("beam", "m"), "draught": ("draught", "m")}
+
+
+def vessel_file(name: str, work: Path) -> Path:
+    """A vessel file (``[vessel] file``, ``[vessel.wamit]``) of the set ``name``, written into ``work``."""
+    path, kw = SETS[name]
+    lines = ["[vessel]", f'file = "{path.resolve().as_posix()}"', "[vessel.wamit]"]
+    lines += [f'{_WAMIT_KEYS[k][0]} = "{v!r}{_WAMIT_KEYS[k][1]}"' for k, v in kw.items()]
+    out = work / f"{name}_vessel.toml"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: float, heading_deg: float,
+               spectrum: str = "jonswap") -> dict:
     import contextlib
     import io
 
     from database_vessels_end_to_end import GROUPS, scenario_text
     from shipcast.cli import main as shipcast_main
-    from shipcast.hydro import load_wamit, write_mss_mat
-    from shipcast.hydro.irregular import repaired_or_refused
 
-    path, kw = SETS[name]
-    db, _ = repaired_or_refused(load_wamit(path, **kw))
-    mat = write_mss_mat(db, work / f"{name}_wamit.mat", layout="wamit")
+    vfile = vessel_file(name, work)
     out = {}
     for group in GROUPS:
         stem = f"{name}_{group}".replace("-", "_")
         toml = work / f"{stem}.toml"
-        text = scenario_text(name=stem, file=Path(mat).resolve(), group=group, duration_s=duration_s, hs="3m",
-                             wm=f"{2 * 3.141592653589793 / 10.0:.4f}rad/s", spreading=0)
-        toml.write_text(text.replace('heading = "45deg"', 'heading = "-45deg"'))
+        text = scenario_text(name=stem, file=vfile.resolve(), group=group, duration_s=duration_s, hs=f"{hs_m:g}m",
+                             wm=f"{2 * 3.141592653589793 / tp_s:.4f}rad/s", spreading=0)
+        text = text.replace('heading = "45deg"', f'heading = "{heading_deg:g}deg"')
+        if spectrum != "jonswap":
+            text = text.replace('spectrum = "jonswap"\ngamma = 3.3\n', f'spectrum = "{spectrum}"\n')
+        toml.write_text(text)
         err = io.StringIO()
         t0 = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
@@ -97,6 +113,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="write the results to this JSON file")
     ap.add_argument("--run", action="store_true", help="also shipcast run both groups (sets with forces)")
     ap.add_argument("--duration", type=float, default=1800.0, help="sea time of --run, s (%(default)s)")
+    ap.add_argument("--hs", type=float, default=3.5, help="significant wave height of --run, m (%(default)s)")
+    ap.add_argument("--tp", type=float, default=11.0, help="peak period of --run, s (%(default)s)")
+    ap.add_argument("--heading", type=float, default=-45.0, help="report heading of --run, deg (%(default)s)")
+    ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
+                    help="sea spectrum of --run (%(default)s; JONSWAP with gamma 3.3)")
+    ap.add_argument("--no-validate", action="store_true", help="skip vessel validate (--run only)")
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
     names = [s.strip() for s in args.sets.split(",") if s.strip()]
@@ -105,7 +127,8 @@ def main(argv=None) -> int:
         print(f"--sets: unknown set {bad[0]!r}; known: {', '.join(SETS)}", file=sys.stderr)
         return 2
     headings = [float(h) for h in args.headings.split(",")]
-    results = [run(s, headings_deg=headings, dt=args.dt) for s in names]
+    results = ([{"set": s, "validate": True} for s in names] if args.no_validate
+               else [run(s, headings_deg=headings, dt=args.dt) for s in names])
     if args.run:
         import tempfile
 
@@ -115,7 +138,9 @@ def main(argv=None) -> int:
             work.mkdir(parents=True, exist_ok=True)
             for r in results:
                 if r["validate"] is not None:
-                    r["run_error_over_sigma"] = run_groups(r["set"], duration_s=args.duration, work=work)
+                    r["run_error_over_sigma"] = run_groups(r["set"], duration_s=args.duration, work=work, hs_m=args.hs,
+                                                           tp_s=args.tp, heading_deg=args.heading,
+                                                           spectrum=args.spectrum)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

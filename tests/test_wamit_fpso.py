@@ -9,6 +9,7 @@ WAMIT run), and the long-wave limit of the heave force, which is the hydrostatic
 from __future__ import annotations
 
 import gzip
+import json
 import math
 from pathlib import Path
 
@@ -131,3 +132,39 @@ def test_a_scenario_carries_the_wamit_keys_into_its_vessel_and_its_dict():
         scenario_from_dict(_scenario(file="ship.mat", wamit={"ulen": "1m"}))
     with pytest.raises(ScenarioError, match=r"<dict>: vessel\.wamit\.beam: must be > 0, got .-44m."):
         scenario_from_dict(_scenario(file=str(FPSO / "fpso.1"), wamit={"beam": "-44m"}))
+
+
+@pytest.mark.slow
+def test_cli_runs_a_scenario_on_the_vessel_file(tmp_path, monkeypatch, capsys):
+    """``shipcast run`` with ``[vessel] file = "fpso.toml"``, 300 s of a JONSWAP sea at zero speed
+    (Hs 3.5 m, Tp 11 s, bow-quartering): it runs and scores.  The error/σ bound is the bench's
+    (1800 s, bench/vessel_wamit_end_to_end.py --run); 300 s is too short a record to hold it, so only a
+    loose sanity bound is asserted here: a filter whose σ were off by 2x either way fails it."""
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
+    scn = tmp_path / "fpso_hp.toml"
+    scn.write_text(f'''name = "fpso_hp"
+[vessel]
+file = "{(FPSO / "fpso.toml").as_posix()}"
+group = "heave-pitch"
+[truth]
+fidelity = "realistic-sea"
+speed = "0m/s"
+duration = "300s"
+seed = 7
+[truth.sea]
+spectrum = "jonswap"
+hs = "3.5m"
+wm = "0.5712rad/s"
+heading = "-45deg"
+[sensors]
+channels = ["heave", "pitch"]
+period = "0.1s"
+noise = {{ heave = "1e-2m^2", pitch = "3e-6rad^2" }}
+[scoring]
+skip = "60s"
+''')
+    assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) in (0, None)
+    est = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]["estimation"]
+    assert set(est) == {"heave", "pitch"}
+    for dof, e in est.items():
+        assert 0.5 < e["ratio"] < 2.0, (dof, e["ratio"])

@@ -447,7 +447,7 @@ def wamit_options(table: Mapping[str, Any], *, where: str = "vessel.wamit") -> d
 def load_vessel_file(path: str | Path):
     """The database a vessel file names: a TOML file whose ``[vessel]`` table has ``file`` (a database file,
     relative to the vessel file) and, for a WAMIT set, a ``[vessel.wamit]`` table (:func:`wamit_options`)
-    with what the set lacks.  Returns ``(database path, load_wamit options)``; VesselDataError naming the
+    with what the set lacks; a scenario file's ``[vessel]`` (``group`` besides) serves as one too.  Returns ``(database path, load_wamit options)``; VesselDataError naming the
     file and key when the file is not such a table."""
     path = Path(path)
     try:
@@ -461,9 +461,9 @@ def load_vessel_file(path: str | Path):
         raise VesselDataError(f"{path.name}: a vessel file needs a [vessel] table with file = \"PATH\" (a database "
                               "file, relative to it); the DD-963 of the report is chosen by [vessel] name = \"dd963\" "
                               "in a scenario")
-    extra = sorted(set(vt) - {"file", "wamit"})
+    extra = sorted(set(vt) - {"file", "wamit", "group"})  # group: a scenario's [vessel] serves as well
     if extra:
-        raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit")
+        raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit, group")
     target = Path(vt["file"])
     target = target if target.is_absolute() else path.parent / target
     opts = wamit_options(vt["wamit"], where=f"{path.name}: vessel.wamit") if "wamit" in vt else {}

@@ -168,3 +168,36 @@ skip = "60s"
     assert set(est) == {"heave", "pitch"}
     for dof, e in est.items():
         assert 0.5 < e["ratio"] < 2.0, (dof, e["ratio"])
+
+
+@pytest.mark.slow
+def test_fpso_time_domain_matches_frequency_domain_but_in_beam_sea_pitch(fpso):
+    """``vessel validate``'s bound (3 %, 3 deg) in heave, roll and pitch at head, bow-quartering and beam
+    seas (β 180, 225, 270: WAMIT's 180, 135, 90), on the repaired set; roll is not excited in head seas.
+
+    Beam-sea pitch misses it (4.5 %): it is 1/7 of head-sea pitch and made mostly by heave through the
+    heave-pitch radiation coupling, whose retardation fit (K_35, K_53) is off by a few per cent of the
+    data.  The miss is the linear Cummins model's own (its exact steady state, no time stepping), not the
+    MuJoCo stepping's: the two agree to 0.5 %, the stepping's own accuracy at this amplitude
+    (``regular_wave_sweep``: a few 0.1 %)."""
+    from shipcast.cli.vessel import sweep_frequencies, validate
+    from shipcast.hydro.frequency_domain import compare, solve_rao
+    from shipcast.hydro.irregular import repaired_or_refused
+    from shipcast.truth.cummins import CumminsModel
+
+    db, _ = repaired_or_refused(fpso)
+    model = CumminsModel.from_database(db, speed=0.0, a_inf_band=(0.3, 1.5))
+    res = validate(db, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"), model=model)
+    for d in ("heave", "roll", "pitch"):
+        for h, e in res["dof"][d]["heading_deg"].items():
+            if not e["excited"] or (d, h) == ("pitch", "270"):
+                continue
+            assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
+    assert not res["dof"]["roll"]["heading_deg"]["180"]["excited"]
+    beam = res["dof"]["pitch"]["heading_deg"]["270"]
+    w = sweep_frequencies(db, lo=0.3, hi=1.5, Bv=model.Bv, speed=0.0)
+    h = math.radians(270.0)
+    F = db.rao("force", omega=w, heading=h)
+    lin = np.array([model.steady_state(wi, Fi)[0][4] for wi, Fi in zip(w, F)])
+    own = compare(lin, solve_rao(db, omega=w, heading=h, Bv=model.Bv)[:, 4]).amp_rel_err
+    assert abs(beam["td_vs_fd_amp_rel_err"] - own) < 0.005, (beam, own)

@@ -26,7 +26,7 @@ from typing import Any, Literal, Mapping
 from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
-from ...hydro.formats.wamit import WAMIT_SUFFIXES, wamit_options
+from shipcast.hydro.formats.wamit import WAMIT_SUFFIXES, wamit_options
 from shipcast.hydro.database import VesselDataError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fit.fitted_forces import FORCE_MODELS

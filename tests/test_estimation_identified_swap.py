@@ -86,14 +86,15 @@ def test_a_refit_runs_in_the_background_while_the_old_model_serves(record, monke
     est = IdentifiedEstimator(fit_worker="thread", **kw)
     out = _run(est, record)
     assert np.array_equal(out, ref, equal_nan=True)
-    assert [f["t_s"] for f in est.fits] == [200.0, 350.0, 500.0]
-    assert [f["swap_t_s"] for f in est.fits] == [220.0, 370.0, 520.0]
-    # between a refit's request (350 s) and its swap (370 s) the first model serves: the outputs equal a run
+    # the refits on the clock's points k 150 s after the first fit (200 s): 300 s and 450 s
+    assert [f["t_s"] for f in est.fits] == [200.0, 300.0, 450.0]
+    assert [f["swap_t_s"] for f in est.fits] == [220.0, 320.0, 470.0]
+    # between a refit's request (300 s) and its swap (320 s) the first model serves: the outputs equal a run
     # that never refits, up to the swap sample
     monkeypatch.undo()
     once = _run(IdentifiedEstimator(fit_until=200 * DT, swap_after=20.0, fit_worker="inline", **FIT), record)
-    np.testing.assert_array_equal(out[:370], once[:370])
-    assert not np.array_equal(out[370], once[370])
+    np.testing.assert_array_equal(out[:320], once[:320])
+    assert not np.array_equal(out[320], once[320])
 
 
 def test_the_outputs_stay_causal_with_a_background_fit(record):

@@ -50,10 +50,12 @@ from .modes import IdentificationError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARXModel", "identify_arx", "forecast_rows", "lag_grid", "candidate_lags"]
+__all__ = ["ARXModel", "identify_arx", "forecast_rows", "lag_grid", "candidate_lags", "candidate_weights", "fit_from_gram"]
 
 #: the ridge candidates λ searched with the lags (relative to the rows, on the standardised scale)
 RIDGES = (1e-5, 1e-4, 1e-3, 1e-2)
+#: the most regressor columns (lags × channels) of the lag matrix
+MAX_REGRESSORS = 240
 #: batch-means blocks of the held-out paired differences (the standard error of the order rule)
 N_BLOCKS = 10
 
@@ -230,7 +232,7 @@ def _batch_se(d: np.ndarray) -> float:
 
 
 def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inputs: Sequence[str] = (),
-                 max_lag_s: float = 40.0, max_regressors: int = 240, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
+                 max_lag_s: float = 40.0, max_regressors: int = MAX_REGRESSORS, horizons_s: Sequence[float] = (2.0, 5.0, 10.0),
                  holdout_frac: float = 0.3, ridge: float | Sequence[float] = RIDGES, se_rule: float = 1.0,
                  order: int | str | None = None, dt_s: float | None = None, lag_decay: float = 0.0,
                  cross: float = 1.0, average: bool = True) -> ARXModel:
@@ -291,20 +293,7 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
             fits = _solve_orders(Gt, bt, lags, p, is_input, lam * tr.sum(), lag_decay, cross)
             for k, v in _holdout(U, X, valid, fits, p=p, n_fit=n_fit, steps=steps, outputs=outputs).items():
                 losses[(lam, k)] = v
-        ok = np.all([np.isfinite(v) for v in losses.values()], axis=0)
-        means = {c: float(np.mean(v[ok])) for c, v in losses.items()}
-        best = min(means, key=means.get)
-        se = {c: _batch_se(losses[c][ok] - losses[best][ok]) for c in losses}
-        if average:
-            z2 = {c: (max(means[c] - means[best], 0.0) / se[c]) ** 2 if se[c] > 0 else (0.0 if c == best else np.inf)
-                  for c in losses}
-            weights = {c: math.exp(-0.5 * v) for c, v in z2.items() if v < 7.0 ** 2}  # w < e^-24.5 left out
-        else:
-            simplest = min((c for c in losses if means[c] - means[best] <= se_rule * se[c]),
-                           key=lambda c: (c[1], -c[0]))
-            weights = {simplest: 1.0}
-        tot = sum(weights.values())
-        weights = {c: w / tot for c, w in weights.items()}
+        weights, means, se, best = candidate_weights(losses, average=average, se_rule=se_rule)
         P = max(k for _, k in weights)
         notes.update({"order": "held-out forecast score, " + (
                           "candidates averaged with weights exp(-z^2/2), z their paired difference to the best in SE"
@@ -320,28 +309,63 @@ def identify_arx(t_s: np.ndarray, z: np.ndarray, *, channels: Sequence[str], inp
     else:
         weights = {(ridges[0], P): 1.0}
     Xv, Yv = X[valid][:, :P * p], Y[valid]
-    if Xv.shape[0] < 2 * P * p + 2:
-        raise IdentificationError(f"identified: the fitting window holds {Xv.shape[0]} complete rows of {P} lags of "
+    return fit_from_gram(Xv.T @ Xv, Xv.T @ Yv, Yv.T @ Yv, Xv.shape[0], weights, channels=channels, inputs=inputs,
+                         dt_s=dt, mean=mean, scale=scale, lag_decay=lag_decay, cross=cross, notes=notes)
+
+
+def candidate_weights(losses: Mapping[tuple[float, int], np.ndarray], *, average: bool = True,
+                      se_rule: float = 1.0) -> tuple[dict, dict, dict, tuple[float, int]]:
+    """(weights, mean losses, standard errors, best) of the candidates (λ, lags) from their held-out losses per
+    origin (n_o,) (NaN: not scored; the origins every candidate scored are used): with ``average`` the weights
+    ∝ exp(−z²/2), z the mean loss above the best's in standard errors of the paired difference (z ≥ 7 left out),
+    else weight 1 on the simplest candidate (fewest lags, then the largest λ) within ``se_rule`` SE of the best."""
+    ok = np.all([np.isfinite(v) for v in losses.values()], axis=0)
+    means = {c: float(np.mean(v[ok])) for c, v in losses.items()}
+    best = min(means, key=means.get)
+    se = {c: _batch_se(losses[c][ok] - losses[best][ok]) for c in losses}
+    if average:
+        z2 = {c: (max(means[c] - means[best], 0.0) / se[c]) ** 2 if se[c] > 0 else (0.0 if c == best else np.inf)
+              for c in losses}
+        weights = {c: math.exp(-0.5 * v) for c, v in z2.items() if v < 7.0 ** 2}  # w < e^-24.5 left out
+    else:
+        simplest = min((c for c in losses if means[c] - means[best] <= se_rule * se[c]), key=lambda c: (c[1], -c[0]))
+        weights = {simplest: 1.0}
+    tot = sum(weights.values())
+    return {c: w / tot for c, w in weights.items()}, means, se, best
+
+
+def fit_from_gram(G: np.ndarray, b: np.ndarray, yy: np.ndarray, n_rows: int, weights: Mapping[tuple[float, int], float],
+                  *, channels: Sequence[str], inputs: Sequence[str], dt_s: float, mean: np.ndarray, scale: np.ndarray,
+                  lag_decay: float = 0.0, cross: float = 1.0, notes: Mapping[str, object] | None = None) -> ARXModel:
+    """The ARX model of the weighted candidates {(λ, lags): w} from the standardised normal equations of the
+    regression rows: G = XᵀX (≥ P p, ≥ P p) of at least the longest kept lags, b = XᵀY, yy = YᵀY (p, p) and the
+    ``n_rows`` rows; Σ = (YᵀY − B b − bᵀBᵀ + B G Bᵀ) / N, the residuals' covariance without the rows themselves.
+    A fit that is not stationary (rare, a short window) gets 10× more ridge until it is."""
+    channels, inputs = tuple(channels), tuple(inputs)
+    p = len(channels)
+    is_input = np.array([c in inputs for c in channels])
+    P = max(k for _, k in weights)
+    G, b = G[:P * p, :P * p], b[:P * p]
+    if n_rows < 2 * P * p + 2:
+        raise IdentificationError(f"identified: the fitting window holds {n_rows} complete rows of {P} lags of "
                                   f"{p} channels; at least {2 * P * p + 2} are needed")
-    G, bv = Xv.T @ Xv, Xv.T @ Yv
     for attempt in range(8):  # a non-stationary fit (rare, a short window): 10x more ridge until it is stationary
         boost = 10.0 ** attempt
         B = np.zeros((p, P * p))
         for lam in sorted({c[0] for c in weights}):
             ks = sorted(k for l_, k in weights if l_ == lam)
-            lam_n = (lam if attempt == 0 else max(lam, 1e-6) * boost) * Xv.shape[0]
-            fits = _solve_orders(G, bv, ks, p, is_input, lam_n, lag_decay, cross)
+            lam_n = (lam if attempt == 0 else max(lam, 1e-6) * boost) * n_rows
+            fits = _solve_orders(G, b, ks, p, is_input, lam_n, lag_decay, cross)
             for k in ks:
                 B[:, :k * p] += weights[(lam, k)] * fits[k]
-        E = Yv - Xv @ B.T
-        Sigma = E.T @ E / Xv.shape[0]
+        Bb = B @ b
+        Sigma = (yy - Bb - Bb.T + B @ G @ B.T) / n_rows
         eff = float(sum(w * lam for (lam, _), w in weights.items()) * boost)
-        model = ARXModel(channels=channels, inputs=inputs, dt_s=dt, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),
-                         mean=mean, scale=scale, ridge=eff, n_rows=int(Xv.shape[0]), notes=notes)
+        model = ARXModel(channels=channels, inputs=inputs, dt_s=dt_s, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),
+                         mean=np.asarray(mean, dtype=float), scale=np.asarray(scale, dtype=float), ridge=eff,
+                         n_rows=int(n_rows), notes=dict(notes or {}))
         rho = model.spectral_radius()
         if rho < 1.0:
-            break
+            return model
         LOG.warning("identified (arx): %d lags are not stationary (spectral radius %.6f); more ridge", P, rho)
-    else:
-        raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius {rho:.6f})")
-    return model
+    raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius {rho:.6f})")

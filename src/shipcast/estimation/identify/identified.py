@@ -13,11 +13,20 @@ identifies a model from them and from then on filters and predicts with it.  Two
   :class:`~.model_filter.ModelFilter`: the Kalman filter with the covariance propagated every step, the
   predictor e^{Aτ} x̂ with σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).
 
-With ``refit_every`` it refits every so often on the last ``fit_window`` seconds (at the current order) and
-re-runs the filter over that window to restart from the new model's state.
+Online refits (structure ``"arx"``, on by default): after the first fit the model is refitted at every point
+t₀ + k ``refit_every`` of the clock after it (600 s by default), on every sample before that point (an expanding
+window), from the normal equations accumulated as the samples arrive (:mod:`.online`: a refit costs the new
+block's rows and the candidates' held-out forecasts of the last period, not the record's length); the candidates
+(lags, λ) are weighted again at each refit by their held-out score on the last period, fitted on the samples
+before it.  The schedule depends on the clock only, not on ``fit_until``: two runs that differ only in their
+first fit hold the same model from their first common refit on.  With ``fit_window`` the refit uses the last
+``fit_window`` seconds before the point instead (a sliding window, fitted directly; the modal structure refits
+so, and only when given ``refit_every``).  After a refit the filter is re-run over the last ``refit_every``
+seconds (at least two lag spans) to restart from the new model's state.
 
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
-happens at the first sample at or after t₀ + fit_until and uses the samples before it.
+happens at the first sample at or after t₀ + fit_until and uses the samples before it; a refit at the point s
+of the schedule happens at the first sample at or after s and uses the samples before s.
 
 Model swap (``swap_after``, s): a (re)fit is *requested* at sample k (the first at or after its time) and
 uses the samples up to k.  With ``swap_after = 0`` (the default) it runs there and then, in the caller, and
@@ -54,7 +63,8 @@ from typing import Any, Callable
 import numpy as np
 
 from ...units import parse_duration
-from .arx import RIDGES, ARXModel, identify_arx
+from .arx import MAX_REGRESSORS, RIDGES, ARXModel, identify_arx
+from .online import NormalEquations, refit_arx
 from .model_filter import ARXFilter, ModelFilter
 from .modes import IdentifiedModel, identify_modes
 from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast
@@ -68,6 +78,10 @@ MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
 _STRUCTURES = ("arx", "modes")
+#: the ARX structure's default refit period (s): the held-out block that re-weights the candidates at a refit is
+#: one period, 600 s being 770 origins at the buoy's 1.28 Hz (the first fit's held-out 30 % of 1800 s is 540 s)
+ARX_REFIT_EVERY_S = 600.0
+_AUTO = "auto"
 
 
 def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = False) -> float | None:
@@ -131,8 +145,10 @@ class IdentifiedEstimator:
     Parameters (``[estimator] params``; durations as seconds or strings such as ``"30min"``)
     ----------
     fit_until : duration after the first sample before which the model is fitted (default 1800 s).
-    refit_every : refit period (default None: fit once and freeze).
-    fit_window : length of the sliding refit window (default ``fit_until``).
+    refit_every : refit period, s on the clock t₀ + k ``refit_every`` (default ``"auto"``: 600 s for structure
+        ``"arx"``, online on an expanding window; fit once and freeze for ``"modes"``; None or ``"off"``: freeze).
+    fit_window : length of a sliding refit window, s (default: every past sample for ``"arx"``, ``fit_until``
+        for ``"modes"``).
     structure : ``"arx"`` (the default: the joint ARX model of :func:`~shipcast.estimation.identify.arx.identify_arx`,
         least squares with a ridge, its lags by the held-out score) or ``"modes"`` (the continuous-time modal model
         of :func:`identify_modes`, maximum Whittle likelihood).  A given ``model`` sets it.
@@ -158,9 +174,10 @@ class IdentifiedEstimator:
     """
 
     name = "identified"
-    version = "4"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure
+    version = "5"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure;
+    # 5: online ARX refits on an expanding window, on the clock's schedule
 
-    def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = None, fit_window: Any = None,
+    def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = _AUTO, fit_window: Any = None,
                  max_modes: int | None = None, n_noises: int | None = None, criterion: str | None = None,
                  maxiter: int | None = None, n_starts: int | None = None, refit_order: str = "keep",
                  model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
@@ -201,8 +218,14 @@ class IdentifiedEstimator:
                            "se_rule": float(se_rule), "order": lags, "lag_decay": float(lag_decay),
                            "cross": float(cross), "average": bool(average)}
         self.fit_until_s = _duration(fit_until, "fit_until")
+        if isinstance(refit_every, str) and refit_every.strip().lower() == _AUTO:
+            refit_every = ARX_REFIT_EVERY_S if structure == "arx" else None
         self.refit_every_s = _duration(refit_every, "refit_every", allow_none=True)
-        self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True) or self.fit_until_s
+        self.fit_window_s = _duration(fit_window, "fit_window", allow_none=True)
+        if self.fit_window_s is None and structure != "arx":
+            self.fit_window_s = self.fit_until_s
+        #: refits on every past sample from the accumulated normal equations (else on the sliding fit_window)
+        self.expanding = self.fit_window_s is None
         if int(max_modes) < 1:
             raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
         if criterion not in ("bic", "aic", "holdout"):
@@ -245,13 +268,16 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': none of the outputs {list(self.outputs)} is a measured "
                                  f"channel ({list(self.channels)}) other than an input {list(self.inputs)}; it "
                                  f"identifies and predicts measured channels")
-        cap = max(1024, int(math.ceil(self.fit_window_s / max(ctx.dt_s, 1e-3))) + 16)
+        cap = max(1024, int(math.ceil((self.fit_window_s or self.fit_until_s) / max(ctx.dt_s, 1e-3))) + 16)
         self._bt = np.empty(cap)
         self._bz = np.empty((cap, p))
         self._bn = 0
         self.t_first: float | None = None
         self.t_prev: float | None = None
         self.t_fit: float | None = None
+        self._next_refit_s: float | None = None  # the next point of the refit schedule (s), None: none
+        self._normal: NormalEquations | None = None  # the accumulated normal equations (expanding ARX refits)
+        self._keep_from_s = -math.inf  # the expanding refits need no sample before this time again
         self.fits: list[dict] = []
         self.filter = None
         self._job: _FitJob | None = None
@@ -266,6 +292,7 @@ class IdentifiedEstimator:
                              ready_after_s=ready + (self.swap_after_s if self._given_model is None else 0.0),
                              notes={"fit_until_s": self.fit_until_s, "refit_every_s": self.refit_every_s,
                                     "swap_after_s": self.swap_after_s, "structure": self.structure,
+                                    "fit_window_s": self.fit_window_s,
                                     "inputs": list(self.inputs)})
 
     @staticmethod
@@ -286,9 +313,9 @@ class IdentifiedEstimator:
         if self._bn == self._bt.size:
             keep_from = 0
             if self.filter is not None and self.refit_every_s is not None:
-                # only the last fit_window (and the samples a pending fit will be re-run through) is
-                # ever needed again: drop the rest before growing
-                t_keep = t_s - self.fit_window_s
+                # only the last fit_window, or what the expanding refits have not accumulated (and the samples
+                # a pending fit will be re-run through) is ever needed again: drop the rest before growing
+                t_keep = self._keep_from_s if self.expanding else t_s - self.fit_window_s
                 if self._job is not None:
                     t_keep = min(t_keep, self._job.t_request_s)
                 keep_from = int(np.searchsorted(self._bt[:self._bn], t_keep))
@@ -304,37 +331,81 @@ class IdentifiedEstimator:
         self._bz[self._bn] = z
         self._bn += 1
 
-    def _request_fit(self, t_s: float, *, first: bool) -> None:
-        """Start the (re)fit on the samples up to ``t_s`` (copied: the worker shares nothing with the stream)."""
+    def _request_fit(self, t_s: float, *, first: bool, point_s: float | None = None) -> None:
+        """Start the (re)fit at the sample ``t_s`` on the samples before the schedule's ``point_s`` (the first fit:
+        before t₀ + fit_until) (copied: the worker shares nothing with the stream)."""
         bt, bz = self._bt[:self._bn], self._bz[:self._bn]
-        sel = bt < self.t_first + self.fit_until_s if first else bt > t_s - self.fit_window_s
-        run_sel = np.ones(bt.size, dtype=bool) if first else bt > t_s - self.fit_window_s
+        if first:
+            sel = bt < self.t_first + self.fit_until_s
+            run_sel = np.ones(bt.size, dtype=bool)
+        elif self.expanding:
+            sel = bt < point_s
+            run_sel = bt >= point_s - self.refit_every_s  # the restart's run (long enough: see _restart_s)
+        else:
+            sel = (bt >= point_s - self.fit_window_s) & (bt < point_s)
+            run_sel = bt >= point_s - self.fit_window_s
         fit_t, fit_z, run_t, run_z = bt[sel].copy(), bz[sel].copy(), bt[run_sel].copy(), bz[run_sel].copy()
         start = None if first else self.filter.model
         channels, kwargs, holdout = self.channels, dict(self.fit_kwargs), self.holdout
         if not first:
             kwargs["grow"] = self.refit_order == "grow"
         arx_kwargs = dict(self.arx_kwargs, inputs=self.inputs)
-        if self.structure == "arx" and start is not None and self.refit_order == "keep":
+        if self.structure == "arx" and start is not None and self.refit_order == "keep" and not self.expanding:
             arx_kwargs["order"] = start.order
+        online = self.structure == "arx" and not first and self.expanding
+        R = self.refit_every_s
 
         def work() -> ModelFilter:
             try:
-                if self.structure == "arx":
-                    model = identify_arx(fit_t, fit_z, channels=channels, **arx_kwargs)
-                elif start is None and holdout:
-                    model = holdout_identify(fit_t, fit_z, channels=channels, **kwargs)
+                if online:
+                    model = self._online_refit(start, fit_t, fit_z, point_s)
+                    if model is not None:  # restart over the last period (two lag spans at least)
+                        keep = run_t >= point_s - max(R, 2.0 * model.order * model.dt_s)
+                        run_t_, run_z_ = run_t[keep], run_z[keep]
+                    elif self._keep_from_s > -math.inf:  # the period scored nothing (all gaps): the model stays
+                        model, run_t_, run_z_ = start, run_t, run_z
+                    else:  # too early to score the candidates online: fitted directly on every past sample
+                        model = identify_arx(fit_t, fit_z, channels=channels, **arx_kwargs)
+                        later = run_t >= point_s
+                        run_t_, run_z_ = np.concatenate([fit_t, run_t[later]]), np.concatenate([fit_z, run_z[later]])
                 else:
-                    model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
+                    run_t_, run_z_ = run_t, run_z
+                    if self.structure == "arx":
+                        model = identify_arx(fit_t, fit_z, channels=channels, **arx_kwargs)
+                    elif start is None and holdout:
+                        model = holdout_identify(fit_t, fit_z, channels=channels, **kwargs)
+                    else:
+                        model = identify_modes(fit_t, fit_z, channels=channels, start=start, **kwargs)
             except ValueError as exc:
                 raise EstimatorError(f"estimator 'identified' at t = {t_s:.6g} s: {exc}") from None
             f = self._filter_of(model)
-            f.run(run_t, run_z)  # restart from the new model over the window (past samples only), ending at t_s
+            f.run(run_t_, run_z_)  # restart from the new model over past samples only, ending at t_s
             return f
 
         threaded = self.swap_after_s > 0 and self.fit_worker == "thread"
         self._job = _FitJob(work, t_request_s=t_s, swap_at_s=t_s + self.swap_after_s, threaded=threaded)
+        self._job.point_s = self.t_first + self.fit_until_s if first else point_s
         self.t_fit = t_s
+
+    def _online_refit(self, start: ARXModel, t_s: np.ndarray, z: np.ndarray, point_s: float) -> ARXModel | None:
+        """The expanding refit at the schedule's ``point_s`` from the accumulated normal equations
+        (:func:`~.online.refit_arx`), on the samples ``z`` (n, p) at ``t_s`` (n,) s before it; None where the
+        last period cannot score the candidates yet (the caller fits directly)."""
+        k = self.arx_kwargs
+        if self._normal is None:  # on the first model's clock and scale
+            lags = max(1, min(int(round(k["max_lag_s"] / start.dt_s)), MAX_REGRESSORS // len(self.channels)))
+            self._normal = NormalEquations(channels=self.channels, inputs=self.inputs, t0_s=self.t_first,
+                                           dt_s=start.dt_s, lags=lags, ref_mean=start.mean, ref_scale=start.scale)
+        ne = self._normal
+        before_s = point_s - self.refit_every_s
+        ne.add(t_s, z, until_s=before_s)  # catches up where the accumulation starts late (a first refit)
+        before = ne.copy()
+        ne.add(t_s, z, until_s=point_s)
+        model = refit_arx(ne, before, t_s, z, ridge=k["ridge"], average=k["average"], se_rule=k["se_rule"],
+                          lag_decay=k["lag_decay"], cross=k["cross"])
+        if model is not None:  # the next refit needs its period's samples, their lags and the restart's run
+            self._keep_from_s = point_s - max(self.refit_every_s, 2.0 * (ne.P + 1) * ne.dt_s)
+        return model
 
     def _swap(self, t_s: float) -> None:
         """Put the pending fit's model in, re-run through the samples after its request up to ``t_s``."""
@@ -348,7 +419,7 @@ class IdentifiedEstimator:
             prev = float(bt[k])
         self.filter = f
         model = f.model
-        fit = {"t_s": job.t_request_s, "swap_t_s": t_s, "n_modes": model.n_modes, "structure": self.structure,
+        fit = {"t_s": job.t_request_s, "point_s": job.point_s, "swap_t_s": t_s, "n_modes": model.n_modes, "structure": self.structure,
                "swap_wait_s": job.wait_s, "fit_cpu_s": job.cpu_s}
         if isinstance(model, ARXModel):
             fit |= {"lags": model.order, "ridge": model.ridge}
@@ -373,15 +444,22 @@ class IdentifiedEstimator:
             self.t_first = t_s
             if self.filter is not None:
                 self.t_fit = t_s  # a given model counts as fitted at the first sample (refits run from there)
+                if self.refit_every_s is not None:
+                    self._next_refit_s = t_s + self.refit_every_s
         nis = float("nan")
         if self.filter is None or self.refit_every_s is not None or self._job is not None:
             self._append(t_s, z)
         if self._job is None:
             if self.filter is None and self.t_fit is None and t_s >= self.t_first + self.fit_until_s:
                 self._request_fit(t_s, first=True)
-            elif (self.filter is not None and self.refit_every_s is not None and self.t_fit is not None
-                  and t_s - self.t_fit >= self.refit_every_s):
-                self._request_fit(t_s, first=False)
+                if self.refit_every_s is not None:  # the clock's points t0 + k R after the first fit's
+                    k = math.floor(self.fit_until_s / self.refit_every_s + 1e-9) + 1
+                    self._next_refit_s = self.t_first + k * self.refit_every_s
+            elif self.filter is not None and self._next_refit_s is not None and t_s >= self._next_refit_s:
+                k = math.floor((t_s - self.t_first) / self.refit_every_s + 1e-9)  # the last point at or before t_s
+                point = self.t_first + k * self.refit_every_s
+                self._next_refit_s = point + self.refit_every_s
+                self._request_fit(t_s, first=False, point_s=point)
         if self._job is not None and t_s >= self._job.swap_at_s:
             self._swap(t_s)  # the new model has been run through this sample
         elif self.filter is not None:
@@ -416,8 +494,8 @@ class IdentifiedEstimator:
             return i
         prev = np.concatenate([[self.t_prev], t[i:-1]])
         ok = (np.rint((t[i:] - prev) * 1e6) == f.steady_key) & np.isfinite(Z[i:]).all(axis=1)
-        if self.refit_every_s is not None:
-            ok &= t[i:] - self.t_fit < self.refit_every_s
+        if self._next_refit_s is not None:
+            ok &= t[i:] < self._next_refit_s
         bad = np.flatnonzero(~ok)
         return int(t.size if bad.size == 0 else i + bad[0])
 

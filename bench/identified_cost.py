@@ -1,10 +1,12 @@
-"""Cost of the ``identified`` estimator: the first fit (CPU s) and the streaming cost after it (µs per sample).
+"""Cost of the ``identified`` estimator: the first fit (CPU s), the cost after it (µs per sample, its refits included)
+and the whole record's (µs per sample, every fit amortised).
 
 The buoy extract ``tests/data/measured/waverider_00-01h.csv`` (heave, north, west at 1.28 Hz, 1 h) is fed through
 ``update_many`` in blocks of 256 samples at the horizons a replay asks for (2/5/10 s and the error curve's
 half-second grid to 20 s).  The fit is the CPU time (``time.process_time``) of the block in which the fit
 happens, less that block's streaming share; the streaming cost is the CPU time per sample of every block after
-it.  Each number is the best of ``--repeat`` runs.  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
+it (the online refits fall in these blocks); the amortised cost is the whole record's CPU time per sample.  Each
+number is the best of ``--repeat`` runs.  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/identified_cost.py [--param structure=modes]
 """
@@ -36,18 +38,19 @@ def once(t, Z, ctx, params, fit_until_s):
     est = IdentifiedEstimator(fit_until=fit_until_s, **params)
     est.start(ctx, rng=np.random.default_rng(0))
     h = horizons(ctx.dt_s)
-    fit_cpu, stream_cpu, stream_n = None, 0.0, 0
+    fit_cpu, stream_cpu, stream_n, total = None, 0.0, 0, 0.0
     for i in range(0, t.size, BLOCK):
         c0 = time.process_time()
         est.update_many(t[i:i + BLOCK], Z[i:i + BLOCK], h)
         c = time.process_time() - c0
+        total += c
         if fit_cpu is None and est.filter is not None:
             fit_cpu = c
         elif fit_cpu is not None:
             stream_cpu += c
             stream_n += min(BLOCK, t.size - i)
     per = stream_cpu / max(stream_n, 1)
-    return fit_cpu - BLOCK * per, per * 1e6, est
+    return fit_cpu - BLOCK * per, per * 1e6, est, total / t.size * 1e6
 
 
 def main(argv=None):
@@ -69,8 +72,10 @@ def main(argv=None):
     runs = [once(t, Z, ctx, params, a.fit_until) for _ in range(a.repeat)]
     fit = min(r[0] for r in runs)
     stream = min(r[1] for r in runs)
-    print(f"identified {params or '(defaults)'} on the buoy (3 channels, fit at t = {a.fit_until:g} s): "
-          f"fit {fit:.3f} CPU-s, streaming {stream:.1f} us/sample (best of {a.repeat})")
+    amortised = min(r[3] for r in runs)
+    print(f"identified {params or '(defaults)'} on the buoy (3 channels, fit at t = {a.fit_until:g} s, "
+          f"{len(runs[0][2].fits)} fit(s)): first fit {fit:.3f} CPU-s, after it {stream:.1f} us/sample, "
+          f"amortised {amortised:.1f} us/sample (best of {a.repeat})")
 
 
 if __name__ == "__main__":

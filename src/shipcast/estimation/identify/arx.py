@@ -40,6 +40,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -110,7 +111,11 @@ class ARXModel:
         return T, Qd, C
 
     def spectral_radius(self) -> float:
-        """The largest |eigenvalue| of T (< 1: stationary)."""
+        """The largest |eigenvalue| of T (< 1: stationary), computed once per model."""
+        return self._rho
+
+    @cached_property
+    def _rho(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.companion()[0])))) if self.order else 0.0
 
 
@@ -167,11 +172,14 @@ def _solve_orders(G: np.ndarray, b: np.ndarray, lags: Sequence[int], p: int, is_
         cols = cols_in if is_input[j] else np.arange(d)
         w_j = _penalty(P, p, j, ridge_n=ridge_n, lag_decay=lag_decay, cross=cross)[cols]
         L = sla.cholesky(G[np.ix_(cols, cols)] + np.diag(w_j), lower=True)
+        # L⁻¹'s leading blocks are the leading blocks' inverses, and L w = b's leading entries solve the leading
+        # system: order k is (L_k⁻¹)ᵀ w[:kc], a product
+        Li = sla.solve_triangular(L, np.eye(cols.size), lower=True)
+        w = Li @ b[cols, j]
         per_lag = cols.size // P
         for k in lags:
             kc = int(k) * per_lag
-            w = sla.solve_triangular(L[:kc, :kc], b[cols[:kc], j], lower=True)
-            res[int(k)][j, cols[:kc]] = sla.solve_triangular(L[:kc, :kc].T, w, lower=False)
+            res[int(k)][j, cols[:kc]] = Li[:kc, :kc].T @ w[:kc]
     return res
 
 
@@ -205,19 +213,20 @@ def _holdout(U: np.ndarray, X: np.ndarray, valid: np.ndarray, fits: dict[int, np
     S = X[rows]  # lag windows at the origins, newest first
     valid_state = np.isfinite(S).all(axis=1)
     var = np.nanvar(U[n_fit:, outputs], axis=0)
+    tgt = np.full((o.size, steps.size, outputs.size), np.nan)
+    for h, m in enumerate(steps):
+        j = o + m
+        inside = j < n
+        tgt[inside, h] = U[j[inside]][:, outputs]
+    scored = valid_state & np.isfinite(tgt).all(axis=(1, 2))
+    S = np.where(scored[:, None], S, 0.0)
     out = {}
     for k, B in fits.items():
         kp = k * p
         Rm = forecast_rows(B, steps)[:, outputs, :]  # (H, q, k p)
-        pred = np.einsum("nd,hqd->nhq", S[:, :kp], Rm)
-        tgt = np.full(pred.shape, np.nan)
-        for h, m in enumerate(steps):
-            j = o + m
-            inside = j < n
-            tgt[inside, h] = U[j[inside]][:, outputs]
-        e2 = (tgt - pred) ** 2 / var
-        loss = e2.sum(axis=(1, 2))
-        loss[~(valid_state & np.isfinite(tgt).all(axis=(1, 2)))] = np.nan
+        pred = (S[:, :kp] @ Rm.reshape(-1, kp).T).reshape(tgt.shape)
+        loss = (((tgt - pred) ** 2) / var).sum(axis=(1, 2))
+        loss[~scored] = np.nan
         out[k] = loss
     return out
 

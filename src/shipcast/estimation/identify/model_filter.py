@@ -292,14 +292,26 @@ class ARXFilter(ModelFilter):
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample: :meth:`step` per
-        sample, and each stretch the steady state serves (every channel, one slot a step) by :meth:`steady_run`."""
+        sample, and each stretch the steady state serves (every channel, one slot a step) by :meth:`steady_run`.
+        Where the record's first stretch of P complete samples one slot apart ends, the filter's state is those
+        samples exactly whatever came before (the steady state, as P steps would leave it): it starts there."""
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
         self._steady, self._run = None, 0
         self.P_version += 1
         t_s = np.asarray(t_s, dtype=float)
-        one = np.r_[False, np.rint(np.diff(t_s) / self.dt) == 1] & np.isfinite(Z).all(axis=1)
+        full = np.isfinite(Z).all(axis=1)
+        one = np.r_[False, np.rint(np.diff(t_s) / self.dt) == 1] & full
         k = 0
+        lags = self.n // self.p
+        run = np.zeros(t_s.size, dtype=np.int64)
+        for i in range(min(t_s.size, 64 * lags)):  # the first complete stretch (a prefix of the record suffices)
+            run[i] = (run[i - 1] + 1 if i and one[i] else 1) if full[i] else 0
+            if run[i] >= lags:
+                self.x = (Z[i - lags + 1:i + 1][::-1] - self.mu).reshape(-1)
+                self.P = np.zeros((self.n, self.n))
+                self._steady, self._run, k = (self._key,), lags, i + 1
+                break
         while k < t_s.size:
             if self._steady is not None and one[k]:
                 bad = np.flatnonzero(~one[k:])

@@ -115,6 +115,21 @@ class ARXModel:
         return self._rho
 
     @cached_property
+    def stationary_covariance(self) -> np.ndarray | None:
+        """(d, d) X = T X Tᵀ + Qd, the state's stationary covariance (SI²), once per model; None where the solution
+        is not positive definite: then the model is not stationary (for a left eigenvector v of T with eigenvalue λ,
+        vᴴXv (1 − |λ|²) = vᴴ Qd v > 0 (the companion form is controllable from the innovations), so X ≻ 0 ⇒ |λ| < 1,
+        and X = Σ Tʲ Qd Tʲᵀ ≻ 0 when |λ| < 1)."""
+        T, Qd, _ = self.companion()
+        X = sla.solve_discrete_lyapunov(T, Qd)
+        X = 0.5 * (X + X.T)
+        try:
+            sla.cholesky(X, lower=True)
+        except np.linalg.LinAlgError:
+            return None
+        return X if np.isfinite(X).all() else None
+
+    @cached_property
     def _rho(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.companion()[0])))) if self.order else 0.0
 
@@ -203,12 +218,12 @@ def forecast_rows(B: np.ndarray, steps: Sequence[int]) -> np.ndarray:
 
 
 def _holdout(U: np.ndarray, X: np.ndarray, valid: np.ndarray, fits: dict[int, np.ndarray], *, p: int,
-             n_fit: int, steps: np.ndarray, outputs: np.ndarray) -> dict[int, np.ndarray]:
-    """{k: loss per held-out origin (n_o,)}: origins o = n_fit − 1 … (row r = o + 1 − P of X holds o's lag
-    window); NaN where the window or a target is missing."""
+             n_fit: int, steps: np.ndarray, outputs: np.ndarray, stride: int = 1) -> dict[int, np.ndarray]:
+    """{k: loss per held-out origin (n_o,)}: origins o = n_fit − 1 … (every ``stride``-th; row r = o + 1 − P of X
+    holds o's lag window); NaN where the window or a target is missing."""
     n = U.shape[0]
     P = X.shape[1] // p
-    o = np.arange(n_fit - 1, n - int(steps.min()))
+    o = np.arange(n_fit - 1, n - int(steps.min()), int(stride))
     rows = o + 1 - P
     S = X[rows]  # lag windows at the origins, newest first
     valid_state = np.isfinite(S).all(axis=1)
@@ -373,8 +388,9 @@ def fit_from_gram(G: np.ndarray, b: np.ndarray, yy: np.ndarray, n_rows: int, wei
         model = ARXModel(channels=channels, inputs=inputs, dt_s=dt_s, order=P, B=B, Sigma=0.5 * (Sigma + Sigma.T),
                          mean=np.asarray(mean, dtype=float), scale=np.asarray(scale, dtype=float), ridge=eff,
                          n_rows=int(n_rows), notes=dict(notes or {}))
-        rho = model.spectral_radius()
-        if rho < 1.0:
+        if model.stationary_covariance is not None:  # stationary (the Lyapunov test; the filter needs X anyway)
             return model
-        LOG.warning("identified (arx): %d lags are not stationary (spectral radius %.6f); more ridge", P, rho)
-    raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius {rho:.6f})")
+        LOG.warning("identified (arx): %d lags are not stationary (spectral radius %.6f); more ridge", P,
+                    model.spectral_radius())
+    raise IdentificationError(f"identified: no stationary ARX fit of {P} lags (spectral radius "
+                              f"{model.spectral_radius():.6f})")

@@ -14,7 +14,7 @@ identifies a model from them and from then on filters and predicts with it.  Two
   predictor e^{Aτ} x̂ with σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).
 
 Online refits (structure ``"arx"``, on by default): after the first fit the model is refitted at every point
-t₀ + k ``refit_every`` of the clock after it (600 s by default), on every sample before that point (an expanding
+t₀ + k ``refit_every`` of the clock after it (1800 s by default), on every sample before that point (an expanding
 window), from the normal equations accumulated as the samples arrive (:mod:`.online`: a refit costs the new
 block's rows and the candidates' held-out forecasts of the last period, not the record's length); the candidates
 (lags, λ) are weighted again at each refit by their held-out score on the last period, fitted on the samples
@@ -78,9 +78,10 @@ MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
 _STRUCTURES = ("arx", "modes")
-#: the ARX structure's default refit period (s): the held-out block that re-weights the candidates at a refit is
-#: one period, 600 s being 770 origins at the buoy's 1.28 Hz (the first fit's held-out 30 % of 1800 s is 540 s)
-ARX_REFIT_EVERY_S = 600.0
+#: the ARX structure's default refit period (s): half an hour, the time scale over which a sea state is taken as
+#: stationary; a refit costs about one first fit (the held-out re-weighting, the factorisations and the stationary
+#: covariance of the model's ~150 states on the buoy), which this period spreads over ~2300 samples at 1.28 Hz
+ARX_REFIT_EVERY_S = 1800.0
 _AUTO = "auto"
 
 
@@ -145,7 +146,7 @@ class IdentifiedEstimator:
     Parameters (``[estimator] params``; durations as seconds or strings such as ``"30min"``)
     ----------
     fit_until : duration after the first sample before which the model is fitted (default 1800 s).
-    refit_every : refit period, s on the clock t₀ + k ``refit_every`` (default ``"auto"``: 600 s for structure
+    refit_every : refit period, s on the clock t₀ + k ``refit_every`` (default ``"auto"``: 1800 s for structure
         ``"arx"``, online on an expanding window; fit once and freeze for ``"modes"``; None or ``"off"``: freeze).
     fit_window : length of a sliding refit window, s (default: every past sample for ``"arx"``, ``fit_until``
         for ``"modes"``).

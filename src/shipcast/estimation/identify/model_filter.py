@@ -190,7 +190,9 @@ class ARXFilter(ModelFilter):
         self.mu = np.asarray(model.mean, dtype=float)
         self.n, self.p = self.T.shape[0], self.C.shape[0]
         self.R = np.zeros(self.p)
-        X = sla.solve_discrete_lyapunov(self.T, self.Qd)
+        X = model.stationary_covariance  # once per model (its stationarity test)
+        if X is None:
+            X = sla.solve_discrete_lyapunov(self.T, self.Qd)
         self.X = 0.5 * (X + X.T)
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
@@ -202,12 +204,23 @@ class ARXFilter(ModelFilter):
         self.steady_rtol = 0.0
         self._last_key = None
         self.P_version = 0
-        rho = model.spectral_radius()
-        self._reset_slots = _GAP_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
-        self.reset_after_s = self._reset_slots * self.dt
         self.n_resets = 0
+        # gaps this short never reset, with no eigenvalue needed: ρ ≥ |tr T| / d (the mean of the eigenvalues),
+        # so ρᵐ ≥ e^{−36} for m ≤ 36 / −log(|tr T| / d)
+        low = abs(float(np.trace(self.T))) / self.n
+        self._no_reset_slots = _GAP_DECAYS / -math.log(low) if 0 < low < 1 else (math.inf if low >= 1 else 1.0)
         self._Si = np.linalg.inv(self.Qd[:self.p, :self.p])
         self._Bsi = self.T[:self.p]  # the prior of the newest lags: T[:p] s
+
+    @property
+    def _reset_slots(self) -> float:
+        """36 decay times in slots (the spectral radius is computed at the first gap that asks, once per model)."""
+        rho = self.model.spectral_radius()
+        return _GAP_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
+
+    @property
+    def reset_after_s(self) -> float:
+        return self._reset_slots * self.dt
 
     def _slots(self, dt_s: float) -> int:
         return 0 if dt_s <= 0 else max(1, int(round(dt_s / self.dt)))
@@ -235,7 +248,7 @@ class ARXFilter(ModelFilter):
             self.x = np.concatenate([z - self.mu, self.x[:-p]])
             return float(nu @ self._Si @ nu)
         self._steady = None
-        if m > self._reset_slots:
+        if m > self._no_reset_slots and m > self._reset_slots:
             self.x, self.P = np.zeros(self.n), self.X.copy()
             self.n_resets += 1
         elif m == 1:  # T P Tᵀ + Qd by the companion structure: O(p d²), not O(d³)

@@ -14,8 +14,11 @@ samples to round-off (tests/test_estimation_identified_online.py).
 candidates (λ, lags) are fitted on the normal equations of the samples before the previous schedule point s′ (a
 snapshot, kept from that refit), scored on the rolling origins of [s′, s) (forecasts of the score's horizons whose
 targets lie before s: causal), weighted by :func:`~.arx.candidate_weights` and refitted on the normal equations to
-s.  The cost is O(n d²) for the block's rows and O(C n_o d) for the C candidates' held-out forecasts from its n_o
-origins, whatever the length of the record before it.
+s.  The cost is O(n d²) for the block's rows, O(C n_o d) for the C candidates' held-out forecasts from n_o ≤
+:data:`MAX_ORIGINS` origins (every stride-th of the block's: the batch-means standard error of the weights keeps
+their time order) and O(p d³) for the factorisations, whatever the length of the record before it.  Where the
+previous point holds too few rows to fit the candidates (the first refit after a short first fit), the caller
+fits directly on every past sample, as the first fit does.
 """
 
 from __future__ import annotations
@@ -29,6 +32,9 @@ from .arx import (RIDGES, ARXModel, N_BLOCKS, _holdout, _regression, _solve_orde
                   fit_from_gram)
 
 __all__ = ["NormalEquations", "refit_arx"]
+
+#: the most held-out origins a refit scores (every stride-th beyond): the re-weighting's cost is bounded per refit
+MAX_ORIGINS = 400
 
 
 class NormalEquations:
@@ -142,11 +148,12 @@ def refit_arx(now: NormalEquations, before: NormalEquations, t_s: np.ndarray, z:
     U = np.full((k_b - k_a + P, p), np.nan)
     U[k[inside] - (k_a - P)] = (np.asarray(z, dtype=float)[sel][inside] - mean_p) / scale_p
     X, _, valid = _regression(U, P)
+    stride = max(1, -(-(k_b - k_a) // MAX_ORIGINS))  # every stride-th origin scored: the cost per refit is bounded
     lags = candidate_lags(P)
     losses = {}
     for lam in tuple(float(r) for r in ridge):
         fits = _solve_orders(Gp, bp, lags, p, is_input, lam * n_prev, lag_decay, cross)
-        for kk, v in _holdout(U, X, valid, fits, p=p, n_fit=P, steps=steps, outputs=outputs).items():
+        for kk, v in _holdout(U, X, valid, fits, p=p, n_fit=P, steps=steps, outputs=outputs, stride=stride).items():
             losses[(lam, kk)] = v
     if not np.all([np.isfinite(v) for v in losses.values()], axis=0).sum() > 2 * N_BLOCKS:
         return None

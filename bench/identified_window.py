@@ -4,7 +4,8 @@ Both fits of one record are replayed on the same log and scored on the same samp
 by default, so neither model has seen them), and paired sample by sample as ``shipcast compare --log`` pairs
 estimators (:func:`shipcast.testbench.replay.log_compare.compare_log`: the SE from the autocovariance of the
 paired series).  The claim checked is the robustness criterion of the identified model: every channel and
-horizon changes by less than 2 paired SE.  Records: the buoy and the semi-submersible, the test extracts by
+horizon changes by less than 2 paired SE (a difference of round-off, within 1e-9 of the score, is the same model
+and counts as 0).  Records: the buoy and the semi-submersible, the test extracts by
 default (``--shared`` for the longer records of ../shared/data/measured).
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/identified_window.py [--shared] [--param KEY=VALUE]
@@ -25,6 +26,9 @@ from shipcast.testbench.replay.log_replay import horizons_on_clock
 ROOT = Path(__file__).resolve().parents[1]
 #: ../shared beside the checkout (or beside its worktree folder)
 SHARED = next((d for d in (ROOT.parent / "shared", ROOT.parents[1] / "shared") if d.is_dir()), ROOT.parent / "shared")
+#: a difference within this fraction of the score is round-off: the two runs hold the same model (their SE is
+#: round-off too, and the ratio means nothing); counted as 0 SE
+SAME = 1e-9
 #: (test extract, the shared record, columns, estimator params) of each record
 RECORDS = {
     "buoy": ("waverider_00-01h.csv", "waverider_00-06h.csv", "t=time_s,heave=heave_m,north=north_m,west=west_m", {}),
@@ -72,6 +76,8 @@ def main(argv=None):
         print("|---|---|---|---|---|---|")
         for r in rows:
             zz = abs(r["diff"]) / r["se"] if r["se"] > 0 else float("inf")
+            if abs(r["diff"]) <= SAME * max(abs(r["a"]), abs(r["b"])):
+                zz = 0.0  # the same model: round-off, where the SE is round-off too
             worst = max(worst, zz)
             print(f"| {r['channel']} | {r['horizon_s']:.4g} | {r['a']:.4f} | {r['b']:.4f} | "
                   f"{r['diff']:+.4f} ± {r['se']:.4f} | {zz:.2f}{' **' if zz >= 2 else ''} |")

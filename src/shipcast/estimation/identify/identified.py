@@ -21,8 +21,8 @@ block's rows and the candidates' held-out forecasts of the last period, not the 
 before it.  The schedule depends on the clock only, not on ``fit_until``: two runs that differ only in their
 first fit hold the same model from their first common refit on.  With ``fit_window`` the refit uses the last
 ``fit_window`` seconds before the point instead (a sliding window, fitted directly; the modal structure refits
-so, and only when given ``refit_every``).  After a refit the filter is re-run over the last ``refit_every``
-seconds (at least two lag spans) to restart from the new model's state.
+so, and only when given ``refit_every``).  After a refit the filter is re-run over the last four lag spans before
+the point (the window when sliding) to restart from the new model's state: one complete lag window makes it exact.
 
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
 happens at the first sample at or after t₀ + fit_until and uses the samples before it; a refit at the point s
@@ -341,7 +341,7 @@ class IdentifiedEstimator:
             run_sel = np.ones(bt.size, dtype=bool)
         elif self.expanding:
             sel = bt < point_s
-            run_sel = bt >= point_s - self.refit_every_s  # the restart's run (long enough: see _restart_s)
+            run_sel = bt >= point_s - self.refit_every_s  # covers the restart's run (four lag spans < refit_every)
         else:
             sel = (bt >= point_s - self.fit_window_s) & (bt < point_s)
             run_sel = bt >= point_s - self.fit_window_s
@@ -354,14 +354,13 @@ class IdentifiedEstimator:
         if self.structure == "arx" and start is not None and self.refit_order == "keep" and not self.expanding:
             arx_kwargs["order"] = start.order
         online = self.structure == "arx" and not first and self.expanding
-        R = self.refit_every_s
 
         def work() -> ModelFilter:
             try:
                 if online:
                     model = self._online_refit(start, fit_t, fit_z, point_s)
-                    if model is not None:  # restart over the last period (two lag spans at least)
-                        keep = run_t >= point_s - max(R, 2.0 * model.order * model.dt_s)
+                    if model is not None:  # restart over the last four lag spans (exact after one complete)
+                        keep = run_t >= point_s - 4.0 * model.order * model.dt_s
                         run_t_, run_z_ = run_t[keep], run_z[keep]
                     elif self._keep_from_s > -math.inf:  # the period scored nothing (all gaps): the model stays
                         model, run_t_, run_z_ = start, run_t, run_z

@@ -107,3 +107,13 @@ def test_a_refit_ignores_the_samples_at_and_after_its_point():
     np.testing.assert_array_equal(models[0].Sigma, models[1].Sigma)
     np.testing.assert_array_equal(models[0].mean, models[1].mean)
     assert models[0].notes["order"].startswith("held-out forecast score of the last refit period")
+
+
+def test_the_arx_structure_refits_online_by_default_and_the_modal_one_stays_frozen():
+    arx = IdentifiedEstimator()
+    assert arx.refit_every_s == 1800.0 and arx.expanding  # every past sample, on the clock's half-hours
+    assert IdentifiedEstimator(structure="modes").refit_every_s is None
+    for off in (None, "off"):
+        assert IdentifiedEstimator(refit_every=off).refit_every_s is None
+    sliding = IdentifiedEstimator(refit_every="10min", fit_window="20min")
+    assert sliding.refit_every_s == 600.0 and sliding.fit_window_s == 1200.0 and not sliding.expanding

@@ -334,7 +334,8 @@ class IdentifiedEstimator:
 
     def _request_fit(self, t_s: float, *, first: bool, point_s: float | None = None) -> None:
         """Start the (re)fit at the sample ``t_s`` on the samples before the schedule's ``point_s`` (the first fit:
-        before t₀ + fit_until) (copied: the worker shares nothing with the stream)."""
+        before t₀ + fit_until) (copied: the worker shares with the stream only the accumulated normal equations, which
+        the fits alone touch, one at a time)."""
         bt, bz = self._bt[:self._bn], self._bz[:self._bn]
         if first:
             sel = bt < self.t_first + self.fit_until_s

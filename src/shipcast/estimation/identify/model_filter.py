@@ -186,7 +186,9 @@ class ARXFilter(ModelFilter):
         self.mu = np.asarray(model.mean, dtype=float)
         self.n, self.p = self.T.shape[0], self.C.shape[0]
         self.R = np.zeros(self.p)
-        X = sla.solve_discrete_lyapunov(self.T, self.Qd)
+        X = model.stationary_covariance  # once per model (its stationarity test)
+        if X is None:
+            X = sla.solve_discrete_lyapunov(self.T, self.Qd)
         self.X = 0.5 * (X + X.T)
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
@@ -198,12 +200,23 @@ class ARXFilter(ModelFilter):
         self.steady_rtol = 0.0
         self._last_key = None
         self.P_version = 0
-        rho = model.spectral_radius()
-        self._reset_slots = PRIOR_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
-        self.reset_after_s = self._reset_slots * self.dt
         self.n_resets = 0
+        # gaps this short never reset, with no eigenvalue needed: ρ ≥ |tr T| / d (the mean of the eigenvalues),
+        # so ρᵐ ≥ e^{−36} for m ≤ 36 / −log(|tr T| / d)
+        low = abs(float(np.trace(self.T))) / self.n
+        self._no_reset_slots = PRIOR_DECAYS / -math.log(low) if 0 < low < 1 else (math.inf if low >= 1 else 1.0)
         self._Si = np.linalg.inv(self.Qd[:self.p, :self.p])
         self._Bsi = self.T[:self.p]  # the prior of the newest lags: T[:p] s
+
+    @property
+    def _reset_slots(self) -> float:
+        """36 decay times in slots (the spectral radius is computed at the first gap that asks, once per model)."""
+        rho = self.model.spectral_radius()
+        return PRIOR_DECAYS / -math.log(rho) if 0 < rho < 1 else 1.0
+
+    @property
+    def reset_after_s(self) -> float:
+        return self._reset_slots * self.dt
 
     def _slots(self, dt_s: float) -> int:
         return 0 if dt_s <= 0 else max(1, int(round(dt_s / self.dt)))
@@ -231,7 +244,7 @@ class ARXFilter(ModelFilter):
             self.x = np.concatenate([z - self.mu, self.x[:-p]])
             return float(nu @ self._Si @ nu)
         self._steady = None
-        if m > self._reset_slots:
+        if m > self._no_reset_slots and m > self._reset_slots:
             self.x, self.P = np.zeros(self.n), self.X.copy()
             self.n_resets += 1
         elif m == 1:  # T P Tᵀ + Qd by the companion structure: O(p d²), not O(d³)
@@ -288,14 +301,26 @@ class ARXFilter(ModelFilter):
 
     def run(self, t_s: np.ndarray, Z: np.ndarray) -> None:
         """Filter a whole record from x = 0, P = X (stationary), ending at its last sample: :meth:`step` per
-        sample, and each stretch the steady state serves (every channel, one slot a step) by :meth:`steady_run`."""
+        sample, and each stretch the steady state serves (every channel, one slot a step) by :meth:`steady_run`.
+        Where the record's first stretch of P complete samples one slot apart ends, the filter's state is those
+        samples exactly whatever came before (the steady state, as P steps would leave it): it starts there."""
         self.x = np.zeros(self.n)
         self.P = self.X.copy()
         self._steady, self._run = None, 0
         self.P_version += 1
         t_s = np.asarray(t_s, dtype=float)
-        one = np.r_[False, np.rint(np.diff(t_s) / self.dt) == 1] & np.isfinite(Z).all(axis=1)
+        full = np.isfinite(Z).all(axis=1)
+        one = np.r_[False, np.rint(np.diff(t_s) / self.dt) == 1] & full
         k = 0
+        lags = self.n // self.p
+        run = np.zeros(t_s.size, dtype=np.int64)
+        for i in range(min(t_s.size, 64 * lags)):  # the first complete stretch (a prefix of the record suffices)
+            run[i] = (run[i - 1] + 1 if i and one[i] else 1) if full[i] else 0
+            if run[i] >= lags:
+                self.x = (Z[i - lags + 1:i + 1][::-1] - self.mu).reshape(-1)
+                self.P = np.zeros((self.n, self.n))
+                self._steady, self._run, k = (self._key,), lags, i + 1
+                break
         while k < t_s.size:
             if self._steady is not None and one[k]:
                 bad = np.flatnonzero(~one[k:])

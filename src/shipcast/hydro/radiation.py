@@ -16,6 +16,7 @@ Pure math: numpy/scipy only.  All SI: ω rad/s, t s, K in N/(m/s)/s (or N·m/(ra
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 
@@ -28,7 +29,7 @@ LOG = logging.getLogger(__name__)
 
 __all__ = [
     "tail_coefficients", "damping_on_grid", "retardation", "added_mass_infinity",
-    "SisoFit", "fit_retardation", "RadiationModel", "build_radiation_model",
+    "SisoFit", "fit_retardation", "refit_residues", "RadiationModel", "build_radiation_model",
     "viscous_ramp", "viscous_exponential", "check_damping", "memory_response_peak", "DampingDataError", "DampingDataWarning",
 ]
 
@@ -253,6 +254,73 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
     return best
 
 
+def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndarray, A: np.ndarray,
+                   B: np.ndarray, mass_scale: float, time_weight: float = 0.01, check_passive: bool = True,
+                   resonance_checks: tuple[tuple[float, float, float], ...] = (), resonance_weight: float = 10.0,
+                   dt_fit: float = 0.25) -> tuple[SisoFit, float]:
+    """``fit`` with its output vector C and its A∞_ij refitted to the data in the frequency domain; (fit, A∞_ij).
+
+    The poles (``fit.A``) and input vector B stay: K̂(iω) = C (iωI − A)⁻¹ B is linear in C, so one linear
+    least-squares problem gives the C and the constant a∞ for which B̂(ω) + iω Â(ω) = K̂(iω) + iω a∞ is
+    closest to the data B(ω) + iω A(ω) at the data frequencies ``freqs`` (nw,) rad/s (``A``, ``B`` (nw,) of
+    this entry).  Each frequency's residual is divided by ω·``mass_scale`` (kg or kg m², e.g.
+    √(max A_ii max A_jj)): an added-mass error and a damping error over ω, the terms an impedance
+    −ω²(M + A) + iω(B + Bv) + C carries, count alike at every frequency.  The time-domain residual
+    ‖C e^{At}B − k(t)‖²/‖k‖² on ``t`` (nt,) s is added at ``time_weight`` to the frequency residuals' mean
+    square, so K̂(t) stays near K(t) where the data say nothing.
+    ``resonance_checks`` ((ω_n, B(ω_n), modal damping) as for ``fit_retardation``) add the damping at each
+    resonance as one more row, relative to its modal damping, at ``resonance_weight``.
+
+    Why: the realisation is fitted to K(t) of eq (79), the transform of B linearly interpolated between
+    data frequencies and truncated at t_max.  On a coarse grid with narrow features (the semi-submersible's
+    B_33 falls from 1.1e5 to 2e3 and rises to 1.4e6 N s/m over 0.21-0.42 rad/s) its Kramers–Kronig added
+    mass then misses the data's A(ω) by ~1 % of M + A: Ogilvie's A∞(ω) spreads over frequency and no one
+    constant A∞ absorbs it.  Near a lightly damped resonance the response is sensitive to added mass as
+    ω²(M + A)/|C − ω²(M + A)| (5× at the semi-submersible's first sweep point above its heave resonance),
+    so that 1 % is a 5 % heave error.  The poles keep stability; the passivity feed-through D is recomputed
+    as in ``fit_retardation`` (``check_passive``, on its check grid up to 4π/``dt_fit``).  ``fit_error``
+    becomes the refitted model's time-domain error, ``resonance_error`` its damping error at the resonances.
+    """
+    check_number(mass_scale, name="mass_scale", kind="positive", unit="kg")
+    freqs = np.asarray(freqs, dtype=float)
+    t = np.asarray(t, dtype=float)
+    lam, V = np.linalg.eig(fit.A)
+    Vb = V * np.linalg.solve(V, fit.B).ravel()[None, :]
+    G = Vb @ (1.0 / (1j * freqs[None, :] - lam[:, None]))  # (n, nw): K̂(iω) = C G
+    E = np.real(Vb @ np.exp(np.outer(lam, t)))  # (n, nt): K̂(t) = C E
+    target = np.asarray(B, dtype=float) + 1j * freqs * np.asarray(A, dtype=float)
+    n, nw = fit.order, freqs.size
+    sf = 1.0 / (freqs * mass_scale * np.sqrt(nw))  # (nw,)
+    st = np.sqrt(time_weight) / max(np.linalg.norm(k), 1e-300)  # time_weight · ‖K̂ − k‖²/‖k‖²
+    blocks = [np.column_stack([(G.real * sf).T, np.zeros(nw)]),  # Re: B̂ = Re K̂
+              np.column_stack([(G.imag * sf).T, freqs * sf]),  # Im: ωÂ = Im K̂ + ω a∞
+              np.column_stack([E.T * st, np.zeros(t.size)])]
+    rhs = [target.real * sf, target.imag * sf, np.asarray(k, dtype=float) * st]
+    if resonance_checks:
+        w_r, b_r, s_r = (np.array(c, dtype=float) for c in zip(*resonance_checks))
+        g_r = (Vb @ (1.0 / (1j * w_r[None, :] - lam[:, None]))).real
+        wr = resonance_weight / (s_r * np.sqrt(nw))
+        blocks.append(np.column_stack([(g_r * wr).T, np.zeros(w_r.size)]))
+        rhs.append(b_r * wr)
+    M = np.concatenate(blocks)
+    col = np.maximum(np.linalg.norm(M, axis=0), 1e-300)
+    sol, *_ = np.linalg.lstsq(M / col, np.concatenate(rhs), rcond=None)
+    sol = sol / col
+    new = SisoFit(i=fit.i, j=fit.j, A=fit.A, B=fit.B, C=sol[:n][None, :], order=n, fit_error=np.nan,
+                  stable=fit.stable, passive=True, errors_by_order=fit.errors_by_order)
+    D, passive = 0.0, True
+    if check_passive:
+        re = new.freq_response(np.linspace(0.01, 4 * np.pi / dt_fit, 4000)).real  # fit_retardation's check grid
+        D = max(0.0, -float(re.min()))
+        passive = D <= 0.01 * float(np.abs(re).max())
+    new = dataclasses.replace(new, D=D, passive=passive,
+                              fit_error=float(np.linalg.norm(new.impulse(t) - k) / max(np.linalg.norm(k), 1e-300)))
+    res_err = float("nan")
+    if resonance_checks:
+        res_err = float(np.max(np.abs(new.freq_response(w_r).real - b_r) / s_r))
+    return dataclasses.replace(new, resonance_error=res_err), float(sol[n])
+
+
 @dataclass(frozen=True)
 class RadiationModel:
     """μ = C_r χ + D_r ν, χ̇ = A_r χ + B_r ν (eqs 68–69) for all significant K_ij.
@@ -375,11 +443,28 @@ def memory_response_peak(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, A_inf:
     return np.abs(np.asarray(B) + 1j * w * (np.asarray(A) - np.asarray(A_inf)[None])).max(axis=0)
 
 
+def _refit(fit: SisoFit, t, k, freqs, A, B, *, mass_scale: float, check_passive: bool, checks=(),
+           resonance_tol: float = 0.005) -> tuple[SisoFit, float | None]:
+    """``refit_residues`` of ``fit``, or ``fit`` unchanged (and None) where the refit is not passive or
+    loses the damping at a resonance (``checks`` as ``fit_retardation``'s ``resonance_checks``) that the
+    ERA fit held (``build_radiation_model``'s ``refit``)."""
+    new, a_inf = refit_residues(fit, t=t, k=k, freqs=freqs, A=A, B=B, mass_scale=mass_scale,
+                                check_passive=check_passive, resonance_checks=checks)
+    if not new.passive:
+        LOG.info("K_%d%d: frequency-domain refit not passive; the time-domain fit kept", fit.i + 1, fit.j + 1)
+        return fit, None
+    if checks and new.resonance_error > resonance_tol and not fit.resonance_error > resonance_tol:
+        LOG.info("K_%d%d: frequency-domain refit misses the resonance damping (%.3g); the time-domain fit kept",
+                 fit.i + 1, fit.j + 1, new.resonance_error)
+        return fit, None
+    return new, a_inf
+
+
 def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_max: float = 60.0,
                           dt: float = 0.05, significance: float = 0.05, tol: float = 0.02,
                           max_order: int = 20, a_inf_band: tuple[float, float] | None = None,
                           symmetry_tol: float = 1e-3, damping_check: str = "raise", resonances=(),
-                          resonance_tol: float = 0.005) -> RadiationModel:
+                          resonance_tol: float = 0.005, refit: bool = False) -> RadiationModel:
     """K(t) (eq 79/80), A∞ (Ogilvie, eq 63) and SISO fits of every significant K_ij.
 
     ``freqs`` (nw,) rad/s, ``A``/``B`` (nw, 6, 6) at zero speed.  K_ij is *significant* when
@@ -405,6 +490,15 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     mass is slightly off at ω_n need the one constant A∞ chosen where the response is sensitive to
     it.  The shift is of the order of the spread of the coupled terms (the modal gap includes
     φ_j² times the sway or surge mismatch; 0.7 % of A∞_44 on the cylinder); ``notes`` records it.
+
+    ``refit``: each fit's output vector and its A∞_ij are then refitted to the data's B(ω) + iωA(ω) at
+    the data frequencies with the poles kept (``refit_residues``), so the model's added mass is the data's
+    where the data are, not the Kramers–Kronig transform of B interpolated between them; a refit that is
+    not passive, or whose damping at a resonance misses ``resonance_tol`` where the ERA fit met it, is
+    dropped (logged).  Step (b) then applies only to resonances inside ``a_inf_band``: below it (the
+    semi-submersible's heave at 0.28 rad/s under a 0.3-1.5 rad/s band) it would move A∞ to the *linear
+    interpolation* of A between two coarse data frequencies and so off the data at both (0.45 % of M + A,
+    a 2 % heave error at the first data frequency in the band).
     """
     if damping_check not in ("raise", "warn", "off"):
         raise ValueError(f"damping_check must be 'raise', 'warn' or 'off', got {damping_check!r}")
@@ -427,6 +521,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     A_inf = a_w[sel].mean(axis=0)
     kmax = np.abs(K).max(axis=0)
     hmax = memory_response_peak(freqs, A, B, A_inf)
+    amax = np.maximum(np.abs(np.einsum("wii->wi", A)).max(axis=0), 1e-300)
+    mass = np.sqrt(np.outer(amax, amax))  # the refit's added-mass scale per entry, kg, kg m, kg m^2
     fits = []
     for i in range(6):
         for j in range(i, 6):
@@ -440,9 +536,16 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
             if shared:
                 f = fit_retardation(t, K[:, i, j], i=i, j=j, tol=tol, max_order=max_order, check_passive=(i == j),
                                     resonance_checks=_checks(resonances, freqs, B, i, j), resonance_tol=resonance_tol)
-                fits.append(f)
                 if i != j:
                     A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
+                if refit:
+                    f, a = _refit(f, t, K[:, i, j], freqs, 0.5 * (A[:, i, j] + A[:, j, i]),
+                                  0.5 * (B[:, i, j] + B[:, j, i]), mass_scale=mass[i, j], check_passive=(i == j),
+                                  checks=_checks(resonances, freqs, B, i, j), resonance_tol=resonance_tol)
+                    if a is not None:
+                        A_inf[i, j] = A_inf[j, i] = a
+                fits.append(f)
+                if i != j:
                     fits.append(SisoFit(i=j, j=i, A=f.A, B=f.B, C=f.C, order=f.order, fit_error=f.fit_error,
                                         stable=f.stable, passive=f.passive, errors_by_order=f.errors_by_order, D=f.D))
                 continue
@@ -450,16 +553,22 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
                      i + 1, j + 1, j + 1, i + 1, np.abs(K[:, i, j] - K[:, j, i]).max() / ref)
             for a, b in ((i, j), (j, i)):
                 if kmax[a, b] > 0:
-                    fits.append(fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order,
-                                                check_passive=False, resonance_checks=_checks(resonances, freqs, B, a, b),
-                                                resonance_tol=resonance_tol))
+                    f = fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order, check_passive=False,
+                                        resonance_checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
+                    if refit:
+                        f, a_inf = _refit(f, t, K[:, a, b], freqs, A[:, a, b], B[:, a, b], mass_scale=mass[a, b],
+                                          check_passive=False, checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
+                        if a_inf is not None:
+                            A_inf[a, b] = a_inf
+                    fits.append(f)
     for i in range(6):  # pairs with no significant memory: symmetric A∞ where the data are
         for j in range(i + 1, 6):
             if abs(A_inf[i, j] - A_inf[j, i]) <= symmetry_tol * max(abs(A_inf[i, j]), abs(A_inf[j, i]), 1e-300):
                 A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
     notes = []
     for i in range(6):  # (b) of the docstring: A∞_ii where the lightly damped response is sensitive to it
-        here = sorted((r for r in resonances if r.dof == i), key=lambda r: r.zeta)
+        here = sorted((r for r in resonances if r.dof == i and not (refit and not lo <= r.omega_n <= hi)),
+                      key=lambda r: r.zeta)
         if not here:
             continue
         r = here[0]

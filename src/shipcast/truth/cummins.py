@@ -60,11 +60,12 @@ def fit_truth_radiation(db: VesselDatabase, *, Bv: np.ndarray | None = None, spe
                         a_inf_band: tuple[float, float] = (0.3, 1.5), **fit_kw) -> RadiationModel:
     """The Cummins truth's radiation memory of ``db``: :func:`build_radiation_model` fitted where it matters,
     at the database's lightly damped resonances (``frequency_domain.resonances`` with this ``Bv``): there the
-    fit must hold the damping, and A∞ the data's added mass.  The one recipe, used by
-    :meth:`CumminsModel.from_database` and by the on-disk cache (``shipcast.models.radiation_cache``)."""
+    fit must hold the damping, and A∞ the data's added mass; and refitted to the data's A(ω) and B(ω) at the
+    data frequencies (``refit``: the model's added mass is the database's where it has data).  The one recipe,
+    used by :meth:`CumminsModel.from_database` and by the on-disk cache (``shipcast.models.radiation_cache``)."""
     iu = db.speed_index(speed)
     Bv = truth_bv(db, speed=speed) if Bv is None else Bv
-    kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), **fit_kw}
+    kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), "refit": True, **fit_kw}
     return build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **kw)
 
 

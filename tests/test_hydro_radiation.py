@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shipcast.hydro.radiation import (added_mass_infinity, fit_retardation, retardation, tail_coefficients,
-                                       viscous_exponential, viscous_ramp)
+from shipcast.hydro.radiation import (SisoFit, added_mass_infinity, fit_retardation, refit_residues, retardation,
+                                       tail_coefficients, viscous_exponential, viscous_ramp)
 
 
 def _analytic_B(w):
@@ -66,6 +66,32 @@ def test_fit_retardation_stable_passive_and_order_selected():
     np.testing.assert_allclose(f2.freq_response(wc).real, 4.0e6 * _analytic_B(wc), atol=0.01 * 4.0e6 * 0.37)
     with pytest.raises(ValueError, match="identically zero"):
         fit_retardation(t, np.zeros_like(t))
+
+
+def test_refit_residues_recovers_an_exact_second_order_memory():
+    """K(s) = b s/(s² + 2ζω₀s + ω₀²) (passive: Re K(iω) = 2ζω₀ b ω²/|ω₀² − ω² + 2iζω₀ω|² ≥ 0) realised as
+    ẋ = A x + B v, K = C x, and data B(ω) + iωA(ω) = K(iω) + iω a∞ with a∞ = 3e6 kg on 25 frequencies.  With
+    the poles given and C wrong by 40 %, the refit is one consistent linear least-squares problem: it
+    returns C and a∞ to round-off (the data and K(t) = C e^{At}B agree exactly)."""
+    b, z, w0, a_inf = 2.0e6, 0.3, 0.8, 3.0e6
+    A = np.array([[0.0, 1.0], [-w0 ** 2, -2 * z * w0]])
+    Bm = np.array([[0.0], [1.0]])
+    C = np.array([[0.0, b]])
+    w = np.linspace(0.1, 2.5, 25)
+    K_iw = (b * 1j * w) / (w0 ** 2 - w ** 2 + 2j * z * w0 * w)
+    t = np.arange(0.0, 40.0, 0.05)
+    exact = SisoFit(i=2, j=2, A=A, B=Bm, C=C, order=2, fit_error=0.0, stable=True, passive=True)
+    np.testing.assert_allclose(exact.freq_response(w), K_iw, rtol=1e-12)  # the realisation is K(s)
+    start = SisoFit(i=2, j=2, A=A, B=Bm, C=1.4 * C + np.array([[1e5, 0.0]]), order=2, fit_error=0.1, stable=True,
+                    passive=True)
+    fit, a = refit_residues(start, t=t, k=exact.impulse(t), freqs=w, A=a_inf + K_iw.imag / w, B=K_iw.real,
+                            mass_scale=a_inf)
+    assert a == pytest.approx(a_inf, rel=1e-9)
+    np.testing.assert_allclose(fit.C, C, atol=1e-9 * b)
+    assert fit.passive and fit.D == 0.0 and fit.fit_error < 1e-9
+    np.testing.assert_allclose(fit.A, A)  # the poles stay
+    with pytest.raises(ValueError, match="mass_scale"):
+        refit_residues(start, t=t, k=exact.impulse(t), freqs=w, A=K_iw.imag / w, B=K_iw.real, mass_scale=0.0)
 
 
 def test_viscous_ramp_and_exponential():

@@ -141,31 +141,36 @@ def test_semisub_files_and_what_the_reader_makes_of_them(semisub):
     assert rep.method == "none"  # a clean run: nothing is repaired (and nothing may be found)
 
 
-def test_semisub_time_domain_matches_frequency_domain_in_pitch(semisub):
-    """``vessel validate``'s TD vs FD bound (3 %, 3 deg) in pitch at head and bow-quartering seas (the
-    mirror of 135 deg is 225 deg here); heave and roll miss it (4-5 %, 3-4 %: see the bench script), so
-    only their phases, which hold, are checked."""
+def test_semisub_time_domain_matches_frequency_domain(semisub):
+    """``vessel validate``'s TD vs FD bound (3 %, 3 deg) in heave, roll and pitch at head, bow-quartering and
+    beam seas (the mirrors of 135 and 90 deg are 225 and 270 deg here) over the default band 0.3-1.5 rad/s,
+    whose first frequency, 0.314 rad/s, lies just above the heave resonance (0.28 rad/s, zeta 0.0005)."""
     from shipcast.cli.vessel import validate
 
     res = validate(semisub, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"))
-    pitch = res["dof"]["pitch"]["heading_deg"]
-    for h in ("180", "225"):
-        assert pitch[h]["td_vs_fd_amp_rel_err"] <= 0.03 and pitch[h]["td_vs_fd_phase_err_deg"] <= 3.0
-    for d in ("heave", "roll"):
-        for e in res["dof"][d]["heading_deg"].values():
+    n_checked = 0
+    for d in ("heave", "roll", "pitch"):
+        for h, e in res["dof"][d]["heading_deg"].items():
             if e["excited"]:
-                assert e["td_vs_fd_phase_err_deg"] <= 3.0
+                n_checked += 1
+                assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
+    assert n_checked == 7  # roll in head seas and pitch in beam seas are not excited
 
 
-def test_semisub_heave_miss_is_next_to_its_undamped_resonance(semisub):
-    """Where the heave miss of the default band (0.3-1.5 rad/s: 4-5 %) lies: between 0.3 and 0.4 rad/s, just
-    above the heave resonance (omega_n 0.28 rad/s, zeta 0.0005: potential damping only, which the radiation
-    fit of K_33 itself reports it cannot resolve there).  From 0.4 rad/s up, heave and quartering-sea roll meet
-    the 3 %/3 deg bound; beam-sea roll (270 deg) still misses it (3.6 %), which is reported, not asserted."""
-    from shipcast.cli.vessel import validate
+def test_semisub_truth_added_mass_is_the_data_where_the_heave_response_is_sensitive(semisub):
+    """Near the heave resonance an added-mass error dA moves the heave response by dA * S(w)/(M + A), with
+    S(w) = w^2 (M + A)/|C - w^2 (M + A)| the amplification of a mass error (S = 5.1 at 0.314 rad/s, 0.032 rad/s
+    above the 0.28 rad/s resonance).  For the 3 % gate the Cummins truth's radiation model must therefore hold
+    dA_33 * S / (M + A_33) within 3 % at every data frequency of the band: 1 % of M + A, i.e. 5 %, before the
+    frequency-domain refit (the Kramers-Kronig added mass of B interpolated between the coarse data)."""
+    from shipcast.truth.cummins import CumminsModel
 
-    res = validate(semisub, headings_deg=(180.0, 225.0), dofs=("heave", "roll"), band=(0.4, 1.5))
-    for d, hs in (("heave", ("180", "225")), ("roll", ("225",))):
-        for h in hs:
-            e = res["dof"][d]["heading_deg"][h]
-            assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
+    m = CumminsModel.from_database(semisub)
+    w = semisub.freqs[(semisub.freqs >= 0.3) & (semisub.freqs <= 1.5)]
+    iw = np.searchsorted(semisub.freqs, w)
+    A_data = semisub.added_mass[0][iw, 2, 2]
+    A_model = m.A_inf[2, 2] + m.radiation.freq_response(w)[:, 2, 2].imag / w
+    MA = semisub.mrb[2, 2] + A_data
+    S = w ** 2 * MA / np.abs(semisub.restoring[0, 2, 2] - w ** 2 * MA)
+    assert S[0] == pytest.approx(5.1, abs=0.1)  # the sensitivity the docstring names
+    assert np.max(np.abs(A_model - A_data) / MA * S) <= 0.03

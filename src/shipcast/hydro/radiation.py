@@ -492,8 +492,12 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
     φ_j² times the sway or surge mismatch; 0.7 % of A∞_44 on the cylinder); ``notes`` records it.
 
     ``refit``: each fit's output vector and its A∞_ij are then refitted to the data's B(ω) + iωA(ω) at
-    the data frequencies with the poles kept (``refit_residues``), so the model's added mass is the data's
-    where the data are, not the Kramers–Kronig transform of B interpolated between them; a refit that is
+    the data frequencies in ``a_inf_band`` with the poles kept (``refit_residues``), so the model's added
+    mass is the data's where the data are, not the Kramers–Kronig transform of B interpolated between
+    them.  Only in the band: below it strip-theory data (the S-175's, the supply vessel's at 0.10-0.25
+    rad/s) are not causal to any model with these poles, and the 1/ω weight of the residual there pulled
+    the in-band fit off (S-175 beam-sea pitch 2.2 → 8.4 % against the frequency domain when fitted on all
+    frequencies, 0.9 % on the band's).  A refit that is
     not passive, or whose damping at a resonance misses ``resonance_tol`` where the ERA fit met it, is
     dropped (logged).  Step (b) then applies only to resonances inside ``a_inf_band``: below it (the
     semi-submersible's heave at 0.28 rad/s under a 0.3-1.5 rad/s band) it would move A∞ to the *linear
@@ -539,8 +543,8 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
                 if i != j:
                     A_inf[i, j] = A_inf[j, i] = 0.5 * (A_inf[i, j] + A_inf[j, i])
                 if refit:
-                    f, a = _refit(f, t, K[:, i, j], freqs, 0.5 * (A[:, i, j] + A[:, j, i]),
-                                  0.5 * (B[:, i, j] + B[:, j, i]), mass_scale=mass[i, j], check_passive=(i == j),
+                    f, a = _refit(f, t, K[:, i, j], freqs[sel], 0.5 * (A[sel, i, j] + A[sel, j, i]),
+                                  0.5 * (B[sel, i, j] + B[sel, j, i]), mass_scale=mass[i, j], check_passive=(i == j),
                                   checks=_checks(resonances, freqs, B, i, j), resonance_tol=resonance_tol)
                     if a is not None:
                         A_inf[i, j] = A_inf[j, i] = a
@@ -556,7 +560,7 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
                     f = fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order, check_passive=False,
                                         resonance_checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
                     if refit:
-                        f, a_inf = _refit(f, t, K[:, a, b], freqs, A[:, a, b], B[:, a, b], mass_scale=mass[a, b],
+                        f, a_inf = _refit(f, t, K[:, a, b], freqs[sel], A[sel, a, b], B[sel, a, b], mass_scale=mass[a, b],
                                           check_passive=False, checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
                         if a_inf is not None:
                             A_inf[a, b] = a_inf

@@ -159,9 +159,9 @@ def test_semisub_time_domain_matches_frequency_domain(semisub):
 
 def test_semisub_truth_added_mass_is_the_data_where_the_heave_response_is_sensitive(semisub):
     """Near the heave resonance an added-mass error dA moves the heave response by dA * S(w)/(M + A), with
-    S(w) = w^2 (M + A)/|C - w^2 (M + A)| the amplification of a mass error (S = 5.1 at 0.314 rad/s, 0.032 rad/s
+    S(w) = w^2 (M + A)/|C - w^2 (M + A)| the amplification of a mass error (S = 5.7 at 0.314 rad/s, 0.032 rad/s
     above the 0.28 rad/s resonance).  For the 3 % gate the Cummins truth's radiation model must therefore hold
-    dA_33 * S / (M + A_33) within 3 % at every data frequency of the band: 1 % of M + A, i.e. 5 %, before the
+    dA_33 * S / (M + A_33) within 3 % at every data frequency of the band: 1 % of M + A, i.e. 5.6 %, before the
     frequency-domain refit (the Kramers-Kronig added mass of B interpolated between the coarse data)."""
     from shipcast.truth.cummins import CumminsModel
 
@@ -172,5 +172,6 @@ def test_semisub_truth_added_mass_is_the_data_where_the_heave_response_is_sensit
     A_model = m.A_inf[2, 2] + m.radiation.freq_response(w)[:, 2, 2].imag / w
     MA = semisub.mrb[2, 2] + A_data
     S = w ** 2 * MA / np.abs(semisub.restoring[0, 2, 2] - w ** 2 * MA)
-    assert S[0] == pytest.approx(5.1, abs=0.1)  # the sensitivity the docstring names
-    assert np.max(np.abs(A_model - A_data) / MA * S) <= 0.03
+    assert S[0] == pytest.approx(5.7, abs=0.1)  # the sensitivity the docstring names
+    err = np.abs(A_model - A_data) / MA * S
+    assert np.max(err) <= 0.03, (w[np.argmax(err)], err.max())

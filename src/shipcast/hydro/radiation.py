@@ -276,10 +276,11 @@ def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndar
     B_33 falls from 1.1e5 to 2e3 and rises to 1.4e6 N s/m over 0.21-0.42 rad/s) its Kramers–Kronig added
     mass then misses the data's A(ω) by ~1 % of M + A: Ogilvie's A∞(ω) spreads over frequency and no one
     constant A∞ absorbs it.  Near a lightly damped resonance the response is sensitive to added mass as
-    ω²(M + A)/|C − ω²(M + A)| (5× at the semi-submersible's first sweep point above its heave resonance),
-    so that 1 % is a 5 % heave error.  The poles keep stability; the passivity feed-through D is recomputed
-    as in ``fit_retardation`` (``check_passive``, on its check grid up to 4π/``dt_fit``).  ``fit_error``
-    becomes the refitted model's time-domain error, ``resonance_error`` its damping error at the resonances.
+    ω²(M + A)/|C − ω²(M + A)| (5.7× at the semi-submersible's first sweep point, 0.03 rad/s above its heave
+    resonance), so that 1 % was a 5.4 % heave error.  The poles keep stability; the passivity
+    feed-through D is recomputed as in ``fit_retardation`` (``check_passive``, on its check grid up to
+    4π/``dt_fit``).  ``fit_error`` becomes the refitted model's time-domain error, ``resonance_error`` its
+    damping error at the resonances.
     """
     check_number(mass_scale, name="mass_scale", kind="positive", unit="kg")
     freqs = np.asarray(freqs, dtype=float)
@@ -557,11 +558,13 @@ def build_radiation_model(freqs: np.ndarray, A: np.ndarray, B: np.ndarray, *, t_
                      i + 1, j + 1, j + 1, i + 1, np.abs(K[:, i, j] - K[:, j, i]).max() / ref)
             for a, b in ((i, j), (j, i)):
                 if kmax[a, b] > 0:
+                    checks = _checks(resonances, freqs, B, a, b)
                     f = fit_retardation(t, K[:, a, b], i=a, j=b, tol=tol, max_order=max_order, check_passive=False,
-                                        resonance_checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
+                                        resonance_checks=checks, resonance_tol=resonance_tol)
                     if refit:
-                        f, a_inf = _refit(f, t, K[:, a, b], freqs[sel], A[sel, a, b], B[sel, a, b], mass_scale=mass[a, b],
-                                          check_passive=False, checks=_checks(resonances, freqs, B, a, b), resonance_tol=resonance_tol)
+                        f, a_inf = _refit(f, t, K[:, a, b], freqs[sel], A[sel, a, b], B[sel, a, b],
+                                          mass_scale=mass[a, b], check_passive=False, checks=checks,
+                                          resonance_tol=resonance_tol)
                         if a_inf is not None:
                             A_inf[a, b] = a_inf
                     fits.append(f)

@@ -57,6 +57,11 @@ DEFAULT_STATION_KEEPING = StationKeeping(period_s=100.0, damping=1.0)
 #: 10-s sway prediction's error/bound 1.05 → 0.27 from σ = 5 m to 20 m at ωp 0.6 rad/s).
 LOW_FREQUENCY_SIGMA_LENGTH = 0.05
 LOW_FREQUENCY_SIGMA_YAW = 0.05
+#: the heave slow state's σ per metre of Hs and its correlation time in peak periods 2π/ωm
+#: (:mod:`shipcast.models.low_frequency`: the roll-driven set-down of oblique seas; 0.03 m at Hs 3 m against
+#: the supply vessel's 0.021 m rms at φ 60°, over one peak period, the wave groups' time scale)
+LOW_FREQUENCY_SIGMA_HEAVE_PER_HS = 0.01
+LOW_FREQUENCY_HEAVE_PERIODS = 1.0
 
 
 def low_frequency_sigma(db: VesselDatabase) -> dict[str, float]:
@@ -268,7 +273,9 @@ class DatabaseVessel:
         if sk is not None and self.low_frequency_sigma:  # the slow motion the station keeping leaves
             sig = (low_frequency_sigma(self.database) if self.low_frequency_sigma == "auto"
                    else self.low_frequency_sigma)
-            model = with_low_frequency_states(model, tau_s=sk.period_s, sigma={d: sig[d] for d in sk.dofs})
+            sig = {**{d: sig[d] for d in sk.dofs}, "heave": LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m}
+            tau = {**{d: sk.period_s for d in sk.dofs}, "heave": LOW_FREQUENCY_HEAVE_PERIODS * 2 * math.pi / wm_rad_s}
+            model = with_low_frequency_states(model, tau_s=tau, sigma=sig)
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
             report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),
             low_frequency=model.meta.get("low_frequency"))

@@ -59,7 +59,7 @@ LOW_FREQUENCY_SIGMA_LENGTH = 0.05
 LOW_FREQUENCY_SIGMA_YAW = 0.05
 #: the heave slow state's σ per metre of Hs and its correlation time in peak periods 2π/ωm
 #: (:mod:`shipcast.models.low_frequency`: the roll-driven set-down of oblique seas; 0.03 m at Hs 3 m against
-#: the supply vessel's 0.021 m rms at φ 60°, over one peak period, the wave groups' time scale)
+#: the supply vessel's 0.021 m rms at φ 60°, over one peak period, the wave groups' time scale); 0 = none
 LOW_FREQUENCY_SIGMA_HEAVE_PER_HS = 0.01
 LOW_FREQUENCY_HEAVE_PERIODS = 1.0
 
@@ -273,8 +273,10 @@ class DatabaseVessel:
         if sk is not None and self.low_frequency_sigma:  # the slow motion the station keeping leaves
             sig = (low_frequency_sigma(self.database) if self.low_frequency_sigma == "auto"
                    else self.low_frequency_sigma)
-            sig = {**{d: sig[d] for d in sk.dofs}, "heave": LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m}
-            tau = {**{d: sk.period_s for d in sk.dofs}, "heave": LOW_FREQUENCY_HEAVE_PERIODS * 2 * math.pi / wm_rad_s}
+            sig, tau = {d: sig[d] for d in sk.dofs}, {d: sk.period_s for d in sk.dofs}
+            if LOW_FREQUENCY_SIGMA_HEAVE_PER_HS > 0:  # the roll-driven set-down (models.low_frequency)
+                sig["heave"] = LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m
+                tau["heave"] = LOW_FREQUENCY_HEAVE_PERIODS * 2 * math.pi / wm_rad_s
             model = with_low_frequency_states(model, tau_s=tau, sigma=sig)
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
             report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),

@@ -3,6 +3,7 @@ the filter model's heave/pitch RAO against the frequency-domain solution over th
 
     OPENBLAS_NUM_THREADS=1 nice .venv/bin/python bench/vessel_heave_pitch.py [--file tests/data/supply.mat]
         [--headings 180,135,60] [--seeds 175,176] [--hs 3] [--wm 0.75] [--duration 1500] [--no-run]
+        [--no-heave-slow-state]
 
 The runs are those of ``bench/vessel_station_keeping.py`` (one in-process ``shipcast run`` per heading and seed,
 JONSWAP γ 3.3, long-crested, sensors at 0.1 s, scored after 300 s) in the heave-pitch group.  The RAO columns use
@@ -10,7 +11,8 @@ the model the run's filter uses (the vessel's ``filter_model`` at the run's sea,
 states of the held DOFs, which add nothing at wave frequencies) against
 :func:`shipcast.models.database_model.fd_rao` of the same (held) database: the JONSWAP-weighted relative error
 ‖X_m − X_fd‖_S / ‖X_fd‖_S over the band where S ≥ 1 % of its peak, and the largest |X_m − X_fd| / |X_fd| over
-0.8–1.2 rad/s.  ``--no-run``: the RAO table only.  Prints Markdown.
+0.8–1.2 rad/s.  ``--no-run``: the RAO table only.  ``--no-heave-slow-state``: the runs without the filter's slow
+heave state (``LOW_FREQUENCY_SIGMA_HEAVE_PER_HS`` = 0), the comparison of docs/validation_vessel.md.  Prints Markdown.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from vessel_station_keeping import run_case  # noqa: E402
 
 from shipcast.models.database_model import fd_rao, force_fits, model_rao, sea_spectrum  # noqa: E402
+import shipcast.vessel.database as vessel_database  # noqa: E402
 from shipcast.vessel.database import DatabaseVessel  # noqa: E402
 
 DOFS = ("heave", "pitch")
@@ -68,7 +71,10 @@ def main(argv=None) -> None:
     ap.add_argument("--wm", type=float, default=0.75, help="JONSWAP peak frequency, rad/s")
     ap.add_argument("--duration", type=float, default=1500.0, help="sea time, s")
     ap.add_argument("--no-run", action="store_true", help="the RAO table only")
+    ap.add_argument("--no-heave-slow-state", action="store_true", help="runs without the filter's slow heave state")
     args = ap.parse_args(argv)
+    if args.no_heave_slow_state:
+        vessel_database.LOW_FREQUENCY_SIGMA_HEAVE_PER_HS = 0.0
     headings = [float(h) for h in args.headings.split(",")]
     vessel = DatabaseVessel(args.file.resolve())
     print(f"{args.file.name} heave-pitch, JONSWAP Hs {args.hs:g} m, wp {args.wm:g} rad/s, zero speed\n")

@@ -21,11 +21,18 @@ equal to its per-sample path (tests/test_estimation_baselines.py).
     window **hold the last value** (0 before the first one).  The AR is a model in samples of ``dt_s``:
     a sample that comes Δ after the previous one is round(Δ/dt_s) samples later, and the samples in
     between are dropouts (a real log's gaps, e.g. a buoy's file joins); a sample sooner than half a
-    period after the previous one is an error.
+    period after the previous one is an error.  A gap of ``max_order`` missing samples or more (longer than
+    any lag the AR can hold: its memory) restarts the lag buffer and the fit window instead: the lags are
+    set to the fitted mean μ, so the forecast is μ just after the gap and the lags refill with the new
+    samples; until a channel has as many new samples as its order, the forecast's σ is the fit window's
+    standard deviation (the AR's unconditional spread, less R), and the next refit waits for ``first_fit_s``
+    of new samples (the fits in force are kept).  A 10-h gap costs one restart, not 10 h of dropouts.
 
 ``persistence`` — :class:`PersistenceEstimator`
     Last measurement held: the estimate of a measured output is its latest finite measurement (0, the
-    mean motion, before the first), and the forecast at every horizon is that value.
+    mean motion, before the first), and the forecast at every horizon is that value.  A held value expires
+    ``hold_s`` after it was measured (a dropout longer than that, or a sample after a long gap that is
+    itself a dropout, gives 0, the mean motion, not a value from before the gap).
 
 ``zero`` — :class:`ZeroEstimator`
     The mean motion: estimate and forecast 0 for every output.  Its normalised error is 1 by
@@ -86,12 +93,15 @@ def _check_z(name: str, z, p: int, t_s: float) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class _Rows:
-    """Forecast rows of one fit for one set of horizons: per modelled channel (H, p_c) rows and (H,)
-    σ of the forecast of y, and the mask of step-0 horizons (those return the estimate)."""
+    """Forecast rows of one fit for one set of horizons: per modelled channel (H, p_c) rows, the same
+    zero-padded to the largest order (H, m, P), and (H, m) σ of the forecast of y, the mask of step-0 horizons
+    (those return the estimate) and the horizons' steps (H,)."""
 
     rows: tuple[np.ndarray, ...]
+    padded: np.ndarray  # (H, m, P)
     sigma: np.ndarray  # (H, m)
     zero: np.ndarray  # (H,) bool
+    steps: np.ndarray  # (H,) samples
 
 
 class ARPredictor:
@@ -167,16 +177,23 @@ class ARPredictor:
         self._p = len(ctx.channels)
         self._hist = np.zeros((m, 2 * L))  # double-written ring: the last L held values are always contiguous
         self._last = np.zeros(m)
-        self._n = 0  # samples seen
+        self._n = 0  # samples seen (on the regular grid: a gap's samples count)
+        self._fresh = 0  # samples since the start or the last restart (a long gap)
         self._t_last: float | None = None
         self._fits: tuple[ARFit, ...] | None = None
         self._gain = np.zeros(m)
         self._est_sigma = np.full(m, np.nan)
         self._onestep_sigma = np.full(m, np.nan)
+        self._stat_sigma = np.full(m, np.nan)
+        self._mu = np.zeros(m)
+        self._phi = np.zeros((m, 0))  # (m, P) the fits' φ zero-padded to the largest order P
+        self._orders = np.zeros(m, dtype=np.int64)
         self._warned_low = False
         self._rows_cache: dict[bytes, _Rows] = {}
+        self._h_cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
         self._mean = np.full(self._k, np.nan)
         self._sigma = np.full(self._k, np.nan)
+        self.n_restarts = 0
         if m == 0:
             LOG.warning("estimator 'ar': none of the outputs %s is a measured channel %s: every output is NaN",
                         ctx.outputs, ctx.channels)
@@ -191,7 +208,9 @@ class ARPredictor:
         self._require_started()
         z = _check_z(self.name, z, self._p, t_s)
         missing = self._missing_before(float(t_s))
-        if missing:
+        if missing >= self.max_order:
+            self._restart(missing)
+        elif missing:
             self._fill_gap(missing)
         self._t_last = float(t_s)
         zc = z[self._ch_idx]
@@ -203,18 +222,16 @@ class ARPredictor:
         self._hist[:, i] = val
         self._hist[:, i + L] = val
         self._n += 1
-        if self._refit_due(self._n):
-            self._refit(self._hist[:, i + 1: i + 1 + L][:, L - min(self._n, L):])
+        self._fresh += 1
+        if self._refit_due(self._fresh):
+            self._refit(self._hist[:, i + 1: i + 1 + L][:, L - min(self._fresh, L):])
         mean = np.full(self._k, np.nan)
         sigma = np.full(self._k, np.nan)
         if self._fits is not None:
-            est = np.empty(len(self._fits))
-            for c, f in enumerate(self._fits):
-                p = f.order
-                prev = self._hist[c, i + L - p: i + L][::-1]  # s_{t−1}: z_{t−1} … z_{t−p}
-                zhat = f.mean + f.phi @ (prev - f.mean)
-                est[c] = zhat + self._gain[c] * (zc[c] - zhat) if fin[c] else zhat
-            mean[self._out_idx] = est
+            P = self._phi.shape[1]
+            prev = self._hist[:, i + L - P: i + L][:, ::-1] - self._mu[:, None]  # s_{t−1} − μ: z_{t−1} … z_{t−P}
+            zhat = self._mu + np.einsum("mp,mp->m", self._phi, prev)
+            mean[self._out_idx] = np.where(fin, zhat + self._gain * (np.where(fin, zc, 0.0) - zhat), zhat)
             sigma[self._out_idx] = np.where(fin, self._est_sigma, self._onestep_sigma)
         self._mean, self._sigma = mean, sigma
         return Estimate(mean=mean.copy(), sigma=sigma.copy())
@@ -222,25 +239,25 @@ class ARPredictor:
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from now (rounded to whole samples)."""
         self._require_started()
-        h, steps = _horizon_steps(self.name, horizons_s, self._dt)
+        h, steps = self._horizons(horizons_s)
         mean = np.full((h.size, self._k), np.nan)
         sigma = np.full((h.size, self._k), np.nan)
         if self._fits is None:
             return Forecast(mean=mean, sigma=sigma)
         rw = self._rows_for(steps)
         i = (self._n - 1) % self._L
-        for c, f in enumerate(self._fits):
-            j = self._out_idx[c]
-            s = self._hist[c, i + self._L + 1 - f.order: i + self._L + 1][::-1]  # s_t, newest first
-            mean[:, j] = f.mean + rw.rows[c] @ (s - f.mean)
-        mean[np.ix_(rw.zero, self._out_idx)] = self._mean[self._out_idx]
-        sigma[:, self._out_idx] = rw.sigma
-        sigma[np.ix_(rw.zero, self._out_idx)] = self._sigma[self._out_idx]
+        P = self._phi.shape[1]
+        s = self._hist[:, i + self._L + 1 - P: i + self._L + 1][:, ::-1] - self._mu[:, None]  # s_t − μ, newest first
+        mean[:, self._out_idx] = self._mu + np.einsum("hmp,mp->hm", rw.padded, s)
+        sigma[:, self._out_idx] = self._refill_sigma(rw.sigma, self._fresh)
+        if rw.zero.any():
+            mean[np.ix_(rw.zero, self._out_idx)] = self._mean[self._out_idx]
+            sigma[np.ix_(rw.zero, self._out_idx)] = self._sigma[self._out_idx]
         return Forecast(mean=mean, sigma=sigma)
 
     def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
         """``len(t_s)`` updates each followed by ``predict(horizons_s)``, vectorised between refits; the
-        samples of a gap are dropouts, as in :meth:`update`."""
+        samples of a short gap are dropouts and a long gap restarts the lag buffer, as in :meth:`update`."""
         self._require_started()
         t = np.asarray(t_s, dtype=float).reshape(-1)
         Z = np.asarray(Z, dtype=float)
@@ -253,6 +270,18 @@ class ARPredictor:
         gaps = self._steps_between(t)  # (N,) samples since the previous one, 1 on a regular record
         if np.all(gaps == 1):
             return self._update_regular(t, Z, horizons_s)
+        long = np.flatnonzero(gaps - 1 >= self.max_order)
+        if long.size:  # pieces between the long gaps, each after its restart
+            parts = []
+            for a, b in zip(np.r_[0, long], np.r_[long, N]):
+                if a == b:
+                    continue
+                if a in long:
+                    self._restart(int(gaps[a]) - 1)
+                    self._t_last = float(t[a]) - self._dt
+                parts.append(self.update_many(t[a:b], Z[a:b], horizons_s))
+            return BatchOutput(**{k: np.concatenate([getattr(o, k) for o in parts])
+                                  for k in ("mean", "sigma", "pred_mean", "pred_sigma")})
         pos = np.cumsum(gaps) - 1  # each real sample's place on the regular grid
         t0 = t[0] - (gaps[0] - 1) * self._dt
         tf = t0 + self._dt * np.arange(pos[-1] + 1)
@@ -267,7 +296,7 @@ class ARPredictor:
     def _update_regular(self, t: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
         """The batch path on samples every ``dt_s`` (the gaps already filled with dropouts)."""
         N = t.size
-        h, steps = _horizon_steps(self.name, horizons_s, self._dt)
+        h, steps = self._horizons(horizons_s)
         H, k, L = h.size, self._k, self._L
         out_mean = np.full((N, k), np.nan)
         out_sigma = np.full((N, k), np.nan)
@@ -282,19 +311,19 @@ class ARPredictor:
         np.maximum.accumulate(idx, axis=1, out=idx)
         held = np.where(idx >= 0, np.take_along_axis(np.where(fin, zc, 0.0), np.maximum(idx, 0), axis=1),
                         self._last[:, None])
-        n0 = self._n
-        prior = self._window_values()  # (m, min(n0, L)) chronological
+        n0, f0 = self._n, self._fresh
+        prior = self._window_values(self._hist.shape[1] // 2)  # (m, L) chronological (older than f0: the restart's μ)
         ext = np.concatenate([prior, held], axis=1)
         off = prior.shape[1]
-        counts = n0 + 1 + np.arange(N)  # samples seen after each update
-        refits = [int(b) for b in np.flatnonzero(self._refit_due_array(counts))]
+        fresh = f0 + 1 + np.arange(N)  # samples since the restart after each update
+        refits = [int(b) for b in np.flatnonzero(self._refit_due_array(fresh))]
         bounds = refits + [N]
         seg_starts = [0] + refits
         for a, b in zip(seg_starts, bounds):
             if a == b:
                 continue
             if a in refits:
-                self._refit(ext[:, max(0, off + a + 1 - L): off + a + 1])
+                self._refit(ext[:, off + a + 1 - min(int(fresh[a]), L): off + a + 1])
             if self._fits is None:
                 continue
             rw = self._rows_for(steps)
@@ -315,10 +344,14 @@ class ARPredictor:
                 pm[:, rw.zero] = est[:, None]
                 pred_mean[a:b, :, j] = pm
                 ps = np.broadcast_to(rw.sigma[:, c], (b - a, H)).copy()
+                refill = fresh[a:b] < p
+                if refill.any():
+                    ps[refill] = self._refill_sigma(rw.sigma[:, c:c + 1], 0, channel=c)[:, 0]
                 ps[:, rw.zero] = out_sigma[a:b, j][:, None]
                 pred_sigma[a:b, :, j] = ps
         # carry the state as the per-sample path leaves it
         self._load_window(ext[:, max(0, ext.shape[1] - L):], n0 + N)
+        self._fresh = f0 + N
         self._last = held[:, -1].copy()
         self._t_last = float(t[-1])
         self._mean, self._sigma = out_mean[-1].copy(), out_sigma[-1].copy()
@@ -334,21 +367,45 @@ class ARPredictor:
         if self._ctx is None:
             raise EstimatorError(f"estimator {self.name!r}: start(ctx, rng=...) must be called before update/predict")
 
+    def _horizons(self, horizons_s) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`_horizon_steps` of the asked horizons, the last asked set kept (a replay asks the same each time)."""
+        h = np.asarray(horizons_s, dtype=float)
+        key = h.tobytes()
+        hit = self._h_cache
+        if hit is None or hit[0] != key:
+            hit = (key, *_horizon_steps(self.name, h, self._dt))
+            self._h_cache = hit
+        return hit[1], hit[2]
+
     def _missing_before(self, t_s: float) -> int:
         """The dropouts between the previous sample and one at ``t_s`` s (round(Δ/dt) − 1), or an error for a
         sample sooner than half a period after the previous one."""
         if self._t_last is None:
             return 0
-        return int(self._steps_between(np.array([t_s]))[0]) - 1
+        d = t_s - self._t_last
+        if d >= 0.5 * self._dt:
+            return int(round(d / self._dt)) - 1
+        return int(self._steps_between(np.array([t_s]))[0]) - 1  # raises the named error
 
     def _steps_between(self, t: np.ndarray) -> np.ndarray:
         return steps_between(self.name, t, self._t_last, self._dt)
 
     def _fill_gap(self, missing: int) -> None:
-        """Advance through ``missing`` dropouts (the samples of a gap), as ``missing`` updates with NaN."""
+        """Advance through ``missing`` dropouts (the samples of a short gap), as ``missing`` updates with NaN."""
         t = self._t_last + self._dt * np.arange(1, missing + 1)
         self._update_regular(t, np.full((missing, self._p), np.nan), np.zeros(1))
         self._t_last = float(t[-1])
+
+    def _restart(self, missing: int) -> None:
+        """Restart after a gap of ``missing`` ≥ ``max_order`` samples: every lag and the fit window set to μ
+        (the fits in force kept), the refit schedule from the next sample on."""
+        self._hist[:] = self._mu[:, None] if self._fits is not None else 0.0
+        self._last = self._hist[:, 0].copy()
+        self._n += missing
+        self._fresh = 0
+        self.n_restarts += 1
+        LOG.info("estimator %r: a gap of %d samples (at least max_order = %d): the lag buffer restarts",
+                 self.name, missing, self.max_order)
 
     def _refit_due(self, n: int) -> bool:
         return n >= self._L0 and (n - self._L0) % self._n_refit == 0
@@ -374,9 +431,25 @@ class ARPredictor:
         self._gain = g
         self._est_sigma = np.sqrt(np.maximum((1.0 - g) ** 2 * s2 - 2.0 * (1.0 - g) * R + R, 0.0))
         self._onestep_sigma = np.sqrt(np.maximum(s2 - R, 0.0))
+        self._stat_sigma = np.sqrt(np.maximum(np.var(window, axis=1) - R, 0.0))
         self._fits = fits
+        self._orders = np.array([f.order for f in fits], dtype=np.int64)
+        P = int(self._orders.max()) if fits else 0
+        self._phi = np.zeros((len(fits), P))
+        for c, f in enumerate(fits):
+            self._phi[c, :f.order] = f.phi
+        self._mu = np.array([f.mean for f in fits])
         self._rows_cache = {}
         LOG.debug("estimator 'ar': refit at sample %d: orders %s", self._n, [f.order for f in fits])
+
+    def _refill_sigma(self, sigma: np.ndarray, fresh: int, channel: int | None = None) -> np.ndarray:
+        """σ (H, m) of the forecast, or (H, 1) of ``channel``, with the fit window's σ where a channel has fewer
+        than its order of new samples since a restart (``fresh``)."""
+        sel = slice(None) if channel is None else slice(channel, channel + 1)
+        refill = fresh < self._orders[sel]
+        if not refill.any():
+            return sigma
+        return np.where(refill, np.maximum(sigma, self._stat_sigma[sel]), sigma)
 
     def _fit_channel(self, x: np.ndarray) -> ARFit:
         """The AR of one channel's window ``x`` (L,): order by the information criterion."""
@@ -386,22 +459,26 @@ class ARPredictor:
         key = steps.tobytes()
         rw = self._rows_cache.get(key)
         if rw is None:
-            rows, sig = [], np.empty((steps.size, len(self._fits)))
+            m, P = self._phi.shape
+            rows, sig = [], np.empty((steps.size, m))
+            padded = np.zeros((steps.size, m, P))
             for c, f in enumerate(self._fits):
                 r, var = forecast_rows(f, steps)
                 rows.append(r)
+                padded[:, c, :f.order] = r
                 sig[:, c] = np.sqrt(np.maximum(var - self._R[c], 0.0))
-            rw = _Rows(rows=tuple(rows), sigma=sig, zero=steps == 0)
+            rw = _Rows(rows=tuple(rows), padded=padded, sigma=sig, zero=steps == 0, steps=steps)
+            if len(self._rows_cache) > 16:
+                self._rows_cache.clear()
             self._rows_cache[key] = rw
         return rw
 
-    def _window_values(self) -> np.ndarray:
-        """The last min(n, L) held values (m, ·), oldest first."""
+    def _window_values(self, w: int | None = None) -> np.ndarray:
+        """The last min(fresh, L) held values (m, ·), oldest first (the last ``w`` ≤ L of the ring with ``w``)."""
         n, L = self._n, self._L
-        if n < L:
-            return self._hist[:, :n].copy()
+        w = min(self._fresh, L) if w is None else w
         i = (n - 1) % L
-        return self._hist[:, i + 1: i + 1 + L].copy()
+        return self._hist[:, i + 1 + L - w: i + 1 + L].copy()
 
     def _load_window(self, values: np.ndarray, n: int) -> None:
         """Write ``values`` (m, w ≤ L; oldest first, the last at sample n − 1) into the ring."""
@@ -440,15 +517,28 @@ class _HeldReference:
 
 
 class PersistenceEstimator(_HeldReference):
-    """Last measurement held (see the module docstring); takes no parameters."""
+    """Last measurement held (see the module docstring).
+
+    Parameters
+    ----------
+    hold_s : float, s (default 10)
+        How long a measurement is held through dropouts; after that the estimate is 0, the mean motion.  On
+        every measured record and scenario of bench/bench_forecast.py persistence's 10-s forecast is already
+        worse than the mean (normalised error 1.2-1.9 against 1), so a value older than that carries no skill.
+    """
 
     name = "persistence"
+
+    def __init__(self, *, hold_s: float = 10.0) -> None:
+        super().__init__()
+        self.hold_s = positive_param(self.name, "hold_s", hold_s, "s")
 
     def start(self, ctx: EstimatorContext, *, rng: np.random.Generator) -> EstimatorInfo:
         self._out_idx = np.array([j for j, o in enumerate(ctx.outputs) if o in ctx.channels], dtype=np.int64)
         self._ch_idx = np.array([ctx.channels.index(ctx.outputs[j]) for j in self._out_idx], dtype=np.int64)
         info = self._setup(ctx, tuple(ctx.outputs[j] for j in self._out_idx))
         self._mean[self._out_idx] = 0.0
+        self._t_held = np.full(self._out_idx.size, -np.inf)  # when each held value was measured (s)
         return info
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -457,13 +547,16 @@ class PersistenceEstimator(_HeldReference):
         zc = z[self._ch_idx]
         fin = np.isfinite(zc)
         self._mean[self._out_idx[fin]] = zc[fin]
+        self._t_held[fin] = t_s
+        self._mean[self._out_idx[~fin & (t_s - self._t_held > self.hold_s)]] = 0.0
         return Estimate(mean=self._mean.copy())
 
     def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
         """The per-sample path over ``len(t_s)`` samples: a forward fill of each measured channel."""
         self._require_started()
         Z = np.asarray(Z, dtype=float)
-        N = np.asarray(t_s).reshape(-1).size
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        N = t.size
         if Z.shape != (N, self._p):
             raise EstimatorError(f"estimator {self.name!r}: update_many needs Z of shape ({N}, {self._p}), "
                                  f"got {Z.shape}")
@@ -475,7 +568,10 @@ class PersistenceEstimator(_HeldReference):
             idx = np.where(fin, np.arange(N)[:, None], -1)
             np.maximum.accumulate(idx, axis=0, out=idx)
             filled = np.take_along_axis(np.where(fin, zc, 0.0), np.maximum(idx, 0), axis=0)
-            mean[:, self._out_idx] = np.where(idx >= 0, filled, self._mean[self._out_idx][None, :])
+            held_t = np.where(idx >= 0, t[np.maximum(idx, 0)], self._t_held[None, :])
+            vals = np.where(idx >= 0, filled, self._mean[self._out_idx][None, :])
+            mean[:, self._out_idx] = np.where(~fin & (t[:, None] - held_t > self.hold_s), 0.0, vals)
+            self._t_held = held_t[-1].copy()
             self._mean = mean[-1].copy()
         return BatchOutput(mean=mean, sigma=None, pred_mean=np.repeat(mean[:, None, :], h.size, axis=1),
                            pred_sigma=None)

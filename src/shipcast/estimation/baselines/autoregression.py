@@ -11,13 +11,19 @@ and its error Σ_{j<m} ψ_j e_{t+m−j} has variance σ² Σ_{j<m} ψ_j², with 
 of the MA(∞) form, ψ_0 = 1).  :func:`forecast_rows` returns the rows r_m for the asked steps once per
 fit, so a forecast at every horizon is one small (H, p) · (p,) product.
 
-Fitting is conditional least squares as statsmodels' ``AutoReg`` (``trend="c"`` or ``"n"``), by QR.  The
+Fitting is conditional least squares as statsmodels' ``AutoReg`` (``trend="c"`` or ``"n"``).  The
 order is chosen as ``statsmodels.tsa.ar_model.ar_select_order`` chooses it (same common sample, hold-back = max_order,
-same AIC/BIC definitions, ties to the lower order), but from one QR factorisation of the largest lag
-matrix instead of max_order + 1 separate OLS fits: the residual sum of squares of the nested fit with
-the first j columns is Σ_{i≥j} (Qᵀy)_i², read off the R factor of [X y].  On a 6000-sample window with
-max_order 40 that is ~2 ms against ~170 ms for ``ar_select_order`` (one BLAS thread), and the refits of a 1-hour record at
-60 s intervals become negligible; tests/test_estimation_baselines.py checks the two choose the same order.
+same AIC/BIC definitions, ties to the lower order), but from one triangular factor R of the largest lag
+matrix [X y] instead of max_order + 1 separate OLS fits: the residual sum of squares of the nested fit with
+the first j columns is Σ_{i≥j} R_{i,y}².  R is the Cholesky factor of the Gram matrix [X y]ᵀ[X y], and that
+Gram matrix is built without forming X (:func:`lag_gram`): a lag matrix's Gram matrix is Toeplitz up to
+the window's ends, G_{i+1,j+1} = G_{i,j} + x_{s−1−i} x_{s−1−j} − x_{n−1−i} x_{n−1−j}, so its first row (one
+correlation, O(n P)) and cumulative sums of the end products along the diagonals (O(P²)) give all of it,
+against O(n P²) for a QR of X.  A fit's parameters are solved from the same factor and refined once on the
+residuals (corrected semi-normal equations: the refinement computes Xᵀr by a correlation, so X is never
+formed either), which brings them to the accuracy of a QR (tests/test_estimation_default.py compares them with
+statsmodels' ``AutoReg`` to 1e-9).  A window whose Gram matrix is singular (constant, exactly periodic) falls
+back to the QR of [X y].  tests/test_estimation_baselines.py checks the order search against ``ar_select_order``.
 """
 
 from __future__ import annotations
@@ -30,13 +36,14 @@ from typing import Literal
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 import scipy.linalg as sla
+import scipy.signal as ss
 
 from ...conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "fit_ar_order", "forecast_rows", "is_stationary", "CRITERIA",
-           "TRENDS"]
+__all__ = ["ARFit", "select_order", "information_criteria", "fit_ar", "fit_ar_order", "forecast_rows", "is_stationary",
+           "lag_gram", "CRITERIA", "TRENDS"]
 
 CRITERIA = ("aic", "bic")
 TRENDS = ("c", "n")
@@ -71,6 +78,53 @@ def _lag_matrix(x: np.ndarray, max_order: int, const: bool) -> tuple[np.ndarray,
     return x[max_order:], X
 
 
+def lag_gram(x: np.ndarray, max_order: int, *, const: bool, start: int | None = None) -> np.ndarray:
+    """The Gram matrix [X y]ᵀ[X y] of :func:`_lag_matrix`'s columns [1 (with ``const``), x_{t−1}, …, x_{t−P}, x_t]
+    over the rows t = ``start`` … n−1 (default P = ``max_order``), without forming X (see the module docstring):
+    (c + P + 1, c + P + 1)."""
+    x = np.asarray(x, float)
+    n, P = x.size, int(max_order)
+    s = P if start is None else int(start)
+    if s < P or s >= n:
+        raise ShipcastError(f"lag_gram: the first row t = {s} must lie in [{P}, {n})")
+    g0 = np.correlate(x[s - P:], x[s:], mode="valid")[::-1]  # g0[k] = Σ_t x_t x_{t−k}, k = 0 … P
+    L = np.empty((P + 1, P + 1))
+    if P:
+        # the end products along each diagonal k: A[l, k] = x_{s−1−l} x_{s−1−l−k}, B[l, k] = x_{n−1−l} x_{n−1−l−k}
+        head = np.zeros(2 * P + 1)
+        head[:min(s, 2 * P + 1)] = x[s - 1::-1][:2 * P + 1]
+        tail = np.zeros(2 * P + 1)
+        tail[:min(n, 2 * P + 1)] = x[::-1][:2 * P + 1]
+        idx = np.arange(P)[:, None] + np.arange(P + 1)[None, :]
+        D = np.cumsum(head[:P, None] * head[idx] - tail[:P, None] * tail[idx], axis=0)  # D[i−1, k] = Σ_{l<i}
+        ii, jj = np.triu_indices(P + 1)
+        kk = jj - ii
+        vals = g0[kk] + np.where(ii > 0, D[np.maximum(ii - 1, 0), kk], 0.0)
+        L[ii, jj] = vals
+        L[jj, ii] = vals
+    else:
+        L[0, 0] = g0[0]
+    perm = np.r_[np.arange(1, P + 1), 0]  # lag index j of x_{t−j} → column order x_{t−1} … x_{t−P}, x_t
+    c = int(const)
+    G = np.empty((c + P + 1, c + P + 1))
+    G[c:, c:] = L[np.ix_(perm, perm)]
+    if c:
+        S = np.concatenate([[0.0], np.cumsum(x)])
+        j = np.arange(P + 1)
+        sums = S[n - j] - S[s - j]  # Σ_t x_{t−j}
+        G[0, 0] = n - s
+        G[0, 1:] = G[1:, 0] = sums[perm]
+    return G
+
+
+def _lag_factor(x: np.ndarray, max_order: int, const: bool, start: int | None = None) -> np.ndarray | None:
+    """The upper Cholesky factor of :func:`lag_gram`, or None where it is (numerically) singular."""
+    try:
+        return sla.cholesky(lag_gram(x, max_order, const=const, start=start), lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+
+
 def select_order(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = "aic",
                  trend: Literal["c", "n"] = "c") -> int:
     """The AR order 0 … ``max_order`` minimising AIC or BIC on the common sample t ≥ max_order (the first
@@ -95,11 +149,13 @@ def information_criteria(x: np.ndarray, *, max_order: int, criterion: Literal["a
         raise ShipcastError(f"an AR order search up to {max_order} needs more than {max_order + 2} samples, "
                             f"got {x.size}")
     c = int(trend == "c")
-    y, X = _lag_matrix(x, max_order, bool(c))
-    nobs = y.size
-    # R of the QR of [X y]: its last column holds Qᵀy, so the SSR of the fit on the first c + j columns is
-    # the sum of that column's squares from row c + j on (no cancellation, and Q is never formed)
-    r = np.linalg.qr(np.column_stack([X, y]), mode="r")
+    nobs = x.size - max_order
+    # R of [X y] (Cholesky of its Gram matrix, or a QR where that is singular): its last column holds Qᵀy,
+    # so the SSR of the fit on the first c + j columns is the sum of that column's squares from row c + j on
+    r = _lag_factor(x, max_order, bool(c))
+    if r is None or not np.all(np.isfinite(r)):
+        y, X = _lag_matrix(x, max_order, bool(c))
+        r = np.linalg.qr(np.column_stack([X, y]), mode="r")
     tail = r[:, -1] ** 2
     ssr = np.cumsum(tail[::-1])[::-1][c:]  # ssr[j] = Σ_{i≥c+j} R[i, −1]²: (the constant and) j lags
     floor = 1e-300
@@ -130,16 +186,26 @@ def fit_ar(x: np.ndarray, *, max_order: int, criterion: Literal["aic", "bic"] = 
 def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> ARFit:
     """AR(``p``) of ``x`` (n,) finite by conditional least squares on t ≥ p, with a constant
     (``trend="c"``) or about zero (``"n"``): statsmodels ``AutoReg(x, lags=p, trend=trend).fit()``'s
-    parameters and σ² = SSR/nobs, solved by one QR of the lag matrix and the target (AutoReg's pseudo-inverse is an SVD,
-    ~30 ms at p = 80; tests/test_estimation_baselines.py checks the two agree)."""
+    parameters and σ² = SSR/nobs (AutoReg's pseudo-inverse is an SVD, ~30 ms at p = 80;
+    tests/test_estimation_default.py checks the two agree), from the factor of :func:`lag_gram` and one
+    refinement on the residuals (the module docstring), or a QR of the lag matrix where the Gram matrix is singular."""
     x = np.asarray(x, float)
-    y, X = _lag_matrix(x, p, trend == "c")
-    if X.shape[1]:
-        # R of the QR of [X y]: its last column above the diagonal is Qᵀy (Q is never formed)
-        r = sla.qr(np.column_stack([X, y]), mode="r", overwrite_a=True)[0]
-        k = X.shape[1]
-        params = sla.solve_triangular(r[:k, :k], r[:k, k])
-        resid = y - X @ params
+    c = int(trend == "c")
+    k = c + p
+    y = x[p:]
+    if k:
+        r = _lag_factor(x, p, bool(c))
+        if r is not None and np.all(np.isfinite(r)):
+            factor = (r[:k, :k], False)
+            params = sla.solve_triangular(r[:k, :k], r[:k, k], check_finite=False)
+            resid = _ar_residuals(x, params, p, c)
+            params = params + sla.cho_solve(factor, _lag_correlation(x, resid, p, c), check_finite=False)
+            resid = _ar_residuals(x, params, p, c)
+        else:
+            y_, X = _lag_matrix(x, p, bool(c))
+            rq = sla.qr(np.column_stack([X, y_]), mode="r")[0]
+            params = sla.solve_triangular(rq[:k, :k], rq[:k, k])
+            resid = y - X @ params
     else:
         params, resid = np.zeros(0), y
     nobs = y.size
@@ -160,6 +226,20 @@ def fit_ar_order(x: np.ndarray, p: int, *, trend: Literal["c", "n"] = "c") -> AR
     return ARFit(order=p, const=const, phi=phi, mean=mean, sigma2=sigma2, nobs=int(nobs), stationary=stationary)
 
 
+def _ar_residuals(x: np.ndarray, params: np.ndarray, p: int, c: int) -> np.ndarray:
+    """y − X params for :func:`_lag_matrix`'s columns, by a convolution (X is never formed): (n − p,)."""
+    fitted = np.convolve(x, np.r_[0.0, params[c:]])[p: x.size]  # Σ_j φ_j x_{t−j}, t = p … n−1
+    if c:
+        fitted = fitted + params[0]
+    return x[p:] - fitted
+
+
+def _lag_correlation(x: np.ndarray, r: np.ndarray, p: int, c: int) -> np.ndarray:
+    """Xᵀr (c + p,) for :func:`_lag_matrix`'s columns and a vector ``r`` over its rows, by a correlation."""
+    lags = np.correlate(x[:x.size - 1], r, mode="valid")[::-1] if p else np.zeros(0)  # Σ_t r_t x_{t−j}, j = 1 … p
+    return np.r_[r.sum(), lags] if c else lags
+
+
 def is_stationary(phi: np.ndarray) -> bool:
     """Whether x_t = Σ φ_i x_{t−i} (``phi`` (p,)) is stationary: every root of z^p − φ₁z^{p−1} − … − φ_p (the
     companion matrix's eigenvalues) inside the unit circle.  By the Schur-Cohn step-down recursion (Levinson's,
@@ -177,23 +257,24 @@ def is_stationary(phi: np.ndarray) -> bool:
 def forecast_rows(fit: ARFit, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows r_m = e₁ᵀ Tᵐ (len(steps), p) of eq (1) and the forecast error variances σ² Σ_{j<m} ψ_j²
     (len(steps),) for the steps m ≥ 0 (samples).  r_0 = e₁ (the forecast at step 0 is z_t itself,
-    variance 0).  One pass m = 0 … max(steps) of r_{m+1} = r_m[0] φ + (r_m shifted one to the left).
-    For p = 0 the rows are (len(steps), 0) and the variance is σ² for every m ≥ 1."""
+    variance 0).  The ψ-weights come from one recursive filter (the impulse response of 1/φ(B)), and the rows
+    from them at once: r_m[j] = Σ_{k=1..min(m, p)} ψ_{m−k} φ_{k+j} (φ_i = 0 for i > p), the m-step forecast's
+    weight on z_{t−j}.  For p = 0 the rows are (len(steps), 0) and the variance is σ² for every m ≥ 1."""
     steps = np.asarray(steps, dtype=np.int64).reshape(-1)
     p = fit.order
     m_max = int(steps.max()) if steps.size else 0
-    rows_all = np.zeros((m_max + 1, p))
-    psi = np.zeros(m_max + 1)
-    psi[0] = 1.0
+    imp = np.zeros(m_max + 1)
+    imp[0] = 1.0
+    psi = ss.lfilter([1.0], np.r_[1.0, -np.asarray(fit.phi, float)], imp) if p > 0 else imp
+    rows = np.zeros((steps.size, p))
     if p > 0:
-        r = np.zeros(p)
-        r[0] = 1.0
-        rows_all[0] = r
-        for m in range(1, m_max + 1):
-            nxt = r[0] * fit.phi
-            nxt[:-1] += r[1:]
-            r = nxt
-            rows_all[m] = r
-        psi = rows_all[:, 0].copy()
+        phi_pad = np.zeros(2 * p + 1)
+        phi_pad[1:p + 1] = fit.phi
+        F = sliding_window_view(phi_pad[1:], p)[:p]  # F[k − 1, j] = φ_{k+j}, k = 1 … p
+        k = np.arange(1, p + 1)
+        back = steps[:, None] - k[None, :]  # m − k
+        Psi = np.where(back >= 0, psi[np.maximum(back, 0)], 0.0)  # (len(steps), p) ψ_{m−k}
+        rows = Psi @ F
+        rows[steps == 0] = np.eye(1, p)[0]
     cum = np.concatenate([[0.0], np.cumsum(psi[:-1] ** 2)])  # cum[m] = Σ_{j<m} ψ_j²
-    return rows_all[steps], fit.sigma2 * cum[steps]
+    return rows, fit.sigma2 * cum[steps]

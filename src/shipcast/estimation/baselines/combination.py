@@ -203,6 +203,14 @@ class DefaultForecaster:
         self._t_last: float | None = None
         self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
         self._cache: dict[bytes, tuple] = {}
+        # the components' query times at each update: the grid's, then those of the horizons last asked
+        # (a replay or a stream asks the same ones after every update), whose forecasts predict() reuses
+        self._gq = steps * dt
+        self._ask: tuple | None = None  # (key, plan) of the horizons last asked
+        self._q_all = self._gq
+        self._fq_ask: np.ndarray | None = None  # (Q, C, m) the components' forecasts at the asked query times
+        self._cols = np.stack(self._comp_cols)  # (C, m)
+        self._gi = np.arange(Gn)
         self._ctx = ctx
         self._modelled = modelled
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
@@ -349,9 +357,59 @@ class DefaultForecaster:
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
 
+    def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The weights used (S, Gn, m, C) from the moments at S solve steps (``G`` (S, Gn, m, C, C), ``b``
+        (S, Gn, m, C), ``Y``, ``cw`` (S, Gn, m), the channels' variance ``v`` (S, m)): eq (2) with a vanishing
+        ridge toward the prior weights, then :meth:`_shrink`."""
+        C = G.shape[-1]
+        eps = (1e-9 * self._n0 * v + 1e-200)[:, None, :, None, None]
+        Gs = G + eps * np.eye(C)
+        sol = np.linalg.solve(Gs, (b + eps[..., 0] * self._a0)[..., None])[..., 0]
+        return self._shrink(sol, Gs, Y, cw)
+
+    def _step1(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
+        """:meth:`_segment` for one sample (``Z`` (1, m), ``Fg`` (1, Gn, m, C)): the same recursions on the
+        ring, without the gathers a stretch needs (every matured pair of one sample is in the ring)."""
+        M, g = self._M, self._gsteps
+        z = Z[0]
+        fin = np.isfinite(z)
+        z0 = np.where(fin, z, 0.0)
+        W = self._lam_mu * self._W + np.stack([fin, z0, z0 * z0], axis=-1)
+        mu, v = self._mean_var(W)
+        d = np.nan_to_num(Fg[0] - mu[None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (Gn, m, C)
+        n = self._step + 1
+        slot = (n - g) % M
+        Dm = self._ring_d[slot, self._gi]  # (Gn, m, C) the pairs issued at n − g
+        valid = self._ring_ok[slot] & (n - g >= 0)[:, None] & fin[None, :]  # (Gn, m)
+        vf = valid.astype(float)
+        y = np.where(valid, z0[None, :] - self._ring_mu[slot], 0.0)
+        lam = self._lam
+        wd = vf[..., None] * Dm
+        self._G = lam * self._G + wd[..., :, None] * Dm[..., None, :]
+        self._b = lam * self._b + wd * y[..., None]
+        self._Y = lam * self._Y + y * y
+        self._cw = lam * self._cw + vf
+        if n % self._K == 0:
+            self._a = self._solve(self._G[None], self._b[None], self._Y[None], self._cw[None], v[None])[0]
+        a = self._a
+        comb = np.einsum("gmc,gmc->gm", a, d)
+        e2 = np.where(valid, (y - self._ring_c[slot, self._gi]) ** 2, 0.0)
+        self._S2 = self._lam_s * self._S2 + e2
+        self._cnt = self._lam_s * self._cnt + vf
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mse = np.where(self._cnt >= MIN_PAIRS, self._S2 / self._cnt, v[None, :])
+        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
+        k = n % M
+        self._ring_d[k], self._ring_c[k], self._ring_mu[k], self._ring_ok[k] = d, comb, mu, issued[0]
+        self._W = W
+        self._step = n
+        return mu[None], v[None], a[None].copy(), sig2[None]
+
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
         N, m = Z.shape
+        if N == 1:
+            return self._step1(Z, Fg, issued)
         Gn, C, M = self._gsteps.size, len(self._comps), self._M
         fin = np.isfinite(Z)
         z0 = np.where(fin, Z, 0.0)
@@ -387,10 +445,7 @@ class DefaultForecaster:
         solve_at = np.flatnonzero(n_idx % self._K == 0)
         prev, last = self._a, -1
         if solve_at.size:
-            eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
-            Gs = G[solve_at] + eps * np.eye(C)
-            sol = np.linalg.solve(Gs, (b[solve_at] + eps[..., 0] * self._a0)[..., None])[..., 0]
-            sol = self._shrink(sol, Gs, Y[solve_at], cw[solve_at])
+            sol = self._solve(G[solve_at], b[solve_at], Y[solve_at], cw[solve_at], v[solve_at])
             for j, s_ in enumerate(solve_at):
                 a[last + 1:s_] = prev
                 a[s_] = sol[j]
@@ -493,21 +548,27 @@ class DefaultForecaster:
         self._require_started()
         t_s = float(t_s)
         z = self._check_z(z, t_s)
-        gaps = self._steps_between(np.array([t_s]))
-        grid_plan = self._plan(self._gsteps * self._dt)
-        means, sigmas, fq = [], [], []
-        for est in self._comps:
+        d = None if self._t_last is None else t_s - self._t_last
+        gap = 1 if d is None or 0.75 * self._dt <= d < 1.5 * self._dt else int(self._steps_between(np.array([t_s]))[0])
+        C, m = len(self._comps), self._out_idx.size
+        cm, cs = np.empty((C, m)), np.empty((C, m))
+        fq = np.empty((self._q_all.size, C, m))
+        for c, est in enumerate(self._comps):
             e = est.update(t_s, z)
-            f = est.predict(grid_plan[0])
-            means.append(np.asarray(e.mean, float)[None])
-            sigmas.append(np.full((1, self._k), np.nan) if e.sigma is None else np.asarray(e.sigma, float)[None])
-            fq.append(np.asarray(f.mean, float)[None])
-        cm, cs = self._gather(means, sigmas)
-        Fq = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (1, Q, C, m)
-        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+            cm[c] = np.asarray(e.mean, float)[self._out_idx]
+            cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[self._out_idx]
+            fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, self._out_idx]
+        cols = self._cols
+        cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
+        fq = np.where(cols[None], fq, np.nan)
+        Gq = self._gq.size
+        self._fq_ask = fq[Gq:] if self._ask is not None else None
         zc = z[self._ch_idx][None]
-        mu, v, a, sig2 = self._advance(gaps, zc, Fq, grid_plan[1])
-        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        if gap == 1:
+            mu, v, a, sig2 = self._core(zc, np.swapaxes(fq[:Gq], 1, 2)[None])
+        else:
+            mu, v, a, sig2 = self._advance(np.array([gap]), zc, fq[None, :Gq], np.arange(Gq))
+        est, est_sig = self._estimate(cm[None], cs[None], zc, mu, v)
         self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
         self._t_last = t_s
         mean = np.full(self._k, np.nan)
@@ -525,9 +586,15 @@ class DefaultForecaster:
         if self._state is None:
             return Forecast(mean=mean, sigma=sigma)
         mu, v, est, est_sig, sig2, a = self._state
-        fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
-        Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
-        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        if self._ask is not None and self._ask[1] is plan and self._fq_ask is not None:
+            Fq = self._fq_ask[None]  # the components' forecasts the last update asked for (the same horizons)
+        else:
+            fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
+            Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
+            Fq = np.where(self._cols[None, None], Fq, np.nan)
+            self._ask = (None, plan)
+            self._q_all = np.concatenate([self._gq, plan[0]])
+            self._fq_ask = None
         pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
         mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
         return Forecast(mean=mean, sigma=sigma)
@@ -580,6 +647,7 @@ class DefaultForecaster:
         est, est_sig = self._estimate(cm, cs, zc, mu, v)
         self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
         self._t_last = float(t[-1])
+        self._fq_ask = None  # a predict() after a batch asks the components afresh
         pm, ps = self._combine(plan, Fall[:, Gq:], mu, a, sig2, est, est_sig)
         out_m[:, self._out_idx], out_s[:, self._out_idx] = est, est_sig
         pred_m[:, :, self._out_idx], pred_s[:, :, self._out_idx] = pm, ps

@@ -30,7 +30,7 @@ import scipy.linalg as sla
 from numpy.lib.stride_tricks import sliding_window_view
 
 from ...conventions import ShipcastError
-from .autoregression import TRENDS, ARFit, _lag_matrix, fit_ar_order, forecast_rows
+from .autoregression import TRENDS, ARFit, fit_ar_order, forecast_rows, lag_gram
 from .estimators import ARPredictor
 from ..protocol import EstimatorContext, EstimatorError, EstimatorInfo, positive_param
 
@@ -66,11 +66,10 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
         raise ShipcastError(f"a held-out AR order search up to {P} with steps up to {m_max} needs more samples: "
                             f"{n} in the window, {n_f} to fit and {n - n_f} held out")
     c = int(trend == "c")
-    y, X = _lag_matrix(x[:n_f], P, bool(c))
-    # the R factor of [X y] from its Gram matrix (a BLAS-3 product and a Cholesky: ~4x cheaper than a QR at
-    # 4000 x 240); a relative 1e-12 on the diagonal keeps an exactly periodic window factorisable
-    Xy = np.column_stack([X, y])
-    gram = Xy.T @ Xy
+    nobs = n_f - P
+    # the R factor of [X y] from its Gram matrix (:func:`lag_gram`, O(n P) without forming X, and a Cholesky);
+    # a relative 1e-12 on the diagonal keeps an exactly periodic window factorisable
+    gram = lag_gram(x[:n_f], P, const=bool(c))
     gram[np.diag_indices_from(gram)] += 1e-12 * np.trace(gram) / gram.shape[0]
     r = sla.cholesky(gram, lower=False)
     val = x[n_f:]
@@ -88,7 +87,7 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
         phi = coef[c:]
         s1 = 1.0 - float(phi.sum())
         mu = const / s1 if c and abs(s1) > 1e-12 else (float(np.mean(x[:n_f])) if c else 0.0)
-        fit = ARFit(order=int(p), const=const, phi=phi, mean=mu, sigma2=1.0, nobs=y.size, stationary=True)
+        fit = ARFit(order=int(p), const=const, phi=phi, mean=mu, sigma2=1.0, nobs=nobs, stationary=True)
         rows, _ = forecast_rows(fit, steps)
         total = 0.0
         for m, row in zip(steps, rows):

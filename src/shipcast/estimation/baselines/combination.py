@@ -42,7 +42,9 @@ forecasts at the two samples around it.  Horizon 0 is the estimate: the first co
 else the measurement.
 
 Gaps: a sample Δ after the previous one is round(Δ/Δt) samples later; the samples between are missing (no
-target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.
+target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.  A
+gap longer than the longest grid horizon is crossed in closed form (every moment decays over it; no pair
+issued before it can mature), so a 10-h gap costs one step, not 10 h of missing samples.
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
 tests/test_estimation_default.py).
 """
@@ -513,7 +515,20 @@ class DefaultForecaster:
         return out_m, out_s
 
     def _advance(self, gaps: np.ndarray, Zc: np.ndarray, Fq: np.ndarray, plan_grid: np.ndarray) -> tuple:
-        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core."""
+        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core; a gap of M
+        (the longest grid step) missing samples or more is crossed by :meth:`_skip` instead of spread."""
+        long = np.flatnonzero(gaps - 1 >= self._M)
+        if long.size:
+            parts = []
+            for a, b in zip(np.r_[0, long], np.r_[long, gaps.size]):
+                if a == b:
+                    continue
+                g = gaps[a:b].copy()
+                if gaps[a] - 1 >= self._M:
+                    self._skip(int(g[0]) - 1)
+                    g[0] = 1
+                parts.append(self._advance(g, Zc[a:b], Fq[a:b], plan_grid))
+            return tuple(np.concatenate(x) for x in zip(*parts))
         pos = np.cumsum(gaps) - 1
         Nf = int(pos[-1]) + 1
         m = Zc.shape[1]
@@ -524,6 +539,25 @@ class DefaultForecaster:
         Fg[pos] = np.moveaxis(Fq[:, plan_grid], 2, 3)  # (N, Gn, C, m) → (N, Gn, m, C)
         mu, v, a, sig2 = self._core(Zf, Fg)
         return mu[pos], v[pos], a[pos], sig2[pos]
+
+    def _skip(self, k: int) -> None:
+        """Cross ``k`` ≥ M missing samples in closed form, as the core would run them: no pair is issued or
+        matures (every pair issued before the gap had its target inside it), every moment decays by its
+        forgetting factor to the power k, and the weights are those solved at the gap's last solve step."""
+        n0 = self._step
+        last = ((n0 + k) // self._K) * self._K  # the last solve step in (n0, n0 + k], if any
+        if last > n0:
+            j = last - n0
+            f = self._lam ** j
+            _, v = self._mean_var(self._W * self._lam_mu ** j)
+            self._a = self._solve((f * self._G)[None], (f * self._b)[None], (f * self._Y)[None],
+                                  (f * self._cw)[None], v[None])[0]
+        f, fs = self._lam ** k, self._lam_s ** k
+        self._W = self._W * self._lam_mu ** k
+        self._G, self._b, self._Y, self._cw = f * self._G, f * self._b, f * self._Y, f * self._cw
+        self._S2, self._cnt = fs * self._S2, fs * self._cnt
+        self._ring_ok[:] = False
+        self._step = n0 + k
 
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times

@@ -28,6 +28,7 @@ back to the QR of [X y].  tests/test_estimation_baselines.py checks the order se
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass
@@ -88,26 +89,19 @@ def lag_gram(x: np.ndarray, max_order: int, *, const: bool, start: int | None = 
     if s < P or s >= n:
         raise ShipcastError(f"lag_gram: the first row t = {s} must lie in [{P}, {n})")
     g0 = np.correlate(x[s - P:], x[s:], mode="valid")[::-1]  # g0[k] = Σ_t x_t x_{t−k}, k = 0 … P
-    L = np.empty((P + 1, P + 1))
+    # the end products along each diagonal k: A[l, k] = x_{s−1−l} x_{s−1−l−k}, B[l, k] = x_{n−1−l} x_{n−1−l−k};
+    # Dz[i, k] = Σ_{l<i} (A − B)[l, k] is what G_{i,i+k} (lag indices) adds to G_{0,k}
+    head = np.zeros(2 * P + 1)
+    head[:min(s, 2 * P + 1)] = x[s - 1::-1][:2 * P + 1] if s else 0.0
+    tail = np.zeros(2 * P + 1)
+    tail[:min(n, 2 * P + 1)] = x[::-1][:2 * P + 1]
+    idx, low, diag, perm = _gram_indices(P)
+    Dz = np.zeros((P + 1, P + 1))
     if P:
-        # the end products along each diagonal k: A[l, k] = x_{s−1−l} x_{s−1−l−k}, B[l, k] = x_{n−1−l} x_{n−1−l−k}
-        head = np.zeros(2 * P + 1)
-        head[:min(s, 2 * P + 1)] = x[s - 1::-1][:2 * P + 1]
-        tail = np.zeros(2 * P + 1)
-        tail[:min(n, 2 * P + 1)] = x[::-1][:2 * P + 1]
-        idx = np.arange(P)[:, None] + np.arange(P + 1)[None, :]
-        D = np.cumsum(head[:P, None] * head[idx] - tail[:P, None] * tail[idx], axis=0)  # D[i−1, k] = Σ_{l<i}
-        ii, jj = np.triu_indices(P + 1)
-        kk = jj - ii
-        vals = g0[kk] + np.where(ii > 0, D[np.maximum(ii - 1, 0), kk], 0.0)
-        L[ii, jj] = vals
-        L[jj, ii] = vals
-    else:
-        L[0, 0] = g0[0]
-    perm = np.r_[np.arange(1, P + 1), 0]  # lag index j of x_{t−j} → column order x_{t−1} … x_{t−P}, x_t
+        np.cumsum(head[:P, None] * head[idx] - tail[:P, None] * tail[idx], axis=0, out=Dz[1:])
     c = int(const)
     G = np.empty((c + P + 1, c + P + 1))
-    G[c:, c:] = L[np.ix_(perm, perm)]
+    G[c:, c:] = g0[diag] + Dz[low, diag]
     if c:
         S = np.concatenate([[0.0], np.cumsum(x)])
         j = np.arange(P + 1)
@@ -115,6 +109,19 @@ def lag_gram(x: np.ndarray, max_order: int, *, const: bool, start: int | None = 
         G[0, 0] = n - s
         G[0, 1:] = G[1:, 0] = sums[perm]
     return G
+
+
+@functools.lru_cache(maxsize=32)
+def _gram_indices(P: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Index tables of :func:`lag_gram` for P lags: ``idx`` (P, P + 1) l + k, and for the columns in order
+    [x_{t−1}, …, x_{t−P}, x_t] (lag indices ``perm`` = 1 … P, 0) the lower lag index and the diagonal of each entry."""
+    perm = np.r_[np.arange(1, P + 1), 0]
+    idx = np.arange(P)[:, None] + np.arange(P + 1)[None, :]
+    low = np.minimum(perm[:, None], perm[None, :])
+    diag = np.abs(perm[:, None] - perm[None, :])
+    for a in (perm, idx, low, diag):
+        a.setflags(write=False)
+    return idx, low, diag, perm
 
 
 def _lag_factor(x: np.ndarray, max_order: int, const: bool, start: int | None = None) -> np.ndarray | None:

@@ -98,7 +98,8 @@ class DefaultForecaster:
     sigma_memory_s : float, s (default 900) — σ's forgetting time.
     mean_memory_s : float, s (default 1800) — the running mean's.
     prior_s : float, s (default 10) — n₀ Δt, the prior's weight in samples of time.
-    weights_every_s : float, s (default 1) — how often the weights are re-solved.
+    weights_every_s : float, s (default 10) — how often the weights are re-solved (a small fraction of
+        ``memory_s``: the moments move by about weights_every_s/memory_s between solves).
     model_prior : float (default 1) — the model component's prior weight a₀.
     component_params : {component: {param: value}} — passed to the components' constructors.
     """
@@ -107,7 +108,7 @@ class DefaultForecaster:
 
     def __init__(self, *, components: Sequence[str] = ("model", "identified", "long-ar", "ar", "persistence"),
                  grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
-                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
+                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 10.0,
                  model_prior: float = 1.0, component_params: dict[str, dict[str, Any]] | None = None):
         if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
             raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "
@@ -269,6 +270,14 @@ class DefaultForecaster:
         moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
         issued before the change are dropped: a component's forecast counted as the mean while it was not
         ready would bias its weight for a whole memory."""
+        if Z.shape[0] == 1:  # one sample (the per-sample path): the same decisions without the cuts
+            fin = np.isfinite(Fg[0])
+            issued = bool(fin.any()) and bool(np.isfinite(Z[0]).any())
+            if issued:
+                pattern = fin.all(axis=0)
+                if not np.array_equal(pattern, self._pattern):
+                    self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
+            return self._step1(Z, Fg, np.array([issued]))
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
         # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
         issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
@@ -313,7 +322,8 @@ class DefaultForecaster:
             raw = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
             v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - raw * raw, 0.0)
             q = (self._R + (30.0 / self._dt) * np.maximum(v - self._R, 0.0)) / W[..., 0]
-            f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
+            f = 1.0 - q / (raw * raw)
+            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
     def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray,
@@ -378,7 +388,8 @@ class DefaultForecaster:
         z0 = np.where(fin, z, 0.0)
         W = self._lam_mu * self._W + np.stack([fin, z0, z0 * z0], axis=-1)
         mu, v = self._mean_var(W)
-        d = np.nan_to_num(Fg[0] - mu[None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (Gn, m, C)
+        d = Fg[0] - mu[None, :, None]  # (Gn, m, C)
+        d[~np.isfinite(d)] = 0.0
         n = self._step + 1
         slot = (n - g) % M
         Dm = self._ring_d[slot, self._gi]  # (Gn, m, C) the pairs issued at n − g

@@ -102,6 +102,7 @@ class _Rows:
     sigma: np.ndarray  # (H, m)
     zero: np.ndarray  # (H,) bool
     steps: np.ndarray  # (H,) samples
+    any_zero: bool
 
 
 class ARPredictor:
@@ -231,7 +232,7 @@ class ARPredictor:
             P = self._phi.shape[1]
             prev = self._hist[:, i + L - P: i + L][:, ::-1] - self._mu[:, None]  # s_{t−1} − μ: z_{t−1} … z_{t−P}
             zhat = self._mu + np.einsum("mp,mp->m", self._phi, prev)
-            mean[self._out_idx] = np.where(fin, zhat + self._gain * (np.where(fin, zc, 0.0) - zhat), zhat)
+            mean[self._out_idx] = np.where(fin, zhat + self._gain * (val - zhat), zhat)
             sigma[self._out_idx] = np.where(fin, self._est_sigma, self._onestep_sigma)
         self._mean, self._sigma = mean, sigma
         return Estimate(mean=mean.copy(), sigma=sigma.copy())
@@ -250,7 +251,7 @@ class ARPredictor:
         s = self._hist[:, i + self._L + 1 - P: i + self._L + 1][:, ::-1] - self._mu[:, None]  # s_t − μ, newest first
         mean[:, self._out_idx] = self._mu + np.einsum("hmp,mp->hm", rw.padded, s)
         sigma[:, self._out_idx] = self._refill_sigma(rw.sigma, self._fresh)
-        if rw.zero.any():
+        if rw.any_zero:
             mean[np.ix_(rw.zero, self._out_idx)] = self._mean[self._out_idx]
             sigma[np.ix_(rw.zero, self._out_idx)] = self._sigma[self._out_idx]
         return Forecast(mean=mean, sigma=sigma)
@@ -467,7 +468,8 @@ class ARPredictor:
                 rows.append(r)
                 padded[:, c, :f.order] = r
                 sig[:, c] = np.sqrt(np.maximum(var - self._R[c], 0.0))
-            rw = _Rows(rows=tuple(rows), padded=padded, sigma=sig, zero=steps == 0, steps=steps)
+            rw = _Rows(rows=tuple(rows), padded=padded, sigma=sig, zero=steps == 0, steps=steps,
+                       any_zero=bool(np.any(steps == 0)))
             if len(self._rows_cache) > 16:
                 self._rows_cache.clear()
             self._rows_cache[key] = rw
@@ -503,6 +505,7 @@ class _HeldReference:
         self._k = len(ctx.outputs)
         self._p = len(ctx.channels)
         self._mean = np.full(self._k, np.nan)
+        self._h_key: bytes | None = None
         return EstimatorInfo(name=self.name, version=VERSION, estimates=estimates, has_sigma=False, ready_after_s=0.0)
 
     def _require_started(self) -> None:
@@ -512,8 +515,11 @@ class _HeldReference:
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         """The held estimate at every horizon: (H, k)."""
         self._require_started()
-        h, _ = _horizon_steps(self.name, horizons_s, self._ctx.dt_s)
-        return Forecast(mean=np.broadcast_to(self._mean, (h.size, self._k)).copy())
+        h = np.asarray(horizons_s, dtype=float)
+        if self._h_key != h.tobytes():  # checked once per set of horizons (a replay asks the same each time)
+            self._H = _horizon_steps(self.name, h, self._ctx.dt_s)[0].size
+            self._h_key = h.tobytes()
+        return Forecast(mean=np.broadcast_to(self._mean, (self._H, self._k)).copy())
 
 
 class PersistenceEstimator(_HeldReference):

@@ -7,12 +7,16 @@ horizons a replay asks for (the scored 2/5/10 s and the error curve's whole step
 * a simulated sway-roll-yaw log: three narrow-band resonant motions (AR(2), poles at 0.4 / 0.6 / 0.3 rad/s)
   plus white sensor noise at Δt = 0.25 s, 1 h (seeded), the same shape of problem as the DD-963 physics runs.
 
-For each it prints the default's µs of process CPU per sample, each component's own cost (the same
-estimator, parameters and context, run alone through its own ``update_many`` where it has one, else
-``update`` + ``predict`` per sample), and the ratio default / Σ components: the combination's own share is
-what the ratio exceeds 1 by.  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
+For each, on both paths (``--path``): the batch path (``update_many`` in blocks, as a replay feeds it) and the
+per-sample path (``update`` then ``predict`` after every sample, as a stream feeds it), it prints the default's
+µs of process CPU per sample, each component's own cost (the same estimator, parameters and context, run
+alone on the same path), and the ratio default / Σ components: the combination's own share is what the
+ratio exceeds 1 by.  What is counted: everything from ``start`` to the last sample, divided by the record's
+samples, so every refit of the AR and long-AR components (and the identified model's one-off fit, its CPU
+time reported apart as it varies with the optimiser's path) is amortised over the record.  Each figure is
+the best of ``--repeat`` runs (default 3).  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py [--path both] [--repeat 3]
 
 ``--save FILE`` writes the default's outputs (estimate, σ, forecasts and their σ on both records) to an .npz;
 ``--compare FILE`` reads one written by another version of the code (e.g. ``PYTHONPATH=`` another checkout) and
@@ -68,11 +72,12 @@ def simulated_sry(seed: int = 3, dt: float = 0.25, hours: float = 1.0) -> tuple[
     return dt * np.arange(n), z, ctx
 
 
-def cost_us(est, t, Z, ctx, h, block: int) -> float:
-    """µs of process CPU per sample of ``start`` + the whole record in blocks."""
+def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch") -> float:
+    """µs of process CPU per sample of ``start`` + the whole record: in blocks through ``update_many`` (``path``
+    "batch", where the estimator has one) or ``update`` + ``predict`` per sample ("per-sample")."""
     c = time.process_time()
     est.start(ctx, rng=np.random.default_rng(0))
-    many = getattr(est, "update_many", None)
+    many = getattr(est, "update_many", None) if path == "batch" else None
     for a in range(0, t.size, block):
         if many is not None:
             many(t[a:a + block], Z[a:a + block], h)
@@ -81,6 +86,18 @@ def cost_us(est, t, Z, ctx, h, block: int) -> float:
                 est.update(float(t[i]), Z[i])
                 est.predict(h)
     return 1e6 * (time.process_time() - c) / t.size
+
+
+def best_cost(make, t, Z, ctx, h, block: int, path: str, repeat: int) -> tuple[float, float, object]:
+    """(best µs/sample over ``repeat`` runs, that run's one-off identified fits in µs/sample, the estimator)."""
+    best = None
+    for _ in range(repeat):
+        est = make()
+        us = cost_us(est, t, Z, ctx, h, block, path)
+        fits = sum(fit_us(c, t.size) for c in getattr(est, "_comps", [est]))
+        if best is None or us - fits < best[0] - best[1]:
+            best = (us, fits, est)
+    return best
 
 
 def fit_us(est, n: int) -> float:
@@ -98,28 +115,26 @@ def outputs(t, Z, ctx, block: int) -> dict[str, np.ndarray]:
     return {k: np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
 
 
-def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None) -> None:
+def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int) -> None:
     h = replay_horizons(float(ctx.dt_s))
-    d = DefaultForecaster() if components is None else DefaultForecaster(components=components)
-    total = cost_us(d, t, Z, ctx, h, block)
-    fits = sum(fit_us(c, t.size) for c in d._comps)
-    print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, blocks of {block}")
+    make = (lambda: DefaultForecaster()) if components is None else (lambda: DefaultForecaster(components=components))
+    total, fits, d = best_cost(make, t, Z, ctx, h, block, path, repeat)
+    print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, {path} path"
+          + (f" in blocks of {block}" if path == "batch" else "") + f", best of {repeat}")
     print(f"  default {d._comp_names}: {total:.1f} µs/sample, of which the identified model's one-off fits "
           f"{fits:.1f} (streaming {total - fits:.1f})")
     # each component alone: the same estimator the default made (its parameters and start context)
     comp_sum = comp_fits = 0.0
+    q = np.unique(np.concatenate([d._gsteps * float(ctx.dt_s), h]))
     for cname in d._comp_names:
-        c = d._make(cname, float(ctx.dt_s))
-        q = np.concatenate([d._gsteps * float(ctx.dt_s), h])
-        us = cost_us(c, t, Z, ctx, np.unique(q), block)
+        us, f_us, _ = best_cost(lambda: d._make(cname, float(ctx.dt_s)), t, Z, ctx, q, block, path, repeat)
         comp_sum += us
-        comp_fits += fit_us(c, t.size)
-        print(f"  component {cname}: {us:.1f} µs/sample (one-off fits {fit_us(c, t.size):.1f})")
+        comp_fits += f_us
+        print(f"  component {cname}: {us:.1f} µs/sample (one-off fits {f_us:.1f})")
     stream, comp_stream = total - fits, comp_sum - comp_fits
     print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}")
-    print(f"  without the one-off fits (their CPU varies run to run with the optimiser's path and the machine's "
-          f"load): default {stream:.1f}, Σ components {comp_stream:.1f} µs/sample, ratio {stream / comp_stream:.2f}; "
-          f"the combination's own share ≈ {stream - comp_stream:.1f} µs/sample")
+    print(f"  without the one-off fits: default {stream:.1f}, Σ components {comp_stream:.1f} µs/sample, ratio "
+          f"{stream / comp_stream:.2f}; the combination's own share ≈ {stream - comp_stream:.1f} µs/sample")
 
 
 def main(argv=None) -> int:
@@ -130,6 +145,8 @@ def main(argv=None) -> int:
     ap.add_argument("--save", type=Path, default=None, help="write the default's outputs to this .npz and stop")
     ap.add_argument("--compare", type=Path, default=None, help="compare the default's outputs with this .npz and stop")
     ap.add_argument("--hours", type=float, default=1.0, help="the simulated log's length (default 1 h)")
+    ap.add_argument("--path", choices=("batch", "per-sample", "both"), default="both")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per figure, the best kept (default 3)")
     a = ap.parse_args(argv)
     comps = None if a.components is None else tuple(a.components.split(","))
     records = {"buoy": buoy, "sry": lambda: simulated_sry(hours=a.hours)}
@@ -148,10 +165,13 @@ def main(argv=None) -> int:
             scale = float(np.max(np.abs(x[ok]))) if ok.any() else 1.0
             print(f"{k} {x.shape}: max |Δ| / max |x| = {np.max(np.abs(v[ok] - x[ok])) / scale:.3g}")
         return 0
-    if a.record in ("buoy", "both"):
-        report("buoy extract (waverider_00-01h)", *buoy(), a.block, comps)
-    if a.record in ("sry", "both"):
-        report(f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)", *records["sry"](), a.block, comps)
+    paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
+    for path in paths:
+        if a.record in ("buoy", "both"):
+            report("buoy extract (waverider_00-01h)", *buoy(), a.block, comps, path, a.repeat)
+        if a.record in ("sry", "both"):
+            report(f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)", *records["sry"](), a.block, comps, path,
+                   a.repeat)
     return 0
 
 

@@ -254,7 +254,15 @@ class DefaultForecaster:
             g_wl = np.where(lspan > 0, np.clip((np.log(np.maximum(h, gh[0])) - np.log(gh[g_lo]))
                                                / np.where(lspan > 0, lspan, 1.0), 0.0, 1.0), 0.0)
         zero = (lo == 0) & (w == 0.0)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero)
+        # the same linear interpolations as matrices over the grid (H, Gn): the weights' and ln σ²'s
+        rows = np.arange(h.size)
+        Wg = np.zeros((h.size, gh.size))
+        np.add.at(Wg, (rows, g_lo), 1.0 - g_w)
+        np.add.at(Wg, (rows, g_hi), g_w)
+        Wl = np.zeros((h.size, gh.size))
+        np.add.at(Wl, (rows, g_lo), 1.0 - g_wl)
+        np.add.at(Wl, (rows, g_hi), g_wl)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero, (Wg, Wl, bool(w.any())))
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -573,17 +581,15 @@ class DefaultForecaster:
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
-        _, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero = plan
+        _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid) = plan
         F = Fq[:, col_lo]
-        if w.any():
+        if off_grid:
             F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
-        dev = np.nan_to_num(F.transpose(0, 1, 3, 2) - mu[:, None, :, None], nan=0.0)  # (N, H, m, C)
-        gw = g_w[None, :, None]
-        ah = (1.0 - gw[..., None]) * a[:, g_lo] + gw[..., None] * a[:, g_hi]  # (N, H, m, C)
-        pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
-        wl = g_wl[None, :, None]
-        ls = np.log(np.maximum(sig2, 1e-300))
-        ps = np.exp(0.5 * ((1.0 - wl) * ls[:, g_lo] + wl * ls[:, g_hi]))
+        dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
+        dev[np.isnan(dev)] = 0.0
+        ah = np.einsum("hg,ngmc->nhmc", Wg, a)  # the weights interpolated to the horizons (N, H, m, C)
+        pm = mu[:, None, :] + np.einsum("nhmc,nhmc->nhm", ah, dev)
+        ps = np.exp(0.5 * np.einsum("hg,ngm->nhm", Wl, np.log(np.maximum(sig2, 1e-300))))
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
         return pm, ps

@@ -79,7 +79,11 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
     # states s_o = [x_o, x_{o−1}, …, x_{o−P+1}] for the origins o = n_f − 1 … n − 1 − min step
     first = n_f - 1
     states = sliding_window_view(x, max(P, 1))[first - max(P, 1) + 1:, ::-1]  # row i: origin first + i
-    scores = np.empty(orders.size)
+    # every candidate's forecast rows, zero-padded to P, as the columns of one matrix: the forecasts of all
+    # orders and steps from all origins are then one product, μ (1 − Σ r_m) + s_o · r_m (eq (1))
+    width = max(P, 1)
+    rows_all = np.zeros((width, orders.size, steps.size))
+    offset = np.zeros((orders.size, steps.size))
     for q, p in enumerate(orders):
         k = c + int(p)
         coef = sla.solve_triangular(r[:k, :k], r[:k, -1]) if k else np.zeros(0)
@@ -88,14 +92,14 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
         s1 = 1.0 - float(phi.sum())
         mu = const / s1 if c and abs(s1) > 1e-12 else (float(np.mean(x[:n_f])) if c else 0.0)
         fit = ARFit(order=int(p), const=const, phi=phi, mean=mu, sigma2=1.0, nobs=nobs, stationary=True)
-        rows, _ = forecast_rows(fit, steps)
-        total = 0.0
-        for m, row in zip(steps, rows):
-            n_o = n - m - first  # origins whose target x[o + m] is in the window
-            pred = mu + (states[:n_o, :p] - mu) @ row if p else np.full(n_o, mu)
-            err = x[first + m: first + m + n_o] - pred
-            total += float(np.mean(err * err)) / var
-        scores[q] = total
+        rows, _ = forecast_rows(fit, steps)  # (S, p)
+        rows_all[:p, q] = rows.T
+        offset[q] = mu * (1.0 - rows.sum(axis=1))
+    pred = (states @ rows_all.reshape(width, -1)).reshape(states.shape[0], orders.size, steps.size) + offset
+    target = first + steps[None, :] + np.arange(states.shape[0])[:, None]  # (origins, S): x[o + m]
+    valid = target < n  # origins whose target is in the window
+    err = np.where(valid[:, None, :], x[np.minimum(target, n - 1)][:, None, :] - pred, 0.0)
+    scores = np.sum(np.sum(err * err, axis=0) / valid.sum(axis=0), axis=1) / var
     return scores
 
 

@@ -213,6 +213,7 @@ class DefaultForecaster:
         self._q_all = self._gq
         self._fq_ask: np.ndarray | None = None  # (Q, C, m) the components' forecasts at the asked query times
         self._cols = np.stack(self._comp_cols)  # (C, m)
+        self._all_cols = bool(self._cols.all())
         self._gi = np.arange(Gn)
         self._ctx = ctx
         self._modelled = modelled
@@ -228,12 +229,12 @@ class DefaultForecaster:
         the interpolation weight between them, the grid points around it with their weight, and the step-0
         mask."""
         h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
-        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
-            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
         key = h.tobytes()
-        hit = self._cache.get(key)
+        hit = self._cache.get(key) if h.ndim == 1 else None  # a cached set was checked when it was planned
         if hit is not None:
             return hit
+        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
+            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
         x = h / self._dt
         near = np.rint(x)
         exact = np.abs(x - near) < 1e-6
@@ -610,8 +611,9 @@ class DefaultForecaster:
             cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[self._out_idx]
             fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, self._out_idx]
         cols = self._cols
-        cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
-        fq = np.where(cols[None], fq, np.nan)
+        if not self._all_cols:  # a component that does not give a channel: NaN there
+            cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
+            fq = np.where(cols[None], fq, np.nan)
         Gq = self._gq.size
         self._fq_ask = fq[Gq:] if self._ask is not None else None
         zc = z[self._ch_idx][None]

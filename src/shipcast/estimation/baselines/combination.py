@@ -98,8 +98,7 @@ class DefaultForecaster:
     sigma_memory_s : float, s (default 900) — σ's forgetting time.
     mean_memory_s : float, s (default 1800) — the running mean's.
     prior_s : float, s (default 10) — n₀ Δt, the prior's weight in samples of time.
-    weights_every_s : float, s (default 10) — how often the weights are re-solved (a small fraction of
-        ``memory_s``: the moments move by about weights_every_s/memory_s between solves).
+    weights_every_s : float, s (default 1) — how often the weights are re-solved.
     model_prior : float (default 1) — the model component's prior weight a₀.
     component_params : {component: {param: value}} — passed to the components' constructors.
     """
@@ -108,7 +107,7 @@ class DefaultForecaster:
 
     def __init__(self, *, components: Sequence[str] = ("model", "identified", "long-ar", "ar", "persistence"),
                  grid_s: Sequence[float] = DEFAULT_GRID_S, memory_s: float = 1800.0, sigma_memory_s: float = 900.0,
-                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 10.0,
+                 mean_memory_s: float = 1800.0, prior_s: float = 10.0, weights_every_s: float = 1.0,
                  model_prior: float = 1.0, component_params: dict[str, dict[str, Any]] | None = None):
         if isinstance(components, str) or not components or not all(isinstance(c, str) for c in components):
             raise EstimatorError(f"estimator 'default': params.components must be a list of estimator names, "

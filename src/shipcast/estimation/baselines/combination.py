@@ -77,6 +77,11 @@ SIGMA_FLOOR = 0.05
 MIN_PAIRS = 10.0
 
 
+def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
+    return np.sum(a * (G @ a[..., None])[..., 0], axis=-1)
+
+
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
     """x_i = λ x_{i−1} + u_i along axis 0 from x_{−1} = ``x0``: (N, …) → (N, …)."""
     if u.shape[0] == 1:
@@ -350,12 +355,13 @@ class DefaultForecaster:
         with np.errstate(invalid="ignore", divide="ignore"):
             if np.any(a0):
                 da = a - a0
-                e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
+                e = _quad(da, G) / cw
             else:
                 e = aGa / cw
             r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
-            f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
+            f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
+            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN to 0
         return f, e, q
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
@@ -364,7 +370,7 @@ class DefaultForecaster:
         over the model and its chance value, each relative to the channel's mean square) does not show the
         model off: one model serves every channel, and a channel whose measurements are noise-dominated
         cannot tell by itself."""
-        aGa = np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a)
+        aGa = _quad(a, G)
         f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw, aGa)
         toward_mean = f0[..., None] * a
         if not np.any(self._a0):

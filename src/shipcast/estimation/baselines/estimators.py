@@ -24,8 +24,8 @@ equal to its per-sample path (tests/test_estimation_baselines.py).
     period after the previous one is an error.  A gap of ``max_order`` missing samples or more (longer than
     any lag the AR can hold: its memory) restarts the lag buffer and the fit window instead: the lags are
     set to the fitted mean μ, so the forecast is μ just after the gap and the lags refill with the new
-    samples; until a channel has as many new samples as its order, the forecast's σ is the fit window's
-    standard deviation (the AR's unconditional spread, less R), and the next refit waits for ``first_fit_s``
+    samples; until a channel has as many new samples as its order, the forecast's σ is at least the fit
+    window's standard deviation (the AR's unconditional spread, less R), and the next refit waits for ``first_fit_s``
     of new samples (the fits in force are kept).  A 10-h gap costs one restart, not 10 h of dropouts.
 
 ``persistence`` — :class:`PersistenceEstimator`
@@ -116,7 +116,7 @@ class ARPredictor:
         about p/N ≈ 80/6000 ≈ 1.3 % to the innovation variance at 0.1 s sampling.
     refit_every_s : float, s (default 120)
         The model is refitted on the latest window this often (a sea that changes within minutes).
-        Each refit of an order-80 search on 6000 samples costs ~0.05-0.1 s per channel (one BLAS thread).
+        A refit costs O(n·P + P³) per channel for n samples and P = ``max_order`` (:mod:`.autoregression`).
     max_order : int, samples (default 80)
         The largest AR order searched: 8 s of lags at 0.1 s, about one wave period of sea state 5.
         At 0.1 s sampling AIC wants long lags: on the DD-963's model-consistent records it chose 35-40

@@ -15,7 +15,7 @@ long for the one-step noise).  :func:`holdout_order` chooses the order as a fore
   refitted on the whole window (:func:`shipcast.estimation.baselines.autoregression.fit_ar_order`).
 
 The candidates are order 0 (the mean) and a geometric grid up to ``max_lag_s`` of lags (60 s by default:
-five periods of a 12-s swell), capped at ``max_order`` samples (the QR's cost grows as n·p²: at 0.1-s
+five periods of a 12-s swell), capped at ``max_order`` samples (the factor's cost grows as P³ and the score's as n·P: at 0.1-s
 sampling the cap of 240 samples, 24 s, binds).  Everything else (the fit window, refits, dropouts, gaps,
 the estimate and the σ) is :class:`shipcast.estimation.baselines.ARPredictor`'s.
 """

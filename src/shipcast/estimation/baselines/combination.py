@@ -419,7 +419,7 @@ class DefaultForecaster:
         if n % self._K == 0:
             self._a = self._solve(self._G[None], self._b[None], self._Y[None], self._cw[None], v[None])[0]
         a = self._a
-        comb = np.einsum("gmc,gmc->gm", a, d)
+        comb = np.sum(a * d, axis=-1)
         e2 = np.where(valid, (y - self._ring_c[slot, self._gi]) ** 2, 0.0)
         self._S2 = self._lam_s * self._S2 + e2
         self._cnt = self._lam_s * self._cnt + vf
@@ -478,7 +478,7 @@ class DefaultForecaster:
                 a[s_] = sol[j]
                 prev, last = sol[j], s_
         a[last + 1:] = prev
-        comb = np.einsum("ngmc,ngmc->ngm", a, d)  # (N, Gn, m) the combination's deviation forecasts
+        comb = np.sum(a * d, axis=-1)  # (N, Gn, m) the combination's deviation forecasts
         # the combination's matured errors (its own forecasts, issued n − g)
         Cm = np.zeros((N, Gn, m))
         ii, gg = np.nonzero(inb)
@@ -593,9 +593,10 @@ class DefaultForecaster:
             F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
         dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
         dev[np.isnan(dev)] = 0.0
-        ah = np.einsum("hg,ngmc->nhmc", Wg, a)  # the weights interpolated to the horizons (N, H, m, C)
-        pm = mu[:, None, :] + np.einsum("nhmc,nhmc->nhm", ah, dev)
-        ps = np.exp(0.5 * np.einsum("hg,ngm->nhm", Wl, np.log(np.maximum(sig2, 1e-300))))
+        N, Gn, m, C = a.shape
+        ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
+        pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
+        ps = np.exp(0.5 * (Wl @ np.log(np.maximum(sig2, 1e-300))))
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
         return pm, ps

@@ -124,6 +124,16 @@ def _gram_indices(P: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     return idx, low, diag, perm
 
 
+@functools.lru_cache(maxsize=64)
+def _hankel_indices(p: int) -> tuple[np.ndarray, np.ndarray]:
+    """(k + j (p, p) for k = 1 … p, j = 0 … p − 1; k (p,)) of :func:`forecast_rows`."""
+    k = np.arange(1, p + 1)
+    idx = k[:, None] + np.arange(p)[None, :]
+    for a in (k, idx):
+        a.setflags(write=False)
+    return idx, k
+
+
 def _lag_factor(x: np.ndarray, max_order: int, const: bool, start: int | None = None) -> np.ndarray | None:
     """The upper Cholesky factor of :func:`lag_gram`, or None where it is (numerically) singular."""
     try:
@@ -272,13 +282,13 @@ def forecast_rows(fit: ARFit, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray
     m_max = int(steps.max()) if steps.size else 0
     imp = np.zeros(m_max + 1)
     imp[0] = 1.0
-    psi = ss.lfilter([1.0], np.r_[1.0, -np.asarray(fit.phi, float)], imp) if p > 0 else imp
+    psi = ss.lfilter([1.0], np.concatenate(([1.0], -np.asarray(fit.phi, float))), imp) if p > 0 else imp
     rows = np.zeros((steps.size, p))
     if p > 0:
         phi_pad = np.zeros(2 * p + 1)
         phi_pad[1:p + 1] = fit.phi
-        F = sliding_window_view(phi_pad[1:], p)[:p]  # F[k − 1, j] = φ_{k+j}, k = 1 … p
-        k = np.arange(1, p + 1)
+        hankel, k = _hankel_indices(p)
+        F = phi_pad[hankel]  # F[k − 1, j] = φ_{k+j}, k = 1 … p
         back = steps[:, None] - k[None, :]  # m − k
         Psi = np.where(back >= 0, psi[np.maximum(back, 0)], 0.0)  # (len(steps), p) ψ_{m−k}
         rows = Psi @ F

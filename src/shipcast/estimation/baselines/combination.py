@@ -42,7 +42,9 @@ forecasts at the two samples around it.  Horizon 0 is the estimate: the first co
 else the measurement.
 
 Gaps: a sample Δ after the previous one is round(Δ/Δt) samples later; the samples between are missing (no
-target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.
+target, no forecast issued; a sample where every channel is NaN issues none either), as the AR takes them.  A
+gap longer than the longest grid horizon is crossed in closed form (every moment decays over it; no pair
+issued before it can mature), so a 10-h gap costs one step, not 10 h of missing samples.
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
 tests/test_estimation_default.py).
 """
@@ -73,6 +75,11 @@ DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
 SIGMA_FLOOR = 0.05
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
+
+
+def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
+    return np.sum(a * (G @ a[..., None])[..., 0], axis=-1)
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -203,6 +210,15 @@ class DefaultForecaster:
         self._t_last: float | None = None
         self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
         self._cache: dict[bytes, tuple] = {}
+        # the components' query times at each update: the grid's, then those of the horizons last asked
+        # (a replay or a stream asks the same ones after every update), whose forecasts predict() reuses
+        self._gq = steps * dt
+        self._ask: tuple | None = None  # (key, plan) of the horizons last asked
+        self._q_all = self._gq
+        self._fq_ask: np.ndarray | None = None  # (Q, C, m) the components' forecasts at the asked query times
+        self._cols = np.stack(self._comp_cols)  # (C, m)
+        self._all_cols = bool(self._cols.all())
+        self._gi = np.arange(Gn)
         self._ctx = ctx
         self._modelled = modelled
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
@@ -217,12 +233,12 @@ class DefaultForecaster:
         the interpolation weight between them, the grid points around it with their weight, and the step-0
         mask."""
         h = np.atleast_1d(np.asarray(horizons_s, dtype=float))
-        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
-            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
         key = h.tobytes()
-        hit = self._cache.get(key)
+        hit = self._cache.get(key) if h.ndim == 1 else None  # a cached set was checked when it was planned
         if hit is not None:
             return hit
+        if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
+            raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
         x = h / self._dt
         near = np.rint(x)
         exact = np.abs(x - near) < 1e-6
@@ -243,7 +259,15 @@ class DefaultForecaster:
             g_wl = np.where(lspan > 0, np.clip((np.log(np.maximum(h, gh[0])) - np.log(gh[g_lo]))
                                                / np.where(lspan > 0, lspan, 1.0), 0.0, 1.0), 0.0)
         zero = (lo == 0) & (w == 0.0)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero)
+        # the same linear interpolations as matrices over the grid (H, Gn): the weights' and ln σ²'s
+        rows = np.arange(h.size)
+        Wg = np.zeros((h.size, gh.size))
+        np.add.at(Wg, (rows, g_lo), 1.0 - g_w)
+        np.add.at(Wg, (rows, g_hi), g_w)
+        Wl = np.zeros((h.size, gh.size))
+        np.add.at(Wl, (rows, g_lo), 1.0 - g_wl)
+        np.add.at(Wl, (rows, g_hi), g_wl)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero, (Wg, Wl, bool(w.any())))
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -259,6 +283,14 @@ class DefaultForecaster:
         moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
         issued before the change are dropped: a component's forecast counted as the mean while it was not
         ready would bias its weight for a whole memory."""
+        if Z.shape[0] == 1:  # one sample (the per-sample path): the same decisions without the cuts
+            fin = np.isfinite(Fg[0])
+            issued = bool(fin.any()) and bool(np.isfinite(Z[0]).any())
+            if issued:
+                pattern = fin.all(axis=0)
+                if not np.array_equal(pattern, self._pattern):
+                    self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
+            return self._step1(Z, Fg, np.array([issued]))
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
         # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
         issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
@@ -303,7 +335,8 @@ class DefaultForecaster:
             raw = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
             v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - raw * raw, 0.0)
             q = (self._R + (30.0 / self._dt) * np.maximum(v - self._R, 0.0)) / W[..., 0]
-            f = np.clip(np.nan_to_num(1.0 - q / (raw * raw), nan=0.0, neginf=0.0), 0.0, 1.0)
+            f = 1.0 - q / (raw * raw)
+            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
     def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray,
@@ -322,12 +355,13 @@ class DefaultForecaster:
         with np.errstate(invalid="ignore", divide="ignore"):
             if np.any(a0):
                 da = a - a0
-                e = np.einsum("sgmc,sgmcd,sgmd->sgm", da, G, da) / cw
+                e = _quad(da, G) / cw
             else:
                 e = aGa / cw
             r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
             q = C * (g1 * r_m + self._R) / cw
-            f = np.clip(np.nan_to_num(np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0), nan=0.0), 0.0, 1.0)
+            f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
+            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN to 0
         return f, e, q
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
@@ -336,7 +370,7 @@ class DefaultForecaster:
         over the model and its chance value, each relative to the channel's mean square) does not show the
         model off: one model serves every channel, and a channel whose measurements are noise-dominated
         cannot tell by itself."""
-        aGa = np.einsum("sgmc,sgmcd,sgmd->sgm", a, G, a)
+        aGa = _quad(a, G)
         f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw, aGa)
         toward_mean = f0[..., None] * a
         if not np.any(self._a0):
@@ -349,9 +383,60 @@ class DefaultForecaster:
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
 
+    def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The weights used (S, Gn, m, C) from the moments at S solve steps (``G`` (S, Gn, m, C, C), ``b``
+        (S, Gn, m, C), ``Y``, ``cw`` (S, Gn, m), the channels' variance ``v`` (S, m)): eq (2) with a vanishing
+        ridge toward the prior weights, then :meth:`_shrink`."""
+        C = G.shape[-1]
+        eps = (1e-9 * self._n0 * v + 1e-200)[:, None, :, None, None]
+        Gs = G + eps * np.eye(C)
+        sol = np.linalg.solve(Gs, (b + eps[..., 0] * self._a0)[..., None])[..., 0]
+        return self._shrink(sol, Gs, Y, cw)
+
+    def _step1(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
+        """:meth:`_segment` for one sample (``Z`` (1, m), ``Fg`` (1, Gn, m, C)): the same recursions on the
+        ring, without the gathers a stretch needs (every matured pair of one sample is in the ring)."""
+        M, g = self._M, self._gsteps
+        z = Z[0]
+        fin = np.isfinite(z)
+        z0 = np.where(fin, z, 0.0)
+        W = self._lam_mu * self._W + np.stack([fin, z0, z0 * z0], axis=-1)
+        mu, v = self._mean_var(W)
+        d = Fg[0] - mu[None, :, None]  # (Gn, m, C)
+        d[~np.isfinite(d)] = 0.0
+        n = self._step + 1
+        slot = (n - g) % M
+        Dm = self._ring_d[slot, self._gi]  # (Gn, m, C) the pairs issued at n − g
+        valid = self._ring_ok[slot] & (n - g >= 0)[:, None] & fin[None, :]  # (Gn, m)
+        vf = valid.astype(float)
+        y = np.where(valid, z0[None, :] - self._ring_mu[slot], 0.0)
+        lam = self._lam
+        wd = vf[..., None] * Dm
+        self._G = lam * self._G + wd[..., :, None] * Dm[..., None, :]
+        self._b = lam * self._b + wd * y[..., None]
+        self._Y = lam * self._Y + y * y
+        self._cw = lam * self._cw + vf
+        if n % self._K == 0:
+            self._a = self._solve(self._G[None], self._b[None], self._Y[None], self._cw[None], v[None])[0]
+        a = self._a
+        comb = np.sum(a * d, axis=-1)
+        e2 = np.where(valid, (y - self._ring_c[slot, self._gi]) ** 2, 0.0)
+        self._S2 = self._lam_s * self._S2 + e2
+        self._cnt = self._lam_s * self._cnt + vf
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mse = np.where(self._cnt >= MIN_PAIRS, self._S2 / self._cnt, v[None, :])
+        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
+        k = n % M
+        self._ring_d[k], self._ring_c[k], self._ring_mu[k], self._ring_ok[k] = d, comb, mu, issued[0]
+        self._W = W
+        self._step = n
+        return mu[None], v[None], a[None].copy(), sig2[None]
+
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
         N, m = Z.shape
+        if N == 1:
+            return self._step1(Z, Fg, issued)
         Gn, C, M = self._gsteps.size, len(self._comps), self._M
         fin = np.isfinite(Z)
         z0 = np.where(fin, Z, 0.0)
@@ -387,16 +472,13 @@ class DefaultForecaster:
         solve_at = np.flatnonzero(n_idx % self._K == 0)
         prev, last = self._a, -1
         if solve_at.size:
-            eps = (1e-9 * self._n0 * v[solve_at] + 1e-200)[:, None, :, None, None]
-            Gs = G[solve_at] + eps * np.eye(C)
-            sol = np.linalg.solve(Gs, (b[solve_at] + eps[..., 0] * self._a0)[..., None])[..., 0]
-            sol = self._shrink(sol, Gs, Y[solve_at], cw[solve_at])
+            sol = self._solve(G[solve_at], b[solve_at], Y[solve_at], cw[solve_at], v[solve_at])
             for j, s_ in enumerate(solve_at):
                 a[last + 1:s_] = prev
                 a[s_] = sol[j]
                 prev, last = sol[j], s_
         a[last + 1:] = prev
-        comb = np.einsum("ngmc,ngmc->ngm", a, d)  # (N, Gn, m) the combination's deviation forecasts
+        comb = np.sum(a * d, axis=-1)  # (N, Gn, m) the combination's deviation forecasts
         # the combination's matured errors (its own forecasts, issued n − g)
         Cm = np.zeros((N, Gn, m))
         ii, gg = np.nonzero(inb)
@@ -458,7 +540,20 @@ class DefaultForecaster:
         return out_m, out_s
 
     def _advance(self, gaps: np.ndarray, Zc: np.ndarray, Fq: np.ndarray, plan_grid: np.ndarray) -> tuple:
-        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core."""
+        """Spread N real samples onto the regular grid (gaps as missing samples) and run the core; a gap of M
+        (the longest grid step) missing samples or more is crossed by :meth:`_skip` instead of spread."""
+        long = np.flatnonzero(gaps - 1 >= self._M)
+        if long.size:
+            parts = []
+            for a, b in zip(np.r_[0, long], np.r_[long, gaps.size]):
+                if a == b:
+                    continue
+                g = gaps[a:b].copy()
+                if gaps[a] - 1 >= self._M:
+                    self._skip(int(g[0]) - 1)
+                    g[0] = 1
+                parts.append(self._advance(g, Zc[a:b], Fq[a:b], plan_grid))
+            return tuple(np.concatenate(x) for x in zip(*parts))
         pos = np.cumsum(gaps) - 1
         Nf = int(pos[-1]) + 1
         m = Zc.shape[1]
@@ -470,20 +565,38 @@ class DefaultForecaster:
         mu, v, a, sig2 = self._core(Zf, Fg)
         return mu[pos], v[pos], a[pos], sig2[pos]
 
+    def _skip(self, k: int) -> None:
+        """Cross ``k`` ≥ M missing samples in closed form, as the core would run them: no pair is issued or
+        matures (every pair issued before the gap had its target inside it), every moment decays by its
+        forgetting factor to the power k, and the weights are those solved at the gap's last solve step."""
+        n0 = self._step
+        last = ((n0 + k) // self._K) * self._K  # the last solve step in (n0, n0 + k], if any
+        if last > n0:
+            j = last - n0
+            f = self._lam ** j
+            _, v = self._mean_var(self._W * self._lam_mu ** j)
+            self._a = self._solve((f * self._G)[None], (f * self._b)[None], (f * self._Y)[None],
+                                  (f * self._cw)[None], v[None])[0]
+        f, fs = self._lam ** k, self._lam_s ** k
+        self._W = self._W * self._lam_mu ** k
+        self._G, self._b, self._Y, self._cw = f * self._G, f * self._b, f * self._Y, f * self._cw
+        self._S2, self._cnt = fs * self._S2, fs * self._cnt
+        self._ring_ok[:] = False
+        self._step = n0 + k
+
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
-        _, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero = plan
+        _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid) = plan
         F = Fq[:, col_lo]
-        if w.any():
+        if off_grid:
             F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
-        dev = np.nan_to_num(F.transpose(0, 1, 3, 2) - mu[:, None, :, None], nan=0.0)  # (N, H, m, C)
-        gw = g_w[None, :, None]
-        ah = (1.0 - gw[..., None]) * a[:, g_lo] + gw[..., None] * a[:, g_hi]  # (N, H, m, C)
+        dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
+        dev[np.isnan(dev)] = 0.0
+        N, Gn, m, C = a.shape
+        ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
         pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
-        wl = g_wl[None, :, None]
-        ls = np.log(np.maximum(sig2, 1e-300))
-        ps = np.exp(0.5 * ((1.0 - wl) * ls[:, g_lo] + wl * ls[:, g_hi]))
+        ps = np.exp(0.5 * (Wl @ np.log(np.maximum(sig2, 1e-300))))
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
         return pm, ps
@@ -493,21 +606,28 @@ class DefaultForecaster:
         self._require_started()
         t_s = float(t_s)
         z = self._check_z(z, t_s)
-        gaps = self._steps_between(np.array([t_s]))
-        grid_plan = self._plan(self._gsteps * self._dt)
-        means, sigmas, fq = [], [], []
-        for est in self._comps:
+        d = None if self._t_last is None else t_s - self._t_last
+        gap = 1 if d is None or 0.75 * self._dt <= d < 1.5 * self._dt else int(self._steps_between(np.array([t_s]))[0])
+        C, m = len(self._comps), self._out_idx.size
+        cm, cs = np.empty((C, m)), np.empty((C, m))
+        fq = np.empty((self._q_all.size, C, m))
+        for c, est in enumerate(self._comps):
             e = est.update(t_s, z)
-            f = est.predict(grid_plan[0])
-            means.append(np.asarray(e.mean, float)[None])
-            sigmas.append(np.full((1, self._k), np.nan) if e.sigma is None else np.asarray(e.sigma, float)[None])
-            fq.append(np.asarray(f.mean, float)[None])
-        cm, cs = self._gather(means, sigmas)
-        Fq = np.stack([f[..., self._out_idx] for f in fq], axis=-2)  # (1, Q, C, m)
-        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+            cm[c] = np.asarray(e.mean, float)[self._out_idx]
+            cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[self._out_idx]
+            fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, self._out_idx]
+        cols = self._cols
+        if not self._all_cols:  # a component that does not give a channel: NaN there
+            cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
+            fq = np.where(cols[None], fq, np.nan)
+        Gq = self._gq.size
+        self._fq_ask = fq[Gq:] if self._ask is not None else None
         zc = z[self._ch_idx][None]
-        mu, v, a, sig2 = self._advance(gaps, zc, Fq, grid_plan[1])
-        est, est_sig = self._estimate(cm, cs, zc, mu, v)
+        if gap == 1:
+            mu, v, a, sig2 = self._core(zc, np.swapaxes(fq[:Gq], 1, 2)[None])
+        else:
+            mu, v, a, sig2 = self._advance(np.array([gap]), zc, fq[None, :Gq], np.arange(Gq))
+        est, est_sig = self._estimate(cm[None], cs[None], zc, mu, v)
         self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
         self._t_last = t_s
         mean = np.full(self._k, np.nan)
@@ -525,9 +645,15 @@ class DefaultForecaster:
         if self._state is None:
             return Forecast(mean=mean, sigma=sigma)
         mu, v, est, est_sig, sig2, a = self._state
-        fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
-        Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
-        Fq = np.where(np.stack(self._comp_cols)[None, None], Fq, np.nan)
+        if self._ask is not None and self._ask[1] is plan and self._fq_ask is not None:
+            Fq = self._fq_ask[None]  # the components' forecasts the last update asked for (the same horizons)
+        else:
+            fq = [np.asarray(c.predict(plan[0]).mean, float) for c in self._comps]
+            Fq = np.stack([f[:, self._out_idx] for f in fq], axis=-2)[None]  # (1, Q, C, m)
+            Fq = np.where(self._cols[None, None], Fq, np.nan)
+            self._ask = (None, plan)
+            self._q_all = np.concatenate([self._gq, plan[0]])
+            self._fq_ask = None
         pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
         mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
         return Forecast(mean=mean, sigma=sigma)
@@ -580,6 +706,7 @@ class DefaultForecaster:
         est, est_sig = self._estimate(cm, cs, zc, mu, v)
         self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
         self._t_last = float(t[-1])
+        self._fq_ask = None  # a predict() after a batch asks the components afresh
         pm, ps = self._combine(plan, Fall[:, Gq:], mu, a, sig2, est, est_sig)
         out_m[:, self._out_idx], out_s[:, self._out_idx] = est, est_sig
         pred_m[:, :, self._out_idx], pred_s[:, :, self._out_idx] = pm, ps

@@ -15,7 +15,7 @@ long for the one-step noise).  :func:`holdout_order` chooses the order as a fore
   refitted on the whole window (:func:`shipcast.estimation.baselines.autoregression.fit_ar_order`).
 
 The candidates are order 0 (the mean) and a geometric grid up to ``max_lag_s`` of lags (60 s by default:
-five periods of a 12-s swell), capped at ``max_order`` samples (the QR's cost grows as n·p²: at 0.1-s
+five periods of a 12-s swell), capped at ``max_order`` samples (the factor's cost grows as P³ and the score's as n·P: at 0.1-s
 sampling the cap of 240 samples, 24 s, binds).  Everything else (the fit window, refits, dropouts, gaps,
 the estimate and the σ) is :class:`shipcast.estimation.baselines.ARPredictor`'s.
 """
@@ -30,7 +30,7 @@ import scipy.linalg as sla
 from numpy.lib.stride_tricks import sliding_window_view
 
 from ...conventions import ShipcastError
-from .autoregression import TRENDS, ARFit, _lag_matrix, fit_ar_order, forecast_rows
+from .autoregression import TRENDS, ARFit, fit_ar_order, forecast_rows, lag_gram
 from .estimators import ARPredictor
 from ..protocol import EstimatorContext, EstimatorError, EstimatorInfo, positive_param
 
@@ -66,11 +66,10 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
         raise ShipcastError(f"a held-out AR order search up to {P} with steps up to {m_max} needs more samples: "
                             f"{n} in the window, {n_f} to fit and {n - n_f} held out")
     c = int(trend == "c")
-    y, X = _lag_matrix(x[:n_f], P, bool(c))
-    # the R factor of [X y] from its Gram matrix (a BLAS-3 product and a Cholesky: ~4x cheaper than a QR at
-    # 4000 x 240); a relative 1e-12 on the diagonal keeps an exactly periodic window factorisable
-    Xy = np.column_stack([X, y])
-    gram = Xy.T @ Xy
+    nobs = n_f - P
+    # the R factor of [X y] from its Gram matrix (:func:`lag_gram`, O(n P) without forming X, and a Cholesky);
+    # a relative 1e-12 on the diagonal keeps an exactly periodic window factorisable
+    gram = lag_gram(x[:n_f], P, const=bool(c))
     gram[np.diag_indices_from(gram)] += 1e-12 * np.trace(gram) / gram.shape[0]
     r = sla.cholesky(gram, lower=False)
     val = x[n_f:]
@@ -80,7 +79,11 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
     # states s_o = [x_o, x_{o−1}, …, x_{o−P+1}] for the origins o = n_f − 1 … n − 1 − min step
     first = n_f - 1
     states = sliding_window_view(x, max(P, 1))[first - max(P, 1) + 1:, ::-1]  # row i: origin first + i
-    scores = np.empty(orders.size)
+    # every candidate's forecast rows, zero-padded to P, as the columns of one matrix: the forecasts of all
+    # orders and steps from all origins are then one product, μ (1 − Σ r_m) + s_o · r_m (eq (1))
+    width = max(P, 1)
+    rows_all = np.zeros((width, orders.size, steps.size))
+    offset = np.zeros((orders.size, steps.size))
     for q, p in enumerate(orders):
         k = c + int(p)
         coef = sla.solve_triangular(r[:k, :k], r[:k, -1]) if k else np.zeros(0)
@@ -88,15 +91,15 @@ def holdout_scores(x: np.ndarray, *, orders: Sequence[int], steps: Sequence[int]
         phi = coef[c:]
         s1 = 1.0 - float(phi.sum())
         mu = const / s1 if c and abs(s1) > 1e-12 else (float(np.mean(x[:n_f])) if c else 0.0)
-        fit = ARFit(order=int(p), const=const, phi=phi, mean=mu, sigma2=1.0, nobs=y.size, stationary=True)
-        rows, _ = forecast_rows(fit, steps)
-        total = 0.0
-        for m, row in zip(steps, rows):
-            n_o = n - m - first  # origins whose target x[o + m] is in the window
-            pred = mu + (states[:n_o, :p] - mu) @ row if p else np.full(n_o, mu)
-            err = x[first + m: first + m + n_o] - pred
-            total += float(np.mean(err * err)) / var
-        scores[q] = total
+        fit = ARFit(order=int(p), const=const, phi=phi, mean=mu, sigma2=1.0, nobs=nobs, stationary=True)
+        rows, _ = forecast_rows(fit, steps)  # (S, p)
+        rows_all[:p, q] = rows.T
+        offset[q] = mu * (1.0 - rows.sum(axis=1))
+    pred = (states @ rows_all.reshape(width, -1)).reshape(states.shape[0], orders.size, steps.size) + offset
+    target = first + steps[None, :] + np.arange(states.shape[0])[:, None]  # (origins, S): x[o + m]
+    valid = target < n  # origins whose target is in the window
+    err = np.where(valid[:, None, :], x[np.minimum(target, n - 1)][:, None, :] - pred, 0.0)
+    scores = np.sum(np.sum(err * err, axis=0) / valid.sum(axis=0), axis=1) / var
     return scores
 
 

@@ -14,7 +14,6 @@ number is the best of ``--repeat`` runs.  Run with OPENBLAS_NUM_THREADS=1 for co
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -23,6 +22,8 @@ import numpy as np
 from shipcast.estimation.identify.identified import IdentifiedEstimator
 from shipcast.io.logs import read_log
 from shipcast.testbench.replay.log_replay import log_context
+
+from identified_window import json_params  # bench/ is on the path of a script run from it
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = 256
@@ -59,13 +60,7 @@ def main(argv=None):
     ap.add_argument("--fit-until", type=float, default=1800.0, help="s")
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args(argv)
-    params = {}
-    for kv in a.param:
-        k, v = kv.split("=", 1)
-        try:
-            params[k] = json.loads(v)
-        except json.JSONDecodeError:
-            params[k] = v
+    params = json_params(a.param)
     log = read_log(ROOT / "tests" / "data" / "measured" / "waverider_00-01h.csv",
                    columns="t=time_s,heave=heave_m,north=north_m,west=west_m")
     t, Z, ctx = log.t, log.matrix(), log_context(log)

@@ -36,6 +36,18 @@ RECORDS = {
 }
 
 
+def json_params(items) -> dict:
+    """``--param KEY=VALUE`` options, each value read as JSON where it parses (lists, numbers), else as text."""
+    params = {}
+    for kv in items:
+        k, v = kv.split("=", 1)
+        try:
+            params[k] = json.loads(v)
+        except json.JSONDecodeError:
+            params[k] = v
+    return params
+
+
 def window_table(log, *, fits_s=(500.0, 600.0), score_from_s: float = 600.0, horizons_s=(2.0, 5.0, 10.0),
                  params=None) -> list[dict]:
     """Rows {channel, horizon_s, a, b, diff, se} of the fit on ``fits_s[0]`` s against ``fits_s[1]`` s."""
@@ -57,13 +69,7 @@ def main(argv=None):
     ap.add_argument("--records", default=",".join(RECORDS))
     ap.add_argument("--param", action="append", default=[], help="KEY=VALUE for identified (JSON value)")
     a = ap.parse_args(argv)
-    params = {}
-    for kv in a.param:
-        k, v = kv.split("=", 1)
-        try:
-            params[k] = json.loads(v)
-        except json.JSONDecodeError:
-            params[k] = v
+    params = json_params(a.param)
     folder = SHARED / "data" / "measured" if a.shared else ROOT / "tests" / "data" / "measured"
     worst = 0.0
     for rec in a.records.split(","):

@@ -113,7 +113,7 @@ class Pipeline:
                              deck_margins=tuple(sorted({0.0, 1.0, 2.0, 3.0, dp.margin_sigma})) if W else (0.0,),
                              fan_index=k0 if k0 < N else None, fan_tau=self.fan_tau, chunk=chunk, progress=progress,
                              per_sample=per_sample, on_block=self._nees_block, channels=tuple(ctx.channels),
-                             channel_units=dict(ctx.channel_units))
+                             channel_units=dict(ctx.channel_units), bad_samples=scn.sensors.bad_samples)
         self._valid_block = None
         self._deck_tail = np.zeros(0)
 

@@ -33,6 +33,7 @@ from shipcast.truth.config import SeaChange  # the one definition, shared with t
 from shipcast.vessel import get_vessel, registered, vessel_from_file
 from shipcast.vessel.registry import VesselLookupError
 
+from ..run.samples import BadSamplePolicy
 from ..scoring.gates import check_gate_outputs, parse_gates, scored_outputs
 
 LOG = logging.getLogger(__name__)
@@ -76,6 +77,8 @@ REPORT_NOISE: dict[str, dict[str, float]] = {
 MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians(0.02), "heave": 0.05,
                                "yaw": math.radians(0.05), "sway": 0.05}
 SENSOR_PRESETS = ("report", "mru")
+#: ``[sensors] bad_samples``: what a non-finite or implausible sample becomes (as ``--bad-samples``)
+BAD_SAMPLES = tuple(p.value for p in BadSamplePolicy)
 
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
 _UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter", "forces"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
@@ -212,8 +215,10 @@ class TruthSpec:
 class SensorSpec:
     """The measured channels, their sample period ``period_s`` (s, a whole multiple of the physics
     step), noise intensities V (SI: m² s for lengths, rad² s for angles; Rd = V/dt), calibration
-    factors (measurement fed to the filter / actual), dropout probability per sample and the
-    channels that are disconnected (calibration 0: the filter gets no data from them)."""
+    factors (measurement fed to the filter / actual), dropout probability per sample, the
+    channels that are disconnected (calibration 0: the filter gets no data from them) and what a bad
+    sample (non-finite or implausible for its unit) becomes, ``bad_samples``: ``"dropout"`` or
+    ``"refuse"`` (:class:`~shipcast.testbench.run.samples.BadSamplePolicy`)."""
 
     channels: tuple[str, ...]
     period_s: float
@@ -222,9 +227,13 @@ class SensorSpec:
     dropout: float = 0.0
     disconnected: tuple[str, ...] = ()
     seed: int | None = None
+    bad_samples: str = BadSamplePolicy.DROPOUT.value
 
     def __post_init__(self):
         object.__setattr__(self, "noise", dict(self.noise))
+        if self.bad_samples not in BAD_SAMPLES:
+            raise ScenarioError(f"sensors.bad_samples: unknown value {self.bad_samples!r}; choose one of: "
+                                f"{', '.join(BAD_SAMPLES)}")
         object.__setattr__(self, "calibration", dict(self.calibration))
         for ch in self.channels:
             if ch not in self.noise:
@@ -380,6 +389,8 @@ class Scenario:
                 t.pop(key, None)
         if not self.vessel.strict:  # the default leaves the dict (and hash) as before the key existed
             d["vessel"].pop("strict")
+        if self.sensors.bad_samples == BadSamplePolicy.DROPOUT.value:  # likewise
+            d["sensors"].pop("bad_samples")
         if not self.gates:
             d.pop("gates")
         if self.estimator == EstimatorSpec():  # the default estimator leaves the dict (and hash) as before
@@ -486,7 +497,8 @@ def _parse_truth(ctx: _Ctx, t: Mapping) -> TruthSpec:
 
 
 def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
-    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed", "preset"))
+    _check_keys(ctx, t, ("channels", "period"), ("noise", "calibration", "dropout", "disconnected", "seed", "preset",
+                                                      "bad_samples"))
     preset = _choice(ctx, t, "preset", SENSOR_PRESETS, "report")
     channels = _str_list(ctx, t, "channels")
     if not channels:
@@ -524,7 +536,8 @@ def _parse_sensors(ctx: _Ctx, t: Mapping, group: str) -> SensorSpec:
     return SensorSpec(channels=channels, period_s=period, noise=noise, calibration=calibration,
                       dropout=_number(ctx, t, "dropout", 0.0, lo=0.0, hi=0.99),
                       disconnected=_str_list(ctx, t, "disconnected", choices=channels),
-                      seed=_number(ctx, t, "seed", None, lo=0, integer=True))
+                      seed=_number(ctx, t, "seed", None, lo=0, integer=True),
+                      bad_samples=_choice(ctx, t, "bad_samples", BAD_SAMPLES, BadSamplePolicy.DROPOUT.value))
 
 
 def _parse_filter(ctx: _Ctx, t: Mapping, truth: TruthSpec, channels) -> FilterSpec:

@@ -272,3 +272,23 @@ def test_stream_memory_does_not_grow_with_the_stream():
 
     peak(300)  # imports and first-call caches before measuring
     assert peak(20_000) - peak(2_000) < 128_000
+
+
+def test_the_stream_ends_with_its_count_of_bad_samples():
+    """Two implausible rolls (1088 rad: raw counts; inf) and one pitch: taken as dropouts they are counted per
+    channel in one line at the end; refused, each of their lines is named and skipped, and the end counts the
+    refusals.  A stream without a bad sample ends silently (test above: err == "")."""
+    text = ("time,ROLL,PITCH\n0.0,0.01,0.02\n0.1,1088,0.02\n0.2,0.02,inf\n0.3,inf,0.03\n0.4,0.03,0.04\n")
+    argv = PLUGIN + ["--columns", "t=time,roll=ROLL,pitch=PITCH", "--horizons", "2s"]
+    rc, lines, err = _run(argv, text)
+    assert rc == 0 and len(lines) == 5
+    assert [ln["roll"] for ln in lines] == [0.01, 0.01, 0.02, 0.02, 0.03]  # the held value across the dropouts
+    last = err.strip().splitlines()[-1]
+    assert last == ("shipcast stream: bad samples: 3 taken as dropouts (roll 2, pitch 1), 0 refused "
+                    "(--bad-samples dropout)")
+    rc, lines, err = _run(argv + ["--bad-samples", "refuse"], text)
+    assert rc == 0 and [ln["t"] for ln in lines] == [0.0, 0.4]
+    msgs = err.strip().splitlines()
+    assert len(msgs) == 4 and all(m.endswith("; skipped") for m in msgs[:3])
+    assert "line 3: bad sample: channel 'roll' at t = 0.1 s is 1088" in msgs[0]
+    assert msgs[-1] == "shipcast stream: bad samples: 0 taken as dropouts, 3 refused (--bad-samples refuse)"

@@ -166,5 +166,7 @@ def test_cli_stream_keeps_estimating_after_an_inf_line_or_refuses_it():
     text = "time,ROLL\n0.0,0.01\n0.1,inf\n0.2,0.02\n0.3,0.03\n"
     rc, lines, err = _run(PLUGIN + ["--columns", "t=time,roll=ROLL", "--horizons", "2s"], text)
     assert rc == 0 and [ln["roll"] for ln in lines] == [0.01, 0.01, 0.02, 0.03]
-    with pytest.raises(BadSampleError, match=r"channel 'roll' at t = 0\.1 s is inf"):
-        _run(PLUGIN + ["--columns", "t=time,roll=ROLL", "--horizons", "2s", "--bad-samples", "refuse"], text)
+    rc, lines, err = _run(PLUGIN + ["--columns", "t=time,roll=ROLL", "--horizons", "2s", "--bad-samples", "refuse"],
+                          text)  # the line is refused (named on stderr, skipped) and the stream goes on
+    assert rc == 0 and [ln["t"] for ln in lines] == [0.0, 0.2, 0.3]
+    assert "line 3: bad sample: channel 'roll' at t = 0.1 s is inf" in err

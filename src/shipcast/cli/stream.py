@@ -7,7 +7,11 @@ the line held a value), each channel's estimate ``<name>`` and ``<name>.sigma``,
 where the estimator has one; SI, null where not available (before the estimator is ready).
 A malformed line (wrong number of fields, text where a number belongs, a time stamp missing or not
 after the previous one, a JSON line that does not parse) is reported on stderr with its line number
-and skipped: the stream goes on.
+and skipped: the stream goes on.  A bad sample (a value that is not finite, or implausible for its unit) is
+taken as a dropout (the default: that channel is missing from the line, counted) or, with
+``--bad-samples refuse``, the line is refused: reported on stderr with the channel, time and value, and
+skipped.  At its end, where any sample was bad, one stderr line counts the dropouts per channel and the
+refused lines.
 
     sensor-reader | shipcast stream --estimator identified --param fit_until=10min --param swap_after=30s \\
         --columns t=time,roll=ROLL,pitch=PITCH --units t=s,roll=deg,pitch=deg --horizons 2s,5s,10s
@@ -32,6 +36,7 @@ from ..estimation import registry
 from ..estimation.plugin_guard import printable
 from ..estimation.protocol import EstimatorContext, EstimatorError
 from ..testbench.run.drive import Driver
+from ..testbench.run.samples import BadSampleError, bad_sample_counts, bad_sample_line
 from ..io.logs import NED_SIGNS, FRAMES, TIME_UNITS, LogError, channel_unit_si, check_channel_names, parse_mapping, unit_factor
 from ..units import parse_duration, parse_speed
 from .checks import parse_params
@@ -60,7 +65,8 @@ def add_stream_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", default="0", help="ship speed, for estimators that use it (default 0 m/s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the generator passed to the estimator")
     p.add_argument("--bad-samples", choices=("dropout", "refuse"), default="dropout",
-                   help="a non-finite or implausible sample: a counted dropout (default) or a refusal")
+                   help="a non-finite or implausible sample: a counted dropout (default), or its line refused "
+                        "(reported on stderr and skipped)")
 
 
 def _group_of(channels) -> str:
@@ -210,11 +216,12 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
     t0 = None
     t_prev = None
     n_bad = 0
+    n_refused = 0
     write, flush = stdout.write, stdout.flush
 
-    def bad(lineno: int, msg: str) -> None:
+    def bad(lineno: int, msg: str, *, malformed: bool = True) -> None:
         nonlocal n_bad
-        n_bad += 1
+        n_bad += malformed
         stderr.write(f"shipcast stream: line {lineno}: {printable(msg, limit=300)}; skipped\n")
         stderr.flush()
 
@@ -293,6 +300,10 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
         z = setup.to_si(raw)
         try:
             mean, sigma, fmean, fsigma, extras = driver.step(t, z, horizons)
+        except BadSampleError as exc:  # --bad-samples refuse: the line is refused, the stream goes on
+            n_refused += 1
+            bad(lineno, str(exc), malformed=False)
+            continue
         except EstimatorError as exc:
             bad(lineno, str(exc))
             continue
@@ -306,6 +317,9 @@ def stream(args, stdin: TextIO, stdout: TextIO, stderr: TextIO) -> int:
         flush()
     if n_bad:
         stderr.write(f"shipcast stream: {n_bad} malformed line(s) skipped\n")
+    counts = bad_sample_counts(driver.screen, refused=n_refused)
+    if counts["dropouts"] or counts["refused"]:
+        stderr.write(f"shipcast stream: {bad_sample_line(counts)}\n")
     return 0
 
 

@@ -32,7 +32,8 @@ from ...conventions import ShipcastError
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["BadSamplePolicy", "BadSampleError", "SampleScreen", "plausible_limit", "check_not_constant"]
+__all__ = ["BadSamplePolicy", "BadSampleError", "SampleScreen", "plausible_limit", "check_not_constant",
+           "bad_sample_counts", "bad_sample_line"]
 
 
 class BadSamplePolicy(str, enum.Enum):
@@ -136,6 +137,22 @@ class SampleScreen:
         parts = [f"{self._name(j)} {int(n)} (first at t = {self.first_bad[self._name(j)][0]:.6g} s: "
                  f"{self.first_bad[self._name(j)][1]:g})" for j, n in enumerate(self.n_bad) if n]
         return "bad samples taken as dropouts: " + ", ".join(parts)
+
+
+def bad_sample_counts(screen: SampleScreen, *, refused: int = 0) -> dict:
+    """What ``screen`` met, as a summary's ``bad_samples`` entry: ``{"policy", "dropouts": {channel: n} (the
+    channels that had one), "refused": n}``; ``refused`` counts the samples the caller refused (a stream's
+    refused lines; a refusing replay stops at its first)."""
+    drops = {screen._name(j): int(n) for j, n in enumerate(screen.n_bad) if n}
+    return {"policy": screen.policy.value, "dropouts": drops, "refused": int(refused)}
+
+
+def bad_sample_line(counts: Mapping) -> str:
+    """One line of :func:`bad_sample_counts`: the dropouts in all and per channel, and the refusals."""
+    drops = counts["dropouts"]
+    per = f" ({', '.join(f'{c} {n}' for c, n in drops.items())})" if drops else ""
+    return (f"bad samples: {sum(drops.values())} taken as dropouts{per}, {counts['refused']} refused "
+            f"(--bad-samples {counts['policy']})")
 
 
 def check_not_constant(Z: np.ndarray, channels: Sequence[str], *, units: Mapping[str, str] | None = None) -> None:

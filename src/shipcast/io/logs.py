@@ -354,8 +354,15 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
         raise LogError(f"{_where(path, int(rows[i + 1]), first_line)}: time stamp {tk[i + 1]:.9g} s {what} "
                        "(time stamps must increase)")
 
+    every = bool(keep.all())
+
     def convert(name: str, col: str, factor: float, frame_key: str) -> np.ndarray:
-        x = _numeric(table, col, path=path, first_line=first_line)[keep] * factor
+        x = _numeric(table, col, path=path, first_line=first_line)
+        x = x if every else x[keep]
+        if x.flags.owndata and x.flags.writeable:
+            x *= factor  # in place on this column's own copy: the log's length is not held twice
+        else:  # a view of the table's buffer: a copy, so the table is freed
+            x = x * factor
         if not np.isfinite(x).any():
             raise LogError(f"{path}: column {col!r} (for {name}) has no finite value")
         frame = frames.get(frame_key, frames.get(name, frames.get("*", "shipcast")))
@@ -365,6 +372,8 @@ def read_log(path: str | Path, *, columns: Mapping[str, str] | str, units: Mappi
 
     out = {c: convert(c, columns[c], factors[c], c) for c in chans}
     truth = {c: convert(c, truth_columns[c], tfactors[c], f"truth.{c}") for c in truth_columns}
+    del table
+    pa.default_memory_pool().release_unused()  # the parser's buffers: the table was read whole, now freed
     if lever_arm_m is not None:
         out = to_reference_point(out, lever_arm_m, path=path)
         truth = to_reference_point(truth, lever_arm_m, path=path) if truth else truth

@@ -42,7 +42,7 @@ from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorIn
 from ...measures import horizon_at
 from ..run.drive import Driver
 from ..run.series import TIME, SeriesKey
-from ..run.sink import MemorySink
+from ..run.sink import gap_block
 from ..scoring.running import Moments, chi2_summary_stream
 from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, PredictionScore, Scores
 
@@ -333,7 +333,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         noise.append(_sensor_noise(estimator, ctx, names, truth_columns, warn=series))  # a baseline row: quiet
         return noise[0]
 
-    sink = _ReplaySink(series=series)
+    sink = _ReplaySink(n, names, series=series)
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
                channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples, progress=progress)
@@ -352,33 +352,44 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     curve = _curve(d, target, valid)
     nis_key = SeriesKey("estimator", "nis")
     nis = sink.read(nis_key) if nis_key in sink else np.full(n, np.nan)
-    if series:
-        est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
-        est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
-    else:
-        est = est_s = np.zeros((0, k))
+    est, est_s = sink.est, sink.sigma
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
                         target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors)
 
 
-class _ReplaySink(MemorySink):
-    """The replay's sink: the driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are not
-    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); without
-    ``series`` only the estimator's NIS (for its score) is kept."""
+class _ReplaySink:
+    """The replay's sink, in arrays of the log's ``n`` slots allocated once: the estimate and σ of the ``k``
+    outputs as (n, k) (``series`` only; written in place, never joined from blocks) and the estimator's NIS and
+    its dof (for the score).  The driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are
+    not kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); nor are
+    the estimator's other extras."""
 
-    def __init__(self, *, series: bool = True):
-        super().__init__()
-        self.series = series
+    def __init__(self, n: int, outputs: Sequence[str], *, series: bool = True):
+        self.n, self.series = n, series
+        self._col = {o: j for j, o in enumerate(outputs)}
+        self.est = np.full((n if series else 0, len(outputs)), np.nan)
+        self.sigma = np.full_like(self.est, np.nan)
+        self._kept: dict[SeriesKey, np.ndarray] = {}
 
     def write(self, key, start: int, block: np.ndarray) -> None:
-        if isinstance(key, SeriesKey) and key.kind in ("pred", "pred_sigma"):
+        if not isinstance(key, SeriesKey):
             return
-        if not self.series and not (isinstance(key, SeriesKey) and key.kind == "estimator"
-                                    and key.name in ("nis", "nis_dof")):
-            return
-        super().write(key, start, block)
+        stop = start + len(block)
+        if key.kind in ("est", "sigma") and self.series:
+            (self.est if key.kind == "est" else self.sigma)[start:stop, self._col[key.name]] = block
+        elif key.kind == "estimator" and key.name in ("nis", "nis_dof"):
+            block = np.asarray(block)
+            if key not in self._kept:
+                self._kept[key] = gap_block(self.n, block)
+            self._kept[key][start:stop] = block
+
+    def __contains__(self, key) -> bool:
+        return key in self._kept
+
+    def read(self, key) -> np.ndarray:
+        return self._kept[key]
 
 
 def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -395,7 +406,7 @@ def _curve(d: Driver, target: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return curve
 
 
-def _scores(d: Driver, sink: MemorySink, names, H, t, Z, target, valid, *, score_from_s, dt, truth_columns,
+def _scores(d: Driver, sink: _ReplaySink, names, H, t, Z, target, valid, *, score_from_s, dt, truth_columns,
             R) -> Scores:
     rms = _target_rms(target, valid)
     curve = _curve(d, target, valid)
@@ -438,7 +449,7 @@ def _scores(d: Driver, sink: MemorySink, names, H, t, Z, target, valid, *, score
                          "sensor_noise_variance": dict(zip(names, R.tolist()))})
 
 
-def _nis(sink: MemorySink, Z: np.ndarray, valid: np.ndarray) -> ConsistencyScore | None:
+def _nis(sink: _ReplaySink, Z: np.ndarray, valid: np.ndarray) -> ConsistencyScore | None:
     """The χ² summary of the estimator's NIS over the scored samples; its dof the estimator's ``nis_dof``, else
     the channels measured in each sample."""
     key, dof_key = SeriesKey("estimator", "nis"), SeriesKey("estimator", "nis_dof")

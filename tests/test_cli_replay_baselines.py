@@ -191,3 +191,30 @@ def test_replay_memory_grows_only_by_the_per_sample_series(tmp_path):
     k, S = 2, 3
     assert per_row <= 1.25 * 8 * (2 + 6 * k + 2 * S * k), per_row
     assert per_row * 1_000_000 < 1e9
+
+
+def test_replay_summary_counts_the_bad_samples_taken_as_dropouts(tmp_path):
+    """Three implausible values (2 rolls, 1 pitch: raw counts among radians, an inf) on the AR(2) log: the summary
+    (summary.json and --json alike) counts them per channel, the text output says so in one line; a clean log
+    counts none and prints no such line."""
+    good = _write(tmp_path / "good.csv", 1200)
+    lines = good.read_text().splitlines()
+    for i, col, v in ((301, 1, "1088"), (640, 1, "inf"), (902, 2, "-700")):  # line i is row i - 1 (the header)
+        f = lines[i].split(",")
+        f[col] = v
+        lines[i] = ",".join(f)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    argv = ["--columns", COLS, "--horizons", "2s,5s", "--no-figures"]
+    rc, out, _ = _cli(["replay", str(bad), *argv, "--json", "--out", str(tmp_path / "b")])
+    assert rc == 0
+    s = json.loads(out)
+    assert s["bad_samples"] == {"policy": "dropout", "dropouts": {"roll": 2, "pitch": 1}, "refused": 0}
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["bad_samples"] == s["bad_samples"]
+    rc, out, _ = _cli(["replay", str(bad), *argv, "--out", str(tmp_path / "b2")])
+    assert rc == 0 and ("bad samples: 3 taken as dropouts (roll 2, pitch 1), 0 refused (--bad-samples dropout)"
+                        in out.splitlines())
+    rc, out, _ = _cli(["replay", str(good), *argv, "--out", str(tmp_path / "g")])
+    assert rc == 0 and "taken as dropouts" not in out
+    s = json.loads((tmp_path / "g" / "summary.json").read_text())
+    assert s["bad_samples"] == {"policy": "dropout", "dropouts": {}, "refused": 0}

@@ -4,7 +4,9 @@
         --estimator identified --fit-until 30min --score-from 30min --horizons 2s,5s,10s --out DIR
 
 writes ``DIR/summary.json`` (``scores.prediction[H][channel].normalised_error`` and ``.coverage95``,
-``scores.horizon_s[channel].empirical``, ``scores.consistency.nis``: the run's score layout),
+``scores.horizon_s[channel].empirical``, ``scores.consistency.nis``: the run's score layout; ``bad_samples``:
+the samples not finite or implausible for their unit that were taken as dropouts, per channel, also printed
+in one line where there were any; with ``--bad-samples refuse`` the first of them stops the replay instead),
 ``DIR/timeseries.npz`` and the error-curve figure; ``--json`` prints the summary.  ``--fit-until`` and ``--refit-every`` are shorthands for the
 estimator's ``fit_until`` and ``refit_every`` parameters.  A bad log or option is one line on stderr,
 exit status 2, and nothing is written.  ``--rerun FILE.rrd`` also writes a rerun recording, as ``run`` does.
@@ -37,6 +39,7 @@ from ..testbench.replay.log_export import is_export_header, scenario_from_header
 from ..testbench.campaign.compare import comparison_to_dict
 from ..testbench.replay.log_compare import compare_log, not_better_than, plan_fit
 from ..testbench.replay.log_replay import horizons_on_clock, log_context
+from ..testbench.run.samples import bad_sample_line
 from ..units import parse_duration
 from .checks import parse_params
 from .progress import ProgressReporter
@@ -141,7 +144,8 @@ def _run(args) -> int:
     res = comp.results[args.estimator]
     summary = {"command": "replay", "log": res.meta, "estimator": {"spec": args.estimator, "name": res.info.name,
                                                                     "version": res.info.version, "params": params},
-               "horizons_s": horizons.tolist(), "clock": dict(res.clock), "scores": res.to_dict()}
+               "horizons_s": horizons.tolist(), "clock": dict(res.clock), "bad_samples": dict(res.bad_samples),
+               "scores": res.to_dict()}
     if baselines:
         summary["baselines"] = comparison_to_dict([comp], key="logs")["logs"][comp.name] | {
             "not_better_than_zero": {horizon_label(h): cs for h, cs in
@@ -170,6 +174,8 @@ def _run(args) -> int:
                 for c, v in per.items()))
         at = ", ".join(f"{c} {v.empirical:.2f} s" for c, v in res.scores.horizon.items())
         print(f"horizon where the error reaches 25 % of the motion: {at}; wrote {out}", file=sys.stdout)
+        if res.bad_samples.get("dropouts"):
+            print(bad_sample_line(res.bad_samples))
         if baselines:
             print(baseline_table(comp, args.estimator))
     return 0

@@ -41,6 +41,7 @@ from ...estimation.report.analyses import PredictionCurve
 from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
 from ...measures import horizon_at
 from ..run.drive import Driver
+from ..run.samples import bad_sample_counts
 from ..run.series import TIME, SeriesKey
 from ..run.sink import gap_block
 from ..scoring.running import Moments, chi2_summary_stream
@@ -85,7 +86,9 @@ class ReplayResult:
     and ``clock`` {dt_s, empty_slots}; ``target`` (N, k) what the forecasts are scored against (the log or its
     truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
     the issue time where the replay kept no series (else :meth:`prediction_errors` forms them from ``pred``),
-    ``cost_s`` the estimator's time."""
+    ``cost_s`` the estimator's time, ``bad_samples`` what the driver's screen met
+    (:func:`~shipcast.testbench.run.samples.bad_sample_counts`: the policy, the bad samples taken as dropouts
+    per channel)."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -107,6 +110,7 @@ class ReplayResult:
     score_from_index: int = 0
     cost_s: float = 0.0
     errors: np.ndarray | None = None
+    bad_samples: Mapping[str, Any] = field(default_factory=dict)
 
     def prediction_errors(self, horizon_s: float) -> np.ndarray:
         """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
@@ -356,7 +360,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
-                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors)
+                        target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors,
+                        bad_samples=bad_sample_counts(d.screen))
 
 
 class _ReplaySink:

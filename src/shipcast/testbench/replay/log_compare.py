@@ -15,6 +15,7 @@ whole :class:`ReplayResult` is returned (the replay command writes its own estim
 
 from __future__ import annotations
 
+import collections.abc
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
@@ -59,6 +60,33 @@ class LogComparison:
         return "one log shared by all estimators, on one clock, paired sample by sample."
 
 
+class _Errors(collections.abc.Mapping):
+    """{channel: (N,) SI} a replay's forecast errors at one horizon, as :meth:`ReplayResult.prediction_errors`
+    gives them.  A replay that kept its series has its forecasts, and each channel's errors are formed when read
+    (no second array of the log's length); of one that kept its errors alone only those are held (not its log
+    on the clock)."""
+
+    def __init__(self, res: ReplayResult, horizon_s: float):
+        self._channels = res.channels
+        if res.errors is not None:
+            self._res, self._kept = None, res.prediction_errors(horizon_s)  # a view of its errors
+        else:
+            self._res, self._kept = res, None
+        self._h = horizon_s
+
+    def __getitem__(self, channel: str) -> np.ndarray:
+        j = self._channels.index(channel) if channel in self._channels else None
+        if j is None:
+            raise KeyError(channel)
+        return self._kept[:, j] if self._res is None else self._res.prediction_errors(self._h, channel)
+
+    def __iter__(self):
+        return iter(self._channels)
+
+    def __len__(self) -> int:
+        return len(self._channels)
+
+
 def _row(name: str, res: ReplayResult) -> EstimatorRow:
     pred = {float(h): {c: v.normalised_error for c, v in per.items()} for h, per in res.scores.prediction.items()}
     est = {c: v.rms_error for c, v in res.scores.estimation.items()}
@@ -99,8 +127,7 @@ def compare_log(log: MotionRecord, estimators: Sequence[str], *, horizons_s, sco
                          progress=None if progress is None else (lambda s, d, n, _st=stage: progress(_st, d, n)))
         rows[name] = _row(name, res)
         curves[name] = (res.curve_tau, res.curve)
-        pred_err[name] = {float(h): {c: res.prediction_errors(float(h))[:, j] for j, c in enumerate(res.channels)}
-                          for h in H}
+        pred_err[name] = {float(h): _Errors(res, float(h)) for h in H}
         if truth_columns:
             valid = np.arange(res.t.size) >= res.score_from_index
             est_err[name] = {c: np.where(valid, res.est[:, j] - res.target[:, j], np.nan)

@@ -112,18 +112,20 @@ class ReplayResult:
     errors: np.ndarray | None = None
     bad_samples: Mapping[str, Any] = field(default_factory=dict)
 
-    def prediction_errors(self, horizon_s: float) -> np.ndarray:
-        """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
-        own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
-        or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
+    def prediction_errors(self, horizon_s: float, channel: str | None = None) -> np.ndarray:
+        """(N, k) SI, or (N,) of ``channel`` alone: the forecast issued at slot i at ``horizon_s`` minus its
+        target (slot i + lag: the log's own sample, or its truth column), NaN for an issue before scoring
+        starts or a target past the end or missing.  Aligned by issue time, so two estimators replayed on one
+        log pair sample by sample."""
         h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
+        cols = slice(None) if channel is None else self.channels.index(channel)
         if self.errors is not None:  # a replay without series kept its errors alone
-            return self.errors[:, h]
+            return self.errors[:, h, cols]
         lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
         n = self.t.size
-        e = np.full((n, len(self.channels)), np.nan)
+        e = np.full((n, len(self.channels)) if channel is None else n, np.nan)
         if lag < n:
-            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
+            e[: n - lag] = self.pred[: n - lag, h, cols] - self.target[lag:, cols]
         e[: self.score_from_index] = np.nan
         return e
 
@@ -216,7 +218,10 @@ def horizons_on_clock(log: MotionRecord, horizons_s) -> tuple[np.ndarray, str | 
 
 
 def _on_clock(log: MotionRecord, names, slot, n, dt) -> tuple[np.ndarray, np.ndarray, dict]:
-    """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones."""
+    """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones; a log
+    without an empty slot is on its clock already (its own ``t`` and truth arrays, not copies)."""
+    if n == log.t.size:
+        return log.t, log.matrix(names), dict(log.truth)
     t = log.t[0] + dt * np.arange(n)
     t[slot] = log.t  # a sample keeps its own time stamp
     Z = np.full((n, len(names)), np.nan)

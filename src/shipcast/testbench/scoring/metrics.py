@@ -24,6 +24,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from scipy.fft import next_fast_len
 from scipy.stats import chi2, norm, t as student_t
 
 from ...measures import chi2_mean_band
@@ -81,9 +82,15 @@ def integrated_autocorr_time(x: np.ndarray, *, c: float = 5.0, with_window: bool
     n = x.size
     if n < 8:
         return (1.0, 0) if with_window else 1.0
-    x = x - x.mean()
-    f = np.fft.rfft(x, n=2 * n)
-    acf = np.fft.irfft(f * np.conj(f))[:n]
+    x -= x.mean()  # in place: x is the finite samples' own copy
+    # zero-padded to a 5-smooth length ≥ 2n: the same (linear) autocorrelation at lags < n as at 2n, but an FFT
+    # of a length with a large prime factor (2n for most n) takes Bluestein's path and several times the memory
+    m_fft = next_fast_len(2 * n, real=True)
+    f = np.fft.rfft(x, n=m_fft)
+    del x
+    f *= np.conj(f)  # |f|², in place (the series' length is held a few times over: a long replay's memory)
+    acf = np.fft.irfft(f, n=m_fft)[:n]
+    del f
     if acf[0] <= 0:
         return (1.0, 0) if with_window else 1.0
     rho = acf / acf[0]

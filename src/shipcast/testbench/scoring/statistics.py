@@ -212,8 +212,10 @@ def paired_difference(err_a=None, err_b=None, *, sq_a=None, sq_b=None, normalise
         y = _series("truth", truth, n)
         cols += [y, y * y]
     X = np.stack(cols, axis=1)
+    del cols, ua, ub
     ok = np.all(np.isfinite(X), axis=1)
-    X = X[ok]
+    if not ok.all():
+        X = X[ok]
     if X.shape[0] < MIN_SAMPLES:
         raise StatisticsError(f"a paired standard error needs at least {MIN_SAMPLES} samples where both "
                               f"errors are finite, got {X.shape[0]}")
@@ -235,5 +237,9 @@ def paired_difference(err_a=None, err_b=None, *, sq_a=None, sq_b=None, normalise
     if truth is not None:
         dv = -diff / (2.0 * v)
         grad += [dv * (-2.0 * m[2]), dv]
-    se, tau = mean_standard_error((X - m) @ np.asarray(grad))
-    return PairedDifference(diff=diff, se=se, a=va, b=vb, n=int(X.shape[0]), autocorr_time=tau)
+    n_used = int(X.shape[0])
+    X -= m  # in place: X is this function's own array
+    d = X @ np.asarray(grad)
+    del X
+    se, tau = mean_standard_error(d)
+    return PairedDifference(diff=diff, se=se, a=va, b=vb, n=n_used, autocorr_time=tau)

@@ -88,9 +88,11 @@ def bench_logs(args) -> None:
                                               "--out", os.path.join(tmp, f"r{rows}")])
                 else:
                     rss, wall, rc = peak_rss_stdin([sys.executable, "-m", "shipcast", "stream", "--columns",
-                                                    "t=time,roll=R,pitch=P", "--dt", "0.1s"], log)
+                                                    "t=time,roll=R,pitch=P", "--dt", "0.1s",
+                                                    "--estimator", args.stream_estimator], log)
                 peaks.append(rss)
-                print(f"{args.label}: {kind} {rows:9d} rows x 2 channels  peak RSS {rss / 1e6:8.1f} MB  "
+                what = kind if kind == "replay" else f"stream ({args.stream_estimator})"
+                print(f"{args.label}: {what} {rows:9d} rows x 2 channels  peak RSS {rss / 1e6:8.1f} MB  "
                       f"wall {wall:6.1f} s  exit {rc}", flush=True)
             if len(peaks) > 1:
                 per_row = (peaks[-1] - peaks[0]) / (lengths[-1] - lengths[0])
@@ -106,6 +108,7 @@ def main() -> None:
     ap.add_argument("--truth-only", action="store_true", help="measure the truth stage alone")
     ap.add_argument("--replay-rows", type=int, nargs="+", help="measure shipcast replay on logs of these lengths")
     ap.add_argument("--stream-rows", type=int, nargs="+", help="measure shipcast stream on logs of these lengths")
+    ap.add_argument("--stream-estimator", default="default", help="the estimator of the stream runs")
     args = ap.parse_args()
     if args.replay_rows or args.stream_rows:
         bench_logs(args)

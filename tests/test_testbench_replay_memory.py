@@ -51,3 +51,19 @@ def test_a_log_without_empty_slots_is_on_its_clock_as_it_is():
     assert n == 50 and np.isnan(Zg[20]).all() and np.isnan(truth["roll"][20])
     np.testing.assert_array_equal(np.delete(Zg, 20, axis=0), Z[keep])
     np.testing.assert_array_equal(tt[keep], t[keep])
+
+
+def test_a_constant_channel_of_a_log_longer_than_a_segment_is_refused():
+    """The log streams through the driver in segments of SEGMENT samples; a dead channel of the whole log is
+    refused before any of them, however long the log."""
+    from shipcast.estimation import registry
+    from shipcast.testbench.replay.log_replay import SEGMENT, replay_log
+    from shipcast.testbench.run.samples import BadSampleError
+
+    n = SEGMENT + 10
+    t = np.arange(float(n))
+    log = MotionLog(t=t, channels={"roll": 0.1 * np.sin(0.3 * t), "pitch": np.full(n, 0.02)},
+                    units={"roll": "rad", "pitch": "rad"})
+    with pytest.raises(BadSampleError, match=rf"channel 'pitch' is constant \(0\.02 rad\) over all its {n} samples"):
+        replay_log(log, registry.load("zero", {}), horizons_s=[2.0], score_from_s=10.0,
+                   rng=np.random.default_rng(0))

@@ -41,7 +41,7 @@ from ...estimation.report.analyses import PredictionCurve
 from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
 from ...measures import horizon_at
 from ..run.drive import Driver
-from ..run.samples import bad_sample_counts
+from ..run.samples import bad_sample_counts, check_not_constant
 from ..run.series import TIME, SeriesKey
 from ..run.sink import gap_block
 from ..scoring.running import Moments, chi2_summary_stream
@@ -347,6 +347,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
                channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples, progress=progress)
     target = d.clean_truth(t, target)  # a bad sample of the log is no target either
+    # a dead channel of the whole log, refused before filtering (the driver sees one segment at a time)
+    check_not_constant(Z, names, units=dict(ctx.channel_units))
     for a in range(0, n, SEGMENT):  # the log streams through the driver segment by segment
         d.feed(t[a: a + SEGMENT], Z[a: a + SEGMENT], target[a: a + SEGMENT], valid[a: a + SEGMENT])
     if d.screen.summary():

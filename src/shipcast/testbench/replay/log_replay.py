@@ -41,8 +41,9 @@ from ...estimation.report.analyses import PredictionCurve
 from ...estimation.protocol import EstimatorContext, EstimatorError, EstimatorInfo
 from ...measures import horizon_at
 from ..run.drive import Driver
+from ..run.samples import bad_sample_counts, check_not_constant
 from ..run.series import TIME, SeriesKey
-from ..run.sink import MemorySink
+from ..run.sink import gap_block
 from ..scoring.running import Moments, chi2_summary_stream
 from ..scoring.typed import ConsistencyScore, EstimationScore, HorizonScore, PredictionScore, Scores
 
@@ -86,7 +87,9 @@ class ReplayResult:
     truth columns), ``score_from_index`` the first scored slot, ``errors`` (N, H, k) SI forecast − target at
     the issue time where the replay kept no series (else :meth:`prediction_errors` forms them from ``pred``),
     ``error_sigma`` (N, H, k) SI their σ, likewise (else :meth:`prediction_sigma` reads ``pred_sigma``),
-    ``cost_s`` the estimator's time."""
+    ``cost_s`` the estimator's time, ``bad_samples`` what the driver's screen met
+    (:func:`~shipcast.testbench.run.samples.bad_sample_counts`: the policy, the bad samples taken as dropouts
+    per channel)."""
 
     t: np.ndarray
     channels: tuple[str, ...]
@@ -109,19 +112,22 @@ class ReplayResult:
     cost_s: float = 0.0
     errors: np.ndarray | None = None
     error_sigma: np.ndarray | None = None
+    bad_samples: Mapping[str, Any] = field(default_factory=dict)
 
-    def prediction_errors(self, horizon_s: float) -> np.ndarray:
-        """(N, k) SI: the forecast issued at slot i at ``horizon_s`` minus its target (slot i + lag: the log's
-        own sample, or its truth column), NaN for an issue before scoring starts or a target past the end
-        or missing.  Aligned by issue time, so two estimators replayed on one log pair sample by sample."""
+    def prediction_errors(self, horizon_s: float, channel: str | None = None) -> np.ndarray:
+        """(N, k) SI, or (N,) of ``channel`` alone: the forecast issued at slot i at ``horizon_s`` minus its
+        target (slot i + lag: the log's own sample, or its truth column), NaN for an issue before scoring
+        starts or a target past the end or missing.  Aligned by issue time, so two estimators replayed on one
+        log pair sample by sample."""
         h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
+        cols = slice(None) if channel is None else self.channels.index(channel)
         if self.errors is not None:  # a replay without series kept its errors alone
-            return self.errors[:, h]
+            return self.errors[:, h, cols]
         lag = int(round(float(self.horizons_s[h]) / float(self.clock["dt_s"])))
         n = self.t.size
-        e = np.full((n, len(self.channels)), np.nan)
+        e = np.full((n, len(self.channels)) if channel is None else n, np.nan)
         if lag < n:
-            e[: n - lag] = self.pred[: n - lag, h] - self.target[lag:]
+            e[: n - lag] = self.pred[: n - lag, h, cols] - self.target[lag:, cols]
         e[: self.score_from_index] = np.nan
         return e
 
@@ -129,7 +135,11 @@ class ReplayResult:
         """(N, k) SI: the σ of the forecast issued at slot i at ``horizon_s``, aligned as
         :meth:`prediction_errors` (NaN where the forecast gives none)."""
         h = int(np.flatnonzero(np.isclose(self.horizons_s, horizon_s))[0])
-        return (self.error_sigma if self.error_sigma is not None else self.pred_sigma)[:, h]
+        if self.error_sigma is not None:
+            return self.error_sigma[:, h]
+        if self.pred_sigma.shape[0] == self.t.size:
+            return self.pred_sigma[:, h]
+        return np.full((self.t.size, len(self.channels)), np.nan)  # kept no series and gives no σ
 
     def normaliser(self) -> np.ndarray:
         """(k,) SI: the target's RMS about its mean over the scored samples (what ``normalised_error`` divides by)."""
@@ -220,7 +230,10 @@ def horizons_on_clock(log: MotionRecord, horizons_s) -> tuple[np.ndarray, str | 
 
 
 def _on_clock(log: MotionRecord, names, slot, n, dt) -> tuple[np.ndarray, np.ndarray, dict]:
-    """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones."""
+    """(t (n,), Z (n, k), truth {c: (n,)}) with every sample in its slot and NaN in the empty ones; a log
+    without an empty slot is on its clock already (its own ``t`` and truth arrays, not copies)."""
+    if n == log.t.size:
+        return log.t, log.matrix(names), dict(log.truth)
     t = log.t[0] + dt * np.arange(n)
     t[slot] = log.t  # a sample keeps its own time stamp
     Z = np.full((n, len(names)), np.nan)
@@ -322,7 +335,8 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     # without series, the issue-time errors alone (NaN before scoring and past the end); with series they are
     # formed from ``pred`` when asked for
     errors = None if series else np.full((n, H.size, k), np.nan)
-    errors_s = None if series else np.full((n, H.size, k), np.nan)
+    # and their σ where the estimator gives one (a baseline without a band keeps none: memory at 1M rows)
+    errors_s = None if series or not info.has_sigma else np.full((n, H.size, k), np.nan)
     s0 = int(np.argmax(valid)) if valid.any() else n
 
     def keep(i0, pm, ps):
@@ -335,7 +349,7 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
             a, b = max(i0, s0), min(i0 + m, n - lag)
             if b > a:
                 errors[a:b, h] = pm[a - i0: b - i0, h] - target[a + lag: b + lag]
-                if ps is not None:
+                if ps is not None and errors_s is not None:
                     errors_s[a:b, h] = ps[a - i0: b - i0, h]
 
     noise = []  # R, read from the estimator when scoring starts (one that fits its model knows it by then)
@@ -344,11 +358,13 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
         noise.append(_sensor_noise(estimator, ctx, names, truth_columns, warn=series))  # a baseline row: quiet
         return noise[0]
 
-    sink = _ReplaySink(series=series)
+    sink = _ReplaySink(n, names, series=series)
     d = Driver(estimator, info, outputs=names, n_total=n, scored_horizons_s=tuple(float(h) for h in H),
                scored_lags=scored_lags, curve_lags=curve_lags, dt=dt, sink=sink, on_forecast=keep, band_var=band_var,
                channels=names, channel_units=dict(ctx.channel_units), bad_samples=bad_samples, progress=progress)
     target = d.clean_truth(t, target)  # a bad sample of the log is no target either
+    # a dead channel of the whole log, refused before filtering (the driver sees one segment at a time)
+    check_not_constant(Z, names, units=dict(ctx.channel_units))
     for a in range(0, n, SEGMENT):  # the log streams through the driver segment by segment
         d.feed(t[a: a + SEGMENT], Z[a: a + SEGMENT], target[a: a + SEGMENT], valid[a: a + SEGMENT])
     if d.screen.summary():
@@ -363,34 +379,45 @@ def replay_log(log: MotionRecord, estimator, *, horizons_s, score_from_s: float 
     curve = _curve(d, target, valid)
     nis_key = SeriesKey("estimator", "nis")
     nis = sink.read(nis_key) if nis_key in sink else np.full(n, np.nan)
-    if series:
-        est = np.column_stack([sink.read(SeriesKey("est", c)) for c in names])
-        est_s = np.column_stack([sink.read(SeriesKey("sigma", c)) for c in names])
-    else:
-        est = est_s = np.zeros((0, k))
+    est, est_s = sink.est, sink.sigma
     return ReplayResult(t=t, channels=names, z=Z, est=est, est_sigma=est_s, horizons_s=H, pred=pred,
                         pred_sigma=pred_s, curve_tau=curve_lags * dt, curve=curve, nis=nis, scores=scores, info=info,
                         meta=dict(log.meta), truth=truth, clock={"dt_s": dt, "empty_slots": int(n - log.t.size)},
                         target=target, score_from_index=s0, cost_s=d.cost_s, errors=errors,
-                        error_sigma=errors_s)
+                        error_sigma=errors_s, bad_samples=bad_sample_counts(d.screen))
 
 
-class _ReplaySink(MemorySink):
-    """The replay's sink: the driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are not
-    kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); without
-    ``series`` only the estimator's NIS (for its score) is kept."""
+class _ReplaySink:
+    """The replay's sink, in arrays of the log's ``n`` slots allocated once: the estimate and σ of the ``k``
+    outputs as (n, k) (``series`` only; written in place, never joined from blocks) and the estimator's NIS and
+    its dof (for the score).  The driver's forecasts at the time they predict (``pred`` / ``pred_sigma``) are
+    not kept, because the replay keeps the same numbers at their issue time (``ReplayResult.pred``); nor are
+    the estimator's other extras."""
 
-    def __init__(self, *, series: bool = True):
-        super().__init__()
-        self.series = series
+    def __init__(self, n: int, outputs: Sequence[str], *, series: bool = True):
+        self.n, self.series = n, series
+        self._col = {o: j for j, o in enumerate(outputs)}
+        self.est = np.full((n if series else 0, len(outputs)), np.nan)
+        self.sigma = np.full_like(self.est, np.nan)
+        self._kept: dict[SeriesKey, np.ndarray] = {}
 
     def write(self, key, start: int, block: np.ndarray) -> None:
-        if isinstance(key, SeriesKey) and key.kind in ("pred", "pred_sigma"):
+        if not isinstance(key, SeriesKey):
             return
-        if not self.series and not (isinstance(key, SeriesKey) and key.kind == "estimator"
-                                    and key.name in ("nis", "nis_dof")):
-            return
-        super().write(key, start, block)
+        stop = start + len(block)
+        if key.kind in ("est", "sigma") and self.series:
+            (self.est if key.kind == "est" else self.sigma)[start:stop, self._col[key.name]] = block
+        elif key.kind == "estimator" and key.name in ("nis", "nis_dof"):
+            block = np.asarray(block)
+            if key not in self._kept:
+                self._kept[key] = gap_block(self.n, block)
+            self._kept[key][start:stop] = block
+
+    def __contains__(self, key) -> bool:
+        return key in self._kept
+
+    def read(self, key) -> np.ndarray:
+        return self._kept[key]
 
 
 def _target_rms(target: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -407,7 +434,7 @@ def _curve(d: Driver, target: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return curve
 
 
-def _scores(d: Driver, sink: MemorySink, names, H, t, Z, target, valid, *, score_from_s, dt, truth_columns,
+def _scores(d: Driver, sink: _ReplaySink, names, H, t, Z, target, valid, *, score_from_s, dt, truth_columns,
             R) -> Scores:
     rms = _target_rms(target, valid)
     curve = _curve(d, target, valid)
@@ -450,7 +477,7 @@ def _scores(d: Driver, sink: MemorySink, names, H, t, Z, target, valid, *, score
                          "sensor_noise_variance": dict(zip(names, R.tolist()))})
 
 
-def _nis(sink: MemorySink, Z: np.ndarray, valid: np.ndarray) -> ConsistencyScore | None:
+def _nis(sink: _ReplaySink, Z: np.ndarray, valid: np.ndarray) -> ConsistencyScore | None:
     """The χ² summary of the estimator's NIS over the scored samples; its dof the estimator's ``nis_dof``, else
     the channels measured in each sample."""
     key, dof_key = SeriesKey("estimator", "nis"), SeriesKey("estimator", "nis_dof")

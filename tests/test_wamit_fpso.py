@@ -73,7 +73,7 @@ def test_long_waves_heave_the_hull_by_its_waterplane(fpso):
 
 
 def test_the_vessel_file_gives_the_set_what_it_lacks(fpso):
-    target, opts = load_vessel_file(FPSO / "fpso.toml")
+    target, opts, _ = load_vessel_file(FPSO / "fpso.toml")
     assert target == FPSO / "fpso.1"
     assert opts == pytest.approx(KW, rel=1e-8)  # the .toml's mass is 1025 × 97960.9 to 9 digits
     db = load_database(FPSO / "fpso.toml")

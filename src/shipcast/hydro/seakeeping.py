@@ -8,6 +8,8 @@ damping ratios of heave, roll and pitch, the frequency range.
   :func:`shipcast.hydro.frequency_domain.resonances` (ω_n where λ((M + A(ω))⁻¹C) = ω², ζ = modal
   (B + Bv)/(2 ω_n modal inertia)), here without its light-damping filter (every ζ < 10).  A mode whose ω_n
   is outside the database's frequencies has none (reported as such).
+* The roll damping ratio again, with a warning below ``POTENTIAL_ONLY_ROLL_ZETA`` (potential damping only: a
+  database without viscous roll damping, which ``[vessel] roll_damping_ratio`` adds, ``hydro.roll_damping``).
 Pure math: no I/O.
 """
 
@@ -19,6 +21,7 @@ import numpy as np
 
 from .database import DOFS, VesselDatabase
 from .frequency_domain import resonances
+from .roll_damping import POTENTIAL_ONLY_ROLL_ZETA
 
 __all__ = ["seakeeping_summary"]
 
@@ -45,6 +48,10 @@ def seakeeping_summary(db: VesselDatabase, *, Bv: np.ndarray | None = None, spee
         r = found.get(k)
         out["natural"][DOFS[k]] = None if r is None else {
             "omega_n_rad_s": float(r.omega_n), "period_s": float(2 * math.pi / r.omega_n), "zeta": float(r.zeta)}
+    roll = out["natural"]["roll"]
+    out["roll_damping_ratio"] = None if roll is None else roll["zeta"]
+    #: potential (wave-making) roll damping only: the hull will roll far more than a real one in beam seas
+    out["roll_potential_damping_only"] = roll is not None and roll["zeta"] < POTENTIAL_ONLY_ROLL_ZETA
     return out
 
 
@@ -58,6 +65,12 @@ def summary_lines(s: dict) -> list[str]:
         lines.append(f"    {d:<6s} none within the data frequencies" if r is None else
                      f"    {d:<6s} T_n {r['period_s']:6.2f} s (omega_n {r['omega_n_rad_s']:.4f} rad/s), "
                      f"zeta {r['zeta']:.4f}")
+    if s.get("roll_damping_ratio") is not None:
+        lines.append(f"  roll damping ratio {s['roll_damping_ratio']:.4f} of critical (potential B_44 + Bv)")
+    if s.get("roll_potential_damping_only"):
+        lines.append(f"  warning: roll damping ratio {s['roll_damping_ratio']:.4f} < {POTENTIAL_ONLY_ROLL_ZETA:g}: "
+                     "potential (wave-making) damping only, the hull will over-roll in beam seas; give the viscous "
+                     "(bilge-keel) damping in a vessel file as [vessel] roll_damping_ratio (a ship's is 0.02-0.2)")
     return lines
 
 

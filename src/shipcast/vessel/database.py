@@ -17,6 +17,8 @@ from typing import Iterator
 import numpy as np
 
 from ..hydro import load_database, load_wamit
+from ..hydro.formats.wamit import load_vessel_file
+from ..hydro.roll_damping import check_roll_damping_ratio, with_roll_damping
 from ..hydro.database import DOFS, VesselDatabase
 from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_refused
 from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
@@ -108,7 +110,8 @@ class DatabaseVessel:
     display_length_unit = "m"
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
-                 name: str | None = None, strict: bool = False, wamit: dict[str, float] | None = None):
+                 name: str | None = None, strict: bool = False, wamit: dict[str, float] | None = None,
+                 roll_damping_ratio: float | None = None):
         if path is None and database is None:
             raise ValueError("DatabaseVessel needs a database file path or a VesselDatabase")
         if not isinstance(strict, bool):
@@ -118,6 +121,10 @@ class DatabaseVessel:
         self.strict = strict
         #: ``load_wamit``'s arguments for a WAMIT set ``path`` that lacks scales or particulars ([vessel.wamit])
         self.wamit = dict(wamit or {})
+        #: external roll damping, a fraction of critical (-) added to the database's Bv
+        #: (:mod:`shipcast.hydro.roll_damping`; [vessel] roll_damping_ratio); None: the database's own
+        self.roll_damping_ratio = (None if roll_damping_ratio is None else
+                                   check_roll_damping_ratio(roll_damping_ratio, where="vessel.roll_damping_ratio"))
         #: what the load repaired (:mod:`shipcast.hydro.irregular`); None until the database is loaded
         self.repair: FrequencyRepair | None = None
         self.name = name or (database.name if database is not None else self.path.stem)
@@ -136,6 +143,11 @@ class DatabaseVessel:
         ``strict`` and it has some."""
         if self._db is None:
             raw = load_wamit(self.path, **self.wamit) if self.wamit else load_database(self.path)
+            if self.roll_damping_ratio is not None:
+                if self.path.suffix.lower() == ".toml" and load_vessel_file(self.path)[2] is not None:
+                    raise VesselError("vessel.roll_damping_ratio", f"{self.path.name} gives roll_damping_ratio "
+                                                                   "already; give it in one place")
+                raw = with_roll_damping(raw, self.roll_damping_ratio)
             self._db = self._repaired(raw)
         return self._db
 

@@ -64,14 +64,17 @@ def get_vessel(name: str) -> Vessel:
     return v
 
 
-def vessel_from_file(path: str | Path, *, strict: bool = False, wamit: dict[str, float] | None = None) -> Vessel:
+def vessel_from_file(path: str | Path, *, strict: bool = False, wamit: dict[str, float] | None = None,
+                     roll_damping_ratio: float | None = None) -> Vessel:
     """A :class:`DatabaseVessel` of the database file ``path`` (loaded when first used); ``strict``: refuse a
     file with irregular frequencies instead of repairing them; ``wamit``: ``load_wamit``'s arguments for a
-    WAMIT set that lacks scales or particulars (``[vessel.wamit]``)."""
+    WAMIT set that lacks scales or particulars (``[vessel.wamit]``); ``roll_damping_ratio``: external roll damping
+    (-, a fraction of critical, ``[vessel] roll_damping_ratio``)."""
     p = Path(path)
     if not p.is_file():
         raise VesselLookupError(f"{p}: vessel file not found")
     key = f"file:{p.resolve()}" + (":strict" if strict else "") + (f":{sorted(wamit.items())}" if wamit else "")
+    key += "" if roll_damping_ratio is None else f":roll{roll_damping_ratio!r}"
     if key not in _CACHE:
-        _CACHE[key] = DatabaseVessel(p, strict=strict, wamit=wamit)
+        _CACHE[key] = DatabaseVessel(p, strict=strict, wamit=wamit, roll_damping_ratio=roll_damping_ratio)
     return _CACHE[key]

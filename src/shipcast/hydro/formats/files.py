@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .capytaine_io import load_capytaine
 from ..database import VesselDatabase, VesselDataError
+from ..roll_damping import with_roll_damping
 from .mss import load_mss_mat
 from .veres import load_veres
 from .wamit import WAMIT_SUFFIXES, load_vessel_file, load_wamit
@@ -69,10 +70,11 @@ def load_database(path: str | Path) -> VesselDatabase:
     if not p.is_file():
         raise FileNotFoundError(f"vessel database not found: {p}")
     if suf == ".toml":
-        target, opts = load_vessel_file(p)
+        target, opts, ratio = load_vessel_file(p)
         if target.suffix.lower() == ".toml":
             raise VesselDataError(f"{p.name}: vessel.file names another vessel file ({target.name}); name the database")
-        return load_wamit(target, **opts) if opts else load_database(target)
+        db = load_wamit(target, **opts) if opts else load_database(target)
+        return db if ratio is None else with_roll_damping(db, ratio, where=f"{p.name}: vessel.roll_damping_ratio")
     if suf == ".mat":
         return load_mss_mat(p)
     if suf in (".nc", ".netcdf"):

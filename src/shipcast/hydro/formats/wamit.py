@@ -45,6 +45,7 @@ import numpy as np
 from ...units import UnitError, parse_quantity
 from .. import frames
 from ..database import VesselDatabase, VesselDataError, _axis, _grid_index
+from ..roll_damping import check_roll_damping_ratio
 
 LOG = logging.getLogger(__name__)
 
@@ -447,7 +448,9 @@ def wamit_options(table: Mapping[str, Any], *, where: str = "vessel.wamit") -> d
 def load_vessel_file(path: str | Path):
     """The database a vessel file names: a TOML file whose ``[vessel]`` table has ``file`` (a database file,
     relative to the vessel file) and, for a WAMIT set, a ``[vessel.wamit]`` table (:func:`wamit_options`)
-    with what the set lacks; a scenario file's ``[vessel]`` (``group`` besides) serves as one too.  Returns ``(database path, load_wamit options)``; VesselDataError naming the
+    with what the set lacks, and optionally ``roll_damping_ratio`` (external roll damping, a fraction of critical:
+    :mod:`shipcast.hydro.roll_damping`); a scenario file's ``[vessel]`` (``group`` besides) serves as one too.
+    Returns ``(database path, load_wamit options, roll damping ratio or None)``; VesselDataError naming the
     file and key when the file is not such a table."""
     path = Path(path)
     try:
@@ -461,15 +464,19 @@ def load_vessel_file(path: str | Path):
         raise VesselDataError(f"{path.name}: a vessel file needs a [vessel] table with file = \"PATH\" (a database "
                               "file, relative to it); the DD-963 of the report is chosen by [vessel] name = \"dd963\" "
                               "in a scenario")
-    extra = sorted(set(vt) - {"file", "wamit", "group"})  # group: a scenario's [vessel] serves as well
+    extra = sorted(set(vt) - {"file", "wamit", "group", "roll_damping_ratio"})  # group: a scenario's [vessel] too
     if extra:
-        raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit, group")
+        raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit, "
+                              "roll_damping_ratio, group")
+    ratio = vt.get("roll_damping_ratio")
+    if ratio is not None:
+        ratio = check_roll_damping_ratio(ratio, where=f"{path.name}: vessel.roll_damping_ratio")
     target = Path(vt["file"])
     target = target if target.is_absolute() else path.parent / target
     opts = wamit_options(vt["wamit"], where=f"{path.name}: vessel.wamit") if "wamit" in vt else {}
     if opts and _stem(target) == target:
         raise VesselDataError(f"{path.name}: vessel.wamit: only for a WAMIT set (.1, .3, .hst …), not {target.name}")
-    return target, opts
+    return target, opts, ratio
 
 
 # ----------------------------------------------------------------------------- writers (inputs of a set)

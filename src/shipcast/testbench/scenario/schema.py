@@ -27,6 +27,7 @@ from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
 from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
 from shipcast.hydro.formats.wamit import WAMIT_SUFFIXES, wamit_options
+from shipcast.hydro.roll_damping import check_roll_damping_ratio
 from shipcast.hydro.database import VesselDataError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fit.fitted_forces import FORCE_MODELS
@@ -80,7 +81,7 @@ MRU_SIGMA: dict[str, float] = {"roll": math.radians(0.02), "pitch": math.radians
 SENSOR_PRESETS = ("report", "mru")
 
 #: optional fields added after scenarios were first hashed: left out of ``Scenario.to_dict`` when unset
-_UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter", "forces"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"),
+_UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter", "forces"), ("truth", "sea", "omega_max_rad_s"), ("vessel", "file"), ("vessel", "roll_damping_ratio"),
                     ("truth", "station_keeping"))
 
 
@@ -113,6 +114,8 @@ class VesselSpec:
     strict: bool = False
     #: what a WAMIT set ``file`` lacks (``[vessel.wamit]``): ``load_wamit``'s arguments, SI, as sorted pairs
     wamit: tuple[tuple[str, float], ...] = ()
+    #: external (viscous, bilge-keel) roll damping of a database ``file``, a fraction of critical (-); None: none
+    roll_damping_ratio: float | None = None
 
     def __post_init__(self):
         if self.group not in GROUP_DOFS:
@@ -616,7 +619,7 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
                         f"digit or _; it names the output folder), got {name!r}")
     vctx = top.sub("vessel")
     vt = data["vessel"]
-    _check_keys(vctx, vt, ("group",), ("name", "file", "strict", "wamit"))
+    _check_keys(vctx, vt, ("group",), ("name", "file", "strict", "wamit", "roll_damping_ratio"))
     if not isinstance(vt.get("strict", False), bool):
         raise vctx.error("strict", f"expected true or false, got {vt['strict']!r}")
     if "name" in vt and "file" in vt:
@@ -642,7 +645,15 @@ def scenario_from_dict(data: Mapping[str, Any], *, source: str = "<dict>") -> Sc
             wamit = tuple(sorted(wamit_options(vt["wamit"], where=f"{source}: vessel.wamit").items()))
         except VesselDataError as exc:
             raise ScenarioError(str(exc)) from None
-    vessel = VesselSpec(name=vname, file=vfile, strict=vt.get("strict", False), wamit=wamit,
+    ratio = vt.get("roll_damping_ratio")
+    if ratio is not None:
+        if vfile is None:
+            raise vctx.error("roll_damping_ratio", "only with file = a database file (a built-in vessel has its own)")
+        try:
+            ratio = check_roll_damping_ratio(ratio, where=f"{source}: vessel.roll_damping_ratio")
+        except VesselDataError as exc:
+            raise ScenarioError(str(exc)) from None
+    vessel = VesselSpec(name=vname, file=vfile, strict=vt.get("strict", False), wamit=wamit, roll_damping_ratio=ratio,
                         group=_choice(vctx, vt, "group", tuple(GROUP_DOFS), required=True))
     truth = _parse_truth(top.sub("truth"), data["truth"])
     sensors = _parse_sensors(top.sub("sensors"), data["sensors"], vessel.group)
@@ -700,7 +711,8 @@ def _vessel_object(ctx: _Ctx, spec: VesselSpec, source: str):
             p = Path(spec.file)
             if not p.is_absolute() and source not in ("<dict>", ""):
                 p = Path(source).parent / p
-            return vessel_from_file(p, strict=spec.strict, wamit=dict(spec.wamit))
+            return vessel_from_file(p, strict=spec.strict, wamit=dict(spec.wamit),
+                                    roll_damping_ratio=spec.roll_damping_ratio)
         return get_vessel(spec.name)
     except VesselLookupError as exc:
         raise ctx.error("file" if spec.file else "name", str(exc)) from None

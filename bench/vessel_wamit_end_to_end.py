@@ -12,7 +12,9 @@ subset of their exciting-force files (four headings, 90-180 deg in WAMIT's terms
 ``--run``: the set is given to ``shipcast run`` as a vessel file (``[vessel] file`` and ``[vessel.wamit]``,
 the same scales and particulars) in heave-pitch and sway-roll-yaw on a long-crested JONSWAP sea at zero
 speed (``--hs``, ``--tp``, ``--heading``: default Hs 3.5 m, Tp 11 s, report heading -45 deg, i.e. beta
-225 deg) for ``--duration`` s; every error/sigma is printed.
+225 deg) for ``--duration`` s and each of ``--seeds``; every error/sigma is printed.  ``--roll-damping-ratio``:
+the external roll damping (a fraction of critical, ``[vessel] roll_damping_ratio``); default the FPSO vessel
+file's 0.05, 0 for the set's potential damping only.
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "wamit"
 
+#: the FPSO's external roll damping as its vessel file gives it (tests/data/wamit/fpso/fpso.toml)
+ROLL_DAMPING = {"fpso": 0.05}
+
 #: per set: the .1 file and load_wamit's arguments as the set's .out file prints them
 SETS = {
     "fpso": (DATA / "fpso" / "fpso.1",
@@ -34,13 +39,17 @@ SETS = {
 }
 
 
-def run(name: str, *, headings_deg, dt: float) -> dict:
+def run(name: str, *, headings_deg, dt: float, roll_damping_ratio: float | None = None) -> dict:
     from shipcast.cli.data.vessel import format_table, validate
     from shipcast.hydro import load_wamit
     from shipcast.hydro.irregular import repaired_or_refused
+    from shipcast.hydro.roll_damping import with_roll_damping
 
     path, kw = SETS[name]
-    db, rep = repaired_or_refused(load_wamit(path, **kw))
+    raw = load_wamit(path, **kw)
+    if roll_damping_ratio:
+        raw = with_roll_damping(raw, roll_damping_ratio)
+    db, rep = repaired_or_refused(raw)
     out = {"set": name, "n_freqs": int(db.freqs.size), "repair": rep.to_dict(), "validate": None}
     print(f"== {name}: {db.freqs.size} frequencies {db.freqs.min():.3g}-{db.freqs.max():.3g} rad/s; "
           f"{rep.summary_line()}")
@@ -62,10 +71,14 @@ _WAMIT_KEYS = {"ulen": ("ulen", "m"), "g": ("g", "m/s^2"), "rho": ("rho", "kg/m^
                "lpp": ("lpp", "m"), "beam": ("beam", "m"), "draught": ("draught", "m")}
 
 
-def vessel_file(name: str, work: Path) -> Path:
-    """A vessel file (``[vessel] file``, ``[vessel.wamit]``) of the set ``name``, written into ``work``."""
+def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = None) -> Path:
+    """A vessel file (``[vessel] file``, ``roll_damping_ratio``, ``[vessel.wamit]``) of the set ``name``, written
+    into ``work``."""
     path, kw = SETS[name]
-    lines = ["[vessel]", f'file = "{path.resolve().as_posix()}"', "[vessel.wamit]"]
+    lines = ["[vessel]", f'file = "{path.resolve().as_posix()}"']
+    if roll_damping_ratio:
+        lines.append(f"roll_damping_ratio = {roll_damping_ratio!r}")
+    lines.append("[vessel.wamit]")
     lines += [f'{_WAMIT_KEYS[k][0]} = "{v!r}{_WAMIT_KEYS[k][1]}"' for k, v in kw.items()]
     out = work / f"{name}_vessel.toml"
     out.write_text("\n".join(lines) + "\n")
@@ -73,21 +86,21 @@ def vessel_file(name: str, work: Path) -> Path:
 
 
 def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: float, heading_deg: float,
-               spectrum: str = "jonswap") -> dict:
+               spectrum: str = "jonswap", roll_damping_ratio: float | None = None, seed: int = 175) -> dict:
     import contextlib
     import io
 
     from database_vessels_end_to_end import GROUPS, scenario_text
     from shipcast.cli import main as shipcast_main
 
-    vfile = vessel_file(name, work)
+    vfile = vessel_file(name, work, roll_damping_ratio=roll_damping_ratio)
     out = {}
     for group in GROUPS:
-        stem = f"{name}_{group}".replace("-", "_")
+        stem = f"{name}_{group}_{seed}".replace("-", "_")
         toml = work / f"{stem}.toml"
         text = scenario_text(name=stem, file=vfile.resolve(), group=group, duration_s=duration_s, hs=f"{hs_m:g}m",
                              wm=f"{2 * 3.141592653589793 / tp_s:.4f}rad/s", spreading=0)
-        text = text.replace('heading = "45deg"', f'heading = "{heading_deg:g}deg"')
+        text = text.replace('heading = "45deg"', f'heading = "{heading_deg:g}deg"').replace("seed = 175", f"seed = {seed}")
         if spectrum != "jonswap":
             text = text.replace('spectrum = "jonswap"\ngamma = 3.3\n', f'spectrum = "{spectrum}"\n')
         toml.write_text(text)
@@ -118,6 +131,10 @@ def main(argv=None) -> int:
     ap.add_argument("--heading", type=float, default=-45.0, help="report heading of --run, deg (%(default)s)")
     ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
                     help="sea spectrum of --run (%(default)s; JONSWAP with gamma 3.3)")
+    ap.add_argument("--roll-damping-ratio", type=float, default=None,
+                    help="external roll damping, a fraction of critical (default the set's vessel file's: "
+                         + ", ".join(f"{k} {v:g}" for k, v in ROLL_DAMPING.items()) + "; 0: potential damping only)")
+    ap.add_argument("--seeds", default="175", help="comma-separated seeds of --run (%(default)s)")
     ap.add_argument("--no-validate", action="store_true", help="skip vessel validate (--run only)")
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
@@ -127,8 +144,11 @@ def main(argv=None) -> int:
         print(f"--sets: unknown set {bad[0]!r}; known: {', '.join(SETS)}", file=sys.stderr)
         return 2
     headings = [float(h) for h in args.headings.split(",")]
+    ratio = {s: ROLL_DAMPING.get(s) if args.roll_damping_ratio is None else args.roll_damping_ratio for s in names}
     results = ([{"set": s, "validate": True} for s in names] if args.no_validate
-               else [run(s, headings_deg=headings, dt=args.dt) for s in names])
+               else [run(s, headings_deg=headings, dt=args.dt, roll_damping_ratio=ratio[s]) for s in names])
+    for r in results:
+        r["roll_damping_ratio"] = ratio[r["set"]]
     if args.run:
         import tempfile
 
@@ -138,9 +158,11 @@ def main(argv=None) -> int:
             work.mkdir(parents=True, exist_ok=True)
             for r in results:
                 if r["validate"] is not None:
-                    r["run_error_over_sigma"] = run_groups(r["set"], duration_s=args.duration, work=work, hs_m=args.hs,
-                                                           tp_s=args.tp, heading_deg=args.heading,
-                                                           spectrum=args.spectrum)
+                    r["run_error_over_sigma"] = {
+                        seed: run_groups(r["set"], duration_s=args.duration, work=work, hs_m=args.hs, tp_s=args.tp,
+                                         heading_deg=args.heading, spectrum=args.spectrum,
+                                         roll_damping_ratio=ratio[r["set"]], seed=int(seed))
+                        for seed in args.seeds.split(",")}
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

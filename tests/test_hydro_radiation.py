@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -92,6 +94,32 @@ def test_refit_residues_recovers_an_exact_second_order_memory():
     np.testing.assert_allclose(fit.A, A)  # the poles stay
     with pytest.raises(ValueError, match="mass_scale"):
         refit_residues(start, t=t, k=exact.impulse(t), freqs=w, A=K_iw.imag / w, B=K_iw.real, mass_scale=0.0)
+
+
+def test_refit_residues_is_robust_to_a_few_frequencies_no_causal_model_fits():
+    """The exact memory of the test above with its data broken at three of 25 frequencies (1.6-1.8 rad/s:
+    A + 0.3 a∞, B − 0.5 b, a narrow non-causal feature such as a BEM mesh's non-reciprocal coupling).  Plain
+    least squares (``robust_iterations=0``) spreads them over all frequencies: a∞ 4 % off.  The reweighted
+    fit leaves them out and returns C and a∞ to 1e-9 (the other 22 frequencies are exact)."""
+    b, z, w0, a_inf = 2.0e6, 0.3, 0.8, 3.0e6
+    A = np.array([[0.0, 1.0], [-w0 ** 2, -2 * z * w0]])
+    C = np.array([[0.0, b]])
+    w = np.linspace(0.1, 2.5, 25)
+    K_iw = (b * 1j * w) / (w0 ** 2 - w ** 2 + 2j * z * w0 * w)
+    t = np.arange(0.0, 40.0, 0.05)
+    exact = SisoFit(i=2, j=4, A=A, B=np.array([[0.0], [1.0]]), C=C, order=2, fit_error=0.0, stable=True,
+                    passive=True)
+    start = dataclasses.replace(exact, C=1.4 * C + np.array([[1e5, 0.0]]), fit_error=0.1)
+    bad = (w > 1.5) & (w < 1.85)
+    assert bad.sum() == 3
+    A_d = np.where(bad, a_inf + K_iw.imag / w + 0.3 * a_inf, a_inf + K_iw.imag / w)
+    B_d = np.where(bad, K_iw.real - 0.5 * b, K_iw.real)
+    kw = dict(t=t, k=exact.impulse(t), freqs=w, A=A_d, B=B_d, mass_scale=a_inf, check_passive=False)
+    _, a_plain = refit_residues(start, robust_iterations=0, **kw)
+    assert abs(a_plain / a_inf - 1) > 0.01  # the broken frequencies do pull plain least squares
+    fit, a = refit_residues(start, **kw)
+    assert a == pytest.approx(a_inf, rel=1e-9)
+    np.testing.assert_allclose(fit.C, C, atol=1e-9 * b)
 
 
 def test_viscous_ramp_and_exponential():

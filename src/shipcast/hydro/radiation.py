@@ -257,7 +257,8 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
 def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndarray, A: np.ndarray,
                    B: np.ndarray, mass_scale: float, time_weight: float = 0.01, check_passive: bool = True,
                    resonance_checks: tuple[tuple[float, float, float], ...] = (), resonance_weight: float = 10.0,
-                   dt_fit: float = 0.25) -> tuple[SisoFit, float]:
+                   dt_fit: float = 0.25, robust_threshold: float = 3.0,
+                   robust_iterations: int = 20) -> tuple[SisoFit, float]:
     """``fit`` with its output vector C and its A∞_ij refitted to the data in the frequency domain; (fit, A∞_ij).
 
     The poles (``fit.A``) and input vector B stay: K̂(iω) = C (iωI − A)⁻¹ B is linear in C, so one linear
@@ -270,6 +271,14 @@ def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndar
     square, so K̂(t) stays near K(t) where the data say nothing.
     ``resonance_checks`` ((ω_n, B(ω_n), modal damping) as for ``fit_retardation``) add the damping at each
     resonance as one more row, relative to its modal damping, at ``resonance_weight``.
+
+    The fit is robust (iteratively reweighted, Huber's weights): a frequency whose residual |B̂ + iωÂ − data|
+    exceeds ``robust_threshold`` times the median over the frequencies is weighted by threshold/residual, up to
+    ``robust_iterations`` times (0: plain least squares).  Why: data that no causal model with these poles
+    reproduces at a few frequencies (a BEM mesh's non-reciprocal coupling, sym(B) not positive there) would
+    otherwise pull the one constant a∞ off at all the others.  The MSS FPSO's A_35, A_53 at 1.06-1.5 rad/s
+    (A_53 −1.6e7 against A_35 −1.7e8 kg m at 1.06 rad/s, B_35 < 0 at 1.27 rad/s) shifted both by ~1e7 kg m over
+    0.3-1.0 rad/s, where the heave resonance carries the beam-sea pitch, and that pitch missed FD by 5.6 %.
 
     Why: the realisation is fitted to K(t) of eq (79), the transform of B linearly interpolated between
     data frequencies and truncated at t_max.  On a coarse grid with narrow features (the semi-submersible's
@@ -304,9 +313,19 @@ def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndar
         blocks.append(np.column_stack([(g_r * wr).T, np.zeros(w_r.size)]))
         rhs.append(b_r * wr)
     M = np.concatenate(blocks)
+    b = np.concatenate(rhs)
     col = np.maximum(np.linalg.norm(M, axis=0), 1e-300)
-    sol, *_ = np.linalg.lstsq(M / col, np.concatenate(rhs), rcond=None)
-    sol = sol / col
+    wt = np.ones(b.size)  # per row: the frequency rows' robust weights (Re and Im of one frequency alike)
+    for _ in range(robust_iterations + 1):
+        sol, *_ = np.linalg.lstsq(M / col * wt[:, None], b * wt, rcond=None)
+        sol = sol / col
+        r = M @ sol - b
+        r_w = np.hypot(r[:nw], r[nw:2 * nw])  # (nw,) each frequency's residual
+        scale = robust_threshold * float(np.median(r_w))
+        w_f = np.where(r_w > scale, scale / np.maximum(r_w, 1e-300), 1.0) if scale > 0 else np.ones(nw)
+        if np.allclose(w_f, wt[:nw]):
+            break
+        wt[:nw] = wt[nw:2 * nw] = w_f
     new = SisoFit(i=fit.i, j=fit.j, A=fit.A, B=fit.B, C=sol[:n][None, :], order=n, fit_error=np.nan,
                   stable=fit.stable, passive=True, errors_by_order=fit.errors_by_order)
     D, passive = 0.0, True

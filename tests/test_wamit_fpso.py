@@ -171,15 +171,14 @@ skip = "60s"
 
 
 @pytest.mark.slow
-def test_fpso_time_domain_matches_frequency_domain_but_in_beam_sea_pitch(fpso):
+def test_fpso_time_domain_matches_frequency_domain_within_the_gate(fpso):
     """``vessel validate``'s bound (3 %, 3 deg) in heave, roll and pitch at head, bow-quartering and beam
-    seas (β 180, 225, 270: WAMIT's 180, 135, 90), on the repaired set; roll is not excited in head seas.
-
-    Beam-sea pitch misses it (4.5 %): it is 1/7 of head-sea pitch and made mostly by heave through the
-    heave-pitch radiation coupling, whose retardation fit (K_35, K_53) is off by a few per cent of the
-    data.  The miss is the linear Cummins model's own (its exact steady state, no time stepping), not the
-    MuJoCo stepping's: the two agree to 0.5 %, the stepping's own accuracy at this amplitude
-    (``regular_wave_sweep``: a few 0.1 %)."""
+    seas (β 180, 225, 270: WAMIT's 180, 135, 90), on the repaired set with its potential damping only (the
+    sharpest roll resonance, ζ 0.0047); roll is not excited in head seas.  Beam-sea pitch, 1/7 of head-sea
+    pitch and made mostly by heave through the A_35/A_53 coupling, missed it (5.6 %) while the refit of
+    that coupling was pulled off by the set's non-reciprocal data at 1.06-1.5 rad/s; the robust refit
+    (``refit_residues``) holds it.  The linear Cummins model's exact steady state is checked too, so that a
+    miss says whether the model or the MuJoCo stepping made it."""
     from shipcast.cli.vessel import sweep_frequencies, validate
     from shipcast.hydro.frequency_domain import compare, solve_rao
     from shipcast.hydro.irregular import repaired_or_refused
@@ -187,17 +186,104 @@ def test_fpso_time_domain_matches_frequency_domain_but_in_beam_sea_pitch(fpso):
 
     db, _ = repaired_or_refused(fpso)
     model = CumminsModel.from_database(db, speed=0.0, a_inf_band=(0.3, 1.5))
-    res = validate(db, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"), model=model)
-    for d in ("heave", "roll", "pitch"):
-        for h, e in res["dof"][d]["heading_deg"].items():
-            if not e["excited"] or (d, h) == ("pitch", "270"):
-                continue
-            assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
-    assert not res["dof"]["roll"]["heading_deg"]["180"]["excited"]
-    beam = res["dof"]["pitch"]["heading_deg"]["270"]
     w = sweep_frequencies(db, lo=0.3, hi=1.5, Bv=model.Bv, speed=0.0)
     h = math.radians(270.0)
     F = db.rao("force", omega=w, heading=h)
     lin = np.array([model.steady_state(wi, Fi)[0][4] for wi, Fi in zip(w, F)])
-    own = compare(lin, solve_rao(db, omega=w, heading=h, Bv=model.Bv)[:, 4]).amp_rel_err
-    assert abs(beam["td_vs_fd_amp_rel_err"] - own) < 0.005, (beam, own)
+    assert compare(lin, solve_rao(db, omega=w, heading=h, Bv=model.Bv)[:, 4]).amp_rel_err <= 0.03
+    res = validate(db, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"), model=model)
+    for d in ("heave", "roll", "pitch"):
+        for h, e in res["dof"][d]["heading_deg"].items():
+            if not e["excited"]:
+                continue
+            assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
+    assert not res["dof"]["roll"]["heading_deg"]["180"]["excited"]
+    assert res["dof"]["pitch"]["heading_deg"]["270"]["excited"]
+
+
+# ------------------------------------------------------------------ external roll damping ([vessel] roll_damping_ratio)
+def test_the_vessel_file_adds_its_roll_damping_ratio_to_the_roll_resonance(fpso):
+    """fpso.toml's ``roll_damping_ratio = 0.05`` raises the roll resonance's damping ratio (the coupled
+    sway-roll-yaw mode, ``frequency_domain.resonances``) from the set's potential 0.0047 by 0.05, and leaves
+    ω_n (which does not depend on damping) alone.  B_44 is of the size MSS's tanker of the same size carries
+    (1.56e9 N m s, ζ ~ 0.05): within 20 %, the two hulls differing in inertia and GM."""
+    from shipcast.hydro.roll_damping import roll_resonance
+
+    _, _, ratio = load_vessel_file(FPSO / "fpso.toml")
+    assert ratio == 0.05
+    damped = load_database(FPSO / "fpso.toml")
+    r0, r1 = roll_resonance(fpso), roll_resonance(damped)
+    assert r0.zeta < 0.01  # potential damping only
+    # the .toml's mass is 1025 × 97960.9 to 9 digits, the fixture's exact: ω_n and ζ agree to ~1e-9
+    assert r1.omega_n == pytest.approx(r0.omega_n, rel=1e-7)
+    assert r1.zeta - r0.zeta == pytest.approx(0.05, rel=1e-6)  # the added term is linear in B_44
+    b44 = damped.viscous_damping[0, :, 3, 3]
+    assert np.ptp(b44) == 0.0 and b44[0] == pytest.approx(1.56e9, rel=0.2)
+    assert "roll_damping_ratio" in damped.notes[-1]
+
+
+@pytest.mark.slow
+def test_the_roll_free_decay_of_the_truth_shows_the_added_damping(fpso):
+    """Independent of the modal formula: the MuJoCo Cummins truth released at 2 deg roll, its damping ratio
+    from the log decrement δ (ζ = δ/√(4π² + δ²)), with and without ``roll_damping_ratio = 0.05``.  The
+    difference is the key to 10 %: the decay's ζ is the free mode's (B(ω) and the radiation memory over
+    the decay's band, the coupled sway and yaw), not the modal value at ω_n exactly."""
+    from shipcast.hydro.irregular import repaired_or_refused
+    from shipcast.hydro.roll_damping import with_roll_damping
+    from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, free_decay
+
+    zeta = []
+    for db in (fpso, with_roll_damping(fpso, 0.05)):
+        db, _ = repaired_or_refused(db)
+        truth = CumminsTruth(CumminsModel.from_database(db, speed=0.0), dt=0.02)
+        d = free_decay(truth, dof=3, x0=math.radians(2.0), duration_s=150.0)
+        assert d.period_s == pytest.approx(2 * math.pi / 0.4646, rel=0.03)
+        zeta.append(d.log_decrement / math.hypot(2 * math.pi, d.log_decrement))
+    assert zeta[0] < 0.01
+    assert zeta[1] - zeta[0] == pytest.approx(0.05, rel=0.1)
+
+
+@pytest.mark.parametrize("value, match", [
+    ('"0.05"', r"v\.toml: vessel\.roll_damping_ratio: expected a number .*got '0\.05'"),
+    ("-0.01", r"v\.toml: vessel\.roll_damping_ratio: must be >= 0 and < 1 \(critical\), got -0\.01"),
+    ("1.5", r"v\.toml: vessel\.roll_damping_ratio: must be >= 0 and < 1 \(critical\), got 1\.5"),
+    ("true", r"v\.toml: vessel\.roll_damping_ratio: expected a number .*got True"),
+    ("nan", r"v\.toml: vessel\.roll_damping_ratio: expected a number .*got nan"),
+])
+def test_a_bad_roll_damping_ratio_is_one_named_line(tmp_path, value, match):
+    (tmp_path / "v.toml").write_text(f'[vessel]\nfile = "{(FPSO / "fpso.1").as_posix()}"\n'
+                                     f"roll_damping_ratio = {value}\n")
+    with pytest.raises(VesselDataError, match=match):
+        load_database(tmp_path / "v.toml")
+
+
+def test_a_scenario_carries_the_roll_damping_ratio_and_refuses_a_bad_one():
+    scn = scenario_from_dict(_scenario(file=str(FPSO / "fpso.1"), roll_damping_ratio=0.05))
+    assert scn.vessel.roll_damping_ratio == 0.05 and scn.to_dict()["vessel"]["roll_damping_ratio"] == 0.05
+    plain = scenario_from_dict(_scenario(file=str(FPSO / "fpso.1")))
+    assert "roll_damping_ratio" not in plain.to_dict()["vessel"]  # unset: the dict (and hash) as before
+    with pytest.raises(ScenarioError, match=r"vessel\.roll_damping_ratio: must be >= 0 and < 1 .*got 2"):
+        scenario_from_dict(_scenario(file=str(FPSO / "fpso.1"), roll_damping_ratio=2))
+    with pytest.raises(ScenarioError, match=r"roll_damping_ratio: only with file = a database file"):
+        scenario_from_dict(_scenario(name="s175", roll_damping_ratio=0.05))
+
+
+def test_a_roll_damping_ratio_given_twice_is_refused():
+    from shipcast.vessel import vessel_from_file
+    from shipcast.vessel.base import VesselError
+
+    v = vessel_from_file(FPSO / "fpso.toml", roll_damping_ratio=0.03)
+    with pytest.raises(VesselError, match=r"roll_damping_ratio.*fpso\.toml gives roll_damping_ratio already"):
+        v.database  # noqa: B018
+
+
+def test_vessel_info_warns_on_potential_roll_damping_only(tmp_path, capsys):
+    bare = tmp_path / "bare.toml"
+    bare.write_text((FPSO / "fpso.toml").read_text().replace('file = "fpso.1"', f'file = "{(FPSO / "fpso.1").as_posix()}"')
+                    .replace("roll_damping_ratio = 0.05\n", ""))
+    assert main(["vessel", "info", str(bare)]) == 0
+    out = capsys.readouterr().out
+    assert "roll damping ratio 0.0047 of critical" in out and "warning: roll damping ratio 0.0047 < 0.01" in out
+    assert main(["vessel", "info", str(FPSO / "fpso.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "roll damping ratio 0.0547 of critical" in out and "warning: roll" not in out

@@ -257,7 +257,7 @@ def fit_retardation(t: np.ndarray, k: np.ndarray, *, i: int = 0, j: int = 0, tol
 def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndarray, A: np.ndarray,
                    B: np.ndarray, mass_scale: float, time_weight: float = 0.01, check_passive: bool = True,
                    resonance_checks: tuple[tuple[float, float, float], ...] = (), resonance_weight: float = 10.0,
-                   dt_fit: float = 0.25, robust_threshold: float = 3.0,
+                   dt_fit: float = 0.25, robust_threshold: float = 5.0,
                    robust_iterations: int = 20) -> tuple[SisoFit, float]:
     """``fit`` with its output vector C and its A∞_ij refitted to the data in the frequency domain; (fit, A∞_ij).
 
@@ -273,7 +273,7 @@ def refit_residues(fit: SisoFit, *, t: np.ndarray, k: np.ndarray, freqs: np.ndar
     resonance as one more row, relative to its modal damping, at ``resonance_weight``.
 
     The fit is robust (iteratively reweighted, Huber's weights): a frequency whose residual |B̂ + iωÂ − data|
-    exceeds ``robust_threshold`` times the median over the frequencies is weighted by threshold/residual, up to
+    exceeds ``robust_threshold`` (5) times the median over the frequencies is weighted by threshold/residual, up to
     ``robust_iterations`` times (0: plain least squares).  Why: data that no causal model with these poles
     reproduces at a few frequencies (a BEM mesh's non-reciprocal coupling, sym(B) not positive there) would
     otherwise pull the one constant a∞ off at all the others.  The MSS FPSO's A_35, A_53 at 1.06-1.5 rad/s

@@ -226,8 +226,9 @@ def test_the_vessel_file_adds_its_roll_damping_ratio_to_the_roll_resonance(fpso)
 def test_the_roll_free_decay_of_the_truth_shows_the_added_damping(fpso):
     """Independent of the modal formula: the MuJoCo Cummins truth released at 2 deg roll, its damping ratio
     from the log decrement δ (ζ = δ/√(4π² + δ²)), with and without ``roll_damping_ratio = 0.05``.  The
-    difference is the key to 10 %: the decay's ζ is the free mode's (B(ω) and the radiation memory over
-    the decay's band, the coupled sway and yaw), not the modal value at ω_n exactly."""
+    difference is the key to 3 % (1.5e-3): the decay's ζ is the free mode's (B(ω) and the radiation memory
+    over the decay's band, the coupled sway and yaw), not the modal value at ω_n exactly; on the potential
+    damping alone the two differ by 2.5e-4, and the log decrement over ~20 extrema scatters by ~1e-4."""
     from shipcast.hydro.irregular import repaired_or_refused
     from shipcast.hydro.roll_damping import with_roll_damping
     from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, free_decay
@@ -240,7 +241,7 @@ def test_the_roll_free_decay_of_the_truth_shows_the_added_damping(fpso):
         assert d.period_s == pytest.approx(2 * math.pi / 0.4646, rel=0.03)
         zeta.append(d.log_decrement / math.hypot(2 * math.pi, d.log_decrement))
     assert zeta[0] < 0.01
-    assert zeta[1] - zeta[0] == pytest.approx(0.05, rel=0.1)
+    assert zeta[1] - zeta[0] == pytest.approx(0.05, rel=0.03)
 
 
 @pytest.mark.parametrize("value, match", [

@@ -251,11 +251,14 @@ def test_the_roll_free_decay_of_the_truth_shows_the_added_damping(fpso):
     ("true", r"v\.toml: vessel\.roll_damping_ratio: expected a number .*got True"),
     ("nan", r"v\.toml: vessel\.roll_damping_ratio: expected a number .*got nan"),
 ])
-def test_a_bad_roll_damping_ratio_is_one_named_line(tmp_path, value, match):
+def test_a_bad_roll_damping_ratio_is_one_named_line(tmp_path, capsys, value, match):
     (tmp_path / "v.toml").write_text(f'[vessel]\nfile = "{(FPSO / "fpso.1").as_posix()}"\n'
                                      f"roll_damping_ratio = {value}\n")
     with pytest.raises(VesselDataError, match=match):
         load_database(tmp_path / "v.toml")
+    assert main(["vessel", "info", str(tmp_path / "v.toml")]) == 2  # before any work, in one line
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "vessel.roll_damping_ratio" in err
 
 
 def test_a_scenario_carries_the_roll_damping_ratio_and_refuses_a_bad_one():

@@ -43,7 +43,7 @@ def run(name: str, *, headings_deg, dt: float, roll_damping_ratio: float | None 
     from shipcast.cli.data.vessel import format_table, validate
     from shipcast.hydro import load_wamit
     from shipcast.hydro.irregular import repaired_or_refused
-    from shipcast.hydro.roll_damping import with_roll_damping
+    from shipcast.hydro.external.roll_damping import with_roll_damping
 
     path, kw = SETS[name]
     raw = load_wamit(path, **kw)

@@ -19,7 +19,7 @@ import pytest
 from bem_helpers import box40_netcdf
 
 from shipcast.hydro import load_database
-from shipcast.hydro.station_keeping import (StationKeeping, StationKeepingError, station_keeping_matrices,
+from shipcast.hydro.external.station_keeping import (StationKeeping, StationKeepingError, station_keeping_matrices,
                                             with_station_keeping)
 from shipcast.models.database.database_model import build_database_model
 from shipcast.models.database.low_frequency import LowFrequencyError, with_low_frequency_states

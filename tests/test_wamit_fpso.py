@@ -207,7 +207,7 @@ def test_the_vessel_file_adds_its_roll_damping_ratio_to_the_roll_resonance(fpso)
     sway-roll-yaw mode, ``frequency_domain.resonances``) from the set's potential 0.0047 by 0.05, and leaves
     ω_n (which does not depend on damping) alone.  B_44 is of the size MSS's tanker of the same size carries
     (1.56e9 N m s, ζ ~ 0.05): within 20 %, the two hulls differing in inertia and GM."""
-    from shipcast.hydro.roll_damping import roll_resonance
+    from shipcast.hydro.external.roll_damping import roll_resonance
 
     _, _, ratio = load_vessel_file(FPSO / "fpso.toml")
     assert ratio == 0.05
@@ -230,7 +230,7 @@ def test_the_roll_free_decay_of_the_truth_shows_the_added_damping(fpso):
     over the decay's band, the coupled sway and yaw), not the modal value at ω_n exactly; on the potential
     damping alone the two differ by 2.5e-4, and the log decrement over ~20 extrema scatters by ~1e-4."""
     from shipcast.hydro.irregular import repaired_or_refused
-    from shipcast.hydro.roll_damping import with_roll_damping
+    from shipcast.hydro.external.roll_damping import with_roll_damping
     from shipcast.truth.database.cummins import CumminsModel, CumminsTruth, free_decay
 
     zeta = []

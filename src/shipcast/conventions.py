@@ -83,7 +83,7 @@ class DesignPoint:
     vessels whose models follow the sea's spectrum (database vessels), and the number of sea
     ``directions`` / cos-2s ``spreading_s`` of a short-crested filter model (None = long-crested);
     ``station_keeping`` the mooring / DP system the filter model assumes (a
-    :class:`~shipcast.hydro.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
+    :class:`~shipcast.hydro.external.station_keeping.StationKeeping`, ``"off"`` or ``"auto"`` = the vessel's default;
     the testbench passes the truth's own, so the model and the truth share it); ``sea_model`` / ``force_model``
     the reduced-order model's sea filter and force filters (``[filter] spectrum`` / ``forces``: "report", the
     report's, or a fitted option a vessel may offer: the DD-963's "order8"/"order10" and "fitted").  A scenario's

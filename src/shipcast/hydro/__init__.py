@@ -7,7 +7,8 @@ ShipX/VERES ``.re1``/``.re8`` files (``load_veres``), Capytaine NetCDF datasets
 ``load_database(path)`` picks the loader from the file suffix (``shipcast.hydro.formats.files``).
 
 The package by subject: the database type, the DD-963 data, frames, radiation, frequency-domain response,
-seakeeping figures, irregular frequencies and station keeping here; the file formats in ``formats/``.
+seakeeping figures and irregular frequencies here; the file formats in ``formats/``; what a database leaves
+out (station keeping, viscous roll damping) in ``external/``.
 """
 
 from __future__ import annotations
@@ -27,4 +28,5 @@ __all__ = ["DOFS", "VesselDatabase", "VesselDataError", "UnusableVesselFile", "E
 #: their code now (``import`` gives that module itself)
 MOVED_MODULES = {f"{__name__}.{old}": f"{__name__}.formats.{old}"
                  for old in ("files", "mss", "veres", "wamit", "capytaine_io", "bem_hulls")}
+MOVED_MODULES.update({f"{__name__}.{old}": f"{__name__}.external.{old}" for old in ("station_keeping", "roll_damping")})
 install_module_aliases(MOVED_MODULES)

@@ -9,7 +9,7 @@ damping ratios of heave, roll and pitch, the frequency range.
   (B + Bv)/(2 ω_n modal inertia)), here without its light-damping filter (every ζ < 10).  A mode whose ω_n
   is outside the database's frequencies has none (reported as such).
 * The roll damping ratio again, with a warning below ``POTENTIAL_ONLY_ROLL_ZETA`` (potential damping only: a
-  database without viscous roll damping, which ``[vessel] roll_damping_ratio`` adds, ``hydro.roll_damping``).
+  database without viscous roll damping, which ``[vessel] roll_damping_ratio`` adds, ``hydro.external.roll_damping``).
 Pure math: no I/O.
 """
 
@@ -21,7 +21,7 @@ import numpy as np
 
 from .database import DOFS, VesselDatabase
 from .frequency_domain import resonances
-from .roll_damping import POTENTIAL_ONLY_ROLL_ZETA
+from .external.roll_damping import POTENTIAL_ONLY_ROLL_ZETA
 
 __all__ = ["seakeeping_summary"]
 

@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Mapping
 
-from ..hydro.station_keeping import StationKeeping
+from ..hydro.external.station_keeping import StationKeeping
 from ..units import check_number
 
 __all__ = [
@@ -397,7 +397,7 @@ class TruthConfig:
     sensors
         :class:`SensorConfig`, or None for no measurements.
     station_keeping
-        a mooring / DP system on the horizontal DOFs (:class:`shipcast.hydro.station_keeping.StationKeeping`:
+        a mooring / DP system on the horizontal DOFs (:class:`shipcast.hydro.external.station_keeping.StationKeeping`:
         natural period s, damping ratio), ``"off"``, or ``"auto"`` (default): the vessel's own default (a
         database vessel at zero speed holds surge, sway and yaw when its filter model has a DOF without
         restoring; the DD-963's forward-speed models have their own hydrodynamics: off).

@@ -18,10 +18,10 @@ import numpy as np
 
 from ..hydro import load_database, load_wamit
 from ..hydro.formats.wamit import load_vessel_file
-from ..hydro.roll_damping import check_roll_damping_ratio, with_roll_damping
+from ..hydro.external.roll_damping import check_roll_damping_ratio, with_roll_damping
 from ..hydro.database import DOFS, VesselDatabase
 from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_refused
-from ..hydro.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
+from ..hydro.external.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
                                      with_station_keeping)
 from ..models import deck_point_outputs
 from ..models.database.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
@@ -44,7 +44,7 @@ SEA_VARIANTS = (None, "peak-match", "listing")
 #: the station keeping ``"auto"`` gives a database vessel at zero speed: a DP system's position loops as a DP
 #: engineer tunes them, bandwidth period 100 s in surge, sway and yaw (ω_n = 0.063 rad/s, far below the waves'
 #: 0.3-1.5 rad/s) and critical damping (ζ = 1, no overshoot of a set-point change); the Cummins truth and the
-#: filter model carry the same matrices (:mod:`shipcast.hydro.station_keeping`)
+#: filter model carry the same matrices (:mod:`shipcast.hydro.external.station_keeping`)
 DEFAULT_STATION_KEEPING = StationKeeping(period_s=100.0, damping=1.0)
 #: stationary σ of the filter model's slow state per held DOF (:mod:`shipcast.models.low_frequency`,
 #: correlation time the station keeping's period): surge and sway ``LOW_FREQUENCY_SIGMA_LENGTH`` of the hull
@@ -95,7 +95,7 @@ class DatabaseVessel:
     ``realistic-sea`` (long- or short-crested); ``model-consistent`` with the ``linear`` engine samples the
     filter model at the truth's sea.
 
-    Station keeping (:mod:`shipcast.hydro.station_keeping`): the truth and the filter model get the same
+    Station keeping (:mod:`shipcast.hydro.external.station_keeping`): the truth and the filter model get the same
     mooring / DP restoring and damping on surge, sway and yaw (:meth:`station_keeping`); ``"auto"`` holds
     them (``DEFAULT_STATION_KEEPING``) when the group's filter model has a DOF without restoring, so that
     neither drifts freely at low frequency.
@@ -122,7 +122,7 @@ class DatabaseVessel:
         #: ``load_wamit``'s arguments for a WAMIT set ``path`` that lacks scales or particulars ([vessel.wamit])
         self.wamit = dict(wamit or {})
         #: external roll damping, a fraction of critical (-) added to the database's Bv
-        #: (:mod:`shipcast.hydro.roll_damping`; [vessel] roll_damping_ratio); None: the database's own
+        #: (:mod:`shipcast.hydro.external.roll_damping`; [vessel] roll_damping_ratio); None: the database's own
         self.roll_damping_ratio = (None if roll_damping_ratio is None else
                                    check_roll_damping_ratio(roll_damping_ratio, where="vessel.roll_damping_ratio"))
         #: what the load repaired (:mod:`shipcast.hydro.irregular`); None until the database is loaded

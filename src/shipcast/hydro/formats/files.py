@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .capytaine_io import load_capytaine
 from ..database import VesselDatabase, VesselDataError
-from ..roll_damping import with_roll_damping
+from ..external.roll_damping import with_roll_damping
 from .mss import load_mss_mat
 from .veres import load_veres
 from .wamit import WAMIT_SUFFIXES, load_vessel_file, load_wamit

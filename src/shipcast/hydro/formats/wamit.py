@@ -45,7 +45,7 @@ import numpy as np
 from ...units import UnitError, parse_quantity
 from .. import frames
 from ..database import VesselDatabase, VesselDataError, _axis, _grid_index
-from ..roll_damping import check_roll_damping_ratio
+from ..external.roll_damping import check_roll_damping_ratio
 
 LOG = logging.getLogger(__name__)
 
@@ -449,7 +449,7 @@ def load_vessel_file(path: str | Path):
     """The database a vessel file names: a TOML file whose ``[vessel]`` table has ``file`` (a database file,
     relative to the vessel file) and, for a WAMIT set, a ``[vessel.wamit]`` table (:func:`wamit_options`)
     with what the set lacks, and optionally ``roll_damping_ratio`` (external roll damping, a fraction of critical:
-    :mod:`shipcast.hydro.roll_damping`); a scenario file's ``[vessel]`` (``group`` besides) serves as one too.
+    :mod:`shipcast.hydro.external.roll_damping`); a scenario file's ``[vessel]`` (``group`` besides) serves as one too.
     Returns ``(database path, load_wamit options, roll damping ratio or None)``; VesselDataError naming the
     file and key when the file is not such a table."""
     path = Path(path)

@@ -1,7 +1,7 @@
 """Low-frequency (slow-drift) states beside a wave-frequency filter model: the DP observer's split of a
 horizontal motion into its wave-frequency part and a slow part.
 
-A ship held by a mooring or DP system (:mod:`shipcast.hydro.station_keeping`) still moves slowly in surge,
+A ship held by a mooring or DP system (:mod:`shipcast.hydro.external.station_keeping`) still moves slowly in surge,
 sway and yaw: the station keeping's own period (100-200 s) is excited by what a linear wave-frequency
 model does not carry (second-order mean and slow-drift forces, the rigid body's nonlinear kinematics, the
 start-up transient).  Measured: the S-175 in bow-quartering JONSWAP Hs 5 m on a 150-s station keeping,

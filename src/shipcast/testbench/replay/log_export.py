@@ -31,7 +31,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ...conventions import GROUP_DOFS, ShipcastError
-from ...hydro.station_keeping import StationKeeping, StationKeepingError
+from ...hydro.external.station_keeping import StationKeeping, StationKeepingError
 from ...truth.record import TruthData
 from ...vessel import registered
 from ..scenario.schema import (DeckPointSpec, DesignPoint, EstimatorSpec, FilterSpec, PredictorSpec, Scenario, ScenarioError,

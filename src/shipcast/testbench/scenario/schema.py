@@ -25,9 +25,9 @@ from typing import Any, Literal, Mapping
 
 from shipcast import paths, units
 from shipcast.conventions import DesignPoint  # the one definition; [filter.design] sets its first four fields
-from shipcast.hydro.station_keeping import StationKeeping, StationKeepingError
+from shipcast.hydro.external.station_keeping import StationKeeping, StationKeepingError
 from shipcast.hydro.formats.wamit import WAMIT_SUFFIXES, wamit_options
-from shipcast.hydro.roll_damping import check_roll_damping_ratio
+from shipcast.hydro.external.roll_damping import check_roll_damping_ratio
 from shipcast.hydro.database import VesselDataError
 from shipcast.estimation.protocol import KNOWABLE
 from shipcast.models.fit.fitted_forces import FORCE_MODELS
@@ -189,7 +189,7 @@ class TruthSpec:
     """How the truth is simulated: fidelity level, sea, ship speed ``speed_m_s`` (m/s), record
     ``duration_s`` (s), physics step ``dt_s`` (s), seed, and for report physics the names of the
     report approximations to keep (see the truth package).  ``station_keeping``: the mooring / DP system on
-    surge, sway and yaw (:class:`~shipcast.hydro.station_keeping.StationKeeping`), False (off) or None (unset:
+    surge, sway and yaw (:class:`~shipcast.hydro.external.station_keeping.StationKeeping`), False (off) or None (unset:
     the vessel's default, see :meth:`shipcast.vessel.database.DatabaseVessel.station_keeping`)."""
 
     fidelity: Fidelity

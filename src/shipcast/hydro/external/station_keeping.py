@@ -35,8 +35,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..units import check_number
-from .database import DOFS, VesselDatabase
+from ...units import check_number
+from ..database import DOFS, VesselDatabase
 
 __all__ = ["StationKeeping", "StationKeepingError", "station_keeping_matrices", "with_station_keeping",
            "HORIZONTAL_DOFS"]

@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from .database import VesselDatabase, VesselDataError
-from .frequency_domain import resonances
+from ..database import VesselDatabase, VesselDataError
+from ..frequency_domain import resonances
 
 __all__ = ["POTENTIAL_ONLY_ROLL_ZETA", "MAX_ROLL_DAMPING_RATIO", "check_roll_damping_ratio", "roll_resonance",
            "external_roll_damping", "with_roll_damping"]

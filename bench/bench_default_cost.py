@@ -18,7 +18,8 @@ the best of ``--repeat`` runs (default 3).  Run with OPENBLAS_NUM_THREADS=1 for 
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py [--path both] [--repeat 3]
 
-``--save FILE`` writes the default's outputs (estimate, σ, forecasts and their σ on both records) to an .npz;
+``--save FILE`` writes the default's outputs (estimate, σ, forecasts and their σ on both records, on the paths of
+``--path``) to an .npz;
 ``--compare FILE`` reads one written by another version of the code (e.g. ``PYTHONPATH=`` another checkout) and
 prints the largest difference of each, relative to its largest magnitude: an optimisation must leave them at
 round-off (1e-9 relative at most).
@@ -106,13 +107,22 @@ def fit_us(est, n: int) -> float:
         getattr(est, "fits", None), list) else 0.0
 
 
-def outputs(t, Z, ctx, block: int) -> dict[str, np.ndarray]:
-    """The default's update_many outputs over the record in blocks."""
+def outputs(t, Z, ctx, block: int, path: str = "batch") -> dict[str, np.ndarray]:
+    """The default's outputs over the record: ``update_many`` in blocks ("batch") or ``update`` + ``predict``
+    after every sample ("per-sample")."""
     d = DefaultForecaster()
     d.start(ctx, rng=np.random.default_rng(0))
     h = replay_horizons(float(ctx.dt_s))
-    parts = [d.update_many(t[a:a + block], Z[a:a + block], h) for a in range(0, t.size, block)]
-    return {k: np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
+    if path == "batch":
+        parts = [d.update_many(t[a:a + block], Z[a:a + block], h) for a in range(0, t.size, block)]
+        return {k: np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
+    out = {k: [] for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
+    for i in range(t.size):
+        e = d.update(float(t[i]), Z[i])
+        f = d.predict(h)
+        for k, x in zip(out, (e.mean, e.sigma, f.mean, f.sigma)):
+            out[k].append(np.array(x, float))
+    return {k: np.stack(v) for k, v in out.items()}
 
 
 def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int) -> None:
@@ -151,7 +161,8 @@ def main(argv=None) -> int:
     comps = None if a.components is None else tuple(a.components.split(","))
     records = {"buoy": buoy, "sry": lambda: simulated_sry(hours=a.hours)}
     if a.save is not None or a.compare is not None:
-        out = {f"{r}_{k}": v for r, f in records.items() for k, v in outputs(*f(), a.block).items()}
+        paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
+        out = {f"{r}_{p}_{k}": v for r, f in records.items() for p in paths for k, v in outputs(*f(), a.block, p).items()}
         if a.save is not None:
             np.savez(a.save, **out)
             return 0

@@ -173,7 +173,8 @@ def main(argv=None) -> int:
                 print(f"{k}: the NaN patterns differ")
                 continue
             ok = np.isfinite(x)
-            scale = float(np.max(np.abs(x[ok]))) if ok.any() else 1.0
+            scale = float(np.max(np.abs(x[ok]))) if ok.any() else 0.0
+            scale = scale if scale > 0 else 1.0  # all zero: the difference itself
             print(f"{k} {x.shape}: max |Δ| / max |x| = {np.max(np.abs(v[ok] - x[ok])) / scale:.3g}")
         return 0
     paths = ("batch", "per-sample") if a.path == "both" else (a.path,)

@@ -197,11 +197,16 @@ class DefaultForecaster:
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
         self._ring_mu = np.zeros((M, m))
         self._ring_ok = np.zeros((M, m), bool)
-        self._G = np.zeros((Gn, m, C, C))
-        self._b = np.zeros((Gn, m, C))
+        self._ring_d_flat = self._ring_d.reshape(M * Gn, m, C)  # views, indexed by (slot, grid) flattened
+        self._ring_c_flat = self._ring_c.reshape(M * Gn, m)
+        # the weights' moments G, b, Y and the pair count cw are blocks of one augmented Gram matrix of
+        # u = (d, y, 1) per grid horizon and channel, so that one sample updates them all in one outer product
+        self._A = np.zeros((Gn, m, C + 2, C + 2))
+        self._G, self._b = self._A[..., :C, :C], self._A[..., :C, C]
         self._S2 = np.zeros((Gn, m))
-        self._Y = np.zeros((Gn, m))
-        self._cw = np.zeros((Gn, m))
+        self._Y, self._cw = self._A[..., C, C], self._A[..., C + 1, C + 1]
+        self._u = np.zeros((Gn, m, C + 2))
+        self._u[..., C + 1] = 1.0
         self._cnt = np.zeros((Gn, m))
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
         self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
@@ -219,6 +224,15 @@ class DefaultForecaster:
         self._cols = np.stack(self._comp_cols)  # (C, m)
         self._all_cols = bool(self._cols.all())
         self._gi = np.arange(Gn)
+        self._g1 = (steps + 1.0)[:, None]  # (Gn, 1) the span, in samples, of an h-step residual's correlation
+        self._eye = np.eye(C)
+        self._has_a0 = bool(np.any(self._a0))
+        self._sqrt_R = [math.sqrt(r) for r in self._R.tolist()]
+        # the ring slots of the pairs maturing at a step n, by n mod M: (n − g) mod M
+        self._slots = (np.arange(M)[:, None] - steps[None, :]) % M
+        self._flat = self._slots * Gn + np.arange(Gn)  # the same, (slot, grid) flattened
+        self._u1 = np.zeros((m, 3))
+        self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))
         self._ctx = ctx
         self._modelled = modelled
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
@@ -283,14 +297,9 @@ class DefaultForecaster:
         moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
         issued before the change are dropped: a component's forecast counted as the mean while it was not
         ready would bias its weight for a whole memory."""
-        if Z.shape[0] == 1:  # one sample (the per-sample path): the same decisions without the cuts
-            fin = np.isfinite(Fg[0])
-            issued = bool(fin.any()) and bool(np.isfinite(Z[0]).any())
-            if issued:
-                pattern = fin.all(axis=0)
-                if not np.array_equal(pattern, self._pattern):
-                    self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
-            return self._step1(Z, Fg, np.array([issued]))
+        if Z.shape[0] == 1:
+            mu, v, a, sig2 = self._core1(Z[0], Fg[0])
+            return mu[None], v[None], a[None].copy(), sig2[None]
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
         # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
         issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
@@ -308,6 +317,17 @@ class DefaultForecaster:
             a0 = i
         parts.append(self._segment(Z[a0:], Fg[a0:], issued[a0:]))
         return tuple(np.concatenate(x) for x in zip(*parts))
+
+    def _core1(self, z: np.ndarray, fg: np.ndarray) -> tuple:
+        """:meth:`_core` for one sample (``z`` (m,), ``fg`` (Gn, m, C)), the per-sample path: the same
+        decisions without the cuts; (μ (m,), v (m,), a (Gn, m, C), σ² (Gn, m))."""
+        fin = np.isfinite(fg)
+        issued = bool(fin.any()) and bool(np.isfinite(z).any())
+        if issued:
+            pattern = fin.all(axis=0)
+            if not (pattern == self._pattern).all():
+                self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
+        return self._step1(z, fg, issued)
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
@@ -339,104 +359,144 @@ class DefaultForecaster:
             f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
-    def _stein(self, a: np.ndarray, a0: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray,
-               aGa: np.ndarray) -> tuple:
-        """The positive-part (James-Stein) factor (S, Gn, m) that shrinks weights ``a`` toward ``a0``, and its
-        evidence e and chance gain q per pair (S, Gn, m).
-
-        Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the target's mean square Y/n
-        than a₀ does, in-sample (n = ``cw`` EW pairs).  C weights fitted to targets with no relation to the
-        components beyond a₀ would gain about q = C ((g + 1) r_m + R)/n: the residual's motion part
+    def _chance(self, C: int, Y: np.ndarray, cw: np.ndarray, aGa: np.ndarray) -> np.ndarray:
+        """The gain q per pair (…, Gn, m) that C weights fitted to targets with no relation to the components
+        beyond the prior would show: q = C ((g + 1) r_m + R)/n, with the residual's motion part
         r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
-        g + 1 samples, and the sensor noise R, white.  The factor is 1 − q/e clipped to [0, 1].  ``aGa`` (S, Gn, m)
-        is aᵀGa (the evidence itself where a₀ = 0)."""
-        C = a.shape[-1]
-        g1 = self._gsteps[None, :, None] + 1.0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            if np.any(a0):
-                da = a - a0
-                e = _quad(da, G) / cw
-            else:
-                e = aGa / cw
-            r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
-            q = C * (g1 * r_m + self._R) / cw
-            f = np.where((Y > 0) & (cw > 0), 1.0 - q / e, 1.0)
-            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN to 0
-        return f, e, q
+        g + 1 samples, and the sensor noise R, white (n = ``cw`` EW pairs, ``aGa`` = aᵀGa).  The caller
+        silences the floating-point warnings (n = 0 before any pair)."""
+        r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
+        return C * (self._g1 * r_m + self._R) / cw
+
+    @staticmethod
+    def _stein(e: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """The positive-part (James-Stein) factor 1 − q/e clipped to [0, 1] (NaN to 0) where ``ok``, else 1:
+        ``e`` the fitted weights' in-sample gain per pair over the weights they are shrunk toward, ``q`` its
+        chance value (:meth:`_chance`)."""
+        f = np.where(ok, 1.0 - q / e, 1.0)
+        return np.where(f > 0.0, np.minimum(f, 1.0), 0.0)
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The weights used (S, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
+        """The weights used (…, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
         where a model is a component, toward the model as far as the channels' pooled evidence (the gain
         over the model and its chance value, each relative to the channel's mean square) does not show the
         model off: one model serves every channel, and a channel whose measurements are noise-dominated
-        cannot tell by itself."""
+        cannot tell by itself.  Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the
+        target's mean square Y/n than a₀ does, in-sample; the factor toward a₀ is :meth:`_stein`'s.  The caller
+        silences the floating-point warnings (n = 0 before any pair)."""
         aGa = _quad(a, G)
-        f0, _, _ = self._stein(a, np.zeros_like(self._a0), G, Y, cw, aGa)
-        toward_mean = f0[..., None] * a
-        if not np.any(self._a0):
+        q = self._chance(a.shape[-1], Y, cw, aGa)
+        ok = (Y > 0) & (cw > 0)
+        toward_mean = self._stein(aGa / cw, q, ok)[..., None] * a
+        if not self._has_a0:
             return toward_mean
-        fm, e, q = self._stein(a, self._a0, G, Y, cw, aGa)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            s2 = Y / cw
-            f_pool = 1.0 - np.nansum(q / s2, axis=-1) / np.nansum(e / s2, axis=-1)
-        off = np.clip(np.nan_to_num(f_pool, nan=0.0), 0.0, 1.0)[..., None, None]  # (S, Gn, 1, 1)
+        e = _quad(a - self._a0, G) / cw
+        fm = self._stein(e, q, ok)
+        s2 = Y / cw
+        x, y = q / s2, e / s2
+        f_pool = 1.0 - np.sum(np.where(np.isnan(x), 0.0, x), axis=-1) / np.sum(np.where(np.isnan(y), 0.0, y), axis=-1)
+        off = np.where(np.isnan(f_pool), 0.0, np.clip(f_pool, 0.0, 1.0))[..., None, None]  # (…, Gn, 1, 1)
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
 
     def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The weights used (S, Gn, m, C) from the moments at S solve steps (``G`` (S, Gn, m, C, C), ``b``
-        (S, Gn, m, C), ``Y``, ``cw`` (S, Gn, m), the channels' variance ``v`` (S, m)): eq (2) with a vanishing
-        ridge toward the prior weights, then :meth:`_shrink`."""
-        C = G.shape[-1]
-        eps = (1e-9 * self._n0 * v + 1e-200)[:, None, :, None, None]
-        Gs = G + eps * np.eye(C)
-        sol = np.linalg.solve(Gs, (b + eps[..., 0] * self._a0)[..., None])[..., 0]
-        return self._shrink(sol, Gs, Y, cw)
+        """The weights used (…, Gn, m, C) from the moments (``G`` (…, Gn, m, C, C), ``b`` (…, Gn, m, C), ``Y``,
+        ``cw`` (…, Gn, m), the channels' variance ``v`` (…, m)), at one step or stacked over S solve steps:
+        eq (2) with a vanishing ridge toward the prior weights, all of them in one batched solve, then
+        :meth:`_shrink`."""
+        eps = (1e-9 * self._n0 * v + 1e-200)[..., None, :, None, None]
+        Gs = G + eps * self._eye
+        rhs = b + eps[..., 0] * self._a0 if self._has_a0 else b  # (b + 0 is b)
+        sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self._shrink(sol, Gs, Y, cw)
 
-    def _step1(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
-        """:meth:`_segment` for one sample (``Z`` (1, m), ``Fg`` (1, Gn, m, C)): the same recursions on the
-        ring, without the gathers a stretch needs (every matured pair of one sample is in the ring)."""
-        M, g = self._M, self._gsteps
-        z = Z[0]
+    def _mean_var1(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_mean_var` of one sample (``W`` (m, 3)), channel by channel in floats (the same operations:
+        the same numbers; a few channels cost less so than as arrays)."""
+        mu, var = [], []
+        k = 30.0 / self._dt
+        for (w0, w1, w2), r in zip(W.tolist(), self._R.tolist()):
+            if w0 > 0:
+                raw = w1 / w0
+                v = max(w2 / w0 - raw * raw, 0.0)
+                q = (r + k * max(v - r, 0.0)) / w0
+                f = 1.0 - q / (raw * raw) if raw != 0.0 else 0.0
+                f = min(f, 1.0) if f > 0.0 else 0.0  # NaN (no mean yet) to 0
+            else:
+                raw, v, f = 0.0, 0.0, 0.0
+            mu.append(raw * f)
+            var.append(v)
+        return np.array(mu), np.array(var)
+
+    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool) -> tuple:
+        """:meth:`_segment` for one sample (``z`` (m,), ``fg`` (Gn, m, C)) → (μ (m,), v (m,), a (Gn, m, C),
+        σ² (Gn, m)): the same recursions on the ring, in place, without the gathers a stretch needs (every
+        matured pair of one sample is in the ring)."""
+        M = self._M
         fin = np.isfinite(z)
         z0 = np.where(fin, z, 0.0)
-        W = self._lam_mu * self._W + np.stack([fin, z0, z0 * z0], axis=-1)
-        mu, v = self._mean_var(W)
-        d = Fg[0] - mu[None, :, None]  # (Gn, m, C)
-        d[~np.isfinite(d)] = 0.0
+        u = self._u1
+        u[:, 0], u[:, 1], u[:, 2] = fin, z0, z0 * z0
+        W = self._lam_mu * self._W + u
+        mu, v = self._mean_var1(W)
         n = self._step + 1
-        slot = (n - g) % M
-        Dm = self._ring_d[slot, self._gi]  # (Gn, m, C) the pairs issued at n − g
-        valid = self._ring_ok[slot] & (n - g >= 0)[:, None] & fin[None, :]  # (Gn, m)
-        vf = valid.astype(float)
-        y = np.where(valid, z0[None, :] - self._ring_mu[slot], 0.0)
-        lam = self._lam
-        wd = vf[..., None] * Dm
-        self._G = lam * self._G + wd[..., :, None] * Dm[..., None, :]
-        self._b = lam * self._b + wd * y[..., None]
-        self._Y = lam * self._Y + y * y
-        self._cw = lam * self._cw + vf
-        if n % self._K == 0:
-            self._a = self._solve(self._G[None], self._b[None], self._Y[None], self._cw[None], v[None])[0]
-        a = self._a
-        comb = np.sum(a * d, axis=-1)
-        e2 = np.where(valid, (y - self._ring_c[slot, self._gi]) ** 2, 0.0)
-        self._S2 = self._lam_s * self._S2 + e2
-        self._cnt = self._lam_s * self._cnt + vf
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mse = np.where(self._cnt >= MIN_PAIRS, self._S2 / self._cnt, v[None, :])
-        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
         k = n % M
-        self._ring_d[k], self._ring_c[k], self._ring_mu[k], self._ring_ok[k] = d, comb, mu, issued[0]
+        slot, flat = self._slots[k], self._flat[k]
+        C = self._a0.size
+        u = self._u  # (Gn, m, C + 2): (d, y, 1)
+        u[..., :C] = self._ring_d_flat[flat]  # the pairs issued at n − g
+        Cm = self._ring_c_flat[flat]  # (Gn, m) the combination's forecasts issued then
+        valid = self._ring_ok[slot] & fin  # (Gn, m)
+        if n < M:
+            valid &= (n - self._gsteps >= 0)[:, None]
+        y = z0 - self._ring_mu[slot]
+        every = bool(valid.all())
+        if every:  # every pair matures (vf = 1: the products below are those of the masked form)
+            vf = 1.0
+            e2 = y - Cm
+        else:
+            vf = valid.astype(float)
+            y = np.where(valid, y, 0.0)
+            e2 = np.where(valid, y - Cm, 0.0)
+        u[..., C] = y
+        wd = u if every else vf[..., None] * u
+        e2 *= e2
+        # G ← λG + vf d dᵀ, b ← λb + vf d y, Y ← λY + vf y², cw ← λcw + vf: the blocks of A ← λA + vf u uᵀ
+        A = self._A
+        A *= self._lam
+        A += wd[..., :, None] * u[..., None, :]
+        if n % self._K == 0:
+            self._a = self._solve(self._G, self._b, self._Y, self._cw, v)
+        a = self._a
+        d = self._ring_d[k]  # this sample's deviations go straight to their ring slot
+        np.subtract(fg, mu[:, None], out=d)
+        bad = ~np.isfinite(d)
+        if bad.any():
+            d[bad] = 0.0
+        comb = self._ring_c[k]
+        np.einsum("gmc,gmc->gm", a, d, out=comb)
+        ls = self._lam_s
+        S2, cnt = self._S2, self._cnt
+        S2 *= ls
+        S2 += e2
+        cnt *= ls
+        cnt += vf
+        mse = np.empty_like(S2)
+        mse[...] = v  # the channel's variance until MIN_PAIRS pairs have matured
+        np.divide(S2, cnt, out=mse, where=cnt >= MIN_PAIRS)
+        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
+        self._ring_mu[k], self._ring_ok[k] = mu, issued
         self._W = W
         self._step = n
-        return mu[None], v[None], a[None].copy(), sig2[None]
+        return mu, v, a, sig2
 
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
         N, m = Z.shape
         if N == 1:
-            return self._step1(Z, Fg, issued)
+            mu, v, a, sig2 = self._step1(Z[0], Fg[0], bool(issued[0]))
+            return mu[None], v[None], a[None].copy(), sig2[None]
         Gn, C, M = self._gsteps.size, len(self._comps), self._M
         fin = np.isfinite(Z)
         z0 = np.where(fin, Z, 0.0)
@@ -498,8 +558,8 @@ class DefaultForecaster:
         self._ring_c[slot] = comb[keep]
         self._ring_mu[slot] = mu[keep]
         self._ring_ok[slot] = issued[keep][:, None]
-        self._W, self._G, self._b, self._S2, self._cnt = W[-1], G[-1], b[-1], S2[-1], cnt[-1]
-        self._Y, self._cw = Y[-1], cw[-1]
+        self._W, self._S2, self._cnt = W[-1], S2[-1], cnt[-1]
+        self._G[...], self._b[...], self._Y[...], self._cw[...] = G[-1], b[-1], Y[-1], cw[-1]  # blocks of A
         self._a = a[-1].copy()
         self._step = int(n_idx[-1])
         return mu, v, a, sig2
@@ -529,6 +589,22 @@ class DefaultForecaster:
             est = np.where(ok, comp_mean[:, c], est)
             sig = np.where(ok, comp_sig[:, c], sig)
         return est, sig
+
+    def _estimate1(self, cm: np.ndarray, cs: np.ndarray, zc: np.ndarray, mu: np.ndarray,
+                   v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_estimate` of one sample (``cm``, ``cs`` (C, m), ``zc``, ``mu``, ``v`` (m,)), channel by
+        channel in floats."""
+        est, sig = [], []
+        cml, csl = cm.T.tolist(), cs.T.tolist()
+        for x, m_, v_, r, cmj, csj in zip(zc.tolist(), mu.tolist(), v.tolist(), self._sqrt_R, cml, csl):
+            e, s_ = (x, r) if math.isfinite(x) else (m_, math.sqrt(v_))
+            for a_, b_ in zip(cmj, csj):
+                if math.isfinite(a_) and math.isfinite(b_):
+                    e, s_ = a_, b_
+                    break
+            est.append(e)
+            sig.append(s_)
+        return np.array(est), np.array(sig)
 
     def _gather(self, means, sigmas) -> tuple[np.ndarray, np.ndarray]:
         """Components' outputs (N, k)/(N, Q, k) per component → (N, C, m) / (N, Q, C, m) of the modelled
@@ -579,7 +655,10 @@ class DefaultForecaster:
                                   (f * self._cw)[None], v[None])[0]
         f, fs = self._lam ** k, self._lam_s ** k
         self._W = self._W * self._lam_mu ** k
-        self._G, self._b, self._Y, self._cw = f * self._G, f * self._b, f * self._Y, f * self._cw
+        self._G *= f  # in place: the blocks of A
+        self._b *= f
+        self._Y *= f
+        self._cw *= f
         self._S2, self._cnt = fs * self._S2, fs * self._cnt
         self._ring_ok[:] = False
         self._step = n0 + k
@@ -592,10 +671,12 @@ class DefaultForecaster:
         if off_grid:
             F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
         dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
-        dev[np.isnan(dev)] = 0.0
+        bad = np.isnan(dev)
+        if bad.any():
+            dev[bad] = 0.0
         N, Gn, m, C = a.shape
         ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
-        pm = mu[:, None, :] + np.sum(ah * dev, axis=-1)
+        pm = mu[:, None, :] + np.einsum("nhmc,nhmc->nhm", ah, dev)
         ps = np.exp(0.5 * (Wl @ np.log(np.maximum(sig2, 1e-300))))
         pm[:, zero] = est[:, None]
         ps[:, zero] = est_sig[:, None]
@@ -610,40 +691,41 @@ class DefaultForecaster:
         gap = 1 if d is None or 0.75 * self._dt <= d < 1.5 * self._dt else int(self._steps_between(np.array([t_s]))[0])
         C, m = len(self._comps), self._out_idx.size
         cm, cs = np.empty((C, m)), np.empty((C, m))
-        fq = np.empty((self._q_all.size, C, m))
+        fq = np.empty((self._q_all.size, C, m))  # (Q, C, m) the components' forecasts at the query times
+        sel = slice(None) if self._out_all else self._out_idx
         for c, est in enumerate(self._comps):
             e = est.update(t_s, z)
-            cm[c] = np.asarray(e.mean, float)[self._out_idx]
-            cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[self._out_idx]
-            fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, self._out_idx]
+            cm[c] = np.asarray(e.mean, float)[sel]
+            cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[sel]
+            fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, sel]
         cols = self._cols
         if not self._all_cols:  # a component that does not give a channel: NaN there
             cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
             fq = np.where(cols[None], fq, np.nan)
         Gq = self._gq.size
         self._fq_ask = fq[Gq:] if self._ask is not None else None
-        zc = z[self._ch_idx][None]
+        zc = z[self._ch_idx]
         if gap == 1:
-            mu, v, a, sig2 = self._core(zc, np.swapaxes(fq[:Gq], 1, 2)[None])
+            mu, v, a, sig2 = self._core1(zc, np.swapaxes(fq[:Gq], 1, 2))
         else:
-            mu, v, a, sig2 = self._advance(np.array([gap]), zc, fq[None, :Gq], np.arange(Gq))
-        est, est_sig = self._estimate(cm[None], cs[None], zc, mu, v)
-        self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
+            mu, v, a, sig2 = (x[-1] for x in self._advance(np.array([gap]), zc[None], fq[None, :Gq], np.arange(Gq)))
+        est, est_sig = self._estimate1(cm, cs, zc, mu, v)
+        self._state = (mu, v, est, est_sig, sig2, a)
         self._t_last = t_s
+        if self._out_all:
+            return Estimate(mean=est.copy(), sigma=est_sig.copy())
         mean = np.full(self._k, np.nan)
         sigma = np.full(self._k, np.nan)
-        mean[self._out_idx], sigma[self._out_idx] = est[-1], est_sig[-1]
+        mean[self._out_idx], sigma[self._out_idx] = est, est_sig
         return Estimate(mean=mean, sigma=sigma)
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from the last update."""
         self._require_started()
         plan = self._plan(horizons_s)
-        H = plan[5].size
-        mean = np.full((H, self._k), np.nan)
-        sigma = np.full((H, self._k), np.nan)
         if self._state is None:
-            return Forecast(mean=mean, sigma=sigma)
+            H = plan[5].size
+            return Forecast(mean=np.full((H, self._k), np.nan), sigma=np.full((H, self._k), np.nan))
         mu, v, est, est_sig, sig2, a = self._state
         if self._ask is not None and self._ask[1] is plan and self._fq_ask is not None:
             Fq = self._fq_ask[None]  # the components' forecasts the last update asked for (the same horizons)
@@ -655,6 +737,11 @@ class DefaultForecaster:
             self._q_all = np.concatenate([self._gq, plan[0]])
             self._fq_ask = None
         pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
+        if self._out_all:
+            return Forecast(mean=pm[0], sigma=ps[0])
+        H = plan[5].size
+        mean = np.full((H, self._k), np.nan)
+        sigma = np.full((H, self._k), np.nan)
         mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
         return Forecast(mean=mean, sigma=sigma)
 

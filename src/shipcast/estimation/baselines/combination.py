@@ -79,7 +79,7 @@ MIN_PAIRS = 10.0
 
 def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
     """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
-    return np.sum(a * (G @ a[..., None])[..., 0], axis=-1)
+    return np.einsum("...i,...i->...", a, (G @ a[..., None])[..., 0])
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -203,14 +203,16 @@ class DefaultForecaster:
         # u = (d, y, 1) per grid horizon and channel, so that one sample updates them all in one outer product
         self._A = np.zeros((Gn, m, C + 2, C + 2))
         self._G, self._b = self._A[..., :C, :C], self._A[..., :C, C]
-        self._S2 = np.zeros((Gn, m))
+        self._SC = np.zeros((Gn, m, 2))  # σ's EW sums: the squared errors and their count, decayed together
+        self._S2 = self._SC[..., 0]
         self._Y, self._cw = self._A[..., C, C], self._A[..., C + 1, C + 1]
         self._u = np.zeros((Gn, m, C + 2))
         self._u[..., C + 1] = 1.0
-        self._cnt = np.zeros((Gn, m))
+        self._cnt = self._SC[..., 1]
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
         self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
         self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
+        self._pattern_all = False
         self._step = -1
         self._t_last: float | None = None
         self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
@@ -226,6 +228,8 @@ class DefaultForecaster:
         self._gi = np.arange(Gn)
         self._g1 = (steps + 1.0)[:, None]  # (Gn, 1) the span, in samples, of an h-step residual's correlation
         self._eye = np.eye(C)
+        self._ridge = 1e-9 * self._n0
+        self._Rl = self._R.tolist()
         self._has_a0 = bool(np.any(self._a0))
         self._sqrt_R = [math.sqrt(r) for r in self._R.tolist()]
         # the ring slots of the pairs maturing at a step n, by n mod M: (n − g) mod M
@@ -322,12 +326,13 @@ class DefaultForecaster:
         """:meth:`_core` for one sample (``z`` (m,), ``fg`` (Gn, m, C)), the per-sample path: the same
         decisions without the cuts; (μ (m,), v (m,), a (Gn, m, C), σ² (Gn, m))."""
         fin = np.isfinite(fg)
-        issued = bool(fin.any()) and bool(np.isfinite(z).any())
-        if issued:
+        finite = bool(fin.all())
+        issued = (finite or bool(fin.any())) and bool(np.isfinite(z).any())
+        if issued and not (finite and self._pattern_all):
             pattern = fin.all(axis=0)
             if not (pattern == self._pattern).all():
                 self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
-        return self._step1(z, fg, issued)
+        return self._step1(z, fg, issued, finite)
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
@@ -345,6 +350,7 @@ class DefaultForecaster:
         self._a[:, channels] = a
         self._ring_ok[:, channels] = False
         self._pattern = pattern.copy()
+        self._pattern_all = bool(pattern.all())
 
     def _mean_var(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(μ, v) (…, m) from the EW sums ``W`` (…, m, 3) = (Σ1, Σz, Σz²): v the variance about the raw
@@ -365,16 +371,26 @@ class DefaultForecaster:
         r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
         g + 1 samples, and the sensor noise R, white (n = ``cw`` EW pairs, ``aGa`` = aᵀGa).  The caller
         silences the floating-point warnings (n = 0 before any pair)."""
-        r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
-        return C * (self._g1 * r_m + self._R) / cw
+        r = Y / cw
+        r -= aGa / cw
+        r -= self._R
+        np.maximum(r, 0.0, out=r)  # r_m
+        r *= self._g1
+        r += self._R
+        r *= C
+        r /= cw
+        return r
 
     @staticmethod
     def _stein(e: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
         """The positive-part (James-Stein) factor 1 − q/e clipped to [0, 1] (NaN to 0) where ``ok``, else 1:
         ``e`` the fitted weights' in-sample gain per pair over the weights they are shrunk toward, ``q`` its
         chance value (:meth:`_chance`)."""
-        f = np.where(ok, 1.0 - q / e, 1.0)
-        return np.where(f > 0.0, np.minimum(f, 1.0), 0.0)
+        f = q / e
+        np.subtract(1.0, f, out=f)
+        f = np.where(ok, f, 1.0)
+        np.minimum(f, 1.0, out=f)
+        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
         """The weights used (…, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
@@ -386,7 +402,8 @@ class DefaultForecaster:
         silences the floating-point warnings (n = 0 before any pair)."""
         aGa = _quad(a, G)
         q = self._chance(a.shape[-1], Y, cw, aGa)
-        ok = (Y > 0) & (cw > 0)
+        ok = Y > 0
+        ok &= cw > 0
         toward_mean = self._stein(aGa / cw, q, ok)[..., None] * a
         if not self._has_a0:
             return toward_mean
@@ -404,19 +421,27 @@ class DefaultForecaster:
         ``cw`` (…, Gn, m), the channels' variance ``v`` (…, m)), at one step or stacked over S solve steps:
         eq (2) with a vanishing ridge toward the prior weights, all of them in one batched solve, then
         :meth:`_shrink`."""
-        eps = (1e-9 * self._n0 * v + 1e-200)[..., None, :, None, None]
+        eps = (self._ridge * v + 1e-200)[..., None, :, None, None]
         Gs = G + eps * self._eye
         rhs = b + eps[..., 0] * self._a0 if self._has_a0 else b  # (b + 0 is b)
         sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
         with np.errstate(invalid="ignore", divide="ignore"):
             return self._shrink(sol, Gs, Y, cw)
 
-    def _mean_var1(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_mean_var` of one sample (``W`` (m, 3)), channel by channel in floats (the same operations:
-        the same numbers; a few channels cost less so than as arrays)."""
-        mu, var = [], []
-        k = 30.0 / self._dt
-        for (w0, w1, w2), r in zip(W.tolist(), self._R.tolist()):
+    def _sums1(self, z: np.ndarray) -> tuple:
+        """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel
+        by channel in floats (the same operations: the same numbers; a few channels cost less so than as
+        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,))."""
+        lam, k = self._lam_mu, 30.0 / self._dt
+        W, mu, var, z0 = [], [], [], []
+        for (w0, w1, w2), x, r in zip(self._W.tolist(), z.tolist(), self._Rl):
+            if not math.isfinite(x):
+                x = 0.0
+                w0, w1, w2 = lam * w0 + 0.0, lam * w1 + x, lam * w2 + x * x
+            else:
+                w0, w1, w2 = lam * w0 + 1.0, lam * w1 + x, lam * w2 + x * x
+            W.append((w0, w1, w2))
+            z0.append(x)
             if w0 > 0:
                 raw = w1 / w0
                 v = max(w2 / w0 - raw * raw, 0.0)
@@ -427,19 +452,15 @@ class DefaultForecaster:
                 raw, v, f = 0.0, 0.0, 0.0
             mu.append(raw * f)
             var.append(v)
-        return np.array(mu), np.array(var)
+        return np.array(W), np.array(mu), np.array(var), np.array(z0)
 
-    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool) -> tuple:
+    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False) -> tuple:
         """:meth:`_segment` for one sample (``z`` (m,), ``fg`` (Gn, m, C)) → (μ (m,), v (m,), a (Gn, m, C),
         σ² (Gn, m)): the same recursions on the ring, in place, without the gathers a stretch needs (every
-        matured pair of one sample is in the ring)."""
+        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite."""
         M = self._M
+        W, mu, v, z0 = self._sums1(z)
         fin = np.isfinite(z)
-        z0 = np.where(fin, z, 0.0)
-        u = self._u1
-        u[:, 0], u[:, 1], u[:, 2] = fin, z0, z0 * z0
-        W = self._lam_mu * self._W + u
-        mu, v = self._mean_var1(W)
         n = self._step + 1
         k = n % M
         slot, flat = self._slots[k], self._flat[k]
@@ -447,7 +468,8 @@ class DefaultForecaster:
         u = self._u  # (Gn, m, C + 2): (d, y, 1)
         u[..., :C] = self._ring_d_flat[flat]  # the pairs issued at n − g
         Cm = self._ring_c_flat[flat]  # (Gn, m) the combination's forecasts issued then
-        valid = self._ring_ok[slot] & fin  # (Gn, m)
+        valid = self._ring_ok[slot]  # (Gn, m), a copy
+        valid &= fin
         if n < M:
             valid &= (n - self._gsteps >= 0)[:, None]
         y = z0 - self._ring_mu[slot]
@@ -471,20 +493,22 @@ class DefaultForecaster:
         a = self._a
         d = self._ring_d[k]  # this sample's deviations go straight to their ring slot
         np.subtract(fg, mu[:, None], out=d)
-        bad = ~np.isfinite(d)
-        if bad.any():
-            d[bad] = 0.0
+        if not finite:  # (a finite forecast less a finite mean is finite)
+            bad = ~np.isfinite(d)
+            if bad.any():
+                d[bad] = 0.0
         comb = self._ring_c[k]
         np.einsum("gmc,gmc->gm", a, d, out=comb)
-        ls = self._lam_s
+        self._SC *= self._lam_s
         S2, cnt = self._S2, self._cnt
-        S2 *= ls
         S2 += e2
-        cnt *= ls
         cnt += vf
-        mse = np.empty_like(S2)
-        mse[...] = v  # the channel's variance until MIN_PAIRS pairs have matured
-        np.divide(S2, cnt, out=mse, where=cnt >= MIN_PAIRS)
+        if cnt.min() >= MIN_PAIRS:
+            mse = S2 / cnt
+        else:
+            mse = np.empty_like(S2)
+            mse[...] = v  # the channel's variance until MIN_PAIRS pairs have matured
+            np.divide(S2, cnt, out=mse, where=cnt >= MIN_PAIRS)
         sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
         self._ring_mu[k], self._ring_ok[k] = mu, issued
         self._W = W
@@ -558,7 +582,8 @@ class DefaultForecaster:
         self._ring_c[slot] = comb[keep]
         self._ring_mu[slot] = mu[keep]
         self._ring_ok[slot] = issued[keep][:, None]
-        self._W, self._S2, self._cnt = W[-1], S2[-1], cnt[-1]
+        self._W = W[-1]
+        self._S2[...], self._cnt[...] = S2[-1], cnt[-1]  # views of SC
         self._G[...], self._b[...], self._Y[...], self._cw[...] = G[-1], b[-1], Y[-1], cw[-1]  # blocks of A
         self._a = a[-1].copy()
         self._step = int(n_idx[-1])
@@ -659,7 +684,7 @@ class DefaultForecaster:
         self._b *= f
         self._Y *= f
         self._cw *= f
-        self._S2, self._cnt = fs * self._S2, fs * self._cnt
+        self._SC *= fs
         self._ring_ok[:] = False
         self._step = n0 + k
 

@@ -237,6 +237,8 @@ class DefaultForecaster:
         self._flat = self._slots * Gn + np.arange(Gn)  # the same, (slot, grid) flattened
         self._u1 = np.zeros((m, 3))
         self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))
+        self._ch_all = bool(np.array_equal(self._ch_idx, np.arange(self._p)))
+        self._nan_k = np.full(self._k, np.nan)
         self._ctx = ctx
         self._modelled = modelled
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
@@ -285,7 +287,12 @@ class DefaultForecaster:
         Wl = np.zeros((h.size, gh.size))
         np.add.at(Wl, (rows, g_lo), 1.0 - g_wl)
         np.add.at(Wl, (rows, g_hi), g_wl)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero, (Wg, Wl, bool(w.any())))
+        # the forecasts' interpolation between the query columns as one matrix (H, Q), for finite forecasts
+        P = np.zeros((h.size, q_steps.size))
+        np.add.at(P, (rows, col_lo), 1.0 - w)
+        np.add.at(P, (rows, col_hi), w)
+        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero,
+               (Wg, Wl, bool(w.any()), P, 0.5 * Wl, bool(zero.any())))
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -691,20 +698,26 @@ class DefaultForecaster:
     def _combine(self, plan, Fq, mu, a, sig2, est, est_sig) -> tuple[np.ndarray, np.ndarray]:
         """Forecast (N, H, m) and σ (N, H, m) by eq (1) from the components' forecasts at the query times
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
-        _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid) = plan
-        F = Fq[:, col_lo]
-        if off_grid:
-            F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
-        dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
-        bad = np.isnan(dev)
-        if bad.any():
-            dev[bad] = 0.0
+        _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid, P, hWl, any_zero) = plan
         N, Gn, m, C = a.shape
+        if np.isfinite(Fq).all():  # the interpolation between query columns as one product (ε-equal to below)
+            F = (P @ Fq.reshape(N, Fq.shape[1], C * m)).reshape(N, -1, C, m)
+            dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
+        else:
+            F = Fq[:, col_lo]
+            if off_grid:
+                F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
+            dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]
+            dev[np.isnan(dev)] = 0.0  # a component not ready counts as the mean
         ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
-        pm = mu[:, None, :] + np.einsum("nhmc,nhmc->nhm", ah, dev)
-        ps = np.exp(0.5 * (Wl @ np.log(np.maximum(sig2, 1e-300))))
-        pm[:, zero] = est[:, None]
-        ps[:, zero] = est_sig[:, None]
+        pm = np.einsum("nhmc,nhmc->nhm", ah, dev)
+        pm += mu[:, None, :]
+        ps = np.log(np.maximum(sig2, 1e-300))
+        ps = hWl @ ps  # ½ ln σ² interpolated (½ is exact in floating point)
+        np.exp(ps, out=ps)
+        if any_zero:
+            pm[:, zero] = est[:, None]
+            ps[:, zero] = est_sig[:, None]
         return pm, ps
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
@@ -714,22 +727,23 @@ class DefaultForecaster:
         z = self._check_z(z, t_s)
         d = None if self._t_last is None else t_s - self._t_last
         gap = 1 if d is None or 0.75 * self._dt <= d < 1.5 * self._dt else int(self._steps_between(np.array([t_s]))[0])
-        C, m = len(self._comps), self._out_idx.size
-        cm, cs = np.empty((C, m)), np.empty((C, m))
-        fq = np.empty((self._q_all.size, C, m))  # (Q, C, m) the components' forecasts at the query times
-        sel = slice(None) if self._out_all else self._out_idx
-        for c, est in enumerate(self._comps):
+        means, sigmas, preds, q = [], [], [], self._q_all
+        for est in self._comps:
             e = est.update(t_s, z)
-            cm[c] = np.asarray(e.mean, float)[sel]
-            cs[c] = np.nan if e.sigma is None else np.asarray(e.sigma, float)[sel]
-            fq[:, c] = np.asarray(est.predict(self._q_all).mean, float)[:, sel]
+            means.append(e.mean)
+            sigmas.append(self._nan_k if e.sigma is None else e.sigma)
+            preds.append(est.predict(q).mean)
+        cm, cs = np.array(means, float), np.array(sigmas, float)  # (C, k)
+        fq = np.array(preds, float).transpose(1, 0, 2)  # (Q, C, k) the components' forecasts at the query times
+        if not self._out_all:
+            cm, cs, fq = cm[:, self._out_idx], cs[:, self._out_idx], fq[..., self._out_idx]
         cols = self._cols
         if not self._all_cols:  # a component that does not give a channel: NaN there
             cm, cs = np.where(cols, cm, np.nan), np.where(cols, cs, np.nan)
             fq = np.where(cols[None], fq, np.nan)
         Gq = self._gq.size
         self._fq_ask = fq[Gq:] if self._ask is not None else None
-        zc = z[self._ch_idx]
+        zc = z if self._ch_all else z[self._ch_idx]
         if gap == 1:
             mu, v, a, sig2 = self._core1(zc, np.swapaxes(fq[:Gq], 1, 2))
         else:

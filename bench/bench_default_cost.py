@@ -11,7 +11,9 @@ For each, on both paths (``--path``): the batch path (``update_many`` in blocks,
 per-sample path (``update`` then ``predict`` after every sample, as a stream feeds it), it prints the default's
 µs of process CPU per sample, each component's own cost (the same estimator, parameters and context, run
 alone on the same path), and the ratio default / Σ components: the combination's own share is what the
-ratio exceeds 1 by.  What is counted: everything from ``start`` to the last sample, divided by the record's
+ratio exceeds 1 by (the components asked inside the default also answer its grid's query times, so the
+difference overstates it a little; the bench also times the default outside its components' calls directly,
+each call's two timer reads included).  What is counted: everything from ``start`` to the last sample, divided by the record's
 samples, so every refit of the AR and long-AR components (and the identified model's one-off fit, its CPU
 time reported apart as it varies with the optimiser's path) is amortised over the record.  Each figure is
 the best of ``--repeat`` runs (default 3).  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
@@ -73,11 +75,31 @@ def simulated_sry(seed: int = 3, dt: float = 0.25, hours: float = 1.0) -> tuple[
     return dt * np.arange(n), z, ctx
 
 
-def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch") -> float:
+def _timed(est, acc: list) -> None:
+    """Wrap ``est``'s update/predict/update_many so that their process CPU adds up in ``acc[0]``."""
+    for name in ("update", "predict", "update_many"):
+        f = getattr(est, name, None)
+        if f is None:
+            continue
+
+        def g(*a, _f=f, **k):
+            c = time.process_time()
+            try:
+                return _f(*a, **k)
+            finally:
+                acc[0] += time.process_time() - c
+        setattr(est, name, g)
+
+
+def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch", acc: list | None = None) -> float:
     """µs of process CPU per sample of ``start`` + the whole record: in blocks through ``update_many`` (``path``
-    "batch", where the estimator has one) or ``update`` + ``predict`` per sample ("per-sample")."""
+    "batch", where the estimator has one) or ``update`` + ``predict`` per sample ("per-sample").  With ``acc``,
+    the default's components are timed apart: ``acc[0]`` gets their CPU in s."""
     c = time.process_time()
     est.start(ctx, rng=np.random.default_rng(0))
+    if acc is not None:
+        for comp in getattr(est, "_comps", []):
+            _timed(comp, acc)
     many = getattr(est, "update_many", None) if path == "batch" else None
     for a in range(0, t.size, block):
         if many is not None:
@@ -89,16 +111,21 @@ def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch") -> float:
     return 1e6 * (time.process_time() - c) / t.size
 
 
-def best_cost(make, t, Z, ctx, h, block: int, path: str, repeat: int) -> tuple[float, float, object]:
-    """(best µs/sample over ``repeat`` runs, that run's one-off identified fits in µs/sample, the estimator)."""
-    best = None
+def best_cost(make, t, Z, ctx, h, block: int, path: str, repeat: int) -> tuple[float, float, object, float]:
+    """(best µs/sample over ``repeat`` runs, that run's one-off identified fits in µs/sample, the estimator, the
+    least µs/sample spent outside the components' own calls: the combination's own share measured directly)."""
+    best, own = None, None
     for _ in range(repeat):
         est = make()
-        us = cost_us(est, t, Z, ctx, h, block, path)
+        acc = [0.0]
+        us = cost_us(est, t, Z, ctx, h, block, path, acc)
         fits = sum(fit_us(c, t.size) for c in getattr(est, "_comps", [est]))
         if best is None or us - fits < best[0] - best[1]:
             best = (us, fits, est)
-    return best
+        if hasattr(est, "_comps"):
+            o = us - 1e6 * acc[0] / t.size
+            own = o if own is None else min(own, o)
+    return best + (own,)
 
 
 def fit_us(est, n: int) -> float:
@@ -128,7 +155,7 @@ def outputs(t, Z, ctx, block: int, path: str = "batch") -> dict[str, np.ndarray]
 def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int) -> None:
     h = replay_horizons(float(ctx.dt_s))
     make = (lambda: DefaultForecaster()) if components is None else (lambda: DefaultForecaster(components=components))
-    total, fits, d = best_cost(make, t, Z, ctx, h, block, path, repeat)
+    total, fits, d, own = best_cost(make, t, Z, ctx, h, block, path, repeat)
     print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, {path} path"
           + (f" in blocks of {block}" if path == "batch" else "") + f", best of {repeat}")
     print(f"  default {d._comp_names}: {total:.1f} µs/sample, of which the identified model's one-off fits "
@@ -137,7 +164,7 @@ def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None,
     comp_sum = comp_fits = 0.0
     q = np.unique(np.concatenate([d._gsteps * float(ctx.dt_s), h]))
     for cname in d._comp_names:
-        us, f_us, _ = best_cost(lambda: d._make(cname, float(ctx.dt_s)), t, Z, ctx, q, block, path, repeat)
+        us, f_us, _, _ = best_cost(lambda: d._make(cname, float(ctx.dt_s)), t, Z, ctx, q, block, path, repeat)
         comp_sum += us
         comp_fits += f_us
         print(f"  component {cname}: {us:.1f} µs/sample (one-off fits {f_us:.1f})")
@@ -145,6 +172,8 @@ def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None,
     print(f"  Σ components {comp_sum:.1f} µs/sample; default / Σ = {total / comp_sum:.2f}")
     print(f"  without the one-off fits: default {stream:.1f}, Σ components {comp_stream:.1f} µs/sample, ratio "
           f"{stream / comp_stream:.2f}; the combination's own share ≈ {stream - comp_stream:.1f} µs/sample")
+    print(f"  the combination's own share measured directly (outside its components' calls, timer reads "
+          f"included): {own:.1f} µs/sample")
 
 
 def main(argv=None) -> int:

@@ -46,7 +46,10 @@ target, no forecast issued; a sample where every channel is NaN issues none eith
 gap longer than the longest grid horizon is crossed in closed form (every moment decays over it; no pair
 issued before it can mature), so a 10-h gap costs one step, not 10 h of missing samples.
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
-tests/test_estimation_default.py).
+tests/test_estimation_default.py and tests/test_estimation_default_paths.py).  The per-sample path
+(``update``, ``predict``) runs the same recursions in place, in few and batched operations (one outer product
+per sample for every moment, one stacked solve for every grid horizon and channel, the few per-channel
+scalars in floats): its cost is the count of numpy calls, not their size.
 """
 
 from __future__ import annotations
@@ -197,18 +200,18 @@ class DefaultForecaster:
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
         self._ring_mu = np.zeros((M, m))
         self._ring_ok = np.zeros((M, m), bool)
-        self._ring_d_flat = self._ring_d.reshape(M * Gn, m, C)  # views, indexed by (slot, grid) flattened
-        self._ring_c_flat = self._ring_c.reshape(M * Gn, m)
+        # views indexed by (slot, grid) flattened; the ring slots of the pairs maturing at step n, by n mod M
+        self._ring_d_flat, self._ring_c_flat = self._ring_d.reshape(M * Gn, m, C), self._ring_c.reshape(M * Gn, m)
+        self._slots = (np.arange(M)[:, None] - steps[None, :]) % M  # (n − g) mod M
+        self._flat = self._slots * Gn + np.arange(Gn)
         # the weights' moments G, b, Y and the pair count cw are blocks of one augmented Gram matrix of
         # u = (d, y, 1) per grid horizon and channel, so that one sample updates them all in one outer product
-        self._A = np.zeros((Gn, m, C + 2, C + 2))
-        self._G, self._b = self._A[..., :C, :C], self._A[..., :C, C]
-        self._SC = np.zeros((Gn, m, 2))  # σ's EW sums: the squared errors and their count, decayed together
-        self._S2 = self._SC[..., 0]
-        self._Y, self._cw = self._A[..., C, C], self._A[..., C + 1, C + 1]
+        A = self._A = np.zeros((Gn, m, C + 2, C + 2))
+        self._G, self._b, self._Y, self._cw = A[..., :C, :C], A[..., :C, C], A[..., C, C], A[..., C + 1, C + 1]
         self._u = np.zeros((Gn, m, C + 2))
         self._u[..., C + 1] = 1.0
-        self._cnt = self._SC[..., 1]
+        self._SC = np.zeros((Gn, m, 2))  # σ's EW sums: the squared errors and their count, decayed together
+        self._S2, self._cnt = self._SC[..., 0], self._SC[..., 1]
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
         self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
         self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
@@ -225,18 +228,11 @@ class DefaultForecaster:
         self._fq_ask: np.ndarray | None = None  # (Q, C, m) the components' forecasts at the asked query times
         self._cols = np.stack(self._comp_cols)  # (C, m)
         self._all_cols = bool(self._cols.all())
-        self._gi = np.arange(Gn)
         self._g1 = (steps + 1.0)[:, None]  # (Gn, 1) the span, in samples, of an h-step residual's correlation
-        self._eye = np.eye(C)
-        self._ridge = 1e-9 * self._n0
+        self._eye, self._ridge, self._has_a0 = np.eye(C), 1e-9 * self._n0, bool(np.any(self._a0))
         self._Rl = self._R.tolist()
-        self._has_a0 = bool(np.any(self._a0))
-        self._sqrt_R = [math.sqrt(r) for r in self._R.tolist()]
-        # the ring slots of the pairs maturing at a step n, by n mod M: (n − g) mod M
-        self._slots = (np.arange(M)[:, None] - steps[None, :]) % M
-        self._flat = self._slots * Gn + np.arange(Gn)  # the same, (slot, grid) flattened
-        self._u1 = np.zeros((m, 3))
-        self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))
+        self._sqrt_R = [math.sqrt(r) for r in self._Rl]
+        self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))  # no index needed
         self._ch_all = bool(np.array_equal(self._ch_idx, np.arange(self._p)))
         self._nan_k = np.full(self._k, np.nan)
         self._ctx = ctx
@@ -378,25 +374,15 @@ class DefaultForecaster:
         r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
         g + 1 samples, and the sensor noise R, white (n = ``cw`` EW pairs, ``aGa`` = aᵀGa).  The caller
         silences the floating-point warnings (n = 0 before any pair)."""
-        r = Y / cw
-        r -= aGa / cw
-        r -= self._R
-        np.maximum(r, 0.0, out=r)  # r_m
-        r *= self._g1
-        r += self._R
-        r *= C
-        r /= cw
-        return r
+        r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
+        return C * (self._g1 * r_m + self._R) / cw
 
     @staticmethod
     def _stein(e: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
         """The positive-part (James-Stein) factor 1 − q/e clipped to [0, 1] (NaN to 0) where ``ok``, else 1:
         ``e`` the fitted weights' in-sample gain per pair over the weights they are shrunk toward, ``q`` its
         chance value (:meth:`_chance`)."""
-        f = q / e
-        np.subtract(1.0, f, out=f)
-        f = np.where(ok, f, 1.0)
-        np.minimum(f, 1.0, out=f)
+        f = np.minimum(np.where(ok, 1.0 - q / e, 1.0), 1.0)
         return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
@@ -409,8 +395,7 @@ class DefaultForecaster:
         silences the floating-point warnings (n = 0 before any pair)."""
         aGa = _quad(a, G)
         q = self._chance(a.shape[-1], Y, cw, aGa)
-        ok = Y > 0
-        ok &= cw > 0
+        ok = (Y > 0) & (cw > 0)
         toward_mean = self._stein(aGa / cw, q, ok)[..., None] * a
         if not self._has_a0:
             return toward_mean
@@ -700,7 +685,7 @@ class DefaultForecaster:
         ``Fq`` (N, Q, C, m), the weights ``a`` (N, Gn, m, C) and σ² (N, Gn, m) on the grid."""
         _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid, P, hWl, any_zero) = plan
         N, Gn, m, C = a.shape
-        if np.isfinite(Fq).all():  # the interpolation between query columns as one product (ε-equal to below)
+        if N == 1 and np.isfinite(Fq).all():  # one sample: the interpolation as one product (ε-equal to below)
             F = (P @ Fq.reshape(N, Fq.shape[1], C * m)).reshape(N, -1, C, m)
             dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
         else:

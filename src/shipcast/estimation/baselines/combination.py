@@ -82,7 +82,7 @@ MIN_PAIRS = 10.0
 
 def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
     """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
-    return np.einsum("...i,...i->...", a, (G @ a[..., None])[..., 0])
+    return np.einsum("...i,...ij,...j->...", a, G, a)  # one loop nest: cheaper than a stacked matmul of 3×3s
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -686,8 +686,8 @@ class DefaultForecaster:
         _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid, P, hWl, any_zero) = plan
         N, Gn, m, C = a.shape
         if N == 1 and np.isfinite(Fq).all():  # one sample: the interpolation as one product (ε-equal to below)
-            F = (P @ Fq.reshape(N, Fq.shape[1], C * m)).reshape(N, -1, C, m)
-            dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]  # (N, H, m, C)
+            F = P @ Fq[0].transpose(1, 0, 2)  # (C, H, m); no copy of the components' (Q, C, m) view
+            dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
         else:
             F = Fq[:, col_lo]
             if off_grid:

@@ -52,3 +52,31 @@ def sway_roll_yaw_context(*, dt: float, speed: float):
     return EstimatorContext(channels=dofs, channel_units={"sway": "m", "roll": "rad", "yaw": "rad"},
                             noise_variance={c: V[c] / dt for c in dofs}, dt_s=dt, outputs=dofs,
                             group="sway-roll-yaw", speed_m_s=speed, vessel_object=ReportModelVessel())
+
+
+def per_sample_outputs(est, t, Z, h) -> list[np.ndarray]:
+    """[estimate (N, k), its σ, forecasts (N, H, k), their σ] from ``update`` + ``predict`` sample by sample
+    (NaN where the estimator gives no σ)."""
+    N, k = Z.shape
+    out = [np.full((N, k), np.nan), np.full((N, k), np.nan), np.full((N, h.size, k), np.nan),
+           np.full((N, h.size, k), np.nan)]
+    for i in range(N):
+        e = est.update(float(t[i]), Z[i])
+        f = est.predict(h)
+        out[0][i], out[2][i] = e.mean, f.mean
+        if e.sigma is not None:
+            out[1][i] = e.sigma
+        if f.sigma is not None:
+            out[3][i] = f.sigma
+    return out
+
+
+def batch_outputs(est, t, Z, h, cuts) -> list[np.ndarray]:
+    """The same four arrays from ``update_many`` over the blocks that ``cuts`` (sample indices) separate."""
+    parts = []
+    for a, b in zip([0] + list(cuts), list(cuts) + [len(t)]):
+        o = est.update_many(t[a:b], Z[a:b], h)
+        nan = np.full(o.mean.shape, np.nan)
+        parts.append((o.mean, nan if o.sigma is None else o.sigma, o.pred_mean,
+                      np.full(o.pred_mean.shape, np.nan) if o.pred_sigma is None else o.pred_sigma))
+    return [np.concatenate([p[j] for p in parts]) for j in range(4)]

@@ -17,6 +17,7 @@ from shipcast.estimation.baselines.autoregression import forecast_rows
 from shipcast.estimation.baselines.combination import DefaultForecaster
 from shipcast.estimation.baselines.long_ar import LongARPredictor
 from shipcast.estimation.protocol import EstimatorContext
+from estimation_helpers import batch_outputs, per_sample_outputs
 
 DT = 0.5
 H = np.array([0.0, 2.0, 5.0, 10.0])
@@ -36,31 +37,6 @@ def _record(n, seed=5):
         cols.append(scale * ss.lfilter([1.0], a, rng.standard_normal(n + 2000))[2000:])
     z = np.column_stack(cols) + rng.standard_normal((n, 2)) * np.array([0.3, 0.002])
     return DT * np.arange(n), z
-
-
-def _per_sample(est, t, Z, h):
-    N, k = Z.shape
-    out = [np.full((N, k), np.nan), np.full((N, k), np.nan), np.full((N, h.size, k), np.nan),
-           np.full((N, h.size, k), np.nan)]
-    for i in range(N):
-        e = est.update(float(t[i]), Z[i])
-        f = est.predict(h)
-        out[0][i], out[2][i] = e.mean, f.mean
-        if e.sigma is not None:
-            out[1][i] = e.sigma
-        if f.sigma is not None:
-            out[3][i] = f.sigma
-    return out
-
-
-def _batch(est, t, Z, h, cuts):
-    parts = []
-    for a, b in zip([0] + cuts, cuts + [len(t)]):
-        o = est.update_many(t[a:b], Z[a:b], h)
-        nan = np.full(o.mean.shape, np.nan)
-        parts.append((o.mean, nan if o.sigma is None else o.sigma, o.pred_mean,
-                      np.full(o.pred_mean.shape, np.nan) if o.pred_sigma is None else o.pred_sigma))
-    return [np.concatenate([p[j] for p in parts]) for j in range(4)]
 
 
 def _started(est, ctx=None):
@@ -97,8 +73,8 @@ def test_update_many_equals_the_per_sample_path_across_long_gaps(make):
     t, z = _record(1400)
     t = np.r_[t[:500], t[500:900] + 30 * DT, t[900:] + 30 * DT + 7 * 3600.0]  # 30 samples, then 7 h
     z[600:620, 0] = np.nan  # a dropout longer than persistence's hold_s
-    ref = _per_sample(_started(make()), t, z, H)
-    got = _batch(_started(make()), t, z, H, [300, 900, 950])
+    ref = per_sample_outputs(_started(make()), t, z, H)
+    got = batch_outputs(_started(make()), t, z, H, [300, 900, 950])
     for r_, g_ in zip(ref, got):
         np.testing.assert_allclose(g_, r_, rtol=1e-9, atol=1e-12)
 
@@ -127,12 +103,12 @@ def test_the_combination_crosses_a_long_gap_as_its_missing_samples():
     zn[700:800] = np.nan
     a = _started(_small_default(("persistence",)))
     b = _started(_small_default(("persistence",)))
-    gap = _batch(a, t[keep], z[keep], H, [650])
-    full = _batch(b, t, zn, H, [650])
+    gap = batch_outputs(a, t[keep], z[keep], H, [650])
+    full = batch_outputs(b, t, zn, H, [650])
     for g_, f_ in zip(gap, full):
         np.testing.assert_allclose(g_, f_[keep], rtol=1e-9, atol=1e-12)
     c = _started(_small_default(("persistence",)))
-    per = _per_sample(c, t[keep], z[keep], H)
+    per = per_sample_outputs(c, t[keep], z[keep], H)
     for g_, p_ in zip(gap, per):
         np.testing.assert_allclose(g_, p_, rtol=1e-9, atol=1e-12)
 
@@ -142,6 +118,6 @@ def test_a_ten_hour_gap_gives_finite_outputs():
     t = np.r_[t[:1200], t[1200:] + 10 * 3600.0]
     for make in (_small_default, lambda: ARPredictor(window_s=300.0, max_order=20),
                  lambda: LongARPredictor(window_s=300.0, first_fit_s=150.0, max_lag_s=20.0)):
-        for out in (_batch(_started(make()), t, z, H, [1000, 1300]), _per_sample(_started(make()), t, z, H)):
+        for out in (batch_outputs(_started(make()), t, z, H, [1000, 1300]), per_sample_outputs(_started(make()), t, z, H)):
             for arr in out:
                 assert np.isfinite(arr[1100:]).all()

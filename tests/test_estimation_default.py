@@ -31,6 +31,7 @@ from shipcast.io.logs import read_log
 from shipcast.conventions import horizon_label
 from shipcast.testbench.replay.log_replay import replay_log
 from shipcast.testbench.scoring.statistics import paired_difference
+from estimation_helpers import batch_outputs, per_sample_outputs
 
 DATA = Path(__file__).resolve().parent / "data" / "measured"
 H = np.array([2.0, 5.0, 10.0])
@@ -59,31 +60,6 @@ def _record(seed=5, n=8000, noise_sd=(0.3, 0.002)):
 def _small_default(**kw):
     p = {"long-ar": {"window_s": 300.0, "first_fit_s": 150.0, "refit_every_s": 100.0, "max_lag_s": 20.0}}
     return DefaultForecaster(components=("long-ar", "persistence"), component_params=p, **kw)
-
-
-def _per_sample(est, t, Z, h):
-    N, k = Z.shape
-    out = [np.full((N, k), np.nan), np.full((N, k), np.nan), np.full((N, h.size, k), np.nan),
-           np.full((N, h.size, k), np.nan)]
-    for i in range(N):
-        e = est.update(float(t[i]), Z[i])
-        f = est.predict(h)
-        out[0][i], out[2][i] = e.mean, f.mean
-        if e.sigma is not None:
-            out[1][i] = e.sigma
-        if f.sigma is not None:
-            out[3][i] = f.sigma
-    return out
-
-
-def _batch(est, t, Z, h, cuts):
-    parts = []
-    for a, b in zip([0] + cuts, cuts + [len(t)]):
-        o = est.update_many(t[a:b], Z[a:b], h)
-        nan = np.full(o.mean.shape, np.nan)
-        parts.append((o.mean, nan if o.sigma is None else o.sigma, o.pred_mean,
-                      np.full(o.pred_mean.shape, np.nan) if o.pred_sigma is None else o.pred_sigma))
-    return [np.concatenate([p[j] for p in parts]) for j in range(4)]
 
 
 # ---------------------------------------------------------------------------------------- protocol
@@ -117,10 +93,10 @@ def test_update_many_equals_the_per_sample_path_with_gaps_and_dropouts():
     h = np.array([0.0, 0.5, 2.0, 3.3, 5.0, 10.0, 40.0])  # 3.3 s is off the sample grid, 40 s beyond the weights' grid
     a = _small_default()
     a.start(_ctx(), rng=np.random.default_rng(1))
-    ref = _per_sample(a, t, z, h)
+    ref = per_sample_outputs(a, t, z, h)
     b = _small_default()
     b.start(_ctx(), rng=np.random.default_rng(1))
-    got = _batch(b, t, z, h, [1, 350, 351, 999])
+    got = batch_outputs(b, t, z, h, [1, 350, 351, 999])
     for r_, g_ in zip(ref, got):
         assert np.isfinite(g_[400:]).all()
         np.testing.assert_allclose(g_, r_, rtol=1e-9, atol=1e-12)
@@ -134,7 +110,7 @@ def test_a_forecast_does_not_change_when_the_future_does():
     for zz in (z, z2):
         est = _small_default()
         est.start(_ctx(), rng=np.random.default_rng(0))
-        outs.append(_batch(est, t, zz, H, [300, 650]))
+        outs.append(batch_outputs(est, t, zz, H, [300, 650]))
     for j, (a, b) in enumerate(zip(*outs)):
         np.testing.assert_array_equal(a[:700], b[:700])
         if j in (0, 2):  # the estimate and the forecast do see the new samples
@@ -151,8 +127,8 @@ def test_a_gap_is_the_same_as_its_missing_samples():
         a, b = make(), make()
         a.start(_ctx(), rng=np.random.default_rng(0))
         b.start(_ctx(), rng=np.random.default_rng(0))
-        gap = _batch(a, t[keep], z[keep], H, [480])
-        full = _batch(b, t, zn, H, [480])
+        gap = batch_outputs(a, t[keep], z[keep], H, [480])
+        full = batch_outputs(b, t, zn, H, [480])
         for g_, f_ in zip(gap, full):
             np.testing.assert_allclose(g_, f_[keep], rtol=1e-12, atol=1e-14)
 
@@ -231,7 +207,7 @@ def test_never_worse_than_the_baselines_on_a_simulated_sea():
     for name, est in (("default", DefaultForecaster()),
                       ("zero", ZeroEstimator()), ("persistence", PersistenceEstimator()), ("ar", ARPredictor())):
         est.start(ctx, rng=np.random.default_rng(0))
-        o = _batch(est, t, z, H, [2000, 4000, 6000])
+        o = batch_outputs(est, t, z, H, [2000, 4000, 6000])
         pm[name] = o[2]
         if name == "default":
             ps = o[3]

@@ -10,12 +10,15 @@ where it stops inside that ball depends on the last bits of the iterates (anothe
 The matrices are smooth in the fit parameters (exponentials and products of the log-coefficients), so they
 are compared at ``FIT_RTOL = √ftol``; bit equality is promised only for one build on one machine.
 A model built one percent away in the modal frequency differs by far more (the test of the tolerance).
+The fit-error sections the model carries as its uncertainty are left out of the comparison (they are a function
+of the pinned fits' errors, checked in tests/test_models_database.py).
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -26,9 +29,21 @@ LSQ_FTOL = 1e-8
 FIT_RTOL = math.sqrt(LSQ_FTOL)
 
 
+def without_fit_error(m):
+    """``m`` less its fit-error sections (the ``fit_error`` block and their noise inputs, after the directions'):
+    they only add a force to the ship, so what is left is the model the snapshot pins."""
+    sl = dict(m.blocks).get("fit_error")
+    if sl is None:
+        return m
+    keep = np.r_[0:sl.start, sl.stop:m.n_states]
+    r = m.G.shape[1] - (sl.stop - sl.start) // 2
+    return SimpleNamespace(A=m.A[np.ix_(keep, keep)], G=m.G[keep, :r], W=m.W[:r, :r], C=m.C[:, keep],
+                           state_names=tuple(np.asarray(m.state_names)[keep]), output_names=m.output_names)
+
+
 def max_relative_difference(m) -> float:
     """The largest difference of ``m``'s A, G, W, C from the snapshot's, relative to each matrix's largest entry."""
-    ref = np.load(SNAPSHOT)
+    ref, m = np.load(SNAPSHOT), without_fit_error(m)
     worst = 0.0
     for k in "AGWC":
         X, R = getattr(m, k), ref[k]
@@ -39,7 +54,7 @@ def max_relative_difference(m) -> float:
 
 def assert_is_the_snapshot(m) -> None:
     """``m`` has the snapshot's state and output names and its matrices to :data:`FIT_RTOL`."""
-    ref = np.load(SNAPSHOT)
+    ref, m = np.load(SNAPSHOT), without_fit_error(m)
     assert m.state_names == tuple(ref["names"]) and m.output_names == tuple(ref["onames"])
     for k in "AGWC":
         R = ref[k]

@@ -34,11 +34,21 @@ five-dof, at zero and forward speed:
   the database couples to the group (MRB, A, B, Bv or C above ``COUPLING_REL``, e.g. surge of a
   Capytaine hull whose reference point is at the waterline) join the model, with a note.
 
+* **fit error** (model uncertainty): each force fit of a DOF with restoring misses the database by its in-band
+  error e (:func:`band_error`); the model carries it as an independent force on that DOF, the velocity of a
+  second-order section ṙ (r̈ + 2ζω_p ṙ + ω_p² r = w) at the peak ω_p of the DOF's modelled force spectrum,
+  ζ from that spectrum's half-power width, of variance e² × the modelled force variance
+  (:func:`fit_error_sections`; ``fit_error_scale`` × e, 0 for none).  So a DOF the filter infers through another
+  (pitch from heave) is not believed better than its force fit allows.  A DOF without restoring (its force
+  fitted as ∫F) has none.  The sections are excitation states (before the ship block); their noise inputs
+  follow the directions' (``meta["fit_error_q"]``).
+
 Axes and outputs: the report's and the MuJoCo truth's hull frame, x forward, y port, z up (database b
 axes, x forward, y starboard, z down, give T = diag(1, −1, −1, 1, −1, −1) on surge … yaw: heave up,
 pitch bow down, sway to port, roll starboard down, yaw bow to port).  Outputs "eta", each model DOF
 ("heave", "pitch", "sway", "roll", "yaw", "surge" when coupled), their ".vel" = C A x and ".acc" = C A² x
-(exact: the noise enters only the sea filter), so :func:`shipcast.models.deck_point_outputs` works.  The
+(exact: the noise enters only the sea filter and the fit-error sections), so
+:func:`shipcast.models.deck_point_outputs` works.  The
 origin is the database's reference point.  Headings: ``heading`` is the report's φ (0 = head seas); the
 database's β = π − φ (:func:`shipcast.conventions.database_heading`).
 
@@ -97,6 +107,9 @@ FIT_TARGET = 0.03
 #: dominates the model's error.  The supply vessel's heave-pitch (5-9 %) was over-confident with constant A, B in
 #: head seas (filter error/σ 1.26, 0.98 with radiation states); the S-175's at φ 45° (6.4 / 8.0 %) gets them too
 AUTO_CC_LIMIT = 0.05
+#: the fit-error section's damping ratio is its force spectrum's half-power width / (2 ω_p), kept in this range
+#: (0.707: one section of the sea filter's own cascade, its broadest)
+FIT_ERROR_ZETA = (0.05, 0.707)
 #: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
 COUPLING_REL = 1e-6
 
@@ -285,6 +298,34 @@ def band_error(fit: ForceFit, we_fit: np.ndarray, F: np.ndarray, Sfit: np.ndarra
     return math.sqrt(float(np.sum(Sfit * np.abs(fit(we_fit) - F) ** 2) / np.sum(Sfit * np.abs(F) ** 2)))
 
 
+def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, free) -> list[tuple]:
+    """[(direction, DOF index, ω_p rad/s, ζ, q), …]: one fit-error section (module docstring) per force fit of a
+    DOF with restoring whose in-band error ``errors[(direction, j)]`` is > 0.  The DOF's modelled force spectrum
+    |H(iω)|² w_i S_η(ω) (H the fit, S_η the sea filter's) on ω ∈ [0.02, 10] ω0 gives its variance σ², peak ω_p and
+    half-power width Δω; ζ = Δω/(2ω_p) in ``FIT_ERROR_ZETA``; q = 4ζω_p e²σ² so that Var ṙ = e²σ²."""
+    we = filt.omega0 * np.geomspace(0.02, 10.0, 4000)
+    out = []
+    for i, fits in enumerate(fits_by_dir):
+        for j, f in fits.items():
+            e = float(errors.get((i, j), 0.0))
+            if j in free or not e > 0:
+                continue
+            SF = np.abs(f(we)) ** 2 * float(weights[i]) * filt.spectrum(we)
+            var = float(np.sum(0.5 * (SF[1:] + SF[:-1]) * np.diff(we)))
+            k = int(np.argmax(SF))
+            above = SF >= 0.5 * SF[k]
+            lo = k
+            while lo > 0 and above[lo - 1]:
+                lo -= 1
+            hi = k
+            while hi < we.size - 1 and above[hi + 1]:
+                hi += 1
+            wp = float(we[k])
+            zeta = min(max((float(we[hi]) - float(we[lo])) / (2.0 * wp), FIT_ERROR_ZETA[0]), FIT_ERROR_ZETA[1])
+            out.append((i, j, wp, zeta, 4.0 * zeta * wp * e * e * var))
+    return out
+
+
 def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float):
     """(order, result of ``fit_one(order=...)``, why in words): the force fit's order by its in-band error.
 
@@ -355,7 +396,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                          noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
                          spreading_s: float | None = None, direction_rule: str = "gauss",
                          max_fit_error: float = 0.20, max_force_order: int = MAX_ORDER,
-                         fit_target: float = FIT_TARGET) -> tuple[StateSpace, FitReport]:
+                         fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0
+                         ) -> tuple[StateSpace, FitReport]:
     """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).
 
     Parameters
@@ -382,6 +424,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         Var η_i = w_i Hs²/16 and its own force fits at β_i, referred to its own up-wave point; N_d = 1 is
         the long-crested model.  With N_d > 1 the names carry the direction (``sea.d{i}.eta``, ``force.d{i}.heave1``).
     max_fit_error : the largest weighted force-fit error accepted (fraction); above it, FitError.
+    fit_error_scale : the model uncertainty carried for each force fit is this × its in-band error (module
+        docstring, fit error); 0: none (the sea noise alone drives the model).
 
     Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
     """
@@ -401,6 +445,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 2 <= v <= MAX_ORDER and v % 2 == 0):
             raise DatabaseModelError(f"{name} must be an even integer in [2, {MAX_ORDER}], got {v!r}")
     check_number(fit_target, name="fit_target (a fraction)", kind="positive", error=DatabaseModelError)
+    check_number(fit_error_scale, name="fit_error_scale", kind="nonnegative", error=DatabaseModelError)
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)
@@ -455,6 +500,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     for h in db.headings:
         hmax = np.maximum(hmax, np.abs(db.rao("force", omega=wfit, heading=float(h), speed=U)[:, idx]).max(axis=0))
     betas, d_ups, fits_by_dir, entries, refits = [], [], [], [], []
+    fit_errors: dict[tuple[int, int], float] = {}
     for i_dir, th in enumerate(thetas):
         phi_i = heading + float(th)
         beta = database_heading(phi_i)
@@ -493,6 +539,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
             if order != force_order:
                 notes += (f"{where(d, phi_i, beta, band)}: order {order} ({why})",)
             fits[j] = f
+            fit_errors[(i_dir, j)] = fit_error_scale * band_error(f, we_fit, Fdb[:, j], Sfit)
             entries.append(ForceFitEntry(dof=d, direction=i_dir, heading_rad=phi_i, heading_db_rad=beta, band=f.band,
                                          order=f.order, weighted_error=f.weighted_error, max_rel_error=f.max_rel_error,
                                          status=status, sea_variance_ratio=ratio, integrated=integ))
@@ -506,8 +553,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                        f"(below {EXCITATION_FLOOR:g} of its largest over the database headings): the {group} group is "
                        "not excited at this heading", dof=GROUP_DOFS[group][0], heading_rad=heading,
                        band=(float(wfit[0]), float(wfit[-1])))
+    sections = fit_error_sections(fits_by_dir, fit_errors, filt=filt, weights=weights, free=set(free))
     model = _assemble(db, group=group, idx=idx, free=free, Mt=Mt, Bt=Bt, Ct=Ct, filt=filt, weights=weights,
-                      fits_by_dir=fits_by_dir, radiation=radiation, sgn=sgn)
+                      fits_by_dir=fits_by_dir, radiation=radiation, sgn=sgn, sections=sections)
     fit_list = [f for fs in fits_by_dir for f in fs.values()]
     first = fits_by_dir[0]
     meta = dict(vessel=db.name, g=float(db.g), speed=U, heading=float(heading),
@@ -518,7 +566,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                 force_fit_weighted_error={f.dof: f.weighted_error for f in first.values()},
                 force_fit_max_rel_error={f.dof: f.max_rel_error for f in first.values()},
                 directions=nd, force_refits=tuple(refits), hydro=hydro, hydro_requested=hydro_asked,
-                model_dofs=tuple(names_dof),
+                model_dofs=tuple(names_dof), fit_error_scale=float(fit_error_scale),
+                fit_error_q={(f"d{i}." if nd > 1 else "") + names_dof[j]: q for i, j, _, _, q in sections},
                 free_dofs=tuple(names_dof[j] for j in free))
     if nd > 1:
         meta.update(spreading_s=float(spreading_s), direction_rule=direction_rule,
@@ -545,7 +594,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
 
 
 def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: ShapingFilter, weights,
-              fits_by_dir, radiation, sgn) -> StateSpace:
+              fits_by_dir, radiation, sgn, sections=()) -> StateSpace:
     """A, G, W, C of the model: sea blocks, force blocks, ship block (module docstring), radiation block."""
     nd = len(fits_by_dir)
     names_dof = [DB_DOFS[k] for k in idx]
@@ -566,6 +615,11 @@ def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: Sh
             names += [f"force.{tag(i)}{f.dof}{k + 1}" for k in range(f.order)]
             blocks[f"force.{tag(i)}{f.dof}"] = slice(start, len(names))
     blocks["force"] = slice(6 * nd, len(names))
+    e0_err = len(names)
+    for i, j, *_ in sections:
+        names += [f"fit_error.{tag(i)}{names_dof[j]}", f"fit_error.{tag(i)}{names_dof[j]}.rate"]
+    if sections:
+        blocks["fit_error"] = slice(e0_err, len(names))
     s0 = len(names)
     pos, vel = [], {}
     for j, d in enumerate(names_dof):
@@ -583,7 +637,7 @@ def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: Sh
         blocks["radiation"] = slice(r0, len(names))
     n = len(names)
     A = np.zeros((n, n))
-    G = np.zeros((n, nd))
+    G = np.zeros((n, nd + len(sections)))
     eta = np.zeros(n)
     Frows = np.zeros((ndof, n))
     Irows = np.zeros((ndof, n))
@@ -607,6 +661,12 @@ def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: Sh
                 A[sl, e0] += bf  # driven by η_i
                 Frows[j, sl] = cf
                 Frows[j, e0] += df
+    for m, (i, j, wp, zeta, _) in enumerate(sections):
+        r = e0_err + 2 * m
+        A[r, r + 1] = 1.0
+        A[r + 1, r:r + 2] = (-wp * wp, -2.0 * zeta * wp)
+        G[r + 1, nd + m] = 1.0
+        Frows[j, r + 1] += 1.0  # the fit-error force ṙ on DOF j (one with restoring)
     P = np.zeros((ndof, n))
     P[np.arange(ndof), pos] = 1.0
     V = np.zeros((ndof, n))
@@ -661,6 +721,8 @@ def _assemble(db: VesselDatabase, *, group: str, idx, free, Mt, Bt, Ct, filt: Sh
     for d, r in zip(order, base):
         C_rows.append(r @ A @ A); onames.append(f"{d}.acc"); units.append(DOF_UNITS[d] + "/s^2")
     W = np.diag(filt.intensity * weights) if nd > 1 else np.array([[filt.intensity]])
+    if sections:
+        W = sla.block_diag(W, np.diag([s[4] for s in sections]))
     return StateSpace(A=A, G=G, W=W, C=np.array(C_rows), state_names=names, output_names=onames, output_units=units,
                       group=group, blocks=blocks)
 
@@ -682,7 +744,7 @@ def model_rao(model: StateSpace, omega, outputs, *, direction: int = 0) -> np.nd
     fits and the ship per unit η_i (at direction i's up-wave point), referred to the reference point by e^{ikd}."""
     omega = np.asarray(omega, dtype=float)
     rows = np.array([model.C[model.output_index(o)] for o in outputs])
-    nd = model.G.shape[1]
+    nd = int(model.meta.get("directions", model.G.shape[1]))
     if not 0 <= direction < nd:
         raise DatabaseModelError(f"direction must be 0 .. {nd - 1} for this model, got {direction!r}")
     if nd == 1:

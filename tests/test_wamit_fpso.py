@@ -291,3 +291,57 @@ def test_vessel_info_warns_on_potential_roll_damping_only(tmp_path, capsys):
     assert main(["vessel", "info", str(FPSO / "fpso.toml")]) == 0
     out = capsys.readouterr().out
     assert "roll damping ratio 0.0547 of critical" in out and "warning: roll" not in out
+
+
+@pytest.fixture(scope="module")
+def beam_hp(fpso):
+    """The FPSO's heave-pitch filter model in its beam sea (JONSWAP Hs 4 m, Tp 12 s, φ −90°), constant A, B (the
+    fit-error sections do not depend on the hydro choice; constant keeps the build short)."""
+    from shipcast.models.database.database_model import build_database_model
+    return build_database_model(fpso, group="heave-pitch", heading=math.radians(-90.0), hs=4.0, wm=2 * math.pi / 12,
+                                spectrum="jonswap", hydro="constant")
+
+
+def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(beam_hp):
+    """The section on DOF j (module docstring of the database model) has Var ṙ = e_j² Var F_j: Var F_j here the
+    integral of the fit's |H(iω)|² times the sea filter's one-sided spectrum (the builder solves a Lyapunov
+    equation), e_j the fit's in-band error (the report's weighted error for a band fit).  0.2 %: the trapezoid on
+    2·10⁵ log-spaced points over 10⁻³-10² ω0 (the sea spectrum falls as ω⁴ below and ω⁻⁸ above its peak)."""
+    from shipcast.models.database.database_model import force_fits
+    from shipcast.sea.shaping import shaping_filter
+    m, rep = beam_hp
+    q = m.meta["fit_error_q"]
+    assert set(q) == {"heave", "pitch"} and "surge" in rep.model_dofs  # surge has no restoring: no section
+    sl = m.blocks["fit_error"]
+    X = m.stationary_covariance()
+    filt = shaping_filter(hs=4.0, wm=2 * math.pi / 12, speed=0.0, heading=math.radians(-90.0), g=G)
+    we = filt.omega0 * np.geomspace(1e-3, 1e2, 200_000)
+    for f in force_fits(m):
+        if f.dof not in q:
+            continue
+        var_f = float(np.trapezoid(np.abs(f(we)) ** 2 * filt.spectrum(we), we))
+        e = rep.force(f.dof).weighted_error
+        r = m.state_names.index(f"fit_error.{f.dof}.rate")
+        assert sl.start <= r < sl.stop
+        assert X[r, r] == pytest.approx(e * e * var_f, rel=2e-3), f.dof
+
+
+def test_the_pitch_sigma_grows_with_the_fit_error(beam_hp):
+    """Heave and pitch measured (the bench's (0.1 m)², (0.1°)² per 0.1-s sample): the steady filter's pitch σ grows
+    with the fit error carried (× 0, 1, 2 of e, the sections' intensities × 0, 1, 4), by more than heave's (pitch is
+    inferred through heave, heave is measured to 4 cm).  With none carried the sections are inert."""
+    from shipcast.estimation.kalman import design_discrete
+    from shipcast.linear.statespace import StateSpace
+    m, _ = beam_hp
+    nd = m.G.shape[1] - len(m.meta["fit_error_q"])
+    sig = []
+    for s in (0.0, 1.0, 2.0):
+        W = m.W.copy()
+        W[nd:, nd:] *= s * s
+        ms = StateSpace(A=m.A, G=m.G, W=W, C=m.C, state_names=m.state_names, output_names=m.output_names,
+                        output_units=m.output_units, group=m.group, blocks=m.blocks, meta=m.meta)
+        d = design_discrete(ms, measured=["heave", "pitch"], V={"heave": 1e-2 * 0.1, "pitch": math.radians(0.1) ** 2 * 0.1},
+                            dt=0.1)
+        sig.append({o: math.sqrt(ms.C[ms.output_index(o)] @ d.P_post @ ms.C[ms.output_index(o)]) for o in ("heave", "pitch")})
+    assert sig[0]["pitch"] < sig[1]["pitch"] < sig[2]["pitch"]
+    assert sig[2]["pitch"] / sig[0]["pitch"] > 1.5 * sig[2]["heave"] / sig[0]["heave"]

@@ -300,9 +300,10 @@ def band_error(fit: ForceFit, we_fit: np.ndarray, F: np.ndarray, Sfit: np.ndarra
 
 def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, free) -> list[tuple]:
     """[(direction, DOF index, ω_p rad/s, ζ, q), …]: one fit-error section (module docstring) per force fit of a
-    DOF with restoring whose in-band error ``errors[(direction, j)]`` is > 0.  The DOF's modelled force spectrum
-    |H(iω)|² w_i S_η(ω) (H the fit, S_η the sea filter's) on ω ∈ [0.02, 10] ω0 gives its variance σ², peak ω_p and
-    half-power width Δω; ζ = Δω/(2ω_p) in ``FIT_ERROR_ZETA``; q = 4ζω_p e²σ² so that Var ṙ = e²σ²."""
+    DOF with restoring whose in-band error ``errors[(direction, j)]`` is > 0.  The DOF's modelled force (the fit H
+    driven by direction i's sea filter, intensity w_i × the filter's) has variance σ² (Lyapunov); its spectrum
+    |H(iω)|² w_i S_η(ω) on ω ∈ [0.02, 10] ω0 gives the peak ω_p and half-power width Δω; ζ = Δω/(2ω_p) in
+    ``FIT_ERROR_ZETA``; q = 4ζω_p e²σ² so that Var ṙ = e²σ²."""
     we = filt.omega0 * np.geomspace(0.02, 10.0, 4000)
     out = []
     for i, fits in enumerate(fits_by_dir):
@@ -311,7 +312,13 @@ def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, fre
             if j in free or not e > 0:
                 continue
             SF = np.abs(f(we)) ** 2 * float(weights[i]) * filt.spectrum(we)
-            var = float(np.sum(0.5 * (SF[1:] + SF[:-1]) * np.diff(we)))
+            Af, bf, cf, df = f.realisation()
+            k = Af.shape[0]
+            Ae = np.block([[filt.A, np.zeros((6, k))], [np.outer(bf, np.eye(6)[0]), Af]])
+            ge = np.r_[filt.b[:, 0], np.zeros(k)]
+            Xe = sla.solve_continuous_lyapunov(Ae, -float(weights[i]) * filt.intensity * np.outer(ge, ge))
+            ce = np.r_[float(df) * np.eye(6)[0], np.ravel(cf)]
+            var = float(ce @ Xe @ ce)
             k = int(np.argmax(SF))
             above = SF >= 0.5 * SF[k]
             lo = k

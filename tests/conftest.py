@@ -3,7 +3,9 @@
 The suite never reads or writes the user's ``~/.cache/shipcast``: at start-up ``$SHIPCAST_CACHE`` (the one
 variable shipcast's caches read, :func:`shipcast.models.model_cache.cache_root`) is pointed at a fresh
 temporary folder for the session, which subprocesses inherit and which is removed at the end
-(tests/test_suite_hermetic.py checks it).
+(tests/test_suite_hermetic.py checks it).  Nor does it write into the user's home: ``$HOME`` (and the XDG cache
+and config folders, matplotlib's) point into the same session folder, so the libraries' own caches (Capytaine's
+meshes, matplotlib's font list, Mesa's shader cache, Ray's session token) are the session's too.
 """
 
 from __future__ import annotations
@@ -23,17 +25,24 @@ from shipcast.cli import main
 #: the environment variable every on-disk cache of shipcast lives below
 CACHE_ENV = "SHIPCAST_CACHE"
 _SESSION_CACHE: Path | None = None
+_SESSION_ROOT: Path | None = None
 
 
 def pytest_configure(config):
-    global _SESSION_CACHE
-    _SESSION_CACHE = Path(tempfile.mkdtemp(prefix="shipcast-test-cache-"))
+    global _SESSION_CACHE, _SESSION_ROOT
+    _SESSION_ROOT = Path(tempfile.mkdtemp(prefix="shipcast-test-"))
+    _SESSION_CACHE = _SESSION_ROOT / "cache"
+    home = _SESSION_ROOT / "home"
+    for d in (_SESSION_CACHE, home / ".cache", home / ".config"):
+        d.mkdir(parents=True)
     os.environ[CACHE_ENV] = str(_SESSION_CACHE)
+    os.environ.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"), XDG_CONFIG_HOME=str(home / ".config"),
+                      MPLCONFIGDIR=str(home / ".config" / "matplotlib"))
 
 
 def pytest_unconfigure(config):
-    if _SESSION_CACHE is not None:
-        shutil.rmtree(_SESSION_CACHE, ignore_errors=True)
+    if _SESSION_ROOT is not None:
+        shutil.rmtree(_SESSION_ROOT, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

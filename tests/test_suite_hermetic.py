@@ -37,3 +37,16 @@ def test_subprocesses_inherit_the_session_cache(session_cache):
     out = subprocess.run([sys.executable, "-c", "from shipcast.models.model_cache import cache_root; print(cache_root())"],
                          capture_output=True, text=True, check=True, timeout=120).stdout.strip()
     assert out == str(session_cache)
+
+
+def test_the_home_and_the_libraries_caches_are_the_sessions(session_cache):
+    """$HOME and the XDG folders point into the session folder, so matplotlib's font list, Capytaine's cache, Mesa's
+    shader cache and Ray's token land there, not in the user's home (here and in every subprocess)."""
+    import matplotlib
+    root = session_cache.parent
+    assert root in Path.home().parents
+    assert root in Path(matplotlib.get_configdir()).parents and root in Path(matplotlib.get_cachedir()).parents
+    out = subprocess.run([sys.executable, "-c", "import pathlib, os; print(pathlib.Path.home()); "
+                          "print(os.environ['XDG_CACHE_HOME'])"], capture_output=True, text=True, check=True,
+                         timeout=120).stdout.split()
+    assert all(root in Path(p).parents for p in out)

@@ -3,16 +3,17 @@
 References: a direct ridge fit of the same samples by :func:`identify_arx` (its own lag matrix), and the residuals
 of that fit computed from the rows themselves for Σ; two runs of the estimator that differ only in ``fit_until``
 (the schedule is the clock's, so they must agree once both have refitted); a record changed after a refit point
-(the refit must not see it).
+(the refit must not see it); the schedule's points written out by hand from its definition (g₀ = 60 s,
+g_{k+1} = g_k + min(growth g_k, refit_every)).
 """
 
 import numpy as np
 import pytest
 
 from shipcast.estimation.identify.arx import _regression, fit_from_gram, identify_arx, lag_grid
-from shipcast.estimation.identify.identified import IdentifiedEstimator
+from shipcast.estimation.identify.identified import IdentifiedEstimator, RefitSchedule
 from shipcast.estimation.identify.online import NormalEquations
-from shipcast.estimation.protocol import EstimatorContext
+from shipcast.estimation.protocol import EstimatorContext, EstimatorError
 
 B1 = np.array([[1.5, 0.2], [0.0, 1.2]])
 B2 = np.array([[-0.8, 0.0], [0.0, -0.5]])
@@ -62,6 +63,22 @@ def test_accumulated_normal_equations_equal_a_direct_fit_of_the_same_samples():
     np.testing.assert_allclose(got.Sigma, E.T @ E / valid.sum(), rtol=0, atol=1e-9)
 
 
+def test_the_refit_schedule_grows_geometrically_from_60_s_then_steps_by_refit_every():
+    s = RefitSchedule(every_s=1800.0, growth=0.25)
+    # by hand: 60 * 1.25**k while a quarter of the offset is under 1800 s (k <= 21: 60 * 1.25**21 = 6505.2 s), then
+    # 1800 s steps from 60 * 1.25**22 = 8131.5 s (a quarter of it, 2032.9 s, is past 1800 s)
+    head = [60.0 * 1.25 ** k for k in range(23)]
+    got = [s.offset(k) for k in range(26)]
+    np.testing.assert_allclose(got, head + [head[-1] + 1800.0 * j for j in (1, 2, 3)], rtol=1e-12)
+    assert s.offset(-1) == 0.0
+    assert s.index(59.9) == -1 and s.index(60.0) == 0 and s.index(head[10]) == 10 and s.index(head[10] - 1e-3) == 9
+    assert s.index(head[-1] + 3600.0) == 24 and s.index(head[-1] + 3599.0) == 23
+    assert s.first_at_or_after(head[10]) == 10 and s.first_at_or_after(head[10] + 1e-3) == 11
+    u = RefitSchedule(every_s=600.0, growth=0.0)  # the uniform clock t0 + k 600 s
+    assert [u.offset(k) for k in range(-1, 4)] == [0.0, 600.0, 1200.0, 1800.0, 2400.0]
+    assert u.index(1199.0) == 0 and u.index(1200.0) == 1 and u.first_at_or_after(600.0) == 0
+
+
 def _run(fit_until_s, t, z, h, **kw):
     est = IdentifiedEstimator(fit_until=fit_until_s, refit_every=600.0, max_lag=8.0, **kw)
     est.start(_ctx(), rng=np.random.default_rng(0))
@@ -72,35 +89,53 @@ def _run(fit_until_s, t, z, h, **kw):
     return est, out
 
 
+#: the points of refit_every = 600 s by hand: 60 * 1.25**k to 1705.3 s (its steps under 600 s), on the uniform
+#: clock every 600 s
+GROWING = [60.0 * 1.25 ** k for k in range(9, 16)]  # 447.0, 558.8, 698.5, 873.1, 1091.4, 1364.2, 1705.3 s
+
+
 @pytest.mark.slow
-def test_the_refit_schedule_is_the_clocks_so_two_first_fits_agree_after_the_first_common_refit():
+@pytest.mark.parametrize("growth, points_a, points_b, common_s", [
+    # the uniform clock: the first fits at 500 and 700 s on every sample before them, the first common refit 1200 s
+    (0.0, [500.0, 600.0, 1200.0, 1800.0], [700.0, 1200.0, 1800.0], 1200.0),
+    # growing: every model is the fit at a point, the first one at the last point at or before fit_until (447.0 and
+    # 698.5 s), so the two agree from the second one's first forecast at 700 s
+    (0.25, GROWING, GROWING[2:], 700.0),
+])
+def test_the_refit_schedule_is_the_clocks_so_two_first_fits_agree_after_the_first_common_refit(
+        growth, points_a, points_b, common_s):
     t, z = _var2(2100, seed=5)
     h = np.array([1.0, 3.0, 7.0])
-    a, out_a = _run(500.0, t, z, h)
-    b, out_b = _run(700.0, t, z, h)
-    assert [f["point_s"] for f in a.fits] == [500.0, 600.0, 1200.0, 1800.0]
-    assert [f["point_s"] for f in b.fits] == [700.0, 1200.0, 1800.0]
-    k = int(np.searchsorted(t, 1200.0))
-    assert not np.allclose(out_a[700:k], out_b[700:k], rtol=0, atol=1e-6)  # the first fits differ
-    # from the common refit at 1200 s on: the same samples, the same model, the same filter restart; the two
+    a, out_a = _run(500.0, t, z, h, refit_growth=growth)
+    b, out_b = _run(700.0, t, z, h, refit_growth=growth)
+    np.testing.assert_allclose([f["point_s"] for f in a.fits], points_a, rtol=1e-12)
+    np.testing.assert_allclose([f["point_s"] for f in b.fits], points_b, rtol=1e-12)
+    assert np.isnan(out_b[:700]).all() and np.isfinite(out_b[700:]).all()  # fit_until: the first forecast time
+    assert np.isnan(out_a[:500]).all() and np.isfinite(out_a[500:]).all()
+    k = int(np.searchsorted(t, common_s))
+    if k > 700:
+        assert not np.allclose(out_a[700:k], out_b[700:k], rtol=0, atol=1e-6)  # the first fits differ
+    # from the common point on: the same samples, the same model, the same filter restart; the two
     # accumulations differ in their blocks and reference scales only (round-off)
     scale = np.nanmax(np.abs(out_a[k:]))
     np.testing.assert_allclose(out_a[k:], out_b[k:], rtol=0, atol=1e-9 * scale)
-    assert a.fits[2]["lags"] == b.fits[1]["lags"] and a.fits[-1]["lags"] == b.fits[-1]["lags"]
+    n = len(points_a) - len(points_b)
+    assert [f["lags"] for f in a.fits[n:]] == [f["lags"] for f in b.fits]
 
 
-def test_a_refit_ignores_the_samples_at_and_after_its_point():
+@pytest.mark.parametrize("growth, points", [(0.0, [600.0, 1200.0]), (0.25, GROWING[1:5])])
+def test_a_refit_ignores_the_samples_at_and_after_its_point(growth, points):
     t, z = _var2(1300, seed=7)
+    cut = points[-1]
     z2 = z.copy()
-    z2[t >= 1200.0] = np.random.default_rng(1).standard_normal((int((t >= 1200.0).sum()), 2)) * 5.0
-    h = np.array([2.0])
+    z2[t >= cut] = np.random.default_rng(1).standard_normal((int((t >= cut).sum()), 2)) * 5.0
     models = []
     for zz in (z, z2):
-        est = IdentifiedEstimator(fit_until=600.0, refit_every=600.0, max_lag=8.0)
+        est = IdentifiedEstimator(fit_until=600.0, refit_every=600.0, refit_growth=growth, max_lag=8.0)
         est.start(_ctx(), rng=np.random.default_rng(0))
-        for k in range(int(np.searchsorted(t, 1200.0)) + 1):  # through the refit's own sample (t = 1200 s)
+        for k in range(int(np.searchsorted(t, cut)) + 1):  # through the refit's own sample (the first at or after)
             est.update(t[k], zz[k])
-        assert [f["point_s"] for f in est.fits] == [600.0, 1200.0]
+        np.testing.assert_allclose([f["point_s"] for f in est.fits], points, rtol=1e-12)
         models.append(est.model)
     assert models[0] is not models[1]
     np.testing.assert_array_equal(models[0].B, models[1].B)  # the same bits: nothing from t >= 1200 s entered
@@ -111,9 +146,38 @@ def test_a_refit_ignores_the_samples_at_and_after_its_point():
 
 def test_the_arx_structure_refits_online_by_default_and_the_modal_one_stays_frozen():
     arx = IdentifiedEstimator()
-    assert arx.refit_every_s == 1800.0 and arx.expanding  # every past sample, on the clock's half-hours
+    assert arx.refit_every_s == 1800.0 and arx.expanding  # every past sample, dense early, then half-hourly
+    assert arx.refit_growth == 0.25
     assert IdentifiedEstimator(structure="modes").refit_every_s is None
+    assert IdentifiedEstimator(structure="modes", refit_every=600.0).refit_growth == 0.0  # the uniform clock
     for off in (None, "off"):
         assert IdentifiedEstimator(refit_every=off).refit_every_s is None
     sliding = IdentifiedEstimator(refit_every="10min", fit_window="20min")
     assert sliding.refit_every_s == 600.0 and sliding.fit_window_s == 1200.0 and not sliding.expanding
+    assert sliding.refit_growth == 0.0
+    for off in (None, "off", 0):
+        assert IdentifiedEstimator(refit_growth=off).refit_growth == 0.0
+
+
+@pytest.mark.parametrize("bad", [-0.1, "fast", True, 11.0])
+def test_a_bad_refit_growth_is_named(bad):
+    with pytest.raises(EstimatorError, match=r"refit_growth must be a fraction in \[0, 10\].*got"):
+        IdentifiedEstimator(refit_growth=bad)
+
+
+def test_the_first_fit_is_the_fit_at_the_last_point_before_fit_until_and_ignores_the_samples_after_it():
+    t, z = _var2(700, seed=11)
+    point = GROWING[1]  # 558.8 s, the last point at or before fit_until = 600 s
+    z2 = z.copy()
+    z2[t >= point] = np.random.default_rng(2).standard_normal((int((t >= point).sum()), 2)) * 5.0
+    models = []
+    for zz in (z, z2):
+        est = IdentifiedEstimator(fit_until=600.0, max_lag=8.0)  # the default schedule (refit_every 1800 s)
+        est.start(_ctx(), rng=np.random.default_rng(0))
+        for k in range(int(np.searchsorted(t, 600.0)) + 1):  # through the first fit's sample (t = 600 s)
+            est.update(t[k], zz[k])
+        assert len(est.fits) == 1 and est.fits[0]["t_s"] == 600.0
+        np.testing.assert_allclose(est.fits[0]["point_s"], point, rtol=1e-12)
+        models.append(est.model)
+    np.testing.assert_array_equal(models[0].B, models[1].B)  # the same bits: nothing from t >= 558.8 s entered
+    np.testing.assert_array_equal(models[0].Sigma, models[1].Sigma)

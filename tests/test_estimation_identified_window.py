@@ -4,12 +4,15 @@ the same later samples (from 600 s), paired sample by sample as ``shipcast compa
 The claim (the identified model's robustness criterion): every channel and horizon changes by less than 2 paired
 standard errors.  The tolerance is the criterion itself: 2 SE of the paired difference, the SE from the paired
 series' autocovariance (shipcast.testbench.campaign.compare.paired_differences), so a change within it cannot be
-told from the sampling noise of the scored window.  The online refits make it hold from the two runs' first common
-refit: with ``refit_every`` = 600 s the 500-s run refits at 600 s on every sample before it, which is the 600-s
-run's own first fit, so the two hold the same model over the whole scored window and their scores agree to
-round-off (there the SE is round-off too and the ratio means nothing: a difference within 1e-9 of the score is
-the same model, the strongest form of the criterion).  With the default period (1800 s) they differ from 600 s to
-1800 s, a third of the scored window: an expected failure, with its figures.
+told from the sampling noise of the scored window.  The refit schedule is fixed on the record's clock, and on the
+default (growing) schedule every model is the fit at one of its points, the first one too (at the last point at or
+before t₀ + fit_until): the 500-s run's model at 600 s and the 600-s run's first model are both the fit at 558.8 s,
+so the two hold the same model over the whole scored window and their scores agree to round-off (there the SE is
+round-off too and the ratio means nothing: a difference within 1e-9 of the score is the same model, the strongest
+form of the criterion).  On the uniform clock t₀ + k·600 s (``refit_growth`` = 0) the same holds because the 500-s
+run refits at 600 s on the 600-s run's own first-fit samples.  Where the first fit is made at fit_until itself the
+two differ until the first point after 600 s, and even over ~100 s that left 2.1–3.0 SE (notes/third_wave.md): a
+stretch of different models is a bias the paired SE does not absorb.
 """
 
 from pathlib import Path
@@ -44,19 +47,15 @@ def _outside(changes):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("record", sorted(RECORDS))
-def test_from_the_first_common_refit_on_the_500_and_600_s_fits_score_within_two_paired_se(record):
-    changes = window_changes(record, refit_every=600.0)
+def test_on_the_uniform_clock_of_600_s_the_500_and_600_s_fits_score_within_two_paired_se(record):
+    changes = window_changes(record, refit_every=600.0, refit_growth=0.0)
     assert len(changes) >= 6
     assert not _outside(changes), _outside(changes)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("record", sorted(RECORDS))
-@pytest.mark.xfail(strict=True, reason="measured (bench/identified_window.py): with the default refit period (1800 s) "
-                   "the 500-s and 600-s runs differ from 600 s to their first common refit at 1800 s: up to 5.5 paired "
-                   "SE on the buoy (heave 2.3 s: -0.0126 +- 0.0023) and 3.2 on the semi-sub (wave 5 s: +0.0045 +- "
-                   "0.0014), against 9.9 and 6.3 for a single frozen fit (notes/measured_motions.md)")
-def test_with_the_default_period_the_500_and_600_s_fits_score_within_two_paired_se(record):
+def test_with_the_default_schedule_the_500_and_600_s_fits_score_within_two_paired_se(record):
     changes = window_changes(record)
     assert len(changes) >= 6
     assert not _outside(changes), _outside(changes)

@@ -13,16 +13,24 @@ identifies a model from them and from then on filters and predicts with it.  Two
   :class:`~.model_filter.ModelFilter`: the Kalman filter with the covariance propagated every step, the
   predictor e^{Aτ} x̂ with σ²(τ) = diag C (X − e^{Aτ}(X − P)e^{Aᵀτ}) Cᵀ (report eqs 76–80).
 
-Online refits (structure ``"arx"``, on by default): after the first fit the model is refitted at every point
-t₀ + k ``refit_every`` of the clock after it (1800 s by default), on every sample before that point (an expanding
+Online refits (structure ``"arx"``, on by default): after the first fit the model is refitted at every point of a
+schedule fixed on the record's clock (t₀ the first sample), on every sample before that point (an expanding
 window), from the normal equations accumulated as the samples arrive (:mod:`.online`: a refit costs the new
 block's rows and the candidates' held-out forecasts of the last period, not the record's length); the candidates
-(lags, λ) are weighted again at each refit by their held-out score on the last period, fitted on the samples
-before it.  The schedule depends on the clock only, not on ``fit_until``: two runs that differ only in their
-first fit hold the same model from their first common refit on.  With ``fit_window`` the refit uses the last
-``fit_window`` seconds before the point instead (a sliding window, fitted directly; the modal structure refits
-so, and only when given ``refit_every``).  After a refit the filter is re-run over the last four lag spans before
-the point (the window when sliding) to restart from the new model's state: one complete lag window makes it exact.
+(lags, λ) are weighted again at each refit by their held-out score on the period since the previous point, fitted
+on the samples before it.  The schedule's points are t₀ + g_k with g₀ = :data:`REFIT_FIRST_S` (60 s) and
+g_{k+1} = g_k + min(``refit_growth`` g_k, ``refit_every``): the window grows by a quarter (``refit_growth`` =
+0.25) between refits while it is short, and once a quarter of it reaches ``refit_every`` (1800 s by default, so
+from 7200 s on) the points are ``refit_every`` apart.  Why dense early: an expanding window's estimate improves as
+the window grows by a fixed fraction, not by a fixed time, so the early refits are the ones that pay; and the
+schedule depends on the clock only, not on ``fit_until``, so two runs that differ only in their first fit hold
+the same model from the first point after both first fits (the normal equations at each point are the same
+sums whichever run accumulated them), and a dense early schedule makes that stretch short.  ``refit_growth`` =
+0 (or None) gives the uniform clock t₀ + k ``refit_every``, the schedule of the sliding window and the modal
+structure.  With ``fit_window`` the refit uses the last ``fit_window`` seconds before the point instead (a
+sliding window, fitted directly; the modal structure refits so, and only when given ``refit_every``).  After a
+refit the filter is re-run over the last four lag spans before the point (the window when sliding) to restart
+from the new model's state: one complete lag window makes it exact.
 
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
 happens at the first sample at or after t₀ + fit_until and uses the samples before it; a refit at the point s
@@ -57,6 +65,7 @@ import logging
 import math
 import threading
 import time
+import warnings
 from dataclasses import replace
 from typing import Any, Callable
 
@@ -82,6 +91,12 @@ _STRUCTURES = ("arx", "modes")
 #: stationary; a refit costs about one first fit (the held-out re-weighting, the factorisations and the stationary
 #: covariance of the model's ~150 states on the buoy), which this period spreads over ~2300 samples at 1.28 Hz
 ARX_REFIT_EVERY_S = 1800.0
+#: the refit schedule's first point after t₀ (s): short, so that the points near any first fit are close together;
+#: the points before the first fit are only where the normal equations are cut for the held-out scores
+REFIT_FIRST_S = 60.0
+#: the expanding ARX window's default growth between refits (fraction): a refit where the window has grown by a
+#: quarter, until a quarter of it reaches ``refit_every``; ~5 refits per doubling of the window while it is short
+ARX_REFIT_GROWTH = 0.25
 _AUTO = "auto"
 
 
@@ -99,6 +114,41 @@ def _duration(value, name: str, *, allow_none: bool = False, allow_zero: bool = 
     if not out > 0:
         raise EstimatorError(f"estimator 'identified': {name} must be {'>=' if allow_zero else '>'} 0 s, got {value!r}")
     return out
+
+
+class RefitSchedule:
+    """The refit points t₀ + g_k (module docstring): g₀ = min(``first_s``, ``every_s``), g_{k+1} = g_k +
+    min(``growth`` g_k, ``every_s``); ``growth`` = 0 is the uniform clock g_k = (k + 1) ``every_s``.  All in s.
+
+    The offsets before the steps reach ``every_s`` are listed once (a few tens at most: they grow geometrically);
+    the later ones are ``every_s`` apart, so :meth:`index` and :meth:`offset` cost O(log k) for any k.
+    """
+
+    def __init__(self, *, every_s: float, growth: float, first_s: float = REFIT_FIRST_S):
+        self.every_s, self.growth = float(every_s), float(growth)
+        g = [self.every_s if self.growth == 0 else min(float(first_s), self.every_s)]
+        while self.growth > 0 and self.growth * g[-1] < self.every_s:
+            g.append(g[-1] * (1.0 + self.growth))
+        self.head = np.array(g)
+        self._tol = 1e-9 * self.every_s  # a time within round-off of a point is at it (as floor(x / R + 1e-9))
+
+    def offset(self, k: int) -> float:
+        """The k-th point's offset from t₀ (s); k = −1 is t₀ itself (before every point: no sample)."""
+        if k < 0:
+            return 0.0
+        n = self.head.size
+        return float(self.head[k]) if k < n else float(self.head[-1] + (k - n + 1) * self.every_s)
+
+    def index(self, x_s: float) -> int:
+        """The index of the last point at or before the offset ``x_s`` (s) from t₀; −1 where there is none."""
+        x = x_s + self._tol
+        if x < self.head[-1]:
+            return int(np.searchsorted(self.head, x, side="right")) - 1
+        return self.head.size - 1 + int(math.floor((x - self.head[-1]) / self.every_s))
+
+    def first_at_or_after(self, x_s: float) -> int:
+        """The index of the first point at or after the offset ``x_s`` (s) from t₀."""
+        return self.index(x_s - 2.0 * self._tol) + 1
 
 
 class _FitJob:
@@ -146,8 +196,12 @@ class IdentifiedEstimator:
     Parameters (``[estimator] params``; durations as seconds or strings such as ``"30min"``)
     ----------
     fit_until : duration after the first sample before which the model is fitted (default 1800 s).
-    refit_every : refit period, s on the clock t₀ + k ``refit_every`` (default ``"auto"``: 1800 s for structure
-        ``"arx"``, online on an expanding window; fit once and freeze for ``"modes"``; None or ``"off"``: freeze).
+    refit_every : the longest step of the refit schedule, s (default ``"auto"``: 1800 s for structure ``"arx"``,
+        online on an expanding window; fit once and freeze for ``"modes"``; None or ``"off"``: freeze).
+    refit_growth : the window's growth between refits while the steps are shorter than ``refit_every`` (fraction;
+        default ``"auto"``: 0.25 for the expanding ARX window, 0 otherwise); the points t₀ + g_k, g₀ = 60 s,
+        g_{k+1} = g_k + min(``refit_growth`` g_k, ``refit_every``) (module docstring); 0 or None: the uniform clock
+        t₀ + k ``refit_every``.  A given ``model`` is refitted from the first point at or after ``refit_every``.
     fit_window : length of a sliding refit window, s (default: every past sample for ``"arx"``, ``fit_until``
         for ``"modes"``).
     structure : ``"arx"`` (the default: the joint ARX model of :func:`~shipcast.estimation.identify.arx.identify_arx`,
@@ -175,10 +229,11 @@ class IdentifiedEstimator:
     """
 
     name = "identified"
-    version = "5"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure;
-    # 5: online ARX refits on an expanding window, on the clock's schedule
+    version = "6"  # 2: AIC counts the identifiable parameters; 3: the order by a held-out score; 4: the ARX structure;
+    # 5: online ARX refits on an expanding window, on the clock's schedule; 6: the schedule dense early (refit_growth)
 
-    def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = _AUTO, fit_window: Any = None,
+    def __init__(self, *, fit_until: Any = 1800.0, refit_every: Any = _AUTO, refit_growth: Any = _AUTO,
+                 fit_window: Any = None,
                  max_modes: int | None = None, n_noises: int | None = None, criterion: str | None = None,
                  maxiter: int | None = None, n_starts: int | None = None, refit_order: str = "keep",
                  model: IdentifiedModel | ARXModel | None = None, swap_after: Any = 0.0, fit_worker: str = "thread",
@@ -227,6 +282,19 @@ class IdentifiedEstimator:
             self.fit_window_s = self.fit_until_s
         #: refits on every past sample from the accumulated normal equations (else on the sliding fit_window)
         self.expanding = self.fit_window_s is None
+        if isinstance(refit_growth, str) and refit_growth.strip().lower() == _AUTO:
+            refit_growth = ARX_REFIT_GROWTH if structure == "arx" and self.expanding else 0.0
+        elif refit_growth is None or isinstance(refit_growth, str) and refit_growth.strip().lower() in ("none", "off"):
+            refit_growth = 0.0
+        if isinstance(refit_growth, bool) or not isinstance(refit_growth, (int, float)) or not 0 <= refit_growth <= 10:
+            raise EstimatorError(f"estimator 'identified': refit_growth must be a fraction in [0, 10] (0: the uniform "
+                                 f"clock), got {refit_growth!r}")
+        self.refit_growth = float(refit_growth)
+        self.schedule = None if self.refit_every_s is None else RefitSchedule(every_s=self.refit_every_s,
+                                                                               growth=self.refit_growth)
+        #: every model of the expanding ARX window on a growing schedule is the fit at a point of it, the first too
+        self._first_on_schedule = (self.schedule is not None and self.refit_growth > 0 and structure == "arx"
+                                   and self.expanding)
         if int(max_modes) < 1:
             raise EstimatorError(f"estimator 'identified': max_modes must be >= 1, got {max_modes!r}")
         if criterion not in ("bic", "aic", "holdout"):
@@ -292,6 +360,7 @@ class IdentifiedEstimator:
                              estimates=tuple(o for o, e in zip(self.outputs, self.estimated) if e), has_sigma=True,
                              ready_after_s=ready + (self.swap_after_s if self._given_model is None else 0.0),
                              notes={"fit_until_s": self.fit_until_s, "refit_every_s": self.refit_every_s,
+                                    "refit_growth": self.refit_growth,
                                     "swap_after_s": self.swap_after_s, "structure": self.structure,
                                     "fit_window_s": self.fit_window_s,
                                     "inputs": list(self.inputs)})
@@ -332,17 +401,25 @@ class IdentifiedEstimator:
         self._bz[self._bn] = z
         self._bn += 1
 
-    def _request_fit(self, t_s: float, *, first: bool, point_s: float | None = None) -> None:
+    def _restart_span_s(self) -> float:
+        """How far before a point (s) an expanding refit reads samples: the filter's restart over four lag spans and
+        the P slots before the scored block (P Δ ≤ max_lag + Δ / 2 on the model's clock Δ)."""
+        dt = self.ctx.dt_s if self._normal is None else self._normal.dt_s
+        return 4.0 * (self.arx_kwargs["max_lag_s"] + 2.0 * dt)
+
+    def _request_fit(self, t_s: float, *, first: bool, point_s: float | None = None,
+                     prev_s: float | None = None) -> None:
         """Start the (re)fit at the sample ``t_s`` on the samples before the schedule's ``point_s`` (the first fit:
-        before t₀ + fit_until) (copied: the worker shares with the stream only the accumulated normal equations, which
-        the fits alone touch, one at a time)."""
+        before t₀ + fit_until; ``prev_s`` the point before it) (copied: the worker shares with the stream only the
+        accumulated normal equations, which the fits alone touch, one at a time)."""
         bt, bz = self._bt[:self._bn], self._bz[:self._bn]
         if first:
-            sel = bt < self.t_first + self.fit_until_s
+            sel = bt < (self.t_first + self.fit_until_s if point_s is None else point_s)
             run_sel = np.ones(bt.size, dtype=bool)
         elif self.expanding:
             sel = bt < point_s
-            run_sel = bt >= point_s - self.refit_every_s  # covers the restart's run (four lag spans < refit_every)
+            # the period scored since the previous point, the P slots before it and the restart's four lag spans
+            run_sel = bt >= min(prev_s, point_s - self._restart_span_s())
         else:
             sel = (bt >= point_s - self.fit_window_s) & (bt < point_s)
             run_sel = bt >= point_s - self.fit_window_s
@@ -354,12 +431,12 @@ class IdentifiedEstimator:
         arx_kwargs = dict(self.arx_kwargs, inputs=self.inputs)
         if self.structure == "arx" and start is not None and self.refit_order == "keep" and not self.expanding:
             arx_kwargs["order"] = start.order
-        online = self.structure == "arx" and not first and self.expanding
+        online = self.structure == "arx" and self.expanding and point_s is not None
 
         def work() -> ModelFilter:
             try:
                 if online:
-                    model = self._online_refit(start, fit_t, fit_z, point_s)
+                    model = self._online_refit(fit_t, fit_z, point_s, prev_s)
                     if model is not None:  # restart over the last four lag spans (exact after one complete)
                         keep = run_t >= point_s - 4.0 * model.order * model.dt_s
                         run_t_, run_z_ = run_t[keep], run_z[keep]
@@ -385,27 +462,36 @@ class IdentifiedEstimator:
 
         threaded = self.swap_after_s > 0 and self.fit_worker == "thread"
         self._job = _FitJob(work, t_request_s=t_s, swap_at_s=t_s + self.swap_after_s, threaded=threaded)
-        self._job.point_s = self.t_first + self.fit_until_s if first else point_s
+        self._job.point_s = self.t_first + self.fit_until_s if point_s is None else point_s
         self.t_fit = t_s
 
-    def _online_refit(self, start: ARXModel, t_s: np.ndarray, z: np.ndarray, point_s: float) -> ARXModel | None:
+    def _online_refit(self, t_s: np.ndarray, z: np.ndarray, point_s: float, prev_s: float) -> ARXModel | None:
         """The expanding refit at the schedule's ``point_s`` from the accumulated normal equations
-        (:func:`~.online.refit_arx`), on the samples ``z`` (n, p) at ``t_s`` (n,) s before it; None where the
-        last period cannot score the candidates yet (the caller fits directly)."""
+        (:func:`~.online.refit_arx`), on the samples ``z`` (n, p) at ``t_s`` (n,) s before it, the candidates fitted
+        on the sums to the previous point ``prev_s`` (s) and scored on the period between; None where that period
+        cannot score the candidates yet (the caller fits directly).
+
+        The sums to ``prev_s`` are those a snapshot at every point would hold: each sum is over the samples before
+        its point, whenever (and in whichever blocks) they were added, so two runs with different first fits refit
+        at a common point from the same sums (to round-off: their reference scales differ)."""
         k = self.arx_kwargs
-        if self._normal is None:  # on the first model's clock and scale
-            lags = max(1, min(int(round(k["max_lag_s"] / start.dt_s)), MAX_REGRESSORS // len(self.channels)))
-            self._normal = NormalEquations(channels=self.channels, inputs=self.inputs, t0_s=self.t_first,
-                                           dt_s=start.dt_s, lags=lags, ref_mean=start.mean, ref_scale=start.scale)
+        if self._normal is None:  # on the clock of the samples so far (their median step, as lag_grid) and their scale
+            dt = float(np.median(np.diff(t_s))) if t_s.size > 1 else float(self.ctx.dt_s)
+            lags = max(1, min(int(round(k["max_lag_s"] / dt)), MAX_REGRESSORS // len(self.channels)))
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # an all-missing channel: scale 1 (identify_arx names it)
+                c, sd = np.nanmean(z, axis=0), np.nanstd(z, axis=0)
+            ok = np.isfinite(sd) & (sd > 0)
+            self._normal = NormalEquations(channels=self.channels, inputs=self.inputs, t0_s=self.t_first, dt_s=dt,
+                                           lags=lags, ref_mean=np.where(ok, c, 0.0), ref_scale=np.where(ok, sd, 1.0))
         ne = self._normal
-        before_s = point_s - self.refit_every_s
-        ne.add(t_s, z, until_s=before_s)  # catches up where the accumulation starts late (a first refit)
+        ne.add(t_s, z, until_s=prev_s)  # catches up where the accumulation starts late (a first refit)
         before = ne.copy()
         ne.add(t_s, z, until_s=point_s)
         model = refit_arx(ne, before, t_s, z, ridge=k["ridge"], average=k["average"], se_rule=k["se_rule"],
                           lag_decay=k["lag_decay"], cross=k["cross"])
         if model is not None:  # the next refit needs its period's samples, their lags and the restart's run
-            self._keep_from_s = point_s - max(self.refit_every_s, 2.0 * (ne.P + 1) * ne.dt_s)
+            self._keep_from_s = point_s - self._restart_span_s()
         return model
 
     def _swap(self, t_s: float) -> None:
@@ -445,22 +531,26 @@ class IdentifiedEstimator:
             self.t_first = t_s
             if self.filter is not None:
                 self.t_fit = t_s  # a given model counts as fitted at the first sample (refits run from there)
-                if self.refit_every_s is not None:
-                    self._next_refit_s = t_s + self.refit_every_s
+                if self.schedule is not None:  # from the first point at or after refit_every
+                    self._next_refit_s = t_s + self.schedule.offset(self.schedule.first_at_or_after(self.refit_every_s))
         nis = float("nan")
         if self.filter is None or self.refit_every_s is not None or self._job is not None:
             self._append(t_s, z)
         if self._job is None:
             if self.filter is None and self.t_fit is None and t_s >= self.t_first + self.fit_until_s:
-                self._request_fit(t_s, first=True)
-                if self.refit_every_s is not None:  # the clock's points t0 + k R after the first fit's
-                    k = math.floor(self.fit_until_s / self.refit_every_s + 1e-9) + 1
-                    self._next_refit_s = self.t_first + k * self.refit_every_s
+                point = prev = None
+                if self._first_on_schedule:  # the fit at the schedule's last point at or before t0 + fit_until
+                    k = self.schedule.index(self.fit_until_s)
+                    if k >= 0:
+                        point, prev = self.t_first + self.schedule.offset(k), self.t_first + self.schedule.offset(k - 1)
+                self._request_fit(t_s, first=True, point_s=point, prev_s=prev)
+                if self.schedule is not None:  # the clock's first point after the first fit's
+                    self._next_refit_s = self.t_first + self.schedule.offset(self.schedule.index(self.fit_until_s) + 1)
             elif self.filter is not None and self._next_refit_s is not None and t_s >= self._next_refit_s:
-                k = math.floor((t_s - self.t_first) / self.refit_every_s + 1e-9)  # the last point at or before t_s
-                point = self.t_first + k * self.refit_every_s
-                self._next_refit_s = point + self.refit_every_s
-                self._request_fit(t_s, first=False, point_s=point)
+                k = self.schedule.index(t_s - self.t_first)  # the last point at or before t_s
+                point, prev = self.t_first + self.schedule.offset(k), self.t_first + self.schedule.offset(k - 1)
+                self._next_refit_s = self.t_first + self.schedule.offset(k + 1)
+                self._request_fit(t_s, first=False, point_s=point, prev_s=prev)
         if self._job is not None and t_s >= self._job.swap_at_s:
             self._swap(t_s)  # the new model has been run through this sample
         elif self.filter is not None:

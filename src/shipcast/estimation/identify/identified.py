@@ -33,8 +33,12 @@ refit the filter is re-run over the last four lag spans before the point (the wi
 from the new model's state: one complete lag window makes it exact.
 
 Causal: the estimate and forecast returned at time t use the samples up to t only; the first fit
-happens at the first sample at or after t₀ + fit_until and uses the samples before it; a refit at the point s
-of the schedule happens at the first sample at or after s and uses the samples before s.
+happens at the first sample at or after t₀ + fit_until (the first forecast) and uses the samples before it — on
+the expanding ARX window's growing schedule (``refit_growth`` > 0, the default), those before the schedule's last
+point at or before t₀ + fit_until (at least 1 / (1 + ``refit_growth``) of the window: 80 %), so that every model
+is the fit at a point whatever ``fit_until`` (the 500-s and 600-s fits of a record hold the same model from 600 s
+on); a refit at the point s of the schedule happens at the first sample at or after s and uses the samples
+before s.
 
 Model swap (``swap_after``, s): a (re)fit is *requested* at sample k (the first at or after its time) and
 uses the samples up to k.  With ``swap_after = 0`` (the default) it runs there and then, in the caller, and
@@ -44,7 +48,9 @@ model takes effect at the first sample at or after t_k + swap_after: it is re-ru
 (k, k_swap] and serves k_swap on.  The swap sample is fixed by the time stamps, not by when the worker
 finishes: if the fit is not done by then, that sample waits for it.  So a given input gives the same
 output bits on any machine, fast or slow, threaded or inline (``fit_worker = "inline"`` runs the fit at
-k in the caller and swaps at k_swap: the reference the thread is tested against).
+k in the caller and swaps at k_swap: the reference the thread is tested against).  A point of the schedule
+passed while a fit is pending is skipped: the next refit is at the last point passed (the early steps of the
+growing schedule can be shorter than ``swap_after``).
 
 Irregular time stamps: the modal filter uses the exact discretisation Φ = e^{AΔt}, Qd (Van Loan) of each
 step's Δt, cached by Δt rounded to 1 µs (a 1 µs change of Δt changes Φ by ~‖A‖·1e-6 ≲ 1e-6, below any
@@ -87,9 +93,10 @@ MIN_HOLDOUT_FIT = 100
 _FIT_WORKERS = ("thread", "inline")
 _REFIT_ORDERS = ("keep", "grow")
 _STRUCTURES = ("arx", "modes")
-#: the ARX structure's default refit period (s): half an hour, the time scale over which a sea state is taken as
-#: stationary; a refit costs about one first fit (the held-out re-weighting, the factorisations and the stationary
-#: covariance of the model's ~150 states on the buoy), which this period spreads over ~2300 samples at 1.28 Hz
+#: the ARX structure's default longest refit step (s): half an hour, the time scale over which a sea state is taken
+#: as stationary; a refit costs about one first fit (the held-out re-weighting, the factorisations and the
+#: stationary covariance of the model's ~150 states on the buoy), which this step spreads over ~2300 samples at
+#: 1.28 Hz once the window is long
 ARX_REFIT_EVERY_S = 1800.0
 #: the refit schedule's first point after t₀ (s): short, so that the points near any first fit are close together;
 #: the points before the first fit are only where the normal equations are cut for the held-out scores
@@ -195,7 +202,8 @@ class IdentifiedEstimator:
 
     Parameters (``[estimator] params``; durations as seconds or strings such as ``"30min"``)
     ----------
-    fit_until : duration after the first sample before which the model is fitted (default 1800 s).
+    fit_until : duration after the first sample at which the first model comes into effect, s (default 1800 s):
+        fitted on the samples before it, or (the growing schedule) before the schedule's last point at or before it.
     refit_every : the longest step of the refit schedule, s (default ``"auto"``: 1800 s for structure ``"arx"``,
         online on an expanding window; fit once and freeze for ``"modes"``; None or ``"off"``: freeze).
     refit_growth : the window's growth between refits while the steps are shorter than ``refit_every`` (fraction;

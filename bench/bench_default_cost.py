@@ -76,18 +76,25 @@ def simulated_sry(seed: int = 3, dt: float = 0.25, hours: float = 1.0) -> tuple[
 
 
 def _timed(est, acc: list) -> None:
-    """Wrap ``est``'s update/predict/update_many so that their process CPU adds up in ``acc[0]``."""
+    """Wrap ``est``'s update/predict/update_many so that their process CPU adds up in ``acc[0]``; a call made
+    from inside another of them (``update_many`` running ``update`` and ``predict`` per sample) is counted once,
+    by the outer call."""
+    depth = [0]
     for name in ("update", "predict", "update_many"):
         f = getattr(est, name, None)
         if f is None:
             continue
 
         def g(*a, _f=f, **k):
+            if depth[0]:
+                return _f(*a, **k)
+            depth[0] += 1
             c = time.process_time()
             try:
                 return _f(*a, **k)
             finally:
                 acc[0] += time.process_time() - c
+                depth[0] -= 1
         setattr(est, name, g)
 
 

@@ -44,6 +44,7 @@ Neither reference gives a σ.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -103,6 +104,8 @@ class _Rows:
     zero: np.ndarray  # (H,) bool
     steps: np.ndarray  # (H,) samples
     any_zero: bool
+    padded_m: np.ndarray  # (m, H, P) ``padded`` channel-major: one stacked matmul (cheaper than an einsum)
+    zero_at: np.ndarray  # (H0,) the step-0 horizons' indices
 
 
 class ARPredictor:
@@ -176,6 +179,11 @@ class ARPredictor:
         m = len(modelled)
         self._k = len(ctx.outputs)
         self._p = len(ctx.channels)
+        # every output a channel, in order: the per-sample path then needs no index into (k,) (a stream's
+        # cost is its count of numpy calls, not their size)
+        self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))
+        self._ch_all = bool(np.array_equal(self._ch_idx, np.arange(self._p)))
+        self._nan_k = np.full(self._k, np.nan)
         self._hist = np.zeros((m, 2 * L))  # double-written ring: the last L held values are always contiguous
         self._last = np.zeros(m)
         self._n = 0  # samples seen (on the regular grid: a gap's samples count)
@@ -189,6 +197,7 @@ class ARPredictor:
         self._mu = np.zeros(m)
         self._phi = np.zeros((m, 0))  # (m, P) the fits' φ zero-padded to the largest order P
         self._orders = np.zeros(m, dtype=np.int64)
+        self._order_max = 0
         self._warned_low = False
         self._rows_cache: dict[bytes, _Rows] = {}
         self._h_cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
@@ -214,7 +223,7 @@ class ARPredictor:
         elif missing:
             self._fill_gap(missing)
         self._t_last = float(t_s)
-        zc = z[self._ch_idx]
+        zc = z if self._ch_all else z[self._ch_idx]
         fin = np.isfinite(zc)
         val = np.where(fin, zc, self._last)
         self._last = val
@@ -226,14 +235,19 @@ class ARPredictor:
         self._fresh += 1
         if self._refit_due(self._fresh):
             self._refit(self._hist[:, i + 1: i + 1 + L][:, L - min(self._fresh, L):])
-        mean = np.full(self._k, np.nan)
-        sigma = np.full(self._k, np.nan)
-        if self._fits is not None:
+        if self._fits is None:
+            mean, sigma = self._nan_k.copy(), self._nan_k.copy()
+        else:
             P = self._phi.shape[1]
             prev = self._hist[:, i + L - P: i + L][:, ::-1] - self._mu[:, None]  # s_{t−1} − μ: z_{t−1} … z_{t−P}
             zhat = self._mu + np.einsum("mp,mp->m", self._phi, prev)
-            mean[self._out_idx] = np.where(fin, zhat + self._gain * (val - zhat), zhat)
-            sigma[self._out_idx] = np.where(fin, self._est_sigma, self._onestep_sigma)
+            est = np.where(fin, zhat + self._gain * (val - zhat), zhat)
+            sig = np.where(fin, self._est_sigma, self._onestep_sigma)
+            if self._out_all:
+                mean, sigma = est, sig
+            else:
+                mean, sigma = self._nan_k.copy(), self._nan_k.copy()
+                mean[self._out_idx], sigma[self._out_idx] = est, sig
         self._mean, self._sigma = mean, sigma
         return Estimate(mean=mean.copy(), sigma=sigma.copy())
 
@@ -241,16 +255,24 @@ class ARPredictor:
         """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from now (rounded to whole samples)."""
         self._require_started()
         h, steps = self._horizons(horizons_s)
-        mean = np.full((h.size, self._k), np.nan)
-        sigma = np.full((h.size, self._k), np.nan)
         if self._fits is None:
-            return Forecast(mean=mean, sigma=sigma)
+            return Forecast(mean=np.full((h.size, self._k), np.nan), sigma=np.full((h.size, self._k), np.nan))
         rw = self._rows_for(steps)
         i = (self._n - 1) % self._L
         P = self._phi.shape[1]
         s = self._hist[:, i + self._L + 1 - P: i + self._L + 1][:, ::-1] - self._mu[:, None]  # s_t − μ, newest first
-        mean[:, self._out_idx] = self._mu + np.einsum("hmp,mp->hm", rw.padded, s)
-        sigma[:, self._out_idx] = self._refill_sigma(rw.sigma, self._fresh)
+        pm = self._mu + np.matmul(rw.padded_m, s[:, :, None])[..., 0].T  # (H, m)
+        ps = self._refill_sigma(rw.sigma, self._fresh)  # (may be the cached rows' own σ: copied below)
+        if self._out_all:
+            mean, sigma = pm, ps.copy()
+            if rw.any_zero:
+                mean[rw.zero_at] = self._mean
+                sigma[rw.zero_at] = self._sigma
+            return Forecast(mean=mean, sigma=sigma)
+        mean = np.full((h.size, self._k), np.nan)
+        sigma = np.full((h.size, self._k), np.nan)
+        mean[:, self._out_idx] = pm
+        sigma[:, self._out_idx] = ps
         if rw.any_zero:
             mean[np.ix_(rw.zero, self._out_idx)] = self._mean[self._out_idx]
             sigma[np.ix_(rw.zero, self._out_idx)] = self._sigma[self._out_idx]
@@ -436,6 +458,7 @@ class ARPredictor:
         self._fits = fits
         self._orders = np.array([f.order for f in fits], dtype=np.int64)
         P = int(self._orders.max()) if fits else 0
+        self._order_max = P
         self._phi = np.zeros((len(fits), P))
         for c, f in enumerate(fits):
             self._phi[c, :f.order] = f.phi
@@ -446,6 +469,8 @@ class ARPredictor:
     def _refill_sigma(self, sigma: np.ndarray, fresh: int, channel: int | None = None) -> np.ndarray:
         """σ (H, m) of the forecast, or (H, 1) of ``channel``, with the fit window's σ where a channel has fewer
         than its order of new samples since a restart (``fresh``)."""
+        if fresh >= self._order_max:  # every channel has its order of new samples (the steady case)
+            return sigma
         sel = slice(None) if channel is None else slice(channel, channel + 1)
         refill = fresh < self._orders[sel]
         if not refill.any():
@@ -469,7 +494,8 @@ class ARPredictor:
                 padded[:, c, :f.order] = r
                 sig[:, c] = np.sqrt(np.maximum(var - self._R[c], 0.0))
             rw = _Rows(rows=tuple(rows), padded=padded, sigma=sig, zero=steps == 0, steps=steps,
-                       any_zero=bool(np.any(steps == 0)))
+                       any_zero=bool(np.any(steps == 0)), padded_m=np.ascontiguousarray(padded.transpose(1, 0, 2)),
+                       zero_at=np.flatnonzero(steps == 0))
             if len(self._rows_cache) > 16:
                 self._rows_cache.clear()
             self._rows_cache[key] = rw
@@ -519,7 +545,7 @@ class _HeldReference:
         if self._h_key != h.tobytes():  # checked once per set of horizons (a replay asks the same each time)
             self._H = _horizon_steps(self.name, h, self._ctx.dt_s)[0].size
             self._h_key = h.tobytes()
-        return Forecast(mean=np.broadcast_to(self._mean, (self._H, self._k)).copy())
+        return Forecast(mean=np.repeat(self._mean[None], self._H, axis=0))  # one C call (broadcast_to is Python)
 
 
 class PersistenceEstimator(_HeldReference):
@@ -545,11 +571,23 @@ class PersistenceEstimator(_HeldReference):
         info = self._setup(ctx, tuple(ctx.outputs[j] for j in self._out_idx))
         self._mean[self._out_idx] = 0.0
         self._t_held = np.full(self._out_idx.size, -np.inf)  # when each held value was measured (s)
+        # outputs and channels the same, in order: the per-sample path runs on the few floats
+        self._same = bool(np.array_equal(self._out_idx, np.arange(self._k))
+                          and np.array_equal(self._ch_idx, np.arange(self._p)))
         return info
 
     def update(self, t_s: float, z: np.ndarray) -> Estimate:
         self._require_started()
         z = _check_z(self.name, z, self._p, t_s)
+        if self._same:  # the same rule as below, channel by channel in floats (a few cost less so than as arrays)
+            mean, held = self._mean.tolist(), self._t_held.tolist()
+            for j, x in enumerate(z.tolist()):
+                if math.isfinite(x):
+                    mean[j], held[j] = x, t_s
+                elif t_s - held[j] > self.hold_s:
+                    mean[j] = 0.0
+            self._mean, self._t_held = np.array(mean), np.array(held)
+            return Estimate(mean=self._mean.copy())
         zc = z[self._ch_idx]
         fin = np.isfinite(zc)
         self._mean[self._out_idx[fin]] = zc[fin]

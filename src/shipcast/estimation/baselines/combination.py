@@ -368,39 +368,37 @@ class DefaultForecaster:
             f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
-    def _chance(self, C: int, Y: np.ndarray, cw: np.ndarray, aGa: np.ndarray) -> np.ndarray:
-        """The gain q per pair (…, Gn, m) that C weights fitted to targets with no relation to the components
-        beyond the prior would show: q = C ((g + 1) r_m + R)/n, with the residual's motion part
-        r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
-        g + 1 samples, and the sensor noise R, white (n = ``cw`` EW pairs, ``aGa`` = aᵀGa).  The caller
-        silences the floating-point warnings (n = 0 before any pair)."""
-        r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
-        return C * (self._g1 * r_m + self._R) / cw
+    def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
+        """The weights used (…, Gn, m, C) from the least-squares ones ``a`` (``G a = rhs``): shrunk toward the
+        mean, and, where a model is a component, toward the model as far as the channels' pooled evidence (the
+        gain over the model and its chance value, each relative to the channel's mean square) does not show the
+        model off: one model serves every channel, and a channel whose measurements are noise-dominated cannot
+        tell by itself.
 
-    @staticmethod
-    def _stein(e: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
-        """The positive-part (James-Stein) factor 1 − q/e clipped to [0, 1] (NaN to 0) where ``ok``, else 1:
-        ``e`` the fitted weights' in-sample gain per pair over the weights they are shrunk toward, ``q`` its
-        chance value (:meth:`_chance`)."""
-        f = np.minimum(np.where(ok, 1.0 - q / e, 1.0), 1.0)
-        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
-
-    def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The weights used (…, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
-        where a model is a component, toward the model as far as the channels' pooled evidence (the gain
-        over the model and its chance value, each relative to the channel's mean square) does not show the
-        model off: one model serves every channel, and a channel whose measurements are noise-dominated
-        cannot tell by itself.  Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the
-        target's mean square Y/n than a₀ does, in-sample; the factor toward a₀ is :meth:`_stein`'s.  The caller
-        silences the floating-point warnings (n = 0 before any pair)."""
-        aGa = _quad(a, G)
-        q = self._chance(a.shape[-1], Y, cw, aGa)
+        Per pair (n = ``cw`` EW pairs), the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the
+        target's mean square Y/n than a₀ does, in-sample; C weights fitted to targets with no relation to the
+        components beyond the prior would show q = C ((g + 1) r_m + R)/n, with the residual's motion part
+        r_m = max((Y − aᵀGa)/n − R, 0), whose products with the h-step deviations stay correlated over about
+        g + 1 samples, and the sensor noise R, white.  The factor toward a₀ is the positive-part (James-Stein)
+        1 − q/e clipped to [0, 1] (NaN to 0) where Y > 0 and n > 0, else 1.  Toward the mean (a₀ = 0),
+        aᵀGa = aᵀ rhs (the solve's own equations: one product, not a quadratic form) and q/e = C((g + 1) r_m
+        + R)/aᵀGa (n cancels).  The caller silences the floating-point warnings (n = 0 before any pair)."""
+        C = a.shape[-1]
+        aGa = np.einsum("...i,...i->...", a, rhs)
+        Q = Y - aGa  # → C ((g + 1) r_m + R), in place
+        Q /= cw
+        Q -= self._R
+        np.maximum(Q, 0.0, out=Q)
+        Q *= self._g1
+        Q += self._R
+        Q *= C
         ok = (Y > 0) & (cw > 0)
-        toward_mean = self._stein(aGa / cw, q, ok)[..., None] * a
+        toward_mean = self._stein(Q / aGa, ok)[..., None] * a
         if not self._has_a0:
             return toward_mean
+        q = Q / cw
         e = _quad(a - self._a0, G) / cw
-        fm = self._stein(e, q, ok)
+        fm = self._stein(q / e, ok)
         s2 = Y / cw
         x, y = q / s2, e / s2
         f_pool = 1.0 - np.sum(np.where(np.isnan(x), 0.0, x), axis=-1) / np.sum(np.where(np.isnan(y), 0.0, y), axis=-1)
@@ -408,17 +406,26 @@ class DefaultForecaster:
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
 
+    @staticmethod
+    def _stein(r: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """The positive-part factor 1 − ``r`` (r = q/e: the gain's chance value over the fitted weights'
+        in-sample gain per pair) clipped to [0, 1] (NaN to 0) where ``ok``, else 1."""
+        f = np.subtract(1.0, r, out=r)
+        f[~ok] = 1.0
+        np.minimum(f, 1.0, out=f)
+        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
+
     def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The weights used (…, Gn, m, C) from the moments (``G`` (…, Gn, m, C, C), ``b`` (…, Gn, m, C), ``Y``,
         ``cw`` (…, Gn, m), the channels' variance ``v`` (…, m)), at one step or stacked over S solve steps:
         eq (2) with a vanishing ridge toward the prior weights, all of them in one batched solve, then
         :meth:`_shrink`."""
-        eps = (self._ridge * v + 1e-200)[..., None, :, None, None]
-        Gs = G + eps * self._eye
-        rhs = b + eps[..., 0] * self._a0 if self._has_a0 else b  # (b + 0 is b)
+        eps = (self._ridge * v + 1e-200)[..., None, :, None]
+        Gs = G + eps[..., None] * self._eye
+        rhs = b + eps * self._a0 if self._has_a0 else b  # (b + 0 is b)
         sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
         with np.errstate(invalid="ignore", divide="ignore"):
-            return self._shrink(sol, Gs, Y, cw)
+            return self._shrink(sol, Gs, rhs, Y, cw)
 
     def _sums1(self, z: np.ndarray) -> tuple:
         """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel

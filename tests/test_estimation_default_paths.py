@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import scipy.signal as ss
 
-from shipcast.estimation.baselines.combination import DefaultForecaster
+from shipcast.estimation.baselines.combination import SPD_STACK, DefaultForecaster, spd_solve
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.io.logs import read_log
 from shipcast.testbench.replay.log_replay import log_context
@@ -140,3 +140,27 @@ def test_the_batched_weights_are_the_equations_system_by_system(model_prior):
     got2 = est._solve(np.stack([G, 2.0 * G]), np.stack([b, 2.0 * b]), np.stack([Y, 2.0 * Y]), np.stack([n, 2.0 * n]),
                       np.stack([v, v]))
     np.testing.assert_allclose(got2[0], ref, rtol=0.0, atol=1e-12 * np.abs(ref).max())
+    # a batch path's stack large enough for the stacked Cholesky (spd_solve) instead of the LU loop
+    S = -(-SPD_STACK // (Gn * m)) + 1
+    got3 = est._solve(np.stack([G] * S), np.stack([b] * S), np.stack([Y] * S), np.stack([n] * S), np.stack([v] * S))
+    for k in (0, S - 1):
+        np.testing.assert_allclose(got3[k], ref, rtol=0.0, atol=1e-12 * np.abs(ref).max())
+
+
+def test_the_stacked_cholesky_solve_is_the_lu_solve():
+    rng = np.random.default_rng(7)
+    C = 4
+    # Gram matrices of correlated columns (conditions up to ~10⁶), one with an exactly zero column (a component
+    # that does not give a channel), and a vanishing ridge
+    X = rng.standard_normal((600, 30, C)) @ np.array([[1.0, 0.99, 0.9, 0.2], [0.0, 0.1, 0.3, 0.1],
+                                                      [0.0, 0.0, 0.2, 0.5], [0.0, 0.0, 0.0, 0.8]])
+    X[0, :, 2] = 0.0
+    G = np.einsum("ksi,ksj->kij", X, X)
+    b = rng.standard_normal((600, C))
+    ridge = 1e-9 * rng.uniform(0.5, 2.0, 600)
+    ref = np.linalg.solve(G + ridge[:, None, None] * np.eye(C), b[..., None])[..., 0]
+    got = spd_solve(G, b, ridge)
+    cond = np.linalg.cond(G + ridge[:, None, None] * np.eye(C))
+    err = np.linalg.norm(got - ref, axis=-1) / np.linalg.norm(ref, axis=-1)
+    assert cond.max() > 1e5
+    assert np.all(err <= 1e-14 * cond)  # both backward stable: a difference of cond(G) ε at most

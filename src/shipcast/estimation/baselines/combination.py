@@ -78,11 +78,48 @@ DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
 SIGMA_FLOOR = 0.05
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
+#: systems per solve from which :func:`spd_solve` beats numpy's LAPACK loop (the per-sample path's 48 stay below)
+SPD_STACK = 512
 
 
 def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
     """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
     return np.einsum("...i,...ij,...j->...", a, G, a)  # one loop nest: cheaper than a stacked matmul of 3×3s
+
+
+def spd_solve(G: np.ndarray, b: np.ndarray, ridge: np.ndarray | float = 0.0) -> np.ndarray:
+    """x = (G + ridge I)⁻¹ b for a stack of small symmetric positive definite systems, ``G`` (…, C, C), ``b``
+    (…, C), ``ridge`` broadcastable to (…): the Cholesky factor and the two triangular solves written out over
+    the C² entries, each step one operation on the whole stack.  ``np.linalg.solve`` calls LAPACK once per
+    matrix (a copy and a call for each 4×4): on the batch path's ~10⁴–10⁵ systems per block this is about twice
+    as fast, and G + ridge I is never formed.  Equal to the LU solve to round-off (x's error ~ cond(G) ε either
+    way)."""
+    C = G.shape[-1]
+    L = [[None] * C for _ in range(C)]
+    for j in range(C):
+        s = G[..., j, j] + ridge
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        d = np.sqrt(s)
+        L[j][j] = d
+        for i in range(j + 1, C):
+            s = G[..., i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s / d
+    y = [None] * C
+    for i in range(C):  # L y = b
+        s = b[..., i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s / L[i][i]
+    x = [None] * C
+    for i in range(C - 1, -1, -1):  # Lᵀ x = y
+        s = y[i]
+        for k in range(i + 1, C):
+            s = s - L[k][i] * x[k]
+        x[i] = s / L[i][i]
+    return np.stack(x, axis=-1)
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -368,8 +405,9 @@ class DefaultForecaster:
             f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
-    def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The weights used (…, Gn, m, C) from the least-squares ones ``a`` (``G a = rhs``): shrunk toward the
+    def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray,
+                ridge: np.ndarray | float = 0.0) -> np.ndarray:
+        """The weights used (…, Gn, m, C) from the least-squares ones ``a`` (``(G + ridge I) a = rhs``): shrunk toward the
         mean, and, where a model is a component, toward the model as far as the channels' pooled evidence (the
         gain over the model and its chance value, each relative to the channel's mean square) does not show the
         model off: one model serves every channel, and a channel whose measurements are noise-dominated cannot
@@ -397,7 +435,8 @@ class DefaultForecaster:
         if not self._has_a0:
             return toward_mean
         q = Q / cw
-        e = _quad(a - self._a0, G) / cw
+        da = a - self._a0
+        e = (_quad(da, G) + ridge * np.einsum("...i,...i->...", da, da)) / cw
         fm = self._stein(q / e, ok)
         s2 = Y / cw
         x, y = q / s2, e / s2
@@ -421,11 +460,15 @@ class DefaultForecaster:
         eq (2) with a vanishing ridge toward the prior weights, all of them in one batched solve, then
         :meth:`_shrink`."""
         eps = (self._ridge * v + 1e-200)[..., None, :, None]
-        Gs = G + eps[..., None] * self._eye
         rhs = b + eps * self._a0 if self._has_a0 else b  # (b + 0 is b)
-        sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
+        if b[..., 0].size < SPD_STACK:
+            Gs = G + eps[..., None] * self._eye
+            sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
+        else:  # the batch path's stacks: the Cholesky factor over the whole stack at once (spd_solve)
+            Gs = None
+            sol = spd_solve(G, rhs, eps[..., 0])
         with np.errstate(invalid="ignore", divide="ignore"):
-            return self._shrink(sol, Gs, rhs, Y, cw)
+            return self._shrink(sol, G if Gs is None else Gs, rhs, Y, cw, eps[..., 0] if Gs is None else 0.0)
 
     def _sums1(self, z: np.ndarray) -> tuple:
         """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel
@@ -551,16 +594,16 @@ class DefaultForecaster:
         Y = ew_filter(y * y, self._lam, self._Y)
         cw = ew_filter(vf, self._lam, self._cw)
         # weights at the solve steps, held between them; a vanishing ridge toward the mean (a = 0)
-        a = np.empty((N, Gn, m, C))
         solve_at = np.flatnonzero(n_idx % self._K == 0)
-        prev, last = self._a, -1
-        if solve_at.size:
+        if solve_at.size == N:  # a solve at every sample (Δt ≥ weights_every_s): no gather, no hold
+            a = self._solve(G, b, Y, cw, v)
+        elif solve_at.size:
             sol = self._solve(G[solve_at], b[solve_at], Y[solve_at], cw[solve_at], v[solve_at])
-            for j, s_ in enumerate(solve_at):
-                a[last + 1:s_] = prev
-                a[s_] = sol[j]
-                prev, last = sol[j], s_
-        a[last + 1:] = prev
+            # each sample holds the weights of the last solve at or before it (before the first: those in force)
+            held = np.searchsorted(solve_at, np.arange(N), side="right")  # 0: none yet in this stretch
+            a = np.concatenate([self._a[None], sol])[held]
+        else:
+            a = np.broadcast_to(self._a, (N, Gn, m, C)).copy()
         comb = np.sum(a * d, axis=-1)  # (N, Gn, m) the combination's deviation forecasts
         # the combination's matured errors (its own forecasts, issued n − g)
         Cm = np.zeros((N, Gn, m))

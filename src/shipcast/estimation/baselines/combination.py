@@ -367,12 +367,13 @@ class DefaultForecaster:
         decisions without the cuts; (μ (m,), v (m,), a (Gn, m, C), σ² (Gn, m))."""
         fin = np.isfinite(fg)
         finite = bool(fin.all())
-        issued = (finite or bool(fin.any())) and bool(np.isfinite(z).any())
+        sums = self._sums1(z)
+        issued = (finite or bool(fin.any())) and sums[4] > 0
         if issued and not (finite and self._pattern_all):
             pattern = fin.all(axis=0)
             if not (pattern == self._pattern).all():
                 self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
-        return self._step1(z, fg, issued, finite)
+        return self._step1(z, fg, issued, finite, sums)
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
@@ -473,14 +474,15 @@ class DefaultForecaster:
     def _sums1(self, z: np.ndarray) -> tuple:
         """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel
         by channel in floats (the same operations: the same numbers; a few channels cost less so than as
-        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,))."""
+        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,), the count of finite z)."""
         lam, k = self._lam_mu, 30.0 / self._dt
-        W, mu, var, z0 = [], [], [], []
+        W, mu, var, z0, nfin = [], [], [], [], 0
         for (w0, w1, w2), x, r in zip(self._W.tolist(), z.tolist(), self._Rl):
             if not math.isfinite(x):
                 x = 0.0
                 w0, w1, w2 = lam * w0 + 0.0, lam * w1 + x, lam * w2 + x * x
             else:
+                nfin += 1
                 w0, w1, w2 = lam * w0 + 1.0, lam * w1 + x, lam * w2 + x * x
             W.append((w0, w1, w2))
             z0.append(x)
@@ -494,15 +496,16 @@ class DefaultForecaster:
                 raw, v, f = 0.0, 0.0, 0.0
             mu.append(raw * f)
             var.append(v)
-        return np.array(W), np.array(mu), np.array(var), np.array(z0)
+        return np.array(W), np.array(mu), np.array(var), np.array(z0), nfin
 
-    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False) -> tuple:
+    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False,
+               sums: tuple | None = None) -> tuple:
         """:meth:`_segment` for one sample (``z`` (m,), ``fg`` (Gn, m, C)) → (μ (m,), v (m,), a (Gn, m, C),
         σ² (Gn, m)): the same recursions on the ring, in place, without the gathers a stretch needs (every
-        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite."""
+        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite; ``sums``:
+        :meth:`_sums1` of ``z``, where the caller has it."""
         M = self._M
-        W, mu, v, z0 = self._sums1(z)
-        fin = np.isfinite(z)
+        W, mu, v, z0, nfin = self._sums1(z) if sums is None else sums
         n = self._step + 1
         k = n % M
         slot, flat = self._slots[k], self._flat[k]
@@ -511,7 +514,8 @@ class DefaultForecaster:
         u[..., :C] = self._ring_d_flat[flat]  # the pairs issued at n − g
         Cm = self._ring_c_flat[flat]  # (Gn, m) the combination's forecasts issued then
         valid = self._ring_ok[slot]  # (Gn, m), a copy
-        valid &= fin
+        if nfin < z0.size:
+            valid &= np.isfinite(z)
         if n < M:
             valid &= (n - self._gsteps >= 0)[:, None]
         y = z0 - self._ring_mu[slot]
@@ -736,8 +740,11 @@ class DefaultForecaster:
         _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid, P, hWl, any_zero) = plan
         N, Gn, m, C = a.shape
         if N == 1 and np.isfinite(Fq).all():  # one sample: the interpolation as one product (ε-equal to below)
-            F = P @ Fq[0].transpose(1, 0, 2)  # (C, H, m); no copy of the components' (Q, C, m) view
-            dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
+            if off_grid:
+                F = P @ Fq[0].transpose(1, 0, 2)  # (C, H, m); no copy of the components' (Q, C, m) view
+                dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
+            else:  # every horizon on the sample grid: P selects one column each
+                dev = Fq[0][col_lo].transpose(0, 2, 1)[None] - mu[:, None, :, None]
         else:
             F = Fq[:, col_lo]
             if off_grid:

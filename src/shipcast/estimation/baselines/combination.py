@@ -437,7 +437,10 @@ class DefaultForecaster:
             return toward_mean
         q = Q / cw
         da = a - self._a0
-        e = (_quad(da, G) + ridge * np.einsum("...i,...i->...", da, da)) / cw
+        e = _quad(da, G)
+        if not (isinstance(ridge, float) and ridge == 0.0):  # G without its ridge: (a − a₀)ᵀ(G + ridge I)(a − a₀)
+            e += ridge * np.einsum("...i,...i->...", da, da)
+        e /= cw
         fm = self._stein(q / e, ok)
         s2 = Y / cw
         x, y = q / s2, e / s2

@@ -46,7 +46,8 @@ target, no forecast issued; a sample where every channel is NaN issues none eith
 gap longer than the longest grid horizon is crossed in closed form (every moment decays over it; no pair
 issued before it can mature), so a 10-h gap costs one step, not 10 h of missing samples.
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
-tests/test_estimation_default.py and tests/test_estimation_default_paths.py).  The per-sample path
+tests/test_estimation_default.py and tests/test_estimation_default_paths.py); its weights of a whole block
+come from one stacked Cholesky solve (:func:`spd_solve`) of every solve step's systems.  The per-sample path
 (``update``, ``predict``) runs the same recursions in place, in few and batched operations (one outer product
 per sample for every moment, one stacked solve for every grid horizon and channel, the few per-channel
 scalars in floats): its cost is the count of numpy calls, not their size.
@@ -70,7 +71,7 @@ from ..report.report_kf import ReportKF
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter"]
+__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter", "spd_solve"]
 
 VERSION = "1"
 #: the horizons (s) the weights and σ are kept at (besides one sample)

@@ -46,7 +46,8 @@ target, no forecast issued; a sample where every channel is NaN issues none eith
 gap longer than the longest grid horizon is crossed in closed form (every moment decays over it; no pair
 issued before it can mature), so a 10-h gap costs one step, not 10 h of missing samples.
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
-tests/test_estimation_default.py and tests/test_estimation_default_paths.py).  The per-sample path
+tests/test_estimation_default.py and tests/test_estimation_default_paths.py); its weights of a whole block
+come from one stacked Cholesky solve (:func:`spd_solve`) of every solve step's systems.  The per-sample path
 (``update``, ``predict``) runs the same recursions in place, in few and batched operations (one outer product
 per sample for every moment, one stacked solve for every grid horizon and channel, the few per-channel
 scalars in floats): its cost is the count of numpy calls, not their size.
@@ -70,7 +71,7 @@ from ..report.report_kf import ReportKF
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter"]
+__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter", "spd_solve"]
 
 VERSION = "1"
 #: the horizons (s) the weights and σ are kept at (besides one sample)
@@ -78,11 +79,48 @@ DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
 SIGMA_FLOOR = 0.05
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
+#: systems per solve from which :func:`spd_solve` beats numpy's LAPACK loop (the per-sample path's 48 stay below)
+SPD_STACK = 512
 
 
 def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
     """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
     return np.einsum("...i,...ij,...j->...", a, G, a)  # one loop nest: cheaper than a stacked matmul of 3×3s
+
+
+def spd_solve(G: np.ndarray, b: np.ndarray, ridge: np.ndarray | float = 0.0) -> np.ndarray:
+    """x = (G + ridge I)⁻¹ b for a stack of small symmetric positive definite systems, ``G`` (…, C, C), ``b``
+    (…, C), ``ridge`` broadcastable to (…): the Cholesky factor and the two triangular solves written out over
+    the C² entries, each step one operation on the whole stack.  ``np.linalg.solve`` calls LAPACK once per
+    matrix (a copy and a call for each 4×4): on the batch path's ~10⁴–10⁵ systems per block this is about twice
+    as fast, and G + ridge I is never formed.  Equal to the LU solve to round-off (x's error ~ cond(G) ε either
+    way)."""
+    C = G.shape[-1]
+    L = [[None] * C for _ in range(C)]
+    for j in range(C):
+        s = G[..., j, j] + ridge
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        d = np.sqrt(s)
+        L[j][j] = d
+        for i in range(j + 1, C):
+            s = G[..., i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s / d
+    y = [None] * C
+    for i in range(C):  # L y = b
+        s = b[..., i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s / L[i][i]
+    x = [None] * C
+    for i in range(C - 1, -1, -1):  # Lᵀ x = y
+        s = y[i]
+        for k in range(i + 1, C):
+            s = s - L[k][i] * x[k]
+        x[i] = s / L[i][i]
+    return np.stack(x, axis=-1)
 
 
 def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
@@ -330,12 +368,13 @@ class DefaultForecaster:
         decisions without the cuts; (μ (m,), v (m,), a (Gn, m, C), σ² (Gn, m))."""
         fin = np.isfinite(fg)
         finite = bool(fin.all())
-        issued = (finite or bool(fin.any())) and bool(np.isfinite(z).any())
+        sums = self._sums1(z)
+        issued = (finite or bool(fin.any())) and sums[4] > 0
         if issued and not (finite and self._pattern_all):
             pattern = fin.all(axis=0)
             if not (pattern == self._pattern).all():
                 self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
-        return self._step1(z, fg, issued, finite)
+        return self._step1(z, fg, issued, finite, sums)
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
@@ -368,39 +407,42 @@ class DefaultForecaster:
             f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
         return raw * f, v
 
-    def _chance(self, C: int, Y: np.ndarray, cw: np.ndarray, aGa: np.ndarray) -> np.ndarray:
-        """The gain q per pair (…, Gn, m) that C weights fitted to targets with no relation to the components
-        beyond the prior would show: q = C ((g + 1) r_m + R)/n, with the residual's motion part
-        r_m = max(Y/n − aᵀGa/n − R, 0), whose products with the h-step deviations stay correlated over about
-        g + 1 samples, and the sensor noise R, white (n = ``cw`` EW pairs, ``aGa`` = aᵀGa).  The caller
-        silences the floating-point warnings (n = 0 before any pair)."""
-        r_m = np.maximum(Y / cw - aGa / cw - self._R, 0.0)
-        return C * (self._g1 * r_m + self._R) / cw
+    def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray,
+                ridge: np.ndarray | float = 0.0) -> np.ndarray:
+        """The weights used (…, Gn, m, C) from the least-squares ones ``a`` (``(G + ridge I) a = rhs``): shrunk toward the
+        mean, and, where a model is a component, toward the model as far as the channels' pooled evidence (the
+        gain over the model and its chance value, each relative to the channel's mean square) does not show the
+        model off: one model serves every channel, and a channel whose measurements are noise-dominated cannot
+        tell by itself.
 
-    @staticmethod
-    def _stein(e: np.ndarray, q: np.ndarray, ok: np.ndarray) -> np.ndarray:
-        """The positive-part (James-Stein) factor 1 − q/e clipped to [0, 1] (NaN to 0) where ``ok``, else 1:
-        ``e`` the fitted weights' in-sample gain per pair over the weights they are shrunk toward, ``q`` its
-        chance value (:meth:`_chance`)."""
-        f = np.minimum(np.where(ok, 1.0 - q / e, 1.0), 1.0)
-        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
-
-    def _shrink(self, a: np.ndarray, G: np.ndarray, Y: np.ndarray, cw: np.ndarray) -> np.ndarray:
-        """The weights used (…, Gn, m, C) from the least-squares ones ``a``: shrunk toward the mean, and,
-        where a model is a component, toward the model as far as the channels' pooled evidence (the gain
-        over the model and its chance value, each relative to the channel's mean square) does not show the
-        model off: one model serves every channel, and a channel whose measurements are noise-dominated
-        cannot tell by itself.  Per pair, the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the
-        target's mean square Y/n than a₀ does, in-sample; the factor toward a₀ is :meth:`_stein`'s.  The caller
-        silences the floating-point warnings (n = 0 before any pair)."""
-        aGa = _quad(a, G)
-        q = self._chance(a.shape[-1], Y, cw, aGa)
+        Per pair (n = ``cw`` EW pairs), the fitted weights explain e = (a − a₀)ᵀG(a − a₀)/n more of the
+        target's mean square Y/n than a₀ does, in-sample; C weights fitted to targets with no relation to the
+        components beyond the prior would show q = C ((g + 1) r_m + R)/n, with the residual's motion part
+        r_m = max((Y − aᵀGa)/n − R, 0), whose products with the h-step deviations stay correlated over about
+        g + 1 samples, and the sensor noise R, white.  The factor toward a₀ is the positive-part (James-Stein)
+        1 − q/e clipped to [0, 1] (NaN to 0) where Y > 0 and n > 0, else 1.  Toward the mean (a₀ = 0),
+        aᵀGa = aᵀ rhs (the solve's own equations: one product, not a quadratic form) and q/e = C((g + 1) r_m
+        + R)/aᵀGa (n cancels).  The caller silences the floating-point warnings (n = 0 before any pair)."""
+        C = a.shape[-1]
+        aGa = np.einsum("...i,...i->...", a, rhs)
+        Q = Y - aGa  # → C ((g + 1) r_m + R), in place
+        Q /= cw
+        Q -= self._R
+        np.maximum(Q, 0.0, out=Q)
+        Q *= self._g1
+        Q += self._R
+        Q *= C
         ok = (Y > 0) & (cw > 0)
-        toward_mean = self._stein(aGa / cw, q, ok)[..., None] * a
+        toward_mean = self._stein(Q / aGa, ok)[..., None] * a
         if not self._has_a0:
             return toward_mean
-        e = _quad(a - self._a0, G) / cw
-        fm = self._stein(e, q, ok)
+        q = Q / cw
+        da = a - self._a0
+        e = _quad(da, G)
+        if not (isinstance(ridge, float) and ridge == 0.0):  # G without its ridge: (a − a₀)ᵀ(G + ridge I)(a − a₀)
+            e += ridge * np.einsum("...i,...i->...", da, da)
+        e /= cw
+        fm = self._stein(q / e, ok)
         s2 = Y / cw
         x, y = q / s2, e / s2
         f_pool = 1.0 - np.sum(np.where(np.isnan(x), 0.0, x), axis=-1) / np.sum(np.where(np.isnan(y), 0.0, y), axis=-1)
@@ -408,29 +450,43 @@ class DefaultForecaster:
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
 
+    @staticmethod
+    def _stein(r: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """The positive-part factor 1 − ``r`` (r = q/e: the gain's chance value over the fitted weights'
+        in-sample gain per pair) clipped to [0, 1] (NaN to 0) where ``ok``, else 1."""
+        f = np.subtract(1.0, r, out=r)
+        f[~ok] = 1.0
+        np.minimum(f, 1.0, out=f)
+        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
+
     def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The weights used (…, Gn, m, C) from the moments (``G`` (…, Gn, m, C, C), ``b`` (…, Gn, m, C), ``Y``,
         ``cw`` (…, Gn, m), the channels' variance ``v`` (…, m)), at one step or stacked over S solve steps:
         eq (2) with a vanishing ridge toward the prior weights, all of them in one batched solve, then
         :meth:`_shrink`."""
-        eps = (self._ridge * v + 1e-200)[..., None, :, None, None]
-        Gs = G + eps * self._eye
-        rhs = b + eps[..., 0] * self._a0 if self._has_a0 else b  # (b + 0 is b)
-        sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
+        eps = (self._ridge * v + 1e-200)[..., None, :, None]
+        rhs = b + eps * self._a0 if self._has_a0 else b  # (b + 0 is b)
+        if b[..., 0].size < SPD_STACK:
+            Gs = G + eps[..., None] * self._eye
+            sol = np.linalg.solve(Gs, rhs[..., None])[..., 0]
+        else:  # the batch path's stacks: the Cholesky factor over the whole stack at once (spd_solve)
+            Gs = None
+            sol = spd_solve(G, rhs, eps[..., 0])
         with np.errstate(invalid="ignore", divide="ignore"):
-            return self._shrink(sol, Gs, Y, cw)
+            return self._shrink(sol, G if Gs is None else Gs, rhs, Y, cw, eps[..., 0] if Gs is None else 0.0)
 
     def _sums1(self, z: np.ndarray) -> tuple:
         """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel
         by channel in floats (the same operations: the same numbers; a few channels cost less so than as
-        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,))."""
+        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,), the count of finite z)."""
         lam, k = self._lam_mu, 30.0 / self._dt
-        W, mu, var, z0 = [], [], [], []
+        W, mu, var, z0, nfin = [], [], [], [], 0
         for (w0, w1, w2), x, r in zip(self._W.tolist(), z.tolist(), self._Rl):
             if not math.isfinite(x):
                 x = 0.0
                 w0, w1, w2 = lam * w0 + 0.0, lam * w1 + x, lam * w2 + x * x
             else:
+                nfin += 1
                 w0, w1, w2 = lam * w0 + 1.0, lam * w1 + x, lam * w2 + x * x
             W.append((w0, w1, w2))
             z0.append(x)
@@ -444,15 +500,16 @@ class DefaultForecaster:
                 raw, v, f = 0.0, 0.0, 0.0
             mu.append(raw * f)
             var.append(v)
-        return np.array(W), np.array(mu), np.array(var), np.array(z0)
+        return np.array(W), np.array(mu), np.array(var), np.array(z0), nfin
 
-    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False) -> tuple:
+    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False,
+               sums: tuple | None = None) -> tuple:
         """:meth:`_segment` for one sample (``z`` (m,), ``fg`` (Gn, m, C)) → (μ (m,), v (m,), a (Gn, m, C),
         σ² (Gn, m)): the same recursions on the ring, in place, without the gathers a stretch needs (every
-        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite."""
+        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite; ``sums``:
+        :meth:`_sums1` of ``z``, where the caller has it."""
         M = self._M
-        W, mu, v, z0 = self._sums1(z)
-        fin = np.isfinite(z)
+        W, mu, v, z0, nfin = self._sums1(z) if sums is None else sums
         n = self._step + 1
         k = n % M
         slot, flat = self._slots[k], self._flat[k]
@@ -461,7 +518,8 @@ class DefaultForecaster:
         u[..., :C] = self._ring_d_flat[flat]  # the pairs issued at n − g
         Cm = self._ring_c_flat[flat]  # (Gn, m) the combination's forecasts issued then
         valid = self._ring_ok[slot]  # (Gn, m), a copy
-        valid &= fin
+        if nfin < z0.size:
+            valid &= np.isfinite(z)
         if n < M:
             valid &= (n - self._gsteps >= 0)[:, None]
         y = z0 - self._ring_mu[slot]
@@ -544,16 +602,16 @@ class DefaultForecaster:
         Y = ew_filter(y * y, self._lam, self._Y)
         cw = ew_filter(vf, self._lam, self._cw)
         # weights at the solve steps, held between them; a vanishing ridge toward the mean (a = 0)
-        a = np.empty((N, Gn, m, C))
         solve_at = np.flatnonzero(n_idx % self._K == 0)
-        prev, last = self._a, -1
-        if solve_at.size:
+        if solve_at.size == N:  # a solve at every sample (Δt ≥ weights_every_s): no gather, no hold
+            a = self._solve(G, b, Y, cw, v)
+        elif solve_at.size:
             sol = self._solve(G[solve_at], b[solve_at], Y[solve_at], cw[solve_at], v[solve_at])
-            for j, s_ in enumerate(solve_at):
-                a[last + 1:s_] = prev
-                a[s_] = sol[j]
-                prev, last = sol[j], s_
-        a[last + 1:] = prev
+            # each sample holds the weights of the last solve at or before it (before the first: those in force)
+            held = np.searchsorted(solve_at, np.arange(N), side="right")  # 0: none yet in this stretch
+            a = np.concatenate([self._a[None], sol])[held]
+        else:
+            a = np.broadcast_to(self._a, (N, Gn, m, C)).copy()
         comb = np.sum(a * d, axis=-1)  # (N, Gn, m) the combination's deviation forecasts
         # the combination's matured errors (its own forecasts, issued n − g)
         Cm = np.zeros((N, Gn, m))
@@ -686,8 +744,11 @@ class DefaultForecaster:
         _, col_lo, col_hi, w, _, zero, (Wg, Wl, off_grid, P, hWl, any_zero) = plan
         N, Gn, m, C = a.shape
         if N == 1 and np.isfinite(Fq).all():  # one sample: the interpolation as one product (ε-equal to below)
-            F = P @ Fq[0].transpose(1, 0, 2)  # (C, H, m); no copy of the components' (Q, C, m) view
-            dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
+            if off_grid:
+                F = P @ Fq[0].transpose(1, 0, 2)  # (C, H, m); no copy of the components' (Q, C, m) view
+                dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
+            else:  # every horizon on the sample grid: P selects one column each
+                dev = Fq[0][col_lo].transpose(0, 2, 1)[None] - mu[:, None, :, None]
         else:
             F = Fq[:, col_lo]
             if off_grid:

@@ -77,6 +77,8 @@ VERSION = "1"
 #: the horizons (s) the weights and σ are kept at (besides one sample)
 DEFAULT_GRID_S = (1.0, 2.0, 3.0, 5.0, 7.5, 10.0, 15.0, 20.0, 30.0)
 SIGMA_FLOOR = 0.05
+#: samples per slice of the batch path's combination (its temporaries are COMBINE_ROWS × H × m × C floats)
+COMBINE_ROWS = 256
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
 #: systems per solve from which :func:`spd_solve` beats numpy's LAPACK loop (the per-sample path's 48 stay below)
@@ -750,14 +752,29 @@ class DefaultForecaster:
             else:  # every horizon on the sample grid: P selects one column each
                 dev = Fq[0][col_lo].transpose(0, 2, 1)[None] - mu[:, None, :, None]
         else:
-            F = Fq[:, col_lo]
-            if off_grid:
-                F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[:, col_hi]
-            dev = F.transpose(0, 1, 3, 2) - mu[:, None, :, None]
-            dev[np.isnan(dev)] = 0.0  # a component not ready counts as the mean
-        ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
-        pm = np.einsum("nhmc,nhmc->nhm", ah, dev)
-        pm += mu[:, None, :]
+            H = col_lo.size
+            # horizons on consecutive query columns (the usual grid): a view, not a gathered copy
+            cols = slice(int(col_lo[0]), int(col_lo[0]) + H) if H and np.array_equal(
+                col_lo, np.arange(col_lo[0], col_lo[0] + H)) else col_lo
+            pm = np.empty((N, H, m))
+            # in slices of COMBINE_ROWS samples: the (n, H, m, C) temporaries stay in cache (a whole block's are
+            # tens of MB, memory-bound: 24 -> 8 us/sample at H = 151, C = 5, m = 3); the same arithmetic per sample
+            for s0 in range(0, N, COMBINE_ROWS):
+                sl = slice(s0, min(N, s0 + COMBINE_ROWS))
+                n = sl.stop - sl.start
+                F = Fq[sl, cols]
+                if off_grid:
+                    F = (1.0 - w)[None, :, None, None] * F + w[None, :, None, None] * Fq[sl, col_hi]
+                dev = F.transpose(0, 1, 3, 2) - mu[sl, None, :, None]
+                dev[np.isnan(dev)] = 0.0  # a component not ready counts as the mean
+                ah = (Wg @ a[sl].reshape(n, Gn, m * C)).reshape(n, -1, m, C)  # the weights at the horizons
+                np.einsum("nhmc,nhmc->nhm", ah, dev, out=pm[sl])
+            pm += mu[:, None, :]
+            dev = None
+        if dev is not None:
+            ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
+            pm = np.einsum("nhmc,nhmc->nhm", ah, dev)
+            pm += mu[:, None, :]
         ps = np.log(np.maximum(sig2, 1e-300))
         ps = hWl @ ps  # ½ ln σ² interpolated (½ is exact in floating point)
         np.exp(ps, out=ps)

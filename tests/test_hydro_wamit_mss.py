@@ -175,3 +175,45 @@ def test_semisub_truth_added_mass_is_the_data_where_the_heave_response_is_sensit
     assert S[0] == pytest.approx(5.7, abs=0.1)  # the sensitivity the docstring names
     err = np.abs(A_model - A_data) / MA * S
     assert np.max(err) <= 0.03, (w[np.argmax(err)], err.max())
+
+
+@pytest.mark.slow
+def test_semisub_beam_sea_heave_pitch_runs_with_its_pitch_held_still(tmp_path, monkeypatch, capsys):
+    """Beam seas on the doubly symmetric semi-sub: its pitch force is below the database model's excitation floor,
+    so the filter model holds pitch still (posterior variance a round-off ≤ 0).  The run used to stop at the NEES's
+    Cholesky ("Matrix is not positive definite"); now the NEES is over heave, the pitch row says why it has no
+    ratio, and heave keeps its error/σ (a loose 2x bound on 300 s: the bench's 1800-s figure is 0.95)."""
+    import json
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
+    semi = Path(__file__).parent / "data" / "wamit" / "semisub" / "semisub.1"
+    (tmp_path / "semi.toml").write_text(f'[vessel]\nfile = "{semi.as_posix()}"\n[vessel.wamit]\nulen = "1m"\n'
+                                        'g = "9.81m/s^2"\nlpp = "115m"\nbeam = "80m"\ndraught = "21m"\n')
+    scn = tmp_path / "semi_hp_beam.toml"
+    scn.write_text(f'''name = "semi_hp_beam"
+[vessel]
+file = "{(tmp_path / "semi.toml").as_posix()}"
+group = "heave-pitch"
+[truth]
+fidelity = "realistic-sea"
+speed = "0m/s"
+duration = "300s"
+seed = 175
+[truth.sea]
+spectrum = "jonswap"
+hs = "3.5m"
+wm = "0.5712rad/s"
+heading = "-90deg"
+[sensors]
+channels = ["heave", "pitch"]
+period = "0.1s"
+noise = {{ heave = "1e-3m^2", pitch = "3e-7rad^2" }}
+[scoring]
+skip = "60s"
+''')
+    assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
+    out = capsys.readouterr().out
+    assert "pitch: not excited in the filter model at this heading" in out and "est err/σ" in out
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]
+    assert s["estimation"]["pitch"]["sigma"] == 0.0 and s["estimation"]["pitch"]["ratio"] is None
+    assert 0.5 < s["estimation"]["heave"]["ratio"] < 2.0
+    assert s["consistency"]["nees"]["dof"] == 1

@@ -88,8 +88,14 @@ def _table(result) -> str:
         lines.append(f"IMPLAUSIBLE TRUTH: {f['message']}")
     if not dofs:
         return "\n".join(lines)
+    # a motion the filter model holds still at this heading (σ exactly 0: a symmetric hull's pitch in beam seas)
+    # has no ratio; it does not make the table fall back to RMS errors for the others
+    still = [d for d in dofs if s["estimation"][d].get("sigma") == 0.0 and not _number(s["estimation"][d].get("ratio"))]
+    for d in still:
+        lines.append(f"{d}: not excited in the filter model at this heading (σ 0; truth RMS "
+                     f"{s['estimation'][d]['truth_rms']:.3g}): its errors are against the RMS motion")
     # errors against the estimator's own σ; where it gives none, against the RMS motion (its RMS errors)
-    has_sigma = all(_number(s["estimation"][d].get("ratio")) for d in dofs)
+    has_sigma = all(_number(s["estimation"][d].get("ratio")) for d in dofs if d not in still)
     pred_key = "ratio" if has_sigma else "normalised_error"
     if not has_sigma:
         lines.append("the estimator gives no σ: its RMS errors / the RMS motion")
@@ -98,9 +104,11 @@ def _table(result) -> str:
     lines.append("  ".join(f"{h:>18}" for h in hdr))
     for d in dofs:
         e = s["estimation"][d]
-        est = e["ratio"] if has_sigma else e["rms_error"] / e["truth_rms"]
+        sig = has_sigma and d not in still
+        est = e["ratio"] if sig else e["rms_error"] / e["truth_rms"]
         row = [d, f"{est:.3f}"]
-        row += [f"{s['prediction'][h][d][pred_key]:.3f}" if d in s["prediction"][h] else "-"
+        key = pred_key if sig else "normalised_error"
+        row += [f"{s['prediction'][h][d][key]:.3f}" if d in s["prediction"][h] else "-"
                 for h in s.get("prediction", {})]
         hz = s["horizon_s"][d]["empirical"]
         row.append("∞" if math.isinf(hz) else f"{hz:.2f}")

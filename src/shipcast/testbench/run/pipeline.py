@@ -16,6 +16,7 @@ Each segment's series go to the sink (:mod:`shipcast.testbench.run.sink`) and th
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -32,6 +33,11 @@ from .series import CURVE_TAU, FAN_T, FAN_T0, NEES, TIME, SeriesKey
 from .sink import SeriesSink
 from ..scoring.running import Moments, chi2_summary_stream
 from ..scenario.truth_adapter import truth_sea_track
+
+LOG = logging.getLogger(__name__)
+#: a motion whose posterior variance is at most this × the largest of the scored motions' is still in the model
+#: (round-off of an exact zero: ~1e-17 of it; a real one, e.g. yaw in rad² beside sway in m², is > 1e-8 of it)
+NOT_EXCITED_REL = 1e-12
 
 __all__ = ["Pipeline", "tau_grid", "write_truth", "model_based"]
 
@@ -103,8 +109,21 @@ class Pipeline:
         self.cov_ok, self.diag_ok = True, True
         if self.model_based:
             Cd = est.model.output_rows([outs[j] for j in self.jd])
-            self.nees_P = Cd @ est.design.P_post @ Cd.T
-            self._L = np.linalg.cholesky(self.nees_P)
+            P = Cd @ est.design.P_post @ Cd.T
+            # a DOF the model holds no excitation on at this heading (a symmetric hull's pitch in beam seas: its
+            # force is below the database model's excitation floor, no states) has a posterior variance of round-off
+            # size, ≤ 0: it is known to be still, and the NEES is over the motions the model lets move
+            scale = max(float(np.max(np.diag(P), initial=0.0)), 1e-300)
+            still = [i for i in range(len(self.jd)) if not P[i, i] > NOT_EXCITED_REL * scale]
+            if still:
+                LOG.warning("%s: %s not excited in the filter model at this heading (posterior variance %s): left out "
+                            "of the NEES", scn.name, ", ".join(outs[self.jd[i]] for i in still),
+                            ", ".join(f"{P[i, i]:.3g}" for i in still))
+                keep = [i for i in range(len(self.jd)) if i not in still]
+                self.jd = [self.jd[i] for i in keep]
+                P = P[np.ix_(keep, keep)]
+            self.nees_P = P
+            self._L = np.linalg.cholesky(self.nees_P) if self.jd else None
         W = self.W
         self.driver = Driver(est, info, outputs=outs, n_total=N, scored_horizons_s=tuple(scn.predictor.horizons_s),
                              scored_lags=self.scored_lags, curve_lags=self.lags, dt=dt, sink=sink, deck_lags=W,

@@ -78,6 +78,7 @@ from .directions import DIRECTION_RULES, spreading_quadrature
 from ..fit.fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from ..cache.model_cache import ModelCache
 from ..fit.rational_fit import MAX_ORDER, ForceFit, fit_force_rao
+from .force_spectrum_fit import LAMBDAS, force_spectrum_fit
 
 LOG = logging.getLogger(__name__)
 
@@ -95,6 +96,10 @@ REFIT_RATIO = 1.5
 #: ... and so is a fit with a pole slower than SLOW_POLE × ωm (a near-integrator: in the discrete filter an
 #: eigenvalue ~1 that makes the Riccati equation ill-conditioned); the S-175's long-crested fits' slowest is 0.04 ωm
 SLOW_POLE = 0.02
+#: the force-spectrum fit (the last resort, :mod:`shipcast.models.database.force_spectrum_fit`) fits on this many
+#: × ``n_fit`` points over all the database's frequencies: at n_fit 300 the FPSO's 0.04-6 rad/s grid is then
+#: 0.005 rad/s apart, ~20 points across a JONSWAP peak of Tp 11 s
+FORCE_SPECTRUM_GRID = 4
 #: a DOF whose force over the band is below this fraction of its largest over every heading is not excited
 #: (a symmetric hull's BEM round-off at 0°/180° is ~1e-9 of it; a real excitation is > 1e-2)
 EXCITATION_FLOOR = 1e-3
@@ -292,6 +297,34 @@ def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sf
     return f, ratio, status, refit
 
 
+def _fit_dof_force_spectrum(db: VesselDatabase, *, k, dof, sign, order, integ, we_fit, F, Sfit, S, filt, beta, phi,
+                            speed, d_up, band, n_fit, w_scale, max_fit_error, where_dir):
+    """One DOF's force fit at one order weighted on the force spectra of both seas over the database's frequencies
+    (:mod:`shipcast.models.database.force_spectrum_fit`), for a DOF whose band fit and refit failed at every order:
+    (fit, sea-variance ratio, status "force-spectrum", None), or FitError naming the DOF, heading and band when no
+    weight λ gives a ratio within ``REFIT_RATIO`` or the in-band error (the one the model carries) exceeds
+    ``max_fit_error``."""
+    f, ratio, err, lam, scan = force_spectrum_fit(
+        db, k=k, sign=sign, order=order, integ=integ, S=S, filt=filt, beta=beta, speed=speed, d_up=d_up,
+        w_scale=w_scale, n_grid=FORCE_SPECTRUM_GRID * n_fit, dof=dof,
+        ratio_of=lambda fit: _sea_variance_ratio(fit, db, beta=beta, speed=speed, k=k, filt=filt),
+        in_band_error=lambda fit: band_error(fit, we_fit, F, Sfit), ratio_limit=REFIT_RATIO,
+        slow_pole=SLOW_POLE * w_scale)
+    if f is None:
+        rs = ", ".join(f"{r:.3g}x" for _, r, _ in scan)
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: the order-{order} fit on the force "
+                       f"spectra over all the database's frequencies makes {rs} the database's force variance in the "
+                       f"model's own sea for λ {LAMBDAS[0]:g}-{LAMBDAS[-1]:g} (limit {REFIT_RATIO:g}x)",
+                       dof=dof, heading_rad=phi, band=band)
+    if not err <= max_fit_error:
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: the order-{order} fit on the force "
+                       f"spectra misses the database by {100 * err:.3g} % in the band (spectrum-weighted), above "
+                       f"max_fit_error {100 * max_fit_error:g} %", dof=dof, heading_rad=phi, band=band)
+    LOG.debug("%s force fit on the force spectra, order %d: λ %g, ratio %.3g, in-band error %.3g", dof, order, lam,
+              ratio, err)
+    return f, ratio, "force-spectrum", None
+
+
 def band_error(fit: ForceFit, we_fit: np.ndarray, F: np.ndarray, Sfit: np.ndarray) -> float:
     """√(Σ S |H(iω_e) − F|² / Σ S |F|²) of ``fit`` on the fit grid (``we_fit`` rad/s encounter, ``F`` the force per
     unit η, ``Sfit`` the fit sea): the in-band error of a fit whether it was made on the band or refitted wider."""
@@ -333,15 +366,45 @@ def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, fre
     return out
 
 
-def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float):
+def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float,
+                  fallback=None):
     """(order, result of ``fit_one(order=...)``, why in words): the force fit's order by its in-band error.
 
     ``force_order`` first; if its in-band error (:func:`band_error`) exceeds ``fit_target``, the higher even orders
     up to ``max_force_order`` in turn, stopping at the first that meets the target, else the one with the smallest
     in-band error (a force the sea excites with notches, e.g. heave in head seas at λ ≈ L, needs more sections);
     only when none of these can be made (FitError), the lower orders, the first that can be made (fewer
-    out-of-band poles).  The first FitError is raised when no order can be made."""
-    failures, tried = [], []
+    out-of-band poles).  When no order can be made and ``fallback`` (a callable like ``fit_one``, the fit on the
+    force spectra: :func:`_fit_dof_force_spectrum`) is given, the same choice among its orders; a model ``fit_one``
+    can make never reaches it.  The first FitError is raised when no order can be made."""
+    failures: list[FitError] = []
+    found = _scan_orders(fit_one, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
+                         max_force_order=max_force_order, fit_target=fit_target, failures=failures)
+    if found is None and fallback is not None:
+        first = failures[0]
+        found = _scan_orders(fallback, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
+                             max_force_order=max_force_order, fit_target=fit_target, failures=[])
+        if found is not None:
+            err, order, res = found[0]
+            return order, res, (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
+                                f"error {100 * err:.3g} % (band fit and refit failed at every order: {first})")
+    if found is None:
+        raise failures[0]
+    (err, order, res), tried = found
+    if order == force_order:
+        return order, res, ""
+    if order < force_order:
+        return order, res, f"order {force_order} failed: {failures[0]}"
+    first = (f"misses the band by {100 * tried[0][0]:.3g} % > {100 * fit_target:g} %" if tried[0][1] == force_order
+             else f"failed: {failures[0]}")
+    return order, res, f"order {force_order} {first}; in-band error {100 * err:.3g} %"
+
+
+def _scan_orders(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float,
+                 failures: list):
+    """((in-band error, order, result) chosen, [(in-band error, order, result) tried]) by the rule of
+    :func:`_choose_order`, or None when no order can be made; each order's FitError is appended to ``failures``."""
+    tried = []
     ups = list(range(force_order, max(max_force_order, force_order) + 1, 2))
     for order in ups + list(range(force_order - 2, 1, -2)):
         if order < force_order and tried:
@@ -356,15 +419,8 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
         if tried[-1][0] <= fit_target or order < force_order:
             break
     if not tried:
-        raise failures[0]
-    err, order, res = min(tried, key=lambda t: (t[0], t[1])) if tried[-1][0] > fit_target else tried[-1]
-    if order == force_order:
-        return order, res, ""
-    if order < force_order:
-        return order, res, f"order {force_order} failed: {failures[0]}"
-    first = (f"misses the band by {100 * tried[0][0]:.3g} % > {100 * fit_target:g} %" if tried[0][1] == force_order
-             else f"failed: {failures[0]}")
-    return order, res, f"order {force_order} {first}; in-band error {100 * err:.3g} %"
+        return None
+    return (min(tried, key=lambda t: (t[0], t[1])) if tried[-1][0] > fit_target else tried[-1]), tried
 
 
 # ---------------------------------------------------------------------------------------------- the model
@@ -537,13 +593,18 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                               F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta, phi=phi_i,
                               speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit, w_scale=w_scale,
                               max_fit_error=max_fit_error, where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
+            fallback = partial(_fit_dof_force_spectrum, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
+                               we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, filt=filt, beta=beta, phi=phi_i, speed=U,
+                               d_up=d_up, band=band, n_fit=n_fit, w_scale=w_scale, max_fit_error=max_fit_error,
+                               where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
             order, (f, ratio, status, refit), why = _choose_order(fit_one, we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit,
+                                                                  fallback=fallback,
                                                                   force_order=force_order,
                                                                   max_force_order=max_force_order,
                                                                   fit_target=fit_target)
             if refit is not None:
                 refits.append((i_dir,) + refit)
-            if order != force_order:
+            if why:  # "" exactly when the first order was kept as it was
                 notes += (f"{where(d, phi_i, beta, band)}: order {order} ({why})",)
             fits[j] = f
             fit_errors[(i_dir, j)] = fit_error_scale * band_error(f, we_fit, Fdb[:, j], Sfit)

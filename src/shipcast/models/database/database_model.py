@@ -78,7 +78,7 @@ from .directions import DIRECTION_RULES, spreading_quadrature
 from ..fit.fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from ..cache.model_cache import ModelCache
 from ..fit.rational_fit import MAX_ORDER, ForceFit, fit_force_rao
-from .force_spectrum_fit import LAMBDAS, force_spectrum_fit
+from .force_spectrum_fit import force_spectrum_fit
 
 LOG = logging.getLogger(__name__)
 
@@ -302,24 +302,20 @@ def _fit_dof_force_spectrum(db: VesselDatabase, *, k, dof, sign, order, integ, w
     """One DOF's force fit at one order weighted on the force spectra of both seas over the database's frequencies
     (:mod:`shipcast.models.database.force_spectrum_fit`), for a DOF whose band fit and refit failed at every order:
     (fit, sea-variance ratio, status "force-spectrum", None), or FitError naming the DOF, heading and band when no
-    weight λ gives a ratio within ``REFIT_RATIO`` or the in-band error (the one the model carries) exceeds
-    ``max_fit_error``."""
+    weight λ gives a ratio within ``REFIT_RATIO`` with both its in-band error (the one the model carries) and its
+    own weighted error (the one the fit report shows) ≤ ``max_fit_error``."""
     f, ratio, err, lam, scan = force_spectrum_fit(
         db, k=k, sign=sign, order=order, integ=integ, S=S, filt=filt, beta=beta, speed=speed, d_up=d_up,
         w_scale=w_scale, n_grid=FORCE_SPECTRUM_GRID * n_fit, dof=dof,
         ratio_of=lambda fit: _sea_variance_ratio(fit, db, beta=beta, speed=speed, k=k, filt=filt),
         in_band_error=lambda fit: band_error(fit, we_fit, F, Sfit), ratio_limit=REFIT_RATIO,
-        slow_pole=SLOW_POLE * w_scale)
+        slow_pole=SLOW_POLE * w_scale, max_error=max_fit_error)
     if f is None:
-        rs = ", ".join(f"{r:.3g}x" for _, r, _ in scan)
+        tried = "; ".join(f"λ {lam_:g}: {r:.3g}x, {100 * e:.3g} %" for lam_, r, e in scan)
         raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: the order-{order} fit on the force "
-                       f"spectra over all the database's frequencies makes {rs} the database's force variance in the "
-                       f"model's own sea for λ {LAMBDAS[0]:g}-{LAMBDAS[-1]:g} (limit {REFIT_RATIO:g}x)",
-                       dof=dof, heading_rad=phi, band=band)
-    if not err <= max_fit_error:
-        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: the order-{order} fit on the force "
-                       f"spectra misses the database by {100 * err:.3g} % in the band (spectrum-weighted), above "
-                       f"max_fit_error {100 * max_fit_error:g} %", dof=dof, heading_rad=phi, band=band)
+                       f"spectra over all the database's frequencies gives no sea-variance ratio within "
+                       f"{REFIT_RATIO:g}x with an error within max_fit_error {100 * max_fit_error:g} % (ratio, "
+                       f"in-band error: {tried})", dof=dof, heading_rad=phi, band=band)
     LOG.debug("%s force fit on the force spectra, order %d: λ %g, ratio %.3g, in-band error %.3g", dof, order, lam,
               ratio, err)
     return f, ratio, "force-spectrum", None
@@ -381,13 +377,15 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
     found = _scan_orders(fit_one, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
                          max_force_order=max_force_order, fit_target=fit_target, failures=failures)
     if found is None and fallback is not None:
-        first = failures[0]
+        first, last = failures[0], []
         found = _scan_orders(fallback, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
-                             max_force_order=max_force_order, fit_target=fit_target, failures=[])
-        if found is not None:
-            err, order, res = found[0]
-            return order, res, (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
-                                f"error {100 * err:.3g} % (band fit and refit failed at every order: {first})")
+                             max_force_order=max_force_order, fit_target=fit_target, failures=last)
+        if found is None:
+            raise FitError(f"{first}; nor on the force spectra: {str(last[0]).split(': the ', 1)[-1]}",
+                           dof=first.dof, heading_rad=first.heading_rad, band=first.band) from first
+        err, order, res = found[0]
+        return order, res, (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
+                            f"error {100 * err:.3g} % (band fit and refit failed at every order: {first})")
     if found is None:
         raise failures[0]
     (err, order, res), tried = found

@@ -44,7 +44,7 @@ LAMBDAS = tuple(2.0**p for p in range(0, 9))
 def force_spectrum_fit(db: VesselDatabase, *, k: int, sign: float, order: int, integ: bool, S, filt: ShapingFilter,
                        beta: float, speed: float, d_up: float, w_scale: float, n_grid: int,
                        ratio_of: Callable[[ForceFit], float], in_band_error: Callable[[ForceFit], float],
-                       ratio_limit: float, slow_pole: float, dof: str = ""
+                       ratio_limit: float, slow_pole: float, max_error: float, dof: str = ""
                        ) -> tuple[ForceFit | None, float, float, float, list[tuple[float, float, float]]]:
     """(fit or None, its sea-variance ratio, its in-band error, its λ, [(λ, ratio, in-band error), …] of every λ).
 
@@ -53,8 +53,11 @@ def force_spectrum_fit(db: VesselDatabase, *, k: int, sign: float, order: int, i
     ``beta`` the database heading (rad), ``speed`` m/s, ``d_up`` m the up-wave offset of η (the force is per unit
     η there, as the band fit's), ``w_scale`` rad/s the fit's frequency scale, ``n_grid`` points of the uniform
     grid over the database's frequencies (where dω_e/dω > 0), ``ratio_of(fit)`` the sea-variance ratio,
-    ``in_band_error(fit)`` the error on the band fit's own grid and sea, ``ratio_limit`` the ratio's limit (a fit
-    passes when 1/limit ≤ ratio ≤ limit), ``slow_pole`` rad/s the slowest pole accepted.  None when no λ passes.
+    ``in_band_error(fit)`` the error on the band fit's own grid and sea, ``ratio_limit`` the ratio's limit, ``slow_pole``
+    rad/s the slowest pole accepted, ``max_error`` the largest error accepted: a fit passes when 1/limit ≤ ratio ≤
+    limit, no pole is slower, and both its in-band error and its own weighted error (on this grid, these weights:
+    what the fit report shows) are ≤ ``max_error``.  Of those that pass, the smallest in-band error; None when no λ
+    passes.
     """
     g = db.g
     w = np.linspace(db.freqs[0], db.freqs[-1], int(n_grid))
@@ -75,7 +78,8 @@ def force_spectrum_fit(db: VesselDatabase, *, k: int, sign: float, order: int, i
                           min_pole=0.5 * float(we[0]), max_pole=2.0 * float(we[-1]), zero_at_origin=integ)
         r, e = ratio_of(f), in_band_error(f)
         scan.append((lam, r, e))
-        ok = 1.0 / ratio_limit <= r <= ratio_limit and float(np.abs(f.poles).min()) >= slow_pole
+        ok = (1.0 / ratio_limit <= r <= ratio_limit and float(np.abs(f.poles).min()) >= slow_pole
+              and e <= max_error and f.weighted_error <= max_error)
         if ok and (best is None or e < best[2]):
             best = (f, r, e, lam)
     if best is None:

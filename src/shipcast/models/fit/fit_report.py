@@ -52,7 +52,9 @@ class ForceFitEntry:
     H(s) (0 when ``status`` is "not-excited": no force at this heading, no states).  ``weighted_error``
     = √(Σ S|H − F|² / Σ S|F|²) on the fit grid (S the weighting spectrum); ``max_rel_error`` = max |H − F|/|F|
     where S ≥ 10 % of its peak.  ``status``: "fitted", "refit" (refitted over the wider band of the
-    model's own sea, see ``sea_variance_ratio``) or "not-excited".  ``sea_variance_ratio``: Var of the fitted
+    model's own sea, see ``sea_variance_ratio``), "force-spectrum" (neither could be made at any order: fitted on
+    the force spectra of both seas over all the database's frequencies, which are then its ``band``;
+    ``shipcast.models.database.force_spectrum_fit``) or "not-excited".  ``sea_variance_ratio``: Var of the fitted
     force in the model's own (rational) sea over the database force's in that sea (1 = no out-of-band gain).
     ``integrated``: the DOF has no restoring and its force enters integrated once (H(0) = 0 imposed).
     """

@@ -17,7 +17,10 @@ five-dof, at zero and forward speed:
   the weights S(ω) Δω are the encounter spectrum's S_e dω_e).  η is the elevation at the hull's most
   up-wave waterline point (:func:`upwave_offset`), which makes the force a causal response of η.  A fit
   whose gain outside the band makes the model's own sea give more than 1.5× (or less than 1/1.5×) the
-  database's force variance is refitted over the wider band of that sea (``refit`` in the report); a
+  database's force variance is refitted over the wider band of that sea (``refit`` in the report); only when
+  neither can be made at any order, the force is fitted on the force spectra of both seas over all the
+  database's frequencies (:mod:`shipcast.models.database.force_spectrum_fit`, "force-spectrum" in the report),
+  held to the same variance limit and ``max_fit_error``; a
   DOF whose force over the band is below ``EXCITATION_FLOOR`` of its largest over all headings is not
   excited there (no states, order 0: pitch in beam seas, the lateral group's DOFs in head seas of a
   symmetric hull).  When no DOF of the group is excited, or a fit's weighted error exceeds

@@ -55,7 +55,8 @@ def heave_case(fpso):
     w_fit = dm._band(S, fpso, 0.01, 300)
     d_up = dm.upwave_offset(fpso, BETA)
     sign = float(dm.REPORT_SIGN[HEAVE])
-    F = sign * fpso.rao("force", omega=w_fit, heading=BETA, speed=0.0)[:, HEAVE] * np.exp(-1j * w_fit**2 / fpso.g * d_up)
+    F = (sign * fpso.rao("force", omega=w_fit, heading=BETA, speed=0.0)[:, HEAVE]
+         * np.exp(-1j * w_fit**2 / fpso.g * d_up))
     return dict(S=S, filt=filt, w_fit=w_fit, F=F, Sfit=S(w_fit), d_up=d_up, sign=sign)
 
 

@@ -53,11 +53,11 @@ def force_spectrum_fit(db: VesselDatabase, *, k: int, sign: float, order: int, i
     ``beta`` the database heading (rad), ``speed`` m/s, ``d_up`` m the up-wave offset of η (the force is per unit
     η there, as the band fit's), ``w_scale`` rad/s the fit's frequency scale, ``n_grid`` points of the uniform
     grid over the database's frequencies (where dω_e/dω > 0), ``ratio_of(fit)`` the sea-variance ratio,
-    ``in_band_error(fit)`` the error on the band fit's own grid and sea, ``ratio_limit`` the ratio's limit, ``slow_pole``
-    rad/s the slowest pole accepted, ``max_error`` the largest error accepted: a fit passes when 1/limit ≤ ratio ≤
-    limit, no pole is slower, and both its in-band error and its own weighted error (on this grid, these weights:
-    what the fit report shows) are ≤ ``max_error``.  Of those that pass, the smallest in-band error; None when no λ
-    passes.
+    ``in_band_error(fit)`` the error on the band fit's own grid and sea, ``ratio_limit`` the ratio's limit,
+    ``slow_pole`` rad/s the slowest pole accepted, ``max_error`` the largest error accepted: a fit passes when
+    1/limit ≤ ratio ≤ limit, no pole is slower, and both its in-band error and its own weighted error (on this grid,
+    these weights: what the fit report shows) are ≤ ``max_error``.  Of those that pass, the smallest in-band error;
+    None when no λ passes.
     """
     g = db.g
     w = np.linspace(db.freqs[0], db.freqs[-1], int(n_grid))

@@ -324,6 +324,41 @@ def _fit_dof_force_spectrum(db: VesselDatabase, *, k, dof, sign, order, integ, w
     return f, ratio, "force-spectrum", None
 
 
+def _fit_dof_refit_in_band(db: VesselDatabase, *, k, dof, sign, order, integ, we_fit, F, Sfit, S, Smax, Srmax, filt,
+                           beta, phi, speed, d_up, band, band_level, n_fit, w_scale, max_fit_error, where_dir):
+    """One DOF's wide-band refit at one order with every pole inside the refit band (ωn ≤ its top, not 2×), for a
+    DOF whose band fit, refit and force-spectrum fit failed at every order: (fit, sea-variance ratio,
+    "refit-in-band", None), or FitError when its ratio is outside ``REFIT_RATIO``, a pole is slower than
+    ``SLOW_POLE`` × ωm, or its own weighted error or its in-band error exceeds ``max_fit_error``.
+
+    Why: the refit (:func:`_fit_dof`) lets its poles reach 2× the top of its band, where its weights have no points.
+    A force that falls off above its band while the model's sea still has energy there (the FPSO's roll in beam
+    seas: |F| halves from 1.3 to 2 rad/s) leaves the fit's spare poles parked at that bound with ζ at its floor
+    0.1: a resonance just above the band that the weights never see (order 8 at Tp 11 s: three pairs at 2.96
+    rad/s, 5e4× the database's variance in the model's sea).  Held inside the band, they are where the weights
+    constrain them; the fit is the refit's otherwise, and held to the same checks."""
+    U, g = speed, db.g
+    wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
+                 * np.abs(1.0 - 2.0 * w * U * math.cos(beta) / g) / Srmax, db, band_level, n_fit)
+    we_wide = encounter_frequency(wide, heading=beta, speed=U, g=g)
+    if np.any(np.diff(we_wide) <= 0):
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: its refit band folds in encounter "
+                       f"frequency at {U:g} m/s (following seas)", dof=dof, heading_rad=phi, band=band)
+    Fw = sign * db.rao("force", omega=wide, heading=beta, speed=U)[:, k] * np.exp(-1j * wide**2 / g * d_up)
+    Sw = S(wide) / Smax + filt.spectrum(we_wide) * np.abs(1.0 - 2.0 * wide * U * math.cos(beta) / g) / Srmax
+    f = fit_force_rao(we_wide, Fw, Sw, order=order, omega_scale=w_scale, dof=dof, min_pole=0.5 * float(we_wide[0]),
+                      max_pole=float(we_wide[-1]), zero_at_origin=integ)
+    ratio = _sea_variance_ratio(f, db, beta=beta, speed=U, k=k, filt=filt)
+    err = band_error(f, we_fit, F, Sfit)
+    if not (1 / REFIT_RATIO <= ratio <= REFIT_RATIO and np.abs(f.poles).min() >= SLOW_POLE * w_scale
+            and f.weighted_error <= max_fit_error and err <= max_fit_error):
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: the order-{order} wide-band refit "
+                       f"with its poles inside its band gives a sea-variance ratio {ratio:.3g}x (limit "
+                       f"{REFIT_RATIO:g}x), an error {100 * f.weighted_error:.3g} % (in-band {100 * err:.3g} %; "
+                       f"max_fit_error {100 * max_fit_error:g} %)", dof=dof, heading_rad=phi, band=band)
+    return f, ratio, "refit-in-band", None
+
+
 def band_error(fit: ForceFit, we_fit: np.ndarray, F: np.ndarray, Sfit: np.ndarray) -> float:
     """√(Σ S |H(iω_e) − F|² / Σ S |F|²) of ``fit`` on the fit grid (``we_fit`` rad/s encounter, ``F`` the force per
     unit η, ``Sfit`` the fit sea): the in-band error of a fit whether it was made on the band or refitted wider."""
@@ -366,7 +401,7 @@ def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, fre
 
 
 def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float,
-                  fallback=None):
+                  fallback=None, last_resort=None):
     """(order, result of ``fit_one(order=...)``, why in words): the force fit's order by its in-band error.
 
     ``force_order`` first; if its in-band error (:func:`band_error`) exceeds ``fit_target``, the higher even orders
@@ -375,7 +410,9 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
     only when none of these can be made (FitError), the lower orders, the first that can be made (fewer
     out-of-band poles).  When no order can be made and ``fallback`` (a callable like ``fit_one``, the fit on the
     force spectra: :func:`_fit_dof_force_spectrum`) is given, the same choice among its orders; a model ``fit_one``
-    can make never reaches it.  The first FitError is raised when no order can be made."""
+    can make never reaches it; nor does one ``fallback`` can make reach ``last_resort`` (the wide-band refit with
+    its poles inside its band, :func:`_fit_dof_refit_in_band`), tried the same way when ``fallback`` makes no
+    order.  The first FitError is raised when no order can be made."""
     failures: list[FitError] = []
     found = _scan_orders(fit_one, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
                          max_force_order=max_force_order, fit_target=fit_target, failures=failures)
@@ -383,8 +420,21 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
         first, last = failures[0], []
         found = _scan_orders(fallback, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
                              max_force_order=max_force_order, fit_target=fit_target, failures=last)
+        spectra = f"nor on the force spectra: {str(last[0]).split(': the ', 1)[-1]}" if last else ""
+        if found is None and last_resort is not None:
+            final: list[FitError] = []
+            found = _scan_orders(last_resort, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
+                                 max_force_order=max_force_order, fit_target=fit_target, failures=final)
+            if found is None:
+                raise FitError(f"{first}; {spectra}; nor refitted with its poles inside its band: "
+                               f"{str(final[0]).split(': the ', 1)[-1]}",
+                               dof=first.dof, heading_rad=first.heading_rad, band=first.band) from first
+            err, order, res = found[0]
+            return order, res, (f"refitted over the wide band with its poles inside it, in-band error "
+                                f"{100 * err:.3g} % (band fit, refit and force-spectrum fit failed at every order: "
+                                f"{first}; {spectra})")
         if found is None:
-            raise FitError(f"{first}; nor on the force spectra: {str(last[0]).split(': the ', 1)[-1]}",
+            raise FitError(f"{first}; {spectra}",
                            dof=first.dof, heading_rad=first.heading_rad, band=first.band) from first
         err, order, res = found[0]
         return order, res, (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
@@ -598,8 +648,13 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, filt=filt, beta=beta, phi=phi_i, speed=U,
                                d_up=d_up, band=band, n_fit=n_fit, w_scale=w_scale, max_fit_error=max_fit_error,
                                where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
+            last_resort = partial(_fit_dof_refit_in_band, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
+                                  we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt,
+                                  beta=beta, phi=phi_i, speed=U, d_up=d_up, band=band, band_level=band_level,
+                                  n_fit=n_fit, w_scale=w_scale, max_fit_error=max_fit_error,
+                                  where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
             order, (f, ratio, status, refit), why = _choose_order(fit_one, we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit,
-                                                                  fallback=fallback,
+                                                                  fallback=fallback, last_resort=last_resort,
                                                                   force_order=force_order,
                                                                   max_force_order=max_force_order,
                                                                   fit_target=fit_target)

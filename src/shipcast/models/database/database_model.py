@@ -20,7 +20,8 @@ five-dof, at zero and forward speed:
   database's force variance is refitted over the wider band of that sea (``refit`` in the report); only when
   neither can be made at any order, the force is fitted on the force spectra of both seas over all the
   database's frequencies (:mod:`shipcast.models.database.force_spectrum_fit`, "force-spectrum" in the report),
-  held to the same variance limit and ``max_fit_error``; a
+  held to the same variance limit and ``max_fit_error``; when that fails too, the refit once more with its
+  poles' natural frequencies inside its band (:func:`_fit_dof_refit_in_band`, "refit-in-band"), same checks; a
   DOF whose force over the band is below ``EXCITATION_FLOOR`` of its largest over all headings is not
   excited there (no states, order 0: pitch in beam seas, the lateral group's DOFs in head seas of a
   symmetric hull).  When no DOF of the group is excited, or a fit's weighted error exceeds

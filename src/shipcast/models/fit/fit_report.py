@@ -54,7 +54,8 @@ class ForceFitEntry:
     where S ≥ 10 % of its peak.  ``status``: "fitted", "refit" (refitted over the wider band of the
     model's own sea, see ``sea_variance_ratio``), "force-spectrum" (neither could be made at any order: fitted on
     the force spectra of both seas over all the database's frequencies, which are then its ``band``;
-    ``shipcast.models.database.force_spectrum_fit``) or "not-excited".  ``sea_variance_ratio``: Var of the fitted
+    ``shipcast.models.database.force_spectrum_fit``), "refit-in-band" (none of these at any order: the refit
+    with its poles' natural frequencies inside its band) or "not-excited".  ``sea_variance_ratio``: Var of the fitted
     force in the model's own (rational) sea over the database force's in that sea (1 = no out-of-band gain).
     ``integrated``: the DOF has no restoring and its force enters integrated once (H(0) = 0 imposed).
     """

@@ -74,7 +74,11 @@ def force_spectrum_fit(db: VesselDatabase, *, k: int, sign: float, order: int, i
     w_own = Srw / float(np.sum(Srw * F2))
     best, scan = None, []
     for lam in LAMBDAS:
-        f = fit_force_rao(we, F, lam * w_fit + w_own, order=order, omega_scale=w_scale, dof=dof,
+        wts = lam * w_fit + w_own
+        # scaled to a largest weight of 1: the same minimiser, but the optimiser's tolerances are relative to a cost
+        # of order one (unscaled, ~1e-16 for a force of 1e7 N/m, least_squares stopped at its starting poles)
+        wts = wts / float(np.max(wts))
+        f = fit_force_rao(we, F, wts, order=order, omega_scale=w_scale, dof=dof,
                           min_pole=0.5 * float(we[0]), max_pole=2.0 * float(we[-1]), zero_at_origin=integ)
         r, e = ratio_of(f), in_band_error(f)
         scan.append((lam, r, e))

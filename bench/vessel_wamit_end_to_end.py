@@ -113,7 +113,9 @@ def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: f
             continue
         sc = json.loads((work / f"out_{stem}" / "summary.json").read_text())["scores"]
         out[group] = {d: e["ratio"] for d, e in sc["estimation"].items()}
-        print(f"{name} {group}: error/sigma " + ", ".join(f"{d} {r:.2f}" for d, r in out[group].items())
+        # a DOF the filter model holds still (the semi-sub's pitch in beam seas) has no sigma and no ratio
+        print(f"{name} {group}: error/sigma " + ", ".join(f"{d} {'n/a' if r is None else f'{r:.2f}'}"
+                                                         for d, r in out[group].items())
               + f" ({time.perf_counter() - t0:.0f} s)", flush=True)
     return out
 

@@ -1,4 +1,5 @@
-"""A coarse Capytaine box for the tests that need a second, BEM-solved vessel (not a test file itself)."""
+"""Vessels for the tests that need a second one (not a test file itself): a coarse Capytaine box, and a short
+heave-pitch scenario file on any vessel file."""
 
 from __future__ import annotations
 
@@ -20,4 +21,33 @@ def box40_netcdf(folder: Path, *, omega=None) -> Path:
     omega = np.linspace(0.15, 2.0, 12) if omega is None else omega
     path = Path(folder) / "box40.nc"
     export_netcdf(solve(box_barge(), omega=omega), path)
+    return path
+
+
+def heave_pitch_run_scenario(path: Path, vessel_file: Path, *, heading_deg: float, seed: int, noise: str) -> Path:
+    """Write a scenario file at ``path``: ``vessel_file`` in heave-pitch, 300 s of a long-crested JONSWAP sea
+    (Hs 3.5 m, Tp 11 s) at zero speed from ``heading_deg``, realistic-sea truth, heave and pitch measured every
+    0.1 s with ``noise`` (the [sensors] noise table's inside, e.g. 'heave = "1e-2m^2", pitch = "3e-6rad^2"'),
+    scored after 60 s."""
+    path.write_text(f'''name = "{path.stem}"
+[vessel]
+file = "{Path(vessel_file).as_posix()}"
+group = "heave-pitch"
+[truth]
+fidelity = "realistic-sea"
+speed = "0m/s"
+duration = "300s"
+seed = {seed}
+[truth.sea]
+spectrum = "jonswap"
+hs = "3.5m"
+wm = "0.5712rad/s"
+heading = "{heading_deg:g}deg"
+[sensors]
+channels = ["heave", "pitch"]
+period = "0.1s"
+noise = {{ {noise} }}
+[scoring]
+skip = "60s"
+''')
     return path

@@ -27,6 +27,8 @@ from shipcast.hydro.irregular import repaired_or_refused
 from shipcast.hydro.radiation import check_damping
 from shipcast.sea.spectra import bretschneider, jonswap
 
+from bem_helpers import heave_pitch_run_scenario
+
 FPSO = Path(__file__).parent / "data" / "wamit" / "fpso"
 RHO = 1025.0
 VOLUME_M3 = 97960.9  # fpso.out, VOLX
@@ -188,28 +190,8 @@ def test_semisub_beam_sea_heave_pitch_runs_with_its_pitch_held_still(tmp_path, m
     semi = Path(__file__).parent / "data" / "wamit" / "semisub" / "semisub.1"
     (tmp_path / "semi.toml").write_text(f'[vessel]\nfile = "{semi.as_posix()}"\n[vessel.wamit]\nulen = "1m"\n'
                                         'g = "9.81m/s^2"\nlpp = "115m"\nbeam = "80m"\ndraught = "21m"\n')
-    scn = tmp_path / "semi_hp_beam.toml"
-    scn.write_text(f'''name = "semi_hp_beam"
-[vessel]
-file = "{(tmp_path / "semi.toml").as_posix()}"
-group = "heave-pitch"
-[truth]
-fidelity = "realistic-sea"
-speed = "0m/s"
-duration = "300s"
-seed = 175
-[truth.sea]
-spectrum = "jonswap"
-hs = "3.5m"
-wm = "0.5712rad/s"
-heading = "-90deg"
-[sensors]
-channels = ["heave", "pitch"]
-period = "0.1s"
-noise = {{ heave = "1e-3m^2", pitch = "3e-7rad^2" }}
-[scoring]
-skip = "60s"
-''')
+    scn = heave_pitch_run_scenario(tmp_path / "semi_hp_beam.toml", tmp_path / "semi.toml", heading_deg=-90.0,
+                                   seed=175, noise='heave = "1e-3m^2", pitch = "3e-7rad^2"')
     assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
     out = capsys.readouterr().out
     assert "pitch: not excited in the filter model at this heading" in out and "est err/σ" in out

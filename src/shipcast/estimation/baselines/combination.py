@@ -751,6 +751,8 @@ class DefaultForecaster:
                 dev = F.transpose(1, 2, 0)[None] - mu[:, None, :, None]  # (N, H, m, C)
             else:  # every horizon on the sample grid: P selects one column each
                 dev = Fq[0][col_lo].transpose(0, 2, 1)[None] - mu[:, None, :, None]
+            ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
+            pm = np.einsum("nhmc,nhmc->nhm", ah, dev)
         else:
             H = col_lo.size
             # horizons on consecutive query columns (the usual grid): a view, not a gathered copy
@@ -769,12 +771,7 @@ class DefaultForecaster:
                 dev[np.isnan(dev)] = 0.0  # a component not ready counts as the mean
                 ah = (Wg @ a[sl].reshape(n, Gn, m * C)).reshape(n, -1, m, C)  # the weights at the horizons
                 np.einsum("nhmc,nhmc->nhm", ah, dev, out=pm[sl])
-            pm += mu[:, None, :]
-            dev = None
-        if dev is not None:
-            ah = (Wg @ a.reshape(N, Gn, m * C)).reshape(N, -1, m, C)  # the weights interpolated to the horizons
-            pm = np.einsum("nhmc,nhmc->nhm", ah, dev)
-            pm += mu[:, None, :]
+        pm += mu[:, None, :]
         ps = np.log(np.maximum(sig2, 1e-300))
         ps = hWl @ ps  # ½ ln σ² interpolated (½ is exact in floating point)
         np.exp(ps, out=ps)

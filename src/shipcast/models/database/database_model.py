@@ -256,12 +256,29 @@ def _sea_variance_ratio(fit: ForceFit, db: VesselDatabase, *, beta: float, speed
     return float(c @ X @ c / np.trapezoid(filt.spectrum(we) * np.abs(F) ** 2, we))
 
 
+def _refit_band(db: VesselDatabase, *, k, dof, sign, S, Smax, Srmax, filt, beta, phi, speed, d_up, band, band_level,
+                n_fit, where_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The wide-band refit's grid, force and weights: (ω_e, F per unit η at the up-wave point, S/S_max + S_r/S_r,max)
+    on the band where the fit sea plus the model's own sea is ≥ ``band_level``; FitError when that band folds in
+    encounter frequency (following seas)."""
+    U, g = speed, db.g
+    wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
+                 * np.abs(1.0 - 2.0 * w * U * math.cos(beta) / g) / Srmax, db, band_level, n_fit)
+    we_wide = encounter_frequency(wide, heading=beta, speed=U, g=g)
+    if np.any(np.diff(we_wide) <= 0):
+        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: its refit band folds in encounter "
+                       f"frequency at {U:g} m/s (following seas)", dof=dof, heading_rad=phi, band=band)
+    Fw = sign * db.rao("force", omega=wide, heading=beta, speed=U)[:, k] * np.exp(-1j * wide**2 / g * d_up)
+    Sw = S(wide) / Smax + filt.spectrum(we_wide) * np.abs(1.0 - 2.0 * wide * U * math.cos(beta) / g) / Srmax
+    return we_wide, Fw, Sw
+
+
 def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sfit, S, Smax, Srmax, filt, beta, phi,
              speed, d_up, band, band_level, n_fit, w_scale, max_fit_error, where_dir):
     """One DOF's force fit at one order: the band fit, the wide-band refit if its out-of-band gain or a slow pole
     calls for one (module docstring), the error check.  (fit, sea-variance ratio, status, refit info or None);
     FitError naming the DOF, heading and band when it cannot be made at this order."""
-    U, g = speed, db.g
+    U = speed
     f = fit_force_rao(we_fit, F, Sfit, order=order, omega_scale=w_scale, dof=dof, zero_at_origin=integ)
     ratio = _sea_variance_ratio(f, db, beta=beta, speed=U, k=k, filt=filt)
     status, refit = "fitted", None
@@ -275,14 +292,9 @@ def _fit_dof(db: VesselDatabase, *, j, k, dof, sign, order, integ, we_fit, F, Sf
             f, ratio = fc, rc
     if not 1 / REFIT_RATIO <= ratio <= REFIT_RATIO or np.abs(f.poles).min() < SLOW_POLE * w_scale:
         # out-of-band gain or a near-integrator: refit weighted by the fit sea + the model's own sea
-        wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
-                     * np.abs(1.0 - 2.0 * w * U * math.cos(beta) / g) / Srmax, db, band_level, n_fit)
-        we_wide = encounter_frequency(wide, heading=beta, speed=U, g=g)
-        Fw = sign * db.rao("force", omega=wide, heading=beta, speed=U)[:, k] * np.exp(-1j * wide**2 / g * d_up)
-        Sw = S(wide) / Smax + filt.spectrum(we_wide) * np.abs(1.0 - 2.0 * wide * U * math.cos(beta) / g) / Srmax
-        if np.any(np.diff(we_wide) <= 0):
-            raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: its refit band folds in encounter "
-                           f"frequency at {U:g} m/s (following seas)", dof=dof, heading_rad=phi, band=band)
+        we_wide, Fw, Sw = _refit_band(db, k=k, dof=dof, sign=sign, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta,
+                                      phi=phi, speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit,
+                                      where_dir=where_dir)
         f2 = fit_force_rao(we_wide, Fw, Sw, order=order, omega_scale=w_scale, dof=dof, min_pole=0.5 * float(we_wide[0]),
                            max_pole=2.0 * float(we_wide[-1]), zero_at_origin=integ)
         ratio2 = _sea_variance_ratio(f2, db, beta=beta, speed=U, k=k, filt=filt)
@@ -338,15 +350,10 @@ def _fit_dof_refit_in_band(db: VesselDatabase, *, k, dof, sign, order, integ, we
     0.1: a resonance just above the band that the weights never see (order 8 at Tp 11 s: three pairs at 2.96
     rad/s, 5e4× the database's variance in the model's sea).  Held inside the band, they are where the weights
     constrain them; the fit is the refit's otherwise, and held to the same checks."""
-    U, g = speed, db.g
-    wide = _band(lambda w: S(w) / Smax + filt.spectrum(encounter_frequency(w, heading=beta, speed=U, g=g))
-                 * np.abs(1.0 - 2.0 * w * U * math.cos(beta) / g) / Srmax, db, band_level, n_fit)
-    we_wide = encounter_frequency(wide, heading=beta, speed=U, g=g)
-    if np.any(np.diff(we_wide) <= 0):
-        raise FitError(f"{db.name}: the {where(dof, phi, beta, band)}{where_dir}: its refit band folds in encounter "
-                       f"frequency at {U:g} m/s (following seas)", dof=dof, heading_rad=phi, band=band)
-    Fw = sign * db.rao("force", omega=wide, heading=beta, speed=U)[:, k] * np.exp(-1j * wide**2 / g * d_up)
-    Sw = S(wide) / Smax + filt.spectrum(we_wide) * np.abs(1.0 - 2.0 * wide * U * math.cos(beta) / g) / Srmax
+    U = speed
+    we_wide, Fw, Sw = _refit_band(db, k=k, dof=dof, sign=sign, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta,
+                                  phi=phi, speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit,
+                                  where_dir=where_dir)
     f = fit_force_rao(we_wide, Fw, Sw, order=order, omega_scale=w_scale, dof=dof, min_pole=0.5 * float(we_wide[0]),
                       max_pole=float(we_wide[-1]), zero_at_origin=integ)
     ratio = _sea_variance_ratio(f, db, beta=beta, speed=U, k=k, filt=filt)

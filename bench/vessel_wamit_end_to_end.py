@@ -36,6 +36,7 @@ SETS = {
     "fpso": (DATA / "fpso" / "fpso.1",
              dict(ulen=1.0, g=9.81, rho=1025.0, mass_kg=1025.0 * 97960.9, lpp=200.0, beam=44.0, draught=12.0)),
     "semisub": (DATA / "semisub" / "semisub.1", dict(ulen=1.0, g=9.81, lpp=115.0, beam=80.0, draught=21.0)),
+    "tanker": (DATA / "tanker" / "tanker.1", dict(ulen=1.0, g=9.80665, lpp=246.0, beam=46.0, draught=10.0)),
 }
 
 

@@ -214,6 +214,58 @@ def _read_frc(path: Path) -> dict:
     return out
 
 
+def _complete_couplings(M: np.ndarray, r_cg: np.ndarray, name: str) -> tuple[np.ndarray, str | None]:
+    """The 6×6 mass matrix of an alternative-2 ``.frc`` (about the origin, WAMIT axes) with its translation-rotation
+    blocks checked against the file's own CG: they must be −m S(r_cg) and m S(r_cg) (a rigid body).  An entry the
+    file leaves 0 where the CG gives m·x (MSS's tanker.frc omits M_26 = M_62 = m x_g) is completed from the CG, and
+    the returned note says which; an entry that disagrees otherwise is a VesselDataError naming it."""
+    M = np.array(M, dtype=float)
+    m = M[0, 0]
+    if not (m > 0 and np.allclose(M[:3, :3], m * np.eye(3), rtol=1e-9, atol=1e-9 * m)):
+        raise VesselDataError(f"{name}: the mass matrix's translational block must be m I (m > 0), got "
+                              f"{np.round(M[:3, :3], 6).tolist()} kg")
+    want = np.zeros((6, 6))
+    want[:3, 3:], want[3:, :3] = -m * frames.skew(r_cg), m * frames.skew(r_cg)
+    tol = 1e-6 * m * max(1.0, float(np.abs(r_cg).max()))
+    bad = np.argwhere(np.abs(M - want) > tol)
+    bad = bad[(bad[:, 0] < 3) != (bad[:, 1] < 3)]  # the coupling blocks only
+    if not bad.size:
+        return M, None
+    wrong = [(i, j) for i, j in bad if M[i, j] != 0.0]
+    if wrong:
+        i, j = wrong[0]
+        raise VesselDataError(f"{name}: mass matrix entry M_{i + 1}{j + 1} = {M[i, j]:.6g} disagrees with the rigid body "
+                              f"its mass {m:.6g} kg and CG {np.round(r_cg, 6).tolist()} m give ({want[i, j]:.6g})")
+    for i, j in bad:
+        M[i, j] = want[i, j]
+    which = ", ".join(f"M_{i + 1}{j + 1}" for i, j in bad)
+    return M, (f"{name}: the mass matrix leaves {which} at 0 where its CG {np.round(r_cg, 6).tolist()} m gives "
+               f"{', '.join(f'{want[i, j]:.6g}' for i, j in bad)} kg m: completed from the CG")
+
+
+def _balance_inertia(M: np.ndarray, r_cg: np.ndarray, name: str) -> tuple[np.ndarray, str | None]:
+    """``M`` (6×6 about the origin, couplings those of the CG) with the principal moments of inertia about the CG
+    made those of a body: each at most the sum of the other two (a flat plate is the limit).  Where the largest
+    exceeds the sum (MSS's tanker.frc: I_zz by 1.0 %), it is lowered to just below the sum (1 ppm) and the returned note says by how
+    much; the axes and the other two moments are kept.  Not a body at all (a moment ≤ 0): VesselDataError."""
+    m = M[0, 0]
+    S = frames.skew(r_cg)
+    Ig = M[3:, 3:] + m * S @ S  # parallel-axis theorem: I_o = I_g − m S(r)²
+    Ig = 0.5 * (Ig + Ig.T)
+    lam, V = np.linalg.eigh(Ig)
+    if lam[0] <= 0:
+        raise VesselDataError(f"{name}: the inertia about the CG has a principal moment {lam[0]:.6g} kg m^2 <= 0")
+    if lam[2] <= lam[0] + lam[1]:
+        return M, None
+    new = (lam[0] + lam[1]) * (1.0 - 1e-6)  # just inside: MuJoCo's check (A + B >= C) sees its own round-off
+    note = (f"{name}: the largest principal moment of inertia about the CG, {lam[2]:.6g} kg m^2, exceeds the sum of "
+            f"the other two ({new:.6g}) by {100 * (lam[2] / new - 1):.2g} %, which no body has: lowered to the sum")
+    lam = np.array([lam[0], lam[1], new])
+    M = M.copy()
+    M[3:, 3:] = (V * lam) @ V.T - m * S @ S
+    return M, note
+
+
 def _find(stem: Path, suffix: str, given: str | Path | None, *, required: bool, what: str) -> Path | None:
     if given is not None:
         return Path(given)
@@ -303,7 +355,12 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         rho_ = fr["rho"]
         if rho is not None and not np.isclose(rho, rho_):
             raise ValueError(f"rho = {rho!r} kg/m^3 disagrees with {pfrc.name}'s RHO = {rho_:g}")
-        M = fr["mass"]
+        M, fixed = _complete_couplings(fr["mass"], fr["r_cg"], pfrc.name)
+        M, balanced = _balance_inertia(M, fr["r_cg"], pfrc.name)
+        for note in (fixed, balanced):
+            if note:
+                LOG.warning("%s", note)
+                notes.append(note)
     else:
         rho_ = 1025.0 if rho is None else float(rho)
         if rho is None:

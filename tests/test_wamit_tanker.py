@@ -1,0 +1,154 @@
+"""The MSS tanker's WAMIT set (``tests/data/wamit/tanker``): the numbers its ``tanker.out`` prints, the files
+written from them, and what the reader makes of its ``.frc``.
+
+Independent references: WAMIT's own printed RAOs (``tanker.4``, from the same ``.out``), which WAMIT solved from
+the same added mass, damping, restoring, exciting forces, mass matrix and external damping: the frequency-domain
+solve of the transcribed set must give them back, within what the whole-degree phases the ``.out`` prints
+allow.  And the printed wavenumbers, kL = ω²L/g, against the printed periods.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shipcast.hydro import VesselDataError, frames, load_wamit
+from shipcast.hydro.formats.wamit import _read_frc
+from shipcast.hydro.frequency_domain import solve_with
+from shipcast.hydro.irregular import repaired_or_refused
+
+TANKER = Path(__file__).parent / "data" / "wamit" / "tanker"
+#: tanker.out's header: "Gravity: 9.80665  Length scale: 1.00000", "Tanker Lpp = 246 m, B = 46 m, T = 10 m"
+KW = dict(ulen=1.0, g=9.80665, lpp=246.0, beam=46.0, draught=10.0)
+HEADINGS_W = (90.0, 130.0, 140.0, 180.0)
+AB_ORDER = [(1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (2, 6), (3, 1), (3, 3), (3, 5), (4, 2), (4, 4), (4, 6), (5, 1),
+            (5, 3), (5, 5), (6, 2), (6, 4), (6, 6)]
+
+
+def _build_set():
+    spec = importlib.util.spec_from_file_location("tanker_build_set", TANKER / "build_set.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def tanker():
+    return load_wamit(TANKER / "tanker.1", **KW)
+
+
+def test_the_set_is_what_build_set_makes_of_the_extract():
+    mod = _build_set()
+    want = mod.files((TANKER / "tanker_out_extract.txt").read_text())
+    assert sorted(want) == ["tanker.1", "tanker.3", "tanker.4"]
+    for name, text in want.items():
+        assert (TANKER / name).read_text() == text, name
+    assert mod.main(["--check"]) == 0
+
+
+def test_the_copied_inputs_are_the_stored_files():
+    """Sizes as the stored repository gives them (tanker.hst with CRLF, as fpso.hst)."""
+    assert (TANKER / "tanker.frc").stat().st_size == 757
+    assert (TANKER / "tanker.hst").stat().st_size == 1044
+    assert (TANKER / "tanker.hst").read_bytes().count(b"\r\n") == 36
+    assert (TANKER / "tanker.pot").stat().st_size == 529
+
+
+def test_the_extract_is_whole_and_its_wavenumbers_are_its_periods():
+    blocks, diff, rao = _build_set().parse((TANKER / "tanker_out_extract.txt").read_text())
+    assert [b[0] for b in blocks[:2]] == ["-1", "0"]  # ω = 0, ω = ∞: added mass only
+    for per, rows in blocks:
+        assert [(i, j) for i, j, *_ in rows] == AB_ORDER, per
+        assert all((b is None) == (float(per) <= 0) for *_, b in rows), per
+    pot = (TANKER / "tanker.pot").read_text().splitlines()[8].split()
+    finite = [float(p) for p in pot[2:]]
+    assert [float(b[0]) for b in blocks[2:]] == finite[:58]  # the .out holds the first 58 of the .pot's 60
+    for table in (diff, rao):
+        assert sorted(table) == sorted((per, int(h), i) for per, _ in blocks[2:] for h in HEADINGS_W for i in range(1, 7))
+        assert all(-180 <= pha <= 180 for _, pha in table.values())
+    # the header's kL, printed to 7 digits, against ω²L/g (L = 1 m) from the period printed beside it
+    text = (TANKER / "tanker_out_extract.txt").read_text().splitlines()
+    for line in (ln.split() for ln in text if ln.startswith("period ") and len(ln.split()) == 3):
+        w = 2 * math.pi / float(line[1])
+        assert float(line[2]) == pytest.approx(w * w / KW["g"], rel=1e-6), line
+
+
+def test_the_reader_completes_the_frc_mass_matrix_and_makes_its_inertia_a_body(tanker, caplog):
+    raw = _read_frc(TANKER / "tanker.frc")["mass"]
+    m, (xg, yg, zg) = raw[0, 0], (3.93, 0.0, 2.5)
+    assert raw[1, 5] == raw[5, 1] == 0.0 and raw[2, 4] == pytest.approx(-m * xg)  # the file's omission
+    M = frames.rotate_matrix(frames.T_SEAWAY, tanker.mrb)  # back to WAMIT axes
+    assert M[1, 5] == pytest.approx(m * xg) and M[5, 1] == pytest.approx(m * xg)
+    fixed = np.zeros((6, 6), bool)
+    fixed[3:, 3:] = fixed[1, 5] = fixed[5, 1] = True
+    np.testing.assert_allclose(M[~fixed], raw[~fixed], rtol=1e-12)  # mass and the other couplings as given
+    S = frames.skew([xg, yg, zg])
+    lam = np.linalg.eigvalsh(M[3:, 3:] + m * S @ S)
+    lam0 = np.linalg.eigvalsh(raw[3:, 3:] + m * S @ S)
+    assert lam0[2] / (lam0[0] + lam0[1]) == pytest.approx(1.0100, abs=1e-4)  # I_zz 1.0 % beyond I_xx + I_yy
+    assert lam[2] <= lam[0] + lam[1] and lam[2] == pytest.approx(lam0[0] + lam0[1], rel=2e-6)
+    np.testing.assert_allclose(lam[:2], lam0[:2], rtol=1e-12)  # roll and pitch moments kept
+    assert np.abs(M[3:, 3:] - raw[3:, 3:]).max() == pytest.approx(lam0[2] - lam[2], rel=1e-3)  # only I_zz lowered
+    assert any("M_26, M_62 at 0" in n for n in tanker.notes) and any("lowered to the sum" in n for n in tanker.notes)
+    with caplog.at_level(logging.WARNING, logger="shipcast.hydro.formats.wamit"):
+        load_wamit(TANKER / "tanker.1", **KW)
+    assert sum("tanker.frc" in r.getMessage() for r in caplog.records) == 2
+
+
+def test_a_frc_mass_matrix_that_disagrees_with_its_cg_is_one_named_line(tmp_path):
+    for name in ("tanker.1", "tanker.3", "tanker.hst"):
+        (tmp_path / name).write_bytes((TANKER / name).read_bytes())
+    lines = (TANKER / "tanker.frc").read_text().splitlines()
+    lines[5] = "94620210.00 0.00 0.00 0.00 200000000.00   0.00"  # M_15 = 2e8 where m z_g is 2.3655e8
+    (tmp_path / "tanker.frc").write_text("\n".join(lines))
+    with pytest.raises(VesselDataError, match=r"^tanker\.frc: mass matrix entry M_15 = 2e\+08 disagrees") as e:
+        load_wamit(tmp_path / "tanker.1", **KW)
+    assert "\n" not in str(e.value)
+
+
+def test_the_transcribed_set_solves_to_wamits_printed_raos(tanker):
+    """WAMIT's RAOs, with its own (uncompleted) mass matrix and the .frc's external damping, from the transcribed
+    A, B, C and forces.  Each printed phase is rounded to a whole degree (±0.5° is ±0.87 % of the complex value),
+    on the forces and on the RAOs: 1.75 % together, plus what the coupled DOFs' force roundings add through the
+    solve: 3 % where the RAO is at least 20 % of its largest, on the DOFs a heading excites (its largest RAO there
+    at least 10 % of the DOF's largest over the headings; surge in beam seas is 4 % of it)."""
+    fr = _read_frc(TANKER / "tanker.frc")
+    T = frames.T_SEAWAY
+    M = frames.rotate_matrix(T, fr["mass"])  # as WAMIT solved it
+    Bv = frames.rotate_matrix(T, fr["damping"])
+    rows = np.loadtxt(TANKER / "tanker.4")
+    w = tanker.freqs
+    sign = np.diag(T)
+    per_heading = {}
+    for bw in HEADINGS_W:
+        r = rows[rows[:, 1] == bw]
+        X4 = np.zeros((w.size, 6), complex)
+        X4[np.searchsorted(w, 2 * np.pi / r[:, 0]), r[:, 2].astype(int) - 1] = r[:, 5] + 1j * r[:, 6]
+        ih = int(np.argmin(np.abs(tanker.headings - np.mod(-np.radians(bw), 2 * np.pi))))
+        ours = solve_with(omega=w, M=M, A=tanker.added_mass[0], B=tanker.damping[0] + Bv[None], C=tanker.restoring[0],
+                          F=tanker.force_rao[0, ih]) * sign  # back to WAMIT axes
+        per_heading[bw] = (X4, ours)
+    top = np.max([np.abs(X4).max(axis=0) for X4, _ in per_heading.values()], axis=0)
+    checked = 0
+    for bw, (X4, ours) in per_heading.items():
+        for k in range(6):
+            if np.abs(X4[:, k]).max() < 0.1 * top[k]:
+                continue
+            sel = np.abs(X4[:, k]) >= 0.2 * np.abs(X4[:, k]).max()
+            rel = np.abs(ours[sel, k] - X4[sel, k]) / np.abs(X4[sel, k])
+            assert rel.max() < 0.03, (bw, k + 1, float(rel.max()))
+            assert np.median(rel) < 0.0175, (bw, k + 1)
+            checked += int(sel.sum())
+    assert checked > 300
+
+
+def test_the_irregular_frequencies_lie_above_the_waves_and_are_cut(tanker):
+    db, rep = repaired_or_refused(tanker)
+    assert rep.method == "cut" and min(rep.removed_rad_s) > 3.6
+    assert db.freqs.max() == pytest.approx(2 * np.pi / 1.85, rel=1e-12)  # the shortest period kept, 1.85 s
+    assert {f.entry for f in rep.findings} >= {"B_33", "B_44", "B_55"}

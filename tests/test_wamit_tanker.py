@@ -10,6 +10,7 @@ allow.  And the printed wavenumbers, kL = ω²L/g, against the printed periods.
 from __future__ import annotations
 
 import importlib.util
+import json
 import logging
 import math
 from pathlib import Path
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shipcast.cli import main
 from shipcast.hydro import VesselDataError, frames, load_wamit
 from shipcast.hydro.formats.wamit import _read_frc
 from shipcast.hydro.frequency_domain import solve_with
@@ -78,26 +80,36 @@ def test_the_extract_is_whole_and_its_wavenumbers_are_its_periods():
         assert float(line[2]) == pytest.approx(w * w / KW["g"], rel=1e-6), line
 
 
-def test_the_reader_completes_the_frc_mass_matrix_and_makes_its_inertia_a_body(tanker, caplog):
+def test_the_reader_completes_the_frc_mass_matrix_from_its_cg(tanker, caplog):
     raw = _read_frc(TANKER / "tanker.frc")["mass"]
-    m, (xg, yg, zg) = raw[0, 0], (3.93, 0.0, 2.5)
+    m, xg = raw[0, 0], 3.93
     assert raw[1, 5] == raw[5, 1] == 0.0 and raw[2, 4] == pytest.approx(-m * xg)  # the file's omission
     M = frames.rotate_matrix(frames.T_SEAWAY, tanker.mrb)  # back to WAMIT axes
     assert M[1, 5] == pytest.approx(m * xg) and M[5, 1] == pytest.approx(m * xg)
     fixed = np.zeros((6, 6), bool)
-    fixed[3:, 3:] = fixed[1, 5] = fixed[5, 1] = True
-    np.testing.assert_allclose(M[~fixed], raw[~fixed], rtol=1e-12)  # mass and the other couplings as given
-    S = frames.skew([xg, yg, zg])
-    lam = np.linalg.eigvalsh(M[3:, 3:] + m * S @ S)
-    lam0 = np.linalg.eigvalsh(raw[3:, 3:] + m * S @ S)
-    assert lam0[2] / (lam0[0] + lam0[1]) == pytest.approx(1.0100, abs=1e-4)  # I_zz 1.0 % beyond I_xx + I_yy
-    assert lam[2] <= lam[0] + lam[1] and lam[2] == pytest.approx(lam0[0] + lam0[1], rel=2e-6)
-    np.testing.assert_allclose(lam[:2], lam0[:2], rtol=1e-12)  # roll and pitch moments kept
-    assert np.abs(M[3:, 3:] - raw[3:, 3:]).max() == pytest.approx(lam0[2] - lam[2], rel=1e-3)  # only I_zz lowered
-    assert any("M_26, M_62 at 0" in n for n in tanker.notes) and any("lowered to the sum" in n for n in tanker.notes)
+    fixed[1, 5] = fixed[5, 1] = True
+    np.testing.assert_allclose(M[~fixed], raw[~fixed], rtol=1e-12)  # everything else as given
+    assert any("M_26, M_62 at 0" in n for n in tanker.notes)
     with caplog.at_level(logging.WARNING, logger="shipcast.hydro.formats.wamit"):
         load_wamit(TANKER / "tanker.1", **KW)
-    assert sum("tanker.frc" in r.getMessage() for r in caplog.records) == 2
+    assert [r.getMessage().split(":")[0] for r in caplog.records] == ["tanker.frc"]
+
+
+def test_the_truths_hull_is_the_nearest_body_to_the_frcs_inertia(tanker, caplog):
+    """tanker.frc's yaw moment about the CG exceeds the sum of the roll and pitch moments by 1.0 %, which no body
+    has and MuJoCo refuses: the MuJoCo hull gets it lowered to the sum (with a warning), roll and pitch kept."""
+    from shipcast.truth.hull import rigid_body_parameters
+
+    S = frames.skew(tanker.r_cg)
+    lam0 = np.linalg.eigvalsh(tanker.mrb[3:, 3:] + tanker.mass * S @ S)
+    assert lam0[2] / (lam0[0] + lam0[1]) == pytest.approx(1.0100, abs=1e-4)
+    with caplog.at_level(logging.WARNING, logger="shipcast.truth.hull"):
+        m, c, Ig = rigid_body_parameters(np.array(tanker.mrb))
+    assert any("exceeds the sum of the other two" in r.getMessage() for r in caplog.records)
+    lam = np.linalg.eigvalsh(Ig)
+    assert m == pytest.approx(tanker.mass) and np.allclose(c, tanker.r_cg)
+    np.testing.assert_allclose(lam[:2], lam0[:2], rtol=1e-9)
+    assert lam[2] < lam[0] + lam[1] and lam[2] == pytest.approx(lam0[0] + lam0[1], rel=2e-6)
 
 
 def test_a_frc_mass_matrix_that_disagrees_with_its_cg_is_one_named_line(tmp_path):
@@ -152,3 +164,68 @@ def test_the_irregular_frequencies_lie_above_the_waves_and_are_cut(tanker):
     assert rep.method == "cut" and min(rep.removed_rad_s) > 3.6
     assert db.freqs.max() == pytest.approx(2 * np.pi / 1.85, rel=1e-12)  # the shortest period kept, 1.85 s
     assert {f.entry for f in rep.findings} >= {"B_33", "B_44", "B_55"}
+
+
+# ------------------------------------------------------------------ end to end (slow)
+@pytest.mark.slow
+def test_tanker_time_domain_matches_frequency_domain_within_the_gate(tanker):
+    """``vessel validate``'s bound (3 %, 3°) in heave, roll and pitch at head, bow-quartering and beam seas
+    (β 180, 225, 270: WAMIT's 180, 135, 90) on the repaired set.  Beam-sea pitch, made mostly by heave through
+    A_35, missed it (3.9 % at 0.47 rad/s) with the truth's radiation fit at its first tolerance; the truth fit
+    is tightened where its linear motions miss the frequency-domain solve (``fit_truth_radiation``)."""
+    from shipcast.cli.data.vessel import validate
+    from shipcast.truth.database.cummins import CumminsModel, TRUTH_RESPONSE_TOL, truth_response_miss
+
+    db, _ = repaired_or_refused(tanker)
+    model = CumminsModel.from_database(db)
+    amp, pha = truth_response_miss(db, model.radiation, Bv=model.Bv)
+    assert amp <= TRUTH_RESPONSE_TOL[0] and pha <= TRUTH_RESPONSE_TOL[1]
+    res = validate(db, headings_deg=(180.0, 225.0, 270.0), dofs=("heave", "roll", "pitch"), model=model)
+    for d in ("heave", "roll", "pitch"):
+        for h, e in res["dof"][d]["heading_deg"].items():
+            if e["excited"]:
+                assert e["td_vs_fd_amp_rel_err"] <= 0.03 and e["td_vs_fd_phase_err_deg"] <= 3.0, (d, h, e)
+    assert res["dof"]["pitch"]["heading_deg"]["270"]["excited"] and res["dof"]["roll"]["heading_deg"]["270"]["excited"]
+
+
+def _scenario(path: Path, *, group: str, heading_deg: float, seed: int) -> Path:
+    ch = ("heave", "pitch") if group == "heave-pitch" else ("sway", "roll", "yaw")
+    # the vessel benches' sensors (bench/database_vessels_end_to_end.py): (0.03 m)^2 and (0.03 deg)^2 per 0.1 s
+    noise = {"heave": "1e-3m^2", "pitch": "3e-7rad^2", "sway": "1e-3m^2", "roll": "3e-7rad^2", "yaw": "3e-7rad^2"}
+    path.write_text(f'''name = "{path.stem}"
+[vessel]
+file = "{(TANKER / 'tanker.toml').as_posix()}"
+group = "{group}"
+[truth]
+fidelity = "realistic-sea"
+speed = "0m/s"
+duration = "1800s"
+seed = {seed}
+[truth.sea]
+spectrum = "jonswap"
+hs = "3.5m"
+wm = "0.5712rad/s"
+heading = "{heading_deg:g}deg"
+[sensors]
+channels = {list(ch)!r}
+period = "0.1s"
+noise = {{ {", ".join(f'{c} = "{noise[c]}"' for c in ch)} }}
+[scoring]
+skip = "200s"
+'''.replace("'", '"'))
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("group,heading_deg", [("heave-pitch", -45.0), ("sway-roll-yaw", -90.0)])
+def test_tanker_runs_end_to_end_with_a_consistent_filter(tmp_path, monkeypatch, group, heading_deg):
+    """``shipcast run`` on ``tanker.toml``, 1800 s of a JONSWAP sea (Hs 3.5 m, Tp 11 s) at zero speed: every
+    estimation error/σ within the issue's [0.8, 1.25].  Over the 1600 s scored, with the motions correlated over
+    ~10 s, the ratio's sampling error is about 1/√(2·160) ≈ 6 %, so the band is ~4 of them either side of 1."""
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
+    scn = _scenario(tmp_path / f"tanker_{group}.toml", group=group, heading_deg=heading_deg, seed=175)
+    assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) in (0, None)
+    est = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]["estimation"]
+    assert set(est) == ({"heave", "pitch"} if group == "heave-pitch" else {"sway", "roll", "yaw"})
+    for dof, e in est.items():
+        assert 0.8 <= e["ratio"] <= 1.25, (dof, e["ratio"])

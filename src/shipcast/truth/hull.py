@@ -131,8 +131,19 @@ def rigid_body_parameters(M6) -> tuple[float, np.ndarray, np.ndarray]:
         raise HullError("rigid-body mass matrix coupling blocks are not −m S(c) / m S(c)")
     Io = 0.5 * (M6[3:, 3:] + M6[3:, 3:].T)
     Ig = Io - m * (float(c @ c) * np.eye(3) - np.outer(c, c))  # parallel-axis theorem
-    if np.linalg.eigvalsh(Ig).min() <= 0:
-        raise HullError(f"inertia about the COM is not positive definite: {np.linalg.eigvalsh(Ig)}")
+    lam, V = np.linalg.eigh(Ig)
+    if lam.min() <= 0:
+        raise HullError(f"inertia about the COM is not positive definite: {lam}")
+    if lam[2] > lam[0] + lam[1]:
+        # no body has a principal moment above the sum of the other two (a flat plate is the limit), and MuJoCo
+        # refuses one (MSS's tanker.frc: I_zz 1.0 % above I_xx + I_yy): the hull gets the nearest body's, the
+        # largest moment lowered to just below the sum (1 ppm inside: MuJoCo's check sees its own round-off),
+        # axes and the other two kept; the frequency-domain solve and the filter model keep the data's
+        new = (lam[0] + lam[1]) * (1.0 - 1e-6)
+        LOG.warning("hull: the largest principal moment of inertia about the CG, %.6g kg m^2, exceeds the sum of the "
+                    "other two (%.6g) by %.2g %%, which no body has: the MuJoCo hull's is lowered to the sum",
+                    lam[2], lam[0] + lam[1], 100 * (lam[2] / (lam[0] + lam[1]) - 1))
+        Ig = (V * np.array([lam[0], lam[1], new])) @ V.T
     return float(m), c, Ig
 
 

@@ -243,29 +243,6 @@ def _complete_couplings(M: np.ndarray, r_cg: np.ndarray, name: str) -> tuple[np.
                f"{', '.join(f'{want[i, j]:.6g}' for i, j in bad)} kg m: completed from the CG")
 
 
-def _balance_inertia(M: np.ndarray, r_cg: np.ndarray, name: str) -> tuple[np.ndarray, str | None]:
-    """``M`` (6×6 about the origin, couplings those of the CG) with the principal moments of inertia about the CG
-    made those of a body: each at most the sum of the other two (a flat plate is the limit).  Where the largest
-    exceeds the sum (MSS's tanker.frc: I_zz by 1.0 %), it is lowered to just below the sum (1 ppm) and the returned note says by how
-    much; the axes and the other two moments are kept.  Not a body at all (a moment ≤ 0): VesselDataError."""
-    m = M[0, 0]
-    S = frames.skew(r_cg)
-    Ig = M[3:, 3:] + m * S @ S  # parallel-axis theorem: I_o = I_g − m S(r)²
-    Ig = 0.5 * (Ig + Ig.T)
-    lam, V = np.linalg.eigh(Ig)
-    if lam[0] <= 0:
-        raise VesselDataError(f"{name}: the inertia about the CG has a principal moment {lam[0]:.6g} kg m^2 <= 0")
-    if lam[2] <= lam[0] + lam[1]:
-        return M, None
-    new = (lam[0] + lam[1]) * (1.0 - 1e-6)  # just inside: MuJoCo's check (A + B >= C) sees its own round-off
-    note = (f"{name}: the largest principal moment of inertia about the CG, {lam[2]:.6g} kg m^2, exceeds the sum of "
-            f"the other two ({new:.6g}) by {100 * (lam[2] / new - 1):.2g} %, which no body has: lowered to the sum")
-    lam = np.array([lam[0], lam[1], new])
-    M = M.copy()
-    M[3:, 3:] = (V * lam) @ V.T - m * S @ S
-    return M, note
-
-
 def _find(stem: Path, suffix: str, given: str | Path | None, *, required: bool, what: str) -> Path | None:
     if given is not None:
         return Path(given)
@@ -356,11 +333,9 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         if rho is not None and not np.isclose(rho, rho_):
             raise ValueError(f"rho = {rho!r} kg/m^3 disagrees with {pfrc.name}'s RHO = {rho_:g}")
         M, fixed = _complete_couplings(fr["mass"], fr["r_cg"], pfrc.name)
-        M, balanced = _balance_inertia(M, fr["r_cg"], pfrc.name)
-        for note in (fixed, balanced):
-            if note:
-                LOG.warning("%s", note)
-                notes.append(note)
+        if fixed:
+            LOG.warning("%s", fixed)
+            notes.append(fixed)
     else:
         rho_ = 1025.0 if rho is None else float(rho)
         if rho is None:

@@ -24,6 +24,7 @@ coupling.py unchanged.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 from dataclasses import dataclass
@@ -56,17 +57,96 @@ def truth_bv(db: VesselDatabase, *, speed: float = 0.0, viscous_omega: float | N
     return db.matrices(omega=[w_v], speed=speed)["Bv"][0]
 
 
+#: the truth's radiation fit tolerances tried in turn (``build_radiation_model``'s ``tol``), and the largest miss of
+#: its linear motions against the frequency-domain solve of the data (amplitude relative, phase rad) that a
+#: tighter fit is tried for: ``vessel validate``'s gate (3 %, 3°) less what the time stepping adds (≤ 0.5 %
+#: measured).  The MSS tanker's beam-sea pitch at 0.47 rad/s, driven by the heave through A_35, missed by
+#: 3.9 % at tol 0.005 (the fit's A_35 2 % off the data's interpolation there) and by 2.2 % at 0.002
+TRUTH_FIT_TOLS = (0.005, 0.002, 0.001)
+TRUTH_RESPONSE_TOL = (0.025, math.radians(2.5))
+
+
+def truth_response_miss(db: VesselDatabase, radiation: RadiationModel, *, Bv: np.ndarray, speed: float = 0.0,
+                        band: tuple[float, float] = (0.3, 1.5)) -> tuple[float, float]:
+    """The largest (amplitude relative, phase rad) difference between the linear Cummins model's heave, roll and
+    pitch per unit wave and the frequency-domain solve of ``db`` (:func:`shipcast.hydro.frequency_domain.solve_rao`
+    with this ``Bv``), by ``vessel validate``'s rules: at its sweep frequencies in ``band`` (``gate_frequencies``:
+    the data's, thinned, and three about each lightly damped resonance), at every database heading whose wave
+    force on the DOF is at least 1e-3 of the DOF's largest, where the motion is at least 10 % of its largest
+    there; (0, 0) without exciting forces."""
+    if db.force_rao is None:
+        return 0.0, 0.0
+    from ...hydro.frequency_domain import gate_frequencies, solve_rao
+    w = gate_frequencies(db, lo=band[0], hi=band[1], peaks=resonances(db, Bv=Bv, speed=speed))
+    iu = db.speed_index(speed)
+    Dp = radiation.freq_response(w)
+    H = (-w[:, None, None] ** 2 * (db.mrb + radiation.A_inf)[None] + 1j * w[:, None, None] * (Dp + Bv[None])
+         + db.restoring[iu][None])
+    fmax = np.abs(db.force_rao[iu]).max(axis=(0, 1))  # (6,) each DOF's largest wave force
+    amp = pha = 0.0
+    for beta in db.headings:
+        F = db.rao("force", omega=w, heading=float(beta), speed=speed)
+        X = solve_rao(db, omega=w, heading=float(beta), speed=speed, Bv=Bv)
+        L = np.linalg.solve(H, F[..., None])[..., 0]
+        for k in (2, 3, 4):
+            top = np.abs(X[:, k]).max()
+            if not (top > 0 and np.abs(F[:, k]).max() >= 1e-3 * fmax[k]):
+                continue
+            big = np.abs(X[:, k]) >= 0.1 * top
+            amp = max(amp, float(np.max(np.abs(np.abs(L[big, k]) / np.abs(X[big, k]) - 1.0))))
+            pha = max(pha, float(np.max(np.abs(np.angle(L[big, k] / X[big, k])))))
+    return amp, pha
+
+
+class _ShortfallFilter(logging.Filter):
+    """Drops ``fit_retardation``'s "best stable model … > tol" warnings: a tightened truth fit is judged by its
+    motions (:func:`truth_response_miss`), not by each entry reaching the tighter ``tol``."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("K_%d%d: best stable model")
+
+
+@contextlib.contextmanager
+def _quiet_shortfall(on: bool):
+    log, f = logging.getLogger("shipcast.hydro.radiation"), _ShortfallFilter()
+    if on:
+        log.addFilter(f)
+    try:
+        yield
+    finally:
+        log.removeFilter(f)
+
+
 def fit_truth_radiation(db: VesselDatabase, *, Bv: np.ndarray | None = None, speed: float = 0.0,
                         a_inf_band: tuple[float, float] = (0.3, 1.5), **fit_kw) -> RadiationModel:
     """The Cummins truth's radiation memory of ``db``: :func:`build_radiation_model` fitted where it matters,
     at the database's lightly damped resonances (``frequency_domain.resonances`` with this ``Bv``): there the
     fit must hold the damping, and A∞ the data's added mass; and refitted to the data's A(ω) and B(ω) at the
     data frequencies (``refit``: the model's added mass is the database's where it has data).  The one recipe,
-    used by :meth:`CumminsModel.from_database` and by the on-disk cache (``shipcast.models.radiation_cache``)."""
+    used by :meth:`CumminsModel.from_database` and by the on-disk cache (``shipcast.models.radiation_cache``).
+
+    Without a ``tol`` given: where the first fit's linear motions miss the frequency-domain solve by more than
+    :data:`TRUTH_RESPONSE_TOL` (:func:`truth_response_miss`), the tighter tolerances of :data:`TRUTH_FIT_TOLS`
+    are tried in turn and the first that meets it is kept; if none does, the first fit is (what a tighter fit
+    cannot mend, e.g. data that are not causal, it should not be paid for in states)."""
     iu = db.speed_index(speed)
     Bv = truth_bv(db, speed=speed) if Bv is None else Bv
-    kw = {"tol": 0.005, "max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), "refit": True, **fit_kw}
-    return build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, **kw)
+    kw = {"max_order": 24, "resonances": resonances(db, Bv=Bv, speed=speed), "refit": True, **fit_kw}
+    tols = (kw.pop("tol"),) if "tol" in kw else TRUTH_FIT_TOLS
+    first = None
+    for tol in tols:
+        with _quiet_shortfall(first is not None):
+            rad = build_radiation_model(db.freqs, db.added_mass[iu], db.damping[iu], a_inf_band=a_inf_band, tol=tol,
+                                        **kw)
+        first = first or rad
+        if len(tols) == 1:
+            return rad
+        amp, pha = truth_response_miss(db, rad, Bv=Bv, speed=speed, band=a_inf_band)
+        if amp <= TRUTH_RESPONSE_TOL[0] and pha <= TRUTH_RESPONSE_TOL[1]:
+            return rad
+        LOG.info("truth radiation fit at tol %g misses the frequency-domain motions by %.3g %% / %.3g deg",
+                 tol, 100 * amp, math.degrees(pha))
+    return first
 
 
 @dataclass(frozen=True)

@@ -229,3 +229,10 @@ def test_tanker_runs_end_to_end_with_a_consistent_filter(tmp_path, monkeypatch, 
     assert set(est) == ({"heave", "pitch"} if group == "heave-pitch" else {"sway", "roll", "yaw"})
     for dof, e in est.items():
         assert 0.8 <= e["ratio"] <= 1.25, (dof, e["ratio"])
+
+
+def test_vessel_info_plots_a_wamit_sets_own_headings(tanker):
+    """A WAMIT set's headings lie on β 180-360° (β = 360° - β_W): the RAO figure draws them, not only head seas."""
+    from shipcast.viz.vessel_figs import _rao_headings
+
+    np.testing.assert_allclose(np.degrees(_rao_headings(tanker)), [180.0, 220.0, 230.0, 270.0])

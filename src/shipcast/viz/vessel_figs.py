@@ -127,9 +127,13 @@ def write_radiation_figures(db, radiation, out_dir: Path, *, Bv=None) -> list[Pa
 
 
 def _rao_headings(db, max_n: int = 7) -> np.ndarray:
-    """Up to ``max_n`` database headings (rad) spread over 0..π (a symmetric hull's port side repeats)."""
+    """Up to ``max_n`` database headings (rad) spread over one side, 0..π or π..2π, whichever holds more of them (a
+    symmetric hull's other side repeats; a WAMIT set's β = 360° − β_W lies on π..2π, and 0..π would keep only
+    its head seas)."""
     h = np.asarray(db.headings)
-    half = h[(h >= -1e-9) & (h <= np.pi + 1e-9)]
+    stbd = h[(h >= -1e-9) & (h <= np.pi + 1e-9)]
+    port = h[(h >= np.pi - 1e-9) & (h <= 2 * np.pi + 1e-9)]
+    half = port if port.size > stbd.size else stbd
     h = half if half.size else h
     return h[np.unique(np.round(np.linspace(0, h.size - 1, min(max_n, h.size))).astype(int))]
 

@@ -18,7 +18,10 @@ samples, so every refit of the AR and long-AR components (and the identified mod
 time reported apart as it varies with the optimiser's path) is amortised over the record.  Each figure is
 the best of ``--repeat`` runs (default 3).  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py [--path both] [--repeat 3]
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_default_cost.py [--path both] [--repeat 3] [--horizons replay]
+
+``--horizons stream`` asks instead what ``shipcast stream`` asks after every sample (its default 2 s, 5 s, 10 s),
+``--horizons both`` runs each record at both sets.
 
 ``--save FILE`` writes the default's outputs (estimate, σ, forecasts and their σ on both records, on the paths of
 ``--path``) to an .npz;
@@ -43,6 +46,14 @@ from shipcast.testbench.replay.log_replay import log_context
 
 ROOT = Path(__file__).resolve().parents[1]
 H = np.array([2.0, 5.0, 10.0])
+#: what ``shipcast stream`` asks after every sample: its ``--horizons`` default, 2s,5s,10s (src/shipcast/cli/data/stream.py)
+STREAM_H = np.array([2.0, 5.0, 10.0])
+
+
+def horizon_sets(which: str, dt: float) -> dict[str, np.ndarray]:
+    """The horizon sets of ``--horizons``: "replay" (:func:`replay_horizons`), "stream" (:data:`STREAM_H`) or both."""
+    sets = {"replay": replay_horizons(dt), "stream": STREAM_H}
+    return {k: v for k, v in sets.items() if which in (k, "both")}
 
 
 def replay_horizons(dt: float, curve_max_s: float = 20.0) -> np.ndarray:
@@ -141,12 +152,12 @@ def fit_us(est, n: int) -> float:
         getattr(est, "fits", None), list) else 0.0
 
 
-def outputs(t, Z, ctx, block: int, path: str = "batch") -> dict[str, np.ndarray]:
-    """The default's outputs over the record: ``update_many`` in blocks ("batch") or ``update`` + ``predict``
-    after every sample ("per-sample")."""
+def outputs(t, Z, ctx, block: int, path: str = "batch", h: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The default's outputs over the record at horizons ``h`` (default :func:`replay_horizons`): ``update_many``
+    in blocks ("batch") or ``update`` + ``predict`` after every sample ("per-sample")."""
     d = DefaultForecaster()
     d.start(ctx, rng=np.random.default_rng(0))
-    h = replay_horizons(float(ctx.dt_s))
+    h = replay_horizons(float(ctx.dt_s)) if h is None else h
     if path == "batch":
         parts = [d.update_many(t[a:a + block], Z[a:a + block], h) for a in range(0, t.size, block)]
         return {k: np.concatenate([getattr(o, k) for o in parts]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")}
@@ -159,11 +170,11 @@ def outputs(t, Z, ctx, block: int, path: str = "batch") -> dict[str, np.ndarray]
     return {k: np.stack(v) for k, v in out.items()}
 
 
-def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int) -> None:
-    h = replay_horizons(float(ctx.dt_s))
+def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int,
+           h: np.ndarray, hname: str = "replay") -> None:
     make = (lambda: DefaultForecaster()) if components is None else (lambda: DefaultForecaster(components=components))
     total, fits, d, own = best_cost(make, t, Z, ctx, h, block, path, repeat)
-    print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons, {path} path"
+    print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons ({hname}), {path} path"
           + (f" in blocks of {block}" if path == "batch" else "") + f", best of {repeat}")
     print(f"  default {d._comp_names}: {total:.1f} µs/sample, of which the identified model's one-off fits "
           f"{fits:.1f} (streaming {total - fits:.1f})")
@@ -193,17 +204,28 @@ def main(argv=None) -> int:
     ap.add_argument("--hours", type=float, default=1.0, help="the simulated log's length (default 1 h)")
     ap.add_argument("--path", choices=("batch", "per-sample", "both"), default="both")
     ap.add_argument("--repeat", type=int, default=3, help="runs per figure, the best kept (default 3)")
+    ap.add_argument("--horizons", choices=("replay", "stream", "both"), default="replay",
+                    help="the horizons asked: a replay's (default), the stream's 2/5/10 s, or both")
     a = ap.parse_args(argv)
     comps = None if a.components is None else tuple(a.components.split(","))
     records = {"buoy": buoy, "sry": lambda: simulated_sry(hours=a.hours)}
     if a.save is not None or a.compare is not None:
         paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
-        out = {f"{r}_{p}_{k}": v for r, f in records.items() for p in paths for k, v in outputs(*f(), a.block, p).items()}
+        out = {}
+        for r, f in records.items():
+            t, Z, ctx = f()
+            for hn, h in horizon_sets(a.horizons, float(ctx.dt_s)).items():
+                tag = "" if hn == "replay" else f"{hn}_"  # the replay's keys as before this option
+                for p in paths:
+                    out |= {f"{r}_{p}_{tag}{k}": v for k, v in outputs(t, Z, ctx, a.block, p, h).items()}
         if a.save is not None:
             np.savez(a.save, **out)
             return 0
         ref = np.load(a.compare)
         for k, v in out.items():
+            if k not in ref:
+                print(f"{k}: not in {a.compare}")
+                continue
             x = ref[k]
             if not np.array_equal(np.isnan(x), np.isnan(v)):
                 print(f"{k}: the NaN patterns differ")
@@ -214,12 +236,14 @@ def main(argv=None) -> int:
             print(f"{k} {x.shape}: max |Δ| / max |x| = {np.max(np.abs(v[ok] - x[ok])) / scale:.3g}")
         return 0
     paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
+    names = {"buoy": "buoy extract (waverider_00-01h)", "sry": f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)"}
     for path in paths:
-        if a.record in ("buoy", "both"):
-            report("buoy extract (waverider_00-01h)", *buoy(), a.block, comps, path, a.repeat)
-        if a.record in ("sry", "both"):
-            report(f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)", *records["sry"](), a.block, comps, path,
-                   a.repeat)
+        for r in ("buoy", "sry"):
+            if a.record not in (r, "both"):
+                continue
+            t, Z, ctx = records[r]()
+            for hn, h in horizon_sets(a.horizons, float(ctx.dt_s)).items():
+                report(names[r], t, Z, ctx, a.block, comps, path, a.repeat, h, hn)
     return 0
 
 

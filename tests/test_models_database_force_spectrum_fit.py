@@ -143,3 +143,41 @@ def test_the_fpso_heave_pitch_model_in_head_seas_at_tp_11_builds_and_its_heave_v
     monkeypatch.setattr(dm, "_fit_dof_force_spectrum", refuse)
     with pytest.raises(FitError, match=r"heave force .* gain outside its band"):
         dm.build_database_model(fpso, **kw)
+
+
+def test_a_band_fit_made_only_below_force_order_competes_with_the_fallback(monkeypatch):
+    """Orders 6-12 of the band fit fail, order 4 is made: the fallback's orders are tried too and the smaller in-band
+    error wins (stub errors per order: the band fit's order 4 0.10, the fallback's 6 0.056); a fallback that misses by
+    more, or makes no order, leaves the order-4 band fit, with no FitError."""
+    calls = []
+
+    def band(order):
+        if order >= 6:
+            raise FitError(f"x: the heave force, order {order} fails", dof="heave", heading_rad=0.0, band=(0.1, 1.0))
+        return (order, 1.0, "fitted", None)
+
+    def fallback(order):
+        calls.append(order)
+        if order != 6:
+            raise FitError(f"x: the heave force, order {order} fails too", dof="heave", heading_rad=0.0, band=(0.1, 1.0))
+        return ("fs6", 1.0, "force-spectrum", None)
+
+    errors = {4: 0.10, "fs6": 0.056}
+    monkeypatch.setattr(dm, "band_error", lambda fit, *a: errors[fit])
+    kw = dict(we_fit=None, F=None, Sfit=None, force_order=6, max_force_order=12, fit_target=0.03)
+    order, res, why = dm._choose_order(band, fallback=fallback, **kw)
+    assert calls == [6, 8, 10, 12] and order == 6 and res[2] == "force-spectrum"
+    assert "failed at order 6 and above" in why and "order-4 band fit, the only one that could be made, misses the " \
+                                                    "band by 10 %" in why
+    errors["fs6"] = 0.12
+    order, res, why = dm._choose_order(band, fallback=fallback, **kw)
+    assert order == 4 and res[2] == "fitted" and why.startswith("order 6 failed: x: the heave force, order 6 fails")
+
+    def fails(order):
+        raise FitError(f"x: the heave force, order {order} fails", dof="heave", heading_rad=0.0, band=(0.1, 1.0))
+
+    order, res, why = dm._choose_order(band, fallback=fails, last_resort=fails, **kw)
+    assert order == 4 and res[2] == "fitted"
+    # without a fallback (the build always gives one) the lower order is kept as before
+    order, res, why = dm._choose_order(band, **kw)
+    assert order == 4

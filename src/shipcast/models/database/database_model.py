@@ -87,7 +87,7 @@ from .force_spectrum_fit import force_spectrum_fit
 LOG = logging.getLogger(__name__)
 
 __all__ = ["database_filter_model", "build_database_model", "model_dofs", "force_fits", "model_rao", "fd_rao",
-           "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS"]
+           "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS", "MAX_FIT_ERROR"]
 
 #: database b axes -> report axes (x fwd, y port, z up), per database DOF (surge, sway, heave, roll, pitch, yaw)
 REPORT_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -119,6 +119,9 @@ AUTO_CC_LIMIT = 0.05
 #: the fit-error section's damping ratio is its force spectrum's half-power width / (2 ω_p), kept in this range
 #: (0.707: one section of the sea filter's own cascade, its broadest)
 FIT_ERROR_ZETA = (0.05, 0.707)
+#: the largest spectrum-weighted force-fit error a model accepts by default (``max_fit_error``; a vessel file may
+#: give another, [vessel] max_fit_error)
+MAX_FIT_ERROR = 0.20
 #: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
 COUPLING_REL = 1e-6
 
@@ -418,35 +421,33 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
     only when none of these can be made (FitError), the lower orders, the first that can be made (fewer
     out-of-band poles).  When no order can be made and ``fallback`` (a callable like ``fit_one``, the fit on the
     force spectra: :func:`_fit_dof_force_spectrum`) is given, the same choice among its orders; a model ``fit_one``
-    can make never reaches it; nor does one ``fallback`` can make reach ``last_resort`` (the wide-band refit with
-    its poles inside its band, :func:`_fit_dof_refit_in_band`), tried the same way when ``fallback`` makes no
-    order.  The first FitError is raised when no order can be made."""
+    can make at ``force_order`` or above never reaches it; nor does one ``fallback`` can make reach ``last_resort``
+    (the wide-band refit with its poles inside its band, :func:`_fit_dof_refit_in_band`), tried the same way when
+    ``fallback`` makes no order.  The first FitError is raised when no order can be made.
+
+    A band fit made only below ``force_order`` competes with the fallbacks: the one with the smaller in-band error
+    is kept.  Why: the orders at and above ``force_order`` failed because the force has structure outside the band
+    that those fits could not hold; the lower order passes the variance check with fewer sections but is fitted to
+    the band alone, and below the band, where the model's own sea still has energy, it can be far off.  The FPSO's
+    heave in beam seas at Tp 10 s: order 4, 10.4 % in band, 1.5× and 47° off the database at 0.3 rad/s, which
+    breaks the hydrostatic balance of heave and pitch forces in the long waves and gives the filter a pitch there
+    that it cannot observe (pitch error/σ 0.64); the force-spectrum fit at order 6, fitted on both seas' force
+    spectra over every frequency, misses the band by 5.6 %."""
     failures: list[FitError] = []
-    found = _scan_orders(fit_one, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
-                         max_force_order=max_force_order, fit_target=fit_target, failures=failures)
-    if found is None and fallback is not None:
-        first, last = failures[0], []
-        found = _scan_orders(fallback, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
-                             max_force_order=max_force_order, fit_target=fit_target, failures=last)
-        spectra = f"nor on the force spectra: {str(last[0]).split(': the ', 1)[-1]}" if last else ""
-        if found is None and last_resort is not None:
-            final: list[FitError] = []
-            found = _scan_orders(last_resort, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
-                                 max_force_order=max_force_order, fit_target=fit_target, failures=final)
-            if found is None:
-                raise FitError(f"{first}; {spectra}; nor refitted with its poles inside its band: "
-                               f"{str(final[0]).split(': the ', 1)[-1]}",
-                               dof=first.dof, heading_rad=first.heading_rad, band=first.band) from first
-            err, order, res = found[0]
-            return order, res, (f"refitted over the wide band with its poles inside it, in-band error "
-                                f"{100 * err:.3g} % (band fit, refit and force-spectrum fit failed at every order: "
-                                f"{first}; {spectra})")
+    scan = partial(_scan_orders, we_fit=we_fit, F=F, Sfit=Sfit, force_order=force_order,
+                   max_force_order=max_force_order, fit_target=fit_target)
+    found = scan(fit_one, failures=failures)
+    if fallback is not None and (found is None or found[0][1] < force_order):
+        first = failures[0]
+        alt, why, refusal = _fallback_order(scan, fallback, last_resort, first, "at every order" if found is None
+                                            else f"at order {force_order} and above")
         if found is None:
-            raise FitError(f"{first}; {spectra}",
-                           dof=first.dof, heading_rad=first.heading_rad, band=first.band) from first
-        err, order, res = found[0]
-        return order, res, (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
-                            f"error {100 * err:.3g} % (band fit and refit failed at every order: {first})")
+            if alt is None:
+                raise refusal from first
+            return alt[1], alt[2], why
+        if alt is not None and alt[0] < found[0][0]:
+            return alt[1], alt[2], (f"{why}; the order-{found[0][1]} band fit, the only one that could be made, "
+                                    f"misses the band by {100 * found[0][0]:.3g} %")
     if found is None:
         raise failures[0]
     (err, order, res), tried = found
@@ -457,6 +458,32 @@ def _choose_order(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order
     first = (f"misses the band by {100 * tried[0][0]:.3g} % > {100 * fit_target:g} %" if tried[0][1] == force_order
              else f"failed: {failures[0]}")
     return order, res, f"order {force_order} {first}; in-band error {100 * err:.3g} %"
+
+
+def _fallback_order(scan, fallback, last_resort, first: FitError, failed: str = "at every order"):
+    """((in-band error, order, result) or None, why in words, FitError to raise when None): the choice of
+    :func:`_choose_order` among the orders of ``fallback``, then of ``last_resort`` when ``fallback`` makes none;
+    ``first`` the band fit's first failure, ``failed`` where the band fit failed (words)."""
+    last: list[FitError] = []
+    found = scan(fallback, failures=last)
+    spectra = f"nor on the force spectra: {str(last[0]).split(': the ', 1)[-1]}" if last else ""
+    if found is not None:
+        err, _, _ = found[0]
+        return found[0], (f"fitted on the force spectra of both seas over the database's frequencies, in-band "
+                          f"error {100 * err:.3g} % (band fit and refit failed {failed}: {first})"), None
+    if last_resort is None:
+        return None, "", FitError(f"{first}; {spectra}", dof=first.dof, heading_rad=first.heading_rad, band=first.band)
+    final: list[FitError] = []
+    found = scan(last_resort, failures=final)
+    if found is None:
+        return None, "", FitError(f"{first}; {spectra}; nor refitted with its poles inside its band: "
+                                  f"{str(final[0]).split(': the ', 1)[-1]}",
+                                  dof=first.dof, heading_rad=first.heading_rad, band=first.band)
+    err, _, _ = found[0]
+    which = ("band fit, refit and force-spectrum fit failed at every order" if failed == "at every order" else
+             f"band fit and refit failed {failed}, the force-spectrum fit at every order")
+    return found[0], (f"refitted over the wide band with its poles inside it, in-band error {100 * err:.3g} % "
+                      f"({which}: {first}; {spectra})"), None
 
 
 def _scan_orders(fit_one, *, we_fit, F, Sfit, force_order: int, max_force_order: int, fit_target: float,
@@ -517,7 +544,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                          sea_variant: SeaVariant | str = SeaVariant.PEAK_MATCH,
                          noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
                          spreading_s: float | None = None, direction_rule: str = "gauss",
-                         max_fit_error: float = 0.20, max_force_order: int = MAX_ORDER,
+                         max_fit_error: float = MAX_FIT_ERROR, max_force_order: int = MAX_ORDER,
                          fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0
                          ) -> tuple[StateSpace, FitReport]:
     """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).

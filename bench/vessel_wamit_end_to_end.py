@@ -14,7 +14,8 @@ the same scales and particulars) in heave-pitch and sway-roll-yaw on a long-cres
 speed (``--hs``, ``--tp``, ``--heading``: default Hs 3.5 m, Tp 11 s, report heading -45 deg, i.e. beta
 225 deg) for ``--duration`` s and each of ``--seeds``; every error/sigma is printed.  ``--roll-damping-ratio``:
 the external roll damping (a fraction of critical, ``[vessel] roll_damping_ratio``); default the FPSO vessel
-file's 0.05, 0 for the set's potential damping only.
+file's 0.05, 0 for the set's potential damping only.  ``--max-fit-error``: the vessel file's ``[vessel]
+max_fit_error`` (the largest force-fit error its filter models accept; default unset, i.e. 0.2).
 """
 
 from __future__ import annotations
@@ -72,13 +73,16 @@ _WAMIT_KEYS = {"ulen": ("ulen", "m"), "g": ("g", "m/s^2"), "rho": ("rho", "kg/m^
                "lpp": ("lpp", "m"), "beam": ("beam", "m"), "draught": ("draught", "m")}
 
 
-def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = None) -> Path:
+def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = None,
+                max_fit_error: float | None = None) -> Path:
     """A vessel file (``[vessel] file``, ``roll_damping_ratio``, ``[vessel.wamit]``) of the set ``name``, written
     into ``work``."""
     path, kw = SETS[name]
     lines = ["[vessel]", f'file = "{path.resolve().as_posix()}"']
     if roll_damping_ratio:
         lines.append(f"roll_damping_ratio = {roll_damping_ratio!r}")
+    if max_fit_error is not None:
+        lines.append(f"max_fit_error = {max_fit_error!r}")
     lines.append("[vessel.wamit]")
     lines += [f'{_WAMIT_KEYS[k][0]} = "{v!r}{_WAMIT_KEYS[k][1]}"' for k, v in kw.items()]
     out = work / f"{name}_vessel.toml"
@@ -87,14 +91,15 @@ def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = Non
 
 
 def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: float, heading_deg: float,
-               spectrum: str = "jonswap", roll_damping_ratio: float | None = None, seed: int = 175) -> dict:
+               spectrum: str = "jonswap", roll_damping_ratio: float | None = None, seed: int = 175,
+               max_fit_error: float | None = None) -> dict:
     import contextlib
     import io
 
     from database_vessels_end_to_end import GROUPS, scenario_text
     from shipcast.cli import main as shipcast_main
 
-    vfile = vessel_file(name, work, roll_damping_ratio=roll_damping_ratio)
+    vfile = vessel_file(name, work, roll_damping_ratio=roll_damping_ratio, max_fit_error=max_fit_error)
     out = {}
     for group in GROUPS:
         stem = f"{name}_{group}_{seed}".replace("-", "_")
@@ -134,6 +139,8 @@ def main(argv=None) -> int:
     ap.add_argument("--heading", type=float, default=-45.0, help="report heading of --run, deg (%(default)s)")
     ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
                     help="sea spectrum of --run (%(default)s; JONSWAP with gamma 3.3)")
+    ap.add_argument("--max-fit-error", type=float, default=None,
+                    help="[vessel] max_fit_error of the vessel file (a fraction; default unset: 0.2)")
     ap.add_argument("--roll-damping-ratio", type=float, default=None,
                     help="external roll damping, a fraction of critical (default the set's vessel file's: "
                          + ", ".join(f"{k} {v:g}" for k, v in ROLL_DAMPING.items()) + "; 0: potential damping only)")
@@ -164,7 +171,8 @@ def main(argv=None) -> int:
                     r["run_error_over_sigma"] = {
                         seed: run_groups(r["set"], duration_s=args.duration, work=work, hs_m=args.hs, tp_s=args.tp,
                                          heading_deg=args.heading, spectrum=args.spectrum,
-                                         roll_damping_ratio=ratio[r["set"]], seed=int(seed))
+                                         roll_damping_ratio=ratio[r["set"]], seed=int(seed),
+                                         max_fit_error=args.max_fit_error)
                         for seed in args.seeds.split(",")}
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))

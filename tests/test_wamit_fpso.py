@@ -327,3 +327,128 @@ def test_the_pitch_sigma_grows_with_the_fit_error(beam_hp):
         sig.append({o: math.sqrt(ms.C[ms.output_index(o)] @ d.P_post @ ms.C[ms.output_index(o)]) for o in ("heave", "pitch")})
     assert sig[0]["pitch"] < sig[1]["pitch"] < sig[2]["pitch"]
     assert sig[2]["pitch"] / sig[0]["pitch"] > 1.5 * sig[2]["heave"] / sig[0]["heave"]
+
+
+# ---------------------------------------------------------------------------------------------- beam sea, Tp 10 s
+@pytest.fixture(scope="module")
+def fpso_run():
+    """The database a run builds its models from: the vessel file's, roll damping added, irregular frequencies
+    repaired (data cut above 2.94 rad/s)."""
+    from shipcast.vessel import vessel_from_file
+    return vessel_from_file(FPSO / "fpso.toml").database
+
+
+def _beam_tp10(fpso, group, **kw):
+    from shipcast.models.database.database_model import build_database_model
+    return build_database_model(fpso, group=group, heading=math.radians(-90.0), hs=3.5, wm=2 * math.pi / 10.0,
+                                spectrum="jonswap", hydro="constant", **kw)
+
+
+def _steady_sigma(m, out):
+    """The steady filter's posterior σ of ``out``, heave and pitch measured as the bench measures them ((0.1 m)²,
+    (0.1°)² per 0.1-s sample)."""
+    from shipcast.estimation.kalman import design_discrete
+    d = design_discrete(m, measured=["heave", "pitch"], V={"heave": 1e-2 * 0.1, "pitch": 3e-6 * 0.1}, dt=0.1)
+    c = m.C[m.output_index(out)]
+    return math.sqrt(c @ d.P_post @ c)
+
+
+@pytest.mark.slow
+def test_the_beam_sea_heave_force_below_its_order_competes_with_the_force_spectrum_fit(fpso_run, monkeypatch):
+    """FPSO heave-pitch, φ −90°, JONSWAP Hs 3.5 m, Tp 10 s: the heave band fit fails at orders 6-12 (out-of-band
+    gain) and is made at order 4 only, fitted to the band alone; it is 1.5× and 47° off the database at 0.3 rad/s,
+    where the model's own sea still has a third of its peak.  In long waves the heave and pitch forces balance
+    hydrostatically (a beam sea barely pitches the hull: the FD solve's pitch per heave is 1.7e-5 rad/m at 0.3-0.4
+    rad/s), so that misfit is a long-wave pitch in the model, which the filter cannot observe (the pitch sensor's σ
+    is 0.1°, the pitch RMS 0.08°), and its pitch σ was wide (the run's error/σ 0.64).  The force-spectrum fit at order
+    6 misses the band by less and now wins; the old choice is the build with the fallbacks refused."""
+    from shipcast.models.database import database_model as dm
+    new, rep = _beam_tp10(fpso_run, "heave-pitch")
+    heave = rep.force("heave")
+    assert heave.status == "force-spectrum" and heave.order == 6
+    with monkeypatch.context() as mp:
+        def refuse(db, **kw):
+            raise dm.FitError("refused here", dof=kw["dof"], heading_rad=kw["phi"], band=kw["band"])
+        mp.setattr(dm, "_fit_dof_force_spectrum", refuse)
+        mp.setattr(dm, "_fit_dof_refit_in_band", refuse)
+        old, rep_old = _beam_tp10(fpso_run, "heave-pitch")
+    assert rep_old.force("heave").order == 4 and rep_old.force("heave").status == "fitted"
+    # the in-band error each carries as uncertainty (the fit-error section of heave)
+    e_new, e_old = (dm.band_error(next(f for f in dm.force_fits(m) if f.dof == "heave"), *_band_grid(fpso_run, m))
+                    for m in (new, old))
+    assert e_new < 0.6 * e_old, (e_new, e_old)
+    # the long-wave pitch per metre of heave, model against the FD solve of the database
+    w = np.linspace(0.3, 0.4, 11)
+    fd = dm.fd_rao(fpso_run, w, ("heave", "pitch"), heading=math.radians(-90.0))
+    ratio = {k: float(np.mean(np.abs(X[:, 1] / X[:, 0]))) for k, X in
+             (("new", dm.model_rao(new, w, ("heave", "pitch"))), ("old", dm.model_rao(old, w, ("heave", "pitch"))))}
+    fd_ratio = float(np.mean(np.abs(fd[:, 1] / fd[:, 0])))
+    assert fd_ratio < 3e-5 and ratio["new"] < 0.7 * ratio["old"], (ratio, fd_ratio)
+    print(f"\n  heave in-band error {100 * e_old:.1f} -> {100 * e_new:.1f} %; pitch/heave at 0.3-0.4 rad/s "
+          f"{ratio['old']:.3g} -> {ratio['new']:.3g} rad/m (FD {fd_ratio:.3g}); steady pitch sigma "
+          f"{_steady_sigma(old, 'pitch'):.3g} -> {_steady_sigma(new, 'pitch'):.3g} rad")
+    assert _steady_sigma(new, "pitch") < 0.9 * _steady_sigma(old, "pitch")
+
+
+def _band_grid(fpso, m):
+    """(ω_e, F per unit η at the up-wave point, S) of the heave force on the model's own fit band (300 points)."""
+    from shipcast.models.database import database_model as dm
+    S = dm.sea_spectrum("jonswap", hs=3.5, wm=2 * math.pi / 10.0)
+    w = dm._band(S, fpso, 0.01, 300)  # the build's defaults (band_level, n_fit)
+    F = -fpso.rao("force", omega=w, heading=m.meta["heading_db"])[:, 2] * np.exp(-1j * w**2 / G * m.meta["eta_point_upwave_m"])
+    return w, F, S(w)
+
+
+@pytest.mark.slow
+def test_the_beam_sea_roll_force_at_tp_10_is_refused_by_default_and_built_with_a_vessel_file_max_fit_error(tmp_path):
+    """The roll force at Tp 10 s beam seas misses 20 % (in-band 19.8 %, its own weighted error 21.2 %: the moment
+    grows as ω² below the band, in quadrature with η): refused, the refusal naming the vessel-file key; with
+    [vessel] max_fit_error = 0.25 it builds, and the roll (a DOF with restoring) carries its in-band error as a
+    fit-error section."""
+    from shipcast.vessel import vessel_from_file
+    from shipcast.vessel.base import VesselError
+    kw = dict(speed_m_s=0.0, heading_rad=math.radians(-90.0), hs_m=3.5, wm_rad_s=2 * math.pi / 10.0)
+    with pytest.raises(VesselError, match=r"roll force .*max_fit_error 20 %.*\[vessel\] max_fit_error \(a fraction, "
+                                          r"here 0\.2"):
+        vessel_from_file(FPSO / "fpso.toml").filter_model("sway-roll-yaw", **kw)
+    vf = tmp_path / "fpso_fit.toml"
+    vf.write_text((FPSO / "fpso.toml").read_text().replace('file = "fpso.1"', f'file = "{(FPSO / "fpso.1").as_posix()}"')
+                  .replace("roll_damping_ratio = 0.05\n", "roll_damping_ratio = 0.05\nmax_fit_error = 0.25\n"))
+    v = vessel_from_file(vf)
+    assert v.max_fit_error == 0.25
+    m = v.filter_model("sway-roll-yaw", **kw)
+    rep = next(iter(v.fit_reports.values()))
+    roll = next(f for f in rep["forces"] if f["dof"] == "roll")
+    assert rep["max_fit_error"] == 0.25 and 0.20 < roll["weighted_error"] <= 0.25 and "roll" in m.meta["fit_error_q"]
+
+
+@pytest.mark.parametrize("value, match", [
+    ('"0.25"', r"v\.toml: vessel\.max_fit_error: expected a number .*got '0\.25'"),
+    ("0", r"v\.toml: vessel\.max_fit_error: must be > 0 and <= 0\.5 \(a fraction, not %\), got 0"),
+    ("25", r"v\.toml: vessel\.max_fit_error: must be > 0 and <= 0\.5 \(a fraction, not %\), got 25"),
+    ("true", r"v\.toml: vessel\.max_fit_error: expected a number .*got True"),
+])
+def test_a_bad_max_fit_error_is_one_named_line(tmp_path, capsys, value, match):
+    (tmp_path / "v.toml").write_text(f'[vessel]\nfile = "{(FPSO / "fpso.1").as_posix()}"\nmax_fit_error = {value}\n')
+    with pytest.raises(VesselDataError, match=match):
+        load_vessel_file(tmp_path / "v.toml")
+    assert main(["vessel", "info", str(tmp_path / "v.toml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "vessel.max_fit_error" in err
+
+
+def test_the_vessel_file_max_fit_error_reaches_the_vessel_and_only_when_given(tmp_path):
+    """Read from the vessel file (unset: None, and the model is built with the builder's default, its cache key
+    unchanged); given both there and to vessel_from_file: refused."""
+    from shipcast.hydro.formats.wamit import vessel_file_max_fit_error
+    from shipcast.vessel import vessel_from_file
+    from shipcast.vessel.base import VesselError
+    vf = tmp_path / "v.toml"
+    vf.write_text(f'[vessel]\nfile = "{(FPSO / "fpso.1").as_posix()}"\nmax_fit_error = 0.3\n[vessel.wamit]\n'
+                  + (FPSO / "fpso.toml").read_text().split("[vessel.wamit]\n", 1)[1])
+    assert vessel_file_max_fit_error(vf) == 0.3 and vessel_file_max_fit_error(FPSO / "fpso.toml") is None
+    assert vessel_from_file(vf).max_fit_error == 0.3
+    assert vessel_from_file(FPSO / "fpso.toml").max_fit_error is None
+    assert vessel_from_file(FPSO / "fpso.1", wamit=KW, max_fit_error=0.25).max_fit_error == 0.25
+    with pytest.raises(VesselError, match=r"max_fit_error.*v\.toml gives max_fit_error already"):
+        vessel_from_file(vf, max_fit_error=0.25)

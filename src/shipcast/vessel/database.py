@@ -17,14 +17,15 @@ from typing import Iterator
 import numpy as np
 
 from ..hydro import load_database, load_wamit
-from ..hydro.formats.wamit import load_vessel_file
+from ..hydro.formats.wamit import check_max_fit_error, load_vessel_file, vessel_file_max_fit_error
 from ..hydro.external.roll_damping import check_roll_damping_ratio, with_roll_damping
 from ..hydro.database import DOFS, VesselDatabase
 from ..hydro.irregular import WAVE_BAND_ENERGY, FrequencyRepair, repaired_or_refused
 from ..hydro.external.station_keeping import (HORIZONTAL_DOFS, StationKeeping, StationKeepingError, station_keeping_matrices,
                                      with_station_keeping)
 from ..models import deck_point_outputs
-from ..models.database.database_model import DatabaseModelError, database_filter_model, hull_extent, model_dofs
+from ..models.database.database_model import (MAX_FIT_ERROR as DEFAULT_MAX_FIT_ERROR, DatabaseModelError, FitError,
+                                              database_filter_model, hull_extent, model_dofs)
 from ..models.database.low_frequency import with_low_frequency_states
 from ..models.cache.radiation_cache import cached_radiation_model
 from ..models.cache.model_cache import sources_digest
@@ -111,7 +112,7 @@ class DatabaseVessel:
 
     def __init__(self, path: str | Path | None = None, *, database: VesselDatabase | None = None,
                  name: str | None = None, strict: bool = False, wamit: dict[str, float] | None = None,
-                 roll_damping_ratio: float | None = None):
+                 roll_damping_ratio: float | None = None, max_fit_error: float | None = None):
         if path is None and database is None:
             raise ValueError("DatabaseVessel needs a database file path or a VesselDatabase")
         if not isinstance(strict, bool):
@@ -125,6 +126,15 @@ class DatabaseVessel:
         #: (:mod:`shipcast.hydro.external.roll_damping`; [vessel] roll_damping_ratio); None: the database's own
         self.roll_damping_ratio = (None if roll_damping_ratio is None else
                                    check_roll_damping_ratio(roll_damping_ratio, where="vessel.roll_damping_ratio"))
+        #: the largest spectrum-weighted force-fit error its filter models accept (-, a fraction; [vessel]
+        #: max_fit_error, of a vessel file or given here); None: build_database_model's default (0.2)
+        given = None if max_fit_error is None else check_max_fit_error(max_fit_error, where="vessel.max_fit_error")
+        in_file = (vessel_file_max_fit_error(self.path) if self.path is not None
+                   and self.path.suffix.lower() == ".toml" else None)
+        if given is not None and in_file is not None:
+            raise VesselError("vessel.max_fit_error", f"{self.path.name} gives max_fit_error already; give it in one "
+                                                      "place")
+        self.max_fit_error = given if given is not None else in_file
         #: what the load repaired (:mod:`shipcast.hydro.irregular`); None until the database is loaded
         self.repair: FrequencyRepair | None = None
         self.name = name or (database.name if database is not None else self.path.stem)
@@ -278,13 +288,20 @@ class DatabaseVessel:
         d = design or DesignPoint(speed_m_s, heading_rad, hs_m, wm_rad_s, spectrum="jonswap")
         _check_report_options(self.name, d)
         sk = self.station_keeping(group, speed_m_s=speed_m_s, setting=d.station_keeping)
+        # passed only when set, so that a vessel without it keeps its cached models (the cache key is the options)
+        fit_options = {} if self.max_fit_error is None else {"max_fit_error": self.max_fit_error}
         try:
             model, report = database_filter_model(self._held_database(sk), group=group, speed=speed_m_s, heading=heading_rad,
                                                   hs=hs_m, wm=wm_rad_s, spectrum=d.spectrum, gamma=d.gamma,
                                                   directions=d.directions, spreading_s=d.spreading_s,
-                                                  sea_variant=sea_variant)
+                                                  sea_variant=sea_variant, **fit_options)
         except DatabaseModelError as exc:
-            raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}") from None
+            hint = ""
+            if isinstance(exc, FitError) and "max_fit_error" in str(exc):
+                now = DEFAULT_MAX_FIT_ERROR if self.max_fit_error is None else self.max_fit_error
+                hint = (f"; a vessel file may accept a larger force-fit error with [vessel] max_fit_error (a fraction, "
+                        f"here {now:g}; the model then carries that error as uncertainty)")
+            raise VesselError("filter.design", f"the {self.name} filter model cannot be built: {exc}{hint}") from None
         if sk is not None and self.low_frequency_sigma:  # the slow motion the station keeping leaves
             sig = (low_frequency_sigma(self.database) if self.low_frequency_sigma == "auto"
                    else self.low_frequency_sigma)
@@ -295,6 +312,7 @@ class DatabaseVessel:
             model = with_low_frequency_states(model, tau_s=tau, sigma=sig)
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(
             report.to_dict(), station_keeping=None if sk is None else sk.to_dict(),
+            max_fit_error=DEFAULT_MAX_FIT_ERROR if self.max_fit_error is None else self.max_fit_error,
             low_frequency=model.meta.get("low_frequency"))
         if deck_point is not None:
             model = deck_point_outputs(model, x=deck_point[0], y=deck_point[1], z=deck_point[2])

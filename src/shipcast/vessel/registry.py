@@ -65,16 +65,19 @@ def get_vessel(name: str) -> Vessel:
 
 
 def vessel_from_file(path: str | Path, *, strict: bool = False, wamit: dict[str, float] | None = None,
-                     roll_damping_ratio: float | None = None) -> Vessel:
+                     roll_damping_ratio: float | None = None, max_fit_error: float | None = None) -> Vessel:
     """A :class:`DatabaseVessel` of the database file ``path`` (loaded when first used); ``strict``: refuse a
     file with irregular frequencies instead of repairing them; ``wamit``: ``load_wamit``'s arguments for a
     WAMIT set that lacks scales or particulars (``[vessel.wamit]``); ``roll_damping_ratio``: external roll damping
-    (-, a fraction of critical, ``[vessel] roll_damping_ratio``)."""
+    (-, a fraction of critical, ``[vessel] roll_damping_ratio``); ``max_fit_error``: the largest force-fit error its
+    filter models accept (-, a fraction; ``[vessel] max_fit_error`` of a vessel file)."""
     p = Path(path)
     if not p.is_file():
         raise VesselLookupError(f"{p}: vessel file not found")
     key = f"file:{p.resolve()}" + (":strict" if strict else "") + (f":{sorted(wamit.items())}" if wamit else "")
     key += "" if roll_damping_ratio is None else f":roll{roll_damping_ratio!r}"
+    key += "" if max_fit_error is None else f":fit{max_fit_error!r}"
     if key not in _CACHE:
-        _CACHE[key] = DatabaseVessel(p, strict=strict, wamit=wamit, roll_damping_ratio=roll_damping_ratio)
+        _CACHE[key] = DatabaseVessel(p, strict=strict, wamit=wamit, roll_damping_ratio=roll_damping_ratio,
+                                     max_fit_error=max_fit_error)
     return _CACHE[key]

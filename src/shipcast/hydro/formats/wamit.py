@@ -50,7 +50,8 @@ from ..external.roll_damping import check_roll_damping_ratio
 LOG = logging.getLogger(__name__)
 
 __all__ = ["load_wamit", "read_wamit_gdf_header", "write_wamit_frc", "write_wamit_gdf", "WAMIT_SUFFIXES",
-           "WAMIT_OPTION_KEYS", "wamit_options", "load_vessel_file"]
+           "WAMIT_OPTION_KEYS", "wamit_options", "load_vessel_file",
+           "vessel_file_max_fit_error", "check_max_fit_error", "MAX_FIT_ERROR_LIMIT"]
 
 #: suffixes of a WAMIT set that ``load_database`` routes here
 WAMIT_SUFFIXES = (".1", ".2", ".3", ".hst", ".frc", ".gdf")
@@ -502,11 +503,37 @@ def wamit_options(table: Mapping[str, Any], *, where: str = "vessel.wamit") -> d
     return out
 
 
+#: the largest ``[vessel] max_fit_error`` a vessel file may give: a force fit that misses its database by half its
+#: spectrum-weighted force is no model of it
+MAX_FIT_ERROR_LIMIT = 0.5
+
+
+def check_max_fit_error(value, *, where: str = "vessel.max_fit_error") -> float:
+    """``value`` as a float in (0, ``MAX_FIT_ERROR_LIMIT``] (a fraction of the force, -): the largest spectrum-weighted
+    force-fit error the vessel's filter models accept (``build_database_model``'s ``max_fit_error``, default 0.2);
+    VesselDataError naming ``where`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise VesselDataError(f"{where}: expected a number (a fraction of the force, e.g. 0.25), got {value!r}")
+    if not 0.0 < value <= MAX_FIT_ERROR_LIMIT:
+        raise VesselDataError(f"{where}: must be > 0 and <= {MAX_FIT_ERROR_LIMIT:g} (a fraction, not %), got "
+                              f"{value!r}; the default is 0.2")
+    return float(value)
+
+
+def vessel_file_max_fit_error(path: str | Path) -> float | None:
+    """The ``[vessel] max_fit_error`` of the vessel file ``path`` (checked by :func:`load_vessel_file`), or None."""
+    path = Path(path)
+    load_vessel_file(path)
+    value = tomllib.loads(path.read_text())["vessel"].get("max_fit_error")
+    return None if value is None else check_max_fit_error(value, where=f"{path.name}: vessel.max_fit_error")
+
+
 def load_vessel_file(path: str | Path):
     """The database a vessel file names: a TOML file whose ``[vessel]`` table has ``file`` (a database file,
     relative to the vessel file) and, for a WAMIT set, a ``[vessel.wamit]`` table (:func:`wamit_options`)
     with what the set lacks, and optionally ``roll_damping_ratio`` (external roll damping, a fraction of critical:
-    :mod:`shipcast.hydro.external.roll_damping`); a scenario file's ``[vessel]`` (``group`` besides) serves as one too.
+    :mod:`shipcast.hydro.external.roll_damping`) and ``max_fit_error`` (a filter-model option, not the database's:
+    :func:`vessel_file_max_fit_error`); a scenario file's ``[vessel]`` (``group`` besides) serves as one too.
     Returns ``(database path, load_wamit options, roll damping ratio or None)``; VesselDataError naming the
     file and key when the file is not such a table."""
     path = Path(path)
@@ -521,13 +548,15 @@ def load_vessel_file(path: str | Path):
         raise VesselDataError(f"{path.name}: a vessel file needs a [vessel] table with file = \"PATH\" (a database "
                               "file, relative to it); the DD-963 of the report is chosen by [vessel] name = \"dd963\" "
                               "in a scenario")
-    extra = sorted(set(vt) - {"file", "wamit", "group", "roll_damping_ratio"})  # group: a scenario's [vessel] too
+    extra = sorted(set(vt) - {"file", "wamit", "group", "roll_damping_ratio", "max_fit_error"})  # group: a scenario's
     if extra:
         raise VesselDataError(f"{path.name}: vessel.{extra[0]}: unknown key; allowed keys here: file, wamit, "
-                              "roll_damping_ratio, group")
+                              "roll_damping_ratio, max_fit_error, group")
     ratio = vt.get("roll_damping_ratio")
     if ratio is not None:
         ratio = check_roll_damping_ratio(ratio, where=f"{path.name}: vessel.roll_damping_ratio")
+    if vt.get("max_fit_error") is not None:
+        check_max_fit_error(vt["max_fit_error"], where=f"{path.name}: vessel.max_fit_error")
     target = Path(vt["file"])
     target = target if target.is_absolute() else path.parent / target
     opts = wamit_options(vt["wamit"], where=f"{path.name}: vessel.wamit") if "wamit" in vt else {}

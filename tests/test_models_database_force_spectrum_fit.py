@@ -20,6 +20,7 @@ import pytest
 
 from shipcast.hydro import load_database
 from shipcast.models.database import database_model as dm
+from shipcast.models.database import force_fit as ff
 from shipcast.models.database.force_spectrum_fit import LAMBDAS, force_spectrum_fit
 from shipcast.models.fit.fit_report import FitError
 from shipcast.models.fit.rational_fit import fit_force_rao
@@ -104,7 +105,7 @@ def test_choose_order_reaches_the_fallback_only_when_no_order_can_be_made(monkey
         calls.append(order)
         return _ok(order)
 
-    monkeypatch.setattr(dm, "band_error", lambda fit, *a: {6: 0.2, 8: 0.1, 10: 0.15, 12: 0.12}.get(fit, 0.5))
+    monkeypatch.setattr(ff, "band_error", lambda fit, *a: {6: 0.2, 8: 0.1, 10: 0.15, 12: 0.12}.get(fit, 0.5))
     # a band fit that can be made at order 6: the fallback is never called
     order, res, why = dm._choose_order(_ok, we_fit=None, F=None, Sfit=None, force_order=6, max_force_order=12,
                                        fit_target=0.03, fallback=fallback)
@@ -163,7 +164,7 @@ def test_a_band_fit_made_only_below_force_order_competes_with_the_fallback(monke
         return ("fs6", 1.0, "force-spectrum", None)
 
     errors = {4: 0.10, "fs6": 0.056}
-    monkeypatch.setattr(dm, "band_error", lambda fit, *a: errors[fit])
+    monkeypatch.setattr(ff, "band_error", lambda fit, *a: errors[fit])
     kw = dict(we_fit=None, F=None, Sfit=None, force_order=6, max_force_order=12, fit_target=0.03)
     order, res, why = dm._choose_order(band, fallback=fallback, **kw)
     assert calls == [6, 8, 10, 12] and order == 6 and res[2] == "force-spectrum"

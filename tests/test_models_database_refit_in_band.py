@@ -20,6 +20,7 @@ import pytest
 
 from shipcast.hydro import load_database
 from shipcast.models.database import database_model as dm
+from shipcast.models.database import force_fit as ff
 from shipcast.models.fit.fit_report import FitError
 from shipcast.models.fit.rational_fit import fit_force_rao
 from shipcast.sea.shaping import shaping_filter
@@ -113,7 +114,7 @@ def test_choose_order_reaches_the_last_resort_only_when_the_fallback_makes_no_or
         calls.append(order)
         return (order, 1.0, "refit-in-band", None)
 
-    monkeypatch.setattr(dm, "band_error", lambda fit, *a: {6: 0.13, 8: 0.1}.get(fit, 0.5))
+    monkeypatch.setattr(ff, "band_error", lambda fit, *a: {6: 0.13, 8: 0.1}.get(fit, 0.5))
     # a fallback that can be made: the last resort is never called
     order, res, why = dm._choose_order(fails, we_fit=None, F=None, Sfit=None, force_order=6, max_force_order=12,
                                        fit_target=0.03, fallback=lambda order: (order, 1.0, "force-spectrum", None),

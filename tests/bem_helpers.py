@@ -3,6 +3,8 @@ heave-pitch scenario file on any vessel file."""
 
 from __future__ import annotations
 
+import json
+
 from pathlib import Path
 
 import numpy as np
@@ -24,19 +26,21 @@ def box40_netcdf(folder: Path, *, omega=None) -> Path:
     return path
 
 
-def heave_pitch_run_scenario(path: Path, vessel_file: Path, *, heading_deg: float, seed: int, noise: str) -> Path:
-    """Write a scenario file at ``path``: ``vessel_file`` in heave-pitch, 300 s of a long-crested JONSWAP sea
-    (Hs 3.5 m, Tp 11 s) at zero speed from ``heading_deg``, realistic-sea truth, heave and pitch measured every
-    0.1 s with ``noise`` (the [sensors] noise table's inside, e.g. 'heave = "1e-2m^2", pitch = "3e-6rad^2"'),
-    scored after 60 s."""
+def vessel_run_scenario(path: Path, vessel_file: Path, *, heading_deg: float, seed: int, noise: str,
+                             group: str = "heave-pitch", duration_s: float = 300.0, skip_s: float = 60.0) -> Path:
+    """Write a scenario file at ``path``: ``vessel_file`` in ``group`` (heave-pitch by default; sway-roll-yaw
+    measures sway, roll and yaw), ``duration_s`` of a long-crested JONSWAP sea (Hs 3.5 m, Tp 11 s) at zero speed
+    from ``heading_deg``, realistic-sea truth, the group's motions measured every 0.1 s with ``noise`` (the
+    [sensors] noise table's inside, e.g. 'heave = "1e-2m^2", pitch = "3e-6rad^2"'), scored after ``skip_s``."""
+    channels = ["heave", "pitch"] if group == "heave-pitch" else ["sway", "roll", "yaw"]
     path.write_text(f'''name = "{path.stem}"
 [vessel]
 file = "{Path(vessel_file).as_posix()}"
-group = "heave-pitch"
+group = "{group}"
 [truth]
 fidelity = "realistic-sea"
 speed = "0m/s"
-duration = "300s"
+duration = "{duration_s:g}s"
 seed = {seed}
 [truth.sea]
 spectrum = "jonswap"
@@ -44,10 +48,10 @@ hs = "3.5m"
 wm = "0.5712rad/s"
 heading = "{heading_deg:g}deg"
 [sensors]
-channels = ["heave", "pitch"]
+channels = {json.dumps(channels)}
 period = "0.1s"
 noise = {{ {noise} }}
 [scoring]
-skip = "60s"
+skip = "{skip_s:g}s"
 ''')
     return path

@@ -27,7 +27,7 @@ from shipcast.hydro.irregular import repaired_or_refused
 from shipcast.hydro.radiation import check_damping
 from shipcast.sea.spectra import bretschneider, jonswap
 
-from bem_helpers import heave_pitch_run_scenario
+from bem_helpers import vessel_run_scenario
 
 FPSO = Path(__file__).parent / "data" / "wamit" / "fpso"
 RHO = 1025.0
@@ -190,7 +190,7 @@ def test_semisub_beam_sea_heave_pitch_runs_with_its_pitch_held_still(tmp_path, m
     semi = Path(__file__).parent / "data" / "wamit" / "semisub" / "semisub.1"
     (tmp_path / "semi.toml").write_text(f'[vessel]\nfile = "{semi.as_posix()}"\n[vessel.wamit]\nulen = "1m"\n'
                                         'g = "9.81m/s^2"\nlpp = "115m"\nbeam = "80m"\ndraught = "21m"\n')
-    scn = heave_pitch_run_scenario(tmp_path / "semi_hp_beam.toml", tmp_path / "semi.toml", heading_deg=-90.0,
+    scn = vessel_run_scenario(tmp_path / "semi_hp_beam.toml", tmp_path / "semi.toml", heading_deg=-90.0,
                                    seed=175, noise='heave = "1e-3m^2", pitch = "3e-7rad^2"')
     assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
     out = capsys.readouterr().out

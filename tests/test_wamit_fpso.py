@@ -21,7 +21,7 @@ from shipcast.hydro import VesselDataError, load_database, load_wamit
 from shipcast.hydro.formats.wamit import load_vessel_file, wamit_options
 from shipcast.testbench.scenario.schema import ScenarioError, scenario_from_dict
 
-from bem_helpers import heave_pitch_run_scenario
+from bem_helpers import vessel_run_scenario
 
 FPSO = Path(__file__).parent / "data" / "wamit" / "fpso"
 RHO, G = 1025.0, 9.81
@@ -143,7 +143,7 @@ def test_cli_runs_a_scenario_on_the_vessel_file(tmp_path, monkeypatch, capsys):
     (1800 s, bench/vessel_wamit_end_to_end.py --run); 300 s is too short a record to hold it, so only a
     loose sanity bound is asserted here: a filter whose σ were off by 2x either way fails it."""
     monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
-    scn = heave_pitch_run_scenario(tmp_path / "fpso_hp.toml", FPSO / "fpso.toml", heading_deg=-45.0, seed=7,
+    scn = vessel_run_scenario(tmp_path / "fpso_hp.toml", FPSO / "fpso.toml", heading_deg=-45.0, seed=7,
                                    noise='heave = "1e-2m^2", pitch = "3e-6rad^2"')
     assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) in (0, None)
     est = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]["estimation"]

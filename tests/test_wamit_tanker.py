@@ -24,6 +24,8 @@ from shipcast.hydro.formats.wamit import _read_frc
 from shipcast.hydro.frequency_domain import solve_with
 from shipcast.hydro.irregular import repaired_or_refused
 
+from bem_helpers import vessel_run_scenario
+
 TANKER = Path(__file__).parent / "data" / "wamit" / "tanker"
 #: tanker.out's header: "Gravity: 9.80665  Length scale: 1.00000", "Tanker Lpp = 246 m, B = 46 m, T = 10 m"
 KW = dict(ulen=1.0, g=9.80665, lpp=246.0, beam=46.0, draught=10.0)
@@ -188,34 +190,6 @@ def test_tanker_time_domain_matches_frequency_domain_within_the_gate(tanker):
     assert res["dof"]["pitch"]["heading_deg"]["270"]["excited"] and res["dof"]["roll"]["heading_deg"]["270"]["excited"]
 
 
-def _scenario(path: Path, *, group: str, heading_deg: float, seed: int) -> Path:
-    ch = ("heave", "pitch") if group == "heave-pitch" else ("sway", "roll", "yaw")
-    # the vessel benches' sensors (bench/database_vessels_end_to_end.py): (0.03 m)^2 and (0.03 deg)^2 per 0.1 s
-    noise = {"heave": "1e-3m^2", "pitch": "3e-7rad^2", "sway": "1e-3m^2", "roll": "3e-7rad^2", "yaw": "3e-7rad^2"}
-    path.write_text(f'''name = "{path.stem}"
-[vessel]
-file = "{(TANKER / 'tanker.toml').as_posix()}"
-group = "{group}"
-[truth]
-fidelity = "realistic-sea"
-speed = "0m/s"
-duration = "1800s"
-seed = {seed}
-[truth.sea]
-spectrum = "jonswap"
-hs = "3.5m"
-wm = "0.5712rad/s"
-heading = "{heading_deg:g}deg"
-[sensors]
-channels = {list(ch)!r}
-period = "0.1s"
-noise = {{ {", ".join(f'{c} = "{noise[c]}"' for c in ch)} }}
-[scoring]
-skip = "200s"
-'''.replace("'", '"'))
-    return path
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("group,heading_deg", [("heave-pitch", -45.0), ("sway-roll-yaw", -90.0)])
 def test_tanker_runs_end_to_end_with_a_consistent_filter(tmp_path, monkeypatch, group, heading_deg):
@@ -223,7 +197,11 @@ def test_tanker_runs_end_to_end_with_a_consistent_filter(tmp_path, monkeypatch, 
     estimation error/σ within the issue's [0.8, 1.25].  Over the 1600 s scored, with the motions correlated over
     ~10 s, the ratio's sampling error is about 1/√(2·160) ≈ 6 %, so the band is ~4 of them either side of 1."""
     monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
-    scn = _scenario(tmp_path / f"tanker_{group}.toml", group=group, heading_deg=heading_deg, seed=175)
+    # the vessel benches' sensors (bench/database_vessels_end_to_end.py): (0.03 m)^2 and (0.03 deg)^2 per 0.1 s
+    noise = ('heave = "1e-3m^2", pitch = "3e-7rad^2"' if group == "heave-pitch"
+             else 'sway = "1e-3m^2", roll = "3e-7rad^2", yaw = "3e-7rad^2"')
+    scn = vessel_run_scenario(tmp_path / f"tanker_{group}.toml", TANKER / "tanker.toml", group=group,
+                                   heading_deg=heading_deg, seed=175, noise=noise, duration_s=1800.0, skip_s=200.0)
     assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) in (0, None)
     est = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]["estimation"]
     assert set(est) == ({"heave", "pitch"} if group == "heave-pitch" else {"sway", "roll", "yaw"})

@@ -260,7 +260,7 @@ def _line(text, k, new):
 @pytest.mark.parametrize("edit, drop, err, match", [
     (None, (".frc",), VesselDataError, r"box: WAMIT set needs the force-control \(mass properties\) file box.frc"),
     (None, (".gdf",), VesselDataError, r"box: WAMIT set needs the geometry \(ULEN, GRAV\) file box.gdf"),
-    (None, (".1",), FileNotFoundError, r"box.1 \(a WAMIT set needs its .1 file\)"),
+    (None, (".1",), FileNotFoundError, r"box.1 \(a WAMIT set needs its .1 file, or the box.out of its run\)"),
     ({".1": lambda t: _line(t, 40, lambda s: s.replace(s.split()[3], "nan"))}, (), VesselDataError,
      r"box.1: line 41 has NaN/inf"),
     ({".1": lambda t: _line(t, 40, lambda s: " ".join(s.split()[:3]))}, (), VesselDataError,

@@ -214,3 +214,96 @@ def test_vessel_info_plots_a_wamit_sets_own_headings(tanker):
     from shipcast.viz.vessel_figs import _rao_headings
 
     np.testing.assert_allclose(np.degrees(_rao_headings(tanker)), [180.0, 220.0, 230.0, 270.0])
+
+
+# ------------------------------------------------------------------ a run's .out read in place of its .1 (and .3, .hst)
+#: tanker.out's header lines the reader uses, as it prints them
+OUT_HEADER = """ Gravity:     9.80665                Length scale:        1.00000
+ Water depth:        infinite       Water density:     1025.00000
+ XBODY =    0.0000 YBODY =    0.0000 ZBODY =    0.0000 PHIBODY =   0.0
+ Volumes (VOLX,VOLY,VOLZ):           92309.5      92313.2      92314.5
+ Center of Buoyancy (Xb,Yb,Zb):     3.925910     0.000000    -4.815541
+ Hydrostatic and gravitational restoring coefficients:
+ C(3,3),C(3,4),C(3,5):   10222.       0.0000       31916.
+ C(4,4),C(4,5),C(4,6):               0.92149E+06   0.0000       374.61
+        C(5,5),C(5,6):                            0.43472E+08   0.0000
+ Center of Gravity  (Xg,Yg,Zg):     3.930000     0.000000     2.500000
+"""
+
+
+def write_out(path: Path) -> Path:
+    """The extract's numbers in the layout tanker.out prints them (its section titles, column formats I6 I6 E15.6
+    E15.6 for A and B, I6 E15.6 I15 for forces, I6 E15.5 I15 for RAOs), with a drift-force table after each
+    block's RAOs as the .out has (rows of the same shape, which the reader must not take for forces)."""
+    blocks, diff, rao = _build_set().parse((TANKER / "tanker_out_extract.txt").read_text())
+    bar = " " + "*" * 72
+    out = [OUT_HEADER]
+    for per, rows in blocks:
+        p = float(per)
+        head = (" Wave period = infinite" + " " * 33 + "Wavenumber = zero" if p < 0 else
+                " Wave period = zero" + " " * 33 + "Wavenumber = infinite" if p == 0 else
+                f" Wave period (sec) = {p:13.6E}        Wavenumber (kL) = {(2 * math.pi / p) ** 2 / KW['g']:13.6E}")
+        out += [bar, "", head, " " + "-" * 72, "", ""]
+        if p <= 0:
+            out += ["    ADDED-MASS COEFFICIENTS", "     I     J         A(I,J)", ""]
+            out += [f"{i:6d}{j:6d}{float(a):15.6E}" for i, j, a, _ in rows]
+            continue
+        out += ["    ADDED-MASS AND DAMPING COEFFICIENTS", "     I     J         A(I,J)         B(I,J)", ""]
+        out += [f"{i:6d}{j:6d}{float(a):15.6E}{float(b):15.6E}" for i, j, a, b in rows]
+        for title, table, fmt in (("DIFFRACTION EXCITING FORCES AND MOMENTS", diff, "15.6E"),
+                                  ("RESPONSE AMPLITUDE OPERATORS", rao, "15.5E")):
+            out += ["", "", "", "", f"    {title}", ""]
+            for h in HEADINGS_W:
+                out += [f"  Wave Heading (deg) : {h:6.0f}", "", "     I     Mod          Pha", ""]
+                for i in range(1, 7):
+                    mod, pha = table[(per, int(h), i)]
+                    out.append(f"{i:6d}{float(mod):{fmt}}{pha:15d}")
+                out += ["", ""]
+        out += ["", " SURGE, SWAY, HEAVE, ROLL, PITCH & YAW DRIFT FORCES (Pressure Integration)", "",
+                "  Wave Heading (deg) :     90        90", "",
+                "     I      Mod[F(I)]    Pha[F(I)]      Mod[F(I)]    Pha[F(I)]", ""]
+        out += [f"{i:6d}{1.0e3 * i:15.5E}{180:13d}" for i in range(1, 4)] + [""]
+    path.write_text("\n".join(out) + "\n")
+    return path
+
+
+def test_a_run_with_only_its_out_and_frc_loads_as_its_wamit_files(tanker, tmp_path):
+    """A run that left no .1, .3 or .hst, only its .out (and the .frc it was given): the reader takes the added
+    mass and damping, the diffraction forces and the restoring from the .out.  The same numbers as the .1/.3/.hst
+    written from them: A, B exactly; the forces to the .3's 7 printed digits (its RE, IM from the same MOD and
+    whole-degree PHA); C to the 5 digits the .out's header prints against the .hst's 7."""
+    (tmp_path / "tanker.frc").write_bytes((TANKER / "tanker.frc").read_bytes())
+    db = load_wamit(write_out(tmp_path / "tanker.out"), lpp=246.0, beam=46.0, draught=10.0)  # ULEN, g from the .out
+    np.testing.assert_allclose(db.freqs, tanker.freqs, rtol=1e-12)
+    np.testing.assert_array_equal(db.headings, tanker.headings)
+    np.testing.assert_allclose(db.added_mass, tanker.added_mass, rtol=1e-12, atol=1e-12 * np.abs(tanker.added_mass).max())
+    np.testing.assert_allclose(db.damping, tanker.damping, rtol=1e-12, atol=1e-12 * np.abs(tanker.damping).max())
+    np.testing.assert_allclose(db.added_mass_inf, tanker.added_mass_inf, rtol=1e-12)
+    np.testing.assert_allclose(db.added_mass_zero, tanker.added_mass_zero, rtol=1e-12)
+    F, F0 = db.force_rao, tanker.force_rao
+    assert np.abs(F - F0).max() <= 1e-6 * np.abs(F0).max()
+    sig = np.abs(F0) > 1e-3 * np.abs(F0).max()
+    assert (np.abs(F - F0)[sig] / np.abs(F0)[sig]).max() < 1e-6
+    C, C0 = db.restoring[0], tanker.restoring[0]
+    big = np.abs(C0) > 1e-6 * np.abs(C0).max()
+    np.testing.assert_allclose(C[big], C0[big], rtol=5e-5)  # 5 digits against 7
+    assert not np.any(C[~big])
+    assert any("added mass and damping from tanker.out" in n and "phases in whole degrees" in n for n in db.notes)
+    assert any("restoring from the tanker.out header" in n for n in db.notes)
+
+
+def test_an_out_beside_a_3_takes_the_forces_from_the_3(tanker, tmp_path):
+    for name in ("tanker.frc", "tanker.3", "tanker.hst"):
+        (tmp_path / name).write_bytes((TANKER / name).read_bytes())
+    db = load_wamit(write_out(tmp_path / "tanker.out"), lpp=246.0, beam=46.0, draught=10.0)
+    np.testing.assert_array_equal(db.force_rao, tanker.force_rao)
+    np.testing.assert_array_equal(db.restoring, tanker.restoring)
+    assert any(n.startswith("exciting forces from tanker.3") for n in db.notes)
+
+
+def test_an_out_without_the_radiation_tables_is_one_named_line(tmp_path):
+    (tmp_path / "tanker.frc").write_bytes((TANKER / "tanker.frc").read_bytes())
+    (tmp_path / "tanker.out").write_text(OUT_HEADER)
+    with pytest.raises(VesselDataError, match=r"^tanker\.out: no 'ADDED-MASS AND DAMPING COEFFICIENTS' table") as e:
+        load_wamit(tmp_path / "tanker.out", lpp=246.0, beam=46.0, draught=10.0)
+    assert "\n" not in str(e.value)

@@ -35,7 +35,6 @@ _KNOWN = {
     ".re7": ("a VERES added-mass and damping file, which shipcast does not read", (".mat", ".re1", ".re8")),
     ".re2": ("a VERES file shipcast does not read", (".mat", ".re1", ".re8")),
     ".4": ("a WAMIT motion-RAO file (shipcast solves the motions from .1, .3 and .hst)", (".1",)),
-    ".out": ("a WAMIT log file", (".1",)),
     ".pot": ("a WAMIT input (potential control) file", (".1",)),
     ".cfg": ("a WAMIT configuration file", (".1",)),
     ".h5": ("an HDF5 file (e.g. BEMIO/WEC-Sim), which shipcast does not read", (".nc", ".mat")),

@@ -27,6 +27,12 @@ with T = diag(1, −1, −1, 1, −1, −1) (R_x(π)); WAMIT's wave heading β_W
 x toward +y, port) → β = −β_W (mod 2π); time e^{+iωt} as shipcast (no conjugate).  The
 reference point stays the WAMIT origin; ``r_cg`` is the CG from the ``.frc``.
 
+* ``.out`` (the run's printed output): read for ULEN, GRAV and the volumes; and where the set has no ``.1`` (MSS's
+  tanker: the run wrote none), for the added mass and damping of its "ADDED-MASS [AND DAMPING] COEFFICIENTS"
+  tables, the exciting forces of its DIFFRACTION (else HASKIND) tables where there is no ``.3``/``.2`` (phases in
+  the whole degrees it prints: ±0.87 % of each force), and the restoring of its header where there is no
+  ``.hst`` (5 digits).
+
 Frequencies of the ``.1`` file that the ``.3`` file lacks are dropped, with a note; a ``.3``
 frequency that the ``.1`` file lacks is an inconsistent-grid error.
 """
@@ -54,7 +60,7 @@ __all__ = ["load_wamit", "read_wamit_gdf_header", "write_wamit_frc", "write_wami
            "vessel_file_max_fit_error", "check_max_fit_error", "MAX_FIT_ERROR_LIMIT"]
 
 #: suffixes of a WAMIT set that ``load_database`` routes here
-WAMIT_SUFFIXES = (".1", ".2", ".3", ".hst", ".frc", ".gdf")
+WAMIT_SUFFIXES = (".1", ".2", ".3", ".hst", ".frc", ".gdf", ".out")
 _ROT = np.array([0, 0, 0, 1, 1, 1])
 
 
@@ -119,6 +125,106 @@ def _read_1(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarray
                 raise VesselDataError(f"{path.name}: PER {per:g} I {i + 1} J {j + 1} has no damping column")
             B.setdefault(per, np.zeros((6, 6)))[i, j] = row[4]
     return A, B
+
+
+_OUT_BLOCK = re.compile(r"^\s*Wave period (?:\(sec\)\s*=\s*([-+0-9.eE]+)|=\s*(infinite|zero))", re.M)
+_OUT_HEADING = re.compile(r"^\s*Wave Heading \(deg\)\s*:\s*([-+0-9.eE]+)\s*$")
+
+
+def _read_out(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarray],
+                                   tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """What a WAMIT ``.out`` prints per period (a run that left no ``.1``, as MSS's tanker): {PER: Ā}, {PER: B̄}
+    (PER −1 for "Wave period = infinite", 0 for "zero") and the exciting forces (periods, β_W, X̄) as
+    :func:`_read_3` returns them, from the DIFFRACTION table (else HASKIND), X̄ from |X̄| and the phase in the
+    whole degrees the ``.out`` prints; None without force tables.  Nondimensional, as the ``.1`` and ``.3``."""
+    text = _text(path)
+    marks = list(_OUT_BLOCK.finditer(text))
+    A: dict[float, np.ndarray] = {}
+    B: dict[float, np.ndarray] = {}
+    forces: dict[str, dict[tuple[float, float, int], complex]] = {"DIFFRACTION": {}, "HASKIND": {}}
+    for k, m in enumerate(marks):
+        per = float(m.group(1)) if m.group(1) else (-1.0 if m.group(2) == "infinite" else 0.0)
+        body = text[m.end():marks[k + 1].start() if k + 1 < len(marks) else len(text)]
+        table, beta = None, None
+        for line in body.splitlines():
+            up = line.strip().upper()
+            if up.startswith("ADDED-MASS"):
+                table, beta = "AB", None
+                A.setdefault(per, np.zeros((6, 6)))
+                if per > 0:
+                    B.setdefault(per, np.zeros((6, 6)))
+                continue
+            if "EXCITING FORCES AND MOMENTS" in up:
+                table = "DIFFRACTION" if up.startswith("DIFFRACTION") else "HASKIND" if up.startswith("HASKIND") else None
+                beta = None
+                continue
+            h = _OUT_HEADING.match(line)
+            if h and table in forces:
+                beta = float(h.group(1))
+                continue
+            if up and up[0].isalpha() and not up.startswith(("I ", "I\t")):
+                table = None if not h else table  # another section (RAOs, drift forces): not read
+                continue
+            tok = line.split()
+            try:
+                vals = [float(t) for t in tok]
+            except ValueError:
+                continue
+            if table == "AB" and len(tok) in (3, 4) and vals[0].is_integer() and vals[1].is_integer():
+                i, j = _mode(vals[0], path, f"period {per:g}"), _mode(vals[1], path, f"period {per:g}")
+                A[per][i, j] = vals[2]
+                if per > 0:
+                    if len(tok) != 4:
+                        raise VesselDataError(f"{path.name}: period {per:g} s, I {i + 1} J {j + 1}: no damping column")
+                    B[per][i, j] = vals[3]
+            elif table in forces and beta is not None and len(tok) == 3 and vals[0].is_integer() and per > 0:
+                forces[table][(per, beta, _mode(vals[0], path, f"period {per:g} heading {beta:g}"))] = (
+                    vals[1] * np.exp(1j * np.radians(vals[2])))
+    if not any(p > 0 for p in B):
+        raise VesselDataError(f"{path.name}: no 'ADDED-MASS AND DAMPING COEFFICIENTS' table under a 'Wave period (sec)' "
+                              "header: not a WAMIT .out of a radiation run")
+    table = forces["DIFFRACTION"] or forces["HASKIND"]
+    if not table:
+        return A, B, None
+    pers = np.unique([k[0] for k in table])
+    betas = np.unique([k[1] for k in table])
+    X = np.zeros((pers.size, betas.size, 6), dtype=complex)
+    filled = np.zeros(X.shape, dtype=bool)
+    for (per, beta, i), x in table.items():
+        ip, ib = np.searchsorted(pers, per), np.searchsorted(betas, beta)
+        X[ip, ib, i], filled[ip, ib, i] = x, True
+    holes = filled.any(axis=(0, 1))[None, None, :] & ~filled
+    if holes.any():
+        p_, b_, k = (int(x) for x in np.argwhere(holes)[0])
+        raise VesselDataError(f"{path.name}: no exciting force for period {pers[p_]:g} s, heading {betas[b_]:g} deg, "
+                              f"I {k + 1} (every period needs every heading and mode)")
+    return A, B, (pers, betas, X)
+
+
+def _restoring_from_out(path: Path) -> np.ndarray | None:
+    """C̄ (6, 6) from the ``.out`` header's "C(3,3),C(3,4),C(3,5):" lines (5 digits; the ``.hst`` has 7), or None:
+    the upper triangle as printed, (3,4), (3,5), (4,5) mirrored (hydrostatic, symmetric) and C(6,4), C(6,5) left 0
+    as the ``.hst`` of the same run has them (the yaw terms of the CG's and CB's offsets)."""
+    text = _text(path)
+    C = np.zeros((6, 6))
+    found = False
+    for cols, m in ((((2, 2), (2, 3), (2, 4)), re.search(r"C\(3,3\),C\(3,4\),C\(3,5\):(.*)", text)),
+                    (((3, 3), (3, 4), (3, 5)), re.search(r"C\(4,4\),C\(4,5\),C\(4,6\):(.*)", text)),
+                    (((4, 4), (4, 5)), re.search(r"C\(5,5\),C\(5,6\):(.*)", text))):
+        if m is None:
+            continue
+        try:
+            vals = [float(t) for t in m.group(1).split()[:len(cols)]]
+        except ValueError:
+            raise VesselDataError(f"{path.name}: hydrostatic line not numeric: {m.group(0).strip()[:60]!r}") from None
+        for (i, j), v in zip(cols, vals):
+            C[i, j] = v
+        found = True
+    if not found:
+        return None
+    for i, j in ((2, 3), (2, 4), (3, 4)):
+        C[j, i] = C[i, j]
+    return C
 
 
 def _read_3(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -279,7 +385,7 @@ def _scales_from_out(stem: Path) -> tuple[float, float] | None:
 def _stem(path: Path) -> Path:
     if path.suffix.lower() == ".gz":
         path = path.with_suffix("")
-    return path.with_suffix("") if path.suffix.lower() in WAMIT_SUFFIXES + (".out", ".4") else path
+    return path.with_suffix("") if path.suffix.lower() in WAMIT_SUFFIXES + (".4",) else path
 
 
 def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Path | None = None,
@@ -298,8 +404,11 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
     """
     stem = _stem(Path(path))
     p1 = stem.with_name(stem.name + ".1")
-    if not p1.is_file():
-        raise FileNotFoundError(f"WAMIT added-mass file not found: {p1} (a WAMIT set needs its .1 file)")
+    pout = stem.with_name(stem.name + ".out")
+    from_out = not p1.is_file() and pout.is_file()
+    if not p1.is_file() and not from_out:
+        raise FileNotFoundError(f"WAMIT added-mass file not found: {p1} (a WAMIT set needs its .1 file, or the "
+                                f"{pout.name} of its run)")
     p3 = next((q for q in (stem.with_name(stem.name + s) for s in (".3", ".3.gz", ".2", ".2.gz")) if q.is_file()), None)
     phst = stem.with_name(stem.name + ".hst")
     pfrc = _find(stem, ".frc", frc, required=True, what="force-control (mass properties)")
@@ -313,7 +422,7 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         L0, g0 = out_scales if out_scales is not None else (None, None)
         L, g_ = (ulen if ulen is not None else L0), (g if g is not None else g0)
         scale_src = "the arguments" if out_scales is None else f"{stem.name}.out"
-        if L is None or g is None:
+        if L is None or g_ is None:
             raise VesselDataError(f"{stem.name}: WAMIT set needs the geometry (ULEN, GRAV) file {stem.name}.gdf, or "
                                   f"its {stem.name}.out, or ulen= (m) and g= (m/s^2) (a set whose geometry is a "
                                   f"subroutine has no .gdf); got ulen={ulen!r}, g={g!r}")
@@ -358,7 +467,15 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
     r_cg_w = fr["r_cg"]
 
     # .1: limits and the finite periods
-    A1, B1 = _read_1(p1)
+    out_forces = None
+    if from_out:  # a run that left no .1: its .out's tables (and its forces where there is no .3/.2)
+        A1, B1, out_forces = _read_out(pout)
+        p1 = pout
+        notes.append(f"no {stem.name}.1: added mass and damping from {pout.name}"
+                     + ("" if p3 is not None or out_forces is None
+                        else "; exciting forces from its tables (phases in whole degrees, as it prints them)"))
+    else:
+        A1, B1 = _read_1(p1)
     k_ab = 3 + _ROT[:, None] + _ROT[None, :]
     per1 = np.array(sorted(p for p in A1 if p > 0))
     if per1.size < 2:
@@ -384,8 +501,9 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
     T = frames.T_SEAWAY  # WAMIT x fwd, y port, z up -> b axes
     keep = np.ones(w1.size, dtype=bool)
     force = headings = None
-    if p3 is not None:
-        per3, beta_w, X = _read_3(p3)
+    if p3 is not None or out_forces is not None:
+        per3, beta_w, X = _read_3(p3) if p3 is not None else out_forces
+        p3 = p3 if p3 is not None else pout
         w3 = 2 * np.pi / per3[::-1]
         idx = _grid_index(w3, w1, name="frequencies", where=p3.name, grid_name=f"the {p1.name} frequencies")
         keep[:] = False
@@ -405,8 +523,12 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
         headings = np.array([0.0])
         notes.append("no .3/.2 file: no force RAOs")
     C = None
-    if phst.is_file():
-        C = _read_hst(phst) * rho_ * g * L ** (2 + _ROT[:, None] + _ROT[None, :])
+    Cbar = _read_hst(phst) if phst.is_file() else (_restoring_from_out(pout) if pout.is_file() else None)
+    if Cbar is not None:
+        C = Cbar * rho_ * g * L ** (2 + _ROT[:, None] + _ROT[None, :])
+        if not phst.is_file():
+            notes.append(f"no {phst.name}: hydrostatic restoring from the {pout.name} header (5 digits)")
+            phst = pout
     extras = {}
     Bv = None
     if "damping" in fr:
@@ -440,8 +562,8 @@ def load_wamit(path: str | Path, *, gdf: str | Path | None = None, frc: str | Pa
             reference="WAMIT origin (x fwd, y port, z up); b axes x fwd, y stbd, z down",
             added_mass=mv(A[keep]), damping=mv(B[keep]), restoring=None if C is None else mv(C),
             viscous_damping=Bv, force_rao=force, main=main, extras=extras,
-            source=", ".join(str(q) for q in (p1, p3, phst if C is not None else None, pgdf if geo is not None else None,
-                                              pfrc) if q is not None),
+            source=", ".join(dict.fromkeys(str(q) for q in (p1, p3, phst if C is not None else None,
+                                                            pgdf if geo is not None else None, pfrc) if q is not None)),
             notes=tuple(notes + ["WAMIT axes (x fwd, y port, z up) -> b axes with T = diag(1,-1,-1,1,-1,-1)"]),
             **{k: mv(X) for k, X in lim.items()})
     except VesselDataError as exc:

@@ -119,7 +119,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for d in args.durations:
             if args.truth_only:
-                code = ("from shipcast.testbench.scenario.schema import load_scenario, with_overrides\n"
+                code = ("from shipcast.testbench.scenario.overrides import with_overrides\n"
+                        "from shipcast.testbench.scenario.schema import load_scenario\n"
                         "from shipcast.testbench.run.runner import simulate_truth\n"
                         f"simulate_truth(with_overrides(load_scenario({args.scenario!r}), duration='{d:g}s'))")
                 rss, wall, rc = peak_rss([sys.executable, "-c", code])

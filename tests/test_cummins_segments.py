@@ -14,7 +14,8 @@ import pytest
 from shipcast.sea.realisation import BLOCK, RealisationError, component_series
 from shipcast.testbench.run.setup import resolve_vessel
 from shipcast.testbench.run.runner import Interrupted, run_scenario
-from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+from shipcast.testbench.scenario.overrides import with_overrides
+from shipcast.testbench.scenario.schema import load_scenario
 from shipcast.testbench.scenario.truth_adapter import truth_config
 from shipcast.truth import TruthInterrupted
 from shipcast.truth.database.cummins import CumminsTruth

@@ -14,7 +14,8 @@ from shipcast.io.series_names import named_series
 from shipcast.io.spool import NpySpool
 from shipcast.testbench.run.setup import resolve_vessel
 from shipcast.testbench.run.runner import Interrupted, run_scenario
-from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+from shipcast.testbench.scenario.overrides import with_overrides
+from shipcast.testbench.scenario.schema import load_scenario
 from shipcast.testbench.run.sink import MemorySink
 from shipcast.testbench.scenario.truth_adapter import truth_config
 

@@ -45,7 +45,8 @@ def test_ctrl_c_raises_truth_interrupted_with_the_partial_record(keep):
 
 def test_partial_result_of_an_interrupted_truth():
     from shipcast.testbench.run.runner import Interrupted, run_scenario
-    from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+    from shipcast.testbench.scenario.overrides import with_overrides
+    from shipcast.testbench.scenario.schema import load_scenario
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="300s")
 

@@ -37,7 +37,8 @@ def test_the_field_reproduces_eta_at_the_ship_and_disperses():
 @pytest.fixture(scope="module")
 def short_run():
     from shipcast.testbench.run.runner import run_scenario
-    from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+    from shipcast.testbench.scenario.overrides import with_overrides
+    from shipcast.testbench.scenario.schema import load_scenario
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_model"), duration="160s")  # has a deck point
     return run_scenario(scn)
@@ -78,7 +79,8 @@ def test_video_frame_for_the_docs_shows_the_landing_flag(short_run):
 
 def test_a_component_truth_gives_its_own_components_to_the_video():
     from shipcast.testbench.run.runner import simulate_truth
-    from shipcast.testbench.scenario.schema import load_scenario, with_overrides
+    from shipcast.testbench.scenario.overrides import with_overrides
+    from shipcast.testbench.scenario.schema import load_scenario
     from shipcast.viz.seafield import field_from_components
 
     scn = with_overrides(load_scenario("dd963_hp_ss5_physics"), duration="200s")

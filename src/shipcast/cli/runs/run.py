@@ -154,7 +154,8 @@ def main(args: argparse.Namespace) -> int:
     from ...io.results import result_summary, to_jsonable, write_result_timeseries, write_summary
     from ...io.spool import SPOOL_NAME, NpySpool, npz_store
     from ...testbench.scenario.resources import disk_estimate_bytes, memory_estimate_bytes
-    from ...testbench.scenario.schema import default_scenario_path, load_scenario, with_overrides
+    from ...testbench.scenario.overrides import with_overrides
+    from ...testbench.scenario.schema import default_scenario_path, load_scenario
     from ...units import format_bytes, parse_bytes, parse_duration
 
     scn = load_scenario(args.scenario or default_scenario_path())

@@ -192,3 +192,12 @@ def _str_list(ctx, table, key, default=(), *, choices=None):
     if len(set(raw)) != len(raw):
         raise ctx.error(key, f"duplicate names in {raw!r}")
     return tuple(raw)
+
+
+# ---------------------------------------------------------------------------------------------- limits
+#: the longest truth record, s (24 h), for scenario files and ``--duration`` alike
+MAX_DURATION_S = 86400.0
+#: the most wave components of a truth sea: the truth's cost per step does not depend on it, but its
+#: precomputation holds component × chunk arrays (100000 components reached 13.6 GB); 4000 resolves any
+#: spectrum the truth uses to far below its sampling error
+MAX_COMPONENTS = 4000

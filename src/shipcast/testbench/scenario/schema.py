@@ -45,7 +45,7 @@ __all__ = [
     "ScenarioError", "Scenario", "VesselSpec", "SeaSpec", "SeaChange", "SwellSpec", "TruthSpec",
     "SensorSpec", "FilterSpec", "EstimatorSpec", "DesignPoint", "DeckPointSpec", "PredictorSpec", "ScoringSpec",
     "load_scenario", "scenario_from_dict", "scenarios_dir", "default_scenario_path",
-    "GROUP_DOFS", "FIDELITIES", "SPECTRA", "with_overrides",
+    "GROUP_DOFS", "FIDELITIES", "SPECTRA",
     "MAX_DURATION_S", "MAX_COMPONENTS",
 ]
 
@@ -89,6 +89,8 @@ _UNSET_WHEN_NONE = (("filter", "directions"), ("filter", "spectrum"), ("filter",
 
 
 from .fields import (  # the field readers; ScenarioError is re-exported from here
+    MAX_COMPONENTS,
+    MAX_DURATION_S,
     MIN_HS_M,
     SEA_VARIANTS,
     ScenarioError,
@@ -775,38 +777,3 @@ def scenarios_dir() -> Path:
 def default_scenario_path() -> Path:
     """The default case of ``shipcast run``: DD-963, sway-roll-yaw, sea state 5, model-consistent."""
     return scenarios_dir() / "dd963_sry_ss5_model.toml"
-
-
-# ---------------------------------------------------------------------------------------------- limits
-#: the longest truth record, s (24 h), for scenario files and ``--duration`` alike
-MAX_DURATION_S = 86400.0
-#: the most wave components of a truth sea: the truth's cost per step does not depend on it, but its
-#: precomputation holds component × chunk arrays (100000 components reached 13.6 GB); 4000 resolves any
-#: spectrum the truth uses to far below its sampling error
-MAX_COMPONENTS = 4000
-
-
-def with_overrides(scn: Scenario, *, duration: str | float | None = None, seed: str | int | None = None) -> Scenario:
-    """``scn`` with the command line's ``--duration`` and ``--seed`` applied, checked like the file's keys
-    (the duration obeys the same 24 h cap, the seed is an integer ≥ 0)."""
-    truth = scn.truth
-    if duration is not None:
-        try:
-            d = units.parse_quantity(duration, "time", name="--duration")
-        except units.UnitError as exc:
-            raise ScenarioError(str(exc)) from None
-        if not (truth.dt_s < d <= MAX_DURATION_S):
-            raise ScenarioError(f"--duration: {duration!r} must be longer than the physics step ({truth.dt_s:g} s) "
-                                f"and at most {MAX_DURATION_S:g} s (24 h)")
-        truth = replace(truth, duration_s=d)
-    if seed is not None:
-        text = str(seed).strip()
-        if not re.fullmatch(r"\+?\d+", text) or int(text) > 2**63 - 1:
-            raise ScenarioError(f"--seed: {seed!r} must be an integer ≥ 0 and < 2**63")
-        truth = replace(truth, seed=int(text))
-    if truth is scn.truth:
-        return scn
-    try:
-        return replace(scn, truth=truth)
-    except ScenarioError as exc:
-        raise ScenarioError(f"{scn.source}: with --duration/--seed: {exc}") from None

@@ -50,3 +50,18 @@ def test_the_home_and_the_libraries_caches_are_the_sessions(session_cache):
                           "print(os.environ['XDG_CACHE_HOME'])"], capture_output=True, text=True, check=True,
                          timeout=120).stdout.split()
     assert all(root in Path(p).parents for p in out)
+
+
+def test_the_cache_root_follows_shipcast_cache_then_xdg_cache_home_then_home(monkeypatch, tmp_path):
+    """``$SHIPCAST_CACHE`` first; without it ``$XDG_CACHE_HOME/shipcast`` (an absolute path only, as the XDG
+    base-directory specification says); else ``~/.cache/shipcast``."""
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "own"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_root() == tmp_path / "own"
+    monkeypatch.delenv("SHIPCAST_CACHE")
+    assert cache_root() == tmp_path / "xdg" / "shipcast"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache_root() == tmp_path / "home" / ".cache" / "shipcast"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert cache_root() == tmp_path / "home" / ".cache" / "shipcast"

@@ -27,10 +27,14 @@ __all__ = ["atomic_path", "atomic_write_bytes", "default_file_mode", "ensure_fol
 
 
 def cache_root() -> Path:
-    """``$SHIPCAST_CACHE`` if the variable is set, else ``~/.cache/shipcast``: every on-disk cache lives below it
-    (read from the environment at each call)."""
+    """``$SHIPCAST_CACHE`` if the variable is set, else ``$XDG_CACHE_HOME/shipcast`` (an absolute path, as the XDG
+    base-directory specification asks; a relative one is ignored), else ``~/.cache/shipcast``: every on-disk
+    cache lives below it (read from the environment at each call)."""
     root = os.environ.get("SHIPCAST_CACHE")
-    return Path(root) if root else Path.home() / ".cache" / "shipcast"
+    if root:
+        return Path(root)
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    return Path(xdg) / "shipcast" if xdg and os.path.isabs(xdg) else Path.home() / ".cache" / "shipcast"
 
 
 def default_file_mode() -> int:

@@ -55,7 +55,8 @@ _FIT_SOURCES = ("models/fit/fitted_forces.py", "models/fit/rational_fit.py", "mo
 
 
 def force_cache_dir() -> Path:
-    """``$SHIPCAST_CACHE/force_filters`` if the variable is set, else ``~/.cache/shipcast/force_filters``."""
+    """``force_filters`` under :func:`shipcast.fs.cache_root` (``$SHIPCAST_CACHE``, else ``$XDG_CACHE_HOME/shipcast``,
+    else ``~/.cache/shipcast``)."""
     return cache_root() / "force_filters"
 
 

@@ -11,7 +11,8 @@ A model is stored under a key, the sha256 of
   fitting code invalidates what it built before, even at the same version number).
 
 Entries are ``<key>.npz`` files (no pickle: arrays, and one JSON header as a unicode array) under
-``$SHIPCAST_CACHE/models`` or ``~/.cache/shipcast/models``, written atomically
+``models`` under :func:`shipcast.fs.cache_root` (``$SHIPCAST_CACHE``, else ``$XDG_CACHE_HOME/shipcast``, else
+``~/.cache/shipcast``), written atomically
 (:func:`shipcast.fs.atomic_write_bytes`, among the foundations).  An entry that
 cannot be read back, or whose header names another key, is rebuilt and overwritten, with a warning.
 A hit gives the stored arrays, names, meta and fit report bit for bit.
@@ -53,7 +54,8 @@ _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass",
 
 
 def cache_dir() -> Path:
-    """``$SHIPCAST_CACHE/models`` if the variable is set, else ``~/.cache/shipcast/models``."""
+    """``models`` under :func:`shipcast.fs.cache_root` (``$SHIPCAST_CACHE``, else ``$XDG_CACHE_HOME/shipcast``,
+    else ``~/.cache/shipcast``)."""
     return cache_root() / "models"
 
 

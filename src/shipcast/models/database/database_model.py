@@ -260,8 +260,8 @@ def database_filter_model(db: VesselDatabase, *, group: str, speed: float, headi
     frequency), ``spectrum``/``gamma`` the sea that weights the force fits, ``directions``/``spreading_s``
     the short-crested model (cos-2s exponent), ``sea_variant`` the shaping filter's recipe (default
     "peak-match").  ``cache``: reuse a model built before with the same database content, design point,
-    options and shipcast version (:mod:`shipcast.models.model_cache`, under ``$SHIPCAST_CACHE`` or
-    ``~/.cache/shipcast``; or pass a :class:`~shipcast.models.model_cache.ModelCache`).  ``options``: the keywords of :func:`build_database_model` (``hydro``,
+    options and shipcast version (:mod:`shipcast.models.model_cache`, under
+    :func:`shipcast.fs.cache_root`; or pass a :class:`~shipcast.models.model_cache.ModelCache`).  ``options``: the keywords of :func:`build_database_model` (``hydro``,
     default here "auto": constant A, B as in the report unless that approximation alone misses the FD solution
     by more than ``AUTO_CC_LIMIT``, then radiation states; ``force_order``, ``omega_star``, …).  The report says
     which was used (``FitReport.hydro``) and what the constant-coefficient approximation costs.

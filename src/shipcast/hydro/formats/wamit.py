@@ -159,11 +159,11 @@ def _read_out(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarr
                 beta = None
                 continue
             h = _OUT_HEADING.match(line)
-            if h and table in forces:
+            if h:
                 beta = float(h.group(1))
                 continue
-            if up and up[0].isalpha() and not up.startswith(("I ", "I\t")):
-                table = None if not h else table  # another section (RAOs, drift forces): not read
+            if up[:1].isalpha() and not up.startswith("I "):  # another section (RAOs, drift forces): not read
+                table = None
                 continue
             tok = line.split()
             try:
@@ -177,7 +177,7 @@ def _read_out(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarr
                     if len(tok) != 4:
                         raise VesselDataError(f"{path.name}: period {per:g} s, I {i + 1} J {j + 1}: no damping column")
                     B[per][i, j] = vals[3]
-            elif table in forces and beta is not None and len(tok) == 3 and vals[0].is_integer() and per > 0:
+            elif table in forces and beta is not None and len(tok) == 3 and vals[0].is_integer():
                 forces[table][(per, beta, _mode(vals[0], path, f"period {per:g} heading {beta:g}"))] = (
                     vals[1] * np.exp(1j * np.radians(vals[2])))
     if not any(p > 0 for p in B):
@@ -186,19 +186,7 @@ def _read_out(path: Path) -> tuple[dict[float, np.ndarray], dict[float, np.ndarr
     table = forces["DIFFRACTION"] or forces["HASKIND"]
     if not table:
         return A, B, None
-    pers = np.unique([k[0] for k in table])
-    betas = np.unique([k[1] for k in table])
-    X = np.zeros((pers.size, betas.size, 6), dtype=complex)
-    filled = np.zeros(X.shape, dtype=bool)
-    for (per, beta, i), x in table.items():
-        ip, ib = np.searchsorted(pers, per), np.searchsorted(betas, beta)
-        X[ip, ib, i], filled[ip, ib, i] = x, True
-    holes = filled.any(axis=(0, 1))[None, None, :] & ~filled
-    if holes.any():
-        p_, b_, k = (int(x) for x in np.argwhere(holes)[0])
-        raise VesselDataError(f"{path.name}: no exciting force for period {pers[p_]:g} s, heading {betas[b_]:g} deg, "
-                              f"I {k + 1} (every period needs every heading and mode)")
-    return A, B, (pers, betas, X)
+    return A, B, _force_grid([(per, beta, i, x) for (per, beta, i), x in table.items()], path)
 
 
 def _restoring_from_out(path: Path) -> np.ndarray | None:
@@ -229,21 +217,27 @@ def _restoring_from_out(path: Path) -> np.ndarray | None:
 
 def _read_3(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Periods (s, increasing), β_W (deg, as in the file order) and X̄ complex (nper, nbeta, 6)."""
-    rows = np.array(_rows(path, ncols=(7,), what="exciting force PER BETA I MOD PHA RE IM"))
-    pers, betas = np.unique(rows[:, 0]), np.unique(rows[:, 1])
+    rows = _rows(path, ncols=(7,), what="exciting force PER BETA I MOD PHA RE IM")
+    return _force_grid([(r[0], r[1], _mode(r[2], path, f"PER {r[0]:g} BETA {r[1]:g}"), r[5] + 1j * r[6]) for r in rows],
+                       path)
+
+
+def _force_grid(entries, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(periods increasing, β_W deg, X̄ (nper, nbeta, 6)) from ``entries`` (PER, β_W, mode 0..5, X̄) of ``path``
+    (a ``.3``/``.2``, or an ``.out``'s force tables): each (PER, β_W, mode) once, and every period with every
+    heading of every mode the file gives."""
+    pers = np.unique([e[0] for e in entries])
+    betas = np.unique([e[1] for e in entries])
     if np.any(pers <= 0):
         raise VesselDataError(f"{path.name}: exciting-force periods must be > 0 s, got {pers[pers <= 0][0]:g}")
     X = np.zeros((pers.size, betas.size, 6), dtype=complex)
     filled = np.zeros(X.shape, dtype=bool)
-    ip, ib = np.searchsorted(pers, rows[:, 0]), np.searchsorted(betas, rows[:, 1])
-    for r, p_, b_ in zip(rows, ip, ib):
-        k = _mode(r[2], path, f"PER {r[0]:g} BETA {r[1]:g}")
+    for per, beta, k, x in entries:
+        p_, b_ = np.searchsorted(pers, per), np.searchsorted(betas, beta)
         if filled[p_, b_, k]:
-            raise VesselDataError(f"{path.name}: PER {r[0]:g} BETA {r[1]:g} I {k + 1} appears twice")
-        X[p_, b_, k] = r[5] + 1j * r[6]
-        filled[p_, b_, k] = True
-    modes = filled.any(axis=(0, 1))
-    holes = modes[None, None, :] & ~filled
+            raise VesselDataError(f"{path.name}: PER {per:g} BETA {beta:g} I {k + 1} appears twice")
+        X[p_, b_, k], filled[p_, b_, k] = x, True
+    holes = filled.any(axis=(0, 1))[None, None, :] & ~filled
     if holes.any():
         p_, b_, k = (int(x) for x in np.argwhere(holes)[0])
         raise VesselDataError(f"{path.name}: no line for PER {pers[p_]:g} BETA {betas[b_]:g} I {k + 1} "

@@ -76,25 +76,22 @@ def truth_response_miss(db: VesselDatabase, radiation: RadiationModel, *, Bv: np
     there; (0, 0) without exciting forces."""
     if db.force_rao is None:
         return 0.0, 0.0
-    from ...hydro.frequency_domain import gate_frequencies, solve_rao
+    from ...hydro.frequency_domain import compare, gate_frequencies, solve_rao, solve_with
     w = gate_frequencies(db, lo=band[0], hi=band[1], peaks=resonances(db, Bv=Bv, speed=speed))
     iu = db.speed_index(speed)
-    Dp = radiation.freq_response(w)
-    H = (-w[:, None, None] ** 2 * (db.mrb + radiation.A_inf)[None] + 1j * w[:, None, None] * (Dp + Bv[None])
-         + db.restoring[iu][None])
+    # the linear model's steady state (CumminsModel.steady_state, at every frequency at once): A∞ and D_p(iω) + Bv
+    A = np.broadcast_to(radiation.A_inf, (w.size, 6, 6))
+    B = radiation.freq_response(w) + Bv[None]
     fmax = np.abs(db.force_rao[iu]).max(axis=(0, 1))  # (6,) each DOF's largest wave force
     amp = pha = 0.0
     for beta in db.headings:
         F = db.rao("force", omega=w, heading=float(beta), speed=speed)
         X = solve_rao(db, omega=w, heading=float(beta), speed=speed, Bv=Bv)
-        L = np.linalg.solve(H, F[..., None])[..., 0]
+        L = solve_with(omega=w, M=db.mrb, A=A, B=B, C=db.restoring[iu], F=F)
         for k in (2, 3, 4):
-            top = np.abs(X[:, k]).max()
-            if not (top > 0 and np.abs(F[:, k]).max() >= 1e-3 * fmax[k]):
-                continue
-            big = np.abs(X[:, k]) >= 0.1 * top
-            amp = max(amp, float(np.max(np.abs(np.abs(L[big, k]) / np.abs(X[big, k]) - 1.0))))
-            pha = max(pha, float(np.max(np.abs(np.angle(L[big, k] / X[big, k])))))
+            if np.abs(F[:, k]).max() >= 1e-3 * fmax[k] > 0:
+                c = compare(L[:, k], X[:, k])
+                amp, pha = max(amp, c.amp_rel_err), max(pha, math.radians(c.phase_err_deg))
     return amp, pha
 
 

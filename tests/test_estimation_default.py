@@ -23,7 +23,8 @@ import scipy.signal as ss
 
 from shipcast.estimation.baselines.autoregression import fit_ar_order
 from shipcast.estimation.baselines import ARPredictor, PersistenceEstimator, ZeroEstimator
-from shipcast.estimation.baselines.combination import DefaultForecaster, ew_filter
+from shipcast.estimation.baselines.combination import DefaultForecaster
+from shipcast.estimation.baselines.combination_kernels import ew_filter
 from shipcast.estimation.baselines.long_ar import LongARPredictor, holdout_order, holdout_scores
 from shipcast.estimation.protocol import Estimator, EstimatorContext, EstimatorError
 from shipcast.estimation.registry import BUILTINS, load

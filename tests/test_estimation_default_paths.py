@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 import scipy.signal as ss
 
-from shipcast.estimation.baselines.combination import SPD_STACK, DefaultForecaster, spd_solve
+from shipcast.estimation.baselines.combination import DefaultForecaster
+from shipcast.estimation.baselines.combination_kernels import SPD_STACK, spd_solve
 from shipcast.estimation.protocol import EstimatorContext
 from shipcast.io.logs import read_log
 from shipcast.testbench.replay.log_replay import log_context

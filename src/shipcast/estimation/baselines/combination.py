@@ -60,8 +60,8 @@ import math
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.signal as ss
 
+from .combination_kernels import SPD_STACK, ew_filter, horizon_plan, mean_var, quad_form, spd_solve, stein_factor
 from .estimators import ARPredictor, PersistenceEstimator, steps_between
 from .long_ar import LongARPredictor
 from ..protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
@@ -71,7 +71,7 @@ from ..report.report_kf import ReportKF
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["DefaultForecaster", "DEFAULT_GRID_S", "ew_filter", "spd_solve"]
+__all__ = ["DefaultForecaster", "DEFAULT_GRID_S"]
 
 VERSION = "1"
 #: the horizons (s) the weights and σ are kept at (besides one sample)
@@ -81,55 +81,6 @@ SIGMA_FLOOR = 0.05
 COMBINE_ROWS = 256
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
-#: systems per solve from which :func:`spd_solve` beats numpy's LAPACK loop (the per-sample path's 48 stay below)
-SPD_STACK = 512
-
-
-def _quad(a: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """aᵀGa over the last axes: ``a`` (…, C), ``G`` (…, C, C) → (…)."""
-    return np.einsum("...i,...ij,...j->...", a, G, a)  # one loop nest: cheaper than a stacked matmul of 3×3s
-
-
-def spd_solve(G: np.ndarray, b: np.ndarray, ridge: np.ndarray | float = 0.0) -> np.ndarray:
-    """x = (G + ridge I)⁻¹ b for a stack of small symmetric positive definite systems, ``G`` (…, C, C), ``b``
-    (…, C), ``ridge`` broadcastable to (…): the Cholesky factor and the two triangular solves written out over
-    the C² entries, each step one operation on the whole stack.  ``np.linalg.solve`` calls LAPACK once per
-    matrix (a copy and a call for each 4×4): on the batch path's ~10⁴–10⁵ systems per block this is about twice
-    as fast, and G + ridge I is never formed.  Equal to the LU solve to round-off (x's error ~ cond(G) ε either
-    way)."""
-    C = G.shape[-1]
-    L = [[None] * C for _ in range(C)]
-    for j in range(C):
-        s = G[..., j, j] + ridge
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        d = np.sqrt(s)
-        L[j][j] = d
-        for i in range(j + 1, C):
-            s = G[..., i, j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / d
-    y = [None] * C
-    for i in range(C):  # L y = b
-        s = b[..., i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s / L[i][i]
-    x = [None] * C
-    for i in range(C - 1, -1, -1):  # Lᵀ x = y
-        s = y[i]
-        for k in range(i + 1, C):
-            s = s - L[k][i] * x[k]
-        x[i] = s / L[i][i]
-    return np.stack(x, axis=-1)
-
-
-def ew_filter(u: np.ndarray, lam: float, x0: np.ndarray) -> np.ndarray:
-    """x_i = λ x_{i−1} + u_i along axis 0 from x_{−1} = ``x0``: (N, …) → (N, …)."""
-    if u.shape[0] == 1:
-        return (lam * x0 + u[0])[None]
-    return ss.lfilter([1.0], [1.0, -lam], u, axis=0, zi=(lam * x0)[None])[0]
 
 
 class DefaultForecaster:
@@ -295,40 +246,7 @@ class DefaultForecaster:
             return hit
         if h.ndim != 1 or not np.all(np.isfinite(h)) or np.any(h < 0):
             raise EstimatorError(f"estimator 'default': horizons must be a 1-D array of finite times >= 0 s, got {h!r}")
-        x = h / self._dt
-        near = np.rint(x)
-        exact = np.abs(x - near) < 1e-6
-        lo = np.where(exact, near, np.floor(x)).astype(np.int64)
-        hi = np.where(exact, near, np.floor(x) + 1).astype(np.int64)
-        w = np.where(exact, 0.0, x - np.floor(x))
-        q_steps, inv = np.unique(np.concatenate([lo, hi]), return_inverse=True)
-        col_lo, col_hi = inv[:h.size], inv[h.size:]
-        # the grid points around each horizon and the linear weight between them (flat outside the grid)
-        gh = self._gsteps * self._dt
-        g_lo = np.clip(np.searchsorted(gh, h, side="right") - 1, 0, gh.size - 1)
-        g_hi = np.minimum(g_lo + 1, gh.size - 1)
-        span = gh[g_hi] - gh[g_lo]
-        g_w = np.where(span > 0, np.clip((h - gh[g_lo]) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
-        # σ² in ln h (exact for a power law σ² ∝ hᵏ, as at short horizons)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lspan = np.log(gh[g_hi]) - np.log(gh[g_lo])
-            g_wl = np.where(lspan > 0, np.clip((np.log(np.maximum(h, gh[0])) - np.log(gh[g_lo]))
-                                               / np.where(lspan > 0, lspan, 1.0), 0.0, 1.0), 0.0)
-        zero = (lo == 0) & (w == 0.0)
-        # the same linear interpolations as matrices over the grid (H, Gn): the weights' and ln σ²'s
-        rows = np.arange(h.size)
-        Wg = np.zeros((h.size, gh.size))
-        np.add.at(Wg, (rows, g_lo), 1.0 - g_w)
-        np.add.at(Wg, (rows, g_hi), g_w)
-        Wl = np.zeros((h.size, gh.size))
-        np.add.at(Wl, (rows, g_lo), 1.0 - g_wl)
-        np.add.at(Wl, (rows, g_hi), g_wl)
-        # the forecasts' interpolation between the query columns as one matrix (H, Q), for finite forecasts
-        P = np.zeros((h.size, q_steps.size))
-        np.add.at(P, (rows, col_lo), 1.0 - w)
-        np.add.at(P, (rows, col_hi), w)
-        hit = (q_steps * self._dt, col_lo, col_hi, w, (g_lo, g_hi, g_w, g_wl), zero,
-               (Wg, Wl, bool(w.any()), P, 0.5 * Wl, bool(zero.any())))
+        hit = horizon_plan(h, self._dt, self._gsteps)
         if len(self._cache) > 16:
             self._cache.clear()
         self._cache[key] = hit
@@ -380,7 +298,7 @@ class DefaultForecaster:
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
-        _, v = self._mean_var(self._W)
+        _, v = mean_var(self._R, self._dt, self._W)
         v = v[channels]
         C = len(self._comps)
         a = np.where(pattern[channels][None], self._a[:, channels], 0.0)  # (Gn, mc, C)
@@ -395,19 +313,6 @@ class DefaultForecaster:
         self._ring_ok[:, channels] = False
         self._pattern = pattern.copy()
         self._pattern_all = bool(pattern.all())
-
-    def _mean_var(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(μ, v) (…, m) from the EW sums ``W`` (…, m, 3) = (Σ1, Σz, Σz²): v the variance about the raw
-        mean, μ the raw mean shrunk toward 0 by the positive-part factor 1 − q/μ̂², q = (R + τ max(v − R, 0))/Σ1
-        its sampling variance (white sensor noise R, the motion correlated over τ = 30 s of samples): a
-        motion's mean is 0 unless the log shows an offset beyond the mean's own noise."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            raw = np.where(W[..., 0] > 0, W[..., 1] / W[..., 0], 0.0)
-            v = np.maximum(np.where(W[..., 0] > 0, W[..., 2] / W[..., 0], 0.0) - raw * raw, 0.0)
-            q = (self._R + (30.0 / self._dt) * np.maximum(v - self._R, 0.0)) / W[..., 0]
-            f = 1.0 - q / (raw * raw)
-            f = np.where(f > 0.0, np.minimum(f, 1.0), 0.0)  # clipped to [0, 1], NaN (no mean yet) to 0
-        return raw * f, v
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray,
                 ridge: np.ndarray | float = 0.0) -> np.ndarray:
@@ -435,31 +340,22 @@ class DefaultForecaster:
         Q += self._R
         Q *= C
         ok = (Y > 0) & (cw > 0)
-        toward_mean = self._stein(Q / aGa, ok)[..., None] * a
+        toward_mean = stein_factor(Q / aGa, ok)[..., None] * a
         if not self._has_a0:
             return toward_mean
         q = Q / cw
         da = a - self._a0
-        e = _quad(da, G)
+        e = quad_form(da, G)
         if not (isinstance(ridge, float) and ridge == 0.0):  # G without its ridge: (a − a₀)ᵀ(G + ridge I)(a − a₀)
             e += ridge * np.einsum("...i,...i->...", da, da)
         e /= cw
-        fm = self._stein(q / e, ok)
+        fm = stein_factor(q / e, ok)
         s2 = Y / cw
         x, y = q / s2, e / s2
         f_pool = 1.0 - np.sum(np.where(np.isnan(x), 0.0, x), axis=-1) / np.sum(np.where(np.isnan(y), 0.0, y), axis=-1)
         off = np.where(np.isnan(f_pool), 0.0, np.clip(f_pool, 0.0, 1.0))[..., None, None]  # (…, Gn, 1, 1)
         toward_model = self._a0 + fm[..., None] * (a - self._a0)
         return (1.0 - off) * toward_model + off * toward_mean
-
-    @staticmethod
-    def _stein(r: np.ndarray, ok: np.ndarray) -> np.ndarray:
-        """The positive-part factor 1 − ``r`` (r = q/e: the gain's chance value over the fitted weights'
-        in-sample gain per pair) clipped to [0, 1] (NaN to 0) where ``ok``, else 1."""
-        f = np.subtract(1.0, r, out=r)
-        f[~ok] = 1.0
-        np.minimum(f, 1.0, out=f)
-        return np.fmax(f, 0.0, out=f)  # NaN (the min kept it) to 0
 
     def _solve(self, G: np.ndarray, b: np.ndarray, Y: np.ndarray, cw: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The weights used (…, Gn, m, C) from the moments (``G`` (…, Gn, m, C, C), ``b`` (…, Gn, m, C), ``Y``,
@@ -578,7 +474,7 @@ class DefaultForecaster:
         z0 = np.where(fin, Z, 0.0)
         u = np.stack([fin, z0, z0 * z0], axis=-1).astype(float)
         W = ew_filter(u, self._lam_mu, self._W)  # (N, m, 3)
-        mu, v = self._mean_var(W)
+        mu, v = mean_var(self._R, self._dt, W)
         d = np.nan_to_num(Fg - mu[:, None, :, None], nan=0.0, posinf=0.0, neginf=0.0)  # (N, Gn, m, C)
         n_idx = self._step + 1 + np.arange(N)  # the regular step of each sample
         # matured pairs: issued at n − g (in the ring or earlier in this stretch)
@@ -727,7 +623,7 @@ class DefaultForecaster:
         if last > n0:
             j = last - n0
             f = self._lam ** j
-            _, v = self._mean_var(self._W * self._lam_mu ** j)
+            _, v = mean_var(self._R, self._dt, self._W * self._lam_mu ** j)
             self._a = self._solve((f * self._G)[None], (f * self._b)[None], (f * self._Y)[None],
                                   (f * self._cw)[None], v[None])[0]
         f, fs = self._lam ** k, self._lam_s ** k

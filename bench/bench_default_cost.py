@@ -13,7 +13,7 @@ per-sample path (``update`` then ``predict`` after every sample, as a stream fee
 alone on the same path), and the ratio default / Σ components: the combination's own share is what the
 ratio exceeds 1 by (the components asked inside the default also answer its grid's query times, so the
 difference overstates it a little; the bench also times the default outside its components' calls directly,
-each call's two timer reads included).  What is counted: everything from ``start`` to the last sample, divided by the record's
+in a second run with each call's two timer reads included: the first run, the total, has no timer inside).  What is counted: everything from ``start`` to the last sample, divided by the record's
 samples, so every refit of the AR and long-AR components (and the identified model's one-off fit, its CPU
 time reported apart as it varies with the optimiser's path) is amortised over the record.  Each figure is
 the best of ``--repeat`` runs (default 3).  Run with OPENBLAS_NUM_THREADS=1 for comparable numbers.
@@ -135,13 +135,14 @@ def best_cost(make, t, Z, ctx, h, block: int, path: str, repeat: int) -> tuple[f
     best, own = None, None
     for _ in range(repeat):
         est = make()
-        acc = [0.0]
-        us = cost_us(est, t, Z, ctx, h, block, path, acc)
+        us = cost_us(est, t, Z, ctx, h, block, path)  # uninstrumented: the timer reads below cost ~1 µs per call
         fits = sum(fit_us(c, t.size) for c in getattr(est, "_comps", [est]))
         if best is None or us - fits < best[0] - best[1]:
             best = (us, fits, est)
-        if hasattr(est, "_comps"):
-            o = us - 1e6 * acc[0] / t.size
+        if hasattr(est, "_comps"):  # a second run, its components' calls timed
+            acc = [0.0]
+            us2 = cost_us(make(), t, Z, ctx, h, block, path, acc)
+            o = us2 - 1e6 * acc[0] / t.size
             own = o if own is None else min(own, o)
     return best + (own,)
 

@@ -83,6 +83,22 @@ COMBINE_ROWS = 256
 MIN_PAIRS = 10.0
 
 
+_STEP: list = []  # the compiled per-sample step, or None where numba cannot load (then the numpy path serves)
+
+
+def _step_kernel():
+    """:func:`.combination_step.step`, imported on first use (numba's import and the step's compilation, or
+    its load from numba's cache, cost 0.2-2.5 s once per process: a replay never pays them)."""
+    if not _STEP:
+        try:
+            from .combination_step import step
+        except ImportError as exc:  # numba missing or broken: the same numbers, slower
+            LOG.warning("estimator 'default': the compiled per-sample step is unavailable (%s): using numpy", exc)
+            step = None
+        _STEP.append(step)
+    return _STEP[0]
+
+
 class DefaultForecaster:
     """The combination of the module docstring.
 
@@ -226,6 +242,14 @@ class DefaultForecaster:
         self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))  # no index needed
         self._ch_all = bool(np.array_equal(self._ch_idx, np.arange(self._p)))
         self._nan_k = np.full(self._k, np.nan)
+        # the compiled per-sample step (combination_step): its constants, outputs (μ, v, σ² (Gn, m), estimate,
+        # its σ) and the asked horizons' plan (none yet)
+        self._jit = True
+        self._jit_fc = False
+        self._sqrt_R_a, self._g1v = np.sqrt(self._R), self._g1[:, 0].copy()
+        self._jit_par = np.array([self._lam, self._lam_s, self._lam_mu, 30.0 / dt, self._ridge, SIGMA_FLOOR, MIN_PAIRS])
+        self._jit_buf = (np.empty(m), np.empty(m), np.empty((Gn, m)), np.empty(m), np.empty(m))
+        self._jit_ask(horizon_plan(np.zeros(0), dt, steps))
         self._ctx = ctx
         self._modelled = modelled
         return EstimatorInfo(name=self.name, version=VERSION, estimates=modelled, has_sigma=True, ready_after_s=0.0,
@@ -690,7 +714,13 @@ class DefaultForecaster:
             sigmas.append(self._nan_k if e.sigma is None else e.sigma)
             preds.append(est.predict(q).mean)
         cm, cs = np.array(means, float), np.array(sigmas, float)  # (C, k)
-        fq = np.array(preds, float).transpose(1, 0, 2)  # (Q, C, k) the components' forecasts at the query times
+        F = np.array(preds, float)  # (C, Q, k) the components' forecasts at the query times
+        if gap == 1 and self._jit and F.shape == (cm.shape[0], self._q_all.size, self._k) and cm.shape == cs.shape:
+            step = _step_kernel()  # the next sample on the grid: one compiled step (combination_step)
+            if step is not None:
+                return self._jit_update(step, t_s, z, F, cm, cs)
+            self._jit = False
+        fq = F.transpose(1, 0, 2)  # (Q, C, k)
         if not self._out_all:
             cm, cs, fq = cm[:, self._out_idx], cs[:, self._out_idx], fq[..., self._out_idx]
         cols = self._cols
@@ -707,12 +737,50 @@ class DefaultForecaster:
         est, est_sig = self._estimate1(cm, cs, zc, mu, v)
         self._state = (mu, v, est, est_sig, sig2, a)
         self._t_last = t_s
+        self._jit_fc = False
+        return self._estimate_out(est, est_sig)
+
+    def _estimate_out(self, est: np.ndarray, est_sig: np.ndarray) -> Estimate:
+        """The modelled channels' estimate and σ (m,) as an :class:`Estimate` of every output (k,)."""
         if self._out_all:
             return Estimate(mean=est.copy(), sigma=est_sig.copy())
         mean = np.full(self._k, np.nan)
         sigma = np.full(self._k, np.nan)
         mean[self._out_idx], sigma[self._out_idx] = est, est_sig
         return Estimate(mean=mean, sigma=sigma)
+
+    def _jit_update(self, step, t_s: float, z: np.ndarray, F: np.ndarray, cm: np.ndarray, cs: np.ndarray) -> Estimate:
+        """:meth:`update` of the next regular sample by :func:`.combination_step.step`, which also forecasts the
+        horizons last asked (what ``predict`` then returns); a change of the components' pattern restarts the
+        moments first, as :meth:`_core1` does."""
+        b = self._jit_buf
+        n = self._step + 1
+        for _ in range(2):
+            r = step(z, F, cm, cs, self._out_idx, self._ch_idx, self._cols, self._pattern, self._ring_d, self._ring_c,
+                     self._ring_mu, self._ring_ok, self._slots, self._gsteps, self._A, self._SC, self._W, self._a,
+                     self._R, self._sqrt_R_a, self._a0, self._g1v, self._jit_par, n, self._K, self._has_a0,
+                     self._gq.size, *self._jit_plan, *b, *self._jit_fc_buf)
+            if r == 0:  # combination_step.OK
+                break
+            fg = np.where(self._cols.T[None], np.swapaxes(F[:, :self._gq.size][..., self._out_idx], 0, 1)
+                          .transpose(0, 2, 1), np.nan)  # (Gn, m, C)
+            pattern = np.isfinite(fg).all(axis=0)
+            self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
+        self._step = n
+        mu, v, sig2, est, est_sig = b
+        self._state = (mu, v, est, est_sig, sig2, self._a)
+        self._t_last = t_s
+        self._fq_ask = None
+        self._jit_fc = self._ask is not None
+        return self._estimate_out(est.copy(), est_sig.copy())
+
+    def _jit_ask(self, plan: tuple) -> None:
+        """The compiled step's copy of the asked horizons' plan and its forecast buffers (H, m)."""
+        _, col_lo, col_hi, w, _, zero, (Wg, _, _, _, hWl, _) = plan
+        m = self._out_idx.size
+        self._jit_plan = tuple(np.ascontiguousarray(x) for x in (col_lo.astype(np.int64), col_hi.astype(np.int64),
+                                                                  w.astype(float), Wg, hWl, zero.astype(bool)))
+        self._jit_fc_buf = (np.empty((col_lo.size, m)), np.empty((col_lo.size, m)))
 
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         """Forecast (H, k) and σ (H, k) at ``horizons_s`` (H,) s from the last update."""
@@ -722,6 +790,8 @@ class DefaultForecaster:
             H = plan[5].size
             return Forecast(mean=np.full((H, self._k), np.nan), sigma=np.full((H, self._k), np.nan))
         mu, v, est, est_sig, sig2, a = self._state
+        if self._jit_fc and self._ask[1] is plan:  # the compiled step forecast these horizons already
+            return self._forecast_out(plan, *(x.copy() for x in self._jit_fc_buf))
         if self._ask is not None and self._ask[1] is plan and self._fq_ask is not None:
             Fq = self._fq_ask[None]  # the components' forecasts the last update asked for (the same horizons)
         else:
@@ -731,13 +801,18 @@ class DefaultForecaster:
             self._ask = (None, plan)
             self._q_all = np.concatenate([self._gq, plan[0]])
             self._fq_ask = None
+            self._jit_ask(plan)
         pm, ps = self._combine(plan, Fq, mu[None], a[None], sig2[None], est[None], est_sig[None])
+        return self._forecast_out(plan, pm[0], ps[0])
+
+    def _forecast_out(self, plan: tuple, pm: np.ndarray, ps: np.ndarray) -> Forecast:
+        """The modelled channels' forecast and σ (H, m) as a :class:`Forecast` of every output (H, k)."""
         if self._out_all:
-            return Forecast(mean=pm[0], sigma=ps[0])
+            return Forecast(mean=pm, sigma=ps)
         H = plan[5].size
         mean = np.full((H, self._k), np.nan)
         sigma = np.full((H, self._k), np.nan)
-        mean[:, self._out_idx], sigma[:, self._out_idx] = pm[0], ps[0]
+        mean[:, self._out_idx], sigma[:, self._out_idx] = pm, ps
         return Forecast(mean=mean, sigma=sigma)
 
     def update_many(self, t_s: np.ndarray, Z: np.ndarray, horizons_s: np.ndarray) -> BatchOutput:
@@ -789,6 +864,7 @@ class DefaultForecaster:
         self._state = (mu[-1], v[-1], est[-1], est_sig[-1], sig2[-1], a[-1])
         self._t_last = float(t[-1])
         self._fq_ask = None  # a predict() after a batch asks the components afresh
+        self._jit_fc = False
         pm, ps = self._combine(plan, Fall[:, Gq:], mu, a, sig2, est, est_sig)
         out_m[:, self._out_idx], out_s[:, self._out_idx] = est, est_sig
         pred_m[:, :, self._out_idx], pred_s[:, :, self._out_idx] = pm, ps

@@ -1,0 +1,134 @@
+"""The ``default`` forecaster's compiled per-sample step (:mod:`shipcast.estimation.baselines.combination_step`)
+against its numpy per-sample path (``DefaultForecaster._core1`` and ``_combine``, what it replaces).
+
+Both run the same recursions in the same order but for the 4×4 solves (Cholesky against LU) and the order of a
+few short sums, so they agree to round-off: N ε relative to each output's largest magnitude over N samples (the
+worst-case growth of an EW sum's round-off), as the per-sample and batch paths do
+(tests/test_estimation_default_paths.py).  The records have what the step must hand back to numpy or handle
+itself: components becoming ready (the moments restart), dropouts of one channel and of all, gaps in the time
+stamps, horizons off the sample grid, beyond the weights' grid and 0.
+"""
+
+import numpy as np
+import pytest
+
+from shipcast.estimation.baselines import combination
+from shipcast.estimation.baselines.combination import DefaultForecaster
+from test_estimation_default_paths import COMPONENTS, _buoy, _simulated
+
+
+def _per_sample(t, Z, ctx, h, jit):
+    est = DefaultForecaster(components=COMPONENTS)
+    est.start(ctx, rng=np.random.default_rng(0))
+    est._jit = jit
+    calls = [0]
+    if jit:
+        kernel = combination._step_kernel()
+        assert kernel is not None, "numba is a dependency: the compiled step must load"
+
+        def counted(*a):
+            calls[0] += 1
+            return kernel(*a)
+        orig = combination._STEP[0]
+        combination._STEP[0] = counted
+    try:
+        res = [[], [], [], []]
+        for i in range(t.size):
+            e = est.update(float(t[i]), Z[i])
+            f = est.predict(h)
+            for r, x in zip(res, (e.mean, e.sigma, f.mean, f.sigma)):
+                r.append(np.array(x, float))
+    finally:
+        if jit:
+            combination._STEP[0] = orig
+    return [np.stack(r) for r in res], calls[0]
+
+
+@pytest.mark.parametrize("record", ["buoy", "simulated"])
+def test_the_compiled_step_gives_the_numpy_steps_numbers(record):
+    t, Z, ctx = _buoy(n=2600) if record == "buoy" else _simulated()
+    dt = float(ctx.dt_s)
+    h = np.unique(np.concatenate([[0.0, 0.37 * dt, 2.0, 3.3, 5.0, 10.0, 40.0], dt * np.arange(1, 4)]))
+    ref, _ = _per_sample(t, Z, ctx, h, jit=False)
+    got, calls = _per_sample(t, Z, ctx, h, jit=True)
+    gaps = int(np.sum(np.round(np.diff(t) / dt) > 1))
+    assert calls >= t.size - gaps - 1  # every regular sample went through the compiled step
+    for name, r, g in zip(("estimate", "sigma", "forecast", "forecast sigma"), ref, got):
+        assert np.array_equal(np.isnan(r), np.isnan(g)), name
+        ok = np.isfinite(r)
+        assert ok[t.size // 2:].all(), name
+        tol = t.size * 2.2e-16 * np.max(np.abs(r[ok]))
+        assert np.max(np.abs(g[ok] - r[ok])) <= tol, name
+
+
+def test_the_compiled_weights_shrink_toward_the_model_as_the_numpy_ones():
+    """A model component (prior weight a₀ = 1 on it) takes the pooled shrink toward the model: the compiled
+    solve against ``DefaultForecaster._solve`` on random moments, with a channel whose moments are empty (its
+    ratios NaN, left out of the pool) and one with a near-singular Gram matrix."""
+    from shipcast.estimation.baselines.combination_step import _solve_weights
+
+    _, _, ctx = _simulated()
+    est = DefaultForecaster(components=COMPONENTS)
+    est.start(ctx, rng=np.random.default_rng(0))
+    rng = np.random.default_rng(7)
+    Gn, m, C = est._a.shape
+    for a0 in (np.zeros(C), np.eye(C)[0]):
+        est._a0, est._has_a0 = a0, bool(a0.any())
+        A = np.zeros((Gn, m, C + 2, C + 2))
+        for g in range(Gn):
+            for j in range(m):
+                n = 50 + rng.integers(0, 400)
+                d = rng.standard_normal((n, C)) @ rng.standard_normal((C, C))
+                if j == 1:
+                    d[:, 2] = d[:, 1] * (1 + 1e-7)  # two components nearly equal
+                y = d @ rng.uniform(-0.2, 1.0, C) + 0.5 * rng.standard_normal(n)
+                u = np.column_stack([d, y, np.ones(n)])
+                A[g, j] = u.T @ u
+        A[:, 2] = 0.0  # a channel with no pair yet
+        v = rng.uniform(0.5, 2.0, m)
+        G, b, Y, cw = A[..., :C, :C], A[..., :C, C], A[..., C, C], A[..., C + 1, C + 1]
+        ref = est._solve(G, b, Y, cw, v)
+        got = np.zeros((Gn, m, C))
+        _solve_weights(A, got, v, est._R, a0, est._g1v, est._ridge, est._has_a0)
+        assert np.array_equal(np.isnan(ref), np.isnan(got))
+        ok = np.isfinite(ref)
+        assert ok[:, :2].all()
+        # each solve loses ~cond(G + εI) ε of the weights' size (LU or Cholesky alike): the near-singular channel
+        # ~10⁻⁷ here, the others ~10⁻¹⁴
+        eps = 1e-9 * est._n0 * v + 1e-200
+        for g in range(Gn):
+            for j in range(2):
+                cond = np.linalg.cond(G[g, j] + eps[j] * np.eye(C))
+                err = np.max(np.abs(got[g, j] - ref[g, j]))
+                assert err <= 10 * cond * 2.2e-16 * max(np.max(np.abs(ref[g, j])), 1.0), (g, j, err, cond)
+
+
+def test_a_component_of_another_shape_takes_the_numpy_path(monkeypatch):
+    """The compiled step reads its inputs unchecked: components' forecasts of another shape (here one query time
+    more than asked, which the numpy path's indexing ignores) never reach it."""
+    t, Z, ctx = _simulated()
+    t, Z = t[:600], Z[:600]
+    h = np.array([2.0, 5.0])
+    ref, _ = _per_sample(t, Z, ctx, h, jit=False)
+    calls = [0]
+    kernel = combination._step_kernel()
+
+    def counted(*a):
+        calls[0] += 1
+        return kernel(*a)
+    monkeypatch.setattr(combination, "_STEP", [counted])
+    est = DefaultForecaster(components=COMPONENTS)
+    est.start(ctx, rng=np.random.default_rng(0))
+    for c in est._comps:
+        orig = c.predict
+
+        def longer(q, _orig=orig):
+            f = _orig(q)
+            return type(f)(mean=np.vstack([f.mean, f.mean[-1:]]), sigma=None)
+        monkeypatch.setattr(c, "predict", longer)
+    for i in range(t.size):
+        est.update(float(t[i]), Z[i])
+        f = est.predict(h)
+        assert np.array_equal(np.isnan(f.mean), np.isnan(ref[2][i]))
+        np.testing.assert_array_equal(np.nan_to_num(f.mean), np.nan_to_num(ref[2][i]))
+    assert calls[0] == 0

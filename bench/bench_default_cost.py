@@ -46,6 +46,8 @@ from shipcast.testbench.replay.log_replay import log_context
 
 ROOT = Path(__file__).resolve().parents[1]
 H = np.array([2.0, 5.0, 10.0])
+#: from when the default's every component forecasts (identified's first fit is at 1800 s, with a margin)
+STEADY_S = 2400.0
 #: what ``shipcast stream`` asks after every sample: its ``--horizons`` default, 2s,5s,10s (src/shipcast/cli/data/stream.py)
 STREAM_H = np.array([2.0, 5.0, 10.0])
 
@@ -109,24 +111,35 @@ def _timed(est, acc: list) -> None:
         setattr(est, name, g)
 
 
-def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch", acc: list | None = None) -> float:
+def cost_us(est, t, Z, ctx, h, block: int, path: str = "batch", acc: list | None = None, from_s: float | None = None) -> float:
     """µs of process CPU per sample of ``start`` + the whole record: in blocks through ``update_many`` (``path``
     "batch", where the estimator has one) or ``update`` + ``predict`` per sample ("per-sample").  With ``acc``,
-    the default's components are timed apart: ``acc[0]`` gets their CPU in s."""
+    the default's components are timed apart: ``acc[0]`` gets their CPU in s.  With ``from_s``, only the samples
+    from that time on are timed (the ones before run untimed): the steady state, once every component is ready."""
+    n0 = 0 if from_s is None else int(np.searchsorted(t, from_s))
     c = time.process_time()
     est.start(ctx, rng=np.random.default_rng(0))
     if acc is not None:
         for comp in getattr(est, "_comps", []):
             _timed(comp, acc)
     many = getattr(est, "update_many", None) if path == "batch" else None
-    for a in range(0, t.size, block):
+    if n0:
+        _run_span(est, many, t, Z, h, 0, n0, block)
+        c = time.process_time()
+    _run_span(est, many, t, Z, h, n0, t.size, block)
+    return 1e6 * (time.process_time() - c) / (t.size - n0)
+
+
+def _run_span(est, many, t, Z, h, a: int, b: int, block: int) -> None:
+    """Samples a … b − 1: ``update_many`` (``many``) in blocks of ``block``, else ``update`` + ``predict`` each."""
+    for s0 in range(a, b, block):
+        s1 = min(s0 + block, b)
         if many is not None:
-            many(t[a:a + block], Z[a:a + block], h)
-        else:
-            for i in range(a, min(a + block, t.size)):
-                est.update(float(t[i]), Z[i])
-                est.predict(h)
-    return 1e6 * (time.process_time() - c) / t.size
+            many(t[s0:s1], Z[s0:s1], h)
+            continue
+        for i in range(s0, s1):
+            est.update(float(t[i]), Z[i])
+            est.predict(h)
 
 
 def best_cost(make, t, Z, ctx, h, block: int, path: str, repeat: int) -> tuple[float, float, object, float]:
@@ -172,7 +185,7 @@ def outputs(t, Z, ctx, block: int, path: str = "batch", h: np.ndarray | None = N
 
 
 def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None, path: str, repeat: int,
-           h: np.ndarray, hname: str = "replay") -> None:
+           h: np.ndarray, hname: str = "replay", steady_s: float | None = STEADY_S) -> None:
     make = (lambda: DefaultForecaster()) if components is None else (lambda: DefaultForecaster(components=components))
     total, fits, d, own = best_cost(make, t, Z, ctx, h, block, path, repeat)
     print(f"{name}: {t.size} samples, {Z.shape[1]} channels, {h.size} horizons ({hname}), {path} path"
@@ -193,6 +206,10 @@ def report(name: str, t, Z, ctx, block: int, components: tuple[str, ...] | None,
           f"{stream / comp_stream:.2f}; the combination's own share ≈ {stream - comp_stream:.1f} µs/sample")
     print(f"  the combination's own share measured directly (outside its components' calls, timer reads "
           f"included): {own:.1f} µs/sample")
+    if steady_s is not None and t[-1] > steady_s:  # once every component forecasts (identified: after its first fit)
+        us = min(cost_us(make(), t, Z, ctx, h, block, path, from_s=steady_s) for _ in range(repeat))
+        print(f"  steady state, the samples from t = {steady_s:g} s on (every component ready; its refits "
+              f"included): default {us:.1f} µs/sample")
 
 
 def main(argv=None) -> int:

@@ -48,9 +48,10 @@ issued before it can mature), so a 10-h gap costs one step, not 10 h of missing 
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
 tests/test_estimation_default.py and tests/test_estimation_default_paths.py); its weights of a whole block
 come from one stacked Cholesky solve (:func:`spd_solve`) of every solve step's systems.  The per-sample path
-(``update``, ``predict``) runs the same recursions in place, in few and batched operations (one outer product
-per sample for every moment, one stacked solve for every grid horizon and channel, the few per-channel
-scalars in floats): its cost is the count of numpy calls, not their size.
+(``update``, ``predict``) runs the same recursions in place: on a regular sample in one compiled call
+(:mod:`.combination_step`, numba), which also forecasts the horizons last asked; across a gap, or where numba
+cannot load, in numpy (``_core1``: one outer product per sample for every moment, one stacked solve for every
+grid horizon and channel, the few per-channel scalars in floats).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .combination_kernels import SPD_STACK, ew_filter, horizon_plan, mean_var, quad_form, spd_solve, stein_factor
-from .estimators import ARPredictor, PersistenceEstimator, steps_between
+from .estimators import ARPredictor, PersistenceEstimator, compiled, steps_between
 from .long_ar import LongARPredictor
 from ..protocol import (BatchOutput, Estimate, EstimatorContext, EstimatorError, EstimatorInfo, Forecast,
                        positive_param)
@@ -81,22 +82,6 @@ SIGMA_FLOOR = 0.05
 COMBINE_ROWS = 256
 #: EW pairs before σ comes from the combination's own errors (before: the channel's variance, the mean's error)
 MIN_PAIRS = 10.0
-
-
-_STEP: list = []  # the compiled per-sample step, or None where numba cannot load (then the numpy path serves)
-
-
-def _step_kernel():
-    """:func:`.combination_step.step`, imported on first use (numba's import and the step's compilation, or
-    its load from numba's cache, cost 0.2-2.5 s once per process: a replay never pays them)."""
-    if not _STEP:
-        try:
-            from .combination_step import step
-        except ImportError as exc:  # numba missing or broken: the same numbers, slower
-            LOG.warning("estimator 'default': the compiled per-sample step is unavailable (%s): using numpy", exc)
-            step = None
-        _STEP.append(step)
-    return _STEP[0]
 
 
 class DefaultForecaster:
@@ -716,9 +701,9 @@ class DefaultForecaster:
         cm, cs = np.array(means, float), np.array(sigmas, float)  # (C, k)
         F = np.array(preds, float)  # (C, Q, k) the components' forecasts at the query times
         if gap == 1 and self._jit and F.shape == (cm.shape[0], self._q_all.size, self._k) and cm.shape == cs.shape:
-            step = _step_kernel()  # the next sample on the grid: one compiled step (combination_step)
-            if step is not None:
-                return self._jit_update(step, t_s, z, F, cm, cs)
+            k = compiled("combination_step")  # the next sample on the grid: one compiled step
+            if k is not None:
+                return self._jit_update(k.step, t_s, z, F, cm, cs)
             self._jit = False
         fq = F.transpose(1, 0, 2)  # (Q, C, k)
         if not self._out_all:

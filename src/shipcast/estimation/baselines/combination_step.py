@@ -7,14 +7,15 @@ updates σ, and gives the estimate and the forecast at the horizons the stream a
 of :meth:`.combination.DefaultForecaster._sums1`, ``_step1``, ``_solve``/``_shrink``, ``_estimate1`` and
 ``_combine`` (module docstring of :mod:`.combination`), the same operations in the same order, except the
 4×4 solves (Cholesky here, LU in numpy's) and the order of a few short sums: equal to them to round-off
-(tests/test_estimation_default_step.py, and the per-sample path against the batch path in
+(tests/test_estimation_compiled_steps.py, and the per-sample path against the batch path in
 tests/test_estimation_default_paths.py).
 
-Why compiled and not numpy: the per-sample path is ~110 numpy calls on arrays of 3-200 entries, each 0.3-4 µs of
-call overhead, ~105 µs/sample on the buoy record against the 100-µs bar for the whole forecaster (its components
-alone cost ~80).  One compiled call does the same arithmetic in a few µs (bench/bench_default_cost.py --path
-per-sample --horizons stream).  A gap, a change of the components' pattern being handled, and the batch path
-stay in numpy.
+Why compiled and not numpy: the numpy per-sample path is ~110 calls on arrays of 3-200 numbers, each mostly
+call overhead (0.3-4 µs): 87 µs/sample of combination on the buoy record, with the components' outputs replayed,
+against 17 µs for this step and its caller (of which the step itself ~9, its 48 4×4 solves ~5), where the whole
+forecaster has 100 µs.  bench/bench_default_cost.py --path per-sample --horizons stream times it beside its
+components.  A gap and the batch path stay in numpy; a change of the components' pattern returns
+:data:`RESTART` to the caller, which restarts the moments in numpy and calls again.
 """
 
 from __future__ import annotations

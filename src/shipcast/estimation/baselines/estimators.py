@@ -56,9 +56,27 @@ from ..protocol import BatchOutput, Estimate, EstimatorContext, EstimatorError, 
 
 LOG = logging.getLogger(__name__)
 
-__all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator", "steps_between"]
+__all__ = ["ARPredictor", "PersistenceEstimator", "ZeroEstimator", "steps_between", "compiled"]
 
 VERSION = "1"
+
+
+_COMPILED: dict[str, object] = {}
+
+
+def compiled(name: str):
+    """This package's compiled per-sample module ``name`` (numba: :mod:`.ar_step`, :mod:`.combination_step`),
+    imported on first use: numba's import and the module's compilation, or its load from numba's cache, cost
+    0.2-2.5 s once per process, which a replay (the batch paths) never pays.  None where numba cannot load:
+    the numpy per-sample paths then give the same numbers, slower."""
+    if name not in _COMPILED:
+        try:
+            import importlib
+            _COMPILED[name] = importlib.import_module(f"{__package__}.{name}")
+        except ImportError as exc:
+            LOG.warning("the compiled per-sample path %s is unavailable (%s): using numpy", name, exc)
+            _COMPILED[name] = None
+    return _COMPILED[name]
 
 
 def _horizon_steps(name: str, horizons_s, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -224,11 +242,18 @@ class ARPredictor:
             self._fill_gap(missing)
         self._t_last = float(t_s)
         zc = z if self._ch_all else z[self._ch_idx]
+        L = self._L
+        i = self._n % L
+        if self._fits is not None and not self._refit_due(self._fresh + 1) and (k := compiled("ar_step")) is not None:
+            self._n += 1
+            self._fresh += 1
+            est, sig = np.empty(self._last.size), np.empty(self._last.size)
+            k.update(zc, self._last, self._hist, i, L, self._phi, self._mu, self._gain, self._est_sigma,
+                     self._onestep_sigma, est, sig)
+            return self._estimate_out(est, sig)
         fin = np.isfinite(zc)
         val = np.where(fin, zc, self._last)
         self._last = val
-        L = self._L
-        i = self._n % L
         self._hist[:, i] = val
         self._hist[:, i + L] = val
         self._n += 1
@@ -243,11 +268,17 @@ class ARPredictor:
             zhat = self._mu + np.einsum("mp,mp->m", self._phi, prev)
             est = np.where(fin, zhat + self._gain * (val - zhat), zhat)
             sig = np.where(fin, self._est_sigma, self._onestep_sigma)
-            if self._out_all:
-                mean, sigma = est, sig
-            else:
-                mean, sigma = self._nan_k.copy(), self._nan_k.copy()
-                mean[self._out_idx], sigma[self._out_idx] = est, sig
+            return self._estimate_out(est, sig)
+        self._mean, self._sigma = mean, sigma
+        return Estimate(mean=mean.copy(), sigma=sigma.copy())
+
+    def _estimate_out(self, est: np.ndarray, sig: np.ndarray) -> Estimate:
+        """The modelled channels' estimate and σ (m,) as the outputs' (k,), kept for horizon 0."""
+        if self._out_all:
+            mean, sigma = est, sig
+        else:
+            mean, sigma = self._nan_k.copy(), self._nan_k.copy()
+            mean[self._out_idx], sigma[self._out_idx] = est, sig
         self._mean, self._sigma = mean, sigma
         return Estimate(mean=mean.copy(), sigma=sigma.copy())
 
@@ -260,8 +291,12 @@ class ARPredictor:
         rw = self._rows_for(steps)
         i = (self._n - 1) % self._L
         P = self._phi.shape[1]
-        s = self._hist[:, i + self._L + 1 - P: i + self._L + 1][:, ::-1] - self._mu[:, None]  # s_t − μ, newest first
-        pm = self._mu + np.matmul(rw.padded_m, s[:, :, None])[..., 0].T  # (H, m)
+        if (k := compiled("ar_step")) is not None:
+            pm = np.empty((h.size, self._phi.shape[0]))
+            k.forecast(self._hist, i, self._L, rw.padded_m, self._mu, pm)
+        else:
+            s = self._hist[:, i + self._L + 1 - P: i + self._L + 1][:, ::-1] - self._mu[:, None]  # s_t − μ, newest first
+            pm = self._mu + np.matmul(rw.padded_m, s[:, :, None])[..., 0].T  # (H, m)
         ps = self._refill_sigma(rw.sigma, self._fresh)  # (may be the cached rows' own σ: copied below)
         if self._out_all:
             mean, sigma = pm, ps.copy()

@@ -1,5 +1,6 @@
-"""The ``default`` forecaster's compiled per-sample step (:mod:`shipcast.estimation.baselines.combination_step`)
-against its numpy per-sample path (``DefaultForecaster._core1`` and ``_combine``, what it replaces).
+"""The compiled per-sample steps against the numpy per-sample paths they replace: the ``default`` forecaster's
+(:mod:`shipcast.estimation.baselines.combination_step` against ``DefaultForecaster._core1`` and ``_combine``)
+and the AR baselines' (:mod:`shipcast.estimation.baselines.ar_step` against ``ARPredictor.update``/``predict``).
 
 Both run the same recursions in the same order but for the 4×4 solves (Cholesky against LU) and the order of a
 few short sums, so they agree to round-off: N ε relative to each output's largest magnitude over N samples (the
@@ -12,8 +13,8 @@ stamps, horizons off the sample grid, beyond the weights' grid and 0.
 import numpy as np
 import pytest
 
-from shipcast.estimation.baselines import combination
 from shipcast.estimation.baselines.combination import DefaultForecaster
+from shipcast.estimation.baselines.estimators import compiled
 from test_estimation_default_paths import COMPONENTS, _buoy, _simulated
 
 
@@ -23,14 +24,14 @@ def _per_sample(t, Z, ctx, h, jit):
     est._jit = jit
     calls = [0]
     if jit:
-        kernel = combination._step_kernel()
-        assert kernel is not None, "numba is a dependency: the compiled step must load"
+        mod = compiled("combination_step")
+        assert mod is not None, "numba is a dependency: the compiled step must load"
+        kernel = mod.step
 
         def counted(*a):
             calls[0] += 1
             return kernel(*a)
-        orig = combination._STEP[0]
-        combination._STEP[0] = counted
+        mod.step = counted
     try:
         res = [[], [], [], []]
         for i in range(t.size):
@@ -40,7 +41,7 @@ def _per_sample(t, Z, ctx, h, jit):
                 r.append(np.array(x, float))
     finally:
         if jit:
-            combination._STEP[0] = orig
+            mod.step = kernel
     return [np.stack(r) for r in res], calls[0]
 
 
@@ -111,12 +112,13 @@ def test_a_component_of_another_shape_takes_the_numpy_path(monkeypatch):
     h = np.array([2.0, 5.0])
     ref, _ = _per_sample(t, Z, ctx, h, jit=False)
     calls = [0]
-    kernel = combination._step_kernel()
+    mod = compiled("combination_step")
+    kernel = mod.step
 
     def counted(*a):
         calls[0] += 1
         return kernel(*a)
-    monkeypatch.setattr(combination, "_STEP", [counted])
+    monkeypatch.setattr(mod, "step", counted)
     est = DefaultForecaster(components=COMPONENTS)
     est.start(ctx, rng=np.random.default_rng(0))
     for c in est._comps:
@@ -132,3 +134,43 @@ def test_a_component_of_another_shape_takes_the_numpy_path(monkeypatch):
         assert np.array_equal(np.isnan(f.mean), np.isnan(ref[2][i]))
         np.testing.assert_array_equal(np.nan_to_num(f.mean), np.nan_to_num(ref[2][i]))
     assert calls[0] == 0
+
+
+@pytest.mark.parametrize("name", ["ar", "long-ar"])
+def test_the_compiled_ar_step_gives_the_numpy_steps_numbers(name, monkeypatch):
+    """``ar`` and ``long-ar`` per sample (:mod:`shipcast.estimation.baselines.ar_step`) against their numpy
+    per-sample path, through refits, dropouts, gaps and forecasts at 0, on and off the sample grid."""
+    from shipcast.estimation.baselines import estimators
+    from shipcast.estimation.registry import load
+
+    t, Z, ctx = _simulated()
+    h = np.array([0.0, 0.25, 0.3, 2.0, 5.0, 10.0, 40.0])
+    params = {"first_fit_s": 300.0}  # as the default forecaster starts them: a fit within the record
+
+    def run():
+        est = load(name, params)
+        est.start(ctx, rng=np.random.default_rng(0))
+        out = []
+        for i in range(t.size):
+            e = est.update(float(t[i]), Z[i])
+            f = est.predict(h)
+            out.append(np.concatenate([e.mean, e.sigma, f.mean.ravel(), f.sigma.ravel()]))
+        return np.array(out)
+
+    mod = compiled("ar_step")
+    assert mod is not None
+    calls = {"update": 0, "forecast": 0}
+    for fn in calls:
+        def counted(*a, _f=getattr(mod, fn), _n=fn):
+            calls[_n] += 1
+            return _f(*a)
+        monkeypatch.setattr(mod, fn, counted)
+    got = run()
+    assert min(calls.values()) > t.size // 2  # the compiled step served most samples (not refits, gaps, the start)
+    monkeypatch.setitem(estimators._COMPILED, "ar_step", None)
+    ref = run()
+    assert np.array_equal(np.isnan(ref), np.isnan(got))
+    ok = np.isfinite(ref)
+    assert ok[t.size // 2:].all()
+    # the lags' products summed in the same order: equal but for the matmul's own summation order
+    assert np.max(np.abs(got[ok] - ref[ok])) <= t.size * 2.2e-16 * np.max(np.abs(ref[ok]))

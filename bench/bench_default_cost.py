@@ -65,9 +65,11 @@ def replay_horizons(dt: float, curve_max_s: float = 20.0) -> np.ndarray:
     return np.union1d(np.rint(H / dt), grid) * dt
 
 
-def buoy() -> tuple[np.ndarray, np.ndarray, EstimatorContext]:
-    log = read_log(ROOT / "tests" / "data" / "measured" / "waverider_00-01h.csv",
-                   columns="t=time_s,heave=heave_m,north=north_m,west=west_m")
+BUOY = ROOT / "tests" / "data" / "measured" / "waverider_00-01h.csv"
+
+
+def buoy(path: Path = BUOY) -> tuple[np.ndarray, np.ndarray, EstimatorContext]:
+    log = read_log(path, columns="t=time_s,heave=heave_m,north=north_m,west=west_m")
     return log.t, log.matrix(), log_context(log)
 
 
@@ -224,9 +226,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="runs per figure, the best kept (default 3)")
     ap.add_argument("--horizons", choices=("replay", "stream", "both"), default="replay",
                     help="the horizons asked: a replay's (default), the stream's 2/5/10 s, or both")
+    ap.add_argument("--buoy", type=Path, default=BUOY,
+                    help="the buoy record (default the 1-h extract; ../shared/data/measured/waverider_00-06h.csv "
+                         "gives the long-run steady state, where the identified model refits every 30 min)")
+    ap.add_argument("--steady-s", type=float, default=STEADY_S,
+                    help=f"the steady state's samples start here, s (default {STEADY_S:g})")
     a = ap.parse_args(argv)
     comps = None if a.components is None else tuple(a.components.split(","))
-    records = {"buoy": buoy, "sry": lambda: simulated_sry(hours=a.hours)}
+    records = {"buoy": lambda: buoy(a.buoy), "sry": lambda: simulated_sry(hours=a.hours)}
     if a.save is not None or a.compare is not None:
         paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
         out = {}
@@ -254,14 +261,14 @@ def main(argv=None) -> int:
             print(f"{k} {x.shape}: max |Δ| / max |x| = {np.max(np.abs(v[ok] - x[ok])) / scale:.3g}")
         return 0
     paths = ("batch", "per-sample") if a.path == "both" else (a.path,)
-    names = {"buoy": "buoy extract (waverider_00-01h)", "sry": f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)"}
+    names = {"buoy": f"buoy ({a.buoy.stem})", "sry": f"simulated sway-roll-yaw (Δt 0.25 s, {a.hours:g} h)"}
     for path in paths:
         for r in ("buoy", "sry"):
             if a.record not in (r, "both"):
                 continue
             t, Z, ctx = records[r]()
             for hn, h in horizon_sets(a.horizons, float(ctx.dt_s)).items():
-                report(names[r], t, Z, ctx, a.block, comps, path, a.repeat, h, hn)
+                report(names[r], t, Z, ctx, a.block, comps, path, a.repeat, h, hn, a.steady_s)
     return 0
 
 

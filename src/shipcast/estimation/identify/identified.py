@@ -341,6 +341,8 @@ class IdentifiedEstimator:
             raise EstimatorError(f"estimator 'identified': params.inputs {unknown} are not channels of the run "
                                  f"({list(self.channels)})")
         self.estimated = (self.est_rows >= 0) & np.array([o not in self.inputs for o in self.outputs])
+        self._all_est = bool(self.estimated.all())  # every output estimated: the per-sample path needs no mask
+        self._n_est = int(self.estimated.sum())
         if not self.estimated.any():
             raise EstimatorError(f"estimator 'identified': none of the outputs {list(self.outputs)} is a measured "
                                  f"channel ({list(self.channels)}) other than an input {list(self.inputs)}; it "
@@ -579,6 +581,8 @@ class IdentifiedEstimator:
         _, Ce, mu_e = ec[:3]
         if ec[3] != f.P_version:  # σ depends on P only: unchanged in the steady state
             ec[3], ec[4] = f.P_version, np.sqrt(np.maximum(np.sum((Ce @ f.P) * Ce, axis=1), 0.0))
+        if self._all_est:  # (a stream's cost is its count of numpy calls)
+            return Estimate(mean=Ce @ f.x + mu_e, sigma=ec[4].copy(), extras={"nis": nis})
         mean = np.full(k, np.nan)
         sigma = np.full(k, np.nan)
         mean[self.estimated] = Ce @ f.x + mu_e
@@ -646,10 +650,8 @@ class IdentifiedEstimator:
     def predict(self, horizons_s: np.ndarray) -> Forecast:
         horizons_s = np.asarray(horizons_s, dtype=float).reshape(-1)
         H, k = horizons_s.size, len(self.outputs)
-        mean = np.full((H, k), np.nan)
-        sigma = np.full((H, k), np.nan)
         if self.filter is None:
-            return Forecast(mean=mean, sigma=sigma)
+            return Forecast(mean=np.full((H, k), np.nan), sigma=np.full((H, k), np.nan))
         f = self.filter
         hb = horizons_s.tobytes()
         pc = self._pred_cache
@@ -662,14 +664,19 @@ class IdentifiedEstimator:
             pc = self._pred_cache = (f, hb, CPhi, base, np.tile(f.mu[rows], H))  # one filter, one horizon set
             self._sigma_cache = None
         CPhi, base, mu = pc[2:]
-        ke = int(self.estimated.sum())
-        mean[:, self.estimated] = (CPhi @ f.x + mu).reshape(H, ke)
+        ke = self._n_est
+        pm = (CPhi @ f.x + mu).reshape(H, ke)
         if self._sigma_cache is None or self._sigma_cache[0] != f.P_version:
             nz = np.flatnonzero(np.any(f.P != 0.0, axis=0))  # P's support (the ARX filter's unknown lags only)
             Cn = CPhi[:, nz]
             var = base + np.sum((Cn @ f.P[np.ix_(nz, nz)]) * Cn, axis=1)
             self._sigma_cache = (f.P_version, np.sqrt(np.maximum(var, 0.0)).reshape(H, ke))
-        sigma[:, self.estimated] = self._sigma_cache[1]  # σ depends on P only: unchanged in the steady state
+        if self._all_est:  # σ depends on P only: unchanged in the steady state
+            return Forecast(mean=pm, sigma=self._sigma_cache[1].copy())
+        mean = np.full((H, k), np.nan)
+        sigma = np.full((H, k), np.nan)
+        mean[:, self.estimated] = pm
+        sigma[:, self.estimated] = self._sigma_cache[1]
         return Forecast(mean=mean, sigma=sigma)
 
 

@@ -1,5 +1,6 @@
 """The compiled per-sample steps against the numpy per-sample paths they replace: the ``default`` forecaster's
-(:mod:`shipcast.estimation.baselines.combination_step` against ``DefaultForecaster._core1`` and ``_combine``)
+(:mod:`shipcast.estimation.baselines.combination_step` against ``DefaultForecaster._segment``, ``_estimate``
+and ``_combine`` at one sample: the batch path's code)
 and the AR baselines' (:mod:`shipcast.estimation.baselines.ar_step` against ``ARPredictor.update``/``predict``).
 
 Both run the same recursions in the same order but for the 4×4 solves (Cholesky against LU) and the order of a
@@ -15,34 +16,23 @@ import pytest
 
 from shipcast.estimation.baselines.combination import DefaultForecaster
 from shipcast.estimation.baselines.estimators import compiled
-from test_estimation_default_paths import COMPONENTS, _buoy, _simulated
+from test_estimation_default_paths import COMPONENTS, _buoy, _run, _simulated
 
 
 def _per_sample(t, Z, ctx, h, jit):
-    est = DefaultForecaster(components=COMPONENTS)
-    est.start(ctx, rng=np.random.default_rng(0))
-    est._jit = jit
-    calls = [0]
-    if jit:
-        mod = compiled("combination_step")
-        assert mod is not None, "numba is a dependency: the compiled step must load"
-        kernel = mod.step
+    """The per-sample outputs with or without the compiled step, and how many samples went through it."""
+    mod = compiled("combination_step")
+    assert mod is not None, "numba is a dependency: the compiled step must load"
+    kernel, calls = mod.step, [0]
 
-        def counted(*a):
-            calls[0] += 1
-            return kernel(*a)
-        mod.step = counted
+    def counted(*a):
+        calls[0] += 1
+        return kernel(*a)
+    mod.step = counted
     try:
-        res = [[], [], [], []]
-        for i in range(t.size):
-            e = est.update(float(t[i]), Z[i])
-            f = est.predict(h)
-            for r, x in zip(res, (e.mean, e.sigma, f.mean, f.sigma)):
-                r.append(np.array(x, float))
+        return _run(t, Z, ctx, h, "per-sample", jit=jit), calls[0]
     finally:
-        if jit:
-            mod.step = kernel
-    return [np.stack(r) for r in res], calls[0]
+        mod.step = kernel
 
 
 @pytest.mark.parametrize("record", ["buoy", "simulated"])
@@ -50,8 +40,9 @@ def test_the_compiled_step_gives_the_numpy_steps_numbers(record):
     t, Z, ctx = _buoy(n=2600) if record == "buoy" else _simulated()
     dt = float(ctx.dt_s)
     h = np.unique(np.concatenate([[0.0, 0.37 * dt, 2.0, 3.3, 5.0, 10.0, 40.0], dt * np.arange(1, 4)]))
-    ref, _ = _per_sample(t, Z, ctx, h, jit=False)
+    ref, calls_ref = _per_sample(t, Z, ctx, h, jit=False)
     got, calls = _per_sample(t, Z, ctx, h, jit=True)
+    assert calls_ref == 0
     gaps = int(np.sum(np.round(np.diff(t) / dt) > 1))
     assert calls >= t.size - gaps - 1  # every regular sample went through the compiled step
     for name, r, g in zip(("estimate", "sigma", "forecast", "forecast sigma"), ref, got):

@@ -55,9 +55,10 @@ def _simulated(n=4000, dt=0.25, seed=3):
     return t[keep], z[keep], ctx
 
 
-def _run(t, Z, ctx, h, path):
+def _run(t, Z, ctx, h, path, jit=True):
     est = DefaultForecaster(components=COMPONENTS)
     est.start(ctx, rng=np.random.default_rng(0))
+    est._jit = jit  # False: the per-sample path without its compiled step (tests/test_estimation_compiled_steps.py)
     if path == "batch":
         outs = [est.update_many(t[a:a + 700], Z[a:a + 700], h) for a in range(0, t.size, 700)]
         return [np.concatenate([getattr(o, k) for o in outs]) for k in ("mean", "sigma", "pred_mean", "pred_sigma")]

@@ -48,10 +48,9 @@ issued before it can mature), so a 10-h gap costs one step, not 10 h of missing 
 ``update_many`` is the per-sample recursion run on arrays (equal to it to round-off;
 tests/test_estimation_default.py and tests/test_estimation_default_paths.py); its weights of a whole block
 come from one stacked Cholesky solve (:func:`spd_solve`) of every solve step's systems.  The per-sample path
-(``update``, ``predict``) runs the same recursions in place: on a regular sample in one compiled call
-(:mod:`.combination_step`, numba), which also forecasts the horizons last asked; across a gap, or where numba
-cannot load, in numpy (``_core1``: one outer product per sample for every moment, one stacked solve for every
-grid horizon and channel, the few per-channel scalars in floats).
+(``update``, ``predict``) runs the same recursions in place on a regular sample, in one compiled call
+(:mod:`.combination_step`, numba) that also forecasts the horizons last asked; across a gap, or where numba
+cannot load, it runs the batch path's recursions over the gap's samples.
 """
 
 from __future__ import annotations
@@ -271,9 +270,6 @@ class DefaultForecaster:
         moments restart from κ pseudo-samples of its current weights (the newcomer's at 0), and the pairs
         issued before the change are dropped: a component's forecast counted as the mean while it was not
         ready would bias its weight for a whole memory."""
-        if Z.shape[0] == 1:
-            mu, v, a, sig2 = self._core1(Z[0], Fg[0])
-            return mu[None], v[None], a[None].copy(), sig2[None]
         pattern = np.isfinite(Fg).all(axis=1)  # (N, m, C)
         # a sample with no finite measurement issues no pair: a dropout of every channel is a gap's sample
         issued = np.isfinite(Fg).any(axis=(1, 2, 3)) & np.isfinite(Z).any(axis=1)
@@ -291,19 +287,6 @@ class DefaultForecaster:
             a0 = i
         parts.append(self._segment(Z[a0:], Fg[a0:], issued[a0:]))
         return tuple(np.concatenate(x) for x in zip(*parts))
-
-    def _core1(self, z: np.ndarray, fg: np.ndarray) -> tuple:
-        """:meth:`_core` for one sample (``z`` (m,), ``fg`` (Gn, m, C)), the per-sample path: the same
-        decisions without the cuts; (μ (m,), v (m,), a (Gn, m, C), σ² (Gn, m))."""
-        fin = np.isfinite(fg)
-        finite = bool(fin.all())
-        sums = self._sums1(z)
-        issued = (finite or bool(fin.any())) and sums[4] > 0
-        if issued and not (finite and self._pattern_all):
-            pattern = fin.all(axis=0)
-            if not (pattern == self._pattern).all():
-                self._restart(np.flatnonzero((pattern != self._pattern).any(axis=1)), pattern)
-        return self._step1(z, fg, issued, finite, sums)
 
     def _restart(self, channels: np.ndarray, pattern: np.ndarray) -> None:
         """Restart the weight moments of ``channels`` at the current weights (see :meth:`_core`)."""
@@ -382,102 +365,9 @@ class DefaultForecaster:
         with np.errstate(invalid="ignore", divide="ignore"):
             return self._shrink(sol, G if Gs is None else Gs, rhs, Y, cw, eps[..., 0] if Gs is None else 0.0)
 
-    def _sums1(self, z: np.ndarray) -> tuple:
-        """The EW sums (Σ1, Σz, Σz²) advanced by one sample ``z`` (m,) and :meth:`_mean_var` of them, channel
-        by channel in floats (the same operations: the same numbers; a few channels cost less so than as
-        arrays).  Returns (W (m, 3), μ (m,), v (m,), z with NaN as 0 (m,), the count of finite z)."""
-        lam, k = self._lam_mu, 30.0 / self._dt
-        W, mu, var, z0, nfin = [], [], [], [], 0
-        for (w0, w1, w2), x, r in zip(self._W.tolist(), z.tolist(), self._Rl):
-            if not math.isfinite(x):
-                x = 0.0
-                w0, w1, w2 = lam * w0 + 0.0, lam * w1 + x, lam * w2 + x * x
-            else:
-                nfin += 1
-                w0, w1, w2 = lam * w0 + 1.0, lam * w1 + x, lam * w2 + x * x
-            W.append((w0, w1, w2))
-            z0.append(x)
-            if w0 > 0:
-                raw = w1 / w0
-                v = max(w2 / w0 - raw * raw, 0.0)
-                q = (r + k * max(v - r, 0.0)) / w0
-                f = 1.0 - q / (raw * raw) if raw != 0.0 else 0.0
-                f = min(f, 1.0) if f > 0.0 else 0.0  # NaN (no mean yet) to 0
-            else:
-                raw, v, f = 0.0, 0.0, 0.0
-            mu.append(raw * f)
-            var.append(v)
-        return np.array(W), np.array(mu), np.array(var), np.array(z0), nfin
-
-    def _step1(self, z: np.ndarray, fg: np.ndarray, issued: bool, finite: bool = False,
-               sums: tuple | None = None) -> tuple:
-        """:meth:`_segment` for one sample (``z`` (m,), ``fg`` (Gn, m, C)) → (μ (m,), v (m,), a (Gn, m, C),
-        σ² (Gn, m)): the same recursions on the ring, in place, without the gathers a stretch needs (every
-        matured pair of one sample is in the ring).  ``finite``: the caller knows ``fg`` is finite; ``sums``:
-        :meth:`_sums1` of ``z``, where the caller has it."""
-        M = self._M
-        W, mu, v, z0, nfin = self._sums1(z) if sums is None else sums
-        n = self._step + 1
-        k = n % M
-        slot, flat = self._slots[k], self._flat[k]
-        C = self._a0.size
-        u = self._u  # (Gn, m, C + 2): (d, y, 1)
-        u[..., :C] = self._ring_d_flat[flat]  # the pairs issued at n − g
-        Cm = self._ring_c_flat[flat]  # (Gn, m) the combination's forecasts issued then
-        valid = self._ring_ok[slot]  # (Gn, m), a copy
-        if nfin < z0.size:
-            valid &= np.isfinite(z)
-        if n < M:
-            valid &= (n - self._gsteps >= 0)[:, None]
-        y = z0 - self._ring_mu[slot]
-        every = bool(valid.all())
-        if every:  # every pair matures (vf = 1: the products below are those of the masked form)
-            vf = 1.0
-            e2 = y - Cm
-        else:
-            vf = valid.astype(float)
-            y = np.where(valid, y, 0.0)
-            e2 = np.where(valid, y - Cm, 0.0)
-        u[..., C] = y
-        wd = u if every else vf[..., None] * u
-        e2 *= e2
-        # G ← λG + vf d dᵀ, b ← λb + vf d y, Y ← λY + vf y², cw ← λcw + vf: the blocks of A ← λA + vf u uᵀ
-        A = self._A
-        A *= self._lam
-        A += wd[..., :, None] * u[..., None, :]
-        if n % self._K == 0:
-            self._a = self._solve(self._G, self._b, self._Y, self._cw, v)
-        a = self._a
-        d = self._ring_d[k]  # this sample's deviations go straight to their ring slot
-        np.subtract(fg, mu[:, None], out=d)
-        if not finite:  # (a finite forecast less a finite mean is finite)
-            bad = ~np.isfinite(d)
-            if bad.any():
-                d[bad] = 0.0
-        comb = self._ring_c[k]
-        np.einsum("gmc,gmc->gm", a, d, out=comb)
-        self._SC *= self._lam_s
-        S2, cnt = self._S2, self._cnt
-        S2 += e2
-        cnt += vf
-        if cnt.min() >= MIN_PAIRS:
-            mse = S2 / cnt
-        else:
-            mse = np.empty_like(S2)
-            mse[...] = v  # the channel's variance until MIN_PAIRS pairs have matured
-            np.divide(S2, cnt, out=mse, where=cnt >= MIN_PAIRS)
-        sig2 = np.maximum(mse - self._R, SIGMA_FLOOR * mse)
-        self._ring_mu[k], self._ring_ok[k] = mu, issued
-        self._W = W
-        self._step = n
-        return mu, v, a, sig2
-
     def _segment(self, Z: np.ndarray, Fg: np.ndarray, issued: np.ndarray) -> tuple:
         """:meth:`_core` on a stretch with one pattern of components."""
         N, m = Z.shape
-        if N == 1:
-            mu, v, a, sig2 = self._step1(Z[0], Fg[0], bool(issued[0]))
-            return mu[None], v[None], a[None].copy(), sig2[None]
         Gn, C, M = self._gsteps.size, len(self._comps), self._M
         fin = np.isfinite(Z)
         z0 = np.where(fin, Z, 0.0)
@@ -571,22 +461,6 @@ class DefaultForecaster:
             est = np.where(ok, comp_mean[:, c], est)
             sig = np.where(ok, comp_sig[:, c], sig)
         return est, sig
-
-    def _estimate1(self, cm: np.ndarray, cs: np.ndarray, zc: np.ndarray, mu: np.ndarray,
-                   v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_estimate` of one sample (``cm``, ``cs`` (C, m), ``zc``, ``mu``, ``v`` (m,)), channel by
-        channel in floats."""
-        est, sig = [], []
-        cml, csl = cm.T.tolist(), cs.T.tolist()
-        for x, m_, v_, r, cmj, csj in zip(zc.tolist(), mu.tolist(), v.tolist(), self._sqrt_R, cml, csl):
-            e, s_ = (x, r) if math.isfinite(x) else (m_, math.sqrt(v_))
-            for a_, b_ in zip(cmj, csj):
-                if math.isfinite(a_) and math.isfinite(b_):
-                    e, s_ = a_, b_
-                    break
-            est.append(e)
-            sig.append(s_)
-        return np.array(est), np.array(sig)
 
     def _gather(self, means, sigmas) -> tuple[np.ndarray, np.ndarray]:
         """Components' outputs (N, k)/(N, Q, k) per component → (N, C, m) / (N, Q, C, m) of the modelled
@@ -715,11 +589,9 @@ class DefaultForecaster:
         Gq = self._gq.size
         self._fq_ask = fq[Gq:] if self._ask is not None else None
         zc = z if self._ch_all else z[self._ch_idx]
-        if gap == 1:
-            mu, v, a, sig2 = self._core1(zc, np.swapaxes(fq[:Gq], 1, 2))
-        else:
-            mu, v, a, sig2 = (x[-1] for x in self._advance(np.array([gap]), zc[None], fq[None, :Gq], np.arange(Gq)))
-        est, est_sig = self._estimate1(cm, cs, zc, mu, v)
+        # a gap, or no numba: the batch path's recursions over the sample (and a gap's missing ones before it)
+        mu, v, a, sig2 = (x[-1] for x in self._advance(np.array([gap]), zc[None], fq[None, :Gq], np.arange(Gq)))
+        est, est_sig = (x[0] for x in self._estimate(cm[None], cs[None], zc[None], mu[None], v[None]))
         self._state = (mu, v, est, est_sig, sig2, a)
         self._t_last = t_s
         self._jit_fc = False
@@ -737,7 +609,7 @@ class DefaultForecaster:
     def _jit_update(self, step, t_s: float, z: np.ndarray, F: np.ndarray, cm: np.ndarray, cs: np.ndarray) -> Estimate:
         """:meth:`update` of the next regular sample by :func:`.combination_step.step`, which also forecasts the
         horizons last asked (what ``predict`` then returns); a change of the components' pattern restarts the
-        moments first, as :meth:`_core1` does."""
+        moments first, as :meth:`_core` does."""
         b = self._jit_buf
         n = self._step + 1
         for _ in range(2):

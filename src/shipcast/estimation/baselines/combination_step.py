@@ -4,13 +4,13 @@
 components' outputs to :func:`step` once: it advances the running mean, matures the pairs issued M samples
 back, updates the moments, re-solves and shrinks the weights on a solve step, issues this sample's pairs,
 updates σ, and gives the estimate and the forecast at the horizons the stream asks.  These are the recursions
-of :meth:`.combination.DefaultForecaster._sums1`, ``_step1``, ``_solve``/``_shrink``, ``_estimate1`` and
-``_combine`` (module docstring of :mod:`.combination`), the same operations in the same order, except the
-4×4 solves (Cholesky here, LU in numpy's) and the order of a few short sums: equal to them to round-off
-(tests/test_estimation_compiled_steps.py, and the per-sample path against the batch path in
-tests/test_estimation_default_paths.py).
+of :meth:`.combination.DefaultForecaster._segment` (with ``mean_var``, ``_solve``/``_shrink``), ``_estimate``
+and ``_combine`` (module docstring of :mod:`.combination`) at one sample, written in place on the ring: equal to
+them to round-off, the order of a few short sums and the 4×4 solves (Cholesky here and in ``spd_solve``, LU in
+``np.linalg.solve``) aside (tests/test_estimation_compiled_steps.py, and the per-sample path against the batch
+path in tests/test_estimation_default_paths.py).
 
-Why compiled and not numpy: the numpy per-sample path is ~110 calls on arrays of 3-200 numbers, each mostly
+Why compiled and not numpy: the numpy per-sample path it replaced was ~110 calls on arrays of 3-200 numbers, each mostly
 call overhead (0.3-4 µs): 87 µs/sample of combination on the buoy record, with the components' outputs replayed,
 against 17 µs for this step and its caller (of which the step itself ~9, its 48 4×4 solves ~5), where the whole
 forecaster has 100 µs.  bench/bench_default_cost.py --path per-sample --horizons stream times it beside its
@@ -162,7 +162,7 @@ def step(z, F, CM, CS, out_idx, ch_idx, cols, pattern,
                         allf = False
             if allf != pattern[j, c]:
                 changed = True
-    # the EW sums (Σ1, Σz, Σz²) and the shrunk mean (_sums1), not stored before the pattern check
+    # the EW sums (Σ1, Σz, Σz²) and the shrunk mean (mean_var), not stored before the pattern check
     nfin = 0
     Wn, z0 = np.empty(3 * m), np.empty(m)
     for j in range(m):
@@ -238,7 +238,7 @@ def step(z, F, CM, CS, out_idx, ch_idx, cols, pattern,
     for j in range(m):
         ring_mu[k, j] = mu[j]
         ring_ok[k, j] = issued
-    # the estimate: the first component's that has a σ, else the measurement, else the mean (_estimate1)
+    # the estimate: the first component's that has a σ, else the measurement, else the mean (_estimate)
     for j in range(m):
         x = z[ch_idx[j]]
         if math.isfinite(x):

@@ -15,7 +15,8 @@ speed (``--hs``, ``--tp``, ``--heading``: default Hs 3.5 m, Tp 11 s, report head
 225 deg) for ``--duration`` s and each of ``--seeds``; every error/sigma is printed.  ``--roll-damping-ratio``:
 the external roll damping (a fraction of critical, ``[vessel] roll_damping_ratio``); default the FPSO vessel
 file's 0.05, 0 for the set's potential damping only.  ``--max-fit-error``: the vessel file's ``[vessel]
-max_fit_error`` (the largest force-fit error its filter models accept; default unset, i.e. 0.2).
+max_fit_error`` (the largest force-fit error its filter models accept; default unset, i.e. 0.3).  ``--groups``: the
+groups of ``--run`` (default both).
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = Non
 
 def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: float, heading_deg: float,
                spectrum: str = "jonswap", roll_damping_ratio: float | None = None, seed: int = 175,
-               max_fit_error: float | None = None) -> dict:
+               max_fit_error: float | None = None, groups=None) -> dict:
     import contextlib
     import io
 
@@ -101,7 +102,7 @@ def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: f
 
     vfile = vessel_file(name, work, roll_damping_ratio=roll_damping_ratio, max_fit_error=max_fit_error)
     out = {}
-    for group in GROUPS:
+    for group in groups or GROUPS:
         stem = f"{name}_{group}_{seed}".replace("-", "_")
         toml = work / f"{stem}.toml"
         text = scenario_text(name=stem, file=vfile.resolve(), group=group, duration_s=duration_s, hs=f"{hs_m:g}m",
@@ -140,11 +141,12 @@ def main(argv=None) -> int:
     ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
                     help="sea spectrum of --run (%(default)s; JONSWAP with gamma 3.3)")
     ap.add_argument("--max-fit-error", type=float, default=None,
-                    help="[vessel] max_fit_error of the vessel file (a fraction; default unset: 0.2)")
+                    help="[vessel] max_fit_error of the vessel file (a fraction; default unset: 0.3)")
     ap.add_argument("--roll-damping-ratio", type=float, default=None,
                     help="external roll damping, a fraction of critical (default the set's vessel file's: "
                          + ", ".join(f"{k} {v:g}" for k, v in ROLL_DAMPING.items()) + "; 0: potential damping only)")
     ap.add_argument("--seeds", default="175", help="comma-separated seeds of --run (%(default)s)")
+    ap.add_argument("--groups", default="heave-pitch,sway-roll-yaw", help="groups of --run (%(default)s)")
     ap.add_argument("--no-validate", action="store_true", help="skip vessel validate (--run only)")
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
@@ -172,7 +174,7 @@ def main(argv=None) -> int:
                         seed: run_groups(r["set"], duration_s=args.duration, work=work, hs_m=args.hs, tp_s=args.tp,
                                          heading_deg=args.heading, spectrum=args.spectrum,
                                          roll_damping_ratio=ratio[r["set"]], seed=int(seed),
-                                         max_fit_error=args.max_fit_error)
+                                         max_fit_error=args.max_fit_error, groups=args.groups.split(","))
                         for seed in args.seeds.split(",")}
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))

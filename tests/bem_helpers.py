@@ -4,6 +4,7 @@ heave-pitch scenario file on any vessel file."""
 from __future__ import annotations
 
 import json
+import math
 
 from pathlib import Path
 
@@ -27,9 +28,10 @@ def box40_netcdf(folder: Path, *, omega=None) -> Path:
 
 
 def vessel_run_scenario(path: Path, vessel_file: Path, *, heading_deg: float, seed: int, noise: str,
-                             group: str = "heave-pitch", duration_s: float = 300.0, skip_s: float = 60.0) -> Path:
+                             group: str = "heave-pitch", duration_s: float = 300.0, skip_s: float = 60.0,
+                             tp_s: float = 11.0) -> Path:
     """Write a scenario file at ``path``: ``vessel_file`` in ``group`` (heave-pitch by default; sway-roll-yaw
-    measures sway, roll and yaw), ``duration_s`` of a long-crested JONSWAP sea (Hs 3.5 m, Tp 11 s) at zero speed
+    measures sway, roll and yaw), ``duration_s`` of a long-crested JONSWAP sea (Hs 3.5 m, peak period ``tp_s``) at zero speed
     from ``heading_deg``, realistic-sea truth, the group's motions measured every 0.1 s with ``noise`` (the
     [sensors] noise table's inside, e.g. 'heave = "1e-2m^2", pitch = "3e-6rad^2"'), scored after ``skip_s``."""
     channels = ["heave", "pitch"] if group == "heave-pitch" else ["sway", "roll", "yaw"]
@@ -45,7 +47,7 @@ seed = {seed}
 [truth.sea]
 spectrum = "jonswap"
 hs = "3.5m"
-wm = "0.5712rad/s"
+wm = "{2 * math.pi / tp_s:.4f}rad/s"
 heading = "{heading_deg:g}deg"
 [sensors]
 channels = {json.dumps(channels)}

@@ -7,7 +7,7 @@ JONSWAP Hs 3.5 m, Tp 11 s: its roll moment changes sign at 0.78 rad/s, just abov
 to 2× its band's top) and the force-spectrum fit fail at every order, and the model could not be built.  The
 independent reference for the model's force variance is a quadrature of S_r(ω) |H(iω)|² on a wide geometric grid,
 not the library's Lyapunov solve; the database's is the quadrature of S_r |F|² over its frequencies.  The limits
-are the library's ``REFIT_RATIO`` and ``max_fit_error`` (20 %), not loosened here.
+are the library's ``REFIT_RATIO`` and ``FIRST_FIT_ERROR`` (20 %), not loosened here.
 """
 
 from __future__ import annotations
@@ -144,3 +144,11 @@ def test_the_fpso_sway_roll_yaw_model_in_beam_seas_at_tp_11_builds_with_its_roll
     assert roll.sea_variance_ratio == pytest.approx(q, rel=0.02)
     assert model.meta["fit_error_q"]["roll"] > 0
     assert all(f.status in ("fitted", "refit") for f in rep.forces if f.dof != "roll")
+    # every fit met FIRST_FIT_ERROR, so the default limit (MAX_FIT_ERROR) did not take part: the model built with
+    # the limit at 20 % is the same bits.  (Held to 25 % or 30 % from the start, the force-spectrum fit, in-band
+    # 16.5 %, would displace this one, 13.4 %: the limit takes part in the choice among fits.)
+    assert dm.FIRST_FIT_ERROR < dm.MAX_FIT_ERROR
+    same, _ = dm.build_database_model(fpso, group="sway-roll-yaw", heading=PHI, hs=HS, wm=WM, spectrum="jonswap",
+                                      hydro="constant", max_fit_error=dm.FIRST_FIT_ERROR)
+    for k in "AGWC":
+        assert np.array_equal(getattr(same, k), getattr(model, k)), k

@@ -400,26 +400,47 @@ def _band_grid(fpso, m):
 
 
 @pytest.mark.slow
-def test_the_beam_sea_roll_force_at_tp_10_is_refused_by_default_and_built_with_a_vessel_file_max_fit_error(tmp_path):
-    """The roll force at Tp 10 s beam seas misses 20 % (in-band 19.8 %, its own weighted error 21.2 %: the moment
-    grows as ω² below the band, in quadrature with η): refused, the refusal naming the vessel-file key; with
-    [vessel] max_fit_error = 0.25 it builds, and the roll (a DOF with restoring) carries its in-band error as a
-    fit-error section."""
+def test_the_beam_sea_roll_force_at_tp_10_builds_by_default_and_a_vessel_file_max_fit_error_of_0_2_refuses_it(tmp_path):
+    """The roll force at Tp 10 s beam seas misses 20 % (the in-band refit: in-band 19.8 %, its own weighted error
+    21.2 %; the moment grows as ω² below the band, in quadrature with η).  Within the default limit (30 %) it is
+    fitted again once no fit meets the first limit (20 %), and the roll (a DOF with restoring) carries its in-band
+    error as a fit-error section; a vessel file that gives [vessel] max_fit_error = 0.2 refuses it, the refusal
+    naming that key."""
+    from shipcast.models.database.database_model import FIRST_FIT_ERROR, MAX_FIT_ERROR
     from shipcast.vessel import vessel_from_file
     from shipcast.vessel.base import VesselError
     kw = dict(speed_m_s=0.0, heading_rad=math.radians(-90.0), hs_m=3.5, wm_rad_s=2 * math.pi / 10.0)
-    with pytest.raises(VesselError, match=r"roll force .*max_fit_error 20 %.*\[vessel\] max_fit_error \(a fraction, "
-                                          r"here 0\.2"):
-        vessel_from_file(FPSO / "fpso.toml").filter_model("sway-roll-yaw", **kw)
-    vf = tmp_path / "fpso_fit.toml"
-    vf.write_text((FPSO / "fpso.toml").read_text().replace('file = "fpso.1"', f'file = "{(FPSO / "fpso.1").as_posix()}"')
-                  .replace("roll_damping_ratio = 0.05\n", "roll_damping_ratio = 0.05\nmax_fit_error = 0.25\n"))
-    v = vessel_from_file(vf)
-    assert v.max_fit_error == 0.25
+    v = vessel_from_file(FPSO / "fpso.toml")
+    assert v.max_fit_error is None and (FIRST_FIT_ERROR, MAX_FIT_ERROR) == (0.2, 0.3)
     m = v.filter_model("sway-roll-yaw", **kw)
     rep = next(iter(v.fit_reports.values()))
     roll = next(f for f in rep["forces"] if f["dof"] == "roll")
-    assert rep["max_fit_error"] == 0.25 and 0.20 < roll["weighted_error"] <= 0.25 and "roll" in m.meta["fit_error_q"]
+    assert rep["max_fit_error"] == 0.3 and 0.20 < roll["weighted_error"] <= 0.30 and "roll" in m.meta["fit_error_q"]
+    assert any("no fit within 20 %" in n and "held to max_fit_error 30 %" in n for n in rep["notes"])
+    # the sway and yaw fits met 20 %: held to it, as before
+    assert all(f["weighted_error"] <= 0.20 for f in rep["forces"] if f["dof"] != "roll")
+    vf = tmp_path / "fpso_fit.toml"
+    vf.write_text((FPSO / "fpso.toml").read_text().replace('file = "fpso.1"', f'file = "{(FPSO / "fpso.1").as_posix()}"')
+                  .replace("roll_damping_ratio = 0.05\n", "roll_damping_ratio = 0.05\nmax_fit_error = 0.2\n"))
+    with pytest.raises(VesselError, match=r"roll force .*max_fit_error 20 %.*\[vessel\] max_fit_error \(a fraction, "
+                                          r"here 0\.2"):
+        vessel_from_file(vf).filter_model("sway-roll-yaw", **kw)
+
+
+@pytest.mark.slow
+def test_the_fpso_in_beam_seas_at_tp_10_runs_sway_roll_yaw_by_default_with_a_consistent_filter(tmp_path, monkeypatch):
+    """``shipcast run`` on ``fpso.toml`` in sway-roll-yaw, beam seas, JONSWAP Hs 3.5 m Tp 10 s, 1800 s at zero
+    speed, seed 175, the vessel benches' sensors: every estimation error/σ within the issue's [0.8, 1.25] (the
+    sampling band of tests/test_wamit_tanker.py's runs).  Refused before the limit was 30 %."""
+    monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
+    scn = vessel_run_scenario(tmp_path / "fpso_beam.toml", FPSO / "fpso.toml", group="sway-roll-yaw",
+                              heading_deg=-90.0, seed=175, duration_s=1800.0, skip_s=200.0, tp_s=10.0,
+                              noise='sway = "1e-3m^2", roll = "3e-7rad^2", yaw = "3e-7rad^2"')
+    assert main(["run", str(scn), "--out", str(tmp_path / "out"), "--no-figures"]) in (0, None)
+    est = json.loads((tmp_path / "out" / "summary.json").read_text())["scores"]["estimation"]
+    assert set(est) == {"sway", "roll", "yaw"}
+    for dof, e in est.items():
+        assert 0.8 <= e["ratio"] <= 1.25, (dof, e["ratio"])
 
 
 @pytest.mark.parametrize("value, match", [

@@ -127,7 +127,7 @@ class DatabaseVessel:
         self.roll_damping_ratio = (None if roll_damping_ratio is None else
                                    check_roll_damping_ratio(roll_damping_ratio, where="vessel.roll_damping_ratio"))
         #: the largest spectrum-weighted force-fit error its filter models accept (-, a fraction; [vessel]
-        #: max_fit_error, of a vessel file or given here); None: build_database_model's default (0.2)
+        #: max_fit_error, of a vessel file or given here); None: build_database_model's default (0.3)
         given = None if max_fit_error is None else check_max_fit_error(max_fit_error, where="vessel.max_fit_error")
         in_file = (vessel_file_max_fit_error(self.path) if self.path is not None
                    and self.path.suffix.lower() == ".toml" else None)

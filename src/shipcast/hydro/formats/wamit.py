@@ -601,13 +601,13 @@ MAX_FIT_ERROR_LIMIT = 0.5
 
 def check_max_fit_error(value, *, where: str = "vessel.max_fit_error") -> float:
     """``value`` as a float in (0, ``MAX_FIT_ERROR_LIMIT``] (a fraction of the force, -): the largest spectrum-weighted
-    force-fit error the vessel's filter models accept (``build_database_model``'s ``max_fit_error``, default 0.2);
+    force-fit error the vessel's filter models accept (``build_database_model``'s ``max_fit_error``, default 0.3);
     VesselDataError naming ``where`` otherwise."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
         raise VesselDataError(f"{where}: expected a number (a fraction of the force, e.g. 0.25), got {value!r}")
     if not 0.0 < value <= MAX_FIT_ERROR_LIMIT:
         raise VesselDataError(f"{where}: must be > 0 and <= {MAX_FIT_ERROR_LIMIT:g} (a fraction, not %), got "
-                              f"{value!r}; the default is 0.2")
+                              f"{value!r}; the default is 0.3")
     return float(value)
 
 

@@ -24,8 +24,10 @@ five-dof, at zero and forward speed:
   poles' natural frequencies inside its band (:func:`_fit_dof_refit_in_band`, "refit-in-band"), same checks; a
   DOF whose force over the band is below ``EXCITATION_FLOOR`` of its largest over all headings is not
   excited there (no states, order 0: pitch in beam seas, the lateral group's DOFs in head seas of a
-  symmetric hull).  When no DOF of the group is excited, or a fit's weighted error exceeds
-  ``max_fit_error``, :class:`~shipcast.models.fit_report.FitError` names the DOF, heading and band.
+  symmetric hull).  Every fit is first held to ``FIRST_FIT_ERROR`` (20 %) and only a force none of whose fits
+  meets it to ``max_fit_error`` (default ``MAX_FIT_ERROR``, 30 %).  When no DOF of the group is excited, or no
+  fit's weighted error is within ``max_fit_error``, :class:`~shipcast.models.fit_report.FitError` names the DOF,
+  heading and band.
 * **ship**: M ẍ + Bt ẋ + C x = F on the model's DOFs in report axes.  ``hydro="constant"``: M = MRB +
   A(ω*), Bt = B(ω*) + Bv with ω* the encounter frequency of ``omega_star`` (default ωm); the
   report's choice.  ``hydro="radiation"`` (zero speed): M = MRB + A∞ and the fitted radiation memory of
@@ -90,7 +92,8 @@ from .force_fit import (FIT_TARGET, FORCE_SPECTRUM_GRID, REFIT_RATIO, SLOW_POLE,
 LOG = logging.getLogger(__name__)
 
 __all__ = ["database_filter_model", "build_database_model", "model_dofs", "force_fits", "model_rao", "fd_rao",
-           "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS", "MAX_FIT_ERROR"]
+           "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS", "MAX_FIT_ERROR",
+           "FIRST_FIT_ERROR"]
 
 #: database b axes -> report axes (x fwd, y port, z up), per database DOF (surge, sway, heave, roll, pitch, yaw)
 REPORT_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -110,8 +113,14 @@ AUTO_CC_LIMIT = 0.05
 #: (0.707: one section of the sea filter's own cascade, its broadest)
 FIT_ERROR_ZETA = (0.05, 0.707)
 #: the largest spectrum-weighted force-fit error a model accepts by default (``max_fit_error``; a vessel file may
-#: give another, [vessel] max_fit_error)
-MAX_FIT_ERROR = 0.20
+#: give another, [vessel] max_fit_error); the fit-error sections carry it as uncertainty, and the filter stays
+#: consistent with fits up to it (the FPSO's roll in beam seas at Tp 8-10 s: 24-29 %, error/σ 0.95-0.99)
+MAX_FIT_ERROR = 0.30
+#: each force is fitted first with its errors held to this (or ``max_fit_error`` if smaller), and held to
+#: ``max_fit_error`` only when no fit meets it: the limit takes part in the choice among orders and fits, so a
+#: larger one alone would let a fit of larger in-band error displace one that meets this (the FPSO's roll in beam
+#: seas at Tp 11 s: the in-band refit, 13.4 %, by the force-spectrum fit, 16.5 %)
+FIRST_FIT_ERROR = 0.20
 #: two DOFs are coupled when |X_ij| > COUPLING_REL·√(|X_ii X_jj|) for X one of MRB, A(ω*), B(ω*), Bv, C
 COUPLING_REL = 1e-6
 
@@ -311,7 +320,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         :func:`shipcast.models.directions.spreading_quadrature`; each its own shaping filter with
         Var η_i = w_i Hs²/16 and its own force fits at β_i, referred to its own up-wave point; N_d = 1 is
         the long-crested model.  With N_d > 1 the names carry the direction (``sea.d{i}.eta``, ``force.d{i}.heave1``).
-    max_fit_error : the largest weighted force-fit error accepted (fraction); above it, FitError.
+    max_fit_error : the largest weighted force-fit error accepted (fraction); above it, FitError.  Each force is
+        fitted first within ``FIRST_FIT_ERROR`` (when smaller) and within ``max_fit_error`` only when no fit meets
+        that, so a model every force of which meets ``FIRST_FIT_ERROR`` does not depend on ``max_fit_error``.
     fit_error_scale : the model uncertainty carried for each force fit is this × its in-band error (module
         docstring, fit error); 0: none (the sea noise alone drives the model).
 
@@ -414,24 +425,36 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                              order=0, weighted_error=0.0, max_rel_error=0.0, status="not-excited",
                                              sea_variance_ratio=float("nan"), integrated=integ))
                 continue
-            fit_one = partial(_fit_dof, db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ, we_fit=we_fit,
-                              F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta, phi=phi_i,
-                              speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit, w_scale=w_scale,
-                              max_fit_error=max_fit_error, where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
-            fallback = partial(_fit_dof_force_spectrum, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
-                               we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, filt=filt, beta=beta, phi=phi_i, speed=U,
-                               d_up=d_up, band=band, n_fit=n_fit, w_scale=w_scale, max_fit_error=max_fit_error,
-                               where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
-            last_resort = partial(_fit_dof_refit_in_band, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
-                                  we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt,
-                                  beta=beta, phi=phi_i, speed=U, d_up=d_up, band=band, band_level=band_level,
-                                  n_fit=n_fit, w_scale=w_scale, max_fit_error=max_fit_error,
-                                  where_dir=f" (direction {i_dir} of {nd})" if nd > 1 else "")
-            order, (f, ratio, status, refit), why = _choose_order(fit_one, we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit,
-                                                                  fallback=fallback, last_resort=last_resort,
-                                                                  force_order=force_order,
-                                                                  max_force_order=max_force_order,
-                                                                  fit_target=fit_target)
+            where_dir = f" (direction {i_dir} of {nd})" if nd > 1 else ""
+
+            def fit_within(limit):  # called at once, in this iteration: the loop's variables are this DOF's
+                fit_one = partial(_fit_dof, db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ, we_fit=we_fit,
+                                  F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt, beta=beta,
+                                  phi=phi_i, speed=U, d_up=d_up, band=band, band_level=band_level, n_fit=n_fit,
+                                  w_scale=w_scale, max_fit_error=limit, where_dir=where_dir)
+                fallback = partial(_fit_dof_force_spectrum, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
+                                   we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, filt=filt, beta=beta, phi=phi_i,
+                                   speed=U, d_up=d_up, band=band, n_fit=n_fit, w_scale=w_scale, max_fit_error=limit,
+                                   where_dir=where_dir)
+                last_resort = partial(_fit_dof_refit_in_band, db, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ,
+                                      we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, S=S, Smax=Smax, Srmax=Srmax, filt=filt,
+                                      beta=beta, phi=phi_i, speed=U, d_up=d_up, band=band, band_level=band_level,
+                                      n_fit=n_fit, w_scale=w_scale, max_fit_error=limit, where_dir=where_dir)
+                return _choose_order(fit_one, we_fit=we_fit, F=Fdb[:, j], Sfit=Sfit, fallback=fallback,
+                                     last_resort=last_resort, force_order=force_order,
+                                     max_force_order=max_force_order, fit_target=fit_target)
+
+            # first held to FIRST_FIT_ERROR (module docstring): a larger limit would also let fits of a larger
+            # in-band error displace ones that meet it, since the limit takes part in the choice of fit
+            first = min(max_fit_error, FIRST_FIT_ERROR)
+            try:
+                order, (f, ratio, status, refit), why = fit_within(first)
+            except FitError as exc:
+                if not max_fit_error > first:
+                    raise
+                order, (f, ratio, status, refit), why = fit_within(max_fit_error)
+                why = (f"{why}; " if why else "") + (f"no fit within {100 * first:g} % ({str(exc).split(': the ', 1)[-1]}), "
+                                                     f"so its errors were held to max_fit_error {100 * max_fit_error:g} %")
             if refit is not None:
                 refits.append((i_dir,) + refit)
             if why:  # "" exactly when the first order was kept as it was

@@ -142,8 +142,10 @@ def test_the_fpso_heave_pitch_model_in_head_seas_at_tp_11_builds_and_its_heave_v
         raise FitError("no last resort", dof=k["dof"], heading_rad=k["phi"], band=k["band"])
 
     monkeypatch.setattr(dm, "_fit_dof_force_spectrum", refuse)
+    # held to the first limit alone (20 %, as every fit was before the 30 % limit): the FitError it raised before;
+    # the default's second pass within 30 % would take a fit of larger error instead
     with pytest.raises(FitError, match=r"heave force .* gain outside its band"):
-        dm.build_database_model(fpso, **kw)
+        dm.build_database_model(fpso, **kw, max_fit_error=dm.FIRST_FIT_ERROR)
 
 
 def test_a_band_fit_made_only_below_force_order_competes_with_the_fallback(monkeypatch):

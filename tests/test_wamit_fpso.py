@@ -413,7 +413,8 @@ def test_the_beam_sea_roll_force_at_tp_10_builds_by_default_and_a_vessel_file_ma
     v = vessel_from_file(FPSO / "fpso.toml")
     assert v.max_fit_error is None and (FIRST_FIT_ERROR, MAX_FIT_ERROR) == (0.2, 0.3)
     m = v.filter_model("sway-roll-yaw", **kw)
-    rep = next(iter(v.fit_reports.values()))
+    # this design point's report (a vessel from the registry is shared: other tests' models are in its reports too)
+    rep = v.fit_reports[("sway-roll-yaw", kw["speed_m_s"], kw["heading_rad"], kw["hs_m"], kw["wm_rad_s"])]
     roll = next(f for f in rep["forces"] if f["dof"] == "roll")
     assert rep["max_fit_error"] == 0.3 and 0.20 < roll["weighted_error"] <= 0.30 and "roll" in m.meta["fit_error_q"]
     assert any("no fit within 20 %" in n and "held to max_fit_error 30 %" in n for n in rep["notes"])

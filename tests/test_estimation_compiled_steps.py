@@ -165,3 +165,32 @@ def test_the_compiled_ar_step_gives_the_numpy_steps_numbers(name, monkeypatch):
     assert ok[t.size // 2:].all()
     # the lags' products summed in the same order: equal but for the matmul's own summation order
     assert np.max(np.abs(got[ok] - ref[ok])) <= t.size * 2.2e-16 * np.max(np.abs(ref[ok]))
+
+
+def test_without_numba_the_numpy_paths_serve_with_one_warning(monkeypatch, caplog):
+    """Where numba cannot load, ``compiled`` says so once and gives None; the default and the AR then run their
+    numpy paths (the same numbers: the tests above)."""
+    import importlib
+    import logging
+
+    from shipcast.estimation.baselines import estimators
+
+    real = importlib.import_module
+
+    def no_numba(name, *a, **k):
+        if name.endswith(("ar_step", "combination_step")):
+            raise ImportError("No module named 'numba'")
+        return real(name, *a, **k)
+    monkeypatch.setattr(importlib, "import_module", no_numba)
+    monkeypatch.setattr(estimators, "_COMPILED", {})
+    t, Z, ctx = _simulated()
+    with caplog.at_level(logging.WARNING, logger=estimators.LOG.name):
+        est = DefaultForecaster(components=COMPONENTS)
+        est.start(ctx, rng=np.random.default_rng(0))
+        for i in range(1500):
+            est.update(float(t[i]), Z[i])
+            f = est.predict(np.array([2.0]))
+    assert np.isfinite(f.mean).all()
+    assert estimators._COMPILED == {"ar_step": None, "combination_step": None}
+    msgs = [r.getMessage() for r in caplog.records if "unavailable" in r.getMessage()]
+    assert len(msgs) == 2 and all("No module named 'numba'" in m and "using numpy" in m for m in msgs)

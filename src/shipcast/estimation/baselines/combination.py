@@ -191,22 +191,17 @@ class DefaultForecaster:
         self._ring_c = np.zeros((M, Gn, m))  # the combination's deviation forecast
         self._ring_mu = np.zeros((M, m))
         self._ring_ok = np.zeros((M, m), bool)
-        # views indexed by (slot, grid) flattened; the ring slots of the pairs maturing at step n, by n mod M
-        self._ring_d_flat, self._ring_c_flat = self._ring_d.reshape(M * Gn, m, C), self._ring_c.reshape(M * Gn, m)
+        # the ring slots of the pairs maturing at step n, by n mod M
         self._slots = (np.arange(M)[:, None] - steps[None, :]) % M  # (n − g) mod M
-        self._flat = self._slots * Gn + np.arange(Gn)
         # the weights' moments G, b, Y and the pair count cw are blocks of one augmented Gram matrix of
-        # u = (d, y, 1) per grid horizon and channel, so that one sample updates them all in one outer product
+        # u = (d, y, 1) per grid horizon and channel, so that one sample updates them all at once
         A = self._A = np.zeros((Gn, m, C + 2, C + 2))
         self._G, self._b, self._Y, self._cw = A[..., :C, :C], A[..., :C, C], A[..., C, C], A[..., C + 1, C + 1]
-        self._u = np.zeros((Gn, m, C + 2))
-        self._u[..., C + 1] = 1.0
         self._SC = np.zeros((Gn, m, 2))  # σ's EW sums: the squared errors and their count, decayed together
         self._S2, self._cnt = self._SC[..., 0], self._SC[..., 1]
         self._W = np.zeros((m, 3))  # EW Σ1, Σz, Σz²
         self._a = np.broadcast_to(self._a0, (Gn, m, C)).copy()
         self._pattern = np.zeros((m, C), bool)  # which components forecast each channel
-        self._pattern_all = False
         self._step = -1
         self._t_last: float | None = None
         self._state = None  # (μ (m,), v (m,), est (m,), est σ (m,), σ² grid (Gn, m), comp. mean at 0 (C, m))
@@ -221,8 +216,6 @@ class DefaultForecaster:
         self._all_cols = bool(self._cols.all())
         self._g1 = (steps + 1.0)[:, None]  # (Gn, 1) the span, in samples, of an h-step residual's correlation
         self._eye, self._ridge, self._has_a0 = np.eye(C), 1e-9 * self._n0, bool(np.any(self._a0))
-        self._Rl = self._R.tolist()
-        self._sqrt_R = [math.sqrt(r) for r in self._Rl]
         self._out_all = bool(np.array_equal(self._out_idx, np.arange(self._k)))  # no index needed
         self._ch_all = bool(np.array_equal(self._ch_idx, np.arange(self._p)))
         self._nan_k = np.full(self._k, np.nan)
@@ -230,7 +223,7 @@ class DefaultForecaster:
         # its σ) and the asked horizons' plan (none yet)
         self._jit = True
         self._jit_fc = False
-        self._sqrt_R_a, self._g1v = np.sqrt(self._R), self._g1[:, 0].copy()
+        self._sqrt_R, self._g1v = np.sqrt(self._R), self._g1[:, 0].copy()
         self._jit_par = np.array([self._lam, self._lam_s, self._lam_mu, 30.0 / dt, self._ridge, SIGMA_FLOOR, MIN_PAIRS])
         self._jit_buf = (np.empty(m), np.empty(m), np.empty((Gn, m)), np.empty(m), np.empty(m))
         self._jit_ask(horizon_plan(np.zeros(0), dt, steps))
@@ -304,7 +297,6 @@ class DefaultForecaster:
         self._a[:, channels] = a
         self._ring_ok[:, channels] = False
         self._pattern = pattern.copy()
-        self._pattern_all = bool(pattern.all())
 
     def _shrink(self, a: np.ndarray, G: np.ndarray, rhs: np.ndarray, Y: np.ndarray, cw: np.ndarray,
                 ridge: np.ndarray | float = 0.0) -> np.ndarray:
@@ -615,7 +607,7 @@ class DefaultForecaster:
         for _ in range(2):
             r = step(z, F, cm, cs, self._out_idx, self._ch_idx, self._cols, self._pattern, self._ring_d, self._ring_c,
                      self._ring_mu, self._ring_ok, self._slots, self._gsteps, self._A, self._SC, self._W, self._a,
-                     self._R, self._sqrt_R_a, self._a0, self._g1v, self._jit_par, n, self._K, self._has_a0,
+                     self._R, self._sqrt_R, self._a0, self._g1v, self._jit_par, n, self._K, self._has_a0,
                      self._gq.size, *self._jit_plan, *b, *self._jit_fc_buf)
             if r == 0:  # combination_step.OK
                 break

@@ -43,6 +43,7 @@ Neither reference gives a σ.
 
 from __future__ import annotations
 
+import importlib
 import logging
 import math
 from dataclasses import dataclass
@@ -71,7 +72,6 @@ def compiled(name: str):
     the numpy per-sample paths then give the same numbers, slower."""
     if name not in _COMPILED:
         try:
-            import importlib
             _COMPILED[name] = importlib.import_module(f"{__package__}.{name}")
         except ImportError as exc:
             LOG.warning("the compiled per-sample path %s is unavailable (%s): using numpy", name, exc)

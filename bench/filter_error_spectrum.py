@@ -39,14 +39,21 @@ from vessel_wamit_end_to_end import ROLL_DAMPING, vessel_file  # noqa: E402
 
 from shipcast.estimation.kalman.design import design_discrete  # noqa: E402
 from shipcast.models.database import database_model as dm  # noqa: E402
-from shipcast.sea.spectra import jonswap  # noqa: E402
+from shipcast.sea.spectra import bretschneider, jonswap  # noqa: E402
 from shipcast.vessel.registry import vessel_from_file  # noqa: E402
 
 DT = 0.1  # the scenarios' sensor period, s
 EDGES = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.5, 2.0)
 
 
-def spectra(model, db, *, phi: float, tp: float, hs: float, meas, n: int = 3000):
+def truth_spectrum(spectrum: str, w, *, hs: float, tp: float):
+    """The truth's S(ω): JONSWAP γ 3.3 (the runs') or Bretschneider, both of peak period ``tp``."""
+    if spectrum == "jonswap":
+        return jonswap(w, hs=hs, wp=2 * math.pi / tp, gamma=3.3)
+    return bretschneider(w, hs=hs, wm=2 * math.pi / tp)
+
+
+def spectra(model, db, *, phi: float, tp: float, hs: float, meas, n: int = 3000, spectrum: str = "jonswap"):
     """(ω, {dof: dict of spectra}, {dof: P_post}) of the steady filter on ``model`` against the FD truth."""
     # NOISE is the scenarios' intensity in SI (m²·s, rad²·s) as text; per sample its variance is that / Δt
     rd = np.array([float(re.match(r"[-+0-9.eE]+", NOISE[m]).group()) for m in meas]) / DT
@@ -62,7 +69,7 @@ def spectra(model, db, *, phi: float, tp: float, hs: float, meas, n: int = 3000)
     T = np.array([gain(x) for x in w])
     Tt = np.array([gain(x) for x in nyq])
     Gm = np.array([np.linalg.solve(1j * x * I - model.A, model.G) for x in w])
-    S = jonswap(w, hs=hs, wp=2 * math.pi / tp, gamma=3.3)
+    S = truth_spectrum(spectrum, w, hs=hs, tp=tp)
     X = dm.fd_rao(db, w, meas, heading=phi)
     Wn = model.W / math.pi  # one-sided
     out, post = {}, {}
@@ -85,6 +92,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tp", type=float, default=8.0, help="peak period, s (%(default)s)")
     ap.add_argument("--heading", type=float, default=-90.0, help="report heading, deg (%(default)s)")
     ap.add_argument("--hs", type=float, default=3.5, help="significant wave height, m (%(default)s)")
+    ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
+                    help="the truth's sea; the filter model is built for the same (%(default)s)")
     ap.add_argument("--below", type=float, default=None, help="rad/s; default where the sea's S reaches 1 %% of its peak")
     a = ap.parse_args(argv)
     phi, wm = math.radians(a.heading), 2 * math.pi / a.tp
@@ -92,14 +101,16 @@ def main(argv=None) -> int:
         import os
         os.environ["SHIPCAST_CACHE"] = str(Path(tmp) / "models")
         v = vessel_from_file(vessel_file(a.set, Path(tmp), roll_damping_ratio=ROLL_DAMPING.get(a.set)))
-        model = v.filter_model(a.group, speed_m_s=0.0, heading_rad=phi, hs_m=a.hs, wm_rad_s=wm)
+        from shipcast.conventions import DesignPoint
+        design = DesignPoint(0.0, phi, a.hs, wm, spectrum=a.spectrum)
+        model = v.filter_model(a.group, speed_m_s=0.0, heading_rad=phi, hs_m=a.hs, wm_rad_s=wm, design=design)
         db = v._held_database(v.station_keeping(a.group, speed_m_s=0.0))
         meas = GROUPS[a.group]
-        w, out, post = spectra(model, db, phi=phi, tp=a.tp, hs=a.hs, meas=meas)
-    Sw = jonswap(w, hs=a.hs, wp=wm, gamma=3.3)
+        w, out, post = spectra(model, db, phi=phi, tp=a.tp, hs=a.hs, meas=meas, spectrum=a.spectrum)
+    Sw = truth_spectrum(a.spectrum, w, hs=a.hs, tp=a.tp)
     band_lo = float(w[Sw >= 0.01 * Sw.max()][0])
     below = a.below if a.below is not None else band_lo
-    print(f"{a.set} {a.group}, JONSWAP Hs {a.hs:g} m Tp {a.tp:g} s, heading {a.heading:g} deg; the sea's band "
+    print(f"{a.set} {a.group}, {a.spectrum} Hs {a.hs:g} m Tp {a.tp:g} s, heading {a.heading:g} deg; the sea's band "
           f"(S ≥ 1 % of its peak) from {band_lo:.3g} rad/s")
     edges = (float(w[0]),) + tuple(e for e in EDGES if w[0] < e < w[-1]) + (float(w[-1]),)
     for o in meas:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 import sys
 import tempfile
@@ -37,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from database_vessels_end_to_end import GROUPS, NOISE  # noqa: E402
 from vessel_wamit_end_to_end import ROLL_DAMPING, vessel_file  # noqa: E402
 
+from shipcast.conventions import DesignPoint  # noqa: E402
 from shipcast.estimation.kalman.design import design_discrete  # noqa: E402
 from shipcast.models.database import database_model as dm  # noqa: E402
 from shipcast.sea.spectra import bretschneider, jonswap  # noqa: E402
@@ -85,6 +87,24 @@ def spectra(model, db, *, phi: float, tp: float, hs: float, meas, n: int = 3000,
     return w, out, post
 
 
+def totals(w: np.ndarray, s: dict) -> dict[str, float]:
+    """The variances of one DOF's spectra from :func:`spectra` (the noise tail up to Nyquist in both errors)."""
+    return {k: float(np.trapezoid(s[k], w)) + (s["tail"] if k in ("actual", "predicted") else 0.0)
+            for k in ("actual", "predicted", "truth", "model")}
+
+
+def run_filter(name: str, group: str, *, tp: float, heading_deg: float, hs: float, work: Path,
+               spectrum: str = "jonswap"):
+    """(filter model, database held as the run holds it) of set ``name`` at one sea, its models cached in ``work``
+    (``SHIPCAST_CACHE`` is set there for the rest of the process)."""
+    os.environ["SHIPCAST_CACHE"] = str(work / "models")
+    phi, wm = math.radians(heading_deg), 2 * math.pi / tp
+    v = vessel_from_file(vessel_file(name, work, roll_damping_ratio=ROLL_DAMPING.get(name)))
+    model = v.filter_model(group, speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm,
+                           design=DesignPoint(0.0, phi, hs, wm, spectrum=spectrum))
+    return model, v._held_database(v.station_keeping(group, speed_m_s=0.0))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", default="tanker")
@@ -96,16 +116,11 @@ def main(argv=None) -> int:
                     help="the truth's sea; the filter model is built for the same (%(default)s)")
     ap.add_argument("--below", type=float, default=None, help="rad/s; default where the sea's S reaches 1 %% of its peak")
     a = ap.parse_args(argv)
-    phi, wm = math.radians(a.heading), 2 * math.pi / a.tp
+    phi = math.radians(a.heading)
+    meas = GROUPS[a.group]
     with tempfile.TemporaryDirectory() as tmp:
-        import os
-        os.environ["SHIPCAST_CACHE"] = str(Path(tmp) / "models")
-        v = vessel_from_file(vessel_file(a.set, Path(tmp), roll_damping_ratio=ROLL_DAMPING.get(a.set)))
-        from shipcast.conventions import DesignPoint
-        design = DesignPoint(0.0, phi, a.hs, wm, spectrum=a.spectrum)
-        model = v.filter_model(a.group, speed_m_s=0.0, heading_rad=phi, hs_m=a.hs, wm_rad_s=wm, design=design)
-        db = v._held_database(v.station_keeping(a.group, speed_m_s=0.0))
-        meas = GROUPS[a.group]
+        model, db = run_filter(a.set, a.group, tp=a.tp, heading_deg=a.heading, hs=a.hs, work=Path(tmp),
+                               spectrum=a.spectrum)
         w, out, post = spectra(model, db, phi=phi, tp=a.tp, hs=a.hs, meas=meas, spectrum=a.spectrum)
     Sw = truth_spectrum(a.spectrum, w, hs=a.hs, tp=a.tp)
     band_lo = float(w[Sw >= 0.01 * Sw.max()][0])
@@ -115,8 +130,7 @@ def main(argv=None) -> int:
     edges = (float(w[0]),) + tuple(e for e in EDGES if w[0] < e < w[-1]) + (float(w[-1]),)
     for o in meas:
         s = out[o]
-        tot = {k: float(np.trapezoid(s[k], w)) + (s["tail"] if k in ("actual", "predicted") else 0.0)
-               for k in ("actual", "predicted", "truth", "model")}
+        tot = totals(w, s)
         print(f"\n{o}: predicted {tot['predicted']:.3g} (c P cᵀ {post[o]:.3g}), actual {tot['actual']:.3g}, "
               f"error/σ {math.sqrt(tot['actual'] / tot['predicted']):.3f}; motion variance truth {tot['truth']:.3g}, "
               f"model {tot['model']:.3g}")

@@ -21,6 +21,7 @@ import sys
 
 import numpy as np
 
+from shipcast.estimation.baselines.combination_kernels import ew_filter
 from shipcast.testbench.campaign.compare import compare_scenario, _target_errors
 from shipcast.testbench.scenario.overrides import with_overrides
 from shipcast.testbench.scenario.schema import load_scenario
@@ -28,17 +29,12 @@ from shipcast.testbench.scoring.statistics import band_coverage
 
 
 def ew_causal_mean(x: np.ndarray, lam: float) -> np.ndarray:
-    """EW mean of x over samples ≤ n (NaN samples skipped), normalised by the EW count: (N,)."""
+    """EW mean of x over samples ≤ n (NaN samples skipped), normalised by the EW count: (N,).  The default's own
+    exponentially weighted sum (``combination_kernels.ew_filter``) of the values and of the count."""
     ok = np.isfinite(x)
-    s = c = 0.0
-    out = np.full(x.size, np.nan)
-    x0 = np.where(ok, x, 0.0)
-    for n in range(x.size):  # a plain loop: 36k samples, clear beats fast here
-        s = lam * s + x0[n]
-        c = lam * c + ok[n]
-        if c > 0:
-            out[n] = s / c
-    return out
+    both = ew_filter(np.column_stack([np.where(ok, x, 0.0), ok.astype(float)]), lam, np.zeros(2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(both[:, 1] > 0, both[:, 0] / both[:, 1], np.nan)
 
 
 def cell(r, d: str, h: float, start: float, xhat: np.ndarray, P: np.ndarray, lam: float, dt: float) -> dict:

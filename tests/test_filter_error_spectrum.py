@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parents[1] / "bench"
@@ -36,31 +36,17 @@ def fes():
 
 @pytest.fixture(scope="module")
 def tanker_beam_tp8(fes, tmp_path_factory):
-    import os
-
-    from shipcast.vessel.registry import vessel_from_file
-
-    work = tmp_path_factory.mktemp("fes")
-    old = os.environ.get("SHIPCAST_CACHE")
-    os.environ["SHIPCAST_CACHE"] = str(work / "models")
-    try:
-        v = vessel_from_file(fes.vessel_file("tanker", work))
-        phi, tp = -math.pi / 2, 8.0
-        model = v.filter_model("heave-pitch", speed_m_s=0.0, heading_rad=phi, hs_m=3.5, wm_rad_s=2 * math.pi / tp)
-        db = v._held_database(None)
-        w, out, post = fes.spectra(model, db, phi=phi, tp=tp, hs=3.5, meas=("heave", "pitch"))
-    finally:
-        if old is None:
-            os.environ.pop("SHIPCAST_CACHE", None)
-        else:
-            os.environ["SHIPCAST_CACHE"] = old
-    return w, out, post, tp
+    with pytest.MonkeyPatch.context() as mp:  # the bench points SHIPCAST_CACHE at its folder: undone after
+        mp.setenv("SHIPCAST_CACHE", os.environ.get("SHIPCAST_CACHE", ""))
+        model, db = fes.run_filter("tanker", "heave-pitch", tp=8.0, heading_deg=-90.0, hs=3.5,
+                                   work=tmp_path_factory.mktemp("fes"))
+        return fes.spectra(model, db, phi=-math.pi / 2, tp=8.0, hs=3.5, meas=("heave", "pitch"))
 
 
-def test_the_predicted_error_spectrum_sums_to_the_filters_own_variance(tanker_beam_tp8):
-    w, out, post, _ = tanker_beam_tp8
+def test_the_predicted_error_spectrum_sums_to_the_filters_own_variance(fes, tanker_beam_tp8):
+    w, out, post = tanker_beam_tp8
     for dof, s in out.items():
-        total = float(np.trapezoid(s["predicted"], w)) + s["tail"]
+        total = fes.totals(w, s)["predicted"]
         # the spectrum is that of the continuous model sampled at 0.1 s (no aliasing term): a few % from the
         # discrete P_post, whose own noise Qd is the exact Van Loan integral
         assert total == pytest.approx(post[dof], rel=0.05), dof
@@ -71,7 +57,7 @@ def test_the_predicted_error_spectrum_sums_to_the_filters_own_variance(tanker_be
                    "own sea has energy; it gives the model a pitch there that the filter cannot resolve, 35 % of "
                    "its predicted pitch error (notes/third_wave.md)")
 def test_the_tankers_beam_sea_pitch_sigma_is_consistent_at_tp_8s(fes, tanker_beam_tp8):
-    w, out, _, tp = tanker_beam_tp8
-    s = out["pitch"]
-    ratio = math.sqrt((np.trapezoid(s["actual"], w) + s["tail"]) / (np.trapezoid(s["predicted"], w) + s["tail"]))
+    w, out, _ = tanker_beam_tp8
+    tot = fes.totals(w, out["pitch"])
+    ratio = math.sqrt(tot["actual"] / tot["predicted"])
     assert 0.8 <= ratio <= 1.25

@@ -289,7 +289,6 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
     integral of the fit's |H(iω)|² times the sea filter's one-sided spectrum (the builder solves a Lyapunov
     equation), e_j the fit's in-band error (the report's weighted error for a band fit).  0.2 %: the trapezoid on
     2·10⁵ log-spaced points over 10⁻³-10² ω0 (the sea spectrum falls as ω⁴ below and ω⁻⁸ above its peak)."""
-    from shipcast.models.database.database_model import force_fits
     from shipcast.sea.shaping import shaping_filter
     m, rep = beam_hp
     q = m.meta["fit_error_q"]
@@ -298,7 +297,10 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
     X = m.stationary_covariance()
     filt = shaping_filter(hs=4.0, wm=2 * math.pi / 12, speed=0.0, heading=math.radians(-90.0), g=G)
     we = filt.omega0 * np.geomspace(1e-3, 1e2, 200_000)
-    for f in force_fits(m):
+    # a pitch fit refitted by its motion ("compensated") carries its error on pitch's own force fit, whose
+    # variance is the database force's; its error is the refit's against its target (the report's weighted error)
+    assert rep.force("pitch").status == "compensated"
+    for f in m._section_fits:
         if f.dof not in q:
             continue
         var_f = float(np.trapezoid(np.abs(f(we)) ** 2 * filt.spectrum(we), we))
@@ -306,6 +308,40 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
         r = m.state_names.index(f"fit_error.{f.dof}.rate")
         assert sl.start <= r < sl.stop
         assert X[r, r] == pytest.approx(e * e * var_f, rel=2e-3), f.dof
+
+
+def test_the_compensated_pitch_fit_gives_the_databases_pitch_where_its_own_fit_leaks(fpso, beam_hp):
+    """Pitch refitted by its motion (models/database/motion_fit.py): with constant A, B the model's ship is the
+    constant-coefficient solve's exactly, so the model's pitch against that solve with the database's forces
+    measures the force fits' leak alone.  In the model's own sea over the database's frequencies the refit misses
+    it by 2.0 % (the build's own figure); pitch's own force fit, with the same heave fit, by 5.6 %; bounds 3 %
+    and 4.5 %, between the two."""
+    from shipcast.hydro.database import DOFS
+    from shipcast.models.database.database_model import REPORT_SIGN, model_rao, upwave_offset
+    from shipcast.models.database.motion_fit import ship_admittance
+    from shipcast.sea.shaping import shaping_filter
+    m, rep = beam_hp
+    assert rep.force("pitch").status == "compensated"
+    idx = [DOFS.index(d) for d in rep.model_dofs]
+    sgn = REPORT_SIGN[idx]
+    ss, sub = np.outer(sgn, sgn), np.ix_(idx, idx)
+    mats = fpso.matrices(omega=[m.meta["omega_star"]])
+    Bv = fpso.matrices(omega=[fpso.freqs[0]])["Bv"][0]
+    w = np.linspace(fpso.freqs[0], fpso.freqs[-1], 2000)
+    Y = ship_admittance(w, Mt=(fpso.mrb + mats["A"][0])[sub] * ss, Bt=(mats["B"][0] + Bv)[sub] * ss,
+                        Ct=mats["C"][sub] * ss)
+    beta = m.meta["heading_db"]
+    F = sgn * fpso.rao("force", omega=w, heading=beta)[:, idx] * np.exp(-1j * w**2 / G * upwave_offset(fpso, beta))[:, None]
+    jp = list(rep.model_dofs).index("pitch")
+    X = np.einsum("wj,wj->w", Y[:, jp, :], F)  # the constant-coefficient pitch per unit η at the up-wave point
+    Sr = shaping_filter(hs=4.0, wm=2 * math.pi / 12, speed=0.0, heading=math.radians(-90.0), g=G).spectrum(w)
+    Xm = model_rao(m, w, ["pitch"])[:, 0] * np.exp(-1j * w**2 / G * upwave_offset(fpso, beta))
+    err = math.sqrt(np.sum(Sr * np.abs(Xm - X) ** 2) / np.sum(Sr * np.abs(X) ** 2))
+    fits = {f.dof: f for f in m._section_fits}  # pitch's own force fit, heave's as built
+    Fh = np.stack([fits[d](w) if d in fits else np.zeros(w.size) for d in rep.model_dofs], axis=1)
+    Xo = np.einsum("wj,wj->w", Y[:, jp, :], Fh)
+    err_own = math.sqrt(np.sum(Sr * np.abs(Xo - X) ** 2) / np.sum(Sr * np.abs(X) ** 2))
+    assert err <= 0.03 < 0.045 <= err_own, (err, err_own)
 
 
 def test_the_pitch_sigma_grows_with_the_fit_error(beam_hp):
@@ -363,6 +399,11 @@ def test_the_beam_sea_heave_force_below_its_order_competes_with_the_force_spectr
     is 0.1°, the pitch RMS 0.08°), and its pitch σ was wide (the run's error/σ 0.64).  The force-spectrum fit at order
     6 misses the band by less and now wins; the old choice is the build with the fallbacks refused."""
     from shipcast.models.database import database_model as dm
+    from shipcast.models.database.motion_fit import Compensation
+    # pitch's own force fit kept in both builds: the refit by its motion (motion_fit) compensates the heave fit's
+    # leak whichever heave fit is chosen, and this test is of the choice
+    monkeypatch.setattr(dm, "compensated_pitch_fit", lambda *a, **kw: Compensation(
+        fit=None, before=(0.0, 0.0), after=(0.0, 0.0), band_error=float("nan"), ratio=float("nan"), order=0))
     new, rep = _beam_tp10(fpso_run, "heave-pitch")
     heave = rep.force("heave")
     assert heave.status == "force-spectrum" and heave.order == 6

@@ -45,7 +45,7 @@ __all__ = ["ModelCache", "database_digest", "cache_dir", "CACHE_FORMAT"]
 CACHE_FORMAT = 1
 #: modules whose source decides what a build gives (relative to the shipcast package)
 _BUILD_SOURCES = ("models/database/database_model.py", "models/database/force_fit.py",
-                  "models/database/force_spectrum_fit.py",
+                  "models/database/force_spectrum_fit.py", "models/database/motion_fit.py",
                   "models/fit/rational_fit.py", "models/database/directions.py",
                   "models/fit/fit_report.py", "models/cache/model_cache.py", "sea/shaping.py", "sea/spectra.py",
                   "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "linear/statespace.py")

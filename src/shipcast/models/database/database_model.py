@@ -81,6 +81,7 @@ from ...sea.spectra import bretschneider, jonswap
 from ...linear.statespace import StateSpace
 from ...units import check_number
 from .directions import DIRECTION_RULES, spreading_quadrature
+from .motion_fit import compensated_pitch_fit, ship_admittance
 from ..fit.fit_report import DatabaseModelError, FitError, FitReport, ForceFitEntry, RadiationFitEntry, where
 from ..cache.model_cache import ModelCache
 from ..fit.rational_fit import MAX_ORDER, ForceFit
@@ -398,7 +399,11 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     hmax = np.zeros(len(idx))
     for h in db.headings:
         hmax = np.maximum(hmax, np.abs(db.rao("force", omega=wfit, heading=float(h), speed=U)[:, idx]).max(axis=0))
+    # the model's own ship block Y(iω) = Z⁻¹ (pitch's compensated fit, motion_fit), report axes
+    memory = None if radiation is None else (lambda w: radiation.freq_response(w)[:, sub[0], sub[1]] * ss)
+    admittance = partial(ship_admittance, Mt=Mt, Bt=Bt, Ct=Ct, memory=memory)
     betas, d_ups, fits_by_dir, entries, refits = [], [], [], [], []
+    own_fits: dict[tuple[int, int], ForceFit] = {}  # a compensated DOF's own force fit: its fit-error section's
     fit_errors: dict[tuple[int, int], float] = {}
     for i_dir, th in enumerate(thetas):
         phi_i = heading + float(th)
@@ -464,6 +469,31 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
             entries.append(ForceFitEntry(dof=d, direction=i_dir, heading_rad=phi_i, heading_db_rad=beta, band=f.band,
                                          order=f.order, weighted_error=f.weighted_error, max_rel_error=f.max_rel_error,
                                          status=status, sea_variance_ratio=ratio, integrated=integ))
+        jp = names_dof.index("pitch") if "pitch" in names_dof else None
+        if jp is not None and jp in fits and "heave" in names_dof and any(j != jp for j in fits):
+            comp = compensated_pitch_fit(db, jp=jp, fits=fits, idx=idx, sgn=sgn, admittance=admittance, beta=beta,
+                                         speed=U, d_up=d_up, S=S, filt=filt, w_scale=w_scale,
+                                         n_grid=FORCE_SPECTRUM_GRID * n_fit, we_fit=we_fit, wfit=wfit, Sfit=Sfit,
+                                         orders=range(fits[jp].order, max(max_force_order, fits[jp].order) + 1, 2),
+                                         slow_pole=SLOW_POLE * w_scale)
+            loc = f"{where('pitch', phi_i, beta, band)}{' (direction %d of %d)' % (i_dir, nd) if nd > 1 else ''}"
+            if comp.fit is not None:
+                own_fits[(i_dir, jp)] = fits[jp]
+                f = fits[jp] = comp.fit
+                fit_errors[(i_dir, jp)] = fit_error_scale * comp.band_error
+                k = next(n_ for n_, e in enumerate(entries) if e.direction == i_dir and e.dof == "pitch")
+                entries[k] = ForceFitEntry(dof="pitch", direction=i_dir, heading_rad=phi_i, heading_db_rad=beta,
+                                           band=f.band, order=f.order, weighted_error=comp.band_error,
+                                           max_rel_error=f.max_rel_error, status="compensated",
+                                           sea_variance_ratio=comp.ratio, integrated=entries[k].integrated)
+                notes += (f"{loc}: refitted by its effect on pitch, compensating the other forces' fit errors "
+                          f"(order {f.order}): pitch error {100 * comp.after[0]:.3g} % in the band, "
+                          f"{100 * comp.after[1]:.3g} % in the model's own sea, against "
+                          f"{100 * comp.before[0]:.3g} % / {100 * comp.before[1]:.3g} % with its own force fit",)
+            else:
+                notes += (f"{loc}: its own force fit kept (pitch error {100 * comp.before[0]:.3g} % in the band, "
+                          f"{100 * comp.before[1]:.3g} % in the model's own sea; the refit by its effect on pitch "
+                          f"is no better in both)",)
         fits_by_dir.append(fits)
         betas.append(beta)
         d_ups.append(d_up)
@@ -474,7 +504,10 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                        f"(below {EXCITATION_FLOOR:g} of its largest over the database headings): the {group} group is "
                        "not excited at this heading", dof=GROUP_DOFS[group][0], heading_rad=heading,
                        band=(float(wfit[0]), float(wfit[-1])))
-    sections = fit_error_sections(fits_by_dir, fit_errors, filt=filt, weights=weights, free=set(free))
+    # a compensated fit's error section is sized and shaped on the DOF's own force fit: the compensation's share of
+    # its force (the other fits' errors in pitch) is not a force the database has
+    section_fits = [{j: own_fits.get((i, j), f) for j, f in fs.items()} for i, fs in enumerate(fits_by_dir)]
+    sections = fit_error_sections(section_fits, fit_errors, filt=filt, weights=weights, free=set(free))
     model = _assemble(db, group=group, idx=idx, free=free, Mt=Mt, Bt=Bt, Ct=Ct, filt=filt, weights=weights,
                       fits_by_dir=fits_by_dir, radiation=radiation, sgn=sgn, sections=sections)
     fit_list = [f for fs in fits_by_dir for f in fs.values()]
@@ -502,6 +535,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                        output_names=model.output_names, output_units=model.output_units, group=group,
                        blocks=model.blocks, meta=meta)
     object.__setattr__(model, "_force_fits", tuple(fit_list))  # for tests and reports (not part of the model's data)
+    # the fits the fit-error sections are sized on (a compensated DOF's own force fit, else the model's)
+    object.__setattr__(model, "_section_fits", tuple(f for fs in section_fits for f in fs.values()))
     rad_entries = () if radiation is None else tuple(
         RadiationFitEntry(dof_i=DB_DOFS[f.i], dof_j=DB_DOFS[f.j], order=f.order, fit_error=float(f.fit_error))
         for f in radiation.fits if f.i in idx and f.j in idx)

@@ -2,7 +2,7 @@
 spectrum predicted from its own model against the one it makes on the frequency-domain (FD) truth.
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=src python bench/filter_error_spectrum.py [--set tanker] [--group heave-pitch]
-        [--tp 8] [--heading -90] [--hs 3.5]
+        [--tp 8] [--heading -90] [--hs 3.5] [--pitch-refit]
 
 The filter is the one ``shipcast run`` designs for the scenarios of ``bench/vessel_wamit_end_to_end.py`` (the
 set's vessel file, its filter model at the sea's own Hs, Tp and heading; sensors every 0.1 s with the noise of
@@ -24,6 +24,7 @@ how much of the gap is the model's own sea where the real sea has no energy.  A 
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import re
@@ -42,6 +43,7 @@ from shipcast.conventions import DesignPoint  # noqa: E402
 from shipcast.estimation.kalman.design import design_discrete  # noqa: E402
 from shipcast.models.database import database_model as dm  # noqa: E402
 from shipcast.sea.spectra import bretschneider, jonswap  # noqa: E402
+from shipcast.vessel import database as vessel_database  # noqa: E402
 from shipcast.vessel.registry import vessel_from_file  # noqa: E402
 
 DT = 0.1  # the scenarios' sensor period, s
@@ -94,14 +96,21 @@ def totals(w: np.ndarray, s: dict) -> dict[str, float]:
 
 
 def run_filter(name: str, group: str, *, tp: float, heading_deg: float, hs: float, work: Path,
-               spectrum: str = "jonswap"):
+               spectrum: str = "jonswap", pitch_refit: bool = False):
     """(filter model, database held as the run holds it) of set ``name`` at one sea, its models cached in ``work``
-    (``SHIPCAST_CACHE`` is set there for the rest of the process)."""
+    (``SHIPCAST_CACHE`` is set there for the rest of the process).  ``pitch_refit``: the model built with pitch's
+    force refitted by its motion (``build_database_model``'s option, which a vessel file does not set)."""
     os.environ["SHIPCAST_CACHE"] = str(work / "models")
     phi, wm = math.radians(heading_deg), 2 * math.pi / tp
     v = vessel_from_file(vessel_file(name, work, roll_damping_ratio=ROLL_DAMPING.get(name)))
-    model = v.filter_model(group, speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm,
-                           design=DesignPoint(0.0, phi, hs, wm, spectrum=spectrum))
+    build = vessel_database.database_filter_model
+    if pitch_refit:
+        vessel_database.database_filter_model = functools.partial(build, pitch_refit=True)
+    try:
+        model = v.filter_model(group, speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm,
+                               design=DesignPoint(0.0, phi, hs, wm, spectrum=spectrum))
+    finally:
+        vessel_database.database_filter_model = build
     return model, v._held_database(v.station_keeping(group, speed_m_s=0.0))
 
 
@@ -115,12 +124,14 @@ def main(argv=None) -> int:
     ap.add_argument("--spectrum", default="jonswap", choices=("jonswap", "bretschneider"),
                     help="the truth's sea; the filter model is built for the same (%(default)s)")
     ap.add_argument("--below", type=float, default=None, help="rad/s; default where the sea's S reaches 1 %% of its peak")
+    ap.add_argument("--pitch-refit", action="store_true",
+                    help="pitch's force refitted by its effect on the motion (build_database_model's pitch_refit)")
     a = ap.parse_args(argv)
     phi = math.radians(a.heading)
     meas = GROUPS[a.group]
     with tempfile.TemporaryDirectory() as tmp:
         model, db = run_filter(a.set, a.group, tp=a.tp, heading_deg=a.heading, hs=a.hs, work=Path(tmp),
-                               spectrum=a.spectrum)
+                               spectrum=a.spectrum, pitch_refit=a.pitch_refit)
         w, out, post = spectra(model, db, phi=phi, tp=a.tp, hs=a.hs, meas=meas, spectrum=a.spectrum)
     Sw = truth_spectrum(a.spectrum, w, hs=a.hs, tp=a.tp)
     band_lo = float(w[Sw >= 0.01 * Sw.max()][0])

@@ -16,7 +16,8 @@ speed (``--hs``, ``--tp``, ``--heading``: default Hs 3.5 m, Tp 11 s, report head
 the external roll damping (a fraction of critical, ``[vessel] roll_damping_ratio``); default the FPSO vessel
 file's 0.05, 0 for the set's potential damping only.  ``--max-fit-error``: the vessel file's ``[vessel]
 max_fit_error`` (the largest force-fit error its filter models accept; default unset, i.e. 0.3).  ``--groups``: the
-groups of ``--run`` (default both).
+groups of ``--run`` (default both).  ``--pitch-refit``: the filter models with pitch's force refitted by its effect
+on the motion (``build_database_model``'s ``pitch_refit``; off by default).
 """
 
 from __future__ import annotations
@@ -148,8 +149,17 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="175", help="comma-separated seeds of --run (%(default)s)")
     ap.add_argument("--groups", default="heave-pitch,sway-roll-yaw", help="groups of --run (%(default)s)")
     ap.add_argument("--no-validate", action="store_true", help="skip vessel validate (--run only)")
+    ap.add_argument("--pitch-refit", action="store_true",
+                    help="filter models with pitch's force refitted by its effect on the motion (build_database_model's "
+                         "pitch_refit, which a vessel file does not set)")
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
+    if args.pitch_refit:
+        import functools
+
+        from shipcast.vessel import database as vessel_database
+        vessel_database.database_filter_model = functools.partial(vessel_database.database_filter_model,
+                                                                  pitch_refit=True)
     names = [s.strip() for s in args.sets.split(",") if s.strip()]
     bad = [s for s in names if s not in SETS]
     if bad:

@@ -64,9 +64,7 @@ def test_model_is_stable_and_named_like_the_dd963_models(model):
     assert np.all(np.linalg.eigvals(model.A).real < 0)
     for nm in ("eta", "heave", "pitch", "heave.vel", "pitch.vel", "heave.acc", "pitch.acc"):
         model.output_index(nm)
-    # sea, forces (heave's order 6, pitch's refitted by its motion at order 8), fit errors, ship
-    assert sorted(f.order for f in force_fits(model)) == [6, 8]
-    assert model.group == "heave-pitch" and model.n_states == 6 + 14 + 2 * 2 + 4
+    assert model.group == "heave-pitch" and model.n_states == 6 + 12 + 2 * 2 + 4  # sea, forces, fit errors, ship
     # velocities/accelerations exact: the noise enters only the sea filter and the fit-error sections
     for nm in ("heave", "pitch", "heave.vel", "pitch.vel"):
         assert abs(model.C[model.output_index(nm)] @ model.G).max() == 0.0

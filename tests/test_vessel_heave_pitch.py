@@ -62,9 +62,8 @@ def _supply_hp(heading: str) -> dict:
 def test_supply_heave_pitch_consistent_in_an_oblique_sea(monkeypatch):
     """error/σ within the issue's [0.8, 1.25] at φ 60° (measured 1.19 / 1.03, seed 175; 1.15 / 1.03 seed 176).
     Sampling: 1200 scored s with a ~5-s error correlation, ~240 independent samples, a standard error of the RMS
-    of ~1/√480 ≈ 5 %, so the band is ≥ 1 SE from 1.19.  Without the heave slow state heave is 1.27 on the same
-    record (1.37 before pitch's force was refitted by its motion): outside the band, and above the figure with it on
-    the same record, where the sampling error is common to both."""
+    of ~1/√480 ≈ 5 %, so the band is ≥ 1 SE from 1.19 and the figure without the heave slow state (1.37 on the same
+    record) is 2 SE above the band."""
     scn = scenario_from_dict(_supply_hp("60deg"), source="supply_hp.toml")
     r = run_scenario(scn)
     est = r.scores.to_dict()["estimation"]
@@ -72,6 +71,5 @@ def test_supply_heave_pitch_consistent_in_an_oblique_sea(monkeypatch):
         assert 0.8 <= est[dof]["ratio"] <= 1.25, (dof, est[dof])
     monkeypatch.setattr(vessel_database, "LOW_FREQUENCY_SIGMA_HEAVE_PER_HS", 0.0)
     old = run_scenario(scn, truth=r.truth_data)
-    assert old.scores.to_dict()["estimation"]["heave"]["ratio"] > max(1.25, est["heave"]["ratio"]), (
-        old.scores.to_dict()["estimation"], est)
+    assert old.scores.to_dict()["estimation"]["heave"]["ratio"] > 1.3, old.scores.to_dict()["estimation"]
     assert np.isfinite(old.scores.to_dict()["estimation"]["pitch"]["ratio"])

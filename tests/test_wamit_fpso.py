@@ -289,6 +289,7 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
     integral of the fit's |H(iω)|² times the sea filter's one-sided spectrum (the builder solves a Lyapunov
     equation), e_j the fit's in-band error (the report's weighted error for a band fit).  0.2 %: the trapezoid on
     2·10⁵ log-spaced points over 10⁻³-10² ω0 (the sea spectrum falls as ω⁴ below and ω⁻⁸ above its peak)."""
+    from shipcast.models.database.database_model import force_fits
     from shipcast.sea.shaping import shaping_filter
     m, rep = beam_hp
     q = m.meta["fit_error_q"]
@@ -297,10 +298,7 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
     X = m.stationary_covariance()
     filt = shaping_filter(hs=4.0, wm=2 * math.pi / 12, speed=0.0, heading=math.radians(-90.0), g=G)
     we = filt.omega0 * np.geomspace(1e-3, 1e2, 200_000)
-    # a pitch fit refitted by its motion ("compensated") carries its error on pitch's own force fit, whose
-    # variance is the database force's; its error is the refit's against its target (the report's weighted error)
-    assert rep.force("pitch").status == "compensated"
-    for f in m._section_fits:
+    for f in force_fits(m):
         if f.dof not in q:
             continue
         var_f = float(np.trapezoid(np.abs(f(we)) ** 2 * filt.spectrum(we), we))
@@ -310,17 +308,19 @@ def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(b
         assert X[r, r] == pytest.approx(e * e * var_f, rel=2e-3), f.dof
 
 
-def test_the_compensated_pitch_fit_gives_the_databases_pitch_where_its_own_fit_leaks(fpso, beam_hp):
-    """Pitch refitted by its motion (models/database/motion_fit.py): with constant A, B the model's ship is the
-    constant-coefficient solve's exactly, so the model's pitch against that solve with the database's forces
-    measures the force fits' leak alone.  In the model's own sea over the database's frequencies the refit misses
+def test_the_compensated_pitch_fit_gives_the_databases_pitch_where_its_own_fit_leaks(fpso):
+    """Pitch refitted by its motion (``pitch_refit``, models/database/motion_fit.py), the beam_hp model otherwise:
+    with constant A, B the model's ship is the constant-coefficient solve's exactly, so the model's pitch against
+    that solve with the database's forces measures the force fits' leak alone.  In the model's own sea over the database's frequencies the refit misses
     it by 2.0 % (the build's own figure); pitch's own force fit, with the same heave fit, by 5.6 %; bounds 3 %
     and 4.5 %, between the two."""
     from shipcast.hydro.database import DOFS
     from shipcast.models.database.database_model import REPORT_SIGN, model_rao, upwave_offset
     from shipcast.models.database.motion_fit import ship_admittance
     from shipcast.sea.shaping import shaping_filter
-    m, rep = beam_hp
+    from shipcast.models.database.database_model import build_database_model
+    m, rep = build_database_model(fpso, group="heave-pitch", heading=math.radians(-90.0), hs=4.0, wm=2 * math.pi / 12,
+                                  spectrum="jonswap", hydro="constant", pitch_refit=True)
     assert rep.force("pitch").status == "compensated"
     idx = [DOFS.index(d) for d in rep.model_dofs]
     sgn = REPORT_SIGN[idx]
@@ -399,11 +399,6 @@ def test_the_beam_sea_heave_force_below_its_order_competes_with_the_force_spectr
     is 0.1°, the pitch RMS 0.08°), and its pitch σ was wide (the run's error/σ 0.64).  The force-spectrum fit at order
     6 misses the band by less and now wins; the old choice is the build with the fallbacks refused."""
     from shipcast.models.database import database_model as dm
-    from shipcast.models.database.motion_fit import Compensation
-    # pitch's own force fit kept in both builds: the refit by its motion (motion_fit) compensates the heave fit's
-    # leak whichever heave fit is chosen, and this test is of the choice
-    monkeypatch.setattr(dm, "compensated_pitch_fit", lambda *a, **kw: Compensation(
-        fit=None, before=(0.0, 0.0), after=(0.0, 0.0), band_error=float("nan"), ratio=float("nan"), order=0))
     new, rep = _beam_tp10(fpso_run, "heave-pitch")
     heave = rep.force("heave")
     assert heave.status == "force-spectrum" and heave.order == 6

@@ -24,7 +24,10 @@ five-dof, at zero and forward speed:
   poles' natural frequencies inside its band (:func:`_fit_dof_refit_in_band`, "refit-in-band"), same checks; a
   DOF whose force over the band is below ``EXCITATION_FLOOR`` of its largest over all headings is not
   excited there (no states, order 0: pitch in beam seas, the lateral group's DOFs in head seas of a
-  symmetric hull).  Every fit is first held to ``FIRST_FIT_ERROR`` (20 %) and only a force none of whose fits
+  symmetric hull).  With ``pitch_refit`` (off by default) and heave and pitch in the model, pitch's force is then
+  refitted by its effect on the motion (:mod:`shipcast.models.database.motion_fit`, "compensated" in the report):
+  to the target that makes the model's pitch the database's whatever the other fits' errors, kept where it is
+  better in both seas than pitch's own fit.  Every fit is first held to ``FIRST_FIT_ERROR`` (20 %) and only a force none of whose fits
   meets it to ``max_fit_error`` (default ``MAX_FIT_ERROR``, 30 %).  When no DOF of the group is excited, or no
   fit's weighted error is within ``max_fit_error``, :class:`~shipcast.models.fit_report.FitError` names the DOF,
   heading and band.
@@ -44,7 +47,8 @@ five-dof, at zero and forward speed:
   error e (:func:`band_error`); the model carries it as an independent force on that DOF, the velocity of a
   second-order section ṙ (r̈ + 2ζω_p ṙ + ω_p² r = w) at the peak ω_p of the DOF's modelled force spectrum,
   ζ from that spectrum's half-power width, of variance e² × the modelled force variance
-  (:func:`fit_error_sections`; ``fit_error_scale`` × e, 0 for none).  So a DOF the filter infers through another
+  (:func:`fit_error_sections`; ``fit_error_scale`` × e, 0 for none; a compensated pitch fit's e is its error
+  against its target and its section is sized on pitch's own force fit).  So a DOF the filter infers through another
   (pitch from heave) is not believed better than its force fit allows.  A DOF without restoring (its force
   fitted as ∫F) has none.  The sections are excitation states (before the ship block); their noise inputs
   follow the directions' (``meta["fit_error_q"]``).
@@ -294,7 +298,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                          noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
                          spreading_s: float | None = None, direction_rule: str = "gauss",
                          max_fit_error: float = MAX_FIT_ERROR, max_force_order: int = MAX_ORDER,
-                         fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0
+                         fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0, pitch_refit: bool = False
                          ) -> tuple[StateSpace, FitReport]:
     """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).
 
@@ -326,6 +330,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         that, so a model every force of which meets ``FIRST_FIT_ERROR`` does not depend on ``max_fit_error``.
     fit_error_scale : the model uncertainty carried for each force fit is this × its in-band error (module
         docstring, fit error); 0: none (the sea noise alone drives the model).
+    pitch_refit : with heave and pitch in the model, refit pitch's force by its effect on the motion
+        (:mod:`shipcast.models.database.motion_fit`).  Off by default: it fixes the MSS tanker's beam-sea pitch σ
+        at Tp 10 s but makes the FPSO's at Tp 12 s over-confident (docs/validation_vessel.md).
 
     Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
     """
@@ -346,6 +353,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
             raise DatabaseModelError(f"{name} must be an even integer in [2, {MAX_ORDER}], got {v!r}")
     check_number(fit_target, name="fit_target (a fraction)", kind="positive", error=DatabaseModelError)
     check_number(fit_error_scale, name="fit_error_scale", kind="nonnegative", error=DatabaseModelError)
+    if not isinstance(pitch_refit, (bool, np.bool_)):
+        raise DatabaseModelError(f"pitch_refit must be true or false, got {pitch_refit!r}")
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)
@@ -470,7 +479,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                          order=f.order, weighted_error=f.weighted_error, max_rel_error=f.max_rel_error,
                                          status=status, sea_variance_ratio=ratio, integrated=integ))
         jp = names_dof.index("pitch") if "pitch" in names_dof else None
-        if jp is not None and jp in fits and "heave" in names_dof and any(j != jp for j in fits):
+        if pitch_refit and jp is not None and jp in fits and "heave" in names_dof and any(j != jp for j in fits):
             comp = compensated_pitch_fit(db, jp=jp, fits=fits, idx=idx, sgn=sgn, admittance=admittance, beta=beta,
                                          speed=U, d_up=d_up, S=S, filt=filt, w_scale=w_scale,
                                          n_grid=FORCE_SPECTRUM_GRID * n_fit, we_fit=we_fit, wfit=wfit, Sfit=Sfit,

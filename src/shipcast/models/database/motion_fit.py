@@ -18,6 +18,13 @@ by the *motion* error each sea makes, |Y_55|² (λ S / ∫ S |X_5|² + S_r / ∫
 (S the fit sea, S_r the model's own): relative pitch errors in both seas.  The heave motion changes by
 Y_35 ΔF̂_5 ≈ −Y_35 Y_53/Y_55 × the heave fit's error: second order in the coupling.
 
+**Off by default** (``build_database_model``'s ``pitch_refit``).  The refit makes the model's pitch exact, but in the
+band the model's pitch per heave then carries the heave fit's error, which pitch's own fit partly shares.  Where
+pitch is inferred through heave that ratio is what the filter uses.  On the FPSO in beam seas at Tp 12 s the
+refit's actual pitch error at 0.5-0.7 rad/s doubles and error/σ goes from 1.11 to 1.40 on the frequency-domain
+truth (runs 1.25 / 1.35); on the tanker at Tp 10 s it goes from 0.73 to 0.97.  No rule tried (a target that keeps
+the database's pitch per heave; one that compensates only outside the band) holds both (notes/third_wave.md).
+
 The orders are tried from pitch's own fit's up; the first whose pitch errors are smaller in both seas than those of
 pitch's own fit (measured against the same target), with no pole slower than the fits' limit, is kept, so the
 refit adds no states where none are needed; when no order is, the force fit stands.  Pure math.

@@ -55,8 +55,12 @@ class ForceFitEntry:
     model's own sea, see ``sea_variance_ratio``), "force-spectrum" (neither could be made at any order: fitted on
     the force spectra of both seas over all the database's frequencies, which are then its ``band``;
     ``shipcast.models.database.force_spectrum_fit``), "refit-in-band" (none of these at any order: the refit
-    with its poles' natural frequencies inside its band) or "not-excited".  ``sea_variance_ratio``: Var of the fitted
-    force in the model's own (rational) sea over the database force's in that sea (1 = no out-of-band gain).
+    with its poles' natural frequencies inside its band), "compensated" (pitch's force refitted by its effect on
+    the motion, so that the other forces' fit errors do not leak into pitch, ``shipcast.models.database.motion_fit``;
+    then ``weighted_error`` is the refit's in-band error against its target, relative to the database force, and
+    ``sea_variance_ratio`` the model's pitch variance in its own sea over the database's) or "not-excited".
+    ``sea_variance_ratio``: Var of the fitted force in the model's own (rational) sea over the database force's in
+    that sea (1 = no out-of-band gain).
     ``integrated``: the DOF has no restoring and its force enters integrated once (H(0) = 0 imposed).
     """
 

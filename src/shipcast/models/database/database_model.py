@@ -27,8 +27,8 @@ five-dof, at zero and forward speed:
   symmetric hull).  With ``pitch_refit`` (off by default) and heave and pitch in the model, pitch's force is then
   refitted by its effect on the motion (:mod:`shipcast.models.database.motion_fit`, "compensated" in the report):
   to the target that makes the model's pitch the database's whatever the other fits' errors, kept where it is
-  better in both seas than pitch's own fit.  Every fit is first held to ``FIRST_FIT_ERROR`` (20 %) and only a force none of whose fits
-  meets it to ``max_fit_error`` (default ``MAX_FIT_ERROR``, 30 %).  When no DOF of the group is excited, or no
+  better in both seas than pitch's own fit.  Every fit is first held to ``FIRST_FIT_ERROR`` (20 %) and only a
+  force none of whose fits meets it to ``max_fit_error`` (default ``MAX_FIT_ERROR``, 30 %).  When no DOF of the group is excited, or no
   fit's weighted error is within ``max_fit_error``, :class:`~shipcast.models.fit_report.FitError` names the DOF,
   heading and band.
 * **ship**: M ẍ + Bt ẋ + C x = F on the model's DOFs in report axes.  ``hydro="constant"``: M = MRB +

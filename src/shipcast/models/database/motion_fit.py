@@ -13,7 +13,9 @@ it cannot observe, and its σ is ~1.35 × its error.
     T_5(ω) = F_5 + Σ_{i≠5} (Y_5i / Y_55)(F_i − F̂_i),
 
 with which the model's pitch Y_55 T_5 + Σ Y_5i F̂_i is the database's exactly, whatever the other fits' errors.
-The fit runs over all the database's frequencies (as :mod:`shipcast.models.database.force_spectrum_fit`), weighted
+The fit runs over all the database's frequencies (as :mod:`shipcast.models.database.force_spectrum_fit`) and a
+tail to ``TAIL`` × their top, where the database force is taken as 0 (unconstrained there, a fit parks a lightly
+damped resonance at its pole bound, which the model's own sea still excites), weighted
 by the *motion* error each sea makes, |Y_55|² (λ S / ∫ S |X_5|² + S_r / ∫ S_r |X_5|²), X_5 the database's pitch
 (S the fit sea, S_r the model's own): relative pitch errors in both seas.  The heave motion changes by
 Y_35 ΔF̂_5 ≈ −Y_35 Y_53/Y_55 × the heave fit's error: second order in the coupling.

@@ -24,7 +24,6 @@ how much of the gap is the model's own sea where the real sea has no energy.  A 
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import os
 import re
@@ -37,13 +36,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from database_vessels_end_to_end import GROUPS, NOISE  # noqa: E402
-from vessel_wamit_end_to_end import ROLL_DAMPING, vessel_file  # noqa: E402
+from vessel_wamit_end_to_end import ROLL_DAMPING, pitch_refit_builds, vessel_file  # noqa: E402
 
 from shipcast.conventions import DesignPoint  # noqa: E402
 from shipcast.estimation.kalman.design import design_discrete  # noqa: E402
 from shipcast.models.database import database_model as dm  # noqa: E402
 from shipcast.sea.spectra import bretschneider, jonswap  # noqa: E402
-from shipcast.vessel import database as vessel_database  # noqa: E402
 from shipcast.vessel.registry import vessel_from_file  # noqa: E402
 
 DT = 0.1  # the scenarios' sensor period, s
@@ -103,14 +101,9 @@ def run_filter(name: str, group: str, *, tp: float, heading_deg: float, hs: floa
     os.environ["SHIPCAST_CACHE"] = str(work / "models")
     phi, wm = math.radians(heading_deg), 2 * math.pi / tp
     v = vessel_from_file(vessel_file(name, work, roll_damping_ratio=ROLL_DAMPING.get(name)))
-    build = vessel_database.database_filter_model
-    if pitch_refit:
-        vessel_database.database_filter_model = functools.partial(build, pitch_refit=True)
-    try:
+    with pitch_refit_builds(pitch_refit):
         model = v.filter_model(group, speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm,
                                design=DesignPoint(0.0, phi, hs, wm, spectrum=spectrum))
-    finally:
-        vessel_database.database_filter_model = build
     return model, v._held_database(v.station_keeping(group, speed_m_s=0.0))
 
 

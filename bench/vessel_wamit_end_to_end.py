@@ -23,6 +23,8 @@ on the motion (``build_database_model``'s ``pitch_refit``; off by default).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
 import sys
 import time
@@ -75,6 +77,20 @@ _WAMIT_KEYS = {"ulen": ("ulen", "m"), "g": ("g", "m/s^2"), "rho": ("rho", "kg/m^
                "lpp": ("lpp", "m"), "beam": ("beam", "m"), "draught": ("draught", "m")}
 
 
+@contextlib.contextmanager
+def pitch_refit_builds(on: bool = True):
+    """Inside, the filter models a vessel file builds (``shipcast.vessel.database``) have pitch's force refitted by
+    its effect on the motion (``build_database_model``'s ``pitch_refit``, which a vessel file does not set)."""
+    from shipcast.vessel import database as vessel_database
+    build = vessel_database.database_filter_model
+    if on:
+        vessel_database.database_filter_model = functools.partial(build, pitch_refit=True)
+    try:
+        yield
+    finally:
+        vessel_database.database_filter_model = build
+
+
 def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = None,
                 max_fit_error: float | None = None) -> Path:
     """A vessel file (``[vessel] file``, ``roll_damping_ratio``, ``[vessel.wamit]``) of the set ``name``, written
@@ -95,7 +111,6 @@ def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = Non
 def run_groups(name: str, *, duration_s: float, work: Path, hs_m: float, tp_s: float, heading_deg: float,
                spectrum: str = "jonswap", roll_damping_ratio: float | None = None, seed: int = 175,
                max_fit_error: float | None = None, groups=None) -> dict:
-    import contextlib
     import io
 
     from database_vessels_end_to_end import GROUPS, scenario_text
@@ -155,11 +170,7 @@ def main(argv=None) -> int:
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
     if args.pitch_refit:
-        import functools
-
-        from shipcast.vessel import database as vessel_database
-        vessel_database.database_filter_model = functools.partial(vessel_database.database_filter_model,
-                                                                  pitch_refit=True)
+        pitch_refit_builds().__enter__()  # for the rest of this process
     names = [s.strip() for s in args.sets.split(",") if s.strip()]
     bad = [s for s in names if s not in SETS]
     if bad:

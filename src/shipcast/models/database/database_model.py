@@ -432,6 +432,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         # forces per unit elevation at the most up-wave point (the wave there leads the reference point's by k d)
         Fdb = sgn * db.rao("force", omega=wfit, heading=beta, speed=U)[:, idx] * np.exp(-1j * wfit**2 / db.g * d_up)[:, None]
         fits: dict[int, ForceFit] = {}
+        where_dir = f" (direction {i_dir} of {nd})" if nd > 1 else ""
         for j, d in enumerate(names_dof):
             integ = j in free_set
             if np.abs(Fdb[:, j]).max() < EXCITATION_FLOOR * hmax[j]:
@@ -439,7 +440,6 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                              order=0, weighted_error=0.0, max_rel_error=0.0, status="not-excited",
                                              sea_variance_ratio=float("nan"), integrated=integ))
                 continue
-            where_dir = f" (direction {i_dir} of {nd})" if nd > 1 else ""
 
             def fit_within(limit):  # called at once, in this iteration: the loop's variables are this DOF's
                 fit_one = partial(_fit_dof, db, j=j, k=idx[j], dof=d, sign=float(sgn[j]), integ=integ, we_fit=we_fit,
@@ -485,7 +485,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                          n_grid=FORCE_SPECTRUM_GRID * n_fit, we_fit=we_fit, wfit=wfit, Sfit=Sfit,
                                          orders=range(fits[jp].order, max(max_force_order, fits[jp].order) + 1, 2),
                                          slow_pole=SLOW_POLE * w_scale)
-            loc = f"{where('pitch', phi_i, beta, band)}{' (direction %d of %d)' % (i_dir, nd) if nd > 1 else ''}"
+            loc = f"{where('pitch', phi_i, beta, band)}{where_dir}"
             if comp.fit is not None:
                 own_fits[(i_dir, jp)] = fits[jp]
                 f = fits[jp] = comp.fit

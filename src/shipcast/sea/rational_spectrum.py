@@ -36,6 +36,7 @@ integrable singularity at the fold (:mod:`.encounter`), which no rational densit
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -44,10 +45,12 @@ import scipy.linalg as sla
 from scipy.optimize import least_squares
 
 from .shaping import alpha_parameter
-from .spectra import SpectrumError, check_sea_parameters
+from .spectra import SpectrumError, bretschneider, check_sea_parameters, jonswap
 
 __all__ = ["SPECTRUM_MODELS", "FIT_LEVEL", "RationalSeaFilter", "rational_sea_filter", "exact_encounter_density",
-           "spectrum_order", "encounter_band", "spread_encounter_density"]
+           "spectrum_order", "encounter_band", "spread_encounter_density", "DESIGN_SEA_STATES", "DESIGN_SEA_POWER",
+           "design_sea_filter",
+           "design_encounter_density"]
 
 #: the sea models a filter may name ([filter] spectrum): the report's filter, or a fit with 8 or 10 states
 SPECTRUM_MODELS = ("report", "order8", "order10")
@@ -61,6 +64,14 @@ FIT_LEVEL_SPREAD = 1e-3
 #: the short-crested density's waves run over this band of multiples of ωm (the truth's default band, 0.4–6 ωm)
 SPREAD_X_MIN, SPREAD_X_MAX = 0.4, 6.0
 _N_GRID = 600
+#: the states of a database model's sea filter fitted to its design sea (:func:`design_sea_filter`): the report's 6
+DESIGN_SEA_STATES = 6
+#: its numerator power: s³ over six poles, so the density rises as ω⁶ below the peak and falls as ω⁻⁶ above it (a
+#: JONSWAP or Bretschneider sea: e^{−1.25(ωp/ω)⁴} below, ω⁻⁵ above).  s⁴ fits the peak better (log rms 0.26 against
+#: 0.36 for JONSWAP γ 3.3) but its ω⁻⁴ tail puts wave energy above the band that the sea lacks; the MSS FPSO's
+#: beam-sea pitch error/σ on the frequency-domain truth is then 1.19 / 1.22 at Tp 10 / 12 s, against 1.16 / 1.10
+#: with s³
+DESIGN_SEA_POWER = 3
 
 
 def spectrum_order(name: str) -> int:
@@ -157,10 +168,11 @@ def spread_encounter_density(u, *, a0: float, heading: float, s: float, x_min: f
     return np.interp(np.asarray(u, dtype=float), centres, dens)
 
 
-def _fit_sections(density, n: int, *, low: float) -> tuple[np.ndarray, np.ndarray, float, float, float]:
+def _fit_sections(density, n: int, *, low: float, k: int | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, float, float, float]:
     """(sections (m, 2) of (a, b) in u units, band (u_lo, u_hi), rms and max |log error| on the band, u_peak)
-    of the fit of a normalised ``density`` (a callable of u)."""
-    k = n - 2
+    of the fit of a normalised ``density`` (a callable of u) by s^k/D(s), k default n − 2."""
+    k = n - 2 if k is None else k
     u_lo, u_pk, u_hi = _band_of(density, low=low, high=FIT_LEVEL_HIGH)
     u = np.linspace(u_lo, u_hi, _N_GRID)
     y = np.log(density(u))
@@ -234,10 +246,19 @@ class RationalSeaFilter:
         return self.intensity * np.abs(self.transfer(omega_e)) ** 2 / math.pi
 
 
-def _realise(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A (n, n), b (n, 1)) of s^k/D(s) as the cascade of the module docstring."""
+def _realise(sections: np.ndarray, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(A (n, n), b (n, 1)) of s^k/D(s) as the cascade of the module docstring; ``k`` (default n − 2) is spread over
+    sections 1 … m−1 upstream first, each s^p/(…) with p ≤ 2 (p = 2: the feedthrough v − a ż − b z; p = 1: ż)."""
     m = sections.shape[0]
     n = 2 * m
+    k = n - 2 if k is None else int(k)
+    if not 0 <= k <= n - 2:
+        raise ValueError(f"numerator power must be in [0, {n - 2}] for {n} states, got {k}")
+    powers = [0] * m
+    left = k
+    for i in range(m - 1, 0, -1):
+        powers[i] = min(2, left)
+        left -= powers[i]
     A = np.zeros((n, n))
     b = np.zeros((n, 1))
     # y_row / y_w: the output of section i (i ≥ 1) as a row over the states and a coefficient of w
@@ -250,10 +271,15 @@ def _realise(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         A[q, q] = -a_i
         A[q] += y_row  # z̈ = −b z − a ż + v, v = the upstream section's output
         b[q, 0] = y_w
-        if i > 0:  # this section's output s²/(…) · v = v − a ż − b z feeds section i − 1
-            y_row = y_row.copy()
-            y_row[p] -= b_i
-            y_row[q] -= a_i
+        if i > 0:  # this section's output feeds section i − 1
+            if powers[i] == 2:  # s²/(…) · v = v − a ż − b z
+                y_row = y_row.copy()
+                y_row[p] -= b_i
+                y_row[q] -= a_i
+            else:  # s/(…) · v = ż, or 1/(…) · v = z: a state, no feedthrough
+                y_row = np.zeros(n)
+                y_row[q if powers[i] == 1 else p] = 1.0
+                y_w = 0.0
     return A, b
 
 
@@ -295,3 +321,54 @@ def rational_sea_filter(*, hs: float, wm: float, speed: float, heading: float, g
                              band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
                              log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=model,
                              spreading_s=None if spreading_s is None else float(spreading_s))
+
+
+def design_encounter_density(u, *, spectrum: str, gamma: float, alpha: float) -> np.ndarray:
+    """S_e ωm / H² at normalised encounter frequencies ``u`` = ωe/ωm of the design sea ``spectrum`` ("jonswap",
+    peak ωm and ``gamma``, or "bretschneider", modal ωm), α = U ωm cos φ / g ≥ 0: as
+    :func:`exact_encounter_density`, S_e = S(x)/(1 + 2αx) with x = ω/ωm the root of u = x + αx²."""
+    u = np.asarray(u, dtype=float)
+    x = 2.0 * u / (1.0 + np.sqrt(1.0 + 4.0 * alpha * u))
+    S = jonswap(x, hs=1.0, wp=1.0, gamma=gamma) if spectrum == "jonswap" else bretschneider(x, hs=1.0, wm=1.0)
+    return S / (1.0 + 2.0 * alpha * x)
+
+
+@functools.lru_cache(maxsize=128)
+def _design_fit(spectrum: str, gamma: float, alpha: float, n: int, k: int):
+    """The normalised fit of :func:`design_sea_filter` (it depends on the sea's shape and α only; a database model
+    build asks for it once per direction and per refit, so it is kept)."""
+    return _fit_sections(lambda u: design_encounter_density(u, spectrum=spectrum, gamma=gamma, alpha=alpha), n,
+                         low=FIT_LEVEL, k=k)
+
+
+def design_sea_filter(*, spectrum: str, hs: float, wm: float, gamma: float, speed: float, heading: float, g: float,
+                      n: int = DESIGN_SEA_STATES, k: int = DESIGN_SEA_POWER) -> RationalSeaFilter:
+    """A sea filter of ``n`` states fitted to the encounter density of the design sea itself: s^k/D(s) (default
+    :data:`DESIGN_SEA_POWER`) on the log density as :func:`rational_sea_filter` fits (same band and starts, the
+    realisation with the power spread over the upstream sections, η and η̇ states 0 and 1, Var η = H²/16), for a
+    database vessel's filter model (``sea_model = "fitted"``).
+
+    Why: the report's filter has one shape, y⁴/(1 + y⁴)³, broader than Bretschneider's and much broader than a
+    JONSWAP γ 3.3 sea's (at 0.6 ωp 159 times its density, at the peak 0.39 of it); a filter whose sea is broader
+    than the real one carries energy below the band where the sea has none, and its σ of a DOF the sea barely drives
+    there (pitch in beam seas) comes out wide.
+    ``spectrum`` "jonswap" (peak ``wm``, ``gamma``) or "bretschneider" (modal ``wm``); ``hs`` m, ``wm`` rad/s,
+    ``speed`` m/s, ``heading`` rad (the report's φ), ``g`` m/s².  Head to beam seas only (α ≥ 0): SpectrumError in
+    following seas at speed, where the encounter spectrum folds."""
+    hs, wm = check_sea_parameters(hs=hs, wm=wm)
+    if spectrum not in ("jonswap", "bretschneider"):
+        raise SpectrumError(f"design sea spectrum must be 'jonswap' or 'bretschneider', got {spectrum!r}")
+    alpha = alpha_parameter(speed=speed, heading=heading, wm=wm, g=g)
+    if not (math.isfinite(alpha) and alpha >= 0.0):
+        raise SpectrumError(f"the fitted sea filter covers head to beam seas (alpha = U wm cos(heading)/g >= 0), got "
+                            f"alpha = {alpha:.4g}: the encounter spectrum folds in following seas")
+    g_key = 1.0 if spectrum == "bretschneider" else float(gamma)
+    sections_u, band_u, rms, mx, u_pk = _design_fit(spectrum, g_key, float(alpha), int(n), int(k))
+    sections = sections_u * np.array([wm, wm**2])
+    A, b = _realise(sections, k)
+    X = sla.solve_continuous_lyapunov(A, -(b @ b.T))
+    intensity = (hs**2 / 16.0) / float(X[0, 0])  # eq (39): Var(η) = H²/16
+    return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=int(k),
+                             band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
+                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm,
+                             variant=f"fitted-{spectrum}")

@@ -2,7 +2,7 @@
 spectrum predicted from its own model against the one it makes on the frequency-domain (FD) truth.
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=src python bench/filter_error_spectrum.py [--set tanker] [--group heave-pitch]
-        [--tp 8] [--heading -90] [--hs 3.5] [--pitch-refit]
+        [--tp 8] [--heading -90] [--hs 3.5] [--pitch-refit] [--sea-model report]
 
 The filter is the one ``shipcast run`` designs for the scenarios of ``bench/vessel_wamit_end_to_end.py`` (the
 set's vessel file, its filter model at the sea's own Hs, Tp and heading; sensors every 0.1 s with the noise of
@@ -36,7 +36,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from database_vessels_end_to_end import GROUPS, NOISE  # noqa: E402
-from vessel_wamit_end_to_end import ROLL_DAMPING, pitch_refit_builds, vessel_file  # noqa: E402
+from vessel_wamit_end_to_end import ROLL_DAMPING, build_options, builds_with, vessel_file  # noqa: E402
 
 from shipcast.conventions import DesignPoint  # noqa: E402
 from shipcast.estimation.kalman.design import design_discrete  # noqa: E402
@@ -94,14 +94,14 @@ def totals(w: np.ndarray, s: dict) -> dict[str, float]:
 
 
 def run_filter(name: str, group: str, *, tp: float, heading_deg: float, hs: float, work: Path,
-               spectrum: str = "jonswap", pitch_refit: bool = False):
+               spectrum: str = "jonswap", pitch_refit: bool = False, sea_model: str = "fitted"):
     """(filter model, database held as the run holds it) of set ``name`` at one sea, its models cached in ``work``
     (``SHIPCAST_CACHE`` is set there for the rest of the process).  ``pitch_refit``: the model built with pitch's
     force refitted by its motion (``build_database_model``'s option, which a vessel file does not set)."""
     os.environ["SHIPCAST_CACHE"] = str(work / "models")
     phi, wm = math.radians(heading_deg), 2 * math.pi / tp
     v = vessel_from_file(vessel_file(name, work, roll_damping_ratio=ROLL_DAMPING.get(name)))
-    with pitch_refit_builds(pitch_refit):
+    with builds_with(**build_options(pitch_refit, sea_model)):
         model = v.filter_model(group, speed_m_s=0.0, heading_rad=phi, hs_m=hs, wm_rad_s=wm,
                                design=DesignPoint(0.0, phi, hs, wm, spectrum=spectrum))
     return model, v._held_database(v.station_keeping(group, speed_m_s=0.0))
@@ -119,12 +119,14 @@ def main(argv=None) -> int:
     ap.add_argument("--below", type=float, default=None, help="rad/s; default where the sea's S reaches 1 %% of its peak")
     ap.add_argument("--pitch-refit", action="store_true",
                     help="pitch's force refitted by its effect on the motion (build_database_model's pitch_refit)")
+    ap.add_argument("--sea-model", default="fitted", choices=("fitted", "report"),
+                    help="the filter model's own sea: fitted to the design sea or the report's filter (%(default)s)")
     a = ap.parse_args(argv)
     phi = math.radians(a.heading)
     meas = GROUPS[a.group]
     with tempfile.TemporaryDirectory() as tmp:
         model, db = run_filter(a.set, a.group, tp=a.tp, heading_deg=a.heading, hs=a.hs, work=Path(tmp),
-                               spectrum=a.spectrum, pitch_refit=a.pitch_refit)
+                               spectrum=a.spectrum, pitch_refit=a.pitch_refit, sea_model=a.sea_model)
         w, out, post = spectra(model, db, phi=phi, tp=a.tp, hs=a.hs, meas=meas, spectrum=a.spectrum)
     Sw = truth_spectrum(a.spectrum, w, hs=a.hs, tp=a.tp)
     band_lo = float(w[Sw >= 0.01 * Sw.max()][0])

@@ -17,7 +17,8 @@ the external roll damping (a fraction of critical, ``[vessel] roll_damping_ratio
 file's 0.05, 0 for the set's potential damping only.  ``--max-fit-error``: the vessel file's ``[vessel]
 max_fit_error`` (the largest force-fit error its filter models accept; default unset, i.e. 0.3).  ``--groups``: the
 groups of ``--run`` (default both).  ``--pitch-refit``: the filter models with pitch's force refitted by its effect
-on the motion (``build_database_model``'s ``pitch_refit``; off by default).
+on the motion (``build_database_model``'s ``pitch_refit``; off by default).  ``--sea-model report``: the filter
+models with the report's sea filter as their own sea, not the one fitted to the design sea (the default).
 """
 
 from __future__ import annotations
@@ -78,17 +79,24 @@ _WAMIT_KEYS = {"ulen": ("ulen", "m"), "g": ("g", "m/s^2"), "rho": ("rho", "kg/m^
 
 
 @contextlib.contextmanager
-def pitch_refit_builds(on: bool = True):
-    """Inside, the filter models a vessel file builds (``shipcast.vessel.database``) have pitch's force refitted by
-    its effect on the motion (``build_database_model``'s ``pitch_refit``, which a vessel file does not set)."""
+def builds_with(**options):
+    """Inside, the filter models a vessel file builds (``shipcast.vessel.database``) take ``options`` of
+    ``build_database_model`` that a vessel file does not set (``pitch_refit=True``, ``sea_model="report"``); none:
+    as built."""
     from shipcast.vessel import database as vessel_database
     build = vessel_database.database_filter_model
-    if on:
-        vessel_database.database_filter_model = functools.partial(build, pitch_refit=True)
+    if options:
+        vessel_database.database_filter_model = functools.partial(build, **options)
     try:
         yield
     finally:
         vessel_database.database_filter_model = build
+
+
+def build_options(pitch_refit: bool = False, sea_model: str = "fitted") -> dict:
+    """The options of :func:`builds_with` that differ from the builder's defaults."""
+    out = {"pitch_refit": True} if pitch_refit else {}
+    return out | ({"sea_model": sea_model} if sea_model != "fitted" else {})
 
 
 def vessel_file(name: str, work: Path, *, roll_damping_ratio: float | None = None,
@@ -167,10 +175,11 @@ def main(argv=None) -> int:
     ap.add_argument("--pitch-refit", action="store_true",
                     help="filter models with pitch's force refitted by its effect on the motion (build_database_model's "
                          "pitch_refit, which a vessel file does not set)")
+    ap.add_argument("--sea-model", default="fitted", choices=("fitted", "report"),
+                    help="the filter models' own sea: fitted to the design sea or the report's filter (%(default)s)")
     ap.add_argument("--work", type=Path, default=None, help="folder for --run's files (default: temporary)")
     args = ap.parse_args(argv)
-    if args.pitch_refit:
-        pitch_refit_builds().__enter__()  # for the rest of this process
+    builds_with(**build_options(args.pitch_refit, args.sea_model)).__enter__()  # for the rest of this process
     names = [s.strip() for s in args.sets.split(",") if s.strip()]
     bad = [s for s in names if s not in SETS]
     if bad:

@@ -182,9 +182,9 @@ def test_semisub_truth_added_mass_is_the_data_where_the_heave_response_is_sensit
 @pytest.mark.slow
 def test_semisub_beam_sea_heave_pitch_runs_with_its_pitch_held_still(tmp_path, monkeypatch, capsys):
     """Beam seas on the doubly symmetric semi-sub: its pitch force is below the database model's excitation floor,
-    so the filter model holds pitch still (posterior variance a round-off ≤ 0).  The run used to stop at the NEES's
-    Cholesky ("Matrix is not positive definite"); now the NEES is over heave, the pitch row says why it has no
-    ratio, and heave keeps its error/σ (a loose 2x bound on 300 s: the bench's 1800-s figure is 0.95)."""
+    so the filter model holds pitch still (posterior variance of round-off size, ≤ 1e-12 of heave's).  The run used
+    to stop at the NEES's Cholesky ("Matrix is not positive definite"); now the NEES is over heave, the pitch row says
+    why it has no ratio, and heave keeps its error/σ (a loose 2x bound on 300 s: the bench's 1800-s figure is 0.95)."""
     import json
     monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
     semi = Path(__file__).parent / "data" / "wamit" / "semisub" / "semisub.1"

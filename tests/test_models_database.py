@@ -200,7 +200,10 @@ def test_supply_head_sea_heave_force_takes_the_order_its_band_needs():
     from shipcast.hydro import load_database
 
     sdb = load_database(SUPPLY)
-    kw = dict(group="heave-pitch", heading=math.pi, hs=3.0, wm=0.75, spectrum="jonswap", hydro="constant")
+    # measured with the report's sea as the model's (sea_model "report"); with the fitted sea (the default) the heave
+    # is the order-10 wide-band refit (2.9 %), so the case does not show the band fit's choice of order
+    kw = dict(group="heave-pitch", heading=math.pi, hs=3.0, wm=0.75, spectrum="jonswap", hydro="constant",
+              sea_model="report")
     capped, rep6 = build_database_model(sdb, max_force_order=6, **kw)
     model, rep = build_database_model(sdb, **kw)
     heave6 = next(e for e in rep6.forces if e.dof == "heave")

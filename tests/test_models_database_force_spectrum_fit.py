@@ -126,7 +126,9 @@ def test_the_fpso_heave_pitch_model_in_head_seas_at_tp_11_builds_and_its_heave_v
     """The case that raised: built now, the heave fitted on the force spectra with its variance ratio (by
     quadrature) within the limit and its in-band error carried as model uncertainty; without the last resort it
     still raises the FitError it raised before."""
-    kw = dict(group="heave-pitch", heading=0.0, hs=HS, wm=WM, spectrum="jonswap", hydro="constant")
+    # the case raised with the report's sea as the model's (sea_model "report"), whose broad flanks reach the heave
+    # force's large low-frequency gain; the fallbacks are tested where they were needed
+    kw = dict(group="heave-pitch", heading=0.0, hs=HS, wm=WM, spectrum="jonswap", hydro="constant", sea_model="report")
     model, rep = dm.build_database_model(fpso, **kw)
     heave = next(f for f in rep.forces if f.dof == "heave")
     assert heave.status == "force-spectrum"  # reached only when the band fit and refit failed at every order

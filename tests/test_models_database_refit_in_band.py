@@ -133,8 +133,9 @@ def test_choose_order_reaches_the_last_resort_only_when_the_fallback_makes_no_or
 def test_the_fpso_sway_roll_yaw_model_in_beam_seas_at_tp_11_builds_with_its_roll_variance_within_the_limit(fpso):
     """The case that raised: built now, the roll refitted with its poles inside its band, its variance ratio (by
     quadrature) within the limit and its in-band error carried as model uncertainty."""
+    # the case raised with the report's sea as the model's (sea_model "report"); the fallback is tested there
     model, rep = dm.build_database_model(fpso, group="sway-roll-yaw", heading=PHI, hs=HS, wm=WM,
-                                         spectrum="jonswap", hydro="constant")
+                                         spectrum="jonswap", hydro="constant", sea_model="report")
     roll = next(f for f in rep.forces if f.dof == "roll")
     assert roll.status == "refit-in-band"
     fit = next(f for f in dm.force_fits(model) if f.dof == "roll")
@@ -149,6 +150,6 @@ def test_the_fpso_sway_roll_yaw_model_in_beam_seas_at_tp_11_builds_with_its_roll
     # 16.5 %, would displace this one, 13.4 %: the limit takes part in the choice among fits.)
     assert dm.FIRST_FIT_ERROR < dm.MAX_FIT_ERROR
     same, _ = dm.build_database_model(fpso, group="sway-roll-yaw", heading=PHI, hs=HS, wm=WM, spectrum="jonswap",
-                                      hydro="constant", max_fit_error=dm.FIRST_FIT_ERROR)
+                                      hydro="constant", max_fit_error=dm.FIRST_FIT_ERROR, sea_model="report")
     for k in "AGWC":
         assert np.array_equal(getattr(same, k), getattr(model, k)), k

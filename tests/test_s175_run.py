@@ -39,7 +39,7 @@ from s175_snapshot import assert_is_the_snapshot
 from shipcast.testbench.scenario.schema import ScenarioError, load_scenario, scenario_from_dict, scenarios_dir
 from shipcast.models.database.s175 import (HP_DOFS, database_heading, fd_response, force_fits, heave_pitch_model,
                                            model_response, s175_database)
-from shipcast.sea.shaping import shaping_filter
+from shipcast.models.database.database_model import model_sea_filter
 from shipcast.sea.spectra import jonswap
 
 HS, WP, HEADING = 5.0, 0.56, math.radians(45.0)
@@ -106,7 +106,7 @@ def test_frequency_response_vs_fd_solution(db, model):
 
 
 def test_stationary_rms_vs_spectral_integration(db, model):
-    filt = shaping_filter(hs=HS, wm=WP, speed=0.0, heading=HEADING, g=db.g)
+    filt = model_sea_filter(model)  # the model's own sea: fitted to the design JONSWAP
     w = np.linspace(db.freqs[0], db.freqs[-1], 6000)
     Sr = filt.spectrum(w)
     X = sla.solve_continuous_lyapunov(model.A, -model.G @ model.W @ model.G.T)
@@ -241,7 +241,7 @@ def test_directional_model_covariance_vs_directional_fd_integral(db, model3):
     from shipcast.models.database.s175 import (fd_directional_spectra, model_spectra, spectral_summary,
                                                spreading_quadrature)
 
-    filt = shaping_filter(hs=HS, wm=WP, speed=0.0, heading=HEADING, g=db.g)
+    filt = model_sea_filter(model3)
     w = np.linspace(db.freqs[0], db.freqs[-1], 1200)
     Sr = filt.spectrum(w)
     nd = model3.meta["directions"]

@@ -284,25 +284,31 @@ def beam_hp(fpso):
                                 spectrum="jonswap", hydro="constant")
 
 
-def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(beam_hp):
+def test_each_fit_error_section_carries_its_fit_error_times_the_modelled_force(beam_hp, fpso):
     """The section on DOF j (module docstring of the database model) has Var ṙ = e_j² Var F_j: Var F_j here the
     integral of the fit's |H(iω)|² times the sea filter's one-sided spectrum (the builder solves a Lyapunov
-    equation), e_j the fit's in-band error (the report's weighted error for a band fit).  0.2 %: the trapezoid on
-    2·10⁵ log-spaced points over 10⁻³-10² ω0 (the sea spectrum falls as ω⁴ below and ω⁻⁸ above its peak)."""
+    equation), e_j the fit's in-band error (the report's weighted error for a band fit).  The sea filter is the
+    model's own, fitted to the JONSWAP design sea (built here again from its definition).  0.2 %: the trapezoid on
+    2·10⁵ log-spaced points over 10⁻³-10² ω0 (the sea spectrum falls as ω⁶ below and ω⁻⁶ above its peak)."""
+    from shipcast.models.database import database_model as dm
     from shipcast.models.database.database_model import force_fits
-    from shipcast.sea.shaping import shaping_filter
+    from shipcast.sea.rational_spectrum import design_sea_filter
     m, rep = beam_hp
     q = m.meta["fit_error_q"]
     assert set(q) == {"heave", "pitch"} and "surge" in rep.model_dofs  # surge has no restoring: no section
     sl = m.blocks["fit_error"]
     X = m.stationary_covariance()
-    filt = shaping_filter(hs=4.0, wm=2 * math.pi / 12, speed=0.0, heading=math.radians(-90.0), g=G)
+    filt = design_sea_filter(spectrum="jonswap", hs=4.0, wm=2 * math.pi / 12, gamma=3.3, speed=0.0,
+                             heading=math.radians(-90.0), g=G)
+    assert m.meta["sea_variant"] == "fitted-jonswap" and m.meta["omega0"] == filt.omega0
     we = filt.omega0 * np.geomspace(1e-3, 1e2, 200_000)
     for f in force_fits(m):
         if f.dof not in q:
             continue
         var_f = float(np.trapezoid(np.abs(f(we)) ** 2 * filt.spectrum(we), we))
-        e = rep.force(f.dof).weighted_error
+        # the fit's in-band error: a band fit's weighted error; a force-spectrum fit's error measured on the band
+        e = (rep.force(f.dof).weighted_error if rep.force(f.dof).status == "fitted"
+             else dm.band_error(f, *_band_grid(fpso, m, f.dof)))
         r = m.state_names.index(f"fit_error.{f.dof}.rate")
         assert sl.start <= r < sl.stop
         assert X[r, r] == pytest.approx(e * e * var_f, rel=2e-3), f.dof
@@ -319,8 +325,9 @@ def test_the_compensated_pitch_fit_gives_the_databases_pitch_where_its_own_fit_l
     from shipcast.models.database.motion_fit import ship_admittance
     from shipcast.sea.shaping import shaping_filter
     from shipcast.models.database.database_model import build_database_model
+    # the report's sea (sea_model "report"), in which the option was measured (docs/validation_vessel.md)
     m, rep = build_database_model(fpso, group="heave-pitch", heading=math.radians(-90.0), hs=4.0, wm=2 * math.pi / 12,
-                                  spectrum="jonswap", hydro="constant", pitch_refit=True)
+                                  spectrum="jonswap", hydro="constant", pitch_refit=True, sea_model="report")
     assert rep.force("pitch").status == "compensated"
     idx = [DOFS.index(d) for d in rep.model_dofs]
     sgn = REPORT_SIGN[idx]
@@ -346,8 +353,9 @@ def test_the_compensated_pitch_fit_gives_the_databases_pitch_where_its_own_fit_l
 
 def test_the_pitch_sigma_grows_with_the_fit_error(beam_hp):
     """Heave and pitch measured (the bench's (0.1 m)², (0.1°)² per 0.1-s sample): the steady filter's pitch σ grows
-    with the fit error carried (× 0, 1, 2 of e, the sections' intensities × 0, 1, 4), by more than heave's (pitch is
-    inferred through heave, heave is measured to 4 cm).  With none carried the sections are inert."""
+    with the fit error carried (× 0, 1, 2 of e, the sections' intensities × 0, 1, 4), heave's hardly (pitch is
+    inferred through heave, heave is measured to 4 cm): from × 0 to × 2, pitch × 1.49 and heave × 1.0009.  With none
+    carried the sections are inert."""
     from shipcast.estimation.kalman import design_discrete
     from shipcast.linear.statespace import StateSpace
     m, _ = beam_hp
@@ -362,7 +370,7 @@ def test_the_pitch_sigma_grows_with_the_fit_error(beam_hp):
                             dt=0.1)
         sig.append({o: math.sqrt(ms.C[ms.output_index(o)] @ d.P_post @ ms.C[ms.output_index(o)]) for o in ("heave", "pitch")})
     assert sig[0]["pitch"] < sig[1]["pitch"] < sig[2]["pitch"]
-    assert sig[2]["pitch"] / sig[0]["pitch"] > 1.5 * sig[2]["heave"] / sig[0]["heave"]
+    assert sig[2]["pitch"] / sig[0]["pitch"] > 1.3 and sig[2]["heave"] / sig[0]["heave"] < 1.01
 
 
 # ---------------------------------------------------------------------------------------------- beam sea, Tp 10 s
@@ -375,9 +383,11 @@ def fpso_run():
 
 
 def _beam_tp10(fpso, group, **kw):
+    """The case as it was measured: the report's sea as the model's (sea_model "report"), whose broad flanks reach
+    the heave force's long-wave gain (with the fitted sea, the default, an order-8 band fit within 3 % is made)."""
     from shipcast.models.database.database_model import build_database_model
     return build_database_model(fpso, group=group, heading=math.radians(-90.0), hs=3.5, wm=2 * math.pi / 10.0,
-                                spectrum="jonswap", hydro="constant", **kw)
+                                spectrum="jonswap", hydro="constant", sea_model="report", **kw)
 
 
 def _steady_sigma(m, out):
@@ -426,25 +436,36 @@ def test_the_beam_sea_heave_force_below_its_order_competes_with_the_force_spectr
     assert _steady_sigma(new, "pitch") < 0.9 * _steady_sigma(old, "pitch")
 
 
-def _band_grid(fpso, m):
-    """(ω_e, F per unit η at the up-wave point, S) of the heave force on the model's own fit band (300 points)."""
+def _band_grid(fpso, m, dof: str = "heave"):
+    """(ω_e, F per unit η at the up-wave point, S) of the force on ``dof`` (heave or pitch, both turned by the
+    report's sign −1) on the model's own fit band (300 points) of its design sea (zero speed: ω_e = ω)."""
     from shipcast.models.database import database_model as dm
-    S = dm.sea_spectrum("jonswap", hs=3.5, wm=2 * math.pi / 10.0)
+    S = dm.sea_spectrum("jonswap", hs=m.meta["hs"], wm=m.meta["wm"])
     w = dm._band(S, fpso, 0.01, 300)  # the build's defaults (band_level, n_fit)
-    F = -fpso.rao("force", omega=w, heading=m.meta["heading_db"])[:, 2] * np.exp(-1j * w**2 / G * m.meta["eta_point_upwave_m"])
+    k = {"heave": 2, "pitch": 4}[dof]
+    F = (-fpso.rao("force", omega=w, heading=m.meta["heading_db"])[:, k]
+         * np.exp(-1j * w**2 / G * m.meta["eta_point_upwave_m"]))
     return w, F, S(w)
 
 
 @pytest.mark.slow
-def test_the_beam_sea_roll_force_at_tp_10_builds_by_default_and_a_vessel_file_max_fit_error_of_0_2_refuses_it(tmp_path):
+def test_the_beam_sea_roll_force_at_tp_10_builds_by_default_and_a_vessel_file_max_fit_error_of_0_2_refuses_it(
+        tmp_path, monkeypatch):
     """The roll force at Tp 10 s beam seas misses 20 % (the in-band refit: in-band 19.8 %, its own weighted error
     21.2 %; the moment grows as ω² below the band, in quadrature with η).  Within the default limit (30 %) it is
     fitted again once no fit meets the first limit (20 %), and the roll (a DOF with restoring) carries its in-band
     error as a fit-error section; a vessel file that gives [vessel] max_fit_error = 0.2 refuses it, the refusal
-    naming that key."""
+    naming that key.  Measured with the report's sea as the model's (sea_model "report", set here as
+    bench/vessel_wamit_end_to_end.py's --sea-model does): with the fitted sea, the default, the roll is the
+    order-12 force-spectrum fit within 4.4 % and neither limit takes part."""
+    import functools
+
     from shipcast.models.database.database_model import FIRST_FIT_ERROR, MAX_FIT_ERROR
+    from shipcast.vessel import database as vessel_database
     from shipcast.vessel import vessel_from_file
     from shipcast.vessel.base import VesselError
+    monkeypatch.setattr(vessel_database, "database_filter_model",
+                        functools.partial(vessel_database.database_filter_model, sea_model="report"))
     kw = dict(speed_m_s=0.0, heading_rad=math.radians(-90.0), hs_m=3.5, wm_rad_s=2 * math.pi / 10.0)
     v = vessel_from_file(FPSO / "fpso.toml")
     assert v.max_fit_error is None and (FIRST_FIT_ERROR, MAX_FIT_ERROR) == (0.2, 0.3)
@@ -468,7 +489,8 @@ def test_the_beam_sea_roll_force_at_tp_10_builds_by_default_and_a_vessel_file_ma
 def test_the_fpso_in_beam_seas_at_tp_10_runs_sway_roll_yaw_by_default_with_a_consistent_filter(tmp_path, monkeypatch):
     """``shipcast run`` on ``fpso.toml`` in sway-roll-yaw, beam seas, JONSWAP Hs 3.5 m Tp 10 s, 1800 s at zero
     speed, seed 175, the vessel benches' sensors: every estimation error/σ within the issue's [0.8, 1.25] (the
-    sampling band of tests/test_wamit_tanker.py's runs).  Refused before the limit was 30 %."""
+    sampling band of tests/test_wamit_tanker.py's runs).  With the report's sea as the model's it was refused
+    before the limit was 30 %."""
     monkeypatch.setenv("SHIPCAST_CACHE", str(tmp_path / "cache"))
     scn = vessel_run_scenario(tmp_path / "fpso_beam.toml", FPSO / "fpso.toml", group="sway-roll-yaw",
                               heading_deg=-90.0, seed=175, duration_s=1800.0, skip_s=200.0, tp_s=10.0,

@@ -48,6 +48,7 @@ _BUILD_SOURCES = ("models/database/database_model.py", "models/database/force_fi
                   "models/database/force_spectrum_fit.py", "models/database/motion_fit.py",
                   "models/fit/rational_fit.py", "models/database/directions.py",
                   "models/fit/fit_report.py", "models/cache/model_cache.py", "sea/shaping.py", "sea/spectra.py",
+                  "sea/rational_spectrum.py",
                   "hydro/radiation.py", "hydro/database.py", "hydro/frequency_domain.py", "linear/statespace.py")
 _ARRAY_FIELDS = ("freqs", "headings", "velocities", "mrb", "r_cg", "added_mass", "damping", "restoring",
                  "viscous_damping", "force_rao", "motion_rao")

@@ -6,9 +6,14 @@ a rational shaping filter for the sea.  This module applies the same method to a
 :class:`~shipcast.hydro.database.VesselDatabase`, for the groups heave-pitch, sway-roll-yaw and
 five-dof, at zero and forward speed:
 
-* **sea**: the report's 6-state shaping filter (eq 51, :func:`shipcast.sea.shaping.shaping_filter`) in
-  encounter frequency, Var(η) = Hs²/16.  ``wm`` is the sea's modal (peak) frequency.  *Approximation*:
-  the rational spectrum is broader than Bretschneider and much broader than JONSWAP.
+* **sea**: a 6-state shaping filter in encounter frequency, Var(η) = Hs²/16; ``wm`` is the sea's modal (peak)
+  frequency.  ``sea_model="fitted"`` (the default): s³/D(s) fitted to the design sea's own encounter density, JONSWAP
+  (``gamma``) or Bretschneider (:func:`shipcast.sea.rational_spectrum.design_sea_filter`); ``"report"``: the
+  report's filter (eq 51, :func:`shipcast.sea.shaping.shaping_filter`), whose one shape y⁴/(1 + y⁴)³ is broader
+  than Bretschneider and much broader than JONSWAP, so that the model's sea has energy below the band where the
+  real one has none (the filter's σ of pitch in beam seas, which the sea drives barely there, came
+  out wide: docs/validation_vessel.md).  In following seas at speed, where no rational density represents the
+  folded encounter spectrum, the fitted model falls back to the report's filter, with a note.
 * **forces**: for each DOF and direction of the sea a proper rational H(s) of order ``force_order`` (or
   higher, up to ``max_force_order``, while the in-band error exceeds ``fit_target``: :func:`_choose_order`)
   fitted to the database's complex force RAO (:func:`shipcast.models.rational_fit.fit_force_rao`), weighted
@@ -80,7 +85,8 @@ from ...hydro.database import DOFS as DB_DOFS
 from ...hydro.database import VesselDatabase
 from ...hydro.frequency_domain import encounter_frequency, solve_rao, solve_with
 from ...hydro.radiation import build_radiation_model
-from ...sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, shaping_filter
+from ...sea.rational_spectrum import design_sea_filter
+from ...sea.shaping import NoiseScaling, SeaVariant, ShapingFilter, alpha_parameter, shaping_filter
 from ...sea.spectra import bretschneider, jonswap
 from ...linear.statespace import StateSpace
 from ...units import check_number
@@ -98,7 +104,7 @@ LOG = logging.getLogger(__name__)
 
 __all__ = ["database_filter_model", "build_database_model", "model_dofs", "force_fits", "model_rao", "fd_rao",
            "sea_spectrum", "upwave_offset", "hull_extent", "REPORT_SIGN", "HYDRO_MODES", "DOF_UNITS", "MAX_FIT_ERROR",
-           "FIRST_FIT_ERROR"]
+           "FIRST_FIT_ERROR", "SEA_MODELS", "model_sea_filter"]
 
 #: database b axes -> report axes (x fwd, y port, z up), per database DOF (surge, sway, heave, roll, pitch, yaw)
 REPORT_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
@@ -227,6 +233,30 @@ def constant_coefficient_error(db: VesselDatabase, idx, *, omega, S, beta: float
     return out
 
 
+#: the model's own sea (build_database_model's ``sea_model``)
+SEA_MODELS = ("fitted", "report")
+
+
+def _sea_filter(sea_model: str, *, spectrum: str, hs: float, wm: float, gamma: float, speed: float, heading: float,
+                g: float, variant, scaling):
+    """The model's sea filter: fitted to the design sea (head to beam seas), else the report's."""
+    if sea_model == "fitted" and alpha_parameter(speed=speed, heading=heading, wm=wm, g=g) >= 0.0:
+        return design_sea_filter(spectrum=spectrum, hs=hs, wm=wm, gamma=gamma, speed=speed, heading=heading, g=g)
+    return shaping_filter(hs=hs, wm=wm, speed=speed, heading=heading, g=g, variant=variant, scaling=scaling)
+
+
+def model_sea_filter(model: StateSpace):
+    """The sea filter of a model built here (its ``sea.eta`` block: ``filt.A``, ``filt.b``, ``filt.spectrum`` …),
+    made again from its meta: the design sea fitted (``sea_model`` "fitted") or the report's filter."""
+    m = model.meta
+    if "sea_model" not in m:
+        raise DatabaseModelError("this model was not built by shipcast.models.database_model")
+    return _sea_filter(m["sea_model"], spectrum=m["fit_spectrum"], hs=m["hs"], wm=m["wm"], gamma=m["fit_gamma"],
+                       speed=m["speed"], heading=m["heading"], g=m["g"],
+                       variant=SeaVariant.PEAK_MATCH if m["sea_variant"].startswith("fitted") else m["sea_variant"],
+                       scaling=m["noise_scaling"])
+
+
 def fit_error_sections(fits_by_dir, errors, *, filt: ShapingFilter, weights, free) -> list[tuple]:
     """[(direction, DOF index, ω_p rad/s, ζ, q), …]: one fit-error section (module docstring) per force fit of a
     DOF with restoring whose in-band error ``errors[(direction, j)]`` is > 0.  The DOF's modelled force (the fit H
@@ -298,8 +328,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                          noise_scaling: NoiseScaling | str = NoiseScaling.VARIANCE, directions: int = 1,
                          spreading_s: float | None = None, direction_rule: str = "gauss",
                          max_fit_error: float = MAX_FIT_ERROR, max_force_order: int = MAX_ORDER,
-                         fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0, pitch_refit: bool = False
-                         ) -> tuple[StateSpace, FitReport]:
+                         fit_target: float = FIT_TARGET, fit_error_scale: float = 1.0, pitch_refit: bool = False,
+                         sea_model: str = "fitted") -> tuple[StateSpace, FitReport]:
     """The filter model (module docstring) with no cache: N_d × (6 sea + force states) + ship (+ radiation).
 
     Parameters
@@ -308,7 +338,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     heading : report's φ, rad (0 = head seas).   hs : significant wave height, m.
     wm : modal (peak) frequency of the sea, rad/s.   speed : m/s, inside the database's velocities.
     spectrum, gamma : the sea whose band weights the force fits ("jonswap" with ``gamma`` or "bretschneider");
-        the model's own sea is always the report's rational shaping filter.
+        with ``sea_model="fitted"`` (the default) the model's own sea is fitted to this sea too.
     hydro : "constant" (A, B at ω*), "radiation" (A∞ + fitted radiation states; zero speed only) or "auto":
         radiation states where they are needed, i.e. where the constant-coefficient approximation alone (the
         FD solve with A, B frozen at ω* and the database's exact forces) misses the FD solution by more than
@@ -320,7 +350,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
         else the one with the smallest in-band error (:func:`_choose_order`).
     band_level : the fit band is where ``spectrum`` ≥ this fraction of its peak.
     n_fit : number of fit frequencies in the band (the database RAO interpolated linearly).
-    sea_variant, noise_scaling : the shaping filter (:func:`shipcast.sea.shaping.shaping_filter`).
+    sea_variant, noise_scaling : the report's shaping filter (:func:`shipcast.sea.shaping.shaping_filter`), where
+        it is the model's sea (``sea_model="report"``, or following seas).
     directions, spreading_s, direction_rule : N_d directions of the cos-2s sea (``spreading_s``) from
         :func:`shipcast.models.directions.spreading_quadrature`; each its own shaping filter with
         Var η_i = w_i Hs²/16 and its own force fits at β_i, referred to its own up-wave point; N_d = 1 is
@@ -333,6 +364,7 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     pitch_refit : with heave and pitch in the model, refit pitch's force by its effect on the motion
         (:mod:`shipcast.models.database.motion_fit`).  Off by default: it fixes the MSS tanker's beam-sea pitch σ
         at Tp 10 s but makes the FPSO's at Tp 12 s over-confident (docs/validation_vessel.md).
+    sea_model : "fitted" (default) or "report": the model's own sea (module docstring, sea).
 
     Returns (model, :class:`~shipcast.models.fit_report.FitReport`).
     """
@@ -355,6 +387,8 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     check_number(fit_error_scale, name="fit_error_scale", kind="nonnegative", error=DatabaseModelError)
     if not isinstance(pitch_refit, (bool, np.bool_)):
         raise DatabaseModelError(f"pitch_refit must be true or false, got {pitch_refit!r}")
+    if sea_model not in SEA_MODELS:
+        raise DatabaseModelError(f"sea_model must be one of {', '.join(SEA_MODELS)}, got {sea_model!r}")
     if direction_rule not in DIRECTION_RULES:
         raise DatabaseModelError(f"direction_rule must be one of {', '.join(DIRECTION_RULES)}, got {direction_rule!r}")
     thetas, weights = spreading_quadrature(directions, spreading_s, direction_rule)
@@ -399,7 +433,16 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
                                           np.where(keep, db.damping[0], 0.0), damping_check="warn")
         Mt = db.mrb[sub] * ss + radiation.A_inf[sub] * ss
         Bt = Bv[sub] * ss + radiation.D_r[sub] * ss
-    filt = shaping_filter(hs=hs, wm=wm, speed=U, heading=heading, g=db.g, variant=sea_variant, scaling=noise_scaling)
+    filt = _sea_filter(sea_model, spectrum=spectrum, hs=hs, wm=wm, gamma=gamma, speed=U, heading=heading, g=db.g,
+                       variant=sea_variant, scaling=noise_scaling)
+    if sea_model == "fitted" and not filt.variant.startswith("fitted"):
+        notes += (f"sea_model 'fitted': following seas at {U:g} m/s (alpha {filt.alpha:.3g} < 0), where the encounter "
+                  "spectrum folds: the report's shaping filter is the model's sea",)
+    elif sea_model == "fitted":
+        notes += (f"the model's sea: {filt.n_states} states fitted to the design {spectrum}"
+                  + (f" (gamma {gamma:g})" if spectrum == "jonswap" else "")
+                  + f", log-density error rms {filt.log_rms_error:.2g} over "
+                  f"{filt.band[0]:.3g}-{filt.band[1]:.3g} rad/s",)
     Sfit = S(wfit)
     wg = np.linspace(db.freqs[0], db.freqs[-1], 20001)
     Smax = float(S(wg).max())
@@ -524,7 +567,9 @@ def build_database_model(db: VesselDatabase, *, group: str, heading: float, hs: 
     meta = dict(vessel=db.name, g=float(db.g), speed=U, heading=float(heading),
                 heading_db=betas[0] if nd == 1 else beta0, hs=float(hs), wm=float(wm),
                 omega_star=wstar, eta_point_upwave_m=d_ups[0] if nd == 1 else upwave_offset(db, beta0),
-                fit_spectrum=spectrum, sea_variant=filt.variant, noise_scaling=filt.scaling, omega0=filt.omega0,
+                fit_spectrum=spectrum, fit_gamma=float(gamma), sea_model=sea_model, sea_variant=filt.variant,
+                noise_scaling=filt.scaling,
+                omega0=filt.omega0,
                 alpha=filt.alpha, force_order=force_order, fit_band=fit_list[0].band,
                 force_fit_weighted_error={f.dof: f.weighted_error for f in first.values()},
                 force_fit_max_rel_error={f.dof: f.max_rel_error for f in first.values()},

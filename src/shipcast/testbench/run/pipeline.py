@@ -107,6 +107,7 @@ class Pipeline:
         self.n_valid = 0
         self.segments = 0
         self.cov_ok, self.diag_ok = True, True
+        self.still: set[str] = set()  # the outputs the filter model holds still (below)
         if self.model_based:
             Cd = est.model.output_rows([outs[j] for j in self.jd])
             P = Cd @ est.design.P_post @ Cd.T
@@ -119,6 +120,7 @@ class Pipeline:
                 LOG.warning("%s: %s not excited in the filter model at this heading (posterior variance %s): left out "
                             "of the NEES", scn.name, ", ".join(outs[self.jd[i]] for i in still),
                             ", ".join(f"{P[i, i]:.3g}" for i in still))
+                self.still = {outs[self.jd[i]] for i in still}
                 keep = [i for i in range(len(self.jd)) if i not in still]
                 self.jd = [self.jd[i] for i in keep]
                 P = P[np.ix_(keep, keep)]
@@ -259,6 +261,8 @@ class Pipeline:
             n = d.est_n[j]
             rms = float(np.sqrt(d.est_se[j] / n)) if n else math.nan
             sg = float(np.sqrt(d.est_ss[j] / n)) if n else math.nan
+            if o in self.still:  # held still by the model: its σ is round-off (≤ 0 or 1e-10 of the others'), 0
+                sg = 0.0
             estimation[o] = EstimationScore(rms_error=rms, sigma=sg, ratio=rms / sg if sg > 0 else math.nan,
                                             truth_rms=float(tr[j]) if n else math.nan)
         nees = self._nees_score(td_whole)

@@ -32,16 +32,19 @@ def supply():
 
 
 def test_heave_slow_state_has_its_own_correlation_time(supply):
-    """The default: σ = 0.01 Hs, τ = one peak period 2π/ωm, beside the surge slow state of the station keeping's
-    100 s; its stationary variance q τ/2 = σ² (Lyapunov of a first-order system)."""
+    """The default: σ = 0.01 Hs |sin φ|, τ = one peak period 2π/ωm, beside the surge slow state of the station
+    keeping's 100 s; its stationary variance q τ/2 = σ² (Lyapunov of a first-order system).  In head seas, where
+    the lateral excitation behind the set-down is nil, there is none."""
     m = supply.filter_model("heave-pitch", speed_m_s=0.0, heading_rad=math.radians(60.0), hs_m=3.0, wm_rad_s=0.75)
     assert m.state_names[-2:] == ("lf.surge", "lf.heave")
     j = m.n_states - 1
     tau = 2 * math.pi / 0.75
     assert m.A[j, j] == pytest.approx(-1 / tau, rel=1e-12) and m.A[j - 1, j - 1] == pytest.approx(-1 / 100.0)
-    assert m.W[-1, -1] * tau / 2 == pytest.approx(0.03 ** 2, rel=1e-12)
+    assert m.W[-1, -1] * tau / 2 == pytest.approx((0.03 * math.sin(math.radians(60.0))) ** 2, rel=1e-12)
     assert m.C[m.output_index("heave"), j] == 1.0 and m.C[m.output_index("pitch"), j] == 0.0
     assert m.meta["low_frequency"]["tau_s"] == pytest.approx({"surge": 100.0, "heave": tau})
+    head = supply.filter_model("heave-pitch", speed_m_s=0.0, heading_rad=0.0, hs_m=3.0, wm_rad_s=0.75)
+    assert "lf.heave" not in head.state_names and "lf.surge" in head.state_names
     with pytest.raises(LowFrequencyError, match=r"tau_s\['heave'\] must be > 0 s, got -1"):
         with_low_frequency_states(m, sigma={"heave": 0.1}, tau_s={"heave": -1.0})
 
@@ -60,7 +63,7 @@ def _supply_hp(heading: str) -> dict:
 
 @pytest.mark.slow
 def test_supply_heave_pitch_consistent_in_an_oblique_sea(monkeypatch):
-    """error/σ within the issue's [0.8, 1.25] at φ 60° (measured 1.19 / 1.03, seed 175; 1.15 / 1.03 seed 176).
+    """error/σ within the issue's [0.8, 1.25] at φ 60° (measured 1.18 / 1.10, seed 175; 1.17 / 1.08 seed 176).
     Sampling: 1200 scored s with a ~5-s error correlation, ~240 independent samples, a standard error of the RMS
     of ~1/√480 ≈ 5 %, so the band is ≥ 1 SE from 1.19 and the figure without the heave slow state (1.37 on the same
     record) is 2 SE above the band."""

@@ -60,9 +60,13 @@ DEFAULT_STATION_KEEPING = StationKeeping(period_s=100.0, damping=1.0)
 #: 10-s sway prediction's error/bound 1.05 → 0.27 from σ = 5 m to 20 m at ωp 0.6 rad/s).
 LOW_FREQUENCY_SIGMA_LENGTH = 0.05
 LOW_FREQUENCY_SIGMA_YAW = 0.05
-#: the heave slow state's σ per metre of Hs and its correlation time in peak periods 2π/ωm
+#: the heave slow state's σ per metre of Hs at beam seas and its correlation time in peak periods 2π/ωm
 #: (:mod:`shipcast.models.low_frequency`: the roll-driven set-down of oblique seas; 0.03 m at Hs 3 m against
-#: the supply vessel's 0.021 m rms at φ 60°, over one peak period, the wave groups' time scale); 0 = none
+#: the supply vessel's 0.021 m rms at φ 60°, over one peak period, the wave groups' time scale); 0 = none.
+#: Its σ goes as |sin φ|, as the lateral excitation that drives the roll and sway behind it: in head seas the
+#: set-down is a third of the oblique one (1.3 % of the heave against 3.7 % at 60°, Hs 3 m), and a state sized
+#: for 60° there made the supply vessel's and the FPSO's head-sea heave σ wide (error/σ 0.77-0.79 with the
+#: model's sea fitted to the design sea)
 LOW_FREQUENCY_SIGMA_HEAVE_PER_HS = 0.01
 LOW_FREQUENCY_HEAVE_PERIODS = 1.0
 
@@ -306,8 +310,10 @@ class DatabaseVessel:
             sig = (low_frequency_sigma(self.database) if self.low_frequency_sigma == "auto"
                    else self.low_frequency_sigma)
             sig, tau = {d: sig[d] for d in sk.dofs}, {d: sk.period_s for d in sk.dofs}
-            if LOW_FREQUENCY_SIGMA_HEAVE_PER_HS > 0:  # the roll-driven set-down (models.low_frequency)
-                sig["heave"] = LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m
+            s_heave = LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m * abs(math.sin(heading_rad))
+            # the roll-driven set-down (models.low_frequency); none in head and following seas
+            if s_heave > 1e-3 * LOW_FREQUENCY_SIGMA_HEAVE_PER_HS * hs_m:
+                sig["heave"] = s_heave
                 tau["heave"] = LOW_FREQUENCY_HEAVE_PERIODS * 2 * math.pi / wm_rad_s
             model = with_low_frequency_states(model, tau_s=tau, sigma=sig)
         self.fit_reports[(group, speed_m_s, heading_rad, hs_m, wm_rad_s)] = dict(

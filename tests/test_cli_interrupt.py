@@ -1,6 +1,6 @@
 """Ctrl-C and SIGKILL of ``shipcast run`` in a subprocess (issue 11, items 1 and 2).
 
-SIGINT at 10 %, 50 % and 80 % of the truth stage (timed by the progress lines the run prints when stderr
+SIGINT at 10 %, 50 % and 90 % of the truth stage (timed by the progress lines the run prints when stderr
 is not a terminal) must leave a readable result marked partial with the reason, and exit 130.  SIGKILL at
 any point must leave the previous complete result set or the new complete one, never a mix; the npz's
 ``config_hash``/``seed`` arrays equal the summary's, so a mix would be detected by ``read_result_set``.
@@ -43,11 +43,8 @@ def _wait_for_truth_percent(proc, percent: float) -> list[str]:
 @pytest.mark.slow
 def test_sigint_in_the_truth_stage_leaves_a_partial_result(tmp_path):
     # 1800 s at dt = 0.01 s: 180000 physics steps, ~4 s of truth, ~22 progress reports; the three runs
-    # go in parallel to keep the test's wall time at about one run.  The last signal goes at 80 %: the progress
-    # lines reach the test late when the machine is loaded, and at 90 % (~0.5 s of truth and ~0.6 s of filter left)
-    # a loaded CI run once signalled a run that had already exited 0
-    targets = (10, 50, 80)
-    n_all = 18000  # samples at the 0.1-s sensor period
+    # go in parallel to keep the test's wall time at about one run
+    targets = (10, 50, 90)
     procs = {p: _start(tmp_path / f"r{p}", "--duration", "1800s") for p in targets}
     for p, proc in procs.items():
         _wait_for_truth_percent(proc, p)
@@ -64,12 +61,12 @@ def test_sigint_in_the_truth_stage_leaves_a_partial_result(tmp_path):
         # interrupted after the progress line for p % and before the truth ended
         assert p <= done < 100, (p, summary["partial_reason"])
         n = len(arrays["t"])
-        assert n == summary["n_samples"] and 0 < n < n_all
+        assert n == summary["n_samples"] and 0 < n < 18000
         # what was kept is consistent: every time series has the length of t, sampled every 0.1 s
         for name in ("truth.heave", "truth.pitch", "meas.heave", "meas.pitch"):
             assert arrays[name].shape == (n,), name
         assert np.allclose(np.diff(arrays["t"]), 0.1)
-        assert abs(done / 100 - n / n_all) < 0.06  # the reason's percentage is the samples kept (one chunk)
+        assert abs(done / 100 - n / 18000) < 0.06  # the reason's percentage is the samples kept (one chunk)
 
 
 def _kill_when(proc, ready, timeout=60.0):

@@ -313,14 +313,22 @@ def rational_sea_filter(*, hs: float, wm: float, speed: float, heading: float, g
         table = spread_encounter_density(grid, a0=speed * wm / g, heading=heading, s=s)  # the histogram, once
         sections_u, band_u, rms, mx, u_pk = _fit_sections(lambda u: np.interp(u, grid, table), n,
                                                           low=FIT_LEVEL_SPREAD)
+    return _from_fit((sections_u, band_u, rms, mx, u_pk), k=n - 2, hs=hs, wm=wm, alpha=alpha, variant=model,
+                     spreading_s=None if spreading_s is None else float(spreading_s))
+
+
+def _from_fit(fit, *, k: int, hs: float, wm: float, alpha: float, variant: str,
+              spreading_s: float | None = None) -> RationalSeaFilter:
+    """The filter of a normalised fit (:func:`_fit_sections`' tuple) in rad/s, its noise scaled to Var(η) = H²/16."""
+    sections_u, band_u, rms, mx, u_pk = fit
     sections = sections_u * np.array([wm, wm**2])  # a in rad/s, b in rad²/s²
-    A, b = _realise(sections)
+    A, b = _realise(sections, k)
     X = sla.solve_continuous_lyapunov(A, -(b @ b.T))
     intensity = (hs**2 / 16.0) / float(X[0, 0])  # eq (39): Var(η) = H²/16
-    return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=n - 2,
+    return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=int(k),
                              band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
-                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=model,
-                             spreading_s=None if spreading_s is None else float(spreading_s))
+                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm, variant=variant,
+                             spreading_s=spreading_s)
 
 
 def design_encounter_density(u, *, spectrum: str, gamma: float, alpha: float) -> np.ndarray:
@@ -363,12 +371,5 @@ def design_sea_filter(*, spectrum: str, hs: float, wm: float, gamma: float, spee
         raise SpectrumError(f"the fitted sea filter covers head to beam seas (alpha = U wm cos(heading)/g >= 0), got "
                             f"alpha = {alpha:.4g}: the encounter spectrum folds in following seas")
     g_key = 1.0 if spectrum == "bretschneider" else float(gamma)
-    sections_u, band_u, rms, mx, u_pk = _design_fit(spectrum, g_key, float(alpha), int(n), int(k))
-    sections = sections_u * np.array([wm, wm**2])
-    A, b = _realise(sections, k)
-    X = sla.solve_continuous_lyapunov(A, -(b @ b.T))
-    intensity = (hs**2 / 16.0) / float(X[0, 0])  # eq (39): Var(η) = H²/16
-    return RationalSeaFilter(A=A, b=b, intensity=float(intensity), sections=sections, k=int(k),
-                             band=(float(band_u[0] * wm), float(band_u[1] * wm)), log_rms_error=rms,
-                             log_max_error=mx, omega0=u_pk * wm, alpha=alpha, hs=hs, wm=wm,
-                             variant=f"fitted-{spectrum}")
+    return _from_fit(_design_fit(spectrum, g_key, float(alpha), int(n), int(k)), k=k, hs=hs, wm=wm, alpha=alpha,
+                     variant=f"fitted-{spectrum}")
